@@ -1,0 +1,48 @@
+# Periscope: one process owning a teleoperation motion-to-photon loop.
+cmake_minimum_required(VERSION 3.25)
+project(periscope VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(PERISCOPE_WERROR "Treat warnings as errors (CI turns this on)" ON)
+option(PERISCOPE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(PERISCOPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+set(PERISCOPE_SHADER_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/periscope/shaders")
+
+# Warnings for every Periscope target (never for third-party code).
+function(periscope_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(PERISCOPE_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+# Parts in dependency order; a part folder exists only once it has code.
+foreach(part core capture renderer audio robotlink app)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt")
+    add_subdirectory(${part})
+  endif()
+endforeach()
+
+if(PERISCOPE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PERISCOPE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,38 @@
+// app/app_config.h — the whole configuration: every part's section, loaded and validated once.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/result.h"
+#include "core/telemetry_config.h"
+
+namespace periscope::app {
+
+struct LogConfig {
+  std::string level = "info";  // trace, debug, info, warn, error, off
+};
+
+struct AppConfig {
+  LogConfig log;
+  core::TelemetryConfig telemetry;
+};
+
+void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
+
+struct LoadedConfig {
+  AppConfig config;
+  toml::table effective;  // every key with the value in force
+};
+
+// Defaults, then `file` (if given), then each `key=value` override, then validation.
+core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,
+                                         const std::vector<std::string>& overrides);
+
+// The documented example configuration (what periscope.toml in the repository holds).
+std::string exampleConfigToml();
+
+}  // namespace periscope::app

@@ -1,0 +1,27 @@
+// app/commands.h — the `periscope` subcommands; each file adds one to the CLI11 app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/app_config.h"
+
+namespace periscope::app {
+
+// Options every subcommand shares; filled by CLI11 before any subcommand callback runs.
+struct CommandContext {
+  std::optional<std::string> config_file;
+  std::vector<std::string> overrides;  // --set key=value, in order
+  std::string log_level;               // empty: the config's log.level
+  int exit_code = 0;                   // set by the subcommand that ran
+
+  // Loads and validates the configuration, applies the log level, and reports errors on
+  // stderr; returns nullopt (and sets exit_code = 2) if the configuration is invalid.
+  std::optional<LoadedConfig> loadConfig();
+};
+
+void addConfigCommand(CLI::App& app, CommandContext& ctx);
+
+}  // namespace periscope::app

@@ -1,0 +1,22 @@
+# bench: Google Benchmark programs; `cmake --build build --target bench` writes build/bench/*.json.
+find_package(benchmark REQUIRED)
+
+set(PERISCOPE_BENCH_OUT ${PROJECT_BINARY_DIR}/bench)
+file(MAKE_DIRECTORY ${PERISCOPE_BENCH_OUT})
+add_custom_target(bench COMMENT "Running benchmarks; JSON results in ${PERISCOPE_BENCH_OUT}")
+
+# periscope_bench(<name> SOURCES ... LIBS ...): one benchmark program, run by the `bench` target.
+function(periscope_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS;ARGS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE PERISCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  periscope_warnings(${name})
+  add_custom_command(TARGET bench POST_BUILD
+    COMMAND ${name} --benchmark_out=${PERISCOPE_BENCH_OUT}/${name}.json
+            --benchmark_out_format=json ${B_ARGS}
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  add_dependencies(bench ${name})
+endfunction()
+
+periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)

@@ -1,0 +1,106 @@
+// core/config.h — one TOML file for every part's parameters: defaults in code, validated once.
+//
+// Each part owns a plain config struct with its defaults and one `bind...Config(ConfigBinder&,
+// Config&)` function that names each key with its range and documentation. The same function
+// serves three jobs, so they never drift apart:
+//   1. reading:  values present in the file replace the defaults, after type and range checks;
+//   2. printing: `effective()` is the full configuration actually in force;
+//   3. docs:     `exampleToml()` writes every key with its doc, unit, range and default.
+// After every part has bound, `finish()` reports every bad value and every key nobody bound
+// (unknown keys are errors, not silently ignored). Inner code may then assume values are valid.
+//
+// Bind a section's own values before its sub-sections (TOML puts keys under the last header).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <initializer_list>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <toml++/toml.h>
+#include <utility>
+#include <vector>
+
+#include "core/result.h"
+
+namespace periscope::core {
+
+template <class T>
+struct Range {
+  T min;
+  T max;
+};
+
+class ConfigBinder {
+ public:
+  explicit ConfigBinder(const toml::table* input);  // nullptr: defaults only
+
+  ConfigBinder section(std::string_view name, std::string_view doc);
+
+  void value(std::string_view key, double& v, Range<double> range, std::string_view doc);
+  void value(std::string_view key, std::int64_t& v, Range<std::int64_t> range,
+             std::string_view doc);
+  void value(std::string_view key, int& v, Range<int> range, std::string_view doc);
+  void value(std::string_view key, bool& v, std::string_view doc);
+  void value(std::string_view key, std::string& v, std::string_view doc);  // free text, paths
+  // A fixed-length list of numbers, each within `range`.
+  template <std::size_t N>
+  void value(std::string_view key, std::array<double, N>& v, Range<double> range,
+             std::string_view doc) {
+    numberList(key, v.data(), N, range, doc);
+  }
+  // A string that must be one of `allowed`.
+  void choice(std::string_view key, std::string& v, std::initializer_list<std::string_view> allowed,
+              std::string_view doc);
+  // An enum spelled as one of the strings in `names`.
+  template <class E>
+  void choice(std::string_view key, E& v,
+              std::initializer_list<std::pair<std::string_view, E>> names, std::string_view doc) {
+    std::string current;
+    std::vector<std::string_view> allowed;
+    for (const auto& [n, e] : names) {
+      allowed.push_back(n);
+      if (e == v) current = n;
+    }
+    choiceImpl(key, current, allowed, doc);
+    for (const auto& [n, e] : names)
+      if (n == current) v = e;
+  }
+
+  // Top-level binder only: every error collected while binding, then every unknown key, as one
+  // error with one line per problem.
+  Status finish() const;
+  const toml::table& effective() const;
+  std::string exampleToml() const;
+
+ private:
+  struct State;
+  ConfigBinder(std::shared_ptr<State> state, std::string prefix, const toml::table* input,
+               toml::table* output, std::size_t doc_section);
+  const toml::node* lookup(std::string_view key);
+  void document(std::string_view key, std::string_view doc, std::string_view constraint,
+                const toml::node& value);
+  void numberList(std::string_view key, double* v, std::size_t n, Range<double> range,
+                  std::string_view doc);
+  void choiceImpl(std::string_view key, std::string& v, const std::vector<std::string_view>& allowed,
+                  std::string_view doc);
+  void fail(std::string_view key, const toml::node* given, const std::string& why);
+  std::string path(std::string_view key) const;
+
+  std::shared_ptr<State> state_;
+  std::string prefix_;
+  const toml::table* input_;
+  toml::table* output_;
+  std::size_t doc_section_;
+};
+
+// Reads and parses a TOML file; errors name the file, line and column.
+Result<toml::table> loadConfigFile(const std::filesystem::path& file);
+// Applies one command-line override `dotted.key=value` to `table`. The value is read as a TOML
+// value (numbers, true/false, [lists], "strings"); anything that is not valid TOML is taken as a
+// bare string, so `--set capture.source=file` works without quotes.
+Status applyConfigOverride(toml::table& table, std::string_view assignment);
+
+}  // namespace periscope::core

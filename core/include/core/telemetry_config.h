@@ -1,0 +1,24 @@
+// core/telemetry_config.h — the [telemetry] section: where and how records are written.
+#pragma once
+
+#include <string>
+
+#include "core/config.h"
+#include "core/telemetry.h"
+
+namespace periscope::core {
+
+struct TelemetryConfig {
+  bool enabled = true;
+  std::string directory = "runs/latest";   // created if missing; files are overwritten
+  std::int64_t queue_capacity_records = 8192;  // per stream; a full queue drops and counts
+  int drain_period_ms = 5;
+
+  TelemetryOptions options() const {
+    return {static_cast<std::size_t>(queue_capacity_records), drain_period_ms};
+  }
+};
+
+void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c);
+
+}  // namespace periscope::core

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs Periscope's build and test dependencies on Debian 12: idempotent, root or sudo.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config clang-format
+  # core / app
+  libeigen3-dev libspdlog-dev libtomlplusplus-dev libcli11-dev
+  # capture
+  libopencv-dev
+  # renderer (GLFW window, headless EGL on Mesa)
+  libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri
+  # audio
+  portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2
+  # robot link
+  libprotobuf-dev protobuf-compiler libopenhmd-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+as_root=()
+[ "$(id -u)" -eq 0 ] || as_root=(sudo)
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get update -q
+"${as_root[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,85 @@
+// tests/test_app.cpp — the `periscope` command line: help, version, config printing and errors.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "app/app_config.h"
+
+namespace periscope::app {
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string out;  // stdout and stderr together
+};
+
+Run runPeriscope(const std::string& args) {
+  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
+  Run r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(Cli, HelpAndVersion) {
+  auto help = runPeriscope("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("config"), std::string::npos) << help.out;
+  auto version = runPeriscope("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.out.find("periscope 0."), std::string::npos) << version.out;
+}
+
+TEST(Cli, ConfigPrintShowsOverrides) {
+  auto r = runPeriscope("config --print --set telemetry.drain_period_ms=7");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("drain_period_ms = 7"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[telemetry]"), std::string::npos) << r.out;
+}
+
+TEST(Cli, BadConfigExitsNonZeroNamingTheKey) {
+  auto bad = runPeriscope("config --print --set telemetry.drain_period_ms=0");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("telemetry.drain_period_ms = 0: out of range [1, 1000]"), std::string::npos)
+      << bad.out;
+  auto unknown = runPeriscope("config --print --set telemetry.colour=blue");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.out.find("telemetry.colour: unknown key"), std::string::npos) << unknown.out;
+  auto missing = runPeriscope("--config /nonexistent/periscope.toml config --print");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.out.find("/nonexistent/periscope.toml"), std::string::npos) << missing.out;
+  auto nosub = runPeriscope("");
+  EXPECT_NE(nosub.exit_code, 0);
+}
+
+TEST(Cli, ConfigFileIsRead) {
+  const auto file = std::filesystem::temp_directory_path() / "periscope_test_app.toml";
+  std::ofstream(file) << "[telemetry]\nqueue_capacity_records = 4096\n";
+  auto r = runPeriscope("--config " + file.string() + " config --print");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("queue_capacity_records = 4096"), std::string::npos) << r.out;
+}
+
+TEST(ExampleConfig, CommittedFileMatchesTheCode) {
+  std::ifstream in(std::string(PERISCOPE_SOURCE_DIR) + "/periscope.toml");
+  ASSERT_TRUE(in) << "periscope.toml missing from the repository root";
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), exampleConfigToml())
+      << "periscope.toml is out of date: regenerate it with `periscope config --example > "
+         "periscope.toml`";
+  // And it loads without error.
+  auto loaded = loadAppConfig(std::filesystem::path(PERISCOPE_SOURCE_DIR) / "periscope.toml", {});
+  EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
+}
+
+}  // namespace
+}  // namespace periscope::app

@@ -1,0 +1,445 @@
+// tests/test_core.cpp — clock, pose conversions, config validation, telemetry, bounded queue.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "core/bounded_queue.h"
+#include "core/clock.h"
+#include "core/config.h"
+#include "core/pose.h"
+#include "core/telemetry.h"
+#include "core/telemetry_config.h"
+
+extern char** environ;
+
+namespace periscope::core {
+namespace {
+
+std::filesystem::path freshDir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() /
+             ("periscope_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+std::vector<std::vector<std::string>> readCsv(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// ---------------------------------------------------------------- clock
+
+TEST(Clock, IsMonotonicAndNanosecond) {
+  const TimestampNs a = Clock::nowNs();
+  const TimestampNs b = Clock::nowNs();
+  EXPECT_LE(a, b);
+  Clock::sleepUntilNs(Clock::nowNs() + 2 * kNsPerMs);
+  EXPECT_GE(Clock::nowNs() - a, 2 * kNsPerMs);
+}
+
+TEST(Clock, MatchesClockMonotonic) {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  const TimestampNs mono = fromSecondsAndNs(ts.tv_sec, ts.tv_nsec);
+  EXPECT_LT(std::llabs(Clock::nowNs() - mono), 50 * kNsPerMs);
+}
+
+TEST(Clock, ConversionsRound) {
+  EXPECT_EQ(msToNs(1.5), 1'500'000);
+  EXPECT_EQ(msToNs(-0.0000004), 0);
+  EXPECT_EQ(sToNs(2.0), 2 * kNsPerS);
+  EXPECT_EQ(usToNs(3.0004), 3000);
+  EXPECT_DOUBLE_EQ(nsToMs(2'500'000), 2.5);
+  EXPECT_DOUBLE_EQ(nsToS(kNsPerS / 4), 0.25);
+}
+
+// ---------------------------------------------------------------- pose
+
+TEST(Pose, EulerRoundTripOverRandomAngles) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> yaw(-179.9, 179.9), pitch(-89.5, 89.5), roll(-179.9, 179.9);
+  for (int i = 0; i < 10000; ++i) {
+    const EulerZyxDeg e{roll(rng), pitch(rng), yaw(rng)};
+    const EulerZyxDeg back = toEulerZyxDeg(fromEulerZyx(e));
+    ASSERT_NEAR(back.roll_deg, e.roll_deg, 1e-7) << i;
+    ASSERT_NEAR(back.pitch_deg, e.pitch_deg, 1e-7) << i;
+    ASSERT_NEAR(back.yaw_deg, e.yaw_deg, 1e-7) << i;
+  }
+}
+
+TEST(Pose, QuaternionRoundTripThroughEuler) {
+  std::mt19937 rng(11);
+  for (int i = 0; i < 10000; ++i) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond::UnitRandom();
+    const Eigen::Quaterniond back = fromEulerZyx(toEulerZyxRad(q));
+    ASSERT_LT(angularDistanceRad(q, back), 1e-9) << i;
+  }
+}
+
+TEST(Pose, EulerConventionIsZyxAboutFixedAxes) {
+  // Pure yaw of 90 deg turns +x into +y (z up, right-handed).
+  const Eigen::Vector3d x = fromEulerZyx(EulerZyxDeg{0, 0, 90}) * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR((x - Eigen::Vector3d::UnitY()).norm(), 0, 1e-12);
+  // Pitch of 90 deg turns +x into -z.
+  const Eigen::Vector3d p = fromEulerZyx(EulerZyxDeg{0, 90, 0}) * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR((p + Eigen::Vector3d::UnitZ()).norm(), 0, 1e-12);
+  // Yaw is applied last (outermost): R = Rz * Ry * Rx.
+  const EulerZyxDeg e{10, 20, 30};
+  const Eigen::Matrix3d R = fromEulerZyx(e).toRotationMatrix();
+  const Eigen::Matrix3d expected =
+      (Eigen::AngleAxisd(degToRad(30), Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(degToRad(20), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(degToRad(10), Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  EXPECT_LT((R - expected).norm(), 1e-12);
+}
+
+TEST(Pose, GimbalLockPutsRotationInYaw) {
+  const Eigen::Quaterniond q = fromEulerZyx(EulerZyxDeg{25, 90, 40});
+  const EulerZyxDeg e = toEulerZyxDeg(q);
+  EXPECT_NEAR(e.pitch_deg, 90, 1e-6);
+  EXPECT_DOUBLE_EQ(e.roll_deg, 0);
+  EXPECT_LT(angularDistanceRad(fromEulerZyx(e), q), 1e-6);
+}
+
+TEST(Pose, NormalizedQuaternionRejectsBadInput) {
+  auto ok = normalizedQuaternion(Eigen::Quaterniond(2, 0, 0, 0));
+  ASSERT_TRUE(ok.ok());
+  EXPECT_DOUBLE_EQ(ok->w(), 1.0);
+
+  auto zero = normalizedQuaternion(Eigen::Quaterniond(0, 0, 0, 0));
+  ASSERT_FALSE(zero.ok());
+  EXPECT_NE(zero.error().message.find("too close to zero"), std::string::npos);
+
+  auto nan = normalizedQuaternion(Eigen::Quaterniond(1, std::nan(""), 0, 0));
+  ASSERT_FALSE(nan.ok());
+  EXPECT_NE(nan.error().message.find("non-finite"), std::string::npos);
+
+  auto inf = normalizedQuaternion(Eigen::Quaterniond(1, 0, INFINITY, 0));
+  EXPECT_FALSE(inf.ok());
+}
+
+TEST(Pose, TransformRoundTripAndInterpolation) {
+  Pose a;
+  a.position_mm = {100, 0, 0};
+  a.time_ns = 1000;
+  Pose b;
+  b.position_mm = {200, 50, 0};
+  b.orientation = fromEulerZyx(EulerZyxDeg{0, 0, 90});
+  b.time_ns = 3000;
+  const Pose mid = interpolate(a, b, 0.5);
+  EXPECT_NEAR((mid.position_mm - Eigen::Vector3d(150, 25, 0)).norm(), 0, 1e-12);
+  EXPECT_NEAR(toEulerZyxDeg(mid.orientation).yaw_deg, 45, 1e-9);
+  EXPECT_EQ(mid.time_ns, 2000);
+  const Pose back = Pose::fromTransform(b.transform(), b.time_ns);
+  EXPECT_NEAR((back.position_mm - b.position_mm).norm(), 0, 1e-12);
+  EXPECT_LT(angularDistanceRad(back.orientation, b.orientation), 1e-12);
+}
+
+// ---------------------------------------------------------------- config
+
+struct SampleConfig {
+  double rate_hz = 60;
+  int count = 3;
+  bool on = true;
+  std::string mode = "sim";
+  std::string path = "a.txt";
+  std::array<double, 2> k{0.5, 1.0};
+};
+
+void bindSample(ConfigBinder& b, SampleConfig& c) {
+  auto s = b.section("part", "A sample part");
+  s.value("rate_hz", c.rate_hz, {1, 1000}, "Rate");
+  s.value("count", c.count, {0, 10}, "Count");
+  s.value("on", c.on, "Switch");
+  s.choice("mode", c.mode, {"sim", "rapid", "egm"}, "Mode");
+  s.value("path", c.path, "Path");
+  s.value("k", c.k, {-2, 2}, "Coefficients");
+}
+
+Status bindText(const std::string& text, SampleConfig& c) {
+  toml::table t = toml::parse(text);
+  ConfigBinder b(&t);
+  bindSample(b, c);
+  return b.finish();
+}
+
+TEST(Config, DefaultsWhenEmptyAndValuesWhenGiven) {
+  SampleConfig c;
+  ASSERT_TRUE(bindText("", c).ok());
+  EXPECT_EQ(c.rate_hz, 60);
+  ASSERT_TRUE(
+      bindText("[part]\nrate_hz = 90\ncount = 7\non = false\nmode = 'egm'\nk = [1, -1.5]\n", c).ok());
+  EXPECT_EQ(c.rate_hz, 90);
+  EXPECT_EQ(c.count, 7);
+  EXPECT_FALSE(c.on);
+  EXPECT_EQ(c.mode, "egm");
+  EXPECT_EQ(c.k[1], -1.5);
+}
+
+TEST(Config, OutOfRangeValueNamesKeyValueAndRange) {
+  SampleConfig c;
+  auto st = bindText("[part]\nrate_hz = 5000\n", c);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("part.rate_hz = 5000"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("[1, 1000]"), std::string::npos) << st.error().message;
+  EXPECT_EQ(c.rate_hz, 60) << "a rejected value must not replace the default";
+}
+
+TEST(Config, WrongTypesAreErrors) {
+  SampleConfig c;
+  auto st = bindText("[part]\ncount = 2.5\non = 'yes'\nrate_hz = 'fast'\nk = [1]\n", c);
+  ASSERT_FALSE(st.ok());
+  const std::string& m = st.error().message;
+  EXPECT_NE(m.find("part.count = 2.5: expected an integer"), std::string::npos) << m;
+  EXPECT_NE(m.find("part.on = 'yes': expected true or false"), std::string::npos) << m;
+  EXPECT_NE(m.find("part.rate_hz = 'fast': expected a number"), std::string::npos) << m;
+  EXPECT_NE(m.find("part.k = [ 1 ]: expected a list of 2 numbers"), std::string::npos) << m;
+}
+
+TEST(Config, BadChoiceListsAllowedValues) {
+  SampleConfig c;
+  auto st = bindText("[part]\nmode = 'ros'\n", c);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("part.mode = 'ros': expected one of \"sim\", \"rapid\", \"egm\""),
+            std::string::npos)
+      << st.error().message;
+}
+
+TEST(Config, UnknownKeysAndSectionsAreErrors) {
+  SampleConfig c;
+  auto st = bindText("[part]\nrate_hz = 30\nrate_hzz = 30\n[other]\nx = 1\n", c);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("part.rate_hzz: unknown key"), std::string::npos);
+  EXPECT_NE(st.error().message.find("other: unknown key (section)"), std::string::npos);
+  EXPECT_EQ(c.rate_hz, 30);
+}
+
+TEST(Config, OverridesParseTomlValuesOrBareStrings) {
+  toml::table t;
+  ASSERT_TRUE(applyConfigOverride(t, "part.rate_hz=120").ok());
+  ASSERT_TRUE(applyConfigOverride(t, "part.mode=rapid").ok());
+  ASSERT_TRUE(applyConfigOverride(t, "part.k=[0.1, 0.2]").ok());
+  ASSERT_TRUE(applyConfigOverride(t, "part.on=false").ok());
+  EXPECT_FALSE(applyConfigOverride(t, "no_equals_sign").ok());
+  EXPECT_FALSE(applyConfigOverride(t, "part..x=1").ok());
+  EXPECT_FALSE(applyConfigOverride(t, "part.rate_hz.x=1").ok());
+  SampleConfig c;
+  ConfigBinder b(&t);
+  bindSample(b, c);
+  ASSERT_TRUE(b.finish().ok());
+  EXPECT_EQ(c.rate_hz, 120);
+  EXPECT_EQ(c.mode, "rapid");
+  EXPECT_EQ(c.k[0], 0.1);
+  EXPECT_FALSE(c.on);
+}
+
+TEST(Config, ExampleAndEffectiveListEveryKey) {
+  SampleConfig c;
+  ConfigBinder b(nullptr);
+  bindSample(b, c);
+  const std::string ex = b.exampleToml();
+  for (const char* key : {"rate_hz = 60.0", "count = 3", "on = true", "mode = 'sim'", "k = [ 0.5, 1.0 ]"})
+    EXPECT_NE(ex.find(key), std::string::npos) << key << "\n" << ex;
+  EXPECT_NE(ex.find("[part]"), std::string::npos);
+  // The example parses back to the defaults.
+  toml::table t = toml::parse(ex);
+  SampleConfig back;
+  ConfigBinder b2(&t);
+  bindSample(b2, back);
+  EXPECT_TRUE(b2.finish().ok());
+  EXPECT_TRUE(b.effective().at_path("part.count").value<int>() == 3);
+}
+
+TEST(Config, LoadFileReportsLineOfSyntaxError) {
+  const auto dir = freshDir("config");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bad.toml") << "[part]\nrate_hz = = 3\n";
+  auto r = loadConfigFile(dir / "bad.toml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("bad.toml' line 2"), std::string::npos) << r.error().message;
+  auto missing = loadConfigFile(dir / "missing.toml");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("missing.toml"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- queue and telemetry
+
+TEST(BoundedQueue, FifoAndFullAndEmpty) {
+  BoundedQueue<int> q(4);
+  EXPECT_EQ(q.capacity(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(q.tryPush(i));
+  EXPECT_FALSE(q.tryPush(99));
+  int v = -1;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(q.tryPop(v));
+    EXPECT_EQ(v, i);
+  }
+  EXPECT_FALSE(q.tryPop(v));
+}
+
+TEST(BoundedQueue, ManyProducersLoseNothingAccepted) {
+  BoundedQueue<std::int64_t> q(1024);
+  constexpr int kProducers = 4, kEach = 20000;
+  std::atomic<std::int64_t> pushed_sum{0}, popped_sum{0};
+  std::atomic<int> done{0};
+  std::vector<std::thread> producers;
+  for (int p = 0; p < kProducers; ++p) {
+    producers.emplace_back([&, p] {
+      for (int i = 0; i < kEach; ++i) {
+        const std::int64_t v = p * kEach + i;
+        while (!q.tryPush(v)) std::this_thread::yield();
+        pushed_sum += v;
+      }
+      ++done;
+    });
+  }
+  std::int64_t v;
+  int popped = 0;
+  while (popped < kProducers * kEach) {
+    if (q.tryPop(v)) {
+      popped_sum += v;
+      ++popped;
+    }
+  }
+  for (auto& t : producers) t.join();
+  EXPECT_EQ(pushed_sum.load(), popped_sum.load());
+}
+
+struct SampleRecord {
+  static constexpr std::array<std::string_view, 3> kColumns{"frame_index", "capture_ns",
+                                                            "latency_ms"};
+  std::int64_t frame = 0;
+  TimestampNs capture_ns = 0;
+  double latency_ms = 0;
+  std::array<TelemetryValue, 3> row() const { return {frame, capture_ns, latency_ms}; }
+};
+
+TEST(Telemetry, WritesHeaderRowsAndSummary) {
+  const auto dir = freshDir("telemetry");
+  {
+    auto w = TelemetryWriter::open(dir);
+    ASSERT_TRUE(w.ok()) << w.error().message;
+    auto s = (*w)->addStream<SampleRecord>("frames");
+    ASSERT_TRUE(s.ok());
+    for (int i = 0; i < 100; ++i) EXPECT_TRUE((*s)->pushRecord(SampleRecord{i, 1000 + i, 0.25 * i}));
+    (*w)->flush();
+    auto stats = (*w)->stats();
+    ASSERT_EQ(stats.size(), 1u);
+    EXPECT_EQ(stats[0].written, 100u);
+  }
+  auto rows = readCsv(dir / "frames.csv");
+  ASSERT_EQ(rows.size(), 101u);
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"frame_index", "capture_ns", "latency_ms"}));
+  EXPECT_EQ(rows[5], (std::vector<std::string>{"4", "1004", "1"}));
+  auto summary = readCsv(dir / "telemetry_summary.csv");
+  ASSERT_EQ(summary.size(), 2u);
+  EXPECT_EQ(summary[1], (std::vector<std::string>{"frames", "100", "0", "100"}));
+}
+
+TEST(Telemetry, FullQueueDropsAndCountsWithoutBlocking) {
+  const auto dir = freshDir("telemetry_full");
+  auto w = TelemetryWriter::open(dir, {.queue_capacity_records = 16, .drain_period_ms = 1000});
+  ASSERT_TRUE(w.ok());
+  auto s = (*w)->addStream("burst", {"i_count"});
+  ASSERT_TRUE(s.ok());
+  int accepted = 0;
+  for (int i = 0; i < 1000; ++i) accepted += (*s)->push({i}) ? 1 : 0;
+  EXPECT_LT(accepted, 1000);
+  EXPECT_EQ((*s)->accepted(), static_cast<std::uint64_t>(accepted));
+  EXPECT_EQ((*s)->dropped(), static_cast<std::uint64_t>(1000 - accepted));
+  (*w)->flush();
+  EXPECT_EQ((*w)->stats()[0].written, static_cast<std::uint64_t>(accepted));
+}
+
+TEST(Telemetry, StreamRegistrationErrors) {
+  const auto dir = freshDir("telemetry_reg");
+  auto w = TelemetryWriter::open(dir);
+  ASSERT_TRUE(w.ok());
+  auto a = (*w)->addStream("s", {"a_ns"});
+  auto again = (*w)->addStream("s", {"a_ns"});
+  ASSERT_TRUE(a.ok() && again.ok());
+  EXPECT_EQ(*a, *again);
+  EXPECT_FALSE((*w)->addStream("s", {"b_ns"}).ok());
+  EXPECT_FALSE((*w)->addStream("empty", std::span<const std::string_view>{}).ok());
+  auto bad = TelemetryWriter::open("/proc/periscope_cannot_exist");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("/proc/periscope_cannot_exist"), std::string::npos);
+}
+
+void checkSignalStopKeepsEveryRecord(int signo) {
+  const auto dir = freshDir("telemetry_signal_" + std::to_string(signo));
+  const std::string out_file = (dir.string() + ".stdout");
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::string exe = TELEMETRY_SIGNAL_CHILD;
+  std::string arg = dir.string();
+  char* argv[] = {exe.data(), arg.data(), nullptr};
+  pid_t pid;
+  ASSERT_EQ(posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv, environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  // Let it write for a while (the files exist and fill), then stop it by signal.
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  ASSERT_EQ(kill(pid, signo), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "child did not exit cleanly after signal " << signo;
+  ASSERT_EQ(WEXITSTATUS(status), 0);
+
+  std::ifstream out(out_file);
+  std::string word;
+  long long accepted = -1;
+  out >> word >> accepted;
+  ASSERT_EQ(word, "accepted");
+  ASSERT_GT(accepted, 100) << "the child wrote too little to make the test meaningful";
+
+  auto rows = readCsv(dir / "frames.csv");
+  ASSERT_EQ(static_cast<long long>(rows.size()), accepted + 1);
+  for (long long i = 1; i <= accepted; ++i) {
+    ASSERT_EQ(rows[i].size(), 3u) << "row " << i << " is incomplete";
+    ASSERT_EQ(std::stoll(rows[i][0]), i - 1) << "row " << i;
+    ASSERT_DOUBLE_EQ(std::stod(rows[i][2]), 1.5 * static_cast<double>(i - 1));
+  }
+  auto summary = readCsv(dir / "telemetry_summary.csv");
+  ASSERT_EQ(summary.size(), 3u);
+  for (std::size_t i = 1; i < summary.size(); ++i) {
+    EXPECT_EQ(summary[i][1], summary[i][3]) << "stream " << summary[i][0] << " lost records";
+    EXPECT_EQ(summary[i][2], "0");
+  }
+  auto robot = readCsv(dir / "robot.csv");
+  for (std::size_t i = 1; i < robot.size(); ++i) ASSERT_EQ(robot[i].size(), 2u);
+}
+
+TEST(Telemetry, SigtermStopKeepsEveryAcceptedRecord) { checkSignalStopKeepsEveryRecord(SIGTERM); }
+TEST(Telemetry, SigintStopKeepsEveryAcceptedRecord) { checkSignalStopKeepsEveryRecord(SIGINT); }
+
+TEST(TelemetryConfig, BindsDefaults) {
+  TelemetryConfig c;
+  toml::table t = toml::parse("queue_capacity_records = 8\n");
+  ConfigBinder b(&t);
+  bindTelemetryConfig(b, c);
+  auto st = b.finish();
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("queue_capacity_records = 8"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace periscope::core
