@@ -5,6 +5,8 @@ add_library(periscope_core
   src/telemetry.cpp
   src/config.cpp
   src/stop_signal.cpp
+  src/camera_model.cpp
+  src/stereo_frame.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -27,3 +27,6 @@ add_dependencies(test_core telemetry_signal_child)
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
+
+find_package(OpenCV REQUIRED COMPONENTS core calib3d)
+periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
