@@ -4,6 +4,8 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h 
 add_library(periscope_app_lib STATIC
   app_config.cpp
   cmd_config.cpp
+  sim_cell/scene.cpp
+  sim_cell/virtual_camera.cpp
 )
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
