@@ -30,3 +30,5 @@ add_dependencies(test_app periscope)
 
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
+
+periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope_app_lib)
