@@ -7,6 +7,7 @@ add_library(periscope_core
   src/stop_signal.cpp
   src/camera_model.cpp
   src/stereo_frame.cpp
+  src/pose_history.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

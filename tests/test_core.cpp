@@ -443,3 +443,64 @@ TEST(TelemetryConfig, BindsDefaults) {
 
 }  // namespace
 }  // namespace periscope::core
+
+#include "core/pose_history.h"
+
+namespace periscope::core {
+namespace {
+
+Pose yawPose(TimestampNs t, double yaw_deg, double x_mm) {
+  Pose p;
+  p.time_ns = t;
+  p.position_mm = {x_mm, 0, 0};
+  p.orientation = fromEulerZyx(EulerZyxDeg{0, 0, yaw_deg});
+  return p;
+}
+
+TEST(PoseHistory, InterpolatesBetweenSamples) {
+  PoseHistory h(16);
+  EXPECT_FALSE(h.at(0).has_value());
+  h.push(yawPose(1000, 0, 0));
+  h.push(yawPose(2000, 10, 100));
+  h.push(yawPose(3000, 30, 300));
+  auto p = h.at(2500);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->position_mm.x(), 200, 1e-9);
+  EXPECT_NEAR(toEulerZyxDeg(p->orientation).yaw_deg, 20, 1e-9);
+  EXPECT_EQ(p->time_ns, 2500);
+  EXPECT_FALSE(h.at(500).has_value()) << "before the oldest sample";
+  EXPECT_TRUE(h.at(3000 + 10).has_value()) << "slightly after the newest: the newest";
+  EXPECT_FALSE(h.at(3000 + 100'000'000).has_value()) << "stale feedback";
+  h.push(yawPose(2500, 0, 0));
+  EXPECT_EQ(h.ignoredCount(), 1u);
+}
+
+TEST(PoseHistory, WrapsAndForgetsOldSamples) {
+  PoseHistory h(8);
+  for (int i = 0; i < 100; ++i) h.push(yawPose(i * 1000, i * 0.1, i));
+  EXPECT_FALSE(h.at(10'000).has_value());
+  auto p = h.at(97'500);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->position_mm.x(), 97.5, 1e-9);
+}
+
+TEST(PoseHistory, ConcurrentReaderSeesOnlyConsistentPoses) {
+  PoseHistory h(64);
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (int i = 1; i <= 200000; ++i) h.push(yawPose(i * 1000, 0, i));  // x == time / 1000
+    done = true;
+  });
+  std::uint64_t checked = 0;
+  while (!done) {
+    if (auto p = h.newest()) {
+      ASSERT_DOUBLE_EQ(p->position_mm.x() * 1000, static_cast<double>(p->time_ns));
+      ++checked;
+    }
+  }
+  writer.join();
+  EXPECT_GT(checked, 0u);
+}
+
+}  // namespace
+}  // namespace periscope::core
