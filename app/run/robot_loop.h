@@ -1,0 +1,104 @@
+// app/run/robot_loop.h — the pose thread: head pose -> predictor -> mapping -> safety limiter
+// -> controller link, at the pose source's rate (500 Hz by default).
+//
+// Threads: the loop owns its thread, the pose source, the predictor, the mapping and the
+// limiter. command() may be called from any thread (a bounded lock-free queue); takeStatus()
+// from one consumer thread (the render loop's HUD). The loop writes every head sample into
+// `head_history` (read by the render thread for reprojection) and publishes every recentre as
+// the head pose that now maps to home, so the render thread's own mapping stays identical.
+//
+// Safety: the loop starts disengaged: the robot holds until kEngage. Emergency stop commands
+// hold at once and latches until kReleaseStop. While engaged every target passes the safety
+// limiter; a hold keeps the last target. On exit (destructor) the link is told to hold.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "app/run/operator_command.h"
+#include "app/run/robot_link.h"
+#include "core/bounded_queue.h"
+#include "core/pose_history.h"
+#include "core/telemetry.h"
+#include "robotlink/head_mapping.h"
+#include "robotlink/latest_value.h"
+#include "robotlink/pose_predictor.h"
+#include "robotlink/pose_source.h"
+#include "robotlink/safety_limiter.h"
+
+namespace periscope::app::run {
+
+struct RobotLoopStatus {
+  bool engaged = false;
+  bool emergency_stop = false;
+  bool hold = true;
+  robotlink::HoldReason hold_reason = robotlink::HoldReason::kNoInput;
+  double horizon_ms = 0;
+  double condition_number = 0;
+  core::TimestampNs last_head_ns = 0;
+  core::TimestampNs estop_ns = 0;  // when the emergency stop was commanded (0: never)
+  std::uint64_t head_samples = 0;
+  std::uint64_t targets_sent = 0;
+  std::uint64_t targets_refused = 0;  // by the link's own validation
+  core::Pose camera_target;           // base frame, optical centre
+};
+
+struct RobotLoopParts {
+  std::unique_ptr<robotlink::PoseSource> source;
+  robotlink::PredictionConfig prediction;
+  robotlink::MappingConfig mapping;
+  robotlink::SafetyConfig safety;
+  bool prediction_enabled = true;
+  double loop_rate_hz = 500;
+};
+
+class RobotLoop {
+ public:
+  // `link`, `head_history`, `recentres` and the telemetry streams (nullable) must outlive the
+  // loop. Errors: invalid mapping or safety configuration.
+  static core::Result<std::unique_ptr<RobotLoop>> start(
+      RobotLoopParts parts, RobotLink& link, core::PoseHistory& head_history,
+      robotlink::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
+      core::TelemetryStream* robot_target_csv);
+  ~RobotLoop();
+  RobotLoop(const RobotLoop&) = delete;
+  RobotLoop& operator=(const RobotLoop&) = delete;
+
+  void command(OperatorCommand c);             // any thread; never blocks
+  bool takeStatus(RobotLoopStatus& out);       // one consumer thread
+  const robotlink::HeadToRobotMapping& initialMapping() const { return initial_mapping_; }
+
+ private:
+  RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
+            robotlink::SafetyLimiter limiter, RobotLink& link, core::PoseHistory& head_history,
+            robotlink::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
+            core::TelemetryStream* robot_target_csv);
+  void run();
+  void handle(OperatorCommand c, core::TimestampNs now_ns);
+
+  RobotLoopParts parts_;
+  robotlink::HeadToRobotMapping mapping_;
+  robotlink::HeadToRobotMapping initial_mapping_;
+  robotlink::SafetyLimiter limiter_;
+  robotlink::PosePredictor predictor_;
+  RobotLink& link_;
+  core::PoseHistory& head_history_;
+  robotlink::LatestValue<core::Pose>& recentres_;
+  core::TelemetryStream* head_pose_csv_;
+  core::TelemetryStream* robot_target_csv_;
+  core::BoundedQueue<OperatorCommand> commands_{64};
+  robotlink::LatestValue<RobotLoopStatus> status_;
+
+  // Loop thread state.
+  RobotLoopStatus st_;
+  bool recentre_pending_ = true;
+  bool hold_sent_ = false;
+  std::optional<core::Pose> last_head_;
+  std::int64_t seq_ = 0;
+
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace periscope::app::run
