@@ -1,0 +1,73 @@
+// robotlink/rapid_client.h — the session layer of the RAPID socket: streams the newest target
+// pose to TCPconnection.mod (or the virtual controller), one message in flight.
+//
+// Threads: setTarget()/requestHold() from one producer thread (the run loop); they never block,
+// lock or allocate. The client's own thread owns the socket, sequence numbers and timeouts:
+// it connects (timeout, then reconnect with exponential backoff), sends the newest target when
+// the previous one was answered (latest-pose-only: never a backlog), waits reply_timeout_ms for
+// the ack and otherwise drops the link and reconnects. While disconnected nothing moves: the
+// controller's stale-command watchdog holds the robot. After a reconnect the newest target is
+// sent again so motion resumes. Every send and its reply is a CommandRecord (commands.csv).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "core/pose.h"
+#include "core/result.h"
+#include "core/telemetry.h"
+#include "robotlink/rapid_message.h"
+
+namespace periscope::robotlink {
+
+struct RapidClientOptions {
+  std::string address = "127.0.0.1";
+  int port = 1025;
+  int connect_timeout_ms = 200;
+  int reply_timeout_ms = 300;      // no ack within this: the link is dropped (robot holds)
+  int backoff_min_ms = 20;         // first reconnect delay, doubled per failure
+  int backoff_max_ms = 320;        // keeps a restarted controller reachable within ~1 s
+  int min_send_period_ms = 4;      // at most one command per period
+  RapidWorkspace workspace;        // targets outside are refused by setTarget()
+};
+
+struct RapidClientStats {
+  std::uint64_t sent = 0;
+  std::uint64_t acked = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t reply_timeouts = 0;
+  std::uint64_t connects = 0;  // successful connections (the first one included)
+  std::uint64_t connect_failures = 0;
+  bool connected = false;
+  int last_state_code = kRapidStateHolding;
+  RapidReject last_reject = RapidReject::kNone;
+  std::uint32_t last_acked_seq = 0;
+};
+
+class RapidClient {
+ public:
+  // Starts the client thread; it connects in the background (no controller yet is not an
+  // error). `commands` (nullable) must outlive the client.
+  static core::Result<std::unique_ptr<RapidClient>> start(const RapidClientOptions& options,
+                                                          core::TelemetryStream* commands);
+  ~RapidClient();  // sends a hold if connected, then stops the thread
+  RapidClient(const RapidClient&) = delete;
+  RapidClient& operator=(const RapidClient&) = delete;
+
+  // Producer thread. Validates (finite, unit quaternion, fits the wire, inside the workspace)
+  // and makes `T_base_tool` the newest target; a refused target leaves the previous one.
+  core::Status setTarget(const core::Pose& T_base_tool);
+  // Producer thread. Asks the controller to stop where it is (a 'H' message) until the next
+  // setTarget().
+  void requestHold();
+
+  RapidClientStats stats() const;  // any thread
+
+ private:
+  struct Impl;
+  explicit RapidClient(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace periscope::robotlink

@@ -1,0 +1,105 @@
+// robotlink/rapid_message.h — the RAPID-socket text protocol: a pure codec (docs/protocol.md).
+//
+// One command or reply is one line of at most 80 characters (RAPID's string limit), fields
+// separated by ',', terminated by '\n', ending in a checksum RAPID can compute: the sum of the
+// character codes of everything before the checksum field, modulo 256, as three digits.
+//
+//   command  P,<seq>,<x_mm>,<y_mm>,<z_mm>,<qw>,<qx>,<qy>,<qz>,<sum>\n   (mm 1 decimal, q 5 decimals)
+//   hold     H,<seq>,<sum>\n                                              (stop where you are)
+//   ack      A,<seq>,<state>,<sum>\n        state: 0 holding, 1 moving, >= 100 controller error
+//   reject   R,<seq>,<reason>,<sum>\n       reason: a token from rejectReasonToken()
+//
+// Every function here is pure: no I/O, no allocation, thread-safe. Decoders check size,
+// separators, numbers, checksum, finiteness, ranges and the quaternion norm, and say why they
+// reject. Workspace checks depend on configuration and live in validateWorkspace().
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+#include "core/result.h"
+
+namespace periscope::robotlink {
+
+constexpr std::size_t kRapidMaxMessageChars = 80;  // including the '\n'
+constexpr std::uint32_t kRapidSeqModulo = 1'000'000;  // seq in [0, 999999]: exact in a RAPID num
+constexpr double kRapidMaxAbsPosition_mm = 9999.9;  // what fits the wire format
+constexpr double kRapidQuaternionNormTolerance = 1e-3;
+
+enum class RapidReject : std::uint8_t {
+  kNone = 0,
+  kEmpty,            // no bytes
+  kTooLong,          // more than 80 characters
+  kTruncated,        // no '\n' terminator
+  kBadType,          // first character is not a known message type
+  kFieldCount,       // missing or extra separators
+  kBadNumber,        // a field is not a number
+  kBadChecksum,      // checksum field does not match the characters
+  kNotFinite,        // NaN or infinity
+  kOutOfRange,       // seq or position outside what the wire format allows
+  kQuaternionNorm,   // |q| differs from 1 by more than kRapidQuaternionNormTolerance
+  kOutOfWorkspace,   // position outside the configured box (validateWorkspace)
+  kUnreachable,      // no joint solution (controller side: CalcJointT failed)
+};
+std::string_view rejectReasonToken(RapidReject r);         // "checksum", "workspace", ...
+RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
+
+struct RapidCommand {
+  enum class Kind : std::uint8_t { kPose, kHold } kind = Kind::kPose;
+  std::uint32_t seq = 0;
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // normalised by decode
+};
+
+constexpr int kRapidStateHolding = 0;
+constexpr int kRapidStateMoving = 1;
+constexpr int kRapidStateErrorBase = 100;  // controller error codes start here
+
+struct RapidReply {
+  enum class Kind : std::uint8_t { kAck, kReject } kind = Kind::kAck;
+  std::uint32_t seq = 0;
+  int state_code = kRapidStateHolding;      // ack only
+  RapidReject reason = RapidReject::kNone;  // reject only
+};
+
+// Why a decoder rejected: the reason and a sentence naming the field.
+struct RapidDecodeError {
+  RapidReject reason = RapidReject::kNone;
+  const char* detail = "";  // static string
+};
+
+template <class T>
+struct RapidDecoded {
+  T value{};
+  RapidDecodeError error{};
+  bool ok() const { return error.reason == RapidReject::kNone; }
+};
+
+using RapidBuffer = std::array<char, kRapidMaxMessageChars>;
+
+// 8-bit sum of character codes, as RAPID's StrToByte(..\Char) loop computes it.
+std::uint8_t rapidChecksum(std::string_view chars);
+
+// Writes the message into `out`; returns its length (<= 80, ending in '\n'). Positions are
+// rounded to 0.1 mm and quaternion components to 1e-5; seq is taken modulo kRapidSeqModulo.
+// Asserts that the values are finite and within kRapidMaxAbsPosition_mm (callers validate).
+std::size_t encodeCommand(const RapidCommand& cmd, RapidBuffer& out);
+std::size_t encodeReply(const RapidReply& reply, RapidBuffer& out);
+
+RapidDecoded<RapidCommand> decodeCommand(std::span<const char> bytes);
+RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes);
+
+// Box workspace in the robot base frame, mm.
+struct RapidWorkspace {
+  Eigen::Vector3d min_mm{-810.0, -810.0, -200.0};
+  Eigen::Vector3d max_mm{810.0, 810.0, 1200.0};
+};
+bool insideWorkspace(const Eigen::Vector3d& p_mm, const RapidWorkspace& ws);
+
+// Convenience for callers holding a core::Result: "reject <token>: <detail>".
+core::Error toError(const RapidDecodeError& e);
+
+}  // namespace periscope::robotlink

@@ -1,0 +1,226 @@
+// robotlink/rapid_socket/rapid_client.cpp — RAPID-socket session: seq, one in flight, timeouts.
+#include "robotlink/rapid_client.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <thread>
+
+#include "rapid_socket/tcp_link.h"
+#include "robotlink/latest_value.h"
+#include "robotlink/robot_telemetry.h"
+
+namespace periscope::robotlink {
+
+struct TargetSlot {
+  RapidCommand command;  // seq unused here; kind kPose or kHold
+  std::uint64_t generation = 0;
+};
+
+struct RapidClient::Impl {
+  RapidClientOptions options;
+  core::TelemetryStream* commands = nullptr;
+  LatestValue<TargetSlot> target;
+  std::uint64_t producer_generation = 0;  // producer thread only
+  std::atomic<bool> stop{false};
+  mutable std::mutex stats_mutex;  // stats only; never taken by the producer
+  RapidClientStats stats;
+  std::thread thread;
+
+  void run();
+  bool sleepInterruptible(int ms) {
+    const core::TimestampNs until = core::Clock::nowNs() + ms * core::kNsPerMs;
+    while (!stop.load(std::memory_order_relaxed)) {
+      const core::TimestampNs now = core::Clock::nowNs();
+      if (now >= until) return true;
+      core::Clock::sleepUntilNs(std::min(until, now + 5 * core::kNsPerMs));
+    }
+    return false;
+  }
+  template <class F>
+  void updateStats(F&& f) {
+    std::lock_guard lock(stats_mutex);
+    f(stats);
+  }
+};
+
+RapidClient::RapidClient(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+core::Result<std::unique_ptr<RapidClient>> RapidClient::start(const RapidClientOptions& options,
+                                                              core::TelemetryStream* commands) {
+  if (options.port < 1 || options.port > 65535)
+    return core::Error{"robot RAPID port " + std::to_string(options.port) + " is not 1..65535"};
+  if (options.reply_timeout_ms < 1 || options.connect_timeout_ms < 1)
+    return core::Error{"robot RAPID timeouts must be at least 1 ms"};
+  if (commands && commands->columnCount() != CommandRecord::kColumns.size())
+    return core::Error{"commands telemetry stream has the wrong columns"};
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->commands = commands;
+  Impl* raw = impl.get();
+  impl->thread = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<RapidClient>(new RapidClient(std::move(impl)));
+}
+
+RapidClient::~RapidClient() {
+  impl_->stop.store(true);
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+core::Status RapidClient::setTarget(const core::Pose& T_base_tool) {
+  const auto& p = T_base_tool.position_mm;
+  const auto& q = T_base_tool.orientation;
+  if (!p.allFinite() || !q.coeffs().allFinite())
+    return core::Error{"robot target has a NaN or infinite value"};
+  if (std::abs(q.norm() - 1.0) > kRapidQuaternionNormTolerance)
+    return core::Error{"robot target orientation is not a unit quaternion"};
+  if (!insideWorkspace(p, impl_->options.workspace))
+    return core::Error{"robot target is outside the workspace box"};
+  TargetSlot slot;
+  slot.command.kind = RapidCommand::Kind::kPose;
+  slot.command.position_mm = p;
+  slot.command.orientation = q.normalized();
+  slot.generation = ++impl_->producer_generation;
+  impl_->target.publish(slot);
+  return {};
+}
+
+void RapidClient::requestHold() {
+  TargetSlot slot;
+  slot.command.kind = RapidCommand::Kind::kHold;
+  slot.generation = ++impl_->producer_generation;
+  impl_->target.publish(slot);
+}
+
+RapidClientStats RapidClient::stats() const {
+  std::lock_guard lock(impl_->stats_mutex);
+  return impl_->stats;
+}
+
+void RapidClient::Impl::run() {
+  tcp::Socket sock;
+  tcp::LineReader reader;
+  int backoff_ms = options.backoff_min_ms;
+  std::uint32_t seq = 0;
+  TargetSlot newest;           // newest target seen by this thread
+  std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
+  core::TimestampNs last_send_ns = 0;
+  const auto pushRecord = [this](const CommandRecord& r) {
+    if (commands) commands->pushRecord(r);
+  };
+
+  while (!stop.load(std::memory_order_relaxed)) {
+    if (!sock.valid()) {
+      auto c = tcp::connect(options.address, options.port, options.connect_timeout_ms);
+      if (!c) {
+        updateStats([](RapidClientStats& s) { ++s.connect_failures; });
+        spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
+        if (!sleepInterruptible(backoff_ms)) break;
+        backoff_ms = std::min(backoff_ms * 2, options.backoff_max_ms);
+        continue;
+      }
+      sock = std::move(*c);
+      reader.reset();
+      backoff_ms = options.backoff_min_ms;
+      sent_generation = 0;  // resend the newest target on the new connection
+      updateStats([](RapidClientStats& s) {
+        ++s.connects;
+        s.connected = true;
+      });
+      spdlog::info("robot link: connected to {}:{}", options.address, options.port);
+    }
+
+    target.take(newest);
+    const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
+    const core::TimestampNs now = core::Clock::nowNs();
+    if (!have_new || now - last_send_ns < options.min_send_period_ms * core::kNsPerMs) {
+      // Idle: watch the socket so a closed link is noticed, at most 1 ms at a time.
+      const auto ev = reader.next(sock, 1);
+      if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
+        spdlog::warn("robot link: controller closed the connection");
+        sock.close();
+        updateStats([](RapidClientStats& s) { s.connected = false; });
+      }
+      continue;
+    }
+
+    RapidCommand cmd = newest.command;
+    seq = (seq + 1) % kRapidSeqModulo;
+    cmd.seq = seq;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(cmd, buf);
+    CommandRecord record;
+    record.seq_index = seq;
+    record.send_ns = core::Clock::nowNs();
+    last_send_ns = record.send_ns;
+    if (auto st = tcp::sendAll(sock, std::string_view(buf.data(), len)); !st) {
+      spdlog::warn("robot link: {}", st.error().message);
+      sock.close();
+      updateStats([](RapidClientStats& s) { s.connected = false; });
+      continue;
+    }
+    sent_generation = newest.generation;
+    updateStats([](RapidClientStats& s) { ++s.sent; });
+
+    // One message in flight: wait for its reply (skipping stale replies to older seqs).
+    const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
+    bool answered = false;
+    while (!answered) {
+      const auto left_ms = static_cast<int>((deadline - core::Clock::nowNs()) / core::kNsPerMs);
+      const auto ev = reader.next(sock, std::max(left_ms, 0));
+      if (ev != tcp::LineReader::Event::kLine) {
+        if (ev == tcp::LineReader::Event::kTimeout) {
+          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting",
+                       seq, options.reply_timeout_ms);
+          updateStats([](RapidClientStats& s) { ++s.reply_timeouts; });
+        } else {
+          spdlog::warn("robot link: connection lost while waiting for seq {}", seq);
+        }
+        record.robot_state_code = kNoReplyStateCode;
+        pushRecord(record);
+        sock.close();
+        updateStats([](RapidClientStats& s) { s.connected = false; });
+        break;
+      }
+      const auto reply = decodeReply(reader.line());
+      if (!reply.ok()) {
+        spdlog::warn("robot link: bad reply ({})", toError(reply.error).message);
+        continue;
+      }
+      if (reply.value.seq != seq) continue;  // an answer to an older command
+      answered = true;
+      record.reply_ns = core::Clock::nowNs();
+      record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
+      if (reply.value.kind == RapidReply::Kind::kAck) {
+        record.robot_state_code = reply.value.state_code;
+        updateStats([&](RapidClientStats& s) {
+          ++s.acked;
+          s.last_state_code = reply.value.state_code;
+          s.last_acked_seq = seq;
+        });
+      } else {
+        record.robot_state_code = -static_cast<int>(reply.value.reason);
+        spdlog::warn("robot link: controller rejected seq {}: {}", seq,
+                     rejectReasonToken(reply.value.reason));
+        updateStats([&](RapidClientStats& s) {
+          ++s.rejected;
+          s.last_reject = reply.value.reason;
+        });
+      }
+      pushRecord(record);
+    }
+  }
+
+  if (sock.valid()) {
+    RapidCommand hold;
+    hold.kind = RapidCommand::Kind::kHold;
+    hold.seq = (seq + 1) % kRapidSeqModulo;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(hold, buf);
+    (void)tcp::sendAll(sock, std::string_view(buf.data(), len));
+  }
+}
+
+}  // namespace periscope::robotlink
