@@ -20,3 +20,4 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)

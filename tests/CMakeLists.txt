@@ -27,3 +27,5 @@ add_dependencies(test_core telemetry_signal_child)
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
+
+periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink)
