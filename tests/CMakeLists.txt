@@ -29,3 +29,8 @@ target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:perisco
 add_dependencies(test_app periscope)
 
 periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink)
+
+# IRC5 protocols, the virtual controller and the fault cases (robotlink2).
+periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
+  LIBS periscope::robotlink periscope_robotlink_egm_proto)
+target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)

@@ -193,7 +193,7 @@ std::size_t EgmCodec::encodeRobot(const EgmRobotMessage& msg, std::span<std::uin
 }
 
 EgmDecoded<EgmSensorMessage> EgmCodec::decodeSensor(std::span<const std::uint8_t> bytes,
-                                                    const RapidWorkspace& workspace) {
+                                                    const WorkspaceBox& workspace) {
   EgmDecoded<EgmSensorMessage> out;
   if (bytes.empty()) {
     out.error = EgmReject::kEmpty;

@@ -243,7 +243,7 @@ RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes) {
   return out;
 }
 
-bool insideWorkspace(const Eigen::Vector3d& p_mm, const RapidWorkspace& ws) {
+bool insideWorkspace(const Eigen::Vector3d& p_mm, const WorkspaceBox& ws) {
   return (p_mm.array() >= ws.min_mm.array()).all() && (p_mm.array() <= ws.max_mm.array()).all();
 }
 

@@ -14,7 +14,7 @@
 #include <memory>
 #include <span>
 
-#include "robotlink/rapid_message.h"  // RapidWorkspace
+#include "robotlink/rapid_message.h"  // WorkspaceBox
 
 namespace periscope::robotlink {
 
@@ -87,7 +87,7 @@ class EgmCodec {
   // Robot side (the virtual controller). decodeSensor also checks the workspace box.
   std::size_t encodeRobot(const EgmRobotMessage& msg, std::span<std::uint8_t> out);
   EgmDecoded<EgmSensorMessage> decodeSensor(std::span<const std::uint8_t> bytes,
-                                            const RapidWorkspace& workspace);
+                                            const WorkspaceBox& workspace);
 
  private:
   struct Messages;

@@ -29,7 +29,7 @@ struct RapidClientOptions {
   int backoff_min_ms = 20;         // first reconnect delay, doubled per failure
   int backoff_max_ms = 320;        // keeps a restarted controller reachable within ~1 s
   int min_send_period_ms = 4;      // at most one command per period
-  RapidWorkspace workspace;        // targets outside are refused by setTarget()
+  WorkspaceBox workspace;        // targets outside are refused by setTarget()
 };
 
 struct RapidClientStats {

@@ -93,11 +93,11 @@ RapidDecoded<RapidCommand> decodeCommand(std::span<const char> bytes);
 RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes);
 
 // Box workspace in the robot base frame, mm.
-struct RapidWorkspace {
+struct WorkspaceBox {
   Eigen::Vector3d min_mm{-810.0, -810.0, -200.0};
   Eigen::Vector3d max_mm{810.0, 810.0, 1200.0};
 };
-bool insideWorkspace(const Eigen::Vector3d& p_mm, const RapidWorkspace& ws);
+bool insideWorkspace(const Eigen::Vector3d& p_mm, const WorkspaceBox& ws);
 
 // Convenience for callers holding a core::Result: "reject <token>: <detail>".
 core::Error toError(const RapidDecodeError& e);

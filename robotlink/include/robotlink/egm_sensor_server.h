@@ -1,0 +1,87 @@
+// robotlink/egm_sensor_server.h — the sensor side of EGM: a UDP server answering the robot.
+//
+// The IRC5 sends an EgmRobot every 4 ms (EGMActPose \SampleRate) to this server and expects
+// one EgmSensor back. The server's thread answers each robot message at once with the newest
+// safe target, or echoes the robot's own feedback pose when no target is fresh (so the robot
+// holds). It tracks the robot's seqno: a gap counts missed messages, an older or repeated seqno
+// is a reordered/duplicate datagram and is dropped unanswered (its answer would be stale), and
+// a large jump back or a silence of over a second starts a new session. If several datagrams
+// wait in the socket only the newest is answered (replies never queue behind unread messages).
+//
+// Threads: setTarget() from one producer thread (the run loop); takeFeedback() from one
+// consumer thread; both never block, lock or allocate. The reply path (receive, decode,
+// publish, encode, send) does not allocate, lock, log or touch disk; robot_state rows go to
+// telemetry through its lock-free queue.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "core/pose.h"
+#include "core/result.h"
+#include "core/telemetry.h"
+#include "robotlink/egm_codec.h"
+
+namespace periscope::robotlink {
+
+struct EgmServerOptions {
+  std::string address = "127.0.0.1";  // the interface the robot sends to
+  int port = 6511;                     // 0: pick a free port (tests); see port()
+  int target_timeout_ms = 100;         // older targets are not sent; the feedback is echoed
+  WorkspaceBox workspace;              // targets outside are refused by setTarget()
+};
+
+// One robot message as the run loop sees it: the measured flange pose and joints.
+struct EgmFeedback {
+  core::TimestampNs receive_ns = 0;  // core::Clock when the datagram was read
+  std::int64_t robot_time_ns = 0;    // the robot's EgmClock (its own time base), 0 if absent
+  std::uint32_t seqno = 0;
+  bool has_joints = false;
+  std::array<double, 6> joints_rad{};
+  bool has_pose = false;
+  core::Pose pose;  // time_ns = receive_ns
+  EgmRapidState rapid_state = EgmRapidState::kUndefined;
+  EgmMciState mci_state = EgmMciState::kUndefined;
+};
+
+struct EgmServerStats {
+  std::uint64_t received = 0;    // datagrams read
+  std::uint64_t replied = 0;     // EgmSensor sent
+  std::uint64_t echoed = 0;      // replies that echoed the feedback (no fresh target)
+  std::uint64_t missed = 0;      // seqno gaps
+  std::uint64_t reordered = 0;   // older or repeated seqno, dropped
+  std::uint64_t superseded = 0;  // read but not answered because a newer one was waiting
+  std::uint64_t rejected = 0;    // failed to decode
+  std::uint64_t sessions = 0;    // robot sessions seen (EGMRunPose starts)
+  EgmReject last_reject = EgmReject::kNone;
+  std::int64_t max_reply_ns = 0;  // receive -> reply sent, worst case
+};
+
+class EgmSensorServer {
+ public:
+  // Binds address:port and starts the reply thread. `robot_state` (nullable) gets one
+  // robot_state.csv row per accepted robot message and must outlive the server.
+  static core::Result<std::unique_ptr<EgmSensorServer>> start(const EgmServerOptions& options,
+                                                              core::TelemetryStream* robot_state);
+  ~EgmSensorServer();
+  EgmSensorServer(const EgmSensorServer&) = delete;
+  EgmSensorServer& operator=(const EgmSensorServer&) = delete;
+
+  int port() const;  // the bound port
+
+  // Producer thread. Validates (finite, unit quaternion, inside the workspace) and makes
+  // `T_base_tool` (time_ns = when it was computed) the newest target.
+  core::Status setTarget(const core::Pose& T_base_tool);
+  // Consumer thread. The newest feedback since the last call; false if none arrived.
+  bool takeFeedback(EgmFeedback& out);
+
+  EgmServerStats stats() const;  // any thread
+
+ private:
+  struct Impl;
+  explicit EgmSensorServer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace periscope::robotlink

@@ -1,0 +1,348 @@
+// robotlink/sim/virtual_controller.cpp — the virtual IRC5: RAPID server, MoveL model, EGM robot.
+#include "robotlink/virtual_controller.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "egm/udp_link.h"
+#include "rapid_socket/tcp_link.h"
+#include "robotlink/egm_codec.h"
+#include "robotlink/egm_sequence.h"
+#include "robotlink/irb140_kinematics.h"
+
+namespace periscope::robotlink {
+namespace {
+
+constexpr int kStateIkFailed = kRapidStateErrorBase + 1;  // no joint solution along the path
+
+core::Pose toPose(const Eigen::Isometry3d& T, core::TimestampNs t) {
+  return core::Pose::fromTransform(T, t);
+}
+
+}  // namespace
+
+struct VirtualController::Impl {
+  VirtualControllerOptions options;
+  tcp::Socket listener;
+  udp::Socket egm_socket;
+  sockaddr_in sensor{};
+  std::atomic<bool> stop{false};
+  std::thread server_thread;
+  std::thread motion_thread;
+  core::TimestampNs start_ns = core::Clock::nowNs();
+  std::ofstream log;
+
+  mutable std::mutex m;  // guards everything below
+  VirtualControllerState s;
+  JointsRad q{};
+  bool has_pending = false;
+  core::Pose pending;
+  bool hold_requested = false;
+  core::TimestampNs last_command_ns = 0;
+  // RAPID motion (motion thread, under m)
+  bool active = false;
+  core::Pose move_from, move_to;
+  core::TimestampNs move_start_ns = 0;
+  double move_duration_ms = 0;
+  double move_sum_ms = 0;
+  std::uint64_t moves_started = 0;
+
+  void serve();
+  void motion();
+  RapidReply handle(std::span<const char> line);
+  void rapidStep(core::TimestampNs now);
+};
+
+VirtualController::VirtualController(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
+    const VirtualControllerOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  for (std::size_t i = 0; i < 6; ++i) impl->q[i] = core::degToRad(options.start_joints_deg[i]);
+  if (!withinLimits(impl->q)) return core::Error{"sim start joints are outside the IRB140 limits"};
+  impl->s.joints_rad = impl->q;
+  impl->s.tcp = toPose(irb140Forward(impl->q), core::Clock::nowNs());
+  if (options.protocol == VirtualControllerOptions::Protocol::kRapid) {
+    auto l = tcp::listen(options.bind_address, options.rapid_port);
+    if (!l) return core::Error{"sim RAPID server: " + l.error().message};
+    impl->listener = std::move(*l);
+  } else {
+    auto u = udp::Socket::bind(options.bind_address, 0);
+    if (!u) return core::Error{"sim EGM socket: " + u.error().message};
+    impl->egm_socket = std::move(*u);
+    auto sa = udp::ipv4Address(options.egm_sensor_address, options.egm_sensor_port);
+    if (!sa) return core::Error{"sim EGM sensor address: " + sa.error().message};
+    impl->sensor = *sa;
+  }
+  if (!options.tcp_log_file.empty()) {
+    impl->log.open(options.tcp_log_file);
+    if (!impl->log) return core::Error{"cannot write the sim TCP log " + options.tcp_log_file};
+  }
+  Impl* raw = impl.get();
+  if (impl->listener.valid()) impl->server_thread = std::thread([raw] { raw->serve(); });
+  impl->motion_thread = std::thread([raw] { raw->motion(); });
+  return std::unique_ptr<VirtualController>(new VirtualController(std::move(impl)));
+}
+
+VirtualController::~VirtualController() {
+  impl_->stop.store(true);
+  if (impl_->server_thread.joinable()) impl_->server_thread.join();
+  if (impl_->motion_thread.joinable()) impl_->motion_thread.join();
+}
+
+int VirtualController::rapidPort() const {
+  return impl_->listener.valid() ? tcp::localPort(impl_->listener) : -1;
+}
+
+VirtualControllerState VirtualController::state() const {
+  std::lock_guard lock(impl_->m);
+  return impl_->s;
+}
+
+RapidReply VirtualController::Impl::handle(std::span<const char> line) {
+  const auto decoded = decodeCommand(line);
+  RapidReply reply;
+  reply.seq = decoded.value.seq;
+  const auto reject = [&](RapidReject why) {
+    reply.kind = RapidReply::Kind::kReject;
+    reply.reason = why;
+    std::lock_guard lock(m);
+    ++s.commands_rejected;
+    s.last_reject = why;
+    return reply;
+  };
+  if (!decoded.ok()) return reject(decoded.error.reason);
+  const RapidCommand& cmd = decoded.value;
+  const core::TimestampNs now = core::Clock::nowNs();
+  std::lock_guard lock(m);
+  if (cmd.kind == RapidCommand::Kind::kHold) {
+    hold_requested = true;
+    has_pending = false;
+    last_command_ns = now;
+    ++s.commands_accepted;
+    reply.state_code = kRapidStateHolding;
+    return reply;
+  }
+  if (!insideWorkspace(cmd.position_mm, options.workspace)) {
+    ++s.commands_rejected;
+    s.last_reject = RapidReject::kOutOfWorkspace;
+    reply.kind = RapidReply::Kind::kReject;
+    reply.reason = RapidReject::kOutOfWorkspace;
+    return reply;
+  }
+  core::Pose target;
+  target.position_mm = cmd.position_mm;
+  target.orientation = cmd.orientation;
+  target.time_ns = now;
+  // IsReachable: CalcJointT from the current configuration.
+  if (!irb140NearestSolution(target.transform(), q)) {
+    ++s.commands_rejected;
+    s.last_reject = RapidReject::kUnreachable;
+    reply.kind = RapidReply::Kind::kReject;
+    reply.reason = RapidReject::kUnreachable;
+    return reply;
+  }
+  if (has_pending) ++s.moves_replaced;
+  pending = target;
+  has_pending = true;
+  hold_requested = false;
+  last_command_ns = now;
+  ++s.commands_accepted;
+  if (s.state_code >= kRapidStateErrorBase) s.state_code = kRapidStateHolding;
+  reply.state_code = active || has_pending ? kRapidStateMoving : kRapidStateHolding;
+  return reply;
+}
+
+void VirtualController::Impl::serve() {
+  tcp::Socket client;
+  tcp::LineReader reader;
+  while (!stop.load()) {
+    if (!client.valid()) {
+      auto c = tcp::accept(listener, 50);
+      if (!c) {
+        spdlog::warn("sim: {}", c.error().message);
+        continue;
+      }
+      if (!c->valid()) continue;
+      client = std::move(*c);
+      reader.reset();
+      std::lock_guard lock(m);
+      ++s.clients_accepted;
+      last_command_ns = core::Clock::nowNs();
+    }
+    const auto ev = reader.next(client, 50);
+    if (ev == tcp::LineReader::Event::kTimeout) {
+      // A new client replaces the current one (the old one may be half-open after a crash).
+      auto c = tcp::accept(listener, 0);
+      if (c && c->valid()) {
+        client = std::move(*c);
+        reader.reset();
+        std::lock_guard lock(m);
+        ++s.clients_accepted;
+      }
+      continue;
+    }
+    if (ev != tcp::LineReader::Event::kLine) {
+      client.close();
+      continue;
+    }
+    const RapidReply reply = handle(reader.line());
+    RapidBuffer buf;
+    const std::size_t len = encodeReply(reply, buf);
+    if (!tcp::sendAll(client, std::string_view(buf.data(), len))) client.close();
+  }
+}
+
+void VirtualController::Impl::rapidStep(core::TimestampNs now) {
+  if (hold_requested) {
+    active = false;
+    hold_requested = false;
+  }
+  if ((active || has_pending) &&
+      now - last_command_ns > options.stale_command_ms * core::kNsPerMs) {
+    active = false;
+    has_pending = false;
+    ++s.watchdog_stops;
+  }
+  if (active) {
+    const double t = core::nsToMs(now - move_start_ns) / move_duration_ms;
+    const core::Pose p = core::interpolate(move_from, move_to, moveLProgress(t));
+    const auto sol = irb140NearestSolution(p.transform(), q);
+    if (!sol) {
+      active = false;
+      has_pending = false;
+      s.state_code = kStateIkFailed;
+    } else {
+      q = *sol;
+      if (t >= 1.0) {
+        active = false;
+        ++s.moves_completed;
+      }
+    }
+  }
+  if (!active && has_pending) {
+    move_from = toPose(irb140Forward(q), now);
+    move_to = pending;
+    has_pending = false;
+    move_duration_ms = moveLDurationMs(options.movel, move_from, move_to);
+    move_start_ns = now;
+    active = true;
+    ++moves_started;
+    move_sum_ms += move_duration_ms;
+    s.move_min_ms = moves_started == 1 ? move_duration_ms : std::min(s.move_min_ms, move_duration_ms);
+    s.move_max_ms = std::max(s.move_max_ms, move_duration_ms);
+    s.move_mean_ms = move_sum_ms / static_cast<double>(moves_started);
+  }
+  if (s.state_code < kRapidStateErrorBase)
+    s.state_code = active ? kRapidStateMoving : kRapidStateHolding;
+}
+
+void VirtualController::Impl::motion() {
+  const core::DurationNs tick_ns = options.tick_ms * core::kNsPerMs;
+  const double dt_s = options.tick_ms / 1000.0;
+  const double alpha = 1.0 - std::exp(-dt_s * 2.0 * core::kPi * options.egm_filter_hz);
+  const auto& limits = irb140Limits();
+  EgmCodec codec;
+  EgmSeqTracker tracker;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  std::uint32_t seqno = 0;
+  JointsRad q_cmd = q, q_filt = q;
+  core::TimestampNs last_reply_ns = 0;
+  bool egm_holding = true;
+  core::TimestampNs next = core::Clock::nowNs();
+
+  while (!stop.load()) {
+    next += tick_ns;
+    core::TimestampNs now = core::Clock::nowNs();
+    if (next < now - 10 * tick_ns) next = now;  // fell far behind (a loaded machine): catch up
+    core::Clock::sleepUntilNs(next);
+    now = core::Clock::nowNs();
+
+    std::lock_guard lock(m);
+    if (options.protocol == VirtualControllerOptions::Protocol::kRapid) {
+      rapidStep(now);
+    } else {
+      EgmRobotMessage msg;
+      msg.seqno = ++seqno;
+      msg.tm_ms = static_cast<std::uint32_t>((now - start_ns) / core::kNsPerMs);
+      msg.has_joints = true;
+      msg.feedback_joints_rad = q;
+      msg.has_pose = true;
+      msg.feedback_position_mm = s.tcp.position_mm;
+      msg.feedback_orientation = s.tcp.orientation;
+      msg.robot_time_ns = now - start_ns;
+      msg.motor_state = EgmMotorState::kOn;
+      msg.mci_state = EgmMciState::kRunning;
+      msg.rapid_state = EgmRapidState::kRunning;
+      const std::size_t len = codec.encodeRobot(msg, buf);
+      if (len > 0 && egm_socket.send({buf.data(), len}, sensor)) ++s.egm_sent;
+
+      bool have = false;
+      EgmSensorMessage newest;
+      sockaddr_in from{};
+      long n;
+      while ((n = egm_socket.receive(buf, from)) >= 0) {
+        const auto d = n > static_cast<long>(buf.size())
+                           ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
+                           : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)},
+                                                options.workspace);
+        std::uint32_t missed = 0;
+        if (!d.ok()) {
+          ++s.egm_rejected;
+        } else if (tracker.observe(d.value.seqno, now, missed) != EgmSeqVerdict::kStale) {
+          newest = d.value;
+          have = true;
+        }
+      }
+      if (have) {
+        core::Pose target;
+        target.position_mm = newest.position_mm;
+        target.orientation = newest.orientation;
+        if (const auto sol = irb140NearestSolution(target.transform(), q)) {
+          q_cmd = *sol;
+          last_reply_ns = now;
+          ++s.egm_replies;
+        } else {
+          ++s.egm_rejected;
+        }
+      }
+      const bool timed_out = now - last_reply_ns > options.egm_timeout_ms * core::kNsPerMs;
+      if (timed_out) {
+        if (!egm_holding) ++s.egm_holds;
+        egm_holding = true;
+        q_filt = q;  // EGM_STOP_HOLD: stay where we are
+        q_cmd = q;
+        s.state_code = kRapidStateHolding;
+      } else {
+        egm_holding = false;
+        double moved = 0;
+        for (std::size_t i = 0; i < 6; ++i) {
+          q_filt[i] += alpha * (q_cmd[i] - q_filt[i]);
+          const double step = limits.max_speed_rad_s[i] * dt_s;
+          const double dq = std::clamp(q_filt[i] - q[i], -step, step);
+          q[i] = std::clamp(q[i] + dq, limits.min_rad[i], limits.max_rad[i]);
+          moved = std::max(moved, std::abs(dq));
+        }
+        s.state_code = moved > 1e-6 ? kRapidStateMoving : kRapidStateHolding;
+      }
+    }
+    s.joints_rad = q;
+    s.tcp = toPose(irb140Forward(q), now);
+    if (log.is_open()) {
+      const auto& p = s.tcp.position_mm;
+      const auto& o = s.tcp.orientation;
+      log << core::nsToS(now - start_ns) << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' '
+          << o.w() << ' ' << o.x() << ' ' << o.y() << ' ' << o.z() << '\n';
+    }
+  }
+  if (log.is_open()) log.flush();
+}
+
+}  // namespace periscope::robotlink

@@ -1,0 +1,640 @@
+// tests/test_robotlink_protocols.cpp — RAPID-socket and EGM codecs, sessions, the virtual
+// controller, and the fault cases (restart, no reply, EGM loss and reordering).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "core/clock.h"
+#include "egm/proto/egm.pb.h"
+#include "egm/udp_link.h"
+#include "rapid_socket/tcp_link.h"
+#include "robotlink/egm_codec.h"
+#include "robotlink/egm_sensor_server.h"
+#include "robotlink/egm_sequence.h"
+#include "robotlink/irb140_kinematics.h"
+#include "robotlink/latest_value.h"
+#include "robotlink/movel_model.h"
+#include "robotlink/rapid_client.h"
+#include "robotlink/rapid_message.h"
+#include "robotlink/robot_telemetry.h"
+#include "robotlink/virtual_controller.h"
+
+namespace periscope::robotlink {
+namespace {
+
+using core::Clock;
+
+// Polls `pred` every 2 ms until it holds or `timeout_ms` passes (generous: loaded CI machine).
+bool waitFor(const std::function<bool()>& pred, int timeout_ms = 5000) {
+  const auto until = Clock::nowNs() + timeout_ms * core::kNsPerMs;
+  while (Clock::nowNs() < until) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
+
+struct Vector {
+  std::string expect;   // "accept" or "reject:<token>"
+  std::string message;  // with the real '\n'
+  std::string raw;      // as written in the file
+  std::string note;
+};
+
+std::vector<Vector> loadVectors() {
+  std::ifstream in(std::string(PERISCOPE_SOURCE_DIR) + "/docs/protocol_vectors.tsv");
+  std::vector<Vector> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    Vector v;
+    std::getline(ss, v.expect, '\t');
+    std::getline(ss, v.raw, '\t');
+    std::getline(ss, v.note);
+    v.message = v.raw;
+    for (std::size_t p; (p = v.message.find("\\n")) != std::string::npos;)
+      v.message.replace(p, 2, "\n");
+    out.push_back(v);
+  }
+  return out;
+}
+
+core::Pose startPose() {
+  JointsRad q;
+  const std::array<double, 6> deg{0, 0, 0, 0, -80, -180};
+  for (std::size_t i = 0; i < 6; ++i) q[i] = core::degToRad(deg[i]);
+  return core::Pose::fromTransform(irb140Forward(q), Clock::nowNs());
+}
+
+core::Pose offsetPose(double dx, double dy, double dz) {
+  core::Pose p = startPose();
+  p.position_mm += Eigen::Vector3d(dx, dy, dz);
+  p.time_ns = Clock::nowNs();
+  return p;
+}
+
+// ---------------------------------------------------------------- RAPID codec
+
+TEST(RapidCodec, SharedVectorsDecodeAsDocumented) {
+  const auto vectors = loadVectors();
+  ASSERT_GE(vectors.size(), 20u) << "docs/protocol_vectors.tsv missing or short";
+  for (const auto& v : vectors) {
+    const auto d = decodeCommand(std::span<const char>(v.message.data(), v.message.size()));
+    if (v.expect == "accept") {
+      EXPECT_TRUE(d.ok()) << v.note << ": " << toError(d.error).message;
+      EXPECT_LE(v.message.size(), kRapidMaxMessageChars) << v.note;
+    } else if (v.expect == "reject:workspace") {
+      ASSERT_TRUE(d.ok()) << v.note;
+      EXPECT_FALSE(insideWorkspace(d.value.position_mm, WorkspaceBox{})) << v.note;
+    } else {
+      ASSERT_EQ(v.expect.rfind("reject:", 0), 0u) << v.expect;
+      EXPECT_FALSE(d.ok()) << v.note;
+      EXPECT_EQ(rejectReasonToken(d.error.reason), v.expect.substr(7)) << v.note << ": "
+                                                                        << d.error.detail;
+    }
+  }
+}
+
+TEST(RapidCodec, ProtocolDocQuotesTheSameVectors) {
+  std::ifstream in(std::string(PERISCOPE_SOURCE_DIR) + "/docs/protocol.md");
+  ASSERT_TRUE(in) << "docs/protocol.md missing";
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  int quoted = 0;
+  for (const auto& v : loadVectors()) {
+    if (v.raw.empty()) continue;
+    const std::string shown = v.raw.substr(0, v.raw.size() >= 2 && v.raw.ends_with("\\n")
+                                                   ? v.raw.size() - 2
+                                                   : v.raw.size());
+    if (doc.find(shown) != std::string::npos) ++quoted;
+  }
+  EXPECT_GE(quoted, 10) << "docs/protocol.md should quote the vectors in docs/protocol_vectors.tsv";
+}
+
+TEST(RapidCodec, EncodesTheDocumentedBytes) {
+  RapidCommand c;
+  c.seq = 42;
+  c.position_mm = {515.0, -12.5, 712.0};
+  c.orientation = Eigen::Quaterniond(0.5, -0.5, 0.5, -0.5);
+  RapidBuffer buf;
+  const std::size_t n = encodeCommand(c, buf);
+  EXPECT_EQ(std::string(buf.data(), n),
+            "P,42,515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,204\n");
+  RapidCommand h;
+  h.kind = RapidCommand::Kind::kHold;
+  h.seq = 7;
+  EXPECT_EQ(std::string(buf.data(), encodeCommand(h, buf)), "H,7,215\n");
+}
+
+TEST(RapidCodec, RandomPosesRoundTripWithinWirePrecision) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-9999.9, 9999.9), comp(-1.0, 1.0);
+  RapidBuffer buf;
+  for (int i = 0; i < 2000; ++i) {
+    RapidCommand c;
+    c.seq = static_cast<std::uint32_t>(rng());
+    c.position_mm = {pos(rng), pos(rng), pos(rng)};
+    c.orientation = Eigen::Quaterniond(comp(rng), comp(rng), comp(rng), comp(rng)).normalized();
+    const std::size_t n = encodeCommand(c, buf);
+    ASSERT_LE(n, kRapidMaxMessageChars);
+    const auto d = decodeCommand({buf.data(), n});
+    ASSERT_TRUE(d.ok()) << std::string(buf.data(), n) << toError(d.error).message;
+    EXPECT_EQ(d.value.seq, c.seq % kRapidSeqModulo);
+    EXPECT_LE((d.value.position_mm - c.position_mm).cwiseAbs().maxCoeff(), 0.05 + 1e-9);
+    EXPECT_LT(core::angularDistanceRad(d.value.orientation, c.orientation), 1e-4);
+  }
+}
+
+TEST(RapidCodec, RepliesRoundTripAndRejectBadOnes) {
+  RapidBuffer buf;
+  RapidReply ack{RapidReply::Kind::kAck, 12, kRapidStateMoving, RapidReject::kNone};
+  auto d = decodeReply({buf.data(), encodeReply(ack, buf)});
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d.value.kind, RapidReply::Kind::kAck);
+  EXPECT_EQ(d.value.seq, 12u);
+  EXPECT_EQ(d.value.state_code, kRapidStateMoving);
+  for (int r = 1; r <= static_cast<int>(RapidReject::kUnreachable); ++r) {
+    RapidReply rej{RapidReply::Kind::kReject, 3, 0, static_cast<RapidReject>(r)};
+    const std::size_t n = encodeReply(rej, buf);
+    auto dr = decodeReply({buf.data(), n});
+    ASSERT_TRUE(dr.ok()) << std::string(buf.data(), n);
+    EXPECT_EQ(dr.value.reason, static_cast<RapidReject>(r));
+  }
+  const std::string bad = "A,1,x,000\n";
+  EXPECT_FALSE(decodeReply({bad.data(), bad.size()}).ok());
+  const std::string unknown_reason = "R,1,bogus,";
+  std::string line = unknown_reason + std::to_string(rapidChecksum(unknown_reason) + 1000).substr(1) + "\n";
+  EXPECT_EQ(decodeReply({line.data(), line.size()}).error.reason, RapidReject::kBadType);
+}
+
+TEST(TcpLink, LineReaderSplitsJoinedAndOverlongLines) {
+  auto listener = tcp::listen("127.0.0.1", 0);
+  ASSERT_TRUE(listener) << listener.error().message;
+  auto client = tcp::connect("127.0.0.1", tcp::localPort(*listener), 1000);
+  ASSERT_TRUE(client) << client.error().message;
+  auto server = tcp::accept(*listener, 2000);
+  ASSERT_TRUE(server && server->valid());
+  const std::string joined = "H,1,214\nH,2,215\n" + std::string(100, 'x') + "\nH,3,216\n";
+  ASSERT_TRUE(tcp::sendAll(*client, joined));
+  tcp::LineReader reader;
+  std::vector<std::string> lines;
+  while (lines.size() < 4 && reader.next(*server, 2000) == tcp::LineReader::Event::kLine)
+    lines.emplace_back(reader.line().data(), reader.line().size());
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0], "H,1,214\n");
+  EXPECT_EQ(lines[1], "H,2,215\n");
+  EXPECT_EQ(decodeCommand({lines[2].data(), lines[2].size()}).error.reason, RapidReject::kTooLong);
+  EXPECT_EQ(lines[3], "H,3,216\n");
+}
+
+// ---------------------------------------------------------------- small pieces
+
+TEST(LatestValue, HandsOverOnlyTheNewest) {
+  LatestValue<int> v;
+  int out = -1;
+  EXPECT_FALSE(v.take(out));
+  v.publish(1);
+  v.publish(2);
+  v.publish(3);
+  ASSERT_TRUE(v.take(out));
+  EXPECT_EQ(out, 3);
+  EXPECT_FALSE(v.take(out));
+  std::thread producer([&] {
+    for (int i = 1; i <= 100000; ++i) v.publish(i);
+  });
+  int last = 0;
+  while (last < 100000) {
+    if (v.take(out)) {
+      ASSERT_GT(out, last);  // never goes backwards, never a torn value
+      last = out;
+    }
+  }
+  producer.join();
+}
+
+TEST(EgmSequence, ClassifiesNextGapStaleAndSessions) {
+  EgmSeqTracker t;
+  std::uint32_t missed = 0;
+  const core::TimestampNs t0 = 1'000'000'000;
+  EXPECT_EQ(t.observe(10, t0, missed), EgmSeqVerdict::kNewSession);
+  EXPECT_EQ(t.observe(11, t0 + 4, missed), EgmSeqVerdict::kNext);
+  EXPECT_EQ(t.observe(14, t0 + 8, missed), EgmSeqVerdict::kGap);
+  EXPECT_EQ(missed, 2u);
+  EXPECT_EQ(t.observe(13, t0 + 9, missed), EgmSeqVerdict::kStale);  // reordered
+  EXPECT_EQ(t.observe(14, t0 + 9, missed), EgmSeqVerdict::kStale);  // duplicate
+  EXPECT_EQ(t.observe(0, t0 + 10, missed), EgmSeqVerdict::kStale);  // within the window
+  EXPECT_EQ(t.observe(5000, t0 + 11, missed), EgmSeqVerdict::kGap);
+  EXPECT_EQ(t.observe(1, t0 + 12, missed), EgmSeqVerdict::kNewSession);  // robot restarted EGM
+  EXPECT_EQ(t.observe(2, t0 + 2 * core::kNsPerS, missed), EgmSeqVerdict::kNewSession);  // silence
+  EgmSeqTracker w;
+  EXPECT_EQ(w.observe(0xFFFFFFFFu, t0, missed), EgmSeqVerdict::kNewSession);
+  EXPECT_EQ(w.observe(0, t0 + 1, missed), EgmSeqVerdict::kNext);  // wraps
+}
+
+TEST(MoveLModel, DurationsStayInTheThesisRange) {
+  const MoveLModel m;
+  const core::Pose a = startPose();
+  EXPECT_DOUBLE_EQ(moveLDurationMs(m, a, a), 61.0);
+  core::Pose far = a;
+  far.position_mm.x() += 500;
+  EXPECT_DOUBLE_EQ(moveLDurationMs(m, a, far), 209.0);
+  core::Pose step = a;
+  step.position_mm.y() += 15;  // a typical head-tracking step
+  step.orientation = step.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()));
+  const double ms = moveLDurationMs(m, a, step);
+  EXPECT_GT(ms, 100.0);
+  EXPECT_LT(ms, 150.0);
+  EXPECT_DOUBLE_EQ(moveLProgress(0.0), 0.0);
+  EXPECT_DOUBLE_EQ(moveLProgress(1.0), 1.0);
+  EXPECT_DOUBLE_EQ(moveLProgress(0.5), 0.5);
+}
+
+// ---------------------------------------------------------------- EGM codec
+
+TEST(EgmCodec, RobotMessageRoundTripsWithWireUnits) {
+  EgmCodec codec;
+  EgmRobotMessage m;
+  m.seqno = 77;
+  m.tm_ms = 1234;
+  m.has_joints = true;
+  m.feedback_joints_rad = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
+  m.has_pose = true;
+  m.feedback_position_mm = {460.27, 0.0, 768.52};
+  m.feedback_orientation = Eigen::Quaterniond(0.70710678, 0, 0.70710678, 0);
+  m.robot_time_ns = 12'345'678'000;
+  m.rapid_state = EgmRapidState::kRunning;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  const std::size_t n = codec.encodeRobot(m, buf);
+  ASSERT_GT(n, 0u);
+  // The wire carries degrees: read it back with the plain protobuf classes.
+  abb::egm::EgmRobot raw;
+  ASSERT_TRUE(raw.ParseFromArray(buf.data(), static_cast<int>(n)));
+  EXPECT_EQ(raw.header().seqno(), 77u);
+  EXPECT_NEAR(raw.feedback().joints().joints(4), 0.5 * 180.0 / core::kPi, 1e-9);
+  EXPECT_EQ(raw.feedback().time().sec(), 12u);
+  EXPECT_EQ(raw.feedback().time().usec(), 345678u);
+  const auto d = codec.decodeRobot({buf.data(), n});
+  ASSERT_TRUE(d.ok()) << egmRejectText(d.error);
+  EXPECT_EQ(d.value.seqno, 77u);
+  EXPECT_NEAR(d.value.feedback_joints_rad[5], -0.6, 1e-12);
+  EXPECT_NEAR((d.value.feedback_position_mm - m.feedback_position_mm).norm(), 0.0, 1e-9);
+  EXPECT_EQ(d.value.robot_time_ns, 12'345'678'000);
+  EXPECT_EQ(d.value.rapid_state, EgmRapidState::kRunning);
+}
+
+TEST(EgmCodec, SensorMessageUsesAbbFieldsAndUnits) {
+  EgmCodec codec;
+  EgmSensorMessage s;
+  s.seqno = 5;
+  s.tm_ms = 20;
+  s.position_mm = {500, 10, 700};
+  s.orientation = Eigen::Quaterniond(0, 0, 1, 0);
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  const std::size_t n = codec.encodeSensor(s, buf);
+  ASSERT_GT(n, 0u);
+  abb::egm::EgmSensor raw;
+  ASSERT_TRUE(raw.ParseFromArray(buf.data(), static_cast<int>(n)));
+  EXPECT_EQ(raw.header().mtype(), abb::egm::EgmHeader::MSGTYPE_CORRECTION);
+  EXPECT_DOUBLE_EQ(raw.planned().cartesian().pos().y(), 10.0);
+  EXPECT_DOUBLE_EQ(raw.planned().cartesian().orient().u2(), 1.0);  // u0 = w
+  // Field numbers on the wire: EgmSensor.header = 1 (tag 0x0A), planned = 2 (tag 0x12).
+  EXPECT_EQ(buf[0], 0x0A);
+  const auto d = codec.decodeSensor({buf.data(), n}, WorkspaceBox{});
+  ASSERT_TRUE(d.ok()) << egmRejectText(d.error);
+  EXPECT_EQ(d.value.seqno, 5u);
+  const std::array<std::uint8_t, 1> tiny{};
+  EXPECT_EQ(codec.encodeSensor(s, std::span<std::uint8_t>()), 0u);
+  (void)tiny;
+}
+
+TEST(EgmCodec, RejectsEachBadRobotMessageWithItsReason) {
+  EgmCodec codec;
+  auto encode = [](const abb::egm::EgmRobot& r) {
+    std::string out;
+    r.SerializeToString(&out);
+    return out;
+  };
+  auto decode = [&](const std::string& bytes) {
+    return codec
+        .decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
+        .error;
+  };
+  abb::egm::EgmRobot good;
+  good.mutable_header()->set_seqno(1);
+  auto* j = good.mutable_feedback()->mutable_joints();
+  for (int i = 0; i < 6; ++i) j->add_joints(10.0 * i);
+  EXPECT_EQ(decode(encode(good)), EgmReject::kNone);
+
+  EXPECT_EQ(decode(""), EgmReject::kEmpty);
+  EXPECT_EQ(decode(std::string(2000, '\x01')), EgmReject::kTooLarge);
+  EXPECT_EQ(decode("\xff\xff\xff\xff"), EgmReject::kParse);
+  auto no_header = good;
+  no_header.clear_header();
+  EXPECT_EQ(decode(encode(no_header)), EgmReject::kMissingHeader);
+  auto no_fb = good;
+  no_fb.clear_feedback();
+  EXPECT_EQ(decode(encode(no_fb)), EgmReject::kMissingPose);
+  auto five = good;
+  five.mutable_feedback()->mutable_joints()->mutable_joints()->RemoveLast();
+  EXPECT_EQ(decode(encode(five)), EgmReject::kJointCount);
+  auto nan = good;
+  nan.mutable_feedback()->mutable_joints()->set_joints(2, std::nan(""));
+  EXPECT_EQ(decode(encode(nan)), EgmReject::kNotFinite);
+  auto far = good;
+  far.mutable_feedback()->mutable_joints()->set_joints(5, 720.0);
+  EXPECT_EQ(decode(encode(far)), EgmReject::kOutOfRange);
+  auto bad_q = good;
+  auto* pose = bad_q.mutable_feedback()->mutable_cartesian();
+  pose->mutable_pos()->set_x(1);
+  pose->mutable_pos()->set_y(2);
+  pose->mutable_pos()->set_z(3);
+  auto* o = pose->mutable_orient();
+  o->set_u0(2);
+  o->set_u1(0);
+  o->set_u2(0);
+  o->set_u3(0);
+  EXPECT_EQ(decode(encode(bad_q)), EgmReject::kQuaternionNorm);
+}
+
+// ---------------------------------------------------------------- RAPID session + sim
+
+VirtualControllerOptions rapidSimOptions() {
+  VirtualControllerOptions o;
+  o.rapid_port = 0;
+  return o;
+}
+
+RapidClientOptions clientFor(int port) {
+  RapidClientOptions c;
+  c.port = port;
+  return c;
+}
+
+TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscope_rl2_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  auto writer = core::TelemetryWriter::open(dir);
+  ASSERT_TRUE(writer);
+  auto stream = (*writer)->addStream<CommandRecord>("commands");
+  ASSERT_TRUE(stream);
+  {
+    auto client = RapidClient::start(clientFor((*sim)->rapidPort()), *stream);
+    ASSERT_TRUE(client) << client.error().message;
+    const core::Pose goal = offsetPose(0, 40, -20);
+    for (int i = 0; i < 50; ++i) {
+      ASSERT_TRUE((*client)->setTarget(offsetPose(0, 40.0 * (i + 1) / 50, -20.0 * (i + 1) / 50)));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_TRUE(waitFor([&] {
+      return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
+             (*sim)->state().state_code == kRapidStateHolding;
+    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    const auto st = (*client)->stats();
+    EXPECT_GE(st.acked, 1u);
+    EXPECT_EQ(st.rejected, 0u);
+    EXPECT_EQ(st.connects, 1u);
+    const auto s = (*sim)->state();
+    EXPECT_GE(s.move_min_ms, 61.0);
+    EXPECT_LE(s.move_max_ms, 209.0);
+    EXPECT_GT(s.moves_replaced + s.moves_completed, 0u);
+    // Refused before the wire.
+    core::Pose bad = goal;
+    bad.position_mm.x() = std::nan("");
+    EXPECT_FALSE((*client)->setTarget(bad));
+    bad = goal;
+    bad.position_mm.x() = 5000;
+    EXPECT_FALSE((*client)->setTarget(bad));
+  }
+  (*writer)->flush();
+  writer->reset();
+  std::ifstream csv(dir / "commands.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "seq_index,send_ns,reply_ns,round_trip_ms,robot_state_code");
+  int rows = 0;
+  while (std::getline(csv, row)) ++rows;
+  EXPECT_GE(rows, 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RapidSession, MalformedCorpusIsRejectedWithReasonsAndTheSessionContinues) {
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto sock = tcp::connect("127.0.0.1", (*sim)->rapidPort(), 1000);
+  ASSERT_TRUE(sock) << sock.error().message;
+  tcp::LineReader reader;
+  int checked = 0;
+  for (const auto& v : loadVectors()) {
+    if (v.message.empty() || v.expect == "accept" || v.expect == "reject:truncated") continue;
+    ASSERT_TRUE(tcp::sendAll(*sock, v.message));
+    ASSERT_EQ(reader.next(*sock, 3000), tcp::LineReader::Event::kLine) << v.note;
+    const auto reply = decodeReply(reader.line());
+    ASSERT_TRUE(reply.ok()) << v.note;
+    EXPECT_EQ(reply.value.kind, RapidReply::Kind::kReject) << v.note;
+    EXPECT_EQ("reject:" + std::string(rejectReasonToken(reply.value.reason)), v.expect) << v.note;
+    ++checked;
+  }
+  EXPECT_GE(checked, 15);
+  // Still alive: a good command is acked, and an unreachable one rejected as such.
+  RapidCommand good;
+  good.seq = 9;
+  good.position_mm = offsetPose(0, 10, 0).position_mm;
+  good.orientation = startPose().orientation;
+  RapidBuffer buf;
+  ASSERT_TRUE(tcp::sendAll(*sock, std::string_view(buf.data(), encodeCommand(good, buf))));
+  ASSERT_EQ(reader.next(*sock, 3000), tcp::LineReader::Event::kLine);
+  auto reply = decodeReply(reader.line());
+  ASSERT_TRUE(reply.ok());
+  EXPECT_EQ(reply.value.kind, RapidReply::Kind::kAck);
+  EXPECT_EQ(reply.value.seq, 9u);
+  RapidCommand far = good;
+  far.seq = 10;
+  far.position_mm = {800, 800, 1100};  // inside the box, beyond the 810 mm reach
+  ASSERT_TRUE(tcp::sendAll(*sock, std::string_view(buf.data(), encodeCommand(far, buf))));
+  ASSERT_EQ(reader.next(*sock, 3000), tcp::LineReader::Event::kLine);
+  reply = decodeReply(reader.line());
+  ASSERT_TRUE(reply.ok());
+  EXPECT_EQ(reply.value.reason, RapidReject::kUnreachable);
+  EXPECT_GE((*sim)->state().commands_rejected, 16u);
+}
+
+TEST(RapidFaults, ControllerRestartedMidStreamIsReconnectedWithinOneSecond) {
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  const int port = (*sim)->rapidPort();
+  auto client = RapidClient::start(clientFor(port), nullptr);
+  ASSERT_TRUE(client);
+  std::atomic<bool> streaming{true};
+  std::thread producer([&] {
+    for (int i = 0; streaming; ++i) {
+      (void)(*client)->setTarget(offsetPose(0, 20.0 * std::sin(i * 0.01), 0));
+      std::this_thread::sleep_for(std::chrono::milliseconds(4));
+    }
+  });
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked >= 5; }));
+  sim->reset();  // the controller dies mid-stream
+  ASSERT_TRUE(waitFor([&] { return !(*client)->stats().connected; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // down for a while
+  auto opts = rapidSimOptions();
+  opts.rapid_port = port;
+  auto restarted = VirtualController::start(opts);
+  ASSERT_TRUE(restarted) << restarted.error().message;
+  const auto t0 = Clock::nowNs();
+  const auto acked_before = (*client)->stats().acked;
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked > acked_before; }));
+  const double reconnect_ms = core::nsToMs(Clock::nowNs() - t0);
+  streaming = false;
+  producer.join();
+  EXPECT_LT(reconnect_ms, 1000.0) << "backoff_max_ms bounds the reconnect delay";
+  EXPECT_EQ((*client)->stats().connects, 2u);
+  EXPECT_GE((*restarted)->state().commands_accepted, 1u);
+  std::printf("reconnected and acked %.0f ms after the controller came back\n", reconnect_ms);
+}
+
+TEST(RapidFaults, NoReplyDropsTheLinkAndTheControllerHolds) {
+  // A controller that accepts and reads but never answers.
+  auto listener = tcp::listen("127.0.0.1", 0);
+  ASSERT_TRUE(listener);
+  auto opts = clientFor(tcp::localPort(*listener));
+  opts.reply_timeout_ms = 100;
+  auto client = RapidClient::start(opts, nullptr);
+  ASSERT_TRUE(client);
+  auto mute = tcp::accept(*listener, 3000);
+  ASSERT_TRUE(mute && mute->valid());
+  ASSERT_TRUE((*client)->setTarget(offsetPose(0, 5, 0)));
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().reply_timeouts >= 1; }));
+  EXPECT_EQ((*client)->stats().acked, 0u);
+
+  // The controller side: when commands stop, its watchdog stops the motion.
+  auto sim_opts = rapidSimOptions();
+  sim_opts.stale_command_ms = 150;
+  sim_opts.movel.min_ms = sim_opts.movel.max_ms = sim_opts.movel.fixed_ms = 2000;  // slow move
+  auto sim = VirtualController::start(sim_opts);
+  ASSERT_TRUE(sim);
+  // A client that sends one command and then falls silent without closing (a hung PC).
+  auto silent = tcp::connect("127.0.0.1", (*sim)->rapidPort(), 1000);
+  ASSERT_TRUE(silent);
+  RapidCommand cmd;
+  cmd.seq = 1;
+  cmd.position_mm = offsetPose(0, 50, 0).position_mm;
+  cmd.orientation = startPose().orientation;
+  RapidBuffer buf;
+  ASSERT_TRUE(tcp::sendAll(*silent, std::string_view(buf.data(), encodeCommand(cmd, buf))));
+  ASSERT_TRUE(waitFor([&] { return (*sim)->state().state_code == kRapidStateMoving; }));
+  ASSERT_TRUE(waitFor([&] { return (*sim)->state().watchdog_stops >= 1; }));
+  const auto held = (*sim)->state();
+  EXPECT_EQ(held.state_code, kRapidStateHolding);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(((*sim)->state().tcp.position_mm - held.tcp.position_mm).norm(), 0.0);
+}
+
+// ---------------------------------------------------------------- EGM session + sim
+
+TEST(EgmSession, VirtualRobotFollowsTheSensorTarget) {
+  EgmServerOptions so;
+  so.port = 0;
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  VirtualControllerOptions vo;
+  vo.protocol = VirtualControllerOptions::Protocol::kEgm;
+  vo.egm_sensor_port = (*server)->port();
+  auto sim = VirtualController::start(vo);
+  ASSERT_TRUE(sim) << sim.error().message;
+
+  // No target yet: the server echoes the feedback and the robot stays put.
+  EgmFeedback fb;
+  ASSERT_TRUE(waitFor([&] { return (*server)->takeFeedback(fb) && fb.has_pose; }));
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().echoed >= 10; }));
+  EXPECT_LT(((*sim)->state().tcp.position_mm - startPose().position_mm).norm(), 1e-6);
+
+  const core::Pose goal = offsetPose(-30, 25, 10);
+  ASSERT_TRUE(waitFor([&] {
+    core::Pose g = goal;
+    g.time_ns = Clock::nowNs();  // keep it fresh
+    (void)(*server)->setTarget(g);
+    return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.5;
+  })) << (*sim)->state().tcp.position_mm.transpose();
+  ASSERT_TRUE(waitFor([&] { return (*server)->takeFeedback(fb); }));
+  EXPECT_TRUE(fb.has_joints);
+  EXPECT_LT((fb.pose.position_mm - goal.position_mm).norm(), 5.0);
+  const auto st = (*server)->stats();
+  EXPECT_EQ(st.rejected, 0u);
+  EXPECT_EQ(st.sessions, 1u);
+  EXPECT_GE(st.replied, 10u);
+  core::Pose bad = goal;
+  bad.orientation.coeffs() *= 2.0;
+  EXPECT_FALSE((*server)->setTarget(bad));
+
+  // Targets stop: after target_timeout_ms the server echoes and the robot holds still.
+  const auto echoed = (*server)->stats().echoed;
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().echoed > echoed + 20; }));
+  const auto p1 = (*sim)->state().tcp.position_mm;
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  EXPECT_LT(((*sim)->state().tcp.position_mm - p1).norm(), 0.5);
+}
+
+TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
+  EgmServerOptions so;
+  so.port = 0;
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  auto robot = udp::Socket::bind("127.0.0.1", 0);
+  ASSERT_TRUE(robot);
+  auto to = udp::ipv4Address("127.0.0.1", (*server)->port());
+  ASSERT_TRUE(to);
+  EgmCodec codec;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  std::uint64_t replies = 0;
+  auto sendSeq = [&](std::uint32_t seqno) {
+    EgmRobotMessage m;
+    m.seqno = seqno;
+    m.has_pose = true;
+    m.feedback_position_mm = startPose().position_mm;
+    m.feedback_orientation = startPose().orientation;
+    // One at a time, so that draining never merges two of them.
+    const auto received = (*server)->stats().received;
+    ASSERT_TRUE(robot->send({buf.data(), codec.encodeRobot(m, buf)}, *to));
+    ASSERT_TRUE(waitFor([&] { return (*server)->stats().received > received; }));
+    sockaddr_in from{};
+    if (robot->waitReadable(50))
+      while (robot->receive(buf, from) >= 0) ++replies;
+  };
+  for (std::uint32_t s : {1u, 2u, 3u, 6u, 5u, 6u, 7u}) sendSeq(s);
+  auto st = (*server)->stats();
+  EXPECT_EQ(st.missed, 2u);     // 4 and 5 looked lost when 6 came...
+  EXPECT_EQ(st.reordered, 2u);  // ...then 5 arrived late and 6 twice: both dropped
+  EXPECT_EQ(st.sessions, 1u);
+  sendSeq(1);  // the robot restarted EGM
+  st = (*server)->stats();
+  EXPECT_EQ(st.sessions, 1u) << "1 is within the reorder window after 7: stale, not a session";
+  sendSeq(100000);
+  sendSeq(3);  // far behind 100000: a new session
+  st = (*server)->stats();
+  EXPECT_EQ(st.sessions, 2u);
+  EXPECT_EQ(st.replied, st.received - st.reordered);
+  ASSERT_TRUE(waitFor([&] {
+    sockaddr_in from{};
+    while (robot->receive(buf, from) >= 0) ++replies;
+    return replies == st.replied;
+  }));
+  // A malformed datagram is rejected and the server keeps answering.
+  const std::array<std::uint8_t, 3> junk{0xff, 0xff, 0xff};
+  ASSERT_TRUE(robot->send(junk, *to));
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().rejected == 1; }));
+  EXPECT_EQ((*server)->stats().last_reject, EgmReject::kParse);
+  sendSeq(4);
+  EXPECT_EQ((*server)->stats().replied, st.replied + 1);
+}
+
+}  // namespace
+}  // namespace periscope::robotlink
