@@ -5,6 +5,8 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config clang-format
+  # fuzzing the robot-link decoders (libFuzzer)
+  clang libclang-rt-14-dev
   # core / app
   libeigen3-dev libspdlog-dev libtomlplusplus-dev libcli11-dev
   # capture

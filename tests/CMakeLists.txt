@@ -34,3 +34,15 @@ periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotli
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope_robotlink_egm_proto)
 target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+
+# libFuzzer needs clang: the decoders are rebuilt with clang++ -fsanitize=fuzzer,address,undefined
+# by robotlink/fuzz/run_fuzz.sh and each runs 1 000 000 inputs (about 30 s on 2 cores).
+find_program(PERISCOPE_CLANGXX NAMES clang++-14 clang++)
+if(PERISCOPE_CLANGXX)
+  add_test(NAME fuzz_robotlink_decoders
+    COMMAND ${PROJECT_SOURCE_DIR}/robotlink/fuzz/run_fuzz.sh ${PERISCOPE_CLANGXX}
+            ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/fuzz 1000000)
+  set_tests_properties(fuzz_robotlink_decoders PROPERTIES TIMEOUT 900)
+else()
+  message(WARNING "clang++ not found: the fuzz_robotlink_decoders test is not registered")
+endif()

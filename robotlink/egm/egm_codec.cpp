@@ -80,7 +80,9 @@ EgmDecoded<EgmRobotMessage> EgmCodec::decodeRobot(std::span<const std::uint8_t> 
     return out;
   }
   auto& r = m_->robot;
-  if (!r.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+  // ParsePartial + IsInitialized: the same check as ParseFromArray without its error log.
+  if (!r.ParsePartialFromArray(bytes.data(), static_cast<int>(bytes.size())) ||
+      !r.IsInitialized()) {
     out.error = EgmReject::kParse;
     return out;
   }
@@ -204,7 +206,8 @@ EgmDecoded<EgmSensorMessage> EgmCodec::decodeSensor(std::span<const std::uint8_t
     return out;
   }
   auto& s = m_->sensor;
-  if (!s.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+  if (!s.ParsePartialFromArray(bytes.data(), static_cast<int>(bytes.size())) ||
+      !s.IsInitialized()) {
     out.error = EgmReject::kParse;
     return out;
   }
