@@ -1,8 +1,22 @@
 # robotlink: head pose sources, prediction, IRB140 kinematics, head-to-robot mapping, safety.
+pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
+
 add_library(periscope_robotlink
   src/irb140_kinematics.cpp
+  src/robotlink_config.cpp
+  src/pose_source.cpp
+  src/pose_predictor.cpp
+  src/head_mapping.cpp
+  src/safety_limiter.cpp
+  src/log/pose_log.cpp
+  src/log/log_pose_source.cpp
+  src/synthetic/synthetic_head_motion.cpp
+  src/synthetic/synthetic_pose_source.cpp
+  src/openhmd/openhmd_pose_source.cpp
 )
 add_library(periscope::robotlink ALIAS periscope_robotlink)
 target_include_directories(periscope_robotlink PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(periscope_robotlink PUBLIC periscope::core Eigen3::Eigen)
+target_link_libraries(periscope_robotlink
+  PUBLIC periscope::core Eigen3::Eigen
+  PRIVATE PkgConfig::OPENHMD)
 periscope_warnings(periscope_robotlink)

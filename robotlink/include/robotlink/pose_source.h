@@ -1,0 +1,51 @@
+// robotlink/pose_source.h — where the operator's head pose comes from (newest-sample semantics).
+//
+// A PoseSource is read by one thread, the loop that drives the robot (it is not thread-safe).
+// latest() returns the newest head pose in the HMD frame (x right, y up, z back; mm, unit
+// quaternion; docs/frames.md) stamped with core::Clock time at which it was true. It never
+// queues: a reader that calls late simply gets the newer pose. When nothing newer exists
+// (tracking lost, log ended) it returns the previous sample again with its old time_ns, so the
+// safety limiter's stale-input watchdog sees the age; nullopt only before the first sample.
+//
+// Backends (one factory each): openhmd (a headset through OpenHMD, robotlink/src/openhmd/),
+// log (replay of a recorded pose log, src/log/), synthetic (seeded head motion, src/synthetic/).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/pose.h"
+#include "core/result.h"
+#include "robotlink/pose_log.h"
+#include "robotlink/robotlink_config.h"
+#include "robotlink/synthetic_head_motion.h"
+
+namespace periscope::robotlink {
+
+class PoseSource {
+ public:
+  virtual ~PoseSource() = default;
+  virtual std::optional<core::Pose> latest() = 0;
+  virtual std::string describe() const = 0;  // "openhmd: HMD Null Device", for logs
+};
+
+// Opens the source `config.source` names. Errors name the device, file or line that failed.
+core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& config);
+
+// The backends' factories.
+// openhmd: `name` non-empty picks the first device whose product contains it, else `index`.
+// OpenHMD reports metres and (x, y, z, w); converted here to mm and core::Pose.
+core::Result<std::unique_ptr<PoseSource>> openOpenHmdPoseSource(int index, const std::string& name);
+// log, realtime: sample time follows core::Clock from the first read; stepped: each read
+// advances `step_ns`. Samples are stamped start_ns + (log time − log start).
+enum class ReplayMode { kRealtime, kStepped };
+std::unique_ptr<PoseSource> makeLogPoseSource(PoseLog log, ReplayMode mode,
+                                              core::DurationNs step_ns, bool loop,
+                                              std::string name);
+// synthetic: samples on a `rate_hz` grid from the first read, stamped on core::Clock; no fresh
+// sample during the generator's dropouts.
+std::unique_ptr<PoseSource> makeSyntheticPoseSource(const SyntheticMotionOptions& options,
+                                                    double rate_hz);
+
+}  // namespace periscope::robotlink

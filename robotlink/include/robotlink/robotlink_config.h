@@ -1,0 +1,72 @@
+// robotlink/robotlink_config.h — the [pose], [prediction], [mapping] and [safety] sections.
+//
+// Values are range-checked once by the binders; the code behind them assumes they are valid.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "core/config.h"
+
+namespace periscope::robotlink {
+
+struct PoseConfig {
+  std::string source = "synthetic";  // openhmd, log, synthetic
+  // openhmd: a device whose product name contains `openhmd_device_name`, else by index.
+  int openhmd_device_index = 0;
+  std::string openhmd_device_name;  // e.g. "HMD Null Device", "Rift (DK2)"; empty: by index
+  // log: file to replay (Periscope CSV or the thesis's "t x y z q1 q2 q3 q4" format).
+  std::string log_file;
+  std::string log_mode = "realtime";  // realtime: follows the clock; stepped: log_step_ms/read
+  double log_step_ms = 10.0;
+  bool log_loop = false;  // restart at the end instead of holding the last pose
+  // synthetic
+  std::int64_t synthetic_seed = 1;
+  bool synthetic_fast_segments = true;  // quick turns, peak up to synthetic_peak_speed_deg_s
+  double synthetic_peak_speed_deg_s = 600.0;
+  bool synthetic_dropouts = false;    // seeded tracking dropouts (no fresh sample)
+  double synthetic_noise_deg = 0.01;  // white orientation noise per sample, 1 sigma
+  double synthetic_rate_hz = 500.0;   // sensor sample rate the generator imitates
+};
+void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c);
+
+struct PredictionConfig {
+  double horizon_ms = 40.0;       // the thesis's best setting (§6.6)
+  bool use_acceleration = false;  // constant angular acceleration instead of velocity
+  double smoothing_ms = 8.0;      // time constant of the velocity (and acceleration) filter
+};
+void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
+
+struct MappingConfig {
+  double translation_scale = 1.0;  // robot mm per head mm
+  bool follow_translation = true;
+  bool follow_rotation = true;
+  // Home joints the camera starts at and recentring maps the head to (thesis `Setup`).
+  std::array<double, 6> home_joints_deg{0, 0, 0, 0, -80, -180};
+  // T_flange_camera: the camera's optical centre in tool0 (mm) and its axes (Z-Y-X Euler,
+  // degrees). The camera frame has the HMD's axes: x right, y up, z back (looks along −z).
+  // Defaults: the camera looks along −x of tool0, up along tool0 z (docs/frames.md).
+  std::array<double, 3> camera_offset_mm{0, 0, 50};
+  std::array<double, 3> camera_euler_zyx_deg{90, 0, 90};  // yaw, pitch, roll
+};
+void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c);
+
+struct SafetyConfig {
+  // Workspace box for the camera's optical centre, robot base frame, mm.
+  std::array<double, 3> workspace_min_mm{150, -450, 250};
+  std::array<double, 3> workspace_max_mm{700, 450, 1000};
+  double min_base_distance_mm = 250.0;  // from the J1 axis, horizontally
+  double max_step_translation_mm = 10.0;
+  double max_step_rotation_deg = 8.0;
+  double max_speed_mm_s = 500.0;
+  double max_rotation_speed_deg_s = 250.0;
+  double joint_speed_fraction = 0.9;             // of the IRB140's maximum joint speeds
+  double singularity_slowdown_condition = 40.0;  // speed scaling starts here
+  double singularity_hold_condition = 80.0;      // hold (unless moving away)
+  double wrist_margin_deg = 5.0;                 // |J5| below this: hold (unless moving away)
+  double stale_input_ms = 100.0;                 // no fresh head pose this long: hold
+};
+void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c);
+
+}  // namespace periscope::robotlink
