@@ -9,6 +9,15 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
              "Log level (the --log-level flag overrides it)");
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
+  auto pose = b.section("pose", "Where the operator's head pose comes from");
+  robotlink::bindPoseConfig(pose, c.pose);
+  auto prediction = b.section("prediction", "Head pose extrapolation over the loop's delay");
+  robotlink::bindPredictionConfig(prediction, c.prediction);
+  auto mapping =
+      b.section("mapping", "Head pose to camera target in the robot base (docs/frames.md)");
+  robotlink::bindMappingConfig(mapping, c.mapping);
+  auto safety = b.section("safety", "Limits every robot target passes through");
+  robotlink::bindSafetyConfig(safety, c.safety);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

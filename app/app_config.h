@@ -9,6 +9,7 @@
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
+#include "robotlink/robotlink_config.h"
 
 namespace periscope::app {
 
@@ -19,6 +20,10 @@ struct LogConfig {
 struct AppConfig {
   LogConfig log;
   core::TelemetryConfig telemetry;
+  robotlink::PoseConfig pose;
+  robotlink::PredictionConfig prediction;
+  robotlink::MappingConfig mapping;
+  robotlink::SafetyConfig safety;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
