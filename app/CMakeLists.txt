@@ -6,10 +6,11 @@ add_library(periscope_app_lib STATIC
   cmd_config.cpp
   sim_cell/scene.cpp
   sim_cell/virtual_camera.cpp
+  cmd_record_pose.cpp
 )
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink CLI11::CLI11 spdlog::spdlog)
 periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)
