@@ -1,0 +1,381 @@
+// app/run/render_loop.cpp — one displayed frame per iteration, paced by vsync (or the refresh
+// rate when headless).
+#include "app/run/render_loop.h"
+
+#include <GL/glew.h>
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <optional>
+#include <string>
+
+#include "audio/supervisor.h"
+#include "core/stop_signal.h"
+#include "renderer/distortion_map.h"
+#include "renderer/distortion_renderer.h"
+#include "renderer/headless_context.h"
+#include "renderer/hud.h"
+#include "renderer/lens_model.h"
+#include "renderer/renderer_config.h"
+#include "renderer/window.h"
+#include "robotlink/head_mapping.h"
+#include "robotlink/pose_predictor.h"
+
+namespace periscope::app::run {
+
+Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
+                                     const Eigen::Quaterniond& R_base_camera_captured) {
+  // Camera tool frame (x right, y up, looks along -z) -> optical frame (x right, y down, z fwd).
+  const Eigen::Matrix3d R_camera_opt = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  const Eigen::Matrix3d R_base_opt_desired = R_base_camera_desired.toRotationMatrix() * R_camera_opt;
+  const Eigen::Matrix3d R_base_opt_captured =
+      R_base_camera_captured.toRotationMatrix() * R_camera_opt;
+  return R_base_opt_captured.transpose() * R_base_opt_desired;
+}
+
+namespace {
+
+// Where frames go: the headset's window, or an offscreen framebuffer when headless.
+struct Surface {
+  std::unique_ptr<renderer::Window> window;
+  std::unique_ptr<renderer::HeadlessContext> headless;
+  std::unique_ptr<renderer::OffscreenTarget> offscreen;
+  int width_px = 0, height_px = 0;
+  double refresh_hz = 75;
+
+  void bind() {
+    if (window) {
+      window->bindFramebuffer();
+    } else {
+      offscreen->bind();
+    }
+    glViewport(0, 0, width_px, height_px);
+  }
+};
+
+core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
+  Surface s;
+  s.refresh_hz = d.refresh_hz;
+  if (d.mode == "headless") {
+    auto ctx = renderer::HeadlessContext::create();
+    if (!ctx) return ctx.error();
+    s.headless = std::move(*ctx);
+    s.headless->makeCurrent();
+    if (auto st = renderer::loadGlFunctions(); !st) return st.error();
+    auto target = renderer::OffscreenTarget::create(d.window_width_px, d.window_height_px);
+    if (!target) return target.error();
+    s.offscreen = std::move(*target);
+    s.width_px = d.window_width_px;
+    s.height_px = d.window_height_px;
+    spdlog::info("display: headless {}x{} ({})", s.width_px, s.height_px,
+                 s.headless->description());
+    return s;
+  }
+  renderer::WindowOptions wo;
+  wo.fullscreen = d.mode == "fullscreen";
+  wo.monitor = d.monitor;
+  wo.width_px = d.window_width_px;
+  wo.height_px = d.window_height_px;
+  wo.vsync = d.vsync;
+  wo.refresh_hz = d.refresh_hz;
+  wo.title = "Periscope";
+  auto w = renderer::Window::open(wo);
+  if (!w) return w.error();
+  s.window = std::move(*w);
+  s.width_px = s.window->framebufferWidthPx();
+  s.height_px = s.window->framebufferHeightPx();
+  spdlog::info("display: {} {}x{}", wo.fullscreen ? "fullscreen on " + s.window->monitorName()
+                                                  : std::string("window"),
+               s.width_px, s.height_px);
+  return s;
+}
+
+// Edge-detected key presses on the window (polled, so the HUD's own keys are untouched).
+class Keys {
+ public:
+  bool pressed(GLFWwindow* w, int key) {
+    const bool now = glfwGetKey(w, key) == GLFW_PRESS;
+    const bool edge = now && !down_[static_cast<std::size_t>(key)];
+    down_[static_cast<std::size_t>(key)] = now;
+    return edge;
+  }
+
+ private:
+  std::array<bool, GLFW_KEY_LAST + 1> down_{};
+};
+
+class Control final : public RunControl {
+ public:
+  explicit Control(RobotLoop& loop) : loop_(loop) {}
+  void command(OperatorCommand c) override { loop_.command(c); }
+  void quit() override { quit_ = true; }
+  void setReprojection(bool on) override { reprojection_ = on; }
+  const RobotLoopStatus& robotStatus() const override { return status_; }
+
+  RobotLoop& loop_;
+  RobotLoopStatus status_;
+  bool quit_ = false;
+  bool reprojection_ = true;
+};
+
+std::string robotLine(const RobotLoopStatus& s) {
+  if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
+  if (!s.engaged) return "ARM: disengaged, holding (E engages)";
+  if (s.hold) {
+    return fmt::format("ARM: engaged, HOLD: {}", robotlink::holdReasonName(s.hold_reason));
+  }
+  return fmt::format("ARM: engaged, tracking (cond {:.0f}, {} targets)", s.condition_number,
+                     s.targets_sent);
+}
+
+std::string audioLine(const audio::AudioSupervisor* a) {
+  if (!a) return "AUDIO: off";
+  const audio::SupervisorState s = a->state();
+  if (!s.running || !s.status) {
+    return "AUDIO: no sound (" + (s.last_error.empty() ? std::string("opening") : s.last_error) +
+           ")";
+  }
+  const auto& m = s.status->meters;
+  return fmt::format("AUDIO: L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
+                     m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
+}
+
+}  // namespace
+
+core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
+  const AppConfig& cfg = p.config;
+  const RunConfig& rc = cfg.run;
+  auto surface = openSurface(cfg.display);
+  if (!surface) return surface.error();
+
+  auto profile = renderer::resolveHmdProfile(cfg.hmd);
+  if (!profile) return profile.error();
+  const renderer::HmdProfile display_profile =
+      renderer::withResolution(*profile, surface->width_px, surface->height_px);
+  renderer::ViewOptions view;
+  view.alignment_deg = cfg.renderer.alignment_deg;
+  view.edge_fade_px = cfg.renderer.edge_fade_px;
+  auto setup = renderer::makeDistortionSetup(display_profile, p.calibration, view);
+  if (!setup) return setup.error();
+  std::array<Eigen::Vector2d, 2> lens_centres;
+  for (int e = 0; e < 2; ++e) {
+    const renderer::EyeLens& lens = setup->eyes[static_cast<std::size_t>(e)].lens;
+    lens_centres[static_cast<std::size_t>(e)] =
+        renderer::lensCenterPx(lens) + Eigen::Vector2d(lens.viewport_x0_px, 0);
+  }
+
+  std::unique_ptr<renderer::Hud> hud;
+  if (surface->window) {
+    renderer::LensTuning tuning;
+    tuning.lens_separation_m = display_profile.lens_separation_m;
+    tuning.alignment_deg = cfg.renderer.alignment_deg;
+    auto h = renderer::Hud::create(*surface->window, tuning, rc.hud);
+    if (!h) return h.error();
+    hud = std::move(*h);
+  }
+
+  renderer::GpuRendererOptions ro;
+  ro.shader_dir = cfg.renderer.shader_dir;
+  ro.pbo_count = cfg.renderer.pbo_count;
+  std::array<double, 2> alignment_deg = cfg.renderer.alignment_deg;
+  std::unique_ptr<renderer::DistortionRenderer> gpu;  // made for the first frame's format
+  int gpu_w = 0, gpu_h = 0;
+  core::PixelFormat gpu_format = core::PixelFormat::kBgr8;
+
+  // The render thread's own predictor and mapping, fed from the pose loop's history and
+  // recentre events, so both threads map the head identically.
+  robotlink::PosePredictor predictor(cfg.prediction);
+  robotlink::HeadToRobotMapping mapping = p.robot_loop.initialMapping();
+  std::optional<core::Pose> newest_head;
+
+  Control control(p.robot_loop);
+  control.reprojection_ = rc.reprojection;
+  Keys keys;
+  RunStatsCollector stats;
+  core::StereoFrame frame;  // the one on the GPU
+  bool have_frame = false;
+  std::uint64_t frames_shown = 0;
+  renderer::RgbImage readback;
+  renderer::FrameTiming no_gpu_timing;
+  const core::DurationNs period_ns = static_cast<core::DurationNs>(1e9 / surface->refresh_hz);
+  const core::DurationNs display_latency_ns = core::msToNs(rc.display_latency_ms);
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
+  core::TimestampNs last_swap_ns = 0;
+  std::int64_t index = 0;
+  std::string upload_error;
+  std::array<std::string, 6> lines;
+
+  while (!control.quit_ && !core::stopRequested() && (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
+    if (surface->window) {
+      if (surface->window->pollClose()) break;
+      GLFWwindow* w = surface->window->glfwHandle();
+      if (keys.pressed(w, GLFW_KEY_SPACE)) control.command(OperatorCommand::kEmergencyStop);
+      if (keys.pressed(w, GLFW_KEY_E)) control.command(OperatorCommand::kToggleEngage);
+      if (keys.pressed(w, GLFW_KEY_X)) control.command(OperatorCommand::kReleaseStop);
+      if (keys.pressed(w, GLFW_KEY_R)) control.command(OperatorCommand::kRecentre);
+      if (keys.pressed(w, GLFW_KEY_UP)) control.command(OperatorCommand::kHorizonUp);
+      if (keys.pressed(w, GLFW_KEY_DOWN)) control.command(OperatorCommand::kHorizonDown);
+      if (keys.pressed(w, GLFW_KEY_P)) control.reprojection_ = !control.reprojection_;
+      if (keys.pressed(w, GLFW_KEY_Q)) control.quit_ = true;
+    }
+    p.robot_loop.takeStatus(control.status_);
+    if (hud && hud->takeTuningChanged()) {
+      // Live lens tuning: rebuild the mapping; the GPU objects follow with the next frame.
+      renderer::HmdProfile tuned = display_profile;
+      tuned.lens_separation_m = hud->tuning().lens_separation_m;
+      if (hud->tuning().warp_scale_m > 0) tuned.warp_scale_m = hud->tuning().warp_scale_m;
+      renderer::ViewOptions tuned_view = view;
+      tuned_view.alignment_deg = hud->tuning().alignment_deg;
+      alignment_deg = hud->tuning().alignment_deg;
+      if (auto s = renderer::makeDistortionSetup(tuned, p.calibration, tuned_view)) {
+        *setup = std::move(*s);
+        gpu.reset();
+      } else {
+        spdlog::warn("lens tuning rejected: {}", s.error().message);
+      }
+    }
+
+    core::Pose recentre_head;
+    if (p.recentres.take(recentre_head)) {
+      mapping.recentre(recentre_head);
+      predictor.reset();
+    }
+    if (auto h = p.head_history.newest(); h && (!newest_head || h->time_ns > newest_head->time_ns)) {
+      newest_head = *h;
+      predictor.addSample(*h);
+    }
+
+    FrameRecord rec;
+    rec.display_index = index;
+    rec.hold = control.status_.hold;
+    rec.reprojection = control.reprojection_;
+    const bool new_frame = p.mailbox.takeNewest(frame);
+    if (new_frame || (have_frame && !gpu)) {
+      if (!gpu || gpu_w != frame.width_px || gpu_h != frame.height_px || gpu_format != frame.format) {
+        // First frame, or the source changed geometry: (re)build the mapping and GPU objects.
+        renderer::DistortionSetup s = *setup;
+        s.frame_w_px = frame.width_px;
+        s.frame_h_px = frame.height_px;
+        auto made = renderer::DistortionRenderer::create(s, frame.format, ro);
+        if (!made) return made.error();
+        gpu = std::move(*made);
+        gpu_w = frame.width_px;
+        gpu_h = frame.height_px;
+        gpu_format = frame.format;
+      }
+      if (auto st = gpu->upload(frame); !st) {
+        if (upload_error != st.error().message) spdlog::error("frame upload: {}", st.error().message);
+        upload_error = st.error().message;
+      } else {
+        have_frame = true;
+        if (new_frame) ++frames_shown;
+      }
+    }
+
+    // When will this frame's photons appear? One refresh after the last swap, plus scan-out.
+    const core::TimestampNs now_ns = core::Clock::nowNs();
+    core::TimestampNs display_ns = (last_swap_ns != 0 ? last_swap_ns : now_ns) + period_ns;
+    while (display_ns < now_ns) display_ns += period_ns;
+    display_ns += display_latency_ns;
+    rec.predicted_display_ns = display_ns;
+
+    Eigen::Matrix3d delta_R = Eigen::Matrix3d::Identity();
+    if (have_frame) {
+      rec.camera_seq_index = frame.sequence;
+      rec.capture_ns = frame.capture_ns;
+      rec.publish_ns = frame.publish_ns;
+      const auto captured = p.camera_history.at(frame.capture_ns, 200 * core::kNsPerMs);
+      if (captured) {
+        rec.robot_pose_ns = captured->time_ns;
+        rec.view = captured->orientation;
+      }
+      if (control.reprojection_ && captured && newest_head && mapping.centred()) {
+        core::Pose head = *newest_head;
+        if (rc.prediction) {
+          if (auto pred = predictor.predictAt(display_ns)) {
+            head.position_mm = pred->position_mm;
+            head.orientation = pred->orientation;
+          }
+        }
+        const core::Pose desired = mapping.map(head);
+        delta_R = reprojectionRotation(desired.orientation, captured->orientation);
+        rec.view = desired.orientation;
+        rec.correction_deg = core::radToDeg(Eigen::AngleAxisd(delta_R).angle());
+      }
+      if (newest_head) rec.pose_sample_ns = newest_head->time_ns;
+    }
+
+    surface->bind();
+    glClearColor(0, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT);
+    renderer::FrameTiming* timing = &no_gpu_timing;
+    if (gpu && have_frame) {
+      gpu->setEyeRotations(
+          renderer::composeEyeRotation(p.calibration.left, delta_R, alignment_deg[0]),
+          renderer::composeEyeRotation(p.calibration.right, delta_R, alignment_deg[1]));
+      gpu->draw();
+      timing = &gpu->timing();
+    }
+    if (hud) {
+      const capture::SourceStatus cs = p.camera.status();
+      lines[0] = robotLine(control.status_);
+      lines[1] = "ROBOT LINK: " + p.link.statusLine();
+      lines[2] = fmt::format("CAMERA: {} {}{}", p.camera.name(), capture::sourceStateName(cs.state),
+                             cs.reason.empty() ? "" : " (" + cs.reason + ")");
+      lines[3] = fmt::format("VIEW: reprojection {} (P), correction {:.1f} deg, prediction {:.0f} ms",
+                             control.reprojection_ ? "on" : "OFF", rec.correction_deg,
+                             control.status_.horizon_ms);
+      lines[4] = fmt::format("LATENCY: glass-to-glass {:.1f} ms, motion-to-photon {:.1f} ms",
+                             have_frame ? core::nsToMs(display_ns - frame.capture_ns) : 0.0,
+                             newest_head ? core::nsToMs(display_ns - newest_head->time_ns) : 0.0);
+      lines[5] = audioLine(p.audio);
+      std::array<std::string_view, 6> views;
+      for (std::size_t i = 0; i < lines.size(); ++i) views[i] = lines[i];
+      hud->draw(*timing, views, lens_centres);
+    }
+    if (surface->window) {
+      surface->window->swap(*timing);
+    } else {
+      // Headless: finish the frame, then wait for the next "refresh" like a vsync'd swap would.
+      glFinish();
+      timing->swap_ns = core::Clock::nowNs();
+      timing->missed_vsync = last_swap_ns != 0 && (timing->swap_ns - last_swap_ns) * 2 > period_ns * 3;
+    }
+    if (gpu) gpu->pollGpuTiming();
+    rec.upload_ms = timing->upload_ms;
+    rec.draw_ms = timing->draw_ms;
+    rec.gpu_ms = timing->gpu_ms;
+    rec.swap_ns = timing->swap_ns;
+    rec.missed_vsync = timing->missed_vsync;
+    last_swap_ns = timing->swap_ns;
+
+    if (p.frames_csv) p.frames_csv->pushRecord(rec);
+    stats.add(rec, display_latency_ns);
+    if (hooks.readback_every > 0 && hooks.on_readback && index % hooks.readback_every == 0) {
+      if (surface->offscreen) {
+        surface->offscreen->readBack(readback);
+        hooks.on_readback(readback, rec);
+      } else if (surface->window->screenshot(readback).ok()) {
+        hooks.on_readback(readback, rec);
+      }
+    }
+    if (hooks.on_frame) hooks.on_frame(rec, control);
+    if (!surface->window) core::Clock::sleepUntilNs(last_swap_ns + period_ns);
+    ++index;
+  }
+
+  RunSummary summary;
+  summary.frames = stats.frames();
+  summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
+  summary.missed_vsyncs = stats.missedVsyncs();
+  summary.camera_frames_shown = frames_shown;
+  summary.targets_sent = control.status_.targets_sent;
+  summary.stages = stats.distributions();
+  summary.audio_status = p.audio ? audioLine(p.audio) : "";
+  return summary;
+}
+
+}  // namespace periscope::app::run

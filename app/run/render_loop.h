@@ -1,0 +1,48 @@
+// app/run/render_loop.h — the render thread of `periscope run`: newest camera frame, head
+// orientation predicted for the frame's display time, reprojection against the camera's pose at
+// capture, single-pass distortion, HUD, present, frames.csv.
+//
+// Runs on the calling thread (GLFW wants the main thread) until quit, the window closes,
+// SIGINT/SIGTERM or run.seconds. Never blocks on the robot, the camera or the disk: it only
+// reads mailboxes and pose histories. Without a new camera frame it redraws the last one (or
+// black with the HUD's "no signal") so the display keeps refreshing.
+#pragma once
+
+#include "app/app_config.h"
+#include "app/run/robot_link.h"
+#include "app/run/robot_loop.h"
+#include "app/run/run_session.h"
+#include "capture/frame_mailbox.h"
+#include "capture/stereo_source.h"
+#include "core/pose_history.h"
+
+namespace periscope::audio {
+class AudioSupervisor;
+}
+
+namespace periscope::app::run {
+
+// Non-owning: everything outlives the render loop.
+struct RenderLoopParts {
+  const AppConfig& config;
+  const core::StereoCalibration& calibration;
+  RobotLink& link;
+  RobotLoop& robot_loop;
+  capture::StereoSource& camera;
+  capture::FrameMailbox& mailbox;
+  const core::PoseHistory& head_history;
+  const core::PoseHistory& camera_history;
+  robotlink::LatestValue<core::Pose>& recentres;
+  audio::AudioSupervisor* audio;        // nullable
+  core::TelemetryStream* frames_csv;    // nullable
+};
+
+core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);
+
+// The reprojection rotation in the camera's optical frame (x right, y down, z forward):
+// ray_captured = delta_R * ray_desired, from the camera tool orientations (docs/frames.md axes)
+// the head asks for now and the camera had at capture.
+Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
+                                     const Eigen::Quaterniond& R_base_camera_captured);
+
+}  // namespace periscope::app::run

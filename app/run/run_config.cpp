@@ -1,0 +1,25 @@
+// app/run/run_config.cpp — binds [run].
+#include "app/run/run_config.h"
+
+namespace periscope::app::run {
+
+void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
+  b.choice("camera", c.camera, {"virtual", "source"},
+           "Camera: the simulated cell's virtual camera, or the [camera] section's source");
+  b.value("reprojection", c.reprojection,
+          "Rotate each displayed frame for the head motion since its capture (toggle: P)");
+  b.value("prediction", c.prediction, "Predict the head pose for robot targets and display time");
+  b.value("engage_at_start", c.engage_at_start,
+          "Engage the arm at start; refused unless robot.mode = sim (a real arm starts held)");
+  b.value("pose_loop_hz", c.pose_loop_hz, {10, 2000}, "Head pose sampling and target rate, Hz");
+  b.value("virtual_camera_fps_hz", c.virtual_camera_fps_hz, {1, 240},
+          "Frame rate of the simulated cell's camera, Hz");
+  b.value("virtual_camera_threads", c.virtual_camera_threads, {1, 16},
+          "Threads the virtual camera ray-casts with");
+  b.value("display_latency_ms", c.display_latency_ms, {0, 50},
+          "Swap to photons (scan-out, panel), ms; added to the predicted display time");
+  b.value("hud", c.hud, "Show the HUD at start (toggle: H)");
+  b.value("seconds", c.seconds, {0, 1e6}, "Stop after this many seconds; 0 = until quit");
+}
+
+}  // namespace periscope::app::run

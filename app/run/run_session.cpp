@@ -1,0 +1,154 @@
+// app/run/run_session.cpp — wires the parts for `periscope run` and owns their lifetimes.
+#include "app/run/run_session.h"
+
+#include <GL/glew.h>
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <optional>
+
+#include "app/run/feedback_loop.h"
+#include "app/run/render_loop.h"
+#include "app/run/robot_links.h"
+#include "app/run/virtual_camera_source.h"
+#include "audio/supervisor.h"
+#include "capture/calibration_file.h"
+#include "capture/capture_telemetry.h"
+#include "capture/frame_mailbox.h"
+#include "capture/open_source.h"
+#include "core/stop_signal.h"
+#include "robotlink/head_mapping.h"
+#include "robotlink/robot_telemetry.h"
+#include "robotlink/telemetry_records.h"
+
+namespace periscope::app::run {
+namespace {
+
+// Streams of one run; every pointer is null when telemetry is off.
+struct RunStreams {
+  std::unique_ptr<core::TelemetryWriter> writer;
+  core::TelemetryStream* head_pose = nullptr;
+  core::TelemetryStream* robot_target = nullptr;
+  core::TelemetryStream* robot_state = nullptr;
+  core::TelemetryStream* commands = nullptr;
+  core::TelemetryStream* frames = nullptr;
+  core::TelemetryStream* capture = nullptr;
+  core::TelemetryStream* audio = nullptr;
+};
+
+template <class T>
+struct Tag {
+  using type = T;
+};
+
+core::Result<RunStreams> openStreams(const core::TelemetryConfig& c) {
+  RunStreams s;
+  if (!c.enabled) return s;
+  auto w = core::TelemetryWriter::open(c.directory, c.options());
+  if (!w) return w.error();
+  s.writer = std::move(*w);
+  auto add = [&](auto tag, std::string_view name, core::TelemetryStream*& out) -> core::Status {
+    using Record = typename decltype(tag)::type;
+    auto r = s.writer->addStream<Record>(name);
+    if (!r) return r.error();
+    out = *r;
+    return {};
+  };
+  for (auto st : {add(Tag<robotlink::HeadPoseRecord>{}, "head_pose", s.head_pose),
+                  add(Tag<robotlink::RobotTargetRecord>{}, "robot_target", s.robot_target),
+                  add(Tag<robotlink::RobotStateRecord>{}, "robot_state", s.robot_state),
+                  add(Tag<robotlink::CommandRecord>{}, "commands", s.commands),
+                  add(Tag<FrameRecord>{}, "frames", s.frames),
+                  add(Tag<capture::CaptureRecord>{}, "capture", s.capture),
+                  add(Tag<audio::AudioStatusRecord>{}, "audio", s.audio)}) {
+    if (!st) return st.error();
+  }
+  return s;
+}
+
+}  // namespace
+
+core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks) {
+  const RunConfig& rc = config.run;
+  if (rc.engage_at_start && config.robot.mode != "sim") {
+    return core::Error{"run.engage_at_start = true is refused with robot.mode = '" +
+                       config.robot.mode +
+                       "': a real arm starts held; engage it with the E key once you are ready"};
+  }
+
+  auto streams = openStreams(config.telemetry);
+  if (!streams) return streams.error();
+
+  core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
+  if (!config.camera.calibration_file.empty()) {
+    auto cal = capture::loadStereoCalibration(config.camera.calibration_file);
+    if (!cal) return cal.error();
+    calibration = std::move(*cal);
+  }
+
+  // Robot side: link, feedback, then the pose loop (which may command at once).
+  auto link = openRobotLink(config.robot, streams->commands);
+  if (!link) return link.error();
+  const Eigen::Isometry3d T_flange_camera = robotlink::cameraToolFrame(config.mapping);
+  core::PoseHistory camera_history(4096);
+  core::PoseHistory head_history(4096);
+  robotlink::LatestValue<core::Pose> recentres;
+  FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
+
+  auto source = robotlink::openPoseSource(config.pose);
+  if (!source) return source.error();
+  RobotLoopParts parts;
+  parts.source = std::move(*source);
+  parts.prediction = config.prediction;
+  parts.mapping = config.mapping;
+  parts.safety = config.safety;
+  parts.prediction_enabled = rc.prediction;
+  parts.loop_rate_hz = rc.pose_loop_hz;
+  auto robot_loop = RobotLoop::start(std::move(parts), **link, head_history, recentres,
+                                     streams->head_pose, streams->robot_target);
+  if (!robot_loop) return robot_loop.error();
+  if (rc.engage_at_start) (*robot_loop)->command(OperatorCommand::kEngage);
+
+  // Camera: the simulated cell's virtual camera, or a capture source, into one mailbox.
+  capture::FrameMailbox mailbox;
+  mailbox.setTelemetry(streams->capture);
+  std::unique_ptr<capture::StereoSource> camera;
+  if (rc.camera == "virtual") {
+    camera = std::make_unique<VirtualCameraSource>(
+        calibration, camera_history,
+        VirtualCameraOptions{rc.virtual_camera_fps_hz, rc.virtual_camera_threads,
+                             config.camera.synthetic.code_cell_px});
+  } else {
+    auto opened = capture::openSource(config.camera);
+    if (!opened) return opened.error();
+    camera = std::move(*opened);
+  }
+  camera->start(mailbox);
+
+  std::unique_ptr<audio::AudioSupervisor> sound;
+  if (config.audio.enabled) {
+    sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
+  }
+
+  RenderLoopParts rp{config,  calibration, **link,      **robot_loop, *camera,
+                     mailbox, head_history, camera_history, recentres, sound.get(),
+                     streams->frames};
+  auto summary = runRenderLoop(rp, hooks);
+
+  // Orderly shutdown: camera first (it reads the feedback), then the pose loop (it tells the
+  // link to hold), then the link; the telemetry writer flushes last.
+  camera->stop();
+  robot_loop->reset();
+  if (summary) {
+    summary->robot_status = (*link)->statusLine();
+    summary->camera_status = camera->name() + ": " +
+                             capture::sourceStateName(camera->status().state) +
+                             (camera->status().reason.empty() ? "" : " (" + camera->status().reason + ")");
+    summary->mailbox_dropped = mailbox.droppedCount();
+  }
+  sound.reset();
+  return summary;
+}
+
+}  // namespace periscope::app::run
