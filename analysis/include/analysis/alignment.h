@@ -1,0 +1,38 @@
+// analysis/alignment.h — bringing the follower's log into the reference's frame (eq. 17–19).
+//
+// The thesis aligned the robot's curves with the Oculus's by a sign/axis swap and constant
+// start offsets (Rx* = −Rx + ROy + OOx, ...). Generalised here as a fixed rotation R_ref_follower
+// (a parameter: the documented head→robot mapping lives with the robot link, not here) applied
+// to positions and orientations, followed by a constant per-axis offset that is either given
+// or fitted by least squares (the mean difference on the common time base).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <span>
+#include <vector>
+
+#include "analysis/trace.h"
+#include "core/pose.h"
+
+namespace periscope::analysis {
+
+// p_ref = R_ref_follower * p; q_ref = R_ref_follower * q * R_ref_follower⁻¹ (a change of basis).
+std::vector<core::Pose> rotateIntoFrame(std::span<const core::Pose> poses,
+                                        const Eigen::Quaterniond& R_ref_follower);
+
+// Added to each follower axis: x, y, z in mm, roll, pitch, yaw in degrees.
+using AxisOffsets = std::array<double, kAxisCount>;
+
+// The constant offsets minimising Σ(reference − (follower + offset))² per axis: the mean
+// difference. Both traces must share time stamps (resample the follower first).
+AxisOffsets fitConstantOffset(const PoseTrace& reference, const PoseTrace& follower);
+
+PoseTrace applyOffset(PoseTrace trace, const AxisOffsets& offsets);
+
+// The HMD frame (x right, y up, z back) seen from the robot base frame (x forward, y left,
+// z up) for an operator looking along base +x: x_base = −z_hmd, y_base = −x_hmd, z_base = y_hmd.
+// A convenience for the command line; the robot link owns the calibrated mapping.
+Eigen::Quaterniond hmdToBaseRotation();
+
+}  // namespace periscope::analysis

@@ -1,0 +1,52 @@
+// analysis/tracking_analysis.h — one reference/follower pair from poses to Ψ, errors and τ.
+//
+// Steps (thesis §4.6–4.8, generalised): rotate the follower into the reference frame
+// (alignment.h), convert both to six-axis traces, interpolate the follower onto the reference's
+// time stamps where both have data, add the given or fitted constant offsets, then compute Ψ,
+// RMS and max error on that time base, and τ per axis on a uniform grid over the same interval.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "analysis/alignment.h"
+#include "analysis/delay.h"
+#include "analysis/tracking_metrics.h"
+#include "analysis/trace.h"
+#include "core/pose.h"
+#include "core/result.h"
+
+namespace periscope::analysis {
+
+struct TrackingOptions {
+  Eigen::Quaterniond R_ref_follower = Eigen::Quaterniond::Identity();
+  std::optional<AxisOffsets> offsets;  // given offsets; nullopt: fit them (if fit_offsets)
+  bool fit_offsets = true;
+  double delay_sample_hz = 250.0;      // the uniform grid τ is computed on
+  DelayOptions delay;
+};
+
+struct TrackingResult {
+  std::string title;
+  PoseTrace reference;  // on its own times, restricted to the overlap
+  PoseTrace follower;   // aligned, on the reference's times
+  AxisOffsets offsets{};
+  bool offsets_fitted = false;
+  TrackingMetrics metrics;
+  std::array<DelayEstimate, kAxisCount> delay{};
+  // Eq. 10 sums the six axes' delays; the median of the reliable axes is the better single figure.
+  double tau_sum_reliable_s = 0.0;
+  double tau_median_reliable_s = 0.0;
+  int reliable_axes = 0;
+};
+
+// Errors: too few samples, no time overlap, or an interpolation precondition (named).
+core::Result<TrackingResult> analyzeTracking(std::string title,
+                                             std::span<const core::Pose> reference,
+                                             std::span<const core::Pose> follower,
+                                             const TrackingOptions& options = {});
+
+}  // namespace periscope::analysis

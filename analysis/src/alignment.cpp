@@ -1,0 +1,50 @@
+// analysis/src/alignment.cpp — fixed frame rotation and constant-offset fit.
+#include "analysis/alignment.h"
+
+#include <cassert>
+
+namespace periscope::analysis {
+
+std::vector<core::Pose> rotateIntoFrame(std::span<const core::Pose> poses,
+                                        const Eigen::Quaterniond& R_ref_follower) {
+  const Eigen::Quaterniond R = R_ref_follower.normalized();
+  std::vector<core::Pose> out;
+  out.reserve(poses.size());
+  for (const core::Pose& p : poses) {
+    core::Pose q = p;
+    q.position_mm = R * p.position_mm;
+    q.orientation = (R * p.orientation * R.conjugate()).normalized();
+    out.push_back(q);
+  }
+  return out;
+}
+
+AxisOffsets fitConstantOffset(const PoseTrace& reference, const PoseTrace& follower) {
+  assert(reference.size() == follower.size() && "fitConstantOffset: resample the follower first");
+  AxisOffsets offsets{};
+  const std::size_t n = reference.size();
+  if (n == 0) return offsets;
+  for (std::size_t a = 0; a < kAxisCount; ++a) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) sum += reference.axis[a][i] - follower.axis[a][i];
+    offsets[a] = sum / static_cast<double>(n);
+  }
+  return offsets;
+}
+
+PoseTrace applyOffset(PoseTrace trace, const AxisOffsets& offsets) {
+  for (std::size_t a = 0; a < kAxisCount; ++a)
+    for (double& v : trace.axis[a]) v += offsets[a];
+  return trace;
+}
+
+Eigen::Quaterniond hmdToBaseRotation() {
+  Eigen::Matrix3d R_base_hmd;
+  // Columns: the HMD's x, y, z axes expressed in the base frame.
+  R_base_hmd << 0, 0, -1,  //
+      -1, 0, 0,            //
+      0, 1, 0;
+  return Eigen::Quaterniond(R_base_hmd).normalized();
+}
+
+}  // namespace periscope::analysis

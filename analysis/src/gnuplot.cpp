@@ -1,0 +1,144 @@
+// analysis/src/gnuplot.cpp — figure scripts and the gnuplot child process.
+#include "analysis/gnuplot.h"
+
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <fcntl.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "analysis/trace.h"
+
+extern char** environ;
+
+namespace periscope::analysis {
+namespace {
+
+std::string lastLine(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
+}  // namespace
+
+std::string_view plotExtension(PlotFormat format) {
+  return format == PlotFormat::kSvg ? "svg" : "png";
+}
+
+std::string gnuplotQuote(std::string_view text) {
+  std::string out = "'";
+  for (char c : text) {
+    if (c == '\'') out += "''";
+    else out += c;
+  }
+  return out + "'";
+}
+
+std::string terminalPreamble(PlotFormat format, int width_px, int height_px,
+                             const std::filesystem::path& output) {
+  std::ostringstream s;
+  if (format == PlotFormat::kSvg)
+    s << "set terminal svg size " << width_px << "," << height_px << " dynamic background 'white'\n";
+  else
+    s << "set terminal pngcairo size " << width_px << "," << height_px << "\n";
+  s << "set output " << gnuplotQuote(output.string()) << "\n";
+  return s.str();
+}
+
+core::Status runGnuplot(const std::filesystem::path& script_file, const std::string& script) {
+  {
+    std::ofstream out(script_file);
+    out << script;
+    if (!out) return core::Error{script_file.string() + ": cannot write the gnuplot script"};
+  }
+  const std::filesystem::path log = script_file.string() + ".log";
+  const char* env = std::getenv("PERISCOPE_GNUPLOT");
+  const std::string program = env && *env ? env : "gnuplot";
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  const std::string dir = script_file.parent_path().empty() ? "." : script_file.parent_path().string();
+  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  const std::string script_arg = std::filesystem::absolute(script_file).string();
+  std::vector<char*> argv = {const_cast<char*>(program.c_str()),
+                             const_cast<char*>(script_arg.c_str()), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0)
+    return core::Error{"cannot run '" + program + "' (" + std::strerror(rc) +
+                       "): install gnuplot-nox (scripts/install-deps.sh)"};
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return core::Error{"gnuplot failed on " + script_file.string() + ": " + lastLine(log)};
+  return {};
+}
+
+std::string trackingScript(std::string_view title, const std::string& data_file,
+                           const std::string& reference_name, const std::string& follower_name) {
+  std::ostringstream s;
+  s << "set multiplot layout 3,2 title " << gnuplotQuote(title) << "\n"
+    << "set grid\nset key top right font ',9'\nset xlabel 'time (s)'\n";
+  for (int a = 0; a < kAxisCount; ++a) {
+    // Column order: axis-major on screen (x y z down the left, roll pitch yaw down the right).
+    const int shown = (a % 2 == 0) ? a / 2 : 3 + a / 2;
+    s << "set title " << gnuplotQuote(std::string(axisName(shown))) << "\n"
+      << "set ylabel " << gnuplotQuote(std::string(axisUnit(shown))) << "\n"
+      << "plot " << gnuplotQuote(data_file) << " using 1:" << (2 + shown) << " with lines lw 1.5 title "
+      << gnuplotQuote(reference_name) << ", '' using 1:" << (8 + shown)
+      << " with lines lw 1.5 title " << gnuplotQuote(follower_name) << "\n";
+  }
+  s << "unset multiplot\n";
+  return s.str();
+}
+
+std::string errorScript(std::string_view title, const std::string& data_file) {
+  std::ostringstream s;
+  s << "set multiplot layout 2,1 title " << gnuplotQuote(title) << "\n"
+    << "set grid\nset key top right\nset xlabel 'time (s)'\n"
+    << "set ylabel 'position error (mm)'\nplot ";
+  for (int a = 0; a < 3; ++a)
+    s << (a ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + a) << "-$" << (8 + a)
+      << ") with lines title " << gnuplotQuote(std::string(axisName(a)));
+  s << "\nset ylabel 'angle error (deg)'\nplot ";
+  for (int a = 3; a < 6; ++a)
+    s << (a > 3 ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + a) << "-$"
+      << (8 + a) << ") with lines title " << gnuplotQuote(std::string(axisName(a)));
+  s << "\nunset multiplot\n";
+  return s.str();
+}
+
+std::string histogramScript(std::string_view title, const std::string& data_file, double bin_ms) {
+  std::ostringstream s;
+  s << "set title " << gnuplotQuote(title) << "\nset grid\nset key off\n"
+    << "set xlabel 'frame time (ms)'\nset ylabel 'frames'\nset style fill solid 0.6\n"
+    << "set boxwidth " << bin_ms << "\n"
+    << "plot " << gnuplotQuote(data_file) << " using 1:2 with boxes\n";
+  return s.str();
+}
+
+std::string cdfScript(std::string_view title, const std::vector<std::string>& data_files,
+                      const std::vector<std::string>& names) {
+  std::ostringstream s;
+  s << "set title " << gnuplotQuote(title) << "\nset grid\nset key bottom right\n"
+    << "set xlabel 'latency (ms)'\nset ylabel 'fraction of frames'\nset yrange [0:1]\nplot ";
+  for (std::size_t i = 0; i < data_files.size(); ++i)
+    s << (i ? ", " : "") << gnuplotQuote(data_files[i]) << " using 1:2 with steps lw 1.5 title "
+      << gnuplotQuote(i < names.size() ? names[i] : data_files[i]);
+  s << "\n";
+  return s.str();
+}
+
+}  // namespace periscope::analysis

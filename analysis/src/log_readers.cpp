@@ -1,0 +1,173 @@
+// analysis/src/log_readers.cpp — telemetry and thesis logs to poses and timing records.
+#include "analysis/log_readers.h"
+
+#include <array>
+#include <cmath>
+
+#include "analysis/csv_table.h"
+
+namespace periscope::analysis {
+namespace {
+
+core::Error errorAt(const Table& t, std::size_t row, const std::string& why) {
+  return core::Error{t.file.string() + ":" + std::to_string(t.line_numbers[row]) + ": " + why};
+}
+
+// Appends `p`, keeping time order: an earlier time is an error, an equal one replaces.
+core::Status appendInOrder(std::vector<core::Pose>& poses, const core::Pose& p, const Table& t,
+                           std::size_t row) {
+  if (!poses.empty()) {
+    if (p.time_ns < poses.back().time_ns)
+      return errorAt(t, row, "time goes backwards (" + std::to_string(p.time_ns) + " ns after " +
+                                 std::to_string(poses.back().time_ns) + " ns)");
+    if (p.time_ns == poses.back().time_ns) {
+      poses.back() = p;
+      return {};
+    }
+  }
+  poses.push_back(p);
+  return {};
+}
+
+core::Result<Eigen::Quaterniond> quaternionAt(const Table& t, std::size_t row, double w, double x,
+                                              double y, double z) {
+  auto q = core::normalizedQuaternion(Eigen::Quaterniond(w, x, y, z));
+  if (!q) return errorAt(t, row, "bad orientation: " + q.error().message);
+  return *q;
+}
+
+std::vector<std::int64_t> asInt(std::span<const double> v) {
+  std::vector<std::int64_t> out;
+  out.reserve(v.size());
+  for (double d : v) out.push_back(static_cast<std::int64_t>(std::llround(d)));
+  return out;
+}
+
+// Which field holds each of `letters` (e.g. order "pyr", letters "rpy" -> {2, 0, 1}).
+core::Result<std::array<int, 4>> fieldOrder(std::string_view order, std::string_view letters,
+                                            std::string_view what) {
+  std::array<int, 4> index{-1, -1, -1, -1};
+  bool ok = order.size() == letters.size();
+  for (std::size_t i = 0; ok && i < order.size(); ++i) {
+    const auto at = letters.find(order[i]);
+    if (at == std::string_view::npos || index[at] != -1) ok = false;
+    else index[at] = static_cast<int>(i);
+  }
+  if (!ok)
+    return core::Error{std::string(what) + " '" + std::string(order) + "' must use each of '" +
+                       std::string(letters) + "' once"};
+  return index;
+}
+
+}  // namespace
+
+core::Result<std::vector<core::Pose>> readTelemetryPoses(const std::filesystem::path& file) {
+  auto table = readTelemetryCsv(file, {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+  if (!table) return table.error();
+  const Table& t = *table;
+  const auto time = t.column("time_ns"), x = t.column("x_mm"), y = t.column("y_mm"),
+             z = t.column("z_mm"), qw = t.column("qw"), qx = t.column("qx"), qy = t.column("qy"),
+             qz = t.column("qz");
+  std::vector<core::Pose> poses;
+  poses.reserve(t.rowCount());
+  for (std::size_t r = 0; r < t.rowCount(); ++r) {
+    auto q = quaternionAt(t, r, qw[r], qx[r], qy[r], qz[r]);
+    if (!q) return q.error();
+    core::Pose p;
+    p.position_mm = {x[r], y[r], z[r]};
+    if (!p.position_mm.allFinite()) return errorAt(t, r, "position is not finite");
+    p.orientation = *q;
+    p.time_ns = static_cast<core::TimestampNs>(std::llround(time[r]));
+    if (auto st = appendInOrder(poses, p, t, r); !st) return st.error();
+  }
+  return poses;
+}
+
+core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path& file,
+                                                    const ThesisLogOptions& options) {
+  auto euler = fieldOrder(options.euler_order, "rpy", "euler_order");
+  if (!euler) return euler.error();
+  auto quat = fieldOrder(options.quaternion_order, "wxyz", "quaternion_order");
+  if (!quat) return quat.error();
+  auto table = readDelimitedNumbers(file);
+  if (!table) return table.error();
+  const Table& t = *table;
+  const std::size_t fields = t.columns.size();
+  if (fields != 7 && fields != 8)
+    return errorAt(t, 0,
+                   std::to_string(fields) +
+                       " fields: expected 8 (time x y z and a quaternion) or 7 (time x y z and "
+                       "three Euler angles)");
+  const double angle_to_deg = options.euler_in_degrees ? 1.0 : 180.0 / core::kPi;
+  std::vector<core::Pose> poses;
+  poses.reserve(t.rowCount());
+  for (std::size_t r = 0; r < t.rowCount(); ++r) {
+    auto v = [&](std::size_t c) { return t.values[c][r]; };
+    core::Pose p;
+    p.time_ns = core::sToNs(v(0) * options.time_unit_s);
+    p.position_mm = {v(1), v(2), v(3)};
+    if (!p.position_mm.allFinite()) return errorAt(t, r, "position is not finite");
+    if (fields == 8) {
+      auto at = [&](int letter) { return v(4 + static_cast<std::size_t>((*quat)[letter])); };
+      auto q = quaternionAt(t, r, at(0), at(1), at(2), at(3));
+      if (!q) return q.error();
+      p.orientation = *q;
+    } else {
+      auto at = [&](int letter) { return v(4 + static_cast<std::size_t>((*euler)[letter])); };
+      const core::EulerZyxDeg e{at(0) * angle_to_deg, at(1) * angle_to_deg, at(2) * angle_to_deg};
+      if (!std::isfinite(e.roll_deg) || !std::isfinite(e.pitch_deg) || !std::isfinite(e.yaw_deg))
+        return errorAt(t, r, "Euler angle is not finite");
+      p.orientation = core::fromEulerZyx(e);
+    }
+    if (auto st = appendInOrder(poses, p, t, r); !st) return st.error();
+  }
+  return poses;
+}
+
+core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
+  auto table = readTelemetryCsv(file, {"pose_sample_ns", "capture_ns", "upload_ms", "draw_ms",
+                                       "gpu_ms", "swap_ns", "missed_vsync_flag"});
+  if (!table) return table.error();
+  const Table& t = *table;
+  FramesLog f;
+  f.pose_sample_ns = asInt(t.column("pose_sample_ns"));
+  f.capture_ns = asInt(t.column("capture_ns"));
+  f.swap_ns = asInt(t.column("swap_ns"));
+  const auto up = t.column("upload_ms"), draw = t.column("draw_ms"), gpu = t.column("gpu_ms");
+  f.upload_ms.assign(up.begin(), up.end());
+  f.draw_ms.assign(draw.begin(), draw.end());
+  f.gpu_ms.assign(gpu.begin(), gpu.end());
+  for (double m : t.column("missed_vsync_flag")) f.missed_vsync.push_back(m != 0.0);
+  return f;
+}
+
+core::Result<CaptureLog> readCaptureCsv(const std::filesystem::path& file) {
+  auto table = readTelemetryCsv(file, {"seq_index", "capture_ns", "publish_ns", "dropped_count"});
+  if (!table) return table.error();
+  CaptureLog c;
+  c.seq_index = asInt(table->column("seq_index"));
+  c.capture_ns = asInt(table->column("capture_ns"));
+  c.publish_ns = asInt(table->column("publish_ns"));
+  c.dropped_count = asInt(table->column("dropped_count"));
+  return c;
+}
+
+core::Result<CommandsLog> readCommandsCsv(const std::filesystem::path& file) {
+  auto table = readTelemetryCsv(file, {"round_trip_ms"});
+  if (!table) return table.error();
+  const auto rt = table->column("round_trip_ms");
+  return CommandsLog{{rt.begin(), rt.end()}};
+}
+
+core::Result<AudioLog> readAudioCsv(const std::filesystem::path& file) {
+  auto table = readTelemetryCsv(file, {"latency_ms", "underrun_count", "overrun_count"});
+  if (!table) return table.error();
+  AudioLog a;
+  const auto lat = table->column("latency_ms");
+  a.latency_ms.assign(lat.begin(), lat.end());
+  a.underrun_count = asInt(table->column("underrun_count"));
+  a.overrun_count = asInt(table->column("overrun_count"));
+  return a;
+}
+
+}  // namespace periscope::analysis

@@ -1,0 +1,161 @@
+// analysis/src/run_analysis.cpp — finds a run's logs, reads them and computes every figure.
+#include "analysis/run_analysis.h"
+
+#include <algorithm>
+#include <map>
+
+namespace periscope::analysis {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kKnownStreams[] = {"head_pose.csv", "robot_state.csv",
+                                              "robot_target.csv", "frames.csv",
+                                              "capture.csv",   "commands.csv",
+                                              "audio.csv",     "telemetry_summary.csv"};
+
+bool isKnownStream(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return std::find(std::begin(kKnownStreams), std::end(kKnownStreams), name) !=
+         std::end(kKnownStreams);
+}
+
+// Thesis logs inside a run directory: plain text logs (.txt, .log) only, so stray files such as
+// a previous report are not mistaken for logs.
+bool looksLikeThesisLog(const fs::path& p) {
+  const std::string ext = p.extension().string();
+  return ext == ".txt" || ext == ".log";
+}
+
+}  // namespace
+
+core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
+                                            const AnalyzeOptions& options) {
+  std::map<std::string, fs::path> streams;  // known stream file name -> path
+  std::vector<fs::path> thesis_logs;
+  for (const fs::path& input : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(input, ec)) {
+      std::vector<fs::path> files;
+      for (const auto& entry : fs::directory_iterator(input, ec))
+        if (entry.is_regular_file()) files.push_back(entry.path());
+      if (ec) return core::Error{input.string() + ": cannot list the directory: " + ec.message()};
+      std::sort(files.begin(), files.end());
+      for (const fs::path& f : files) {
+        if (isKnownStream(f)) streams[f.filename().string()] = f;
+        else if (looksLikeThesisLog(f)) thesis_logs.push_back(f);
+      }
+    } else if (fs::is_regular_file(input, ec)) {
+      if (isKnownStream(input)) streams[input.filename().string()] = input;
+      else thesis_logs.push_back(input);
+    } else {
+      return core::Error{input.string() + ": no such file or directory"};
+    }
+  }
+
+  AnalysisResults out;
+  auto has = [&](const char* name) { return streams.count(name) != 0; };
+  auto poses = [&](const char* name) {
+    out.sources.push_back(streams[name].string());
+    return readTelemetryPoses(streams[name]);
+  };
+
+  std::optional<std::vector<core::Pose>> head, target, state;
+  if (has("head_pose.csv")) {
+    auto p = poses("head_pose.csv");
+    if (!p) return p.error();
+    head = std::move(*p);
+  }
+  if (has("robot_target.csv")) {
+    auto p = poses("robot_target.csv");
+    if (!p) return p.error();
+    target = std::move(*p);
+  }
+  if (has("robot_state.csv")) {
+    auto p = poses("robot_state.csv");
+    if (!p) return p.error();
+    state = std::move(*p);
+  }
+
+  if (head && state) {
+    TrackingOptions o = options.tracking;
+    o.R_ref_follower = options.R_base_hmd.conjugate();
+    o.offsets.reset();
+    o.fit_offsets = true;
+    auto r = analyzeTracking("head vs robot (head_pose → robot_state)", *head, *state, o);
+    if (!r) return r.error();
+    out.tracking.push_back(std::move(*r));
+  } else if (head || state) {
+    out.notes.push_back("head vs robot not compared: needs both head_pose.csv and robot_state.csv");
+  }
+  if (target && state) {
+    TrackingOptions o = options.tracking;
+    o.R_ref_follower = Eigen::Quaterniond::Identity();
+    o.offsets.reset();
+    o.fit_offsets = false;
+    auto r = analyzeTracking("robot target vs actual (robot_target → robot_state)", *target,
+                             *state, o);
+    if (!r) return r.error();
+    out.tracking.push_back(std::move(*r));
+  }
+
+  if (thesis_logs.size() % 2 != 0)
+    return core::Error{thesis_logs.back().string() +
+                       ": a thesis-style log needs a partner (give the head log, then the robot "
+                       "log)"};
+  for (std::size_t i = 0; i + 1 < thesis_logs.size(); i += 2) {
+    auto ref = readThesisLog(thesis_logs[i], options.thesis_reference);
+    if (!ref) return ref.error();
+    auto fol = readThesisLog(thesis_logs[i + 1], options.thesis_follower);
+    if (!fol) return fol.error();
+    out.sources.push_back(thesis_logs[i].string());
+    out.sources.push_back(thesis_logs[i + 1].string());
+    TrackingOptions o = options.tracking;
+    o.R_ref_follower = Eigen::Quaterniond::Identity();
+    o.offsets.reset();
+    o.fit_offsets = true;
+    auto r = analyzeTracking(thesis_logs[i].filename().string() + " vs " +
+                                 thesis_logs[i + 1].filename().string(),
+                             *ref, *fol, o);
+    if (!r) return r.error();
+    out.tracking.push_back(std::move(*r));
+  }
+
+  if (has("frames.csv")) {
+    out.sources.push_back(streams["frames.csv"].string());
+    auto f = readFramesCsv(streams["frames.csv"]);
+    if (!f) return f.error();
+    out.frames = frameStats(*f);
+  }
+  if (has("capture.csv")) {
+    out.sources.push_back(streams["capture.csv"].string());
+    auto c = readCaptureCsv(streams["capture.csv"]);
+    if (!c) return c.error();
+    out.capture = captureStats(*c);
+  }
+  if (has("commands.csv")) {
+    out.sources.push_back(streams["commands.csv"].string());
+    auto c = readCommandsCsv(streams["commands.csv"]);
+    if (!c) return c.error();
+    out.command_round_trip = makeDistribution("command round trip", "ms", c->round_trip_ms);
+  }
+  if (has("audio.csv")) {
+    out.sources.push_back(streams["audio.csv"].string());
+    auto a = readAudioCsv(streams["audio.csv"]);
+    if (!a) return a.error();
+    out.audio_latency = makeDistribution("audio latency", "ms", a->latency_ms);
+    out.audio_underruns = a->underrun_count.back() - a->underrun_count.front();
+    out.audio_overruns = a->overrun_count.back() - a->overrun_count.front();
+  }
+
+  if (out.tracking.empty() && !out.frames && !out.capture && !out.command_round_trip &&
+      !out.audio_latency) {
+    std::string given;
+    for (const fs::path& p : inputs) given += (given.empty() ? "" : ", ") + p.string();
+    return core::Error{"nothing to analyse in " + given +
+                       ": expected telemetry CSV files (docs/telemetry.md) or two thesis logs"};
+  }
+  return out;
+}
+
+}  // namespace periscope::analysis

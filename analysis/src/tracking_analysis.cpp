@@ -1,0 +1,70 @@
+// analysis/src/tracking_analysis.cpp — the pair pipeline: align, interpolate, Ψ, τ.
+#include "analysis/tracking_analysis.h"
+
+#include <algorithm>
+
+#include "analysis/interpolation.h"
+
+namespace periscope::analysis {
+
+core::Result<TrackingResult> analyzeTracking(std::string title,
+                                             std::span<const core::Pose> reference,
+                                             std::span<const core::Pose> follower,
+                                             const TrackingOptions& options) {
+  if (reference.size() < 2 || follower.size() < 2)
+    return core::Error{title + ": needs at least two samples in each log (reference " +
+                       std::to_string(reference.size()) + ", follower " +
+                       std::to_string(follower.size()) + ")"};
+  const std::vector<core::Pose> rotated = rotateIntoFrame(follower, options.R_ref_follower);
+  const PoseTrace ref_full = traceFromPoses("reference", reference);
+  const PoseTrace fol_full = traceFromPoses("follower", rotated);
+
+  const std::vector<double> times = overlappingTimes(ref_full.time_s, fol_full.time_s);
+  if (times.size() < 2)
+    return core::Error{title + ": the two logs do not overlap in time (reference " +
+                       std::to_string(ref_full.time_s.front()) + "–" +
+                       std::to_string(ref_full.time_s.back()) + " s, follower " +
+                       std::to_string(fol_full.time_s.front()) + "–" +
+                       std::to_string(fol_full.time_s.back()) + " s)"};
+
+  TrackingResult r;
+  r.title = std::move(title);
+  auto ref = resampleTrace(ref_full, times);  // exact: the reference's own times
+  if (!ref) return core::Error{r.title + ": " + ref.error().message};
+  auto fol = resampleTrace(fol_full, times);
+  if (!fol) return core::Error{r.title + ": " + fol.error().message};
+  r.reference = std::move(*ref);
+
+  if (options.offsets) {
+    r.offsets = *options.offsets;
+  } else if (options.fit_offsets) {
+    r.offsets = fitConstantOffset(r.reference, *fol);
+    r.offsets_fitted = true;
+  }
+  r.follower = applyOffset(std::move(*fol), r.offsets);
+  r.metrics = trackingMetrics(r.reference, r.follower);
+
+  // τ on a uniform grid: cross-correlation assumes evenly spaced samples.
+  const std::vector<double> grid = uniformTimes(times.front(), times.back(), options.delay_sample_hz);
+  auto ref_grid = resampleTrace(ref_full, grid);
+  auto fol_grid = resampleTrace(fol_full, grid);
+  if (!ref_grid || !fol_grid)
+    return core::Error{r.title + ": " + (!ref_grid ? ref_grid.error() : fol_grid.error()).message};
+  std::vector<double> reliable;
+  for (std::size_t a = 0; a < kAxisCount; ++a) {
+    r.delay[a] = estimateDelay(ref_grid->axis[a], fol_grid->axis[a], 1.0 / options.delay_sample_hz,
+                               options.delay);
+    if (r.delay[a].reliable) reliable.push_back(r.delay[a].delay_s);
+  }
+  r.reliable_axes = static_cast<int>(reliable.size());
+  for (double d : reliable) r.tau_sum_reliable_s += d;
+  if (!reliable.empty()) {
+    std::sort(reliable.begin(), reliable.end());
+    const std::size_t n = reliable.size();
+    r.tau_median_reliable_s =
+        n % 2 ? reliable[n / 2] : 0.5 * (reliable[n / 2 - 1] + reliable[n / 2]);
+  }
+  return r;
+}
+
+}  // namespace periscope::analysis
