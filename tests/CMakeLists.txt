@@ -27,3 +27,7 @@ add_dependencies(test_core telemetry_signal_child)
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
+
+periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis)
+target_compile_definitions(test_analysis PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_analysis periscope)

@@ -123,7 +123,7 @@ std::string errorScript(std::string_view title, const std::string& data_file) {
 std::string histogramScript(std::string_view title, const std::string& data_file, double bin_ms) {
   std::ostringstream s;
   s << "set title " << gnuplotQuote(title) << "\nset grid\nset key off\n"
-    << "set xlabel 'frame time (ms)'\nset ylabel 'frames'\nset style fill solid 0.6\n"
+    << "set xlabel 'frame time (ms)'\nset ylabel 'frames'\nset yrange [0:*]\nset style fill solid 0.6\n"
     << "set boxwidth " << bin_ms << "\n"
     << "plot " << gnuplotQuote(data_file) << " using 1:2 with boxes\n";
   return s.str();

@@ -1,0 +1,654 @@
+// tests/test_analysis.cpp — analysis: parsers and their errors, interpolation, Ψ, τ, latency
+// statistics, and `periscope analyze` end to end on run directories written by TelemetryWriter.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "analysis/alignment.h"
+#include "analysis/csv_table.h"
+#include "analysis/delay.h"
+#include "analysis/interpolation.h"
+#include "analysis/latency_stats.h"
+#include "analysis/log_readers.h"
+#include "analysis/report.h"
+#include "analysis/run_analysis.h"
+#include "analysis/tracking_analysis.h"
+#include "analysis/tracking_metrics.h"
+#include "core/telemetry.h"
+
+namespace periscope::analysis {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratchDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("periscope_test_analysis_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path writeFile(const fs::path& dir, const std::string& name, const std::string& text) {
+  const fs::path p = dir / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void expectValidSvg(const fs::path& p) {
+  const std::string s = slurp(p);
+  ASSERT_FALSE(s.empty()) << p;
+  EXPECT_EQ(s.rfind("<?xml", 0), 0u) << p;
+  EXPECT_NE(s.find("<svg"), std::string::npos) << p;
+  EXPECT_NE(s.find("</svg>"), std::string::npos) << p;
+  EXPECT_NE(s.find("<path"), std::string::npos) << p << " draws nothing";
+}
+
+void expectValidPng(const fs::path& p) {
+  const std::string s = slurp(p);
+  ASSERT_GT(s.size(), 100u) << p;
+  EXPECT_EQ(s.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << p;
+  EXPECT_NE(s.find("IHDR"), std::string::npos) << p;
+  EXPECT_NE(s.find("IEND"), std::string::npos) << p;
+}
+
+// ---- parsers ---------------------------------------------------------------------------------
+
+TEST(Csv, ReadsColumnsByNameInAnyOrderIgnoringExtras) {
+  const auto dir = scratchDir("csv_ok");
+  const auto f = writeFile(dir, "head_pose.csv",
+                           "qw,time_ns,extra,x_mm,y_mm,z_mm,qx,qy,qz,added_later\n"
+                           "1,1000000000,7,1.5,2.5,3.5,0,0,0,9\n"
+                           "1,1004000000,7,-1e1,2,3,0,0,0,9\n");
+  auto poses = readTelemetryPoses(f);
+  ASSERT_TRUE(poses.ok()) << poses.error().message;
+  ASSERT_EQ(poses->size(), 2u);
+  EXPECT_EQ((*poses)[0].time_ns, 1'000'000'000);
+  EXPECT_DOUBLE_EQ((*poses)[0].position_mm.x(), 1.5);
+  EXPECT_DOUBLE_EQ((*poses)[1].position_mm.x(), -10.0);
+  EXPECT_DOUBLE_EQ((*poses)[1].position_mm.z(), 3.0);
+}
+
+struct BrokenCase {
+  std::string what;
+  std::string text;
+  std::string expect;  // "<line>: reason" fragment after the file name
+};
+
+// Every telemetry reader fails on the same three kinds of broken file, naming file and line.
+TEST(Csv, EveryTelemetryReaderRejectsBrokenFilesWithFileLineAndReason) {
+  const auto dir = scratchDir("csv_broken");
+  struct Reader {
+    std::string file;
+    std::string header;
+    std::string good_row;
+    std::function<std::string(const fs::path&)> read;  // error message or "" on success
+  };
+  auto err = [](const auto& r) { return r.ok() ? std::string() : r.error().message; };
+  const std::vector<Reader> readers = {
+      {"head_pose.csv", "time_ns,x_mm,y_mm,z_mm,qw,qx,qy,qz", "1,2,3,4,1,0,0,0",
+       [&](const fs::path& p) { return err(readTelemetryPoses(p)); }},
+      {"frames.csv",
+       "display_index,pose_sample_ns,predicted_display_ns,camera_seq_index,capture_ns,"
+       "robot_pose_ns,view_qw,view_qx,view_qy,view_qz,upload_ms,draw_ms,gpu_ms,swap_ns,"
+       "missed_vsync_flag",
+       "0,1,2,3,4,5,1,0,0,0,1.5,2.5,3.5,6,0",
+       [&](const fs::path& p) { return err(readFramesCsv(p)); }},
+      {"capture.csv", "seq_index,capture_ns,publish_ns,dropped_count", "0,1,2,0",
+       [&](const fs::path& p) { return err(readCaptureCsv(p)); }},
+      {"commands.csv", "seq_index,send_ns,reply_ns,round_trip_ms,robot_state_code", "0,1,2,3.5,0",
+       [&](const fs::path& p) { return err(readCommandsCsv(p)); }},
+      {"audio.csv",
+       "time_ns,fill_frames,ratio,underrun_count,overrun_count,latency_ms,peak_left_db,"
+       "peak_right_db",
+       "0,128,1.0,0,0,12.5,-6,-6", [&](const fs::path& p) { return err(readAudioCsv(p)); }},
+  };
+  for (const Reader& r : readers) {
+    SCOPED_TRACE(r.file);
+    const fs::path p = dir / r.file;
+    std::ofstream(p) << r.header << "\n" << r.good_row << "\n";
+    EXPECT_EQ(r.read(p), "");
+
+    std::ofstream(p) << "";
+    EXPECT_EQ(r.read(p), p.string() + ":1: empty file: expected a header row of column names");
+
+    // Drop the last column the reader needs from the header (and the row).
+    std::string header = r.header, row = r.good_row;
+    const std::string needed = r.file == "head_pose.csv"  ? "qz"
+                               : r.file == "frames.csv"   ? "missed_vsync_flag"
+                               : r.file == "capture.csv"  ? "dropped_count"
+                               : r.file == "commands.csv" ? "round_trip_ms"
+                                                          : "latency_ms";
+    const auto at = header.find(needed);
+    ASSERT_NE(at, std::string::npos);
+    header.replace(at, needed.size(), "renamed");
+    std::ofstream(p) << header << "\n" << row << "\n";
+    EXPECT_EQ(r.read(p), p.string() + ":1: missing column '" + needed + "' in the header");
+
+    // Text where the needed number should be, on line 3.
+    std::string bad = row;
+    const std::size_t commas = static_cast<std::size_t>(
+        std::count(r.header.begin(), r.header.begin() + static_cast<std::ptrdiff_t>(at), ','));
+    std::vector<std::string> fields;
+    std::stringstream ss(row);
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    fields[commas] = "abc";
+    bad.clear();
+    for (std::size_t i = 0; i < fields.size(); ++i) bad += (i ? "," : "") + fields[i];
+    std::ofstream(p) << r.header << "\n" << row << "\n" << bad << "\n";
+    EXPECT_EQ(r.read(p), p.string() + ":3: column '" + needed + "': 'abc' is not a number");
+
+    // A row with the wrong number of fields, and a header with no rows.
+    std::ofstream(p) << r.header << "\n" << row << ",1\n";
+    EXPECT_NE(r.read(p).find(p.string() + ":2: "), std::string::npos);
+    std::ofstream(p) << r.header << "\n";
+    EXPECT_EQ(r.read(p), p.string() + ":2: no data rows after the header");
+  }
+}
+
+TEST(Csv, PoseReaderRejectsBadOrientationAndBackwardsTime) {
+  const auto dir = scratchDir("csv_pose_bad");
+  const std::string header = "time_ns,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
+  auto zero_q = writeFile(dir, "a.csv", header + "1,0,0,0,1,0,0,0\n2,0,0,0,0,0,0,0\n");
+  auto r = readTelemetryPoses(zero_q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(zero_q.string() + ":3: bad orientation"), std::string::npos)
+      << r.error().message;
+  auto back = writeFile(dir, "b.csv", header + "5,0,0,0,1,0,0,0\n4,0,0,0,1,0,0,0\n");
+  r = readTelemetryPoses(back);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(back.string() + ":3: time goes backwards"), std::string::npos)
+      << r.error().message;
+  // A repeated time stamp keeps the later row.
+  auto dup = writeFile(dir, "c.csv", header + "5,1,0,0,1,0,0,0\n5,2,0,0,1,0,0,0\n6,3,0,0,1,0,0,0\n");
+  r = readTelemetryPoses(dup);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->size(), 2u);
+  EXPECT_DOUBLE_EQ((*r)[0].position_mm.x(), 2.0);
+}
+
+TEST(ThesisLog, ReadsUnderscoreEulerAndSpaceQuaternionLogs) {
+  const auto dir = scratchDir("thesis_ok");
+  // RAPID's WriteToFile: time_y_z_x_pitch_yaw_roll-style fields, radians; here order "pyr".
+  const double pitch = core::degToRad(10), yaw = core::degToRad(-20), roll = core::degToRad(5);
+  char line[256];
+  std::snprintf(line, sizeof line, "0.5_-12.4_30_781.78_%.9f_%.9f_%.9f\n", pitch, yaw, roll);
+  auto robot = writeFile(dir, "robot.txt", std::string("# comment\n\n") + line +
+                                               "0.6_-12.4_30_781.78_0_0_0\n");
+  ThesisLogOptions o;
+  o.euler_order = "pyr";
+  auto r = readThesisLog(robot, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->size(), 2u);
+  EXPECT_EQ((*r)[0].time_ns, 500'000'000);
+  EXPECT_DOUBLE_EQ((*r)[0].position_mm.x(), -12.4);
+  const auto e = core::toEulerZyxDeg((*r)[0].orientation);
+  EXPECT_NEAR(e.pitch_deg, 10, 1e-6);
+  EXPECT_NEAR(e.yaw_deg, -20, 1e-6);
+  EXPECT_NEAR(e.roll_deg, 5, 1e-6);
+
+  auto head = writeFile(dir, "head.txt", "0.0 1 2 3 0.7071068 0 0.7071068 0\n0.1 1 2 3 1 0 0 0\n");
+  r = readThesisLog(head);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(core::toEulerZyxDeg((*r)[0].orientation).pitch_deg, 90.0, 1e-3);
+}
+
+TEST(ThesisLog, BrokenLogsFailWithFileLineAndReason) {
+  const auto dir = scratchDir("thesis_bad");
+  auto empty = writeFile(dir, "empty.txt", "");
+  auto r = readThesisLog(empty);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, empty.string() + ":1: empty file: no data rows");
+
+  auto text = writeFile(dir, "text.txt", "0_1_2_3_0_0_0\n0.1_1_two_3_0_0_0\n");
+  r = readThesisLog(text);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, text.string() + ":2: field 3: 'two' is not a number");
+
+  auto ragged = writeFile(dir, "ragged.txt", "0 1 2 3 0 0 0\n0.1 1 2 3 0 0\n");
+  r = readThesisLog(ragged);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, ragged.string() + ":2: 6 fields, the first row has 7");
+
+  auto few = writeFile(dir, "few.txt", "\n0 1 2 3\n");
+  r = readThesisLog(few);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(few.string() + ":2: 4 fields: expected 8"), std::string::npos)
+      << r.error().message;
+
+  ThesisLogOptions bad_order;
+  bad_order.euler_order = "rrp";
+  r = readThesisLog(text, bad_order);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("euler_order 'rrp'"), std::string::npos);
+}
+
+// ---- interpolation, alignment, Ψ -------------------------------------------------------------
+
+TEST(Interpolation, UnevenTimeStampsAreExactForPiecewiseLinearData) {
+  const std::vector<double> t = {0.0, 0.013, 0.015, 0.05, 0.051, 0.2};
+  std::vector<double> v;
+  for (double x : t) v.push_back(3.0 * x - 1.0);
+  const std::vector<double> q = {0.0, 0.001, 0.014, 0.0145, 0.03, 0.0505, 0.1, 0.2};
+  auto out = interpolateLinear(t, v, q);
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  for (std::size_t i = 0; i < q.size(); ++i) EXPECT_NEAR((*out)[i], 3.0 * q[i] - 1.0, 1e-12);
+  // Eq. 3 on a kink: halfway between (1, 10) and (3, 30) is 20.
+  auto kink = interpolateLinear(std::vector<double>{0, 1, 3}, std::vector<double>{0, 10, 30},
+                                std::vector<double>{2.0, 0.5});
+  ASSERT_TRUE(kink.ok());
+  EXPECT_DOUBLE_EQ((*kink)[0], 20.0);
+  EXPECT_DOUBLE_EQ((*kink)[1], 5.0);
+}
+
+TEST(Interpolation, RejectsBadInputsWithAReason) {
+  auto outside = interpolateLinear(std::vector<double>{0, 1}, std::vector<double>{0, 1},
+                                   std::vector<double>{1.5});
+  ASSERT_FALSE(outside.ok());
+  EXPECT_NE(outside.error().message.find("outside"), std::string::npos);
+  auto unordered = interpolateLinear(std::vector<double>{0, 1, 1}, std::vector<double>{0, 1, 2},
+                                     std::vector<double>{0.5});
+  ASSERT_FALSE(unordered.ok());
+  EXPECT_NE(unordered.error().message.find("not strictly increasing at sample 2"),
+            std::string::npos);
+  auto one = interpolateLinear(std::vector<double>{0}, std::vector<double>{0},
+                               std::vector<double>{0});
+  EXPECT_FALSE(one.ok());
+}
+
+TEST(Psi, IdenticalSignalsGiveZeroAndAConstantGapGivesGapTimesDuration) {
+  const std::vector<double> t = {0.0, 0.1, 0.25, 0.26, 1.0};  // uneven steps
+  const std::vector<double> a = {1, -2, 5, 0, 3};
+  EXPECT_DOUBLE_EQ(areaBetweenCurves(t, a, a), 0.0);
+  std::vector<double> b = a;
+  for (double& v : b) v += 2.5;
+  EXPECT_NEAR(areaBetweenCurves(t, a, b), 2.5 * 1.0, 1e-12);
+  // Eq. 6 by hand: |d| = 0, 1, 0 at t = 0, 1, 3 -> 0.5 * 1 * 1 + 0.5 * 2 * 1 = 1.5.
+  EXPECT_DOUBLE_EQ(areaBetweenCurves(std::vector<double>{0, 1, 3}, std::vector<double>{0, 1, 0},
+                                     std::vector<double>{0, 0, 0}),
+                   1.5);
+}
+
+std::vector<core::Pose> sineMotion(double duration_s, double rate_hz, double delay_s,
+                                   double jitter_fraction, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-jitter_fraction, jitter_fraction);
+  std::vector<core::Pose> out;
+  for (double t = 0.0; t < duration_s; t += (1.0 + jitter(rng)) / rate_hz) {
+    const double u = t - delay_s;
+    core::Pose p;
+    p.time_ns = core::sToNs(10.0 + t);
+    p.position_mm = {100 * std::sin(2 * core::kPi * 0.4 * u),
+                     50 * std::sin(2 * core::kPi * 0.25 * u + 1),
+                     80 * std::sin(2 * core::kPi * 0.33 * u + 2)};
+    p.orientation = core::fromEulerZyx(core::EulerZyxDeg{10 * std::sin(2 * core::kPi * 0.2 * u + 1.5),
+                                                          15 * std::sin(2 * core::kPi * 0.5 * u + 0.5),
+                                                          30 * std::sin(2 * core::kPi * 0.3 * u)});
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST(Alignment, FittedOffsetAndFrameRotationRecoverTheReference) {
+  const auto head = sineMotion(10, 200, 0.0, 0.3, 1);
+  // The follower: the same motion seen from the robot base frame, shifted by a constant.
+  const Eigen::Quaterniond R = hmdToBaseRotation();
+  std::vector<core::Pose> robot;
+  for (const auto& p : head) {
+    core::Pose q = p;
+    q.position_mm = R * p.position_mm + Eigen::Vector3d(460, 0, 770);
+    q.orientation = R * p.orientation * R.conjugate();
+    robot.push_back(q);
+  }
+  TrackingOptions o;
+  o.R_ref_follower = R.conjugate();
+  auto r = analyzeTracking("aligned", head, robot, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->offsets_fitted);
+  // x_hmd = -y_base, y_hmd = z_base, z_hmd = -x_base: offsets (0, -770, 460) undo the shift.
+  EXPECT_NEAR(r->offsets[0], 0.0, 1e-6);
+  EXPECT_NEAR(r->offsets[1], -770.0, 1e-6);
+  EXPECT_NEAR(r->offsets[2], 460.0, 1e-6);
+  EXPECT_NEAR(r->metrics.psi_total, 0.0, 1e-6);
+  for (int a = 0; a < kAxisCount; ++a) EXPECT_NEAR(r->metrics.axis[a].max_abs, 0.0, 1e-6);
+  // Without the rotation the curves differ.
+  o.R_ref_follower = Eigen::Quaterniond::Identity();
+  auto wrong = analyzeTracking("unaligned", head, robot, o);
+  ASSERT_TRUE(wrong.ok());
+  EXPECT_GT(wrong->metrics.psi_total, 100.0);
+}
+
+// ---- τ ----------------------------------------------------------------------------------------
+
+TEST(Delay, SineDelayedBy37point3MsIsFoundWithinHalfAMillisecond) {
+  const double dt = 1.0 / 250.0, delay = 0.0373;
+  std::vector<double> a, b;
+  for (int i = 0; i < 250 * 20; ++i) {
+    const double t = i * dt;
+    a.push_back(std::sin(2 * core::kPi * 0.5 * t));
+    b.push_back(std::sin(2 * core::kPi * 0.5 * (t - delay)));
+  }
+  const DelayEstimate e = estimateDelay(a, b, dt);
+  EXPECT_TRUE(e.reliable) << e.reason;
+  EXPECT_NEAR(e.delay_s, delay, 0.0005);
+  EXPECT_GT(e.peak_correlation, 0.99);
+  EXPECT_GE(e.peak_to_sidelobe, 2.0);
+  // The follower leading gives a negative delay.
+  const DelayEstimate lead = estimateDelay(b, a, dt);
+  EXPECT_TRUE(lead.reliable) << lead.reason;
+  EXPECT_NEAR(lead.delay_s, -delay, 0.0005);
+}
+
+TEST(Delay, IdenticalSignalsHaveZeroDelay) {
+  std::vector<double> a;
+  for (int i = 0; i < 2000; ++i) a.push_back(std::sin(i * 0.01) + 0.3 * std::sin(i * 0.037));
+  const DelayEstimate e = estimateDelay(a, a, 0.004);
+  EXPECT_TRUE(e.reliable) << e.reason;
+  EXPECT_NEAR(e.delay_s, 0.0, 1e-9);
+}
+
+TEST(Delay, UncorrelatedNoiseGivesNoReliableDelay) {
+  std::mt19937 rng(42);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> a, b;
+  for (int i = 0; i < 5000; ++i) {
+    a.push_back(n(rng));
+    b.push_back(n(rng));
+  }
+  const DelayEstimate e = estimateDelay(a, b, 0.004);
+  EXPECT_FALSE(e.reliable);
+  EXPECT_NE(e.reason.find("peak correlation"), std::string::npos) << e.reason;
+  EXPECT_LT(e.peak_correlation, 0.2);
+}
+
+TEST(Delay, ConstantAndRampSignalsGiveNoReliableDelay) {
+  std::vector<double> constant(1000, 3.0), ramp, wave;
+  for (int i = 0; i < 1000; ++i) {
+    ramp.push_back(i * 0.5);
+    wave.push_back(std::sin(i * 0.05));
+  }
+  EXPECT_EQ(estimateDelay(constant, wave, 0.004).reason, "a signal is constant");
+  const DelayEstimate r = estimateDelay(ramp, ramp, 0.004);
+  EXPECT_FALSE(r.reliable);
+  EXPECT_FALSE(r.reason.empty());
+}
+
+TEST(Delay, TrackingPairOnUnevenTimeStampsFindsTheDelayOnEveryAxis) {
+  const auto head = sineMotion(20, 250, 0.0, 0.4, 7);
+  const auto robot = sineMotion(20.5, 240, 0.0373, 0.4, 8);
+  auto r = analyzeTracking("delayed", head, robot);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->reliable_axes, 6);
+  for (int a = 0; a < kAxisCount; ++a) {
+    EXPECT_TRUE(r->delay[a].reliable) << axisName(a) << ": " << r->delay[a].reason;
+    EXPECT_NEAR(r->delay[a].delay_s, 0.0373, 0.001) << axisName(a);
+  }
+  EXPECT_NEAR(r->tau_median_reliable_s, 0.0373, 0.001);
+  EXPECT_NEAR(r->tau_sum_reliable_s, 6 * 0.0373, 0.006);
+  EXPECT_GT(r->metrics.psi_total, 0.0);
+}
+
+TEST(Delay, LogsThatDoNotOverlapAreAnError) {
+  auto a = sineMotion(2, 100, 0, 0, 1);
+  auto b = a;
+  for (auto& p : b) p.time_ns += core::sToNs(100);
+  auto r = analyzeTracking("apart", a, b);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("do not overlap"), std::string::npos);
+}
+
+// ---- latency statistics -----------------------------------------------------------------------
+
+TEST(Latency, PercentilesInterpolateBetweenRanks) {
+  std::vector<double> v;
+  for (int i = 100; i >= 1; --i) v.push_back(i);
+  v.push_back(std::nan(""));
+  const Distribution d = makeDistribution("x", "ms", v);
+  EXPECT_EQ(d.samples.size(), 100u);
+  EXPECT_DOUBLE_EQ(d.p50, 50.5);
+  EXPECT_DOUBLE_EQ(d.p95, 95.05);
+  EXPECT_DOUBLE_EQ(d.p99, 99.01);
+  EXPECT_DOUBLE_EQ(d.max, 100);
+  EXPECT_DOUBLE_EQ(d.mean, 50.5);
+}
+
+TEST(Latency, FrameStatsGiveMotionToPhotonGlassToGlassLateAndSkipped) {
+  FramesLog f;
+  std::int64_t swap = 1'000'000'000;
+  for (int i = 0; i < 100; ++i) {
+    swap += (i == 50) ? 3 * 16'666'667 : 16'666'667;  // one interval skips two refreshes
+    f.swap_ns.push_back(swap);
+    f.pose_sample_ns.push_back(swap - 20'000'000);
+    f.capture_ns.push_back(swap - 45'000'000);
+    f.upload_ms.push_back(1.0);
+    f.draw_ms.push_back(2.0);
+    f.gpu_ms.push_back(3.0);
+    f.missed_vsync.push_back(i == 50 || i == 70);
+  }
+  const FrameStats s = frameStats(f);
+  EXPECT_EQ(s.frame_count, 100u);
+  EXPECT_EQ(s.late_frames, 2u);
+  EXPECT_EQ(s.skipped_refreshes, 2u);
+  EXPECT_NEAR(s.median_frame_time_ms, 16.667, 1e-3);
+  ASSERT_EQ(s.stages.size(), 6u);
+  EXPECT_EQ(s.stages[4].name, "motion-to-photon");
+  EXPECT_DOUBLE_EQ(s.stages[4].p99, 20.0);
+  EXPECT_EQ(s.stages[5].name, "glass-to-glass");
+  EXPECT_DOUBLE_EQ(s.stages[5].p50, 45.0);
+  EXPECT_NEAR(s.stages[3].max, 50.0, 1e-3);
+}
+
+// ---- end to end: run directories written by the real TelemetryWriter -------------------------
+
+struct RunOutput {
+  int exit_code;
+  std::string out;
+};
+
+RunOutput runPeriscope(const std::string& args) {
+  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
+  RunOutput r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A 20 s run: the head moves; the robot follows in its base frame 80 ms late; the target leads
+// the actual pose by 50 ms; 60 Hz frames with 20 ms motion-to-photon and 45 ms glass-to-glass.
+void writeRun(const fs::path& dir) {
+  auto w = core::TelemetryWriter::open(dir, {.queue_capacity_records = 1 << 15});
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  auto head = (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+  auto target = (*w)->addStream("robot_target",
+                                {"time_ns", "seq_index", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy",
+                                 "qz", "hold_flag", "hold_reason_code"});
+  auto state = (*w)->addStream("robot_state",
+                               {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz",
+                                "j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"});
+  auto frames = (*w)->addStream(
+      "frames", {"display_index", "pose_sample_ns", "predicted_display_ns", "camera_seq_index",
+                 "capture_ns", "robot_pose_ns", "view_qw", "view_qx", "view_qy", "view_qz",
+                 "upload_ms", "draw_ms", "gpu_ms", "swap_ns", "missed_vsync_flag"});
+  auto capture = (*w)->addStream("capture", {"seq_index", "capture_ns", "publish_ns", "dropped_count"});
+  auto commands = (*w)->addStream(
+      "commands", {"seq_index", "send_ns", "reply_ns", "round_trip_ms", "robot_state_code"});
+  ASSERT_TRUE(head.ok() && target.ok() && state.ok() && frames.ok() && capture.ok() &&
+              commands.ok());
+
+  const Eigen::Quaterniond R = hmdToBaseRotation();
+  auto toBase = [&](const core::Pose& p) {
+    core::Pose q = p;
+    q.position_mm = R * p.position_mm + Eigen::Vector3d(460, 0, 770);
+    q.orientation = R * p.orientation * R.conjugate();
+    return q;
+  };
+  auto push = [](core::TelemetryStream* s, const core::Pose& p, bool with_seq) {
+    const auto& q = p.orientation;
+    const auto& x = p.position_mm;
+    bool ok = with_seq ? s->push({p.time_ns, std::int64_t{0}, x.x(), x.y(), x.z(), q.w(), q.x(),
+                                  q.y(), q.z(), 0, 0})
+                       : s->push({p.time_ns, x.x(), x.y(), x.z(), q.w(), q.x(), q.y(), q.z(), 0.0,
+                                  0.0, 0.0, 0.0, 0.0, 0.0});
+    return ok;
+  };
+  for (const auto& p : sineMotion(20, 250, 0.0, 0.3, 3))
+    (*head)->push({p.time_ns, p.position_mm.x(), p.position_mm.y(), p.position_mm.z(),
+                   p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()});
+  for (const auto& p : sineMotion(20, 250, 0.030, 0.3, 4)) push(*target, toBase(p), true);
+  for (const auto& p : sineMotion(20, 250, 0.080, 0.3, 5)) push(*state, toBase(p), false);
+  std::int64_t swap = core::sToNs(10.0);
+  for (int i = 0; i < 1200; ++i) {
+    swap += 16'666'667;
+    (*frames)->push({i, swap - 20'000'000, swap, i, swap - 45'000'000, swap - 30'000'000, 1.0, 0.0,
+                     0.0, 0.0, 1.2, 2.3, 3.4, swap, i % 100 == 0 ? 1 : 0});
+    (*capture)->push({i, swap - 45'000'000, swap - 44'000'000, 0});
+  }
+  for (int i = 0; i < 400; ++i)
+    (*commands)->push({i, std::int64_t{i} * 4'000'000, std::int64_t{i} * 4'000'000 + 900'000, 0.9, 0});
+  w->reset();
+}
+
+TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
+  const auto dir = scratchDir("run_svg");
+  writeRun(dir);
+  const auto r = runPeriscope("analyze " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("head vs robot"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("motion-to-photon: p50 20.00 ms"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("glass-to-glass: p50 45.00 ms"), std::string::npos) << r.out;
+
+  const fs::path report = dir / "report";
+  const std::string md = slurp(report / "report.md");
+  const std::string html = slurp(report / "report.html");
+  EXPECT_NE(md.find("# Periscope run analysis"), std::string::npos);
+  EXPECT_NE(md.find("| total |"), std::string::npos) << md;
+  EXPECT_NE(html.find("<table>"), std::string::npos);
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+
+  // The delays the run was built with, from the library on the same directory.
+  const std::vector<fs::path> inputs = {dir};
+  auto results = analyzeInputs(inputs);
+  ASSERT_TRUE(results.ok()) << results.error().message;
+  ASSERT_EQ(results->tracking.size(), 2u);
+  EXPECT_NEAR(results->tracking[0].tau_median_reliable_s, 0.080, 0.002);
+  EXPECT_EQ(results->tracking[0].reliable_axes, 6);
+  EXPECT_NEAR(results->tracking[1].tau_median_reliable_s, 0.050, 0.002);
+  ASSERT_TRUE(results->frames.has_value());
+  EXPECT_EQ(results->frames->late_frames, 12u);
+
+  std::size_t svgs = 0;
+  for (const auto& e : fs::directory_iterator(report / "plots"))
+    if (e.path().extension() == ".svg") {
+      expectValidSvg(e.path());
+      ++svgs;
+      EXPECT_NE(md.find("plots/" + e.path().filename().string()), std::string::npos)
+          << e.path() << " is not referenced in the report";
+    }
+  // Two figures per tracking pair, the frame-time histogram and the latency CDFs.
+  EXPECT_EQ(svgs, 6u);
+  EXPECT_TRUE(fs::exists(report / "plots" / "frame_time_histogram.svg"));
+  EXPECT_TRUE(fs::exists(report / "plots" / "latency_cdf.svg"));
+}
+
+TEST(AnalyzeCommand, PngPlotsAndThesisLogPair) {
+  const auto dir = scratchDir("thesis_png");
+  std::string head, robot;
+  char line[256];
+  for (const auto& p : sineMotion(12, 30, 0.0, 0.2, 11)) {  // the thesis logged at 30 Hz
+    const auto e = core::toEulerZyxRad(p.orientation);
+    std::snprintf(line, sizeof line, "%.4f %.3f %.3f %.3f %.6f %.6f %.6f\n",
+                  core::nsToS(p.time_ns), p.position_mm.x(), p.position_mm.y(),
+                  p.position_mm.z(), e.roll_rad, e.pitch_rad, e.yaw_rad);
+    head += line;
+  }
+  for (const auto& p : sineMotion(12, 50, 0.150, 0.2, 12)) {
+    const auto e = core::toEulerZyxRad(p.orientation);
+    std::snprintf(line, sizeof line, "%.4f_%.3f_%.3f_%.3f_%.6f_%.6f_%.6f\n",
+                  core::nsToS(p.time_ns), p.position_mm.x() + 30, p.position_mm.y() - 781.78,
+                  p.position_mm.z() + 12.4, e.pitch_rad, e.yaw_rad, e.roll_rad);
+    robot += line;
+  }
+  const auto h = writeFile(dir, "oculus.txt", head);
+  const auto rb = writeFile(dir, "robot.txt", robot);
+  const auto out = dir / "out";
+  const auto r = runPeriscope("analyze " + h.string() + " " + rb.string() +
+                              " --thesis-robot-euler pyr --plot-format png -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("oculus.txt vs robot.txt"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tau 150."), std::string::npos) << r.out;
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "plots"))
+    if (e.path().extension() == ".png") {
+      expectValidPng(e.path());
+      ++pngs;
+    }
+  EXPECT_EQ(pngs, 2u);
+  EXPECT_TRUE(fs::exists(out / "report.md"));
+  EXPECT_TRUE(fs::exists(out / "report.html"));
+}
+
+TEST(AnalyzeCommand, BrokenOrEmptyInputsFailNamingTheFileAndLine) {
+  const auto dir = scratchDir("run_broken");
+  writeRun(dir);
+  {
+    std::ofstream f(dir / "frames.csv", std::ios::app);
+    f << "1,2,x\n";
+  }
+  auto r = runPeriscope("analyze " + dir.string());
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find((dir / "frames.csv").string() + ":1202: 3 fields, the header has 15"),
+            std::string::npos)
+      << r.out;
+
+  const auto empty = scratchDir("run_empty");
+  r = runPeriscope("analyze " + empty.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("nothing to analyse"), std::string::npos) << r.out;
+
+  writeFile(empty, "lonely.txt", "0 1 2 3 0 0 0\n");
+  r = runPeriscope("analyze " + empty.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("needs a partner"), std::string::npos) << r.out;
+
+  r = runPeriscope("analyze /nonexistent/run");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("/nonexistent/run: no such file or directory"), std::string::npos) << r.out;
+}
+
+TEST(Report, MissingGnuplotIsAClearError) {
+  const auto dir = scratchDir("no_gnuplot");
+  writeRun(dir);
+  const std::vector<fs::path> inputs = {dir};
+  auto results = analyzeInputs(inputs);
+  ASSERT_TRUE(results.ok()) << results.error().message;
+  ::setenv("PERISCOPE_GNUPLOT", "/nonexistent/gnuplot", 1);
+  auto written = writeReport(*results, dir / "report");
+  ::unsetenv("PERISCOPE_GNUPLOT");
+  ASSERT_FALSE(written.ok());
+  EXPECT_NE(written.error().message.find("install gnuplot-nox"), std::string::npos)
+      << written.error().message;
+}
+
+}  // namespace
+}  // namespace periscope::analysis
