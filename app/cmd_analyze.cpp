@@ -38,8 +38,8 @@ void printSummary(const analysis::AnalysisResults& r, const analysis::WrittenRep
   for (const auto& t : r.tracking) {
     std::cout << t.title << ": Psi " << fixed(t.metrics.psi_total, 2) << ", tau ";
     if (t.reliable_axes)
-      std::cout << fixed(t.tau_median_reliable_s * 1e3, 1) << " ms (median of "
-                << t.reliable_axes << " reliable axes)\n";
+      std::cout << fixed(t.tau_median_reliable_s * 1e3, 1) << " ms (median of " << t.reliable_axes
+                << " reliable axes)\n";
     else
       std::cout << "no reliable delay\n";
   }
@@ -125,9 +125,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
       ctx.exit_code = 1;
       return;
     }
-    const std::filesystem::path out =
-        args->out_dir.empty() ? defaultOutDir(args->inputs.front())
-                              : std::filesystem::path(args->out_dir);
+    const std::filesystem::path out = args->out_dir.empty() ? defaultOutDir(args->inputs.front())
+                                                            : std::filesystem::path(args->out_dir);
     const auto format =
         args->plot_format == "png" ? analysis::PlotFormat::kPng : analysis::PlotFormat::kSvg;
     auto written = analysis::writeReport(*results, out, format);

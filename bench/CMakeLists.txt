@@ -20,3 +20,4 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis)

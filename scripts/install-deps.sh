@@ -17,6 +17,8 @@ packages=(
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # analysis report figures
+  gnuplot-nox
 )
 
 missing=()

@@ -32,9 +32,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
+fs::path scratchRoot() {
+  return fs::temp_directory_path() / ("periscope_test_analysis_" + std::to_string(::getpid()));
+}
+
+// Removes this process's scratch folders when the test program exits.
+struct ScratchCleanup {
+  ~ScratchCleanup() {
+    std::error_code ec;
+    fs::remove_all(scratchRoot(), ec);
+  }
+} const kScratchCleanup;
+
 fs::path scratchDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("periscope_test_analysis_" + std::to_string(::getpid())) / name;
+  const fs::path dir = scratchRoot() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -176,7 +187,8 @@ TEST(Csv, PoseReaderRejectsBadOrientationAndBackwardsTime) {
   EXPECT_NE(r.error().message.find(back.string() + ":3: time goes backwards"), std::string::npos)
       << r.error().message;
   // A repeated time stamp keeps the later row.
-  auto dup = writeFile(dir, "c.csv", header + "5,1,0,0,1,0,0,0\n5,2,0,0,1,0,0,0\n6,3,0,0,1,0,0,0\n");
+  auto dup =
+      writeFile(dir, "c.csv", header + "5,1,0,0,1,0,0,0\n5,2,0,0,1,0,0,0\n6,3,0,0,1,0,0,0\n");
   r = readTelemetryPoses(dup);
   ASSERT_TRUE(r.ok()) << r.error().message;
   ASSERT_EQ(r->size(), 2u);
@@ -189,8 +201,8 @@ TEST(ThesisLog, ReadsUnderscoreEulerAndSpaceQuaternionLogs) {
   const double pitch = core::degToRad(10), yaw = core::degToRad(-20), roll = core::degToRad(5);
   char line[256];
   std::snprintf(line, sizeof line, "0.5_-12.4_30_781.78_%.9f_%.9f_%.9f\n", pitch, yaw, roll);
-  auto robot = writeFile(dir, "robot.txt", std::string("# comment\n\n") + line +
-                                               "0.6_-12.4_30_781.78_0_0_0\n");
+  auto robot = writeFile(dir, "robot.txt",
+                         std::string("# comment\n\n") + line + "0.6_-12.4_30_781.78_0_0_0\n");
   ThesisLogOptions o;
   o.euler_order = "pyr";
   auto r = readThesisLog(robot, o);
@@ -267,8 +279,8 @@ TEST(Interpolation, RejectsBadInputsWithAReason) {
   ASSERT_FALSE(unordered.ok());
   EXPECT_NE(unordered.error().message.find("not strictly increasing at sample 2"),
             std::string::npos);
-  auto one = interpolateLinear(std::vector<double>{0}, std::vector<double>{0},
-                               std::vector<double>{0});
+  auto one =
+      interpolateLinear(std::vector<double>{0}, std::vector<double>{0}, std::vector<double>{0});
   EXPECT_FALSE(one.ok());
 }
 
@@ -297,9 +309,9 @@ std::vector<core::Pose> sineMotion(double duration_s, double rate_hz, double del
     p.position_mm = {100 * std::sin(2 * core::kPi * 0.4 * u),
                      50 * std::sin(2 * core::kPi * 0.25 * u + 1),
                      80 * std::sin(2 * core::kPi * 0.33 * u + 2)};
-    p.orientation = core::fromEulerZyx(core::EulerZyxDeg{10 * std::sin(2 * core::kPi * 0.2 * u + 1.5),
-                                                          15 * std::sin(2 * core::kPi * 0.5 * u + 0.5),
-                                                          30 * std::sin(2 * core::kPi * 0.3 * u)});
+    p.orientation = core::fromEulerZyx(core::EulerZyxDeg{
+        10 * std::sin(2 * core::kPi * 0.2 * u + 1.5), 15 * std::sin(2 * core::kPi * 0.5 * u + 0.5),
+        30 * std::sin(2 * core::kPi * 0.3 * u)});
     out.push_back(p);
   }
   return out;
@@ -479,18 +491,20 @@ RunOutput runPeriscope(const std::string& args) {
 void writeRun(const fs::path& dir) {
   auto w = core::TelemetryWriter::open(dir, {.queue_capacity_records = 1 << 15});
   ASSERT_TRUE(w.ok()) << w.error().message;
-  auto head = (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
-  auto target = (*w)->addStream("robot_target",
-                                {"time_ns", "seq_index", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy",
-                                 "qz", "hold_flag", "hold_reason_code"});
-  auto state = (*w)->addStream("robot_state",
-                               {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz",
-                                "j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"});
+  auto head =
+      (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+  auto target =
+      (*w)->addStream("robot_target", {"time_ns", "seq_index", "x_mm", "y_mm", "z_mm", "qw", "qx",
+                                       "qy", "qz", "hold_flag", "hold_reason_code"});
+  auto state =
+      (*w)->addStream("robot_state", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz",
+                                      "j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"});
   auto frames = (*w)->addStream(
       "frames", {"display_index", "pose_sample_ns", "predicted_display_ns", "camera_seq_index",
                  "capture_ns", "robot_pose_ns", "view_qw", "view_qx", "view_qy", "view_qz",
                  "upload_ms", "draw_ms", "gpu_ms", "swap_ns", "missed_vsync_flag"});
-  auto capture = (*w)->addStream("capture", {"seq_index", "capture_ns", "publish_ns", "dropped_count"});
+  auto capture =
+      (*w)->addStream("capture", {"seq_index", "capture_ns", "publish_ns", "dropped_count"});
   auto commands = (*w)->addStream(
       "commands", {"seq_index", "send_ns", "reply_ns", "round_trip_ms", "robot_state_code"});
   ASSERT_TRUE(head.ok() && target.ok() && state.ok() && frames.ok() && capture.ok() &&
@@ -525,7 +539,8 @@ void writeRun(const fs::path& dir) {
     (*capture)->push({i, swap - 45'000'000, swap - 44'000'000, 0});
   }
   for (int i = 0; i < 400; ++i)
-    (*commands)->push({i, std::int64_t{i} * 4'000'000, std::int64_t{i} * 4'000'000 + 900'000, 0.9, 0});
+    (*commands)->push(
+        {i, std::int64_t{i} * 4'000'000, std::int64_t{i} * 4'000'000 + 900'000, 0.9, 0});
   w->reset();
 }
 
@@ -577,16 +592,16 @@ TEST(AnalyzeCommand, PngPlotsAndThesisLogPair) {
   char line[256];
   for (const auto& p : sineMotion(12, 30, 0.0, 0.2, 11)) {  // the thesis logged at 30 Hz
     const auto e = core::toEulerZyxRad(p.orientation);
-    std::snprintf(line, sizeof line, "%.4f %.3f %.3f %.3f %.6f %.6f %.6f\n",
-                  core::nsToS(p.time_ns), p.position_mm.x(), p.position_mm.y(),
-                  p.position_mm.z(), e.roll_rad, e.pitch_rad, e.yaw_rad);
+    std::snprintf(line, sizeof line, "%.4f %.3f %.3f %.3f %.6f %.6f %.6f\n", core::nsToS(p.time_ns),
+                  p.position_mm.x(), p.position_mm.y(), p.position_mm.z(), e.roll_rad, e.pitch_rad,
+                  e.yaw_rad);
     head += line;
   }
   for (const auto& p : sineMotion(12, 50, 0.150, 0.2, 12)) {
     const auto e = core::toEulerZyxRad(p.orientation);
-    std::snprintf(line, sizeof line, "%.4f_%.3f_%.3f_%.3f_%.6f_%.6f_%.6f\n",
-                  core::nsToS(p.time_ns), p.position_mm.x() + 30, p.position_mm.y() - 781.78,
-                  p.position_mm.z() + 12.4, e.pitch_rad, e.yaw_rad, e.roll_rad);
+    std::snprintf(line, sizeof line, "%.4f_%.3f_%.3f_%.3f_%.6f_%.6f_%.6f\n", core::nsToS(p.time_ns),
+                  p.position_mm.x() + 30, p.position_mm.y() - 781.78, p.position_mm.z() + 12.4,
+                  e.pitch_rad, e.yaw_rad, e.roll_rad);
     robot += line;
   }
   const auto h = writeFile(dir, "oculus.txt", head);

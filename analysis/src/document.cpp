@@ -16,8 +16,10 @@ Overloaded(F...) -> Overloaded<F...>;
 std::string markdownCell(std::string_view s) {
   std::string out;
   for (char c : s) {
-    if (c == '|') out += "\\|";
-    else out += c;
+    if (c == '|')
+      out += "\\|";
+    else
+      out += c;
   }
   return out;
 }
@@ -27,7 +29,9 @@ std::string markdownCell(std::string_view s) {
 void Document::heading(int level, std::string text) {
   blocks_.emplace_back(Heading{std::clamp(level, 1, 4), std::move(text)});
 }
-void Document::paragraph(std::string text) { blocks_.emplace_back(Paragraph{std::move(text)}); }
+void Document::paragraph(std::string text) {
+  blocks_.emplace_back(Paragraph{std::move(text)});
+}
 void Document::table(std::vector<std::string> header, std::vector<std::vector<std::string>> rows) {
   blocks_.emplace_back(Table{std::move(header), std::move(rows)});
 }
@@ -39,11 +43,20 @@ std::string escapeHtml(std::string_view text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -79,11 +92,12 @@ std::string Document::markdown() const {
 }
 
 std::string Document::html(std::string_view title) const {
-  std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
-                    escapeHtml(title) +
-                    "</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-                    "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px;"
-                    "text-align:right}img{max-width:100%}</style>\n</head>\n<body>\n";
+  std::string out =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
+      escapeHtml(title) +
+      "</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+      "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px;"
+      "text-align:right}img{max-width:100%}</style>\n</head>\n<body>\n";
   for (const auto& block : blocks_) {
     std::visit(Overloaded{
                    [&](const Heading& h) {

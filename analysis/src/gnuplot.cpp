@@ -1,10 +1,9 @@
 // analysis/src/gnuplot.cpp — figure scripts and the gnuplot child process.
 #include "analysis/gnuplot.h"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
-
-#include <fcntl.h>
 
 #include <cerrno>
 #include <cstdlib>
@@ -36,8 +35,10 @@ std::string_view plotExtension(PlotFormat format) {
 std::string gnuplotQuote(std::string_view text) {
   std::string out = "'";
   for (char c : text) {
-    if (c == '\'') out += "''";
-    else out += c;
+    if (c == '\'')
+      out += "''";
+    else
+      out += c;
   }
   return out + "'";
 }
@@ -46,9 +47,10 @@ std::string terminalPreamble(PlotFormat format, int width_px, int height_px,
                              const std::filesystem::path& output) {
   std::ostringstream s;
   if (format == PlotFormat::kSvg)
-    s << "set terminal svg size " << width_px << "," << height_px << " dynamic background 'white'\n";
+    s << "set terminal svg size " << width_px << "," << height_px
+      << " dynamic noenhanced background 'white'\n";
   else
-    s << "set terminal pngcairo size " << width_px << "," << height_px << "\n";
+    s << "set terminal pngcairo size " << width_px << "," << height_px << " noenhanced\n";
   s << "set output " << gnuplotQuote(output.string()) << "\n";
   return s.str();
 }
@@ -65,7 +67,8 @@ core::Status runGnuplot(const std::filesystem::path& script_file, const std::str
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  const std::string dir = script_file.parent_path().empty() ? "." : script_file.parent_path().string();
+  const std::string dir =
+      script_file.parent_path().empty() ? "." : script_file.parent_path().string();
   posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
@@ -96,9 +99,10 @@ std::string trackingScript(std::string_view title, const std::string& data_file,
     const int shown = (a % 2 == 0) ? a / 2 : 3 + a / 2;
     s << "set title " << gnuplotQuote(std::string(axisName(shown))) << "\n"
       << "set ylabel " << gnuplotQuote(std::string(axisUnit(shown))) << "\n"
-      << "plot " << gnuplotQuote(data_file) << " using 1:" << (2 + shown) << " with lines lw 1.5 title "
-      << gnuplotQuote(reference_name) << ", '' using 1:" << (8 + shown)
-      << " with lines lw 1.5 title " << gnuplotQuote(follower_name) << "\n";
+      << "plot " << gnuplotQuote(data_file) << " using 1:" << (2 + shown)
+      << " with lines lw 1.5 title " << gnuplotQuote(reference_name)
+      << ", '' using 1:" << (8 + shown) << " with lines lw 1.5 title "
+      << gnuplotQuote(follower_name) << "\n";
   }
   s << "unset multiplot\n";
   return s.str();
@@ -123,7 +127,8 @@ std::string errorScript(std::string_view title, const std::string& data_file) {
 std::string histogramScript(std::string_view title, const std::string& data_file, double bin_ms) {
   std::ostringstream s;
   s << "set title " << gnuplotQuote(title) << "\nset grid\nset key off\n"
-    << "set xlabel 'frame time (ms)'\nset ylabel 'frames'\nset yrange [0:*]\nset style fill solid 0.6\n"
+    << "set xlabel 'frame time (ms)'\nset ylabel 'frames'\nset yrange [0:*]\nset style fill solid "
+       "0.6\n"
     << "set boxwidth " << bin_ms << "\n"
     << "plot " << gnuplotQuote(data_file) << " using 1:2 with boxes\n";
   return s.str();
@@ -132,8 +137,9 @@ std::string histogramScript(std::string_view title, const std::string& data_file
 std::string cdfScript(std::string_view title, const std::vector<std::string>& data_files,
                       const std::vector<std::string>& names) {
   std::ostringstream s;
-  s << "set title " << gnuplotQuote(title) << "\nset grid\nset key bottom right\n"
-    << "set xlabel 'latency (ms)'\nset ylabel 'fraction of frames'\nset yrange [0:1]\nplot ";
+  s << "set title " << gnuplotQuote(title) << "\nset grid\nset key right center opaque\n"
+    << "set xlabel 'latency (ms)'\nset ylabel 'fraction of samples'\nset yrange [0:1]\n"
+    << "set offsets graph 0.02, graph 0.05, 0, 0\nplot ";
   for (std::size_t i = 0; i < data_files.size(); ++i)
     s << (i ? ", " : "") << gnuplotQuote(data_files[i]) << " using 1:2 with steps lw 1.5 title "
       << gnuplotQuote(i < names.size() ? names[i] : data_files[i]);

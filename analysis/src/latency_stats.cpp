@@ -71,7 +71,8 @@ CaptureStats captureStats(const CaptureLog& c) {
       s.sequence_gaps += c.seq_index[i] - c.seq_index[i - 1] - 1;
   }
   s.stages.push_back(makeDistribution("capture to mailbox", "ms", publish_ms));
-  if (!c.dropped_count.empty()) s.dropped_in_mailbox = c.dropped_count.back() - c.dropped_count.front();
+  if (!c.dropped_count.empty())
+    s.dropped_in_mailbox = c.dropped_count.back() - c.dropped_count.front();
   return s;
 }
 

@@ -18,8 +18,9 @@ core::Status appendInOrder(std::vector<core::Pose>& poses, const core::Pose& p, 
                            std::size_t row) {
   if (!poses.empty()) {
     if (p.time_ns < poses.back().time_ns)
-      return errorAt(t, row, "time goes backwards (" + std::to_string(p.time_ns) + " ns after " +
-                                 std::to_string(poses.back().time_ns) + " ns)");
+      return errorAt(t, row,
+                     "time goes backwards (" + std::to_string(p.time_ns) + " ns after " +
+                         std::to_string(poses.back().time_ns) + " ns)");
     if (p.time_ns == poses.back().time_ns) {
       poses.back() = p;
       return {};
@@ -50,8 +51,10 @@ core::Result<std::array<int, 4>> fieldOrder(std::string_view order, std::string_
   bool ok = order.size() == letters.size();
   for (std::size_t i = 0; ok && i < order.size(); ++i) {
     const auto at = letters.find(order[i]);
-    if (at == std::string_view::npos || index[at] != -1) ok = false;
-    else index[at] = static_cast<int>(i);
+    if (at == std::string_view::npos || index[at] != -1)
+      ok = false;
+    else
+      index[at] = static_cast<int>(i);
   }
   if (!ok)
     return core::Error{std::string(what) + " '" + std::string(order) + "' must use each of '" +

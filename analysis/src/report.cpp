@@ -13,9 +13,12 @@ namespace fs = std::filesystem;
 std::string slug(std::string_view text) {
   std::string out;
   for (char c : text) {
-    if ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9')) out += c;
-    else if (c >= 'A' && c <= 'Z') out += static_cast<char>(c - 'A' + 'a');
-    else if (!out.empty() && out.back() != '_') out += '_';
+    if ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'))
+      out += c;
+    else if (c >= 'A' && c <= 'Z')
+      out += static_cast<char>(c - 'A' + 'a');
+    else if (!out.empty() && out.back() != '_')
+      out += '_';
     if (out.size() >= 40) break;
   }
   while (!out.empty() && out.back() == '_') out.pop_back();
@@ -127,7 +130,8 @@ Document buildReportDocument(const AnalysisResults& results,
                     std::to_string(results.frames->late_frames) + " late (missed vsync); " +
                     std::to_string(results.frames->skipped_refreshes) +
                     " refreshes skipped (intervals over 1.5× the median frame time of " +
-                    fixed(results.frames->median_frame_time_ms, 2) + " ms). Motion-to-photon = "
+                    fixed(results.frames->median_frame_time_ms, 2) +
+                    " ms). Motion-to-photon = "
                     "swap − pose sample; glass-to-glass = swap − capture.");
     if (results.capture)
       doc.paragraph(std::to_string(results.capture->frame_count) + " camera frames; " +
@@ -169,8 +173,9 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
   for (std::size_t p = 0; p < results.tracking.size(); ++p) {
     const TrackingResult& t = results.tracking[p];
     const std::string base = "tracking_" + std::to_string(p) + "_" + slug(t.title);
-    std::string data = "# t_s ref_x ref_y ref_z ref_roll ref_pitch ref_yaw fol_x fol_y fol_z "
-                       "fol_roll fol_pitch fol_yaw (mm, deg)\n";
+    std::string data =
+        "# t_s ref_x ref_y ref_z ref_roll ref_pitch ref_yaw fol_x fol_y fol_z "
+        "fol_roll fol_pitch fol_yaw (mm, deg)\n";
     const double t0 = t.reference.time_s.empty() ? 0.0 : t.reference.time_s.front();
     char buf[64];
     for (std::size_t i = 0; i < t.reference.size(); ++i) {
@@ -206,8 +211,9 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
         counts[std::min(nbins - 1, static_cast<std::size_t>(std::max(0.0, v) / bin_ms))]++;
       std::string data = "# bin_centre_ms count\n";
       for (std::size_t b = 0; b < nbins; ++b)
-        if (counts[b]) data += fixed((static_cast<double>(b) + 0.5) * bin_ms, 3) + " " +
-                               std::to_string(counts[b]) + "\n";
+        if (counts[b])
+          data += fixed((static_cast<double>(b) + 0.5) * bin_ms, 3) + " " +
+                  std::to_string(counts[b]) + "\n";
       if (auto st = writeText(plots / "frame_time.dat", data); !st) return st.error();
       if (auto st = draw("frame_time_histogram", 900, 500,
                          histogramScript("Frame time (swap to swap)", "frame_time.dat", bin_ms),

@@ -9,10 +9,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::string_view kKnownStreams[] = {"head_pose.csv", "robot_state.csv",
-                                              "robot_target.csv", "frames.csv",
-                                              "capture.csv",   "commands.csv",
-                                              "audio.csv",     "telemetry_summary.csv"};
+constexpr std::string_view kKnownStreams[] = {
+    "head_pose.csv", "robot_state.csv", "robot_target.csv", "frames.csv",
+    "capture.csv",   "commands.csv",    "audio.csv",        "telemetry_summary.csv"};
 
 bool isKnownStream(const fs::path& p) {
   const std::string name = p.filename().string();
@@ -42,12 +41,16 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
       if (ec) return core::Error{input.string() + ": cannot list the directory: " + ec.message()};
       std::sort(files.begin(), files.end());
       for (const fs::path& f : files) {
-        if (isKnownStream(f)) streams[f.filename().string()] = f;
-        else if (looksLikeThesisLog(f)) thesis_logs.push_back(f);
+        if (isKnownStream(f))
+          streams[f.filename().string()] = f;
+        else if (looksLikeThesisLog(f))
+          thesis_logs.push_back(f);
       }
     } else if (fs::is_regular_file(input, ec)) {
-      if (isKnownStream(input)) streams[input.filename().string()] = input;
-      else thesis_logs.push_back(input);
+      if (isKnownStream(input))
+        streams[input.filename().string()] = input;
+      else
+        thesis_logs.push_back(input);
     } else {
       return core::Error{input.string() + ": no such file or directory"};
     }
@@ -93,8 +96,8 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     o.R_ref_follower = Eigen::Quaterniond::Identity();
     o.offsets.reset();
     o.fit_offsets = false;
-    auto r = analyzeTracking("robot target vs actual (robot_target → robot_state)", *target,
-                             *state, o);
+    auto r =
+        analyzeTracking("robot target vs actual (robot_target → robot_state)", *target, *state, o);
     if (!r) return r.error();
     out.tracking.push_back(std::move(*r));
   }
@@ -114,9 +117,9 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     o.R_ref_follower = Eigen::Quaterniond::Identity();
     o.offsets.reset();
     o.fit_offsets = true;
-    auto r = analyzeTracking(thesis_logs[i].filename().string() + " vs " +
-                                 thesis_logs[i + 1].filename().string(),
-                             *ref, *fol, o);
+    auto r = analyzeTracking(
+        thesis_logs[i].filename().string() + " vs " + thesis_logs[i + 1].filename().string(), *ref,
+        *fol, o);
     if (!r) return r.error();
     out.tracking.push_back(std::move(*r));
   }

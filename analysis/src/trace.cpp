@@ -13,7 +13,9 @@ std::string_view axisName(int axis) {
   return kNames[static_cast<std::size_t>(axis)];
 }
 
-std::string_view axisUnit(int axis) { return axis < 3 ? "mm" : "deg"; }
+std::string_view axisUnit(int axis) {
+  return axis < 3 ? "mm" : "deg";
+}
 
 void unwrapDegrees(std::vector<double>& angles_deg) {
   double shift = 0.0;

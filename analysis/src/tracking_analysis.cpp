@@ -45,7 +45,8 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
   r.metrics = trackingMetrics(r.reference, r.follower);
 
   // τ on a uniform grid: cross-correlation assumes evenly spaced samples.
-  const std::vector<double> grid = uniformTimes(times.front(), times.back(), options.delay_sample_hz);
+  const std::vector<double> grid =
+      uniformTimes(times.front(), times.back(), options.delay_sample_hz);
   auto ref_grid = resampleTrace(ref_full, grid);
   auto fol_grid = resampleTrace(fol_full, grid);
   if (!ref_grid || !fol_grid)

@@ -37,7 +37,8 @@ core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
                                      std::span<const std::string_view> required);
 inline core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
                                             std::initializer_list<std::string_view> required) {
-  return readTelemetryCsv(file, std::span<const std::string_view>(required.begin(), required.size()));
+  return readTelemetryCsv(file,
+                          std::span<const std::string_view>(required.begin(), required.size()));
 }
 
 // A header-less log of numbers separated by any run of spaces, tabs, '_', ';' or ','

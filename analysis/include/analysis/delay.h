@@ -20,10 +20,10 @@
 namespace periscope::analysis {
 
 struct DelayOptions {
-  double max_lag_s = 1.0;              // search ±max_lag_s (the thesis saw up to 0.5 s)
-  double min_correlation = 0.5;        // Pearson r at the peak
-  double min_contrast = 0.1;           // r_peak − min r over the window
-  double min_peak_to_sidelobe = 2.0;   // PSR
+  double max_lag_s = 1.0;             // search ±max_lag_s (the thesis saw up to 0.5 s)
+  double min_correlation = 0.5;       // Pearson r at the peak
+  double min_contrast = 0.1;          // r_peak − min r over the window
+  double min_peak_to_sidelobe = 2.0;  // PSR
 };
 
 struct DelayEstimate {

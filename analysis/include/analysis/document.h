@@ -19,10 +19,21 @@ class Document {
   std::string html(std::string_view title) const;  // a standalone page, no scripts
 
  private:
-  struct Heading { int level; std::string text; };
-  struct Paragraph { std::string text; };
-  struct Table { std::vector<std::string> header; std::vector<std::vector<std::string>> rows; };
-  struct Image { std::string path; std::string caption; };
+  struct Heading {
+    int level;
+    std::string text;
+  };
+  struct Paragraph {
+    std::string text;
+  };
+  struct Table {
+    std::vector<std::string> header;
+    std::vector<std::vector<std::string>> rows;
+  };
+  struct Image {
+    std::string path;
+    std::string caption;
+  };
   std::vector<std::variant<Heading, Paragraph, Table, Image>> blocks_;
 };
 

@@ -12,8 +12,8 @@
 
 namespace periscope::analysis {
 
-// y(t) for each t in `query_s` from samples (time_s, value) by y = y1 + (t − t1)(y2 − y1)/(t2 − t1).
-// time_s must be strictly increasing with at least two samples; every query must lie inside
+// y(t) for each t in `query_s` from samples (time_s, value) by y = y1 + (t − t1)(y2 − y1)/(t2 −
+// t1). time_s must be strictly increasing with at least two samples; every query must lie inside
 // [time_s.front(), time_s.back()]. Errors say which precondition failed.
 core::Result<std::vector<double>> interpolateLinear(std::span<const double> time_s,
                                                     std::span<const double> value,

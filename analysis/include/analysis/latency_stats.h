@@ -15,8 +15,8 @@
 namespace periscope::analysis {
 
 struct Distribution {
-  std::string name;  // "motion-to-photon"
-  std::string unit;  // "ms"
+  std::string name;             // "motion-to-photon"
+  std::string unit;             // "ms"
   std::vector<double> samples;  // sorted ascending
   double p50 = 0, p95 = 0, p99 = 0, max = 0, mean = 0;
 };
@@ -29,7 +29,7 @@ Distribution makeDistribution(std::string name, std::string unit, std::vector<do
 double quantileSorted(std::span<const double> sorted, double q);
 
 struct FrameStats {
-  std::vector<Distribution> stages;   // upload, draw, gpu, frame time, MTP, G2G
+  std::vector<Distribution> stages;  // upload, draw, gpu, frame time, MTP, G2G
   std::size_t frame_count = 0;
   std::size_t late_frames = 0;        // missed_vsync_flag set
   std::size_t skipped_refreshes = 0;  // display intervals beyond 1.5× the median, in refreshes
@@ -38,7 +38,7 @@ struct FrameStats {
 FrameStats frameStats(const FramesLog& frames);
 
 struct CaptureStats {
-  std::vector<Distribution> stages;     // capture → publish
+  std::vector<Distribution> stages;  // capture → publish
   std::size_t frame_count = 0;
   std::int64_t dropped_in_mailbox = 0;  // last dropped_count − first (a running count)
   std::int64_t sequence_gaps = 0;       // seq_index numbers never seen

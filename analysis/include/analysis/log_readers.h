@@ -24,9 +24,9 @@ core::Result<std::vector<core::Pose>> readTelemetryPoses(const std::filesystem::
 // Positions are millimetres. The RAPID logger wrote radians and Oculus's GetEulerAngles gives
 // radians, hence the default.
 struct ThesisLogOptions {
-  double time_unit_s = 1.0;             // seconds per time unit (RAPID ClkRead: seconds)
-  std::string euler_order = "rpy";      // letters r, p, y in field order (thesis robot: "pyr")
-  bool euler_in_degrees = false;        // false: radians
+  double time_unit_s = 1.0;               // seconds per time unit (RAPID ClkRead: seconds)
+  std::string euler_order = "rpy";        // letters r, p, y in field order (thesis robot: "pyr")
+  bool euler_in_degrees = false;          // false: radians
   std::string quaternion_order = "wxyz";  // letters w, x, y, z in field order (ABB q1 = w)
 };
 core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path& file,

@@ -14,8 +14,8 @@
 
 #include "analysis/alignment.h"
 #include "analysis/delay.h"
-#include "analysis/tracking_metrics.h"
 #include "analysis/trace.h"
+#include "analysis/tracking_metrics.h"
 #include "core/pose.h"
 #include "core/result.h"
 
@@ -25,7 +25,7 @@ struct TrackingOptions {
   Eigen::Quaterniond R_ref_follower = Eigen::Quaterniond::Identity();
   std::optional<AxisOffsets> offsets;  // given offsets; nullopt: fit them (if fit_offsets)
   bool fit_offsets = true;
-  double delay_sample_hz = 250.0;      // the uniform grid τ is computed on
+  double delay_sample_hz = 250.0;  // the uniform grid τ is computed on
   DelayOptions delay;
 };
 
