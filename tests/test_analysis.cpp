@@ -636,6 +636,19 @@ TEST(AnalyzeCommand, BrokenOrEmptyInputsFailNamingTheFileAndLine) {
             std::string::npos)
       << r.out;
 
+  // A stage that never ran leaves a header-only file: skipped with a note, not an error.
+  const auto partial = scratchDir("run_partial");
+  writeRun(partial);
+  {
+    std::ofstream f(partial / "robot_state.csv");
+    f << "time_ns,x_mm,y_mm,z_mm,qw,qx,qy,qz,j1_deg,j2_deg,j3_deg,j4_deg,j5_deg,j6_deg\n";
+  }
+  r = runPeriscope("analyze " + partial.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  const std::string md = slurp(partial / "report" / "report.md");
+  EXPECT_NE(md.find("robot_state.csv has no records; skipped"), std::string::npos) << md;
+  EXPECT_NE(md.find("head vs robot not compared"), std::string::npos) << md;
+
   const auto empty = scratchDir("run_empty");
   r = runPeriscope("analyze " + empty.string());
   EXPECT_EQ(r.exit_code, 1);

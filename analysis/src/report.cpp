@@ -49,6 +49,8 @@ void distributionRows(const std::vector<Distribution>& ds,
   }
 }
 
+constexpr std::size_t kMaxPlotRows = 6000;
+
 const std::vector<std::string> kDistributionHeader = {"stage (ms)", "n",   "p50", "p95",
                                                       "p99",        "max", "mean"};
 
@@ -178,7 +180,9 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
         "fol_roll fol_pitch fol_yaw (mm, deg)\n";
     const double t0 = t.reference.time_s.empty() ? 0.0 : t.reference.time_s.front();
     char buf[64];
-    for (std::size_t i = 0; i < t.reference.size(); ++i) {
+    // Long runs are thinned to about kMaxPlotRows rows so the figures stay small.
+    const std::size_t stride = t.reference.size() / kMaxPlotRows + 1;
+    for (std::size_t i = 0; i < t.reference.size(); i += stride) {
       std::snprintf(buf, sizeof buf, "%.6f", t.reference.time_s[i] - t0);
       data += buf;
       for (const PoseTrace* tr : {&t.reference, &t.follower})

@@ -2,6 +2,7 @@
 #include "analysis/run_analysis.h"
 
 #include <algorithm>
+#include <fstream>
 #include <map>
 
 namespace periscope::analysis {
@@ -24,6 +25,19 @@ bool isKnownStream(const fs::path& p) {
 bool looksLikeThesisLog(const fs::path& p) {
   const std::string ext = p.extension().string();
   return ext == ".txt" || ext == ".log";
+}
+
+// A stream with a header and no records is what a run writes for a stage that never ran (no
+// robot connected, say): skipped with a note. A file without even a header is broken and left
+// for its parser to reject.
+bool headerOnly(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos)
+    return false;
+  while (std::getline(in, line))
+    if (line.find_first_not_of(" \t\r") != std::string::npos) return false;
+  return true;
 }
 
 }  // namespace
@@ -57,6 +71,14 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
   }
 
   AnalysisResults out;
+  for (auto it = streams.begin(); it != streams.end();) {
+    if (headerOnly(it->second)) {
+      out.notes.push_back(it->second.string() + " has no records; skipped");
+      it = streams.erase(it);
+    } else {
+      ++it;
+    }
+  }
   auto has = [&](const char* name) { return streams.count(name) != 0; };
   auto poses = [&](const char* name) {
     out.sources.push_back(streams[name].string());
