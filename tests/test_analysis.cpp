@@ -319,13 +319,15 @@ std::vector<core::Pose> sineMotion(double duration_s, double rate_hz, double del
 
 TEST(Alignment, FittedOffsetAndFrameRotationRecoverTheReference) {
   const auto head = sineMotion(10, 200, 0.0, 0.3, 1);
-  // The follower: the same motion seen from the robot base frame, shifted by a constant.
+  // The follower: the same motion seen from the robot base frame, shifted by a constant, with
+  // the camera mounted at a fixed angle K0 to the head's axes.
   const Eigen::Quaterniond R = hmdToBaseRotation();
+  const Eigen::Quaterniond K0 = core::fromEulerZyx(core::EulerZyxDeg{-90, 0, -90});
   std::vector<core::Pose> robot;
   for (const auto& p : head) {
     core::Pose q = p;
     q.position_mm = R * p.position_mm + Eigen::Vector3d(460, 0, 770);
-    q.orientation = R * p.orientation * R.conjugate();
+    q.orientation = R * p.orientation * K0 * R.conjugate();
     robot.push_back(q);
   }
   TrackingOptions o;
@@ -337,6 +339,7 @@ TEST(Alignment, FittedOffsetAndFrameRotationRecoverTheReference) {
   EXPECT_NEAR(r->offsets[0], 0.0, 1e-6);
   EXPECT_NEAR(r->offsets[1], -770.0, 1e-6);
   EXPECT_NEAR(r->offsets[2], 460.0, 1e-6);
+  EXPECT_NEAR(core::angularDistanceRad(r->orientation_offset, K0), 0.0, 1e-6);
   EXPECT_NEAR(r->metrics.psi_total, 0.0, 1e-6);
   for (int a = 0; a < kAxisCount; ++a) EXPECT_NEAR(r->metrics.axis[a].max_abs, 0.0, 1e-6);
   // Without the rotation the curves differ.

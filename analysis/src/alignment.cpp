@@ -38,6 +38,29 @@ PoseTrace applyOffset(PoseTrace trace, const AxisOffsets& offsets) {
   return trace;
 }
 
+Eigen::Quaterniond fitOrientationOffset(std::span<const core::Pose> reference,
+                                        std::span<const core::Pose> follower) {
+  assert(reference.size() == follower.size() && "fitOrientationOffset: pair the poses first");
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    const Eigen::Quaterniond d = reference[i].orientation.conjugate() * follower[i].orientation;
+    Eigen::Vector4d v(d.w(), d.x(), d.y(), d.z());
+    if (i > 0 && v.dot(sum) < 0.0) v = -v;  // q and −q are the same rotation
+    sum += v;
+  }
+  if (sum.norm() < 1e-12) return Eigen::Quaterniond::Identity();
+  sum.normalize();
+  return Eigen::Quaterniond(sum[0], sum[1], sum[2], sum[3]);
+}
+
+std::vector<core::Pose> removeOrientationOffset(std::span<const core::Pose> poses,
+                                                const Eigen::Quaterniond& K) {
+  std::vector<core::Pose> out(poses.begin(), poses.end());
+  const Eigen::Quaterniond K_inv = K.conjugate();
+  for (core::Pose& p : out) p.orientation = (p.orientation * K_inv).normalized();
+  return out;
+}
+
 Eigen::Quaterniond hmdToBaseRotation() {
   Eigen::Matrix3d R_base_hmd;
   // Columns: the HMD's x, y, z axes expressed in the base frame.

@@ -36,6 +36,32 @@ core::Result<std::vector<double>> interpolateLinear(std::span<const double> time
   return out;
 }
 
+core::Result<std::vector<core::Pose>> interpolatePoses(
+    std::span<const core::Pose> poses, std::span<const core::TimestampNs> times_ns) {
+  if (poses.size() < 2) return core::Error{"pose interpolation: needs at least two poses"};
+  std::vector<core::Pose> out;
+  out.reserve(times_ns.size());
+  std::size_t k = 0;
+  for (core::TimestampNs t : times_ns) {
+    if (t < poses.front().time_ns || t > poses.back().time_ns)
+      return core::Error{"pose interpolation: time " + std::to_string(t) +
+                         " ns is outside the poses' span"};
+    if (t < poses[k].time_ns) k = 0;
+    while (k + 2 < poses.size() && poses[k + 1].time_ns <= t) ++k;
+    const core::Pose& a = poses[k];
+    const core::Pose& b = poses[k + 1];
+    if (b.time_ns <= a.time_ns)
+      return core::Error{"pose interpolation: times are not strictly increasing at pose " +
+                         std::to_string(k + 1)};
+    const double f =
+        static_cast<double>(t - a.time_ns) / static_cast<double>(b.time_ns - a.time_ns);
+    core::Pose p = core::interpolate(a, b, f);
+    p.time_ns = t;
+    out.push_back(p);
+  }
+  return out;
+}
+
 std::vector<double> overlappingTimes(std::span<const double> reference_s,
                                      std::span<const double> follower_s) {
   std::vector<double> out;

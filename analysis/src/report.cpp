@@ -96,6 +96,13 @@ Document buildReportDocument(const AnalysisResults& results,
                   fixed(t.offsets[0], 1) + " mm, y " + fixed(t.offsets[1], 1) + " mm, z " +
                   fixed(t.offsets[2], 1) + " mm, roll " + fixed(t.offsets[3], 2) + "°, pitch " +
                   fixed(t.offsets[4], 2) + "°, yaw " + fixed(t.offsets[5], 2) + "°.");
+    if (t.offsets_fitted) {
+      const core::EulerZyxDeg k = core::toEulerZyxDeg(t.orientation_offset);
+      doc.paragraph(
+          "Constant orientation offset K removed first (follower ≈ reference · K): roll " +
+          fixed(k.roll_deg, 2) + "°, pitch " + fixed(k.pitch_deg, 2) + "°, yaw " +
+          fixed(k.yaw_deg, 2) + "°.");
+    }
     std::vector<std::vector<std::string>> rows;
     for (int a = 0; a < kAxisCount; ++a) {
       const auto i = static_cast<std::size_t>(a);

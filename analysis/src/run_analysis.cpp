@@ -33,8 +33,7 @@ bool looksLikeThesisLog(const fs::path& p) {
 bool headerOnly(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
-  if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos)
-    return false;
+  if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos) return false;
   while (std::getline(in, line))
     if (line.find_first_not_of(" \t\r") != std::string::npos) return false;
   return true;

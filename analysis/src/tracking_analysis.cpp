@@ -15,7 +15,24 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
     return core::Error{title + ": needs at least two samples in each log (reference " +
                        std::to_string(reference.size()) + ", follower " +
                        std::to_string(follower.size()) + ")"};
-  const std::vector<core::Pose> rotated = rotateIntoFrame(follower, options.R_ref_follower);
+  std::vector<core::Pose> rotated = rotateIntoFrame(follower, options.R_ref_follower);
+  Eigen::Quaterniond K = Eigen::Quaterniond::Identity();
+  if (!options.offsets && options.fit_offsets) {
+    // Pair the poses at the reference's times inside the follower's span to fit K.
+    std::vector<core::Pose> ref_in;
+    std::vector<core::TimestampNs> at;
+    for (const core::Pose& p : reference)
+      if (p.time_ns >= rotated.front().time_ns && p.time_ns <= rotated.back().time_ns) {
+        ref_in.push_back(p);
+        at.push_back(p.time_ns);
+      }
+    if (ref_in.size() >= 2) {
+      auto paired = interpolatePoses(rotated, at);
+      if (!paired) return core::Error{title + ": " + paired.error().message};
+      K = fitOrientationOffset(ref_in, *paired);
+      rotated = removeOrientationOffset(rotated, K);
+    }
+  }
   const PoseTrace ref_full = traceFromPoses("reference", reference);
   const PoseTrace fol_full = traceFromPoses("follower", rotated);
 
@@ -29,6 +46,7 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
 
   TrackingResult r;
   r.title = std::move(title);
+  r.orientation_offset = K;
   auto ref = resampleTrace(ref_full, times);  // exact: the reference's own times
   if (!ref) return core::Error{r.title + ": " + ref.error().message};
   auto fol = resampleTrace(fol_full, times);

@@ -3,8 +3,9 @@
 // The thesis aligned the robot's curves with the Oculus's by a sign/axis swap and constant
 // start offsets (Rx* = −Rx + ROy + OOx, ...). Generalised here as a fixed rotation R_ref_follower
 // (a parameter: the documented head→robot mapping lives with the robot link, not here) applied
-// to positions and orientations, followed by a constant per-axis offset that is either given
-// or fitted by least squares (the mean difference on the common time base).
+// to positions and orientations, then, when fitting, a constant orientation offset K (below),
+// then a constant per-axis offset that is either given or fitted by least squares (the mean
+// difference on the common time base).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -29,6 +30,16 @@ using AxisOffsets = std::array<double, kAxisCount>;
 AxisOffsets fitConstantOffset(const PoseTrace& reference, const PoseTrace& follower);
 
 PoseTrace applyOffset(PoseTrace trace, const AxisOffsets& offsets);
+
+// The constant rotation K with follower ≈ reference · K — a camera mounted at a fixed angle to
+// the head's axes, which per-axis Euler offsets cannot undo: the sign-aligned, normalised mean
+// of reference⁻¹ · follower over poses paired by index (same times).
+Eigen::Quaterniond fitOrientationOffset(std::span<const core::Pose> reference,
+                                        std::span<const core::Pose> follower);
+
+// q · K⁻¹ for every pose.
+std::vector<core::Pose> removeOrientationOffset(std::span<const core::Pose> poses,
+                                                const Eigen::Quaterniond& K);
 
 // The HMD frame (x right, y up, z back) seen from the robot base frame (x forward, y left,
 // z up) for an operator looking along base +x: x_base = −z_hmd, y_base = −x_hmd, z_base = y_hmd.

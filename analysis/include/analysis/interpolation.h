@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "analysis/trace.h"
+#include "core/pose.h"
 #include "core/result.h"
 
 namespace periscope::analysis {
@@ -18,6 +19,11 @@ namespace periscope::analysis {
 core::Result<std::vector<double>> interpolateLinear(std::span<const double> time_s,
                                                     std::span<const double> value,
                                                     std::span<const double> query_s);
+
+// Poses at `times_ns` (each inside the poses' span; poses strictly increasing in time):
+// linear in position, shortest-path slerp in orientation (core::interpolate).
+core::Result<std::vector<core::Pose>> interpolatePoses(std::span<const core::Pose> poses,
+                                                       std::span<const core::TimestampNs> times_ns);
 
 // The reference times that lie inside the follower's time span.
 std::vector<double> overlappingTimes(std::span<const double> reference_s,

@@ -1,8 +1,9 @@
 // analysis/tracking_analysis.h — one reference/follower pair from poses to Ψ, errors and τ.
 //
 // Steps (thesis §4.6–4.8, generalised): rotate the follower into the reference frame
-// (alignment.h), convert both to six-axis traces, interpolate the follower onto the reference's
-// time stamps where both have data, add the given or fitted constant offsets, then compute Ψ,
+// (alignment.h), when fitting remove the constant orientation offset K, convert both to six-axis
+// traces, interpolate the follower onto the reference's time stamps where both have data, add the
+// given or fitted constant offsets, then compute Ψ,
 // RMS and max error on that time base, and τ per axis on a uniform grid over the same interval.
 #pragma once
 
@@ -35,6 +36,7 @@ struct TrackingResult {
   PoseTrace follower;   // aligned, on the reference's times
   AxisOffsets offsets{};
   bool offsets_fitted = false;
+  Eigen::Quaterniond orientation_offset = Eigen::Quaterniond::Identity();  // K, when fitted
   TrackingMetrics metrics;
   std::array<DelayEstimate, kAxisCount> delay{};
   // Eq. 10 sums the six axes' delays; the median of the reliable axes is the better single figure.
