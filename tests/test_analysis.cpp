@@ -297,23 +297,28 @@ TEST(Psi, IdenticalSignalsGiveZeroAndAConstantGapGivesGapTimesDuration) {
                    1.5);
 }
 
+// A head-like motion: several sines per axis, `delay_s` late, at time 10 s + t.
+core::Pose headPoseAt(double t, double delay_s) {
+  const double u = t - delay_s;
+  core::Pose p;
+  p.time_ns = core::sToNs(10.0 + t);
+  p.position_mm = {100 * std::sin(2 * core::kPi * 0.4 * u),
+                   50 * std::sin(2 * core::kPi * 0.25 * u + 1),
+                   80 * std::sin(2 * core::kPi * 0.33 * u + 2)};
+  p.orientation = core::fromEulerZyx(core::EulerZyxDeg{10 * std::sin(2 * core::kPi * 0.2 * u + 1.5),
+                                                       15 * std::sin(2 * core::kPi * 0.5 * u + 0.5),
+                                                       30 * std::sin(2 * core::kPi * 0.3 * u)});
+  return p;
+}
+
+// Samples headPoseAt at `rate_hz` with each step jittered by ±jitter_fraction.
 std::vector<core::Pose> sineMotion(double duration_s, double rate_hz, double delay_s,
                                    double jitter_fraction, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> jitter(-jitter_fraction, jitter_fraction);
   std::vector<core::Pose> out;
-  for (double t = 0.0; t < duration_s; t += (1.0 + jitter(rng)) / rate_hz) {
-    const double u = t - delay_s;
-    core::Pose p;
-    p.time_ns = core::sToNs(10.0 + t);
-    p.position_mm = {100 * std::sin(2 * core::kPi * 0.4 * u),
-                     50 * std::sin(2 * core::kPi * 0.25 * u + 1),
-                     80 * std::sin(2 * core::kPi * 0.33 * u + 2)};
-    p.orientation = core::fromEulerZyx(core::EulerZyxDeg{
-        10 * std::sin(2 * core::kPi * 0.2 * u + 1.5), 15 * std::sin(2 * core::kPi * 0.5 * u + 0.5),
-        30 * std::sin(2 * core::kPi * 0.3 * u)});
-    out.push_back(p);
-  }
+  for (double t = 0.0; t < duration_s; t += (1.0 + jitter(rng)) / rate_hz)
+    out.push_back(headPoseAt(t, delay_s));
   return out;
 }
 
@@ -534,11 +539,16 @@ void writeRun(const fs::path& dir) {
                    p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()});
   for (const auto& p : sineMotion(20, 250, 0.030, 0.3, 4)) push(*target, toBase(p), true);
   for (const auto& p : sineMotion(20, 250, 0.080, 0.3, 5)) push(*state, toBase(p), false);
+  // The view shown at each swap: the head's orientation 60 ms earlier, in the base frame, seen
+  // through a camera mounted at a fixed angle to the head's axes.
+  const Eigen::Quaterniond K0 = core::fromEulerZyx(core::EulerZyxDeg{-90, 0, -90});
   std::int64_t swap = core::sToNs(10.0);
   for (int i = 0; i < 1200; ++i) {
     swap += 16'666'667;
-    (*frames)->push({i, swap - 20'000'000, swap, i, swap - 45'000'000, swap - 30'000'000, 1.0, 0.0,
-                     0.0, 0.0, 1.2, 2.3, 3.4, swap, i % 100 == 0 ? 1 : 0});
+    const Eigen::Quaterniond v =
+        R * headPoseAt(core::nsToS(swap) - 10.0, 0.060).orientation * K0 * R.conjugate();
+    (*frames)->push({i, swap - 20'000'000, swap, i, swap - 45'000'000, swap - 30'000'000, v.w(),
+                     v.x(), v.y(), v.z(), 1.2, 2.3, 3.4, swap, i % 100 == 0 ? 1 : 0});
     (*capture)->push({i, swap - 45'000'000, swap - 44'000'000, 0});
   }
   for (int i = 0; i < 400; ++i)
@@ -568,10 +578,17 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
   const std::vector<fs::path> inputs = {dir};
   auto results = analyzeInputs(inputs);
   ASSERT_TRUE(results.ok()) << results.error().message;
-  ASSERT_EQ(results->tracking.size(), 2u);
+  ASSERT_EQ(results->tracking.size(), 3u);
   EXPECT_NEAR(results->tracking[0].tau_median_reliable_s, 0.080, 0.002);
   EXPECT_EQ(results->tracking[0].reliable_axes, 6);
   EXPECT_NEAR(results->tracking[1].tau_median_reliable_s, 0.050, 0.002);
+  // Head vs displayed view: orientation only, 60 ms.
+  const TrackingResult& view = results->tracking[2];
+  EXPECT_EQ(view.reliable_axes, 3);
+  EXPECT_FALSE(view.compared[0]);
+  EXPECT_EQ(view.delay[0].reason, "not logged by the follower");
+  EXPECT_NEAR(view.tau_median_reliable_s, 0.060, 0.002);
+  EXPECT_DOUBLE_EQ(view.metrics.axis[0].psi, 0.0);
   ASSERT_TRUE(results->frames.has_value());
   EXPECT_EQ(results->frames->late_frames, 12u);
 
@@ -584,7 +601,7 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
           << e.path() << " is not referenced in the report";
     }
   // Two figures per tracking pair, the frame-time histogram and the latency CDFs.
-  EXPECT_EQ(svgs, 6u);
+  EXPECT_EQ(svgs, 8u);
   EXPECT_TRUE(fs::exists(report / "plots" / "frame_time_histogram.svg"));
   EXPECT_TRUE(fs::exists(report / "plots" / "latency_cdf.svg"));
 }

@@ -5,6 +5,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -90,7 +91,8 @@ core::Status runGnuplot(const std::filesystem::path& script_file, const std::str
 }
 
 std::string trackingScript(std::string_view title, const std::string& data_file,
-                           const std::string& reference_name, const std::string& follower_name) {
+                           const std::string& reference_name, const std::string& follower_name,
+                           const std::array<bool, 6>& compared) {
   std::ostringstream s;
   s << "set multiplot layout 3,2 title " << gnuplotQuote(title) << "\n"
     << "set grid\nset key top right font ',9'\nset xlabel 'time (s)'\n";
@@ -100,27 +102,39 @@ std::string trackingScript(std::string_view title, const std::string& data_file,
     s << "set title " << gnuplotQuote(std::string(axisName(shown))) << "\n"
       << "set ylabel " << gnuplotQuote(std::string(axisUnit(shown))) << "\n"
       << "plot " << gnuplotQuote(data_file) << " using 1:" << (2 + shown)
-      << " with lines lw 1.5 title " << gnuplotQuote(reference_name)
-      << ", '' using 1:" << (8 + shown) << " with lines lw 1.5 title "
-      << gnuplotQuote(follower_name) << "\n";
+      << " with lines lw 1.5 title " << gnuplotQuote(reference_name);
+    if (compared[static_cast<std::size_t>(shown)])
+      s << ", '' using 1:" << (8 + shown) << " with lines lw 1.5 title "
+        << gnuplotQuote(follower_name);
+    s << "\n";
   }
   s << "unset multiplot\n";
   return s.str();
 }
 
-std::string errorScript(std::string_view title, const std::string& data_file) {
+std::string errorScript(std::string_view title, const std::string& data_file,
+                        const std::array<bool, 6>& compared) {
+  // One panel for positions and one for angles, each only if it has a compared axis.
+  std::vector<std::pair<std::string, std::vector<int>>> panels;
+  for (int group = 0; group < 2; ++group) {
+    std::vector<int> axes;
+    for (int a = 3 * group; a < 3 * group + 3; ++a)
+      if (compared[static_cast<std::size_t>(a)]) axes.push_back(a);
+    if (!axes.empty())
+      panels.emplace_back(group == 0 ? "position error (mm)" : "angle error (deg)", axes);
+  }
   std::ostringstream s;
-  s << "set multiplot layout 2,1 title " << gnuplotQuote(title) << "\n"
-    << "set grid\nset key top right\nset xlabel 'time (s)'\n"
-    << "set ylabel 'position error (mm)'\nplot ";
-  for (int a = 0; a < 3; ++a)
-    s << (a ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + a) << "-$" << (8 + a)
-      << ") with lines title " << gnuplotQuote(std::string(axisName(a)));
-  s << "\nset ylabel 'angle error (deg)'\nplot ";
-  for (int a = 3; a < 6; ++a)
-    s << (a > 3 ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + a) << "-$"
-      << (8 + a) << ") with lines title " << gnuplotQuote(std::string(axisName(a)));
-  s << "\nunset multiplot\n";
+  s << "set multiplot layout " << std::max<std::size_t>(1, panels.size()) << ",1 title "
+    << gnuplotQuote(title) << "\n"
+    << "set grid\nset key top right\nset xlabel 'time (s)'\n";
+  for (const auto& [label, axes] : panels) {
+    s << "set ylabel " << gnuplotQuote(label) << "\nplot ";
+    for (std::size_t i = 0; i < axes.size(); ++i)
+      s << (i ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + axes[i]) << "-$"
+        << (8 + axes[i]) << ") with lines title " << gnuplotQuote(std::string(axisName(axes[i])));
+    s << "\n";
+  }
+  s << "unset multiplot\n";
   return s.str();
 }
 

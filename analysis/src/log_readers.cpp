@@ -128,8 +128,9 @@ core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path&
 }
 
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
-  auto table = readTelemetryCsv(file, {"pose_sample_ns", "capture_ns", "upload_ms", "draw_ms",
-                                       "gpu_ms", "swap_ns", "missed_vsync_flag"});
+  auto table = readTelemetryCsv(
+      file, {"pose_sample_ns", "capture_ns", "upload_ms", "draw_ms", "gpu_ms", "swap_ns",
+             "missed_vsync_flag", "view_qw", "view_qx", "view_qy", "view_qz"});
   if (!table) return table.error();
   const Table& t = *table;
   FramesLog f;
@@ -141,6 +142,13 @@ core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
   f.draw_ms.assign(draw.begin(), draw.end());
   f.gpu_ms.assign(gpu.begin(), gpu.end());
   for (double m : t.column("missed_vsync_flag")) f.missed_vsync.push_back(m != 0.0);
+  const auto qw = t.column("view_qw"), qx = t.column("view_qx"), qy = t.column("view_qy"),
+             qz = t.column("view_qz");
+  for (std::size_t r = 0; r < t.rowCount(); ++r) {
+    auto q = quaternionAt(t, r, qw[r], qx[r], qy[r], qz[r]);
+    if (!q) return q.error();
+    f.view.push_back(*q);
+  }
   return f;
 }
 

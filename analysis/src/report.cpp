@@ -108,6 +108,11 @@ Document buildReportDocument(const AnalysisResults& results,
       const auto i = static_cast<std::size_t>(a);
       const AxisError& e = t.metrics.axis[i];
       const DelayEstimate& d = t.delay[i];
+      if (!t.compared[i]) {
+        rows.push_back(
+            {std::string(axisName(a)), std::string(axisUnit(a)), "not logged", "", "", "", "", ""});
+        continue;
+      }
       rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), fixed(e.psi, 2),
                       fixed(e.rms, 2), fixed(e.max_abs, 2), delayCell(d),
                       fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2)});
@@ -200,12 +205,14 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
       data += "\n";
     }
     if (auto st = writeText(plots / (base + ".dat"), data); !st) return st.error();
-    if (auto st = draw(base + "_axes", 1200, 1000,
-                       trackingScript(t.title, base + ".dat", "reference", "follower (aligned)"),
-                       t.title + ": reference and follower per axis");
+    if (auto st = draw(
+            base + "_axes", 1200, 1000,
+            trackingScript(t.title, base + ".dat", "reference", "follower (aligned)", t.compared),
+            t.title + ": reference and follower per axis");
         !st)
       return st.error();
-    if (auto st = draw(base + "_error", 1200, 700, errorScript(t.title + ": error", base + ".dat"),
+    if (auto st = draw(base + "_error", 1200, 700,
+                       errorScript(t.title + ": error", base + ".dat", t.compared),
                        t.title + ": error (reference − follower) over time");
         !st)
       return st.error();

@@ -150,6 +150,26 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     auto f = readFramesCsv(streams["frames.csv"]);
     if (!f) return f.error();
     out.frames = frameStats(*f);
+    if (head) {
+      // What the operator saw, at the time it was shown, against the head: orientation only.
+      std::vector<core::Pose> view;
+      for (std::size_t i = 0; i < f->swap_ns.size(); ++i) {
+        core::Pose p;
+        p.time_ns = f->swap_ns[i];
+        p.orientation = f->view[i];
+        if (!view.empty() && p.time_ns <= view.back().time_ns) continue;  // repeated swap time
+        view.push_back(p);
+      }
+      TrackingOptions o = options.tracking;
+      o.R_ref_follower = options.R_base_hmd.conjugate();
+      o.offsets.reset();
+      o.fit_offsets = true;
+      o.compare_axes = {false, false, false, true, true, true};
+      auto r =
+          analyzeTracking("head vs displayed view (head_pose → frames view_q)", *head, view, o);
+      if (!r) return r.error();
+      out.tracking.push_back(std::move(*r));
+    }
   }
   if (has("capture.csv")) {
     out.sources.push_back(streams["capture.csv"].string());

@@ -47,6 +47,7 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
   TrackingResult r;
   r.title = std::move(title);
   r.orientation_offset = K;
+  r.compared = options.compare_axes;
   auto ref = resampleTrace(ref_full, times);  // exact: the reference's own times
   if (!ref) return core::Error{r.title + ": " + ref.error().message};
   auto fol = resampleTrace(fol_full, times);
@@ -59,8 +60,15 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
     r.offsets = fitConstantOffset(r.reference, *fol);
     r.offsets_fitted = true;
   }
+  for (std::size_t a = 0; a < kAxisCount; ++a)
+    if (!r.compared[a]) r.offsets[a] = 0.0;
   r.follower = applyOffset(std::move(*fol), r.offsets);
   r.metrics = trackingMetrics(r.reference, r.follower);
+  r.metrics.psi_total = 0.0;
+  for (std::size_t a = 0; a < kAxisCount; ++a) {
+    if (!r.compared[a]) r.metrics.axis[a] = AxisError{};
+    r.metrics.psi_total += r.metrics.axis[a].psi;
+  }
 
   // τ on a uniform grid: cross-correlation assumes evenly spaced samples.
   const std::vector<double> grid =
@@ -71,6 +79,10 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
     return core::Error{r.title + ": " + (!ref_grid ? ref_grid.error() : fol_grid.error()).message};
   std::vector<double> reliable;
   for (std::size_t a = 0; a < kAxisCount; ++a) {
+    if (!r.compared[a]) {
+      r.delay[a].reason = "not logged by the follower";
+      continue;
+    }
     r.delay[a] = estimateDelay(ref_grid->axis[a], fol_grid->axis[a], 1.0 / options.delay_sample_hz,
                                options.delay);
     if (r.delay[a].reliable) reliable.push_back(r.delay[a].delay_s);

@@ -5,6 +5,7 @@
 // stay in the report folder, so a figure can be restyled and redrawn by hand.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -31,10 +32,13 @@ std::string gnuplotQuote(std::string_view text);
 
 // Figure scripts (the data files' layouts are documented at each).
 // Tracking data: t_s, then reference x y z roll pitch yaw, then follower x y z roll pitch yaw.
+// `compared`: axes whose follower curve is drawn (the reference is drawn for all).
 std::string trackingScript(std::string_view title, const std::string& data_file,
-                           const std::string& reference_name, const std::string& follower_name);
-// Same data: the error reference − follower per axis over time.
-std::string errorScript(std::string_view title, const std::string& data_file);
+                           const std::string& reference_name, const std::string& follower_name,
+                           const std::array<bool, 6>& compared);
+// Same data: the error reference − follower over time for the compared axes.
+std::string errorScript(std::string_view title, const std::string& data_file,
+                        const std::array<bool, 6>& compared);
 // Histogram data: bin centre (ms), count; `bin_ms` wide.
 std::string histogramScript(std::string_view title, const std::string& data_file, double bin_ms);
 // CDF data, one file per curve: value (ms), fraction 0..1.

@@ -37,6 +37,7 @@ struct FramesLog {
   std::vector<std::int64_t> pose_sample_ns, capture_ns, swap_ns;
   std::vector<double> upload_ms, draw_ms, gpu_ms;
   std::vector<bool> missed_vsync;
+  std::vector<Eigen::Quaterniond> view;  // view_q*: orientation shown, robot base frame (unit)
 };
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file);
 

@@ -27,6 +27,9 @@ struct TrackingOptions {
   std::optional<AxisOffsets> offsets;  // given offsets; nullopt: fit them (if fit_offsets)
   bool fit_offsets = true;
   double delay_sample_hz = 250.0;  // the uniform grid τ is computed on
+  // Axes the follower really logs (a displayed view has an orientation only); others are left
+  // out of Ψ, the errors, the offsets and τ.
+  std::array<bool, kAxisCount> compare_axes{true, true, true, true, true, true};
   DelayOptions delay;
 };
 
@@ -37,6 +40,7 @@ struct TrackingResult {
   AxisOffsets offsets{};
   bool offsets_fitted = false;
   Eigen::Quaterniond orientation_offset = Eigen::Quaterniond::Identity();  // K, when fitted
+  std::array<bool, kAxisCount> compared{true, true, true, true, true, true};
   TrackingMetrics metrics;
   std::array<DelayEstimate, kAxisCount> delay{};
   // Eq. 10 sums the six axes' delays; the median of the reliable axes is the better single figure.
