@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -36,9 +37,11 @@ fs::path scratchRoot() {
   return fs::temp_directory_path() / ("periscope_test_analysis_" + std::to_string(::getpid()));
 }
 
-// Removes this process's scratch folders when the test program exits.
+// Removes this process's scratch folders when the test program exits (unless
+// PERISCOPE_KEEP_TEST_FILES is set, to look at the reports).
 struct ScratchCleanup {
   ~ScratchCleanup() {
+    if (std::getenv("PERISCOPE_KEEP_TEST_FILES")) return;
     std::error_code ec;
     fs::remove_all(scratchRoot(), ec);
   }

@@ -8,6 +8,8 @@
 //   head_pose → robot_state   head vs actual camera pose; the robot pose is rotated into the HMD
 //                             frame by R_base_hmd⁻¹ and constant offsets are fitted
 //   robot_target → robot_state  commanded vs actual, same frame, no offsets
+//   head_pose → frames view_q   what the operator saw (at swap time) vs the head: roll, pitch and
+//                             yaw only, rotated like robot_state, orientation offset fitted
 //   thesis log 1 → thesis log 2  as the thesis compared them, with fitted offsets
 #pragma once
 
