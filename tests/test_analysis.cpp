@@ -189,6 +189,11 @@ TEST(Csv, PoseReaderRejectsBadOrientationAndBackwardsTime) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find(back.string() + ":3: time goes backwards"), std::string::npos)
       << r.error().message;
+  auto nan_time = writeFile(dir, "d.csv", header + "5,0,0,0,1,0,0,0\nnan,0,0,0,1,0,0,0\n");
+  r = readTelemetryPoses(nan_time);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message,
+            nan_time.string() + ":3: column 'time_ns': 'nan' is not a finite number");
   // A repeated time stamp keeps the later row.
   auto dup =
       writeFile(dir, "c.csv", header + "5,1,0,0,1,0,0,0\n5,2,0,0,1,0,0,0\n6,3,0,0,1,0,0,0\n");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cassert>
 #include <charconv>
+#include <cmath>
 #include <fstream>
 
 namespace periscope::analysis {
@@ -18,6 +19,14 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
     s.remove_suffix(1);
   return s;
+}
+
+// Time stamps, indices, counts and flags are integers on disk: NaN or infinity there is damage.
+bool mustBeFinite(std::string_view column) {
+  for (std::string_view suffix : {"_ns", "_index", "_count", "_flag", "_code"})
+    if (column.size() >= suffix.size() && column.substr(column.size() - suffix.size()) == suffix)
+      return true;
+  return false;
 }
 
 core::Result<std::ifstream> openForReading(const std::filesystem::path& file) {
@@ -98,6 +107,10 @@ core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
         return errorAt(file, line_no,
                        "column '" + t.columns[c] + "': '" + std::string(fields[positions[c]]) +
                            "' is not a number");
+      if (!std::isfinite(v) && mustBeFinite(t.columns[c]))
+        return errorAt(file, line_no,
+                       "column '" + t.columns[c] + "': '" + std::string(fields[positions[c]]) +
+                           "' is not a finite number");
       t.values[c].push_back(v);
     }
     t.line_numbers.push_back(line_no);

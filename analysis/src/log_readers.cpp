@@ -106,6 +106,7 @@ core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path&
   poses.reserve(t.rowCount());
   for (std::size_t r = 0; r < t.rowCount(); ++r) {
     auto v = [&](std::size_t c) { return t.values[c][r]; };
+    if (!std::isfinite(v(0))) return errorAt(t, r, "time is not finite");
     core::Pose p;
     p.time_ns = core::sToNs(v(0) * options.time_unit_s);
     p.position_mm = {v(1), v(2), v(3)};

@@ -31,8 +31,9 @@ struct Table {
 // A Periscope telemetry CSV (docs/telemetry.md): a header row of names, then comma-separated
 // numbers. Only `required` columns are parsed (found by name, in any position; other columns
 // are ignored, as producers may add columns). Fails on an empty file, a missing column, a row
-// whose field count differs from the header's, a required cell that is not a number, and a
-// file with no data rows.
+// whose field count differs from the header's, a required cell that is not a number (or is NaN
+// or infinite in an integer column: *_ns, *_index, *_count, *_flag, *_code), and a file with
+// no data rows.
 core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
                                      std::span<const std::string_view> required);
 inline core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
