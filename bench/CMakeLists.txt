@@ -21,3 +21,4 @@ endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
 periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)
+periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis)
