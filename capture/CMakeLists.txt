@@ -1,0 +1,17 @@
+# capture: stereo sources (uvc, pair, file, synthetic), the latest-frame mailbox, frame codes,
+# recording and stereo calibration.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+
+add_library(periscope_capture STATIC
+  src/frame_mailbox.cpp
+  src/threaded_source.cpp
+  src/capture_config.cpp
+  src/frame_code.cpp
+  synthetic/synthetic_source.cpp
+)
+add_library(periscope::capture ALIAS periscope_capture)
+target_include_directories(periscope_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(periscope_capture
+  PUBLIC periscope::core
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d Threads::Threads)
+periscope_warnings(periscope_capture)

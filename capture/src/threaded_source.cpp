@@ -1,0 +1,127 @@
+// capture/src/threaded_source.cpp — capture loop: open, read, publish; on failure report no
+// signal and reopen with doubling backoff.
+#include "threaded_source.h"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+
+namespace periscope::capture {
+
+const char* sourceStateName(SourceState s) {
+  switch (s) {
+    case SourceState::kStopped:
+      return "stopped";
+    case SourceState::kConnecting:
+      return "connecting";
+    case SourceState::kRunning:
+      return "running";
+    case SourceState::kNoSignal:
+      return "no signal";
+    case SourceState::kEnded:
+      return "ended";
+  }
+  return "unknown";
+}
+
+namespace detail {
+
+ThreadedSource::ThreadedSource(std::string name, std::unique_ptr<Backend> backend,
+                               RetryPolicy retry)
+    : name_(std::move(name)), backend_(std::move(backend)), retry_(retry) {}
+
+ThreadedSource::~ThreadedSource() { stop(); }
+
+SourceStatus ThreadedSource::status() const {
+  SourceStatus s;
+  {
+    std::lock_guard lock(mutex_);
+    s.state = state_;
+    s.reason = reason_;
+  }
+  s.detail = backend_->detail();
+  s.frames = frames_.load(std::memory_order_relaxed);
+  s.retries = retries_.load(std::memory_order_relaxed);
+  s.failures = failures_.load(std::memory_order_relaxed);
+  s.last_frame_ns = last_frame_ns_.load(std::memory_order_relaxed);
+  return s;
+}
+
+void ThreadedSource::start(FrameMailbox& out) {
+  assert(!thread_.joinable() && "StereoSource::start() called twice without stop()");
+  stop_.store(false);
+  setState(SourceState::kConnecting, {});
+  thread_ = std::thread([this, &out] { run(out); });
+}
+
+void ThreadedSource::stop() noexcept {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(mutex_);
+    stop_.store(true);
+  }
+  wake_.notify_all();
+  thread_.join();
+  setState(SourceState::kStopped, {});
+}
+
+void ThreadedSource::setState(SourceState s, std::string reason) {
+  std::lock_guard lock(mutex_);
+  state_ = s;
+  reason_ = std::move(reason);
+}
+
+bool ThreadedSource::waitOrStop(int ms) {
+  std::unique_lock lock(mutex_);
+  return wake_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load(); });
+}
+
+void ThreadedSource::run(FrameMailbox& out) {
+  core::StereoFrame frame;
+  std::int64_t sequence = 0;
+  int backoff_ms = retry_.initial_ms;
+  bool first_open = true;
+  while (!stop_.load()) {
+    if (!first_open) retries_.fetch_add(1, std::memory_order_relaxed);
+    first_open = false;
+    setState(SourceState::kConnecting, {});
+    if (auto st = backend_->open(); !st) {
+      backend_->close();
+      failures_.fetch_add(1, std::memory_order_relaxed);
+      setState(SourceState::kNoSignal, st.error().message);
+      if (waitOrStop(backoff_ms)) break;
+      backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);
+      continue;
+    }
+    bool running = false;
+    ReadResult r;
+    while (!stop_.load()) {
+      r = backend_->read(frame);
+      if (r.outcome != ReadOutcome::kFrame) break;
+      frame.sequence = sequence++;
+      out.publish(frame);
+      last_frame_ns_.store(frame.capture_ns, std::memory_order_relaxed);
+      frames_.fetch_add(1, std::memory_order_relaxed);
+      if (!running) {
+        running = true;
+        backoff_ms = retry_.initial_ms;  // a good frame resets the backoff
+        setState(SourceState::kRunning, {});
+      }
+    }
+    backend_->close();
+    if (stop_.load()) break;
+    if (r.outcome == ReadOutcome::kEnd) {
+      setState(SourceState::kEnded, r.reason);
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [this] { return stop_.load(); });
+      break;
+    }
+    failures_.fetch_add(1, std::memory_order_relaxed);
+    setState(SourceState::kNoSignal, r.reason);
+    if (waitOrStop(backoff_ms)) break;
+    backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);
+  }
+}
+
+}  // namespace detail
+}  // namespace periscope::capture
