@@ -7,6 +7,12 @@ add_library(periscope_capture STATIC
   src/threaded_source.cpp
   src/capture_config.cpp
   src/frame_code.cpp
+  src/mat_frame.cpp
+  src/yuyv.cpp
+  src/open_source.cpp
+  file/file_source.cpp
+  uvc/uvc_source.cpp
+  pair/pair_source.cpp
   synthetic/synthetic_source.cpp
 )
 add_library(periscope::capture ALIAS periscope_capture)

@@ -15,14 +15,19 @@
 
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
+#include "capture/file_source.h"
+#include "capture/open_source.h"
+#include "capture/pair_source.h"
 #include "capture/synthetic_source.h"
+#include "capture/uvc_source.h"
+#include "capture/yuyv.h"
 
 namespace periscope::capture {
 namespace {
 
 namespace fs = std::filesystem;
 
-[[maybe_unused]] fs::path tempDir(const std::string& name) {
+fs::path tempDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -232,9 +237,9 @@ TEST(FrameCode, BlockTooBigForTheEyeIsAnError) {
 }
 
 TEST(SyntheticSource, PublishesDecodableFramesInOrder) {
+  FrameMailbox box;  // declared first: it must outlive the source
   auto source = makeSyntheticSource(smallPattern());
   ASSERT_TRUE(source.ok()) << source.error().message;
-  FrameMailbox box;
   (*source)->start(box);
   std::vector<FrameCode> codes;
   core::StereoFrame f;
@@ -268,6 +273,273 @@ TEST(SyntheticSource, BadOptionsAreErrors) {
   auto r = makeSyntheticSource(o);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("does not fit"), std::string::npos);
+}
+
+// Writes `n` small frames, each filled with a grey level 8*i (so frame i is recognisable), as
+// FFV1 in Matroska: the format `periscope record` writes.
+fs::path writeTestVideo(const fs::path& dir, int n, const std::string& name = "clip.mkv") {
+  const fs::path file = dir / name;
+  cv::VideoWriter w(file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 100,
+                    cv::Size(64, 32), true);
+  EXPECT_TRUE(w.isOpened());
+  for (int i = 0; i < n; ++i) w.write(cv::Mat(32, 64, CV_8UC3, cv::Scalar::all(8 * i)));
+  w.release();
+  return file;
+}
+
+FileSourceOptions fastFile(const fs::path& path) {
+  FileSourceOptions o;
+  o.path = path;
+  o.realtime = false;
+  o.loop = false;
+  o.retry_initial_ms = 20;
+  o.retry_max_ms = 80;
+  return o;
+}
+
+// Takes frames until the source leaves kRunning/kConnecting for good or `max` frames arrived.
+std::vector<int> drainGreyLevels(StereoSource& source, FrameMailbox& box, SourceState until) {
+  std::vector<int> levels;
+  core::StereoFrame f;
+  eventually([&] {
+    while (box.takeNewest(f)) levels.push_back(f.pixels[0]);
+    return source.status().state == until;
+  });
+  while (box.takeNewest(f)) levels.push_back(f.pixels[0]);
+  return levels;
+}
+
+TEST(FileSource, PlaysAVideoToTheEndThenReportsEnded) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("video");
+  const auto file = writeTestVideo(dir, 12);
+  auto source = makeFileSource(fastFile(file));
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  (*source)->start(box);
+  const auto levels = drainGreyLevels(**source, box, SourceState::kEnded);
+  const auto st = (*source)->status();
+  EXPECT_EQ(st.state, SourceState::kEnded) << st.reason;
+  EXPECT_EQ(st.frames, 12);
+  EXPECT_NE(st.reason.find("12 frames"), std::string::npos) << st.reason;
+  ASSERT_FALSE(levels.empty());
+  EXPECT_EQ(levels.back(), 88) << "the last frame (grey 8*11) is the newest one taken";
+  EXPECT_EQ(box.publishedCount(), 12u);
+}
+
+TEST(FileSource, TruncatedFileIsNoSignalWithAReasonAndIsRetried) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("truncated");
+  const auto whole = writeTestVideo(dir, 40);
+  const auto cut = dir / "cut.mkv";
+  {
+    std::ifstream in(whole, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  }
+  auto source = makeFileSource(fastFile(cut));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  SourceStatus st;
+  ASSERT_TRUE(eventually([&] {
+    st = (*source)->status();
+    return st.retries >= 2 && st.state == SourceState::kNoSignal;
+  })) << st.reason;
+  (*source)->stop();
+  EXPECT_GT(st.frames, 0) << "frames before the cut still play";
+  EXPECT_GE(st.failures, 2);
+  EXPECT_NE(st.reason.find("truncated or corrupt"), std::string::npos) << st.reason;
+  EXPECT_NE(st.reason.find("cut.mkv"), std::string::npos) << st.reason;
+}
+
+TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("missing");
+  const auto file = dir / "later.mkv";
+  auto o = fastFile(file);
+  o.loop = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  const auto st = (*source)->status();
+  EXPECT_NE(st.reason.find("does not exist"), std::string::npos) << st.reason;
+  EXPECT_NE(st.reason.find(file.string()), std::string::npos) << st.reason;
+  writeTestVideo(dir, 5, "staging.mkv");
+  fs::rename(dir / "staging.mkv", file);
+  EXPECT_TRUE(eventually([&] { return box.publishedCount() >= 10; })) << "recovers and loops";
+  EXPECT_GE((*source)->status().retries, 1);
+}
+
+TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("folder");
+  std::ofstream csv(dir / "timestamps.csv");
+  csv << "frame_index,capture_ns\n";
+  for (int i = 0; i < 4; ++i) {
+    cv::imwrite((dir / ("f" + std::to_string(i) + ".png")).string(), cv::Mat(16, 32, CV_8UC3, cv::Scalar::all(10 * i)));
+    csv << i << "," << 1'000'000'000 + i * 20'000'000LL << "\n";  // 20 ms apart
+  }
+  csv.close();
+  auto o = fastFile(dir);
+  o.realtime = true;
+  o.loop = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  core::StereoFrame f;
+  std::vector<core::TimestampNs> stamps;
+  std::vector<int> levels;
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      stamps.push_back(f.capture_ns);
+      levels.push_back(f.pixels[0]);
+    }
+    return stamps.size() >= 9;
+  }));
+  (*source)->stop();
+  EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos);
+  // Realtime pacing: frames are released no closer than their recorded 20 ms (minus slack).
+  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GE(stamps[i] - stamps[i - 1], 15'000'000);
+  EXPECT_NE(std::find(levels.begin() + 4, levels.end(), 0), levels.end()) << "looped back to frame 0";
+}
+
+TEST(FileSource, BadTimestampsFileIsANamedError) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("badcsv");
+  const auto file = writeTestVideo(dir, 3);
+  std::ofstream(dir / "clip.mkv.timestamps.csv") << "frame_index,capture_ns\n0,12x\n";
+  auto source = makeFileSource(fastFile(file));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos) << (*source)->status().reason;
+}
+
+TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  UvcSourceOptions o;
+  o.device = "/dev/video_periscope_absent";
+  o.retry_initial_ms = 20;
+  o.retry_max_ms = 40;
+  auto source = makeUvcSource(o);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().retries >= 2; }));
+  const auto st = (*source)->status();
+  EXPECT_EQ(st.state, SourceState::kNoSignal);
+  EXPECT_NE(st.reason.find("/dev/video_periscope_absent does not exist"), std::string::npos) << st.reason;
+  EXPECT_EQ(st.frames, 0);
+  (*source)->stop();
+  EXPECT_EQ((*source)->status().state, SourceState::kStopped);
+}
+
+TEST(UvcSource, PathThatIsNotACameraIsNoSignal) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("notacamera");
+  std::ofstream(dir / "video0") << "not a device";
+  UvcSourceOptions o;
+  o.device = (dir / "video0").string();
+  auto source = makeUvcSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  EXPECT_NE((*source)->status().reason.find("cannot open camera"), std::string::npos)
+      << (*source)->status().reason;
+}
+
+TEST(UvcSource, BadOptionsAreErrors) {
+  UvcSourceOptions o;
+  o.device = "";
+  EXPECT_FALSE(makeUvcSource(o).ok());
+  o.device = "/dev/video0";
+  o.width_px = 641;
+  EXPECT_FALSE(makeUvcSource(o).ok());
+}
+
+SyntheticOptions eyePattern(double fps_hz) {
+  SyntheticOptions o;
+  o.width_px = 240;
+  o.height_px = 120;
+  o.fps_hz = fps_hz;
+  o.frame_code = false;
+  return o;
+}
+
+TEST(PairSource, PairsTwoEyesByNearestTimeAndReportsSkew) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  auto left = makeSyntheticSource(eyePattern(100));
+  auto right = makeSyntheticSource(eyePattern(100));
+  ASSERT_TRUE(left.ok() && right.ok());
+  auto pair = makePairSource(std::move(*left), std::move(*right), 6.0);
+  ASSERT_TRUE(pair.ok()) << pair.error().message;
+  (*pair)->start(box);
+  core::StereoFrame f;
+  int taken = 0;
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      ++taken;
+      EXPECT_EQ(f.width_px, 480);
+      EXPECT_EQ(f.height_px, 120);
+    }
+    return taken >= 10;
+  }));
+  const auto k = (*pair)->skewStats();
+  const auto st = (*pair)->status();
+  (*pair)->stop();
+  EXPECT_EQ(st.state, SourceState::kRunning) << st.reason;
+  EXPECT_GE(k.pairs, 10);
+  EXPECT_LE(k.max_abs_skew_ns, core::msToNs(6.0)) << "no pair wider than the allowed skew";
+  EXPECT_NE(st.detail.find("skew"), std::string::npos);
+}
+
+TEST(PairSource, AFailingEyeIsTheWholeSourcesNoSignalNamingTheEye) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  auto left = makeSyntheticSource(eyePattern(100));
+  auto right = makeFileSource(fastFile(tempDir("pairmissing") / "absent.mkv"));
+  ASSERT_TRUE(left.ok() && right.ok());
+  auto pair = makePairSource(std::move(*left), std::move(*right), 6.0);
+  ASSERT_TRUE(pair.ok());
+  (*pair)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == SourceState::kNoSignal; }));
+  EXPECT_EQ((*pair)->status().reason.rfind("right: ", 0), 0u) << (*pair)->status().reason;
+  EXPECT_EQ(box.publishedCount(), 0u);
+  EXPECT_FALSE(makePairSource(nullptr, nullptr, 5).ok());
+}
+
+TEST(Yuyv, MatchesOpenCvWithinOneLevel) {
+  cv::Mat yuyv(48, 64, CV_8UC2);
+  cv::RNG rng(7);
+  rng.fill(yuyv, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat expected;
+  cv::cvtColor(yuyv, expected, cv::COLOR_YUV2RGB_YUYV);
+  cv::Mat mine(48, 64, CV_8UC3);
+  convertYuyvToRgb(yuyv.data, yuyv.step, mine.data, mine.step, 64, 48);
+  cv::Mat diff;
+  cv::absdiff(mine, expected, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+  EXPECT_LE(max_diff, 1.0);
+}
+
+TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
+  CaptureConfig c;
+  c.width_px = 640;
+  c.height_px = 240;
+  auto syn = openSource(c);
+  ASSERT_TRUE(syn.ok()) << syn.error().message;
+  EXPECT_EQ((*syn)->name(), "synthetic");
+  c.source = "file";
+  auto file = openSource(c);
+  ASSERT_FALSE(file.ok());
+  EXPECT_NE(file.error().message.find("camera.file.path"), std::string::npos);
+  c.file.path = "/nonexistent/rec.mkv";
+  EXPECT_TRUE(openSource(c).ok()) << "a missing file is a runtime no-signal state";
+  c.source = "pair";
+  auto pair = openSource(c);
+  ASSERT_TRUE(pair.ok()) << pair.error().message;
+  EXPECT_NE((*pair)->name().find("/dev/video1"), std::string::npos);
+  c.retry_max_ms = 10;
+  EXPECT_FALSE(openSource(c).ok());
 }
 
 }  // namespace

@@ -26,9 +26,21 @@ const char* sourceStateName(SourceState s) {
 
 namespace detail {
 
+bool Backend::sleepUntilOrStop(core::TimestampNs deadline_ns) const {
+  constexpr core::DurationNs kStepNs = 20 * core::kNsPerMs;
+  for (;;) {
+    if (stopAsked()) return false;
+    const core::TimestampNs now = core::Clock::nowNs();
+    if (now >= deadline_ns) return true;
+    core::Clock::sleepUntilNs(std::min(deadline_ns, now + kStepNs));
+  }
+}
+
 ThreadedSource::ThreadedSource(std::string name, std::unique_ptr<Backend> backend,
                                RetryPolicy retry)
-    : name_(std::move(name)), backend_(std::move(backend)), retry_(retry) {}
+    : name_(std::move(name)), backend_(std::move(backend)), retry_(retry) {
+  backend_->bindStopFlag(&stop_);
+}
 
 ThreadedSource::~ThreadedSource() { stop(); }
 

@@ -31,6 +31,17 @@ class Backend {
   virtual ReadResult read(core::StereoFrame& frame) = 0;
   virtual void close() noexcept = 0;
   virtual std::string detail() const { return {}; }  // any thread; for SourceStatus::detail
+
+  // Set by ThreadedSource before open(); backends that wait long poll it through this.
+  void bindStopFlag(const std::atomic<bool>* stop) { stop_ = stop; }
+
+ protected:
+  // Sleeps until `deadline_ns` in short steps; false if a stop was asked meanwhile.
+  bool sleepUntilOrStop(core::TimestampNs deadline_ns) const;
+  bool stopAsked() const { return stop_ && stop_->load(std::memory_order_relaxed); }
+
+ private:
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 struct RetryPolicy {
