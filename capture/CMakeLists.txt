@@ -10,6 +10,8 @@ add_library(periscope_capture STATIC
   src/mat_frame.cpp
   src/yuyv.cpp
   src/open_source.cpp
+  src/calibration_file.cpp
+  src/board_calibration.cpp
   file/file_source.cpp
   uvc/uvc_source.cpp
   pair/pair_source.cpp

@@ -34,3 +34,5 @@ periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::cor
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 periscope_test(test_capture SOURCES test_capture.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
+periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
+  LIBS periscope::capture opencv_core opencv_imgproc)

@@ -1,0 +1,57 @@
+// capture/board_calibration.h — chessboard detection and mono / stereo calibration with
+// OpenCV, producing the project's own camera model (core/camera_model.h).
+//
+// Views are checked one by one (board found, not touching the image edge, edges sharp enough)
+// and a rejected view says why; calibration then runs on the accepted views. Board points are
+// in millimetres, so the stereo translation comes out in millimetres.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/camera_model.h"
+#include "core/result.h"
+
+namespace periscope::capture {
+
+struct BoardSpec {
+  int inner_columns = 9;   // inner corners along a row
+  int inner_rows = 6;
+  double square_mm = 25;
+};
+
+struct ViewCheckLimits {
+  double max_edge_rise_px = 4.0;  // cv::estimateChessboardSharpness; larger is blurrier
+  int edge_margin_px = 4;          // a corner this close to the border means a partial view
+};
+
+// One eye's detected board: the inner corners, row by row, in pixels.
+struct BoardView {
+  std::vector<Eigen::Vector2f> corners_px;
+  double edge_rise_px = 0;  // measured sharpness
+};
+
+// `gray` is an 8-bit single-channel image, row-major with `stride_bytes`. The error is the
+// rejection reason: "board not found (partial, occluded or too oblique)", "blurry (...)", ...
+core::Result<BoardView> detectBoard(const std::uint8_t* gray, int width_px, int height_px,
+                                    std::size_t stride_bytes, const BoardSpec& board,
+                                    const ViewCheckLimits& limits = {});
+
+struct EyeCalibrationResult {
+  core::CameraIntrinsics intrinsics;
+  double rms_px = 0;
+};
+
+// At least 4 views. `model` kFisheye (4 coefficients) or kRadialTangential (k1 k2 p1 p2 k3).
+core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views, const BoardSpec& board,
+                                                int width_px, int height_px, core::DistortionModel model);
+
+// Views taken at the same instants (left[i] and right[i] see the same board pose). Calibrates
+// each eye, then the pair with intrinsics fixed, then rectifies; rms_px is the stereo RMS.
+core::Result<core::StereoCalibration> calibrateStereo(const std::vector<BoardView>& left,
+                                                      const std::vector<BoardView>& right,
+                                                      const BoardSpec& board, int eye_width_px,
+                                                      int eye_height_px, core::DistortionModel model);
+
+}  // namespace periscope::capture

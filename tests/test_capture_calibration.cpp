@@ -1,0 +1,305 @@
+// tests/test_capture_calibration.cpp — calibration for real: chessboard views rendered through
+// a known camera model (core::unprojectPixel per pixel, intersected with the board plane) are
+// calibrated with OpenCV and must give back the model; plus calibration file round trips.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/board_calibration.h"
+#include "capture/calibration_file.h"
+
+namespace periscope::capture {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kW = 400, kH = 300, kSuper = 4;  // small eye, 4x4 supersampling
+
+core::CameraIntrinsics trueFisheye() {
+  core::CameraIntrinsics k;
+  k.width_px = kW;
+  k.height_px = kH;
+  k.fx_px = 210;
+  k.fy_px = 212;
+  k.cx_px = 201.5;
+  k.cy_px = 148.0;
+  k.model = core::DistortionModel::kFisheye;
+  k.distortion = {0.04, -0.015, 0.004, -0.001};
+  return k;
+}
+
+// Unit rays for every sub-pixel sample, computed once per camera.
+std::vector<Eigen::Vector3d> rayMap(const core::CameraIntrinsics& k) {
+  std::vector<Eigen::Vector3d> rays(static_cast<std::size_t>(kW * kH * kSuper * kSuper));
+  std::size_t i = 0;
+  for (int y = 0; y < kH * kSuper; ++y)
+    for (int x = 0; x < kW * kSuper; ++x) {
+      const Eigen::Vector2d px((x + 0.5) / kSuper - 0.5, (y + 0.5) / kSuper - 0.5);
+      const auto ray = core::unprojectPixel(k, px);
+      rays[i++] = ray ? *ray : Eigen::Vector3d(0, 0, -1);
+    }
+  return rays;
+}
+
+// A board pose: p_cam = R * p_board + t (board z = 0 plane; x along rows, y down columns).
+struct Pose {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+};
+
+cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b, const Pose& pose) {
+  cv::Mat img(kH, kW, CV_8UC1);
+  const Eigen::Vector3d n = pose.R.col(2);
+  const double nt = n.dot(pose.t);
+  const double s = b.square_mm;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      double sum = 0;
+      for (int sy = 0; sy < kSuper; ++sy)
+        for (int sx = 0; sx < kSuper; ++sx) {
+          const auto& d = rays[static_cast<std::size_t>((y * kSuper + sy) * kW * kSuper + x * kSuper + sx)];
+          double v = 128;  // background
+          const double nd = n.dot(d);
+          if (std::abs(nd) > 1e-9 && nt / nd > 0) {
+            const Eigen::Vector3d p = pose.R.transpose() * ((nt / nd) * d - pose.t);
+            // Squares span [-s, inner_columns * s] x [-s, inner_rows * s], a white margin of one
+            // square around them.
+            const double u = p.x() / s + 1, w = p.y() / s + 1;
+            if (u >= -1 && u < b.inner_columns + 2 && w >= -1 && w < b.inner_rows + 2) {
+              const bool inside = u >= 0 && u < b.inner_columns + 1 && w >= 0 && w < b.inner_rows + 1;
+              const bool dark = inside && ((static_cast<int>(std::floor(u)) + static_cast<int>(std::floor(w))) % 2 == 0);
+              v = dark ? 30 : 225;
+            }
+          }
+          sum += v;
+        }
+      img.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(sum / (kSuper * kSuper) + 0.5);
+    }
+  cv::GaussianBlur(img, img, {3, 3}, 0.5);  // a little optical blur
+  return img;
+}
+
+// Board poses spread over the view (centre, corners, tilted), so the distortion is observed.
+std::vector<Pose> viewPoses(const BoardSpec& b) {
+  std::vector<Pose> poses;
+  const double bw = (b.inner_columns - 1) * b.square_mm, bh = (b.inner_rows - 1) * b.square_mm;
+  const double tilts[][3] = {{0, 0, 0},     {25, 0, 0},    {-25, 0, 0},  {0, 25, 0},   {0, -25, 0},
+                             {15, 15, 10},  {-15, 20, -8}, {20, -15, 5}, {-20, -20, 0}, {10, 30, 15},
+                             {-30, 10, -5}, {5, -30, 20},  {30, 30, 0},  {-10, -10, 30}, {0, 15, -25},
+                             {20, -30, 0},  {20, 30, 0},   {-20, -30, 0}, {-20, 30, 0}};
+  const double shifts[][2] = {{0, 0},     {-60, -40}, {60, -40},  {-60, 40}, {60, 40},
+                              {-80, 0},   {80, 0},    {0, -55},   {0, 55},   {-40, 20},
+                              {40, -20},  {-70, 45},  {70, -45},  {30, 30},  {-30, -30},
+                              {-125, -85}, {125, -85}, {-125, 85}, {125, 85}};
+  for (int i = 0; i < 19; ++i) {
+    const double deg = M_PI / 180;
+    Pose p;
+    p.R = (Eigen::AngleAxisd(tilts[i][2] * deg, Eigen::Vector3d::UnitZ()) *
+           Eigen::AngleAxisd(tilts[i][1] * deg, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(tilts[i][0] * deg, Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
+    // Board centre at (shift, 230 mm ahead).
+    const Eigen::Vector3d centre(shifts[i][0], shifts[i][1], 230);
+    p.t = centre - p.R * Eigen::Vector3d(bw / 2, bh / 2, 0);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+BoardSpec testBoard() { return {7, 5, 20.0}; }
+
+std::vector<BoardView> detectAll(const std::vector<cv::Mat>& images, int* rejected = nullptr) {
+  std::vector<BoardView> views;
+  for (const auto& img : images) {
+    auto v = detectBoard(img.data, img.cols, img.rows, img.step, testBoard());
+    if (v) views.push_back(*v);
+    else if (rejected) ++*rejected;
+  }
+  return views;
+}
+
+TEST(BoardCalibration, RecoversAKnownFisheyeCamera) {
+  const auto truth = trueFisheye();
+  const auto rays = rayMap(truth);
+  std::vector<cv::Mat> images;
+  for (const auto& pose : viewPoses(testBoard())) images.push_back(renderBoard(rays, testBoard(), pose));
+  int rejected = 0;
+  const auto views = detectAll(images, &rejected);
+  ASSERT_GE(views.size(), 15u) << rejected << " of 19 rendered views were rejected";
+  auto result = calibrateEye(views, testBoard(), kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const auto& k = result->intrinsics;
+  // Stated tolerance: focal lengths within 0.5 %, principal point within 1 px, RMS under
+  // 0.25 px, and the recovered lens within 0.3 px of the true one wherever the views saw the
+  // board (inside the largest radius from the principal point that a detected corner reached;
+  // beyond it the distortion polynomial is unconstrained by any data).
+  double covered_px = 0;
+  for (const auto& v : views)
+    for (const auto& c : v.corners_px)
+      covered_px = std::max(covered_px, std::hypot(c.x() - truth.cx_px, c.y() - truth.cy_px));
+  EXPECT_GT(covered_px, 0.7 * std::hypot(kW / 2.0, kH / 2.0)) << "views must reach the corners";
+  EXPECT_LT(result->rms_px, 0.25);
+  std::printf("recovered fx %.3f fy %.3f cx %.3f cy %.3f k %.5f %.5f %.5f %.5f rms %.4f (%zu views)\n", k.fx_px,
+              k.fy_px, k.cx_px, k.cy_px, k.distortion[0], k.distortion[1], k.distortion[2],
+              k.distortion[3], result->rms_px, views.size());
+  EXPECT_NEAR(k.fx_px, truth.fx_px, 0.005 * truth.fx_px);
+  EXPECT_NEAR(k.fy_px, truth.fy_px, 0.005 * truth.fy_px);
+  EXPECT_NEAR(k.cx_px, truth.cx_px, 1.0);
+  EXPECT_NEAR(k.cy_px, truth.cy_px, 1.0);
+  double worst_px = 0;
+  for (int y = 10; y < kH; y += 20)
+    for (int x = 10; x < kW; x += 20) {
+      if (std::hypot(x - truth.cx_px, y - truth.cy_px) > covered_px) continue;
+      const auto ray = core::unprojectPixel(truth, {x, y});
+      ASSERT_TRUE(ray);
+      const auto px = core::projectRay(k, *ray);
+      ASSERT_TRUE(px) << "pixel " << x << "," << y;
+      const double e = (*px - Eigen::Vector2d(x, y)).norm();
+      worst_px = std::max(worst_px, e);
+    }
+  EXPECT_LT(worst_px, 0.3) << "recovered lens deviates from the true one";
+}
+
+TEST(BoardCalibration, StereoPairRecoversTheBaseline) {
+  const auto truth = trueFisheye();
+  const auto rays = rayMap(truth);
+  const Eigen::Vector3d baseline(-60, 0, 0);  // right camera 60 mm to the right: T = -60 mm in x
+  std::vector<cv::Mat> left, right;
+  for (const auto& pose : viewPoses(testBoard())) {
+    left.push_back(renderBoard(rays, testBoard(), pose));
+    Pose r = pose;
+    r.t = pose.t + baseline;
+    right.push_back(renderBoard(rays, testBoard(), r));
+  }
+  std::vector<BoardView> l, r;
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    auto vl = detectBoard(left[i].data, kW, kH, left[i].step, testBoard());
+    auto vr = detectBoard(right[i].data, kW, kH, right[i].step, testBoard());
+    if (vl && vr) {
+      l.push_back(*vl);
+      r.push_back(*vr);
+    }
+  }
+  ASSERT_GE(l.size(), 8u);
+  auto c = calibrateStereo(l, r, testBoard(), kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_LT(c->rms_px, 0.3);
+  EXPECT_NEAR(c->right_from_left_mm.x(), -60, 0.6);
+  EXPECT_NEAR(c->right_from_left_mm.y(), 0, 0.6);
+  EXPECT_NEAR(c->right_from_left_mm.z(), 0, 1.0);
+  // Rectification rotations are proper rotations.
+  EXPECT_NEAR(c->left.R_rect_cam.determinant(), 1, 1e-6);
+  EXPECT_NEAR(c->right.R_rect_cam.determinant(), 1, 1e-6);
+}
+
+TEST(BoardCalibration, RejectsPartialAndBlurryViewsWithAReason) {
+  const auto rays = rayMap(trueFisheye());
+  cv::Mat partial = renderBoard(rays, testBoard(), viewPoses(testBoard())[0]);
+  partial(cv::Rect(kW / 2 + 20, 0, kW / 2 - 20, kH)).setTo(128);  // right part of the board hidden
+  auto p = detectBoard(partial.data, kW, kH, partial.step, testBoard());
+  ASSERT_FALSE(p.ok());
+  EXPECT_TRUE(p.error().message.find("partial") != std::string::npos) << p.error().message;
+
+  cv::Mat blurry = renderBoard(rays, testBoard(), viewPoses(testBoard())[0]);
+  cv::GaussianBlur(blurry, blurry, {0, 0}, 3.5);
+  auto b = detectBoard(blurry.data, kW, kH, blurry.step, testBoard());
+  ASSERT_FALSE(b.ok());
+  EXPECT_TRUE(b.error().message.find("blurry") != std::string::npos ||
+              b.error().message.find("not found") != std::string::npos)
+      << b.error().message;
+  const cv::Mat sharp = renderBoard(rays, testBoard(), viewPoses(testBoard())[0]);
+  EXPECT_TRUE(detectBoard(sharp.data, kW, kH, sharp.step, testBoard()).ok());
+  EXPECT_FALSE(calibrateEye({}, testBoard(), kW, kH, core::DistortionModel::kFisheye).ok());
+}
+
+core::StereoCalibration sampleCalibration() {
+  core::StereoCalibration c;
+  c.left.intrinsics = trueFisheye();
+  c.right.intrinsics = trueFisheye();
+  c.right.intrinsics.cx_px = 199.25;
+  c.right.intrinsics.model = core::DistortionModel::kRadialTangential;
+  c.right.intrinsics.distortion = {-0.3, 0.1, 0.001, -0.002, 0.01, 0.2, 0.03, 0.004};
+  c.left.R_rect_cam = Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
+  c.right_from_left_mm = {-61.2, 0.75, 1.7};
+  c.rms_px = 0.31;
+  c.origin = "unit test";
+  return c;
+}
+
+TEST(CalibrationFile, YamlRoundTripsExactly) {
+  const fs::path dir = fs::temp_directory_path() / "periscope_test_capture_calib";
+  fs::create_directories(dir);
+  const auto file = dir / "stereo.yaml";
+  const auto c = sampleCalibration();
+  ASSERT_TRUE(saveStereoCalibration(c, file).ok());
+  auto back = loadStereoCalibration(file);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->origin, "unit test");
+  EXPECT_DOUBLE_EQ(back->rms_px, 0.31);
+  EXPECT_TRUE(back->right_from_left_mm.isApprox(c.right_from_left_mm, 1e-12));
+  EXPECT_TRUE(back->left.R_rect_cam.isApprox(c.left.R_rect_cam, 1e-12));
+  EXPECT_EQ(back->left.intrinsics.model, core::DistortionModel::kFisheye);
+  EXPECT_EQ(back->right.intrinsics.model, core::DistortionModel::kRadialTangential);
+  EXPECT_DOUBLE_EQ(back->right.intrinsics.cx_px, 199.25);
+  for (int i = 0; i < 8; ++i)
+    EXPECT_DOUBLE_EQ(back->right.intrinsics.distortion[i], c.right.intrinsics.distortion[i]);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_DOUBLE_EQ(back->left.intrinsics.distortion[i], c.left.intrinsics.distortion[i]);
+}
+
+TEST(CalibrationFile, ErrorsNameTheFileAndKey) {
+  const fs::path dir = fs::temp_directory_path() / "periscope_test_capture_calib";
+  fs::create_directories(dir);
+  auto missing = loadStereoCalibration(dir / "absent.yaml");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("absent.yaml does not exist"), std::string::npos);
+  const auto file = dir / "partial.yaml";
+  ASSERT_TRUE(saveStereoCalibration(sampleCalibration(), file).ok());
+  // Drop the right eye's camera matrix.
+  std::ifstream in(file);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  in.close();
+  const auto right = text.find("right:");
+  const auto km = text.find("camera_matrix", right);
+  ASSERT_NE(km, std::string::npos);
+  text.replace(km, 13, "camera_matrik");
+  std::ofstream(file) << text;
+  auto bad = loadStereoCalibration(file);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("right.camera_matrix"), std::string::npos) << bad.error().message;
+  std::ofstream(dir / "garbage.yaml") << "this: [is not: closed\n";
+  EXPECT_FALSE(loadStereoCalibration(dir / "garbage.yaml").ok());
+}
+
+TEST(CalibrationFile, ImportsOvrvisionProConfWithTheSdksScaling) {
+  const fs::path dir = fs::temp_directory_path() / "periscope_test_capture_calib";
+  fs::create_directories(dir);
+  const auto file = dir / "ovrvisionpro_conf.xml";
+  {
+    cv::FileStorage fs(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_XML);
+    fs << "Mode" << 1 << "Exposure" << 12960 << "Gain" << 8;
+    fs << "LeftCameraInstric" << (cv::Mat_<double>(3, 3) << 900, 0, 640, 0, 901, 480, 0, 0, 1);
+    fs << "RightCameraInstric" << (cv::Mat_<double>(3, 3) << 905, 0, 630, 0, 906, 470, 0, 0, 1);
+    fs << "LeftCameraDistortion" << (cv::Mat_<double>(1, 8) << -0.3, 0.1, 0.001, 0.002, 0.01, 0.05, 0.02, 0.003);
+    fs << "RightCameraDistortion" << (cv::Mat_<double>(1, 8) << -0.31, 0.11, 0, 0, 0.02, 0, 0, 0);
+    fs << "R1" << cv::Mat::eye(3, 3, CV_64F) << "R2" << cv::Mat::eye(3, 3, CV_64F);
+    fs << "T" << (cv::Mat_<double>(1, 3) << -61.25, 0.76, 1.69);
+    fs << "FocalPoint" << (cv::Mat_<float>(1, 1) << 427.99f);
+  }
+  auto c = loadAnyCalibration(file, 640, 480);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->left.intrinsics.model, core::DistortionModel::kRadialTangential);
+  EXPECT_DOUBLE_EQ(c->left.intrinsics.fx_px, 450);  // 900 * 0.5 for a 640-wide eye
+  EXPECT_DOUBLE_EQ(c->left.intrinsics.cx_px, 320);  // 640 * 640 / 1280
+  EXPECT_DOUBLE_EQ(c->right.intrinsics.cy_px, 235);
+  EXPECT_DOUBLE_EQ(c->left.intrinsics.distortion[7], 0.003);
+  EXPECT_DOUBLE_EQ(c->right_from_left_mm.x(), -61.25);
+}
+
+}  // namespace
+}  // namespace periscope::capture
