@@ -9,6 +9,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
              "Log level (the --log-level flag overrides it)");
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
+  auto camera = b.section("camera", "Stereo camera source (capture part)");
+  capture::bindCaptureConfig(camera, c.camera);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

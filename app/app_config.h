@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/capture_config.h"
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
@@ -19,6 +20,7 @@ struct LogConfig {
 struct AppConfig {
   LogConfig log;
   core::TelemetryConfig telemetry;
+  capture::CaptureConfig camera;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

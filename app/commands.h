@@ -23,5 +23,7 @@ struct CommandContext {
 };
 
 void addConfigCommand(CLI::App& app, CommandContext& ctx);
+void addRecordCommand(CLI::App& app, CommandContext& ctx);
+void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

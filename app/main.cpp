@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
   });
 
   app::addConfigCommand(cli, ctx);
+  app::addRecordCommand(cli, ctx);
+  app::addCalibrateCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

@@ -11,6 +11,7 @@ add_library(periscope_capture STATIC
   src/yuyv.cpp
   src/open_source.cpp
   src/calibration_file.cpp
+  src/recorder.cpp
   src/board_calibration.cpp
   file/file_source.cpp
   uvc/uvc_source.cpp

@@ -13,11 +13,12 @@
 #include <set>
 #include <thread>
 
+#include "capture/file_source.h"
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
-#include "capture/file_source.h"
 #include "capture/open_source.h"
 #include "capture/pair_source.h"
+#include "capture/recorder.h"
 #include "capture/synthetic_source.h"
 #include "capture/uvc_source.h"
 #include "capture/yuyv.h"
@@ -334,7 +335,8 @@ TEST(FileSource, TruncatedFileIsNoSignalWithAReasonAndIsRetried) {
   {
     std::ifstream in(whole, std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+    std::ofstream(cut, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
   }
   auto source = makeFileSource(fastFile(cut));
   ASSERT_TRUE(source.ok());
@@ -376,7 +378,8 @@ TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
   std::ofstream csv(dir / "timestamps.csv");
   csv << "frame_index,capture_ns\n";
   for (int i = 0; i < 4; ++i) {
-    cv::imwrite((dir / ("f" + std::to_string(i) + ".png")).string(), cv::Mat(16, 32, CV_8UC3, cv::Scalar::all(10 * i)));
+    cv::imwrite((dir / ("f" + std::to_string(i) + ".png")).string(),
+                cv::Mat(16, 32, CV_8UC3, cv::Scalar::all(10 * i)));
     csv << i << "," << 1'000'000'000 + i * 20'000'000LL << "\n";  // 20 ms apart
   }
   csv.close();
@@ -400,7 +403,8 @@ TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
   EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos);
   // Realtime pacing: frames are released no closer than their recorded 20 ms (minus slack).
   for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GE(stamps[i] - stamps[i - 1], 15'000'000);
-  EXPECT_NE(std::find(levels.begin() + 4, levels.end(), 0), levels.end()) << "looped back to frame 0";
+  EXPECT_NE(std::find(levels.begin() + 4, levels.end(), 0), levels.end())
+      << "looped back to frame 0";
 }
 
 TEST(FileSource, BadTimestampsFileIsANamedError) {
@@ -412,7 +416,8 @@ TEST(FileSource, BadTimestampsFileIsANamedError) {
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
   ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
-  EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos) << (*source)->status().reason;
+  EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos)
+      << (*source)->status().reason;
 }
 
 TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
@@ -427,7 +432,8 @@ TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
   ASSERT_TRUE(eventually([&] { return (*source)->status().retries >= 2; }));
   const auto st = (*source)->status();
   EXPECT_EQ(st.state, SourceState::kNoSignal);
-  EXPECT_NE(st.reason.find("/dev/video_periscope_absent does not exist"), std::string::npos) << st.reason;
+  EXPECT_NE(st.reason.find("/dev/video_periscope_absent does not exist"), std::string::npos)
+      << st.reason;
   EXPECT_EQ(st.frames, 0);
   (*source)->stop();
   EXPECT_EQ((*source)->status().state, SourceState::kStopped);
@@ -540,6 +546,60 @@ TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
   EXPECT_NE((*pair)->name().find("/dev/video1"), std::string::npos);
   c.retry_max_ms = 10;
   EXPECT_FALSE(openSource(c).ok());
+}
+
+}  // namespace
+}  // namespace periscope::capture
+
+namespace periscope::capture {
+namespace {
+
+TEST(Recorder, FfvAndPngRecordingsPlayBackThroughTheFileSourceWithTheirTimestamps) {
+  for (const std::string name : {"rec.mkv", "rec_png"}) {
+    const auto dir = tempDir("record");
+    const auto out = dir / name;
+    {
+      auto rec = Recorder::open(out, 100);
+      ASSERT_TRUE(rec.ok()) << rec.error().message;
+      core::StereoFrame f;
+      SyntheticOptions o;
+      o.width_px = 480;
+      o.height_px = 140;
+      o.code_layout.cell_px = 6;
+      for (int i = 0; i < 6; ++i) {
+        drawSyntheticFrame(f, o, static_cast<std::uint32_t>(i), 1'000'000'000LL + i * 10'000'000LL);
+        f.sequence = i;
+        ASSERT_TRUE((*rec)->write(f).ok());
+      }
+      f.resize(100, 50, core::PixelFormat::kBgr8);
+      EXPECT_FALSE((*rec)->write(f).ok()) << "a size change is refused";
+      ASSERT_TRUE((*rec)->finish().ok());
+      EXPECT_EQ((*rec)->framesWritten(), 6);
+    }
+    FrameMailbox box;
+    auto source = makeFileSource(fastFile(out));
+    ASSERT_TRUE(source.ok());
+    (*source)->start(box);
+    std::vector<FrameCode> codes;
+    core::StereoFrame f;
+    eventually([&] {
+      while (box.takeNewest(f)) {
+        const auto found = findFrameCodes(viewOf(f));
+        if (!found.empty()) codes.push_back(found[0].code);
+      }
+      return (*source)->status().state == SourceState::kEnded;
+    });
+    while (box.takeNewest(f)) {
+      const auto found = findFrameCodes(viewOf(f));
+      if (!found.empty()) codes.push_back(found[0].code);
+    }
+    EXPECT_EQ((*source)->status().frames, 6) << name;
+    EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos) << name;
+    ASSERT_FALSE(codes.empty()) << name;
+    EXPECT_EQ(codes.back(), (FrameCode{1'050'000'000LL, 5}))
+        << name << ": lossless, so the code survives";
+  }
+  EXPECT_FALSE(Recorder::open(tempDir("record_bad") / "x.avi", 60).ok());
 }
 
 }  // namespace

@@ -52,7 +52,8 @@ struct Pose {
   Eigen::Vector3d t;
 };
 
-cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b, const Pose& pose) {
+cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b,
+                    const Pose& pose) {
   cv::Mat img(kH, kW, CV_8UC1);
   const Eigen::Vector3d n = pose.R.col(2);
   const double nt = n.dot(pose.t);
@@ -62,7 +63,8 @@ cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b
       double sum = 0;
       for (int sy = 0; sy < kSuper; ++sy)
         for (int sx = 0; sx < kSuper; ++sx) {
-          const auto& d = rays[static_cast<std::size_t>((y * kSuper + sy) * kW * kSuper + x * kSuper + sx)];
+          const auto& d =
+              rays[static_cast<std::size_t>((y * kSuper + sy) * kW * kSuper + x * kSuper + sx)];
           double v = 128;  // background
           const double nd = n.dot(d);
           if (std::abs(nd) > 1e-9 && nt / nd > 0) {
@@ -71,8 +73,11 @@ cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b
             // square around them.
             const double u = p.x() / s + 1, w = p.y() / s + 1;
             if (u >= -1 && u < b.inner_columns + 2 && w >= -1 && w < b.inner_rows + 2) {
-              const bool inside = u >= 0 && u < b.inner_columns + 1 && w >= 0 && w < b.inner_rows + 1;
-              const bool dark = inside && ((static_cast<int>(std::floor(u)) + static_cast<int>(std::floor(w))) % 2 == 0);
+              const bool inside =
+                  u >= 0 && u < b.inner_columns + 1 && w >= 0 && w < b.inner_rows + 1;
+              const bool dark =
+                  inside &&
+                  ((static_cast<int>(std::floor(u)) + static_cast<int>(std::floor(w))) % 2 == 0);
               v = dark ? 30 : 225;
             }
           }
@@ -88,13 +93,14 @@ cv::Mat renderBoard(const std::vector<Eigen::Vector3d>& rays, const BoardSpec& b
 std::vector<Pose> viewPoses(const BoardSpec& b) {
   std::vector<Pose> poses;
   const double bw = (b.inner_columns - 1) * b.square_mm, bh = (b.inner_rows - 1) * b.square_mm;
-  const double tilts[][3] = {{0, 0, 0},     {25, 0, 0},    {-25, 0, 0},  {0, 25, 0},   {0, -25, 0},
-                             {15, 15, 10},  {-15, 20, -8}, {20, -15, 5}, {-20, -20, 0}, {10, 30, 15},
-                             {-30, 10, -5}, {5, -30, 20},  {30, 30, 0},  {-10, -10, 30}, {0, 15, -25},
-                             {20, -30, 0},  {20, 30, 0},   {-20, -30, 0}, {-20, 30, 0}};
-  const double shifts[][2] = {{0, 0},     {-60, -40}, {60, -40},  {-60, 40}, {60, 40},
-                              {-80, 0},   {80, 0},    {0, -55},   {0, 55},   {-40, 20},
-                              {40, -20},  {-70, 45},  {70, -45},  {30, 30},  {-30, -30},
+  const double tilts[][3] = {{0, 0, 0},     {25, 0, 0},     {-25, 0, 0},   {0, 25, 0},
+                             {0, -25, 0},   {15, 15, 10},   {-15, 20, -8}, {20, -15, 5},
+                             {-20, -20, 0}, {10, 30, 15},   {-30, 10, -5}, {5, -30, 20},
+                             {30, 30, 0},   {-10, -10, 30}, {0, 15, -25},  {20, -30, 0},
+                             {20, 30, 0},   {-20, -30, 0},  {-20, 30, 0}};
+  const double shifts[][2] = {{0, 0},      {-60, -40}, {60, -40},  {-60, 40}, {60, 40},
+                              {-80, 0},    {80, 0},    {0, -55},   {0, 55},   {-40, 20},
+                              {40, -20},   {-70, 45},  {70, -45},  {30, 30},  {-30, -30},
                               {-125, -85}, {125, -85}, {-125, 85}, {125, 85}};
   for (int i = 0; i < 19; ++i) {
     const double deg = M_PI / 180;
@@ -111,14 +117,18 @@ std::vector<Pose> viewPoses(const BoardSpec& b) {
   return poses;
 }
 
-BoardSpec testBoard() { return {7, 5, 20.0}; }
+BoardSpec testBoard() {
+  return {7, 5, 20.0};
+}
 
 std::vector<BoardView> detectAll(const std::vector<cv::Mat>& images, int* rejected = nullptr) {
   std::vector<BoardView> views;
   for (const auto& img : images) {
     auto v = detectBoard(img.data, img.cols, img.rows, img.step, testBoard());
-    if (v) views.push_back(*v);
-    else if (rejected) ++*rejected;
+    if (v)
+      views.push_back(*v);
+    else if (rejected)
+      ++*rejected;
   }
   return views;
 }
@@ -127,7 +137,8 @@ TEST(BoardCalibration, RecoversAKnownFisheyeCamera) {
   const auto truth = trueFisheye();
   const auto rays = rayMap(truth);
   std::vector<cv::Mat> images;
-  for (const auto& pose : viewPoses(testBoard())) images.push_back(renderBoard(rays, testBoard(), pose));
+  for (const auto& pose : viewPoses(testBoard()))
+    images.push_back(renderBoard(rays, testBoard(), pose));
   int rejected = 0;
   const auto views = detectAll(images, &rejected);
   ASSERT_GE(views.size(), 15u) << rejected << " of 19 rendered views were rejected";
@@ -144,9 +155,10 @@ TEST(BoardCalibration, RecoversAKnownFisheyeCamera) {
       covered_px = std::max(covered_px, std::hypot(c.x() - truth.cx_px, c.y() - truth.cy_px));
   EXPECT_GT(covered_px, 0.7 * std::hypot(kW / 2.0, kH / 2.0)) << "views must reach the corners";
   EXPECT_LT(result->rms_px, 0.25);
-  std::printf("recovered fx %.3f fy %.3f cx %.3f cy %.3f k %.5f %.5f %.5f %.5f rms %.4f (%zu views)\n", k.fx_px,
-              k.fy_px, k.cx_px, k.cy_px, k.distortion[0], k.distortion[1], k.distortion[2],
-              k.distortion[3], result->rms_px, views.size());
+  std::printf(
+      "recovered fx %.3f fy %.3f cx %.3f cy %.3f k %.5f %.5f %.5f %.5f rms %.4f (%zu views)\n",
+      k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.distortion[0], k.distortion[1], k.distortion[2],
+      k.distortion[3], result->rms_px, views.size());
   EXPECT_NEAR(k.fx_px, truth.fx_px, 0.005 * truth.fx_px);
   EXPECT_NEAR(k.fy_px, truth.fy_px, 0.005 * truth.fy_px);
   EXPECT_NEAR(k.cx_px, truth.cx_px, 1.0);
@@ -224,7 +236,8 @@ core::StereoCalibration sampleCalibration() {
   c.right.intrinsics.cx_px = 199.25;
   c.right.intrinsics.model = core::DistortionModel::kRadialTangential;
   c.right.intrinsics.distortion = {-0.3, 0.1, 0.001, -0.002, 0.01, 0.2, 0.03, 0.004};
-  c.left.R_rect_cam = Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
+  c.left.R_rect_cam =
+      Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
   c.right_from_left_mm = {-61.2, 0.75, 1.7};
   c.rms_px = 0.31;
   c.origin = "unit test";
@@ -271,7 +284,8 @@ TEST(CalibrationFile, ErrorsNameTheFileAndKey) {
   std::ofstream(file) << text;
   auto bad = loadStereoCalibration(file);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("right.camera_matrix"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("right.camera_matrix"), std::string::npos)
+      << bad.error().message;
   std::ofstream(dir / "garbage.yaml") << "this: [is not: closed\n";
   EXPECT_FALSE(loadStereoCalibration(dir / "garbage.yaml").ok());
 }
@@ -285,7 +299,8 @@ TEST(CalibrationFile, ImportsOvrvisionProConfWithTheSdksScaling) {
     fs << "Mode" << 1 << "Exposure" << 12960 << "Gain" << 8;
     fs << "LeftCameraInstric" << (cv::Mat_<double>(3, 3) << 900, 0, 640, 0, 901, 480, 0, 0, 1);
     fs << "RightCameraInstric" << (cv::Mat_<double>(3, 3) << 905, 0, 630, 0, 906, 470, 0, 0, 1);
-    fs << "LeftCameraDistortion" << (cv::Mat_<double>(1, 8) << -0.3, 0.1, 0.001, 0.002, 0.01, 0.05, 0.02, 0.003);
+    fs << "LeftCameraDistortion"
+       << (cv::Mat_<double>(1, 8) << -0.3, 0.1, 0.001, 0.002, 0.01, 0.05, 0.02, 0.003);
     fs << "RightCameraDistortion" << (cv::Mat_<double>(1, 8) << -0.31, 0.11, 0, 0, 0.02, 0, 0, 0);
     fs << "R1" << cv::Mat::eye(3, 3, CV_64F) << "R2" << cv::Mat::eye(3, 3, CV_64F);
     fs << "T" << (cv::Mat_<double>(1, 3) << -61.25, 0.76, 1.69);

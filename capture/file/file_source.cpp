@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 
 bool isImageFile(const fs::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
          ext == ".tiff" || ext == ".ppm" || ext == ".pgm";
 }
@@ -38,7 +39,8 @@ core::Result<std::vector<core::TimestampNs>> readTimestamps(const fs::path& csv)
     while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
     if (name == "capture_ns") column = index;
   }
-  if (column < 0) return core::Error{"timestamps file " + csv.string() + " has no capture_ns column"};
+  if (column < 0)
+    return core::Error{"timestamps file " + csv.string() + " has no capture_ns column"};
   std::vector<core::TimestampNs> out;
   for (int line_no = 2; std::getline(in, line); ++line_no) {
     if (line.empty()) continue;
@@ -88,7 +90,8 @@ class FileBackend final : public detail::Backend {
       if (fps > 0 && fps < 1000) video_fps_hz_ = fps;
     }
     timestamps_.clear();
-    fs::path csv = options_.timestamps_csv.empty() ? defaultTimestampsPath(path) : options_.timestamps_csv;
+    fs::path csv =
+        options_.timestamps_csv.empty() ? defaultTimestampsPath(path) : options_.timestamps_csv;
     if (!options_.timestamps_csv.empty() || fs::exists(csv, ec)) {
       auto ts = readTimestamps(csv);
       if (!ts) return ts.error();
@@ -106,7 +109,8 @@ class FileBackend final : public detail::Backend {
       bool got = false;
       if (!images_.empty()) {
         if (index_ < static_cast<std::int64_t>(images_.size())) {
-          image_ = cv::imread(images_[static_cast<std::size_t>(index_)].string(), cv::IMREAD_UNCHANGED);
+          image_ =
+              cv::imread(images_[static_cast<std::size_t>(index_)].string(), cv::IMREAD_UNCHANGED);
           if (image_.empty())
             return {detail::ReadOutcome::kError,
                     "cannot decode image " + images_[static_cast<std::size_t>(index_)].string()};
@@ -115,16 +119,17 @@ class FileBackend final : public detail::Backend {
       } else {
         got = video_.read(image_) && !image_.empty();
         if (!got && expected_frames_ > 0 && index_ < expected_frames_ - 1)
-          return {detail::ReadOutcome::kError,
-                  "decode failed at frame " + std::to_string(index_) + " of " +
-                      std::to_string(expected_frames_) + " in " + options_.path.string() +
-                      " (truncated or corrupt)"};
+          return {detail::ReadOutcome::kError, "decode failed at frame " + std::to_string(index_) +
+                                                   " of " + std::to_string(expected_frames_) +
+                                                   " in " + options_.path.string() +
+                                                   " (truncated or corrupt)"};
       }
       if (got) break;
       if (index_ == 0)
         return {detail::ReadOutcome::kError, "no frame decodes in " + options_.path.string()};
       if (!options_.loop)
-        return {detail::ReadOutcome::kEnd, "end of recording after " + std::to_string(index_) + " frames"};
+        return {detail::ReadOutcome::kEnd,
+                "end of recording after " + std::to_string(index_) + " frames"};
       if (auto st = rewind(); !st) return {detail::ReadOutcome::kError, st.error().message};
     }
     if (image_.depth() != CV_8U || !detail::copyMatToFrame(image_, frame))

@@ -27,7 +27,8 @@ struct EyeHistory {
     return frames[static_cast<std::size_t>(count++)];
   }
   void dropFront(int n) {
-    for (int i = n; i < count; ++i) std::swap(frames[static_cast<std::size_t>(i - n)], frames[static_cast<std::size_t>(i)]);
+    for (int i = n; i < count; ++i)
+      std::swap(frames[static_cast<std::size_t>(i - n)], frames[static_cast<std::size_t>(i)]);
     count -= n;
   }
 };
@@ -36,7 +37,9 @@ class PairSourceImpl final : public PairSource {
  public:
   PairSourceImpl(std::unique_ptr<StereoSource> left, std::unique_ptr<StereoSource> right,
                  core::DurationNs max_skew_ns)
-      : left_(std::move(left)), right_(std::move(right)), max_skew_ns_(max_skew_ns),
+      : left_(std::move(left)),
+        right_(std::move(right)),
+        max_skew_ns_(max_skew_ns),
         name_("pair (" + left_->name() + ", " + right_->name() + ")") {}
   ~PairSourceImpl() override { stop(); }
 
@@ -118,8 +121,9 @@ class PairSourceImpl final : public PairSource {
         core::DurationNs best = INT64_MAX;
         for (int i = 0; i < left.count; ++i)
           for (int j = 0; j < right.count; ++j) {
-            const core::DurationNs d = std::abs(right.frames[static_cast<std::size_t>(j)].capture_ns -
-                                                left.frames[static_cast<std::size_t>(i)].capture_ns);
+            const core::DurationNs d =
+                std::abs(right.frames[static_cast<std::size_t>(j)].capture_ns -
+                         left.frames[static_cast<std::size_t>(i)].capture_ns);
             if (d < best) best = d, best_l = i, best_r = j;
           }
         if (best <= max_skew_ns_) {
@@ -141,7 +145,8 @@ class PairSourceImpl final : public PairSource {
           right.dropFront(best_r + 1);
         } else {
           // No partner close enough: the older of the two oldest frames can only get worse.
-          EyeHistory& older = left.frames[0].capture_ns <= right.frames[0].capture_ns ? left : right;
+          EyeHistory& older =
+              left.frames[0].capture_ns <= right.frames[0].capture_ns ? left : right;
           older.dropFront(1);
           ++unpaired;
         }
@@ -157,7 +162,8 @@ class PairSourceImpl final : public PairSource {
                         "left and right eyes differ in height or pixel format (" +
                             std::to_string(l.width_px) + "x" + std::to_string(l.height_px) + " " +
                             core::pixelFormatName(l.format) + " vs " + std::to_string(r.width_px) +
-                            "x" + std::to_string(r.height_px) + " " + core::pixelFormatName(r.format) + ")");
+                            "x" + std::to_string(r.height_px) + " " +
+                            core::pixelFormatName(r.format) + ")");
       return false;
     }
     out.resize(l.width_px + r.width_px, l.height_px, l.format);

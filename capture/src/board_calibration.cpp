@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "mat_frame.h"
+
 namespace periscope::capture {
 namespace {
 
@@ -12,7 +14,8 @@ std::vector<cv::Point3f> boardPoints(const BoardSpec& b) {
   std::vector<cv::Point3f> pts;
   for (int r = 0; r < b.inner_rows; ++r)
     for (int c = 0; c < b.inner_columns; ++c)
-      pts.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm), 0.f);
+      pts.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm),
+                       0.f);
   return pts;
 }
 
@@ -23,7 +26,8 @@ std::vector<cv::Point2f> toCv(const BoardView& v) {
   return out;
 }
 
-core::CameraIntrinsics fromCv(const cv::Mat& K, const cv::Mat& D, int w, int h, core::DistortionModel model) {
+core::CameraIntrinsics fromCv(const cv::Mat& K, const cv::Mat& D, int w, int h,
+                              core::DistortionModel model) {
   core::CameraIntrinsics k;
   k.width_px = w;
   k.height_px = h;
@@ -46,6 +50,9 @@ Eigen::Matrix3d toEigen(const cv::Mat& m) {
 }
 
 const cv::TermCriteria kCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-10);
+// The stereo step only solves the 6-dof relative pose (intrinsics fixed); OpenCV's fisheye
+// stereo solver is slow per iteration, and converges well before this.
+const cv::TermCriteria kStereoCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-8);
 
 }  // namespace
 
@@ -69,7 +76,8 @@ core::Result<BoardView> detectBoard(const std::uint8_t* gray, int width_px, int 
   if (sharp[0] > limits.max_edge_rise_px) {
     std::ostringstream s;
     s.precision(2);
-    s << std::fixed << "blurry (edge rise " << sharp[0] << " px > " << limits.max_edge_rise_px << " px)";
+    s << std::fixed << "blurry (edge rise " << sharp[0] << " px > " << limits.max_edge_rise_px
+      << " px)";
     return core::Error{s.str()};
   }
   BoardView v;
@@ -78,10 +86,21 @@ core::Result<BoardView> detectBoard(const std::uint8_t* gray, int width_px, int 
   return v;
 }
 
-core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views, const BoardSpec& board,
-                                                int width_px, int height_px, core::DistortionModel model) {
+core::Result<BoardView> detectBoardInEye(const core::StereoFrame& frame, int eye,
+                                         const BoardSpec& board, const ViewCheckLimits& limits) {
+  cv::Mat bgr, gray;
+  detail::frameToBgr(frame, bgr);
+  const int w = frame.eyeWidthPx();
+  cv::cvtColor(bgr(cv::Rect(eye * w, 0, w, frame.height_px)), gray, cv::COLOR_BGR2GRAY);
+  return detectBoard(gray.data, gray.cols, gray.rows, gray.step, board, limits);
+}
+
+core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views,
+                                                const BoardSpec& board, int width_px, int height_px,
+                                                core::DistortionModel model) {
   if (views.size() < 4)
-    return core::Error{"calibration needs at least 4 accepted views, got " + std::to_string(views.size())};
+    return core::Error{"calibration needs at least 4 accepted views, got " +
+                       std::to_string(views.size())};
   const auto pts = boardPoints(board);
   std::vector<std::vector<cv::Point3f>> object(views.size(), pts);
   std::vector<std::vector<cv::Point2f>> image;
@@ -92,9 +111,9 @@ core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& vi
   EyeCalibrationResult out;
   try {
     if (model == core::DistortionModel::kFisheye) {
-      out.rms_px = cv::fisheye::calibrate(object, image, size, K, D, rvecs, tvecs,
-                                          cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW,
-                                          kCriteria);
+      out.rms_px = cv::fisheye::calibrate(
+          object, image, size, K, D, rvecs, tvecs,
+          cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW, kCriteria);
     } else if (model == core::DistortionModel::kRadialTangential) {
       out.rms_px = cv::calibrateCamera(object, image, size, K, D, rvecs, tvecs, 0, kCriteria);
     } else {
@@ -126,7 +145,8 @@ core::Result<core::StereoCalibration> calibrateStereo(const std::vector<BoardVie
     for (int i = 0; i < n; ++i) D.at<double>(i) = k.distortion[static_cast<std::size_t>(i)];
     return D;
   };
-  cv::Mat K1 = toK(l->intrinsics), D1 = toD(l->intrinsics), K2 = toK(r->intrinsics), D2 = toD(r->intrinsics);
+  cv::Mat K1 = toK(l->intrinsics), D1 = toD(l->intrinsics), K2 = toK(r->intrinsics),
+          D2 = toD(r->intrinsics);
   const auto pts = boardPoints(board);
   std::vector<std::vector<cv::Point3f>> object(left.size(), pts);
   std::vector<std::vector<cv::Point2f>> il, ir;
@@ -140,11 +160,12 @@ core::Result<core::StereoCalibration> calibrateStereo(const std::vector<BoardVie
   try {
     if (model == core::DistortionModel::kFisheye) {
       c.rms_px = cv::fisheye::stereoCalibrate(object, il, ir, K1, D1, K2, D2, size, R, T,
-                                              cv::fisheye::CALIB_FIX_INTRINSIC, kCriteria);
-      cv::fisheye::stereoRectify(K1, D1, K2, D2, size, R, T, R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY, size);
+                                              cv::fisheye::CALIB_FIX_INTRINSIC, kStereoCriteria);
+      cv::fisheye::stereoRectify(K1, D1, K2, D2, size, R, T, R1, R2, P1, P2, Q,
+                                 cv::CALIB_ZERO_DISPARITY, size);
     } else {
       c.rms_px = cv::stereoCalibrate(object, il, ir, K1, D1, K2, D2, size, R, T, E, F,
-                                     cv::CALIB_FIX_INTRINSIC, kCriteria);
+                                     cv::CALIB_FIX_INTRINSIC, kStereoCriteria);
       cv::stereoRectify(K1, D1, K2, D2, size, R, T, R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY);
     }
   } catch (const cv::Exception& e) {

@@ -33,7 +33,9 @@ void writeEye(cv::FileStorage& fs, const char* key, const core::EyeCamera& eye) 
   fs << "width_px" << k.width_px << "height_px" << k.height_px << "model" << modelName(k.model);
   cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1);
   fs << "camera_matrix" << K;
-  const int n = k.model == core::DistortionModel::kFisheye ? 4 : k.model == core::DistortionModel::kNone ? 0 : 8;
+  const int n = k.model == core::DistortionModel::kFisheye ? 4
+                : k.model == core::DistortionModel::kNone  ? 0
+                                                           : 8;
   cv::Mat D(1, std::max(n, 1), CV_64F, cv::Scalar(0));
   for (int i = 0; i < n; ++i) D.at<double>(0, i) = k.distortion[static_cast<std::size_t>(i)];
   fs << "distortion" << D;
@@ -47,16 +49,19 @@ struct Reader {
 
   cv::FileNode need(const cv::FileNode& parent, const std::string& key, const std::string& path) {
     cv::FileNode n = parent[key];
-    if (n.empty() && error.empty()) error = "calibration " + file.string() + ": missing key '" + path + key + "'";
+    if (n.empty() && error.empty())
+      error = "calibration " + file.string() + ": missing key '" + path + key + "'";
     return n;
   }
-  cv::Mat matrix(const cv::FileNode& parent, const std::string& key, const std::string& path, int rows, int cols) {
+  cv::Mat matrix(const cv::FileNode& parent, const std::string& key, const std::string& path,
+                 int rows, int cols) {
     cv::FileNode n = need(parent, key, path);
     cv::Mat m;
     if (!n.empty()) n >> m;
-    if (error.empty() && (m.empty() || (rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols)))
-      error = "calibration " + file.string() + ": '" + path + key + "' must be a " + std::to_string(rows) +
-              "x" + std::to_string(cols) + " matrix";
+    if (error.empty() &&
+        (m.empty() || (rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols)))
+      error = "calibration " + file.string() + ": '" + path + key + "' must be a " +
+              std::to_string(rows) + "x" + std::to_string(cols) + " matrix";
     if (!m.empty()) m.convertTo(m, CV_64F);
     return m;
   }
@@ -88,9 +93,12 @@ bool readEye(Reader& r, const cv::FileNode& root, const std::string& key, core::
   k.width_px = static_cast<int>(w);
   k.height_px = static_cast<int>(h);
   const std::string m = static_cast<std::string>(model);
-  if (m == "fisheye") k.model = core::DistortionModel::kFisheye;
-  else if (m == "radial_tangential") k.model = core::DistortionModel::kRadialTangential;
-  else if (m == "none") k.model = core::DistortionModel::kNone;
+  if (m == "fisheye")
+    k.model = core::DistortionModel::kFisheye;
+  else if (m == "radial_tangential")
+    k.model = core::DistortionModel::kRadialTangential;
+  else if (m == "none")
+    k.model = core::DistortionModel::kNone;
   else {
     r.error = "calibration " + r.file.string() + ": '" + path + "model' = '" + m +
               "': expected fisheye, radial_tangential or none";
@@ -101,7 +109,8 @@ bool readEye(Reader& r, const cv::FileNode& root, const std::string& key, core::
   const cv::Mat R = r.matrix(node, "R_rect_cam", path, 3, 3);
   if (!r.error.empty()) return false;
   if (k.width_px <= 0 || k.height_px <= 0) {
-    r.error = "calibration " + r.file.string() + ": '" + path + "width_px/height_px' must be positive";
+    r.error =
+        "calibration " + r.file.string() + ": '" + path + "width_px/height_px' must be positive";
     return false;
   }
   setIntrinsics(k, K);
@@ -109,36 +118,42 @@ bool readEye(Reader& r, const cv::FileNode& root, const std::string& key, core::
   const int n = static_cast<int>(D.total());
   const int max_n = k.model == core::DistortionModel::kFisheye ? 4 : 8;
   if (k.model != core::DistortionModel::kNone && n > max_n) {
-    r.error = "calibration " + r.file.string() + ": '" + path + "distortion' has " + std::to_string(n) +
-              " coefficients; the " + m + " model takes at most " + std::to_string(max_n);
+    r.error = "calibration " + r.file.string() + ": '" + path + "distortion' has " +
+              std::to_string(n) + " coefficients; the " + m + " model takes at most " +
+              std::to_string(max_n);
     return false;
   }
-  for (int i = 0; i < std::min(n, max_n); ++i) k.distortion[static_cast<std::size_t>(i)] = D.at<double>(i);
+  for (int i = 0; i < std::min(n, max_n); ++i)
+    k.distortion[static_cast<std::size_t>(i)] = D.at<double>(i);
   eye.R_rect_cam = toEigen(R);
   return true;
 }
 
 core::Result<cv::FileStorage> openForReading(const std::filesystem::path& file) {
   std::error_code ec;
-  if (!std::filesystem::exists(file, ec)) return core::Error{"calibration file " + file.string() + " does not exist"};
+  if (!std::filesystem::exists(file, ec))
+    return core::Error{"calibration file " + file.string() + " does not exist"};
   try {
     cv::FileStorage fs(file.string(), cv::FileStorage::READ);
     if (!fs.isOpened()) return core::Error{"cannot read calibration file " + file.string()};
     return fs;
   } catch (const cv::Exception& e) {
-    return core::Error{"calibration file " + file.string() + " is not valid OpenCV FileStorage: " + e.msg};
+    return core::Error{"calibration file " + file.string() +
+                       " is not valid OpenCV FileStorage: " + e.msg};
   }
 }
 
 }  // namespace
 
-core::Status saveStereoCalibration(const core::StereoCalibration& c, const std::filesystem::path& file) {
+core::Status saveStereoCalibration(const core::StereoCalibration& c,
+                                   const std::filesystem::path& file) {
   try {
     cv::FileStorage fs(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return core::Error{"cannot write calibration file " + file.string()};
     fs << "origin" << c.origin << "rms_px" << c.rms_px;
     fs << "right_from_left_mm"
-       << (cv::Mat_<double>(3, 1) << c.right_from_left_mm.x(), c.right_from_left_mm.y(), c.right_from_left_mm.z());
+       << (cv::Mat_<double>(3, 1) << c.right_from_left_mm.x(), c.right_from_left_mm.y(),
+           c.right_from_left_mm.z());
     writeEye(fs, "left", c.left);
     writeEye(fs, "right", c.right);
     fs.release();
@@ -162,7 +177,8 @@ core::Result<core::StereoCalibration> loadStereoCalibration(const std::filesyste
     c.origin = static_cast<std::string>(origin);
     c.rms_px = static_cast<double>(rms);
     c.right_from_left_mm = {T.at<double>(0), T.at<double>(1), T.at<double>(2)};
-    if (!readEye(r, root, "left", c.left) || !readEye(r, root, "right", c.right)) return core::Error{r.error};
+    if (!readEye(r, root, "left", c.left) || !readEye(r, root, "right", c.right))
+      return core::Error{r.error};
   } catch (const cv::Exception& e) {
     return core::Error{"calibration file " + file.string() + ": " + e.msg};
   }
@@ -186,14 +202,19 @@ core::Result<core::StereoCalibration> importOvrvisionProConf(const std::filesyst
     const cv::Mat R2 = r.matrix(root, "R2", "", 3, 3);
     const cv::Mat T = r.matrix(root, "T", "", 0, 0);
     if (!r.error.empty()) return core::Error{r.error};
-    if (T.total() != 3) return core::Error{"calibration " + file.string() + ": 'T' must hold 3 values"};
+    if (T.total() != 3)
+      return core::Error{"calibration " + file.string() + ": 'T' must hold 3 values"};
     // The SDK's own scaling (OvrvisionSetting::GetUndistortionMatrix), from a 1280x960 eye.
     double focal_scale = 1.0;
-    if (eye_width_px > 1280) focal_scale = 2.0;
-    else if (eye_width_px <= 320) focal_scale = 0.25;
-    else if (eye_width_px <= 640) focal_scale = 0.5;
+    if (eye_width_px > 1280)
+      focal_scale = 2.0;
+    else if (eye_width_px <= 320)
+      focal_scale = 0.25;
+    else if (eye_width_px <= 640)
+      focal_scale = 0.5;
     const double sx = eye_width_px / 1280.0, sy = eye_height_px / 960.0;
-    for (auto [eye, K, D, R] : {std::tuple{&c.left, &KL, &DL, &R1}, std::tuple{&c.right, &KR, &DR, &R2}}) {
+    for (auto [eye, K, D, R] :
+         {std::tuple{&c.left, &KL, &DL, &R1}, std::tuple{&c.right, &KR, &DR, &R2}}) {
       auto& k = eye->intrinsics;
       k.width_px = eye_width_px;
       k.height_px = eye_height_px;

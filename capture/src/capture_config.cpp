@@ -21,11 +21,14 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
 
   auto uvc = b.section("uvc", "One V4L2 device delivering both eyes side by side");
   uvc.value("device", c.uvc.device, "V4L2 device path");
-  uvc.choice("pixel_format", c.uvc.pixel_format, {"yuyv", "mjpg"}, "Pixel format asked of the device");
+  uvc.choice("pixel_format", c.uvc.pixel_format, {"yuyv", "mjpg"},
+             "Pixel format asked of the device");
   uvc.value("convert_to_rgb", c.uvc.convert_to_rgb,
             "Convert YUYV to RGB8 in the capture thread (false: deliver YUYV)");
-  auto ctl = uvc.section("controls", "Camera controls; negative or \"leave\" keeps the device's own");
-  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, {"leave", "on", "off"}, "Auto exposure");
+  auto ctl =
+      uvc.section("controls", "Camera controls; negative or \"leave\" keeps the device's own");
+  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, {"leave", "on", "off"},
+             "Auto exposure");
   ctl.value("exposure", c.uvc.controls.exposure, {-1, 1e6}, "Exposure (driver units; UVC: 100 us)");
   ctl.value("brightness", c.uvc.controls.brightness, {-1, 1e6}, "Brightness (driver units)");
   ctl.value("gamma", c.uvc.controls.gamma, {-1, 1e6}, "Gamma (driver units)");
@@ -44,7 +47,8 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
   auto file = b.section("file", "A recording: video file, image folder or printf pattern");
   file.value("path", c.file.path, "Recording to play (required when source = \"file\")");
   file.value("timestamps_csv", c.file.timestamps_csv,
-             "CSV with a capture_ns column, one row per frame; empty = <path>.csv when it exists");
+             "CSV with a capture_ns column, one row per frame; empty = <path>.timestamps.csv (a "
+             "folder: <folder>/timestamps.csv) when it exists");
   file.choice("pacing", c.file.pacing, {"realtime", "fast"},
               "realtime: frames at their recorded intervals; fast: as fast as they decode");
   file.value("loop", c.file.loop, "Start again at the end (false: stop with state 'ended')");

@@ -102,7 +102,9 @@ double sampleBilinear(const cv::Mat& gray, double x, double y) {
   y = std::clamp(y, 0.0, gray.rows - 1.001);
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const double fx = x - x0, fy = y - y0;
-  const auto at = [&](int yy, int xx) { return static_cast<double>(gray.at<std::uint8_t>(yy, xx)); };
+  const auto at = [&](int yy, int xx) {
+    return static_cast<double>(gray.at<std::uint8_t>(yy, xx));
+  };
   return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) +
          fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
 }
@@ -126,10 +128,14 @@ std::array<cv::Point2f, 4> orderCorners(const std::vector<cv::Point>& quad) {
   std::array<cv::Point2f, 4> c;
   auto sum = [](const cv::Point& p) { return p.x + p.y; };
   auto diff = [](const cv::Point& p) { return p.x - p.y; };
-  c[0] = *std::min_element(quad.begin(), quad.end(), [&](auto a, auto b) { return sum(a) < sum(b); });
-  c[2] = *std::max_element(quad.begin(), quad.end(), [&](auto a, auto b) { return sum(a) < sum(b); });
-  c[1] = *std::max_element(quad.begin(), quad.end(), [&](auto a, auto b) { return diff(a) < diff(b); });
-  c[3] = *std::min_element(quad.begin(), quad.end(), [&](auto a, auto b) { return diff(a) < diff(b); });
+  c[0] =
+      *std::min_element(quad.begin(), quad.end(), [&](auto a, auto b) { return sum(a) < sum(b); });
+  c[2] =
+      *std::max_element(quad.begin(), quad.end(), [&](auto a, auto b) { return sum(a) < sum(b); });
+  c[1] = *std::max_element(quad.begin(), quad.end(),
+                           [&](auto a, auto b) { return diff(a) < diff(b); });
+  c[3] = *std::min_element(quad.begin(), quad.end(),
+                           [&](auto a, auto b) { return diff(a) < diff(b); });
   return c;
 }
 
@@ -154,7 +160,8 @@ std::optional<FoundFrameCode> readBlock(const cv::Mat& gray, const std::vector<c
   }
   for (int v = 1; v < kBorderRows - 1; ++v) {
     black += sampleCell(gray, H, 0.5, v + 0.5) + sampleCell(gray, H, kBorderColumns - 0.5, v + 0.5);
-    white += sampleCell(gray, H, -0.6, v + 0.5) + sampleCell(gray, H, kBorderColumns + 0.6, v + 0.5);
+    white +=
+        sampleCell(gray, H, -0.6, v + 0.5) + sampleCell(gray, H, kBorderColumns + 0.6, v + 0.5);
     nb += 2;
     nw += 2;
   }
@@ -223,10 +230,11 @@ core::Status drawFrameCode(core::StereoFrame& frame, const FrameCode& code,
   const auto bytes = encodeBytes(code);
   const int x_in_eye =
       std::clamp(static_cast<int>(std::lround(layout.center_x * eye_w - block_w / 2.0)), 0,
-                 eye_w - block_w) & ~1;
-  const int y0 = std::clamp(static_cast<int>(std::lround(layout.center_y * frame.height_px -
-                                                         block_h / 2.0)),
-                            0, frame.height_px - block_h);
+                 eye_w - block_w) &
+      ~1;
+  const int y0 =
+      std::clamp(static_cast<int>(std::lround(layout.center_y * frame.height_px - block_h / 2.0)),
+                 0, frame.height_px - block_h);
   for (int eye = 0; eye < 2; ++eye) {
     const int x0 = eye * eye_w + x_in_eye;
     for (int r = 0; r < kFrameCodeBlockRows; ++r)
@@ -234,7 +242,8 @@ core::Status drawFrameCode(core::StereoFrame& frame, const FrameCode& code,
         const int br = r - kQuietCells, bc = c - kQuietCells;  // border-grid coordinates
         bool black = false;
         if (br >= 0 && br < kBorderRows && bc >= 0 && bc < kBorderColumns) {
-          const bool on_border = br == 0 || bc == 0 || br == kBorderRows - 1 || bc == kBorderColumns - 1;
+          const bool on_border =
+              br == 0 || bc == 0 || br == kBorderRows - 1 || bc == kBorderColumns - 1;
           black = on_border || bitAt(bytes, (br - 1) * kFrameCodeDataColumns + (bc - 1));
         }
         fillCell(frame, x0 + c * cell, y0 + r * cell, cell, black);
@@ -257,7 +266,8 @@ std::vector<FoundFrameCode> findFrameCodes(const ImageView& image) {
   cv::threshold(gray, dark, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
   searchBinary(gray, dark, out);
   const int block = (std::max(15, std::min(image.width_px, image.height_px) / 6)) | 1;
-  cv::adaptiveThreshold(gray, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block, 10);
+  cv::adaptiveThreshold(gray, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block,
+                        10);
   searchBinary(gray, dark, out);
   std::sort(out.begin(), out.end(),
             [](const auto& a, const auto& b) { return a.center_x_px < b.center_x_px; });

@@ -28,7 +28,8 @@ UvcSourceOptions uvcOptions(const CaptureConfig& c, const std::string& device, i
 core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
   if (c.retry_max_ms < c.retry_initial_ms)
     return core::Error{"camera.retry_max_ms (" + std::to_string(c.retry_max_ms) +
-                       ") is below camera.retry_initial_ms (" + std::to_string(c.retry_initial_ms) + ")"};
+                       ") is below camera.retry_initial_ms (" + std::to_string(c.retry_initial_ms) +
+                       ")"};
   if (c.width_px % 2 != 0)
     return core::Error{"camera.width_px = " + std::to_string(c.width_px) +
                        ": must be even (two eyes side by side)"};
@@ -42,7 +43,8 @@ core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
     return makeSyntheticSource(o);
   }
   if (c.source == "file") {
-    if (c.file.path.empty()) return core::Error{"camera.file.path is empty but camera.source = \"file\""};
+    if (c.file.path.empty())
+      return core::Error{"camera.file.path is empty but camera.source = \"file\""};
     FileSourceOptions o;
     o.path = c.file.path;
     o.timestamps_csv = c.file.timestamps_csv;

@@ -42,7 +42,9 @@ ThreadedSource::ThreadedSource(std::string name, std::unique_ptr<Backend> backen
   backend_->bindStopFlag(&stop_);
 }
 
-ThreadedSource::~ThreadedSource() { stop(); }
+ThreadedSource::~ThreadedSource() {
+  stop();
+}
 
 SourceStatus ThreadedSource::status() const {
   SourceStatus s;

@@ -20,11 +20,13 @@ void drawEyeBgr(cv::Mat eye, int eye_index, std::uint32_t frame_number, double f
   const int shift = static_cast<int>(t_s * bar_w) % eye.cols;  // one bar per second
   for (int b = -1; b <= bars; ++b) {
     const int x = b * bar_w + shift;
-    cv::rectangle(eye, cv::Rect(x, 0, bar_w, eye.rows),
-                  kBarsBgr[((b % bars) + bars) % bars], cv::FILLED);
+    cv::rectangle(eye, cv::Rect(x, 0, bar_w, eye.rows), kBarsBgr[((b % bars) + bars) % bars],
+                  cv::FILLED);
   }
-  for (int x = 0; x < eye.cols; x += kGridPx) cv::line(eye, {x, 0}, {x, eye.rows - 1}, {96, 96, 96}, 1);
-  for (int y = 0; y < eye.rows; y += kGridPx) cv::line(eye, {0, y}, {eye.cols - 1, y}, {96, 96, 96}, 1);
+  for (int x = 0; x < eye.cols; x += kGridPx)
+    cv::line(eye, {x, 0}, {x, eye.rows - 1}, {96, 96, 96}, 1);
+  for (int y = 0; y < eye.rows; y += kGridPx)
+    cv::line(eye, {0, y}, {eye.cols - 1, y}, {96, 96, 96}, 1);
   const double scale = std::max(0.5, eye.rows / 160.0);
   cv::putText(eye, eye_index == 0 ? "L" : "R", {eye.cols / 16, eye.rows / 5},
               cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, static_cast<int>(2 * scale) + 2);
@@ -88,9 +90,10 @@ void drawSyntheticFrame(core::StereoFrame& frame, const SyntheticOptions& o,
       whole.setTo(cv::Scalar::all(128));
       for (int eye = 0; eye < 2; ++eye) {
         cv::Mat e = whole(cv::Rect(eye * eye_w, 0, eye_w, o.height_px));
-        for (int x = 0; x < eye_w; x += kGridPx) cv::line(e, {x, 0}, {x, e.rows - 1}, cv::Scalar::all(60), 1);
-        cv::putText(e, eye == 0 ? "L" : "R", {eye_w / 16, o.height_px / 5}, cv::FONT_HERSHEY_SIMPLEX,
-                    1.0, cv::Scalar::all(255), 2);
+        for (int x = 0; x < eye_w; x += kGridPx)
+          cv::line(e, {x, 0}, {x, e.rows - 1}, cv::Scalar::all(60), 1);
+        cv::putText(e, eye == 0 ? "L" : "R", {eye_w / 16, o.height_px / 5},
+                    cv::FONT_HERSHEY_SIMPLEX, 1.0, cv::Scalar::all(255), 2);
       }
     }
   }

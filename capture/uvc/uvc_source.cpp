@@ -30,7 +30,8 @@ class UvcBackend final : public detail::Backend {
                                   cv::CAP_PROP_FRAME_WIDTH,  options_.width_px,
                                   cv::CAP_PROP_FRAME_HEIGHT, options_.height_px};
     if (!cap_.open(dev, cv::CAP_V4L2, params) || !cap_.isOpened())
-      return core::Error{"cannot open camera " + dev + " with V4L2 (busy, or not a capture device)"};
+      return core::Error{"cannot open camera " + dev +
+                         " with V4L2 (busy, or not a capture device)"};
     raw_yuyv_ = !options_.mjpg;
     if (raw_yuyv_) cap_.set(cv::CAP_PROP_CONVERT_RGB, 0);  // we convert, and can pass YUYV on
     cap_.set(cv::CAP_PROP_FPS, options_.fps_hz);
@@ -44,12 +45,14 @@ class UvcBackend final : public detail::Backend {
     height_px_ = h;
     const UvcControls& c = options_.controls;
     // V4L2 exposure_auto: 1 = manual, 3 = aperture priority (auto).
-    if (c.auto_exposure != "leave") control(d, "auto_exposure", cv::CAP_PROP_AUTO_EXPOSURE, c.auto_exposure == "on" ? 3 : 1);
+    if (c.auto_exposure != "leave")
+      control(d, "auto_exposure", cv::CAP_PROP_AUTO_EXPOSURE, c.auto_exposure == "on" ? 3 : 1);
     control(d, "exposure", cv::CAP_PROP_EXPOSURE, c.exposure);
     control(d, "brightness", cv::CAP_PROP_BRIGHTNESS, c.brightness);
     control(d, "gamma", cv::CAP_PROP_GAMMA, c.gamma);
     control(d, "gain", cv::CAP_PROP_GAIN, c.gain);
-    if (c.auto_white_balance != "leave") control(d, "auto_white_balance", cv::CAP_PROP_AUTO_WB, c.auto_white_balance == "on" ? 1 : 0);
+    if (c.auto_white_balance != "leave")
+      control(d, "auto_white_balance", cv::CAP_PROP_AUTO_WB, c.auto_white_balance == "on" ? 1 : 0);
     control(d, "white_balance_k", cv::CAP_PROP_WB_TEMPERATURE, c.white_balance_k);
     std::lock_guard lock(detail_mutex_);
     detail_ = d.str();
@@ -58,16 +61,19 @@ class UvcBackend final : public detail::Backend {
 
   detail::ReadResult read(core::StereoFrame& frame) override {
     if (!cap_.grab() || !cap_.retrieve(image_) || image_.empty())
-      return {detail::ReadOutcome::kError, "camera " + options_.device + " stopped delivering frames (unplugged?)"};
+      return {detail::ReadOutcome::kError,
+              "camera " + options_.device + " stopped delivering frames (unplugged?)"};
     const core::TimestampNs arrival_ns = core::Clock::nowNs();
     // OpenCV reports the V4L2 buffer timestamp in ms; on UVC it is CLOCK_MONOTONIC, our clock.
     const double buffer_ms = cap_.get(cv::CAP_PROP_POS_MSEC);
     const auto buffer_ns = static_cast<core::TimestampNs>(buffer_ms * 1e6);
-    const bool plausible = buffer_ns > 0 && buffer_ns <= arrival_ns && arrival_ns - buffer_ns < core::kNsPerS;
+    const bool plausible =
+        buffer_ns > 0 && buffer_ns <= arrival_ns && arrival_ns - buffer_ns < core::kNsPerS;
     if (raw_yuyv_) {
       const std::size_t bytes = static_cast<std::size_t>(width_px_) * height_px_ * 2;
       if (image_.total() * image_.elemSize() != bytes || !image_.isContinuous())
-        return {detail::ReadOutcome::kError, "camera " + options_.device + " sent a YUYV frame of unexpected size"};
+        return {detail::ReadOutcome::kError,
+                "camera " + options_.device + " sent a YUYV frame of unexpected size"};
       if (options_.convert_to_rgb) {
         frame.resize(width_px_, height_px_, core::PixelFormat::kRgb8);
         convertYuyvToRgb(image_.data, static_cast<std::size_t>(width_px_) * 2, frame.pixels.data(),
@@ -77,7 +83,8 @@ class UvcBackend final : public detail::Backend {
         std::memcpy(frame.pixels.data(), image_.data, bytes);
       }
     } else if (!detail::copyMatToFrame(image_, frame)) {
-      return {detail::ReadOutcome::kError, "camera " + options_.device + " sent an image of unexpected type"};
+      return {detail::ReadOutcome::kError,
+              "camera " + options_.device + " sent an image of unexpected type"};
     }
     frame.capture_ns = plausible ? buffer_ns : arrival_ns;
     return {};

@@ -12,18 +12,19 @@
 
 #include "core/camera_model.h"
 #include "core/result.h"
+#include "core/stereo_frame.h"
 
 namespace periscope::capture {
 
 struct BoardSpec {
-  int inner_columns = 9;   // inner corners along a row
+  int inner_columns = 9;  // inner corners along a row
   int inner_rows = 6;
   double square_mm = 25;
 };
 
 struct ViewCheckLimits {
   double max_edge_rise_px = 4.0;  // cv::estimateChessboardSharpness; larger is blurrier
-  int edge_margin_px = 4;          // a corner this close to the border means a partial view
+  int edge_margin_px = 4;         // a corner this close to the border means a partial view
 };
 
 // One eye's detected board: the inner corners, row by row, in pixels.
@@ -38,20 +39,27 @@ core::Result<BoardView> detectBoard(const std::uint8_t* gray, int width_px, int 
                                     std::size_t stride_bytes, const BoardSpec& board,
                                     const ViewCheckLimits& limits = {});
 
+// The same for one eye (0 left, 1 right) of a side-by-side frame in any pixel format.
+core::Result<BoardView> detectBoardInEye(const core::StereoFrame& frame, int eye,
+                                         const BoardSpec& board,
+                                         const ViewCheckLimits& limits = {});
+
 struct EyeCalibrationResult {
   core::CameraIntrinsics intrinsics;
   double rms_px = 0;
 };
 
 // At least 4 views. `model` kFisheye (4 coefficients) or kRadialTangential (k1 k2 p1 p2 k3).
-core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views, const BoardSpec& board,
-                                                int width_px, int height_px, core::DistortionModel model);
+core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views,
+                                                const BoardSpec& board, int width_px, int height_px,
+                                                core::DistortionModel model);
 
 // Views taken at the same instants (left[i] and right[i] see the same board pose). Calibrates
 // each eye, then the pair with intrinsics fixed, then rectifies; rms_px is the stereo RMS.
 core::Result<core::StereoCalibration> calibrateStereo(const std::vector<BoardView>& left,
                                                       const std::vector<BoardView>& right,
                                                       const BoardSpec& board, int eye_width_px,
-                                                      int eye_height_px, core::DistortionModel model);
+                                                      int eye_height_px,
+                                                      core::DistortionModel model);
 
 }  // namespace periscope::capture

@@ -20,7 +20,7 @@ struct UvcControls {
   double gamma = -1;
   double gain = -1;
   std::string auto_white_balance = "leave";  // leave | on | off
-  double white_balance_k = -1;              // colour temperature, kelvin
+  double white_balance_k = -1;               // colour temperature, kelvin
 };
 
 struct UvcConfig {
@@ -37,9 +37,9 @@ struct PairConfig {
 };
 
 struct FileConfig {
-  std::string path = "";             // video file (any FFmpeg container), image folder, or %d pattern
-  std::string timestamps_csv = "";   // sidecar with a capture_ns column; "" = <path>.csv if present
-  std::string pacing = "realtime";   // realtime | fast
+  std::string path = "";  // video file (any FFmpeg container), image folder, or %d pattern
+  std::string timestamps_csv = "";  // sidecar with a capture_ns column; "" = <path>.csv if present
+  std::string pacing = "realtime";  // realtime | fast
   bool loop = true;
 };
 

@@ -12,8 +12,8 @@
 namespace periscope::capture {
 
 struct CaptureRecord {
-  static constexpr std::array<std::string_view, 4> kColumns{"seq_index", "capture_ns",
-                                                            "publish_ns", "dropped_count"};
+  static constexpr std::array<std::string_view, 4> kColumns{"seq_index", "capture_ns", "publish_ns",
+                                                            "dropped_count"};
   std::int64_t seq_index = 0;
   core::TimestampNs capture_ns = 0;
   core::TimestampNs publish_ns = 0;

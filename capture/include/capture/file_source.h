@@ -28,7 +28,7 @@ struct FileSourceOptions {
   std::filesystem::path timestamps_csv;  // empty: defaultTimestampsPath(path) when it exists
   bool realtime = true;                  // false: as fast as frames decode
   bool loop = true;
-  double fps_hz = 60;                    // pacing when neither timestamps nor the video give one
+  double fps_hz = 60;  // pacing when neither timestamps nor the video give one
   int retry_initial_ms = 250;
   int retry_max_ms = 4000;
 };

@@ -29,9 +29,9 @@ struct FrameCode {
 };
 
 struct FrameCodeLayout {
-  int cell_px = 10;        // even, >= 4; 8 or more survives a display's resampling
-  double center_x = 0.5;   // block centre, as a fraction of the eye's width
-  double center_y = 0.5;   // and height
+  int cell_px = 10;       // even, >= 4; 8 or more survives a display's resampling
+  double center_x = 0.5;  // block centre, as a fraction of the eye's width
+  double center_y = 0.5;  // and height
 };
 
 constexpr int kFrameCodeDataColumns = 16;

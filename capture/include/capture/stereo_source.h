@@ -29,11 +29,11 @@ const char* sourceStateName(SourceState s);
 
 struct SourceStatus {
   SourceState state = SourceState::kStopped;
-  std::string reason;           // why kNoSignal / kEnded; empty otherwise
-  std::string detail;           // backend facts: controls accepted, pairing skew, file length
-  std::int64_t frames = 0;      // published since start()
-  std::int64_t retries = 0;     // reopen attempts after a failure
-  std::int64_t failures = 0;    // open or read failures
+  std::string reason;         // why kNoSignal / kEnded; empty otherwise
+  std::string detail;         // backend facts: controls accepted, pairing skew, file length
+  std::int64_t frames = 0;    // published since start()
+  std::int64_t retries = 0;   // reopen attempts after a failure
+  std::int64_t failures = 0;  // open or read failures
   core::TimestampNs last_frame_ns = 0;  // capture_ns of the last published frame
 };
 

@@ -19,7 +19,7 @@ namespace periscope::capture {
 struct SyntheticOptions {
   int width_px = 1280;  // both eyes
   int height_px = 480;
-  double fps_hz = 60;   // 0: as fast as it draws
+  double fps_hz = 60;  // 0: as fast as it draws
   core::PixelFormat format = core::PixelFormat::kBgr8;
   bool frame_code = true;
   FrameCodeLayout code_layout;
