@@ -20,3 +20,7 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
+periscope_bench(bench_capture SOURCES bench_capture.cpp
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_videoio)

@@ -512,19 +512,34 @@ TEST(PairSource, AFailingEyeIsTheWholeSourcesNoSignalNamingTheEye) {
   EXPECT_FALSE(makePairSource(nullptr, nullptr, 5).ok());
 }
 
-TEST(Yuyv, MatchesOpenCvWithinOneLevel) {
-  cv::Mat yuyv(48, 64, CV_8UC2);
-  cv::RNG rng(7);
-  rng.fill(yuyv, cv::RNG::UNIFORM, 0, 256);
-  cv::Mat expected;
-  cv::cvtColor(yuyv, expected, cv::COLOR_YUV2RGB_YUYV);
-  cv::Mat mine(48, 64, CV_8UC3);
-  convertYuyvToRgb(yuyv.data, yuyv.step, mine.data, mine.step, 64, 48);
-  cv::Mat diff;
-  cv::absdiff(mine, expected, diff);
-  double max_diff = 0;
-  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
-  EXPECT_LE(max_diff, 1.0);
+TEST(Yuyv, KnownColoursAndFrameFormConvertInPlace) {
+  // BT.601 limited range: (Y, U, V) = (235, 128, 128) white, (16, 128, 128) black,
+  // (81, 90, 240) red, (145, 54, 34) green, (41, 240, 110) blue.
+  const std::uint8_t yuv[5][3] = {
+      {235, 128, 128}, {16, 128, 128}, {81, 90, 240}, {145, 54, 34}, {41, 240, 110}};
+  const int rgb[5][3] = {{255, 255, 255}, {0, 0, 0}, {255, 0, 0}, {0, 255, 0}, {0, 0, 255}};
+  core::StereoFrame in, out;
+  in.resize(10, 1, core::PixelFormat::kYuyv);
+  for (int i = 0; i < 5; ++i) {
+    std::uint8_t* p = in.pixels.data() + 4 * i;
+    p[0] = p[2] = yuv[i][0];
+    p[1] = yuv[i][1];
+    p[3] = yuv[i][2];
+  }
+  in.sequence = 42;
+  in.capture_ns = 777;
+  out.resize(10, 1, core::PixelFormat::kRgb8);
+  const auto* buffer = out.pixels.data();
+  convertYuyvToRgb(in, out);
+  EXPECT_EQ(out.pixels.data(), buffer) << "the output buffer is reused";
+  EXPECT_EQ(out.format, core::PixelFormat::kRgb8);
+  EXPECT_EQ(out.sequence, 42);
+  EXPECT_EQ(out.capture_ns, 777);
+  for (int i = 0; i < 5; ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(out.pixels[6 * i + c], rgb[i][c], 3) << "colour " << i << " channel " << c;
+      EXPECT_NEAR(out.pixels[6 * i + 3 + c], rgb[i][c], 3) << "colour " << i << " channel " << c;
+    }
 }
 
 TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {

@@ -1,5 +1,6 @@
-// capture/yuyv.h — YUYV 4:2:2 (UVC cameras) to RGB8, BT.601 limited range, as OpenCV's
-// COLOR_YUV2RGB_YUYV computes it (within one level). Allocation-free; any thread.
+// capture/yuyv.h — YUYV 4:2:2 (UVC cameras) to RGB8, BT.601 limited range (OpenCV's
+// COLOR_YUV2RGB_YUYV: SIMD, split over OpenCV's worker threads). Writes into the caller's
+// buffer, so it allocates nothing; any thread.
 #pragma once
 
 #include <cstddef>
