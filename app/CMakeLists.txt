@@ -8,10 +8,12 @@ add_library(periscope_app_lib STATIC
   sim_cell/virtual_camera.cpp
   cmd_record_pose.cpp
   cmd_analyze.cpp
+  cmd_record.cpp
+  cmd_calibrate.cpp
 )
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink CLI11::CLI11 spdlog::spdlog
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture CLI11::CLI11 spdlog::spdlog
   PRIVATE periscope::analysis)
 periscope_warnings(periscope_app_lib)
 

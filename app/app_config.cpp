@@ -18,6 +18,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   robotlink::bindMappingConfig(mapping, c.mapping);
   auto safety = b.section("safety", "Limits every robot target passes through");
   robotlink::bindSafetyConfig(safety, c.safety);
+  auto camera = b.section("camera", "Stereo camera source (capture part)");
+  capture::bindCaptureConfig(camera, c.camera);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

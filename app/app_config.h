@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/capture_config.h"
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
@@ -24,6 +25,7 @@ struct AppConfig {
   robotlink::PredictionConfig prediction;
   robotlink::MappingConfig mapping;
   robotlink::SafetyConfig safety;
+  capture::CaptureConfig camera;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

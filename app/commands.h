@@ -25,5 +25,7 @@ struct CommandContext {
 void addConfigCommand(CLI::App& app, CommandContext& ctx);
 void addRecordPoseCommand(CLI::App& app, CommandContext& ctx);
 void addAnalyzeCommand(CLI::App& app, CommandContext& ctx);
+void addRecordCommand(CLI::App& app, CommandContext& ctx);
+void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

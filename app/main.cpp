@@ -51,6 +51,8 @@ int main(int argc, char** argv) {
   app::addConfigCommand(cli, ctx);
   app::addRecordPoseCommand(cli, ctx);
   app::addAnalyzeCommand(cli, ctx);
+  app::addRecordCommand(cli, ctx);
+  app::addCalibrateCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

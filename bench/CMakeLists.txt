@@ -22,3 +22,7 @@ endfunction()
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
 periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)
 periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
+periscope_bench(bench_capture SOURCES bench_capture.cpp
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_videoio)

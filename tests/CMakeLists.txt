@@ -53,3 +53,8 @@ endif()
 periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis)
 target_compile_definitions(test_analysis PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_analysis periscope)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+periscope_test(test_capture SOURCES test_capture.cpp
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
+periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
+  LIBS periscope::capture opencv_core opencv_imgproc)

@@ -1,0 +1,621 @@
+// tests/test_capture.cpp — capture: mailbox, frame code, sources (synthetic, file, uvc, pair),
+// YUYV conversion, recording and calibration files.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <set>
+#include <thread>
+
+#include "capture/file_source.h"
+#include "capture/frame_code.h"
+#include "capture/frame_mailbox.h"
+#include "capture/open_source.h"
+#include "capture/pair_source.h"
+#include "capture/recorder.h"
+#include "capture/synthetic_source.h"
+#include "capture/uvc_source.h"
+#include "capture/yuyv.h"
+
+namespace periscope::capture {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path tempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Polls `pred` for up to `timeout_s` (generous: the machine is shared and loaded).
+template <class Pred>
+bool eventually(Pred pred, double timeout_s = 20) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
+
+core::StereoFrame numberedFrame(std::int64_t seq) {
+  core::StereoFrame f;
+  f.resize(8, 2, core::PixelFormat::kGray8);
+  f.sequence = seq;
+  f.pixels[0] = static_cast<std::uint8_t>(seq);
+  return f;
+}
+
+TEST(FrameMailbox, EmptyMailboxGivesNothing) {
+  FrameMailbox box;
+  core::StereoFrame out;
+  EXPECT_FALSE(box.takeNewest(out));
+}
+
+TEST(FrameMailbox, ConsumerGetsNewestAndOlderOnesCountAsDropped) {
+  FrameMailbox box;
+  for (int i = 1; i <= 3; ++i) {
+    auto f = numberedFrame(i);
+    box.publish(f);
+  }
+  core::StereoFrame out;
+  ASSERT_TRUE(box.takeNewest(out));
+  EXPECT_EQ(out.sequence, 3);
+  EXPECT_EQ(out.pixels[0], 3);
+  EXPECT_GT(out.publish_ns, 0);
+  EXPECT_EQ(box.droppedCount(), 2u);
+  EXPECT_FALSE(box.takeNewest(out)) << "the same frame is never handed out twice";
+  auto f = numberedFrame(4);
+  box.publish(f);
+  ASSERT_TRUE(box.takeNewest(out));
+  EXPECT_EQ(out.sequence, 4);
+  EXPECT_EQ(box.publishedCount(), 4u);
+  EXPECT_EQ(box.takenCount(), 2u);
+  EXPECT_EQ(box.droppedCount(), 2u);
+}
+
+TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
+  FrameMailbox box;
+  core::StereoFrame producer, consumer;
+  std::set<const std::uint8_t*> warm, later;
+  for (int i = 0; i < 60; ++i) {
+    producer.resize(64, 8, core::PixelFormat::kBgr8);
+    producer.sequence = i;
+    auto& seen = i < 20 ? warm : later;
+    seen.insert(producer.pixels.data());
+    box.publish(producer);
+    if (i % 3 == 0) {
+      ASSERT_TRUE(box.takeNewest(consumer));
+    }
+    seen.insert(consumer.pixels.data());
+  }
+  // Five frames exist (producer, consumer, three slots); once each buffer has been sized, the
+  // same buffers keep circulating and no new one is ever allocated.
+  for (const auto* p : later) EXPECT_TRUE(warm.count(p)) << "a buffer was allocated after warm-up";
+  EXPECT_LE(later.size(), 5u);
+}
+
+TEST(FrameMailbox, FastProducerSlowConsumerAlwaysSeesNewerFramesAndCountsDrops) {
+  FrameMailbox box;
+  constexpr int kFrames = 20000;
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    core::StereoFrame f;
+    for (int i = 1; i <= kFrames; ++i) {
+      f.resize(16, 4, core::PixelFormat::kGray8);
+      f.sequence = i;
+      std::fill(f.pixels.begin(), f.pixels.end(), static_cast<std::uint8_t>(i));
+      box.publish(f);
+    }
+    done = true;
+  });
+  core::StereoFrame out;
+  std::int64_t last = 0;
+  std::uint64_t taken = 0;
+  bool consistent = true;
+  while (!done || last < kFrames) {
+    if (box.takeNewest(out)) {
+      if (out.sequence <= last) consistent = false;
+      for (auto p : out.pixels) {
+        if (p != static_cast<std::uint8_t>(out.sequence)) consistent = false;  // torn frame
+      }
+      last = out.sequence;
+      ++taken;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));  // slow consumer
+    }
+  }
+  producer.join();
+  EXPECT_TRUE(consistent) << "frames must arrive newer each time and never torn";
+  EXPECT_EQ(last, kFrames) << "the last frame is always delivered";
+  EXPECT_EQ(box.takenCount(), taken);
+  EXPECT_EQ(box.droppedCount() + taken, static_cast<std::uint64_t>(kFrames));
+  EXPECT_GT(box.droppedCount(), 0u);
+}
+
+SyntheticOptions smallPattern() {
+  SyntheticOptions o;
+  o.width_px = 640;
+  o.height_px = 240;
+  o.fps_hz = 200;
+  o.code_layout.cell_px = 8;
+  return o;
+}
+
+cv::Mat asMat(const core::StereoFrame& f) {
+  return cv::Mat(f.height_px, f.width_px, CV_8UC3, const_cast<std::uint8_t*>(f.pixels.data()));
+}
+
+TEST(FrameCode, RoundTripsInBothEyes) {
+  core::StereoFrame f;
+  const FrameCode code{1'234'567'890'123'456'789LL, 4'000'000'123u};
+  drawSyntheticFrame(f, smallPattern(), 7, 0);
+  ASSERT_TRUE(drawFrameCode(f, code, smallPattern().code_layout).ok());
+  const auto found = findFrameCodes(viewOf(f));
+  ASSERT_EQ(found.size(), 2u);
+  EXPECT_EQ(found[0].code, code);
+  EXPECT_EQ(found[1].code, code);
+  EXPECT_NEAR(found[0].center_x_px, 160, 4);
+  EXPECT_NEAR(found[1].center_x_px, 480, 4);
+  EXPECT_NEAR(found[0].center_y_px, 120, 4);
+}
+
+TEST(FrameCode, EveryPixelFormatDecodes) {
+  for (auto fmt : {core::PixelFormat::kRgb8, core::PixelFormat::kBgra8, core::PixelFormat::kGray8,
+                   core::PixelFormat::kYuyv}) {
+    SyntheticOptions o = smallPattern();
+    o.format = fmt;
+    core::StereoFrame f;
+    drawSyntheticFrame(f, o, 99, 5'000'000'000LL);
+    const auto found = findFrameCodes(viewOf(f));
+    ASSERT_EQ(found.size(), 2u) << core::pixelFormatName(fmt);
+    EXPECT_EQ(found[0].code, (FrameCode{5'000'000'000LL, 99})) << core::pixelFormatName(fmt);
+  }
+}
+
+TEST(FrameCode, SurvivesResizeBlurAndBarrelWarp) {
+  core::StereoFrame f;
+  const FrameCode code{987'654'321'000LL, 31337};
+  drawSyntheticFrame(f, smallPattern(), 31337, code.capture_ns);
+  const cv::Mat src = asMat(f);
+  const auto decodeMat = [](const cv::Mat& m) {
+    ImageView v{m.data, m.cols, m.rows, m.step, static_cast<int>(m.elemSize())};
+    return findFrameCodes(v);
+  };
+  for (double scale : {0.8, 1.0, 1.37}) {
+    cv::Mat scaled;
+    cv::resize(src, scaled, {}, scale, scale * 1.05, cv::INTER_LINEAR);
+    const auto found = decodeMat(scaled);
+    ASSERT_EQ(found.size(), 2u) << "scale " << scale;
+    EXPECT_EQ(found[1].code, code);
+  }
+  // Barrel distortion of one eye, like a lens pre-distortion, then blur: source pixel =
+  // centre + d * (1 + k r^2), r normalised by the half width.
+  const cv::Mat eye = src(cv::Rect(0, 0, 320, 240));
+  cv::Mat mx(300, 400, CV_32F), my(300, 400, CV_32F);
+  for (int y = 0; y < 300; ++y)
+    for (int x = 0; x < 400; ++x) {
+      const double u = (x - 200) / 200.0, v = (y - 150) / 200.0;
+      const double k = 1 + 0.22 * (u * u + v * v);
+      mx.at<float>(y, x) = static_cast<float>(160 + u * k * 180);
+      my.at<float>(y, x) = static_cast<float>(120 + v * k * 180);
+    }
+  cv::Mat warped, blurred;
+  cv::remap(eye, warped, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::GaussianBlur(warped, blurred, {5, 5}, 1.0);
+  const auto found = decodeMat(blurred);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].code, code);
+}
+
+TEST(FrameCode, DamagedBlockIsRejectedByTheChecksum) {
+  core::StereoFrame f;
+  drawSyntheticFrame(f, smallPattern(), 5, 123456789);
+  // Invert one data cell of the left block: rows of cells start 3 cells into the block.
+  cv::Mat m = asMat(f);
+  const int cell = 8, x0 = 160 - 11 * cell, y0 = 120 - 52;
+  cv::Mat c = m(cv::Rect(x0 + 3 * cell, y0 + 3 * cell, cell, cell));
+  cv::bitwise_not(c, c);
+  const auto found = findFrameCodes(viewOf(f));
+  ASSERT_EQ(found.size(), 1u) << "only the intact right block should decode";
+  EXPECT_GT(found[0].center_x_px, 320);
+}
+
+TEST(FrameCode, BlockTooBigForTheEyeIsAnError) {
+  core::StereoFrame f;
+  f.resize(200, 100, core::PixelFormat::kBgr8);
+  auto st = drawFrameCode(f, {}, {});
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("does not fit"), std::string::npos) << st.error().message;
+  EXPECT_FALSE(drawFrameCode(f, {}, {.cell_px = 3}).ok());
+}
+
+TEST(SyntheticSource, PublishesDecodableFramesInOrder) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  auto source = makeSyntheticSource(smallPattern());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  (*source)->start(box);
+  std::vector<FrameCode> codes;
+  core::StereoFrame f;
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      const auto found = findFrameCodes(viewOf(f));
+      if (found.size() == 2 && found[0].code == found[1].code) codes.push_back(found[0].code);
+      EXPECT_EQ(found.size(), 2u);
+      if (!found.empty()) {
+        EXPECT_EQ(found[0].code.capture_ns, f.capture_ns);
+        EXPECT_EQ(found[0].code.frame_number, static_cast<std::uint32_t>(f.sequence));
+      }
+    }
+    return codes.size() >= 5;
+  }));
+  EXPECT_EQ((*source)->status().state, SourceState::kRunning);
+  (*source)->stop();
+  EXPECT_EQ((*source)->status().state, SourceState::kStopped);
+  for (std::size_t i = 1; i < codes.size(); ++i) {
+    EXPECT_GT(codes[i].frame_number, codes[i - 1].frame_number);
+    EXPECT_GT(codes[i].capture_ns, codes[i - 1].capture_ns);
+  }
+}
+
+TEST(SyntheticSource, BadOptionsAreErrors) {
+  SyntheticOptions o = smallPattern();
+  o.width_px = 641;
+  EXPECT_FALSE(makeSyntheticSource(o).ok());
+  o = smallPattern();
+  o.height_px = 60;  // code block 104 px tall does not fit
+  auto r = makeSyntheticSource(o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("does not fit"), std::string::npos);
+}
+
+// Writes `n` small frames, each filled with a grey level 8*i (so frame i is recognisable), as
+// FFV1 in Matroska: the format `periscope record` writes.
+fs::path writeTestVideo(const fs::path& dir, int n, const std::string& name = "clip.mkv") {
+  const fs::path file = dir / name;
+  cv::VideoWriter w(file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 100,
+                    cv::Size(64, 32), true);
+  EXPECT_TRUE(w.isOpened());
+  for (int i = 0; i < n; ++i) w.write(cv::Mat(32, 64, CV_8UC3, cv::Scalar::all(8 * i)));
+  w.release();
+  return file;
+}
+
+FileSourceOptions fastFile(const fs::path& path) {
+  FileSourceOptions o;
+  o.path = path;
+  o.realtime = false;
+  o.loop = false;
+  o.retry_initial_ms = 20;
+  o.retry_max_ms = 80;
+  return o;
+}
+
+// Takes frames until the source leaves kRunning/kConnecting for good or `max` frames arrived.
+std::vector<int> drainGreyLevels(StereoSource& source, FrameMailbox& box, SourceState until) {
+  std::vector<int> levels;
+  core::StereoFrame f;
+  eventually([&] {
+    while (box.takeNewest(f)) levels.push_back(f.pixels[0]);
+    return source.status().state == until;
+  });
+  while (box.takeNewest(f)) levels.push_back(f.pixels[0]);
+  return levels;
+}
+
+TEST(FileSource, PlaysAVideoToTheEndThenReportsEnded) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("video");
+  const auto file = writeTestVideo(dir, 12);
+  auto source = makeFileSource(fastFile(file));
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  (*source)->start(box);
+  const auto levels = drainGreyLevels(**source, box, SourceState::kEnded);
+  const auto st = (*source)->status();
+  EXPECT_EQ(st.state, SourceState::kEnded) << st.reason;
+  EXPECT_EQ(st.frames, 12);
+  EXPECT_NE(st.reason.find("12 frames"), std::string::npos) << st.reason;
+  ASSERT_FALSE(levels.empty());
+  EXPECT_EQ(levels.back(), 88) << "the last frame (grey 8*11) is the newest one taken";
+  EXPECT_EQ(box.publishedCount(), 12u);
+}
+
+TEST(FileSource, TruncatedFileIsNoSignalWithAReasonAndIsRetried) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("truncated");
+  const auto whole = writeTestVideo(dir, 40);
+  const auto cut = dir / "cut.mkv";
+  {
+    std::ifstream in(whole, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(cut, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  }
+  auto source = makeFileSource(fastFile(cut));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  SourceStatus st;
+  ASSERT_TRUE(eventually([&] {
+    st = (*source)->status();
+    return st.retries >= 2 && st.state == SourceState::kNoSignal;
+  })) << st.reason;
+  (*source)->stop();
+  EXPECT_GT(st.frames, 0) << "frames before the cut still play";
+  EXPECT_GE(st.failures, 2);
+  EXPECT_NE(st.reason.find("truncated or corrupt"), std::string::npos) << st.reason;
+  EXPECT_NE(st.reason.find("cut.mkv"), std::string::npos) << st.reason;
+}
+
+TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("missing");
+  const auto file = dir / "later.mkv";
+  auto o = fastFile(file);
+  o.loop = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  const auto st = (*source)->status();
+  EXPECT_NE(st.reason.find("does not exist"), std::string::npos) << st.reason;
+  EXPECT_NE(st.reason.find(file.string()), std::string::npos) << st.reason;
+  writeTestVideo(dir, 5, "staging.mkv");
+  fs::rename(dir / "staging.mkv", file);
+  EXPECT_TRUE(eventually([&] { return box.publishedCount() >= 10; })) << "recovers and loops";
+  EXPECT_GE((*source)->status().retries, 1);
+}
+
+TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("folder");
+  std::ofstream csv(dir / "timestamps.csv");
+  csv << "frame_index,capture_ns\n";
+  for (int i = 0; i < 4; ++i) {
+    cv::imwrite((dir / ("f" + std::to_string(i) + ".png")).string(),
+                cv::Mat(16, 32, CV_8UC3, cv::Scalar::all(10 * i)));
+    csv << i << "," << 1'000'000'000 + i * 20'000'000LL << "\n";  // 20 ms apart
+  }
+  csv.close();
+  auto o = fastFile(dir);
+  o.realtime = true;
+  o.loop = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  core::StereoFrame f;
+  std::vector<core::TimestampNs> stamps;
+  std::vector<int> levels;
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      stamps.push_back(f.capture_ns);
+      levels.push_back(f.pixels[0]);
+    }
+    return stamps.size() >= 9;
+  }));
+  (*source)->stop();
+  EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos);
+  // Realtime pacing: frames are released no closer than their recorded 20 ms (minus slack).
+  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GE(stamps[i] - stamps[i - 1], 15'000'000);
+  EXPECT_NE(std::find(levels.begin() + 4, levels.end(), 0), levels.end())
+      << "looped back to frame 0";
+}
+
+TEST(FileSource, BadTimestampsFileIsANamedError) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("badcsv");
+  const auto file = writeTestVideo(dir, 3);
+  std::ofstream(dir / "clip.mkv.timestamps.csv") << "frame_index,capture_ns\n0,12x\n";
+  auto source = makeFileSource(fastFile(file));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos)
+      << (*source)->status().reason;
+}
+
+TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  UvcSourceOptions o;
+  o.device = "/dev/video_periscope_absent";
+  o.retry_initial_ms = 20;
+  o.retry_max_ms = 40;
+  auto source = makeUvcSource(o);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().retries >= 2; }));
+  const auto st = (*source)->status();
+  EXPECT_EQ(st.state, SourceState::kNoSignal);
+  EXPECT_NE(st.reason.find("/dev/video_periscope_absent does not exist"), std::string::npos)
+      << st.reason;
+  EXPECT_EQ(st.frames, 0);
+  (*source)->stop();
+  EXPECT_EQ((*source)->status().state, SourceState::kStopped);
+}
+
+TEST(UvcSource, PathThatIsNotACameraIsNoSignal) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("notacamera");
+  std::ofstream(dir / "video0") << "not a device";
+  UvcSourceOptions o;
+  o.device = (dir / "video0").string();
+  auto source = makeUvcSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  EXPECT_NE((*source)->status().reason.find("cannot open camera"), std::string::npos)
+      << (*source)->status().reason;
+}
+
+TEST(UvcSource, BadOptionsAreErrors) {
+  UvcSourceOptions o;
+  o.device = "";
+  EXPECT_FALSE(makeUvcSource(o).ok());
+  o.device = "/dev/video0";
+  o.width_px = 641;
+  EXPECT_FALSE(makeUvcSource(o).ok());
+}
+
+SyntheticOptions eyePattern(double fps_hz) {
+  SyntheticOptions o;
+  o.width_px = 240;
+  o.height_px = 120;
+  o.fps_hz = fps_hz;
+  o.frame_code = false;
+  return o;
+}
+
+TEST(PairSource, PairsTwoEyesByNearestTimeAndReportsSkew) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  auto left = makeSyntheticSource(eyePattern(100));
+  auto right = makeSyntheticSource(eyePattern(100));
+  ASSERT_TRUE(left.ok() && right.ok());
+  auto pair = makePairSource(std::move(*left), std::move(*right), 6.0);
+  ASSERT_TRUE(pair.ok()) << pair.error().message;
+  (*pair)->start(box);
+  core::StereoFrame f;
+  int taken = 0;
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      ++taken;
+      EXPECT_EQ(f.width_px, 480);
+      EXPECT_EQ(f.height_px, 120);
+    }
+    return taken >= 10;
+  }));
+  const auto k = (*pair)->skewStats();
+  const auto st = (*pair)->status();
+  (*pair)->stop();
+  EXPECT_EQ(st.state, SourceState::kRunning) << st.reason;
+  EXPECT_GE(k.pairs, 10);
+  EXPECT_LE(k.max_abs_skew_ns, core::msToNs(6.0)) << "no pair wider than the allowed skew";
+  EXPECT_NE(st.detail.find("skew"), std::string::npos);
+}
+
+TEST(PairSource, AFailingEyeIsTheWholeSourcesNoSignalNamingTheEye) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  auto left = makeSyntheticSource(eyePattern(100));
+  auto right = makeFileSource(fastFile(tempDir("pairmissing") / "absent.mkv"));
+  ASSERT_TRUE(left.ok() && right.ok());
+  auto pair = makePairSource(std::move(*left), std::move(*right), 6.0);
+  ASSERT_TRUE(pair.ok());
+  (*pair)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == SourceState::kNoSignal; }));
+  EXPECT_EQ((*pair)->status().reason.rfind("right: ", 0), 0u) << (*pair)->status().reason;
+  EXPECT_EQ(box.publishedCount(), 0u);
+  EXPECT_FALSE(makePairSource(nullptr, nullptr, 5).ok());
+}
+
+TEST(Yuyv, KnownColoursAndFrameFormConvertInPlace) {
+  // BT.601 limited range: (Y, U, V) = (235, 128, 128) white, (16, 128, 128) black,
+  // (81, 90, 240) red, (145, 54, 34) green, (41, 240, 110) blue.
+  const std::uint8_t yuv[5][3] = {
+      {235, 128, 128}, {16, 128, 128}, {81, 90, 240}, {145, 54, 34}, {41, 240, 110}};
+  const int rgb[5][3] = {{255, 255, 255}, {0, 0, 0}, {255, 0, 0}, {0, 255, 0}, {0, 0, 255}};
+  core::StereoFrame in, out;
+  in.resize(10, 1, core::PixelFormat::kYuyv);
+  for (int i = 0; i < 5; ++i) {
+    std::uint8_t* p = in.pixels.data() + 4 * i;
+    p[0] = p[2] = yuv[i][0];
+    p[1] = yuv[i][1];
+    p[3] = yuv[i][2];
+  }
+  in.sequence = 42;
+  in.capture_ns = 777;
+  out.resize(10, 1, core::PixelFormat::kRgb8);
+  const auto* buffer = out.pixels.data();
+  convertYuyvToRgb(in, out);
+  EXPECT_EQ(out.pixels.data(), buffer) << "the output buffer is reused";
+  EXPECT_EQ(out.format, core::PixelFormat::kRgb8);
+  EXPECT_EQ(out.sequence, 42);
+  EXPECT_EQ(out.capture_ns, 777);
+  for (int i = 0; i < 5; ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(out.pixels[6 * i + c], rgb[i][c], 3) << "colour " << i << " channel " << c;
+      EXPECT_NEAR(out.pixels[6 * i + 3 + c], rgb[i][c], 3) << "colour " << i << " channel " << c;
+    }
+}
+
+TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
+  CaptureConfig c;
+  c.width_px = 640;
+  c.height_px = 240;
+  auto syn = openSource(c);
+  ASSERT_TRUE(syn.ok()) << syn.error().message;
+  EXPECT_EQ((*syn)->name(), "synthetic");
+  c.source = "file";
+  auto file = openSource(c);
+  ASSERT_FALSE(file.ok());
+  EXPECT_NE(file.error().message.find("camera.file.path"), std::string::npos);
+  c.file.path = "/nonexistent/rec.mkv";
+  EXPECT_TRUE(openSource(c).ok()) << "a missing file is a runtime no-signal state";
+  c.source = "pair";
+  auto pair = openSource(c);
+  ASSERT_TRUE(pair.ok()) << pair.error().message;
+  EXPECT_NE((*pair)->name().find("/dev/video1"), std::string::npos);
+  c.retry_max_ms = 10;
+  EXPECT_FALSE(openSource(c).ok());
+}
+
+}  // namespace
+}  // namespace periscope::capture
+
+namespace periscope::capture {
+namespace {
+
+TEST(Recorder, FfvAndPngRecordingsPlayBackThroughTheFileSourceWithTheirTimestamps) {
+  for (const std::string name : {"rec.mkv", "rec_png"}) {
+    const auto dir = tempDir("record");
+    const auto out = dir / name;
+    {
+      auto rec = Recorder::open(out, 100);
+      ASSERT_TRUE(rec.ok()) << rec.error().message;
+      core::StereoFrame f;
+      SyntheticOptions o;
+      o.width_px = 480;
+      o.height_px = 140;
+      o.code_layout.cell_px = 6;
+      for (int i = 0; i < 6; ++i) {
+        drawSyntheticFrame(f, o, static_cast<std::uint32_t>(i), 1'000'000'000LL + i * 10'000'000LL);
+        f.sequence = i;
+        ASSERT_TRUE((*rec)->write(f).ok());
+      }
+      f.resize(100, 50, core::PixelFormat::kBgr8);
+      EXPECT_FALSE((*rec)->write(f).ok()) << "a size change is refused";
+      ASSERT_TRUE((*rec)->finish().ok());
+      EXPECT_EQ((*rec)->framesWritten(), 6);
+    }
+    FrameMailbox box;
+    auto source = makeFileSource(fastFile(out));
+    ASSERT_TRUE(source.ok());
+    (*source)->start(box);
+    std::vector<FrameCode> codes;
+    core::StereoFrame f;
+    eventually([&] {
+      while (box.takeNewest(f)) {
+        const auto found = findFrameCodes(viewOf(f));
+        if (!found.empty()) codes.push_back(found[0].code);
+      }
+      return (*source)->status().state == SourceState::kEnded;
+    });
+    while (box.takeNewest(f)) {
+      const auto found = findFrameCodes(viewOf(f));
+      if (!found.empty()) codes.push_back(found[0].code);
+    }
+    EXPECT_EQ((*source)->status().frames, 6) << name;
+    EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos) << name;
+    ASSERT_FALSE(codes.empty()) << name;
+    EXPECT_EQ(codes.back(), (FrameCode{1'050'000'000LL, 5}))
+        << name << ": lossless, so the code survives";
+  }
+  EXPECT_FALSE(Recorder::open(tempDir("record_bad") / "x.avi", 60).ok());
+}
+
+}  // namespace
+}  // namespace periscope::capture
