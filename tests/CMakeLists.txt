@@ -30,3 +30,5 @@ add_dependencies(test_app periscope)
 
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
+
+periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)

@@ -1,0 +1,42 @@
+# renderer: lens model, per-pixel mapping (CPU reference), GL contexts, distortion pass, timing.
+add_subdirectory(${PROJECT_SOURCE_DIR}/shaders ${CMAKE_CURRENT_BINARY_DIR}/shaders)
+
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(GLEW REQUIRED)
+pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
+
+# Every shader's text in one generated .cpp, so an installed binary needs no source tree.
+set(embedded_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_shaders.cpp)
+string(REPLACE ";" "|" shader_list "${PERISCOPE_SHADER_FILES}")
+add_custom_command(
+  OUTPUT ${embedded_cpp}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded_cpp} "-DSHADERS=${shader_list}"
+          -P ${PROJECT_SOURCE_DIR}/shaders/embed_shaders.cmake
+  DEPENDS ${PERISCOPE_SHADER_FILES} ${PROJECT_SOURCE_DIR}/shaders/embed_shaders.cmake
+  COMMENT "Embedding shaders"
+  VERBATIM)
+
+add_library(periscope_renderer
+  src/lens_model.cpp
+  src/distortion_map.cpp
+  src/image.cpp
+  src/renderer_config.cpp
+  src/shader_library.cpp
+  src/gl_program.cpp
+  src/headless_context.cpp
+  src/distortion_renderer.cpp
+  src/frame_timing.cpp
+  src/openhmd_profile.cpp
+  ${embedded_cpp}
+)
+add_library(periscope::renderer ALIAS periscope_renderer)
+target_include_directories(periscope_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(periscope_renderer
+  PUBLIC periscope::core
+  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::OPENHMD)
+target_compile_definitions(periscope_renderer PRIVATE
+  PERISCOPE_SOURCE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")
+periscope_warnings(periscope_renderer)
+
+install(FILES ${PERISCOPE_SHADER_FILES} DESTINATION ${PERISCOPE_SHADER_INSTALL_DIR})

@@ -1,0 +1,80 @@
+// renderer/distortion_renderer.h — the GPU path: stream camera frames in, draw the single pass.
+//
+// Threads: create, upload, draw and read back on the thread whose GL context is current (a
+// HeadlessContext or the window). Frame upload goes through a ring of pixel buffer objects so
+// the copy never waits for the GPU; nothing is allocated after create(). Inputs are RGB8,
+// BGR8, BGRA8, GRAY8 (swizzled to RGB by the texture) or YUYV (one conversion pass at camera
+// resolution first; the distortion pass still resamples the camera image once).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+
+#include "core/result.h"
+#include "core/stereo_frame.h"
+#include "renderer/distortion_map.h"
+#include "renderer/frame_timing.h"
+#include "renderer/image.h"
+
+namespace periscope::renderer {
+
+struct GpuRendererOptions {
+  std::filesystem::path shader_dir;  // empty: the shaders embedded in the binary
+  int pbo_count = 3;                 // upload buffers in flight, 1..8
+};
+
+class DistortionRenderer {
+ public:
+  // Compiles the shaders and allocates textures, buffers and timer queries for frames of
+  // `setup`'s size in `format`. Errors name the shader file and carry the driver's log.
+  static core::Result<std::unique_ptr<DistortionRenderer>> create(
+      const DistortionSetup& setup, core::PixelFormat format, const GpuRendererOptions& options);
+  ~DistortionRenderer();
+  DistortionRenderer(const DistortionRenderer&) = delete;
+  DistortionRenderer& operator=(const DistortionRenderer&) = delete;
+
+  // Streams a frame to the GPU. Errors (no GL call made) if its size or format is not the one
+  // the renderer was created for.
+  core::Status upload(const core::StereoFrame& frame);
+  // New per-eye rotations (reprojection); takes effect at the next draw. No allocation.
+  void setEyeRotations(const Eigen::Matrix3d& R_cam_eye_left,
+                       const Eigen::Matrix3d& R_cam_eye_right);
+  // Draws the display image into the bound draw framebuffer (viewport = display size).
+  void draw();
+  // Timing of the last upload + draw; swap_ns and missed_vsync are filled by the window.
+  FrameTiming& timing() { return timing_; }
+
+  int displayWidthPx() const { return setup_.display_w_px; }
+  int displayHeightPx() const { return setup_.display_h_px; }
+
+ private:
+  struct Gl;
+  DistortionRenderer(const DistortionSetup& setup, core::PixelFormat format);
+  DistortionSetup setup_;
+  core::PixelFormat format_;
+  std::unique_ptr<Gl> gl_;
+  FrameTiming timing_;
+  std::int64_t frame_index_ = 0;
+  bool rotations_dirty_ = true;
+};
+
+// An RGBA8 framebuffer object of the display size, for offline rendering and tests.
+class OffscreenTarget {
+ public:
+  static core::Result<std::unique_ptr<OffscreenTarget>> create(int width_px, int height_px);
+  ~OffscreenTarget();
+  OffscreenTarget(const OffscreenTarget&) = delete;
+  OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+
+  void bind();  // as the draw and read framebuffer
+  // Waits for the GPU and copies the image into `out` (row 0 at the top).
+  void readBack(RgbImage& out);
+
+ private:
+  OffscreenTarget() = default;
+  unsigned fbo_ = 0, color_ = 0;
+  int width_px_ = 0, height_px_ = 0;
+  std::vector<std::uint8_t> rows_;  // read-back staging, bottom row first
+};
+
+}  // namespace periscope::renderer

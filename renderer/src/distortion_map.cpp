@@ -1,0 +1,155 @@
+// renderer/src/distortion_map.cpp — the per-pixel mapping and the CPU reference renderer.
+#include "renderer/distortion_map.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace periscope::renderer {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+std::string sizeText(int w, int h) {
+  return std::to_string(w) + "x" + std::to_string(h);
+}
+
+}  // namespace
+
+Eigen::Matrix3d viewRotationFromYawPitchRollDeg(double yaw_deg, double pitch_deg, double roll_deg) {
+  return (Eigen::AngleAxisd(yaw_deg * kDegToRad, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(pitch_deg * kDegToRad, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(roll_deg * kDegToRad, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+Eigen::Matrix3d composeEyeRotation(const core::EyeCamera& camera, const Eigen::Matrix3d& delta_R,
+                                   double alignment_deg) {
+  const Eigen::Matrix3d align =
+      Eigen::AngleAxisd(alignment_deg * kDegToRad, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  return camera.R_rect_cam.transpose() * delta_R * align;
+}
+
+core::Result<DistortionSetup> makeDistortionSetup(const HmdProfile& profile,
+                                                  const core::StereoCalibration& calibration,
+                                                  const ViewOptions& view) {
+  if (auto st = validateProfile(profile); !st) return st.error();
+  const auto& l = calibration.left.intrinsics;
+  const auto& r = calibration.right.intrinsics;
+  if (l.width_px != r.width_px || l.height_px != r.height_px)
+    return core::Error{"camera calibration '" + calibration.origin + "': left eye " +
+                       sizeText(l.width_px, l.height_px) + " and right eye " +
+                       sizeText(r.width_px, r.height_px) + " differ in size"};
+  if (l.width_px < 2 || l.height_px < 2)
+    return core::Error{"camera calibration '" + calibration.origin + "': eye image " +
+                       sizeText(l.width_px, l.height_px) + " is too small"};
+  if (!(view.edge_fade_px >= 0)) return core::Error{"edge fade must be >= 0 camera pixels"};
+  DistortionSetup s;
+  s.display_w_px = profile.h_resolution_px;
+  s.display_h_px = profile.v_resolution_px;
+  s.frame_w_px = 2 * l.width_px;
+  s.frame_h_px = l.height_px;
+  s.edge_fade_px = view.edge_fade_px;
+  for (int e = 0; e < 2; ++e) {
+    auto& m = s.eyes[static_cast<std::size_t>(e)];
+    const auto& cam = e == 0 ? calibration.left : calibration.right;
+    m.lens = eyeLens(profile, static_cast<Eye>(e));
+    m.camera = cam.intrinsics;
+    m.camera_x0_px = e == 0 ? 0 : l.width_px;
+  }
+  updateViewRotation(s, calibration, view);
+  return s;
+}
+
+void updateViewRotation(DistortionSetup& setup, const core::StereoCalibration& calibration,
+                        const ViewOptions& view) {
+  for (std::size_t e = 0; e < 2; ++e) {
+    const auto& cam = e == 0 ? calibration.left : calibration.right;
+    setup.eyes[e].R_cam_eye = composeEyeRotation(cam, view.delta_R[e], view.alignment_deg[e]);
+  }
+}
+
+std::optional<CameraSample> mapDisplayPixel(const DistortionSetup& setup, const Eigen::Vector2d& px,
+                                            int channel) {
+  // 1. Which eye, and the pixel in that eye's viewport.
+  const int eye = px.x() >= setup.eyes[1].lens.viewport_x0_px ? 1 : 0;
+  const EyeMapping& m = setup.eyes[static_cast<std::size_t>(eye)];
+  const Eigen::Vector2d pixel(px.x() - m.lens.viewport_x0_px, px.y());
+  // 2. Lens: a viewing ray in the eye frame.
+  const Eigen::Vector2d tangent = lensRay(m.lens, pixel, channel);
+  // 3. Reprojection, alignment and rectification in one rotation.
+  const Eigen::Vector3d ray_cam = m.R_cam_eye * Eigen::Vector3d(tangent.x(), tangent.y(), 1.0);
+  // 4. Camera model.
+  const auto cam_px = core::projectRay(m.camera, ray_cam);
+  if (!cam_px) return std::nullopt;
+  // 5. Inside the eye's image (all four bilinear neighbours exist), faded near the edge.
+  const double u = cam_px->x(), v = cam_px->y();
+  const double w = m.camera.width_px - 1, h = m.camera.height_px - 1;
+  if (!(u >= 0 && u <= w && v >= 0 && v <= h)) return std::nullopt;
+  const double edge_px = std::min(std::min(u, w - u), std::min(v, h - v));
+  const double weight =
+      setup.edge_fade_px > 0 ? std::clamp(edge_px / setup.edge_fade_px, 0.0, 1.0) : 1.0;
+  return CameraSample{{u + m.camera_x0_px, v}, weight};
+}
+
+core::Status renderReference(const DistortionSetup& setup, const core::StereoFrame& frame,
+                             RgbImage& out) {
+  if (frame.width_px != setup.frame_w_px || frame.height_px != setup.frame_h_px)
+    return core::Error{"frame " + sizeText(frame.width_px, frame.height_px) +
+                       " does not match the camera model's side-by-side " +
+                       sizeText(setup.frame_w_px, setup.frame_h_px)};
+  if (frame.pixels.size() != frame.sizeBytes())
+    return core::Error{"frame buffer holds " + std::to_string(frame.pixels.size()) +
+                       " bytes, its geometry needs " + std::to_string(frame.sizeBytes())};
+  out.resize(setup.display_w_px, setup.display_h_px);
+  for (int y = 0; y < setup.display_h_px; ++y) {
+    for (int x = 0; x < setup.display_w_px; ++x) {
+      std::uint8_t* o = out.at(x, y);
+      for (int c = 0; c < 3; ++c) {
+        const auto s = mapDisplayPixel(setup, Eigen::Vector2d(x, y), c);
+        if (!s) {
+          o[c] = 0;
+          continue;
+        }
+        // Bilinear, OpenCV convention; the last column/row needs no right/lower neighbour.
+        const double fx = s->frame_px.x(), fy = s->frame_px.y();
+        const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+        const int x1 = std::min(x0 + 1, frame.width_px - 1);
+        const int y1 = std::min(y0 + 1, frame.height_px - 1);
+        const double ax = fx - x0, ay = fy - y0;
+        double p00[3], p10[3], p01[3], p11[3];
+        framePixelRgb(frame, x0, y0, p00);
+        framePixelRgb(frame, x1, y0, p10);
+        framePixelRgb(frame, x0, y1, p01);
+        framePixelRgb(frame, x1, y1, p11);
+        const double top = p00[c] + ax * (p10[c] - p00[c]);
+        const double bottom = p01[c] + ax * (p11[c] - p01[c]);
+        const double value = s->weight * (top + ay * (bottom - top));
+        o[c] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+      }
+    }
+  }
+  return {};
+}
+
+void buildRemapTables(const DistortionSetup& setup, int channel, std::vector<float>& map_x,
+                      std::vector<float>& map_y) {
+  const std::size_t n =
+      static_cast<std::size_t>(setup.display_w_px) * static_cast<std::size_t>(setup.display_h_px);
+  map_x.assign(n, -1.0f);
+  map_y.assign(n, -1.0f);
+  for (int y = 0; y < setup.display_h_px; ++y) {
+    for (int x = 0; x < setup.display_w_px; ++x) {
+      const auto s = mapDisplayPixel(setup, Eigen::Vector2d(x, y), channel);
+      if (!s) continue;  // -1: outside, cv::remap's constant border gives black
+      const std::size_t i =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(setup.display_w_px) +
+          static_cast<std::size_t>(x);
+      map_x[i] = static_cast<float>(s->frame_px.x());
+      map_y[i] = static_cast<float>(s->frame_px.y());
+    }
+  }
+}
+
+}  // namespace periscope::renderer

@@ -1,0 +1,313 @@
+// renderer/src/distortion_renderer.cpp — PBO upload, optional YUYV conversion, the distortion pass.
+#include "renderer/distortion_renderer.h"
+
+#include <GL/glew.h>
+
+#include <cstring>
+#include <string>
+
+#include "renderer/gl_program.h"
+
+namespace periscope::renderer {
+namespace {
+
+struct UploadFormat {
+  GLint internal_format;
+  GLenum format;
+  int texture_w_divisor;  // YUYV: one RGBA texel per two pixels
+};
+
+UploadFormat uploadFormat(core::PixelFormat f) {
+  switch (f) {
+    case core::PixelFormat::kRgb8:
+      return {GL_RGB8, GL_RGB, 1};
+    case core::PixelFormat::kBgr8:
+      return {GL_RGB8, GL_BGR, 1};
+    case core::PixelFormat::kBgra8:
+      return {GL_RGBA8, GL_BGRA, 1};
+    case core::PixelFormat::kGray8:
+      return {GL_R8, GL_RED, 1};
+    case core::PixelFormat::kYuyv:
+      return {GL_RGBA8, GL_RGBA, 2};
+  }
+  return {GL_RGB8, GL_RGB, 1};
+}
+
+GLuint makeTexture(GLint internal_format, int w, int h, GLenum format, GLint filter) {
+  GLuint tex = 0;
+  glGenTextures(1, &tex);
+  glBindTexture(GL_TEXTURE_2D, tex);
+  glTexImage2D(GL_TEXTURE_2D, 0, internal_format, w, h, 0, format, GL_UNSIGNED_BYTE, nullptr);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return tex;
+}
+
+std::string glErrorText(GLenum e) {
+  char code[16];
+  std::snprintf(code, sizeof code, "0x%04x", static_cast<unsigned>(e));
+  return code;
+}
+
+}  // namespace
+
+struct DistortionRenderer::Gl {
+  GlProgram distortion;
+  std::optional<GlProgram> yuyv;  // only for YUYV input
+  GLuint vao = 0;
+  GLuint upload_tex = 0;  // what the PBO writes (the frame itself, or the YUYV pairs)
+  GLuint frame_tex = 0;   // RGB frame the distortion pass samples (== upload_tex unless YUYV)
+  GLuint convert_fbo = 0;
+  std::vector<GLuint> pbos;
+  std::size_t next_pbo = 0;
+  std::size_t frame_bytes = 0;
+  UploadFormat upload{};
+  int upload_w = 0;
+  GLint loc_R_cam_eye = -1;
+  GpuTimerRing timers;
+
+  explicit Gl(GlProgram p) : distortion(std::move(p)) {}
+  ~Gl() {
+    if (!pbos.empty()) glDeleteBuffers(static_cast<GLsizei>(pbos.size()), pbos.data());
+    if (convert_fbo) glDeleteFramebuffers(1, &convert_fbo);
+    if (frame_tex && frame_tex != upload_tex) glDeleteTextures(1, &frame_tex);
+    if (upload_tex) glDeleteTextures(1, &upload_tex);
+    if (vao) glDeleteVertexArrays(1, &vao);
+  }
+};
+
+DistortionRenderer::DistortionRenderer(const DistortionSetup& setup, core::PixelFormat format)
+    : setup_(setup), format_(format) {}
+
+DistortionRenderer::~DistortionRenderer() = default;
+
+core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
+    const DistortionSetup& setup, core::PixelFormat format, const GpuRendererOptions& options) {
+  if (options.pbo_count < 1 || options.pbo_count > 8)
+    return core::Error{"renderer pbo_count " + std::to_string(options.pbo_count) +
+                       " is outside [1, 8]"};
+  if (format == core::PixelFormat::kYuyv && setup.frame_w_px % 2 != 0)
+    return core::Error{"YUYV frames need an even width, got " + std::to_string(setup.frame_w_px)};
+  auto vert = loadShaderSource("fullscreen.vert", options.shader_dir);
+  if (!vert) return vert.error();
+  auto frag = loadShaderSource("distortion.frag", options.shader_dir);
+  if (!frag) return frag.error();
+  auto program = GlProgram::build(*vert, *frag);
+  if (!program) return program.error();
+
+  std::unique_ptr<DistortionRenderer> r(new DistortionRenderer(setup, format));  // private ctor
+  r->gl_ = std::make_unique<Gl>(std::move(*program));
+  Gl& gl = *r->gl_;
+  if (format == core::PixelFormat::kYuyv) {
+    auto conv = loadShaderSource("yuyv_to_rgb.frag", options.shader_dir);
+    if (!conv) return conv.error();
+    auto conv_program = GlProgram::build(*vert, *conv);
+    if (!conv_program) return conv_program.error();
+    gl.yuyv.emplace(std::move(*conv_program));
+  }
+  glGenVertexArrays(1, &gl.vao);
+
+  gl.upload = uploadFormat(format);
+  gl.upload_w = setup.frame_w_px / gl.upload.texture_w_divisor;
+  const GLint upload_filter = format == core::PixelFormat::kYuyv ? GL_NEAREST : GL_LINEAR;
+  gl.upload_tex = makeTexture(gl.upload.internal_format, gl.upload_w, setup.frame_h_px,
+                              gl.upload.format, upload_filter);
+  if (format == core::PixelFormat::kGray8) {
+    const GLint swizzle[] = {GL_RED, GL_RED, GL_RED, GL_ONE};
+    glTexParameteriv(GL_TEXTURE_2D, GL_TEXTURE_SWIZZLE_RGBA, swizzle);
+  }
+  gl.frame_tex = gl.upload_tex;
+  if (format == core::PixelFormat::kYuyv) {
+    gl.frame_tex = makeTexture(GL_RGB8, setup.frame_w_px, setup.frame_h_px, GL_RGB, GL_LINEAR);
+    glGenFramebuffers(1, &gl.convert_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, gl.convert_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl.frame_tex, 0);
+    const GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    if (st != GL_FRAMEBUFFER_COMPLETE)
+      return core::Error{"YUYV conversion framebuffer incomplete (status " + glErrorText(st) + ")"};
+    glUseProgram(gl.yuyv->id());
+    glUniform1i(gl.yuyv->uniform("u_yuyv"), 0);
+    glUniform1f(gl.yuyv->uniform("u_frame_h_px"), static_cast<float>(setup.frame_h_px));
+  }
+
+  gl.frame_bytes = static_cast<std::size_t>(setup.frame_w_px) *
+                   static_cast<std::size_t>(setup.frame_h_px) *
+                   static_cast<std::size_t>(core::bytesPerPixel(format));
+  gl.pbos.resize(static_cast<std::size_t>(options.pbo_count));
+  glGenBuffers(options.pbo_count, gl.pbos.data());
+  for (GLuint pbo : gl.pbos) {
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo);
+    glBufferData(GL_PIXEL_UNPACK_BUFFER, static_cast<GLsizeiptr>(gl.frame_bytes), nullptr,
+                 GL_STREAM_DRAW);
+  }
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+
+  // Everything except the rotations is fixed for the renderer's life: set it once.
+  const GLuint p = gl.distortion.id();
+  glUseProgram(p);
+  glUniform1i(gl.distortion.uniform("u_frame"), 0);
+  glUniform2f(gl.distortion.uniform("u_frame_px"), static_cast<float>(setup.frame_w_px),
+              static_cast<float>(setup.frame_h_px));
+  glUniform1f(gl.distortion.uniform("u_display_h_px"), static_cast<float>(setup.display_h_px));
+  glUniform1f(gl.distortion.uniform("u_edge_fade_px"), static_cast<float>(setup.edge_fade_px));
+  for (int e = 0; e < 2; ++e) {
+    const EyeMapping& m = setup.eyes[static_cast<std::size_t>(e)];
+    auto loc = [&](const char* name) {
+      return gl.distortion.uniform((std::string(name) + "[" + std::to_string(e) + "]").c_str());
+    };
+    auto f = [](double v) { return static_cast<float>(v); };
+    glUniform1f(loc("u_viewport_x0_px"), f(m.lens.viewport_x0_px));
+    glUniform2f(loc("u_viewport_px"), f(m.lens.viewport_w_px), f(m.lens.viewport_h_px));
+    glUniform2f(loc("u_viewport_m"), f(m.lens.viewport_m.x()), f(m.lens.viewport_m.y()));
+    glUniform2f(loc("u_center_m"), f(m.lens.center_m.x()), f(m.lens.center_m.y()));
+    glUniform1f(loc("u_warp_scale_m"), f(m.lens.warp_scale_m));
+    glUniform1f(loc("u_eye_to_screen_m"), f(m.lens.eye_to_screen_m));
+    glUniform4f(loc("u_k"), f(m.lens.k[0]), f(m.lens.k[1]), f(m.lens.k[2]), f(m.lens.k[3]));
+    glUniform3f(loc("u_aberration"), f(m.lens.aberration[0]), f(m.lens.aberration[1]),
+                f(m.lens.aberration[2]));
+    const auto& c = m.camera;
+    glUniform1i(loc("u_cam_model"), static_cast<int>(c.model));
+    glUniform2f(loc("u_cam_f_px"), f(c.fx_px), f(c.fy_px));
+    glUniform2f(loc("u_cam_c_px"), f(c.cx_px), f(c.cy_px));
+    glUniform4f(loc("u_cam_d0"), f(c.distortion[0]), f(c.distortion[1]), f(c.distortion[2]),
+                f(c.distortion[3]));
+    glUniform4f(loc("u_cam_d1"), f(c.distortion[4]), f(c.distortion[5]), f(c.distortion[6]),
+                f(c.distortion[7]));
+    glUniform2f(loc("u_cam_size_px"), f(c.width_px), f(c.height_px));
+    glUniform1f(loc("u_cam_x0_px"), f(m.camera_x0_px));
+  }
+  gl.loc_R_cam_eye = gl.distortion.uniform("u_R_cam_eye");
+  glUseProgram(0);
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    return core::Error{"GL error " + glErrorText(e) + " while creating the distortion renderer"};
+  return r;
+}
+
+core::Status DistortionRenderer::upload(const core::StereoFrame& frame) {
+  if (frame.width_px != setup_.frame_w_px || frame.height_px != setup_.frame_h_px ||
+      frame.format != format_)
+    return core::Error{"frame " + std::to_string(frame.width_px) + "x" +
+                       std::to_string(frame.height_px) + " " + core::pixelFormatName(frame.format) +
+                       " does not match the renderer's " + std::to_string(setup_.frame_w_px) + "x" +
+                       std::to_string(setup_.frame_h_px) + " " + core::pixelFormatName(format_)};
+  if (frame.pixels.size() < gl_->frame_bytes)
+    return core::Error{"frame buffer holds " + std::to_string(frame.pixels.size()) +
+                       " bytes, its geometry needs " + std::to_string(gl_->frame_bytes)};
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  Gl& gl = *gl_;
+  const GLuint pbo = gl.pbos[gl.next_pbo];
+  gl.next_pbo = (gl.next_pbo + 1) % gl.pbos.size();
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo);
+  // Invalidating lets the driver hand out fresh storage instead of waiting for the last read.
+  void* dst = glMapBufferRange(GL_PIXEL_UNPACK_BUFFER, 0, static_cast<GLsizeiptr>(gl.frame_bytes),
+                               GL_MAP_WRITE_BIT | GL_MAP_INVALIDATE_BUFFER_BIT);
+  if (dst) {
+    std::memcpy(dst, frame.pixels.data(), gl.frame_bytes);
+    glUnmapBuffer(GL_PIXEL_UNPACK_BUFFER);
+  }
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glBindTexture(GL_TEXTURE_2D, gl.upload_tex);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, gl.upload_w, setup_.frame_h_px, gl.upload.format,
+                  GL_UNSIGNED_BYTE, nullptr);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+  timing_.upload_ms = core::nsToMs(core::Clock::nowNs() - start_ns);
+  if (!dst)
+    return core::Error{"could not map the frame upload buffer (GL error " +
+                       glErrorText(glGetError()) + ")"};
+  return {};
+}
+
+void DistortionRenderer::setEyeRotations(const Eigen::Matrix3d& R_cam_eye_left,
+                                         const Eigen::Matrix3d& R_cam_eye_right) {
+  setup_.eyes[0].R_cam_eye = R_cam_eye_left;
+  setup_.eyes[1].R_cam_eye = R_cam_eye_right;
+  rotations_dirty_ = true;
+}
+
+void DistortionRenderer::draw() {
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  Gl& gl = *gl_;
+  GLint target_fbo = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target_fbo);
+  glBindVertexArray(gl.vao);
+  glDisable(GL_BLEND);
+  glDisable(GL_DEPTH_TEST);
+  gl.timers.begin(frame_index_);
+  glActiveTexture(GL_TEXTURE0);
+  if (gl.yuyv) {
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, gl.convert_fbo);
+    glViewport(0, 0, setup_.frame_w_px, setup_.frame_h_px);
+    glUseProgram(gl.yuyv->id());
+    glBindTexture(GL_TEXTURE_2D, gl.upload_tex);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target_fbo));
+  }
+  glViewport(0, 0, setup_.display_w_px, setup_.display_h_px);
+  glUseProgram(gl.distortion.id());
+  if (rotations_dirty_) {
+    float m[18];
+    for (int e = 0; e < 2; ++e)
+      for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r)  // column-major, as GL expects
+          m[e * 9 + c * 3 + r] =
+              static_cast<float>(setup_.eyes[static_cast<std::size_t>(e)].R_cam_eye(r, c));
+    glUniformMatrix3fv(gl.loc_R_cam_eye, 2, GL_FALSE, m);
+    rotations_dirty_ = false;
+  }
+  glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  gl.timers.end();
+  gl.timers.poll();
+  timing_.display_index = frame_index_++;
+  timing_.gpu_ms = gl.timers.newestMs();
+  timing_.gpu_display_index = gl.timers.newestIndex();
+  timing_.draw_ms = core::nsToMs(core::Clock::nowNs() - start_ns);
+}
+
+core::Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width_px,
+                                                                       int height_px) {
+  std::unique_ptr<OffscreenTarget> t(new OffscreenTarget());  // private ctor
+  t->width_px_ = width_px;
+  t->height_px_ = height_px;
+  t->color_ = makeTexture(GL_RGBA8, width_px, height_px, GL_RGBA, GL_NEAREST);
+  glGenFramebuffers(1, &t->fbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, t->fbo_);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t->color_, 0);
+  const GLenum st = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (st != GL_FRAMEBUFFER_COMPLETE)
+    return core::Error{"offscreen " + std::to_string(width_px) + "x" + std::to_string(height_px) +
+                       " framebuffer incomplete (status " + glErrorText(st) + ")"};
+  t->rows_.resize(static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px) * 4);
+  return t;
+}
+
+OffscreenTarget::~OffscreenTarget() {
+  if (fbo_) glDeleteFramebuffers(1, &fbo_);
+  if (color_) glDeleteTextures(1, &color_);
+}
+
+void OffscreenTarget::bind() {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+}
+
+void OffscreenTarget::readBack(RgbImage& out) {
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width_px_, height_px_, GL_RGBA, GL_UNSIGNED_BYTE, rows_.data());
+  out.resize(width_px_, height_px_);
+  for (int y = 0; y < height_px_; ++y) {
+    const std::uint8_t* src = rows_.data() + static_cast<std::size_t>(height_px_ - 1 - y) *
+                                                 static_cast<std::size_t>(width_px_) * 4;
+    std::uint8_t* dst = out.at(0, y);
+    for (int x = 0; x < width_px_; ++x) {
+      dst[3 * x] = src[4 * x];
+      dst[3 * x + 1] = src[4 * x + 1];
+      dst[3 * x + 2] = src[4 * x + 2];
+    }
+  }
+}
+
+}  // namespace periscope::renderer

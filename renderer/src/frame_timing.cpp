@@ -1,0 +1,53 @@
+// renderer/src/frame_timing.cpp — the timer-query ring.
+#include "renderer/frame_timing.h"
+
+#include <GL/glew.h>
+
+namespace periscope::renderer {
+
+GpuTimerRing::GpuTimerRing() {
+  glGenQueries(kSize, queries_.data());
+  pending_index_.fill(-1);
+}
+
+GpuTimerRing::~GpuTimerRing() {
+  glDeleteQueries(kSize, queries_.data());
+}
+
+void GpuTimerRing::begin(std::int64_t display_index) {
+  const int slot = static_cast<int>(next_ % kSize);
+  ++next_;
+  if (pending_index_[static_cast<std::size_t>(slot)] >= 0) poll();
+  if (pending_index_[static_cast<std::size_t>(slot)] >= 0) {
+    active_slot_ = -1;  // still in flight after kSize frames: skip this frame's timing
+    return;
+  }
+  glBeginQuery(GL_TIME_ELAPSED, queries_[static_cast<std::size_t>(slot)]);
+  pending_index_[static_cast<std::size_t>(slot)] = display_index;
+  active_slot_ = slot;
+}
+
+void GpuTimerRing::end() {
+  if (active_slot_ < 0) return;
+  glEndQuery(GL_TIME_ELAPSED);
+  active_slot_ = -1;
+}
+
+void GpuTimerRing::poll() {
+  for (int i = 0; i < kSize; ++i) {
+    const auto s = static_cast<std::size_t>(i);
+    if (pending_index_[s] < 0 || i == active_slot_) continue;
+    GLint available = GL_FALSE;
+    glGetQueryObjectiv(queries_[s], GL_QUERY_RESULT_AVAILABLE, &available);
+    if (!available) continue;
+    GLuint64 elapsed_ns = 0;
+    glGetQueryObjectui64v(queries_[s], GL_QUERY_RESULT, &elapsed_ns);
+    if (pending_index_[s] > newest_index_) {
+      newest_index_ = pending_index_[s];
+      newest_ms_ = static_cast<double>(elapsed_ns) / 1e6;
+    }
+    pending_index_[s] = -1;
+  }
+}
+
+}  // namespace periscope::renderer

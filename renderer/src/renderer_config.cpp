@@ -1,0 +1,65 @@
+// renderer/src/renderer_config.cpp — binding the display, HMD and renderer sections.
+#include "renderer/renderer_config.h"
+
+namespace periscope::renderer {
+
+void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
+  b.choice("mode", c.mode, {"fullscreen", "windowed", "headless"},
+           "Where `periscope run` draws: fullscreen on a monitor (the headset), a window, or "
+           "offscreen");
+  b.value("monitor", c.monitor,
+          "Fullscreen monitor: its name (as GLFW reports it) or index; empty = primary");
+  b.value("window_width_px", c.window_width_px, {64, 16384}, "Window width, pixels (windowed)");
+  b.value("window_height_px", c.window_height_px, {64, 16384}, "Window height, pixels (windowed)");
+  b.value("vsync", c.vsync, "Wait for vertical sync on swap");
+  b.value("refresh_hz", c.refresh_hz, {1.0, 1000.0},
+          "Refresh rate for missed-vsync detection when the monitor does not report one, Hz");
+}
+
+void bindHmdConfig(core::ConfigBinder& b, HmdConfig& c) {
+  b.choice("profile", c.profile, {"dk2", "flat", "openhmd"},
+           "Headset lens profile: dk2 (Rift DK2), flat (desktop monitor, no lens), openhmd (read "
+           "from the live OpenHMD device)");
+  b.value("openhmd_device", c.openhmd_device, {0, 63}, "OpenHMD device index (profile openhmd)");
+  b.value("lens_separation_m", c.lens_separation_m, {0.0, 0.5},
+          "Override of the lens separation, metres; 0 = the profile's");
+  b.value("warp_scale_m", c.warp_scale_m, {0.0, 0.5},
+          "Override of the distortion warp scale (radius r = 1), metres; 0 = the profile's");
+  b.value("eye_to_screen_m", c.eye_to_screen_m, {0.0, 1.0},
+          "Override of the eye-to-screen distance (sets the field of view), metres; 0 = the "
+          "profile's");
+}
+
+void bindRendererConfig(core::ConfigBinder& b, RendererConfig& c) {
+  b.value("shader_dir", c.shader_dir,
+          "Directory to read shaders from (edit without rebuilding); empty = the copy embedded "
+          "in the binary");
+  b.value("edge_fade_px", c.edge_fade_px, {0.0, 200.0},
+          "Fade to black over this many camera pixels at the camera image's edge; 0 = hard edge");
+  b.value("alignment_deg", c.alignment_deg, {-20.0, 20.0},
+          "Per-eye horizontal alignment [left, right] for stereo convergence, degrees; positive "
+          "turns that eye's view right");
+  b.value("pbo_count", c.pbo_count, {1, 8}, "Pixel buffer objects in the frame upload ring");
+}
+
+core::Result<HmdProfile> resolveHmdProfile(const HmdConfig& c) {
+  HmdProfile p;
+  if (c.profile == "dk2") {
+    p = dk2Profile();
+  } else if (c.profile == "flat") {
+    p = flatProfile();
+  } else if (c.profile == "openhmd") {
+    auto live = openHmdProfile(c.openhmd_device);
+    if (!live) return live.error();
+    p = std::move(*live);
+  } else {
+    return core::Error{"hmd.profile '" + c.profile + "' is not one of dk2, flat, openhmd"};
+  }
+  if (c.lens_separation_m > 0) p.lens_separation_m = c.lens_separation_m;
+  if (c.warp_scale_m > 0) p.warp_scale_m = c.warp_scale_m;
+  if (c.eye_to_screen_m > 0) p.eye_to_screen_m = c.eye_to_screen_m;
+  if (auto st = validateProfile(p); !st) return st.error();
+  return p;
+}
+
+}  // namespace periscope::renderer

@@ -1,0 +1,6 @@
+#version 330 core
+// shaders/fullscreen.vert — one triangle covering the viewport; no vertex buffer needed.
+void main() {
+  vec2 corner = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1));
+  gl_Position = vec4(corner - 1.0, 0.0, 1.0);
+}

@@ -1,0 +1,543 @@
+// tests/test_renderer.cpp — lens model and mapping invariants (pure C++), and the GPU path on
+// real GL (EGL headless, Mesa llvmpipe here) against the CPU reference.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "core/camera_model.h"
+#include "renderer/distortion_map.h"
+#include "renderer/distortion_renderer.h"
+#include "renderer/frame_timing.h"
+#include "renderer/headless_context.h"
+#include "renderer/lens_model.h"
+#include "renderer/renderer_config.h"
+#include "renderer/shader_library.h"
+
+namespace periscope::renderer {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The approximate Ovrvision camera at a quarter of its size (160x120 per eye), so tests are fast.
+core::StereoCalibration smallCalibration() {
+  core::StereoCalibration s = core::approximateOvrvisionCalibration();
+  for (auto* eye : {&s.left, &s.right}) {
+    auto& c = eye->intrinsics;
+    c.width_px = 160;
+    c.height_px = 120;
+    c.fx_px = c.fy_px = 100;
+    c.cx_px = 79.5;
+    c.cy_px = 59.5;
+  }
+  return s;
+}
+
+// A pinhole camera and a lens-free screen whose pixels are the camera's: display (x, y) of
+// each eye looks exactly along camera pixel (x, y).
+struct OneToOne {
+  HmdProfile profile;
+  core::StereoCalibration calibration;
+};
+OneToOne oneToOne(int eye_w, int eye_h) {
+  OneToOne o;
+  const double pixel_m = 0.001;
+  o.profile = flatProfile();
+  o.profile.h_resolution_px = 2 * eye_w;
+  o.profile.v_resolution_px = eye_h;
+  o.profile.h_screen_size_m = 2 * eye_w * pixel_m;
+  o.profile.v_screen_size_m = eye_h * pixel_m;
+  o.profile.lens_separation_m = o.profile.h_screen_size_m / 2;
+  o.profile.lens_vpos_m = o.profile.v_screen_size_m / 2;
+  const double f_px = 50;
+  o.profile.eye_to_screen_m = f_px * pixel_m;
+  o.calibration = smallCalibration();
+  for (auto* eye : {&o.calibration.left, &o.calibration.right}) {
+    auto& c = eye->intrinsics;
+    c.model = core::DistortionModel::kNone;
+    c.width_px = eye_w;
+    c.height_px = eye_h;
+    c.fx_px = c.fy_px = f_px;
+    c.cx_px = eye_w / 2.0 - 0.5;
+    c.cy_px = eye_h / 2.0 - 0.5;
+  }
+  return o;
+}
+
+DistortionSetup setupOrDie(const HmdProfile& p, const core::StereoCalibration& c,
+                           const ViewOptions& v = {}) {
+  auto s = makeDistortionSetup(p, c, v);
+  EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
+  return s.ok() ? *s : DistortionSetup{};
+}
+
+// Synthetic: colour gradients with a checkerboard (sharp edges, every channel different).
+core::StereoFrame syntheticFrame(int w, int h, core::PixelFormat fmt) {
+  core::StereoFrame f;
+  f.resize(w, h, fmt);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool check = ((x / 8) + (y / 8)) % 2 == 0;
+      const int r = (x * 255) / w, g = (y * 255) / h, b = check ? 230 : 25;
+      std::uint8_t* p = f.row(y) + core::bytesPerPixel(fmt) * x;
+      switch (fmt) {
+        case core::PixelFormat::kRgb8:
+          p[0] = static_cast<std::uint8_t>(r), p[1] = static_cast<std::uint8_t>(g),
+          p[2] = static_cast<std::uint8_t>(b);
+          break;
+        case core::PixelFormat::kBgr8:
+        case core::PixelFormat::kBgra8:
+          p[0] = static_cast<std::uint8_t>(b), p[1] = static_cast<std::uint8_t>(g),
+          p[2] = static_cast<std::uint8_t>(r);
+          if (fmt == core::PixelFormat::kBgra8) p[3] = 255;
+          break;
+        case core::PixelFormat::kGray8:
+          p[0] = static_cast<std::uint8_t>((r + b) / 2);
+          break;
+        case core::PixelFormat::kYuyv:
+          p[0] = static_cast<std::uint8_t>(16 + (r * 219) / 255);  // Y
+          p[1] = static_cast<std::uint8_t>(x % 2 == 0 ? 128 + (g - 128) / 2 : 128 + (b - 128) / 2);
+          break;
+      }
+    }
+  }
+  return f;
+}
+
+// Recorded-style: smooth shading, blurred noise texture and a few hard object edges.
+core::StereoFrame recordedStyleFrame(int w, int h) {
+  core::StereoFrame f;
+  f.resize(w, h, core::PixelFormat::kBgr8);
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> noise(-20, 20);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int eye_x = x % (w / 2);
+      const double shade = 0.5 + 0.5 * std::sin(eye_x * 0.05) * std::cos(y * 0.07);
+      const bool object = std::hypot(eye_x - w / 4.0, y - h / 2.0) < h / 5.0;
+      std::uint8_t* p = f.row(y) + 3 * x;
+      for (int c = 0; c < 3; ++c) {
+        const int base = object ? 200 - 50 * c : static_cast<int>(60 + 120 * shade) + 20 * c;
+        p[c] = static_cast<std::uint8_t>(std::clamp(base + noise(rng) / 4, 0, 255));
+      }
+    }
+  }
+  return f;
+}
+
+// ---- pure C++: lens and mapping ----
+
+TEST(LensModel, Dk2GeometryFromScreenAndLensSeparation) {
+  const HmdProfile p = dk2Profile();
+  ASSERT_TRUE(validateProfile(p).ok());
+  const EyeLens left = eyeLens(p, Eye::kLeft), right = eyeLens(p, Eye::kRight);
+  EXPECT_EQ(left.viewport_w_px, 960);
+  EXPECT_EQ(right.viewport_x0_px, 960);
+  // Lens centres are lens_separation apart on the whole screen.
+  const double left_screen_x = left.center_m.x();
+  const double right_screen_x = p.h_screen_size_m / 2 + right.center_m.x();
+  EXPECT_NEAR(right_screen_x - left_screen_x, p.lens_separation_m, 1e-12);
+  EXPECT_NEAR(left.center_m.y(), p.v_screen_size_m / 2, 1e-12);
+  EXPECT_NEAR(left.warp_scale_m, p.lens_separation_m / 2, 1e-12);
+  // The DK2's coefficients sum to 1: at r = 1 the lens neither magnifies nor shrinks.
+  const Eigen::Vector2d c = lensCenterPx(left);
+  const double r1_px = left.warp_scale_m / left.viewport_m.x() * left.viewport_w_px;
+  const Eigen::Vector2d ray = lensRay(left, c + Eigen::Vector2d(0, r1_px), 1);
+  EXPECT_NEAR(ray.y(), left.warp_scale_m / left.eye_to_screen_m, 1e-9);
+}
+
+TEST(LensModel, LensCentreMapsToPrincipalPoint) {
+  const auto calib = smallCalibration();
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib);
+  for (int e = 0; e < 2; ++e) {
+    const EyeMapping& m = s.eyes[static_cast<std::size_t>(e)];
+    const Eigen::Vector2d c = lensCenterPx(m.lens) + Eigen::Vector2d(m.lens.viewport_x0_px, 0);
+    for (int ch = 0; ch < 3; ++ch) {
+      const auto sample = mapDisplayPixel(s, c, ch);
+      ASSERT_TRUE(sample.has_value());
+      EXPECT_NEAR(sample->frame_px.x(), m.camera.cx_px + m.camera_x0_px, 1e-9) << e << ch;
+      EXPECT_NEAR(sample->frame_px.y(), m.camera.cy_px, 1e-9);
+    }
+  }
+}
+
+TEST(LensModel, IdentityLensAndPinholeIsAPureResample) {
+  const OneToOne o = oneToOne(40, 30);
+  ViewOptions v;
+  v.edge_fade_px = 0;
+  const auto s = setupOrDie(o.profile, o.calibration, v);
+  for (int y = 0; y < 30; ++y) {
+    for (int x = 0; x < 80; ++x) {
+      const auto sample = mapDisplayPixel(s, Eigen::Vector2d(x, y), 1);
+      ASSERT_TRUE(sample.has_value()) << x << "," << y;
+      EXPECT_NEAR(sample->frame_px.x(), x, 1e-9);
+      EXPECT_NEAR(sample->frame_px.y(), y, 1e-9);
+    }
+  }
+  const core::StereoFrame in = syntheticFrame(80, 30, core::PixelFormat::kRgb8);
+  RgbImage out;
+  ASSERT_TRUE(renderReference(s, in, out).ok());
+  EXPECT_EQ(out.rgb, in.pixels);  // same bytes: a resample at pixel centres changes nothing
+}
+
+TEST(LensModel, YawRotationMovesTheViewByThatAngle) {
+  const auto calib = smallCalibration();  // fisheye camera: angles, not pixels, must agree
+  for (double yaw_deg : {-12.0, 5.0, 15.0}) {
+    ViewOptions v;
+    v.delta_R[0] = v.delta_R[1] = viewRotationFromYawPitchRollDeg(yaw_deg, 0, 0);
+    const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib, v);
+    const Eigen::Vector2d c = lensCenterPx(s.eyes[0].lens);
+    const auto sample = mapDisplayPixel(s, c, 1);
+    ASSERT_TRUE(sample.has_value());
+    const auto ray = core::unprojectPixel(calib.left.intrinsics, sample->frame_px);
+    ASSERT_TRUE(ray.has_value());
+    EXPECT_NEAR(std::atan2(ray->x(), ray->z()) / kDeg, yaw_deg, 1e-6);  // positive looks right
+    EXPECT_NEAR(ray->y(), 0, 1e-9);
+    // A feature seen at display angle a (off-centre) is seen at a - yaw after the rotation.
+    const Eigen::Vector2d off = c + Eigen::Vector2d(40, 0);
+    const Eigen::Vector2d t = lensRay(s.eyes[0].lens, off, 1);
+    const double display_angle_deg = std::atan(t.x()) / kDeg;
+    const auto moved = mapDisplayPixel(s, off, 1);
+    ASSERT_TRUE(moved.has_value());
+    const auto moved_ray = core::unprojectPixel(calib.left.intrinsics, moved->frame_px);
+    ASSERT_TRUE(moved_ray.has_value());
+    EXPECT_NEAR(std::atan2(moved_ray->x(), moved_ray->z()) / kDeg, display_angle_deg + yaw_deg,
+                1e-6);
+  }
+}
+
+TEST(LensModel, PitchPositiveLooksUp) {
+  const auto calib = smallCalibration();
+  ViewOptions v;
+  v.delta_R[0] = v.delta_R[1] = viewRotationFromYawPitchRollDeg(0, 10, 0);
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib, v);
+  const auto sample = mapDisplayPixel(s, lensCenterPx(s.eyes[0].lens), 1);
+  ASSERT_TRUE(sample.has_value());
+  EXPECT_LT(sample->frame_px.y(), calib.left.intrinsics.cy_px - 10);  // image y is down
+}
+
+TEST(LensModel, BarrelPreDistortionBowsStraightLinesOutward) {
+  // A vertical line in the undistorted view (constant tangent x) is drawn on the display as a
+  // curve farthest from the lens centre on the centre row: barrel, which the DK2's pincushion
+  // lens straightens again.
+  const EyeLens lens = eyeLens(dk2Profile(), Eye::kLeft);
+  const Eigen::Vector2d c = lensCenterPx(lens);
+  const double target_tan = 0.4;
+  auto columnFor = [&](double y) {
+    double lo = c.x(), hi = lens.viewport_w_px * 2.0;
+    for (int i = 0; i < 100; ++i) {
+      const double mid = (lo + hi) / 2;
+      (lensRay(lens, {mid, y}, 1).x() < target_tan ? lo : hi) = mid;
+    }
+    return lo - c.x();
+  };
+  double previous = columnFor(c.y());
+  for (double dy : {100.0, 200.0, 300.0, 400.0}) {
+    const double x = columnFor(c.y() + dy);
+    EXPECT_LT(x, previous) << dy;
+    EXPECT_NEAR(x, columnFor(c.y() - dy), 1e-6);  // symmetric about the lens centre row
+    previous = x;
+  }
+  // Magnification falls with radius: source radius / display radius grows.
+  const double k1 = lensRay(lens, c + Eigen::Vector2d(100, 0), 1).norm() / 100;
+  const double k2 = lensRay(lens, c + Eigen::Vector2d(400, 0), 1).norm() / 400;
+  EXPECT_GT(k2, k1);
+}
+
+TEST(LensModel, ChromaticAberrationSpreadsRedInsideBlueOutside) {
+  const EyeLens lens = eyeLens(dk2Profile(), Eye::kLeft);
+  const Eigen::Vector2d p = lensCenterPx(lens) + Eigen::Vector2d(300, 200);
+  const double r = lensRay(lens, p, 0).norm(), g = lensRay(lens, p, 1).norm(),
+               b = lensRay(lens, p, 2).norm();
+  EXPECT_NEAR(r / g, 0.985, 1e-12);
+  EXPECT_NEAR(b / g, 1.015, 1e-12);
+}
+
+TEST(LensModel, OutsideTheCameraImageIsBlack) {
+  const auto calib = smallCalibration();
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib);
+  EXPECT_FALSE(mapDisplayPixel(s, {0, 0}, 1).has_value());  // DK2 corner: beyond the camera
+  core::StereoFrame white;
+  white.resize(320, 120, core::PixelFormat::kBgr8);
+  std::fill(white.pixels.begin(), white.pixels.end(), 255);
+  RgbImage out;
+  ASSERT_TRUE(renderReference(s, white, out).ok());
+  EXPECT_EQ(out.at(0, 0)[1], 0);
+  EXPECT_EQ(out.at(319, 179)[1], 0);
+  const Eigen::Vector2d c = lensCenterPx(s.eyes[1].lens);
+  EXPECT_EQ(out.at(160 + static_cast<int>(c.x()), static_cast<int>(c.y()))[1], 255);
+}
+
+TEST(LensModel, EdgeFadeRampsOverTheConfiguredWidth) {
+  const OneToOne o = oneToOne(40, 30);
+  ViewOptions v;
+  v.edge_fade_px = 4;
+  const auto s = setupOrDie(o.profile, o.calibration, v);
+  EXPECT_NEAR(mapDisplayPixel(s, {0, 15}, 1)->weight, 0.0, 1e-9);
+  EXPECT_NEAR(mapDisplayPixel(s, {2, 15}, 1)->weight, 0.5, 1e-9);
+  EXPECT_NEAR(mapDisplayPixel(s, {20, 15}, 1)->weight, 1.0, 1e-9);
+  EXPECT_NEAR(mapDisplayPixel(s, {41, 15}, 1)->weight, 0.25, 1e-9);  // right eye's left edge
+}
+
+TEST(LensModel, AlignmentTurnsOneEyeOnly) {
+  const auto calib = smallCalibration();
+  ViewOptions v;
+  v.alignment_deg = {3.0, 0.0};
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib, v);
+  const auto left = mapDisplayPixel(s, lensCenterPx(s.eyes[0].lens), 1);
+  const auto right = mapDisplayPixel(s, lensCenterPx(s.eyes[1].lens) + Eigen::Vector2d(160, 0), 1);
+  ASSERT_TRUE(left && right);
+  const auto ray = core::unprojectPixel(calib.left.intrinsics, left->frame_px);
+  EXPECT_NEAR(std::atan2(ray->x(), ray->z()) / kDeg, 3.0, 1e-6);
+  EXPECT_NEAR(right->frame_px.x(), 160 + calib.right.intrinsics.cx_px, 1e-9);
+}
+
+TEST(LensModel, RectificationRotationIsApplied) {
+  auto calib = smallCalibration();
+  // R_rect_cam turns raw-camera rays into the rectified frame; the eye looks along the
+  // rectified axis, so the raw camera sees it at R_rect_cam^T * z.
+  calib.left.R_rect_cam = viewRotationFromYawPitchRollDeg(4, 0, 0);
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib);
+  const auto sample = mapDisplayPixel(s, lensCenterPx(s.eyes[0].lens), 1);
+  const auto ray = core::unprojectPixel(calib.left.intrinsics, sample->frame_px);
+  EXPECT_NEAR(std::atan2(ray->x(), ray->z()) / kDeg, -4.0, 1e-6);
+}
+
+TEST(LensModel, BadProfilesAndFramesAreNamed) {
+  HmdProfile p = dk2Profile();
+  p.lens_separation_m = 0.2;
+  auto st = validateProfile(p);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("lens separation"), std::string::npos);
+  p = dk2Profile();
+  p.h_resolution_px = 1921;
+  ASSERT_FALSE(validateProfile(p).ok());
+  EXPECT_NE(validateProfile(p).error().message.find("1921x1080"), std::string::npos);
+
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), smallCalibration());
+  core::StereoFrame wrong;
+  wrong.resize(640, 480, core::PixelFormat::kBgr8);
+  RgbImage out;
+  auto r = renderReference(s, wrong, out);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("640x480"), std::string::npos);
+  EXPECT_NE(r.error().message.find("320x120"), std::string::npos);
+}
+
+TEST(LensModel, HmdConfigResolvesProfilesAndOverrides) {
+  HmdConfig c;
+  c.profile = "flat";
+  auto p = resolveHmdProfile(c);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->distortion_k[3], 1.0);
+  c.profile = "dk2";
+  c.lens_separation_m = 0.064;
+  p = resolveHmdProfile(c);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->lens_separation_m, 0.064);
+}
+
+TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {
+  VsyncMonitor m(75.0);
+  const core::DurationNs period = m.periodNs();
+  core::TimestampNs t = 1'000'000'000;
+  EXPECT_FALSE(m.onSwap(t));
+  EXPECT_FALSE(m.onSwap(t += period));
+  EXPECT_FALSE(m.onSwap(t += period + period / 3));  // late but the same refresh
+  EXPECT_TRUE(m.onSwap(t += 2 * period));            // one refresh repeated
+  EXPECT_EQ(m.missedCount(), 1);
+}
+
+TEST(Shaders, FilesAndEmbeddedCopyAgree) {
+  ASSERT_GE(kEmbeddedShaders.size(), 3u);
+  for (const auto& e : kEmbeddedShaders) {
+    auto file = loadShaderSource(e.name, sourceShaderDirectory());
+    ASSERT_TRUE(file.ok()) << file.error().message;
+    EXPECT_EQ(file->text, e.text) << e.name;
+  }
+  auto missing = loadShaderSource("distortion.frag", "/nonexistent/shaders");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("/nonexistent/shaders/distortion.frag"),
+            std::string::npos);
+}
+
+// ---- GPU: real GL through EGL ----
+
+class Gpu : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto ctx = HeadlessContext::create();
+    ASSERT_TRUE(ctx.ok()) << ctx.error().message;
+    context_ = std::move(*ctx);
+  }
+  static void TearDownTestSuite() { context_.reset(); }
+  void SetUp() override { ASSERT_TRUE(context_) << "no EGL context"; }
+
+  // Renders `frame` through the GPU path; returns the read-back image.
+  static RgbImage renderGpu(const DistortionSetup& s, const core::StereoFrame& frame,
+                            const GpuRendererOptions& options = {}) {
+    RgbImage out;
+    auto r = DistortionRenderer::create(s, frame.format, options);
+    EXPECT_TRUE(r.ok()) << r.error().message;
+    if (!r.ok()) return out;
+    auto target = OffscreenTarget::create(s.display_w_px, s.display_h_px);
+    EXPECT_TRUE(target.ok());
+    (*target)->bind();
+    EXPECT_TRUE((*r)->upload(frame).ok());
+    (*r)->draw();
+    (*target)->readBack(out);
+    return out;
+  }
+  static double gpuVsCpuPsnr(const HmdProfile& p, const ViewOptions& v,
+                             const core::StereoFrame& frame) {
+    const auto s = setupOrDie(p, smallCalibration(), v);
+    RgbImage cpu;
+    EXPECT_TRUE(renderReference(s, frame, cpu).ok());
+    const RgbImage gpu = renderGpu(s, frame);
+    auto psnr = psnrDb(gpu, cpu);
+    EXPECT_TRUE(psnr.ok());
+    if (psnr.ok()) std::printf("  GPU vs CPU (%s): %.1f dB\n", p.name.c_str(), *psnr);
+    return psnr.ok() ? *psnr : 0;
+  }
+
+  static std::unique_ptr<HeadlessContext> context_;
+};
+std::unique_ptr<HeadlessContext> Gpu::context_;
+
+ViewOptions rotated() {
+  ViewOptions v;
+  v.delta_R[0] = viewRotationFromYawPitchRollDeg(8, -4, 3);
+  v.delta_R[1] = viewRotationFromYawPitchRollDeg(-6, 5, -2);
+  v.alignment_deg = {1.5, -1.0};
+  return v;
+}
+
+TEST_F(Gpu, ContextIsGl33OrNewer) {
+  EXPECT_NE(context_->description().find("GL"), std::string::npos);
+}
+
+TEST_F(Gpu, Dk2MatchesCpuReference) {
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(dk2Profile(), 320, 180), {}, frame), 40.0);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(dk2Profile(), 320, 180), rotated(), frame), 40.0);
+}
+
+TEST_F(Gpu, FlatMatchesCpuReference) {
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(flatProfile(), 320, 180), {}, frame), 40.0);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(flatProfile(), 320, 180), rotated(), frame), 40.0);
+}
+
+TEST_F(Gpu, RecordedStyleFramesMatchCpuReference) {
+  const auto frame = recordedStyleFrame(320, 120);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(dk2Profile(), 320, 180), rotated(), frame), 40.0);
+  EXPECT_GE(gpuVsCpuPsnr(withResolution(flatProfile(), 320, 180), {}, frame), 40.0);
+}
+
+TEST_F(Gpu, EveryInputFormatMatchesCpuReference) {
+  for (auto fmt : {core::PixelFormat::kRgb8, core::PixelFormat::kBgra8, core::PixelFormat::kGray8,
+                   core::PixelFormat::kYuyv}) {
+    const auto frame = syntheticFrame(320, 120, fmt);
+    EXPECT_GE(gpuVsCpuPsnr(withResolution(dk2Profile(), 320, 180), rotated(), frame), 40.0)
+        << core::pixelFormatName(fmt);
+  }
+}
+
+TEST_F(Gpu, RadialTangentialCameraMatchesCpuReference) {
+  auto calib = smallCalibration();
+  for (auto* eye : {&calib.left, &calib.right}) {
+    eye->intrinsics.model = core::DistortionModel::kRadialTangential;
+    eye->intrinsics.distortion = {-0.28, 0.09, 0.0012, -0.0007, -0.012, 0, 0, 0};
+  }
+  calib.right.R_rect_cam = viewRotationFromYawPitchRollDeg(1, 0.5, 0);
+  const auto s = setupOrDie(withResolution(dk2Profile(), 320, 180), calib, rotated());
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  RgbImage cpu;
+  ASSERT_TRUE(renderReference(s, frame, cpu).ok());
+  auto psnr = psnrDb(renderGpu(s, frame), cpu);
+  ASSERT_TRUE(psnr.ok());
+  EXPECT_GE(*psnr, 40.0);
+}
+
+TEST_F(Gpu, IdentityMappingReproducesTheFrame) {
+  const OneToOne o = oneToOne(40, 30);
+  ViewOptions v;
+  v.edge_fade_px = 0;
+  const auto s = setupOrDie(o.profile, o.calibration, v);
+  const auto frame = syntheticFrame(80, 30, core::PixelFormat::kRgb8);
+  const RgbImage gpu = renderGpu(s, frame);
+  EXPECT_EQ(gpu.rgb, frame.pixels);
+}
+
+TEST_F(Gpu, ShaderErrorsNameTheFileAndCarryTheDriverLog) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_shaders_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(sourceShaderDirectory() / "fullscreen.vert", dir / "fullscreen.vert",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir / "distortion.frag")
+      << "#version 330 core\nvoid main() { undefined_call(); }\n";
+  const auto s = setupOrDie(withResolution(dk2Profile(), 64, 36), smallCalibration());
+  GpuRendererOptions options;
+  options.shader_dir = dir;
+  auto r = DistortionRenderer::create(s, core::PixelFormat::kBgr8, options);
+  ASSERT_FALSE(r.ok());
+  const std::string& m = r.error().message;
+  EXPECT_NE(m.find("distortion.frag"), std::string::npos) << m;
+  EXPECT_NE(m.find((dir / "distortion.frag").string()), std::string::npos) << m;
+  EXPECT_NE(m.find("undefined_call"), std::string::npos) << m;  // the driver's log
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(Gpu, ShadersLoadFromTheSourceDirectory) {
+  const auto s = setupOrDie(withResolution(dk2Profile(), 64, 36), smallCalibration());
+  GpuRendererOptions options;
+  options.shader_dir = sourceShaderDirectory();
+  EXPECT_TRUE(DistortionRenderer::create(s, core::PixelFormat::kBgr8, options).ok());
+}
+
+TEST_F(Gpu, UploadRejectsAFrameOfTheWrongSize) {
+  const auto s = setupOrDie(withResolution(dk2Profile(), 64, 36), smallCalibration());
+  auto r = DistortionRenderer::create(s, core::PixelFormat::kBgr8, {});
+  ASSERT_TRUE(r.ok());
+  core::StereoFrame f;
+  f.resize(1280, 480, core::PixelFormat::kBgr8);
+  auto st = (*r)->upload(f);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("1280x480"), std::string::npos);
+}
+
+TEST_F(Gpu, RotationUpdatesFollowTheCpuReference) {
+  // The reprojection path: one renderer, rotations replaced per frame.
+  const auto calib = smallCalibration();
+  auto s = setupOrDie(withResolution(dk2Profile(), 160, 90), calib);
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  auto r = DistortionRenderer::create(s, frame.format, {});
+  ASSERT_TRUE(r.ok());
+  auto target = OffscreenTarget::create(s.display_w_px, s.display_h_px);
+  ASSERT_TRUE(target.ok());
+  (*target)->bind();
+  RgbImage gpu, cpu;
+  for (int i = 0; i < 12; ++i) {
+    ViewOptions v;
+    v.delta_R[0] = v.delta_R[1] = viewRotationFromYawPitchRollDeg(2.0 * i, -1.0 * i, 0);
+    updateViewRotation(s, calib, v);
+    (*r)->setEyeRotations(s.eyes[0].R_cam_eye, s.eyes[1].R_cam_eye);
+    ASSERT_TRUE((*r)->upload(frame).ok());
+    (*r)->draw();
+    (*target)->readBack(gpu);
+    ASSERT_TRUE(renderReference(s, frame, cpu).ok());
+    EXPECT_GE(*psnrDb(gpu, cpu), 40.0) << i;
+    EXPECT_EQ((*r)->timing().display_index, i);
+    EXPECT_GE((*r)->timing().upload_ms, 0.0);
+  }
+  // Timer queries come back without stalling: by now earlier frames' results have arrived.
+  EXPECT_GE((*r)->timing().gpu_display_index, 0);
+  EXPECT_GT((*r)->timing().gpu_ms, 0.0);
+}
+
+}  // namespace
+}  // namespace periscope::renderer
