@@ -9,6 +9,14 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
              "Log level (the --log-level flag overrides it)");
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
+  auto display =
+      b.section("display", "Where frames are shown: the headset's monitor, a window, or offscreen");
+  renderer::bindDisplayConfig(display, c.display);
+  auto hmd = b.section("hmd", "Headset lens profile and its tuning overrides");
+  renderer::bindHmdConfig(hmd, c.hmd);
+  auto rend =
+      b.section("renderer", "Lens pre-distortion pass: shaders, edge fade, stereo alignment");
+  renderer::bindRendererConfig(rend, c.renderer);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

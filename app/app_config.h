@@ -9,6 +9,7 @@
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
+#include "renderer/renderer_config.h"
 
 namespace periscope::app {
 
@@ -19,6 +20,9 @@ struct LogConfig {
 struct AppConfig {
   LogConfig log;
   core::TelemetryConfig telemetry;
+  renderer::DisplayConfig display;
+  renderer::HmdConfig hmd;
+  renderer::RendererConfig renderer;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -32,3 +32,8 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
 
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
+periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
+  LIBS opencv_core opencv_imgcodecs opencv_imgproc)
+target_compile_definitions(test_renderer_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_renderer_cli periscope)

@@ -8,6 +8,7 @@ namespace periscope::renderer {
 GpuTimerRing::GpuTimerRing() {
   glGenQueries(kSize, queries_.data());
   pending_index_.fill(-1);
+  created_ns_ = core::Clock::nowNs();
 }
 
 GpuTimerRing::~GpuTimerRing() {
@@ -42,7 +43,11 @@ void GpuTimerRing::poll() {
     if (!available) continue;
     GLuint64 elapsed_ns = 0;
     glGetQueryObjectui64v(queries_[s], GL_QUERY_RESULT, &elapsed_ns);
-    if (pending_index_[s] > newest_index_) {
+    // Mesa llvmpipe 22.3 reports the first query after a framebuffer is first drawn as the
+    // absolute clock (its start reads 0). No pass can outlast the ring itself: drop such results.
+    const bool plausible =
+        static_cast<core::DurationNs>(elapsed_ns) <= core::Clock::nowNs() - created_ns_;
+    if (plausible && pending_index_[s] > newest_index_) {
       newest_index_ = pending_index_[s];
       newest_ms_ = static_cast<double>(elapsed_ns) / 1e6;
     }

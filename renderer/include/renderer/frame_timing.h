@@ -66,6 +66,7 @@ class GpuTimerRing {
   std::array<unsigned, kSize> queries_{};
   std::array<std::int64_t, kSize> pending_index_{};  // -1: slot free
   int active_slot_ = -1;
+  core::TimestampNs created_ns_ = 0;
   std::int64_t next_ = 0;
   double newest_ms_ = -1;
   std::int64_t newest_index_ = -1;

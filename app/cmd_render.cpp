@@ -1,0 +1,435 @@
+// app/cmd_render.cpp — `periscope render`: recorded frames through the distortion, offline.
+//
+// Reads a video, an image pattern (frames/%04d.png) or one image with OpenCV, renders each
+// frame headlessly through the GPU path (or the CPU reference with --reference), writes the
+// display images to a directory or a video, and can compare them with another set by PSNR.
+// The camera model is the approximate Ovrvision default until calibration files are wired in.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <optional>
+#include <sstream>
+
+#include "app/commands.h"
+#include "core/camera_model.h"
+#include "core/clock.h"
+#include "core/stop_signal.h"
+#include "core/telemetry.h"
+#include "renderer/distortion_map.h"
+#include "renderer/distortion_renderer.h"
+#include "renderer/headless_context.h"
+#include "renderer/renderer_config.h"
+
+namespace periscope::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RenderOptions {
+  std::string input;
+  std::string hmd;  // empty: hmd.profile from the configuration
+  std::string rotation;
+  std::string out;
+  std::string compare;
+  std::string display_size;
+  std::string telemetry;
+  double min_psnr_db = 40;
+  int max_frames = 0;
+  bool reference = false;
+};
+
+// The frames.csv row (docs/telemetry.md) for an offline frame: no head pose, robot or capture
+// clock, so those columns are 0; view_q* is the reprojection rotation of the left eye.
+struct OfflineFrameRecord {
+  static constexpr std::array<std::string_view, 15> kColumns = {
+      "display_index",    "pose_sample_ns", "predicted_display_ns",
+      "camera_seq_index", "capture_ns",     "robot_pose_ns",
+      "view_qw",          "view_qx",        "view_qy",
+      "view_qz",          "upload_ms",      "draw_ms",
+      "gpu_ms",           "swap_ns",        "missed_vsync_flag"};
+  std::int64_t display_index = 0;
+  std::int64_t camera_seq_index = 0;
+  Eigen::Quaterniond view = Eigen::Quaterniond::Identity();
+  double upload_ms = 0, draw_ms = 0, gpu_ms = -1;
+  std::array<core::TelemetryValue, 15> row() const {
+    return {display_index,   std::int64_t{0}, std::int64_t{0}, camera_seq_index, std::int64_t{0},
+            std::int64_t{0}, view.w(),        view.x(),        view.y(),         view.z(),
+            upload_ms,       draw_ms,         gpu_ms,          std::int64_t{0},  false};
+  }
+};
+
+bool isVideoPath(const std::string& p) {
+  const std::string ext = fs::path(p).extension().string();
+  return ext == ".avi" || ext == ".mp4" || ext == ".mkv" || ext == ".mov";
+}
+
+// Input frames: a video through cv::VideoCapture, a printf pattern or a single image through
+// cv::imread (so an unreadable frame is reported by its own file name).
+class FrameReader {
+ public:
+  static core::Result<FrameReader> open(const std::string& input) {
+    FrameReader r;
+    r.input_ = input;
+    if (input.find('%') != std::string::npos) {
+      r.pattern_ = true;
+      if (!fs::exists(r.patternPath(0)) && !fs::exists(r.patternPath(1)))
+        return core::Error{"input pattern '" + input + "': neither " + r.patternPath(0) + " nor " +
+                           r.patternPath(1) + " exists"};
+      r.next_index_ = fs::exists(r.patternPath(0)) ? 0 : 1;
+      return r;
+    }
+    if (!fs::exists(input)) return core::Error{"input '" + input + "' does not exist"};
+    if (!isVideoPath(input)) {
+      r.single_ = true;
+      return r;
+    }
+    r.video_.open(input);
+    if (!r.video_.isOpened()) return core::Error{"cannot open video '" + input + "'"};
+    return r;
+  }
+  // nullopt at the end of the input; an error names the file and frame.
+  core::Result<std::optional<cv::Mat>> next() {
+    const int frame = frame_++;
+    if (pattern_) {
+      const std::string path = patternPath(next_index_++);
+      if (!fs::exists(path)) return std::optional<cv::Mat>();
+      cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+      if (m.empty())
+        return core::Error{"input frame " + std::to_string(frame) + " (" + path +
+                           ") is not a readable image"};
+      return std::optional<cv::Mat>(m);
+    }
+    if (single_) {
+      if (frame > 0) return std::optional<cv::Mat>();
+      cv::Mat m = cv::imread(input_, cv::IMREAD_COLOR);
+      if (m.empty()) return core::Error{"input '" + input_ + "' is not a readable image"};
+      return std::optional<cv::Mat>(m);
+    }
+    cv::Mat m;
+    if (!video_.read(m) || m.empty()) return std::optional<cv::Mat>();
+    return std::optional<cv::Mat>(m);
+  }
+  std::string describe(int frame) const {
+    if (pattern_) return patternPath(frame);
+    return input_ + " frame " + std::to_string(frame);
+  }
+
+ private:
+  std::string patternPath(int i) const {
+    std::vector<char> buf(input_.size() + 32);
+    std::snprintf(buf.data(), buf.size(), input_.c_str(), i);
+    return buf.data();
+  }
+  std::string input_;
+  bool pattern_ = false, single_ = false;
+  int next_index_ = 0, frame_ = 0;
+  cv::VideoCapture video_;
+};
+
+core::Result<std::array<double, 3>> parseRotation(const std::string& text) {
+  std::array<double, 3> v{0, 0, 0};
+  if (text.empty()) return v;
+  std::istringstream in(text);
+  char c1 = 0, c2 = 0;
+  if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',' || !in.eof())
+    return core::Error{"--rotation '" + text + "': expected yaw,pitch,roll in degrees"};
+  return v;
+}
+
+core::Result<std::pair<int, int>> parseSize(const std::string& text) {
+  int w = 0, h = 0;
+  char x = 0;
+  std::istringstream in(text);
+  if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < 2 || h < 1 || w % 2 != 0)
+    return core::Error{"--display-size '" + text + "': expected WIDTHxHEIGHT with an even width"};
+  return std::make_pair(w, h);
+}
+
+renderer::RgbImage toRgb(const cv::Mat& bgr) {
+  renderer::RgbImage img;
+  img.resize(bgr.cols, bgr.rows);
+  for (int y = 0; y < bgr.rows; ++y)
+    for (int x = 0; x < bgr.cols; ++x) {
+      const auto& p = bgr.at<cv::Vec3b>(y, x);
+      std::uint8_t* o = img.at(x, y);
+      o[0] = p[2], o[1] = p[1], o[2] = p[0];
+    }
+  return img;
+}
+
+cv::Mat toBgr(const renderer::RgbImage& img) {
+  cv::Mat m(img.height_px, img.width_px, CV_8UC3);
+  for (int y = 0; y < img.height_px; ++y)
+    for (int x = 0; x < img.width_px; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      m.at<cv::Vec3b>(y, x) = cv::Vec3b(p[2], p[1], p[0]);
+    }
+  return m;
+}
+
+std::string frameFileName(int i) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%04d.png", i);
+  return name;
+}
+
+int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
+  const AppConfig& cfg = loaded.config;
+  renderer::HmdConfig hmd_cfg = cfg.hmd;
+  if (!o.hmd.empty()) hmd_cfg.profile = o.hmd;
+  auto profile = renderer::resolveHmdProfile(hmd_cfg);
+  if (!profile) {
+    spdlog::error("{}", profile.error().message);
+    return 2;
+  }
+  if (!o.display_size.empty()) {
+    auto size = parseSize(o.display_size);
+    if (!size) {
+      spdlog::error("{}", size.error().message);
+      return 2;
+    }
+    *profile = renderer::withResolution(*profile, size->first, size->second);
+  }
+  auto rotation = parseRotation(o.rotation);
+  if (!rotation) {
+    spdlog::error("{}", rotation.error().message);
+    return 2;
+  }
+  const core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
+  renderer::ViewOptions view;
+  view.delta_R[0] = view.delta_R[1] =
+      renderer::viewRotationFromYawPitchRollDeg((*rotation)[0], (*rotation)[1], (*rotation)[2]);
+  view.alignment_deg = cfg.renderer.alignment_deg;
+  view.edge_fade_px = cfg.renderer.edge_fade_px;
+  auto setup = renderer::makeDistortionSetup(*profile, calibration, view);
+  if (!setup) {
+    spdlog::error("{}", setup.error().message);
+    return 2;
+  }
+  auto reader = FrameReader::open(o.input);
+  if (!reader) {
+    spdlog::error("{}", reader.error().message);
+    return 1;
+  }
+
+  const bool to_video = !o.out.empty() && isVideoPath(o.out);
+  cv::VideoWriter video;
+  if (!o.out.empty() && !to_video) {
+    std::error_code ec;
+    fs::create_directories(o.out, ec);
+    if (ec) {
+      spdlog::error("cannot create output directory '{}': {}", o.out, ec.message());
+      return 1;
+    }
+  }
+
+  std::unique_ptr<core::TelemetryWriter> telemetry;
+  core::TelemetryStream* frames_stream = nullptr;
+  if (!o.telemetry.empty()) {
+    auto w = core::TelemetryWriter::open(o.telemetry);
+    if (!w) {
+      spdlog::error("{}", w.error().message);
+      return 1;
+    }
+    telemetry = std::move(*w);
+    auto s = telemetry->addStream<OfflineFrameRecord>("frames");
+    if (!s) {
+      spdlog::error("{}", s.error().message);
+      return 1;
+    }
+    frames_stream = *s;
+  }
+
+  std::unique_ptr<renderer::HeadlessContext> context;
+  std::unique_ptr<renderer::DistortionRenderer> gpu;
+  std::unique_ptr<renderer::OffscreenTarget> target;
+  if (!o.reference) {
+    auto ctx = renderer::HeadlessContext::create();
+    if (!ctx) {
+      spdlog::error("{}", ctx.error().message);
+      return 1;
+    }
+    context = std::move(*ctx);
+    spdlog::info("GL: {}", context->description());
+    renderer::GpuRendererOptions gopt;
+    gopt.shader_dir = cfg.renderer.shader_dir;
+    gopt.pbo_count = cfg.renderer.pbo_count;
+    auto r = renderer::DistortionRenderer::create(*setup, core::PixelFormat::kBgr8, gopt);
+    if (!r) {
+      spdlog::error("{}", r.error().message);
+      return 1;
+    }
+    gpu = std::move(*r);
+    auto t = renderer::OffscreenTarget::create(setup->display_w_px, setup->display_h_px);
+    if (!t) {
+      spdlog::error("{}", t.error().message);
+      return 1;
+    }
+    target = std::move(*t);
+    target->bind();
+  }
+
+  core::StereoFrame frame;
+  renderer::RgbImage out;
+  int count = 0, below = 0;
+  double gpu_ms_sum = 0, min_psnr = std::numeric_limits<double>::infinity();
+  int gpu_ms_count = 0;
+  std::int64_t last_gpu_index = -1;
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  auto collectGpu = [&] {
+    const auto& t = gpu->timing();
+    if (t.gpu_display_index > last_gpu_index) {
+      last_gpu_index = t.gpu_display_index;
+      gpu_ms_sum += t.gpu_ms;
+      ++gpu_ms_count;
+    }
+  };
+  while (o.max_frames <= 0 || count < o.max_frames) {
+    if (core::stopRequested()) break;
+    auto next = reader->next();
+    if (!next) {
+      spdlog::error("{}", next.error().message);
+      return 1;
+    }
+    if (!next->has_value()) break;
+    const cv::Mat& m = **next;
+    if (m.cols != setup->frame_w_px || m.rows != setup->frame_h_px) {
+      spdlog::error("{}: {}x{} but the camera model needs {}x{} (side by side)",
+                    reader->describe(count), m.cols, m.rows, setup->frame_w_px, setup->frame_h_px);
+      return 1;
+    }
+    frame.resize(m.cols, m.rows, core::PixelFormat::kBgr8);
+    for (int y = 0; y < m.rows; ++y) std::memcpy(frame.row(y), m.ptr(y), frame.strideBytes());
+    frame.sequence = count;
+    OfflineFrameRecord rec;
+    rec.display_index = count;
+    rec.camera_seq_index = count;
+    rec.view = Eigen::Quaterniond(view.delta_R[0]);
+    if (gpu) {
+      if (auto st = gpu->upload(frame); !st) {
+        spdlog::error("{}: {}", reader->describe(count), st.error().message);
+        return 1;
+      }
+      gpu->draw();
+      target->readBack(out);
+      collectGpu();
+      rec.upload_ms = gpu->timing().upload_ms;
+      rec.draw_ms = gpu->timing().draw_ms;
+      rec.gpu_ms = gpu->timing().gpu_ms;
+    } else {
+      const core::TimestampNs t0 = core::Clock::nowNs();
+      if (auto st = renderer::renderReference(*setup, frame, out); !st) {
+        spdlog::error("{}: {}", reader->describe(count), st.error().message);
+        return 1;
+      }
+      rec.draw_ms = core::nsToMs(core::Clock::nowNs() - t0);
+    }
+    if (frames_stream) frames_stream->pushRecord(rec);
+    if (!o.out.empty()) {
+      const cv::Mat bgr = toBgr(out);
+      if (to_video) {
+        if (!video.isOpened()) {
+          video.open(o.out, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0, bgr.size());
+          if (!video.isOpened()) {
+            spdlog::error("cannot write video '{}'", o.out);
+            return 1;
+          }
+        }
+        video.write(bgr);
+      } else {
+        const std::string path = (fs::path(o.out) / frameFileName(count)).string();
+        if (!cv::imwrite(path, bgr)) {
+          spdlog::error("cannot write '{}'", path);
+          return 1;
+        }
+      }
+    }
+    if (!o.compare.empty()) {
+      const std::string path = (fs::path(o.compare) / frameFileName(count)).string();
+      const cv::Mat other = cv::imread(path, cv::IMREAD_COLOR);
+      if (other.empty()) {
+        spdlog::error("compare: frame {} ({}) is missing or unreadable", count, path);
+        return 1;
+      }
+      auto psnr = renderer::psnrDb(out, toRgb(other));
+      if (!psnr) {
+        spdlog::error("compare: frame {} ({}): {}", count, path, psnr.error().message);
+        return 1;
+      }
+      min_psnr = std::min(min_psnr, *psnr);
+      if (*psnr < o.min_psnr_db) ++below;
+      std::cout << "frame " << count << " psnr_db " << *psnr
+                << (*psnr < o.min_psnr_db ? " BELOW" : "") << "\n";
+    }
+    ++count;
+  }
+  if (gpu) {
+    // Results of the last frames arrive once the GPU is idle; readBack already waited for it.
+    gpu->draw();
+    collectGpu();
+  }
+  const double elapsed_s = core::nsToS(core::Clock::nowNs() - start_ns);
+  if (count == 0) {
+    spdlog::error("input '{}' holds no frames", o.input);
+    return 1;
+  }
+  std::cout << "rendered " << count << " frames " << setup->display_w_px << "x"
+            << setup->display_h_px << " (" << profile->name << ", "
+            << (o.reference ? "CPU reference" : "GPU") << ") at " << count / elapsed_s
+            << " frames/s\n";
+  if (gpu) {
+    if (gpu_ms_count > 0)
+      std::cout << "GPU ms/frame " << gpu_ms_sum / gpu_ms_count << " (timer queries, "
+                << gpu_ms_count << " frames)\n";
+    else
+      std::cout << "GPU ms/frame unavailable (no timer query results)\n";
+  }
+  if (!o.compare.empty()) {
+    std::cout << "min psnr_db " << min_psnr << ", " << below << " frames below " << o.min_psnr_db
+              << "\n";
+    if (below > 0) return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void addRenderCommand(CLI::App& app, CommandContext& ctx) {
+  auto* cmd = app.add_subcommand(
+      "render", "Render recorded frames through the lens pre-distortion offline (headless GL)");
+  auto o = std::make_shared<RenderOptions>();
+  cmd->add_option("--input", o->input,
+                  "Side-by-side frames: a video file, an image pattern (frames/%04d.png) or one "
+                  "image")
+      ->required();
+  cmd->add_option("--hmd", o->hmd, "Lens profile (default: hmd.profile)")
+      ->check(CLI::IsMember({"dk2", "flat", "openhmd"}));
+  cmd->add_option("--rotation", o->rotation,
+                  "Reprojection rotation yaw,pitch,roll in degrees (yaw right, pitch up)");
+  cmd->add_option("--out", o->out,
+                  "Output: a directory (frame_0000.png, ...) or a video file (.avi, .mp4, .mkv)");
+  cmd->add_flag("--reference", o->reference,
+                "Render with the CPU reference (double precision) instead of the GPU");
+  cmd->add_option("--compare", o->compare,
+                  "Directory of frame_NNNN.png to compare with; prints PSNR per frame");
+  cmd->add_option("--min-psnr", o->min_psnr_db, "With --compare: exit 3 if any frame is below, dB");
+  cmd->add_option("--display-size", o->display_size,
+                  "Render at WIDTHxHEIGHT instead of the profile's resolution (same optics)");
+  cmd->add_option("--frames", o->max_frames, "Render at most this many frames (0: all)");
+  cmd->add_option("--telemetry", o->telemetry,
+                  "Write frames.csv (docs/telemetry.md) to this directory");
+  cmd->callback([&ctx, o] {
+    auto loaded = ctx.loadConfig();
+    if (!loaded) return;
+    ctx.exit_code = runRender(*o, *loaded);
+  });
+}
+
+}  // namespace periscope::app

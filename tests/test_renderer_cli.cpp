@@ -1,0 +1,121 @@
+// tests/test_renderer_cli.cpp — `periscope render` end to end: GPU and CPU reference agree,
+// compare exits non-zero below the threshold, bad input names the file and frame.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int exit_code;
+  std::string out;  // stdout and stderr together
+};
+
+Run runPeriscope(const std::string& args) {
+  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
+  Run r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class RenderCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("periscope_render_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "in");
+    // Three 1280x480 side-by-side frames (the default camera model's size): a moving grid.
+    for (int i = 0; i < 3; ++i) {
+      cv::Mat m(480, 1280, CV_8UC3, cv::Scalar(40, 90, 140));
+      for (int x = (i * 7) % 40; x < 1280; x += 40)
+        cv::line(m, {x, 0}, {x, 479}, cv::Scalar(250, 250, 250), 3);
+      for (int y = 0; y < 480; y += 40) cv::line(m, {0, y}, {1279, y}, cv::Scalar(20, 200, 60), 3);
+      cv::circle(m, {320, 240}, 60, cv::Scalar(0, 0, 255), -1);
+      cv::circle(m, {960, 240}, 60, cv::Scalar(255, 0, 0), -1);
+      char name[32];
+      std::snprintf(name, sizeof name, "%04d.png", i);
+      cv::imwrite((dir_ / "in" / name).string(), m);
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& rel) const { return (dir_ / rel).string(); }
+  fs::path dir_;
+};
+
+TEST_F(RenderCli, GpuMatchesReferenceAndReportsTiming) {
+  const std::string common = "render --input " + path("in/%04d.png") +
+                             " --hmd dk2 --display-size 480x270 --rotation 5,-3,2";
+  auto ref = runPeriscope(common + " --reference --out " + path("ref"));
+  ASSERT_EQ(ref.exit_code, 0) << ref.out;
+  EXPECT_NE(ref.out.find("rendered 3 frames 480x270"), std::string::npos) << ref.out;
+  ASSERT_TRUE(fs::exists(path("ref/frame_0002.png")));
+  auto gpu = runPeriscope(common + " --out " + path("gpu") + " --compare " + path("ref") +
+                          " --min-psnr 40 --telemetry " + path("tel"));
+  ASSERT_EQ(gpu.exit_code, 0) << gpu.out;
+  EXPECT_NE(gpu.out.find("frame 2 psnr_db"), std::string::npos) << gpu.out;
+  EXPECT_NE(gpu.out.find("frames/s"), std::string::npos) << gpu.out;
+  EXPECT_NE(gpu.out.find("GPU ms/frame "), std::string::npos) << gpu.out;
+  EXPECT_EQ(gpu.out.find("unavailable"), std::string::npos) << gpu.out;
+  std::ifstream csv(path("tel/frames.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("display_index,pose_sample_ns", 0), 0u) << header;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 3);
+}
+
+TEST_F(RenderCli, CompareBelowThresholdExitsNonZero) {
+  const std::string common = "render --input " + path("in/%04d.png") + " --display-size 240x136";
+  ASSERT_EQ(runPeriscope(common + " --hmd flat --out " + path("flat")).exit_code, 0);
+  auto r = runPeriscope(common + " --hmd dk2 --compare " + path("flat") + " --min-psnr 40");
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("BELOW"), std::string::npos) << r.out;
+}
+
+TEST_F(RenderCli, WritesAVideo) {
+  auto r = runPeriscope("render --input " + path("in/%04d.png") + " --display-size 240x136 --out " +
+                        path("out.avi"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_GT(fs::file_size(path("out.avi")), 1000u);
+}
+
+TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
+  auto missing = runPeriscope("render --input " + path("nothing.png"));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.out.find(path("nothing.png")), std::string::npos) << missing.out;
+
+  std::ofstream(path("in/0003.png")) << "not a png";
+  auto corrupt = runPeriscope("render --input " + path("in/%04d.png") + " --display-size 240x136");
+  EXPECT_NE(corrupt.exit_code, 0);
+  EXPECT_NE(corrupt.out.find("frame 3"), std::string::npos) << corrupt.out;
+  EXPECT_NE(corrupt.out.find(path("in/0003.png")), std::string::npos) << corrupt.out;
+
+  cv::imwrite(path("small.png"), cv::Mat(100, 200, CV_8UC3, cv::Scalar(1, 2, 3)));
+  auto small = runPeriscope("render --input " + path("small.png"));
+  EXPECT_NE(small.exit_code, 0);
+  EXPECT_NE(small.out.find("200x100"), std::string::npos) << small.out;
+  EXPECT_NE(small.out.find("1280x480"), std::string::npos) << small.out;
+
+  auto rot = runPeriscope("render --input " + path("small.png") + " --rotation 5,x");
+  EXPECT_EQ(rot.exit_code, 2);
+  EXPECT_NE(rot.out.find("--rotation"), std::string::npos) << rot.out;
+}
+
+}  // namespace
