@@ -4,6 +4,7 @@ add_subdirectory(${PROJECT_SOURCE_DIR}/shaders ${CMAKE_CURRENT_BINARY_DIR}/shade
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(GLEW REQUIRED)
 pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)
 pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
 
 # Every shader's text in one generated .cpp, so an installed binary needs no source tree.
@@ -28,13 +29,15 @@ add_library(periscope_renderer
   src/distortion_renderer.cpp
   src/frame_timing.cpp
   src/openhmd_profile.cpp
+  src/window.cpp
+  src/x11_screenshot.cpp
   ${embedded_cpp}
 )
 add_library(periscope::renderer ALIAS periscope_renderer)
 target_include_directories(periscope_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_renderer
   PUBLIC periscope::core
-  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::OPENHMD)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 PkgConfig::X11 PkgConfig::OPENHMD)
 target_compile_definitions(periscope_renderer PRIVATE
   PERISCOPE_SOURCE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")
 periscope_warnings(periscope_renderer)

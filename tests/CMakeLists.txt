@@ -37,3 +37,19 @@ periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
   LIBS opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(test_renderer_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_renderer_cli periscope)
+
+# Window tests run against a private Xvfb (a CTest fixture) on a display number picked once at
+# configure time; the fixture fails clearly if that number is taken.
+if(NOT PERISCOPE_TEST_XVFB_DISPLAY)
+  string(RANDOM LENGTH 3 ALPHABET 123456789 xvfb_number)
+  set(PERISCOPE_TEST_XVFB_DISPLAY ":${xvfb_number}" CACHE STRING "X display for the window tests' Xvfb")
+endif()
+set(xvfb_pidfile ${CMAKE_CURRENT_BINARY_DIR}/xvfb_renderer.pid)
+add_test(NAME renderer_xvfb_start COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/xvfb.sh start
+         ${PERISCOPE_TEST_XVFB_DISPLAY} ${xvfb_pidfile})
+add_test(NAME renderer_xvfb_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/xvfb.sh stop
+         ${PERISCOPE_TEST_XVFB_DISPLAY} ${xvfb_pidfile})
+set_tests_properties(renderer_xvfb_start PROPERTIES FIXTURES_SETUP renderer_xvfb)
+set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvfb)
+periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
+  PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})

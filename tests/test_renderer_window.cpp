@@ -1,0 +1,104 @@
+// tests/test_renderer_window.cpp — the GLFW window under Xvfb: what is on screen after a swap is
+// the CPU reference's picture; fullscreen finds its monitor by index and rejects unknown names.
+#include <gtest/gtest.h>
+
+#include "core/camera_model.h"
+#include "renderer/distortion_map.h"
+#include "renderer/distortion_renderer.h"
+#include "renderer/window.h"
+
+namespace periscope::renderer {
+namespace {
+
+core::StereoCalibration smallCalibration() {
+  core::StereoCalibration s = core::approximateOvrvisionCalibration();
+  for (auto* eye : {&s.left, &s.right}) {
+    auto& c = eye->intrinsics;
+    c.width_px = 160;
+    c.height_px = 120;
+    c.fx_px = c.fy_px = 100;
+    c.cx_px = 79.5;
+    c.cy_px = 59.5;
+  }
+  return s;
+}
+
+core::StereoFrame checkerFrame() {
+  core::StereoFrame f;
+  f.resize(320, 120, core::PixelFormat::kBgr8);
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 320; ++x) {
+      std::uint8_t* p = f.row(y) + 3 * x;
+      const bool on = ((x / 10) + (y / 10)) % 2 == 0;
+      p[0] = on ? 240 : 10, p[1] = static_cast<std::uint8_t>(y * 2),
+      p[2] = static_cast<std::uint8_t>(x % 256);
+    }
+  return f;
+}
+
+// Draws `frame` into the window and checks the screenshot against the CPU reference.
+void expectScreenIsReference(Window& w, const HmdProfile& profile) {
+  ViewOptions v;
+  v.delta_R[0] = v.delta_R[1] = viewRotationFromYawPitchRollDeg(4, 2, 0);
+  auto s = makeDistortionSetup(profile, smallCalibration(), v);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const auto frame = checkerFrame();
+  auto r = DistortionRenderer::create(*s, frame.format, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  RgbImage screen, cpu;
+  for (int i = 0; i < 3; ++i) {  // a few frames: the screenshot is of the latest swap
+    w.pollClose();
+    w.bindFramebuffer();
+    ASSERT_TRUE((*r)->upload(frame).ok());
+    (*r)->draw();
+    w.swap((*r)->timing());
+    EXPECT_GT((*r)->timing().swap_ns, 0);
+  }
+  ASSERT_TRUE(w.screenshot(screen).ok());
+  ASSERT_TRUE(renderReference(*s, frame, cpu).ok());
+  auto psnr = psnrDb(screen, cpu);
+  ASSERT_TRUE(psnr.ok()) << psnr.error().message;
+  EXPECT_GE(*psnr, 40.0);
+}
+
+TEST(Window, WindowedScreenshotIsTheExpectedPicture) {
+  WindowOptions o;
+  o.width_px = 320;
+  o.height_px = 180;
+  o.vsync = false;
+  auto w = Window::open(o);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  ASSERT_EQ((*w)->framebufferWidthPx(), 320);
+  ASSERT_EQ((*w)->framebufferHeightPx(), 180);
+  expectScreenIsReference(**w, withResolution(dk2Profile(), 320, 180));
+}
+
+TEST(Window, FullscreenOnMonitorByIndex) {
+  auto monitors = Window::listMonitors();
+  ASSERT_TRUE(monitors.ok()) << monitors.error().message;
+  ASSERT_FALSE(monitors->empty());
+  WindowOptions o;
+  o.fullscreen = true;
+  o.monitor = "0";
+  o.vsync = false;
+  auto w = Window::open(o);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  EXPECT_FALSE((*w)->monitorName().empty());
+  const int width = (*w)->framebufferWidthPx(), height = (*w)->framebufferHeightPx();
+  EXPECT_EQ(width, 1280);  // the fixture's Xvfb screen
+  EXPECT_EQ(height, 720);
+  expectScreenIsReference(**w, withResolution(flatProfile(), width, height));
+}
+
+TEST(Window, UnknownMonitorNameListsThoseConnected) {
+  WindowOptions o;
+  o.fullscreen = true;
+  o.monitor = "NoSuchHeadset";
+  auto w = Window::open(o);
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().message.find("NoSuchHeadset"), std::string::npos) << w.error().message;
+  EXPECT_NE(w.error().message.find("0: "), std::string::npos) << w.error().message;
+}
+
+}  // namespace
+}  // namespace periscope::renderer
