@@ -20,3 +20,7 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+periscope_bench(bench_renderer SOURCES bench_renderer.cpp
+  LIBS periscope::renderer opencv_core opencv_imgproc)

@@ -267,6 +267,10 @@ void DistortionRenderer::draw() {
   timing_.draw_ms = core::nsToMs(core::Clock::nowNs() - start_ns);
 }
 
+void DistortionRenderer::finish() {
+  glFinish();
+}
+
 core::Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width_px,
                                                                        int height_px) {
   std::unique_ptr<OffscreenTarget> t(new OffscreenTarget());  // private ctor

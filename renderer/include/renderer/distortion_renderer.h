@@ -41,6 +41,8 @@ class DistortionRenderer {
                        const Eigen::Matrix3d& R_cam_eye_right);
   // Draws the display image into the bound draw framebuffer (viewport = display size).
   void draw();
+  // Blocks until the GPU has executed everything submitted (offline rendering, benchmarks).
+  void finish();
   // Timing of the last upload + draw; swap_ns and missed_vsync are filled by the window.
   FrameTiming& timing() { return timing_; }
 
