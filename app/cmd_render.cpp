@@ -371,8 +371,8 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     ++count;
   }
   if (gpu) {
-    // Results of the last frames arrive once the GPU is idle; readBack already waited for it.
-    gpu->draw();
+    // The last frame's query is done: readBack waited for the GPU.
+    gpu->pollGpuTiming();
     collectGpu();
   }
   const double elapsed_s = core::nsToS(core::Clock::nowNs() - start_ns);

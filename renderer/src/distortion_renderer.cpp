@@ -260,15 +260,19 @@ void DistortionRenderer::draw() {
   glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
   glDrawArrays(GL_TRIANGLES, 0, 3);
   gl.timers.end();
-  gl.timers.poll();
   timing_.display_index = frame_index_++;
-  timing_.gpu_ms = gl.timers.newestMs();
-  timing_.gpu_display_index = gl.timers.newestIndex();
+  pollGpuTiming();
   timing_.draw_ms = core::nsToMs(core::Clock::nowNs() - start_ns);
 }
 
 void DistortionRenderer::finish() {
   glFinish();
+}
+
+void DistortionRenderer::pollGpuTiming() {
+  gl_->timers.poll();
+  timing_.gpu_ms = gl_->timers.newestMs();
+  timing_.gpu_display_index = gl_->timers.newestIndex();
 }
 
 core::Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width_px,

@@ -43,6 +43,8 @@ class DistortionRenderer {
   void draw();
   // Blocks until the GPU has executed everything submitted (offline rendering, benchmarks).
   void finish();
+  // Collects finished timer queries into timing() without waiting (draw() does this too).
+  void pollGpuTiming();
   // Timing of the last upload + draw; swap_ns and missed_vsync are filled by the window.
   FrameTiming& timing() { return timing_; }
 
