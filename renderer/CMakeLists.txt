@@ -7,6 +7,19 @@ pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)
 pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
 
+# Dear ImGui (Debian libimgui-dev): the library, plus its GLFW and OpenGL3 backends, which
+# Debian ships as example sources only; built here as third-party code (no Periscope warnings).
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+find_path(IMGUI_BACKEND_SRC_DIR imgui_impl_opengl3.cpp
+  PATHS /usr/share/doc/libimgui-dev/examples/backends REQUIRED NO_DEFAULT_PATH)
+add_library(periscope_imgui_backends STATIC
+  ${IMGUI_BACKEND_SRC_DIR}/imgui_impl_glfw.cpp
+  ${IMGUI_BACKEND_SRC_DIR}/imgui_impl_opengl3.cpp)
+find_path(IMGUI_BACKEND_INCLUDE_DIR imgui_impl_opengl3.h PATH_SUFFIXES imgui/backends REQUIRED)
+target_include_directories(periscope_imgui_backends PUBLIC ${IMGUI_BACKEND_INCLUDE_DIR})
+target_link_libraries(periscope_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 ${CMAKE_DL_LIBS})
+set_target_properties(periscope_imgui_backends PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # Every shader's text in one generated .cpp, so an installed binary needs no source tree.
 set(embedded_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_shaders.cpp)
 string(REPLACE ";" "|" shader_list "${PERISCOPE_SHADER_FILES}")
@@ -30,6 +43,8 @@ add_library(periscope_renderer
   src/frame_timing.cpp
   src/openhmd_profile.cpp
   src/window.cpp
+  src/hud.cpp
+  src/lens_tuning.cpp
   src/x11_screenshot.cpp
   ${embedded_cpp}
 )
@@ -37,7 +52,8 @@ add_library(periscope::renderer ALIAS periscope_renderer)
 target_include_directories(periscope_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_renderer
   PUBLIC periscope::core
-  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 PkgConfig::X11 PkgConfig::OPENHMD)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 PkgConfig::X11 PkgConfig::OPENHMD
+          periscope_imgui_backends)
 target_compile_definitions(periscope_renderer PRIVATE
   PERISCOPE_SOURCE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")
 periscope_warnings(periscope_renderer)

@@ -9,8 +9,8 @@ packages=(
   libeigen3-dev libspdlog-dev libtomlplusplus-dev libcli11-dev
   # capture
   libopencv-dev
-  # renderer (GLFW window, headless EGL on Mesa)
-  libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri
+  # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
+  libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
   # audio
   portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2
   # robot link

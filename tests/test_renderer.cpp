@@ -14,6 +14,7 @@
 #include "renderer/frame_timing.h"
 #include "renderer/headless_context.h"
 #include "renderer/lens_model.h"
+#include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/shader_library.h"
 
@@ -338,6 +339,46 @@ TEST(LensModel, HmdConfigResolvesProfilesAndOverrides) {
   p = resolveHmdProfile(c);
   ASSERT_TRUE(p.ok());
   EXPECT_EQ(p->lens_separation_m, 0.064);
+}
+
+TEST(LensTuning, KeysStepAndSaveBackToTheConfigFile) {
+  const HmdProfile p = dk2Profile();
+  RendererConfig rc;
+  LensTuning t = tuningFrom(p, rc);
+  EXPECT_EQ(t.lens_separation_m, 0.0635);
+  EXPECT_NEAR(t.warp_scale_m, 0.03175, 1e-12);
+  applyTuningKey(t, TuningKey::kSeparationUp);
+  applyTuningKey(t, TuningKey::kWarpDown);
+  applyTuningKey(t, TuningKey::kLeftAlignUp);
+  applyTuningKey(t, TuningKey::kRightAlignDown);
+  EXPECT_NEAR(t.lens_separation_m, 0.064, 1e-12);
+  EXPECT_NEAR(t.warp_scale_m, 0.03125, 1e-12);
+  EXPECT_NEAR(t.alignment_deg[0], 0.1, 1e-12);
+  EXPECT_NEAR(t.alignment_deg[1], -0.1, 1e-12);
+  EXPECT_NEAR(eyeLens(tunedProfile(p, t), Eye::kLeft).warp_scale_m, 0.03125, 1e-12);
+
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("periscope_tuning_" + std::to_string(::getpid()) + ".toml");
+  std::ofstream(file) << "[log]\nlevel = 'debug'\n[hmd]\nprofile = 'dk2'\n";
+  ASSERT_TRUE(saveTuning(file, t).ok());
+  auto back = core::loadConfigFile(file);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ((*back)["log"]["level"].value_or(std::string()), "debug");  // other keys kept
+  EXPECT_EQ((*back)["hmd"]["profile"].value_or(std::string()), "dk2");
+  EXPECT_NEAR((*back)["hmd"]["lens_separation_m"].value_or(0.0), 0.064, 1e-12);
+  EXPECT_NEAR((*back)["renderer"]["alignment_deg"][1].value_or(0.0), -0.1, 1e-12);
+  // And the saved file reads back through the config binder.
+  core::ConfigBinder b(&*back);
+  HmdConfig hmd;
+  RendererConfig rend;
+  auto hs = b.section("hmd", "");
+  bindHmdConfig(hs, hmd);
+  auto rs = b.section("renderer", "");
+  bindRendererConfig(rs, rend);
+  EXPECT_NEAR(hmd.lens_separation_m, 0.064, 1e-12);
+  EXPECT_NEAR(rend.alignment_deg[0], 0.1, 1e-12);
+  std::filesystem::remove(file);
+  EXPECT_FALSE(saveTuning("/nonexistent/dir/p.toml", t).ok());
 }
 
 TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {

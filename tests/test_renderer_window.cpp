@@ -2,9 +2,12 @@
 // the CPU reference's picture; fullscreen finds its monitor by index and rejects unknown names.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "core/camera_model.h"
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
+#include "renderer/hud.h"
 #include "renderer/window.h"
 
 namespace periscope::renderer {
@@ -88,6 +91,58 @@ TEST(Window, FullscreenOnMonitorByIndex) {
   EXPECT_EQ(width, 1280);  // the fixture's Xvfb screen
   EXPECT_EQ(height, 720);
   expectScreenIsReference(**w, withResolution(flatProfile(), width, height));
+}
+
+TEST(Window, HudDrawsCrosshairsAndPanelOverThePicture) {
+  WindowOptions o;
+  o.width_px = 320;
+  o.height_px = 180;
+  o.vsync = false;
+  auto w = Window::open(o);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  const HmdProfile profile = withResolution(dk2Profile(), 320, 180);
+  auto s = makeDistortionSetup(profile, smallCalibration(), {});
+  ASSERT_TRUE(s.ok());
+  auto r = DistortionRenderer::create(*s, core::PixelFormat::kBgr8, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  auto hud = Hud::create(**w, tuningFrom(profile, {}), true);
+  ASSERT_TRUE(hud.ok()) << hud.error().message;
+  const std::array<Eigen::Vector2d, 2> centres = {
+      lensCenterPx(s->eyes[0].lens).array().round().matrix(),
+      (lensCenterPx(s->eyes[1].lens) + Eigen::Vector2d(160, 0)).array().round().matrix()};
+  const std::string_view lines[] = {"robot: simulated", "audio: 48 kHz"};
+  const auto frame = checkerFrame();
+  RgbImage with_hud, without_hud;
+  for (bool visible : {true, false}) {
+    (*hud)->setVisible(visible);
+    for (int i = 0; i < 3; ++i) {
+      (*w)->pollClose();
+      (*w)->bindFramebuffer();
+      ASSERT_TRUE((*r)->upload(frame).ok());
+      (*r)->draw();
+      (*hud)->draw((*r)->timing(), lines, centres);
+      (*w)->swap((*r)->timing());
+    }
+    ASSERT_TRUE((*w)->screenshot(visible ? with_hud : without_hud).ok());
+  }
+  for (const auto& c : centres) {
+    const int cx = static_cast<int>(c.x()), cy = static_cast<int>(c.y());
+    for (int d : {-10, 10}) {  // on both crosshair arms, away from the exact centre
+      const std::uint8_t* h = with_hud.at(cx + d, cy);
+      const std::uint8_t* v = with_hud.at(cx, cy + d);
+      EXPECT_TRUE(h[0] < 60 && h[1] > 200 && h[2] < 60)
+          << int(h[0]) << "," << int(h[1]) << "," << int(h[2]);
+      EXPECT_TRUE(v[0] < 60 && v[1] > 200 && v[2] < 60);
+      const std::uint8_t* n = without_hud.at(cx + d, cy);
+      EXPECT_FALSE(n[0] < 60 && n[1] > 200 && n[2] < 60);
+    }
+  }
+  // The status panel (top left) changed the picture there; hidden, the picture is the plain one.
+  long changed = 0;
+  for (int y = 12; y < 60; ++y)
+    for (int x = 12; x < 150; ++x)
+      changed += std::memcmp(with_hud.at(x, y), without_hud.at(x, y), 3) != 0;
+  EXPECT_GT(changed, 500);
 }
 
 TEST(Window, UnknownMonitorNameListsThoseConnected) {

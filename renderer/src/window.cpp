@@ -144,6 +144,10 @@ core::Status Window::screenshot(RgbImage& out) {
   return {};
 }
 
+GLFWwindow* Window::glfwHandle() const {
+  return state_->window;
+}
+
 int Window::framebufferWidthPx() const {
   int w = 0, h = 0;
   glfwGetFramebufferSize(state_->window, &w, &h);

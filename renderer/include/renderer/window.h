@@ -14,6 +14,8 @@
 #include "renderer/frame_timing.h"
 #include "renderer/image.h"
 
+struct GLFWwindow;
+
 namespace periscope::renderer {
 
 struct WindowOptions {
@@ -47,6 +49,7 @@ class Window {
   int framebufferWidthPx() const;
   int framebufferHeightPx() const;
   const std::string& monitorName() const { return monitor_name_; }  // empty when windowed
+  GLFWwindow* glfwHandle() const;  // for the HUD's input and ImGui backend
 
   // "index: name (WxH @ Hz)" per connected monitor; needs a display.
   static core::Result<std::vector<std::string>> listMonitors();
