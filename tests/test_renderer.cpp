@@ -540,6 +540,34 @@ TEST_F(Gpu, ShadersLoadFromTheSourceDirectory) {
   EXPECT_TRUE(DistortionRenderer::create(s, core::PixelFormat::kBgr8, options).ok());
 }
 
+TEST_F(Gpu, RetunedMappingFollowsTheCpuReference) {
+  const auto calib = smallCalibration();
+  const HmdProfile p = withResolution(dk2Profile(), 160, 90);
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  auto s = setupOrDie(p, calib);
+  auto r = DistortionRenderer::create(s, frame.format, {});
+  ASSERT_TRUE(r.ok());
+  LensTuning t = tuningFrom(p, {});
+  for (int i = 0; i < 6; ++i) applyTuningKey(t, TuningKey::kSeparationUp);
+  applyTuningKey(t, TuningKey::kWarpDown);
+  ViewOptions v;
+  v.alignment_deg = {1.0, -1.0};
+  const auto retuned = setupOrDie(tunedProfile(p, t), calib, v);
+  ASSERT_TRUE((*r)->setMapping(retuned).ok());
+  auto target = OffscreenTarget::create(160, 90);
+  ASSERT_TRUE(target.ok());
+  (*target)->bind();
+  ASSERT_TRUE((*r)->upload(frame).ok());
+  (*r)->draw();
+  RgbImage gpu, cpu, old_cpu;
+  (*target)->readBack(gpu);
+  ASSERT_TRUE(renderReference(retuned, frame, cpu).ok());
+  ASSERT_TRUE(renderReference(s, frame, old_cpu).ok());
+  EXPECT_GE(*psnrDb(gpu, cpu), 40.0);
+  EXPECT_LT(*psnrDb(gpu, old_cpu), 35.0);  // the re-tune really changed the picture
+  EXPECT_FALSE((*r)->setMapping(setupOrDie(withResolution(dk2Profile(), 64, 36), calib)).ok());
+}
+
 TEST_F(Gpu, UploadRejectsAFrameOfTheWrongSize) {
   const auto s = setupOrDie(withResolution(dk2Profile(), 64, 36), smallCalibration());
   auto r = DistortionRenderer::create(s, core::PixelFormat::kBgr8, {});

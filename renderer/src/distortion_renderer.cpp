@@ -145,16 +145,25 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
   }
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 
-  // Everything except the rotations is fixed for the renderer's life: set it once.
-  const GLuint p = gl.distortion.id();
-  glUseProgram(p);
+  gl.loc_R_cam_eye = gl.distortion.uniform("u_R_cam_eye");
+  r->uploadMappingUniforms();
+  glUseProgram(0);
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    return core::Error{"GL error " + glErrorText(e) + " while creating the distortion renderer"};
+  return r;
+}
+
+// Looks uniforms up by name (allocates): at creation and on a lens re-tune, never per frame.
+void DistortionRenderer::uploadMappingUniforms() {
+  Gl& gl = *gl_;
+  glUseProgram(gl.distortion.id());
   glUniform1i(gl.distortion.uniform("u_frame"), 0);
-  glUniform2f(gl.distortion.uniform("u_frame_px"), static_cast<float>(setup.frame_w_px),
-              static_cast<float>(setup.frame_h_px));
-  glUniform1f(gl.distortion.uniform("u_display_h_px"), static_cast<float>(setup.display_h_px));
-  glUniform1f(gl.distortion.uniform("u_edge_fade_px"), static_cast<float>(setup.edge_fade_px));
+  glUniform2f(gl.distortion.uniform("u_frame_px"), static_cast<float>(setup_.frame_w_px),
+              static_cast<float>(setup_.frame_h_px));
+  glUniform1f(gl.distortion.uniform("u_display_h_px"), static_cast<float>(setup_.display_h_px));
+  glUniform1f(gl.distortion.uniform("u_edge_fade_px"), static_cast<float>(setup_.edge_fade_px));
   for (int e = 0; e < 2; ++e) {
-    const EyeMapping& m = setup.eyes[static_cast<std::size_t>(e)];
+    const EyeMapping& m = setup_.eyes[static_cast<std::size_t>(e)];
     auto loc = [&](const char* name) {
       return gl.distortion.uniform((std::string(name) + "[" + std::to_string(e) + "]").c_str());
     };
@@ -179,11 +188,17 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
     glUniform2f(loc("u_cam_size_px"), f(c.width_px), f(c.height_px));
     glUniform1f(loc("u_cam_x0_px"), f(m.camera_x0_px));
   }
-  gl.loc_R_cam_eye = gl.distortion.uniform("u_R_cam_eye");
   glUseProgram(0);
-  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-    return core::Error{"GL error " + glErrorText(e) + " while creating the distortion renderer"};
-  return r;
+  rotations_dirty_ = true;
+}
+
+core::Status DistortionRenderer::setMapping(const DistortionSetup& setup) {
+  if (setup.display_w_px != setup_.display_w_px || setup.display_h_px != setup_.display_h_px ||
+      setup.frame_w_px != setup_.frame_w_px || setup.frame_h_px != setup_.frame_h_px)
+    return core::Error{"a new mapping must keep the display and frame sizes"};
+  setup_ = setup;
+  uploadMappingUniforms();
+  return {};
 }
 
 core::Status DistortionRenderer::upload(const core::StereoFrame& frame) {

@@ -39,6 +39,9 @@ class DistortionRenderer {
   // New per-eye rotations (reprojection); takes effect at the next draw. No allocation.
   void setEyeRotations(const Eigen::Matrix3d& R_cam_eye_left,
                        const Eigen::Matrix3d& R_cam_eye_right);
+  // A whole new mapping (lens re-tuned from the HUD, new calibration) of the same sizes.
+  // Not for every frame: it looks uniforms up by name.
+  core::Status setMapping(const DistortionSetup& setup);
   // Draws the display image into the bound draw framebuffer (viewport = display size).
   void draw();
   // Blocks until the GPU has executed everything submitted (offline rendering, benchmarks).
@@ -54,6 +57,7 @@ class DistortionRenderer {
  private:
   struct Gl;
   DistortionRenderer(const DistortionSetup& setup, core::PixelFormat format);
+  void uploadMappingUniforms();
   DistortionSetup setup_;
   core::PixelFormat format_;
   std::unique_ptr<Gl> gl_;
