@@ -11,6 +11,7 @@
 #include "core/result.h"
 #include "core/telemetry_config.h"
 #include "robotlink/robotlink_config.h"
+#include "renderer/renderer_config.h"
 
 namespace periscope::app {
 
@@ -26,6 +27,9 @@ struct AppConfig {
   robotlink::MappingConfig mapping;
   robotlink::SafetyConfig safety;
   capture::CaptureConfig camera;
+  renderer::DisplayConfig display;
+  renderer::HmdConfig hmd;
+  renderer::RendererConfig renderer;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -27,5 +27,6 @@ void addRecordPoseCommand(CLI::App& app, CommandContext& ctx);
 void addAnalyzeCommand(CLI::App& app, CommandContext& ctx);
 void addRecordCommand(CLI::App& app, CommandContext& ctx);
 void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
+void addRenderCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   app::addAnalyzeCommand(cli, ctx);
   app::addRecordCommand(cli, ctx);
   app::addCalibrateCommand(cli, ctx);
+  app::addRenderCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

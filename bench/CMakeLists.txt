@@ -26,3 +26,7 @@ periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analys
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 periscope_bench(bench_capture SOURCES bench_capture.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_videoio)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+periscope_bench(bench_renderer SOURCES bench_renderer.cpp
+  LIBS periscope::renderer opencv_core opencv_imgproc)
