@@ -1,0 +1,28 @@
+# audio: stereo microphone passthrough (PortAudio), drift-compensating bridge, processing chain.
+pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+pkg_check_modules(JACK REQUIRED IMPORTED_TARGET jack)
+
+add_library(periscope_audio
+  src/audio_config.cpp
+  src/biquad.cpp
+  src/chain.cpp
+  src/clock_bridge.cpp
+  src/delay_estimate.cpp
+  src/drift_controller.cpp
+  src/supervisor.cpp
+  src/wav_process.cpp
+  src/portaudio/pa_common.cpp
+  src/portaudio/devices.cpp
+  src/portaudio/pa_passthrough.cpp
+  src/portaudio/round_trip.cpp
+  src/jack/jack_patch.cpp
+)
+add_library(periscope::audio ALIAS periscope_audio)
+target_include_directories(periscope_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(periscope_audio
+  PUBLIC periscope::core
+  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::JACK
+          Threads::Threads spdlog::spdlog)
+periscope_warnings(periscope_audio)

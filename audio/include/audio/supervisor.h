@@ -1,0 +1,47 @@
+// audio/supervisor.h — keeps the passthrough running: opens it, watches it, retries on failure.
+//
+// Owns one thread. A missing device, a failed open, a stream PortAudio reports stopped, or a
+// stream whose callbacks stall for stall_timeout_ms (a vanished USB device, a JACK server that
+// went away) is logged once with the reason and retried every audio.retry_period_ms by
+// re-initialising PortAudio (which rescans the devices); it never throws or aborts, so the rest
+// of `periscope run` carries on without sound. Every audio.status_period_ms it pushes an
+// AudioStatusRecord to `telemetry` (if given; it must outlive the supervisor).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "audio/audio_config.h"
+#include "audio/passthrough.h"
+#include "core/telemetry.h"
+
+namespace periscope::audio {
+
+struct SupervisorState {
+  bool running = false;           // a passthrough is open and delivering
+  std::uint64_t open_attempts = 0;
+  std::uint64_t failures = 0;     // failed opens + lost streams
+  std::string last_error;         // empty while running without trouble
+  std::optional<PassthroughStatus> status;  // of the running passthrough
+};
+
+class AudioSupervisor {
+ public:
+  // Starts the thread at once; it returns immediately whether or not a device is there.
+  AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
+                  int stall_timeout_ms = 1000);
+  ~AudioSupervisor();  // stops the thread, closes the streams
+  AudioSupervisor(const AudioSupervisor&) = delete;
+  AudioSupervisor& operator=(const AudioSupervisor&) = delete;
+
+  SupervisorState state() const;
+  // A round trip measured elsewhere (e.g. --measure-latency) to report in audio.csv.
+  void setMeasuredLatencyMs(double latency_ms);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace periscope::audio

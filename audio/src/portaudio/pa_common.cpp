@@ -1,0 +1,95 @@
+// audio/src/portaudio/pa_common.cpp — PortAudio session, host API and device lookup.
+#include "pa_common.h"
+
+#include <pa_jack.h>
+
+#include <algorithm>
+#include <cctype>
+
+namespace periscope::audio::pa {
+
+std::string paError(PaError e) {
+  std::string s = Pa_GetErrorText(e);
+  if (e == paUnanticipatedHostError) {
+    const PaHostErrorInfo* h = Pa_GetLastHostErrorInfo();
+    if (h && h->errorText) s += std::string(" (") + h->errorText + ")";
+  }
+  return s;
+}
+
+core::Result<std::unique_ptr<Session>> Session::open(const std::string& jack_client_name) {
+  // Must precede Pa_Initialize: the JACK host API opens its client there.
+  PaJack_SetClientName(jack_client_name.c_str());
+  const PaError e = Pa_Initialize();
+  if (e != paNoError) return core::Error{"PortAudio initialisation failed: " + paError(e)};
+  return std::unique_ptr<Session>(new Session());
+}
+
+Session::~Session() { Pa_Terminate(); }
+
+core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api) {
+  if (host_api == "default") return PaHostApiIndex{-1};
+  const PaHostApiTypeId type = host_api == "jack" ? paJACK : paALSA;
+  const PaHostApiIndex i = Pa_HostApiTypeIdToHostApiIndex(type);
+  if (i < 0)
+    return core::Error{"audio.host_api = \"" + host_api +
+                       "\": that host API is not available (for JACK: is a server running, "
+                       "and JACK_DEFAULT_SERVER set if it is not the default one?)"};
+  return i;
+}
+
+namespace {
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+}  // namespace
+
+std::string describeDevice(PaDeviceIndex d) {
+  const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
+  if (!info) return "device " + std::to_string(d);
+  return "'" + std::string(info->name) + "' (" + Pa_GetHostApiInfo(info->hostApi)->name +
+         ", index " + std::to_string(d) + ")";
+}
+
+core::Result<PaDeviceIndex> resolveDevice(const std::string& spec, PaHostApiIndex api, bool input,
+                                          int channels, const std::string& key) {
+  const char* dir = input ? "input" : "output";
+  auto usable = [&](PaDeviceIndex d) {
+    const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
+    if (!info || (api >= 0 && info->hostApi != api)) return false;
+    return (input ? info->maxInputChannels : info->maxOutputChannels) >= channels;
+  };
+  const int count = Pa_GetDeviceCount();
+  if (count <= 0) return core::Error{key + ": no audio devices found (none connected?)"};
+  if (spec.empty()) {
+    PaDeviceIndex d = paNoDevice;
+    if (api >= 0) {
+      const PaHostApiInfo* h = Pa_GetHostApiInfo(api);
+      d = input ? h->defaultInputDevice : h->defaultOutputDevice;
+    } else {
+      d = input ? Pa_GetDefaultInputDevice() : Pa_GetDefaultOutputDevice();
+    }
+    if (d == paNoDevice || !usable(d))
+      return core::Error{key + " is empty but there is no default " + dir + " device with " +
+                         std::to_string(channels) + " channels"};
+    return d;
+  }
+  if (std::all_of(spec.begin(), spec.end(), [](unsigned char c) { return std::isdigit(c); })) {
+    const int d = std::stoi(spec);
+    if (d >= count) return core::Error{key + " = \"" + spec + "\": no device with that index"};
+    if (!usable(d))
+      return core::Error{key + " = \"" + spec + "\": " + describeDevice(d) + " has no " +
+                         std::to_string(channels) + "-channel " + dir +
+                         (api >= 0 ? " on the chosen host API" : "")};
+    return d;
+  }
+  const std::string want = lower(spec);
+  for (PaDeviceIndex d = 0; d < count; ++d)
+    if (usable(d) && lower(Pa_GetDeviceInfo(d)->name).find(want) != std::string::npos) return d;
+  return core::Error{key + " = \"" + spec + "\": no " + dir + " device with " +
+                     std::to_string(channels) +
+                     " channels has that in its name (see `periscope audio --list`)"};
+}
+
+}  // namespace periscope::audio::pa
