@@ -27,3 +27,10 @@ add_dependencies(test_core telemetry_signal_child)
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
+
+# Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h).
+pkg_check_modules(TEST_JACK REQUIRED IMPORTED_TARGET jack)
+pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+periscope_test(test_audio SOURCES test_audio.cpp
+  LIBS periscope::audio PkgConfig::TEST_JACK PkgConfig::TEST_SNDFILE
+  PROPERTIES TIMEOUT 120)

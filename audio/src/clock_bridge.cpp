@@ -74,16 +74,17 @@ double ClockBridge::estimatedFill(core::TimestampNs now_ns) const {
     if (push_seq_.load(std::memory_order_relaxed) != before) continue;
     // Frames the producer has captured but not yet pushed, at most one block.
     const double since = std::clamp(core::nsToS(now_ns - t) * s_.input_rate_hz, 0.0, block);
-    return fill + since + static_cast<double>(staged_count_);
+    return fill + since + static_cast<double>(staged_count_) + src_held_frames_;
   }
-  return static_cast<double>(ring_.fill() + staged_count_);  // producer busy: plain fill
+  // Producer busy: plain fill.
+  return static_cast<double>(ring_.fill() + staged_count_) + src_held_frames_;
 }
 
 void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns) {
   const double target = static_cast<double>(s_.target_fill_frames);
   const double fill = estimatedFill(now_ns);
   fill_frames_.store(fill, std::memory_order_relaxed);
-  const double error = fill - target;
+  double error = fill - target;
   const double dt_s = static_cast<double>(frames) / s_.output_rate_hz;
   if (filling_) {
     std::memset(out, 0, frames * 2 * sizeof(float));
@@ -102,6 +103,7 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
       staged_begin_ += from_staging;
       staged_count_ -= from_staging;
       ring_.discard(excess - from_staging);
+      error = estimatedFill(now_ns) - target;
     } else {
       filling_ = true;
       std::memset(out, 0, frames * 2 * sizeof(float));
@@ -109,6 +111,7 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
     }
   }
   const double correction = controller_.update(error, dt_s);
+  fill_frames_.store(target + controller_.filteredErrorFrames(), std::memory_order_relaxed);
   locked_.store(controller_.locked(), std::memory_order_relaxed);
   const double ratio = 1.0 + correction;  // input consumed per output, relative to nominal
   ratio_.store(ratio, std::memory_order_relaxed);
@@ -116,6 +119,9 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
 }
 
 void ClockBridge::resample(float* out, std::size_t frames, double src_ratio) {
+  // libsamplerate ramps linearly from the previous ratio to this one across the call.
+  const double mean_ratio = last_src_ratio_ > 0 ? 0.5 * (last_src_ratio_ + src_ratio) : src_ratio;
+  last_src_ratio_ = src_ratio;
   std::size_t produced = 0;
   while (produced < frames) {
     const std::size_t remaining = frames - produced;
@@ -148,6 +154,10 @@ void ClockBridge::resample(float* out, std::size_t frames, double src_ratio) {
       std::memset(out + produced * 2, 0, remaining * 2 * sizeof(float));
       return;
     }
+    // The converter keeps input inside itself; count it, or the loop sees a fill that is not
+    // there (and oscillates). Bounded error: the ramp approximation telescopes.
+    src_held_frames_ += static_cast<double>(d.input_frames_used) -
+                        static_cast<double>(d.output_frames_gen) / mean_ratio;
     staged_begin_ += static_cast<std::size_t>(d.input_frames_used);
     staged_count_ -= static_cast<std::size_t>(d.input_frames_used);
     produced += static_cast<std::size_t>(d.output_frames_gen);

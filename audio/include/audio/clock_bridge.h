@@ -37,7 +37,7 @@ struct ClockBridgeSettings {
 };
 
 struct ClockBridgeStatus {
-  double fill_frames = 0.0;   // estimated at the last pull
+  double fill_frames = 0.0;   // estimated at the last pull (the drift loop's filtered view)
   double ratio = 1.0;         // input frames consumed per output frame, relative to nominal
   std::uint64_t underrun_count = 0;  // pulls that ran out of input mid-block
   std::uint64_t overrun_count = 0;   // pushes that did not fit
@@ -73,6 +73,8 @@ class ClockBridge {
   std::unique_ptr<float[]> staging_;  // frames read from the ring but not yet consumed
   std::size_t staging_capacity_frames_ = 0;
   std::size_t staged_begin_ = 0, staged_count_ = 0;
+  double src_held_frames_ = 0.0;  // input inside libsamplerate, not yet turned into output
+  double last_src_ratio_ = 0.0;
   bool filling_ = true;  // before the first lock or after a low resync: silent until target
 
   // Producer's last push, for the fill estimate (seqlock: odd while being written).

@@ -6,7 +6,9 @@
 // Kp = 2 zeta w / Fs_in, Ki = w^2 / Fs_in; the integrator converges to the clock drift d.
 // Bandwidth is wide (fast lock) for lock_time_s after start or a resync, then narrow (so buffer
 // jitter does not modulate the pitch) — zita-ajbridge's 1 Hz for 4 s, then 0.05 Hz. The
-// correction is clamped to +-max_correction. Pure arithmetic; safe in a callback.
+// correction is clamped to +-max_correction. The error first passes a one-pole low-pass at
+// 8x the loop bandwidth: callback timestamps jitter by a fraction of a block, and unfiltered
+// that jitter would go straight through Kp into the pitch. Pure arithmetic; safe in a callback.
 #pragma once
 
 namespace periscope::audio {
@@ -28,13 +30,20 @@ class DriftController {
   // Returns the correction c: consume (1 + c) input frames per nominal input frame.
   double update(double error_frames, double dt_s);
 
-  void relock() { since_lock_s_ = 0.0; }  // back to wide bandwidth (after a resync)
+  // Back to wide bandwidth (after a resync); the drift estimate is kept, the filter restarts.
+  void relock() {
+    since_lock_s_ = 0.0;
+    primed_ = false;
+  }
   bool locked() const { return since_lock_s_ >= s_.lock_time_s; }
   double driftEstimate() const { return integral_; }  // the producer's relative clock error
+  double filteredErrorFrames() const { return filtered_error_; }
 
  private:
   DriftControllerSettings s_;
   double integral_ = 0.0;
+  double filtered_error_ = 0.0;
+  bool primed_ = false;  // the filter starts at the first error, not at 0
   double since_lock_s_ = 0.0;
 };
 

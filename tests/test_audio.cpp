@@ -1,0 +1,448 @@
+// tests/test_audio.cpp — audio: chain, high-pass response, drift loop, delay estimate, WAV, JACK streams.
+#include <gtest/gtest.h>
+#include <sndfile.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include "audio/audio_config.h"
+#include "audio/biquad.h"
+#include "audio/chain.h"
+#include "audio/clock_bridge.h"
+#include "audio/delay_estimate.h"
+#include "audio/devices.h"
+#include "audio/jack_patch.h"
+#include "audio/passthrough.h"
+#include "audio/round_trip.h"
+#include "audio/spsc_ring.h"
+#include "audio/supervisor.h"
+#include "audio/wav_process.h"
+#include "jack_test_server.h"
+
+namespace periscope::audio {
+namespace {
+
+constexpr double kRate = 48000.0;
+constexpr double kPi = std::numbers::pi;
+
+std::vector<float> stereoSine(double freq_hz, double amp_l, double amp_r, std::size_t frames) {
+  std::vector<float> x(frames * 2);
+  for (std::size_t i = 0; i < frames; ++i) {
+    const double s = std::sin(2 * kPi * freq_hz * static_cast<double>(i) / kRate);
+    x[2 * i] = static_cast<float>(amp_l * s);
+    x[2 * i + 1] = static_cast<float>(amp_r * s);
+  }
+  return x;
+}
+
+double rmsDb(const std::vector<float>& x, int ch, std::size_t from_frame) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = from_frame; i < x.size() / 2; ++i, ++n) sum += double(x[2 * i + ch]) * x[2 * i + ch];
+  return 10 * std::log10(sum / static_cast<double>(n));
+}
+
+// ---- high-pass and chain --------------------------------------------------------------------
+
+TEST(HighPass, DesignMatchesButterworthAt20_100_1000Hz) {
+  const auto c = butterworthHighPass(100.0, kRate);
+  for (double f : {20.0, 100.0, 1000.0})
+    EXPECT_NEAR(magnitudeDb(c, f, kRate), butterworthHighPassTargetDb(100.0, f), 0.5) << f << " Hz";
+  EXPECT_NEAR(butterworthHighPassTargetDb(100.0, 100.0), -3.0103, 1e-3);
+  EXPECT_NEAR(butterworthHighPassTargetDb(100.0, 20.0), -27.96, 0.01);
+}
+
+TEST(HighPass, ChainResponseMeasuredWithSinesWithinHalfDb) {
+  for (double f : {20.0, 100.0, 1000.0}) {
+    ChainSettings s;  // defaults: high-pass on at 100 Hz, unity gain
+    ProcessingChain chain(s);
+    const std::size_t frames = static_cast<std::size_t>(kRate * 2);  // 2 s, 40 periods at 20 Hz
+    auto x = stereoSine(f, 0.5, 0.5, frames);
+    auto in = x;
+    for (std::size_t i = 0; i < frames; i += 64) chain.process(x.data() + 2 * i, std::min<std::size_t>(64, frames - i));
+    // Skip the first second (filter settling), compare output to input level.
+    const std::size_t from = static_cast<std::size_t>(kRate);
+    const double gain_db = rmsDb(x, 0, from) - rmsDb(in, 0, from);
+    EXPECT_NEAR(gain_db, butterworthHighPassTargetDb(100.0, f), 0.5) << f << " Hz";
+    EXPECT_NEAR(rmsDb(x, 1, from) - rmsDb(in, 1, from), gain_db, 1e-3) << "channels differ";
+  }
+}
+
+TEST(Chain, SwapMonoGainMuteAndMeters) {
+  ChainSettings s;
+  s.highpass_enabled = false;
+  ProcessingChain chain(s);
+  std::vector<float> x{0.5f, -0.25f, 0.5f, -0.25f};
+  chain.process(x.data(), 2);
+  EXPECT_FLOAT_EQ(x[0], 0.5f);
+  EXPECT_FLOAT_EQ(x[1], -0.25f);
+  EXPECT_NEAR(chain.meters().peak_left_db, 20 * std::log10(0.5), 1e-4);
+  EXPECT_NEAR(chain.meters().peak_right_db, 20 * std::log10(0.25), 1e-4);
+
+  chain.setSwap(true);
+  x = {0.5f, -0.25f};
+  chain.process(x.data(), 1);
+  EXPECT_FLOAT_EQ(x[0], -0.25f);
+  EXPECT_FLOAT_EQ(x[1], 0.5f);
+
+  chain.setSwap(false);
+  chain.setMono(true);
+  x = {0.5f, -0.25f};
+  chain.process(x.data(), 1);
+  EXPECT_FLOAT_EQ(x[0], 0.125f);
+  EXPECT_FLOAT_EQ(x[1], 0.125f);
+
+  chain.setMono(false);
+  chain.setGainDb(-6.0206);
+  x = {0.5f, -0.5f};
+  chain.process(x.data(), 1);
+  EXPECT_NEAR(x[0], 0.25f, 1e-5);
+  EXPECT_NEAR(x[1], -0.25f, 1e-5);
+
+  chain.setMute(true);
+  x = {0.5f, -0.5f};
+  chain.process(x.data(), 1);
+  EXPECT_EQ(x[0], 0.0f);
+  EXPECT_EQ(chain.meters().peak_left_db, -120.0f);
+}
+
+// ---- ring and drift loop ------------------------------------------------------------------
+
+TEST(SpscFrameRing, WrapsAroundAndReportsShortWrites) {
+  SpscFrameRing ring(8);
+  std::vector<float> a(12), b(12);
+  for (int i = 0; i < 12; ++i) a[i] = static_cast<float>(i);
+  EXPECT_EQ(ring.write(a.data(), 6), 6u);
+  EXPECT_EQ(ring.read(b.data(), 4), 4u);
+  EXPECT_EQ(ring.write(a.data(), 6), 6u);   // wraps
+  EXPECT_EQ(ring.write(a.data(), 6), 0u);   // full: 8 frames held
+  EXPECT_EQ(ring.fill(), 8u);
+  EXPECT_EQ(ring.read(b.data(), 6), 6u);
+  EXPECT_EQ(b[0], 8.0f);   // frame 4 of the first write
+  EXPECT_EQ(b[4], 0.0f);   // frame 0 of the second write, across the wrap
+  EXPECT_EQ(b[11], 7.0f);
+  EXPECT_EQ(ring.discard(10), 2u);
+  EXPECT_EQ(ring.fill(), 0u);
+}
+
+struct DriftRun {
+  double min_fill = 1e9, max_fill = -1e9;  // after lock
+  double mean_ratio = 0;  // over the last minute
+  ClockBridgeStatus status;
+  double target = 0;
+};
+
+// Producer blocks of 64 frames on a clock `ppm` off; consumer blocks of 128 on the nominal
+// clock; simulated time, so 10 minutes take seconds. Each callback's timestamp carries up to
+// +-0.25 ms of scheduling jitter (deterministic), as real callbacks do.
+DriftRun simulateDrift(double ppm, double minutes) {
+  AudioConfig c;
+  auto settings = c.bridgeSettings(kRate, kRate);
+  auto bridge = ClockBridge::create(settings);
+  EXPECT_TRUE(bridge.ok());
+  DriftRun run;
+  run.target = static_cast<double>(settings.target_fill_frames);
+  const double in_period_s = 64.0 / (kRate * (1.0 + ppm * 1e-6));
+  const double out_period_s = 128.0 / kRate;
+  std::vector<float> in(64 * 2), out(128 * 2);
+  std::size_t phase = 0;
+  std::uint32_t lcg = 12345;
+  const auto jitter_s = [&lcg] {
+    lcg = lcg * 1664525u + 1013904223u;
+    return (static_cast<double>(lcg >> 8) / 16777216.0 - 0.5) * 0.5e-3;
+  };
+  double t_in = 0.0, t_out = 0.0005;  // arbitrary phase between the two clocks
+  const double end_s = minutes * 60.0;
+  const double settled_s = 30.0;  // wide lock (4 s) then narrow-loop settling
+  double ratio_sum = 0;
+  std::size_t ratio_n = 0;
+  while (t_out < end_s) {
+    if (t_in <= t_out) {
+      for (std::size_t i = 0; i < 64; ++i, ++phase) {
+        const float v = static_cast<float>(0.3 * std::sin(2 * kPi * 440.0 * double(phase) / kRate));
+        in[2 * i] = v;
+        in[2 * i + 1] = -v;
+      }
+      (*bridge)->push(in.data(), 64, core::sToNs(t_in + jitter_s()));
+      t_in += in_period_s;
+    } else {
+      (*bridge)->pull(out.data(), 128, core::sToNs(t_out + jitter_s()));
+      if (t_out > settled_s) {
+        const auto st = (*bridge)->status();
+        run.min_fill = std::min(run.min_fill, st.fill_frames);
+        run.max_fill = std::max(run.max_fill, st.fill_frames);
+        if (t_out > end_s - 60.0) {
+          ratio_sum += st.ratio;
+          ++ratio_n;
+        }
+      }
+      t_out += out_period_s;
+    }
+  }
+  run.status = (*bridge)->status();
+  run.mean_ratio = ratio_sum / static_cast<double>(std::max<std::size_t>(ratio_n, 1));
+  return run;
+}
+
+TEST(ClockBridge, TracksPlusMinus200ppmForTenMinutesWithoutUnderruns) {
+  for (double ppm : {200.0, -200.0}) {
+    const DriftRun r = simulateDrift(ppm, 10.0);
+    // Stated band after lock: target +- 16 frames (one third of a millisecond).
+    EXPECT_GT(r.min_fill, r.target - 16) << ppm << " ppm";
+    EXPECT_LT(r.max_fill, r.target + 16) << ppm << " ppm";
+    EXPECT_EQ(r.status.underrun_count, 0u) << ppm << " ppm";
+    EXPECT_EQ(r.status.overrun_count, 0u) << ppm << " ppm";
+    EXPECT_EQ(r.status.resync_count, 0u) << ppm << " ppm";
+    EXPECT_TRUE(r.status.locked);
+    // The ratio settles on the clock difference.
+    EXPECT_NEAR((r.mean_ratio - 1.0) * 1e6, ppm, 5.0) << ppm << " ppm";
+    std::printf("%+.0f ppm: fill after lock %.1f..%.1f (target %.0f), ratio %+.1f ppm\n", ppm,
+                r.min_fill, r.max_fill, r.target, (r.mean_ratio - 1.0) * 1e6);
+  }
+}
+
+TEST(ClockBridge, LargeErrorIsAHardResync) {
+  AudioConfig c;
+  auto bridge = ClockBridge::create(c.bridgeSettings(kRate, kRate));
+  ASSERT_TRUE(bridge.ok());
+  std::vector<float> block(64 * 2, 0.1f), out(64 * 2);
+  core::TimestampNs t = 0;
+  for (int i = 0; i < 10; ++i) (*bridge)->push(block.data(), 64, t);  // 640 frames: fills
+  (*bridge)->pull(out.data(), 64, t);  // reaches the target: playing from now
+  for (int i = 0; i < 40; ++i) (*bridge)->push(block.data(), 64, t);  // +2560: far too full
+  (*bridge)->pull(out.data(), 64, t);
+  EXPECT_EQ((*bridge)->status().resync_count, 1u);
+  (*bridge)->pull(out.data(), 64, t);
+  // Re-centred: from ~2800 frames to the 240-frame target less what the pulls took.
+  EXPECT_NEAR((*bridge)->status().fill_frames, 240.0, 100.0);
+}
+
+TEST(ClockBridge, RejectsATargetTheRingCannotHold) {
+  ClockBridgeSettings s;
+  s.target_fill_frames = 5000;
+  s.capacity_frames = 8192;
+  auto bridge = ClockBridge::create(s);
+  ASSERT_FALSE(bridge.ok());
+  EXPECT_NE(bridge.error().message.find("target fill 5000"), std::string::npos);
+}
+
+// ---- delay estimate -----------------------------------------------------------------------
+
+TEST(DelayEstimate, FindsAFractionalDelayToATenthOfASample) {
+  TestSignalSettings sig;
+  const auto ref = testSignal(sig, 0);
+  for (double delay : {0.0, 123.4, 1000.75}) {
+    std::vector<float> rec(ref.size() + 2000);
+    for (std::size_t i = 0; i < rec.size(); ++i)
+      rec[i] = static_cast<float>(0.7 * testSignalSample(sig, 0, static_cast<double>(i), delay));
+    const auto est = estimateDelay(ref, rec, 2000, kRate);
+    EXPECT_TRUE(est.found);
+    EXPECT_NEAR(est.delay_frames, delay, 0.1) << delay;
+    EXPECT_GT(est.peak_to_sidelobe, 3.0);
+  }
+}
+
+TEST(DelayEstimate, SilenceAndTheOtherChannelAreNotFound) {
+  TestSignalSettings sig;
+  const auto left = testSignal(sig, 0);
+  const auto right = testSignal(sig, 1);
+  std::vector<float> rec(left.size() + 500, 0.0f);
+  EXPECT_FALSE(estimateDelay(left, rec, 500, kRate).found);
+  std::copy(right.begin(), right.end(), rec.begin() + 200);
+  EXPECT_FALSE(estimateDelay(left, rec, 500, kRate).found);
+  EXPECT_TRUE(estimateDelay(right, rec, 500, kRate).found);
+}
+
+// ---- offline WAV --------------------------------------------------------------------------
+
+TEST(WavProcess, RunsTheChainOfflineWithSwapAndHighPass) {
+  const auto dir = std::filesystem::temp_directory_path() / ("periscope_audio_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  // Left: 1 kHz at 0.5; right: 20 Hz rumble at 0.5.
+  const std::size_t frames = 48000;
+  std::vector<float> x(frames * 2);
+  for (std::size_t i = 0; i < frames; ++i) {
+    x[2 * i] = static_cast<float>(0.5 * std::sin(2 * kPi * 1000.0 * double(i) / kRate));
+    x[2 * i + 1] = static_cast<float>(0.5 * std::sin(2 * kPi * 20.0 * double(i) / kRate));
+  }
+  ASSERT_TRUE(writeStereoWav(dir / "in.wav", x.data(), frames, kRate).ok());
+  ChainSettings s;
+  s.swap_channels = true;
+  auto report = processWavFile(dir / "in.wav", dir / "out.wav", s);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_EQ(report->frames, frames);
+
+  SF_INFO info{};
+  SNDFILE* f = sf_open((dir / "out.wav").c_str(), SFM_READ, &info);
+  ASSERT_NE(f, nullptr);
+  std::vector<float> y(frames * 2);
+  EXPECT_EQ(sf_readf_float(f, y.data(), frames), static_cast<sf_count_t>(frames));
+  sf_close(f);
+  EXPECT_EQ(info.samplerate, 48000);
+  // Swapped: the 1 kHz tone is now on the right, untouched; the rumble on the left, -28 dB.
+  EXPECT_NEAR(rmsDb(y, 1, 24000), rmsDb(x, 0, 24000), 0.1);
+  EXPECT_NEAR(rmsDb(y, 0, 24000) - rmsDb(x, 1, 24000), butterworthHighPassTargetDb(100, 20), 0.5);
+
+  auto missing = processWavFile(dir / "nope.wav", dir / "out2.wav", s);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("nope.wav"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// ---- real streams on a private JACK dummy server -----------------------------------------
+
+AudioConfig jackConfig(const std::string& client) {
+  AudioConfig c;
+  c.host_api = "jack";
+  c.jack_client_name = client;
+  return c;
+}
+
+TEST(JackStreams, ListsTheDummyServersSystemDevice) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready()) << "jackd -d dummy did not start";
+  auto devices = listDevices("jack", "pslist");
+  ASSERT_TRUE(devices.ok()) << devices.error().message;
+  ASSERT_FALSE(devices->empty());
+  EXPECT_EQ((*devices)[0].name, "system");
+  EXPECT_EQ((*devices)[0].max_input_channels, 2);
+  EXPECT_NE(formatDeviceTable(*devices).find("system"), std::string::npos);
+}
+
+TEST(JackStreams, DuplexRoundTripMeasuredThroughAJackLoopback) {
+  testing::JackDummyServer server(64);
+  ASSERT_TRUE(server.ready());
+  auto c = jackConfig("psrt");
+  auto patch = JackPatchbay::open("psrt_patch");
+  ASSERT_TRUE(patch.ok()) << patch.error().message;
+  RoundTripOptions opt;
+  opt.after_start = [&] { return (*patch)->loopPortAudioClient("psrt"); };
+  auto r = measureRoundTrip(c, opt);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->channelsMapped());
+  EXPECT_EQ(r->frames_per_callback, 64);
+  // A JACK feedback connection delays by whole periods: the delay is an exact multiple of 64.
+  EXPECT_NEAR(std::fmod(r->left.delay_frames + 0.5, 64.0) - 0.5, 0.0, 0.05) << r->left.delay_frames;
+  EXPECT_NEAR(r->left.delay_frames, r->right.delay_frames, 0.05);
+  EXPECT_GE(r->left.delay_frames, 64.0);
+  std::printf("round trip %.2f frames = %.3f ms\n", r->left.delay_frames, r->delayMs());
+}
+
+// Drives a running passthrough from outside, as a microphone and ears would: returns the
+// JACK client's recording of the passthrough's output.
+struct ChainRun {
+  DelayEstimate left, right, left_in_right, left_in_left;
+};
+
+ChainRun runThroughPassthrough(const AudioConfig& c) {
+  ChainRun out;
+  auto p = openPassthrough(c);
+  EXPECT_TRUE(p.ok()) << (p.ok() ? "" : p.error().message);
+  if (!p.ok()) return out;
+  TestSignalSettings sig;
+  sig.amplitude = 0.3;
+  auto left = testSignal(sig, 0), right = testSignal(sig, 1);
+  const std::size_t max_lag = 9600;  // 200 ms
+  testing::JackSignalClient ext("psext", left, right, left.size() + max_lag);
+  EXPECT_TRUE(ext.ok());
+  auto patch = JackPatchbay::open("pspatch");
+  EXPECT_TRUE(patch.ok());
+  if (!ext.ok() || !patch.ok()) return out;
+  auto& pb = **patch;
+  const auto ins = pb.ports("^" + c.jack_client_name + "[^:]*:in_");
+  const auto outs = pb.ports("^" + c.jack_client_name + "[^:]*:out_");
+  EXPECT_EQ(ins.size(), 2u);
+  EXPECT_EQ(outs.size(), 2u);
+  if (ins.size() != 2 || outs.size() != 2) return out;
+  for (int ch = 0; ch < 2; ++ch) {
+    for (const auto& sys : pb.ports("^system:capture_")) (void)pb.disconnect(sys, ins[ch]);
+    EXPECT_TRUE(pb.connect(ext.portName(true, ch), ins[ch]).ok());
+    EXPECT_TRUE(pb.connect(outs[ch], ext.portName(false, ch)).ok());
+  }
+  // Let a split bridge fill and lock first (at least 1 s of callbacks; slack for a busy box).
+  const auto start = core::Clock::nowNs();
+  while ((*p)->status().callback_count < 750 && core::Clock::nowNs() - start < core::sToNs(20))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ext.arm();
+  while (!ext.done() && core::Clock::nowNs() - start < core::sToNs(40))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_TRUE(ext.done()) << "the JACK client stopped recording";
+  out.left = estimateDelay(left, ext.recordedLeft(), max_lag, kRate);
+  out.right = estimateDelay(right, ext.recordedRight(), max_lag, kRate);
+  out.left_in_right = estimateDelay(left, ext.recordedRight(), max_lag, kRate);
+  out.left_in_left = out.left;
+  const auto st = (*p)->status();
+  std::printf("%s: delay %.2f frames, fill %.1f, ratio %.6f, underruns %llu\n",
+              st.description.c_str(), out.left.delay_frames, st.fill_frames, st.ratio,
+              static_cast<unsigned long long>(st.underrun_count));
+  return out;
+}
+
+TEST(JackStreams, DuplexPassthroughKeepsLeftOnLeft) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready());
+  auto r = runThroughPassthrough(jackConfig("psdx"));
+  EXPECT_TRUE(r.left.found);
+  EXPECT_TRUE(r.right.found);
+  EXPECT_FALSE(r.left_in_right.found);
+  EXPECT_NEAR(r.left.delay_frames, r.right.delay_frames, 0.05);
+}
+
+TEST(JackStreams, SplitPassthroughWithSwapPutsLeftOnRight) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready());
+  auto c = jackConfig("pssp");
+  c.mode = "split";
+  c.swap_channels = true;
+  auto r = runThroughPassthrough(c);
+  EXPECT_TRUE(r.left_in_right.found) << "left should come out on the right";
+  EXPECT_FALSE(r.left.found);
+}
+
+TEST(JackStreams, MissingDeviceIsAClearError) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready());
+  auto c = jackConfig("psmiss");
+  c.input_device = "Blue Yeti";
+  auto p = openPassthrough(c);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().message.find("audio.input_device = \"Blue Yeti\""), std::string::npos)
+      << p.error().message;
+  c.input_device = "7";
+  p = openPassthrough(c);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().message.find("no device with that index"), std::string::npos);
+}
+
+TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndSurvivesItsLoss) {
+  // No server yet under this name: the supervisor must keep failing politely.
+  setenv("JACK_DEFAULT_SERVER", "periscope_test_absent", 1);
+  auto c = jackConfig("pssup");
+  c.retry_period_ms = 200;
+  c.status_period_ms = 50;
+  AudioSupervisor sup(c, nullptr);
+  const auto waitFor = [&](auto pred) {
+    const auto start = core::Clock::nowNs();
+    while (!pred(sup.state()) && core::Clock::nowNs() - start < core::sToNs(30))
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return pred(sup.state());
+  };
+  EXPECT_TRUE(waitFor([](const SupervisorState& s) { return s.failures >= 2; }));
+  EXPECT_FALSE(sup.state().running);
+  EXPECT_FALSE(sup.state().last_error.empty());
+
+  testing::JackDummyServer server;  // points JACK_DEFAULT_SERVER at itself
+  ASSERT_TRUE(server.ready());
+  EXPECT_TRUE(waitFor([](const SupervisorState& s) { return s.running; }))
+      << sup.state().last_error;
+
+  const auto failures = sup.state().failures;
+  server.stop();  // the device vanishes
+  EXPECT_TRUE(waitFor([&](const SupervisorState& s) { return s.failures > failures && !s.running; }));
+}
+
+}  // namespace
+}  // namespace periscope::audio
