@@ -417,7 +417,7 @@ TEST(JackStreams, MissingDeviceIsAClearError) {
   EXPECT_NE(p.error().message.find("no device with that index"), std::string::npos);
 }
 
-TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndSurvivesItsLoss) {
+TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndReportsItsLoss) {
   // No server yet under this name: the supervisor must keep failing politely.
   setenv("JACK_DEFAULT_SERVER", "periscope_test_absent", 1);
   auto c = jackConfig("pssup");
@@ -442,6 +442,8 @@ TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndSurvivesItsLoss) {
   const auto failures = sup.state().failures;
   server.stop();  // the device vanishes
   EXPECT_TRUE(waitFor([&](const SupervisorState& s) { return s.failures > failures && !s.running; }));
+  EXPECT_NE(sup.state().last_error.find("audio stream"), std::string::npos) << sup.state().last_error;
+  // Destroying the supervisor must not hang even though PortAudio's close is stuck.
 }
 
 }  // namespace

@@ -14,13 +14,14 @@ namespace periscope::audio {
 
 struct AudioSupervisor::Impl {
   AudioConfig config;
-  core::TelemetryStream* telemetry;
+  std::atomic<core::TelemetryStream*> telemetry{nullptr};
   int stall_timeout_ms;
   std::atomic<double> measured_latency_ms{-1.0};
 
   mutable std::mutex mutex;  // guards state, stop; never taken by an audio callback
   std::condition_variable wake;
   bool stop = false;
+  bool finished = false;  // run() returned
   SupervisorState state;
   std::thread thread;
 
@@ -48,7 +49,8 @@ struct AudioSupervisor::Impl {
       state.status = st;
       state.last_error.clear();
     }
-    if (!telemetry) return;
+    core::TelemetryStream* out = telemetry.load();
+    if (!out) return;
     AudioStatusRecord r;
     r.time_ns = core::Clock::nowNs();
     r.fill_frames = st.fill_frames;
@@ -59,7 +61,14 @@ struct AudioSupervisor::Impl {
     r.latency_ms = measured >= 0 ? measured : st.buffering_latency_ms;
     r.peak_left_db = st.meters.peak_left_db;
     r.peak_right_db = st.meters.peak_right_db;
-    telemetry->pushRecord(r);
+    out->pushRecord(r);
+  }
+
+  void runAndMarkFinished() {
+    run();
+    std::lock_guard lock(mutex);
+    finished = true;
+    wake.notify_all();
   }
 
   void run() {
@@ -102,20 +111,30 @@ struct AudioSupervisor::Impl {
 
 AudioSupervisor::AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
                                  int stall_timeout_ms)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_(std::make_shared<Impl>()) {
   impl_->config = config;
   impl_->telemetry = telemetry;
   impl_->stall_timeout_ms = stall_timeout_ms;
-  impl_->thread = std::thread([this] { impl_->run(); });
+  // The thread holds its own reference: see the destructor.
+  impl_->thread = std::thread([impl = impl_] { impl->runAndMarkFinished(); });
 }
 
 AudioSupervisor::~AudioSupervisor() {
-  {
-    std::lock_guard lock(impl_->mutex);
-    impl_->stop = true;
-  }
+  std::unique_lock lock(impl_->mutex);
+  impl_->stop = true;
   impl_->wake.notify_all();
-  impl_->thread.join();
+  // PortAudio 19.6 can block for minutes closing a JACK stream whose server died (it waits for
+  // a process thread that no longer exists). Never let that hold up the program's exit: give the
+  // thread a few seconds, then leave it to finish (or die with the process) on its own.
+  if (impl_->wake.wait_for(lock, std::chrono::seconds(3), [this] { return impl_->finished; })) {
+    lock.unlock();
+    impl_->thread.join();
+  } else {
+    spdlog::warn("audio: the audio device is still closing; not waiting for it");
+    lock.unlock();
+    impl_->telemetry = nullptr;  // the stream may be gone when the thread next looks
+    impl_->thread.detach();
+  }
 }
 
 SupervisorState AudioSupervisor::state() const {

@@ -31,7 +31,9 @@ class AudioSupervisor {
   // Starts the thread at once; it returns immediately whether or not a device is there.
   AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
                   int stall_timeout_ms = 1000);
-  ~AudioSupervisor();  // stops the thread, closes the streams
+  // Stops the thread and closes the streams; waits at most ~3 s (a close stuck in PortAudio
+  // after a JACK server died is left to finish on its own).
+  ~AudioSupervisor();
   AudioSupervisor(const AudioSupervisor&) = delete;
   AudioSupervisor& operator=(const AudioSupervisor&) = delete;
 
@@ -41,7 +43,7 @@ class AudioSupervisor {
 
  private:
   struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<Impl> impl_;  // shared with the thread, which may outlive a stuck close
 };
 
 }  // namespace periscope::audio
