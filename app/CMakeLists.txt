@@ -4,10 +4,12 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h 
 add_library(periscope_app_lib STATIC
   app_config.cpp
   cmd_config.cpp
+  cmd_audio.cpp
 )
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(periscope_app_lib PUBLIC periscope::audio)  # app_config.h holds AudioConfig
 periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)

@@ -9,6 +9,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
              "Log level (the --log-level flag overrides it)");
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
+  auto audio = b.section("audio", "Stereo microphone passthrough (PortAudio)");
+  audio::bindAudioConfig(audio, c.audio);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

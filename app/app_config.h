@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "audio/audio_config.h"
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
@@ -19,6 +20,7 @@ struct LogConfig {
 struct AppConfig {
   LogConfig log;
   core::TelemetryConfig telemetry;
+  audio::AudioConfig audio;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -23,5 +23,6 @@ struct CommandContext {
 };
 
 void addConfigCommand(CLI::App& app, CommandContext& ctx);
+void addAudioCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   });
 
   app::addConfigCommand(cli, ctx);
+  app::addAudioCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);
