@@ -1,4 +1,5 @@
-// app/cmd_audio.cpp — `periscope audio`: list devices, measure latency, offline WAV, live passthrough.
+// app/cmd_audio.cpp — `periscope audio`: list devices, measure latency, offline WAV, live
+// passthrough.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -81,8 +82,8 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* stream = nullptr;
   if (cfg.config.telemetry.enabled) {
-    auto w = core::TelemetryWriter::open(cfg.config.telemetry.directory,
-                                         cfg.config.telemetry.options());
+    auto w =
+        core::TelemetryWriter::open(cfg.config.telemetry.directory, cfg.config.telemetry.options());
     if (!w) {
       spdlog::error("{}", w.error().message);
       return 1;
@@ -105,11 +106,12 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
     next_print += core::kNsPerS;
     const auto st = supervisor.state();
     if (st.status)
-      spdlog::info("audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "
-                   "overruns {}, buffering {:.2f} ms",
-                   st.status->meters.peak_left_db, st.status->meters.peak_right_db,
-                   st.status->fill_frames, st.status->ratio, st.status->underrun_count,
-                   st.status->overrun_count, st.status->buffering_latency_ms);
+      spdlog::info(
+          "audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "
+          "overruns {}, buffering {:.2f} ms",
+          st.status->meters.peak_left_db, st.status->meters.peak_right_db, st.status->fill_frames,
+          st.status->ratio, st.status->underrun_count, st.status->overrun_count,
+          st.status->buffering_latency_ms);
   }
   return 0;
 }

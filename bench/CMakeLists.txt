@@ -20,3 +20,7 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+
+pkg_check_modules(BENCH_JACK REQUIRED IMPORTED_TARGET jack)
+periscope_bench(bench_audio SOURCES bench_audio.cpp LIBS periscope::audio PkgConfig::BENCH_JACK)
+target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h

@@ -12,7 +12,7 @@ packages=(
   # renderer (GLFW window, headless EGL on Mesa)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri
   # audio
-  portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2
+  portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # tests and benchmarks

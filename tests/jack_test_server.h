@@ -76,7 +76,9 @@ class JackSignalClient {
  public:
   JackSignalClient(const std::string& name, std::vector<float> left, std::vector<float> right,
                    std::size_t record_frames)
-      : left_(std::move(left)), right_(std::move(right)), rec_left_(record_frames),
+      : left_(std::move(left)),
+        right_(std::move(right)),
+        rec_left_(record_frames),
         rec_right_(record_frames) {
     client_ = jack_client_open(name.c_str(), JackNoStartServer, nullptr);
     if (!client_) return;

@@ -1,4 +1,5 @@
-// tests/test_audio.cpp — audio: chain, high-pass response, drift loop, delay estimate, WAV, JACK streams.
+// tests/test_audio.cpp — audio: chain, high-pass response, drift loop, delay estimate, WAV, JACK
+// streams.
 #include <gtest/gtest.h>
 #include <sndfile.h>
 
@@ -41,7 +42,8 @@ std::vector<float> stereoSine(double freq_hz, double amp_l, double amp_r, std::s
 double rmsDb(const std::vector<float>& x, int ch, std::size_t from_frame) {
   double sum = 0;
   std::size_t n = 0;
-  for (std::size_t i = from_frame; i < x.size() / 2; ++i, ++n) sum += double(x[2 * i + ch]) * x[2 * i + ch];
+  for (std::size_t i = from_frame; i < x.size() / 2; ++i, ++n)
+    sum += double(x[2 * i + ch]) * x[2 * i + ch];
   return 10 * std::log10(sum / static_cast<double>(n));
 }
 
@@ -62,7 +64,8 @@ TEST(HighPass, ChainResponseMeasuredWithSinesWithinHalfDb) {
     const std::size_t frames = static_cast<std::size_t>(kRate * 2);  // 2 s, 40 periods at 20 Hz
     auto x = stereoSine(f, 0.5, 0.5, frames);
     auto in = x;
-    for (std::size_t i = 0; i < frames; i += 64) chain.process(x.data() + 2 * i, std::min<std::size_t>(64, frames - i));
+    for (std::size_t i = 0; i < frames; i += 64)
+      chain.process(x.data() + 2 * i, std::min<std::size_t>(64, frames - i));
     // Skip the first second (filter settling), compare output to input level.
     const std::size_t from = static_cast<std::size_t>(kRate);
     const double gain_db = rmsDb(x, 0, from) - rmsDb(in, 0, from);
@@ -117,12 +120,12 @@ TEST(SpscFrameRing, WrapsAroundAndReportsShortWrites) {
   for (int i = 0; i < 12; ++i) a[i] = static_cast<float>(i);
   EXPECT_EQ(ring.write(a.data(), 6), 6u);
   EXPECT_EQ(ring.read(b.data(), 4), 4u);
-  EXPECT_EQ(ring.write(a.data(), 6), 6u);   // wraps
-  EXPECT_EQ(ring.write(a.data(), 6), 0u);   // full: 8 frames held
+  EXPECT_EQ(ring.write(a.data(), 6), 6u);  // wraps
+  EXPECT_EQ(ring.write(a.data(), 6), 0u);  // full: 8 frames held
   EXPECT_EQ(ring.fill(), 8u);
   EXPECT_EQ(ring.read(b.data(), 6), 6u);
-  EXPECT_EQ(b[0], 8.0f);   // frame 4 of the first write
-  EXPECT_EQ(b[4], 0.0f);   // frame 0 of the second write, across the wrap
+  EXPECT_EQ(b[0], 8.0f);  // frame 4 of the first write
+  EXPECT_EQ(b[4], 0.0f);  // frame 0 of the second write, across the wrap
   EXPECT_EQ(b[11], 7.0f);
   EXPECT_EQ(ring.discard(10), 2u);
   EXPECT_EQ(ring.fill(), 0u);
@@ -130,7 +133,7 @@ TEST(SpscFrameRing, WrapsAroundAndReportsShortWrites) {
 
 struct DriftRun {
   double min_fill = 1e9, max_fill = -1e9;  // after lock
-  double mean_ratio = 0;  // over the last minute
+  double mean_ratio = 0;                   // over the last minute
   ClockBridgeStatus status;
   double target = 0;
 };
@@ -259,7 +262,8 @@ TEST(DelayEstimate, SilenceAndTheOtherChannelAreNotFound) {
 // ---- offline WAV --------------------------------------------------------------------------
 
 TEST(WavProcess, RunsTheChainOfflineWithSwapAndHighPass) {
-  const auto dir = std::filesystem::temp_directory_path() / ("periscope_audio_" + std::to_string(getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_audio_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   // Left: 1 kHz at 0.5; right: 20 Hz rumble at 0.5.
   const std::size_t frames = 48000;
@@ -441,8 +445,10 @@ TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndReportsItsLoss) {
 
   const auto failures = sup.state().failures;
   server.stop();  // the device vanishes
-  EXPECT_TRUE(waitFor([&](const SupervisorState& s) { return s.failures > failures && !s.running; }));
-  EXPECT_NE(sup.state().last_error.find("audio stream"), std::string::npos) << sup.state().last_error;
+  EXPECT_TRUE(
+      waitFor([&](const SupervisorState& s) { return s.failures > failures && !s.running; }));
+  EXPECT_NE(sup.state().last_error.find("audio stream"), std::string::npos)
+      << sup.state().last_error;
   // Destroying the supervisor must not hang even though PortAudio's close is stuck.
 }
 

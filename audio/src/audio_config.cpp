@@ -17,15 +17,16 @@ ChainSettings AudioConfig::chainSettings() const {
   return s;
 }
 
-ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz,
-                                                double output_rate_hz) const {
+ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz, double output_rate_hz) const {
   ClockBridgeSettings s;
   s.input_rate_hz = input_rate_hz;
   s.output_rate_hz = output_rate_hz;
-  s.target_fill_frames = static_cast<std::size_t>(std::lround(bridge_target_ms * 1e-3 * input_rate_hz));
+  s.target_fill_frames =
+      static_cast<std::size_t>(std::lround(bridge_target_ms * 1e-3 * input_rate_hz));
   s.resync_error_frames = bridge_resync_ms * 1e-3 * input_rate_hz;
   std::size_t cap = 1024;
-  while (cap < 4 * (s.target_fill_frames + static_cast<std::size_t>(s.resync_error_frames))) cap <<= 1;
+  while (cap < 4 * (s.target_fill_frames + static_cast<std::size_t>(s.resync_error_frames)))
+    cap <<= 1;
   s.capacity_frames = cap;
   s.quality = resampler == "sinc_medium" ? ResamplerQuality::kSincMedium
               : resampler == "sinc_best" ? ResamplerQuality::kSincBest

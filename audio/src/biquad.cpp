@@ -9,7 +9,8 @@
 namespace periscope::audio {
 
 BiquadCoefficients butterworthHighPass(double cutoff_hz, double sample_rate_hz) {
-  assert(cutoff_hz > 0.0 && cutoff_hz < sample_rate_hz / 2 && "high-pass cutoff must be in (0, fs/2)");
+  assert(cutoff_hz > 0.0 && cutoff_hz < sample_rate_hz / 2 &&
+         "high-pass cutoff must be in (0, fs/2)");
   const double k = std::tan(std::numbers::pi * cutoff_hz / sample_rate_hz);
   const double q = std::numbers::sqrt2 / 2.0;  // Butterworth: maximally flat
   const double norm = 1.0 / (1.0 + k / q + k * k);

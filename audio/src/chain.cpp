@@ -25,9 +25,8 @@ void ProcessingChain::setGainDb(double gain_db) {
 void ProcessingChain::process(float* x, std::size_t frames) {
   const bool swap = swap_.load(std::memory_order_relaxed);
   const bool mono = mono_.load(std::memory_order_relaxed);
-  const float gain = mute_.load(std::memory_order_relaxed)
-                         ? 0.0f
-                         : gain_linear_.load(std::memory_order_relaxed);
+  const float gain =
+      mute_.load(std::memory_order_relaxed) ? 0.0f : gain_linear_.load(std::memory_order_relaxed);
   float peak_l = 0.0f, peak_r = 0.0f;
   double sum_l = 0.0, sum_r = 0.0;
   for (std::size_t i = 0; i < frames; ++i) {

@@ -20,10 +20,14 @@ struct ClockBridge::Resampler {
 namespace {
 int srcType(ResamplerQuality q) {
   switch (q) {
-    case ResamplerQuality::kSincBest: return SRC_SINC_BEST_QUALITY;
-    case ResamplerQuality::kSincMedium: return SRC_SINC_MEDIUM_QUALITY;
-    case ResamplerQuality::kLinear: return SRC_LINEAR;
-    case ResamplerQuality::kSincFastest: break;
+    case ResamplerQuality::kSincBest:
+      return SRC_SINC_BEST_QUALITY;
+    case ResamplerQuality::kSincMedium:
+      return SRC_SINC_MEDIUM_QUALITY;
+    case ResamplerQuality::kLinear:
+      return SRC_LINEAR;
+    case ResamplerQuality::kSincFastest:
+      break;
   }
   return SRC_SINC_FASTEST;
 }
@@ -44,9 +48,10 @@ core::Result<std::unique_ptr<ClockBridge>> ClockBridge::create(const ClockBridge
 ClockBridge::ClockBridge(const ClockBridgeSettings& s, std::unique_ptr<Resampler> r)
     : s_(s), ring_(s.capacity_frames), resampler_(std::move(r)), controller_(s.controller) {
   // Enough for one pull at the fastest allowed consumption plus the resampler's appetite.
-  staging_capacity_frames_ = static_cast<std::size_t>(
-      std::ceil(s.max_block_frames * (1.0 + s.controller.max_correction) * s.input_rate_hz /
-                s.output_rate_hz)) + 64;
+  staging_capacity_frames_ =
+      static_cast<std::size_t>(std::ceil(s.max_block_frames * (1.0 + s.controller.max_correction) *
+                                         s.input_rate_hz / s.output_rate_hz)) +
+      64;
   staging_ = std::make_unique<float[]>(staging_capacity_frames_ * 2);
 }
 

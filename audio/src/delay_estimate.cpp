@@ -57,7 +57,8 @@ DelayEstimate estimateDelay(std::span<const float> reference, std::span<const fl
     }
     double acc = 0.0;
     const float* r = recording.data() + lag;
-    for (std::size_t i = 0; i < reference.size(); ++i) acc += static_cast<double>(reference[i]) * r[i];
+    for (std::size_t i = 0; i < reference.size(); ++i)
+      acc += static_cast<double>(reference[i]) * r[i];
     const double denom = std::sqrt(ref_energy * win_energy);
     corr[lag] = denom > 1e-12 ? acc / denom : 0.0;
   }
@@ -75,7 +76,8 @@ DelayEstimate estimateDelay(std::span<const float> reference, std::span<const fl
   const auto guard = static_cast<std::size_t>(0.002 * sample_rate_hz);
   double sidelobe = 1e-9;
   for (std::size_t lag = 0; lag <= last_lag; ++lag)
-    if (lag + guard < best || lag > best + guard) sidelobe = std::max(sidelobe, std::fabs(corr[lag]));
+    if (lag + guard < best || lag > best + guard)
+      sidelobe = std::max(sidelobe, std::fabs(corr[lag]));
   est.peak_to_sidelobe = est.peak / sidelobe;
   return est;
 }

@@ -49,7 +49,8 @@ core::Result<WavProcessReport> processWavFile(const std::filesystem::path& in,
   WavProcessReport report;
   report.sample_rate_hz = info.samplerate;
   for (;;) {
-    const sf_count_t got = sf_readf_float(src.get(), raw.data(), static_cast<sf_count_t>(block_frames));
+    const sf_count_t got =
+        sf_readf_float(src.get(), raw.data(), static_cast<sf_count_t>(block_frames));
     if (got <= 0) break;
     const auto n = static_cast<std::size_t>(got);
     for (std::size_t i = 0; i < n; ++i) {

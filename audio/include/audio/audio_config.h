@@ -18,18 +18,18 @@ struct AudioConfig {
   std::string host_api = "default";  // default, alsa, jack
   std::string input_device;          // "" default device; a number: index; else name substring
   std::string output_device;
-  std::string mode = "auto";         // auto: one duplex stream iff same device; duplex; split
+  std::string mode = "auto";  // auto: one duplex stream iff same device; duplex; split
   double sample_rate_hz = 48000.0;
-  int frames_per_buffer = 0;         // 0: paFramesPerBufferUnspecified (JACK's period)
-  double target_latency_ms = 0.0;    // 0: the device's default low latency
+  int frames_per_buffer = 0;       // 0: paFramesPerBufferUnspecified (JACK's period)
+  double target_latency_ms = 0.0;  // 0: the device's default low latency
   std::string jack_client_name = "periscope";
 
   // Split streams (two clocks): ring + adaptive resampler.
-  double bridge_target_ms = 5.0;     // ring fill the drift loop holds
-  double bridge_resync_ms = 20.0;    // fill error beyond this: hard resync
+  double bridge_target_ms = 5.0;           // ring fill the drift loop holds
+  double bridge_resync_ms = 20.0;          // fill error beyond this: hard resync
   std::string resampler = "sinc_fastest";  // sinc_fastest, sinc_medium, sinc_best, linear
-  double wide_bandwidth_hz = 1.0;    // drift loop while locking
-  double narrow_bandwidth_hz = 0.05; // drift loop once locked
+  double wide_bandwidth_hz = 1.0;          // drift loop while locking
+  double narrow_bandwidth_hz = 0.05;       // drift loop once locked
   double lock_time_s = 4.0;
   double max_ratio_correction = 0.05;
 
@@ -41,8 +41,8 @@ struct AudioConfig {
   bool swap_channels = false;
   bool mono = false;
 
-  int retry_period_ms = 2000;        // a missing or vanished device is retried this often
-  int status_period_ms = 250;        // audio.csv rows
+  int retry_period_ms = 2000;  // a missing or vanished device is retried this often
+  int status_period_ms = 250;  // audio.csv rows
 
   ChainSettings chainSettings() const;
   // Bridge settings for an input at `input_rate_hz` feeding an output at `output_rate_hz`.

@@ -1,4 +1,5 @@
-// audio/biquad.h — 2nd-order Butterworth high-pass: design, exact response, and a per-channel filter.
+// audio/biquad.h — 2nd-order Butterworth high-pass: design, exact response, and a per-channel
+// filter.
 //
 // Designed by the bilinear transform with pre-warping, so the digital cutoff is exactly the
 // analog one (-3.01 dB at cutoff_hz). The state is double: at 100 Hz / 48 kHz the poles sit

@@ -37,8 +37,8 @@ struct ClockBridgeSettings {
 };
 
 struct ClockBridgeStatus {
-  double fill_frames = 0.0;   // estimated at the last pull (the drift loop's filtered view)
-  double ratio = 1.0;         // input frames consumed per output frame, relative to nominal
+  double fill_frames = 0.0;          // estimated at the last pull (the drift loop's filtered view)
+  double ratio = 1.0;                // input frames consumed per output frame, relative to nominal
   std::uint64_t underrun_count = 0;  // pulls that ran out of input mid-block
   std::uint64_t overrun_count = 0;   // pushes that did not fit
   std::uint64_t resync_count = 0;

@@ -19,9 +19,9 @@ struct DeviceInfo {
   int max_input_channels = 0;
   int max_output_channels = 0;
   double default_rate_hz = 0.0;
-  double default_low_input_latency_ms = 0.0;   // what the host claims, not measured
+  double default_low_input_latency_ms = 0.0;  // what the host claims, not measured
   double default_low_output_latency_ms = 0.0;
-  bool default_input = false;                   // the host API's default input
+  bool default_input = false;  // the host API's default input
   bool default_output = false;
 };
 

@@ -1,4 +1,5 @@
-// audio/drift_controller.h — PI loop that turns ring-buffer fill error into a resampling correction.
+// audio/drift_controller.h — PI loop that turns ring-buffer fill error into a resampling
+// correction.
 //
 // The plant: with input rate Fs_in, producer clock off by d (relative) and consumption sped up by
 // c, the fill error e (frames) moves as de/dt = Fs_in * (d - c). A PI law c = Kp e + I,

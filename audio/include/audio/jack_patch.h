@@ -1,4 +1,5 @@
-// audio/jack_patch.h — a small JACK client for wiring ports (loopbacks for tests and --measure-latency).
+// audio/jack_patch.h — a small JACK client for wiring ports (loopbacks for tests and
+// --measure-latency).
 //
 // Connects to the server named by JACK_DEFAULT_SERVER (or the default one); never starts a
 // server. Control thread only; it registers no ports and has no process callback.

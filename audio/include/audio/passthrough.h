@@ -24,18 +24,18 @@ namespace periscope::audio {
 
 struct PassthroughStatus {
   bool split = false;
-  std::uint64_t callback_count = 0;       // output (or duplex) callbacks so far
-  core::TimestampNs last_callback_ns = 0; // core::Clock time of the latest one
-  std::uint64_t frames_per_callback = 0;  // the latest callback's block
-  std::uint64_t underrun_count = 0;       // PortAudio output underflows + bridge underruns
-  std::uint64_t overrun_count = 0;        // PortAudio input overflows + bridge overruns
-  double fill_frames = 0.0;               // split only: bridge fill estimate
-  double ratio = 1.0;                     // split only: resampling ratio (1 = nominal)
+  std::uint64_t callback_count = 0;        // output (or duplex) callbacks so far
+  core::TimestampNs last_callback_ns = 0;  // core::Clock time of the latest one
+  std::uint64_t frames_per_callback = 0;   // the latest callback's block
+  std::uint64_t underrun_count = 0;        // PortAudio output underflows + bridge underruns
+  std::uint64_t overrun_count = 0;         // PortAudio input overflows + bridge overruns
+  double fill_frames = 0.0;                // split only: bridge fill estimate
+  double ratio = 1.0;                      // split only: resampling ratio (1 = nominal)
   // Software path latency from the block sizes actually seen (in + out blocks, plus the bridge
   // fill when split) — an estimate; `periscope audio --measure-latency` measures the real one.
   double buffering_latency_ms = 0.0;
   Meters meters;
-  std::string description;                // "duplex on 'system' (JACK ...)" etc.
+  std::string description;  // "duplex on 'system' (JACK ...)" etc.
 };
 
 class Passthrough {

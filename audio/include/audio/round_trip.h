@@ -21,7 +21,7 @@ struct RoundTripOptions {
 };
 
 struct RoundTripReport {
-  DelayEstimate left;        // left reference found in the left recording
+  DelayEstimate left;  // left reference found in the left recording
   DelayEstimate right;
   DelayEstimate left_in_right;  // left reference found in the right recording (mapping check)
   double sample_rate_hz = 0.0;

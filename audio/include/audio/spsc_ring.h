@@ -55,7 +55,8 @@ class SpscFrameRing {
 
  private:
   static constexpr std::size_t kSlot = 2;  // floats per frame
-  // The ring span [pos, pos + n) as up to two contiguous pieces: (start, first) then (0, n - first).
+  // The ring span [pos, pos + n) as up to two contiguous pieces: (start, first) then (0, n -
+  // first).
   std::size_t firstPiece(std::size_t n, std::size_t pos) const {
     return std::min(n, capacityFrames() - (pos & mask_));
   }

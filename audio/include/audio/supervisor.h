@@ -19,10 +19,10 @@
 namespace periscope::audio {
 
 struct SupervisorState {
-  bool running = false;           // a passthrough is open and delivering
+  bool running = false;  // a passthrough is open and delivering
   std::uint64_t open_attempts = 0;
-  std::uint64_t failures = 0;     // failed opens + lost streams
-  std::string last_error;         // empty while running without trouble
+  std::uint64_t failures = 0;               // failed opens + lost streams
+  std::string last_error;                   // empty while running without trouble
   std::optional<PassthroughStatus> status;  // of the running passthrough
 };
 

@@ -25,9 +25,9 @@ core::Result<std::unique_ptr<JackPatchbay>> JackPatchbay::open(const std::string
   impl->client = jack_client_open(client_name.c_str(), JackNoStartServer, &status);
   if (!impl->client) {
     const char* server = std::getenv("JACK_DEFAULT_SERVER");
-    return core::Error{"cannot connect to JACK server '" + std::string(server ? server : "default") +
-                       "' (status 0x" + std::to_string(static_cast<unsigned>(status)) +
-                       "): is jackd running?"};
+    return core::Error{"cannot connect to JACK server '" +
+                       std::string(server ? server : "default") + "' (status 0x" +
+                       std::to_string(static_cast<unsigned>(status)) + "): is jackd running?"};
   }
   return std::unique_ptr<JackPatchbay>(new JackPatchbay(std::move(impl)));
 }

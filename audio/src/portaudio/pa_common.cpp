@@ -25,7 +25,9 @@ core::Result<std::unique_ptr<Session>> Session::open(const std::string& jack_cli
   return std::unique_ptr<Session>(new Session());
 }
 
-Session::~Session() { Pa_Terminate(); }
+Session::~Session() {
+  Pa_Terminate();
+}
 
 core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api) {
   if (host_api == "default") return PaHostApiIndex{-1};

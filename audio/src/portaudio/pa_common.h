@@ -29,8 +29,8 @@ core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api);
 // Finds the device for `spec` ("" default, digits index, else case-insensitive name substring)
 // among devices of `api` (-1: any) with at least `channels` in the given direction. `key` names
 // the config key in errors (audio.input_device).
-core::Result<PaDeviceIndex> resolveDevice(const std::string& spec, PaHostApiIndex api,
-                                          bool input, int channels, const std::string& key);
+core::Result<PaDeviceIndex> resolveDevice(const std::string& spec, PaHostApiIndex api, bool input,
+                                          int channels, const std::string& key);
 
 std::string describeDevice(PaDeviceIndex d);
 std::string paError(PaError e);

@@ -22,8 +22,10 @@ struct CallbackCounters {
   std::atomic<std::uint64_t> overruns{0};
 
   void note(unsigned long n, PaStreamCallbackFlags flags) {
-    if (flags & (paOutputUnderflow | paInputUnderflow)) underruns.fetch_add(1, std::memory_order_relaxed);
-    if (flags & (paInputOverflow | paOutputOverflow)) overruns.fetch_add(1, std::memory_order_relaxed);
+    if (flags & (paOutputUnderflow | paInputUnderflow))
+      underruns.fetch_add(1, std::memory_order_relaxed);
+    if (flags & (paInputOverflow | paOutputOverflow))
+      overruns.fetch_add(1, std::memory_order_relaxed);
     frames.store(n, std::memory_order_relaxed);
     last_ns.store(core::Clock::nowNs(), std::memory_order_relaxed);
     callbacks.fetch_add(1, std::memory_order_relaxed);
@@ -63,8 +65,9 @@ core::Result<StreamPtr> openStream(const AudioConfig& c, const PaStreamParameter
                        pa::paError(supported)};
   }
   PaStream* s = nullptr;
-  const unsigned long fpb = c.frames_per_buffer > 0 ? static_cast<unsigned long>(c.frames_per_buffer)
-                                                    : paFramesPerBufferUnspecified;
+  const unsigned long fpb = c.frames_per_buffer > 0
+                                ? static_cast<unsigned long>(c.frames_per_buffer)
+                                : paFramesPerBufferUnspecified;
   const PaError e = Pa_OpenStream(&s, in, out, c.sample_rate_hz, fpb, paNoFlag, cb, user);
   if (e != paNoError)
     return core::Error{"cannot open audio stream on " +
@@ -81,7 +84,9 @@ core::Status startStream(PaStream* s, const std::string& what) {
 class DuplexPassthrough final : public Passthrough {
  public:
   DuplexPassthrough(std::unique_ptr<pa::Session> session, const AudioConfig& c, std::string desc)
-      : session_(std::move(session)), chain_(c.chainSettings()), rate_hz_(c.sample_rate_hz),
+      : session_(std::move(session)),
+        chain_(c.chainSettings()),
+        rate_hz_(c.sample_rate_hz),
         description_(std::move(desc)) {}
 
   core::Status open(const AudioConfig& c, PaDeviceIndex d) {
@@ -135,9 +140,12 @@ class SplitPassthrough final : public Passthrough {
  public:
   SplitPassthrough(std::unique_ptr<pa::Session> session, const AudioConfig& c,
                    std::unique_ptr<ClockBridge> bridge, std::string desc)
-      : session_(std::move(session)), chain_(c.chainSettings()), bridge_(std::move(bridge)),
+      : session_(std::move(session)),
+        chain_(c.chainSettings()),
+        bridge_(std::move(bridge)),
         scratch_(std::make_unique<float[]>(kMaxBlockFrames * kChannels)),
-        rate_hz_(c.sample_rate_hz), description_(std::move(desc)) {}
+        rate_hz_(c.sample_rate_hz),
+        description_(std::move(desc)) {}
 
   core::Status open(const AudioConfig& c, PaDeviceIndex in_dev, PaDeviceIndex out_dev) {
     auto in = streamParameters(c, in_dev, true);
@@ -148,7 +156,8 @@ class SplitPassthrough final : public Passthrough {
     if (!so) return so.error();
     input_ = std::move(*si);
     output_ = std::move(*so);
-    if (auto st = startStream(output_.get(), "output stream on " + pa::describeDevice(out_dev)); !st)
+    if (auto st = startStream(output_.get(), "output stream on " + pa::describeDevice(out_dev));
+        !st)
       return st;
     return startStream(input_.get(), "input stream on " + pa::describeDevice(in_dev));
   }
@@ -166,7 +175,8 @@ class SplitPassthrough final : public Passthrough {
     st.overrun_count = in_counters_.overruns.load(std::memory_order_relaxed) + b.overrun_count;
     st.fill_frames = b.fill_frames;
     st.ratio = b.ratio;
-    const double in_frames = static_cast<double>(in_counters_.frames.load(std::memory_order_relaxed));
+    const double in_frames =
+        static_cast<double>(in_counters_.frames.load(std::memory_order_relaxed));
     st.buffering_latency_ms =
         1e3 * (in_frames + static_cast<double>(st.frames_per_callback) + b.fill_frames) / rate_hz_;
     st.meters = chain_.meters();
@@ -244,9 +254,10 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c)
   if (!out) return out.error();
   const bool split = c.mode == "split" || (c.mode == "auto" && *in != *out);
   if (!split && *in != *out)
-    return core::Error{"audio.mode = \"duplex\" needs one device for input and output, but "
-                       "audio.input_device is " + pa::describeDevice(*in) +
-                       " and audio.output_device is " + pa::describeDevice(*out)};
+    return core::Error{
+        "audio.mode = \"duplex\" needs one device for input and output, but "
+        "audio.input_device is " +
+        pa::describeDevice(*in) + " and audio.output_device is " + pa::describeDevice(*out)};
   if (!split) {
     auto p = std::make_unique<DuplexPassthrough>(std::move(*session), c,
                                                  "duplex stream on " + pa::describeDevice(*in));

@@ -69,10 +69,10 @@ core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
   auto out = pa::resolveDevice(c.output_device, *api, false, kChannels, "audio.output_device");
   if (!out) return out.error();
   if (*in != *out)
-    return core::Error{"latency measurement needs input and output on one device (one duplex "
-                       "stream counts the delay exactly); audio.input_device is " +
-                       pa::describeDevice(*in) + ", audio.output_device " +
-                       pa::describeDevice(*out)};
+    return core::Error{
+        "latency measurement needs input and output on one device (one duplex "
+        "stream counts the delay exactly); audio.input_device is " +
+        pa::describeDevice(*in) + ", audio.output_device " + pa::describeDevice(*out)};
 
   TestSignalSettings sig;
   sig.sample_rate_hz = c.sample_rate_hz;
@@ -83,19 +83,18 @@ core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
   m.recording.assign((m.ref_left.size() + max_lag) * kChannels, 0.0f);
 
   const PaDeviceInfo* info = Pa_GetDeviceInfo(*in);
-  PaStreamParameters ip{*in, kChannels, paFloat32,
-                        c.target_latency_ms > 0 ? c.target_latency_ms / 1e3
-                                                : info->defaultLowInputLatency,
-                        nullptr};
-  PaStreamParameters op{*out, kChannels, paFloat32,
-                        c.target_latency_ms > 0 ? c.target_latency_ms / 1e3
-                                                : info->defaultLowOutputLatency,
-                        nullptr};
+  PaStreamParameters ip{
+      *in, kChannels, paFloat32,
+      c.target_latency_ms > 0 ? c.target_latency_ms / 1e3 : info->defaultLowInputLatency, nullptr};
+  PaStreamParameters op{
+      *out, kChannels, paFloat32,
+      c.target_latency_ms > 0 ? c.target_latency_ms / 1e3 : info->defaultLowOutputLatency, nullptr};
   PaStream* raw = nullptr;
-  const unsigned long fpb = c.frames_per_buffer > 0 ? static_cast<unsigned long>(c.frames_per_buffer)
-                                                    : paFramesPerBufferUnspecified;
-  PaError e = Pa_OpenStream(&raw, &ip, &op, c.sample_rate_hz, fpb, paNoFlag,
-                            &Measurement::callback, &m);
+  const unsigned long fpb = c.frames_per_buffer > 0
+                                ? static_cast<unsigned long>(c.frames_per_buffer)
+                                : paFramesPerBufferUnspecified;
+  PaError e =
+      Pa_OpenStream(&raw, &ip, &op, c.sample_rate_hz, fpb, paNoFlag, &Measurement::callback, &m);
   if (e != paNoError)
     return core::Error{"cannot open duplex stream on " + pa::describeDevice(*in) + ": " +
                        pa::paError(e)};
