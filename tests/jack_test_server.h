@@ -6,6 +6,7 @@
 // others, for driving a passthrough from outside exactly as a microphone would.
 #pragma once
 
+#include <fcntl.h>
 #include <jack/jack.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -27,12 +28,17 @@ class JackDummyServer {
   explicit JackDummyServer(int period_frames = 64, int rate_hz = 48000) {
     static int counter = 0;
     name_ = "periscope_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++);
+    // Everything the child needs is built before fork(): other threads may hold malloc or stdio
+    // locks, so between fork and exec the child only makes async-signal-safe calls.
+    const std::string rate = std::to_string(rate_hz), period = std::to_string(period_frames);
     pid_ = fork();
     if (pid_ == 0) {
-      const std::string rate = std::to_string(rate_hz), period = std::to_string(period_frames);
       // Quiet: jackd's banner and xrun notes would bury the test output.
-      if (!freopen("/dev/null", "w", stdout)) _exit(126);
-      if (!freopen("/dev/null", "w", stderr)) _exit(126);
+      const int devnull = open("/dev/null", O_WRONLY);
+      if (devnull >= 0) {
+        dup2(devnull, STDOUT_FILENO);
+        dup2(devnull, STDERR_FILENO);
+      }
       execlp("jackd", "jackd", "-n", name_.c_str(), "-d", "dummy", "-r", rate.c_str(), "-p",
              period.c_str(), static_cast<char*>(nullptr));
       _exit(127);
