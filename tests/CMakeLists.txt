@@ -34,3 +34,5 @@ pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 periscope_test(test_audio SOURCES test_audio.cpp
   LIBS periscope::audio PkgConfig::TEST_JACK PkgConfig::TEST_SNDFILE
   PROPERTIES TIMEOUT 120)
+target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_audio periscope)

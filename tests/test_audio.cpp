@@ -452,5 +452,56 @@ TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndReportsItsLoss) {
   // Destroying the supervisor must not hang even though PortAudio's close is stuck.
 }
 
+// ---- the `periscope audio` subcommand ------------------------------------------------------
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+CliRun runPeriscope(const std::string& args) {
+  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(AudioCommand, OfflineWavListAndMeasureLatencyOnJack) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_cli_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  auto x = stereoSine(1000.0, 0.5, 0.25, 4800);
+  ASSERT_TRUE(writeStereoWav(dir / "in.wav", x.data(), 4800, kRate).ok());
+  auto off = runPeriscope("audio --in " + (dir / "in.wav").string() + " --out " +
+                          (dir / "out.wav").string());
+  EXPECT_EQ(off.exit_code, 0) << off.out;
+  EXPECT_NE(off.out.find("4800 frames at 48000 Hz"), std::string::npos) << off.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out.wav"));
+  std::filesystem::remove_all(dir);
+
+  testing::JackDummyServer server;  // the child inherits JACK_DEFAULT_SERVER
+  ASSERT_TRUE(server.ready());
+  auto list =
+      runPeriscope("--set audio.host_api=jack --set audio.jack_client_name=pscli audio --list");
+  EXPECT_EQ(list.exit_code, 0) << list.out;
+  EXPECT_NE(list.out.find("JACK Audio Connection Kit / system"), std::string::npos) << list.out;
+  auto rt = runPeriscope(
+      "--set audio.host_api=jack --set audio.jack_client_name=pscli audio --measure-latency "
+      "--jack-loopback");
+  EXPECT_EQ(rt.exit_code, 0) << rt.out;
+  EXPECT_NE(rt.out.find("round trip: 1.333 ms (64.00 frames"), std::string::npos) << rt.out;
+  EXPECT_NE(rt.out.find("left on left, right on right"), std::string::npos) << rt.out;
+  auto bad = runPeriscope(
+      "--set audio.host_api=jack --set audio.input_device=Yeti audio --measure-latency");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.out.find("audio.input_device = \"Yeti\""), std::string::npos) << bad.out;
+}
+
 }  // namespace
 }  // namespace periscope::audio
