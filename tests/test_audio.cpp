@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <thread>
 #include <vector>
@@ -501,6 +502,29 @@ TEST(AudioCommand, OfflineWavListAndMeasureLatencyOnJack) {
       "--set audio.host_api=jack --set audio.input_device=Yeti audio --measure-latency");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.out.find("audio.input_device = \"Yeti\""), std::string::npos) << bad.out;
+}
+
+TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready());
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_live_" + std::to_string(getpid()));
+  auto r = runPeriscope(
+      "--set audio.host_api=jack --set audio.jack_client_name=pslive "
+      "--set audio.mode=split --set audio.status_period_ms=100 "
+      "--set telemetry.directory=" +
+      dir.string() + " audio --seconds 2");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  std::ifstream csv(dir / "audio.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header,
+            "time_ns,fill_frames,ratio,underrun_count,overrun_count,latency_ms,peak_left_db,"
+            "peak_right_db");
+  int rows = 0;
+  while (std::getline(csv, row)) ++rows;
+  EXPECT_GE(rows, 3) << r.out;  // ~15 at 100 ms once the stream is up
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
