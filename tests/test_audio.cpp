@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <sndfile.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <numbers>
 #include <thread>
 #include <vector>
@@ -23,6 +26,30 @@
 #include "audio/supervisor.h"
 #include "audio/wav_process.h"
 #include "jack_test_server.h"
+
+// Counts heap allocations (C and C++: operator new and libsamplerate both end in malloc), so
+// the callback code paths can be shown not to allocate. glibc exports its allocator as
+// __libc_malloc & co.
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}  // namespace
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
 
 namespace periscope::audio {
 namespace {
@@ -111,6 +138,31 @@ TEST(Chain, SwapMonoGainMuteAndMeters) {
   chain.process(x.data(), 1);
   EXPECT_EQ(x[0], 0.0f);
   EXPECT_EQ(chain.meters().peak_left_db, -120.0f);
+}
+
+std::unique_ptr<int> alloc_probe;  // keeps the probe allocation from being optimised away
+
+TEST(Callbacks, ChainAndBridgeDoNotAllocate) {
+  ProcessingChain chain(ChainSettings{});
+  AudioConfig c;
+  auto bridge = ClockBridge::create(c.bridgeSettings(kRate, kRate));
+  ASSERT_TRUE(bridge.ok());
+  auto x = stereoSine(440.0, 0.3, 0.3, 128);
+  std::vector<float> out(256);
+  core::TimestampNs t = 0;
+  const std::uint64_t probe_before = g_allocations.load();
+  alloc_probe = std::make_unique<int>(1);  // the counter itself works
+  ASSERT_GT(g_allocations.load(), probe_before);
+  const std::uint64_t before = g_allocations.load();
+  for (int i = 0; i < 2000; ++i) {  // through filling, lock and steady state
+    chain.process(x.data(), 128);
+    (*bridge)->push(x.data(), 128, t);
+    (*bridge)->pull(out.data(), 128, t + 1'000'000);
+    (void)chain.meters();
+    (void)(*bridge)->status();
+    t += 2'666'667;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0u);
 }
 
 // ---- ring and drift loop ------------------------------------------------------------------
