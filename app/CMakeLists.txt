@@ -11,11 +11,12 @@ add_library(periscope_app_lib STATIC
   cmd_record.cpp
   cmd_calibrate.cpp
   cmd_render.cpp
+  cmd_audio.cpp
 )
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer CLI11::CLI11 spdlog::spdlog
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio CLI11::CLI11 spdlog::spdlog
   PRIVATE periscope::analysis opencv_core opencv_imgcodecs opencv_videoio)
 periscope_warnings(periscope_app_lib)
 

@@ -28,6 +28,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto rend =
       b.section("renderer", "Lens pre-distortion pass: shaders, edge fade, stereo alignment");
   renderer::bindRendererConfig(rend, c.renderer);
+  auto audio = b.section("audio", "Stereo microphone passthrough (PortAudio)");
+  audio::bindAudioConfig(audio, c.audio);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "capture/capture_config.h"
+#include "audio/audio_config.h"
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
@@ -30,6 +31,7 @@ struct AppConfig {
   renderer::DisplayConfig display;
   renderer::HmdConfig hmd;
   renderer::RendererConfig renderer;
+  audio::AudioConfig audio;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -28,5 +28,6 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx);
 void addRecordCommand(CLI::App& app, CommandContext& ctx);
 void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
 void addRenderCommand(CLI::App& app, CommandContext& ctx);
+void addAudioCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

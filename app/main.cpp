@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   app::addRecordCommand(cli, ctx);
   app::addCalibrateCommand(cli, ctx);
   app::addRenderCommand(cli, ctx);
+  app::addAudioCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

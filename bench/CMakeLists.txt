@@ -30,3 +30,7 @@ periscope_bench(bench_capture SOURCES bench_capture.cpp
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 periscope_bench(bench_renderer SOURCES bench_renderer.cpp
   LIBS periscope::renderer opencv_core opencv_imgproc)
+
+pkg_check_modules(BENCH_JACK REQUIRED IMPORTED_TARGET jack)
+periscope_bench(bench_audio SOURCES bench_audio.cpp LIBS periscope::audio PkgConfig::BENCH_JACK)
+target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h

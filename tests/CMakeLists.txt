@@ -80,3 +80,11 @@ set_tests_properties(renderer_xvfb_start PROPERTIES FIXTURES_SETUP renderer_xvfb
 set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvfb)
 periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
   PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+# Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h).
+pkg_check_modules(TEST_JACK REQUIRED IMPORTED_TARGET jack)
+pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+periscope_test(test_audio SOURCES test_audio.cpp
+  LIBS periscope::audio PkgConfig::TEST_JACK PkgConfig::TEST_SNDFILE
+  PROPERTIES TIMEOUT 120)
+target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_audio periscope)
