@@ -5,6 +5,7 @@ add_library(periscope_app_lib STATIC
   app_config.cpp
   cmd_config.cpp
   cmd_record_pose.cpp
+  cmd_sim_robot.cpp
 )
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)

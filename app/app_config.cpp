@@ -18,6 +18,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   robotlink::bindMappingConfig(mapping, c.mapping);
   auto safety = b.section("safety", "Limits every robot target passes through");
   robotlink::bindSafetyConfig(safety, c.safety);
+  auto robot = b.section("robot", "The controller link: RAPID socket, EGM or the virtual controller");
+  robotlink::bindRobotConfig(robot, c.robot);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

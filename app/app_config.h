@@ -9,6 +9,7 @@
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
+#include "robotlink/robot_config.h"
 #include "robotlink/robotlink_config.h"
 
 namespace periscope::app {
@@ -24,6 +25,7 @@ struct AppConfig {
   robotlink::PredictionConfig prediction;
   robotlink::MappingConfig mapping;
   robotlink::SafetyConfig safety;
+  robotlink::RobotConfig robot;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -24,5 +24,6 @@ struct CommandContext {
 
 void addConfigCommand(CLI::App& app, CommandContext& ctx);
 void addRecordPoseCommand(CLI::App& app, CommandContext& ctx);
+void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

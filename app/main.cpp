@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
 
   app::addConfigCommand(cli, ctx);
   app::addRecordPoseCommand(cli, ctx);
+  app::addSimRobotCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

@@ -1,6 +1,9 @@
 // tests/test_robotlink_protocols.cpp — RAPID-socket and EGM codecs, sessions, the virtual
 // controller, and the fault cases (restart, no reply, EGM loss and reordering).
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <fstream>
@@ -23,6 +26,8 @@
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/virtual_controller.h"
+
+extern char** environ;
 
 namespace periscope::robotlink {
 namespace {
@@ -496,9 +501,65 @@ TEST(RapidFaults, ControllerRestartedMidStreamIsReconnectedWithinOneSecond) {
   streaming = false;
   producer.join();
   EXPECT_LT(reconnect_ms, 1000.0) << "backoff_max_ms bounds the reconnect delay";
-  EXPECT_EQ((*client)->stats().connects, 2u);
+  EXPECT_EQ((*client)->stats().connects, 2u);  // no connection to a dying controller
   EXPECT_GE((*restarted)->state().commands_accepted, 1u);
   std::printf("reconnected and acked %.0f ms after the controller came back\n", reconnect_ms);
+}
+
+// `periscope sim-robot` as a separate process, killed with SIGKILL mid-stream and restarted.
+pid_t spawnSimRobot(int port) {
+  const std::string set = "robot.rapid_port=" + std::to_string(port);
+  std::vector<std::string> args{PERISCOPE_EXE, "--log-level", "warn", "--set", set, "sim-robot"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, PERISCOPE_EXE, nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  return pid;
+}
+
+TEST(RapidFaults, SimRobotProcessKilledAndRestartedIsReconnected) {
+  int port = 0;
+  {
+    auto probe = tcp::listen("127.0.0.1", 0);  // a free port, released before the child binds
+    ASSERT_TRUE(probe);
+    port = tcp::localPort(*probe);
+  }
+  pid_t child = spawnSimRobot(port);
+  ASSERT_GT(child, 0);
+  auto client = RapidClient::start(clientFor(port), nullptr);
+  ASSERT_TRUE(client);
+  std::atomic<bool> streaming{true};
+  std::thread producer([&] {
+    for (int i = 0; streaming; ++i) {
+      (void)(*client)->setTarget(offsetPose(0, 20.0 * std::sin(i * 0.01), 0));
+      std::this_thread::sleep_for(std::chrono::milliseconds(4));
+    }
+  });
+  const bool first = waitFor([&] { return (*client)->stats().acked >= 5; }, 10000);
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+  bool dropped = first && waitFor([&] { return !(*client)->stats().connected; });
+  child = dropped ? spawnSimRobot(port) : -1;
+  const auto t0 = Clock::nowNs();
+  const auto acked = (*client)->stats().acked;
+  const bool resumed =
+      child > 0 && waitFor([&] { return (*client)->stats().acked > acked; }, 10000);
+  const double resume_ms = core::nsToMs(Clock::nowNs() - t0);
+  streaming = false;
+  producer.join();
+  if (child > 0) {
+    ::kill(child, SIGTERM);
+    ::waitpid(child, nullptr, 0);
+  }
+  ASSERT_TRUE(first) << "no acks from periscope sim-robot on port " << port;
+  ASSERT_TRUE(dropped);
+  ASSERT_TRUE(resumed);
+  // Includes the new process's start-up; the reconnect itself is bounded by backoff_max_ms.
+  std::printf("resumed %.0f ms after restarting periscope sim-robot\n", resume_ms);
+  // A SIGKILLed process's sockets close in no particular order: a connect may land in the
+  // dying listener's backlog first.
+  EXPECT_GE((*client)->stats().connects, 2u);
 }
 
 TEST(RapidFaults, NoReplyDropsTheLinkAndTheControllerHolds) {

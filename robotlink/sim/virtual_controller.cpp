@@ -30,6 +30,7 @@ core::Pose toPose(const Eigen::Isometry3d& T, core::TimestampNs t) {
 struct VirtualController::Impl {
   VirtualControllerOptions options;
   tcp::Socket listener;
+  int rapid_port = -1;  // bound port, fixed at start
   udp::Socket egm_socket;
   sockaddr_in sensor{};
   std::atomic<bool> stop{false};
@@ -73,6 +74,7 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
     auto l = tcp::listen(options.bind_address, options.rapid_port);
     if (!l) return core::Error{"sim RAPID server: " + l.error().message};
     impl->listener = std::move(*l);
+    impl->rapid_port = tcp::localPort(impl->listener);
   } else {
     auto u = udp::Socket::bind(options.bind_address, 0);
     if (!u) return core::Error{"sim EGM socket: " + u.error().message};
@@ -98,7 +100,7 @@ VirtualController::~VirtualController() {
 }
 
 int VirtualController::rapidPort() const {
-  return impl_->listener.valid() ? tcp::localPort(impl_->listener) : -1;
+  return impl_->rapid_port;
 }
 
 VirtualControllerState VirtualController::state() const {
@@ -198,6 +200,9 @@ void VirtualController::Impl::serve() {
     const std::size_t len = encodeReply(reply, buf);
     if (!tcp::sendAll(client, std::string_view(buf.data(), len))) client.close();
   }
+  // Listener first: a client reconnecting now is refused instead of landing in the backlog.
+  listener.close();
+  client.close();
 }
 
 void VirtualController::Impl::rapidStep(core::TimestampNs now) {

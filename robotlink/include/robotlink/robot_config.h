@@ -1,0 +1,55 @@
+// robotlink/robot_config.h — the [robot] section: which controller protocol, where, timeouts,
+// and [robot.sim], the virtual controller's motion model. Validated once by the binder.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "core/config.h"
+#include "robotlink/egm_sensor_server.h"
+#include "robotlink/rapid_client.h"
+#include "robotlink/virtual_controller.h"
+
+namespace periscope::robotlink {
+
+struct RobotSimConfig {
+  std::string protocol = "rapid";          // rapid: RAPID-socket server; egm: EGM robot side
+  std::string bind_address = "127.0.0.1";  // the RAPID server's interface
+  int tick_ms = 4;
+  int stale_command_ms = 500;
+  int egm_timeout_ms = 100;
+  double egm_filter_hz = 20.0;
+  double movel_min_ms = 61.0;   // thesis Table 3
+  double movel_max_ms = 209.0;  // thesis Table 3
+  double movel_fixed_ms = 61.0;
+  double movel_speed_mm_s = 400.0;
+  double movel_speed_deg_s = 150.0;
+  std::array<double, 6> start_joints_deg{0, 0, 0, 0, -80, -180};
+  std::string tcp_log_file;  // empty: no log
+};
+
+struct RobotConfig {
+  std::string mode = "sim";             // sim: embedded virtual controller; rapid; egm
+  std::string address = "127.0.0.1";    // rapid: the controller; egm: the interface to bind
+  int rapid_port = 1025;
+  int egm_port = 6511;
+  int connect_timeout_ms = 200;
+  int reply_timeout_ms = 300;
+  int reconnect_backoff_min_ms = 20;
+  int reconnect_backoff_max_ms = 320;
+  int min_send_period_ms = 4;
+  int egm_target_timeout_ms = 100;
+  std::array<double, 3> workspace_min_mm{-810, -810, -200};  // tool0, base frame
+  std::array<double, 3> workspace_max_mm{810, 810, 1200};
+  RobotSimConfig sim;
+};
+
+void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c);
+
+WorkspaceBox workspaceBox(const RobotConfig& c);
+RapidClientOptions rapidClientOptions(const RobotConfig& c);
+EgmServerOptions egmServerOptions(const RobotConfig& c);
+// The sim's RAPID server listens on rapid_port; its EGM side sends to address:egm_port.
+VirtualControllerOptions virtualControllerOptions(const RobotConfig& c);
+
+}  // namespace periscope::robotlink

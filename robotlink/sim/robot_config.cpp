@@ -1,0 +1,107 @@
+// robotlink/sim/robot_config.cpp — keys, ranges and docs of [robot] and [robot.sim].
+#include "robotlink/robot_config.h"
+
+namespace periscope::robotlink {
+
+void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
+  b.choice("mode", c.mode, {"sim", "rapid", "egm"},
+           "Controller link: sim (embedded virtual controller), rapid (RAPID socket, "
+           "TCPconnection.mod), egm (Externally Guided Motion, EGM.mod)");
+  b.value("address", c.address,
+          "rapid: the controller's IPv4 address; egm: the local interface the robot sends to");
+  b.value("rapid_port", c.rapid_port, {1, 65535}, "RAPID-socket TCP port (TCPconnection.mod)");
+  b.value("egm_port", c.egm_port, {1, 65535}, "EGM UDP port of the sensor (Periscope)");
+  b.value("connect_timeout_ms", c.connect_timeout_ms, {1, 10000},
+          "rapid: give up one connection attempt after this long, milliseconds");
+  b.value("reply_timeout_ms", c.reply_timeout_ms, {1, 10000},
+          "rapid: no ack this long after a command drops the link (the robot holds)");
+  b.value("reconnect_backoff_min_ms", c.reconnect_backoff_min_ms, {1, 10000},
+          "rapid: first reconnect delay, doubled after each failure, milliseconds");
+  b.value("reconnect_backoff_max_ms", c.reconnect_backoff_max_ms, {1, 60000},
+          "rapid: longest reconnect delay, milliseconds");
+  b.value("min_send_period_ms", c.min_send_period_ms, {0, 1000},
+          "rapid: at most one command per this period, milliseconds");
+  b.value("egm_target_timeout_ms", c.egm_target_timeout_ms, {1, 10000},
+          "egm: a target older than this is not sent; the robot's own pose is echoed (hold)");
+  b.value("workspace_min_mm", c.workspace_min_mm, {-9999.9, 9999.9},
+          "Box tool0 must stay in, base frame, lower corner x, y, z, mm");
+  b.value("workspace_max_mm", c.workspace_max_mm, {-9999.9, 9999.9},
+          "Box tool0 must stay in, base frame, upper corner x, y, z, mm");
+  auto s = b.section("sim", "The virtual IRC5 + IRB140 (periscope sim-robot, or mode = sim)");
+  s.choice("protocol", c.sim.protocol, {"rapid", "egm"},
+           "What the virtual controller speaks: RAPID-socket server or EGM robot side");
+  s.value("bind_address", c.sim.bind_address,
+          "Interface the virtual controller's RAPID server binds (loopback unless told)");
+  s.value("tick_ms", c.sim.tick_ms, {1, 100}, "Motion update and EGM send period, milliseconds");
+  s.value("stale_command_ms", c.sim.stale_command_ms, {10, 60000},
+          "rapid: no valid command this long stops the motion (watchdog), milliseconds");
+  s.value("egm_timeout_ms", c.sim.egm_timeout_ms, {10, 60000},
+          "egm: no sensor reply this long holds the robot (EGM_STOP_HOLD), milliseconds");
+  s.value("egm_filter_hz", c.sim.egm_filter_hz, {0.1, 1000.0},
+          "egm: first-order low-pass cut-off on the corrections (\\LpFilter), hertz");
+  s.value("movel_min_ms", c.sim.movel_min_ms, {0.0, 10000.0},
+          "MoveL duration lower bound, milliseconds (thesis Table 3: 61)");
+  s.value("movel_max_ms", c.sim.movel_max_ms, {0.0, 10000.0},
+          "MoveL duration upper bound, milliseconds (thesis Table 3: 209)");
+  s.value("movel_fixed_ms", c.sim.movel_fixed_ms, {0.0, 10000.0},
+          "MoveL settle time in zone fine, even for a zero-length move, milliseconds");
+  s.value("movel_speed_mm_s", c.sim.movel_speed_mm_s, {1.0, 10000.0},
+          "MoveL model: Cartesian speed, mm per second");
+  s.value("movel_speed_deg_s", c.sim.movel_speed_deg_s, {1.0, 10000.0},
+          "MoveL model: reorientation speed, degrees per second");
+  s.value("start_joints_deg", c.sim.start_joints_deg, {-400.0, 400.0},
+          "Joints at start, J1..J6, degrees (thesis Setup: 0, 0, 0, 0, -80, -180)");
+  s.value("tcp_log_file", c.sim.tcp_log_file,
+          "Log of the actual tool0 pose, 'time_s x y z q1 q2 q3 q4' per tick; empty: none");
+}
+
+WorkspaceBox workspaceBox(const RobotConfig& c) {
+  WorkspaceBox w;
+  w.min_mm = {c.workspace_min_mm[0], c.workspace_min_mm[1], c.workspace_min_mm[2]};
+  w.max_mm = {c.workspace_max_mm[0], c.workspace_max_mm[1], c.workspace_max_mm[2]};
+  return w;
+}
+
+RapidClientOptions rapidClientOptions(const RobotConfig& c) {
+  RapidClientOptions o;
+  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.port = c.rapid_port;
+  o.connect_timeout_ms = c.connect_timeout_ms;
+  o.reply_timeout_ms = c.reply_timeout_ms;
+  o.backoff_min_ms = c.reconnect_backoff_min_ms;
+  o.backoff_max_ms = c.reconnect_backoff_max_ms;
+  o.min_send_period_ms = c.min_send_period_ms;
+  o.workspace = workspaceBox(c);
+  return o;
+}
+
+EgmServerOptions egmServerOptions(const RobotConfig& c) {
+  EgmServerOptions o;
+  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.port = c.egm_port;
+  o.target_timeout_ms = c.egm_target_timeout_ms;
+  o.workspace = workspaceBox(c);
+  return o;
+}
+
+VirtualControllerOptions virtualControllerOptions(const RobotConfig& c) {
+  VirtualControllerOptions o;
+  o.protocol = c.sim.protocol == "egm" ? VirtualControllerOptions::Protocol::kEgm
+                                       : VirtualControllerOptions::Protocol::kRapid;
+  o.bind_address = c.sim.bind_address;
+  o.rapid_port = c.rapid_port;
+  o.egm_sensor_address = c.mode == "egm" ? c.address : "127.0.0.1";
+  o.egm_sensor_port = c.egm_port;
+  o.tick_ms = c.sim.tick_ms;
+  o.stale_command_ms = c.sim.stale_command_ms;
+  o.egm_timeout_ms = c.sim.egm_timeout_ms;
+  o.egm_filter_hz = c.sim.egm_filter_hz;
+  o.movel = {c.sim.movel_min_ms, c.sim.movel_max_ms, c.sim.movel_fixed_ms, c.sim.movel_speed_mm_s,
+             c.sim.movel_speed_deg_s};
+  o.workspace = workspaceBox(c);
+  o.start_joints_deg = c.sim.start_joints_deg;
+  o.tcp_log_file = c.sim.tcp_log_file;
+  return o;
+}
+
+}  // namespace periscope::robotlink
