@@ -12,6 +12,16 @@ add_library(periscope_app_lib STATIC
   cmd_calibrate.cpp
   cmd_render.cpp
   cmd_audio.cpp
+  cmd_sim_robot.cpp
+  cmd_run.cpp
+  run/run_config.cpp
+  run/robot_loop.cpp
+  run/robot_links.cpp
+  run/feedback_loop.cpp
+  run/virtual_camera_source.cpp
+  run/render_loop.cpp
+  run/run_session.cpp
+  run/run_summary.cpp
 )
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
 target_include_directories(periscope_app_lib PUBLIC

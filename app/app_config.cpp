@@ -30,6 +30,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   renderer::bindRendererConfig(rend, c.renderer);
   auto audio = b.section("audio", "Stereo microphone passthrough (PortAudio)");
   audio::bindAudioConfig(audio, c.audio);
+  auto robot = b.section("robot", "The controller link: RAPID socket, EGM or the virtual controller");
+  robotlink::bindRobotConfig(robot, c.robot);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

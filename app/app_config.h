@@ -11,6 +11,7 @@
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
+#include "robotlink/robot_config.h"
 #include "robotlink/robotlink_config.h"
 #include "renderer/renderer_config.h"
 
@@ -32,6 +33,7 @@ struct AppConfig {
   renderer::HmdConfig hmd;
   renderer::RendererConfig renderer;
   audio::AudioConfig audio;
+  robotlink::RobotConfig robot;
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);

@@ -29,5 +29,6 @@ void addRecordCommand(CLI::App& app, CommandContext& ctx);
 void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
 void addRenderCommand(CLI::App& app, CommandContext& ctx);
 void addAudioCommand(CLI::App& app, CommandContext& ctx);
+void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

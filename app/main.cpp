@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   app::addCalibrateCommand(cli, ctx);
   app::addRenderCommand(cli, ctx);
   app::addAudioCommand(cli, ctx);
+  app::addSimRobotCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

@@ -88,3 +88,5 @@ periscope_test(test_audio SOURCES test_audio.cpp
   PROPERTIES TIMEOUT 120)
 target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_audio periscope)
+target_compile_definitions(test_robotlink_protocols PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_robotlink_protocols periscope)
