@@ -26,6 +26,10 @@ add_library(periscope_app_lib STATIC
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
+find_package(GLEW REQUIRED)
+find_package(glfw3 REQUIRED)
+find_package(OpenGL REQUIRED)
+target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio CLI11::CLI11 spdlog::spdlog
   PRIVATE periscope::analysis opencv_core opencv_imgcodecs opencv_videoio)
 periscope_warnings(periscope_app_lib)

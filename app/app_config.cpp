@@ -7,6 +7,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto log = b.section("log", "Logging");
   log.choice("level", c.log.level, {"trace", "debug", "info", "warn", "error", "off"},
              "Log level (the --log-level flag overrides it)");
+  auto run = b.section("run", "How `periscope run` wires the parts (see also [robot], [camera], [pose])");
+  run::bindRunConfig(run, c.run);
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
   auto pose = b.section("pose", "Where the operator's head pose comes from");

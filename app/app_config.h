@@ -12,7 +12,9 @@
 #include "core/result.h"
 #include "core/telemetry_config.h"
 #include "robotlink/robot_config.h"
+#include "robotlink/robot_config.h"
 #include "robotlink/robotlink_config.h"
+#include "app/run/run_config.h"
 #include "renderer/renderer_config.h"
 
 namespace periscope::app {
@@ -23,6 +25,7 @@ struct LogConfig {
 
 struct AppConfig {
   LogConfig log;
+  run::RunConfig run;
   core::TelemetryConfig telemetry;
   robotlink::PoseConfig pose;
   robotlink::PredictionConfig prediction;

@@ -23,6 +23,7 @@ struct CommandContext {
 };
 
 void addConfigCommand(CLI::App& app, CommandContext& ctx);
+void addRunCommand(CLI::App& app, CommandContext& ctx);
 void addRecordPoseCommand(CLI::App& app, CommandContext& ctx);
 void addAnalyzeCommand(CLI::App& app, CommandContext& ctx);
 void addRecordCommand(CLI::App& app, CommandContext& ctx);

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
     if (!ctx.log_level.empty()) spdlog::set_level(spdlog::level::from_str(ctx.log_level));
   });
 
+  app::addRunCommand(cli, ctx);
   app::addConfigCommand(cli, ctx);
   app::addRecordPoseCommand(cli, ctx);
   app::addAnalyzeCommand(cli, ctx);

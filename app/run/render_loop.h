@@ -14,6 +14,7 @@
 #include "app/run/run_session.h"
 #include "capture/frame_mailbox.h"
 #include "capture/stereo_source.h"
+#include "core/camera_model.h"
 #include "core/pose_history.h"
 
 namespace periscope::audio {

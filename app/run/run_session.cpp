@@ -12,6 +12,7 @@
 #include "app/run/render_loop.h"
 #include "app/run/robot_links.h"
 #include "app/run/virtual_camera_source.h"
+#include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
 #include "capture/calibration_file.h"
 #include "capture/capture_telemetry.h"
