@@ -15,6 +15,32 @@ std::string format(const char* fmt, double a, double b) {
   return buf;
 }
 
+// Bartlett's effective sample count for the correlation of two autocorrelated series.
+double effectiveSamples(std::span<const double> a, std::span<const double> b, int max_lag) {
+  const std::size_t n = a.size();
+  double ma = 0.0, mb = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= static_cast<double>(n);
+  mb /= static_cast<double>(n);
+  auto autocorr = [n](std::span<const double> v, double m, std::size_t k, double var) {
+    double s = 0.0;
+    for (std::size_t i = 0; i + k < n; ++i) s += (v[i] - m) * (v[i + k] - m);
+    return s / var;
+  };
+  const double va = autocorr(a, ma, 0, 1.0), vb = autocorr(b, mb, 0, 1.0);
+  if (!(va > 0.0) || !(vb > 0.0)) return 0.0;
+  double sum = 0.0;
+  for (std::size_t k = 1; k < n && k <= static_cast<std::size_t>(max_lag); ++k) {
+    const double product = autocorr(a, ma, k, va) * autocorr(b, mb, k, vb);
+    if (product <= 0.0) break;
+    sum += product;
+  }
+  return static_cast<double>(n) / (1.0 + 2.0 * sum);
+}
+
 }  // namespace
 
 std::vector<double> normalizedCrossCorrelation(std::span<const double> reference,
@@ -120,8 +146,15 @@ DelayEstimate estimateDelay(std::span<const double> reference, std::span<const d
   }
   e.delay_s = (static_cast<double>(peak) - max_lag + frac) * sample_period_s;
 
+  e.effective_samples = effectiveSamples(reference, follower, max_lag);
+  const double r_significant =
+      e.effective_samples > 0.0 ? options.significance_z / std::sqrt(e.effective_samples) : 1.0;
   if (r_peak < options.min_correlation) {
     e.reason = format("peak correlation %.3f is below %.3f", r_peak, options.min_correlation);
+  } else if (r_peak < r_significant) {
+    e.reason =
+        format("peak correlation %.3f is not significant for so smooth a signal (needs %.3f)",
+               r_peak, r_significant);
   } else if (peak == 0 || peak + 1 == r.size()) {
     e.reason = format("the peak is at the edge of the ±%.0f ms lag window (%.0f ms)",
                       max_lag * sample_period_s * 1e3, e.delay_s * 1e3);

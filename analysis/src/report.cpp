@@ -85,7 +85,8 @@ Document buildReportDocument(const AnalysisResults& results,
         "reference's time stamps after linear interpolation, thesis eq. 3, 6, 7), in mm·s for "
         "positions and deg·s for angles; the total sums all six as the thesis did. τ is the "
         "follower's delay by normalised cross-correlation with parabolic sub-sample peak "
-        "interpolation; PSR is the peak-to-sidelobe ratio of the correlation (its confidence).");
+        "interpolation; PSR is the peak-to-sidelobe ratio of the correlation (its confidence) and "
+        "N_eff the effective number of independent samples its significance is judged on.");
   }
   for (std::size_t p = 0; p < results.tracking.size(); ++p) {
     const TrackingResult& t = results.tracking[p];
@@ -109,20 +110,21 @@ Document buildReportDocument(const AnalysisResults& results,
       const AxisError& e = t.metrics.axis[i];
       const DelayEstimate& d = t.delay[i];
       if (!t.compared[i]) {
-        rows.push_back(
-            {std::string(axisName(a)), std::string(axisUnit(a)), "not logged", "", "", "", "", ""});
+        rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), "not logged", "", "",
+                        "", "", "", ""});
         continue;
       }
       rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), fixed(e.psi, 2),
                       fixed(e.rms, 2), fixed(e.max_abs, 2), delayCell(d),
-                      fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2)});
+                      fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2),
+                      fixed(d.effective_samples, 0)});
     }
     rows.push_back({"total", "", fixed(t.metrics.psi_total, 2), "", "",
                     t.reliable_axes ? fixed(t.tau_sum_reliable_s * 1e3, 1) + " ms (eq. 10 sum of " +
                                           std::to_string(t.reliable_axes) + " reliable axes)"
                                     : "no reliable delay",
-                    "", ""});
-    doc.table({"axis", "unit", "Ψ (unit·s)", "RMS", "max", "τ", "peak r", "PSR"}, rows);
+                    "", "", ""});
+    doc.table({"axis", "unit", "Ψ (unit·s)", "RMS", "max", "τ", "peak r", "PSR", "N_eff"}, rows);
     if (t.reliable_axes)
       doc.paragraph("τ (median of the reliable axes): " + fixed(t.tau_median_reliable_s * 1e3, 1) +
                     " ms.");

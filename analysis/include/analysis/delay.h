@@ -8,8 +8,9 @@
 // every lag outside the main lobe (the run of lags around the peak above the midpoint between
 // r_peak and min r). The estimate is reliable only if all of these hold, and `reason` says which
 // failed otherwise:
-//   both signals vary; r_peak >= min_correlation; the peak is inside the lag window, not on its
-//   edge; r falls from the peak by at least min_contrast; PSR >= min_peak_to_sidelobe.
+//   both signals vary; r_peak >= min_correlation and >= significance_z / sqrt(N_eff); the peak
+//   is inside the lag window, not on its edge; r falls from the peak by at least min_contrast;
+//   PSR >= min_peak_to_sidelobe.
 // Sign as finddelay(reference, follower): positive when the follower lags the reference.
 #pragma once
 
@@ -24,14 +25,19 @@ struct DelayOptions {
   double min_correlation = 0.5;       // Pearson r at the peak
   double min_contrast = 0.1;          // r_peak − min r over the window
   double min_peak_to_sidelobe = 2.0;  // PSR
+  // Smooth signals have few independent samples, and two unrelated slow drifts correlate by
+  // chance: the peak must also reach significance_z / sqrt(N_eff), N_eff by Bartlett's formula
+  // N / (1 + 2 Σ ρ_ref(k) ρ_fol(k)) summed over lags while the product stays positive.
+  double significance_z = 3.0;
 };
 
 struct DelayEstimate {
   bool reliable = false;
-  double delay_s = 0.0;           // meaningful only if reliable
-  double peak_correlation = 0.0;  // r at the integer peak
-  double peak_to_sidelobe = 0.0;  // PSR (0 when there are no side lobes to compare)
-  std::string reason;             // why it is not reliable; empty if it is
+  double delay_s = 0.0;            // meaningful only if reliable
+  double peak_correlation = 0.0;   // r at the integer peak
+  double peak_to_sidelobe = 0.0;   // PSR (0 when there are no side lobes to compare)
+  double effective_samples = 0.0;  // N_eff (see DelayOptions::significance_z)
+  std::string reason;              // why it is not reliable; empty if it is
 };
 
 // r(k) for k = −max_lag..max_lag (index k + max_lag); 0 where a part has no variance.
