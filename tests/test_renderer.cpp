@@ -381,6 +381,23 @@ TEST(LensTuning, KeysStepAndSaveBackToTheConfigFile) {
   EXPECT_FALSE(saveTuning("/nonexistent/dir/p.toml", t).ok());
 }
 
+TEST(LensModel, OpenHmdProfileReadsTheLiveDeviceList) {
+  // OpenHMD always lists its built-in non-hardware devices (external sensor, dummy HMD), so
+  // device 0 exists without a headset; its properties must form a valid profile.
+  auto p = openHmdProfile(0);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_EQ(p->name.rfind("openhmd:", 0), 0u) << p->name;
+  EXPECT_TRUE(validateProfile(*p).ok());
+  std::printf("  %s: %dx%d, %.5f x %.5f m, sep %.4f m, K %.3f %.3f %.3f %.3f\n", p->name.c_str(),
+              p->h_resolution_px, p->v_resolution_px, p->h_screen_size_m, p->v_screen_size_m,
+              p->lens_separation_m, p->distortion_k[0], p->distortion_k[1], p->distortion_k[2],
+              p->distortion_k[3]);
+  auto missing = openHmdProfile(63);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("device 63 requested"), std::string::npos)
+      << missing.error().message;
+}
+
 TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {
   VsyncMonitor m(75.0);
   const core::DurationNs period = m.periodNs();
