@@ -99,6 +99,7 @@ class FrameReader {
     const int frame = frame_++;
     if (pattern_) {
       const std::string path = patternPath(next_index_++);
+      last_path_ = path;
       if (!fs::exists(path)) return std::optional<cv::Mat>();
       cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
       if (m.empty())
@@ -117,8 +118,8 @@ class FrameReader {
     return std::optional<cv::Mat>(m);
   }
   std::string describe(int frame) const {
-    if (pattern_) return patternPath(frame);
-    return input_ + " frame " + std::to_string(frame);
+    if (pattern_) return "input frame " + std::to_string(frame) + " (" + last_path_ + ")";
+    return "input '" + input_ + "' frame " + std::to_string(frame);
   }
 
  private:
@@ -128,6 +129,7 @@ class FrameReader {
     return buf.data();
   }
   std::string input_;
+  std::string last_path_;  // pattern: the file of the latest frame
   bool pattern_ = false, single_ = false;
   int next_index_ = 0, frame_ = 0;
   cv::VideoCapture video_;

@@ -113,6 +113,14 @@ TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
   EXPECT_NE(small.out.find("200x100"), std::string::npos) << small.out;
   EXPECT_NE(small.out.find("1280x480"), std::string::npos) << small.out;
 
+  fs::create_directories(dir_ / "mixed");
+  fs::copy_file(dir_ / "in" / "0000.png", dir_ / "mixed" / "0000.png");
+  cv::imwrite(path("mixed/0001.png"), cv::Mat(480, 640, CV_8UC3, cv::Scalar(9, 9, 9)));
+  auto mixed = runPeriscope("render --input " + path("mixed/%04d.png") + " --display-size 240x136");
+  EXPECT_NE(mixed.exit_code, 0);
+  EXPECT_NE(mixed.out.find("frame 1 (" + path("mixed/0001.png") + "): 640x480"), std::string::npos)
+      << mixed.out;
+
   auto rot = runPeriscope("render --input " + path("small.png") + " --rotation 5,x");
   EXPECT_EQ(rot.exit_code, 2);
   EXPECT_NE(rot.out.find("--rotation"), std::string::npos) << rot.out;
