@@ -79,6 +79,10 @@ int offline(const audio::AudioConfig& c, const AudioOptions& o) {
 }
 
 int live(const LoadedConfig& cfg, const AudioOptions& o) {
+  if (!cfg.config.audio.enabled) {
+    spdlog::error("audio.enabled = false: nothing to pass through");
+    return 1;
+  }
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* stream = nullptr;
   if (cfg.config.telemetry.enabled) {

@@ -4,6 +4,7 @@
 #include <samplerate.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -86,6 +87,7 @@ double ClockBridge::estimatedFill(core::TimestampNs now_ns) const {
 }
 
 void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns) {
+  assert(frames <= s_.max_block_frames && "pull() larger than max_block_frames: chunk it");
   const double target = static_cast<double>(s_.target_fill_frames);
   const double fill = estimatedFill(now_ns);
   fill_frames_.store(fill, std::memory_order_relaxed);
