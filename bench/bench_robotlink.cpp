@@ -1,10 +1,14 @@
-// bench/bench_robotlink.cpp — IRB140 IK/FK cost per solve.
+// bench/bench_robotlink.cpp — IRB140 IK/FK cost per solve; head pose predictor accuracy and cost.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/pose_predictor.h"
+#include "robotlink/synthetic_head_motion.h"
 
 namespace {
 
@@ -63,5 +67,71 @@ void BM_Irb140Singularity(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(irb140Singularity(joints[i++ & 1023]));
 }
 BENCHMARK(BM_Irb140Singularity);
+
+// Predictor accuracy on the synthetic generator: 500 Hz samples with 0.01° noise, 10 minutes,
+// predicted `horizon` ahead and compared with the noise-free truth then. "fast" = the sample
+// or its target time lies in a quick turn (up to 600 °/s); "natural" = neither does.
+// Arguments: horizon_ms, use_acceleration (0/1), smoothing_ms.
+void BM_PredictorAccuracy(benchmark::State& state) {
+  using namespace periscope;
+  const double horizon_ms = static_cast<double>(state.range(0));
+  const bool accel = state.range(1) != 0;
+  const double smoothing_ms = static_cast<double>(state.range(2));
+  const SyntheticHeadMotion motion(
+      {.seed = 11, .fast_segments = true, .peak_speed_deg_s = 600, .noise_deg = 0.01});
+  double sq[2] = {0, 0}, worst[2] = {0, 0};
+  long n[2] = {0, 0};
+  for (auto _ : state) {
+    PosePredictor pred(
+        {.horizon_ms = horizon_ms, .use_acceleration = accel, .smoothing_ms = smoothing_ms});
+    const core::DurationNs h = core::msToNs(horizon_ms);
+    for (core::DurationNs t = 0; t < core::sToNs(600); t += 2'000'000) {
+      pred.addSample(motion.measured(t));
+      if (t < core::sToNs(1)) continue;  // filter warm-up
+      const double err = core::radToDeg(
+          core::angularDistanceRad(pred.predict()->orientation, motion.truth(t + h).orientation));
+      const int k = motion.inFastSegment(t) || motion.inFastSegment(t + h) ? 1 : 0;
+      sq[k] += err * err;
+      worst[k] = std::max(worst[k], err);
+      ++n[k];
+    }
+  }
+  state.counters["natural_rms_deg"] = std::sqrt(sq[0] / static_cast<double>(n[0]));
+  state.counters["natural_max_deg"] = worst[0];
+  state.counters["fast_rms_deg"] = std::sqrt(sq[1] / static_cast<double>(n[1]));
+  state.counters["fast_max_deg"] = worst[1];
+}
+BENCHMARK(BM_PredictorAccuracy)
+    ->ArgNames({"horizon_ms", "accel", "smoothing_ms"})
+    ->Args({0, 0, 8})
+    ->Args({20, 0, 8})
+    ->Args({40, 0, 8})
+    ->Args({95, 0, 8})
+    ->Args({20, 1, 8})
+    ->Args({40, 1, 8})
+    ->Args({95, 1, 8})
+    ->Args({40, 0, 2})
+    ->Args({40, 0, 20})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+// Cost of one addSample + predict (the robot loop does this per head sample).
+void BM_PredictorStep(benchmark::State& state) {
+  using namespace periscope;
+  const SyntheticHeadMotion motion({.seed = 11, .noise_deg = 0.01});
+  std::vector<core::Pose> samples;
+  for (int i = 0; i < 4096; ++i) samples.push_back(motion.measured(i * 2'000'000LL));
+  PosePredictor pred({});
+  std::size_t i = 0;
+  core::DurationNs offset = 0;
+  for (auto _ : state) {
+    core::Pose p = samples[i & 4095];
+    if ((++i & 4095) == 0) offset += 4096LL * 2'000'000;
+    p.time_ns += offset;
+    pred.addSample(p);
+    benchmark::DoNotOptimize(pred.predict());
+  }
+}
+BENCHMARK(BM_PredictorStep);
 
 }  // namespace

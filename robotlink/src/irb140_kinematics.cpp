@@ -39,6 +39,11 @@ double wrapPi(double a) {
   return a <= -kPi ? a + kTwoPi : a;
 }
 
+// a + π wrapped to (−π, π], for a in (−π, π].
+double addPiWrapped(double a) {
+  return a > 0.0 ? a - kPi : a + kPi;
+}
+
 // Brings a wrapped angle into [lo, hi] by ±2π if possible (nearest to 0 first).
 double intoRange(double a, double lo, double hi) {
   if (a >= lo && a <= hi) return a;
@@ -128,55 +133,66 @@ IkSolutions irb140Inverse(const Eigen::Isometry3d& T_base_flange) {
   R_w.col(1) = R.col(1);
   R_w.col(2) = -R.col(0);
 
-  const double rxy = std::hypot(p_wc.x(), p_wc.y());
+  const double rxy = std::sqrt(p_wc.x() * p_wc.x() + p_wc.y() * p_wc.y());
   // On the J1 axis (shoulder singularity) any θ1 works; 0 is returned.
-  const double theta1_front = rxy > 1e-9 ? std::atan2(p_wc.y(), p_wc.x()) : 0.0;
+  const bool on_axis = rxy <= 1e-9;
+  const double theta1_front = on_axis ? 0.0 : std::atan2(p_wc.y(), p_wc.x());
+  const double c1_front = on_axis ? 1.0 : p_wc.x() / rxy;
+  const double s1_front = on_axis ? 0.0 : p_wc.y() / rxy;
   const double v = p_wc.z() - G::kD1_mm;
   constexpr double kA2 = G::kA2_mm, kD4 = G::kD4_mm;
+  const Eigen::Vector3d w0 = R_w.col(0), w1 = R_w.col(1), w2 = R_w.col(2);
 
+  // Sines and cosines come from the geometry rather than from the angles, so each branch
+  // costs four atan2 calls (θ2, θ4, θ5, θ6) and no sin/cos.
   for (int shoulder = 0; shoulder < 2; ++shoulder) {
-    const double theta1 = shoulder == 0 ? theta1_front : wrapPi(theta1_front + kPi);
-    const double r = shoulder == 0 ? rxy : -rxy;
-    const double u = r - G::kA1_mm;
+    const double theta1 = shoulder == 0 ? theta1_front : addPiWrapped(theta1_front);
+    const double c1 = shoulder == 0 ? c1_front : -c1_front;
+    const double s1 = shoulder == 0 ? s1_front : -s1_front;
+    const double u = (shoulder == 0 ? rxy : -rxy) - G::kA1_mm;
     double s3 = (kA2 * kA2 + kD4 * kD4 - u * u - v * v) / (2.0 * kA2 * kD4);
     if (std::abs(s3) > 1.0 + 1e-12) continue;  // wrist centre out of reach on this side
     s3 = std::clamp(s3, -1.0, 1.0);
     const double asin3 = std::asin(s3);
-    const double c1 = std::cos(theta1), s1 = std::sin(theta1);
+    const double c3_abs = std::sqrt(std::max(0.0, 1.0 - s3 * s3));
     for (int elbow = 0; elbow < 2; ++elbow) {
       if (elbow == 1 && std::abs(s3) == 1.0) break;  // both elbow branches coincide
-      const double theta3 = elbow == 0 ? asin3 : kPi - asin3;
-      const double c3 = std::cos(theta3);
+      // θ3 = asin(s3) (c3 ≥ 0) or π − asin(s3) (c3 ≤ 0), wrapped to (−π, π].
+      const double theta3 = elbow == 0 ? asin3 : (asin3 >= 0.0 ? kPi - asin3 : -kPi - asin3);
+      const double c3 = elbow == 0 ? c3_abs : -c3_abs;
       const double A = kA2 - kD4 * s3, B = kD4 * c3;
-      const double theta2 = std::atan2(A * u - B * v, A * v + B * u);
-      const double t23 = theta2 + theta3;
-      const double c23 = std::cos(t23), s23 = std::sin(t23);
-      // R_arm = Rz(θ1)·Ry(θ23); M = R_armᵀ · R_w computed by hand (Rz then Ry transposed).
-      Eigen::Matrix3d R_arm;
-      R_arm << c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0, c23;
-      const Eigen::Matrix3d M = R_arm.transpose() * R_w;
+      const double y2 = A * u - B * v, x2 = A * v + B * u;
+      const double theta2 = std::atan2(y2, x2);
+      const double n2 =
+          std::sqrt(y2 * y2 + x2 * x2);  // > 0: the wrist centre is never at the shoulder
+      const double s2 = y2 / n2, c2 = x2 / n2;
+      const double c23 = c2 * c3 - s2 * s3, s23 = s2 * c3 + c2 * s3;
+      // Columns of R_arm = Rz(θ1)·Ry(θ23); M = R_armᵀ · R_w, only the entries needed.
+      const Eigen::Vector3d a0(c1 * c23, s1 * c23, -s23), a1(-s1, c1, 0.0),
+          a2(c1 * s23, s1 * s23, c23);
+      const double m00 = a0.dot(w0), m10 = a1.dot(w0), m20 = a2.dot(w0);
       // atan2 rather than acos(M00): acos loses half the digits near θ5 = 0.
-      const double s5 = std::hypot(M(1, 0), M(2, 0));
-      const double theta5 = std::atan2(s5, M(0, 0));
+      const double s5 = std::sqrt(m10 * m10 + m20 * m20);
+      const double theta5 = std::atan2(s5, m00);
       double theta4, theta6;
       if (s5 < kWristSingularRad) {
         // θ5 = 0: M = Rx(θ4 + θ6). θ5 = π (outside J5's ±115°, still a valid branch):
         // M = Rx(θ4 − θ6)·Ry(π).
         theta4 = 0.0;
-        const double angle = std::atan2(M(2, 1), M(1, 1));
-        theta6 = M(0, 0) > 0.0 ? angle : -angle;
+        const double angle = std::atan2(a2.dot(w1), a1.dot(w1));
+        theta6 = m00 > 0.0 ? angle : -angle;
       } else {
-        theta4 = std::atan2(M(1, 0), -M(2, 0));
-        theta6 = std::atan2(M(0, 1), M(0, 2));
+        theta4 = std::atan2(m10, -m20);
+        theta6 = std::atan2(a0.dot(w1), a0.dot(w2));
       }
-      const double j1 = intoRange(wrapPi(theta1), lim.min_rad[0], lim.max_rad[0]);
-      const double j2 = intoRange(wrapPi(theta2), lim.min_rad[1], lim.max_rad[1]);
-      const double j3 = intoRange(wrapPi(theta3), lim.min_rad[2], lim.max_rad[2]);
+      const double j1 = intoRange(theta1, lim.min_rad[0], lim.max_rad[0]);
+      const double j2 = intoRange(theta2, lim.min_rad[1], lim.max_rad[1]);
+      const double j3 = intoRange(theta3, lim.min_rad[2], lim.max_rad[2]);
       for (int flip = 0; flip < 2; ++flip) {
         if (flip == 1 && s5 < kWristSingularRad) break;  // flip is the same pose
-        const double q4 = flip == 0 ? theta4 : wrapPi(theta4 + kPi);
+        const double q4 = flip == 0 ? theta4 : addPiWrapped(theta4);
         const double q5 = flip == 0 ? theta5 : -theta5;
-        const double q6 = flip == 0 ? theta6 : wrapPi(theta6 + kPi);
+        const double q6 = flip == 0 ? theta6 : addPiWrapped(theta6);
         out.solutions[static_cast<std::size_t>(out.count++)] = {
             j1, j2,
             j3, intoRange(q4, lim.min_rad[3], lim.max_rad[3]),
