@@ -189,6 +189,29 @@ TEST(Irb140Kinematics, WristSingularityKeepsJ4) {
   EXPECT_LT(rotationError(Ts, irb140Forward(q)), 1e-12);
 }
 
+// Exact singular configurations, which random sampling never hits: every branch must still
+// reproduce the pose.
+TEST(Irb140Kinematics, SingularConfigurationsRoundTrip) {
+  const double q3_on_axis = -(core::kPi / 2 + std::asin(70.0 / 380.0));  // wrist centre on J1
+  const JointsRad cases[] = {
+      deg(0, 0, 0, 30, 0, 40),                // wrist: J5 = 0
+      deg(20, 10, -20, 30, 180, 40),          // J5 = 180° (outside the limits)
+      {0.3, 0.0, q3_on_axis, 0.2, 0.5, 0.1},  // shoulder: wrist centre on J1
+      deg(0, 0, -90, 0, 30, 0),               // arm stretched straight up (s3 = −1)
+      deg(0, 0, 90, 0, 30, 0),                // forearm folded back (s3 = 1)
+  };
+  for (const JointsRad& q : cases) {
+    const Eigen::Isometry3d T = irb140Forward(q);
+    const IkSolutions ik = irb140Inverse(T);
+    ASSERT_GE(ik.count, 1);
+    for (int i = 0; i < ik.count; ++i) {
+      const Eigen::Isometry3d Ts = irb140Forward(ik.solutions[static_cast<std::size_t>(i)]);
+      EXPECT_LT((Ts.translation() - T.translation()).norm(), 1e-6) << i;
+      EXPECT_LT(rotationError(Ts, T), 1e-6) << i;
+    }
+  }
+}
+
 TEST(Irb140Kinematics, UnreachablePosesHaveNoSolution) {
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
   far.translation() = Eigen::Vector3d(1500, 0, 500);
