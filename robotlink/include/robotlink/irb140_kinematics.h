@@ -48,8 +48,9 @@ Eigen::Isometry3d irb140Forward(const JointsRad& q);
 // Every analytic branch: 2 shoulder (front/back) × 2 elbow (up/down) × 2 wrist (flip), fewer
 // when the wrist centre is out of reach. Each angle is brought into its joint range by ±2π if
 // some multiple fits (J4/J6 take the value nearest 0), otherwise left in (−π, π]; branches are
-// NOT filtered by the joint limits (use withinLimits). At a wrist singularity (|θ5| < 1e-10)
-// only the sum θ4 + θ6 is determined: θ4 = 0 is returned.
+// NOT filtered by the joint limits (use withinLimits). At a wrist singularity (sin θ5 < 1e-10)
+// only θ4 ± θ6 is determined: θ4 = 0 is returned and the flipped branch is dropped. With the
+// wrist centre on the J1 axis (shoulder singularity) θ1 = 0 and π are returned.
 struct IkSolutions {
   std::array<JointsRad, 8> solutions;
   int count = 0;
