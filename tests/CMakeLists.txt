@@ -90,3 +90,9 @@ target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:peris
 add_dependencies(test_audio periscope)
 target_compile_definitions(test_robotlink_protocols PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_robotlink_protocols periscope)
+
+# `periscope run` end to end, headless through EGL, in-process.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
+periscope_test(test_run SOURCES test_run.cpp
+  LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
+  PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
