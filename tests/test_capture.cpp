@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "capture/capture_telemetry.h"
 #include "capture/file_source.h"
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
@@ -101,6 +102,34 @@ TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
   // same buffers keep circulating and no new one is ever allocated.
   for (const auto* p : later) EXPECT_TRUE(warm.count(p)) << "a buffer was allocated after warm-up";
   EXPECT_LE(later.size(), 5u);
+}
+
+TEST(FrameMailbox, WritesOneCaptureCsvRowPerPublishedFrame) {
+  const auto dir = tempDir("telemetry");
+  {
+    auto writer = core::TelemetryWriter::open(dir);
+    ASSERT_TRUE(writer.ok()) << writer.error().message;
+    auto stream = (*writer)->addStream<CaptureRecord>("capture");
+    ASSERT_TRUE(stream.ok()) << stream.error().message;
+    FrameMailbox box;
+    box.setTelemetry(*stream);
+    for (int i = 0; i < 3; ++i) {
+      auto f = numberedFrame(10 + i);
+      f.capture_ns = 1000 + i;
+      box.publish(f);
+    }
+  }
+  std::ifstream in(dir / "capture.csv");
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_EQ(header, "seq_index,capture_ns,publish_ns,dropped_count");
+  std::vector<std::string> rows;
+  while (std::getline(in, row)) rows.push_back(row);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].rfind("10,1000,", 0), 0u) << rows[0];
+  EXPECT_EQ(rows[2].rfind("12,1002,", 0), 0u) << rows[2];
+  EXPECT_EQ(rows[0].substr(rows[0].rfind(',')), ",0");
+  EXPECT_EQ(rows[2].substr(rows[2].rfind(',')), ",2") << "two untaken frames replaced by then";
 }
 
 TEST(FrameMailbox, FastProducerSlowConsumerAlwaysSeesNewerFramesAndCountsDrops) {

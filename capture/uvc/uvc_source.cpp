@@ -2,6 +2,7 @@
 // with driver timestamps.
 #include "capture/uvc_source.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -117,6 +118,10 @@ class UvcBackend final : public detail::Backend {
 }  // namespace
 
 core::Result<std::unique_ptr<StereoSource>> makeUvcSource(const UvcSourceOptions& o) {
+  // OpenCV's V4L2 backend waits up to this many seconds (default 10) for a frame; 2 s lets an
+  // unplugged camera turn into "no signal" sooner and keeps stop() prompt. A value the user set
+  // wins. (Set here, on the set-up thread, before any capture thread exists.)
+  setenv("OPENCV_VIDEOIO_V4L_SELECT_TIMEOUT", "2", 0);
   if (o.device.empty()) return core::Error{"uvc source: no device path given (camera.uvc.device)"};
   if (o.width_px <= 0 || o.height_px <= 0 || o.width_px % 2 != 0)
     return core::Error{"uvc source: size must be positive with an even width"};

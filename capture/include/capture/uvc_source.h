@@ -11,6 +11,8 @@
 //      else the arrival time
 //  [x] a missing or unopenable device, or one that stops delivering, is kNoSignal with the
 //      reason, reopened with backoff (unplug and replug recovers)
+//  [ ] tested against a real camera: none exists on the build machine; only the no-device and
+//      not-a-device paths are tested
 #pragma once
 
 #include <memory>
