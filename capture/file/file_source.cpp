@@ -11,8 +11,8 @@
 #include <sstream>
 #include <vector>
 
-#include "../src/mat_frame.h"
-#include "../src/threaded_source.h"
+#include "mat_frame.h"
+#include "threaded_source.h"
 
 namespace periscope::capture {
 namespace {

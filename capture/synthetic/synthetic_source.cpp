@@ -4,7 +4,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "../src/threaded_source.h"
+#include "threaded_source.h"
 
 namespace periscope::capture {
 namespace {

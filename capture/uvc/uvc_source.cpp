@@ -9,9 +9,9 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
-#include "../src/mat_frame.h"
-#include "../src/threaded_source.h"
 #include "capture/yuyv.h"
+#include "mat_frame.h"
+#include "threaded_source.h"
 
 namespace periscope::capture {
 namespace {
