@@ -19,7 +19,8 @@ add_library(periscope_capture STATIC
   synthetic/synthetic_source.cpp
 )
 add_library(periscope::capture ALIAS periscope_capture)
-target_include_directories(periscope_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(periscope_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # internal headers shared by the backends
 target_link_libraries(periscope_capture
   PUBLIC periscope::core
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d Threads::Threads)
