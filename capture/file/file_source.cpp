@@ -118,7 +118,10 @@ class FileBackend final : public detail::Backend {
         }
       } else {
         got = video_.read(image_) && !image_.empty();
-        if (!got && expected_frames_ > 0 && index_ < expected_frames_ - 1)
+        // Containers estimate their frame count from the duration; a shortfall of more than
+        // 2 % (at least one frame) is a truncated or corrupt file, not an end.
+        if (!got && expected_frames_ > 0 &&
+            index_ < expected_frames_ - std::max<std::int64_t>(1, expected_frames_ / 50))
           return {detail::ReadOutcome::kError, "decode failed at frame " + std::to_string(index_) +
                                                    " of " + std::to_string(expected_frames_) +
                                                    " in " + options_.path.string() +

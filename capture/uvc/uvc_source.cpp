@@ -27,12 +27,23 @@ class UvcBackend final : public detail::Backend {
       return core::Error{"camera device " + dev + " does not exist (unplugged?)"};
     const int fourcc = options_.mjpg ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
                                      : cv::VideoWriter::fourcc('Y', 'U', 'Y', 'V');
-    const std::vector<int> params{cv::CAP_PROP_FOURCC,       fourcc,
-                                  cv::CAP_PROP_FRAME_WIDTH,  options_.width_px,
-                                  cv::CAP_PROP_FRAME_HEIGHT, options_.height_px};
-    if (!cap_.open(dev, cv::CAP_V4L2, params) || !cap_.isOpened())
+    // Plain open, then set the mode: OpenCV refuses an open whose parameters the backend
+    // leaves unused, and set() reports per property instead.
+    if (!cap_.open(dev, cv::CAP_V4L2) || !cap_.isOpened())
       return core::Error{"cannot open camera " + dev +
                          " with V4L2 (busy, or not a capture device)"};
+    cap_.set(cv::CAP_PROP_FOURCC, fourcc);
+    cap_.set(cv::CAP_PROP_FRAME_WIDTH, options_.width_px);
+    cap_.set(cv::CAP_PROP_FRAME_HEIGHT, options_.height_px);
+    const int got_fourcc = static_cast<int>(cap_.get(cv::CAP_PROP_FOURCC));
+    if (got_fourcc != fourcc) {
+      std::string got(4, ' ');
+      for (int i = 0; i < 4; ++i)
+        got[static_cast<std::size_t>(i)] = static_cast<char>((got_fourcc >> (8 * i)) & 0xFF);
+      return core::Error{"camera " + dev + " refused pixel format " +
+                         (options_.mjpg ? "MJPG" : "YUYV") + " (it offers " + got +
+                         "); set camera.uvc.pixel_format"};
+    }
     raw_yuyv_ = !options_.mjpg;
     if (raw_yuyv_) cap_.set(cv::CAP_PROP_CONVERT_RGB, 0);  // we convert, and can pass YUYV on
     cap_.set(cv::CAP_PROP_FPS, options_.fps_hz);
