@@ -58,6 +58,7 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
     capture::FileSourceOptions f;
     f.path = opt.input;
     f.realtime = false;
+    f.wait_for_consumer = true;  // every recorded view is checked
     f.loop = false;
     source = capture::makeFileSource(f);
   }

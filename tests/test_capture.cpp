@@ -436,6 +436,29 @@ TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
       << "looped back to frame 0";
 }
 
+TEST(FileSource, ConsumerPacingDeliversEveryFrameToASlowConsumer) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("consumer");
+  auto o = fastFile(writeTestVideo(dir, 10));
+  o.wait_for_consumer = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  std::vector<int> levels;
+  core::StereoFrame f;
+  ASSERT_TRUE(eventually([&] {
+    if (box.takeNewest(f)) {
+      levels.push_back(f.pixels[0]);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));  // slow consumer
+    }
+    return (*source)->status().state == SourceState::kEnded &&
+           box.publishedCount() == box.takenCount();
+  }));
+  EXPECT_EQ(box.droppedCount(), 0u);
+  ASSERT_EQ(levels.size(), 10u);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(levels[static_cast<std::size_t>(i)], 8 * i);
+}
+
 TEST(FileSource, BadTimestampsFileIsANamedError) {
   FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("badcsv");

@@ -2,12 +2,16 @@
 // a known camera model (core::unprojectPixel per pixel, intersected with the board plane) are
 // calibrated with OpenCV and must give back the model; plus calibration file round trips.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core/persistence.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "capture/board_calibration.h"
@@ -314,6 +318,45 @@ TEST(CalibrationFile, ImportsOvrvisionProConfWithTheSdksScaling) {
   EXPECT_DOUBLE_EQ(c->right.intrinsics.cy_px, 235);
   EXPECT_DOUBLE_EQ(c->left.intrinsics.distortion[7], 0.003);
   EXPECT_DOUBLE_EQ(c->right_from_left_mm.x(), -61.25);
+}
+
+// `periscope calibrate` end to end: a PNG folder of side-by-side stereo board views (as
+// `periscope record` writes) in, a calibration YAML the renderer can load out.
+TEST(CalibrateCommand, StereoRecordingToYaml) {
+  const fs::path dir = fs::temp_directory_path() / "periscope_test_capture_calib_cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "views");
+  const auto rays = rayMap(trueFisheye());
+  const auto poses = viewPoses(testBoard());
+  for (std::size_t i = 0; i < 12; ++i) {
+    Pose right = poses[i];
+    right.t += Eigen::Vector3d(-60, 0, 0);
+    cv::Mat both, gray;
+    cv::hconcat(renderBoard(rays, testBoard(), poses[i]), renderBoard(rays, testBoard(), right),
+                gray);
+    cv::cvtColor(gray, both, cv::COLOR_GRAY2BGR);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06zu.png", i);
+    cv::imwrite((dir / "views" / name).string(), both);
+  }
+  const auto yaml = dir / "calibration.yaml";
+  const std::string cmd =
+      std::string(PERISCOPE_EXE) + " calibrate --input " + (dir / "views").string() +
+      " --columns 7 --rows 5 --square-mm 20 --views 12 -o " + yaml.string() + " 2>&1";
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::array<char, 4096> buf;
+  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) out.append(buf.data(), n);
+  const int status = pclose(p);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  EXPECT_NE(out.find("over 12 views"), std::string::npos) << "every recorded view is used: " << out;
+  auto c = loadStereoCalibration(yaml);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_LT(c->rms_px, 0.5);
+  EXPECT_NEAR(c->left.intrinsics.fx_px, trueFisheye().fx_px, 0.01 * trueFisheye().fx_px);
+  EXPECT_NEAR(c->right_from_left_mm.x(), -60, 1.0);
+  EXPECT_EQ(c->left.intrinsics.width_px, kW);
 }
 
 }  // namespace

@@ -146,6 +146,7 @@ class FileBackend final : public detail::Backend {
   }
 
   void close() noexcept override { video_.release(); }
+  bool waitsForConsumer() const override { return options_.wait_for_consumer; }
 
   std::string detail() const override {
     std::lock_guard lock(detail_mutex_);

@@ -49,8 +49,10 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
   file.value("timestamps_csv", c.file.timestamps_csv,
              "CSV with a capture_ns column, one row per frame; empty = <path>.timestamps.csv (a "
              "folder: <folder>/timestamps.csv) when it exists");
-  file.choice("pacing", c.file.pacing, {"realtime", "fast"},
-              "realtime: frames at their recorded intervals; fast: as fast as they decode");
+  file.choice("pacing", c.file.pacing, {"realtime", "fast", "consumer"},
+              "realtime: frames at their recorded intervals; fast: as fast as they decode (the "
+              "newest wins); consumer: every frame, each once the previous one was taken (for "
+              "record and calibrate, never the headset)");
   file.value("loop", c.file.loop, "Start again at the end (false: stop with state 'ended')");
 
   auto syn = b.section("synthetic", "Moving test pattern with per-eye labels");

@@ -49,6 +49,7 @@ core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
     o.path = c.file.path;
     o.timestamps_csv = c.file.timestamps_csv;
     o.realtime = c.file.pacing == "realtime";
+    o.wait_for_consumer = c.file.pacing == "consumer";
     o.loop = c.file.loop;
     o.fps_hz = c.fps_hz;
     o.retry_initial_ms = c.retry_initial_ms;

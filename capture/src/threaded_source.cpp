@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <thread>
 
 namespace periscope::capture {
 
@@ -112,6 +113,11 @@ void ThreadedSource::run(FrameMailbox& out) {
     while (!stop_.load()) {
       r = backend_->read(frame);
       if (r.outcome != ReadOutcome::kFrame) break;
+      if (backend_->waitsForConsumer()) {
+        while (!stop_.load() && out.publishedCount() != out.takenCount())
+          std::this_thread::sleep_for(std::chrono::microseconds(500));
+        if (stop_.load()) break;
+      }
       frame.sequence = sequence++;
       out.publish(frame);
       last_frame_ns_.store(frame.capture_ns, std::memory_order_relaxed);

@@ -31,6 +31,9 @@ class Backend {
   virtual ReadResult read(core::StereoFrame& frame) = 0;
   virtual void close() noexcept = 0;
   virtual std::string detail() const { return {}; }  // any thread; for SourceStatus::detail
+  // True: publish only once the consumer took the previous frame (replaying a recording for a
+  // tool that needs every frame). Live sources never wait.
+  virtual bool waitsForConsumer() const { return false; }
 
   // Set by ThreadedSource before open(); backends that wait long poll it through this.
   void bindStopFlag(const std::atomic<bool>* stop) { stop_ = stop; }

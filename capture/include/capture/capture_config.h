@@ -39,7 +39,7 @@ struct PairConfig {
 struct FileConfig {
   std::string path = "";  // video file (any FFmpeg container), image folder, or %d pattern
   std::string timestamps_csv = "";  // sidecar with a capture_ns column; "" = <path>.csv if present
-  std::string pacing = "realtime";  // realtime | fast
+  std::string pacing = "realtime";  // realtime | fast | consumer
   bool loop = true;
 };
 

@@ -7,7 +7,8 @@
 //  [x] timestamps sidecar CSV with a `capture_ns` column (what `periscope record` writes):
 //      realtime pacing follows the recorded intervals; without one, the video's own rate or
 //      fps_hz
-//  [x] pacing realtime or fast; loop, or stop at the end in state kEnded
+//  [x] pacing realtime, fast, or consumer (every frame, as fast as the consumer takes them);
+//      loop, or stop at the end in state kEnded
 //  [x] a missing path, an unreadable file or a decode error (a truncated file: fewer frames
 //      than its header promised) is kNoSignal with the reason, retried with backoff
 // capture_ns is the moment the frame is released (the replay's own clock), so latency
@@ -27,6 +28,8 @@ struct FileSourceOptions {
   std::filesystem::path path;
   std::filesystem::path timestamps_csv;  // empty: defaultTimestampsPath(path) when it exists
   bool realtime = true;                  // false: as fast as frames decode
+  bool wait_for_consumer = false;        // publish only after the previous frame was taken:
+                                         // every frame reaches a tool (record, calibrate)
   bool loop = true;
   double fps_hz = 60;  // pacing when neither timestamps nor the video give one
   int retry_initial_ms = 250;
