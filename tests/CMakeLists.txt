@@ -96,3 +96,10 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs)
+target_compile_definitions(test_capture_calibration PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_capture_calibration periscope)
+periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
+  LIBS periscope::capture opencv_core opencv_videoio)
+target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_capture_cli periscope)
