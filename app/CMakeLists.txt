@@ -30,8 +30,8 @@ find_package(GLEW REQUIRED)
 find_package(glfw3 REQUIRED)
 find_package(OpenGL REQUIRED)
 target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio CLI11::CLI11 spdlog::spdlog
-  PRIVATE periscope::analysis opencv_core opencv_imgcodecs opencv_videoio)
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
+  PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
 periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)

@@ -57,7 +57,13 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 periscope_test(test_capture SOURCES test_capture.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
 periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
-  LIBS periscope::capture opencv_core opencv_imgproc)
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs)
+target_compile_definitions(test_capture_calibration PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_capture_calibration periscope)
+periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
+  LIBS periscope::capture opencv_core opencv_videoio)
+target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_capture_cli periscope)
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
@@ -96,10 +102,3 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
-  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs)
-target_compile_definitions(test_capture_calibration PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
-add_dependencies(test_capture_calibration periscope)
-periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
-  LIBS periscope::capture opencv_core opencv_videoio)
-target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
-add_dependencies(test_capture_cli periscope)
