@@ -21,3 +21,6 @@ endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
 periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)
+periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
+  LIBS periscope::robotlink)
+target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)

@@ -100,8 +100,8 @@ TEST(RapidCodec, SharedVectorsDecodeAsDocumented) {
     } else {
       ASSERT_EQ(v.expect.rfind("reject:", 0), 0u) << v.expect;
       EXPECT_FALSE(d.ok()) << v.note;
-      EXPECT_EQ(rejectReasonToken(d.error.reason), v.expect.substr(7)) << v.note << ": "
-                                                                        << d.error.detail;
+      EXPECT_EQ(rejectReasonToken(d.error.reason), v.expect.substr(7))
+          << v.note << ": " << d.error.detail;
     }
   }
 }
@@ -115,9 +115,8 @@ TEST(RapidCodec, ProtocolDocQuotesTheSameVectors) {
   int quoted = 0;
   for (const auto& v : loadVectors()) {
     if (v.raw.empty()) continue;
-    const std::string shown = v.raw.substr(0, v.raw.size() >= 2 && v.raw.ends_with("\\n")
-                                                   ? v.raw.size() - 2
-                                                   : v.raw.size());
+    const std::string shown = v.raw.substr(
+        0, v.raw.size() >= 2 && v.raw.ends_with("\\n") ? v.raw.size() - 2 : v.raw.size());
     if (doc.find(shown) != std::string::npos) ++quoted;
   }
   EXPECT_GE(quoted, 10) << "docs/protocol.md should quote the vectors in docs/protocol_vectors.tsv";
@@ -175,7 +174,8 @@ TEST(RapidCodec, RepliesRoundTripAndRejectBadOnes) {
   const std::string bad = "A,1,x,000\n";
   EXPECT_FALSE(decodeReply({bad.data(), bad.size()}).ok());
   const std::string unknown_reason = "R,1,bogus,";
-  std::string line = unknown_reason + std::to_string(rapidChecksum(unknown_reason) + 1000).substr(1) + "\n";
+  std::string line =
+      unknown_reason + std::to_string(rapidChecksum(unknown_reason) + 1000).substr(1) + "\n";
   EXPECT_EQ(decodeReply({line.data(), line.size()}).error.reason, RapidReject::kBadType);
 }
 
@@ -252,7 +252,8 @@ TEST(MoveLModel, DurationsStayInTheThesisRange) {
   EXPECT_DOUBLE_EQ(moveLDurationMs(m, a, far), 209.0);
   core::Pose step = a;
   step.position_mm.y() += 15;  // a typical head-tracking step
-  step.orientation = step.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()));
+  step.orientation =
+      step.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()));
   const double ms = moveLDurationMs(m, a, step);
   EXPECT_GT(ms, 100.0);
   EXPECT_LT(ms, 150.0);
@@ -327,8 +328,7 @@ TEST(EgmCodec, RejectsEachBadRobotMessageWithItsReason) {
     return out;
   };
   auto decode = [&](const std::string& bytes) {
-    return codec
-        .decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
+    return codec.decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
         .error;
   };
   abb::egm::EgmRobot good;
@@ -385,8 +385,8 @@ RapidClientOptions clientFor(int port) {
 TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
   auto sim = VirtualController::start(rapidSimOptions());
   ASSERT_TRUE(sim) << sim.error().message;
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("periscope_rl2_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_rl2_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   auto writer = core::TelemetryWriter::open(dir);
   ASSERT_TRUE(writer);
@@ -403,7 +403,8 @@ TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
     ASSERT_TRUE(waitFor([&] {
       return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
              (*sim)->state().state_code == kRapidStateHolding;
-    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    })) << "sim TCP at "
+        << (*sim)->state().tcp.position_mm.transpose();
     const auto st = (*client)->stats();
     EXPECT_GE(st.acked, 1u);
     EXPECT_EQ(st.rejected, 0u);

@@ -10,7 +10,9 @@ namespace {
 
 constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
 
-bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+bool finite(const Eigen::Vector3d& v) {
+  return v.allFinite();
+}
 
 EgmReject readPose(const abb::egm::EgmPose& pose, Eigen::Vector3d& p_mm, Eigen::Quaterniond& q) {
   if (!pose.has_pos() || !pose.has_orient()) return EgmReject::kMissingPose;
@@ -47,16 +49,26 @@ std::size_t serialize(const Msg& msg, std::span<std::uint8_t> out) {
 
 const char* egmRejectText(EgmReject r) {
   switch (r) {
-    case EgmReject::kNone: return "accepted";
-    case EgmReject::kEmpty: return "empty datagram";
-    case EgmReject::kTooLarge: return "datagram larger than 1400 bytes";
-    case EgmReject::kParse: return "not a valid EGM protobuf message";
-    case EgmReject::kMissingHeader: return "no header seqno";
-    case EgmReject::kMissingPose: return "no pose or joints";
-    case EgmReject::kJointCount: return "joint count is not 6";
-    case EgmReject::kNotFinite: return "NaN or infinite value";
-    case EgmReject::kOutOfRange: return "value out of range (joint or workspace)";
-    case EgmReject::kQuaternionNorm: return "quaternion is not unit";
+    case EgmReject::kNone:
+      return "accepted";
+    case EgmReject::kEmpty:
+      return "empty datagram";
+    case EgmReject::kTooLarge:
+      return "datagram larger than 1400 bytes";
+    case EgmReject::kParse:
+      return "not a valid EGM protobuf message";
+    case EgmReject::kMissingHeader:
+      return "no header seqno";
+    case EgmReject::kMissingPose:
+      return "no pose or joints";
+    case EgmReject::kJointCount:
+      return "joint count is not 6";
+    case EgmReject::kNotFinite:
+      return "NaN or infinite value";
+    case EgmReject::kOutOfRange:
+      return "value out of range (joint or workspace)";
+    case EgmReject::kQuaternionNorm:
+      return "quaternion is not unit";
   }
   return "unknown";
 }

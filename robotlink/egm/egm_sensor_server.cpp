@@ -66,7 +66,9 @@ EgmSensorServer::~EgmSensorServer() {
   if (impl_->thread.joinable()) impl_->thread.join();
 }
 
-int EgmSensorServer::port() const { return impl_->socket.port(); }
+int EgmSensorServer::port() const {
+  return impl_->socket.port();
+}
 
 core::Status EgmSensorServer::setTarget(const core::Pose& T_base_tool) {
   const auto& p = T_base_tool.position_mm;
@@ -83,7 +85,9 @@ core::Status EgmSensorServer::setTarget(const core::Pose& T_base_tool) {
   return {};
 }
 
-bool EgmSensorServer::takeFeedback(EgmFeedback& out) { return impl_->feedback.take(out); }
+bool EgmSensorServer::takeFeedback(EgmFeedback& out) {
+  return impl_->feedback.take(out);
+}
 
 EgmServerStats EgmSensorServer::stats() const {
   const auto& c = impl_->counters;
@@ -190,7 +194,8 @@ void EgmSensorServer::Impl::run() {
                        msg.feedback_position_mm.z()};
       r.quaternion_wxyz = {msg.feedback_orientation.w(), msg.feedback_orientation.x(),
                            msg.feedback_orientation.y(), msg.feedback_orientation.z()};
-      for (std::size_t i = 0; i < 6; ++i) r.joints_deg[i] = core::radToDeg(msg.feedback_joints_rad[i]);
+      for (std::size_t i = 0; i < 6; ++i)
+        r.joints_deg[i] = core::radToDeg(msg.feedback_joints_rad[i]);
       robot_state->pushRecord(r);
     }
   }

@@ -58,8 +58,8 @@ bool Socket::waitReadable(int timeout_ms) const {
 
 long Socket::receive(std::span<std::uint8_t> buf, sockaddr_in& from) const {
   socklen_t len = sizeof(from);
-  const ssize_t n = ::recvfrom(fd_, buf.data(), buf.size(), MSG_TRUNC,
-                               reinterpret_cast<sockaddr*>(&from), &len);
+  const ssize_t n =
+      ::recvfrom(fd_, buf.data(), buf.size(), MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &len);
   return n < 0 ? -1 : static_cast<long>(n);
 }
 

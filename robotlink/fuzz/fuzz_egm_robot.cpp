@@ -15,8 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!m.has_joints && !m.has_pose) std::abort();
   for (const double q : m.feedback_joints_rad)
     if (!std::isfinite(q)) std::abort();
-  if (m.has_pose && (!m.feedback_position_mm.allFinite() ||
-                     std::abs(m.feedback_orientation.norm() - 1.0) > 1e-9))
+  if (m.has_pose &&
+      (!m.feedback_position_mm.allFinite() || std::abs(m.feedback_orientation.norm() - 1.0) > 1e-9))
     std::abort();
   return 0;
 }

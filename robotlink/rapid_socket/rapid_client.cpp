@@ -104,7 +104,7 @@ void RapidClient::Impl::run() {
   tcp::LineReader reader;
   int backoff_ms = options.backoff_min_ms;
   std::uint32_t seq = 0;
-  TargetSlot newest;           // newest target seen by this thread
+  TargetSlot newest;                  // newest target seen by this thread
   std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
   core::TimestampNs last_send_ns = 0;
   const auto pushRecord = [this](const CommandRecord& r) {
@@ -167,13 +167,15 @@ void RapidClient::Impl::run() {
     // One message in flight: wait for its reply (skipping stale replies to older seqs).
     const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
     bool answered = false;
-    while (!answered) {
+    while (!answered && !stop.load(std::memory_order_relaxed)) {
+      // Wait in slices of at most 20 ms so that a stop request is seen promptly.
       const auto left_ms = static_cast<int>((deadline - core::Clock::nowNs()) / core::kNsPerMs);
-      const auto ev = reader.next(sock, std::max(left_ms, 0));
+      const auto ev = reader.next(sock, std::clamp(left_ms, 0, 20));
+      if (ev == tcp::LineReader::Event::kTimeout && left_ms > 20) continue;
       if (ev != tcp::LineReader::Event::kLine) {
         if (ev == tcp::LineReader::Event::kTimeout) {
-          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting",
-                       seq, options.reply_timeout_ms);
+          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting", seq,
+                       options.reply_timeout_ms);
           updateStats([](RapidClientStats& s) { ++s.reply_timeouts; });
         } else {
           spdlog::warn("robot link: connection lost while waiting for seq {}", seq);

@@ -24,8 +24,8 @@ Fields split(std::string_view body) {
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = body.find(',', start);
-    const std::string_view field =
-        body.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::string_view field = body.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
     if (out.count == kMaxFields) {
       out.overflow = true;
       return out;
@@ -66,8 +66,7 @@ RapidDecodeError frame(std::span<const char> bytes, Fields& fields) {
   if (line.find('\n') != std::string_view::npos)
     return {RapidReject::kFieldCount, "more than one line"};
   const std::size_t last_comma = line.rfind(',');
-  if (last_comma == std::string_view::npos)
-    return {RapidReject::kFieldCount, "no ',' separator"};
+  if (last_comma == std::string_view::npos) return {RapidReject::kFieldCount, "no ',' separator"};
   const std::string_view sum_field = line.substr(last_comma + 1);
   std::uint32_t sum = 0;
   if (sum_field.size() != 3 || !parseUnsigned(sum_field, sum))
@@ -100,19 +99,32 @@ std::size_t finish(RapidBuffer& out, int n) {
 
 std::string_view rejectReasonToken(RapidReject r) {
   switch (r) {
-    case RapidReject::kNone: return "none";
-    case RapidReject::kEmpty: return "empty";
-    case RapidReject::kTooLong: return "toolong";
-    case RapidReject::kTruncated: return "truncated";
-    case RapidReject::kBadType: return "type";
-    case RapidReject::kFieldCount: return "fields";
-    case RapidReject::kBadNumber: return "number";
-    case RapidReject::kBadChecksum: return "checksum";
-    case RapidReject::kNotFinite: return "notfinite";
-    case RapidReject::kOutOfRange: return "range";
-    case RapidReject::kQuaternionNorm: return "quatnorm";
-    case RapidReject::kOutOfWorkspace: return "workspace";
-    case RapidReject::kUnreachable: return "unreachable";
+    case RapidReject::kNone:
+      return "none";
+    case RapidReject::kEmpty:
+      return "empty";
+    case RapidReject::kTooLong:
+      return "toolong";
+    case RapidReject::kTruncated:
+      return "truncated";
+    case RapidReject::kBadType:
+      return "type";
+    case RapidReject::kFieldCount:
+      return "fields";
+    case RapidReject::kBadNumber:
+      return "number";
+    case RapidReject::kBadChecksum:
+      return "checksum";
+    case RapidReject::kNotFinite:
+      return "notfinite";
+    case RapidReject::kOutOfRange:
+      return "range";
+    case RapidReject::kQuaternionNorm:
+      return "quatnorm";
+    case RapidReject::kOutOfWorkspace:
+      return "workspace";
+    case RapidReject::kUnreachable:
+      return "unreachable";
   }
   return "none";
 }
@@ -194,8 +206,8 @@ RapidDecoded<RapidCommand> decodeCommand(std::span<const char> bytes) {
       return out;
     }
     if (!std::isfinite(v[i])) {
-      out.error = {RapidReject::kNotFinite, i < 3 ? "position is NaN or infinite"
-                                                  : "quaternion is NaN or infinite"};
+      out.error = {RapidReject::kNotFinite,
+                   i < 3 ? "position is NaN or infinite" : "quaternion is NaN or infinite"};
       return out;
     }
   }

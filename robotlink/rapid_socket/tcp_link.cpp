@@ -129,8 +129,8 @@ bool LineReader::extract() {
   while (len_ > 0) {
     const char* begin = buf_.data();
     const void* nl = std::memchr(begin, '\n', len_);
-    const std::size_t upto = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) + 1
-                                : len_;
+    const std::size_t upto =
+        nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) + 1 : len_;
     if (skipping_) {
       std::memmove(buf_.data(), begin + upto, len_ - upto);
       len_ -= upto;

@@ -51,7 +51,10 @@ class LineReader {
   // characters without one if it was too long).
   Event next(const Socket& s, int timeout_ms);
   std::span<const char> line() const { return {line_.data(), line_len_}; }
-  void reset() { len_ = 0; skipping_ = false; }
+  void reset() {
+    len_ = 0;
+    skipping_ = false;
+  }
 
  private:
   bool extract();

@@ -7,9 +7,10 @@ namespace periscope::robotlink {
 
 double moveLDurationMs(const MoveLModel& m, const core::Pose& from, const core::Pose& to) {
   const double dist_mm = (to.position_mm - from.position_mm).norm();
-  const double angle_deg = core::radToDeg(core::angularDistanceRad(from.orientation, to.orientation));
-  const double ms = m.fixed_ms + 1000.0 * dist_mm / m.speed_mm_per_s +
-                    1000.0 * angle_deg / m.speed_deg_per_s;
+  const double angle_deg =
+      core::radToDeg(core::angularDistanceRad(from.orientation, to.orientation));
+  const double ms =
+      m.fixed_ms + 1000.0 * dist_mm / m.speed_mm_per_s + 1000.0 * angle_deg / m.speed_deg_per_s;
   return std::clamp(ms, m.min_ms, m.max_ms);
 }
 

@@ -241,7 +241,8 @@ void VirtualController::Impl::rapidStep(core::TimestampNs now) {
     active = true;
     ++moves_started;
     move_sum_ms += move_duration_ms;
-    s.move_min_ms = moves_started == 1 ? move_duration_ms : std::min(s.move_min_ms, move_duration_ms);
+    s.move_min_ms =
+        moves_started == 1 ? move_duration_ms : std::min(s.move_min_ms, move_duration_ms);
     s.move_max_ms = std::max(s.move_max_ms, move_duration_ms);
     s.move_mean_ms = move_sum_ms / static_cast<double>(moves_started);
   }
@@ -294,10 +295,10 @@ void VirtualController::Impl::motion() {
       sockaddr_in from{};
       long n;
       while ((n = egm_socket.receive(buf, from)) >= 0) {
-        const auto d = n > static_cast<long>(buf.size())
-                           ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
-                           : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)},
-                                                options.workspace);
+        const auto d =
+            n > static_cast<long>(buf.size())
+                ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
+                : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)}, options.workspace);
         std::uint32_t missed = 0;
         if (!d.ok()) {
           ++s.egm_rejected;

@@ -18,8 +18,8 @@
 
 namespace periscope::robotlink {
 
-constexpr std::size_t kEgmMaxMessageBytes = 1400;   // one UDP datagram, no fragmentation
-constexpr double kEgmMaxAbsJoint_deg = 400.0;       // the widest IRB140 axis (J6)
+constexpr std::size_t kEgmMaxMessageBytes = 1400;  // one UDP datagram, no fragmentation
+constexpr double kEgmMaxAbsJoint_deg = 400.0;      // the widest IRB140 axis (J6)
 
 enum class EgmReject : std::uint8_t {
   kNone = 0,

@@ -27,9 +27,9 @@ namespace periscope::robotlink {
 
 struct EgmServerOptions {
   std::string address = "127.0.0.1";  // the interface the robot sends to
-  int port = 6511;                     // 0: pick a free port (tests); see port()
-  int target_timeout_ms = 100;         // older targets are not sent; the feedback is echoed
-  WorkspaceBox workspace;              // targets outside are refused by setTarget()
+  int port = 6511;                    // 0: pick a free port (tests); see port()
+  int target_timeout_ms = 100;        // older targets are not sent; the feedback is echoed
+  WorkspaceBox workspace;             // targets outside are refused by setTarget()
 };
 
 // One robot message as the run loop sees it: the measured flange pose and joints.

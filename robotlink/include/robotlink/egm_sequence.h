@@ -19,7 +19,7 @@ enum class EgmSeqVerdict : std::uint8_t {
 
 class EgmSeqTracker {
  public:
-  static constexpr std::int32_t kReorderWindow = 64;        // further back: a new session
+  static constexpr std::int32_t kReorderWindow = 64;                // further back: a new session
   static constexpr core::DurationNs kSessionGapNs = core::kNsPerS;  // silence: a new session
 
   EgmSeqVerdict observe(std::uint32_t seqno, core::TimestampNs now_ns, std::uint32_t& missed) {

@@ -25,7 +25,8 @@ class LatestValue {
   // published since the last take(); returns false and leaves `out` alone otherwise.
   bool take(T& out) {
     if ((middle_.load(std::memory_order_acquire) & kFresh) == 0) return false;
-    front_ = static_cast<std::uint8_t>(middle_.exchange(front_, std::memory_order_acq_rel) & kIndex);
+    front_ =
+        static_cast<std::uint8_t>(middle_.exchange(front_, std::memory_order_acq_rel) & kIndex);
     out = buffers_[front_];
     return true;
   }
@@ -34,9 +35,9 @@ class LatestValue {
   static constexpr std::uint8_t kIndex = 0x3;
   static constexpr std::uint8_t kFresh = 0x4;
   std::array<T, 3> buffers_{};
-  std::uint8_t back_ = 0;                 // producer's slot
-  std::atomic<std::uint8_t> middle_{1};   // shared slot index | kFresh
-  std::uint8_t front_ = 2;                // consumer's slot
+  std::uint8_t back_ = 0;                // producer's slot
+  std::atomic<std::uint8_t> middle_{1};  // shared slot index | kFresh
+  std::uint8_t front_ = 2;               // consumer's slot
 };
 
 }  // namespace periscope::robotlink

@@ -16,9 +16,9 @@ namespace periscope::robotlink {
 struct MoveLModel {
   double min_ms = 61.0;
   double max_ms = 209.0;
-  double fixed_ms = 61.0;             // settle in zone fine, even for a zero-length move
-  double speed_mm_per_s = 400.0;      // Cartesian part
-  double speed_deg_per_s = 150.0;     // reorientation part
+  double fixed_ms = 61.0;          // settle in zone fine, even for a zero-length move
+  double speed_mm_per_s = 400.0;   // Cartesian part
+  double speed_deg_per_s = 150.0;  // reorientation part
 };
 
 double moveLDurationMs(const MoveLModel& m, const core::Pose& from, const core::Pose& to);

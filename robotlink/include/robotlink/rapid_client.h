@@ -25,11 +25,11 @@ struct RapidClientOptions {
   std::string address = "127.0.0.1";
   int port = 1025;
   int connect_timeout_ms = 200;
-  int reply_timeout_ms = 300;      // no ack within this: the link is dropped (robot holds)
-  int backoff_min_ms = 20;         // first reconnect delay, doubled per failure
-  int backoff_max_ms = 320;        // keeps a restarted controller reachable within ~1 s
-  int min_send_period_ms = 4;      // at most one command per period
-  WorkspaceBox workspace;        // targets outside are refused by setTarget()
+  int reply_timeout_ms = 300;  // no ack within this: the link is dropped (robot holds)
+  int backoff_min_ms = 20;     // first reconnect delay, doubled per failure
+  int backoff_max_ms = 320;    // keeps a restarted controller reachable within ~1 s
+  int min_send_period_ms = 4;  // at most one command per period
+  WorkspaceBox workspace;      // targets outside are refused by setTarget()
 };
 
 struct RapidClientStats {

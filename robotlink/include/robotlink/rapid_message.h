@@ -4,10 +4,10 @@
 // separated by ',', terminated by '\n', ending in a checksum RAPID can compute: the sum of the
 // character codes of everything before the checksum field, modulo 256, as three digits.
 //
-//   command  P,<seq>,<x_mm>,<y_mm>,<z_mm>,<qw>,<qx>,<qy>,<qz>,<sum>\n   (mm 1 decimal, q 5 decimals)
-//   hold     H,<seq>,<sum>\n                                              (stop where you are)
-//   ack      A,<seq>,<state>,<sum>\n        state: 0 holding, 1 moving, >= 100 controller error
-//   reject   R,<seq>,<reason>,<sum>\n       reason: a token from rejectReasonToken()
+//   command  P,<seq>,<x_mm>,<y_mm>,<z_mm>,<qw>,<qx>,<qy>,<qz>,<sum>\n   (mm 1 decimal, q 5
+//   decimals) hold     H,<seq>,<sum>\n                                              (stop where you
+//   are) ack      A,<seq>,<state>,<sum>\n        state: 0 holding, 1 moving, >= 100 controller
+//   error reject   R,<seq>,<reason>,<sum>\n       reason: a token from rejectReasonToken()
 //
 // Every function here is pure: no I/O, no allocation, thread-safe. Decoders check size,
 // separators, numbers, checksum, finiteness, ranges and the quaternion norm, and say why they
@@ -24,27 +24,27 @@
 
 namespace periscope::robotlink {
 
-constexpr std::size_t kRapidMaxMessageChars = 80;  // including the '\n'
+constexpr std::size_t kRapidMaxMessageChars = 80;     // including the '\n'
 constexpr std::uint32_t kRapidSeqModulo = 1'000'000;  // seq in [0, 999999]: exact in a RAPID num
-constexpr double kRapidMaxAbsPosition_mm = 9999.9;  // what fits the wire format
+constexpr double kRapidMaxAbsPosition_mm = 9999.9;    // what fits the wire format
 constexpr double kRapidQuaternionNormTolerance = 1e-3;
 
 enum class RapidReject : std::uint8_t {
   kNone = 0,
-  kEmpty,            // no bytes
-  kTooLong,          // more than 80 characters
-  kTruncated,        // no '\n' terminator
-  kBadType,          // first character is not a known message type
-  kFieldCount,       // missing or extra separators
-  kBadNumber,        // a field is not a number
-  kBadChecksum,      // checksum field does not match the characters
-  kNotFinite,        // NaN or infinity
-  kOutOfRange,       // seq or position outside what the wire format allows
-  kQuaternionNorm,   // |q| differs from 1 by more than kRapidQuaternionNormTolerance
-  kOutOfWorkspace,   // position outside the configured box (validateWorkspace)
-  kUnreachable,      // no joint solution (controller side: CalcJointT failed)
+  kEmpty,           // no bytes
+  kTooLong,         // more than 80 characters
+  kTruncated,       // no '\n' terminator
+  kBadType,         // first character is not a known message type
+  kFieldCount,      // missing or extra separators
+  kBadNumber,       // a field is not a number
+  kBadChecksum,     // checksum field does not match the characters
+  kNotFinite,       // NaN or infinity
+  kOutOfRange,      // seq or position outside what the wire format allows
+  kQuaternionNorm,  // |q| differs from 1 by more than kRapidQuaternionNormTolerance
+  kOutOfWorkspace,  // position outside the configured box (validateWorkspace)
+  kUnreachable,     // no joint solution (controller side: CalcJointT failed)
 };
-std::string_view rejectReasonToken(RapidReject r);         // "checksum", "workspace", ...
+std::string_view rejectReasonToken(RapidReject r);          // "checksum", "workspace", ...
 RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
 
 struct RapidCommand {

@@ -29,8 +29,8 @@ struct RobotSimConfig {
 };
 
 struct RobotConfig {
-  std::string mode = "sim";             // sim: embedded virtual controller; rapid; egm
-  std::string address = "127.0.0.1";    // rapid: the controller; egm: the interface to bind
+  std::string mode = "sim";           // sim: embedded virtual controller; rapid; egm
+  std::string address = "127.0.0.1";  // rapid: the controller; egm: the interface to bind
   int rapid_port = 1025;
   int egm_port = 6511;
   int connect_timeout_ms = 200;

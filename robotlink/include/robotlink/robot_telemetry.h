@@ -15,8 +15,8 @@ constexpr int kNoReplyStateCode = -100;
 
 // commands.csv: one row per command sent to the controller.
 struct CommandRecord {
-  static constexpr std::array<std::string_view, 5> kColumns{
-      "seq_index", "send_ns", "reply_ns", "round_trip_ms", "robot_state_code"};
+  static constexpr std::array<std::string_view, 5> kColumns{"seq_index", "send_ns", "reply_ns",
+                                                            "round_trip_ms", "robot_state_code"};
   std::int64_t seq_index = 0;
   core::TimestampNs send_ns = 0;
   core::TimestampNs reply_ns = 0;  // 0: no reply
@@ -37,9 +37,20 @@ struct RobotStateRecord {
   std::array<double, 4> quaternion_wxyz{1.0, 0.0, 0.0, 0.0};
   std::array<double, 6> joints_deg{};
   std::array<core::TelemetryValue, 14> row() const {
-    return {time_ns,         position_mm[0],  position_mm[1],  position_mm[2],  quaternion_wxyz[0],
-            quaternion_wxyz[1], quaternion_wxyz[2], quaternion_wxyz[3], joints_deg[0], joints_deg[1],
-            joints_deg[2],   joints_deg[3],   joints_deg[4],   joints_deg[5]};
+    return {time_ns,
+            position_mm[0],
+            position_mm[1],
+            position_mm[2],
+            quaternion_wxyz[0],
+            quaternion_wxyz[1],
+            quaternion_wxyz[2],
+            quaternion_wxyz[3],
+            joints_deg[0],
+            joints_deg[1],
+            joints_deg[2],
+            joints_deg[3],
+            joints_deg[4],
+            joints_deg[5]};
   }
 };
 

@@ -34,19 +34,19 @@ struct VirtualControllerOptions {
   int rapid_port = 1025;  // 0: a free port (tests); see rapidPort()
   std::string egm_sensor_address = "127.0.0.1";
   int egm_sensor_port = 6511;
-  int tick_ms = 4;                  // motion update period (and EGM send period)
-  int stale_command_ms = 500;       // RAPID: no valid command for this long stops motion
-  int egm_timeout_ms = 100;         // EGM: no sensor reply for this long holds
-  double egm_filter_hz = 20.0;      // EGM \LpFilter cut-off, first-order
+  int tick_ms = 4;              // motion update period (and EGM send period)
+  int stale_command_ms = 500;   // RAPID: no valid command for this long stops motion
+  int egm_timeout_ms = 100;     // EGM: no sensor reply for this long holds
+  double egm_filter_hz = 20.0;  // EGM \LpFilter cut-off, first-order
   MoveLModel movel;
   WorkspaceBox workspace;
   std::array<double, 6> start_joints_deg{0, 0, 0, 0, -80, -180};  // thesis's Setup
-  std::string tcp_log_file;         // empty: no log
+  std::string tcp_log_file;                                       // empty: no log
 };
 
 struct VirtualControllerState {
   std::array<double, 6> joints_rad{};
-  core::Pose tcp;                   // tool0 in the base frame, time_ns = last update
+  core::Pose tcp;  // tool0 in the base frame, time_ns = last update
   int state_code = kRapidStateHolding;
   std::uint64_t commands_accepted = 0;
   std::uint64_t commands_rejected = 0;

@@ -1,0 +1,171 @@
+// bench/bench_robotlink_protocols.cpp — RAPID/EGM codec cost, pose -> bytes on the wire, and the
+// EGM reply time per robot message at 250 Hz (goal: p99 <= 1 ms on loopback, no missed cycle).
+//
+// The 250 Hz run lasts PERISCOPE_EGM_BENCH_S seconds (default 10; the figure is 60):
+//   PERISCOPE_EGM_BENCH_S=60 ./build/bench/bench_robotlink_protocols --benchmark_filter=Egm250Hz
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <vector>
+
+#include "core/clock.h"
+#include "egm/udp_link.h"
+#include "rapid_socket/tcp_link.h"
+#include "robotlink/egm_codec.h"
+#include "robotlink/egm_sensor_server.h"
+#include "robotlink/irb140_kinematics.h"
+#include "robotlink/rapid_message.h"
+
+namespace periscope::robotlink {
+namespace {
+
+using core::Clock;
+
+core::Pose homePose() {
+  JointsRad q{0, 0, 0, 0, core::degToRad(-80), core::degToRad(-180)};
+  return core::Pose::fromTransform(irb140Forward(q), Clock::nowNs());
+}
+
+void BM_RapidEncodeCommand(benchmark::State& state) {
+  RapidCommand c;
+  c.position_mm = homePose().position_mm;
+  c.orientation = homePose().orientation;
+  RapidBuffer buf;
+  for (auto _ : state) {
+    ++c.seq;
+    benchmark::DoNotOptimize(encodeCommand(c, buf));
+  }
+}
+BENCHMARK(BM_RapidEncodeCommand);
+
+void BM_RapidDecodeCommand(benchmark::State& state) {
+  const std::string line = "P,1,460.3,0.0,768.5,0.70711,0.00000,0.70711,0.00000,246\n";
+  for (auto _ : state) benchmark::DoNotOptimize(decodeCommand({line.data(), line.size()}));
+}
+BENCHMARK(BM_RapidDecodeCommand);
+
+// A pose -> encoded line -> sent -> read by the controller's socket on loopback (the link and
+// codec layers; the session adds up to 1 ms of idle polling before it sends).
+void BM_RapidPoseToWire(benchmark::State& state) {
+  auto listener = tcp::listen("127.0.0.1", 0);
+  auto client = tcp::connect("127.0.0.1", tcp::localPort(*listener), 1000);
+  auto server = tcp::accept(*listener, 5000);
+  if (!client || !server || !server->valid()) {
+    state.SkipWithError("no connection");
+    return;
+  }
+  tcp::LineReader reader;
+  RapidCommand c;
+  c.position_mm = homePose().position_mm;
+  c.orientation = homePose().orientation;
+  RapidBuffer buf;
+  for (auto _ : state) {
+    const auto t0 = Clock::nowNs();
+    ++c.seq;
+    (void)tcp::sendAll(*client, std::string_view(buf.data(), encodeCommand(c, buf)));
+    if (reader.next(*server, 1000) != tcp::LineReader::Event::kLine) {
+      state.SkipWithError("no line");
+      return;
+    }
+    state.SetIterationTime(core::nsToS(Clock::nowNs() - t0));
+  }
+}
+BENCHMARK(BM_RapidPoseToWire)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+void BM_EgmDecodeRobot(benchmark::State& state) {
+  EgmCodec codec;
+  EgmRobotMessage m;
+  m.has_joints = m.has_pose = true;
+  m.feedback_position_mm = homePose().position_mm;
+  m.feedback_orientation = homePose().orientation;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  const std::size_t n = codec.encodeRobot(m, buf);
+  for (auto _ : state) benchmark::DoNotOptimize(codec.decodeRobot({buf.data(), n}));
+}
+BENCHMARK(BM_EgmDecodeRobot);
+
+void BM_EgmEncodeSensor(benchmark::State& state) {
+  EgmCodec codec;
+  EgmSensorMessage s;
+  s.position_mm = homePose().position_mm;
+  s.orientation = homePose().orientation;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  for (auto _ : state) {
+    ++s.seqno;
+    benchmark::DoNotOptimize(codec.encodeSensor(s, buf));
+  }
+}
+BENCHMARK(BM_EgmEncodeSensor);
+
+// A robot stand-in sends EgmRobot every 4 ms; each reply's time from send to receipt is one
+// sample (it bounds the server's reply time from above). A reply not back before the next
+// 4 ms tick is a missed cycle.
+void BM_Egm250HzReplyTime(benchmark::State& state) {
+  const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
+  const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
+  EgmServerOptions so;
+  so.port = 0;
+  auto server = EgmSensorServer::start(so, nullptr);
+  auto robot = udp::Socket::bind("127.0.0.1", 0);
+  auto to = udp::ipv4Address("127.0.0.1", (*server)->port());
+  if (!server || !robot || !to) {
+    state.SkipWithError("sockets");
+    return;
+  }
+  EgmCodec codec;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> out{}, in{};
+  std::vector<double> reply_us;
+  std::uint64_t missed = 0;
+  for (auto _ : state) {
+    const auto period = 4 * core::kNsPerMs;
+    const auto cycles = static_cast<int>(seconds * 250.0);
+    reply_us.reserve(static_cast<std::size_t>(cycles));
+    auto tick = Clock::nowNs();
+    core::Pose target = homePose();
+    for (int i = 0; i < cycles; ++i) {
+      tick += period;
+      Clock::sleepUntilNs(tick);
+      target.time_ns = Clock::nowNs();
+      (void)(*server)->setTarget(target);
+      EgmRobotMessage m;
+      m.seqno = static_cast<std::uint32_t>(i + 1);
+      m.has_pose = true;
+      m.feedback_position_mm = target.position_mm;
+      m.feedback_orientation = target.orientation;
+      const std::size_t n = codec.encodeRobot(m, out);
+      const auto t0 = Clock::nowNs();
+      robot->send({out.data(), n}, *to);
+      bool got = false;
+      while (Clock::nowNs() < tick + period) {
+        sockaddr_in from{};
+        if (robot->receive(in, from) >= 0) {
+          got = true;
+          break;
+        }
+        robot->waitReadable(1);
+      }
+      if (got)
+        reply_us.push_back(core::nsToUs(Clock::nowNs() - t0));
+      else
+        ++missed;
+    }
+    state.SetIterationTime(seconds);
+  }
+  std::sort(reply_us.begin(), reply_us.end());
+  auto pct = [&](double p) {
+    return reply_us.empty() ? 0.0
+                            : reply_us[std::min(reply_us.size() - 1,
+                                                static_cast<std::size_t>(p * reply_us.size()))];
+  };
+  state.counters["p50_us"] = pct(0.50);
+  state.counters["p99_us"] = pct(0.99);
+  state.counters["max_us"] = reply_us.empty() ? 0.0 : reply_us.back();
+  state.counters["missed_cycles"] = static_cast<double>(missed);
+  state.counters["messages"] = static_cast<double>(reply_us.size() + missed);
+  state.counters["server_max_reply_us"] = core::nsToUs((*server)->stats().max_reply_ns);
+}
+BENCHMARK(BM_Egm250HzReplyTime)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace periscope::robotlink

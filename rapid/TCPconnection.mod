@@ -1,0 +1,238 @@
+MODULE TCPconnection
+  ! rapid/TCPconnection.mod — the RAPID-socket server task (second, non-motion task).
+  !
+  ! Protocol: docs/protocol.md. One line per command, at most 80 characters:
+  !   P,<seq>,<x>,<y>,<z>,<q1>,<q2>,<q3>,<q4>,<sum>\0A     H,<seq>,<sum>\0A
+  ! Every message is validated (length, terminator, separators, numbers, checksum, finite,
+  ! quaternion norm, workspace, reachable) and answered: "A,<seq>,<state>,<sum>" or
+  ! "R,<seq>,<reason>,<sum>". A bad message is rejected, never fatal. The newest accepted pose
+  ! goes to RobotMotion through the shared PERS variables (queue-latest). A watchdog asks
+  ! RobotMotion to stop when no valid command came for stale_ms, or the client disconnected.
+
+  ! --- configuration
+  CONST string bind_ip := "192.168.125.1";  ! the controller's service port; "127.0.0.1" in RobotStudio
+  CONST num bind_port := 1025;
+  CONST num stale_ms := 500;                 ! no valid command this long: stop motion
+  CONST num max_abs_mm := 9999.9;
+  CONST num quat_tol := 0.001;
+  ! Workspace box for tool0 in wobj0, mm (as robot.workspace_min_mm / _max_mm).
+  CONST pos ws_min := [-810, -810, -200];
+  CONST pos ws_max := [810, 810, 1200];
+
+  ! --- shared with RobotMotion (same declarations there)
+  PERS robtarget shared_target := [[0,0,0],[1,0,0,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PERS num shared_target_id := 0;   ! incremented per accepted pose
+  PERS bool shared_hold := TRUE;    ! TRUE: RobotMotion stops and waits
+  PERS num shared_state := 0;       ! 0 holding, 1 moving, >= 100 error (set by RobotMotion)
+
+  VAR socketdev server_socket;
+  VAR socketdev client_socket;
+  VAR string rx;
+  VAR string reason;
+  VAR num seq;
+  VAR num values{7};
+  VAR clock since_command;
+  VAR bool connected := FALSE;
+
+  PROC main()
+    SocketCreate server_socket;
+    SocketBind server_socket, bind_ip, bind_port;
+    SocketListen server_socket;
+    shared_hold := TRUE;
+    WHILE TRUE DO
+      SocketAccept server_socket, client_socket \Time:=WAIT_MAX;
+      connected := TRUE;
+      ClkReset since_command;
+      ClkStart since_command;
+      WHILE connected DO
+        ServeOne;
+      ENDWHILE
+      shared_hold := TRUE;  ! link gone: hold
+      SocketClose client_socket;
+    ENDWHILE
+  ERROR
+    IF ERRNO = ERR_SOCK_CLOSED THEN
+      connected := FALSE;
+      shared_hold := TRUE;
+      RETRY;
+    ENDIF
+  ENDPROC
+
+  ! Receives one message (with a short timeout so the watchdog runs) and answers it.
+  PROC ServeOne()
+    VAR bool ok;
+    rx := "";
+    SocketReceive client_socket \Str:=rx \Time:=0.1;
+    ok := Validate(rx);
+    IF ok THEN
+      ClkReset since_command;
+      ClkStart since_command;
+      Reply "A," + NumToStr(seq, 0) + "," + NumToStr(shared_state, 0) + ",";
+    ELSE
+      Reply "R," + NumToStr(seq, 0) + "," + reason + ",";
+    ENDIF
+  ERROR
+    IF ERRNO = ERR_SOCK_TIMEOUT THEN
+      ! No message: the stale-command watchdog.
+      IF ClkRead(since_command) * 1000 > stale_ms THEN
+        shared_hold := TRUE;
+      ENDIF
+      RETURN;
+    ELSEIF ERRNO = ERR_SOCK_CLOSED THEN
+      connected := FALSE;
+      RETURN;
+    ENDIF
+  ENDPROC
+
+  PROC Reply(string body)
+    SocketSend client_socket \Str:=body + Checksum(body) + "\0A";
+  ENDPROC
+
+  ! Sum of character codes modulo 256, three digits.
+  FUNC string Checksum(string s)
+    VAR num sum := 0;
+    VAR string digits;
+    FOR i FROM 1 TO StrLen(s) DO
+      sum := sum + StrToByte(StrPart(s, i, 1) \Char);
+    ENDFOR
+    sum := sum MOD 256;
+    digits := NumToStr(sum, 0);
+    WHILE StrLen(digits) < 3 DO
+      digits := "0" + digits;
+    ENDWHILE
+    RETURN digits;
+  ENDFUNC
+
+  ! Checks one message; on success for a pose, publishes it; sets `reason` otherwise.
+  FUNC bool Validate(string msg)
+    VAR num len;
+    VAR num last_comma := 0;
+    VAR num start;
+    VAR num comma;
+    VAR num nfields := 0;
+    VAR string field;
+    VAR string body;
+    VAR num given;
+    VAR num norm;
+    VAR robtarget t;
+    VAR jointtarget j;
+    seq := 0;
+    len := StrLen(msg);
+    IF len = 0 THEN
+      reason := "empty";
+      RETURN FALSE;
+    ENDIF
+    IF len > 80 THEN
+      reason := "toolong";
+      RETURN FALSE;
+    ENDIF
+    IF StrPart(msg, len, 1) <> "\0A" THEN
+      reason := "truncated";
+      RETURN FALSE;
+    ENDIF
+    ! Find the last ',' (the checksum follows it).
+    FOR i FROM 1 TO len - 1 DO
+      IF StrPart(msg, i, 1) = "," last_comma := i;
+    ENDFOR
+    IF last_comma = 0 THEN
+      reason := "fields";
+      RETURN FALSE;
+    ENDIF
+    body := StrPart(msg, 1, last_comma);
+    IF len - 1 - last_comma <> 3 OR NOT StrToVal(StrPart(msg, last_comma + 1, 3), given) THEN
+      reason := "number";
+      RETURN FALSE;
+    ENDIF
+    IF Checksum(body) <> StrPart(msg, last_comma + 1, 3) THEN
+      reason := "checksum";
+      RETURN FALSE;
+    ENDIF
+    ! Split the fields before the checksum.
+    start := 3;
+    IF StrPart(body, 2, 1) <> "," THEN
+      reason := "type";
+      RETURN FALSE;
+    ENDIF
+    WHILE start <= last_comma DO
+      comma := StrFind(body, start, ",");
+      field := StrPart(body, start, comma - start);
+      nfields := nfields + 1;
+      IF nfields > 8 THEN
+        reason := "fields";
+        RETURN FALSE;
+      ENDIF
+      IF nfields = 1 THEN
+        IF NOT StrToVal(field, seq) THEN
+          reason := "number";
+          RETURN FALSE;
+        ENDIF
+        IF seq < 0 OR seq > 999999 OR Trunc(seq) <> seq THEN
+          reason := "range";
+          RETURN FALSE;
+        ENDIF
+      ELSE
+        ! StrToVal rejects "nan"/"inf", so non-finite values fail here as numbers.
+        IF NOT StrToVal(field, values{nfields - 1}) THEN
+          reason := "number";
+          RETURN FALSE;
+        ENDIF
+      ENDIF
+      start := comma + 1;
+    ENDWHILE
+    IF StrPart(body, 1, 1) = "H" THEN
+      IF nfields <> 1 THEN
+        reason := "fields";
+        RETURN FALSE;
+      ENDIF
+      shared_hold := TRUE;
+      RETURN TRUE;
+    ENDIF
+    IF StrPart(body, 1, 1) <> "P" THEN
+      reason := "type";
+      RETURN FALSE;
+    ENDIF
+    IF nfields <> 8 THEN
+      reason := "fields";
+      RETURN FALSE;
+    ENDIF
+    FOR i FROM 1 TO 3 DO
+      IF Abs(values{i}) > max_abs_mm THEN
+        reason := "range";
+        RETURN FALSE;
+      ENDIF
+    ENDFOR
+    norm := Sqrt(values{4}*values{4} + values{5}*values{5} + values{6}*values{6} + values{7}*values{7});
+    IF Abs(norm - 1) > quat_tol THEN
+      reason := "quatnorm";
+      RETURN FALSE;
+    ENDIF
+    IF values{1} < ws_min.x OR values{1} > ws_max.x OR values{2} < ws_min.y OR values{2} > ws_max.y
+        OR values{3} < ws_min.z OR values{3} > ws_max.z THEN
+      reason := "workspace";
+      RETURN FALSE;
+    ENDIF
+    t := CRobT(\Tool:=tool0 \WObj:=wobj0);
+    t.trans := [values{1}, values{2}, values{3}];
+    t.rot := NOrient([values{4}, values{5}, values{6}, values{7}]);
+    IF NOT IsReachable(t) THEN
+      reason := "unreachable";
+      RETURN FALSE;
+    ENDIF
+    shared_target := t;
+    shared_target_id := shared_target_id + 1;
+    shared_hold := FALSE;
+    RETURN TRUE;
+  ENDFUNC
+
+  ! CalcJointT raises ERR_ROBLIMIT (or ERR_OUTSIDE_REACH) for a pose the arm cannot take.
+  FUNC bool IsReachable(robtarget t)
+    VAR jointtarget j;
+    j := CalcJointT(t, tool0 \WObj:=wobj0);
+    RETURN TRUE;
+  ERROR
+    IF ERRNO = ERR_ROBLIMIT OR ERRNO = ERR_OUTSIDE_REACH THEN
+      SkipWarn;
+      RETURN FALSE;
+    ENDIF
+  ENDFUNC
+ENDMODULE
