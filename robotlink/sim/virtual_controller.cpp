@@ -86,6 +86,8 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
   if (!options.tcp_log_file.empty()) {
     impl->log.open(options.tcp_log_file);
     if (!impl->log) return core::Error{"cannot write the sim TCP log " + options.tcp_log_file};
+    impl->log.setf(std::ios::fixed);
+    impl->log.precision(6);
   }
   Impl* raw = impl.get();
   if (impl->listener.valid()) impl->server_thread = std::thread([raw] { raw->serve(); });
