@@ -346,8 +346,10 @@ void VirtualController::Impl::motion() {
     if (log.is_open()) {
       const auto& p = s.tcp.position_mm;
       const auto& o = s.tcp.orientation;
-      log << core::nsToS(now - start_ns) << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' '
-          << o.w() << ' ' << o.x() << ' ' << o.y() << ' ' << o.z() << '\n';
+      // "+ 0.0" prints -0.0 as 0.000000.
+      log << core::nsToS(now - start_ns) << ' ' << p.x() + 0.0 << ' ' << p.y() + 0.0 << ' '
+          << p.z() + 0.0 << ' ' << o.w() + 0.0 << ' ' << o.x() + 0.0 << ' ' << o.y() + 0.0 << ' '
+          << o.z() + 0.0 << '\n';
     }
   }
   if (log.is_open()) log.flush();

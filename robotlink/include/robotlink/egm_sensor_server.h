@@ -73,7 +73,8 @@ class EgmSensorServer {
   // Producer thread. Validates (finite, unit quaternion, inside the workspace) and makes
   // `T_base_tool` (time_ns = when it was computed) the newest target.
   core::Status setTarget(const core::Pose& T_base_tool);
-  // Consumer thread. The newest feedback since the last call; false if none arrived.
+  // Consumer thread. The newest feedback since the last call; false if none arrived. Push
+  // each into a PoseHistory (pose_history.h) to get the camera pose at a frame's capture time.
   bool takeFeedback(EgmFeedback& out);
 
   EgmServerStats stats() const;  // any thread
