@@ -34,3 +34,6 @@ periscope_bench(bench_renderer SOURCES bench_renderer.cpp
 pkg_check_modules(BENCH_JACK REQUIRED IMPORTED_TARGET jack)
 periscope_bench(bench_audio SOURCES bench_audio.cpp LIBS periscope::audio PkgConfig::BENCH_JACK)
 target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h
+periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
+  LIBS periscope::robotlink)
+target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)

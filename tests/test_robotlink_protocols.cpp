@@ -22,6 +22,7 @@
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/latest_value.h"
 #include "robotlink/movel_model.h"
+#include "robotlink/pose_history.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
@@ -100,8 +101,8 @@ TEST(RapidCodec, SharedVectorsDecodeAsDocumented) {
     } else {
       ASSERT_EQ(v.expect.rfind("reject:", 0), 0u) << v.expect;
       EXPECT_FALSE(d.ok()) << v.note;
-      EXPECT_EQ(rejectReasonToken(d.error.reason), v.expect.substr(7)) << v.note << ": "
-                                                                        << d.error.detail;
+      EXPECT_EQ(rejectReasonToken(d.error.reason), v.expect.substr(7))
+          << v.note << ": " << d.error.detail;
     }
   }
 }
@@ -115,9 +116,8 @@ TEST(RapidCodec, ProtocolDocQuotesTheSameVectors) {
   int quoted = 0;
   for (const auto& v : loadVectors()) {
     if (v.raw.empty()) continue;
-    const std::string shown = v.raw.substr(0, v.raw.size() >= 2 && v.raw.ends_with("\\n")
-                                                   ? v.raw.size() - 2
-                                                   : v.raw.size());
+    const std::string shown = v.raw.substr(
+        0, v.raw.size() >= 2 && v.raw.ends_with("\\n") ? v.raw.size() - 2 : v.raw.size());
     if (doc.find(shown) != std::string::npos) ++quoted;
   }
   EXPECT_GE(quoted, 10) << "docs/protocol.md should quote the vectors in docs/protocol_vectors.tsv";
@@ -175,7 +175,8 @@ TEST(RapidCodec, RepliesRoundTripAndRejectBadOnes) {
   const std::string bad = "A,1,x,000\n";
   EXPECT_FALSE(decodeReply({bad.data(), bad.size()}).ok());
   const std::string unknown_reason = "R,1,bogus,";
-  std::string line = unknown_reason + std::to_string(rapidChecksum(unknown_reason) + 1000).substr(1) + "\n";
+  std::string line =
+      unknown_reason + std::to_string(rapidChecksum(unknown_reason) + 1000).substr(1) + "\n";
   EXPECT_EQ(decodeReply({line.data(), line.size()}).error.reason, RapidReject::kBadType);
 }
 
@@ -252,13 +253,40 @@ TEST(MoveLModel, DurationsStayInTheThesisRange) {
   EXPECT_DOUBLE_EQ(moveLDurationMs(m, a, far), 209.0);
   core::Pose step = a;
   step.position_mm.y() += 15;  // a typical head-tracking step
-  step.orientation = step.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()));
+  step.orientation =
+      step.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitZ()));
   const double ms = moveLDurationMs(m, a, step);
   EXPECT_GT(ms, 100.0);
   EXPECT_LT(ms, 150.0);
   EXPECT_DOUBLE_EQ(moveLProgress(0.0), 0.0);
   EXPECT_DOUBLE_EQ(moveLProgress(1.0), 1.0);
   EXPECT_DOUBLE_EQ(moveLProgress(0.5), 0.5);
+}
+
+TEST(PoseHistory, InterpolatesAtCaptureTimesWithinTheRing) {
+  PoseHistory h(4);
+  EXPECT_FALSE(h.at(0));
+  for (int i = 0; i < 6; ++i) {
+    core::Pose p;
+    p.position_mm = {10.0 * i, 0, 0};
+    p.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitZ()));
+    p.time_ns = 1000 * i;
+    h.push(p);
+  }
+  core::Pose stale;
+  stale.time_ns = 500;  // older than the newest: ignored
+  h.push(stale);
+  EXPECT_EQ(h.size(), 4u);  // samples 2..5 kept
+  EXPECT_FALSE(h.at(1999));
+  EXPECT_FALSE(h.at(5001));
+  const auto mid = h.at(3250);
+  ASSERT_TRUE(mid);
+  EXPECT_NEAR(mid->position_mm.x(), 32.5, 1e-9);
+  EXPECT_NEAR(core::angularDistanceRad(mid->orientation, Eigen::Quaterniond::Identity()), 0.325,
+              1e-9);
+  EXPECT_EQ(mid->time_ns, 3250);
+  ASSERT_TRUE(h.at(5000));
+  EXPECT_NEAR(h.at(5000)->position_mm.x(), 50.0, 1e-12);
 }
 
 // ---------------------------------------------------------------- EGM codec
@@ -327,8 +355,7 @@ TEST(EgmCodec, RejectsEachBadRobotMessageWithItsReason) {
     return out;
   };
   auto decode = [&](const std::string& bytes) {
-    return codec
-        .decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
+    return codec.decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
         .error;
   };
   abb::egm::EgmRobot good;
@@ -385,8 +412,8 @@ RapidClientOptions clientFor(int port) {
 TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
   auto sim = VirtualController::start(rapidSimOptions());
   ASSERT_TRUE(sim) << sim.error().message;
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("periscope_rl2_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_rl2_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   auto writer = core::TelemetryWriter::open(dir);
   ASSERT_TRUE(writer);
@@ -403,7 +430,8 @@ TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
     ASSERT_TRUE(waitFor([&] {
       return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
              (*sim)->state().state_code == kRapidStateHolding;
-    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    })) << "sim TCP at "
+        << (*sim)->state().tcp.position_mm.transpose();
     const auto st = (*client)->stats();
     EXPECT_GE(st.acked, 1u);
     EXPECT_EQ(st.rejected, 0u);

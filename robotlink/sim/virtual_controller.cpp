@@ -86,6 +86,8 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
   if (!options.tcp_log_file.empty()) {
     impl->log.open(options.tcp_log_file);
     if (!impl->log) return core::Error{"cannot write the sim TCP log " + options.tcp_log_file};
+    impl->log.setf(std::ios::fixed);
+    impl->log.precision(6);
   }
   Impl* raw = impl.get();
   if (impl->listener.valid()) impl->server_thread = std::thread([raw] { raw->serve(); });
@@ -241,7 +243,8 @@ void VirtualController::Impl::rapidStep(core::TimestampNs now) {
     active = true;
     ++moves_started;
     move_sum_ms += move_duration_ms;
-    s.move_min_ms = moves_started == 1 ? move_duration_ms : std::min(s.move_min_ms, move_duration_ms);
+    s.move_min_ms =
+        moves_started == 1 ? move_duration_ms : std::min(s.move_min_ms, move_duration_ms);
     s.move_max_ms = std::max(s.move_max_ms, move_duration_ms);
     s.move_mean_ms = move_sum_ms / static_cast<double>(moves_started);
   }
@@ -294,10 +297,10 @@ void VirtualController::Impl::motion() {
       sockaddr_in from{};
       long n;
       while ((n = egm_socket.receive(buf, from)) >= 0) {
-        const auto d = n > static_cast<long>(buf.size())
-                           ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
-                           : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)},
-                                                options.workspace);
+        const auto d =
+            n > static_cast<long>(buf.size())
+                ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
+                : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)}, options.workspace);
         std::uint32_t missed = 0;
         if (!d.ok()) {
           ++s.egm_rejected;
@@ -343,8 +346,10 @@ void VirtualController::Impl::motion() {
     if (log.is_open()) {
       const auto& p = s.tcp.position_mm;
       const auto& o = s.tcp.orientation;
-      log << core::nsToS(now - start_ns) << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' '
-          << o.w() << ' ' << o.x() << ' ' << o.y() << ' ' << o.z() << '\n';
+      // "+ 0.0" prints -0.0 as 0.000000.
+      log << core::nsToS(now - start_ns) << ' ' << p.x() + 0.0 << ' ' << p.y() + 0.0 << ' '
+          << p.z() + 0.0 << ' ' << o.w() + 0.0 << ' ' << o.x() + 0.0 << ' ' << o.y() + 0.0 << ' '
+          << o.z() + 0.0 << '\n';
     }
   }
   if (log.is_open()) log.flush();

@@ -27,9 +27,9 @@ namespace periscope::robotlink {
 
 struct EgmServerOptions {
   std::string address = "127.0.0.1";  // the interface the robot sends to
-  int port = 6511;                     // 0: pick a free port (tests); see port()
-  int target_timeout_ms = 100;         // older targets are not sent; the feedback is echoed
-  WorkspaceBox workspace;              // targets outside are refused by setTarget()
+  int port = 6511;                    // 0: pick a free port (tests); see port()
+  int target_timeout_ms = 100;        // older targets are not sent; the feedback is echoed
+  WorkspaceBox workspace;             // targets outside are refused by setTarget()
 };
 
 // One robot message as the run loop sees it: the measured flange pose and joints.
@@ -73,7 +73,8 @@ class EgmSensorServer {
   // Producer thread. Validates (finite, unit quaternion, inside the workspace) and makes
   // `T_base_tool` (time_ns = when it was computed) the newest target.
   core::Status setTarget(const core::Pose& T_base_tool);
-  // Consumer thread. The newest feedback since the last call; false if none arrived.
+  // Consumer thread. The newest feedback since the last call; false if none arrived. Push
+  // each into a PoseHistory (pose_history.h) to get the camera pose at a frame's capture time.
   bool takeFeedback(EgmFeedback& out);
 
   EgmServerStats stats() const;  // any thread
