@@ -137,15 +137,17 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
                      streams->frames};
   auto summary = runRenderLoop(rp, hooks);
 
+  // What the camera last said, before it is stopped.
+  const capture::SourceStatus camera_status = camera->status();
+
   // Orderly shutdown: camera first (it reads the feedback), then the pose loop (it tells the
   // link to hold), then the link; the telemetry writer flushes last.
   camera->stop();
   robot_loop->reset();
   if (summary) {
     summary->robot_status = (*link)->statusLine();
-    summary->camera_status = camera->name() + ": " +
-                             capture::sourceStateName(camera->status().state) +
-                             (camera->status().reason.empty() ? "" : " (" + camera->status().reason + ")");
+    summary->camera_status = camera->name() + ": " + capture::sourceStateName(camera_status.state) +
+                             (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
   }
   sound.reset();
