@@ -102,3 +102,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+periscope_test(test_run_window SOURCES test_run_window.cpp
+  LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
+  PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
+             ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
