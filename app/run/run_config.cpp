@@ -16,6 +16,8 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
           "Frame rate of the simulated cell's camera, Hz");
   b.value("virtual_camera_threads", c.virtual_camera_threads, {1, 16},
           "Threads the virtual camera ray-casts with");
+  b.value("virtual_camera_scale", c.virtual_camera_scale, {0.1, 1.0},
+          "Virtual camera resolution as a fraction of 640x480 per eye (the ray cast is CPU work)");
   b.value("display_latency_ms", c.display_latency_ms, {0, 50},
           "Swap to photons (scan-out, panel), ms; added to the predicted display time");
   b.value("hud", c.hud, "Show the HUD at start (toggle: H)");
