@@ -24,7 +24,8 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until quit)");
   cmd->add_option("--robot", f->robot, "Robot: sim (embedded virtual controller), rapid, egm")
       ->check(CLI::IsMember({"sim", "rapid", "egm"}));
-  cmd->add_option("--camera", f->camera, "Camera: virtual (simulated cell), uvc, pair, file, synthetic")
+  cmd->add_option("--camera", f->camera,
+                  "Camera: virtual (simulated cell), uvc, pair, file, synthetic")
       ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
   cmd->add_option("--pose", f->pose, "Head pose: synthetic, openhmd, log")
       ->check(CLI::IsMember({"synthetic", "openhmd", "log"}));

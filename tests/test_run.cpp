@@ -29,8 +29,10 @@ std::filesystem::path freshDir(const std::string& name) {
 // Defaults, headless and small (llvmpipe on 2 cores), plus the test's own overrides.
 AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> extra) {
   std::vector<std::string> o = {
-      "display.mode=headless",         "display.window_width_px=960",
-      "display.window_height_px=540",  "audio.enabled=false",
+      "display.mode=headless",
+      "display.window_width_px=960",
+      "display.window_height_px=540",
+      "audio.enabled=false",
       "telemetry.directory=\"" + dir.string() + "\"",
       "run.seconds=4",
   };
@@ -82,7 +84,8 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
   // ray must land 10 deg to the left in the captured camera image (negative x, optical frame).
   const Eigen::Quaterniond captured = core::fromEulerZyx(core::EulerZyxDeg{0, 0, 0});
   const Eigen::Quaterniond desired =
-      Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10), Eigen::Vector3d::UnitZ())) * captured;
+      Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10), Eigen::Vector3d::UnitZ())) *
+      captured;
   // Camera tool frame looks along -z; with R = identity that is base -z. Use a camera looking
   // along base +x instead: tool -z = base +x, tool y = base z, tool x = base -y.
   Eigen::Matrix3d R_base_tool;
@@ -90,11 +93,12 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
   R_base_tool.col(1) = Eigen::Vector3d(0, 0, 1);
   R_base_tool.col(2) = Eigen::Vector3d(-1, 0, 0);
   const Eigen::Quaterniond cap(R_base_tool);
-  const Eigen::Quaterniond des = Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10),
-                                                                       Eigen::Vector3d::UnitZ())) *
-                                 cap;
-  const Eigen::Vector3d forward_in_captured = reprojectionRotation(des, cap) * Eigen::Vector3d::UnitZ();
-  EXPECT_NEAR(std::atan2(forward_in_captured.x(), forward_in_captured.z()), core::degToRad(-10), 1e-9);
+  const Eigen::Quaterniond des =
+      Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10), Eigen::Vector3d::UnitZ())) * cap;
+  const Eigen::Vector3d forward_in_captured =
+      reprojectionRotation(des, cap) * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(std::atan2(forward_in_captured.x(), forward_in_captured.z()), core::degToRad(-10),
+              1e-9);
   (void)desired;
 }
 
@@ -103,7 +107,8 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
 // decoded from the displayed pixels names the capture the telemetry says was shown.
 TEST(Run, DisplayedImageShowsTheCaptureTheTelemetryNames) {
   const auto dir = freshDir("e2e");
-  AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "pose.synthetic_fast_segments=false"});
+  AppConfig cfg =
+      configFor(dir, {"run.engage_at_start=true", "pose.synthetic_fast_segments=false"});
   RunHooks hooks;
   hooks.readback_every = 3;
   int decoded = 0, readbacks = 0, mismatches = 0;
@@ -231,14 +236,13 @@ TEST(Run, StalledPoseSourceHoldsTheArm) {
                                   "pose.log_file=\"" + log.string() + "\"", "run.seconds=2.5"});
   RobotLoopStatus last;
   std::int64_t frames_after_stall = 0;
-  auto summary = runPeriscope(cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
-                                              last = c.robotStatus();
-                                              if (last.hold &&
-                                                  last.hold_reason ==
-                                                      robotlink::HoldReason::kStaleInput)
-                                                ++frames_after_stall;
-                                            },
-                                            0, nullptr});
+  auto summary = runPeriscope(
+      cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
+                      last = c.robotStatus();
+                      if (last.hold && last.hold_reason == robotlink::HoldReason::kStaleInput)
+                        ++frames_after_stall;
+                    },
+                    0, nullptr});
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_TRUE(last.hold);
   EXPECT_EQ(last.hold_reason, robotlink::HoldReason::kStaleInput);
@@ -254,32 +258,36 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   auto controller = robotlink::VirtualController::start(vo);
   ASSERT_TRUE(controller.ok()) << controller.error().message;
   const int port = (*controller)->rapidPort();
-  AppConfig cfg = configFor(dir, {"robot.mode=rapid", "robot.rapid_port=" + std::to_string(port),
-                                  "run.seconds=4"});
+  AppConfig cfg = configFor(
+      dir, {"robot.mode=rapid", "robot.rapid_port=" + std::to_string(port), "run.seconds=4"});
   std::uint64_t sent_before_kill = 0, sent_at_restart = 0, sent_end = 0;
   core::TimestampNs killed_ns = 0;
   std::optional<std::unique_ptr<robotlink::VirtualController>> holder(std::move(*controller));
   int phase = 0;
-  auto summary = runPeriscope(cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
-    const auto& st = c.robotStatus();
-    if (phase == 0 && st.targets_sent == 0) c.command(OperatorCommand::kEngage);
-    if (phase == 0 && st.targets_sent > 30) {
-      sent_before_kill = st.targets_sent;
-      holder.reset();  // the controller dies
-      killed_ns = core::Clock::nowNs();
-      phase = 1;
-    } else if (phase == 1 && core::Clock::nowNs() - killed_ns > 500 * core::kNsPerMs) {
-      robotlink::VirtualControllerOptions again;
-      again.rapid_port = port;
-      auto restarted = robotlink::VirtualController::start(again);
-      ASSERT_TRUE(restarted.ok()) << restarted.error().message;
-      holder = std::move(*restarted);
-      sent_at_restart = st.targets_sent;
-      phase = 2;
-    } else if (phase == 2) {
-      sent_end = st.targets_sent;
-    }
-  }, 0, nullptr});
+  auto summary =
+      runPeriscope(cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
+                                   const auto& st = c.robotStatus();
+                                   if (phase == 0 && st.targets_sent == 0)
+                                     c.command(OperatorCommand::kEngage);
+                                   if (phase == 0 && st.targets_sent > 30) {
+                                     sent_before_kill = st.targets_sent;
+                                     holder.reset();  // the controller dies
+                                     killed_ns = core::Clock::nowNs();
+                                     phase = 1;
+                                   } else if (phase == 1 && core::Clock::nowNs() - killed_ns >
+                                                                500 * core::kNsPerMs) {
+                                     robotlink::VirtualControllerOptions again;
+                                     again.rapid_port = port;
+                                     auto restarted = robotlink::VirtualController::start(again);
+                                     ASSERT_TRUE(restarted.ok()) << restarted.error().message;
+                                     holder = std::move(*restarted);
+                                     sent_at_restart = st.targets_sent;
+                                     phase = 2;
+                                   } else if (phase == 2) {
+                                     sent_end = st.targets_sent;
+                                   }
+                                 },
+                                 0, nullptr});
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   ASSERT_EQ(phase, 2);
   EXPECT_GT(sent_end, sent_at_restart) << "no targets after the controller came back";
@@ -293,8 +301,8 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
 
 TEST(Run, MissingAudioDeviceDoesNotStopTheRun) {
   const auto dir = freshDir("audio_missing");
-  AppConfig cfg = configFor(dir, {"audio.enabled=true", "audio.input_device=\"no-such-microphone\"",
-                                  "run.seconds=2"});
+  AppConfig cfg = configFor(
+      dir, {"audio.enabled=true", "audio.input_device=\"no-such-microphone\"", "run.seconds=2"});
   auto summary = runPeriscope(cfg);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_GT(summary->frames, 5u);

@@ -44,7 +44,8 @@ TEST(RunWindow, WindowedRunWithHudShowsTheNamedCapture) {
   auto summary = runPeriscope(loaded->config, hooks);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_GT(shots, 1);
-  EXPECT_GT(decoded, 0) << "no frame code on screen (see " << dir / "window.png" << ")";
+  EXPECT_GT(decoded, 0) << "no frame code on screen (see " << dir / "window.png"
+                        << ")";
   // A screenshot may catch the next swap already on screen; allow that one-frame race, but
   // most screenshots must name exactly the frame telemetry says was shown.
   EXPECT_LE(mismatches * 4, decoded) << mismatches << " of " << decoded;

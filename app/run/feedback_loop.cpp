@@ -33,8 +33,8 @@ void FeedbackLoop::run() {
         robotlink::RobotStateRecord r;
         r.time_ns = camera.time_ns;
         r.position_mm = {camera.position_mm.x(), camera.position_mm.y(), camera.position_mm.z()};
-        r.quaternion_wxyz = {camera.orientation.w(), camera.orientation.x(),
-                             camera.orientation.y(), camera.orientation.z()};
+        r.quaternion_wxyz = {camera.orientation.w(), camera.orientation.x(), camera.orientation.y(),
+                             camera.orientation.z()};
         for (int i = 0; i < 6; ++i) r.joints_deg[i] = core::radToDeg(joints[i]);
         robot_state_csv_->pushRecord(r);
       }

@@ -11,17 +11,19 @@ namespace periscope::app::run {
 
 struct FrameRecord {
   static constexpr std::array<std::string_view, 19> kColumns{
-      "display_index", "pose_sample_ns", "predicted_display_ns", "camera_seq_index",
-      "capture_ns",    "robot_pose_ns",  "view_qw",              "view_qx",
-      "view_qy",       "view_qz",        "upload_ms",            "draw_ms",
-      "gpu_ms",        "swap_ns",        "missed_vsync_flag",    "publish_ns",
-      "reprojection_flag", "correction_deg", "hold_flag"};
+      "display_index",    "pose_sample_ns",    "predicted_display_ns",
+      "camera_seq_index", "capture_ns",        "robot_pose_ns",
+      "view_qw",          "view_qx",           "view_qy",
+      "view_qz",          "upload_ms",         "draw_ms",
+      "gpu_ms",           "swap_ns",           "missed_vsync_flag",
+      "publish_ns",       "reprojection_flag", "correction_deg",
+      "hold_flag"};
   std::int64_t display_index = 0;
   core::TimestampNs pose_sample_ns = 0;        // newest head sample behind the view
   core::TimestampNs predicted_display_ns = 0;  // when this frame's photons are expected
   std::int64_t camera_seq_index = -1;          // -1: no camera frame yet
   core::TimestampNs capture_ns = 0;
-  core::TimestampNs robot_pose_ns = 0;         // camera pose used for reprojection (its time)
+  core::TimestampNs robot_pose_ns = 0;  // camera pose used for reprojection (its time)
   Eigen::Quaterniond view = Eigen::Quaterniond::Identity();  // shown view, base frame
   double upload_ms = 0, draw_ms = 0, gpu_ms = -1;
   core::TimestampNs swap_ns = 0;
@@ -32,10 +34,25 @@ struct FrameRecord {
   bool hold = true;           // the arm was holding
 
   std::array<core::TelemetryValue, 19> row() const {
-    return {display_index, pose_sample_ns, predicted_display_ns, camera_seq_index, capture_ns,
-            robot_pose_ns, view.w(),       view.x(),             view.y(),         view.z(),
-            upload_ms,     draw_ms,        gpu_ms,               swap_ns,          missed_vsync,
-            publish_ns,    reprojection,   correction_deg,       hold};
+    return {display_index,
+            pose_sample_ns,
+            predicted_display_ns,
+            camera_seq_index,
+            capture_ns,
+            robot_pose_ns,
+            view.w(),
+            view.x(),
+            view.y(),
+            view.z(),
+            upload_ms,
+            draw_ms,
+            gpu_ms,
+            swap_ns,
+            missed_vsync,
+            publish_ns,
+            reprojection,
+            correction_deg,
+            hold};
   }
 };
 

@@ -9,10 +9,10 @@ enum class OperatorCommand : std::uint8_t {
   kToggleEngage,
   kEngage,
   kDisengage,
-  kEmergencyStop,    // stops streaming and commands hold at once; latched until released
+  kEmergencyStop,  // stops streaming and commands hold at once; latched until released
   kReleaseStop,
-  kRecentre,         // the current head pose maps to the home camera pose
-  kHorizonUp,        // prediction horizon +10 ms
+  kRecentre,   // the current head pose maps to the home camera pose
+  kHorizonUp,  // prediction horizon +10 ms
   kHorizonDown,
 };
 

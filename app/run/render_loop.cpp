@@ -29,7 +29,8 @@ Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_des
                                      const Eigen::Quaterniond& R_base_camera_captured) {
   // Camera tool frame (x right, y up, looks along -z) -> optical frame (x right, y down, z fwd).
   const Eigen::Matrix3d R_camera_opt = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  const Eigen::Matrix3d R_base_opt_desired = R_base_camera_desired.toRotationMatrix() * R_camera_opt;
+  const Eigen::Matrix3d R_base_opt_desired =
+      R_base_camera_desired.toRotationMatrix() * R_camera_opt;
   const Eigen::Matrix3d R_base_opt_captured =
       R_base_camera_captured.toRotationMatrix() * R_camera_opt;
   return R_base_opt_captured.transpose() * R_base_opt_desired;
@@ -86,8 +87,8 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   s.window = std::move(*w);
   s.width_px = s.window->framebufferWidthPx();
   s.height_px = s.window->framebufferHeightPx();
-  spdlog::info("display: {} {}x{}", wo.fullscreen ? "fullscreen on " + s.window->monitorName()
-                                                  : std::string("window"),
+  spdlog::info("display: {} {}x{}",
+               wo.fullscreen ? "fullscreen on " + s.window->monitorName() : std::string("window"),
                s.width_px, s.height_px);
   return s;
 }
@@ -208,7 +209,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   std::string upload_error;
   std::array<std::string, 6> lines;
 
-  while (!control.quit_ && !core::stopRequested() && (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
+  while (!control.quit_ && !core::stopRequested() &&
+         (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
     if (surface->window) {
       if (surface->window->pollClose()) break;
       GLFWwindow* w = surface->window->glfwHandle();
@@ -243,7 +245,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       mapping.recentre(recentre_head);
       predictor.reset();
     }
-    if (auto h = p.head_history.newest(); h && (!newest_head || h->time_ns > newest_head->time_ns)) {
+    if (auto h = p.head_history.newest();
+        h && (!newest_head || h->time_ns > newest_head->time_ns)) {
       newest_head = *h;
       predictor.addSample(*h);
     }
@@ -254,7 +257,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     rec.reprojection = control.reprojection_;
     const bool new_frame = p.mailbox.takeNewest(frame);
     if (new_frame || (have_frame && !gpu)) {
-      if (!gpu || gpu_w != frame.width_px || gpu_h != frame.height_px || gpu_format != frame.format) {
+      if (!gpu || gpu_w != frame.width_px || gpu_h != frame.height_px ||
+          gpu_format != frame.format) {
         // First frame, or the source changed geometry: (re)build the mapping and GPU objects.
         renderer::DistortionSetup s = *setup;
         s.frame_w_px = frame.width_px;
@@ -267,7 +271,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
         gpu_format = frame.format;
       }
       if (auto st = gpu->upload(frame); !st) {
-        if (upload_error != st.error().message) spdlog::error("frame upload: {}", st.error().message);
+        if (upload_error != st.error().message)
+          spdlog::error("frame upload: {}", st.error().message);
         upload_error = st.error().message;
       } else {
         have_frame = true;
@@ -325,9 +330,9 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       lines[1] = "ROBOT LINK: " + p.link.statusLine();
       lines[2] = fmt::format("CAMERA: {} {}{}", p.camera.name(), capture::sourceStateName(cs.state),
                              cs.reason.empty() ? "" : " (" + cs.reason + ")");
-      lines[3] = fmt::format("VIEW: reprojection {} (P), correction {:.1f} deg, prediction {:.0f} ms",
-                             control.reprojection_ ? "on" : "OFF", rec.correction_deg,
-                             control.status_.horizon_ms);
+      lines[3] = fmt::format(
+          "VIEW: reprojection {} (P), correction {:.1f} deg, prediction {:.0f} ms",
+          control.reprojection_ ? "on" : "OFF", rec.correction_deg, control.status_.horizon_ms);
       lines[4] = fmt::format("LATENCY: glass-to-glass {:.1f} ms, motion-to-photon {:.1f} ms",
                              have_frame ? core::nsToMs(display_ns - frame.capture_ns) : 0.0,
                              newest_head ? core::nsToMs(display_ns - newest_head->time_ns) : 0.0);
@@ -342,7 +347,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       // Headless: finish the frame, then wait for the next "refresh" like a vsync'd swap would.
       glFinish();
       timing->swap_ns = core::Clock::nowNs();
-      timing->missed_vsync = last_swap_ns != 0 && (timing->swap_ns - last_swap_ns) * 2 > period_ns * 3;
+      timing->missed_vsync =
+          last_swap_ns != 0 && (timing->swap_ns - last_swap_ns) * 2 > period_ns * 3;
     }
     if (gpu) gpu->pollGpuTiming();
     rec.upload_ms = timing->upload_ms;

@@ -34,8 +34,8 @@ struct RenderLoopParts {
   const core::PoseHistory& head_history;
   const core::PoseHistory& camera_history;
   robotlink::LatestValue<core::Pose>& recentres;
-  audio::AudioSupervisor* audio;        // nullable
-  core::TelemetryStream* frames_csv;    // nullable
+  audio::AudioSupervisor* audio;      // nullable
+  core::TelemetryStream* frames_csv;  // nullable
 };
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);

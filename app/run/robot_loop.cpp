@@ -24,8 +24,7 @@ core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(
 
 RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
                      robotlink::SafetyLimiter limiter, RobotLink& link,
-                     core::PoseHistory& head_history,
-                     robotlink::LatestValue<core::Pose>& recentres,
+                     core::PoseHistory& head_history, robotlink::LatestValue<core::Pose>& recentres,
                      core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv)
     : parts_(std::move(parts)),
       mapping_(mapping),
@@ -52,7 +51,9 @@ void RobotLoop::command(OperatorCommand c) {
   if (!commands_.tryPush(c)) spdlog::warn("robot loop: operator command queue full, command lost");
 }
 
-bool RobotLoop::takeStatus(RobotLoopStatus& out) { return status_.take(out); }
+bool RobotLoop::takeStatus(RobotLoopStatus& out) {
+  return status_.take(out);
+}
 
 void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
   switch (c) {

@@ -65,8 +65,8 @@ class RobotLoop {
   RobotLoop(const RobotLoop&) = delete;
   RobotLoop& operator=(const RobotLoop&) = delete;
 
-  void command(OperatorCommand c);             // any thread; never blocks
-  bool takeStatus(RobotLoopStatus& out);       // one consumer thread
+  void command(OperatorCommand c);        // any thread; never blocks
+  bool takeStatus(RobotLoopStatus& out);  // one consumer thread
   const robotlink::HeadToRobotMapping& initialMapping() const { return initial_mapping_; }
 
  private:

@@ -16,7 +16,7 @@ struct RunConfig {
   double virtual_camera_fps_hz = 60;
   int virtual_camera_threads = 1;
   double virtual_camera_scale = 0.5;  // of the Ovrvision's 640x480 per eye: ray casting is CPU work
-  double display_latency_ms = 0;  // swap -> photons (scan-out, panel); added to display time
+  double display_latency_ms = 0;      // swap -> photons (scan-out, panel); added to display time
   bool hud = true;
   double seconds = 0;  // stop after this long; 0 = until quit
 };

@@ -133,9 +133,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   if (rc.camera == "virtual") {
     // The simulated camera renders (and the display then reads) a scaled copy of the model.
     calibration = scaledCalibration(calibration, rc.virtual_camera_scale);
-    const int cell_px = std::max(4, 2 * static_cast<int>(std::lround(
-                                        0.5 * config.camera.synthetic.code_cell_px *
-                                        std::max(rc.virtual_camera_scale, 0.6))));
+    const int cell_px =
+        std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
+                                                     std::max(rc.virtual_camera_scale, 0.6))));
     camera = std::make_unique<VirtualCameraSource>(
         calibration, camera_history,
         VirtualCameraOptions{rc.virtual_camera_fps_hz, rc.virtual_camera_threads, cell_px});
@@ -151,9 +151,8 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
-  RenderLoopParts rp{config,  calibration, **link,      **robot_loop, *camera,
-                     mailbox, head_history, camera_history, recentres, sound.get(),
-                     streams->frames};
+  RenderLoopParts rp{config,       calibration,    **link,    **robot_loop, *camera,        mailbox,
+                     head_history, camera_history, recentres, sound.get(),  streams->frames};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.
@@ -165,8 +164,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   robot_loop->reset();
   if (summary) {
     summary->robot_status = (*link)->statusLine();
-    summary->camera_status = camera->name() + ": " + capture::sourceStateName(camera_status.state) +
-                             (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
+    summary->camera_status =
+        camera->name() + ": " + capture::sourceStateName(camera_status.state) +
+        (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
   }
   sound.reset();

@@ -36,8 +36,8 @@ struct RunSummary {
   std::size_t frames = 0;
   double seconds = 0;
   std::int64_t missed_vsyncs = 0;
-  std::uint64_t camera_frames_shown = 0;   // distinct camera frames displayed
-  std::uint64_t mailbox_dropped = 0;       // camera frames replaced before being taken
+  std::uint64_t camera_frames_shown = 0;  // distinct camera frames displayed
+  std::uint64_t mailbox_dropped = 0;      // camera frames replaced before being taken
   std::uint64_t targets_sent = 0;
   std::vector<analysis::Distribution> stages;
   std::string robot_status, camera_status, audio_status;

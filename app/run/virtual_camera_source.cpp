@@ -18,7 +18,9 @@ VirtualCameraSource::VirtualCameraSource(const core::StereoCalibration& calibrat
       camera_history_(camera_history),
       options_(options) {}
 
-VirtualCameraSource::~VirtualCameraSource() { stop(); }
+VirtualCameraSource::~VirtualCameraSource() {
+  stop();
+}
 
 capture::SourceStatus VirtualCameraSource::status() const {
   capture::SourceStatus s;

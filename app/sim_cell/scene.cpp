@@ -12,7 +12,9 @@ const Eigen::Vector3d kLightDir = Eigen::Vector3d(-0.4, 0.3, 0.85).normalized();
 Rgb shade(Rgb c, const Eigen::Vector3d& normal, double t_mm) {
   const double lambert = 0.35 + 0.65 * std::max(0.0, normal.dot(kLightDir));
   const double fog = 1.0 / (1.0 + t_mm * (1.0 / 9000.0));  // distance cue, cheaper than exp
-  const auto f = [&](float ch) { return static_cast<float>(ch * lambert * fog + 0.55 * (1 - fog)); };
+  const auto f = [&](float ch) {
+    return static_cast<float>(ch * lambert * fog + 0.55 * (1 - fog));
+  };
   return {f(c.r), f(c.g), f(c.b)};
 }
 
@@ -122,14 +124,26 @@ Scene defaultCellScene() {
   fence_group.close();
   s.box_groups.push_back(std::move(fence_group));
   const Eigen::Vector3d facing_robot_right(0, -1, 0), up(0, 0, 1);
-  s.signs.push_back({{2600, 0, 1500}, facing_robot_right, up, 1800, 300, "PERISCOPE CELL",
-                     {0.1f, 0.1f, 0.12f}, {1, 1, 1}});
+  s.signs.push_back({{2600, 0, 1500},
+                     facing_robot_right,
+                     up,
+                     1800,
+                     300,
+                     "PERISCOPE CELL",
+                     {0.1f, 0.1f, 0.12f},
+                     {1, 1, 1}});
   for (int d = 500; d <= 2000; d += 500) {
     char text[8];
     std::snprintf(text, sizeof text, "%d.%dM", d / 1000, (d % 1000) / 100);
     // Flat on the floor, readable from the robot, left of centre.
-    s.signs.push_back({{double(d), 700, 1}, facing_robot_right, Eigen::Vector3d(1, 0, 0), 300, 80,
-                       text, {0.95f, 0.95f, 0.95f}, {0.05f, 0.05f, 0.05f}});
+    s.signs.push_back({{double(d), 700, 1},
+                       facing_robot_right,
+                       Eigen::Vector3d(1, 0, 0),
+                       300,
+                       80,
+                       text,
+                       {0.95f, 0.95f, 0.95f},
+                       {0.05f, 0.05f, 0.05f}});
   }
   return s;
 }
@@ -139,7 +153,8 @@ Rgb skyColour(const Eigen::Vector3d& dir) {
   return {0.55f + 0.15f * k, 0.65f + 0.2f * k, 0.8f + 0.15f * k};
 }
 
-std::optional<Hit> traceRay(const Scene& scene, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+std::optional<Hit> traceRay(const Scene& scene, const Eigen::Vector3d& o,
+                            const Eigen::Vector3d& d) {
   double best = std::numeric_limits<double>::infinity();
   Rgb colour;
   Eigen::Vector3d normal(0, 0, 1);
@@ -149,7 +164,8 @@ std::optional<Hit> traceRay(const Scene& scene, const Eigen::Vector3d& o, const 
     const double t = -o.z() / d.z();
     if (t > 0) {
       const Eigen::Vector3d p = o + t * d;
-      if (std::abs(p.x()) < scene.floor_half_size_mm && std::abs(p.y()) < scene.floor_half_size_mm) {
+      if (std::abs(p.x()) < scene.floor_half_size_mm &&
+          std::abs(p.y()) < scene.floor_half_size_mm) {
         best = t;
         hit = true;
         const double tile = scene.floor_tile_mm;
@@ -188,7 +204,8 @@ std::optional<Hit> traceRay(const Scene& scene, const Eigen::Vector3d& o, const 
       double t;
       int axis;
       double sign = 1;
-      if (!slab(o, inv, bx.min_mm, bx.max_mm, best, t, axis, sign) || axis < 0 || t >= best) continue;
+      if (!slab(o, inv, bx.min_mm, bx.max_mm, best, t, axis, sign) || axis < 0 || t >= best)
+        continue;
       best = t;
       hit = true;
       colour = bx.colour;
