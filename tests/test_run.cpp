@@ -319,3 +319,25 @@ TEST(Run, EngageAtStartIsRefusedForARealRobot) {
 
 }  // namespace
 }  // namespace periscope::app::run
+
+namespace periscope::app::run {
+namespace {
+
+// The embedded virtual controller over EGM: targets flow, the arm's feedback arrives at 250 Hz
+// and feeds the virtual camera, so frames are shown with reprojection.
+TEST(Run, SimulatedCellOverEgm) {
+  const auto dir = freshDir("egm");
+  AppConfig cfg =
+      configFor(dir, {"run.engage_at_start=true", "robot.sim.protocol=egm", "run.seconds=3"});
+  auto summary = runPeriscope(cfg);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  EXPECT_GT(summary->targets_sent, 10u);
+  EXPECT_GT(summary->camera_frames_shown, 3u) << summary->camera_status;
+  EXPECT_NE(summary->robot_status.find("egm"), std::string::npos) << summary->robot_status;
+  std::vector<std::string> h;
+  auto state = readCsvNumbers(dir / "robot_state.csv", &h);
+  EXPECT_GT(state.size(), 100u) << "EGM feedback at 250 Hz for 3 s";
+}
+
+}  // namespace
+}  // namespace periscope::app::run
