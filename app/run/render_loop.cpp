@@ -208,6 +208,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   std::int64_t index = 0;
   std::string upload_error;
   std::array<std::string, 6> lines;
+  std::array<std::string_view, 6> line_views;
+  core::TimestampNs status_text_ns = 0;
 
   while (!control.quit_ && !core::stopRequested() &&
          (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
@@ -324,7 +326,10 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       gpu->draw();
       timing = &gpu->timing();
     }
-    if (hud) {
+    if (hud && now_ns - status_text_ns >= 200 * core::kNsPerMs) {
+      // The status text is rebuilt at 5 Hz, not per frame: formatting allocates, and the
+      // operator cannot read faster anyway.
+      status_text_ns = now_ns;
       const capture::SourceStatus cs = p.camera.status();
       lines[0] = robotLine(control.status_);
       lines[1] = "ROBOT LINK: " + p.link.statusLine();
@@ -337,10 +342,9 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
                              have_frame ? core::nsToMs(display_ns - frame.capture_ns) : 0.0,
                              newest_head ? core::nsToMs(display_ns - newest_head->time_ns) : 0.0);
       lines[5] = audioLine(p.audio);
-      std::array<std::string_view, 6> views;
-      for (std::size_t i = 0; i < lines.size(); ++i) views[i] = lines[i];
-      hud->draw(*timing, views, lens_centres);
+      for (std::size_t i = 0; i < lines.size(); ++i) line_views[i] = lines[i];
     }
+    if (hud) hud->draw(*timing, line_views, lens_centres);
     if (surface->window) {
       surface->window->swap(*timing);
     } else {
