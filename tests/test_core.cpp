@@ -484,6 +484,33 @@ TEST(PoseHistory, WrapsAndForgetsOldSamples) {
   EXPECT_NEAR(p->position_mm.x(), 97.5, 1e-9);
 }
 
+TEST(PoseHistory, InterpolatesAtCaptureTimesWithinTheRing) {
+  PoseHistory h(4);  // the robot link's use: feedback poses, asked at capture times
+  EXPECT_FALSE(h.at(0));
+  for (int i = 0; i < 6; ++i) {
+    Pose p;
+    p.position_mm = {10.0 * i, 0, 0};
+    p.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitZ()));
+    p.time_ns = 1000 * i;
+    h.push(p);
+  }
+  Pose stale;
+  stale.time_ns = 500;  // older than the newest: ignored
+  h.push(stale);
+  EXPECT_EQ(h.size(), 4u);  // samples 2..5 kept
+  EXPECT_FALSE(h.at(1999));
+  ASSERT_TRUE(h.at(2500)) << "all `capacity` samples stay readable";
+  EXPECT_NEAR(h.at(2500)->position_mm.x(), 25.0, 1e-9);
+  EXPECT_FALSE(h.at(5001, 0)) << "no extrapolation past the newest";
+  const auto mid = h.at(3250);
+  ASSERT_TRUE(mid);
+  EXPECT_NEAR(mid->position_mm.x(), 32.5, 1e-9);
+  EXPECT_NEAR(angularDistanceRad(mid->orientation, Eigen::Quaterniond::Identity()), 0.325, 1e-9);
+  EXPECT_EQ(mid->time_ns, 3250);
+  ASSERT_TRUE(h.at(5000));
+  EXPECT_NEAR(h.at(5000)->position_mm.x(), 50.0, 1e-12);
+}
+
 TEST(PoseHistory, ConcurrentReaderSeesOnlyConsistentPoses) {
   PoseHistory h(64);
   std::atomic<bool> done{false};

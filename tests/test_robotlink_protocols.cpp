@@ -22,7 +22,6 @@
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/latest_value.h"
 #include "robotlink/movel_model.h"
-#include "robotlink/pose_history.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
@@ -261,32 +260,6 @@ TEST(MoveLModel, DurationsStayInTheThesisRange) {
   EXPECT_DOUBLE_EQ(moveLProgress(0.0), 0.0);
   EXPECT_DOUBLE_EQ(moveLProgress(1.0), 1.0);
   EXPECT_DOUBLE_EQ(moveLProgress(0.5), 0.5);
-}
-
-TEST(PoseHistory, InterpolatesAtCaptureTimesWithinTheRing) {
-  PoseHistory h(4);
-  EXPECT_FALSE(h.at(0));
-  for (int i = 0; i < 6; ++i) {
-    core::Pose p;
-    p.position_mm = {10.0 * i, 0, 0};
-    p.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitZ()));
-    p.time_ns = 1000 * i;
-    h.push(p);
-  }
-  core::Pose stale;
-  stale.time_ns = 500;  // older than the newest: ignored
-  h.push(stale);
-  EXPECT_EQ(h.size(), 4u);  // samples 2..5 kept
-  EXPECT_FALSE(h.at(1999));
-  EXPECT_FALSE(h.at(5001));
-  const auto mid = h.at(3250);
-  ASSERT_TRUE(mid);
-  EXPECT_NEAR(mid->position_mm.x(), 32.5, 1e-9);
-  EXPECT_NEAR(core::angularDistanceRad(mid->orientation, Eigen::Quaterniond::Identity()), 0.325,
-              1e-9);
-  EXPECT_EQ(mid->time_ns, 3250);
-  ASSERT_TRUE(h.at(5000));
-  EXPECT_NEAR(h.at(5000)->position_mm.x(), 50.0, 1e-12);
 }
 
 // ---------------------------------------------------------------- EGM codec

@@ -74,7 +74,8 @@ class EgmSensorServer {
   // `T_base_tool` (time_ns = when it was computed) the newest target.
   core::Status setTarget(const core::Pose& T_base_tool);
   // Consumer thread. The newest feedback since the last call; false if none arrived. Push
-  // each into a PoseHistory (pose_history.h) to get the camera pose at a frame's capture time.
+  // each into a core::PoseHistory (core/pose_history.h) to get the camera pose at a frame's
+  // capture time.
   bool takeFeedback(EgmFeedback& out);
 
   EgmServerStats stats() const;  // any thread
