@@ -444,10 +444,34 @@ TEST(TelemetryConfig, BindsDefaults) {
 }  // namespace
 }  // namespace periscope::core
 
+#include "core/latest_value.h"
 #include "core/pose_history.h"
 
 namespace periscope::core {
 namespace {
+
+TEST(LatestValue, HandsOverOnlyTheNewest) {
+  LatestValue<int> v;
+  int out = -1;
+  EXPECT_FALSE(v.take(out));
+  v.publish(1);
+  v.publish(2);
+  v.publish(3);
+  ASSERT_TRUE(v.take(out));
+  EXPECT_EQ(out, 3);
+  EXPECT_FALSE(v.take(out));
+  std::thread producer([&] {
+    for (int i = 1; i <= 100000; ++i) v.publish(i);
+  });
+  int last = 0;
+  while (last < 100000) {
+    if (v.take(out)) {
+      ASSERT_GT(out, last);  // never goes backwards, never a torn value
+      last = out;
+    }
+  }
+  producer.join();
+}
 
 Pose yawPose(TimestampNs t, double yaw_deg, double x_mm) {
   Pose p;

@@ -20,7 +20,6 @@
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
-#include "robotlink/latest_value.h"
 #include "robotlink/movel_model.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
@@ -200,29 +199,6 @@ TEST(TcpLink, LineReaderSplitsJoinedAndOverlongLines) {
 }
 
 // ---------------------------------------------------------------- small pieces
-
-TEST(LatestValue, HandsOverOnlyTheNewest) {
-  LatestValue<int> v;
-  int out = -1;
-  EXPECT_FALSE(v.take(out));
-  v.publish(1);
-  v.publish(2);
-  v.publish(3);
-  ASSERT_TRUE(v.take(out));
-  EXPECT_EQ(out, 3);
-  EXPECT_FALSE(v.take(out));
-  std::thread producer([&] {
-    for (int i = 1; i <= 100000; ++i) v.publish(i);
-  });
-  int last = 0;
-  while (last < 100000) {
-    if (v.take(out)) {
-      ASSERT_GT(out, last);  // never goes backwards, never a torn value
-      last = out;
-    }
-  }
-  producer.join();
-}
 
 TEST(EgmSequence, ClassifiesNextGapStaleAndSessions) {
   EgmSeqTracker t;

@@ -33,7 +33,7 @@ struct RenderLoopParts {
   capture::FrameMailbox& mailbox;
   const core::PoseHistory& head_history;
   const core::PoseHistory& camera_history;
-  robotlink::LatestValue<core::Pose>& recentres;
+  core::LatestValue<core::Pose>& recentres;
   audio::AudioSupervisor* audio;        // nullable
   core::TelemetryStream* frames_csv;    // nullable
 };

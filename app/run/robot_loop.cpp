@@ -7,10 +7,11 @@
 
 namespace periscope::app::run {
 
-core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(
-    RobotLoopParts parts, RobotLink& link, core::PoseHistory& head_history,
-    robotlink::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
-    core::TelemetryStream* robot_target_csv) {
+core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts, RobotLink& link,
+                                                          core::PoseHistory& head_history,
+                                                          core::LatestValue<core::Pose>& recentres,
+                                                          core::TelemetryStream* head_pose_csv,
+                                                          core::TelemetryStream* robot_target_csv) {
   if (!parts.source) return core::Error{"robot loop: no pose source"};
   auto mapping = robotlink::HeadToRobotMapping::create(parts.mapping);
   if (!mapping) return mapping.error();
@@ -24,8 +25,7 @@ core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(
 
 RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
                      robotlink::SafetyLimiter limiter, RobotLink& link,
-                     core::PoseHistory& head_history,
-                     robotlink::LatestValue<core::Pose>& recentres,
+                     core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
                      core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv)
     : parts_(std::move(parts)),
       mapping_(mapping),

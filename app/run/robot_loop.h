@@ -19,10 +19,10 @@
 #include "app/run/operator_command.h"
 #include "app/run/robot_link.h"
 #include "core/bounded_queue.h"
+#include "core/latest_value.h"
 #include "core/pose_history.h"
 #include "core/telemetry.h"
 #include "robotlink/head_mapping.h"
-#include "robotlink/latest_value.h"
 #include "robotlink/pose_predictor.h"
 #include "robotlink/pose_source.h"
 #include "robotlink/safety_limiter.h"
@@ -57,10 +57,11 @@ class RobotLoop {
  public:
   // `link`, `head_history`, `recentres` and the telemetry streams (nullable) must outlive the
   // loop. Errors: invalid mapping or safety configuration.
-  static core::Result<std::unique_ptr<RobotLoop>> start(
-      RobotLoopParts parts, RobotLink& link, core::PoseHistory& head_history,
-      robotlink::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
-      core::TelemetryStream* robot_target_csv);
+  static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts, RobotLink& link,
+                                                        core::PoseHistory& head_history,
+                                                        core::LatestValue<core::Pose>& recentres,
+                                                        core::TelemetryStream* head_pose_csv,
+                                                        core::TelemetryStream* robot_target_csv);
   ~RobotLoop();
   RobotLoop(const RobotLoop&) = delete;
   RobotLoop& operator=(const RobotLoop&) = delete;
@@ -72,7 +73,7 @@ class RobotLoop {
  private:
   RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
             robotlink::SafetyLimiter limiter, RobotLink& link, core::PoseHistory& head_history,
-            robotlink::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
+            core::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
             core::TelemetryStream* robot_target_csv);
   void run();
   void handle(OperatorCommand c, core::TimestampNs now_ns);
@@ -84,11 +85,11 @@ class RobotLoop {
   robotlink::PosePredictor predictor_;
   RobotLink& link_;
   core::PoseHistory& head_history_;
-  robotlink::LatestValue<core::Pose>& recentres_;
+  core::LatestValue<core::Pose>& recentres_;
   core::TelemetryStream* head_pose_csv_;
   core::TelemetryStream* robot_target_csv_;
   core::BoundedQueue<OperatorCommand> commands_{64};
-  robotlink::LatestValue<RobotLoopStatus> status_;
+  core::LatestValue<RobotLoopStatus> status_;
 
   // Loop thread state.
   RobotLoopStatus st_;

@@ -94,7 +94,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   const Eigen::Isometry3d T_flange_camera = robotlink::cameraToolFrame(config.mapping);
   core::PoseHistory camera_history(4096);
   core::PoseHistory head_history(4096);
-  robotlink::LatestValue<core::Pose> recentres;
+  core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
 
   auto source = robotlink::openPoseSource(config.pose);

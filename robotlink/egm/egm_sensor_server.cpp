@@ -6,9 +6,9 @@
 #include <cmath>
 #include <thread>
 
+#include "core/latest_value.h"
 #include "egm/udp_link.h"
 #include "robotlink/egm_sequence.h"
-#include "robotlink/latest_value.h"
 #include "robotlink/robot_telemetry.h"
 
 namespace periscope::robotlink {
@@ -31,8 +31,8 @@ struct EgmSensorServer::Impl {
   EgmServerOptions options;
   core::TelemetryStream* robot_state = nullptr;
   udp::Socket socket;
-  LatestValue<core::Pose> target;
-  LatestValue<EgmFeedback> feedback;
+  core::LatestValue<core::Pose> target;
+  core::LatestValue<EgmFeedback> feedback;
   Counters counters;
   std::atomic<bool> stop{false};
   std::thread thread;

@@ -8,8 +8,8 @@
 #include <mutex>
 #include <thread>
 
+#include "core/latest_value.h"
 #include "rapid_socket/tcp_link.h"
-#include "robotlink/latest_value.h"
 #include "robotlink/robot_telemetry.h"
 
 namespace periscope::robotlink {
@@ -22,7 +22,7 @@ struct TargetSlot {
 struct RapidClient::Impl {
   RapidClientOptions options;
   core::TelemetryStream* commands = nullptr;
-  LatestValue<TargetSlot> target;
+  core::LatestValue<TargetSlot> target;
   std::uint64_t producer_generation = 0;  // producer thread only
   std::atomic<bool> stop{false};
   mutable std::mutex stats_mutex;  // stats only; never taken by the producer

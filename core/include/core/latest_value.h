@@ -1,4 +1,4 @@
-// robotlink/latest_value.h — newest-value handoff from one producer thread to one consumer.
+// core/latest_value.h — newest-value handoff from one producer thread to one consumer.
 //
 // A triple buffer: publish() and take() never block, lock or allocate, and the consumer always
 // gets the newest value published before its take(); older ones are overwritten (latest-only,
@@ -9,7 +9,7 @@
 #include <atomic>
 #include <cstdint>
 
-namespace periscope::robotlink {
+namespace periscope::core {
 
 template <class T>
 class LatestValue {
@@ -40,4 +40,4 @@ class LatestValue {
   std::uint8_t front_ = 2;               // consumer's slot
 };
 
-}  // namespace periscope::robotlink
+}  // namespace periscope::core
