@@ -3,7 +3,8 @@
 // Reads a video, an image pattern (frames/%04d.png) or one image with OpenCV, renders each
 // frame headlessly through the GPU path (or the CPU reference with --reference), writes the
 // display images to a directory or a video, and can compare them with another set by PSNR.
-// The camera model is the approximate Ovrvision default until calibration files are wired in.
+// The camera model is a calibration file (--camera, else camera.calibration_file) or, without
+// one, the approximate Ovrvision default.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -18,6 +19,7 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "capture/calibration_file.h"
 #include "core/camera_model.h"
 #include "core/clock.h"
 #include "core/stop_signal.h"
@@ -34,7 +36,8 @@ namespace fs = std::filesystem;
 
 struct RenderOptions {
   std::string input;
-  std::string hmd;  // empty: hmd.profile from the configuration
+  std::string camera;  // empty: camera.calibration_file from the configuration
+  std::string hmd;     // empty: hmd.profile from the configuration
   std::string rotation;
   std::string out;
   std::string compare;
@@ -204,7 +207,19 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     spdlog::error("{}", rotation.error().message);
     return 2;
   }
-  const core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
+  // A calibration file (YAML from `periscope calibrate`, or an Ovrvision Pro .xml for the
+  // configured frame size), else the approximate default.
+  core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
+  const std::string camera_file = o.camera.empty() ? cfg.camera.calibration_file : o.camera;
+  if (!camera_file.empty()) {
+    auto loaded_calibration =
+        capture::loadAnyCalibration(camera_file, cfg.camera.width_px / 2, cfg.camera.height_px);
+    if (!loaded_calibration) {
+      spdlog::error("camera calibration '{}': {}", camera_file, loaded_calibration.error().message);
+      return 1;
+    }
+    calibration = std::move(*loaded_calibration);
+  }
   renderer::ViewOptions view;
   view.delta_R[0] = view.delta_R[1] =
       renderer::viewRotationFromYawPitchRollDeg((*rotation)[0], (*rotation)[1], (*rotation)[2]);
@@ -411,6 +426,9 @@ void addRenderCommand(CLI::App& app, CommandContext& ctx) {
                   "Side-by-side frames: a video file, an image pattern (frames/%04d.png) or one "
                   "image")
       ->required();
+  cmd->add_option("--camera", o->camera,
+                  "Camera calibration: YAML from `periscope calibrate` or ovrvisionpro_conf.xml "
+                  "(default: camera.calibration_file, else the approximate Ovrvision model)");
   cmd->add_option("--hmd", o->hmd, "Lens profile (default: hmd.profile)")
       ->check(CLI::IsMember({"dk2", "flat", "openhmd"}));
   cmd->add_option("--rotation", o->rotation,

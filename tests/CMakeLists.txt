@@ -67,7 +67,7 @@ add_dependencies(test_capture_cli periscope)
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
-  LIBS opencv_core opencv_imgcodecs opencv_imgproc)
+  LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(test_renderer_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_renderer_cli periscope)
 

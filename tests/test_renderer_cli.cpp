@@ -1,5 +1,6 @@
 // tests/test_renderer_cli.cpp — `periscope render` end to end: GPU and CPU reference agree,
-// compare exits non-zero below the threshold, bad input names the file and frame.
+// compare exits non-zero below the threshold, --camera loads a calibration, bad input names the
+// file and frame.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -9,6 +10,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
+
+#include "capture/calibration_file.h"
+#include "core/camera_model.h"
 
 namespace {
 
@@ -94,6 +98,35 @@ TEST_F(RenderCli, WritesAVideo) {
                         path("out.avi"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_GT(fs::file_size(path("out.avi")), 1000u);
+}
+
+TEST_F(RenderCli, CameraCalibrationFileChangesTheOutput) {
+  namespace capture = periscope::capture;
+  namespace core = periscope::core;
+  const core::StereoCalibration approximate = core::approximateOvrvisionCalibration();
+  ASSERT_TRUE(capture::saveStereoCalibration(approximate, path("same.yaml")).ok());
+  core::StereoCalibration wider = approximate;  // a shorter focal length: a wider view
+  for (core::EyeCamera* eye : {&wider.left, &wider.right}) {
+    eye->intrinsics.fx_px *= 0.8;
+    eye->intrinsics.fy_px *= 0.8;
+  }
+  ASSERT_TRUE(capture::saveStereoCalibration(wider, path("wider.yaml")).ok());
+
+  const std::string common =
+      "render --input " + path("in/%04d.png") + " --hmd dk2 --display-size 240x136 --reference";
+  ASSERT_EQ(runPeriscope(common + " --out " + path("default")).exit_code, 0);
+  auto same = runPeriscope(common + " --camera " + path("same.yaml") + " --compare " +
+                           path("default") + " --min-psnr 60");
+  EXPECT_EQ(same.exit_code, 0) << "the saved default model renders like the built-in one\n"
+                               << same.out;
+  auto changed = runPeriscope(common + " --camera " + path("wider.yaml") + " --compare " +
+                              path("default") + " --min-psnr 40");
+  EXPECT_EQ(changed.exit_code, 3) << changed.out;
+  EXPECT_NE(changed.out.find("BELOW"), std::string::npos) << changed.out;
+
+  auto missing = runPeriscope(common + " --camera " + path("nothing.yaml"));
+  EXPECT_NE(missing.exit_code, 0) << missing.out;
+  EXPECT_NE(missing.out.find(path("nothing.yaml")), std::string::npos) << missing.out;
 }
 
 TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
