@@ -8,6 +8,7 @@
 #include "analysis/report.h"
 #include "analysis/run_analysis.h"
 #include "app/commands.h"
+#include "robotlink/head_mapping.h"
 
 namespace periscope::app {
 namespace {
@@ -20,7 +21,7 @@ struct AnalyzeArgs {
   double min_correlation = 0.5;
   double min_psr = 2.0;
   double delay_rate_hz = 250.0;
-  std::vector<double> hmd_to_base;  // qw qx qy qz; empty: the default mapping
+  std::vector<double> hmd_to_base;  // qw qx qy qz; empty: robotlink::R_base_hmd()
   double thesis_time_unit_s = 1.0;
   std::string thesis_head_euler = "rpy";
   std::string thesis_robot_euler = "rpy";
@@ -80,7 +81,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--hmd-to-base", args->hmd_to_base,
                   "Rotation of the HMD frame in the robot base frame as qw qx qy qz "
-                  "(default: x_base = -z_hmd, y_base = -x_hmd, z_base = y_hmd)")
+                  "(default: the head-to-robot mapping, x_base = -z_hmd, y_base = -x_hmd, "
+                  "z_base = y_hmd)")
       ->expected(4);
   cmd->add_option("--thesis-time-unit-s", args->thesis_time_unit_s,
                   "Seconds per time unit in thesis logs")
@@ -101,6 +103,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
     options.tracking.delay.min_correlation = args->min_correlation;
     options.tracking.delay.min_peak_to_sidelobe = args->min_psr;
     options.tracking.delay_sample_hz = args->delay_rate_hz;
+    // The same HMD-to-base axes the robot link maps the head with (docs/frames.md).
+    options.R_base_hmd = Eigen::Quaterniond(robotlink::R_base_hmd());
     if (!args->hmd_to_base.empty()) {
       const auto& q = args->hmd_to_base;
       auto n = core::normalizedQuaternion(Eigen::Quaterniond(q[0], q[1], q[2], q[3]));

@@ -47,6 +47,16 @@ struct ScratchCleanup {
   }
 } const kScratchCleanup;
 
+// The documented head -> robot mapping (docs/frames.md), which the app passes to the analysis:
+// x_base = -z_hmd, y_base = -x_hmd, z_base = y_hmd.
+Eigen::Quaterniond hmdToBaseRotation() {
+  Eigen::Matrix3d R_base_hmd;
+  R_base_hmd << 0, 0, -1,  //
+      -1, 0, 0,            //
+      0, 1, 0;
+  return Eigen::Quaterniond(R_base_hmd);
+}
+
 fs::path scratchDir(const std::string& name) {
   const fs::path dir = scratchRoot() / name;
   fs::remove_all(dir);
@@ -594,6 +604,9 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
   const auto r = runPeriscope("analyze " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("head vs robot"), std::string::npos) << r.out;
+  // The command maps HMD axes to base axes with the robot link's R_base_hmd by default.
+  const std::size_t head_vs_robot = r.out.find("head vs robot");
+  EXPECT_NE(r.out.find("(median of 6 reliable axes)", head_vs_robot), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("motion-to-photon: p50 20.00 ms"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("glass-to-glass: p50 45.00 ms"), std::string::npos) << r.out;
 
@@ -607,7 +620,9 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
 
   // The delays the run was built with, from the library on the same directory.
   const std::vector<fs::path> inputs = {dir};
-  auto results = analyzeInputs(inputs);
+  AnalyzeOptions options;
+  options.R_base_hmd = hmdToBaseRotation();
+  auto results = analyzeInputs(inputs, options);
   ASSERT_TRUE(results.ok()) << results.error().message;
   ASSERT_EQ(results->tracking.size(), 3u);
   EXPECT_NEAR(results->tracking[0].tau_median_reliable_s, 0.080, 0.002);

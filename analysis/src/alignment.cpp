@@ -61,13 +61,4 @@ std::vector<core::Pose> removeOrientationOffset(std::span<const core::Pose> pose
   return out;
 }
 
-Eigen::Quaterniond hmdToBaseRotation() {
-  Eigen::Matrix3d R_base_hmd;
-  // Columns: the HMD's x, y, z axes expressed in the base frame.
-  R_base_hmd << 0, 0, -1,  //
-      -1, 0, 0,            //
-      0, 1, 0;
-  return Eigen::Quaterniond(R_base_hmd).normalized();
-}
-
 }  // namespace periscope::analysis

@@ -41,9 +41,4 @@ Eigen::Quaterniond fitOrientationOffset(std::span<const core::Pose> reference,
 std::vector<core::Pose> removeOrientationOffset(std::span<const core::Pose> poses,
                                                 const Eigen::Quaterniond& K);
 
-// The HMD frame (x right, y up, z back) seen from the robot base frame (x forward, y left,
-// z up) for an operator looking along base +x: x_base = −z_hmd, y_base = −x_hmd, z_base = y_hmd.
-// A convenience for the command line; the robot link owns the calibrated mapping.
-Eigen::Quaterniond hmdToBaseRotation();
-
 }  // namespace periscope::analysis

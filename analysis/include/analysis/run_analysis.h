@@ -28,7 +28,9 @@
 namespace periscope::analysis {
 
 struct AnalyzeOptions {
-  Eigen::Quaterniond R_base_hmd = hmdToBaseRotation();  // the HMD frame seen from the base
+  // The HMD frame seen from the robot base. The caller owns the mapping: `periscope analyze`
+  // passes robotlink::R_base_hmd() (docs/frames.md). Identity: both logs in one frame.
+  Eigen::Quaterniond R_base_hmd = Eigen::Quaterniond::Identity();
   TrackingOptions tracking;  // delay options and grid; rotation/offsets are set per pair
   ThesisLogOptions thesis_reference;
   ThesisLogOptions thesis_follower;
