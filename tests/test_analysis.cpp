@@ -27,6 +27,7 @@
 #include "analysis/tracking_analysis.h"
 #include "analysis/tracking_metrics.h"
 #include "core/telemetry.h"
+#include "test_support.h"
 
 namespace periscope::analysis {
 namespace {
@@ -517,23 +518,7 @@ TEST(Latency, FrameStatsGiveMotionToPhotonGlassToGlassLateAndSkipped) {
 
 // ---- end to end: run directories written by the real TelemetryWriter -------------------------
 
-struct RunOutput {
-  int exit_code;
-  std::string out;
-};
-
-RunOutput runPeriscope(const std::string& args) {
-  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
-  RunOutput r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::runPeriscope;
 
 // A 20 s run: the head moves; the robot follows in its base frame 80 ms late; the target leads
 // the actual pose by 50 ms; 60 Hz frames with 20 ms motion-to-photon and 45 ms glass-to-glass.

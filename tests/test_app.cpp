@@ -10,27 +10,12 @@
 #include <sstream>
 
 #include "app/app_config.h"
+#include "test_support.h"
 
 namespace periscope::app {
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string out;  // stdout and stderr together
-};
-
-Run runPeriscope(const std::string& args) {
-  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
-  Run r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::runPeriscope;
 
 TEST(Cli, HelpAndVersion) {
   auto help = runPeriscope("--help");

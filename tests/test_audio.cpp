@@ -26,6 +26,7 @@
 #include "audio/supervisor.h"
 #include "audio/wav_process.h"
 #include "jack_test_server.h"
+#include "test_support.h"
 
 // Counts heap allocations (C and C++: operator new and libsamplerate both end in malloc), so
 // the callback code paths can be shown not to allocate. glibc exports its allocator as
@@ -507,23 +508,7 @@ TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndReportsItsLoss) {
 
 // ---- the `periscope audio` subcommand ------------------------------------------------------
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-CliRun runPeriscope(const std::string& args) {
-  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::runPeriscope;
 
 TEST(AudioCommand, OfflineWavListAndMeasureLatencyOnJack) {
   const auto dir =

@@ -16,6 +16,7 @@
 
 #include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
+#include "test_support.h"
 
 namespace periscope::capture {
 namespace {
@@ -340,16 +341,10 @@ TEST(CalibrateCommand, StereoRecordingToYaml) {
     cv::imwrite((dir / "views" / name).string(), both);
   }
   const auto yaml = dir / "calibration.yaml";
-  const std::string cmd =
-      std::string(PERISCOPE_EXE) + " calibrate --input " + (dir / "views").string() +
-      " --columns 7 --rows 5 --square-mm 20 --views 12 -o " + yaml.string() + " 2>&1";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::array<char, 4096> buf;
-  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) out.append(buf.data(), n);
-  const int status = pclose(p);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  const auto [exit_code, out] =
+      test::runPeriscope("calibrate --input " + (dir / "views").string() +
+                         " --columns 7 --rows 5 --square-mm 20 --views 12 -o " + yaml.string());
+  ASSERT_TRUE(exit_code == 0) << out;
   EXPECT_NE(out.find("over 12 views"), std::string::npos) << "every recorded view is used: " << out;
   auto c = loadStereoCalibration(yaml);
   ASSERT_TRUE(c.ok()) << c.error().message;

@@ -16,29 +16,14 @@
 
 #include "capture/calibration_file.h"
 #include "capture/file_source.h"
+#include "test_support.h"
 
 namespace periscope::capture {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
-  int exit_code;
-  std::string out;
-};
-
-Run runPeriscope(const std::string& args) {
-  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
-  Run r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::runPeriscope;
 
 fs::path tempDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_cli_" + name);
