@@ -17,25 +17,14 @@
 #include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/shader_library.h"
+#include "renderer_test_support.h"
 
 namespace periscope::renderer {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// The approximate Ovrvision camera at a quarter of its size (160x120 per eye), so tests are fast.
-core::StereoCalibration smallCalibration() {
-  core::StereoCalibration s = core::approximateOvrvisionCalibration();
-  for (auto* eye : {&s.left, &s.right}) {
-    auto& c = eye->intrinsics;
-    c.width_px = 160;
-    c.height_px = 120;
-    c.fx_px = c.fy_px = 100;
-    c.cx_px = 79.5;
-    c.cy_px = 59.5;
-  }
-  return s;
-}
+using test::smallCalibration;
 
 // A pinhole camera and a lens-free screen whose pixels are the camera's: display (x, y) of
 // each eye looks exactly along camera pixel (x, y).

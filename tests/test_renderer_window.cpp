@@ -9,22 +9,12 @@
 #include "renderer/distortion_renderer.h"
 #include "renderer/hud.h"
 #include "renderer/window.h"
+#include "renderer_test_support.h"
 
 namespace periscope::renderer {
 namespace {
 
-core::StereoCalibration smallCalibration() {
-  core::StereoCalibration s = core::approximateOvrvisionCalibration();
-  for (auto* eye : {&s.left, &s.right}) {
-    auto& c = eye->intrinsics;
-    c.width_px = 160;
-    c.height_px = 120;
-    c.fx_px = c.fy_px = 100;
-    c.cx_px = 79.5;
-    c.cy_px = 59.5;
-  }
-  return s;
-}
+using test::smallCalibration;
 
 core::StereoFrame checkerFrame() {
   core::StereoFrame f;
