@@ -45,6 +45,20 @@ std::size_t serialize(const Msg& msg, std::span<std::uint8_t> out) {
   return size;
 }
 
+// The checks both decoders start with: size, protobuf parse, header with a sequence number.
+// `msg` is a reused message (no allocation once its fields have grown).
+template <class Msg>
+EgmReject parseWithHeader(std::span<const std::uint8_t> bytes, Msg& msg) {
+  if (bytes.empty()) return EgmReject::kEmpty;
+  if (bytes.size() > kEgmMaxMessageBytes) return EgmReject::kTooLarge;
+  // ParsePartial + IsInitialized: the same check as ParseFromArray without its error log.
+  if (!msg.ParsePartialFromArray(bytes.data(), static_cast<int>(bytes.size())) ||
+      !msg.IsInitialized())
+    return EgmReject::kParse;
+  if (!msg.has_header() || !msg.header().has_seqno()) return EgmReject::kMissingHeader;
+  return EgmReject::kNone;
+}
+
 }  // namespace
 
 const char* egmRejectText(EgmReject r) {
@@ -83,25 +97,9 @@ EgmCodec::~EgmCodec() = default;
 
 EgmDecoded<EgmRobotMessage> EgmCodec::decodeRobot(std::span<const std::uint8_t> bytes) {
   EgmDecoded<EgmRobotMessage> out;
-  if (bytes.empty()) {
-    out.error = EgmReject::kEmpty;
-    return out;
-  }
-  if (bytes.size() > kEgmMaxMessageBytes) {
-    out.error = EgmReject::kTooLarge;
-    return out;
-  }
   auto& r = m_->robot;
-  // ParsePartial + IsInitialized: the same check as ParseFromArray without its error log.
-  if (!r.ParsePartialFromArray(bytes.data(), static_cast<int>(bytes.size())) ||
-      !r.IsInitialized()) {
-    out.error = EgmReject::kParse;
-    return out;
-  }
-  if (!r.has_header() || !r.header().has_seqno()) {
-    out.error = EgmReject::kMissingHeader;
-    return out;
-  }
+  out.error = parseWithHeader(bytes, r);
+  if (!out.ok()) return out;
   auto& v = out.value;
   v.seqno = r.header().seqno();
   v.tm_ms = r.header().tm();
@@ -209,24 +207,9 @@ std::size_t EgmCodec::encodeRobot(const EgmRobotMessage& msg, std::span<std::uin
 EgmDecoded<EgmSensorMessage> EgmCodec::decodeSensor(std::span<const std::uint8_t> bytes,
                                                     const WorkspaceBox& workspace) {
   EgmDecoded<EgmSensorMessage> out;
-  if (bytes.empty()) {
-    out.error = EgmReject::kEmpty;
-    return out;
-  }
-  if (bytes.size() > kEgmMaxMessageBytes) {
-    out.error = EgmReject::kTooLarge;
-    return out;
-  }
   auto& s = m_->sensor;
-  if (!s.ParsePartialFromArray(bytes.data(), static_cast<int>(bytes.size())) ||
-      !s.IsInitialized()) {
-    out.error = EgmReject::kParse;
-    return out;
-  }
-  if (!s.has_header() || !s.header().has_seqno()) {
-    out.error = EgmReject::kMissingHeader;
-    return out;
-  }
+  out.error = parseWithHeader(bytes, s);
+  if (!out.ok()) return out;
   out.value.seqno = s.header().seqno();
   out.value.tm_ms = s.header().tm();
   if (!s.has_planned() || !s.planned().has_cartesian()) {
