@@ -47,6 +47,18 @@ std::string lower(std::string s) {
 }
 }  // namespace
 
+core::Result<ConfiguredDevices> openConfiguredDevices(const AudioConfig& c, int channels) {
+  auto session = Session::open(c.jack_client_name);
+  if (!session) return session.error();
+  auto api = resolveHostApi(c.host_api);
+  if (!api) return api.error();
+  auto in = resolveDevice(c.input_device, *api, true, channels, "audio.input_device");
+  if (!in) return in.error();
+  auto out = resolveDevice(c.output_device, *api, false, channels, "audio.output_device");
+  if (!out) return out.error();
+  return ConfiguredDevices{std::move(*session), *in, *out};
+}
+
 std::string describeDevice(PaDeviceIndex d) {
   const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
   if (!info) return "device " + std::to_string(d);

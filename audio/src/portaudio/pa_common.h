@@ -32,6 +32,16 @@ core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api);
 core::Result<PaDeviceIndex> resolveDevice(const std::string& spec, PaHostApiIndex api, bool input,
                                           int channels, const std::string& key);
 
+// The session and the devices the configuration names (audio.host_api, audio.input_device,
+// audio.output_device), each with at least `channels` channels in its direction. The session
+// must outlive every stream opened on the devices.
+struct ConfiguredDevices {
+  std::unique_ptr<Session> session;
+  PaDeviceIndex input = paNoDevice;
+  PaDeviceIndex output = paNoDevice;
+};
+core::Result<ConfiguredDevices> openConfiguredDevices(const AudioConfig& c, int channels);
+
 std::string describeDevice(PaDeviceIndex d);
 std::string paError(PaError e);
 

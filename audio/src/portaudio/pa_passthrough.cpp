@@ -244,32 +244,27 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c)
   if (c.highpass_enabled && c.highpass_cutoff_hz >= c.sample_rate_hz / 2)
     return core::Error{"audio.highpass_cutoff_hz = " + std::to_string(c.highpass_cutoff_hz) +
                        ": must be below half of audio.sample_rate_hz"};
-  auto session = pa::Session::open(c.jack_client_name);
-  if (!session) return session.error();
-  auto api = pa::resolveHostApi(c.host_api);
-  if (!api) return api.error();
-  auto in = pa::resolveDevice(c.input_device, *api, true, kChannels, "audio.input_device");
-  if (!in) return in.error();
-  auto out = pa::resolveDevice(c.output_device, *api, false, kChannels, "audio.output_device");
-  if (!out) return out.error();
-  const bool split = c.mode == "split" || (c.mode == "auto" && *in != *out);
-  if (!split && *in != *out)
+  auto devices = pa::openConfiguredDevices(c, kChannels);
+  if (!devices) return devices.error();
+  const PaDeviceIndex in = devices->input, out = devices->output;
+  const bool split = c.mode == "split" || (c.mode == "auto" && in != out);
+  if (!split && in != out)
     return core::Error{
         "audio.mode = \"duplex\" needs one device for input and output, but "
         "audio.input_device is " +
-        pa::describeDevice(*in) + " and audio.output_device is " + pa::describeDevice(*out)};
+        pa::describeDevice(in) + " and audio.output_device is " + pa::describeDevice(out)};
   if (!split) {
-    auto p = std::make_unique<DuplexPassthrough>(std::move(*session), c,
-                                                 "duplex stream on " + pa::describeDevice(*in));
-    if (auto st = p->open(c, *in); !st) return st.error();
+    auto p = std::make_unique<DuplexPassthrough>(std::move(devices->session), c,
+                                                 "duplex stream on " + pa::describeDevice(in));
+    if (auto st = p->open(c, in); !st) return st.error();
     return std::unique_ptr<Passthrough>(std::move(p));
   }
   auto bridge = ClockBridge::create(c.bridgeSettings(c.sample_rate_hz, c.sample_rate_hz));
   if (!bridge) return bridge.error();
   auto p = std::make_unique<SplitPassthrough>(
-      std::move(*session), c, std::move(*bridge),
-      "split streams " + pa::describeDevice(*in) + " -> " + pa::describeDevice(*out));
-  if (auto st = p->open(c, *in, *out); !st) return st.error();
+      std::move(devices->session), c, std::move(*bridge),
+      "split streams " + pa::describeDevice(in) + " -> " + pa::describeDevice(out));
+  if (auto st = p->open(c, in, out); !st) return st.error();
   return std::unique_ptr<Passthrough>(std::move(p));
 }
 

@@ -60,19 +60,14 @@ std::vector<float> channel(const std::vector<float>& interleaved, int c) {
 
 core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
                                                const RoundTripOptions& options) {
-  auto session = pa::Session::open(c.jack_client_name);
-  if (!session) return session.error();
-  auto api = pa::resolveHostApi(c.host_api);
-  if (!api) return api.error();
-  auto in = pa::resolveDevice(c.input_device, *api, true, kChannels, "audio.input_device");
-  if (!in) return in.error();
-  auto out = pa::resolveDevice(c.output_device, *api, false, kChannels, "audio.output_device");
-  if (!out) return out.error();
-  if (*in != *out)
+  auto devices = pa::openConfiguredDevices(c, kChannels);
+  if (!devices) return devices.error();
+  const PaDeviceIndex in = devices->input, out = devices->output;
+  if (in != out)
     return core::Error{
         "latency measurement needs input and output on one device (one duplex "
         "stream counts the delay exactly); audio.input_device is " +
-        pa::describeDevice(*in) + ", audio.output_device " + pa::describeDevice(*out)};
+        pa::describeDevice(in) + ", audio.output_device " + pa::describeDevice(out)};
 
   TestSignalSettings sig;
   sig.sample_rate_hz = c.sample_rate_hz;
@@ -82,12 +77,12 @@ core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
   const auto max_lag = static_cast<std::size_t>(options.max_delay_ms * 1e-3 * c.sample_rate_hz);
   m.recording.assign((m.ref_left.size() + max_lag) * kChannels, 0.0f);
 
-  const PaDeviceInfo* info = Pa_GetDeviceInfo(*in);
+  const PaDeviceInfo* info = Pa_GetDeviceInfo(in);
   PaStreamParameters ip{
-      *in, kChannels, paFloat32,
+      in, kChannels, paFloat32,
       c.target_latency_ms > 0 ? c.target_latency_ms / 1e3 : info->defaultLowInputLatency, nullptr};
   PaStreamParameters op{
-      *out, kChannels, paFloat32,
+      out, kChannels, paFloat32,
       c.target_latency_ms > 0 ? c.target_latency_ms / 1e3 : info->defaultLowOutputLatency, nullptr};
   PaStream* raw = nullptr;
   const unsigned long fpb = c.frames_per_buffer > 0
@@ -96,7 +91,7 @@ core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
   PaError e =
       Pa_OpenStream(&raw, &ip, &op, c.sample_rate_hz, fpb, paNoFlag, &Measurement::callback, &m);
   if (e != paNoError)
-    return core::Error{"cannot open duplex stream on " + pa::describeDevice(*in) + ": " +
+    return core::Error{"cannot open duplex stream on " + pa::describeDevice(in) + ": " +
                        pa::paError(e)};
   std::unique_ptr<PaStream, void (*)(PaStream*)> stream(raw, [](PaStream* s) {
     Pa_AbortStream(s);
@@ -113,7 +108,7 @@ core::Result<RoundTripReport> measureRoundTrip(const AudioConfig& c,
   const auto deadline = core::Clock::nowNs() + core::sToNs(expected_s * 4 + 5.0);
   while (!m.done.load(std::memory_order_acquire)) {
     if (core::Clock::nowNs() > deadline)
-      return core::Error{"latency measurement: the stream on " + pa::describeDevice(*in) +
+      return core::Error{"latency measurement: the stream on " + pa::describeDevice(in) +
                          " stopped delivering audio"};
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
