@@ -215,7 +215,9 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     auto loaded_calibration =
         capture::loadAnyCalibration(camera_file, cfg.camera.width_px / 2, cfg.camera.height_px);
     if (!loaded_calibration) {
-      spdlog::error("camera calibration '{}': {}", camera_file, loaded_calibration.error().message);
+      // The loader's message names the file; say which setting gave it.
+      spdlog::error("{}: {}", o.camera.empty() ? "camera.calibration_file" : "--camera",
+                    loaded_calibration.error().message);
       return 1;
     }
     calibration = std::move(*loaded_calibration);
