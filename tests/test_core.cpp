@@ -1,6 +1,6 @@
 // tests/test_core.cpp — clock, pose conversions, config validation, telemetry, bounded queue.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -74,7 +74,8 @@ TEST(Clock, ConversionsRound) {
 
 TEST(Pose, EulerRoundTripOverRandomAngles) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> yaw(-179.9, 179.9), pitch(-89.5, 89.5), roll(-179.9, 179.9);
+  std::uniform_real_distribution<double> yaw(-179.9, 179.9), pitch(-89.5, 89.5),
+      roll(-179.9, 179.9);
   for (int i = 0; i < 10000; ++i) {
     const EulerZyxDeg e{roll(rng), pitch(rng), yaw(rng)};
     const EulerZyxDeg back = toEulerZyxDeg(fromEulerZyx(e));
@@ -103,11 +104,10 @@ TEST(Pose, EulerConventionIsZyxAboutFixedAxes) {
   // Yaw is applied last (outermost): R = Rz * Ry * Rx.
   const EulerZyxDeg e{10, 20, 30};
   const Eigen::Matrix3d R = fromEulerZyx(e).toRotationMatrix();
-  const Eigen::Matrix3d expected =
-      (Eigen::AngleAxisd(degToRad(30), Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(degToRad(20), Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(degToRad(10), Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d expected = (Eigen::AngleAxisd(degToRad(30), Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(degToRad(20), Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(degToRad(10), Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
   EXPECT_LT((R - expected).norm(), 1e-12);
 }
 
@@ -186,7 +186,8 @@ TEST(Config, DefaultsWhenEmptyAndValuesWhenGiven) {
   ASSERT_TRUE(bindText("", c).ok());
   EXPECT_EQ(c.rate_hz, 60);
   ASSERT_TRUE(
-      bindText("[part]\nrate_hz = 90\ncount = 7\non = false\nmode = 'egm'\nk = [1, -1.5]\n", c).ok());
+      bindText("[part]\nrate_hz = 90\ncount = 7\non = false\nmode = 'egm'\nk = [1, -1.5]\n", c)
+          .ok());
   EXPECT_EQ(c.rate_hz, 90);
   EXPECT_EQ(c.count, 7);
   EXPECT_FALSE(c.on);
@@ -198,7 +199,8 @@ TEST(Config, OutOfRangeValueNamesKeyValueAndRange) {
   SampleConfig c;
   auto st = bindText("[part]\nrate_hz = 5000\n", c);
   ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.error().message.find("part.rate_hz = 5000"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("part.rate_hz = 5000"), std::string::npos)
+      << st.error().message;
   EXPECT_NE(st.error().message.find("[1, 1000]"), std::string::npos) << st.error().message;
   EXPECT_EQ(c.rate_hz, 60) << "a rejected value must not replace the default";
 }
@@ -218,8 +220,9 @@ TEST(Config, BadChoiceListsAllowedValues) {
   SampleConfig c;
   auto st = bindText("[part]\nmode = 'ros'\n", c);
   ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.error().message.find("part.mode = 'ros': expected one of \"sim\", \"rapid\", \"egm\""),
-            std::string::npos)
+  EXPECT_NE(
+      st.error().message.find("part.mode = 'ros': expected one of \"sim\", \"rapid\", \"egm\""),
+      std::string::npos)
       << st.error().message;
 }
 
@@ -256,7 +259,8 @@ TEST(Config, ExampleAndEffectiveListEveryKey) {
   ConfigBinder b(nullptr);
   bindSample(b, c);
   const std::string ex = b.exampleToml();
-  for (const char* key : {"rate_hz = 60.0", "count = 3", "on = true", "mode = 'sim'", "k = [ 0.5, 1.0 ]"})
+  for (const char* key :
+       {"rate_hz = 60.0", "count = 3", "on = true", "mode = 'sim'", "k = [ 0.5, 1.0 ]"})
     EXPECT_NE(ex.find(key), std::string::npos) << key << "\n" << ex;
   EXPECT_NE(ex.find("[part]"), std::string::npos);
   // The example parses back to the defaults.
@@ -339,7 +343,8 @@ TEST(Telemetry, WritesHeaderRowsAndSummary) {
     ASSERT_TRUE(w.ok()) << w.error().message;
     auto s = (*w)->addStream<SampleRecord>("frames");
     ASSERT_TRUE(s.ok());
-    for (int i = 0; i < 100; ++i) EXPECT_TRUE((*s)->pushRecord(SampleRecord{i, 1000 + i, 0.25 * i}));
+    for (int i = 0; i < 100; ++i)
+      EXPECT_TRUE((*s)->pushRecord(SampleRecord{i, 1000 + i, 0.25 * i}));
     (*w)->flush();
     auto stats = (*w)->stats();
     ASSERT_EQ(stats.size(), 1u);
@@ -428,8 +433,12 @@ void checkSignalStopKeepsEveryRecord(int signo) {
   for (std::size_t i = 1; i < robot.size(); ++i) ASSERT_EQ(robot[i].size(), 2u);
 }
 
-TEST(Telemetry, SigtermStopKeepsEveryAcceptedRecord) { checkSignalStopKeepsEveryRecord(SIGTERM); }
-TEST(Telemetry, SigintStopKeepsEveryAcceptedRecord) { checkSignalStopKeepsEveryRecord(SIGINT); }
+TEST(Telemetry, SigtermStopKeepsEveryAcceptedRecord) {
+  checkSignalStopKeepsEveryRecord(SIGTERM);
+}
+TEST(Telemetry, SigintStopKeepsEveryAcceptedRecord) {
+  checkSignalStopKeepsEveryRecord(SIGINT);
+}
 
 TEST(TelemetryConfig, BindsDefaults) {
   TelemetryConfig c;
