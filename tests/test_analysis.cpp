@@ -27,6 +27,7 @@
 #include "analysis/tracking_analysis.h"
 #include "analysis/tracking_metrics.h"
 #include "core/telemetry.h"
+#include "test_support.h"
 
 namespace periscope::analysis {
 namespace {
@@ -46,6 +47,16 @@ struct ScratchCleanup {
     fs::remove_all(scratchRoot(), ec);
   }
 } const kScratchCleanup;
+
+// The documented head -> robot mapping (docs/frames.md), which the app passes to the analysis:
+// x_base = -z_hmd, y_base = -x_hmd, z_base = y_hmd.
+Eigen::Quaterniond hmdToBaseRotation() {
+  Eigen::Matrix3d R_base_hmd;
+  R_base_hmd << 0, 0, -1,  //
+      -1, 0, 0,            //
+      0, 1, 0;
+  return Eigen::Quaterniond(R_base_hmd);
+}
 
 fs::path scratchDir(const std::string& name) {
   const fs::path dir = scratchRoot() / name;
@@ -507,23 +518,7 @@ TEST(Latency, FrameStatsGiveMotionToPhotonGlassToGlassLateAndSkipped) {
 
 // ---- end to end: run directories written by the real TelemetryWriter -------------------------
 
-struct RunOutput {
-  int exit_code;
-  std::string out;
-};
-
-RunOutput runPeriscope(const std::string& args) {
-  const std::string cmd = std::string(PERISCOPE_EXE) + " " + args + " 2>&1";
-  RunOutput r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::runPeriscope;
 
 // A 20 s run: the head moves; the robot follows in its base frame 80 ms late; the target leads
 // the actual pose by 50 ms; 60 Hz frames with 20 ms motion-to-photon and 45 ms glass-to-glass.
@@ -594,6 +589,9 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
   const auto r = runPeriscope("analyze " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("head vs robot"), std::string::npos) << r.out;
+  // The command maps HMD axes to base axes with the robot link's R_base_hmd by default.
+  const std::size_t head_vs_robot = r.out.find("head vs robot");
+  EXPECT_NE(r.out.find("(median of 6 reliable axes)", head_vs_robot), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("motion-to-photon: p50 20.00 ms"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("glass-to-glass: p50 45.00 ms"), std::string::npos) << r.out;
 
@@ -607,7 +605,9 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
 
   // The delays the run was built with, from the library on the same directory.
   const std::vector<fs::path> inputs = {dir};
-  auto results = analyzeInputs(inputs);
+  AnalyzeOptions options;
+  options.R_base_hmd = hmdToBaseRotation();
+  auto results = analyzeInputs(inputs, options);
   ASSERT_TRUE(results.ok()) << results.error().message;
   ASSERT_EQ(results->tracking.size(), 3u);
   EXPECT_NEAR(results->tracking[0].tau_median_reliable_s, 0.080, 0.002);

@@ -98,7 +98,8 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
 
   core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
   if (!config.camera.calibration_file.empty()) {
-    auto cal = capture::loadStereoCalibration(config.camera.calibration_file);
+    auto cal = capture::loadAnyCalibration(config.camera.calibration_file,
+                                           config.camera.width_px / 2, config.camera.height_px);
     if (!cal) return cal.error();
     calibration = std::move(*cal);
   }
@@ -109,7 +110,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   const Eigen::Isometry3d T_flange_camera = robotlink::cameraToolFrame(config.mapping);
   core::PoseHistory camera_history(4096);
   core::PoseHistory head_history(4096);
-  robotlink::LatestValue<core::Pose> recentres;
+  core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
 
   auto source = robotlink::openPoseSource(config.pose);
