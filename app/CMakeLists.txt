@@ -22,6 +22,9 @@ add_library(periscope_app_lib STATIC
   run/render_loop.cpp
   run/run_session.cpp
   run/run_summary.cpp
+  cmd_experiment.cpp
+  experiment/experiment_grid.cpp
+  experiment/experiment_runner.cpp
 )
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
 target_include_directories(periscope_app_lib PUBLIC

@@ -31,5 +31,6 @@ void addCalibrateCommand(CLI::App& app, CommandContext& ctx);
 void addRenderCommand(CLI::App& app, CommandContext& ctx);
 void addAudioCommand(CLI::App& app, CommandContext& ctx);
 void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
+void addExperimentCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

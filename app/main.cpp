@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   app::addRenderCommand(cli, ctx);
   app::addAudioCommand(cli, ctx);
   app::addSimRobotCommand(cli, ctx);
+  app::addExperimentCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

@@ -37,3 +37,6 @@ target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # j
 periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
   LIBS periscope::robotlink)
 target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+
+# `periscope run` goals (issue 8): one headless run of the simulated cell per benchmark.
+periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::analysis)

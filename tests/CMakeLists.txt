@@ -102,3 +102,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
+# `periscope experiment`: the grid, and two short headless runs analysed into a table.
+periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_lib
+  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

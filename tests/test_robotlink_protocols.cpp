@@ -263,6 +263,52 @@ TEST(MoveLModel, DurationsStayInTheThesisRange) {
   EXPECT_DOUBLE_EQ(moveLProgress(0.5), 0.5);
 }
 
+TEST(MoveLModel, ZoneNamesMapToTheirTcpRadius) {
+  EXPECT_EQ(zoneRadiusMm("fine"), 0.0);
+  EXPECT_EQ(zoneRadiusMm("z0"), 0.3);
+  EXPECT_EQ(zoneRadiusMm("z10"), 10.0);
+  EXPECT_EQ(zoneRadiusMm("z200"), 200.0);
+  EXPECT_FALSE(zoneRadiusMm("z7"));  // not predefined
+  EXPECT_FALSE(zoneRadiusMm("z10x"));
+  EXPECT_FALSE(zoneRadiusMm("10"));
+  EXPECT_FALSE(zoneRadiusMm(""));
+}
+
+// fine waits for the move to end; z10 skips the settle, starts the next move inside the zone
+// (never wider than half the move) but not before the move loop's WaitTime.
+TEST(MoveLModel, FlyByZoneEndsMovesEarlyAndSkipsTheSettle) {
+  MoveLModel fine;
+  MoveLModel z10 = fine;
+  z10.zone_mm = *zoneRadiusMm("z10");
+  const core::Pose a = startPose();
+  core::Pose b = a;
+  b.position_mm.x() += 40;  // 61 + 100 ms in fine
+  EXPECT_DOUBLE_EQ(moveLDurationMs(fine, a, b), 161.0);
+  EXPECT_DOUBLE_EQ(moveLDurationMs(z10, a, b), 100.0);  // no settle
+  EXPECT_DOUBLE_EQ(moveLDurationMs(z10, a, a), 61.0);   // the measured floor stays
+
+  core::Pose near = a;
+  near.position_mm.x() += 35;  // 5 mm short of b: inside z10
+  core::Pose far = a;
+  far.position_mm.x() += 20;  // 20 mm short: outside
+  EXPECT_FALSE(moveLMayStartNext(fine, false, 500, a, b, near));
+  EXPECT_TRUE(moveLMayStartNext(fine, true, 0, a, b, b));
+  EXPECT_TRUE(moveLMayStartNext(z10, false, 120, a, b, near));
+  EXPECT_FALSE(moveLMayStartNext(z10, false, 120, a, b, far));
+  EXPECT_FALSE(moveLMayStartNext(z10, false, 50, a, b, near)) << "before the WaitTime";
+  EXPECT_FALSE(moveLMayStartNext(z10, true, 50, a, b, b)) << "done, but before the WaitTime";
+  EXPECT_TRUE(moveLMayStartNext(z10, true, 100, a, b, b));
+  // A 6 mm move: the zone shrinks to 3 mm, so 5 mm short is still outside it.
+  core::Pose c = a;
+  c.position_mm.x() += 6;
+  core::Pose one = a;
+  one.position_mm.x() += 1;
+  core::Pose four = a;
+  four.position_mm.x() += 4;
+  EXPECT_FALSE(moveLMayStartNext(z10, false, 150, a, c, one));
+  EXPECT_TRUE(moveLMayStartNext(z10, false, 150, a, c, four));
+}
+
 TEST(PoseHistory, InterpolatesAtCaptureTimesWithinTheRing) {
   PoseHistory h(4);
   EXPECT_FALSE(h.at(0));

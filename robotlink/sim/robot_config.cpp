@@ -49,6 +49,13 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
           "MoveL model: Cartesian speed, mm per second");
   s.value("movel_speed_deg_s", c.sim.movel_speed_deg_s, {1.0, 10000.0},
           "MoveL model: reorientation speed, degrees per second");
+  s.choice("movel_zone", c.sim.movel_zone,
+           {"fine", "z0", "z1", "z5", "z10", "z15", "z20", "z30", "z40", "z50", "z60", "z80",
+            "z100", "z150", "z200"},
+           "MoveL zonedata: fine (stop point, settles) or zN (fly-by: no settle, the next move "
+           "starts within N mm of the target)");
+  s.value("movel_fly_by_wait_ms", c.sim.movel_fly_by_wait_ms, {0.0, 10000.0},
+          "Fly-by only: WaitTime between MoveLs the thesis needed (0.1 s), milliseconds");
   s.value("start_joints_deg", c.sim.start_joints_deg, {-400.0, 400.0},
           "Joints at start, J1..J6, degrees (thesis Setup: 0, 0, 0, 0, -80, -180)");
   s.value("tcp_log_file", c.sim.tcp_log_file,
@@ -96,8 +103,10 @@ VirtualControllerOptions virtualControllerOptions(const RobotConfig& c) {
   o.stale_command_ms = c.sim.stale_command_ms;
   o.egm_timeout_ms = c.sim.egm_timeout_ms;
   o.egm_filter_hz = c.sim.egm_filter_hz;
-  o.movel = {c.sim.movel_min_ms, c.sim.movel_max_ms, c.sim.movel_fixed_ms, c.sim.movel_speed_mm_s,
-             c.sim.movel_speed_deg_s};
+  o.movel = {c.sim.movel_min_ms,        c.sim.movel_max_ms,
+             c.sim.movel_fixed_ms,      c.sim.movel_speed_mm_s,
+             c.sim.movel_speed_deg_s,   zoneRadiusMm(c.sim.movel_zone).value_or(0.0),
+             c.sim.movel_fly_by_wait_ms};
   o.workspace = workspaceBox(c);
   o.start_joints_deg = c.sim.start_joints_deg;
   o.tcp_log_file = c.sim.tcp_log_file;

@@ -234,7 +234,17 @@ void VirtualController::Impl::rapidStep(core::TimestampNs now) {
       }
     }
   }
-  if (!active && has_pending) {
+  // fine: the next move starts once this one is done; fly-by: once inside the zone (and the
+  // move loop's WaitTime has passed), cutting the corner from wherever the TCP is.
+  const double since_start_ms = moves_started == 0 ? 1e9 : core::nsToMs(now - move_start_ns);
+  if (has_pending && active &&
+      moveLMayStartNext(options.movel, false, since_start_ms, move_from, move_to,
+                        toPose(irb140Forward(q), now))) {
+    active = false;
+    ++s.moves_blended;
+  }
+  if (!active && has_pending &&
+      moveLMayStartNext(options.movel, true, since_start_ms, move_from, move_to, move_to)) {
     move_from = toPose(irb140Forward(q), now);
     move_to = pending;
     has_pending = false;

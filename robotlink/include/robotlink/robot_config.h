@@ -24,6 +24,8 @@ struct RobotSimConfig {
   double movel_fixed_ms = 61.0;
   double movel_speed_mm_s = 400.0;
   double movel_speed_deg_s = 150.0;
+  std::string movel_zone = "fine";      // RAPID zonedata: fine, z1, z5, z10, ... (movel_model.h)
+  double movel_fly_by_wait_ms = 100.0;  // WaitTime between fly-by MoveLs (thesis §4.9.5)
   std::array<double, 6> start_joints_deg{0, 0, 0, 0, -80, -180};
   std::string tcp_log_file;  // empty: no log
 };

@@ -4,9 +4,10 @@
 //  - [x] RAPID-socket server with TCPconnection.mod's semantics: same codec and validation
 //        (length, fields, checksum, finite, unit quaternion, workspace, reachability via IK),
 //        reject-without-dying, one client at a time (a new one replaces the old).
-//  - [x] RobotMotion.mod's semantics: MoveL per pose with the thesis's timing (movel_model.h),
-//        queue-latest (a command arriving during a move replaces any waiting one), 'H' holds,
-//        a stale-command watchdog that stops motion when commands stop coming.
+//  - [x] RobotMotion.mod's semantics: MoveL per pose with the thesis's timing and zone fine or
+//        fly-by (movel_model.h), queue-latest (a command arriving during a move replaces any
+//        waiting one), 'H' holds, a stale-command watchdog that stops motion when commands stop
+//        coming.
 //  - [x] EGM robot side: an EgmRobot every egm_period_ms to the sensor; replies (newest by
 //        seqno) are applied through IK, a first-order filter and the joint speed limits;
 //        no reply within egm_timeout_ms holds (EGM_STOP_HOLD).
@@ -53,6 +54,7 @@ struct VirtualControllerState {
   RapidReject last_reject = RapidReject::kNone;
   std::uint64_t moves_completed = 0;
   std::uint64_t moves_replaced = 0;  // waiting targets overwritten by newer ones (queue-latest)
+  std::uint64_t moves_blended = 0;   // fly-by: moves left inside their zone for the next one
   double move_min_ms = 0, move_max_ms = 0, move_mean_ms = 0;  // model durations of started moves
   std::uint64_t watchdog_stops = 0;
   std::uint64_t clients_accepted = 0;

@@ -1,0 +1,37 @@
+// app/experiment/experiment_runner.h — runs `periscope run` headlessly once per setting, each
+// into its own telemetry folder, analyses each run and writes the table (experiment.md/.csv).
+//
+// Every run uses the same configuration apart from its setting, so the synthetic head trace
+// (pose.synthetic_seed) is the same in all of them. Runs are sequential on the calling thread
+// (the render loop wants it). τ and Ψ come from analysis::analyzeInputs with the head mapping's
+// own R_base_hmd (robotlink/head_mapping.h).
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+
+#include "app/experiment/experiment_grid.h"
+
+namespace periscope::app::experiment {
+
+struct ExperimentOptions {
+  std::optional<std::filesystem::path> config_file;
+  std::vector<std::string> overrides;  // the user's key=value, before each setting's own
+  double seconds_per_run = 20.0;       // the thesis's Ψ interval; τ needs more than a few seconds
+  std::filesystem::path out_dir = "experiment";
+  std::function<void(const ExperimentRow&)> on_row;  // after each run (progress); nullable
+};
+
+struct ExperimentOutput {
+  std::vector<ExperimentRow> rows;  // in grid order
+  std::filesystem::path markdown, csv;
+};
+
+// Errors: an invalid configuration for a setting, a run that fails to start, a run whose
+// telemetry cannot be analysed, or a table that cannot be written (each names the setting or
+// file).
+core::Result<ExperimentOutput> runExperiment(const std::vector<ExperimentSetting>& grid,
+                                             const ExperimentOptions& options);
+
+}  // namespace periscope::app::experiment
