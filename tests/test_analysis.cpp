@@ -505,6 +505,28 @@ TEST(Latency, FrameStatsGiveMotionToPhotonGlassToGlassLateAndSkipped) {
   EXPECT_NEAR(s.stages[3].max, 50.0, 1e-3);
 }
 
+// The first frames of a run have no head sample and no camera frame yet (0 in frames.csv):
+// they are frames, but not latency samples.
+TEST(Latency, FramesBeforeTheFirstSampleAreNoLatencySamples) {
+  FramesLog f;
+  for (int i = 0; i < 10; ++i) {
+    const std::int64_t swap = 5'000'000'000 + i * 16'666'667;
+    f.swap_ns.push_back(swap);
+    f.pose_sample_ns.push_back(i < 2 ? 0 : swap - 20'000'000);
+    f.capture_ns.push_back(i < 3 ? 0 : swap - 45'000'000);
+    f.upload_ms.push_back(1.0);
+    f.draw_ms.push_back(2.0);
+    f.gpu_ms.push_back(3.0);
+    f.missed_vsync.push_back(false);
+  }
+  const FrameStats s = frameStats(f);
+  EXPECT_EQ(s.frame_count, 10u);
+  EXPECT_EQ(s.stages[4].samples.size(), 8u);
+  EXPECT_DOUBLE_EQ(s.stages[4].max, 20.0);
+  EXPECT_EQ(s.stages[5].samples.size(), 7u);
+  EXPECT_DOUBLE_EQ(s.stages[5].max, 45.0);
+}
+
 // ---- end to end: run directories written by the real TelemetryWriter -------------------------
 
 struct RunOutput {

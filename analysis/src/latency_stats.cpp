@@ -42,8 +42,10 @@ FrameStats frameStats(const FramesLog& f) {
   std::vector<double> frame_ms, mtp_ms, g2g_ms;
   for (std::size_t i = 0; i < f.swap_ns.size(); ++i) {
     if (i > 0) frame_ms.push_back(core::nsToMs(f.swap_ns[i] - f.swap_ns[i - 1]));
-    mtp_ms.push_back(core::nsToMs(f.swap_ns[i] - f.pose_sample_ns[i]));
-    g2g_ms.push_back(core::nsToMs(f.swap_ns[i] - f.capture_ns[i]));
+    // 0: no head sample / no camera frame behind this frame yet (the first frames of a run).
+    if (f.pose_sample_ns[i] != 0)
+      mtp_ms.push_back(core::nsToMs(f.swap_ns[i] - f.pose_sample_ns[i]));
+    if (f.capture_ns[i] != 0) g2g_ms.push_back(core::nsToMs(f.swap_ns[i] - f.capture_ns[i]));
     if (f.missed_vsync[i]) ++s.late_frames;
   }
   s.stages.push_back(makeDistribution("upload", "ms", f.upload_ms));

@@ -154,6 +154,7 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
       // What the operator saw, at the time it was shown, against the head: orientation only.
       std::vector<core::Pose> view;
       for (std::size_t i = 0; i < f->swap_ns.size(); ++i) {
+        if (f->capture_ns[i] == 0) continue;  // no camera frame yet: the view is a placeholder
         core::Pose p;
         p.time_ns = f->swap_ns[i];
         p.orientation = f->view[i];
