@@ -455,6 +455,37 @@ RapidClientOptions clientFor(int port) {
   return c;
 }
 
+// z10: a long move with a newer target waiting is left inside its zone for the next one
+// (a corner path); fine always reaches each target. Both end at the last target.
+TEST(RapidSession, FlyByZoneBlendsIntoTheNextMove) {
+  for (const double zone_mm : {0.0, 10.0}) {
+    SCOPED_TRACE(zone_mm);
+    VirtualControllerOptions o = rapidSimOptions();
+    o.movel.zone_mm = zone_mm;
+    auto sim = VirtualController::start(o);
+    ASSERT_TRUE(sim) << sim.error().message;
+    auto client = RapidClient::start(clientFor((*sim)->rapidPort()), nullptr);
+    ASSERT_TRUE(client) << client.error().message;
+    const core::Pose first = offsetPose(0, 100, 0);  // 250 ms at 400 mm/s (+ 61 ms in fine)
+    const core::Pose goal = offsetPose(0, 100, -40);
+    ASSERT_TRUE((*client)->setTarget(first));
+    ASSERT_TRUE(waitFor([&] { return (*sim)->state().state_code == kRapidStateMoving; }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    ASSERT_TRUE((*client)->setTarget(goal));
+    ASSERT_TRUE(waitFor([&] {
+      return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
+             (*sim)->state().state_code == kRapidStateHolding;
+    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    const auto s = (*sim)->state();
+    if (zone_mm > 0) {
+      EXPECT_EQ(s.moves_blended, 1u);
+    } else {
+      EXPECT_EQ(s.moves_blended, 0u);
+      EXPECT_EQ(s.moves_completed, 2u);
+    }
+  }
+}
+
 TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
   auto sim = VirtualController::start(rapidSimOptions());
   ASSERT_TRUE(sim) << sim.error().message;
