@@ -106,3 +106,7 @@ periscope_test(test_run_window SOURCES test_run_window.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
              ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+
+# `periscope experiment`: the grid, and two short headless runs analysed into a table.
+periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_lib
+  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
