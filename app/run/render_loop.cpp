@@ -205,6 +205,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   const core::TimestampNs start_ns = core::Clock::nowNs();
   const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
   core::TimestampNs last_swap_ns = 0;
+  double frame_interval_ns = static_cast<double>(period_ns);
   std::int64_t index = 0;
   std::string upload_error;
   std::array<std::string, 6> lines;
@@ -284,7 +285,12 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
 
     // When will this frame's photons appear? One refresh after the last swap, plus scan-out.
     const core::TimestampNs now_ns = core::Clock::nowNs();
-    core::TimestampNs display_ns = (last_swap_ns != 0 ? last_swap_ns : now_ns) + period_ns;
+    // A loop that keeps up swaps once per refresh; one that does not (software GL, a loaded
+    // machine) swaps once per measured frame interval, and predicting for the nominal refresh
+    // would show the head where it was, not where it is.
+    const core::DurationNs interval_ns =
+        std::max<core::DurationNs>(period_ns, static_cast<core::DurationNs>(frame_interval_ns));
+    core::TimestampNs display_ns = (last_swap_ns != 0 ? last_swap_ns : now_ns) + interval_ns;
     while (display_ns < now_ns) display_ns += period_ns;
     display_ns += display_latency_ns;
     rec.predicted_display_ns = display_ns;
@@ -360,6 +366,10 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     rec.gpu_ms = timing->gpu_ms;
     rec.swap_ns = timing->swap_ns;
     rec.missed_vsync = timing->missed_vsync;
+    if (last_swap_ns != 0) {
+      // Smoothed over ~8 frames: follows a change of pace within a few frames, ignores one hitch.
+      frame_interval_ns += 0.125 * (double(timing->swap_ns - last_swap_ns) - frame_interval_ns);
+    }
     last_swap_ns = timing->swap_ns;
 
     if (p.frames_csv) p.frames_csv->pushRecord(rec);
