@@ -7,7 +7,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto log = b.section("log", "Logging");
   log.choice("level", c.log.level, {"trace", "debug", "info", "warn", "error", "off"},
              "Log level (the --log-level flag overrides it)");
-  auto run = b.section("run", "How `periscope run` wires the parts (see also [robot], [camera], [pose])");
+  auto run =
+      b.section("run", "How `periscope run` wires the parts (see also [robot], [camera], [pose])");
   run::bindRunConfig(run, c.run);
   auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
   core::bindTelemetryConfig(telemetry, c.telemetry);
@@ -32,7 +33,8 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   renderer::bindRendererConfig(rend, c.renderer);
   auto audio = b.section("audio", "Stereo microphone passthrough (PortAudio)");
   audio::bindAudioConfig(audio, c.audio);
-  auto robot = b.section("robot", "The controller link: RAPID socket, EGM or the virtual controller");
+  auto robot =
+      b.section("robot", "The controller link: RAPID socket, EGM or the virtual controller");
   robotlink::bindRobotConfig(robot, c.robot);
 }
 

@@ -6,16 +6,15 @@
 #include <string>
 #include <vector>
 
-#include "capture/capture_config.h"
+#include "app/run/run_config.h"
 #include "audio/audio_config.h"
+#include "capture/capture_config.h"
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
-#include "robotlink/robot_config.h"
+#include "renderer/renderer_config.h"
 #include "robotlink/robot_config.h"
 #include "robotlink/robotlink_config.h"
-#include "app/run/run_config.h"
-#include "renderer/renderer_config.h"
 
 namespace periscope::app {
 

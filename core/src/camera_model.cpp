@@ -19,7 +19,8 @@ double fisheyeThetaD(const std::array<double, 8>& k, double theta, double* deriv
 Eigen::Vector2d radtanDistort(const std::array<double, 8>& d, const Eigen::Vector2d& p) {
   const double x = p.x(), y = p.y();
   const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-  const double radial = (1 + d[0] * r2 + d[1] * r4 + d[4] * r6) / (1 + d[5] * r2 + d[6] * r4 + d[7] * r6);
+  const double radial =
+      (1 + d[0] * r2 + d[1] * r4 + d[4] * r6) / (1 + d[5] * r2 + d[6] * r4 + d[7] * r6);
   const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
   const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
   return {xd, yd};
@@ -52,7 +53,8 @@ std::optional<Eigen::Vector2d> projectRay(const CameraIntrinsics& cam, const Eig
   return Eigen::Vector2d(cam.fx_px * d.x() + cam.cx_px, cam.fy_px * d.y() + cam.cy_px);
 }
 
-std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam, const Eigen::Vector2d& px) {
+std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam,
+                                              const Eigen::Vector2d& px) {
   const Eigen::Vector2d d((px.x() - cam.cx_px) / cam.fx_px, (px.y() - cam.cy_px) / cam.fy_px);
   Eigen::Vector2d n = d;
   switch (cam.model) {
@@ -93,7 +95,8 @@ std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam, const
         for (int c = 0; c < 2; ++c) {
           Eigen::Vector2d e = Eigen::Vector2d::Zero();
           e[c] = h;
-          J.col(c) = (radtanDistort(cam.distortion, n + e) - radtanDistort(cam.distortion, n - e)) / (2 * h);
+          J.col(c) = (radtanDistort(cam.distortion, n + e) - radtanDistort(cam.distortion, n - e)) /
+                     (2 * h);
         }
         n -= J.colPivHouseholderQr().solve(err);
         if (!n.allFinite()) return std::nullopt;

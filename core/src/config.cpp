@@ -90,8 +90,8 @@ void ConfigBinder::fail(std::string_view key, const toml::node* given, const std
   state_->errors.push_back(std::move(msg));
 }
 
-void ConfigBinder::document(std::string_view key, std::string_view doc,
-                            std::string_view constraint, const toml::node& value) {
+void ConfigBinder::document(std::string_view key, std::string_view doc, std::string_view constraint,
+                            const toml::node& value) {
   std::string& t = state_->docs[doc_section_].text;
   t += "# " + std::string(doc);
   if (!constraint.empty()) t += " (" + std::string(constraint) + ")";
@@ -208,8 +208,7 @@ void ConfigBinder::numberList(std::string_view key, double* v, std::size_t count
   }
   toml::array out;
   for (std::size_t i = 0; i < count; ++i) out.push_back(v[i]);
-  document(key, doc,
-           std::to_string(count) + " numbers, each in " + rangeText(range), out);
+  document(key, doc, std::to_string(count) + " numbers, each in " + rangeText(range), out);
   output_->insert_or_assign(key, std::move(out));
 }
 
@@ -219,7 +218,8 @@ void collectUnknown(const toml::table& t, const std::string& prefix,
                     const std::set<std::string, std::less<>>& bound,
                     std::vector<std::string>& out) {
   for (const auto& [k, node] : t) {
-    const std::string p = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const std::string p =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (!bound.count(p)) {
       out.push_back(p + ": unknown key" + (node.is_table() ? " (section)" : ""));
     } else if (const toml::table* sub = node.as_table()) {
@@ -239,7 +239,9 @@ Status ConfigBinder::finish() const {
   return Error{msg};
 }
 
-const toml::table& ConfigBinder::effective() const { return state_->output; }
+const toml::table& ConfigBinder::effective() const {
+  return state_->output;
+}
 
 std::string ConfigBinder::exampleToml() const {
   std::string out;
@@ -286,7 +288,8 @@ Status applyConfigOverride(toml::table& table, std::string_view assignment) {
     if (part.empty()) return Error{"override key '" + key + "' has an empty component"};
     toml::node* n = t->get(part);
     if (!n) n = t->insert(part, toml::table{}).first->second.as_table();
-    if (!n || !n->is_table()) return Error{"override key '" + key + "': '" + part + "' is not a table"};
+    if (!n || !n->is_table())
+      return Error{"override key '" + key + "': '" + part + "' is not a table"};
     t = n->as_table();
     rest.remove_prefix(dot + 1);
   }

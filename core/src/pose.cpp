@@ -69,7 +69,8 @@ Eigen::Quaterniond fromEulerZyx(const EulerZyxRad& e) {
 }
 
 Eigen::Quaterniond fromEulerZyx(const EulerZyxDeg& e) {
-  return fromEulerZyx(EulerZyxRad{degToRad(e.roll_deg), degToRad(e.pitch_deg), degToRad(e.yaw_deg)});
+  return fromEulerZyx(
+      EulerZyxRad{degToRad(e.roll_deg), degToRad(e.pitch_deg), degToRad(e.yaw_deg)});
 }
 
 double angularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {

@@ -31,12 +31,18 @@ void installStopSignalHandlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-bool stopRequested() { return g_stop.load(std::memory_order_relaxed); }
-void requestStop() { g_stop.store(true); }
+bool stopRequested() {
+  return g_stop.load(std::memory_order_relaxed);
+}
+void requestStop() {
+  g_stop.store(true);
+}
 void clearStopRequest() {
   g_stop.store(false);
   g_signal.store(0);
 }
-int stopSignalNumber() { return g_signal.load(); }
+int stopSignalNumber() {
+  return g_signal.load();
+}
 
 }  // namespace periscope::core

@@ -141,7 +141,7 @@ TelemetryWriter::~TelemetryWriter() {
 }
 
 Result<TelemetryStream*> TelemetryWriter::addStream(std::string_view name,
-                                                   std::span<const std::string_view> columns) {
+                                                    std::span<const std::string_view> columns) {
   if (columns.empty() || columns.size() > kMaxTelemetryColumns) {
     return Error{"telemetry stream '" + std::string(name) + "' needs 1 to " +
                  std::to_string(kMaxTelemetryColumns) + " columns"};
@@ -165,8 +165,8 @@ Result<TelemetryStream*> TelemetryWriter::addStream(std::string_view name,
     std::fputs(cols[i].c_str(), f);
   }
   std::fputc('\n', f);
-  auto stream = std::unique_ptr<TelemetryStream>(
-      new TelemetryStream(std::string(name), std::move(cols), impl_->options.queue_capacity_records));
+  auto stream = std::unique_ptr<TelemetryStream>(new TelemetryStream(
+      std::string(name), std::move(cols), impl_->options.queue_capacity_records));
   stream->queue_->file = f;
   impl_->streams.push_back(std::move(stream));
   return impl_->streams.back().get();

@@ -46,8 +46,8 @@ struct StereoCalibration {
   EyeCamera left;
   EyeCamera right;
   Eigen::Vector3d right_from_left_mm = Eigen::Vector3d(-30, 0, 0);  // OpenCV's T, millimetres
-  double rms_px = -1;      // reprojection RMS of the calibration; -1 when not calibrated
-  std::string origin;      // "default (approximate)", a file path, ...
+  double rms_px = -1;  // reprojection RMS of the calibration; -1 when not calibrated
+  std::string origin;  // "default (approximate)", a file path, ...
 };
 
 // Ray in the camera frame (need not be unit) -> distorted pixel. nullopt if the ray does not
@@ -56,7 +56,8 @@ std::optional<Eigen::Vector2d> projectRay(const CameraIntrinsics& cam, const Eig
 
 // Distorted pixel -> unit ray in the camera frame (iterative inverse of projectRay; accurate to
 // better than 1e-9 rad inside the image). nullopt if the iteration does not converge.
-std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam, const Eigen::Vector2d& px);
+std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam,
+                                              const Eigen::Vector2d& px);
 
 // Approximate Ovrvision (original) model, 640x480 per eye, fisheye, about 92 degrees horizontal
 // field of view. Not a calibration: good enough to see a plausible picture until a calibration

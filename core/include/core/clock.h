@@ -23,9 +23,15 @@ constexpr DurationNs kNsPerUs = 1'000;
 constexpr DurationNs kNsPerMs = 1'000'000;
 constexpr DurationNs kNsPerS = 1'000'000'000;
 
-constexpr double nsToMs(DurationNs ns) { return static_cast<double>(ns) / 1e6; }
-constexpr double nsToUs(DurationNs ns) { return static_cast<double>(ns) / 1e3; }
-constexpr double nsToS(DurationNs ns) { return static_cast<double>(ns) / 1e9; }
+constexpr double nsToMs(DurationNs ns) {
+  return static_cast<double>(ns) / 1e6;
+}
+constexpr double nsToUs(DurationNs ns) {
+  return static_cast<double>(ns) / 1e3;
+}
+constexpr double nsToS(DurationNs ns) {
+  return static_cast<double>(ns) / 1e9;
+}
 // Rounds to the nearest nanosecond.
 constexpr DurationNs msToNs(double ms) {
   return static_cast<DurationNs>(ms * 1e6 + (ms >= 0 ? 0.5 : -0.5));

@@ -12,6 +12,8 @@
 // Bind a section's own values before its sub-sections (TOML puts keys under the last header).
 #pragma once
 
+#include <toml++/toml.h>
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -19,7 +21,6 @@
 #include <memory>
 #include <string>
 #include <string_view>
-#include <toml++/toml.h>
 #include <utility>
 #include <vector>
 
@@ -84,8 +85,8 @@ class ConfigBinder {
                 const toml::node& value);
   void numberList(std::string_view key, double* v, std::size_t n, Range<double> range,
                   std::string_view doc);
-  void choiceImpl(std::string_view key, std::string& v, const std::vector<std::string_view>& allowed,
-                  std::string_view doc);
+  void choiceImpl(std::string_view key, std::string& v,
+                  const std::vector<std::string_view>& allowed, std::string_view doc);
   void fail(std::string_view key, const toml::node* given, const std::string& why);
   std::string path(std::string_view key) const;
 

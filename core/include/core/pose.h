@@ -54,7 +54,11 @@ double angularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond&
 Pose interpolate(const Pose& a, const Pose& b, double t);
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double degToRad(double deg) { return deg * kPi / 180.0; }
-constexpr double radToDeg(double rad) { return rad * 180.0 / kPi; }
+constexpr double degToRad(double deg) {
+  return deg * kPi / 180.0;
+}
+constexpr double radToDeg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 }  // namespace periscope::core

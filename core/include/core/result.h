@@ -1,4 +1,5 @@
-// core/result.h — a value or an Error that says what failed (device and runtime failures are values).
+// core/result.h — a value or an Error that says what failed (device and runtime failures are
+// values).
 #pragma once
 
 #include <cassert>
@@ -16,7 +17,7 @@ struct Error {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : v_(std::move(value)) {}      // NOLINT: implicit by design
   Result(Error error) : v_(std::move(error)) {}  // NOLINT
 
   bool ok() const { return v_.index() == 0; }

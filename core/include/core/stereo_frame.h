@@ -15,10 +15,10 @@
 namespace periscope::core {
 
 enum class PixelFormat : std::uint8_t {
-  kBgr8,   // OpenCV's native order
+  kBgr8,  // OpenCV's native order
   kRgb8,
   kBgra8,
-  kYuyv,   // 4:2:2, Y0 U Y1 V per two pixels (UVC cameras)
+  kYuyv,  // 4:2:2, Y0 U Y1 V per two pixels (UVC cameras)
   kGray8,
 };
 
@@ -40,7 +40,7 @@ constexpr int bytesPerPixel(PixelFormat f) {
 const char* pixelFormatName(PixelFormat f);
 
 struct StereoFrame {
-  int width_px = 0;   // whole side-by-side frame (both eyes)
+  int width_px = 0;  // whole side-by-side frame (both eyes)
   int height_px = 0;
   PixelFormat format = PixelFormat::kBgr8;
   std::vector<std::uint8_t> pixels;

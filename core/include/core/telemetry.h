@@ -38,13 +38,13 @@ struct TelemetryValue {
     double r;
   };
   TelemetryValue() : i(0) {}
-  TelemetryValue(std::int64_t v) : kind(Kind::kInt), i(v) {}  // NOLINT: implicit by design
-  TelemetryValue(int v) : kind(Kind::kInt), i(v) {}           // NOLINT
+  TelemetryValue(std::int64_t v) : kind(Kind::kInt), i(v) {}   // NOLINT: implicit by design
+  TelemetryValue(int v) : kind(Kind::kInt), i(v) {}            // NOLINT
   TelemetryValue(std::uint32_t v) : kind(Kind::kInt), i(v) {}  // NOLINT
   TelemetryValue(std::uint64_t v) : kind(Kind::kInt), i(static_cast<std::int64_t>(v)) {}  // NOLINT
-  TelemetryValue(bool v) : kind(Kind::kInt), i(v ? 1 : 0) {}  // NOLINT
-  TelemetryValue(double v) : kind(Kind::kReal), r(v) {}       // NOLINT
-  TelemetryValue(float v) : kind(Kind::kReal), r(v) {}        // NOLINT
+  TelemetryValue(bool v) : kind(Kind::kInt), i(v ? 1 : 0) {}                              // NOLINT
+  TelemetryValue(double v) : kind(Kind::kReal), r(v) {}                                   // NOLINT
+  TelemetryValue(float v) : kind(Kind::kReal), r(v) {}                                    // NOLINT
 };
 
 struct TelemetryRow {
@@ -121,8 +121,8 @@ class TelemetryWriter {
   }
   template <class Record>
   Result<TelemetryStream*> addStream(std::string_view name) {
-    return addStream(name, std::span<const std::string_view>(Record::kColumns.data(),
-                                                             Record::kColumns.size()));
+    return addStream(
+        name, std::span<const std::string_view>(Record::kColumns.data(), Record::kColumns.size()));
   }
 
   // Blocks until every record accepted before the call is written and flushed to the OS.

@@ -10,7 +10,7 @@ namespace periscope::core {
 
 struct TelemetryConfig {
   bool enabled = true;
-  std::string directory = "runs/latest";   // created if missing; files are overwritten
+  std::string directory = "runs/latest";       // created if missing; files are overwritten
   std::int64_t queue_capacity_records = 8192;  // per stream; a full queue drops and counts
   int drain_period_ms = 5;
 
