@@ -104,11 +104,22 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
   const core::TimestampNs end_ns =
       o.seconds > 0 ? core::Clock::nowNs() + core::sToNs(o.seconds) : INT64_MAX;
   core::TimestampNs next_print = core::Clock::nowNs() + core::kNsPerS;
+  bool printed_latency = false;  // the chosen latency, once, when the passthrough first runs
   while (!core::stopRequested() && core::Clock::nowNs() < end_ns) {
     core::Clock::sleepUntilNs(std::min(next_print, end_ns));
     if (core::Clock::nowNs() < next_print) continue;
     next_print += core::kNsPerS;
     const auto st = supervisor.state();
+    if (st.status && !printed_latency) {
+      const audio::LatencyChoice& l = st.status->latency;
+      std::printf("latency: device %.2f ms%s", l.device_latency_ms, l.device_auto ? " (auto)" : "");
+      if (st.status->split)
+        std::printf(", bridge target %.2f ms%s%s", l.bridge_target_ms,
+                    l.bridge_auto ? " (auto)" : "", l.stepped_up ? " (stepped up)" : "");
+      std::printf("; %s\n", l.summary.c_str());
+      std::fflush(stdout);
+      printed_latency = true;
+    }
     if (st.status)
       spdlog::info(
           "audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "

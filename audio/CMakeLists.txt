@@ -11,6 +11,7 @@ add_library(periscope_audio
   src/clock_bridge.cpp
   src/delay_estimate.cpp
   src/drift_controller.cpp
+  src/latency_search.cpp
   src/supervisor.cpp
   src/wav_process.cpp
   src/portaudio/pa_common.cpp

@@ -88,7 +88,8 @@ BENCHMARK(BM_JackDeviceRoundTrip)->Arg(64)->Arg(128)->Iterations(1)->Unit(benchm
 // into its inputs and records its outputs in the same JACK cycle.
 void BM_JackPassthroughPath(benchmark::State& state) {
   const int period = static_cast<int>(state.range(0));
-  const bool split = state.range(1) != 0;  // 1: split, default 5 ms target; 2: 3 ms target
+  // 1: split, 5 ms target; 2: 3 ms target; 3: auto target (probed at open)
+  const bool split = state.range(1) != 0;
   testing::JackDummyServer server(period);
   if (!server.ready()) {
     state.SkipWithError("jackd -d dummy did not start");
@@ -96,6 +97,7 @@ void BM_JackPassthroughPath(benchmark::State& state) {
   }
   auto c = jackConfig("bench_pt");
   c.mode = split ? "split" : "duplex";
+  if (state.range(1) == 1) c.bridge_target_ms = 5.0;
   if (state.range(1) == 2) c.bridge_target_ms = 3.0;
   c.highpass_enabled = false;  // its phase would shift the correlation peak by a fraction
   double frames = 0;
@@ -126,6 +128,7 @@ void BM_JackPassthroughPath(benchmark::State& state) {
       return;
     }
     frames = est.delay_frames;
+    if (split) state.counters["bridge_target_ms"] = (*p)->status().latency.bridge_target_ms;
   }
   state.counters["path_frames"] = frames;
   state.counters["path_ms"] = 1e3 * frames / 48000.0;
@@ -137,6 +140,8 @@ BENCHMARK(BM_JackPassthroughPath)
     ->Args({64, 1})
     ->Args({128, 1})
     ->Args({64, 2})  // a 3 ms target needs a block well under it: 64 frames only
+    ->Args({64, 3})
+    ->Args({128, 3})
     ->ArgNames({"period", "split"})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);

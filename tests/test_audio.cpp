@@ -20,6 +20,7 @@
 #include "audio/delay_estimate.h"
 #include "audio/devices.h"
 #include "audio/jack_patch.h"
+#include "audio/latency_search.h"
 #include "audio/passthrough.h"
 #include "audio/round_trip.h"
 #include "audio/spsc_ring.h"
@@ -196,6 +197,7 @@ struct DriftRun {
 // +-0.25 ms of scheduling jitter (deterministic), as real callbacks do.
 DriftRun simulateDrift(double ppm, double minutes) {
   AudioConfig c;
+  c.bridge_target_ms = 5.0;  // the band below is stated for a 240-frame target
   auto settings = c.bridgeSettings(kRate, kRate);
   auto bridge = ClockBridge::create(settings);
   EXPECT_TRUE(bridge.ok());
@@ -262,6 +264,7 @@ TEST(ClockBridge, TracksPlusMinus200ppmForTenMinutesWithoutUnderruns) {
 
 TEST(ClockBridge, LargeErrorIsAHardResync) {
   AudioConfig c;
+  c.bridge_target_ms = 5.0;
   auto bridge = ClockBridge::create(c.bridgeSettings(kRate, kRate));
   ASSERT_TRUE(bridge.ok());
   std::vector<float> block(64 * 2, 0.1f), out(64 * 2);
@@ -283,6 +286,94 @@ TEST(ClockBridge, RejectsATargetTheRingCannotHold) {
   auto bridge = ClockBridge::create(s);
   ASSERT_FALSE(bridge.ok());
   EXPECT_NE(bridge.error().message.find("target fill 5000"), std::string::npos);
+}
+
+TEST(ClockBridge, ANewTargetIsAppliedByThePullAsARefillNotAResync) {
+  AudioConfig c;
+  c.bridge_target_ms = 2.0;  // 96 frames
+  auto bridge = ClockBridge::create(c.bridgeSettings(kRate, kRate));
+  ASSERT_TRUE(bridge.ok());
+  auto& b = **bridge;
+  std::vector<float> block(64 * 2, 0.1f), out(64 * 2);
+  core::TimestampNs t = 0;
+  const auto cycle = [&] {  // one 64-frame period: push, then pull, as in one JACK cycle
+    b.push(block.data(), 64, t);
+    b.pull(out.data(), 64, t);
+    t += 1'333'333;
+  };
+  for (int i = 0; i < 20; ++i) cycle();
+  EXPECT_TRUE(b.status().playing);
+  EXPECT_EQ(b.status().target_fill_frames, 96u);
+  b.setTargetFillFrames(480);  // 10 ms: the ring must refill, output silent meanwhile
+  EXPECT_EQ(b.status().target_fill_frames, 96u) << "applied by the consumer, not the caller";
+  cycle();
+  EXPECT_EQ(b.status().target_fill_frames, 480u);
+  EXPECT_FALSE(b.status().playing);
+  EXPECT_EQ(out[0], 0.0f);
+  // The producer runs ahead (as a faster input clock would) until the new target is reached.
+  for (int i = 0; i < 4; ++i) b.push(block.data(), 64, t);  // ~160 + 256 frames
+  for (int i = 0; i < 20; ++i) cycle();
+  EXPECT_TRUE(b.status().playing);
+  EXPECT_NEAR(b.status().fill_frames, 480.0, 100.0) << "held at the new target, not the old 96";
+  b.setTargetFillFrames(1'000'000);  // clamped to half the ring
+  cycle();
+  EXPECT_EQ(b.status().target_fill_frames, b.capacityFrames() / 2);
+  EXPECT_EQ(b.status().resync_count, 0u) << "a retarget is not a resync";
+  EXPECT_EQ(b.status().underrun_count, 0u);
+}
+
+// ---- auto latency search ------------------------------------------------------------------
+
+TEST(LatencySearch, KeepsTheFirstCleanCandidateFromLowToHigh) {
+  const std::vector<double> ladder{1.0, 2.0, 3.0, 5.0};
+  std::vector<double> tried;
+  const auto r = searchLowestClean(ladder, 10, [&](double ms) {
+    tried.push_back(ms);
+    LatencyTrial t;
+    t.ran = true;
+    t.underruns = ms < 3.0 ? 2 : 0;
+    return t;
+  });
+  EXPECT_TRUE(r.clean);
+  EXPECT_EQ(r.chosen, 2u);
+  EXPECT_EQ(r.tried, 3u);
+  EXPECT_EQ(tried, (std::vector<double>{1.0, 2.0, 3.0})) << "stops at the first clean one";
+  EXPECT_EQ(r.summary,
+            "1.00 ms: 2 underruns, 0 overruns, 2.00 ms: 2 underruns, 0 overruns, "
+            "3.00 ms: clean");
+}
+
+TEST(LatencySearch, NothingCleanWithinTheBoundFallsBackToTheHighest) {
+  const std::vector<double> ladder{1.0, 2.0, 3.0, 5.0, 8.0};
+  int calls = 0;
+  const auto r = searchLowestClean(ladder, 2, [&](double) {
+    ++calls;
+    LatencyTrial t;
+    t.ran = true;
+    t.overruns = 1;
+    return t;
+  });
+  EXPECT_EQ(calls, 2) << "bounded by max_trials";
+  EXPECT_FALSE(r.clean);
+  EXPECT_EQ(r.chosen, 4u);
+  // A stream that delivered no callbacks is not clean even with zero counts.
+  const auto stalled = searchLowestClean(ladder, 1, [](double) { return LatencyTrial{}; });
+  EXPECT_FALSE(stalled.clean);
+  EXPECT_NE(stalled.summary.find("no callbacks"), std::string::npos);
+}
+
+TEST(LatencySearch, LaddersStartAtTheFloorAndRiseToTheirTop) {
+  const auto bridge = bridgeLadderMs(128.0, kRate, kAutoBridgeMaxMs);  // 64 + 64 frames
+  ASSERT_FALSE(bridge.empty());
+  EXPECT_NEAR(bridge.front(), 2.6667, 1e-3);
+  EXPECT_EQ(bridge.back(), kAutoBridgeMaxMs);
+  EXPECT_TRUE(std::is_sorted(bridge.begin(), bridge.end()));
+  EXPECT_EQ(bridge[1], 3.0);
+  const auto device = deviceLadderMs(8.7, 34.8);
+  EXPECT_EQ(device.front(), 2.0);
+  EXPECT_LE(device.back(), 34.8);
+  EXPECT_NE(std::find(device.begin(), device.end(), 8.7), device.end());
+  EXPECT_TRUE(std::is_sorted(device.begin(), device.end()));
 }
 
 // ---- delay estimate -----------------------------------------------------------------------
@@ -459,6 +550,60 @@ TEST(JackStreams, SplitPassthroughWithSwapPutsLeftOnRight) {
   EXPECT_FALSE(r.left.found);
 }
 
+TEST(JackStreams, AutoBridgeTargetRunsCleanAndIsAtMostTheOldDefault) {
+  testing::JackDummyServer server(64);
+  ASSERT_TRUE(server.ready());
+  auto c = jackConfig("psauto");
+  c.mode = "split";
+  ASSERT_EQ(c.target_latency_ms, 0.0) << "auto is the default";
+  ASSERT_EQ(c.bridge_target_ms, 0.0) << "auto is the default";
+  auto p = openPassthrough(c);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  const PassthroughStatus st = (*p)->status();
+  const LatencyChoice& l = st.latency;
+  std::printf("auto: %s (probe %.0f ms)\n", l.summary.c_str(), l.probe_ms);
+  EXPECT_TRUE(l.device_auto);
+  EXPECT_TRUE(l.bridge_auto);
+  EXPECT_FALSE(l.stepped_up);
+  EXPECT_TRUE(l.clean) << l.summary;
+  EXPECT_NEAR(l.device_latency_ms, 64e3 / kRate, 1e-6) << "JACK: the server's period";
+  // At least the floor (one 64-frame block each way), at most the 5 ms the default used to be.
+  EXPECT_GE(l.bridge_target_ms, 128e3 / kRate - 0.03);
+  EXPECT_LE(l.bridge_target_ms, 5.0) << l.summary;
+  EXPECT_NE(l.summary.find("JACK period 64 frames"), std::string::npos) << l.summary;
+  EXPECT_NE(l.summary.find("clean"), std::string::npos) << l.summary;
+  EXPECT_LE(l.probe_ms, c.probe_budget_ms + 3000.0) << "bounded (slack: one window + refill)";
+}
+
+TEST(JackStreams, ATooSmallBridgeTargetIsSteppedUpToTheFloor) {
+  testing::JackDummyServer server(64);
+  ASSERT_TRUE(server.ready());
+  auto c = jackConfig("psstep");
+  c.mode = "split";
+  c.bridge_target_ms = 0.5;  // 24 frames: less than one 64-frame block
+  auto p = openPassthrough(c);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  // Applied by the next pull; wait for it (bounded) rather than for a time.
+  const auto start = core::Clock::nowNs();
+  while ((*p)->status().latency.bridge_target_ms < 1.0 &&
+         core::Clock::nowNs() - start < core::sToNs(10))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const LatencyChoice l = (*p)->status().latency;
+  EXPECT_FALSE(l.bridge_auto);
+  EXPECT_TRUE(l.stepped_up);
+  EXPECT_NEAR(l.bridge_target_ms, 128e3 / kRate, 0.03);
+  EXPECT_NE(l.summary.find("stepped up"), std::string::npos) << l.summary;
+
+  // A target above the floor is taken as configured.
+  c.bridge_target_ms = 4.0;
+  c.jack_client_name = "psstep4";
+  p->reset();  // close the first before opening the second
+  auto q = openPassthrough(c);
+  ASSERT_TRUE(q.ok()) << q.error().message;
+  EXPECT_FALSE((*q)->status().latency.stepped_up);
+  EXPECT_NEAR((*q)->status().latency.bridge_target_ms, 4.0, 0.03);
+}
+
 TEST(JackStreams, MissingDeviceIsAClearError) {
   testing::JackDummyServer server;
   ASSERT_TRUE(server.ready());
@@ -565,8 +710,11 @@ TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
       "--set audio.host_api=jack --set audio.jack_client_name=pslive "
       "--set audio.mode=split --set audio.status_period_ms=100 "
       "--set telemetry.directory=" +
-      dir.string() + " audio --seconds 2");
+      dir.string() + " audio --seconds 4");  // the auto probe takes its share first
   EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("latency: device 1.33 ms (auto), bridge target"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("(auto); JACK period 64 frames"), std::string::npos) << r.out;
   std::ifstream csv(dir / "audio.csv");
   std::string header, row;
   std::getline(csv, header);

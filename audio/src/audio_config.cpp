@@ -1,6 +1,7 @@
 // audio/audio_config.cpp — binds [audio] keys with ranges and docs; derives chain/bridge settings.
 #include "audio/audio_config.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace periscope::audio {
@@ -22,11 +23,15 @@ ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz, double out
   s.input_rate_hz = input_rate_hz;
   s.output_rate_hz = output_rate_hz;
   s.target_fill_frames =
-      static_cast<std::size_t>(std::lround(bridge_target_ms * 1e-3 * input_rate_hz));
+      // Auto starts at the top of its ladder (safe while the device latency is probed); the
+      // probe then steps it down. The ring is sized for the top either way.
+      static_cast<std::size_t>(std::lround(
+          (bridge_target_ms > 0 ? bridge_target_ms : kAutoBridgeMaxMs) * 1e-3 * input_rate_hz));
   s.resync_error_frames = bridge_resync_ms * 1e-3 * input_rate_hz;
   std::size_t cap = 1024;
-  while (cap < 4 * (s.target_fill_frames + static_cast<std::size_t>(s.resync_error_frames)))
-    cap <<= 1;
+  const auto top_frames = static_cast<std::size_t>(
+      std::lround(std::max(bridge_target_ms, kAutoBridgeMaxMs) * 1e-3 * input_rate_hz));
+  while (cap < 4 * (top_frames + static_cast<std::size_t>(s.resync_error_frames))) cap <<= 1;
   s.capacity_frames = cap;
   s.quality = resampler == "sinc_medium" ? ResamplerQuality::kSincMedium
               : resampler == "sinc_best" ? ResamplerQuality::kSincBest
@@ -55,10 +60,13 @@ void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
   b.value("frames_per_buffer", c.frames_per_buffer, {0, 4096},
           "Frames per callback; 0 lets the host choose (JACK: its period)");
   b.value("target_latency_ms", c.target_latency_ms, {0.0, 500.0},
-          "Suggested device latency (ms); 0: the device's default low latency");
+          "Suggested device latency (ms); 0: auto, the lowest that runs without underruns "
+          "(probed at start; on JACK the server's period)");
   b.value("jack_client_name", c.jack_client_name, "JACK client name PortAudio registers");
-  b.value("bridge_target_ms", c.bridge_target_ms, {0.5, 200.0},
-          "Split streams: ring-buffer fill the drift loop holds (ms of input)");
+  b.value("bridge_target_ms", c.bridge_target_ms, {0.0, 200.0},
+          "Split streams: ring-buffer fill the drift loop holds (ms of input); 0: auto, the "
+          "lowest that runs without underruns (probed at start, at most 20 ms); a value below "
+          "one input plus one output block is stepped up to that");
   b.value("bridge_resync_ms", c.bridge_resync_ms, {1.0, 1000.0},
           "Split streams: fill error beyond which the ring is re-centred at once (ms)");
   b.choice("resampler", c.resampler, {"sinc_fastest", "sinc_medium", "sinc_best", "linear"},
@@ -76,6 +84,10 @@ void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
   b.value("mute", c.mute, "Silence the output (meters then read the silence)");
   b.value("swap_channels", c.swap_channels, "Swap left and right");
   b.value("mono", c.mono, "Fold to mono, (L + R) / 2 on both ears");
+  b.value("probe_window_ms", c.probe_window_ms, {100, 5000},
+          "Auto latency: how long each candidate runs before it counts as clean (ms)");
+  b.value("probe_budget_ms", c.probe_budget_ms, {200, 60000},
+          "Auto latency: the whole probe takes at most about this long (ms)");
   b.value("retry_period_ms", c.retry_period_ms, {100, 60000},
           "A missing or vanished device is retried this often (ms)");
   b.value("status_period_ms", c.status_period_ms, {10, 10000}, "audio.csv row period (ms)");

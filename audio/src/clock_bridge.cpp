@@ -47,7 +47,13 @@ core::Result<std::unique_ptr<ClockBridge>> ClockBridge::create(const ClockBridge
 }
 
 ClockBridge::ClockBridge(const ClockBridgeSettings& s, std::unique_ptr<Resampler> r)
-    : s_(s), ring_(s.capacity_frames), resampler_(std::move(r)), controller_(s.controller) {
+    : s_(s),
+      ring_(s.capacity_frames),
+      resampler_(std::move(r)),
+      controller_(s.controller),
+      target_fill_frames_(s.target_fill_frames),
+      requested_target_(s.target_fill_frames),
+      applied_target_(s.target_fill_frames) {
   // Enough for one pull at the fastest allowed consumption plus the resampler's appetite.
   staging_capacity_frames_ =
       static_cast<std::size_t>(std::ceil(s.max_block_frames * (1.0 + s.controller.max_correction) *
@@ -88,7 +94,14 @@ double ClockBridge::estimatedFill(core::TimestampNs now_ns) const {
 
 void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns) {
   assert(frames <= s_.max_block_frames && "pull() larger than max_block_frames: chunk it");
-  const double target = static_cast<double>(s_.target_fill_frames);
+  const std::size_t requested = requested_target_.load(std::memory_order_relaxed);
+  bool retarget = false;
+  if (requested != target_fill_frames_) {  // a new target from the probe: resync to it
+    target_fill_frames_ = requested;
+    applied_target_.store(requested, std::memory_order_relaxed);
+    retarget = true;
+  }
+  const double target = static_cast<double>(target_fill_frames_);
   const double fill = estimatedFill(now_ns);
   fill_frames_.store(fill, std::memory_order_relaxed);
   double error = fill - target;
@@ -99,10 +112,11 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
       filling_ = false;
       controller_.relock();
     }
+    playing_.store(!filling_, std::memory_order_relaxed);
     return;
   }
-  if (std::fabs(error) > s_.resync_error_frames) {
-    resyncs_.fetch_add(1, std::memory_order_relaxed);
+  if (retarget || std::fabs(error) > s_.resync_error_frames) {
+    if (!retarget) resyncs_.fetch_add(1, std::memory_order_relaxed);
     controller_.relock();
     if (error > 0) {
       const auto excess = static_cast<std::size_t>(error);
@@ -113,6 +127,7 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
       error = estimatedFill(now_ns) - target;
     } else {
       filling_ = true;
+      playing_.store(false, std::memory_order_relaxed);
       std::memset(out, 0, frames * 2 * sizeof(float));
       return;
     }
@@ -123,6 +138,12 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
   const double ratio = 1.0 + correction;  // input consumed per output, relative to nominal
   ratio_.store(ratio, std::memory_order_relaxed);
   resample(out, frames, (s_.output_rate_hz / s_.input_rate_hz) / ratio);
+  playing_.store(!filling_, std::memory_order_relaxed);
+}
+
+void ClockBridge::setTargetFillFrames(std::size_t frames) {
+  requested_target_.store(std::clamp<std::size_t>(frames, 1, ring_.capacityFrames() / 2),
+                          std::memory_order_relaxed);
 }
 
 void ClockBridge::resample(float* out, std::size_t frames, double src_ratio) {
@@ -179,6 +200,8 @@ ClockBridgeStatus ClockBridge::status() const {
   st.overrun_count = overruns_.load(std::memory_order_relaxed);
   st.resync_count = resyncs_.load(std::memory_order_relaxed);
   st.locked = locked_.load(std::memory_order_relaxed);
+  st.playing = playing_.load(std::memory_order_relaxed);
+  st.target_fill_frames = applied_target_.load(std::memory_order_relaxed);
   return st;
 }
 

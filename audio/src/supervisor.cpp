@@ -85,7 +85,15 @@ struct AudioSupervisor::Impl {
         continue;
       }
       std::unique_ptr<Passthrough> p = std::move(*opened);
-      spdlog::info("audio: {}", p->status().description);
+      {
+        const PassthroughStatus st = p->status();
+        spdlog::info("audio: {}", st.description);
+        const LatencyChoice& l = st.latency;
+        if (l.stepped_up || !l.clean)
+          spdlog::warn("audio: latency: {}", l.summary);
+        else
+          spdlog::info("audio: latency: {} (probe {:.0f} ms)", l.summary, l.probe_ms);
+      }
       const core::TimestampNs started_ns = core::Clock::nowNs();
       for (;;) {
         if (!waitMs(config.status_period_ms)) return;

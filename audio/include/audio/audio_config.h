@@ -13,6 +13,8 @@
 
 namespace periscope::audio {
 
+inline constexpr double kAutoBridgeMaxMs = 20.0;  // top of the auto bridge-target ladder
+
 struct AudioConfig {
   bool enabled = true;
   std::string host_api = "default";  // default, alsa, jack
@@ -20,12 +22,16 @@ struct AudioConfig {
   std::string output_device;
   std::string mode = "auto";  // auto: one duplex stream iff same device; duplex; split
   double sample_rate_hz = 48000.0;
-  int frames_per_buffer = 0;       // 0: paFramesPerBufferUnspecified (JACK's period)
-  double target_latency_ms = 0.0;  // 0: the device's default low latency
+  int frames_per_buffer = 0;  // 0: paFramesPerBufferUnspecified (JACK's period)
+  // 0 (auto): the lowest suggested latency that runs without xruns, probed at open (JACK: the
+  // server's period, nothing to probe). See audio/latency_search.h.
+  double target_latency_ms = 0.0;
   std::string jack_client_name = "periscope";
 
   // Split streams (two clocks): ring + adaptive resampler.
-  double bridge_target_ms = 5.0;           // ring fill the drift loop holds
+  // Ring fill the drift loop holds. 0 (auto): the lowest that runs without underruns, probed at
+  // open up to kAutoBridgeMaxMs. A value below one input plus one output block is stepped up.
+  double bridge_target_ms = 0.0;
   double bridge_resync_ms = 20.0;          // fill error beyond this: hard resync
   std::string resampler = "sinc_fastest";  // sinc_fastest, sinc_medium, sinc_best, linear
   double wide_bandwidth_hz = 1.0;          // drift loop while locking
@@ -40,6 +46,11 @@ struct AudioConfig {
   bool mute = false;
   bool swap_channels = false;
   bool mono = false;
+
+  // The auto probe: each candidate runs this long (after a short warm-up); all of them together
+  // at most probe_budget_ms.
+  int probe_window_ms = 400;
+  int probe_budget_ms = 5000;
 
   int retry_period_ms = 2000;  // a missing or vanished device is retried this often
   int status_period_ms = 250;  // audio.csv rows

@@ -9,6 +9,8 @@
 // sawtooth between the two clocks does not reach the DriftController. An error larger than
 // resync_error_frames is a hard resync: excess frames are dropped, or (too empty) output is
 // silent until the ring refills to the target; the controller goes back to wide bandwidth.
+// setTargetFillFrames() (control thread, for the latency probe) is applied by the next pull in
+// the same way: a resync to the new target.
 #pragma once
 
 #include <atomic>
@@ -43,6 +45,8 @@ struct ClockBridgeStatus {
   std::uint64_t overrun_count = 0;   // pushes that did not fit
   std::uint64_t resync_count = 0;
   bool locked = false;
+  bool playing = false;                // false while (re)filling to the target: output is silent
+  std::size_t target_fill_frames = 0;  // the target the consumer last applied
 };
 
 class ClockBridge {
@@ -60,6 +64,10 @@ class ClockBridge {
 
   ClockBridgeStatus status() const;
 
+  // Control thread. Clamped to [1, capacity / 2]; takes effect at the next pull().
+  void setTargetFillFrames(std::size_t frames);
+  std::size_t capacityFrames() const { return ring_.capacityFrames(); }
+
  private:
   struct Resampler;
   ClockBridge(const ClockBridgeSettings& s, std::unique_ptr<Resampler> r);
@@ -76,6 +84,10 @@ class ClockBridge {
   double src_held_frames_ = 0.0;  // input inside libsamplerate, not yet turned into output
   double last_src_ratio_ = 0.0;
   bool filling_ = true;  // before the first lock or after a low resync: silent until target
+  std::size_t target_fill_frames_;                // consumer's copy of the target
+  std::atomic<std::size_t> requested_target_{0};  // written by setTargetFillFrames()
+  std::atomic<std::size_t> applied_target_{0};
+  std::atomic<bool> playing_{false};
 
   // Producer's last push, for the fill estimate (seqlock: odd while being written).
   std::atomic<std::uint32_t> push_seq_{0};

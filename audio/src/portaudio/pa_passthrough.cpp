@@ -1,8 +1,13 @@
 // audio/src/portaudio/pa_passthrough.cpp — the PortAudio backend of Passthrough: duplex and split.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstring>
+#include <optional>
+#include <thread>
 
+#include "audio/latency_search.h"
 #include "audio/passthrough.h"
 #include "pa_common.h"
 
@@ -40,15 +45,16 @@ struct StreamCloser {
 };
 using StreamPtr = std::unique_ptr<PaStream, StreamCloser>;
 
-core::Result<PaStreamParameters> streamParameters(const AudioConfig& c, PaDeviceIndex d,
-                                                  bool input) {
+// suggested_ms > 0: that latency; else the device's default low latency.
+core::Result<PaStreamParameters> streamParameters(PaDeviceIndex d, bool input,
+                                                  double suggested_ms) {
   const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
   PaStreamParameters p{};
   p.device = d;
   p.channelCount = kChannels;
   p.sampleFormat = paFloat32;
-  p.suggestedLatency = c.target_latency_ms > 0
-                           ? c.target_latency_ms / 1e3
+  p.suggestedLatency = suggested_ms > 0
+                           ? suggested_ms / 1e3
                            : (input ? info->defaultLowInputLatency : info->defaultLowOutputLatency);
   p.hostApiSpecificStreamInfo = nullptr;
   return p;
@@ -81,7 +87,17 @@ core::Status startStream(PaStream* s, const std::string& what) {
   return {};
 }
 
-class DuplexPassthrough final : public Passthrough {
+// What the probe needs beyond the public interface.
+class PaPassthrough : public Passthrough {
+ public:
+  virtual ClockBridge* bridge() { return nullptr; }
+  void setLatencyChoice(LatencyChoice c) { latency_ = std::move(c); }  // before it is shared
+
+ protected:
+  LatencyChoice latency_;
+};
+
+class DuplexPassthrough final : public PaPassthrough {
  public:
   DuplexPassthrough(std::unique_ptr<pa::Session> session, const AudioConfig& c, std::string desc)
       : session_(std::move(session)),
@@ -89,9 +105,9 @@ class DuplexPassthrough final : public Passthrough {
         rate_hz_(c.sample_rate_hz),
         description_(std::move(desc)) {}
 
-  core::Status open(const AudioConfig& c, PaDeviceIndex d) {
-    auto in = streamParameters(c, d, true);
-    auto out = streamParameters(c, d, false);
+  core::Status open(const AudioConfig& c, PaDeviceIndex d, double suggested_ms) {
+    auto in = streamParameters(d, true, suggested_ms);
+    auto out = streamParameters(d, false, suggested_ms);
     auto s = openStream(c, &*in, &*out, &DuplexPassthrough::callback, this);
     if (!s) return s.error();
     stream_ = std::move(*s);
@@ -106,8 +122,10 @@ class DuplexPassthrough final : public Passthrough {
     st.frames_per_callback = counters_.frames.load(std::memory_order_relaxed);
     st.underrun_count = counters_.underruns.load(std::memory_order_relaxed);
     st.overrun_count = counters_.overruns.load(std::memory_order_relaxed);
+    st.input_frames_per_callback = st.frames_per_callback;
     st.buffering_latency_ms = 2e3 * static_cast<double>(st.frames_per_callback) / rate_hz_;
     st.meters = chain_.meters();
+    st.latency = latency_;
     return st;
   }
   bool active() const override { return stream_ && Pa_IsStreamActive(stream_.get()) == 1; }
@@ -136,7 +154,7 @@ class DuplexPassthrough final : public Passthrough {
   StreamPtr stream_;
 };
 
-class SplitPassthrough final : public Passthrough {
+class SplitPassthrough final : public PaPassthrough {
  public:
   SplitPassthrough(std::unique_ptr<pa::Session> session, const AudioConfig& c,
                    std::unique_ptr<ClockBridge> bridge, std::string desc)
@@ -147,9 +165,10 @@ class SplitPassthrough final : public Passthrough {
         rate_hz_(c.sample_rate_hz),
         description_(std::move(desc)) {}
 
-  core::Status open(const AudioConfig& c, PaDeviceIndex in_dev, PaDeviceIndex out_dev) {
-    auto in = streamParameters(c, in_dev, true);
-    auto out = streamParameters(c, out_dev, false);
+  core::Status open(const AudioConfig& c, PaDeviceIndex in_dev, PaDeviceIndex out_dev,
+                    double suggested_ms) {
+    auto in = streamParameters(in_dev, true, suggested_ms);
+    auto out = streamParameters(out_dev, false, suggested_ms);
     auto si = openStream(c, &*in, nullptr, &SplitPassthrough::inputCallback, this);
     if (!si) return si.error();
     auto so = openStream(c, nullptr, &*out, &SplitPassthrough::outputCallback, this);
@@ -175,11 +194,14 @@ class SplitPassthrough final : public Passthrough {
     st.overrun_count = in_counters_.overruns.load(std::memory_order_relaxed) + b.overrun_count;
     st.fill_frames = b.fill_frames;
     st.ratio = b.ratio;
-    const double in_frames =
-        static_cast<double>(in_counters_.frames.load(std::memory_order_relaxed));
-    st.buffering_latency_ms =
-        1e3 * (in_frames + static_cast<double>(st.frames_per_callback) + b.fill_frames) / rate_hz_;
+    st.input_frames_per_callback = in_counters_.frames.load(std::memory_order_relaxed);
+    st.buffering_latency_ms = 1e3 *
+                              (static_cast<double>(st.input_frames_per_callback) +
+                               static_cast<double>(st.frames_per_callback) + b.fill_frames) /
+                              rate_hz_;
     st.meters = chain_.meters();
+    st.latency = latency_;
+    st.latency.bridge_target_ms = 1e3 * static_cast<double>(b.target_fill_frames) / rate_hz_;
     return st;
   }
   bool active() const override {
@@ -187,6 +209,7 @@ class SplitPassthrough final : public Passthrough {
            Pa_IsStreamActive(output_.get()) == 1;
   }
   ProcessingChain& chain() override { return chain_; }
+  ClockBridge* bridge() override { return bridge_.get(); }
   ~SplitPassthrough() override {
     input_.reset();
     output_.reset();
@@ -238,13 +261,72 @@ class SplitPassthrough final : public Passthrough {
   StreamPtr input_, output_;
 };
 
+// ---- the auto-latency probe (control thread) ------------------------------------------------
+
+using Ms = std::chrono::milliseconds;
+
+core::TimestampNs msSince(core::TimestampNs t0) {
+  return (core::Clock::nowNs() - t0) / 1'000'000;
+}
+
+// Waits until both sides have called back a few times (block sizes known) or ~2 s passed, then
+// a little longer so start-up xruns (priming, JACK's first cycles) stay out of the window.
+void warmUp(const Passthrough& p) {
+  const core::TimestampNs t0 = core::Clock::nowNs();
+  for (;;) {
+    const PassthroughStatus st = p.status();
+    if ((st.callback_count >= 8 && st.input_frames_per_callback > 0) || msSince(t0) > 2000) break;
+    std::this_thread::sleep_for(Ms(5));
+  }
+  std::this_thread::sleep_for(Ms(100));
+}
+
+// Counts xruns over one window of the running streams.
+LatencyTrial measureWindow(const Passthrough& p, int window_ms) {
+  const PassthroughStatus a = p.status();
+  std::this_thread::sleep_for(Ms(window_ms));
+  const PassthroughStatus b = p.status();
+  LatencyTrial t;
+  t.ran = p.active() && b.callback_count > a.callback_count;
+  t.underruns = b.underrun_count - a.underrun_count;
+  t.overruns = b.overrun_count - a.overrun_count;
+  return t;
+}
+
+// Sets the bridge's target and, once it has refilled and plays, measures a window.
+LatencyTrial bridgeTrial(PaPassthrough& p, double target_ms, double rate_hz, int window_ms) {
+  ClockBridge& bridge = *p.bridge();
+  const auto frames = static_cast<std::size_t>(std::lround(target_ms * 1e-3 * rate_hz));
+  bridge.setTargetFillFrames(frames);
+  const core::TimestampNs t0 = core::Clock::nowNs();
+  for (;;) {  // the consumer applies it at its next pull, then refills (or drops) to it
+    const ClockBridgeStatus b = bridge.status();
+    if (b.target_fill_frames == frames && b.playing) break;
+    if (msSince(t0) > 500 + static_cast<core::TimestampNs>(target_ms)) return {};
+    std::this_thread::sleep_for(Ms(2));
+  }
+  std::this_thread::sleep_for(Ms(20));  // the drift loop's first corrections
+  return measureWindow(p, window_ms);
+}
+
+std::size_t trialsLeft(const AudioConfig& c, core::TimestampNs probe_start_ns) {
+  const double left_ms = static_cast<double>(c.probe_budget_ms - msSince(probe_start_ns));
+  return static_cast<std::size_t>(std::max(1.0, left_ms / (c.probe_window_ms + 150.0)));
+}
+
+std::string formatMs(double ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f ms", ms);
+  return buf;
+}
+
 }  // namespace
 
 core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c) {
   if (c.highpass_enabled && c.highpass_cutoff_hz >= c.sample_rate_hz / 2)
     return core::Error{"audio.highpass_cutoff_hz = " + std::to_string(c.highpass_cutoff_hz) +
                        ": must be below half of audio.sample_rate_hz"};
-  auto session = pa::Session::open(c.jack_client_name);
+  auto session = pa::Session::open(c.jack_client_name);  // held while probing: indices stay valid
   if (!session) return session.error();
   auto api = pa::resolveHostApi(c.host_api);
   if (!api) return api.error();
@@ -258,18 +340,122 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c)
         "audio.mode = \"duplex\" needs one device for input and output, but "
         "audio.input_device is " +
         pa::describeDevice(*in) + " and audio.output_device is " + pa::describeDevice(*out)};
-  if (!split) {
-    auto p = std::make_unique<DuplexPassthrough>(std::move(*session), c,
-                                                 "duplex stream on " + pa::describeDevice(*in));
-    if (auto st = p->open(c, *in); !st) return st.error();
-    return std::unique_ptr<Passthrough>(std::move(p));
+
+  // One attempt at one suggested latency: a fresh, running passthrough.
+  auto openAt = [&](double suggested_ms) -> core::Result<std::unique_ptr<PaPassthrough>> {
+    auto s = pa::Session::open(c.jack_client_name);  // nested: PortAudio counts them
+    if (!s) return s.error();
+    if (!split) {
+      auto p = std::make_unique<DuplexPassthrough>(std::move(*s), c,
+                                                   "duplex stream on " + pa::describeDevice(*in));
+      if (auto st = p->open(c, *in, suggested_ms); !st) return st.error();
+      return std::unique_ptr<PaPassthrough>(std::move(p));
+    }
+    auto bridge = ClockBridge::create(c.bridgeSettings(c.sample_rate_hz, c.sample_rate_hz));
+    if (!bridge) return bridge.error();
+    auto p = std::make_unique<SplitPassthrough>(
+        std::move(*s), c, std::move(*bridge),
+        "split streams " + pa::describeDevice(*in) + " -> " + pa::describeDevice(*out));
+    if (auto st = p->open(c, *in, *out, suggested_ms); !st) return st.error();
+    return std::unique_ptr<PaPassthrough>(std::move(p));
+  };
+
+  const core::TimestampNs probe_start = core::Clock::nowNs();
+  const auto isJack = [](PaDeviceIndex d) {
+    return Pa_GetHostApiInfo(Pa_GetDeviceInfo(d)->hostApi)->type == paJACK;
+  };
+  const bool jack = isJack(*in) || isJack(*out);
+  LatencyChoice choice;
+  choice.device_auto = c.target_latency_ms <= 0;
+  choice.bridge_auto = split && c.bridge_target_ms <= 0;
+  std::unique_ptr<PaPassthrough> p;
+  std::string device_summary, bridge_summary;
+
+  if (choice.device_auto && !jack) {
+    // Host APIs that size their buffers from the suggested latency: re-open per candidate.
+    const PaDeviceInfo* oi = Pa_GetDeviceInfo(*out);
+    const PaDeviceInfo* ii = Pa_GetDeviceInfo(*in);
+    const double low_ms = 1e3 * std::max(oi->defaultLowOutputLatency, ii->defaultLowInputLatency);
+    const double high_ms =
+        std::max(1e3 * std::max(oi->defaultHighOutputLatency, ii->defaultHighInputLatency), low_ms);
+    const std::vector<double> ladder = deviceLadderMs(low_ms, high_ms);
+    std::optional<core::Error> open_error;
+    const std::size_t max_trials = trialsLeft(c, probe_start);
+    const LatencySearchResult r = searchLowestClean(ladder, max_trials, [&](double ms) {
+      if (open_error) return LatencyTrial{};
+      p.reset();
+      auto q = openAt(ms);
+      if (!q) {
+        open_error = q.error();
+        return LatencyTrial{};
+      }
+      p = std::move(*q);
+      warmUp(*p);
+      return measureWindow(*p, c.probe_window_ms);
+    });
+    if (open_error) return *open_error;
+    if (r.chosen + 1 != r.tried) {  // nothing clean: the highest, which was not tried
+      p.reset();
+      auto q = openAt(ladder[r.chosen]);
+      if (!q) return q.error();
+      p = std::move(*q);
+      warmUp(*p);
+    }
+    choice.device_latency_ms = ladder[r.chosen];
+    choice.clean = r.clean;
+    device_summary = "device " + r.summary;
+  } else {
+    auto q = openAt(c.target_latency_ms);
+    if (!q) return q.error();
+    p = std::move(*q);
+    warmUp(*p);
+    const PassthroughStatus st = p->status();
+    if (jack) {
+      choice.device_latency_ms =
+          1e3 * static_cast<double>(st.frames_per_callback) / c.sample_rate_hz;
+      device_summary =
+          "JACK period " + std::to_string(st.frames_per_callback) + " frames (the server's)";
+    } else {
+      const PaDeviceInfo* oi = Pa_GetDeviceInfo(*out);
+      choice.device_latency_ms =
+          c.target_latency_ms > 0 ? c.target_latency_ms : 1e3 * oi->defaultLowOutputLatency;
+      device_summary = "device " + formatMs(choice.device_latency_ms) + " (configured)";
+    }
   }
-  auto bridge = ClockBridge::create(c.bridgeSettings(c.sample_rate_hz, c.sample_rate_hz));
-  if (!bridge) return bridge.error();
-  auto p = std::make_unique<SplitPassthrough>(
-      std::move(*session), c, std::move(*bridge),
-      "split streams " + pa::describeDevice(*in) + " -> " + pa::describeDevice(*out));
-  if (auto st = p->open(c, *in, *out); !st) return st.error();
+
+  if (split) {
+    const PassthroughStatus st = p->status();
+    // The floor, one input block plus one output block: when the two callbacks are not in step,
+    // a pull needs a whole output block while up to a whole input block is still being captured.
+    const double floor_frames =
+        static_cast<double>(st.input_frames_per_callback + st.frames_per_callback);
+    const double floor_ms = 1e3 * floor_frames / c.sample_rate_hz;
+    if (choice.bridge_auto) {
+      const std::vector<double> ladder =
+          bridgeLadderMs(floor_frames, c.sample_rate_hz, kAutoBridgeMaxMs);
+      const LatencySearchResult r = searchLowestClean(
+          ladder, trialsLeft(c, probe_start),
+          [&](double ms) { return bridgeTrial(*p, ms, c.sample_rate_hz, c.probe_window_ms); });
+      p->bridge()->setTargetFillFrames(
+          static_cast<std::size_t>(std::lround(ladder[r.chosen] * 1e-3 * c.sample_rate_hz)));
+      choice.clean = choice.clean && r.clean;
+      bridge_summary = "bridge " + r.summary;
+    } else if (c.bridge_target_ms < floor_ms) {
+      p->bridge()->setTargetFillFrames(static_cast<std::size_t>(std::ceil(floor_frames)));
+      choice.stepped_up = true;
+      bridge_summary = "bridge audio.bridge_target_ms = " + formatMs(c.bridge_target_ms) +
+                       " is below one input plus one output block (" +
+                       std::to_string(st.input_frames_per_callback) + " + " +
+                       std::to_string(st.frames_per_callback) + " frames); stepped up to " +
+                       formatMs(floor_ms);
+    } else {
+      bridge_summary = "bridge " + formatMs(c.bridge_target_ms) + " (configured)";
+    }
+  }
+  choice.probe_ms = static_cast<double>(msSince(probe_start));
+  choice.summary = device_summary + (bridge_summary.empty() ? "" : "; " + bridge_summary);
+  if (!choice.clean) choice.summary += "; nothing ran clean, using the highest";
+  p->setLatencyChoice(std::move(choice));
   return std::unique_ptr<Passthrough>(std::move(p));
 }
 
