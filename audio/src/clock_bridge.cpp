@@ -99,6 +99,7 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
   if (requested != target_fill_frames_) {  // a new target from the probe: resync to it
     target_fill_frames_ = requested;
     applied_target_.store(requested, std::memory_order_relaxed);
+    controller_.reset();
     retarget = true;
   }
   const double target = static_cast<double>(target_fill_frames_);

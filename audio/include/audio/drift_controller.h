@@ -36,6 +36,12 @@ class DriftController {
     since_lock_s_ = 0.0;
     primed_ = false;
   }
+  // Forgets the drift estimate too (a new target: what the old one taught may be wound up by
+  // underruns at a target that was too small).
+  void reset() {
+    integral_ = 0.0;
+    relock();
+  }
   bool locked() const { return since_lock_s_ >= s_.lock_time_s; }
   double driftEstimate() const { return integral_; }  // the producer's relative clock error
   double filteredErrorFrames() const { return filtered_error_; }

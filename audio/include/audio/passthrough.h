@@ -14,7 +14,8 @@
 // and keeps the first without underruns or overruns; all of it takes at most about
 // audio.probe_budget_ms. Device latencies are tried by re-opening the streams where the host API
 // honours them (ALSA); JACK's period is the server's, so there only the bridge target is probed
-// (on the running streams). What was chosen and why is in PassthroughStatus::latency.
+// (on the running streams), counting the bridge's own underruns, resyncs and overruns. What was
+// chosen and why is in PassthroughStatus::latency.
 #pragma once
 
 #include <cstdint>

@@ -293,7 +293,10 @@ LatencyTrial measureWindow(const Passthrough& p, int window_ms) {
   return t;
 }
 
-// Sets the bridge's target and, once it has refilled and plays, measures a window.
+// Sets the bridge's target and, once it has refilled and plays, counts the bridge's own
+// underruns (and resyncs) and overruns over a window. Device xruns (a JACK cycle that ran late
+// on a loaded machine) are left out: no bridge target can prevent them, and counting them would
+// push the target up for nothing.
 LatencyTrial bridgeTrial(PaPassthrough& p, double target_ms, double rate_hz, int window_ms) {
   ClockBridge& bridge = *p.bridge();
   const auto frames = static_cast<std::size_t>(std::lround(target_ms * 1e-3 * rate_hz));
@@ -306,7 +309,15 @@ LatencyTrial bridgeTrial(PaPassthrough& p, double target_ms, double rate_hz, int
     std::this_thread::sleep_for(Ms(2));
   }
   std::this_thread::sleep_for(Ms(20));  // the drift loop's first corrections
-  return measureWindow(p, window_ms);
+  const ClockBridgeStatus a = bridge.status();
+  const std::uint64_t callbacks = p.status().callback_count;
+  std::this_thread::sleep_for(Ms(window_ms));
+  const ClockBridgeStatus b = bridge.status();
+  LatencyTrial t;
+  t.ran = p.active() && p.status().callback_count > callbacks;
+  t.underruns = (b.underrun_count - a.underrun_count) + (b.resync_count - a.resync_count);
+  t.overruns = b.overrun_count - a.overrun_count;
+  return t;
 }
 
 std::size_t trialsLeft(const AudioConfig& c, core::TimestampNs probe_start_ns) {
