@@ -13,6 +13,7 @@
 #include "capture/file_source.h"
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
+#include "core/clock.h"
 #include "core/stop_signal.h"
 
 namespace periscope::app {
@@ -80,7 +81,7 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   std::vector<capture::BoardView> left, right;
   core::StereoFrame frame;
   int tried = 0;
-  auto next_try = std::chrono::steady_clock::now();
+  core::TimestampNs next_try = core::Clock::nowNs();
   while (!core::stopRequested() && static_cast<int>(left.size()) < opt.views) {
     if (!mailbox.takeNewest(frame)) {
       const auto st = (*source)->status();
@@ -88,8 +89,8 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       continue;
     }
-    if (live && std::chrono::steady_clock::now() < next_try) continue;
-    next_try = std::chrono::steady_clock::now() + std::chrono::milliseconds(opt.every_ms);
+    if (live && core::Clock::nowNs() < next_try) continue;
+    next_try = core::Clock::nowNs() + opt.every_ms * core::kNsPerMs;
     ++tried;
     auto l = capture::detectBoardInEye(frame, 0, board, limits);
     auto r = capture::detectBoardInEye(frame, 1, board, limits);

@@ -10,6 +10,7 @@
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "capture/recorder.h"
+#include "core/clock.h"
 #include "core/stop_signal.h"
 
 namespace periscope::app {
@@ -38,13 +39,13 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
   (*source)->start(mailbox);
   spdlog::info("recording {} to {} (Ctrl-C to finish)", (*source)->name(), opt.output);
   core::StereoFrame frame;
-  const auto start = std::chrono::steady_clock::now();
+  const core::TimestampNs start = core::Clock::nowNs();
   auto last_print = start;
   std::int64_t last_frames = 0;
   int rc = 0;
   while (!core::stopRequested()) {
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed_s = std::chrono::duration<double>(now - start).count();
+    const core::TimestampNs now = core::Clock::nowNs();
+    const double elapsed_s = core::nsToS(now - start);
     if (opt.duration_s > 0 && elapsed_s >= opt.duration_s) break;
     if (opt.max_frames > 0 && (*recorder)->framesWritten() >= opt.max_frames) break;
     if (mailbox.takeNewest(frame)) {
@@ -58,10 +59,10 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       if (status.state == capture::SourceState::kEnded) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
-    if (now - last_print >= std::chrono::milliseconds(500)) {
+    if (now - last_print >= 500 * core::kNsPerMs) {
       const auto status = (*source)->status();
       const std::int64_t frames = (*recorder)->framesWritten();
-      const double dt = std::chrono::duration<double>(now - last_print).count();
+      const double dt = core::nsToS(now - last_print);
       std::fprintf(stderr, "\rrecord: %lld frames, %.1f fps, %llu dropped, source %s%s%s   ",
                    static_cast<long long>(frames), (frames - last_frames) / dt,
                    static_cast<unsigned long long>(mailbox.droppedCount()),
