@@ -56,7 +56,9 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     if (f->no_prediction) o.push_back("run.prediction=false");
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
-    auto summary = run::runPeriscope(loaded->config);
+    std::optional<std::filesystem::path> tuning_file;
+    if (ctx.config_file) tuning_file = *ctx.config_file;
+    auto summary = run::runPeriscope(loaded->config, {}, tuning_file);
     if (!summary) {
       spdlog::error("{}", summary.error().message);
       ctx.exit_code = 1;

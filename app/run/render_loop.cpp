@@ -18,6 +18,7 @@
 #include "renderer/headless_context.h"
 #include "renderer/hud.h"
 #include "renderer/lens_model.h"
+#include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/window.h"
 #include "robotlink/head_mapping.h"
@@ -227,11 +228,18 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       if (keys.pressed(w, GLFW_KEY_Q)) control.quit_ = true;
     }
     p.robot_loop.takeStatus(control.status_);
+    if (hud && hud->takeSaveRequested()) {
+      if (!p.tuning_file) {
+        spdlog::warn("lens tuning not saved: start with --config FILE to have S save it there");
+      } else if (auto st = renderer::saveTuning(*p.tuning_file, hud->tuning()); !st) {
+        spdlog::error("lens tuning not saved: {}", st.error().message);
+      } else {
+        spdlog::info("lens tuning saved to {}", p.tuning_file->string());
+      }
+    }
     if (hud && hud->takeTuningChanged()) {
       // Live lens tuning: rebuild the mapping; the GPU objects follow with the next frame.
-      renderer::HmdProfile tuned = display_profile;
-      tuned.lens_separation_m = hud->tuning().lens_separation_m;
-      if (hud->tuning().warp_scale_m > 0) tuned.warp_scale_m = hud->tuning().warp_scale_m;
+      const renderer::HmdProfile tuned = renderer::tunedProfile(display_profile, hud->tuning());
       renderer::ViewOptions tuned_view = view;
       tuned_view.alignment_deg = hud->tuning().alignment_deg;
       alignment_deg = hud->tuning().alignment_deg;

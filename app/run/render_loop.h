@@ -34,8 +34,9 @@ struct RenderLoopParts {
   const core::PoseHistory& head_history;
   const core::PoseHistory& camera_history;
   core::LatestValue<core::Pose>& recentres;
-  audio::AudioSupervisor* audio;      // nullable
-  core::TelemetryStream* frames_csv;  // nullable
+  audio::AudioSupervisor* audio;                     // nullable
+  core::TelemetryStream* frames_csv;                 // nullable
+  std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
 };
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);

@@ -85,7 +85,8 @@ core::StereoCalibration scaledCalibration(core::StereoCalibration c, double scal
 
 }  // namespace
 
-core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks) {
+core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
+                                      std::optional<std::filesystem::path> tuning_file) {
   const RunConfig& rc = config.run;
   if (rc.engage_at_start && config.robot.mode != "sim") {
     return core::Error{"run.engage_at_start = true is refused with robot.mode = '" +
@@ -152,8 +153,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
-  RenderLoopParts rp{config,       calibration,    **link,    **robot_loop, *camera,        mailbox,
-                     head_history, camera_history, recentres, sound.get(),  streams->frames};
+  RenderLoopParts rp{config,    calibration, **link,          **robot_loop,
+                     *camera,   mailbox,     head_history,    camera_history,
+                     recentres, sound.get(), streams->frames, tuning_file};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

@@ -11,7 +11,9 @@
 // Nothing on the render thread waits on the network, the camera or the disk.
 #pragma once
 
+#include <filesystem>
 #include <functional>
+#include <optional>
 
 #include "app/app_config.h"
 #include "app/run/frame_record.h"
@@ -40,6 +42,9 @@ struct RunHooks {
   std::function<void(const renderer::RgbImage&, const FrameRecord&)> on_readback;
 };
 
-core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks = {});
+// `tuning_file`: where the HUD's S key saves the live lens tuning (the --config file); none:
+// the key only logs that there is nowhere to save.
+core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks = {},
+                                      std::optional<std::filesystem::path> tuning_file = {});
 
 }  // namespace periscope::app::run
