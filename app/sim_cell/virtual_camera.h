@@ -21,7 +21,8 @@ class VirtualCamera {
 
   // T_base_cam: the rig's optical centre (midway between the eyes) in the robot base frame,
   // OpenCV optical axes (x right, y down, z forward), translation in mm. Each eye sits at
-  // ∓ baseline/2 along x. Writes BGR8, left eye in the left half. `threads` > 1 splits rows.
+  // ∓ baseline/2 along x. Writes BGR8, left eye in the left half. `threads` > 1 splits the rows
+  // over threads started for this frame (a cost the camera thread pays, never the render loop).
   void render(const Eigen::Isometry3d& T_base_cam, core::StereoFrame& out, int threads = 1) const;
 
   int eyeWidthPx() const { return width_px_; }
