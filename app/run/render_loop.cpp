@@ -84,7 +84,10 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   wo.refresh_hz = d.refresh_hz;
   wo.title = "Periscope";
   auto w = renderer::Window::open(wo);
-  if (!w) return w.error();
+  if (!w) {
+    return core::Error{w.error().message + " (display.mode = \"" + d.mode +
+                       "\"; without a display use --headless, or set DISPLAY)"};
+  }
   s.window = std::move(*w);
   s.width_px = s.window->framebufferWidthPx();
   s.height_px = s.window->framebufferHeightPx();
