@@ -92,6 +92,23 @@ TEST(CameraModel, BackwardRaysDoNotProject) {
   EXPECT_DOUBLE_EQ(centre->x(), fisheyeCam().cx_px);
 }
 
+TEST(CameraModel, ScaledIntrinsicsSeeTheSameRayAtTheScaledPixel) {
+  const CameraIntrinsics full = fisheyeCam();
+  const CameraIntrinsics half = scaledIntrinsics(full, 0.5);
+  EXPECT_EQ(half.width_px, 320);
+  EXPECT_EQ(half.height_px, 240);
+  for (const Eigen::Vector3d& ray :
+       {Eigen::Vector3d(0.1, -0.2, 1), Eigen::Vector3d(-0.6, 0.3, 1)}) {
+    auto a = projectRay(full, ray), b = projectRay(half, ray);
+    ASSERT_TRUE(a && b);
+    // Pixel edges scale exactly: (p + 0.5) * s - 0.5.
+    EXPECT_NEAR(b->x(), (a->x() + 0.5) * 0.5 - 0.5, 1e-9);
+    EXPECT_NEAR(b->y(), (a->y() + 0.5) * 0.5 - 0.5, 1e-9);
+  }
+  const StereoCalibration s = scaledCalibration(approximateOvrvisionCalibration(), 0.5);
+  EXPECT_EQ(s.right.intrinsics.width_px, 320);
+}
+
 TEST(StereoFrame, ResizeReusesCapacity) {
   StereoFrame f;
   f.resize(1280, 480, PixelFormat::kBgr8);

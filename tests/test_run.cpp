@@ -82,12 +82,7 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
   EXPECT_LT((reprojectionRotation(q, q) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   // The head has turned 10 deg left (about base z) since capture: the desired view's forward
   // ray must land 10 deg to the left in the captured camera image (negative x, optical frame).
-  const Eigen::Quaterniond captured = core::fromEulerZyx(core::EulerZyxDeg{0, 0, 0});
-  const Eigen::Quaterniond desired =
-      Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10), Eigen::Vector3d::UnitZ())) *
-      captured;
-  // Camera tool frame looks along -z; with R = identity that is base -z. Use a camera looking
-  // along base +x instead: tool -z = base +x, tool y = base z, tool x = base -y.
+  // A camera looking along base +x: tool -z = base +x, tool y = base z, tool x = base -y.
   Eigen::Matrix3d R_base_tool;
   R_base_tool.col(0) = Eigen::Vector3d(0, -1, 0);
   R_base_tool.col(1) = Eigen::Vector3d(0, 0, 1);
@@ -99,7 +94,6 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
       reprojectionRotation(des, cap) * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(std::atan2(forward_in_captured.x(), forward_in_captured.z()), core::degToRad(-10),
               1e-9);
-  (void)desired;
 }
 
 // The whole loop with every default (sim robot over the RAPID socket, virtual camera, synthetic

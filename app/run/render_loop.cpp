@@ -15,6 +15,7 @@
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
+#include "renderer/frame_timing.h"
 #include "renderer/headless_context.h"
 #include "renderer/hud.h"
 #include "renderer/lens_model.h"
@@ -210,6 +211,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
   core::TimestampNs last_swap_ns = 0;
   double frame_interval_ns = static_cast<double>(period_ns);
+  renderer::VsyncMonitor headless_vsync(surface->refresh_hz);  // the window has its own
   std::int64_t index = 0;
   std::string upload_error;
   std::array<std::string, 6> lines;
@@ -368,8 +370,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       // Headless: finish the frame, then wait for the next "refresh" like a vsync'd swap would.
       glFinish();
       timing->swap_ns = core::Clock::nowNs();
-      timing->missed_vsync =
-          last_swap_ns != 0 && (timing->swap_ns - last_swap_ns) * 2 > period_ns * 3;
+      timing->missed_vsync = headless_vsync.onSwap(timing->swap_ns);
     }
     if (gpu) gpu->pollGpuTiming();
     rec.upload_ms = timing->upload_ms;

@@ -69,20 +69,6 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c) {
   return s;
 }
 
-core::StereoCalibration scaledCalibration(core::StereoCalibration c, double scale) {
-  for (core::EyeCamera* eye : {&c.left, &c.right}) {
-    core::CameraIntrinsics& k = eye->intrinsics;
-    // Pixel centres at integers: scale about the image corner (-0.5, -0.5).
-    k.fx_px *= scale;
-    k.fy_px *= scale;
-    k.cx_px = (k.cx_px + 0.5) * scale - 0.5;
-    k.cy_px = (k.cy_px + 0.5) * scale - 0.5;
-    k.width_px = static_cast<int>(std::lround(k.width_px * scale));
-    k.height_px = static_cast<int>(std::lround(k.height_px * scale));
-  }
-  return c;
-}
-
 }  // namespace
 
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
@@ -134,7 +120,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   std::unique_ptr<capture::StereoSource> camera;
   if (rc.camera == "virtual") {
     // The simulated camera renders (and the display then reads) a scaled copy of the model.
-    calibration = scaledCalibration(calibration, rc.virtual_camera_scale);
+    calibration = core::scaledCalibration(calibration, rc.virtual_camera_scale);
     const int cell_px =
         std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
                                                      std::max(rc.virtual_camera_scale, 0.6))));

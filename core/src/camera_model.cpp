@@ -108,6 +108,22 @@ std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam,
   return Eigen::Vector3d(n.x(), n.y(), 1.0).normalized();
 }
 
+CameraIntrinsics scaledIntrinsics(CameraIntrinsics k, double scale) {
+  k.fx_px *= scale;
+  k.fy_px *= scale;
+  k.cx_px = (k.cx_px + 0.5) * scale - 0.5;
+  k.cy_px = (k.cy_px + 0.5) * scale - 0.5;
+  k.width_px = static_cast<int>(std::lround(k.width_px * scale));
+  k.height_px = static_cast<int>(std::lround(k.height_px * scale));
+  return k;
+}
+
+StereoCalibration scaledCalibration(StereoCalibration c, double scale) {
+  c.left.intrinsics = scaledIntrinsics(c.left.intrinsics, scale);
+  c.right.intrinsics = scaledIntrinsics(c.right.intrinsics, scale);
+  return c;
+}
+
 CameraIntrinsics approximateOvrvisionIntrinsics() {
   CameraIntrinsics c;
   c.width_px = 640;

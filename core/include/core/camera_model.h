@@ -59,6 +59,11 @@ std::optional<Eigen::Vector2d> projectRay(const CameraIntrinsics& cam, const Eig
 std::optional<Eigen::Vector3d> unprojectPixel(const CameraIntrinsics& cam,
                                               const Eigen::Vector2d& px);
 
+// The same lens imaged at `scale` times the resolution (pixel centres at integers, so the
+// principal point scales about the image corner at (-0.5, -0.5)). Distortion is unchanged.
+CameraIntrinsics scaledIntrinsics(CameraIntrinsics cam, double scale);
+StereoCalibration scaledCalibration(StereoCalibration calibration, double scale);
+
 // Approximate Ovrvision (original) model, 640x480 per eye, fisheye, about 92 degrees horizontal
 // field of view. Not a calibration: good enough to see a plausible picture until a calibration
 // file is given.
