@@ -14,6 +14,16 @@ option(PERISCOPE_WERROR "Treat warnings as errors (CI turns this on)" ON)
 option(PERISCOPE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PERISCOPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
+# Sanitizer builds (their own build directory, e.g. build-tsan; docs/safety.md):
+# -DPERISCOPE_SANITIZE=thread builds everything with ThreadSanitizer.
+set(PERISCOPE_SANITIZE "" CACHE STRING "Sanitizer for the whole build: thread, or empty")
+if(PERISCOPE_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT PERISCOPE_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "PERISCOPE_SANITIZE='${PERISCOPE_SANITIZE}': only 'thread' is supported")
+endif()
+
 include(GNUInstallDirs)
 set(PERISCOPE_SHADER_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/periscope/shaders")
 

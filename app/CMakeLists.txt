@@ -14,12 +14,13 @@ add_library(periscope_app_lib STATIC
   cmd_audio.cpp
   cmd_sim_robot.cpp
   cmd_run.cpp
+  cmd_estop.cpp
   run/run_config.cpp
   run/robot_loop.cpp
-  run/robot_links.cpp
   run/feedback_loop.cpp
   run/virtual_camera_source.cpp
   run/render_loop.cpp
+  run/operator_input.cpp
   run/run_session.cpp
   run/run_summary.cpp
   cmd_experiment.cpp
@@ -32,7 +33,8 @@ target_include_directories(periscope_app_lib PUBLIC
 find_package(GLEW REQUIRED)
 find_package(glfw3 REQUIRED)
 find_package(OpenGL REQUIRED)
-target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
+pkg_check_modules(APP_X11 REQUIRED IMPORTED_TARGET x11)  # the e-stop key watcher's own X connection
+target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL PkgConfig::APP_X11)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
 periscope_warnings(periscope_app_lib)

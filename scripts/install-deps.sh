@@ -17,6 +17,8 @@ packages=(
   portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
+  # e-stop: the stop-input thread's own X connection (app/run/operator_input.h)
+  libx11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
   # analysis report figures

@@ -38,6 +38,10 @@ periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotli
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope_robotlink_egm_proto)
 target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+# The safety path: RAPID server sessions, rejects and resends, EGM restart/foreign/target owner.
+periscope_test(test_robotlink_safety SOURCES test_robotlink_safety.cpp
+  LIBS periscope::robotlink periscope_robotlink_egm_proto)
+target_include_directories(test_robotlink_safety PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
 
 # libFuzzer needs clang: the decoders are rebuilt with clang++ -fsanitize=fuzzer,address,undefined
 # by robotlink/fuzz/run_fuzz.sh and each runs 1 000 000 inputs (about 30 s on 2 cores).
@@ -105,6 +109,16 @@ periscope_test(test_run SOURCES test_run.cpp
 periscope_test(test_run_window SOURCES test_run_window.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
   PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
+             ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+
+# The stop inputs: control socket, joystick, other threads (headless), and Space taps in a
+# window whose render loop is slowed (Xvfb).
+periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+pkg_check_modules(TEST_X11 REQUIRED IMPORTED_TARGET x11)
+periscope_test(test_run_estop_window SOURCES test_run_estop_window.cpp
+  LIBS periscope_app_lib PkgConfig::TEST_X11
+  PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
              ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
 
 # `periscope experiment`: the grid, and two short headless runs analysed into a table.

@@ -5,7 +5,7 @@
 
 namespace periscope::app::run {
 
-FeedbackLoop::FeedbackLoop(RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
+FeedbackLoop::FeedbackLoop(robotlink::RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
                            core::PoseHistory& camera_history,
                            core::TelemetryStream* robot_state_csv)
     : link_(link),

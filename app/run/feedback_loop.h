@@ -8,7 +8,7 @@
 #include <atomic>
 #include <thread>
 
-#include "app/run/robot_link.h"
+#include "robotlink/robot_link.h"
 #include "core/pose_history.h"
 #include "core/telemetry.h"
 
@@ -16,7 +16,7 @@ namespace periscope::app::run {
 
 class FeedbackLoop {
  public:
-  FeedbackLoop(RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
+  FeedbackLoop(robotlink::RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
                core::PoseHistory& camera_history, core::TelemetryStream* robot_state_csv);
   ~FeedbackLoop();
   FeedbackLoop(const FeedbackLoop&) = delete;
@@ -26,7 +26,7 @@ class FeedbackLoop {
 
  private:
   void run();
-  RobotLink& link_;
+  robotlink::RobotLink& link_;
   Eigen::Isometry3d T_flange_camera_;
   core::PoseHistory& camera_history_;
   core::TelemetryStream* robot_state_csv_;

@@ -2,6 +2,8 @@
 // rate when headless).
 #include "app/run/render_loop.h"
 
+#include "app/run/operator_input.h"
+
 #include <GL/glew.h>
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
@@ -98,24 +100,10 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   return s;
 }
 
-// Edge-detected key presses on the window (polled, so the HUD's own keys are untouched).
-class Keys {
- public:
-  bool pressed(GLFWwindow* w, int key) {
-    const bool now = glfwGetKey(w, key) == GLFW_PRESS;
-    const bool edge = now && !down_[static_cast<std::size_t>(key)];
-    down_[static_cast<std::size_t>(key)] = now;
-    return edge;
-  }
-
- private:
-  std::array<bool, GLFW_KEY_LAST + 1> down_{};
-};
-
 class Control final : public RunControl {
  public:
   explicit Control(RobotLoop& loop) : loop_(loop) {}
-  void command(OperatorCommand c) override { loop_.command(c); }
+  void command(OperatorCommand c) override { loop_.command(c); }  // kEmergencyStop: direct
   void quit() override { quit_ = true; }
   void setReprojection(bool on) override { reprojection_ = on; }
   const RobotLoopStatus& robotStatus() const override { return status_; }
@@ -198,7 +186,28 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
 
   Control control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
-  Keys keys;
+  // Every press is an event; the stop inputs act on their own thread, never through a frame.
+  std::unique_ptr<KeyEvents> keys;
+  if (surface->window) keys = std::make_unique<KeyEvents>(surface->window->glfwHandle());
+  EstopInputOptions eo;
+  eo.x11_window = surface->window ? x11WindowOf(surface->window->glfwHandle()) : 0;
+  eo.joystick_device = rc.estop_joystick_device;
+  eo.joystick_button = rc.estop_joystick_button;
+  const bool default_socket = rc.estop_socket.empty();
+  if (rc.estop_socket != "off") eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;
+  RobotLoop& robot_loop = p.robot_loop;
+  const auto on_stop = [&robot_loop](core::TimestampNs event_ns, EstopSource) {
+    robot_loop.emergencyStop(event_ns);
+  };
+  auto estop_inputs = EstopInputs::start(eo, on_stop);
+  if (!estop_inputs && default_socket && !eo.socket_path.empty()) {
+    spdlog::warn("{}; `periscope estop` will not reach this run", estop_inputs.error().message);
+    eo.socket_path.clear();
+    estop_inputs = EstopInputs::start(eo, on_stop);
+  }
+  if (!estop_inputs) return estop_inputs.error();
+  if (!eo.socket_path.empty()) spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
+  const bool space_watched = (*estop_inputs)->watchesWindowKeys();
   RunStatsCollector stats;
   core::StereoFrame frame;  // the one on the GPU
   bool have_frame = false;
@@ -222,15 +231,37 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
          (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
     if (surface->window) {
       if (surface->window->pollClose()) break;
-      GLFWwindow* w = surface->window->glfwHandle();
-      if (keys.pressed(w, GLFW_KEY_SPACE)) control.command(OperatorCommand::kEmergencyStop);
-      if (keys.pressed(w, GLFW_KEY_E)) control.command(OperatorCommand::kToggleEngage);
-      if (keys.pressed(w, GLFW_KEY_X)) control.command(OperatorCommand::kReleaseStop);
-      if (keys.pressed(w, GLFW_KEY_R)) control.command(OperatorCommand::kRecentre);
-      if (keys.pressed(w, GLFW_KEY_UP)) control.command(OperatorCommand::kHorizonUp);
-      if (keys.pressed(w, GLFW_KEY_DOWN)) control.command(OperatorCommand::kHorizonDown);
-      if (keys.pressed(w, GLFW_KEY_P)) control.reprojection_ = !control.reprojection_;
-      if (keys.pressed(w, GLFW_KEY_Q)) control.quit_ = true;
+      for (const int key : keys->drain()) {
+        switch (key) {
+          case GLFW_KEY_SPACE:
+            // Normally already done by the stop-input thread the moment X delivered the key.
+            if (!space_watched) control.command(OperatorCommand::kEmergencyStop);
+            break;
+          case GLFW_KEY_E:
+            control.command(OperatorCommand::kToggleEngage);
+            break;
+          case GLFW_KEY_X:
+            control.command(OperatorCommand::kReleaseStop);
+            break;
+          case GLFW_KEY_R:
+            control.command(OperatorCommand::kRecentre);
+            break;
+          case GLFW_KEY_UP:
+            control.command(OperatorCommand::kHorizonUp);
+            break;
+          case GLFW_KEY_DOWN:
+            control.command(OperatorCommand::kHorizonDown);
+            break;
+          case GLFW_KEY_P:
+            control.reprojection_ = !control.reprojection_;
+            break;
+          case GLFW_KEY_Q:
+            control.quit_ = true;
+            break;
+          default:
+            break;
+        }
+      }
     }
     p.robot_loop.takeStatus(control.status_);
     if (hud && hud->takeSaveRequested()) {

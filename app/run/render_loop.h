@@ -9,13 +9,13 @@
 #pragma once
 
 #include "app/app_config.h"
-#include "app/run/robot_link.h"
 #include "app/run/robot_loop.h"
 #include "app/run/run_session.h"
 #include "capture/frame_mailbox.h"
 #include "capture/stereo_source.h"
 #include "core/camera_model.h"
 #include "core/pose_history.h"
+#include "robotlink/robot_link.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -27,7 +27,7 @@ namespace periscope::app::run {
 struct RenderLoopParts {
   const AppConfig& config;
   const core::StereoCalibration& calibration;
-  RobotLink& link;
+  robotlink::RobotLink& link;
   RobotLoop& robot_loop;
   capture::StereoSource& camera;
   capture::FrameMailbox& mailbox;

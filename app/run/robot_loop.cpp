@@ -7,7 +7,7 @@
 
 namespace periscope::app::run {
 
-core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts, RobotLink& link,
+core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts, robotlink::RobotLink& link,
                                                           core::PoseHistory& head_history,
                                                           core::LatestValue<core::Pose>& recentres,
                                                           core::TelemetryStream* head_pose_csv,
@@ -24,7 +24,7 @@ core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts, 
 }
 
 RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
-                     robotlink::SafetyLimiter limiter, RobotLink& link,
+                     robotlink::SafetyLimiter limiter, robotlink::RobotLink& link,
                      core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
                      core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv)
     : parts_(std::move(parts)),
@@ -45,10 +45,28 @@ RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping
 RobotLoop::~RobotLoop() {
   stop_.store(true);
   thread_.join();
+  std::lock_guard lock(link_mutex_);
   link_.hold();
 }
 
+void RobotLoop::emergencyStop(core::TimestampNs event_ns) {
+  {
+    std::lock_guard lock(link_mutex_);
+    estop_latched_.store(true);
+    link_.hold();  // first, before any bookkeeping
+  }
+  estop_ns_.store(event_ns);
+  estop_count_.fetch_add(1);
+  // The log line and the status follow on the loop thread; the stop itself is already done
+  // (and latched: a full queue loses only the log line).
+  (void)commands_.tryPush(OperatorCommand::kEmergencyStop);
+}
+
 void RobotLoop::command(OperatorCommand c) {
+  if (c == OperatorCommand::kEmergencyStop) {
+    emergencyStop(core::Clock::nowNs());
+    return;
+  }
   if (!commands_.tryPush(c)) spdlog::warn("robot loop: operator command queue full, command lost");
 }
 
@@ -62,7 +80,7 @@ void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
       handle(st_.engaged ? OperatorCommand::kDisengage : OperatorCommand::kEngage, now_ns);
       return;
     case OperatorCommand::kEngage:
-      if (st_.emergency_stop) {
+      if (st_.emergency_stop || estop_latched_.load()) {
         spdlog::warn("engage refused: emergency stop is latched (release it first)");
         return;
       }
@@ -75,21 +93,28 @@ void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
     case OperatorCommand::kDisengage:
       if (st_.engaged) {
         st_.engaged = false;
-        link_.hold();
+        {
+          std::lock_guard lock(link_mutex_);
+          link_.hold();
+        }
         hold_sent_ = true;
         spdlog::info("arm disengaged: robot holds");
       }
       return;
     case OperatorCommand::kEmergencyStop:
-      link_.hold();  // first, before any bookkeeping
+      // Bookkeeping only: emergencyStop() has commanded the hold already.
       hold_sent_ = true;
+      if (!st_.emergency_stop)
+        spdlog::error("EMERGENCY STOP: streaming stopped, robot commanded to hold");
       st_.emergency_stop = true;
       st_.engaged = false;
-      st_.estop_ns = now_ns;
-      spdlog::error("EMERGENCY STOP: streaming stopped, robot commanded to hold");
       return;
     case OperatorCommand::kReleaseStop:
-      if (st_.emergency_stop) {
+      if (estop_latched_.load()) {
+        {
+          std::lock_guard lock(link_mutex_);
+          estop_latched_.store(false);
+        }
         st_.emergency_stop = false;
         spdlog::warn("emergency stop released (arm stays disengaged until engaged)");
       }
@@ -114,6 +139,9 @@ void RobotLoop::run() {
     const core::TimestampNs now_ns = core::Clock::nowNs();
     OperatorCommand c;
     while (commands_.tryPop(c)) handle(c, now_ns);
+    if (estop_latched_.load() && !st_.emergency_stop) handle(OperatorCommand::kEmergencyStop, now_ns);
+    st_.estop_count = estop_count_.load();
+    st_.estop_ns = estop_ns_.load();
 
     if (auto head = parts_.source->latest()) {
       const bool fresh = !last_head_ || head->time_ns > last_head_->time_ns;
@@ -158,7 +186,10 @@ void RobotLoop::run() {
         const Eigen::Isometry3d T_base_flange =
             t.camera.transform() * mapping_.T_flange_camera().inverse();
         core::Pose flange = core::Pose::fromTransform(T_base_flange, t.camera.time_ns);
-        if (link_.sendTarget(flange).ok()) {
+        std::lock_guard lock(link_mutex_);
+        if (estop_latched_.load()) {
+          // Stopped between the check above and now, from another thread: send nothing.
+        } else if (link_.sendTarget(flange).ok()) {
           ++st_.targets_sent;
           hold_sent_ = false;
         } else {
@@ -169,6 +200,7 @@ void RobotLoop::run() {
       st_.hold = true;
       st_.hold_reason = robotlink::HoldReason::kNone;
       if (!hold_sent_) {
+        std::lock_guard lock(link_mutex_);
         link_.hold();
         hold_sent_ = true;
       }

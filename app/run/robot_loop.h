@@ -2,22 +2,26 @@
 // -> controller link, at the pose source's rate (500 Hz by default).
 //
 // Threads: the loop owns its thread, the pose source, the predictor, the mapping and the
-// limiter. command() may be called from any thread (a bounded lock-free queue); takeStatus()
-// from one consumer thread (the render loop's HUD). The loop writes every head sample into
+// limiter. command() and emergencyStop() may be called from any thread; takeStatus() from one
+// consumer thread (the render loop's HUD). The loop writes every head sample into
 // `head_history` (read by the render thread for reprojection) and publishes every recentre as
 // the head pose that now maps to home, so the render thread's own mapping stays identical.
 //
-// Safety: the loop starts disengaged: the robot holds until kEngage. Emergency stop commands
-// hold at once and latches until kReleaseStop. While engaged every target passes the safety
-// limiter; a hold keeps the last target. On exit (destructor) the link is told to hold.
+// Safety: the loop starts disengaged: the robot holds until kEngage. emergencyStop() commands
+// the hold through the link on the caller's own thread, before it returns (it waits for
+// neither this loop nor the render loop), and latches until kReleaseStop. One mutex orders
+// the link calls: once emergencyStop() returns, no target reaches the link until the stop is
+// released (the mutex is never held across I/O: the link calls only hand over a slot). While
+// engaged every target passes the safety limiter; a hold keeps the last target. On exit
+// (destructor) the link is told to hold.
 #pragma once
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include "app/run/operator_command.h"
-#include "app/run/robot_link.h"
 #include "core/bounded_queue.h"
 #include "core/latest_value.h"
 #include "core/pose_history.h"
@@ -25,6 +29,7 @@
 #include "robotlink/head_mapping.h"
 #include "robotlink/pose_predictor.h"
 #include "robotlink/pose_source.h"
+#include "robotlink/robot_link.h"
 #include "robotlink/safety_limiter.h"
 
 namespace periscope::app::run {
@@ -38,6 +43,7 @@ struct RobotLoopStatus {
   double condition_number = 0;
   core::TimestampNs last_head_ns = 0;
   core::TimestampNs estop_ns = 0;  // when the emergency stop was commanded (0: never)
+  std::uint64_t estop_count = 0;   // emergency stops commanded (every press counts)
   std::uint64_t head_samples = 0;
   std::uint64_t targets_sent = 0;
   std::uint64_t targets_refused = 0;  // by the link's own validation
@@ -57,7 +63,7 @@ class RobotLoop {
  public:
   // `link`, `head_history`, `recentres` and the telemetry streams (nullable) must outlive the
   // loop. Errors: invalid mapping or safety configuration.
-  static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts, RobotLink& link,
+  static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts, robotlink::RobotLink& link,
                                                         core::PoseHistory& head_history,
                                                         core::LatestValue<core::Pose>& recentres,
                                                         core::TelemetryStream* head_pose_csv,
@@ -66,13 +72,16 @@ class RobotLoop {
   RobotLoop(const RobotLoop&) = delete;
   RobotLoop& operator=(const RobotLoop&) = delete;
 
-  void command(OperatorCommand c);        // any thread; never blocks
+  void command(OperatorCommand c);  // any thread; never blocks (kEmergencyStop: see below)
+  // Any thread. Latches the stop and commands the hold through the link now; `event_ns` is
+  // when the input arrived (kept for the status). Never waits on I/O.
+  void emergencyStop(core::TimestampNs event_ns);
   bool takeStatus(RobotLoopStatus& out);  // one consumer thread
   const robotlink::HeadToRobotMapping& initialMapping() const { return initial_mapping_; }
 
  private:
   RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
-            robotlink::SafetyLimiter limiter, RobotLink& link, core::PoseHistory& head_history,
+            robotlink::SafetyLimiter limiter, robotlink::RobotLink& link, core::PoseHistory& head_history,
             core::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
             core::TelemetryStream* robot_target_csv);
   void run();
@@ -83,7 +92,7 @@ class RobotLoop {
   robotlink::HeadToRobotMapping initial_mapping_;
   robotlink::SafetyLimiter limiter_;
   robotlink::PosePredictor predictor_;
-  RobotLink& link_;
+  robotlink::RobotLink& link_;
   core::PoseHistory& head_history_;
   core::LatestValue<core::Pose>& recentres_;
   core::TelemetryStream* head_pose_csv_;
@@ -98,6 +107,10 @@ class RobotLoop {
   std::optional<core::Pose> last_head_;
   std::int64_t seq_ = 0;
 
+  std::mutex link_mutex_;  // orders sendTarget() against emergencyStop()'s hold()
+  std::atomic<bool> estop_latched_{false};
+  std::atomic<std::uint64_t> estop_count_{0};
+  std::atomic<core::TimestampNs> estop_ns_{0};
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -22,6 +22,15 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
           "Swap to photons (scan-out, panel), ms; added to the predicted display time");
   b.value("hud", c.hud, "Show the HUD at start (toggle: H)");
   b.value("seconds", c.seconds, {0, 1e6}, "Stop after this many seconds; 0 = until quit");
+  b.value("estop_socket", c.estop_socket,
+          "Unix socket `periscope estop` stops the arm through, no window focus needed; empty: "
+          "$XDG_RUNTIME_DIR/periscope-estop.sock (skipped with a warning if another run has "
+          "it); off: none");
+  b.value("estop_joystick_device", c.estop_joystick_device,
+          "Joystick whose button stops the arm (e.g. /dev/input/js0), no window focus needed; "
+          "empty: none");
+  b.value("estop_joystick_button", c.estop_joystick_button, {0, 255},
+          "Which button of estop_joystick_device stops the arm (0 = the first)");
 }
 
 }  // namespace periscope::app::run

@@ -11,7 +11,6 @@
 
 #include "app/run/feedback_loop.h"
 #include "app/run/render_loop.h"
-#include "app/run/robot_links.h"
 #include "app/run/virtual_camera_source.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
@@ -21,6 +20,7 @@
 #include "capture/open_source.h"
 #include "core/stop_signal.h"
 #include "robotlink/head_mapping.h"
+#include "robotlink/robot_link.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/telemetry_records.h"
 
@@ -92,7 +92,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   }
 
   // Robot side: link, feedback, then the pose loop (which may command at once).
-  auto link = openRobotLink(config.robot, streams->commands);
+  auto link = robotlink::openRobotLink(config.robot, streams->commands);
   if (!link) return link.error();
   const Eigen::Isometry3d T_flange_camera = robotlink::cameraToolFrame(config.mapping);
   core::PoseHistory camera_history(4096);

@@ -3,8 +3,16 @@
 
 #include <spdlog/spdlog.h>
 
+#include <pthread.h>
+#include <sched.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <mutex>
 #include <thread>
+
+#include <arpa/inet.h>
 
 #include "core/latest_value.h"
 #include "egm/udp_link.h"
@@ -16,7 +24,9 @@ namespace {
 
 struct Counters {
   std::atomic<std::uint64_t> received{0}, replied{0}, echoed{0}, missed{0}, reordered{0},
-      superseded{0}, rejected{0}, sessions{0};
+      superseded{0}, rejected{0}, sessions{0}, foreign{0}, holds{0};
+  std::atomic<std::uint32_t> foreign_last_ipv4{0};
+  std::atomic<bool> realtime{false};
   std::atomic<std::uint8_t> last_reject{0};
   std::atomic<std::int64_t> max_reply_ns{0};
 };
@@ -31,7 +41,16 @@ struct EgmSensorServer::Impl {
   EgmServerOptions options;
   core::TelemetryStream* robot_state = nullptr;
   udp::Socket socket;
-  core::LatestValue<core::Pose> target;
+  // The newest target or hold request, from any thread; the reply thread only try-locks.
+  struct TargetSlot {
+    core::Pose pose;
+    bool hold = false;  // before any target: the stale-target rule echoes the feedback
+    std::uint64_t generation = 0;
+  };
+  std::mutex target_mutex;
+  TargetSlot target;
+  bool have_robot_address = false;
+  in_addr robot_address{};
   core::LatestValue<EgmFeedback> feedback;
   Counters counters;
   std::atomic<bool> stop{false};
@@ -53,6 +72,15 @@ core::Result<std::unique_ptr<EgmSensorServer>> EgmSensorServer::start(
   if (!sock) return core::Error{"EGM server: " + sock.error().message};
   auto impl = std::make_unique<Impl>();
   impl->options = options;
+  if (!options.robot_address.empty()) {
+    if (inet_pton(AF_INET, options.robot_address.c_str(), &impl->robot_address) != 1)
+      return core::Error{"EGM server: robot address '" + options.robot_address +
+                         "' is not an IPv4 address"};
+    impl->have_robot_address = true;
+  }
+  if (options.realtime_priority < 0 || options.realtime_priority > 99)
+    return core::Error{"EGM server: realtime priority " +
+                       std::to_string(options.realtime_priority) + " is not 0..99"};
   impl->robot_state = robot_state;
   impl->socket = std::move(*sock);
   Impl* raw = impl.get();
@@ -81,8 +109,17 @@ core::Status EgmSensorServer::setTarget(const core::Pose& T_base_tool) {
     return core::Error{"EGM target is outside the workspace box"};
   core::Pose t = T_base_tool;
   t.orientation.normalize();
-  impl_->target.publish(t);
+  std::lock_guard lock(impl_->target_mutex);
+  impl_->target.pose = t;
+  impl_->target.hold = false;
+  ++impl_->target.generation;
   return {};
+}
+
+void EgmSensorServer::requestHold() {
+  std::lock_guard lock(impl_->target_mutex);
+  impl_->target.hold = true;
+  ++impl_->target.generation;
 }
 
 bool EgmSensorServer::takeFeedback(EgmFeedback& out) {
@@ -100,19 +137,38 @@ EgmServerStats EgmSensorServer::stats() const {
   s.superseded = c.superseded.load();
   s.rejected = c.rejected.load();
   s.sessions = c.sessions.load();
+  s.foreign = c.foreign.load();
+  s.holds = c.holds.load();
+  s.foreign_last_ipv4 = c.foreign_last_ipv4.load();
+  s.realtime = c.realtime.load();
   s.last_reject = static_cast<EgmReject>(c.last_reject.load());
   s.max_reply_ns = c.max_reply_ns.load();
   return s;
 }
 
 void EgmSensorServer::Impl::run() {
+  if (options.realtime_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = options.realtime_priority;
+    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    if (err == 0) {
+      counters.realtime.store(true);
+    } else {
+      spdlog::warn(
+          "EGM reply thread: no real-time priority ({}); running at normal priority (give the "
+          "process CAP_SYS_NICE or an rtprio limit, or set robot.egm_realtime_priority = 0)",
+          std::strerror(err));
+    }
+  }
   EgmCodec codec;
   EgmSeqTracker tracker;
   std::array<std::uint8_t, kEgmMaxMessageBytes> in{};
   std::array<std::uint8_t, kEgmMaxMessageBytes> out{};
-  core::Pose newest_target;
-  bool have_target = false;
+  TargetSlot newest;  // this thread's copy of the slot
+  bool hold_latched = false;
+  core::Pose hold_pose;
   std::uint32_t reply_seqno = 0;
+  bool foreign_warned = false;
 
   while (!stop.load(std::memory_order_relaxed)) {
     if (!socket.waitReadable(20)) continue;
@@ -127,6 +183,19 @@ void EgmSensorServer::Impl::run() {
       if (n < 0) break;
       const core::TimestampNs now = core::Clock::nowNs();
       bump(counters.received);
+      if (have_robot_address && src.sin_addr.s_addr != robot_address.s_addr) {
+        bump(counters.foreign);
+        counters.foreign_last_ipv4.store(src.sin_addr.s_addr, std::memory_order_relaxed);
+        if (!foreign_warned) {
+          // Once: a flood of foreign datagrams must not become a flood of log lines.
+          foreign_warned = true;
+          char text[INET_ADDRSTRLEN] = "?";
+          inet_ntop(AF_INET, &src.sin_addr, text, sizeof(text));
+          spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)", text,
+                       options.robot_address);
+        }
+        continue;
+      }
       auto decoded = n > static_cast<long>(in.size())
                          ? EgmDecoded<EgmRobotMessage>{{}, EgmReject::kTooLarge}
                          : codec.decodeRobot({in.data(), static_cast<std::size_t>(n)});
@@ -151,6 +220,51 @@ void EgmSensorServer::Impl::run() {
     }
     if (!have_msg) continue;
 
+    // Reply first; bookkeeping after.
+    {
+      std::unique_lock lock(target_mutex, std::try_to_lock);
+      if (lock.owns_lock() && target.generation != newest.generation) {
+        if (target.hold && !newest.hold) hold_latched = false;  // a new hold: latch again
+        newest = target;
+      }
+    }
+    EgmSensorMessage reply;
+    reply.seqno = ++reply_seqno;
+    reply.tm_ms = static_cast<std::uint32_t>((receive_ns - start_ns) / core::kNsPerMs);
+    bool answer = true;
+    if (newest.hold) {
+      if (!hold_latched && msg.has_pose) {
+        hold_pose.position_mm = msg.feedback_position_mm;
+        hold_pose.orientation = msg.feedback_orientation;
+        hold_latched = true;
+      }
+      if (hold_latched) {
+        reply.position_mm = hold_pose.position_mm;
+        reply.orientation = hold_pose.orientation;
+      } else {
+        answer = false;  // joints only, nothing latched: the robot times out and holds
+      }
+    } else if (receive_ns - newest.pose.time_ns <= options.target_timeout_ms * core::kNsPerMs) {
+      reply.position_mm = newest.pose.position_mm;
+      reply.orientation = newest.pose.orientation;
+    } else if (msg.has_pose) {
+      reply.position_mm = msg.feedback_position_mm;  // stale target: hold where the robot is
+      reply.orientation = msg.feedback_orientation;
+      bump(counters.echoed);
+    } else {
+      answer = false;  // joints only and no target: nothing safe to say; the robot holds
+    }
+    if (answer) {
+      const std::size_t len = codec.encodeSensor(reply, out);
+      if (len > 0 && socket.send({out.data(), len}, from)) {
+        bump(counters.replied);
+        if (newest.hold) bump(counters.holds);
+      }
+      const core::DurationNs took = core::Clock::nowNs() - receive_ns;
+      if (took > counters.max_reply_ns.load(std::memory_order_relaxed))
+        counters.max_reply_ns.store(took, std::memory_order_relaxed);
+    }
+
     EgmFeedback fb;
     fb.receive_ns = receive_ns;
     fb.robot_time_ns = msg.robot_time_ns;
@@ -164,28 +278,6 @@ void EgmSensorServer::Impl::run() {
     fb.rapid_state = msg.rapid_state;
     fb.mci_state = msg.mci_state;
     feedback.publish(fb);
-
-    if (target.take(newest_target)) have_target = true;
-    EgmSensorMessage reply;
-    reply.seqno = ++reply_seqno;
-    reply.tm_ms = static_cast<std::uint32_t>((receive_ns - start_ns) / core::kNsPerMs);
-    const bool fresh = have_target && receive_ns - newest_target.time_ns <=
-                                          options.target_timeout_ms * core::kNsPerMs;
-    if (fresh) {
-      reply.position_mm = newest_target.position_mm;
-      reply.orientation = newest_target.orientation;
-    } else if (msg.has_pose) {
-      reply.position_mm = msg.feedback_position_mm;  // hold where the robot is
-      reply.orientation = msg.feedback_orientation;
-      bump(counters.echoed);
-    } else {
-      continue;  // joints only and no target: nothing safe to say; the robot times out and holds
-    }
-    const std::size_t len = codec.encodeSensor(reply, out);
-    if (len > 0 && socket.send({out.data(), len}, from)) bump(counters.replied);
-    const core::DurationNs took = core::Clock::nowNs() - receive_ns;
-    if (took > counters.max_reply_ns.load(std::memory_order_relaxed))
-      counters.max_reply_ns.store(took, std::memory_order_relaxed);
 
     if (robot_state && msg.has_pose) {
       RobotStateRecord r;

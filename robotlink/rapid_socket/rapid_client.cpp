@@ -22,8 +22,10 @@ struct TargetSlot {
 struct RapidClient::Impl {
   RapidClientOptions options;
   core::TelemetryStream* commands = nullptr;
-  core::LatestValue<TargetSlot> target;
-  std::uint64_t producer_generation = 0;  // producer thread only
+  // The newest target or hold, from any thread. Held only to copy the slot, never across I/O.
+  std::mutex target_mutex;
+  TargetSlot target;
+  std::uint64_t generation = 0;
   std::atomic<bool> stop{false};
   mutable std::mutex stats_mutex;  // stats only; never taken by the producer
   RapidClientStats stats;
@@ -82,16 +84,18 @@ core::Status RapidClient::setTarget(const core::Pose& T_base_tool) {
   slot.command.kind = RapidCommand::Kind::kPose;
   slot.command.position_mm = p;
   slot.command.orientation = q.normalized();
-  slot.generation = ++impl_->producer_generation;
-  impl_->target.publish(slot);
+  std::lock_guard lock(impl_->target_mutex);
+  slot.generation = ++impl_->generation;
+  impl_->target = slot;
   return {};
 }
 
 void RapidClient::requestHold() {
   TargetSlot slot;
   slot.command.kind = RapidCommand::Kind::kHold;
-  slot.generation = ++impl_->producer_generation;
-  impl_->target.publish(slot);
+  std::lock_guard lock(impl_->target_mutex);
+  slot.generation = ++impl_->generation;
+  impl_->target = slot;
 }
 
 RapidClientStats RapidClient::stats() const {
@@ -115,8 +119,20 @@ void RapidClient::Impl::run() {
     if (!sock.valid()) {
       auto c = tcp::connect(options.address, options.port, options.connect_timeout_ms);
       if (!c) {
-        updateStats([](RapidClientStats& s) { ++s.connect_failures; });
-        spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
+        // The first failure of a kind is a warning with the OS's reason; repeats are debug.
+        bool first_of_kind = false;
+        updateStats([&](RapidClientStats& s) {
+          ++s.connect_failures;
+          ++s.retries;
+          first_of_kind = s.last_error != c.error().message;
+          s.last_error = c.error().message;
+        });
+        if (first_of_kind) {
+          spdlog::warn("robot link: {}; retrying every {}..{} ms", c.error().message,
+                       options.backoff_min_ms, options.backoff_max_ms);
+        } else {
+          spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
+        }
         if (!sleepInterruptible(backoff_ms)) break;
         backoff_ms = std::min(backoff_ms * 2, options.backoff_max_ms);
         continue;
@@ -128,11 +144,16 @@ void RapidClient::Impl::run() {
       updateStats([](RapidClientStats& s) {
         ++s.connects;
         s.connected = true;
+        s.retries = 0;
+        s.last_error.clear();
       });
       spdlog::info("robot link: connected to {}:{}", options.address, options.port);
     }
 
-    target.take(newest);
+    {
+      std::lock_guard lock(target_mutex);
+      newest = target;
+    }
     const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
     const core::TimestampNs now = core::Clock::nowNs();
     if (!have_new || now - last_send_ns < options.min_send_period_ms * core::kNsPerMs) {
@@ -141,7 +162,10 @@ void RapidClient::Impl::run() {
       if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
         spdlog::warn("robot link: controller closed the connection");
         sock.close();
-        updateStats([](RapidClientStats& s) { s.connected = false; });
+        updateStats([](RapidClientStats& s) {
+          s.connected = false;
+          s.last_error = "controller closed the connection";
+        });
       }
       continue;
     }
@@ -162,7 +186,11 @@ void RapidClient::Impl::run() {
       continue;
     }
     sent_generation = newest.generation;
-    updateStats([](RapidClientStats& s) { ++s.sent; });
+    const bool is_hold = cmd.kind == RapidCommand::Kind::kHold;
+    updateStats([&](RapidClientStats& s) {
+      ++s.sent;
+      if (is_hold) ++s.holds_sent;
+    });
 
     // One message in flight: wait for its reply (skipping stale replies to older seqs).
     const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
@@ -191,7 +219,11 @@ void RapidClient::Impl::run() {
         spdlog::warn("robot link: bad reply ({})", toError(reply.error).message);
         continue;
       }
-      if (reply.value.seq != seq) continue;  // an answer to an older command
+      // A reject of a damaged message may not be able to name its seq; with one message in
+      // flight it can only be about that one.
+      const bool damaged = reply.value.kind == RapidReply::Kind::kReject &&
+                           rapidRejectMeansDamaged(reply.value.reason);
+      if (reply.value.seq != seq && !damaged) continue;  // an answer to an older command
       answered = true;
       record.reply_ns = core::Clock::nowNs();
       record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
@@ -210,6 +242,12 @@ void RapidClient::Impl::run() {
           ++s.rejected;
           s.last_reject = reply.value.reason;
         });
+        // Damaged on the way (framing, checksum): send the newest target again at once rather
+        // than wait for a timeout. A target the controller refused on its merits is not resent.
+        if (damaged) {
+          sent_generation = 0;
+          updateStats([](RapidClientStats& s) { ++s.resent; });
+        }
       }
       pushRecord(record);
     }

@@ -1,6 +1,7 @@
 // robotlink/rapid_socket/rapid_message.cpp — encode/decode of the RAPID-socket text lines.
 #include "robotlink/rapid_message.h"
 
+#include <algorithm>
 #include <cassert>
 #include <charconv>
 #include <cmath>
@@ -129,6 +130,21 @@ std::string_view rejectReasonToken(RapidReject r) {
   return "none";
 }
 
+bool rapidRejectMeansDamaged(RapidReject r) {
+  switch (r) {
+    case RapidReject::kEmpty:
+    case RapidReject::kTooLong:
+    case RapidReject::kTruncated:
+    case RapidReject::kBadType:
+    case RapidReject::kFieldCount:
+    case RapidReject::kBadNumber:
+    case RapidReject::kBadChecksum:
+      return true;
+    default:
+      return false;
+  }
+}
+
 RapidReject rejectReasonFromToken(std::string_view token) {
   for (int i = 1; i <= static_cast<int>(RapidReject::kUnreachable); ++i) {
     const auto r = static_cast<RapidReject>(i);
@@ -225,6 +241,18 @@ RapidDecoded<RapidCommand> decodeCommand(std::span<const char> bytes) {
   out.value.position_mm = Eigen::Vector3d(v[0], v[1], v[2]);
   out.value.orientation = q.normalized();
   return out;
+}
+
+std::optional<std::uint32_t> rapidPeekSeq(std::span<const char> bytes) {
+  const std::string_view all(bytes.data(), std::min(bytes.size(), kRapidMaxMessageChars));
+  const std::size_t first = all.find(',');
+  if (first == std::string_view::npos) return std::nullopt;
+  const std::size_t second = all.find(',', first + 1);
+  if (second == std::string_view::npos) return std::nullopt;
+  std::uint32_t seq = 0;
+  if (parseSeq(all.substr(first + 1, second - first - 1), seq).reason != RapidReject::kNone)
+    return std::nullopt;
+  return seq;
 }
 
 RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes) {

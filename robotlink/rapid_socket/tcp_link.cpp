@@ -81,7 +81,7 @@ core::Result<Socket> listen(const std::string& address, int port) {
   const std::string where = address + ":" + std::to_string(port);
   if (::bind(s.fd(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(sockaddr_in)) != 0)
     return osError("bind " + where);
-  if (::listen(s.fd(), 2) != 0) return osError("listen on " + where);
+  if (::listen(s.fd(), kListenBacklog) != 0) return osError("listen on " + where);
   return s;
 }
 
@@ -159,8 +159,30 @@ bool LineReader::extract() {
   return false;
 }
 
+core::Status sendNow(const Socket& s, std::string_view bytes) {
+  const ssize_t n = ::send(s.fd(), bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  if (n == static_cast<ssize_t>(bytes.size())) return {};
+  if (n >= 0 || errno == EAGAIN || errno == EWOULDBLOCK)
+    return core::Error{"send: peer not reading its replies"};
+  return osError("send");
+}
+
 LineReader::Event LineReader::next(const Socket& s, int timeout_ms) {
   if (extract()) return Event::kLine;
+  if (timeout_ms <= 0) {
+    // Non-blocking: read whatever is waiting now.
+    for (;;) {
+      const ssize_t got = ::recv(s.fd(), buf_.data() + len_, buf_.size() - len_, MSG_DONTWAIT);
+      if (got == 0) return Event::kClosed;
+      if (got < 0) {
+        if (errno == EINTR) continue;
+        if (errno == EAGAIN || errno == EWOULDBLOCK) return Event::kTimeout;
+        return Event::kError;
+      }
+      len_ += static_cast<std::size_t>(got);
+      if (extract()) return Event::kLine;
+    }
+  }
   const core::TimestampNs deadline = core::Clock::nowNs() + timeout_ms * core::kNsPerMs;
   for (;;) {
     const auto left_ms =

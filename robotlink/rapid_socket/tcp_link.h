@@ -32,7 +32,9 @@ class Socket {
 
 // Connects with a timeout; TCP_NODELAY is set (one small message per round trip).
 core::Result<Socket> connect(const std::string& address, int port, int timeout_ms);
-// Listens on address:port (SO_REUSEADDR). Port 0 picks a free port; see localPort().
+constexpr int kListenBacklog = 64;  // bursts of connections wait here, never refused
+
+// Listens on address:port (SO_REUSEADDR), backlog kListenBacklog. Port 0 picks a free port; see localPort().
 core::Result<Socket> listen(const std::string& address, int port);
 int localPort(const Socket& s);
 // Waits up to timeout_ms for a connection; an invalid Socket on timeout.
@@ -40,6 +42,9 @@ core::Result<Socket> accept(const Socket& listener, int timeout_ms);
 
 // Sends every byte (MSG_NOSIGNAL). An error if the peer has gone.
 core::Status sendAll(const Socket& s, std::string_view bytes);
+// Sends a small message without waiting at all: an error if it did not fit the socket's
+// buffer at once (a peer that does not read its replies) or the peer has gone.
+core::Status sendNow(const Socket& s, std::string_view bytes);
 
 // Accumulates bytes into lines of at most kRapidMaxMessageChars. A line longer than that is
 // handed out as it stands (the decoder rejects it as too long) and the rest up to the next
@@ -47,7 +52,8 @@ core::Status sendAll(const Socket& s, std::string_view bytes);
 class LineReader {
  public:
   enum class Event { kLine, kTimeout, kClosed, kError };
-  // Waits up to timeout_ms for one complete line. On kLine, line() holds it (with '\n', or 81
+  // Waits up to timeout_ms for one complete line (0: only what is already waiting, never
+  // blocks). On kLine, line() holds it (with '\n', or 81
   // characters without one if it was too long).
   Event next(const Socket& s, int timeout_ms);
   std::span<const char> line() const { return {line_.data(), line_len_}; }

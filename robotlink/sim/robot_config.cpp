@@ -23,6 +23,12 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
           "rapid: at most one command per this period, milliseconds");
   b.value("egm_target_timeout_ms", c.egm_target_timeout_ms, {1, 10000},
           "egm: a target older than this is not sent; the robot's own pose is echoed (hold)");
+  b.value("egm_robot_address", c.egm_robot_address,
+          "egm: the controller's IPv4 address; datagrams from any other address are dropped "
+          "and counted, never answered");
+  b.value("egm_realtime_priority", c.egm_realtime_priority, {0, 99},
+          "egm: SCHED_FIFO priority of the reply thread (0: normal scheduling); without the "
+          "right to use it the thread says so once and runs at normal priority");
   b.value("workspace_min_mm", c.workspace_min_mm, {-9999.9, 9999.9},
           "Box tool0 must stay in, base frame, lower corner x, y, z, mm");
   b.value("workspace_max_mm", c.workspace_max_mm, {-9999.9, 9999.9},
@@ -87,6 +93,8 @@ EgmServerOptions egmServerOptions(const RobotConfig& c) {
   o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
   o.port = c.egm_port;
   o.target_timeout_ms = c.egm_target_timeout_ms;
+  o.robot_address = c.mode == "sim" ? "127.0.0.1" : c.egm_robot_address;
+  o.realtime_priority = c.egm_realtime_priority;
   o.workspace = workspaceBox(c);
   return o;
 }

@@ -9,12 +9,16 @@
 #include <fstream>
 #include <mutex>
 #include <thread>
+#include <vector>
+
+#include <poll.h>
 
 #include "egm/udp_link.h"
 #include "rapid_socket/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/state_snapshot.h"
 
 namespace periscope::robotlink {
 namespace {
@@ -27,6 +31,13 @@ core::Pose toPose(const Eigen::Isometry3d& T, core::TimestampNs t) {
 
 }  // namespace
 
+// One RAPID client connection of the server thread.
+struct RapidSession {
+  tcp::Socket socket;
+  tcp::LineReader reader;
+  core::TimestampNs last_active_ns = 0;
+};
+
 struct VirtualController::Impl {
   VirtualControllerOptions options;
   tcp::Socket listener;
@@ -37,27 +48,49 @@ struct VirtualController::Impl {
   std::thread server_thread;
   std::thread motion_thread;
   core::TimestampNs start_ns = core::Clock::nowNs();
-  std::ofstream log;
+  std::ofstream log;  // motion thread
 
-  mutable std::mutex m;  // guards everything below
-  VirtualControllerState s;
-  JointsRad q{};
+  // Server thread -> state(): counters only, as atomics.
+  std::atomic<std::uint64_t> commands_accepted{0}, commands_rejected{0}, clients_accepted{0};
+  std::atomic<std::uint8_t> last_reject{0};
+
+  // The command hand-off between the server thread and the motion thread. Held only for
+  // computation (IK, the MoveL model), never across a socket call or a disk write.
+  std::mutex m;
+  JointsRad q_shared{};  // the arm's joints as of the last motion tick (for IsReachable)
   bool has_pending = false;
   core::Pose pending;
   bool hold_requested = false;
+  bool clear_error = false;  // a valid command clears a controller error
   core::TimestampNs last_command_ns = 0;
-  // RAPID motion (motion thread, under m)
+  bool moving = false;  // as of the last motion tick
+  std::uint64_t moves_replaced = 0;
+
+  // Motion thread only.
+  VirtualControllerState s;
+  JointsRad q{};
   bool active = false;
   core::Pose move_from, move_to;
   core::TimestampNs move_start_ns = 0;
   double move_duration_ms = 0;
   double move_sum_ms = 0;
   std::uint64_t moves_started = 0;
+  EgmCodec egm_codec;
+  EgmSeqTracker egm_tracker;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> egm_buf{};
+  std::uint32_t egm_seqno = 0;
+  JointsRad q_cmd{}, q_filt{};
+  core::TimestampNs last_reply_ns = 0;
+  bool egm_holding = true;
+
+  // Motion thread -> state(): the arm and the motion counters, without a lock.
+  StateSnapshot<VirtualControllerState> snapshot;
 
   void serve();
   void motion();
   RapidReply handle(std::span<const char> line);
-  void rapidStep(core::TimestampNs now);
+  void rapidStep(core::TimestampNs now);  // under m
+  void egmStep(core::TimestampNs now);
 };
 
 VirtualController::VirtualController(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -68,8 +101,10 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
   impl->options = options;
   for (std::size_t i = 0; i < 6; ++i) impl->q[i] = core::degToRad(options.start_joints_deg[i]);
   if (!withinLimits(impl->q)) return core::Error{"sim start joints are outside the IRB140 limits"};
+  impl->q_shared = impl->q;
   impl->s.joints_rad = impl->q;
   impl->s.tcp = toPose(irb140Forward(impl->q), core::Clock::nowNs());
+  impl->snapshot.publish(impl->s);
   if (options.protocol == VirtualControllerOptions::Protocol::kRapid) {
     auto l = tcp::listen(options.bind_address, options.rapid_port);
     if (!l) return core::Error{"sim RAPID server: " + l.error().message};
@@ -106,108 +141,136 @@ int VirtualController::rapidPort() const {
 }
 
 VirtualControllerState VirtualController::state() const {
-  std::lock_guard lock(impl_->m);
-  return impl_->s;
+  VirtualControllerState st = impl_->snapshot.read();
+  st.commands_accepted = impl_->commands_accepted.load();
+  st.commands_rejected = impl_->commands_rejected.load();
+  st.last_reject = static_cast<RapidReject>(impl_->last_reject.load());
+  st.clients_accepted = impl_->clients_accepted.load();
+  return st;
 }
 
 RapidReply VirtualController::Impl::handle(std::span<const char> line) {
   const auto decoded = decodeCommand(line);
   RapidReply reply;
-  reply.seq = decoded.value.seq;
+  // A reject names the message's seq whenever it can be read, so the client resends at once.
+  reply.seq = decoded.ok() ? decoded.value.seq : rapidPeekSeq(line).value_or(decoded.value.seq);
   const auto reject = [&](RapidReject why) {
     reply.kind = RapidReply::Kind::kReject;
     reply.reason = why;
-    std::lock_guard lock(m);
-    ++s.commands_rejected;
-    s.last_reject = why;
+    commands_rejected.fetch_add(1);
+    last_reject.store(static_cast<std::uint8_t>(why));
     return reply;
   };
   if (!decoded.ok()) return reject(decoded.error.reason);
   const RapidCommand& cmd = decoded.value;
   const core::TimestampNs now = core::Clock::nowNs();
-  std::lock_guard lock(m);
   if (cmd.kind == RapidCommand::Kind::kHold) {
-    hold_requested = true;
-    has_pending = false;
-    last_command_ns = now;
-    ++s.commands_accepted;
+    {
+      std::lock_guard lock(m);
+      hold_requested = true;
+      has_pending = false;
+      last_command_ns = now;
+    }
+    commands_accepted.fetch_add(1);
     reply.state_code = kRapidStateHolding;
     return reply;
   }
-  if (!insideWorkspace(cmd.position_mm, options.workspace)) {
-    ++s.commands_rejected;
-    s.last_reject = RapidReject::kOutOfWorkspace;
-    reply.kind = RapidReply::Kind::kReject;
-    reply.reason = RapidReject::kOutOfWorkspace;
-    return reply;
-  }
+  if (!insideWorkspace(cmd.position_mm, options.workspace))
+    return reject(RapidReject::kOutOfWorkspace);
   core::Pose target;
   target.position_mm = cmd.position_mm;
   target.orientation = cmd.orientation;
   target.time_ns = now;
-  // IsReachable: CalcJointT from the current configuration.
-  if (!irb140NearestSolution(target.transform(), q)) {
-    ++s.commands_rejected;
-    s.last_reject = RapidReject::kUnreachable;
-    reply.kind = RapidReply::Kind::kReject;
-    reply.reason = RapidReject::kUnreachable;
-    return reply;
+  JointsRad q_now;
+  {
+    std::lock_guard lock(m);
+    q_now = q_shared;
   }
-  if (has_pending) ++s.moves_replaced;
-  pending = target;
-  has_pending = true;
-  hold_requested = false;
-  last_command_ns = now;
-  ++s.commands_accepted;
-  if (s.state_code >= kRapidStateErrorBase) s.state_code = kRapidStateHolding;
-  reply.state_code = active || has_pending ? kRapidStateMoving : kRapidStateHolding;
+  // IsReachable: CalcJointT from the current configuration.
+  if (!irb140NearestSolution(target.transform(), q_now)) return reject(RapidReject::kUnreachable);
+  {
+    std::lock_guard lock(m);
+    if (has_pending) ++moves_replaced;
+    pending = target;
+    has_pending = true;
+    hold_requested = false;
+    clear_error = true;
+    last_command_ns = now;
+    reply.state_code = moving || has_pending ? kRapidStateMoving : kRapidStateHolding;
+  }
+  commands_accepted.fetch_add(1);
   return reply;
 }
 
 void VirtualController::Impl::serve() {
-  tcp::Socket client;
-  tcp::LineReader reader;
+  // Several sessions are served at once, each command applied in arrival order (queue-latest,
+  // whichever session sent it); a session that is idle, half-open or sends garbage never
+  // delays another. When kMaxSessions are open, the least recently active one is closed to
+  // make room, so a fresh client is always let in.
+  constexpr std::size_t kMaxSessions = 256;
+  std::vector<RapidSession> sessions;
+  std::vector<pollfd> fds;
+  sessions.reserve(kMaxSessions + 1);
   while (!stop.load()) {
-    if (!client.valid()) {
-      auto c = tcp::accept(listener, 50);
+    fds.clear();
+    fds.push_back({listener.fd(), POLLIN, 0});
+    for (const auto& ss : sessions) fds.push_back({ss.socket.fd(), POLLIN, 0});
+    const int n = ::poll(fds.data(), fds.size(), 20);
+    if (n <= 0) continue;
+    const core::TimestampNs now = core::Clock::nowNs();
+    for (std::size_t i = 0; i < sessions.size(); ++i) {
+      if (fds[i + 1].revents == 0) continue;
+      RapidSession& ss = sessions[i];
+      bool alive = true;
+      for (auto ev = ss.reader.next(ss.socket, 0); alive; ev = ss.reader.next(ss.socket, 0)) {
+        if (ev == tcp::LineReader::Event::kTimeout) break;  // nothing more buffered
+        if (ev != tcp::LineReader::Event::kLine) {
+          alive = false;
+          break;
+        }
+        ss.last_active_ns = now;
+        const RapidReply reply = handle(ss.reader.line());
+        RapidBuffer buf;
+        const std::size_t len = encodeReply(reply, buf);
+        alive = tcp::sendNow(ss.socket, std::string_view(buf.data(), len)).ok();
+      }
+      if (!alive) ss.socket.close();
+    }
+    std::erase_if(sessions, [](const RapidSession& ss) { return !ss.socket.valid(); });
+    if (fds[0].revents == 0) continue;
+    for (;;) {  // every connection waiting in the backlog
+      auto c = tcp::accept(listener, 0);
       if (!c) {
         spdlog::warn("sim: {}", c.error().message);
-        continue;
+        break;
       }
-      if (!c->valid()) continue;
-      client = std::move(*c);
-      reader.reset();
+      if (!c->valid()) break;
+      if (sessions.size() >= kMaxSessions) {
+        auto oldest = std::min_element(
+            sessions.begin(), sessions.end(),
+            [](const auto& a, const auto& b) { return a.last_active_ns < b.last_active_ns; });
+        sessions.erase(oldest);
+      }
+      RapidSession ss;
+      ss.socket = std::move(*c);
+      ss.last_active_ns = core::Clock::nowNs();
+      sessions.push_back(std::move(ss));
+      clients_accepted.fetch_add(1);
       std::lock_guard lock(m);
-      ++s.clients_accepted;
       last_command_ns = core::Clock::nowNs();
     }
-    const auto ev = reader.next(client, 50);
-    if (ev == tcp::LineReader::Event::kTimeout) {
-      // A new client replaces the current one (the old one may be half-open after a crash).
-      auto c = tcp::accept(listener, 0);
-      if (c && c->valid()) {
-        client = std::move(*c);
-        reader.reset();
-        std::lock_guard lock(m);
-        ++s.clients_accepted;
-      }
-      continue;
-    }
-    if (ev != tcp::LineReader::Event::kLine) {
-      client.close();
-      continue;
-    }
-    const RapidReply reply = handle(reader.line());
-    RapidBuffer buf;
-    const std::size_t len = encodeReply(reply, buf);
-    if (!tcp::sendAll(client, std::string_view(buf.data(), len))) client.close();
   }
   // Listener first: a client reconnecting now is refused instead of landing in the backlog.
   listener.close();
-  client.close();
+  sessions.clear();
 }
 
 void VirtualController::Impl::rapidStep(core::TimestampNs now) {
+  if (clear_error) {
+    if (s.state_code >= kRapidStateErrorBase) s.state_code = kRapidStateHolding;
+    clear_error = false;
+  }
+  s.moves_replaced = moves_replaced;
   if (hold_requested) {
     active = false;
     hold_requested = false;
@@ -260,20 +323,83 @@ void VirtualController::Impl::rapidStep(core::TimestampNs now) {
   }
   if (s.state_code < kRapidStateErrorBase)
     s.state_code = active ? kRapidStateMoving : kRapidStateHolding;
+  moving = active;
+}
+
+void VirtualController::Impl::egmStep(core::TimestampNs now) {
+  // Motion-thread state only: no lock, so a slow send never holds anything.
+  const double dt_s = options.tick_ms / 1000.0;
+  const double alpha = 1.0 - std::exp(-dt_s * 2.0 * core::kPi * options.egm_filter_hz);
+  const auto& limits = irb140Limits();
+  EgmRobotMessage msg;
+  msg.seqno = ++egm_seqno;
+  msg.tm_ms = static_cast<std::uint32_t>((now - start_ns) / core::kNsPerMs);
+  msg.has_joints = true;
+  msg.feedback_joints_rad = q;
+  msg.has_pose = true;
+  msg.feedback_position_mm = s.tcp.position_mm;
+  msg.feedback_orientation = s.tcp.orientation;
+  msg.robot_time_ns = now - start_ns;
+  msg.motor_state = EgmMotorState::kOn;
+  msg.mci_state = EgmMciState::kRunning;
+  msg.rapid_state = EgmRapidState::kRunning;
+  const std::size_t len = egm_codec.encodeRobot(msg, egm_buf);
+  if (len > 0 && egm_socket.send({egm_buf.data(), len}, sensor)) ++s.egm_sent;
+
+  bool have = false;
+  EgmSensorMessage newest;
+  sockaddr_in from{};
+  long n;
+  while ((n = egm_socket.receive(egm_buf, from)) >= 0) {
+    const auto d = n > static_cast<long>(egm_buf.size())
+                       ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
+                       : egm_codec.decodeSensor({egm_buf.data(), static_cast<std::size_t>(n)},
+                                                options.workspace);
+    std::uint32_t missed = 0;
+    if (!d.ok()) {
+      ++s.egm_rejected;
+    } else if (egm_tracker.observe(d.value.seqno, now, missed) != EgmSeqVerdict::kStale) {
+      newest = d.value;
+      have = true;
+    }
+  }
+  if (have) {
+    core::Pose target;
+    target.position_mm = newest.position_mm;
+    target.orientation = newest.orientation;
+    if (const auto sol = irb140NearestSolution(target.transform(), q)) {
+      q_cmd = *sol;
+      last_reply_ns = now;
+      ++s.egm_replies;
+    } else {
+      ++s.egm_rejected;
+    }
+  }
+  const bool timed_out = now - last_reply_ns > options.egm_timeout_ms * core::kNsPerMs;
+  if (timed_out) {
+    if (!egm_holding) ++s.egm_holds;
+    egm_holding = true;
+    q_filt = q;  // EGM_STOP_HOLD: stay where we are
+    q_cmd = q;
+    s.state_code = kRapidStateHolding;
+  } else {
+    egm_holding = false;
+    double moved = 0;
+    for (std::size_t i = 0; i < 6; ++i) {
+      q_filt[i] += alpha * (q_cmd[i] - q_filt[i]);
+      const double step = limits.max_speed_rad_s[i] * dt_s;
+      const double dq = std::clamp(q_filt[i] - q[i], -step, step);
+      q[i] = std::clamp(q[i] + dq, limits.min_rad[i], limits.max_rad[i]);
+      moved = std::max(moved, std::abs(dq));
+    }
+    s.state_code = moved > 1e-6 ? kRapidStateMoving : kRapidStateHolding;
+  }
 }
 
 void VirtualController::Impl::motion() {
   const core::DurationNs tick_ns = options.tick_ms * core::kNsPerMs;
-  const double dt_s = options.tick_ms / 1000.0;
-  const double alpha = 1.0 - std::exp(-dt_s * 2.0 * core::kPi * options.egm_filter_hz);
-  const auto& limits = irb140Limits();
-  EgmCodec codec;
-  EgmSeqTracker tracker;
-  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
-  std::uint32_t seqno = 0;
-  JointsRad q_cmd = q, q_filt = q;
-  core::TimestampNs last_reply_ns = 0;
-  bool egm_holding = true;
+  q_cmd = q;
+  q_filt = q;
   core::TimestampNs next = core::Clock::nowNs();
 
   while (!stop.load()) {
@@ -283,76 +409,16 @@ void VirtualController::Impl::motion() {
     core::Clock::sleepUntilNs(next);
     now = core::Clock::nowNs();
 
-    std::lock_guard lock(m);
     if (options.protocol == VirtualControllerOptions::Protocol::kRapid) {
+      std::lock_guard lock(m);
       rapidStep(now);
+      q_shared = q;
     } else {
-      EgmRobotMessage msg;
-      msg.seqno = ++seqno;
-      msg.tm_ms = static_cast<std::uint32_t>((now - start_ns) / core::kNsPerMs);
-      msg.has_joints = true;
-      msg.feedback_joints_rad = q;
-      msg.has_pose = true;
-      msg.feedback_position_mm = s.tcp.position_mm;
-      msg.feedback_orientation = s.tcp.orientation;
-      msg.robot_time_ns = now - start_ns;
-      msg.motor_state = EgmMotorState::kOn;
-      msg.mci_state = EgmMciState::kRunning;
-      msg.rapid_state = EgmRapidState::kRunning;
-      const std::size_t len = codec.encodeRobot(msg, buf);
-      if (len > 0 && egm_socket.send({buf.data(), len}, sensor)) ++s.egm_sent;
-
-      bool have = false;
-      EgmSensorMessage newest;
-      sockaddr_in from{};
-      long n;
-      while ((n = egm_socket.receive(buf, from)) >= 0) {
-        const auto d =
-            n > static_cast<long>(buf.size())
-                ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
-                : codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)}, options.workspace);
-        std::uint32_t missed = 0;
-        if (!d.ok()) {
-          ++s.egm_rejected;
-        } else if (tracker.observe(d.value.seqno, now, missed) != EgmSeqVerdict::kStale) {
-          newest = d.value;
-          have = true;
-        }
-      }
-      if (have) {
-        core::Pose target;
-        target.position_mm = newest.position_mm;
-        target.orientation = newest.orientation;
-        if (const auto sol = irb140NearestSolution(target.transform(), q)) {
-          q_cmd = *sol;
-          last_reply_ns = now;
-          ++s.egm_replies;
-        } else {
-          ++s.egm_rejected;
-        }
-      }
-      const bool timed_out = now - last_reply_ns > options.egm_timeout_ms * core::kNsPerMs;
-      if (timed_out) {
-        if (!egm_holding) ++s.egm_holds;
-        egm_holding = true;
-        q_filt = q;  // EGM_STOP_HOLD: stay where we are
-        q_cmd = q;
-        s.state_code = kRapidStateHolding;
-      } else {
-        egm_holding = false;
-        double moved = 0;
-        for (std::size_t i = 0; i < 6; ++i) {
-          q_filt[i] += alpha * (q_cmd[i] - q_filt[i]);
-          const double step = limits.max_speed_rad_s[i] * dt_s;
-          const double dq = std::clamp(q_filt[i] - q[i], -step, step);
-          q[i] = std::clamp(q[i] + dq, limits.min_rad[i], limits.max_rad[i]);
-          moved = std::max(moved, std::abs(dq));
-        }
-        s.state_code = moved > 1e-6 ? kRapidStateMoving : kRapidStateHolding;
-      }
+      egmStep(now);
     }
     s.joints_rad = q;
     s.tcp = toPose(irb140Forward(q), now);
+    snapshot.publish(s);
     if (log.is_open()) {
       const auto& p = s.tcp.position_mm;
       const auto& o = s.tcp.orientation;

@@ -5,13 +5,20 @@
 // safe target, or echoes the robot's own feedback pose when no target is fresh (so the robot
 // holds). It tracks the robot's seqno: a gap counts missed messages, an older or repeated seqno
 // is a reordered/duplicate datagram and is dropped unanswered (its answer would be stale), and
-// a large jump back or a silence of over a second starts a new session. If several datagrams
-// wait in the socket only the newest is answered (replies never queue behind unread messages).
+// seqno 0, a large jump back or a silence of over a second starts a new session. If several
+// datagrams wait in the socket only the newest is answered (replies never queue behind unread
+// messages). Datagrams from any address but `robot_address` are dropped unanswered and
+// counted: nobody but the controller steers the arm.
 //
-// Threads: setTarget() from one producer thread (the run loop); takeFeedback() from one
-// consumer thread; both never block, lock or allocate. The reply path (receive, decode,
-// publish, encode, send) does not allocate, lock, log or touch disk; robot_state rows go to
-// telemetry through its lock-free queue.
+// One owner for the target: the server. setTarget() and requestHold() are safe from any thread
+// (a short mutex guards the newest-target slot, never held across I/O; the reply thread only
+// try-locks it, so it never waits); a pose is copied whole under that mutex, so no torn pose
+// can be sent. A hold latches the robot's own feedback pose of the next message and answers
+// it until the next setTarget(). takeFeedback() from one consumer thread. The reply path
+// (receive, decode, encode, send) does not allocate, lock, log or touch disk, and runs before
+// any bookkeeping (feedback hand-off, robot_state rows through telemetry's lock-free queue).
+// The reply thread asks for SCHED_FIFO at `realtime_priority` (0: normal scheduling); when
+// the process may not, it says so once and runs at normal priority.
 #pragma once
 
 #include <atomic>
@@ -29,6 +36,8 @@ struct EgmServerOptions {
   std::string address = "127.0.0.1";  // the interface the robot sends to
   int port = 6511;                    // 0: pick a free port (tests); see port()
   int target_timeout_ms = 100;        // older targets are not sent; the feedback is echoed
+  std::string robot_address;          // the only peer answered; empty: any (tests only)
+  int realtime_priority = 0;          // SCHED_FIFO priority of the reply thread, 1..99; 0: off
   WorkspaceBox workspace;             // targets outside are refused by setTarget()
 };
 
@@ -54,6 +63,10 @@ struct EgmServerStats {
   std::uint64_t superseded = 0;  // read but not answered because a newer one was waiting
   std::uint64_t rejected = 0;    // failed to decode
   std::uint64_t sessions = 0;    // robot sessions seen (EGMRunPose starts)
+  std::uint64_t foreign = 0;     // from an address other than robot_address, dropped
+  std::uint64_t holds = 0;       // replies that held the latched pose (requestHold)
+  std::uint32_t foreign_last_ipv4 = 0;  // network byte order; 0: none
+  bool realtime = false;                // the reply thread got SCHED_FIFO
   EgmReject last_reject = EgmReject::kNone;
   std::int64_t max_reply_ns = 0;  // receive -> reply sent, worst case
 };
@@ -70,9 +83,12 @@ class EgmSensorServer {
 
   int port() const;  // the bound port
 
-  // Producer thread. Validates (finite, unit quaternion, inside the workspace) and makes
-  // `T_base_tool` (time_ns = when it was computed) the newest target.
+  // Any thread. Validates (finite, unit quaternion, inside the workspace) and makes
+  // `T_base_tool` (time_ns = when it was computed) the newest target; ends a hold.
   core::Status setTarget(const core::Pose& T_base_tool);
+  // Any thread. From the next robot message on, answer the robot's own pose of that message
+  // (it stops where it is) until the next setTarget().
+  void requestHold();
   // Consumer thread. The newest feedback since the last call; false if none arrived. Push
   // each into a core::PoseHistory (core/pose_history.h) to get the camera pose at a frame's
   // capture time.

@@ -11,7 +11,8 @@
 namespace periscope::robotlink {
 
 enum class EgmSeqVerdict : std::uint8_t {
-  kNewSession,  // first message, a large jump back, or after a silence: accept, start over
+  kNewSession,  // first message, seqno 0 (the robot restarted EGM), a large jump back, or
+                // after a silence: accept, start over
   kNext,        // exactly one after the last accepted
   kGap,         // ahead by more than one: accept, `missed` messages were lost
   kStale,       // equal to or a little behind the last accepted: reordered or duplicated, drop
@@ -26,6 +27,9 @@ class EgmSeqTracker {
     missed = 0;
     if (!started_ || now_ns - last_ns_ > kSessionGapNs) return accept(seqno, now_ns, true);
     const auto d = static_cast<std::int32_t>(seqno - last_);  // wraps correctly at 2^32
+    // The robot numbers a new EGM session from 0 (abb_libegm treats it so): start over at once
+    // instead of dropping the new session's first messages as reordered.
+    if (seqno == 0 && d != 1) return accept(seqno, now_ns, true);
     if (d <= 0 && d > -kReorderWindow) return EgmSeqVerdict::kStale;
     if (d <= 0) return accept(seqno, now_ns, true);
     missed = static_cast<std::uint32_t>(d - 1);

@@ -1,8 +1,8 @@
 // robotlink/rapid_client.h — the session layer of the RAPID socket: streams the newest target
 // pose to TCPconnection.mod (or the virtual controller), one message in flight.
 //
-// Threads: setTarget()/requestHold() from one producer thread (the run loop); they never block,
-// lock or allocate. The client's own thread owns the socket, sequence numbers and timeouts:
+// Threads: setTarget()/requestHold() from any thread; they never wait on I/O (a short mutex
+// guards the newest-target slot only) and never allocate. The client's own thread owns the socket, sequence numbers and timeouts:
 // it connects (timeout, then reconnect with exponential backoff), sends the newest target when
 // the previous one was answered (latest-pose-only: never a backlog), waits reply_timeout_ms for
 // the ack and otherwise drops the link and reconnects. While disconnected nothing moves: the
@@ -34,11 +34,15 @@ struct RapidClientOptions {
 
 struct RapidClientStats {
   std::uint64_t sent = 0;
+  std::uint64_t holds_sent = 0;  // 'H' messages on the wire
+  std::uint64_t resent = 0;      // rejects of a damaged message answered by a resend
   std::uint64_t acked = 0;
   std::uint64_t rejected = 0;
   std::uint64_t reply_timeouts = 0;
   std::uint64_t connects = 0;  // successful connections (the first one included)
   std::uint64_t connect_failures = 0;
+  std::uint64_t retries = 0;  // failed connects since the last successful one
+  std::string last_error;     // why the link is down, with the OS's reason; empty when up
   bool connected = false;
   int last_state_code = kRapidStateHolding;
   RapidReject last_reject = RapidReject::kNone;
@@ -55,10 +59,10 @@ class RapidClient {
   RapidClient(const RapidClient&) = delete;
   RapidClient& operator=(const RapidClient&) = delete;
 
-  // Producer thread. Validates (finite, unit quaternion, fits the wire, inside the workspace)
+  // Any thread. Validates (finite, unit quaternion, fits the wire, inside the workspace)
   // and makes `T_base_tool` the newest target; a refused target leaves the previous one.
   core::Status setTarget(const core::Pose& T_base_tool);
-  // Producer thread. Asks the controller to stop where it is (a 'H' message) until the next
+  // Any thread. Asks the controller to stop where it is (a 'H' message) until the next
   // setTarget().
   void requestHold();
 

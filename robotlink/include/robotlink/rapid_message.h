@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string_view>
 
@@ -44,7 +45,10 @@ enum class RapidReject : std::uint8_t {
   kOutOfWorkspace,  // position outside the configured box (validateWorkspace)
   kUnreachable,     // no joint solution (controller side: CalcJointT failed)
 };
-std::string_view rejectReasonToken(RapidReject r);          // "checksum", "workspace", ...
+std::string_view rejectReasonToken(RapidReject r);
+// True for the reasons that say the bytes were damaged (framing, fields, numbers, checksum),
+// as opposed to a well-formed target the controller refused (range, workspace, reachability).
+bool rapidRejectMeansDamaged(RapidReject r);          // "checksum", "workspace", ...
 RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
 
 struct RapidCommand {
@@ -90,6 +94,9 @@ std::size_t encodeCommand(const RapidCommand& cmd, RapidBuffer& out);
 std::size_t encodeReply(const RapidReply& reply, RapidBuffer& out);
 
 RapidDecoded<RapidCommand> decodeCommand(std::span<const char> bytes);
+// The seq field of a line the decoder rejected, if it still reads as one (second field, an
+// unsigned integer below kRapidSeqModulo): a reject names it so the sender can resend.
+std::optional<std::uint32_t> rapidPeekSeq(std::span<const char> bytes);
 RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes);
 
 // Box workspace in the robot base frame, mm.

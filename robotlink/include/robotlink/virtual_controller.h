@@ -3,7 +3,11 @@
 // Implemented:
 //  - [x] RAPID-socket server with TCPconnection.mod's semantics: same codec and validation
 //        (length, fields, checksum, finite, unit quaternion, workspace, reachability via IK),
-//        reject-without-dying, one client at a time (a new one replaces the old).
+//        reject-without-dying (a reject names the message's seq whenever it can be read).
+//        Listen backlog 64; up to 256 sessions served at once from one poll() loop, so an
+//        idle, half-open or garbage-sending session never delays another; each valid command,
+//        from whichever session, is applied in arrival order. One more connection closes the
+//        least recently active session to make room.
 //  - [x] RobotMotion.mod's semantics: MoveL per pose with the thesis's timing and zone fine or
 //        fly-by (movel_model.h), queue-latest (a command arriving during a move replaces any
 //        waiting one), 'H' holds, a stale-command watchdog that stops motion when commands stop
@@ -15,7 +19,8 @@
 //        log of the actual TCP (tool0) pose, `time_s x y z q1 q2 q3 q4` per line like
 //        RobotMotion.mod's log.
 // Threads: one for the RAPID server, one for motion and EGM; the public functions are safe
-// from any thread. Binds bind_address only (127.0.0.1 by default).
+// from any thread. No lock is ever held across a socket call or a disk write; state() reads a
+// lock-free snapshot (state_snapshot.h) the motion thread publishes every tick. Binds bind_address only (127.0.0.1 by default).
 #pragma once
 
 #include <array>

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# scripts/tsan-check.sh — the ThreadSanitizer build of the threaded parts (robot links, the
+# virtual controller, the run loop's e-stop and EGM paths) and a bounded run of their tests;
+# any ThreadSanitizer report fails it. Called by .ci/run; about 10 minutes on 2 cores from cold.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build-tsan}
+cmake -S . -B "$build" -G Ninja -DPERISCOPE_WERROR=ON -DPERISCOPE_SANITIZE=thread \
+  -DPERISCOPE_BUILD_BENCH=OFF
+cmake --build "$build" --target test_robotlink_protocols test_robotlink_safety test_run test_run_estop
+# halt_on_error: the first report fails the test that produced it.
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ${TSAN_OPTIONS:-}"
+ctest --test-dir "$build" --output-on-failure --timeout 600 -R \
+  '^(RapidSession|RapidFaults\.(ControllerRestarted|NoReply)|RapidServer|EgmSession|EgmFaults|EgmServer|LinkState|Run\.(EmergencyStop|SimulatedCellOverEgm)|RunEstop\.)'

@@ -1,0 +1,469 @@
+// tests/test_robotlink_safety.cpp — the safety path under hostile and concurrent conditions:
+// RAPID server sessions under garbage bursts and many clients, rejects that name their seq and
+// the client's resend, EGM session restart at seqno 0, foreign-address drops, one thread-safe
+// owner of the EGM target (no torn pose), robot.address validation and visible link state.
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <thread>
+#include <vector>
+
+#include "core/clock.h"
+#include "egm/udp_link.h"
+#include "rapid_socket/tcp_link.h"
+#include "robotlink/egm_codec.h"
+#include "robotlink/egm_sensor_server.h"
+#include "robotlink/egm_sequence.h"
+#include "robotlink/irb140_kinematics.h"
+#include "robotlink/rapid_client.h"
+#include "robotlink/rapid_message.h"
+#include "robotlink/robot_link.h"
+#include "robotlink/virtual_controller.h"
+
+namespace periscope::robotlink {
+namespace {
+
+using core::Clock;
+
+bool waitFor(const std::function<bool()>& pred, int timeout_ms = 5000) {
+  const auto until = Clock::nowNs() + timeout_ms * core::kNsPerMs;
+  while (Clock::nowNs() < until) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
+
+core::Pose startPose() {
+  JointsRad q;
+  const std::array<double, 6> deg{0, 0, 0, 0, -80, -180};
+  for (std::size_t i = 0; i < 6; ++i) q[i] = core::degToRad(deg[i]);
+  return core::Pose::fromTransform(irb140Forward(q), Clock::nowNs());
+}
+
+std::string holdLine(std::uint32_t seq) {
+  RapidCommand h;
+  h.kind = RapidCommand::Kind::kHold;
+  h.seq = seq;
+  RapidBuffer b;
+  return std::string(b.data(), encodeCommand(h, b));
+}
+
+// Sends `line` and waits for one reply line; returns it decoded, or nullopt after timeout_ms.
+std::optional<RapidReply> roundTrip(const tcp::Socket& s, tcp::LineReader& r,
+                                    const std::string& line, int timeout_ms) {
+  if (!tcp::sendAll(s, line)) return std::nullopt;
+  if (r.next(s, timeout_ms) != tcp::LineReader::Event::kLine) return std::nullopt;
+  auto d = decodeReply(r.line());
+  if (!d.ok()) return std::nullopt;
+  return d.value;
+}
+
+std::unique_ptr<VirtualController> startRapidSim() {
+  VirtualControllerOptions o;
+  o.rapid_port = 0;
+  auto sim = VirtualController::start(o);
+  EXPECT_TRUE(sim) << (sim ? "" : sim.error().message);
+  return sim ? std::move(*sim) : nullptr;
+}
+
+TEST(RapidServer, FreshSessionIsAckedPromptlyDespiteGarbageBurstAndOpenSessions) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  const int port = sim->rapidPort();
+  // One valid session stays open (idle), one half-open (a partial line, never finished).
+  auto idle = tcp::connect("127.0.0.1", port, 1000);
+  ASSERT_TRUE(idle);
+  tcp::LineReader idle_reader;
+  ASSERT_TRUE(roundTrip(*idle, idle_reader, holdLine(1), 1000));
+  auto half = tcp::connect("127.0.0.1", port, 1000);
+  ASSERT_TRUE(half);
+  ASSERT_TRUE(tcp::sendAll(*half, "P,2,300.0,0"));
+  double worst_ms = 0;
+  for (int run = 0; run < 20; ++run) {
+    // A burst of 50 garbage connections: some close at once, some stay and keep sending.
+    std::vector<tcp::Socket> garbage;
+    for (int i = 0; i < 50; ++i) {
+      auto g = tcp::connect("127.0.0.1", port, 1000);
+      ASSERT_TRUE(g) << g.error().message;
+      (void)tcp::sendAll(*g, "\x01\x02garbage,,,\n#########");
+      if (i % 2 == 0) garbage.push_back(std::move(*g));
+    }
+    const auto t0 = Clock::nowNs();
+    auto fresh = tcp::connect("127.0.0.1", port, 1000);
+    ASSERT_TRUE(fresh) << fresh.error().message;
+    tcp::LineReader reader;
+    const auto reply = roundTrip(*fresh, reader, holdLine(1000 + run), 1000);
+    ASSERT_TRUE(reply) << "run " << run << ": the fresh session was not answered within 1 s";
+    EXPECT_EQ(reply->kind, RapidReply::Kind::kAck);
+    EXPECT_EQ(reply->seq, 1000u + run);
+    worst_ms = std::max(worst_ms, core::nsToMs(Clock::nowNs() - t0));
+  }
+  // The idle session is still served.
+  EXPECT_TRUE(roundTrip(*idle, idle_reader, holdLine(7), 1000));
+  std::printf("fresh session acked within %.1f ms worst of 20 runs (goal 100 ms)\n", worst_ms);
+}
+
+TEST(RapidServer, TwoHundredConcurrentClientsAreAllAcked) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  constexpr int kClients = 200;
+  std::vector<tcp::Socket> clients;
+  for (int i = 0; i < kClients; ++i) {
+    auto c = tcp::connect("127.0.0.1", sim->rapidPort(), 3000);
+    ASSERT_TRUE(c) << "client " << i << ": " << c.error().message;
+    clients.push_back(std::move(*c));
+  }
+  for (int i = 0; i < kClients; ++i)
+    ASSERT_TRUE(tcp::sendAll(clients[static_cast<std::size_t>(i)], holdLine(i + 1)));
+  std::vector<tcp::LineReader> readers(kClients);
+  int acked = 0;
+  const auto until = Clock::nowNs() + 10 * core::kNsPerS;
+  std::vector<bool> done(kClients, false);
+  while (acked < kClients && Clock::nowNs() < until) {
+    for (int i = 0; i < kClients; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (done[k]) continue;
+      if (readers[k].next(clients[k], 0) != tcp::LineReader::Event::kLine) continue;
+      const auto d = decodeReply(readers[k].line());
+      done[k] = true;
+      if (d.ok() && d.value.kind == RapidReply::Kind::kAck &&
+          d.value.seq == static_cast<std::uint32_t>(i + 1))
+        ++acked;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(acked, kClients);
+}
+
+TEST(RapidServer, RejectsNameTheSeqWheneverItCanBeRead) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  auto s = tcp::connect("127.0.0.1", sim->rapidPort(), 1000);
+  ASSERT_TRUE(s);
+  tcp::LineReader r;
+  // Bad checksum, bad type, wrong field count: the seq field still reads as 42, 43, 44.
+  auto bad_sum = roundTrip(*s, r, "H,42,000\n", 1000);
+  ASSERT_TRUE(bad_sum);
+  EXPECT_EQ(bad_sum->kind, RapidReply::Kind::kReject);
+  EXPECT_EQ(bad_sum->reason, RapidReject::kBadChecksum);
+  EXPECT_EQ(bad_sum->seq, 42u);
+  std::string bad_type = "Q,43,";
+  bad_type += std::to_string(rapidChecksum(bad_type) / 100) +
+              std::to_string(rapidChecksum(bad_type) / 10 % 10) +
+              std::to_string(rapidChecksum(bad_type) % 10) + "\n";
+  auto t = roundTrip(*s, r, bad_type, 1000);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->reason, RapidReject::kBadType);
+  EXPECT_EQ(t->seq, 43u);
+  // No readable seq at all: the reject still comes, with seq 0, and the session lives.
+  auto none = roundTrip(*s, r, "garbage\n", 1000);
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->kind, RapidReply::Kind::kReject);
+  EXPECT_EQ(none->seq, 0u);
+  auto ok = roundTrip(*s, r, holdLine(45), 1000);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->kind, RapidReply::Kind::kAck);
+  EXPECT_EQ(rapidPeekSeq(std::span<const char>("P,77,x\n", 7)).value_or(0), 77u);
+  EXPECT_FALSE(rapidPeekSeq(std::span<const char>("P,x7,1\n", 7)));
+}
+
+// A controller that rejects the first `rejects` commands as damaged (with the seq, or with an
+// unreadable seq 0), then acks: the client must resend at once, never time out.
+void rejectThenAck(bool name_seq) {
+  auto listener = tcp::listen("127.0.0.1", 0);
+  ASSERT_TRUE(listener);
+  const int port = tcp::localPort(*listener);
+  std::atomic<int> lines{0};
+  std::atomic<bool> stop{false};
+  std::thread controller([&] {
+    tcp::Socket c;
+    while (!stop && !c.valid()) {
+      auto a = tcp::accept(*listener, 20);
+      if (a && a->valid()) c = std::move(*a);
+    }
+    tcp::LineReader r;
+    while (!stop) {
+      if (r.next(c, 20) != tcp::LineReader::Event::kLine) continue;
+      const auto cmd = decodeCommand(r.line());
+      RapidReply reply;
+      reply.seq = cmd.value.seq;
+      if (lines.fetch_add(1) < 3) {
+        reply.kind = RapidReply::Kind::kReject;
+        reply.reason = RapidReject::kBadChecksum;
+        if (!name_seq) reply.seq = 0;
+      }
+      RapidBuffer b;
+      (void)tcp::sendAll(c, std::string_view(b.data(), encodeReply(reply, b)));
+    }
+  });
+  RapidClientOptions o;
+  o.port = port;
+  o.reply_timeout_ms = 300;
+  auto client = RapidClient::start(o, nullptr);
+  ASSERT_TRUE(client);
+  core::Pose p = startPose();
+  ASSERT_TRUE((*client)->setTarget(p).ok());
+  const auto t0 = Clock::nowNs();
+  EXPECT_TRUE(waitFor([&] { return (*client)->stats().acked >= 1; }));
+  const auto took_ms = core::nsToMs(Clock::nowNs() - t0);
+  const auto st = (*client)->stats();
+  EXPECT_EQ(st.rejected, 3u);
+  EXPECT_EQ(st.resent, 3u);
+  EXPECT_EQ(st.reply_timeouts, 0u) << "a reject must be answered by a resend, not a timeout";
+  EXPECT_EQ(st.connects, 1u);
+  std::printf("3 rejects then ack after %.1f ms (a timeout would be 300 ms each)\n", took_ms);
+  client->reset();
+  stop = true;
+  controller.join();
+}
+
+TEST(RapidSession, ClientResendsAtOnceOnARejectThatNamesTheSeq) {
+  rejectThenAck(true);
+}
+
+TEST(RapidSession, ClientResendsAtOnceOnARejectWithoutAReadableSeq) {
+  rejectThenAck(false);
+}
+
+TEST(EgmSequence, SeqnoZeroAfterAHigherOneIsANewSession) {
+  EgmSeqTracker t;
+  std::uint32_t missed = 0;
+  const core::TimestampNs t0 = 1'000'000'000;
+  EXPECT_EQ(t.observe(1, t0, missed), EgmSeqVerdict::kNewSession);
+  for (std::uint32_t s = 2; s <= 30; ++s) t.observe(s, t0 + s, missed);
+  EXPECT_EQ(t.observe(0, t0 + 100, missed), EgmSeqVerdict::kNewSession);
+  EXPECT_EQ(t.observe(1, t0 + 101, missed), EgmSeqVerdict::kNext);
+  EXPECT_EQ(t.observe(1, t0 + 102, missed), EgmSeqVerdict::kStale);
+  EgmSeqTracker w;  // wrapping from 2^32-1 to 0 is simply the next message
+  w.observe(0xFFFFFFFFu, t0, missed);
+  EXPECT_EQ(w.observe(0, t0 + 1, missed), EgmSeqVerdict::kNext);
+}
+
+// The robot-side emulator of these tests: EgmRobot datagrams from its own UDP socket, written
+// with the codec from the robot's point of view, replies read back.
+struct RobotEmulator {
+  udp::Socket socket;
+  sockaddr_in to{};
+  EgmCodec codec;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+
+  explicit RobotEmulator(int port) {
+    auto s = udp::Socket::bind("127.0.0.1", 0);
+    EXPECT_TRUE(s);
+    if (s) socket = std::move(*s);
+    to = *udp::ipv4Address("127.0.0.1", port);
+  }
+  bool send(std::uint32_t seqno, const core::Pose& feedback) {
+    EgmRobotMessage m;
+    m.seqno = seqno;
+    m.has_pose = true;
+    m.feedback_position_mm = feedback.position_mm;
+    m.feedback_orientation = feedback.orientation;
+    return socket.send({buf.data(), codec.encodeRobot(m, buf)}, to);
+  }
+  // The reply to the last message, within timeout_ms.
+  std::optional<EgmSensorMessage> reply(int timeout_ms) {
+    if (!socket.waitReadable(timeout_ms)) return std::nullopt;
+    sockaddr_in from{};
+    const long n = socket.receive(buf, from);
+    if (n < 0) return std::nullopt;
+    WorkspaceBox any;
+    any.min_mm = Eigen::Vector3d::Constant(-1e4);
+    any.max_mm = Eigen::Vector3d::Constant(1e4);
+    auto d = codec.decodeSensor({buf.data(), static_cast<std::size_t>(n)}, any);
+    if (!d.ok()) return std::nullopt;
+    return d.value;
+  }
+};
+
+TEST(EgmServer, RestartAtSeqnoZeroIsAnsweredFromItsFirstMessage) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator robot((*server)->port());
+  const core::Pose p = startPose();
+  for (std::uint32_t s = 1; s <= 40; ++s) {
+    ASSERT_TRUE(robot.send(s, p));
+    ASSERT_TRUE(robot.reply(1000)) << "first session, seqno " << s;
+  }
+  // The robot restarts EGM within 0.2 s: seqno 0, 1, 2, ...
+  int unanswered = 0;
+  for (std::uint32_t s = 0; s < 30; ++s) {
+    ASSERT_TRUE(robot.send(s, p));
+    if (!robot.reply(1000)) ++unanswered;
+  }
+  EXPECT_EQ(unanswered, 0);
+  const auto st = (*server)->stats();
+  EXPECT_EQ(st.sessions, 2u);
+  EXPECT_EQ(st.reordered, 0u);
+}
+
+TEST(EgmServer, DatagramsFromAForeignAddressAreDroppedAndCounted) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.2";  // the configured controller; the test speaks from 127.0.0.1
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator intruder((*server)->port());
+  for (std::uint32_t s = 1; s <= 10; ++s) {
+    ASSERT_TRUE(intruder.send(s, startPose()));
+    EXPECT_FALSE(intruder.reply(30)) << "a foreign address was answered";
+  }
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().foreign == 10; }));
+  const auto st = (*server)->stats();
+  EXPECT_EQ(st.replied, 0u);
+  EXPECT_EQ(st.sessions, 0u);
+  EXPECT_NE(st.foreign_last_ipv4, 0u);
+  EgmServerOptions bad = so;
+  bad.robot_address = "999.1.1.1";
+  auto refused = EgmSensorServer::start(bad, nullptr);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("999.1.1.1"), std::string::npos);
+}
+
+// Targets from one thread, holds from three more, all at once: every reply is a whole pose
+// (position and orientation from the same setTarget, or the latched hold pose), never torn.
+TEST(EgmServer, TargetAndHoldFromManyThreadsNeverTearAPose) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  so.workspace.min_mm = Eigen::Vector3d::Constant(-5000);
+  so.workspace.max_mm = Eigen::Vector3d::Constant(5000);
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  std::atomic<bool> stop{false};
+  // Target k: x = k mm, rotated k * 0.001 rad about z: each reply's angle must match its x.
+  std::thread producer([&] {
+    for (int k = 1; !stop; k = k % 3000 + 1) {
+      core::Pose t;
+      t.position_mm = Eigen::Vector3d(k, 0, 500);
+      t.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(k * 0.001, Eigen::Vector3d::UnitZ()));
+      t.time_ns = Clock::nowNs();
+      ASSERT_TRUE((*server)->setTarget(t).ok());
+    }
+  });
+  std::vector<std::thread> holders;
+  for (int h = 0; h < 3; ++h)
+    holders.emplace_back([&] {
+      while (!stop) {
+        (*server)->requestHold();
+        std::this_thread::sleep_for(std::chrono::microseconds(300));
+      }
+    });
+  RobotEmulator robot((*server)->port());
+  core::Pose feedback;
+  feedback.position_mm = Eigen::Vector3d(-1234, 0, 500);  // the hold pose: x = -1234, angle 0
+  int replies = 0, torn = 0, held = 0;
+  for (std::uint32_t s = 1; s <= 1500; ++s) {
+    ASSERT_TRUE(robot.send(s, feedback));
+    const auto r = robot.reply(1000);
+    if (!r) continue;
+    ++replies;
+    if (std::abs(r->position_mm.x() + 1234) < 1e-6) {
+      ++held;
+      if (Eigen::AngleAxisd(r->orientation).angle() > 1e-6) ++torn;
+      continue;
+    }
+    const double angle = Eigen::AngleAxisd(r->orientation).angle();
+    if (std::abs(angle - r->position_mm.x() * 0.001) > 1e-6) ++torn;
+  }
+  stop = true;
+  producer.join();
+  for (auto& t : holders) t.join();
+  EXPECT_EQ(torn, 0);
+  EXPECT_GT(replies, 1400);
+  EXPECT_GT(held, 0) << "the holds never showed up in a reply";
+  EXPECT_LT(held, replies) << "the targets never showed up in a reply";
+}
+
+TEST(LinkState, RobotAddressIsValidatedAndNamedInTheError) {
+  RobotConfig c;
+  c.mode = "rapid";
+  c.address = "999.1.1.1";
+  auto r = resolveRobotAddress(c);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("robot.address = '999.1.1.1'"), std::string::npos)
+      << r.error().message;
+  auto link = openRobotLink(c, nullptr);
+  ASSERT_FALSE(link);
+  EXPECT_NE(link.error().message.find("999.1.1.1"), std::string::npos);
+  c.address = "::1";
+  ASSERT_FALSE(resolveRobotAddress(c));
+  EXPECT_NE(resolveRobotAddress(c).error().message.find("IPv6"), std::string::npos);
+  c.address = "localhost";
+  auto local = resolveRobotAddress(c);
+  ASSERT_TRUE(local) << local.error().message;
+  EXPECT_EQ(local->rfind("127.", 0), 0u) << *local;
+  c.address = "127.0.0.1";
+  EXPECT_EQ(*resolveRobotAddress(c), "127.0.0.1");
+}
+
+TEST(LinkState, StatusLineShowsWhyTheLinkIsDownAndTheRetryCount) {
+  // A port nobody listens on: take one, then close it.
+  int port = 0;
+  {
+    auto l = tcp::listen("127.0.0.1", 0);
+    ASSERT_TRUE(l);
+    port = tcp::localPort(*l);
+  }
+  RobotConfig c;
+  c.mode = "rapid";
+  c.address = "127.0.0.1";
+  c.rapid_port = port;
+  c.reconnect_backoff_min_ms = 5;
+  c.reconnect_backoff_max_ms = 10;
+  auto link = openRobotLink(c, nullptr);
+  ASSERT_TRUE(link) << link.error().message;
+  ASSERT_TRUE(waitFor([&] {
+    const std::string s = (*link)->statusLine();
+    const auto i = s.find("retry ");
+    return i != std::string::npos && i + 6 < s.size() && s[i + 6] >= '2' && s[i + 6] <= '9';
+  })) << (*link)->statusLine();
+  const std::string s = (*link)->statusLine();
+  EXPECT_NE(s.find("DISCONNECTED"), std::string::npos) << s;
+  EXPECT_NE(s.find("Connection refused"), std::string::npos) << s;
+}
+
+TEST(LinkState, VirtualControllerStateIsReadLockFreeWhileItMoves) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  RapidClientOptions o;
+  o.port = sim->rapidPort();
+  auto client = RapidClient::start(o, nullptr);
+  ASSERT_TRUE(client);
+  std::atomic<bool> stop{false};
+  std::atomic<int> bad{0};
+  std::vector<std::thread> readers;
+  for (int i = 0; i < 3; ++i)
+    readers.emplace_back([&] {
+      while (!stop) {
+        const auto st = sim->state();
+        // A torn snapshot would show a non-unit quaternion or joints that do not give the TCP.
+        if (std::abs(st.tcp.orientation.norm() - 1.0) > 1e-9) ++bad;
+        const auto T = irb140Forward(st.joints_rad);
+        if ((T.translation() - st.tcp.position_mm).norm() > 1e-6) ++bad;
+      }
+    });
+  core::Pose p = startPose();
+  for (int k = 0; k < 200; ++k) {
+    p.position_mm.x() += (k % 20 < 10 ? 0.5 : -0.5);
+    p.time_ns = Clock::nowNs();
+    ASSERT_TRUE((*client)->setTarget(p).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  stop = true;
+  for (auto& t : readers) t.join();
+  EXPECT_EQ(bad.load(), 0);
+  EXPECT_GT(sim->state().commands_accepted, 10u);
+}
+
+}  // namespace
+}  // namespace periscope::robotlink
