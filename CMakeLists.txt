@@ -19,6 +19,9 @@ option(PERISCOPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 set(PERISCOPE_SANITIZE "" CACHE STRING "Sanitizer for the whole build: thread, or empty")
 if(PERISCOPE_SANITIZE STREQUAL "thread")
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  # GCC warns that TSan does not model atomic_thread_fence; the fenced seqlocks here guard only
+  # atomic fields, so that cannot hide a race on plain data.
+  add_compile_options($<$<COMPILE_LANG_AND_ID:CXX,GNU>:-Wno-tsan>)
   add_link_options(-fsanitize=thread)
 elseif(NOT PERISCOPE_SANITIZE STREQUAL "")
   message(FATAL_ERROR "PERISCOPE_SANITIZE='${PERISCOPE_SANITIZE}': only 'thread' is supported")

@@ -106,6 +106,8 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
   EgmServerOptions so;
   so.port = 0;
+  so.robot_address = "127.0.0.1";
+  so.realtime_priority = 20;  // as robot.egm_realtime_priority's default; falls back if refused
   auto server = EgmSensorServer::start(so, nullptr);
   auto robot = udp::Socket::bind("127.0.0.1", 0);
   auto to = udp::ipv4Address("127.0.0.1", (*server)->port());
@@ -164,6 +166,7 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   state.counters["missed_cycles"] = static_cast<double>(missed);
   state.counters["messages"] = static_cast<double>(reply_us.size() + missed);
   state.counters["server_max_reply_us"] = core::nsToUs((*server)->stats().max_reply_ns);
+  state.counters["realtime"] = (*server)->stats().realtime ? 1.0 : 0.0;
 }
 BENCHMARK(BM_Egm250HzReplyTime)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 

@@ -210,7 +210,7 @@ TEST(EgmSequence, ClassifiesNextGapStaleAndSessions) {
   EXPECT_EQ(missed, 2u);
   EXPECT_EQ(t.observe(13, t0 + 9, missed), EgmSeqVerdict::kStale);  // reordered
   EXPECT_EQ(t.observe(14, t0 + 9, missed), EgmSeqVerdict::kStale);  // duplicate
-  EXPECT_EQ(t.observe(0, t0 + 10, missed), EgmSeqVerdict::kStale);  // within the window
+  EXPECT_EQ(t.observe(0, t0 + 10, missed), EgmSeqVerdict::kNewSession);  // EGM restarted at 0
   EXPECT_EQ(t.observe(5000, t0 + 11, missed), EgmSeqVerdict::kGap);
   EXPECT_EQ(t.observe(1, t0 + 12, missed), EgmSeqVerdict::kNewSession);  // robot restarted EGM
   EXPECT_EQ(t.observe(2, t0 + 2 * core::kNsPerS, missed), EgmSeqVerdict::kNewSession);  // silence
