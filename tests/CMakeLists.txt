@@ -115,6 +115,9 @@ periscope_test(test_run_window SOURCES test_run_window.cpp
 # window whose render loop is slowed (Xvfb).
 periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib
   PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+periscope_test(test_run_egm SOURCES test_run_egm.cpp
+  LIBS periscope_app_lib periscope_robotlink_egm_proto PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+target_include_directories(test_run_egm PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
 pkg_check_modules(TEST_X11 REQUIRED IMPORTED_TARGET x11)
 periscope_test(test_run_estop_window SOURCES test_run_estop_window.cpp
   LIBS periscope_app_lib PkgConfig::TEST_X11
