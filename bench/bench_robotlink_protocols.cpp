@@ -166,7 +166,12 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   state.counters["missed_cycles"] = static_cast<double>(missed);
   state.counters["messages"] = static_cast<double>(reply_us.size() + missed);
   state.counters["server_max_reply_us"] = core::nsToUs((*server)->stats().max_reply_ns);
-  state.counters["realtime"] = (*server)->stats().realtime ? 1.0 : 0.0;
+  const auto st = (*server)->stats();
+  state.counters["realtime"] = st.realtime ? 1.0 : 0.0;
+  // The server's own view: a reply for every message it read unless two were waiting at once.
+  state.counters["server_received"] = static_cast<double>(st.received);
+  state.counters["server_replied"] = static_cast<double>(st.replied);
+  state.counters["server_superseded"] = static_cast<double>(st.superseded);
 }
 BENCHMARK(BM_Egm250HzReplyTime)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 

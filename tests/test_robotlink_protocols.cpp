@@ -208,8 +208,8 @@ TEST(EgmSequence, ClassifiesNextGapStaleAndSessions) {
   EXPECT_EQ(t.observe(11, t0 + 4, missed), EgmSeqVerdict::kNext);
   EXPECT_EQ(t.observe(14, t0 + 8, missed), EgmSeqVerdict::kGap);
   EXPECT_EQ(missed, 2u);
-  EXPECT_EQ(t.observe(13, t0 + 9, missed), EgmSeqVerdict::kStale);  // reordered
-  EXPECT_EQ(t.observe(14, t0 + 9, missed), EgmSeqVerdict::kStale);  // duplicate
+  EXPECT_EQ(t.observe(13, t0 + 9, missed), EgmSeqVerdict::kStale);       // reordered
+  EXPECT_EQ(t.observe(14, t0 + 9, missed), EgmSeqVerdict::kStale);       // duplicate
   EXPECT_EQ(t.observe(0, t0 + 10, missed), EgmSeqVerdict::kNewSession);  // EGM restarted at 0
   EXPECT_EQ(t.observe(5000, t0 + 11, missed), EgmSeqVerdict::kGap);
   EXPECT_EQ(t.observe(1, t0 + 12, missed), EgmSeqVerdict::kNewSession);  // robot restarted EGM
@@ -422,7 +422,8 @@ TEST(RapidSession, FlyByZoneBlendsIntoTheNextMove) {
     ASSERT_TRUE(waitFor([&] {
       return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
              (*sim)->state().state_code == kRapidStateHolding;
-    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    })) << "sim TCP at "
+        << (*sim)->state().tcp.position_mm.transpose();
     const auto s = (*sim)->state();
     if (zone_mm > 0) {
       EXPECT_EQ(s.moves_blended, 1u);

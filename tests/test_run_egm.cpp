@@ -84,8 +84,8 @@ TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
       if (::poll(&p, 1, 100) > 0) {
         const ssize_t n = ::recv(s, in.data(), in.size(), 0);
         abb::egm::EgmSensor reply;
-        if (n > 0 && reply.ParseFromArray(in.data(), static_cast<int>(n)) &&
-            reply.has_planned() && reply.planned().has_cartesian()) {
+        if (n > 0 && reply.ParseFromArray(in.data(), static_cast<int>(n)) && reply.has_planned() &&
+            reply.planned().has_cartesian()) {
           ++answered;
           reply_ms.push_back(core::nsToMs(core::Clock::nowNs() - t0));
         }
@@ -107,8 +107,8 @@ TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
   std::sort(reply_ms.begin(), reply_ms.end());
   if (!reply_ms.empty()) {
     std::printf("EGM while rendering: %d of %d answered, reply p50 %.2f ms p99 %.2f ms max %.2f\n",
-                answered, sent, reply_ms[reply_ms.size() / 2],
-                reply_ms[reply_ms.size() * 99 / 100], reply_ms.back());
+                answered, sent, reply_ms[reply_ms.size() / 2], reply_ms[reply_ms.size() * 99 / 100],
+                reply_ms.back());
   }
   EXPECT_NE(summary->robot_status.find("foreign 0"), std::string::npos) << summary->robot_status;
 }

@@ -27,10 +27,14 @@ std::filesystem::path freshDir(const std::string& name) {
 
 AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> extra) {
   std::vector<std::string> o = {
-      "display.mode=headless",       "display.window_width_px=480",
-      "display.window_height_px=270", "audio.enabled=false",
-      "telemetry.enabled=false",      "run.engage_at_start=true",
-      "run.seconds=20",               "run.estop_socket=\"" + (dir / "estop.sock").string() + "\"",
+      "display.mode=headless",
+      "display.window_width_px=480",
+      "display.window_height_px=270",
+      "audio.enabled=false",
+      "telemetry.enabled=false",
+      "run.engage_at_start=true",
+      "run.seconds=20",
+      "run.estop_socket=\"" + (dir / "estop.sock").string() + "\"",
   };
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = loadAppConfig(std::nullopt, o);
@@ -43,8 +47,8 @@ AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> e
 // the last frame and the time from the stop to the status showing it latched.
 struct StopRun {
   RobotLoopStatus last;
-  core::TimestampNs stop_ns = 0;               // when the test thread began the stop
-  std::uint64_t targets_when_seen = 0;         // at the first frame showing the stop
+  core::TimestampNs stop_ns = 0;        // when the test thread began the stop
+  std::uint64_t targets_when_seen = 0;  // at the first frame showing the stop
 };
 
 StopRun runAndStop(const AppConfig& cfg, int frame_sleep_ms, const std::function<void()>& stop) {
@@ -103,8 +107,8 @@ TEST(RunEstop, JoystickButtonStopsTheArmWithoutAWindow) {
   // Held open for writing (like a joystick driver) so the run's end never sees a hang-up.
   const int w = ::open(js.c_str(), O_RDWR | O_NONBLOCK);
   ASSERT_GE(w, 0);
-  const AppConfig cfg = configFor(dir, {"run.estop_joystick_device=\"" + js.string() + "\"",
-                                        "run.estop_joystick_button=3"});
+  const AppConfig cfg = configFor(
+      dir, {"run.estop_joystick_device=\"" + js.string() + "\"", "run.estop_joystick_button=3"});
   const auto r = runAndStop(cfg, 200, [&] {
     const auto send = [&](std::uint8_t type, std::uint8_t number, std::int16_t value) {
       js_event e{};

@@ -134,8 +134,8 @@ TEST(RunEstopWindow, HundredSameFrameTapsUnderASlowRenderLoopAllStopTheArm) {
   std::sort(latency_ms.begin(), latency_ms.end());
   const double p50 = latency_ms[latency_ms.size() / 2];
   const double p99 = latency_ms[latency_ms.size() * 99 / 100];
-  std::printf("key -> hold on the wire: p50 %.2f ms, p99 %.2f ms, max %.2f ms; frame 200 ms\n",
-              p50, p99, latency_ms.back());
+  std::printf("key -> hold on the wire: p50 %.2f ms, p99 %.2f ms, max %.2f ms; frame 200 ms\n", p50,
+              p99, latency_ms.back());
   // Generous on a loaded machine; the point is that it is far below one 200 ms frame.
   EXPECT_LT(p99, 100.0);
   std::filesystem::remove_all(dir);

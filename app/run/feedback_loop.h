@@ -8,9 +8,9 @@
 #include <atomic>
 #include <thread>
 
-#include "robotlink/robot_link.h"
 #include "core/pose_history.h"
 #include "core/telemetry.h"
+#include "robotlink/robot_link.h"
 
 namespace periscope::app::run {
 

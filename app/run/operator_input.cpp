@@ -159,8 +159,9 @@ core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOp
   if (options.x11_window != 0) {
     impl->display = XOpenDisplay(nullptr);
     if (!impl->display) {
-      spdlog::warn("e-stop: no X connection of its own; Space stops the arm from the render "
-                   "loop (one frame later)");
+      spdlog::warn(
+          "e-stop: no X connection of its own; Space stops the arm from the render "
+          "loop (one frame later)");
     } else {
       // Selecting keys on the window from this connection leaves GLFW's own selection alone.
       XSelectInput(impl->display, static_cast<Window>(options.x11_window), KeyPressMask);

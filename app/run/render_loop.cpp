@@ -2,8 +2,6 @@
 // rate when headless).
 #include "app/run/render_loop.h"
 
-#include "app/run/operator_input.h"
-
 #include <GL/glew.h>
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
@@ -13,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "app/run/operator_input.h"
 #include "audio/supervisor.h"
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
@@ -194,7 +193,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   eo.joystick_device = rc.estop_joystick_device;
   eo.joystick_button = rc.estop_joystick_button;
   const bool default_socket = rc.estop_socket.empty();
-  if (rc.estop_socket != "off") eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;
+  if (rc.estop_socket != "off")
+    eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;
   RobotLoop& robot_loop = p.robot_loop;
   const auto on_stop = [&robot_loop](core::TimestampNs event_ns, EstopSource) {
     robot_loop.emergencyStop(event_ns);
@@ -206,7 +206,8 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     estop_inputs = EstopInputs::start(eo, on_stop);
   }
   if (!estop_inputs) return estop_inputs.error();
-  if (!eo.socket_path.empty()) spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
+  if (!eo.socket_path.empty())
+    spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
   const bool space_watched = (*estop_inputs)->watchesWindowKeys();
   RunStatsCollector stats;
   core::StereoFrame frame;  // the one on the GPU

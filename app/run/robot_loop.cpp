@@ -7,7 +7,8 @@
 
 namespace periscope::app::run {
 
-core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts, robotlink::RobotLink& link,
+core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts,
+                                                          robotlink::RobotLink& link,
                                                           core::PoseHistory& head_history,
                                                           core::LatestValue<core::Pose>& recentres,
                                                           core::TelemetryStream* head_pose_csv,
@@ -139,7 +140,8 @@ void RobotLoop::run() {
     const core::TimestampNs now_ns = core::Clock::nowNs();
     OperatorCommand c;
     while (commands_.tryPop(c)) handle(c, now_ns);
-    if (estop_latched_.load() && !st_.emergency_stop) handle(OperatorCommand::kEmergencyStop, now_ns);
+    if (estop_latched_.load() && !st_.emergency_stop)
+      handle(OperatorCommand::kEmergencyStop, now_ns);
     st_.estop_count = estop_count_.load();
     st_.estop_ns = estop_ns_.load();
 

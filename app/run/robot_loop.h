@@ -63,7 +63,8 @@ class RobotLoop {
  public:
   // `link`, `head_history`, `recentres` and the telemetry streams (nullable) must outlive the
   // loop. Errors: invalid mapping or safety configuration.
-  static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts, robotlink::RobotLink& link,
+  static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts,
+                                                        robotlink::RobotLink& link,
                                                         core::PoseHistory& head_history,
                                                         core::LatestValue<core::Pose>& recentres,
                                                         core::TelemetryStream* head_pose_csv,
@@ -81,9 +82,9 @@ class RobotLoop {
 
  private:
   RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
-            robotlink::SafetyLimiter limiter, robotlink::RobotLink& link, core::PoseHistory& head_history,
-            core::LatestValue<core::Pose>& recentres, core::TelemetryStream* head_pose_csv,
-            core::TelemetryStream* robot_target_csv);
+            robotlink::SafetyLimiter limiter, robotlink::RobotLink& link,
+            core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
+            core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv);
   void run();
   void handle(OperatorCommand c, core::TimestampNs now_ns);
 

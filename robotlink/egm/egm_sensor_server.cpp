@@ -1,18 +1,16 @@
 // robotlink/egm/egm_sensor_server.cpp — the EGM reply thread: receive, track seqno, answer.
 #include "robotlink/egm_sensor_server.h"
 
-#include <spdlog/spdlog.h>
-
+#include <arpa/inet.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <mutex>
 #include <thread>
-
-#include <arpa/inet.h>
 
 #include "core/latest_value.h"
 #include "egm/udp_link.h"

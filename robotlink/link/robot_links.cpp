@@ -16,10 +16,10 @@ namespace periscope::robotlink {
 namespace {
 
 std::string rapidStatus(const RapidClientStats& s) {
-  std::string state = s.connected ? "connected"
-                                  : fmt::format("DISCONNECTED (robot holds; {}; retry {})",
-                                                s.last_error.empty() ? "connecting" : s.last_error,
-                                                s.retries);
+  std::string state =
+      s.connected ? "connected"
+                  : fmt::format("DISCONNECTED (robot holds; {}; retry {})",
+                                s.last_error.empty() ? "connecting" : s.last_error, s.retries);
   return fmt::format("{} sent {} acked {} rejected {} resent {} timeouts {} reconnects {}", state,
                      s.sent, s.acked, s.rejected, s.resent, s.reply_timeouts,
                      s.connects > 0 ? s.connects - 1 : 0);
@@ -109,9 +109,8 @@ class EgmLink final : public RobotLink {
 };
 
 bool looksNumeric(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
-    return std::isdigit(c) || c == '.';
-  });
+  return !s.empty() && std::all_of(s.begin(), s.end(),
+                                   [](unsigned char c) { return std::isdigit(c) || c == '.'; });
 }
 
 }  // namespace
@@ -190,8 +189,9 @@ core::Result<std::unique_ptr<RobotLink>> openRobotLink(const RobotConfig& config
   EgmServerOptions so = egmServerOptions(config);
   so.address = *address;
   auto server = EgmSensorServer::start(so, nullptr);
-  if (!server) return core::Error{server.error().message + " (robot.address = '" +
-                                  config.address + "', robot.egm_port)"};
+  if (!server)
+    return core::Error{server.error().message + " (robot.address = '" + config.address +
+                       "', robot.egm_port)"};
   return std::unique_ptr<RobotLink>(std::make_unique<EgmLink>(std::move(*server), nullptr));
 }
 

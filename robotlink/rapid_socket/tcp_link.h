@@ -34,7 +34,8 @@ class Socket {
 core::Result<Socket> connect(const std::string& address, int port, int timeout_ms);
 constexpr int kListenBacklog = 64;  // bursts of connections wait here, never refused
 
-// Listens on address:port (SO_REUSEADDR), backlog kListenBacklog. Port 0 picks a free port; see localPort().
+// Listens on address:port (SO_REUSEADDR), backlog kListenBacklog. Port 0 picks a free port; see
+// localPort().
 core::Result<Socket> listen(const std::string& address, int port);
 int localPort(const Socket& s);
 // Waits up to timeout_ms for a connection; an invalid Socket on timeout.

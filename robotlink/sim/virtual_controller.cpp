@@ -1,6 +1,7 @@
 // robotlink/sim/virtual_controller.cpp — the virtual IRC5: RAPID server, MoveL model, EGM robot.
 #include "robotlink/virtual_controller.h"
 
+#include <poll.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -10,8 +11,6 @@
 #include <mutex>
 #include <thread>
 #include <vector>
-
-#include <poll.h>
 
 #include "egm/udp_link.h"
 #include "rapid_socket/tcp_link.h"

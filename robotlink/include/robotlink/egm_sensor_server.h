@@ -55,16 +55,16 @@ struct EgmFeedback {
 };
 
 struct EgmServerStats {
-  std::uint64_t received = 0;    // datagrams read
-  std::uint64_t replied = 0;     // EgmSensor sent
-  std::uint64_t echoed = 0;      // replies that echoed the feedback (no fresh target)
-  std::uint64_t missed = 0;      // seqno gaps
-  std::uint64_t reordered = 0;   // older or repeated seqno, dropped
-  std::uint64_t superseded = 0;  // read but not answered because a newer one was waiting
-  std::uint64_t rejected = 0;    // failed to decode
-  std::uint64_t sessions = 0;    // robot sessions seen (EGMRunPose starts)
-  std::uint64_t foreign = 0;     // from an address other than robot_address, dropped
-  std::uint64_t holds = 0;       // replies that held the latched pose (requestHold)
+  std::uint64_t received = 0;           // datagrams read
+  std::uint64_t replied = 0;            // EgmSensor sent
+  std::uint64_t echoed = 0;             // replies that echoed the feedback (no fresh target)
+  std::uint64_t missed = 0;             // seqno gaps
+  std::uint64_t reordered = 0;          // older or repeated seqno, dropped
+  std::uint64_t superseded = 0;         // read but not answered because a newer one was waiting
+  std::uint64_t rejected = 0;           // failed to decode
+  std::uint64_t sessions = 0;           // robot sessions seen (EGMRunPose starts)
+  std::uint64_t foreign = 0;            // from an address other than robot_address, dropped
+  std::uint64_t holds = 0;              // replies that held the latched pose (requestHold)
   std::uint32_t foreign_last_ipv4 = 0;  // network byte order; 0: none
   bool realtime = false;                // the reply thread got SCHED_FIFO
   EgmReject last_reject = EgmReject::kNone;

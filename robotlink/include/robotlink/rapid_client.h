@@ -2,12 +2,13 @@
 // pose to TCPconnection.mod (or the virtual controller), one message in flight.
 //
 // Threads: setTarget()/requestHold() from any thread; they never wait on I/O (a short mutex
-// guards the newest-target slot only) and never allocate. The client's own thread owns the socket, sequence numbers and timeouts:
-// it connects (timeout, then reconnect with exponential backoff), sends the newest target when
-// the previous one was answered (latest-pose-only: never a backlog), waits reply_timeout_ms for
-// the ack and otherwise drops the link and reconnects. While disconnected nothing moves: the
-// controller's stale-command watchdog holds the robot. After a reconnect the newest target is
-// sent again so motion resumes. Every send and its reply is a CommandRecord (commands.csv).
+// guards the newest-target slot only) and never allocate. The client's own thread owns the socket,
+// sequence numbers and timeouts: it connects (timeout, then reconnect with exponential backoff),
+// sends the newest target when the previous one was answered (latest-pose-only: never a backlog),
+// waits reply_timeout_ms for the ack and otherwise drops the link and reconnects. While
+// disconnected nothing moves: the controller's stale-command watchdog holds the robot. After a
+// reconnect the newest target is sent again so motion resumes. Every send and its reply is a
+// CommandRecord (commands.csv).
 #pragma once
 
 #include <atomic>

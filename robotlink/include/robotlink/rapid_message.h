@@ -45,11 +45,11 @@ enum class RapidReject : std::uint8_t {
   kOutOfWorkspace,  // position outside the configured box (validateWorkspace)
   kUnreachable,     // no joint solution (controller side: CalcJointT failed)
 };
-std::string_view rejectReasonToken(RapidReject r);
+std::string_view rejectReasonToken(RapidReject r);          // "checksum", "workspace", ...
+RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
 // True for the reasons that say the bytes were damaged (framing, fields, numbers, checksum),
 // as opposed to a well-formed target the controller refused (range, workspace, reachability).
-bool rapidRejectMeansDamaged(RapidReject r);          // "checksum", "workspace", ...
-RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
+bool rapidRejectMeansDamaged(RapidReject r);
 
 struct RapidCommand {
   enum class Kind : std::uint8_t { kPose, kHold } kind = Kind::kPose;

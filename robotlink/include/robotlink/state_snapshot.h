@@ -42,8 +42,7 @@ class StateSnapshot {
     for (;;) {
       const std::uint64_t before = seq_.load(std::memory_order_acquire);
       if ((before & 1u) == 0) {
-        for (std::size_t i = 0; i < kWords; ++i)
-          buf[i] = words_[i].load(std::memory_order_acquire);
+        for (std::size_t i = 0; i < kWords; ++i) buf[i] = words_[i].load(std::memory_order_acquire);
         if (seq_.load(std::memory_order_relaxed) == before) break;
       }
       std::this_thread::yield();  // the writer was preempted mid-publish: let it finish

@@ -20,7 +20,8 @@
 //        RobotMotion.mod's log.
 // Threads: one for the RAPID server, one for motion and EGM; the public functions are safe
 // from any thread. No lock is ever held across a socket call or a disk write; state() reads a
-// lock-free snapshot (state_snapshot.h) the motion thread publishes every tick. Binds bind_address only (127.0.0.1 by default).
+// lock-free snapshot (state_snapshot.h) the motion thread publishes every tick. Binds bind_address
+// only (127.0.0.1 by default).
 #pragma once
 
 #include <array>
