@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-option(PERISCOPE_WERROR "Treat warnings as errors (CI turns this on)" ON)
+option(PERISCOPE_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(PERISCOPE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PERISCOPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
@@ -26,6 +26,7 @@ function(periscope_warnings target)
 endfunction()
 
 find_package(PkgConfig REQUIRED)
+include(cmake/optional_parts.cmake)  # PERISCOPE_WITH_JACK / _OPENHMD / _X11
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
@@ -46,3 +47,5 @@ endif()
 if(PERISCOPE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+include(cmake/packaging.cmake)  # `cpack -G DEB`

@@ -1,5 +1,5 @@
 # analysis: Periscope's own Excel/Matlab — log parsing, Ψ, τ, latency statistics, plotted report.
-add_library(periscope_analysis
+add_library(periscope_analysis STATIC
   src/csv_table.cpp
   src/trace.cpp
   src/log_readers.cpp

@@ -27,8 +27,12 @@ add_library(periscope_app_lib STATIC
   experiment/experiment_runner.cpp
 )
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
+# "app/..." headers resolve through a link to this folder alone, so users of periscope_app_lib
+# (tests, benchmarks) cannot reach into other parts' src/ through the repository root.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/include)
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/include/app SYMBOLIC)
 target_include_directories(periscope_app_lib PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  ${CMAKE_CURRENT_BINARY_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
 find_package(GLEW REQUIRED)
 find_package(glfw3 REQUIRED)
 find_package(OpenGL REQUIRED)
@@ -41,5 +45,6 @@ add_executable(periscope main.cpp)
 target_link_libraries(periscope PRIVATE periscope_app_lib)
 periscope_warnings(periscope)
 
+# The binary carries its shaders (renderer/); the installed copies are for renderer.shader_dir.
 install(TARGETS periscope RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/periscope.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/periscope)

@@ -2,9 +2,8 @@
 pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
-pkg_check_modules(JACK REQUIRED IMPORTED_TARGET jack)
 
-add_library(periscope_audio
+add_library(periscope_audio STATIC
   src/audio_config.cpp
   src/biquad.cpp
   src/chain.cpp
@@ -18,12 +17,17 @@ add_library(periscope_audio
   src/portaudio/devices.cpp
   src/portaudio/pa_passthrough.cpp
   src/portaudio/round_trip.cpp
-  src/jack/jack_patch.cpp
 )
+if(PERISCOPE_WITH_JACK)
+  target_sources(periscope_audio PRIVATE src/jack/jack_patch.cpp)
+  target_link_libraries(periscope_audio PRIVATE PkgConfig::JACK)
+else()
+  target_sources(periscope_audio PRIVATE src/jack/jack_patch_unavailable.cpp)
+endif()
 add_library(periscope::audio ALIAS periscope_audio)
 target_include_directories(periscope_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_audio
   PUBLIC periscope::core
-  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::JACK
+  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE
           Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_audio)

@@ -31,9 +31,10 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 periscope_bench(bench_renderer SOURCES bench_renderer.cpp
   LIBS periscope::renderer opencv_core opencv_imgproc)
 
-pkg_check_modules(BENCH_JACK REQUIRED IMPORTED_TARGET jack)
-periscope_bench(bench_audio SOURCES bench_audio.cpp LIBS periscope::audio PkgConfig::BENCH_JACK)
-target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h
+if(PERISCOPE_WITH_JACK)  # its streams run on a private jackd
+  periscope_bench(bench_audio SOURCES bench_audio.cpp LIBS periscope::audio PkgConfig::JACK)
+  target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h
+endif()
 periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
   LIBS periscope::robotlink)
 target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)

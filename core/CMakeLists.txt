@@ -1,5 +1,5 @@
 # core: clock, pose types, telemetry, configuration, result type. Includes no other part.
-add_library(periscope_core
+add_library(periscope_core STATIC
   src/clock.cpp
   src/pose.cpp
   src/telemetry.cpp

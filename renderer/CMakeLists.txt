@@ -4,20 +4,36 @@ add_subdirectory(${PROJECT_SOURCE_DIR}/shaders ${CMAKE_CURRENT_BINARY_DIR}/shade
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(GLEW REQUIRED)
 pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
-pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)
-pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
 
-# Dear ImGui (Debian libimgui-dev): the library, plus its GLFW and OpenGL3 backends, which
-# Debian ships as example sources only; built here as third-party code (no Periscope warnings).
-pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+# Dear ImGui: the library from pkg-config (Debian libimgui-dev) or a plain find over the usual
+# prefixes; its GLFW and OpenGL3 backends, which Debian ships as example sources only, are built
+# here as third-party code (no Periscope warnings). PERISCOPE_IMGUI_BACKENDS_DIR points elsewhere.
+pkg_check_modules(IMGUI QUIET IMPORTED_TARGET imgui)
+if(IMGUI_FOUND)
+  set(imgui_target PkgConfig::IMGUI)
+else()
+  find_path(IMGUI_INCLUDE_DIR imgui.h PATH_SUFFIXES imgui REQUIRED)
+  find_library(IMGUI_LIBRARY imgui REQUIRED)
+  add_library(periscope_imgui_lib INTERFACE)
+  target_include_directories(periscope_imgui_lib INTERFACE ${IMGUI_INCLUDE_DIR})
+  target_link_libraries(periscope_imgui_lib INTERFACE ${IMGUI_LIBRARY})
+  set(imgui_target periscope_imgui_lib)
+endif()
+set(PERISCOPE_IMGUI_BACKENDS_DIR "" CACHE PATH "Folder with imgui_impl_glfw.cpp and imgui_impl_opengl3.cpp")
 find_path(IMGUI_BACKEND_SRC_DIR imgui_impl_opengl3.cpp
-  PATHS /usr/share/doc/libimgui-dev/examples/backends REQUIRED NO_DEFAULT_PATH)
+  HINTS ${PERISCOPE_IMGUI_BACKENDS_DIR}
+  PATHS /usr/share/doc/libimgui-dev/examples/backends /usr/share/imgui/backends
+        /usr/local/share/imgui/backends /usr/src/imgui/backends /usr/local/src/imgui/backends
+        /opt/imgui/backends
+  REQUIRED)
 add_library(periscope_imgui_backends STATIC
   ${IMGUI_BACKEND_SRC_DIR}/imgui_impl_glfw.cpp
   ${IMGUI_BACKEND_SRC_DIR}/imgui_impl_opengl3.cpp)
-find_path(IMGUI_BACKEND_INCLUDE_DIR imgui_impl_opengl3.h PATH_SUFFIXES imgui/backends REQUIRED)
+find_path(IMGUI_BACKEND_INCLUDE_DIR imgui_impl_opengl3.h
+  HINTS ${PERISCOPE_IMGUI_BACKENDS_DIR} ${IMGUI_BACKEND_SRC_DIR}
+  PATH_SUFFIXES imgui/backends backends REQUIRED)
 target_include_directories(periscope_imgui_backends PUBLIC ${IMGUI_BACKEND_INCLUDE_DIR})
-target_link_libraries(periscope_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 ${CMAKE_DL_LIBS})
+target_link_libraries(periscope_imgui_backends PUBLIC ${imgui_target} PkgConfig::GLFW3 ${CMAKE_DL_LIBS})
 set_target_properties(periscope_imgui_backends PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Every shader's text in one generated .cpp, so an installed binary needs no source tree.
@@ -31,7 +47,7 @@ add_custom_command(
   COMMENT "Embedding shaders"
   VERBATIM)
 
-add_library(periscope_renderer
+add_library(periscope_renderer STATIC
   src/lens_model.cpp
   src/distortion_map.cpp
   src/image.cpp
@@ -41,19 +57,28 @@ add_library(periscope_renderer
   src/headless_context.cpp
   src/distortion_renderer.cpp
   src/frame_timing.cpp
-  src/openhmd_profile.cpp
   src/window.cpp
   src/hud.cpp
   src/lens_tuning.cpp
-  src/x11_screenshot.cpp
   ${embedded_cpp}
 )
 add_library(periscope::renderer ALIAS periscope_renderer)
 target_include_directories(periscope_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_renderer
   PUBLIC periscope::core
-  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 PkgConfig::X11 PkgConfig::OPENHMD
-          periscope_imgui_backends)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 periscope_imgui_backends)
+if(PERISCOPE_WITH_OPENHMD)
+  target_sources(periscope_renderer PRIVATE src/openhmd_profile.cpp)
+  target_link_libraries(periscope_renderer PRIVATE PkgConfig::OPENHMD)
+else()
+  target_sources(periscope_renderer PRIVATE src/openhmd_profile_unavailable.cpp)
+endif()
+if(PERISCOPE_WITH_X11)
+  target_sources(periscope_renderer PRIVATE src/x11_screenshot.cpp)
+  target_link_libraries(periscope_renderer PRIVATE PkgConfig::X11)
+else()
+  target_sources(periscope_renderer PRIVATE src/x11_screenshot_unavailable.cpp)
+endif()
 target_compile_definitions(periscope_renderer PRIVATE
   PERISCOPE_SOURCE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")
 periscope_warnings(periscope_renderer)

@@ -1,7 +1,5 @@
 # robotlink: head pose sources, prediction, IRB140 kinematics, head-to-robot mapping, safety.
-pkg_check_modules(OPENHMD REQUIRED IMPORTED_TARGET openhmd)
-
-add_library(periscope_robotlink
+add_library(periscope_robotlink STATIC
   src/irb140_kinematics.cpp
   src/robotlink_config.cpp
   src/pose_source.cpp
@@ -12,13 +10,17 @@ add_library(periscope_robotlink
   src/log/log_pose_source.cpp
   src/synthetic/synthetic_head_motion.cpp
   src/synthetic/synthetic_pose_source.cpp
-  src/openhmd/openhmd_pose_source.cpp
 )
+if(PERISCOPE_WITH_OPENHMD)
+  target_sources(periscope_robotlink PRIVATE src/openhmd/openhmd_pose_source.cpp)
+  target_link_libraries(periscope_robotlink PRIVATE PkgConfig::OPENHMD)
+else()
+  target_sources(periscope_robotlink PRIVATE src/openhmd/openhmd_unavailable.cpp)
+endif()
 add_library(periscope::robotlink ALIAS periscope_robotlink)
 target_include_directories(periscope_robotlink PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_robotlink
-  PUBLIC periscope::core Eigen3::Eigen
-  PRIVATE PkgConfig::OPENHMD)
+  PUBLIC periscope::core Eigen3::Eigen)
 periscope_warnings(periscope_robotlink)
 
 # IRC5 protocols and the virtual controller (robotlink2).

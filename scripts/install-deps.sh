@@ -5,6 +5,8 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config clang-format
+  # packaging (`cpack -G DEB` reads the binary's libraries with dpkg-shlibdeps and file)
+  dpkg-dev file
   # fuzzing the robot-link decoders (libFuzzer)
   clang libclang-rt-14-dev
   # core / app

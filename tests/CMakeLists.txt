@@ -2,16 +2,32 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# periscope_test(<name> SOURCES ... LIBS ...): one test program, its cases discovered by CTest.
+# periscope_test(<name> SOURCES ... LIBS ... [PROPERTIES ...] [LABELS ...] [TIMEOUT s]): one test
+# program, its cases discovered by CTest. LABELS: unit (the default: fast, in-process),
+# integration (runs the binary, servers, displays), slow (a case takes seconds), fuzz. TIMEOUT is
+# per case: 30 s for unit tests, 120 s otherwise; PROPERTIES given here win over both.
 function(periscope_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  if(NOT T_TIMEOUT)
+    if(T_LABELS STREQUAL "unit")
+      set(T_TIMEOUT 30)
+    else()
+      set(T_TIMEOUT 120)
+    endif()
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # test_support.h
   target_compile_definitions(${name} PRIVATE
     PERISCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PERISCOPE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  periscope_feature_definitions(${name})
   periscope_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${T_PROPERTIES})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
 endfunction()
 
 # A child process for the signal-stop telemetry test.
@@ -24,7 +40,7 @@ target_compile_definitions(test_core PRIVATE
   TELEMETRY_SIGNAL_CHILD="$<TARGET_FILE:telemetry_signal_child>")
 add_dependencies(test_core telemetry_signal_child)
 
-periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib)
+periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib LABELS integration)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
 
@@ -36,43 +52,77 @@ periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotli
 
 # IRC5 protocols, the virtual controller and the fault cases (robotlink2).
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
-  LIBS periscope::robotlink periscope_robotlink_egm_proto)
+  LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
 target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
 
-# libFuzzer needs clang: the decoders are rebuilt with clang++ -fsanitize=fuzzer,address,undefined
-# by robotlink/fuzz/run_fuzz.sh and each runs 1 000 000 inputs (about 30 s on 2 cores).
+# libFuzzer needs clang: robotlink/fuzz is its own CMake project, built with clang++ into
+# build/fuzz as part of the main build. Each decoder gets two tests: 10 000 inputs in the default
+# run, and 1 000 000 under the fuzz label (`ctest -C fuzz -L fuzz`; the fuzz configuration keeps
+# them out of a plain `ctest`).
 find_program(PERISCOPE_CLANGXX NAMES clang++-14 clang++)
 if(PERISCOPE_CLANGXX)
-  add_test(NAME fuzz_robotlink_decoders
-    COMMAND ${PROJECT_SOURCE_DIR}/robotlink/fuzz/run_fuzz.sh ${PERISCOPE_CLANGXX}
-            ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/fuzz 1000000)
-  set_tests_properties(fuzz_robotlink_decoders PROPERTIES TIMEOUT 900)
+  # libFuzzer's runtime is a separate Debian package (libclang-rt-14-dev): probe for it.
+  set(probe ${CMAKE_CURRENT_BINARY_DIR}/fuzzer_probe.cpp)
+  file(WRITE ${probe} "#include <cstddef>\n#include <cstdint>\n"
+    "extern \"C\" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }\n")
+  execute_process(COMMAND ${PERISCOPE_CLANGXX} -fsanitize=fuzzer,address ${probe}
+                          -o ${CMAKE_CURRENT_BINARY_DIR}/fuzzer_probe
+                  RESULT_VARIABLE probe_rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT probe_rc EQUAL 0)
+    set(PERISCOPE_CLANGXX "")
+    message(WARNING "clang++ cannot link -fsanitize=fuzzer (libclang-rt-14-dev missing?): "
+                    "the fuzz_* tests are not registered")
+  endif()
 else()
-  message(WARNING "clang++ not found: the fuzz_robotlink_decoders test is not registered")
+  message(WARNING "clang++ not found: the fuzz_* tests are not registered")
 endif()
-periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis)
+if(PERISCOPE_CLANGXX)
+  include(ExternalProject)
+  set(fuzz_dir ${PROJECT_BINARY_DIR}/fuzz)
+  ExternalProject_Add(periscope_fuzzers
+    SOURCE_DIR ${PROJECT_SOURCE_DIR}/robotlink/fuzz
+    BINARY_DIR ${fuzz_dir}
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${PERISCOPE_CLANGXX}
+               -DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+    BUILD_ALWAYS ON  # its own ninja decides what changed in the decoders
+    INSTALL_COMMAND ""
+    USES_TERMINAL_BUILD OFF)
+  foreach(fuzzer fuzz_rapid_command fuzz_rapid_reply fuzz_egm_robot fuzz_egm_sensor)
+    add_test(NAME ${fuzzer} COMMAND ${PROJECT_SOURCE_DIR}/robotlink/fuzz/run_fuzz.sh
+                                    ${fuzz_dir} ${PROJECT_SOURCE_DIR} ${fuzzer} 10000)
+    set_tests_properties(${fuzzer} PROPERTIES LABELS unit TIMEOUT 60)
+    add_test(NAME ${fuzzer}_1m CONFIGURATIONS fuzz
+             COMMAND ${PROJECT_SOURCE_DIR}/robotlink/fuzz/run_fuzz.sh
+                     ${fuzz_dir} ${PROJECT_SOURCE_DIR} ${fuzzer} 1000000)
+    set_tests_properties(${fuzzer}_1m PROPERTIES LABELS "fuzz;slow" TIMEOUT 120)
+  endforeach()
+endif()
+periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis
+  LABELS integration)
 target_compile_definitions(test_analysis PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_analysis periscope)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 periscope_test(test_capture SOURCES test_capture.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
 periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
-  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs)
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs LABELS integration)
 target_compile_definitions(test_capture_calibration PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_capture_calibration periscope)
 periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
-  LIBS periscope::capture opencv_core opencv_videoio)
+  LIBS periscope::capture opencv_core opencv_videoio LABELS integration)
 target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_capture_cli periscope)
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
-  LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc)
+  LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc LABELS integration)
 target_compile_definitions(test_renderer_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_renderer_cli periscope)
 
 # Window tests run against a private Xvfb (a CTest fixture) on a display number picked once at
-# configure time; the fixture fails clearly if that number is taken.
+# configure time; the fixture fails clearly if that number is taken. They check what the X server
+# shows (screenshots), so only in a build with X11.
+if(PERISCOPE_WITH_X11)
 if(NOT PERISCOPE_TEST_XVFB_DISPLAY)
   string(RANDOM LENGTH 3 ALPHABET 123456789 xvfb_number)
   set(PERISCOPE_TEST_XVFB_DISPLAY ":${xvfb_number}" CACHE STRING "X display for the window tests' Xvfb")
@@ -82,18 +132,23 @@ add_test(NAME renderer_xvfb_start COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/x
          ${PERISCOPE_TEST_XVFB_DISPLAY} ${xvfb_pidfile})
 add_test(NAME renderer_xvfb_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/xvfb.sh stop
          ${PERISCOPE_TEST_XVFB_DISPLAY} ${xvfb_pidfile})
-set_tests_properties(renderer_xvfb_start PROPERTIES FIXTURES_SETUP renderer_xvfb)
-set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvfb)
+set_tests_properties(renderer_xvfb_start PROPERTIES FIXTURES_SETUP renderer_xvfb
+  LABELS integration TIMEOUT 30)
+set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvfb
+  LABELS integration TIMEOUT 30)
 periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
+  LABELS integration
   PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
-# Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h).
-pkg_check_modules(TEST_JACK REQUIRED IMPORTED_TARGET jack)
-pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
-periscope_test(test_audio SOURCES test_audio.cpp
-  LIBS periscope::audio PkgConfig::TEST_JACK PkgConfig::TEST_SNDFILE
-  PROPERTIES TIMEOUT 120)
-target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
-add_dependencies(test_audio periscope)
+endif()
+# Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h),
+# so only in a build with JACK.
+if(PERISCOPE_WITH_JACK)
+  pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+  periscope_test(test_audio SOURCES test_audio.cpp
+    LIBS periscope::audio PkgConfig::JACK PkgConfig::TEST_SNDFILE LABELS integration)
+  target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+  add_dependencies(test_audio periscope)
+endif()
 target_compile_definitions(test_robotlink_protocols PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_robotlink_protocols periscope)
 
@@ -101,12 +156,18 @@ add_dependencies(test_robotlink_protocols periscope)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
-  PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
-periscope_test(test_run_window SOURCES test_run_window.cpp
-  LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
-  PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
-             ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+  LABELS integration PROPERTIES RUN_SERIAL TRUE)
+if(PERISCOPE_WITH_X11)
+  periscope_test(test_run_window SOURCES test_run_window.cpp
+    LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
+    LABELS integration PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
+    ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+endif()
 
 # `periscope experiment`: the grid, and two short headless runs analysed into a table.
 periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_lib
-  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  LABELS integration slow PROPERTIES RUN_SERIAL TRUE)
+
+# The optional parts say so when a build leaves them out (cmake/optional_parts.cmake).
+periscope_test(test_build_features SOURCES test_build_features.cpp
+  LIBS periscope::audio periscope::robotlink periscope::renderer)

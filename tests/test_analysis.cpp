@@ -34,20 +34,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path scratchRoot() {
-  return fs::temp_directory_path() / ("periscope_test_analysis_" + std::to_string(::getpid()));
-}
-
-// Removes this process's scratch folders when the test program exits (unless
-// PERISCOPE_KEEP_TEST_FILES is set, to look at the reports).
-struct ScratchCleanup {
-  ~ScratchCleanup() {
-    if (std::getenv("PERISCOPE_KEEP_TEST_FILES")) return;
-    std::error_code ec;
-    fs::remove_all(scratchRoot(), ec);
-  }
-} const kScratchCleanup;
-
 // The documented head -> robot mapping (docs/frames.md), which the app passes to the analysis:
 // x_base = -z_hmd, y_base = -x_hmd, z_base = y_hmd.
 Eigen::Quaterniond hmdToBaseRotation() {
@@ -58,11 +44,9 @@ Eigen::Quaterniond hmdToBaseRotation() {
   return Eigen::Quaterniond(R_base_hmd);
 }
 
+// Removed when the program exits unless PERISCOPE_KEEP_TEST_FILES is set (to look at reports).
 fs::path scratchDir(const std::string& name) {
-  const fs::path dir = scratchRoot() / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return test::freshTempDir(name);
 }
 
 fs::path writeFile(const fs::path& dir, const std::string& name, const std::string& text) {

@@ -23,6 +23,7 @@
 #include "capture/synthetic_source.h"
 #include "capture/uvc_source.h"
 #include "capture/yuyv.h"
+#include "test_support.h"
 
 namespace periscope::capture {
 namespace {
@@ -30,21 +31,12 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return test::freshTempDir(name);
 }
 
-// Polls `pred` for up to `timeout_s` (generous: the machine is shared and loaded).
 template <class Pred>
-bool eventually(Pred pred, double timeout_s = 20) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return pred();
+bool eventually(Pred pred) {
+  return test::waitUntil(pred);
 }
 
 core::StereoFrame numberedFrame(std::int64_t seq) {

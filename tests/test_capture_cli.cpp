@@ -26,10 +26,7 @@ namespace fs = std::filesystem;
 using test::runPeriscope;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_cli_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return test::freshTempDir(name);
 }
 
 std::size_t lineCount(const fs::path& file) {

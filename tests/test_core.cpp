@@ -23,9 +23,9 @@ extern char** environ;
 namespace periscope::core {
 namespace {
 
+// A path for a folder the code under test creates (it does not exist yet).
 std::filesystem::path freshDir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() /
-             ("periscope_test_" + name + "_" + std::to_string(::getpid()));
+  auto dir = test::tempFile(name);
   std::filesystem::remove_all(dir);
   return dir;
 }
@@ -455,6 +455,7 @@ TEST(TelemetryConfig, BindsDefaults) {
 
 #include "core/latest_value.h"
 #include "core/pose_history.h"
+#include "test_support.h"
 
 namespace periscope::core {
 namespace {

@@ -8,6 +8,7 @@
 
 #include "app/experiment/experiment_grid.h"
 #include "app/experiment/experiment_runner.h"
+#include "test_support.h"
 
 namespace periscope::app::experiment {
 namespace {
@@ -71,9 +72,7 @@ TEST(ExperimentGrid, BadChoicesNameTheValue) {
 
 // Two settings (MoveL, zone fine, no prediction, reprojection on vs off), 3 s each.
 TEST(Experiment, TinyGridWritesOneRowPerSetting) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("periscope_test_experiment_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const auto dir = test::freshTempDir("experiment");
   GridChoice c;
   c.robots = {"rapid"};
   c.zones = {"fine"};

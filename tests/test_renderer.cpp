@@ -370,6 +370,7 @@ TEST(LensTuning, KeysStepAndSaveBackToTheConfigFile) {
   EXPECT_FALSE(saveTuning("/nonexistent/dir/p.toml", t).ok());
 }
 
+#if PERISCOPE_WITH_OPENHMD  // without it: tests/test_build_features.cpp
 TEST(LensModel, OpenHmdProfileReadsTheLiveDeviceList) {
   // OpenHMD always lists its built-in non-hardware devices (external sensor, dummy HMD), so
   // device 0 exists without a headset; its properties must form a valid profile.
@@ -386,6 +387,7 @@ TEST(LensModel, OpenHmdProfileReadsTheLiveDeviceList) {
   EXPECT_NE(missing.error().message.find("device 63 requested"), std::string::npos)
       << missing.error().message;
 }
+#endif
 
 TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {
   VsyncMonitor m(75.0);

@@ -24,10 +24,8 @@ using periscope::test::runPeriscope;
 class RenderCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("periscope_render_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
+    dir_ = periscope::test::freshTempDir(
+        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_ / "in");
     // Three 1280x480 side-by-side frames (the default camera model's size): a moving grid.
     for (int i = 0; i < 3; ++i) {

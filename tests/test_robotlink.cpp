@@ -449,6 +449,7 @@ TEST(SyntheticPoseSource, DeliversNewestSamplesOnTheClock) {
 }
 
 // ---------------------------------------------------------------- OpenHMD
+#if PERISCOPE_WITH_OPENHMD  // without it: tests/test_build_features.cpp
 
 TEST(OpenHmdPoseSource, NullDeviceGivesIdentityOnTheClock) {
   auto src = openOpenHmdPoseSource(0, "HMD Null Device");
@@ -470,6 +471,7 @@ TEST(OpenHmdPoseSource, UnknownDeviceNamesWhatExists) {
   EXPECT_NE(src.error().message.find("HMD Null Device"), std::string::npos);
   EXPECT_FALSE(openOpenHmdPoseSource(63, "").ok());
 }
+#endif
 
 // ---------------------------------------------------------------- prediction
 

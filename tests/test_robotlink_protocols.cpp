@@ -25,6 +25,7 @@
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/virtual_controller.h"
+#include "test_support.h"
 
 extern char** environ;
 
@@ -33,14 +34,8 @@ namespace {
 
 using core::Clock;
 
-// Polls `pred` every 2 ms until it holds or `timeout_ms` passes (generous: loaded CI machine).
 bool waitFor(const std::function<bool()>& pred, int timeout_ms = 5000) {
-  const auto until = Clock::nowNs() + timeout_ms * core::kNsPerMs;
-  while (Clock::nowNs() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return pred();
+  return test::waitUntil(pred, std::chrono::milliseconds(timeout_ms));
 }
 
 struct Vector {
@@ -63,7 +58,7 @@ std::vector<Vector> loadVectors() {
     std::getline(ss, v.note);
     v.message = v.raw;
     for (std::size_t p; (p = v.message.find("\\n")) != std::string::npos;)
-      v.message.replace(p, 2, "\n");
+      v.message.replace(p, 2, 1, '\n');  // a char, not "\n": GCC bug 105329's false -Wrestrict
     out.push_back(v);
   }
   return out;
@@ -436,8 +431,7 @@ TEST(RapidSession, FlyByZoneBlendsIntoTheNextMove) {
 TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
   auto sim = VirtualController::start(rapidSimOptions());
   ASSERT_TRUE(sim) << sim.error().message;
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("periscope_rl2_" + std::to_string(::getpid()));
+  const auto dir = test::tempFile("rl2");
   std::filesystem::remove_all(dir);
   auto writer = core::TelemetryWriter::open(dir);
   ASSERT_TRUE(writer);
@@ -454,8 +448,7 @@ TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
     ASSERT_TRUE(waitFor([&] {
       return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
              (*sim)->state().state_code == kRapidStateHolding;
-    })) << "sim TCP at "
-        << (*sim)->state().tcp.position_mm.transpose();
+    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
     const auto st = (*client)->stats();
     EXPECT_GE(st.acked, 1u);
     EXPECT_EQ(st.rejected, 0u);

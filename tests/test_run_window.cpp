@@ -8,15 +8,14 @@
 #include "app/app_config.h"
 #include "app/run/run_session.h"
 #include "capture/frame_code.h"
+#include "test_support.h"
 
 namespace periscope::app::run {
 namespace {
 
 TEST(RunWindow, WindowedRunWithHudShowsTheNamedCapture) {
   ASSERT_NE(std::getenv("DISPLAY"), nullptr) << "needs the Xvfb fixture";
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("periscope_test_run_window_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const auto dir = test::freshTempDir("run_window");
   auto loaded = loadAppConfig(
       std::nullopt, {"display.mode=windowed", "display.window_width_px=960",
                      "display.window_height_px=540", "audio.enabled=false", "run.hud=true",

@@ -62,6 +62,12 @@ std::string escapeHtml(std::string_view text) {
   return out;
 }
 
+// GCC 12 at -O3 flags `"literal" + std::string temporary` (basic_string::insert inlined) with a
+// false -Wrestrict: GCC bug 105329. Silenced for the two renderers, which build text that way.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
 std::string Document::markdown() const {
   std::string out;
   for (const auto& block : blocks_) {
@@ -127,5 +133,8 @@ std::string Document::html(std::string_view title) const {
   out += "</body>\n</html>\n";
   return out;
 }
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic pop
+#endif
 
 }  // namespace periscope::analysis

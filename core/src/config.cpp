@@ -31,7 +31,11 @@ std::string joinAllowed(const std::vector<std::string_view>& allowed) {
   std::string out;
   for (std::size_t i = 0; i < allowed.size(); ++i) {
     if (i > 0) out += ", ";
-    out += "\"" + std::string(allowed[i]) + "\"";
+    // Appended piecewise: `"\"" + std::string(...)` draws a false -Wrestrict from GCC 12 at -O3
+    // (GCC bug 105329).
+    out += '"';
+    out += allowed[i];
+    out += '"';
   }
   return out;
 }

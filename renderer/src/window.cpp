@@ -137,8 +137,7 @@ void Window::swap(FrameTiming& timing) {
 core::Status Window::screenshot(RgbImage& out) {
   glFinish();  // the last swap's picture has reached the server
   int w = 0, h = 0;
-  if (!grabX11Window(state_->window, w, h, out.rgb))
-    return core::Error{"screenshot: the window is not on an X11 display, or XGetImage failed"};
+  if (auto grabbed = grabX11Window(state_->window, w, h, out.rgb); !grabbed.ok()) return grabbed;
   out.width_px = w;
   out.height_px = h;
   return {};

@@ -14,17 +14,19 @@ Display* glfwGetX11Display(void);
 
 namespace periscope::renderer {
 
-bool grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
-                   std::vector<std::uint8_t>& rgb) {
+// core::Result<void> spelled out: Xlib defines a macro named Status.
+core::Result<void> grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
+                                 std::vector<std::uint8_t>& rgb) {
   Display* display = glfwGetX11Display();
   const ::Window xwindow = glfwGetX11Window(window);
-  if (!display || !xwindow) return false;
+  if (!display || !xwindow) return core::Error{"screenshot: the window is not on an X11 display"};
   XSync(display, False);
   XWindowAttributes attrs;
-  if (!XGetWindowAttributes(display, xwindow, &attrs)) return false;
+  if (!XGetWindowAttributes(display, xwindow, &attrs))
+    return core::Error{"screenshot: XGetWindowAttributes failed"};
   XImage* image = XGetImage(display, xwindow, 0, 0, static_cast<unsigned>(attrs.width),
                             static_cast<unsigned>(attrs.height), AllPlanes, ZPixmap);
-  if (!image) return false;
+  if (!image) return core::Error{"screenshot: XGetImage failed"};
   width_px = attrs.width;
   height_px = attrs.height;
   rgb.resize(static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px) * 3);
@@ -48,7 +50,7 @@ bool grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
       o[2] = static_cast<std::uint8_t>((p & image->blue_mask) >> bs);
     }
   XDestroyImage(image);
-  return true;
+  return {};
 }
 
 }  // namespace periscope::renderer

@@ -5,13 +5,15 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/result.h"
+
 struct GLFWwindow;
 
 namespace periscope::renderer {
 
-// The window's contents as the X server shows them, RGB8 rows from the top. False when the
-// window is not on an X11 display or the server refuses the read.
-bool grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
-                   std::vector<std::uint8_t>& rgb);
+// The window's contents as the X server shows them, RGB8 rows from the top. An error when the
+// window is not on an X11 display, the server refuses the read, or this build has no X11.
+core::Status grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
+                           std::vector<std::uint8_t>& rgb);
 
 }  // namespace periscope::renderer

@@ -62,8 +62,14 @@ core::Result<ConfiguredDevices> openConfiguredDevices(const AudioConfig& c, int 
 std::string describeDevice(PaDeviceIndex d) {
   const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
   if (!info) return "device " + std::to_string(d);
-  return "'" + std::string(info->name) + "' (" + Pa_GetHostApiInfo(info->hostApi)->name +
-         ", index " + std::to_string(d) + ")";
+  // Built by appending: `"'" + std::string(...)` draws a false -Wrestrict from GCC 12 at -O3
+  // (GCC bug 105329).
+  std::string out = "'";
+  out += info->name;
+  out += "' (";
+  out += Pa_GetHostApiInfo(info->hostApi)->name;
+  out += ", index " + std::to_string(d) + ")";
+  return out;
 }
 
 core::Result<PaDeviceIndex> resolveDevice(const std::string& spec, PaHostApiIndex api, bool input,

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# scripts/test-deb.sh — packs BUILD_DIR into periscope_<version>_<arch>.deb, installs it on this
+# machine with apt (which must satisfy its Depends), runs the main job from /usr with no source
+# tree, build folder or environment variable to lean on, and removes the package again.
+# Usage: scripts/test-deb.sh [BUILD_DIR]   (root, or sudo; CI runs it on a throw-away machine)
+set -euo pipefail
+build=$(cd "${1:-build}" && pwd)
+as_root=()
+[ "$(id -u)" -eq 0 ] || as_root=(sudo)
+
+rm -f "$build"/periscope_*.deb
+(cd "$build" && cpack -G DEB)
+deb=$(ls "$build"/periscope_*.deb)
+echo "test-deb: $deb"
+dpkg-deb --field "$deb" Depends | tee "$build/deb-depends.txt"
+grep -q 'libopencv' "$build/deb-depends.txt" || { echo "test-deb: Depends lacks OpenCV" >&2; exit 1; }
+dpkg-deb --contents "$deb" | grep -E 'usr/bin/periscope$|shaders/distortion.frag$|periscope/periscope.toml$'
+
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get install -y -q "$deb"
+trap '"${as_root[@]}" apt-get remove -y -q periscope >/dev/null' EXIT
+[ "$(command -v periscope)" = /usr/bin/periscope ] || { echo "test-deb: periscope is not /usr/bin/periscope" >&2; exit 1; }
+
+# From an empty folder, with a bare environment: nothing but the installed files.
+work=$(mktemp -d)
+cd "$work"
+env -i HOME="$work" PATH=/usr/bin:/bin periscope --version
+env -i HOME="$work" PATH=/usr/bin:/bin periscope --set "telemetry.directory=\"$work/run\"" \
+  run --headless --seconds 3 --engage
+# The installed shader files work as renderer.shader_dir too.
+env -i HOME="$work" PATH=/usr/bin:/bin periscope --set "telemetry.directory=\"$work/run2\"" \
+  --set 'renderer.shader_dir="/usr/share/periscope/shaders"' run --headless --seconds 1
+ls "$work/run" | grep -q . || { echo "test-deb: the run wrote no telemetry" >&2; exit 1; }
+echo "test-deb: installed package ran the main job"
+cd / && rm -rf "$work"
