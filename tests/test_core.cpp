@@ -17,6 +17,7 @@
 #include "core/pose.h"
 #include "core/telemetry.h"
 #include "core/telemetry_config.h"
+#include "test_support.h"
 
 extern char** environ;
 
@@ -455,7 +456,6 @@ TEST(TelemetryConfig, BindsDefaults) {
 
 #include "core/latest_value.h"
 #include "core/pose_history.h"
-#include "test_support.h"
 
 namespace periscope::core {
 namespace {
