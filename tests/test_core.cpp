@@ -17,15 +17,16 @@
 #include "core/pose.h"
 #include "core/telemetry.h"
 #include "core/telemetry_config.h"
+#include "test_support.h"
 
 extern char** environ;
 
 namespace periscope::core {
 namespace {
 
+// A path for a folder the code under test creates (it does not exist yet).
 std::filesystem::path freshDir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() /
-             ("periscope_test_" + name + "_" + std::to_string(::getpid()));
+  auto dir = test::tempFile(name);
   std::filesystem::remove_all(dir);
   return dir;
 }
