@@ -44,6 +44,11 @@ void printSummary(const analysis::AnalysisResults& r, const analysis::WrittenRep
     else
       std::cout << "no reliable delay\n";
   }
+  if (r.audio_latency)
+    std::cout << "audio latency (measured): p50 " << fixed(r.audio_latency->p50, 2) << " ms\n";
+  else if (r.audio_buffering)
+    std::cout << "audio: no measured latency; configured buffering p50 "
+              << fixed(r.audio_buffering->p50, 2) << " ms\n";
   if (r.frames)
     for (const auto& d : r.frames->stages)
       if (d.name == "motion-to-photon" || d.name == "glass-to-glass")
@@ -82,7 +87,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--hmd-to-base", args->hmd_to_base,
                   "Rotation of the HMD frame in the robot base frame as qw qx qy qz "
                   "(default: the head-to-robot mapping, x_base = -z_hmd, y_base = -x_hmd, "
-                  "z_base = y_hmd)")
+                  "z_base = y_hmd). Thesis logs: the head log is in the HMD frame and the robot "
+                  "log in the base frame; 1 0 0 0 compares two logs in one frame")
       ->expected(4);
   cmd->add_option("--thesis-time-unit-s", args->thesis_time_unit_s,
                   "Seconds per time unit in thesis logs")
@@ -129,6 +135,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
       ctx.exit_code = 1;
       return;
     }
+    for (const auto& w : results->warnings) spdlog::warn("{}", w);
+    for (const auto& n : results->notes) spdlog::warn("{}", n);
     const std::filesystem::path out = args->out_dir.empty() ? defaultOutDir(args->inputs.front())
                                                             : std::filesystem::path(args->out_dir);
     const auto format =

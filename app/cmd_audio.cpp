@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "app/commands.h"
 #include "audio/audio_telemetry.h"
@@ -38,14 +39,15 @@ int listDevices(const audio::AudioConfig& c) {
   return 0;
 }
 
-int measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
+// Prints the round trip; returns it (ms), or nothing after logging the error.
+std::optional<double> measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
   audio::RoundTripOptions opt;
   std::unique_ptr<audio::JackPatchbay> patch;
   if (jack_loopback) {
     auto p = audio::JackPatchbay::open(c.jack_client_name + "_patch");
     if (!p) {
       spdlog::error("{}", p.error().message);
-      return 1;
+      return std::nullopt;
     }
     patch = std::move(*p);
     opt.after_start = [&] { return patch->loopPortAudioClient(c.jack_client_name); };
@@ -53,7 +55,7 @@ int measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
   auto r = audio::measureRoundTrip(c, opt);
   if (!r) {
     spdlog::error("{}", r.error().message);
-    return 1;
+    return std::nullopt;
   }
   std::printf("round trip: %.3f ms (%.2f frames at %.0f Hz, %d frames per callback)\n",
               r->delayMs(), r->left.delay_frames, r->sample_rate_hz, r->frames_per_callback);
@@ -63,7 +65,8 @@ int measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
               r->right.peak, r->right.peak_to_sidelobe);
   std::printf("channels: %s\n", r->channelsMapped() ? "left on left, right on right"
                                                     : "NOT mapped left->left (swapped or mixed)");
-  return 0;
+  std::fflush(stdout);
+  return r->delayMs();
 }
 
 int offline(const audio::AudioConfig& c, const AudioOptions& o) {
@@ -78,7 +81,8 @@ int offline(const audio::AudioConfig& c, const AudioOptions& o) {
   return 0;
 }
 
-int live(const LoadedConfig& cfg, const AudioOptions& o) {
+// `measured_ms`: a round trip measured just before, recorded in audio.csv.
+int live(const LoadedConfig& cfg, const AudioOptions& o, std::optional<double> measured_ms) {
   if (!cfg.config.audio.enabled) {
     spdlog::error("audio.enabled = false: nothing to pass through");
     return 1;
@@ -101,6 +105,7 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
     stream = *s;
   }
   audio::AudioSupervisor supervisor(cfg.config.audio, stream);
+  if (measured_ms) supervisor.setMeasuredLatencyMs(*measured_ms);
   const core::TimestampNs end_ns =
       o.seconds > 0 ? core::Clock::nowNs() + core::sToNs(o.seconds) : INT64_MAX;
   core::TimestampNs next_print = core::Clock::nowNs() + core::kNsPerS;
@@ -123,7 +128,7 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
     if (st.status)
       spdlog::info(
           "audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "
-          "overruns {}, buffering {:.2f} ms",
+          "overruns {}, configured buffering {:.2f} ms",
           st.status->meters.peak_left_db, st.status->meters.peak_right_db, st.status->fill_frames,
           st.status->ratio, st.status->underrun_count, st.status->overrun_count,
           st.status->buffering_latency_ms);
@@ -139,7 +144,8 @@ void addAudioCommand(CLI::App& app, CommandContext& ctx) {
   auto o = std::make_shared<AudioOptions>();
   cmd->add_flag("--list", o->list, "List PortAudio devices of audio.host_api");
   cmd->add_flag("--measure-latency", o->measure_latency,
-                "Play a chirp, record it back through a loopback, report the round trip");
+                "Play a chirp, record it back through a loopback, report the round trip; with "
+                "--seconds, then run the passthrough and record the measurement in audio.csv");
   cmd->add_flag("--jack-loopback", o->jack_loopback,
                 "With --measure-latency: connect the JACK output ports to the input ports");
   auto* in = cmd->add_option("--in", o->in_wav, "Offline: input WAV")->check(CLI::ExistingFile);
@@ -155,11 +161,12 @@ void addAudioCommand(CLI::App& app, CommandContext& ctx) {
     if (o->list) {
       ctx.exit_code = listDevices(c);
     } else if (o->measure_latency) {
-      ctx.exit_code = measureLatency(c, o->jack_loopback);
+      const auto measured = measureLatency(c, o->jack_loopback);
+      ctx.exit_code = !measured ? 1 : o->seconds > 0 ? live(*loaded, *o, measured) : 0;
     } else if (!o->in_wav.empty()) {
       ctx.exit_code = offline(c, *o);
     } else {
-      ctx.exit_code = live(*loaded, *o);
+      ctx.exit_code = live(*loaded, *o, std::nullopt);
     }
   });
 }

@@ -2,6 +2,7 @@
 // simulated cell, one headless run per setting, one table of Ψ, τ and latency.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <iostream>
 
@@ -62,7 +63,22 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
     o.out_dir = a->out;
     std::size_t done = 0;
     const std::size_t total = grid->size();
+    // Progress inside each run: rewritten in place on a terminal, a line every 5 s otherwise
+    // (a log file or a pipe).
+    const bool tty = ::isatty(STDOUT_FILENO) != 0;
+    bool progress_shown = false;
+    o.on_progress = [&](const experiment::ExperimentSetting& s, std::size_t index, double elapsed_s,
+                        double total_s) {
+      const auto whole = static_cast<long>(elapsed_s);
+      if (!tty && whole % 5 != 0) return;
+      std::cout << fmt::format("{}[{}/{}] {}: {}/{:.0f} s{}", tty ? "\r" : "", index + 1, total,
+                               s.name(), whole, total_s, tty ? "" : "\n")
+                << std::flush;
+      progress_shown = tty;
+    };
     o.on_row = [&](const experiment::ExperimentRow& r) {
+      if (progress_shown) std::cout << "\r\033[K";  // clear the progress line
+      progress_shown = false;
       auto tau = [](const std::optional<double>& v) {
         return v ? fmt::format("{:.1f} ms", *v) : std::string("none");
       };

@@ -103,11 +103,11 @@ TEST(Csv, ReadsColumnsByNameInAnyOrderIgnoringExtras) {
                            "1,1004000000,7,-1e1,2,3,0,0,0,9\n");
   auto poses = readTelemetryPoses(f);
   ASSERT_TRUE(poses.ok()) << poses.error().message;
-  ASSERT_EQ(poses->size(), 2u);
-  EXPECT_EQ((*poses)[0].time_ns, 1'000'000'000);
-  EXPECT_DOUBLE_EQ((*poses)[0].position_mm.x(), 1.5);
-  EXPECT_DOUBLE_EQ((*poses)[1].position_mm.x(), -10.0);
-  EXPECT_DOUBLE_EQ((*poses)[1].position_mm.z(), 3.0);
+  ASSERT_EQ(poses->poses.size(), 2u);
+  EXPECT_EQ(poses->poses[0].time_ns, 1'000'000'000);
+  EXPECT_DOUBLE_EQ(poses->poses[0].position_mm.x(), 1.5);
+  EXPECT_DOUBLE_EQ(poses->poses[1].position_mm.x(), -10.0);
+  EXPECT_DOUBLE_EQ(poses->poses[1].position_mm.z(), 3.0);
 }
 
 struct BrokenCase {
@@ -140,9 +140,9 @@ TEST(Csv, EveryTelemetryReaderRejectsBrokenFilesWithFileLineAndReason) {
       {"commands.csv", "seq_index,send_ns,reply_ns,round_trip_ms,robot_state_code", "0,1,2,3.5,0",
        [&](const fs::path& p) { return err(readCommandsCsv(p)); }},
       {"audio.csv",
-       "time_ns,fill_frames,ratio,underrun_count,overrun_count,latency_ms,peak_left_db,"
-       "peak_right_db",
-       "0,128,1.0,0,0,12.5,-6,-6", [&](const fs::path& p) { return err(readAudioCsv(p)); }},
+       "time_ns,fill_frames,ratio,underrun_count,overrun_count,configured_buffering_ms,"
+       "peak_left_db,peak_right_db,measured_latency_ms",
+       "0,128,1.0,0,0,12.5,-6,-6,nan", [&](const fs::path& p) { return err(readAudioCsv(p)); }},
   };
   for (const Reader& r : readers) {
     SCOPED_TRACE(r.file);
@@ -159,7 +159,7 @@ TEST(Csv, EveryTelemetryReaderRejectsBrokenFilesWithFileLineAndReason) {
                                : r.file == "frames.csv"   ? "missed_vsync_flag"
                                : r.file == "capture.csv"  ? "dropped_count"
                                : r.file == "commands.csv" ? "round_trip_ms"
-                                                          : "latency_ms";
+                                                          : "overrun_count";
     const auto at = header.find(needed);
     ASSERT_NE(at, std::string::npos);
     header.replace(at, needed.size(), "renamed");
@@ -210,8 +210,8 @@ TEST(Csv, PoseReaderRejectsBadOrientationAndBackwardsTime) {
       writeFile(dir, "c.csv", header + "5,1,0,0,1,0,0,0\n5,2,0,0,1,0,0,0\n6,3,0,0,1,0,0,0\n");
   r = readTelemetryPoses(dup);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  ASSERT_EQ(r->size(), 2u);
-  EXPECT_DOUBLE_EQ((*r)[0].position_mm.x(), 2.0);
+  ASSERT_EQ(r->poses.size(), 2u);
+  EXPECT_DOUBLE_EQ(r->poses[0].position_mm.x(), 2.0);
 }
 
 TEST(ThesisLog, ReadsUnderscoreEulerAndSpaceQuaternionLogs) {
@@ -226,10 +226,10 @@ TEST(ThesisLog, ReadsUnderscoreEulerAndSpaceQuaternionLogs) {
   o.euler_order = "pyr";
   auto r = readThesisLog(robot, o);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  ASSERT_EQ(r->size(), 2u);
-  EXPECT_EQ((*r)[0].time_ns, 500'000'000);
-  EXPECT_DOUBLE_EQ((*r)[0].position_mm.x(), -12.4);
-  const auto e = core::toEulerZyxDeg((*r)[0].orientation);
+  ASSERT_EQ(r->poses.size(), 2u);
+  EXPECT_EQ(r->poses[0].time_ns, 500'000'000);
+  EXPECT_DOUBLE_EQ(r->poses[0].position_mm.x(), -12.4);
+  const auto e = core::toEulerZyxDeg(r->poses[0].orientation);
   EXPECT_NEAR(e.pitch_deg, 10, 1e-6);
   EXPECT_NEAR(e.yaw_deg, -20, 1e-6);
   EXPECT_NEAR(e.roll_deg, 5, 1e-6);
@@ -237,7 +237,7 @@ TEST(ThesisLog, ReadsUnderscoreEulerAndSpaceQuaternionLogs) {
   auto head = writeFile(dir, "head.txt", "0.0 1 2 3 0.7071068 0 0.7071068 0\n0.1 1 2 3 1 0 0 0\n");
   r = readThesisLog(head);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_NEAR(core::toEulerZyxDeg((*r)[0].orientation).pitch_deg, 90.0, 1e-3);
+  EXPECT_NEAR(core::toEulerZyxDeg(r->poses[0].orientation).pitch_deg, 90.0, 1e-3);
 }
 
 TEST(ThesisLog, BrokenLogsFailWithFileLineAndReason) {
@@ -433,7 +433,7 @@ TEST(Delay, UnrelatedSlowDriftsRarelyPassAsADelay) {
     }
     const DelayEstimate e = estimateDelay(a, b, 0.004);
     if (e.reliable) ++reliable;
-    if (e.reason.find("not significant") != std::string::npos) ++not_significant;
+    if (e.reason.find("too short for a significant delay") != std::string::npos) ++not_significant;
   }
   EXPECT_LE(reliable, 2);
   EXPECT_GE(not_significant, 1);
@@ -659,9 +659,26 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
   EXPECT_TRUE(fs::exists(report / "plots" / "latency_cdf.svg"));
 }
 
-TEST(AnalyzeCommand, PngPlotsAndThesisLogPair) {
+// The thesis's logs as it recorded them: the Oculus log in the HMD frame, the RAPID log (30 mm
+// and 781.78 mm off, tool0 mounted at an angle) in the robot base frame, 150 ms late.
+std::string thesisRobotLog(bool in_base_frame) {
+  const Eigen::Quaterniond R = in_base_frame ? hmdToBaseRotation() : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond K0 = core::fromEulerZyx(core::EulerZyxDeg{0, 80, 180});
+  std::string robot;
+  char line[256];
+  for (const auto& p : sineMotion(12, 50, 0.150, 0.2, 12)) {
+    const Eigen::Vector3d x = R * p.position_mm + Eigen::Vector3d(30, -781.78, 12.4);
+    const auto e = core::toEulerZyxRad(R * p.orientation * R.conjugate() * K0);
+    std::snprintf(line, sizeof line, "%.4f_%.3f_%.3f_%.3f_%.6f_%.6f_%.6f\n", core::nsToS(p.time_ns),
+                  x.x(), x.y(), x.z(), e.pitch_rad, e.yaw_rad, e.roll_rad);
+    robot += line;
+  }
+  return robot;
+}
+
+TEST(AnalyzeCommand, PngPlotsAndThesisLogPairWithTheRobotLogInTheBaseFrame) {
   const auto dir = scratchDir("thesis_png");
-  std::string head, robot;
+  std::string head;
   char line[256];
   for (const auto& p : sineMotion(12, 30, 0.0, 0.2, 11)) {  // the thesis logged at 30 Hz
     const auto e = core::toEulerZyxRad(p.orientation);
@@ -670,21 +687,15 @@ TEST(AnalyzeCommand, PngPlotsAndThesisLogPair) {
                   e.yaw_rad);
     head += line;
   }
-  for (const auto& p : sineMotion(12, 50, 0.150, 0.2, 12)) {
-    const auto e = core::toEulerZyxRad(p.orientation);
-    std::snprintf(line, sizeof line, "%.4f_%.3f_%.3f_%.3f_%.6f_%.6f_%.6f\n", core::nsToS(p.time_ns),
-                  p.position_mm.x() + 30, p.position_mm.y() - 781.78, p.position_mm.z() + 12.4,
-                  e.pitch_rad, e.yaw_rad, e.roll_rad);
-    robot += line;
-  }
   const auto h = writeFile(dir, "oculus.txt", head);
-  const auto rb = writeFile(dir, "robot.txt", robot);
+  const auto rb = writeFile(dir, "robot.txt", thesisRobotLog(true));
   const auto out = dir / "out";
-  const auto r = runPeriscope("analyze " + h.string() + " " + rb.string() +
-                              " --thesis-robot-euler pyr --plot-format png -o " + out.string());
+  auto r = runPeriscope("analyze " + h.string() + " " + rb.string() +
+                        " --thesis-robot-euler pyr --plot-format png -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("oculus.txt vs robot.txt"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("tau 150."), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(median of 6 reliable axes)"), std::string::npos) << r.out;
   std::size_t pngs = 0;
   for (const auto& e : fs::directory_iterator(out / "plots"))
     if (e.path().extension() == ".png") {
@@ -694,6 +705,32 @@ TEST(AnalyzeCommand, PngPlotsAndThesisLogPair) {
   EXPECT_EQ(pngs, 2u);
   EXPECT_TRUE(fs::exists(out / "report.md"));
   EXPECT_TRUE(fs::exists(out / "report.html"));
+
+  // Every axis, from the library: the known delay, positions back on the head's.
+  AnalyzeOptions options;
+  options.R_base_hmd = hmdToBaseRotation();
+  options.thesis_follower.euler_order = "pyr";
+  const std::vector<fs::path> inputs = {h, rb};
+  auto results = analyzeInputs(inputs, options);
+  ASSERT_TRUE(results.ok()) << results.error().message;
+  const TrackingResult& t = results->tracking.at(0);
+  for (int a = 0; a < kAxisCount; ++a) {
+    EXPECT_TRUE(t.delay[a].reliable) << axisName(a) << ": " << t.delay[a].reason;
+    EXPECT_NEAR(t.delay[a].delay_s, 0.150, 0.002) << axisName(a);
+  }
+  // Without the mapping the base-frame log is compared axis by axis with the head's: wrong.
+  options.R_base_hmd = Eigen::Quaterniond::Identity();
+  auto unmapped = analyzeInputs(inputs, options);
+  ASSERT_TRUE(unmapped.ok()) << unmapped.error().message;
+  EXPECT_GT(unmapped->tracking.at(0).metrics.psi_total, 3 * t.metrics.psi_total);
+
+  // Two logs in one frame: --hmd-to-base 1 0 0 0.
+  const auto same = writeFile(dir, "robot_hmd.txt", thesisRobotLog(false));
+  r = runPeriscope("analyze " + h.string() + " " + same.string() +
+                   " --thesis-robot-euler pyr --hmd-to-base 1 0 0 0 -o " + (dir / "o2").string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("tau 150."), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(median of 6 reliable axes)"), std::string::npos) << r.out;
 }
 
 TEST(AnalyzeCommand, BrokenOrEmptyInputsFailNamingTheFileAndLine) {
@@ -727,14 +764,265 @@ TEST(AnalyzeCommand, BrokenOrEmptyInputsFailNamingTheFileAndLine) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("nothing to analyse"), std::string::npos) << r.out;
 
-  writeFile(empty, "lonely.txt", "0 1 2 3 0 0 0\n");
+  // A text file in a run folder is not guessed to be a thesis log; named, it is one.
+  const auto lonely = writeFile(empty, "lonely.txt", "0 1 2 3 0 0 0\n");
   r = runPeriscope("analyze " + empty.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("nothing to analyse"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ignored 1 other file(s)"), std::string::npos) << r.out;
+  r = runPeriscope("analyze " + lonely.string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("needs a partner"), std::string::npos) << r.out;
 
   r = runPeriscope("analyze /nonexistent/run");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("/nonexistent/run: no such file or directory"), std::string::npos) << r.out;
+}
+
+// ---- frames, angles and damaged runs ----------------------------------------------------------
+
+TEST(OperatorAngles, YawAboutUpThenPitchThenRollWithNoSingularityInAHeadTurn) {
+  for (double yaw : {-179.0, -120.0, -93.6, -90.0, 0.0, 45.0, 90.0, 120.0, 179.0})
+    for (double pitch : {-60.0, 0.0, 30.0})
+      for (double roll : {-20.0, 0.0, 10.0}) {
+        const Eigen::Quaterniond q = fromOperatorAngles({roll, pitch, yaw});
+        const OperatorAnglesDeg a = operatorAnglesDeg(q);
+        EXPECT_NEAR(a.yaw_deg, yaw, 1e-9);
+        EXPECT_NEAR(a.pitch_deg, pitch, 1e-9);
+        EXPECT_NEAR(a.roll_deg, roll, 1e-9);
+      }
+  // Turning left about the HMD's up axis (y) is positive yaw; looking up is positive pitch.
+  const Eigen::Quaterniond left(Eigen::AngleAxisd(core::degToRad(100), Eigen::Vector3d::UnitY()));
+  EXPECT_NEAR(operatorAnglesDeg(left).yaw_deg, 100, 1e-9);
+  EXPECT_NEAR(operatorAnglesDeg(left).roll_deg, 0, 1e-9);
+  const Eigen::Quaterniond up(Eigen::AngleAxisd(core::degToRad(25), Eigen::Vector3d::UnitX()));
+  EXPECT_NEAR(operatorAnglesDeg(up).pitch_deg, 25, 1e-9);
+  // Looking straight up is the one singular pose: the whole turn goes to yaw.
+  const OperatorAnglesDeg lock = operatorAnglesDeg(fromOperatorAngles({15, 90, 30}));
+  EXPECT_NEAR(lock.pitch_deg, 90, 1e-6);
+  EXPECT_NEAR(lock.roll_deg, 0, 1e-9);
+}
+
+TEST(RotationErrors, GeodesicAngleAndItsComponentsInTheHeadsAxes) {
+  const Eigen::Quaterniond ref = fromOperatorAngles({0, 10, 100});
+  // The follower lags 12° about the up axis and 5° about the head's right axis.
+  const Eigen::Quaterniond lag =
+      Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(-12), Eigen::Vector3d::UnitY()));
+  const std::vector<Eigen::Quaterniond> a = {ref, ref};
+  const std::vector<Eigen::Quaterniond> b = {
+      ref * lag,
+      ref * Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(5), Eigen::Vector3d::UnitX()))};
+  const RotationErrors e = rotationErrors(a, b);
+  EXPECT_NEAR(e.angle_deg[0], 12, 1e-9);
+  EXPECT_NEAR(e.component_deg[0][2], 12, 1e-9);  // yaw: reference ahead by 12°
+  EXPECT_NEAR(e.component_deg[0][1], 0, 1e-9);
+  EXPECT_NEAR(e.angle_deg[1], 5, 1e-9);
+  EXPECT_NEAR(e.component_deg[1][1], -5, 1e-9);  // pitch
+  // q and −q are one rotation: no 360° error.
+  const std::vector<Eigen::Quaterniond> c = {Eigen::Quaterniond(-ref.coeffs())};
+  const std::vector<Eigen::Quaterniond> d = {ref};
+  EXPECT_NEAR(rotationErrors(c, d).angle_deg[0], 0, 1e-6);
+}
+
+// The operator turns the head ±120° (past the old Z-Y-X singularity at 90°), nods and tilts;
+// the robot follows in its base frame 80 ms late with the camera mounted at an angle.
+core::Pose wideYawPoseAt(double t, double delay_s) {
+  const double u = t - delay_s;
+  core::Pose p;
+  p.time_ns = core::sToNs(50.0 + t);
+  p.position_mm = {90 * std::sin(2 * core::kPi * 0.31 * u),
+                   40 * std::sin(2 * core::kPi * 0.23 * u + 1),
+                   70 * std::sin(2 * core::kPi * 0.41 * u + 2)};
+  p.orientation = fromOperatorAngles({12 * std::sin(2 * core::kPi * 0.53 * u + 2),
+                                      20 * std::sin(2 * core::kPi * 0.37 * u + 1),
+                                      120 * std::sin(2 * core::kPi * 0.17 * u)});
+  return p;
+}
+
+std::string poseCsv(const std::vector<core::Pose>& poses) {
+  std::string text = "time_ns,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
+  char line[256];
+  for (const auto& p : poses) {
+    const auto& q = p.orientation;
+    std::snprintf(line, sizeof line, "%lld,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f\n",
+                  static_cast<long long>(p.time_ns), p.position_mm.x(), p.position_mm.y(),
+                  p.position_mm.z(), q.w(), q.x(), q.y(), q.z());
+    text += line;
+  }
+  return text;
+}
+
+TEST(AnalyzeRun, HeadYawSweepingPlusMinus120DegreesGivesTheDelayOnEveryAxis) {
+  const auto dir = scratchDir("wide_yaw");
+  const Eigen::Quaterniond R = hmdToBaseRotation();
+  const Eigen::Quaterniond K0 = core::fromEulerZyx(core::EulerZyxDeg{-90, 0, -90});
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+  std::vector<core::Pose> head, robot;
+  for (double t = 0; t < 30.0; t += (1.0 + jitter(rng)) / 250.0)
+    head.push_back(wideYawPoseAt(t, 0));
+  for (double t = 0; t < 30.0; t += (1.0 + jitter(rng)) / 250.0) {
+    core::Pose p = wideYawPoseAt(t, 0.080);
+    p.position_mm = R * p.position_mm + Eigen::Vector3d(470, 0, 825);
+    p.orientation = R * p.orientation * R.conjugate() * K0;
+    robot.push_back(p);
+  }
+  writeFile(dir, "head_pose.csv", poseCsv(head));
+  writeFile(dir, "robot_state.csv", poseCsv(robot));
+  const std::vector<fs::path> inputs = {dir};
+  AnalyzeOptions options;
+  options.R_base_hmd = hmdToBaseRotation();
+  auto results = analyzeInputs(inputs, options);
+  ASSERT_TRUE(results.ok()) << results.error().message;
+  const TrackingResult& t = results->tracking.at(0);
+  for (int a = 0; a < kAxisCount; ++a) {
+    EXPECT_TRUE(t.delay[a].reliable) << axisName(a) << ": " << t.delay[a].reason;
+    EXPECT_NEAR(t.delay[a].delay_s, 0.080, 0.001) << axisName(a);
+  }
+  const auto& yaw = t.reference.axis[static_cast<int>(Axis::kYaw)];
+  EXPECT_GT(*std::max_element(yaw.begin(), yaw.end()), 119.0);
+  EXPECT_LT(*std::min_element(yaw.begin(), yaw.end()), -119.0);
+  // The true error: the angle between the head now and 80 ms ago.
+  double true_max_deg = 0;
+  for (double u = 0; u < 30.0; u += 0.001)
+    true_max_deg = std::max(
+        true_max_deg, core::radToDeg(core::angularDistanceRad(
+                          wideYawPoseAt(u, 0).orientation, wideYawPoseAt(u, 0.080).orientation)));
+  EXPECT_GT(true_max_deg, 5.0);
+  EXPECT_LE(t.metrics.rotation.max_abs, true_max_deg + 0.5);
+  EXPECT_GT(t.metrics.rotation.max_abs, true_max_deg - 0.5);
+  for (int a = 3; a < kAxisCount; ++a)
+    EXPECT_LE(t.metrics.axis[a].max_abs, true_max_deg + 0.5) << axisName(a);
+}
+
+TEST(AnalyzeRun, TruncatedLastLineAndStrayNotesAnalyseWithWarnings) {
+  const auto dir = scratchDir("run_truncated");
+  writeRun(dir);
+  std::size_t head_lines = 0;
+  {
+    std::ifstream in(dir / "head_pose.csv");
+    for (std::string l; std::getline(in, l);) ++head_lines;
+  }
+  { std::ofstream(dir / "head_pose.csv", std::ios::app) << "10999000000,1.5,2"; }  // SIGKILL
+  { std::ofstream(dir / "frames.csv", std::ios::app) << "1201,2,3,4,5,6,1,0,0,0,1.2,2.3,3.4,1"; }
+  writeFile(dir, "notes.txt", "operator wore glasses\n");
+  const auto r = runPeriscope("analyze " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find((dir / "head_pose.csv").string() + ":" + std::to_string(head_lines + 1) +
+                       ": the last line is incomplete"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find((dir / "frames.csv").string() + ":1202: the last line is incomplete"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("notes.txt is not a telemetry stream"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(median of 6 reliable axes)"), std::string::npos) << r.out;
+  const std::string md = slurp(dir / "report" / "report.md");
+  EXPECT_NE(md.find("Warning: " + (dir / "head_pose.csv").string()), std::string::npos) << md;
+
+  // A thesis log cut off mid-number is read up to its last whole line; a torn line elsewhere is
+  // still an error.
+  const auto cut = writeFile(dir, "cut.txt", "0 1 2 3 0 0 0\n0.1 1 2 3 0 0 0\n0.2 1 2");
+  auto log = readThesisLog(cut);
+  ASSERT_TRUE(log.ok()) << log.error().message;
+  EXPECT_EQ(log->poses.size(), 2u);
+  ASSERT_EQ(log->warnings.size(), 1u);
+  EXPECT_NE(log->warnings[0].find(cut.string() + ":3: the last line is incomplete"),
+            std::string::npos);
+  const auto torn = writeFile(dir, "torn.txt", "0 1 2 3 0 0 0\n0.1 1 2\n0.2 1 2 3 0 0 0\n");
+  EXPECT_FALSE(readThesisLog(torn).ok());
+}
+
+TEST(AnalyzeRun, RelativePathsWorkAndTheReportLandsWhereAsked) {
+  const auto dir = scratchDir("relative");
+  writeRun(dir / "runs" / "latest");
+  auto r =
+      test::runCommand("cd " + dir.string() + " && " + PERISCOPE_EXE + " analyze runs/latest && " +
+                       PERISCOPE_EXE + " analyze runs/latest -o out/rel --plot-format png");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const fs::path& report : {dir / "runs" / "latest" / "report", dir / "out" / "rel"}) {
+    EXPECT_TRUE(fs::exists(report / "report.html")) << report;
+    EXPECT_TRUE(fs::exists(report / "report.md")) << report;
+    std::size_t plots = 0;
+    for (const auto& e : fs::directory_iterator(report / "plots"))
+      if (e.path().extension() == ".svg" || e.path().extension() == ".png") ++plots;
+    EXPECT_EQ(plots, 8u) << report;
+    for (const auto& e : fs::directory_iterator(report))
+      EXPECT_EQ(e.path().filename().string().rfind(".report-partial", 0), std::string::npos);
+  }
+}
+
+TEST(AnalyzeRun, AudioReportsTheMeasuredLatencyAndLabelsTheConfiguredBuffering) {
+  const auto dir = scratchDir("audio_measured");
+  const std::string header =
+      "time_ns,fill_frames,ratio,underrun_count,overrun_count,configured_buffering_ms,"
+      "peak_left_db,peak_right_db,measured_latency_ms\n";
+  writeFile(dir, "audio.csv",
+            header + "1,0,1,0,0,2.667,-6,-6,1.333\n2,0,1,1,0,2.667,-6,-6,1.333\n");
+  const std::vector<fs::path> inputs = {dir};
+  auto r = analyzeInputs(inputs);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_TRUE(r->audio_latency.has_value());
+  EXPECT_DOUBLE_EQ(r->audio_latency->p50, 1.333);
+  ASSERT_TRUE(r->audio_buffering.has_value());
+  EXPECT_DOUBLE_EQ(r->audio_buffering->p50, 2.667);
+  EXPECT_EQ(r->audio_underruns, 1);
+  const std::string md = buildReportDocument(*r, {}, {}).markdown();
+  EXPECT_NE(md.find("audio latency (measured)"), std::string::npos) << md;
+  EXPECT_NE(md.find("audio configured buffering"), std::string::npos) << md;
+
+  // Nothing measured: no latency claimed, the buffering labelled as configured.
+  writeFile(dir, "audio.csv", header + "1,0,1,0,0,2.667,-6,-6,nan\n");
+  r = analyzeInputs(inputs);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->audio_latency.has_value());
+  EXPECT_NE(buildReportDocument(*r, {}, {}).markdown().find("No measured audio latency"),
+            std::string::npos);
+  // An older log: read, with a note on what its single figure means.
+  writeFile(dir, "audio.csv",
+            "time_ns,fill_frames,ratio,underrun_count,overrun_count,latency_ms,peak_left_db,"
+            "peak_right_db\n1,0,1,0,0,2.667,-6,-6\n");
+  r = analyzeInputs(inputs);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->audio_latency.has_value());
+  ASSERT_EQ(r->notes.size(), 1u);
+  EXPECT_NE(r->notes[0].find("older audio log"), std::string::npos);
+}
+
+// A correlation can never exceed 1: the threshold a short run must meet stays below it, and a
+// short run that fails it is told how long a run must be — and a run that long passes.
+TEST(Delay, ShortRunsAreToldHowLongTheyNeedToBe) {
+  for (double n_eff : {3.5, 4.3, 5.0, 9.0, 100.0})
+    EXPECT_LT(significantCorrelation(n_eff, 3.0), 1.0);
+  EXPECT_EQ(significantCorrelation(2.5, 3.0), 1.0);
+  EXPECT_NEAR(samplesForSignificance(significantCorrelation(20.0, 3.0), 3.0), 20.0, 1e-6);
+
+  auto signals = [](double seconds, std::vector<double>& a, std::vector<double>& b) {
+    a.clear();
+    b.clear();
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0.0, 0.35);
+    for (int i = 0; i < static_cast<int>(seconds * 250); ++i) {
+      const double t = i / 250.0;
+      auto head = [](double u) {
+        return std::sin(2 * core::kPi * 0.21 * u) + 0.5 * std::sin(2 * core::kPi * 0.47 * u + 1);
+      };
+      a.push_back(head(t) + noise(rng));
+      b.push_back(head(t - 0.06) + noise(rng));
+    }
+  };
+  std::vector<double> a, b;
+  signals(2.0, a, b);
+  const DelayEstimate short_run = estimateDelay(a, b, 0.004);
+  ASSERT_FALSE(short_run.reliable);
+  EXPECT_NE(short_run.reason.find("the run is too short"), std::string::npos) << short_run.reason;
+  EXPECT_LT(short_run.significant_r, 1.0);
+  ASSERT_GT(short_run.needed_duration_s, 2.0) << short_run.reason;
+  ASSERT_LT(short_run.needed_duration_s, 60.0) << short_run.reason;
+  signals(1.5 * short_run.needed_duration_s, a, b);
+  const DelayEstimate long_run = estimateDelay(a, b, 0.004);
+  EXPECT_TRUE(long_run.reliable) << long_run.reason;
+  EXPECT_NEAR(long_run.delay_s, 0.06, 0.01);
 }
 
 TEST(Report, MissingGnuplotIsAClearError) {
@@ -749,6 +1037,44 @@ TEST(Report, MissingGnuplotIsAClearError) {
   ASSERT_FALSE(written.ok());
   EXPECT_NE(written.error().message.find("install gnuplot-nox"), std::string::npos)
       << written.error().message;
+  EXPECT_FALSE(fs::exists(dir / "report")) << "a failed report leaves nothing behind";
+
+  // An earlier report survives a failed one whole.
+  ASSERT_TRUE(writeReport(*results, dir / "report").ok());
+  const std::string before = slurp(dir / "report" / "report.md");
+  std::size_t plots_before = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "report" / "plots"))
+    ++plots_before;
+  ::setenv("PERISCOPE_GNUPLOT", "/bin/false", 1);
+  written = writeReport(*results, dir / "report");
+  ::unsetenv("PERISCOPE_GNUPLOT");
+  ASSERT_FALSE(written.ok());
+  EXPECT_EQ(slurp(dir / "report" / "report.md"), before);
+  std::size_t plots_after = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "report" / "plots"))
+    ++plots_after;
+  EXPECT_EQ(plots_after, plots_before);
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "report")) ++entries;
+  EXPECT_EQ(entries, 3u) << "report.md, report.html, plots/ and no staging folder";
+}
+
+// The README's first steps, in a fresh folder with nothing but relative paths.
+TEST(AnalyzeCommand, AHeadlessRunThenAnalyzeRunsLatestInAFreshRelativeDirectory) {
+  const auto dir = scratchDir("fresh");
+  const auto r = test::runCommand("cd " + dir.string() + " && " + PERISCOPE_EXE +
+                                  " run --headless --seconds 8 --engage --no-audio && " +
+                                  PERISCOPE_EXE + " analyze runs/latest");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const fs::path report = dir / "runs" / "latest" / "report";
+  EXPECT_TRUE(fs::exists(report / "report.html")) << r.out;
+  std::size_t svgs = 0;
+  for (const auto& e : fs::directory_iterator(report / "plots"))
+    if (e.path().extension() == ".svg") {
+      expectValidSvg(e.path());
+      ++svgs;
+    }
+  EXPECT_GE(svgs, 4u) << r.out;
 }
 
 }  // namespace

@@ -704,11 +704,39 @@ TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
   std::string header, row;
   std::getline(csv, header);
   EXPECT_EQ(header,
-            "time_ns,fill_frames,ratio,underrun_count,overrun_count,latency_ms,peak_left_db,"
-            "peak_right_db");
+            "time_ns,fill_frames,ratio,underrun_count,overrun_count,configured_buffering_ms,"
+            "peak_left_db,peak_right_db,measured_latency_ms");
   int rows = 0;
-  while (std::getline(csv, row)) ++rows;
+  while (std::getline(csv, row)) {
+    ++rows;
+    EXPECT_EQ(row.substr(row.rfind(',') + 1), "nan") << "nothing was measured: " << row;
+  }
   EXPECT_GE(rows, 3) << r.out;  // ~15 at 100 ms once the stream is up
+  std::filesystem::remove_all(dir);
+}
+
+// --measure-latency with --seconds: the round trip measured through a JACK loopback first, then
+// the passthrough, whose audio.csv records that measurement next to the configured buffering.
+TEST(AudioCommand, MeasuredLatencyIsRecordedInAudioCsv) {
+  testing::JackDummyServer server;
+  ASSERT_TRUE(server.ready());
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("periscope_measured_" + std::to_string(getpid()));
+  auto r = runPeriscope(
+      "--set audio.host_api=jack --set audio.jack_client_name=psmeas "
+      "--set audio.status_period_ms=100 --set telemetry.directory=" +
+      dir.string() + " audio --measure-latency --jack-loopback --seconds 3");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("round trip: 1.333 ms"), std::string::npos) << r.out;
+  std::ifstream csv(dir / "audio.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  int rows = 0;
+  while (std::getline(csv, row)) {
+    ++rows;
+    EXPECT_EQ(row.substr(row.rfind(',') + 1).substr(0, 5), "1.333") << row;
+  }
+  EXPECT_GE(rows, 3) << r.out;
   std::filesystem::remove_all(dir);
 }
 

@@ -19,6 +19,17 @@ std::vector<core::Pose> rotateIntoFrame(std::span<const core::Pose> poses,
   return out;
 }
 
+std::vector<core::Pose> rotateWorld(std::span<const core::Pose> poses,
+                                    const Eigen::Quaterniond& W) {
+  const Eigen::Quaterniond R = W.normalized();
+  std::vector<core::Pose> out(poses.begin(), poses.end());
+  for (core::Pose& p : out) {
+    p.position_mm = R * p.position_mm;
+    p.orientation = (R * p.orientation).normalized();
+  }
+  return out;
+}
+
 AxisOffsets fitConstantOffset(const PoseTrace& reference, const PoseTrace& follower) {
   assert(reference.size() == follower.size() && "fitConstantOffset: resample the follower first");
   AxisOffsets offsets{};

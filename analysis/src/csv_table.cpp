@@ -44,6 +44,10 @@ std::span<const double> Table::column(std::string_view name) const {
   return {};
 }
 
+bool Table::has(std::string_view name) const {
+  return std::find(columns.begin(), columns.end(), name) != columns.end();
+}
+
 std::vector<std::string_view> splitCsvLine(std::string_view line) {
   std::vector<std::string_view> fields;
   std::size_t start = 0;
@@ -66,7 +70,8 @@ bool parseNumber(std::string_view text, double& out) {
 }
 
 core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
-                                     std::span<const std::string_view> required) {
+                                     std::span<const std::string_view> required,
+                                     std::span<const std::string_view> optional) {
   auto opened = openForReading(file);
   if (!opened) return opened.error();
   std::ifstream& in = *opened;
@@ -75,14 +80,16 @@ core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
   std::size_t line_no = 1;
   if (!std::getline(in, line) || trim(line).empty())
     return errorAt(file, 1, "empty file: expected a header row of column names");
-  const auto header = splitCsvLine(line);
+  const auto header_fields = splitCsvLine(line);
+  const std::vector<std::string> header(header_fields.begin(), header_fields.end());
 
   Table t;
   t.file = file;
   std::vector<std::size_t> positions;
   std::string missing;
+  auto find = [&](std::string_view name) { return std::find(header.begin(), header.end(), name); };
   for (std::string_view name : required) {
-    const auto it = std::find(header.begin(), header.end(), name);
+    const auto it = find(name);
     if (it == header.end()) {
       missing += (missing.empty() ? "'" : ", '") + std::string(name) + "'";
       continue;
@@ -91,11 +98,24 @@ core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
     t.columns.emplace_back(name);
   }
   if (!missing.empty()) return errorAt(file, 1, "missing column " + missing + " in the header");
+  for (std::string_view name : optional) {
+    const auto it = find(name);
+    if (it == header.end() || t.has(name)) continue;
+    positions.push_back(static_cast<std::size_t>(it - header.begin()));
+    t.columns.emplace_back(name);
+  }
   t.values.resize(t.columns.size());
 
+  std::vector<double> row(positions.size());
   while (std::getline(in, line)) {
     ++line_no;
     if (trim(line).empty()) continue;
+    if (in.eof()) {  // no newline after it: cut off while being written
+      t.warnings.push_back(file.string() + ":" + std::to_string(line_no) +
+                           ": the last line is incomplete (no line end: the run was cut off?); "
+                           "row dropped");
+      break;
+    }
     const auto fields = splitCsvLine(line);
     if (fields.size() != header.size())
       return errorAt(file, line_no,
@@ -111,8 +131,9 @@ core::Result<Table> readTelemetryCsv(const std::filesystem::path& file,
         return errorAt(file, line_no,
                        "column '" + t.columns[c] + "': '" + std::string(fields[positions[c]]) +
                            "' is not a finite number");
-      t.values[c].push_back(v);
+      row[c] = v;
     }
+    for (std::size_t c = 0; c < positions.size(); ++c) t.values[c].push_back(row[c]);
     t.line_numbers.push_back(line_no);
   }
   if (t.rowCount() == 0) return errorAt(file, line_no + 1, "no data rows after the header");
@@ -131,6 +152,7 @@ core::Result<Table> readDelimitedNumbers(const std::filesystem::path& file) {
   constexpr std::string_view kSeparators = " \t_;,\r";
   while (std::getline(in, line)) {
     ++line_no;
+    const bool last_unterminated = in.eof();
     const std::string_view text = trim(line);
     if (text.empty() || text.front() == '#') continue;
     std::vector<std::string_view> fields;
@@ -142,23 +164,29 @@ core::Result<Table> readDelimitedNumbers(const std::filesystem::path& file) {
       fields.push_back(text.substr(start, end - start));
       pos = end;
     }
+    std::string problem;
+    if (!t.columns.empty() && fields.size() != t.columns.size())
+      problem = std::to_string(fields.size()) + " fields, the first row has " +
+                std::to_string(t.columns.size());
+    std::vector<double> row(fields.size());
+    for (std::size_t c = 0; problem.empty() && c < fields.size(); ++c)
+      if (!parseNumber(fields[c], row[c]))
+        problem =
+            "field " + std::to_string(c + 1) + ": '" + std::string(fields[c]) + "' is not a number";
+    if (!problem.empty()) {
+      if (last_unterminated && t.rowCount() > 0) {
+        t.warnings.push_back(file.string() + ":" + std::to_string(line_no) +
+                             ": the last line is incomplete (" + problem + "); row dropped");
+        break;
+      }
+      return errorAt(file, line_no, problem);
+    }
     if (t.columns.empty()) {
       for (std::size_t c = 0; c < fields.size(); ++c)
         t.columns.push_back("field" + std::to_string(c + 1));
       t.values.resize(fields.size());
-    } else if (fields.size() != t.columns.size()) {
-      return errorAt(file, line_no,
-                     std::to_string(fields.size()) + " fields, the first row has " +
-                         std::to_string(t.columns.size()));
     }
-    for (std::size_t c = 0; c < fields.size(); ++c) {
-      double v = 0.0;
-      if (!parseNumber(fields[c], v))
-        return errorAt(file, line_no,
-                       "field " + std::to_string(c + 1) + ": '" + std::string(fields[c]) +
-                           "' is not a number");
-      t.values[c].push_back(v);
-    }
+    for (std::size_t c = 0; c < fields.size(); ++c) t.values[c].push_back(row[c]);
     t.line_numbers.push_back(line_no);
   }
   if (t.rowCount() == 0) return errorAt(file, line_no + 1, "empty file: no data rows");

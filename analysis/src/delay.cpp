@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace periscope::analysis {
 namespace {
@@ -42,6 +43,16 @@ double effectiveSamples(std::span<const double> a, std::span<const double> b, in
 }
 
 }  // namespace
+
+double significantCorrelation(double effective_samples, double z) {
+  if (!(effective_samples > 3.0)) return 1.0;
+  return std::tanh(z / std::sqrt(effective_samples - 3.0));
+}
+
+double samplesForSignificance(double r, double z) {
+  const double f = std::atanh(std::clamp(r, 1e-6, 1.0 - 1e-9));
+  return 3.0 + (z / f) * (z / f);
+}
 
 std::vector<double> normalizedCrossCorrelation(std::span<const double> reference,
                                                std::span<const double> follower, int max_lag) {
@@ -147,14 +158,22 @@ DelayEstimate estimateDelay(std::span<const double> reference, std::span<const d
   e.delay_s = (static_cast<double>(peak) - max_lag + frac) * sample_period_s;
 
   e.effective_samples = effectiveSamples(reference, follower, max_lag);
-  const double r_significant =
-      e.effective_samples > 0.0 ? options.significance_z / std::sqrt(e.effective_samples) : 1.0;
+  e.significant_r = significantCorrelation(e.effective_samples, options.significance_z);
   if (r_peak < options.min_correlation) {
     e.reason = format("peak correlation %.3f is below %.3f", r_peak, options.min_correlation);
-  } else if (r_peak < r_significant) {
-    e.reason =
-        format("peak correlation %.3f is not significant for so smooth a signal (needs %.3f)",
-               r_peak, r_significant);
+  } else if (r_peak < e.significant_r) {
+    const double duration_s = static_cast<double>(n - 1) * sample_period_s;
+    const double needed = samplesForSignificance(r_peak, options.significance_z);
+    e.needed_duration_s = e.effective_samples > 0.0 ? duration_s * needed / e.effective_samples
+                                                    : std::numeric_limits<double>::infinity();
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "the run is too short for a significant delay: %.1f s holds only %.1f "
+                  "independent samples of this motion; peak r %.3f needs %.1f (significant r "
+                  "%.3f), about %.0f s of similar motion",
+                  duration_s, e.effective_samples, r_peak, needed, e.significant_r,
+                  std::ceil(e.needed_duration_s));
+    e.reason = buf;
   } else if (peak == 0 || peak + 1 == r.size()) {
     e.reason = format("the peak is at the edge of the ±%.0f ms lag window (%.0f ms)",
                       max_lag * sample_period_s * 1e3, e.delay_s * 1e3);

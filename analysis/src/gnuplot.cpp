@@ -56,24 +56,27 @@ std::string terminalPreamble(PlotFormat format, int width_px, int height_px,
   return s.str();
 }
 
-core::Status runGnuplot(const std::filesystem::path& script_file, const std::string& script) {
+core::Status runGnuplot(const std::filesystem::path& script_file_in, const std::string& script) {
+  // Resolved once, before the child changes directory: every path handed to it is absolute.
+  std::error_code ec;
+  const std::filesystem::path script_file = std::filesystem::absolute(script_file_in, ec);
+  if (ec) return core::Error{script_file_in.string() + ": cannot resolve: " + ec.message()};
   {
     std::ofstream out(script_file);
     out << script;
     if (!out) return core::Error{script_file.string() + ": cannot write the gnuplot script"};
   }
-  const std::filesystem::path log = script_file.string() + ".log";
+  const std::string log = script_file.string() + ".log";
   const char* env = std::getenv("PERISCOPE_GNUPLOT");
   const std::string program = env && *env ? env : "gnuplot";
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  const std::string dir =
-      script_file.parent_path().empty() ? "." : script_file.parent_path().string();
+  const std::string dir = script_file.parent_path().string();
   posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  const std::string script_arg = std::filesystem::absolute(script_file).string();
+  const std::string script_arg = script_file.string();
   std::vector<char*> argv = {const_cast<char*>(program.c_str()),
                              const_cast<char*>(script_arg.c_str()), nullptr};
   pid_t pid = 0;
@@ -114,25 +117,32 @@ std::string trackingScript(std::string_view title, const std::string& data_file,
 
 std::string errorScript(std::string_view title, const std::string& data_file,
                         const std::array<bool, 6>& compared) {
-  // One panel for positions and one for angles, each only if it has a compared axis.
-  std::vector<std::pair<std::string, std::vector<int>>> panels;
-  for (int group = 0; group < 2; ++group) {
-    std::vector<int> axes;
-    for (int a = 3 * group; a < 3 * group + 3; ++a)
-      if (compared[static_cast<std::size_t>(a)]) axes.push_back(a);
-    if (!axes.empty())
-      panels.emplace_back(group == 0 ? "position error (mm)" : "angle error (deg)", axes);
-  }
+  // One panel for positions (reference − follower) and one for the error rotation's components
+  // and its geodesic angle (columns 14–17), each only if it has a compared axis.
   std::ostringstream s;
-  s << "set multiplot layout " << std::max<std::size_t>(1, panels.size()) << ",1 title "
+  const bool positions = compared[0] || compared[1] || compared[2];
+  const bool angles = compared[3] || compared[4] || compared[5];
+  s << "set multiplot layout " << ((positions && angles) ? 2 : 1) << ",1 title "
     << gnuplotQuote(title) << "\n"
     << "set grid\nset key top right\nset xlabel 'time (s)'\n";
-  for (const auto& [label, axes] : panels) {
-    s << "set ylabel " << gnuplotQuote(label) << "\nplot ";
-    for (std::size_t i = 0; i < axes.size(); ++i)
-      s << (i ? ", " : "") << gnuplotQuote(data_file) << " using 1:($" << (2 + axes[i]) << "-$"
-        << (8 + axes[i]) << ") with lines title " << gnuplotQuote(std::string(axisName(axes[i])));
+  if (positions) {
+    s << "set ylabel 'position error (mm)'\nplot ";
+    bool first = true;
+    for (int a = 0; a < 3; ++a) {
+      if (!compared[static_cast<std::size_t>(a)]) continue;
+      s << (first ? "" : ", ") << gnuplotQuote(data_file) << " using 1:($" << (2 + a) << "-$"
+        << (8 + a) << ") with lines title " << gnuplotQuote(std::string(axisName(a)));
+      first = false;
+    }
     s << "\n";
+  }
+  if (angles) {
+    s << "set ylabel 'angle error (deg)'\nplot ";
+    for (int a = 3; a < kAxisCount; ++a)
+      if (compared[static_cast<std::size_t>(a)])
+        s << gnuplotQuote(data_file) << " using 1:" << (11 + a) << " with lines title "
+          << gnuplotQuote(std::string(axisName(a))) << ", ";
+    s << gnuplotQuote(data_file) << " using 1:17 with lines lw 1.5 title 'rotation (geodesic)'\n";
   }
   s << "unset multiplot\n";
   return s.str();

@@ -64,7 +64,7 @@ core::Result<std::array<int, 4>> fieldOrder(std::string_view order, std::string_
 
 }  // namespace
 
-core::Result<std::vector<core::Pose>> readTelemetryPoses(const std::filesystem::path& file) {
+core::Result<PoseLog> readTelemetryPoses(const std::filesystem::path& file) {
   auto table = readTelemetryCsv(file, {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
   if (!table) return table.error();
   const Table& t = *table;
@@ -83,11 +83,11 @@ core::Result<std::vector<core::Pose>> readTelemetryPoses(const std::filesystem::
     p.time_ns = static_cast<core::TimestampNs>(std::llround(time[r]));
     if (auto st = appendInOrder(poses, p, t, r); !st) return st.error();
   }
-  return poses;
+  return PoseLog{std::move(poses), t.warnings};
 }
 
-core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path& file,
-                                                    const ThesisLogOptions& options) {
+core::Result<PoseLog> readThesisLog(const std::filesystem::path& file,
+                                    const ThesisLogOptions& options) {
   auto euler = fieldOrder(options.euler_order, "rpy", "euler_order");
   if (!euler) return euler.error();
   auto quat = fieldOrder(options.quaternion_order, "wxyz", "quaternion_order");
@@ -125,7 +125,7 @@ core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path&
     }
     if (auto st = appendInOrder(poses, p, t, r); !st) return st.error();
   }
-  return poses;
+  return PoseLog{std::move(poses), t.warnings};
 }
 
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
@@ -150,6 +150,7 @@ core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
     if (!q) return q.error();
     f.view.push_back(*q);
   }
+  f.warnings = t.warnings;
   return f;
 }
 
@@ -161,6 +162,7 @@ core::Result<CaptureLog> readCaptureCsv(const std::filesystem::path& file) {
   c.capture_ns = asInt(table->column("capture_ns"));
   c.publish_ns = asInt(table->column("publish_ns"));
   c.dropped_count = asInt(table->column("dropped_count"));
+  c.warnings = table->warnings;
   return c;
 }
 
@@ -168,17 +170,31 @@ core::Result<CommandsLog> readCommandsCsv(const std::filesystem::path& file) {
   auto table = readTelemetryCsv(file, {"round_trip_ms"});
   if (!table) return table.error();
   const auto rt = table->column("round_trip_ms");
-  return CommandsLog{{rt.begin(), rt.end()}};
+  return CommandsLog{{rt.begin(), rt.end()}, table->warnings};
 }
 
 core::Result<AudioLog> readAudioCsv(const std::filesystem::path& file) {
-  auto table = readTelemetryCsv(file, {"latency_ms", "underrun_count", "overrun_count"});
+  constexpr std::string_view kRequired[] = {"underrun_count", "overrun_count"};
+  constexpr std::string_view kOptional[] = {"measured_latency_ms", "configured_buffering_ms",
+                                            "latency_ms"};
+  auto table = readTelemetryCsv(file, kRequired, kOptional);
   if (!table) return table.error();
+  const Table& t = *table;
+  if (!t.has("configured_buffering_ms") && !t.has("latency_ms"))
+    return core::Error{file.string() +
+                       ":1: missing column 'configured_buffering_ms' in the header"};
   AudioLog a;
-  const auto lat = table->column("latency_ms");
-  a.latency_ms.assign(lat.begin(), lat.end());
-  a.underrun_count = asInt(table->column("underrun_count"));
-  a.overrun_count = asInt(table->column("overrun_count"));
+  auto take = [&](std::string_view name, std::vector<double>& out) {
+    if (!t.has(name)) return;
+    const auto v = t.column(name);
+    out.assign(v.begin(), v.end());
+  };
+  take("measured_latency_ms", a.measured_latency_ms);
+  take("configured_buffering_ms", a.configured_buffering_ms);
+  if (!t.has("configured_buffering_ms")) take("latency_ms", a.legacy_latency_ms);
+  a.underrun_count = asInt(t.column("underrun_count"));
+  a.overrun_count = asInt(t.column("overrun_count"));
+  a.warnings = t.warnings;
   return a;
 }
 

@@ -1,9 +1,13 @@
 // analysis/src/report.cpp — tables, figure data and the Markdown/HTML report.
 #include "analysis/report.h"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 
 namespace periscope::analysis {
 namespace {
@@ -30,6 +34,23 @@ core::Status writeText(const fs::path& file, const std::string& text) {
   out << text;
   if (!out) return core::Error{file.string() + ": cannot write"};
   return {};
+}
+
+// Why a pair has no τ: a run too short for its motion is the usual cause, and says so.
+std::string noDelayExplanation(const TrackingResult& t) {
+  double needed_s = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < kAxisCount; ++a)
+    if (t.compared[a] && t.delay[a].needed_duration_s > 0.0)
+      needed_s = std::min(needed_s, t.delay[a].needed_duration_s);
+  if (std::isfinite(needed_s))
+    return "no reliable delay on any axis — the run is too short: " +
+           fixed(t.metrics.duration_s, 1) +
+           " s of this motion holds too few independent samples for a significant correlation "
+           "peak; a run of about " +
+           fixed(std::ceil(needed_s), 0) +
+           " s of similar motion is needed (see each axis's reason above).";
+  return "no reliable delay on any axis — the signals do not correlate well enough (see each "
+         "axis's reason above).";
 }
 
 std::string delayCell(const DelayEstimate& d) {
@@ -70,6 +91,7 @@ Document buildReportDocument(const AnalysisResults& results,
   std::string sources;
   for (const auto& s : results.sources) sources += (sources.empty() ? "" : ", ") + s;
   doc.paragraph("Sources: " + sources + ".");
+  for (const auto& warning : results.warnings) doc.paragraph("Warning: " + warning + ".");
   for (const auto& note : results.notes) doc.paragraph("Note: " + note + ".");
 
   auto figures = [&](std::string_view prefix) {
@@ -86,23 +108,31 @@ Document buildReportDocument(const AnalysisResults& results,
         "positions and deg·s for angles; the total sums all six as the thesis did. τ is the "
         "follower's delay by normalised cross-correlation with parabolic sub-sample peak "
         "interpolation; PSR is the peak-to-sidelobe ratio of the correlation (its confidence) and "
-        "N_eff the effective number of independent samples its significance is judged on.");
+        "N_eff the effective number of independent samples its significance is judged on. "
+        "Positions and angles are in the HMD's axes (x right, y up, z back); yaw turns about the "
+        "up axis first (positive: left), then pitch about the head's right axis (positive: up), "
+        "then roll about its back axis. Angle RMS and max are those of the error rotation "
+        "(follower⁻¹ · reference, in the head's axes) — its components about the up, right and "
+        "back axes, and, in the rotation row, its geodesic angle — not differences of Euler "
+        "angles.");
   }
   for (std::size_t p = 0; p < results.tracking.size(); ++p) {
     const TrackingResult& t = results.tracking[p];
     doc.heading(3, t.title);
-    doc.paragraph(fixed(t.metrics.duration_s, 2) + " s compared over " +
-                  std::to_string(t.reference.size()) + " reference samples. Offsets " +
-                  (t.offsets_fitted ? "fitted (least squares)" : "given") + ": x " +
-                  fixed(t.offsets[0], 1) + " mm, y " + fixed(t.offsets[1], 1) + " mm, z " +
-                  fixed(t.offsets[2], 1) + " mm, roll " + fixed(t.offsets[3], 2) + "°, pitch " +
-                  fixed(t.offsets[4], 2) + "°, yaw " + fixed(t.offsets[5], 2) + "°.");
+    std::string offsets = fixed(t.metrics.duration_s, 2) + " s compared over " +
+                          std::to_string(t.reference.size()) + " reference samples. Offsets " +
+                          (t.offsets_fitted ? "fitted (least squares)" : "given") + ": x " +
+                          fixed(t.offsets[0], 1) + " mm, y " + fixed(t.offsets[1], 1) + " mm, z " +
+                          fixed(t.offsets[2], 1) + " mm";
+    if (!t.offsets_fitted)
+      offsets += ", roll " + fixed(t.offsets[3], 2) + "°, pitch " + fixed(t.offsets[4], 2) +
+                 "°, yaw " + fixed(t.offsets[5], 2) + "°";
+    doc.paragraph(offsets + ".");
     if (t.offsets_fitted) {
-      const core::EulerZyxDeg k = core::toEulerZyxDeg(t.orientation_offset);
-      doc.paragraph(
-          "Constant orientation offset K removed first (follower ≈ reference · K): roll " +
-          fixed(k.roll_deg, 2) + "°, pitch " + fixed(k.pitch_deg, 2) + "°, yaw " +
-          fixed(k.yaw_deg, 2) + "°.");
+      const OperatorAnglesDeg k = operatorAnglesDeg(t.orientation_offset);
+      doc.paragraph("Constant orientation offset K removed first (follower ≈ reference · K): yaw " +
+                    fixed(k.yaw_deg, 2) + "°, pitch " + fixed(k.pitch_deg, 2) + "°, roll " +
+                    fixed(k.roll_deg, 2) + "°.");
     }
     std::vector<std::vector<std::string>> rows;
     for (int a = 0; a < kAxisCount; ++a) {
@@ -119,6 +149,11 @@ Document buildReportDocument(const AnalysisResults& results,
                       fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2),
                       fixed(d.effective_samples, 0)});
     }
+    const bool any_angle = t.compared[3] || t.compared[4] || t.compared[5];
+    if (any_angle)
+      rows.push_back({"rotation (geodesic)", "deg", fixed(t.metrics.rotation.psi, 2),
+                      fixed(t.metrics.rotation.rms, 2), fixed(t.metrics.rotation.max_abs, 2), "",
+                      "", "", ""});
     rows.push_back({"total", "", fixed(t.metrics.psi_total, 2), "", "",
                     t.reliable_axes ? fixed(t.tau_sum_reliable_s * 1e3, 1) + " ms (eq. 10 sum of " +
                                           std::to_string(t.reliable_axes) + " reliable axes)"
@@ -129,17 +164,18 @@ Document buildReportDocument(const AnalysisResults& results,
       doc.paragraph("τ (median of the reliable axes): " + fixed(t.tau_median_reliable_s * 1e3, 1) +
                     " ms.");
     else
-      doc.paragraph("τ: no reliable delay on any axis — the signals do not correlate well enough.");
+      doc.paragraph("τ: " + noDelayExplanation(t));
     figures("tracking_" + std::to_string(p) + "_");
   }
 
-  if (results.frames || results.capture || results.command_round_trip || results.audio_latency) {
+  if (results.frames || results.capture || results.command_round_trip || results.audio_rows) {
     doc.heading(2, "Frame timing and latency");
     std::vector<std::vector<std::string>> rows;
     if (results.frames) distributionRows(results.frames->stages, rows);
     if (results.capture) distributionRows(results.capture->stages, rows);
     if (results.command_round_trip) distributionRows({*results.command_round_trip}, rows);
     if (results.audio_latency) distributionRows({*results.audio_latency}, rows);
+    if (results.audio_buffering) distributionRows({*results.audio_buffering}, rows);
     doc.table(kDistributionHeader, rows);
     if (results.frames)
       doc.paragraph(std::to_string(results.frames->frame_count) + " frames displayed; " +
@@ -154,17 +190,30 @@ Document buildReportDocument(const AnalysisResults& results,
                     std::to_string(results.capture->dropped_in_mailbox) +
                     " dropped in the mailbox; " + std::to_string(results.capture->sequence_gaps) +
                     " sequence numbers missing.");
-    if (results.audio_latency)
-      doc.paragraph("Audio: " + std::to_string(results.audio_underruns) + " underruns, " +
-                    std::to_string(results.audio_overruns) + " overruns.");
+    if (results.audio_rows) {
+      std::string audio = "Audio: " + std::to_string(results.audio_underruns) + " underruns, " +
+                          std::to_string(results.audio_overruns) + " overruns. ";
+      if (results.audio_latency)
+        audio += "Audio latency (measured round trip through a loopback): p50 " +
+                 fixed(results.audio_latency->p50, 2) + " ms.";
+      else
+        audio +=
+            "No measured audio latency in this run (measure one with `periscope audio "
+            "--measure-latency`); the configured buffering is what the block sizes add up to, "
+            "not a measurement.";
+      doc.paragraph(audio);
+    }
     figures("frame_time");
     figures("latency_cdf");
   }
   return doc;
 }
 
-core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs::path& out_dir,
-                                        PlotFormat format) {
+namespace {
+
+// Writes the whole report into `out_dir` (absolute, created here).
+core::Result<WrittenReport> writeReportInto(const AnalysisResults& results, const fs::path& out_dir,
+                                            PlotFormat format) {
   std::error_code ec;
   const fs::path plots = out_dir / "plots";
   fs::create_directories(plots, ec);
@@ -191,7 +240,7 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
     const std::string base = "tracking_" + std::to_string(p) + "_" + slug(t.title);
     std::string data =
         "# t_s ref_x ref_y ref_z ref_roll ref_pitch ref_yaw fol_x fol_y fol_z "
-        "fol_roll fol_pitch fol_yaw (mm, deg)\n";
+        "fol_roll fol_pitch fol_yaw err_roll err_pitch err_yaw err_rotation (mm, deg)\n";
     const double t0 = t.reference.time_s.empty() ? 0.0 : t.reference.time_s.front();
     char buf[64];
     // Long runs are thinned to about kMaxPlotRows rows so the figures stay small.
@@ -204,6 +253,10 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
           std::snprintf(buf, sizeof buf, " %.5g", tr->axis[a][i]);
           data += buf;
         }
+      const auto& c = t.rotation_errors.component_deg[i];
+      std::snprintf(buf, sizeof buf, " %.5g %.5g %.5g %.5g", c[0], c[1], c[2],
+                    t.rotation_errors.angle_deg[i]);
+      data += buf;
       data += "\n";
     }
     if (auto st = writeText(plots / (base + ".dat"), data); !st) return st.error();
@@ -273,6 +326,47 @@ core::Result<WrittenReport> writeReport(const AnalysisResults& results, const fs
   written.html = out_dir / "report.html";
   if (auto st = writeText(written.markdown, doc.markdown()); !st) return st.error();
   if (auto st = writeText(written.html, doc.html("Periscope run analysis")); !st) return st.error();
+  return written;
+}
+
+}  // namespace
+
+core::Result<WrittenReport> writeReport(const AnalysisResults& results,
+                                        const fs::path& out_dir_given, PlotFormat format) {
+  // Resolved once: gnuplot runs inside plots/, where a relative path would mean something else.
+  std::error_code ec;
+  const fs::path out_dir = fs::absolute(out_dir_given, ec).lexically_normal();
+  if (ec) return core::Error{out_dir_given.string() + ": cannot resolve: " + ec.message()};
+  const bool existed = fs::exists(out_dir, ec);
+  fs::create_directories(out_dir, ec);
+  if (ec) return core::Error{out_dir.string() + ": cannot create: " + ec.message()};
+  // Everything is written to a staging folder and moved into place only when all of it worked,
+  // so a failure (no gnuplot, a full disk) leaves no half report and keeps an earlier one.
+  const fs::path staging = out_dir / (".report-partial-" + std::to_string(::getpid()));
+  fs::remove_all(staging, ec);
+  auto discard = [&] {
+    std::error_code ignore;
+    fs::remove_all(staging, ignore);
+    if (!existed) fs::remove(out_dir, ignore);  // only if empty: it was made for this report
+  };
+  auto staged = writeReportInto(results, staging, format);
+  if (!staged) {
+    discard();
+    return staged.error();
+  }
+  fs::remove_all(out_dir / "plots", ec);
+  if (!ec) fs::rename(staging / "plots", out_dir / "plots", ec);
+  if (!ec) fs::rename(staging / "report.md", out_dir / "report.md", ec);
+  if (!ec) fs::rename(staging / "report.html", out_dir / "report.html", ec);
+  if (ec) {
+    discard();
+    return core::Error{out_dir.string() + ": cannot move the report into place: " + ec.message()};
+  }
+  fs::remove_all(staging, ec);
+  WrittenReport written;
+  written.markdown = out_dir / "report.md";
+  written.html = out_dir / "report.html";
+  for (const fs::path& p : staged->plots) written.plots.push_back(out_dir / "plots" / p.filename());
   return written;
 }
 

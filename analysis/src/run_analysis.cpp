@@ -20,31 +20,30 @@ bool isKnownStream(const fs::path& p) {
          std::end(kKnownStreams);
 }
 
-// Thesis logs inside a run directory: plain text logs (.txt, .log) only, so stray files such as
-// a previous report are not mistaken for logs.
-bool looksLikeThesisLog(const fs::path& p) {
-  const std::string ext = p.extension().string();
-  return ext == ".txt" || ext == ".log";
-}
-
-// A stream with a header and no records is what a run writes for a stage that never ran (no
-// robot connected, say): skipped with a note. A file without even a header is broken and left
-// for its parser to reject.
-bool headerOnly(const fs::path& p) {
+// A stream with a header and no complete records is what a run writes for a stage that never
+// ran (no robot connected, say), or one killed before its first row was whole: skipped with a
+// note. A file without even a header is broken and left for its parser to reject.
+bool noCompleteRecords(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
   if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos) return false;
   while (std::getline(in, line))
-    if (line.find_first_not_of(" \t\r") != std::string::npos) return false;
+    if (line.find_first_not_of(" \t\r") != std::string::npos && !in.eof()) return false;
   return true;
+}
+
+void take(std::vector<std::string>& into, const std::vector<std::string>& from) {
+  into.insert(into.end(), from.begin(), from.end());
 }
 
 }  // namespace
 
 core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
                                             const AnalyzeOptions& options) {
+  AnalysisResults out;
   std::map<std::string, fs::path> streams;  // known stream file name -> path
   std::vector<fs::path> thesis_logs;
+  std::vector<std::string> ignored;
   for (const fs::path& input : inputs) {
     std::error_code ec;
     if (fs::is_directory(input, ec)) {
@@ -53,11 +52,13 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
         if (entry.is_regular_file()) files.push_back(entry.path());
       if (ec) return core::Error{input.string() + ": cannot list the directory: " + ec.message()};
       std::sort(files.begin(), files.end());
+      // Only the streams a run writes: notes, old reports or logs left in a run folder are not
+      // guessed at (a thesis log is named on the command line).
       for (const fs::path& f : files) {
         if (isKnownStream(f))
           streams[f.filename().string()] = f;
-        else if (looksLikeThesisLog(f))
-          thesis_logs.push_back(f);
+        else
+          ignored.push_back(f.string());
       }
     } else if (fs::is_regular_file(input, ec)) {
       if (isKnownStream(input))
@@ -68,10 +69,13 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
       return core::Error{input.string() + ": no such file or directory"};
     }
   }
+  for (const std::string& f : ignored)
+    out.notes.push_back(f +
+                        " is not a telemetry stream (docs/telemetry.md); ignored (give a thesis "
+                        "log by its file name)");
 
-  AnalysisResults out;
   for (auto it = streams.begin(); it != streams.end();) {
-    if (headerOnly(it->second)) {
+    if (noCompleteRecords(it->second)) {
       out.notes.push_back(it->second.string() + " has no records; skipped");
       it = streams.erase(it);
     } else {
@@ -79,9 +83,12 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     }
   }
   auto has = [&](const char* name) { return streams.count(name) != 0; };
-  auto poses = [&](const char* name) {
+  auto poses = [&](const char* name) -> core::Result<std::vector<core::Pose>> {
     out.sources.push_back(streams[name].string());
-    return readTelemetryPoses(streams[name]);
+    auto log = readTelemetryPoses(streams[name]);
+    if (!log) return log.error();
+    take(out.warnings, log->warnings);
+    return std::move(log->poses);
   };
 
   std::optional<std::vector<core::Pose>> head, target, state;
@@ -100,10 +107,12 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     if (!p) return p.error();
     state = std::move(*p);
   }
+  const Eigen::Quaterniond R_hmd_base = options.R_base_hmd.normalized().conjugate();
 
   if (head && state) {
     TrackingOptions o = options.tracking;
-    o.R_ref_follower = options.R_base_hmd.conjugate();
+    o.R_ref_follower = R_hmd_base;
+    o.R_operator_ref = Eigen::Quaterniond::Identity();
     o.offsets.reset();
     o.fit_offsets = true;
     auto r = analyzeTracking("head vs robot (head_pose → robot_state)", *head, *state, o);
@@ -115,6 +124,9 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
   if (target && state) {
     TrackingOptions o = options.tracking;
     o.R_ref_follower = Eigen::Quaterniond::Identity();
+    // Both camera poses in the base frame; the camera has the HMD's axes, so seen from the
+    // HMD's axes the angles are the operator's.
+    o.R_operator_ref = R_hmd_base;
     o.offsets.reset();
     o.fit_offsets = false;
     auto r =
@@ -132,15 +144,20 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     if (!ref) return ref.error();
     auto fol = readThesisLog(thesis_logs[i + 1], options.thesis_follower);
     if (!fol) return fol.error();
+    take(out.warnings, ref->warnings);
+    take(out.warnings, fol->warnings);
     out.sources.push_back(thesis_logs[i].string());
     out.sources.push_back(thesis_logs[i + 1].string());
+    // As the thesis recorded them: the Oculus log in the HMD frame, the RAPID log in the base
+    // frame (wobj0), so the robot log is turned into the HMD frame like robot_state.csv.
     TrackingOptions o = options.tracking;
-    o.R_ref_follower = Eigen::Quaterniond::Identity();
+    o.R_ref_follower = R_hmd_base;
+    o.R_operator_ref = Eigen::Quaterniond::Identity();
     o.offsets.reset();
     o.fit_offsets = true;
     auto r = analyzeTracking(
-        thesis_logs[i].filename().string() + " vs " + thesis_logs[i + 1].filename().string(), *ref,
-        *fol, o);
+        thesis_logs[i].filename().string() + " vs " + thesis_logs[i + 1].filename().string(),
+        ref->poses, fol->poses, o);
     if (!r) return r.error();
     out.tracking.push_back(std::move(*r));
   }
@@ -149,6 +166,7 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
     out.sources.push_back(streams["frames.csv"].string());
     auto f = readFramesCsv(streams["frames.csv"]);
     if (!f) return f.error();
+    take(out.warnings, f->warnings);
     out.frames = frameStats(*f);
     if (head) {
       // What the operator saw, at the time it was shown, against the head: orientation only.
@@ -162,43 +180,70 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
         view.push_back(p);
       }
       TrackingOptions o = options.tracking;
-      o.R_ref_follower = options.R_base_hmd.conjugate();
+      o.R_ref_follower = R_hmd_base;
+      o.R_operator_ref = Eigen::Quaterniond::Identity();
       o.offsets.reset();
       o.fit_offsets = true;
       o.compare_axes = {false, false, false, true, true, true};
-      auto r =
-          analyzeTracking("head vs displayed view (head_pose → frames view_q)", *head, view, o);
-      if (!r) return r.error();
-      out.tracking.push_back(std::move(*r));
+      if (view.size() < 2) {
+        out.notes.push_back(
+            "head vs displayed view not compared: fewer than two frames showed "
+            "a camera image");
+      } else {
+        auto r =
+            analyzeTracking("head vs displayed view (head_pose → frames view_q)", *head, view, o);
+        if (!r) return r.error();
+        out.tracking.push_back(std::move(*r));
+      }
     }
   }
   if (has("capture.csv")) {
     out.sources.push_back(streams["capture.csv"].string());
     auto c = readCaptureCsv(streams["capture.csv"]);
     if (!c) return c.error();
+    take(out.warnings, c->warnings);
     out.capture = captureStats(*c);
   }
   if (has("commands.csv")) {
     out.sources.push_back(streams["commands.csv"].string());
     auto c = readCommandsCsv(streams["commands.csv"]);
     if (!c) return c.error();
+    take(out.warnings, c->warnings);
     out.command_round_trip = makeDistribution("command round trip", "ms", c->round_trip_ms);
   }
   if (has("audio.csv")) {
     out.sources.push_back(streams["audio.csv"].string());
     auto a = readAudioCsv(streams["audio.csv"]);
     if (!a) return a.error();
-    out.audio_latency = makeDistribution("audio latency", "ms", a->latency_ms);
+    take(out.warnings, a->warnings);
+    Distribution measured =
+        makeDistribution("audio latency (measured)", "ms", a->measured_latency_ms);
+    if (!measured.samples.empty()) out.audio_latency = std::move(measured);
+    if (!a->configured_buffering_ms.empty())
+      out.audio_buffering =
+          makeDistribution("audio configured buffering", "ms", a->configured_buffering_ms);
+    if (!a->legacy_latency_ms.empty()) {
+      out.audio_buffering = makeDistribution("audio latency_ms (older log: measured or configured)",
+                                             "ms", a->legacy_latency_ms);
+      out.notes.push_back(streams["audio.csv"].string() +
+                          " is an older audio log: its latency_ms is the measured round trip only "
+                          "when one was set, otherwise the configured buffering");
+    }
     out.audio_underruns = a->underrun_count.back() - a->underrun_count.front();
     out.audio_overruns = a->overrun_count.back() - a->overrun_count.front();
+    out.audio_rows = a->underrun_count.size();
   }
 
   if (out.tracking.empty() && !out.frames && !out.capture && !out.command_round_trip &&
-      !out.audio_latency) {
+      out.audio_rows == 0) {
     std::string given;
     for (const fs::path& p : inputs) given += (given.empty() ? "" : ", ") + p.string();
-    return core::Error{"nothing to analyse in " + given +
-                       ": expected telemetry CSV files (docs/telemetry.md) or two thesis logs"};
+    std::string why = "nothing to analyse in " + given +
+                      ": expected telemetry CSV files (docs/telemetry.md) or two thesis logs";
+    if (!ignored.empty())
+      why += " (ignored " + std::to_string(ignored.size()) +
+             " other file(s); name thesis logs on the command line)";
+    return core::Error{why};
   }
   return out;
 }

@@ -33,10 +33,20 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
       rotated = removeOrientationOffset(rotated, K);
     }
   }
-  const PoseTrace ref_full = traceFromPoses("reference", reference);
-  const PoseTrace fol_full = traceFromPoses("follower", rotated);
+  const std::vector<core::Pose> ref_op = rotateWorld(reference, options.R_operator_ref);
+  const std::vector<core::Pose> fol_op = rotateWorld(rotated, options.R_operator_ref);
+  const PoseTrace ref_full = traceFromPoses("reference", ref_op);
+  const PoseTrace fol_full = traceFromPoses("follower", fol_op);
 
-  const std::vector<double> times = overlappingTimes(ref_full.time_s, fol_full.time_s);
+  std::vector<core::TimestampNs> times_ns;
+  std::vector<Eigen::Quaterniond> ref_q;
+  for (const core::Pose& p : ref_op)
+    if (p.time_ns >= fol_op.front().time_ns && p.time_ns <= fol_op.back().time_ns) {
+      times_ns.push_back(p.time_ns);
+      ref_q.push_back(p.orientation);
+    }
+  std::vector<double> times;
+  for (core::TimestampNs t : times_ns) times.push_back(core::nsToS(t));
   if (times.size() < 2)
     return core::Error{title + ": the two logs do not overlap in time (reference " +
                        std::to_string(ref_full.time_s.front()) + "–" +
@@ -58,12 +68,20 @@ core::Result<TrackingResult> analyzeTracking(std::string title,
     r.offsets = *options.offsets;
   } else if (options.fit_offsets) {
     r.offsets = fitConstantOffset(r.reference, *fol);
+    for (std::size_t a = 3; a < kAxisCount; ++a) r.offsets[a] = 0.0;  // K took them
     r.offsets_fitted = true;
   }
   for (std::size_t a = 0; a < kAxisCount; ++a)
     if (!r.compared[a]) r.offsets[a] = 0.0;
   r.follower = applyOffset(std::move(*fol), r.offsets);
   r.metrics = trackingMetrics(r.reference, r.follower);
+  auto fol_at = interpolatePoses(fol_op, times_ns);
+  if (!fol_at) return core::Error{r.title + ": " + fol_at.error().message};
+  std::vector<Eigen::Quaterniond> fol_q;
+  fol_q.reserve(fol_at->size());
+  for (const core::Pose& p : *fol_at) fol_q.push_back(p.orientation);
+  r.rotation_errors = rotationErrors(ref_q, fol_q);
+  applyRotationErrors(r.metrics, times, r.rotation_errors);
   r.metrics.psi_total = 0.0;
   for (std::size_t a = 0; a < kAxisCount; ++a) {
     if (!r.compared[a]) r.metrics.axis[a] = AxisError{};

@@ -58,7 +58,8 @@ struct AudioSupervisor::Impl {
     r.underrun_count = st.underrun_count;
     r.overrun_count = st.overrun_count;
     const double measured = measured_latency_ms.load(std::memory_order_relaxed);
-    r.latency_ms = measured >= 0 ? measured : st.buffering_latency_ms;
+    r.configured_buffering_ms = st.buffering_latency_ms;
+    if (measured >= 0) r.measured_latency_ms = measured;
     r.peak_left_db = st.meters.peak_left_db;
     r.peak_right_db = st.meters.peak_right_db;
     out->pushRecord(r);

@@ -22,6 +22,10 @@ namespace periscope::analysis {
 std::vector<core::Pose> rotateIntoFrame(std::span<const core::Pose> poses,
                                         const Eigen::Quaterniond& R_ref_follower);
 
+// p' = W * p; q' = W * q: the same poses seen from a turned world (the bodies keep their axes).
+// Used to express base-frame camera poses in the HMD's axes (W = R_base_hmd⁻¹) for the angles.
+std::vector<core::Pose> rotateWorld(std::span<const core::Pose> poses, const Eigen::Quaterniond& W);
+
 // Added to each follower axis: x, y, z in mm, roll, pitch, yaw in degrees.
 using AxisOffsets = std::array<double, kAxisCount>;
 

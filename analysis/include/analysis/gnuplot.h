@@ -23,20 +23,22 @@ std::string terminalPreamble(PlotFormat format, int width_px, int height_px,
                              const std::filesystem::path& output);
 
 // Writes `script` to `script_file` and runs `gnuplot script_file` with the script's folder as the
-// working directory; its messages go to `script_file` + ".log". Errors name the script and quote
-// the log's last line.
+// working directory; its messages go to `script_file` + ".log". A relative `script_file` is
+// resolved against the current directory first. Errors name the script and quote the log's last
+// line.
 core::Status runGnuplot(const std::filesystem::path& script_file, const std::string& script);
 
 // Quotes a string for a gnuplot script ('...' with '' for a quote).
 std::string gnuplotQuote(std::string_view text);
 
 // Figure scripts (the data files' layouts are documented at each).
-// Tracking data: t_s, then reference x y z roll pitch yaw, then follower x y z roll pitch yaw.
+// Tracking data: t_s, then reference x y z roll pitch yaw, then follower x y z roll pitch yaw,
+// then the error rotation's roll, pitch and yaw components and its geodesic angle (deg).
 // `compared`: axes whose follower curve is drawn (the reference is drawn for all).
 std::string trackingScript(std::string_view title, const std::string& data_file,
                            const std::string& reference_name, const std::string& follower_name,
                            const std::array<bool, 6>& compared);
-// Same data: the error reference − follower over time for the compared axes.
+// Same data: the position error reference − follower and the angle errors over time.
 std::string errorScript(std::string_view title, const std::string& data_file,
                         const std::array<bool, 6>& compared);
 // Histogram data: bin centre (ms), count; `bin_ms` wide.

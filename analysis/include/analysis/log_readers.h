@@ -2,7 +2,8 @@
 //
 // Column names and units are those of docs/telemetry.md; columns are found by name. Every error
 // names the file, line and reason. Pose logs must be in time order; a repeated time stamp keeps
-// the later row (a logger that stamps with a coarse clock repeats times).
+// the later row (a logger that stamps with a coarse clock repeats times). A cut-off last line is
+// dropped and reported in the log's `warnings` ("file:line: ...", csv_table.h).
 #pragma once
 
 #include <cstdint>
@@ -15,8 +16,13 @@
 
 namespace periscope::analysis {
 
+struct PoseLog {
+  std::vector<core::Pose> poses;
+  std::vector<std::string> warnings;
+};
+
 // head_pose.csv, robot_target.csv, robot_state.csv: time_ns, x_mm, y_mm, z_mm, qw, qx, qy, qz.
-core::Result<std::vector<core::Pose>> readTelemetryPoses(const std::filesystem::path& file);
+core::Result<PoseLog> readTelemetryPoses(const std::filesystem::path& file);
 
 // The thesis's logs, header-less, fields separated by spaces, '_' or ';' (see csv_table.h):
 //   8 fields: time x y z q1 q2 q3 q4   (quaternion, `quaternion_order` names the fields)
@@ -29,8 +35,8 @@ struct ThesisLogOptions {
   bool euler_in_degrees = false;          // false: radians
   std::string quaternion_order = "wxyz";  // letters w, x, y, z in field order (ABB q1 = w)
 };
-core::Result<std::vector<core::Pose>> readThesisLog(const std::filesystem::path& file,
-                                                    const ThesisLogOptions& options = {});
+core::Result<PoseLog> readThesisLog(const std::filesystem::path& file,
+                                    const ThesisLogOptions& options = {});
 
 // frames.csv: one row per displayed frame.
 struct FramesLog {
@@ -38,25 +44,33 @@ struct FramesLog {
   std::vector<double> upload_ms, draw_ms, gpu_ms;
   std::vector<bool> missed_vsync;
   std::vector<Eigen::Quaterniond> view;  // view_q*: orientation shown, robot base frame (unit)
+  std::vector<std::string> warnings;
 };
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file);
 
 // capture.csv: one row per camera frame taken into the mailbox.
 struct CaptureLog {
   std::vector<std::int64_t> seq_index, capture_ns, publish_ns, dropped_count;
+  std::vector<std::string> warnings;
 };
 core::Result<CaptureLog> readCaptureCsv(const std::filesystem::path& file);
 
 // commands.csv: one row per command sent to the controller.
 struct CommandsLog {
   std::vector<double> round_trip_ms;
+  std::vector<std::string> warnings;
 };
 core::Result<CommandsLog> readCommandsCsv(const std::filesystem::path& file);
 
-// audio.csv: audio status rows.
+// audio.csv: audio status rows. measured_latency_ms is NaN in rows (or whole logs) without a
+// measurement; logs written before the two were told apart have one `latency_ms` column (the
+// measurement when there was one, else the configured buffering), read as `legacy_latency_ms`.
 struct AudioLog {
-  std::vector<double> latency_ms;
+  std::vector<double> measured_latency_ms;      // the round trip measured through a loopback
+  std::vector<double> configured_buffering_ms;  // what the block sizes and bridge fill add up to
+  std::vector<double> legacy_latency_ms;        // older logs only
   std::vector<std::int64_t> underrun_count, overrun_count;
+  std::vector<std::string> warnings;
 };
 core::Result<AudioLog> readAudioCsv(const std::filesystem::path& file);
 

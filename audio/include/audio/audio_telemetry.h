@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string_view>
 
 #include "core/clock.h"
@@ -16,16 +17,23 @@ struct AudioStatusRecord {
   double ratio = 1.0;        // resampling ratio, 1 = nominal (duplex: always 1)
   std::uint64_t underrun_count = 0;
   std::uint64_t overrun_count = 0;
-  double latency_ms = 0.0;  // measured round trip when known, else the buffering estimate
+  // What the block sizes (and, split, the bridge fill) add up to: a figure from the settings,
+  // not a measurement; the real round trip is about half of it on JACK.
+  double configured_buffering_ms = 0.0;
   double peak_left_db = -120.0;
   double peak_right_db = -120.0;
+  // The round trip measured through a loopback (AudioSupervisor::setMeasuredLatencyMs); NaN
+  // (written "nan") when nothing was measured.
+  double measured_latency_ms = std::numeric_limits<double>::quiet_NaN();
 
-  static constexpr std::array<std::string_view, 8> kColumns{
-      "time_ns",       "fill_frames", "ratio",        "underrun_count",
-      "overrun_count", "latency_ms",  "peak_left_db", "peak_right_db"};
-  std::array<core::TelemetryValue, 8> row() const {
-    return {time_ns,       fill_frames, ratio,        underrun_count,
-            overrun_count, latency_ms,  peak_left_db, peak_right_db};
+  static constexpr std::array<std::string_view, 9> kColumns{
+      "time_ns",        "fill_frames",   "ratio",
+      "underrun_count", "overrun_count", "configured_buffering_ms",
+      "peak_left_db",   "peak_right_db", "measured_latency_ms"};
+  std::array<core::TelemetryValue, 9> row() const {
+    return {time_ns,        fill_frames,   ratio,
+            underrun_count, overrun_count, configured_buffering_ms,
+            peak_left_db,   peak_right_db, measured_latency_ms};
   }
 };
 
