@@ -997,18 +997,22 @@ TEST(Delay, ShortRunsAreToldHowLongTheyNeedToBe) {
   EXPECT_EQ(significantCorrelation(2.5, 3.0), 1.0);
   EXPECT_NEAR(samplesForSignificance(significantCorrelation(20.0, 3.0), 3.0), 20.0, 1e-6);
 
+  // Two-tone head motion, the follower 60 ms late, each with its own slow sensor noise.
   auto signals = [](double seconds, std::vector<double>& a, std::vector<double>& b) {
     a.clear();
     b.clear();
     std::mt19937 rng(5);
-    std::normal_distribution<double> noise(0.0, 0.35);
+    std::normal_distribution<double> noise(0.0, 0.44);
+    double na = 0.0, nb = 0.0;
     for (int i = 0; i < static_cast<int>(seconds * 250); ++i) {
       const double t = i / 250.0;
       auto head = [](double u) {
         return std::sin(2 * core::kPi * 0.21 * u) + 0.5 * std::sin(2 * core::kPi * 0.47 * u + 1);
       };
-      a.push_back(head(t) + noise(rng));
-      b.push_back(head(t - 0.06) + noise(rng));
+      na += 0.05 * (noise(rng) - na);
+      nb += 0.05 * (noise(rng) - nb);
+      a.push_back(head(t) + na);
+      b.push_back(head(t - 0.06) + nb);
     }
   };
   std::vector<double> a, b;
@@ -1016,13 +1020,16 @@ TEST(Delay, ShortRunsAreToldHowLongTheyNeedToBe) {
   const DelayEstimate short_run = estimateDelay(a, b, 0.004);
   ASSERT_FALSE(short_run.reliable);
   EXPECT_NE(short_run.reason.find("the run is too short"), std::string::npos) << short_run.reason;
+  EXPECT_GT(short_run.peak_correlation, short_run.significant_r - 0.1);
   EXPECT_LT(short_run.significant_r, 1.0);
   ASSERT_GT(short_run.needed_duration_s, 2.0) << short_run.reason;
-  ASSERT_LT(short_run.needed_duration_s, 60.0) << short_run.reason;
-  signals(1.5 * short_run.needed_duration_s, a, b);
-  const DelayEstimate long_run = estimateDelay(a, b, 0.004);
-  EXPECT_TRUE(long_run.reliable) << long_run.reason;
-  EXPECT_NEAR(long_run.delay_s, 0.06, 0.01);
+  ASSERT_LT(short_run.needed_duration_s, 10.0) << short_run.reason;
+  for (double factor : {1.5, 2.0, 3.0}) {
+    signals(factor * short_run.needed_duration_s, a, b);
+    const DelayEstimate longer = estimateDelay(a, b, 0.004);
+    EXPECT_TRUE(longer.reliable) << factor << ": " << longer.reason;
+    EXPECT_NEAR(longer.delay_s, 0.06, 0.025) << factor;
+  }
 }
 
 TEST(Report, MissingGnuplotIsAClearError) {
