@@ -67,10 +67,15 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
     // (a log file or a pipe).
     const bool tty = ::isatty(STDOUT_FILENO) != 0;
     bool progress_shown = false;
+    long last_printed_s = -1;
+    std::size_t last_index = total;
     o.on_progress = [&](const experiment::ExperimentSetting& s, std::size_t index, double elapsed_s,
                         double total_s) {
       const auto whole = static_cast<long>(elapsed_s);
-      if (!tty && whole % 5 != 0) return;
+      if (index != last_index) last_printed_s = -1;
+      last_index = index;
+      if (!tty && last_printed_s >= 0 && whole < last_printed_s + 5) return;
+      last_printed_s = whole;
       std::cout << fmt::format("{}[{}/{}] {}: {}/{:.0f} s{}", tty ? "\r" : "", index + 1, total,
                                s.name(), whole, total_s, tty ? "" : "\n")
                 << std::flush;

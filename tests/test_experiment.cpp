@@ -2,6 +2,7 @@
 // (two headless runs of the simulated cell, analysed and tabled).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -69,10 +70,11 @@ TEST(ExperimentGrid, BadChoicesNameTheValue) {
   EXPECT_FALSE(experimentGrid(c).ok());
 }
 
-// Two settings (MoveL, zone fine, no prediction, reprojection on vs off), 3 s each.
+// Two settings (MoveL, zone fine, no prediction, reprojection on vs off), 3 s each, into a
+// folder given relative to the current directory.
 TEST(Experiment, TinyGridWritesOneRowPerSetting) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("periscope_test_experiment_" + std::to_string(::getpid()));
+  const std::filesystem::path dir("periscope_test_experiment_" + std::to_string(::getpid()));
+  ASSERT_TRUE(dir.is_relative());
   std::filesystem::remove_all(dir);
   GridChoice c;
   c.robots = {"rapid"};
@@ -87,10 +89,29 @@ TEST(Experiment, TinyGridWritesOneRowPerSetting) {
   o.out_dir = dir;
   int progress = 0;
   o.on_row = [&](const ExperimentRow&) { ++progress; };
+  // Progress inside each run: (index, elapsed_s), about once a second of run time.
+  std::vector<std::pair<std::size_t, double>> ticks;
+  o.on_progress = [&](const ExperimentSetting&, std::size_t index, double elapsed_s,
+                      double total_s) {
+    EXPECT_EQ(total_s, 3.0);
+    ticks.emplace_back(index, elapsed_s);
+  };
   auto out = runExperiment(*grid, o);
   ASSERT_TRUE(out.ok()) << out.error().message;
   EXPECT_EQ(progress, 2);
   ASSERT_EQ(out->rows.size(), 2u);
+  EXPECT_TRUE(out->markdown.is_absolute()) << out->markdown;
+  for (std::size_t run = 0; run < 2; ++run) {
+    SCOPED_TRACE(run);
+    std::vector<double> elapsed;
+    for (const auto& [index, e] : ticks)
+      if (index == run) elapsed.push_back(e);
+    ASSERT_GE(elapsed.size(), 2u) << "at the start and at least once more";
+    EXPECT_EQ(elapsed.front(), 0.0);
+    EXPECT_TRUE(std::is_sorted(elapsed.begin(), elapsed.end()));
+    EXPECT_GE(elapsed.back(), 1.0);
+    EXPECT_LE(elapsed.back(), 3.0);
+  }
 
   ASSERT_TRUE(std::filesystem::exists(out->markdown));
   ASSERT_TRUE(std::filesystem::exists(out->csv));
