@@ -21,6 +21,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
   # analysis report figures
   gnuplot-nox
+  # the independent check of the analysis (scripts/check_analysis.py, a test runs it)
+  python3
 )
 
 missing=()

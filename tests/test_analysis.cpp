@@ -852,8 +852,7 @@ std::string poseCsv(const std::vector<core::Pose>& poses) {
   return text;
 }
 
-TEST(AnalyzeRun, HeadYawSweepingPlusMinus120DegreesGivesTheDelayOnEveryAxis) {
-  const auto dir = scratchDir("wide_yaw");
+void writeWideYawRun(const fs::path& dir) {
   const Eigen::Quaterniond R = hmdToBaseRotation();
   const Eigen::Quaterniond K0 = core::fromEulerZyx(core::EulerZyxDeg{-90, 0, -90});
   std::mt19937 rng(21);
@@ -869,6 +868,11 @@ TEST(AnalyzeRun, HeadYawSweepingPlusMinus120DegreesGivesTheDelayOnEveryAxis) {
   }
   writeFile(dir, "head_pose.csv", poseCsv(head));
   writeFile(dir, "robot_state.csv", poseCsv(robot));
+}
+
+TEST(AnalyzeRun, HeadYawSweepingPlusMinus120DegreesGivesTheDelayOnEveryAxis) {
+  const auto dir = scratchDir("wide_yaw");
+  writeWideYawRun(dir);
   const std::vector<fs::path> inputs = {dir};
   AnalyzeOptions options;
   options.R_base_hmd = hmdToBaseRotation();
@@ -893,6 +897,44 @@ TEST(AnalyzeRun, HeadYawSweepingPlusMinus120DegreesGivesTheDelayOnEveryAxis) {
   EXPECT_GT(t.metrics.rotation.max_abs, true_max_deg - 0.5);
   for (int a = 3; a < kAxisCount; ++a)
     EXPECT_LE(t.metrics.axis[a].max_abs, true_max_deg + 0.5) << axisName(a);
+}
+
+// scripts/check_analysis.py recomputes the pair in plain Python from the CSV files: Ψ within
+// 0.5 % and τ within 1 ms on every axis, on both synthetic runs.
+TEST(AnalyzeRun, AnIndependentPythonImplementationAgrees) {
+  if (test::runCommand("python3 -c pass").exit_code != 0) GTEST_SKIP() << "no python3";
+  const auto wide = scratchDir("check_wide_yaw");
+  writeWideYawRun(wide);
+  const auto sines = scratchDir("check_sines");
+  writeRun(sines);
+  for (const fs::path& dir : {wide, sines}) {
+    SCOPED_TRACE(dir.string());
+    const std::vector<fs::path> inputs = {dir};
+    AnalyzeOptions options;
+    options.R_base_hmd = hmdToBaseRotation();
+    auto results = analyzeInputs(inputs, options);
+    ASSERT_TRUE(results.ok()) << results.error().message;
+    const TrackingResult& t = results->tracking.at(0);
+    const auto py = test::runCommand("python3 " + std::string(PERISCOPE_SOURCE_DIR) +
+                                     "/scripts/check_analysis.py " + dir.string());
+    ASSERT_EQ(py.exit_code, 0) << py.out;
+    std::istringstream lines(py.out);
+    int axes = 0;
+    for (std::string name, psi_word, tau_word; lines >> name >> psi_word;) {
+      if (name == "total") break;
+      double psi = 0, tau_ms = 0;
+      std::string rest;
+      lines >> psi >> tau_word >> tau_ms;
+      std::getline(lines, rest);
+      int a = 0;
+      while (a < kAxisCount && axisName(a) != name) ++a;
+      ASSERT_LT(a, kAxisCount) << name;
+      EXPECT_NEAR(t.metrics.axis[a].psi, psi, 0.005 * psi + 1e-6) << name;
+      EXPECT_NEAR(t.delay[a].delay_s * 1e3, tau_ms, 1.0) << name;
+      ++axes;
+    }
+    EXPECT_EQ(axes, 6) << py.out;
+  }
 }
 
 TEST(AnalyzeRun, TruncatedLastLineAndStrayNotesAnalyseWithWarnings) {
