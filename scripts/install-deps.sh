@@ -25,6 +25,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
   # analysis report figures
   gnuplot-nox
+  # the independent check of the analysis (scripts/check_analysis.py, a test runs it)
+  python3
 )
 
 missing=()
