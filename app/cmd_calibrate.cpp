@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <thread>
 
 #include "app/commands.h"
@@ -19,6 +20,10 @@
 namespace periscope::app {
 
 namespace {
+
+// Exit codes (docs/recording.md): 1 output or input failure, 2 bad source configuration, 3 too
+// few usable views or calibration failed.
+constexpr int kExitInputFailed = 1;
 
 struct CalibrateOptions {
   std::string input;  // recording; empty: live source from [camera]
@@ -56,6 +61,11 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   if (live) {
     source = capture::openSource(loaded.config.camera);
   } else {
+    std::error_code ec;
+    if (!std::filesystem::exists(opt.input, ec) && opt.input.find('%') == std::string::npos) {
+      spdlog::error("input {} does not exist", opt.input);
+      return kExitInputFailed;
+    }
     capture::FileSourceOptions f;
     f.path = opt.input;
     f.realtime = false;
@@ -79,16 +89,38 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
       (*source)->name(), board.inner_columns, board.inner_rows, board.square_mm, opt.model,
       opt.views);
   std::vector<capture::BoardView> left, right;
+  std::vector<int> view_numbers;  // the "view N" each accepted pair was announced as
   core::StereoFrame frame;
   int tried = 0;
   core::TimestampNs next_try = core::Clock::nowNs();
-  while (!core::stopRequested() && static_cast<int>(left.size()) < opt.views) {
-    if (!mailbox.takeNewest(frame)) {
+  std::string shown_state;  // live: the last no-signal state printed, so it is said once
+  bool frame_pending = false;
+  for (;;) {
+    if (core::stopRequested() || static_cast<int>(left.size()) >= opt.views) break;
+    if (!frame_pending && !mailbox.takeNewest(frame)) {
       const auto st = (*source)->status();
-      if (st.state == capture::SourceState::kEnded) break;
+      if (st.state == capture::SourceState::kEnded || st.state == capture::SourceState::kFailed) {
+        // The last frame is published before the state changes.
+        if (mailbox.takeNewest(frame)) {
+          frame_pending = true;
+          continue;
+        }
+        if (st.state == capture::SourceState::kFailed) {
+          (*source)->stop();
+          spdlog::error("{}: {}", live ? (*source)->name() : "input " + opt.input, st.reason);
+          return kExitInputFailed;
+        }
+        break;
+      }
+      if (st.state == capture::SourceState::kNoSignal) {
+        const std::string line = capture::sourceStateName(st.state) + std::string(": ") + st.reason;
+        if (line != shown_state) spdlog::warn("{}: {} (waiting)", (*source)->name(), line);
+        shown_state = line;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       continue;
     }
+    frame_pending = false;
     if (live && core::Clock::nowNs() < next_try) continue;
     next_try = core::Clock::nowNs() + opt.every_ms * core::kNsPerMs;
     ++tried;
@@ -97,6 +129,7 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
     if (l && r) {
       left.push_back(*l);
       right.push_back(*r);
+      view_numbers.push_back(tried);
       std::fprintf(stderr, "view %d accepted (%zu/%d), edge rise %.2f / %.2f px\n", tried,
                    left.size(), opt.views, l->edge_rise_px, r->edge_rise_px);
     } else {
@@ -110,23 +143,29 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
                   tried);
     return 3;
   }
-  auto c = capture::calibrateStereo(left, right, board, frame.eyeWidthPx(), frame.height_px, model);
-  if (!c) {
-    spdlog::error("{}", c.error().message);
+  auto result =
+      capture::calibrateStereo(left, right, board, frame.eyeWidthPx(), frame.height_px, model);
+  if (!result) {
+    spdlog::error("{}", result.error().message);
     return 3;
   }
-  c->origin = "periscope calibrate, " + std::to_string(left.size()) + " views of " +
+  for (const auto& d : result->dropped)
+    spdlog::warn("view {} dropped: {}", view_numbers[d.index], d.reason);
+  core::StereoCalibration* c = &result->calibration;
+  const std::size_t used = left.size() - result->dropped.size();
+  c->origin = "periscope calibrate, " + std::to_string(used) + " views of " +
               (live ? (*source)->name() : opt.input);
   if (auto st = capture::saveStereoCalibration(*c, opt.output); !st) {
     spdlog::error("{}", st.error().message);
     return 1;
   }
   spdlog::info(
-      "stereo RMS {:.3f} px over {} views; left fx {:.1f} cx {:.1f}, right fx {:.1f} cx {:.1f}, "
-      "baseline {:.1f} mm; wrote {}",
-      c->rms_px, left.size(), c->left.intrinsics.fx_px, c->left.intrinsics.cx_px,
-      c->right.intrinsics.fx_px, c->right.intrinsics.cx_px, c->right_from_left_mm.norm(),
-      opt.output);
+      "stereo RMS {:.3f} px over {} views (left eye {:.3f} px, right eye {:.3f} px){}; left fx "
+      "{:.1f} cx {:.1f}, right fx {:.1f} cx {:.1f}, baseline {:.1f} mm; wrote {}",
+      c->rms_px, used, c->left_rms_px, c->right_rms_px,
+      result->dropped.empty() ? "" : fmt::format(", {} dropped", result->dropped.size()),
+      c->left.intrinsics.fx_px, c->left.intrinsics.cx_px, c->right.intrinsics.fx_px,
+      c->right.intrinsics.cx_px, c->right_from_left_mm.norm(), opt.output);
   if (c->rms_px > 0.5)
     spdlog::warn("RMS above 0.5 px: check focus, board flatness and the square size");
   return 0;

@@ -20,6 +20,7 @@
 
 #include "app/commands.h"
 #include "capture/calibration_file.h"
+#include "capture/media_input.h"
 #include "core/camera_model.h"
 #include "core/clock.h"
 #include "core/stop_signal.h"
@@ -46,6 +47,7 @@ struct RenderOptions {
   double min_psnr_db = 40;
   int max_frames = 0;
   bool reference = false;
+  bool allow_truncated = false;
 };
 
 // The frames.csv row (docs/telemetry.md) for an offline frame: no head pose, robot or capture
@@ -73,69 +75,124 @@ bool isVideoPath(const std::string& p) {
   return ext == ".avi" || ext == ".mp4" || ext == ".mkv" || ext == ".mov";
 }
 
-// Input frames: a video through cv::VideoCapture, a printf pattern or a single image through
-// cv::imread (so an unreadable frame is reported by its own file name).
+// Input frames: a video through FFmpeg (cv::VideoCapture), or a frame pattern or a single image
+// through cv::imread (so an unreadable frame is reported by its own file name). Every size is
+// checked from the header before decoding: against capture's frame limits and the size the
+// camera model needs.
 class FrameReader {
  public:
-  static core::Result<FrameReader> open(const std::string& input) {
+  static core::Result<FrameReader> open(const std::string& input, int width_px, int height_px) {
     FrameReader r;
     r.input_ = input;
-    if (input.find('%') != std::string::npos) {
-      r.pattern_ = true;
-      if (!fs::exists(r.patternPath(0)) && !fs::exists(r.patternPath(1)))
-        return core::Error{"input pattern '" + input + "': neither " + r.patternPath(0) + " nor " +
-                           r.patternPath(1) + " exists"};
-      r.next_index_ = fs::exists(r.patternPath(0)) ? 0 : 1;
+    r.width_px_ = width_px;
+    r.height_px_ = height_px;
+    if (capture::isFramePattern(input)) {
+      auto files = capture::expandFramePattern(input);
+      if (!files) return core::Error{"input " + files.error().message};
+      r.files_ = std::move(*files);
       return r;
     }
-    if (!fs::exists(input)) return core::Error{"input '" + input + "' does not exist"};
+    std::error_code ec;
+    if (!fs::exists(input, ec)) return core::Error{"input '" + input + "' does not exist"};
+    if (!fs::is_regular_file(input, ec))
+      return core::Error{"input '" + input + "' is not a file (a folder? use DIR/%04d.png)"};
+    if (fs::file_size(input, ec) == 0) return core::Error{"input '" + input + "' is empty (0 bytes)"};
     if (!isVideoPath(input)) {
-      r.single_ = true;
+      r.files_ = {fs::path(input)};
       return r;
     }
-    r.video_.open(input);
-    if (!r.video_.isOpened()) return core::Error{"cannot open video '" + input + "'"};
+    // FFmpeg only: other backends would guess at a file that is not a video, and print noise.
+    if (!r.video_.open(input, cv::CAP_FFMPEG) || !r.video_.isOpened())
+      return core::Error{"input '" + input + "' is not a video FFmpeg can read"};
+    const int w = static_cast<int>(r.video_.get(cv::CAP_PROP_FRAME_WIDTH));
+    const int h = static_cast<int>(r.video_.get(cv::CAP_PROP_FRAME_HEIGHT));
+    if (auto st = r.checkSize(w, h, "input '" + input + "'"); !st) return st.error();
+    const double count = r.video_.get(cv::CAP_PROP_FRAME_COUNT);
+    if (count > 0 && count < 1e12) r.expected_frames_ = static_cast<int>(std::llround(count));
     return r;
   }
+
   // nullopt at the end of the input; an error names the file and frame.
   core::Result<std::optional<cv::Mat>> next() {
     const int frame = frame_++;
-    if (pattern_) {
-      const std::string path = patternPath(next_index_++);
-      last_path_ = path;
-      if (!fs::exists(path)) return std::optional<cv::Mat>();
-      cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
-      if (m.empty())
-        return core::Error{"input frame " + std::to_string(frame) + " (" + path +
-                           ") is not a readable image"};
-      return std::optional<cv::Mat>(m);
-    }
-    if (single_) {
-      if (frame > 0) return std::optional<cv::Mat>();
-      cv::Mat m = cv::imread(input_, cv::IMREAD_COLOR);
-      if (m.empty()) return core::Error{"input '" + input_ + "' is not a readable image"};
+    if (!files_.empty()) {
+      if (frame >= static_cast<int>(files_.size())) return std::optional<cv::Mat>();
+      const fs::path& path = files_[static_cast<std::size_t>(frame)];
+      last_path_ = path.string();
+      const std::string what = describe(frame);
+      auto header = capture::readImageHeader(path);
+      if (!header) return core::Error{what + ": " + header.error().message};
+      if (header->has_value())
+        if (auto st = checkSize((*header)->width_px, (*header)->height_px, what); !st)
+          return st.error();
+      cv::Mat m = cv::imread(path.string(), cv::IMREAD_COLOR);
+      if (m.empty()) return core::Error{what + " is not a readable image"};
+      if (auto st = checkSize(m.cols, m.rows, what); !st) return st.error();
       return std::optional<cv::Mat>(m);
     }
     cv::Mat m;
-    if (!video_.read(m) || m.empty()) return std::optional<cv::Mat>();
+    if (!video_.read(m) || m.empty()) {
+      // Containers estimate their frame count from the duration: more than 2 % (at least one
+      // frame) short is a cut or corrupt file, not its end.
+      if (expected_frames_ > 0 && frame < expected_frames_ - std::max(1, expected_frames_ / 50))
+        truncated_ = "input '" + input_ + "' ended early at frame " + std::to_string(frame) +
+                     " of " + std::to_string(expected_frames_) + " (truncated or corrupt)";
+      return std::optional<cv::Mat>();
+    }
+    if (auto st = checkSize(m.cols, m.rows, describe(frame)); !st) return st.error();
     return std::optional<cv::Mat>(m);
   }
+
   std::string describe(int frame) const {
-    if (pattern_) return "input frame " + std::to_string(frame) + " (" + last_path_ + ")";
+    if (files_.size() > 1) return "input frame " + std::to_string(frame) + " (" + last_path_ + ")";
     return "input '" + input_ + "' frame " + std::to_string(frame);
+  }
+  // After next() gave nullopt: why the input stopped short of its header's frame count.
+  const std::string& truncation() const { return truncated_; }
+
+ private:
+  core::Status checkSize(int w, int h, const std::string& what) const {
+    if (auto st = capture::checkFrameSize(w, h, what); !st) return st;
+    if (w != width_px_ || h != height_px_)
+      return core::Error{what + ": " + std::to_string(w) + "x" + std::to_string(h) +
+                         " but the camera model needs " + std::to_string(width_px_) + "x" +
+                         std::to_string(height_px_) + " (side by side)"};
+    return {};
+  }
+
+  std::string input_;
+  std::vector<fs::path> files_;  // a pattern's frames or one image; empty for a video
+  std::string last_path_;
+  int width_px_ = 0, height_px_ = 0;
+  int frame_ = 0;
+  int expected_frames_ = -1;
+  std::string truncated_;
+  cv::VideoCapture video_;
+};
+
+// The --out folder, created with the first frame written; a render that fails before writing
+// anything into it leaves no empty folder behind.
+class OutputFolder {
+ public:
+  explicit OutputFolder(std::string path) : path_(std::move(path)) {}
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder() {
+    std::error_code ec;
+    if (created_ && fs::is_empty(path_, ec)) fs::remove(path_, ec);
+  }
+  core::Status ensure() {
+    std::error_code ec;
+    if (fs::is_directory(path_, ec)) return {};
+    fs::create_directories(path_, ec);
+    if (ec) return core::Error{"cannot create output directory '" + path_ + "': " + ec.message()};
+    created_ = true;
+    return {};
   }
 
  private:
-  std::string patternPath(int i) const {
-    std::vector<char> buf(input_.size() + 32);
-    std::snprintf(buf.data(), buf.size(), input_.c_str(), i);
-    return buf.data();
-  }
-  std::string input_;
-  std::string last_path_;  // pattern: the file of the latest frame
-  bool pattern_ = false, single_ = false;
-  int next_index_ = 0, frame_ = 0;
-  cv::VideoCapture video_;
+  std::string path_;
+  bool created_ = false;
 };
 
 core::Result<std::array<double, 3>> parseRotation(const std::string& text) {
@@ -145,6 +202,9 @@ core::Result<std::array<double, 3>> parseRotation(const std::string& text) {
   char c1 = 0, c2 = 0;
   if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',' || !in.eof())
     return core::Error{"--rotation '" + text + "': expected yaw,pitch,roll in degrees"};
+  for (double d : v)
+    if (!(std::abs(d) <= 180))
+      return core::Error{"--rotation '" + text + "': each angle must be within -180..180 degrees"};
   return v;
 }
 
@@ -154,6 +214,8 @@ core::Result<std::pair<int, int>> parseSize(const std::string& text) {
   std::istringstream in(text);
   if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < 2 || h < 1 || w % 2 != 0)
     return core::Error{"--display-size '" + text + "': expected WIDTHxHEIGHT with an even width"};
+  if (w > 16384 || h > 16384)
+    return core::Error{"--display-size '" + text + "': at most 16384 on each side"};
   return std::make_pair(w, h);
 }
 
@@ -232,39 +294,18 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     spdlog::error("{}", setup.error().message);
     return 2;
   }
-  auto reader = FrameReader::open(o.input);
+  auto reader = FrameReader::open(o.input, setup->frame_w_px, setup->frame_h_px);
   if (!reader) {
     spdlog::error("{}", reader.error().message);
     return 1;
   }
+  if (o.out.empty() && o.compare.empty() && o.telemetry.empty())
+    spdlog::warn(
+        "nothing will be written: no --out, --compare or --telemetry (rendering only to time it)");
 
   const bool to_video = !o.out.empty() && isVideoPath(o.out);
   cv::VideoWriter video;
-  if (!o.out.empty() && !to_video) {
-    std::error_code ec;
-    fs::create_directories(o.out, ec);
-    if (ec) {
-      spdlog::error("cannot create output directory '{}': {}", o.out, ec.message());
-      return 1;
-    }
-  }
-
-  std::unique_ptr<core::TelemetryWriter> telemetry;
-  core::TelemetryStream* frames_stream = nullptr;
-  if (!o.telemetry.empty()) {
-    auto w = core::TelemetryWriter::open(o.telemetry);
-    if (!w) {
-      spdlog::error("{}", w.error().message);
-      return 1;
-    }
-    telemetry = std::move(*w);
-    auto s = telemetry->addStream<OfflineFrameRecord>("frames");
-    if (!s) {
-      spdlog::error("{}", s.error().message);
-      return 1;
-    }
-    frames_stream = *s;
-  }
+  OutputFolder out_folder(to_video ? std::string() : o.out);
 
   std::unique_ptr<renderer::HeadlessContext> context;
   std::unique_ptr<renderer::DistortionRenderer> gpu;
@@ -295,6 +336,23 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     target->bind();
   }
 
+  std::unique_ptr<core::TelemetryWriter> telemetry;
+  core::TelemetryStream* frames_stream = nullptr;
+  if (!o.telemetry.empty()) {
+    auto w = core::TelemetryWriter::open(o.telemetry);
+    if (!w) {
+      spdlog::error("{}", w.error().message);
+      return 1;
+    }
+    telemetry = std::move(*w);
+    auto s = telemetry->addStream<OfflineFrameRecord>("frames");
+    if (!s) {
+      spdlog::error("{}", s.error().message);
+      return 1;
+    }
+    frames_stream = *s;
+  }
+
   core::StereoFrame frame;
   renderer::RgbImage out;
   int count = 0, below = 0;
@@ -319,11 +377,6 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     }
     if (!next->has_value()) break;
     const cv::Mat& m = **next;
-    if (m.cols != setup->frame_w_px || m.rows != setup->frame_h_px) {
-      spdlog::error("{}: {}x{} but the camera model needs {}x{} (side by side)",
-                    reader->describe(count), m.cols, m.rows, setup->frame_w_px, setup->frame_h_px);
-      return 1;
-    }
     frame.resize(m.cols, m.rows, core::PixelFormat::kBgr8);
     for (int y = 0; y < m.rows; ++y) std::memcpy(frame.row(y), m.ptr(y), frame.strideBytes());
     frame.sequence = count;
@@ -363,6 +416,10 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
         }
         video.write(bgr);
       } else {
+        if (auto st = out_folder.ensure(); !st) {
+          spdlog::error("{}", st.error().message);
+          return 1;
+        }
         const std::string path = (fs::path(o.out) / frameFileName(count)).string();
         if (!cv::imwrite(path, bgr)) {
           spdlog::error("cannot write '{}'", path);
@@ -399,6 +456,15 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     spdlog::error("input '{}' holds no frames", o.input);
     return 1;
   }
+  const bool truncated = !reader->truncation().empty();
+  if (truncated) {
+    if (o.allow_truncated)
+      spdlog::warn("{}; rendered the {} frames before the cut (--allow-truncated)",
+                   reader->truncation(), count);
+    else
+      spdlog::error("{}; rendered the {} frames before the cut (--allow-truncated accepts this)",
+                    reader->truncation(), count);
+  }
   std::cout << "rendered " << count << " frames " << setup->display_w_px << "x"
             << setup->display_h_px << " (" << profile->name << ", "
             << (o.reference ? "CPU reference" : "GPU") << ") at " << count / elapsed_s
@@ -415,7 +481,7 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
               << "\n";
     if (below > 0) return 3;
   }
-  return 0;
+  return truncated && !o.allow_truncated ? 1 : 0;
 }
 
 }  // namespace
@@ -441,10 +507,14 @@ void addRenderCommand(CLI::App& app, CommandContext& ctx) {
                 "Render with the CPU reference (double precision) instead of the GPU");
   cmd->add_option("--compare", o->compare,
                   "Directory of frame_NNNN.png to compare with; prints PSNR per frame");
-  cmd->add_option("--min-psnr", o->min_psnr_db, "With --compare: exit 3 if any frame is below, dB");
+  cmd->add_option("--min-psnr", o->min_psnr_db, "With --compare: exit 3 if any frame is below, dB")
+      ->check(CLI::Range(0.0, 200.0));
   cmd->add_option("--display-size", o->display_size,
                   "Render at WIDTHxHEIGHT instead of the profile's resolution (same optics)");
-  cmd->add_option("--frames", o->max_frames, "Render at most this many frames (0: all)");
+  cmd->add_option("--frames", o->max_frames, "Render at most this many frames (0: all)")
+      ->check(CLI::Range(0, 100'000'000));
+  cmd->add_flag("--allow-truncated", o->allow_truncated,
+                "Exit 0 when a video ends before the frame count its header gives (else 1)");
   cmd->add_option("--telemetry", o->telemetry,
                   "Write frames.csv (docs/telemetry.md) to this directory");
   cmd->callback([&ctx, o] {

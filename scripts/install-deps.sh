@@ -9,8 +9,8 @@ packages=(
   clang libclang-rt-14-dev
   # core / app
   libeigen3-dev libspdlog-dev libtomlplusplus-dev libcli11-dev
-  # capture
-  libopencv-dev
+  # capture (the recorder writes FFV1/Matroska through libavformat directly)
+  libopencv-dev libavformat-dev libavcodec-dev libavutil-dev
   # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
   # audio

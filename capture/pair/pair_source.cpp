@@ -55,7 +55,8 @@ class PairSourceImpl final : public PairSource {
     }
     if (s.state != SourceState::kStopped) {
       for (const auto& [eye, st] : {std::pair{"left", &l}, std::pair{"right", &r}}) {
-        if (st->state == SourceState::kNoSignal || st->state == SourceState::kEnded) {
+        if (st->state == SourceState::kNoSignal || st->state == SourceState::kEnded ||
+            st->state == SourceState::kFailed) {
           s.state = st->state;
           s.reason = std::string(eye) + ": " + st->reason;
           break;
@@ -66,6 +67,7 @@ class PairSourceImpl final : public PairSource {
     s.retries = l.retries + r.retries;
     s.failures = l.failures + r.failures;
     s.last_frame_ns = last_frame_ns_.load();
+    s.frame_rate_hz = std::min(l.frame_rate_hz, r.frame_rate_hz);
     const PairSkewStats k = skewStats();
     s.detail = "pairs " + std::to_string(k.pairs) + ", unpaired " + std::to_string(k.unpaired) +
                ", skew last " + std::to_string(core::nsToMs(k.last_skew_ns)) + " ms, max " +

@@ -150,7 +150,8 @@ core::Status saveStereoCalibration(const core::StereoCalibration& c,
   try {
     cv::FileStorage fs(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return core::Error{"cannot write calibration file " + file.string()};
-    fs << "origin" << c.origin << "rms_px" << c.rms_px;
+    fs << "origin" << c.origin << "rms_px" << c.rms_px << "left_rms_px" << c.left_rms_px
+       << "right_rms_px" << c.right_rms_px;
     fs << "right_from_left_mm"
        << (cv::Mat_<double>(3, 1) << c.right_from_left_mm.x(), c.right_from_left_mm.y(),
            c.right_from_left_mm.z());
@@ -176,6 +177,12 @@ core::Result<core::StereoCalibration> loadStereoCalibration(const std::filesyste
     if (!r.error.empty()) return core::Error{r.error};
     c.origin = static_cast<std::string>(origin);
     c.rms_px = static_cast<double>(rms);
+    // Per-eye RMS came later: files without it load with -1 (unknown).
+    for (auto [key, value] : {std::pair{"left_rms_px", &c.left_rms_px},
+                              std::pair{"right_rms_px", &c.right_rms_px}}) {
+      const cv::FileNode n = root[key];
+      if (!n.empty() && n.isReal()) *value = static_cast<double>(n);
+    }
     c.right_from_left_mm = {T.at<double>(0), T.at<double>(1), T.at<double>(2)};
     if (!readEye(r, root, "left", c.left) || !readEye(r, root, "right", c.right))
       return core::Error{r.error};

@@ -21,6 +21,8 @@ const char* sourceStateName(SourceState s) {
       return "no signal";
     case SourceState::kEnded:
       return "ended";
+    case SourceState::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -55,6 +57,8 @@ SourceStatus ThreadedSource::status() const {
     s.reason = reason_;
   }
   s.detail = backend_->detail();
+  s.warning = backend_->warning();
+  s.frame_rate_hz = backend_->frameRateHz();
   s.frames = frames_.load(std::memory_order_relaxed);
   s.retries = retries_.load(std::memory_order_relaxed);
   s.failures = failures_.load(std::memory_order_relaxed);
@@ -91,6 +95,13 @@ bool ThreadedSource::waitOrStop(int ms) {
   return wake_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load(); });
 }
 
+void ThreadedSource::waitInFinalState(SourceState s, std::string reason) {
+  std::unique_lock lock(mutex_);
+  state_ = s;
+  reason_ = std::move(reason);
+  wake_.wait(lock, [this] { return stop_.load(); });
+}
+
 void ThreadedSource::run(FrameMailbox& out) {
   core::StereoFrame frame;
   std::int64_t sequence = 0;
@@ -103,6 +114,10 @@ void ThreadedSource::run(FrameMailbox& out) {
     if (auto st = backend_->open(); !st) {
       backend_->close();
       failures_.fetch_add(1, std::memory_order_relaxed);
+      if (!backend_->retriesFailures()) {
+        waitInFinalState(SourceState::kFailed, st.error().message);
+        break;
+      }
       setState(SourceState::kNoSignal, st.error().message);
       if (waitOrStop(backoff_ms)) break;
       backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);
@@ -131,12 +146,14 @@ void ThreadedSource::run(FrameMailbox& out) {
     backend_->close();
     if (stop_.load()) break;
     if (r.outcome == ReadOutcome::kEnd) {
-      setState(SourceState::kEnded, r.reason);
-      std::unique_lock lock(mutex_);
-      wake_.wait(lock, [this] { return stop_.load(); });
+      waitInFinalState(SourceState::kEnded, r.reason);
       break;
     }
     failures_.fetch_add(1, std::memory_order_relaxed);
+    if (!backend_->retriesFailures()) {
+      waitInFinalState(SourceState::kFailed, r.reason);
+      break;
+    }
     setState(SourceState::kNoSignal, r.reason);
     if (waitOrStop(backoff_ms)) break;
     backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);

@@ -13,6 +13,8 @@
 
 namespace periscope::capture::detail {
 
+// kError: this read failed; the runner reopens with backoff unless the backend does not retry
+// failures (then the source goes to kFailed, like an open() that fails).
 enum class ReadOutcome : std::uint8_t { kFrame, kEnd, kError };
 
 struct ReadResult {
@@ -31,6 +33,11 @@ class Backend {
   virtual ReadResult read(core::StereoFrame& frame) = 0;
   virtual void close() noexcept = 0;
   virtual std::string detail() const { return {}; }  // any thread; for SourceStatus::detail
+  virtual std::string warning() const { return {}; }  // any thread; for SourceStatus::warning
+  virtual double frameRateHz() const { return 0; }    // any thread; 0 while unknown
+  // False: a failed open() or read is final (state kFailed, no reopen). A one-shot replay
+  // answers false: reopening it would replay frames already delivered.
+  virtual bool retriesFailures() const { return true; }
   // True: publish only once the consumer took the previous frame (replaying a recording for a
   // tool that needs every frame). Live sources never wait.
   virtual bool waitsForConsumer() const { return false; }
@@ -65,6 +72,8 @@ class ThreadedSource final : public StereoSource {
   void run(FrameMailbox& out);
   void setState(SourceState s, std::string reason);
   bool waitOrStop(int ms);  // true if stop was asked during the wait
+  // Enters kEnded or kFailed and parks the thread until stop().
+  void waitInFinalState(SourceState s, std::string reason);
 
   std::string name_;
   std::unique_ptr<Backend> backend_;

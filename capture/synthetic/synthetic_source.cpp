@@ -54,6 +54,7 @@ class SyntheticBackend final : public detail::Backend {
     return {};
   }
   void close() noexcept override {}
+  double frameRateHz() const override { return options_.fps_hz; }
 
  private:
   SyntheticOptions options_;

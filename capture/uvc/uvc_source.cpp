@@ -103,6 +103,7 @@ class UvcBackend final : public detail::Backend {
   }
 
   void close() noexcept override { cap_.release(); }
+  double frameRateHz() const override { return options_.fps_hz; }  // the rate asked of it
 
   std::string detail() const override {
     std::lock_guard lock(detail_mutex_);

@@ -2,7 +2,10 @@
 // OpenCV, producing the project's own camera model (core/camera_model.h).
 //
 // Views are checked one by one (board found, not touching the image edge, edges sharp enough)
-// and a rejected view says why; calibration then runs on the accepted views. Board points are
+// and a rejected view says why; calibration then runs on the accepted views. A view that passes
+// the checks yet makes OpenCV's initialisation fail (the fisheye model's per-view extrinsic
+// guess, from a fixed starting lens, breaks on some off-axis boards) is dropped, named by its
+// index with OpenCV's complaint, and the calibration runs again without it. Board points are
 // in millimetres, so the stereo translation comes out in millimetres.
 #pragma once
 
@@ -44,19 +47,33 @@ core::Result<BoardView> detectBoardInEye(const core::StereoFrame& frame, int eye
                                          const BoardSpec& board,
                                          const ViewCheckLimits& limits = {});
 
+// A view left out of a calibration.
+struct DroppedView {
+  std::size_t index = 0;  // into the views passed in
+  std::string reason;     // "left eye: fisheye initialisation fails on this view (OpenCV: ...)"
+};
+
 struct EyeCalibrationResult {
   core::CameraIntrinsics intrinsics;
   double rms_px = 0;
+  std::vector<DroppedView> dropped;  // in the order they were dropped
 };
 
-// At least 4 views. `model` kFisheye (4 coefficients) or kRadialTangential (k1 k2 p1 p2 k3).
+// At least 4 views (after any are dropped). `model` kFisheye (4 coefficients) or
+// kRadialTangential (k1 k2 p1 p2 k3). A failure no single view explains is an error carrying
+// OpenCV's message.
 core::Result<EyeCalibrationResult> calibrateEye(const std::vector<BoardView>& views,
                                                 const BoardSpec& board, int width_px, int height_px,
                                                 core::DistortionModel model);
 
+struct StereoCalibrationResult {
+  core::StereoCalibration calibration;  // rms_px stereo; left_rms_px / right_rms_px per eye
+  std::vector<DroppedView> dropped;     // pairs left out (a view bad in one eye drops the pair)
+};
+
 // Views taken at the same instants (left[i] and right[i] see the same board pose). Calibrates
-// each eye, then the pair with intrinsics fixed, then rectifies; rms_px is the stereo RMS.
-core::Result<core::StereoCalibration> calibrateStereo(const std::vector<BoardView>& left,
+// each eye, then the pair with intrinsics fixed, then rectifies.
+core::Result<StereoCalibrationResult> calibrateStereo(const std::vector<BoardView>& left,
                                                       const std::vector<BoardView>& right,
                                                       const BoardSpec& board, int eye_width_px,
                                                       int eye_height_px,

@@ -2,8 +2,9 @@
 // YAML, what `periscope calibrate` writes and the renderer reads), and importing the Ovrvision
 // Pro SDK's ovrvisionpro_conf.xml.
 //
-// YAML layout (every key required on load; errors name the file and the key):
-//   origin: text          rms_px: real          right_from_left_mm: 3x1 matrix (OpenCV's T)
+// YAML layout (every key required on load except the per-eye RMS; errors name the file and key):
+//   origin: text          rms_px: real (stereo)  left_rms_px, right_rms_px: real (each eye's own)
+//   right_from_left_mm: 3x1 matrix (OpenCV's T)
 //   left / right: { width_px, height_px, model: fisheye | radial_tangential | none,
 //                   camera_matrix: 3x3, distortion: 1xN (4 fisheye, up to 8 radial-tangential),
 //                   R_rect_cam: 3x3 (stereoRectify's R1 / R2) }

@@ -3,7 +3,13 @@
 // A source runs its own capture thread between start() and stop() and publishes each frame into
 // a FrameMailbox; it never blocks on the consumer. A device or file that fails or disappears
 // puts the source into kNoSignal with a reason, and it retries with backoff (doubling from
-// retry_initial_ms to retry_max_ms); it never takes the process down.
+// retry_initial_ms to retry_max_ms); it never takes the process down. A source that cannot
+// succeed by retrying (a one-shot replay whose file is missing or stops decoding) goes to
+// kFailed instead and stays there: a tool reading it ends with the reason, a display keeps
+// refreshing and shows it.
+//
+// A consumer tells the three ways frames stop apart by the state: kEnded (all there was),
+// kFailed (gave up; `reason`), kConnecting / kNoSignal (no signal yet; it may still come).
 //
 // Threads: start(), stop() and the destructor from one owning thread; status() from any thread.
 // Ownership: the caller owns the source (std::unique_ptr) and the mailbox; the mailbox must
@@ -24,13 +30,16 @@ enum class SourceState : std::uint8_t {
   kRunning,     // frames flowing
   kNoSignal,    // failed or gone; `reason` says why; retrying with backoff
   kEnded,       // a file source reached its end and does not loop
+  kFailed,      // gave up for good; `reason` names the file or device and why; no retry
 };
 const char* sourceStateName(SourceState s);
 
 struct SourceStatus {
   SourceState state = SourceState::kStopped;
-  std::string reason;         // why kNoSignal / kEnded; empty otherwise
+  std::string reason;         // why kNoSignal / kEnded / kFailed; empty otherwise
   std::string detail;         // backend facts: controls accepted, pairing skew, file length
+  std::string warning;        // a problem the source works around (timestamps CSV too short)
+  double frame_rate_hz = 0;   // the source's own rate (a recording's, the device's); 0 unknown
   std::int64_t frames = 0;    // published since start()
   std::int64_t retries = 0;   // reopen attempts after a failure
   std::int64_t failures = 0;  // open or read failures
