@@ -57,7 +57,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 periscope_test(test_capture SOURCES test_capture.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
 periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
-  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs)
+  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 target_compile_definitions(test_capture_calibration PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_capture_calibration periscope)
 periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
@@ -67,7 +67,7 @@ add_dependencies(test_capture_cli periscope)
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
-  LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc)
+  LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio)
 target_compile_definitions(test_renderer_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_renderer_cli periscope)
 

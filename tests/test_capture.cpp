@@ -1,6 +1,13 @@
 // tests/test_capture.cpp — capture: mailbox, frame code, sources (synthetic, file, uvc, pair),
 // YUYV conversion, recording and calibration files.
 #include <gtest/gtest.h>
+#include <sys/mount.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstring>
 
 #include <atomic>
 #include <chrono>
@@ -17,6 +24,7 @@
 #include "capture/file_source.h"
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
+#include "capture/media_input.h"
 #include "capture/open_source.h"
 #include "capture/pair_source.h"
 #include "capture/recorder.h"
@@ -30,7 +38,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("periscope_test_capture_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                       ("periscope_test_capture_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -356,18 +365,44 @@ TEST(FileSource, PlaysAVideoToTheEndThenReportsEnded) {
   EXPECT_EQ(box.publishedCount(), 12u);
 }
 
-TEST(FileSource, TruncatedFileIsNoSignalWithAReasonAndIsRetried) {
+fs::path cutInHalf(const fs::path& whole, const fs::path& cut) {
+  std::ifstream in(whole, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(cut, std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  return cut;
+}
+
+TEST(FileSource, TruncatedFileWithoutLoopFailsOnceNamingTheFrameAndNeverReplays) {
   FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("truncated");
-  const auto whole = writeTestVideo(dir, 40);
-  const auto cut = dir / "cut.mkv";
-  {
-    std::ifstream in(whole, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    std::ofstream(cut, std::ios::binary)
-        .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
-  }
+  const auto cut = cutInHalf(writeTestVideo(dir, 40), dir / "cut.mkv");
   auto source = makeFileSource(fastFile(cut));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  const auto levels = drainGreyLevels(**source, box, SourceState::kFailed);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // time to (wrongly) reopen
+  const SourceStatus st = (*source)->status();
+  (*source)->stop();
+  EXPECT_EQ(st.state, SourceState::kFailed) << st.reason;
+  EXPECT_EQ(st.retries, 0) << "a one-shot replay is never reopened";
+  EXPECT_GT(st.frames, 0) << "frames before the cut still play";
+  EXPECT_LT(st.frames, 40);
+  EXPECT_EQ(box.publishedCount(), static_cast<std::uint64_t>(st.frames)) << "nothing replayed";
+  EXPECT_NE(st.reason.find("ended early at frame " + std::to_string(st.frames) + " of 40"),
+            std::string::npos)
+      << st.reason;
+  EXPECT_NE(st.reason.find("cut.mkv"), std::string::npos) << st.reason;
+  for (std::size_t i = 1; i < levels.size(); ++i) EXPECT_GT(levels[i], levels[i - 1]);
+}
+
+TEST(FileSource, TruncatedFileWithLoopIsNoSignalWithAReasonAndIsRetried) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("truncated_loop");
+  const auto cut = cutInHalf(writeTestVideo(dir, 40), dir / "cut.mkv");
+  auto o = fastFile(cut);
+  o.loop = true;
+  auto source = makeFileSource(o);
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
   SourceStatus st;
@@ -376,10 +411,120 @@ TEST(FileSource, TruncatedFileIsNoSignalWithAReasonAndIsRetried) {
     return st.retries >= 2 && st.state == SourceState::kNoSignal;
   })) << st.reason;
   (*source)->stop();
-  EXPECT_GT(st.frames, 0) << "frames before the cut still play";
   EXPECT_GE(st.failures, 2);
   EXPECT_NE(st.reason.find("truncated or corrupt"), std::string::npos) << st.reason;
-  EXPECT_NE(st.reason.find("cut.mkv"), std::string::npos) << st.reason;
+}
+
+TEST(FileSource, MissingOrNonVideoWithoutLoopFailsAtOnceWithTheReason) {
+  const auto dir = tempDir("failed");
+  std::ofstream(dir / "notes.mkv") << "not a video\n";
+  std::ofstream(dir / "empty.mkv");
+  for (const auto& [name, reason] : {std::pair{"absent.mkv", "does not exist"},
+                                     std::pair{"notes.mkv", "is not a video FFmpeg can read"},
+                                     std::pair{"empty.mkv", "is empty"}}) {
+    FrameMailbox box;
+    auto source = makeFileSource(fastFile(dir / name));
+    ASSERT_TRUE(source.ok());
+    const auto t0 = std::chrono::steady_clock::now();
+    (*source)->start(box);
+    ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }))
+        << name << ": " << (*source)->status().reason;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5)) << name;
+    const auto st = (*source)->status();
+    EXPECT_NE(st.reason.find(reason), std::string::npos) << st.reason;
+    EXPECT_NE(st.reason.find(name), std::string::npos) << st.reason;
+  }
+}
+
+TEST(FileSource, OversizedImagesAreRefusedFromTheirHeaderBeforeDecoding) {
+  const auto dir = tempDir("oversized");
+  // Only a PNG signature and IHDR claiming 9000x9000: decoding it would fail, so a refusal that
+  // names the size proves the header alone was read.
+  const unsigned char png[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H',
+                               'D',  'R', 0,   0,   0x23, 0x28, 0,   0,    0x23, 0x28, 8, 2, 0, 0, 0};
+  std::ofstream(dir / "f0.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png), sizeof png);
+  FrameMailbox box;
+  auto source = makeFileSource(fastFile(dir));
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }));
+  EXPECT_NE((*source)->status().reason.find("9000x9000 is above the limit"), std::string::npos)
+      << (*source)->status().reason;
+}
+
+TEST(MediaInput, HeadersGiveTheSizeOfEveryFormatTheyKnow) {
+  const auto dir = tempDir("headers");
+  const cv::Mat img(37, 53, CV_8UC3, cv::Scalar(1, 2, 3));
+  for (const char* ext : {".png", ".jpg", ".bmp", ".ppm"}) {
+    const auto file = dir / (std::string("x") + ext);
+    ASSERT_TRUE(cv::imwrite(file.string(), img)) << ext;
+    auto h = readImageHeader(file);
+    ASSERT_TRUE(h.ok()) << ext << ": " << h.error().message;
+    ASSERT_TRUE(h->has_value()) << ext;
+    EXPECT_EQ((*h)->width_px, 53) << ext;
+    EXPECT_EQ((*h)->height_px, 37) << ext;
+  }
+  std::ofstream(dir / "cut.png", std::ios::binary) << "\x89PNG\r\n\x1a\n";
+  EXPECT_FALSE(readImageHeader(dir / "cut.png").ok());
+  std::ofstream(dir / "other.bin") << "hello";
+  auto other = readImageHeader(dir / "other.bin");
+  ASSERT_TRUE(other.ok());
+  EXPECT_FALSE(other->has_value()) << "an unknown format is left to the decoder";
+  EXPECT_FALSE(checkFrameSize(8193, 10, "x").ok());
+  EXPECT_FALSE(checkFrameSize(8000, 8000, "x").ok()) << "64 Mpx is above the pixel limit";
+  EXPECT_TRUE(checkFrameSize(7680, 2160, "x").ok());
+  EXPECT_FALSE(checkFrameSize(0, 10, "x").ok());
+}
+
+TEST(MediaInput, FramePatternsCountFromZeroOrOneAndRefuseOtherConversions) {
+  const auto dir = tempDir("pattern");
+  for (int i = 1; i <= 3; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "f_%03d.png", i);
+    std::ofstream(dir / name) << "x";
+  }
+  auto files = expandFramePattern((dir / "f_%03d.png").string());
+  ASSERT_TRUE(files.ok()) << files.error().message;
+  ASSERT_EQ(files->size(), 3u);
+  EXPECT_EQ((*files)[0].filename(), "f_001.png");
+  EXPECT_TRUE(isFramePattern("a_%d.png"));
+  EXPECT_FALSE(isFramePattern("100%%.png"));
+  EXPECT_FALSE(expandFramePattern((dir / "f_%s.png").string()).ok());
+  EXPECT_FALSE(expandFramePattern((dir / "f_%d_%d.png").string()).ok());
+  EXPECT_FALSE(expandFramePattern((dir / "g_%03d.png").string()).ok());
+}
+
+TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarning) {
+  FrameMailbox box;  // declared first: it must outlive the source
+  const auto dir = tempDir("stamps");
+  const auto file = writeTestVideo(dir, 12);  // 100 fps container
+  {
+    std::ofstream csv(dir / "clip.mkv.timestamps.csv");
+    csv << "frame_index,seq_index,capture_ns,publish_ns\n";
+    for (int i = 0; i < 5; ++i) csv << i << "," << i << "," << 5'000'000'000LL + i * 33'333'333LL << ",0\n";
+    csv << "5,5,50000";  // a row torn by a kill: no newline
+  }
+  auto o = fastFile(file);
+  o.wait_for_consumer = true;
+  auto source = makeFileSource(o);
+  ASSERT_TRUE(source.ok());
+  (*source)->start(box);
+  std::vector<core::TimestampNs> stamps;
+  core::StereoFrame f;
+  ASSERT_TRUE(eventually([&] {
+    while (box.takeNewest(f)) stamps.push_back(f.capture_ns);
+    return (*source)->status().state == SourceState::kEnded &&
+           box.publishedCount() == box.takenCount();
+  }));
+  const auto st = (*source)->status();
+  ASSERT_EQ(stamps.size(), 12u) << "every frame plays, not just those the CSV covers";
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(stamps[static_cast<std::size_t>(i)], 5'000'000'000LL + i * 33'333'333LL);
+  for (std::size_t i = 5; i < stamps.size(); ++i)
+    EXPECT_NEAR(static_cast<double>(stamps[i] - stamps[i - 1]), 10e6, 1.5e6)
+        << "after the CSV, the container's 100 fps timing";
+  EXPECT_NE(st.warning.find("5 rows for 12 frames"), std::string::npos) << st.warning;
+  EXPECT_NEAR(st.frame_rate_hz, 30, 0.01) << "the rate the recorded intervals show";
 }
 
 TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
@@ -467,7 +612,7 @@ TEST(FileSource, BadTimestampsFileIsANamedError) {
   auto source = makeFileSource(fastFile(file));
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }));
   EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos)
       << (*source)->status().reason;
 }
@@ -606,7 +751,7 @@ TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
   ASSERT_FALSE(file.ok());
   EXPECT_NE(file.error().message.find("camera.file.path"), std::string::npos);
   c.file.path = "/nonexistent/rec.mkv";
-  EXPECT_TRUE(openSource(c).ok()) << "a missing file is a runtime no-signal state";
+  EXPECT_TRUE(openSource(c).ok()) << "a missing file is a runtime state (no signal or failed)";
   c.source = "pair";
   auto pair = openSource(c);
   ASSERT_TRUE(pair.ok()) << pair.error().message;
@@ -667,6 +812,129 @@ TEST(Recorder, FfvAndPngRecordingsPlayBackThroughTheFileSourceWithTheirTimestamp
         << name << ": lossless, so the code survives";
   }
   EXPECT_FALSE(Recorder::open(tempDir("record_bad") / "x.avi", 60).ok());
+}
+
+// Decodable frames of a recording, counted by OpenCV's FFmpeg reader (or PNG files present).
+std::size_t decodableFrames(const fs::path& rec) {
+  std::size_t n = 0;
+  if (fs::is_directory(rec)) {
+    for (const auto& e : fs::directory_iterator(rec))
+      if (e.path().extension() == ".png" && !cv::imread(e.path().string()).empty()) ++n;
+    return n;
+  }
+  cv::VideoCapture cap(rec.string(), cv::CAP_FFMPEG);
+  for (cv::Mat m; cap.read(m) && !m.empty();) ++n;
+  return n;
+}
+
+std::size_t csvRows(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n == 0 ? 0 : n - 1;
+}
+
+// Records synthetic frames until a write fails (at most `max`); the error message.
+std::string recordUntilFailure(const fs::path& out, int max, std::int64_t* written) {
+  auto rec = Recorder::open(out, 60);
+  if (!rec) return "open failed: " + rec.error().message;
+  core::StereoFrame f;
+  SyntheticOptions o;
+  o.width_px = 480;
+  o.height_px = 140;
+  o.code_layout.cell_px = 6;
+  std::string error;
+  for (int i = 0; i < max; ++i) {
+    drawSyntheticFrame(f, o, static_cast<std::uint32_t>(i), 1'000'000'000LL + i * 16'666'667LL);
+    f.sequence = i;
+    if (auto st = (*rec)->write(f); !st) {
+      error = st.error().message;
+      break;
+    }
+  }
+  (void)(*rec)->finish();
+  *written = (*rec)->framesWritten();
+  return error;
+}
+
+// ENOSPC for real: a 1 MiB tmpfs (needs root; the EFBIG test below needs nothing).
+TEST(Recorder, ADiskFullStopsTheRecordingAtExactlyTheFramesThatPlay) {
+  const auto dir = tempDir("enospc");
+  if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=1m") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno)
+                 << "); Recorder.AFileSizeLimit... covers the same path";
+  for (const std::string name : {"full.mkv", "full_png"}) {
+    std::int64_t written = 0;
+    const std::string error = recordUntilFailure(dir / name, 5000, &written);
+    EXPECT_NE(error.find("No space left on device"), std::string::npos) << name << ": " << error;
+    EXPECT_NE(error.find(std::to_string(written) + " frames are safely in"), std::string::npos)
+        << error;
+    EXPECT_GT(written, 0) << name;
+    EXPECT_EQ(decodableFrames(dir / name), static_cast<std::size_t>(written)) << name;
+    EXPECT_EQ(csvRows(defaultTimestampsPath(dir / name)), static_cast<std::size_t>(written))
+        << name;
+    fs::remove_all(dir / name);
+    fs::remove(defaultTimestampsPath(dir / name));
+  }
+  ::umount(dir.c_str());
+}
+
+// The same through RLIMIT_FSIZE (EFBIG) in a child process: no privileges needed.
+TEST(Recorder, AFileSizeLimitStopsTheRecordingAtExactlyTheFramesThatPlay) {
+  const auto dir = tempDir("efbig");
+  const auto out = dir / "limited.mkv";
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::close(fds[0]);
+    std::signal(SIGXFSZ, SIG_IGN);  // the write fails with EFBIG instead of killing us
+    rlimit limit{600 * 1024, 600 * 1024};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    std::int64_t written = 0;
+    const std::string error = recordUntilFailure(out, 5000, &written);
+    const std::string report = std::to_string(written) + "\n" + error;
+    (void)!::write(fds[1], report.data(), report.size());
+    _exit(0);
+  }
+  ::close(fds[1]);
+  std::string report;
+  char buf[512];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<std::size_t>(n));
+  ::close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::int64_t written = std::stoll(report);
+  EXPECT_NE(report.find("File too large"), std::string::npos) << report;
+  EXPECT_GT(written, 0);
+  EXPECT_EQ(decodableFrames(out), static_cast<std::size_t>(written)) << report;
+  EXPECT_EQ(csvRows(defaultTimestampsPath(out)), static_cast<std::size_t>(written));
+}
+
+TEST(Recorder, DeclaresTheFrameRateItIsGivenAndLeavesNothingWhenNothingWasWritten) {
+  const auto dir = tempDir("rate");
+  {
+    auto rec = Recorder::open(dir / "r.mkv", 60);
+    ASSERT_TRUE(rec.ok());
+    ASSERT_TRUE((*rec)->setFrameRate(30).ok());
+    core::StereoFrame f;
+    f.resize(64, 32, core::PixelFormat::kBgr8);
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE((*rec)->write(f).ok());
+    EXPECT_FALSE((*rec)->setFrameRate(25).ok()) << "fixed once frames are written";
+    ASSERT_TRUE((*rec)->finish().ok());
+  }
+  cv::VideoCapture cap((dir / "r.mkv").string(), cv::CAP_FFMPEG);
+  EXPECT_NEAR(cap.get(cv::CAP_PROP_FPS), 30, 1e-6);
+  EXPECT_NEAR(cap.get(cv::CAP_PROP_FRAME_COUNT), 3, 0.5);
+  for (const std::string name : {"none.mkv", "none_png"}) {
+    auto rec = Recorder::open(dir / name, 60);
+    ASSERT_TRUE(rec.ok());
+    ASSERT_TRUE((*rec)->finish().ok());
+    EXPECT_FALSE(fs::exists(dir / name)) << name;
+    EXPECT_FALSE(fs::exists(defaultTimestampsPath(dir / name))) << name;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // calibrated with OpenCV and must give back the model; plus calibration file round trips.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <array>
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -203,15 +205,110 @@ TEST(BoardCalibration, StereoPairRecoversTheBaseline) {
     }
   }
   ASSERT_GE(l.size(), 8u);
-  auto c = calibrateStereo(l, r, testBoard(), kW, kH, core::DistortionModel::kFisheye);
-  ASSERT_TRUE(c.ok()) << c.error().message;
+  auto result = calibrateStereo(l, r, testBoard(), kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_TRUE(result->dropped.empty());
+  const core::StereoCalibration* c = &result->calibration;
   EXPECT_LT(c->rms_px, 0.3);
+  EXPECT_GT(c->left_rms_px, 0);
+  EXPECT_GT(c->right_rms_px, 0);
   EXPECT_NEAR(c->right_from_left_mm.x(), -60, 0.6);
   EXPECT_NEAR(c->right_from_left_mm.y(), 0, 0.6);
   EXPECT_NEAR(c->right_from_left_mm.z(), 0, 1.0);
   // Rectification rotations are proper rotations.
   EXPECT_NEAR(c->left.R_rect_cam.determinant(), 1, 1e-6);
   EXPECT_NEAR(c->right.R_rect_cam.determinant(), 1, 1e-6);
+}
+
+// Board poses that pass every view check in both eyes yet break OpenCV 4.6's fisheye
+// initialisation on the detected corners (InitExtrinsics asserts "fabs(norm_u1) > 0": its
+// homography refinement diverges), found by a random search over poses. That OpenCV alone
+// fails on the set is asserted, so the tests cannot pass on views that are not degenerate.
+Pose degeneratePose(const BoardSpec& b, int which) {
+  static const double kPoses[2][6] = {{-0.24445, 0.10559, 0.50076, -19.030, -19.808, 315.292},
+                                      {-0.22226, 0.25883, 2.20246, 16.129, -18.049, 253.375}};
+  const double* q = kPoses[which];
+  const Eigen::Vector3d rvec(q[0], q[1], q[2]);
+  Pose p;
+  p.R = Eigen::AngleAxisd(rvec.norm(), rvec.normalized()).toRotationMatrix();
+  // The board's middle inner corner lands at (q[3], q[4], q[5]) mm.
+  const Eigen::Vector3d middle(3 * b.square_mm, 2 * b.square_mm, 0);
+  p.t = Eigen::Vector3d(q[3], q[4], q[5]) - p.R * middle;
+  return p;
+}
+
+bool plainFisheyeFails(const std::vector<BoardView>& views, const BoardSpec& b) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  for (const auto& v : views) {
+    std::vector<cv::Point3f> o;
+    for (int r = 0; r < b.inner_rows; ++r)
+      for (int c = 0; c < b.inner_columns; ++c)
+        o.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm), 0);
+    object.push_back(o);
+    std::vector<cv::Point2f> i;
+    for (const auto& p : v.corners_px) i.emplace_back(p.x(), p.y());
+    image.push_back(i);
+  }
+  cv::Mat K, D;
+  std::vector<cv::Mat> rv, tv;
+  try {
+    cv::fisheye::calibrate(object, image, cv::Size(kW, kH), K, D, rv, tv,
+                           cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW);
+  } catch (const cv::Exception&) {
+    return true;
+  }
+  return false;
+}
+
+TEST(BoardCalibration, ADegenerateViewIsDroppedByNameAndFisheyeCalibrationSucceeds) {
+  const auto truth = trueFisheye();
+  const auto rays = rayMap(truth);
+  const auto board = testBoard();
+  // 12 good poses with the two degenerate ones at positions 4 and 9; right eye 60 mm over.
+  std::vector<Pose> poses = viewPoses(board);
+  poses.resize(12);
+  poses.insert(poses.begin() + 4, degeneratePose(board, 0));
+  poses.insert(poses.begin() + 9, degeneratePose(board, 1));
+  std::vector<BoardView> left, right;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Pose r = poses[i];
+    r.t += Eigen::Vector3d(-60, 0, 0);
+    const cv::Mat li = renderBoard(rays, board, poses[i]), ri = renderBoard(rays, board, r);
+    auto l = detectBoard(li.data, kW, kH, li.step, board);
+    auto rv = detectBoard(ri.data, kW, kH, ri.step, board);
+    ASSERT_TRUE(l.ok() && rv.ok()) << "view " << i << " passes the view checks";
+    left.push_back(*l);
+    right.push_back(*rv);
+  }
+  ASSERT_TRUE(plainFisheyeFails(left, board)) << "OpenCV alone fails on this set";
+  const auto isDegenerate = [](std::size_t i) { return i == 4 || i == 9; };
+
+  auto eye = calibrateEye(left, board, kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(eye.ok()) << eye.error().message;
+  ASSERT_FALSE(eye->dropped.empty());
+  for (const auto& d : eye->dropped) {
+    EXPECT_TRUE(isDegenerate(d.index)) << "dropped a good view: " << d.index;
+    EXPECT_NE(d.reason.find("initialisation fails on this view"), std::string::npos) << d.reason;
+    EXPECT_NE(d.reason.find("InitExtrinsics"), std::string::npos) << d.reason;
+  }
+  EXPECT_LT(eye->rms_px, 0.25);
+  EXPECT_NEAR(eye->intrinsics.fx_px, truth.fx_px, 0.01 * truth.fx_px);
+
+  // Stereo: a pair bad in one eye leaves both; per-eye RMS comes back next to the stereo RMS.
+  auto stereo = calibrateStereo(left, right, board, kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(stereo.ok()) << stereo.error().message;
+  ASSERT_FALSE(stereo->dropped.empty());
+  for (const auto& d : stereo->dropped) EXPECT_TRUE(isDegenerate(d.index)) << d.reason;
+  EXPECT_NE(stereo->dropped[0].reason.find(" eye: "), std::string::npos)
+      << stereo->dropped[0].reason;
+  const auto& c = stereo->calibration;
+  EXPECT_GT(c.left_rms_px, 0);
+  EXPECT_LT(c.left_rms_px, 0.3);
+  EXPECT_GT(c.right_rms_px, 0);
+  EXPECT_LT(c.right_rms_px, 0.3);
+  EXPECT_LT(c.rms_px, 0.3);
+  EXPECT_NEAR(c.right_from_left_mm.x(), -60, 1.0);
 }
 
 TEST(BoardCalibration, RejectsPartialAndBlurryViewsWithAReason) {
@@ -245,6 +342,8 @@ core::StereoCalibration sampleCalibration() {
       Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
   c.right_from_left_mm = {-61.2, 0.75, 1.7};
   c.rms_px = 0.31;
+  c.left_rms_px = 0.21;
+  c.right_rms_px = 0.23;
   c.origin = "unit test";
   return c;
 }
@@ -259,6 +358,8 @@ TEST(CalibrationFile, YamlRoundTripsExactly) {
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->origin, "unit test");
   EXPECT_DOUBLE_EQ(back->rms_px, 0.31);
+  EXPECT_DOUBLE_EQ(back->left_rms_px, 0.21);
+  EXPECT_DOUBLE_EQ(back->right_rms_px, 0.23);
   EXPECT_TRUE(back->right_from_left_mm.isApprox(c.right_from_left_mm, 1e-12));
   EXPECT_TRUE(back->left.R_rect_cam.isApprox(c.left.R_rect_cam, 1e-12));
   EXPECT_EQ(back->left.intrinsics.model, core::DistortionModel::kFisheye);
@@ -349,9 +450,63 @@ TEST(CalibrateCommand, StereoRecordingToYaml) {
   auto c = loadStereoCalibration(yaml);
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_LT(c->rms_px, 0.5);
+  EXPECT_GT(c->left_rms_px, 0) << "per-eye RMS is stored";
+  EXPECT_GT(c->right_rms_px, 0);
+  EXPECT_NE(out.find("left eye"), std::string::npos) << out;
   EXPECT_NEAR(c->left.intrinsics.fx_px, trueFisheye().fx_px, 0.01 * trueFisheye().fx_px);
   EXPECT_NEAR(c->right_from_left_mm.x(), -60, 1.0);
   EXPECT_EQ(c->left.intrinsics.width_px, kW);
+}
+
+// The default (fisheye) model on a recording that holds a degenerate view: the command names the
+// view it drops, calibrates on the rest, and stores each eye's RMS. A missing input fails at
+// once.
+TEST(CalibrateCommand, DropsADegenerateViewByNumberAndFailsAtOnceOnAMissingInput) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("periscope_test_capture_calib_degenerate_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "views");
+  const auto rays = rayMap(trueFisheye());
+  auto poses = viewPoses(testBoard());
+  poses.resize(10);
+  poses.insert(poses.begin() + 4, degeneratePose(testBoard(), 0));  // announced as "view 5"
+  poses.insert(poses.begin() + 9, degeneratePose(testBoard(), 1));  // and "view 10"
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Pose right = poses[i];
+    right.t += Eigen::Vector3d(-60, 0, 0);
+    cv::Mat both, gray;
+    cv::hconcat(renderBoard(rays, testBoard(), poses[i]), renderBoard(rays, testBoard(), right),
+                gray);
+    cv::cvtColor(gray, both, cv::COLOR_GRAY2BGR);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06zu.png", i);
+    cv::imwrite((dir / "views" / name).string(), both);
+  }
+  const auto yaml = dir / "calibration.yaml";
+  const auto [exit_code, out] =
+      test::runPeriscope("calibrate --input " + (dir / "views").string() +
+                         " --columns 7 --rows 5 --square-mm 20 --views 12 -o " + yaml.string());
+  ASSERT_EQ(exit_code, 0) << out;
+  const bool named = out.find("view 5 dropped: ") != std::string::npos ||
+                     out.find("view 10 dropped: ") != std::string::npos;
+  EXPECT_TRUE(named) << out;
+  EXPECT_NE(out.find("eye: initialisation fails on this view (OpenCV: "), std::string::npos)
+      << out;
+  for (int good : {1, 2, 3, 4, 6, 7, 8, 9, 11, 12})
+    EXPECT_EQ(out.find("view " + std::to_string(good) + " dropped"), std::string::npos) << out;
+  EXPECT_NE(out.find(" dropped; left fx"), std::string::npos) << out;
+  auto c = loadStereoCalibration(yaml);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_GT(c->left_rms_px, 0);
+  EXPECT_LT(c->left_rms_px, 0.5);
+  EXPECT_NEAR(c->left.intrinsics.fx_px, trueFisheye().fx_px, 0.01 * trueFisheye().fx_px);
+
+  const auto missing = test::runPeriscope("calibrate --input " + (dir / "absent.mkv").string() +
+                                          " -o " + (dir / "x.yaml").string());
+  EXPECT_EQ(missing.exit_code, 1) << missing.out;
+  EXPECT_NE(missing.out.find("absent.mkv does not exist"), std::string::npos) << missing.out;
+  EXPECT_FALSE(fs::exists(dir / "x.yaml"));
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <string>
 
 #include "capture/calibration_file.h"
@@ -142,6 +144,59 @@ TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
   auto rot = runPeriscope("render --input " + path("small.png") + " --rotation 5,x");
   EXPECT_EQ(rot.exit_code, 2);
   EXPECT_NE(rot.out.find("--rotation"), std::string::npos) << rot.out;
+}
+
+// Missing, non-video and truncated inputs end non-zero within 5 s naming the file and the
+// reason, leave no empty output folder; an oversized image is refused from its header.
+TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
+  {
+    cv::VideoWriter w(path("whole.mkv"), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+                      30, cv::Size(1280, 480), true);
+    ASSERT_TRUE(w.isOpened());
+    const cv::Mat frame = cv::imread(path("in/0000.png"));
+    for (int i = 0; i < 60; ++i) w.write(frame);
+  }
+  {
+    std::ifstream in(path("whole.mkv"), std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(path("cut.mkv"), std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 4));
+  }
+  std::ofstream(path("notes.mkv")) << "plain text\n";
+  // A PNG header claiming 8000x8000 and nothing else: refusing it by name and size proves that
+  // nothing was decoded.
+  const unsigned char big[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H',
+                               'D', 'R', 0, 0, 0x1F, 0x40, 0, 0, 0x1F, 0x40, 8, 2, 0, 0, 0};
+  std::ofstream(path("big.png"), std::ios::binary)
+      .write(reinterpret_cast<const char*>(big), sizeof big);
+  struct Case {
+    std::string file, reason;
+  };
+  for (const Case& c : {Case{"absent.mkv", "does not exist"},
+                        Case{"notes.mkv", "is not a video FFmpeg can read"},
+                        Case{"cut.mkv", "ended early at frame "},
+                        Case{"big.png", "8000x8000 is above the limit"}}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = periscope::test::runCommand("timeout -s KILL 60 " + std::string(PERISCOPE_EXE) +
+                                         " render --reference --display-size 64x36 --input " +
+                                         path(c.file) + " --out " + path("out_" + c.file));
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.exit_code, 1) << c.file << "\n" << r.out;
+    EXPECT_LT(s, 5.0) << c.file;
+    EXPECT_NE(r.out.find(c.file), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(c.reason), std::string::npos) << r.out;
+    if (c.file != "cut.mkv")
+      EXPECT_FALSE(fs::exists(path("out_" + c.file))) << "no empty output folder: " << c.file;
+  }
+  auto allowed = runPeriscope("render --reference --display-size 64x36 --allow-truncated --input " +
+                              path("cut.mkv"));
+  EXPECT_EQ(allowed.exit_code, 0) << allowed.out;
+  EXPECT_NE(allowed.out.find("ended early"), std::string::npos) << "still said: " << allowed.out;
+  EXPECT_NE(allowed.out.find("nothing will be written"), std::string::npos) << allowed.out;
+  EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --frames -1").exit_code, 0);
+  EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --min-psnr -5").exit_code, 0);
+  EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --display-size 99999x10").exit_code,
+            0);
 }
 
 }  // namespace

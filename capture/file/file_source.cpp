@@ -229,7 +229,8 @@ class FileBackend final : public detail::Backend {
     index_ = 0;
     first_pts_ms_ = last_csv_pts_ms_ = -1;
     new_pass_ = true;
-    start_ns_ = core::Clock::nowNs();
+    // The next pass keeps the recorded rhythm: its first frame one period after the last.
+    start_ns_ = last_due_ns_ != 0 ? last_due_ns_ + period_ns_ : core::Clock::nowNs();
     return {};
   }
 
@@ -290,9 +291,9 @@ class FileBackend final : public detail::Backend {
     const core::TimestampNs now = core::Clock::nowNs();
     if (now - due > core::kNsPerS) {  // far behind (a stall): restart the schedule here
       start_ns_ = now - offset;
-      return now;
+      return last_due_ns_ = now;
     }
-    return due;
+    return last_due_ns_ = due;
   }
 
   FileSourceOptions options_;
@@ -305,7 +306,8 @@ class FileBackend final : public detail::Backend {
   std::int64_t expected_frames_ = -1;
   double video_fps_hz_ = 0;
   core::DurationNs period_ns_ = core::kNsPerS / 60;
-  core::TimestampNs start_ns_ = 0;  // realtime schedule origin of this pass
+  core::TimestampNs start_ns_ = 0;     // realtime schedule origin of this pass
+  core::TimestampNs last_due_ns_ = 0;  // when the last frame was due (realtime)
   // Consumer-pacing stamps (capture thread only).
   double first_pts_ms_ = -1, last_csv_pts_ms_ = -1;
   core::TimestampNs release_base_ns_ = 0;  // no CSV: first frame's release time

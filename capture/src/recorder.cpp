@@ -181,7 +181,8 @@ struct Recorder::Impl {
   std::vector<std::uint8_t> png;
   int width_px = 0, height_px = 0;
   std::int64_t frames = 0;
-  bool started = false;  // the first frame created the container
+  bool created_folder = false;  // open() made the PNG folder
+  bool started = false;         // the first frame created the container
   bool failed = false;
   bool finished = false;
 
@@ -219,6 +220,7 @@ core::Result<std::unique_ptr<Recorder>> Recorder::open(const fs::path& path, dou
     if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
   } else if (ext.empty()) {
     impl->format = RecordFormat::kPngSequence;
+    impl->created_folder = !fs::exists(path, ec);
     fs::create_directories(path, ec);
     if (ec)
       return core::Error{"cannot create recording folder " + path.string() + ": " + ec.message()};
@@ -335,6 +337,13 @@ core::Status Recorder::finish() {
     if (::close(m.csv_fd) != 0 && error.empty())
       error = "closing timestamps file " + m.csv_path.string() + " failed: " + std::strerror(errno);
     m.csv_fd = -1;
+  }
+  if (m.frames == 0) {
+    // Nothing recorded: leave nothing behind (no header-only CSV, no empty folder).
+    std::error_code ec;
+    fs::remove(m.csv_path, ec);
+    if (m.format == RecordFormat::kFfv1Matroska && m.started) fs::remove(m.path, ec);
+    if (m.created_folder && fs::is_empty(m.path, ec)) fs::remove(m.path, ec);
   }
   if (!error.empty()) return core::Error{error};
   return {};

@@ -44,7 +44,9 @@ class Recorder {
   // The first frame fixes the size; a later frame of another size is an error. After a failed
   // write every write fails.
   core::Status write(const core::StereoFrame& frame);
-  core::Status finish();  // idempotent; reports a failure to close the files
+  // Idempotent; reports a failure to close the files. With no frame written it removes what
+  // open() created (the CSV, the PNG folder), so a recording that got nothing leaves nothing.
+  core::Status finish();
 
   RecordFormat format() const;
   std::int64_t framesWritten() const;  // frames in the files, each with its CSV row
