@@ -20,10 +20,10 @@ namespace periscope::app {
 namespace {
 
 // Exit codes (docs/recording.md).
-constexpr int kExitWriteFailed = 1;     // the output could not be created or written
-constexpr int kExitBadSource = 2;       // the [camera] section names no source that can be built
-constexpr int kExitNoFrames = 3;        // stopped (Ctrl-C, limit) before any frame arrived
-constexpr int kExitSourceFailed = 4;    // the source failed, or stayed without signal too long
+constexpr int kExitWriteFailed = 1;   // the output could not be created or written
+constexpr int kExitBadSource = 2;     // the [camera] section names no source that can be built
+constexpr int kExitNoFrames = 3;      // stopped (Ctrl-C, limit) before any frame arrived
+constexpr int kExitSourceFailed = 4;  // the source failed, or stayed without signal too long
 
 struct RecordOptions {
   std::string output;
@@ -121,10 +121,9 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       signal_seen_ns = now;
     } else if (opt.no_signal_timeout_s > 0 &&
                core::nsToS(now - signal_seen_ns) >= opt.no_signal_timeout_s) {
-      failure = fmt::format("no signal from {} for {:.1f} s: {}", (*source)->name(),
-                            opt.no_signal_timeout_s,
-                            status.reason.empty() ? capture::sourceStateName(status.state)
-                                                  : status.reason);
+      failure = fmt::format(
+          "no signal from {} for {:.1f} s: {}", (*source)->name(), opt.no_signal_timeout_s,
+          status.reason.empty() ? capture::sourceStateName(status.state) : status.reason);
       rc = kExitSourceFailed;
       break;
     }

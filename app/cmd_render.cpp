@@ -96,7 +96,8 @@ class FrameReader {
     if (!fs::exists(input, ec)) return core::Error{"input '" + input + "' does not exist"};
     if (!fs::is_regular_file(input, ec))
       return core::Error{"input '" + input + "' is not a file (a folder? use DIR/%04d.png)"};
-    if (fs::file_size(input, ec) == 0) return core::Error{"input '" + input + "' is empty (0 bytes)"};
+    if (fs::file_size(input, ec) == 0)
+      return core::Error{"input '" + input + "' is empty (0 bytes)"};
     if (!isVideoPath(input)) {
       r.files_ = {fs::path(input)};
       return r;

@@ -6,12 +6,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <csignal>
-#include <cstring>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -440,8 +439,9 @@ TEST(FileSource, OversizedImagesAreRefusedFromTheirHeaderBeforeDecoding) {
   const auto dir = tempDir("oversized");
   // Only a PNG signature and IHDR claiming 9000x9000: decoding it would fail, so a refusal that
   // names the size proves the header alone was read.
-  const unsigned char png[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H',
-                               'D',  'R', 0,   0,   0x23, 0x28, 0,   0,    0x23, 0x28, 8, 2, 0, 0, 0};
+  const unsigned char png[] = {0x89, 'P', 'N',  'G',  '\r', '\n', 0x1A, '\n', 0,    0,
+                               0,    13,  'I',  'H',  'D',  'R',  0,    0,    0x23, 0x28,
+                               0,    0,   0x23, 0x28, 8,    2,    0,    0,    0};
   std::ofstream(dir / "f0.png", std::ios::binary)
       .write(reinterpret_cast<const char*>(png), sizeof png);
   FrameMailbox box;
@@ -502,7 +502,8 @@ TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarn
   {
     std::ofstream csv(dir / "clip.mkv.timestamps.csv");
     csv << "frame_index,seq_index,capture_ns,publish_ns\n";
-    for (int i = 0; i < 5; ++i) csv << i << "," << i << "," << 5'000'000'000LL + i * 33'333'333LL << ",0\n";
+    for (int i = 0; i < 5; ++i)
+      csv << i << "," << i << "," << 5'000'000'000LL + i * 33'333'333LL << ",0\n";
     csv << "5,5,50000";  // a row torn by a kill: no newline
   }
   auto o = fastFile(file);
@@ -519,7 +520,8 @@ TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarn
   }));
   const auto st = (*source)->status();
   ASSERT_EQ(stamps.size(), 12u) << "every frame plays, not just those the CSV covers";
-  for (int i = 0; i < 5; ++i) EXPECT_EQ(stamps[static_cast<std::size_t>(i)], 5'000'000'000LL + i * 33'333'333LL);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_EQ(stamps[static_cast<std::size_t>(i)], 5'000'000'000LL + i * 33'333'333LL);
   for (std::size_t i = 5; i < stamps.size(); ++i)
     EXPECT_NEAR(static_cast<double>(stamps[i] - stamps[i - 1]), 10e6, 1.5e6)
         << "after the CSV, the container's 100 fps timing";
@@ -901,7 +903,8 @@ TEST(Recorder, AFileSizeLimitStopsTheRecordingAtExactlyTheFramesThatPlay) {
   ::close(fds[1]);
   std::string report;
   char buf[512];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;)
+    report.append(buf, static_cast<std::size_t>(n));
   ::close(fds[0]);
   int status = 0;
   waitpid(pid, &status, 0);

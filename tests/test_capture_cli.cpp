@@ -175,9 +175,9 @@ TEST(RecordCommand, BadInputsEndWithTheFileAndTheReasonWithinFiveSeconds) {
   struct Case {
     std::string file, reason;
   };
-  for (const Case& c : {Case{"absent.mkv", "does not exist"},
-                        Case{"notes.mkv", "is not a video FFmpeg can read"},
-                        Case{"cut.mkv", "ended early at frame "}}) {
+  for (const Case& c :
+       {Case{"absent.mkv", "does not exist"}, Case{"notes.mkv", "is not a video FFmpeg can read"},
+        Case{"cut.mkv", "ended early at frame "}}) {
     const std::string in = (dir / c.file).string();
     for (const std::string& args :
          {"record " + (dir / ("copy_" + c.file)).string() + " --input " + in,
@@ -193,13 +193,14 @@ TEST(RecordCommand, BadInputsEndWithTheFileAndTheReasonWithinFiveSeconds) {
       EXPECT_NE(r.out.find(c.reason), std::string::npos) << args << "\n" << r.out;
     }
   }
-  EXPECT_FALSE(fs::exists(dir / "copy_absent.mkv")) << "a recording that got nothing leaves nothing";
+  EXPECT_FALSE(fs::exists(dir / "copy_absent.mkv"))
+      << "a recording that got nothing leaves nothing";
   EXPECT_FALSE(fs::exists(defaultTimestampsPath(dir / "copy_absent.mkv")));
   EXPECT_FALSE(fs::exists(dir / "c.yaml"));
   // A looping source that never gets a signal: record gives up after --no-signal-timeout-s.
-  auto r = runPeriscope("--set camera.source=file --set camera.file.path=" +
-                        (dir / "absent.mkv").string() + " record " + (dir / "x.mkv").string() +
-                        " --no-signal-timeout-s 1");
+  auto r = runPeriscope(
+      "--set camera.source=file --set camera.file.path=" + (dir / "absent.mkv").string() +
+      " record " + (dir / "x.mkv").string() + " --no-signal-timeout-s 1");
   EXPECT_EQ(r.exit_code, 4) << r.out;
   EXPECT_NE(r.out.find("no signal from file"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
@@ -223,7 +224,7 @@ TEST(RecordCommand, ACopyOfARecordingKeepsItsTimingAndRate) {
   }
   const auto a = captureTimes(orig);
   ASSERT_EQ(a.size(), 20u);
-  for (const fs::path copy : {dir / "copy.mkv", dir / "copy_cfg"}) {
+  for (const fs::path& copy : {dir / "copy.mkv", dir / "copy_cfg"}) {
     const auto b = captureTimes(copy);
     ASSERT_EQ(b.size(), a.size()) << copy;
     for (std::size_t i = 1; i < a.size(); ++i)
@@ -290,8 +291,8 @@ TEST(RecordCommand, AFailedWriteReportsExactlyTheFramesThatDecode) {
                         "--set camera.fps_hz=200 record " + (mnt / "full.mkv").string(),
                     mnt / "full.mkv"});
   // 512 blocks of 1 KiB; SIGXFSZ ignored so the write fails with EFBIG.
-  runs.push_back({"sh -c 'ulimit -f 512; trap \"\" XFSZ; exec " + std::string(PERISCOPE_EXE) +
-                      " " + kSmallSynthetic + "--set camera.fps_hz=200 record " +
+  runs.push_back({"sh -c 'ulimit -f 512; trap \"\" XFSZ; exec " + std::string(PERISCOPE_EXE) + " " +
+                      kSmallSynthetic + "--set camera.fps_hz=200 record " +
                       (dir / "limited.mkv").string() + "'",
                   dir / "limited.mkv"});
   for (const auto& [command, file] : runs) {

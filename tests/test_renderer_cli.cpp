@@ -150,8 +150,8 @@ TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
 // reason, leave no empty output folder; an oversized image is refused from its header.
 TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
   {
-    cv::VideoWriter w(path("whole.mkv"), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
-                      30, cv::Size(1280, 480), true);
+    cv::VideoWriter w(path("whole.mkv"), cv::CAP_FFMPEG,
+                      cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 30, cv::Size(1280, 480), true);
     ASSERT_TRUE(w.isOpened());
     const cv::Mat frame = cv::imread(path("in/0000.png"));
     for (int i = 0; i < 60; ++i) w.write(frame);
@@ -165,17 +165,18 @@ TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
   std::ofstream(path("notes.mkv")) << "plain text\n";
   // A PNG header claiming 8000x8000 and nothing else: refusing it by name and size proves that
   // nothing was decoded.
-  const unsigned char big[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H',
-                               'D', 'R', 0, 0, 0x1F, 0x40, 0, 0, 0x1F, 0x40, 8, 2, 0, 0, 0};
+  const unsigned char big[] = {0x89, 'P', 'N',  'G',  '\r', '\n', 0x1A, '\n', 0,    0,
+                               0,    13,  'I',  'H',  'D',  'R',  0,    0,    0x1F, 0x40,
+                               0,    0,   0x1F, 0x40, 8,    2,    0,    0,    0};
   std::ofstream(path("big.png"), std::ios::binary)
       .write(reinterpret_cast<const char*>(big), sizeof big);
   struct Case {
     std::string file, reason;
   };
-  for (const Case& c : {Case{"absent.mkv", "does not exist"},
-                        Case{"notes.mkv", "is not a video FFmpeg can read"},
-                        Case{"cut.mkv", "ended early at frame "},
-                        Case{"big.png", "8000x8000 is above the limit"}}) {
+  for (const Case& c :
+       {Case{"absent.mkv", "does not exist"}, Case{"notes.mkv", "is not a video FFmpeg can read"},
+        Case{"cut.mkv", "ended early at frame "},
+        Case{"big.png", "8000x8000 is above the limit"}}) {
     const auto t0 = std::chrono::steady_clock::now();
     auto r = periscope::test::runCommand("timeout -s KILL 60 " + std::string(PERISCOPE_EXE) +
                                          " render --reference --display-size 64x36 --input " +
@@ -185,8 +186,9 @@ TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
     EXPECT_LT(s, 5.0) << c.file;
     EXPECT_NE(r.out.find(c.file), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(c.reason), std::string::npos) << r.out;
-    if (c.file != "cut.mkv")
+    if (c.file != "cut.mkv") {
       EXPECT_FALSE(fs::exists(path("out_" + c.file))) << "no empty output folder: " << c.file;
+    }
   }
   auto allowed = runPeriscope("render --reference --display-size 64x36 --allow-truncated --input " +
                               path("cut.mkv"));
@@ -195,8 +197,8 @@ TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
   EXPECT_NE(allowed.out.find("nothing will be written"), std::string::npos) << allowed.out;
   EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --frames -1").exit_code, 0);
   EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --min-psnr -5").exit_code, 0);
-  EXPECT_NE(runPeriscope("render --input " + path("cut.mkv") + " --display-size 99999x10").exit_code,
-            0);
+  EXPECT_NE(
+      runPeriscope("render --input " + path("cut.mkv") + " --display-size 99999x10").exit_code, 0);
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <atomic>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -120,7 +120,8 @@ class FileBackend final : public detail::Backend {
     } else if (!fs::is_regular_file(path, ec)) {
       return core::Error{"recording " + s + " is not a file, folder or frame pattern"};
     } else {
-      if (fs::file_size(path, ec) == 0) return core::Error{"recording " + s + " is empty (0 bytes)"};
+      if (fs::file_size(path, ec) == 0)
+        return core::Error{"recording " + s + " is empty (0 bytes)"};
       // FFmpeg only: the other backends (GStreamer, image sequences) would guess at a file
       // that is not a video, and print their own noise.
       if (!video_.open(s, cv::CAP_FFMPEG) || !video_.isOpened())
@@ -129,7 +130,8 @@ class FileBackend final : public detail::Backend {
       const int h = static_cast<int>(video_.get(cv::CAP_PROP_FRAME_HEIGHT));
       if (auto st = checkFrameSize(w, h, "recording " + s); !st) return st;
       const double count = video_.get(cv::CAP_PROP_FRAME_COUNT);
-      if (count > 0 && count < 1e12) expected_frames_ = static_cast<std::int64_t>(std::llround(count));
+      if (count > 0 && count < 1e12)
+        expected_frames_ = static_cast<std::int64_t>(std::llround(count));
       const double fps = video_.get(cv::CAP_PROP_FPS);
       if (fps > 0 && fps < 1000) video_fps_hz_ = fps;
     }
@@ -142,8 +144,12 @@ class FileBackend final : public detail::Backend {
       timestamps_ = std::move(*ts);
     }
     const double csv_rate_hz = medianRateHz(timestamps_);
-    const double rate_hz =
-        csv_rate_hz > 0 ? csv_rate_hz : (video_fps_hz_ > 0 ? video_fps_hz_ : options_.fps_hz);
+    // The container's declared rate, unless the recorded intervals show it is wrong (more than
+    // 5 % off: a recorder that declared the configured rate, not the camera's); the intervals
+    // alone for image folders; fps_hz when nothing says.
+    double rate_hz = video_fps_hz_ > 0 ? video_fps_hz_ : options_.fps_hz;
+    if (csv_rate_hz > 0 && (video_fps_hz_ <= 0 || std::abs(csv_rate_hz / video_fps_hz_ - 1) > 0.05))
+      rate_hz = csv_rate_hz;
     period_ns_ = static_cast<core::DurationNs>(1e9 / rate_hz);
     frame_rate_hz_.store(rate_hz, std::memory_order_relaxed);
     if (expected_frames_ > 0 && !timestamps_.empty() &&
@@ -178,10 +184,10 @@ class FileBackend final : public detail::Backend {
         // 2 % (at least one frame) is a truncated or corrupt file, not an end.
         if (!got && expected_frames_ > 0 &&
             index_ < expected_frames_ - std::max<std::int64_t>(1, expected_frames_ / 50))
-          return {detail::ReadOutcome::kError,
-                  "ended early at frame " + std::to_string(index_) + " of " +
-                      std::to_string(expected_frames_) + ": decode failed in " +
-                      options_.path.string() + " (truncated or corrupt)"};
+          return {detail::ReadOutcome::kError, "ended early at frame " + std::to_string(index_) +
+                                                   " of " + std::to_string(expected_frames_) +
+                                                   ": decode failed in " + options_.path.string() +
+                                                   " (truncated or corrupt)"};
       }
       if (got) break;
       if (index_ == 0)
@@ -191,8 +197,9 @@ class FileBackend final : public detail::Backend {
                 "end of recording after " + std::to_string(index_) + " frames"};
       if (auto st = rewind(); !st) return {detail::ReadOutcome::kError, st.error().message};
     }
-    if (auto st = checkFrameSize(image_.cols, image_.rows,
-                                 "frame " + std::to_string(index_) + " of " + options_.path.string());
+    if (auto st =
+            checkFrameSize(image_.cols, image_.rows,
+                           "frame " + std::to_string(index_) + " of " + options_.path.string());
         !st)
       return {detail::ReadOutcome::kError, st.error().message};
     if (image_.depth() != CV_8U || !detail::copyMatToFrame(image_, frame))
@@ -224,7 +231,8 @@ class FileBackend final : public detail::Backend {
     if (images_.empty()) {
       video_.release();
       const std::string s = options_.path.string();
-      if (!video_.open(s, cv::CAP_FFMPEG)) return core::Error{"cannot reopen recording " + s + " to loop"};
+      if (!video_.open(s, cv::CAP_FFMPEG))
+        return core::Error{"cannot reopen recording " + s + " to loop"};
     }
     index_ = 0;
     first_pts_ms_ = last_csv_pts_ms_ = -1;
@@ -262,10 +270,10 @@ class FileBackend final : public detail::Backend {
       const double anchor_pts_ms = rows > 0 ? last_csv_pts_ms_ : first_pts_ms_;
       const std::int64_t anchor_index = rows > 0 ? rows - 1 : 0;
       if (rows == 0 && i == 0 && release_base_ns_ == 0) release_base_ns_ = core::Clock::nowNs();
-      const core::TimestampNs anchor_ns =
-          rows > 0 ? timestamps_.back() : release_base_ns_;
+      const core::TimestampNs anchor_ns = rows > 0 ? timestamps_.back() : release_base_ns_;
       if (pts_ms >= 0 && anchor_pts_ms >= 0 && pts_ms > anchor_pts_ms)
-        raw = anchor_ns + static_cast<core::DurationNs>(std::llround((pts_ms - anchor_pts_ms) * 1e6));
+        raw =
+            anchor_ns + static_cast<core::DurationNs>(std::llround((pts_ms - anchor_pts_ms) * 1e6));
       else
         raw = anchor_ns + (i - anchor_index) * period_ns_;
     }

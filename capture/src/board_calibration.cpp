@@ -56,6 +56,11 @@ const cv::TermCriteria kCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS
 // The stereo step only solves the 6-dof relative pose (intrinsics fixed); OpenCV's fisheye
 // stereo solver is slow per iteration, and converges well before this.
 const cv::TermCriteria kStereoCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-8);
+// Stops before the first iteration (any change is below epsilon): only the per-view
+// initialisation runs. One view alone must not be iterated: its update is underdetermined and
+// the next initialisation would fail on good views too.
+const cv::TermCriteria kInitialisationOnly(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 1,
+                                           1e300);
 
 }  // namespace
 
@@ -203,8 +208,7 @@ core::Result<EyeCalibrationResult> calibrateEyeIn(const std::vector<BoardView>& 
   if (views.size() < 4)
     return core::Error{stage + " needs at least 4 accepted views, got " +
                        std::to_string(views.size())};
-  if (model != core::DistortionModel::kFisheye &&
-      model != core::DistortionModel::kRadialTangential)
+  if (model != core::DistortionModel::kFisheye && model != core::DistortionModel::kRadialTangential)
     return core::Error{"calibration: choose the fisheye or radial-tangential model"};
   const auto pts = boardPoints(board);
   std::vector<std::vector<cv::Point2f>> image;
@@ -230,9 +234,7 @@ core::Result<EyeCalibrationResult> calibrateEyeIn(const std::vector<BoardView>& 
   };
   Subset active = allOf(views.size());
   const Step full = [&](const Subset& sub) { calibrate(sub, kCriteria, true); };
-  const Step solo = [&](const Subset& sub) {
-    calibrate(sub, cv::TermCriteria(cv::TermCriteria::COUNT, 1, 0), false);
-  };
+  const Step solo = [&](const Subset& sub) { calibrate(sub, kInitialisationOnly, false); };
   if (auto st = runDroppingViews(active, full, solo, stage, out.dropped); !st) return st.error();
   return out;
 }
@@ -270,7 +272,8 @@ core::Result<StereoCalibrationResult> calibrateStereo(const std::vector<BoardVie
           positions.push_back(d.index);
         }
         std::sort(positions.rbegin(), positions.rend());
-        for (std::size_t p : positions) active.erase(active.begin() + static_cast<std::ptrdiff_t>(p));
+        for (std::size_t p : positions)
+          active.erase(active.begin() + static_cast<std::ptrdiff_t>(p));
         changed = true;
       }
       (eye == 0 ? l : r) = std::move(cal);
@@ -314,9 +317,7 @@ core::Result<StereoCalibrationResult> calibrateStereo(const std::vector<BoardVie
     }
   };
   const Step full = [&](const Subset& sub) { stereo(sub, kStereoCriteria, true); };
-  const Step solo = [&](const Subset& sub) {
-    stereo(sub, cv::TermCriteria(cv::TermCriteria::COUNT, 1, 0), false);
-  };
+  const Step solo = [&](const Subset& sub) { stereo(sub, kInitialisationOnly, false); };
   std::vector<DroppedView> stereo_dropped;
   if (auto st = runDroppingViews(active, full, solo, "stereo calibration", stereo_dropped); !st)
     return st.error();

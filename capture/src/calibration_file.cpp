@@ -178,8 +178,8 @@ core::Result<core::StereoCalibration> loadStereoCalibration(const std::filesyste
     c.origin = static_cast<std::string>(origin);
     c.rms_px = static_cast<double>(rms);
     // Per-eye RMS came later: files without it load with -1 (unknown).
-    for (auto [key, value] : {std::pair{"left_rms_px", &c.left_rms_px},
-                              std::pair{"right_rms_px", &c.right_rms_px}}) {
+    for (auto [key, value] :
+         {std::pair{"left_rms_px", &c.left_rms_px}, std::pair{"right_rms_px", &c.right_rms_px}}) {
       const cv::FileNode n = root[key];
       if (!n.empty() && n.isReal()) *value = static_cast<double>(n);
     }

@@ -50,8 +50,8 @@ core::Result<std::optional<ImageHeader>> readJpeg(std::ifstream& in, const fs::p
     if (!in.read(reinterpret_cast<char*>(len_bytes), 2)) break;
     const int length = bigEndian16(len_bytes);
     if (length < 2) return malformed(file, "JPEG", "has a segment shorter than its length field");
-    const bool start_of_frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 &&
-                                marker != 0xC8 && marker != 0xCC;
+    const bool start_of_frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (start_of_frame) {
       unsigned char sof[5];
       if (!in.read(reinterpret_cast<char*>(sof), 5)) break;

@@ -91,8 +91,7 @@ struct MatroskaWriter {
     encoder->gop_size = 1;  // every frame a keyframe: each decodes alone, a cut loses one frame
     encoder->level = 3;     // FFV1 version 3: per-slice CRCs, slice threads
     encoder->thread_count = 0;
-    if (format->oformat->flags & AVFMT_GLOBALHEADER)
-      encoder->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    if (format->oformat->flags & AVFMT_GLOBALHEADER) encoder->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     av_opt_set_int(encoder->priv_data, "slicecrc", 1, 0);
     if (int e = avcodec_open2(encoder, codec, nullptr); e < 0)
       return core::Error{"cannot open the FFV1 encoder for " + file + ": " + avError(e)};
@@ -256,8 +255,8 @@ core::Status Recorder::write(const core::StereoFrame& frame) {
   Impl& m = *impl_;
   if (m.finished) return core::Error{"recording " + m.path.string() + " is already finished"};
   if (m.failed)
-    return core::Error{"recording " + m.path.string() + " stopped at " +
-                       std::to_string(m.frames) + " frames after a failed write"};
+    return core::Error{"recording " + m.path.string() + " stopped at " + std::to_string(m.frames) +
+                       " frames after a failed write"};
   if (!m.started) {
     m.width_px = frame.width_px;
     m.height_px = frame.height_px;
@@ -300,11 +299,10 @@ core::Status Recorder::write(const core::StereoFrame& frame) {
     }
   }
   char row[96];
-  const int n = std::snprintf(row, sizeof row, "%lld,%lld,%lld,%lld\n",
-                              static_cast<long long>(m.frames),
-                              static_cast<long long>(frame.sequence),
-                              static_cast<long long>(frame.capture_ns),
-                              static_cast<long long>(frame.publish_ns));
+  const int n = std::snprintf(
+      row, sizeof row, "%lld,%lld,%lld,%lld\n", static_cast<long long>(m.frames),
+      static_cast<long long>(frame.sequence), static_cast<long long>(frame.capture_ns),
+      static_cast<long long>(frame.publish_ns));
   if (!writeAll(m.csv_fd, row, static_cast<std::size_t>(n))) {
     const std::string why = std::strerror(errno);
     // The frame is in the video but its row is not: take the frame back out too.

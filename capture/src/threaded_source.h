@@ -32,7 +32,7 @@ class Backend {
   // Fills pixels, geometry and capture_ns; the runner sets sequence and publishes.
   virtual ReadResult read(core::StereoFrame& frame) = 0;
   virtual void close() noexcept = 0;
-  virtual std::string detail() const { return {}; }  // any thread; for SourceStatus::detail
+  virtual std::string detail() const { return {}; }   // any thread; for SourceStatus::detail
   virtual std::string warning() const { return {}; }  // any thread; for SourceStatus::warning
   virtual double frameRateHz() const { return 0; }    // any thread; 0 while unknown
   // False: a failed open() or read is final (state kFailed, no reopen). A one-shot replay

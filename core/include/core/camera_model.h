@@ -48,7 +48,7 @@ struct StereoCalibration {
   Eigen::Vector3d right_from_left_mm = Eigen::Vector3d(-30, 0, 0);  // OpenCV's T, millimetres
   double rms_px = -1;  // reprojection RMS of the calibration; -1 when not calibrated
   double left_rms_px = -1, right_rms_px = -1;  // each eye's own calibration RMS; -1 unknown
-  std::string origin;  // "default (approximate)", a file path, ...
+  std::string origin;                          // "default (approximate)", a file path, ...
 };
 
 // Ray in the camera frame (need not be unit) -> distorted pixel. nullopt if the ray does not
