@@ -3,6 +3,7 @@
 // calibrated with OpenCV and must give back the model; plus calibration file round trips.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <array>
@@ -10,6 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -203,15 +206,106 @@ TEST(BoardCalibration, StereoPairRecoversTheBaseline) {
     }
   }
   ASSERT_GE(l.size(), 8u);
-  auto c = calibrateStereo(l, r, testBoard(), kW, kH, core::DistortionModel::kFisheye);
-  ASSERT_TRUE(c.ok()) << c.error().message;
+  auto result = calibrateStereo(l, r, testBoard(), kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_TRUE(result->dropped.empty());
+  const core::StereoCalibration* c = &result->calibration;
   EXPECT_LT(c->rms_px, 0.3);
+  EXPECT_GT(c->left_rms_px, 0);
+  EXPECT_GT(c->right_rms_px, 0);
   EXPECT_NEAR(c->right_from_left_mm.x(), -60, 0.6);
   EXPECT_NEAR(c->right_from_left_mm.y(), 0, 0.6);
   EXPECT_NEAR(c->right_from_left_mm.z(), 0, 1.0);
   // Rectification rotations are proper rotations.
   EXPECT_NEAR(c->left.R_rect_cam.determinant(), 1, 1e-6);
   EXPECT_NEAR(c->right.R_rect_cam.determinant(), 1, 1e-6);
+}
+
+// A view that breaks OpenCV 4.6's fisheye initialisation: InitExtrinsics asserts
+// "fabs(norm_u1) > 0" when a view's initial pose comes out NaN. Real off-axis views reach it
+// through a diverging homography refinement, but only on a knife edge of their exact corner
+// positions; a NaN corner (what a faulty detector or a corrupt view file would give) reaches the
+// same assertion every time. That OpenCV alone fails on the set is asserted, so the test cannot
+// pass on a view that is not degenerate.
+BoardView degenerateView(BoardView good) {
+  good.corners_px[17].x() = std::numeric_limits<float>::quiet_NaN();
+  return good;
+}
+
+bool plainFisheyeFails(const std::vector<BoardView>& views, const BoardSpec& b) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  for (const auto& v : views) {
+    std::vector<cv::Point3f> o;
+    for (int r = 0; r < b.inner_rows; ++r)
+      for (int c = 0; c < b.inner_columns; ++c)
+        o.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm), 0);
+    object.push_back(o);
+    std::vector<cv::Point2f> i;
+    for (const auto& p : v.corners_px) i.emplace_back(p.x(), p.y());
+    image.push_back(i);
+  }
+  cv::Mat K, D;
+  std::vector<cv::Mat> rv, tv;
+  try {
+    cv::fisheye::calibrate(object, image, cv::Size(kW, kH), K, D, rv, tv,
+                           cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW);
+  } catch (const cv::Exception&) {
+    return true;
+  }
+  return false;
+}
+
+TEST(BoardCalibration, ADegenerateViewIsDroppedByNameAndFisheyeCalibrationSucceeds) {
+  const auto truth = trueFisheye();
+  const auto rays = rayMap(truth);
+  const auto board = testBoard();
+  // 12 good stereo views (right eye 60 mm over) with the degenerate one at position 4.
+  std::vector<Pose> poses = viewPoses(board);
+  poses.resize(12);
+  std::vector<BoardView> left, right;
+  for (const auto& pose : poses) {
+    Pose r = pose;
+    r.t += Eigen::Vector3d(-60, 0, 0);
+    const cv::Mat li = renderBoard(rays, board, pose), ri = renderBoard(rays, board, r);
+    auto l = detectBoard(li.data, kW, kH, li.step, board);
+    auto rv = detectBoard(ri.data, kW, kH, ri.step, board);
+    if (l && rv) {
+      left.push_back(*l);
+      right.push_back(*rv);
+    }
+  }
+  ASSERT_GE(left.size(), 10u);
+  const std::size_t bad = 4;
+  left.insert(left.begin() + bad, degenerateView(left[2]));
+  right.insert(right.begin() + bad, degenerateView(right[2]));
+  ASSERT_TRUE(plainFisheyeFails(left, board)) << "OpenCV alone fails on this set";
+
+  auto eye = calibrateEye(left, board, kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(eye.ok()) << eye.error().message;
+  ASSERT_EQ(eye->dropped.size(), 1u);
+  EXPECT_EQ(eye->dropped[0].index, bad);
+  EXPECT_NE(eye->dropped[0].reason.find("initialisation fails on this view"), std::string::npos)
+      << eye->dropped[0].reason;
+  EXPECT_NE(eye->dropped[0].reason.find("InitExtrinsics"), std::string::npos)
+      << eye->dropped[0].reason;
+  EXPECT_LT(eye->rms_px, 0.25);
+  EXPECT_NEAR(eye->intrinsics.fx_px, truth.fx_px, 0.01 * truth.fx_px);
+
+  // Stereo: the pair leaves both eyes; per-eye RMS comes back next to the stereo RMS.
+  auto stereo = calibrateStereo(left, right, board, kW, kH, core::DistortionModel::kFisheye);
+  ASSERT_TRUE(stereo.ok()) << stereo.error().message;
+  ASSERT_EQ(stereo->dropped.size(), 1u);
+  EXPECT_EQ(stereo->dropped[0].index, bad);
+  EXPECT_EQ(stereo->dropped[0].reason.rfind("left eye: initialisation fails", 0), 0u)
+      << stereo->dropped[0].reason;
+  const auto& c = stereo->calibration;
+  EXPECT_GT(c.left_rms_px, 0);
+  EXPECT_LT(c.left_rms_px, 0.3);
+  EXPECT_GT(c.right_rms_px, 0);
+  EXPECT_LT(c.right_rms_px, 0.3);
+  EXPECT_LT(c.rms_px, 0.3);
+  EXPECT_NEAR(c.right_from_left_mm.x(), -60, 1.0);
 }
 
 TEST(BoardCalibration, RejectsPartialAndBlurryViewsWithAReason) {
@@ -245,6 +339,8 @@ core::StereoCalibration sampleCalibration() {
       Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
   c.right_from_left_mm = {-61.2, 0.75, 1.7};
   c.rms_px = 0.31;
+  c.left_rms_px = 0.21;
+  c.right_rms_px = 0.23;
   c.origin = "unit test";
   return c;
 }
@@ -259,6 +355,8 @@ TEST(CalibrationFile, YamlRoundTripsExactly) {
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->origin, "unit test");
   EXPECT_DOUBLE_EQ(back->rms_px, 0.31);
+  EXPECT_DOUBLE_EQ(back->left_rms_px, 0.21);
+  EXPECT_DOUBLE_EQ(back->right_rms_px, 0.23);
   EXPECT_TRUE(back->right_from_left_mm.isApprox(c.right_from_left_mm, 1e-12));
   EXPECT_TRUE(back->left.R_rect_cam.isApprox(c.left.R_rect_cam, 1e-12));
   EXPECT_EQ(back->left.intrinsics.model, core::DistortionModel::kFisheye);
@@ -349,9 +447,26 @@ TEST(CalibrateCommand, StereoRecordingToYaml) {
   auto c = loadStereoCalibration(yaml);
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_LT(c->rms_px, 0.5);
+  EXPECT_GT(c->left_rms_px, 0) << "per-eye RMS is stored";
+  EXPECT_GT(c->right_rms_px, 0);
+  EXPECT_NE(out.find("left eye"), std::string::npos) << out;
   EXPECT_NEAR(c->left.intrinsics.fx_px, trueFisheye().fx_px, 0.01 * trueFisheye().fx_px);
   EXPECT_NEAR(c->right_from_left_mm.x(), -60, 1.0);
   EXPECT_EQ(c->left.intrinsics.width_px, kW);
+}
+
+// A missing input fails at once, naming the file, and writes nothing.
+TEST(CalibrateCommand, AMissingInputFailsAtOnce) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("periscope_test_capture_calib_missing_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto missing = test::runPeriscope("calibrate --input " + (dir / "absent.mkv").string() +
+                                          " -o " + (dir / "x.yaml").string());
+  EXPECT_EQ(missing.exit_code, 1) << missing.out;
+  EXPECT_NE(missing.out.find("absent.mkv does not exist"), std::string::npos) << missing.out;
+  EXPECT_FALSE(fs::exists(dir / "x.yaml"));
+  fs::remove_all(dir);
 }
 
 }  // namespace
