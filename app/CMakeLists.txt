@@ -23,6 +23,7 @@ add_library(periscope_app_lib STATIC
   run/run_session.cpp
   run/run_summary.cpp
   cmd_experiment.cpp
+  cmd_predict.cpp
   experiment/experiment_grid.cpp
   experiment/experiment_runner.cpp
 )

@@ -32,5 +32,6 @@ void addRenderCommand(CLI::App& app, CommandContext& ctx);
 void addAudioCommand(CLI::App& app, CommandContext& ctx);
 void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
 void addExperimentCommand(CLI::App& app, CommandContext& ctx);
+void addPredictCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

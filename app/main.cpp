@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   app::addAudioCommand(cli, ctx);
   app::addSimRobotCommand(cli, ctx);
   app::addExperimentCommand(cli, ctx);
+  app::addPredictCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);

@@ -21,6 +21,7 @@ endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
 periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)
+periscope_bench(bench_prediction SOURCES bench_prediction.cpp LIBS periscope::robotlink)
 periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)

@@ -68,7 +68,8 @@ void BM_Irb140Singularity(benchmark::State& state) {
 }
 BENCHMARK(BM_Irb140Singularity);
 
-// Predictor accuracy on the synthetic generator: 500 Hz samples with 0.01° noise, 10 minutes,
+// The low-passed constant-velocity model's accuracy on the synthetic generator (the default
+// Kalman model is judged on the independent corpus in bench_prediction): 500 Hz samples with 0.01° noise, 10 minutes,
 // predicted `horizon` ahead and compared with the noise-free truth then. "fast" = the sample
 // or its target time lies in a quick turn (up to 600 °/s); "natural" = neither does.
 // Arguments: horizon_ms, use_acceleration (0/1), smoothing_ms.
@@ -82,8 +83,10 @@ void BM_PredictorAccuracy(benchmark::State& state) {
   double sq[2] = {0, 0}, worst[2] = {0, 0};
   long n[2] = {0, 0};
   for (auto _ : state) {
-    PosePredictor pred(
-        {.horizon_ms = horizon_ms, .use_acceleration = accel, .smoothing_ms = smoothing_ms});
+    PosePredictor pred({.horizon_ms = horizon_ms,
+                        .use_acceleration = accel,
+                        .smoothing_ms = smoothing_ms,
+                        .model = "constant_velocity"});
     const core::DurationNs h = core::msToNs(horizon_ms);
     for (core::DurationNs t = 0; t < core::sToNs(600); t += 2'000'000) {
       pred.addSample(motion.measured(t));

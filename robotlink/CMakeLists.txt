@@ -6,6 +6,8 @@ add_library(periscope_robotlink
   src/robotlink_config.cpp
   src/pose_source.cpp
   src/pose_predictor.cpp
+  src/eval/head_motion_corpus.cpp
+  src/eval/prediction_eval.cpp
   src/head_mapping.cpp
   src/safety_limiter.cpp
   src/log/pose_log.cpp

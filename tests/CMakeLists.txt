@@ -33,6 +33,9 @@ periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::cor
 
 periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope_app_lib)
 periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink)
+periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::robotlink)
+target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_prediction periscope)
 
 # IRC5 protocols, the virtual controller and the fault cases (robotlink2).
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp

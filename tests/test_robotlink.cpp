@@ -474,7 +474,10 @@ TEST(OpenHmdPoseSource, UnknownDeviceNamesWhatExists) {
 // ---------------------------------------------------------------- prediction
 
 TEST(PosePredictor, ConstantAngularVelocityIsPredictedExactly) {
-  PosePredictor pred({.horizon_ms = 40, .use_acceleration = false, .smoothing_ms = 8});
+  PosePredictor pred({.horizon_ms = 40,
+                      .use_acceleration = false,
+                      .smoothing_ms = 8,
+                      .model = "constant_velocity"});
   const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, -0.2).normalized();
   const double w = degToRad(200);
   for (int i = 0; i <= 200; ++i) {
@@ -495,7 +498,10 @@ TEST(PosePredictor, ConstantAngularVelocityIsPredictedExactly) {
 
 TEST(PosePredictor, AccelerationModelHelpsUnderConstantAcceleration) {
   auto run = [](bool accel) {
-    PosePredictor pred({.horizon_ms = 40, .use_acceleration = accel, .smoothing_ms = 4});
+    PosePredictor pred({.horizon_ms = 40,
+                        .use_acceleration = accel,
+                        .smoothing_ms = 4,
+                        .model = "constant_velocity"});
     const double a = degToRad(1000);  // rad/s²
     for (int i = 0; i <= 100; ++i) {
       core::Pose p;

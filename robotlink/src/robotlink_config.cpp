@@ -36,7 +36,32 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
   b.value("use_acceleration", c.use_acceleration,
           "Extrapolate with constant angular acceleration instead of constant velocity");
   b.value("smoothing_ms", c.smoothing_ms, {0.0, 200.0},
-          "Time constant of the velocity estimate's low-pass filter, milliseconds");
+          "Time constant of the velocity low-pass (constant_velocity; position in both), ms");
+  b.choice("model", c.model, {"kalman", "constant_velocity"},
+           "Orientation model: Kalman filter (measured best, docs/prediction.md) or the low-passed "
+           "constant velocity");
+  b.value("measurement_noise_deg", c.measurement_noise_deg, {0.0, 5.0},
+          "kalman: orientation noise per axis, 1 sigma, degrees; 0 estimates it from the samples");
+  b.value("jerk_density_deg2_s5", c.jerk_density_deg2_s5, {1.0, 1.0e10},
+          "kalman: spectral density of the white jerk the motion model assumes, deg^2/s^5");
+  b.value("innovation_gain", c.innovation_gain, {0.0, 6.0},
+          "kalman: the jerk density grows by (recent innovation / expected)^this when above 1");
+  b.value("innovation_window_ms", c.innovation_window_ms, {0.0, 2000.0},
+          "kalman: averaging time of that innovation ratio, milliseconds");
+  b.value("jerk_speed_scale_deg_s", c.jerk_speed_scale_deg_s, {0.0, 10000.0},
+          "kalman: the jerk density also grows by 1 + (speed / this)^2; 0: not with speed");
+  b.value("harmonic", c.harmonic,
+          "kalman: extrapolate as an oscillation at the motion's recent frequency (a quarter "
+          "period at most) instead of fading acceleration");
+  b.value("frequency_window_ms", c.frequency_window_ms, {1.0, 5000.0},
+          "kalman: averaging time of that frequency estimate, milliseconds");
+  b.value("acceleration_decay_ms", c.acceleration_decay_ms, {0.0, 10000.0},
+          "kalman without harmonic: time constant the acceleration fades with over the horizon, "
+          "ms; 0: velocity only");
+  b.value("use_gyro", c.use_gyro,
+          "kalman: fuse the pose source's angular velocity when it reports one");
+  b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},
+          "kalman: that angular velocity's noise per axis, 1 sigma, degrees per second");
 }
 
 void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c) {

@@ -26,9 +26,12 @@ struct PoseLog {
   core::TimestampNs endNs() const { return samples.back().time_ns; }
 };
 
-// `what` names the text in errors (a file name). At least one sample is required.
-core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what);
-core::Result<PoseLog> readPoseLog(const std::filesystem::path& file);
+// `what` names the text in errors (a file name). At least one sample is required. With
+// `max_norm_error` >= 0 a quaternion whose norm is further than that from 1 is an error naming
+// the line (for evaluation, where a silently renormalised sample would hide a broken log).
+core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what,
+                                   double max_norm_error = -1.0);
+core::Result<PoseLog> readPoseLog(const std::filesystem::path& file, double max_norm_error = -1.0);
 
 // The pose at `time_ns`: linear in position, slerp in orientation between the two keys around
 // it (not the nearest key); the first/last sample outside the log's span. O(log n).

@@ -5,6 +5,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -43,7 +44,8 @@ std::string where(std::string_view what, std::size_t line_no) {
 
 }  // namespace
 
-core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what) {
+core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what,
+                                   double max_norm_error) {
   PoseLog log;
   std::vector<std::string_view> lines;
   for (std::size_t start = 0; start < text.size();) {
@@ -98,7 +100,13 @@ core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what)
     core::Pose p;
     p.time_ns = csv ? static_cast<core::TimestampNs>(std::llround(v[0])) : core::sToNs(v[0]);
     p.position_mm = Eigen::Vector3d(v[1], v[2], v[3]);
-    auto q = core::normalizedQuaternion(Eigen::Quaterniond(v[4], v[5], v[6], v[7]));
+    const Eigen::Quaterniond raw(v[4], v[5], v[6], v[7]);
+    if (max_norm_error >= 0.0 && std::abs(raw.norm() - 1.0) > max_norm_error) {
+      char norm[32];
+      std::snprintf(norm, sizeof norm, "%.6g", raw.norm());
+      return core::Error{where(what, n + 1) + ": quaternion is not unit (norm " + norm + ")"};
+    }
+    auto q = core::normalizedQuaternion(raw);
     if (!q) return core::Error{where(what, n + 1) + ": " + q.error().message};
     p.orientation = *q;
     if (!log.samples.empty() && p.time_ns <= log.samples.back().time_ns) {
@@ -110,12 +118,12 @@ core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what)
   return log;
 }
 
-core::Result<PoseLog> readPoseLog(const std::filesystem::path& file) {
+core::Result<PoseLog> readPoseLog(const std::filesystem::path& file, double max_norm_error) {
   std::ifstream in(file, std::ios::binary);
   if (!in) return core::Error{"cannot open pose log " + file.string()};
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parsePoseLog(ss.str(), file.string());
+  return parsePoseLog(ss.str(), file.string(), max_norm_error);
 }
 
 core::Pose samplePoseLog(const PoseLog& log, core::TimestampNs time_ns) {
