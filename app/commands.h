@@ -33,5 +33,6 @@ void addAudioCommand(CLI::App& app, CommandContext& ctx);
 void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
 void addExperimentCommand(CLI::App& app, CommandContext& ctx);
 void addEstopCommand(CLI::App& app, CommandContext& ctx);
+void addPredictCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   app::addSimRobotCommand(cli, ctx);
   app::addExperimentCommand(cli, ctx);
   app::addEstopCommand(cli, ctx);
+  app::addPredictCommand(cli, ctx);
 
   try {
     cli.parse(argc, argv);
