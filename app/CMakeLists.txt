@@ -6,6 +6,7 @@ add_library(periscope_app_lib STATIC
   cmd_config.cpp
   sim_cell/scene.cpp
   sim_cell/virtual_camera.cpp
+  sim_cell/gl_virtual_camera.cpp
   cmd_record_pose.cpp
   cmd_analyze.cpp
   cmd_record.cpp

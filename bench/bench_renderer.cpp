@@ -1,5 +1,7 @@
-// bench/bench_renderer.cpp — offline distortion of a 1280x480 frame to 1920x1080 (DK2): the
-// GPU pass (EGL headless) next to cv::remap doing the same mapping on the CPU, in one run.
+// bench/bench_renderer.cpp — offline distortion of a 1280x480 frame to 1920x1080 and 2160x1200
+// (the DK2's screen at both resolutions): the GPU pass (EGL headless) with the lens table and
+// with the whole mapping per pixel, next to cv::remap doing the same mapping on the CPU, in one
+// run. range(0) is the display width, range(1) its height.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
@@ -14,11 +16,12 @@ namespace {
 
 using namespace periscope;
 
-renderer::DistortionSetup dk2Setup() {
+renderer::DistortionSetup dk2Setup(int display_w_px = 1920, int display_h_px = 1080) {
   renderer::ViewOptions v;
   v.delta_R[0] = v.delta_R[1] = renderer::viewRotationFromYawPitchRollDeg(3, -2, 1);
-  auto s = renderer::makeDistortionSetup(renderer::dk2Profile(),
-                                         core::approximateOvrvisionCalibration(), v);
+  auto s = renderer::makeDistortionSetup(
+      renderer::withResolution(renderer::dk2Profile(), display_w_px, display_h_px),
+      core::approximateOvrvisionCalibration(), v);
   return *s;  // the built-in profile and default camera are valid
 }
 
@@ -35,14 +38,16 @@ core::StereoFrame testFrame() {
 }
 
 // Upload + distortion pass + glFinish per frame; GPU time from the timer-query ring.
-void BM_GpuDistortion(benchmark::State& state) {
+void gpuDistortion(benchmark::State& state, bool lens_table) {
   auto ctx = renderer::HeadlessContext::create();
   if (!ctx) {
     state.SkipWithError(ctx.error().message.c_str());
     return;
   }
-  const auto setup = dk2Setup();
-  auto r = renderer::DistortionRenderer::create(setup, core::PixelFormat::kBgr8, {});
+  const auto setup = dk2Setup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  renderer::GpuRendererOptions options;
+  options.lens_table = lens_table;
+  auto r = renderer::DistortionRenderer::create(setup, core::PixelFormat::kBgr8, options);
   auto target = renderer::OffscreenTarget::create(setup.display_w_px, setup.display_h_px);
   if (!r || !target) {
     state.SkipWithError(r ? target.error().message.c_str() : r.error().message.c_str());
@@ -69,13 +74,34 @@ void BM_GpuDistortion(benchmark::State& state) {
   state.counters["upload_ms"] = upload_ms / static_cast<double>(state.iterations());
   state.SetLabel((*ctx)->description());
 }
-BENCHMARK(BM_GpuDistortion)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// The per-frame path: lens table precomputed, rotation + camera model per pixel.
+void BM_GpuDistortion(benchmark::State& state) {
+  gpuDistortion(state, true);
+}
+BENCHMARK(BM_GpuDistortion)
+    ->Args({1920, 1080})
+    ->Args({2160, 1200})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// The one-pass shader (renderer.lens_table = false): the whole mapping per pixel and channel.
+void BM_GpuDistortionDirect(benchmark::State& state) {
+  gpuDistortion(state, false);
+}
+BENCHMARK(BM_GpuDistortionDirect)
+    ->Args({1920, 1080})
+    ->Args({2160, 1200})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 // cv::remap with the same mapping: one precomputed fixed-point map per colour channel
 // (chromatic aberration), two threads, bilinear, black outside.
 void BM_CvRemapSameMapping(benchmark::State& state) {
   cv::setNumThreads(2);
-  const auto setup = dk2Setup();
+  const auto setup = dk2Setup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const auto frame = testFrame();
   const cv::Mat src(frame.height_px, frame.width_px, CV_8UC3,
                     const_cast<std::uint8_t*>(frame.pixels.data()));
@@ -101,7 +127,12 @@ void BM_CvRemapSameMapping(benchmark::State& state) {
     benchmark::DoNotOptimize(merged.data);
   }
 }
-BENCHMARK(BM_CvRemapSameMapping)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_CvRemapSameMapping)
+    ->Args({1920, 1080})
+    ->Args({2160, 1200})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 // cv::remap with one map for all three channels (no chromatic aberration): the usual baseline.
 void BM_CvRemapOneMap(benchmark::State& state) {

@@ -17,6 +17,10 @@
 #include "analysis/run_analysis.h"
 #include "app/app_config.h"
 #include "app/run/run_session.h"
+#include "app/run/virtual_camera_source.h"
+#include "app/sim_cell/gl_virtual_camera.h"
+#include "app/sim_cell/virtual_camera.h"
+#include "renderer/headless_context.h"
 #include "robotlink/head_mapping.h"
 
 namespace {
@@ -24,7 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace periscope;
 
-constexpr double kRunSeconds = 20.0;  // τ of smooth head motion needs many seconds
+constexpr double kRunSeconds = 20.0;    // τ of smooth head motion needs many seconds
+constexpr double kFpsRunSeconds = 6.0;  // frame rate: a steady state, not a step response
 
 struct BenchRun {
   fs::path dir;
@@ -35,7 +40,8 @@ struct BenchRun {
 // One headless run of the simulated cell with `extra` overrides, analysed; nullopt (and the
 // benchmark marked as failed) on any error.
 std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name,
-                                const std::vector<std::string>& extra) {
+                                const std::vector<std::string>& extra,
+                                double seconds = kRunSeconds) {
   BenchRun r;
   r.dir = fs::temp_directory_path() /
           ("periscope_bench_run_" + name + "_" + std::to_string(::getpid()));
@@ -47,7 +53,7 @@ std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name
                                 "audio.enabled=false",
                                 "run.engage_at_start=true",
                                 "robot.mode=sim",
-                                "run.seconds=" + std::to_string(kRunSeconds),
+                                "run.seconds=" + std::to_string(seconds),
                                 "telemetry.directory=\"" + r.dir.string() + "\""};
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = app::loadAppConfig(std::nullopt, o);
@@ -197,6 +203,103 @@ void BM_SoftwareAddedLatency(benchmark::State& state) {
   fs::remove_all(r->dir);
 }
 
+// One stage's distribution from a run summary, or nullptr.
+const analysis::Distribution* stage(const app::run::RunSummary& s, std::string_view prefix) {
+  for (const auto& d : s.stages)
+    if (d.name.rfind(prefix, 0) == 0) return &d;
+  return nullptr;
+}
+
+// The default `periscope run --headless` on the simulated cell (60 Hz, vsync-paced), the path
+// before (range 0 = 0: CPU ray-cast cell, whole mapping per pixel) and after (1: GL cell, lens
+// table) side by side, at range(1) x range(2). Goals: >= 20 fps at 1920x1080, >= 45 at 960x540.
+void BM_HeadlessRunFps(benchmark::State& state) {
+  const bool fast = state.range(0) != 0;
+  const auto w = std::to_string(state.range(1)), h = std::to_string(state.range(2));
+  const std::vector<std::string> extra = {
+      "display.window_width_px=" + w, "display.window_height_px=" + h,
+      std::string("run.virtual_camera_renderer=") + (fast ? "\"gl\"" : "\"cpu\""),
+      std::string("renderer.lens_table=") + (fast ? "true" : "false")};
+  std::optional<BenchRun> r;
+  app::run::RunSummary summary;
+  for (auto _ : state) {
+    r = runCell(state, fast ? "fps_new" : "fps_old", extra, kFpsRunSeconds);
+    if (!r) return;
+  }
+  const auto* fr = r->results.frames ? &*r->results.frames : nullptr;
+  const Csv f = readCsv(r->dir / "frames.csv");
+  std::vector<double> frame_ms, mtp_ms, sw_ms, gpu_ms;
+  if (f.col.count("swap_ns") && f.col.count("publish_ns") && f.col.count("pose_sample_ns")) {
+    const std::size_t swap = f.col.at("swap_ns"), pub = f.col.at("publish_ns"),
+                      pose = f.col.at("pose_sample_ns");
+    double last_swap = 0;
+    for (const auto& row : f.rows) {
+      if (last_swap > 0) frame_ms.push_back((row[swap] - last_swap) / 1e6);
+      last_swap = row[swap];
+      if (row[pose] > 0) mtp_ms.push_back((row[swap] - row[pose]) / 1e6);
+      if (row[pub] > 0) sw_ms.push_back((row[swap] - row[pub]) / 1e6);
+      if (f.col.count("gpu_ms") && row[f.col.at("gpu_ms")] > 0)
+        gpu_ms.push_back(row[f.col.at("gpu_ms")]);
+    }
+  }
+  const auto frame = analysis::makeDistribution("frame", "ms", frame_ms);
+  const auto mtp = analysis::makeDistribution("mtp", "ms", mtp_ms);
+  const auto sw = analysis::makeDistribution("sw", "ms", sw_ms);
+  const auto gpu = analysis::makeDistribution("gpu", "ms", gpu_ms);
+  state.counters["fps"] = frame.mean > 0 ? 1e3 / frame.mean : 0;
+  state.counters["frame_p50_ms"] = frame.p50;
+  state.counters["mtp_p50_ms"] = mtp.p50;
+  state.counters["sw_added_p99_ms"] = sw.p99;
+  state.counters["gpu_pass_p50_ms"] = gpu.p50;
+  if (fr) state.counters["frames"] = static_cast<double>(fr->frame_count);
+  state.counters["goal_fps"] = state.range(1) >= 1920 ? 20.0 : 45.0;
+  state.SetLabel(fast ? "new: GL cell + lens table" : "old: CPU cell + one-pass mapping");
+  fs::remove_all(r->dir);
+}
+
+// The simulated cell alone: CPU ray caster (range 0 = 0) vs GL (1), per frame, at range(1)
+// percent of 640x480 per eye. The GL one includes the read back into the BGR8 frame.
+void BM_CellRender(benchmark::State& state) {
+  const bool gl = state.range(0) != 0;
+  const auto cal = core::scaledCalibration(core::approximateOvrvisionCalibration(),
+                                           static_cast<double>(state.range(1)) / 100.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // optical axes, looking along base +x
+  T = Eigen::Translation3d(300, 0, 700) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()) * T;
+  core::StereoFrame frame;
+  if (!gl) {
+    app::sim::VirtualCamera cam(cal, app::sim::defaultCellScene());
+    for (auto _ : state) cam.render(T, frame);
+    state.SetLabel("CPU ray caster, 1 thread");
+    return;
+  }
+  auto ctx = renderer::HeadlessContext::create();
+  if (!ctx) {
+    state.SkipWithError(ctx.error().message.c_str());
+    return;
+  }
+  auto cam = app::sim::GlVirtualCamera::create(cal, app::sim::defaultCellScene());
+  if (!cam) {
+    state.SkipWithError(cam.error().message.c_str());
+    return;
+  }
+  for (auto _ : state) (*cam)->render(T, frame);
+  state.SetLabel("GL: " + (*ctx)->description());
+}
+
+BENCHMARK(BM_CellRender)
+    ->ArgsProduct({{0, 1}, {50, 100}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+BENCHMARK(BM_HeadlessRunFps)
+    ->Args({0, 1920, 1080})
+    ->Args({1, 1920, 1080})
+    ->Args({0, 960, 540})
+    ->Args({1, 960, 540})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 BENCHMARK(BM_ViewDelayMoveLReprojectionOn)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_ViewDelayMoveLReprojectionOff)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_EgmArmTrackingDelay)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

@@ -64,6 +64,14 @@ DistortionSetup setupOrDie(const HmdProfile& p, const core::StereoCalibration& c
   return s.ok() ? *s : DistortionSetup{};
 }
 
+ViewOptions rotated() {
+  ViewOptions v;
+  v.delta_R[0] = viewRotationFromYawPitchRollDeg(8, -4, 3);
+  v.delta_R[1] = viewRotationFromYawPitchRollDeg(-6, 5, -2);
+  v.alignment_deg = {1.5, -1.0};
+  return v;
+}
+
 // Synthetic: colour gradients with a checkerboard (sharp edges, every channel different).
 core::StereoFrame syntheticFrame(int w, int h, core::PixelFormat fmt) {
   core::StereoFrame f;
@@ -398,6 +406,27 @@ TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {
   EXPECT_EQ(m.missedCount(), 1);
 }
 
+TEST(LensModel, LensTableIsLensRayWithTheAberrationFactoredOut) {
+  // Hostile sizes: an odd width puts the extra column in the right eye, as mapDisplayPixel does.
+  HmdProfile p = withResolution(dk2Profile(), 161, 37);
+  const auto s = setupOrDie(p, smallCalibration(), rotated());
+  std::vector<float> table;
+  buildLensTangentTable(s, table);
+  ASSERT_EQ(table.size(), 2u * 161 * 37);
+  for (int y = 0; y < 37; y += 6)
+    for (int x = 0; x < 161; x += 5) {
+      const int eye = x >= s.eyes[1].lens.viewport_x0_px ? 1 : 0;
+      const EyeLens& lens = s.eyes[static_cast<std::size_t>(eye)].lens;
+      const std::size_t i = 2 * (static_cast<std::size_t>(y) * 161 + static_cast<std::size_t>(x));
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::Vector2d want = lensRay(lens, Eigen::Vector2d(x - lens.viewport_x0_px, y), c);
+        const double a = lens.aberration[static_cast<std::size_t>(c)];
+        EXPECT_NEAR(a * table[i], want.x(), 1e-6 * (1 + std::abs(want.x()))) << x << "," << y;
+        EXPECT_NEAR(a * table[i + 1], want.y(), 1e-6 * (1 + std::abs(want.y()))) << x << "," << y;
+      }
+    }
+}
+
 TEST(Shaders, FilesAndEmbeddedCopyAgree) {
   ASSERT_GE(kEmbeddedShaders.size(), 3u);
   for (const auto& e : kEmbeddedShaders) {
@@ -453,14 +482,6 @@ class Gpu : public ::testing::Test {
   static std::unique_ptr<HeadlessContext> context_;
 };
 std::unique_ptr<HeadlessContext> Gpu::context_;
-
-ViewOptions rotated() {
-  ViewOptions v;
-  v.delta_R[0] = viewRotationFromYawPitchRollDeg(8, -4, 3);
-  v.delta_R[1] = viewRotationFromYawPitchRollDeg(-6, 5, -2);
-  v.alignment_deg = {1.5, -1.0};
-  return v;
-}
 
 TEST_F(Gpu, ContextIsGl33OrNewer) {
   EXPECT_NE(context_->description().find("GL"), std::string::npos);
@@ -612,6 +633,54 @@ TEST_F(Gpu, RotationUpdatesFollowTheCpuReference) {
   // Timer queries come back without stalling: by now earlier frames' results have arrived.
   EXPECT_GE((*r)->timing().gpu_display_index, 0);
   EXPECT_GT((*r)->timing().gpu_ms, 0.0);
+}
+
+TEST_F(Gpu, LensTableAndDirectPathsBothHoldFiftyDbAgainstTheReference) {
+  // The reference is the definition; both shaders must follow it on a profile, frames and
+  // rotations neither was tuned on (the recorded-style frame, an odd display size).
+  const auto calib = smallCalibration();
+  for (const HmdProfile& p :
+       {withResolution(dk2Profile(), 320, 180), withResolution(dk2Profile(), 241, 131)}) {
+    const auto s = setupOrDie(p, calib, rotated());
+    for (const auto& frame :
+         {syntheticFrame(320, 120, core::PixelFormat::kBgr8), recordedStyleFrame(320, 120)}) {
+      RgbImage cpu;
+      ASSERT_TRUE(renderReference(s, frame, cpu).ok());
+      for (bool lens_table : {true, false}) {
+        GpuRendererOptions o;
+        o.lens_table = lens_table;
+        auto psnr = psnrDb(renderGpu(s, frame, o), cpu);
+        ASSERT_TRUE(psnr.ok());
+        std::printf("  %dx%d lens_table %d: %.1f dB\n", p.h_resolution_px, p.v_resolution_px,
+                    lens_table, *psnr);
+        EXPECT_GE(*psnr, 50.0) << "lens_table " << lens_table;
+      }
+    }
+  }
+}
+
+TEST_F(Gpu, ACameraModelChangeOnRetuneRecompilesThatEye) {
+  // The lens-table shader has the camera model compiled in; a new calibration must not keep
+  // drawing with the old one.
+  auto calib = smallCalibration();
+  const HmdProfile p = withResolution(dk2Profile(), 160, 90);
+  const auto frame = syntheticFrame(320, 120, core::PixelFormat::kBgr8);
+  auto r = DistortionRenderer::create(setupOrDie(p, calib), frame.format, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  calib.right.intrinsics.model = core::DistortionModel::kRadialTangential;
+  calib.right.intrinsics.distortion = {-0.28, 0.09, 0.0012, -0.0007, -0.012, 0, 0, 0};
+  const auto s = setupOrDie(p, calib, rotated());
+  ASSERT_TRUE((*r)->setMapping(s).ok());
+  auto target = OffscreenTarget::create(160, 90);
+  ASSERT_TRUE(target.ok());
+  (*target)->bind();
+  (*r)->setEyeRotations(s.eyes[0].R_cam_eye, s.eyes[1].R_cam_eye);
+  ASSERT_TRUE((*r)->upload(frame).ok());
+  (*r)->draw();
+  RgbImage gpu, cpu;
+  (*target)->readBack(gpu);
+  ASSERT_TRUE(renderReference(s, frame, cpu).ok());
+  EXPECT_GE(*psnrDb(gpu, cpu), 50.0);
 }
 
 }  // namespace

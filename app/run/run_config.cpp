@@ -15,7 +15,10 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
   b.value("virtual_camera_fps_hz", c.virtual_camera_fps_hz, {1, 240},
           "Frame rate of the simulated cell's camera, Hz");
   b.value("virtual_camera_threads", c.virtual_camera_threads, {1, 16},
-          "Threads the virtual camera ray-casts with");
+          "Threads the virtual camera ray-casts with (renderer cpu)");
+  b.choice("virtual_camera_renderer", c.virtual_camera_renderer, {"gl", "cpu"},
+           "Who draws the simulated cell: gl (OpenGL in its own headless context; the CPU ray "
+           "caster if there is none) or cpu (the ray caster, the reference)");
   b.value("virtual_camera_scale", c.virtual_camera_scale, {0.1, 1.0},
           "Virtual camera resolution as a fraction of 640x480 per eye (the ray cast is CPU work)");
   b.value("display_latency_ms", c.display_latency_ms, {0, 50},

@@ -15,6 +15,7 @@ struct RunConfig {
   double pose_loop_hz = 500;       // head pose sampling and robot target rate
   double virtual_camera_fps_hz = 60;
   int virtual_camera_threads = 1;
+  std::string virtual_camera_renderer = "gl";  // gl: OpenGL (own EGL context); cpu: ray caster
   double virtual_camera_scale = 0.5;  // of the Ovrvision's 640x480 per eye: ray casting is CPU work
   double display_latency_ms = 0;      // swap -> photons (scan-out, panel); added to display time
   bool hud = true;

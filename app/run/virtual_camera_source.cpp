@@ -1,6 +1,8 @@
 // app/run/virtual_camera_source.cpp — render, stamp, code and publish the cell at a fixed rate.
 #include "app/run/virtual_camera_source.h"
 
+#include <spdlog/spdlog.h>
+
 #include "capture/frame_code.h"
 
 namespace periscope::app::run {
@@ -15,8 +17,9 @@ VirtualCameraSource::VirtualCameraSource(const core::StereoCalibration& calibrat
                                          const core::PoseHistory& camera_history,
                                          VirtualCameraOptions options)
     : camera_(calibration, sim::defaultCellScene()),
+      calibration_(calibration),
       camera_history_(camera_history),
-      options_(options) {}
+      options_(std::move(options)) {}
 
 VirtualCameraSource::~VirtualCameraSource() {
   stop();
@@ -38,6 +41,28 @@ capture::SourceStatus VirtualCameraSource::status() const {
 }
 
 void VirtualCameraSource::start(capture::FrameMailbox& out) {
+  stop();
+  if (options_.use_gl) {
+    auto ctx = renderer::HeadlessContext::create();
+    if (!ctx) {
+      spdlog::warn("virtual camera: no GL context ({}); the CPU ray caster draws the cell",
+                   ctx.error().message);
+    } else {
+      auto cam =
+          sim::GlVirtualCamera::create(calibration_, sim::defaultCellScene(), options_.shader_dir);
+      if (!cam) {
+        spdlog::warn("virtual camera: GL cell unavailable ({}); the CPU ray caster draws it",
+                     cam.error().message);
+      } else {
+        gl_camera_ = std::move(*cam);
+        spdlog::info("virtual camera: GL ({})", (*ctx)->description());
+      }
+      (*ctx)->releaseCurrent();  // the capture thread makes it current
+      gl_context_ = std::move(*ctx);
+      if (!gl_camera_) gl_context_.reset();
+    }
+  }
+  name_ = gl_camera_ ? "virtual (simulated cell, GL)" : "virtual (simulated cell)";
   stop_.store(false);
   thread_ = std::thread([this, &out] { run(out); });
 }
@@ -53,6 +78,7 @@ void VirtualCameraSource::run(capture::FrameMailbox& out) {
   capture::FrameCodeLayout layout;
   layout.cell_px = options_.code_cell_px;
   std::uint32_t number = 0;
+  if (gl_context_) gl_context_->makeCurrent();
   core::TimestampNs next_ns = core::Clock::nowNs();
   while (!stop_.load(std::memory_order_relaxed)) {
     // The exposure instant: the pose the arm had now is the pose the picture shows.
@@ -62,7 +88,12 @@ void VirtualCameraSource::run(capture::FrameMailbox& out) {
       waiting_for_pose_.store(true);
     } else {
       waiting_for_pose_.store(false);
-      camera_.render(opticalFromCameraTool(pose->transform()), frame, options_.render_threads);
+      const Eigen::Isometry3d T_base_opt = opticalFromCameraTool(pose->transform());
+      if (gl_camera_) {
+        gl_camera_->render(T_base_opt, frame);
+      } else {
+        camera_.render(T_base_opt, frame, options_.render_threads);
+      }
       frame.capture_ns = capture_ns;
       frame.sequence = number;
       (void)capture::drawFrameCode(frame, {capture_ns, number}, layout);
@@ -76,6 +107,9 @@ void VirtualCameraSource::run(capture::FrameMailbox& out) {
     if (next_ns < now_ns) next_ns = now_ns;  // rendering took longer than a period: no burst
     core::Clock::sleepUntilNs(next_ns);
   }
+  // GL objects die with the context they belong to, on the thread it is current on.
+  gl_camera_.reset();
+  gl_context_.reset();
 }
 
 }  // namespace periscope::app::run

@@ -2,19 +2,28 @@
 // the cell from the arm's actual camera pose at 60 fps into the same mailbox a real camera
 // uses, stamped with its capture time and drawn with the machine-readable frame code.
 //
-// Thread: its own capture thread between construction and destruction. Reads the camera pose
+// The cell is drawn by OpenGL (GlVirtualCamera) in a headless EGL context of its own, created by
+// start() on the calling thread (before the render loop's context exists, so GL loading never
+// races) and then handed to the capture thread; without EGL, or with renderer = cpu, the CPU ray
+// caster (VirtualCamera, the reference) draws it. Either way the frame code, the capture
+// timestamp and the arm's pose at that instant are exactly those of the frame.
+//
+// Thread: its own capture thread between start() and stop(). Reads the camera pose
 // from `camera_history` (written by the robot feedback thread) at each frame's capture time.
 // Ownership: the mailbox and the history must outlive the source.
 #pragma once
 
 #include <atomic>
+#include <filesystem>
 #include <memory>
 #include <thread>
 
+#include "app/sim_cell/gl_virtual_camera.h"
 #include "app/sim_cell/virtual_camera.h"
 #include "capture/frame_mailbox.h"
 #include "capture/stereo_source.h"
 #include "core/pose_history.h"
+#include "renderer/headless_context.h"
 
 namespace periscope::app::run {
 
@@ -22,6 +31,8 @@ struct VirtualCameraOptions {
   double fps_hz = 60;
   int render_threads = 1;
   int code_cell_px = 10;
+  bool use_gl = true;                // false: the CPU ray caster
+  std::filesystem::path shader_dir;  // empty: the embedded shaders
 };
 
 class VirtualCameraSource final : public capture::StereoSource {
@@ -40,6 +51,10 @@ class VirtualCameraSource final : public capture::StereoSource {
 
   std::string name_ = "virtual (simulated cell)";
   sim::VirtualCamera camera_;
+  // GL path: made by start(), used and destroyed on the capture thread.
+  std::unique_ptr<renderer::HeadlessContext> gl_context_;
+  std::unique_ptr<sim::GlVirtualCamera> gl_camera_;
+  core::StereoCalibration calibration_;
   const core::PoseHistory& camera_history_;
   VirtualCameraOptions options_;
   std::atomic<bool> stop_{false};

@@ -7,6 +7,20 @@
 
 namespace periscope::app::sim {
 
+std::vector<Eigen::Vector3f> pixelRays(const core::CameraIntrinsics& cam, int width_px,
+                                       int height_px) {
+  std::vector<Eigen::Vector3f> rays(static_cast<std::size_t>(width_px) * height_px,
+                                    Eigen::Vector3f::Zero());
+  for (int y = 0; y < std::min(height_px, cam.height_px); ++y) {
+    for (int x = 0; x < std::min(width_px, cam.width_px); ++x) {
+      if (auto ray = core::unprojectPixel(cam, Eigen::Vector2d(x, y))) {
+        rays[static_cast<std::size_t>(y) * width_px + x] = ray->cast<float>();
+      }
+    }
+  }
+  return rays;
+}
+
 VirtualCamera::VirtualCamera(const core::StereoCalibration& calibration, Scene scene)
     : scene_(std::move(scene)),
       width_px_(calibration.left.intrinsics.width_px),
@@ -14,15 +28,7 @@ VirtualCamera::VirtualCamera(const core::StereoCalibration& calibration, Scene s
       baseline_mm_(std::abs(calibration.right_from_left_mm.x())) {
   const core::EyeCamera* eyes[2] = {&calibration.left, &calibration.right};
   for (int e = 0; e < 2; ++e) {
-    const core::CameraIntrinsics& cam = eyes[e]->intrinsics;
-    rays_[e].assign(static_cast<std::size_t>(width_px_) * height_px_, Eigen::Vector3f::Zero());
-    for (int y = 0; y < std::min(height_px_, cam.height_px); ++y) {
-      for (int x = 0; x < std::min(width_px_, cam.width_px); ++x) {
-        if (auto ray = core::unprojectPixel(cam, Eigen::Vector2d(x, y))) {
-          rays_[e][static_cast<std::size_t>(y) * width_px_ + x] = ray->cast<float>();
-        }
-      }
-    }
+    rays_[e] = pixelRays(eyes[e]->intrinsics, width_px_, height_px_);
     // A rectified eye looks along the rectified frame; its raw camera is rotated from it.
     R_cam_eye_[e] = eyes[e]->R_rect_cam.transpose();
   }

@@ -15,6 +15,11 @@
 
 namespace periscope::app::sim {
 
+// One unit ray per pixel of a w x h image (row-major) through `camera` (core::unprojectPixel), in
+// the camera's ray frame; zero where the model has no ray. The CPU and GL cells share it.
+std::vector<Eigen::Vector3f> pixelRays(const core::CameraIntrinsics& camera, int width_px,
+                                       int height_px);
+
 class VirtualCamera {
  public:
   VirtualCamera(const core::StereoCalibration& calibration, Scene scene);

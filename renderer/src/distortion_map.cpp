@@ -152,4 +152,22 @@ void buildRemapTables(const DistortionSetup& setup, int channel, std::vector<flo
   }
 }
 
+void buildLensTangentTable(const DistortionSetup& setup, std::vector<float>& tangent_xy) {
+  tangent_xy.resize(2 * static_cast<std::size_t>(setup.display_w_px) *
+                    static_cast<std::size_t>(setup.display_h_px));
+  std::array<EyeLens, 2> unit_lens{setup.eyes[0].lens, setup.eyes[1].lens};
+  for (EyeLens& l : unit_lens) l.aberration = {1, 1, 1};
+  std::size_t i = 0;
+  for (int y = 0; y < setup.display_h_px; ++y) {
+    for (int x = 0; x < setup.display_w_px; ++x, i += 2) {
+      // The eye and its viewport pixel exactly as mapDisplayPixel() picks them.
+      const int eye = x >= setup.eyes[1].lens.viewport_x0_px ? 1 : 0;
+      const EyeLens& lens = unit_lens[static_cast<std::size_t>(eye)];
+      const Eigen::Vector2d t = lensRay(lens, Eigen::Vector2d(x - lens.viewport_x0_px, y), 1);
+      tangent_xy[i] = static_cast<float>(t.x());
+      tangent_xy[i + 1] = static_cast<float>(t.y());
+    }
+  }
+}
+
 }  // namespace periscope::renderer

@@ -3,6 +3,8 @@
 
 #include <GL/glew.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <string>
 
@@ -45,6 +47,18 @@ GLuint makeTexture(GLint internal_format, int w, int h, GLenum format, GLint fil
   return tex;
 }
 
+// The lens-table shader with this eye's camera model compiled in (no per-pixel model branch);
+// `#line 2` keeps the driver's line numbers those of the file.
+core::Result<GlProgram> buildEyeProgram(const ShaderSource& vert, ShaderSource frag,
+                                        core::DistortionModel model) {
+  const std::size_t end_of_version = frag.text.find('\n');
+  if (end_of_version == std::string::npos)
+    return core::Error{"shader " + frag.name + " (" + frag.origin + ") has no #version line"};
+  frag.text.insert(end_of_version + 1,
+                   "#define CAM_MODEL " + std::to_string(static_cast<int>(model)) + "\n#line 2\n");
+  return GlProgram::build(vert, frag);
+}
+
 std::string glErrorText(GLenum e) {
   char code[16];
   std::snprintf(code, sizeof code, "0x%04x", static_cast<unsigned>(e));
@@ -54,7 +68,17 @@ std::string glErrorText(GLenum e) {
 }  // namespace
 
 struct DistortionRenderer::Gl {
-  GlProgram distortion;
+  ShaderSource vert;
+  // Lens-table path: one program per eye with its camera model compiled in, and the texture of
+  // lens tangents (rebuilt from `lens_table` on a re-tune, never per frame).
+  std::optional<ShaderSource> table_frag;
+  std::array<std::optional<GlProgram>, 2> eye_programs;
+  std::array<core::DistortionModel, 2> eye_models{};
+  std::array<GLint, 2> loc_eye_R{-1, -1};
+  GLuint lens_tex = 0;
+  std::vector<float> lens_table;
+  // Direct path: the whole mapping in one program for both eyes.
+  std::optional<GlProgram> distortion;
   std::optional<GlProgram> yuyv;  // only for YUYV input
   GLuint vao = 0;
   GLuint upload_tex = 0;  // what the PBO writes (the frame itself, or the YUYV pairs)
@@ -68,8 +92,9 @@ struct DistortionRenderer::Gl {
   GLint loc_R_cam_eye = -1;
   GpuTimerRing timers;
 
-  explicit Gl(GlProgram p) : distortion(std::move(p)) {}
+  explicit Gl(ShaderSource v) : vert(std::move(v)) {}
   ~Gl() {
+    if (lens_tex) glDeleteTextures(1, &lens_tex);
     if (!pbos.empty()) glDeleteBuffers(static_cast<GLsizei>(pbos.size()), pbos.data());
     if (convert_fbo) glDeleteFramebuffers(1, &convert_fbo);
     if (frame_tex && frame_tex != upload_tex) glDeleteTextures(1, &frame_tex);
@@ -92,14 +117,27 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
     return core::Error{"YUYV frames need an even width, got " + std::to_string(setup.frame_w_px)};
   auto vert = loadShaderSource("fullscreen.vert", options.shader_dir);
   if (!vert) return vert.error();
-  auto frag = loadShaderSource("distortion.frag", options.shader_dir);
-  if (!frag) return frag.error();
-  auto program = GlProgram::build(*vert, *frag);
-  if (!program) return program.error();
-
   std::unique_ptr<DistortionRenderer> r(new DistortionRenderer(setup, format));  // private ctor
-  r->gl_ = std::make_unique<Gl>(std::move(*program));
+  r->gl_ = std::make_unique<Gl>(*vert);
   Gl& gl = *r->gl_;
+  if (options.lens_table) {
+    auto frag = loadShaderSource("distortion.frag", options.shader_dir);
+    if (!frag) return frag.error();
+    gl.table_frag = std::move(*frag);
+    glGenTextures(1, &gl.lens_tex);
+    glBindTexture(GL_TEXTURE_2D, gl.lens_tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, setup.display_w_px, setup.display_h_px, 0, GL_RG,
+                 GL_FLOAT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  } else {
+    auto frag = loadShaderSource("distortion_direct.frag", options.shader_dir);
+    if (!frag) return frag.error();
+    auto program = GlProgram::build(*vert, *frag);
+    if (!program) return program.error();
+    gl.distortion.emplace(std::move(*program));
+    gl.loc_R_cam_eye = gl.distortion->uniform("u_R_cam_eye");
+  }
   if (format == core::PixelFormat::kYuyv) {
     auto conv = loadShaderSource("yuyv_to_rgb.frag", options.shader_dir);
     if (!conv) return conv.error();
@@ -145,27 +183,74 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
   }
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
 
-  gl.loc_R_cam_eye = gl.distortion.uniform("u_R_cam_eye");
-  r->uploadMappingUniforms();
-  glUseProgram(0);
+  if (auto st = r->uploadMappingUniforms(); !st) return st.error();
   if (const GLenum e = glGetError(); e != GL_NO_ERROR)
     return core::Error{"GL error " + glErrorText(e) + " while creating the distortion renderer"};
   return r;
 }
 
-// Looks uniforms up by name (allocates): at creation and on a lens re-tune, never per frame.
-void DistortionRenderer::uploadMappingUniforms() {
+// Compiles an eye's program if its camera model changed, sets every uniform but the rotation and
+// rebuilds the lens texture. Looks uniforms up by name and allocates: at creation and on a lens
+// re-tune, never per frame.
+core::Status DistortionRenderer::uploadLensTable() {
   Gl& gl = *gl_;
-  glUseProgram(gl.distortion.id());
-  glUniform1i(gl.distortion.uniform("u_frame"), 0);
-  glUniform2f(gl.distortion.uniform("u_frame_px"), static_cast<float>(setup_.frame_w_px),
+  auto f = [](double v) { return static_cast<float>(v); };
+  for (std::size_t e = 0; e < 2; ++e) {
+    const EyeMapping& m = setup_.eyes[e];
+    if (!gl.eye_programs[e] || gl.eye_models[e] != m.camera.model) {
+      auto p = buildEyeProgram(gl.vert, *gl.table_frag, m.camera.model);
+      if (!p) return p.error();
+      gl.eye_programs[e].emplace(std::move(*p));
+      gl.eye_models[e] = m.camera.model;
+    }
+    const GlProgram& p = *gl.eye_programs[e];
+    glUseProgram(p.id());
+    glUniform1i(p.uniform("u_frame"), 0);
+    glUniform1i(p.uniform("u_lens_tangent"), 1);
+    glUniform2f(p.uniform("u_frame_px"), f(setup_.frame_w_px), f(setup_.frame_h_px));
+    glUniform1f(p.uniform("u_display_h_px"), f(setup_.display_h_px));
+    glUniform1f(p.uniform("u_edge_fade_px"), f(setup_.edge_fade_px));
+    glUniform3f(p.uniform("u_aberration"), f(m.lens.aberration[0]), f(m.lens.aberration[1]),
+                f(m.lens.aberration[2]));
+    const auto& c = m.camera;
+    glUniform2f(p.uniform("u_cam_f_px"), f(c.fx_px), f(c.fy_px));
+    glUniform2f(p.uniform("u_cam_c_px"), f(c.cx_px), f(c.cy_px));
+    glUniform4f(p.uniform("u_cam_d0"), f(c.distortion[0]), f(c.distortion[1]), f(c.distortion[2]),
+                f(c.distortion[3]));
+    glUniform4f(p.uniform("u_cam_d1"), f(c.distortion[4]), f(c.distortion[5]), f(c.distortion[6]),
+                f(c.distortion[7]));
+    glUniform2f(p.uniform("u_cam_size_px"), f(c.width_px), f(c.height_px));
+    glUniform1f(p.uniform("u_cam_x0_px"), f(m.camera_x0_px));
+    gl.loc_eye_R[e] = p.uniform("u_R_cam_eye");
+  }
+  glUseProgram(0);
+  buildLensTangentTable(setup_, gl.lens_table);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glBindTexture(GL_TEXTURE_2D, gl.lens_tex);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, setup_.display_w_px, setup_.display_h_px, GL_RG, GL_FLOAT,
+                  gl.lens_table.data());
+  rotations_dirty_ = true;
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    return core::Error{"GL error " + glErrorText(e) + " while uploading the lens table"};
+  return {};
+}
+
+// Direct path: every uniform, looked up by name (allocates): at creation and on a re-tune.
+core::Status DistortionRenderer::uploadMappingUniforms() {
+  Gl& gl = *gl_;
+  if (gl.table_frag) return uploadLensTable();
+  const GlProgram& prog = *gl.distortion;
+  glUseProgram(prog.id());
+  glUniform1i(prog.uniform("u_frame"), 0);
+  glUniform2f(prog.uniform("u_frame_px"), static_cast<float>(setup_.frame_w_px),
               static_cast<float>(setup_.frame_h_px));
-  glUniform1f(gl.distortion.uniform("u_display_h_px"), static_cast<float>(setup_.display_h_px));
-  glUniform1f(gl.distortion.uniform("u_edge_fade_px"), static_cast<float>(setup_.edge_fade_px));
+  glUniform1f(prog.uniform("u_display_h_px"), static_cast<float>(setup_.display_h_px));
+  glUniform1f(prog.uniform("u_edge_fade_px"), static_cast<float>(setup_.edge_fade_px));
   for (int e = 0; e < 2; ++e) {
     const EyeMapping& m = setup_.eyes[static_cast<std::size_t>(e)];
     auto loc = [&](const char* name) {
-      return gl.distortion.uniform((std::string(name) + "[" + std::to_string(e) + "]").c_str());
+      return prog.uniform((std::string(name) + "[" + std::to_string(e) + "]").c_str());
     };
     auto f = [](double v) { return static_cast<float>(v); };
     glUniform1f(loc("u_viewport_x0_px"), f(m.lens.viewport_x0_px));
@@ -190,6 +275,7 @@ void DistortionRenderer::uploadMappingUniforms() {
   }
   glUseProgram(0);
   rotations_dirty_ = true;
+  return {};
 }
 
 core::Status DistortionRenderer::setMapping(const DistortionSetup& setup) {
@@ -197,8 +283,7 @@ core::Status DistortionRenderer::setMapping(const DistortionSetup& setup) {
       setup.frame_w_px != setup_.frame_w_px || setup.frame_h_px != setup_.frame_h_px)
     return core::Error{"a new mapping must keep the display and frame sizes"};
   setup_ = setup;
-  uploadMappingUniforms();
-  return {};
+  return uploadMappingUniforms();
 }
 
 core::Status DistortionRenderer::upload(const core::StereoFrame& frame) {
@@ -260,20 +345,40 @@ void DistortionRenderer::draw() {
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target_fbo));
   }
-  glViewport(0, 0, setup_.display_w_px, setup_.display_h_px);
-  glUseProgram(gl.distortion.id());
+  float m[18] = {};
   if (rotations_dirty_) {
-    float m[18];
     for (int e = 0; e < 2; ++e)
       for (int c = 0; c < 3; ++c)
         for (int r = 0; r < 3; ++r)  // column-major, as GL expects
           m[e * 9 + c * 3 + r] =
               static_cast<float>(setup_.eyes[static_cast<std::size_t>(e)].R_cam_eye(r, c));
-    glUniformMatrix3fv(gl.loc_R_cam_eye, 2, GL_FALSE, m);
-    rotations_dirty_ = false;
   }
-  glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
+  if (gl.table_frag) {
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, gl.lens_tex);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
+    // Each eye's viewport: the columns mapDisplayPixel() gives that eye.
+    const int split_px = std::clamp(setup_.eyes[1].lens.viewport_x0_px, 0, setup_.display_w_px);
+    for (int e = 0; e < 2; ++e) {
+      const int x0 = e == 0 ? 0 : split_px;
+      const int w = e == 0 ? split_px : setup_.display_w_px - split_px;
+      if (w <= 0) continue;
+      glViewport(x0, 0, w, setup_.display_h_px);
+      glUseProgram(gl.eye_programs[static_cast<std::size_t>(e)]->id());
+      if (rotations_dirty_)
+        glUniformMatrix3fv(gl.loc_eye_R[static_cast<std::size_t>(e)], 1, GL_FALSE, m + 9 * e);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glViewport(0, 0, setup_.display_w_px, setup_.display_h_px);
+  } else {
+    glViewport(0, 0, setup_.display_w_px, setup_.display_h_px);
+    glUseProgram(gl.distortion->id());
+    if (rotations_dirty_) glUniformMatrix3fv(gl.loc_R_cam_eye, 2, GL_FALSE, m);
+    glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+  }
+  rotations_dirty_ = false;
   gl.timers.end();
   timing_.display_index = frame_index_++;
   pollGpuTiming();

@@ -111,6 +111,10 @@ void HeadlessContext::makeCurrent() {
   eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_);
 }
 
+void HeadlessContext::releaseCurrent() {
+  eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+}
+
 core::Status loadGlFunctions() {
   glewExperimental = GL_TRUE;  // core profiles need it for GLEW 2.2 to load everything
   const GLenum err = glewInit();

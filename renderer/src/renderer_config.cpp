@@ -40,6 +40,9 @@ void bindRendererConfig(core::ConfigBinder& b, RendererConfig& c) {
           "Per-eye horizontal alignment [left, right] for stereo convergence, degrees; positive "
           "turns that eye's view right");
   b.value("pbo_count", c.pbo_count, {1, 8}, "Pixel buffer objects in the frame upload ring");
+  b.value("lens_table", c.lens_table,
+          "Precompute the lens part of the mapping into a float texture (rebuilt on a re-tune); "
+          "false = evaluate the whole mapping per pixel (the slower one-pass shader)");
 }
 
 core::Result<HmdProfile> resolveHmdProfile(const HmdConfig& c) {

@@ -4,13 +4,14 @@
 // (reprojection and alignment, composed with the camera's rectification), then
 // core::projectRay() into that eye's half of the side-by-side camera frame, then a bilinear
 // sample faded to black near the camera image's edge. renderReference() is the CPU reference
-// (double precision) the GPU path is tested against; shaders/distortion.frag mirrors
+// (double precision) the GPU path is tested against; shaders/distortion_direct.frag mirrors
 // mapDisplayPixel() line for line. docs/distortion.md states the formula.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <optional>
+#include <vector>
 
 #include "core/camera_model.h"
 #include "core/result.h"
@@ -75,6 +76,12 @@ std::optional<CameraSample> mapDisplayPixel(const DistortionSetup& setup, const 
 // size). Errors name the size or format that does not match the setup.
 core::Status renderReference(const DistortionSetup& setup, const core::StereoFrame& frame,
                              RgbImage& out);
+
+// The static part of the mapping (steps 1-2 of docs/distortion.md, the lens): for every display
+// pixel (row 0 at the top), lensRay() of its eye with every aberration scale 1, as interleaved
+// (x, y) tangents. Channel c's tangent is exactly aberration[c] times it, so one table serves all
+// three channels; it changes only when the lens does (a re-tune), never per frame.
+void buildLensTangentTable(const DistortionSetup& setup, std::vector<float>& tangent_xy);
 
 // The same mapping as per-pixel float maps for cv::remap-style resamplers (one channel: G).
 void buildRemapTables(const DistortionSetup& setup, int channel, std::vector<float>& map_x,

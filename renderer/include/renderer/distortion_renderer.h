@@ -1,5 +1,8 @@
 // renderer/distortion_renderer.h — the GPU path: stream camera frames in, draw the single pass.
 //
+// The lens part of the mapping lives in a float texture rebuilt only by create() and setMapping();
+// draw() evaluates rotation and camera model (GpuRendererOptions::lens_table).
+//
 // Threads: create, upload, draw and read back on the thread whose GL context is current (a
 // HeadlessContext or the window). Frame upload goes through a ring of pixel buffer objects so
 // the copy never waits for the GPU; nothing is allocated after create(). Inputs are RGB8,
@@ -21,6 +24,10 @@ namespace periscope::renderer {
 struct GpuRendererOptions {
   std::filesystem::path shader_dir;  // empty: the shaders embedded in the binary
   int pbo_count = 3;                 // upload buffers in flight, 1..8
+  // true: the lens part of the mapping is a float texture made when the lens changes, and each
+  // frame evaluates only rotation + camera model (distortion.frag, one draw per eye). false: the
+  // whole mapping per pixel and channel in one draw (distortion_direct.frag), kept to compare.
+  bool lens_table = true;
 };
 
 class DistortionRenderer {
@@ -57,7 +64,8 @@ class DistortionRenderer {
  private:
   struct Gl;
   DistortionRenderer(const DistortionSetup& setup, core::PixelFormat format);
-  void uploadMappingUniforms();
+  core::Status uploadMappingUniforms();
+  core::Status uploadLensTable();
   DistortionSetup setup_;
   core::PixelFormat format_;
   std::unique_ptr<Gl> gl_;

@@ -21,6 +21,9 @@ class HeadlessContext {
   HeadlessContext& operator=(const HeadlessContext&) = delete;
 
   void makeCurrent();
+  // Leaves the calling thread with no current context, so another thread may make this one
+  // current (a context is current on at most one thread).
+  void releaseCurrent();
   const std::string& description() const { return description_; }  // platform, GL renderer
 
  private:

@@ -3,7 +3,8 @@
 // A profile describes the physical display (resolution, size in metres, lens positions) and the
 // lens (four PanoTools coefficients, per-channel chromatic aberration scale). eyeLens() turns it
 // into one eye's geometry, and lensRay() maps a display pixel of that eye to a viewing ray.
-// docs/distortion.md gives the formula; shaders/distortion.frag mirrors lensRay() line for line.
+// docs/distortion.md gives the formula; shaders/distortion_direct.frag mirrors lensRay() line for
+// line, and buildLensTangentTable() (distortion_map.h) tabulates it for shaders/distortion.frag.
 //
 // Coordinates: display pixels of one eye's viewport, x right, y DOWN (row 0 at the top), pixel
 // centres at integer coordinates. Metres on the screen likewise, x right, y down, from the

@@ -36,6 +36,7 @@ struct RendererConfig {
   double edge_fade_px = 8;
   std::array<double, 2> alignment_deg{0, 0};  // left, right; positive turns the view right
   int pbo_count = 3;
+  bool lens_table = true;  // lens part of the mapping precomputed (GpuRendererOptions)
 };
 
 void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c);
