@@ -124,7 +124,10 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     const int cell_px =
         std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
                                                      std::max(rc.virtual_camera_scale, 0.6))));
-    VirtualCameraOptions vo{rc.virtual_camera_fps_hz, rc.virtual_camera_threads, cell_px};
+    VirtualCameraOptions vo;
+    vo.fps_hz = rc.virtual_camera_fps_hz;
+    vo.render_threads = rc.virtual_camera_threads;
+    vo.code_cell_px = cell_px;
     vo.use_gl = rc.virtual_camera_renderer == "gl";
     vo.shader_dir = config.renderer.shader_dir;
     camera = std::make_unique<VirtualCameraSource>(calibration, camera_history, vo);
