@@ -83,6 +83,7 @@ BENCHMARK(BM_GpuDistortion)
     ->Args({1920, 1080})
     ->Args({2160, 1200})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
     ->UseRealTime()
     ->MinTime(2.0);
 
@@ -94,6 +95,7 @@ BENCHMARK(BM_GpuDistortionDirect)
     ->Args({1920, 1080})
     ->Args({2160, 1200})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
     ->UseRealTime()
     ->MinTime(2.0);
 
@@ -131,6 +133,7 @@ BENCHMARK(BM_CvRemapSameMapping)
     ->Args({1920, 1080})
     ->Args({2160, 1200})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
     ->UseRealTime()
     ->MinTime(2.0);
 
@@ -152,6 +155,10 @@ void BM_CvRemapOneMap(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data);
   }
 }
-BENCHMARK(BM_CvRemapOneMap)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_CvRemapOneMap)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -203,13 +204,6 @@ void BM_SoftwareAddedLatency(benchmark::State& state) {
   fs::remove_all(r->dir);
 }
 
-// One stage's distribution from a run summary, or nullptr.
-const analysis::Distribution* stage(const app::run::RunSummary& s, std::string_view prefix) {
-  for (const auto& d : s.stages)
-    if (d.name.rfind(prefix, 0) == 0) return &d;
-  return nullptr;
-}
-
 // The default `periscope run --headless` on the simulated cell (60 Hz, vsync-paced), the path
 // before (range 0 = 0: CPU ray-cast cell, whole mapping per pixel) and after (1: GL cell, lens
 // table) side by side, at range(1) x range(2). Goals: >= 20 fps at 1920x1080, >= 45 at 960x540.
@@ -221,7 +215,6 @@ void BM_HeadlessRunFps(benchmark::State& state) {
       std::string("run.virtual_camera_renderer=") + (fast ? "\"gl\"" : "\"cpu\""),
       std::string("renderer.lens_table=") + (fast ? "true" : "false")};
   std::optional<BenchRun> r;
-  app::run::RunSummary summary;
   for (auto _ : state) {
     r = runCell(state, fast ? "fps_new" : "fps_old", extra, kFpsRunSeconds);
     if (!r) return;
@@ -278,7 +271,10 @@ void BM_CellRender(benchmark::State& state) {
     state.SkipWithError(ctx.error().message.c_str());
     return;
   }
-  auto cam = app::sim::GlVirtualCamera::create(cal, app::sim::defaultCellScene());
+  // PERISCOPE_SHADER_DIR: try shader edits without rebuilding.
+  const char* shader_dir = std::getenv("PERISCOPE_SHADER_DIR");
+  auto cam = app::sim::GlVirtualCamera::create(cal, app::sim::defaultCellScene(),
+                                               shader_dir ? shader_dir : "");
   if (!cam) {
     state.SkipWithError(cam.error().message.c_str());
     return;
@@ -290,6 +286,7 @@ void BM_CellRender(benchmark::State& state) {
 BENCHMARK(BM_CellRender)
     ->ArgsProduct({{0, 1}, {50, 100}})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()  // llvmpipe draws on its own threads: count them
     ->UseRealTime()
     ->MinTime(2.0);
 BENCHMARK(BM_HeadlessRunFps)

@@ -72,6 +72,23 @@ std::string sceneGlsl(const Scene& scene, std::vector<std::uint8_t>& glyph_mask,
                   [](const BoxGroup& g) { return vec3Text(g.max_mm); });
   s += constArray("int", "GROUP_FIRST", first, "0", [](int i) { return std::to_string(i); });
   s += constArray("int", "GROUP_END", end, "0", [](int i) { return std::to_string(i); });
+  // Every test as straight-line code with constant indices (no loop, no run-time index).
+  s += "#define CELL_SPHERE_TESTS";
+  for (std::size_t i = 0; i < scene.spheres.size(); ++i)
+    s += " sphereTest(" + std::to_string(i) + ", o, d, best, hit, colour, normal);";
+  s += "\n#define CELL_SIGN_TESTS";
+  for (std::size_t i = 0; i < scene.signs.size(); ++i)
+    s += " signTest(" + std::to_string(i) +
+         ", o, d, best, hit, normal, on_sign, maybe_ink, ink_texel, sign_background, sign_ink);";
+  s += "\n";
+  s += "#define CELL_BOX_TESTS";
+  for (std::size_t g = 0; g < scene.box_groups.size(); ++g) {
+    s += " if (groupTest(" + std::to_string(g) + ", o, inv, best)) {";
+    for (int i = first[g]; i < end[g]; ++i)
+      s += " boxTest(" + std::to_string(i) + ", o, inv, d, best, hit, colour, normal);";
+    s += " }";
+  }
+  s += "\n";
   s += constArray("vec3", "BOX_MIN", boxes, "vec3(0.0)",
                   [](const Box& b) { return vec3Text(b.min_mm); });
   s += constArray("vec3", "BOX_MAX", boxes, "vec3(0.0)",
