@@ -4,6 +4,7 @@
 // run. range(0) is the display width, range(1) its height.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -47,6 +48,8 @@ void gpuDistortion(benchmark::State& state, bool lens_table) {
   const auto setup = dk2Setup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   renderer::GpuRendererOptions options;
   options.lens_table = lens_table;
+  // PERISCOPE_SHADER_DIR: try shader edits without rebuilding.
+  if (const char* dir = std::getenv("PERISCOPE_SHADER_DIR")) options.shader_dir = dir;
   auto r = renderer::DistortionRenderer::create(setup, core::PixelFormat::kBgr8, options);
   auto target = renderer::OffscreenTarget::create(setup.display_w_px, setup.display_h_px);
   if (!r || !target) {

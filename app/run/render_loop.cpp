@@ -211,6 +211,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   const core::TimestampNs start_ns = core::Clock::nowNs();
   const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
   core::TimestampNs last_swap_ns = 0;
+  core::TimestampNs next_refresh_ns = 0;  // headless: the emulated display's refresh grid
   double frame_interval_ns = static_cast<double>(period_ns);
   renderer::VsyncMonitor headless_vsync(surface->refresh_hz);  // the window has its own
   std::int64_t index = 0;
@@ -396,7 +397,13 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       }
     }
     if (hooks.on_frame) hooks.on_frame(rec, control);
-    if (!surface->window) core::Clock::sleepUntilNs(last_swap_ns + period_ns);
+    if (!surface->window) {
+      // The next refresh on a fixed grid, as a vsync'd swap waits for: a late frame waits for
+      // the refresh after it, not a whole period more.
+      if (next_refresh_ns == 0) next_refresh_ns = last_swap_ns;
+      while (next_refresh_ns <= core::Clock::nowNs()) next_refresh_ns += period_ns;
+      core::Clock::sleepUntilNs(next_refresh_ns);
+    }
     ++index;
   }
 
