@@ -172,6 +172,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   renderer::GpuRendererOptions ro;
   ro.shader_dir = cfg.renderer.shader_dir;
   ro.pbo_count = cfg.renderer.pbo_count;
+  ro.lens_table = cfg.renderer.lens_table;
   std::array<double, 2> alignment_deg = cfg.renderer.alignment_deg;
   std::unique_ptr<renderer::DistortionRenderer> gpu;  // made for the first frame's format
   int gpu_w = 0, gpu_h = 0;
@@ -220,6 +221,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   const core::TimestampNs start_ns = core::Clock::nowNs();
   const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
   core::TimestampNs last_swap_ns = 0;
+  core::TimestampNs next_refresh_ns = 0;  // headless: the emulated display's refresh grid
   double frame_interval_ns = static_cast<double>(period_ns);
   renderer::VsyncMonitor headless_vsync(surface->refresh_hz);  // the window has its own
   std::int64_t index = 0;
@@ -427,7 +429,13 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       }
     }
     if (hooks.on_frame) hooks.on_frame(rec, control);
-    if (!surface->window) core::Clock::sleepUntilNs(last_swap_ns + period_ns);
+    if (!surface->window) {
+      // The next refresh on a fixed grid, as a vsync'd swap waits for: a late frame waits for
+      // the refresh after it, not a whole period more.
+      if (next_refresh_ns == 0) next_refresh_ns = last_swap_ns;
+      while (next_refresh_ns <= core::Clock::nowNs()) next_refresh_ns += period_ns;
+      core::Clock::sleepUntilNs(next_refresh_ns);
+    }
     ++index;
   }
 
