@@ -22,6 +22,7 @@ add_library(periscope_app_lib STATIC
   run/render_loop.cpp
   run/run_session.cpp
   run/run_summary.cpp
+  run/run_folder.cpp
   cmd_experiment.cpp
   experiment/experiment_grid.cpp
   experiment/experiment_runner.cpp

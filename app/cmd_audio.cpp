@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "app/commands.h"
+#include "app/run/run_folder.h"
 #include "audio/audio_telemetry.h"
 #include "audio/devices.h"
 #include "audio/jack_patch.h"
@@ -86,8 +87,14 @@ int live(const LoadedConfig& cfg, const AudioOptions& o) {
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* stream = nullptr;
   if (cfg.config.telemetry.enabled) {
-    auto w =
-        core::TelemetryWriter::open(cfg.config.telemetry.directory, cfg.config.telemetry.options());
+    auto folder = run::prepareRunFolder(cfg.config.telemetry);
+    if (!folder) {
+      spdlog::error("{}", folder.error().message);
+      return 1;
+    }
+    if (!folder->warning.empty()) spdlog::warn("telemetry: {}", folder->warning);
+    spdlog::info("telemetry: writing to {}", folder->describe());
+    auto w = core::TelemetryWriter::open(folder->directory, cfg.config.telemetry.options());
     if (!w) {
       spdlog::error("{}", w.error().message);
       return 1;

@@ -50,6 +50,8 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
       o.push_back("camera.source=" + f->camera);
     }
     if (!f->pose.empty()) o.push_back("pose.source=" + f->pose);
+    // Asked for by name: no headset is an error, not a quiet fall back to the synthetic head.
+    if (f->pose == "openhmd") o.push_back("pose.openhmd_fallback=false");
     if (f->engage) o.push_back("run.engage_at_start=true");
     if (f->no_audio) o.push_back("audio.enabled=false");
     if (f->no_reprojection) o.push_back("run.reprojection=false");

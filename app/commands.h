@@ -10,6 +10,12 @@
 
 namespace periscope::app {
 
+// Process exit codes, one table for every subcommand (README, "Exit codes").
+constexpr int kExitOk = 0;
+constexpr int kExitRuntimeFailure = 1;  // a device, file, network or run failed
+constexpr int kExitUsage = 2;           // invalid configuration or command line
+constexpr int kExitCheckFailed = 3;     // a check that was asked for did not pass
+
 // Options every subcommand shares; filled by CLI11 before any subcommand callback runs.
 struct CommandContext {
   std::optional<std::string> config_file;

@@ -17,13 +17,40 @@ std::optional<LoadedConfig> CommandContext::loadConfig() {
   auto loaded = loadAppConfig(file, overrides);
   if (!loaded) {
     spdlog::error("{}", loaded.error().message);
-    exit_code = 2;
+    exit_code = kExitUsage;
     return std::nullopt;
   }
   const std::string& level = log_level.empty() ? loaded->config.log.level : log_level;
   spdlog::set_level(spdlog::level::from_str(level));
   return std::move(*loaded);
 }
+
+namespace {
+
+// The first word that is not a global option or its value: the subcommand the user typed (or
+// nothing). CLI11 alone would only say "A subcommand is required" for a mistyped one.
+std::optional<std::string> typedSubcommand(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--") return std::nullopt;
+    if (!a.empty() && a[0] == '-') {
+      const bool takes_value = a == "-c" || a == "--config" || a == "--set" || a == "--log-level";
+      if (takes_value) ++i;
+      continue;
+    }
+    return a;
+  }
+  return std::nullopt;
+}
+
+std::string subcommandList(const CLI::App& cli) {
+  std::string names;
+  for (const CLI::App* sub : cli.get_subcommands([](const CLI::App*) { return true; }))
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  return names;
+}
+
+}  // namespace
 
 }  // namespace periscope::app
 
@@ -59,14 +86,37 @@ int main(int argc, char** argv) {
   app::addSimRobotCommand(cli, ctx);
   app::addExperimentCommand(cli, ctx);
 
+  // Exit codes (README, "Exit codes"): 0 ok, 1 runtime failure, 2 invalid configuration or
+  // usage, 3 a check that was asked for did not pass.
+  if (auto typed = app::typedSubcommand(argc, argv)) {
+    const auto subs = cli.get_subcommands([&](const CLI::App* s) { return s->check_name(*typed); });
+    if (subs.empty()) {
+      std::cerr << "periscope: unknown subcommand '" << *typed
+                << "'; the subcommands are: " << app::subcommandList(cli)
+                << " (see periscope --help)\n";
+      return app::kExitUsage;
+    }
+  }
   try {
     cli.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return cli.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return cli.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return cli.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11's own codes (105 for a missing file, 109 for an unknown option, ...) all mean
+    // "the command line is wrong".
+    cli.exit(e);
+    if (dynamic_cast<const CLI::RequiredError*>(&e) && !app::typedSubcommand(argc, argv))
+      std::cerr << "The subcommands are: " << app::subcommandList(cli) << "\n";
+    spdlog::shutdown();
+    return app::kExitUsage;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     spdlog::shutdown();
-    return 1;
+    return app::kExitRuntimeFailure;
   }
   spdlog::shutdown();
   return ctx.exit_code;

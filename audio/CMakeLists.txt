@@ -3,6 +3,7 @@ pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
 pkg_check_modules(JACK REQUIRED IMPORTED_TARGET jack)
+pkg_check_modules(ALSA REQUIRED IMPORTED_TARGET alsa)
 
 add_library(periscope_audio
   src/audio_config.cpp
@@ -24,6 +25,6 @@ add_library(periscope::audio ALIAS periscope_audio)
 target_include_directories(periscope_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_audio
   PUBLIC periscope::core
-  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::JACK
+  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::JACK PkgConfig::ALSA
           Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_audio)

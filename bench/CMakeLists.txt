@@ -40,3 +40,8 @@ target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DI
 
 # `periscope run` goals (issue 8): one headless run of the simulated cell per benchmark.
 periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::analysis)
+
+# Start-up: `periscope --version` against `ffmpeg -version`, pair by pair.
+periscope_bench(bench_startup SOURCES bench_startup.cpp)
+target_compile_definitions(bench_startup PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(bench_startup periscope)

@@ -4,6 +4,7 @@ add_library(periscope_core
   src/pose.cpp
   src/telemetry.cpp
   src/config.cpp
+  src/config_edit.cpp
   src/stop_signal.cpp
   src/camera_model.cpp
   src/stereo_frame.cpp

@@ -14,11 +14,13 @@ packages=(
   # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
   # audio
-  portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
+  portaudio19-dev libasound2-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # start-up benchmark reference (bench_startup compares `periscope --version` with it)
+  ffmpeg
   # analysis report figures
   gnuplot-nox
 )

@@ -4,12 +4,16 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "analysis/latency_stats.h"
 #include "app/app_config.h"
+#include "app/run/run_folder.h"
+#include "app/run/run_summary.h"
 #include "test_support.h"
 
 namespace periscope::app {
@@ -42,11 +46,138 @@ TEST(Cli, BadConfigExitsNonZeroNamingTheKey) {
   auto unknown = runPeriscope("config --print --set telemetry.colour=blue");
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.out.find("telemetry.colour: unknown key"), std::string::npos) << unknown.out;
-  auto missing = runPeriscope("--config /nonexistent/periscope.toml config --print");
-  EXPECT_NE(missing.exit_code, 0);
-  EXPECT_NE(missing.out.find("/nonexistent/periscope.toml"), std::string::npos) << missing.out;
   auto nosub = runPeriscope("");
-  EXPECT_NE(nosub.exit_code, 0);
+  EXPECT_EQ(nosub.exit_code, 2);
+}
+
+// One exit-code table (README, "Exit codes"): every way to get the command line wrong is 2.
+TEST(Cli, UsageErrorsExitTwoAndSayWhatWasWrong) {
+  auto missing = runPeriscope("--config /nonexistent/periscope.toml config --print");
+  EXPECT_EQ(missing.exit_code, 2) << missing.out;
+  EXPECT_NE(missing.out.find("/nonexistent/periscope.toml"), std::string::npos) << missing.out;
+  auto flag = runPeriscope("run --no-such-flag");
+  EXPECT_EQ(flag.exit_code, 2) << flag.out;
+  EXPECT_NE(flag.out.find("--no-such-flag"), std::string::npos) << flag.out;
+  auto choice = runPeriscope("run --robot ufo");
+  EXPECT_EQ(choice.exit_code, 2) << choice.out;
+  auto typo = runPeriscope("--log-level warn frobnicate --now");
+  EXPECT_EQ(typo.exit_code, 2) << typo.out;
+  EXPECT_NE(typo.out.find("unknown subcommand 'frobnicate'"), std::string::npos) << typo.out;
+  EXPECT_NE(typo.out.find("run, config"), std::string::npos) << typo.out;
+  EXPECT_NE(typo.out.find("sim-robot"), std::string::npos) << typo.out;
+  auto none = runPeriscope("--log-level warn");
+  EXPECT_EQ(none.exit_code, 2) << none.out;
+  EXPECT_NE(none.out.find("The subcommands are: run, config"), std::string::npos) << none.out;
+  // Help and version are not errors.
+  EXPECT_EQ(runPeriscope("run --help").exit_code, 0);
+}
+
+// The README's main-job command on a machine with no sound card (and no JACK server): what the
+// operator sees before the summary is Periscope's own few lines, not ALSA's or JACK's chatter.
+TEST(Cli, MainJobIsQuietWithoutASoundCard) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscope_test_quiet_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string env = "JACK_DEFAULT_SERVER=periscope_absent_" + std::to_string(::getpid()) +
+                          " JACK_NO_START_SERVER=1 ";
+  auto r = test::runCommand("cd " + dir.string() + " && " + env + PERISCOPE_EXE +
+                            " run --headless --seconds 3 --engage");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto summary_at = r.out.find("periscope run: ");
+  ASSERT_NE(summary_at, std::string::npos) << r.out;
+  const std::string before = r.out.substr(0, summary_at);
+  EXPECT_LE(std::count(before.begin(), before.end(), '\n'), 15) << before;
+  EXPECT_EQ(r.out.find("ALSA lib"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("Cannot connect to server"), std::string::npos) << r.out;
+  // Every line before the summary is one of Periscope's log lines.
+  std::istringstream lines(before);
+  for (std::string line; std::getline(lines, line);)
+    EXPECT_EQ(line.rfind("[", 0), 0u) << "not a Periscope log line: " << line;
+  // The run said where its output went, and the folder and link are there.
+  EXPECT_NE(r.out.find("runs/latest points here"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "runs" / "latest"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "runs" / "latest" / "frames.csv"));
+  // And the summary explains itself: no 0.00 for what was never measured, one prefix each.
+  const std::string summary = r.out.substr(summary_at);
+  EXPECT_EQ(summary.find("audio:  AUDIO"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("  pose:   synthetic"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("  output: runs/"), std::string::npos) << summary;
+  std::filesystem::remove_all(dir);
+}
+
+// With ALSA's messages routed into the log they still exist, at debug level.
+TEST(Cli, AlsaMessagesGoToTheDebugLog) {
+  auto r = runPeriscope("--log-level debug audio --list --set audio.host_api=alsa");
+  EXPECT_EQ(r.out.find("ALSA lib"), std::string::npos) << r.out;
+  if (!std::filesystem::exists("/proc/asound/cards")) {
+    EXPECT_NE(r.out.find("[debug] ALSA: "), std::string::npos) << r.out;
+  }
+}
+
+TEST(RunSummary, UnmeasuredStagesSayNoSamplesAndPrefixesAppearOnce) {
+  run::RunSummary s;
+  s.frames = 10;
+  s.seconds = 1;
+  s.targets_sent = 5496;
+  s.stages = {analysis::makeDistribution("GPU pass", "ms", {}),
+              analysis::makeDistribution("frame time", "ms", {10.0, 20.0})};
+  s.robot_status = "sim/rapid connected sent 2286";
+  s.audio_status = "no sound (no device)";
+  s.pose_status = run::poseStatusLine("synthetic: seed 1", 500, 1.0, 2'000'000);
+  const std::string t = s.text();
+  EXPECT_NE(t.find("no samples"), std::string::npos) << t;
+  EXPECT_EQ(t.find("0.00"), std::string::npos) << t;
+  EXPECT_EQ(t.find("5496"), std::string::npos) << "one count of targets sent: the link's\n" << t;
+  EXPECT_NE(t.find("  audio:  no sound (no device)\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("  pose:   synthetic: seed 1: 500 samples (500 /s), last 2 ms ago"),
+            std::string::npos)
+      << t;
+  EXPECT_EQ(run::poseStatusLine("openhmd: Rift", 0, 3.0, -1), "openhmd: Rift: no samples");
+}
+
+// Each run gets its own folder; runs/latest follows the newest, and a real directory in its
+// place (an older Periscope's) is left alone with a warning.
+TEST(RunFolder, EachRunItsOwnFolderAndLatestFollows) {
+  const auto base = std::filesystem::temp_directory_path() /
+                    ("periscope_test_runs_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(base);
+  core::TelemetryConfig c;
+  c.directory = (base / "<date-time>").string();
+  c.latest_link = (base / "latest").string();
+  const auto t = std::chrono::system_clock::now();
+  auto a = run::prepareRunFolder(c, t);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  auto b = run::prepareRunFolder(c, t);  // the same second
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_NE(a->directory, b->directory);
+  EXPECT_EQ(b->directory.string(), a->directory.string() + "-2");
+  EXPECT_TRUE(std::filesystem::is_directory(a->directory));
+  EXPECT_EQ(std::filesystem::canonical(base / "latest"), std::filesystem::canonical(b->directory));
+  EXPECT_TRUE(b->warning.empty()) << b->warning;
+  EXPECT_NE(b->describe().find("latest points here"), std::string::npos) << b->describe();
+
+  std::filesystem::remove(base / "latest");
+  std::filesystem::create_directories(base / "latest");
+  std::ofstream(base / "latest" / "frames.csv") << "old\n";
+  auto d = run::prepareRunFolder(c, t + std::chrono::seconds(5));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_NE(d->warning.find("not a symlink"), std::string::npos) << d->warning;
+  EXPECT_TRUE(d->link.empty());
+  EXPECT_TRUE(std::filesystem::exists(base / "latest" / "frames.csv"));
+
+  // No token: exactly the folder asked for, and the link untouched.
+  c.directory = (base / "fixed").string();
+  auto f = run::prepareRunFolder(c, t);
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->directory, base / "fixed");
+  EXPECT_TRUE(f->link.empty());
+  // A folder that cannot be made is an error naming it.
+  c.directory = "/proc/periscope/<date-time>";
+  auto bad = run::prepareRunFolder(c, t);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("/proc/periscope"), std::string::npos);
+  std::filesystem::remove_all(base);
 }
 
 TEST(Cli, ConfigFileIsRead) {

@@ -7,8 +7,11 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
+#include <vector>
 
 #include "core/camera_model.h"
+#include "core/config_edit.h"
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
 #include "renderer/frame_timing.h"
@@ -368,6 +371,117 @@ TEST(LensTuning, KeysStepAndSaveBackToTheConfigFile) {
   EXPECT_NEAR(rend.alignment_deg[0], 0.1, 1e-12);
   std::filesystem::remove(file);
   EXPECT_FALSE(saveTuning("/nonexistent/dir/p.toml", t).ok());
+}
+
+namespace {
+std::vector<std::string> fileLines(const std::filesystem::path& f) {
+  std::ifstream in(f);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+std::string fileText(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+// S in the HUD on the repository's own periscope.toml: the three tuned values change on their
+// own lines, every other line (all comments included) is the same, in the same order.
+TEST(LensTuning, SaveKeepsEveryCommentAndChangesOnlyTheTunedLines) {
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("periscope_tuning_keep_" + std::to_string(::getpid()) + ".toml");
+  std::filesystem::copy_file(std::filesystem::path(PERISCOPE_SOURCE_DIR) / "periscope.toml", file,
+                             std::filesystem::copy_options::overwrite_existing);
+  const auto before = fileLines(file);
+  LensTuning t;
+  t.lens_separation_m = 0.064;
+  t.warp_scale_m = 0.03125;
+  t.alignment_deg = {0.1, -0.1};
+  ASSERT_TRUE(saveTuning(file, t).ok());
+  const auto after = fileLines(file);
+  ASSERT_EQ(after.size(), before.size());
+  int changed = 0, comments = 0;
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    if (!before[i].empty() && before[i][0] == '#') ++comments;
+    if (before[i] == after[i]) continue;
+    ++changed;
+    const std::string key = before[i].substr(0, before[i].find('='));
+    EXPECT_TRUE(key == "lens_separation_m " || key == "warp_scale_m " || key == "alignment_deg ")
+        << "line " << i + 1 << " changed: '" << before[i] << "' -> '" << after[i] << "'";
+    EXPECT_EQ(after[i].substr(0, key.size()), key);
+  }
+  EXPECT_EQ(changed, 3);
+  EXPECT_GT(comments, 100);
+  auto back = core::loadConfigFile(file);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ((*back)["hmd"]["lens_separation_m"].value_or(0.0), 0.064);
+  EXPECT_EQ((*back)["hmd"]["warp_scale_m"].value_or(0.0), 0.03125);
+  EXPECT_EQ((*back)["renderer"]["alignment_deg"][1].value_or(0.0), -0.1);
+  // Saving the same tuning again changes nothing at all.
+  const std::string once = fileText(file);
+  ASSERT_TRUE(saveTuning(file, t).ok());
+  EXPECT_EQ(fileText(file), once);
+  // Only what changed is touched: one step of one key is one line.
+  t.alignment_deg[0] = 0.2;
+  ASSERT_TRUE(saveTuning(file, t).ok());
+  const auto third = fileLines(file);
+  int third_changed = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) third_changed += after[i] != third[i];
+  EXPECT_EQ(third_changed, 1);
+  std::filesystem::remove(file);
+}
+
+TEST(LensTuning, SaveEditsHandWrittenLayoutsInPlace) {
+  // Trailing comments, a multi-line array, a missing key, a missing table.
+  const std::string text =
+      "# my headset\n"
+      "[hmd]  # the lens\n"
+      "profile = 'dk2'\n"
+      "lens_separation_m=0.06   # measured with a ruler\n"
+      "\n"
+      "# alignment below\n"
+      "[renderer]\n"
+      "alignment_deg = [\n"
+      "  0.0,\n"
+      "  0.0,\n"
+      "]  # per eye\n"
+      "pbo_count = 3\n";
+  auto edited = core::editTomlText(text, {{"hmd", "lens_separation_m", "0.064"},
+                                          {"hmd", "warp_scale_m", "0.03"},
+                                          {"renderer", "alignment_deg", "[ 0.1, -0.1 ]"},
+                                          {"display", "vsync", "true"}});
+  ASSERT_TRUE(edited.ok()) << edited.error().message;
+  EXPECT_EQ(*edited,
+            "# my headset\n"
+            "[hmd]  # the lens\n"
+            "profile = 'dk2'\n"
+            "lens_separation_m=0.064   # measured with a ruler\n"
+            "warp_scale_m = 0.03\n"
+            "\n"
+            "# alignment below\n"
+            "[renderer]\n"
+            "alignment_deg = [ 0.1, -0.1 ]  # per eye\n"
+            "pbo_count = 3\n"
+            "\n"
+            "[display]\n"
+            "vsync = true\n");
+  // A file that does not parse, or a table written inline, is refused and left alone.
+  EXPECT_FALSE(core::editTomlText("[hmd\n", {{"hmd", "warp_scale_m", "0.03"}}).ok());
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("periscope_tuning_inline_" + std::to_string(::getpid()) + ".toml");
+  std::ofstream(file) << "hmd = { profile = 'dk2' }  # inline\n";
+  LensTuning t;
+  t.lens_separation_m = 0.064;
+  auto st = saveTuning(file, t);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find(file.string()), std::string::npos) << st.error().message;
+  EXPECT_EQ(fileText(file), "hmd = { profile = 'dk2' }  # inline\n");
+  std::filesystem::remove(file);
+  EXPECT_EQ(core::tomlDouble(1.0), "1.0");
+  EXPECT_EQ(core::tomlDouble(0.064), "0.064");
 }
 
 TEST(LensModel, OpenHmdProfileReadsTheLiveDeviceList) {

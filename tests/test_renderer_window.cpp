@@ -2,6 +2,7 @@
 // the CPU reference's picture; fullscreen finds its monitor by index and rejects unknown names.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "core/camera_model.h"
@@ -127,12 +128,16 @@ TEST(Window, HudDrawsCrosshairsAndPanelOverThePicture) {
       EXPECT_FALSE(n[0] < 60 && n[1] > 200 && n[2] < 60);
     }
   }
-  // The status panel (top left) changed the picture there; hidden, the picture is the plain one.
-  long changed = 0;
-  for (int y = 12; y < 60; ++y)
-    for (int x = 12; x < 150; ++x)
-      changed += std::memcmp(with_hud.at(x, y), without_hud.at(x, y), 3) != 0;
-  EXPECT_GT(changed, 500);
+  // The status panel, once per eye below its lens centre (the central field, so the two copies
+  // fuse), changed the picture there; hidden, the picture is the plain one.
+  for (const auto& c : centres) {
+    const int cx = static_cast<int>(c.x()), cy = static_cast<int>(c.y());
+    long changed = 0;
+    for (int y = cy + 40; y < std::min(180, cy + 80); ++y)
+      for (int x = cx - 40; x < cx + 40; ++x)
+        changed += std::memcmp(with_hud.at(x, y), without_hud.at(x, y), 3) != 0;
+    EXPECT_GT(changed, 500) << "no panel below the lens centre at " << cx << "," << cy;
+  }
 }
 
 TEST(Window, UnknownMonitorNameListsThoseConnected) {

@@ -471,6 +471,34 @@ TEST(OpenHmdPoseSource, UnknownDeviceNamesWhatExists) {
   EXPECT_FALSE(openOpenHmdPoseSource(63, "").ok());
 }
 
+// Without a headset OpenHMD still lists its External Device and HMD Null Device; the automatic
+// pick takes neither, says so with the list, and falls back only where that was allowed.
+TEST(OpenHmdPoseSource, AutomaticPickSkipsNullAndExternalDevices) {
+  auto src = openOpenHmdPoseSource(-1, "");
+  if (src.ok()) GTEST_SKIP() << "a real headset is connected: " << (*src)->describe();
+  EXPECT_NE(src.error().message.find("no headset"), std::string::npos) << src.error().message;
+  EXPECT_NE(src.error().message.find("HMD Null Device (HMD, null)"), std::string::npos)
+      << src.error().message;
+  EXPECT_NE(src.error().message.find("External"), std::string::npos) << src.error().message;
+
+  PoseConfig c;
+  c.source = "openhmd";
+  std::string reason;
+  auto fallback = openPoseSource(c, &reason);
+  ASSERT_TRUE(fallback.ok()) << fallback.error().message;
+  EXPECT_EQ((*fallback)->describe().rfind("synthetic", 0), 0u) << (*fallback)->describe();
+  EXPECT_NE(reason.find("no headset"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("synthetic head instead"), std::string::npos) << reason;
+
+  c.openhmd_fallback = false;  // what `periscope run --pose openhmd` asks for
+  auto strict = openPoseSource(c);
+  ASSERT_FALSE(strict.ok());
+  EXPECT_NE(strict.error().message.find("HMD Null Device"), std::string::npos);
+  // Named explicitly, the Null device still opens (the tests' stand-in for a headset).
+  c.openhmd_device_name = "HMD Null Device";
+  EXPECT_TRUE(openPoseSource(c).ok());
+}
+
 // ---------------------------------------------------------------- prediction
 
 TEST(PosePredictor, ConstantAngularVelocityIsPredictedExactly) {

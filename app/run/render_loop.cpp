@@ -132,19 +132,18 @@ std::string robotLine(const RobotLoopStatus& s) {
   if (s.hold) {
     return fmt::format("ARM: engaged, HOLD: {}", robotlink::holdReasonName(s.hold_reason));
   }
-  return fmt::format("ARM: engaged, tracking (cond {:.0f}, {} targets)", s.condition_number,
-                     s.targets_sent);
+  return fmt::format("ARM: engaged, tracking (cond {:.0f})", s.condition_number);
 }
 
+// Without a prefix: the HUD adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* a) {
-  if (!a) return "AUDIO: off";
+  if (!a) return "off";
   const audio::SupervisorState s = a->state();
   if (!s.running || !s.status) {
-    return "AUDIO: no sound (" + (s.last_error.empty() ? std::string("opening") : s.last_error) +
-           ")";
+    return "no sound (" + (s.last_error.empty() ? std::string("opening") : s.last_error) + ")";
   }
   const auto& m = s.status->meters;
-  return fmt::format("AUDIO: L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
+  return fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
                      m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
 }
 
@@ -214,9 +213,11 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   renderer::VsyncMonitor headless_vsync(surface->refresh_hz);  // the window has its own
   std::int64_t index = 0;
   std::string upload_error;
-  std::array<std::string, 6> lines;
-  std::array<std::string_view, 6> line_views;
+  std::array<std::string, 7> lines;
+  std::array<std::string_view, 7> line_views;
   core::TimestampNs status_text_ns = 0;
+  std::uint64_t status_text_head_samples = 0;
+  double pose_rate_hz = 0;
 
   while (!control.quit_ && !core::stopRequested() &&
          (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
@@ -348,6 +349,12 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     if (hud && now_ns - status_text_ns >= 200 * core::kNsPerMs) {
       // The status text is rebuilt at 5 Hz, not per frame: formatting allocates, and the
       // operator cannot read faster anyway.
+      const RobotLoopStatus& rs = control.status_;
+      if (status_text_ns != 0) {
+        pose_rate_hz = double(rs.head_samples - status_text_head_samples) /
+                       core::nsToS(now_ns - status_text_ns);
+      }
+      status_text_head_samples = rs.head_samples;
       status_text_ns = now_ns;
       const capture::SourceStatus cs = p.camera.status();
       lines[0] = robotLine(control.status_);
@@ -357,10 +364,19 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       lines[3] = fmt::format(
           "VIEW: reprojection {} (P), correction {:.1f} deg, prediction {:.0f} ms",
           control.reprojection_ ? "on" : "OFF", rec.correction_deg, control.status_.horizon_ms);
-      lines[4] = fmt::format("LATENCY: glass-to-glass {:.1f} ms, motion-to-photon {:.1f} ms",
-                             have_frame ? core::nsToMs(display_ns - frame.capture_ns) : 0.0,
-                             newest_head ? core::nsToMs(display_ns - newest_head->time_ns) : 0.0);
-      lines[5] = audioLine(p.audio);
+      const auto ms = [](bool known, core::DurationNs ns) {
+        return known ? fmt::format("{:.1f} ms", core::nsToMs(ns)) : std::string("n/a");
+      };
+      lines[4] = fmt::format(
+          "LATENCY: glass-to-glass {}, motion-to-photon {}",
+          ms(have_frame, display_ns - frame.capture_ns),
+          ms(newest_head.has_value(), newest_head ? display_ns - newest_head->time_ns : 0));
+      lines[5] = rs.head_samples == 0
+                     ? "POSE: " + p.robot_loop.poseSourceName() + ", no samples yet"
+                     : fmt::format("POSE: {}, {:.0f} Hz, last sample {:.0f} ms ago",
+                                   p.robot_loop.poseSourceName(), pose_rate_hz,
+                                   core::nsToMs(now_ns - rs.last_head_ns));
+      lines[6] = "AUDIO: " + audioLine(p.audio);
       for (std::size_t i = 0; i < lines.size(); ++i) line_views[i] = lines[i];
     }
     if (hud) hud->draw(*timing, line_views, lens_centres);
@@ -406,7 +422,10 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   summary.camera_frames_shown = frames_shown;
   summary.targets_sent = control.status_.targets_sent;
   summary.stages = stats.distributions();
-  summary.audio_status = p.audio ? audioLine(p.audio) : "";
+  summary.audio_status = p.audio ? audioLine(p.audio) : "off";
+  summary.pose_status = poseStatusLine(
+      p.robot_loop.poseSourceName(), control.status_.head_samples, summary.seconds,
+      control.status_.head_samples > 0 ? core::Clock::nowNs() - control.status_.last_head_ns : -1);
   return summary;
 }
 

@@ -28,6 +28,7 @@ RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping
                      core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
                      core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv)
     : parts_(std::move(parts)),
+      pose_source_name_(parts_.source->describe()),
       mapping_(mapping),
       initial_mapping_(mapping),
       limiter_(std::move(limiter)),

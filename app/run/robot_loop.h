@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 #include <thread>
 
 #include "app/run/operator_command.h"
@@ -69,6 +70,8 @@ class RobotLoop {
   void command(OperatorCommand c);        // any thread; never blocks
   bool takeStatus(RobotLoopStatus& out);  // one consumer thread
   const robotlink::HeadToRobotMapping& initialMapping() const { return initial_mapping_; }
+  // The pose source's description ("openhmd: Rift (DK2)"); fixed at start, any thread.
+  const std::string& poseSourceName() const { return pose_source_name_; }
 
  private:
   RobotLoop(RobotLoopParts parts, robotlink::HeadToRobotMapping mapping,
@@ -79,6 +82,7 @@ class RobotLoop {
   void handle(OperatorCommand c, core::TimestampNs now_ns);
 
   RobotLoopParts parts_;
+  std::string pose_source_name_;
   robotlink::HeadToRobotMapping mapping_;
   robotlink::HeadToRobotMapping initial_mapping_;
   robotlink::SafetyLimiter limiter_;

@@ -12,6 +12,7 @@
 #include "app/run/feedback_loop.h"
 #include "app/run/render_loop.h"
 #include "app/run/robot_links.h"
+#include "app/run/run_folder.h"
 #include "app/run/virtual_camera_source.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
@@ -29,6 +30,7 @@ namespace {
 
 // Streams of one run; every pointer is null when telemetry is off.
 struct RunStreams {
+  std::optional<RunFolder> folder;
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* head_pose = nullptr;
   core::TelemetryStream* robot_target = nullptr;
@@ -47,7 +49,12 @@ struct Tag {
 core::Result<RunStreams> openStreams(const core::TelemetryConfig& c) {
   RunStreams s;
   if (!c.enabled) return s;
-  auto w = core::TelemetryWriter::open(c.directory, c.options());
+  auto folder = prepareRunFolder(c);
+  if (!folder) return folder.error();
+  if (!folder->warning.empty()) spdlog::warn("telemetry: {}", folder->warning);
+  spdlog::info("telemetry: writing to {}", folder->describe());
+  s.folder = std::move(*folder);
+  auto w = core::TelemetryWriter::open(s.folder->directory, c.options());
   if (!w) return w.error();
   s.writer = std::move(*w);
   auto add = [&](auto tag, std::string_view name, core::TelemetryStream*& out) -> core::Status {
@@ -100,8 +107,10 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
 
-  auto source = robotlink::openPoseSource(config.pose);
+  std::string pose_fallback;
+  auto source = robotlink::openPoseSource(config.pose, &pose_fallback);
   if (!source) return source.error();
+  if (!pose_fallback.empty()) spdlog::warn("pose: {}", pose_fallback);
   RobotLoopParts parts;
   parts.source = std::move(*source);
   parts.prediction = config.prediction;
@@ -157,6 +166,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
         camera->name() + ": " + capture::sourceStateName(camera_status.state) +
         (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
+    summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";
   }
   sound.reset();
   return summary;

@@ -38,21 +38,42 @@ std::vector<analysis::Distribution> RunStatsCollector::distributions() const {
   };
 }
 
+std::string poseStatusLine(const std::string& source, std::uint64_t samples, double seconds,
+                           core::DurationNs age_ns) {
+  if (samples == 0) return source + ": no samples";
+  std::string s = fmt::format("{}: {} samples", source, samples);
+  if (seconds > 0) s += fmt::format(" ({:.0f} /s)", double(samples) / seconds);
+  if (age_ns >= 0) s += fmt::format(", last {:.0f} ms ago", core::nsToMs(age_ns));
+  return s;
+}
+
 std::string RunSummary::text() const {
   std::string s = fmt::format(
-      "periscope run: {} frames in {:.1f} s ({:.1f} fps), {} missed vsyncs, {} camera frames "
-      "shown, {} dropped in the mailbox, {} robot targets sent\n",
-      frames, seconds, seconds > 0 ? double(frames) / seconds : 0.0, missed_vsyncs,
-      camera_frames_shown, mailbox_dropped, targets_sent);
+      "periscope run: {} frames in {:.1f} s ({}), {} missed vsyncs, {} camera frames shown, {} "
+      "dropped in the mailbox\n",
+      frames, seconds,
+      seconds > 0 && frames > 0 ? fmt::format("{:.1f} fps", double(frames) / seconds)
+                                : std::string("no frames"),
+      missed_vsyncs, camera_frames_shown, mailbox_dropped);
   s += fmt::format("  {:<34} {:>9} {:>9} {:>9} {:>9} {:>7}\n", "stage (ms)", "p50", "p95", "p99",
                    "max", "n");
   for (const auto& d : stages) {
+    if (d.samples.empty()) {
+      s += fmt::format("  {:<34} {:>9} {:>9} {:>9} {:>9} {:>7}  no samples\n", d.name, "-", "-",
+                       "-", "-", 0);
+      continue;
+    }
     s += fmt::format("  {:<34} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>7}\n", d.name, d.p50, d.p95,
                      d.p99, d.max, d.samples.size());
   }
-  s += "  robot:  " + robot_status + "\n";
-  s += "  camera: " + camera_status + "\n";
-  if (!audio_status.empty()) s += "  audio:  " + audio_status + "\n";
+  const auto line = [&s](const char* prefix, const std::string& text) {
+    if (!text.empty()) s += fmt::format("  {:<8}{}\n", prefix, text);
+  };
+  line("robot:", robot_status);
+  line("camera:", camera_status);
+  line("pose:", pose_status);
+  line("audio:", audio_status);
+  line("output:", output_status);
   return s;
 }
 

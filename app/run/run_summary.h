@@ -38,10 +38,15 @@ struct RunSummary {
   std::int64_t missed_vsyncs = 0;
   std::uint64_t camera_frames_shown = 0;  // distinct camera frames displayed
   std::uint64_t mailbox_dropped = 0;      // camera frames replaced before being taken
-  std::uint64_t targets_sent = 0;
+  std::uint64_t targets_sent = 0;  // handed to the link (the link's status says what it sent)
   std::vector<analysis::Distribution> stages;
-  std::string robot_status, camera_status, audio_status;
-  std::string text() const;  // the table printed at exit
+  // One line each, without a prefix (text() adds "robot:", "camera:", ...). Empty: not shown.
+  std::string robot_status, camera_status, pose_status, audio_status, output_status;
+  std::string text() const;  // the table printed at exit; "-" where a stage has no samples
 };
+
+// "synthetic: seed 7: 5000 samples (500 /s), last 2 ms ago" (`age_ns` < 0 or no samples: none).
+std::string poseStatusLine(const std::string& source, std::uint64_t samples, double seconds,
+                           core::DurationNs age_ns);
 
 }  // namespace periscope::app::run

@@ -31,14 +31,31 @@ struct AudioSupervisor::Impl {
     return !wake.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop; });
   }
 
+  // The same failure is logged when it first happens, then at most once a minute (a missing
+  // device fails every retry period for as long as it is missing).
+  static constexpr core::DurationNs kRepeatReportNs = 60 * core::kNsPerS;
+  core::TimestampNs last_report_ns = 0;
+  std::uint64_t repeats_since_report = 0;
+
   void fail(const std::string& why) {
     std::lock_guard lock(mutex);
     ++state.failures;
     state.running = false;
     state.status.reset();
-    if (why != state.last_error)
+    const core::TimestampNs now = core::Clock::nowNs();
+    if (why != state.last_error) {
       spdlog::warn("audio: {} (retrying every {} ms; continuing without sound)", why,
                    config.retry_period_ms);
+      last_report_ns = now;
+      repeats_since_report = 0;
+    } else if (now - last_report_ns >= kRepeatReportNs) {
+      spdlog::warn("audio: still no sound, {} more failed attempts: {}", repeats_since_report + 1,
+                   why);
+      last_report_ns = now;
+      repeats_since_report = 0;
+    } else {
+      ++repeats_since_report;
+    }
     state.last_error = why;
   }
 

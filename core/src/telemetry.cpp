@@ -195,7 +195,12 @@ namespace periscope::core {
 
 void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c) {
   b.value("enabled", c.enabled, "Write per-stream CSV telemetry (frames.csv, robot.csv, ...)");
-  b.value("directory", c.directory, "Directory for the CSV files of a run; created if missing");
+  b.value("directory", c.directory,
+          "Directory for the CSV files of a run; created if missing. <date-time> becomes the "
+          "run's start time (2026-12-16_06-01-02), so each run has its own folder");
+  b.value("latest_link", c.latest_link,
+          "Symlink pointed at the newest run's folder when the directory has <date-time>; empty: "
+          "none");
   b.value("queue_capacity_records", c.queue_capacity_records, {16, 1 << 22},
           "Records buffered per stream before new ones are dropped (and counted)");
   b.value("drain_period_ms", c.drain_period_ms, {1, 1000},

@@ -8,6 +8,8 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
+#include <algorithm>
+
 namespace periscope::renderer {
 namespace {
 
@@ -93,24 +95,48 @@ void Hud::draw(const FrameTiming& timing, std::span<const std::string_view> stat
     overlay->AddLine({x - 20, y}, {x + 21, y}, green);
     overlay->AddLine({x, y - 20}, {x, y + 21}, green);
   }
-  ImGui::SetNextWindowPos({10, 10});
-  ImGui::SetNextWindowBgAlpha(0.6f);
-  ImGui::Begin("Periscope", nullptr,
-               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
-                   ImGuiWindowFlags_NoInputs | ImGuiWindowFlags_NoSavedSettings);
+  // One copy per eye, a fifth of the display height below each lens centre and no wider than
+  // the middle half of the eye: the same text at the same place in both eyes fuses into one
+  // panel in the central field, readable without looking into the lens periphery, yet clear of
+  // the line of sight (and of the frame code the tests read at each eye's centre). The text
+  // scales with the display height (1080 px: ImGui's 13 px font).
+  const float eye_w = static_cast<float>(window_.framebufferWidthPx()) / 2.0f;
+  const float display_h = static_cast<float>(window_.framebufferHeightPx());
+  const float scale = std::clamp(display_h / 1080.0f, 0.75f, 2.5f);
+  ImGui::GetIO().FontGlobalScale = scale;
+  const float wrap_px = 0.5f * eye_w;
   const float newest = frame_ms_[(next_ + frame_ms_.size() - 1) % frame_ms_.size()];
-  ImGui::Text("frame %.2f ms", static_cast<double>(newest));
-  ImGui::PlotLines("##frame_ms", frame_ms_.data(), static_cast<int>(frame_ms_.size()),
-                   static_cast<int>(next_), nullptr, 0.0f, 40.0f, ImVec2(240, 50));
-  ImGui::Text("upload %.2f  draw %.2f  gpu %.2f ms  missed vsync %lld", timing.upload_ms,
-              timing.draw_ms, timing.gpu_ms, static_cast<long long>(missed_vsync_count_));
-  for (std::string_view line : status_lines)
-    ImGui::TextUnformatted(line.data(), line.data() + line.size());
-  ImGui::Text("lens sep %.1f mm  warp %.1f mm  align L %.1f R %.1f deg",
-              tuning_.lens_separation_m * 1e3, tuning_.warp_scale_m * 1e3, tuning_.alignment_deg[0],
-              tuning_.alignment_deg[1]);
-  ImGui::TextUnformatted("H hide  [ ] sep  - = warp  , . ; ' align  S save");
-  ImGui::End();
+  for (std::size_t eye = 0; eye < lens_centres_px.size(); ++eye) {
+    const auto& c = lens_centres_px[eye];
+    ImGui::SetNextWindowPos(
+        {static_cast<float>(c.x()), static_cast<float>(c.y()) + 0.2f * display_h}, ImGuiCond_Always,
+        {0.5f, 0.0f});
+    ImGui::SetNextWindowBgAlpha(0.6f);
+    ImGui::Begin(eye == 0 ? "Periscope##left" : "Periscope##right", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                     ImGuiWindowFlags_NoInputs | ImGuiWindowFlags_NoSavedSettings |
+                     ImGuiWindowFlags_NoFocusOnAppearing);
+    ImGui::PushTextWrapPos(wrap_px);
+    ImGui::Text("frame %.2f ms", static_cast<double>(newest));
+    ImGui::PlotLines("##frame_ms", frame_ms_.data(), static_cast<int>(frame_ms_.size()),
+                     static_cast<int>(next_), nullptr, 0.0f, 40.0f,
+                     ImVec2(240 * scale, 50 * scale));
+    if (timing.gpu_ms >= 0) {
+      ImGui::Text("upload %.2f  draw %.2f  gpu %.2f ms  missed vsync %lld", timing.upload_ms,
+                  timing.draw_ms, timing.gpu_ms, static_cast<long long>(missed_vsync_count_));
+    } else {
+      ImGui::Text("upload %.2f  draw %.2f ms  gpu n/a  missed vsync %lld", timing.upload_ms,
+                  timing.draw_ms, static_cast<long long>(missed_vsync_count_));
+    }
+    for (std::string_view line : status_lines)
+      ImGui::TextWrapped("%.*s", static_cast<int>(line.size()), line.data());
+    ImGui::Text("lens sep %.1f mm  warp %.1f mm  align L %.1f R %.1f deg",
+                tuning_.lens_separation_m * 1e3, tuning_.warp_scale_m * 1e3,
+                tuning_.alignment_deg[0], tuning_.alignment_deg[1]);
+    ImGui::TextUnformatted("H hide  [ ] sep  - = warp  , . ; ' align  S save");
+    ImGui::PopTextWrapPos();
+    ImGui::End();
+  }
   ImGui::Render();
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
 }

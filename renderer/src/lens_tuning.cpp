@@ -1,12 +1,9 @@
-// renderer/src/lens_tuning.cpp — tuning steps and writing them back into the TOML file.
+// renderer/src/lens_tuning.cpp — tuning steps and writing them back into the TOML file in place.
 #include "renderer/lens_tuning.h"
 
-#include <toml++/toml.h>
-
 #include <algorithm>
-#include <fstream>
 
-#include "core/config.h"
+#include "core/config_edit.h"
 
 namespace periscope::renderer {
 namespace {
@@ -61,28 +58,13 @@ HmdProfile tunedProfile(HmdProfile profile, const LensTuning& t) {
 }
 
 core::Status saveTuning(const std::filesystem::path& file, const LensTuning& t) {
-  toml::table root;
-  if (std::filesystem::exists(file)) {
-    auto loaded = core::loadConfigFile(file);
-    if (!loaded) return loaded.error();
-    root = std::move(*loaded);
-  }
-  auto section = [&root](const char* name) -> toml::table* {
-    if (!root.contains(name)) root.insert(name, toml::table{});
-    return root[name].as_table();
-  };
-  toml::table* hmd = section("hmd");
-  toml::table* rend = section("renderer");
-  if (!hmd || !rend)
-    return core::Error{"cannot save lens tuning to " + file.string() +
-                       ": [hmd] or [renderer] is not a table"};
-  hmd->insert_or_assign("lens_separation_m", t.lens_separation_m);
-  hmd->insert_or_assign("warp_scale_m", t.warp_scale_m);
-  rend->insert_or_assign("alignment_deg", toml::array{t.alignment_deg[0], t.alignment_deg[1]});
-  std::ofstream out(file, std::ios::trunc);
-  if (!out) return core::Error{"cannot write lens tuning to " + file.string()};
-  out << toml::toml_formatter(root) << "\n";
-  if (!out) return core::Error{"writing lens tuning to " + file.string() + " failed"};
+  using core::tomlDouble;
+  auto st = core::editTomlFile(file, {{"hmd", "lens_separation_m", tomlDouble(t.lens_separation_m)},
+                                      {"hmd", "warp_scale_m", tomlDouble(t.warp_scale_m)},
+                                      {"renderer", "alignment_deg",
+                                       "[ " + tomlDouble(t.alignment_deg[0]) + ", " +
+                                           tomlDouble(t.alignment_deg[1]) + " ]"}});
+  if (!st) return core::Error{"cannot save lens tuning: " + st.error().message};
   return {};
 }
 

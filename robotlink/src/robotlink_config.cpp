@@ -6,10 +6,14 @@ namespace periscope::robotlink {
 void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c) {
   b.choice("source", c.source, {"openhmd", "log", "synthetic"},
            "Head pose source: a headset through OpenHMD, a recorded log, or generated motion");
-  b.value("openhmd_device_index", c.openhmd_device_index, {0, 63},
-          "openhmd: device index in OpenHMD's probe list (used when the name is empty)");
+  b.value("openhmd_device_index", c.openhmd_device_index, {-1, 63},
+          "openhmd: device index in OpenHMD's probe list (used when the name is empty); -1: the "
+          "first headset (HMD class, not a Null or External device)");
   b.value("openhmd_device_name", c.openhmd_device_name,
           "openhmd: pick the first device whose product name contains this text");
+  b.value("openhmd_fallback", c.openhmd_fallback,
+          "openhmd with index -1: when no headset is found, say so and use the synthetic head "
+          "instead of failing (periscope run --pose openhmd sets false)");
   b.value("log_file", c.log_file,
           "log: pose log to replay (periscope record-pose CSV or the thesis's format)");
   b.choice("log_mode", c.log_mode, {"realtime", "stepped"},

@@ -1,10 +1,16 @@
 // audio/src/portaudio/pa_common.cpp — PortAudio session, host API and device lookup.
 #include "pa_common.h"
 
+#include <alsa/asoundlib.h>
+#include <jack/jack.h>
 #include <pa_jack.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cstdarg>
+#include <cstdio>
+#include <mutex>
 
 namespace periscope::audio::pa {
 
@@ -17,8 +23,47 @@ std::string paError(PaError e) {
   return s;
 }
 
+namespace {
+
+// ALSA and JACK print their own diagnostics on stderr: on a machine without a sound card or a
+// JACK server that is hundreds of lines per PortAudio initialisation, none of them actionable
+// (Periscope reports the failure that matters itself). Routed into the log at debug level.
+void alsaToLog(const char* file, int line, const char* function, int err, const char* fmt, ...) {
+  char text[512];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(text, sizeof text, fmt, args);
+  va_end(args);
+  if (err != 0) {
+    spdlog::debug("ALSA: {}:{} ({}): {}: {}", file ? file : "?", line, function ? function : "?",
+                  text, snd_strerror(err));
+  } else {
+    spdlog::debug("ALSA: {}:{} ({}): {}", file ? file : "?", line, function ? function : "?", text);
+  }
+}
+
+void jackErrorToLog(const char* text) {
+  spdlog::debug("JACK: {}", text ? text : "");
+}
+void jackInfoToLog(const char* text) {
+  spdlog::debug("JACK (info): {}", text ? text : "");
+}
+
+}  // namespace
+
+void routeLibraryMessagesToLog() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    snd_lib_error_set_handler(&alsaToLog);
+    jack_set_error_function(&jackErrorToLog);
+    jack_set_info_function(&jackInfoToLog);
+  });
+}
+
 core::Result<std::unique_ptr<Session>> Session::open(const std::string& jack_client_name) {
-  // Must precede Pa_Initialize: the JACK host API opens its client there.
+  // Both must precede Pa_Initialize: ALSA and JACK speak while the host APIs scan for devices,
+  // and the JACK host API opens its client there.
+  routeLibraryMessagesToLog();
   PaJack_SetClientName(jack_client_name.c_str());
   const PaError e = Pa_Initialize();
   if (e != paNoError) return core::Error{"PortAudio initialisation failed: " + paError(e)};

@@ -11,6 +11,10 @@
 
 namespace periscope::audio::pa {
 
+// Sends ALSA's and JACK's own stderr diagnostics to the log at debug level (idempotent;
+// Session::open calls it before Pa_Initialize).
+void routeLibraryMessagesToLog();
+
 // Pa_Initialize for the object's lifetime (PortAudio counts nested initialisations).
 class Session {
  public:

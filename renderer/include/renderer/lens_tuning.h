@@ -39,8 +39,9 @@ void applyTuningKey(LensTuning& t, TuningKey key);
 HmdProfile tunedProfile(HmdProfile profile, const LensTuning& t);
 
 // Writes the tuning into `file` as hmd.lens_separation_m, hmd.warp_scale_m and
-// renderer.alignment_deg, keeping every other key (comments are not kept). Creates the file if
-// it does not exist. Errors name the file.
+// renderer.alignment_deg: only the values that changed are replaced, on their own lines; every
+// comment, the order and all other keys stay as they were (core/config_edit.h), and the file is
+// replaced atomically. Creates the file if it does not exist. Errors name the file.
 core::Status saveTuning(const std::filesystem::path& file, const LensTuning& t);
 
 }  // namespace periscope::renderer

@@ -31,11 +31,15 @@ class PoseSource {
 };
 
 // Opens the source `config.source` names. Errors name the device, file or line that failed.
-core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& config);
+// openhmd picking automatically with pose.openhmd_fallback finds no headset: the synthetic head
+// instead, and `fallback_reason` (if given) says why, listing the devices OpenHMD found.
+core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& config,
+                                                         std::string* fallback_reason = nullptr);
 
 // The backends' factories.
-// openhmd: `name` non-empty picks the first device whose product contains it, else `index`.
-// OpenHMD reports metres and (x, y, z, w); converted here to mm and core::Pose.
+// openhmd: `name` non-empty picks the first device whose product contains it, else `index`;
+// index < 0 the first headset (HMD class, not a Null or External device). Errors list the
+// devices found. OpenHMD reports metres and (x, y, z, w); converted here to mm and core::Pose.
 core::Result<std::unique_ptr<PoseSource>> openOpenHmdPoseSource(int index, const std::string& name);
 // log, realtime: sample time follows core::Clock from the first read; stepped: each read
 // advances `step_ns`. Samples are stamped start_ns + (log time − log start).

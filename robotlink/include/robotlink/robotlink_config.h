@@ -13,9 +13,13 @@ namespace periscope::robotlink {
 
 struct PoseConfig {
   std::string source = "synthetic";  // openhmd, log, synthetic
-  // openhmd: a device whose product name contains `openhmd_device_name`, else by index.
-  int openhmd_device_index = 0;
+  // openhmd: a device whose product name contains `openhmd_device_name`, else by index; index
+  // -1 (the default) picks the first headset: HMD class, not a Null or External device.
+  int openhmd_device_index = -1;
   std::string openhmd_device_name;  // e.g. "HMD Null Device", "Rift (DK2)"; empty: by index
+  // The automatic pick found no headset: run on the synthetic head (saying so) instead of
+  // failing. `periscope run --pose openhmd` turns it off.
+  bool openhmd_fallback = true;
   // log: file to replay (Periscope CSV or the thesis's "t x y z q1 q2 q3 q4" format).
   std::string log_file;
   std::string log_mode = "realtime";  // realtime: follows the clock; stepped: log_step_ms/read

@@ -16,6 +16,19 @@ struct ContextDeleter {
 };
 using ContextPtr = std::unique_ptr<ohmd_context, ContextDeleter>;
 
+const char* deviceClassName(int device_class) {
+  switch (device_class) {
+    case OHMD_DEVICE_CLASS_HMD:
+      return "HMD";
+    case OHMD_DEVICE_CLASS_CONTROLLER:
+      return "controller";
+    case OHMD_DEVICE_CLASS_GENERIC_TRACKER:
+      return "tracker";
+    default:
+      return "unknown class";
+  }
+}
+
 class OpenHmdPoseSource final : public PoseSource {
  public:
   OpenHmdPoseSource(ContextPtr ctx, ohmd_device* device, std::string product)
@@ -59,16 +72,32 @@ core::Result<std::unique_ptr<PoseSource>> openOpenHmdPoseSource(int index,
   }
   std::string products;
   int chosen = -1;
+  int first_headset = -1;
   for (int i = 0; i < count; ++i) {
     const std::string product = ohmd_list_gets(ctx.get(), i, OHMD_PRODUCT);
-    products += (i ? ", " : "") + std::to_string(i) + ": " + product;
+    int device_class = -1, flags = 0;
+    ohmd_list_geti(ctx.get(), i, OHMD_DEVICE_CLASS, &device_class);
+    ohmd_list_geti(ctx.get(), i, OHMD_DEVICE_FLAGS, &flags);
+    const bool is_null = (flags & OHMD_DEVICE_FLAGS_NULL_DEVICE) != 0;
+    // OpenHMD always lists its built-in "External Device" (a tracker fed by the application)
+    // and "HMD Null Device" (a dummy headset): both stream identity poses, never a head.
+    const bool is_external = product.find("External") != std::string::npos;
+    products += (i ? ", " : "") + std::to_string(i) + ": " + product + " (" +
+                deviceClassName(device_class) + (is_null ? ", null" : "") + ")";
+    if (first_headset < 0 && device_class == OHMD_DEVICE_CLASS_HMD && !is_null && !is_external)
+      first_headset = i;
     if (chosen < 0 && !name.empty() && product.find(name) != std::string::npos) chosen = i;
   }
-  if (name.empty()) chosen = index < count ? index : -1;
+  if (name.empty()) chosen = index < 0 ? first_headset : (index < count ? index : -1);
   if (chosen < 0) {
+    const std::string found = " among " + std::to_string(count) + " found (" +
+                              (products.empty() ? "none" : products) + ")";
+    if (name.empty() && index < 0) {
+      return core::Error{"openhmd: no headset (an HMD that is not a Null or External device)" +
+                         found + "; is it plugged in, and readable (udev rules)?"};
+    }
     const std::string want = name.empty() ? "index " + std::to_string(index) : "'" + name + "'";
-    return core::Error{"openhmd: no device " + want + " among " + std::to_string(count) +
-                       " found (" + (products.empty() ? "none" : products) + ")"};
+    return core::Error{"openhmd: no device " + want + found};
   }
   ohmd_device* device = ohmd_list_open_device(ctx.get(), chosen);
   if (!device) {
