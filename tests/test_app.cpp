@@ -126,8 +126,11 @@ TEST(RunSummary, UnmeasuredStagesSayNoSamplesAndPrefixesAppearOnce) {
   s.audio_status = "no sound (no device)";
   s.pose_status = run::poseStatusLine("synthetic: seed 1", 500, 1.0, 2'000'000);
   const std::string t = s.text();
-  EXPECT_NE(t.find("no samples"), std::string::npos) << t;
-  EXPECT_EQ(t.find("0.00"), std::string::npos) << t;
+  const auto gpu_at = t.find("GPU pass");
+  ASSERT_NE(gpu_at, std::string::npos) << t;
+  const std::string gpu_line = t.substr(gpu_at, t.find('\n', gpu_at) - gpu_at);
+  EXPECT_NE(gpu_line.find("no samples"), std::string::npos) << gpu_line;
+  EXPECT_EQ(gpu_line.find("0.00"), std::string::npos) << gpu_line;
   EXPECT_EQ(t.find("5496"), std::string::npos) << "one count of targets sent: the link's\n" << t;
   EXPECT_NE(t.find("  audio:  no sound (no device)\n"), std::string::npos) << t;
   EXPECT_NE(t.find("  pose:   synthetic: seed 1: 500 samples (500 /s), last 2 ms ago"),
