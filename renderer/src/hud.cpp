@@ -95,27 +95,29 @@ void Hud::draw(const FrameTiming& timing, std::span<const std::string_view> stat
     overlay->AddLine({x - 20, y}, {x + 21, y}, green);
     overlay->AddLine({x, y - 20}, {x, y + 21}, green);
   }
-  // One copy per eye, a fifth of the display height below each lens centre and no wider than
-  // the middle half of the eye: the same text at the same place in both eyes fuses into one
-  // panel in the central field, readable without looking into the lens periphery, yet clear of
-  // the line of sight (and of the frame code the tests read at each eye's centre). The text
-  // scales with the display height (1080 px: ImGui's 13 px font).
+  // One copy per eye, just below each lens centre and no wider than 60 % of the eye: the same
+  // text at the same place in both eyes fuses into one panel in the central field, readable
+  // without looking into the lens periphery, yet clear of the line of sight. The text scales
+  // with the display height (1080 px: ImGui's 13 px font).
   const float eye_w = static_cast<float>(window_.framebufferWidthPx()) / 2.0f;
   const float display_h = static_cast<float>(window_.framebufferHeightPx());
   const float scale = std::clamp(display_h / 1080.0f, 0.75f, 2.5f);
   ImGui::GetIO().FontGlobalScale = scale;
-  const float wrap_px = 0.5f * eye_w;
+  const float wrap_px = 0.6f * eye_w;
   const float newest = frame_ms_[(next_ + frame_ms_.size() - 1) % frame_ms_.size()];
   for (std::size_t eye = 0; eye < lens_centres_px.size(); ++eye) {
     const auto& c = lens_centres_px[eye];
-    ImGui::SetNextWindowPos(
-        {static_cast<float>(c.x()), static_cast<float>(c.y()) + 0.2f * display_h}, ImGuiCond_Always,
-        {0.5f, 0.0f});
     ImGui::SetNextWindowBgAlpha(0.6f);
     ImGui::Begin(eye == 0 ? "Periscope##left" : "Periscope##right", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
                      ImGuiWindowFlags_NoInputs | ImGuiWindowFlags_NoSavedSettings |
                      ImGuiWindowFlags_NoFocusOnAppearing);
+    // Centred under the lens centre, lifted where it would run off the bottom (its size is the
+    // one ImGui fitted to the previous frame's text).
+    const float top = std::min(static_cast<float>(c.y()) + 0.12f * display_h,
+                               display_h - ImGui::GetWindowHeight() - 4.0f);
+    ImGui::SetWindowPos({static_cast<float>(c.x()) - 0.5f * ImGui::GetWindowWidth(),
+                         std::max(static_cast<float>(c.y()) + 24.0f * scale, top)});
     ImGui::PushTextWrapPos(wrap_px);
     ImGui::Text("frame %.2f ms", static_cast<double>(newest));
     ImGui::PlotLines("##frame_ms", frame_ms_.data(), static_cast<int>(frame_ms_.size()),
