@@ -2,6 +2,8 @@
 pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+# ALSA's own error handler routes its messages into Periscope's log (src/portaudio/pa_common.cpp).
+pkg_check_modules(ALSA REQUIRED IMPORTED_TARGET alsa)
 
 add_library(periscope_audio STATIC
   src/audio_config.cpp
@@ -25,9 +27,10 @@ else()
   target_sources(periscope_audio PRIVATE src/jack/jack_patch_unavailable.cpp)
 endif()
 add_library(periscope::audio ALIAS periscope_audio)
+periscope_feature_definitions(periscope_audio)
 target_include_directories(periscope_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_audio
   PUBLIC periscope::core
-  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE
+  PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::ALSA
           Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_audio)

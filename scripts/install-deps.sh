@@ -16,13 +16,15 @@ packages=(
   # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
   # audio
-  portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
+  portaudio19-dev libasound2-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # e-stop: the stop-input thread's own X connection (app/run/operator_input.h)
   libx11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # start-up benchmark reference (bench_startup compares `periscope --version` with it)
+  ffmpeg
   # analysis report figures
   gnuplot-nox
   # the independent check of the analysis (scripts/check_analysis.py, a test runs it)
