@@ -20,6 +20,7 @@ add_library(periscope_app_lib STATIC
   run/feedback_loop.cpp
   run/virtual_camera_source.cpp
   run/render_loop.cpp
+  $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:run/openxr_render_loop.cpp>
   run/run_session.cpp
   run/run_summary.cpp
   cmd_experiment.cpp
@@ -35,6 +36,9 @@ find_package(OpenGL REQUIRED)
 target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
+if(PERISCOPE_WITH_OPENXR)
+  target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)
+endif()
 periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)

@@ -15,20 +15,24 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     bool headless = false, windowed = false, engage = false, no_audio = false;
     bool no_reprojection = false, no_prediction = false;
     double seconds = -1;
-    std::string robot, camera, pose, monitor;
+    std::string robot, camera, pose, monitor, display;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_flag("--headless", f->headless, "Render off-screen (EGL), no window");
   cmd->add_flag("--windowed", f->windowed, "A window instead of fullscreen");
   cmd->add_option("--monitor", f->monitor, "Fullscreen on this monitor (name or index)");
+  cmd->add_option("--display", f->display,
+                  "Display: fullscreen, windowed, headless, or openxr (the OpenXR runtime; it "
+                  "renders without a window, so --headless changes nothing there)")
+      ->check(CLI::IsMember({"fullscreen", "windowed", "headless", "openxr"}));
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until quit)");
   cmd->add_option("--robot", f->robot, "Robot: sim (embedded virtual controller), rapid, egm")
       ->check(CLI::IsMember({"sim", "rapid", "egm"}));
   cmd->add_option("--camera", f->camera,
                   "Camera: virtual (simulated cell), uvc, pair, file, synthetic")
       ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
-  cmd->add_option("--pose", f->pose, "Head pose: synthetic, openhmd, log")
-      ->check(CLI::IsMember({"synthetic", "openhmd", "log"}));
+  cmd->add_option("--pose", f->pose, "Head pose: synthetic, openhmd, log, openxr")
+      ->check(CLI::IsMember({"synthetic", "openhmd", "log", "openxr"}));
   cmd->add_flag("--engage", f->engage, "Engage the arm at start (robot sim only)");
   cmd->add_flag("--no-audio", f->no_audio, "Run without the audio passthrough");
   cmd->add_flag("--no-reprojection", f->no_reprojection, "Start with reprojection off (key P)");
@@ -42,6 +46,9 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
       o.push_back("display.mode=fullscreen");
       o.push_back("display.monitor=\"" + f->monitor + "\"");
     }
+    if (!f->display.empty()) o.push_back("display.mode=" + f->display);  // beats --headless
+    // An OpenXR headset's head comes from its runtime unless --pose (below) says otherwise.
+    if (f->display == "openxr") o.push_back("pose.source=openxr");
     if (f->seconds >= 0) o.push_back("run.seconds=" + std::to_string(f->seconds));
     if (!f->robot.empty()) o.push_back("robot.mode=" + f->robot);
     if (f->camera == "virtual") o.push_back("run.camera=virtual");

@@ -59,3 +59,11 @@ target_compile_definitions(periscope_renderer PRIVATE
 periscope_warnings(periscope_renderer)
 
 install(FILES ${PERISCOPE_SHADER_FILES} DESTINATION ${PERISCOPE_SHADER_INSTALL_DIR})
+
+# OpenXR output (renderer/openxr/): built by default when the OpenXR loader is installed.
+pkg_check_modules(OPENXR IMPORTED_TARGET openxr)
+option(PERISCOPE_WITH_OPENXR "Build the OpenXR display (needs the OpenXR loader, libopenxr-dev)"
+       ${OPENXR_FOUND})
+if(PERISCOPE_WITH_OPENXR)
+  add_subdirectory(openxr)
+endif()

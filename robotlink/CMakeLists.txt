@@ -13,6 +13,7 @@ add_library(periscope_robotlink
   src/synthetic/synthetic_head_motion.cpp
   src/synthetic/synthetic_pose_source.cpp
   src/openhmd/openhmd_pose_source.cpp
+  src/openxr/openxr_pose_source.cpp
 )
 add_library(periscope::robotlink ALIAS periscope_robotlink)
 target_include_directories(periscope_robotlink PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -13,6 +13,8 @@ packages=(
   libopencv-dev
   # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
+  # OpenXR output (the loader; a runtime such as Monado is the headset's own)
+  libopenxr-dev libopenxr-loader1
   # audio
   portaudio19-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
   # robot link

@@ -110,3 +110,18 @@ periscope_test(test_run_window SOURCES test_run_window.cpp
 # `periscope experiment`: the grid, and two short headless runs analysed into a table.
 periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_lib
   PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The OpenXR display: pure parts always; session, frames and `periscope run` end to end on a
+# runtime when one is configured (CI builds Monado's null compositor: docs/openxr.md).
+if(PERISCOPE_WITH_OPENXR)
+  set(PERISCOPE_TEST_XR_RUNTIME_JSON "$ENV{XR_RUNTIME_JSON}" CACHE FILEPATH
+      "OpenXR runtime manifest the OpenXR tests run on (empty: those tests skip)")
+  find_package(GLEW REQUIRED)
+  find_package(OpenGL REQUIRED)
+  periscope_test(test_openxr SOURCES test_openxr.cpp
+    LIBS periscope_app_lib periscope::renderer_openxr GLEW::GLEW OpenGL::GL
+    PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+  target_compile_definitions(test_openxr PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>"
+    PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}")
+  add_dependencies(test_openxr periscope)
+endif()

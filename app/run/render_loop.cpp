@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "app/run/openxr_render_loop.h"
 #include "audio/supervisor.h"
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
@@ -153,6 +154,14 @@ std::string audioLine(const audio::AudioSupervisor* a) {
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const AppConfig& cfg = p.config;
   const RunConfig& rc = cfg.run;
+  if (cfg.display.mode == "openxr") {
+#ifdef PERISCOPE_WITH_OPENXR
+    return runOpenXrRenderLoop(p, hooks);
+#else
+    return core::Error{"display.mode = \"openxr\": this build has no OpenXR (configure with "
+                       "-DPERISCOPE_WITH_OPENXR=ON and libopenxr-dev installed)"};
+#endif
+  }
   auto surface = openSurface(cfg.display);
   if (!surface) return surface.error();
 

@@ -16,6 +16,7 @@
 #include "capture/stereo_source.h"
 #include "core/camera_model.h"
 #include "core/pose_history.h"
+#include "robotlink/head_locator.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -37,6 +38,8 @@ struct RenderLoopParts {
   audio::AudioSupervisor* audio;                     // nullable
   core::TelemetryStream* frames_csv;                 // nullable
   std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
+  // display.mode = "openxr": where the session's head locator goes for pose.source = "openxr".
+  std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head = nullptr;
 };
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);

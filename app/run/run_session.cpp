@@ -100,7 +100,10 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
 
-  auto source = robotlink::openPoseSource(config.pose);
+  // The OpenXR display attaches its head to this slot once its session exists.
+  std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head;
+  if (config.display.mode == "openxr") openxr_head = std::make_shared<robotlink::HeadLocatorSlot>();
+  auto source = robotlink::openPoseSource(config.pose, openxr_head);
   if (!source) return source.error();
   RobotLoopParts parts;
   parts.source = std::move(*source);
@@ -141,7 +144,8 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
 
   RenderLoopParts rp{config,    calibration, **link,          **robot_loop,
                      *camera,   mailbox,     head_history,    camera_history,
-                     recentres, sound.get(), streams->frames, tuning_file};
+                     recentres, sound.get(), streams->frames, tuning_file,
+                     openxr_head};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

@@ -90,6 +90,7 @@ core::Result<std::unique_ptr<HeadlessContext>> HeadlessContext::create() {
                                         EGL_NO_CONTEXT, context_attribs);
   if (context == EGL_NO_CONTEXT) return core::Error{eglErrorText("eglCreateContext(GL 3.3 core)")};
   ctx->context_ = context;
+  ctx->config_ = no_config ? nullptr : config;
   if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
     return core::Error{eglErrorText("eglMakeCurrent without a surface")};
   if (auto st = loadGlFunctions(); !st) return st.error();

@@ -4,9 +4,9 @@
 namespace periscope::renderer {
 
 void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
-  b.choice("mode", c.mode, {"fullscreen", "windowed", "headless"},
-           "Where `periscope run` draws: fullscreen on a monitor (the headset), a window, or "
-           "offscreen");
+  b.choice("mode", c.mode, {"fullscreen", "windowed", "headless", "openxr"},
+           "Where `periscope run` draws: fullscreen on a monitor (the headset), a window, "
+           "offscreen, or through the OpenXR runtime (docs/openxr.md)");
   b.value("monitor", c.monitor,
           "Fullscreen monitor: its name (as GLFW reports it) or index; empty = primary");
   b.value("window_width_px", c.window_width_px, {64, 16384}, "Window width, pixels (windowed)");
@@ -14,6 +14,14 @@ void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
   b.value("vsync", c.vsync, "Wait for vertical sync on swap");
   b.value("refresh_hz", c.refresh_hz, {1.0, 1000.0},
           "Refresh rate for missed-vsync detection when the monitor does not report one, Hz");
+  b.choice("openxr_space", c.openxr_space, {"local", "stage"},
+           "OpenXR: the reference space head poses and layers are in (seated LOCAL, room STAGE)");
+  b.choice("openxr_layer", c.openxr_layer, {"reprojected", "capture_pose"},
+           "OpenXR: reprojected = Periscope rotates each frame into the predicted eye views; "
+           "capture_pose = the frame is submitted at the camera's capture-time view and the "
+           "runtime reprojects");
+  b.value("openxr_resolution_scale", c.openxr_resolution_scale, {0.1, 2.0},
+          "OpenXR: eye image size as a fraction of the runtime's recommended size");
 }
 
 void bindHmdConfig(core::ConfigBinder& b, HmdConfig& c) {

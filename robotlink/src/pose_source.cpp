@@ -3,7 +3,8 @@
 
 namespace periscope::robotlink {
 
-core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& c) {
+core::Result<std::unique_ptr<PoseSource>> openPoseSource(
+    const PoseConfig& c, std::shared_ptr<const HeadLocatorSlot> openxr_head) {
   if (c.source == "openhmd")
     return openOpenHmdPoseSource(c.openhmd_device_index, c.openhmd_device_name);
   if (c.source == "log") {
@@ -22,6 +23,12 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& c) {
     o.dropouts = c.synthetic_dropouts;
     o.noise_deg = c.synthetic_noise_deg;
     return makeSyntheticPoseSource(o, c.synthetic_rate_hz);
+  }
+  if (c.source == "openxr") {
+    if (!openxr_head)
+      return core::Error{"pose.source = \"openxr\" needs display.mode = \"openxr\" (the head "
+                         "comes from the display's OpenXR session)"};
+    return makeOpenXrPoseSource(std::move(openxr_head));
   }
   return core::Error{"pose.source: unknown source '" + c.source + "'"};
 }

@@ -4,8 +4,9 @@
 namespace periscope::robotlink {
 
 void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c) {
-  b.choice("source", c.source, {"openhmd", "log", "synthetic"},
-           "Head pose source: a headset through OpenHMD, a recorded log, or generated motion");
+  b.choice("source", c.source, {"openhmd", "log", "synthetic", "openxr"},
+           "Head pose source: a headset through OpenHMD, a recorded log, generated motion, or "
+           "the OpenXR runtime (with display.mode = \"openxr\")");
   b.value("openhmd_device_index", c.openhmd_device_index, {0, 63},
           "openhmd: device index in OpenHMD's probe list (used when the name is empty)");
   b.value("openhmd_device_name", c.openhmd_device_name,

@@ -22,11 +22,17 @@ class HeadlessContext {
 
   void makeCurrent();
   const std::string& description() const { return description_; }  // platform, GL renderer
+  // The raw EGL handles (EGLDisplay, EGLConfig or EGL_NO_CONFIG_KHR, EGLContext), for an
+  // OpenXR runtime that renders with the same context (XR_MNDX_egl_enable).
+  void* eglDisplay() const { return display_; }
+  void* eglConfig() const { return config_; }
+  void* eglContext() const { return context_; }
 
  private:
   HeadlessContext() = default;
   void* display_ = nullptr;  // EGLDisplay
   void* context_ = nullptr;  // EGLContext
+  void* config_ = nullptr;   // EGLConfig; null with EGL_KHR_no_config_context
   std::string description_;
 };
 

@@ -8,7 +8,8 @@
 // safety limiter's stale-input watchdog sees the age; nullopt only before the first sample.
 //
 // Backends (one factory each): openhmd (a headset through OpenHMD, robotlink/src/openhmd/),
-// log (replay of a recorded pose log, src/log/), synthetic (seeded head motion, src/synthetic/).
+// log (replay of a recorded pose log, src/log/), synthetic (seeded head motion, src/synthetic/),
+// openxr (the OpenXR display session's head, src/openxr/, through a HeadLocatorSlot).
 #pragma once
 
 #include <memory>
@@ -17,6 +18,7 @@
 
 #include "core/pose.h"
 #include "core/result.h"
+#include "robotlink/head_locator.h"
 #include "robotlink/pose_log.h"
 #include "robotlink/robotlink_config.h"
 #include "robotlink/synthetic_head_motion.h"
@@ -31,7 +33,10 @@ class PoseSource {
 };
 
 // Opens the source `config.source` names. Errors name the device, file or line that failed.
-core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& config);
+// `openxr_head`: the slot the OpenXR display attaches its head locator to (pose.source =
+// "openxr" needs one).
+core::Result<std::unique_ptr<PoseSource>> openPoseSource(
+    const PoseConfig& config, std::shared_ptr<const HeadLocatorSlot> openxr_head = nullptr);
 
 // The backends' factories.
 // openhmd: `name` non-empty picks the first device whose product contains it, else `index`.
@@ -47,5 +52,8 @@ std::unique_ptr<PoseSource> makeLogPoseSource(PoseLog log, ReplayMode mode,
 // sample during the generator's dropouts.
 std::unique_ptr<PoseSource> makeSyntheticPoseSource(const SyntheticMotionOptions& options,
                                                     double rate_hz);
+// openxr: locates the head at the time of each read; no new sample while the slot is empty or
+// the runtime does not track.
+std::unique_ptr<PoseSource> makeOpenXrPoseSource(std::shared_ptr<const HeadLocatorSlot> slot);
 
 }  // namespace periscope::robotlink

@@ -12,7 +12,7 @@
 namespace periscope::robotlink {
 
 struct PoseConfig {
-  std::string source = "synthetic";  // openhmd, log, synthetic
+  std::string source = "synthetic";  // openhmd, log, synthetic, openxr
   // openhmd: a device whose product name contains `openhmd_device_name`, else by index.
   int openhmd_device_index = 0;
   std::string openhmd_device_name;  // e.g. "HMD Null Device", "Rift (DK2)"; empty: by index

@@ -1,0 +1,297 @@
+// app/run/openxr_render_loop.cpp — one OpenXR frame per iteration: wait, locate, draw, submit.
+#include "app/run/openxr_render_loop.h"
+
+#include <GL/glew.h>
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <optional>
+
+#include "core/stop_signal.h"
+#include "renderer/distortion_map.h"
+#include "renderer/distortion_renderer.h"
+#include "renderer/headless_context.h"
+#include "renderer/lens_model.h"
+#include "renderer/openxr/xr_display.h"
+#include "renderer/openxr/xr_eye_mapping.h"
+#include "robotlink/head_mapping.h"
+#include "robotlink/pose_predictor.h"
+
+namespace periscope::app::run {
+namespace {
+
+class Control final : public RunControl {
+ public:
+  explicit Control(RobotLoop& loop) : loop_(loop) {}
+  void command(OperatorCommand c) override { loop_.command(c); }
+  void quit() override { quit_ = true; }
+  void setReprojection(bool on) override { reprojection_ = on; }
+  const RobotLoopStatus& robotStatus() const override { return status_; }
+
+  RobotLoop& loop_;
+  RobotLoopStatus status_;
+  bool quit_ = false;
+  bool reprojection_ = true;
+};
+
+// The display's head for the "openxr" pose source (robotlink cannot see the renderer).
+class XrHeadLocator final : public robotlink::HeadLocator {
+ public:
+  explicit XrHeadLocator(const renderer::XrDisplay& display) : display_(display) {}
+  std::optional<core::Pose> locateHead(core::TimestampNs t_ns) const override {
+    return display_.locateHead(t_ns);
+  }
+
+ private:
+  const renderer::XrDisplay& display_;
+};
+
+// Attached while the display lives; detached (waiting for a locate in progress) before it goes.
+class SlotAttachment {
+ public:
+  SlotAttachment(std::shared_ptr<robotlink::HeadLocatorSlot> slot, const robotlink::HeadLocator& l)
+      : slot_(std::move(slot)) {
+    if (slot_) slot_->attach(&l);
+  }
+  ~SlotAttachment() {
+    if (slot_) slot_->detach();
+  }
+  SlotAttachment(const SlotAttachment&) = delete;
+  SlotAttachment& operator=(const SlotAttachment&) = delete;
+
+ private:
+  std::shared_ptr<robotlink::HeadLocatorSlot> slot_;
+};
+
+bool sameFov(const renderer::XrEyeView& a, const renderer::XrEyeView& b) {
+  return a.angle_left_rad == b.angle_left_rad && a.angle_right_rad == b.angle_right_rad &&
+         a.angle_up_rad == b.angle_up_rad && a.angle_down_rad == b.angle_down_rad;
+}
+
+}  // namespace
+
+core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
+  const AppConfig& cfg = p.config;
+  const RunConfig& rc = cfg.run;
+  auto gl = renderer::HeadlessContext::create();
+  if (!gl) return gl.error();
+  (*gl)->makeCurrent();
+  renderer::XrDisplayOptions xo;
+  xo.reference_space = cfg.display.openxr_space;
+  xo.resolution_scale = cfg.display.openxr_resolution_scale;
+  auto xr_made = renderer::XrDisplay::create(xo, **gl);
+  if (!xr_made) return xr_made.error();
+  renderer::XrDisplay& xr = **xr_made;
+  const XrHeadLocator locator(xr);
+  const SlotAttachment attachment(p.openxr_head, locator);  // detached before xr is destroyed
+  const bool head_from_xr = cfg.pose.source == "openxr";
+  const bool capture_pose_layer = cfg.display.openxr_layer == "capture_pose";
+  const int eye_w = xr.eyeWidthPx(), eye_h = xr.eyeHeightPx();
+
+  // Both eyes side by side in one swapchain: the distortion pass with lens-free eye geometry.
+  renderer::ViewOptions view;
+  view.alignment_deg = cfg.renderer.alignment_deg;
+  view.edge_fade_px = cfg.renderer.edge_fade_px;
+  auto setup = renderer::makeDistortionSetup(
+      renderer::withResolution(renderer::flatProfile(), 2 * eye_w, eye_h), p.calibration, view);
+  if (!setup) return setup.error();
+  renderer::GpuRendererOptions ro;
+  ro.shader_dir = cfg.renderer.shader_dir;
+  ro.pbo_count = cfg.renderer.pbo_count;
+  std::unique_ptr<renderer::DistortionRenderer> gpu;  // made once a frame and the views exist
+  int gpu_w = 0, gpu_h = 0;
+  core::PixelFormat gpu_format = core::PixelFormat::kBgr8;
+  std::optional<std::array<renderer::XrEyeView, 2>> lens_views;  // the fov the lenses are for
+
+  robotlink::PosePredictor predictor(cfg.prediction);
+  robotlink::HeadToRobotMapping mapping = p.robot_loop.initialMapping();
+  std::optional<core::Pose> newest_head;
+  Control control(p.robot_loop);
+  control.reprojection_ = rc.reprojection;
+  RunStatsCollector stats;
+  core::StereoFrame frame;
+  bool have_frame = false, frame_pending = false;
+  std::uint64_t frames_shown = 0, submit_failures = 0;
+  renderer::RgbImage readback;
+  renderer::FrameTiming no_gpu_timing;
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  const core::TimestampNs end_ns = rc.seconds > 0 ? start_ns + core::sToNs(rc.seconds) : 0;
+  std::int64_t index = 0;
+  std::optional<core::Error> failure;
+  std::string last_submit_error;
+
+  while (!control.quit_ && !core::stopRequested() &&
+         (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
+    if (auto st = xr.pollEvents(); !st) {
+      failure = st.error();
+      break;
+    }
+    if (xr.exitRequested()) break;
+    if (!xr.running()) {
+      // Not yet READY, or stopped (headset asleep): no frames; the pose source gives nothing
+      // new, so the arm holds on its stale-input watchdog.
+      core::Clock::sleepUntilNs(core::Clock::nowNs() + 5 * core::kNsPerMs);
+      continue;
+    }
+    p.robot_loop.takeStatus(control.status_);
+    core::Pose recentre_head;
+    if (p.recentres.take(recentre_head)) {
+      mapping.recentre(recentre_head);
+      predictor.reset();
+    }
+    if (auto h = p.head_history.newest();
+        h && (!newest_head || h->time_ns > newest_head->time_ns)) {
+      newest_head = *h;
+      predictor.addSample(*h);
+    }
+
+    renderer::XrFrame xf;
+    if (auto st = xr.beginFrame(xf); !st) {
+      failure = st.error();
+      break;
+    }
+    const core::TimestampNs located_ns = core::Clock::nowNs();
+    FrameRecord rec;
+    rec.display_index = index;
+    rec.hold = control.status_.hold;
+    rec.reprojection = control.reprojection_;
+    rec.predicted_display_ns = xf.predicted_display_ns;  // the runtime's, not a guess
+
+    if (p.mailbox.takeNewest(frame)) frame_pending = true;
+    if (xf.should_render && xf.views_valid &&
+        (!lens_views || !sameFov((*lens_views)[0], xf.eyes[0]) ||
+         !sameFov((*lens_views)[1], xf.eyes[1]))) {
+      for (int e = 0; e < 2; ++e) {
+        setup->eyes[static_cast<std::size_t>(e)].lens =
+            renderer::undistortedEyeLens(xf.eyes[static_cast<std::size_t>(e)], e, eye_w, eye_h);
+      }
+      lens_views = xf.eyes;
+      if (gpu) {
+        if (auto st = gpu->setMapping(*setup); !st) return st.error();
+      }
+    }
+    if (lens_views && (frame_pending || (have_frame && !gpu))) {
+      if (!gpu || gpu_w != frame.width_px || gpu_h != frame.height_px ||
+          gpu_format != frame.format) {
+        setup->frame_w_px = frame.width_px;
+        setup->frame_h_px = frame.height_px;
+        auto made = renderer::DistortionRenderer::create(*setup, frame.format, ro);
+        if (!made) return made.error();
+        gpu = std::move(*made);
+        gpu_w = frame.width_px;
+        gpu_h = frame.height_px;
+        gpu_format = frame.format;
+      }
+      if (auto st = gpu->upload(frame); st) {
+        if (frame_pending) ++frames_shown;
+        have_frame = true;
+        frame_pending = false;
+      } else {
+        spdlog::error("frame upload: {}", st.error().message);
+      }
+    }
+
+    // The head at the display time: the runtime's own prediction when it is the pose source
+    // (it predicts to its display), else Periscope's predictor as on a monitor.
+    Eigen::Matrix3d delta_R = Eigen::Matrix3d::Identity();
+    std::optional<core::Pose> head;
+    if (head_from_xr && xf.head) {
+      head = *xf.head;
+      rec.pose_sample_ns = located_ns;  // when the runtime's tracking was last read
+    } else if (newest_head) {
+      head = *newest_head;
+      rec.pose_sample_ns = newest_head->time_ns;
+      if (rc.prediction) {
+        if (auto pred = predictor.predictAt(xf.predicted_display_ns)) {
+          head->position_mm = pred->position_mm;
+          head->orientation = pred->orientation;
+        }
+      }
+    }
+    if (have_frame) {
+      rec.camera_seq_index = frame.sequence;
+      rec.capture_ns = frame.capture_ns;
+      rec.publish_ns = frame.publish_ns;
+      const auto captured = p.camera_history.at(frame.capture_ns, 200 * core::kNsPerMs);
+      if (captured) {
+        rec.robot_pose_ns = captured->time_ns;
+        rec.view = captured->orientation;
+      }
+      if (control.reprojection_ && captured && head && mapping.centred()) {
+        const core::Pose desired = mapping.map(*head);
+        delta_R = reprojectionRotation(desired.orientation, captured->orientation);
+        rec.view = desired.orientation;
+        rec.correction_deg = core::radToDeg(Eigen::AngleAxisd(delta_R).angle());
+      }
+    }
+
+    std::array<renderer::XrEyeView, 2> layer_eyes = xf.eyes;
+    renderer::FrameTiming* timing = &no_gpu_timing;
+    bool read_back = false;
+    if (xf.should_render) {
+      glClearColor(0, 0, 0, 1);
+      glClear(GL_COLOR_BUFFER_BIT);
+      if (gpu && have_frame && xf.views_valid) {
+        std::array<Eigen::Matrix3d, 2> eye_delta;
+        for (std::size_t e = 0; e < 2; ++e) {
+          // Each eye's own turn from the head (canted displays), then the reprojection.
+          const Eigen::Matrix3d R_head_eye =
+              xf.head ? (xf.head->orientation.conjugate() * xf.eyes[e].pose.orientation)
+                            .toRotationMatrix()
+                      : Eigen::Matrix3d::Identity();
+          if (capture_pose_layer) {
+            // Drawn as captured; the layer says where that view points, the runtime rotates.
+            eye_delta[e] = renderer::opticalFromXr(R_head_eye);
+            layer_eyes[e] = renderer::capturePoseView(xf.eyes[e], delta_R);
+          } else {
+            eye_delta[e] = delta_R * renderer::opticalFromXr(R_head_eye);
+          }
+        }
+        gpu->setEyeRotations(
+            renderer::composeEyeRotation(p.calibration.left, eye_delta[0], view.alignment_deg[0]),
+            renderer::composeEyeRotation(p.calibration.right, eye_delta[1], view.alignment_deg[1]));
+        gpu->draw();
+        timing = &gpu->timing();
+      }
+      if (hooks.readback_every > 0 && hooks.on_readback && index % hooks.readback_every == 0) {
+        xr.readBackEye(0, readback);
+        read_back = true;
+      }
+    }
+    core::TimestampNs submit_ns = 0;
+    if (auto st = xr.endFrame(xf, layer_eyes, submit_ns); !st) {
+      ++submit_failures;
+      rec.missed_vsync = true;
+      if (st.error().message != last_submit_error) spdlog::error("{}", st.error().message);
+      last_submit_error = st.error().message;
+    }
+    if (gpu) gpu->pollGpuTiming();
+    rec.upload_ms = timing->upload_ms;
+    rec.draw_ms = timing->draw_ms;
+    rec.gpu_ms = timing->gpu_ms;
+    rec.swap_ns = submit_ns;  // xrEndFrame returned: the frame is the runtime's
+    if (p.frames_csv) p.frames_csv->pushRecord(rec);
+    stats.add(rec, 0);
+    if (read_back) hooks.on_readback(readback, rec);
+    if (hooks.on_frame) hooks.on_frame(rec, control);
+    ++index;
+  }
+
+  const renderer::XrFrameCounts& n = xr.counts();
+  spdlog::info(
+      "openxr: furthest state {}, {} frames begun, {} submitted OK ({} with a layer, {} failed), "
+      "{} with located views",
+      renderer::xrPhaseName(xr.furthestPhase()), n.frames_begun, n.frames_submitted,
+      n.frames_rendered, submit_failures, n.views_located);
+  if (failure) return *failure;
+  RunSummary summary;
+  summary.frames = stats.frames();
+  summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
+  summary.missed_vsyncs = stats.missedVsyncs();
+  summary.camera_frames_shown = frames_shown;
+  summary.targets_sent = control.status_.targets_sent;
+  summary.stages = stats.distributions();
+  return summary;
+}
+
+}  // namespace periscope::app::run
