@@ -303,9 +303,16 @@ std::size_t col(const std::vector<std::string>& header, const std::string& name)
   return 0;
 }
 
+// For a look at what the eye showed when a check fails.
+void writePpm(const std::filesystem::path& file, const renderer::RgbImage& img) {
+  std::ofstream f(file, std::ios::binary);
+  f << "P6\n" << img.width_px << " " << img.height_px << "\n255\n";
+  f.write(reinterpret_cast<const char*>(img.rgb.data()), static_cast<std::streamsize>(img.rgb.size()));
+}
+
 app::AppConfig openXrConfig(const std::filesystem::path& dir, std::vector<std::string> extra) {
   std::vector<std::string> o = {"display.mode=openxr",
-                                "display.openxr_resolution_scale=0.3",
+                                "display.openxr_resolution_scale=4",
                                 "audio.enabled=false",
                                 "telemetry.directory=\"" + dir.string() + "\"",
                                 "run.seconds=4"};
@@ -328,7 +335,7 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   std::int64_t frames = 0, failed = 0, with_pose = 0;
   hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
-    ++readbacks;
+    if (++readbacks == 3) writePpm(dir / "left_eye.ppm", img);
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
                             static_cast<std::size_t>(img.width_px) * 3, 3};
     for (const auto& found : capture::findFrameCodes(view)) {
@@ -360,14 +367,11 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
     EXPECT_GT(rows[i][pd], rows[i - 1][pd]);
     EXPECT_GT(rows[i][sw], 0);
   }
-  // The arm was told to hold at the end.
-  std::vector<std::string> ch;
-  const auto commands = readCsv(dir / "commands.csv", ch);
-  ASSERT_FALSE(commands.empty());
-  std::ifstream cf(dir / "commands.csv");
-  std::string line, last;
-  while (std::getline(cf, line)) last = line;
-  EXPECT_NE(last.find("hold"), std::string::npos) << "last command: " << last;
+  // The arm followed, then was told to hold when the run ended.
+  std::vector<std::string> th;
+  const auto targets = readCsv(dir / "robot_target.csv", th);
+  ASSERT_FALSE(targets.empty());
+  EXPECT_EQ(targets.back()[col(th, "hold_flag")], 1.0) << "the last target was not a hold";
 }
 
 // An injected head rotation turns the view: a yaw from a pose log (the arm held, so the camera

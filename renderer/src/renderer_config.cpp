@@ -20,7 +20,7 @@ void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
            "OpenXR: reprojected = Periscope rotates each frame into the predicted eye views; "
            "capture_pose = the frame is submitted at the camera's capture-time view and the "
            "runtime reprojects");
-  b.value("openxr_resolution_scale", c.openxr_resolution_scale, {0.1, 2.0},
+  b.value("openxr_resolution_scale", c.openxr_resolution_scale, {0.1, 4.0},
           "OpenXR: eye image size as a fraction of the runtime's recommended size");
 }
 

@@ -159,8 +159,8 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   if (options.reference_space != "local" && options.reference_space != "stage")
     return core::Error{"openxr: reference space must be local or stage, not '" +
                        options.reference_space + "'"};
-  if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 2.0))
-    return core::Error{"openxr: resolution scale must be in (0.05, 2]"};
+  if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 4.0))
+    return core::Error{"openxr: resolution scale must be in (0.05, 4]"};
   // What the runtime offers, before asking for it: a missing extension gets a plain reason.
   std::uint32_t n = 0;
   if (XrResult r = xrEnumerateInstanceExtensionProperties(nullptr, 0, &n, nullptr); XR_FAILED(r))

@@ -30,7 +30,7 @@ namespace periscope::renderer {
 struct XrDisplayOptions {
   std::string reference_space = "local";  // local | stage
   std::string application_name = "Periscope";
-  double resolution_scale = 1.0;  // of the runtime's recommended eye image size, (0.05, 2]
+  double resolution_scale = 1.0;  // of the runtime's recommended eye image size, (0.05, 4]
 };
 
 // OpenXR's session states, in life-cycle order.
