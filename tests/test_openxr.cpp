@@ -27,7 +27,8 @@ namespace {
 // The configured test runtime (XR_RUNTIME_JSON wins), on Monado's display-less compositor.
 const bool kRuntimeEnvironment = [] {
   ::setenv("XRT_COMPOSITOR_NULL", "1", 0);
-  if (*PERISCOPE_TEST_XR_RUNTIME_JSON) ::setenv("XR_RUNTIME_JSON", PERISCOPE_TEST_XR_RUNTIME_JSON, 0);
+  if (*PERISCOPE_TEST_XR_RUNTIME_JSON)
+    ::setenv("XR_RUNTIME_JSON", PERISCOPE_TEST_XR_RUNTIME_JSON, 0);
   return true;
 }();
 
@@ -118,8 +119,7 @@ TEST(OpenXrPoseSource, ReadsTheAttachedHeadAndGoesStaleWithoutIt) {
   auto p = (*src)->latest();
   ASSERT_TRUE(p);
   EXPECT_GE(p->time_ns, before) << "stamped with the time it was located at";
-  EXPECT_NEAR(core::angularDistanceRad(p->orientation, Eigen::Quaterniond::Identity()), 0.1,
-              1e-9);
+  EXPECT_NEAR(core::angularDistanceRad(p->orientation, Eigen::Quaterniond::Identity()), 0.1, 1e-9);
   // Tracking lost, then the session gone: the old sample with its old time (the watchdog's cue).
   loc.tracking = false;
   auto lost = (*src)->latest();
@@ -175,9 +175,8 @@ TEST(OpenXrRuntimeMissing, RunExitsWithTheLoadersReason) {
                           << R"({"library_path": "./no_such_runtime.so"}})";
   for (const std::string& json : {(dir / "absent.json").string(), manifest.string()}) {
     // XDG_CONFIG_DIRS and HOME elsewhere: no installed active runtime to fall back on.
-    const auto r = test::runCommand("XR_RUNTIME_JSON=" + json + " XDG_CONFIG_DIRS=" +
-                                    dir.string() + " XDG_CONFIG_HOME=" + dir.string() + " " +
-                                    PERISCOPE_EXE +
+    const auto r = test::runCommand("XR_RUNTIME_JSON=" + json + " XDG_CONFIG_DIRS=" + dir.string() +
+                                    " XDG_CONFIG_HOME=" + dir.string() + " " + PERISCOPE_EXE +
                                     " --set telemetry.enabled=false run --display openxr "
                                     "--headless --seconds 2 --no-audio");
     const std::string& out = r.out;
@@ -307,15 +306,14 @@ std::size_t col(const std::vector<std::string>& header, const std::string& name)
 void writePpm(const std::filesystem::path& file, const renderer::RgbImage& img) {
   std::ofstream f(file, std::ios::binary);
   f << "P6\n" << img.width_px << " " << img.height_px << "\n255\n";
-  f.write(reinterpret_cast<const char*>(img.rgb.data()), static_cast<std::streamsize>(img.rgb.size()));
+  f.write(reinterpret_cast<const char*>(img.rgb.data()),
+          static_cast<std::streamsize>(img.rgb.size()));
 }
 
 app::AppConfig openXrConfig(const std::filesystem::path& dir, std::vector<std::string> extra) {
-  std::vector<std::string> o = {"display.mode=openxr",
-                                "display.openxr_resolution_scale=4",
+  std::vector<std::string> o = {"display.mode=openxr", "display.openxr_resolution_scale=4",
                                 "audio.enabled=false",
-                                "telemetry.directory=\"" + dir.string() + "\"",
-                                "run.seconds=4"};
+                                "telemetry.directory=\"" + dir.string() + "\"", "run.seconds=4"};
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = app::loadAppConfig(std::nullopt, o);
   EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
@@ -391,9 +389,9 @@ TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
         << (turned ? std::sin(half) : 0.0) << " 0\n";
     }
   }
-  app::AppConfig cfg = openXrConfig(
-      dir, {"pose.source=log", "pose.log_file=\"" + log.string() + "\"", "run.seconds=3.5",
-            "run.prediction=false"});
+  app::AppConfig cfg =
+      openXrConfig(dir, {"pose.source=log", "pose.log_file=\"" + log.string() + "\"",
+                         "run.seconds=3.5", "run.prediction=false"});
   app::run::RunHooks hooks;
   hooks.readback_every = 4;
   std::vector<double> before_x, after_x;

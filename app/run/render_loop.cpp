@@ -158,8 +158,9 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
 #ifdef PERISCOPE_WITH_OPENXR
     return runOpenXrRenderLoop(p, hooks);
 #else
-    return core::Error{"display.mode = \"openxr\": this build has no OpenXR (configure with "
-                       "-DPERISCOPE_WITH_OPENXR=ON and libopenxr-dev installed)"};
+    return core::Error{
+        "display.mode = \"openxr\": this build has no OpenXR (configure with "
+        "-DPERISCOPE_WITH_OPENXR=ON and libopenxr-dev installed)"};
 #endif
   }
   auto surface = openSurface(cfg.display);

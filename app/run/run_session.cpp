@@ -142,10 +142,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
-  RenderLoopParts rp{config,    calibration, **link,          **robot_loop,
-                     *camera,   mailbox,     head_history,    camera_history,
-                     recentres, sound.get(), streams->frames, tuning_file,
-                     openxr_head};
+  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop, *camera,
+                     mailbox,         head_history, camera_history, recentres,    sound.get(),
+                     streams->frames, tuning_file,  openxr_head};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

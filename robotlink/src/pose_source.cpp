@@ -26,8 +26,9 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(
   }
   if (c.source == "openxr") {
     if (!openxr_head)
-      return core::Error{"pose.source = \"openxr\" needs display.mode = \"openxr\" (the head "
-                         "comes from the display's OpenXR session)"};
+      return core::Error{
+          "pose.source = \"openxr\" needs display.mode = \"openxr\" (the head "
+          "comes from the display's OpenXR session)"};
     return makeOpenXrPoseSource(std::move(openxr_head));
   }
   return core::Error{"pose.source: unknown source '" + c.source + "'"};

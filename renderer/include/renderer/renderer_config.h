@@ -19,10 +19,10 @@ struct DisplayConfig {
   int window_width_px = 1920;       // windowed size (fullscreen uses the monitor's mode)
   int window_height_px = 1080;
   bool vsync = true;
-  double refresh_hz = 75;  // for missed-vsync detection when the monitor does not say
-  std::string openxr_space = "local";         // local | stage
-  std::string openxr_layer = "reprojected";   // reprojected | capture_pose
-  double openxr_resolution_scale = 1.0;       // of the runtime's recommended eye size
+  double refresh_hz = 75;              // for missed-vsync detection when the monitor does not say
+  std::string openxr_space = "local";  // local | stage
+  std::string openxr_layer = "reprojected";  // reprojected | capture_pose
+  double openxr_resolution_scale = 1.0;      // of the runtime's recommended eye size
 };
 
 struct HmdConfig {

@@ -26,14 +26,22 @@ namespace periscope::renderer {
 
 const char* xrPhaseName(XrPhase phase) {
   switch (phase) {
-    case XrPhase::kIdle: return "IDLE";
-    case XrPhase::kReady: return "READY";
-    case XrPhase::kSynchronized: return "SYNCHRONIZED";
-    case XrPhase::kVisible: return "VISIBLE";
-    case XrPhase::kFocused: return "FOCUSED";
-    case XrPhase::kStopping: return "STOPPING";
-    case XrPhase::kLossPending: return "LOSS_PENDING";
-    case XrPhase::kExiting: return "EXITING";
+    case XrPhase::kIdle:
+      return "IDLE";
+    case XrPhase::kReady:
+      return "READY";
+    case XrPhase::kSynchronized:
+      return "SYNCHRONIZED";
+    case XrPhase::kVisible:
+      return "VISIBLE";
+    case XrPhase::kFocused:
+      return "FOCUSED";
+    case XrPhase::kStopping:
+      return "STOPPING";
+    case XrPhase::kLossPending:
+      return "LOSS_PENDING";
+    case XrPhase::kExiting:
+      return "EXITING";
   }
   return "?";
 }
@@ -41,10 +49,11 @@ const char* xrPhaseName(XrPhase phase) {
 std::string xrResultName(int result) {
   switch (static_cast<XrResult>(result)) {
 #define PERISCOPE_XR_RESULT_CASE(name, value) \
-  case name: return #name;
+  case name:                                  \
+    return #name;
     XR_LIST_ENUM_XrResult(PERISCOPE_XR_RESULT_CASE)
 #undef PERISCOPE_XR_RESULT_CASE
-    default: break;
+        default : break;
   }
   return "XrResult " + std::to_string(result);
 }
@@ -53,16 +62,24 @@ std::string xrCallError(const char* call, int result) {
   std::string text = std::string("OpenXR ") + call + " failed: " + xrResultName(result);
   switch (static_cast<XrResult>(result)) {
     case XR_ERROR_RUNTIME_UNAVAILABLE:
-      text += " (the loader found no OpenXR runtime: set XR_RUNTIME_JSON to a runtime manifest, "
-              "e.g. Monado's, or install one as the active runtime)";
+      text +=
+          " (the loader found no OpenXR runtime: set XR_RUNTIME_JSON to a runtime manifest, "
+          "e.g. Monado's, or install one as the active runtime)";
       break;
-    case XR_ERROR_RUNTIME_FAILURE: text += " (the runtime failed; its own log says why)"; break;
+    case XR_ERROR_RUNTIME_FAILURE:
+      text += " (the runtime failed; its own log says why)";
+      break;
     case XR_ERROR_FORM_FACTOR_UNAVAILABLE:
       text += " (the runtime sees no headset: is it connected and powered?)";
       break;
-    case XR_ERROR_SESSION_LOST: text += " (the runtime or headset went away)"; break;
-    case XR_ERROR_INSTANCE_LOST: text += " (the runtime went away)"; break;
-    default: break;
+    case XR_ERROR_SESSION_LOST:
+      text += " (the runtime or headset went away)";
+      break;
+    case XR_ERROR_INSTANCE_LOST:
+      text += " (the runtime went away)";
+      break;
+    default:
+      break;
   }
   return text;
 }
@@ -81,14 +98,22 @@ constexpr XrViewConfigurationType kViewType = XR_VIEW_CONFIGURATION_TYPE_PRIMARY
 
 XrPhase phaseOf(XrSessionState s) {
   switch (s) {
-    case XR_SESSION_STATE_READY: return XrPhase::kReady;
-    case XR_SESSION_STATE_SYNCHRONIZED: return XrPhase::kSynchronized;
-    case XR_SESSION_STATE_VISIBLE: return XrPhase::kVisible;
-    case XR_SESSION_STATE_FOCUSED: return XrPhase::kFocused;
-    case XR_SESSION_STATE_STOPPING: return XrPhase::kStopping;
-    case XR_SESSION_STATE_LOSS_PENDING: return XrPhase::kLossPending;
-    case XR_SESSION_STATE_EXITING: return XrPhase::kExiting;
-    default: return XrPhase::kIdle;
+    case XR_SESSION_STATE_READY:
+      return XrPhase::kReady;
+    case XR_SESSION_STATE_SYNCHRONIZED:
+      return XrPhase::kSynchronized;
+    case XR_SESSION_STATE_VISIBLE:
+      return XrPhase::kVisible;
+    case XR_SESSION_STATE_FOCUSED:
+      return XrPhase::kFocused;
+    case XR_SESSION_STATE_STOPPING:
+      return XrPhase::kStopping;
+    case XR_SESSION_STATE_LOSS_PENDING:
+      return XrPhase::kLossPending;
+    case XR_SESSION_STATE_EXITING:
+      return XrPhase::kExiting;
+    default:
+      return XrPhase::kIdle;
   }
 }
 
@@ -116,8 +141,9 @@ XrPosef poseToXr(const core::Pose& p) {
 }
 
 bool listed(const std::vector<XrExtensionProperties>& exts, const char* name) {
-  return std::any_of(exts.begin(), exts.end(),
-                     [&](const XrExtensionProperties& e) { return std::strcmp(e.extensionName, name) == 0; });
+  return std::any_of(exts.begin(), exts.end(), [&](const XrExtensionProperties& e) {
+    return std::strcmp(e.extensionName, name) == 0;
+  });
 }
 
 }  // namespace
@@ -210,8 +236,8 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   auto proc = [&](const char* name, auto& fn) -> core::Status {
     PFN_xrVoidFunction f = nullptr;
     if (XrResult r = xrGetInstanceProcAddr(h.instance, name, &f); XR_FAILED(r) || !f)
-      return core::Error{xrCallError(("xrGetInstanceProcAddr(" + std::string(name) + ")").c_str(),
-                                     r)};
+      return core::Error{
+          xrCallError(("xrGetInstanceProcAddr(" + std::string(name) + ")").c_str(), r)};
     fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(f);
     return {};
   };
@@ -247,18 +273,18 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
 
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
-  rci.referenceSpaceType =
-      options.reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE : XR_REFERENCE_SPACE_TYPE_LOCAL;
+  rci.referenceSpaceType = options.reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE
+                                                              : XR_REFERENCE_SPACE_TYPE_LOCAL;
   if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.reference); XR_FAILED(r))
-    return core::Error{xrCallError(
-        ("xrCreateReferenceSpace(" + options.reference_space + ")").c_str(), r)};
+    return core::Error{
+        xrCallError(("xrCreateReferenceSpace(" + options.reference_space + ")").c_str(), r)};
   rci.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
   if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.view); XR_FAILED(r))
     return core::Error{xrCallError("xrCreateReferenceSpace(view)", r)};
 
   std::uint32_t view_count = 0;
-  if (XrResult r =
-          xrEnumerateViewConfigurationViews(h.instance, h.system, kViewType, 0, &view_count, nullptr);
+  if (XrResult r = xrEnumerateViewConfigurationViews(h.instance, h.system, kViewType, 0,
+                                                     &view_count, nullptr);
       XR_FAILED(r))
     return core::Error{xrCallError("xrEnumerateViewConfigurationViews(stereo)", r)};
   if (view_count != 2)
@@ -370,11 +396,14 @@ core::Status XrDisplay::handleStateChange(int state) {
       if (running_) xrEndSession(h.session);
       running_ = false;
       return {};
-    case XrPhase::kExiting: exit_requested_ = true; return {};
+    case XrPhase::kExiting:
+      exit_requested_ = true;
+      return {};
     case XrPhase::kLossPending:
       running_ = false;  // the session is gone: no more frames, the caller tears down
       return core::Error{"OpenXR session lost (LOSS_PENDING): the runtime or headset went away"};
-    default: return {};
+    default:
+      return {};
   }
 }
 
@@ -396,7 +425,8 @@ core::Status XrDisplay::pollEvents() {
         h.phase = XrPhase::kLossPending;
         phase_ = XrPhase::kLossPending;
         return core::Error{"OpenXR instance loss pending: the runtime is going away"};
-      default: break;  // events lost, space changes, interaction profiles: nothing to do
+      default:
+        break;  // events lost, space changes, interaction profiles: nothing to do
     }
   }
 }
@@ -458,7 +488,8 @@ core::Status XrDisplay::beginFrame(XrFrame& frame) {
   image_acquired_ = true;
   auto wait = xrStruct<XrSwapchainImageWaitInfo>(XR_TYPE_SWAPCHAIN_IMAGE_WAIT_INFO);
   wait.timeout = core::kNsPerS;
-  if (XrResult r = xrWaitSwapchainImage(h.swapchain, &wait); XR_FAILED(r) || r == XR_TIMEOUT_EXPIRED)
+  if (XrResult r = xrWaitSwapchainImage(h.swapchain, &wait);
+      XR_FAILED(r) || r == XR_TIMEOUT_EXPIRED)
     return core::Error{xrCallError("xrWaitSwapchainImage", r)};
   glBindFramebuffer(GL_FRAMEBUFFER, h.fbos[h.image_index]);
   glViewport(0, 0, 2 * eye_w_px_, eye_h_px_);
@@ -531,7 +562,8 @@ std::optional<core::Pose> XrDisplay::locateHead(core::TimestampNs t_ns) const {
   auto loc = xrStruct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
   if (XR_FAILED(xrLocateSpace(h.view, h.reference, h.toXr(t_ns), &loc))) return std::nullopt;
   if (!(loc.locationFlags & XR_SPACE_LOCATION_ORIENTATION_VALID_BIT)) return std::nullopt;
-  return poseFromXr(loc.pose, t_ns, (loc.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT) != 0);
+  return poseFromXr(loc.pose, t_ns,
+                    (loc.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT) != 0);
 }
 
 }  // namespace periscope::renderer
