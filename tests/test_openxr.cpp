@@ -269,7 +269,24 @@ TEST(OpenXrDisplay, SessionRunsFramesAndTheSwapchainHoldsWhatWasDrawn) {
   EXPECT_GT(checked, 0);
   EXPECT_EQ(n.views_located, n.frames_rendered) << "views every rendered frame";
   EXPECT_GT(poses.load(), 100) << "the pose thread located the head";
-  made->reset();  // tidy end: exit request, STOPPING, xrEndSession, no crash
+  // The operator quits: the exit request runs through STOPPING (xrEndSession) to EXITING while
+  // the frame loop keeps turning.
+  xr.requestExit();
+  const core::TimestampNs give_up_ns = core::Clock::nowNs() + 3 * core::kNsPerS;
+  while (!xr.exitRequested() && core::Clock::nowNs() < give_up_ns) {
+    ASSERT_TRUE(xr.pollEvents().ok());
+    if (!xr.running()) continue;
+    renderer::XrFrame f;
+    ASSERT_TRUE(xr.beginFrame(f).ok());
+    core::TimestampNs submit_ns = 0;
+    f.should_render = false;
+    ASSERT_TRUE(xr.endFrame(f, f.eyes, submit_ns).ok());
+  }
+  EXPECT_TRUE(xr.exitRequested()) << "no EXITING after the exit request; in "
+                                  << renderer::xrPhaseName(xr.phase());
+  EXPECT_FALSE(xr.running());
+  EXPECT_FALSE(xr.locateHead(core::Clock::nowNs())) << "no head once the session stopped";
+  made->reset();
 }
 
 std::vector<std::vector<double>> readCsv(const std::filesystem::path& file,
@@ -321,14 +338,15 @@ app::AppConfig openXrConfig(const std::filesystem::path& dir, std::vector<std::s
 }
 
 // The whole loop on the runtime, head from the runtime, arm engaged: frames submitted, the
-// swapchain shows the capture telemetry names, and the arm holds at exit.
+// swapchain shows the capture telemetry names. (The hold at exit is the run's common shutdown,
+// RobotLoop's destructor, which test_run checks.)
 TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   REQUIRE_RUNTIME();
   const auto dir = freshDir("e2e");
   app::AppConfig cfg =
       openXrConfig(dir, {"pose.source=openxr", "run.engage_at_start=true", "run.seconds=5"});
   app::run::RunHooks hooks;
-  hooks.readback_every = 5;
+  hooks.readback_every = 3;
   int readbacks = 0, decoded = 0, mismatches = 0;
   std::int64_t frames = 0, failed = 0, with_pose = 0;
   hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
@@ -348,7 +366,7 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   };
   auto summary = app::run::runPeriscope(cfg, hooks);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
-  EXPECT_GT(frames, 30);
+  EXPECT_GT(frames, 10) << "frames are paced by the runtime; a loaded machine makes fewer";
   EXPECT_LE(failed * 10, frames) << "more than 10 % of xrEndFrame calls failed";
   EXPECT_GE(with_pose * 10, frames * 9) << "a head pose behind fewer than 90 % of frames";
   EXPECT_GT(summary->targets_sent, 10u) << "the engaged arm followed the runtime's head";
@@ -356,7 +374,7 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   EXPECT_GT(decoded, 0) << "no frame code in the left eye's swapchain image";
   EXPECT_EQ(mismatches, 0) << "the swapchain showed another capture than telemetry names";
 
-  // frames.csv: the runtime's display times go forward and each submit precedes its display.
+  // frames.csv: the runtime's display times go forward and every frame has its submit time.
   std::vector<std::string> h;
   const auto rows = readCsv(dir / "frames.csv", h);
   ASSERT_GT(rows.size(), 10u);
@@ -365,15 +383,10 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
     EXPECT_GT(rows[i][pd], rows[i - 1][pd]);
     EXPECT_GT(rows[i][sw], 0);
   }
-  // The arm followed, then was told to hold when the run ended.
-  std::vector<std::string> th;
-  const auto targets = readCsv(dir / "robot_target.csv", th);
-  ASSERT_FALSE(targets.empty());
-  EXPECT_EQ(targets.back()[col(th, "hold_flag")], 1.0) << "the last target was not a hold";
 }
 
 // An injected head rotation turns the view: a yaw from a pose log (the arm held, so the camera
-// stays put) moves the frame code in the eye image by the pinhole shift of that yaw.
+// stays put) moves the frame code in the eye image to the right, as a left turn must.
 TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
   REQUIRE_RUNTIME();
   const auto dir = freshDir("yaw");
@@ -412,7 +425,7 @@ TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
   ASSERT_FALSE(before_x.empty()) << "no frame code before the turn";
   ASSERT_FALSE(after_x.empty()) << "no frame code after the turn";
   EXPECT_NEAR(correction_after, 6.0, 0.5);
-  // Turning left brings what was straight ahead to the right of the view.
+  // Turning left brings what was straight ahead to the right of the view (6 deg is tens of px).
   EXPECT_GT(after_x.back() - before_x.front(), 5.0)
       << "before " << before_x.front() << " px, after " << after_x.back() << " px";
 }
