@@ -22,6 +22,7 @@ add_library(periscope_app_lib STATIC
   run/virtual_camera_source.cpp
   run/render_loop.cpp
   run/operator_input.cpp
+  $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:run/openxr_render_loop.cpp>
   run/run_session.cpp
   run/run_summary.cpp
   run/run_folder.cpp
@@ -44,6 +45,9 @@ pkg_check_modules(APP_X11 REQUIRED IMPORTED_TARGET x11)  # the e-stop key watche
 target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL PkgConfig::APP_X11)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
+if(PERISCOPE_WITH_OPENXR)
+  target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)
+endif()
 periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)

@@ -12,6 +12,7 @@ add_library(periscope_robotlink STATIC
   src/log/log_pose_source.cpp
   src/synthetic/synthetic_head_motion.cpp
   src/synthetic/synthetic_pose_source.cpp
+  src/openxr/openxr_pose_source.cpp
 )
 if(PERISCOPE_WITH_OPENHMD)
   target_sources(periscope_robotlink PRIVATE src/openhmd/openhmd_pose_source.cpp)

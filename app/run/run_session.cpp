@@ -107,8 +107,11 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
 
+  // The OpenXR display attaches its head to this slot once its session exists.
+  std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head;
+  if (config.display.mode == "openxr") openxr_head = std::make_shared<robotlink::HeadLocatorSlot>();
   std::string pose_fallback;
-  auto source = robotlink::openPoseSource(config.pose, &pose_fallback);
+  auto source = robotlink::openPoseSource(config.pose, &pose_fallback, openxr_head);
   if (!source) return source.error();
   if (!pose_fallback.empty()) spdlog::warn("pose: {}", pose_fallback);
   RobotLoopParts parts;
@@ -152,9 +155,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
-  RenderLoopParts rp{config,    calibration, **link,          **robot_loop,
-                     *camera,   mailbox,     head_history,    camera_history,
-                     recentres, sound.get(), streams->frames, tuning_file};
+  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop, *camera,
+                     mailbox,         head_history, camera_history, recentres,    sound.get(),
+                     streams->frames, tuning_file,  openxr_head};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

@@ -17,8 +17,9 @@ std::unique_ptr<PoseSource> syntheticSource(const PoseConfig& c) {
 
 }  // namespace
 
-core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& c,
-                                                         std::string* fallback_reason) {
+core::Result<std::unique_ptr<PoseSource>> openPoseSource(
+    const PoseConfig& c, std::string* fallback_reason,
+    std::shared_ptr<const HeadLocatorSlot> openxr_head) {
   if (c.source == "openhmd") {
     auto opened = openOpenHmdPoseSource(c.openhmd_device_index, c.openhmd_device_name);
     const bool automatic = c.openhmd_device_index < 0 && c.openhmd_device_name.empty();
@@ -39,6 +40,13 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(const PoseConfig& c,
                              c.log_file);
   }
   if (c.source == "synthetic") return syntheticSource(c);
+  if (c.source == "openxr") {
+    if (!openxr_head)
+      return core::Error{
+          "pose.source = \"openxr\" needs display.mode = \"openxr\" (the head "
+          "comes from the display's OpenXR session)"};
+    return makeOpenXrPoseSource(std::move(openxr_head));
+  }
   return core::Error{"pose.source: unknown source '" + c.source + "'"};
 }
 

@@ -12,7 +12,7 @@
 namespace periscope::robotlink {
 
 struct PoseConfig {
-  std::string source = "synthetic";  // openhmd, log, synthetic
+  std::string source = "synthetic";  // openhmd, log, synthetic, openxr
   // openhmd: a device whose product name contains `openhmd_device_name`, else by index; index
   // -1 (the default) picks the first headset: HMD class, not a Null or External device.
   int openhmd_device_index = -1;
