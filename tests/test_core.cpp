@@ -402,8 +402,15 @@ void checkSignalStopKeepsEveryRecord(int signo) {
   pid_t pid;
   ASSERT_EQ(posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv, environ), 0);
   posix_spawn_file_actions_destroy(&fa);
-  // Let it write for a while (the files exist and fill), then stop it by signal.
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Let it write a few thousand bytes of records (its handlers are in place once the file
+  // exists), then stop it by signal. Waiting on the file, not a fixed time: a loaded machine may
+  // take seconds to get the child going.
+  const bool filled = test::waitUntil([&] {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(dir / "frames.csv", ec);
+    return !ec && bytes > 8192;
+  });
+  EXPECT_TRUE(filled) << "the child wrote no records within 20 s";
   ASSERT_EQ(kill(pid, signo), 0);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
