@@ -1074,6 +1074,24 @@ TEST(Delay, ShortRunsAreToldHowLongTheyNeedToBe) {
   }
 }
 
+// A pair with no τ because the run was short says so, with the length it needs.
+TEST(Report, AShortRunIsCalledTooShortWithTheLengthItNeeds) {
+  AnalysisResults results;
+  TrackingResult t;
+  t.title = "head vs robot (head_pose → robot_state)";
+  t.metrics.duration_s = 3.0;
+  for (auto& d : t.delay) {
+    d.reason = "the run is too short for a significant delay: ...";
+    d.needed_duration_s = 11.2;
+  }
+  t.delay[0].needed_duration_s = 0.0;  // failed for another reason
+  results.tracking.push_back(t);
+  const std::string md = buildReportDocument(results, {}, {}).markdown();
+  EXPECT_NE(md.find("the run is too short: 3.0 s of this motion"), std::string::npos) << md;
+  EXPECT_NE(md.find("a run of about 12 s of similar motion is needed"), std::string::npos) << md;
+  EXPECT_EQ(md.find("do not correlate well enough"), std::string::npos) << md;
+}
+
 TEST(Report, MissingGnuplotIsAClearError) {
   const auto dir = scratchDir("no_gnuplot");
   writeRun(dir);
