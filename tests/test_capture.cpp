@@ -697,7 +697,7 @@ TEST(PairSource, PairsTwoEyesByNearestTimeAndReportsSkew) {
   EXPECT_NE(st.detail.find("skew"), std::string::npos);
 }
 
-TEST(PairSource, AFailingEyeIsTheWholeSourcesNoSignalNamingTheEye) {
+TEST(PairSource, AFailingEyeIsTheWholeSourcesStateNamingTheEye) {
   FrameMailbox box;  // declared first: it must outlive the source
   auto left = makeSyntheticSource(eyePattern(100));
   auto right = makeFileSource(fastFile(tempDir("pairmissing") / "absent.mkv"));
@@ -705,7 +705,8 @@ TEST(PairSource, AFailingEyeIsTheWholeSourcesNoSignalNamingTheEye) {
   auto pair = makePairSource(std::move(*left), std::move(*right), 6.0);
   ASSERT_TRUE(pair.ok());
   (*pair)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == SourceState::kNoSignal; }));
+  // A one-shot replay of a missing file fails for good; the pair says so, naming the eye.
+  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == SourceState::kFailed; }));
   EXPECT_EQ((*pair)->status().reason.rfind("right: ", 0), 0u) << (*pair)->status().reason;
   EXPECT_EQ(box.publishedCount(), 0u);
   EXPECT_FALSE(makePairSource(nullptr, nullptr, 5).ok());
