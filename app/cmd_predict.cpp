@@ -69,8 +69,8 @@ void addPredictCommand(CLI::App& app, CommandContext& ctx) {
                 static_cast<double>(samples.size() - 1) / span_s);
     std::printf("configured: model = %s%s\n", loaded->config.prediction.model.c_str(),
                 ctx.overrides.empty() ? "" : " (with --set)");
-    std::printf("%10s  %8s  %17s  %17s  %17s\n", "horizon_ms", "scored", "naive",
-                "default", "configured");
+    std::printf("%10s  %8s  %17s  %17s  %17s\n", "horizon_ms", "scored", "naive", "default",
+                "configured");
     for (std::size_t k = 0; k < o->horizons_ms.size(); ++k) {
       const auto& d = defaults[k];
       const auto& c = configured[k];

@@ -74,7 +74,9 @@ void BM_PredictionStep(benchmark::State& state) {
       benchmark::DoNotOptimize(pred.predict());
     }
   }
-  state.SetLabel(state.range(0) == 0 ? "kalman" : state.range(0) == 1 ? "constant_velocity" : "naive");
+  state.SetLabel(state.range(0) == 0   ? "kalman"
+                 : state.range(0) == 1 ? "constant_velocity"
+                                       : "naive");
 }
 BENCHMARK(BM_PredictionStep)->Arg(0)->Arg(1)->Arg(2);
 

@@ -45,9 +45,8 @@ TEST(HeadMotionCorpus, IsSeededAndHasTheClaimedMotion) {
             1e-12);
 
   for (std::uint64_t seed : {1, 2, 3}) {
-    const double natural = peakSpeedDegS(HeadMotionTrace({.motion = MotionClass::kNatural,
-                                                          .seed = seed,
-                                                          .gyro_noise_deg_s = 0}));
+    const double natural = peakSpeedDegS(
+        HeadMotionTrace({.motion = MotionClass::kNatural, .seed = seed, .gyro_noise_deg_s = 0}));
     const double fast = peakSpeedDegS(
         HeadMotionTrace({.motion = MotionClass::kFast, .seed = seed, .gyro_noise_deg_s = 0}));
     const double turns = peakSpeedDegS(
@@ -65,8 +64,8 @@ TEST(HeadMotionCorpus, IsSeededAndHasTheClaimedMotion) {
   const HeadMotionTrace noisy({.motion = MotionClass::kNatural, .seed = 3, .noise_deg = 0.02});
   double sum_sq = 0.0;
   for (const auto& s : noisy.samples()) {
-    const double e = radToDeg(
-        core::angularDistanceRad(s.measured.orientation, noisy.truth(s.measured.time_ns).orientation));
+    const double e = radToDeg(core::angularDistanceRad(
+        s.measured.orientation, noisy.truth(s.measured.time_ns).orientation));
     sum_sq += e * e;
   }
   EXPECT_NEAR(std::sqrt(sum_sq / static_cast<double>(noisy.samples().size())),
@@ -120,7 +119,8 @@ TEST(PosePredictor, RestartsAfterATrackingGap) {
   core::Pose p;
   for (int i = 0; i <= 100; ++i) {
     p.time_ns = i * 2'000'000;
-    p.orientation = Eigen::AngleAxisd(degToRad(300) * core::nsToS(p.time_ns), Eigen::Vector3d::UnitY());
+    p.orientation =
+        Eigen::AngleAxisd(degToRad(300) * core::nsToS(p.time_ns), Eigen::Vector3d::UnitY());
     pred.addSample(p);
   }
   // A second later the head is somewhere else and still: the old velocity must not carry on.
@@ -204,8 +204,8 @@ TEST_F(PredictCli, PrintsNaiveDefaultAndConfiguredPerHorizon) {
   EXPECT_NE(r.out.find("1500 samples"), std::string::npos) << r.out;
   for (const char* h : {"      20.0", "      40.0", "      95.0"})
     EXPECT_NE(r.out.find(h), std::string::npos) << r.out;
-  auto custom = test::runPeriscope("--set prediction.model=constant_velocity predict --log " +
-                                   log + " --horizon-ms 10,30");
+  auto custom = test::runPeriscope("--set prediction.model=constant_velocity predict --log " + log +
+                                   " --horizon-ms 10,30");
   ASSERT_EQ(custom.exit_code, 0) << custom.out;
   EXPECT_NE(custom.out.find("model = constant_velocity (with --set)"), std::string::npos)
       << custom.out;

@@ -45,8 +45,8 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
       kalman_(config.model != "constant_velocity"),
       tau_s_(config.smoothing_ms / 1000.0),
       // Estimated noise starts at the middle of what trackers show (0.005–0.02°).
-      noise_rad_(core::degToRad(config.measurement_noise_deg > 0.0 ? config.measurement_noise_deg
-                                                                   : 0.01)),
+      noise_rad_(
+          core::degToRad(config.measurement_noise_deg > 0.0 ? config.measurement_noise_deg : 0.01)),
       noise_var_sum_(noise_rad_ * noise_rad_) {}
 
 void PosePredictor::reset() {
@@ -157,9 +157,10 @@ void PosePredictor::kalmanStep(const core::Pose& sample, double dt,
   // Adaptive: the model's jerk grows with speed (as a 1€ filter's cutoff does) and with how
   // far recent measurements disagreed with the model (the normalised innovation, averaged),
   // so a head at rest or drifting is smoothed hard and a fast or shaking one tracked tightly.
-  const double speed_ratio = config_.jerk_speed_scale_deg_s > 0.0
-                                 ? core::radToDeg(omega_rad_s_.norm()) / config_.jerk_speed_scale_deg_s
-                                 : 0.0;
+  const double speed_ratio =
+      config_.jerk_speed_scale_deg_s > 0.0
+          ? core::radToDeg(omega_rad_s_.norm()) / config_.jerk_speed_scale_deg_s
+          : 0.0;
   const double surprise = std::max(1.0, innovation_ratio_);
   const double q = config_.jerk_density_deg2_s5 * (1.0 + speed_ratio * speed_ratio) *
                    std::pow(surprise, config_.innovation_gain) * core::degToRad(1.0) *
@@ -179,8 +180,8 @@ void PosePredictor::kalmanStep(const core::Pose& sample, double dt,
   const double innovation_var = covariance_(0, 0) + r * r + 1e-15;
   const double nis = innovation.squaredNorm() / (3.0 * innovation_var);
   const double tau_nis_s = config_.innovation_window_ms / 1000.0;
-  innovation_ratio_ += (tau_nis_s > 0.0 ? 1.0 - std::exp(-dt / tau_nis_s) : 1.0) *
-                       (nis - innovation_ratio_);
+  innovation_ratio_ +=
+      (tau_nis_s > 0.0 ? 1.0 - std::exp(-dt / tau_nis_s) : 1.0) * (nis - innovation_ratio_);
   Eigen::Vector3d gain = covariance_.col(0) / innovation_var;
   orientation_ = (expMap(gain(0) * innovation) * orientation_).normalized();
   omega_rad_s_ += gain(1) * innovation;

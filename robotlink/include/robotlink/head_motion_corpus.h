@@ -32,14 +32,14 @@ struct CorpusTraceOptions {
   MotionClass motion = MotionClass::kNatural;
   std::uint64_t seed = 1;
   double rate_hz = 500.0;
-  double noise_deg = 0.01;      // orientation noise per axis, 1 sigma
+  double noise_deg = 0.01;        // orientation noise per axis, 1 sigma
   double gyro_noise_deg_s = 0.3;  // angular velocity noise per axis, 1 sigma
   double duration_s = 20.0;
 };
 
 struct CorpusSample {
-  core::Pose measured;                 // truth plus noise, at the sample time
-  Eigen::Vector3d gyro_rad_s;          // world-frame angular velocity, truth plus noise
+  core::Pose measured;         // truth plus noise, at the sample time
+  Eigen::Vector3d gyro_rad_s;  // world-frame angular velocity, truth plus noise
 };
 
 class HeadMotionTrace {

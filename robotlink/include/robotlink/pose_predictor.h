@@ -57,7 +57,7 @@ class PosePredictor {
   Eigen::Matrix3d covariance_ = Eigen::Matrix3d::Zero();  // of (angle, ω, α), same per axis
   double innovation_ratio_ = 1.0;  // recent innovations over what the covariance expects
   double omega_power_ = 0.0, alpha_power_ = 0.0;  // recent mean |ω|², |α|²
-  std::array<core::Pose, 4> history_{};            // the newest samples, for the noise estimate
+  std::array<core::Pose, 4> history_{};           // the newest samples, for the noise estimate
   std::size_t history_count_ = 0;
   double noise_rad_, noise_var_sum_;  // sensor noise per axis (estimated unless configured)
   Eigen::Vector3d velocity_mm_s_ = Eigen::Vector3d::Zero();

@@ -38,16 +38,16 @@ struct PredictionConfig {
   double smoothing_ms = 8.0;      // constant_velocity: velocity filter; both: position velocity
   std::string model = "kalman";   // kalman, constant_velocity
   // kalman
-  double measurement_noise_deg = 0.0;    // orientation noise per axis, 1 sigma; 0: estimated
-  double jerk_density_deg2_s5 = 3.0e5;   // spectral density of the model's white jerk
-  double innovation_gain = 2.0;          // it grows by (recent innovation / expected)^this, if > 1
-  double innovation_window_ms = 60.0;    // over which that ratio is averaged
-  double jerk_speed_scale_deg_s = 0.0;   // and by (1 + (speed / this)²); 0: not with speed
-  bool harmonic = true;                  // extrapolate as an oscillation at the recent frequency
-  double frequency_window_ms = 150.0;    // over which that frequency is estimated
-  double acceleration_decay_ms = 60.0;   // not harmonic: acceleration fades; 0: not used
-  bool use_gyro = true;                  // fuse a source's angular velocity when it gives one
-  double gyro_noise_deg_s = 0.3;         // its noise per axis, 1 sigma
+  double measurement_noise_deg = 0.0;   // orientation noise per axis, 1 sigma; 0: estimated
+  double jerk_density_deg2_s5 = 3.0e5;  // spectral density of the model's white jerk
+  double innovation_gain = 2.0;         // it grows by (recent innovation / expected)^this, if > 1
+  double innovation_window_ms = 60.0;   // over which that ratio is averaged
+  double jerk_speed_scale_deg_s = 0.0;  // and by (1 + (speed / this)²); 0: not with speed
+  bool harmonic = true;                 // extrapolate as an oscillation at the recent frequency
+  double frequency_window_ms = 150.0;   // over which that frequency is estimated
+  double acceleration_decay_ms = 60.0;  // not harmonic: acceleration fades; 0: not used
+  bool use_gyro = true;                 // fuse a source's angular velocity when it gives one
+  double gyro_noise_deg_s = 0.3;        // its noise per axis, 1 sigma
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
 

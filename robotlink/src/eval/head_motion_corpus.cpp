@@ -23,7 +23,8 @@ std::vector<HeadMotionTrace::Sine> makeSines(std::mt19937_64& rng, int count, do
   for (int k = 0; k < count; ++k) {
     const double a_deg = uniform(rng, a_lo_deg, a_hi_deg);
     const double f_cap = std::min(f_hi_hz, max_speed_deg_s / (2.0 * kPi * a_deg));
-    const double f_hz = std::exp(uniform(rng, std::log(f_lo_hz), std::log(std::max(f_lo_hz, f_cap))));
+    const double f_hz =
+        std::exp(uniform(rng, std::log(f_lo_hz), std::log(std::max(f_lo_hz, f_cap))));
     out.push_back({degToRad(a_deg), f_hz, uniform(rng, 0.0, 2.0 * kPi)});
   }
   return out;
@@ -31,7 +32,8 @@ std::vector<HeadMotionTrace::Sine> makeSines(std::mt19937_64& rng, int count, do
 
 double sumSines(const std::vector<HeadMotionTrace::Sine>& sines, double t_s) {
   double v = 0.0;
-  for (const auto& s : sines) v += s.amplitude_rad * std::sin(2.0 * kPi * s.freq_hz * t_s + s.phase_rad);
+  for (const auto& s : sines)
+    v += s.amplitude_rad * std::sin(2.0 * kPi * s.freq_hz * t_s + s.phase_rad);
   return v;
 }
 
@@ -49,7 +51,8 @@ Eigen::Vector3d logMap(const Eigen::Quaterniond& q_in) {
 
 Eigen::Quaterniond expMap(const Eigen::Vector3d& v) {
   const double angle = v.norm();
-  if (angle < 1e-12) return Eigen::Quaterniond(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
+  if (angle < 1e-12)
+    return Eigen::Quaterniond(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, v / angle));
 }
 
@@ -57,10 +60,14 @@ Eigen::Quaterniond expMap(const Eigen::Vector3d& v) {
 
 std::string_view motionClassName(MotionClass c) {
   switch (c) {
-    case MotionClass::kNatural: return "natural";
-    case MotionClass::kFast: return "fast";
-    case MotionClass::kTurns: return "turns";
-    case MotionClass::kTremor: return "tremor";
+    case MotionClass::kNatural:
+      return "natural";
+    case MotionClass::kFast:
+      return "fast";
+    case MotionClass::kTurns:
+      return "turns";
+    case MotionClass::kTremor:
+      return "tremor";
   }
   return "?";
 }
@@ -72,8 +79,8 @@ HeadMotionTrace::HeadMotionTrace(const CorpusTraceOptions& options) : options_(o
   switch (options.motion) {
     case MotionClass::kNatural:
       for (std::size_t a = 0; a < 3; ++a) {
-        sines_[a] = makeSines(rng, a == 2 ? 2 : 3, 5.0 * axis_scale[a], 25.0 * axis_scale[a],
-                              0.1, 1.5, 60.0 * axis_scale[a]);
+        sines_[a] = makeSines(rng, a == 2 ? 2 : 3, 5.0 * axis_scale[a], 25.0 * axis_scale[a], 0.1,
+                              1.5, 60.0 * axis_scale[a]);
       }
       break;
     case MotionClass::kFast: {
@@ -82,10 +89,12 @@ HeadMotionTrace::HeadMotionTrace(const CorpusTraceOptions& options) : options_(o
       // yaw = A(t)·sin φ(t): f(t) = f0 + Δf·cos(2π m t + ψ), A(t) = A0·(1 + δ·sin(2π n t + χ))
       const double f0 = uniform(rng, 1.8, 2.4);
       const double peak_deg_s = uniform(rng, 340.0, 460.0);
-      fast_freq_hz_ = {f0, uniform(rng, 0.1, 0.3), uniform(rng, 0.05, 0.2), uniform(rng, 0, 2 * kPi)};
+      fast_freq_hz_ = {f0, uniform(rng, 0.1, 0.3), uniform(rng, 0.05, 0.2),
+                       uniform(rng, 0, 2 * kPi)};
       fast_amplitude_rad_ = {degToRad(peak_deg_s / (2.0 * kPi * f0)), uniform(rng, 0.05, 0.12),
                              uniform(rng, 0.05, 0.2), uniform(rng, 0, 2 * kPi)};
-      fast_phase_rad_ = {uniform(rng, 0, 2 * kPi), uniform(rng, 0.05, 0.2), uniform(rng, -1.0, 1.0)};
+      fast_phase_rad_ = {uniform(rng, 0, 2 * kPi), uniform(rng, 0.05, 0.2),
+                         uniform(rng, -1.0, 1.0)};
       break;
     }
     case MotionClass::kTurns: {
@@ -130,7 +139,8 @@ HeadMotionTrace::HeadMotionTrace(const CorpusTraceOptions& options) : options_(o
     CorpusSample s;
     s.measured = truth(t_ns);
     const Eigen::Vector3d noise(gauss(noise_rng), gauss(noise_rng), gauss(noise_rng));
-    s.measured.orientation = (expMap(noise * degToRad(options.noise_deg)) * s.measured.orientation).normalized();
+    s.measured.orientation =
+        (expMap(noise * degToRad(options.noise_deg)) * s.measured.orientation).normalized();
     const double eps_s = 1e-5;
     const Eigen::Quaterniond ahead = truth(t_ns + core::sToNs(eps_s)).orientation;
     const Eigen::Quaterniond behind = truth(t_ns - core::sToNs(eps_s)).orientation;
@@ -149,7 +159,8 @@ Eigen::Vector3d HeadMotionTrace::anglesRad(double t_s) const {
     const auto& p = fast_phase_rad_;
     // φ = 2π∫f dt, in closed form for f = f0 + Δf·cos(2π m t + ψ)
     const double phase = 2.0 * kPi * f[0] * t_s +
-                         f[1] / f[2] * (std::sin(2.0 * kPi * f[2] * t_s + f[3]) - std::sin(f[3])) + p[0];
+                         f[1] / f[2] * (std::sin(2.0 * kPi * f[2] * t_s + f[3]) - std::sin(f[3])) +
+                         p[0];
     const double amplitude = a[0] * (1.0 + a[1] * std::sin(2.0 * kPi * a[2] * t_s + a[3]));
     ypr.x() += amplitude * std::sin(phase);
     ypr.y() += p[1] * amplitude * std::sin(phase + p[2]);

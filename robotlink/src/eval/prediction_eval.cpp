@@ -50,7 +50,8 @@ std::vector<HorizonErrors> evaluatePrediction(const PredictionConfig& config,
       const auto want = truth(target);
       if (!want) continue;
       const auto got = predictor.predictAt(target);
-      acc_pred[k].add(core::radToDeg(core::angularDistanceRad(got->orientation, want->orientation)));
+      acc_pred[k].add(
+          core::radToDeg(core::angularDistanceRad(got->orientation, want->orientation)));
       acc_naive[k].add(core::radToDeg(
           core::angularDistanceRad(naive.predictAt(target).orientation, want->orientation)));
     }
