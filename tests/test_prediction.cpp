@@ -156,8 +156,12 @@ TEST(PosePredictor, DefaultsBeatNaiveOnAnUnseenSeed) {
         EXPECT_LE(s.predictor.rms_deg, s.naive.rms_deg);
         EXPECT_LE(s.predictor.max_deg, 1.2 * s.naive.max_deg);
       }
-      if (motion == MotionClass::kNatural) EXPECT_LE(scores[1].predictor.rms_deg, 0.12);
-      if (motion == MotionClass::kFast) EXPECT_LE(scores[1].predictor.rms_deg, 2.0);
+      if (motion == MotionClass::kNatural) {
+        EXPECT_LE(scores[1].predictor.rms_deg, 0.12);
+      }
+      if (motion == MotionClass::kFast) {
+        EXPECT_LE(scores[1].predictor.rms_deg, 2.0);
+      }
     }
   }
 }
