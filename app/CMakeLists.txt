@@ -41,8 +41,11 @@ target_include_directories(periscope_app_lib PUBLIC
 find_package(GLEW REQUIRED)
 find_package(glfw3 REQUIRED)
 find_package(OpenGL REQUIRED)
-pkg_check_modules(APP_X11 REQUIRED IMPORTED_TARGET x11)  # the e-stop key watcher's own X connection
-target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL PkgConfig::APP_X11)
+target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
+if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
+  target_link_libraries(periscope_app_lib PRIVATE PkgConfig::X11)
+endif()
+periscope_feature_definitions(periscope_app_lib)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
 if(PERISCOPE_WITH_OPENXR)

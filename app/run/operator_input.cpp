@@ -19,6 +19,7 @@
 #include <cstring>
 #include <thread>
 
+#if PERISCOPE_WITH_X11
 // Xlib last: it defines macros (Status, Bool) that would rename core::Status.
 #include <X11/Xlib.h>
 #include <X11/keysym.h>
@@ -26,6 +27,7 @@
 #include <GLFW/glfw3native.h>
 #undef Status
 #undef Bool
+#endif
 
 namespace periscope::app::run {
 
@@ -53,7 +55,12 @@ const std::vector<int>& KeyEvents::drain() {
 }
 
 unsigned long x11WindowOf(GLFWwindow* window) {
+#if PERISCOPE_WITH_X11
   return static_cast<unsigned long>(glfwGetX11Window(window));
+#else
+  (void)window;
+  return 0;  // a build without X11: Space is read by the render loop
+#endif
 }
 
 const char* estopSourceName(EstopSource s) {
@@ -109,7 +116,11 @@ constexpr char kEstopMessage[] = "estop\n";
 struct EstopInputs::Impl {
   EstopInputOptions options;
   StopFn on_stop;
+#if PERISCOPE_WITH_X11
   Display* display = nullptr;  // this thread's own X connection
+#else
+  void* display = nullptr;  // a build without X11 has no connection of its own
+#endif
   Fd wake;                     // eventfd: the destructor wakes the thread
   Fd sock;
   Fd joystick;
@@ -118,7 +129,9 @@ struct EstopInputs::Impl {
   std::thread thread;
 
   ~Impl() {
+#if PERISCOPE_WITH_X11
     if (display) XCloseDisplay(display);
+#endif
     if (!bound_path.empty()) ::unlink(bound_path.c_str());
   }
   void run();
@@ -156,6 +169,7 @@ core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOp
     if (js.get() < 0) return osError("e-stop joystick " + options.joystick_device);
     impl->joystick = std::move(js);
   }
+#if PERISCOPE_WITH_X11
   if (options.x11_window != 0) {
     impl->display = XOpenDisplay(nullptr);
     if (!impl->display) {
@@ -168,6 +182,7 @@ core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOp
       XFlush(impl->display);
     }
   }
+#endif
   Impl* raw = impl.get();
   impl->thread = std::thread([raw] { raw->run(); });
   return std::unique_ptr<EstopInputs>(new EstopInputs(std::move(impl)));
@@ -189,17 +204,24 @@ void EstopInputs::Impl::run() {
   while (!stop.load()) {
     std::size_t n = 0;
     fds[n++] = {wake.get(), POLLIN, 0};
+#if PERISCOPE_WITH_X11
     if (display) fds[n++] = {ConnectionNumber(display), POLLIN, 0};
+#endif
     const int sock_index = sock.get() >= 0 ? static_cast<int>(n) : -1;
     if (sock.get() >= 0) fds[n++] = {sock.get(), POLLIN, 0};
     const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
     if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
     // Xlib may already hold events it read while flushing: look before sleeping.
+#if PERISCOPE_WITH_X11
     const int ready = display && XPending(display) > 0 ? 1 : ::poll(fds.data(), n, 200);
+#else
+    const int ready = ::poll(fds.data(), n, 200);
+#endif
     if (ready < 0 && errno != EINTR) {
       spdlog::error("e-stop inputs: poll: {}", std::strerror(errno));
       return;
     }
+#if PERISCOPE_WITH_X11
     if (display) {
       while (XPending(display) > 0) {
         XEvent ev;
@@ -209,6 +231,7 @@ void EstopInputs::Impl::run() {
         if (XLookupKeysym(&ev.xkey, 0) == XK_space) on_stop(now, EstopSource::kWindowKey);
       }
     }
+#endif
     if (sock_index >= 0 && (fds[static_cast<std::size_t>(sock_index)].revents & POLLIN)) {
       std::array<char, 64> buf{};
       ssize_t got;
