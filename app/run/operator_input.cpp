@@ -59,7 +59,7 @@ unsigned long x11WindowOf(GLFWwindow* window) {
   return static_cast<unsigned long>(glfwGetX11Window(window));
 #else
   (void)window;
-  return 0;  // a build without X11: Space is read by the render loop
+  return 0;                 // a build without X11: Space is read by the render loop
 #endif
 }
 
@@ -121,7 +121,7 @@ struct EstopInputs::Impl {
 #else
   void* display = nullptr;  // a build without X11 has no connection of its own
 #endif
-  Fd wake;                     // eventfd: the destructor wakes the thread
+  Fd wake;  // eventfd: the destructor wakes the thread
   Fd sock;
   Fd joystick;
   std::string bound_path;  // unlinked on exit
@@ -211,7 +211,7 @@ void EstopInputs::Impl::run() {
     if (sock.get() >= 0) fds[n++] = {sock.get(), POLLIN, 0};
     const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
     if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
-    // Xlib may already hold events it read while flushing: look before sleeping.
+      // Xlib may already hold events it read while flushing: look before sleeping.
 #if PERISCOPE_WITH_X11
     const int ready = display && XPending(display) > 0 ? 1 : ::poll(fds.data(), n, 200);
 #else
