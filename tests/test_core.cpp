@@ -572,3 +572,19 @@ TEST(PoseHistory, ConcurrentReaderSeesOnlyConsistentPoses) {
 
 }  // namespace
 }  // namespace periscope::core
+
+namespace periscope::core {
+
+TEST(Pose, RotationVectorRoundTripsAndTakesTheShortWay) {
+  const Eigen::Vector3d v(0.3, -1.2, 2.0);  // |v| < pi
+  const Eigen::Quaterniond q = fromRotationVector(v);
+  EXPECT_NEAR((rotationVector(q) - v).norm(), 0.0, 1e-12);
+  // -q is the same rotation: the same vector comes back, not the long way round.
+  EXPECT_NEAR((rotationVector(Eigen::Quaterniond(-q.coeffs())) - v).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(rotationVector(Eigen::Quaterniond::Identity()).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(angularDistanceRad(fromRotationVector(Eigen::Vector3d(1e-14, 0, 0)),
+                                 Eigen::Quaterniond::Identity()),
+              0.0, 1e-12);
+}
+
+}  // namespace periscope::core

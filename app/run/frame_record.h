@@ -2,9 +2,12 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string_view>
 
 #include "core/pose.h"
+#include "core/pose_history.h"
+#include "core/stereo_frame.h"
 #include "core/telemetry.h"
 
 namespace periscope::app::run {
@@ -55,5 +58,21 @@ struct FrameRecord {
             hold};
   }
 };
+
+// Fills the shown camera frame's fields of `rec` (both display paths: window/headless and
+// OpenXR) and returns the camera's pose at the frame's capture time from the arm's feedback, or
+// none when the history has no sample within 200 ms of it (no reprojection then).
+inline std::optional<core::Pose> recordShownFrame(FrameRecord& rec, const core::StereoFrame& frame,
+                                                  const core::PoseHistory& camera_history) {
+  rec.camera_seq_index = frame.sequence;
+  rec.capture_ns = frame.capture_ns;
+  rec.publish_ns = frame.publish_ns;
+  auto captured = camera_history.at(frame.capture_ns, 200 * core::kNsPerMs);
+  if (captured) {
+    rec.robot_pose_ns = captured->time_ns;
+    rec.view = captured->orientation;
+  }
+  return captured;
+}
 
 }  // namespace periscope::app::run

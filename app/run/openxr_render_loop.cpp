@@ -7,6 +7,7 @@
 #include <array>
 #include <optional>
 
+#include "app/run/frame_record.h"
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
@@ -209,14 +210,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       }
     }
     if (have_frame) {
-      rec.camera_seq_index = frame.sequence;
-      rec.capture_ns = frame.capture_ns;
-      rec.publish_ns = frame.publish_ns;
-      const auto captured = p.camera_history.at(frame.capture_ns, 200 * core::kNsPerMs);
-      if (captured) {
-        rec.robot_pose_ns = captured->time_ns;
-        rec.view = captured->orientation;
-      }
+      const auto captured = recordShownFrame(rec, frame, p.camera_history);
       if (control.reprojection_ && captured && head && mapping.centred()) {
         const core::Pose desired = mapping.map(*head);
         delta_R = reprojectionRotation(desired.orientation, captured->orientation);

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "app/run/frame_record.h"
 #include "app/run/openxr_render_loop.h"
 #include "app/run/operator_input.h"
 #include "audio/supervisor.h"
@@ -355,14 +356,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
 
     Eigen::Matrix3d delta_R = Eigen::Matrix3d::Identity();
     if (have_frame) {
-      rec.camera_seq_index = frame.sequence;
-      rec.capture_ns = frame.capture_ns;
-      rec.publish_ns = frame.publish_ns;
-      const auto captured = p.camera_history.at(frame.capture_ns, 200 * core::kNsPerMs);
-      if (captured) {
-        rec.robot_pose_ns = captured->time_ns;
-        rec.view = captured->orientation;
-      }
+      const auto captured = recordShownFrame(rec, frame, p.camera_history);
       if (control.reprojection_ && captured && newest_head && mapping.centred()) {
         core::Pose head = *newest_head;
         if (rc.prediction) {

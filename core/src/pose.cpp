@@ -77,6 +77,20 @@ double angularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond&
   return a.normalized().angularDistance(b.normalized());
 }
 
+Eigen::Vector3d rotationVector(const Eigen::Quaterniond& q_in) {
+  const Eigen::Quaterniond q = q_in.w() < 0 ? Eigen::Quaterniond(-q_in.coeffs()) : q_in;
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2.0 * q.vec();
+  return q.vec() * (2.0 * std::atan2(s, q.w()) / s);
+}
+
+Eigen::Quaterniond fromRotationVector(const Eigen::Vector3d& v) {
+  const double angle = v.norm();
+  if (angle < 1e-12)
+    return Eigen::Quaterniond(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(angle, v / angle));
+}
+
 Pose interpolate(const Pose& a, const Pose& b, double t) {
   Pose p;
   p.position_mm = a.position_mm + t * (b.position_mm - a.position_mm);

@@ -6,19 +6,11 @@
 namespace periscope::robotlink {
 namespace {
 
-// Rotation vector of a unit quaternion (axis · angle, angle in [0, π]).
-Eigen::Vector3d logMap(const Eigen::Quaterniond& q_in) {
-  Eigen::Quaterniond q = q_in.w() < 0 ? Eigen::Quaterniond(-q_in.coeffs()) : q_in;
-  const double s = q.vec().norm();
-  if (s < 1e-12) return 2.0 * q.vec();
-  return q.vec() * (2.0 * std::atan2(s, q.w()) / s);
+Eigen::Vector3d logMap(const Eigen::Quaterniond& q) {
+  return core::rotationVector(q);
 }
-
 Eigen::Quaterniond expMap(const Eigen::Vector3d& v) {
-  const double angle = v.norm();
-  if (angle < 1e-12)
-    return Eigen::Quaterniond(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
-  return Eigen::Quaterniond(Eigen::AngleAxisd(angle, v / angle));
+  return core::fromRotationVector(v);
 }
 
 // A gap this long means tracking was lost: the filter starts again from the new sample.

@@ -49,6 +49,11 @@ Eigen::Quaterniond fromEulerZyx(const EulerZyxDeg& e);
 // Smallest rotation angle between two orientations, radians in [0, pi].
 double angularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 
+// Rotation vector (axis · angle, angle in [0, pi]) of a unit quaternion, and back: the
+// logarithm and exponential maps the predictors and the motion corpus work in.
+Eigen::Vector3d rotationVector(const Eigen::Quaterniond& q);
+Eigen::Quaterniond fromRotationVector(const Eigen::Vector3d& v);
+
 // Interpolates a..b at t in [0, 1]: linear in position and time, shortest-path slerp in
 // orientation.
 Pose interpolate(const Pose& a, const Pose& b, double t);
