@@ -27,7 +27,15 @@ function(periscope_test name)
   periscope_feature_definitions(${name})
   periscope_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+    PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+  # Labels are set after discovery, from the list of cases it made: gtest_discover_tests flattens
+  # PROPERTIES into key/value pairs, so a list value (two labels) would shift every pair after it.
+  set(labels_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(WRITE "${labels_file}"
+    "foreach(t IN LISTS ${name}_TESTS)\n"
+    "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\n"
+    "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_file}")
 endfunction()
 
 # A child process for the signal-stop telemetry test.
