@@ -9,6 +9,7 @@ cmake -S . -B "$build" -G Ninja -DPERISCOPE_WERROR=ON -DPERISCOPE_SANITIZE=threa
   -DPERISCOPE_BUILD_BENCH=OFF
 cmake --build "$build" --target test_robotlink_protocols test_robotlink_safety test_run test_run_estop test_run_egm
 # halt_on_error: the first report fails the test that produced it.
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ${TSAN_OPTIONS:-}"
+# Suppressions name third-party libraries only (scripts/tsan.supp says why).
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/scripts/tsan.supp ${TSAN_OPTIONS:-}"
 ctest --test-dir "$build" --output-on-failure --timeout 600 -R \
   '^(RapidSession|RapidFaults\.(ControllerRestarted|NoReply)|RapidServer|EgmSession|EgmFaults|EgmServer|LinkState|Run\.(EmergencyStop|SimulatedCellOverEgm)|RunEstop\.|RunEgm\.)'
