@@ -46,7 +46,13 @@ std::string joinLines(const std::vector<std::string>& lines) {
 std::optional<std::string> headerName(const std::string& line) {
   const std::string t = trim(line);
   if (t.empty() || t[0] != '[') return std::nullopt;
-  if (t.rfind("[[", 0) == 0) return "[" + trim(t.substr(2, t.find("]]") - 2)) + "]";
+  if (t.rfind("[[", 0) == 0) {
+    // Appended rather than "[" + ...: GCC 12 at -O3 warns -Wrestrict on that (GCC bug 105329).
+    std::string name = "[";
+    name += trim(t.substr(2, t.find("]]") - 2));
+    name += ']';
+    return name;
+  }
   const auto close = t.find(']');
   if (close == std::string::npos) return std::nullopt;
   return trim(t.substr(1, close - 1));
@@ -216,8 +222,12 @@ Status editTomlFile(const std::filesystem::path& file, const std::vector<TomlVal
   if (!edited) return Error{file.string() + ": " + edited.error().message};
   if (*edited == original && !original.empty()) return {};
 
-  const std::filesystem::path tmp = target.parent_path() / ("." + target.filename().string() +
-                                                            ".tmp" + std::to_string(::getpid()));
+  // Appended rather than "." + ...: GCC 12 at -O3 warns -Wrestrict on that (GCC bug 105329).
+  std::string tmp_name = ".";
+  tmp_name += target.filename().string();
+  tmp_name += ".tmp";
+  tmp_name += std::to_string(::getpid());
+  const std::filesystem::path tmp = target.parent_path() / tmp_name;
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return Error{"cannot write " + tmp.string() + ": " + std::strerror(errno)};
   const char* p = edited->data();
