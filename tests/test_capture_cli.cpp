@@ -39,11 +39,12 @@ std::size_t lineCount(const fs::path& file) {
   return n;
 }
 
-TEST(RecordCommand, CtrlCFinishesAPlayableRecording) {
-  const auto dir = tempDir("record");
-  const auto out = dir / "rec.mkv";
+// Starts `periscope record OUT` on a small synthetic source in a child process and waits
+// (generously: shared machine) until its timestamps CSV has `lines` lines; the child's pid, or
+// -1 if fork failed.
+pid_t startRecording(const fs::path& out, std::size_t lines) {
   const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
+  if (pid < 0) return pid;
   if (pid == 0) {
     const std::string exe = PERISCOPE_EXE;
     execl(exe.c_str(), exe.c_str(), "--log-level", "warn", "--set", "camera.width_px=480", "--set",
@@ -51,11 +52,19 @@ TEST(RecordCommand, CtrlCFinishesAPlayableRecording) {
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait (generously: shared machine) until frames are being written, then Ctrl-C.
   const auto csv = defaultTimestampsPath(out);
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < end && lineCount(csv) < 6)
+  while (std::chrono::steady_clock::now() < end && lineCount(csv) < lines)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  return pid;
+}
+
+TEST(RecordCommand, CtrlCFinishesAPlayableRecording) {
+  const auto dir = tempDir("record");
+  const auto out = dir / "rec.mkv";
+  const pid_t pid = startRecording(out, 6);
+  ASSERT_GE(pid, 0);
+  const auto csv = defaultTimestampsPath(out);
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -243,19 +252,9 @@ TEST(RecordCommand, ACopyOfARecordingKeepsItsTimingAndRate) {
 TEST(RecordCommand, AKilledRecordingReplaysWithItsCaptureTimes) {
   const auto dir = tempDir("killed");
   const auto out = dir / "killed.mkv";
-  const pid_t pid = fork();
+  const pid_t pid = startRecording(out, 30);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string exe = PERISCOPE_EXE;
-    execl(exe.c_str(), exe.c_str(), "--log-level", "warn", "--set", "camera.width_px=480", "--set",
-          "camera.height_px=140", "--set", "camera.synthetic.code_cell_px=6", "record", out.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto csv = defaultTimestampsPath(out);
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < end && lineCount(csv) < 30)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   kill(pid, SIGKILL);
   int status = 0;
   waitpid(pid, &status, 0);

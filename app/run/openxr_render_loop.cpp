@@ -135,16 +135,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       continue;
     }
     p.robot_loop.takeStatus(control.status_);
-    core::Pose recentre_head;
-    if (p.recentres.take(recentre_head)) {
-      mapping.recentre(recentre_head);
-      predictor.reset();
-    }
-    if (auto h = p.head_history.newest();
-        h && (!newest_head || h->time_ns > newest_head->time_ns)) {
-      newest_head = *h;
-      predictor.addSample(*h);
-    }
+    takeHeadUpdates(p, mapping, predictor, newest_head);
 
     renderer::XrFrame xf;
     if (auto st = xr.beginFrame(xf); !st) {

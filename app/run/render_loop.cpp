@@ -138,6 +138,19 @@ std::string audioLine(const audio::AudioSupervisor* a) {
 
 }  // namespace
 
+void takeHeadUpdates(RenderLoopParts& p, robotlink::HeadToRobotMapping& mapping,
+                     robotlink::PosePredictor& predictor, std::optional<core::Pose>& newest_head) {
+  core::Pose recentre_head;
+  if (p.recentres.take(recentre_head)) {
+    mapping.recentre(recentre_head);
+    predictor.reset();
+  }
+  if (auto h = p.head_history.newest(); h && (!newest_head || h->time_ns > newest_head->time_ns)) {
+    newest_head = *h;
+    predictor.addSample(*h);
+  }
+}
+
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const AppConfig& cfg = p.config;
   const RunConfig& rc = cfg.run;
@@ -302,16 +315,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
       }
     }
 
-    core::Pose recentre_head;
-    if (p.recentres.take(recentre_head)) {
-      mapping.recentre(recentre_head);
-      predictor.reset();
-    }
-    if (auto h = p.head_history.newest();
-        h && (!newest_head || h->time_ns > newest_head->time_ns)) {
-      newest_head = *h;
-      predictor.addSample(*h);
-    }
+    takeHeadUpdates(p, mapping, predictor, newest_head);
 
     FrameRecord rec;
     rec.display_index = index;

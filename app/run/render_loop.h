@@ -15,8 +15,10 @@
 #include "capture/stereo_source.h"
 #include "core/camera_model.h"
 #include "core/pose_history.h"
-#include "robotlink/robot_link.h"
 #include "robotlink/head_locator.h"
+#include "robotlink/head_mapping.h"
+#include "robotlink/pose_predictor.h"
+#include "robotlink/robot_link.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -42,6 +44,10 @@ struct RenderLoopParts {
   std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head = nullptr;
 };
 
+// Render thread, once per frame, both display paths: applies a pending recentre (and restarts
+// the predictor) and feeds the newest head sample, if it is new, to the predictor.
+void takeHeadUpdates(RenderLoopParts& parts, robotlink::HeadToRobotMapping& mapping,
+                     robotlink::PosePredictor& predictor, std::optional<core::Pose>& newest_head);
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);
 
 // The reprojection rotation in the camera's optical frame (x right, y down, z forward):
