@@ -33,8 +33,12 @@ std::string moveLink(const std::filesystem::path& link, const std::filesystem::p
   std::filesystem::create_directories(parent, ec);
   std::filesystem::path target = std::filesystem::relative(dir, parent, ec);
   if (ec || target.empty()) target = std::filesystem::absolute(dir, ec);
-  const std::filesystem::path tmp =
-      parent / ("." + link.filename().string() + ".tmp" + std::to_string(::getpid()));
+  // Appended rather than "." + ...: GCC 12 at -O3 warns -Wrestrict on that (GCC bug 105329).
+  std::string tmp_name = ".";
+  tmp_name += link.filename().string();
+  tmp_name += ".tmp";
+  tmp_name += std::to_string(::getpid());
+  const std::filesystem::path tmp = parent / tmp_name;
   std::filesystem::remove(tmp, ec);
   std::filesystem::create_directory_symlink(target, tmp, ec);
   if (ec) return "cannot create " + tmp.string() + ": " + ec.message();
