@@ -21,20 +21,6 @@
 namespace periscope::app::run {
 namespace {
 
-class Control final : public RunControl {
- public:
-  explicit Control(RobotLoop& loop) : loop_(loop) {}
-  void command(OperatorCommand c) override { loop_.command(c); }
-  void quit() override { quit_ = true; }
-  void setReprojection(bool on) override { reprojection_ = on; }
-  const RobotLoopStatus& robotStatus() const override { return status_; }
-
-  RobotLoop& loop_;
-  RobotLoopStatus status_;
-  bool quit_ = false;
-  bool reprojection_ = true;
-};
-
 // The display's head for the "openxr" pose source (robotlink cannot see the renderer).
 class XrHeadLocator final : public robotlink::HeadLocator {
  public:
@@ -107,7 +93,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   robotlink::PosePredictor predictor(cfg.prediction);
   robotlink::HeadToRobotMapping mapping = p.robot_loop.initialMapping();
   std::optional<core::Pose> newest_head;
-  Control control(p.robot_loop);
+  LoopControl control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
   RunStatsCollector stats;
   core::StereoFrame frame;

@@ -101,20 +101,6 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   return s;
 }
 
-class Control final : public RunControl {
- public:
-  explicit Control(RobotLoop& loop) : loop_(loop) {}
-  void command(OperatorCommand c) override { loop_.command(c); }  // kEmergencyStop: direct
-  void quit() override { quit_ = true; }
-  void setReprojection(bool on) override { reprojection_ = on; }
-  const RobotLoopStatus& robotStatus() const override { return status_; }
-
-  RobotLoop& loop_;
-  RobotLoopStatus status_;
-  bool quit_ = false;
-  bool reprojection_ = true;
-};
-
 std::string robotLine(const RobotLoopStatus& s) {
   if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
   if (!s.engaged) return "ARM: disengaged, holding (E engages)";
@@ -207,7 +193,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   robotlink::HeadToRobotMapping mapping = p.robot_loop.initialMapping();
   std::optional<core::Pose> newest_head;
 
-  Control control(p.robot_loop);
+  LoopControl control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
   // Every press is an event; the stop inputs act on their own thread, never through a frame.
   std::unique_ptr<KeyEvents> keys;

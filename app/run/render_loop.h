@@ -44,6 +44,22 @@ struct RenderLoopParts {
   std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head = nullptr;
 };
 
+// The render thread's RunControl (both display paths): commands go to the robot loop, which
+// acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
+class LoopControl final : public RunControl {
+ public:
+  explicit LoopControl(RobotLoop& loop) : loop_(loop) {}
+  void command(OperatorCommand c) override { loop_.command(c); }
+  void quit() override { quit_ = true; }
+  void setReprojection(bool on) override { reprojection_ = on; }
+  const RobotLoopStatus& robotStatus() const override { return status_; }
+
+  RobotLoop& loop_;
+  RobotLoopStatus status_;
+  bool quit_ = false;
+  bool reprojection_ = true;
+};
+
 // Render thread, once per frame, both display paths: applies a pending recentre (and restarts
 // the predictor) and feeds the newest head sample, if it is new, to the predictor.
 void takeHeadUpdates(RenderLoopParts& parts, robotlink::HeadToRobotMapping& mapping,
