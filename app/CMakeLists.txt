@@ -31,7 +31,8 @@ add_library(periscope_app_lib STATIC
   experiment/experiment_grid.cpp
   experiment/experiment_runner.cpp
 )
-find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
+# Only OpenCV core: image and video files go through capture/media_io.h (the media back end).
+find_package(OpenCV REQUIRED COMPONENTS core)
 # "app/..." headers resolve through a link to this folder alone, so users of periscope_app_lib
 # (tests, benchmarks) cannot reach into other parts' src/ through the repository root.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/include)
@@ -47,7 +48,7 @@ if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
 endif()
 periscope_feature_definitions(periscope_app_lib)
 target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
-  PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
+  PRIVATE opencv_core)
 if(PERISCOPE_WITH_OPENXR)
   target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)
 endif()
@@ -55,6 +56,8 @@ periscope_warnings(periscope_app_lib)
 
 add_executable(periscope main.cpp)
 target_link_libraries(periscope PRIVATE periscope_app_lib)
+# Only the libraries the binary calls are loaded at start-up (docs/benchmarks.md).
+target_link_options(periscope PRIVATE LINKER:--as-needed)
 periscope_warnings(periscope)
 
 # The binary carries its shaders (renderer/); the installed copies are for renderer.shader_dir.

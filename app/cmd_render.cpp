@@ -1,6 +1,6 @@
 // app/cmd_render.cpp — `periscope render`: recorded frames through the distortion, offline.
 //
-// Reads a video, an image pattern (frames/%04d.png) or one image with OpenCV, renders each
+// Reads a video, an image pattern (frames/%04d.png) or one image (capture/media_io.h), renders each
 // frame headlessly through the GPU path (or the CPU reference with --reference), writes the
 // display images to a directory or a video, and can compare them with another set by PSNR.
 // The camera model is a calibration file (--camera, else camera.calibration_file) or, without
@@ -13,14 +13,13 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
 
 #include "app/commands.h"
 #include "capture/calibration_file.h"
 #include "capture/media_input.h"
+#include "capture/media_io.h"
 #include "core/camera_model.h"
 #include "core/clock.h"
 #include "core/stop_signal.h"
@@ -75,8 +74,8 @@ bool isVideoPath(const std::string& p) {
   return ext == ".avi" || ext == ".mp4" || ext == ".mkv" || ext == ".mov";
 }
 
-// Input frames: a video through FFmpeg (cv::VideoCapture), or a frame pattern or a single image
-// through cv::imread (so an unreadable frame is reported by its own file name). Every size is
+// Input frames: a video through FFmpeg, or a frame pattern or a single image read file by file
+// (so an unreadable frame is reported by its own file name). Every size is
 // checked from the header before decoding: against capture's frame limits and the size the
 // camera model needs.
 class FrameReader {
@@ -102,13 +101,13 @@ class FrameReader {
       r.files_ = {fs::path(input)};
       return r;
     }
-    // FFmpeg only: other backends would guess at a file that is not a video, and print noise.
-    if (!r.video_.open(input, cv::CAP_FFMPEG) || !r.video_.isOpened())
-      return core::Error{"input '" + input + "' is not a video FFmpeg can read"};
-    const int w = static_cast<int>(r.video_.get(cv::CAP_PROP_FRAME_WIDTH));
-    const int h = static_cast<int>(r.video_.get(cv::CAP_PROP_FRAME_HEIGHT));
+    auto video = capture::openVideoReader(input);
+    if (!video) return core::Error{"input " + video.error().message};
+    r.video_ = std::move(*video);
+    const int w = r.video_->widthPx();
+    const int h = r.video_->heightPx();
     if (auto st = r.checkSize(w, h, "input '" + input + "'"); !st) return st.error();
-    const double count = r.video_.get(cv::CAP_PROP_FRAME_COUNT);
+    const double count = r.video_->frameCount();
     if (count > 0 && count < 1e12) r.expected_frames_ = static_cast<int>(std::llround(count));
     return r;
   }
@@ -126,13 +125,13 @@ class FrameReader {
       if (header->has_value())
         if (auto st = checkSize((*header)->width_px, (*header)->height_px, what); !st)
           return st.error();
-      cv::Mat m = cv::imread(path.string(), cv::IMREAD_COLOR);
-      if (m.empty()) return core::Error{what + " is not a readable image"};
-      if (auto st = checkSize(m.cols, m.rows, what); !st) return st.error();
-      return std::optional<cv::Mat>(m);
+      auto m = capture::readImage(path);
+      if (!m) return core::Error{what + ": " + m.error().message};
+      if (auto st = checkSize(m->cols, m->rows, what); !st) return st.error();
+      return std::optional<cv::Mat>(std::move(*m));
     }
     cv::Mat m;
-    if (!video_.read(m) || m.empty()) {
+    if (!video_->read(m)) {
       // Containers estimate their frame count from the duration: more than 2 % (at least one
       // frame) short is a cut or corrupt file, not its end.
       if (expected_frames_ > 0 && frame < expected_frames_ - std::max(1, expected_frames_ / 50))
@@ -168,7 +167,7 @@ class FrameReader {
   int frame_ = 0;
   int expected_frames_ = -1;
   std::string truncated_;
-  cv::VideoCapture video_;
+  std::unique_ptr<capture::VideoReader> video_;  // a video input; null for files
 };
 
 // The --out folder, created with the first frame written; a render that fails before writing
@@ -305,7 +304,7 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
         "nothing will be written: no --out, --compare or --telemetry (rendering only to time it)");
 
   const bool to_video = !o.out.empty() && isVideoPath(o.out);
-  cv::VideoWriter video;
+  std::unique_ptr<capture::VideoWriter> video;
   OutputFolder out_folder(to_video ? std::string() : o.out);
 
   std::unique_ptr<renderer::HeadlessContext> context;
@@ -409,34 +408,38 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     if (!o.out.empty()) {
       const cv::Mat bgr = toBgr(out);
       if (to_video) {
-        if (!video.isOpened()) {
-          video.open(o.out, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0, bgr.size());
-          if (!video.isOpened()) {
-            spdlog::error("cannot write video '{}'", o.out);
+        if (!video) {
+          auto opened = capture::openVideoWriter(o.out, 30.0, bgr.cols, bgr.rows);
+          if (!opened) {
+            spdlog::error("{}", opened.error().message);
             return 1;
           }
+          video = std::move(*opened);
         }
-        video.write(bgr);
+        if (auto st = video->write(bgr); !st) {
+          spdlog::error("{}", st.error().message);
+          return 1;
+        }
       } else {
         if (auto st = out_folder.ensure(); !st) {
           spdlog::error("{}", st.error().message);
           return 1;
         }
         const std::string path = (fs::path(o.out) / frameFileName(count)).string();
-        if (!cv::imwrite(path, bgr)) {
-          spdlog::error("cannot write '{}'", path);
+        if (auto st = capture::writeImage(path, bgr); !st) {
+          spdlog::error("{}", st.error().message);
           return 1;
         }
       }
     }
     if (!o.compare.empty()) {
       const std::string path = (fs::path(o.compare) / frameFileName(count)).string();
-      const cv::Mat other = cv::imread(path, cv::IMREAD_COLOR);
-      if (other.empty()) {
+      const auto other = capture::readImage(path);
+      if (!other) {
         spdlog::error("compare: frame {} ({}) is missing or unreadable", count, path);
         return 1;
       }
-      auto psnr = renderer::psnrDb(out, toRgb(other));
+      auto psnr = renderer::psnrDb(out, toRgb(*other));
       if (!psnr) {
         spdlog::error("compare: frame {} ({}): {}", count, path, psnr.error().message);
         return 1;

@@ -9,6 +9,7 @@ add_library(periscope_core STATIC
   src/camera_model.cpp
   src/stereo_frame.cpp
   src/pose_history.cpp
+  src/backend_library.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -16,3 +17,18 @@ target_link_libraries(periscope_core
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
   PRIVATE Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_core)
+
+# Position-independent, so back-end modules (capture's media back end) can link it too.
+set_target_properties(periscope_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Back ends live in <prefix>/<libdir>/periscope; the binary finds them relative to its own folder
+# (<prefix>/<bindir>), which holds in the build tree too (PERISCOPE_BACKEND_BUILD_DIR).
+file(RELATIVE_PATH backend_dir_from_bindir "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}"
+     "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/periscope")
+set(PERISCOPE_BACKEND_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/periscope" PARENT_SCOPE)
+# Every program of the build sits one folder below the build root (app/, tests/, bench/).
+cmake_path(ABSOLUTE_PATH backend_dir_from_bindir BASE_DIRECTORY "${PROJECT_BINARY_DIR}/app"
+           NORMALIZE OUTPUT_VARIABLE backend_build_dir)
+set(PERISCOPE_BACKEND_BUILD_DIR "${backend_build_dir}" PARENT_SCOPE)
+target_compile_definitions(periscope_core PRIVATE
+  PERISCOPE_BACKEND_DIR_FROM_BINDIR="${backend_dir_from_bindir}")
+target_link_libraries(periscope_core PRIVATE ${CMAKE_DL_LIBS})

@@ -15,6 +15,7 @@
 
 #include "capture/media_input.h"
 #include "mat_frame.h"
+#include "media_backend.h"
 #include "threaded_source.h"
 
 namespace periscope::capture {
@@ -330,15 +331,8 @@ class FileBackend final : public detail::Backend {
 
 }  // namespace
 
-fs::path defaultTimestampsPath(const fs::path& recording) {
-  std::error_code ec;
-  if (fs::is_directory(recording, ec)) return recording / "timestamps.csv";
-  fs::path p = recording;
-  p += ".timestamps.csv";
-  return p;
-}
-
-core::Result<std::unique_ptr<StereoSource>> makeFileSource(const FileSourceOptions& o) {
+core::Result<std::unique_ptr<StereoSource>> detail::makeFileSourceInBackend(
+    const FileSourceOptions& o) {
   if (o.path.empty()) return core::Error{"file source: no path given (camera.file.path)"};
   if (o.fps_hz <= 0) return core::Error{"file source: fps_hz must be positive"};
   return std::unique_ptr<StereoSource>(std::make_unique<detail::ThreadedSource>(

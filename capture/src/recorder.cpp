@@ -1,5 +1,5 @@
-// capture/src/recorder.cpp — FFV1/Matroska through libavformat, or PNG files, plus the CSV; every
-// write checked where it happens.
+// capture/src/recorder.cpp — the recorder inside the media back end: FFV1/Matroska through
+// libavformat, or PNG files, plus the CSV; every write checked where it happens.
 #include "capture/recorder.h"
 
 #include <fcntl.h>
@@ -20,6 +20,7 @@ extern "C" {
 
 #include "capture/file_source.h"
 #include "mat_frame.h"
+#include "media_backend.h"
 
 namespace periscope::capture {
 namespace {
@@ -166,9 +167,7 @@ struct MatroskaWriter {
   }
 };
 
-}  // namespace
-
-struct Recorder::Impl {
+struct RecorderState {
   fs::path path;
   RecordFormat format = RecordFormat::kFfv1Matroska;
   double fps_hz = 60;
@@ -185,7 +184,7 @@ struct Recorder::Impl {
   bool failed = false;
   bool finished = false;
 
-  ~Impl() {
+  ~RecorderState() {
     if (csv_fd >= 0) ::close(csv_fd);
   }
 
@@ -200,16 +199,31 @@ struct Recorder::Impl {
   }
 };
 
-Recorder::Recorder(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-Recorder::~Recorder() {
-  (void)finish();
-}
+// The recorder as the media back end implements it; Recorder (media_backend.cpp) forwards here.
+class MediaRecorder final : public detail::RecordingWriter {
+ public:
+  explicit MediaRecorder(std::unique_ptr<RecorderState> state) : impl_(std::move(state)) {}
+  ~MediaRecorder() override { (void)finish(); }
+  core::Status setFrameRate(double fps_hz) override;
+  core::Status write(const core::StereoFrame& frame) override;
+  core::Status finish() override;
+  RecordFormat format() const override { return impl_->format; }
+  std::int64_t framesWritten() const override { return impl_->frames; }
+  bool failed() const override { return impl_->failed; }
+  const fs::path& path() const override { return impl_->path; }
 
-core::Result<std::unique_ptr<Recorder>> Recorder::open(const fs::path& path, double fps_hz) {
+ private:
+  std::unique_ptr<RecorderState> impl_;
+};
+
+}  // namespace
+
+core::Result<std::unique_ptr<detail::RecordingWriter>> detail::openRecordingInBackend(
+    const fs::path& path, double fps_hz) {
   if (!(fps_hz >= 1 && fps_hz <= 1000))
     return core::Error{"recording " + path.string() + ": frame rate " + std::to_string(fps_hz) +
                        " Hz is outside 1..1000"};
-  auto impl = std::make_unique<Impl>();
+  auto impl = std::make_unique<RecorderState>();
   impl->path = path;
   impl->fps_hz = fps_hz;
   const std::string ext = path.extension().string();
@@ -237,10 +251,10 @@ core::Result<std::unique_ptr<Recorder>> Recorder::open(const fs::path& path, dou
     return core::Error{"cannot write timestamps file " + impl->csv_path.string() + ": " +
                        std::strerror(errno)};
   impl->csv_good_bytes = static_cast<off_t>(sizeof kHeader - 1);
-  return std::unique_ptr<Recorder>(new Recorder(std::move(impl)));  // private constructor
+  return std::unique_ptr<detail::RecordingWriter>(std::make_unique<MediaRecorder>(std::move(impl)));
 }
 
-core::Status Recorder::setFrameRate(double fps_hz) {
+core::Status MediaRecorder::setFrameRate(double fps_hz) {
   if (impl_->started || impl_->finished)
     return core::Error{"recording " + impl_->path.string() +
                        ": the frame rate is fixed once frames are written"};
@@ -251,8 +265,8 @@ core::Status Recorder::setFrameRate(double fps_hz) {
   return {};
 }
 
-core::Status Recorder::write(const core::StereoFrame& frame) {
-  Impl& m = *impl_;
+core::Status MediaRecorder::write(const core::StereoFrame& frame) {
+  RecorderState& m = *impl_;
   if (m.finished) return core::Error{"recording " + m.path.string() + " is already finished"};
   if (m.failed)
     return core::Error{"recording " + m.path.string() + " stopped at " + std::to_string(m.frames) +
@@ -320,8 +334,8 @@ core::Status Recorder::write(const core::StereoFrame& frame) {
   return {};
 }
 
-core::Status Recorder::finish() {
-  Impl& m = *impl_;
+core::Status MediaRecorder::finish() {
+  RecorderState& m = *impl_;
   if (m.finished) return {};
   m.finished = true;
   std::string error;
@@ -345,19 +359,6 @@ core::Status Recorder::finish() {
   }
   if (!error.empty()) return core::Error{error};
   return {};
-}
-
-RecordFormat Recorder::format() const {
-  return impl_->format;
-}
-std::int64_t Recorder::framesWritten() const {
-  return impl_->frames;
-}
-bool Recorder::failed() const {
-  return impl_->failed;
-}
-const fs::path& Recorder::path() const {
-  return impl_->path;
 }
 
 }  // namespace periscope::capture

@@ -11,6 +11,7 @@
 
 #include "capture/yuyv.h"
 #include "mat_frame.h"
+#include "media_backend.h"
 #include "threaded_source.h"
 
 namespace periscope::capture {
@@ -129,7 +130,8 @@ class UvcBackend final : public detail::Backend {
 
 }  // namespace
 
-core::Result<std::unique_ptr<StereoSource>> makeUvcSource(const UvcSourceOptions& o) {
+core::Result<std::unique_ptr<StereoSource>> detail::makeUvcSourceInBackend(
+    const UvcSourceOptions& o) {
   // OpenCV's V4L2 backend waits up to this many seconds (default 10) for a frame; 2 s lets an
   // unplugged camera turn into "no signal" sooner and keeps stop() prompt. A value the user set
   // wins. (Set here, on the set-up thread, before any capture thread exists.)
