@@ -30,6 +30,46 @@ TEST(Cli, HelpAndVersion) {
   EXPECT_NE(version.out.find("periscope 0."), std::string::npos) << version.out;
 }
 
+// Start-up maps only what every command needs: the heavy media stack (OpenCV videoio/imgcodecs,
+// FFmpeg and GDAL behind them) is the media back end's, loaded on first use (docs/backends.md).
+TEST(Cli, VersionLoadsNoMediaLibraries) {
+  auto r = test::runCommand("LD_DEBUG=libs " + std::string(PERISCOPE_EXE) + " --version");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  ASSERT_NE(r.out.find("calling init:"), std::string::npos) << "LD_DEBUG gave nothing: " << r.out;
+  for (const char* lib : {"libopencv_videoio", "libopencv_imgcodecs", "libavformat", "libavcodec",
+                          "libgdal", "libperiscope_media"})
+    EXPECT_EQ(r.out.find(lib), std::string::npos) << lib << " is loaded at start-up";
+  // Every object the loader initialises: far fewer than ffmpeg's ~215 (57 when this was written).
+  std::size_t objects = 0;
+  for (std::size_t at = 0; (at = r.out.find("calling init:", at)) != std::string::npos; ++at)
+    ++objects;
+  EXPECT_LE(objects, 100u) << r.out;
+}
+
+// A command that needs the media back end and cannot find it says so, naming the library, where
+// it looked and how to fix it; commands that do not need it are unaffected.
+TEST(Cli, AMissingMediaBackEndIsAClearError) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscope_test_nobackend_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string env = "PERISCOPE_BACKEND_DIR=" + dir.string() + " ";
+  const std::string image = (dir / "frame.png").string();
+  {
+    std::ofstream png(image, std::ios::binary);  // never decoded: the back end is missing
+    png << "not really";
+  }
+  auto r = test::runCommand(env + PERISCOPE_EXE + " render --reference --input " + image);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("the media back end"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find((dir / "libperiscope_media.so").string() + ": no such file"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("PERISCOPE_BACKEND_DIR"), std::string::npos) << r.out;
+  EXPECT_EQ(test::runCommand(env + PERISCOPE_EXE + " config --print").exit_code, 0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Cli, ConfigPrintShowsOverrides) {
   auto r = runPeriscope("config --print --set telemetry.drain_period_ms=7");
   ASSERT_EQ(r.exit_code, 0) << r.out;

@@ -588,3 +588,70 @@ TEST(Pose, RotationVectorRoundTripsAndTakesTheShortWay) {
 }
 
 }  // namespace periscope::core
+
+#include "core/backend_library.h"
+
+namespace periscope::core {
+namespace {
+
+// Every way a back end can fail to load is an error naming the file and the reason.
+TEST(BackendLibrary, FailuresNameTheFileAndWhy) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscope_test_backend_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const BackendLibrary missing{"libperiscope_none.so", "entry_v1", "the test back end"};
+  auto r = loadBackendFrom(missing, {dir});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("the test back end is not available"), std::string::npos)
+      << r.error().message;
+  EXPECT_NE(r.error().message.find((dir / "libperiscope_none.so").string() + ": no such file"),
+            std::string::npos)
+      << r.error().message;
+
+  // Not an ELF object: the loader's own reason.
+  { std::ofstream(dir / "libperiscope_garbage.so") << std::string(4096, 'x'); }
+  auto garbage = loadBackendFrom({"libperiscope_garbage.so", "entry_v1", "x"}, {dir});
+  ASSERT_FALSE(garbage.ok());
+  EXPECT_NE(garbage.error().message.find("libperiscope_garbage.so"), std::string::npos)
+      << garbage.error().message;
+  EXPECT_NE(garbage.error().message.find("header"), std::string::npos)  // "invalid ELF header"
+      << garbage.error().message;
+
+  // A real library without the entry point (libm has no periscope_* symbol).
+  const std::filesystem::path libm = "/lib/x86_64-linux-gnu/libm.so.6";
+  if (std::filesystem::exists(libm)) {
+    auto foreign =
+        loadBackendFrom({"libm.so.6", "periscope_test_entry_v1", "x"}, {dir, libm.parent_path()});
+    ASSERT_FALSE(foreign.ok());
+    EXPECT_NE(foreign.error().message.find("has no entry point periscope_test_entry_v1"),
+              std::string::npos)
+        << foreign.error().message;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// PERISCOPE_BACKEND_DIR replaces the default folder; without it the folder is found relative to
+// the running program (the build tree puts back ends where an installed package does).
+TEST(BackendLibrary, SearchFolderFollowsTheProgramOrTheEnvironment) {
+  const char* saved = std::getenv("PERISCOPE_BACKEND_DIR");
+  const std::string restore = saved ? saved : "";
+  ::unsetenv("PERISCOPE_BACKEND_DIR");
+  auto dirs = backendSearchDirs();
+  ASSERT_EQ(dirs.size(), 1u);
+  const auto exe_dir = std::filesystem::read_symlink("/proc/self/exe").parent_path();
+  EXPECT_EQ(dirs[0].filename(), "periscope") << dirs[0];
+  const std::string below = dirs[0].string(), prefix = exe_dir.parent_path().string() + "/";
+  EXPECT_EQ(below.rfind(prefix, 0), 0u) << dirs[0] << " is not beside " << exe_dir;
+  ::setenv("PERISCOPE_BACKEND_DIR", "/opt/elsewhere", 1);
+  dirs = backendSearchDirs();
+  ASSERT_EQ(dirs.size(), 1u);
+  EXPECT_EQ(dirs[0], "/opt/elsewhere");
+  if (saved)
+    ::setenv("PERISCOPE_BACKEND_DIR", restore.c_str(), 1);
+  else
+    ::unsetenv("PERISCOPE_BACKEND_DIR");
+}
+
+}  // namespace
+}  // namespace periscope::core
