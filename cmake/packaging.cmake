@@ -1,9 +1,10 @@
 # cmake/packaging.cmake — `cpack -G DEB` in the build folder makes periscope_<version>_<arch>.deb.
 #
-# Depends comes from the shared libraries the binary really links (dpkg-shlibdeps), plus what it
-# loads at run time without linking: Mesa's EGL vendor and drivers for the headless and window
-# paths. Every part library is static, so the package holds the one binary, its shaders and the
-# example config.
+# Depends comes from the shared libraries the binary and its media back end link (dpkg-shlibdeps
+# reads both), plus what they load at run time without linking: Mesa's EGL vendor and drivers for
+# the headless and window paths. Every part library is static, so the package holds the one
+# binary, the media back end (lib/periscope/libperiscope_media.so, docs/backends.md), its shaders
+# and the example config.
 set(CPACK_PACKAGE_NAME periscope)
 set(CPACK_PACKAGE_VENDOR "Periscope")
 set(CPACK_PACKAGE_CONTACT "Periscope developers <periscope@localhost>")

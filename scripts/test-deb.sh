@@ -14,7 +14,9 @@ deb=$(ls "$build"/periscope_*.deb)
 echo "test-deb: $deb"
 dpkg-deb --field "$deb" Depends | tee "$build/deb-depends.txt"
 grep -q 'libopencv' "$build/deb-depends.txt" || { echo "test-deb: Depends lacks OpenCV" >&2; exit 1; }
-dpkg-deb --contents "$deb" | grep -E 'usr/bin/periscope$|shaders/distortion.frag$|periscope/periscope.toml$'
+dpkg-deb --contents "$deb" | grep -E 'usr/bin/periscope$|shaders/distortion.frag$|periscope/periscope.toml$|periscope/libperiscope_media.so$'
+dpkg-deb --contents "$deb" | grep -q 'periscope/libperiscope_media.so$' ||
+  { echo "test-deb: the package lacks the media back end (libperiscope_media.so)" >&2; exit 1; }
 
 export DEBIAN_FRONTEND=noninteractive
 "${as_root[@]}" apt-get install -y -q "$deb"
@@ -31,5 +33,12 @@ env -i HOME="$work" PATH=/usr/bin:/bin periscope --set "telemetry.directory=\"$w
 env -i HOME="$work" PATH=/usr/bin:/bin periscope --set "telemetry.directory=\"$work/run2\"" \
   --set 'renderer.shader_dir="/usr/share/periscope/shaders"' run --headless --seconds 1
 ls "$work/run" | grep -q . || { echo "test-deb: the run wrote no telemetry" >&2; exit 1; }
-echo "test-deb: installed package ran the main job"
+# The media back end, loaded on first use from the installed folder: record the synthetic camera
+# to FFV1, then copy that recording to PNG files through the file source.
+env -i HOME="$work" PATH=/usr/bin:/bin periscope --set 'camera.source="synthetic"' \
+  record "$work/rec.mkv" --frames 5
+env -i HOME="$work" PATH=/usr/bin:/bin periscope record "$work/copy" --input "$work/rec.mkv"
+[ "$(ls "$work/copy" | grep -c '\.png$')" -eq 5 ] ||
+  { echo "test-deb: the recording did not play back through the media back end" >&2; exit 1; }
+echo "test-deb: installed package ran the main job and its media back end"
 cd / && rm -rf "$work"
