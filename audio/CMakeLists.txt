@@ -12,6 +12,7 @@ add_library(periscope_audio STATIC
   src/clock_bridge.cpp
   src/delay_estimate.cpp
   src/drift_controller.cpp
+  src/failure_reports.cpp
   src/latency_search.cpp
   src/supervisor.cpp
   src/wav_process.cpp

@@ -162,7 +162,8 @@ endif()
 if(PERISCOPE_WITH_JACK)
   pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
   periscope_test(test_audio SOURCES test_audio.cpp
-    LIBS periscope::audio PkgConfig::JACK PkgConfig::TEST_SNDFILE LABELS integration)
+    LIBS periscope::audio PkgConfig::JACK PkgConfig::TEST_SNDFILE spdlog::spdlog
+    LABELS integration)
   target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
   add_dependencies(test_audio periscope)
 endif()

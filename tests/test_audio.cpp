@@ -2,6 +2,8 @@
 // streams.
 #include <gtest/gtest.h>
 #include <sndfile.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <cmath>
@@ -19,6 +21,7 @@
 #include "audio/clock_bridge.h"
 #include "audio/delay_estimate.h"
 #include "audio/devices.h"
+#include "audio/failure_reports.h"
 #include "audio/jack_patch.h"
 #include "audio/latency_search.h"
 #include "audio/passthrough.h"
@@ -649,6 +652,64 @@ TEST(JackStreams, SupervisorRetriesUntilTheServerAppearsAndReportsItsLoss) {
   EXPECT_NE(sup.state().last_error.find("audio stream"), std::string::npos)
       << sup.state().last_error;
   // Destroying the supervisor must not hang even though PortAudio's close is stuck.
+}
+
+// A missing device is reported once, then at most once a minute while it stays missing; a new
+// failure, or the same one after a recovery, is news at once.
+TEST(FailureReports, OnceThenAtMostOnceAMinute) {
+  FailureReports reports;
+  const core::TimestampNs t0 = core::sToNs(1000);
+  auto first = reports.onFailure("no device", t0, 2000);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(*first, "no device (retrying every 2000 ms; continuing without sound)");
+  int reported = 0;
+  for (int s = 2; s < 60; s += 2)  // a retry every 2 s for the rest of the minute: quiet
+    if (reports.onFailure("no device", t0 + core::sToNs(s), 2000)) ++reported;
+  EXPECT_EQ(reported, 0);
+  auto minute = reports.onFailure("no device", t0 + core::sToNs(60), 2000);
+  ASSERT_TRUE(minute.has_value());
+  EXPECT_EQ(*minute, "still no sound, 30 more failed attempts: no device");
+  EXPECT_FALSE(reports.onFailure("no device", t0 + core::sToNs(62), 2000));
+  // Another reason is reported at once, and so is the old one after the device came back.
+  EXPECT_TRUE(reports.onFailure("stream stopped", t0 + core::sToNs(64), 2000));
+  reports.onRecovered();
+  EXPECT_TRUE(reports.onFailure("stream stopped", t0 + core::sToNs(66), 2000));
+}
+
+// The supervisor itself, with its report clock moved on 10 s per failure: 14 failed opens
+// (130 simulated seconds) against a JACK server that does not exist give exactly three warnings.
+TEST(JackStreams, SupervisorReportsAMissingDeviceOnceThenOnceAMinute) {
+  setenv("JACK_DEFAULT_SERVER", ("periscope_absent_" + std::to_string(getpid())).c_str(), 1);
+  setenv("JACK_NO_START_SERVER", "1", 1);
+  auto c = jackConfig("psrep");
+  c.retry_period_ms = 100;
+  const auto saved = spdlog::default_logger();
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("capture", sink));
+  spdlog::set_level(spdlog::level::info);
+  auto fake_ns = std::make_shared<std::atomic<core::TimestampNs>>(0);
+  {
+    AudioSupervisor sup(c, nullptr, 1000, [fake_ns] { return fake_ns->fetch_add(core::sToNs(10)); });
+    ASSERT_TRUE(test::waitUntil([&] { return sup.state().failures >= 14; },
+                                std::chrono::seconds(90)));
+  }
+  spdlog::set_default_logger(saved);
+  const auto failures = fake_ns->load() / core::sToNs(10);  // every failure read the clock once
+  std::vector<std::string> audio_warnings;
+  for (const auto& line : sink->last_formatted())
+    if (line.find("audio: ") != std::string::npos && line.find("warning") != std::string::npos)
+      audio_warnings.push_back(line);
+  // At 0 s, 60 s and 120 s (and 180 s if the thread got that far before it stopped).
+  const std::size_t expected = static_cast<std::size_t>((failures - 1) / 6 + 1);
+  ASSERT_EQ(audio_warnings.size(), expected) << failures << " failures";
+  ASSERT_GE(expected, 3u);
+  EXPECT_NE(audio_warnings[0].find("retrying every 100 ms; continuing without sound"),
+            std::string::npos)
+      << audio_warnings[0];
+  EXPECT_NE(audio_warnings[1].find("still no sound, 6 more failed attempts"), std::string::npos)
+      << audio_warnings[1];
+  EXPECT_NE(audio_warnings[2].find("still no sound, 6 more failed attempts"), std::string::npos)
+      << audio_warnings[2];
 }
 
 // ---- the `periscope audio` subcommand ------------------------------------------------------

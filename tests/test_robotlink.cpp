@@ -471,7 +471,6 @@ TEST(OpenHmdPoseSource, UnknownDeviceNamesWhatExists) {
   EXPECT_NE(src.error().message.find("HMD Null Device"), std::string::npos);
   EXPECT_FALSE(openOpenHmdPoseSource(63, "").ok());
 }
-#endif
 
 // Without a headset OpenHMD still lists its External Device and HMD Null Device; the automatic
 // pick takes neither, says so with the list, and falls back only where that was allowed.
@@ -500,6 +499,7 @@ TEST(OpenHmdPoseSource, AutomaticPickSkipsNullAndExternalDevices) {
   c.openhmd_device_name = "HMD Null Device";
   EXPECT_TRUE(openPoseSource(c).ok());
 }
+#endif
 
 // ---------------------------------------------------------------- prediction
 

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "audio/audio_telemetry.h"
+#include "audio/failure_reports.h"
 
 namespace periscope::audio {
 
@@ -32,30 +33,17 @@ struct AudioSupervisor::Impl {
   }
 
   // The same failure is logged when it first happens, then at most once a minute (a missing
-  // device fails every retry period for as long as it is missing).
-  static constexpr core::DurationNs kRepeatReportNs = 60 * core::kNsPerS;
-  core::TimestampNs last_report_ns = 0;
-  std::uint64_t repeats_since_report = 0;
+  // device fails every retry period for as long as it is missing). report_clock: see the header.
+  AudioSupervisor::ReportClock report_clock;
+  FailureReports reports;
 
   void fail(const std::string& why) {
     std::lock_guard lock(mutex);
     ++state.failures;
     state.running = false;
     state.status.reset();
-    const core::TimestampNs now = core::Clock::nowNs();
-    if (why != state.last_error) {
-      spdlog::warn("audio: {} (retrying every {} ms; continuing without sound)", why,
-                   config.retry_period_ms);
-      last_report_ns = now;
-      repeats_since_report = 0;
-    } else if (now - last_report_ns >= kRepeatReportNs) {
-      spdlog::warn("audio: still no sound, {} more failed attempts: {}", repeats_since_report + 1,
-                   why);
-      last_report_ns = now;
-      repeats_since_report = 0;
-    } else {
-      ++repeats_since_report;
-    }
+    if (auto line = reports.onFailure(why, report_clock(), config.retry_period_ms))
+      spdlog::warn("audio: {}", *line);
     state.last_error = why;
   }
 
@@ -65,6 +53,7 @@ struct AudioSupervisor::Impl {
       state.running = true;
       state.status = st;
       state.last_error.clear();
+      reports.onRecovered();
     }
     core::TelemetryStream* out = telemetry.load();
     if (!out) return;
@@ -136,9 +125,10 @@ struct AudioSupervisor::Impl {
 };
 
 AudioSupervisor::AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
-                                 int stall_timeout_ms)
+                                 int stall_timeout_ms, ReportClock report_clock)
     : impl_(std::make_shared<Impl>()) {
   impl_->config = config;
+  impl_->report_clock = report_clock ? std::move(report_clock) : ReportClock(&core::Clock::nowNs);
   impl_->telemetry = telemetry;
   impl_->stall_timeout_ms = stall_timeout_ms;
   // The thread holds its own reference: see the destructor.

@@ -10,6 +10,7 @@
 // AudioStatusRecord to `telemetry` (if given; it must outlive the supervisor).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,9 +31,12 @@ struct SupervisorState {
 
 class AudioSupervisor {
  public:
+  // The clock that times repeated failure reports (audio/failure_reports.h); tests pass a fake
+  // one to see a minute go by at once. Called on the supervisor's thread.
+  using ReportClock = std::function<core::TimestampNs()>;
   // Starts the thread at once; it returns immediately whether or not a device is there.
   AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
-                  int stall_timeout_ms = 1000);
+                  int stall_timeout_ms = 1000, ReportClock report_clock = {});
   // Stops the thread and closes the streams; waits at most ~3 s (a close stuck in PortAudio
   // after a JACK server died is left to finish on its own).
   ~AudioSupervisor();
