@@ -689,9 +689,10 @@ TEST(JackStreams, SupervisorReportsAMissingDeviceOnceThenOnceAMinute) {
   spdlog::set_level(spdlog::level::info);
   auto fake_ns = std::make_shared<std::atomic<core::TimestampNs>>(0);
   {
-    AudioSupervisor sup(c, nullptr, 1000, [fake_ns] { return fake_ns->fetch_add(core::sToNs(10)); });
-    ASSERT_TRUE(test::waitUntil([&] { return sup.state().failures >= 14; },
-                                std::chrono::seconds(90)));
+    AudioSupervisor sup(c, nullptr, 1000,
+                        [fake_ns] { return fake_ns->fetch_add(core::sToNs(10)); });
+    ASSERT_TRUE(
+        test::waitUntil([&] { return sup.state().failures >= 14; }, std::chrono::seconds(90)));
   }
   spdlog::set_default_logger(saved);
   const auto failures = fake_ns->load() / core::sToNs(10);  // every failure read the clock once
