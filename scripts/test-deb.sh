@@ -14,8 +14,10 @@ deb=$(ls "$build"/periscope_*.deb)
 echo "test-deb: $deb"
 dpkg-deb --field "$deb" Depends | tee "$build/deb-depends.txt"
 grep -q 'libopencv' "$build/deb-depends.txt" || { echo "test-deb: Depends lacks OpenCV" >&2; exit 1; }
-dpkg-deb --contents "$deb" | grep -E 'usr/bin/periscope$|shaders/distortion.frag$|periscope/periscope.toml$|periscope/libperiscope_media.so$'
-dpkg-deb --contents "$deb" | grep -q 'periscope/libperiscope_media.so$' ||
+dpkg-deb --contents "$deb" > "$build/deb-contents.txt"
+grep -E 'usr/bin/periscope$|shaders/distortion.frag$|periscope/periscope.toml$|periscope/libperiscope_media.so$' \
+  "$build/deb-contents.txt"
+grep -q 'periscope/libperiscope_media.so$' "$build/deb-contents.txt" ||
   { echo "test-deb: the package lacks the media back end (libperiscope_media.so)" >&2; exit 1; }
 
 export DEBIAN_FRONTEND=noninteractive
