@@ -432,6 +432,17 @@ TEST(LinkState, StatusLineShowsWhyTheLinkIsDownAndTheRetryCount) {
   EXPECT_NE(s.find("Connection refused"), std::string::npos) << s;
 }
 
+// Before the virtual controller completed a move there is no mean move time to report.
+TEST(LinkState, StatusLineShowsNoMeanBeforeAnyMove) {
+  RobotConfig c;
+  c.mode = "sim";
+  auto link = openRobotLink(c, nullptr);
+  ASSERT_TRUE(link) << link.error().message;
+  const std::string s = (*link)->statusLine();
+  EXPECT_NE(s.find("moves 0 replaced 0 mean —"), std::string::npos) << s;
+  EXPECT_EQ(s.find("mean 0 ms"), std::string::npos) << s;
+}
+
 TEST(LinkState, VirtualControllerStateIsReadLockFreeWhileItMoves) {
   auto sim = startRapidSim();
   ASSERT_TRUE(sim);

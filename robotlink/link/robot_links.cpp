@@ -66,8 +66,11 @@ class RapidLink final : public RobotLink {
     std::string s = (sim_ ? "sim/rapid " : "rapid ") + rapidStatus(client_->stats());
     if (sim_) {
       const auto st = sim_->state();
-      s += fmt::format(" | moves {} replaced {} mean {:.0f} ms", st.moves_completed,
-                       st.moves_replaced, st.move_mean_ms);
+      // With no move completed there is no mean to show (not a 0 ms one).
+      s += st.moves_completed > 0
+               ? fmt::format(" | moves {} replaced {} mean {:.0f} ms", st.moves_completed,
+                             st.moves_replaced, st.move_mean_ms)
+               : fmt::format(" | moves 0 replaced {} mean —", st.moves_replaced);
     }
     return s;
   }
