@@ -47,3 +47,8 @@ periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope
 periscope_bench(bench_startup SOURCES bench_startup.cpp)
 target_compile_definitions(bench_startup PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(bench_startup periscope)
+
+# prediction_sweep: the predictor against the naive baseline over many corpus seeds (not timed).
+add_executable(prediction_sweep prediction_sweep.cpp)
+target_link_libraries(prediction_sweep PRIVATE periscope::robotlink)
+periscope_warnings(prediction_sweep)

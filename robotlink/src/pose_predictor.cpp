@@ -1,6 +1,7 @@
 // robotlink/src/pose_predictor.cpp — Kalman and filtered-velocity head pose extrapolation.
 #include "robotlink/pose_predictor.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace periscope::robotlink {
@@ -34,24 +35,43 @@ double fadedAccelerationFactor(double h_s, double tau_s) {
 PosePredictor::PosePredictor(const PredictionConfig& config)
     : config_(config),
       horizon_ns_(core::msToNs(config.horizon_ms)),
+      blend_horizon_ns_(core::msToNs(config.blend_horizon_ms > 0.0 ? config.blend_horizon_ms
+                                                                   : config.horizon_ms)),
       kalman_(config.model != "constant_velocity"),
+      tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
+      blend_(kalman_ && (tracks_ > 1 || config.blend_finite_difference) && blend_horizon_ns_ > 0),
       tau_s_(config.smoothing_ms / 1000.0),
       // Estimated noise starts at the middle of what trackers show (0.005–0.02°).
       noise_rad_(
           core::degToRad(config.measurement_noise_deg > 0.0 ? config.measurement_noise_deg : 0.01)),
-      noise_var_sum_(noise_rad_ * noise_rad_) {}
+      noise_var_sum_(noise_rad_ * noise_rad_) {
+  reset();
+}
 
 void PosePredictor::reset() {
   last_.reset();
   samples_ = 0;
-  orientation_ = Eigen::Quaterniond::Identity();
+  track_ = {};
+  const double deg2 = core::degToRad(1.0) * core::degToRad(1.0);
+  track_[0].jerk_density_rad2_s5 = config_.jerk_density_deg2_s5 * deg2;
+  track_[1].jerk_density_rad2_s5 = config_.fast_jerk_density_deg2_s5 * deg2;
   omega_rad_s_.setZero();
   alpha_rad_s2_.setZero();
-  covariance_.setZero();
-  innovation_ratio_ = 1.0;
-  omega_power_ = 0.0;
-  alpha_power_ = 0.0;
+  recent_count_ = 0;
+  omega_fd_rad_s_.setZero();
+  pending_begin_ = pending_end_ = 0;
+  // Until the models have been scored, the smooth filter alone.
+  error_sq_.fill(0.0);
+  weight_.fill(0.0);
+  weight_[0] = 1.0;
   velocity_mm_s_.setZero();
+}
+
+Eigen::Vector3d PosePredictor::angularVelocityRadS() const {
+  if (!kalman_) return omega_rad_s_;
+  Eigen::Vector3d w = weight_[kTracks] * omega_fd_rad_s_;
+  for (std::size_t i = 0; i < tracks_; ++i) w += weight_[i] * track_[i].omega_rad_s;
+  return w;
 }
 
 bool PosePredictor::addSample(const core::Pose& sample) {
@@ -75,7 +95,8 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
     const double a = samples_ == 1 || tau_s_ <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / tau_s_);
     velocity_mm_s_ += a * (v_raw - velocity_mm_s_);
     if (kalman_) {
-      kalmanStep(sample, dt, gyro_rad_s);
+      updateNoiseEstimate(sample);
+      for (std::size_t i = 0; i < tracks_; ++i) kalmanStep(track_[i], sample, dt, gyro_rad_s);
     } else {
       const Eigen::Vector3d omega_raw =
           logMap(sample.orientation * last_->orientation.conjugate()) / dt;
@@ -87,22 +108,92 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
       }
     }
   } else if (kalman_) {
-    // Orientation known to the measurement noise; velocity and acceleration barely at all.
-    orientation_ = sample.orientation;
     history_count_ = 0;
     updateNoiseEstimate(sample);
-    const double r = noise_rad_;
-    covariance_ = Eigen::Vector3d(r * r + 1e-12, std::pow(core::degToRad(300.0), 2),
-                                  std::pow(core::degToRad(5000.0), 2))
-                      .asDiagonal();
-    if (gyro_rad_s) {
-      omega_rad_s_ = *gyro_rad_s;
-      covariance_(1, 1) = std::pow(core::degToRad(config_.gyro_noise_deg_s), 2) + 1e-12;
-    }
+    for (std::size_t i = 0; i < tracks_; ++i) startTrack(track_[i], sample, gyro_rad_s);
   }
+  if (kalman_) updateFiniteDifference(sample);
+  if (blend_) scoreModels(sample);
   last_ = sample;
   ++samples_;
+  if (blend_) {
+    // What each model predicts now for the blend horizon, scored when that time has come.
+    if (pending_end_ - pending_begin_ == pending_.size()) ++pending_begin_;  // oldest dropped
+    PendingPrediction& p = pending_[pending_end_++ % pending_.size()];
+    p.target_ns = sample.time_ns + blend_horizon_ns_;
+    const double h = core::nsToS(blend_horizon_ns_);
+    for (std::size_t m = 0; m < kModels; ++m)
+      if (m < tracks_ || m == kTracks) p.orientation[m] = modelOrientation(m, h);
+  }
   return true;
+}
+
+void PosePredictor::startTrack(KalmanTrack& k, const core::Pose& sample,
+                               const Eigen::Vector3d* gyro_rad_s) {
+  // Orientation known to the measurement noise; velocity and acceleration barely at all.
+  k.orientation = sample.orientation;
+  const double r = noise_rad_;
+  k.covariance = Eigen::Vector3d(r * r + 1e-12, std::pow(core::degToRad(300.0), 2),
+                                 std::pow(core::degToRad(5000.0), 2))
+                     .asDiagonal();
+  if (gyro_rad_s) {
+    k.omega_rad_s = *gyro_rad_s;
+    k.covariance(1, 1) = std::pow(core::degToRad(config_.gyro_noise_deg_s), 2) + 1e-12;
+  }
+}
+
+void PosePredictor::updateFiniteDifference(const core::Pose& sample) {
+  recent_[recent_count_ % recent_.size()] = sample;
+  ++recent_count_;
+  if (recent_count_ < 2) return;
+  // The stored sample whose age is nearest the window, as NaivePredictor picks it.
+  const core::DurationNs window_ns = core::msToNs(config_.finite_difference_ms);
+  const core::Pose* best = &recent_[(recent_count_ - 2) % recent_.size()];
+  const std::size_t depth = std::min(recent_count_, recent_.size());
+  for (std::size_t k = 2; k <= depth; ++k) {
+    const core::Pose& older = recent_[(recent_count_ - k) % recent_.size()];
+    if (std::abs((sample.time_ns - older.time_ns) - window_ns) <
+        std::abs((sample.time_ns - best->time_ns) - window_ns))
+      best = &older;
+    if (sample.time_ns - older.time_ns > window_ns) break;
+  }
+  omega_fd_rad_s_ = logMap(sample.orientation * best->orientation.conjugate()) /
+                    core::nsToS(sample.time_ns - best->time_ns);
+}
+
+void PosePredictor::scoreModels(const core::Pose& sample) {
+  if (!last_) return;
+  const double tau_s = config_.blend_window_ms / 1000.0;
+  bool scored = false;
+  while (pending_begin_ != pending_end_) {
+    const PendingPrediction& p = pending_[pending_begin_ % pending_.size()];
+    if (p.target_ns > sample.time_ns) break;
+    // The head at the target time, between the two samples around it.
+    const double span = static_cast<double>(sample.time_ns - last_->time_ns);
+    const double u =
+        std::clamp(static_cast<double>(p.target_ns - last_->time_ns) / span, 0.0, 1.0);
+    const Eigen::Quaterniond at = last_->orientation.slerp(u, sample.orientation);
+    const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) / tau_s);
+    for (std::size_t m = 0; m < kModels; ++m) {
+      if (m >= tracks_ && !(m == kTracks && config_.blend_finite_difference)) continue;
+      const double e = at.angularDistance(p.orientation[m]);
+      // The first score sets the average; later ones move it.
+      error_sq_[m] = scored || error_sq_[m] > 0.0 ? error_sq_[m] + beta * (e * e - error_sq_[m])
+                                                  : e * e;
+    }
+    scored = true;
+    ++pending_begin_;
+  }
+  if (!scored) return;
+  // Weights ∝ (error² + floor)^-p; the floor (the sensor noise's share) keeps them finite.
+  const double floor = 1e-3 * noise_rad_ * noise_rad_;
+  double total = 0.0;
+  for (std::size_t m = 0; m < kModels; ++m) {
+    const bool used = m < tracks_ || (m == kTracks && config_.blend_finite_difference);
+    weight_[m] = used ? std::pow(error_sq_[m] + floor, -config_.blend_sharpness) : 0.0;
+    total += weight_[m];
+  }
+  for (double& w : weight_) w /= total;
 }
 
 void PosePredictor::updateNoiseEstimate(const core::Pose& sample) {
@@ -137,13 +228,12 @@ void PosePredictor::updateNoiseEstimate(const core::Pose& sample) {
   noise_rad_ = std::max(std::sqrt(noise_var_sum_), core::degToRad(kMinNoiseDeg));
 }
 
-void PosePredictor::kalmanStep(const core::Pose& sample, double dt,
-                               const Eigen::Vector3d* gyro_rad_s) {
-  // Time update: constant acceleration over dt, white jerk of density q in between. The three
-  // axes share one covariance because the noise is the same on each.
-  orientation_ =
-      (expMap(omega_rad_s_ * dt + 0.5 * alpha_rad_s2_ * dt * dt) * orientation_).normalized();
-  omega_rad_s_ += alpha_rad_s2_ * dt;
+void PosePredictor::kalmanStep(KalmanTrack& k, const core::Pose& sample, double dt,
+                               const Eigen::Vector3d* gyro_rad_s) const {
+  // Time update: constant acceleration over dt, white jerk of density q in between.
+  k.orientation =
+      (expMap(k.omega_rad_s * dt + 0.5 * k.alpha_rad_s2 * dt * dt) * k.orientation).normalized();
+  k.omega_rad_s += k.alpha_rad_s2 * dt;
   Eigen::Matrix3d F;
   F << 1.0, dt, 0.5 * dt * dt, 0.0, 1.0, dt, 0.0, 0.0, 1.0;
   // Adaptive: the model's jerk grows with speed (as a 1€ filter's cutoff does) and with how
@@ -151,73 +241,88 @@ void PosePredictor::kalmanStep(const core::Pose& sample, double dt,
   // so a head at rest or drifting is smoothed hard and a fast or shaking one tracked tightly.
   const double speed_ratio =
       config_.jerk_speed_scale_deg_s > 0.0
-          ? core::radToDeg(omega_rad_s_.norm()) / config_.jerk_speed_scale_deg_s
+          ? core::radToDeg(k.omega_rad_s.norm()) / config_.jerk_speed_scale_deg_s
           : 0.0;
-  const double surprise = std::max(1.0, innovation_ratio_);
-  const double q = config_.jerk_density_deg2_s5 * (1.0 + speed_ratio * speed_ratio) *
-                   std::pow(surprise, config_.innovation_gain) * core::degToRad(1.0) *
-                   core::degToRad(1.0);
+  const double surprise = std::max(1.0, k.innovation_ratio);
+  const double q = k.jerk_density_rad2_s5 * (1.0 + speed_ratio * speed_ratio) *
+                   (config_.innovation_gain == 2.0 ? surprise * surprise
+                                                   : std::pow(surprise, config_.innovation_gain));
   const double dt2 = dt * dt, dt3 = dt2 * dt;
   Eigen::Matrix3d Q;
   Q << dt3 * dt2 / 20.0, dt2 * dt2 / 8.0, dt3 / 6.0,  //
       dt2 * dt2 / 8.0, dt3 / 3.0, dt2 / 2.0,          //
       dt3 / 6.0, dt2 / 2.0, dt;
-  covariance_ = F * covariance_ * F.transpose() + q * Q;
+  k.covariance = F * k.covariance * F.transpose() + q * Q;
 
   // Orientation measurement: the innovation is the small rotation from the filtered
   // orientation to the measured one, in the world frame.
-  updateNoiseEstimate(sample);
   const double r = noise_rad_;
-  const Eigen::Vector3d innovation = logMap(sample.orientation * orientation_.conjugate());
-  const double innovation_var = covariance_(0, 0) + r * r + 1e-15;
+  const Eigen::Vector3d innovation = logMap(sample.orientation * k.orientation.conjugate());
+  const double innovation_var = k.covariance(0, 0) + r * r + 1e-15;
   const double nis = innovation.squaredNorm() / (3.0 * innovation_var);
   const double tau_nis_s = config_.innovation_window_ms / 1000.0;
-  innovation_ratio_ +=
-      (tau_nis_s > 0.0 ? 1.0 - std::exp(-dt / tau_nis_s) : 1.0) * (nis - innovation_ratio_);
-  Eigen::Vector3d gain = covariance_.col(0) / innovation_var;
-  orientation_ = (expMap(gain(0) * innovation) * orientation_).normalized();
-  omega_rad_s_ += gain(1) * innovation;
-  alpha_rad_s2_ += gain(2) * innovation;
-  covariance_ -= gain * covariance_.row(0);
+  k.innovation_ratio +=
+      (tau_nis_s > 0.0 ? 1.0 - std::exp(-dt / tau_nis_s) : 1.0) * (nis - k.innovation_ratio);
+  Eigen::Vector3d gain = k.covariance.col(0) / innovation_var;
+  k.orientation = (expMap(gain(0) * innovation) * k.orientation).normalized();
+  k.omega_rad_s += gain(1) * innovation;
+  k.alpha_rad_s2 += gain(2) * innovation;
+  k.covariance -= gain * k.covariance.row(0);
 
   if (gyro_rad_s) {
     const double rg = core::degToRad(config_.gyro_noise_deg_s);
-    const Eigen::Vector3d gyro_innovation = *gyro_rad_s - omega_rad_s_;
-    gain = covariance_.col(1) / (covariance_(1, 1) + rg * rg + 1e-15);
-    orientation_ = (expMap(gain(0) * gyro_innovation) * orientation_).normalized();
-    omega_rad_s_ += gain(1) * gyro_innovation;
-    alpha_rad_s2_ += gain(2) * gyro_innovation;
-    covariance_ -= gain * covariance_.row(1);
+    const Eigen::Vector3d gyro_innovation = *gyro_rad_s - k.omega_rad_s;
+    gain = k.covariance.col(1) / (k.covariance(1, 1) + rg * rg + 1e-15);
+    k.orientation = (expMap(gain(0) * gyro_innovation) * k.orientation).normalized();
+    k.omega_rad_s += gain(1) * gyro_innovation;
+    k.alpha_rad_s2 += gain(2) * gyro_innovation;
+    k.covariance -= gain * k.covariance.row(1);
   }
-  covariance_ = 0.5 * (covariance_ + covariance_.transpose());  // keep it symmetric
+  k.covariance = 0.5 * (k.covariance + k.covariance.transpose());  // keep it symmetric
 
   const double tau_f_s = config_.frequency_window_ms / 1000.0;
   const double beta = tau_f_s > 0.0 ? 1.0 - std::exp(-dt / tau_f_s) : 1.0;
-  omega_power_ += beta * (omega_rad_s_.squaredNorm() - omega_power_);
-  alpha_power_ += beta * (alpha_rad_s2_.squaredNorm() - alpha_power_);
+  k.omega_power += beta * (k.omega_rad_s.squaredNorm() - k.omega_power);
+  k.alpha_power += beta * (k.alpha_rad_s2.squaredNorm() - k.alpha_power);
 }
 
-Eigen::Vector3d PosePredictor::kalmanRotation(double h) const {
-  if (h <= 0.0) return omega_rad_s_ * h + 0.5 * alpha_rad_s2_ * h * h;
+Eigen::Vector3d PosePredictor::trackRotation(const KalmanTrack& k, double h) const {
+  if (h <= 0.0) return k.omega_rad_s * h + 0.5 * k.alpha_rad_s2 * h * h;
   if (!config_.harmonic) {
-    return omega_rad_s_ * h +
-           alpha_rad_s2_ * fadedAccelerationFactor(h, config_.acceleration_decay_ms / 1000.0);
+    return k.omega_rad_s * h +
+           k.alpha_rad_s2 * fadedAccelerationFactor(h, config_.acceleration_decay_ms / 1000.0);
   }
   // Extrapolate as an oscillation at the motion's own recent frequency, ω0² = <|α|²>/<|ω|²>:
   // exact for a sinusoid of any phase, constant acceleration as ω0 → 0. Up to a quarter period
   // ahead; beyond that the head is predicted to stay at the swing's end (tremor, turn ends).
-  const double w0 = std::sqrt(alpha_power_ / std::max(omega_power_, 1e-18));
-  if (w0 * h < 1e-4) return omega_rad_s_ * h + 0.5 * alpha_rad_s2_ * h * h;
+  const double w0 = std::sqrt(k.alpha_power / std::max(k.omega_power, 1e-18));
+  if (w0 * h < 1e-4) return k.omega_rad_s * h + 0.5 * k.alpha_rad_s2 * h * h;
   const double x = std::min(w0 * h, 0.5 * core::kPi);
-  return omega_rad_s_ * (std::sin(x) / w0) + alpha_rad_s2_ * ((1.0 - std::cos(x)) / (w0 * w0));
+  return k.omega_rad_s * (std::sin(x) / w0) + k.alpha_rad_s2 * ((1.0 - std::cos(x)) / (w0 * w0));
+}
+
+Eigen::Quaterniond PosePredictor::modelOrientation(std::size_t model, double h) const {
+  if (model == kTracks) return expMap(omega_fd_rad_s_ * h) * last_->orientation;
+  const KalmanTrack& k = track_[model];
+  return expMap(trackRotation(k, h)) * k.orientation;
 }
 
 std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) const {
   if (!last_) return std::nullopt;
   const double h = core::nsToS(target_ns - last_->time_ns);
   core::Pose out = *last_;
-  if (kalman_) {
-    out.orientation = (expMap(kalmanRotation(h)) * orientation_).normalized();
+  if (kalman_ && !blend_) {
+    out.orientation = modelOrientation(0, h).normalized();
+  } else if (kalman_) {
+    // The weighted mean of the models' rotations away from the newest sample.
+    Eigen::Vector3d rot = Eigen::Vector3d::Zero();
+    const Eigen::Quaterniond from = last_->orientation.conjugate();
+    for (std::size_t m = 0; m < kModels; ++m) {
+      if (weight_[m] <= 0.0) continue;
+      rot += weight_[m] * (m == kTracks ? Eigen::Vector3d(omega_fd_rad_s_ * h)
+                                        : logMap(modelOrientation(m, h) * from));
+    }
+    out.orientation = (expMap(rot) * last_->orientation).normalized();
   } else {
     Eigen::Vector3d rot = omega_rad_s_ * h;
     if (config_.use_acceleration) rot += 0.5 * alpha_rad_s2_ * h * h;

@@ -63,6 +63,18 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
   b.value("acceleration_decay_ms", c.acceleration_decay_ms, {0.0, 10000.0},
           "kalman without harmonic: time constant the acceleration fades with over the horizon, "
           "ms; 0: velocity only");
+  b.value("fast_jerk_density_deg2_s5", c.fast_jerk_density_deg2_s5, {0.0, 1.0e10},
+          "kalman: jerk density of a second, fast-tracking filter blended in; 0: one filter");
+  b.value("blend_finite_difference", c.blend_finite_difference,
+          "kalman: blend in constant velocity from a plain finite difference as well");
+  b.value("finite_difference_ms", c.finite_difference_ms, {0.5, 100.0},
+          "kalman: window of that finite difference, milliseconds");
+  b.value("blend_window_ms", c.blend_window_ms, {1.0, 10000.0},
+          "kalman: averaging time of each blended model's squared prediction error, ms");
+  b.value("blend_sharpness", c.blend_sharpness, {0.0, 20.0},
+          "kalman: a blended model's weight is its mean squared error to the power -this");
+  b.value("blend_horizon_ms", c.blend_horizon_ms, {0.0, 100.0},
+          "kalman: horizon at which the blended models are scored, ms; 0: horizon_ms");
   b.value("use_gyro", c.use_gyro,
           "kalman: fuse the pose source's angular velocity when it reports one");
   b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},

@@ -36,28 +36,62 @@ class PosePredictor {
   // At the newest sample's time plus the configured horizon.
   std::optional<core::Pose> predict() const;
 
-  const Eigen::Vector3d& angularVelocityRadS() const { return omega_rad_s_; }  // world frame
+  Eigen::Vector3d angularVelocityRadS() const;  // world frame
   core::DurationNs horizonNs() const { return horizon_ns_; }
 
  private:
+  // One Kalman filter on (orientation, ω, α) per axis; the three axes share one covariance
+  // because the noise is the same on each.
+  struct KalmanTrack {
+    Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // filtered
+    Eigen::Vector3d omega_rad_s = Eigen::Vector3d::Zero();
+    Eigen::Vector3d alpha_rad_s2 = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    double jerk_density_rad2_s5 = 0.0;
+    double innovation_ratio = 1.0;  // recent innovations over what the covariance expects
+    double omega_power = 0.0, alpha_power = 0.0;  // recent mean |ω|², |α|²
+  };
+  // The models the prediction blends: the Kalman tracks, then the plain finite difference.
+  static constexpr std::size_t kTracks = 2;
+  static constexpr std::size_t kModels = kTracks + 1;
+  // A prediction each model made `blend_horizon` ago, waiting for the sample that scores it.
+  struct PendingPrediction {
+    core::TimestampNs target_ns = 0;
+    std::array<Eigen::Quaterniond, kModels> orientation;
+  };
+
   bool add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
-  void kalmanStep(const core::Pose& sample, double dt_s, const Eigen::Vector3d* gyro_rad_s);
-  Eigen::Vector3d kalmanRotation(double horizon_s) const;  // from the filtered orientation
+  void startTrack(KalmanTrack& k, const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
+  void kalmanStep(KalmanTrack& k, const core::Pose& sample, double dt_s,
+                  const Eigen::Vector3d* gyro_rad_s) const;
+  Eigen::Vector3d trackRotation(const KalmanTrack& k, double horizon_s) const;
+  Eigen::Quaterniond modelOrientation(std::size_t model, double horizon_s) const;
   void updateNoiseEstimate(const core::Pose& sample);
+  void updateFiniteDifference(const core::Pose& sample);
+  void scoreModels(const core::Pose& sample);
 
   PredictionConfig config_;
   core::DurationNs horizon_ns_;
+  core::DurationNs blend_horizon_ns_;
   bool kalman_;
+  std::size_t tracks_;  // Kalman tracks in use (1 without a fast track)
+  bool blend_;          // more than one model, weighted by recent error
   double tau_s_;
   std::optional<core::Pose> last_;
   int samples_ = 0;
-  Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();  // filtered (kalman)
-  Eigen::Vector3d omega_rad_s_ = Eigen::Vector3d::Zero();
+  std::array<KalmanTrack, kTracks> track_{};
+  Eigen::Vector3d omega_rad_s_ = Eigen::Vector3d::Zero();  // constant_velocity
   Eigen::Vector3d alpha_rad_s2_ = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d covariance_ = Eigen::Matrix3d::Zero();  // of (angle, ω, α), same per axis
-  double innovation_ratio_ = 1.0;  // recent innovations over what the covariance expects
-  double omega_power_ = 0.0, alpha_power_ = 0.0;  // recent mean |ω|², |α|²
-  std::array<core::Pose, 4> history_{};           // the newest samples, for the noise estimate
+  // The finite difference over the last `finite_difference_ms` (the naive predictor's).
+  std::array<core::Pose, 64> recent_{};
+  std::size_t recent_count_ = 0;
+  Eigen::Vector3d omega_fd_rad_s_ = Eigen::Vector3d::Zero();
+  // Blending: each model's recent mean squared error at the blend horizon, and its weight.
+  std::array<PendingPrediction, 256> pending_{};
+  std::size_t pending_begin_ = 0, pending_end_ = 0;
+  std::array<double, kModels> error_sq_{};
+  std::array<double, kModels> weight_{};
+  std::array<core::Pose, 4> history_{};  // the newest samples, for the noise estimate
   std::size_t history_count_ = 0;
   double noise_rad_, noise_var_sum_;  // sensor noise per axis (estimated unless configured)
   Eigen::Vector3d velocity_mm_s_ = Eigen::Vector3d::Zero();
