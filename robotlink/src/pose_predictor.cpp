@@ -39,12 +39,15 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
                                                                    : config.horizon_ms)),
       kalman_(config.model != "constant_velocity"),
       tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
-      blend_(kalman_ && (tracks_ > 1 || config.blend_finite_difference) && blend_horizon_ns_ > 0),
+      blend_(false),
       tau_s_(config.smoothing_ms / 1000.0),
       // Estimated noise starts at the middle of what trackers show (0.005–0.02°).
       noise_rad_(
           core::degToRad(config.measurement_noise_deg > 0.0 ? config.measurement_noise_deg : 0.01)),
       noise_var_sum_(noise_rad_ * noise_rad_) {
+  model_used_ = {true, tracks_ > 1, config.blend_finite_difference, config.blend_smooth_velocity};
+  blend_ = kalman_ && blend_horizon_ns_ > 0 &&
+           (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
   reset();
 }
 
@@ -69,8 +72,9 @@ void PosePredictor::reset() {
 
 Eigen::Vector3d PosePredictor::angularVelocityRadS() const {
   if (!kalman_) return omega_rad_s_;
-  Eigen::Vector3d w = weight_[kTracks] * omega_fd_rad_s_;
-  for (std::size_t i = 0; i < tracks_; ++i) w += weight_[i] * track_[i].omega_rad_s;
+  Eigen::Vector3d w = weight_[kFiniteDifference] * omega_fd_rad_s_ +
+                      (weight_[0] + weight_[kSmoothVelocity]) * track_[0].omega_rad_s;
+  for (std::size_t i = 1; i < tracks_; ++i) w += weight_[i] * track_[i].omega_rad_s;
   return w;
 }
 
@@ -123,7 +127,7 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
     p.target_ns = sample.time_ns + blend_horizon_ns_;
     const double h = core::nsToS(blend_horizon_ns_);
     for (std::size_t m = 0; m < kModels; ++m)
-      if (m < tracks_ || m == kTracks) p.orientation[m] = modelOrientation(m, h);
+      if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
   }
   return true;
 }
@@ -175,7 +179,7 @@ void PosePredictor::scoreModels(const core::Pose& sample) {
     const Eigen::Quaterniond at = last_->orientation.slerp(u, sample.orientation);
     const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) / tau_s);
     for (std::size_t m = 0; m < kModels; ++m) {
-      if (m >= tracks_ && !(m == kTracks && config_.blend_finite_difference)) continue;
+      if (!model_used_[m]) continue;
       const double e = at.angularDistance(p.orientation[m]);
       // The first score sets the average; later ones move it.
       error_sq_[m] = scored || error_sq_[m] > 0.0 ? error_sq_[m] + beta * (e * e - error_sq_[m])
@@ -189,8 +193,7 @@ void PosePredictor::scoreModels(const core::Pose& sample) {
   const double floor = 1e-3 * noise_rad_ * noise_rad_;
   double total = 0.0;
   for (std::size_t m = 0; m < kModels; ++m) {
-    const bool used = m < tracks_ || (m == kTracks && config_.blend_finite_difference);
-    weight_[m] = used ? std::pow(error_sq_[m] + floor, -config_.blend_sharpness) : 0.0;
+    weight_[m] = model_used_[m] ? std::pow(error_sq_[m] + floor, -config_.blend_sharpness) : 0.0;
     total += weight_[m];
   }
   for (double& w : weight_) w /= total;
@@ -302,7 +305,8 @@ Eigen::Vector3d PosePredictor::trackRotation(const KalmanTrack& k, double h) con
 }
 
 Eigen::Quaterniond PosePredictor::modelOrientation(std::size_t model, double h) const {
-  if (model == kTracks) return expMap(omega_fd_rad_s_ * h) * last_->orientation;
+  if (model == kFiniteDifference) return expMap(omega_fd_rad_s_ * h) * last_->orientation;
+  if (model == kSmoothVelocity) return expMap(track_[0].omega_rad_s * h) * track_[0].orientation;
   const KalmanTrack& k = track_[model];
   return expMap(trackRotation(k, h)) * k.orientation;
 }
@@ -319,7 +323,7 @@ std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) 
     const Eigen::Quaterniond from = last_->orientation.conjugate();
     for (std::size_t m = 0; m < kModels; ++m) {
       if (weight_[m] <= 0.0) continue;
-      rot += weight_[m] * (m == kTracks ? Eigen::Vector3d(omega_fd_rad_s_ * h)
+      rot += weight_[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
                                         : logMap(modelOrientation(m, h) * from));
     }
     out.orientation = (expMap(rot) * last_->orientation).normalized();

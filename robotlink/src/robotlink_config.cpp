@@ -69,6 +69,8 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
           "kalman: blend in constant velocity from a plain finite difference as well");
   b.value("finite_difference_ms", c.finite_difference_ms, {0.5, 100.0},
           "kalman: window of that finite difference, milliseconds");
+  b.value("blend_smooth_velocity", c.blend_smooth_velocity,
+          "kalman: blend in the smooth filter's constant-velocity extrapolation as well");
   b.value("blend_window_ms", c.blend_window_ms, {1.0, 10000.0},
           "kalman: averaging time of each blended model's squared prediction error, ms");
   b.value("blend_sharpness", c.blend_sharpness, {0.0, 20.0},

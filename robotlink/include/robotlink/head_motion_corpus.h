@@ -7,7 +7,8 @@
 // with every sample for predictors that can use one.
 //  - natural: a few sines per axis, 0.1–1.5 Hz, 5–25° (slow components carry the large
 //    amplitudes; each component peaks at most at 60 °/s)
-//  - fast: side-to-side yaw at 1.5–3 Hz peaking at 300–500 °/s, amplitude and rate drifting
+//  - fast: side-to-side yaw at 1.5–2.7 Hz, every swing peaking at 320–650 °/s, amplitude and
+//    rate drifting
 //  - turns: minimum-jerk turns of 30–90° peaking at 300–600 °/s between 0.3–1.2 s fixations
 //  - tremor: a held pose with 4–12 Hz tremor of 0.05–0.3° and slow drift
 // The naive baseline every predictor must beat is here too: constant angular velocity from a

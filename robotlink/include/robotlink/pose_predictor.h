@@ -51,9 +51,12 @@ class PosePredictor {
     double innovation_ratio = 1.0;  // recent innovations over what the covariance expects
     double omega_power = 0.0, alpha_power = 0.0;  // recent mean |ω|², |α|²
   };
-  // The models the prediction blends: the Kalman tracks, then the plain finite difference.
+  // The models the prediction blends: the Kalman tracks (harmonic extrapolation), the plain
+  // finite difference, and the smooth track at constant velocity.
   static constexpr std::size_t kTracks = 2;
-  static constexpr std::size_t kModels = kTracks + 1;
+  static constexpr std::size_t kFiniteDifference = kTracks;
+  static constexpr std::size_t kSmoothVelocity = kTracks + 1;
+  static constexpr std::size_t kModels = kTracks + 2;
   // A prediction each model made `blend_horizon` ago, waiting for the sample that scores it.
   struct PendingPrediction {
     core::TimestampNs target_ns = 0;
@@ -76,6 +79,7 @@ class PosePredictor {
   bool kalman_;
   std::size_t tracks_;  // Kalman tracks in use (1 without a fast track)
   bool blend_;          // more than one model, weighted by recent error
+  std::array<bool, kModels> model_used_{};
   double tau_s_;
   std::optional<core::Pose> last_;
   int samples_ = 0;

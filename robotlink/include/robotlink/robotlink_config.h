@@ -52,11 +52,12 @@ struct PredictionConfig {
   double acceleration_decay_ms = 60.0;  // not harmonic: acceleration fades; 0: not used
   // blending: a second, fast-tracking filter and the finite difference, weighted by how well
   // each predicted the last `blend_window_ms` of samples
-  double fast_jerk_density_deg2_s5 = 1.0e7;  // the second filter's jerk; 0: one filter only
+  double fast_jerk_density_deg2_s5 = 3.0e7;  // the second filter's jerk; 0: one filter only
   bool blend_finite_difference = true;       // the naive 10 ms difference is a candidate too
   double finite_difference_ms = 10.0;        // its window
-  double blend_window_ms = 100.0;            // over which each model's error is averaged
-  double blend_sharpness = 2.0;              // weight ∝ (mean squared error)^-this
+  bool blend_smooth_velocity = false;        // the smooth filter at constant velocity too
+  double blend_window_ms = 50.0;             // over which each model's error is averaged
+  double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
   double blend_horizon_ms = 0.0;             // at which errors are measured; 0: horizon_ms
   bool use_gyro = true;                 // fuse a source's angular velocity when it gives one
   double gyro_noise_deg_s = 0.3;        // its noise per axis, 1 sigma

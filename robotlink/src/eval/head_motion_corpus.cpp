@@ -80,12 +80,15 @@ HeadMotionTrace::HeadMotionTrace(const CorpusTraceOptions& options) : options_(o
       for (std::size_t a = 0; a < 3; ++a)
         sines_[a] = makeSines(rng, 2, 1.0 * axis_scale[a], 5.0 * axis_scale[a], 0.1, 0.5, 20.0);
       // yaw = A(t)·sin φ(t): f(t) = f0 + Δf·cos(2π m t + ψ), A(t) = A0·(1 + δ·sin(2π n t + χ))
+      // Every swing peaks at 300 °/s or more: the slowest one (lowest rate, smallest
+      // amplitude) at `slowest_peak_deg_s`, the fastest about 1.6× that.
       const double f0 = uniform(rng, 1.8, 2.4);
-      const double peak_deg_s = uniform(rng, 340.0, 460.0);
-      fast_freq_hz_ = {f0, uniform(rng, 0.1, 0.3), uniform(rng, 0.05, 0.2),
-                       uniform(rng, 0, 2 * kPi)};
-      fast_amplitude_rad_ = {degToRad(peak_deg_s / (2.0 * kPi * f0)), uniform(rng, 0.05, 0.12),
-                             uniform(rng, 0.05, 0.2), uniform(rng, 0, 2 * kPi)};
+      const double slowest_peak_deg_s = uniform(rng, 320.0, 400.0);
+      const double df = uniform(rng, 0.1, 0.3);
+      const double da = uniform(rng, 0.05, 0.12);
+      fast_freq_hz_ = {f0, df, uniform(rng, 0.05, 0.2), uniform(rng, 0, 2 * kPi)};
+      fast_amplitude_rad_ = {degToRad(slowest_peak_deg_s / (2.0 * kPi * (f0 - df) * (1.0 - da))),
+                             da, uniform(rng, 0.05, 0.2), uniform(rng, 0, 2 * kPi)};
       fast_phase_rad_ = {uniform(rng, 0, 2 * kPi), uniform(rng, 0.05, 0.2),
                          uniform(rng, -1.0, 1.0)};
       break;
