@@ -35,8 +35,6 @@ double fadedAccelerationFactor(double h_s, double tau_s) {
 PosePredictor::PosePredictor(const PredictionConfig& config)
     : config_(config),
       horizon_ns_(core::msToNs(config.horizon_ms)),
-      blend_horizon_ns_(core::msToNs(config.blend_horizon_ms > 0.0 ? config.blend_horizon_ms
-                                                                   : config.horizon_ms)),
       kalman_(config.model != "constant_velocity"),
       tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
       blend_(false),
@@ -46,7 +44,13 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
           core::degToRad(config.measurement_noise_deg > 0.0 ? config.measurement_noise_deg : 0.01)),
       noise_var_sum_(noise_rad_ * noise_rad_) {
   model_used_ = {true, tracks_ > 1, config.blend_finite_difference, config.blend_smooth_velocity};
-  blend_ = kalman_ && blend_horizon_ns_ > 0 &&
+  for (std::size_t i = 0; i < scores_.size(); ++i) {
+    scores_[i].horizon_ns = core::msToNs(config.blend_horizons_ms[i]);
+    // A horizon's worth of samples at up to 2.5 kHz.
+    scores_[i].pending.resize(
+        static_cast<std::size_t>(config.blend_horizons_ms[i] * 2.5) + 2);
+  }
+  blend_ = kalman_ &&
            (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
   reset();
 }
@@ -62,19 +66,22 @@ void PosePredictor::reset() {
   alpha_rad_s2_.setZero();
   recent_count_ = 0;
   omega_fd_rad_s_.setZero();
-  pending_begin_ = pending_end_ = 0;
-  // Until the models have been scored, the smooth filter alone.
-  error_sq_.fill(0.0);
-  weight_.fill(0.0);
-  weight_[0] = 1.0;
+  for (HorizonScore& score : scores_) {
+    score.begin = score.end = 0;
+    // Until the models have been scored, the smooth filter alone.
+    score.error_sq.fill(0.0);
+    score.weight.fill(0.0);
+    score.weight[0] = 1.0;
+  }
   velocity_mm_s_.setZero();
 }
 
 Eigen::Vector3d PosePredictor::angularVelocityRadS() const {
   if (!kalman_) return omega_rad_s_;
-  Eigen::Vector3d w = weight_[kFiniteDifference] * omega_fd_rad_s_ +
-                      (weight_[0] + weight_[kSmoothVelocity]) * track_[0].omega_rad_s;
-  for (std::size_t i = 1; i < tracks_; ++i) w += weight_[i] * track_[i].omega_rad_s;
+  const auto& weight = scores_[0].weight;
+  Eigen::Vector3d w = weight[kFiniteDifference] * omega_fd_rad_s_ +
+                      (weight[0] + weight[kSmoothVelocity]) * track_[0].omega_rad_s;
+  for (std::size_t i = 1; i < tracks_; ++i) w += weight[i] * track_[i].omega_rad_s;
   return w;
 }
 
@@ -117,17 +124,20 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
     for (std::size_t i = 0; i < tracks_; ++i) startTrack(track_[i], sample, gyro_rad_s);
   }
   if (kalman_) updateFiniteDifference(sample);
-  if (blend_) scoreModels(sample);
+  if (blend_)
+    for (HorizonScore& score : scores_) scoreModels(score, sample);
   last_ = sample;
   ++samples_;
   if (blend_) {
-    // What each model predicts now for the blend horizon, scored when that time has come.
-    if (pending_end_ - pending_begin_ == pending_.size()) ++pending_begin_;  // oldest dropped
-    PendingPrediction& p = pending_[pending_end_++ % pending_.size()];
-    p.target_ns = sample.time_ns + blend_horizon_ns_;
-    const double h = core::nsToS(blend_horizon_ns_);
-    for (std::size_t m = 0; m < kModels; ++m)
-      if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
+    // What each model predicts now for the scoring horizons, scored when that time has come.
+    for (HorizonScore& score : scores_) {
+      if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
+      PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
+      p.target_ns = sample.time_ns + score.horizon_ns;
+      const double h = core::nsToS(score.horizon_ns);
+      for (std::size_t m = 0; m < kModels; ++m)
+        if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
+    }
   }
   return true;
 }
@@ -165,12 +175,12 @@ void PosePredictor::updateFiniteDifference(const core::Pose& sample) {
                     core::nsToS(sample.time_ns - best->time_ns);
 }
 
-void PosePredictor::scoreModels(const core::Pose& sample) {
+void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   if (!last_) return;
   const double tau_s = config_.blend_window_ms / 1000.0;
   bool scored = false;
-  while (pending_begin_ != pending_end_) {
-    const PendingPrediction& p = pending_[pending_begin_ % pending_.size()];
+  while (score.begin != score.end) {
+    const PendingPrediction& p = score.pending[score.begin % score.pending.size()];
     if (p.target_ns > sample.time_ns) break;
     // The head at the target time, between the two samples around it.
     const double span = static_cast<double>(sample.time_ns - last_->time_ns);
@@ -181,22 +191,34 @@ void PosePredictor::scoreModels(const core::Pose& sample) {
     for (std::size_t m = 0; m < kModels; ++m) {
       if (!model_used_[m]) continue;
       const double e = at.angularDistance(p.orientation[m]);
-      // The first score sets the average; later ones move it.
-      error_sq_[m] = scored || error_sq_[m] > 0.0 ? error_sq_[m] + beta * (e * e - error_sq_[m])
-                                                  : e * e;
+      double& avg = score.error_sq[m];
+      avg = avg > 0.0 ? avg + beta * (e * e - avg) : e * e;  // the first score sets it
     }
     scored = true;
-    ++pending_begin_;
+    ++score.begin;
   }
   if (!scored) return;
-  // Weights ∝ (error² + floor)^-p; the floor (the sensor noise's share) keeps them finite.
+  // Weights ∝ (error² + floor)^-p; the floor (a sliver of the sensor noise) keeps them finite.
   const double floor = 1e-3 * noise_rad_ * noise_rad_;
   double total = 0.0;
   for (std::size_t m = 0; m < kModels; ++m) {
-    weight_[m] = model_used_[m] ? std::pow(error_sq_[m] + floor, -config_.blend_sharpness) : 0.0;
-    total += weight_[m];
+    score.weight[m] =
+        model_used_[m] ? std::pow(score.error_sq[m] + floor, -config_.blend_sharpness) : 0.0;
+    total += score.weight[m];
   }
-  for (double& w : weight_) w /= total;
+  for (double& w : score.weight) w /= total;
+}
+
+std::array<double, PosePredictor::kModels> PosePredictor::weightsAt(double h) const {
+  const HorizonScore& lo = scores_[0];
+  const HorizonScore& hi = scores_[1];
+  const double h_lo = core::nsToS(lo.horizon_ns), h_hi = core::nsToS(hi.horizon_ns);
+  if (h <= h_lo || h_hi <= h_lo) return lo.weight;
+  if (h >= h_hi) return hi.weight;
+  const double u = std::log(h / h_lo) / std::log(h_hi / h_lo);  // in log horizon
+  std::array<double, kModels> w{};
+  for (std::size_t m = 0; m < kModels; ++m) w[m] = lo.weight[m] + u * (hi.weight[m] - lo.weight[m]);
+  return w;
 }
 
 void PosePredictor::updateNoiseEstimate(const core::Pose& sample) {
@@ -321,9 +343,10 @@ std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) 
     // The weighted mean of the models' rotations away from the newest sample.
     Eigen::Vector3d rot = Eigen::Vector3d::Zero();
     const Eigen::Quaterniond from = last_->orientation.conjugate();
+    const auto weight = weightsAt(h);
     for (std::size_t m = 0; m < kModels; ++m) {
-      if (weight_[m] <= 0.0) continue;
-      rot += weight_[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
+      if (weight[m] <= 0.0) continue;
+      rot += weight[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
                                         : logMap(modelOrientation(m, h) * from));
     }
     out.orientation = (expMap(rot) * last_->orientation).normalized();

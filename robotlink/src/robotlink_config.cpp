@@ -75,8 +75,9 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
           "kalman: averaging time of each blended model's squared prediction error, ms");
   b.value("blend_sharpness", c.blend_sharpness, {0.0, 20.0},
           "kalman: a blended model's weight is its mean squared error to the power -this");
-  b.value("blend_horizon_ms", c.blend_horizon_ms, {0.0, 100.0},
-          "kalman: horizon at which the blended models are scored, ms; 0: horizon_ms");
+  b.value("blend_horizons_ms", c.blend_horizons_ms, {1.0, 200.0},
+          "kalman: [short, long] horizons the blended models are scored at, ms; a prediction "
+          "between them takes weights interpolated in log horizon");
   b.value("use_gyro", c.use_gyro,
           "kalman: fuse the pose source's angular velocity when it reports one");
   b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},

@@ -15,6 +15,7 @@
 
 #include <array>
 #include <optional>
+#include <vector>
 
 #include "core/pose.h"
 #include "robotlink/robotlink_config.h"
@@ -57,10 +58,18 @@ class PosePredictor {
   static constexpr std::size_t kFiniteDifference = kTracks;
   static constexpr std::size_t kSmoothVelocity = kTracks + 1;
   static constexpr std::size_t kModels = kTracks + 2;
-  // A prediction each model made `blend_horizon` ago, waiting for the sample that scores it.
+  // A prediction each model made one scoring horizon ago, waiting for the sample that scores it.
   struct PendingPrediction {
     core::TimestampNs target_ns = 0;
     std::array<Eigen::Quaterniond, kModels> orientation;
+  };
+  // Each model's recent mean squared error at one horizon, and the weights that follow.
+  struct HorizonScore {
+    core::DurationNs horizon_ns = 0;
+    std::vector<PendingPrediction> pending;  // a ring; sized once, never grown
+    std::size_t begin = 0, end = 0;
+    std::array<double, kModels> error_sq{};
+    std::array<double, kModels> weight{};
   };
 
   bool add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
@@ -71,11 +80,11 @@ class PosePredictor {
   Eigen::Quaterniond modelOrientation(std::size_t model, double horizon_s) const;
   void updateNoiseEstimate(const core::Pose& sample);
   void updateFiniteDifference(const core::Pose& sample);
-  void scoreModels(const core::Pose& sample);
+  void scoreModels(HorizonScore& score, const core::Pose& sample);
+  std::array<double, kModels> weightsAt(double horizon_s) const;
 
   PredictionConfig config_;
   core::DurationNs horizon_ns_;
-  core::DurationNs blend_horizon_ns_;
   bool kalman_;
   std::size_t tracks_;  // Kalman tracks in use (1 without a fast track)
   bool blend_;          // more than one model, weighted by recent error
@@ -90,11 +99,8 @@ class PosePredictor {
   std::array<core::Pose, 64> recent_{};
   std::size_t recent_count_ = 0;
   Eigen::Vector3d omega_fd_rad_s_ = Eigen::Vector3d::Zero();
-  // Blending: each model's recent mean squared error at the blend horizon, and its weight.
-  std::array<PendingPrediction, 256> pending_{};
-  std::size_t pending_begin_ = 0, pending_end_ = 0;
-  std::array<double, kModels> error_sq_{};
-  std::array<double, kModels> weight_{};
+  // Blending: the models scored at a short and a long horizon; in between, weights interpolate.
+  std::array<HorizonScore, 2> scores_;
   std::array<core::Pose, 4> history_{};  // the newest samples, for the noise estimate
   std::size_t history_count_ = 0;
   double noise_rad_, noise_var_sum_;  // sensor noise per axis (estimated unless configured)

@@ -58,7 +58,8 @@ struct PredictionConfig {
   bool blend_smooth_velocity = false;        // the smooth filter at constant velocity too
   double blend_window_ms = 50.0;             // over which each model's error is averaged
   double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
-  double blend_horizon_ms = 0.0;             // at which errors are measured; 0: horizon_ms
+  // where errors are measured: a short and a long horizon, weights interpolated in between
+  std::array<double, 2> blend_horizons_ms{20.0, 80.0};
   bool use_gyro = true;                 // fuse a source's angular velocity when it gives one
   double gyro_noise_deg_s = 0.3;        // its noise per axis, 1 sigma
 };
