@@ -13,13 +13,13 @@ namespace {
 using namespace periscope;
 using namespace periscope::robotlink;
 
-// Accuracy on one class at 0.01° noise, corpus seed 2 (the defaults were tuned on 1, 11, 21).
+// Accuracy on one class at 0.01° noise, corpus seed 5 (the defaults were tuned on seeds 1–4).
 // Arguments: class index, rate_hz, with_gyro (0/1). Counters: RMS and max per horizon, degrees.
 void BM_PredictionAccuracy(benchmark::State& state) {
   const auto motion = kMotionClasses[static_cast<std::size_t>(state.range(0))];
   const double rate_hz = static_cast<double>(state.range(1));
   const bool gyro = state.range(2) != 0;
-  const HeadMotionTrace trace({.motion = motion, .seed = 2, .rate_hz = rate_hz, .noise_deg = 0.01});
+  const HeadMotionTrace trace({.motion = motion, .seed = 5, .rate_hz = rate_hz, .noise_deg = 0.01});
   std::vector<HorizonErrors> scores;
   for (auto _ : state) scores = evaluatePrediction(PredictionConfig{}, trace, {20, 40, 95}, gyro);
   state.SetLabel(std::string(motionClassName(motion)) + (gyro ? " +gyro" : ""));

@@ -7,7 +7,8 @@
 // a candidate: space-separated `key=value` overrides of `[prediction]`.
 //
 //   prediction_sweep [--seeds 1-20] [--rates 500,1000] [--noise 0.005,0.01,0.02]
-//                    [--duration-s 20] [--classes natural,fast,turns,tremor] [--stdin] [--table] [key=value ...]
+//                    [--duration-s 20] [--classes natural,fast,turns,tremor] [--stdin] [--table]
+//                    [key=value ...]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -76,8 +77,8 @@ ScoredTrace prepare(MotionClass motion, std::uint64_t seed, double rate_hz, doub
       const auto target = out.samples[i].time_ns + core::msToNs(kHorizonsMs[k]);
       const auto want = trace.truth(target).orientation;
       out.truth[k].push_back(want);
-      acc[k].add(core::radToDeg(
-          core::angularDistanceRad(naive.predictAt(target).orientation, want)));
+      acc[k].add(
+          core::radToDeg(core::angularDistanceRad(naive.predictAt(target).orientation, want)));
     }
   }
   for (const auto& a : acc) out.naive.push_back(a.stats());
@@ -146,12 +147,12 @@ void report(const std::string& name, const PredictionConfig& config,
       if (r > rms[c][k].ratio) rms[c][k] = {r, t.seed, t.rate_hz, t.noise_deg};
       if (m > max[c][k].ratio) max[c][k] = {m, t.seed, t.rate_hz, t.noise_deg};
       if (table) {
-        std::printf("| %-7s | seed %2llu | %4.0f Hz | %.3f° | %2.0f ms | naive %7.3f / %7.3f | "
-                    "default %7.3f / %7.3f |\n",
-                    std::string(motionClassName(t.motion)).c_str(),
-                    static_cast<unsigned long long>(t.seed), t.rate_hz, t.noise_deg,
-                    kHorizonsMs[k], t.naive[k].rms_deg, t.naive[k].max_deg, s[k].rms_deg,
-                    s[k].max_deg);
+        std::printf(
+            "| %-7s | seed %2llu | %4.0f Hz | %.4g° | %2.0f ms | naive %7.3f / %7.3f | "
+            "default %7.3f / %7.3f |\n",
+            std::string(motionClassName(t.motion)).c_str(), static_cast<unsigned long long>(t.seed),
+            t.rate_hz, t.noise_deg, kHorizonsMs[k], t.naive[k].rms_deg, t.naive[k].max_deg,
+            s[k].rms_deg, s[k].max_deg);
       }
     }
     if (t.noise_deg == 0.01 && t.motion == MotionClass::kNatural)
@@ -165,7 +166,7 @@ void report(const std::string& name, const PredictionConfig& config,
   for (std::size_t c = 0; c < 4; ++c) {
     std::printf("  %-7s", std::string(motionClassName(kMotionClasses[c])).c_str());
     for (std::size_t k = 0; k < 3; ++k) {
-      std::printf("  %2.0f ms rms %.3f (s%llu %4.0f %.3f) max %.3f (s%llu %4.0f %.3f)",
+      std::printf("  %2.0f ms rms %.3f (s%llu %4.0f %.4g) max %.3f (s%llu %4.0f %.4g)",
                   kHorizonsMs[k], rms[c][k].ratio, static_cast<unsigned long long>(rms[c][k].seed),
                   rms[c][k].rate_hz, rms[c][k].noise_deg, max[c][k].ratio,
                   static_cast<unsigned long long>(max[c][k].seed), max[c][k].rate_hz,
@@ -194,10 +195,9 @@ int main(int argc, char** argv) {
     if (a == "--seeds") {
       const std::string v = next();
       const auto dash = v.find('-');
-      seeds_range = dash == std::string::npos
-                        ? std::vector<double>{std::stod(v), std::stod(v)}
-                        : std::vector<double>{std::stod(v.substr(0, dash)),
-                                              std::stod(v.substr(dash + 1))};
+      seeds_range = dash == std::string::npos ? std::vector<double>{std::stod(v), std::stod(v)}
+                                              : std::vector<double>{std::stod(v.substr(0, dash)),
+                                                                    std::stod(v.substr(dash + 1))};
     } else if (a == "--rates") {
       rates = parseList(next());
     } else if (a == "--noise") {
@@ -226,8 +226,7 @@ int main(int argc, char** argv) {
        seed <= static_cast<std::uint64_t>(seeds_range[1]); ++seed)
     for (double rate : rates)
       for (double noise : noises)
-        for (MotionClass m : classes)
-          traces.push_back(prepare(m, seed, rate, noise, duration_s));
+        for (MotionClass m : classes) traces.push_back(prepare(m, seed, rate, noise, duration_s));
 
   auto run = [&](const std::vector<std::string>& o) {
     PredictionConfig config;

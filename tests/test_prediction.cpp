@@ -18,9 +18,27 @@ namespace {
 using core::degToRad;
 using core::radToDeg;
 
-// The defaults were chosen on corpus seeds 1, 11 and 21 (docs/prediction.md); they are judged
-// here on a seed they never saw.
-constexpr std::uint64_t kJudgingSeed = 2;
+// The defaults were chosen on corpus seeds 1–4 (docs/prediction.md); they are judged here on
+// seeds they never saw.
+constexpr std::uint64_t kLastTuningSeed = 4;
+constexpr std::uint64_t kJudgingSeed = 5;
+
+// The lowest peak speed of any swing (a stretch of one yaw direction longer than 100 ms).
+double slowestSwingPeakDegS(const HeadMotionTrace& trace) {
+  double slowest = 1e9, peak = 0.0;
+  core::TimestampNs swing_start = trace.samples().front().measured.time_ns;
+  bool positive = trace.samples().front().gyro_rad_s.z() > 0.0;
+  for (const auto& s : trace.samples()) {
+    if ((s.gyro_rad_s.z() > 0.0) != positive) {
+      if (s.measured.time_ns - swing_start > 100'000'000) slowest = std::min(slowest, peak);
+      positive = !positive;
+      peak = 0.0;
+      swing_start = s.measured.time_ns;
+    }
+    peak = std::max(peak, radToDeg(s.gyro_rad_s.norm()));
+  }
+  return slowest;
+}
 
 double peakSpeedDegS(const HeadMotionTrace& trace) {
   double peak = 0.0;
@@ -55,6 +73,10 @@ TEST(HeadMotionCorpus, IsSeededAndHasTheClaimedMotion) {
         HeadMotionTrace({.motion = MotionClass::kTremor, .seed = seed, .gyro_noise_deg_s = 0}));
     EXPECT_LT(natural, 250.0) << seed;
     EXPECT_GT(fast, 300.0) << seed;
+    EXPECT_GE(slowestSwingPeakDegS(HeadMotionTrace(
+                  {.motion = MotionClass::kFast, .seed = seed, .gyro_noise_deg_s = 0})),
+              300.0)
+        << seed;
     EXPECT_GT(turns, 300.0) << seed;
     EXPECT_LT(turns, 700.0) << seed;
     EXPECT_LT(tremor, 100.0) << seed;
@@ -140,30 +162,65 @@ TEST(PosePredictor, GyroAngularVelocityDoesNotHurtAndHelpsFastMotion) {
 }
 
 // The rule the defaults must keep on motion they were not tuned on: in every class, at both
-// tracker rates and every horizon, RMS no worse than the naive baseline's and max no worse
-// than 1.2× its max; and the absolute goals at 40 ms.
-TEST(PosePredictor, DefaultsBeatNaiveOnAnUnseenSeed) {
+// tracker rates, across the realistic sensor noise range and at every horizon, RMS no worse
+// than the naive baseline's and max no worse than 1.2× its max; and the absolute goals at
+// 40 ms with 0.01° noise. One case per judging seed (the sweep in docs/prediction.md covers
+// seeds 5–64).
+class DefaultsOnUnseenSeeds : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(DefaultsOnUnseenSeeds, BeatNaiveInEveryClassRateNoiseAndHorizon) {
+  const std::uint64_t seed = GetParam();
+  ASSERT_GT(seed, kLastTuningSeed);
   const std::vector<double> horizons{20.0, 40.0, 95.0};
   for (double rate_hz : {500.0, 1000.0}) {
-    for (MotionClass motion : kMotionClasses) {
-      const HeadMotionTrace trace(
-          {.motion = motion, .seed = kJudgingSeed, .rate_hz = rate_hz, .noise_deg = 0.01});
-      const auto scores = evaluatePrediction(PredictionConfig{}, trace, horizons);
-      for (const auto& s : scores) {
-        SCOPED_TRACE(std::string(motionClassName(motion)) + " at " + std::to_string(rate_hz) +
-                     " Hz, " + std::to_string(s.horizon_ms) + " ms");
-        EXPECT_GT(s.predictor.count, 9'000u);
-        EXPECT_LE(s.predictor.rms_deg, s.naive.rms_deg);
-        EXPECT_LE(s.predictor.max_deg, 1.2 * s.naive.max_deg);
-      }
-      if (motion == MotionClass::kNatural) {
-        EXPECT_LE(scores[1].predictor.rms_deg, 0.12);
-      }
-      if (motion == MotionClass::kFast) {
-        EXPECT_LE(scores[1].predictor.rms_deg, 2.0);
+    for (double noise_deg : {0.005, 0.01, 0.02}) {
+      for (MotionClass motion : kMotionClasses) {
+        const HeadMotionTrace trace(
+            {.motion = motion, .seed = seed, .rate_hz = rate_hz, .noise_deg = noise_deg});
+        const auto scores = evaluatePrediction(PredictionConfig{}, trace, horizons);
+        for (const auto& s : scores) {
+          SCOPED_TRACE(std::string(motionClassName(motion)) + " at " + std::to_string(rate_hz) +
+                       " Hz, noise " + std::to_string(noise_deg) + "°, " +
+                       std::to_string(s.horizon_ms) + " ms");
+          EXPECT_GT(s.predictor.count, 9'000u);
+          EXPECT_LE(s.predictor.rms_deg, s.naive.rms_deg);
+          EXPECT_LE(s.predictor.max_deg, 1.2 * s.naive.max_deg);
+        }
+        if (noise_deg == 0.01 && motion == MotionClass::kNatural) {
+          EXPECT_LE(scores[1].predictor.rms_deg, 0.12) << rate_hz;
+        }
+        if (noise_deg == 0.01 && motion == MotionClass::kFast) {
+          EXPECT_LE(scores[1].predictor.rms_deg, 2.0) << rate_hz;
+        }
       }
     }
   }
+}
+
+INSTANTIATE_TEST_SUITE_P(PosePredictor, DefaultsOnUnseenSeeds, ::testing::Values(5, 6, 7),
+                         [](const auto& info) { return "seed" + std::to_string(info.param); });
+
+// The smooth filter alone (the previous default) lags noisy tremor and loses to the naive
+// baseline there; blending in the fast filter and the finite difference by recent error fixes
+// that without giving up natural motion.
+TEST(PosePredictor, BlendHoldsWhereTheSmoothFilterAloneLags) {
+  PredictionConfig smooth_only;
+  smooth_only.fast_jerk_density_deg2_s5 = 0.0;
+  smooth_only.blend_finite_difference = false;
+  // Worst ratio to naive over the classes, at 20 ms with the noisiest sensor.
+  auto worst = [](const PredictionConfig& config) {
+    double ratio = 0.0;
+    for (MotionClass motion : {MotionClass::kNatural, MotionClass::kTremor}) {
+      const HeadMotionTrace trace({.motion = motion, .seed = 3, .noise_deg = 0.02});
+      const auto s = evaluatePrediction(config, trace, {20.0})[0];
+      ratio = std::max(ratio, s.predictor.rms_deg / s.naive.rms_deg);
+    }
+    return ratio;
+  };
+  const double blended = worst(PredictionConfig{});
+  EXPECT_LT(blended, 1.0);
+  EXPECT_GT(worst(smooth_only), 1.1);  // tremor: the smooth filter lags
+  EXPECT_LT(blended, 0.95 * worst(smooth_only));
 }
 
 TEST(PoseLog, StrictParsingRejectsANonUnitQuaternionNamingTheLine) {

@@ -47,11 +47,10 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
   for (std::size_t i = 0; i < scores_.size(); ++i) {
     scores_[i].horizon_ns = core::msToNs(config.blend_horizons_ms[i]);
     // A horizon's worth of samples at up to 2.5 kHz.
-    scores_[i].pending.resize(
-        static_cast<std::size_t>(config.blend_horizons_ms[i] * 2.5) + 2);
+    scores_[i].pending.resize(static_cast<std::size_t>(config.blend_horizons_ms[i] * 2.5) + 2);
   }
-  blend_ = kalman_ &&
-           (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
+  blend_ =
+      kalman_ && (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
   reset();
 }
 
@@ -184,8 +183,7 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
     if (p.target_ns > sample.time_ns) break;
     // The head at the target time, between the two samples around it.
     const double span = static_cast<double>(sample.time_ns - last_->time_ns);
-    const double u =
-        std::clamp(static_cast<double>(p.target_ns - last_->time_ns) / span, 0.0, 1.0);
+    const double u = std::clamp(static_cast<double>(p.target_ns - last_->time_ns) / span, 0.0, 1.0);
     const Eigen::Quaterniond at = last_->orientation.slerp(u, sample.orientation);
     const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) / tau_s);
     for (std::size_t m = 0; m < kModels; ++m) {
@@ -347,7 +345,7 @@ std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) 
     for (std::size_t m = 0; m < kModels; ++m) {
       if (weight[m] <= 0.0) continue;
       rot += weight[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
-                                        : logMap(modelOrientation(m, h) * from));
+                                                 : logMap(modelOrientation(m, h) * from));
     }
     out.orientation = (expMap(rot) * last_->orientation).normalized();
   } else {

@@ -1,16 +1,20 @@
 // robotlink/pose_predictor.h — extrapolates the head pose to hide the loop's delay.
 //
 // Two orientation models (`[prediction] model`, docs/prediction.md has the measurements):
-//  - kalman (default): a Kalman filter on orientation with angular velocity and acceleration
-//    states driven by white jerk; the prediction starts from the filtered orientation and damps
-//    the acceleration term as the horizon grows (acceleration decays with time constant
-//    `acceleration_decay_ms`), so turn ends do not overshoot. A gyro's angular velocity, when
-//    the source gives one, is fused as a second measurement.
+//  - kalman (default): a blend of three predictions, each weighted by how well it predicted
+//    the samples that have since arrived (mean squared error over `blend_window_ms`, scored at
+//    a short and a long horizon, interpolated in between):
+//      * a smooth Kalman filter on orientation with angular velocity and acceleration states
+//        driven by white jerk (innovation-adaptive), extrapolated as an oscillation at the
+//        motion's recent frequency;
+//      * the same filter with a much larger jerk density, which tracks tremor and turn onsets;
+//      * constant velocity from a plain 10 ms finite difference (the naive baseline).
+//    A gyro's angular velocity, when the source gives one, is fused into both filters.
 //  - constant_velocity: constant angular velocity (optionally acceleration) from a first-order
 //    low-pass of sample differences with time constant `smoothing_ms`.
 // Both apply rotations in the world frame: q(t+h) = exp(θ(h)) · q(t). Position: constant
 // velocity, low-passed with `smoothing_ms`. Irregular sample spacing is handled. One thread;
-// value type; no allocation.
+// value type; allocates only when constructed.
 #pragma once
 
 #include <array>

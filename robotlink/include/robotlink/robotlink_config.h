@@ -60,8 +60,8 @@ struct PredictionConfig {
   double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
   // where errors are measured: a short and a long horizon, weights interpolated in between
   std::array<double, 2> blend_horizons_ms{20.0, 80.0};
-  bool use_gyro = true;                 // fuse a source's angular velocity when it gives one
-  double gyro_noise_deg_s = 0.3;        // its noise per axis, 1 sigma
+  bool use_gyro = true;           // fuse a source's angular velocity when it gives one
+  double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
 
