@@ -176,7 +176,8 @@ void PosePredictor::updateFiniteDifference(const core::Pose& sample) {
 
 void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   if (!last_) return;
-  const double tau_s = config_.blend_window_ms / 1000.0;
+  const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) /
+                                     (config_.blend_window_ms / 1000.0));
   bool scored = false;
   while (score.begin != score.end) {
     const PendingPrediction& p = score.pending[score.begin % score.pending.size()];
@@ -185,7 +186,6 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
     const double span = static_cast<double>(sample.time_ns - last_->time_ns);
     const double u = std::clamp(static_cast<double>(p.target_ns - last_->time_ns) / span, 0.0, 1.0);
     const Eigen::Quaterniond at = last_->orientation.slerp(u, sample.orientation);
-    const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) / tau_s);
     for (std::size_t m = 0; m < kModels; ++m) {
       if (!model_used_[m]) continue;
       const double e = at.angularDistance(p.orientation[m]);
@@ -200,8 +200,11 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   const double floor = 1e-3 * noise_rad_ * noise_rad_;
   double total = 0.0;
   for (std::size_t m = 0; m < kModels; ++m) {
-    score.weight[m] =
-        model_used_[m] ? std::pow(score.error_sq[m] + floor, -config_.blend_sharpness) : 0.0;
+    const double x = score.error_sq[m] + floor;
+    // x^-1.5, the default, without pow (this runs for every model at every sample).
+    const double w = config_.blend_sharpness == 1.5 ? 1.0 / (x * std::sqrt(x))
+                                                    : std::pow(x, -config_.blend_sharpness);
+    score.weight[m] = model_used_[m] ? w : 0.0;
     total += score.weight[m];
   }
   for (double& w : score.weight) w /= total;
