@@ -223,6 +223,19 @@ TEST(PosePredictor, BlendHoldsWhereTheSmoothFilterAloneLags) {
   EXPECT_LT(blended, 0.95 * worst(smooth_only));
 }
 
+// A source faster than the scoring ring is sized for (2.5 kHz) is scored on every few samples
+// rather than overrunning the ring; the blend keeps working there.
+TEST(PosePredictor, BlendKeepsScoringAtFiveKilohertz) {
+  for (MotionClass motion : {MotionClass::kNatural, MotionClass::kTremor}) {
+    const HeadMotionTrace trace(
+        {.motion = motion, .seed = 6, .rate_hz = 5000, .noise_deg = 0.02, .duration_s = 3});
+    for (const auto& s : evaluatePrediction(PredictionConfig{}, trace, {20.0, 40.0, 95.0})) {
+      SCOPED_TRACE(std::string(motionClassName(motion)) + " " + std::to_string(s.horizon_ms));
+      EXPECT_LE(s.predictor.rms_deg, s.naive.rms_deg);
+    }
+  }
+}
+
 TEST(PoseLog, StrictParsingRejectsANonUnitQuaternionNamingTheLine) {
   const std::string text = poseLogHeader() + "0,0,0,0,1,0,0,0\n" + "1000000,0,0,0,0.9,0,0,0\n";
   EXPECT_TRUE(parsePoseLog(text, "f.csv").ok());  // replay renormalises

@@ -46,8 +46,11 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
   model_used_ = {true, tracks_ > 1, config.blend_finite_difference, config.blend_smooth_velocity};
   for (std::size_t i = 0; i < scores_.size(); ++i) {
     scores_[i].horizon_ns = core::msToNs(config.blend_horizons_ms[i]);
-    // A horizon's worth of samples at up to 2.5 kHz.
+    // A horizon's worth of samples at up to 2.5 kHz; a faster source is scored on every
+    // few samples (see add), so the ring never overruns.
     scores_[i].pending.resize(static_cast<std::size_t>(config.blend_horizons_ms[i] * 2.5) + 2);
+    scores_[i].min_spacing_ns =
+        scores_[i].horizon_ns / static_cast<core::DurationNs>(scores_[i].pending.size() - 1);
   }
   blend_ =
       kalman_ && (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
@@ -130,8 +133,12 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
   if (blend_) {
     // What each model predicts now for the scoring horizons, scored when that time has come.
     for (HorizonScore& score : scores_) {
+      if (score.end != score.begin &&
+          sample.time_ns - score.last_target_ns + score.horizon_ns < score.min_spacing_ns)
+        continue;
       if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
       PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
+      score.last_target_ns = sample.time_ns + score.horizon_ns;
       p.target_ns = sample.time_ns + score.horizon_ns;
       const double h = core::nsToS(score.horizon_ns);
       for (std::size_t m = 0; m < kModels; ++m)

@@ -72,6 +72,8 @@ class PosePredictor {
     core::DurationNs horizon_ns = 0;
     std::vector<PendingPrediction> pending;  // a ring; sized once, never grown
     std::size_t begin = 0, end = 0;
+    core::DurationNs min_spacing_ns = 0;   // between the targets of two stored predictions
+    core::TimestampNs last_target_ns = 0;  // of the newest one
     std::array<double, kModels> error_sq{};
     std::array<double, kModels> weight{};
   };
