@@ -50,8 +50,18 @@ struct PredictionConfig {
   bool harmonic = true;                 // extrapolate as an oscillation at the recent frequency
   double frequency_window_ms = 150.0;   // over which that frequency is estimated
   double acceleration_decay_ms = 60.0;  // not harmonic: acceleration fades; 0: not used
-  bool use_gyro = true;                 // fuse a source's angular velocity when it gives one
-  double gyro_noise_deg_s = 0.3;        // its noise per axis, 1 sigma
+  // blending: a second, fast-tracking filter and the finite difference, weighted by how well
+  // each predicted the last `blend_window_ms` of samples
+  double fast_jerk_density_deg2_s5 = 3.0e7;  // the second filter's jerk; 0: one filter only
+  bool blend_finite_difference = true;       // the naive 10 ms difference is a candidate too
+  double finite_difference_ms = 10.0;        // its window
+  bool blend_smooth_velocity = false;        // the smooth filter at constant velocity too
+  double blend_window_ms = 50.0;             // over which each model's error is averaged
+  double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
+  // where errors are measured: a short and a long horizon, weights interpolated in between
+  std::array<double, 2> blend_horizons_ms{20.0, 80.0};
+  bool use_gyro = true;           // fuse a source's angular velocity when it gives one
+  double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
 
