@@ -59,6 +59,7 @@ add_library(periscope_renderer STATIC
   src/frame_timing.cpp
   src/window.cpp
   src/hud.cpp
+  src/hud_panel.cpp
   src/lens_tuning.cpp
   ${embedded_cpp}
 )

@@ -215,7 +215,17 @@ if(PERISCOPE_WITH_OPENXR)
   periscope_test(test_openxr SOURCES test_openxr.cpp
     LIBS periscope_app_lib periscope::renderer_openxr GLEW::GLEW OpenGL::GL
     LABELS "integration;slow" PROPERTIES RUN_SERIAL TRUE)
+  # The life-cycle faults (sleep, session and instance loss) come from an API layer of ours
+  # between the real loader and the runtime (openxr_fault_layer.cpp).
+  add_library(periscope_xr_fault_layer MODULE openxr_fault_layer.cpp)
+  # Header only (openxr.h): a layer must not link the loader it is loaded by.
+  set_target_properties(periscope_xr_fault_layer PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  periscope_warnings(periscope_xr_fault_layer)
+  set(xr_fault_layer_dir "${CMAKE_CURRENT_BINARY_DIR}/xr_fault_layer")
+  file(GENERATE OUTPUT "${xr_fault_layer_dir}/XrApiLayer_periscope_fault.json" CONTENT
+    "{\"file_format_version\": \"1.0.0\", \"api_layer\": {\"name\": \"XR_APILAYER_PERISCOPE_fault\", \"library_path\": \"$<TARGET_FILE:periscope_xr_fault_layer>\", \"api_version\": \"1.0\", \"implementation_version\": \"1\", \"description\": \"Periscope tests: session life-cycle faults\"}}\n")
   target_compile_definitions(test_openxr PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>"
-    PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}")
-  add_dependencies(test_openxr periscope)
+    PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}"
+    PERISCOPE_TEST_XR_FAULT_LAYER_DIR="${xr_fault_layer_dir}")
+  add_dependencies(test_openxr periscope periscope_xr_fault_layer)
 endif()

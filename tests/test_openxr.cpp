@@ -5,8 +5,12 @@
 #include <GL/glew.h>
 #include <gtest/gtest.h>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -15,9 +19,11 @@
 #include "app/run/run_session.h"
 #include "capture/frame_code.h"
 #include "renderer/headless_context.h"
+#include "renderer/hud_panel.h"
 #include "renderer/lens_model.h"
 #include "renderer/openxr/xr_display.h"
 #include "renderer/openxr/xr_eye_mapping.h"
+#include "renderer/openxr/xr_hud_quad.h"
 #include "robotlink/pose_source.h"
 #include "test_support.h"
 
@@ -92,6 +98,36 @@ TEST(OpenXrEyeMapping, CapturePoseLayerNamesTheViewTheCameraHad) {
     EXPECT_LT((in_captured_opt - delta * d_opt).norm(), 1e-9);
     EXPECT_EQ(cap.angle_left_rad, eye.angle_left_rad);
   }
+}
+
+// The HUD quad hangs below the line of sight, faces the eyes, spans the angle asked for, and
+// its text is big enough to read: a glyph of the panel subtends about a degree (a 20/20 eye
+// resolves letters of 5 arcmin; reading is comfortable from about 0.3 deg) at 20 px/deg.
+TEST(OpenXrHudQuad, PlacementFacesTheEyesAndTheTextIsReadable) {
+  const renderer::XrHudQuad q = renderer::hudQuadPlacement(30, 14, 10, 1.5);
+  const Eigen::Vector3d c = q.pose_in_view.position_mm / 1000.0;
+  EXPECT_NEAR(c.norm(), 1.5, 1e-9);
+  EXPECT_NEAR(core::radToDeg(std::atan2(-c.y(), -c.z())), 10.0, 1e-9) << "10 deg below ahead";
+  const Eigen::Vector3d normal = q.pose_in_view.orientation * Eigen::Vector3d::UnitZ();
+  EXPECT_LT((normal + c.normalized()).norm(), 1e-9) << "the quad's face points at the eyes";
+  EXPECT_NEAR(core::radToDeg(2 * std::atan(q.width_m / 2 / 1.5)), 30.0, 1e-9);
+  EXPECT_NEAR(core::radToDeg(2 * std::atan(q.height_m / 2 / 1.5)), 14.0, 1e-9);
+
+  const renderer::XrHudQuad d = renderer::defaultHudQuad();
+  const double px_per_deg = renderer::kHudPanelHeightPx / renderer::kHudPanelHeightDeg;
+  EXPECT_GE(px_per_deg, 18.0) << "the panel is sharper than the runtime can show";
+  EXPECT_NEAR(d.width_m / d.height_m,
+              double(renderer::kHudPanelWidthPx) / renderer::kHudPanelHeightPx, 0.05)
+      << "square pixels";
+  auto gl = renderer::HeadlessContext::create();
+  ASSERT_TRUE(gl.ok()) << gl.error().message;
+  (*gl)->makeCurrent();
+  auto panel =
+      renderer::HudPanel::create(renderer::kHudPanelWidthPx, renderer::kHudPanelHeightPx);
+  ASSERT_TRUE(panel.ok()) << panel.error().message;
+  const double glyph_deg = (*panel)->glyphHeightPx() / px_per_deg;
+  EXPECT_GT(glyph_deg, 0.8);
+  EXPECT_LT(glyph_deg, 2.0) << "and not so big that the status lines no longer fit";
 }
 
 class FakeLocator final : public robotlink::HeadLocator {
@@ -428,6 +464,277 @@ TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
   // Turning left brings what was straight ahead to the right of the view (6 deg is tens of px).
   EXPECT_GT(after_x.back() - before_x.front(), 5.0)
       << "before " << before_x.front() << " px, after " << after_x.back() << " px";
+}
+
+// Every log line of the code under test, for what only the log says (counts at exit, states).
+class LogCapture {
+ public:
+  LogCapture() : sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4000)) {
+    spdlog::default_logger()->sinks().push_back(sink_);
+  }
+  ~LogCapture() {
+    auto& sinks = spdlog::default_logger()->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink_), sinks.end());
+  }
+  std::string text() const {
+    std::string all;
+    for (const auto& l : sink_->last_formatted()) all += l;
+    return all;
+  }
+
+ private:
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_;
+};
+
+// Rows of text in an image: bands of rows holding white glyph pixels, separated by at least
+// 4 rows without any. Returns each band's height in px.
+std::vector<int> textBands(const renderer::RgbImage& img) {
+  std::vector<int> bands;
+  int start = -1, last = -10;
+  for (int y = 0; y < img.height_px; ++y) {
+    int bright = 0;
+    for (int x = 0; x < img.width_px; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      if (p[0] > 180 && p[1] > 180 && p[2] > 180) ++bright;
+    }
+    if (bright < 2) continue;
+    if (y - last > 4) {
+      if (start >= 0) bands.push_back(last - start + 1);
+      start = y;
+    }
+    last = y;
+  }
+  if (start >= 0) bands.push_back(last - start + 1);
+  return bands;
+}
+
+// The HUD in the headset: its panel image (read back from the HUD swapchain the runtime
+// composites) holds the status text, one row of glyphs per line at a readable size, the text
+// follows the run (the arm line changes when the arm engages), and every frame with the eyes'
+// layer also submitted the quad.
+TEST(OpenXrRun, HudPanelIsInItsSwapchainAndSubmittedAsAQuadLayer) {
+  REQUIRE_RUNTIME();
+  const auto dir = freshDir("hud");
+  app::AppConfig cfg = openXrConfig(dir, {"run.hud=true", "run.seconds=3.5"});
+  LogCapture log;
+  app::run::RunHooks hooks;
+  std::vector<renderer::RgbImage> panels;
+  std::vector<bool> engaged_at;
+  bool engage_sent = false;
+  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+    if (!engage_sent && rec.display_index >= 25) {
+      c.command(app::run::OperatorCommand::kEngage);
+      engage_sent = true;
+    }
+  };
+  hooks.on_hud_readback = [&](const renderer::RgbImage& img) {
+    panels.push_back(img);
+    engaged_at.push_back(engage_sent);
+  };
+  auto summary = app::run::runPeriscope(cfg, hooks);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  ASSERT_GE(panels.size(), 4u) << "the panel is redrawn at 5 Hz";
+  const renderer::RgbImage& first = panels.front();
+  EXPECT_EQ(first.width_px, renderer::kHudPanelWidthPx);
+  EXPECT_EQ(first.height_px, renderer::kHudPanelHeightPx);
+  writePpm(dir / "hud_first.ppm", first);
+  writePpm(dir / "hud_last.ppm", panels.back());
+  for (const auto& img : {std::cref(first), std::cref(panels.back())}) {
+    const std::vector<int> bands = textBands(img);
+    EXPECT_GE(bands.size(), 8u) << "fewer rows of text than status lines";
+    int tall = 0;
+    for (int h : bands) tall += h >= 10 ? 1 : 0;
+    EXPECT_GE(tall, 8) << "glyph rows under 10 px are not readable";
+  }
+  // The text follows the run: the panels drawn before the engage differ from those after it
+  // (the arm's line) by more than the changing numbers of one frame to the next.
+  auto differing = [](const renderer::RgbImage& a, const renderer::RgbImage& b) {
+    int n = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i) n += a.rgb[i] != b.rgb[i] ? 1 : 0;
+    return n;
+  };
+  const std::size_t after =
+      std::find(engaged_at.begin(), engaged_at.end(), true) - engaged_at.begin();
+  ASSERT_LT(after + 1, panels.size()) << "no panel after the engage";
+  EXPECT_GT(differing(panels[after > 0 ? after - 1 : 0], panels.back()), 200);
+
+  // From the run's own count at exit: "... N with a layer, M with the HUD quad ...".
+  const std::string text = log.text();
+  const auto at = text.find(" with a layer, ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const auto layer_start = text.rfind('(', at);
+  const long with_layer = std::strtol(text.c_str() + layer_start + 1, nullptr, 10);
+  const long with_hud = std::strtol(text.c_str() + at + std::strlen(" with a layer, "), nullptr, 10);
+  EXPECT_GT(with_layer, 10);
+  EXPECT_GE(with_hud * 10, with_layer * 9) << "the HUD quad missing from frames: " << with_hud
+                                           << " of " << with_layer;
+}
+
+// ---- The life-cycle, driven through an API layer between the loader and the runtime ----
+
+struct FaultLayer {
+  explicit FaultLayer(const std::string& fault, const std::filesystem::path& log,
+                      int after_frames = 30, int sleep_ms = 1500)
+      : path("XR_API_LAYER_PATH", PERISCOPE_TEST_XR_FAULT_LAYER_DIR),
+        enable("XR_ENABLE_API_LAYERS", "XR_APILAYER_PERISCOPE_fault"),
+        which("PERISCOPE_XR_FAULT", fault),
+        after("PERISCOPE_XR_FAULT_AFTER_FRAMES", std::to_string(after_frames)),
+        sleep("PERISCOPE_XR_SLEEP_MS", std::to_string(sleep_ms)),
+        log_file("PERISCOPE_XR_FAULT_LOG", log.string()) {}
+  ScopedEnv path, enable, which, after, sleep, log_file;
+};
+
+// "<ns> <what>" lines the layer wrote: when each step happened (core::Clock, CLOCK_MONOTONIC).
+std::map<std::string, core::TimestampNs> faultSteps(const std::filesystem::path& log) {
+  std::map<std::string, core::TimestampNs> steps;
+  std::ifstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    const auto space = line.find(' ');
+    if (space == std::string::npos) continue;
+    steps.emplace(line.substr(space + 1), std::strtoll(line.c_str(), nullptr, 10));
+  }
+  return steps;
+}
+
+// The headset falls asleep for 1.5 s mid-run (VISIBLE -> SYNCHRONIZED -> STOPPING -> IDLE, then
+// READY -> ... -> FOCUSED): the engaged arm disengages and holds at once — with a head source
+// that keeps going, so it is not the stale-input watchdog holding it — no frames are submitted
+// while asleep, the view comes back, and the arm stays held until the operator engages again.
+TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
+  REQUIRE_RUNTIME();
+  const auto dir = freshDir("sleep");
+  const FaultLayer layer("sleep", dir / "fault.log", 25, 1500);
+  app::AppConfig cfg =
+      openXrConfig(dir, {"pose.source=synthetic", "run.engage_at_start=true", "run.seconds=6",
+                         "display.openxr_resolution_scale=0.5"});
+  LogCapture log;
+  struct Seen {
+    core::TimestampNs swap_ns;
+    std::uint64_t targets_sent;
+    bool engaged;
+  };
+  std::vector<Seen> seen;
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+    seen.push_back({rec.swap_ns, c.robotStatus().targets_sent, c.robotStatus().engaged});
+  };
+  auto summary = app::run::runPeriscope(cfg, hooks);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  const auto steps = faultSteps(dir / "fault.log");
+  ASSERT_TRUE(steps.count("asleep") && steps.count("ended") && steps.count("begun_again") &&
+              steps.count("awake"))
+      << "the layer did not go through sleep and wake";
+  const core::TimestampNs asleep_ns = steps.at("asleep"), awake_ns = steps.at("awake");
+  std::size_t before = 0, during = 0, after = 0;
+  std::optional<Seen> last_before, first_after;
+  for (const Seen& f : seen) {
+    if (f.swap_ns < steps.at("ended")) {
+      ++before;
+      last_before = f;
+    } else if (f.swap_ns < steps.at("begun_again")) {
+      ++during;
+    } else {
+      ++after;
+      if (!first_after) first_after = f;
+      EXPECT_FALSE(f.engaged) << "the arm re-engaged by itself after the headset woke";
+    }
+  }
+  EXPECT_GE(before, 20u);
+  EXPECT_EQ(during, 0u) << "frames submitted while the headset slept";
+  EXPECT_GE(after, 10u) << "the view did not come back after the sleep";
+  ASSERT_TRUE(last_before && first_after);
+  EXPECT_TRUE(last_before->engaged);
+  EXPECT_GT(last_before->targets_sent, 20u) << "the arm was not following before the sleep";
+  // While asleep: at most the targets of the frame or two until the disengage took effect (the
+  // loop runs at 500 Hz: 150 is 0.3 s); after waking, none at all.
+  EXPECT_LE(first_after->targets_sent - last_before->targets_sent, 150u)
+      << "the arm kept following a head the operator could not see by";
+  EXPECT_EQ(seen.back().targets_sent, first_after->targets_sent)
+      << "the arm followed the head again after the headset woke";
+  EXPECT_GT(awake_ns - asleep_ns, core::msToNs(1400));
+  const std::string text = log.text();
+  EXPECT_NE(text.find("arm disengaged, robot holds"), std::string::npos) << text;
+  EXPECT_NE(text.find("session EXITING"), std::string::npos) << "no tidy end after waking";
+}
+
+// The session lost (announced with LOSS_PENDING, or XR_ERROR_SESSION_LOST out of the blue) and
+// the runtime going away (instance loss): `periscope run` ends with exit 1 and one line naming
+// it, not a crash; the engaged arm disengages at once and holds, and the telemetry is whole.
+TEST(OpenXrLifecycle, SessionOrInstanceLossEndsTheRunWithTheReasonAndTheArmHeld) {
+  REQUIRE_RUNTIME();
+  struct Case {
+    const char* fault;
+    const char* reason;
+  };
+  for (const Case& c : {Case{"loss_pending", "OpenXR session lost (LOSS_PENDING)"},
+                        Case{"session_lost", "OpenXR xrWaitFrame failed: XR_ERROR_SESSION_LOST"},
+                        Case{"instance_lost", "OpenXR instance loss pending"}}) {
+    SCOPED_TRACE(c.fault);
+    const auto dir = freshDir(std::string("loss_") + c.fault);
+    const FaultLayer layer(c.fault, dir / "fault.log", 30);
+    const auto r = test::runCommand(
+        std::string(PERISCOPE_EXE) + " --set telemetry.directory=\"" + dir.string() +
+        "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
+        "run --display openxr --pose synthetic --headless --seconds 20 --engage");
+    EXPECT_EQ(r.exit_code, 1) << r.out;
+    // One error line with the reason, and the run's orderly shutdown after it.
+    std::size_t errors = 0;
+    std::istringstream lines(r.out);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find("[error]") != std::string::npos) {
+        ++errors;
+        EXPECT_NE(line.find(c.reason), std::string::npos) << line;
+      }
+    }
+    EXPECT_EQ(errors, 1u) << r.out;
+    const auto reason_at = r.out.find(c.reason);
+    ASSERT_NE(reason_at, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("arm disengaged, robot holds"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("robot loop stopped: robot commanded to hold"), std::string::npos)
+        << r.out;
+    // The arm stopped following within 200 ms of the fault (the head source kept going).
+    const auto steps = faultSteps(dir / "fault.log");
+    ASSERT_TRUE(steps.count(c.fault)) << "the layer never injected the fault";
+    std::vector<std::string> h;
+    const auto targets = readCsv(dir / "robot_target.csv", h);
+    ASSERT_GT(targets.size(), 10u);
+    const std::size_t t = col(h, "time_ns"), hold = col(h, "hold_flag");
+    int late = 0;
+    for (const auto& row : targets) {
+      if (row[t] > steps.at(c.fault) + 200e6 && row[hold] == 0) ++late;
+    }
+    EXPECT_EQ(late, 0) << "targets streamed after the session was gone";
+    std::vector<std::string> fh;
+    const auto frames = readCsv(dir / "frames.csv", fh);
+    EXPECT_GE(frames.size(), 25u) << "frames.csv lost rows";
+    int torn = 0;
+    for (const auto& row : frames) torn += row.size() != fh.size() ? 1 : 0;
+    EXPECT_EQ(torn, 0) << "torn rows in frames.csv";
+  }
+}
+
+// SIGTERM mid-session (the operator's quit): the session is asked to exit and runs through
+// STOPPING to EXITING, exit 0, the summary printed and the robot told to hold.
+TEST(OpenXrLifecycle, SigtermMidSessionEndsTheSessionTidily) {
+  REQUIRE_RUNTIME();
+  const auto dir = freshDir("sigterm");
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  const auto r = test::runCommand(
+      "timeout --preserve-status -s TERM 4 " + std::string(PERISCOPE_EXE) +
+      " --set telemetry.directory=\"" + dir.string() +
+      "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
+      "run --display openxr --headless --seconds 60 --engage");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_LT(core::nsToS(core::Clock::nowNs() - start_ns), 20.0) << "the quit did not end the run";
+  const auto focused = r.out.find("session FOCUSED");
+  ASSERT_NE(focused, std::string::npos) << r.out;
+  const auto stopping = r.out.find("session STOPPING", focused);
+  EXPECT_NE(stopping, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("session EXITING", stopping), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("periscope run: "), std::string::npos) << "no summary";
+  EXPECT_NE(r.out.find("robot loop stopped: robot commanded to hold"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("[error]"), std::string::npos) << r.out;
 }
 
 }  // namespace

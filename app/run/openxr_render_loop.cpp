@@ -2,6 +2,7 @@
 #include "app/run/openxr_render_loop.h"
 
 #include <GL/glew.h>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <array>
@@ -12,6 +13,7 @@
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
 #include "renderer/headless_context.h"
+#include "renderer/hud_panel.h"
 #include "renderer/lens_model.h"
 #include "renderer/openxr/xr_display.h"
 #include "renderer/openxr/xr_eye_mapping.h"
@@ -50,6 +52,10 @@ class SlotAttachment {
   std::shared_ptr<robotlink::HeadLocatorSlot> slot_;
 };
 
+bool visiblePhase(renderer::XrPhase p) {
+  return p == renderer::XrPhase::kVisible || p == renderer::XrPhase::kFocused;
+}
+
 bool sameFov(const renderer::XrEyeView& a, const renderer::XrEyeView& b) {
   return a.angle_left_rad == b.angle_left_rad && a.angle_right_rad == b.angle_right_rad &&
          a.angle_up_rad == b.angle_up_rad && a.angle_down_rad == b.angle_down_rad;
@@ -66,9 +72,24 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   renderer::XrDisplayOptions xo;
   xo.reference_space = cfg.display.openxr_space;
   xo.resolution_scale = cfg.display.openxr_resolution_scale;
+  if (rc.hud) {
+    xo.hud_width_px = renderer::kHudPanelWidthPx;
+    xo.hud_height_px = renderer::kHudPanelHeightPx;
+  }
   auto xr_made = renderer::XrDisplay::create(xo, **gl);
   if (!xr_made) return xr_made.error();
   renderer::XrDisplay& xr = **xr_made;
+  // The HUD: status text on a panel the runtime composites as a quad layer over the eyes.
+  std::unique_ptr<renderer::HudPanel> hud;
+  if (xr.hasHud()) {
+    auto made = renderer::HudPanel::create(xr.hudWidthPx(), xr.hudHeightPx());
+    if (!made) return made.error();
+    hud = std::move(*made);
+  }
+  std::array<std::string, 8> lines;
+  std::array<std::string_view, 8> line_views;
+  core::TimestampNs status_text_ns = 0;
+  renderer::RgbImage hud_readback;
   const XrHeadLocator locator(xr);
   const SlotAttachment attachment(p.openxr_head, locator);  // detached before xr is destroyed
   const bool head_from_xr = cfg.pose.source == "openxr";
@@ -107,9 +128,21 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   std::optional<core::Error> failure;
   std::string last_submit_error;
 
+  bool was_visible = false;
   while (!control.quit_ && !core::stopRequested() &&
          (end_ns == 0 || core::Clock::nowNs() < end_ns)) {
-    if (auto st = xr.pollEvents(); !st) {
+    const auto st = xr.pollEvents();
+    // The operator no longer sees the camera (headset asleep or taken off, session stopping or
+    // lost): the arm disengages and holds whatever the head source does, and stays so until the
+    // operator engages again with the view back.
+    const bool visible = st && visiblePhase(xr.phase());
+    if (was_visible && !visible) {
+      control.command(OperatorCommand::kDisengage);
+      spdlog::warn("openxr: the headset no longer shows the view ({}): arm disengaged, robot holds",
+                   st ? renderer::xrPhaseName(xr.phase()) : st.error().message);
+    }
+    was_visible = visible;
+    if (!st) {
       failure = st.error();
       break;
     }
@@ -124,8 +157,10 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
     takeHeadUpdates(p, mapping, predictor, newest_head);
 
     renderer::XrFrame xf;
-    if (auto st = xr.beginFrame(xf); !st) {
-      failure = st.error();
+    if (auto bst = xr.beginFrame(xf); !bst) {
+      control.command(OperatorCommand::kDisengage);
+      spdlog::warn("openxr: no more frames: arm disengaged, robot holds");
+      failure = bst.error();
       break;
     }
     const core::TimestampNs located_ns = core::Clock::nowNs();
@@ -199,6 +234,47 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
     std::array<renderer::XrEyeView, 2> layer_eyes = xf.eyes;
     renderer::FrameTiming* timing = &no_gpu_timing;
     bool read_back = false;
+    const core::TimestampNs now_ns = core::Clock::nowNs();
+    if (hud && xf.should_render && now_ns - status_text_ns >= 200 * core::kNsPerMs) {
+      // Redrawn at 5 Hz (the operator cannot read faster); the quad shows the newest panel.
+      status_text_ns = now_ns;
+      const RobotLoopStatus& rs = control.status_;
+      const capture::SourceStatus cs = p.camera.status();
+      const auto ms = [](bool known, core::DurationNs ns) {
+        return known ? fmt::format("{:.1f} ms", core::nsToMs(ns)) : std::string("n/a");
+      };
+      lines[0] = robotLine(rs);
+      lines[1] = "ROBOT LINK: " + p.link.statusLine();
+      lines[2] = fmt::format("CAMERA: {} {}{}", p.camera.name(), capture::sourceStateName(cs.state),
+                             cs.reason.empty() ? "" : " (" + cs.reason + ")");
+      lines[3] = fmt::format("VIEW: {} layer, reprojection {}, correction {:.1f} deg",
+                             capture_pose_layer ? "capture-pose" : "reprojected",
+                             control.reprojection_ ? "on" : "OFF", rec.correction_deg);
+      lines[4] = fmt::format("LATENCY: glass-to-glass {}, motion-to-photon {}",
+                             ms(have_frame, xf.predicted_display_ns - frame.capture_ns),
+                             ms(rec.pose_sample_ns != 0,
+                                xf.predicted_display_ns - rec.pose_sample_ns));
+      lines[5] = fmt::format("OPENXR: {}, display period {:.1f} ms, {} frames submitted",
+                             renderer::xrPhaseName(xr.phase()),
+                             core::nsToMs(xf.predicted_period_ns), xr.counts().frames_submitted);
+      lines[6] = rs.head_samples == 0
+                     ? "POSE: " + p.robot_loop.poseSourceName() + ", no samples yet"
+                     : fmt::format("POSE: {}, last sample {:.0f} ms ago",
+                                   p.robot_loop.poseSourceName(),
+                                   core::nsToMs(now_ns - rs.last_head_ns));
+      lines[7] = "AUDIO: " + audioLine(p.audio);
+      for (std::size_t i = 0; i < lines.size(); ++i) line_views[i] = lines[i];
+      if (auto hst = xr.beginHud(); hst) {
+        hud->draw(line_views);
+        if (hooks.on_hud_readback) {
+          xr.readBackHud(hud_readback);
+          hooks.on_hud_readback(hud_readback);
+        }
+      } else {
+        spdlog::error("{}", hst.error().message);
+      }
+      if (auto hst = xr.endHud(); !hst) spdlog::error("{}", hst.error().message);
+    }
     if (xf.should_render) {
       glClearColor(0, 0, 0, 1);
       glClear(GL_COLOR_BUFFER_BIT);
@@ -230,11 +306,11 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       }
     }
     core::TimestampNs submit_ns = 0;
-    if (auto st = xr.endFrame(xf, layer_eyes, submit_ns); !st) {
+    if (auto est = xr.endFrame(xf, layer_eyes, submit_ns); !est) {
       ++submit_failures;
       rec.missed_vsync = true;
-      if (st.error().message != last_submit_error) spdlog::error("{}", st.error().message);
-      last_submit_error = st.error().message;
+      if (est.error().message != last_submit_error) spdlog::error("{}", est.error().message);
+      last_submit_error = est.error().message;
     }
     if (gpu) gpu->pollGpuTiming();
     rec.upload_ms = timing->upload_ms;
@@ -250,10 +326,10 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
 
   const renderer::XrFrameCounts& n = xr.counts();
   spdlog::info(
-      "openxr: furthest state {}, {} frames begun, {} submitted OK ({} with a layer, {} failed), "
-      "{} with located views",
+      "openxr: furthest state {}, {} frames begun, {} submitted OK ({} with a layer, {} with the "
+      "HUD quad, {} failed), {} with located views",
       renderer::xrPhaseName(xr.furthestPhase()), n.frames_begun, n.frames_submitted,
-      n.frames_rendered, submit_failures, n.views_located);
+      n.frames_rendered, n.hud_layers, submit_failures, n.views_located);
   if (failure) return *failure;
   RunSummary summary;
   summary.frames = stats.frames();

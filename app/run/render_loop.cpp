@@ -101,6 +101,8 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   return s;
 }
 
+}  // namespace
+
 std::string robotLine(const RobotLoopStatus& s) {
   if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
   if (!s.engaged) return "ARM: disengaged, holding (E engages)";
@@ -121,8 +123,6 @@ std::string audioLine(const audio::AudioSupervisor* a) {
   return fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
                      m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
 }
-
-}  // namespace
 
 void takeHeadUpdates(RenderLoopParts& p, robotlink::HeadToRobotMapping& mapping,
                      robotlink::PosePredictor& predictor, std::optional<core::Pose>& newest_head) {

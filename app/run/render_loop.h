@@ -66,6 +66,11 @@ void takeHeadUpdates(RenderLoopParts& parts, robotlink::HeadToRobotMapping& mapp
                      robotlink::PosePredictor& predictor, std::optional<core::Pose>& newest_head);
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);
 
+// The HUD's status lines, both display paths: "ARM: engaged, tracking (cond 3)", and the sound
+// without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns").
+std::string robotLine(const RobotLoopStatus& s);
+std::string audioLine(const audio::AudioSupervisor* audio);
+
 // The reprojection rotation in the camera's optical frame (x right, y down, z forward):
 // ray_captured = delta_R * ray_desired, from the camera tool orientations (docs/frames.md axes)
 // the head asks for now and the camera had at capture.

@@ -49,6 +49,7 @@ RobotLoop::~RobotLoop() {
   thread_.join();
   std::lock_guard lock(link_mutex_);
   link_.hold();
+  spdlog::info("robot loop stopped: robot commanded to hold");
 }
 
 void RobotLoop::emergencyStop(core::TimestampNs event_ns) {

@@ -40,6 +40,9 @@ struct RunHooks {
   // Every `readback_every` frames (0: never), the displayed image as read back from GL.
   int readback_every = 0;
   std::function<void(const renderer::RgbImage&, const FrameRecord&)> on_readback;
+  // display.mode = "openxr": the HUD panel as read back from its swapchain image each time it
+  // is redrawn (5 Hz), before the runtime gets it for the quad layer.
+  std::function<void(const renderer::RgbImage&)> on_hud_readback;
 };
 
 // `tuning_file`: where the HUD's S key saves the live lens tuning (the --config file); none:

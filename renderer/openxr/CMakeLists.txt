@@ -3,7 +3,7 @@ if(NOT OPENXR_FOUND)
   message(FATAL_ERROR "PERISCOPE_WITH_OPENXR=ON but the OpenXR loader (pkg-config openxr) is "
                       "missing: install libopenxr-dev, or configure with -DPERISCOPE_WITH_OPENXR=OFF")
 endif()
-add_library(periscope_renderer_openxr src/xr_display.cpp src/xr_eye_mapping.cpp)
+add_library(periscope_renderer_openxr src/xr_display.cpp src/xr_eye_mapping.cpp src/xr_hud_quad.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
 target_include_directories(periscope_renderer_openxr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_renderer_openxr

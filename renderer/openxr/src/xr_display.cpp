@@ -158,6 +158,10 @@ struct XrDisplay::Handles {
   std::vector<XrSwapchainImageOpenGLKHR> images;
   std::vector<GLuint> fbos;
   std::uint32_t image_index = 0;
+  XrSwapchain hud_swapchain = XR_NULL_HANDLE;
+  std::vector<XrSwapchainImageOpenGLKHR> hud_images;
+  std::vector<GLuint> hud_fbos;
+  std::uint32_t hud_index = 0;
   XrTime frame_display_time = 0;  // of the frame between xrBeginFrame and xrEndFrame
   PFN_xrConvertTimespecTimeToTimeKHR to_xr_time = nullptr;
   PFN_xrConvertTimeToTimespecTimeKHR from_xr_time = nullptr;
@@ -313,40 +317,63 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     }
   }
   if (format == 0) return core::Error{"OpenXR runtime offers neither GL_SRGB8_ALPHA8 nor GL_RGBA8"};
-  auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
-  swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
-  swci.format = format;
-  swci.sampleCount = 1;
-  swci.width = static_cast<std::uint32_t>(2 * d->eye_w_px_);
-  swci.height = static_cast<std::uint32_t>(d->eye_h_px_);
-  swci.faceCount = 1;
-  swci.arraySize = 1;
-  swci.mipCount = 1;
-  if (XrResult r = xrCreateSwapchain(h.session, &swci, &h.swapchain); XR_FAILED(r))
-    return core::Error{xrCallError("xrCreateSwapchain", r)};
-  std::uint32_t n_images = 0;
-  xrEnumerateSwapchainImages(h.swapchain, 0, &n_images, nullptr);
-  h.images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
-  if (XrResult r = xrEnumerateSwapchainImages(
-          h.swapchain, n_images, &n_images,
-          reinterpret_cast<XrSwapchainImageBaseHeader*>(h.images.data()));
-      XR_FAILED(r))
-    return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
-  gl.makeCurrent();
-  h.fbos.assign(n_images, 0);
-  glGenFramebuffers(static_cast<GLsizei>(n_images), h.fbos.data());
-  for (std::uint32_t i = 0; i < n_images; ++i) {
-    glBindFramebuffer(GL_FRAMEBUFFER, h.fbos[i]);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, h.images[i].image,
-                           0);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      return core::Error{"OpenXR swapchain image " + std::to_string(i) +
-                         " is not a complete GL framebuffer"};
+  // One swapchain and a framebuffer for each of its images.
+  const auto make_swapchain = [&](int w, int hgt, const char* what, XrSwapchain& chain,
+                                  std::vector<XrSwapchainImageOpenGLKHR>& images,
+                                  std::vector<GLuint>& fbos) -> core::Status {
+    auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
+    swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
+    swci.format = format;
+    swci.sampleCount = 1;
+    swci.width = static_cast<std::uint32_t>(w);
+    swci.height = static_cast<std::uint32_t>(hgt);
+    swci.faceCount = 1;
+    swci.arraySize = 1;
+    swci.mipCount = 1;
+    if (XrResult r = xrCreateSwapchain(h.session, &swci, &chain); XR_FAILED(r))
+      return core::Error{xrCallError((std::string("xrCreateSwapchain(") + what + ")").c_str(), r)};
+    std::uint32_t n_images = 0;
+    xrEnumerateSwapchainImages(chain, 0, &n_images, nullptr);
+    images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
+    if (XrResult r =
+            xrEnumerateSwapchainImages(chain, n_images, &n_images,
+                                       reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
+        XR_FAILED(r))
+      return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
+    gl.makeCurrent();
+    fbos.assign(n_images, 0);
+    glGenFramebuffers(static_cast<GLsizei>(n_images), fbos.data());
+    for (std::uint32_t i = 0; i < n_images; ++i) {
+      glBindFramebuffer(GL_FRAMEBUFFER, fbos[i]);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, images[i].image,
+                             0);
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return core::Error{std::string("OpenXR ") + what + " swapchain image " +
+                           std::to_string(i) + " is not a complete GL framebuffer"};
+    }
+    return {};
+  };
+  if (auto st = make_swapchain(2 * d->eye_w_px_, d->eye_h_px_, "eyes", h.swapchain, h.images,
+                               h.fbos);
+      !st)
+    return st.error();
+  const auto n_images = h.images.size();
+  if (options.hud_width_px > 0 && options.hud_height_px > 0) {
+    if (auto st = make_swapchain(options.hud_width_px, options.hud_height_px, "HUD",
+                                 h.hud_swapchain, h.hud_images, h.hud_fbos);
+        !st)
+      return st.error();
+    d->hud_w_px_ = options.hud_width_px;
+    d->hud_h_px_ = options.hud_height_px;
+    d->hud_quad_ = options.hud_quad;
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  spdlog::info("openxr: {}; swapchain {}x{} ({} images, {}), {} space", d->description_,
+  spdlog::info("openxr: {}; swapchain {}x{} ({} images, {}), {} space{}", d->description_,
                2 * d->eye_w_px_, d->eye_h_px_, n_images,
-               format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space);
+               format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
+               d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
+                                      std::to_string(d->hud_h_px_)
+                                : std::string());
   return d;
 }
 
@@ -369,6 +396,9 @@ XrDisplay::~XrDisplay() {
   }
   h.phase = XrPhase::kIdle;
   if (!h.fbos.empty()) glDeleteFramebuffers(static_cast<GLsizei>(h.fbos.size()), h.fbos.data());
+  if (!h.hud_fbos.empty())
+    glDeleteFramebuffers(static_cast<GLsizei>(h.hud_fbos.size()), h.hud_fbos.data());
+  if (h.hud_swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.hud_swapchain);
   if (h.swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.swapchain);
   if (h.view != XR_NULL_HANDLE) xrDestroySpace(h.view);
   if (h.reference != XR_NULL_HANDLE) xrDestroySpace(h.reference);
@@ -496,18 +526,62 @@ core::Status XrDisplay::beginFrame(XrFrame& frame) {
   return {};
 }
 
-void XrDisplay::readBackEye(int eye, RgbImage& out) {
-  if (!image_acquired_) return;
-  const int w = eye_w_px_, hgt = eye_h_px_;
-  rows_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt) * 4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
+namespace {
+
+// A w x h block of `fbo` from (x0, 0), flipped to row 0 at the top.
+void readBack(GLuint fbo, int x0, int w, int hgt, std::vector<std::uint8_t>& rows, RgbImage& out) {
+  rows.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt) * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(eye * w, 0, w, hgt, GL_RGBA, GL_UNSIGNED_BYTE, rows_.data());
+  glReadPixels(x0, 0, w, hgt, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
   out.resize(w, hgt);
   for (int y = 0; y < hgt; ++y) {
-    const std::uint8_t* src = rows_.data() + static_cast<std::size_t>(hgt - 1 - y) * w * 4;
+    const std::uint8_t* src = rows.data() + static_cast<std::size_t>(hgt - 1 - y) * w * 4;
     for (int x = 0; x < w; ++x) std::memcpy(out.at(x, y), src + x * 4, 3);
   }
+}
+
+}  // namespace
+
+void XrDisplay::readBackEye(int eye, RgbImage& out) {
+  if (!image_acquired_) return;
+  readBack(xr_->fbos[xr_->image_index], eye * eye_w_px_, eye_w_px_, eye_h_px_, rows_, out);
+}
+
+core::Status XrDisplay::beginHud() {
+  Handles& h = *xr_;
+  if (!hasHud() || hud_acquired_) return core::Error{"openxr: no HUD swapchain, or it is acquired"};
+  auto ai = xrStruct<XrSwapchainImageAcquireInfo>(XR_TYPE_SWAPCHAIN_IMAGE_ACQUIRE_INFO);
+  if (XrResult r = xrAcquireSwapchainImage(h.hud_swapchain, &ai, &h.hud_index); XR_FAILED(r))
+    return core::Error{xrCallError("xrAcquireSwapchainImage(HUD)", r)};
+  hud_acquired_ = true;
+  auto wait = xrStruct<XrSwapchainImageWaitInfo>(XR_TYPE_SWAPCHAIN_IMAGE_WAIT_INFO);
+  wait.timeout = core::kNsPerS;
+  if (XrResult r = xrWaitSwapchainImage(h.hud_swapchain, &wait);
+      XR_FAILED(r) || r == XR_TIMEOUT_EXPIRED)
+    return core::Error{xrCallError("xrWaitSwapchainImage(HUD)", r)};
+  glBindFramebuffer(GL_FRAMEBUFFER, h.hud_fbos[h.hud_index]);
+  glViewport(0, 0, hud_w_px_, hud_h_px_);
+  return {};
+}
+
+void XrDisplay::readBackHud(RgbImage& out) {
+  if (!hud_acquired_) return;
+  readBack(xr_->hud_fbos[xr_->hud_index], 0, hud_w_px_, hud_h_px_, rows_, out);
+}
+
+core::Status XrDisplay::endHud() {
+  Handles& h = *xr_;
+  if (!hud_acquired_) return {};
+  hud_acquired_ = false;
+  auto ri = xrStruct<XrSwapchainImageReleaseInfo>(XR_TYPE_SWAPCHAIN_IMAGE_RELEASE_INFO);
+  if (XrResult r = xrReleaseSwapchainImage(h.hud_swapchain, &ri); XR_FAILED(r))
+    return core::Error{xrCallError("xrReleaseSwapchainImage(HUD)", r)};
+  hud_released_ = true;
+  // Back to the eyes' image if the frame has one.
+  glBindFramebuffer(GL_FRAMEBUFFER, image_acquired_ ? h.fbos[h.image_index] : 0);
+  glViewport(0, 0, 2 * eye_w_px_, eye_h_px_);
+  return {};
 }
 
 core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeView, 2>& layer_eyes,
@@ -520,11 +594,28 @@ core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeVie
     if (XrResult r = xrReleaseSwapchainImage(h.swapchain, &ri); XR_FAILED(r))
       return core::Error{xrCallError("xrReleaseSwapchainImage", r)};
   }
+  if (hud_acquired_) {
+    if (auto st = endHud(); !st) return st;
+  }
   std::array<XrCompositionLayerProjectionView, 2> pv{};
   auto layer = xrStruct<XrCompositionLayerProjection>(XR_TYPE_COMPOSITION_LAYER_PROJECTION);
+  auto hud = xrStruct<XrCompositionLayerQuad>(XR_TYPE_COMPOSITION_LAYER_QUAD);
   const XrCompositionLayerBaseHeader* layers[] = {
-      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&layer)};
+      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&layer),
+      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&hud)};
   const bool with_layer = frame.should_render && frame.views_valid;
+  const bool with_hud = with_layer && hud_released_;
+  if (with_hud) {
+    // Over the eyes' layer, fixed to the head; its alpha is the panel's translucency.
+    hud.layerFlags = XR_COMPOSITION_LAYER_BLEND_TEXTURE_SOURCE_ALPHA_BIT |
+                     XR_COMPOSITION_LAYER_UNPREMULTIPLIED_ALPHA_BIT;
+    hud.space = h.view;
+    hud.eyeVisibility = XR_EYE_VISIBILITY_BOTH;
+    hud.subImage.swapchain = h.hud_swapchain;
+    hud.subImage.imageRect = {{0, 0}, {hud_w_px_, hud_h_px_}};
+    hud.pose = poseToXr(hud_quad_.pose_in_view);
+    hud.size = {static_cast<float>(hud_quad_.width_m), static_cast<float>(hud_quad_.height_m)};
+  }
   if (with_layer) {
     for (std::size_t e = 0; e < 2; ++e) {
       pv[e].type = XR_TYPE_COMPOSITION_LAYER_PROJECTION_VIEW;
@@ -545,13 +636,14 @@ core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeVie
   auto ei = xrStruct<XrFrameEndInfo>(XR_TYPE_FRAME_END_INFO);
   ei.displayTime = h.frame_display_time;
   ei.environmentBlendMode = XR_ENVIRONMENT_BLEND_MODE_OPAQUE;
-  ei.layerCount = with_layer ? 1 : 0;
+  ei.layerCount = with_layer ? (with_hud ? 2 : 1) : 0;
   ei.layers = with_layer ? layers : nullptr;
   const XrResult r = xrEndFrame(h.session, &ei);
   submit_ns = core::Clock::nowNs();
   if (XR_FAILED(r)) return core::Error{xrCallError("xrEndFrame", r)};
   ++counts_.frames_submitted;
   if (with_layer) ++counts_.frames_rendered;
+  if (with_hud) ++counts_.hud_layers;
   return {};
 }
 

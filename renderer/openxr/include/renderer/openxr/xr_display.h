@@ -24,6 +24,7 @@
 #include "core/result.h"
 #include "renderer/headless_context.h"
 #include "renderer/image.h"
+#include "renderer/openxr/xr_hud_quad.h"
 
 namespace periscope::renderer {
 
@@ -31,6 +32,10 @@ struct XrDisplayOptions {
   std::string reference_space = "local";  // local | stage
   std::string application_name = "Periscope";
   double resolution_scale = 1.0;  // of the runtime's recommended eye image size, (0.05, 4]
+  // The HUD's own swapchain, composited as a quad layer over the eyes' projection layer
+  // (0: no HUD). Its place in the view: `hud_quad`.
+  int hud_width_px = 0, hud_height_px = 0;
+  XrHudQuad hud_quad = defaultHudQuad();
 };
 
 // OpenXR's session states, in life-cycle order.
@@ -68,6 +73,7 @@ struct XrFrameCounts {
   std::uint64_t frames_submitted = 0;  // xrEndFrame returned success
   std::uint64_t frames_rendered = 0;   // with a projection layer (should_render)
   std::uint64_t views_located = 0;     // xrLocateViews gave valid orientations
+  std::uint64_t hud_layers = 0;        // of frames_rendered, those that carried the HUD quad
 };
 
 class XrDisplay {
@@ -110,6 +116,17 @@ class XrDisplay {
   // endFrame of a frame that should render.
   void readBackEye(int eye, RgbImage& out);
 
+  // The HUD panel (when options.hud_width_px > 0): beginHud acquires its next image and binds it
+  // as the draw framebuffer (viewport: the panel); endHud releases it, and from then on every
+  // frame with a projection layer carries the quad with the newest released panel (it need not
+  // be redrawn each frame). Only while running(); readBackHud between the two (row 0 at top).
+  bool hasHud() const { return hud_w_px_ > 0; }
+  core::Status beginHud();
+  void readBackHud(RgbImage& out);
+  core::Status endHud();
+  int hudWidthPx() const { return hud_w_px_; }
+  int hudHeightPx() const { return hud_h_px_; }
+
   int eyeWidthPx() const { return eye_w_px_; }
   int eyeHeightPx() const { return eye_h_px_; }
   const std::string& description() const { return description_; }  // runtime, system
@@ -129,7 +146,11 @@ class XrDisplay {
   bool running_ = false;
   bool exit_requested_ = false;
   bool image_acquired_ = false;
+  bool hud_acquired_ = false;
+  bool hud_released_ = false;  // a panel image exists for the quad layer
   int eye_w_px_ = 0, eye_h_px_ = 0;
+  int hud_w_px_ = 0, hud_h_px_ = 0;
+  XrHudQuad hud_quad_;
   std::string description_;
   XrFrameCounts counts_;
   std::vector<std::uint8_t> rows_;  // read-back staging
