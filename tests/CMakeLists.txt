@@ -212,9 +212,15 @@ if(PERISCOPE_WITH_OPENXR)
       "OpenXR runtime manifest the OpenXR tests run on (empty: those tests skip)")
   find_package(GLEW REQUIRED)
   find_package(OpenGL REQUIRED)
+  set(openxr_test_properties RUN_SERIAL TRUE)
+  if(PERISCOPE_WITH_X11)
+    # The GLX binding's test needs an X server (the others run without one).
+    list(APPEND openxr_test_properties FIXTURES_REQUIRED renderer_xvfb
+         ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+  endif()
   periscope_test(test_openxr SOURCES test_openxr.cpp
     LIBS periscope_app_lib periscope::renderer_openxr GLEW::GLEW OpenGL::GL
-    LABELS "integration;slow" PROPERTIES RUN_SERIAL TRUE)
+    LABELS "integration;slow" PROPERTIES ${openxr_test_properties})
   # The life-cycle faults (sleep, session and instance loss) come from an API layer of ours
   # between the real loader and the runtime (openxr_fault_layer.cpp).
   add_library(periscope_xr_fault_layer MODULE openxr_fault_layer.cpp)
@@ -228,4 +234,5 @@ if(PERISCOPE_WITH_OPENXR)
     PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}"
     PERISCOPE_TEST_XR_FAULT_LAYER_DIR="${xr_fault_layer_dir}")
   add_dependencies(test_openxr periscope periscope_xr_fault_layer)
+
 endif()

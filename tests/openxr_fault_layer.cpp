@@ -9,15 +9,24 @@
 //   PERISCOPE_XR_FAULT_AFTER_FRAMES frames submitted (xrEndFrame success) before it (default 30)
 //   PERISCOPE_XR_SLEEP_MS           how long the headset sleeps (default 1500)
 //   PERISCOPE_XR_FAULT_LOG          a file it appends "<CLOCK_MONOTONIC ns> <what>" lines to
+//   PERISCOPE_XR_FRAME_LOG          a file it writes one line per xrEndFrame to: what the runtime
+//                                   was handed (below)
+// The frame log, per submitted frame: "<ns> <layers> <quads> <turn_deg> <yaw_deg>", where layers
+// is the layer count, quads how many of them are quad layers, and turn_deg / yaw_deg the angle
+// (and its signed part about the view's up axis) from the left eye's pose xrLocateViews gave for
+// that frame to the pose the projection layer's left view was submitted with: the rotation the
+// runtime's own reprojection is asked to apply (0 when the layer names the located view).
 // sleep: VISIBLE -> SYNCHRONIZED -> STOPPING as a runtime does when the headset's proximity
 // sensor goes off; the application's xrEndSession takes it to IDLE (the runtime's session stays
 // running underneath, not submitted to); after the sleep READY, and once the application has
 // begun the session again, SYNCHRONIZED -> VISIBLE -> FOCUSED. loss_pending: the
 // XrEventDataSessionStateChanged to LOSS_PENDING, then XR_ERROR_SESSION_LOST from session calls
 // (the spec's order). session_lost: XR_ERROR_SESSION_LOST from xrWaitFrame with no warning (a
-// runtime that crashed). instance_lost: XrEventDataInstanceLossPending, then XR_ERROR_INSTANCE_LOST.
+// runtime that crashed). instance_lost: XrEventDataInstanceLossPending, then
+// XR_ERROR_INSTANCE_LOST.
 #include <openxr/openxr.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -114,6 +123,8 @@ struct State {
   long after_frames = 30;
   long sleep_ms = 1500;
   std::string log_file;
+  FILE* frame_log = nullptr;
+  XrQuaternionf located_left{0, 0, 0, 1};
   XrSession session = XR_NULL_HANDLE;
   Stage stage = Stage::kNormal;
   long frames = 0;
@@ -198,6 +209,33 @@ State& state() {
   return s;
 }
 
+// The turn from the located left eye a to the submitted left view b: b = a * d; d's angle, and
+// its signed component about the eye's y (up) axis (positive: turned left).
+void logFrame(State& s, const XrFrameEndInfo& info) {
+  int quads = 0;
+  double turn_deg = 0, yaw_deg = 0;
+  for (std::uint32_t i = 0; i < info.layerCount; ++i) {
+    const XrCompositionLayerBaseHeader* l = info.layers[i];
+    if (l->type == XR_TYPE_COMPOSITION_LAYER_QUAD) ++quads;
+    if (l->type != XR_TYPE_COMPOSITION_LAYER_PROJECTION) continue;
+    const auto* p = reinterpret_cast<const XrCompositionLayerProjection*>(l);
+    if (p->viewCount < 1) continue;
+    const XrQuaternionf a = s.located_left, b = p->views[0].pose.orientation;
+    // d = conj(a) * b
+    const double aw = a.w, ax = -a.x, ay = -a.y, az = -a.z;
+    const double dw = aw * b.w - ax * b.x - ay * b.y - az * b.z;
+    const double dx = aw * b.x + ax * b.w + ay * b.z - az * b.y;
+    const double dy = aw * b.y - ax * b.z + ay * b.w + az * b.x;
+    const double dz = aw * b.z + ax * b.y - ay * b.x + az * b.w;
+    const double v = std::sqrt(dx * dx + dy * dy + dz * dz);
+    turn_deg = 2 * std::atan2(v, std::fabs(dw)) * 180 / M_PI;
+    yaw_deg = 2 * std::atan2(dw < 0 ? -dy : dy, std::fabs(dw)) * 180 / M_PI;
+  }
+  std::fprintf(s.frame_log, "%lld %u %d %.4f %.4f\n", static_cast<long long>(monotonicNs()),
+               info.layerCount, quads, turn_deg, yaw_deg);
+  std::fflush(s.frame_log);
+}
+
 XRAPI_ATTR XrResult XRAPI_CALL faultPollEvent(XrInstance instance, XrEventDataBuffer* out) {
   State& s = state();
   std::unique_lock lock(s.mutex);
@@ -260,6 +298,7 @@ XRAPI_ATTR XrResult XRAPI_CALL faultEndFrame(XrSession session, const XrFrameEnd
   if (XR_SUCCEEDED(r)) {
     std::lock_guard lock(s.mutex);
     s.onFrameSubmitted();
+    if (s.frame_log) logFrame(s, *info);
   }
   return r;
 }
@@ -272,7 +311,12 @@ XRAPI_ATTR XrResult XRAPI_CALL faultLocateViews(XrSession session, const XrViewL
     std::lock_guard lock(s.mutex);
     if (XrResult r = s.sessionFault(); r != XR_SUCCESS) return r;
   }
-  return s.locate_views(session, info, state_out, capacity, count, views);
+  const XrResult r = s.locate_views(session, info, state_out, capacity, count, views);
+  if (XR_SUCCEEDED(r) && views && capacity > 0 && *count > 0) {
+    std::lock_guard lock(s.mutex);
+    s.located_left = views[0].pose.orientation;
+  }
+  return r;
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL faultLocateSpace(XrSpace space, XrSpace base, XrTime time,
@@ -383,6 +427,20 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
                                                            XrInstance* instance) {
   if (!layer_info || !layer_info->nextInfo) return XR_ERROR_INITIALIZATION_FAILED;
   State& s = state();
+  {
+    // A new instance starts the script afresh (the loader keeps the library loaded).
+    std::lock_guard lock(s.mutex);
+    if (s.frame_log) std::fclose(s.frame_log);
+    s.frame_log = nullptr;
+    s.session = XR_NULL_HANDLE;
+    s.stage = Stage::kNormal;
+    s.frames = 0;
+    s.fired = false;
+    s.asleep_since_ns = 0;
+    s.woke_session_begun = false;
+    s.events.clear();
+    s.instance_event_delivered = false;
+  }
   s.next_gipa = layer_info->nextInfo->nextGetInstanceProcAddr;
   XrApiLayerCreateInfo down = *layer_info;
   down.nextInfo = layer_info->nextInfo->next;
@@ -398,8 +456,8 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
   resolve(*instance, "xrEndSession", s.end_session);
   resolve(*instance, "xrRequestExitSession", s.request_exit);
   resolve(*instance, "xrCreateSession", s.create_session);
-  const std::string fault = std::getenv("PERISCOPE_XR_FAULT") ? std::getenv("PERISCOPE_XR_FAULT")
-                                                              : "";
+  const std::string fault =
+      std::getenv("PERISCOPE_XR_FAULT") ? std::getenv("PERISCOPE_XR_FAULT") : "";
   s.fault = fault == "sleep"           ? Fault::kSleep
             : fault == "loss_pending"  ? Fault::kLossPending
             : fault == "session_lost"  ? Fault::kSessionLost
@@ -408,6 +466,8 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
   s.after_frames = envNumber("PERISCOPE_XR_FAULT_AFTER_FRAMES", 30);
   s.sleep_ms = envNumber("PERISCOPE_XR_SLEEP_MS", 1500);
   if (const char* f = std::getenv("PERISCOPE_XR_FAULT_LOG")) s.log_file = f;
+  if (const char* f = std::getenv("PERISCOPE_XR_FRAME_LOG"); f && *f && !s.frame_log)
+    s.frame_log = std::fopen(f, "w");
   s.log(("layer " + fault).c_str());
   return r;
 }
@@ -415,8 +475,8 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
 }  // namespace
 
 extern "C" __attribute__((visibility("default"))) XrResult XRAPI_CALL
-xrNegotiateLoaderApiLayerInterface(const XrNegotiateLoaderInfo* loader_info,
-                                   const char* layer_name, XrNegotiateApiLayerRequest* request) {
+xrNegotiateLoaderApiLayerInterface(const XrNegotiateLoaderInfo* loader_info, const char* layer_name,
+                                   XrNegotiateApiLayerRequest* request) {
   if (!loader_info || !request || (layer_name && std::strcmp(layer_name, kLayerName) != 0))
     return XR_ERROR_INITIALIZATION_FAILED;
   if (loader_info->structType != XR_LOADER_INTERFACE_STRUCT_LOADER_INFO ||

@@ -4,7 +4,6 @@
 // `periscope run --display openxr` end to end.
 #include <GL/glew.h>
 #include <gtest/gtest.h>
-
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
 
@@ -122,8 +121,7 @@ TEST(OpenXrHudQuad, PlacementFacesTheEyesAndTheTextIsReadable) {
   auto gl = renderer::HeadlessContext::create();
   ASSERT_TRUE(gl.ok()) << gl.error().message;
   (*gl)->makeCurrent();
-  auto panel =
-      renderer::HudPanel::create(renderer::kHudPanelWidthPx, renderer::kHudPanelHeightPx);
+  auto panel = renderer::HudPanel::create(renderer::kHudPanelWidthPx, renderer::kHudPanelHeightPx);
   ASSERT_TRUE(panel.ok()) << panel.error().message;
   const double glyph_deg = (*panel)->glyphHeightPx() / px_per_deg;
   EXPECT_GT(glyph_deg, 0.8);
@@ -421,49 +419,117 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   }
 }
 
-// An injected head rotation turns the view: a yaw from a pose log (the arm held, so the camera
-// stays put) moves the frame code in the eye image to the right, as a left turn must.
-TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
-  REQUIRE_RUNTIME();
-  const auto dir = freshDir("yaw");
+// Seen with Debian's loader (1.0.20): a process that already made an instance without the API
+// layer does not load it for a later one, so a test that needs it must make the first instance
+// of its process (ctest runs each test on its own).
+constexpr const char* kLayerNotLoaded =
+    "the API layer did not load: this process made an OpenXR instance without it before; run "
+    "this test on its own (ctest does, or --gtest_filter)";
+
+// One run with a 6 deg head yaw from a pose log (the arm held, so the camera stays put): where
+// the frame code sits in the left eye's swapchain image before and after the turn, and — from
+// the recording API layer between the loader and the runtime — the turn from the located left
+// eye to the pose the projection layer was submitted with, on the first and last frames.
+struct YawRun {
+  std::vector<double> before_x, after_x;
+  double correction_after = 0;
+  std::vector<double> turn_first_deg, turn_last_deg, yaw_last_deg;
+  double shift_px() const { return after_x.back() - before_x.front(); }
+};
+
+YawRun runWithInjectedYaw(const std::string& name, const std::string& layer_mode) {
+  YawRun out;
+  const auto dir = freshDir(name);
   const auto log = dir / "head.txt";
   {
-    // 0 deg for 1.5 s, then 6 deg to the left (about HMD +y), held; thesis format (q1 = w).
+    // 0 deg for 2.5 s (the runtime's start takes a while on a loaded machine), then 6 deg to
+    // the left (about HMD +y), held; thesis format (q1 = w).
     std::ofstream f(log);
     const double half = core::degToRad(6.0) / 2;
-    for (int i = 0; i <= 600; ++i) {
+    for (int i = 0; i <= 700; ++i) {
       const double t = i * 0.01;
-      const bool turned = t >= 1.5;
+      const bool turned = t >= 2.5;
       f << t << " 0 0 0 " << (turned ? std::cos(half) : 1.0) << " 0 "
         << (turned ? std::sin(half) : 0.0) << " 0\n";
     }
   }
-  app::AppConfig cfg =
-      openXrConfig(dir, {"pose.source=log", "pose.log_file=\"" + log.string() + "\"",
-                         "run.seconds=3.5", "run.prediction=false"});
+  const ScopedEnv layer_path("XR_API_LAYER_PATH", PERISCOPE_TEST_XR_FAULT_LAYER_DIR);
+  const ScopedEnv layer_on("XR_ENABLE_API_LAYERS", "XR_APILAYER_PERISCOPE_fault");
+  const ScopedEnv frame_log("PERISCOPE_XR_FRAME_LOG", (dir / "frames_submitted.log").string());
+  app::AppConfig cfg = openXrConfig(
+      dir, {"pose.source=log", "pose.log_file=\"" + log.string() + "\"", "run.seconds=4.5",
+            "run.prediction=false", "display.openxr_layer=" + layer_mode});
   app::run::RunHooks hooks;
   hooks.readback_every = 4;
-  std::vector<double> before_x, after_x;
-  double correction_after = 0;
   hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
                             static_cast<std::size_t>(img.width_px) * 3, 3};
     for (const auto& found : capture::findFrameCodes(view)) {
-      if (rec.correction_deg < 0.5) before_x.push_back(found.center_x_px);
+      if (rec.correction_deg < 0.5) out.before_x.push_back(found.center_x_px);
       if (rec.correction_deg > 5.5) {
-        after_x.push_back(found.center_x_px);
-        correction_after = rec.correction_deg;
+        out.after_x.push_back(found.center_x_px);
+        out.correction_after = rec.correction_deg;
       }
     }
   };
   auto summary = app::run::runPeriscope(cfg, hooks);
-  ASSERT_TRUE(summary.ok()) << summary.error().message;
-  ASSERT_FALSE(before_x.empty()) << "no frame code before the turn";
-  ASSERT_FALSE(after_x.empty()) << "no frame code after the turn";
-  EXPECT_NEAR(correction_after, 6.0, 0.5);
+  EXPECT_TRUE(summary.ok()) << summary.error().message;
+  std::ifstream in(dir / "frames_submitted.log");
+  EXPECT_TRUE(in) << kLayerNotLoaded;
+  std::vector<std::pair<double, double>> layered;  // turn, yaw of frames with a layer
+  long long ns = 0;
+  int layers = 0, quads = 0;
+  double turn = 0, yaw = 0;
+  while (in >> ns >> layers >> quads >> turn >> yaw)
+    if (layers > 0) layered.emplace_back(turn, yaw);
+  for (std::size_t i = 0; i < layered.size(); ++i) {
+    if (i < 5) out.turn_first_deg.push_back(layered[i].first);
+    if (i + 5 >= layered.size()) {
+      out.turn_last_deg.push_back(layered[i].first);
+      out.yaw_last_deg.push_back(layered[i].second);
+    }
+  }
+  return out;
+}
+
+// An injected head rotation turns the view: the frame code in the eye image moves to the right,
+// as a left turn must, and the runtime is handed the view it located (nothing left to correct).
+TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
+  REQUIRE_RUNTIME();
+  const YawRun r = runWithInjectedYaw("yaw", "reprojected");
+  ASSERT_FALSE(r.before_x.empty()) << "no frame code before the turn";
+  ASSERT_FALSE(r.after_x.empty()) << "no frame code after the turn";
+  EXPECT_NEAR(r.correction_after, 6.0, 0.5);
   // Turning left brings what was straight ahead to the right of the view (6 deg is tens of px).
-  EXPECT_GT(after_x.back() - before_x.front(), 5.0)
-      << "before " << before_x.front() << " px, after " << after_x.back() << " px";
+  EXPECT_GT(r.shift_px(), 5.0) << "before " << r.before_x.front() << " px, after "
+                               << r.after_x.back() << " px";
+  ASSERT_EQ(r.turn_last_deg.size(), 5u) << "the recording layer saw no frames";
+  for (double t : r.turn_last_deg) EXPECT_LT(t, 0.05) << "the layer is not the located view";
+  std::printf(
+      "reprojected: frame code moved %.1f px for the 6 deg turn; layer vs located view "
+      "%.3f deg\n",
+      r.shift_px(), r.turn_last_deg.back());
+}
+
+// The alternative layer: the frame drawn as captured (the code stays where it was) and the
+// layer's pose turned by the correction instead, so a runtime that reprojects rotation shows
+// the same picture as the reprojected layer.
+TEST(OpenXrRun, CapturePoseLayerHandsTheTurnToTheRuntime) {
+  REQUIRE_RUNTIME();
+  const YawRun r = runWithInjectedYaw("yaw_capture", "capture_pose");
+  ASSERT_FALSE(r.before_x.empty()) << "no frame code before the turn";
+  ASSERT_FALSE(r.after_x.empty()) << "no frame code after the turn";
+  EXPECT_NEAR(r.correction_after, 6.0, 0.5);
+  EXPECT_LT(std::abs(r.shift_px()), 2.0) << "the image was rotated: before " << r.before_x.front()
+                                         << " px, after " << r.after_x.back() << " px";
+  ASSERT_EQ(r.turn_last_deg.size(), 5u) << "the recording layer saw no frames";
+  for (double t : r.turn_first_deg) EXPECT_LT(t, 0.5) << "a turn before the head turned";
+  for (std::size_t i = 0; i < r.turn_last_deg.size(); ++i) {
+    EXPECT_NEAR(r.turn_last_deg[i], 6.0, 0.5) << "the layer's pose does not carry the turn";
+    EXPECT_LT(r.yaw_last_deg[i], -5.5) << "not a yaw to the right (where the camera still looks)";
+  }
+  std::printf("capture_pose: frame code moved %.1f px; layer vs located view %.3f deg (yaw %.3f)\n",
+              r.shift_px(), r.turn_last_deg.back(), r.yaw_last_deg.back());
 }
 
 // Every log line of the code under test, for what only the log says (counts at exit, states).
@@ -515,14 +581,18 @@ std::vector<int> textBands(const renderer::RgbImage& img) {
 TEST(OpenXrRun, HudPanelIsInItsSwapchainAndSubmittedAsAQuadLayer) {
   REQUIRE_RUNTIME();
   const auto dir = freshDir("hud");
-  app::AppConfig cfg = openXrConfig(dir, {"run.hud=true", "run.seconds=3.5"});
-  LogCapture log;
+  app::AppConfig cfg = openXrConfig(dir, {"run.hud=true", "run.seconds=4"});
+  const ScopedEnv layer_path("XR_API_LAYER_PATH", PERISCOPE_TEST_XR_FAULT_LAYER_DIR);
+  const ScopedEnv layer_on("XR_ENABLE_API_LAYERS", "XR_APILAYER_PERISCOPE_fault");
+  const ScopedEnv frame_log("PERISCOPE_XR_FRAME_LOG", (dir / "frames_submitted.log").string());
   app::run::RunHooks hooks;
   std::vector<renderer::RgbImage> panels;
   std::vector<bool> engaged_at;
   bool engage_sent = false;
+  core::TimestampNs first_frame_ns = 0;
   hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
-    if (!engage_sent && rec.display_index >= 25) {
+    if (first_frame_ns == 0) first_frame_ns = rec.swap_ns;
+    if (!engage_sent && rec.swap_ns - first_frame_ns > core::msToNs(1500)) {
       c.command(app::run::OperatorCommand::kEngage);
       engage_sent = true;
     }
@@ -558,16 +628,58 @@ TEST(OpenXrRun, HudPanelIsInItsSwapchainAndSubmittedAsAQuadLayer) {
   ASSERT_LT(after + 1, panels.size()) << "no panel after the engage";
   EXPECT_GT(differing(panels[after > 0 ? after - 1 : 0], panels.back()), 200);
 
-  // From the run's own count at exit: "... N with a layer, M with the HUD quad ...".
-  const std::string text = log.text();
-  const auto at = text.find(" with a layer, ");
-  ASSERT_NE(at, std::string::npos) << text;
-  const auto layer_start = text.rfind('(', at);
-  const long with_layer = std::strtol(text.c_str() + layer_start + 1, nullptr, 10);
-  const long with_hud = std::strtol(text.c_str() + at + std::strlen(" with a layer, "), nullptr, 10);
+  // What the runtime was handed (the recording layer between the loader and the runtime):
+  // every frame with the eyes' layer also carried the quad.
+  std::ifstream in(dir / "frames_submitted.log");
+  ASSERT_TRUE(in) << kLayerNotLoaded;
+  long long ns = 0;
+  int layers = 0, quads = 0, with_layer = 0, with_hud = 0;
+  double turn = 0, yaw = 0;
+  while (in >> ns >> layers >> quads >> turn >> yaw) {
+    if (layers == 0) continue;
+    ++with_layer;
+    if (layers == 2 && quads == 1) ++with_hud;
+  }
   EXPECT_GT(with_layer, 10);
-  EXPECT_GE(with_hud * 10, with_layer * 9) << "the HUD quad missing from frames: " << with_hud
-                                           << " of " << with_layer;
+  EXPECT_GE(with_hud * 10, with_layer * 9)
+      << "the HUD quad missing from frames: " << with_hud << " of " << with_layer;
+}
+
+// XR_KHR_opengl_enable's Xlib binding: the session on a GLX window's context (Xvfb here), the
+// same loop, frames submitted and the frame code in the swapchain image; the window mirrors it.
+TEST(OpenXrRun, GlxWindowBindingRunsTheSameLoop) {
+  REQUIRE_RUNTIME();
+  if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no X display (ctest starts an Xvfb)";
+  const auto dir = freshDir("glx");
+  app::AppConfig cfg =
+      openXrConfig(dir, {"display.openxr_graphics=glx", "run.seconds=3", "pose.source=openxr",
+                         "run.engage_at_start=true", "display.window_width_px=640"});
+  LogCapture log;
+  app::run::RunHooks hooks;
+  hooks.readback_every = 3;
+  int decoded = 0, mismatches = 0, readbacks = 0;
+  std::int64_t frames = 0, failed = 0;
+  hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
+    if (rec.camera_seq_index < 0) return;
+    if (++readbacks == 3) writePpm(dir / "left_eye.ppm", img);
+    capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
+                            static_cast<std::size_t>(img.width_px) * 3, 3};
+    for (const auto& found : capture::findFrameCodes(view)) {
+      ++decoded;
+      if (found.code.capture_ns != rec.capture_ns) ++mismatches;
+    }
+  };
+  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl&) {
+    ++frames;
+    if (rec.missed_vsync) ++failed;
+  };
+  auto summary = app::run::runPeriscope(cfg, hooks);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  EXPECT_NE(log.text().find("OpenGL on a GLX window"), std::string::npos) << log.text();
+  EXPECT_GT(frames, 10);
+  EXPECT_LE(failed * 10, frames) << "more than 10 % of xrEndFrame calls failed";
+  EXPECT_GT(decoded, 0) << "no frame code in the left eye's swapchain image";
+  EXPECT_EQ(mismatches, 0);
 }
 
 // ---- The life-cycle, driven through an API layer between the loader and the runtime ----
@@ -604,9 +716,8 @@ TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
   REQUIRE_RUNTIME();
   const auto dir = freshDir("sleep");
   const FaultLayer layer("sleep", dir / "fault.log", 25, 1500);
-  app::AppConfig cfg =
-      openXrConfig(dir, {"pose.source=synthetic", "run.engage_at_start=true", "run.seconds=6",
-                         "display.openxr_resolution_scale=0.5"});
+  app::AppConfig cfg = openXrConfig(dir, {"pose.source=synthetic", "run.engage_at_start=true",
+                                          "run.seconds=6", "display.openxr_resolution_scale=0.5"});
   LogCapture log;
   struct Seen {
     core::TimestampNs swap_ns;
@@ -621,6 +732,7 @@ TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
   auto summary = app::run::runPeriscope(cfg, hooks);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   const auto steps = faultSteps(dir / "fault.log");
+  ASSERT_TRUE(steps.count("layer sleep")) << kLayerNotLoaded;
   ASSERT_TRUE(steps.count("asleep") && steps.count("ended") && steps.count("begun_again") &&
               steps.count("awake"))
       << "the layer did not go through sleep and wake";
@@ -720,7 +832,9 @@ TEST(OpenXrLifecycle, SigtermMidSessionEndsTheSessionTidily) {
   const auto dir = freshDir("sigterm");
   const core::TimestampNs start_ns = core::Clock::nowNs();
   const auto r = test::runCommand(
-      "timeout --preserve-status -s TERM 4 " + std::string(PERISCOPE_EXE) +
+      // --foreground: one SIGTERM, to periscope only (without it timeout signals its whole
+      // process group as well, and a second SIGTERM is periscope's "kill me now").
+      "timeout --foreground --preserve-status -s TERM 5 " + std::string(PERISCOPE_EXE) +
       " --set telemetry.directory=\"" + dir.string() +
       "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
       "run --display openxr --headless --seconds 60 --engage");
@@ -732,8 +846,7 @@ TEST(OpenXrLifecycle, SigtermMidSessionEndsTheSessionTidily) {
   EXPECT_NE(stopping, std::string::npos) << r.out;
   EXPECT_NE(r.out.find("session EXITING", stopping), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("periscope run: "), std::string::npos) << "no summary";
-  EXPECT_NE(r.out.find("robot loop stopped: robot commanded to hold"), std::string::npos)
-      << r.out;
+  EXPECT_NE(r.out.find("robot loop stopped: robot commanded to hold"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("[error]"), std::string::npos) << r.out;
 }
 

@@ -17,6 +17,7 @@
 #include "renderer/lens_model.h"
 #include "renderer/openxr/xr_display.h"
 #include "renderer/openxr/xr_eye_mapping.h"
+#include "renderer/window.h"
 #include "robotlink/head_mapping.h"
 #include "robotlink/pose_predictor.h"
 
@@ -66,9 +67,30 @@ bool sameFov(const renderer::XrEyeView& a, const renderer::XrEyeView& b) {
 core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const AppConfig& cfg = p.config;
   const RunConfig& rc = cfg.run;
-  auto gl = renderer::HeadlessContext::create();
-  if (!gl) return gl.error();
-  (*gl)->makeCurrent();
+  // The session's GL context: headless EGL, or a GLX window that mirrors both eyes.
+  std::unique_ptr<renderer::HeadlessContext> headless;
+  std::unique_ptr<renderer::Window> mirror;
+  renderer::XrGlContext gl_context;
+  if (cfg.display.openxr_graphics == "glx") {
+    renderer::WindowOptions wo;
+    wo.width_px = cfg.display.window_width_px;
+    wo.height_px = cfg.display.window_width_px / 2;  // both eyes side by side, square each
+    wo.vsync = false;  // the runtime paces the frames (xrWaitFrame), not the desktop
+    wo.title = "Periscope (OpenXR mirror)";
+    auto w = renderer::Window::open(wo);
+    if (!w)
+      return core::Error{"openxr with display.openxr_graphics = \"glx\": " + w.error().message};
+    mirror = std::move(*w);
+    auto c = renderer::xrGlContext(*mirror);
+    if (!c) return c.error();
+    gl_context = *c;
+  } else {
+    auto gl = renderer::HeadlessContext::create();
+    if (!gl) return gl.error();
+    headless = std::move(*gl);
+    headless->makeCurrent();
+    gl_context = renderer::xrGlContext(*headless);
+  }
   renderer::XrDisplayOptions xo;
   xo.reference_space = cfg.display.openxr_space;
   xo.resolution_scale = cfg.display.openxr_resolution_scale;
@@ -76,7 +98,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
     xo.hud_width_px = renderer::kHudPanelWidthPx;
     xo.hud_height_px = renderer::kHudPanelHeightPx;
   }
-  auto xr_made = renderer::XrDisplay::create(xo, **gl);
+  auto xr_made = renderer::XrDisplay::create(xo, gl_context);
   if (!xr_made) return xr_made.error();
   renderer::XrDisplay& xr = **xr_made;
   // The HUD: status text on a panel the runtime composites as a quad layer over the eyes.
@@ -250,18 +272,18 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       lines[3] = fmt::format("VIEW: {} layer, reprojection {}, correction {:.1f} deg",
                              capture_pose_layer ? "capture-pose" : "reprojected",
                              control.reprojection_ ? "on" : "OFF", rec.correction_deg);
-      lines[4] = fmt::format("LATENCY: glass-to-glass {}, motion-to-photon {}",
-                             ms(have_frame, xf.predicted_display_ns - frame.capture_ns),
-                             ms(rec.pose_sample_ns != 0,
-                                xf.predicted_display_ns - rec.pose_sample_ns));
+      lines[4] =
+          fmt::format("LATENCY: glass-to-glass {}, motion-to-photon {}",
+                      ms(have_frame, xf.predicted_display_ns - frame.capture_ns),
+                      ms(rec.pose_sample_ns != 0, xf.predicted_display_ns - rec.pose_sample_ns));
       lines[5] = fmt::format("OPENXR: {}, display period {:.1f} ms, {} frames submitted",
                              renderer::xrPhaseName(xr.phase()),
                              core::nsToMs(xf.predicted_period_ns), xr.counts().frames_submitted);
-      lines[6] = rs.head_samples == 0
-                     ? "POSE: " + p.robot_loop.poseSourceName() + ", no samples yet"
-                     : fmt::format("POSE: {}, last sample {:.0f} ms ago",
-                                   p.robot_loop.poseSourceName(),
-                                   core::nsToMs(now_ns - rs.last_head_ns));
+      lines[6] =
+          rs.head_samples == 0
+              ? "POSE: " + p.robot_loop.poseSourceName() + ", no samples yet"
+              : fmt::format("POSE: {}, last sample {:.0f} ms ago", p.robot_loop.poseSourceName(),
+                            core::nsToMs(now_ns - rs.last_head_ns));
       lines[7] = "AUDIO: " + audioLine(p.audio);
       for (std::size_t i = 0; i < lines.size(); ++i) line_views[i] = lines[i];
       if (auto hst = xr.beginHud(); hst) {
@@ -304,6 +326,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
         xr.readBackEye(0, readback);
         read_back = true;
       }
+      if (mirror) xr.mirrorTo(mirror->framebufferWidthPx(), mirror->framebufferHeightPx());
     }
     core::TimestampNs submit_ns = 0;
     if (auto est = xr.endFrame(xf, layer_eyes, submit_ns); !est) {
@@ -311,6 +334,12 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       rec.missed_vsync = true;
       if (est.error().message != last_submit_error) spdlog::error("{}", est.error().message);
       last_submit_error = est.error().message;
+    }
+    if (mirror) {
+      // The desktop's copy: not vsync'd, so it never holds up the runtime's pacing.
+      renderer::FrameTiming mirror_timing;
+      mirror->swap(mirror_timing);
+      if (mirror->pollClose()) control.quit_ = true;
     }
     if (gpu) gpu->pollGpuTiming();
     rec.upload_ms = timing->upload_ms;

@@ -3,11 +3,13 @@ if(NOT OPENXR_FOUND)
   message(FATAL_ERROR "PERISCOPE_WITH_OPENXR=ON but the OpenXR loader (pkg-config openxr) is "
                       "missing: install libopenxr-dev, or configure with -DPERISCOPE_WITH_OPENXR=OFF")
 endif()
+find_package(OpenGL REQUIRED COMPONENTS GLX)
 add_library(periscope_renderer_openxr src/xr_display.cpp src/xr_eye_mapping.cpp src/xr_hud_quad.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
 target_include_directories(periscope_renderer_openxr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(periscope_renderer_openxr
   PUBLIC periscope::renderer periscope::core
-  PRIVATE PkgConfig::OPENXR OpenGL::EGL OpenGL::OpenGL GLEW::GLEW spdlog::spdlog)
+  PRIVATE PkgConfig::OPENXR OpenGL::EGL OpenGL::OpenGL OpenGL::GLX GLEW::GLEW PkgConfig::GLFW3
+          X11 spdlog::spdlog)
 target_compile_definitions(periscope_renderer_openxr PUBLIC PERISCOPE_WITH_OPENXR=1)
 periscope_warnings(periscope_renderer_openxr)

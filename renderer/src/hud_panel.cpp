@@ -42,7 +42,9 @@ HudPanel::~HudPanel() {
   ImGui::DestroyContext();
 }
 
-float HudPanel::glyphHeightPx() const { return 13.0f * fontScale(height_px_); }
+float HudPanel::glyphHeightPx() const {
+  return 13.0f * fontScale(height_px_);
+}
 
 void HudPanel::draw(std::span<const std::string_view> lines) {
   glViewport(0, 0, width_px_, height_px_);

@@ -22,6 +22,10 @@ void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
            "runtime reprojects");
   b.value("openxr_resolution_scale", c.openxr_resolution_scale, {0.1, 4.0},
           "OpenXR: eye image size as a fraction of the runtime's recommended size");
+  b.choice("openxr_graphics", c.openxr_graphics, {"egl", "glx"},
+           "OpenXR: the session's OpenGL context: egl = headless, no display server "
+           "(XR_MNDX_egl_enable); glx = a window on X11 that mirrors the eyes "
+           "(XR_KHR_opengl_enable)");
 }
 
 void bindHmdConfig(core::ConfigBinder& b, HmdConfig& c) {

@@ -23,6 +23,7 @@ struct DisplayConfig {
   std::string openxr_space = "local";  // local | stage
   std::string openxr_layer = "reprojected";  // reprojected | capture_pose
   double openxr_resolution_scale = 1.0;      // of the runtime's recommended eye size
+  std::string openxr_graphics = "egl";       // egl (headless) | glx (a mirror window on X11)
 };
 
 struct HmdConfig {

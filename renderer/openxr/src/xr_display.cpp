@@ -4,6 +4,12 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/glew.h>
+#include <GL/glx.h>
+#include <X11/Xlib.h>
+#define GLFW_EXPOSE_NATIVE_X11
+#define GLFW_EXPOSE_NATIVE_GLX
+#include <GLFW/glfw3.h>
+#include <GLFW/glfw3native.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -14,6 +20,7 @@
 #include <vector>
 
 #define XR_USE_PLATFORM_EGL
+#define XR_USE_PLATFORM_XLIB
 #define XR_USE_GRAPHICS_API_OPENGL
 #define XR_USE_TIMESPEC
 #include <openxr/openxr.h>
@@ -21,6 +28,15 @@
 #include <openxr/openxr_reflection.h>
 
 #include "renderer/openxr/xr_result.h"
+
+// Xlib's macros that collide with C++ names (core::Status, ...).
+#undef Status
+#undef None
+#undef Bool
+#undef Success
+#undef Always
+
+#include "renderer/window.h"
 
 namespace periscope::renderer {
 
@@ -184,8 +200,34 @@ struct XrDisplay::Handles {
 
 XrDisplay::XrDisplay() : xr_(std::make_unique<Handles>()) {}
 
+XrGlContext xrGlContext(HeadlessContext& gl) {
+  XrGlContext c;
+  c.api = XrGlContext::Api::kEgl;
+  c.display = gl.eglDisplay();
+  c.config = gl.eglConfig();
+  c.context = gl.eglContext();
+  c.make_current = [&gl] { gl.makeCurrent(); };
+  return c;
+}
+
+core::Result<XrGlContext> xrGlContext(Window& window) {
+  GLFWwindow* w = window.glfwHandle();
+  XrGlContext c;
+  c.api = XrGlContext::Api::kGlx;
+  c.display = glfwGetX11Display();
+  c.context = glfwGetGLXContext(w);
+  c.drawable = glfwGetGLXWindow(w);
+  if (!c.display || !c.context || !c.drawable)
+    return core::Error{
+        "openxr: the GLX binding needs a window on X11 with a GLX context "
+        "(display.openxr_graphics = \"egl\" needs no display server)"};
+  c.make_current = [w] { glfwMakeContextCurrent(w); };
+  return c;
+}
+
 core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
-                                                           HeadlessContext& gl) {
+                                                           const XrGlContext& gl) {
+  const bool egl = gl.api == XrGlContext::Api::kEgl;
   if (options.reference_space != "local" && options.reference_space != "stage")
     return core::Error{"openxr: reference space must be local or stage, not '" +
                        options.reference_space + "'"};
@@ -199,16 +241,18 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   if (XrResult r = xrEnumerateInstanceExtensionProperties(nullptr, n, &n, exts.data());
       XR_FAILED(r))
     return core::Error{xrCallError("xrEnumerateInstanceExtensionProperties", r)};
-  const std::array<const char*, 3> wanted{XR_MNDX_EGL_ENABLE_EXTENSION_NAME,
-                                          XR_KHR_OPENGL_ENABLE_EXTENSION_NAME,
-                                          XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME};
+  std::vector<const char*> wanted{XR_KHR_OPENGL_ENABLE_EXTENSION_NAME,
+                                  XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME};
+  if (egl) wanted.insert(wanted.begin(), XR_MNDX_EGL_ENABLE_EXTENSION_NAME);
   for (const char* w : wanted) {
     if (listed(exts, w)) continue;
     std::string have;
     for (const auto& e : exts) have += std::string(have.empty() ? "" : ", ") + e.extensionName;
-    return core::Error{std::string("OpenXR runtime lacks ") + w +
-                       " (headless OpenGL needs XR_MNDX_egl_enable; the runtime lists: " + have +
-                       ")"};
+    return core::Error{std::string("OpenXR runtime lacks ") + w + " (" +
+                       (egl ? "headless OpenGL needs XR_MNDX_egl_enable; "
+                              "display.openxr_graphics = \"glx\" needs only XR_KHR_opengl_enable"
+                            : "OpenGL on a GLX window needs XR_KHR_opengl_enable") +
+                       "; the runtime lists: " + have + ")"};
   }
 
   std::unique_ptr<XrDisplay> d(new XrDisplay());  // private constructor
@@ -263,17 +307,23 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
                        std::to_string(XR_VERSION_MINOR(req.minApiVersionSupported)) +
                        "; the context is " + std::to_string(major) + "." + std::to_string(minor)};
 
-  auto binding = xrStruct<XrGraphicsBindingEGLMNDX>(XR_TYPE_GRAPHICS_BINDING_EGL_MNDX);
-  binding.getProcAddress = eglGetProcAddress;
-  binding.display = static_cast<EGLDisplay>(gl.eglDisplay());
-  binding.config = static_cast<EGLConfig>(gl.eglConfig());
-  binding.context = static_cast<EGLContext>(gl.eglContext());
+  auto egl_binding = xrStruct<XrGraphicsBindingEGLMNDX>(XR_TYPE_GRAPHICS_BINDING_EGL_MNDX);
+  egl_binding.getProcAddress = eglGetProcAddress;
+  egl_binding.display = static_cast<EGLDisplay>(gl.display);
+  egl_binding.config = static_cast<EGLConfig>(gl.config);
+  egl_binding.context = static_cast<EGLContext>(gl.context);
+  auto glx_binding =
+      xrStruct<XrGraphicsBindingOpenGLXlibKHR>(XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR);
+  glx_binding.xDisplay = static_cast<Display*>(gl.display);
+  glx_binding.glxDrawable = gl.drawable;
+  glx_binding.glxContext = static_cast<GLXContext>(gl.context);
   auto sci = xrStruct<XrSessionCreateInfo>(XR_TYPE_SESSION_CREATE_INFO);
-  sci.next = &binding;
+  sci.next = egl ? static_cast<const void*>(&egl_binding) : static_cast<const void*>(&glx_binding);
   sci.systemId = h.system;
   if (XrResult r = xrCreateSession(h.instance, &sci, &h.session); XR_FAILED(r))
-    return core::Error{xrCallError("xrCreateSession(OpenGL on EGL)", r)};
-  gl.makeCurrent();  // a runtime may leave its own context current
+    return core::Error{
+        xrCallError(egl ? "xrCreateSession(OpenGL on EGL)" : "xrCreateSession(OpenGL on GLX)", r)};
+  gl.make_current();  // a runtime may leave its own context current
 
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
@@ -335,12 +385,12 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     std::uint32_t n_images = 0;
     xrEnumerateSwapchainImages(chain, 0, &n_images, nullptr);
     images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
-    if (XrResult r =
-            xrEnumerateSwapchainImages(chain, n_images, &n_images,
-                                       reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
+    if (XrResult r = xrEnumerateSwapchainImages(
+            chain, n_images, &n_images,
+            reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
         XR_FAILED(r))
       return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
-    gl.makeCurrent();
+    gl.make_current();
     fbos.assign(n_images, 0);
     glGenFramebuffers(static_cast<GLsizei>(n_images), fbos.data());
     for (std::uint32_t i = 0; i < n_images; ++i) {
@@ -348,13 +398,13 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
       glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, images[i].image,
                              0);
       if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-        return core::Error{std::string("OpenXR ") + what + " swapchain image " +
-                           std::to_string(i) + " is not a complete GL framebuffer"};
+        return core::Error{std::string("OpenXR ") + what + " swapchain image " + std::to_string(i) +
+                           " is not a complete GL framebuffer"};
     }
     return {};
   };
-  if (auto st = make_swapchain(2 * d->eye_w_px_, d->eye_h_px_, "eyes", h.swapchain, h.images,
-                               h.fbos);
+  if (auto st =
+          make_swapchain(2 * d->eye_w_px_, d->eye_h_px_, "eyes", h.swapchain, h.images, h.fbos);
       !st)
     return st.error();
   const auto n_images = h.images.size();
@@ -368,9 +418,9 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     d->hud_quad_ = options.hud_quad;
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  spdlog::info("openxr: {}; swapchain {}x{} ({} images, {}), {} space{}", d->description_,
-               2 * d->eye_w_px_, d->eye_h_px_, n_images,
-               format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
+  spdlog::info("openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}",
+               d->description_, egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_,
+               n_images, format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
                d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
                                       std::to_string(d->hud_h_px_)
                                 : std::string());
@@ -546,6 +596,15 @@ void readBack(GLuint fbo, int x0, int w, int hgt, std::vector<std::uint8_t>& row
 void XrDisplay::readBackEye(int eye, RgbImage& out) {
   if (!image_acquired_) return;
   readBack(xr_->fbos[xr_->image_index], eye * eye_w_px_, eye_w_px_, eye_h_px_, rows_, out);
+}
+
+void XrDisplay::mirrorTo(int width_px, int height_px) {
+  if (!image_acquired_) return;
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  glBlitFramebuffer(0, 0, 2 * eye_w_px_, eye_h_px_, 0, 0, width_px, height_px, GL_COLOR_BUFFER_BIT,
+                    GL_LINEAR);
+  glBindFramebuffer(GL_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
 }
 
 core::Status XrDisplay::beginHud() {

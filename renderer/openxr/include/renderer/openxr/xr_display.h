@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +38,24 @@ struct XrDisplayOptions {
   int hud_width_px = 0, hud_height_px = 0;
   XrHudQuad hud_quad = defaultHudQuad();
 };
+
+class Window;
+
+// The OpenGL context a session renders with: Periscope's headless EGL context
+// (XR_MNDX_egl_enable, no display server needed) or a window's GLX context on X11
+// (XR_KHR_opengl_enable's Xlib binding, what every Linux runtime offers).
+struct XrGlContext {
+  enum class Api { kEgl, kGlx };
+  Api api = Api::kEgl;
+  void* display = nullptr;             // EGLDisplay, or the X Display*
+  void* config = nullptr;              // EGLConfig (GLX: unused)
+  void* context = nullptr;             // EGLContext, or GLXContext
+  unsigned long drawable = 0;          // GLX: the window's GLXWindow
+  std::function<void()> make_current;  // a runtime may leave its own context current
+};
+XrGlContext xrGlContext(HeadlessContext& gl);
+// Errors when the window is not on X11 (Wayland, no display).
+core::Result<XrGlContext> xrGlContext(Window& window);
 
 // OpenXR's session states, in life-cycle order.
 enum class XrPhase {
@@ -83,7 +102,11 @@ class XrDisplay {
   // the reference and VIEW spaces and one swapchain two eye views wide. Errors are one line
   // naming the OpenXR call and its result, or what the runtime lacks (it lists extensions).
   static core::Result<std::unique_ptr<XrDisplay>> create(const XrDisplayOptions& options,
-                                                         HeadlessContext& gl);
+                                                         const XrGlContext& gl);
+  static core::Result<std::unique_ptr<XrDisplay>> create(const XrDisplayOptions& options,
+                                                         HeadlessContext& gl) {
+    return create(options, xrGlContext(gl));
+  }
   // Ends a running session tidily (xrRequestExitSession, frames until STOPPING, xrEndSession)
   // within about a second, then destroys every handle.
   ~XrDisplay();
@@ -115,6 +138,9 @@ class XrDisplay {
   // The acquired image's half for `eye`, read back (row 0 at the top). Between beginFrame and
   // endFrame of a frame that should render.
   void readBackEye(int eye, RgbImage& out);
+  // Copies the acquired image (both eyes) into the default framebuffer's (0, 0, w, h): the GLX
+  // window's mirror of what the headset gets. Between beginFrame and endFrame, as readBackEye.
+  void mirrorTo(int width_px, int height_px);
 
   // The HUD panel (when options.hud_width_px > 0): beginHud acquires its next image and binds it
   // as the draw framebuffer (viewport: the panel); endHud releases it, and from then on every
