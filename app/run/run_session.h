@@ -42,7 +42,7 @@ struct RunHooks {
   std::function<void(const renderer::RgbImage&, const FrameRecord&)> on_readback;
   // display.mode = "openxr": the HUD panel as read back from its swapchain image each time it
   // is redrawn (5 Hz), before the runtime gets it for the quad layer.
-  std::function<void(const renderer::RgbImage&)> on_hud_readback;
+  std::function<void(const renderer::RgbImage&)> on_hud_readback = nullptr;
 };
 
 // `tuning_file`: where the HUD's S key saves the live lens tuning (the --config file); none:
