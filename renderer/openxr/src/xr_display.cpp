@@ -4,6 +4,12 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/glew.h>
+#include <GL/glx.h>
+#include <X11/Xlib.h>
+#define GLFW_EXPOSE_NATIVE_X11
+#define GLFW_EXPOSE_NATIVE_GLX
+#include <GLFW/glfw3.h>
+#include <GLFW/glfw3native.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -14,6 +20,7 @@
 #include <vector>
 
 #define XR_USE_PLATFORM_EGL
+#define XR_USE_PLATFORM_XLIB
 #define XR_USE_GRAPHICS_API_OPENGL
 #define XR_USE_TIMESPEC
 #include <openxr/openxr.h>
@@ -21,6 +28,15 @@
 #include <openxr/openxr_reflection.h>
 
 #include "renderer/openxr/xr_result.h"
+
+// Xlib's macros that collide with C++ names (core::Status, ...).
+#undef Status
+#undef None
+#undef Bool
+#undef Success
+#undef Always
+
+#include "renderer/window.h"
 
 namespace periscope::renderer {
 
@@ -158,6 +174,10 @@ struct XrDisplay::Handles {
   std::vector<XrSwapchainImageOpenGLKHR> images;
   std::vector<GLuint> fbos;
   std::uint32_t image_index = 0;
+  XrSwapchain hud_swapchain = XR_NULL_HANDLE;
+  std::vector<XrSwapchainImageOpenGLKHR> hud_images;
+  std::vector<GLuint> hud_fbos;
+  std::uint32_t hud_index = 0;
   XrTime frame_display_time = 0;  // of the frame between xrBeginFrame and xrEndFrame
   PFN_xrConvertTimespecTimeToTimeKHR to_xr_time = nullptr;
   PFN_xrConvertTimeToTimespecTimeKHR from_xr_time = nullptr;
@@ -180,8 +200,34 @@ struct XrDisplay::Handles {
 
 XrDisplay::XrDisplay() : xr_(std::make_unique<Handles>()) {}
 
+XrGlContext xrGlContext(HeadlessContext& gl) {
+  XrGlContext c;
+  c.api = XrGlContext::Api::kEgl;
+  c.display = gl.eglDisplay();
+  c.config = gl.eglConfig();
+  c.context = gl.eglContext();
+  c.make_current = [&gl] { gl.makeCurrent(); };
+  return c;
+}
+
+core::Result<XrGlContext> xrGlContext(Window& window) {
+  GLFWwindow* w = window.glfwHandle();
+  XrGlContext c;
+  c.api = XrGlContext::Api::kGlx;
+  c.display = glfwGetX11Display();
+  c.context = glfwGetGLXContext(w);
+  c.drawable = glfwGetGLXWindow(w);
+  if (!c.display || !c.context || !c.drawable)
+    return core::Error{
+        "openxr: the GLX binding needs a window on X11 with a GLX context "
+        "(display.openxr_graphics = \"egl\" needs no display server)"};
+  c.make_current = [w] { glfwMakeContextCurrent(w); };
+  return c;
+}
+
 core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
-                                                           HeadlessContext& gl) {
+                                                           const XrGlContext& gl) {
+  const bool egl = gl.api == XrGlContext::Api::kEgl;
   if (options.reference_space != "local" && options.reference_space != "stage")
     return core::Error{"openxr: reference space must be local or stage, not '" +
                        options.reference_space + "'"};
@@ -195,16 +241,18 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   if (XrResult r = xrEnumerateInstanceExtensionProperties(nullptr, n, &n, exts.data());
       XR_FAILED(r))
     return core::Error{xrCallError("xrEnumerateInstanceExtensionProperties", r)};
-  const std::array<const char*, 3> wanted{XR_MNDX_EGL_ENABLE_EXTENSION_NAME,
-                                          XR_KHR_OPENGL_ENABLE_EXTENSION_NAME,
-                                          XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME};
+  std::vector<const char*> wanted{XR_KHR_OPENGL_ENABLE_EXTENSION_NAME,
+                                  XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME};
+  if (egl) wanted.insert(wanted.begin(), XR_MNDX_EGL_ENABLE_EXTENSION_NAME);
   for (const char* w : wanted) {
     if (listed(exts, w)) continue;
     std::string have;
     for (const auto& e : exts) have += std::string(have.empty() ? "" : ", ") + e.extensionName;
-    return core::Error{std::string("OpenXR runtime lacks ") + w +
-                       " (headless OpenGL needs XR_MNDX_egl_enable; the runtime lists: " + have +
-                       ")"};
+    return core::Error{std::string("OpenXR runtime lacks ") + w + " (" +
+                       (egl ? "headless OpenGL needs XR_MNDX_egl_enable; "
+                              "display.openxr_graphics = \"glx\" needs only XR_KHR_opengl_enable"
+                            : "OpenGL on a GLX window needs XR_KHR_opengl_enable") +
+                       "; the runtime lists: " + have + ")"};
   }
 
   std::unique_ptr<XrDisplay> d(new XrDisplay());  // private constructor
@@ -259,17 +307,23 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
                        std::to_string(XR_VERSION_MINOR(req.minApiVersionSupported)) +
                        "; the context is " + std::to_string(major) + "." + std::to_string(minor)};
 
-  auto binding = xrStruct<XrGraphicsBindingEGLMNDX>(XR_TYPE_GRAPHICS_BINDING_EGL_MNDX);
-  binding.getProcAddress = eglGetProcAddress;
-  binding.display = static_cast<EGLDisplay>(gl.eglDisplay());
-  binding.config = static_cast<EGLConfig>(gl.eglConfig());
-  binding.context = static_cast<EGLContext>(gl.eglContext());
+  auto egl_binding = xrStruct<XrGraphicsBindingEGLMNDX>(XR_TYPE_GRAPHICS_BINDING_EGL_MNDX);
+  egl_binding.getProcAddress = eglGetProcAddress;
+  egl_binding.display = static_cast<EGLDisplay>(gl.display);
+  egl_binding.config = static_cast<EGLConfig>(gl.config);
+  egl_binding.context = static_cast<EGLContext>(gl.context);
+  auto glx_binding =
+      xrStruct<XrGraphicsBindingOpenGLXlibKHR>(XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR);
+  glx_binding.xDisplay = static_cast<Display*>(gl.display);
+  glx_binding.glxDrawable = gl.drawable;
+  glx_binding.glxContext = static_cast<GLXContext>(gl.context);
   auto sci = xrStruct<XrSessionCreateInfo>(XR_TYPE_SESSION_CREATE_INFO);
-  sci.next = &binding;
+  sci.next = egl ? static_cast<const void*>(&egl_binding) : static_cast<const void*>(&glx_binding);
   sci.systemId = h.system;
   if (XrResult r = xrCreateSession(h.instance, &sci, &h.session); XR_FAILED(r))
-    return core::Error{xrCallError("xrCreateSession(OpenGL on EGL)", r)};
-  gl.makeCurrent();  // a runtime may leave its own context current
+    return core::Error{
+        xrCallError(egl ? "xrCreateSession(OpenGL on EGL)" : "xrCreateSession(OpenGL on GLX)", r)};
+  gl.make_current();  // a runtime may leave its own context current
 
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
@@ -313,40 +367,63 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     }
   }
   if (format == 0) return core::Error{"OpenXR runtime offers neither GL_SRGB8_ALPHA8 nor GL_RGBA8"};
-  auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
-  swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
-  swci.format = format;
-  swci.sampleCount = 1;
-  swci.width = static_cast<std::uint32_t>(2 * d->eye_w_px_);
-  swci.height = static_cast<std::uint32_t>(d->eye_h_px_);
-  swci.faceCount = 1;
-  swci.arraySize = 1;
-  swci.mipCount = 1;
-  if (XrResult r = xrCreateSwapchain(h.session, &swci, &h.swapchain); XR_FAILED(r))
-    return core::Error{xrCallError("xrCreateSwapchain", r)};
-  std::uint32_t n_images = 0;
-  xrEnumerateSwapchainImages(h.swapchain, 0, &n_images, nullptr);
-  h.images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
-  if (XrResult r = xrEnumerateSwapchainImages(
-          h.swapchain, n_images, &n_images,
-          reinterpret_cast<XrSwapchainImageBaseHeader*>(h.images.data()));
-      XR_FAILED(r))
-    return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
-  gl.makeCurrent();
-  h.fbos.assign(n_images, 0);
-  glGenFramebuffers(static_cast<GLsizei>(n_images), h.fbos.data());
-  for (std::uint32_t i = 0; i < n_images; ++i) {
-    glBindFramebuffer(GL_FRAMEBUFFER, h.fbos[i]);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, h.images[i].image,
-                           0);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      return core::Error{"OpenXR swapchain image " + std::to_string(i) +
-                         " is not a complete GL framebuffer"};
+  // One swapchain and a framebuffer for each of its images.
+  const auto make_swapchain = [&](int w, int hgt, const char* what, XrSwapchain& chain,
+                                  std::vector<XrSwapchainImageOpenGLKHR>& images,
+                                  std::vector<GLuint>& fbos) -> core::Status {
+    auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
+    swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
+    swci.format = format;
+    swci.sampleCount = 1;
+    swci.width = static_cast<std::uint32_t>(w);
+    swci.height = static_cast<std::uint32_t>(hgt);
+    swci.faceCount = 1;
+    swci.arraySize = 1;
+    swci.mipCount = 1;
+    if (XrResult r = xrCreateSwapchain(h.session, &swci, &chain); XR_FAILED(r))
+      return core::Error{xrCallError((std::string("xrCreateSwapchain(") + what + ")").c_str(), r)};
+    std::uint32_t n_images = 0;
+    xrEnumerateSwapchainImages(chain, 0, &n_images, nullptr);
+    images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
+    if (XrResult r = xrEnumerateSwapchainImages(
+            chain, n_images, &n_images,
+            reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
+        XR_FAILED(r))
+      return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
+    gl.make_current();
+    fbos.assign(n_images, 0);
+    glGenFramebuffers(static_cast<GLsizei>(n_images), fbos.data());
+    for (std::uint32_t i = 0; i < n_images; ++i) {
+      glBindFramebuffer(GL_FRAMEBUFFER, fbos[i]);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, images[i].image,
+                             0);
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return core::Error{std::string("OpenXR ") + what + " swapchain image " + std::to_string(i) +
+                           " is not a complete GL framebuffer"};
+    }
+    return {};
+  };
+  if (auto st =
+          make_swapchain(2 * d->eye_w_px_, d->eye_h_px_, "eyes", h.swapchain, h.images, h.fbos);
+      !st)
+    return st.error();
+  const auto n_images = h.images.size();
+  if (options.hud_width_px > 0 && options.hud_height_px > 0) {
+    if (auto st = make_swapchain(options.hud_width_px, options.hud_height_px, "HUD",
+                                 h.hud_swapchain, h.hud_images, h.hud_fbos);
+        !st)
+      return st.error();
+    d->hud_w_px_ = options.hud_width_px;
+    d->hud_h_px_ = options.hud_height_px;
+    d->hud_quad_ = options.hud_quad;
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  spdlog::info("openxr: {}; swapchain {}x{} ({} images, {}), {} space", d->description_,
-               2 * d->eye_w_px_, d->eye_h_px_, n_images,
-               format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space);
+  spdlog::info("openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}",
+               d->description_, egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_,
+               n_images, format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
+               d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
+                                      std::to_string(d->hud_h_px_)
+                                : std::string());
   return d;
 }
 
@@ -369,6 +446,9 @@ XrDisplay::~XrDisplay() {
   }
   h.phase = XrPhase::kIdle;
   if (!h.fbos.empty()) glDeleteFramebuffers(static_cast<GLsizei>(h.fbos.size()), h.fbos.data());
+  if (!h.hud_fbos.empty())
+    glDeleteFramebuffers(static_cast<GLsizei>(h.hud_fbos.size()), h.hud_fbos.data());
+  if (h.hud_swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.hud_swapchain);
   if (h.swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.swapchain);
   if (h.view != XR_NULL_HANDLE) xrDestroySpace(h.view);
   if (h.reference != XR_NULL_HANDLE) xrDestroySpace(h.reference);
@@ -496,18 +576,71 @@ core::Status XrDisplay::beginFrame(XrFrame& frame) {
   return {};
 }
 
-void XrDisplay::readBackEye(int eye, RgbImage& out) {
-  if (!image_acquired_) return;
-  const int w = eye_w_px_, hgt = eye_h_px_;
-  rows_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt) * 4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
+namespace {
+
+// A w x h block of `fbo` from (x0, 0), flipped to row 0 at the top.
+void readBack(GLuint fbo, int x0, int w, int hgt, std::vector<std::uint8_t>& rows, RgbImage& out) {
+  rows.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt) * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(eye * w, 0, w, hgt, GL_RGBA, GL_UNSIGNED_BYTE, rows_.data());
+  glReadPixels(x0, 0, w, hgt, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
   out.resize(w, hgt);
   for (int y = 0; y < hgt; ++y) {
-    const std::uint8_t* src = rows_.data() + static_cast<std::size_t>(hgt - 1 - y) * w * 4;
+    const std::uint8_t* src = rows.data() + static_cast<std::size_t>(hgt - 1 - y) * w * 4;
     for (int x = 0; x < w; ++x) std::memcpy(out.at(x, y), src + x * 4, 3);
   }
+}
+
+}  // namespace
+
+void XrDisplay::readBackEye(int eye, RgbImage& out) {
+  if (!image_acquired_) return;
+  readBack(xr_->fbos[xr_->image_index], eye * eye_w_px_, eye_w_px_, eye_h_px_, rows_, out);
+}
+
+void XrDisplay::mirrorTo(int width_px, int height_px) {
+  if (!image_acquired_) return;
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  glBlitFramebuffer(0, 0, 2 * eye_w_px_, eye_h_px_, 0, 0, width_px, height_px, GL_COLOR_BUFFER_BIT,
+                    GL_LINEAR);
+  glBindFramebuffer(GL_FRAMEBUFFER, xr_->fbos[xr_->image_index]);
+}
+
+core::Status XrDisplay::beginHud() {
+  Handles& h = *xr_;
+  if (!hasHud() || hud_acquired_) return core::Error{"openxr: no HUD swapchain, or it is acquired"};
+  auto ai = xrStruct<XrSwapchainImageAcquireInfo>(XR_TYPE_SWAPCHAIN_IMAGE_ACQUIRE_INFO);
+  if (XrResult r = xrAcquireSwapchainImage(h.hud_swapchain, &ai, &h.hud_index); XR_FAILED(r))
+    return core::Error{xrCallError("xrAcquireSwapchainImage(HUD)", r)};
+  hud_acquired_ = true;
+  auto wait = xrStruct<XrSwapchainImageWaitInfo>(XR_TYPE_SWAPCHAIN_IMAGE_WAIT_INFO);
+  wait.timeout = core::kNsPerS;
+  if (XrResult r = xrWaitSwapchainImage(h.hud_swapchain, &wait);
+      XR_FAILED(r) || r == XR_TIMEOUT_EXPIRED)
+    return core::Error{xrCallError("xrWaitSwapchainImage(HUD)", r)};
+  glBindFramebuffer(GL_FRAMEBUFFER, h.hud_fbos[h.hud_index]);
+  glViewport(0, 0, hud_w_px_, hud_h_px_);
+  return {};
+}
+
+void XrDisplay::readBackHud(RgbImage& out) {
+  if (!hud_acquired_) return;
+  readBack(xr_->hud_fbos[xr_->hud_index], 0, hud_w_px_, hud_h_px_, rows_, out);
+}
+
+core::Status XrDisplay::endHud() {
+  Handles& h = *xr_;
+  if (!hud_acquired_) return {};
+  hud_acquired_ = false;
+  auto ri = xrStruct<XrSwapchainImageReleaseInfo>(XR_TYPE_SWAPCHAIN_IMAGE_RELEASE_INFO);
+  if (XrResult r = xrReleaseSwapchainImage(h.hud_swapchain, &ri); XR_FAILED(r))
+    return core::Error{xrCallError("xrReleaseSwapchainImage(HUD)", r)};
+  hud_released_ = true;
+  // Back to the eyes' image if the frame has one.
+  glBindFramebuffer(GL_FRAMEBUFFER, image_acquired_ ? h.fbos[h.image_index] : 0);
+  glViewport(0, 0, 2 * eye_w_px_, eye_h_px_);
+  return {};
 }
 
 core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeView, 2>& layer_eyes,
@@ -520,11 +653,28 @@ core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeVie
     if (XrResult r = xrReleaseSwapchainImage(h.swapchain, &ri); XR_FAILED(r))
       return core::Error{xrCallError("xrReleaseSwapchainImage", r)};
   }
+  if (hud_acquired_) {
+    if (auto st = endHud(); !st) return st;
+  }
   std::array<XrCompositionLayerProjectionView, 2> pv{};
   auto layer = xrStruct<XrCompositionLayerProjection>(XR_TYPE_COMPOSITION_LAYER_PROJECTION);
+  auto hud = xrStruct<XrCompositionLayerQuad>(XR_TYPE_COMPOSITION_LAYER_QUAD);
   const XrCompositionLayerBaseHeader* layers[] = {
-      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&layer)};
+      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&layer),
+      reinterpret_cast<const XrCompositionLayerBaseHeader*>(&hud)};
   const bool with_layer = frame.should_render && frame.views_valid;
+  const bool with_hud = with_layer && hud_released_;
+  if (with_hud) {
+    // Over the eyes' layer, fixed to the head; its alpha is the panel's translucency.
+    hud.layerFlags = XR_COMPOSITION_LAYER_BLEND_TEXTURE_SOURCE_ALPHA_BIT |
+                     XR_COMPOSITION_LAYER_UNPREMULTIPLIED_ALPHA_BIT;
+    hud.space = h.view;
+    hud.eyeVisibility = XR_EYE_VISIBILITY_BOTH;
+    hud.subImage.swapchain = h.hud_swapchain;
+    hud.subImage.imageRect = {{0, 0}, {hud_w_px_, hud_h_px_}};
+    hud.pose = poseToXr(hud_quad_.pose_in_view);
+    hud.size = {static_cast<float>(hud_quad_.width_m), static_cast<float>(hud_quad_.height_m)};
+  }
   if (with_layer) {
     for (std::size_t e = 0; e < 2; ++e) {
       pv[e].type = XR_TYPE_COMPOSITION_LAYER_PROJECTION_VIEW;
@@ -545,13 +695,14 @@ core::Status XrDisplay::endFrame(const XrFrame& frame, const std::array<XrEyeVie
   auto ei = xrStruct<XrFrameEndInfo>(XR_TYPE_FRAME_END_INFO);
   ei.displayTime = h.frame_display_time;
   ei.environmentBlendMode = XR_ENVIRONMENT_BLEND_MODE_OPAQUE;
-  ei.layerCount = with_layer ? 1 : 0;
+  ei.layerCount = with_layer ? (with_hud ? 2 : 1) : 0;
   ei.layers = with_layer ? layers : nullptr;
   const XrResult r = xrEndFrame(h.session, &ei);
   submit_ns = core::Clock::nowNs();
   if (XR_FAILED(r)) return core::Error{xrCallError("xrEndFrame", r)};
   ++counts_.frames_submitted;
   if (with_layer) ++counts_.frames_rendered;
+  if (with_hud) ++counts_.hud_layers;
   return {};
 }
 

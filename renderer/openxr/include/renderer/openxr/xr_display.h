@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,6 +25,7 @@
 #include "core/result.h"
 #include "renderer/headless_context.h"
 #include "renderer/image.h"
+#include "renderer/openxr/xr_hud_quad.h"
 
 namespace periscope::renderer {
 
@@ -31,7 +33,29 @@ struct XrDisplayOptions {
   std::string reference_space = "local";  // local | stage
   std::string application_name = "Periscope";
   double resolution_scale = 1.0;  // of the runtime's recommended eye image size, (0.05, 4]
+  // The HUD's own swapchain, composited as a quad layer over the eyes' projection layer
+  // (0: no HUD). Its place in the view: `hud_quad`.
+  int hud_width_px = 0, hud_height_px = 0;
+  XrHudQuad hud_quad = defaultHudQuad();
 };
+
+class Window;
+
+// The OpenGL context a session renders with: Periscope's headless EGL context
+// (XR_MNDX_egl_enable, no display server needed) or a window's GLX context on X11
+// (XR_KHR_opengl_enable's Xlib binding, what every Linux runtime offers).
+struct XrGlContext {
+  enum class Api { kEgl, kGlx };
+  Api api = Api::kEgl;
+  void* display = nullptr;             // EGLDisplay, or the X Display*
+  void* config = nullptr;              // EGLConfig (GLX: unused)
+  void* context = nullptr;             // EGLContext, or GLXContext
+  unsigned long drawable = 0;          // GLX: the window's GLXWindow
+  std::function<void()> make_current;  // a runtime may leave its own context current
+};
+XrGlContext xrGlContext(HeadlessContext& gl);
+// Errors when the window is not on X11 (Wayland, no display).
+core::Result<XrGlContext> xrGlContext(Window& window);
 
 // OpenXR's session states, in life-cycle order.
 enum class XrPhase {
@@ -68,6 +92,7 @@ struct XrFrameCounts {
   std::uint64_t frames_submitted = 0;  // xrEndFrame returned success
   std::uint64_t frames_rendered = 0;   // with a projection layer (should_render)
   std::uint64_t views_located = 0;     // xrLocateViews gave valid orientations
+  std::uint64_t hud_layers = 0;        // of frames_rendered, those that carried the HUD quad
 };
 
 class XrDisplay {
@@ -77,7 +102,11 @@ class XrDisplay {
   // the reference and VIEW spaces and one swapchain two eye views wide. Errors are one line
   // naming the OpenXR call and its result, or what the runtime lacks (it lists extensions).
   static core::Result<std::unique_ptr<XrDisplay>> create(const XrDisplayOptions& options,
-                                                         HeadlessContext& gl);
+                                                         const XrGlContext& gl);
+  static core::Result<std::unique_ptr<XrDisplay>> create(const XrDisplayOptions& options,
+                                                         HeadlessContext& gl) {
+    return create(options, xrGlContext(gl));
+  }
   // Ends a running session tidily (xrRequestExitSession, frames until STOPPING, xrEndSession)
   // within about a second, then destroys every handle.
   ~XrDisplay();
@@ -109,6 +138,20 @@ class XrDisplay {
   // The acquired image's half for `eye`, read back (row 0 at the top). Between beginFrame and
   // endFrame of a frame that should render.
   void readBackEye(int eye, RgbImage& out);
+  // Copies the acquired image (both eyes) into the default framebuffer's (0, 0, w, h): the GLX
+  // window's mirror of what the headset gets. Between beginFrame and endFrame, as readBackEye.
+  void mirrorTo(int width_px, int height_px);
+
+  // The HUD panel (when options.hud_width_px > 0): beginHud acquires its next image and binds it
+  // as the draw framebuffer (viewport: the panel); endHud releases it, and from then on every
+  // frame with a projection layer carries the quad with the newest released panel (it need not
+  // be redrawn each frame). Only while running(); readBackHud between the two (row 0 at top).
+  bool hasHud() const { return hud_w_px_ > 0; }
+  core::Status beginHud();
+  void readBackHud(RgbImage& out);
+  core::Status endHud();
+  int hudWidthPx() const { return hud_w_px_; }
+  int hudHeightPx() const { return hud_h_px_; }
 
   int eyeWidthPx() const { return eye_w_px_; }
   int eyeHeightPx() const { return eye_h_px_; }
@@ -129,7 +172,11 @@ class XrDisplay {
   bool running_ = false;
   bool exit_requested_ = false;
   bool image_acquired_ = false;
+  bool hud_acquired_ = false;
+  bool hud_released_ = false;  // a panel image exists for the quad layer
   int eye_w_px_ = 0, eye_h_px_ = 0;
+  int hud_w_px_ = 0, hud_h_px_ = 0;
+  XrHudQuad hud_quad_;
   std::string description_;
   XrFrameCounts counts_;
   std::vector<std::uint8_t> rows_;  // read-back staging
