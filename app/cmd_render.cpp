@@ -323,6 +323,7 @@ int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
     gopt.shader_dir = cfg.renderer.shader_dir;
     gopt.pbo_count = cfg.renderer.pbo_count;
     gopt.lens_table = cfg.renderer.lens_table;
+    gopt.mesh_cell_px = cfg.renderer.mesh_cell_px;
     auto r = renderer::DistortionRenderer::create(*setup, core::PixelFormat::kBgr8, gopt);
     if (!r) {
       spdlog::error("{}", r.error().message);

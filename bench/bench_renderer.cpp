@@ -39,7 +39,7 @@ core::StereoFrame testFrame() {
 }
 
 // Upload + distortion pass + glFinish per frame; GPU time from the timer-query ring.
-void gpuDistortion(benchmark::State& state, bool lens_table) {
+void gpuDistortion(benchmark::State& state, bool lens_table, int mesh_cell_px = 0) {
   auto ctx = renderer::HeadlessContext::create();
   if (!ctx) {
     state.SkipWithError(ctx.error().message.c_str());
@@ -48,6 +48,7 @@ void gpuDistortion(benchmark::State& state, bool lens_table) {
   const auto setup = dk2Setup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   renderer::GpuRendererOptions options;
   options.lens_table = lens_table;
+  options.mesh_cell_px = mesh_cell_px;
   // PERISCOPE_SHADER_DIR: try shader edits without rebuilding.
   if (const char* dir = std::getenv("PERISCOPE_SHADER_DIR")) options.shader_dir = dir;
   auto r = renderer::DistortionRenderer::create(setup, core::PixelFormat::kBgr8, options);
@@ -75,16 +76,31 @@ void gpuDistortion(benchmark::State& state, bool lens_table) {
   }
   state.counters["gpu_ms"] = gpu_n ? gpu_ms / gpu_n : -1;
   state.counters["upload_ms"] = upload_ms / static_cast<double>(state.iterations());
+  if (mesh_cell_px > 0) state.counters["mesh_cell_px"] = (*r)->meshCellPx();
   state.SetLabel((*ctx)->description());
 }
 
-// The per-frame path: lens table precomputed, rotation + camera model per pixel.
+// The per-pixel lens table (renderer.mesh_cell_px = 0): rotation + camera model per pixel.
 void BM_GpuDistortion(benchmark::State& state) {
   gpuDistortion(state, true);
 }
 BENCHMARK(BM_GpuDistortion)
     ->Args({1920, 1080})
     ->Args({2160, 1200})
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// The distortion mesh (the default): rotation and camera model per vertex, a vertex every range(2)
+// display pixels at most (the mesh_cell_px counter: as refined for the 0.06 px tolerance).
+void BM_GpuDistortionMesh(benchmark::State& state) {
+  gpuDistortion(state, true, static_cast<int>(state.range(2)));
+}
+BENCHMARK(BM_GpuDistortionMesh)
+    ->Args({1920, 1080, 16})
+    ->Args({1920, 1080, 8})
+    ->Args({2160, 1200, 16})
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime()

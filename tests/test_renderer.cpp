@@ -543,6 +543,55 @@ TEST(LensModel, LensTableIsLensRayWithTheAberrationFactoredOut) {
     }
 }
 
+TEST(LensModel, LensMeshCoversEachEyeWithLensRaysAtItsVertices) {
+  // Sizes no cell divides.
+  const HmdProfile p = withResolution(dk2Profile(), 162, 37);
+  const auto s = setupOrDie(p, smallCalibration(), rotated());
+  int covered_w = 0;
+  for (int e = 0; e < 2; ++e) {
+    LensMesh mesh;
+    buildLensMesh(s, e, 8, mesh);
+    EXPECT_EQ(mesh.viewport_x0_px, covered_w);
+    covered_w += mesh.viewport_w_px;
+    EXPECT_EQ(mesh.viewport_h_px, 37);
+    // Grid lines every 8 pixels and on the far edges: 0, 8, .., w.
+    const std::size_t nx = static_cast<std::size_t>((mesh.viewport_w_px + 7) / 8 + 1);
+    const std::size_t ny = static_cast<std::size_t>((37 + 7) / 8 + 1);
+    ASSERT_EQ(mesh.vertices.size(), nx * ny);
+    EXPECT_EQ(mesh.indices.size(), 6 * (nx - 1) * (ny - 1));
+    EXPECT_EQ(mesh.vertices.back().viewport_x_px, static_cast<float>(mesh.viewport_w_px));
+    EXPECT_EQ(mesh.vertices.back().viewport_y_px, 37.0f);
+    for (const std::uint32_t i : mesh.indices) EXPECT_LT(i, mesh.vertices.size());
+    const EyeLens& lens = s.eyes[static_cast<std::size_t>(e)].lens;
+    for (const LensMeshVertex& v : mesh.vertices) {
+      // Window (y up, centres at +0.5) -> viewport pixel (y down, centres at integers).
+      const Eigen::Vector2d want =
+          lensRay(lens, Eigen::Vector2d(v.viewport_x_px - 0.5, 37 - v.viewport_y_px - 0.5), 1) /
+          lens.aberration[1];
+      EXPECT_NEAR(v.tangent_x, want.x(), 1e-6 * (1 + std::abs(want.x())));
+      EXPECT_NEAR(v.tangent_y, want.y(), 1e-6 * (1 + std::abs(want.y())));
+    }
+  }
+  EXPECT_EQ(covered_w, 162);
+}
+
+TEST(LensModel, LensMeshIsRefinedWhereTheMappingBends) {
+  const auto calib = core::approximateOvrvisionCalibration();
+  const auto full = setupOrDie(dk2Profile(), calib, rotated());
+  // The headset's screen keeps the coarsest cell; the same lens on a small screen, or a tighter
+  // tolerance, halves it; a tolerance nothing meets falls back to one cell per pixel.
+  EXPECT_EQ(lensMeshCellPx(full, 16, 0.06), 16);
+  EXPECT_EQ(lensMeshCellPx(full, 16, 0.02), 8);
+  EXPECT_EQ(lensMeshCellPx(
+                setupOrDie(withResolution(dk2Profile(), 320, 180), smallCalibration(), rotated()),
+                16, 0.06),
+            4);
+  EXPECT_EQ(lensMeshCellPx(full, 16, 1e-9), 1);
+  // A flat screen and a pinhole camera map linearly: any cell is exact.
+  const OneToOne o = oneToOne(40, 30);
+  EXPECT_EQ(lensMeshCellPx(setupOrDie(o.profile, o.calibration), 16, 1e-6), 16);
+}
+
 TEST(Shaders, FilesAndEmbeddedCopyAgree) {
   ASSERT_GE(kEmbeddedShaders.size(), 3u);
   for (const auto& e : kEmbeddedShaders) {
@@ -662,17 +711,24 @@ TEST_F(Gpu, ShaderErrorsNameTheFileAndCarryTheDriverLog) {
   std::filesystem::create_directories(dir);
   std::filesystem::copy_file(sourceShaderDirectory() / "fullscreen.vert", dir / "fullscreen.vert",
                              std::filesystem::copy_options::overwrite_existing);
-  std::ofstream(dir / "distortion.frag")
-      << "#version 330 core\nvoid main() { undefined_call(); }\n";
+  std::filesystem::copy_file(sourceShaderDirectory() / "distortion_mesh.vert",
+                             dir / "distortion_mesh.vert",
+                             std::filesystem::copy_options::overwrite_existing);
   const auto s = setupOrDie(withResolution(dk2Profile(), 64, 36), smallCalibration());
-  GpuRendererOptions options;
-  options.shader_dir = dir;
-  auto r = DistortionRenderer::create(s, core::PixelFormat::kBgr8, options);
-  ASSERT_FALSE(r.ok());
-  const std::string& m = r.error().message;
-  EXPECT_NE(m.find("distortion.frag"), std::string::npos) << m;
-  EXPECT_NE(m.find((dir / "distortion.frag").string()), std::string::npos) << m;
-  EXPECT_NE(m.find("undefined_call"), std::string::npos) << m;  // the driver's log
+  // The lens table's fragment shader, and the mesh's.
+  for (const auto& [file, mesh_cell_px] :
+       {std::pair{"distortion.frag", 0}, std::pair{"distortion_mesh.frag", 16}}) {
+    std::ofstream(dir / file) << "#version 330 core\nvoid main() { undefined_call(); }\n";
+    GpuRendererOptions options;
+    options.shader_dir = dir;
+    options.mesh_cell_px = mesh_cell_px;
+    auto r = DistortionRenderer::create(s, core::PixelFormat::kBgr8, options);
+    ASSERT_FALSE(r.ok());
+    const std::string& m = r.error().message;
+    EXPECT_NE(m.find(file), std::string::npos) << m;
+    EXPECT_NE(m.find((dir / file).string()), std::string::npos) << m;
+    EXPECT_NE(m.find("undefined_call"), std::string::npos) << m;  // the driver's log
+  }
   std::filesystem::remove_all(dir);
 }
 
@@ -762,15 +818,40 @@ TEST_F(Gpu, LensTableAndDirectPathsBothHoldFiftyDbAgainstTheReference) {
          {syntheticFrame(320, 120, core::PixelFormat::kBgr8), recordedStyleFrame(320, 120)}) {
       RgbImage cpu;
       ASSERT_TRUE(renderReference(s, frame, cpu).ok());
-      for (bool lens_table : {true, false}) {
+      for (const auto& [lens_table, mesh_cell_px] :
+           {std::pair{true, 0}, std::pair{false, 0}, std::pair{true, 4}, std::pair{true, 8},
+            std::pair{true, 16}}) {
         GpuRendererOptions o;
         o.lens_table = lens_table;
+        o.mesh_cell_px = mesh_cell_px;
         auto psnr = psnrDb(renderGpu(s, frame, o), cpu);
         ASSERT_TRUE(psnr.ok());
-        std::printf("  %dx%d lens_table %d: %.1f dB\n", p.h_resolution_px, p.v_resolution_px,
-                    lens_table, *psnr);
-        EXPECT_GE(*psnr, 50.0) << "lens_table " << lens_table;
+        std::printf("  %dx%d lens_table %d mesh_cell_px %d: %.1f dB\n", p.h_resolution_px,
+                    p.v_resolution_px, lens_table, mesh_cell_px, *psnr);
+        if (mesh_cell_px > 0)
+          std::printf("    cell %d\n", lensMeshCellPx(s, mesh_cell_px, o.mesh_tolerance_px));
+        EXPECT_GE(*psnr, 50.0) << "lens_table " << lens_table << " mesh_cell_px " << mesh_cell_px;
       }
+    }
+  }
+}
+
+TEST_F(Gpu, EveryPathHoldsFiftyDbAtTheHeadsetsFullSize) {
+  // The mesh is tuned on the small displays above; judge it where it runs: the DK2's screen, the
+  // default camera model at the Ovrvision's size, a rotated view, a frame it was not tuned on.
+  const auto s = setupOrDie(dk2Profile(), core::approximateOvrvisionCalibration(), rotated());
+  for (const auto& frame :
+       {recordedStyleFrame(1280, 480), syntheticFrame(1280, 480, core::PixelFormat::kBgr8)}) {
+    RgbImage cpu;
+    ASSERT_TRUE(renderReference(s, frame, cpu).ok());
+    for (const int mesh_cell_px : {GpuRendererOptions{}.mesh_cell_px, 0}) {
+      GpuRendererOptions o;
+      o.mesh_cell_px = mesh_cell_px;
+      auto psnr = psnrDb(renderGpu(s, frame, o), cpu);
+      ASSERT_TRUE(psnr.ok());
+      std::printf("  1920x1080 mesh_cell_px %d (cell %d): %.1f dB\n", mesh_cell_px,
+                  mesh_cell_px ? lensMeshCellPx(s, mesh_cell_px, o.mesh_tolerance_px) : 0, *psnr);
+      EXPECT_GE(*psnr, 50.0) << "mesh_cell_px " << mesh_cell_px;
     }
   }
 }

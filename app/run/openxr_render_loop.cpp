@@ -85,6 +85,8 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   renderer::GpuRendererOptions ro;
   ro.shader_dir = cfg.renderer.shader_dir;
   ro.pbo_count = cfg.renderer.pbo_count;
+  ro.lens_table = cfg.renderer.lens_table;
+  ro.mesh_cell_px = cfg.renderer.mesh_cell_px;
   std::unique_ptr<renderer::DistortionRenderer> gpu;  // made once a frame and the views exist
   int gpu_w = 0, gpu_h = 0;
   core::PixelFormat gpu_format = core::PixelFormat::kBgr8;

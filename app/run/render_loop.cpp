@@ -182,6 +182,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   ro.shader_dir = cfg.renderer.shader_dir;
   ro.pbo_count = cfg.renderer.pbo_count;
   ro.lens_table = cfg.renderer.lens_table;
+  ro.mesh_cell_px = cfg.renderer.mesh_cell_px;
   std::array<double, 2> alignment_deg = cfg.renderer.alignment_deg;
   std::unique_ptr<renderer::DistortionRenderer> gpu;  // made for the first frame's format
   int gpu_w = 0, gpu_h = 0;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 namespace periscope::renderer {
 namespace {
@@ -168,6 +169,99 @@ void buildLensTangentTable(const DistortionSetup& setup, std::vector<float>& tan
       tangent_xy[i + 1] = static_cast<float>(t.y());
     }
   }
+}
+
+void buildLensMesh(const DistortionSetup& setup, int eye, int cell_px, LensMesh& mesh) {
+  // The eye's columns exactly as mapDisplayPixel() and the per-eye viewports split them.
+  const int split_px = std::clamp(setup.eyes[1].lens.viewport_x0_px, 0, setup.display_w_px);
+  mesh.viewport_x0_px = eye == 0 ? 0 : split_px;
+  mesh.viewport_w_px = eye == 0 ? split_px : setup.display_w_px - split_px;
+  mesh.viewport_h_px = setup.display_h_px;
+  EyeLens lens = setup.eyes[static_cast<std::size_t>(eye)].lens;
+  lens.aberration = {1, 1, 1};
+  const int step = std::max(cell_px, 1);
+  // Grid lines every `step` window pixels from the viewport's bottom-left corner, and its far
+  // edges: cells stay aligned with the rasteriser's blocks.
+  auto lines = [step](int size) {
+    std::vector<int> at;
+    for (int v = 0; v < size; v += step) at.push_back(v);
+    at.push_back(size);
+    return at;
+  };
+  const std::vector<int> xs = lines(mesh.viewport_w_px), ys = lines(mesh.viewport_h_px);
+  mesh.vertices.clear();
+  mesh.indices.clear();
+  if (mesh.viewport_w_px <= 0 || mesh.viewport_h_px <= 0) return;
+  mesh.vertices.reserve(xs.size() * ys.size());
+  for (const int y : ys)
+    for (const int x : xs) {
+      // Window position (x, y up, pixel centres at +0.5) -> viewport pixel (y down, centres at
+      // integers), where lensRay() takes it.
+      const Eigen::Vector2d pixel(x - 0.5, setup.display_h_px - y - 0.5);
+      const Eigen::Vector2d t = lensRay(lens, pixel, 1);
+      mesh.vertices.push_back({static_cast<float>(x), static_cast<float>(y),
+                               static_cast<float>(t.x()), static_cast<float>(t.y())});
+    }
+  const auto nx = static_cast<std::uint32_t>(xs.size());
+  for (std::uint32_t j = 0; j + 1 < ys.size(); ++j)
+    for (std::uint32_t i = 0; i + 1 < nx; ++i) {
+      const std::uint32_t a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      mesh.indices.insert(mesh.indices.end(), {a, b, d, a, d, c});
+    }
+}
+
+namespace {
+
+// Camera pixel of a display point of one eye (viewport pixels, y down), green channel.
+std::optional<Eigen::Vector2d> eyeCameraPx(const EyeMapping& m, const Eigen::Vector2d& pixel) {
+  const Eigen::Vector2d t = lensRay(m.lens, pixel, 1);
+  return core::projectRay(m.camera, m.R_cam_eye * Eigen::Vector3d(t.x(), t.y(), 1.0));
+}
+
+// The largest gap between the exact mapping and its interpolation on cells of `cell_px`.
+double meshInterpolationErrorPx(const DistortionSetup& setup, int cell_px) {
+  double worst = 0;
+  for (int e = 0; e < 2; ++e) {
+    LensMesh mesh;
+    buildLensMesh(setup, e, cell_px, mesh);
+    const EyeMapping& m = setup.eyes[static_cast<std::size_t>(e)];
+    // Window position (y up) -> viewport pixel (y down), as buildLensMesh().
+    auto at = [&](double x, double y) {
+      return eyeCameraPx(m, Eigen::Vector2d(x - 0.5, setup.display_h_px - y - 0.5));
+    };
+    const std::size_t n = mesh.indices.size();
+    for (std::size_t i = 0; i + 5 < n; i += 6) {
+      // Cell corners a (bottom-left), b, d (top-right), c; triangles a-b-d and a-d-c.
+      const LensMeshVertex& a = mesh.vertices[mesh.indices[i]];
+      const LensMeshVertex& d = mesh.vertices[mesh.indices[i + 2]];
+      const auto pa = at(a.viewport_x_px, a.viewport_y_px);
+      const auto pb = at(d.viewport_x_px, a.viewport_y_px);
+      const auto pc = at(a.viewport_x_px, d.viewport_y_px);
+      const auto pd = at(d.viewport_x_px, d.viewport_y_px);
+      if (!pa || !pb || !pc || !pd) continue;  // no pixel there: drawn black either way
+      const double mx = 0.5 * (a.viewport_x_px + d.viewport_x_px);
+      const double my = 0.5 * (a.viewport_y_px + d.viewport_y_px);
+      // Midpoints interpolate between the two ends of their edge (the centre: the diagonal's).
+      const std::pair<Eigen::Vector2d, Eigen::Vector2d> probes[] = {
+          {{mx, my}, 0.5 * (*pa + *pd)},
+          {{mx, a.viewport_y_px}, 0.5 * (*pa + *pb)},
+          {{mx, d.viewport_y_px}, 0.5 * (*pc + *pd)},
+          {{a.viewport_x_px, my}, 0.5 * (*pa + *pc)},
+          {{d.viewport_x_px, my}, 0.5 * (*pb + *pd)}};
+      for (const auto& [point, interpolated] : probes)
+        if (const auto exact = at(point.x(), point.y()))
+          worst = std::max(worst, (*exact - interpolated).norm());
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+int lensMeshCellPx(const DistortionSetup& setup, int max_cell_px, double tolerance_px) {
+  for (int cell = std::max(max_cell_px, 2); cell >= 2; cell /= 2)
+    if (meshInterpolationErrorPx(setup, cell) <= tolerance_px) return cell;
+  return 1;
 }
 
 }  // namespace periscope::renderer

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cstring>
 #include <string>
 
@@ -24,7 +25,7 @@ UploadFormat uploadFormat(core::PixelFormat f) {
     case core::PixelFormat::kRgb8:
       return {GL_RGB8, GL_RGB, 1};
     case core::PixelFormat::kBgr8:
-      return {GL_RGB8, GL_BGR, 1};
+      return {GL_RGBA8, GL_BGR, 1};
     case core::PixelFormat::kBgra8:
       return {GL_RGBA8, GL_BGRA, 1};
     case core::PixelFormat::kGray8:
@@ -47,15 +48,23 @@ GLuint makeTexture(GLint internal_format, int w, int h, GLenum format, GLint fil
   return tex;
 }
 
-// The lens-table shader with this eye's camera model compiled in (no per-pixel model branch);
-// `#line 2` keeps the driver's line numbers those of the file.
-core::Result<GlProgram> buildEyeProgram(const ShaderSource& vert, ShaderSource frag,
-                                        core::DistortionModel model) {
-  const std::size_t end_of_version = frag.text.find('\n');
+// `CAM_MODEL` defined right after the #version line; `#line 2` keeps the driver's line numbers
+// those of the file.
+core::Status defineCameraModel(ShaderSource& shader, core::DistortionModel model) {
+  const std::size_t end_of_version = shader.text.find('\n');
   if (end_of_version == std::string::npos)
-    return core::Error{"shader " + frag.name + " (" + frag.origin + ") has no #version line"};
-  frag.text.insert(end_of_version + 1,
-                   "#define CAM_MODEL " + std::to_string(static_cast<int>(model)) + "\n#line 2\n");
+    return core::Error{"shader " + shader.name + " (" + shader.origin + ") has no #version line"};
+  shader.text.insert(
+      end_of_version + 1,
+      "#define CAM_MODEL " + std::to_string(static_cast<int>(model)) + "\n#line 2\n");
+  return {};
+}
+
+// The lens-table (or mesh) shaders with this eye's camera model compiled in (no per-pixel model
+// branch); the mesh has it in the vertex shader, the table in the fragment shader.
+core::Result<GlProgram> buildEyeProgram(ShaderSource vert, ShaderSource frag,
+                                        core::DistortionModel model, bool in_vertex) {
+  if (auto st = defineCameraModel(in_vertex ? vert : frag, model); !st) return st.error();
   return GlProgram::build(vert, frag);
 }
 
@@ -77,6 +86,15 @@ struct DistortionRenderer::Gl {
   std::array<GLint, 2> loc_eye_R{-1, -1};
   GLuint lens_tex = 0;
   std::vector<float> lens_table;
+  // Mesh path (mesh_cell_px > 0): the eye programs are distortion_mesh.vert/.frag, and each eye
+  // has its own vertex array of lens tangents (rebuilt on a re-tune, never per frame).
+  int mesh_max_cell_px = 0;
+  double mesh_tolerance_px = 0;
+  int mesh_cell_px = 0;  // as refined for the current mapping
+  std::optional<ShaderSource> mesh_vert;
+  std::array<GLuint, 2> mesh_vao{}, mesh_vbo{}, mesh_ibo{};
+  std::array<GLsizei, 2> mesh_index_count{};
+  std::array<LensMesh, 2> meshes;
   // Direct path: the whole mapping in one program for both eyes.
   std::optional<GlProgram> distortion;
   std::optional<GlProgram> yuyv;  // only for YUYV input
@@ -95,6 +113,11 @@ struct DistortionRenderer::Gl {
   explicit Gl(ShaderSource v) : vert(std::move(v)) {}
   ~Gl() {
     if (lens_tex) glDeleteTextures(1, &lens_tex);
+    for (std::size_t e = 0; e < 2; ++e) {
+      if (mesh_ibo[e]) glDeleteBuffers(1, &mesh_ibo[e]);
+      if (mesh_vbo[e]) glDeleteBuffers(1, &mesh_vbo[e]);
+      if (mesh_vao[e]) glDeleteVertexArrays(1, &mesh_vao[e]);
+    }
     if (!pbos.empty()) glDeleteBuffers(static_cast<GLsizei>(pbos.size()), pbos.data());
     if (convert_fbo) glDeleteFramebuffers(1, &convert_fbo);
     if (frame_tex && frame_tex != upload_tex) glDeleteTextures(1, &frame_tex);
@@ -113,6 +136,9 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
   if (options.pbo_count < 1 || options.pbo_count > 8)
     return core::Error{"renderer pbo_count " + std::to_string(options.pbo_count) +
                        " is outside [1, 8]"};
+  if (options.mesh_cell_px < 0 || options.mesh_cell_px > 256)
+    return core::Error{"renderer mesh_cell_px " + std::to_string(options.mesh_cell_px) +
+                       " is outside [0, 256]"};
   if (format == core::PixelFormat::kYuyv && setup.frame_w_px % 2 != 0)
     return core::Error{"YUYV frames need an even width, got " + std::to_string(setup.frame_w_px)};
   auto vert = loadShaderSource("fullscreen.vert", options.shader_dir);
@@ -120,7 +146,19 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
   std::unique_ptr<DistortionRenderer> r(new DistortionRenderer(setup, format));  // private ctor
   r->gl_ = std::make_unique<Gl>(*vert);
   Gl& gl = *r->gl_;
-  if (options.lens_table) {
+  if (options.lens_table && options.mesh_cell_px > 0) {
+    auto mvert = loadShaderSource("distortion_mesh.vert", options.shader_dir);
+    if (!mvert) return mvert.error();
+    auto frag = loadShaderSource("distortion_mesh.frag", options.shader_dir);
+    if (!frag) return frag.error();
+    gl.mesh_vert = std::move(*mvert);
+    gl.table_frag = std::move(*frag);
+    gl.mesh_max_cell_px = options.mesh_cell_px;
+    gl.mesh_tolerance_px = options.mesh_tolerance_px;
+    glGenVertexArrays(2, gl.mesh_vao.data());
+    glGenBuffers(2, gl.mesh_vbo.data());
+    glGenBuffers(2, gl.mesh_ibo.data());
+  } else if (options.lens_table) {
     auto frag = loadShaderSource("distortion.frag", options.shader_dir);
     if (!frag) return frag.error();
     gl.table_frag = std::move(*frag);
@@ -195,10 +233,12 @@ core::Result<std::unique_ptr<DistortionRenderer>> DistortionRenderer::create(
 core::Status DistortionRenderer::uploadLensTable() {
   Gl& gl = *gl_;
   auto f = [](double v) { return static_cast<float>(v); };
+  const bool mesh = gl.mesh_vert.has_value();
   for (std::size_t e = 0; e < 2; ++e) {
     const EyeMapping& m = setup_.eyes[e];
     if (!gl.eye_programs[e] || gl.eye_models[e] != m.camera.model) {
-      auto p = buildEyeProgram(gl.vert, *gl.table_frag, m.camera.model);
+      auto p = mesh ? buildEyeProgram(*gl.mesh_vert, *gl.table_frag, m.camera.model, true)
+                    : buildEyeProgram(gl.vert, *gl.table_frag, m.camera.model, false);
       if (!p) return p.error();
       gl.eye_programs[e].emplace(std::move(*p));
       gl.eye_models[e] = m.camera.model;
@@ -224,6 +264,7 @@ core::Status DistortionRenderer::uploadLensTable() {
     gl.loc_eye_R[e] = p.uniform("u_R_cam_eye");
   }
   glUseProgram(0);
+  if (mesh) return uploadLensMesh();
   buildLensTangentTable(setup_, gl.lens_table);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
@@ -233,6 +274,44 @@ core::Status DistortionRenderer::uploadLensTable() {
   rotations_dirty_ = true;
   if (const GLenum e = glGetError(); e != GL_NO_ERROR)
     return core::Error{"GL error " + glErrorText(e) + " while uploading the lens table"};
+  return {};
+}
+
+// Mesh path: each eye's vertices and triangles, and the viewport size its vertex shader divides by.
+core::Status DistortionRenderer::uploadLensMesh() {
+  Gl& gl = *gl_;
+  gl.mesh_cell_px = lensMeshCellPx(setup_, gl.mesh_max_cell_px, gl.mesh_tolerance_px);
+  for (std::size_t e = 0; e < 2; ++e) {
+    LensMesh& mesh = gl.meshes[e];
+    buildLensMesh(setup_, static_cast<int>(e), gl.mesh_cell_px, mesh);
+    const GlProgram& p = *gl.eye_programs[e];
+    glUseProgram(p.id());
+    glUniform2f(p.uniform("u_viewport_px"), static_cast<float>(mesh.viewport_w_px),
+                static_cast<float>(mesh.viewport_h_px));
+    glBindVertexArray(gl.mesh_vao[e]);
+    glBindBuffer(GL_ARRAY_BUFFER, gl.mesh_vbo[e]);
+    glBufferData(GL_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(mesh.vertices.size() * sizeof(LensMeshVertex)),
+                 mesh.vertices.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gl.mesh_ibo[e]);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
+                 mesh.indices.data(), GL_STATIC_DRAW);
+    const auto stride = static_cast<GLsizei>(sizeof(LensMeshVertex));
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(LensMeshVertex, viewport_x_px)));
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(LensMeshVertex, tangent_x)));
+    gl.mesh_index_count[e] = static_cast<GLsizei>(mesh.indices.size());
+  }
+  glBindVertexArray(0);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glUseProgram(0);
+  rotations_dirty_ = true;
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    return core::Error{"GL error " + glErrorText(e) + " while uploading the distortion mesh"};
   return {};
 }
 
@@ -353,7 +432,20 @@ void DistortionRenderer::draw() {
           m[e * 9 + c * 3 + r] =
               static_cast<float>(setup_.eyes[static_cast<std::size_t>(e)].R_cam_eye(r, c));
   }
-  if (gl.table_frag) {
+  if (gl.mesh_vert) {
+    glBindTexture(GL_TEXTURE_2D, gl.frame_tex);
+    for (std::size_t e = 0; e < 2; ++e) {
+      const LensMesh& mesh = gl.meshes[e];
+      if (gl.mesh_index_count[e] == 0) continue;
+      glViewport(mesh.viewport_x0_px, 0, mesh.viewport_w_px, mesh.viewport_h_px);
+      glUseProgram(gl.eye_programs[e]->id());
+      if (rotations_dirty_) glUniformMatrix3fv(gl.loc_eye_R[e], 1, GL_FALSE, m + 9 * e);
+      glBindVertexArray(gl.mesh_vao[e]);
+      glDrawElements(GL_TRIANGLES, gl.mesh_index_count[e], GL_UNSIGNED_INT, nullptr);
+    }
+    glBindVertexArray(gl.vao);
+    glViewport(0, 0, setup_.display_w_px, setup_.display_h_px);
+  } else if (gl.table_frag) {
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, gl.lens_tex);
     glActiveTexture(GL_TEXTURE0);
@@ -383,6 +475,10 @@ void DistortionRenderer::draw() {
   timing_.display_index = frame_index_++;
   pollGpuTiming();
   timing_.draw_ms = core::nsToMs(core::Clock::nowNs() - start_ns);
+}
+
+int DistortionRenderer::meshCellPx() const {
+  return gl_->mesh_vert ? gl_->mesh_cell_px : 0;
 }
 
 void DistortionRenderer::finish() {

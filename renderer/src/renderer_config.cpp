@@ -51,6 +51,10 @@ void bindRendererConfig(core::ConfigBinder& b, RendererConfig& c) {
   b.value("lens_table", c.lens_table,
           "Precompute the lens part of the mapping into a float texture (rebuilt on a re-tune); "
           "false = evaluate the whole mapping per pixel (the slower one-pass shader)");
+  b.value("mesh_cell_px", c.mesh_cell_px, {0, 256},
+          "With lens_table: the lens part on a distortion mesh with a vertex every this many "
+          "display pixels (finer where the mapping bends more than 0.06 camera pixels across a "
+          "cell), rotation and camera model per vertex; 0 = per pixel from a float texture");
 }
 
 core::Result<HmdProfile> resolveHmdProfile(const HmdConfig& c) {

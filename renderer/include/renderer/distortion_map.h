@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -82,6 +83,29 @@ core::Status renderReference(const DistortionSetup& setup, const core::StereoFra
 // (x, y) tangents. Channel c's tangent is exactly aberration[c] times it, so one table serves all
 // three channels; it changes only when the lens does (a re-tune), never per frame.
 void buildLensTangentTable(const DistortionSetup& setup, std::vector<float>& tangent_xy);
+
+// The static part on a grid instead of per pixel: a distortion mesh (the Oculus SDK's way) over
+// one eye's viewport (the columns mapDisplayPixel() gives that eye), vertices every `cell_px`
+// pixels and on the viewport's edges, each with lensRay() at that point with every aberration
+// scale 1 (as buildLensTangentTable()). The GPU applies rotation and camera model per vertex and
+// interpolates the camera pixel linearly inside each cell, so the mesh must be fine enough for the
+// mapping's curvature; the tests hold it to the same 50 dB against renderReference().
+struct LensMeshVertex {
+  float viewport_x_px, viewport_y_px;  // window position in the eye's viewport, y UP (GL's)
+  float tangent_x, tangent_y;
+};
+struct LensMesh {
+  int viewport_x0_px = 0, viewport_w_px = 0, viewport_h_px = 0;
+  std::vector<LensMeshVertex> vertices;
+  std::vector<std::uint32_t> indices;  // triangles, two per cell
+};
+void buildLensMesh(const DistortionSetup& setup, int eye, int cell_px, LensMesh& mesh);
+
+// The largest mesh cell, from max_cell_px halving down to 2, whose linear interpolation stays
+// within tolerance_px camera pixels of the exact mapping (green channel, the setup's rotations)
+// at every cell's centre and edge midpoints: a small display or a strongly bent lens gets a
+// finer mesh. Returns 1 (one cell per pixel) if even 2 is too coarse.
+int lensMeshCellPx(const DistortionSetup& setup, int max_cell_px, double tolerance_px);
 
 // The same mapping as per-pixel float maps for cv::remap-style resamplers (one channel: G).
 void buildRemapTables(const DistortionSetup& setup, int channel, std::vector<float>& map_x,

@@ -1,7 +1,7 @@
 // renderer/distortion_renderer.h — the GPU path: stream camera frames in, draw the single pass.
 //
-// The lens part of the mapping lives in a float texture rebuilt only by create() and setMapping();
-// draw() evaluates rotation and camera model (GpuRendererOptions::lens_table).
+// The lens part of the mapping lives in a distortion mesh or a float texture rebuilt only by
+// create() and setMapping(); draw() evaluates rotation and camera model (GpuRendererOptions).
 //
 // Threads: create, upload, draw and read back on the thread whose GL context is current (a
 // HeadlessContext or the window). Frame upload goes through a ring of pixel buffer objects so
@@ -28,6 +28,13 @@ struct GpuRendererOptions {
   // frame evaluates only rotation + camera model (distortion.frag, one draw per eye). false: the
   // whole mapping per pixel and channel in one draw (distortion_direct.frag), kept to compare.
   bool lens_table = true;
+  // With lens_table: > 0 puts the lens part on a distortion mesh with a vertex every this many
+  // display pixels (buildLensMesh(); distortion_mesh.vert/.frag): rotation and camera model per
+  // vertex, not per pixel. 0: the per-pixel lens table (distortion.frag).
+  int mesh_cell_px = 16;
+  // The mesh is refined (cells halved) until interpolating across a cell strays at most this
+  // many camera pixels from the exact mapping (lensMeshCellPx()).
+  double mesh_tolerance_px = 0.06;
 };
 
 class DistortionRenderer {
@@ -60,12 +67,16 @@ class DistortionRenderer {
 
   int displayWidthPx() const { return setup_.display_w_px; }
   int displayHeightPx() const { return setup_.display_h_px; }
+  // The distortion mesh's cell in display pixels as refined for the current mapping; 0 without
+  // a mesh.
+  int meshCellPx() const;
 
  private:
   struct Gl;
   DistortionRenderer(const DistortionSetup& setup, core::PixelFormat format);
   core::Status uploadMappingUniforms();
   core::Status uploadLensTable();
+  core::Status uploadLensMesh();
   DistortionSetup setup_;
   core::PixelFormat format_;
   std::unique_ptr<Gl> gl_;

@@ -40,6 +40,8 @@ struct RendererConfig {
   std::array<double, 2> alignment_deg{0, 0};  // left, right; positive turns the view right
   int pbo_count = 3;
   bool lens_table = true;  // lens part of the mapping precomputed (GpuRendererOptions)
+  int mesh_cell_px =
+      16;  // with lens_table: distortion mesh cell (GpuRendererOptions); 0 = per pixel
 };
 
 void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c);
