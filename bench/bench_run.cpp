@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -207,16 +208,29 @@ void BM_SoftwareAddedLatency(benchmark::State& state) {
 // The default `periscope run --headless` on the simulated cell (60 Hz, vsync-paced), the path
 // before (range 0 = 0: CPU ray-cast cell, whole mapping per pixel) and after (1: GL cell, lens
 // table) side by side, at range(1) x range(2). Goals: >= 20 fps at 1920x1080, >= 45 at 960x540.
+// The three generations of the default path, side by side in one run (each a 6 s headless run of
+// the simulated cell, engaged): range(0) = 0 the CPU ray caster + the one-pass mapping, 1 the GL
+// cell + the per-pixel lens table, 2 the GL cell + the distortion mesh (today's defaults).
+// Counters: fps and frame time; cpu_ms_per_frame (process CPU over displayed frames: what the
+// frame costs, nearly independent of other load); load_avg_1min at the end of the run, so a
+// figure read on a busy machine says so.
 void BM_HeadlessRunFps(benchmark::State& state) {
-  const bool fast = state.range(0) != 0;
+  const int path = static_cast<int>(state.range(0));
   const auto w = std::to_string(state.range(1)), h = std::to_string(state.range(2));
+  static const char* const kNames[] = {"cpu_direct", "gl_table", "gl_mesh"};
+  static const char* const kLabels[] = {"CPU cell + one-pass mapping", "GL cell + lens table",
+                                        "GL cell + distortion mesh (default)"};
   const std::vector<std::string> extra = {
       "display.window_width_px=" + w, "display.window_height_px=" + h,
-      std::string("run.virtual_camera_renderer=") + (fast ? "\"gl\"" : "\"cpu\""),
-      std::string("renderer.lens_table=") + (fast ? "true" : "false")};
+      std::string("run.virtual_camera_renderer=") + (path == 0 ? "\"cpu\"" : "\"gl\""),
+      std::string("renderer.lens_table=") + (path == 0 ? "false" : "true"),
+      std::string("renderer.mesh_cell_px=") + (path == 2 ? "16" : "0")};
   std::optional<BenchRun> r;
+  std::clock_t cpu_ticks = 0;
   for (auto _ : state) {
-    r = runCell(state, fast ? "fps_new" : "fps_old", extra, kFpsRunSeconds);
+    const std::clock_t cpu_start = std::clock();
+    r = runCell(state, std::string("fps_") + kNames[path], extra, kFpsRunSeconds);
+    cpu_ticks = std::clock() - cpu_start;
     if (!r) return;
   }
   const auto* fr = r->results.frames ? &*r->results.frames : nullptr;
@@ -245,8 +259,14 @@ void BM_HeadlessRunFps(benchmark::State& state) {
   state.counters["sw_added_p99_ms"] = sw.p99;
   state.counters["gpu_pass_p50_ms"] = gpu.p50;
   if (fr) state.counters["frames"] = static_cast<double>(fr->frame_count);
+  // The analysis after the run is in the CPU time too; it is small next to 6 s of rendering.
+  if (!frame_ms.empty())
+    state.counters["cpu_ms_per_frame"] = 1e3 * static_cast<double>(cpu_ticks) / CLOCKS_PER_SEC /
+                                         static_cast<double>(frame_ms.size() + 1);
+  double load[1] = {-1};
+  if (::getloadavg(load, 1) == 1) state.counters["load_avg_1min"] = load[0];
   state.counters["goal_fps"] = state.range(1) >= 1920 ? 20.0 : 45.0;
-  state.SetLabel(fast ? "new: GL cell + lens table" : "old: CPU cell + one-pass mapping");
+  state.SetLabel(kLabels[path]);
   fs::remove_all(r->dir);
 }
 
@@ -290,10 +310,8 @@ BENCHMARK(BM_CellRender)
     ->UseRealTime()
     ->MinTime(2.0);
 BENCHMARK(BM_HeadlessRunFps)
-    ->Args({0, 1920, 1080})
-    ->Args({1, 1920, 1080})
-    ->Args({0, 960, 540})
-    ->Args({1, 960, 540})
+    ->ArgsProduct({{0, 1, 2}, {1920}, {1080}})
+    ->ArgsProduct({{0, 1, 2}, {960}, {540}})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
