@@ -1,7 +1,8 @@
 // bench/bench_renderer.cpp — offline distortion of a 1280x480 frame to 1920x1080 and 2160x1200
-// (the DK2's screen at both resolutions): the GPU pass (EGL headless) with the lens table and
-// with the whole mapping per pixel, next to cv::remap doing the same mapping on the CPU, in one
-// run. range(0) is the display width, range(1) its height.
+// (the DK2's screen at both resolutions): the GPU pass (EGL headless) with the distortion mesh
+// (the default), the per-pixel lens table and the whole mapping per pixel, next to cv::remap
+// doing the same mapping on the CPU, in one run. range(0) is the display width, range(1) its
+// height. The goal: the default GPU path at most 1.5x cv::remap's time (compare the rows).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>

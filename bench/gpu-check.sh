@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # bench/gpu-check.sh — the GPU figures in one command, for the first machine with a real GPU
 # (about 3-5 minutes there): a Release build, the distortion pass's GPU time by timer query at
-# 1920x1080 and 2160x1200 (lens table and one-pass shader, with cv::remap of the same mapping
-# beside them), then headless runs of the simulated cell at 75 and 90 Hz with vsync off, printing
+# 1920x1080 and 2160x1200 (distortion mesh, lens table and one-pass shader, with cv::remap of the
+# same mapping beside them), then headless runs of the simulated cell at 75 and 90 Hz with vsync off, printing
 # frame time, GPU pass, motion-to-photon and software-added latency percentiles.
 #
 # Environment: BUILD (build folder, default build-gpu-check), SECONDS_PER_RUN (default 10),
