@@ -47,3 +47,13 @@ periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope
 periscope_bench(bench_startup SOURCES bench_startup.cpp)
 target_compile_definitions(bench_startup PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(bench_startup periscope)
+
+# The safety path's timing goals on a real run: key -> hold on the wire (needs an X display)
+# and EGM at 250 Hz against an independent egm.proto robot while rendering.
+periscope_bench(bench_safety SOURCES bench_safety.cpp
+  LIBS periscope_app_lib periscope_robotlink_egm_proto)
+periscope_feature_definitions(bench_safety)
+if(PERISCOPE_WITH_X11)
+  pkg_check_modules(BENCH_X11 REQUIRED IMPORTED_TARGET x11)
+  target_link_libraries(bench_safety PRIVATE PkgConfig::BENCH_X11)
+endif()

@@ -11,6 +11,7 @@
 
 #include "core/clock.h"
 #include "egm/udp_link.h"
+#include "link/socket_address.h"
 #include "rapid_socket/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
@@ -99,8 +100,9 @@ void BM_EgmEncodeSensor(benchmark::State& state) {
 BENCHMARK(BM_EgmEncodeSensor);
 
 // A robot stand-in sends EgmRobot every 4 ms; each reply's time from send to receipt is one
-// sample (it bounds the server's reply time from above). A reply not back before the next
-// 4 ms tick is a missed cycle.
+// sample (it bounds the server's reply time from above). A reply that takes longer than 100 ms
+// is unanswered; one that comes after the next 4 ms tick is late. A stand-in that fell a whole
+// cycle behind (starved of CPU itself) starts its schedule afresh instead of sending a burst.
 void BM_Egm250HzReplyTime(benchmark::State& state) {
   const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
   const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
@@ -110,15 +112,15 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   so.realtime_priority = 20;  // as robot.egm_realtime_priority's default; falls back if refused
   auto server = EgmSensorServer::start(so, nullptr);
   auto robot = udp::Socket::bind("127.0.0.1", 0);
-  auto to = udp::ipv4Address("127.0.0.1", (*server)->port());
-  if (!server || !robot || !to) {
+  if (!server || !robot) {
     state.SkipWithError("sockets");
     return;
   }
+  auto to = net::SocketAddress::numeric("127.0.0.1", (*server)->port());
   EgmCodec codec;
   std::array<std::uint8_t, kEgmMaxMessageBytes> out{}, in{};
   std::vector<double> reply_us;
-  std::uint64_t missed = 0;
+  std::uint64_t unanswered = 0, late = 0, behind = 0;
   for (auto _ : state) {
     const auto period = 4 * core::kNsPerMs;
     const auto cycles = static_cast<int>(seconds * 250.0);
@@ -127,6 +129,10 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
     core::Pose target = homePose();
     for (int i = 0; i < cycles; ++i) {
       tick += period;
+      if (Clock::nowNs() > tick + period) {
+        ++behind;
+        tick = Clock::nowNs();
+      }
       Clock::sleepUntilNs(tick);
       target.time_ns = Clock::nowNs();
       (void)(*server)->setTarget(target);
@@ -139,18 +145,21 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
       const auto t0 = Clock::nowNs();
       robot->send({out.data(), n}, *to);
       bool got = false;
-      while (Clock::nowNs() < tick + period) {
-        sockaddr_in from{};
+      while (!got && Clock::nowNs() < t0 + 100 * core::kNsPerMs) {
+        net::SocketAddress from;
         if (robot->receive(in, from) >= 0) {
           got = true;
           break;
         }
         robot->waitReadable(1);
       }
-      if (got)
-        reply_us.push_back(core::nsToUs(Clock::nowNs() - t0));
-      else
-        ++missed;
+      const auto t1 = Clock::nowNs();
+      if (got) {
+        reply_us.push_back(core::nsToUs(t1 - t0));
+        if (t1 > tick + period) ++late;
+      } else {
+        ++unanswered;
+      }
     }
     state.SetIterationTime(seconds);
   }
@@ -163,8 +172,10 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   state.counters["p50_us"] = pct(0.50);
   state.counters["p99_us"] = pct(0.99);
   state.counters["max_us"] = reply_us.empty() ? 0.0 : reply_us.back();
-  state.counters["missed_cycles"] = static_cast<double>(missed);
-  state.counters["messages"] = static_cast<double>(reply_us.size() + missed);
+  state.counters["unanswered"] = static_cast<double>(unanswered);
+  state.counters["late_replies"] = static_cast<double>(late);
+  state.counters["stand_in_fell_behind"] = static_cast<double>(behind);
+  state.counters["messages"] = static_cast<double>(reply_us.size() + unanswered);
   state.counters["server_max_reply_us"] = core::nsToUs((*server)->stats().max_reply_ns);
   const auto st = (*server)->stats();
   state.counters["realtime"] = st.realtime ? 1.0 : 0.0;

@@ -24,6 +24,7 @@ target_sources(periscope_robotlink PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/virtual_controller.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/robot_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/link/robot_links.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/link/socket_address.cpp
 )
 target_include_directories(periscope_robotlink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(periscope_robotlink PRIVATE periscope_robotlink_egm_proto spdlog::spdlog

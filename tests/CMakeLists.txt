@@ -67,8 +67,15 @@ periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
 target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
 # The safety path: RAPID server sessions, rejects and resends, EGM restart/foreign/target owner.
 periscope_test(test_robotlink_safety SOURCES test_robotlink_safety.cpp
-  LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
+  LIBS periscope::robotlink periscope_robotlink_egm_proto spdlog::spdlog LABELS integration)
 target_include_directories(test_robotlink_safety PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+# The EGM reply path allocates nothing per message (this binary replaces malloc, so not under a
+# sanitizer, which has its own).
+if(PERISCOPE_SANITIZE STREQUAL "")
+  periscope_test(test_robotlink_egm_alloc SOURCES test_robotlink_egm_alloc.cpp
+    LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
+  target_include_directories(test_robotlink_egm_alloc PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+endif()
 
 # libFuzzer needs clang: robotlink/fuzz is its own CMake project, built with clang++ into
 # build/fuzz as part of the main build. Each decoder gets two tests: 10 000 inputs in the default

@@ -449,7 +449,8 @@ TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
     ASSERT_TRUE(waitFor([&] {
       return ((*sim)->state().tcp.position_mm - goal.position_mm).norm() < 0.2 &&
              (*sim)->state().state_code == kRapidStateHolding;
-    })) << "sim TCP at " << (*sim)->state().tcp.position_mm.transpose();
+    })) << "sim TCP at "
+        << (*sim)->state().tcp.position_mm.transpose();
     const auto st = (*client)->stats();
     EXPECT_GE(st.acked, 1u);
     EXPECT_EQ(st.rejected, 0u);
@@ -697,7 +698,7 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   ASSERT_TRUE(server) << server.error().message;
   auto robot = udp::Socket::bind("127.0.0.1", 0);
   ASSERT_TRUE(robot);
-  auto to = udp::ipv4Address("127.0.0.1", (*server)->port());
+  auto to = net::SocketAddress::numeric("127.0.0.1", (*server)->port());
   ASSERT_TRUE(to);
   EgmCodec codec;
   std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
@@ -712,7 +713,7 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
     const auto received = (*server)->stats().received;
     ASSERT_TRUE(robot->send({buf.data(), codec.encodeRobot(m, buf)}, *to));
     ASSERT_TRUE(waitFor([&] { return (*server)->stats().received > received; }));
-    sockaddr_in from{};
+    net::SocketAddress from;
     if (robot->waitReadable(50))
       while (robot->receive(buf, from) >= 0) ++replies;
   };
@@ -730,7 +731,7 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   EXPECT_EQ(st.sessions, 2u);
   EXPECT_EQ(st.replied, st.received - st.reordered);
   ASSERT_TRUE(waitFor([&] {
-    sockaddr_in from{};
+    net::SocketAddress from;
     while (robot->receive(buf, from) >= 0) ++replies;
     return replies == st.replied;
   }));

@@ -3,18 +3,28 @@
 // the client's resend, EGM session restart at seqno 0, foreign-address drops, one thread-safe
 // owner of the EGM target (no torn pose), robot.address validation and visible link state.
 #include <gtest/gtest.h>
+#include <linux/capability.h>
 #include <poll.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <thread>
 #include <vector>
 
 #include "core/clock.h"
 #include "egm/udp_link.h"
+#include "link/socket_address.h"
 #include "rapid_socket/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
@@ -249,15 +259,15 @@ TEST(EgmSequence, SeqnoZeroAfterAHigherOneIsANewSession) {
 // with the codec from the robot's point of view, replies read back.
 struct RobotEmulator {
   udp::Socket socket;
-  sockaddr_in to{};
+  net::SocketAddress to;
   EgmCodec codec;
   std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
 
-  explicit RobotEmulator(int port) {
-    auto s = udp::Socket::bind("127.0.0.1", 0);
-    EXPECT_TRUE(s);
+  explicit RobotEmulator(int port, const std::string& host = "127.0.0.1") {
+    auto s = udp::Socket::bind(host, 0);
+    EXPECT_TRUE(s) << (s ? "" : s.error().message);
     if (s) socket = std::move(*s);
-    to = *udp::ipv4Address("127.0.0.1", port);
+    to = *net::SocketAddress::numeric(host, port);
   }
   bool send(std::uint32_t seqno, const core::Pose& feedback) {
     EgmRobotMessage m;
@@ -270,7 +280,7 @@ struct RobotEmulator {
   // The reply to the last message, within timeout_ms.
   std::optional<EgmSensorMessage> reply(int timeout_ms) {
     if (!socket.waitReadable(timeout_ms)) return std::nullopt;
-    sockaddr_in from{};
+    net::SocketAddress from;
     const long n = socket.receive(buf, from);
     if (n < 0) return std::nullopt;
     WorkspaceBox any;
@@ -321,7 +331,7 @@ TEST(EgmServer, DatagramsFromAForeignAddressAreDroppedAndCounted) {
   const auto st = (*server)->stats();
   EXPECT_EQ(st.replied, 0u);
   EXPECT_EQ(st.sessions, 0u);
-  EXPECT_NE(st.foreign_last_ipv4, 0u);
+  EXPECT_FALSE(st.foreign_last_address.empty());
   EgmServerOptions bad = so;
   bad.robot_address = "999.1.1.1";
   auto refused = EgmSensorServer::start(bad, nullptr);
@@ -396,8 +406,26 @@ TEST(LinkState, RobotAddressIsValidatedAndNamedInTheError) {
   ASSERT_FALSE(link);
   EXPECT_NE(link.error().message.find("999.1.1.1"), std::string::npos);
   c.address = "::1";
+  auto v6 = resolveRobotAddress(c);
+  ASSERT_TRUE(v6) << v6.error().message;
+  EXPECT_EQ(*v6, "::1");
+  c.address = "fe80::1%lo";  // link-local, with its interface
+  ASSERT_TRUE(resolveRobotAddress(c)) << resolveRobotAddress(c).error().message;
+  for (const std::string bad : {"1:2:3:zz::1", ":::1", "::1::2"}) {
+    c.address = bad;
+    auto r6 = resolveRobotAddress(c);
+    ASSERT_FALSE(r6) << bad;
+    EXPECT_NE(r6.error().message.find("robot.address = '" + bad + "' is not a valid IPv6"),
+              std::string::npos)
+        << r6.error().message;
+  }
+  c.address = "";
   ASSERT_FALSE(resolveRobotAddress(c));
-  EXPECT_NE(resolveRobotAddress(c).error().message.find("IPv6"), std::string::npos);
+  c.address = "no-such-host.invalid";
+  auto unknown = resolveRobotAddress(c);
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("'no-such-host.invalid' is neither"), std::string::npos)
+      << unknown.error().message;
   c.address = "localhost";
   auto local = resolveRobotAddress(c);
   ASSERT_TRUE(local) << local.error().message;
@@ -463,6 +491,219 @@ TEST(LinkState, VirtualControllerStateIsReadLockFreeWhileItMoves) {
   for (auto& t : readers) t.join();
   EXPECT_EQ(bad.load(), 0);
   EXPECT_GT(sim->state().commands_accepted, 10u);
+}
+
+// The reply thread's scheduling policy as the kernel reports it (/proc/self/task/*/stat field
+// 41), found by the thread's name; -1 if no such thread.
+int replyThreadPolicy() {
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    if (name != "egm-reply") continue;
+    std::ifstream stat(task.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    std::istringstream rest(line.substr(line.rfind(')') + 2));  // after "pid (comm) "
+    std::string field;
+    for (int i = 3; i <= 41 && rest >> field; ++i) {
+    }
+    return std::stoi(field);
+  }
+  return -1;
+}
+
+// Drops CAP_SYS_NICE from the calling thread only (capabilities are per thread; threads it
+// creates inherit its set), as for a process started without the right to real-time priority.
+bool dropSysNiceOnThisThread() {
+  __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+  __user_cap_data_struct data[_LINUX_CAPABILITY_U32S_3]{};
+  if (::syscall(SYS_capget, &header, data) != 0) return false;
+  const unsigned bit = 1u << (CAP_SYS_NICE % 32);
+  data[CAP_SYS_NICE / 32].effective &= ~bit;
+  data[CAP_SYS_NICE / 32].permitted &= ~bit;
+  return ::syscall(SYS_capset, &header, data) == 0;
+}
+
+TEST(EgmServer, ReplyThreadRunsSchedFifoWhenAllowedAndWarnsOnceWhenNot) {
+  auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+  spdlog::default_logger()->sinks().push_back(ring);
+  const auto realtimeWarnings = [&] {
+    int n = 0;
+    for (const auto& line : ring->last_formatted())
+      if (line.find("EGM reply thread: no real-time priority") != std::string::npos) ++n;
+    return n;
+  };
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  so.realtime_priority = 20;
+  {
+    // Allowed (this test runs as root or with CAP_SYS_NICE / an rtprio limit): SCHED_FIFO.
+    rlimit rt{};
+    ::getrlimit(RLIMIT_RTPRIO, &rt);
+    __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+    __user_cap_data_struct data[_LINUX_CAPABILITY_U32S_3]{};
+    ::syscall(SYS_capget, &header, data);
+    const bool allowed =
+        (data[CAP_SYS_NICE / 32].effective & (1u << (CAP_SYS_NICE % 32))) || rt.rlim_cur >= 20;
+    auto server = EgmSensorServer::start(so, nullptr);
+    ASSERT_TRUE(server) << server.error().message;
+    RobotEmulator robot((*server)->port());
+    ASSERT_TRUE(robot.send(1, startPose()));
+    ASSERT_TRUE(robot.reply(2000));  // the thread is past its start-up
+    if (allowed) {
+      EXPECT_TRUE((*server)->stats().realtime);
+      EXPECT_EQ(replyThreadPolicy(), SCHED_FIFO);
+      EXPECT_EQ(realtimeWarnings(), 0);
+    } else {
+      std::printf("this process may not use SCHED_FIFO: only the fallback is checked\n");
+    }
+  }
+  // Not allowed: no CAP_SYS_NICE and an rtprio limit of 0. The server runs at normal priority,
+  // says so once, and answers every message.
+  rlimit saved{};
+  ::getrlimit(RLIMIT_RTPRIO, &saved);
+  rlimit none = saved;
+  none.rlim_cur = 0;
+  ASSERT_EQ(::setrlimit(RLIMIT_RTPRIO, &none), 0);
+  std::unique_ptr<EgmSensorServer> server;
+  std::string error;
+  std::thread unprivileged([&] {
+    if (!dropSysNiceOnThisThread()) {
+      error = "capset failed";
+      return;
+    }
+    auto s = EgmSensorServer::start(so, nullptr);  // its reply thread inherits this thread's set
+    if (s)
+      server = std::move(*s);
+    else
+      error = s.error().message;
+  });
+  unprivileged.join();
+  ::setrlimit(RLIMIT_RTPRIO, &saved);
+  ASSERT_TRUE(server) << error;
+  RobotEmulator robot(server->port());
+  for (std::uint32_t s = 1; s <= 20; ++s) {
+    ASSERT_TRUE(robot.send(s, startPose()));
+    ASSERT_TRUE(robot.reply(2000)) << "seqno " << s;
+  }
+  EXPECT_FALSE(server->stats().realtime);
+  EXPECT_EQ(replyThreadPolicy(), SCHED_OTHER);
+  spdlog::default_logger()->flush();
+  EXPECT_EQ(realtimeWarnings(), 1) << ring->last_formatted().size() << " lines captured, "
+                                   << spdlog::default_logger()->sinks().size() << " sinks";
+  server.reset();
+  auto& sinks = spdlog::default_logger()->sinks();
+  sinks.erase(std::remove(sinks.begin(), sinks.end(), ring), sinks.end());
+}
+
+// IPv6: both links and the virtual controller over the IPv6 loopback, as over 127.0.0.1.
+
+TEST(Ipv6, SocketAddressesParseCompareAndPrint) {
+  auto v4 = net::SocketAddress::numeric("127.0.0.1", 1025);
+  auto v6 = net::SocketAddress::numeric("::1", 1025);
+  auto mapped = net::SocketAddress::numeric("::ffff:127.0.0.1", 6511);
+  ASSERT_TRUE(v4 && v6 && mapped);
+  EXPECT_EQ(v4->family(), AF_INET);
+  EXPECT_EQ(v6->family(), AF_INET6);
+  EXPECT_EQ(v6->text(), "[::1]:1025");
+  EXPECT_EQ(v4->text(), "127.0.0.1:1025");
+  EXPECT_TRUE(v4->sameHost(*mapped)) << "a dual-stack socket's view of an IPv4 peer";
+  EXPECT_FALSE(v4->sameHost(*v6));
+  EXPECT_TRUE(v6->sameHost(*net::SocketAddress::numeric("0:0::1", 9)));
+  EXPECT_FALSE(net::SocketAddress::numeric("::1", 70000));
+  EXPECT_FALSE(net::SocketAddress::numeric("localhost", 1));  // names are resolved earlier
+  auto bad = net::SocketAddress::numeric("::1::2", 1);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("'::1::2'"), std::string::npos);
+}
+
+TEST(Ipv6, RapidClientDrivesTheVirtualControllerOverIpv6Loopback) {
+  VirtualControllerOptions vo;
+  vo.bind_address = "::1";
+  vo.rapid_port = 0;
+  auto sim = VirtualController::start(vo);
+  ASSERT_TRUE(sim) << sim.error().message;
+  // Through the factory, as `periscope run` with robot.mode = rapid, robot.address = "::1".
+  RobotConfig c;
+  c.mode = "rapid";
+  c.address = "::1";
+  c.rapid_port = (*sim)->rapidPort();
+  auto link = openRobotLink(c, nullptr);
+  ASSERT_TRUE(link) << link.error().message;
+  core::Pose p = startPose();
+  for (int k = 0; k < 50 && (*sim)->state().commands_accepted < 5; ++k) {
+    p.position_mm.x() += 1.0;
+    p.time_ns = Clock::nowNs();
+    ASSERT_TRUE((*link)->sendTarget(p).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(waitFor([&] { return (*sim)->state().commands_accepted >= 5; }))
+      << (*link)->statusLine();
+  EXPECT_NE((*link)->statusLine().find("connected"), std::string::npos) << (*link)->statusLine();
+  (*link)->hold();
+  EXPECT_TRUE(
+      waitFor([&] { return (*link)->statusLine().find("rejected 0") != std::string::npos; }));
+}
+
+TEST(Ipv6, EgmServerAnswersTheVirtualRobotOverIpv6Loopback) {
+  EgmServerOptions so;
+  so.address = "::1";
+  so.port = 0;
+  so.robot_address = "::1";
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  VirtualControllerOptions vo;
+  vo.protocol = VirtualControllerOptions::Protocol::kEgm;
+  vo.bind_address = "::1";
+  vo.egm_sensor_address = "::1";
+  vo.egm_sensor_port = (*server)->port();
+  auto sim = VirtualController::start(vo);
+  ASSERT_TRUE(sim) << sim.error().message;
+  core::Pose p = startPose();
+  p.position_mm.z() -= 5.0;
+  ASSERT_TRUE(waitFor([&] {
+    p.time_ns = Clock::nowNs();
+    (void)(*server)->setTarget(p);
+    return (*sim)->state().egm_replies >= 50;
+  })) << "replies "
+      << (*sim)->state().egm_replies;
+  const auto st = (*server)->stats();
+  EXPECT_GE(st.replied, 50u);
+  EXPECT_EQ(st.foreign, 0u);
+  EXPECT_EQ((*sim)->state().egm_rejected, 0u);
+  // Mixed families are refused at start with both addresses named.
+  vo.bind_address = "127.0.0.1";
+  auto mixed = VirtualController::start(vo);
+  ASSERT_FALSE(mixed);
+  EXPECT_NE(mixed.error().message.find("127.0.0.1"), std::string::npos) << mixed.error().message;
+  EXPECT_NE(mixed.error().message.find("::1"), std::string::npos) << mixed.error().message;
+}
+
+TEST(Ipv6, EgmDatagramsFromAnotherIpv6AddressAreDroppedAndNamed) {
+  EgmServerOptions so;
+  so.address = "::1";
+  so.port = 0;
+  so.robot_address = "::2";  // the configured controller; the test speaks from ::1
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator intruder((*server)->port(), "::1");
+  for (std::uint32_t s = 1; s <= 5; ++s) {
+    ASSERT_TRUE(intruder.send(s, startPose()));
+    EXPECT_FALSE(intruder.reply(30)) << "a foreign address was answered";
+  }
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().foreign == 5; }));
+  EXPECT_EQ((*server)->stats().replied, 0u);
+  EXPECT_EQ((*server)->stats().foreign_last_address, "::1");
+  // The configured controller itself is answered over IPv6.
+  EgmServerOptions ok = so;
+  ok.robot_address = "::1";
+  auto answering = EgmSensorServer::start(ok, nullptr);
+  ASSERT_TRUE(answering) << answering.error().message;
+  RobotEmulator robot((*answering)->port(), "::1");
+  ASSERT_TRUE(robot.send(1, startPose()));
+  EXPECT_TRUE(robot.reply(2000));
 }
 
 }  // namespace

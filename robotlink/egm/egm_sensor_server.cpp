@@ -1,7 +1,6 @@
 // robotlink/egm/egm_sensor_server.cpp — the EGM reply thread: receive, track seqno, answer.
 #include "robotlink/egm_sensor_server.h"
 
-#include <arpa/inet.h>
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -16,6 +15,7 @@
 #include "egm/udp_link.h"
 #include "robotlink/egm_sequence.h"
 #include "robotlink/robot_telemetry.h"
+#include "robotlink/state_snapshot.h"
 
 namespace periscope::robotlink {
 namespace {
@@ -23,7 +23,6 @@ namespace {
 struct Counters {
   std::atomic<std::uint64_t> received{0}, replied{0}, echoed{0}, missed{0}, reordered{0},
       superseded{0}, rejected{0}, sessions{0}, foreign{0}, holds{0};
-  std::atomic<std::uint32_t> foreign_last_ipv4{0};
   std::atomic<bool> realtime{false};
   std::atomic<std::uint8_t> last_reject{0};
   std::atomic<std::int64_t> max_reply_ns{0};
@@ -48,7 +47,8 @@ struct EgmSensorServer::Impl {
   std::mutex target_mutex;
   TargetSlot target;
   bool have_robot_address = false;
-  in_addr robot_address{};
+  net::SocketAddress robot_address;  // port unused: the robot's own port is whatever it sends from
+  StateSnapshot<net::SocketAddress> foreign_last;  // reply thread -> stats()
   core::LatestValue<EgmFeedback> feedback;
   Counters counters;
   std::atomic<bool> stop{false};
@@ -71,9 +71,11 @@ core::Result<std::unique_ptr<EgmSensorServer>> EgmSensorServer::start(
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   if (!options.robot_address.empty()) {
-    if (inet_pton(AF_INET, options.robot_address.c_str(), &impl->robot_address) != 1)
+    auto robot = net::SocketAddress::numeric(options.robot_address, 0);
+    if (!robot)
       return core::Error{"EGM server: robot address '" + options.robot_address +
-                         "' is not an IPv4 address"};
+                         "' is not an IPv4 or IPv6 address"};
+    impl->robot_address = *robot;
     impl->have_robot_address = true;
   }
   if (options.realtime_priority < 0 || options.realtime_priority > 99)
@@ -83,7 +85,8 @@ core::Result<std::unique_ptr<EgmSensorServer>> EgmSensorServer::start(
   impl->socket = std::move(*sock);
   Impl* raw = impl.get();
   impl->thread = std::thread([raw] { raw->run(); });
-  spdlog::info("EGM sensor server listening on {}:{}", options.address, raw->socket.port());
+  spdlog::info("EGM sensor server listening on {}",
+               net::hostPort(options.address, raw->socket.port()));
   return std::unique_ptr<EgmSensorServer>(new EgmSensorServer(std::move(impl)));
 }
 
@@ -137,7 +140,7 @@ EgmServerStats EgmSensorServer::stats() const {
   s.sessions = c.sessions.load();
   s.foreign = c.foreign.load();
   s.holds = c.holds.load();
-  s.foreign_last_ipv4 = c.foreign_last_ipv4.load();
+  if (s.foreign > 0) s.foreign_last_address = impl_->foreign_last.read().host();
   s.realtime = c.realtime.load();
   s.last_reject = static_cast<EgmReject>(c.last_reject.load());
   s.max_reply_ns = c.max_reply_ns.load();
@@ -145,6 +148,7 @@ EgmServerStats EgmSensorServer::stats() const {
 }
 
 void EgmSensorServer::Impl::run() {
+  pthread_setname_np(pthread_self(), "egm-reply");  // ps, top, the allocation test
   if (options.realtime_priority > 0) {
     sched_param sp{};
     sp.sched_priority = options.realtime_priority;
@@ -173,24 +177,22 @@ void EgmSensorServer::Impl::run() {
     // Drain: keep only the newest valid robot message waiting in the socket.
     bool have_msg = false;
     EgmRobotMessage msg;
-    sockaddr_in from{};
+    net::SocketAddress from;
     core::TimestampNs receive_ns = 0;
     for (;;) {
-      sockaddr_in src{};
+      net::SocketAddress src;
       const long n = socket.receive(in, src);
       if (n < 0) break;
       const core::TimestampNs now = core::Clock::nowNs();
       bump(counters.received);
-      if (have_robot_address && src.sin_addr.s_addr != robot_address.s_addr) {
+      if (have_robot_address && !src.sameHost(robot_address)) {
+        foreign_last.publish(src);
         bump(counters.foreign);
-        counters.foreign_last_ipv4.store(src.sin_addr.s_addr, std::memory_order_relaxed);
         if (!foreign_warned) {
           // Once: a flood of foreign datagrams must not become a flood of log lines.
           foreign_warned = true;
-          char text[INET_ADDRSTRLEN] = "?";
-          inet_ntop(AF_INET, &src.sin_addr, text, sizeof(text));
-          spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)", text,
-                       options.robot_address);
+          spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)",
+                       src.host(), options.robot_address);
         }
         continue;
       }

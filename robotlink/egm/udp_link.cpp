@@ -1,7 +1,6 @@
 // robotlink/egm/udp_link.cpp — POSIX UDP socket for EGM.
 #include "egm/udp_link.h"
 
-#include <arpa/inet.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -11,23 +10,13 @@
 
 namespace periscope::robotlink::udp {
 
-core::Result<sockaddr_in> ipv4Address(const std::string& address, int port) {
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (inet_pton(AF_INET, address.c_str(), &sa.sin_addr) != 1)
-    return core::Error{"'" + address + "' is not an IPv4 address"};
-  return sa;
-}
-
 core::Result<Socket> Socket::bind(const std::string& address, int port) {
-  auto sa = ipv4Address(address, port);
+  auto sa = net::SocketAddress::numeric(address, port);
   if (!sa) return sa.error();
-  Socket s(::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  Socket s(::socket(sa->family(), SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0), sa->family());
   if (s.fd_ < 0) return core::Error{std::string("UDP socket(): ") + std::strerror(errno)};
-  if (::bind(s.fd_, reinterpret_cast<const sockaddr*>(&*sa), sizeof(sockaddr_in)) != 0)
-    return core::Error{"bind UDP " + address + ":" + std::to_string(port) + ": " +
-                       std::strerror(errno)};
+  if (::bind(s.fd_, sa->get(), sa->length()) != 0)
+    return core::Error{"bind UDP " + net::hostPort(address, port) + ": " + std::strerror(errno)};
   return s;
 }
 
@@ -39,16 +28,18 @@ Socket& Socket::operator=(Socket&& o) noexcept {
   if (this != &o) {
     if (fd_ >= 0) ::close(fd_);
     fd_ = o.fd_;
+    family_ = o.family_;
     o.fd_ = -1;
   }
   return *this;
 }
 
 int Socket::port() const {
-  sockaddr_in sa{};
-  socklen_t len = sizeof(sa);
-  if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&sa), &len) != 0) return -1;
-  return ntohs(sa.sin_port);
+  net::SocketAddress sa;
+  socklen_t len = net::SocketAddress::capacity();
+  if (::getsockname(fd_, sa.get_mut(), &len) != 0) return -1;
+  sa.setLength(len);
+  return sa.port();
 }
 
 bool Socket::waitReadable(int timeout_ms) const {
@@ -56,16 +47,16 @@ bool Socket::waitReadable(int timeout_ms) const {
   return ::poll(&p, 1, timeout_ms) > 0;
 }
 
-long Socket::receive(std::span<std::uint8_t> buf, sockaddr_in& from) const {
-  socklen_t len = sizeof(from);
-  const ssize_t n =
-      ::recvfrom(fd_, buf.data(), buf.size(), MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &len);
-  return n < 0 ? -1 : static_cast<long>(n);
+long Socket::receive(std::span<std::uint8_t> buf, net::SocketAddress& from) const {
+  socklen_t len = net::SocketAddress::capacity();
+  const ssize_t n = ::recvfrom(fd_, buf.data(), buf.size(), MSG_TRUNC, from.get_mut(), &len);
+  if (n < 0) return -1;
+  from.setLength(len);
+  return static_cast<long>(n);
 }
 
-bool Socket::send(std::span<const std::uint8_t> bytes, const sockaddr_in& to) const {
-  const ssize_t n = ::sendto(fd_, bytes.data(), bytes.size(), 0,
-                             reinterpret_cast<const sockaddr*>(&to), sizeof(to));
+bool Socket::send(std::span<const std::uint8_t> bytes, const net::SocketAddress& to) const {
+  const ssize_t n = ::sendto(fd_, bytes.data(), bytes.size(), 0, to.get(), to.length());
   return n == static_cast<ssize_t>(bytes.size());
 }
 

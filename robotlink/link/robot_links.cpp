@@ -1,5 +1,4 @@
 // robotlink/link/robot_links.cpp — sim (virtual controller + client), rapid and egm links.
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <netdb.h>
 #include <sys/socket.h>
@@ -7,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 
+#include "link/socket_address.h"
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/robot_link.h"
@@ -33,13 +33,8 @@ std::string egmStatus(const EgmServerStats& s) {
       s.foreign, s.sessions);
   if (s.received == 0) line = "WAITING for the robot's first message | " + line;
   if (s.rejected > 0) line += fmt::format(" (last: {})", egmRejectText(s.last_reject));
-  if (s.foreign_last_ipv4 != 0) {
-    in_addr a{};
-    a.s_addr = s.foreign_last_ipv4;
-    char text[INET_ADDRSTRLEN] = "?";
-    inet_ntop(AF_INET, &a, text, sizeof(text));
-    line += fmt::format(" (last foreign: {})", text);
-  }
+  if (!s.foreign_last_address.empty())
+    line += fmt::format(" (last foreign: {})", s.foreign_last_address);
   return line;
 }
 
@@ -118,26 +113,28 @@ bool looksNumeric(const std::string& s) {
 core::Result<std::string> resolveRobotAddress(const RobotConfig& config) {
   const std::string& a = config.address;
   const std::string named = "robot.address = '" + a + "'";
-  in_addr v4{};
-  if (inet_pton(AF_INET, a.c_str(), &v4) == 1) return a;
-  in6_addr v6{};
-  if (inet_pton(AF_INET6, a.c_str(), &v6) == 1)
-    return core::Error{named + " is an IPv6 address; the controller links speak IPv4 only"};
-  // A dotted number that is not an IPv4 address (999.1.1.1) is a typo, not a host name.
+  if (a.empty()) return core::Error{named + " is empty: give the controller's address"};
+  // A literal, IPv4 or IPv6 (with a %scope for a link-local one), is used as it stands.
+  if (net::SocketAddress::numeric(a, 0)) return a;
+  // A dotted number that is not an IPv4 address (999.1.1.1) is a typo, not a host name; so is
+  // something with a ':' that is not an IPv6 address.
   if (looksNumeric(a)) return core::Error{named + " is not a valid IPv4 address"};
+  if (a.find(':') != std::string::npos) return core::Error{named + " is not a valid IPv6 address"};
   addrinfo hints{};
-  hints.ai_family = AF_INET;
+  hints.ai_family = AF_UNSPEC;  // the resolver's order (RFC 6724, gai.conf) picks v4 or v6
   hints.ai_socktype = SOCK_STREAM;
   addrinfo* found = nullptr;
   const int rc = ::getaddrinfo(a.c_str(), nullptr, &hints, &found);
   if (rc != 0 || !found) {
-    return core::Error{named + " is neither an IPv4 address nor a resolvable host name (" +
+    return core::Error{named + " is neither an IPv4/IPv6 address nor a resolvable host name (" +
                        gai_strerror(rc) + ")"};
   }
-  char text[INET_ADDRSTRLEN] = "";
-  inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(found->ai_addr)->sin_addr, text,
-            sizeof(text));
+  char text[NI_MAXHOST] = "";
+  const int ni = ::getnameinfo(found->ai_addr, found->ai_addrlen, text, sizeof(text), nullptr, 0,
+                               NI_NUMERICHOST);
   ::freeaddrinfo(found);
+  if (ni != 0)
+    return core::Error{named + ": its address cannot be printed (" + gai_strerror(ni) + ")"};
   return std::string(text);
 }
 

@@ -1,7 +1,6 @@
 // robotlink/rapid_socket/tcp_link.cpp — POSIX TCP sockets with poll() timeouts.
 #include "rapid_socket/tcp_link.h"
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -13,21 +12,13 @@
 #include <cstring>
 
 #include "core/clock.h"
+#include "link/socket_address.h"
 
 namespace periscope::robotlink::tcp {
 namespace {
 
 core::Error osError(const std::string& what) {
   return core::Error{what + ": " + std::strerror(errno)};
-}
-
-core::Result<sockaddr_in> makeAddress(const std::string& address, int port) {
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (inet_pton(AF_INET, address.c_str(), &sa.sin_addr) != 1)
-    return core::Error{"'" + address + "' is not an IPv4 address"};
-  return sa;
 }
 
 }  // namespace
@@ -47,12 +38,12 @@ void Socket::close() noexcept {
 }
 
 core::Result<Socket> connect(const std::string& address, int port, int timeout_ms) {
-  auto sa = makeAddress(address, port);
+  auto sa = net::SocketAddress::numeric(address, port);
   if (!sa) return sa.error();
-  Socket s(::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  Socket s(::socket(sa->family(), SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
   if (!s.valid()) return osError("socket()");
-  const std::string where = address + ":" + std::to_string(port);
-  if (::connect(s.fd(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(sockaddr_in)) != 0) {
+  const std::string where = net::hostPort(address, port);
+  if (::connect(s.fd(), sa->get(), sa->length()) != 0) {
     if (errno != EINPROGRESS) return osError("connect to " + where);
     pollfd p{s.fd(), POLLOUT, 0};
     const int n = ::poll(&p, 1, timeout_ms);
@@ -72,24 +63,24 @@ core::Result<Socket> connect(const std::string& address, int port, int timeout_m
 }
 
 core::Result<Socket> listen(const std::string& address, int port) {
-  auto sa = makeAddress(address, port);
+  auto sa = net::SocketAddress::numeric(address, port);
   if (!sa) return sa.error();
-  Socket s(::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  Socket s(::socket(sa->family(), SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
   if (!s.valid()) return osError("socket()");
   const int one = 1;
   ::setsockopt(s.fd(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-  const std::string where = address + ":" + std::to_string(port);
-  if (::bind(s.fd(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(sockaddr_in)) != 0)
-    return osError("bind " + where);
+  const std::string where = net::hostPort(address, port);
+  if (::bind(s.fd(), sa->get(), sa->length()) != 0) return osError("bind " + where);
   if (::listen(s.fd(), kListenBacklog) != 0) return osError("listen on " + where);
   return s;
 }
 
 int localPort(const Socket& s) {
-  sockaddr_in sa{};
-  socklen_t len = sizeof(sa);
-  if (::getsockname(s.fd(), reinterpret_cast<sockaddr*>(&sa), &len) != 0) return -1;
-  return ntohs(sa.sin_port);
+  net::SocketAddress sa;
+  socklen_t len = net::SocketAddress::capacity();
+  if (::getsockname(s.fd(), sa.get_mut(), &len) != 0) return -1;
+  sa.setLength(len);
+  return sa.port();
 }
 
 core::Result<Socket> accept(const Socket& listener, int timeout_ms) {

@@ -30,6 +30,7 @@ class Socket {
   int fd_ = -1;
 };
 
+// Addresses are numeric IPv4 or IPv6 ("127.0.0.1", "::1").
 // Connects with a timeout; TCP_NODELAY is set (one small message per round trip).
 core::Result<Socket> connect(const std::string& address, int port, int timeout_ms);
 constexpr int kListenBacklog = 64;  // bursts of connections wait here, never refused

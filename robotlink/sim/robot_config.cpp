@@ -8,7 +8,8 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
            "Controller link: sim (embedded virtual controller), rapid (RAPID socket, "
            "TCPconnection.mod), egm (Externally Guided Motion, EGM.mod)");
   b.value("address", c.address,
-          "rapid: the controller's IPv4 address; egm: the local interface the robot sends to");
+          "rapid: the controller's address (IPv4, IPv6 or host name); egm: the local interface the "
+          "robot sends to");
   b.value("rapid_port", c.rapid_port, {1, 65535}, "RAPID-socket TCP port (TCPconnection.mod)");
   b.value("egm_port", c.egm_port, {1, 65535}, "EGM UDP port of the sensor (Periscope)");
   b.value("connect_timeout_ms", c.connect_timeout_ms, {1, 10000},
@@ -23,9 +24,10 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
           "rapid: at most one command per this period, milliseconds");
   b.value("egm_target_timeout_ms", c.egm_target_timeout_ms, {1, 10000},
           "egm: a target older than this is not sent; the robot's own pose is echoed (hold)");
-  b.value("egm_robot_address", c.egm_robot_address,
-          "egm: the controller's IPv4 address; datagrams from any other address are dropped "
-          "and counted, never answered");
+  b.value(
+      "egm_robot_address", c.egm_robot_address,
+      "egm: the controller's IPv4 or IPv6 address; datagrams from any other address are dropped "
+      "and counted, never answered");
   b.value("egm_realtime_priority", c.egm_realtime_priority, {0, 99},
           "egm: SCHED_FIFO priority of the reply thread (0: normal scheduling); without the "
           "right to use it the thread says so once and runs at normal priority");

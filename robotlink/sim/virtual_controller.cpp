@@ -42,7 +42,7 @@ struct VirtualController::Impl {
   tcp::Socket listener;
   int rapid_port = -1;  // bound port, fixed at start
   udp::Socket egm_socket;
-  sockaddr_in sensor{};
+  net::SocketAddress sensor;
   std::atomic<bool> stop{false};
   std::thread server_thread;
   std::thread motion_thread;
@@ -110,11 +110,14 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
     impl->listener = std::move(*l);
     impl->rapid_port = tcp::localPort(impl->listener);
   } else {
+    auto sa = net::SocketAddress::numeric(options.egm_sensor_address, options.egm_sensor_port);
+    if (!sa) return core::Error{"sim EGM sensor address: " + sa.error().message};
     auto u = udp::Socket::bind(options.bind_address, 0);
     if (!u) return core::Error{"sim EGM socket: " + u.error().message};
+    if (u->family() != sa->family())
+      return core::Error{"sim EGM: bind address " + options.bind_address + " and sensor address " +
+                         options.egm_sensor_address + " are not both IPv4 or both IPv6"};
     impl->egm_socket = std::move(*u);
-    auto sa = udp::ipv4Address(options.egm_sensor_address, options.egm_sensor_port);
-    if (!sa) return core::Error{"sim EGM sensor address: " + sa.error().message};
     impl->sensor = *sa;
   }
   if (!options.tcp_log_file.empty()) {
@@ -347,7 +350,7 @@ void VirtualController::Impl::egmStep(core::TimestampNs now) {
 
   bool have = false;
   EgmSensorMessage newest;
-  sockaddr_in from{};
+  net::SocketAddress from;
   long n;
   while ((n = egm_socket.receive(egm_buf, from)) >= 0) {
     const auto d = n > static_cast<long>(egm_buf.size())

@@ -4,8 +4,10 @@
 // Wire units (mm, degrees, EgmClock sec+usec) are converted here: joints leave as radians,
 // robot time as nanoseconds. Decoders check that the bytes parse, the fields Periscope needs
 // are present, values are finite, quaternions unit and values within range, and say why they
-// reject. An EgmCodec keeps its protobuf messages between calls, so after the first message of
-// each shape decode and encode do not allocate. One EgmCodec per thread.
+// reject. An EgmCodec keeps its protobuf messages between calls, and a decoder first leaves out
+// the fields the schema does not know (protobuf would keep them in an unknown-field set, which
+// allocates), so after the first message of each shape decode and encode do not allocate
+// (tests/test_robotlink_egm_alloc.cpp counts). One EgmCodec per thread.
 #pragma once
 
 #include <Eigen/Geometry>

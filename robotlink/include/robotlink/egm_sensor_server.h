@@ -33,10 +33,10 @@
 namespace periscope::robotlink {
 
 struct EgmServerOptions {
-  std::string address = "127.0.0.1";  // the interface the robot sends to
+  std::string address = "127.0.0.1";  // the interface the robot sends to (IPv4 or IPv6, numeric)
   int port = 6511;                    // 0: pick a free port (tests); see port()
   int target_timeout_ms = 100;        // older targets are not sent; the feedback is echoed
-  std::string robot_address;          // the only peer answered; empty: any (tests only)
+  std::string robot_address;          // the only host answered (numeric); empty: any (tests only)
   int realtime_priority = 0;          // SCHED_FIFO priority of the reply thread, 1..99; 0: off
   WorkspaceBox workspace;             // targets outside are refused by setTarget()
 };
@@ -55,18 +55,18 @@ struct EgmFeedback {
 };
 
 struct EgmServerStats {
-  std::uint64_t received = 0;           // datagrams read
-  std::uint64_t replied = 0;            // EgmSensor sent
-  std::uint64_t echoed = 0;             // replies that echoed the feedback (no fresh target)
-  std::uint64_t missed = 0;             // seqno gaps
-  std::uint64_t reordered = 0;          // older or repeated seqno, dropped
-  std::uint64_t superseded = 0;         // read but not answered because a newer one was waiting
-  std::uint64_t rejected = 0;           // failed to decode
-  std::uint64_t sessions = 0;           // robot sessions seen (EGMRunPose starts)
-  std::uint64_t foreign = 0;            // from an address other than robot_address, dropped
-  std::uint64_t holds = 0;              // replies that held the latched pose (requestHold)
-  std::uint32_t foreign_last_ipv4 = 0;  // network byte order; 0: none
-  bool realtime = false;                // the reply thread got SCHED_FIFO
+  std::uint64_t received = 0;        // datagrams read
+  std::uint64_t replied = 0;         // EgmSensor sent
+  std::uint64_t echoed = 0;          // replies that echoed the feedback (no fresh target)
+  std::uint64_t missed = 0;          // seqno gaps
+  std::uint64_t reordered = 0;       // older or repeated seqno, dropped
+  std::uint64_t superseded = 0;      // read but not answered because a newer one was waiting
+  std::uint64_t rejected = 0;        // failed to decode
+  std::uint64_t sessions = 0;        // robot sessions seen (EGMRunPose starts)
+  std::uint64_t foreign = 0;         // from an address other than robot_address, dropped
+  std::uint64_t holds = 0;           // replies that held the latched pose (requestHold)
+  std::string foreign_last_address;  // the newest foreign sender; empty: none
+  bool realtime = false;             // the reply thread got SCHED_FIFO
   EgmReject last_reject = EgmReject::kNone;
   std::int64_t max_reply_ns = 0;  // receive -> reply sent, worst case
 };

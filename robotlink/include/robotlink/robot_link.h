@@ -39,9 +39,9 @@ class RobotLink {
   virtual std::string statusLine() const = 0;
 };
 
-// Checks robot.address for the modes that use it: an IPv4 literal, or a host name that
-// resolves to one (IPv6 is refused by name: the controller links speak IPv4). Returns the
-// numeric IPv4 address to use.
+// Checks robot.address for the modes that use it: an IPv4 or IPv6 literal, or a host name that
+// resolves to either (resolved once, here). Returns the numeric address to use; an error names
+// the value and what is wrong with it.
 core::Result<std::string> resolveRobotAddress(const RobotConfig& config);
 
 // Builds the link robot.mode names. `commands` (nullable) gets commands.csv rows and must

@@ -1,0 +1,396 @@
+// bench/bench_safety.cpp — the safety path's timing goals, each measured on a real
+// `periscope run`:
+//  - key event -> hold command on the wire (RAPID 'H' in commands.csv), with the render loop
+//    slowed to a given frame time: p99 <= 5 ms whatever the frame time (needs an X display:
+//    Xvfb; the figure is printed next to the measured frame time);
+//  - EGM at 250 Hz for 10 s against an independent robot-side emulator written from ABB's
+//    egm.proto, while the run renders: 0 unanswered, reply p99 <= 1 ms. Run it under
+//    /work/shared/tools/with-load (two busy CPU loops) for the goal's conditions.
+//
+// Each benchmark is one run (Iterations(1)); the figures are its JSON counters, the goals
+// beside them (goal_* counters). The load average at the start is recorded (load_avg_1min):
+// on a shared machine it says how much other work competed for the CPUs.
+#include <benchmark/benchmark.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "app/app_config.h"
+#include "app/run/run_session.h"
+#include "core/clock.h"
+#include "egm/proto/egm.pb.h"
+
+#if PERISCOPE_WITH_X11
+// Xlib last: its macros (Status, Bool) would rename the project's types.
+#include <X11/Xlib.h>
+#include <X11/keysym.h>
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace periscope;
+using core::Clock;
+
+double loadAverage1Min() {
+  std::ifstream in("/proc/loadavg");
+  double l = -1;
+  in >> l;
+  return l;
+}
+
+// p in [0, 1] of sorted samples; 0 if none.
+double percentile(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return 0.0;
+  return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(p * sorted.size()))];
+}
+
+#if PERISCOPE_WITH_X11
+
+// Sends key events to the run's window the way the X server delivers a real key.
+class FakeKeyboard {
+ public:
+  FakeKeyboard() : d_(XOpenDisplay(nullptr)) {}
+  ~FakeKeyboard() {
+    if (d_) XCloseDisplay(d_);
+  }
+  bool ok() const { return d_ != nullptr; }
+  bool find() {
+    ::Window root_ret, parent;
+    ::Window* kids = nullptr;
+    unsigned n = 0;
+    if (!XQueryTree(d_, DefaultRootWindow(d_), &root_ret, &parent, &kids, &n)) return false;
+    for (unsigned i = 0; i < n; ++i) {
+      char* name = nullptr;
+      if (XFetchName(d_, kids[i], &name) && name) {
+        if (std::string(name) == "Periscope") window_ = kids[i];
+        XFree(name);
+      }
+    }
+    if (kids) XFree(kids);
+    return window_ != 0;
+  }
+  void tap(KeySym sym, core::TimestampNs now_ns) {
+    XEvent e{};
+    e.xkey.type = KeyPress;
+    e.xkey.display = d_;
+    e.xkey.window = window_;
+    e.xkey.root = DefaultRootWindow(d_);
+    e.xkey.time = static_cast<Time>(now_ns / core::kNsPerMs);
+    e.xkey.x = e.xkey.y = 10;
+    e.xkey.same_screen = 1;
+    e.xkey.keycode = XKeysymToKeycode(d_, sym);
+    XSendEvent(d_, window_, 1, KeyPressMask, &e);
+    e.xkey.type = KeyRelease;
+    XSendEvent(d_, window_, 1, KeyReleaseMask, &e);
+    XFlush(d_);
+  }
+
+ private:
+  Display* d_;
+  ::Window window_ = 0;
+};
+
+std::vector<core::TimestampNs> commandSendTimes(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header: seq_index,send_ns,...
+  std::vector<core::TimestampNs> out;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string seq, send;
+    std::getline(ss, seq, ',');
+    std::getline(ss, send, ',');
+    out.push_back(std::stoll(send));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Space taps (press and release back to back) at random moments, independent of the frames,
+// while every frame is slowed by `frame_ms` (0: the loop's own pace). Each tap's latency is
+// the time to the first RAPID command on the wire after it: its 'H'.
+void BM_KeyToHoldOnTheWire(benchmark::State& state) {
+  const int frame_ms = static_cast<int>(state.range(0));
+  constexpr int kTaps = 100;
+  if (!std::getenv("DISPLAY")) {
+    state.SkipWithError("needs an X display (e.g. Xvfb :57 & DISPLAY=:57)");
+    return;
+  }
+  FakeKeyboard kb;
+  if (!kb.ok()) {
+    state.SkipWithError("cannot open the X display");
+    return;
+  }
+  const fs::path dir =
+      fs::temp_directory_path() / ("periscope_bench_key_to_wire_" + std::to_string(::getpid()) +
+                                   "_" + std::to_string(frame_ms));
+  fs::remove_all(dir);
+  auto loaded = app::loadAppConfig(
+      std::nullopt,
+      {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
+       "audio.enabled=false", "run.hud=false", "run.engage_at_start=true", "run.seconds=60",
+       "run.estop_socket=off", "telemetry.directory=\"" + dir.string() + "\""});
+  if (!loaded) {
+    state.SkipWithError(loaded.error().message.c_str());
+    return;
+  }
+  const double load = loadAverage1Min();
+  std::atomic<bool> streaming{false}, taps_done{false};
+  std::atomic<std::uint64_t> stops{0};
+  std::vector<core::TimestampNs> tap_ns;
+  std::vector<double> frame_interval_ms;
+  core::TimestampNs last_frame_ns = 0;
+  int frames_after = 0;
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&](const app::run::FrameRecord&, app::run::RunControl& c) {
+    const auto& st = c.robotStatus();
+    stops = st.estop_count;
+    if (st.targets_sent >= 20) streaming = true;
+    const core::TimestampNs now = Clock::nowNs();
+    if (streaming && !taps_done && last_frame_ns != 0)
+      frame_interval_ms.push_back(core::nsToMs(now - last_frame_ns));
+    last_frame_ns = now;
+    if (taps_done && ++frames_after > 3) c.quit();
+    if (frame_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(frame_ms));
+  };
+  std::thread tapper([&] {
+    const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
+    while ((!streaming || !kb.find()) && Clock::nowNs() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::mt19937 rng(static_cast<unsigned>(frame_ms) + 7);
+    std::uniform_int_distribution<int> gap_ms(15, 45);
+    for (int i = 0; i < kTaps && Clock::nowNs() < give_up + 30 * core::kNsPerS; ++i) {
+      tap_ns.push_back(Clock::nowNs());
+      kb.tap(XK_space, tap_ns.back());
+      std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last hold's row
+    taps_done = true;
+  });
+  std::optional<core::Result<app::run::RunSummary>> summary;
+  for (auto _ : state) summary = app::run::runPeriscope(loaded->config, hooks);
+  taps_done = true;
+  tapper.join();
+  if (!*summary) {
+    state.SkipWithError(summary->error().message.c_str());
+    return;
+  }
+  const auto sends = commandSendTimes(dir / "commands.csv");
+  std::vector<double> latency_ms;
+  for (const auto t : tap_ns) {
+    const auto it = std::lower_bound(sends.begin(), sends.end(), t);
+    if (it != sends.end()) latency_ms.push_back(core::nsToMs(*it - t));
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  std::sort(frame_interval_ms.begin(), frame_interval_ms.end());
+  state.counters["frame_ms_p50"] = percentile(frame_interval_ms, 0.5);
+  state.counters["key_to_wire_p50_ms"] = percentile(latency_ms, 0.5);
+  state.counters["key_to_wire_p99_ms"] = percentile(latency_ms, 0.99);
+  state.counters["key_to_wire_max_ms"] = latency_ms.empty() ? 0.0 : latency_ms.back();
+  state.counters["goal_key_to_wire_p99_ms"] = 5.0;
+  state.counters["taps"] = static_cast<double>(tap_ns.size());
+  state.counters["stops"] = static_cast<double>(stops.load());
+  state.counters["holds_on_wire"] = static_cast<double>(latency_ms.size());
+  state.counters["load_avg_1min"] = load;
+  std::printf(
+      "frame %.1f ms (slowed by %d ms): key -> hold on the wire p50 %.2f ms, p99 %.2f ms, "
+      "max %.2f ms; %zu taps, %llu stops; load average %.1f\n",
+      percentile(frame_interval_ms, 0.5), frame_ms, percentile(latency_ms, 0.5),
+      percentile(latency_ms, 0.99), latency_ms.empty() ? 0.0 : latency_ms.back(), tap_ns.size(),
+      static_cast<unsigned long long>(stops.load()), load);
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_KeyToHoldOnTheWire)
+    ->ArgName("frame_slowed_ms")
+    ->Arg(0)
+    ->Arg(50)
+    ->Arg(200)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+#endif  // PERISCOPE_WITH_X11
+
+int freeUdpPort() {
+  const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  socklen_t len = sizeof(a);
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(s);
+  return ntohs(a.sin_port);
+}
+
+// `periscope run` in robot.mode = egm, rendering headless, answers an independent robot-side
+// emulator (ABB's egm.proto through protobuf, not Periscope's codec) at 250 Hz for 10 s
+// (PERISCOPE_EGM_BENCH_S overrides). Each message's reply time is measured at the emulator,
+// send to receipt, so it includes the emulator's own scheduling; range(0) = 1 runs the
+// emulator at SCHED_FIFO 30 as a real IRC5's controller is (a machine of its own), 0 at normal
+// priority. Unanswered: no reply within 100 ms; late: a reply after the next 4 ms cycle began.
+void BM_EgmRunReply250Hz(benchmark::State& state) {
+  const bool emulator_fifo = state.range(0) != 0;
+  const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
+  const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
+  const int messages = static_cast<int>(seconds * 250.0);
+  const int port = freeUdpPort();
+  auto loaded = app::loadAppConfig(
+      std::nullopt,
+      {"display.mode=headless", "display.window_width_px=960", "display.window_height_px=540",
+       "audio.enabled=false", "telemetry.enabled=false", "robot.mode=egm",
+       "robot.address=\"127.0.0.1\"", "robot.egm_port=" + std::to_string(port),
+       "robot.egm_robot_address=\"127.0.0.1\"", "robot.egm_realtime_priority=20",
+       "run.estop_socket=off", "run.seconds=" + std::to_string(seconds + 40.0)});
+  if (!loaded) {
+    state.SkipWithError(loaded.error().message.c_str());
+    return;
+  }
+  const double load = loadAverage1Min();
+  std::atomic<bool> rendering{false}, done{false};
+  std::atomic<std::uint64_t> frames{0};
+  core::TimestampNs emulation_start_ns = 0, emulation_end_ns = 0;
+  std::uint64_t frames_at_start = 0, frames_at_end = 0;
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+    if (rec.display_index > 3) rendering = true;
+    ++frames;
+    if (done) c.quit();
+  };
+  int sent = 0, answered = 0, unanswered = 0, late = 0, behind = 0;
+  bool fifo_granted = false;
+  std::vector<double> reply_ms;
+  reply_ms.reserve(static_cast<std::size_t>(messages));
+  std::thread robot([&] {
+    if (emulator_fifo) {
+      sched_param sp{};
+      sp.sched_priority = 30;
+      fifo_granted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    }
+    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(static_cast<std::uint16_t>(port));
+    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
+    while (!rendering && Clock::nowNs() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // past start-up
+    std::array<char, 1400> in{};
+    abb::egm::EgmRobot m;
+    std::string bytes;
+    emulation_start_ns = Clock::nowNs();
+    frames_at_start = frames;
+    auto tick = emulation_start_ns;
+    for (int i = 0; i < messages; ++i) {
+      m.Clear();
+      m.mutable_header()->set_seqno(static_cast<std::uint32_t>(i + 1));
+      m.mutable_header()->set_tm(static_cast<std::uint32_t>(i * 4));
+      m.mutable_header()->set_mtype(abb::egm::EgmHeader::MSGTYPE_DATA);
+      auto* fb = m.mutable_feedback();
+      for (const double j : {0.0, 0.0, 0.0, 0.0, -80.0, -180.0})
+        fb->mutable_joints()->add_joints(j);
+      auto* pose = fb->mutable_cartesian();
+      pose->mutable_pos()->set_x(515);
+      pose->mutable_pos()->set_y(0);
+      pose->mutable_pos()->set_z(670);
+      pose->mutable_orient()->set_u0(0);
+      pose->mutable_orient()->set_u1(0);
+      pose->mutable_orient()->set_u2(1);
+      pose->mutable_orient()->set_u3(0);
+      fb->mutable_time()->set_sec(static_cast<std::uint64_t>(i / 250));
+      fb->mutable_time()->set_usec(static_cast<std::uint64_t>((i % 250) * 4000));
+      m.mutable_rapidexecstate()->set_state(abb::egm::EgmRapidCtrlExecState::RAPID_RUNNING);
+      m.SerializeToString(&bytes);
+      const auto t0 = Clock::nowNs();
+      ::sendto(s, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+      ++sent;
+      bool got = false;
+      const auto deadline = t0 + 100 * core::kNsPerMs;
+      while (!got) {
+        const auto left_ms = static_cast<int>((deadline - Clock::nowNs()) / core::kNsPerMs);
+        if (left_ms < 0) break;
+        pollfd p{s, POLLIN, 0};
+        if (::poll(&p, 1, std::max(1, left_ms)) <= 0) continue;
+        const ssize_t n = ::recv(s, in.data(), in.size(), 0);
+        abb::egm::EgmSensor reply;
+        got = n > 0 && reply.ParseFromArray(in.data(), static_cast<int>(n)) &&
+              reply.has_planned() && reply.planned().has_cartesian() && reply.header().has_seqno();
+      }
+      const auto t1 = Clock::nowNs();
+      if (got) {
+        ++answered;
+        reply_ms.push_back(core::nsToMs(t1 - t0));
+        if (t1 > tick + 4 * core::kNsPerMs) ++late;
+      } else {
+        ++unanswered;
+      }
+      while (::recv(s, in.data(), in.size(), 0) > 0) {
+      }
+      tick += 4 * core::kNsPerMs;
+      if (Clock::nowNs() > tick + 4 * core::kNsPerMs) {  // a whole cycle behind: start afresh
+        ++behind;
+        tick = Clock::nowNs();
+      }
+      Clock::sleepUntilNs(tick);
+    }
+    emulation_end_ns = Clock::nowNs();
+    frames_at_end = frames;
+    ::close(s);
+    done = true;
+  });
+  std::optional<core::Result<app::run::RunSummary>> summary;
+  for (auto _ : state) summary = app::run::runPeriscope(loaded->config, hooks);
+  done = true;
+  robot.join();
+  if (!*summary) {
+    state.SkipWithError(summary->error().message.c_str());
+    return;
+  }
+  std::sort(reply_ms.begin(), reply_ms.end());
+  const double emulated_s = core::nsToS(emulation_end_ns - emulation_start_ns);
+  const std::string& status = (*summary)->robot_status;
+  state.counters["messages"] = sent;
+  state.counters["answered"] = answered;
+  state.counters["unanswered"] = unanswered;
+  state.counters["late_replies"] = late;
+  state.counters["emulator_fell_behind"] = behind;
+  state.counters["reply_p50_ms"] = percentile(reply_ms, 0.5);
+  state.counters["reply_p99_ms"] = percentile(reply_ms, 0.99);
+  state.counters["reply_max_ms"] = reply_ms.empty() ? 0.0 : reply_ms.back();
+  state.counters["goal_reply_p99_ms"] = 1.0;
+  state.counters["goal_unanswered"] = 0;
+  state.counters["emulator_fifo"] = fifo_granted ? 1.0 : 0.0;
+  state.counters["render_fps"] =
+      emulated_s > 0 ? static_cast<double>(frames_at_end - frames_at_start) / emulated_s : 0.0;
+  state.counters["load_avg_1min"] = load;
+  std::printf(
+      "EGM 250 Hz, %.1f s, emulator %s: %d of %d answered (%d unanswered, %d late), reply "
+      "p50 %.3f ms p99 %.3f ms max %.2f ms; rendering %.1f fps; load average %.1f\n  %s\n",
+      emulated_s, fifo_granted ? "SCHED_FIFO" : "normal priority", answered, sent, unanswered, late,
+      percentile(reply_ms, 0.5), percentile(reply_ms, 0.99),
+      reply_ms.empty() ? 0.0 : reply_ms.back(), state.counters["render_fps"].value, load,
+      status.c_str());
+}
+BENCHMARK(BM_EgmRunReply250Hz)
+    ->ArgName("emulator_fifo")
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+}  // namespace
