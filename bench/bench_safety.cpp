@@ -124,7 +124,7 @@ std::vector<core::TimestampNs> commandSendTimes(const fs::path& csv) {
 // the time to the first RAPID command on the wire after it: its 'H'.
 void BM_KeyToHoldOnTheWire(benchmark::State& state) {
   const int frame_ms = static_cast<int>(state.range(0));
-  constexpr int kTaps = 100;
+  constexpr int kTaps = 200;
   if (!std::getenv("DISPLAY")) {
     state.SkipWithError("needs an X display (e.g. Xvfb :57 & DISPLAY=:57)");
     return;
@@ -261,16 +261,24 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
   }
   const double load = loadAverage1Min();
   std::atomic<bool> rendering{false}, done{false};
+  bool engaged = false;  // render thread
+  std::atomic<int> sent_atomic{0};
   std::atomic<std::uint64_t> frames{0};
   core::TimestampNs emulation_start_ns = 0, emulation_end_ns = 0;
   std::uint64_t frames_at_start = 0, frames_at_end = 0;
   app::run::RunHooks hooks;
   hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
     if (rec.display_index > 3) rendering = true;
+    // Engaged once the robot's feedback is in (a real arm starts held), as an operator's E: the
+    // replies then carry head-driven targets, not only the hold.
+    if (!engaged && sent_atomic > 50) {
+      c.command(app::run::OperatorCommand::kEngage);
+      engaged = true;
+    }
     ++frames;
     if (done) c.quit();
   };
-  int sent = 0, answered = 0, unanswered = 0, late = 0, behind = 0;
+  int sent = 0, answered = 0, unanswered = 0, late = 0, behind = 0;  // robot thread
   bool fifo_granted = false;
   std::vector<double> reply_ms;
   reply_ms.reserve(static_cast<std::size_t>(messages));
@@ -286,7 +294,7 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
     to.sin_port = htons(static_cast<std::uint16_t>(port));
     to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
-    while (!rendering && Clock::nowNs() < give_up)
+    while (!rendering && !done && Clock::nowNs() < give_up)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // past start-up
     std::array<char, 1400> in{};
@@ -295,7 +303,7 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
     emulation_start_ns = Clock::nowNs();
     frames_at_start = frames;
     auto tick = emulation_start_ns;
-    for (int i = 0; i < messages; ++i) {
+    for (int i = 0; i < messages && rendering && !done; ++i) {  // the run may have failed
       m.Clear();
       m.mutable_header()->set_seqno(static_cast<std::uint32_t>(i + 1));
       m.mutable_header()->set_tm(static_cast<std::uint32_t>(i * 4));
@@ -317,7 +325,7 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
       m.SerializeToString(&bytes);
       const auto t0 = Clock::nowNs();
       ::sendto(s, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
-      ++sent;
+      sent_atomic = ++sent;
       bool got = false;
       const auto deadline = t0 + 100 * core::kNsPerMs;
       while (!got) {
