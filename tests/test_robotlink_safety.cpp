@@ -429,7 +429,8 @@ TEST(LinkState, RobotAddressIsValidatedAndNamedInTheError) {
   c.address = "localhost";
   auto local = resolveRobotAddress(c);
   ASSERT_TRUE(local) << local.error().message;
-  EXPECT_EQ(local->rfind("127.", 0), 0u) << *local;
+  // The resolver's order (gai.conf) picks the family: either loopback is right.
+  EXPECT_TRUE(local->rfind("127.", 0) == 0 || *local == "::1") << *local;
   c.address = "127.0.0.1";
   EXPECT_EQ(*resolveRobotAddress(c), "127.0.0.1");
 }
