@@ -19,6 +19,10 @@ packages=(
   libopenxr-dev libopenxr-loader1
   # audio
   portaudio19-dev libasound2-dev libsndfile1-dev libsamplerate0-dev jackd2 libjack-jackd2-dev
+  # network (robot-node streaming: RTP/rtpbin, x264, SRT, Opus; network clock)
+  libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev libgstreamer-plugins-bad1.0-dev
+  gstreamer1.0-plugins-base gstreamer1.0-plugins-good gstreamer1.0-plugins-bad
+  gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-tools
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # e-stop: the stop-input thread's own X connection (app/run/operator_input.h)

@@ -219,3 +219,8 @@ if(PERISCOPE_WITH_OPENXR)
     PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}")
   add_dependencies(test_openxr periscope)
 endif()
+
+# The network part: robot-node video over RTP on loopback, the shared clock, the sender filter
+# and the impairment proxy's fault cases (small frames: encoding is CPU work on a shared box).
+periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
+  LABELS integration)

@@ -1,0 +1,21 @@
+# network: the robot node's streaming (GStreamer RTP/rtpbin), the headset's network camera
+# source, the shared clock and the UDP impairment proxy. The only part linked to GStreamer.
+pkg_check_modules(GSTREAMER REQUIRED IMPORTED_TARGET
+  gstreamer-1.0 gstreamer-app-1.0 gstreamer-video-1.0 gstreamer-rtp-1.0 gstreamer-net-1.0
+  gio-2.0)
+
+add_library(periscope_network STATIC
+  src/network_config.cpp
+  src/gst_support.cpp
+  src/shared_clock.cpp
+  src/video_sender.cpp
+  src/network_source.cpp
+  src/udp_impairment_proxy.cpp
+)
+add_library(periscope::network ALIAS periscope_network)
+target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(periscope_network
+  PUBLIC periscope::core periscope::capture
+  PRIVATE PkgConfig::GSTREAMER spdlog::spdlog Threads::Threads)
+periscope_warnings(periscope_network)

@@ -1,0 +1,39 @@
+// network/network_config.h — the [network] section: where the robot node streams to, which
+// addresses and ports each side accepts, codecs and the receiver's jitter buffer.
+//
+// Ports (UDP, all bound to the configured addresses only; 0 = a free port, for tests):
+//   headset_address:video_port      RTP video in        (headset listens)
+//   headset_address:video_port + 1  RTCP video in/out   (headset listens and sends from it)
+//   node_address:node_video_port    RTP video out       (node sends from it, never listens)
+//   node_address:node_video_port+1  RTCP video in/out   (node listens: receiver reports, PLI)
+//   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
+#pragma once
+
+#include <string>
+
+#include "core/config.h"
+
+namespace periscope::network {
+
+struct NetworkConfig {
+  std::string headset_address = "127.0.0.1";
+  int video_port = 5600;
+  std::string node_address = "127.0.0.1";
+  int node_video_port = 5610;
+  int clock_port = 5620;
+  // Media is accepted only from node_address, and (true) only from the node's own ports; false
+  // accepts any port of node_address (a NAT or a relay in between rewrites ports).
+  bool check_node_port = true;
+  std::string video_codec = "h264";  // raw | jpeg | h264
+  int jpeg_quality = 85;
+  int h264_bitrate_kbps = 6000;
+  int h264_key_interval_frames = 120;  // longest gap between key frames without a request
+  std::string h264_encoder = "auto";   // auto: a hardware encoder when present, else x264
+  int mtu_bytes = 1400;                // largest RTP packet
+  double jitter_buffer_ms = 10;        // headset: how long packets may wait for reordering
+  double stall_ms = 200;               // headset: no frame for this long -> "stream stalled"
+};
+
+void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
+
+}  // namespace periscope::network

@@ -1,0 +1,37 @@
+// network/network_config.cpp — keys, ranges and docs of the [network] section.
+#include "network/network_config.h"
+
+namespace periscope::network {
+
+void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
+  b.value("headset_address", c.headset_address,
+          "The headset PC's address: the robot node sends media only here; the headset binds it");
+  b.value("video_port", c.video_port, {0, 65534},
+          "Headset UDP port for RTP video (RTCP on the next port); 0 = any free port");
+  b.value("node_address", c.node_address,
+          "The robot node's address: the headset accepts media only from here (others are "
+          "dropped and counted); the node binds it");
+  b.value("node_video_port", c.node_video_port, {0, 65534},
+          "Node UDP port RTP video is sent from (RTCP from and to the next port)");
+  b.value("clock_port", c.clock_port, {0, 65535},
+          "Node UDP port of its network clock (GStreamer net time provider) the headset follows");
+  b.value("check_node_port", c.check_node_port,
+          "Accept media only from the node's own ports (false: any port of node_address, for a "
+          "NAT or relay in between)");
+  b.choice("video_codec", c.video_codec, {"raw", "jpeg", "h264"},
+           "raw: RTP raw video (a LAN); jpeg: intra-only, robust; h264: x264 zerolatency or a "
+           "hardware encoder, key frames on request (RTCP PLI)");
+  b.value("jpeg_quality", c.jpeg_quality, {1, 100}, "JPEG quality");
+  b.value("h264_bitrate_kbps", c.h264_bitrate_kbps, {100, 200000}, "H.264 bit rate, kbit/s");
+  b.value("h264_key_interval_frames", c.h264_key_interval_frames, {1, 10000},
+          "Longest run of frames between H.264 key frames when none is requested");
+  b.choice("h264_encoder", c.h264_encoder, {"auto", "x264"},
+           "auto: a hardware H.264 encoder element when one is installed, else x264; x264: always");
+  b.value("mtu_bytes", c.mtu_bytes, {400, 9000}, "Largest RTP packet, bytes");
+  b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
+          "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
+  b.value("stall_ms", c.stall_ms, {20, 10000},
+          "Headset: no frame for this long shows \"stream stalled\" (the last frame stays up)");
+}
+
+}  // namespace periscope::network

@@ -1,0 +1,346 @@
+// network/network_source.cpp — udpsrc (sender filter) -> rtpbin (jitter buffer, RTCP) ->
+// depayloader (NTP-64) -> decoder -> appsink, and a thread moving decoded frames into the
+// mailbox with capture times in the headset's clock.
+#include "network/network_source.h"
+
+#include <fmt/format.h>
+#include <gst/app/gstappsink.h>
+#include <gst/video/video.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "gst_support.h"
+#include "network/network_telemetry.h"
+
+namespace periscope::network {
+
+using detail::GstPtr;
+
+struct NetworkSource::Impl {
+  NetworkConfig config;
+  int raw_width_px = 0, raw_height_px = 0;
+  core::TelemetryStream* telemetry = nullptr;
+  std::string name;
+  detail::UdpPair sockets;
+  std::unique_ptr<NodeClockFollower> clock;
+  GstPtr<GstElement> pipeline;
+  std::thread thread;
+  std::atomic<bool> stop{false};
+
+  mutable std::mutex mutex;  // guards state, reason and clock_estimate
+  capture::SourceState state = capture::SourceState::kStopped;
+  std::string reason;
+  ClockEstimate clock_estimate;
+
+  std::atomic<std::uint64_t> frames{0};
+  std::atomic<std::uint64_t> frames_before_clock{0};
+  std::atomic<std::uint64_t> frames_without_time{0};
+  std::atomic<std::uint64_t> foreign_dropped{0};
+  std::atomic<std::uint64_t> packets_lost{0};
+  std::atomic<std::uint64_t> stalls{0};
+  std::atomic<std::uint64_t> key_frame_requests{0};  // ours, not the depayloader's own
+  std::atomic<std::int64_t> retries{0};
+  std::atomic<core::TimestampNs> last_frame_ns{0};    // capture time (headset clock)
+  std::atomic<core::TimestampNs> last_arrival_ns{0};  // when it was delivered
+
+  void setState(capture::SourceState s, std::string why) {
+    std::lock_guard lock(mutex);
+    state = s;
+    reason = std::move(why);
+  }
+  core::Status buildPipeline();
+  // Sends a force-key-unit event upstream from the depayloader: rtpbin turns it into RTCP PLI.
+  void requestKeyFrame() {
+    GstElement* depay = detail::childByName(pipeline.get(), "depay");
+    if (!depay) return;
+    GstPad* pad = gst_element_get_static_pad(depay, "sink");
+    gst_pad_push_event(pad,
+                       gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
+    gst_object_unref(pad);
+    key_frame_requests.fetch_add(1, std::memory_order_relaxed);
+  }
+  void run(capture::FrameMailbox& out);
+};
+
+namespace {
+
+std::string decoderChain(const std::string& codec) {
+  if (codec == "raw") return "rtpvrawdepay name=depay";
+  if (codec == "jpeg") return "rtpjpegdepay name=depay ! jpegdec";
+  // Frame threading would hold frames back; output-corrupt=false drops broken pictures until
+  // the requested key frame arrives (the last good frame stays on screen meanwhile).
+  return "rtph264depay name=depay request-keyframe=true wait-for-keyframe=true ! "
+         "avdec_h264 max-threads=1 output-corrupt=false";
+}
+
+GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
+  GstEvent* ev = GST_PAD_PROBE_INFO_EVENT(info);
+  if (ev && GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM &&
+      gst_event_has_name(ev, "GstRTPPacketLost"))
+    static_cast<std::atomic<std::uint64_t>*>(user)->fetch_add(1, std::memory_order_relaxed);
+  return GST_PAD_PROBE_OK;
+}
+
+}  // namespace
+
+core::Status NetworkSource::Impl::buildPipeline() {
+  const NetworkConfig& c = config;
+  const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
+  const std::string desc = fmt::format(
+      "rtpbin name=rtpbin latency={} drop-on-latency=true do-lost=true rtp-profile=avpf "
+      "udpsrc name=rtpsrc close-socket=false caps=\"{}\" ! rtpbin.recv_rtp_sink_0 "
+      "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
+      "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
+      "close-socket=false "
+      "rtpbin. ! {} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
+      "max-buffers=2 drop=true",
+      latency_ms, detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px), c.node_address,
+      c.node_video_port + 1, decoderChain(c.video_codec));
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(desc.c_str(), &err);
+  if (!p || err) {
+    std::string msg = std::string("network receiver pipeline: ") + (err ? err->message : "?");
+    if (err) g_error_free(err);
+    if (p) gst_object_unref(p);
+    return core::Error{msg};
+  }
+  pipeline.reset(p);
+  const int node_port = c.check_node_port ? c.node_video_port : 0;
+  GstElement* rtpsrc = detail::childByName(p, "rtpsrc");
+  GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");
+  g_object_set(rtpsrc, "socket", sockets.rtp.get(), nullptr);
+  g_object_set(rtcpsrc, "socket", sockets.rtcp.get(), nullptr);
+  g_object_set(detail::childByName(p, "rtcpsink"), "socket", sockets.rtcp.get(), nullptr);
+  GstPad* pad = gst_element_get_static_pad(rtpsrc, "src");
+  detail::filterSender(pad, c.node_address, node_port, &foreign_dropped);
+  gst_object_unref(pad);
+  pad = gst_element_get_static_pad(rtcpsrc, "src");
+  detail::filterSender(pad, c.node_address, node_port > 0 ? node_port + 1 : 0, &foreign_dropped);
+  gst_object_unref(pad);
+  GstElement* depay = detail::childByName(p, "depay");
+  if (auto st = detail::addNtp64Extension(depay); !st) return st;
+  pad = gst_element_get_static_pad(depay, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, countLost, &packets_lost, nullptr);
+  gst_object_unref(pad);
+  if (gst_element_set_state(p, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
+    const std::string why = detail::takeBusError(p);
+    return core::Error{"network receiver did not start" + (why.empty() ? "" : ": " + why)};
+  }
+  return {};
+}
+
+core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkConfig& config,
+                                                                 int raw_width_px,
+                                                                 int raw_height_px,
+                                                                 core::TelemetryStream* telemetry) {
+  if (auto st = detail::ensureGstreamer({"rtpbin", "udpsrc", "udpsink", "appsink", "videoconvert",
+                                         "rtpvrawdepay", "rtpjpegdepay", "jpegdec", "rtph264depay",
+                                         "avdec_h264"});
+      !st)
+    return st.error();
+  if (!detail::isNumericAddress(config.node_address))
+    return core::Error{"network.node_address = '" + config.node_address +
+                       "': not a numeric IP address"};
+  std::unique_ptr<NetworkSource> s(new NetworkSource());
+  s->impl_ = std::make_unique<Impl>();
+  Impl& m = *s->impl_;
+  m.config = config;
+  m.raw_width_px = raw_width_px;
+  m.raw_height_px = raw_height_px;
+  m.telemetry = telemetry;
+  auto pair = detail::bindUdpPair(config.headset_address, config.video_port,
+                                  "network.headset_address/video_port");
+  if (!pair) return pair.error();
+  m.sockets = std::move(*pair);
+  auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
+  if (!clock) return clock.error();
+  m.clock = std::move(*clock);
+  m.name = fmt::format("network ({} from {})", config.video_codec, config.node_address);
+  return s;
+}
+
+NetworkSource::~NetworkSource() {
+  stop();
+}
+
+const std::string& NetworkSource::name() const {
+  return impl_->name;
+}
+
+int NetworkSource::videoPort() const {
+  return detail::localPort(impl_->sockets.rtp.get());
+}
+
+capture::SourceStatus NetworkSource::status() const {
+  capture::SourceStatus s;
+  {
+    std::lock_guard lock(impl_->mutex);
+    s.state = impl_->state;
+    s.reason = impl_->reason;
+  }
+  s.detail = hudLine();
+  s.frames = static_cast<std::int64_t>(impl_->frames.load());
+  s.retries = impl_->retries.load();
+  s.last_frame_ns = impl_->last_frame_ns.load();
+  return s;
+}
+
+NetworkSourceStats NetworkSource::stats() const {
+  NetworkSourceStats s;
+  s.frames_received = impl_->frames.load();
+  s.frames_before_clock = impl_->frames_before_clock.load();
+  s.frames_without_time = impl_->frames_without_time.load();
+  s.foreign_dropped = impl_->foreign_dropped.load();
+  s.packets_lost = impl_->packets_lost.load();
+  s.stalls = impl_->stalls.load();
+  s.key_frame_requests = impl_->key_frame_requests.load();
+  std::lock_guard lock(impl_->mutex);
+  s.clock = impl_->clock_estimate;
+  return s;
+}
+
+std::string NetworkSource::hudLine() const {
+  const NetworkSourceStats s = stats();
+  const std::string clock =
+      s.clock.synchronised
+          ? fmt::format("clock offset {:+.3f} ms +- {:.3f} ms", core::nsToMs(s.clock.offset_ns),
+                        core::nsToMs(s.clock.uncertainty_ns))
+          : std::string("clock not yet followed");
+  return fmt::format("{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls",
+                     impl_->config.video_codec, clock, s.frames_received, s.packets_lost,
+                     s.foreign_dropped, s.stalls);
+}
+
+void NetworkSource::start(capture::FrameMailbox& out) {
+  Impl& m = *impl_;
+  if (m.thread.joinable()) return;
+  m.stop.store(false);
+  m.setState(capture::SourceState::kConnecting, "waiting for the node's clock and first frame");
+  m.thread = std::thread([&m, &out] { m.run(out); });
+}
+
+void NetworkSource::stop() noexcept {
+  Impl& m = *impl_;
+  if (!m.thread.joinable()) return;
+  m.stop.store(true);
+  m.thread.join();
+  if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
+  m.pipeline.reset();
+  m.setState(capture::SourceState::kStopped, {});
+}
+
+void NetworkSource::Impl::run(capture::FrameMailbox& out) {
+  if (auto st = buildPipeline(); !st) {
+    setState(capture::SourceState::kFailed, st.error().message);
+    spdlog::error("network source: {}", st.error().message);
+    return;
+  }
+  GstElement* sink = detail::childByName(pipeline.get(), "sink");
+  static GstStaticCaps ntp_caps = GST_STATIC_CAPS("timestamp/x-ntp");
+  GstCaps* ntp = gst_static_caps_get(&ntp_caps);
+  core::StereoFrame frame;
+  std::int64_t sequence = 0;
+  const core::DurationNs stall_ns = core::msToNs(config.stall_ms);
+  core::TimestampNs next_report_ns = 0;
+  bool stalled = false;
+  bool running = false;
+  core::TimestampNs next_key_request_ns = core::Clock::nowNs() + 250 * core::kNsPerMs;
+  while (!stop.load()) {
+    GstSample* sample = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 20 * GST_MSECOND);
+    const core::TimestampNs now = core::Clock::nowNs();
+    ClockEstimate est = clock->estimate();
+    {
+      std::lock_guard lock(mutex);
+      clock_estimate = est;
+    }
+    if (sample) {
+      GstBuffer* buffer = gst_sample_get_buffer(sample);
+      GstVideoInfo info;
+      GstVideoFrame vf;
+      if (buffer && gst_video_info_from_caps(&info, gst_sample_get_caps(sample)) &&
+          gst_video_frame_map(&vf, &info, buffer, GST_MAP_READ)) {
+        GstReferenceTimestampMeta* meta = gst_buffer_get_reference_timestamp_meta(buffer, ntp);
+        if (!est.synchronised) {
+          frames_before_clock.fetch_add(1, std::memory_order_relaxed);
+        } else {
+          frame.resize(GST_VIDEO_INFO_WIDTH(&info), GST_VIDEO_INFO_HEIGHT(&info),
+                       core::PixelFormat::kBgr8);
+          const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&vf, 0));
+          const auto src_stride = static_cast<std::size_t>(GST_VIDEO_FRAME_PLANE_STRIDE(&vf, 0));
+          for (int y = 0; y < frame.height_px; ++y)
+            std::memcpy(frame.row(y), src + static_cast<std::size_t>(y) * src_stride,
+                        frame.strideBytes());
+          if (meta) {
+            frame.capture_ns = static_cast<core::TimestampNs>(meta->timestamp) - est.offset_ns;
+          } else {
+            frames_without_time.fetch_add(1, std::memory_order_relaxed);
+            frame.capture_ns = now;
+          }
+          frame.sequence = sequence++;
+          const core::TimestampNs capture_ns = frame.capture_ns;
+          out.publish(frame);
+          frames.fetch_add(1, std::memory_order_relaxed);
+          last_frame_ns.store(capture_ns, std::memory_order_relaxed);
+          last_arrival_ns.store(now, std::memory_order_relaxed);
+          if (stalled || !running) {
+            stalled = false;
+            running = true;
+            setState(capture::SourceState::kRunning, {});
+          }
+        }
+        gst_video_frame_unmap(&vf);
+      }
+      gst_sample_unref(sample);
+    }
+    const core::TimestampNs last = last_arrival_ns.load(std::memory_order_relaxed);
+    // No picture for a while (start-up, or a link that came back without a loss being seen):
+    // ask the node for a key frame rather than wait for the periodic one.
+    if (config.video_codec == "h264" && (last == 0 || now - last > stall_ns) &&
+        now >= next_key_request_ns) {
+      next_key_request_ns = now + 250 * core::kNsPerMs;
+      requestKeyFrame();
+    }
+    if (!stalled && last != 0 && now - last > stall_ns) {
+      stalled = true;
+      stalls.fetch_add(1, std::memory_order_relaxed);
+      setState(capture::SourceState::kNoSignal,
+               fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
+    }
+    if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
+      // A decoder or network error: report it, rebuild the pipeline on the same sockets.
+      spdlog::warn("network source: {}; restarting the receiver", why);
+      setState(capture::SourceState::kNoSignal, why);
+      gst_element_set_state(pipeline.get(), GST_STATE_NULL);
+      pipeline.reset();
+      retries.fetch_add(1, std::memory_order_relaxed);
+      if (auto st = buildPipeline(); !st) {
+        setState(capture::SourceState::kFailed, st.error().message);
+        break;
+      }
+      sink = detail::childByName(pipeline.get(), "sink");
+    }
+    if (telemetry && now >= next_report_ns) {
+      next_report_ns = now + 100 * core::kNsPerMs;
+      NetworkRecord r;
+      r.time_ns = now;
+      r.clock_synced = est.synchronised;
+      r.clock_offset_ns = est.offset_ns;
+      r.clock_uncertainty_ns = est.uncertainty_ns;
+      r.clock_rtt_ns = est.rtt_ns;
+      r.frames_received = frames.load();
+      r.foreign_dropped = foreign_dropped.load();
+      r.packets_lost = packets_lost.load();
+      r.stalled = stalled;
+      r.last_frame_age_ms = last == 0 ? -1.0 : core::nsToMs(now - last);
+      telemetry->pushRecord(r);
+    }
+  }
+  gst_caps_unref(ntp);
+}
+
+}  // namespace periscope::network

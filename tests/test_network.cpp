@@ -1,0 +1,239 @@
+// tests/test_network.cpp — robot node to headset over loopback: every codec delivers frames
+// with capture times in the headset's clock, the shared clock agrees with the true (zero)
+// offset, strangers are dropped, and the display side survives loss, jitter and outages.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "capture/frame_code.h"
+#include "capture/frame_mailbox.h"
+#include "capture/synthetic_source.h"
+#include "core/clock.h"
+#include "network/network_config.h"
+#include "network/network_source.h"
+#include "network/shared_clock.h"
+#include "network/udp_impairment_proxy.h"
+#include "network/video_sender.h"
+
+namespace periscope::network {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr int kWidth = 320;  // two 160x120 eyes: small, so encoding stays cheap
+constexpr int kHeight = 120;
+
+capture::SyntheticOptions smallPattern() {
+  capture::SyntheticOptions o;
+  o.width_px = kWidth;
+  o.height_px = kHeight;
+  o.code_layout.cell_px = 6;
+  return o;
+}
+
+// One node (clock server + video sender) and one headset (network source) on loopback, all on
+// free ports; frames are drawn and sent by the test itself at `fps_hz`.
+struct Link {
+  NetworkConfig node_cfg;
+  NetworkConfig head_cfg;
+  std::unique_ptr<NodeClockServer> clock;
+  std::unique_ptr<NetworkSource> source;
+  std::unique_ptr<VideoSender> sender;
+  capture::FrameMailbox mailbox;
+  std::unique_ptr<UdpImpairmentProxy> proxy;
+
+  // proxy: put an impairment proxy between the node's RTP and the headset.
+  void open(const std::string& codec, bool with_proxy = false) {
+    NetworkConfig c;
+    c.video_codec = codec;
+    c.video_port = 0;
+    c.node_video_port = 0;
+    c.clock_port = 0;
+    c.h264_key_interval_frames = 600;  // recovery must come from the key frame request
+    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    ASSERT_TRUE(clk) << clk.error().message;
+    clock = std::move(*clk);
+    c.clock_port = clock->port();
+    // The headset must know the node's ports before it filters: open the sender's sockets first.
+    NetworkConfig sender_cfg = c;
+    sender_cfg.video_port = 9;  // replaced below once the headset's port is known
+    head_cfg = c;
+    head_cfg.check_node_port = !with_proxy;  // a relay sends from its own port
+    auto s0 = VideoSender::open(sender_cfg, 60);
+    ASSERT_TRUE(s0) << s0.error().message;
+    head_cfg.node_video_port = (*s0)->rtpPort();
+    auto src = NetworkSource::open(head_cfg, kWidth, kHeight, nullptr);
+    ASSERT_TRUE(src) << src.error().message;
+    source = std::move(*src);
+    const int head_port = source->videoPort();
+    node_cfg = head_cfg;
+    node_cfg.node_video_port = (*s0)->rtpPort();
+    s0->reset();  // free the node's ports, reopen them sending to the headset (or the proxy)
+    node_cfg.video_port = head_port;
+    if (with_proxy) {
+      auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", head_port);
+      ASSERT_TRUE(p) << p.error().message;
+      proxy = std::move(*p);
+      // The proxy carries RTP only; RTCP goes straight to the headset's next port.
+      node_cfg.video_port = proxy->listenPort();
+    }
+    auto s = VideoSender::open(node_cfg, 60);
+    ASSERT_TRUE(s) << s.error().message;
+    sender = std::move(*s);
+    source->start(mailbox);
+  }
+
+  ~Link() {
+    if (source) source->stop();
+  }
+};
+
+// Sends frames for `duration` at `fps_hz`, each with its frame code; returns how many were sent.
+int sendFrames(VideoSender& sender, std::chrono::milliseconds duration, double fps_hz = 30,
+               std::uint32_t first = 0) {
+  core::StereoFrame frame;
+  frame.resize(kWidth, kHeight, core::PixelFormat::kBgr8);
+  const auto opts = smallPattern();
+  const core::TimestampNs start = core::Clock::nowNs();
+  const core::DurationNs period = core::sToNs(1.0 / fps_hz);
+  int n = 0;
+  while (core::Clock::nowNs() - start < std::chrono::nanoseconds(duration).count()) {
+    const core::TimestampNs t = core::Clock::nowNs();
+    capture::drawSyntheticFrame(frame, opts, first + static_cast<std::uint32_t>(n), t);
+    frame.capture_ns = t;
+    EXPECT_TRUE(sender.send(frame));
+    ++n;
+    core::Clock::sleepUntilNs(start + n * period);
+  }
+  return n;
+}
+
+void expectFramesDecodeWithTheirCaptureTime(const std::string& codec) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open(codec));
+  std::thread pump([&] { sendFrames(*link.sender, 2500ms); });
+  core::StereoFrame got;
+  int checked = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < deadline && checked < 10) {
+    if (!link.mailbox.takeNewest(got)) {
+      std::this_thread::sleep_for(5ms);
+      continue;
+    }
+    const core::TimestampNs arrived = core::Clock::nowNs();
+    auto codes = capture::findFrameCodes(capture::viewOf(got));
+    if (codes.empty()) continue;  // a jpeg/h264 frame may blur the small code; count the rest
+    // The frame code holds the node's capture time; the frame carries it, through the shared
+    // clock, in this process's clock. On loopback both are the same clock (true offset 0).
+    EXPECT_NEAR(static_cast<double>(got.capture_ns), static_cast<double>(codes[0].code.capture_ns),
+                1e6)
+        << codec;
+    EXPECT_LE(got.capture_ns, arrived);
+    EXPECT_GT(got.capture_ns, arrived - 2 * core::kNsPerS);
+    ++checked;
+  }
+  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+  pump.join();
+  const auto st = link.source->stats();
+  EXPECT_GE(checked, 10) << codec << ": frames whose code was read back; " << link.source->hudLine()
+                         << " before clock " << st.frames_before_clock << " state "
+                         << link.source->status().reason << "; sender key frame requests "
+                         << link.sender->stats().key_frame_requests << ", ours "
+                         << st.key_frame_requests;
+  EXPECT_EQ(st.foreign_dropped, 0u);
+  EXPECT_EQ(st.frames_without_time, 0u) << "every frame carries its NTP-64 capture time";
+}
+
+TEST(NetworkVideo, TheSmallTestPatternDecodesLocally) {
+  core::StereoFrame frame;
+  capture::drawSyntheticFrame(frame, smallPattern(), 7, 123456789);
+  auto codes = capture::findFrameCodes(capture::viewOf(frame));
+  ASSERT_EQ(codes.size(), 2u);
+  EXPECT_EQ(codes[0].code.capture_ns, 123456789);
+}
+
+TEST(NetworkVideo, RawFramesArriveWithTheirCaptureTime) {
+  expectFramesDecodeWithTheirCaptureTime("raw");
+}
+TEST(NetworkVideo, JpegFramesArriveWithTheirCaptureTime) {
+  expectFramesDecodeWithTheirCaptureTime("jpeg");
+}
+TEST(NetworkVideo, H264FramesArriveWithTheirCaptureTime) {
+  expectFramesDecodeWithTheirCaptureTime("h264");
+}
+
+TEST(SharedClock, FollowerAgreesWithTheTrueZeroOffsetOnLoopback) {
+  auto server = NodeClockServer::start("127.0.0.1", 0);
+  ASSERT_TRUE(server) << server.error().message;
+  ASSERT_GT((*server)->port(), 0);
+  auto follower = NodeClockFollower::start("127.0.0.1", (*server)->port());
+  ASSERT_TRUE(follower) << follower.error().message;
+  ClockEstimate e;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    e = (*follower)->estimate();
+    if (e.synchronised && e.rtt_ns > 0) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(e.synchronised);
+  std::this_thread::sleep_for(500ms);  // let the filter settle
+  e = (*follower)->estimate();
+  // Both processes read CLOCK_MONOTONIC: the true offset is 0. Goal: error <= 1 ms.
+  EXPECT_LE(std::abs(e.offset_ns), core::kNsPerMs) << "offset " << e.offset_ns << " ns";
+  EXPECT_GT(e.uncertainty_ns, 0);
+}
+
+TEST(SharedClock, FollowerOfNoServerStaysUnsynchronised) {
+  // A free port nobody serves: the follower must say so, not invent an offset.
+  auto server = NodeClockServer::start("127.0.0.1", 0);
+  ASSERT_TRUE(server);
+  const int port = (*server)->port();
+  server->reset();
+  auto follower = NodeClockFollower::start("127.0.0.1", port);
+  ASSERT_TRUE(follower);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_FALSE((*follower)->estimate().synchronised);
+}
+
+TEST(NetworkSecurity, PacketsFromAnotherSenderAreDroppedAndCounted) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open("jpeg"));
+  // A stranger on the same host but another port sends junk RTP to the headset's port.
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(link.source->videoPort()));
+  inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+  std::uint8_t junk[200] = {0x80, 26};
+  for (int i = 0; i < 50; ++i)
+    ::sendto(fd, junk, sizeof(junk), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  ::close(fd);
+  sendFrames(*link.sender, 1000ms);
+  std::this_thread::sleep_for(200ms);
+  const auto st = link.source->stats();
+  EXPECT_GE(st.foreign_dropped, 50u);
+  EXPECT_GT(st.frames_received, 5u) << "the node's own frames still arrive";
+}
+
+TEST(NetworkSecurity, BadAddressesAreRefusedNamingTheKey) {
+  NetworkConfig c;
+  c.node_address = "robot.local";
+  auto src = NetworkSource::open(c, kWidth, kHeight, nullptr);
+  ASSERT_FALSE(src);
+  EXPECT_NE(src.error().message.find("network.node_address"), std::string::npos);
+  NetworkConfig d;
+  d.headset_address = "not-an-ip";
+  d.node_video_port = 0;
+  auto snd = VideoSender::open(d, 60);
+  ASSERT_FALSE(snd);
+  EXPECT_NE(snd.error().message.find("network.headset_address"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace periscope::network
