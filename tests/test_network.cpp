@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -165,6 +166,150 @@ TEST(NetworkVideo, JpegFramesArriveWithTheirCaptureTime) {
 }
 TEST(NetworkVideo, H264FramesArriveWithTheirCaptureTime) {
   expectFramesDecodeWithTheirCaptureTime("h264");
+}
+
+// Sends frames on a thread until stopped.
+struct Pump {
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  explicit Pump(VideoSender& sender) {
+    thread = std::thread([this, &sender] {
+      std::uint32_t n = 0;
+      while (!stop.load()) n += static_cast<std::uint32_t>(sendFrames(sender, 100ms, 30, n));
+    });
+  }
+  ~Pump() {
+    stop.store(true);
+    thread.join();
+  }
+};
+
+// Waits for the next frame in the mailbox; its arrival time, or 0 after `limit`.
+core::TimestampNs nextFrame(capture::FrameMailbox& mailbox, core::StereoFrame& out,
+                            std::chrono::milliseconds limit) {
+  const core::TimestampNs deadline = core::Clock::nowNs() + std::chrono::nanoseconds(limit).count();
+  while (core::Clock::nowNs() < deadline) {
+    if (mailbox.takeNewest(out)) return core::Clock::nowNs();
+    std::this_thread::sleep_for(2ms);
+  }
+  return 0;
+}
+
+TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true));
+  Pump pump(*link.sender);
+  core::StereoFrame frame;
+  ASSERT_NE(nextFrame(link.mailbox, frame, 3s), 0) << link.source->hudLine();
+  link.proxy->setOutage(true);
+  std::this_thread::sleep_for(1500ms);
+  // The dead link shows as a stalled stream, not an end or a failure.
+  const auto during = link.source->status();
+  EXPECT_EQ(during.state, capture::SourceState::kNoSignal);
+  EXPECT_NE(during.reason.find("stream stalled"), std::string::npos) << during.reason;
+  while (link.mailbox.takeNewest(frame)) {
+  }
+  const core::TimestampNs back = core::Clock::nowNs();
+  link.proxy->setOutage(false);
+  const core::TimestampNs shown = nextFrame(link.mailbox, frame, 3s);
+  ASSERT_NE(shown, 0) << "no picture after the link returned; " << link.source->hudLine();
+  // Goal: picture within 1 s of the link returning (the key frame request does it; the
+  // periodic key frame is 600 frames away in this test).
+  EXPECT_LT(shown - back, core::kNsPerS) << core::nsToMs(shown - back) << " ms";
+  EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame captured after the outage";
+  EXPECT_GT(link.proxy->counters().outage_dropped, 0u);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+}
+
+// Delay, jitter, loss, reordering and duplication together: frames keep coming, each with its
+// own capture time (read back from the picture), in order.
+void expectFramesSurviveImpairment(const std::string& codec) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open(codec, /*with_proxy=*/true));
+  Impairment imp;
+  imp.delay_ms = 30;
+  imp.jitter_ms = 3;
+  imp.loss_percent = 1;
+  imp.reorder_percent = 2;
+  imp.duplicate_percent = 2;
+  link.proxy->setImpairment(imp);
+  Pump pump(*link.sender);
+  core::StereoFrame frame;
+  ASSERT_NE(nextFrame(link.mailbox, frame, 3s), 0) << link.source->hudLine();
+  core::TimestampNs last_arrival = core::Clock::nowNs();
+  core::TimestampNs last_capture = frame.capture_ns;
+  core::DurationNs longest_gap = 0;
+  int frames = 0, read_back = 0;
+  const core::TimestampNs end = core::Clock::nowNs() + 3 * core::kNsPerS;
+  while (core::Clock::nowNs() < end) {
+    const core::TimestampNs t = nextFrame(link.mailbox, frame, 1500ms);
+    ASSERT_NE(t, 0) << "the stream stopped; " << link.source->hudLine();
+    longest_gap = std::max(longest_gap, t - last_arrival);
+    last_arrival = t;
+    EXPECT_GT(frame.capture_ns, last_capture) << "frames in capture order";
+    last_capture = frame.capture_ns;
+    ++frames;
+    auto codes = capture::findFrameCodes(capture::viewOf(frame));
+    if (!codes.empty()) {
+      ++read_back;
+      EXPECT_NEAR(double(frame.capture_ns), double(codes[0].code.capture_ns), 1e6);
+    }
+  }
+  EXPECT_GT(frames, 30) << codec;
+  EXPECT_GT(read_back, frames / 2) << codec;
+  // The freeze goal (200 ms) is measured in bench_network; here only a generous bound.
+  EXPECT_LT(longest_gap, core::kNsPerS) << codec << ": " << core::nsToMs(longest_gap) << " ms";
+  const auto c = link.proxy->counters();
+  EXPECT_GT(c.lost + c.duplicated + c.reordered, 0u);
+}
+
+TEST(NetworkFaults, JpegSurvivesLossJitterReorderingAndDuplicates) {
+  expectFramesSurviveImpairment("jpeg");
+}
+TEST(NetworkFaults, H264SurvivesLossJitterReorderingAndDuplicates) {
+  expectFramesSurviveImpairment("h264");
+}
+
+TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
+  // A plain receiver socket behind the proxy.
+  const int rx = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  ASSERT_EQ(::bind(rx, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
+  socklen_t len = sizeof(a);
+  ::getsockname(rx, reinterpret_cast<sockaddr*>(&a), &len);
+  Impairment imp;
+  imp.loss_percent = 50;
+  imp.duplicate_percent = 100;
+  auto proxy = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", ntohs(a.sin_port), imp, 7);
+  ASSERT_TRUE(proxy) << proxy.error().message;
+  const int tx = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in to = a;
+  to.sin_port = htons(static_cast<std::uint16_t>((*proxy)->listenPort()));
+  for (int i = 0; i < 200; ++i) {
+    std::uint8_t b = static_cast<std::uint8_t>(i);
+    ::sendto(tx, &b, 1, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+    std::this_thread::sleep_for(200us);
+  }
+  std::this_thread::sleep_for(200ms);
+  const auto c = (*proxy)->counters();
+  EXPECT_EQ(c.received, 200u);
+  EXPECT_GT(c.lost, 60u);
+  EXPECT_LT(c.lost, 140u);
+  EXPECT_EQ(c.duplicated, 200u - c.lost);
+  EXPECT_EQ(c.forwarded, 2 * (200u - c.lost));
+  int got = 0;
+  std::uint8_t b;
+  while (::recv(rx, &b, 1, MSG_DONTWAIT) == 1) ++got;
+  EXPECT_EQ(static_cast<std::uint64_t>(got), c.forwarded);
+  (*proxy)->setOutage(true);
+  ::sendto(tx, &b, 1, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ((*proxy)->counters().outage_dropped, 1u);
+  ::close(tx);
+  ::close(rx);
 }
 
 TEST(SharedClock, FollowerAgreesWithTheTrueZeroOffsetOnLoopback) {
