@@ -28,6 +28,7 @@ add_library(periscope_app_lib STATIC
   run/run_folder.cpp
   cmd_experiment.cpp
   cmd_predict.cpp
+  cmd_robot_node.cpp
   experiment/experiment_grid.cpp
   experiment/experiment_runner.cpp
 )
@@ -46,7 +47,7 @@ if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
   target_link_libraries(periscope_app_lib PRIVATE PkgConfig::X11)
 endif()
 periscope_feature_definitions(periscope_app_lib)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::analysis CLI11::CLI11 spdlog::spdlog
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::network periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core opencv_imgcodecs opencv_videoio)
 if(PERISCOPE_WITH_OPENXR)
   target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)

@@ -36,6 +36,9 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto robot =
       b.section("robot", "The controller link: RAPID socket, EGM or the virtual controller");
   robotlink::bindRobotConfig(robot, c.robot);
+  auto network = b.section(
+      "network", "Remote operation: the robot node streams camera video to the headset (RTP)");
+  network::bindNetworkConfig(network, c.network);
 }
 
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,

@@ -12,6 +12,7 @@
 #include "core/config.h"
 #include "core/result.h"
 #include "core/telemetry_config.h"
+#include "network/network_config.h"
 #include "renderer/renderer_config.h"
 #include "robotlink/robot_config.h"
 #include "robotlink/robotlink_config.h"
@@ -35,6 +36,7 @@ struct AppConfig {
   renderer::HmdConfig hmd;
   renderer::RendererConfig renderer;
   audio::AudioConfig audio;
+  network::NetworkConfig network;
   robotlink::RobotConfig robot;
 };
 

@@ -29,8 +29,9 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--robot", f->robot, "Robot: sim (embedded virtual controller), rapid, egm")
       ->check(CLI::IsMember({"sim", "rapid", "egm"}));
   cmd->add_option("--camera", f->camera,
-                  "Camera: virtual (simulated cell), uvc, pair, file, synthetic")
-      ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
+                  "Camera: virtual (simulated cell), uvc, pair, file, synthetic, network (the "
+                  "robot node's stream, [network])")
+      ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic", "network"}));
   cmd->add_option("--pose", f->pose, "Head pose: synthetic, openhmd, log, openxr")
       ->check(CLI::IsMember({"synthetic", "openhmd", "log", "openxr"}));
   cmd->add_flag("--engage", f->engage, "Engage the arm at start (robot sim only)");

@@ -40,5 +40,6 @@ void addSimRobotCommand(CLI::App& app, CommandContext& ctx);
 void addExperimentCommand(CLI::App& app, CommandContext& ctx);
 void addEstopCommand(CLI::App& app, CommandContext& ctx);
 void addPredictCommand(CLI::App& app, CommandContext& ctx);
+void addRobotNodeCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

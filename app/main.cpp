@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
   app::addExperimentCommand(cli, ctx);
   app::addEstopCommand(cli, ctx);
   app::addPredictCommand(cli, ctx);
+  app::addRobotNodeCommand(cli, ctx);
 
   // Exit codes (README, "Exit codes"): 0 ok, 1 runtime failure, 2 invalid configuration or
   // usage, 3 a check that was asked for did not pass.

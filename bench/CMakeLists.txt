@@ -47,3 +47,6 @@ periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope
 periscope_bench(bench_startup SOURCES bench_startup.cpp)
 target_compile_definitions(bench_startup PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(bench_startup periscope)
+
+# Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
+periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture)

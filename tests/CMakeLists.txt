@@ -224,3 +224,7 @@ endif()
 # and the impairment proxy's fault cases (small frames: encoding is CPU work on a shared box).
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
   LABELS integration)
+periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
+  LABELS integration PROPERTIES RUN_SERIAL TRUE)
+target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_run_network periscope)

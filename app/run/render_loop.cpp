@@ -235,8 +235,10 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   renderer::VsyncMonitor headless_vsync(surface->refresh_hz);  // the window has its own
   std::int64_t index = 0;
   std::string upload_error;
-  std::array<std::string, 7> lines;
-  std::array<std::string_view, 7> line_views;
+  // The last line is the network camera's (clock offset, loss), shown only with one.
+  std::array<std::string, 8> lines;
+  std::array<std::string_view, 8> line_views;
+  const std::size_t shown_lines = p.network_status ? lines.size() : lines.size() - 1;
   core::TimestampNs status_text_ns = 0;
   std::uint64_t status_text_head_samples = 0;
   double pose_rate_hz = 0;
@@ -405,9 +407,12 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
                                    p.robot_loop.poseSourceName(), pose_rate_hz,
                                    core::nsToMs(now_ns - rs.last_head_ns));
       lines[6] = "AUDIO: " + audioLine(p.audio);
+      if (p.network_status) lines[7] = "NETWORK: " + p.network_status();
       for (std::size_t i = 0; i < lines.size(); ++i) line_views[i] = lines[i];
     }
-    if (hud) hud->draw(*timing, line_views, lens_centres);
+    if (hud)
+      hud->draw(*timing, std::span<const std::string_view>(line_views.data(), shown_lines),
+                lens_centres);
     if (surface->window) {
       surface->window->swap(*timing);
     } else {

@@ -8,6 +8,9 @@
 // black with the HUD's "no signal") so the display keeps refreshing.
 #pragma once
 
+#include <functional>
+#include <string>
+
 #include "app/app_config.h"
 #include "app/run/robot_loop.h"
 #include "app/run/run_session.h"
@@ -42,6 +45,9 @@ struct RenderLoopParts {
   std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
   // display.mode = "openxr": where the session's head locator goes for pose.source = "openxr".
   std::shared_ptr<robotlink::HeadLocatorSlot> openxr_head = nullptr;
+  // camera.source = "network": the HUD's NETWORK line (clock offset and its uncertainty, loss,
+  // dropped strangers); empty otherwise. Any thread.
+  std::function<std::string()> network_status = nullptr;
 };
 
 // The render thread's RunControl (both display paths): commands go to the robot loop, which

@@ -20,6 +20,8 @@
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/stop_signal.h"
+#include "network/network_source.h"
+#include "network/network_telemetry.h"
 #include "robotlink/head_mapping.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/robot_telemetry.h"
@@ -39,6 +41,7 @@ struct RunStreams {
   core::TelemetryStream* frames = nullptr;
   core::TelemetryStream* capture = nullptr;
   core::TelemetryStream* audio = nullptr;
+  core::TelemetryStream* network = nullptr;  // only with camera.source = "network"
 };
 
 template <class T>
@@ -46,7 +49,7 @@ struct Tag {
   using type = T;
 };
 
-core::Result<RunStreams> openStreams(const core::TelemetryConfig& c) {
+core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool network_camera) {
   RunStreams s;
   if (!c.enabled) return s;
   auto folder = prepareRunFolder(c);
@@ -73,6 +76,9 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c) {
                   add(Tag<audio::AudioStatusRecord>{}, "audio", s.audio)}) {
     if (!st) return st.error();
   }
+  if (network_camera) {
+    if (auto st = add(Tag<network::NetworkRecord>{}, "network", s.network); !st) return st.error();
+  }
   return s;
 }
 
@@ -87,7 +93,8 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
                        "': a real arm starts held; engage it with the E key once you are ready"};
   }
 
-  auto streams = openStreams(config.telemetry);
+  const bool network_camera = rc.camera == "source" && config.camera.source == "network";
+  auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
 
   core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
@@ -130,7 +137,22 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   capture::FrameMailbox mailbox;
   mailbox.setTelemetry(streams->capture);
   std::unique_ptr<capture::StereoSource> camera;
-  if (rc.camera == "virtual") {
+  std::function<std::string()> network_status;
+  if (network_camera) {
+    // The robot node's stream: frames arrive stamped in this process's clock (shared clock).
+    auto opened = network::NetworkSource::open(config.network, config.camera.width_px,
+                                               config.camera.height_px, streams->network);
+    if (!opened) return opened.error();
+    // The stream's size is camera.width_px x height_px (the node's frames); a model of another
+    // size (the full-size Ovrvision one, a virtual camera scaled down) is scaled to it.
+    const int eye_w = config.camera.width_px / 2;
+    if (calibration.left.intrinsics.width_px != eye_w)
+      calibration = core::scaledCalibration(
+          calibration, double(eye_w) / double(calibration.left.intrinsics.width_px));
+    const network::NetworkSource* net = opened->get();
+    network_status = [net] { return net->hudLine(); };
+    camera = std::move(*opened);
+  } else if (rc.camera == "virtual") {
     // The simulated camera renders (and the display then reads) a scaled copy of the model.
     calibration = core::scaledCalibration(calibration, rc.virtual_camera_scale);
     const int cell_px =
@@ -155,9 +177,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
-  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop, *camera,
-                     mailbox,         head_history, camera_history, recentres,    sound.get(),
-                     streams->frames, tuning_file,  openxr_head};
+  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop,  *camera,
+                     mailbox,         head_history, camera_history, recentres,     sound.get(),
+                     streams->frames, tuning_file,  openxr_head,    network_status};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

@@ -4,9 +4,10 @@
 namespace periscope::capture {
 
 void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
-  b.choice("source", c.source, {"uvc", "pair", "file", "synthetic"},
+  b.choice("source", c.source, {"uvc", "pair", "file", "synthetic", "network"},
            "Where frames come from: one UVC device (Ovrvision, side by side), a pair of cameras, "
-           "a recording, or a moving test pattern with a machine-readable frame code");
+           "a recording, a moving test pattern with a machine-readable frame code, or the robot "
+           "node over the network ([network], `periscope robot-node`)");
   b.value("width_px", c.width_px, {2, 8192}, "Width of the whole side-by-side frame (both eyes)");
   b.value("height_px", c.height_px, {1, 8192}, "Frame height");
   b.value("fps_hz", c.fps_hz, {1, 500},

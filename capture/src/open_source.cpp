@@ -66,6 +66,10 @@ core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
     if (!pair) return pair.error();
     return std::unique_ptr<StereoSource>(std::move(*pair));
   }
+  if (c.source == "network")
+    return core::Error{
+        "camera.source = \"network\" is the robot node's stream: `periscope run` "
+        "opens it (the network part), capture alone cannot"};
   return core::Error{"camera.source = \"" + c.source + "\": not a source capture can open"};
 }
 

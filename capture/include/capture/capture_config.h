@@ -49,7 +49,7 @@ struct SyntheticConfig {
 };
 
 struct CaptureConfig {
-  std::string source = "synthetic";  // uvc | pair | file | synthetic
+  std::string source = "synthetic";  // uvc | pair | file | synthetic | network
   int width_px = 1280;               // whole side-by-side frame
   int height_px = 480;
   double fps_hz = 60;

@@ -1,0 +1,245 @@
+// bench/bench_network.cpp — remote operation on loopback (docs/network.md): the latency the
+// network path adds over the local camera path per codec (1280x480 at 60 fps, side by side in
+// one run), the longest display freeze through 30 ms delay / 10 ms jitter / 1 % loss, and the
+// shared clock's offset error against the true zero offset (both ends read one CLOCK_MONOTONIC).
+#include <arpa/inet.h>
+#include <benchmark/benchmark.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <thread>
+#include <vector>
+
+#include "capture/frame_code.h"
+#include "capture/frame_mailbox.h"
+#include "capture/synthetic_source.h"
+#include "core/clock.h"
+#include "network/network_source.h"
+#include "network/shared_clock.h"
+#include "network/udp_impairment_proxy.h"
+#include "network/video_sender.h"
+
+namespace periscope::network {
+namespace {
+
+const char* const kCodecs[] = {"raw", "jpeg", "h264"};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+}
+
+double envSeconds(const char* name, double fallback) {
+  const char* v = std::getenv(name);
+  return v ? std::atof(v) : fallback;
+}
+
+// A free UDP port whose next port is free too (RTP + RTCP).
+int freeUdpPair() {
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0), fd2 = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    socklen_t len = sizeof(a);
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    const int port = ntohs(a.sin_port);
+    a.sin_port = htons(static_cast<std::uint16_t>(port + 1));
+    const bool ok = port < 65535 && ::bind(fd2, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
+    ::close(fd);
+    ::close(fd2);
+    if (ok) return port;
+  }
+  return 0;
+}
+
+// Node and headset on loopback; with `imp`, an impairment proxy on the RTP path.
+struct Loopback {
+  std::unique_ptr<NodeClockServer> clock;
+  std::unique_ptr<NetworkSource> source;
+  std::unique_ptr<VideoSender> sender;
+  std::unique_ptr<UdpImpairmentProxy> proxy;
+  capture::FrameMailbox mailbox;
+
+  std::string open(const std::string& codec, int w, int h, double jitter_ms,
+                   const Impairment* imp) {
+    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    if (!clk) return clk.error().message;
+    clock = std::move(*clk);
+    NetworkConfig c;
+    c.video_codec = codec;
+    c.video_port = freeUdpPair();
+    c.node_video_port = freeUdpPair();
+    c.clock_port = clock->port();
+    c.jitter_buffer_ms = jitter_ms;
+    c.check_node_port = imp == nullptr;  // a relay sends from its own port
+    auto src = NetworkSource::open(c, w, h, nullptr);
+    if (!src) return src.error().message;
+    source = std::move(*src);
+    NetworkConfig n = c;
+    if (imp) {
+      auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", c.video_port, *imp, 11);
+      if (!p) return p.error().message;
+      proxy = std::move(*p);
+      n.video_port = proxy->listenPort();  // RTCP still goes to the headset's own next port
+    }
+    auto s = VideoSender::open(n, 60);
+    if (!s) return s.error().message;
+    sender = std::move(*s);
+    source->start(mailbox);
+    return {};
+  }
+};
+
+// A paced 1280x480 60 fps synthetic camera: every frame goes into `local` (the local camera
+// path) and to the network sender, stamped with the same capture time.
+struct Camera {
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  Camera(capture::FrameMailbox& local, VideoSender& sender) {
+    thread = std::thread([this, &local, &sender] {
+      capture::SyntheticOptions o;
+      core::StereoFrame frame;
+      const core::TimestampNs start = core::Clock::nowNs();
+      const core::DurationNs period = core::sToNs(1.0 / o.fps_hz);
+      for (std::uint32_t n = 0; !stop.load(); ++n) {
+        core::Clock::sleepUntilNs(start + static_cast<core::DurationNs>(n) * period);
+        capture::drawSyntheticFrame(frame, o, n, core::Clock::nowNs());
+        (void)sender.send(frame);
+        local.publish(frame);
+      }
+    });
+  }
+  ~Camera() {
+    stop.store(true);
+    thread.join();
+  }
+};
+
+// Capture -> mailbox take, local and networked, in one run; `added_p50_ms` is the difference.
+void BM_AddedLatencyOverLocal(benchmark::State& state) {
+  const std::string codec = kCodecs[state.range(0)];
+  const double seconds = envSeconds("PERISCOPE_BENCH_NETWORK_S", 10);
+  std::vector<double> local_ms, net_ms;
+  std::uint64_t lost = 0;
+  for (auto _ : state) {
+    Loopback link;
+    if (auto e = link.open(codec, 1280, 480, 10, nullptr); !e.empty()) {
+      state.SkipWithError(e.c_str());
+      return;
+    }
+    capture::FrameMailbox local;
+    {
+      Camera camera(local, *link.sender);
+      core::StereoFrame a, b;
+      const core::TimestampNs end = core::Clock::nowNs() + core::sToNs(seconds);
+      const core::TimestampNs warm = core::Clock::nowNs() + core::kNsPerS;
+      while (core::Clock::nowNs() < end) {
+        const core::TimestampNs now = core::Clock::nowNs();
+        if (local.takeNewest(a) && now > warm) local_ms.push_back(core::nsToMs(now - a.capture_ns));
+        if (link.mailbox.takeNewest(b) && now > warm)
+          net_ms.push_back(core::nsToMs(now - b.capture_ns));
+        core::Clock::sleepUntilNs(now + 200 * core::kNsPerUs);
+      }
+    }
+    lost = link.source->stats().packets_lost;
+  }
+  state.counters["local_p50_ms"] = percentile(local_ms, 0.5);
+  state.counters["network_p50_ms"] = percentile(net_ms, 0.5);
+  state.counters["network_p95_ms"] = percentile(net_ms, 0.95);
+  state.counters["added_p50_ms"] = percentile(net_ms, 0.5) - percentile(local_ms, 0.5);
+  state.counters["network_frames"] = static_cast<double>(net_ms.size());
+  state.counters["local_frames"] = static_cast<double>(local_ms.size());
+  state.counters["packets_lost"] = static_cast<double>(lost);
+  state.SetLabel(codec);
+}
+BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// 30 ms delay, 10 ms jitter, 1 % loss: the longest gap between delivered frames (what the
+// display would freeze for) over PERISCOPE_BENCH_FREEZE_S seconds (60 by default), and every
+// 10th delivered frame's code checked against the capture time it arrived with.
+void BM_FreezeUnderImpairment(benchmark::State& state) {
+  const std::string codec = kCodecs[state.range(0)];
+  const double seconds = envSeconds("PERISCOPE_BENCH_FREEZE_S", 60);
+  const double jitter_buffer_ms = envSeconds("PERISCOPE_BENCH_JITTER_BUFFER_MS", 30);
+  Impairment imp;
+  imp.delay_ms = 30;
+  imp.jitter_ms = 10;
+  imp.loss_percent = 1;
+  double longest_ms = 0;
+  int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
+  for (auto _ : state) {
+    Loopback link;
+    if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
+      state.SkipWithError(e.c_str());
+      return;
+    }
+    capture::FrameMailbox local;
+    Camera camera(local, *link.sender);
+    core::StereoFrame f;
+    const core::TimestampNs end = core::Clock::nowNs() + core::sToNs(seconds);
+    core::TimestampNs last = 0;
+    while (core::Clock::nowNs() < end) {
+      const core::TimestampNs now = core::Clock::nowNs();
+      if (link.mailbox.takeNewest(f)) {
+        if (last != 0) {
+          const double gap = core::nsToMs(now - last);
+          longest_ms = std::max(longest_ms, gap);
+          if (gap > 200) ++freezes_over_200;
+        }
+        last = now;
+        if (++frames % 10 == 0) {
+          auto codes = capture::findFrameCodes(capture::viewOf(f));
+          if (!codes.empty()) {
+            ++checked;
+            if (std::llabs(codes[0].code.capture_ns - f.capture_ns) > core::kNsPerMs) ++mismatched;
+          }
+        }
+      }
+      core::Clock::sleepUntilNs(now + 500 * core::kNsPerUs);
+    }
+  }
+  state.counters["longest_freeze_ms"] = longest_ms;
+  state.counters["freezes_over_200ms"] = freezes_over_200;
+  state.counters["frames"] = frames;
+  state.counters["codes_checked"] = checked;
+  state.counters["codes_mismatched"] = mismatched;
+  state.SetLabel(codec);
+}
+BENCHMARK(BM_FreezeUnderImpairment)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The follower's offset against the true zero, sampled every 50 ms for 5 s after locking.
+void BM_ClockOffsetError(benchmark::State& state) {
+  std::vector<double> err_ms, unc_ms;
+  for (auto _ : state) {
+    auto server = NodeClockServer::start("127.0.0.1", 0);
+    auto follower = NodeClockFollower::start("127.0.0.1", (*server)->port());
+    if (!server || !follower) {
+      state.SkipWithError("clock did not start");
+      return;
+    }
+    const core::TimestampNs end = core::Clock::nowNs() + 5 * core::kNsPerS;
+    while (core::Clock::nowNs() < end) {
+      const ClockEstimate e = (*follower)->estimate();
+      if (e.synchronised) {
+        err_ms.push_back(std::abs(core::nsToMs(e.offset_ns)));
+        unc_ms.push_back(core::nsToMs(e.uncertainty_ns));
+      }
+      core::Clock::sleepUntilNs(core::Clock::nowNs() + 50 * core::kNsPerMs);
+    }
+  }
+  state.counters["offset_error_p50_ms"] = percentile(err_ms, 0.5);
+  state.counters["offset_error_max_ms"] = percentile(err_ms, 1.0);
+  state.counters["uncertainty_p50_ms"] = percentile(unc_ms, 0.5);
+  state.counters["samples"] = static_cast<double>(err_ms.size());
+}
+BENCHMARK(BM_ClockOffsetError)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace periscope::network

@@ -1,0 +1,142 @@
+// tests/test_run_network.cpp — the two-machine setup in miniature, on loopback: `periscope
+// robot-node` (virtual camera + embedded virtual controller) in a child process, `periscope run
+// --camera network --robot rapid` in this one. The displayed image is read back and its frame
+// code must name the capture telemetry says was shown (the end-to-end check, through the
+// network), and the shared clock must be followed.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <thread>
+
+#include "app/app_config.h"
+#include "app/run/run_session.h"
+#include "capture/frame_code.h"
+#include "test_support.h"
+
+namespace periscope::app::run {
+namespace {
+
+// A UDP (or TCP) port free right now, with `pair` the next one free too. Another process could
+// take it before we do; the ports come from the kernel's ephemeral range, so that is unlikely.
+int freePort(int type, bool pair) {
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const int fd = ::socket(AF_INET, type, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    socklen_t len = sizeof(a);
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    const int port = ntohs(a.sin_port);
+    bool ok = port < 65535;
+    if (ok && pair) {
+      const int fd2 = ::socket(AF_INET, type, 0);
+      sockaddr_in b = a;
+      b.sin_port = htons(static_cast<std::uint16_t>(port + 1));
+      ok = ::bind(fd2, reinterpret_cast<sockaddr*>(&b), sizeof(b)) == 0;
+      ::close(fd2);
+    }
+    ::close(fd);
+    if (ok) return port;
+  }
+  return 0;
+}
+
+std::vector<std::string> networkKeys(int video_port, int node_port, int clock_port,
+                                     const std::string& codec) {
+  return {"network.headset_address=\"127.0.0.1\"",
+          "network.node_address=\"127.0.0.1\"",
+          "network.video_port=" + std::to_string(video_port),
+          "network.node_video_port=" + std::to_string(node_port),
+          "network.clock_port=" + std::to_string(clock_port),
+          "network.video_codec=\"" + codec + "\"",
+          "network.jitter_buffer_ms=20",
+          // The virtual camera at its default scale: 640x240 frames.
+          "camera.width_px=640",
+          "camera.height_px=240"};
+}
+
+void expectSimulatedCellOverTheNetwork(const std::string& codec) {
+  const int video = freePort(SOCK_DGRAM, true), node = freePort(SOCK_DGRAM, true),
+            clock = freePort(SOCK_DGRAM, false), rapid = freePort(SOCK_STREAM, false);
+  ASSERT_TRUE(video && node && clock && rapid);
+  const auto dir = test::freshTempDir("run_network_" + codec);
+  auto keys = networkKeys(video, node, clock, codec);
+  std::string node_args = "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" +
+                          std::to_string(rapid) + " --set run.virtual_camera_fps_hz=30";
+  for (const auto& k : keys) node_args += " --set '" + k + "'";
+  test::CliRun node_run;
+  std::thread node_thread([&] { node_run = test::runPeriscope(node_args); });
+
+  std::vector<std::string> o = {"display.mode=headless",
+                                "display.window_width_px=640",
+                                "display.window_height_px=360",
+                                "audio.enabled=false",
+                                "telemetry.directory=\"" + dir.string() + "\"",
+                                "run.seconds=5",
+                                "run.camera=\"source\"",
+                                "camera.source=\"network\"",
+                                "robot.mode=\"rapid\"",
+                                "robot.address=\"127.0.0.1\"",
+                                "robot.rapid_port=" + std::to_string(rapid)};
+  o.insert(o.end(), keys.begin(), keys.end());
+  // The node needs a moment to serve its controller and clock.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  auto loaded = loadAppConfig(std::nullopt, o);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  RunHooks hooks;
+  hooks.readback_every = 3;
+  int decoded = 0, mismatches = 0;
+  hooks.on_readback = [&](const renderer::RgbImage& img, const FrameRecord& rec) {
+    if (rec.camera_seq_index < 0) return;
+    capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
+                            static_cast<std::size_t>(img.width_px) * 3, 3};
+    for (const auto& found : capture::findFrameCodes(view)) {
+      ++decoded;
+      // Sent in the node's clock, shown in this one's: on loopback the offset is ~0 but not
+      // exactly, so the match is within the clock's error (<= 1 ms) rather than exact.
+      if (std::llabs(found.code.capture_ns - rec.capture_ns) > core::kNsPerMs) ++mismatches;
+    }
+  };
+  auto summary = runPeriscope(loaded->config, hooks);
+  node_thread.join();
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  EXPECT_EQ(node_run.exit_code, 0) << node_run.out;
+  EXPECT_GT(summary->camera_frames_shown, 10u) << summary->camera_status << "\n" << node_run.out;
+  EXPECT_GT(decoded, 0) << "no frame code in any displayed image; " << summary->camera_status;
+  EXPECT_EQ(mismatches, 0) << "the display showed a different capture than telemetry says";
+  EXPECT_NE(summary->robot_status.find("connected"), std::string::npos) << summary->robot_status;
+  // network.csv: the clock was followed and its offset is within 1 ms of the true zero.
+  std::ifstream csv(dir / "network.csv");
+  ASSERT_TRUE(csv) << "no network.csv";
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("time_ns,clock_synced_flag,clock_offset_ns", 0), 0u) << line;
+  int synced_rows = 0;
+  while (std::getline(csv, line)) {
+    std::stringstream ss(line);
+    std::string t, synced, offset;
+    std::getline(ss, t, ',');
+    std::getline(ss, synced, ',');
+    std::getline(ss, offset, ',');
+    if (synced != "1") continue;
+    ++synced_rows;
+    EXPECT_LE(std::llabs(std::stoll(offset)), core::kNsPerMs) << line;
+  }
+  EXPECT_GT(synced_rows, 10);
+}
+
+TEST(RunNetwork, SimulatedCellOverTheNetworkJpeg) {
+  expectSimulatedCellOverTheNetwork("jpeg");
+}
+
+TEST(RunNetwork, SimulatedCellOverTheNetworkH264) {
+  expectSimulatedCellOverTheNetwork("h264");
+}
+
+}  // namespace
+}  // namespace periscope::app::run
