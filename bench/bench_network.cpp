@@ -61,11 +61,11 @@ int freeUdpPair() {
 
 // Node and headset on loopback; with `imp`, an impairment proxy on the RTP path.
 struct Loopback {
+  capture::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
   std::unique_ptr<NodeClockServer> clock;
   std::unique_ptr<NetworkSource> source;
   std::unique_ptr<VideoSender> sender;
   std::unique_ptr<UdpImpairmentProxy> proxy;
-  capture::FrameMailbox mailbox;
 
   std::string open(const std::string& codec, int w, int h, double jitter_ms,
                    const Impairment* imp) {

@@ -40,12 +40,12 @@ capture::SyntheticOptions smallPattern() {
 // One node (clock server + video sender) and one headset (network source) on loopback, all on
 // free ports; frames are drawn and sent by the test itself at `fps_hz`.
 struct Link {
+  capture::FrameMailbox mailbox;  // first: it outlives the source publishing into it
   NetworkConfig node_cfg;
   NetworkConfig head_cfg;
   std::unique_ptr<NodeClockServer> clock;
   std::unique_ptr<NetworkSource> source;
   std::unique_ptr<VideoSender> sender;
-  capture::FrameMailbox mailbox;
   std::unique_ptr<UdpImpairmentProxy> proxy;
 
   // proxy: put an impairment proxy between the node's RTP and the headset.

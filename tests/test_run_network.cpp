@@ -48,16 +48,13 @@ int freePort(int type, bool pair) {
 
 std::vector<std::string> networkKeys(int video_port, int node_port, int clock_port,
                                      const std::string& codec) {
-  return {"network.headset_address=\"127.0.0.1\"",
-          "network.node_address=\"127.0.0.1\"",
+  return {"network.headset_address=\"127.0.0.1\"", "network.node_address=\"127.0.0.1\"",
           "network.video_port=" + std::to_string(video_port),
           "network.node_video_port=" + std::to_string(node_port),
           "network.clock_port=" + std::to_string(clock_port),
-          "network.video_codec=\"" + codec + "\"",
-          "network.jitter_buffer_ms=20",
+          "network.video_codec=\"" + codec + "\"", "network.jitter_buffer_ms=20",
           // The virtual camera at its default scale: 640x240 frames.
-          "camera.width_px=640",
-          "camera.height_px=240"};
+          "camera.width_px=640", "camera.height_px=240"};
 }
 
 void expectSimulatedCellOverTheNetwork(const std::string& codec) {
@@ -66,8 +63,9 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec) {
   ASSERT_TRUE(video && node && clock && rapid);
   const auto dir = test::freshTempDir("run_network_" + codec);
   auto keys = networkKeys(video, node, clock, codec);
-  std::string node_args = "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" +
-                          std::to_string(rapid) + " --set run.virtual_camera_fps_hz=30";
+  std::string node_args =
+      "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
+      " --set run.virtual_camera_fps_hz=30";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
   test::CliRun node_run;
   std::thread node_thread([&] { node_run = test::runPeriscope(node_args); });

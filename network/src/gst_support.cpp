@@ -3,6 +3,7 @@
 
 #include <gst/net/gstnetaddressmeta.h>
 #include <gst/rtp/gstrtphdrext.h>
+#include <sys/socket.h>
 
 #include <mutex>
 
@@ -57,6 +58,14 @@ core::Result<SocketPtr> bindUdpSocket(const std::string& address, int port, cons
     if (err) g_error_free(err);
     return core::Error{msg};
   }
+  // A raw 1280x480 frame is 1.8 MB in one burst of datagrams: the default socket buffers
+  // (about 200 kB) would drop most of it. SO_RCVBUFFORCE passes net.core.rmem_max where the
+  // process may (CAP_NET_ADMIN); otherwise the kernel caps SO_RCVBUF at that limit.
+  constexpr gint kBufferBytes = 8 * 1024 * 1024;
+  if (!g_socket_set_option(socket.get(), SOL_SOCKET, SO_RCVBUFFORCE, kBufferBytes, nullptr))
+    g_socket_set_option(socket.get(), SOL_SOCKET, SO_RCVBUF, kBufferBytes, nullptr);
+  if (!g_socket_set_option(socket.get(), SOL_SOCKET, SO_SNDBUFFORCE, kBufferBytes, nullptr))
+    g_socket_set_option(socket.get(), SOL_SOCKET, SO_SNDBUF, kBufferBytes, nullptr);
   GSocketAddress* sa = g_inet_socket_address_new(inet, static_cast<guint16>(port));
   g_object_unref(inet);
   const gboolean ok = g_socket_bind(socket.get(), sa, FALSE, &err);

@@ -117,6 +117,7 @@ void UdpImpairmentProxy::run() {
   std::uint64_t order = 0;
   std::vector<std::uint8_t> buffer(65536);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  core::TimestampNs last_in_order_ns = 0;
   while (!m.stop.load()) {
     core::TimestampNs now = core::Clock::nowNs();
     int timeout_ms = 20;
@@ -141,16 +142,22 @@ void UdpImpairmentProxy::run() {
           ++m.counters.lost;
           continue;
         }
-        double delay_ms = imp.delay_ms + (2.0 * uniform(m.rng) - 1.0) * imp.jitter_ms;
+        const double delay_ms = imp.delay_ms + (2.0 * uniform(m.rng) - 1.0) * imp.jitter_ms;
+        // Jitter alone keeps the order (a queue on the path varies, it does not overtake);
+        // reordering is its own knob: a reordered datagram is held back past later ones.
+        core::TimestampNs send_ns = now + core::msToNs(std::max(0.0, delay_ms));
         if (uniform(m.rng) * 100.0 < imp.reorder_percent) {
-          delay_ms += imp.reorder_ms;
+          send_ns += core::msToNs(imp.reorder_ms);
           ++m.counters.reordered;
+        } else {
+          send_ns = std::max(send_ns, last_in_order_ns);
+          last_in_order_ns = send_ns;
         }
         const int copies = uniform(m.rng) * 100.0 < imp.duplicate_percent ? 2 : 1;
         if (copies == 2) ++m.counters.duplicated;
         for (int i = 0; i < copies; ++i) {
           Due d;
-          d.send_ns = now + core::msToNs(std::max(0.0, delay_ms));
+          d.send_ns = send_ns;
           d.order = order++;
           d.bytes.assign(buffer.begin(), buffer.begin() + n);
           queue.push(std::move(d));

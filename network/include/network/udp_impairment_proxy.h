@@ -4,8 +4,10 @@
 //
 // Datagrams arriving on the listening port are forwarded, from one socket of the proxy's own,
 // to `forward_port` on `forward_address`. Each datagram: dropped with loss_percent; otherwise
-// sent after delay_ms plus a uniform jitter in [-jitter_ms, +jitter_ms] (never before 0),
-// with reorder_percent of them held an extra reorder_ms, and duplicate_percent sent twice.
+// sent after delay_ms plus a uniform jitter in [-jitter_ms, +jitter_ms] (never before 0, and
+// never before the datagram ahead of it: jitter alone keeps the order, as a queue does), with
+// reorder_percent of them held an extra reorder_ms past later ones, and duplicate_percent sent
+// twice.
 // During an outage everything is dropped. Deterministic for a given seed.
 //
 // Threads: one relay thread; setImpairment(), setOutage() and counters from any thread.
