@@ -27,6 +27,9 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Longest run of frames between H.264 key frames when none is requested");
   b.choice("h264_encoder", c.h264_encoder, {"auto", "x264"},
            "auto: a hardware H.264 encoder element when one is installed, else x264; x264: always");
+  b.value("h264_conceal_loss", c.h264_conceal_loss,
+          "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
+          "requested key frame) instead of freezing on the last good frame");
   b.value("mtu_bytes", c.mtu_bytes, {400, 9000}, "Largest RTP packet, bytes");
   b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");

@@ -69,13 +69,16 @@ struct NetworkSource::Impl {
 
 namespace {
 
-std::string decoderChain(const std::string& codec) {
+std::string decoderChain(const std::string& codec, bool conceal) {
   if (codec == "raw") return "rtpvrawdepay name=depay";
   if (codec == "jpeg") return "rtpjpegdepay name=depay ! jpegdec";
-  // Frame threading would hold frames back; output-corrupt=false drops broken pictures until
-  // the requested key frame arrives (the last good frame stays on screen meanwhile).
-  return "rtph264depay name=depay request-keyframe=true wait-for-keyframe=true ! "
-         "avdec_h264 max-threads=1 output-corrupt=false";
+  // Frame threading would hold frames back. A loss asks the node for a key frame either way;
+  // meanwhile `conceal` shows the decoder's concealed pictures (artifacts, no freeze), else
+  // broken pictures are dropped and the last good frame stays up until the key frame.
+  return fmt::format(
+      "rtph264depay name=depay request-keyframe=true wait-for-keyframe={} ! avdec_h264 "
+      "max-threads=1 output-corrupt={}",
+      conceal ? "false" : "true", conceal ? "true" : "false");
 }
 
 GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
@@ -100,7 +103,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
       "rtpbin. ! {} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
       latency_ms, detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px), c.node_address,
-      c.node_video_port + 1, decoderChain(c.video_codec));
+      c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(desc.c_str(), &err);
   if (!p || err) {

@@ -29,6 +29,7 @@ struct NetworkConfig {
   int h264_bitrate_kbps = 6000;
   int h264_key_interval_frames = 120;  // longest gap between key frames without a request
   std::string h264_encoder = "auto";   // auto: a hardware encoder when present, else x264
+  bool h264_conceal_loss = true;       // headset: show concealed pictures after a loss
   int mtu_bytes = 1400;                // largest RTP packet
   double jitter_buffer_ms = 10;        // headset: how long packets may wait for reordering
   double stall_ms = 200;               // headset: no frame for this long -> "stream stalled"
