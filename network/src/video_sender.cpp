@@ -197,7 +197,14 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
 core::Status VideoSender::send(const core::StereoFrame& frame) {
   Impl& m = *impl_;
   if (!m.pipeline) {
-    if (auto st = startPipeline(frame); !st) return st;
+    if (auto st = startPipeline(frame); !st) {
+      // Final: the node reports it and ends rather than retry a pipeline that cannot start.
+      if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
+      m.pipeline.reset();
+      std::lock_guard lock(m.error_mutex);
+      m.error = st.error().message;
+      return st;
+    }
   }
   if (frame.width_px != m.width_px || frame.height_px != m.height_px || frame.format != m.format) {
     m.frames_refused.fetch_add(1, std::memory_order_relaxed);
