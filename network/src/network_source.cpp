@@ -5,9 +5,11 @@
 
 #include <fmt/format.h>
 #include <gst/app/gstappsink.h>
+#include <gst/rtp/gstrtpbuffer.h>
 #include <gst/video/video.h>
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -48,6 +50,34 @@ struct NetworkSource::Impl {
   std::atomic<core::TimestampNs> last_frame_ns{0};    // capture time (headset clock)
   std::atomic<core::TimestampNs> last_arrival_ns{0};  // when it was delivered
 
+  // Capture time per RTP frame, read from each packet's NTP-64 extension as it enters the
+  // depayloader and keyed by its PTS (all packets of a frame share it, and the decoded frame
+  // keeps it). The depayloader's own meta is taken from whichever packet pushed the frame out,
+  // which after a lost or late marker packet is the next frame's.
+  struct StampedPts {
+    GstClockTime pts = GST_CLOCK_TIME_NONE;
+    core::TimestampNs capture_ns = 0;
+  };
+  std::mutex stamps_mutex;
+  std::array<StampedPts, 64> stamps{};
+  std::size_t stamps_next = 0;
+  void rememberStamp(GstClockTime pts, core::TimestampNs capture_ns) {
+    std::lock_guard lock(stamps_mutex);
+    const StampedPts& last = stamps[(stamps_next + stamps.size() - 1) % stamps.size()];
+    if (last.pts == pts) return;
+    stamps[stamps_next] = {pts, capture_ns};
+    stamps_next = (stamps_next + 1) % stamps.size();
+  }
+  bool stampOf(GstClockTime pts, core::TimestampNs& capture_ns) {
+    std::lock_guard lock(stamps_mutex);
+    for (const StampedPts& st : stamps)
+      if (st.pts == pts && pts != GST_CLOCK_TIME_NONE) {
+        capture_ns = st.capture_ns;
+        return true;
+      }
+    return false;
+  }
+
   void setState(capture::SourceState s, std::string why) {
     std::lock_guard lock(mutex);
     state = s;
@@ -79,6 +109,21 @@ std::string decoderChain(const std::string& codec, bool conceal) {
       "rtph264depay name=depay request-keyframe=true wait-for-keyframe={} ! avdec_h264 "
       "max-threads=1 output-corrupt={}",
       conceal ? "false" : "true", conceal ? "true" : "false");
+}
+
+// The capture time in an RTP packet's NTP-64 extension (id 1), if it has one.
+bool readNtp64(GstBuffer* b, core::TimestampNs& capture_ns) {
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+  if (!gst_rtp_buffer_map(b, GST_MAP_READ, &rtp)) return false;
+  gpointer data = nullptr;
+  guint size = 0;
+  const bool found =
+      gst_rtp_buffer_get_extension_onebyte_header(&rtp, 1, 0, &data, &size) && size == 8;
+  if (found)
+    capture_ns = static_cast<core::TimestampNs>(
+        gst_util_uint64_scale(GST_READ_UINT64_BE(data), GST_SECOND, G_GUINT64_CONSTANT(1) << 32));
+  gst_rtp_buffer_unmap(&rtp);
+  return found;
 }
 
 GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
@@ -129,6 +174,16 @@ core::Status NetworkSource::Impl::buildPipeline() {
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, countLost, &packets_lost, nullptr);
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      +[](GstPad*, GstPadProbeInfo* info, gpointer user) -> GstPadProbeReturn {
+        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
+        core::TimestampNs capture_ns = 0;
+        if (b && GST_BUFFER_PTS_IS_VALID(b) && readNtp64(b, capture_ns))
+          static_cast<Impl*>(user)->rememberStamp(GST_BUFFER_PTS(b), capture_ns);
+        return GST_PAD_PROBE_OK;
+      },
+      this, nullptr);
   gst_object_unref(pad);
   if (gst_element_set_state(p, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
     const std::string why = detail::takeBusError(p);
@@ -278,7 +333,10 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
           for (int y = 0; y < frame.height_px; ++y)
             std::memcpy(frame.row(y), src + static_cast<std::size_t>(y) * src_stride,
                         frame.strideBytes());
-          if (meta) {
+          core::TimestampNs node_capture_ns = 0;
+          if (stampOf(GST_BUFFER_PTS(buffer), node_capture_ns)) {
+            frame.capture_ns = node_capture_ns - est.offset_ns;
+          } else if (meta) {
             frame.capture_ns = static_cast<core::TimestampNs>(meta->timestamp) - est.offset_ns;
           } else {
             frames_without_time.fetch_add(1, std::memory_order_relaxed);
