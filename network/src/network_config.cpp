@@ -29,7 +29,8 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
            "auto: a hardware H.264 encoder element when one is installed, else x264; x264: always");
   b.value("h264_conceal_loss", c.h264_conceal_loss,
           "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
-          "requested key frame) instead of freezing on the last good frame");
+          "requested key frame, partly older frames' content under this frame's capture time) "
+          "instead of keeping the last good frame up");
   b.value("mtu_bytes", c.mtu_bytes, {400, 9000}, "Largest RTP packet, bytes");
   b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");

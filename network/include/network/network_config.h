@@ -29,7 +29,9 @@ struct NetworkConfig {
   int h264_bitrate_kbps = 6000;
   int h264_key_interval_frames = 120;  // longest gap between key frames without a request
   std::string h264_encoder = "auto";   // auto: a hardware encoder when present, else x264
-  bool h264_conceal_loss = true;       // headset: show concealed pictures after a loss
+  // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
+  // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
+  bool h264_conceal_loss = false;
   int mtu_bytes = 1400;                // largest RTP packet
   double jitter_buffer_ms = 10;        // headset: how long packets may wait for reordering
   double stall_ms = 200;               // headset: no frame for this long -> "stream stalled"
