@@ -32,9 +32,9 @@ struct NetworkConfig {
   // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
   // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
   bool h264_conceal_loss = false;
-  int mtu_bytes = 1400;                // largest RTP packet
-  double jitter_buffer_ms = 10;        // headset: how long packets may wait for reordering
-  double stall_ms = 200;               // headset: no frame for this long -> "stream stalled"
+  int mtu_bytes = 1400;          // largest RTP packet
+  double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
+  double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 };
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
