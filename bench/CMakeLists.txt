@@ -62,3 +62,6 @@ if(PERISCOPE_WITH_X11)
   pkg_check_modules(BENCH_X11 REQUIRED IMPORTED_TARGET x11)
   target_link_libraries(bench_safety PRIVATE PkgConfig::BENCH_X11)
 endif()
+
+# Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
+periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture)
