@@ -10,6 +10,7 @@ add_library(periscope_core STATIC
   src/stereo_frame.cpp
   src/pose_history.cpp
   src/backend_library.cpp
+  src/realtime_thread.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

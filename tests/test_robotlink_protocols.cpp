@@ -609,6 +609,27 @@ TEST(RapidFaults, SimRobotProcessKilledAndRestartedIsReconnected) {
   EXPECT_GE((*client)->stats().connects, 2u);
 }
 
+// The send-rate limit paces targets, never a stop: a hold right after a target goes out at
+// once, not one period later.
+TEST(RapidSession, HoldRightAfterATargetIsNotRateLimited) {
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto opts = clientFor((*sim)->rapidPort());
+  opts.min_send_period_ms = 1000;
+  auto client = RapidClient::start(opts, nullptr);
+  ASSERT_TRUE(client) << client.error().message;
+  ASSERT_TRUE((*client)->setTarget(offsetPose(0, 20, 0)));
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked >= 1; }));
+  const auto t0 = std::chrono::steady_clock::now();
+  (*client)->requestHold();
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().holds_sent >= 1; }));
+  const double hold_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // Generous for a loaded machine, yet far below the 1000 ms period a paced hold would wait.
+  EXPECT_LT(hold_ms, 500.0);
+  ASSERT_TRUE(waitFor([&] { return (*sim)->state().state_code == kRapidStateHolding; }));
+}
+
 TEST(RapidFaults, NoReplyDropsTheLinkAndTheControllerHolds) {
   // A controller that accepts and reads but never answers.
   auto listener = tcp::listen("127.0.0.1", 0);

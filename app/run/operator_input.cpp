@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <linux/joystick.h>
 #include <poll.h>
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
@@ -18,6 +19,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <thread>
+
+#include "core/realtime_thread.h"
 
 #if PERISCOPE_WITH_X11
 // Xlib last: it defines macros (Status, Bool) that would rename core::Status.
@@ -200,6 +203,15 @@ bool EstopInputs::watchesWindowKeys() const {
 }
 
 void EstopInputs::Impl::run() {
+  pthread_setname_np(pthread_self(), "estop-inputs");
+  // A stop on a busy machine must not wait behind whole scheduler slices.
+  if (const auto why = core::requestRealtimePriority(options.realtime_priority); !why.empty()) {
+    spdlog::warn(
+        "e-stop: no real-time priority for the stop-input thread ({}); running at normal "
+        "priority (give the process CAP_SYS_NICE or an rtprio limit, or set "
+        "run.estop_realtime_priority = 0)",
+        why);
+  }
   std::array<pollfd, 4> fds{};
   while (!stop.load()) {
     std::size_t n = 0;

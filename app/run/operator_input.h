@@ -58,6 +58,7 @@ struct EstopInputOptions {
   std::string socket_path;       // "" : no control socket
   std::string joystick_device;   // "" : no joystick
   int joystick_button = 0;
+  int realtime_priority = 0;  // SCHED_FIFO of the input thread, 1..99; 0: normal scheduling
 };
 
 class EstopInputs {

@@ -203,6 +203,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   eo.x11_window = surface->window ? x11WindowOf(surface->window->glfwHandle()) : 0;
   eo.joystick_device = rc.estop_joystick_device;
   eo.joystick_button = rc.estop_joystick_button;
+  eo.realtime_priority = rc.estop_realtime_priority;
   const bool default_socket = rc.estop_socket.empty();
   if (rc.estop_socket != "off")
     eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;

@@ -34,6 +34,9 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
           "empty: none");
   b.value("estop_joystick_button", c.estop_joystick_button, {0, 255},
           "Which button of estop_joystick_device stops the arm (0 = the first)");
+  b.value("estop_realtime_priority", c.estop_realtime_priority, {0, 99},
+          "SCHED_FIFO priority of the stop-input thread, so a stop acts at once on a busy "
+          "machine (0: normal scheduling; without the right it says so once)");
 }
 
 }  // namespace periscope::app::run

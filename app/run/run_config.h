@@ -24,6 +24,7 @@ struct RunConfig {
   std::string estop_socket;  // "": defaultEstopSocketPath() (skipped with a warning if busy); "off"
   std::string estop_joystick_device;  // e.g. /dev/input/js0; "": none
   int estop_joystick_button = 0;
+  int estop_realtime_priority = 30;  // SCHED_FIFO of the stop-input thread; 0: normal
 };
 
 void bindRunConfig(core::ConfigBinder& b, RunConfig& c);

@@ -108,9 +108,14 @@ void ThreadedSource::run(FrameMailbox& out) {
   int backoff_ms = retry_.initial_ms;
   bool first_open = true;
   while (!stop_.load()) {
-    if (!first_open) retries_.fetch_add(1, std::memory_order_relaxed);
+    // A retry stays kNoSignal with its reason until a frame arrives: flashing "connecting"
+    // between attempts would hide why the picture is gone (HUD, status, tests reading it).
+    if (first_open) {
+      setState(SourceState::kConnecting, {});
+    } else {
+      retries_.fetch_add(1, std::memory_order_relaxed);
+    }
     first_open = false;
-    setState(SourceState::kConnecting, {});
     if (auto st = backend_->open(); !st) {
       backend_->close();
       failures_.fetch_add(1, std::memory_order_relaxed);

@@ -1,6 +1,7 @@
 // robotlink/rapid_socket/rapid_client.cpp — RAPID-socket session: seq, one in flight, timeouts.
 #include "robotlink/rapid_client.h"
 
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <thread>
 
 #include "core/latest_value.h"
+#include "core/realtime_thread.h"
 #include "rapid_socket/tcp_link.h"
 #include "robotlink/robot_telemetry.h"
 
@@ -104,6 +106,15 @@ RapidClientStats RapidClient::stats() const {
 }
 
 void RapidClient::Impl::run() {
+  pthread_setname_np(pthread_self(), "rapid-client");
+  // A hold requested on a busy machine must not wait behind whole scheduler slices.
+  if (const auto why = core::requestRealtimePriority(options.realtime_priority); !why.empty()) {
+    spdlog::warn(
+        "robot link: no real-time priority for the RAPID client thread ({}); running at normal "
+        "priority (give the process CAP_SYS_NICE or an rtprio limit, or set "
+        "robot.rapid_realtime_priority = 0)",
+        why);
+  }
   tcp::Socket sock;
   tcp::LineReader reader;
   int backoff_ms = options.backoff_min_ms;
@@ -155,8 +166,12 @@ void RapidClient::Impl::run() {
       newest = target;
     }
     const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
-    const core::TimestampNs now = core::Clock::nowNs();
-    if (!have_new || now - last_send_ns < options.min_send_period_ms * core::kNsPerMs) {
+    // The send-rate limit paces targets only: a hold goes out at once, or a stop that follows a
+    // target closely would wait up to a whole period.
+    const bool rate_limited =
+        newest.command.kind != RapidCommand::Kind::kHold &&
+        core::Clock::nowNs() - last_send_ns < options.min_send_period_ms * core::kNsPerMs;
+    if (!have_new || rate_limited) {
       // Idle: watch the socket so a closed link is noticed, at most 1 ms at a time.
       const auto ev = reader.next(sock, 1);
       if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {

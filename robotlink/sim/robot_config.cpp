@@ -22,6 +22,9 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
           "rapid: longest reconnect delay, milliseconds");
   b.value("min_send_period_ms", c.min_send_period_ms, {0, 1000},
           "rapid: at most one command per this period, milliseconds");
+  b.value("rapid_realtime_priority", c.rapid_realtime_priority, {0, 99},
+          "rapid: SCHED_FIFO priority of the client thread, so a hold is sent at once on a busy "
+          "machine (0: normal scheduling; without the right it says so once)");
   b.value("egm_target_timeout_ms", c.egm_target_timeout_ms, {1, 10000},
           "egm: a target older than this is not sent; the robot's own pose is echoed (hold)");
   b.value(
@@ -86,6 +89,7 @@ RapidClientOptions rapidClientOptions(const RobotConfig& c) {
   o.backoff_min_ms = c.reconnect_backoff_min_ms;
   o.backoff_max_ms = c.reconnect_backoff_max_ms;
   o.min_send_period_ms = c.min_send_period_ms;
+  o.realtime_priority = c.rapid_realtime_priority;
   o.workspace = workspaceBox(c);
   return o;
 }

@@ -29,7 +29,8 @@ struct RapidClientOptions {
   int reply_timeout_ms = 300;  // no ack within this: the link is dropped (robot holds)
   int backoff_min_ms = 20;     // first reconnect delay, doubled per failure
   int backoff_max_ms = 320;    // keeps a restarted controller reachable within ~1 s
-  int min_send_period_ms = 4;  // at most one command per period
+  int min_send_period_ms = 4;  // at most one command per period (targets; a hold goes at once)
+  int realtime_priority = 0;   // SCHED_FIFO of the client thread, 1..99; 0: normal scheduling
   WorkspaceBox workspace;      // targets outside are refused by setTarget()
 };
 

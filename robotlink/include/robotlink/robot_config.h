@@ -43,6 +43,7 @@ struct RobotConfig {
   int egm_target_timeout_ms = 100;
   std::string egm_robot_address = "127.0.0.1";  // egm: the only peer answered (the IRC5)
   int egm_realtime_priority = 20;               // egm: SCHED_FIFO of the reply thread; 0 off
+  int rapid_realtime_priority = 20;             // rapid: SCHED_FIFO of the client thread; 0 off
   std::array<double, 3> workspace_min_mm{-810, -810, -200};  // tool0, base frame
   std::array<double, 3> workspace_max_mm{810, 810, 1200};
   RobotSimConfig sim;
