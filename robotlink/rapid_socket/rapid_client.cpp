@@ -3,9 +3,13 @@
 
 #include <pthread.h>
 #include <spdlog/spdlog.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <thread>
 
@@ -28,12 +32,23 @@ struct RapidClient::Impl {
   std::mutex target_mutex;
   TargetSlot target;
   std::uint64_t generation = 0;
+  // An eventfd the producers signal after each new target or hold, so the idle client thread
+  // sends at once instead of on its next poll timeout. Owned here; closed in the destructor.
+  int wake_fd = -1;
   std::atomic<bool> stop{false};
   mutable std::mutex stats_mutex;  // stats only; never taken by the producer
   RapidClientStats stats;
   std::thread thread;
 
+  ~Impl() {
+    if (wake_fd >= 0) ::close(wake_fd);
+  }
   void run();
+  void wake() const {
+    const std::uint64_t one = 1;
+    // A full counter (never in practice) still leaves the fd readable: nothing is lost.
+    [[maybe_unused]] const auto n = ::write(wake_fd, &one, sizeof(one));
+  }
   bool sleepInterruptible(int ms) {
     const core::TimestampNs until = core::Clock::nowNs() + ms * core::kNsPerMs;
     while (!stop.load(std::memory_order_relaxed)) {
@@ -63,6 +78,9 @@ core::Result<std::unique_ptr<RapidClient>> RapidClient::start(const RapidClientO
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   impl->commands = commands;
+  impl->wake_fd = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (impl->wake_fd < 0)
+    return core::Error{std::string("robot link: eventfd: ") + std::strerror(errno)};
   Impl* raw = impl.get();
   impl->thread = std::thread([raw] { raw->run(); });
   return std::unique_ptr<RapidClient>(new RapidClient(std::move(impl)));
@@ -70,6 +88,7 @@ core::Result<std::unique_ptr<RapidClient>> RapidClient::start(const RapidClientO
 
 RapidClient::~RapidClient() {
   impl_->stop.store(true);
+  impl_->wake();
   if (impl_->thread.joinable()) impl_->thread.join();
 }
 
@@ -86,18 +105,24 @@ core::Status RapidClient::setTarget(const core::Pose& T_base_tool) {
   slot.command.kind = RapidCommand::Kind::kPose;
   slot.command.position_mm = p;
   slot.command.orientation = q.normalized();
-  std::lock_guard lock(impl_->target_mutex);
-  slot.generation = ++impl_->generation;
-  impl_->target = slot;
+  {
+    std::lock_guard lock(impl_->target_mutex);
+    slot.generation = ++impl_->generation;
+    impl_->target = slot;
+  }
+  impl_->wake();
   return {};
 }
 
 void RapidClient::requestHold() {
   TargetSlot slot;
   slot.command.kind = RapidCommand::Kind::kHold;
-  std::lock_guard lock(impl_->target_mutex);
-  slot.generation = ++impl_->generation;
-  impl_->target = slot;
+  {
+    std::lock_guard lock(impl_->target_mutex);
+    slot.generation = ++impl_->generation;
+    impl_->target = slot;
+  }
+  impl_->wake();
 }
 
 RapidClientStats RapidClient::stats() const {
@@ -168,12 +193,19 @@ void RapidClient::Impl::run() {
     const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
     // The send-rate limit paces targets only: a hold goes out at once, or a stop that follows a
     // target closely would wait up to a whole period.
+    const core::TimestampNs next_send_ns =
+        last_send_ns + options.min_send_period_ms * core::kNsPerMs;
+    const core::TimestampNs now_ns = core::Clock::nowNs();
     const bool rate_limited =
-        newest.command.kind != RapidCommand::Kind::kHold &&
-        core::Clock::nowNs() - last_send_ns < options.min_send_period_ms * core::kNsPerMs;
+        newest.command.kind != RapidCommand::Kind::kHold && now_ns < next_send_ns;
     if (!have_new || rate_limited) {
-      // Idle: watch the socket so a closed link is noticed, at most 1 ms at a time.
-      const auto ev = reader.next(sock, 1);
+      // Idle: watch the socket so a closed link is noticed; a new target or hold wakes the
+      // wait at once, a paced target when its period is over.
+      const int wait_ms =
+          rate_limited
+              ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)
+              : 20;
+      const auto ev = reader.next(sock, wait_ms, wake_fd);
       if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
         spdlog::warn("robot link: controller closed the connection");
         sock.close();

@@ -8,7 +8,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 #include "core/clock.h"
@@ -158,7 +160,7 @@ core::Status sendNow(const Socket& s, std::string_view bytes) {
   return osError("send");
 }
 
-LineReader::Event LineReader::next(const Socket& s, int timeout_ms) {
+LineReader::Event LineReader::next(const Socket& s, int timeout_ms, int wake_fd) {
   if (extract()) return Event::kLine;
   if (timeout_ms <= 0) {
     // Non-blocking: read whatever is waiting now.
@@ -179,13 +181,19 @@ LineReader::Event LineReader::next(const Socket& s, int timeout_ms) {
     const auto left_ms =
         static_cast<int>((deadline - core::Clock::nowNs() + core::kNsPerMs - 1) / core::kNsPerMs);
     if (left_ms <= 0) return Event::kTimeout;
-    pollfd p{s.fd(), POLLIN, 0};
-    const int n = ::poll(&p, 1, left_ms);
+    std::array<pollfd, 2> p{{{s.fd(), POLLIN, 0}, {wake_fd, POLLIN, 0}}};
+    const int n = ::poll(p.data(), wake_fd >= 0 ? 2 : 1, left_ms);
     if (n < 0) {
       if (errno == EINTR) continue;
       return Event::kError;
     }
     if (n == 0) return Event::kTimeout;
+    if (wake_fd >= 0 && (p[1].revents & POLLIN) && !(p[0].revents & (POLLIN | POLLHUP | POLLERR))) {
+      std::uint64_t count = 0;
+      while (::read(wake_fd, &count, sizeof(count)) < 0 && errno == EINTR) {
+      }
+      return Event::kTimeout;
+    }
     const ssize_t got = ::recv(s.fd(), buf_.data() + len_, buf_.size() - len_, 0);
     if (got == 0) return Event::kClosed;
     if (got < 0) {

@@ -56,8 +56,9 @@ class LineReader {
   enum class Event { kLine, kTimeout, kClosed, kError };
   // Waits up to timeout_ms for one complete line (0: only what is already waiting, never
   // blocks). On kLine, line() holds it (with '\n', or 81
-  // characters without one if it was too long).
-  Event next(const Socket& s, int timeout_ms);
+  // characters without one if it was too long). A readable `wake_fd` (an eventfd, -1: none)
+  // ends the wait early as kTimeout, its count drained: another thread has news for the caller.
+  Event next(const Socket& s, int timeout_ms, int wake_fd = -1);
   std::span<const char> line() const { return {line_.data(), line_len_}; }
   void reset() {
     len_ = 0;
