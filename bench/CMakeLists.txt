@@ -58,6 +58,7 @@ periscope_warnings(prediction_sweep)
 periscope_bench(bench_safety SOURCES bench_safety.cpp
   LIBS periscope_app_lib periscope_robotlink_egm_proto)
 periscope_feature_definitions(bench_safety)
+target_include_directories(bench_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # estop_test_support.h, loopback_ports.h
 if(PERISCOPE_WITH_X11)
   pkg_check_modules(BENCH_X11 REQUIRED IMPORTED_TARGET x11)
   target_link_libraries(bench_safety PRIVATE PkgConfig::BENCH_X11)
@@ -65,3 +66,4 @@ endif()
 
 # Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
 periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture)
+target_include_directories(bench_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h

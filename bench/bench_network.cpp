@@ -18,6 +18,7 @@
 #include "capture/frame_mailbox.h"
 #include "capture/synthetic_source.h"
 #include "core/clock.h"
+#include "loopback_ports.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/udp_impairment_proxy.h"
@@ -39,26 +40,6 @@ double envSeconds(const char* name, double fallback) {
   return v ? std::atof(v) : fallback;
 }
 
-// A free UDP port whose next port is free too (RTP + RTCP).
-int freeUdpPair() {
-  for (int attempt = 0; attempt < 50; ++attempt) {
-    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0), fd2 = ::socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-    socklen_t len = sizeof(a);
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    const int port = ntohs(a.sin_port);
-    a.sin_port = htons(static_cast<std::uint16_t>(port + 1));
-    const bool ok = port < 65535 && ::bind(fd2, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
-    ::close(fd);
-    ::close(fd2);
-    if (ok) return port;
-  }
-  return 0;
-}
-
 // Node and headset on loopback; with `imp`, an impairment proxy on the RTP path.
 struct Loopback {
   capture::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
@@ -74,8 +55,8 @@ struct Loopback {
     clock = std::move(*clk);
     NetworkConfig c;
     c.video_codec = codec;
-    c.video_port = freeUdpPair();
-    c.node_video_port = freeUdpPair();
+    c.video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
+    c.node_video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
     c.clock_port = clock->port();
     c.jitter_buffer_ms = jitter_ms;
     c.check_node_port = imp == nullptr;  // a relay sends from its own port

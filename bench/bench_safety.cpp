@@ -31,11 +31,11 @@
 #include "app/run/run_session.h"
 #include "core/clock.h"
 #include "egm/proto/egm.pb.h"
+#include "loopback_ports.h"
 
 #if PERISCOPE_WITH_X11
-// Xlib last: its macros (Status, Bool) would rename the project's types.
-#include <X11/Xlib.h>
-#include <X11/keysym.h>
+// Last: it includes Xlib, whose macros (Status, Bool) would rename the project's types.
+#include "estop_test_support.h"
 #endif
 
 namespace {
@@ -59,65 +59,8 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 #if PERISCOPE_WITH_X11
 
-// Sends key events to the run's window the way the X server delivers a real key.
-class FakeKeyboard {
- public:
-  FakeKeyboard() : d_(XOpenDisplay(nullptr)) {}
-  ~FakeKeyboard() {
-    if (d_) XCloseDisplay(d_);
-  }
-  bool ok() const { return d_ != nullptr; }
-  bool find() {
-    ::Window root_ret, parent;
-    ::Window* kids = nullptr;
-    unsigned n = 0;
-    if (!XQueryTree(d_, DefaultRootWindow(d_), &root_ret, &parent, &kids, &n)) return false;
-    for (unsigned i = 0; i < n; ++i) {
-      char* name = nullptr;
-      if (XFetchName(d_, kids[i], &name) && name) {
-        if (std::string(name) == "Periscope") window_ = kids[i];
-        XFree(name);
-      }
-    }
-    if (kids) XFree(kids);
-    return window_ != 0;
-  }
-  void tap(KeySym sym, core::TimestampNs now_ns) {
-    XEvent e{};
-    e.xkey.type = KeyPress;
-    e.xkey.display = d_;
-    e.xkey.window = window_;
-    e.xkey.root = DefaultRootWindow(d_);
-    e.xkey.time = static_cast<Time>(now_ns / core::kNsPerMs);
-    e.xkey.x = e.xkey.y = 10;
-    e.xkey.same_screen = 1;
-    e.xkey.keycode = XKeysymToKeycode(d_, sym);
-    XSendEvent(d_, window_, 1, KeyPressMask, &e);
-    e.xkey.type = KeyRelease;
-    XSendEvent(d_, window_, 1, KeyReleaseMask, &e);
-    XFlush(d_);
-  }
-
- private:
-  Display* d_;
-  ::Window window_ = 0;
-};
-
-std::vector<core::TimestampNs> commandSendTimes(const fs::path& csv) {
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);  // header: seq_index,send_ns,...
-  std::vector<core::TimestampNs> out;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string seq, send;
-    std::getline(ss, seq, ',');
-    std::getline(ss, send, ',');
-    out.push_back(std::stoll(send));
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test::commandSendTimes;
+using test::FakeKeyboard;
 
 // Space taps (press and release back to back) at random moments, independent of the frames,
 // while every frame is slowed by `frame_ms` (0: the loop's own pace). Each tap's latency is
@@ -224,18 +167,6 @@ BENCHMARK(BM_KeyToHoldOnTheWire)
 
 #endif  // PERISCOPE_WITH_X11
 
-int freeUdpPort() {
-  const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
-
 // `periscope run` in robot.mode = egm, rendering headless, answers an independent robot-side
 // emulator (ABB's egm.proto through protobuf, not Periscope's codec) at 250 Hz for 10 s
 // (PERISCOPE_EGM_BENCH_S overrides). Each message's reply time is measured at the emulator,
@@ -247,7 +178,7 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
   const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
   const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
   const int messages = static_cast<int>(seconds * 250.0);
-  const int port = freeUdpPort();
+  const int port = test::freeLoopbackPort(SOCK_DGRAM);
   auto loaded = app::loadAppConfig(
       std::nullopt,
       {"display.mode=headless", "display.window_width_px=960", "display.window_height_px=540",

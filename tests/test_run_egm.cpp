@@ -16,24 +16,13 @@
 #include "app/app_config.h"
 #include "app/run/run_session.h"
 #include "egm/proto/egm.pb.h"
+#include "loopback_ports.h"
 
 namespace periscope::app::run {
 namespace {
 
-int freeUdpPort() {
-  const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
-
 TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
-  const int port = freeUdpPort();
+  const int port = test::freeLoopbackPort(SOCK_DGRAM);
   auto loaded = loadAppConfig(
       std::nullopt,
       {"display.mode=headless", "display.window_width_px=480", "display.window_height_px=270",

@@ -11,74 +11,14 @@
 #include "app/app_config.h"
 #include "app/run/run_session.h"
 
-// Xlib last: its macros (Status, Bool) would rename the project's types.
-#include <X11/Xlib.h>
-#include <X11/keysym.h>
+// Last: it includes Xlib, whose macros (Status, Bool) would rename the project's types.
+#include "estop_test_support.h"
 
 namespace periscope::app::run {
 namespace {
 
-// The test's own X connection: finds the run's window and sends it key events the way the
-// X server delivers a real key (to every client that selected keys on the window).
-class FakeKeyboard {
- public:
-  FakeKeyboard() : d_(XOpenDisplay(nullptr)) {}
-  ~FakeKeyboard() {
-    if (d_) XCloseDisplay(d_);
-  }
-  bool ok() const { return d_ != nullptr; }
-  // The newest top-level window named "Periscope".
-  bool find() {
-    ::Window root_ret, parent;
-    ::Window* kids = nullptr;
-    unsigned n = 0;
-    if (!XQueryTree(d_, DefaultRootWindow(d_), &root_ret, &parent, &kids, &n)) return false;
-    for (unsigned i = 0; i < n; ++i) {
-      char* name = nullptr;
-      if (XFetchName(d_, kids[i], &name) && name) {
-        if (std::string(name) == "Periscope") window_ = kids[i];
-        XFree(name);
-      }
-    }
-    if (kids) XFree(kids);
-    return window_ != 0;
-  }
-  void tap(KeySym sym, core::TimestampNs now_ns) {
-    XEvent e{};
-    e.xkey.type = KeyPress;
-    e.xkey.display = d_;
-    e.xkey.window = window_;
-    e.xkey.root = DefaultRootWindow(d_);
-    e.xkey.time = static_cast<Time>(now_ns / core::kNsPerMs);  // X time is monotonic ms
-    e.xkey.x = e.xkey.y = 10;
-    e.xkey.same_screen = 1;
-    e.xkey.keycode = XKeysymToKeycode(d_, sym);
-    XSendEvent(d_, window_, 1, KeyPressMask, &e);
-    e.xkey.type = KeyRelease;
-    XSendEvent(d_, window_, 1, KeyReleaseMask, &e);
-    XFlush(d_);
-  }
-
- private:
-  Display* d_;
-  ::Window window_ = 0;
-};
-
-std::vector<core::TimestampNs> commandSendTimes(const std::filesystem::path& csv) {
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);  // header: seq_index,send_ns,...
-  std::vector<core::TimestampNs> out;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string seq, send;
-    std::getline(ss, seq, ',');
-    std::getline(ss, send, ',');
-    out.push_back(std::stoll(send));
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test::commandSendTimes;
+using test::FakeKeyboard;
 
 TEST(RunEstopWindow, HundredSameFrameTapsUnderASlowRenderLoopAllStopTheArm) {
   ASSERT_NE(std::getenv("DISPLAY"), nullptr) << "needs the Xvfb fixture";

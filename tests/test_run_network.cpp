@@ -15,36 +15,11 @@
 #include "app/app_config.h"
 #include "app/run/run_session.h"
 #include "capture/frame_code.h"
+#include "loopback_ports.h"
 #include "test_support.h"
 
 namespace periscope::app::run {
 namespace {
-
-// A UDP (or TCP) port free right now, with `pair` the next one free too. Another process could
-// take it before we do; the ports come from the kernel's ephemeral range, so that is unlikely.
-int freePort(int type, bool pair) {
-  for (int attempt = 0; attempt < 50; ++attempt) {
-    const int fd = ::socket(AF_INET, type, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-    socklen_t len = sizeof(a);
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    const int port = ntohs(a.sin_port);
-    bool ok = port < 65535;
-    if (ok && pair) {
-      const int fd2 = ::socket(AF_INET, type, 0);
-      sockaddr_in b = a;
-      b.sin_port = htons(static_cast<std::uint16_t>(port + 1));
-      ok = ::bind(fd2, reinterpret_cast<sockaddr*>(&b), sizeof(b)) == 0;
-      ::close(fd2);
-    }
-    ::close(fd);
-    if (ok) return port;
-  }
-  return 0;
-}
 
 std::vector<std::string> networkKeys(int video_port, int node_port, int clock_port,
                                      const std::string& codec) {
@@ -58,8 +33,9 @@ std::vector<std::string> networkKeys(int video_port, int node_port, int clock_po
 }
 
 void expectSimulatedCellOverTheNetwork(const std::string& codec) {
-  const int video = freePort(SOCK_DGRAM, true), node = freePort(SOCK_DGRAM, true),
-            clock = freePort(SOCK_DGRAM, false), rapid = freePort(SOCK_STREAM, false);
+  const int video = test::freeLoopbackPort(SOCK_DGRAM, true),
+            node = test::freeLoopbackPort(SOCK_DGRAM, true),
+            clock = test::freeLoopbackPort(SOCK_DGRAM), rapid = test::freeLoopbackPort(SOCK_STREAM);
   ASSERT_TRUE(video && node && clock && rapid);
   const auto dir = test::freshTempDir("run_network_" + codec);
   auto keys = networkKeys(video, node, clock, codec);
