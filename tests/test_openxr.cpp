@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -426,6 +428,27 @@ constexpr const char* kLayerNotLoaded =
     "the API layer did not load: this process made an OpenXR instance without it before; run "
     "this test on its own (ctest does, or --gtest_filter)";
 
+// For the tests that need the API layer: unless this process runs exactly this one test (as
+// ctest runs each), run it again alone in a child process and take its verdict, so that running
+// the whole binary at once works too. True when the child ran it: the caller returns.
+bool ranAloneInAChildProcess() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string name = std::string(info->test_suite_name()) + "." + info->name();
+  if (::testing::GTEST_FLAG(filter) == name) return false;
+  const std::string filter = "--gtest_filter=" + name;
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl("/proc/self/exe", "test_openxr", filter.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << name << " failed in its own process (its output is above)";
+  return true;
+}
+
 // One run with a 6 deg head yaw from a pose log (the arm held, so the camera stays put): where
 // the frame code sits in the left eye's swapchain image before and after the turn, and — from
 // the recording API layer between the loader and the runtime — the turn from the located left
@@ -495,6 +518,7 @@ YawRun runWithInjectedYaw(const std::string& name, const std::string& layer_mode
 // An injected head rotation turns the view: the frame code in the eye image moves to the right,
 // as a left turn must, and the runtime is handed the view it located (nothing left to correct).
 TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
+  if (ranAloneInAChildProcess()) return;
   REQUIRE_RUNTIME();
   const YawRun r = runWithInjectedYaw("yaw", "reprojected");
   ASSERT_FALSE(r.before_x.empty()) << "no frame code before the turn";
@@ -515,6 +539,7 @@ TEST(OpenXrRun, InjectedHeadYawTurnsTheEyeView) {
 // layer's pose turned by the correction instead, so a runtime that reprojects rotation shows
 // the same picture as the reprojected layer.
 TEST(OpenXrRun, CapturePoseLayerHandsTheTurnToTheRuntime) {
+  if (ranAloneInAChildProcess()) return;
   REQUIRE_RUNTIME();
   const YawRun r = runWithInjectedYaw("yaw_capture", "capture_pose");
   ASSERT_FALSE(r.before_x.empty()) << "no frame code before the turn";
@@ -579,6 +604,7 @@ std::vector<int> textBands(const renderer::RgbImage& img) {
 // follows the run (the arm line changes when the arm engages), and every frame with the eyes'
 // layer also submitted the quad.
 TEST(OpenXrRun, HudPanelIsInItsSwapchainAndSubmittedAsAQuadLayer) {
+  if (ranAloneInAChildProcess()) return;
   REQUIRE_RUNTIME();
   const auto dir = freshDir("hud");
   app::AppConfig cfg = openXrConfig(dir, {"run.hud=true", "run.seconds=4"});
@@ -713,6 +739,7 @@ std::map<std::string, core::TimestampNs> faultSteps(const std::filesystem::path&
 // that keeps going, so it is not the stale-input watchdog holding it — no frames are submitted
 // while asleep, the view comes back, and the arm stays held until the operator engages again.
 TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
+  if (ranAloneInAChildProcess()) return;
   REQUIRE_RUNTIME();
   const auto dir = freshDir("sleep");
   const FaultLayer layer("sleep", dir / "fault.log", 25, 1500);
@@ -773,6 +800,7 @@ TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
 // the runtime going away (instance loss): `periscope run` ends with exit 1 and one line naming
 // it, not a crash; the engaged arm disengages at once and holds, and the telemetry is whole.
 TEST(OpenXrLifecycle, SessionOrInstanceLossEndsTheRunWithTheReasonAndTheArmHeld) {
+  if (ranAloneInAChildProcess()) return;
   REQUIRE_RUNTIME();
   struct Case {
     const char* fault;
