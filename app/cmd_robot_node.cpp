@@ -66,6 +66,10 @@ class ControllerFeedback {
 
 int runNode(const AppConfig& config, double seconds) {
   const network::NetworkConfig& net = config.network;
+  if (auto st = network::validateNetworkAddresses(net); !st) {
+    spdlog::error("robot-node: {}", st.error().message);
+    return kExitUsage;
+  }
   auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
   if (!clock) {
     spdlog::error("robot-node: {}", clock.error().message);

@@ -108,6 +108,11 @@ TEST(Cli, UsageErrorsExitTwoAndSayWhatWasWrong) {
   auto none = runPeriscope("--log-level warn");
   EXPECT_EQ(none.exit_code, 2) << none.out;
   EXPECT_NE(none.out.find("The subcommands are: run, config"), std::string::npos) << none.out;
+  // A bad network address is an invalid configuration, refused before the node starts anything.
+  auto node = runPeriscope("--set network.headset_address='\"999.1.1.1\"' robot-node --seconds 1");
+  EXPECT_EQ(node.exit_code, 2) << node.out;
+  EXPECT_NE(node.out.find("network.headset_address = '999.1.1.1'"), std::string::npos) << node.out;
+  EXPECT_EQ(node.out.find("virtual controller"), std::string::npos) << node.out;
   // Help and version are not errors.
   EXPECT_EQ(runPeriscope("run --help").exit_code, 0);
 }

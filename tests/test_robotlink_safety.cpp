@@ -34,6 +34,7 @@
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/virtual_controller.h"
+#include "test_support.h"
 
 namespace periscope::robotlink {
 namespace {
@@ -350,9 +351,10 @@ TEST(EgmServer, TargetAndHoldFromManyThreadsNeverTearAPose) {
   auto server = EgmSensorServer::start(so, nullptr);
   ASSERT_TRUE(server) << server.error().message;
   std::atomic<bool> stop{false};
+  std::atomic<int> produced{0};
   // Target k: x = k mm, rotated k * 0.001 rad about z: each reply's angle must match its x.
   std::thread producer([&] {
-    for (int k = 1; !stop; k = k % 3000 + 1) {
+    for (int k = 1; !stop; k = k % 3000 + 1, ++produced) {
       core::Pose t;
       t.position_mm = Eigen::Vector3d(k, 0, 500);
       t.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(k * 0.001, Eigen::Vector3d::UnitZ()));
@@ -371,8 +373,11 @@ TEST(EgmServer, TargetAndHoldFromManyThreadsNeverTearAPose) {
   RobotEmulator robot((*server)->port());
   core::Pose feedback;
   feedback.position_mm = Eigen::Vector3d(-1234, 0, 500);  // the hold pose: x = -1234, angle 0
+  // On a busy machine the producer may not have run yet: both kinds of reply must have a chance.
+  ASSERT_TRUE(test::waitUntil([&] { return produced > 100; }, std::chrono::seconds(10)));
   int replies = 0, torn = 0, held = 0;
-  for (std::uint32_t s = 1; s <= 1500; ++s) {
+  // 1500 messages, and more (a starved producer or holders) until both kinds were seen.
+  for (std::uint32_t s = 1; s <= 1500 || (s <= 30000 && (held == 0 || held == replies)); ++s) {
     ASSERT_TRUE(robot.send(s, feedback));
     const auto r = robot.reply(1000);
     if (!r) continue;

@@ -1,6 +1,10 @@
 // network/network_config.cpp — keys, ranges and docs of the [network] section.
 #include "network/network_config.h"
 
+#include <utility>
+
+#include "gst_support.h"
+
 namespace periscope::network {
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
@@ -36,6 +40,17 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
   b.value("stall_ms", c.stall_ms, {20, 10000},
           "Headset: no frame for this long shows \"stream stalled\" (the last frame stays up)");
+}
+
+core::Status validateNetworkAddresses(const NetworkConfig& c) {
+  for (const auto& [key, value] :
+       {std::pair<const char*, const std::string&>{"network.headset_address", c.headset_address},
+        {"network.node_address", c.node_address}}) {
+    if (!detail::isNumericAddress(value))
+      return core::Error{std::string(key) + " = '" + value +
+                         "': not a numeric IPv4 or IPv6 address"};
+  }
+  return {};
 }
 
 }  // namespace periscope::network

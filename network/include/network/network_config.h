@@ -12,6 +12,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/result.h"
 
 namespace periscope::network {
 
@@ -38,5 +39,8 @@ struct NetworkConfig {
 };
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
+// Both addresses are numeric IPv4 or IPv6 literals (the media filter compares them as such);
+// the error names the key and the value. Checked before anything starts.
+core::Status validateNetworkAddresses(const NetworkConfig& c);
 
 }  // namespace periscope::network
