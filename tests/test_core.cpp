@@ -554,13 +554,16 @@ TEST(PoseHistory, InterpolatesAtCaptureTimesWithinTheRing) {
 
 TEST(PoseHistory, ConcurrentReaderSeesOnlyConsistentPoses) {
   PoseHistory h(64);
-  std::atomic<bool> done{false};
+  std::atomic<bool> done{false}, reading{false};
   std::thread writer([&] {
+    // On a busy machine the reader may start late: write only once it reads, so they overlap.
+    while (!reading) std::this_thread::yield();
     for (int i = 1; i <= 200000; ++i) h.push(yawPose(i * 1000, 0, i));  // x == time / 1000
     done = true;
   });
   std::uint64_t checked = 0;
-  while (!done) {
+  reading = true;
+  while (!done || checked == 0) {
     if (auto p = h.newest()) {
       ASSERT_DOUBLE_EQ(p->position_mm.x() * 1000, static_cast<double>(p->time_ns));
       ++checked;
