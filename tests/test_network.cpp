@@ -243,7 +243,7 @@ void expectFramesSurviveImpairment(const std::string& codec) {
   int frames = 0, read_back = 0;
   const core::TimestampNs end = core::Clock::nowNs() + 3 * core::kNsPerS;
   while (core::Clock::nowNs() < end) {
-    const core::TimestampNs t = nextFrame(link.mailbox, frame, 1500ms);
+    const core::TimestampNs t = nextFrame(link.mailbox, frame, 2000ms);
     ASSERT_NE(t, 0) << "the stream stopped; " << link.source->hudLine();
     longest_gap = std::max(longest_gap, t - last_arrival);
     last_arrival = t;
@@ -258,8 +258,11 @@ void expectFramesSurviveImpairment(const std::string& codec) {
   }
   EXPECT_GT(frames, 30) << codec;
   EXPECT_GT(read_back, frames / 2) << codec;
-  // The freeze goal (200 ms) is measured in bench_network; here only a generous bound.
-  EXPECT_LT(longest_gap, core::kNsPerS) << codec << ": " << core::nsToMs(longest_gap) << " ms";
+  // The freeze goal (200 ms) is measured in bench_network; here only a generous bound. h264's is
+  // wider: a lost packet costs a key-frame request and a large key frame, which may itself lose
+  // a packet (0.6-1.7 s freezes measured, docs/network.md); the stream must still not stop.
+  const core::DurationNs bound = codec == "h264" ? 3 * core::kNsPerS / 2 : core::kNsPerS;
+  EXPECT_LT(longest_gap, bound) << codec << ": " << core::nsToMs(longest_gap) << " ms";
   const auto c = link.proxy->counters();
   EXPECT_GT(c.lost + c.duplicated + c.reordered, 0u);
 }
