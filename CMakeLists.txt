@@ -39,6 +39,7 @@ function(periscope_warnings target)
 endfunction()
 
 find_package(PkgConfig REQUIRED)
+include(cmake/parts.cmake)  # periscope_internal_headers
 include(cmake/optional_parts.cmake)  # PERISCOPE_WITH_JACK / _OPENHMD / _X11
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -47,7 +48,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
 # Parts in dependency order; a part folder exists only once it has code.
-foreach(part core capture renderer audio robotlink network analysis app)
+foreach(part core capture renderer audio robotlink tracking simcell network analysis app)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt")
     add_subdirectory(${part})
   endif()

@@ -16,5 +16,6 @@ add_library(periscope_analysis STATIC
 )
 add_library(periscope::analysis ALIAS periscope_analysis)
 target_include_directories(periscope_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(analysis periscope_analysis)
 target_link_libraries(periscope_analysis PUBLIC periscope::core)
 periscope_warnings(periscope_analysis)

@@ -2,35 +2,31 @@
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 
 add_library(periscope_app_lib STATIC
-  app_config.cpp
-  cmd_config.cpp
-  sim_cell/scene.cpp
-  sim_cell/virtual_camera.cpp
-  sim_cell/gl_virtual_camera.cpp
-  cmd_record_pose.cpp
-  cmd_analyze.cpp
-  cmd_record.cpp
-  cmd_calibrate.cpp
-  cmd_render.cpp
-  cmd_audio.cpp
-  cmd_sim_robot.cpp
-  cmd_run.cpp
-  cmd_estop.cpp
-  run/run_config.cpp
-  run/robot_loop.cpp
-  run/feedback_loop.cpp
-  run/virtual_camera_source.cpp
-  run/render_loop.cpp
-  run/operator_input.cpp
-  $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:run/openxr_render_loop.cpp>
-  run/run_session.cpp
-  run/run_summary.cpp
-  run/run_folder.cpp
-  cmd_experiment.cpp
-  cmd_predict.cpp
-  cmd_robot_node.cpp
-  experiment/experiment_grid.cpp
-  experiment/experiment_runner.cpp
+  src/app_config.cpp
+  src/cmd_config.cpp
+  src/cmd_record_pose.cpp
+  src/cmd_analyze.cpp
+  src/cmd_record.cpp
+  src/cmd_calibrate.cpp
+  src/cmd_render.cpp
+  src/cmd_audio.cpp
+  src/cmd_sim_robot.cpp
+  src/cmd_run.cpp
+  src/cmd_estop.cpp
+  src/run/run_config.cpp
+  src/run/robot_loop.cpp
+  src/run/feedback_loop.cpp
+  src/run/render_loop.cpp
+  src/run/operator_input.cpp
+  $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:src/run/openxr_render_loop.cpp>
+  src/run/run_session.cpp
+  src/run/run_summary.cpp
+  src/run/run_folder.cpp
+  src/cmd_experiment.cpp
+  src/cmd_predict.cpp
+  src/cmd_robot_node.cpp
+  src/experiment/experiment_grid.cpp
+  src/experiment/experiment_runner.cpp
 )
 # Only OpenCV core: image and video files go through capture/media_io.h (the media back end).
 find_package(OpenCV REQUIRED COMPONENTS core)
@@ -48,7 +44,7 @@ if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
   target_link_libraries(periscope_app_lib PRIVATE PkgConfig::X11)
 endif()
 periscope_feature_definitions(periscope_app_lib)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::capture periscope::renderer periscope::audio periscope::network periscope::analysis CLI11::CLI11 spdlog::spdlog
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::tracking periscope::simcell periscope::capture periscope::renderer periscope::audio periscope::network periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core)
 if(PERISCOPE_WITH_OPENXR)
   target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)

@@ -5,7 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "app/commands.h"
+#include "app/src/commands.h"
 #include "app/version.h"
 #include "core/stop_signal.h"
 

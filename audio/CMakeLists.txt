@@ -2,7 +2,7 @@
 pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
-# ALSA's own error handler routes its messages into Periscope's log (src/portaudio/pa_common.cpp).
+# ALSA's own error handler routes its messages into Periscope's log (portaudio/pa_common.cpp).
 pkg_check_modules(ALSA REQUIRED IMPORTED_TARGET alsa)
 
 add_library(periscope_audio STATIC
@@ -16,20 +16,21 @@ add_library(periscope_audio STATIC
   src/latency_search.cpp
   src/supervisor.cpp
   src/wav_process.cpp
-  src/portaudio/pa_common.cpp
-  src/portaudio/devices.cpp
-  src/portaudio/pa_passthrough.cpp
-  src/portaudio/round_trip.cpp
+  portaudio/pa_common.cpp
+  portaudio/devices.cpp
+  portaudio/pa_passthrough.cpp
+  portaudio/round_trip.cpp
 )
 if(PERISCOPE_WITH_JACK)
-  target_sources(periscope_audio PRIVATE src/jack/jack_patch.cpp)
+  target_sources(periscope_audio PRIVATE jack/jack_patch.cpp)
   target_link_libraries(periscope_audio PRIVATE PkgConfig::JACK)
 else()
-  target_sources(periscope_audio PRIVATE src/jack/jack_patch_unavailable.cpp)
+  target_sources(periscope_audio PRIVATE jack/jack_patch_unavailable.cpp)
 endif()
 add_library(periscope::audio ALIAS periscope_audio)
 periscope_feature_definitions(periscope_audio)
 target_include_directories(periscope_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(audio periscope_audio)
 target_link_libraries(periscope_audio
   PUBLIC periscope::core
   PRIVATE PkgConfig::PORTAUDIO PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::ALSA

@@ -20,13 +20,13 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
-periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink)
-periscope_bench(bench_prediction SOURCES bench_prediction.cpp LIBS periscope::robotlink)
-periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis)
+periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
+periscope_bench(bench_prediction SOURCES bench_prediction.cpp LIBS periscope::tracking)
+periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis periscope::analysis_internals)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 periscope_bench(bench_capture SOURCES bench_capture.cpp
-  LIBS periscope::capture opencv_core opencv_imgproc opencv_videoio)
+  LIBS periscope::capture periscope::capture_internals opencv_core opencv_imgproc opencv_videoio)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 periscope_bench(bench_renderer SOURCES bench_renderer.cpp
@@ -37,10 +37,9 @@ if(PERISCOPE_WITH_JACK)  # its streams run on a private jackd
   target_include_directories(bench_audio PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jack_test_server.h
 endif()
 periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
-  LIBS periscope::robotlink)
-target_include_directories(bench_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+  LIBS periscope::robotlink periscope::robotlink_internals)
 
-# `periscope run` goals (issue 8): one headless run of the simulated cell per benchmark.
+# `periscope run` goals: one headless run of the simulated cell per benchmark.
 periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::analysis)
 
 # Start-up: `periscope --version` against `ffmpeg -version`, pair by pair.
@@ -50,13 +49,13 @@ add_dependencies(bench_startup periscope)
 
 # prediction_sweep: the predictor against the naive baseline over many corpus seeds (not timed).
 add_executable(prediction_sweep prediction_sweep.cpp)
-target_link_libraries(prediction_sweep PRIVATE periscope::robotlink)
+target_link_libraries(prediction_sweep PRIVATE periscope::tracking)
 periscope_warnings(prediction_sweep)
 
 # The safety path's timing goals on a real run: key -> hold on the wire (needs an X display)
 # and EGM at 250 Hz against an independent egm.proto robot while rendering.
 periscope_bench(bench_safety SOURCES bench_safety.cpp
-  LIBS periscope_app_lib periscope_robotlink_egm_proto)
+  LIBS periscope_app_lib periscope_robotlink_egm_proto periscope::robotlink_internals)
 periscope_feature_definitions(bench_safety)
 target_include_directories(bench_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # estop_test_support.h, loopback_ports.h
 if(PERISCOPE_WITH_X11)
@@ -65,5 +64,6 @@ if(PERISCOPE_WITH_X11)
 endif()
 
 # Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
-periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture)
+periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture
+  periscope::network_internals periscope::capture_internals)
 target_include_directories(bench_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "analysis/delay.h"
-#include "analysis/interpolation.h"
+#include "analysis/src/interpolation.h"
 #include "analysis/tracking_analysis.h"
 #include "analysis/tracking_metrics.h"
 #include "core/pose.h"

@@ -10,8 +10,8 @@
 #include "capture/file_source.h"
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
-#include "capture/synthetic_source.h"
-#include "capture/yuyv.h"
+#include "capture/synthetic/synthetic_source.h"
+#include "capture/src/yuyv.h"
 
 namespace periscope::capture {
 namespace {

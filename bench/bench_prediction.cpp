@@ -4,14 +4,14 @@
 
 #include <cstdio>
 
-#include "robotlink/head_motion_corpus.h"
-#include "robotlink/pose_predictor.h"
-#include "robotlink/prediction_eval.h"
+#include "tracking/head_motion_corpus.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/prediction_eval.h"
 
 namespace {
 
 using namespace periscope;
-using namespace periscope::robotlink;
+using namespace periscope::tracking;
 
 // Accuracy on one class at 0.01° noise, corpus seed 5 (the defaults were tuned on seeds 1–4).
 // Arguments: class index, rate_hz, with_gyro (0/1). Counters: RMS and max per horizon, degrees.

@@ -7,12 +7,13 @@
 #include <vector>
 
 #include "robotlink/irb140_kinematics.h"
-#include "robotlink/pose_predictor.h"
-#include "robotlink/synthetic_head_motion.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/synthetic_head_motion.h"
 
 namespace {
 
 using namespace periscope::robotlink;
+using namespace periscope::tracking;
 
 // 1024 random reachable poses (FK of random in-limit joints), cycled so the branch pattern
 // varies as it does in use.

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "core/clock.h"
-#include "egm/udp_link.h"
-#include "link/socket_address.h"
-#include "rapid_socket/tcp_link.h"
+#include "robotlink/egm/udp_link.h"
+#include "robotlink/src/socket_address.h"
+#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/irb140_kinematics.h"

@@ -17,13 +17,13 @@
 #include <sstream>
 
 #include "analysis/run_analysis.h"
-#include "app/app_config.h"
-#include "app/run/run_session.h"
-#include "app/run/virtual_camera_source.h"
-#include "app/sim_cell/gl_virtual_camera.h"
-#include "app/sim_cell/virtual_camera.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
+#include "simcell/virtual_camera_source.h"
+#include "simcell/gl_virtual_camera.h"
+#include "simcell/virtual_camera.h"
 #include "renderer/headless_context.h"
-#include "robotlink/head_mapping.h"
+#include "tracking/head_mapping.h"
 
 namespace {
 
@@ -70,7 +70,7 @@ std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name
     return std::nullopt;
   }
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(robotlink::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
   const std::array<fs::path, 1> inputs{r.dir};
   auto results = analysis::analyzeInputs(inputs, a);
   if (!results) {
@@ -281,7 +281,7 @@ void BM_CellRender(benchmark::State& state) {
   T = Eigen::Translation3d(300, 0, 700) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()) * T;
   core::StereoFrame frame;
   if (!gl) {
-    app::sim::VirtualCamera cam(cal, app::sim::defaultCellScene());
+    simcell::VirtualCamera cam(cal, simcell::defaultCellScene());
     for (auto _ : state) cam.render(T, frame);
     state.SetLabel("CPU ray caster, 1 thread");
     return;
@@ -293,7 +293,7 @@ void BM_CellRender(benchmark::State& state) {
   }
   // PERISCOPE_SHADER_DIR: try shader edits without rebuilding.
   const char* shader_dir = std::getenv("PERISCOPE_SHADER_DIR");
-  auto cam = app::sim::GlVirtualCamera::create(cal, app::sim::defaultCellScene(),
+  auto cam = simcell::GlVirtualCamera::create(cal, simcell::defaultCellScene(),
                                                shader_dir ? shader_dir : "");
   if (!cam) {
     state.SkipWithError(cam.error().message.c_str());

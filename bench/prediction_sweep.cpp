@@ -18,14 +18,14 @@
 #include <vector>
 
 #include "core/config.h"
-#include "robotlink/head_motion_corpus.h"
-#include "robotlink/pose_predictor.h"
-#include "robotlink/prediction_eval.h"
+#include "tracking/head_motion_corpus.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/prediction_eval.h"
 
 namespace {
 
 using namespace periscope;
-using namespace periscope::robotlink;
+using namespace periscope::tracking;
 
 const std::vector<double> kHorizonsMs{20.0, 40.0, 95.0};
 

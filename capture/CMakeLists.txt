@@ -22,8 +22,8 @@ add_library(periscope_capture_base STATIC
   file/timestamps_path.cpp
 )
 set_target_properties(periscope_capture_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(periscope_capture_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # internal headers shared by the backends
+target_include_directories(periscope_capture_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(capture periscope_capture_base)
 target_link_libraries(periscope_capture_base
   PUBLIC periscope::core opencv_core
   PRIVATE opencv_imgproc Threads::Threads)
@@ -39,7 +39,7 @@ add_library(periscope_media MODULE
   file/file_source.cpp
   uvc/uvc_source.cpp
 )
-target_include_directories(periscope_media PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+periscope_internal_headers(capture periscope_media)
 target_compile_definitions(periscope_media PRIVATE ${capture_stamp})
 # Only the entry point is exported; the module's copies of core and capture_base stay private,
 # so nothing in it binds to (or is bound by) the program's own copies.
@@ -68,8 +68,8 @@ add_library(periscope_capture STATIC
   synthetic/synthetic_source.cpp
 )
 add_library(periscope::capture ALIAS periscope_capture)
-target_include_directories(periscope_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(periscope_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(capture periscope_capture)
 target_compile_definitions(periscope_capture PRIVATE ${capture_stamp})
 target_link_libraries(periscope_capture
   PUBLIC periscope_capture_base

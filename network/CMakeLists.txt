@@ -13,8 +13,8 @@ add_library(periscope_network STATIC
   src/udp_impairment_proxy.cpp
 )
 add_library(periscope::network ALIAS periscope_network)
-target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(network periscope_network)
 target_link_libraries(periscope_network
   PUBLIC periscope::core periscope::capture
   PRIVATE PkgConfig::GSTREAMER spdlog::spdlog Threads::Threads)

@@ -1,30 +1,19 @@
-# robotlink: head pose sources, prediction, IRB140 kinematics, head-to-robot mapping, safety.
+# robotlink: IRB140 kinematics, the safety limiter, the IRC5 protocols (RAPID socket in rapid/,
+# EGM in egm/), the RobotLink interface with its factory, and the virtual controller
+# (virtual_controller/).
 add_library(periscope_robotlink STATIC
   src/irb140_kinematics.cpp
-  src/robotlink_config.cpp
-  src/pose_source.cpp
-  src/pose_predictor.cpp
-  src/eval/head_motion_corpus.cpp
-  src/eval/prediction_eval.cpp
-  src/head_mapping.cpp
   src/safety_limiter.cpp
-  src/log/pose_log.cpp
-  src/log/log_pose_source.cpp
-  src/synthetic/synthetic_head_motion.cpp
-  src/synthetic/synthetic_pose_source.cpp
-  src/openxr/openxr_pose_source.cpp
+  src/robotlink_config.cpp
+  src/robot_links.cpp
+  src/socket_address.cpp
 )
-if(PERISCOPE_WITH_OPENHMD)
-  target_sources(periscope_robotlink PRIVATE src/openhmd/openhmd_pose_source.cpp)
-  target_link_libraries(periscope_robotlink PRIVATE PkgConfig::OPENHMD)
-else()
-  target_sources(periscope_robotlink PRIVATE src/openhmd/openhmd_unavailable.cpp)
-endif()
 add_library(periscope::robotlink ALIAS periscope_robotlink)
 target_include_directories(periscope_robotlink PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(robotlink periscope_robotlink)
 target_link_libraries(periscope_robotlink
   PUBLIC periscope::core Eigen3::Eigen)
 periscope_warnings(periscope_robotlink)
 
-# IRC5 protocols and the virtual controller (robotlink2).
+# IRC5 protocols and the virtual controller.
 include(protocols.cmake)

@@ -14,18 +14,14 @@ target_link_libraries(periscope_robotlink_egm_proto PUBLIC protobuf::libprotobuf
 set_target_properties(periscope_robotlink_egm_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 target_sources(periscope_robotlink PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/rapid_socket/rapid_message.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/rapid_socket/tcp_link.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/rapid_socket/rapid_client.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/rapid/rapid_message.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/rapid/tcp_link.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/rapid/rapid_client.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/egm/egm_codec.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/egm/udp_link.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/egm/egm_sensor_server.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/movel_model.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/virtual_controller.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/robot_config.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/link/robot_links.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/link/socket_address.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/virtual_controller/movel_model.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/virtual_controller/virtual_controller.cpp
 )
-target_include_directories(periscope_robotlink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(periscope_robotlink PRIVATE periscope_robotlink_egm_proto spdlog::spdlog
   Threads::Threads)

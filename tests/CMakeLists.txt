@@ -55,26 +55,26 @@ add_dependencies(test_app periscope)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
 
-periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope_app_lib)
-periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink)
-periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::robotlink)
+periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell)
+periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
+periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
 
 # IRC5 protocols, the virtual controller and the fault cases (robotlink2).
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
-target_include_directories(test_robotlink_protocols PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+target_link_libraries(test_robotlink_protocols PRIVATE periscope::robotlink_internals)
 # The safety path: RAPID server sessions, rejects and resends, EGM restart/foreign/target owner.
 periscope_test(test_robotlink_safety SOURCES test_robotlink_safety.cpp
   LIBS periscope::robotlink periscope_robotlink_egm_proto spdlog::spdlog LABELS integration)
-target_include_directories(test_robotlink_safety PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+target_link_libraries(test_robotlink_safety PRIVATE periscope::robotlink_internals)
 # The EGM reply path allocates nothing per message (this binary replaces malloc, so not under a
 # sanitizer, which has its own).
 if(PERISCOPE_SANITIZE STREQUAL "")
   periscope_test(test_robotlink_egm_alloc SOURCES test_robotlink_egm_alloc.cpp
     LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
-  target_include_directories(test_robotlink_egm_alloc PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+  target_link_libraries(test_robotlink_egm_alloc PRIVATE periscope::robotlink_internals)
 endif()
 
 # libFuzzer needs clang: robotlink/fuzz is its own CMake project, built with clang++ into
@@ -119,13 +119,13 @@ if(PERISCOPE_CLANGXX)
     set_tests_properties(${fuzzer}_1m PROPERTIES LABELS "fuzz;slow" TIMEOUT 120)
   endforeach()
 endif()
-periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis
+periscope_test(test_analysis SOURCES test_analysis.cpp LIBS periscope::analysis periscope::analysis_internals
   LABELS integration)
 target_compile_definitions(test_analysis PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_analysis periscope)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 periscope_test(test_capture SOURCES test_capture.cpp
-  LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
+  LIBS periscope::capture periscope::capture_internals opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
 periscope_test(test_capture_calibration SOURCES test_capture_calibration.cpp
   LIBS periscope::capture opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
   LABELS integration)
@@ -169,7 +169,7 @@ endif()
 if(PERISCOPE_WITH_JACK)
   pkg_check_modules(TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
   periscope_test(test_audio SOURCES test_audio.cpp
-    LIBS periscope::audio PkgConfig::JACK PkgConfig::TEST_SNDFILE spdlog::spdlog
+    LIBS periscope::audio periscope::audio_internals PkgConfig::JACK PkgConfig::TEST_SNDFILE spdlog::spdlog
     LABELS integration)
   target_compile_definitions(test_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
   add_dependencies(test_audio periscope)
@@ -196,7 +196,7 @@ periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib
 periscope_test(test_run_egm SOURCES test_run_egm.cpp
   LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow"
   PROPERTIES RUN_SERIAL TRUE)
-target_include_directories(test_run_egm PRIVATE ${PROJECT_SOURCE_DIR}/robotlink)
+target_link_libraries(test_run_egm PRIVATE periscope::robotlink_internals)
 if(PERISCOPE_WITH_X11)
   pkg_check_modules(TEST_X11 REQUIRED IMPORTED_TARGET x11)
   periscope_test(test_run_estop_window SOURCES test_run_estop_window.cpp
@@ -211,7 +211,7 @@ periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_li
 
 # The optional parts say so when a build leaves them out (cmake/optional_parts.cmake).
 periscope_test(test_build_features SOURCES test_build_features.cpp
-  LIBS periscope::audio periscope::robotlink periscope::renderer)
+  LIBS periscope::audio periscope::tracking periscope::renderer)
 
 # The OpenXR display: pure parts always; session, frames and `periscope run` end to end on a
 # runtime when one is configured (CI builds Monado's null compositor: docs/openxr.md).
@@ -248,6 +248,7 @@ endif()
 # The network part: robot-node video over RTP on loopback, the shared clock, the sender filter
 # and the impairment proxy's fault cases (small frames: encoding is CPU work on a shared box).
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
+  periscope::network_internals periscope::capture_internals
   LABELS integration)
 periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
   LABELS integration PROPERTIES RUN_SERIAL TRUE)

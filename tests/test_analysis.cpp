@@ -17,9 +17,9 @@
 #include <string>
 
 #include "analysis/alignment.h"
-#include "analysis/csv_table.h"
+#include "analysis/src/csv_table.h"
 #include "analysis/delay.h"
-#include "analysis/interpolation.h"
+#include "analysis/src/interpolation.h"
 #include "analysis/latency_stats.h"
 #include "analysis/log_readers.h"
 #include "analysis/report.h"

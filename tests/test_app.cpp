@@ -11,9 +11,9 @@
 #include <sstream>
 
 #include "analysis/latency_stats.h"
-#include "app/app_config.h"
-#include "app/run/run_folder.h"
-#include "app/run/run_summary.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_folder.h"
+#include "app/src/run/run_summary.h"
 #include "test_support.h"
 
 namespace periscope::app {

@@ -7,7 +7,7 @@
 
 #include "audio/jack_patch.h"
 #include "renderer/renderer_config.h"
-#include "robotlink/pose_source.h"
+#include "tracking/pose_source.h"
 
 namespace periscope {
 namespace {
@@ -26,7 +26,7 @@ TEST(BuildFeatures, JackPatchbay) {
 }
 
 TEST(BuildFeatures, OpenHmdPoseSource) {
-  auto src = robotlink::openOpenHmdPoseSource(0, "HMD Null Device");
+  auto src = tracking::openOpenHmdPoseSource(0, "HMD Null Device");
   if (PERISCOPE_WITH_OPENHMD) {
     EXPECT_TRUE(src.ok()) << src.error().message;
   } else {

@@ -25,11 +25,11 @@
 #include "capture/frame_mailbox.h"
 #include "capture/media_input.h"
 #include "capture/open_source.h"
-#include "capture/pair_source.h"
+#include "capture/pair/pair_source.h"
 #include "capture/recorder.h"
-#include "capture/synthetic_source.h"
-#include "capture/uvc_source.h"
-#include "capture/yuyv.h"
+#include "capture/synthetic/synthetic_source.h"
+#include "capture/uvc/uvc_source.h"
+#include "capture/src/yuyv.h"
 #include "test_support.h"
 
 namespace periscope::capture {

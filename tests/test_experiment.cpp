@@ -7,8 +7,8 @@
 #include <set>
 #include <sstream>
 
-#include "app/experiment/experiment_grid.h"
-#include "app/experiment/experiment_runner.h"
+#include "app/src/experiment/experiment_grid.h"
+#include "app/src/experiment/experiment_runner.h"
 #include "test_support.h"
 
 namespace periscope::app::experiment {

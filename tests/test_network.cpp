@@ -13,12 +13,12 @@
 
 #include "capture/frame_code.h"
 #include "capture/frame_mailbox.h"
-#include "capture/synthetic_source.h"
+#include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
-#include "network/udp_impairment_proxy.h"
+#include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 
 namespace periscope::network {

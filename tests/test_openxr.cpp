@@ -16,16 +16,16 @@
 #include <sstream>
 #include <thread>
 
-#include "app/app_config.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
 #include "capture/frame_code.h"
 #include "renderer/headless_context.h"
 #include "renderer/hud_panel.h"
 #include "renderer/lens_model.h"
-#include "renderer/openxr/xr_display.h"
-#include "renderer/openxr/xr_eye_mapping.h"
-#include "renderer/openxr/xr_hud_quad.h"
-#include "robotlink/pose_source.h"
+#include "renderer/xr_display.h"
+#include "renderer/xr_eye_mapping.h"
+#include "renderer/xr_hud_quad.h"
+#include "tracking/pose_source.h"
 #include "test_support.h"
 
 namespace periscope {
@@ -130,7 +130,7 @@ TEST(OpenXrHudQuad, PlacementFacesTheEyesAndTheTextIsReadable) {
   EXPECT_LT(glyph_deg, 2.0) << "and not so big that the status lines no longer fit";
 }
 
-class FakeLocator final : public robotlink::HeadLocator {
+class FakeLocator final : public tracking::HeadLocator {
  public:
   std::optional<core::Pose> locateHead(core::TimestampNs t_ns) const override {
     if (!tracking) return std::nullopt;
@@ -143,10 +143,10 @@ class FakeLocator final : public robotlink::HeadLocator {
 };
 
 TEST(OpenXrPoseSource, ReadsTheAttachedHeadAndGoesStaleWithoutIt) {
-  auto slot = std::make_shared<robotlink::HeadLocatorSlot>();
-  robotlink::PoseConfig pc;
+  auto slot = std::make_shared<tracking::HeadLocatorSlot>();
+  tracking::PoseConfig pc;
   pc.source = "openxr";
-  auto src = robotlink::openPoseSource(pc, nullptr, slot);
+  auto src = tracking::openPoseSource(pc, nullptr, slot);
   ASSERT_TRUE(src.ok()) << src.error().message;
   EXPECT_FALSE((*src)->latest()) << "no sample before the session exists";
   FakeLocator loc;
@@ -166,9 +166,9 @@ TEST(OpenXrPoseSource, ReadsTheAttachedHeadAndGoesStaleWithoutIt) {
 }
 
 TEST(OpenXrPoseSource, NeedsTheOpenXrDisplay) {
-  robotlink::PoseConfig pc;
+  tracking::PoseConfig pc;
   pc.source = "openxr";
-  auto src = robotlink::openPoseSource(pc);
+  auto src = tracking::openPoseSource(pc);
   ASSERT_FALSE(src.ok());
   EXPECT_NE(src.error().message.find("display.mode = \"openxr\""), std::string::npos)
       << src.error().message;

@@ -6,13 +6,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "robotlink/head_motion_corpus.h"
-#include "robotlink/pose_log.h"
-#include "robotlink/pose_predictor.h"
-#include "robotlink/prediction_eval.h"
+#include "tracking/head_motion_corpus.h"
+#include "tracking/pose_log.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/prediction_eval.h"
 #include "test_support.h"
 
-namespace periscope::robotlink {
+namespace periscope::tracking {
 namespace {
 
 using core::degToRad;
@@ -315,4 +315,4 @@ TEST_F(PredictCli, BadInputNamesTheFileAndLineAndFails) {
 }
 
 }  // namespace
-}  // namespace periscope::robotlink
+}  // namespace periscope::tracking

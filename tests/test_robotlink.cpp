@@ -9,16 +9,17 @@
 
 #include "core/clock.h"
 #include "core/pose.h"
-#include "robotlink/head_mapping.h"
+#include "tracking/head_mapping.h"
 #include "robotlink/irb140_kinematics.h"
-#include "robotlink/pose_log.h"
-#include "robotlink/pose_predictor.h"
-#include "robotlink/pose_source.h"
+#include "tracking/pose_log.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/pose_source.h"
 #include "robotlink/safety_limiter.h"
-#include "robotlink/synthetic_head_motion.h"
+#include "tracking/synthetic_head_motion.h"
 #include "robotlink/telemetry_records.h"
 
 namespace periscope::robotlink {
+using namespace periscope::tracking;  // the mapping and the head pose it is fed
 namespace {
 
 using core::degToRad;

@@ -8,9 +8,9 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
-#include "app/app_config.h"
-#include "app/run/render_loop.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/render_loop.h"
+#include "app/src/run/run_session.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "robotlink/virtual_controller.h"

@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "app/app_config.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
 #include "egm/proto/egm.pb.h"
 #include "loopback_ports.h"
 

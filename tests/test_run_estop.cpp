@@ -10,9 +10,9 @@
 #include <atomic>
 #include <thread>
 
-#include "app/app_config.h"
-#include "app/run/operator_input.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/operator_input.h"
+#include "app/src/run/run_session.h"
 
 namespace periscope::app::run {
 namespace {

@@ -8,8 +8,8 @@
 #include <sstream>
 #include <thread>
 
-#include "app/app_config.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
 
 // Last: it includes Xlib, whose macros (Status, Bool) would rename the project's types.
 #include "estop_test_support.h"

@@ -12,8 +12,8 @@
 #include <fstream>
 #include <thread>
 
-#include "app/app_config.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
 #include "capture/frame_code.h"
 #include "loopback_ports.h"
 #include "test_support.h"

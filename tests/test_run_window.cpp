@@ -5,8 +5,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "app/app_config.h"
-#include "app/run/run_session.h"
+#include "app/src/app_config.h"
+#include "app/src/run/run_session.h"
 #include "capture/frame_code.h"
 #include "test_support.h"
 

@@ -8,15 +8,15 @@
 #include <fstream>
 #include <thread>
 
-#include "app/run/virtual_camera_source.h"
-#include "app/sim_cell/gl_virtual_camera.h"
-#include "app/sim_cell/virtual_camera.h"
+#include "simcell/virtual_camera_source.h"
+#include "simcell/gl_virtual_camera.h"
+#include "simcell/virtual_camera.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "renderer/headless_context.h"
 #include "renderer/shader_library.h"
 
-namespace periscope::app::sim {
+namespace periscope::simcell {
 namespace {
 
 // Camera optical frame (x right, y down, z forward) looking along base +x, pitched down.
@@ -240,11 +240,11 @@ TEST(VirtualCameraSource, GlCellKeepsFrameCodeTimestampAndPose) {
   history.push(core::Pose::fromTransform(T, t0));
   history.push(core::Pose::fromTransform(T, t0 + core::sToNs(60)));
   for (bool use_gl : {true, false}) {
-    run::VirtualCameraOptions o;
+    simcell::VirtualCameraOptions o;
     o.fps_hz = 30;
     o.code_cell_px = 6;
     o.use_gl = use_gl;
-    run::VirtualCameraSource source(cal, history, o);
+    simcell::VirtualCameraSource source(cal, history, o);
     capture::FrameMailbox mailbox;
     source.start(mailbox);
     EXPECT_EQ(source.name().find("GL") != std::string::npos, use_gl) << source.name();
@@ -267,7 +267,7 @@ TEST(VirtualCameraSource, GlCellKeepsFrameCodeTimestampAndPose) {
     // The picture is the arm's pose at capture: the same as the CPU reference from that pose.
     VirtualCamera cpu(cal, defaultCellScene());
     core::StereoFrame ref;
-    cpu.render(run::opticalFromCameraTool(T), ref);
+    cpu.render(simcell::opticalFromCameraTool(T), ref);
     capture::FrameCodeLayout layout;
     layout.cell_px = o.code_cell_px;
     ASSERT_TRUE(
@@ -278,4 +278,4 @@ TEST(VirtualCameraSource, GlCellKeepsFrameCodeTimestampAndPose) {
 }
 
 }  // namespace
-}  // namespace periscope::app::sim
+}  // namespace periscope::simcell

@@ -1,5 +1,5 @@
 // analysis/src/csv_table.cpp — the telemetry CSV and delimited-log readers.
-#include "analysis/csv_table.h"
+#include "analysis/src/csv_table.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,5 +1,5 @@
 // analysis/src/interpolation.cpp — eq. 3 on uneven time stamps, by a single forward sweep.
-#include "analysis/interpolation.h"
+#include "analysis/src/interpolation.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include <array>
 #include <cmath>
 
-#include "analysis/csv_table.h"
+#include "analysis/src/csv_table.h"
 
 namespace periscope::analysis {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "analysis/interpolation.h"
+#include "analysis/src/interpolation.h"
 
 namespace periscope::analysis {
 

@@ -1,5 +1,5 @@
 // audio/src/failure_reports.cpp — first report at once, repeats at most once per period.
-#include "audio/failure_reports.h"
+#include "audio/src/failure_reports.h"
 
 namespace periscope::audio {
 

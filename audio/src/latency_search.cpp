@@ -1,5 +1,5 @@
 // audio/latency_search.cpp — low-to-high search for the lowest clean latency; the ladders.
-#include "audio/latency_search.h"
+#include "audio/src/latency_search.h"
 
 #include <algorithm>
 #include <array>

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "audio/audio_telemetry.h"
-#include "audio/failure_reports.h"
+#include "audio/src/failure_reports.h"
 
 namespace periscope::audio {
 

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "capture/media_input.h"
-#include "mat_frame.h"
-#include "media_backend.h"
-#include "threaded_source.h"
+#include "capture/src/mat_frame.h"
+#include "capture/src/media_backend.h"
+#include "capture/src/threaded_source.h"
 
 namespace periscope::capture {
 namespace {

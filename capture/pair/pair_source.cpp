@@ -1,5 +1,5 @@
 // capture/pair/pair_source.cpp — pairing two eye sources by nearest capture time.
-#include "capture/pair_source.h"
+#include "capture/pair/pair_source.h"
 
 #include <algorithm>
 #include <array>

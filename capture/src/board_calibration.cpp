@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "mat_frame.h"
+#include "capture/src/mat_frame.h"
 
 namespace periscope::capture {
 namespace {

@@ -1,5 +1,5 @@
 // capture/src/mat_frame.cpp — cv::Mat <-> StereoFrame copies and conversions.
-#include "mat_frame.h"
+#include "capture/src/mat_frame.h"
 
 #include <cstring>
 #include <opencv2/imgproc.hpp>

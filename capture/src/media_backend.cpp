@@ -1,6 +1,6 @@
 // capture/src/media_backend.cpp — the program's side of the media back end: loads it on first use
 // and forwards the file and uvc sources, the recorder and media_io.h to it.
-#include "media_backend.h"
+#include "capture/src/media_backend.h"
 
 #include <cstring>
 

@@ -16,7 +16,7 @@
 #include "capture/media_io.h"
 #include "capture/recorder.h"
 #include "capture/stereo_source.h"
-#include "capture/uvc_source.h"
+#include "capture/uvc/uvc_source.h"
 #include "core/result.h"
 
 namespace periscope::capture::detail {

@@ -1,5 +1,5 @@
 // capture/src/media_backend_entry.cpp — libperiscope_media's one exported symbol: its entry table.
-#include "media_backend.h"
+#include "capture/src/media_backend.h"
 
 namespace {
 

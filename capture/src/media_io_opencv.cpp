@@ -3,7 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "media_backend.h"
+#include "capture/src/media_backend.h"
 
 namespace periscope::capture {
 namespace {

@@ -2,9 +2,9 @@
 #include "capture/open_source.h"
 
 #include "capture/file_source.h"
-#include "capture/pair_source.h"
-#include "capture/synthetic_source.h"
-#include "capture/uvc_source.h"
+#include "capture/pair/pair_source.h"
+#include "capture/synthetic/synthetic_source.h"
+#include "capture/uvc/uvc_source.h"
 
 namespace periscope::capture {
 namespace {

@@ -19,8 +19,8 @@ extern "C" {
 }
 
 #include "capture/file_source.h"
-#include "mat_frame.h"
-#include "media_backend.h"
+#include "capture/src/mat_frame.h"
+#include "capture/src/media_backend.h"
 
 namespace periscope::capture {
 namespace {

@@ -1,6 +1,6 @@
 // capture/src/threaded_source.cpp — capture loop: open, read, publish; on failure report no
 // signal and reopen with doubling backoff.
-#include "threaded_source.h"
+#include "capture/src/threaded_source.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,5 +1,5 @@
 // capture/src/yuyv.cpp — YUYV -> RGB through OpenCV on Mat headers over the caller's buffers.
-#include "capture/yuyv.h"
+#include "capture/src/yuyv.h"
 
 #include <cassert>
 #include <opencv2/imgproc.hpp>

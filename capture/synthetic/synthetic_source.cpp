@@ -1,10 +1,10 @@
 // capture/synthetic/synthetic_source.cpp — the test-pattern backend.
-#include "capture/synthetic_source.h"
+#include "capture/synthetic/synthetic_source.h"
 
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "threaded_source.h"
+#include "capture/src/threaded_source.h"
 
 namespace periscope::capture {
 namespace {

@@ -1,6 +1,6 @@
 // capture/uvc/uvc_source.cpp — the V4L2 backend: open with format and controls, read frames
 // with driver timestamps.
-#include "capture/uvc_source.h"
+#include "capture/uvc/uvc_source.h"
 
 #include <cstdlib>
 #include <cstring>
@@ -9,10 +9,10 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
-#include "capture/yuyv.h"
-#include "mat_frame.h"
-#include "media_backend.h"
-#include "threaded_source.h"
+#include "capture/src/yuyv.h"
+#include "capture/src/mat_frame.h"
+#include "capture/src/media_backend.h"
+#include "capture/src/threaded_source.h"
 
 namespace periscope::capture {
 namespace {

@@ -1,5 +1,5 @@
 // network/src/gst_support.cpp — lazy GStreamer start, sockets and the sender filter.
-#include "gst_support.h"
+#include "network/src/gst_support.h"
 
 #include <gst/net/gstnetaddressmeta.h>
 #include <gst/rtp/gstrtphdrext.h>

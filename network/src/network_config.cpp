@@ -3,7 +3,7 @@
 
 #include <utility>
 
-#include "gst_support.h"
+#include "network/src/gst_support.h"
 
 namespace periscope::network {
 

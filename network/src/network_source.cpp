@@ -16,7 +16,7 @@
 #include <mutex>
 #include <thread>
 
-#include "gst_support.h"
+#include "network/src/gst_support.h"
 #include "network/network_telemetry.h"
 
 namespace periscope::network {

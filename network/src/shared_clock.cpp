@@ -7,7 +7,7 @@
 #include <array>
 #include <mutex>
 
-#include "gst_support.h"
+#include "network/src/gst_support.h"
 
 namespace periscope::network {
 

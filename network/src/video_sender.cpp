@@ -11,7 +11,7 @@
 #include <cstring>
 #include <mutex>
 
-#include "gst_support.h"
+#include "network/src/gst_support.h"
 
 namespace periscope::network {
 

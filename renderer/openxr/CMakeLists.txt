@@ -4,9 +4,10 @@ if(NOT OPENXR_FOUND)
                       "missing: install libopenxr-dev, or configure with -DPERISCOPE_WITH_OPENXR=OFF")
 endif()
 find_package(OpenGL REQUIRED COMPONENTS GLX)
-add_library(periscope_renderer_openxr src/xr_display.cpp src/xr_eye_mapping.cpp src/xr_hud_quad.cpp)
+add_library(periscope_renderer_openxr xr_display.cpp xr_eye_mapping.cpp xr_hud_quad.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
-target_include_directories(periscope_renderer_openxr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Its public headers are renderer/include/renderer/xr_*.h; xr_result.h here is its own.
+periscope_internal_headers(renderer periscope_renderer_openxr)
 target_link_libraries(periscope_renderer_openxr
   PUBLIC periscope::renderer periscope::core
   PRIVATE PkgConfig::OPENXR OpenGL::EGL OpenGL::OpenGL OpenGL::GLX GLEW::GLEW PkgConfig::GLFW3

@@ -10,7 +10,7 @@
 
 #include "core/clock.h"
 #include "renderer/headless_context.h"
-#include "x11_screenshot.h"
+#include "renderer/x11/x11_screenshot.h"
 
 namespace periscope::renderer {
 namespace {

@@ -12,10 +12,10 @@
 #include <thread>
 
 #include "core/latest_value.h"
-#include "egm/udp_link.h"
-#include "robotlink/egm_sequence.h"
+#include "robotlink/egm/udp_link.h"
+#include "robotlink/src/egm_sequence.h"
 #include "robotlink/robot_telemetry.h"
-#include "robotlink/state_snapshot.h"
+#include "robotlink/src/state_snapshot.h"
 
 namespace periscope::robotlink {
 namespace {

@@ -1,5 +1,5 @@
 // robotlink/egm/udp_link.cpp — POSIX UDP socket for EGM.
-#include "egm/udp_link.h"
+#include "robotlink/egm/udp_link.h"
 
 #include <poll.h>
 #include <sys/socket.h>

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "core/result.h"
-#include "link/socket_address.h"
+#include "robotlink/src/socket_address.h"
 
 namespace periscope::robotlink::udp {
 

@@ -27,7 +27,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(decoders STATIC
-  ${robotlink_dir}/rapid_socket/rapid_message.cpp
+  ${robotlink_dir}/rapid/rapid_message.cpp
   ${robotlink_dir}/egm/egm_codec.cpp
   ${gen_dir}/egm/proto/egm.pb.cc)
 target_include_directories(decoders PUBLIC

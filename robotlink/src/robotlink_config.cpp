@@ -1,101 +1,7 @@
-// robotlink/src/robotlink_config.cpp — keys, ranges and docs of the robot-link config sections.
+// robotlink/src/robotlink_config.cpp — keys, ranges and docs of [robot], [robot.sim] and [safety].
 #include "robotlink/robotlink_config.h"
 
 namespace periscope::robotlink {
-
-void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c) {
-  b.choice("source", c.source, {"openhmd", "log", "synthetic", "openxr"},
-           "Head pose source: a headset through OpenHMD, a recorded log, generated motion, or "
-           "the OpenXR runtime (with display.mode = \"openxr\")");
-  b.value("openhmd_device_index", c.openhmd_device_index, {-1, 63},
-          "openhmd: device index in OpenHMD's probe list (used when the name is empty); -1: the "
-          "first headset (HMD class, not a Null or External device)");
-  b.value("openhmd_device_name", c.openhmd_device_name,
-          "openhmd: pick the first device whose product name contains this text");
-  b.value("openhmd_fallback", c.openhmd_fallback,
-          "openhmd with index -1: when no headset is found, say so and use the synthetic head "
-          "instead of failing (periscope run --pose openhmd sets false)");
-  b.value("log_file", c.log_file,
-          "log: pose log to replay (periscope record-pose CSV or the thesis's format)");
-  b.choice("log_mode", c.log_mode, {"realtime", "stepped"},
-           "log: follow the clock, or advance log_step_ms per read (tests, analysis)");
-  b.value("log_step_ms", c.log_step_ms, {0.1, 1000.0}, "log: replay step per read in stepped mode");
-  b.value("log_loop", c.log_loop, "log: start again at the end instead of holding the last pose");
-  b.value("synthetic_seed", c.synthetic_seed, {0, INT64_MAX},
-          "synthetic: seed; the same seed gives the same motion");
-  b.value("synthetic_fast_segments", c.synthetic_fast_segments,
-          "synthetic: add quick head turns to the slow natural motion");
-  b.value("synthetic_peak_speed_deg_s", c.synthetic_peak_speed_deg_s, {10.0, 1000.0},
-          "synthetic: peak angular speed of the quick turns, degrees per second");
-  b.value("synthetic_dropouts", c.synthetic_dropouts,
-          "synthetic: seeded tracking dropouts (50-400 ms with no fresh sample)");
-  b.value("synthetic_noise_deg", c.synthetic_noise_deg, {0.0, 5.0},
-          "synthetic: orientation noise per sample, degrees (1 sigma)");
-  b.value("synthetic_rate_hz", c.synthetic_rate_hz, {10.0, 2000.0},
-          "synthetic: sample rate of the imitated tracker, hertz");
-}
-
-void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
-  b.value("horizon_ms", c.horizon_ms, {0.0, 100.0},
-          "How far ahead the head pose is extrapolated, milliseconds (thesis best: 40)");
-  b.value("use_acceleration", c.use_acceleration,
-          "Extrapolate with constant angular acceleration instead of constant velocity");
-  b.value("smoothing_ms", c.smoothing_ms, {0.0, 200.0},
-          "Time constant of the velocity low-pass (constant_velocity; position in both), ms");
-  b.choice("model", c.model, {"kalman", "constant_velocity"},
-           "Orientation model: Kalman filter (measured best, docs/prediction.md) or the low-passed "
-           "constant velocity");
-  b.value("measurement_noise_deg", c.measurement_noise_deg, {0.0, 5.0},
-          "kalman: orientation noise per axis, 1 sigma, degrees; 0 estimates it from the samples");
-  b.value("jerk_density_deg2_s5", c.jerk_density_deg2_s5, {1.0, 1.0e10},
-          "kalman: spectral density of the white jerk the motion model assumes, deg^2/s^5");
-  b.value("innovation_gain", c.innovation_gain, {0.0, 6.0},
-          "kalman: the jerk density grows by (recent innovation / expected)^this when above 1");
-  b.value("innovation_window_ms", c.innovation_window_ms, {0.0, 2000.0},
-          "kalman: averaging time of that innovation ratio, milliseconds");
-  b.value("jerk_speed_scale_deg_s", c.jerk_speed_scale_deg_s, {0.0, 10000.0},
-          "kalman: the jerk density also grows by 1 + (speed / this)^2; 0: not with speed");
-  b.value("harmonic", c.harmonic,
-          "kalman: extrapolate as an oscillation at the motion's recent frequency (a quarter "
-          "period at most) instead of fading acceleration");
-  b.value("frequency_window_ms", c.frequency_window_ms, {1.0, 5000.0},
-          "kalman: averaging time of that frequency estimate, milliseconds");
-  b.value("acceleration_decay_ms", c.acceleration_decay_ms, {0.0, 10000.0},
-          "kalman without harmonic: time constant the acceleration fades with over the horizon, "
-          "ms; 0: velocity only");
-  b.value("fast_jerk_density_deg2_s5", c.fast_jerk_density_deg2_s5, {0.0, 1.0e10},
-          "kalman: jerk density of a second, fast-tracking filter blended in; 0: one filter");
-  b.value("blend_finite_difference", c.blend_finite_difference,
-          "kalman: blend in constant velocity from a plain finite difference as well");
-  b.value("finite_difference_ms", c.finite_difference_ms, {0.5, 100.0},
-          "kalman: window of that finite difference, milliseconds");
-  b.value("blend_smooth_velocity", c.blend_smooth_velocity,
-          "kalman: blend in the smooth filter's constant-velocity extrapolation as well");
-  b.value("blend_window_ms", c.blend_window_ms, {1.0, 10000.0},
-          "kalman: averaging time of each blended model's squared prediction error, ms");
-  b.value("blend_sharpness", c.blend_sharpness, {0.0, 20.0},
-          "kalman: a blended model's weight is its mean squared error to the power -this");
-  b.value("blend_horizons_ms", c.blend_horizons_ms, {1.0, 200.0},
-          "kalman: [short, long] horizons the blended models are scored at, ms; a prediction "
-          "between them takes weights interpolated in log horizon");
-  b.value("use_gyro", c.use_gyro,
-          "kalman: fuse the pose source's angular velocity when it reports one");
-  b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},
-          "kalman: that angular velocity's noise per axis, 1 sigma, degrees per second");
-}
-
-void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c) {
-  b.value("translation_scale", c.translation_scale, {0.0, 5.0},
-          "Robot millimetres per head millimetre");
-  b.value("follow_translation", c.follow_translation, "Move the camera with head translation");
-  b.value("follow_rotation", c.follow_rotation, "Turn the camera with head rotation");
-  b.value("home_joints_deg", c.home_joints_deg, {-400.0, 400.0},
-          "Joints J1..J6 of the home pose that recentring maps the head to, degrees");
-  b.value("camera_offset_mm", c.camera_offset_mm, {-500.0, 500.0},
-          "Camera optical centre in the flange (tool0) frame, millimetres");
-  b.value("camera_euler_zyx_deg", c.camera_euler_zyx_deg, {-360.0, 360.0},
-          "Camera axes in tool0 as Z-Y-X Euler [yaw, pitch, roll], degrees (docs/frames.md)");
-}
 
 void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
   b.value("workspace_min_mm", c.workspace_min_mm, {-2000.0, 2000.0},
@@ -122,6 +28,130 @@ void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
           "Hold when |J5| falls below this (wrist singularity) unless moving away, degrees");
   b.value("stale_input_ms", c.stale_input_ms, {1.0, 5000.0},
           "Hold when the newest head pose is older than this, milliseconds");
+}
+
+void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
+  b.choice("mode", c.mode, {"sim", "rapid", "egm"},
+           "Controller link: sim (embedded virtual controller), rapid (RAPID socket, "
+           "TCPconnection.mod), egm (Externally Guided Motion, EGM.mod)");
+  b.value("address", c.address,
+          "rapid: the controller's address (IPv4, IPv6 or host name); egm: the local interface the "
+          "robot sends to");
+  b.value("rapid_port", c.rapid_port, {1, 65535}, "RAPID-socket TCP port (TCPconnection.mod)");
+  b.value("egm_port", c.egm_port, {1, 65535}, "EGM UDP port of the sensor (Periscope)");
+  b.value("connect_timeout_ms", c.connect_timeout_ms, {1, 10000},
+          "rapid: give up one connection attempt after this long, milliseconds");
+  b.value("reply_timeout_ms", c.reply_timeout_ms, {1, 10000},
+          "rapid: no ack this long after a command drops the link (the robot holds)");
+  b.value("reconnect_backoff_min_ms", c.reconnect_backoff_min_ms, {1, 10000},
+          "rapid: first reconnect delay, doubled after each failure, milliseconds");
+  b.value("reconnect_backoff_max_ms", c.reconnect_backoff_max_ms, {1, 60000},
+          "rapid: longest reconnect delay, milliseconds");
+  b.value("min_send_period_ms", c.min_send_period_ms, {0, 1000},
+          "rapid: at most one command per this period, milliseconds");
+  b.value("rapid_realtime_priority", c.rapid_realtime_priority, {0, 99},
+          "rapid: SCHED_FIFO priority of the client thread, so a hold is sent at once on a busy "
+          "machine (0: normal scheduling; without the right it says so once)");
+  b.value("egm_target_timeout_ms", c.egm_target_timeout_ms, {1, 10000},
+          "egm: a target older than this is not sent; the robot's own pose is echoed (hold)");
+  b.value(
+      "egm_robot_address", c.egm_robot_address,
+      "egm: the controller's IPv4 or IPv6 address; datagrams from any other address are dropped "
+      "and counted, never answered");
+  b.value("egm_realtime_priority", c.egm_realtime_priority, {0, 99},
+          "egm: SCHED_FIFO priority of the reply thread (0: normal scheduling); without the "
+          "right to use it the thread says so once and runs at normal priority");
+  b.value("workspace_min_mm", c.workspace_min_mm, {-9999.9, 9999.9},
+          "Box tool0 must stay in, base frame, lower corner x, y, z, mm");
+  b.value("workspace_max_mm", c.workspace_max_mm, {-9999.9, 9999.9},
+          "Box tool0 must stay in, base frame, upper corner x, y, z, mm");
+  auto s = b.section("sim", "The virtual IRC5 + IRB140 (periscope sim-robot, or mode = sim)");
+  s.choice("protocol", c.sim.protocol, {"rapid", "egm"},
+           "What the virtual controller speaks: RAPID-socket server or EGM robot side");
+  s.value("bind_address", c.sim.bind_address,
+          "Interface the virtual controller's RAPID server binds (loopback unless told)");
+  s.value("tick_ms", c.sim.tick_ms, {1, 100}, "Motion update and EGM send period, milliseconds");
+  s.value("stale_command_ms", c.sim.stale_command_ms, {10, 60000},
+          "rapid: no valid command this long stops the motion (watchdog), milliseconds");
+  s.value("egm_timeout_ms", c.sim.egm_timeout_ms, {10, 60000},
+          "egm: no sensor reply this long holds the robot (EGM_STOP_HOLD), milliseconds");
+  s.value("egm_filter_hz", c.sim.egm_filter_hz, {0.1, 1000.0},
+          "egm: first-order low-pass cut-off on the corrections (\\LpFilter), hertz");
+  s.value("movel_min_ms", c.sim.movel_min_ms, {0.0, 10000.0},
+          "MoveL duration lower bound, milliseconds (thesis Table 3: 61)");
+  s.value("movel_max_ms", c.sim.movel_max_ms, {0.0, 10000.0},
+          "MoveL duration upper bound, milliseconds (thesis Table 3: 209)");
+  s.value("movel_fixed_ms", c.sim.movel_fixed_ms, {0.0, 10000.0},
+          "MoveL settle time in zone fine, even for a zero-length move, milliseconds");
+  s.value("movel_speed_mm_s", c.sim.movel_speed_mm_s, {1.0, 10000.0},
+          "MoveL model: Cartesian speed, mm per second");
+  s.value("movel_speed_deg_s", c.sim.movel_speed_deg_s, {1.0, 10000.0},
+          "MoveL model: reorientation speed, degrees per second");
+  s.choice("movel_zone", c.sim.movel_zone,
+           {"fine", "z0", "z1", "z5", "z10", "z15", "z20", "z30", "z40", "z50", "z60", "z80",
+            "z100", "z150", "z200"},
+           "MoveL zonedata: fine (stop point, settles) or zN (fly-by: no settle, the next move "
+           "starts within N mm of the target)");
+  s.value("movel_fly_by_wait_ms", c.sim.movel_fly_by_wait_ms, {0.0, 10000.0},
+          "Fly-by only: WaitTime between MoveLs the thesis needed (0.1 s), milliseconds");
+  s.value("start_joints_deg", c.sim.start_joints_deg, {-400.0, 400.0},
+          "Joints at start, J1..J6, degrees (thesis Setup: 0, 0, 0, 0, -80, -180)");
+  s.value("tcp_log_file", c.sim.tcp_log_file,
+          "Log of the actual tool0 pose, 'time_s x y z q1 q2 q3 q4' per tick; empty: none");
+}
+
+WorkspaceBox workspaceBox(const RobotConfig& c) {
+  WorkspaceBox w;
+  w.min_mm = {c.workspace_min_mm[0], c.workspace_min_mm[1], c.workspace_min_mm[2]};
+  w.max_mm = {c.workspace_max_mm[0], c.workspace_max_mm[1], c.workspace_max_mm[2]};
+  return w;
+}
+
+RapidClientOptions rapidClientOptions(const RobotConfig& c) {
+  RapidClientOptions o;
+  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.port = c.rapid_port;
+  o.connect_timeout_ms = c.connect_timeout_ms;
+  o.reply_timeout_ms = c.reply_timeout_ms;
+  o.backoff_min_ms = c.reconnect_backoff_min_ms;
+  o.backoff_max_ms = c.reconnect_backoff_max_ms;
+  o.min_send_period_ms = c.min_send_period_ms;
+  o.realtime_priority = c.rapid_realtime_priority;
+  o.workspace = workspaceBox(c);
+  return o;
+}
+
+EgmServerOptions egmServerOptions(const RobotConfig& c) {
+  EgmServerOptions o;
+  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.port = c.egm_port;
+  o.target_timeout_ms = c.egm_target_timeout_ms;
+  o.robot_address = c.mode == "sim" ? "127.0.0.1" : c.egm_robot_address;
+  o.realtime_priority = c.egm_realtime_priority;
+  o.workspace = workspaceBox(c);
+  return o;
+}
+
+VirtualControllerOptions virtualControllerOptions(const RobotConfig& c) {
+  VirtualControllerOptions o;
+  o.protocol = c.sim.protocol == "egm" ? VirtualControllerOptions::Protocol::kEgm
+                                       : VirtualControllerOptions::Protocol::kRapid;
+  o.bind_address = c.sim.bind_address;
+  o.rapid_port = c.rapid_port;
+  o.egm_sensor_address = c.mode == "egm" ? c.address : "127.0.0.1";
+  o.egm_sensor_port = c.egm_port;
+  o.tick_ms = c.sim.tick_ms;
+  o.stale_command_ms = c.sim.stale_command_ms;
+  o.egm_timeout_ms = c.sim.egm_timeout_ms;
+  o.egm_filter_hz = c.sim.egm_filter_hz;
+  o.movel = {c.sim.movel_min_ms,        c.sim.movel_max_ms,
+             c.sim.movel_fixed_ms,      c.sim.movel_speed_mm_s,
+             c.sim.movel_speed_deg_s,   zoneRadiusMm(c.sim.movel_zone).value_or(0.0),
+             c.sim.movel_fly_by_wait_ms};
+  o.workspace = workspaceBox(c);
+  o.start_joints_deg = c.sim.start_joints_deg;
+  o.tcp_log_file = c.sim.tcp_log_file;
+  return o;
 }
 
 }  // namespace periscope::robotlink

@@ -32,7 +32,7 @@ namespace periscope::analysis {
 
 struct AnalyzeOptions {
   // The HMD frame seen from the robot base. The caller owns the mapping: `periscope analyze`
-  // passes robotlink::R_base_hmd() (docs/frames.md). Identity: both logs in one frame.
+  // passes tracking::R_base_hmd() (docs/frames.md). Identity: both logs in one frame.
   Eigen::Quaterniond R_base_hmd = Eigen::Quaterniond::Identity();
   TrackingOptions tracking;  // delay options and grid; rotation/offsets are set per pair
   ThesisLogOptions thesis_reference;

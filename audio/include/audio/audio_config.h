@@ -24,7 +24,7 @@ struct AudioConfig {
   double sample_rate_hz = 48000.0;
   int frames_per_buffer = 0;  // 0: paFramesPerBufferUnspecified (JACK's period)
   // 0 (auto): the lowest suggested latency that runs without xruns, probed at open (JACK: the
-  // server's period, nothing to probe). See audio/latency_search.h.
+  // server's period, nothing to probe). See audio/src/latency_search.h.
   double target_latency_ms = 0.0;
   std::string jack_client_name = "periscope";
 

@@ -3,7 +3,7 @@
 // Owns one thread. A missing device, a failed open, a stream PortAudio reports stopped, or a
 // stream whose callbacks stall for stall_timeout_ms (a vanished USB device, a JACK server that
 // went away) is logged with the reason when it first happens, then at most once a minute while
-// it lasts (audio/failure_reports.h), and retried every audio.retry_period_ms by re-initialising
+// it lasts (audio/src/failure_reports.h), and retried every audio.retry_period_ms by re-initialising
 // PortAudio once (which rescans the devices; ALSA's and JACK's own chatter goes to the debug log,
 // not the terminal). It never throws or aborts, so the rest of `periscope run` carries on without
 // sound. Every audio.status_period_ms it pushes an AudioStatusRecord to `telemetry` (if given;
@@ -31,7 +31,7 @@ struct SupervisorState {
 
 class AudioSupervisor {
  public:
-  // The clock that times repeated failure reports (audio/failure_reports.h); tests pass a fake
+  // The clock that times repeated failure reports (audio/src/failure_reports.h); tests pass a fake
   // one to see a minute go by at once. Called on the supervisor's thread.
   using ReportClock = std::function<core::TimestampNs()>;
   // Starts the thread at once; it returns immediately whether or not a device is there.

@@ -11,7 +11,7 @@ namespace periscope::core {
 struct TelemetryConfig {
   bool enabled = true;
   // Created if missing; "<date-time>" in it becomes the run's start time, so each run gets its
-  // own folder (app/run/run_folder.h), and latest_link is pointed at that folder.
+  // own folder (app/src/run/run_folder.h), and latest_link is pointed at that folder.
   std::string directory = "runs/<date-time>";
   std::string latest_link = "runs/latest";     // empty: no link
   std::int64_t queue_capacity_records = 8192;  // per stream; a full queue drops and counts

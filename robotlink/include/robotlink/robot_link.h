@@ -23,7 +23,7 @@
 #include "core/pose.h"
 #include "core/result.h"
 #include "core/telemetry.h"
-#include "robotlink/robot_config.h"
+#include "robotlink/robotlink_config.h"
 
 namespace periscope::robotlink {
 

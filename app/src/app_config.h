@@ -1,0 +1,57 @@
+// app/src/app_config.h — the whole configuration: every part's section, loaded and validated once.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/src/run/run_config.h"
+#include "audio/audio_config.h"
+#include "capture/capture_config.h"
+#include "core/config.h"
+#include "core/result.h"
+#include "core/telemetry_config.h"
+#include "network/network_config.h"
+#include "renderer/renderer_config.h"
+#include "robotlink/robotlink_config.h"
+#include "tracking/tracking_config.h"
+
+namespace periscope::app {
+
+struct LogConfig {
+  std::string level = "info";  // trace, debug, info, warn, error, off
+};
+
+struct AppConfig {
+  LogConfig log;
+  run::RunConfig run;
+  core::TelemetryConfig telemetry;
+  tracking::PoseConfig pose;
+  tracking::PredictionConfig prediction;
+  tracking::MappingConfig mapping;
+  robotlink::SafetyConfig safety;
+  capture::CaptureConfig camera;
+  renderer::DisplayConfig display;
+  renderer::HmdConfig hmd;
+  renderer::RendererConfig renderer;
+  audio::AudioConfig audio;
+  network::NetworkConfig network;
+  robotlink::RobotConfig robot;
+};
+
+void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
+
+struct LoadedConfig {
+  AppConfig config;
+  toml::table effective;  // every key with the value in force
+};
+
+// Defaults, then `file` (if given), then each `key=value` override, then validation.
+core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,
+                                         const std::vector<std::string>& overrides);
+
+// The documented example configuration (what periscope.toml in the repository holds).
+std::string exampleConfigToml();
+
+}  // namespace periscope::app

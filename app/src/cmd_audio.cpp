@@ -1,0 +1,181 @@
+// app/src/cmd_audio.cpp — `periscope audio`: list devices, measure latency, offline WAV, live
+// passthrough.
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "app/src/commands.h"
+#include "app/src/run/run_folder.h"
+#include "audio/audio_telemetry.h"
+#include "audio/devices.h"
+#include "audio/jack_patch.h"
+#include "audio/round_trip.h"
+#include "audio/supervisor.h"
+#include "audio/wav_process.h"
+#include "core/stop_signal.h"
+#include "core/telemetry.h"
+
+namespace periscope::app {
+
+namespace {
+
+struct AudioOptions {
+  bool list = false;
+  bool measure_latency = false;
+  bool jack_loopback = false;
+  std::string in_wav, out_wav;
+  double seconds = 0.0;  // live passthrough; 0: until SIGINT/SIGTERM
+};
+
+int listDevices(const audio::AudioConfig& c) {
+  auto devices = audio::listDevices(c.host_api, c.jack_client_name);
+  if (!devices) {
+    spdlog::error("{}", devices.error().message);
+    return 1;
+  }
+  std::cout << audio::formatDeviceTable(*devices);
+  return 0;
+}
+
+// Prints the round trip; returns it (ms), or nothing after logging the error.
+std::optional<double> measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
+  audio::RoundTripOptions opt;
+  std::unique_ptr<audio::JackPatchbay> patch;
+  if (jack_loopback) {
+    auto p = audio::JackPatchbay::open(c.jack_client_name + "_patch");
+    if (!p) {
+      spdlog::error("{}", p.error().message);
+      return std::nullopt;
+    }
+    patch = std::move(*p);
+    opt.after_start = [&] { return patch->loopPortAudioClient(c.jack_client_name); };
+  }
+  auto r = audio::measureRoundTrip(c, opt);
+  if (!r) {
+    spdlog::error("{}", r.error().message);
+    return std::nullopt;
+  }
+  std::printf("round trip: %.3f ms (%.2f frames at %.0f Hz, %d frames per callback)\n",
+              r->delayMs(), r->left.delay_frames, r->sample_rate_hz, r->frames_per_callback);
+  std::printf("left:  %.2f frames, peak %.3f, peak/sidelobe %.1f\n", r->left.delay_frames,
+              r->left.peak, r->left.peak_to_sidelobe);
+  std::printf("right: %.2f frames, peak %.3f, peak/sidelobe %.1f\n", r->right.delay_frames,
+              r->right.peak, r->right.peak_to_sidelobe);
+  std::printf("channels: %s\n", r->channelsMapped() ? "left on left, right on right"
+                                                    : "NOT mapped left->left (swapped or mixed)");
+  std::fflush(stdout);
+  return r->delayMs();
+}
+
+int offline(const audio::AudioConfig& c, const AudioOptions& o) {
+  auto r = audio::processWavFile(o.in_wav, o.out_wav, c.chainSettings());
+  if (!r) {
+    spdlog::error("{}", r.error().message);
+    return 1;
+  }
+  std::printf("%zu frames at %.0f Hz -> %s (last block peak %.1f / %.1f dBFS)\n", r->frames,
+              r->sample_rate_hz, o.out_wav.c_str(), r->final_meters.peak_left_db,
+              r->final_meters.peak_right_db);
+  return 0;
+}
+
+// `measured_ms`: a round trip measured just before, recorded in audio.csv.
+int live(const LoadedConfig& cfg, const AudioOptions& o, std::optional<double> measured_ms) {
+  if (!cfg.config.audio.enabled) {
+    spdlog::error("audio.enabled = false: nothing to pass through");
+    return 1;
+  }
+  std::unique_ptr<core::TelemetryWriter> writer;
+  core::TelemetryStream* stream = nullptr;
+  if (cfg.config.telemetry.enabled) {
+    auto folder = run::prepareRunFolder(cfg.config.telemetry);
+    if (!folder) {
+      spdlog::error("{}", folder.error().message);
+      return 1;
+    }
+    if (!folder->warning.empty()) spdlog::warn("telemetry: {}", folder->warning);
+    spdlog::info("telemetry: writing to {}", folder->describe());
+    auto w = core::TelemetryWriter::open(folder->directory, cfg.config.telemetry.options());
+    if (!w) {
+      spdlog::error("{}", w.error().message);
+      return 1;
+    }
+    writer = std::move(*w);
+    auto s = writer->addStream<audio::AudioStatusRecord>("audio");
+    if (!s) {
+      spdlog::error("{}", s.error().message);
+      return 1;
+    }
+    stream = *s;
+  }
+  audio::AudioSupervisor supervisor(cfg.config.audio, stream);
+  if (measured_ms) supervisor.setMeasuredLatencyMs(*measured_ms);
+  const core::TimestampNs end_ns =
+      o.seconds > 0 ? core::Clock::nowNs() + core::sToNs(o.seconds) : INT64_MAX;
+  core::TimestampNs next_print = core::Clock::nowNs() + core::kNsPerS;
+  bool printed_latency = false;  // the chosen latency, once, when the passthrough first runs
+  while (!core::stopRequested() && core::Clock::nowNs() < end_ns) {
+    core::Clock::sleepUntilNs(std::min(next_print, end_ns));
+    if (core::Clock::nowNs() < next_print) continue;
+    next_print += core::kNsPerS;
+    const auto st = supervisor.state();
+    if (st.status && !printed_latency) {
+      const audio::LatencyChoice& l = st.status->latency;
+      std::printf("latency: device %.2f ms%s", l.device_latency_ms, l.device_auto ? " (auto)" : "");
+      if (st.status->split)
+        std::printf(", bridge target %.2f ms%s%s", l.bridge_target_ms,
+                    l.bridge_auto ? " (auto)" : "", l.stepped_up ? " (stepped up)" : "");
+      std::printf("; %s\n", l.summary.c_str());
+      std::fflush(stdout);
+      printed_latency = true;
+    }
+    if (st.status)
+      spdlog::info(
+          "audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "
+          "overruns {}, configured buffering {:.2f} ms",
+          st.status->meters.peak_left_db, st.status->meters.peak_right_db, st.status->fill_frames,
+          st.status->ratio, st.status->underrun_count, st.status->overrun_count,
+          st.status->buffering_latency_ms);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void addAudioCommand(CLI::App& app, CommandContext& ctx) {
+  auto* cmd = app.add_subcommand(
+      "audio", "Stereo microphone passthrough: list devices, measure latency, offline WAV, live");
+  auto o = std::make_shared<AudioOptions>();
+  cmd->add_flag("--list", o->list, "List PortAudio devices of audio.host_api");
+  cmd->add_flag("--measure-latency", o->measure_latency,
+                "Play a chirp, record it back through a loopback, report the round trip; with "
+                "--seconds, then run the passthrough and record the measurement in audio.csv");
+  cmd->add_flag("--jack-loopback", o->jack_loopback,
+                "With --measure-latency: connect the JACK output ports to the input ports");
+  auto* in = cmd->add_option("--in", o->in_wav, "Offline: input WAV")->check(CLI::ExistingFile);
+  auto* out = cmd->add_option("--out", o->out_wav, "Offline: output WAV (32-bit float)");
+  in->needs(out);
+  out->needs(in);
+  cmd->add_option("--seconds", o->seconds, "Live passthrough for this long (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([&ctx, o] {
+    auto loaded = ctx.loadConfig();
+    if (!loaded) return;
+    const audio::AudioConfig& c = loaded->config.audio;
+    if (o->list) {
+      ctx.exit_code = listDevices(c);
+    } else if (o->measure_latency) {
+      const auto measured = measureLatency(c, o->jack_loopback);
+      ctx.exit_code = !measured ? 1 : o->seconds > 0 ? live(*loaded, *o, measured) : 0;
+    } else if (!o->in_wav.empty()) {
+      ctx.exit_code = offline(c, *o);
+    } else {
+      ctx.exit_code = live(*loaded, *o, std::nullopt);
+    }
+  });
+}
+
+}  // namespace periscope::app

@@ -1,0 +1,216 @@
+// app/src/cmd_robot_node.cpp — `periscope robot-node`: the robot-side PC's half of remote operation.
+//
+// Captures the camera next to the robot and streams it to network.headset_address (RTP through
+// rtpbin, network.video_codec), serving its own clock for the headset to follow so capture
+// times stay meaningful across machines. The camera is the [camera] source, or with
+// run.camera = "virtual" the simulated cell's camera, driven by an embedded virtual controller
+// that the headset's `periscope run --robot rapid|egm` commands (the two-machine setup in
+// miniature; docs/network.md).
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <thread>
+
+#include "app/src/commands.h"
+#include "simcell/virtual_camera_source.h"
+#include "capture/calibration_file.h"
+#include "capture/frame_mailbox.h"
+#include "capture/open_source.h"
+#include "core/clock.h"
+#include "core/pose_history.h"
+#include "core/stop_signal.h"
+#include "network/shared_clock.h"
+#include "network/video_sender.h"
+#include "tracking/head_mapping.h"
+#include "robotlink/robotlink_config.h"
+#include "robotlink/virtual_controller.h"
+
+namespace periscope::app {
+namespace {
+
+// The embedded controller's actual tool0 pose, as the camera pose history the virtual camera
+// renders from (what FeedbackLoop does for `periscope run` over a robot link).
+class ControllerFeedback {
+ public:
+  ControllerFeedback(const robotlink::VirtualController& sim,
+                     const Eigen::Isometry3d& T_flange_camera, core::PoseHistory& history)
+      : sim_(sim), T_flange_camera_(T_flange_camera), history_(history) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~ControllerFeedback() {
+    stop_.store(true);
+    thread_.join();
+  }
+  ControllerFeedback(const ControllerFeedback&) = delete;
+  ControllerFeedback& operator=(const ControllerFeedback&) = delete;
+
+ private:
+  void run() {
+    core::TimestampNs last_ns = 0;
+    while (!stop_.load()) {
+      const robotlink::VirtualControllerState s = sim_.state();
+      if (s.tcp.time_ns != last_ns) {
+        last_ns = s.tcp.time_ns;
+        history_.push(
+            core::Pose::fromTransform(s.tcp.transform() * T_flange_camera_, s.tcp.time_ns));
+      }
+      core::Clock::sleepUntilNs(core::Clock::nowNs() + 2 * core::kNsPerMs);
+    }
+  }
+  const robotlink::VirtualController& sim_;
+  Eigen::Isometry3d T_flange_camera_;
+  core::PoseHistory& history_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+int runNode(const AppConfig& config, double seconds) {
+  const network::NetworkConfig& net = config.network;
+  if (auto st = network::validateNetworkAddresses(net); !st) {
+    spdlog::error("robot-node: {}", st.error().message);
+    return kExitUsage;
+  }
+  auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
+  if (!clock) {
+    spdlog::error("robot-node: {}", clock.error().message);
+    return kExitRuntimeFailure;
+  }
+  spdlog::info("robot-node: clock served on {}:{}", net.node_address, (*clock)->port());
+
+  std::unique_ptr<robotlink::VirtualController> sim;
+  std::unique_ptr<ControllerFeedback> feedback;
+  core::PoseHistory camera_history(4096);
+  std::unique_ptr<capture::StereoSource> camera;
+  double fps_hz = config.camera.fps_hz;
+  if (config.run.camera == "virtual") {
+    const auto options = robotlink::virtualControllerOptions(config.robot);
+    auto started = robotlink::VirtualController::start(options);
+    if (!started) {
+      spdlog::error("robot-node: virtual controller: {}", started.error().message);
+      return kExitRuntimeFailure;
+    }
+    sim = std::move(*started);
+    if (options.protocol == robotlink::VirtualControllerOptions::Protocol::kRapid)
+      spdlog::info("robot-node: virtual controller, RAPID socket on {}:{}", options.bind_address,
+                   sim->rapidPort());
+    else
+      spdlog::info("robot-node: virtual controller, EGM to {}:{}", options.egm_sensor_address,
+                   options.egm_sensor_port);
+    feedback = std::make_unique<ControllerFeedback>(
+        *sim, tracking::cameraToolFrame(config.mapping), camera_history);
+    core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
+    if (!config.camera.calibration_file.empty()) {
+      auto cal = capture::loadAnyCalibration(config.camera.calibration_file,
+                                             config.camera.width_px / 2, config.camera.height_px);
+      if (!cal) {
+        spdlog::error("robot-node: {}", cal.error().message);
+        return kExitUsage;
+      }
+      calibration = std::move(*cal);
+    }
+    const double scale = config.run.virtual_camera_scale;
+    calibration = core::scaledCalibration(calibration, scale);
+    simcell::VirtualCameraOptions vo;
+    vo.fps_hz = fps_hz = config.run.virtual_camera_fps_hz;
+    vo.render_threads = config.run.virtual_camera_threads;
+    vo.code_cell_px =
+        std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
+                                                     std::max(scale, 0.6))));
+    vo.use_gl = config.run.virtual_camera_renderer == "gl";
+    vo.shader_dir = config.renderer.shader_dir;
+    camera = std::make_unique<simcell::VirtualCameraSource>(calibration, camera_history, vo);
+  } else {
+    if (config.camera.source == "network") {
+      spdlog::error(
+          "robot-node: camera.source = \"network\" would stream the stream; name the "
+          "robot's camera (uvc, pair, file, synthetic) or run.camera = \"virtual\"");
+      return kExitUsage;
+    }
+    auto opened = capture::openSource(config.camera);
+    if (!opened) {
+      spdlog::error("robot-node: {}", opened.error().message);
+      return kExitUsage;
+    }
+    camera = std::move(*opened);
+  }
+
+  auto sender = network::VideoSender::open(net, fps_hz);
+  if (!sender) {
+    spdlog::error("robot-node: {}", sender.error().message);
+    return kExitRuntimeFailure;
+  }
+  capture::FrameMailbox mailbox;
+  camera->start(mailbox);
+  spdlog::info("robot-node: camera {}", camera->name());
+
+  core::StereoFrame frame;
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  core::TimestampNs next_report_ns = start_ns + core::kNsPerS;
+  int exit_code = kExitOk;
+  while (!core::stopRequested()) {
+    const core::TimestampNs now = core::Clock::nowNs();
+    if (seconds > 0 && now - start_ns >= core::sToNs(seconds)) break;
+    if (mailbox.takeNewest(frame)) {
+      if (auto st = (*sender)->send(frame); !st) {
+        // A refused frame (geometry change) is skipped; a broken pipeline ends the node.
+        const auto stats = (*sender)->stats();
+        spdlog::warn("robot-node: {}", st.error().message);
+        if (!stats.error.empty()) {
+          exit_code = kExitRuntimeFailure;
+          break;
+        }
+      }
+    } else {
+      core::Clock::sleepUntilNs(now + core::kNsPerMs);
+    }
+    if (now >= next_report_ns) {
+      next_report_ns += core::kNsPerS;
+      const auto s = (*sender)->stats();
+      const auto cs = camera->status();
+      spdlog::info(
+          "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; "
+          "camera {}{}",
+          s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
+          capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+    }
+  }
+  camera->stop();
+  const auto s = (*sender)->stats();
+  spdlog::info("robot-node: stopping after {} frames sent", s.frames_sent);
+  return exit_code;
+}
+
+}  // namespace
+
+void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
+  auto* cmd = app.add_subcommand(
+      "robot-node",
+      "Robot-side PC: stream the camera to network.headset_address (RTP), serve the shared clock");
+  struct Flags {
+    double seconds = 0;
+    std::string camera, codec;
+  };
+  auto f = std::make_shared<Flags>();
+  cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e7));
+  cmd->add_option("--camera", f->camera,
+                  "Camera: virtual (simulated cell with its embedded virtual controller), uvc, "
+                  "pair, file, synthetic")
+      ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
+  cmd->add_option("--codec", f->codec, "Video codec: raw, jpeg, h264 (network.video_codec)")
+      ->check(CLI::IsMember({"raw", "jpeg", "h264"}));
+  cmd->callback([&ctx, f] {
+    auto& o = ctx.overrides;
+    if (f->camera == "virtual") o.push_back("run.camera=virtual");
+    if (!f->camera.empty() && f->camera != "virtual") {
+      o.push_back("run.camera=source");
+      o.push_back("camera.source=" + f->camera);
+    }
+    if (!f->codec.empty()) o.push_back("network.video_codec=" + f->codec);
+    auto loaded = ctx.loadConfig();
+    if (!loaded) return;
+    ctx.exit_code = runNode(loaded->config, f->seconds);
+  });
+}
+
+}  // namespace periscope::app

@@ -1,0 +1,294 @@
+// app/src/run/operator_input.cpp — GLFW key events, and the stop-input thread (X11 key watcher,
+// control socket, joystick).
+#include "app/src/run/operator_input.h"
+
+#include <GLFW/glfw3.h>
+#include <fcntl.h>
+#include <linux/joystick.h>
+#include <poll.h>
+#include <pthread.h>
+#include <spdlog/spdlog.h>
+#include <sys/eventfd.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+
+#include "core/realtime_thread.h"
+
+#if PERISCOPE_WITH_X11
+// Xlib last: it defines macros (Status, Bool) that would rename core::Status.
+#include <X11/Xlib.h>
+#include <X11/keysym.h>
+#define GLFW_EXPOSE_NATIVE_X11
+#include <GLFW/glfw3native.h>
+#undef Status
+#undef Bool
+#endif
+
+namespace periscope::app::run {
+
+KeyEvents::KeyEvents(GLFWwindow* window) : window_(window) {
+  pending_.reserve(64);
+  drained_.reserve(64);
+  glfwSetWindowUserPointer(window_, this);
+  glfwSetKeyCallback(window_, &KeyEvents::onKey);
+}
+
+KeyEvents::~KeyEvents() {
+  glfwSetKeyCallback(window_, nullptr);
+  glfwSetWindowUserPointer(window_, nullptr);
+}
+
+void KeyEvents::onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int /*mods*/) {
+  auto* self = static_cast<KeyEvents*>(glfwGetWindowUserPointer(w));
+  if (self && action == GLFW_PRESS && key >= 0) self->pending_.push_back(key);
+}
+
+const std::vector<int>& KeyEvents::drain() {
+  drained_.swap(pending_);
+  pending_.clear();
+  return drained_;
+}
+
+unsigned long x11WindowOf(GLFWwindow* window) {
+#if PERISCOPE_WITH_X11
+  return static_cast<unsigned long>(glfwGetX11Window(window));
+#else
+  (void)window;
+  return 0;                 // a build without X11: Space is read by the render loop
+#endif
+}
+
+const char* estopSourceName(EstopSource s) {
+  switch (s) {
+    case EstopSource::kWindowKey:
+      return "window key";
+    case EstopSource::kControlSocket:
+      return "control socket";
+    case EstopSource::kJoystick:
+      return "joystick";
+  }
+  return "?";
+}
+
+namespace {
+
+core::Error osError(const std::string& what) {
+  return core::Error{what + ": " + std::strerror(errno)};
+}
+
+core::Result<sockaddr_un> unixAddress(const std::string& path) {
+  sockaddr_un sa{};
+  sa.sun_family = AF_UNIX;
+  if (path.empty() || path.size() >= sizeof(sa.sun_path))
+    return core::Error{"e-stop socket path '" + path + "' is empty or longer than " +
+                       std::to_string(sizeof(sa.sun_path) - 1) + " characters"};
+  std::memcpy(sa.sun_path, path.c_str(), path.size() + 1);
+  return sa;
+}
+
+class Fd {
+ public:
+  Fd() = default;
+  explicit Fd(int fd) : fd_(fd) {}
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Fd(Fd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  Fd& operator=(Fd&& o) noexcept {
+    std::swap(fd_, o.fd_);
+    return *this;
+  }
+  int get() const { return fd_; }
+
+ private:
+  int fd_ = -1;
+};
+
+constexpr char kEstopMessage[] = "estop\n";
+
+}  // namespace
+
+struct EstopInputs::Impl {
+  EstopInputOptions options;
+  StopFn on_stop;
+#if PERISCOPE_WITH_X11
+  Display* display = nullptr;  // this thread's own X connection
+#else
+  void* display = nullptr;  // a build without X11 has no connection of its own
+#endif
+  Fd wake;  // eventfd: the destructor wakes the thread
+  Fd sock;
+  Fd joystick;
+  std::string bound_path;  // unlinked on exit
+  std::atomic<bool> stop{false};
+  std::thread thread;
+
+  ~Impl() {
+#if PERISCOPE_WITH_X11
+    if (display) XCloseDisplay(display);
+#endif
+    if (!bound_path.empty()) ::unlink(bound_path.c_str());
+  }
+  void run();
+};
+
+EstopInputs::EstopInputs(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOptions& options,
+                                                              StopFn on_stop) {
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->on_stop = std::move(on_stop);
+  impl->wake = Fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  if (impl->wake.get() < 0) return osError("e-stop inputs: eventfd");
+
+  if (!options.socket_path.empty()) {
+    auto sa = unixAddress(options.socket_path);
+    if (!sa) return sa.error();
+    Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+    if (s.get() < 0) return osError("e-stop socket");
+    // A socket file left by a run that was killed: remove it only if nobody answers on it.
+    if (::connect(s.get(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa)) == 0) {
+      return core::Error{"e-stop socket " + options.socket_path +
+                         " is in use by another periscope run (set run.estop_socket)"};
+    }
+    ::unlink(options.socket_path.c_str());
+    Fd bound(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+    if (::bind(bound.get(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa)) != 0)
+      return osError("e-stop socket: bind " + options.socket_path);
+    impl->sock = std::move(bound);
+    impl->bound_path = options.socket_path;
+  }
+  if (!options.joystick_device.empty()) {
+    Fd js(::open(options.joystick_device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC));
+    if (js.get() < 0) return osError("e-stop joystick " + options.joystick_device);
+    impl->joystick = std::move(js);
+  }
+#if PERISCOPE_WITH_X11
+  if (options.x11_window != 0) {
+    impl->display = XOpenDisplay(nullptr);
+    if (!impl->display) {
+      spdlog::warn(
+          "e-stop: no X connection of its own; Space stops the arm from the render "
+          "loop (one frame later)");
+    } else {
+      // Selecting keys on the window from this connection leaves GLFW's own selection alone.
+      XSelectInput(impl->display, static_cast<Window>(options.x11_window), KeyPressMask);
+      XFlush(impl->display);
+    }
+  }
+#endif
+  Impl* raw = impl.get();
+  impl->thread = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<EstopInputs>(new EstopInputs(std::move(impl)));
+}
+
+EstopInputs::~EstopInputs() {
+  impl_->stop.store(true);
+  const std::uint64_t one = 1;
+  (void)!::write(impl_->wake.get(), &one, sizeof(one));
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+bool EstopInputs::watchesWindowKeys() const {
+  return impl_->display != nullptr;
+}
+
+void EstopInputs::Impl::run() {
+  pthread_setname_np(pthread_self(), "estop-inputs");
+  // A stop on a busy machine must not wait behind whole scheduler slices.
+  if (const auto why = core::requestRealtimePriority(options.realtime_priority); !why.empty()) {
+    spdlog::warn(
+        "e-stop: no real-time priority for the stop-input thread ({}); running at normal "
+        "priority (give the process CAP_SYS_NICE or an rtprio limit, or set "
+        "run.estop_realtime_priority = 0)",
+        why);
+  }
+  std::array<pollfd, 4> fds{};
+  while (!stop.load()) {
+    std::size_t n = 0;
+    fds[n++] = {wake.get(), POLLIN, 0};
+#if PERISCOPE_WITH_X11
+    if (display) fds[n++] = {ConnectionNumber(display), POLLIN, 0};
+#endif
+    const int sock_index = sock.get() >= 0 ? static_cast<int>(n) : -1;
+    if (sock.get() >= 0) fds[n++] = {sock.get(), POLLIN, 0};
+    const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
+    if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
+      // Xlib may already hold events it read while flushing: look before sleeping.
+#if PERISCOPE_WITH_X11
+    const int ready = display && XPending(display) > 0 ? 1 : ::poll(fds.data(), n, 200);
+#else
+    const int ready = ::poll(fds.data(), n, 200);
+#endif
+    if (ready < 0 && errno != EINTR) {
+      spdlog::error("e-stop inputs: poll: {}", std::strerror(errno));
+      return;
+    }
+#if PERISCOPE_WITH_X11
+    if (display) {
+      while (XPending(display) > 0) {
+        XEvent ev;
+        XNextEvent(display, &ev);
+        if (ev.type != KeyPress) continue;
+        const core::TimestampNs now = core::Clock::nowNs();
+        if (XLookupKeysym(&ev.xkey, 0) == XK_space) on_stop(now, EstopSource::kWindowKey);
+      }
+    }
+#endif
+    if (sock_index >= 0 && (fds[static_cast<std::size_t>(sock_index)].revents & POLLIN)) {
+      std::array<char, 64> buf{};
+      ssize_t got;
+      while ((got = ::recv(sock.get(), buf.data(), buf.size(), 0)) >= 0) {
+        const core::TimestampNs now = core::Clock::nowNs();
+        // Any datagram stops: a stop request needs no parsing to be acted on.
+        on_stop(now, EstopSource::kControlSocket);
+      }
+    }
+    if (js_index >= 0) {
+      const short re = fds[static_cast<std::size_t>(js_index)].revents;
+      if (re & POLLIN) {
+        js_event e{};
+        while (::read(joystick.get(), &e, sizeof(e)) == static_cast<ssize_t>(sizeof(e))) {
+          const bool button = (e.type & ~JS_EVENT_INIT) == JS_EVENT_BUTTON;
+          if (button && (e.type & JS_EVENT_INIT) == 0 && e.value == 1 &&
+              e.number == options.joystick_button) {
+            on_stop(core::Clock::nowNs(), EstopSource::kJoystick);
+          }
+        }
+      } else if (re & (POLLHUP | POLLERR)) {
+        spdlog::error("e-stop joystick {} went away: only the key and `periscope estop` stop now",
+                      options.joystick_device);
+        joystick = Fd();
+      }
+    }
+  }
+}
+
+std::string defaultEstopSocketPath() {
+  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir)
+    return std::string(dir) + "/periscope-estop.sock";
+  return "/tmp/periscope-estop-" + std::to_string(::getuid()) + ".sock";
+}
+
+core::Status sendEstop(const std::string& socket_path) {
+  auto sa = unixAddress(socket_path);
+  if (!sa) return sa.error();
+  Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  if (s.get() < 0) return osError("e-stop socket");
+  const ssize_t n = ::sendto(s.get(), kEstopMessage, sizeof(kEstopMessage) - 1, 0,
+                             reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa));
+  if (n != static_cast<ssize_t>(sizeof(kEstopMessage) - 1))
+    return osError("e-stop: no periscope run listening on " + socket_path);
+  return {};
+}
+
+}  // namespace periscope::app::run

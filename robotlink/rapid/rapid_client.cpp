@@ -1,0 +1,313 @@
+// robotlink/rapid/rapid_client.cpp — RAPID-socket session: seq, one in flight, timeouts.
+#include "robotlink/rapid_client.h"
+
+#include <pthread.h>
+#include <spdlog/spdlog.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "core/latest_value.h"
+#include "core/realtime_thread.h"
+#include "robotlink/rapid/tcp_link.h"
+#include "robotlink/robot_telemetry.h"
+
+namespace periscope::robotlink {
+
+struct TargetSlot {
+  RapidCommand command;  // seq unused here; kind kPose or kHold
+  std::uint64_t generation = 0;
+};
+
+struct RapidClient::Impl {
+  RapidClientOptions options;
+  core::TelemetryStream* commands = nullptr;
+  // The newest target or hold, from any thread. Held only to copy the slot, never across I/O.
+  std::mutex target_mutex;
+  TargetSlot target;
+  std::uint64_t generation = 0;
+  // An eventfd the producers signal after each new target or hold, so the idle client thread
+  // sends at once instead of on its next poll timeout. Owned here; closed in the destructor.
+  int wake_fd = -1;
+  std::atomic<bool> stop{false};
+  mutable std::mutex stats_mutex;  // stats only; never taken by the producer
+  RapidClientStats stats;
+  std::thread thread;
+
+  ~Impl() {
+    if (wake_fd >= 0) ::close(wake_fd);
+  }
+  void run();
+  void wake() const {
+    const std::uint64_t one = 1;
+    // A full counter (never in practice) still leaves the fd readable: nothing is lost.
+    [[maybe_unused]] const auto n = ::write(wake_fd, &one, sizeof(one));
+  }
+  bool sleepInterruptible(int ms) {
+    const core::TimestampNs until = core::Clock::nowNs() + ms * core::kNsPerMs;
+    while (!stop.load(std::memory_order_relaxed)) {
+      const core::TimestampNs now = core::Clock::nowNs();
+      if (now >= until) return true;
+      core::Clock::sleepUntilNs(std::min(until, now + 5 * core::kNsPerMs));
+    }
+    return false;
+  }
+  template <class F>
+  void updateStats(F&& f) {
+    std::lock_guard lock(stats_mutex);
+    f(stats);
+  }
+};
+
+RapidClient::RapidClient(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+core::Result<std::unique_ptr<RapidClient>> RapidClient::start(const RapidClientOptions& options,
+                                                              core::TelemetryStream* commands) {
+  if (options.port < 1 || options.port > 65535)
+    return core::Error{"robot RAPID port " + std::to_string(options.port) + " is not 1..65535"};
+  if (options.reply_timeout_ms < 1 || options.connect_timeout_ms < 1)
+    return core::Error{"robot RAPID timeouts must be at least 1 ms"};
+  if (commands && commands->columnCount() != CommandRecord::kColumns.size())
+    return core::Error{"commands telemetry stream has the wrong columns"};
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->commands = commands;
+  impl->wake_fd = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (impl->wake_fd < 0)
+    return core::Error{std::string("robot link: eventfd: ") + std::strerror(errno)};
+  Impl* raw = impl.get();
+  impl->thread = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<RapidClient>(new RapidClient(std::move(impl)));
+}
+
+RapidClient::~RapidClient() {
+  impl_->stop.store(true);
+  impl_->wake();
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+core::Status RapidClient::setTarget(const core::Pose& T_base_tool) {
+  const auto& p = T_base_tool.position_mm;
+  const auto& q = T_base_tool.orientation;
+  if (!p.allFinite() || !q.coeffs().allFinite())
+    return core::Error{"robot target has a NaN or infinite value"};
+  if (std::abs(q.norm() - 1.0) > kRapidQuaternionNormTolerance)
+    return core::Error{"robot target orientation is not a unit quaternion"};
+  if (!insideWorkspace(p, impl_->options.workspace))
+    return core::Error{"robot target is outside the workspace box"};
+  TargetSlot slot;
+  slot.command.kind = RapidCommand::Kind::kPose;
+  slot.command.position_mm = p;
+  slot.command.orientation = q.normalized();
+  {
+    std::lock_guard lock(impl_->target_mutex);
+    slot.generation = ++impl_->generation;
+    impl_->target = slot;
+  }
+  impl_->wake();
+  return {};
+}
+
+void RapidClient::requestHold() {
+  TargetSlot slot;
+  slot.command.kind = RapidCommand::Kind::kHold;
+  {
+    std::lock_guard lock(impl_->target_mutex);
+    slot.generation = ++impl_->generation;
+    impl_->target = slot;
+  }
+  impl_->wake();
+}
+
+RapidClientStats RapidClient::stats() const {
+  std::lock_guard lock(impl_->stats_mutex);
+  return impl_->stats;
+}
+
+void RapidClient::Impl::run() {
+  pthread_setname_np(pthread_self(), "rapid-client");
+  // A hold requested on a busy machine must not wait behind whole scheduler slices.
+  if (const auto why = core::requestRealtimePriority(options.realtime_priority); !why.empty()) {
+    spdlog::warn(
+        "robot link: no real-time priority for the RAPID client thread ({}); running at normal "
+        "priority (give the process CAP_SYS_NICE or an rtprio limit, or set "
+        "robot.rapid_realtime_priority = 0)",
+        why);
+  }
+  tcp::Socket sock;
+  tcp::LineReader reader;
+  int backoff_ms = options.backoff_min_ms;
+  std::uint32_t seq = 0;
+  TargetSlot newest;                  // newest target seen by this thread
+  std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
+  core::TimestampNs last_send_ns = 0;
+  const auto pushRecord = [this](const CommandRecord& r) {
+    if (commands) commands->pushRecord(r);
+  };
+
+  while (!stop.load(std::memory_order_relaxed)) {
+    if (!sock.valid()) {
+      auto c = tcp::connect(options.address, options.port, options.connect_timeout_ms);
+      if (!c) {
+        // The first failure of a kind is a warning with the OS's reason; repeats are debug.
+        bool first_of_kind = false;
+        updateStats([&](RapidClientStats& s) {
+          ++s.connect_failures;
+          ++s.retries;
+          first_of_kind = s.last_error != c.error().message;
+          s.last_error = c.error().message;
+        });
+        if (first_of_kind) {
+          spdlog::warn("robot link: {}; retrying every {}..{} ms", c.error().message,
+                       options.backoff_min_ms, options.backoff_max_ms);
+        } else {
+          spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
+        }
+        if (!sleepInterruptible(backoff_ms)) break;
+        backoff_ms = std::min(backoff_ms * 2, options.backoff_max_ms);
+        continue;
+      }
+      sock = std::move(*c);
+      reader.reset();
+      backoff_ms = options.backoff_min_ms;
+      sent_generation = 0;  // resend the newest target on the new connection
+      updateStats([](RapidClientStats& s) {
+        ++s.connects;
+        s.connected = true;
+        s.retries = 0;
+        s.last_error.clear();
+      });
+      spdlog::info("robot link: connected to {}:{}", options.address, options.port);
+    }
+
+    {
+      std::lock_guard lock(target_mutex);
+      newest = target;
+    }
+    const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
+    // The send-rate limit paces targets only: a hold goes out at once, or a stop that follows a
+    // target closely would wait up to a whole period.
+    const core::TimestampNs next_send_ns =
+        last_send_ns + options.min_send_period_ms * core::kNsPerMs;
+    const core::TimestampNs now_ns = core::Clock::nowNs();
+    const bool rate_limited =
+        newest.command.kind != RapidCommand::Kind::kHold && now_ns < next_send_ns;
+    if (!have_new || rate_limited) {
+      // Idle: watch the socket so a closed link is noticed; a new target or hold wakes the
+      // wait at once, a paced target when its period is over.
+      const int wait_ms =
+          rate_limited
+              ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)
+              : 20;
+      const auto ev = reader.next(sock, wait_ms, wake_fd);
+      if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
+        spdlog::warn("robot link: controller closed the connection");
+        sock.close();
+        updateStats([](RapidClientStats& s) {
+          s.connected = false;
+          s.last_error = "controller closed the connection";
+        });
+      }
+      continue;
+    }
+
+    RapidCommand cmd = newest.command;
+    seq = (seq + 1) % kRapidSeqModulo;
+    cmd.seq = seq;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(cmd, buf);
+    CommandRecord record;
+    record.seq_index = seq;
+    record.send_ns = core::Clock::nowNs();
+    last_send_ns = record.send_ns;
+    if (auto st = tcp::sendAll(sock, std::string_view(buf.data(), len)); !st) {
+      spdlog::warn("robot link: {}", st.error().message);
+      sock.close();
+      updateStats([](RapidClientStats& s) { s.connected = false; });
+      continue;
+    }
+    sent_generation = newest.generation;
+    const bool is_hold = cmd.kind == RapidCommand::Kind::kHold;
+    updateStats([&](RapidClientStats& s) {
+      ++s.sent;
+      if (is_hold) ++s.holds_sent;
+    });
+
+    // One message in flight: wait for its reply (skipping stale replies to older seqs).
+    const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
+    bool answered = false;
+    while (!answered && !stop.load(std::memory_order_relaxed)) {
+      // Wait in slices of at most 20 ms so that a stop request is seen promptly.
+      const auto left_ms = static_cast<int>((deadline - core::Clock::nowNs()) / core::kNsPerMs);
+      const auto ev = reader.next(sock, std::clamp(left_ms, 0, 20));
+      if (ev == tcp::LineReader::Event::kTimeout && left_ms > 20) continue;
+      if (ev != tcp::LineReader::Event::kLine) {
+        if (ev == tcp::LineReader::Event::kTimeout) {
+          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting", seq,
+                       options.reply_timeout_ms);
+          updateStats([](RapidClientStats& s) { ++s.reply_timeouts; });
+        } else {
+          spdlog::warn("robot link: connection lost while waiting for seq {}", seq);
+        }
+        record.robot_state_code = kNoReplyStateCode;
+        pushRecord(record);
+        sock.close();
+        updateStats([](RapidClientStats& s) { s.connected = false; });
+        break;
+      }
+      const auto reply = decodeReply(reader.line());
+      if (!reply.ok()) {
+        spdlog::warn("robot link: bad reply ({})", toError(reply.error).message);
+        continue;
+      }
+      // A reject of a damaged message may not be able to name its seq; with one message in
+      // flight it can only be about that one.
+      const bool damaged = reply.value.kind == RapidReply::Kind::kReject &&
+                           rapidRejectMeansDamaged(reply.value.reason);
+      if (reply.value.seq != seq && !damaged) continue;  // an answer to an older command
+      answered = true;
+      record.reply_ns = core::Clock::nowNs();
+      record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
+      if (reply.value.kind == RapidReply::Kind::kAck) {
+        record.robot_state_code = reply.value.state_code;
+        updateStats([&](RapidClientStats& s) {
+          ++s.acked;
+          s.last_state_code = reply.value.state_code;
+          s.last_acked_seq = seq;
+        });
+      } else {
+        record.robot_state_code = -static_cast<int>(reply.value.reason);
+        spdlog::warn("robot link: controller rejected seq {}: {}", seq,
+                     rejectReasonToken(reply.value.reason));
+        updateStats([&](RapidClientStats& s) {
+          ++s.rejected;
+          s.last_reject = reply.value.reason;
+        });
+        // Damaged on the way (framing, checksum): send the newest target again at once rather
+        // than wait for a timeout. A target the controller refused on its merits is not resent.
+        if (damaged) {
+          sent_generation = 0;
+          updateStats([](RapidClientStats& s) { ++s.resent; });
+        }
+      }
+      pushRecord(record);
+    }
+  }
+
+  if (sock.valid()) {
+    RapidCommand hold;
+    hold.kind = RapidCommand::Kind::kHold;
+    hold.seq = (seq + 1) % kRapidSeqModulo;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(hold, buf);
+    (void)tcp::sendAll(sock, std::string_view(buf.data(), len));
+  }
+}
+
+}  // namespace periscope::robotlink

@@ -1,0 +1,116 @@
+// tracking/pose_predictor.h — extrapolates the head pose to hide the loop's delay.
+//
+// Two orientation models (`[prediction] model`, docs/prediction.md has the measurements):
+//  - kalman (default): a blend of three predictions, each weighted by how well it predicted
+//    the samples that have since arrived (mean squared error over `blend_window_ms`, scored at
+//    a short and a long horizon, interpolated in between):
+//      * a smooth Kalman filter on orientation with angular velocity and acceleration states
+//        driven by white jerk (innovation-adaptive), extrapolated as an oscillation at the
+//        motion's recent frequency;
+//      * the same filter with a much larger jerk density, which tracks tremor and turn onsets;
+//      * constant velocity from a plain 10 ms finite difference (the naive baseline).
+//    A gyro's angular velocity, when the source gives one, is fused into both filters.
+//  - constant_velocity: constant angular velocity (optionally acceleration) from a first-order
+//    low-pass of sample differences with time constant `smoothing_ms`.
+// Both apply rotations in the world frame: q(t+h) = exp(θ(h)) · q(t). Position: constant
+// velocity, low-passed with `smoothing_ms`. Irregular sample spacing is handled. One thread;
+// value type; allocates only when constructed.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "core/pose.h"
+#include "tracking/tracking_config.h"
+
+namespace periscope::tracking {
+
+class PosePredictor {
+ public:
+  explicit PosePredictor(const PredictionConfig& config);
+
+  // Samples must come in increasing time; a repeat or an older one is ignored (returns false).
+  bool addSample(const core::Pose& sample);
+  // The same with a measured world-frame angular velocity (a gyro), rad/s.
+  bool addSample(const core::Pose& sample, const Eigen::Vector3d& gyro_rad_s);
+  void reset();
+
+  // The pose at `target_ns` extrapolated from the newest sample; nullopt before any sample.
+  std::optional<core::Pose> predictAt(core::TimestampNs target_ns) const;
+  // At the newest sample's time plus the configured horizon.
+  std::optional<core::Pose> predict() const;
+
+  Eigen::Vector3d angularVelocityRadS() const;  // world frame
+  core::DurationNs horizonNs() const { return horizon_ns_; }
+
+ private:
+  // One Kalman filter on (orientation, ω, α) per axis; the three axes share one covariance
+  // because the noise is the same on each.
+  struct KalmanTrack {
+    Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // filtered
+    Eigen::Vector3d omega_rad_s = Eigen::Vector3d::Zero();
+    Eigen::Vector3d alpha_rad_s2 = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    double jerk_density_rad2_s5 = 0.0;
+    double innovation_ratio = 1.0;  // recent innovations over what the covariance expects
+    double omega_power = 0.0, alpha_power = 0.0;  // recent mean |ω|², |α|²
+  };
+  // The models the prediction blends: the Kalman tracks (harmonic extrapolation), the plain
+  // finite difference, and the smooth track at constant velocity.
+  static constexpr std::size_t kTracks = 2;
+  static constexpr std::size_t kFiniteDifference = kTracks;
+  static constexpr std::size_t kSmoothVelocity = kTracks + 1;
+  static constexpr std::size_t kModels = kTracks + 2;
+  // A prediction each model made one scoring horizon ago, waiting for the sample that scores it.
+  struct PendingPrediction {
+    core::TimestampNs target_ns = 0;
+    std::array<Eigen::Quaterniond, kModels> orientation;
+  };
+  // Each model's recent mean squared error at one horizon, and the weights that follow.
+  struct HorizonScore {
+    core::DurationNs horizon_ns = 0;
+    std::vector<PendingPrediction> pending;  // a ring; sized once, never grown
+    std::size_t begin = 0, end = 0;
+    core::DurationNs min_spacing_ns = 0;   // between the targets of two stored predictions
+    core::TimestampNs last_target_ns = 0;  // of the newest one
+    std::array<double, kModels> error_sq{};
+    std::array<double, kModels> weight{};
+  };
+
+  bool add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
+  void startTrack(KalmanTrack& k, const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
+  void kalmanStep(KalmanTrack& k, const core::Pose& sample, double dt_s,
+                  const Eigen::Vector3d* gyro_rad_s) const;
+  Eigen::Vector3d trackRotation(const KalmanTrack& k, double horizon_s) const;
+  Eigen::Quaterniond modelOrientation(std::size_t model, double horizon_s) const;
+  void updateNoiseEstimate(const core::Pose& sample);
+  void updateFiniteDifference(const core::Pose& sample);
+  void scoreModels(HorizonScore& score, const core::Pose& sample);
+  std::array<double, kModels> weightsAt(double horizon_s) const;
+
+  PredictionConfig config_;
+  core::DurationNs horizon_ns_;
+  bool kalman_;
+  std::size_t tracks_;  // Kalman tracks in use (1 without a fast track)
+  bool blend_;          // more than one model, weighted by recent error
+  std::array<bool, kModels> model_used_{};
+  double tau_s_;
+  std::optional<core::Pose> last_;
+  int samples_ = 0;
+  std::array<KalmanTrack, kTracks> track_{};
+  Eigen::Vector3d omega_rad_s_ = Eigen::Vector3d::Zero();  // constant_velocity
+  Eigen::Vector3d alpha_rad_s2_ = Eigen::Vector3d::Zero();
+  // The finite difference over the last `finite_difference_ms` (the naive predictor's).
+  std::array<core::Pose, 64> recent_{};
+  std::size_t recent_count_ = 0;
+  Eigen::Vector3d omega_fd_rad_s_ = Eigen::Vector3d::Zero();
+  // Blending: the models scored at a short and a long horizon; in between, weights interpolate.
+  std::array<HorizonScore, 2> scores_;
+  std::array<core::Pose, 4> history_{};  // the newest samples, for the noise estimate
+  std::size_t history_count_ = 0;
+  double noise_rad_, noise_var_sum_;  // sensor noise per axis (estimated unless configured)
+  Eigen::Vector3d velocity_mm_s_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace periscope::tracking

@@ -1,0 +1,83 @@
+// tracking/tracking_config.h — the [pose], [prediction] and [mapping] sections.
+//
+// Values are range-checked once by the binders; the code behind them assumes they are valid.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "core/config.h"
+
+namespace periscope::tracking {
+
+struct PoseConfig {
+  std::string source = "synthetic";  // openhmd, log, synthetic, openxr
+  // openhmd: a device whose product name contains `openhmd_device_name`, else by index; index
+  // -1 (the default) picks the first headset: HMD class, not a Null or External device.
+  int openhmd_device_index = -1;
+  std::string openhmd_device_name;  // e.g. "HMD Null Device", "Rift (DK2)"; empty: by index
+  // The automatic pick found no headset: run on the synthetic head (saying so) instead of
+  // failing. `periscope run --pose openhmd` turns it off.
+  bool openhmd_fallback = true;
+  // log: file to replay (Periscope CSV or the thesis's "t x y z q1 q2 q3 q4" format).
+  std::string log_file;
+  std::string log_mode = "realtime";  // realtime: follows the clock; stepped: log_step_ms/read
+  double log_step_ms = 10.0;
+  bool log_loop = false;  // restart at the end instead of holding the last pose
+  // synthetic
+  std::int64_t synthetic_seed = 1;
+  bool synthetic_fast_segments = true;  // quick turns, peak up to synthetic_peak_speed_deg_s
+  double synthetic_peak_speed_deg_s = 600.0;
+  bool synthetic_dropouts = false;    // seeded tracking dropouts (no fresh sample)
+  double synthetic_noise_deg = 0.01;  // white orientation noise per sample, 1 sigma
+  double synthetic_rate_hz = 500.0;   // sensor sample rate the generator imitates
+};
+void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c);
+
+// Defaults are the measured best on the head-motion corpus (docs/prediction.md).
+struct PredictionConfig {
+  double horizon_ms = 40.0;       // the thesis's best setting (§6.6)
+  bool use_acceleration = false;  // constant_velocity: constant angular acceleration as well
+  double smoothing_ms = 8.0;      // constant_velocity: velocity filter; both: position velocity
+  std::string model = "kalman";   // kalman, constant_velocity
+  // kalman
+  double measurement_noise_deg = 0.0;   // orientation noise per axis, 1 sigma; 0: estimated
+  double jerk_density_deg2_s5 = 3.0e5;  // spectral density of the model's white jerk
+  double innovation_gain = 2.0;         // it grows by (recent innovation / expected)^this, if > 1
+  double innovation_window_ms = 60.0;   // over which that ratio is averaged
+  double jerk_speed_scale_deg_s = 0.0;  // and by (1 + (speed / this)²); 0: not with speed
+  bool harmonic = true;                 // extrapolate as an oscillation at the recent frequency
+  double frequency_window_ms = 150.0;   // over which that frequency is estimated
+  double acceleration_decay_ms = 60.0;  // not harmonic: acceleration fades; 0: not used
+  // blending: a second, fast-tracking filter and the finite difference, weighted by how well
+  // each predicted the last `blend_window_ms` of samples
+  double fast_jerk_density_deg2_s5 = 3.0e7;  // the second filter's jerk; 0: one filter only
+  bool blend_finite_difference = true;       // the naive 10 ms difference is a candidate too
+  double finite_difference_ms = 10.0;        // its window
+  bool blend_smooth_velocity = false;        // the smooth filter at constant velocity too
+  double blend_window_ms = 50.0;             // over which each model's error is averaged
+  double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
+  // where errors are measured: a short and a long horizon, weights interpolated in between
+  std::array<double, 2> blend_horizons_ms{20.0, 80.0};
+  bool use_gyro = true;           // fuse a source's angular velocity when it gives one
+  double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
+};
+void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
+
+struct MappingConfig {
+  double translation_scale = 1.0;  // robot mm per head mm
+  bool follow_translation = true;
+  bool follow_rotation = true;
+  // Home joints the camera starts at and recentring maps the head to (thesis `Setup`).
+  std::array<double, 6> home_joints_deg{0, 0, 0, 0, -80, -180};
+  // T_flange_camera: the camera's optical centre in tool0 (mm) and its axes (Z-Y-X Euler,
+  // degrees). The camera frame has the HMD's axes: x right, y up, z back (looks along −z).
+  // Defaults: the camera looks along −x of tool0, up along tool0 z (docs/frames.md).
+  std::array<double, 3> camera_offset_mm{0, 0, 50};
+  std::array<double, 3> camera_euler_zyx_deg{90, 0, 90};  // yaw, pitch, roll
+};
+void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c);
+
+
+}  // namespace periscope::tracking
