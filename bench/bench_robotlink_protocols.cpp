@@ -1,7 +1,7 @@
 // bench/bench_robotlink_protocols.cpp — RAPID/EGM codec cost, pose -> bytes on the wire, and the
 // EGM reply time per robot message at 250 Hz (goal: p99 <= 1 ms on loopback, no missed cycle).
 //
-// The 250 Hz run lasts PERISCOPE_EGM_BENCH_S seconds (default 10; the figure is 60):
+// The 250 Hz run lasts PERISCOPE_EGM_BENCH_S seconds (default 10; the goal is judged on 60):
 //   PERISCOPE_EGM_BENCH_S=60 ./build/bench/bench_robotlink_protocols --benchmark_filter=Egm250Hz
 #include <benchmark/benchmark.h>
 

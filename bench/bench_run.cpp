@@ -1,9 +1,9 @@
-// bench/bench_run.cpp — the goals of `periscope run` (issue 8) measured on the simulated cell:
+// bench/bench_run.cpp — the goals of `periscope run` (docs/benchmarks.md) on the simulated cell:
 // τ head yaw -> yaw of the displayed view with reprojection + prediction on vs off (MoveL
 // timing), the EGM arm's tracking delay, and the software-added latency (mailbox -> swap).
 //
 // Each benchmark is one headless run (Iterations(1)); the figures are its JSON counters, the
-// goals beside them (goal_* counters) so a reader of the JSON can compare without the issue.
+// goals beside them (goal_* counters) so a reader of the JSON can compare without the docs.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -19,10 +19,10 @@
 #include "analysis/run_analysis.h"
 #include "app/src/app_config.h"
 #include "app/src/run/run_session.h"
-#include "simcell/virtual_camera_source.h"
+#include "renderer/headless_context.h"
 #include "simcell/gl_virtual_camera.h"
 #include "simcell/virtual_camera.h"
-#include "renderer/headless_context.h"
+#include "simcell/virtual_camera_source.h"
 #include "tracking/head_mapping.h"
 
 namespace {
@@ -294,7 +294,7 @@ void BM_CellRender(benchmark::State& state) {
   // PERISCOPE_SHADER_DIR: try shader edits without rebuilding.
   const char* shader_dir = std::getenv("PERISCOPE_SHADER_DIR");
   auto cam = simcell::GlVirtualCamera::create(cal, simcell::defaultCellScene(),
-                                               shader_dir ? shader_dir : "");
+                                              shader_dir ? shader_dir : "");
   if (!cam) {
     state.SkipWithError(cam.error().message.c_str());
     return;

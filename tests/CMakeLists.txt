@@ -38,6 +38,18 @@ function(periscope_test name)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_file}")
 endfunction()
 
+# The tree checks (scripts/check_*.py; docs/architecture.md, "Checks"): layout, part boundaries,
+# function length and comments, on the source tree, and the checks' own tests.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+foreach(check layout boundaries function_length comments)
+  add_test(NAME check_${check}
+           COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_${check}.py
+                   --root ${PROJECT_SOURCE_DIR})
+  set_tests_properties(check_${check} PROPERTIES LABELS unit TIMEOUT 60)
+endforeach()
+add_test(NAME check_scripts COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/test_checks.py)
+set_tests_properties(check_scripts PROPERTIES LABELS unit TIMEOUT 120)
+
 # A child process for the signal-stop telemetry test.
 add_executable(telemetry_signal_child telemetry_signal_child.cpp)
 target_link_libraries(telemetry_signal_child PRIVATE periscope::core)
@@ -61,7 +73,7 @@ periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::track
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
 
-# IRC5 protocols, the virtual controller and the fault cases (robotlink2).
+# IRC5 protocols, the virtual controller and the fault cases.
 periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope_robotlink_egm_proto LABELS integration)
 target_link_libraries(test_robotlink_protocols PRIVATE periscope::robotlink_internals)

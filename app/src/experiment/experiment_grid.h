@@ -43,7 +43,7 @@ struct ExperimentRow {
   double psi_view = 0;                         // head vs displayed view, Σ roll, pitch, yaw
   std::optional<double> tau_head_robot_ms;     // median of the reliable axes
   std::optional<double> tau_head_view_ms;      // head vs displayed view, roll/pitch/yaw
-  std::optional<double> tau_head_view_yaw_ms;  // yaw only (the issue-8 goal)
+  std::optional<double> tau_head_view_yaw_ms;  // yaw only (the τ goal, docs/benchmarks.md)
   double mtp_p50_ms = 0, mtp_p99_ms = 0;       // motion-to-photon (head sample -> swap)
   double g2g_p50_ms = 0;                       // glass-to-glass (capture -> swap)
   std::string note;                            // what was missing, if anything

@@ -1,0 +1,290 @@
+#!/usr/bin/env python3
+"""scripts/test_checks.py — the tree checks (check_layout, check_boundaries,
+check_function_length, check_comments) fail on small trees that break their rule, and pass on
+one that keeps it (the test suite runs them on the real tree as check_* tests).
+
+usage: scripts/test_checks.py [-v]
+"""
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from checks.functions import functions  # noqa: E402
+from checks.source_tree import split_cxx  # noqa: E402
+
+ROOT_CMAKE = "foreach(part core capture app)\n  add_subdirectory(${part})\nendforeach()\n"
+CLEAN = {
+    "CMakeLists.txt": ROOT_CMAKE,
+    "core/CMakeLists.txt": "add_library(periscope_core STATIC src/clock.cpp)\n",
+    "core/include/core/clock.h": "// clock\n#pragma once\n",
+    "core/src/clock.cpp": '#include "core/clock.h"\n',
+    "capture/CMakeLists.txt": ("add_library(periscope_capture STATIC uvc/uvc.cpp)\n"
+                               "target_link_libraries(periscope_capture PUBLIC periscope::core)\n"),
+    "capture/include/capture/source.h": '#include "core/clock.h"\n',
+    "capture/src/threaded.h": "#pragma once\n",
+    "capture/uvc/uvc.h": "#pragma once\n",
+    "capture/uvc/uvc.cpp": '#include "capture/uvc/uvc.h"\n#include "capture/src/threaded.h"\n',
+    "app/CMakeLists.txt": ("add_library(periscope_app_lib STATIC src/run.cpp)\n"
+                           "target_link_libraries(periscope_app_lib PUBLIC periscope::capture)\n"),
+    "app/src/run.h": "#pragma once\n",
+    "app/src/run.cpp": '#include "app/src/run.h"\n#include "capture/source.h"\n',
+}
+
+
+def body(lines):
+    return "void f() {\n" + "  x();\n" * (lines - 2) + "}\n"
+
+
+class Tree:
+    def __init__(self, extra=None, remove=()):
+        self.dir = tempfile.TemporaryDirectory(prefix="periscope-checks-")
+        unittest.addModuleCleanup(self.dir.cleanup)
+        self.root = self.dir.name
+        content = dict(CLEAN)
+        content.update(extra or {})
+        for rel in remove:
+            del content[rel]
+        for rel, text in content.items():
+            path = os.path.join(self.root, rel)
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(text)
+
+    def run(self, script, *args):
+        proc = subprocess.run([sys.executable, os.path.join(HERE, script), "--root", self.root,
+                               *args], capture_output=True, text=True)
+        return proc.returncode, proc.stdout + proc.stderr
+
+    def write(self, rel, text):
+        path = os.path.join(self.root, rel)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        return path
+
+
+class LayoutTest(unittest.TestCase):
+    def test_clean_tree_passes(self):
+        self.assertEqual(Tree().run("check_layout.py")[0], 0)
+
+    def test_misplaced_headers_fail(self):
+        cases = {
+            "capture/stray.h": "at the root of capture/",
+            "capture/include/other.h": "belongs under capture/include/capture/",
+            "capture/notes/plan.h": "no backend folder",
+            "bench/bench_support.h": "'bench/' is not a part",
+        }
+        for rel, why in cases.items():
+            with self.subTest(rel=rel):
+                rc, out = Tree({rel: "#pragma once\n"}).run("check_layout.py")
+                self.assertEqual(rc, 1, out)
+                self.assertIn(rel, out)
+                self.assertIn(why, out)
+
+    def test_tests_folder_is_free(self):
+        self.assertEqual(Tree({"tests/support.h": ""}).run("check_layout.py")[0], 0)
+
+
+class BoundariesTest(unittest.TestCase):
+    def test_clean_tree_passes(self):
+        rc, out = Tree().run("check_boundaries.py")
+        self.assertEqual(rc, 0, out)
+
+    def test_graph_follows_cmake_links(self):
+        rc, out = Tree().run("check_boundaries.py", "--graph")
+        self.assertIn("app: capture core", out)
+        self.assertIn("core: -", out)
+
+    def test_sibling_internal_header_fails(self):
+        rc, out = Tree({"app/src/run.cpp": '#include "capture/src/threaded.h"\n'}).run(
+            "check_boundaries.py")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("an internal header of capture", out)
+
+    def test_backend_header_of_sibling_fails(self):
+        rc, out = Tree({"app/src/run.cpp": '#include "capture/uvc/uvc.h"\n'}).run(
+            "check_boundaries.py")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("an internal header of capture", out)
+
+    def test_unlinked_part_fails(self):
+        rc, out = Tree({"core/src/clock.cpp": '#include "capture/source.h"\n'}).run(
+            "check_boundaries.py")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("core does not link periscope::capture", out)
+
+    def test_commented_include_is_ignored(self):
+        text = '/*\n#include "capture/src/threaded.h"\n*/\n// #include "capture/uvc/uvc.h"\n'
+        rc, out = Tree({"app/src/run.cpp": text}).run("check_boundaries.py")
+        self.assertEqual(rc, 0, out)
+
+    def test_missing_public_header_fails(self):
+        rc, out = Tree({"app/src/run.cpp": '#include "capture/nothing.h"\n'}).run(
+            "check_boundaries.py")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("capture has no such public header", out)
+
+    def test_only_app_wires_siblings(self):
+        extra = {
+            "CMakeLists.txt": "foreach(part core capture audio net app)\nendforeach()\n",
+            "audio/CMakeLists.txt": "target_link_libraries(periscope_audio PUBLIC periscope::core)\n",
+            "audio/include/audio/chain.h": "#pragma once\n",
+            "net/CMakeLists.txt": ("target_link_libraries(periscope_net PUBLIC periscope::capture"
+                                   "\n  PRIVATE periscope::audio)\n"),
+            "net/src/send.cpp": '#include "capture/source.h"\n#include "audio/chain.h"\n',
+        }
+        rc, out = Tree(extra).run("check_boundaries.py")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("only app/ wires sibling parts together", out)
+
+
+class FunctionLengthTest(unittest.TestCase):
+    def setUp(self):
+        self.tree = Tree({"core/src/long.cpp": "// long\n" + body(130)})
+        self.allow = self.tree.write("allow.txt", "# none\n")
+
+    def run_check(self, allow_text=None):
+        if allow_text is not None:
+            self.tree.write("allow.txt", allow_text)
+        return self.tree.run("check_function_length.py", "--allow", self.allow)
+
+    def test_new_long_function_fails(self):
+        rc, out = self.run_check()
+        self.assertEqual(rc, 1, out)
+        self.assertIn("core/src/long.cpp:2: f is 130 lines, over the limit of 120", out)
+
+    def test_allowed_at_its_length_passes(self):
+        rc, out = self.run_check("core/src/long.cpp f 130\n")
+        self.assertEqual(rc, 0, out)
+
+    def test_grown_function_fails(self):
+        rc, out = self.run_check("core/src/long.cpp f 125\n")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("longer than the 125", out)
+
+    def test_split_function_asks_for_its_entry_to_go(self):
+        self.tree.write("core/src/long.cpp", body(60))
+        rc, out = self.run_check("core/src/long.cpp f 130\n")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("delete its line", out)
+
+    def test_vanished_function_asks_for_its_entry_to_go(self):
+        rc, out = self.run_check("core/src/long.cpp f 130\ncore/src/long.cpp gone 200\n")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("no function gone any more", out)
+
+    def test_lower_limit_holds(self):
+        self.tree.write("core/src/long.cpp", body(101))
+        rc, out = self.run_check("limit core/src/long.cpp f 100\n")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("over the limit of 100", out)
+
+    def test_tests_folder_is_free(self):
+        self.tree.write("core/src/long.cpp", body(10))
+        os.makedirs(os.path.join(self.tree.root, "tests"))
+        self.tree.write("tests/test_long.cpp", body(300))
+        self.assertEqual(self.run_check()[0], 0)
+
+    def test_malformed_allow_list_is_named(self):
+        rc, out = self.run_check("core/src/long.cpp f many\n")
+        self.assertNotEqual(rc, 0)
+        self.assertIn("allow.txt:1", out)
+
+
+class FunctionFinderTest(unittest.TestCase):
+    def test_lengths_and_names(self):
+        text = textwrap.dedent("""\
+            // a { brace in a comment
+            #define OPEN {
+            namespace a {
+            const int kTable[] = {1, 2, {3}};
+            struct S {
+              S() : a_{1}, b_(2) {
+                int x = 1'000;
+              }
+              int f() const noexcept { return '{'; }
+              bool operator<(const S& o) const { return a_ < o.a_; }
+              int a_, b_;
+            };
+            auto lambda = [](int x) {
+              return x;
+            };
+            template <typename T, int N = 3>
+            T g(T t) {
+              if (t) {
+                const char* s = R"x( } " )x";
+              }
+              return t;
+            }
+            auto Foo::Bar::run() -> core::Result<int> {
+              for (;;) {
+              }
+            }
+            }  // namespace a
+            """)
+        found = [(f.name, f.first_line, f.lines) for f in functions(text)]
+        self.assertEqual(found, [("S", 6, 3), ("f", 9, 1), ("operator<", 10, 1),
+                                 ("lambda", 13, 3), ("g", 17, 6), ("Foo::Bar::run", 23, 4)])
+
+    def test_unbalanced_braces_are_reported(self):
+        with self.assertRaises(ValueError):
+            functions("void f() {\n")
+
+    def test_split_keeps_comments_apart(self):
+        code, comments = split_cxx('int a = 1; // x "y"\nconst char* s = "// no";\n')
+        self.assertNotIn("x", code)
+        self.assertIn('x "y"', comments)
+        self.assertNotIn("no", comments)
+
+
+class CommentsTest(unittest.TestCase):
+    def setUp(self):
+        self.tree = Tree()
+        self.allow = self.tree.write("allow.txt", "# none\n")
+
+    def run_check(self, allow_text=None):
+        if allow_text is not None:
+            self.tree.write("allow.txt", allow_text)
+        return self.tree.run("check_comments.py", "--allow", self.allow)
+
+    def test_clean_tree_passes(self):
+        rc, out = self.run_check()
+        self.assertEqual(rc, 0, out)
+
+    def test_references_fail(self):
+        cases = {
+            "core/src/clock.cpp": "// the fix from issue 12 holds\n",
+            "core/include/core/clock.h": "/* see (#19)\n */\n",
+            "capture/uvc/uvc.cpp": "int x;  // as on robotlink2\n",
+            "capture/CMakeLists.txt": "# round 3 left this\n",
+            "app/src/tool.py": "x = 1  # the issue's figure\n",
+        }
+        for rel, text in cases.items():
+            with self.subTest(rel=rel):
+                self.setUp()
+                self.tree.write(rel, text)
+                rc, out = self.run_check()
+                self.assertEqual(rc, 1, out)
+                self.assertIn(rel, out)
+
+    def test_strings_and_docs_are_free(self):
+        self.tree.write("core/src/clock.cpp", 'const char* s = "issue 12";  // a clock\n')
+        os.makedirs(os.path.join(self.tree.root, "docs"))
+        self.tree.write("docs/history.md", "issue 12\n")
+        self.assertEqual(self.run_check()[0], 0)
+
+    def test_allow_list_and_its_staleness(self):
+        self.tree.write("core/src/clock.cpp", "// from issue 12\n")
+        self.assertEqual(self.run_check("core/src/clock.cpp issue 12\n")[0], 0)
+        self.tree.write("core/src/clock.cpp", "// a clock\n")
+        rc, out = self.run_check("core/src/clock.cpp issue 12\n")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("delete its line", out)
+
+
+if __name__ == "__main__":
+    unittest.main()
