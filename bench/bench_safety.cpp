@@ -11,8 +11,6 @@
 // beside them (goal_* counters). The load average at the start is recorded (load_avg_1min):
 // on a shared machine it says how much other work competed for the CPUs.
 #include <benchmark/benchmark.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/socket.h>
@@ -30,7 +28,7 @@
 #include "app/src/app_config.h"
 #include "app/src/run/run_session.h"
 #include "core/clock.h"
-#include "egm/proto/egm.pb.h"
+#include "egm_robot_emulator.h"
 #include "loopback_ports.h"
 
 #if PERISCOPE_WITH_X11
@@ -219,56 +217,18 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
       sp.sched_priority = 30;
       fifo_granted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
     }
-    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_in to{};
-    to.sin_family = AF_INET;
-    to.sin_port = htons(static_cast<std::uint16_t>(port));
-    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    test::EgmRobotEmulator emulator(port);
     const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
     while (!rendering && !done && Clock::nowNs() < give_up)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // past start-up
-    std::array<char, 1400> in{};
-    abb::egm::EgmRobot m;
-    std::string bytes;
     emulation_start_ns = Clock::nowNs();
     frames_at_start = frames;
     auto tick = emulation_start_ns;
     for (int i = 0; i < messages && rendering && !done; ++i) {  // the run may have failed
-      m.Clear();
-      m.mutable_header()->set_seqno(static_cast<std::uint32_t>(i + 1));
-      m.mutable_header()->set_tm(static_cast<std::uint32_t>(i * 4));
-      m.mutable_header()->set_mtype(abb::egm::EgmHeader::MSGTYPE_DATA);
-      auto* fb = m.mutable_feedback();
-      for (const double j : {0.0, 0.0, 0.0, 0.0, -80.0, -180.0})
-        fb->mutable_joints()->add_joints(j);
-      auto* pose = fb->mutable_cartesian();
-      pose->mutable_pos()->set_x(515);
-      pose->mutable_pos()->set_y(0);
-      pose->mutable_pos()->set_z(670);
-      pose->mutable_orient()->set_u0(0);
-      pose->mutable_orient()->set_u1(0);
-      pose->mutable_orient()->set_u2(1);
-      pose->mutable_orient()->set_u3(0);
-      fb->mutable_time()->set_sec(static_cast<std::uint64_t>(i / 250));
-      fb->mutable_time()->set_usec(static_cast<std::uint64_t>((i % 250) * 4000));
-      m.mutable_rapidexecstate()->set_state(abb::egm::EgmRapidCtrlExecState::RAPID_RUNNING);
-      m.SerializeToString(&bytes);
-      const auto t0 = Clock::nowNs();
-      ::sendto(s, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+      const auto t0 = emulator.send(i);
       sent_atomic = ++sent;
-      bool got = false;
-      const auto deadline = t0 + 100 * core::kNsPerMs;
-      while (!got) {
-        const auto left_ms = static_cast<int>((deadline - Clock::nowNs()) / core::kNsPerMs);
-        if (left_ms < 0) break;
-        pollfd p{s, POLLIN, 0};
-        if (::poll(&p, 1, std::max(1, left_ms)) <= 0) continue;
-        const ssize_t n = ::recv(s, in.data(), in.size(), 0);
-        abb::egm::EgmSensor reply;
-        got = n > 0 && reply.ParseFromArray(in.data(), static_cast<int>(n)) &&
-              reply.has_planned() && reply.planned().has_cartesian() && reply.header().has_seqno();
-      }
+      const bool got = emulator.awaitReply(t0 + 100 * core::kNsPerMs);
       const auto t1 = Clock::nowNs();
       if (got) {
         ++answered;
@@ -277,8 +237,7 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
       } else {
         ++unanswered;
       }
-      while (::recv(s, in.data(), in.size(), 0) > 0) {
-      }
+      emulator.drain();
       tick += 4 * core::kNsPerMs;
       if (Clock::nowNs() > tick + 4 * core::kNsPerMs) {  // a whole cycle behind: start afresh
         ++behind;
@@ -288,7 +247,6 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
     }
     emulation_end_ns = Clock::nowNs();
     frames_at_end = frames;
-    ::close(s);
     done = true;
   });
   std::optional<core::Result<app::run::RunSummary>> summary;

@@ -15,15 +15,15 @@
 #include "core/clock.h"
 #include "egm/proto/egm.pb.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
-#include "robotlink/src/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/movel_model.h"
+#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
+#include "robotlink/src/egm_sequence.h"
 #include "robotlink/virtual_controller.h"
 #include "test_support.h"
 
@@ -665,6 +665,68 @@ TEST(RapidFaults, NoReplyDropsTheLinkAndTheControllerHolds) {
   EXPECT_EQ(held.state_code, kRapidStateHolding);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(((*sim)->state().tcp.position_mm - held.tcp.position_mm).norm(), 0.0);
+}
+
+// The client thread, idle on its eventfd with the arm held and no new target to send, still
+// watches the socket: a controller that vanishes then (the virtual controller stopped, or a bare
+// peer closing its end) is reported as a dropped link well within the reply timeout, with
+// nothing sent to it meanwhile, rather than found out only when the next target goes unanswered.
+TEST(RapidFaults, ControllerVanishingWhileTheClientWaitsForATargetIsSeenWithinTheReplyTimeout) {
+  constexpr int kReplyTimeoutMs = 500;
+  // From `since_ns` (just before the controller went) to the client's stats showing no link.
+  const auto msToLinkDown = [](RapidClient& client, core::TimestampNs since_ns) {
+    const bool down = waitFor([&] { return !client.stats().connected; }, 5000);
+    return down ? core::nsToMs(Clock::nowNs() - since_ns) : -1.0;
+  };
+
+  // The virtual controller, holding the arm after a move, is stopped.
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto opts = clientFor((*sim)->rapidPort());
+  opts.reply_timeout_ms = kReplyTimeoutMs;
+  auto client = RapidClient::start(opts, nullptr);
+  ASSERT_TRUE(client) << client.error().message;
+  ASSERT_TRUE((*client)->setTarget(offsetPose(0, 10, 0)));
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked >= 1; }));
+  (*client)->requestHold();
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked >= 2; }));
+  ASSERT_TRUE(waitFor([&] { return (*sim)->state().state_code == kRapidStateHolding; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // idle on the eventfd
+  const auto before = (*client)->stats();
+  ASSERT_TRUE(before.connected);
+  const auto stop_ns = Clock::nowNs();
+  sim->reset();
+  const double stopped_ms = msToLinkDown(**client, stop_ns);
+  const auto after = (*client)->stats();
+  EXPECT_GE(stopped_ms, 0.0) << "the link still reads as up after the controller stopped";
+  EXPECT_LT(stopped_ms, kReplyTimeoutMs);
+  EXPECT_EQ(after.sent, before.sent) << "nothing is sent while no target is new";
+  EXPECT_EQ(after.reply_timeouts, 0u) << "seen as a closed socket, not as a missing reply";
+  EXPECT_FALSE(after.last_error.empty());
+
+  // A bare peer that accepted the client, never saw a target, and closes its end.
+  auto listener = tcp::listen("127.0.0.1", 0);
+  ASSERT_TRUE(listener) << listener.error().message;
+  auto bare_opts = clientFor(tcp::localPort(*listener));
+  bare_opts.reply_timeout_ms = kReplyTimeoutMs;
+  auto bare_client = RapidClient::start(bare_opts, nullptr);
+  ASSERT_TRUE(bare_client) << bare_client.error().message;
+  auto peer = tcp::accept(*listener, 3000);
+  ASSERT_TRUE(peer && peer->valid());
+  ASSERT_TRUE(waitFor([&] { return (*bare_client)->stats().connected; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  listener->close();  // no reconnect to come back to
+  const auto close_ns = Clock::nowNs();
+  peer->close();
+  const double closed_ms = msToLinkDown(**bare_client, close_ns);
+  EXPECT_GE(closed_ms, 0.0) << "the link still reads as up after the peer closed";
+  EXPECT_LT(closed_ms, kReplyTimeoutMs);
+  EXPECT_EQ((*bare_client)->stats().sent, 0u);
+  EXPECT_EQ((*bare_client)->stats().reply_timeouts, 0u);
+  std::printf(
+      "link reported down %.1f ms after the controller stopped, %.1f ms after the peer "
+      "closed (reply timeout %d ms)\n",
+      stopped_ms, closed_ms, kReplyTimeoutMs);
 }
 
 // ---------------------------------------------------------------- EGM session + sim

@@ -3,10 +3,7 @@
 // codec): at 250 Hz, while the run renders, every robot message is answered, and a datagram
 // from a foreign address is dropped and counted.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,11 +12,13 @@
 
 #include "app/src/app_config.h"
 #include "app/src/run/run_session.h"
-#include "egm/proto/egm.pb.h"
+#include "egm_robot_emulator.h"
 #include "loopback_ports.h"
 
 namespace periscope::app::run {
 namespace {
+
+using test::EgmRobotEmulator;
 
 TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
   const int port = test::freeLoopbackPort(SOCK_DGRAM);
@@ -40,51 +39,23 @@ TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
   int sent = 0, answered = 0;
   std::vector<double> reply_ms;
   std::thread robot([&] {
-    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_in to{};
-    to.sin_family = AF_INET;
-    to.sin_port = htons(static_cast<std::uint16_t>(port));
-    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EgmRobotEmulator emulator(port);
     const auto give_up = core::Clock::nowNs() + 20 * core::kNsPerS;
     while (!rendering && core::Clock::nowNs() < give_up)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    std::array<char, 1400> in{};
     auto tick = core::Clock::nowNs();
     for (int i = 0; i < kMessages; ++i) {
-      abb::egm::EgmRobot m;
-      m.mutable_header()->set_seqno(static_cast<std::uint32_t>(i + 1));
-      m.mutable_header()->set_tm(static_cast<std::uint32_t>(i * 4));
-      m.mutable_header()->set_mtype(abb::egm::EgmHeader::MSGTYPE_DATA);
-      auto* pose = m.mutable_feedback()->mutable_cartesian();
-      pose->mutable_pos()->set_x(515);
-      pose->mutable_pos()->set_y(0);
-      pose->mutable_pos()->set_z(670);
-      pose->mutable_orient()->set_u0(0);
-      pose->mutable_orient()->set_u1(0);
-      pose->mutable_orient()->set_u2(1);
-      pose->mutable_orient()->set_u3(0);
-      std::string bytes;
-      m.SerializeToString(&bytes);
-      const auto t0 = core::Clock::nowNs();
-      ::sendto(s, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+      const auto t0 = emulator.send(i);
       ++sent;
       // Generous: an answer within 100 ms counts (the benchmark measures the real figure).
-      pollfd p{s, POLLIN, 0};
-      if (::poll(&p, 1, 100) > 0) {
-        const ssize_t n = ::recv(s, in.data(), in.size(), 0);
-        abb::egm::EgmSensor reply;
-        if (n > 0 && reply.ParseFromArray(in.data(), static_cast<int>(n)) && reply.has_planned() &&
-            reply.planned().has_cartesian()) {
-          ++answered;
-          reply_ms.push_back(core::nsToMs(core::Clock::nowNs() - t0));
-        }
+      if (emulator.awaitReply(t0 + 100 * core::kNsPerMs)) {
+        ++answered;
+        reply_ms.push_back(core::nsToMs(core::Clock::nowNs() - t0));
       }
-      while (::recv(s, in.data(), in.size(), 0) > 0) {
-      }
+      emulator.drain();
       tick += 4 * core::kNsPerMs;
       core::Clock::sleepUntilNs(std::max(tick, core::Clock::nowNs()));
     }
-    ::close(s);
     done = true;
   });
   auto summary = runPeriscope(loaded->config, hooks);
