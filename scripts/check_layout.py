@@ -27,7 +27,8 @@ def misplaced(root, rel, part_names):
     if part not in part_names:
         return f"'{part}/' is not a part (parts: {', '.join(part_names)})"
     if len(segments) == 2:
-        return f"at the root of {part}/: move it to {part}/include/{part}/, {part}/src/ or a backend folder"
+        return (f"at the root of {part}/: move it to {part}/include/{part}/, {part}/src/ or a "
+                f"backend folder")
     if segments[1] == "include":
         if len(segments) < 4 or segments[2] != part:
             return f"a public header belongs under {part}/include/{part}/"

@@ -131,7 +131,8 @@ class BoundariesTest(unittest.TestCase):
     def test_only_app_wires_siblings(self):
         extra = {
             "CMakeLists.txt": "foreach(part core capture audio net app)\nendforeach()\n",
-            "audio/CMakeLists.txt": "target_link_libraries(periscope_audio PUBLIC periscope::core)\n",
+            "audio/CMakeLists.txt": ("target_link_libraries(periscope_audio PUBLIC "
+                                     "periscope::core)\n"),
             "audio/include/audio/chain.h": "#pragma once\n",
             "net/CMakeLists.txt": ("target_link_libraries(periscope_net PUBLIC periscope::capture"
                                    "\n  PRIVATE periscope::audio)\n"),

@@ -8,7 +8,9 @@ _CONTAINER = re.compile(r"\b(namespace|class|struct|union|enum)\b")
 # What may follow a function's parameter list before its body.
 _AFTER_PARAMS = re.compile(
     r"^\s*(?:(?:const|volatile|noexcept|override|final|mutable|try|&&|&)\b\s*|&&?\s*|->[^{;=]*)*$")
-_NAME = re.compile(r"((?:~?[A-Za-z_]\w*\s*(?:<[^<>()]*>)?\s*::\s*)*(?:operator\s*[^\s(]+|~?[A-Za-z_]\w*))\s*$")
+# A possibly qualified name (ns::Class<T>::f, ~Class, operator_) just before the parameters.
+_NAME = re.compile(r"((?:~?[A-Za-z_]\w*\s*(?:<[^<>()]*>)?\s*::\s*)*"
+                   r"(?:operator\s*[^\s(]+|~?[A-Za-z_]\w*))\s*$")
 _CTOR_INIT = re.compile(r"\)\s*(?:noexcept\s*)?:(?!:)")
 _LAMBDA = re.compile(r"([A-Za-z_]\w*)\s*(?:\{[^{}]*\})?\s*=\s*\[[^\]]*\]\s*(?:\([^)]*\))?[^=]*$")
 
