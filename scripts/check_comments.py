@@ -85,7 +85,8 @@ def main():
     ap.add_argument("--allow", default=os.path.join(here, "comment_references.txt"))
     args = ap.parse_args()
     allowed = read_allow_list(args.allow)
-    allow_name = os.path.relpath(args.allow, args.root)
+    rel_allow = os.path.relpath(os.path.abspath(args.allow), os.path.abspath(args.root))
+    allow_name = args.allow if rel_allow.startswith("..") else rel_allow
 
     problems, seen = [], set()
     for rel in files(args.root, "", skip_top=("tests", "docs")):

@@ -34,6 +34,12 @@ def read_allow_list(path):
     return allowed, limits
 
 
+def display_path(path, root):
+    """`path` relative to `root` when it lies inside it, else as given."""
+    rel = os.path.relpath(os.path.abspath(path), os.path.abspath(root))
+    return path if rel.startswith("..") else rel
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -42,6 +48,7 @@ def main():
     ap.add_argument("--max", type=int, default=120)
     args = ap.parse_args()
     allowed, limits = read_allow_list(args.allow)
+    allow_name = display_path(args.allow, args.root)
 
     problems, seen = [], set()
     for rel in files(args.root, CXX_SUFFIXES, skip_top=("tests",)):
@@ -61,7 +68,7 @@ def main():
                                     f"{allowed[key]} its allow-list entry permits: split it")
                 elif fn.lines <= limit:
                     problems.append(f"{where} is {fn.lines} lines (limit {limit}): delete its "
-                                    f"line from {os.path.relpath(args.allow, args.root)}")
+                                    f"line from {allow_name}")
                 elif fn.lines < allowed[key]:
                     print(f"note: {where} is {fn.lines} lines; its allow-list entry "
                           f"says {allowed[key]}")
@@ -69,7 +76,7 @@ def main():
                 problems.append(f"{where} is {fn.lines} lines, over the limit of {limit}: split it")
     for key in sorted(set(allowed) - seen):
         problems.append(f"{key[0]}: no function {key[1]} any more: delete its line from "
-                        f"{os.path.relpath(args.allow, args.root)}")
+                        f"{allow_name}")
     for p in problems:
         print(p)
     if problems:
