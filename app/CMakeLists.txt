@@ -17,6 +17,8 @@ add_library(periscope_app_lib STATIC
   src/run/robot_loop.cpp
   src/run/feedback_loop.cpp
   src/run/render_loop.cpp
+  src/run/view_solver.cpp
+  src/run/status_text.cpp
   src/run/operator_input.cpp
   $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:src/run/openxr_render_loop.cpp>
   src/run/run_session.cpp
@@ -36,10 +38,6 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/include)
 file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/include/app SYMBOLIC)
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_BINARY_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
-find_package(GLEW REQUIRED)
-find_package(glfw3 REQUIRED)
-find_package(OpenGL REQUIRED)
-target_link_libraries(periscope_app_lib PRIVATE GLEW::GLEW glfw OpenGL::GL)
 if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
   target_link_libraries(periscope_app_lib PRIVATE PkgConfig::X11)
 endif()

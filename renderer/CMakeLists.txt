@@ -58,6 +58,11 @@ add_library(periscope_renderer STATIC
   src/distortion_renderer.cpp
   src/frame_timing.cpp
   src/window.cpp
+  src/surface.cpp
+  src/window_surface.cpp
+  src/headless_surface.cpp
+  src/display_clock.cpp
+  src/frame_drawer.cpp
   src/hud.cpp
   src/hud_panel.cpp
   src/lens_tuning.cpp

@@ -4,7 +4,8 @@ if(NOT OPENXR_FOUND)
                       "missing: install libopenxr-dev, or configure with -DPERISCOPE_WITH_OPENXR=OFF")
 endif()
 find_package(OpenGL REQUIRED COMPONENTS GLX)
-add_library(periscope_renderer_openxr xr_display.cpp xr_eye_mapping.cpp xr_hud_quad.cpp)
+add_library(periscope_renderer_openxr xr_display.cpp xr_eye_mapping.cpp xr_hud_quad.cpp
+  xr_graphics.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
 # Its public headers are renderer/include/renderer/xr_*.h; xr_result.h here is its own.
 periscope_internal_headers(renderer periscope_renderer_openxr)

@@ -573,6 +573,8 @@ core::Status XrDisplay::beginFrame(XrFrame& frame) {
     return core::Error{xrCallError("xrWaitSwapchainImage", r)};
   glBindFramebuffer(GL_FRAMEBUFFER, h.fbos[h.image_index]);
   glViewport(0, 0, 2 * eye_w_px_, eye_h_px_);
+  glClearColor(0, 0, 0, 1);
+  glClear(GL_COLOR_BUFFER_BIT);
   return {};
 }
 

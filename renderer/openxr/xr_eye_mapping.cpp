@@ -39,4 +39,25 @@ XrEyeView capturePoseView(const XrEyeView& eye, const Eigen::Matrix3d& delta_R_o
   return out;
 }
 
+std::array<Eigen::Matrix3d, 2> xrEyeRotations(const XrFrame& frame,
+                                              const Eigen::Matrix3d& delta_R_opt,
+                                              bool capture_pose_layer,
+                                              std::array<XrEyeView, 2>& layer_eyes) {
+  std::array<Eigen::Matrix3d, 2> eye_delta;
+  layer_eyes = frame.eyes;
+  for (std::size_t e = 0; e < 2; ++e) {
+    const Eigen::Matrix3d R_head_eye =
+        frame.head ? (frame.head->orientation.conjugate() * frame.eyes[e].pose.orientation)
+                         .toRotationMatrix()
+                   : Eigen::Matrix3d::Identity();
+    if (capture_pose_layer) {
+      eye_delta[e] = opticalFromXr(R_head_eye);
+      layer_eyes[e] = capturePoseView(frame.eyes[e], delta_R_opt);
+    } else {
+      eye_delta[e] = delta_R_opt * opticalFromXr(R_head_eye);
+    }
+  }
+  return eye_delta;
+}
+
 }  // namespace periscope::renderer

@@ -53,4 +53,8 @@ core::Result<void> grabX11Window(GLFWwindow* window, int& width_px, int& height_
   return {};
 }
 
+unsigned long x11WindowIdOf(GLFWwindow* window) {
+  return static_cast<unsigned long>(glfwGetX11Window(window));
+}
+
 }  // namespace periscope::renderer

@@ -1,4 +1,4 @@
-// renderer/x11/x11_screenshot.h — reads a GLFW window's pixels back from the X server (private).
+// renderer/x11/x11_screenshot.h — a GLFW window on the X server: its pixels read back, its id.
 // Kept apart from other code: Xlib's macros (Status, None, Bool) clash with ordinary names.
 #pragma once
 
@@ -15,5 +15,8 @@ namespace periscope::renderer {
 // window is not on an X11 display, the server refuses the read, or this build has no X11.
 core::Status grabX11Window(GLFWwindow* window, int& width_px, int& height_px,
                            std::vector<std::uint8_t>& rgb);
+// The window's X11 id, for a client that selects the window's events on a connection of its
+// own (0: not on X11, or this build has no X11).
+unsigned long x11WindowIdOf(GLFWwindow* window);
 
 }  // namespace periscope::renderer

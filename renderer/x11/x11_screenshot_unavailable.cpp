@@ -10,4 +10,8 @@ core::Status grabX11Window(GLFWwindow* /*window*/, int& /*width_px*/, int& /*hei
       "PERISCOPE_WITH_X11=OFF); rebuild with libx11-dev installed"};
 }
 
+unsigned long x11WindowIdOf(GLFWwindow* /*window*/) {
+  return 0;  // no X11: the render loop reads the stop key itself
+}
+
 }  // namespace periscope::renderer

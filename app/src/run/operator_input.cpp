@@ -1,8 +1,7 @@
-// app/src/run/operator_input.cpp — GLFW key events, and the stop-input thread (X11 key watcher,
-// control socket, joystick).
+// app/src/run/operator_input.cpp — the operator's keys, and the stop-input thread (X11 key
+// watcher, control socket, joystick).
 #include "app/src/run/operator_input.h"
 
-#include <GLFW/glfw3.h>
 #include <fcntl.h>
 #include <linux/joystick.h>
 #include <poll.h>
@@ -20,50 +19,55 @@
 #include <cstring>
 #include <thread>
 
+#include "app/src/run/render_loop.h"
+#include "app/src/run/robot_loop.h"
+#include "app/src/run/run_config.h"
 #include "core/realtime_thread.h"
 
 #if PERISCOPE_WITH_X11
 // Xlib last: it defines macros (Status, Bool) that would rename core::Status.
 #include <X11/Xlib.h>
 #include <X11/keysym.h>
-#define GLFW_EXPOSE_NATIVE_X11
-#include <GLFW/glfw3native.h>
 #undef Status
 #undef Bool
 #endif
 
 namespace periscope::app::run {
 
-KeyEvents::KeyEvents(GLFWwindow* window) : window_(window) {
-  pending_.reserve(64);
-  drained_.reserve(64);
-  glfwSetWindowUserPointer(window_, this);
-  glfwSetKeyCallback(window_, &KeyEvents::onKey);
-}
-
-KeyEvents::~KeyEvents() {
-  glfwSetKeyCallback(window_, nullptr);
-  glfwSetWindowUserPointer(window_, nullptr);
-}
-
-void KeyEvents::onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int /*mods*/) {
-  auto* self = static_cast<KeyEvents*>(glfwGetWindowUserPointer(w));
-  if (self && action == GLFW_PRESS && key >= 0) self->pending_.push_back(key);
-}
-
-const std::vector<int>& KeyEvents::drain() {
-  drained_.swap(pending_);
-  pending_.clear();
-  return drained_;
-}
-
-unsigned long x11WindowOf(GLFWwindow* window) {
-#if PERISCOPE_WITH_X11
-  return static_cast<unsigned long>(glfwGetX11Window(window));
-#else
-  (void)window;
-  return 0;                 // a build without X11: Space is read by the render loop
-#endif
+void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
+                       bool space_watched) {
+  using renderer::Key;
+  for (const Key key : keys) {
+    switch (key) {
+      case Key::kSpace:
+        // Normally already done by the stop-input thread the moment X delivered the key.
+        if (!space_watched) control.command(OperatorCommand::kEmergencyStop);
+        break;
+      case Key::kE:
+        control.command(OperatorCommand::kToggleEngage);
+        break;
+      case Key::kX:
+        control.command(OperatorCommand::kReleaseStop);
+        break;
+      case Key::kR:
+        control.command(OperatorCommand::kRecentre);
+        break;
+      case Key::kUp:
+        control.command(OperatorCommand::kHorizonUp);
+        break;
+      case Key::kDown:
+        control.command(OperatorCommand::kHorizonDown);
+        break;
+      case Key::kP:
+        control.reprojection_ = !control.reprojection_;
+        break;
+      case Key::kQ:
+        control.quit_ = true;
+        break;
+      default:
+        break;
+    }
+  }
 }
 
 const char* estopSourceName(EstopSource s) {
@@ -271,6 +275,32 @@ void EstopInputs::Impl::run() {
       }
     }
   }
+}
+
+core::Result<std::unique_ptr<EstopInputs>> startStopInputs(const RunConfig& rc,
+                                                           unsigned long x11_window,
+                                                           RobotLoop& robot_loop) {
+  EstopInputOptions eo;
+  eo.x11_window = x11_window;
+  eo.joystick_device = rc.estop_joystick_device;
+  eo.joystick_button = rc.estop_joystick_button;
+  eo.realtime_priority = rc.estop_realtime_priority;
+  const bool default_socket = rc.estop_socket.empty();
+  if (rc.estop_socket != "off")
+    eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;
+  const auto on_stop = [&robot_loop](core::TimestampNs event_ns, EstopSource) {
+    robot_loop.emergencyStop(event_ns);
+  };
+  auto inputs = EstopInputs::start(eo, on_stop);
+  if (!inputs && default_socket && !eo.socket_path.empty()) {
+    spdlog::warn("{}; `periscope estop` will not reach this run", inputs.error().message);
+    eo.socket_path.clear();
+    inputs = EstopInputs::start(eo, on_stop);
+  }
+  if (!inputs) return inputs.error();
+  if (!eo.socket_path.empty())
+    spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
+  return inputs;
 }
 
 std::string defaultEstopSocketPath() {

@@ -1,9 +1,10 @@
-// app/src/run/operator_input.h — every operator press as an event, and emergency-stop inputs that
-// never wait for the render loop.
+// app/src/run/operator_input.h — all of the operator's input: the keys the render loop acts on,
+// and emergency-stop inputs that never wait for the render loop.
 //
-// KeyEvents: GLFW's key callback appends each press to a queue the render loop drains once per
-// frame, so a press and release inside one frame still counts (polling the key state would
-// miss it), whatever the frame rate.
+// Keys: the Surface (renderer/surface.h) queues every press, so a press and release inside one
+// frame still counts (polling the key state would miss it), whatever the frame rate; the
+// render loop hands each frame's presses to applyOperatorKeys(). The HUD reads its own keys
+// (H, lens tuning, S; renderer/hud.h); Escape closes the window (renderer/window.h).
 //
 // EstopInputs: one thread of its own that calls `on_stop` the moment any stop input arrives,
 // which commands the hold through the link directly (RobotLoop::emergencyStop):
@@ -16,45 +17,36 @@
 //     as Linux joystick events (linux/joystick.h): every press is an event on this thread, no
 //     window focus needed. (GLFW's own joystick API is polled from the main thread only, which
 //     is exactly the frame-rate dependence this avoids.)
-// Threads: KeyEvents on the render thread only. EstopInputs owns its thread; on_stop is called
-// on it and must be safe from any thread.
+// Threads: applyOperatorKeys on the render thread only. EstopInputs owns its thread; on_stop is
+// called on it and must be safe from any thread.
 #pragma once
 
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
-#include <vector>
 
 #include "core/clock.h"
 #include "core/result.h"
-
-struct GLFWwindow;
+#include "renderer/surface.h"
 
 namespace periscope::app::run {
 
-class KeyEvents {
- public:
-  explicit KeyEvents(GLFWwindow* window);  // installs the key callback
-  ~KeyEvents();
-  KeyEvents(const KeyEvents&) = delete;
-  KeyEvents& operator=(const KeyEvents&) = delete;
-  // The presses since the last call, oldest first (GLFW_KEY_* codes). Call after polling events.
-  const std::vector<int>& drain();
+class LoopControl;
+class RobotLoop;
+struct RunConfig;
 
- private:
-  static void onKey(GLFWwindow* w, int key, int scancode, int action, int mods);
-  GLFWwindow* window_;
-  std::vector<int> pending_, drained_;
-};
-
-// The X11 window id of a GLFW window (0 when GLFW does not run on X11).
-unsigned long x11WindowOf(GLFWwindow* window);
+// The render loop's keys, oldest first: Space emergency stop (only when `space_watched` is
+// false: the stop-input thread has already acted on it), E engage/disengage, X release the
+// stop, R recentre, Up/Down prediction horizon, P reprojection on/off, Q quit.
+void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
+                       bool space_watched);
 
 enum class EstopSource { kWindowKey, kControlSocket, kJoystick };
 const char* estopSourceName(EstopSource s);
 
 struct EstopInputOptions {
-  unsigned long x11_window = 0;  // the GLFW window's X11 id; 0: no window key watcher
+  unsigned long x11_window = 0;  // the Surface's X11 window id; 0: no window key watcher
   std::string socket_path;       // "" : no control socket
   std::string joystick_device;   // "" : no joystick
   int joystick_button = 0;
@@ -80,6 +72,13 @@ class EstopInputs {
   explicit EstopInputs(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+// The run's stop inputs from [run] (run.estop_*), calling RobotLoop::emergencyStop; with the
+// default socket path busy, a warning and the other inputs only. `x11_window`: the surface's
+// (0: none).
+core::Result<std::unique_ptr<EstopInputs>> startStopInputs(const RunConfig& run,
+                                                           unsigned long x11_window,
+                                                           RobotLoop& robot_loop);
 
 // The control socket path when run.estop_socket is empty: $XDG_RUNTIME_DIR/periscope-estop.sock,
 // else /tmp/periscope-estop-<uid>.sock.

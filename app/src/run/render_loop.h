@@ -2,6 +2,9 @@
 // orientation predicted for the frame's display time, reprojection against the camera's pose at
 // capture, single-pass distortion, HUD, present, frames.csv.
 //
+// Composed of a display clock (renderer/display_clock.h), a view solver (view_solver.h: which
+// frame, which head, which reprojection) and the draw on a renderer::Surface (window or
+// headless; renderer/surface.h) or the OpenXR display (openxr_render_loop.h).
 // Runs on the calling thread (GLFW wants the main thread) until quit, the window closes,
 // SIGINT/SIGTERM or run.seconds. Never blocks on the robot, the camera or the disk: it only
 // reads mailboxes and pose histories. Without a new camera frame it redraws the last one (or
@@ -14,14 +17,16 @@
 #include "app/src/app_config.h"
 #include "app/src/run/robot_loop.h"
 #include "app/src/run/run_session.h"
+#include "app/src/run/view_solver.h"
 #include "capture/frame_mailbox.h"
 #include "capture/stereo_source.h"
 #include "core/camera_model.h"
 #include "core/pose_history.h"
+#include "renderer/frame_timing.h"
+#include "robotlink/robot_link.h"
 #include "tracking/head_locator.h"
 #include "tracking/head_mapping.h"
 #include "tracking/pose_predictor.h"
-#include "robotlink/robot_link.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -66,21 +71,12 @@ class LoopControl final : public RunControl {
   bool reprojection_ = true;
 };
 
-// Render thread, once per frame, both display paths: applies a pending recentre (and restarts
-// the predictor) and feeds the newest head sample, if it is new, to the predictor.
-void takeHeadUpdates(RenderLoopParts& parts, tracking::HeadToRobotMapping& mapping,
-                     tracking::PosePredictor& predictor, std::optional<core::Pose>& newest_head);
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);
 
-// The HUD's status lines, both display paths: "ARM: engaged, tracking (cond 3)", and the sound
-// without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns").
-std::string robotLine(const RobotLoopStatus& s);
-std::string audioLine(const audio::AudioSupervisor* audio);
-
-// The reprojection rotation in the camera's optical frame (x right, y down, z forward):
-// ray_captured = delta_R * ray_desired, from the camera tool orientations (docs/frames.md axes)
-// the head asks for now and the camera had at capture.
-Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
-                                     const Eigen::Quaterniond& R_base_camera_captured);
+// The frame's CPU and GPU stage times (upload_ms, draw_ms, gpu_ms) into its record.
+void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing);
+// The summary of a render loop's frames (both display paths).
+RunSummary summarizeRun(const RunStatsCollector& stats, core::TimestampNs start_ns,
+                        std::uint64_t camera_frames_shown, const RobotLoopStatus& robot);
 
 }  // namespace periscope::app::run

@@ -1,8 +1,6 @@
 // app/src/run/run_session.cpp — wires the parts for `periscope run` and owns their lifetimes.
 #include "app/src/run/run_session.h"
 
-#include <GL/glew.h>
-#include <GLFW/glfw3.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -12,7 +10,6 @@
 #include "app/src/run/feedback_loop.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_folder.h"
-#include "simcell/virtual_camera_source.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
 #include "capture/calibration_file.h"
@@ -22,10 +19,11 @@
 #include "core/stop_signal.h"
 #include "network/network_source.h"
 #include "network/network_telemetry.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/telemetry_records.h"
+#include "simcell/virtual_camera_source.h"
+#include "tracking/head_mapping.h"
 
 namespace periscope::app::run {
 namespace {

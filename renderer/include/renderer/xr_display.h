@@ -126,7 +126,8 @@ class XrDisplay {
 
   // xrWaitFrame (blocks until the runtime wants the next frame) and xrBeginFrame; when the
   // runtime wants pixels, the eye views and an acquired swapchain image bound as the draw
-  // framebuffer (viewport: the whole swapchain, left eye in the left half, GL origin bottom-left).
+  // framebuffer and cleared black (viewport: the whole swapchain, left eye in the left half, GL
+  // origin bottom-left).
   // Only while running().
   core::Status beginFrame(XrFrame& frame);
   // Releases the image and calls xrEndFrame with one projection layer whose views carry

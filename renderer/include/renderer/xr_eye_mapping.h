@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 
 #include "renderer/lens_model.h"
 #include "renderer/xr_display.h"
@@ -25,5 +26,14 @@ Eigen::Matrix3d opticalFromXr(const Eigen::Matrix3d& R_xr);
 // error since capture. delta_R_opt is the reprojection rotation (ray_captured = delta_R *
 // ray_desired, optical frame); the runtime, told this pose, reprojects to the real eye pose.
 XrEyeView capturePoseView(const XrEyeView& eye, const Eigen::Matrix3d& delta_R_opt);
+
+// Each eye's rotation for the distortion pass (optical frame): its own turn from the head
+// (canted displays), then the reprojection delta_R_opt. With `capture_pose_layer` the eyes are
+// drawn as captured and `layer_eyes` (else frame.eyes) say where those views point, so the
+// runtime does the rotation.
+std::array<Eigen::Matrix3d, 2> xrEyeRotations(const XrFrame& frame,
+                                              const Eigen::Matrix3d& delta_R_opt,
+                                              bool capture_pose_layer,
+                                              std::array<XrEyeView, 2>& layer_eyes);
 
 }  // namespace periscope::renderer

@@ -1,0 +1,54 @@
+// app/src/run/status_text.h — the HUD's status lines (both display paths), rebuilt at 5 Hz, not
+// per frame: formatting allocates, and the operator cannot read faster anyway.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "app/src/run/robot_loop.h"
+#include "capture/stereo_source.h"
+#include "core/clock.h"
+
+namespace periscope::audio {
+class AudioSupervisor;
+}
+
+namespace periscope::app::run {
+
+class StatusText {
+ public:
+  static constexpr std::size_t kMaxLines = 8;
+  // True when the lines are due again (200 ms since the last time); stamps `now_ns` then.
+  bool due(core::TimestampNs now_ns);
+  // Sets line `i` (< kMaxLines); publish(n) makes lines 0..n-1 the ones shown.
+  std::string& line(std::size_t i) { return lines_[i]; }
+  void publish(std::size_t n);
+  std::span<const std::string_view> shown() const { return {views_.data(), shown_}; }
+  core::TimestampNs lastNs() const { return last_ns_; }
+  core::TimestampNs previousNs() const { return previous_ns_; }  // 0: the first time
+
+ private:
+  std::array<std::string, kMaxLines> lines_;
+  std::array<std::string_view, kMaxLines> views_;
+  std::size_t shown_ = 0;
+  core::TimestampNs last_ns_ = 0, previous_ns_ = 0;
+};
+
+// "ARM: engaged, tracking (cond 3)".
+std::string robotLine(const RobotLoopStatus& s);
+// The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
+// adds "AUDIO: ", the summary "audio:".
+std::string audioLine(const audio::AudioSupervisor* audio);
+// "CAMERA: <name> <state> (<reason>)".
+std::string cameraLine(const capture::StereoSource& camera);
+// "LATENCY: glass-to-glass 41.0 ms, motion-to-photon 12.3 ms" (n/a where unknown).
+std::string latencyLine(core::TimestampNs display_ns, std::optional<core::TimestampNs> capture_ns,
+                        std::optional<core::TimestampNs> head_sample_ns);
+// "POSE: <source>, [<rate> Hz, ]last sample 3 ms ago" or "..., no samples yet".
+std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
+                     std::optional<double> rate_hz);
+
+}  // namespace periscope::app::run

@@ -1,0 +1,102 @@
+// app/src/run/view_solver.cpp — frame, head and reprojection for each displayed frame.
+#include "app/src/run/view_solver.h"
+
+#include <spdlog/spdlog.h>
+
+#include "app/src/run/render_loop.h"
+
+namespace periscope::app::run {
+
+Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
+                                     const Eigen::Quaterniond& R_base_camera_captured) {
+  // Camera tool frame (x right, y up, looks along -z) -> optical frame (x right, y down, z fwd).
+  const Eigen::Matrix3d R_camera_opt = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  const Eigen::Matrix3d R_base_opt_desired =
+      R_base_camera_desired.toRotationMatrix() * R_camera_opt;
+  const Eigen::Matrix3d R_base_opt_captured =
+      R_base_camera_captured.toRotationMatrix() * R_camera_opt;
+  return R_base_opt_captured.transpose() * R_base_opt_desired;
+}
+
+ViewSolver::ViewSolver(RenderLoopParts& parts)
+    : parts_(parts),
+      predictor_(parts.config.prediction),
+      mapping_(parts.robot_loop.initialMapping()) {}
+
+void ViewSolver::takeHeadUpdates() {
+  core::Pose recentre_head;
+  if (parts_.recentres.take(recentre_head)) {
+    mapping_.recentre(recentre_head);
+    predictor_.reset();
+  }
+  if (auto h = parts_.head_history.newest();
+      h && (!newest_head_ || h->time_ns > newest_head_->time_ns)) {
+    newest_head_ = *h;
+    predictor_.addSample(*h);
+  }
+}
+
+core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_upload) {
+  if (parts_.mailbox.takeNewest(frame_)) frame_pending_ = true;
+  if (!can_upload || !(frame_pending_ || (have_frame_ && !drawer.ready()))) return {};
+  if (auto st = drawer.prepare(frame_); !st) return st;
+  if (auto st = drawer.upload(frame_); !st) {
+    if (upload_error_ != st.error().message) spdlog::error("frame upload: {}", st.error().message);
+    upload_error_ = st.error().message;
+    frame_pending_ = false;
+    return {};
+  }
+  if (frame_pending_) ++frames_shown_;
+  have_frame_ = true;
+  frame_pending_ = false;
+  return {};
+}
+
+std::optional<core::Pose> ViewSolver::predictedHead(core::TimestampNs display_ns) const {
+  if (!newest_head_) return std::nullopt;
+  core::Pose head = *newest_head_;
+  if (parts_.config.run.prediction) {
+    if (auto pred = predictor_.predictAt(display_ns)) {
+      head.position_mm = pred->position_mm;
+      head.orientation = pred->orientation;
+    }
+  }
+  return head;
+}
+
+Eigen::Matrix3d ViewSolver::monitorView(FrameRecord& rec, core::TimestampNs display_ns,
+                                        bool reprojection) {
+  if (!have_frame_) return Eigen::Matrix3d::Identity();
+  if (newest_head_) rec.pose_sample_ns = newest_head_->time_ns;
+  return reproject(rec, predictedHead(display_ns), reprojection);
+}
+
+Eigen::Matrix3d ViewSolver::xrView(FrameRecord& rec, core::TimestampNs display_ns,
+                                   const std::optional<core::Pose>& xr_head,
+                                   core::TimestampNs located_ns, bool reprojection) {
+  // The runtime predicts to its own display; Periscope's predictor is for the other sources.
+  std::optional<core::Pose> head;
+  if (xr_head) {
+    head = xr_head;
+    rec.pose_sample_ns = located_ns;  // when the runtime's tracking was last read
+  } else if (newest_head_) {
+    head = predictedHead(display_ns);
+    rec.pose_sample_ns = newest_head_->time_ns;
+  }
+  if (!have_frame_) return Eigen::Matrix3d::Identity();
+  return reproject(rec, head, reprojection);
+}
+
+Eigen::Matrix3d ViewSolver::reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
+                                      bool reprojection) {
+  const auto captured = recordShownFrame(rec, frame_, parts_.camera_history);
+  if (!reprojection || !captured || !head || !mapping_.centred())
+    return Eigen::Matrix3d::Identity();
+  const core::Pose desired = mapping_.map(*head);
+  const Eigen::Matrix3d delta_R = reprojectionRotation(desired.orientation, captured->orientation);
+  rec.view = desired.orientation;
+  rec.correction_deg = core::radToDeg(Eigen::AngleAxisd(delta_R).angle());
+  return delta_R;
+}
+
+}  // namespace periscope::app::run

@@ -1,0 +1,75 @@
+// app/src/run/view_solver.h — what a displayed frame shows (both display paths): which camera
+// frame, which head pose, and the reprojection rotation ΔR between the camera's pose at capture
+// and the pose the head asks for at display time.
+//
+// The render thread's own predictor and mapping, fed from the pose loop's history and recentre
+// events, so both threads map the head identically. Render thread only.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "app/src/run/frame_record.h"
+#include "core/pose.h"
+#include "core/result.h"
+#include "core/stereo_frame.h"
+#include "renderer/frame_drawer.h"
+#include "tracking/head_mapping.h"
+#include "tracking/pose_predictor.h"
+
+namespace periscope::app::run {
+
+struct RenderLoopParts;
+
+class ViewSolver {
+ public:
+  explicit ViewSolver(RenderLoopParts& parts);  // `parts` outlives the solver
+
+  // Once per frame: a pending recentre (which restarts the predictor) and the newest head
+  // sample, if it is new.
+  void takeHeadUpdates();
+  // The newest camera frame from the mailbox; uploaded to `drawer` when `can_upload` (OpenXR:
+  // once the eye views are known), also again after the drawer's GPU pass was remade. Errors
+  // making the GPU pass end the loop; a failed upload is logged once and the frame not shown.
+  core::Status takeFrame(renderer::FrameDrawer& drawer, bool can_upload = true);
+
+  // Window or headless: the newest head sample predicted to `display_ns` (run.prediction).
+  Eigen::Matrix3d monitorView(FrameRecord& rec, core::TimestampNs display_ns, bool reprojection);
+  // OpenXR: the runtime's head when it is the pose source (`xr_head`, located at `located_ns`),
+  // else as monitorView.
+  Eigen::Matrix3d xrView(FrameRecord& rec, core::TimestampNs display_ns,
+                         const std::optional<core::Pose>& xr_head, core::TimestampNs located_ns,
+                         bool reprojection);
+
+  bool haveFrame() const { return have_frame_; }             // a frame is on the GPU
+  const core::StereoFrame& frame() const { return frame_; }  // the one on the GPU
+  std::uint64_t framesShown() const { return frames_shown_; }
+  const std::optional<core::Pose>& newestHead() const { return newest_head_; }
+
+ private:
+  std::optional<core::Pose> predictedHead(core::TimestampNs display_ns) const;
+  // Fills the shown frame's fields of `rec`; identity without a head, a centred mapping or the
+  // camera's pose at capture.
+  Eigen::Matrix3d reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
+                            bool reprojection);
+
+  RenderLoopParts& parts_;
+  tracking::PosePredictor predictor_;
+  tracking::HeadToRobotMapping mapping_;
+  std::optional<core::Pose> newest_head_;
+  core::StereoFrame frame_;
+  bool have_frame_ = false;
+  bool frame_pending_ = false;  // taken from the mailbox, not yet uploaded
+  std::uint64_t frames_shown_ = 0;
+  std::string upload_error_;
+};
+
+// The reprojection rotation in the camera's optical frame (x right, y down, z forward):
+// ray_captured = delta_R * ray_desired, from the camera tool orientations (docs/frames.md axes)
+// the head asks for now and the camera had at capture.
+Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
+                                     const Eigen::Quaterniond& R_base_camera_captured);
+
+}  // namespace periscope::app::run
