@@ -48,6 +48,14 @@ if(PERISCOPE_WITH_OPENXR)
   target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)
 endif()
 periscope_warnings(periscope_app_lib)
+# GL, GLEW and GLFW stay behind renderer's API (renderer/surface.h); the includes are checked by
+# the app_has_no_gl_includes test (cmake/check_no_gl_includes.cmake).
+get_target_property(app_link_libraries periscope_app_lib LINK_LIBRARIES)
+foreach(lib IN LISTS app_link_libraries)
+  if(lib MATCHES "^(GLEW::|glfw|OpenGL::|PkgConfig::GLFW3|PkgConfig::EGL)")
+    message(FATAL_ERROR "periscope_app_lib links ${lib}: app/ reaches GL only through renderer")
+  endif()
+endforeach()
 
 add_executable(periscope main.cpp)
 target_link_libraries(periscope PRIVATE periscope_app_lib)

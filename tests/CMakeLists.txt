@@ -177,6 +177,15 @@ endif()
 target_compile_definitions(test_robotlink_protocols PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_robotlink_protocols periscope)
 
+# app/ includes no GL, GLEW, GLFW or EGL header (cmake/check_no_gl_includes.cmake); the second
+# test shows the check rejects a file that does.
+add_test(NAME app_has_no_gl_includes COMMAND ${CMAKE_COMMAND}
+         -DDIR=${PROJECT_SOURCE_DIR}/app -P ${PROJECT_SOURCE_DIR}/cmake/check_no_gl_includes.cmake)
+add_test(NAME app_has_no_gl_includes_rejects_sample COMMAND ${CMAKE_COMMAND}
+         -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/gl_include_sample
+         -P ${PROJECT_SOURCE_DIR}/cmake/check_no_gl_includes.cmake)
+set_tests_properties(app_has_no_gl_includes_rejects_sample PROPERTIES WILL_FAIL TRUE)
+
 # `periscope run` end to end, headless through EGL, in-process.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp

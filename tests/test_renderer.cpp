@@ -12,6 +12,7 @@
 
 #include "core/camera_model.h"
 #include "core/config_edit.h"
+#include "renderer/display_clock.h"
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
 #include "renderer/frame_timing.h"
@@ -20,6 +21,7 @@
 #include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/shader_library.h"
+#include "renderer/surface.h"
 #include "renderer_test_support.h"
 
 namespace periscope::renderer {
@@ -520,6 +522,76 @@ TEST(FrameTiming, VsyncMonitorCountsLongIntervals) {
   EXPECT_FALSE(m.onSwap(t += period + period / 3));  // late but the same refresh
   EXPECT_TRUE(m.onSwap(t += 2 * period));            // one refresh repeated
   EXPECT_EQ(m.missedCount(), 1);
+}
+
+TEST(DisplayClock, PredictsOneRefreshAheadThenFollowsTheMeasuredPace) {
+  const core::DurationNs latency = 3 * core::kNsPerMs;
+  DisplayClock clock(100.0, latency);  // 10 ms refresh
+  const core::DurationNs period = clock.periodNs();
+  ASSERT_EQ(period, 10 * core::kNsPerMs);
+  core::TimestampNs t = 5'000'000'000;
+  // Before any present: one refresh from now, plus scan-out.
+  EXPECT_EQ(clock.predictDisplayNs(t), t + period + latency);
+  // A loop that keeps up: one refresh after the last present.
+  for (int i = 0; i < 20; ++i) clock.onPresent(t += period);
+  EXPECT_EQ(clock.predictDisplayNs(t + 1), t + period + latency);
+  // A loop that presents every third refresh: the smoothed interval grows towards 30 ms, and
+  // the prediction follows it rather than the nominal refresh.
+  for (int i = 0; i < 40; ++i) clock.onPresent(t += 3 * period);
+  EXPECT_NEAR(clock.frameIntervalNs(), 3.0 * double(period), 0.01 * double(period));
+  EXPECT_NEAR(double(clock.predictDisplayNs(t + 1) - t), 3.0 * double(period) + double(latency),
+              0.05 * double(period));
+  // Drawing long after the last present: never a display time in the past, and on the refresh
+  // grid of the last present.
+  const core::TimestampNs late = t + 100 * period + period / 2;
+  const core::TimestampNs predicted = clock.predictDisplayNs(late) - latency;
+  EXPECT_GE(predicted, late);
+  EXPECT_LT(predicted, late + period);
+}
+
+TEST(Surface, HeadlessPresentsBlackOnTheRefreshGridAndHasNoWindow) {
+  DisplayConfig d;
+  d.mode = "headless";
+  d.window_width_px = 64;
+  d.window_height_px = 32;
+  d.refresh_hz = 50;  // 20 ms
+  auto s = openSurface(d);
+  if (!s.ok() && s.error().message.find("EGL") != std::string::npos)
+    GTEST_SKIP() << s.error().message;
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  Surface& surface = **s;
+  EXPECT_EQ(surface.widthPx(), 64);
+  EXPECT_EQ(surface.heightPx(), 32);
+  EXPECT_EQ(surface.window(), nullptr);
+  EXPECT_EQ(surface.x11WindowId(), 0u);
+  const SurfaceEvents events = surface.pollEvents();
+  EXPECT_FALSE(events.close_requested);
+  EXPECT_TRUE(events.keys.empty());
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  FrameTiming timing;
+  for (int i = 0; i < 5; ++i) {
+    surface.beginFrame();
+    surface.present(timing);
+    EXPECT_GE(timing.swap_ns, start_ns);
+    surface.waitForNextRefresh();
+  }
+  // Five frames wait for four refreshes at least (generous: the machine may be loaded).
+  EXPECT_GE(core::Clock::nowNs() - start_ns, 4 * 20 * core::kNsPerMs);
+  RgbImage image;
+  ASSERT_TRUE(surface.readBack(image).ok());
+  ASSERT_EQ(image.width_px, 64);
+  ASSERT_EQ(image.height_px, 32);
+  for (int y = 0; y < 32; y += 7)
+    for (int x = 0; x < 64; x += 9) EXPECT_EQ(image.at(x, y)[0] + image.at(x, y)[1], 0);
+}
+
+TEST(Surface, ModeThatIsNoSurfaceIsRefusedByName) {
+  DisplayConfig d;
+  d.mode = "openxr";
+  auto s = openSurface(d);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("display.mode = \"openxr\""), std::string::npos)
+      << s.error().message;
 }
 
 TEST(LensModel, LensTableIsLensRayWithTheAberrationFactoredOut) {

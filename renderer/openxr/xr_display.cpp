@@ -225,15 +225,11 @@ core::Result<XrGlContext> xrGlContext(Window& window) {
   return c;
 }
 
-core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
-                                                           const XrGlContext& gl) {
-  const bool egl = gl.api == XrGlContext::Api::kEgl;
-  if (options.reference_space != "local" && options.reference_space != "stage")
-    return core::Error{"openxr: reference space must be local or stage, not '" +
-                       options.reference_space + "'"};
-  if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 4.0))
-    return core::Error{"openxr: resolution scale must be in (0.05, 4]"};
-  // What the runtime offers, before asking for it: a missing extension gets a plain reason.
+namespace {
+
+// The instance extensions this display needs; a missing one gets a plain reason listing what the
+// runtime has, before anything is created.
+core::Result<std::vector<const char*>> requiredExtensions(bool egl) {
   std::uint32_t n = 0;
   if (XrResult r = xrEnumerateInstanceExtensionProperties(nullptr, 0, &n, nullptr); XR_FAILED(r))
     return core::Error{xrCallError("xrEnumerateInstanceExtensionProperties", r)};
@@ -254,49 +250,60 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
                             : "OpenGL on a GLX window needs XR_KHR_opengl_enable") +
                        "; the runtime lists: " + have + ")"};
   }
+  return wanted;
+}
 
-  std::unique_ptr<XrDisplay> d(new XrDisplay());  // private constructor
-  Handles& h = *d->xr_;
+// The instance and its head-mounted system; `description`: "runtime 1.2.3, system".
+core::Status createInstance(const XrDisplayOptions& options, const std::vector<const char*>& exts,
+                            XrInstance& instance, XrSystemId& system, std::string& description) {
   auto ici = xrStruct<XrInstanceCreateInfo>(XR_TYPE_INSTANCE_CREATE_INFO);
   std::strncpy(ici.applicationInfo.applicationName, options.application_name.c_str(),
                XR_MAX_APPLICATION_NAME_SIZE - 1);
   ici.applicationInfo.applicationVersion = 1;
   std::strncpy(ici.applicationInfo.engineName, "Periscope", XR_MAX_ENGINE_NAME_SIZE - 1);
   ici.applicationInfo.apiVersion = XR_MAKE_VERSION(1, 0, 0);
-  ici.enabledExtensionCount = static_cast<std::uint32_t>(wanted.size());
-  ici.enabledExtensionNames = wanted.data();
-  if (XrResult r = xrCreateInstance(&ici, &h.instance); XR_FAILED(r))
+  ici.enabledExtensionCount = static_cast<std::uint32_t>(exts.size());
+  ici.enabledExtensionNames = exts.data();
+  if (XrResult r = xrCreateInstance(&ici, &instance); XR_FAILED(r))
     return core::Error{xrCallError("xrCreateInstance", r)};
 
   auto ip = xrStruct<XrInstanceProperties>(XR_TYPE_INSTANCE_PROPERTIES);
-  xrGetInstanceProperties(h.instance, &ip);
+  xrGetInstanceProperties(instance, &ip);
   auto sgi = xrStruct<XrSystemGetInfo>(XR_TYPE_SYSTEM_GET_INFO);
   sgi.formFactor = XR_FORM_FACTOR_HEAD_MOUNTED_DISPLAY;
-  if (XrResult r = xrGetSystem(h.instance, &sgi, &h.system); XR_FAILED(r))
+  if (XrResult r = xrGetSystem(instance, &sgi, &system); XR_FAILED(r))
     return core::Error{xrCallError("xrGetSystem(head-mounted display)", r)};
   auto sp = xrStruct<XrSystemProperties>(XR_TYPE_SYSTEM_PROPERTIES);
-  xrGetSystemProperties(h.instance, h.system, &sp);
-  d->description_ = std::string(ip.runtimeName) + " " +
-                    std::to_string(XR_VERSION_MAJOR(ip.runtimeVersion)) + "." +
-                    std::to_string(XR_VERSION_MINOR(ip.runtimeVersion)) + "." +
-                    std::to_string(XR_VERSION_PATCH(ip.runtimeVersion)) + ", " + sp.systemName;
+  xrGetSystemProperties(instance, system, &sp);
+  description = std::string(ip.runtimeName) + " " +
+                std::to_string(XR_VERSION_MAJOR(ip.runtimeVersion)) + "." +
+                std::to_string(XR_VERSION_MINOR(ip.runtimeVersion)) + "." +
+                std::to_string(XR_VERSION_PATCH(ip.runtimeVersion)) + ", " + sp.systemName;
+  return {};
+}
 
-  auto proc = [&](const char* name, auto& fn) -> core::Status {
-    PFN_xrVoidFunction f = nullptr;
-    if (XrResult r = xrGetInstanceProcAddr(h.instance, name, &f); XR_FAILED(r) || !f)
-      return core::Error{
-          xrCallError(("xrGetInstanceProcAddr(" + std::string(name) + ")").c_str(), r)};
-    fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(f);
-    return {};
-  };
+core::Status instanceProc(XrInstance instance, const char* name, PFN_xrVoidFunction& fn) {
+  if (XrResult r = xrGetInstanceProcAddr(instance, name, &fn); XR_FAILED(r) || !fn)
+    return core::Error{
+        xrCallError(("xrGetInstanceProcAddr(" + std::string(name) + ")").c_str(), r)};
+  return {};
+}
+
+template <class Fn>
+core::Status instanceProc(XrInstance instance, const char* name, Fn& fn) {
+  PFN_xrVoidFunction f = nullptr;
+  if (auto st = instanceProc(instance, name, f); !st) return st;
+  fn = reinterpret_cast<Fn>(f);
+  return {};
+}
+
+// The current context's OpenGL version against the runtime's minimum.
+core::Status checkGlRequirements(XrInstance instance, XrSystemId system) {
   PFN_xrGetOpenGLGraphicsRequirementsKHR gl_requirements = nullptr;
-  for (auto st : {proc("xrGetOpenGLGraphicsRequirementsKHR", gl_requirements),
-                  proc("xrConvertTimespecTimeToTimeKHR", h.to_xr_time),
-                  proc("xrConvertTimeToTimespecTimeKHR", h.from_xr_time)}) {
-    if (!st) return st.error();
-  }
+  if (auto st = instanceProc(instance, "xrGetOpenGLGraphicsRequirementsKHR", gl_requirements); !st)
+    return st;
   auto req = xrStruct<XrGraphicsRequirementsOpenGLKHR>(XR_TYPE_GRAPHICS_REQUIREMENTS_OPENGL_KHR);
-  if (XrResult r = gl_requirements(h.instance, h.system, &req); XR_FAILED(r))
+  if (XrResult r = gl_requirements(instance, system, &req); XR_FAILED(r))
     return core::Error{xrCallError("xrGetOpenGLGraphicsRequirementsKHR", r)};
   GLint major = 0, minor = 0;
   glGetIntegerv(GL_MAJOR_VERSION, &major);
@@ -306,7 +313,13 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
                        std::to_string(XR_VERSION_MAJOR(req.minApiVersionSupported)) + "." +
                        std::to_string(XR_VERSION_MINOR(req.minApiVersionSupported)) +
                        "; the context is " + std::to_string(major) + "." + std::to_string(minor)};
+  return {};
+}
 
+// A session on `gl`: its EGL (XR_MNDX_egl_enable) or GLX (Xlib) binding.
+core::Status createSession(XrInstance instance, XrSystemId system, const XrGlContext& gl,
+                           XrSession& session) {
+  const bool egl = gl.api == XrGlContext::Api::kEgl;
   auto egl_binding = xrStruct<XrGraphicsBindingEGLMNDX>(XR_TYPE_GRAPHICS_BINDING_EGL_MNDX);
   egl_binding.getProcAddress = eglGetProcAddress;
   egl_binding.display = static_cast<EGLDisplay>(gl.display);
@@ -319,26 +332,35 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   glx_binding.glxContext = static_cast<GLXContext>(gl.context);
   auto sci = xrStruct<XrSessionCreateInfo>(XR_TYPE_SESSION_CREATE_INFO);
   sci.next = egl ? static_cast<const void*>(&egl_binding) : static_cast<const void*>(&glx_binding);
-  sci.systemId = h.system;
-  if (XrResult r = xrCreateSession(h.instance, &sci, &h.session); XR_FAILED(r))
+  sci.systemId = system;
+  if (XrResult r = xrCreateSession(instance, &sci, &session); XR_FAILED(r))
     return core::Error{
         xrCallError(egl ? "xrCreateSession(OpenGL on EGL)" : "xrCreateSession(OpenGL on GLX)", r)};
   gl.make_current();  // a runtime may leave its own context current
+  return {};
+}
 
+// The reference space (local or stage) and the VIEW space (the head).
+core::Status createSpaces(XrSession session, const std::string& reference_space, XrSpace& reference,
+                          XrSpace& view) {
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
-  rci.referenceSpaceType = options.reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE
-                                                              : XR_REFERENCE_SPACE_TYPE_LOCAL;
-  if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.reference); XR_FAILED(r))
-    return core::Error{
-        xrCallError(("xrCreateReferenceSpace(" + options.reference_space + ")").c_str(), r)};
+  rci.referenceSpaceType =
+      reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE : XR_REFERENCE_SPACE_TYPE_LOCAL;
+  if (XrResult r = xrCreateReferenceSpace(session, &rci, &reference); XR_FAILED(r))
+    return core::Error{xrCallError(("xrCreateReferenceSpace(" + reference_space + ")").c_str(), r)};
   rci.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
-  if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.view); XR_FAILED(r))
+  if (XrResult r = xrCreateReferenceSpace(session, &rci, &view); XR_FAILED(r))
     return core::Error{xrCallError("xrCreateReferenceSpace(view)", r)};
+  return {};
+}
 
+// The runtime's recommended eye image size times `scale`, within [16, its maximum].
+core::Status eyeImageSize(XrInstance instance, XrSystemId system, double scale, int& width_px,
+                          int& height_px) {
   std::uint32_t view_count = 0;
-  if (XrResult r = xrEnumerateViewConfigurationViews(h.instance, h.system, kViewType, 0,
-                                                     &view_count, nullptr);
+  if (XrResult r =
+          xrEnumerateViewConfigurationViews(instance, system, kViewType, 0, &view_count, nullptr);
       XR_FAILED(r))
     return core::Error{xrCallError("xrEnumerateViewConfigurationViews(stereo)", r)};
   if (view_count != 2)
@@ -346,71 +368,102 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
                        " views in its stereo configuration, not 2"};
   std::array<XrViewConfigurationView, 2> vcv{};
   for (auto& v : vcv) v.type = XR_TYPE_VIEW_CONFIGURATION_VIEW;
-  xrEnumerateViewConfigurationViews(h.instance, h.system, kViewType, 2, &view_count, vcv.data());
+  xrEnumerateViewConfigurationViews(instance, system, kViewType, 2, &view_count, vcv.data());
   const auto scaled = [&](std::uint32_t px, std::uint32_t max_px) {
-    const auto s = static_cast<std::uint32_t>(px * options.resolution_scale + 0.5);
+    const auto s = static_cast<std::uint32_t>(px * scale + 0.5);
     return static_cast<int>(std::clamp<std::uint32_t>(s, 16, std::max<std::uint32_t>(16, max_px)));
   };
-  d->eye_w_px_ = scaled(vcv[0].recommendedImageRectWidth, vcv[0].maxImageRectWidth);
-  d->eye_h_px_ = scaled(vcv[0].recommendedImageRectHeight, vcv[0].maxImageRectHeight);
+  width_px = scaled(vcv[0].recommendedImageRectWidth, vcv[0].maxImageRectWidth);
+  height_px = scaled(vcv[0].recommendedImageRectHeight, vcv[0].maxImageRectHeight);
+  return {};
+}
 
+// The camera image is sRGB-encoded: an sRGB swapchain takes its bytes as they are.
+core::Result<std::int64_t> swapchainFormat(XrSession session) {
   std::uint32_t n_formats = 0;
-  xrEnumerateSwapchainFormats(h.session, 0, &n_formats, nullptr);
+  xrEnumerateSwapchainFormats(session, 0, &n_formats, nullptr);
   std::vector<std::int64_t> formats(n_formats);
-  xrEnumerateSwapchainFormats(h.session, n_formats, &n_formats, formats.data());
-  // The camera image is sRGB-encoded: an sRGB swapchain takes its bytes as they are.
-  std::int64_t format = 0;
+  xrEnumerateSwapchainFormats(session, n_formats, &n_formats, formats.data());
   for (std::int64_t want : {std::int64_t{GL_SRGB8_ALPHA8}, std::int64_t{GL_RGBA8}}) {
-    if (std::find(formats.begin(), formats.end(), want) != formats.end()) {
-      format = want;
-      break;
-    }
+    if (std::find(formats.begin(), formats.end(), want) != formats.end()) return want;
   }
-  if (format == 0) return core::Error{"OpenXR runtime offers neither GL_SRGB8_ALPHA8 nor GL_RGBA8"};
-  // One swapchain and a framebuffer for each of its images.
-  const auto make_swapchain = [&](int w, int hgt, const char* what, XrSwapchain& chain,
-                                  std::vector<XrSwapchainImageOpenGLKHR>& images,
-                                  std::vector<GLuint>& fbos) -> core::Status {
-    auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
-    swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
-    swci.format = format;
-    swci.sampleCount = 1;
-    swci.width = static_cast<std::uint32_t>(w);
-    swci.height = static_cast<std::uint32_t>(hgt);
-    swci.faceCount = 1;
-    swci.arraySize = 1;
-    swci.mipCount = 1;
-    if (XrResult r = xrCreateSwapchain(h.session, &swci, &chain); XR_FAILED(r))
-      return core::Error{xrCallError((std::string("xrCreateSwapchain(") + what + ")").c_str(), r)};
-    std::uint32_t n_images = 0;
-    xrEnumerateSwapchainImages(chain, 0, &n_images, nullptr);
-    images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
-    if (XrResult r = xrEnumerateSwapchainImages(
-            chain, n_images, &n_images,
-            reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
-        XR_FAILED(r))
-      return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
-    gl.make_current();
-    fbos.assign(n_images, 0);
-    glGenFramebuffers(static_cast<GLsizei>(n_images), fbos.data());
-    for (std::uint32_t i = 0; i < n_images; ++i) {
-      glBindFramebuffer(GL_FRAMEBUFFER, fbos[i]);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, images[i].image,
-                             0);
-      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-        return core::Error{std::string("OpenXR ") + what + " swapchain image " + std::to_string(i) +
-                           " is not a complete GL framebuffer"};
-    }
-    return {};
-  };
+  return core::Error{"OpenXR runtime offers neither GL_SRGB8_ALPHA8 nor GL_RGBA8"};
+}
+
+// One swapchain and a framebuffer for each of its images.
+core::Status makeSwapchain(XrSession session, std::int64_t format, int w, int hgt, const char* what,
+                           const XrGlContext& gl, XrSwapchain& chain,
+                           std::vector<XrSwapchainImageOpenGLKHR>& images,
+                           std::vector<GLuint>& fbos) {
+  auto swci = xrStruct<XrSwapchainCreateInfo>(XR_TYPE_SWAPCHAIN_CREATE_INFO);
+  swci.usageFlags = XR_SWAPCHAIN_USAGE_COLOR_ATTACHMENT_BIT | XR_SWAPCHAIN_USAGE_SAMPLED_BIT;
+  swci.format = format;
+  swci.sampleCount = 1;
+  swci.width = static_cast<std::uint32_t>(w);
+  swci.height = static_cast<std::uint32_t>(hgt);
+  swci.faceCount = 1;
+  swci.arraySize = 1;
+  swci.mipCount = 1;
+  if (XrResult r = xrCreateSwapchain(session, &swci, &chain); XR_FAILED(r))
+    return core::Error{xrCallError((std::string("xrCreateSwapchain(") + what + ")").c_str(), r)};
+  std::uint32_t n_images = 0;
+  xrEnumerateSwapchainImages(chain, 0, &n_images, nullptr);
+  images.assign(n_images, {XR_TYPE_SWAPCHAIN_IMAGE_OPENGL_KHR, nullptr, 0});
+  if (XrResult r = xrEnumerateSwapchainImages(
+          chain, n_images, &n_images, reinterpret_cast<XrSwapchainImageBaseHeader*>(images.data()));
+      XR_FAILED(r))
+    return core::Error{xrCallError("xrEnumerateSwapchainImages", r)};
+  gl.make_current();
+  fbos.assign(n_images, 0);
+  glGenFramebuffers(static_cast<GLsizei>(n_images), fbos.data());
+  for (std::uint32_t i = 0; i < n_images; ++i) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbos[i]);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, images[i].image, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      return core::Error{std::string("OpenXR ") + what + " swapchain image " + std::to_string(i) +
+                         " is not a complete GL framebuffer"};
+  }
+  return {};
+}
+
+}  // namespace
+
+core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
+                                                           const XrGlContext& gl) {
+  const bool egl = gl.api == XrGlContext::Api::kEgl;
+  if (options.reference_space != "local" && options.reference_space != "stage")
+    return core::Error{"openxr: reference space must be local or stage, not '" +
+                       options.reference_space + "'"};
+  if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 4.0))
+    return core::Error{"openxr: resolution scale must be in (0.05, 4]"};
+  auto wanted = requiredExtensions(egl);
+  if (!wanted) return wanted.error();
+
+  std::unique_ptr<XrDisplay> d(new XrDisplay());  // private constructor
+  Handles& h = *d->xr_;
+  if (auto st = createInstance(options, *wanted, h.instance, h.system, d->description_); !st)
+    return st.error();
+  for (auto st : {instanceProc(h.instance, "xrConvertTimespecTimeToTimeKHR", h.to_xr_time),
+                  instanceProc(h.instance, "xrConvertTimeToTimespecTimeKHR", h.from_xr_time)}) {
+    if (!st) return st.error();
+  }
+  if (auto st = checkGlRequirements(h.instance, h.system); !st) return st.error();
+  if (auto st = createSession(h.instance, h.system, gl, h.session); !st) return st.error();
+  if (auto st = createSpaces(h.session, options.reference_space, h.reference, h.view); !st)
+    return st.error();
   if (auto st =
-          make_swapchain(2 * d->eye_w_px_, d->eye_h_px_, "eyes", h.swapchain, h.images, h.fbos);
+          eyeImageSize(h.instance, h.system, options.resolution_scale, d->eye_w_px_, d->eye_h_px_);
       !st)
     return st.error();
-  const auto n_images = h.images.size();
+  auto format = swapchainFormat(h.session);
+  if (!format) return format.error();
+  if (auto st = makeSwapchain(h.session, *format, 2 * d->eye_w_px_, d->eye_h_px_, "eyes", gl,
+                              h.swapchain, h.images, h.fbos);
+      !st)
+    return st.error();
   if (options.hud_width_px > 0 && options.hud_height_px > 0) {
-    if (auto st = make_swapchain(options.hud_width_px, options.hud_height_px, "HUD",
-                                 h.hud_swapchain, h.hud_images, h.hud_fbos);
+    if (auto st = makeSwapchain(h.session, *format, options.hud_width_px, options.hud_height_px,
+                                "HUD", gl, h.hud_swapchain, h.hud_images, h.hud_fbos);
         !st)
       return st.error();
     d->hud_w_px_ = options.hud_width_px;
@@ -418,12 +471,13 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     d->hud_quad_ = options.hud_quad;
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  spdlog::info("openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}",
-               d->description_, egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_,
-               n_images, format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
-               d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
-                                      std::to_string(d->hud_h_px_)
-                                : std::string());
+  spdlog::info(
+      "openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}", d->description_,
+      egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_, h.images.size(),
+      *format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
+      d->hud_w_px_ > 0
+          ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" + std::to_string(d->hud_h_px_)
+          : std::string());
   return d;
 }
 

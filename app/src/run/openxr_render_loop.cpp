@@ -59,6 +59,29 @@ bool sameFov(const renderer::XrEyeView& a, const renderer::XrEyeView& b) {
          a.angle_up_rad == b.angle_up_rad && a.angle_down_rad == b.angle_down_rad;
 }
 
+enum class XrStep { kFrame, kWait, kEnd };
+
+// The session's events, once per iteration. The operator no longer sees the camera (headset
+// asleep or taken off, session stopping or lost): the arm disengages and holds whatever the head
+// source does, and stays so until the operator engages again with the view back.
+XrStep pollSession(renderer::XrDisplay& xr, LoopControl& control, bool& was_visible,
+                   std::optional<core::Error>& failure) {
+  const auto st = xr.pollEvents();
+  const bool visible = st && visiblePhase(xr.phase());
+  if (was_visible && !visible) {
+    control.command(OperatorCommand::kDisengage);
+    spdlog::warn("openxr: the headset no longer shows the view ({}): arm disengaged, robot holds",
+                 st ? renderer::xrPhaseName(xr.phase()) : st.error().message);
+  }
+  was_visible = visible;
+  if (!st) {
+    failure = st.error();
+    return XrStep::kEnd;
+  }
+  if (xr.exitRequested()) return XrStep::kEnd;
+  return xr.running() ? XrStep::kFrame : XrStep::kWait;
+}
+
 renderer::XrDisplayOptions xrDisplayOptions(const AppConfig& cfg) {
   renderer::XrDisplayOptions xo;
   xo.reference_space = cfg.display.openxr_space;
@@ -182,23 +205,9 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   bool was_visible = false;
   for (std::int64_t index = 0; !control.quit_ && !core::stopRequested() &&
                                (end_ns == 0 || core::Clock::nowNs() < end_ns);) {
-    const auto st = xr.pollEvents();
-    // The operator no longer sees the camera (headset asleep or taken off, session stopping or
-    // lost): the arm disengages and holds whatever the head source does, and stays so until the
-    // operator engages again with the view back.
-    const bool visible = st && visiblePhase(xr.phase());
-    if (was_visible && !visible) {
-      control.command(OperatorCommand::kDisengage);
-      spdlog::warn("openxr: the headset no longer shows the view ({}): arm disengaged, robot holds",
-                   st ? renderer::xrPhaseName(xr.phase()) : st.error().message);
-    }
-    was_visible = visible;
-    if (!st) {
-      failure = st.error();
-      break;
-    }
-    if (xr.exitRequested()) break;
-    if (!xr.running()) {
+    const XrStep step = pollSession(xr, control, was_visible, failure);
+    if (step == XrStep::kEnd) break;
+    if (step == XrStep::kWait) {
       // Not yet READY, or stopped (headset asleep): no frames; the pose source gives nothing
       // new, so the arm holds on its stale-input watchdog.
       core::Clock::sleepUntilNs(core::Clock::nowNs() + 5 * core::kNsPerMs);
