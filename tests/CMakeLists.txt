@@ -163,6 +163,7 @@ set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvf
 periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
   LABELS integration
   PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+target_link_libraries(test_renderer_window PRIVATE PkgConfig::X11)  # its fake keyboard
 endif()
 # Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h),
 # so only in a build with JACK.

@@ -1,5 +1,6 @@
 // tests/test_renderer_window.cpp — the GLFW window under Xvfb: what is on screen after a swap is
-// the CPU reference's picture; fullscreen finds its monitor by index and rejects unknown names.
+// the CPU reference's picture; fullscreen finds its monitor by index and rejects unknown names;
+// the window Surface reports every key press in order, and Escape as a close request.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,8 +10,11 @@
 #include "renderer/distortion_map.h"
 #include "renderer/distortion_renderer.h"
 #include "renderer/hud.h"
+#include "renderer/surface.h"
 #include "renderer/window.h"
 #include "renderer_test_support.h"
+// Last: it includes Xlib, whose macros (Status, Bool) would rename the project's types.
+#include "estop_test_support.h"
 
 namespace periscope::renderer {
 namespace {
@@ -148,6 +152,52 @@ TEST(Window, UnknownMonitorNameListsThoseConnected) {
   ASSERT_FALSE(w.ok());
   EXPECT_NE(w.error().message.find("NoSuchHeadset"), std::string::npos) << w.error().message;
   EXPECT_NE(w.error().message.find("0: "), std::string::npos) << w.error().message;
+}
+
+TEST(WindowSurface, ReportsEveryPressInOrderAndEscapeAsClose) {
+  DisplayConfig d;
+  d.mode = "windowed";
+  d.window_width_px = 160;
+  d.window_height_px = 90;
+  d.vsync = false;
+  auto made = openSurface(d, "Periscope");  // the name the fake keyboard looks for
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  Surface& surface = **made;
+  ASSERT_NE(surface.window(), nullptr);
+  EXPECT_NE(surface.x11WindowId(), 0u);
+  EXPECT_EQ(surface.widthPx(), 160);
+  EXPECT_EQ(surface.heightPx(), 90);
+  FrameTiming timing;
+  surface.beginFrame();
+  surface.present(timing);
+  EXPECT_GT(timing.swap_ns, 0);
+
+  test::FakeKeyboard keyboard;
+  ASSERT_TRUE(keyboard.ok());
+  ASSERT_TRUE(keyboard.find());
+  // Five taps, press and release each, all before the surface polls once.
+  const std::vector<KeySym> sent{XK_space, XK_e, XK_Up, XK_q, XK_F5};
+  const std::vector<Key> expected{Key::kSpace, Key::kE, Key::kUp, Key::kQ, Key::kOther};
+  for (const KeySym k : sent) keyboard.tap(k, core::Clock::nowNs());
+  std::vector<Key> got;
+  const core::TimestampNs deadline_ns = core::Clock::nowNs() + 10 * core::kNsPerS;
+  while (got.size() < expected.size() && core::Clock::nowNs() < deadline_ns) {
+    const SurfaceEvents e = surface.pollEvents();
+    EXPECT_FALSE(e.close_requested);
+    got.insert(got.end(), e.keys.begin(), e.keys.end());
+    core::Clock::sleepUntilNs(core::Clock::nowNs() + 5 * core::kNsPerMs);
+  }
+  EXPECT_EQ(got, expected);
+  EXPECT_TRUE(surface.pollEvents().keys.empty());  // each press is reported once
+
+  keyboard.tap(XK_Escape, core::Clock::nowNs());
+  bool closed = false;
+  const core::TimestampNs close_deadline_ns = core::Clock::nowNs() + 10 * core::kNsPerS;
+  while (!closed && core::Clock::nowNs() < close_deadline_ns) {
+    closed = surface.pollEvents().close_requested;
+    core::Clock::sleepUntilNs(core::Clock::nowNs() + 5 * core::kNsPerMs);
+  }
+  EXPECT_TRUE(closed);
 }
 
 }  // namespace

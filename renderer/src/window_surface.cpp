@@ -5,6 +5,7 @@
 #include <GLFW/glfw3.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "renderer/src/surface_backends.h"
@@ -62,6 +63,11 @@ class WindowSurface final : public Surface {
     drained_.swap(pending_);
     pending_.clear();
     e.keys = drained_;
+    // A tap of Escape inside one frame closes too (pollClose sees only a key still held).
+    if (std::find(drained_.begin(), drained_.end(), Key::kEscape) != drained_.end()) {
+      glfwSetWindowShouldClose(window_->glfwHandle(), GLFW_TRUE);
+      e.close_requested = true;
+    }
     return e;
   }
   void beginFrame() override {
