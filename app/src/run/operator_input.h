@@ -4,7 +4,7 @@
 // Keys: the Surface (renderer/surface.h) queues every press, so a press and release inside one
 // frame still counts (polling the key state would miss it), whatever the frame rate; the
 // render loop hands each frame's presses to applyOperatorKeys(). The HUD reads its own keys
-// (H, lens tuning, S; renderer/hud.h); Escape closes the window (renderer/window.h).
+// (H, lens tuning, S; renderer/hud.h); Escape closes the window (renderer/surface.h).
 //
 // EstopInputs: one thread of its own that calls `on_stop` the moment any stop input arrives,
 // which commands the hold through the link directly (RobotLoop::emergencyStop):
