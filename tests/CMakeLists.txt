@@ -175,6 +175,7 @@ set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvf
 periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
   LABELS integration
   PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+target_link_libraries(test_renderer_window PRIVATE PkgConfig::X11)  # its fake keyboard
 endif()
 # Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h),
 # so only in a build with JACK.
@@ -188,6 +189,15 @@ if(PERISCOPE_WITH_JACK)
 endif()
 target_compile_definitions(test_robotlink_protocols PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_robotlink_protocols periscope)
+
+# app/ includes no GL, GLEW, GLFW or EGL header (cmake/check_no_gl_includes.cmake); the second
+# test shows the check rejects a file that does.
+add_test(NAME app_has_no_gl_includes COMMAND ${CMAKE_COMMAND}
+         -DDIR=${PROJECT_SOURCE_DIR}/app -P ${PROJECT_SOURCE_DIR}/cmake/check_no_gl_includes.cmake)
+add_test(NAME app_has_no_gl_includes_rejects_sample COMMAND ${CMAKE_COMMAND}
+         -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/gl_include_sample
+         -P ${PROJECT_SOURCE_DIR}/cmake/check_no_gl_includes.cmake)
+set_tests_properties(app_has_no_gl_includes_rejects_sample PROPERTIES WILL_FAIL TRUE)
 
 # `periscope run` end to end, headless through EGL, in-process.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
