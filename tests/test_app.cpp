@@ -14,6 +14,7 @@
 #include "app/src/app_config.h"
 #include "app/src/run/run_folder.h"
 #include "app/src/run/run_summary.h"
+#include "core/frames_csv.h"
 #include "test_support.h"
 
 namespace periscope::app {
@@ -143,6 +144,15 @@ TEST(Cli, MainJobIsQuietWithoutASoundCard) {
   EXPECT_NE(r.out.find("runs/latest points here"), std::string::npos) << r.out;
   EXPECT_TRUE(std::filesystem::is_symlink(dir / "runs" / "latest"));
   EXPECT_TRUE(std::filesystem::exists(dir / "runs" / "latest" / "frames.csv"));
+  {
+    // The run loop's frames.csv has the schema `periscope render --telemetry` writes too.
+    std::ifstream csv(dir / "runs" / "latest" / "frames.csv");
+    std::string header, expected;
+    std::getline(csv, header);
+    for (const std::string_view c : core::kFramesCsvColumns)
+      expected += (expected.empty() ? "" : ",") + std::string(c);
+    EXPECT_EQ(header, expected);
+  }
   // And the summary explains itself: no 0.00 for what was never measured, one prefix each.
   const std::string summary = r.out.substr(summary_at);
   EXPECT_EQ(summary.find("audio:  AUDIO"), std::string::npos) << summary;

@@ -1,6 +1,7 @@
 // tests/test_renderer_cli.cpp — `periscope render` end to end: GPU and CPU reference agree,
 // compare exits non-zero below the threshold, --camera loads a calibration, bad input names the
-// file and frame.
+// file and frame, hostile patterns are refused rather than formatted, and --telemetry writes
+// frames.csv with the run loop's columns.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -15,6 +16,7 @@
 
 #include "capture/calibration_file.h"
 #include "core/camera_model.h"
+#include "core/frames_csv.h"
 #include "test_support.h"
 
 namespace {
@@ -22,6 +24,14 @@ namespace {
 namespace fs = std::filesystem;
 
 using periscope::test::runPeriscope;
+
+// The header both frames.csv writers produce (core/frames_csv.h).
+std::string framesCsvHeader() {
+  std::string header;
+  for (const std::string_view c : periscope::core::kFramesCsvColumns)
+    header += (header.empty() ? "" : ",") + std::string(c);
+  return header;
+}
 
 class RenderCli : public ::testing::Test {
  protected:
@@ -64,10 +74,27 @@ TEST_F(RenderCli, GpuMatchesReferenceAndReportsTiming) {
   std::ifstream csv(path("tel/frames.csv"));
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header.rfind("display_index,pose_sample_ns", 0), 0u) << header;
+  EXPECT_EQ(header, framesCsvHeader()) << "render and run write one frames.csv schema";
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   EXPECT_EQ(rows, 3);
+}
+
+// --input is the only pattern a user gives; it is parsed (one %d, width at most 20), never
+// handed to printf. --out is a folder or video name taken literally.
+TEST_F(RenderCli, HostileFramePatternsAreRefusedNotFormatted) {
+  for (const std::string pattern : {"%s%s%n", "%999999d", "%d%n", "%n", "%.9999f", "%08x%d"}) {
+    const auto r = runPeriscope("render --reference --input '" + path("in/" + pattern + ".png") +
+                                "' --display-size 64x36");
+    EXPECT_EQ(r.exit_code, 1) << pattern << "\n" << r.out;
+    EXPECT_NE(r.out.find("frame pattern"), std::string::npos) << pattern << "\n" << r.out;
+    EXPECT_LT(r.out.size(), 4000u) << pattern << ": the error names the pattern, not an expansion";
+  }
+  const std::string out_dir = path("out%s%s%n%999999d");
+  const auto r = runPeriscope("render --reference --input '" + path("in/%04d.png") +
+                              "' --display-size 64x36 --frames 1 --out '" + out_dir + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(fs::path(out_dir) / "frame_0000.png")) << r.out;
 }
 
 TEST_F(RenderCli, CompareBelowThresholdExitsNonZero) {

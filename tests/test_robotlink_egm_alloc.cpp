@@ -18,11 +18,11 @@
 #include "core/telemetry.h"
 #include "egm/proto/egm.pb.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/src/socket_address.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/robot_telemetry.h"
+#include "robotlink/src/socket_address.h"
 
 // ---- the counting hook: glibc's own allocator underneath, every thread, counted by name ----
 extern "C" {
@@ -268,7 +268,7 @@ TEST(EgmCodec, DecodesLikeProtobufWithUnknownFieldsAndTruncations) {
     ASSERT_TRUE(m.SerializeToString(&bytes));
     const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
     const auto d = codec.decodeRobot({data, bytes.size()});
-    ASSERT_TRUE(d.ok()) << k << ": " << egmRejectText(d.error);
+    ASSERT_TRUE(d.ok()) << k << ": " << core::toError(d.error).message;
     EXPECT_EQ(d.value.seqno, m.header().seqno());
     EXPECT_DOUBLE_EQ(d.value.feedback_position_mm.x(), c->pos().x());
     EXPECT_DOUBLE_EQ(d.value.feedback_position_mm.z(), c->pos().z());
@@ -279,7 +279,7 @@ TEST(EgmCodec, DecodesLikeProtobufWithUnknownFieldsAndTruncations) {
       abb::egm::EgmRobot ref;
       const bool pb_ok = ref.ParsePartialFromArray(data, static_cast<int>(cut));
       const auto t = codec.decodeRobot({data, cut});
-      EXPECT_EQ(pb_ok, t.error != EgmReject::kParse) << "message " << k << " cut at " << cut;
+      EXPECT_EQ(pb_ok, t.error.reason != EgmReject::kParse) << "message " << k << " cut at " << cut;
       ++truncations;
     }
   }

@@ -6,24 +6,26 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <random>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "core/clock.h"
 #include "egm/proto/egm.pb.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
-#include "robotlink/src/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/movel_model.h"
+#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_telemetry.h"
+#include "robotlink/src/egm_sequence.h"
 #include "robotlink/virtual_controller.h"
 #include "test_support.h"
 
@@ -302,7 +304,7 @@ TEST(EgmCodec, RobotMessageRoundTripsWithWireUnits) {
   EXPECT_EQ(raw.feedback().time().sec(), 12u);
   EXPECT_EQ(raw.feedback().time().usec(), 345678u);
   const auto d = codec.decodeRobot({buf.data(), n});
-  ASSERT_TRUE(d.ok()) << egmRejectText(d.error);
+  ASSERT_TRUE(d.ok()) << core::toError(d.error).message;
   EXPECT_EQ(d.value.seqno, 77u);
   EXPECT_NEAR(d.value.feedback_joints_rad[5], -0.6, 1e-12);
   EXPECT_NEAR((d.value.feedback_position_mm - m.feedback_position_mm).norm(), 0.0, 1e-9);
@@ -328,7 +330,7 @@ TEST(EgmCodec, SensorMessageUsesAbbFieldsAndUnits) {
   // Field numbers on the wire: EgmSensor.header = 1 (tag 0x0A), planned = 2 (tag 0x12).
   EXPECT_EQ(buf[0], 0x0A);
   const auto d = codec.decodeSensor({buf.data(), n}, WorkspaceBox{});
-  ASSERT_TRUE(d.ok()) << egmRejectText(d.error);
+  ASSERT_TRUE(d.ok()) << core::toError(d.error).message;
   EXPECT_EQ(d.value.seqno, 5u);
   const std::array<std::uint8_t, 1> tiny{};
   EXPECT_EQ(codec.encodeSensor(s, std::span<std::uint8_t>()), 0u);
@@ -344,7 +346,7 @@ TEST(EgmCodec, RejectsEachBadRobotMessageWithItsReason) {
   };
   auto decode = [&](const std::string& bytes) {
     return codec.decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()})
-        .error;
+        .error.reason;
   };
   abb::egm::EgmRobot good;
   good.mutable_header()->set_seqno(1);
@@ -381,6 +383,71 @@ TEST(EgmCodec, RejectsEachBadRobotMessageWithItsReason) {
   o->set_u2(0);
   o->set_u3(0);
   EXPECT_EQ(decode(encode(bad_q)), EgmReject::kQuaternionNorm);
+}
+
+// Both codecs return core::Decoded: every rejection carries a sentence naming the field, and
+// toError() turns it into "reject <reason>: <detail>".
+TEST(EgmCodec, EveryRejectionNamesTheFieldItFound) {
+  EgmCodec codec;
+  auto decodeRobot = [&](const abb::egm::EgmRobot& r) {
+    std::string bytes;
+    r.SerializeToString(&bytes);
+    return codec.decodeRobot({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
+  };
+  abb::egm::EgmRobot good;
+  good.mutable_header()->set_seqno(1);
+  auto* j = good.mutable_feedback()->mutable_joints();
+  for (int i = 0; i < 6; ++i) j->add_joints(10.0 * i);
+  auto nan = good;
+  nan.mutable_feedback()->mutable_joints()->set_joints(2, std::nan(""));
+  const auto bad = decodeRobot(nan);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_STREQ(bad.error.detail, "feedback joint is NaN or infinite");
+  EXPECT_EQ(core::toError(bad.error).message,
+            "reject NaN or infinite value: feedback joint is NaN or infinite");
+  auto far = good;
+  far.mutable_feedback()->mutable_joints()->set_joints(5, 720.0);
+  EXPECT_NE(std::string(decodeRobot(far).error.detail).find("joint"), std::string::npos);
+  auto far_pose = good;
+  far_pose.mutable_feedback()->clear_joints();
+  auto* c = far_pose.mutable_feedback()->mutable_cartesian();
+  c->mutable_pos()->set_x(20000);
+  c->mutable_pos()->set_y(0);
+  c->mutable_pos()->set_z(0);
+  c->mutable_orient()->set_u0(1);
+  c->mutable_orient()->set_u1(0);
+  c->mutable_orient()->set_u2(0);
+  c->mutable_orient()->set_u3(0);
+  const auto far_d = decodeRobot(far_pose);
+  EXPECT_EQ(far_d.error.reason, EgmReject::kOutOfRange);
+  EXPECT_NE(std::string(far_d.error.detail).find("position"), std::string::npos);
+
+  // The sensor side: outside the box is out of range, and says which box.
+  EgmSensorMessage s;
+  s.seqno = 3;
+  s.position_mm = {5000, 0, 0};
+  std::array<std::uint8_t, kEgmMaxMessageBytes> buf{};
+  const std::size_t n = codec.encodeSensor(s, buf);
+  ASSERT_GT(n, 0u);
+  const auto outside = codec.decodeSensor({buf.data(), n}, WorkspaceBox{});
+  EXPECT_EQ(outside.error.reason, EgmReject::kOutOfRange);
+  EXPECT_NE(std::string(outside.error.detail).find("workspace"), std::string::npos);
+  const auto empty = codec.decodeSensor({}, WorkspaceBox{});
+  EXPECT_EQ(empty.error.reason, EgmReject::kEmpty);
+  EXPECT_STRNE(empty.error.detail, "");
+}
+
+TEST(RapidCodec, RejectionsNameTheirFieldThroughTheSharedDecodedType) {
+  const std::string line = "P,1,1.0,2.0,x,1.00000,0.00000,0.00000,0.00000,";
+  std::string framed = line;
+  char sum[8];
+  std::snprintf(sum, sizeof sum, "%03u\n", rapidChecksum(line));
+  framed += sum;
+  const RapidDecoded<RapidCommand> d = decodeCommand({framed.data(), framed.size()});
+  static_assert(std::is_same_v<decltype(d.error), core::DecodeError<RapidReject>>);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.error.reason, RapidReject::kBadNumber);
+  EXPECT_EQ(toError(d.error).message, "reject number: position field is not a number");
 }
 
 // ---------------------------------------------------------------- RAPID session + sim
@@ -761,6 +828,8 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   ASSERT_TRUE(robot->send(junk, *to));
   ASSERT_TRUE(waitFor([&] { return (*server)->stats().rejected == 1; }));
   EXPECT_EQ((*server)->stats().last_reject, EgmReject::kParse);
+  EXPECT_NE(std::string((*server)->stats().last_reject_detail).find("EgmRobot"), std::string::npos)
+      << (*server)->stats().last_reject_detail;
   sendSeq(4);
   EXPECT_EQ((*server)->stats().replied, st.replied + 1);
 }

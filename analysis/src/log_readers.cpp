@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "analysis/src/csv_table.h"
+#include "core/frames_csv.h"
 
 namespace periscope::analysis {
 namespace {
@@ -129,22 +130,26 @@ core::Result<PoseLog> readThesisLog(const std::filesystem::path& file,
 }
 
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
+  using C = core::FramesColumn;
+  constexpr auto name = core::framesColumn;
   auto table = readTelemetryCsv(
-      file, {"pose_sample_ns", "capture_ns", "upload_ms", "draw_ms", "gpu_ms", "swap_ns",
-             "missed_vsync_flag", "view_qw", "view_qx", "view_qy", "view_qz"});
+      file, {name(C::kPoseSampleNs), name(C::kCaptureNs), name(C::kUploadMs), name(C::kDrawMs),
+             name(C::kGpuMs), name(C::kSwapNs), name(C::kMissedVsyncFlag), name(C::kViewQw),
+             name(C::kViewQx), name(C::kViewQy), name(C::kViewQz)});
   if (!table) return table.error();
   const Table& t = *table;
+  const auto column = [&](C c) { return t.column(core::framesColumn(c)); };
   FramesLog f;
-  f.pose_sample_ns = asInt(t.column("pose_sample_ns"));
-  f.capture_ns = asInt(t.column("capture_ns"));
-  f.swap_ns = asInt(t.column("swap_ns"));
-  const auto up = t.column("upload_ms"), draw = t.column("draw_ms"), gpu = t.column("gpu_ms");
+  f.pose_sample_ns = asInt(column(C::kPoseSampleNs));
+  f.capture_ns = asInt(column(C::kCaptureNs));
+  f.swap_ns = asInt(column(C::kSwapNs));
+  const auto up = column(C::kUploadMs), draw = column(C::kDrawMs), gpu = column(C::kGpuMs);
   f.upload_ms.assign(up.begin(), up.end());
   f.draw_ms.assign(draw.begin(), draw.end());
   f.gpu_ms.assign(gpu.begin(), gpu.end());
-  for (double m : t.column("missed_vsync_flag")) f.missed_vsync.push_back(m != 0.0);
-  const auto qw = t.column("view_qw"), qx = t.column("view_qx"), qy = t.column("view_qy"),
-             qz = t.column("view_qz");
+  for (double m : column(C::kMissedVsyncFlag)) f.missed_vsync.push_back(m != 0.0);
+  const auto qw = column(C::kViewQw), qx = column(C::kViewQx), qy = column(C::kViewQy),
+             qz = column(C::kViewQz);
   for (std::size_t r = 0; r < t.rowCount(); ++r) {
     auto q = quaternionAt(t, r, qw[r], qx[r], qy[r], qz[r]);
     if (!q) return q.error();

@@ -83,6 +83,147 @@ std::string fixed(double value, int decimals) {
   return buf;
 }
 
+namespace {
+
+// The figures drawn for the report, placed by the prefix of their file name under plots/.
+struct Figures {
+  const std::vector<std::string>& files;
+  const std::vector<std::string>& captions;
+
+  void place(Document& doc, std::string_view prefix) const {
+    for (std::size_t i = 0; i < files.size(); ++i)
+      if (files[i].rfind(std::string("plots/") + std::string(prefix), 0) == 0)
+        doc.image(files[i], captions[i]);
+  }
+};
+
+void trackingIntro(Document& doc) {
+  doc.heading(2, "Tracking");
+  doc.paragraph(
+      "Ψ is the area between the reference and follower curves (trapezoidal rule on the "
+      "reference's time stamps after linear interpolation, thesis eq. 3, 6, 7), in mm·s for "
+      "positions and deg·s for angles; the total sums all six as the thesis did. τ is the "
+      "follower's delay by normalised cross-correlation with parabolic sub-sample peak "
+      "interpolation; PSR is the peak-to-sidelobe ratio of the correlation (its confidence) and "
+      "N_eff the effective number of independent samples its significance is judged on. "
+      "Positions and angles are in the HMD's axes (x right, y up, z back); yaw turns about the "
+      "up axis first (positive: left), then pitch about the head's right axis (positive: up), "
+      "then roll about its back axis. Angle RMS and max are those of the error rotation "
+      "(follower⁻¹ · reference, in the head's axes) — its components about the up, right and "
+      "back axes, and, in the rotation row, its geodesic angle — not differences of Euler "
+      "angles.");
+}
+
+// The offsets removed before a pair was compared: fitted or given, and the orientation K.
+void trackingOffsets(Document& doc, const TrackingResult& t) {
+  std::string offsets = fixed(t.metrics.duration_s, 2) + " s compared over " +
+                        std::to_string(t.reference.size()) + " reference samples. Offsets " +
+                        (t.offsets_fitted ? "fitted (least squares)" : "given") + ": x " +
+                        fixed(t.offsets[0], 1) + " mm, y " + fixed(t.offsets[1], 1) + " mm, z " +
+                        fixed(t.offsets[2], 1) + " mm";
+  if (!t.offsets_fitted)
+    offsets += ", roll " + fixed(t.offsets[3], 2) + "°, pitch " + fixed(t.offsets[4], 2) +
+               "°, yaw " + fixed(t.offsets[5], 2) + "°";
+  doc.paragraph(offsets + ".");
+  if (t.offsets_fitted) {
+    const OperatorAnglesDeg k = operatorAnglesDeg(t.orientation_offset);
+    doc.paragraph("Constant orientation offset K removed first (follower ≈ reference · K): yaw " +
+                  fixed(k.yaw_deg, 2) + "°, pitch " + fixed(k.pitch_deg, 2) + "°, roll " +
+                  fixed(k.roll_deg, 2) + "°.");
+  }
+}
+
+// One row per axis, the geodesic rotation and the total (thesis eq. 10).
+std::vector<std::vector<std::string>> trackingRows(const TrackingResult& t) {
+  std::vector<std::vector<std::string>> rows;
+  for (int a = 0; a < kAxisCount; ++a) {
+    const auto i = static_cast<std::size_t>(a);
+    const AxisError& e = t.metrics.axis[i];
+    const DelayEstimate& d = t.delay[i];
+    if (!t.compared[i]) {
+      rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), "not logged", "", "", "",
+                      "", "", ""});
+      continue;
+    }
+    rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), fixed(e.psi, 2),
+                    fixed(e.rms, 2), fixed(e.max_abs, 2), delayCell(d),
+                    fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2),
+                    fixed(d.effective_samples, 0)});
+  }
+  const bool any_angle = t.compared[3] || t.compared[4] || t.compared[5];
+  if (any_angle)
+    rows.push_back({"rotation (geodesic)", "deg", fixed(t.metrics.rotation.psi, 2),
+                    fixed(t.metrics.rotation.rms, 2), fixed(t.metrics.rotation.max_abs, 2), "", "",
+                    "", ""});
+  rows.push_back({"total", "", fixed(t.metrics.psi_total, 2), "", "",
+                  t.reliable_axes ? fixed(t.tau_sum_reliable_s * 1e3, 1) + " ms (eq. 10 sum of " +
+                                        std::to_string(t.reliable_axes) + " reliable axes)"
+                                  : "no reliable delay",
+                  "", "", ""});
+  return rows;
+}
+
+void trackingSection(Document& doc, const TrackingResult& t, std::size_t index,
+                     const Figures& figures) {
+  doc.heading(3, t.title);
+  trackingOffsets(doc, t);
+  doc.table({"axis", "unit", "Ψ (unit·s)", "RMS", "max", "τ", "peak r", "PSR", "N_eff"},
+            trackingRows(t));
+  if (t.reliable_axes)
+    doc.paragraph("τ (median of the reliable axes): " + fixed(t.tau_median_reliable_s * 1e3, 1) +
+                  " ms.");
+  else
+    doc.paragraph("τ: " + noDelayExplanation(t));
+  figures.place(doc, "tracking_" + std::to_string(index) + "_");
+}
+
+// The sentences under the timing table: frame, capture and audio counts.
+void timingSummaries(Document& doc, const AnalysisResults& results) {
+  if (results.frames)
+    doc.paragraph(std::to_string(results.frames->frame_count) + " frames displayed; " +
+                  std::to_string(results.frames->late_frames) + " late (missed vsync); " +
+                  std::to_string(results.frames->skipped_refreshes) +
+                  " refreshes skipped (intervals over 1.5× the median frame time of " +
+                  fixed(results.frames->median_frame_time_ms, 2) +
+                  " ms). Motion-to-photon = "
+                  "swap − pose sample; glass-to-glass = swap − capture.");
+  if (results.capture)
+    doc.paragraph(std::to_string(results.capture->frame_count) + " camera frames; " +
+                  std::to_string(results.capture->dropped_in_mailbox) +
+                  " dropped in the mailbox; " + std::to_string(results.capture->sequence_gaps) +
+                  " sequence numbers missing.");
+  if (!results.audio_rows) return;
+  std::string audio = "Audio: " + std::to_string(results.audio_underruns) + " underruns, " +
+                      std::to_string(results.audio_overruns) + " overruns. ";
+  if (results.audio_latency)
+    audio += "Audio latency (measured round trip through a loopback): p50 " +
+             fixed(results.audio_latency->p50, 2) + " ms.";
+  else
+    audio +=
+        "No measured audio latency in this run (measure one with `periscope audio "
+        "--measure-latency`); the configured buffering is what the block sizes add up to, "
+        "not a measurement.";
+  doc.paragraph(audio);
+}
+
+void timingSection(Document& doc, const AnalysisResults& results, const Figures& figures) {
+  if (!results.frames && !results.capture && !results.command_round_trip && !results.audio_rows)
+    return;
+  doc.heading(2, "Frame timing and latency");
+  std::vector<std::vector<std::string>> rows;
+  if (results.frames) distributionRows(results.frames->stages, rows);
+  if (results.capture) distributionRows(results.capture->stages, rows);
+  if (results.command_round_trip) distributionRows({*results.command_round_trip}, rows);
+  if (results.audio_latency) distributionRows({*results.audio_latency}, rows);
+  if (results.audio_buffering) distributionRows({*results.audio_buffering}, rows);
+  doc.table(kDistributionHeader, rows);
+  timingSummaries(doc, results);
+  figures.place(doc, "frame_time");
+  figures.place(doc, "latency_cdf");
+}
+
+}  // namespace
+
 Document buildReportDocument(const AnalysisResults& results,
                              const std::vector<std::string>& figure_files,
                              const std::vector<std::string>& figure_captions) {
@@ -93,123 +234,41 @@ Document buildReportDocument(const AnalysisResults& results,
   doc.paragraph("Sources: " + sources + ".");
   for (const auto& warning : results.warnings) doc.paragraph("Warning: " + warning + ".");
   for (const auto& note : results.notes) doc.paragraph("Note: " + note + ".");
-
-  auto figures = [&](std::string_view prefix) {
-    for (std::size_t i = 0; i < figure_files.size(); ++i)
-      if (figure_files[i].rfind(std::string("plots/") + std::string(prefix), 0) == 0)
-        doc.image(figure_files[i], figure_captions[i]);
-  };
-
-  if (!results.tracking.empty()) {
-    doc.heading(2, "Tracking");
-    doc.paragraph(
-        "Ψ is the area between the reference and follower curves (trapezoidal rule on the "
-        "reference's time stamps after linear interpolation, thesis eq. 3, 6, 7), in mm·s for "
-        "positions and deg·s for angles; the total sums all six as the thesis did. τ is the "
-        "follower's delay by normalised cross-correlation with parabolic sub-sample peak "
-        "interpolation; PSR is the peak-to-sidelobe ratio of the correlation (its confidence) and "
-        "N_eff the effective number of independent samples its significance is judged on. "
-        "Positions and angles are in the HMD's axes (x right, y up, z back); yaw turns about the "
-        "up axis first (positive: left), then pitch about the head's right axis (positive: up), "
-        "then roll about its back axis. Angle RMS and max are those of the error rotation "
-        "(follower⁻¹ · reference, in the head's axes) — its components about the up, right and "
-        "back axes, and, in the rotation row, its geodesic angle — not differences of Euler "
-        "angles.");
-  }
-  for (std::size_t p = 0; p < results.tracking.size(); ++p) {
-    const TrackingResult& t = results.tracking[p];
-    doc.heading(3, t.title);
-    std::string offsets = fixed(t.metrics.duration_s, 2) + " s compared over " +
-                          std::to_string(t.reference.size()) + " reference samples. Offsets " +
-                          (t.offsets_fitted ? "fitted (least squares)" : "given") + ": x " +
-                          fixed(t.offsets[0], 1) + " mm, y " + fixed(t.offsets[1], 1) + " mm, z " +
-                          fixed(t.offsets[2], 1) + " mm";
-    if (!t.offsets_fitted)
-      offsets += ", roll " + fixed(t.offsets[3], 2) + "°, pitch " + fixed(t.offsets[4], 2) +
-                 "°, yaw " + fixed(t.offsets[5], 2) + "°";
-    doc.paragraph(offsets + ".");
-    if (t.offsets_fitted) {
-      const OperatorAnglesDeg k = operatorAnglesDeg(t.orientation_offset);
-      doc.paragraph("Constant orientation offset K removed first (follower ≈ reference · K): yaw " +
-                    fixed(k.yaw_deg, 2) + "°, pitch " + fixed(k.pitch_deg, 2) + "°, roll " +
-                    fixed(k.roll_deg, 2) + "°.");
-    }
-    std::vector<std::vector<std::string>> rows;
-    for (int a = 0; a < kAxisCount; ++a) {
-      const auto i = static_cast<std::size_t>(a);
-      const AxisError& e = t.metrics.axis[i];
-      const DelayEstimate& d = t.delay[i];
-      if (!t.compared[i]) {
-        rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), "not logged", "", "",
-                        "", "", "", ""});
-        continue;
-      }
-      rows.push_back({std::string(axisName(a)), std::string(axisUnit(a)), fixed(e.psi, 2),
-                      fixed(e.rms, 2), fixed(e.max_abs, 2), delayCell(d),
-                      fixed(d.peak_correlation, 3), fixed(d.peak_to_sidelobe, 2),
-                      fixed(d.effective_samples, 0)});
-    }
-    const bool any_angle = t.compared[3] || t.compared[4] || t.compared[5];
-    if (any_angle)
-      rows.push_back({"rotation (geodesic)", "deg", fixed(t.metrics.rotation.psi, 2),
-                      fixed(t.metrics.rotation.rms, 2), fixed(t.metrics.rotation.max_abs, 2), "",
-                      "", "", ""});
-    rows.push_back({"total", "", fixed(t.metrics.psi_total, 2), "", "",
-                    t.reliable_axes ? fixed(t.tau_sum_reliable_s * 1e3, 1) + " ms (eq. 10 sum of " +
-                                          std::to_string(t.reliable_axes) + " reliable axes)"
-                                    : "no reliable delay",
-                    "", "", ""});
-    doc.table({"axis", "unit", "Ψ (unit·s)", "RMS", "max", "τ", "peak r", "PSR", "N_eff"}, rows);
-    if (t.reliable_axes)
-      doc.paragraph("τ (median of the reliable axes): " + fixed(t.tau_median_reliable_s * 1e3, 1) +
-                    " ms.");
-    else
-      doc.paragraph("τ: " + noDelayExplanation(t));
-    figures("tracking_" + std::to_string(p) + "_");
-  }
-
-  if (results.frames || results.capture || results.command_round_trip || results.audio_rows) {
-    doc.heading(2, "Frame timing and latency");
-    std::vector<std::vector<std::string>> rows;
-    if (results.frames) distributionRows(results.frames->stages, rows);
-    if (results.capture) distributionRows(results.capture->stages, rows);
-    if (results.command_round_trip) distributionRows({*results.command_round_trip}, rows);
-    if (results.audio_latency) distributionRows({*results.audio_latency}, rows);
-    if (results.audio_buffering) distributionRows({*results.audio_buffering}, rows);
-    doc.table(kDistributionHeader, rows);
-    if (results.frames)
-      doc.paragraph(std::to_string(results.frames->frame_count) + " frames displayed; " +
-                    std::to_string(results.frames->late_frames) + " late (missed vsync); " +
-                    std::to_string(results.frames->skipped_refreshes) +
-                    " refreshes skipped (intervals over 1.5× the median frame time of " +
-                    fixed(results.frames->median_frame_time_ms, 2) +
-                    " ms). Motion-to-photon = "
-                    "swap − pose sample; glass-to-glass = swap − capture.");
-    if (results.capture)
-      doc.paragraph(std::to_string(results.capture->frame_count) + " camera frames; " +
-                    std::to_string(results.capture->dropped_in_mailbox) +
-                    " dropped in the mailbox; " + std::to_string(results.capture->sequence_gaps) +
-                    " sequence numbers missing.");
-    if (results.audio_rows) {
-      std::string audio = "Audio: " + std::to_string(results.audio_underruns) + " underruns, " +
-                          std::to_string(results.audio_overruns) + " overruns. ";
-      if (results.audio_latency)
-        audio += "Audio latency (measured round trip through a loopback): p50 " +
-                 fixed(results.audio_latency->p50, 2) + " ms.";
-      else
-        audio +=
-            "No measured audio latency in this run (measure one with `periscope audio "
-            "--measure-latency`); the configured buffering is what the block sizes add up to, "
-            "not a measurement.";
-      doc.paragraph(audio);
-    }
-    figures("frame_time");
-    figures("latency_cdf");
-  }
+  const Figures figures{figure_files, figure_captions};
+  if (!results.tracking.empty()) trackingIntro(doc);
+  for (std::size_t p = 0; p < results.tracking.size(); ++p)
+    trackingSection(doc, results.tracking[p], p, figures);
+  timingSection(doc, results, figures);
   return doc;
 }
 
 namespace {
+
+// One row per reference sample (thinned): both poses per axis and the rotation error.
+std::string trackingPlotData(const TrackingResult& t) {
+  std::string data =
+      "# t_s ref_x ref_y ref_z ref_roll ref_pitch ref_yaw fol_x fol_y fol_z "
+      "fol_roll fol_pitch fol_yaw err_roll err_pitch err_yaw err_rotation (mm, deg)\n";
+  const double t0 = t.reference.time_s.empty() ? 0.0 : t.reference.time_s.front();
+  char buf[64];
+  // Long runs are thinned to about kMaxPlotRows rows so the figures stay small.
+  const std::size_t stride = t.reference.size() / kMaxPlotRows + 1;
+  for (std::size_t i = 0; i < t.reference.size(); i += stride) {
+    std::snprintf(buf, sizeof buf, "%.6f", t.reference.time_s[i] - t0);
+    data += buf;
+    for (const PoseTrace* tr : {&t.reference, &t.follower})
+      for (std::size_t a = 0; a < kAxisCount; ++a) {
+        std::snprintf(buf, sizeof buf, " %.5g", tr->axis[a][i]);
+        data += buf;
+      }
+    const auto& c = t.rotation_errors.component_deg[i];
+    std::snprintf(buf, sizeof buf, " %.5g %.5g %.5g %.5g", c[0], c[1], c[2],
+                  t.rotation_errors.angle_deg[i]);
+    data += buf;
+    data += "\n";
+  }
+  return data;
+}
 
 // Writes the whole report into `out_dir` (absolute, created here).
 core::Result<WrittenReport> writeReportInto(const AnalysisResults& results, const fs::path& out_dir,
@@ -238,27 +297,7 @@ core::Result<WrittenReport> writeReportInto(const AnalysisResults& results, cons
   for (std::size_t p = 0; p < results.tracking.size(); ++p) {
     const TrackingResult& t = results.tracking[p];
     const std::string base = "tracking_" + std::to_string(p) + "_" + slug(t.title);
-    std::string data =
-        "# t_s ref_x ref_y ref_z ref_roll ref_pitch ref_yaw fol_x fol_y fol_z "
-        "fol_roll fol_pitch fol_yaw err_roll err_pitch err_yaw err_rotation (mm, deg)\n";
-    const double t0 = t.reference.time_s.empty() ? 0.0 : t.reference.time_s.front();
-    char buf[64];
-    // Long runs are thinned to about kMaxPlotRows rows so the figures stay small.
-    const std::size_t stride = t.reference.size() / kMaxPlotRows + 1;
-    for (std::size_t i = 0; i < t.reference.size(); i += stride) {
-      std::snprintf(buf, sizeof buf, "%.6f", t.reference.time_s[i] - t0);
-      data += buf;
-      for (const PoseTrace* tr : {&t.reference, &t.follower})
-        for (std::size_t a = 0; a < kAxisCount; ++a) {
-          std::snprintf(buf, sizeof buf, " %.5g", tr->axis[a][i]);
-          data += buf;
-        }
-      const auto& c = t.rotation_errors.component_deg[i];
-      std::snprintf(buf, sizeof buf, " %.5g %.5g %.5g %.5g", c[0], c[1], c[2],
-                    t.rotation_errors.angle_deg[i]);
-      data += buf;
-      data += "\n";
-    }
+    const std::string data = trackingPlotData(t);
     if (auto st = writeText(plots / (base + ".dat"), data); !st) return st.error();
     if (auto st = draw(
             base + "_axes", 1200, 1000,

@@ -8,7 +8,6 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -17,6 +16,7 @@
 #include <sstream>
 
 #include "app/src/commands.h"
+#include "app/src/run/frame_record.h"
 #include "capture/calibration_file.h"
 #include "capture/media_input.h"
 #include "capture/media_io.h"
@@ -47,26 +47,6 @@ struct RenderOptions {
   int max_frames = 0;
   bool reference = false;
   bool allow_truncated = false;
-};
-
-// The frames.csv row (docs/telemetry.md) for an offline frame: no head pose, robot or capture
-// clock, so those columns are 0; view_q* is the reprojection rotation of the left eye.
-struct OfflineFrameRecord {
-  static constexpr std::array<std::string_view, 15> kColumns = {
-      "display_index",    "pose_sample_ns", "predicted_display_ns",
-      "camera_seq_index", "capture_ns",     "robot_pose_ns",
-      "view_qw",          "view_qx",        "view_qy",
-      "view_qz",          "upload_ms",      "draw_ms",
-      "gpu_ms",           "swap_ns",        "missed_vsync_flag"};
-  std::int64_t display_index = 0;
-  std::int64_t camera_seq_index = 0;
-  Eigen::Quaterniond view = Eigen::Quaterniond::Identity();
-  double upload_ms = 0, draw_ms = 0, gpu_ms = -1;
-  std::array<core::TelemetryValue, 15> row() const {
-    return {display_index,   std::int64_t{0}, std::int64_t{0}, camera_seq_index, std::int64_t{0},
-            std::int64_t{0}, view.w(),        view.x(),        view.y(),         view.z(),
-            upload_ms,       draw_ms,         gpu_ms,          std::int64_t{0},  false};
-  }
 };
 
 bool isVideoPath(const std::string& p) {
@@ -241,253 +221,312 @@ cv::Mat toBgr(const renderer::RgbImage& img) {
   return m;
 }
 
+// The output and comparison frames' names: a fixed pattern, whatever the options say.
 std::string frameFileName(int i) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%04d.png", i);
-  return name;
+  return fmt::format("frame_{:04d}.png", i);
 }
 
-int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
-  const AppConfig& cfg = loaded.config;
+// Exit codes: the one place a render's outcome becomes a number (runRender).
+constexpr int kExitFailed = 1;     // an input, output, GL or comparison step failed
+constexpr int kExitBadSetup = 2;   // the options or the camera model cannot make a render
+constexpr int kExitBelowPsnr = 3;  // --compare: a frame below --min-psnr
+
+// What the options and configuration resolve to before any frame is read.
+struct RenderPlan {
+  renderer::HmdProfile profile;
+  renderer::ViewOptions view;
+  renderer::DistortionSetup setup;
+};
+
+// A calibration file (YAML from `periscope calibrate`, or an Ovrvision Pro .xml for the
+// configured frame size), else the approximate default.
+core::Result<core::StereoCalibration> loadCalibration(const RenderOptions& o,
+                                                      const AppConfig& cfg) {
+  const std::string camera_file = o.camera.empty() ? cfg.camera.calibration_file : o.camera;
+  if (camera_file.empty()) return core::approximateOvrvisionCalibration();
+  auto calibration =
+      capture::loadAnyCalibration(camera_file, cfg.camera.width_px / 2, cfg.camera.height_px);
+  // The loader's message names the file; say which setting gave it.
+  if (!calibration)
+    return core::Error{std::string(o.camera.empty() ? "camera.calibration_file" : "--camera") +
+                       ": " + calibration.error().message};
+  return calibration;
+}
+
+core::Result<RenderPlan> planRender(const RenderOptions& o, const AppConfig& cfg) {
   renderer::HmdConfig hmd_cfg = cfg.hmd;
   if (!o.hmd.empty()) hmd_cfg.profile = o.hmd;
   auto profile = renderer::resolveHmdProfile(hmd_cfg);
-  if (!profile) {
-    spdlog::error("{}", profile.error().message);
-    return 2;
-  }
+  if (!profile) return profile.error();
+  RenderPlan plan;
+  plan.profile = std::move(*profile);
   if (!o.display_size.empty()) {
     auto size = parseSize(o.display_size);
-    if (!size) {
-      spdlog::error("{}", size.error().message);
-      return 2;
-    }
-    *profile = renderer::withResolution(*profile, size->first, size->second);
+    if (!size) return size.error();
+    plan.profile = renderer::withResolution(plan.profile, size->first, size->second);
   }
   auto rotation = parseRotation(o.rotation);
-  if (!rotation) {
-    spdlog::error("{}", rotation.error().message);
-    return 2;
-  }
-  // A calibration file (YAML from `periscope calibrate`, or an Ovrvision Pro .xml for the
-  // configured frame size), else the approximate default.
-  core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
-  const std::string camera_file = o.camera.empty() ? cfg.camera.calibration_file : o.camera;
-  if (!camera_file.empty()) {
-    auto loaded_calibration =
-        capture::loadAnyCalibration(camera_file, cfg.camera.width_px / 2, cfg.camera.height_px);
-    if (!loaded_calibration) {
-      // The loader's message names the file; say which setting gave it.
-      spdlog::error("{}: {}", o.camera.empty() ? "camera.calibration_file" : "--camera",
-                    loaded_calibration.error().message);
-      return 1;
-    }
-    calibration = std::move(*loaded_calibration);
-  }
-  renderer::ViewOptions view;
-  view.delta_R[0] = view.delta_R[1] =
+  if (!rotation) return rotation.error();
+  auto calibration = loadCalibration(o, cfg);
+  if (!calibration) return calibration.error();
+  plan.view.delta_R[0] = plan.view.delta_R[1] =
       renderer::viewRotationFromYawPitchRollDeg((*rotation)[0], (*rotation)[1], (*rotation)[2]);
-  view.alignment_deg = cfg.renderer.alignment_deg;
-  view.edge_fade_px = cfg.renderer.edge_fade_px;
-  auto setup = renderer::makeDistortionSetup(*profile, calibration, view);
-  if (!setup) {
-    spdlog::error("{}", setup.error().message);
-    return 2;
-  }
-  auto reader = FrameReader::open(o.input, setup->frame_w_px, setup->frame_h_px);
-  if (!reader) {
-    spdlog::error("{}", reader.error().message);
-    return 1;
-  }
-  if (o.out.empty() && o.compare.empty() && o.telemetry.empty())
-    spdlog::warn(
-        "nothing will be written: no --out, --compare or --telemetry (rendering only to time it)");
+  plan.view.alignment_deg = cfg.renderer.alignment_deg;
+  plan.view.edge_fade_px = cfg.renderer.edge_fade_px;
+  auto setup = renderer::makeDistortionSetup(plan.profile, *calibration, plan.view);
+  if (!setup) return setup.error();
+  plan.setup = std::move(*setup);
+  return plan;
+}
 
-  const bool to_video = !o.out.empty() && isVideoPath(o.out);
-  std::unique_ptr<capture::VideoWriter> video;
-  OutputFolder out_folder(to_video ? std::string() : o.out);
-
+// The GPU path: a headless context, the distortion renderer and the target it draws into.
+struct GpuPath {
   std::unique_ptr<renderer::HeadlessContext> context;
-  std::unique_ptr<renderer::DistortionRenderer> gpu;
+  std::unique_ptr<renderer::DistortionRenderer> renderer;
   std::unique_ptr<renderer::OffscreenTarget> target;
-  if (!o.reference) {
+  // Timer-query results arrive a frame or more late; each display index is counted once.
+  double gpu_ms_sum = 0;
+  int gpu_ms_count = 0;
+  std::int64_t last_gpu_index = -1;
+
+  static core::Result<GpuPath> create(const AppConfig& cfg,
+                                      const renderer::DistortionSetup& setup) {
+    GpuPath g;
     auto ctx = renderer::HeadlessContext::create();
-    if (!ctx) {
-      spdlog::error("{}", ctx.error().message);
-      return 1;
-    }
-    context = std::move(*ctx);
-    spdlog::info("GL: {}", context->description());
+    if (!ctx) return ctx.error();
+    g.context = std::move(*ctx);
+    spdlog::info("GL: {}", g.context->description());
     renderer::GpuRendererOptions gopt;
     gopt.shader_dir = cfg.renderer.shader_dir;
     gopt.pbo_count = cfg.renderer.pbo_count;
     gopt.lens_table = cfg.renderer.lens_table;
     gopt.mesh_cell_px = cfg.renderer.mesh_cell_px;
-    auto r = renderer::DistortionRenderer::create(*setup, core::PixelFormat::kBgr8, gopt);
-    if (!r) {
-      spdlog::error("{}", r.error().message);
-      return 1;
-    }
-    gpu = std::move(*r);
-    auto t = renderer::OffscreenTarget::create(setup->display_w_px, setup->display_h_px);
-    if (!t) {
-      spdlog::error("{}", t.error().message);
-      return 1;
-    }
-    target = std::move(*t);
-    target->bind();
+    auto r = renderer::DistortionRenderer::create(setup, core::PixelFormat::kBgr8, gopt);
+    if (!r) return r.error();
+    g.renderer = std::move(*r);
+    auto t = renderer::OffscreenTarget::create(setup.display_w_px, setup.display_h_px);
+    if (!t) return t.error();
+    g.target = std::move(*t);
+    g.target->bind();
+    return g;
   }
 
-  std::unique_ptr<core::TelemetryWriter> telemetry;
-  core::TelemetryStream* frames_stream = nullptr;
-  if (!o.telemetry.empty()) {
-    auto w = core::TelemetryWriter::open(o.telemetry);
-    if (!w) {
-      spdlog::error("{}", w.error().message);
-      return 1;
-    }
-    telemetry = std::move(*w);
-    auto s = telemetry->addStream<OfflineFrameRecord>("frames");
-    if (!s) {
-      spdlog::error("{}", s.error().message);
-      return 1;
-    }
-    frames_stream = *s;
-  }
-
-  core::StereoFrame frame;
-  renderer::RgbImage out;
-  int count = 0, below = 0;
-  double gpu_ms_sum = 0, min_psnr = std::numeric_limits<double>::infinity();
-  int gpu_ms_count = 0;
-  std::int64_t last_gpu_index = -1;
-  const core::TimestampNs start_ns = core::Clock::nowNs();
-  auto collectGpu = [&] {
-    const auto& t = gpu->timing();
+  void collectTiming() {
+    const auto& t = renderer->timing();
     if (t.gpu_display_index > last_gpu_index) {
       last_gpu_index = t.gpu_display_index;
       gpu_ms_sum += t.gpu_ms;
       ++gpu_ms_count;
     }
-  };
-  while (o.max_frames <= 0 || count < o.max_frames) {
+  }
+};
+
+// --out: a video, or a folder of frame_NNNN.png made with its first frame.
+class FrameOutput {
+ public:
+  explicit FrameOutput(const std::string& out)
+      : out_(out), to_video_(!out.empty() && isVideoPath(out)), folder_(to_video_ ? "" : out) {}
+
+  core::Status write(const renderer::RgbImage& image, int index) {
+    if (out_.empty()) return {};
+    const cv::Mat bgr = toBgr(image);
+    if (to_video_) {
+      if (!video_) {
+        auto opened = capture::openVideoWriter(out_, 30.0, bgr.cols, bgr.rows);
+        if (!opened) return opened.error();
+        video_ = std::move(*opened);
+      }
+      return video_->write(bgr);
+    }
+    if (auto st = folder_.ensure(); !st) return st;
+    return capture::writeImage((fs::path(out_) / frameFileName(index)).string(), bgr);
+  }
+
+ private:
+  std::string out_;
+  bool to_video_ = false;
+  OutputFolder folder_;
+  std::unique_ptr<capture::VideoWriter> video_;
+};
+
+// --telemetry: frames.csv with the run loop's columns (app/src/run/frame_record.h).
+struct FramesTelemetry {
+  std::unique_ptr<core::TelemetryWriter> writer;
+  core::TelemetryStream* frames = nullptr;
+
+  static core::Result<FramesTelemetry> open(const std::string& dir) {
+    FramesTelemetry t;
+    if (dir.empty()) return t;
+    auto w = core::TelemetryWriter::open(dir);
+    if (!w) return w.error();
+    t.writer = std::move(*w);
+    auto s = t.writer->addStream<run::FrameRecord>("frames");
+    if (!s) return s.error();
+    t.frames = *s;
+    return t;
+  }
+};
+
+// What the frames added up to, for the summary and the exit code.
+struct RenderTally {
+  int count = 0;
+  int below = 0;  // frames under --min-psnr
+  double min_psnr = std::numeric_limits<double>::infinity();
+  double elapsed_s = 0;
+  std::string truncation;  // why a video stopped short; empty if it did not
+  double gpu_ms_sum = 0;
+  int gpu_ms_count = 0;
+};
+
+// The frames.csv row of an offline frame: no head pose, robot, capture clock or swap, so those
+// columns are 0 and the arm is not holding; view_q* is the left eye's --rotation.
+run::FrameRecord offlineRecord(int index, const RenderPlan& plan) {
+  run::FrameRecord rec;
+  rec.display_index = index;
+  rec.camera_seq_index = index;
+  rec.view = Eigen::Quaterniond(plan.view.delta_R[0]);
+  rec.reprojection = !plan.view.delta_R[0].isIdentity();
+  rec.correction_deg = core::radToDeg(Eigen::AngleAxisd(plan.view.delta_R[0]).angle());
+  rec.hold = false;
+  return rec;
+}
+
+// Draws one frame into `out` through the GPU (if `gpu`) or the CPU reference; fills the
+// record's timing.
+core::Status drawFrame(const core::StereoFrame& frame, const RenderPlan& plan, GpuPath* gpu,
+                       renderer::RgbImage& out, run::FrameRecord& rec) {
+  if (!gpu) {
+    const core::TimestampNs t0 = core::Clock::nowNs();
+    if (auto st = renderer::renderReference(plan.setup, frame, out); !st) return st;
+    rec.draw_ms = core::nsToMs(core::Clock::nowNs() - t0);
+    return {};
+  }
+  if (auto st = gpu->renderer->upload(frame); !st) return st;
+  gpu->renderer->draw();
+  gpu->target->readBack(out);
+  gpu->collectTiming();
+  rec.upload_ms = gpu->renderer->timing().upload_ms;
+  rec.draw_ms = gpu->renderer->timing().draw_ms;
+  rec.gpu_ms = gpu->renderer->timing().gpu_ms;
+  return {};
+}
+
+// --compare: the PSNR of `out` against the other set's frame of the same index, printed.
+core::Status compareFrame(const RenderOptions& o, int index, const renderer::RgbImage& out,
+                          RenderTally& tally) {
+  if (o.compare.empty()) return {};
+  const std::string path = (fs::path(o.compare) / frameFileName(index)).string();
+  const auto other = capture::readImage(path);
+  if (!other)
+    return core::Error{"compare: frame " + std::to_string(index) + " (" + path +
+                       ") is missing or unreadable"};
+  auto psnr = renderer::psnrDb(out, toRgb(*other));
+  if (!psnr)
+    return core::Error{"compare: frame " + std::to_string(index) + " (" + path +
+                       "): " + psnr.error().message};
+  tally.min_psnr = std::min(tally.min_psnr, *psnr);
+  if (*psnr < o.min_psnr_db) ++tally.below;
+  std::cout << "frame " << index << " psnr_db " << *psnr << (*psnr < o.min_psnr_db ? " BELOW" : "")
+            << "\n";
+  return {};
+}
+
+void copyInto(const cv::Mat& m, int index, core::StereoFrame& frame) {
+  frame.resize(m.cols, m.rows, core::PixelFormat::kBgr8);
+  for (int y = 0; y < m.rows; ++y) std::memcpy(frame.row(y), m.ptr(y), frame.strideBytes());
+  frame.sequence = index;
+}
+
+// Reads, draws, writes and compares every frame (up to --frames).
+core::Result<RenderTally> renderFrames(const RenderOptions& o, const AppConfig& cfg,
+                                       const RenderPlan& plan) {
+  auto reader = FrameReader::open(o.input, plan.setup.frame_w_px, plan.setup.frame_h_px);
+  if (!reader) return reader.error();
+  if (o.out.empty() && o.compare.empty() && o.telemetry.empty())
+    spdlog::warn(
+        "nothing will be written: no --out, --compare or --telemetry (rendering only to time it)");
+  FrameOutput output(o.out);
+  std::optional<GpuPath> gpu;
+  if (!o.reference) {
+    auto g = GpuPath::create(cfg, plan.setup);
+    if (!g) return g.error();
+    gpu = std::move(*g);
+  }
+  auto telemetry = FramesTelemetry::open(o.telemetry);
+  if (!telemetry) return telemetry.error();
+
+  core::StereoFrame frame;
+  renderer::RgbImage out;
+  RenderTally tally;
+  const core::TimestampNs start_ns = core::Clock::nowNs();
+  for (; o.max_frames <= 0 || tally.count < o.max_frames; ++tally.count) {
     if (core::stopRequested()) break;
     auto next = reader->next();
-    if (!next) {
-      spdlog::error("{}", next.error().message);
-      return 1;
-    }
+    if (!next) return next.error();
     if (!next->has_value()) break;
-    const cv::Mat& m = **next;
-    frame.resize(m.cols, m.rows, core::PixelFormat::kBgr8);
-    for (int y = 0; y < m.rows; ++y) std::memcpy(frame.row(y), m.ptr(y), frame.strideBytes());
-    frame.sequence = count;
-    OfflineFrameRecord rec;
-    rec.display_index = count;
-    rec.camera_seq_index = count;
-    rec.view = Eigen::Quaterniond(view.delta_R[0]);
-    if (gpu) {
-      if (auto st = gpu->upload(frame); !st) {
-        spdlog::error("{}: {}", reader->describe(count), st.error().message);
-        return 1;
-      }
-      gpu->draw();
-      target->readBack(out);
-      collectGpu();
-      rec.upload_ms = gpu->timing().upload_ms;
-      rec.draw_ms = gpu->timing().draw_ms;
-      rec.gpu_ms = gpu->timing().gpu_ms;
-    } else {
-      const core::TimestampNs t0 = core::Clock::nowNs();
-      if (auto st = renderer::renderReference(*setup, frame, out); !st) {
-        spdlog::error("{}: {}", reader->describe(count), st.error().message);
-        return 1;
-      }
-      rec.draw_ms = core::nsToMs(core::Clock::nowNs() - t0);
-    }
-    if (frames_stream) frames_stream->pushRecord(rec);
-    if (!o.out.empty()) {
-      const cv::Mat bgr = toBgr(out);
-      if (to_video) {
-        if (!video) {
-          auto opened = capture::openVideoWriter(o.out, 30.0, bgr.cols, bgr.rows);
-          if (!opened) {
-            spdlog::error("{}", opened.error().message);
-            return 1;
-          }
-          video = std::move(*opened);
-        }
-        if (auto st = video->write(bgr); !st) {
-          spdlog::error("{}", st.error().message);
-          return 1;
-        }
-      } else {
-        if (auto st = out_folder.ensure(); !st) {
-          spdlog::error("{}", st.error().message);
-          return 1;
-        }
-        const std::string path = (fs::path(o.out) / frameFileName(count)).string();
-        if (auto st = capture::writeImage(path, bgr); !st) {
-          spdlog::error("{}", st.error().message);
-          return 1;
-        }
-      }
-    }
-    if (!o.compare.empty()) {
-      const std::string path = (fs::path(o.compare) / frameFileName(count)).string();
-      const auto other = capture::readImage(path);
-      if (!other) {
-        spdlog::error("compare: frame {} ({}) is missing or unreadable", count, path);
-        return 1;
-      }
-      auto psnr = renderer::psnrDb(out, toRgb(*other));
-      if (!psnr) {
-        spdlog::error("compare: frame {} ({}): {}", count, path, psnr.error().message);
-        return 1;
-      }
-      min_psnr = std::min(min_psnr, *psnr);
-      if (*psnr < o.min_psnr_db) ++below;
-      std::cout << "frame " << count << " psnr_db " << *psnr
-                << (*psnr < o.min_psnr_db ? " BELOW" : "") << "\n";
-    }
-    ++count;
+    copyInto(**next, tally.count, frame);
+    run::FrameRecord rec = offlineRecord(tally.count, plan);
+    if (auto st = drawFrame(frame, plan, gpu ? &*gpu : nullptr, out, rec); !st)
+      return core::Error{reader->describe(tally.count) + ": " + st.error().message};
+    if (telemetry->frames) telemetry->frames->pushRecord(rec);
+    if (auto st = output.write(out, tally.count); !st) return st.error();
+    if (auto st = compareFrame(o, tally.count, out, tally); !st) return st.error();
   }
   if (gpu) {
     // The last frame's query is done: readBack waited for the GPU.
-    gpu->pollGpuTiming();
-    collectGpu();
+    gpu->renderer->pollGpuTiming();
+    gpu->collectTiming();
+    tally.gpu_ms_sum = gpu->gpu_ms_sum;
+    tally.gpu_ms_count = gpu->gpu_ms_count;
   }
-  const double elapsed_s = core::nsToS(core::Clock::nowNs() - start_ns);
-  if (count == 0) {
-    spdlog::error("input '{}' holds no frames", o.input);
-    return 1;
-  }
-  const bool truncated = !reader->truncation().empty();
+  tally.elapsed_s = core::nsToS(core::Clock::nowNs() - start_ns);
+  if (tally.count == 0) return core::Error{"input '" + o.input + "' holds no frames"};
+  tally.truncation = reader->truncation();
+  return tally;
+}
+
+// Prints the summary; returns the exit code of a render that ran to its end.
+int reportTally(const RenderOptions& o, const RenderPlan& plan, const RenderTally& tally) {
+  const bool truncated = !tally.truncation.empty();
   if (truncated) {
     if (o.allow_truncated)
       spdlog::warn("{}; rendered the {} frames before the cut (--allow-truncated)",
-                   reader->truncation(), count);
+                   tally.truncation, tally.count);
     else
       spdlog::error("{}; rendered the {} frames before the cut (--allow-truncated accepts this)",
-                    reader->truncation(), count);
+                    tally.truncation, tally.count);
   }
-  std::cout << "rendered " << count << " frames " << setup->display_w_px << "x"
-            << setup->display_h_px << " (" << profile->name << ", "
-            << (o.reference ? "CPU reference" : "GPU") << ") at " << count / elapsed_s
+  std::cout << "rendered " << tally.count << " frames " << plan.setup.display_w_px << "x"
+            << plan.setup.display_h_px << " (" << plan.profile.name << ", "
+            << (o.reference ? "CPU reference" : "GPU") << ") at " << tally.count / tally.elapsed_s
             << " frames/s\n";
-  if (gpu) {
-    if (gpu_ms_count > 0)
-      std::cout << "GPU ms/frame " << gpu_ms_sum / gpu_ms_count << " (timer queries, "
-                << gpu_ms_count << " frames)\n";
+  if (!o.reference) {
+    if (tally.gpu_ms_count > 0)
+      std::cout << "GPU ms/frame " << tally.gpu_ms_sum / tally.gpu_ms_count << " (timer queries, "
+                << tally.gpu_ms_count << " frames)\n";
     else
       std::cout << "GPU ms/frame unavailable (no timer query results)\n";
   }
   if (!o.compare.empty()) {
-    std::cout << "min psnr_db " << min_psnr << ", " << below << " frames below " << o.min_psnr_db
-              << "\n";
-    if (below > 0) return 3;
+    std::cout << "min psnr_db " << tally.min_psnr << ", " << tally.below << " frames below "
+              << o.min_psnr_db << "\n";
+    if (tally.below > 0) return kExitBelowPsnr;
   }
-  return truncated && !o.allow_truncated ? 1 : 0;
+  return truncated && !o.allow_truncated ? kExitFailed : 0;
+}
+
+int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
+  auto plan = planRender(o, loaded.config);
+  if (!plan) {
+    spdlog::error("{}", plan.error().message);
+    return kExitBadSetup;
+  }
+  auto tally = renderFrames(o, loaded.config, *plan);
+  if (!tally) {
+    spdlog::error("{}", tally.error().message);
+    return kExitFailed;
+  }
+  return reportTally(o, *plan, *tally);
 }
 
 }  // namespace

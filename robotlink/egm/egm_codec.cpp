@@ -106,15 +106,20 @@ bool finite(const Eigen::Vector3d& v) {
   return v.allFinite();
 }
 
-EgmReject readPose(const abb::egm::EgmPose& pose, Eigen::Vector3d& p_mm, Eigen::Quaterniond& q) {
-  if (!pose.has_pos() || !pose.has_orient()) return EgmReject::kMissingPose;
+using EgmError = core::DecodeError<EgmReject>;
+
+EgmError readPose(const abb::egm::EgmPose& pose, Eigen::Vector3d& p_mm, Eigen::Quaterniond& q) {
+  if (!pose.has_pos() || !pose.has_orient())
+    return {EgmReject::kMissingPose, "cartesian pose lacks pos or orient"};
   p_mm = Eigen::Vector3d(pose.pos().x(), pose.pos().y(), pose.pos().z());
   const auto& o = pose.orient();
   q = Eigen::Quaterniond(o.u0(), o.u1(), o.u2(), o.u3());
-  if (!finite(p_mm) || !q.coeffs().allFinite()) return EgmReject::kNotFinite;
-  if (std::abs(q.norm() - 1.0) > kRapidQuaternionNormTolerance) return EgmReject::kQuaternionNorm;
+  if (!finite(p_mm) || !q.coeffs().allFinite())
+    return {EgmReject::kNotFinite, "cartesian pos or orient is NaN or infinite"};
+  if (std::abs(q.norm() - 1.0) > kRapidQuaternionNormTolerance)
+    return {EgmReject::kQuaternionNorm, "cartesian orient is not unit (|q| - 1 > 1e-3)"};
   q.normalize();
-  return EgmReject::kNone;
+  return {};
 }
 
 void writePose(abb::egm::EgmPose* pose, const Eigen::Vector3d& p_mm, const Eigen::Quaterniond& q) {
@@ -137,22 +142,76 @@ std::size_t serialize(const Msg& msg, std::span<std::uint8_t> out) {
   return size;
 }
 
+// What parseWithHeader names when the bytes do not parse as `Msg`.
+template <class Msg>
+constexpr const char* kNotParsedDetail = "";
+template <>
+constexpr const char* kNotParsedDetail<abb::egm::EgmRobot> =
+    "not a valid EgmRobot protobuf message (or a required field missing)";
+template <>
+constexpr const char* kNotParsedDetail<abb::egm::EgmSensor> =
+    "not a valid EgmSensor protobuf message (or a required field missing)";
+
 // The checks both decoders start with: size, protobuf parse, header with a sequence number.
 // `msg` is a reused message (no allocation once its fields have grown).
 template <class Msg>
-EgmReject parseWithHeader(std::span<const std::uint8_t> bytes, Msg& msg) {
-  if (bytes.empty()) return EgmReject::kEmpty;
-  if (bytes.size() > kEgmMaxMessageBytes) return EgmReject::kTooLarge;
+EgmError parseWithHeader(std::span<const std::uint8_t> bytes, Msg& msg) {
+  if (bytes.empty()) return {EgmReject::kEmpty, "empty datagram"};
+  if (bytes.size() > kEgmMaxMessageBytes)
+    return {EgmReject::kTooLarge, "datagram larger than 1400 bytes"};
   std::array<std::uint8_t, kEgmMaxMessageBytes> known;
   WireWriter w{known.data(), known.data() + known.size()};
   pb::io::CodedInputStream in(bytes.data(), static_cast<int>(bytes.size()));
-  if (!copyKnownFields(*Msg::descriptor(), in, w) || !w.ok) return EgmReject::kParse;
+  if (!copyKnownFields(*Msg::descriptor(), in, w) || !w.ok)
+    return {EgmReject::kParse, kNotParsedDetail<Msg>};
   // ParsePartial + IsInitialized: the same check as ParseFromArray without its error log.
   if (!msg.ParsePartialFromArray(known.data(), static_cast<int>(w.p - known.data())) ||
       !msg.IsInitialized())
-    return EgmReject::kParse;
-  if (!msg.has_header() || !msg.header().has_seqno()) return EgmReject::kMissingHeader;
-  return EgmReject::kNone;
+    return {EgmReject::kParse, kNotParsedDetail<Msg>};
+  if (!msg.has_header() || !msg.header().has_seqno())
+    return {EgmReject::kMissingHeader, "header or header.seqno missing"};
+  return {};
+}
+
+// feedBack.joints: six finite angles within +-kEgmMaxAbsJoint_deg, in degrees on the wire.
+EgmError readJoints(const abb::egm::EgmJoints& joints, std::array<double, 6>& rad) {
+  if (joints.joints_size() != 6)
+    return {EgmReject::kJointCount, "feedback joints do not hold 6 values"};
+  for (int i = 0; i < 6; ++i) {
+    const double deg = joints.joints(i);
+    if (!std::isfinite(deg)) return {EgmReject::kNotFinite, "feedback joint is NaN or infinite"};
+    if (std::abs(deg) > kEgmMaxAbsJoint_deg)
+      return {EgmReject::kOutOfRange, "feedback joint beyond +-400 deg"};
+    rad[static_cast<std::size_t>(i)] = deg * kRadPerDeg;
+  }
+  return {};
+}
+
+// feedBack: joints, cartesian pose (at least one of them) and the robot's clock.
+EgmError readFeedback(const abb::egm::EgmFeedBack& fb, EgmRobotMessage& v) {
+  if (fb.has_joints()) {
+    if (auto e = readJoints(fb.joints(), v.feedback_joints_rad); e.rejected()) return e;
+    v.has_joints = true;
+  }
+  if (fb.has_cartesian()) {
+    if (auto e = readPose(fb.cartesian(), v.feedback_position_mm, v.feedback_orientation);
+        e.rejected())
+      return e;
+    if (v.feedback_position_mm.cwiseAbs().maxCoeff() > kRapidMaxAbsPosition_mm)
+      return {EgmReject::kOutOfRange, "feedback position beyond 9999.9 mm"};
+    v.has_pose = true;
+  }
+  if (!v.has_joints && !v.has_pose)
+    return {EgmReject::kMissingPose, "feedback holds neither joints nor a cartesian pose"};
+  if (fb.has_time()) {
+    const std::uint64_t sec = fb.time().sec();
+    const std::uint64_t usec = fb.time().usec();
+    // Anything beyond ~292 years of nanoseconds is garbage; keep it out of int64 overflow.
+    if (sec < 9'000'000'000ULL && usec < 1'000'000ULL)
+      v.robot_time_ns = static_cast<std::int64_t>(sec) * 1'000'000'000LL +
+                        static_cast<std::int64_t>(usec) * 1'000LL;
+  }
+  return {};
 }
 
 }  // namespace
@@ -198,61 +257,20 @@ EgmCodec::~EgmCodec() = default;
 EgmDecoded<EgmRobotMessage> EgmCodec::decodeRobot(std::span<const std::uint8_t> bytes) {
   EgmDecoded<EgmRobotMessage> out;
   auto& r = m_->robot;
-  out.error = parseWithHeader(bytes, r);
-  if (!out.ok()) return out;
+  if (out.error = parseWithHeader(bytes, r); !out.ok()) return out;
   auto& v = out.value;
   v.seqno = r.header().seqno();
   v.tm_ms = r.header().tm();
   if (!r.has_feedback()) {
-    out.error = EgmReject::kMissingPose;
+    out.error = {EgmReject::kMissingPose, "no feedBack"};
     return out;
   }
-  const auto& fb = r.feedback();
-  if (fb.has_joints()) {
-    if (fb.joints().joints_size() != 6) {
-      out.error = EgmReject::kJointCount;
-      return out;
-    }
-    for (int i = 0; i < 6; ++i) {
-      const double deg = fb.joints().joints(i);
-      if (!std::isfinite(deg)) {
-        out.error = EgmReject::kNotFinite;
-        return out;
-      }
-      if (std::abs(deg) > kEgmMaxAbsJoint_deg) {
-        out.error = EgmReject::kOutOfRange;
-        return out;
-      }
-      v.feedback_joints_rad[static_cast<std::size_t>(i)] = deg * kRadPerDeg;
-    }
-    v.has_joints = true;
-  }
-  if (fb.has_cartesian()) {
-    if (out.error = readPose(fb.cartesian(), v.feedback_position_mm, v.feedback_orientation);
-        !out.ok())
-      return out;
-    if (v.feedback_position_mm.cwiseAbs().maxCoeff() > kRapidMaxAbsPosition_mm) {
-      out.error = EgmReject::kOutOfRange;
-      return out;
-    }
-    v.has_pose = true;
-  }
-  if (!v.has_joints && !v.has_pose) {
-    out.error = EgmReject::kMissingPose;
-    return out;
-  }
-  if (fb.has_time()) {
-    const std::uint64_t sec = fb.time().sec();
-    const std::uint64_t usec = fb.time().usec();
-    // Anything beyond ~292 years of nanoseconds is garbage; keep it out of int64 overflow.
-    if (sec < 9'000'000'000ULL && usec < 1'000'000ULL)
-      v.robot_time_ns = static_cast<std::int64_t>(sec) * 1'000'000'000LL +
-                        static_cast<std::int64_t>(usec) * 1'000LL;
-  }
+  if (out.error = readFeedback(r.feedback(), v); !out.ok()) return out;
+  // The planned pose is advisory: a bad one is left out, not a reason to drop the feedback.
   if (r.has_planned() && r.planned().has_cartesian()) {
     Eigen::Vector3d p;
     Eigen::Quaterniond q;
-    if (readPose(r.planned().cartesian(), p, q) == EgmReject::kNone) {
+    if (!readPose(r.planned().cartesian(), p, q).rejected()) {
       v.planned_position_mm = p;
       v.planned_orientation = q;
       v.has_planned_pose = true;
@@ -308,18 +326,18 @@ EgmDecoded<EgmSensorMessage> EgmCodec::decodeSensor(std::span<const std::uint8_t
                                                     const WorkspaceBox& workspace) {
   EgmDecoded<EgmSensorMessage> out;
   auto& s = m_->sensor;
-  out.error = parseWithHeader(bytes, s);
-  if (!out.ok()) return out;
+  if (out.error = parseWithHeader(bytes, s); !out.ok()) return out;
   out.value.seqno = s.header().seqno();
   out.value.tm_ms = s.header().tm();
   if (!s.has_planned() || !s.planned().has_cartesian()) {
-    out.error = EgmReject::kMissingPose;
+    out.error = {EgmReject::kMissingPose, "no planned cartesian pose"};
     return out;
   }
   if (out.error = readPose(s.planned().cartesian(), out.value.position_mm, out.value.orientation);
       !out.ok())
     return out;
-  if (!insideWorkspace(out.value.position_mm, workspace)) out.error = EgmReject::kOutOfRange;
+  if (!insideWorkspace(out.value.position_mm, workspace))
+    out.error = {EgmReject::kOutOfRange, "planned position outside the workspace box"};
   return out;
 }
 

@@ -13,8 +13,8 @@
 
 #include "core/latest_value.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/src/egm_sequence.h"
 #include "robotlink/robot_telemetry.h"
+#include "robotlink/src/egm_sequence.h"
 #include "robotlink/src/state_snapshot.h"
 
 namespace periscope::robotlink {
@@ -25,6 +25,7 @@ struct Counters {
       superseded{0}, rejected{0}, sessions{0}, foreign{0}, holds{0};
   std::atomic<bool> realtime{false};
   std::atomic<std::uint8_t> last_reject{0};
+  std::atomic<const char*> last_reject_detail{""};  // a decoder's static sentence
   std::atomic<std::int64_t> max_reply_ns{0};
 };
 
@@ -56,6 +57,7 @@ struct EgmSensorServer::Impl {
   core::TimestampNs start_ns = core::Clock::nowNs();
 
   void run();
+  struct ReplyLoop;
 };
 
 EgmSensorServer::EgmSensorServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -143,9 +145,173 @@ EgmServerStats EgmSensorServer::stats() const {
   if (s.foreign > 0) s.foreign_last_address = impl_->foreign_last.read().host();
   s.realtime = c.realtime.load();
   s.last_reject = static_cast<EgmReject>(c.last_reject.load());
+  s.last_reject_detail = c.last_reject_detail.load();
   s.max_reply_ns = c.max_reply_ns.load();
   return s;
 }
+
+// The reply thread's own state and its steps, in the order run() takes them: drain the socket,
+// take the newest target, answer, then publish what came in. Nothing here allocates once the
+// codec's messages have grown (tests/test_robotlink_egm_alloc.cpp).
+struct EgmSensorServer::Impl::ReplyLoop {
+  // The newest valid robot message of one drain.
+  struct Received {
+    EgmRobotMessage msg;
+    net::SocketAddress from;
+    core::TimestampNs receive_ns = 0;
+  };
+
+  Impl& server;
+  Counters& counters = server.counters;
+  EgmCodec codec;
+  EgmSeqTracker tracker;
+  std::array<std::uint8_t, kEgmMaxMessageBytes> in{};
+  std::array<std::uint8_t, kEgmMaxMessageBytes> out{};
+  TargetSlot newest;  // this thread's copy of the slot
+  bool hold_latched = false;
+  core::Pose hold_pose;
+  std::uint32_t reply_seqno = 0;
+  bool foreign_warned = false;
+
+  explicit ReplyLoop(Impl& s) : server(s) {}
+
+  // Reads every waiting datagram; true if one was a valid, in-sequence robot message, the
+  // newest of which is left in `r`.
+  bool drain(Received& r) {
+    bool have_msg = false;
+    for (;;) {
+      net::SocketAddress src;
+      const long n = server.socket.receive(in, src);
+      if (n < 0) return have_msg;
+      const core::TimestampNs now = core::Clock::nowNs();
+      bump(counters.received);
+      if (isForeign(src)) continue;
+      auto decoded = n > static_cast<long>(in.size())
+                         ? EgmDecoded<EgmRobotMessage>::rejectedFor(
+                               EgmReject::kTooLarge, "datagram larger than 1400 bytes")
+                         : codec.decodeRobot({in.data(), static_cast<std::size_t>(n)});
+      if (!decoded.ok()) {
+        bump(counters.rejected);
+        counters.last_reject.store(static_cast<std::uint8_t>(decoded.error.reason));
+        counters.last_reject_detail.store(decoded.error.detail);
+        continue;
+      }
+      if (!inSequence(decoded.value.seqno, now)) continue;
+      if (have_msg) bump(counters.superseded);
+      r.msg = decoded.value;
+      r.from = src;
+      r.receive_ns = now;
+      have_msg = true;
+    }
+  }
+
+  // A datagram from another host than the configured robot is counted and dropped.
+  bool isForeign(const net::SocketAddress& src) {
+    if (!server.have_robot_address || src.sameHost(server.robot_address)) return false;
+    server.foreign_last.publish(src);
+    bump(counters.foreign);
+    if (!foreign_warned) {
+      // Once: a flood of foreign datagrams must not become a flood of log lines.
+      foreign_warned = true;
+      spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)",
+                   src.host(), server.options.robot_address);
+    }
+    return true;
+  }
+
+  // Tracks the robot's seqno: false for a stale (reordered or repeated) message.
+  bool inSequence(std::uint32_t seqno, core::TimestampNs now) {
+    std::uint32_t missed = 0;
+    const auto verdict = tracker.observe(seqno, now, missed);
+    if (verdict == EgmSeqVerdict::kStale) {
+      bump(counters.reordered);
+      return false;
+    }
+    if (verdict == EgmSeqVerdict::kNewSession) bump(counters.sessions);
+    if (missed) bump(counters.missed, missed);
+    return true;
+  }
+
+  // Copies the slot if a producer is not holding it right now; else the previous copy serves.
+  void takeNewestTarget() {
+    std::unique_lock lock(server.target_mutex, std::try_to_lock);
+    if (lock.owns_lock() && server.target.generation != newest.generation) {
+      if (server.target.hold && !newest.hold) hold_latched = false;  // a new hold: latch again
+      newest = server.target;
+    }
+  }
+
+  // Fills the reply's pose; false when nothing is safe to say, and the robot, unanswered,
+  // times out and holds.
+  bool choosePose(const Received& r, EgmSensorMessage& reply) {
+    const EgmRobotMessage& msg = r.msg;
+    if (newest.hold) {
+      if (!hold_latched && msg.has_pose) {
+        hold_pose.position_mm = msg.feedback_position_mm;
+        hold_pose.orientation = msg.feedback_orientation;
+        hold_latched = true;
+      }
+      if (!hold_latched) return false;  // joints only, nothing latched
+      reply.position_mm = hold_pose.position_mm;
+      reply.orientation = hold_pose.orientation;
+      return true;
+    }
+    if (r.receive_ns - newest.pose.time_ns <= server.options.target_timeout_ms * core::kNsPerMs) {
+      reply.position_mm = newest.pose.position_mm;
+      reply.orientation = newest.pose.orientation;
+      return true;
+    }
+    if (!msg.has_pose) return false;               // joints only and no target
+    reply.position_mm = msg.feedback_position_mm;  // stale target: hold where the robot is
+    reply.orientation = msg.feedback_orientation;
+    bump(counters.echoed);
+    return true;
+  }
+
+  void answer(const Received& r) {
+    EgmSensorMessage reply;
+    reply.seqno = ++reply_seqno;
+    reply.tm_ms = static_cast<std::uint32_t>((r.receive_ns - server.start_ns) / core::kNsPerMs);
+    if (!choosePose(r, reply)) return;
+    const std::size_t len = codec.encodeSensor(reply, out);
+    if (len > 0 && server.socket.send({out.data(), len}, r.from)) {
+      bump(counters.replied);
+      if (newest.hold) bump(counters.holds);
+    }
+    const core::DurationNs took = core::Clock::nowNs() - r.receive_ns;
+    if (took > counters.max_reply_ns.load(std::memory_order_relaxed))
+      counters.max_reply_ns.store(took, std::memory_order_relaxed);
+  }
+
+  // After the reply: the feedback mailbox and the robot_state telemetry stream.
+  void publish(const Received& r) {
+    const EgmRobotMessage& msg = r.msg;
+    EgmFeedback fb;
+    fb.receive_ns = r.receive_ns;
+    fb.robot_time_ns = msg.robot_time_ns;
+    fb.seqno = msg.seqno;
+    fb.has_joints = msg.has_joints;
+    fb.joints_rad = msg.feedback_joints_rad;
+    fb.has_pose = msg.has_pose;
+    fb.pose.position_mm = msg.feedback_position_mm;
+    fb.pose.orientation = msg.feedback_orientation;
+    fb.pose.time_ns = r.receive_ns;
+    fb.rapid_state = msg.rapid_state;
+    fb.mci_state = msg.mci_state;
+    server.feedback.publish(fb);
+
+    if (!server.robot_state || !msg.has_pose) return;
+    RobotStateRecord rec;
+    rec.time_ns = r.receive_ns;
+    rec.position_mm = {msg.feedback_position_mm.x(), msg.feedback_position_mm.y(),
+                       msg.feedback_position_mm.z()};
+    rec.quaternion_wxyz = {msg.feedback_orientation.w(), msg.feedback_orientation.x(),
+                           msg.feedback_orientation.y(), msg.feedback_orientation.z()};
+    for (std::size_t i = 0; i < 6; ++i)
+      rec.joints_deg[i] = core::radToDeg(msg.feedback_joints_rad[i]);
+    server.robot_state->pushRecord(rec);
+  }
+};
 
 void EgmSensorServer::Impl::run() {
   pthread_setname_np(pthread_self(), "egm-reply");  // ps, top, the allocation test
@@ -162,134 +328,16 @@ void EgmSensorServer::Impl::run() {
           std::strerror(err));
     }
   }
-  EgmCodec codec;
-  EgmSeqTracker tracker;
-  std::array<std::uint8_t, kEgmMaxMessageBytes> in{};
-  std::array<std::uint8_t, kEgmMaxMessageBytes> out{};
-  TargetSlot newest;  // this thread's copy of the slot
-  bool hold_latched = false;
-  core::Pose hold_pose;
-  std::uint32_t reply_seqno = 0;
-  bool foreign_warned = false;
-
+  ReplyLoop loop(*this);
+  ReplyLoop::Received received;
   while (!stop.load(std::memory_order_relaxed)) {
     if (!socket.waitReadable(20)) continue;
-    // Drain: keep only the newest valid robot message waiting in the socket.
-    bool have_msg = false;
-    EgmRobotMessage msg;
-    net::SocketAddress from;
-    core::TimestampNs receive_ns = 0;
-    for (;;) {
-      net::SocketAddress src;
-      const long n = socket.receive(in, src);
-      if (n < 0) break;
-      const core::TimestampNs now = core::Clock::nowNs();
-      bump(counters.received);
-      if (have_robot_address && !src.sameHost(robot_address)) {
-        foreign_last.publish(src);
-        bump(counters.foreign);
-        if (!foreign_warned) {
-          // Once: a flood of foreign datagrams must not become a flood of log lines.
-          foreign_warned = true;
-          spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)",
-                       src.host(), options.robot_address);
-        }
-        continue;
-      }
-      auto decoded = n > static_cast<long>(in.size())
-                         ? EgmDecoded<EgmRobotMessage>{{}, EgmReject::kTooLarge}
-                         : codec.decodeRobot({in.data(), static_cast<std::size_t>(n)});
-      if (!decoded.ok()) {
-        bump(counters.rejected);
-        counters.last_reject.store(static_cast<std::uint8_t>(decoded.error));
-        continue;
-      }
-      std::uint32_t missed = 0;
-      const auto verdict = tracker.observe(decoded.value.seqno, now, missed);
-      if (verdict == EgmSeqVerdict::kStale) {
-        bump(counters.reordered);
-        continue;
-      }
-      if (verdict == EgmSeqVerdict::kNewSession) bump(counters.sessions);
-      if (missed) bump(counters.missed, missed);
-      if (have_msg) bump(counters.superseded);
-      msg = decoded.value;
-      from = src;
-      receive_ns = now;
-      have_msg = true;
-    }
-    if (!have_msg) continue;
-
+    // Keep only the newest valid robot message waiting in the socket.
+    if (!loop.drain(received)) continue;
     // Reply first; bookkeeping after.
-    {
-      std::unique_lock lock(target_mutex, std::try_to_lock);
-      if (lock.owns_lock() && target.generation != newest.generation) {
-        if (target.hold && !newest.hold) hold_latched = false;  // a new hold: latch again
-        newest = target;
-      }
-    }
-    EgmSensorMessage reply;
-    reply.seqno = ++reply_seqno;
-    reply.tm_ms = static_cast<std::uint32_t>((receive_ns - start_ns) / core::kNsPerMs);
-    bool answer = true;
-    if (newest.hold) {
-      if (!hold_latched && msg.has_pose) {
-        hold_pose.position_mm = msg.feedback_position_mm;
-        hold_pose.orientation = msg.feedback_orientation;
-        hold_latched = true;
-      }
-      if (hold_latched) {
-        reply.position_mm = hold_pose.position_mm;
-        reply.orientation = hold_pose.orientation;
-      } else {
-        answer = false;  // joints only, nothing latched: the robot times out and holds
-      }
-    } else if (receive_ns - newest.pose.time_ns <= options.target_timeout_ms * core::kNsPerMs) {
-      reply.position_mm = newest.pose.position_mm;
-      reply.orientation = newest.pose.orientation;
-    } else if (msg.has_pose) {
-      reply.position_mm = msg.feedback_position_mm;  // stale target: hold where the robot is
-      reply.orientation = msg.feedback_orientation;
-      bump(counters.echoed);
-    } else {
-      answer = false;  // joints only and no target: nothing safe to say; the robot holds
-    }
-    if (answer) {
-      const std::size_t len = codec.encodeSensor(reply, out);
-      if (len > 0 && socket.send({out.data(), len}, from)) {
-        bump(counters.replied);
-        if (newest.hold) bump(counters.holds);
-      }
-      const core::DurationNs took = core::Clock::nowNs() - receive_ns;
-      if (took > counters.max_reply_ns.load(std::memory_order_relaxed))
-        counters.max_reply_ns.store(took, std::memory_order_relaxed);
-    }
-
-    EgmFeedback fb;
-    fb.receive_ns = receive_ns;
-    fb.robot_time_ns = msg.robot_time_ns;
-    fb.seqno = msg.seqno;
-    fb.has_joints = msg.has_joints;
-    fb.joints_rad = msg.feedback_joints_rad;
-    fb.has_pose = msg.has_pose;
-    fb.pose.position_mm = msg.feedback_position_mm;
-    fb.pose.orientation = msg.feedback_orientation;
-    fb.pose.time_ns = receive_ns;
-    fb.rapid_state = msg.rapid_state;
-    fb.mci_state = msg.mci_state;
-    feedback.publish(fb);
-
-    if (robot_state && msg.has_pose) {
-      RobotStateRecord r;
-      r.time_ns = receive_ns;
-      r.position_mm = {msg.feedback_position_mm.x(), msg.feedback_position_mm.y(),
-                       msg.feedback_position_mm.z()};
-      r.quaternion_wxyz = {msg.feedback_orientation.w(), msg.feedback_orientation.x(),
-                           msg.feedback_orientation.y(), msg.feedback_orientation.z()};
-      for (std::size_t i = 0; i < 6; ++i)
-        r.joints_deg[i] = core::radToDeg(msg.feedback_joints_rad[i]);
-      robot_state->pushRecord(r);
-    }
+    loop.takeNewestTarget();
+    loop.answer(received);
+    loop.publish(received);
   }
 }
 

@@ -11,7 +11,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static EgmCodec codec;
   const WorkspaceBox ws;
   const auto d = codec.decodeSensor({data, size}, ws);
-  if (!d.ok()) return 0;
+  if (!d.ok()) {
+    // A rejection names what was wrong.
+    if (d.error.detail == nullptr || *d.error.detail == '\0') std::abort();
+    return 0;
+  }
   if (!insideWorkspace(d.value.position_mm, ws) ||
       std::abs(d.value.orientation.norm() - 1.0) > 1e-9)
     std::abort();

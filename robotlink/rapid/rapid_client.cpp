@@ -44,6 +44,7 @@ struct RapidClient::Impl {
     if (wake_fd >= 0) ::close(wake_fd);
   }
   void run();
+  struct Session;
   void wake() const {
     const std::uint64_t one = 1;
     // A full counter (never in practice) still leaves the fd readable: nothing is lost.
@@ -130,6 +131,202 @@ RapidClientStats RapidClient::stats() const {
   return impl_->stats;
 }
 
+// The client thread's own state and its steps, in the order run() takes them: connect (with
+// back-off), take the newest target, wait while there is nothing to send or the rate limit holds
+// it, send it, wait for its one reply. Stopping sends a last hold.
+struct RapidClient::Impl::Session {
+  Impl& client;
+  const RapidClientOptions& options = client.options;
+  tcp::Socket sock;
+  tcp::LineReader reader;
+  int backoff_ms = options.backoff_min_ms;
+  std::uint32_t seq = 0;
+  TargetSlot newest;                  // newest target seen by this thread
+  std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
+  core::TimestampNs last_send_ns = 0;
+
+  explicit Session(Impl& c) : client(c) {}
+
+  bool stopping() const { return client.stop.load(std::memory_order_relaxed); }
+  void pushRecord(const CommandRecord& r) const {
+    if (client.commands) client.commands->pushRecord(r);
+  }
+  void disconnect() {
+    sock.close();
+    client.updateStats([](RapidClientStats& s) { s.connected = false; });
+  }
+
+  // One connection attempt; after a failure, the back-off sleep. False when stopped during it.
+  bool connect() {
+    auto c = tcp::connect(options.address, options.port, options.connect_timeout_ms);
+    if (!c) {
+      // The first failure of a kind is a warning with the OS's reason; repeats are debug.
+      bool first_of_kind = false;
+      client.updateStats([&](RapidClientStats& s) {
+        ++s.connect_failures;
+        ++s.retries;
+        first_of_kind = s.last_error != c.error().message;
+        s.last_error = c.error().message;
+      });
+      if (first_of_kind) {
+        spdlog::warn("robot link: {}; retrying every {}..{} ms", c.error().message,
+                     options.backoff_min_ms, options.backoff_max_ms);
+      } else {
+        spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
+      }
+      if (!client.sleepInterruptible(backoff_ms)) return false;
+      backoff_ms = std::min(backoff_ms * 2, options.backoff_max_ms);
+      return true;
+    }
+    sock = std::move(*c);
+    reader.reset();
+    backoff_ms = options.backoff_min_ms;
+    sent_generation = 0;  // resend the newest target on the new connection
+    client.updateStats([](RapidClientStats& s) {
+      ++s.connects;
+      s.connected = true;
+      s.retries = 0;
+      s.last_error.clear();
+    });
+    spdlog::info("robot link: connected to {}:{}", options.address, options.port);
+    return true;
+  }
+
+  // Copies the newest target; true if it should go out now. Else waits (watching the socket so
+  // a closed link is noticed) until a new target or hold wakes it, or a paced target's period
+  // is over.
+  bool readyToSend() {
+    {
+      std::lock_guard lock(client.target_mutex);
+      newest = client.target;
+    }
+    const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
+    // The send-rate limit paces targets only: a hold goes out at once, or a stop that follows a
+    // target closely would wait up to a whole period.
+    const core::TimestampNs next_send_ns =
+        last_send_ns + options.min_send_period_ms * core::kNsPerMs;
+    const core::TimestampNs now_ns = core::Clock::nowNs();
+    const bool rate_limited =
+        newest.command.kind != RapidCommand::Kind::kHold && now_ns < next_send_ns;
+    if (have_new && !rate_limited) return true;
+    const int wait_ms =
+        rate_limited
+            ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)
+            : 20;
+    const auto ev = reader.next(sock, wait_ms, client.wake_fd);
+    if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
+      spdlog::warn("robot link: controller closed the connection");
+      sock.close();
+      client.updateStats([](RapidClientStats& s) {
+        s.connected = false;
+        s.last_error = "controller closed the connection";
+      });
+    }
+    return false;
+  }
+
+  // Sends the newest target under the next seq; false (and disconnected) if the send failed.
+  bool send(CommandRecord& record) {
+    RapidCommand cmd = newest.command;
+    seq = (seq + 1) % kRapidSeqModulo;
+    cmd.seq = seq;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(cmd, buf);
+    record.seq_index = seq;
+    record.send_ns = core::Clock::nowNs();
+    last_send_ns = record.send_ns;
+    if (auto st = tcp::sendAll(sock, std::string_view(buf.data(), len)); !st) {
+      spdlog::warn("robot link: {}", st.error().message);
+      disconnect();
+      return false;
+    }
+    sent_generation = newest.generation;
+    const bool is_hold = cmd.kind == RapidCommand::Kind::kHold;
+    client.updateStats([&](RapidClientStats& s) {
+      ++s.sent;
+      if (is_hold) ++s.holds_sent;
+    });
+    return true;
+  }
+
+  // One message in flight: waits for its reply, skipping stale replies to older seqs. No reply
+  // by the deadline, or a lost connection, disconnects (the controller holds on its own).
+  void awaitReply(CommandRecord& record) {
+    const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
+    while (!stopping()) {
+      // Wait in slices of at most 20 ms so that a stop request is seen promptly.
+      const auto left_ms = static_cast<int>((deadline - core::Clock::nowNs()) / core::kNsPerMs);
+      const auto ev = reader.next(sock, std::clamp(left_ms, 0, 20));
+      if (ev == tcp::LineReader::Event::kTimeout && left_ms > 20) continue;
+      if (ev != tcp::LineReader::Event::kLine) {
+        if (ev == tcp::LineReader::Event::kTimeout) {
+          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting", seq,
+                       options.reply_timeout_ms);
+          client.updateStats([](RapidClientStats& s) { ++s.reply_timeouts; });
+        } else {
+          spdlog::warn("robot link: connection lost while waiting for seq {}", seq);
+        }
+        record.robot_state_code = kNoReplyStateCode;
+        pushRecord(record);
+        disconnect();
+        return;
+      }
+      if (takeReply(record)) return;
+    }
+  }
+
+  // The line just read: true if it answered the message in flight (and is recorded).
+  bool takeReply(CommandRecord& record) {
+    const auto reply = decodeReply(reader.line());
+    if (!reply.ok()) {
+      spdlog::warn("robot link: bad reply ({})", toError(reply.error).message);
+      return false;
+    }
+    // A reject of a damaged message may not be able to name its seq; with one message in
+    // flight it can only be about that one.
+    const bool damaged = reply.value.kind == RapidReply::Kind::kReject &&
+                         rapidRejectMeansDamaged(reply.value.reason);
+    if (reply.value.seq != seq && !damaged) return false;  // an answer to an older command
+    record.reply_ns = core::Clock::nowNs();
+    record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
+    if (reply.value.kind == RapidReply::Kind::kAck) {
+      record.robot_state_code = reply.value.state_code;
+      client.updateStats([&](RapidClientStats& s) {
+        ++s.acked;
+        s.last_state_code = reply.value.state_code;
+        s.last_acked_seq = seq;
+      });
+    } else {
+      record.robot_state_code = -static_cast<int>(reply.value.reason);
+      spdlog::warn("robot link: controller rejected seq {}: {}", seq,
+                   rejectReasonToken(reply.value.reason));
+      client.updateStats([&](RapidClientStats& s) {
+        ++s.rejected;
+        s.last_reject = reply.value.reason;
+      });
+      // Damaged on the way (framing, checksum): send the newest target again at once rather
+      // than wait for a timeout. A target the controller refused on its merits is not resent.
+      if (damaged) {
+        sent_generation = 0;
+        client.updateStats([](RapidClientStats& s) { ++s.resent; });
+      }
+    }
+    pushRecord(record);
+    return true;
+  }
+
+  // On stop: a last hold, so the controller does not finish the move it was given.
+  void sendFinalHold() {
+    if (!sock.valid()) return;
+    RapidCommand hold;
+    hold.kind = RapidCommand::Kind::kHold;
+    hold.seq = (seq + 1) % kRapidSeqModulo;
+    RapidBuffer buf;
+    const std::size_t len = encodeCommand(hold, buf);
+    (void)tcp::sendAll(sock, std::string_view(buf.data(), len));
+  }
+};
+
 void RapidClient::Impl::run() {
   pthread_setname_np(pthread_self(), "rapid-client");
   // A hold requested on a busy machine must not wait behind whole scheduler slices.
@@ -140,174 +337,18 @@ void RapidClient::Impl::run() {
         "robot.rapid_realtime_priority = 0)",
         why);
   }
-  tcp::Socket sock;
-  tcp::LineReader reader;
-  int backoff_ms = options.backoff_min_ms;
-  std::uint32_t seq = 0;
-  TargetSlot newest;                  // newest target seen by this thread
-  std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
-  core::TimestampNs last_send_ns = 0;
-  const auto pushRecord = [this](const CommandRecord& r) {
-    if (commands) commands->pushRecord(r);
-  };
-
-  while (!stop.load(std::memory_order_relaxed)) {
-    if (!sock.valid()) {
-      auto c = tcp::connect(options.address, options.port, options.connect_timeout_ms);
-      if (!c) {
-        // The first failure of a kind is a warning with the OS's reason; repeats are debug.
-        bool first_of_kind = false;
-        updateStats([&](RapidClientStats& s) {
-          ++s.connect_failures;
-          ++s.retries;
-          first_of_kind = s.last_error != c.error().message;
-          s.last_error = c.error().message;
-        });
-        if (first_of_kind) {
-          spdlog::warn("robot link: {}; retrying every {}..{} ms", c.error().message,
-                       options.backoff_min_ms, options.backoff_max_ms);
-        } else {
-          spdlog::debug("robot link: {}; retry in {} ms", c.error().message, backoff_ms);
-        }
-        if (!sleepInterruptible(backoff_ms)) break;
-        backoff_ms = std::min(backoff_ms * 2, options.backoff_max_ms);
-        continue;
-      }
-      sock = std::move(*c);
-      reader.reset();
-      backoff_ms = options.backoff_min_ms;
-      sent_generation = 0;  // resend the newest target on the new connection
-      updateStats([](RapidClientStats& s) {
-        ++s.connects;
-        s.connected = true;
-        s.retries = 0;
-        s.last_error.clear();
-      });
-      spdlog::info("robot link: connected to {}:{}", options.address, options.port);
+  Session session(*this);
+  while (!session.stopping()) {
+    if (!session.sock.valid()) {
+      if (!session.connect()) break;
+      if (!session.sock.valid()) continue;  // failed: backed off, try again
     }
-
-    {
-      std::lock_guard lock(target_mutex);
-      newest = target;
-    }
-    const bool have_new = newest.generation != 0 && newest.generation != sent_generation;
-    // The send-rate limit paces targets only: a hold goes out at once, or a stop that follows a
-    // target closely would wait up to a whole period.
-    const core::TimestampNs next_send_ns =
-        last_send_ns + options.min_send_period_ms * core::kNsPerMs;
-    const core::TimestampNs now_ns = core::Clock::nowNs();
-    const bool rate_limited =
-        newest.command.kind != RapidCommand::Kind::kHold && now_ns < next_send_ns;
-    if (!have_new || rate_limited) {
-      // Idle: watch the socket so a closed link is noticed; a new target or hold wakes the
-      // wait at once, a paced target when its period is over.
-      const int wait_ms =
-          rate_limited
-              ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)
-              : 20;
-      const auto ev = reader.next(sock, wait_ms, wake_fd);
-      if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
-        spdlog::warn("robot link: controller closed the connection");
-        sock.close();
-        updateStats([](RapidClientStats& s) {
-          s.connected = false;
-          s.last_error = "controller closed the connection";
-        });
-      }
-      continue;
-    }
-
-    RapidCommand cmd = newest.command;
-    seq = (seq + 1) % kRapidSeqModulo;
-    cmd.seq = seq;
-    RapidBuffer buf;
-    const std::size_t len = encodeCommand(cmd, buf);
+    if (!session.readyToSend()) continue;
     CommandRecord record;
-    record.seq_index = seq;
-    record.send_ns = core::Clock::nowNs();
-    last_send_ns = record.send_ns;
-    if (auto st = tcp::sendAll(sock, std::string_view(buf.data(), len)); !st) {
-      spdlog::warn("robot link: {}", st.error().message);
-      sock.close();
-      updateStats([](RapidClientStats& s) { s.connected = false; });
-      continue;
-    }
-    sent_generation = newest.generation;
-    const bool is_hold = cmd.kind == RapidCommand::Kind::kHold;
-    updateStats([&](RapidClientStats& s) {
-      ++s.sent;
-      if (is_hold) ++s.holds_sent;
-    });
-
-    // One message in flight: wait for its reply (skipping stale replies to older seqs).
-    const core::TimestampNs deadline = record.send_ns + options.reply_timeout_ms * core::kNsPerMs;
-    bool answered = false;
-    while (!answered && !stop.load(std::memory_order_relaxed)) {
-      // Wait in slices of at most 20 ms so that a stop request is seen promptly.
-      const auto left_ms = static_cast<int>((deadline - core::Clock::nowNs()) / core::kNsPerMs);
-      const auto ev = reader.next(sock, std::clamp(left_ms, 0, 20));
-      if (ev == tcp::LineReader::Event::kTimeout && left_ms > 20) continue;
-      if (ev != tcp::LineReader::Event::kLine) {
-        if (ev == tcp::LineReader::Event::kTimeout) {
-          spdlog::warn("robot link: no reply to seq {} within {} ms; holding and reconnecting", seq,
-                       options.reply_timeout_ms);
-          updateStats([](RapidClientStats& s) { ++s.reply_timeouts; });
-        } else {
-          spdlog::warn("robot link: connection lost while waiting for seq {}", seq);
-        }
-        record.robot_state_code = kNoReplyStateCode;
-        pushRecord(record);
-        sock.close();
-        updateStats([](RapidClientStats& s) { s.connected = false; });
-        break;
-      }
-      const auto reply = decodeReply(reader.line());
-      if (!reply.ok()) {
-        spdlog::warn("robot link: bad reply ({})", toError(reply.error).message);
-        continue;
-      }
-      // A reject of a damaged message may not be able to name its seq; with one message in
-      // flight it can only be about that one.
-      const bool damaged = reply.value.kind == RapidReply::Kind::kReject &&
-                           rapidRejectMeansDamaged(reply.value.reason);
-      if (reply.value.seq != seq && !damaged) continue;  // an answer to an older command
-      answered = true;
-      record.reply_ns = core::Clock::nowNs();
-      record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
-      if (reply.value.kind == RapidReply::Kind::kAck) {
-        record.robot_state_code = reply.value.state_code;
-        updateStats([&](RapidClientStats& s) {
-          ++s.acked;
-          s.last_state_code = reply.value.state_code;
-          s.last_acked_seq = seq;
-        });
-      } else {
-        record.robot_state_code = -static_cast<int>(reply.value.reason);
-        spdlog::warn("robot link: controller rejected seq {}: {}", seq,
-                     rejectReasonToken(reply.value.reason));
-        updateStats([&](RapidClientStats& s) {
-          ++s.rejected;
-          s.last_reject = reply.value.reason;
-        });
-        // Damaged on the way (framing, checksum): send the newest target again at once rather
-        // than wait for a timeout. A target the controller refused on its merits is not resent.
-        if (damaged) {
-          sent_generation = 0;
-          updateStats([](RapidClientStats& s) { ++s.resent; });
-        }
-      }
-      pushRecord(record);
-    }
+    if (!session.send(record)) continue;
+    session.awaitReply(record);
   }
-
-  if (sock.valid()) {
-    RapidCommand hold;
-    hold.kind = RapidCommand::Kind::kHold;
-    hold.seq = (seq + 1) % kRapidSeqModulo;
-    RapidBuffer buf;
-    const std::size_t len = encodeCommand(hold, buf);
-    (void)tcp::sendAll(sock, std::string_view(buf.data(), len));
-  }
+  session.sendFinalHold();
 }
 
 }  // namespace periscope::robotlink

@@ -6,7 +6,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <string>
 
 namespace periscope::robotlink {
 namespace {
@@ -285,10 +284,6 @@ RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes) {
 
 bool insideWorkspace(const Eigen::Vector3d& p_mm, const WorkspaceBox& ws) {
   return (p_mm.array() >= ws.min_mm.array()).all() && (p_mm.array() <= ws.max_mm.array()).all();
-}
-
-core::Error toError(const RapidDecodeError& e) {
-  return core::Error{"reject " + std::string(rejectReasonToken(e.reason)) + ": " + e.detail};
 }
 
 }  // namespace periscope::robotlink

@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cctype>
 
-#include "robotlink/src/socket_address.h"
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/robot_link.h"
+#include "robotlink/src/socket_address.h"
 #include "robotlink/virtual_controller.h"
 
 namespace periscope::robotlink {
@@ -32,7 +32,8 @@ std::string egmStatus(const EgmServerStats& s) {
       s.received, s.replied, s.echoed, s.holds, s.missed, s.reordered, s.superseded, s.rejected,
       s.foreign, s.sessions);
   if (s.received == 0) line = "WAITING for the robot's first message | " + line;
-  if (s.rejected > 0) line += fmt::format(" (last: {})", egmRejectText(s.last_reject));
+  if (s.rejected > 0)
+    line += fmt::format(" (last: {}: {})", egmRejectText(s.last_reject), s.last_reject_detail);
   if (!s.foreign_last_address.empty())
     line += fmt::format(" (last foreign: {})", s.foreign_last_address);
   return line;

@@ -1,4 +1,5 @@
-// robotlink/virtual_controller/virtual_controller.cpp — the virtual IRC5: RAPID server, MoveL model, EGM robot.
+// robotlink/virtual_controller/virtual_controller.cpp — the virtual IRC5: RAPID server, MoveL
+// model, EGM robot.
 #include "robotlink/virtual_controller.h"
 
 #include <poll.h>
@@ -13,10 +14,10 @@
 #include <vector>
 
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
-#include "robotlink/src/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/rapid/tcp_link.h"
+#include "robotlink/src/egm_sequence.h"
 #include "robotlink/src/state_snapshot.h"
 
 namespace periscope::robotlink {
@@ -354,7 +355,8 @@ void VirtualController::Impl::egmStep(core::TimestampNs now) {
   long n;
   while ((n = egm_socket.receive(egm_buf, from)) >= 0) {
     const auto d = n > static_cast<long>(egm_buf.size())
-                       ? EgmDecoded<EgmSensorMessage>{{}, EgmReject::kTooLarge}
+                       ? EgmDecoded<EgmSensorMessage>::rejectedFor(
+                             EgmReject::kTooLarge, "datagram larger than 1400 bytes")
                        : egm_codec.decodeSensor({egm_buf.data(), static_cast<std::size_t>(n)},
                                                 options.workspace);
     std::uint32_t missed = 0;

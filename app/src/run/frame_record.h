@@ -5,6 +5,7 @@
 #include <optional>
 #include <string_view>
 
+#include "core/frames_csv.h"
 #include "core/pose.h"
 #include "core/pose_history.h"
 #include "core/stereo_frame.h"
@@ -13,14 +14,7 @@
 namespace periscope::app::run {
 
 struct FrameRecord {
-  static constexpr std::array<std::string_view, 19> kColumns{
-      "display_index",    "pose_sample_ns",    "predicted_display_ns",
-      "camera_seq_index", "capture_ns",        "robot_pose_ns",
-      "view_qw",          "view_qx",           "view_qy",
-      "view_qz",          "upload_ms",         "draw_ms",
-      "gpu_ms",           "swap_ns",           "missed_vsync_flag",
-      "publish_ns",       "reprojection_flag", "correction_deg",
-      "hold_flag"};
+  static constexpr auto kColumns = core::kFramesCsvColumns;  // the row() order below
   std::int64_t display_index = 0;
   core::TimestampNs pose_sample_ns = 0;        // newest head sample behind the view
   core::TimestampNs predicted_display_ns = 0;  // when this frame's photons are expected

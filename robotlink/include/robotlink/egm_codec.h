@@ -4,10 +4,11 @@
 // Wire units (mm, degrees, EgmClock sec+usec) are converted here: joints leave as radians,
 // robot time as nanoseconds. Decoders check that the bytes parse, the fields Periscope needs
 // are present, values are finite, quaternions unit and values within range, and say why they
-// reject. An EgmCodec keeps its protobuf messages between calls, and a decoder first leaves out
-// the fields the schema does not know (protobuf would keep them in an unknown-field set, which
-// allocates), so after the first message of each shape decode and encode do not allocate
-// (tests/test_robotlink_egm_alloc.cpp counts). One EgmCodec per thread.
+// reject: a reason and a static sentence naming the field (core/decoded.h). An EgmCodec keeps its
+// protobuf messages between calls, and a decoder first leaves out the fields the schema does not
+// know (protobuf would keep them in an unknown-field set, which allocates), so after the first
+// message of each shape decode and encode do not allocate (tests/test_robotlink_egm_alloc.cpp
+// counts). One EgmCodec per thread.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -16,6 +17,7 @@
 #include <memory>
 #include <span>
 
+#include "core/decoded.h"
 #include "robotlink/rapid_message.h"  // WorkspaceBox
 
 namespace periscope::robotlink {
@@ -36,6 +38,10 @@ enum class EgmReject : std::uint8_t {
   kQuaternionNorm,  // |q| differs from 1 by more than 1e-3
 };
 const char* egmRejectText(EgmReject r);
+// The name core::toError() gives a rejection.
+inline const char* reasonName(EgmReject r) {
+  return egmRejectText(r);
+}
 
 enum class EgmMotorState : std::uint8_t { kUndefined = 0, kOn = 1, kOff = 2 };
 enum class EgmMciState : std::uint8_t { kUndefined = 0, kError = 1, kStopped = 2, kRunning = 3 };
@@ -68,11 +74,7 @@ struct EgmSensorMessage {
 };
 
 template <class T>
-struct EgmDecoded {
-  T value{};
-  EgmReject error = EgmReject::kNone;
-  bool ok() const { return error == EgmReject::kNone; }
-};
+using EgmDecoded = core::Decoded<T, EgmReject>;
 
 class EgmCodec {
  public:

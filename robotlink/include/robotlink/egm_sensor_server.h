@@ -68,7 +68,8 @@ struct EgmServerStats {
   std::string foreign_last_address;  // the newest foreign sender; empty: none
   bool realtime = false;             // the reply thread got SCHED_FIFO
   EgmReject last_reject = EgmReject::kNone;
-  std::int64_t max_reply_ns = 0;  // receive -> reply sent, worst case
+  const char* last_reject_detail = "";  // the field the last rejected datagram got wrong
+  std::int64_t max_reply_ns = 0;        // receive -> reply sent, worst case
 };
 
 class EgmSensorServer {

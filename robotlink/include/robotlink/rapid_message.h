@@ -4,14 +4,18 @@
 // separated by ',', terminated by '\n', ending in a checksum RAPID can compute: the sum of the
 // character codes of everything before the checksum field, modulo 256, as three digits.
 //
-//   command  P,<seq>,<x_mm>,<y_mm>,<z_mm>,<qw>,<qx>,<qy>,<qz>,<sum>\n   (mm 1 decimal, q 5
-//   decimals) hold     H,<seq>,<sum>\n                                              (stop where you
-//   are) ack      A,<seq>,<state>,<sum>\n        state: 0 holding, 1 moving, >= 100 controller
-//   error reject   R,<seq>,<reason>,<sum>\n       reason: a token from rejectReasonToken()
+// clang-format off
+//   command  P,<seq>,<x_mm>,<y_mm>,<z_mm>,<qw>,<qx>,<qy>,<qz>,<sum>\n   mm 1 decimal, q 5 decimals
+//   hold     H,<seq>,<sum>\n                                            stop where you are
+//   ack      A,<seq>,<state>,<sum>\n      state: 0 holding, 1 moving, >= 100 controller error
+//   reject   R,<seq>,<reason>,<sum>\n     reason: a token from rejectReasonToken()
+// clang-format on
 //
 // Every function here is pure: no I/O, no allocation, thread-safe. Decoders check size,
 // separators, numbers, checksum, finiteness, ranges and the quaternion norm, and say why they
-// reject. Workspace checks depend on configuration and live in validateWorkspace().
+// reject (core/decoded.h). The workspace box depends on configuration, so decodeCommand does not
+// check it: whoever holds the box calls insideWorkspace() (the client before it sends, the
+// virtual controller on receipt, answering kOutOfWorkspace).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -21,7 +25,7 @@
 #include <span>
 #include <string_view>
 
-#include "core/result.h"
+#include "core/decoded.h"
 
 namespace periscope::robotlink {
 
@@ -42,11 +46,15 @@ enum class RapidReject : std::uint8_t {
   kNotFinite,       // NaN or infinity
   kOutOfRange,      // seq or position outside what the wire format allows
   kQuaternionNorm,  // |q| differs from 1 by more than kRapidQuaternionNormTolerance
-  kOutOfWorkspace,  // position outside the configured box (validateWorkspace)
+  kOutOfWorkspace,  // position outside the configured box (insideWorkspace)
   kUnreachable,     // no joint solution (controller side: CalcJointT failed)
 };
 std::string_view rejectReasonToken(RapidReject r);          // "checksum", "workspace", ...
 RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
+// The name core::toError() gives a rejection: its wire token.
+inline std::string_view reasonName(RapidReject r) {
+  return rejectReasonToken(r);
+}
 // True for the reasons that say the bytes were damaged (framing, fields, numbers, checksum),
 // as opposed to a well-formed target the controller refused (range, workspace, reachability).
 bool rapidRejectMeansDamaged(RapidReject r);
@@ -70,17 +78,9 @@ struct RapidReply {
 };
 
 // Why a decoder rejected: the reason and a sentence naming the field.
-struct RapidDecodeError {
-  RapidReject reason = RapidReject::kNone;
-  const char* detail = "";  // static string
-};
-
+using RapidDecodeError = core::DecodeError<RapidReject>;
 template <class T>
-struct RapidDecoded {
-  T value{};
-  RapidDecodeError error{};
-  bool ok() const { return error.reason == RapidReject::kNone; }
-};
+using RapidDecoded = core::Decoded<T, RapidReject>;
 
 using RapidBuffer = std::array<char, kRapidMaxMessageChars>;
 
@@ -105,8 +105,5 @@ struct WorkspaceBox {
   Eigen::Vector3d max_mm{810.0, 810.0, 1200.0};
 };
 bool insideWorkspace(const Eigen::Vector3d& p_mm, const WorkspaceBox& ws);
-
-// Convenience for callers holding a core::Result: "reject <token>: <detail>".
-core::Error toError(const RapidDecodeError& e);
 
 }  // namespace periscope::robotlink
