@@ -137,7 +137,7 @@ TEST_F(RenderCli, CameraCalibrationFileChangesTheOutput) {
   EXPECT_NE(changed.out.find("BELOW"), std::string::npos) << changed.out;
 
   auto missing = runPeriscope(common + " --camera " + path("nothing.yaml"));
-  EXPECT_NE(missing.exit_code, 0) << missing.out;
+  EXPECT_EQ(missing.exit_code, 2) << "an unusable camera model is a setup error\n" << missing.out;
   EXPECT_NE(missing.out.find(path("nothing.yaml")), std::string::npos) << missing.out;
 }
 

@@ -562,6 +562,10 @@ void addRenderCommand(CLI::App& app, CommandContext& ctx) {
                 "Exit 0 when a video ends before the frame count its header gives (else 1)");
   cmd->add_option("--telemetry", o->telemetry,
                   "Write frames.csv (docs/telemetry.md) to this directory");
+  cmd->footer(
+      "Exit status: 0 rendered; 1 an input, output, GL or --compare step failed (or a video "
+      "ended early without --allow-truncated); 2 the options or the camera model cannot make a "
+      "render; 3 a frame below --min-psnr.");
   cmd->callback([&ctx, o] {
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
