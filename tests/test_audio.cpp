@@ -456,7 +456,7 @@ AudioConfig jackConfig(const std::string& client) {
 TEST(JackStreams, ListsTheDummyServersSystemDevice) {
   testing::JackDummyServer server;
   ASSERT_TRUE(server.ready()) << "jackd -d dummy did not start";
-  auto devices = listDevices("jack", "pslist");
+  auto devices = listDevices(HostApi::kJack, "pslist");
   ASSERT_TRUE(devices.ok()) << devices.error().message;
   ASSERT_FALSE(devices->empty());
   EXPECT_EQ((*devices)[0].name, "system");

@@ -33,7 +33,7 @@ TEST(ExperimentGrid, TheFullGridIsMoveLTimesZonesPlusEgm) {
 }
 
 TEST(ExperimentGrid, SettingsBecomeConfigOverrides) {
-  const ExperimentSetting off{"rapid", "z10", 0, false};
+  const ExperimentSetting off{robotlink::SimProtocol::kRapid, "z10", 0, false};
   const auto o = off.overrides();
   auto has = [&](const std::vector<std::string>& v, const std::string& k) {
     return std::find(v.begin(), v.end(), k) != v.end();
@@ -42,7 +42,7 @@ TEST(ExperimentGrid, SettingsBecomeConfigOverrides) {
   EXPECT_TRUE(has(o, "robot.sim.movel_zone=z10"));
   EXPECT_TRUE(has(o, "run.prediction=false"));
   EXPECT_TRUE(has(o, "run.reprojection=false"));
-  const ExperimentSetting egm{"egm", "-", 95, true};
+  const ExperimentSetting egm{robotlink::SimProtocol::kEgm, "-", 95, true};
   const auto e = egm.overrides();
   EXPECT_TRUE(has(e, "robot.sim.protocol=egm"));
   EXPECT_TRUE(has(e, "prediction.horizon_ms=95"));

@@ -30,7 +30,7 @@ std::string lastLine(const std::filesystem::path& file) {
 }  // namespace
 
 std::string_view plotExtension(PlotFormat format) {
-  return format == PlotFormat::kSvg ? "svg" : "png";
+  return core::enumName(kPlotFormatNames, format);
 }
 
 std::string gnuplotQuote(std::string_view text) {

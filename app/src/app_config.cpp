@@ -1,6 +1,9 @@
 // app/src/app_config.cpp — binds each part's config section into one AppConfig.
 #include "app/src/app_config.h"
 
+#include "robotlink/safety_limiter.h"
+#include "tracking/head_mapping.h"
+
 namespace periscope::app {
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
@@ -41,6 +44,46 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   network::bindNetworkConfig(network, c.network);
 }
 
+void validate(const AppConfig& c, core::ConfigErrors& errors) {
+  tracking::validate(c.pose, errors);
+  tracking::validate(c.prediction, errors);
+  tracking::validate(c.mapping, errors);
+  robotlink::validate(c.safety, errors);
+  capture::validate(c.camera, errors);
+  audio::validate(c.audio, errors);
+  robotlink::validate(c.robot, errors);
+  network::validate(c.network, errors);
+
+  errors.require(!c.run.engage_at_start || c.robot.mode == robotlink::RobotMode::kSim,
+                 "run.engage_at_start",
+                 "true is refused with robot.mode = \"" +
+                     std::string(core::enumName(robotlink::kRobotModeNames, c.robot.mode)) +
+                     "\": a real arm starts held; engage it with the E key once you are ready");
+  errors.require(c.pose.source != tracking::PoseSourceKind::kOpenXr ||
+                     c.display.mode == renderer::DisplayMode::kOpenXr,
+                 "pose.source",
+                 "\"openxr\" needs display.mode = \"openxr\" (the head comes from the "
+                 "display's OpenXR session)");
+  // The home camera pose inside the safety box: only meaningful once both are valid alone.
+  core::ConfigErrors alone;
+  robotlink::validate(c.safety, alone);
+  tracking::validate(c.mapping, alone);
+  if (alone.empty()) {
+    auto mapping = tracking::HeadToRobotMapping::create(c.mapping);
+    if (mapping) {
+      auto limiter = robotlink::SafetyLimiter::create(c.safety, mapping->T_flange_camera(),
+                                                      mapping->homeJoints());
+      if (!limiter) errors.add("mapping.home_joints_deg", limiter.error().message);
+    }
+  }
+}
+
+core::Status validateAppConfig(const AppConfig& c) {
+  core::ConfigErrors errors;
+  validate(c, errors);
+  return errors.status();
+}
+
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,
                                          const std::vector<std::string>& overrides) {
   toml::table input;
@@ -55,7 +98,11 @@ core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::pa
   LoadedConfig out;
   core::ConfigBinder binder(&input);
   bindAppConfig(binder, out.config);
-  if (auto st = binder.finish(); !st) {
+  // The binders' problems (types, ranges, unknown keys) and the cross-field ones, all at once.
+  core::ConfigErrors errors;
+  for (const auto& p : binder.problems()) errors.add(p, "");
+  validate(out.config, errors);
+  if (auto st = errors.status(); !st) {
     std::string where = file ? " (" + file->string() + ")" : "";
     return core::Error{st.error().message + where};
   }

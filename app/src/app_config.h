@@ -41,13 +41,20 @@ struct AppConfig {
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
+// Every part's validate() and the rules between parts (engage at start only with the sim, an
+// OpenXR head only with the OpenXR display, the home pose inside the safety box, ...): every
+// problem found, each naming its keys.
+void validate(const AppConfig& c, core::ConfigErrors& errors);
+// The same as one status: "invalid configuration:" and one line per problem.
+core::Status validateAppConfig(const AppConfig& c);
 
 struct LoadedConfig {
   AppConfig config;
   toml::table effective;  // every key with the value in force
 };
 
-// Defaults, then `file` (if given), then each `key=value` override, then validation.
+// Defaults, then `file` (if given), then each `key=value` override, then validation: the
+// binders' problems and validate()'s, all in one error. Nothing has started yet.
 core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::path>& file,
                                          const std::vector<std::string>& overrides);
 

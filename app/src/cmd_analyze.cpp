@@ -7,6 +7,7 @@
 
 #include "analysis/report.h"
 #include "analysis/run_analysis.h"
+#include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "tracking/head_mapping.h"
 
@@ -16,7 +17,7 @@ namespace {
 struct AnalyzeArgs {
   std::vector<std::string> inputs;
   std::string out_dir;  // empty: <first input's directory>/report
-  std::string plot_format = "svg";
+  analysis::PlotFormat plot_format = analysis::PlotFormat::kSvg;
   double max_lag_ms = 1000.0;
   double min_correlation = 0.5;
   double min_psr = 2.0;
@@ -68,9 +69,8 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
                   "Run directories or files: telemetry CSVs, or two thesis logs (head, robot)")
       ->required();
   cmd->add_option("-o,--out", args->out_dir, "Report folder (default: <run dir>/report)");
-  cmd->add_option("--plot-format", args->plot_format, "Figure format")
-      ->check(CLI::IsMember({"svg", "png"}))
-      ->capture_default_str();
+  cmd->add_option("--plot-format", args->plot_format, "Figure format: svg (default) or png")
+      ->transform(CLI::CheckedTransformer(enumMap(analysis::kPlotFormatNames)));
   cmd->add_option("--max-lag-ms", args->max_lag_ms, "Delay search window ± (ms)")
       ->check(CLI::Range(1.0, 10000.0))
       ->capture_default_str();
@@ -139,9 +139,7 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
     for (const auto& n : results->notes) spdlog::warn("{}", n);
     const std::filesystem::path out = args->out_dir.empty() ? defaultOutDir(args->inputs.front())
                                                             : std::filesystem::path(args->out_dir);
-    const auto format =
-        args->plot_format == "png" ? analysis::PlotFormat::kPng : analysis::PlotFormat::kSvg;
-    auto written = analysis::writeReport(*results, out, format);
+    auto written = analysis::writeReport(*results, out, args->plot_format);
     if (!written) {
       spdlog::error("{}", written.error().message);
       ctx.exit_code = 1;

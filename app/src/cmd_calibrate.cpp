@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
@@ -21,6 +22,11 @@ namespace periscope::app {
 
 namespace {
 
+// --model spells radial-tangential with a hyphen (calibration files: radial_tangential).
+constexpr core::EnumNames<core::DistortionModel, 2> kLensModelFlagNames{
+    {{"fisheye", core::DistortionModel::kFisheye},
+     {"radial-tangential", core::DistortionModel::kRadialTangential}}};
+
 // Exit codes (docs/recording.md): 1 output or input failure, 2 bad source configuration, 3 too
 // few usable views or calibration failed.
 constexpr int kExitInputFailed = 1;
@@ -32,7 +38,7 @@ struct CalibrateOptions {
   int inner_columns = 9;
   int inner_rows = 6;
   double square_mm = 25;
-  std::string model = "fisheye";
+  core::DistortionModel model = core::DistortionModel::kFisheye;
   int views = 25;
   int every_ms = 700;  // live: time between view attempts, so the board can move
   double max_edge_rise_px = 4.0;
@@ -80,13 +86,13 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   const capture::BoardSpec board{opt.inner_columns, opt.inner_rows, opt.square_mm};
   capture::ViewCheckLimits limits;
   limits.max_edge_rise_px = opt.max_edge_rise_px;
-  const auto model = opt.model == "fisheye" ? core::DistortionModel::kFisheye
-                                            : core::DistortionModel::kRadialTangential;
+  const auto model = opt.model;
   capture::FrameMailbox mailbox;
   (*source)->start(mailbox);
   spdlog::info(
       "calibrating from {}: board {}x{} inner corners, {} mm squares, {} model; want {} views",
-      (*source)->name(), board.inner_columns, board.inner_rows, board.square_mm, opt.model,
+      (*source)->name(), board.inner_columns, board.inner_rows, board.square_mm,
+      core::enumName(kLensModelFlagNames, opt.model),
       opt.views);
   std::vector<capture::BoardView> left, right;
   std::vector<int> view_numbers;  // the "view N" each accepted pair was announced as
@@ -192,9 +198,8 @@ void addCalibrateCommand(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--square-mm", opt->square_mm, "Board square size in millimetres")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--model", opt->model, "Lens model")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"fisheye", "radial-tangential"}));
+  cmd->add_option("--model", opt->model, "Lens model: fisheye (default) or radial-tangential")
+      ->transform(CLI::CheckedTransformer(enumMap(kLensModelFlagNames)));
   cmd->add_option("--views", opt->views, "Views to collect")
       ->capture_default_str()
       ->check(CLI::Range(4, 500));

@@ -25,7 +25,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<Args>();
   cmd->add_option("--robot", a->grid.robots, "Robot modes: rapid (MoveL) and/or egm")
       ->delimiter(',')
-      ->check(CLI::IsMember({"rapid", "egm"}))
+      ->check(CLI::IsMember(core::enumSpellings(robotlink::kSimProtocolNames)))
       ->capture_default_str();
   cmd->add_option("--zone", a->grid.zones, "MoveL zonedata (rapid only): fine, z1, z5, z10, ...")
       ->delimiter(',')

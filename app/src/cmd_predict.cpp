@@ -67,7 +67,10 @@ void addPredictCommand(CLI::App& app, CommandContext& ctx) {
     std::printf("%s: %zu samples over %.1f s (%.0f Hz mean); angular error in degrees, RMS / max\n",
                 o->log.c_str(), samples.size(), span_s,
                 static_cast<double>(samples.size() - 1) / span_s);
-    std::printf("configured: model = %s%s\n", loaded->config.prediction.model.c_str(),
+    std::printf("configured: model = %s%s\n",
+                std::string(core::enumName(tracking::kPredictionModelNames,
+                                           loaded->config.prediction.model))
+                    .c_str(),
                 ctx.overrides.empty() ? "" : " (with --set)");
     std::printf("%10s  %8s  %17s  %17s  %17s\n", "horizon_ms", "scored", "naive", "default",
                 "configured");

@@ -250,7 +250,7 @@ std::string frameFileName(int i) {
 int runRender(const RenderOptions& o, const LoadedConfig& loaded) {
   const AppConfig& cfg = loaded.config;
   renderer::HmdConfig hmd_cfg = cfg.hmd;
-  if (!o.hmd.empty()) hmd_cfg.profile = o.hmd;
+  if (auto kind = core::enumValue(renderer::kHmdProfileNames, o.hmd)) hmd_cfg.profile = *kind;
   auto profile = renderer::resolveHmdProfile(hmd_cfg);
   if (!profile) {
     spdlog::error("{}", profile.error().message);
@@ -504,7 +504,7 @@ void addRenderCommand(CLI::App& app, CommandContext& ctx) {
                   "Camera calibration: YAML from `periscope calibrate` or ovrvisionpro_conf.xml "
                   "(default: camera.calibration_file, else the approximate Ovrvision model)");
   cmd->add_option("--hmd", o->hmd, "Lens profile (default: hmd.profile)")
-      ->check(CLI::IsMember({"dk2", "flat", "openhmd"}));
+      ->check(CLI::IsMember(core::enumSpellings(renderer::kHmdProfileNames)));
   cmd->add_option("--rotation", o->rotation,
                   "Reprojection rotation yaw,pitch,roll in degrees (yaw right, pitch up)");
   cmd->add_option("--out", o->out,

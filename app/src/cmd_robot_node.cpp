@@ -11,6 +11,7 @@
 #include <cmath>
 #include <thread>
 
+#include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "simcell/virtual_camera_source.h"
 #include "capture/calibration_file.h"
@@ -66,10 +67,6 @@ class ControllerFeedback {
 
 int runNode(const AppConfig& config, double seconds) {
   const network::NetworkConfig& net = config.network;
-  if (auto st = network::validateNetworkAddresses(net); !st) {
-    spdlog::error("robot-node: {}", st.error().message);
-    return kExitUsage;
-  }
   auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
   if (!clock) {
     spdlog::error("robot-node: {}", clock.error().message);
@@ -82,7 +79,7 @@ int runNode(const AppConfig& config, double seconds) {
   core::PoseHistory camera_history(4096);
   std::unique_ptr<capture::StereoSource> camera;
   double fps_hz = config.camera.fps_hz;
-  if (config.run.camera == "virtual") {
+  if (config.run.camera == run::RunCamera::kVirtual) {
     const auto options = robotlink::virtualControllerOptions(config.robot);
     auto started = robotlink::VirtualController::start(options);
     if (!started) {
@@ -116,11 +113,11 @@ int runNode(const AppConfig& config, double seconds) {
     vo.code_cell_px =
         std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
                                                      std::max(scale, 0.6))));
-    vo.use_gl = config.run.virtual_camera_renderer == "gl";
+    vo.use_gl = config.run.virtual_camera_renderer == run::VirtualCameraRenderer::kGl;
     vo.shader_dir = config.renderer.shader_dir;
     camera = std::make_unique<simcell::VirtualCameraSource>(calibration, camera_history, vo);
   } else {
-    if (config.camera.source == "network") {
+    if (config.camera.source == capture::CameraSource::kNetwork) {
       spdlog::error(
           "robot-node: camera.source = \"network\" would stream the stream; name the "
           "robot's camera (uvc, pair, file, synthetic) or run.camera = \"virtual\"");
@@ -188,25 +185,24 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
       "Robot-side PC: stream the camera to network.headset_address (RTP), serve the shared clock");
   struct Flags {
     double seconds = 0;
-    std::string camera, codec;
+    bool camera_virtual = false;
+    std::optional<capture::CameraSource> camera_source;
+    std::optional<network::VideoCodec> codec;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
-  cmd->add_option("--camera", f->camera,
+  addCameraOption(*cmd, f->camera_virtual, f->camera_source,
                   "Camera: virtual (simulated cell with its embedded virtual controller), uvc, "
-                  "pair, file, synthetic")
-      ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
-  cmd->add_option("--codec", f->codec, "Video codec: raw, jpeg, h264 (network.video_codec)")
-      ->check(CLI::IsMember({"raw", "jpeg", "h264"}));
+                  "pair, file, synthetic",
+                  /*with_network=*/false);
+  addChoiceOption(*cmd, "--codec", f->codec, network::kVideoCodecNames,
+                  "Video codec: raw, jpeg, h264 (network.video_codec)");
   cmd->callback([&ctx, f] {
     auto& o = ctx.overrides;
-    if (f->camera == "virtual") o.push_back("run.camera=virtual");
-    if (!f->camera.empty() && f->camera != "virtual") {
-      o.push_back("run.camera=source");
-      o.push_back("camera.source=" + f->camera);
-    }
-    if (!f->codec.empty()) o.push_back("network.video_codec=" + f->codec);
+    cameraOverrides(f->camera_virtual, f->camera_source, o);
+    if (f->codec)
+      o.push_back(enumOverride("network.video_codec", network::kVideoCodecNames, *f->codec));
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
     ctx.exit_code = runNode(loaded->config, f->seconds);

@@ -3,6 +3,7 @@
 
 #include <iostream>
 
+#include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "app/src/run/run_session.h"
 
@@ -15,25 +16,29 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     bool headless = false, windowed = false, engage = false, no_audio = false;
     bool no_reprojection = false, no_prediction = false;
     double seconds = -1;
-    std::string robot, camera, pose, monitor, display;
+    std::string monitor;
+    std::optional<renderer::DisplayMode> display;
+    std::optional<robotlink::RobotMode> robot;
+    std::optional<tracking::PoseSourceKind> pose;
+    // --camera: virtual (run.camera) or one of camera.source's values.
+    bool camera_virtual = false;
+    std::optional<capture::CameraSource> camera_source;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_flag("--headless", f->headless, "Render off-screen (EGL), no window");
   cmd->add_flag("--windowed", f->windowed, "A window instead of fullscreen");
   cmd->add_option("--monitor", f->monitor, "Fullscreen on this monitor (name or index)");
-  cmd->add_option("--display", f->display,
+  addChoiceOption(*cmd, "--display", f->display, renderer::kDisplayModeNames,
                   "Display: fullscreen, windowed, headless, or openxr (the OpenXR runtime; it "
-                  "renders without a window, so --headless changes nothing there)")
-      ->check(CLI::IsMember({"fullscreen", "windowed", "headless", "openxr"}));
+                  "renders without a window, so --headless changes nothing there)");
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until quit)");
-  cmd->add_option("--robot", f->robot, "Robot: sim (embedded virtual controller), rapid, egm")
-      ->check(CLI::IsMember({"sim", "rapid", "egm"}));
-  cmd->add_option("--camera", f->camera,
+  addChoiceOption(*cmd, "--robot", f->robot, robotlink::kRobotModeNames,
+                  "Robot: sim (embedded virtual controller), rapid, egm");
+  addCameraOption(*cmd, f->camera_virtual, f->camera_source,
                   "Camera: virtual (simulated cell), uvc, pair, file, synthetic, network (the "
-                  "robot node's stream, [network])")
-      ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic", "network"}));
-  cmd->add_option("--pose", f->pose, "Head pose: synthetic, openhmd, log, openxr")
-      ->check(CLI::IsMember({"synthetic", "openhmd", "log", "openxr"}));
+                  "robot node's stream, [network])");
+  addChoiceOption(*cmd, "--pose", f->pose, tracking::kPoseSourceNames,
+                  "Head pose: synthetic, openhmd, log, openxr");
   cmd->add_flag("--engage", f->engage, "Engage the arm at start (robot sim only)");
   cmd->add_flag("--no-audio", f->no_audio, "Run without the audio passthrough");
   cmd->add_flag("--no-reprojection", f->no_reprojection, "Start with reprojection off (key P)");
@@ -47,19 +52,16 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
       o.push_back("display.mode=fullscreen");
       o.push_back("display.monitor=\"" + f->monitor + "\"");
     }
-    if (!f->display.empty()) o.push_back("display.mode=" + f->display);  // beats --headless
+    if (f->display)  // beats --headless
+      o.push_back(enumOverride("display.mode", renderer::kDisplayModeNames, *f->display));
     // An OpenXR headset's head comes from its runtime unless --pose (below) says otherwise.
-    if (f->display == "openxr") o.push_back("pose.source=openxr");
+    if (f->display == renderer::DisplayMode::kOpenXr) o.push_back("pose.source=openxr");
     if (f->seconds >= 0) o.push_back("run.seconds=" + std::to_string(f->seconds));
-    if (!f->robot.empty()) o.push_back("robot.mode=" + f->robot);
-    if (f->camera == "virtual") o.push_back("run.camera=virtual");
-    if (!f->camera.empty() && f->camera != "virtual") {
-      o.push_back("run.camera=source");
-      o.push_back("camera.source=" + f->camera);
-    }
-    if (!f->pose.empty()) o.push_back("pose.source=" + f->pose);
+    if (f->robot) o.push_back(enumOverride("robot.mode", robotlink::kRobotModeNames, *f->robot));
+    cameraOverrides(f->camera_virtual, f->camera_source, o);
+    if (f->pose) o.push_back(enumOverride("pose.source", tracking::kPoseSourceNames, *f->pose));
     // Asked for by name: no headset is an error, not a quiet fall back to the synthetic head.
-    if (f->pose == "openhmd") o.push_back("pose.openhmd_fallback=false");
+    if (f->pose == tracking::PoseSourceKind::kOpenHmd) o.push_back("pose.openhmd_fallback=false");
     if (f->engage) o.push_back("run.engage_at_start=true");
     if (f->no_audio) o.push_back("audio.enabled=false");
     if (f->no_reprojection) o.push_back("run.reprojection=false");

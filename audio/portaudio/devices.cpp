@@ -7,7 +7,7 @@
 
 namespace periscope::audio {
 
-core::Result<std::vector<DeviceInfo>> listDevices(const std::string& host_api,
+core::Result<std::vector<DeviceInfo>> listDevices(HostApi host_api,
                                                   const std::string& jack_client_name) {
   auto session = pa::Session::open(jack_client_name);
   if (!session) return session.error();

@@ -80,12 +80,12 @@ Session::~Session() {
   Pa_Terminate();
 }
 
-core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api) {
-  if (host_api == "default") return PaHostApiIndex{-1};
-  const PaHostApiTypeId type = host_api == "jack" ? paJACK : paALSA;
+core::Result<PaHostApiIndex> resolveHostApi(HostApi host_api) {
+  if (host_api == HostApi::kDefault) return PaHostApiIndex{-1};
+  const PaHostApiTypeId type = host_api == HostApi::kJack ? paJACK : paALSA;
   const PaHostApiIndex i = Pa_HostApiTypeIdToHostApiIndex(type);
   if (i < 0)
-    return core::Error{"audio.host_api = \"" + host_api +
+    return core::Error{"audio.host_api = \"" + std::string(core::enumName(kHostApiNames, host_api)) +
                        "\": that host API is not available (for JACK: is a server running, "
                        "and JACK_DEFAULT_SERVER set if it is not the default one?)"};
   return i;

@@ -28,7 +28,7 @@ class Session {
 };
 
 // -1 for "default" (every host API); an error if the named host API is not compiled in.
-core::Result<PaHostApiIndex> resolveHostApi(const std::string& host_api);
+core::Result<PaHostApiIndex> resolveHostApi(HostApi host_api);
 
 // Finds the device for `spec` ("" default, digits index, else case-insensitive name substring)
 // among devices of `api` (-1: any) with at least `channels` in the given direction. `key` names

@@ -1,6 +1,8 @@
 // audio/audio_config.cpp — binds [audio] keys with ranges and docs; derives chain/bridge settings.
 #include "audio/audio_config.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -33,10 +35,7 @@ ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz, double out
       std::lround(std::max(bridge_target_ms, kAutoBridgeMaxMs) * 1e-3 * input_rate_hz));
   while (cap < 4 * (top_frames + static_cast<std::size_t>(s.resync_error_frames))) cap <<= 1;
   s.capacity_frames = cap;
-  s.quality = resampler == "sinc_medium" ? ResamplerQuality::kSincMedium
-              : resampler == "sinc_best" ? ResamplerQuality::kSincBest
-              : resampler == "linear"    ? ResamplerQuality::kLinear
-                                         : ResamplerQuality::kSincFastest;
+  s.quality = resampler;
   s.controller.input_rate_hz = input_rate_hz;
   s.controller.wide_bandwidth_hz = wide_bandwidth_hz;
   s.controller.narrow_bandwidth_hz = narrow_bandwidth_hz;
@@ -47,13 +46,13 @@ ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz, double out
 
 void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
   b.value("enabled", c.enabled, "Pass the robot's stereo microphone through to the headset");
-  b.choice("host_api", c.host_api, {"default", "alsa", "jack"},
+  b.choice("host_api", c.host_api, kHostApiNames,
            "PortAudio host API (`periscope audio --list` shows the devices of each)");
   b.value("input_device", c.input_device,
           "Microphone: empty for the default, a device index, or a substring of its name");
   b.value("output_device", c.output_device,
           "Headset output: empty for the default, a device index, or a substring of its name");
-  b.choice("mode", c.mode, {"auto", "duplex", "split"},
+  b.choice("mode", c.mode, kStreamModeNames,
            "auto: one full-duplex stream when input and output are the same device, else two "
            "streams with drift-compensating resampling");
   b.value("sample_rate_hz", c.sample_rate_hz, {8000.0, 192000.0}, "Stream sample rate (Hz)");
@@ -69,7 +68,7 @@ void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
           "one input plus one output block is stepped up to that");
   b.value("bridge_resync_ms", c.bridge_resync_ms, {1.0, 1000.0},
           "Split streams: fill error beyond which the ring is re-centred at once (ms)");
-  b.choice("resampler", c.resampler, {"sinc_fastest", "sinc_medium", "sinc_best", "linear"},
+  b.choice("resampler", c.resampler, kResamplerNames,
            "libsamplerate converter for drift compensation");
   b.value("wide_bandwidth_hz", c.wide_bandwidth_hz, {0.01, 10.0},
           "Drift loop bandwidth while locking (Hz)");
@@ -91,6 +90,18 @@ void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
   b.value("retry_period_ms", c.retry_period_ms, {100, 60000},
           "A missing or vanished device is retried this often (ms)");
   b.value("status_period_ms", c.status_period_ms, {10, 10000}, "audio.csv row period (ms)");
+}
+
+void validate(const AudioConfig& c, core::ConfigErrors& errors) {
+  if (!c.enabled) return;
+  errors.require(c.host_api == HostApi::kAlsa || !c.jack_client_name.empty(),
+                 "audio.jack_client_name", "is empty but audio.host_api may use JACK");
+  errors.require(c.probe_window_ms <= c.probe_budget_ms, "audio.probe_window_ms",
+                 fmt::format("{} is above audio.probe_budget_ms ({}): no candidate fits",
+                             c.probe_window_ms, c.probe_budget_ms));
+  errors.require(c.narrow_bandwidth_hz <= c.wide_bandwidth_hz, "audio.narrow_bandwidth_hz",
+                 fmt::format("{} is above audio.wide_bandwidth_hz ({})", c.narrow_bandwidth_hz,
+                             c.wide_bandwidth_hz));
 }
 
 }  // namespace periscope::audio

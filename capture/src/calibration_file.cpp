@@ -8,16 +8,8 @@
 namespace periscope::capture {
 namespace {
 
-const char* modelName(core::DistortionModel m) {
-  switch (m) {
-    case core::DistortionModel::kFisheye:
-      return "fisheye";
-    case core::DistortionModel::kRadialTangential:
-      return "radial_tangential";
-    case core::DistortionModel::kNone:
-      return "none";
-  }
-  return "none";
+std::string modelName(core::DistortionModel m) {
+  return std::string(core::enumName(core::kDistortionModelNames, m));
 }
 
 cv::Mat toMat(const Eigen::Matrix3d& m) {
@@ -93,13 +85,9 @@ bool readEye(Reader& r, const cv::FileNode& root, const std::string& key, core::
   k.width_px = static_cast<int>(w);
   k.height_px = static_cast<int>(h);
   const std::string m = static_cast<std::string>(model);
-  if (m == "fisheye")
-    k.model = core::DistortionModel::kFisheye;
-  else if (m == "radial_tangential")
-    k.model = core::DistortionModel::kRadialTangential;
-  else if (m == "none")
-    k.model = core::DistortionModel::kNone;
-  else {
+  if (auto known = core::enumValue(core::kDistortionModelNames, m)) {
+    k.model = *known;
+  } else {
     r.error = "calibration " + r.file.string() + ": '" + path + "model' = '" + m +
               "': expected fisheye, radial_tangential or none";
     return false;

@@ -4,7 +4,7 @@
 namespace periscope::capture {
 
 void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
-  b.choice("source", c.source, {"uvc", "pair", "file", "synthetic", "network"},
+  b.choice("source", c.source, kCameraSourceNames,
            "Where frames come from: one UVC device (Ovrvision, side by side), a pair of cameras, "
            "a recording, a moving test pattern with a machine-readable frame code, or the robot "
            "node over the network ([network], `periscope robot-node`)");
@@ -22,19 +22,19 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
 
   auto uvc = b.section("uvc", "One V4L2 device delivering both eyes side by side");
   uvc.value("device", c.uvc.device, "V4L2 device path");
-  uvc.choice("pixel_format", c.uvc.pixel_format, {"yuyv", "mjpg"},
+  uvc.choice("pixel_format", c.uvc.pixel_format, kPixelFormatNames,
              "Pixel format asked of the device");
   uvc.value("convert_to_rgb", c.uvc.convert_to_rgb,
             "Convert YUYV to RGB8 in the capture thread (false: deliver YUYV)");
   auto ctl =
       uvc.section("controls", "Camera controls; negative or \"leave\" keeps the device's own");
-  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, {"leave", "on", "off"},
+  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, kControlSwitchNames,
              "Auto exposure");
   ctl.value("exposure", c.uvc.controls.exposure, {-1, 1e6}, "Exposure (driver units; UVC: 100 us)");
   ctl.value("brightness", c.uvc.controls.brightness, {-1, 1e6}, "Brightness (driver units)");
   ctl.value("gamma", c.uvc.controls.gamma, {-1, 1e6}, "Gamma (driver units)");
   ctl.value("gain", c.uvc.controls.gain, {-1, 1e6}, "Gain (driver units)");
-  ctl.choice("auto_white_balance", c.uvc.controls.auto_white_balance, {"leave", "on", "off"},
+  ctl.choice("auto_white_balance", c.uvc.controls.auto_white_balance, kControlSwitchNames,
              "Automatic white balance");
   ctl.value("white_balance_k", c.uvc.controls.white_balance_k, {-1, 20000},
             "White balance colour temperature in kelvin");
@@ -50,7 +50,7 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
   file.value("timestamps_csv", c.file.timestamps_csv,
              "CSV with a capture_ns column, one row per frame; empty = <path>.timestamps.csv (a "
              "folder: <folder>/timestamps.csv) when it exists");
-  file.choice("pacing", c.file.pacing, {"realtime", "fast", "consumer"},
+  file.choice("pacing", c.file.pacing, kFilePacingNames,
               "realtime: frames at their recorded intervals; fast: as fast as they decode (the "
               "newest wins); consumer: every frame, each once the previous one was taken (for "
               "record and calibrate, never the headset)");
@@ -60,6 +60,36 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
   syn.value("frame_code", c.synthetic.frame_code,
             "Draw capture time and frame number as a block code in each eye (end-to-end latency)");
   syn.value("code_cell_px", c.synthetic.code_cell_px, {4, 64}, "Cell size of the frame code");
+}
+
+void validate(const CaptureConfig& c, core::ConfigErrors& errors) {
+  errors.require(c.width_px % 2 == 0, "camera.width_px",
+                 std::to_string(c.width_px) + ": must be even (two eyes side by side)");
+  errors.require(c.retry_initial_ms <= c.retry_max_ms, "camera.retry_max_ms",
+                 std::to_string(c.retry_max_ms) + " is below camera.retry_initial_ms (" +
+                     std::to_string(c.retry_initial_ms) + ")");
+  switch (c.source) {
+    case CameraSource::kFile:
+      errors.require(!c.file.path.empty(), "camera.file.path",
+                     "is empty but camera.source = \"file\"");
+      break;
+    case CameraSource::kUvc:
+      errors.require(!c.uvc.device.empty(), "camera.uvc.device",
+                     "is empty but camera.source = \"uvc\"");
+      break;
+    case CameraSource::kPair:
+      errors.require(!c.pair.left_device.empty(), "camera.pair.left_device",
+                     "is empty but camera.source = \"pair\"");
+      errors.require(!c.pair.right_device.empty(), "camera.pair.right_device",
+                     "is empty but camera.source = \"pair\"");
+      errors.require(c.pair.left_device.empty() || c.pair.left_device != c.pair.right_device,
+                     "camera.pair.right_device",
+                     "'" + c.pair.right_device + "' is camera.pair.left_device too (one per eye)");
+      break;
+    case CameraSource::kSynthetic:
+    case CameraSource::kNetwork:
+      break;
+  }
 }
 
 }  // namespace periscope::capture

@@ -58,14 +58,16 @@ class UvcBackend final : public detail::Backend {
     height_px_ = h;
     const UvcControls& c = options_.controls;
     // V4L2 exposure_auto: 1 = manual, 3 = aperture priority (auto).
-    if (c.auto_exposure != "leave")
-      control(d, "auto_exposure", cv::CAP_PROP_AUTO_EXPOSURE, c.auto_exposure == "on" ? 3 : 1);
+    if (c.auto_exposure != ControlSwitch::kLeave)
+      control(d, "auto_exposure", cv::CAP_PROP_AUTO_EXPOSURE,
+              c.auto_exposure == ControlSwitch::kOn ? 3 : 1);
     control(d, "exposure", cv::CAP_PROP_EXPOSURE, c.exposure);
     control(d, "brightness", cv::CAP_PROP_BRIGHTNESS, c.brightness);
     control(d, "gamma", cv::CAP_PROP_GAMMA, c.gamma);
     control(d, "gain", cv::CAP_PROP_GAIN, c.gain);
-    if (c.auto_white_balance != "leave")
-      control(d, "auto_white_balance", cv::CAP_PROP_AUTO_WB, c.auto_white_balance == "on" ? 1 : 0);
+    if (c.auto_white_balance != ControlSwitch::kLeave)
+      control(d, "auto_white_balance", cv::CAP_PROP_AUTO_WB,
+              c.auto_white_balance == ControlSwitch::kOn ? 1 : 0);
     control(d, "white_balance_k", cv::CAP_PROP_WB_TEMPERATURE, c.white_balance_k);
     std::lock_guard lock(detail_mutex_);
     detail_ = d.str();

@@ -234,12 +234,28 @@ void collectUnknown(const toml::table& t, const std::string& prefix,
 
 }  // namespace
 
+std::vector<std::string> ConfigBinder::problems() const {
+  std::vector<std::string> out = state_->errors;
+  if (input_) collectUnknown(*input_, prefix_, state_->bound, out);
+  return out;
+}
+
 Status ConfigBinder::finish() const {
-  std::vector<std::string> problems = state_->errors;
-  if (input_) collectUnknown(*input_, prefix_, state_->bound, problems);
-  if (problems.empty()) return {};
+  ConfigErrors errors;
+  for (const auto& p : problems()) errors.add(p, "");
+  return errors.status();
+}
+
+void ConfigErrors::add(std::string_view key, std::string_view why) {
+  std::string line(key);
+  if (!why.empty()) line += ": " + std::string(why);
+  lines_.push_back(std::move(line));
+}
+
+Status ConfigErrors::status() const {
+  if (lines_.empty()) return {};
   std::string msg = "invalid configuration:";
-  for (const auto& p : problems) msg += "\n  " + p;
+  for (const auto& l : lines_) msg += "\n  " + l;
   return Error{msg};
 }
 

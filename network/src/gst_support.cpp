@@ -107,12 +107,12 @@ core::Result<UdpPair> bindUdpPair(const std::string& address, int port, const ch
   return core::Error{last_error};
 }
 
-std::string rtpCaps(const std::string& codec, int width_px, int height_px) {
+std::string rtpCaps(VideoCodec codec, int width_px, int height_px) {
   std::string caps = "application/x-rtp,media=video,clock-rate=90000,";
-  if (codec == "raw")
+  if (codec == VideoCodec::kRaw)
     caps += "encoding-name=RAW,payload=96,sampling=BGR,depth=(string)8,width=(string)" +
             std::to_string(width_px) + ",height=(string)" + std::to_string(height_px);
-  else if (codec == "jpeg")
+  else if (codec == VideoCodec::kJpeg)
     caps += "encoding-name=JPEG,payload=26";
   else
     caps += "encoding-name=H264,payload=96,rtcp-fb-nack-pli=(boolean)true";

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/result.h"
+#include "network/network_config.h"
 
 namespace periscope::network::detail {
 
@@ -43,8 +44,8 @@ struct UdpPair {
 };
 core::Result<UdpPair> bindUdpPair(const std::string& address, int port, const char* what);
 
-// The pipeline description's payloader/depayloader caps for `codec` (raw | jpeg | h264).
-std::string rtpCaps(const std::string& codec, int width_px, int height_px);
+// The pipeline description's payloader/depayloader caps for `codec` .
+std::string rtpCaps(VideoCodec codec, int width_px, int height_px);
 
 // The RFC 6051 64-bit NTP header extension, id 1, on every packet (a depayloader reads the
 // extension of the packet that completes a frame, so each packet carries it).

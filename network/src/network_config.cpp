@@ -1,7 +1,9 @@
 // network/network_config.cpp — keys, ranges and docs of the [network] section.
 #include "network/network_config.h"
 
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "network/src/gst_support.h"
 
@@ -22,14 +24,14 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
   b.value("check_node_port", c.check_node_port,
           "Accept media only from the node's own ports (false: any port of node_address, for a "
           "NAT or relay in between)");
-  b.choice("video_codec", c.video_codec, {"raw", "jpeg", "h264"},
+  b.choice("video_codec", c.video_codec, kVideoCodecNames,
            "raw: RTP raw video (a LAN); jpeg: intra-only, robust; h264: x264 zerolatency or a "
            "hardware encoder, key frames on request (RTCP PLI)");
   b.value("jpeg_quality", c.jpeg_quality, {1, 100}, "JPEG quality");
   b.value("h264_bitrate_kbps", c.h264_bitrate_kbps, {100, 200000}, "H.264 bit rate, kbit/s");
   b.value("h264_key_interval_frames", c.h264_key_interval_frames, {1, 10000},
           "Longest run of frames between H.264 key frames when none is requested");
-  b.choice("h264_encoder", c.h264_encoder, {"auto", "x264"},
+  b.choice("h264_encoder", c.h264_encoder, kH264EncoderNames,
            "auto: a hardware H.264 encoder element when one is installed, else x264; x264: always");
   b.value("h264_conceal_loss", c.h264_conceal_loss,
           "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
@@ -42,15 +44,35 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset: no frame for this long shows \"stream stalled\" (the last frame stays up)");
 }
 
-core::Status validateNetworkAddresses(const NetworkConfig& c) {
+void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
   for (const auto& [key, value] :
        {std::pair<const char*, const std::string&>{"network.headset_address", c.headset_address},
         {"network.node_address", c.node_address}}) {
-    if (!detail::isNumericAddress(value))
-      return core::Error{std::string(key) + " = '" + value +
-                         "': not a numeric IPv4 or IPv6 address"};
+    errors.require(detail::isNumericAddress(value), key,
+                   "'" + value + "': not a numeric IPv4 or IPv6 address");
   }
-  return {};
+  // Every fixed port each side binds, with the key that names it; 0 (a free port) never clashes.
+  struct Bound {
+    std::string address;
+    int port;
+    std::string what;
+  };
+  std::vector<Bound> bound;
+  auto add = [&](const std::string& address, int port, const std::string& what) {
+    if (port != 0) bound.push_back({address, port, what});
+  };
+  add(c.headset_address, c.video_port, "network.video_port");
+  add(c.headset_address, c.video_port == 0 ? 0 : c.video_port + 1, "network.video_port + 1 (RTCP)");
+  add(c.node_address, c.node_video_port, "network.node_video_port");
+  add(c.node_address, c.node_video_port == 0 ? 0 : c.node_video_port + 1,
+      "network.node_video_port + 1 (RTCP)");
+  add(c.node_address, c.clock_port, "network.clock_port");
+  for (std::size_t i = 0; i < bound.size(); ++i)
+    for (std::size_t j = i + 1; j < bound.size(); ++j)
+      if (bound[i].address == bound[j].address && bound[i].port == bound[j].port)
+        errors.add(bound[j].what.substr(0, bound[j].what.find(' ')),
+                   std::to_string(bound[j].port) + " is also " + bound[i].what + " on " +
+                       bound[i].address);
 }
 
 }  // namespace periscope::network

@@ -99,9 +99,9 @@ struct NetworkSource::Impl {
 
 namespace {
 
-std::string decoderChain(const std::string& codec, bool conceal) {
-  if (codec == "raw") return "rtpvrawdepay name=depay";
-  if (codec == "jpeg") return "rtpjpegdepay name=depay ! jpegdec";
+std::string decoderChain(VideoCodec codec, bool conceal) {
+  if (codec == VideoCodec::kRaw) return "rtpvrawdepay name=depay";
+  if (codec == VideoCodec::kJpeg) return "rtpjpegdepay name=depay ! jpegdec";
   // Frame threading would hold frames back. A loss asks the node for a key frame either way;
   // meanwhile `conceal` shows the decoder's concealed pictures (artifacts, no freeze), else
   // broken pictures are dropped and the last good frame stays up until the key frame.
@@ -218,7 +218,7 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
   auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
   if (!clock) return clock.error();
   m.clock = std::move(*clock);
-  m.name = fmt::format("network ({} from {})", config.video_codec, config.node_address);
+  m.name = fmt::format("network ({} from {})", core::enumName(kVideoCodecNames, config.video_codec), config.node_address);
   return s;
 }
 
@@ -270,7 +270,7 @@ std::string NetworkSource::hudLine() const {
                         core::nsToMs(s.clock.uncertainty_ns))
           : std::string("clock not yet followed");
   return fmt::format("{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls",
-                     impl_->config.video_codec, clock, s.frames_received, s.packets_lost,
+                     core::enumName(kVideoCodecNames, impl_->config.video_codec), clock, s.frames_received, s.packets_lost,
                      s.foreign_dropped, s.stalls);
 }
 
@@ -361,7 +361,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     const core::TimestampNs last = last_arrival_ns.load(std::memory_order_relaxed);
     // No picture for a while (start-up, or a link that came back without a loss being seen):
     // ask the node for a key frame rather than wait for the periodic one.
-    if (config.video_codec == "h264" && (last == 0 || now - last > stall_ns) &&
+    if (config.video_codec == VideoCodec::kH264 && (last == 0 || now - last > stall_ns) &&
         now >= next_key_request_ns) {
       next_key_request_ns = now + 250 * core::kNsPerMs;
       requestKeyFrame();

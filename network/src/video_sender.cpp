@@ -69,19 +69,19 @@ std::string hardwareH264Encoder() {
 }
 
 std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& encoder) {
-  if (c.video_codec == "raw") {
+  if (c.video_codec == VideoCodec::kRaw) {
     encoder.clear();
     return fmt::format("videoconvert ! video/x-raw,format=BGR ! rtpvrawpay name=pay mtu={}",
                        c.mtu_bytes);
   }
-  if (c.video_codec == "jpeg") {
+  if (c.video_codec == VideoCodec::kJpeg) {
     encoder = "jpegenc";
     return fmt::format(
         "videoconvert ! video/x-raw,format=I420 ! jpegenc name=enc quality={} ! rtpjpegpay "
         "name=pay mtu={}",
         c.jpeg_quality, c.mtu_bytes);
   }
-  const std::string hw = c.h264_encoder == "auto" ? hardwareH264Encoder() : std::string();
+  const std::string hw = c.h264_encoder == H264Encoder::kAuto ? hardwareH264Encoder() : std::string();
   if (!hw.empty()) {
     encoder = hw;
     return fmt::format(
@@ -188,7 +188,8 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     const std::string why = detail::takeBusError(p);
     return core::Error{"video sender did not start" + (why.empty() ? "" : ": " + why)};
   }
-  spdlog::info("robot-node: video {} {}x{} to {}:{} from {}:{}{}", c.video_codec, first.width_px,
+  spdlog::info("robot-node: video {} {}x{} to {}:{} from {}:{}{}",
+               core::enumName(kVideoCodecNames, c.video_codec), first.width_px,
                first.height_px, c.headset_address, c.video_port, c.node_address, rtp_port_,
                m.encoder.empty() ? "" : " (" + m.encoder + ")");
   return {};

@@ -228,9 +228,6 @@ core::Result<XrGlContext> xrGlContext(Window& window) {
 core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
                                                            const XrGlContext& gl) {
   const bool egl = gl.api == XrGlContext::Api::kEgl;
-  if (options.reference_space != "local" && options.reference_space != "stage")
-    return core::Error{"openxr: reference space must be local or stage, not '" +
-                       options.reference_space + "'"};
   if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 4.0))
     return core::Error{"openxr: resolution scale must be in (0.05, 4]"};
   // What the runtime offers, before asking for it: a missing extension gets a plain reason.
@@ -327,11 +324,15 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
 
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
-  rci.referenceSpaceType = options.reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE
-                                                              : XR_REFERENCE_SPACE_TYPE_LOCAL;
+  rci.referenceSpaceType = options.reference_space == OpenXrSpace::kStage
+                                 ? XR_REFERENCE_SPACE_TYPE_STAGE
+                                 : XR_REFERENCE_SPACE_TYPE_LOCAL;
   if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.reference); XR_FAILED(r))
     return core::Error{
-        xrCallError(("xrCreateReferenceSpace(" + options.reference_space + ")").c_str(), r)};
+        xrCallError(("xrCreateReferenceSpace(" +
+                     std::string(core::enumName(kOpenXrSpaceNames, options.reference_space)) + ")")
+                        .c_str(),
+                    r)};
   rci.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
   if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.view); XR_FAILED(r))
     return core::Error{xrCallError("xrCreateReferenceSpace(view)", r)};
@@ -420,7 +421,8 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   spdlog::info("openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}",
                d->description_, egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_,
-               n_images, format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
+               n_images, format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8",
+               core::enumName(kOpenXrSpaceNames, options.reference_space),
                d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
                                       std::to_string(d->hud_h_px_)
                                 : std::string());

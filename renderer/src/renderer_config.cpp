@@ -4,7 +4,7 @@
 namespace periscope::renderer {
 
 void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
-  b.choice("mode", c.mode, {"fullscreen", "windowed", "headless", "openxr"},
+  b.choice("mode", c.mode, kDisplayModeNames,
            "Where `periscope run` draws: fullscreen on a monitor (the headset), a window, "
            "offscreen, or through the OpenXR runtime (docs/openxr.md)");
   b.value("monitor", c.monitor,
@@ -14,22 +14,22 @@ void bindDisplayConfig(core::ConfigBinder& b, DisplayConfig& c) {
   b.value("vsync", c.vsync, "Wait for vertical sync on swap");
   b.value("refresh_hz", c.refresh_hz, {1.0, 1000.0},
           "Refresh rate for missed-vsync detection when the monitor does not report one, Hz");
-  b.choice("openxr_space", c.openxr_space, {"local", "stage"},
+  b.choice("openxr_space", c.openxr_space, kOpenXrSpaceNames,
            "OpenXR: the reference space head poses and layers are in (seated LOCAL, room STAGE)");
-  b.choice("openxr_layer", c.openxr_layer, {"reprojected", "capture_pose"},
+  b.choice("openxr_layer", c.openxr_layer, kOpenXrLayerNames,
            "OpenXR: reprojected = Periscope rotates each frame into the predicted eye views; "
            "capture_pose = the frame is submitted at the camera's capture-time view and the "
            "runtime reprojects");
   b.value("openxr_resolution_scale", c.openxr_resolution_scale, {0.1, 4.0},
           "OpenXR: eye image size as a fraction of the runtime's recommended size");
-  b.choice("openxr_graphics", c.openxr_graphics, {"egl", "glx"},
+  b.choice("openxr_graphics", c.openxr_graphics, kOpenXrGraphicsNames,
            "OpenXR: the session's OpenGL context: egl = headless, no display server "
            "(XR_MNDX_egl_enable); glx = a window on X11 that mirrors the eyes "
            "(XR_KHR_opengl_enable)");
 }
 
 void bindHmdConfig(core::ConfigBinder& b, HmdConfig& c) {
-  b.choice("profile", c.profile, {"dk2", "flat", "openhmd"},
+  b.choice("profile", c.profile, kHmdProfileNames,
            "Headset lens profile: dk2 (Rift DK2), flat (desktop monitor, no lens), openhmd (read "
            "from the live OpenHMD device)");
   b.value("openhmd_device", c.openhmd_device, {0, 63}, "OpenHMD device index (profile openhmd)");
@@ -63,16 +63,19 @@ void bindRendererConfig(core::ConfigBinder& b, RendererConfig& c) {
 
 core::Result<HmdProfile> resolveHmdProfile(const HmdConfig& c) {
   HmdProfile p;
-  if (c.profile == "dk2") {
-    p = dk2Profile();
-  } else if (c.profile == "flat") {
-    p = flatProfile();
-  } else if (c.profile == "openhmd") {
-    auto live = openHmdProfile(c.openhmd_device);
-    if (!live) return live.error();
-    p = std::move(*live);
-  } else {
-    return core::Error{"hmd.profile '" + c.profile + "' is not one of dk2, flat, openhmd"};
+  switch (c.profile) {
+    case HmdProfileKind::kDk2:
+      p = dk2Profile();
+      break;
+    case HmdProfileKind::kFlat:
+      p = flatProfile();
+      break;
+    case HmdProfileKind::kOpenHmd: {
+      auto live = openHmdProfile(c.openhmd_device);
+      if (!live) return live.error();
+      p = std::move(*live);
+      break;
+    }
   }
   if (c.lens_separation_m > 0) p.lens_separation_m = c.lens_separation_m;
   if (c.warp_scale_m > 0) p.warp_scale_m = c.warp_scale_m;

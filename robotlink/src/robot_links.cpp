@@ -143,7 +143,7 @@ core::Result<std::string> resolveRobotAddress(const RobotConfig& config) {
 
 core::Result<std::unique_ptr<RobotLink>> openRobotLink(const RobotConfig& config,
                                                        core::TelemetryStream* commands) {
-  if (config.mode == "sim" && config.sim.protocol == "egm") {
+  if (config.mode == RobotMode::kSim && config.sim.protocol == SimProtocol::kEgm) {
     EgmServerOptions so = egmServerOptions(config);
     so.address = "127.0.0.1";
     so.port = 0;  // a free port; the embedded controller is told which
@@ -160,7 +160,7 @@ core::Result<std::unique_ptr<RobotLink>> openRobotLink(const RobotConfig& config
     return std::unique_ptr<RobotLink>(
         std::make_unique<EgmLink>(std::move(*server), std::move(*sim)));
   }
-  if (config.mode == "sim") {
+  if (config.mode == RobotMode::kSim) {
     VirtualControllerOptions vo = virtualControllerOptions(config);
     vo.protocol = VirtualControllerOptions::Protocol::kRapid;
     vo.bind_address = "127.0.0.1";
@@ -175,11 +175,9 @@ core::Result<std::unique_ptr<RobotLink>> openRobotLink(const RobotConfig& config
     return std::unique_ptr<RobotLink>(
         std::make_unique<RapidLink>(std::move(*client), std::move(*sim)));
   }
-  if (config.mode != "rapid" && config.mode != "egm")
-    return core::Error{"robot.mode = '" + config.mode + "': expected sim, rapid or egm"};
   auto address = resolveRobotAddress(config);
   if (!address) return address.error();
-  if (config.mode == "rapid") {
+  if (config.mode == RobotMode::kRapid) {
     RapidClientOptions co = rapidClientOptions(config);
     co.address = *address;
     auto client = RapidClient::start(co, commands);

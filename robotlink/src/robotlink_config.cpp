@@ -1,6 +1,13 @@
 // robotlink/src/robotlink_config.cpp — keys, ranges and docs of [robot], [robot.sim] and [safety].
 #include "robotlink/robotlink_config.h"
 
+#include <fmt/format.h>
+
+#include <string>
+
+#include "core/pose.h"
+#include "robotlink/irb140_kinematics.h"
+
 namespace periscope::robotlink {
 
 void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
@@ -31,7 +38,7 @@ void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
 }
 
 void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
-  b.choice("mode", c.mode, {"sim", "rapid", "egm"},
+  b.choice("mode", c.mode, kRobotModeNames,
            "Controller link: sim (embedded virtual controller), rapid (RAPID socket, "
            "TCPconnection.mod), egm (Externally Guided Motion, EGM.mod)");
   b.value("address", c.address,
@@ -66,7 +73,7 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
   b.value("workspace_max_mm", c.workspace_max_mm, {-9999.9, 9999.9},
           "Box tool0 must stay in, base frame, upper corner x, y, z, mm");
   auto s = b.section("sim", "The virtual IRC5 + IRB140 (periscope sim-robot, or mode = sim)");
-  s.choice("protocol", c.sim.protocol, {"rapid", "egm"},
+  s.choice("protocol", c.sim.protocol, kSimProtocolNames,
            "What the virtual controller speaks: RAPID-socket server or EGM robot side");
   s.value("bind_address", c.sim.bind_address,
           "Interface the virtual controller's RAPID server binds (loopback unless told)");
@@ -100,6 +107,61 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
           "Log of the actual tool0 pose, 'time_s x y z q1 q2 q3 q4' per tick; empty: none");
 }
 
+namespace {
+
+// "[-810, -810, -200]"
+std::string listText(const std::array<double, 3>& v) {
+  return fmt::format("[{}, {}, {}]", v[0], v[1], v[2]);
+}
+
+void requireBoxOrdered(const std::string& section, const std::array<double, 3>& min_mm,
+                       const std::array<double, 3>& max_mm, core::ConfigErrors& errors) {
+  std::string axes;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (!(min_mm[k] < max_mm[k])) axes += (axes.empty() ? "" : ", ") + std::string(1, "xyz"[k]);
+  errors.require(axes.empty(), section + ".workspace_min_mm",
+                 "must be below " + section + ".workspace_max_mm on " + axes + " (" +
+                     listText(min_mm) + " vs " + listText(max_mm) + ")");
+}
+
+}  // namespace
+
+JointsRad jointsRad(const std::array<double, 6>& joints_deg) {
+  JointsRad q;
+  for (std::size_t i = 0; i < 6; ++i) q[i] = core::degToRad(joints_deg[i]);
+  return q;
+}
+
+void validate(const SafetyConfig& c, core::ConfigErrors& errors) {
+  requireBoxOrdered("safety", c.workspace_min_mm, c.workspace_max_mm, errors);
+  errors.require(c.singularity_slowdown_condition < c.singularity_hold_condition,
+                 "safety.singularity_slowdown_condition",
+                 fmt::format("{} must be below safety.singularity_hold_condition ({})",
+                             c.singularity_slowdown_condition, c.singularity_hold_condition));
+}
+
+void validate(const RobotConfig& c, core::ConfigErrors& errors) {
+  requireBoxOrdered("robot", c.workspace_min_mm, c.workspace_max_mm, errors);
+  errors.require(c.reconnect_backoff_min_ms <= c.reconnect_backoff_max_ms,
+                 "robot.reconnect_backoff_min_ms",
+                 fmt::format("{} is above robot.reconnect_backoff_max_ms ({})",
+                             c.reconnect_backoff_min_ms, c.reconnect_backoff_max_ms));
+  errors.require(c.sim.movel_min_ms <= c.sim.movel_max_ms, "robot.sim.movel_min_ms",
+                 fmt::format("{} is above robot.sim.movel_max_ms ({})", c.sim.movel_min_ms,
+                             c.sim.movel_max_ms));
+  errors.require(withinLimits(jointsRad(c.sim.start_joints_deg)), "robot.sim.start_joints_deg",
+                 "outside the IRB140's joint limits");
+  if (c.mode == RobotMode::kRapid)
+    errors.require(!c.address.empty(), "robot.address",
+                   "is empty: robot.mode = \"rapid\" needs the controller's address");
+  if (c.mode == RobotMode::kEgm) {
+    errors.require(!c.address.empty(), "robot.address",
+                   "is empty: robot.mode = \"egm\" needs the interface the robot sends to");
+    errors.require(!c.egm_robot_address.empty(), "robot.egm_robot_address",
+                   "is empty: robot.mode = \"egm\" answers only the controller's address");
+  }
+}
+
 WorkspaceBox workspaceBox(const RobotConfig& c) {
   WorkspaceBox w;
   w.min_mm = {c.workspace_min_mm[0], c.workspace_min_mm[1], c.workspace_min_mm[2]};
@@ -109,7 +171,7 @@ WorkspaceBox workspaceBox(const RobotConfig& c) {
 
 RapidClientOptions rapidClientOptions(const RobotConfig& c) {
   RapidClientOptions o;
-  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.address = c.mode == RobotMode::kSim ? "127.0.0.1" : c.address;
   o.port = c.rapid_port;
   o.connect_timeout_ms = c.connect_timeout_ms;
   o.reply_timeout_ms = c.reply_timeout_ms;
@@ -123,10 +185,10 @@ RapidClientOptions rapidClientOptions(const RobotConfig& c) {
 
 EgmServerOptions egmServerOptions(const RobotConfig& c) {
   EgmServerOptions o;
-  o.address = c.mode == "sim" ? "127.0.0.1" : c.address;
+  o.address = c.mode == RobotMode::kSim ? "127.0.0.1" : c.address;
   o.port = c.egm_port;
   o.target_timeout_ms = c.egm_target_timeout_ms;
-  o.robot_address = c.mode == "sim" ? "127.0.0.1" : c.egm_robot_address;
+  o.robot_address = c.mode == RobotMode::kSim ? "127.0.0.1" : c.egm_robot_address;
   o.realtime_priority = c.egm_realtime_priority;
   o.workspace = workspaceBox(c);
   return o;
@@ -134,11 +196,10 @@ EgmServerOptions egmServerOptions(const RobotConfig& c) {
 
 VirtualControllerOptions virtualControllerOptions(const RobotConfig& c) {
   VirtualControllerOptions o;
-  o.protocol = c.sim.protocol == "egm" ? VirtualControllerOptions::Protocol::kEgm
-                                       : VirtualControllerOptions::Protocol::kRapid;
+  o.protocol = c.sim.protocol;
   o.bind_address = c.sim.bind_address;
   o.rapid_port = c.rapid_port;
-  o.egm_sensor_address = c.mode == "egm" ? c.address : "127.0.0.1";
+  o.egm_sensor_address = c.mode == RobotMode::kEgm ? c.address : "127.0.0.1";
   o.egm_sensor_port = c.egm_port;
   o.tick_ms = c.sim.tick_ms;
   o.stale_command_ms = c.sim.stale_command_ms;

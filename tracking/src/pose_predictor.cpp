@@ -35,7 +35,7 @@ double fadedAccelerationFactor(double h_s, double tau_s) {
 PosePredictor::PosePredictor(const PredictionConfig& config)
     : config_(config),
       horizon_ns_(core::msToNs(config.horizon_ms)),
-      kalman_(config.model != "constant_velocity"),
+      kalman_(config.model == PredictionModel::kKalman),
       tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
       blend_(false),
       tau_s_(config.smoothing_ms / 1000.0),

@@ -20,7 +20,7 @@ std::unique_ptr<PoseSource> syntheticSource(const PoseConfig& c) {
 core::Result<std::unique_ptr<PoseSource>> openPoseSource(
     const PoseConfig& c, std::string* fallback_reason,
     std::shared_ptr<const HeadLocatorSlot> openxr_head) {
-  if (c.source == "openhmd") {
+  if (c.source == PoseSourceKind::kOpenHmd) {
     auto opened = openOpenHmdPoseSource(c.openhmd_device_index, c.openhmd_device_name);
     const bool automatic = c.openhmd_device_index < 0 && c.openhmd_device_name.empty();
     if (opened || !automatic || !c.openhmd_fallback) return opened;
@@ -31,23 +31,23 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(
     }
     return syntheticSource(c);
   }
-  if (c.source == "log") {
+  if (c.source == PoseSourceKind::kLog) {
     if (c.log_file.empty()) return core::Error{"pose.source = \"log\" needs pose.log_file"};
     auto log = readPoseLog(c.log_file);
     if (!log) return log.error();
-    const auto mode = c.log_mode == "stepped" ? ReplayMode::kStepped : ReplayMode::kRealtime;
-    return makeLogPoseSource(std::move(*log), mode, core::msToNs(c.log_step_ms), c.log_loop,
+    return makeLogPoseSource(std::move(*log), c.log_mode, core::msToNs(c.log_step_ms), c.log_loop,
                              c.log_file);
   }
-  if (c.source == "synthetic") return syntheticSource(c);
-  if (c.source == "openxr") {
+  if (c.source == PoseSourceKind::kSynthetic) return syntheticSource(c);
+  if (c.source == PoseSourceKind::kOpenXr) {
     if (!openxr_head)
       return core::Error{
           "pose.source = \"openxr\" needs display.mode = \"openxr\" (the head "
           "comes from the display's OpenXR session)"};
     return makeOpenXrPoseSource(std::move(openxr_head));
   }
-  return core::Error{"pose.source: unknown source '" + c.source + "'"};
+  return core::Error{"pose.source: unknown source " +
+                     std::to_string(static_cast<int>(c.source))};
 }
 
 }  // namespace periscope::tracking

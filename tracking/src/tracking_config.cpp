@@ -1,10 +1,15 @@
 // tracking/src/tracking_config.cpp — keys, ranges and docs of the [pose], [prediction] and [mapping] sections.
 #include "tracking/tracking_config.h"
 
+#include <fmt/format.h>
+
+#include "robotlink/irb140_kinematics.h"
+#include "robotlink/robotlink_config.h"
+
 namespace periscope::tracking {
 
 void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c) {
-  b.choice("source", c.source, {"openhmd", "log", "synthetic", "openxr"},
+  b.choice("source", c.source, kPoseSourceNames,
            "Head pose source: a headset through OpenHMD, a recorded log, generated motion, or "
            "the OpenXR runtime (with display.mode = \"openxr\")");
   b.value("openhmd_device_index", c.openhmd_device_index, {-1, 63},
@@ -17,7 +22,7 @@ void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c) {
           "instead of failing (periscope run --pose openhmd sets false)");
   b.value("log_file", c.log_file,
           "log: pose log to replay (periscope record-pose CSV or the thesis's format)");
-  b.choice("log_mode", c.log_mode, {"realtime", "stepped"},
+  b.choice("log_mode", c.log_mode, kReplayModeNames,
            "log: follow the clock, or advance log_step_ms per read (tests, analysis)");
   b.value("log_step_ms", c.log_step_ms, {0.1, 1000.0}, "log: replay step per read in stepped mode");
   b.value("log_loop", c.log_loop, "log: start again at the end instead of holding the last pose");
@@ -42,7 +47,7 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
           "Extrapolate with constant angular acceleration instead of constant velocity");
   b.value("smoothing_ms", c.smoothing_ms, {0.0, 200.0},
           "Time constant of the velocity low-pass (constant_velocity; position in both), ms");
-  b.choice("model", c.model, {"kalman", "constant_velocity"},
+  b.choice("model", c.model, kPredictionModelNames,
            "Orientation model: Kalman filter (measured best, docs/prediction.md) or the low-passed "
            "constant velocity");
   b.value("measurement_noise_deg", c.measurement_noise_deg, {0.0, 5.0},
@@ -84,6 +89,22 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
           "kalman: that angular velocity's noise per axis, 1 sigma, degrees per second");
 }
 
+void validate(const PoseConfig& c, core::ConfigErrors& errors) {
+  if (c.source == PoseSourceKind::kLog)
+    errors.require(!c.log_file.empty(), "pose.log_file", "is empty but pose.source = \"log\"");
+}
+
+void validate(const PredictionConfig& c, core::ConfigErrors& errors) {
+  errors.require(c.blend_horizons_ms[0] <= c.blend_horizons_ms[1], "prediction.blend_horizons_ms",
+                 fmt::format("[{}, {}]: the short horizon is above the long one",
+                             c.blend_horizons_ms[0], c.blend_horizons_ms[1]));
+}
+
+void validate(const MappingConfig& c, core::ConfigErrors& errors) {
+  errors.require(robotlink::withinLimits(robotlink::jointsRad(c.home_joints_deg)),
+                 "mapping.home_joints_deg", "outside the IRB140's joint limits");
+}
+
 void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c) {
   b.value("translation_scale", c.translation_scale, {0.0, 5.0},
           "Robot millimetres per head millimetre");
@@ -96,6 +117,5 @@ void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c) {
   b.value("camera_euler_zyx_deg", c.camera_euler_zyx_deg, {-360.0, 360.0},
           "Camera axes in tool0 as Z-Y-X Euler [yaw, pitch, roll], degrees (docs/frames.md)");
 }
-
 
 }  // namespace periscope::tracking

@@ -11,11 +11,14 @@
 #include <string_view>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/result.h"
 
 namespace periscope::analysis {
 
 enum class PlotFormat { kSvg, kPng };
+inline constexpr core::EnumNames<PlotFormat, 2> kPlotFormatNames{
+    {{"svg", PlotFormat::kSvg}, {"png", PlotFormat::kPng}}};
 std::string_view plotExtension(PlotFormat format);  // "svg" or "png"
 
 // `set terminal ...` and `set output ...` for a figure of width × height pixels.

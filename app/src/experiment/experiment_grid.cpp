@@ -9,14 +9,24 @@
 
 namespace periscope::app::experiment {
 
+namespace {
+
+std::string_view protocolName(robotlink::SimProtocol p) {
+  return core::enumName(robotlink::kSimProtocolNames, p);
+}
+
+}  // namespace
+
 std::string ExperimentSetting::name() const {
-  return fmt::format("{}_{}_p{}_reproj-{}", robot, robot == "egm" ? "nozone" : zone, prediction_ms,
+  return fmt::format("{}_{}_p{}_reproj-{}", protocolName(robot),
+                     robot == robotlink::SimProtocol::kEgm ? "nozone" : zone, prediction_ms,
                      reprojection ? "on" : "off");
 }
 
 std::vector<std::string> ExperimentSetting::overrides() const {
-  std::vector<std::string> o = {"robot.mode=sim", "robot.sim.protocol=" + robot};
-  if (robot == "rapid") o.push_back("robot.sim.movel_zone=" + zone);
+  std::vector<std::string> o = {"robot.mode=sim",
+                                "robot.sim.protocol=" + std::string(protocolName(robot))};
+  if (robot == robotlink::SimProtocol::kRapid) o.push_back("robot.sim.movel_zone=" + zone);
   if (prediction_ms > 0) {
     o.push_back("run.prediction=true");
     o.push_back(fmt::format("prediction.horizon_ms={}", prediction_ms));
@@ -30,9 +40,12 @@ std::vector<std::string> ExperimentSetting::overrides() const {
 core::Result<std::vector<ExperimentSetting>> experimentGrid(const GridChoice& c) {
   if (c.robots.empty() || c.predictions_ms.empty() || c.reprojections.empty())
     return core::Error{"experiment grid: robot, prediction and reprojection need a value each"};
-  for (const auto& r : c.robots)
-    if (r != "rapid" && r != "egm")
-      return core::Error{"experiment grid: robot '" + r + "': expected rapid or egm"};
+  std::vector<robotlink::SimProtocol> robots;
+  for (const auto& r : c.robots) {
+    auto p = core::enumValue(robotlink::kSimProtocolNames, r);
+    if (!p) return core::Error{"experiment grid: robot '" + r + "': expected rapid or egm"};
+    robots.push_back(*p);
+  }
   for (const auto& z : c.zones)
     if (!robotlink::zoneRadiusMm(z))
       return core::Error{"experiment grid: zone '" + z +
@@ -40,13 +53,15 @@ core::Result<std::vector<ExperimentSetting>> experimentGrid(const GridChoice& c)
   for (int p : c.predictions_ms)
     if (p < 0 || p > 100)
       return core::Error{fmt::format("experiment grid: prediction {} ms: expected 0..100", p)};
-  const bool wants_rapid = std::find(c.robots.begin(), c.robots.end(), "rapid") != c.robots.end();
+  const bool wants_rapid = std::find(robots.begin(), robots.end(), robotlink::SimProtocol::kRapid) !=
+                           robots.end();
   if (wants_rapid && c.zones.empty())
     return core::Error{"experiment grid: rapid needs at least one zone"};
 
   std::vector<ExperimentSetting> grid;
-  for (const auto& robot : c.robots) {
-    const std::vector<std::string> zones = robot == "egm" ? std::vector<std::string>{"-"} : c.zones;
+  for (const auto robot : robots) {
+    const std::vector<std::string> zones =
+        robot == robotlink::SimProtocol::kEgm ? std::vector<std::string>{"-"} : c.zones;
     for (const auto& zone : zones)
       for (int p : c.predictions_ms)
         for (bool reproj : c.reprojections) grid.push_back({robot, zone, p, reproj});
@@ -125,7 +140,7 @@ std::string markdownTable(const std::vector<ExperimentRow>& rows) {
     s += fmt::format(
         "| {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {} "
         "|\n",
-        st.name(), st.robot == "egm" ? "EGM" : "MoveL", st.zone, st.prediction_ms,
+        st.name(), st.robot == robotlink::SimProtocol::kEgm ? "EGM" : "MoveL", st.zone, st.prediction_ms,
         st.reprojection ? "on" : "off", r.psi_total, r.psi_view, ms(r.tau_head_robot_ms),
         ms(r.tau_head_view_ms), ms(r.tau_head_view_yaw_ms), r.mtp_p50_ms, r.mtp_p99_ms,
         r.g2g_p50_ms, r.frames);
@@ -149,7 +164,7 @@ std::string csvTable(const std::vector<ExperimentRow>& rows) {
     const auto& st = r.setting;
     s += fmt::format(
         "{},{},{},{},{},{:.3f},{},{:.3f},{:.3f},{},{},{},{:.3f},{:.3f},{:.3f},\"{}\"\n", st.name(),
-        st.robot, st.zone, st.prediction_ms, st.reprojection ? 1 : 0, r.seconds, r.frames,
+        protocolName(st.robot), st.zone, st.prediction_ms, st.reprojection ? 1 : 0, r.seconds, r.frames,
         r.psi_total, r.psi_view, num(r.tau_head_robot_ms), num(r.tau_head_view_ms),
         num(r.tau_head_view_yaw_ms), r.mtp_p50_ms, r.mtp_p99_ms, r.g2g_p50_ms, r.note);
   }

@@ -8,13 +8,15 @@
 
 #include "analysis/run_analysis.h"
 #include "core/result.h"
+#include "robotlink/robotlink_config.h"
 
 namespace periscope::app::experiment {
 
 struct ExperimentSetting {
-  std::string robot = "rapid";  // the virtual controller's protocol: rapid (MoveL) or egm
-  std::string zone = "fine";    // MoveL zonedata (rapid only; "-" for egm)
-  int prediction_ms = 40;       // 0: prediction off
+  // The virtual controller's protocol: rapid (MoveL) or egm.
+  robotlink::SimProtocol robot = robotlink::SimProtocol::kRapid;
+  std::string zone = "fine";  // MoveL zonedata (rapid only; "-" for egm)
+  int prediction_ms = 40;     // 0: prediction off
   bool reprojection = true;
 
   std::string name() const;  // e.g. "rapid_fine_p40_reproj-on": the run's folder name
@@ -25,7 +27,7 @@ struct ExperimentSetting {
 // Which values of each axis to run; the grid is their product, except that EGM has no zone
 // (one EGM row per prediction × reprojection).
 struct GridChoice {
-  std::vector<std::string> robots{"rapid", "egm"};
+  std::vector<std::string> robots{"rapid", "egm"};  // robot.sim.protocol spellings
   std::vector<std::string> zones{"fine", "z10"};
   std::vector<int> predictions_ms{0, 20, 40, 95};
   std::vector<bool> reprojections{true, false};

@@ -71,7 +71,7 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   std::unique_ptr<renderer::HeadlessContext> headless;
   std::unique_ptr<renderer::Window> mirror;
   renderer::XrGlContext gl_context;
-  if (cfg.display.openxr_graphics == "glx") {
+  if (cfg.display.openxr_graphics == renderer::OpenXrGraphics::kGlx) {
     renderer::WindowOptions wo;
     wo.width_px = cfg.display.window_width_px;
     wo.height_px = cfg.display.window_width_px / 2;  // both eyes side by side, square each
@@ -114,8 +114,8 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   renderer::RgbImage hud_readback;
   const XrHeadLocator locator(xr);
   const SlotAttachment attachment(p.openxr_head, locator);  // detached before xr is destroyed
-  const bool head_from_xr = cfg.pose.source == "openxr";
-  const bool capture_pose_layer = cfg.display.openxr_layer == "capture_pose";
+  const bool head_from_xr = cfg.pose.source == tracking::PoseSourceKind::kOpenXr;
+  const bool capture_pose_layer = cfg.display.openxr_layer == renderer::OpenXrLayer::kCapturePose;
   const int eye_w = xr.eyeWidthPx(), eye_h = xr.eyeHeightPx();
 
   // Both eyes side by side in one swapchain: the distortion pass with lens-free eye geometry.

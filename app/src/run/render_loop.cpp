@@ -64,7 +64,7 @@ struct Surface {
 core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   Surface s;
   s.refresh_hz = d.refresh_hz;
-  if (d.mode == "headless") {
+  if (d.mode == renderer::DisplayMode::kHeadless) {
     auto ctx = renderer::HeadlessContext::create();
     if (!ctx) return ctx.error();
     s.headless = std::move(*ctx);
@@ -80,7 +80,7 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
     return s;
   }
   renderer::WindowOptions wo;
-  wo.fullscreen = d.mode == "fullscreen";
+  wo.fullscreen = d.mode == renderer::DisplayMode::kFullscreen;
   wo.monitor = d.monitor;
   wo.width_px = d.window_width_px;
   wo.height_px = d.window_height_px;
@@ -89,8 +89,8 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   wo.title = "Periscope";
   auto w = renderer::Window::open(wo);
   if (!w) {
-    return core::Error{w.error().message + " (display.mode = \"" + d.mode +
-                       "\"; without a display use --headless, or set DISPLAY)"};
+    return core::Error{w.error().message + " (display.mode = \"" +
+                       std::string(core::enumName(renderer::kDisplayModeNames, d.mode)) + "\"; without a display use --headless, or set DISPLAY)"};
   }
   s.window = std::move(*w);
   s.width_px = s.window->framebufferWidthPx();
@@ -140,7 +140,7 @@ void takeHeadUpdates(RenderLoopParts& p, tracking::HeadToRobotMapping& mapping,
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const AppConfig& cfg = p.config;
   const RunConfig& rc = cfg.run;
-  if (cfg.display.mode == "openxr") {
+  if (cfg.display.mode == renderer::DisplayMode::kOpenXr) {
 #ifdef PERISCOPE_WITH_OPENXR
     return runOpenXrRenderLoop(p, hooks);
 #else

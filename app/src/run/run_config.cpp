@@ -4,7 +4,7 @@
 namespace periscope::app::run {
 
 void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
-  b.choice("camera", c.camera, {"virtual", "source"},
+  b.choice("camera", c.camera, kRunCameraNames,
            "Camera: the simulated cell's virtual camera, or the [camera] section's source");
   b.value("reprojection", c.reprojection,
           "Rotate each displayed frame for the head motion since its capture (toggle: P)");
@@ -16,7 +16,7 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
           "Frame rate of the simulated cell's camera, Hz");
   b.value("virtual_camera_threads", c.virtual_camera_threads, {1, 16},
           "Threads the virtual camera ray-casts with (renderer cpu)");
-  b.choice("virtual_camera_renderer", c.virtual_camera_renderer, {"gl", "cpu"},
+  b.choice("virtual_camera_renderer", c.virtual_camera_renderer, kVirtualCameraRendererNames,
            "Who draws the simulated cell: gl (OpenGL in its own headless context; the CPU ray "
            "caster if there is none) or cpu (the ray caster, the reference)");
   b.value("virtual_camera_scale", c.virtual_camera_scale, {0.1, 1.0},

@@ -87,13 +87,11 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool networ
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
                                       std::optional<std::filesystem::path> tuning_file) {
   const RunConfig& rc = config.run;
-  if (rc.engage_at_start && config.robot.mode != "sim") {
-    return core::Error{"run.engage_at_start = true is refused with robot.mode = '" +
-                       config.robot.mode +
-                       "': a real arm starts held; engage it with the E key once you are ready"};
-  }
+  // loadAppConfig has validated already; a caller that built the AppConfig itself has not.
+  if (auto st = validateAppConfig(config); !st) return st.error();
 
-  const bool network_camera = rc.camera == "source" && config.camera.source == "network";
+  const bool network_camera =
+      rc.camera == RunCamera::kSource && config.camera.source == capture::CameraSource::kNetwork;
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
 
@@ -116,7 +114,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
 
   // The OpenXR display attaches its head to this slot once its session exists.
   std::shared_ptr<tracking::HeadLocatorSlot> openxr_head;
-  if (config.display.mode == "openxr") openxr_head = std::make_shared<tracking::HeadLocatorSlot>();
+  if (config.display.mode == renderer::DisplayMode::kOpenXr) openxr_head = std::make_shared<tracking::HeadLocatorSlot>();
   std::string pose_fallback;
   auto source = tracking::openPoseSource(config.pose, &pose_fallback, openxr_head);
   if (!source) return source.error();
@@ -152,7 +150,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     const network::NetworkSource* net = opened->get();
     network_status = [net] { return net->hudLine(); };
     camera = std::move(*opened);
-  } else if (rc.camera == "virtual") {
+  } else if (rc.camera == RunCamera::kVirtual) {
     // The simulated camera renders (and the display then reads) a scaled copy of the model.
     calibration = core::scaledCalibration(calibration, rc.virtual_camera_scale);
     const int cell_px =
@@ -162,7 +160,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     vo.fps_hz = rc.virtual_camera_fps_hz;
     vo.render_threads = rc.virtual_camera_threads;
     vo.code_cell_px = cell_px;
-    vo.use_gl = rc.virtual_camera_renderer == "gl";
+    vo.use_gl = rc.virtual_camera_renderer == VirtualCameraRenderer::kGl;
     vo.shader_dir = config.renderer.shader_dir;
     camera = std::make_unique<simcell::VirtualCameraSource>(calibration, camera_history, vo);
   } else {

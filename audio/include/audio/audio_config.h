@@ -15,12 +15,27 @@ namespace periscope::audio {
 
 inline constexpr double kAutoBridgeMaxMs = 20.0;  // top of the auto bridge-target ladder
 
+// PortAudio host API (audio.host_api): default lists every host API.
+enum class HostApi { kDefault, kAlsa, kJack };
+inline constexpr core::EnumNames<HostApi, 3> kHostApiNames{
+    {{"default", HostApi::kDefault}, {"alsa", HostApi::kAlsa}, {"jack", HostApi::kJack}}};
+// One full-duplex stream, or two streams bridged by a resampler; auto: duplex iff input and
+// output are the same device.
+enum class StreamMode { kAuto, kDuplex, kSplit };
+inline constexpr core::EnumNames<StreamMode, 3> kStreamModeNames{
+    {{"auto", StreamMode::kAuto}, {"duplex", StreamMode::kDuplex}, {"split", StreamMode::kSplit}}};
+inline constexpr core::EnumNames<ResamplerQuality, 4> kResamplerNames{
+    {{"sinc_fastest", ResamplerQuality::kSincFastest},
+     {"sinc_medium", ResamplerQuality::kSincMedium},
+     {"sinc_best", ResamplerQuality::kSincBest},
+     {"linear", ResamplerQuality::kLinear}}};
+
 struct AudioConfig {
   bool enabled = true;
-  std::string host_api = "default";  // default, alsa, jack
-  std::string input_device;          // "" default device; a number: index; else name substring
+  HostApi host_api = HostApi::kDefault;
+  std::string input_device;  // "" default device; a number: index; else name substring
   std::string output_device;
-  std::string mode = "auto";  // auto: one duplex stream iff same device; duplex; split
+  StreamMode mode = StreamMode::kAuto;
   double sample_rate_hz = 48000.0;
   int frames_per_buffer = 0;  // 0: paFramesPerBufferUnspecified (JACK's period)
   // 0 (auto): the lowest suggested latency that runs without xruns, probed at open (JACK: the
@@ -33,9 +48,9 @@ struct AudioConfig {
   // open up to kAutoBridgeMaxMs. A value below one input plus one output block is stepped up.
   double bridge_target_ms = 0.0;
   double bridge_resync_ms = 20.0;          // fill error beyond this: hard resync
-  std::string resampler = "sinc_fastest";  // sinc_fastest, sinc_medium, sinc_best, linear
-  double wide_bandwidth_hz = 1.0;          // drift loop while locking
-  double narrow_bandwidth_hz = 0.05;       // drift loop once locked
+  ResamplerQuality resampler = ResamplerQuality::kSincFastest;
+  double wide_bandwidth_hz = 1.0;     // drift loop while locking
+  double narrow_bandwidth_hz = 0.05;  // drift loop once locked
   double lock_time_s = 4.0;
   double max_ratio_correction = 0.05;
 
@@ -61,5 +76,8 @@ struct AudioConfig {
 };
 
 void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c);
+// Cross-field rules of [audio]: a JACK client name when JACK may be used, one probe window
+// within the probe budget, the drift loop narrower once locked than while locking.
+void validate(const AudioConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::audio

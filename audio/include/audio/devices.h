@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "audio/audio_config.h"
 #include "core/result.h"
 
 namespace periscope::audio {
@@ -25,9 +26,9 @@ struct DeviceInfo {
   bool default_output = false;
 };
 
-// host_api: "default" (every host API), "alsa" or "jack". The JACK client name applies when
+// host_api: kDefault (every host API), kAlsa or kJack. The JACK client name applies when
 // the listing connects to a JACK server.
-core::Result<std::vector<DeviceInfo>> listDevices(const std::string& host_api,
+core::Result<std::vector<DeviceInfo>> listDevices(HostApi host_api,
                                                   const std::string& jack_client_name);
 
 // One line per device, for `periscope audio --list`.

@@ -1,7 +1,7 @@
 // capture/capture_config.h — the [camera] section: which source, its geometry and options.
 //
-// Validated once by bindCaptureConfig (ranges, choices); the factories in open_source.h check
-// the remaining cross-field rules and then the backends may rely on the values.
+// Validated once by bindCaptureConfig (ranges, choices) and validate() (cross-field rules), before
+// anything opens; the backends may then rely on the values.
 #pragma once
 
 #include <cstdint>
@@ -11,22 +11,47 @@
 
 namespace periscope::capture {
 
-// Camera controls the thesis tuned (section 3.3.9). A negative value (or "leave") leaves the
+// A V4L2 control the thesis tuned: leave the device's own setting, or switch it on or off.
+enum class ControlSwitch { kLeave, kOn, kOff };
+inline constexpr core::EnumNames<ControlSwitch, 3> kControlSwitchNames{
+    {{"leave", ControlSwitch::kLeave}, {"on", ControlSwitch::kOn}, {"off", ControlSwitch::kOff}}};
+enum class PixelFormat { kYuyv, kMjpg };
+inline constexpr core::EnumNames<PixelFormat, 2> kPixelFormatNames{
+    {{"yuyv", PixelFormat::kYuyv}, {"mjpg", PixelFormat::kMjpg}}};
+// How a recording is played (camera.file.pacing).
+enum class FilePacing {
+  kRealtime,  // frames at their recorded intervals
+  kFast,      // as fast as they decode, the newest wins
+  kConsumer,  // every frame, each once the previous one was taken
+};
+inline constexpr core::EnumNames<FilePacing, 3> kFilePacingNames{{{"realtime", FilePacing::kRealtime},
+                                                                 {"fast", FilePacing::kFast},
+                                                                 {"consumer", FilePacing::kConsumer}}};
+// Where frames come from (camera.source).
+enum class CameraSource { kUvc, kPair, kFile, kSynthetic, kNetwork };
+inline constexpr core::EnumNames<CameraSource, 5> kCameraSourceNames{
+    {{"uvc", CameraSource::kUvc},
+     {"pair", CameraSource::kPair},
+     {"file", CameraSource::kFile},
+     {"synthetic", CameraSource::kSynthetic},
+     {"network", CameraSource::kNetwork}}};
+
+// Camera controls the thesis tuned (section 3.3.9). A negative value (or kLeave) leaves the
 // device's own setting alone. Units are the V4L2 driver's own (Ovrvision: 0..255 for most).
 struct UvcControls {
-  std::string auto_exposure = "leave";  // leave | on | off
-  double exposure = -1;                 // V4L2 exposure_absolute (100 µs units on UVC)
+  ControlSwitch auto_exposure = ControlSwitch::kLeave;
+  double exposure = -1;  // V4L2 exposure_absolute (100 µs units on UVC)
   double brightness = -1;
   double gamma = -1;
   double gain = -1;
-  std::string auto_white_balance = "leave";  // leave | on | off
-  double white_balance_k = -1;               // colour temperature, kelvin
+  ControlSwitch auto_white_balance = ControlSwitch::kLeave;
+  double white_balance_k = -1;  // colour temperature, kelvin
 };
 
 struct UvcConfig {
   std::string device = "/dev/video0";
-  std::string pixel_format = "yuyv";  // yuyv | mjpg
-  bool convert_to_rgb = true;         // YUYV frames become RGB8 in the capture thread
+  PixelFormat pixel_format = PixelFormat::kYuyv;
+  bool convert_to_rgb = true;  // YUYV frames become RGB8 in the capture thread
   UvcControls controls;
 };
 
@@ -39,7 +64,7 @@ struct PairConfig {
 struct FileConfig {
   std::string path = "";  // video file (any FFmpeg container), image folder, or %d pattern
   std::string timestamps_csv = "";  // sidecar with a capture_ns column; "" = <path>.csv if present
-  std::string pacing = "realtime";  // realtime | fast | consumer
+  FilePacing pacing = FilePacing::kRealtime;
   bool loop = true;
 };
 
@@ -49,8 +74,8 @@ struct SyntheticConfig {
 };
 
 struct CaptureConfig {
-  std::string source = "synthetic";  // uvc | pair | file | synthetic | network
-  int width_px = 1280;               // whole side-by-side frame
+  CameraSource source = CameraSource::kSynthetic;
+  int width_px = 1280;  // whole side-by-side frame
   int height_px = 480;
   double fps_hz = 60;
   int retry_initial_ms = 250;
@@ -63,5 +88,8 @@ struct CaptureConfig {
 };
 
 void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c);
+// Cross-field rules of [camera]: an even width (two eyes side by side), retry_initial_ms <=
+// retry_max_ms, a file source's path, the devices of a uvc or pair source (two different ones).
+void validate(const CaptureConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::capture

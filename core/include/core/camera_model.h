@@ -20,9 +20,16 @@
 #include <optional>
 #include <string>
 
+#include "core/enum_names.h"
+
 namespace periscope::core {
 
 enum class DistortionModel { kNone, kFisheye, kRadialTangential };
+// As calibration files write them.
+inline constexpr EnumNames<DistortionModel, 3> kDistortionModelNames{
+    {{"none", DistortionModel::kNone},
+     {"fisheye", DistortionModel::kFisheye},
+     {"radial_tangential", DistortionModel::kRadialTangential}}};
 
 struct CameraIntrinsics {
   int width_px = 640;

@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/result.h"
 
 namespace periscope::core {
@@ -32,6 +33,26 @@ template <class T>
 struct Range {
   T min;
   T max;
+};
+
+// Problems that involve more than one key (workspace min below max, a log source without its
+// file, ...), found by each part's validate() after binding. Every problem names its keys;
+// all of them are reported together, with the binder's own, before anything starts.
+class ConfigErrors {
+ public:
+  // `key` is the full dotted key ("robot.workspace_min_mm"), `why` says what is wrong.
+  void add(std::string_view key, std::string_view why);
+  // Adds the problem unless `ok`.
+  void require(bool ok, std::string_view key, std::string_view why) {
+    if (!ok) add(key, why);
+  }
+  bool empty() const { return lines_.empty(); }
+  const std::vector<std::string>& lines() const { return lines_; }
+  // Ok when empty, else "invalid configuration:" and one line per problem (as finish() words it).
+  Status status() const;
+
+ private:
+  std::vector<std::string> lines_;
 };
 
 class ConfigBinder {
@@ -55,16 +76,13 @@ class ConfigBinder {
   // A string that must be one of `allowed`.
   void choice(std::string_view key, std::string& v, std::initializer_list<std::string_view> allowed,
               std::string_view doc);
-  // An enum spelled as one of the strings in `names`.
-  template <class E>
-  void choice(std::string_view key, E& v,
-              std::initializer_list<std::pair<std::string_view, E>> names, std::string_view doc) {
-    std::string current;
+  // An enum spelled as one of the strings in `names` (the part's EnumNames table, so the
+  // command line, messages and the file share one spelling).
+  template <class E, std::size_t N>
+  void choice(std::string_view key, E& v, const EnumNames<E, N>& names, std::string_view doc) {
+    std::string current(enumName(names, v));
     std::vector<std::string_view> allowed;
-    for (const auto& [n, e] : names) {
-      allowed.push_back(n);
-      if (e == v) current = n;
-    }
+    for (const auto& [n, e] : names) allowed.push_back(n);
     choiceImpl(key, current, allowed, doc);
     for (const auto& [n, e] : names)
       if (n == current) v = e;
@@ -73,6 +91,8 @@ class ConfigBinder {
   // Top-level binder only: every error collected while binding, then every unknown key, as one
   // error with one line per problem.
   Status finish() const;
+  // The same problems, one per line, without the heading (to merge with validate()'s).
+  std::vector<std::string> problems() const;
   const toml::table& effective() const;
   std::string exampleToml() const;
 

@@ -16,6 +16,15 @@
 
 namespace periscope::network {
 
+// raw: RTP raw video (a LAN); jpeg: intra-only; h264: key frames on request.
+enum class VideoCodec { kRaw, kJpeg, kH264 };
+inline constexpr core::EnumNames<VideoCodec, 3> kVideoCodecNames{
+    {{"raw", VideoCodec::kRaw}, {"jpeg", VideoCodec::kJpeg}, {"h264", VideoCodec::kH264}}};
+// auto: a hardware H.264 encoder when one is installed, else x264; x264: always.
+enum class H264Encoder { kAuto, kX264 };
+inline constexpr core::EnumNames<H264Encoder, 2> kH264EncoderNames{
+    {{"auto", H264Encoder::kAuto}, {"x264", H264Encoder::kX264}}};
+
 struct NetworkConfig {
   std::string headset_address = "127.0.0.1";
   int video_port = 5600;
@@ -25,11 +34,11 @@ struct NetworkConfig {
   // Media is accepted only from node_address, and (true) only from the node's own ports; false
   // accepts any port of node_address (a NAT or a relay in between rewrites ports).
   bool check_node_port = true;
-  std::string video_codec = "h264";  // raw | jpeg | h264
+  VideoCodec video_codec = VideoCodec::kH264;
   int jpeg_quality = 85;
   int h264_bitrate_kbps = 6000;
   int h264_key_interval_frames = 120;  // longest gap between key frames without a request
-  std::string h264_encoder = "auto";   // auto: a hardware encoder when present, else x264
+  H264Encoder h264_encoder = H264Encoder::kAuto;
   // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
   // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
   bool h264_conceal_loss = false;
@@ -39,8 +48,9 @@ struct NetworkConfig {
 };
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
-// Both addresses are numeric IPv4 or IPv6 literals (the media filter compares them as such);
-// the error names the key and the value. Checked before anything starts.
-core::Status validateNetworkAddresses(const NetworkConfig& c);
+// Cross-field rules of [network], checked before anything starts: both addresses are numeric
+// IPv4 or IPv6 literals (the media filter compares them as such), and no two of the ports bound
+// on one address (RTP, RTCP = RTP + 1, the clock) are the same.
+void validate(const NetworkConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::network

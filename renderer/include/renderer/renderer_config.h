@@ -13,22 +13,47 @@
 
 namespace periscope::renderer {
 
+// Where `periscope run` draws (display.mode).
+enum class DisplayMode { kFullscreen, kWindowed, kHeadless, kOpenXr };
+inline constexpr core::EnumNames<DisplayMode, 4> kDisplayModeNames{
+    {{"fullscreen", DisplayMode::kFullscreen},
+     {"windowed", DisplayMode::kWindowed},
+     {"headless", DisplayMode::kHeadless},
+     {"openxr", DisplayMode::kOpenXr}}};
+// The OpenXR reference space: seated LOCAL or room-scale STAGE.
+enum class OpenXrSpace { kLocal, kStage };
+inline constexpr core::EnumNames<OpenXrSpace, 2> kOpenXrSpaceNames{
+    {{"local", OpenXrSpace::kLocal}, {"stage", OpenXrSpace::kStage}}};
+// Which view an OpenXR frame is submitted at: Periscope's reprojection, or the capture pose
+// (the runtime reprojects).
+enum class OpenXrLayer { kReprojected, kCapturePose };
+inline constexpr core::EnumNames<OpenXrLayer, 2> kOpenXrLayerNames{
+    {{"reprojected", OpenXrLayer::kReprojected}, {"capture_pose", OpenXrLayer::kCapturePose}}};
+// The OpenXR session's OpenGL context: EGL (headless) or GLX (a mirror window on X11).
+enum class OpenXrGraphics { kEgl, kGlx };
+inline constexpr core::EnumNames<OpenXrGraphics, 2> kOpenXrGraphicsNames{
+    {{"egl", OpenXrGraphics::kEgl}, {"glx", OpenXrGraphics::kGlx}}};
+// Which lens profile [hmd] starts from.
+enum class HmdProfileKind { kDk2, kFlat, kOpenHmd };
+inline constexpr core::EnumNames<HmdProfileKind, 3> kHmdProfileNames{
+    {{"dk2", HmdProfileKind::kDk2}, {"flat", HmdProfileKind::kFlat}, {"openhmd", HmdProfileKind::kOpenHmd}}};
+
 struct DisplayConfig {
-  std::string mode = "fullscreen";  // fullscreen | windowed | headless | openxr
-  std::string monitor;              // fullscreen: monitor name or index; empty = primary
+  DisplayMode mode = DisplayMode::kFullscreen;
+  std::string monitor;  // fullscreen: monitor name or index; empty = primary
   int window_width_px = 1920;       // windowed size (fullscreen uses the monitor's mode)
   int window_height_px = 1080;
   bool vsync = true;
   double refresh_hz = 75;              // for missed-vsync detection when the monitor does not say
-  std::string openxr_space = "local";  // local | stage
-  std::string openxr_layer = "reprojected";  // reprojected | capture_pose
-  double openxr_resolution_scale = 1.0;      // of the runtime's recommended eye size
-  std::string openxr_graphics = "egl";       // egl (headless) | glx (a mirror window on X11)
+  OpenXrSpace openxr_space = OpenXrSpace::kLocal;
+  OpenXrLayer openxr_layer = OpenXrLayer::kReprojected;
+  double openxr_resolution_scale = 1.0;  // of the runtime's recommended eye size
+  OpenXrGraphics openxr_graphics = OpenXrGraphics::kEgl;
 };
 
 struct HmdConfig {
-  std::string profile = "dk2";  // dk2 | flat | openhmd
-  int openhmd_device = 0;       // index in OpenHMD's device list
+  HmdProfileKind profile = HmdProfileKind::kDk2;
+  int openhmd_device = 0;  // index in OpenHMD's device list
   // Overrides of the profile (0 = keep the profile's value); live tuning saves these.
   double lens_separation_m = 0;
   double warp_scale_m = 0;

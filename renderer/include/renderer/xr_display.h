@@ -25,12 +25,13 @@
 #include "core/result.h"
 #include "renderer/headless_context.h"
 #include "renderer/image.h"
+#include "renderer/renderer_config.h"
 #include "renderer/xr_hud_quad.h"
 
 namespace periscope::renderer {
 
 struct XrDisplayOptions {
-  std::string reference_space = "local";  // local | stage
+  OpenXrSpace reference_space = OpenXrSpace::kLocal;
   std::string application_name = "Periscope";
   double resolution_scale = 1.0;  // of the runtime's recommended eye image size, (0.05, 4]
   // The HUD's own swapchain, composited as a quad layer over the eyes' projection layer

@@ -7,10 +7,24 @@
 
 #include "core/config.h"
 #include "robotlink/egm_sensor_server.h"
+#include "robotlink/irb140_kinematics.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/virtual_controller.h"
 
 namespace periscope::robotlink {
+
+// How Periscope reaches the controller.
+enum class RobotMode {
+  kSim,    // the embedded virtual controller on loopback
+  kRapid,  // RAPID socket, TCPconnection.mod
+  kEgm,    // Externally Guided Motion, EGM.mod
+};
+inline constexpr core::EnumNames<RobotMode, 3> kRobotModeNames{
+    {{"sim", RobotMode::kSim}, {"rapid", RobotMode::kRapid}, {"egm", RobotMode::kEgm}}};
+// What the virtual controller speaks (robot.sim.protocol).
+using SimProtocol = VirtualControllerOptions::Protocol;
+inline constexpr core::EnumNames<SimProtocol, 2> kSimProtocolNames{
+    {{"rapid", SimProtocol::kRapid}, {"egm", SimProtocol::kEgm}}};
 
 struct SafetyConfig {
   // Workspace box for the camera's optical centre, robot base frame, mm.
@@ -28,9 +42,12 @@ struct SafetyConfig {
   double stale_input_ms = 100.0;                 // no fresh head pose this long: hold
 };
 void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c);
+// What the binder cannot check one key at a time: each workspace axis min below max, the
+// singularity slowdown below the hold.
+void validate(const SafetyConfig& c, core::ConfigErrors& errors);
 
 struct RobotSimConfig {
-  std::string protocol = "rapid";          // rapid: RAPID-socket server; egm: EGM robot side
+  SimProtocol protocol = SimProtocol::kRapid;  // RAPID-socket server, or EGM robot side
   std::string bind_address = "127.0.0.1";  // the RAPID server's interface
   int tick_ms = 4;
   int stale_command_ms = 500;
@@ -48,7 +65,7 @@ struct RobotSimConfig {
 };
 
 struct RobotConfig {
-  std::string mode = "sim";           // sim: embedded virtual controller; rapid; egm
+  RobotMode mode = RobotMode::kSim;
   std::string address = "127.0.0.1";  // rapid: the controller; egm: the interface to bind
   int rapid_port = 1025;
   int egm_port = 6511;
@@ -67,6 +84,13 @@ struct RobotConfig {
 };
 
 void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c);
+// Cross-field rules of [robot] and [robot.sim]: workspace min below max on each axis, backoff
+// min <= max, MoveL min <= max, start joints within the IRB140's limits, a real controller's
+// addresses given.
+void validate(const RobotConfig& c, core::ConfigErrors& errors);
+
+// Joints in degrees, as the config writes them, to radians.
+JointsRad jointsRad(const std::array<double, 6>& joints_deg);
 
 WorkspaceBox workspaceBox(const RobotConfig& c);
 RapidClientOptions rapidClientOptions(const RobotConfig& c);

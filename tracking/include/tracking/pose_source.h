@@ -48,7 +48,6 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(
 core::Result<std::unique_ptr<PoseSource>> openOpenHmdPoseSource(int index, const std::string& name);
 // log, realtime: sample time follows core::Clock from the first read; stepped: each read
 // advances `step_ns`. Samples are stamped start_ns + (log time − log start).
-enum class ReplayMode { kRealtime, kStepped };
 std::unique_ptr<PoseSource> makeLogPoseSource(PoseLog log, ReplayMode mode,
                                               core::DurationNs step_ns, bool loop,
                                               std::string name);

@@ -11,8 +11,25 @@
 
 namespace periscope::tracking {
 
+// Where the head pose comes from (pose.source).
+enum class PoseSourceKind { kOpenHmd, kLog, kSynthetic, kOpenXr };
+inline constexpr core::EnumNames<PoseSourceKind, 4> kPoseSourceNames{
+    {{"openhmd", PoseSourceKind::kOpenHmd},
+     {"log", PoseSourceKind::kLog},
+     {"synthetic", PoseSourceKind::kSynthetic},
+     {"openxr", PoseSourceKind::kOpenXr}}};
+// How a pose log is replayed: realtime follows the clock; stepped advances a fixed step per read.
+enum class ReplayMode { kRealtime, kStepped };
+inline constexpr core::EnumNames<ReplayMode, 2> kReplayModeNames{
+    {{"realtime", ReplayMode::kRealtime}, {"stepped", ReplayMode::kStepped}}};
+// The predictor's orientation model (prediction.model).
+enum class PredictionModel { kKalman, kConstantVelocity };
+inline constexpr core::EnumNames<PredictionModel, 2> kPredictionModelNames{
+    {{"kalman", PredictionModel::kKalman},
+     {"constant_velocity", PredictionModel::kConstantVelocity}}};
+
 struct PoseConfig {
-  std::string source = "synthetic";  // openhmd, log, synthetic, openxr
+  PoseSourceKind source = PoseSourceKind::kSynthetic;
   // openhmd: a device whose product name contains `openhmd_device_name`, else by index; index
   // -1 (the default) picks the first headset: HMD class, not a Null or External device.
   int openhmd_device_index = -1;
@@ -22,7 +39,7 @@ struct PoseConfig {
   bool openhmd_fallback = true;
   // log: file to replay (Periscope CSV or the thesis's "t x y z q1 q2 q3 q4" format).
   std::string log_file;
-  std::string log_mode = "realtime";  // realtime: follows the clock; stepped: log_step_ms/read
+  ReplayMode log_mode = ReplayMode::kRealtime;  // stepped: log_step_ms per read
   double log_step_ms = 10.0;
   bool log_loop = false;  // restart at the end instead of holding the last pose
   // synthetic
@@ -34,13 +51,15 @@ struct PoseConfig {
   double synthetic_rate_hz = 500.0;   // sensor sample rate the generator imitates
 };
 void bindPoseConfig(core::ConfigBinder& b, PoseConfig& c);
+// Cross-field rules of [pose]: a log source needs its log_file.
+void validate(const PoseConfig& c, core::ConfigErrors& errors);
 
 // Defaults are the measured best on the head-motion corpus (docs/prediction.md).
 struct PredictionConfig {
   double horizon_ms = 40.0;       // the thesis's best setting (§6.6)
   bool use_acceleration = false;  // constant_velocity: constant angular acceleration as well
   double smoothing_ms = 8.0;      // constant_velocity: velocity filter; both: position velocity
-  std::string model = "kalman";   // kalman, constant_velocity
+  PredictionModel model = PredictionModel::kKalman;
   // kalman
   double measurement_noise_deg = 0.0;   // orientation noise per axis, 1 sigma; 0: estimated
   double jerk_density_deg2_s5 = 3.0e5;  // spectral density of the model's white jerk
@@ -64,6 +83,8 @@ struct PredictionConfig {
   double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
+// Cross-field rules of [prediction]: the blend horizons [short, long] in that order.
+void validate(const PredictionConfig& c, core::ConfigErrors& errors);
 
 struct MappingConfig {
   double translation_scale = 1.0;  // robot mm per head mm
@@ -78,6 +99,7 @@ struct MappingConfig {
   std::array<double, 3> camera_euler_zyx_deg{90, 0, 90};  // yaw, pitch, roll
 };
 void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c);
-
+// Cross-field rules of [mapping]: the home joints within the IRB140's limits.
+void validate(const MappingConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::tracking
