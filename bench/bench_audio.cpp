@@ -54,7 +54,7 @@ BENCHMARK(BM_BridgePushPullPerCallback)->Arg(64)->Arg(128);
 
 AudioConfig jackConfig(const std::string& client) {
   AudioConfig c;
-  c.host_api = "jack";
+  c.host_api = audio::HostApi::kJack;
   c.jack_client_name = client;
   return c;
 }
@@ -96,7 +96,7 @@ void BM_JackPassthroughPath(benchmark::State& state) {
     return;
   }
   auto c = jackConfig("bench_pt");
-  c.mode = split ? "split" : "duplex";
+  c.mode = split ? audio::StreamMode::kSplit : audio::StreamMode::kDuplex;
   if (state.range(1) == 1) c.bridge_target_ms = 5.0;
   if (state.range(1) == 2) c.bridge_target_ms = 3.0;
   c.highpass_enabled = false;  // its phase would shift the correlation peak by a fraction

@@ -54,7 +54,7 @@ struct Loopback {
     if (!clk) return clk.error().message;
     clock = std::move(*clk);
     NetworkConfig c;
-    c.video_codec = codec;
+    c.video_codec = *core::enumValue(kVideoCodecNames, codec);
     c.video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
     c.node_video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
     c.clock_port = clock->port();

@@ -54,7 +54,7 @@ void BM_PredictionStep(benchmark::State& state) {
   for (const auto& s : trace.samples()) samples.push_back(s.measured);
   const std::size_t n = samples.size();
   PredictionConfig config;
-  if (state.range(0) == 1) config.model = "constant_velocity";
+  if (state.range(0) == 1) config.model = PredictionModel::kConstantVelocity;
   PosePredictor pred(config);
   NaivePredictor naive;
   std::size_t i = 0;

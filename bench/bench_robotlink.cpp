@@ -87,7 +87,7 @@ void BM_PredictorAccuracy(benchmark::State& state) {
     PosePredictor pred({.horizon_ms = horizon_ms,
                         .use_acceleration = accel,
                         .smoothing_ms = smoothing_ms,
-                        .model = "constant_velocity"});
+                        .model = tracking::PredictionModel::kConstantVelocity});
     const core::DurationNs h = core::msToNs(horizon_ms);
     for (core::DurationNs t = 0; t < core::sToNs(600); t += 2'000'000) {
       pred.addSample(motion.measured(t));

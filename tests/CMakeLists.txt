@@ -254,3 +254,7 @@ periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_
   LABELS integration PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_run_network periscope)
+
+periscope_test(test_config SOURCES test_config.cpp LIBS periscope_app_lib)
+target_compile_definitions(test_config PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_config periscope)

@@ -448,7 +448,7 @@ TEST(WavProcess, RunsTheChainOfflineWithSwapAndHighPass) {
 
 AudioConfig jackConfig(const std::string& client) {
   AudioConfig c;
-  c.host_api = "jack";
+  c.host_api = HostApi::kJack;
   c.jack_client_name = client;
   return c;
 }
@@ -547,7 +547,7 @@ TEST(JackStreams, SplitPassthroughWithSwapPutsLeftOnRight) {
   testing::JackDummyServer server;
   ASSERT_TRUE(server.ready());
   auto c = jackConfig("pssp");
-  c.mode = "split";
+  c.mode = StreamMode::kSplit;
   c.swap_channels = true;
   auto r = runThroughPassthrough(c);
   EXPECT_TRUE(r.left_in_right.found) << "left should come out on the right";
@@ -558,7 +558,7 @@ TEST(JackStreams, AutoBridgeTargetRunsCleanAndIsAtMostTheOldDefault) {
   testing::JackDummyServer server(64);
   ASSERT_TRUE(server.ready());
   auto c = jackConfig("psauto");
-  c.mode = "split";
+  c.mode = StreamMode::kSplit;
   ASSERT_EQ(c.target_latency_ms, 0.0) << "auto is the default";
   ASSERT_EQ(c.bridge_target_ms, 0.0) << "auto is the default";
   auto p = openPassthrough(c);
@@ -583,7 +583,7 @@ TEST(JackStreams, ATooSmallBridgeTargetIsSteppedUpToTheFloor) {
   testing::JackDummyServer server(64);
   ASSERT_TRUE(server.ready());
   auto c = jackConfig("psstep");
-  c.mode = "split";
+  c.mode = StreamMode::kSplit;
   c.bridge_target_ms = 0.5;  // 24 frames: less than one 64-frame block
   auto p = openPassthrough(c);
   ASSERT_TRUE(p.ok()) << p.error().message;

@@ -740,13 +740,13 @@ TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
   auto syn = openSource(c);
   ASSERT_TRUE(syn.ok()) << syn.error().message;
   EXPECT_EQ((*syn)->name(), "synthetic");
-  c.source = "file";
+  c.source = CameraSource::kFile;
   auto file = openSource(c);
   ASSERT_FALSE(file.ok());
   EXPECT_NE(file.error().message.find("camera.file.path"), std::string::npos);
   c.file.path = "/nonexistent/rec.mkv";
   EXPECT_TRUE(openSource(c).ok()) << "a missing file is a runtime state (no signal or failed)";
-  c.source = "pair";
+  c.source = CameraSource::kPair;
   auto pair = openSource(c);
   ASSERT_TRUE(pair.ok()) << pair.error().message;
   EXPECT_NE((*pair)->name().find("/dev/video1"), std::string::npos);

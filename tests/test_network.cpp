@@ -51,7 +51,7 @@ struct Link {
   // proxy: put an impairment proxy between the node's RTP and the headset.
   void open(const std::string& codec, bool with_proxy = false) {
     NetworkConfig c;
-    c.video_codec = codec;
+    c.video_codec = *core::enumValue(kVideoCodecNames, codec);
     c.video_port = 0;
     c.node_video_port = 0;
     c.clock_port = 0;

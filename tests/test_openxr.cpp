@@ -145,7 +145,7 @@ class FakeLocator final : public tracking::HeadLocator {
 TEST(OpenXrPoseSource, ReadsTheAttachedHeadAndGoesStaleWithoutIt) {
   auto slot = std::make_shared<tracking::HeadLocatorSlot>();
   tracking::PoseConfig pc;
-  pc.source = "openxr";
+  pc.source = tracking::PoseSourceKind::kOpenXr;
   auto src = tracking::openPoseSource(pc, nullptr, slot);
   ASSERT_TRUE(src.ok()) << src.error().message;
   EXPECT_FALSE((*src)->latest()) << "no sample before the session exists";
@@ -167,7 +167,7 @@ TEST(OpenXrPoseSource, ReadsTheAttachedHeadAndGoesStaleWithoutIt) {
 
 TEST(OpenXrPoseSource, NeedsTheOpenXrDisplay) {
   tracking::PoseConfig pc;
-  pc.source = "openxr";
+  pc.source = tracking::PoseSourceKind::kOpenXr;
   auto src = tracking::openPoseSource(pc);
   ASSERT_FALSE(src.ok());
   EXPECT_NE(src.error().message.find("display.mode = \"openxr\""), std::string::npos)

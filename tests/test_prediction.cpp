@@ -112,7 +112,7 @@ TEST(NaivePredictor, ExtrapolatesTheTenMillisecondDifference) {
 TEST(PosePredictor, KalmanPredictsConstantVelocityAndAcceleration) {
   for (double accel_deg_s2 : {0.0, 1000.0}) {
     PosePredictor kalman({});
-    PosePredictor velocity_only({.model = "constant_velocity"});
+    PosePredictor velocity_only({.model = PredictionModel::kConstantVelocity});
     const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, -0.2).normalized();
     const auto angle = [&](double t) {
       return degToRad(200) * t + 0.5 * degToRad(accel_deg_s2) * t * t;

@@ -330,11 +330,11 @@ TEST(LensModel, BadProfilesAndFramesAreNamed) {
 
 TEST(LensModel, HmdConfigResolvesProfilesAndOverrides) {
   HmdConfig c;
-  c.profile = "flat";
+  c.profile = HmdProfileKind::kFlat;
   auto p = resolveHmdProfile(c);
   ASSERT_TRUE(p.ok());
   EXPECT_EQ(p->distortion_k[3], 1.0);
-  c.profile = "dk2";
+  c.profile = HmdProfileKind::kDk2;
   c.lens_separation_m = 0.064;
   p = resolveHmdProfile(c);
   ASSERT_TRUE(p.ok());

@@ -366,7 +366,7 @@ TEST(LogPoseSource, OpensAFileThroughTheFactory) {
                     ("periscope_test_poselog_" + std::to_string(::getpid()) + ".txt");
   { std::ofstream(file) << "0_0_0_0_1_0_0_0\n1_100_0_0_1_0_0_0\n"; }
   PoseConfig c;
-  c.source = "log";
+  c.source = PoseSourceKind::kLog;
   c.log_file = file.string();
   auto src = openPoseSource(c);
   ASSERT_TRUE(src.ok()) << src.error().message;
@@ -484,7 +484,7 @@ TEST(OpenHmdPoseSource, AutomaticPickSkipsNullAndExternalDevices) {
   EXPECT_NE(src.error().message.find("External"), std::string::npos) << src.error().message;
 
   PoseConfig c;
-  c.source = "openhmd";
+  c.source = PoseSourceKind::kOpenHmd;
   std::string reason;
   auto fallback = openPoseSource(c, &reason);
   ASSERT_TRUE(fallback.ok()) << fallback.error().message;
@@ -508,7 +508,7 @@ TEST(PosePredictor, ConstantAngularVelocityIsPredictedExactly) {
   PosePredictor pred({.horizon_ms = 40,
                       .use_acceleration = false,
                       .smoothing_ms = 8,
-                      .model = "constant_velocity"});
+                      .model = PredictionModel::kConstantVelocity});
   const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, -0.2).normalized();
   const double w = degToRad(200);
   for (int i = 0; i <= 200; ++i) {
@@ -532,7 +532,7 @@ TEST(PosePredictor, AccelerationModelHelpsUnderConstantAcceleration) {
     PosePredictor pred({.horizon_ms = 40,
                         .use_acceleration = accel,
                         .smoothing_ms = 4,
-                        .model = "constant_velocity"});
+                        .model = PredictionModel::kConstantVelocity});
     const double a = degToRad(1000);  // rad/s²
     for (int i = 0; i <= 100; ++i) {
       core::Pose p;

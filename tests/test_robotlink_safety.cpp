@@ -401,7 +401,7 @@ TEST(EgmServer, TargetAndHoldFromManyThreadsNeverTearAPose) {
 
 TEST(LinkState, RobotAddressIsValidatedAndNamedInTheError) {
   RobotConfig c;
-  c.mode = "rapid";
+  c.mode = RobotMode::kRapid;
   c.address = "999.1.1.1";
   auto r = resolveRobotAddress(c);
   ASSERT_FALSE(r);
@@ -449,7 +449,7 @@ TEST(LinkState, StatusLineShowsWhyTheLinkIsDownAndTheRetryCount) {
     port = tcp::localPort(*l);
   }
   RobotConfig c;
-  c.mode = "rapid";
+  c.mode = RobotMode::kRapid;
   c.address = "127.0.0.1";
   c.rapid_port = port;
   c.reconnect_backoff_min_ms = 5;
@@ -469,7 +469,7 @@ TEST(LinkState, StatusLineShowsWhyTheLinkIsDownAndTheRetryCount) {
 // Before the virtual controller completed a move there is no mean move time to report.
 TEST(LinkState, StatusLineShowsNoMeanBeforeAnyMove) {
   RobotConfig c;
-  c.mode = "sim";
+  c.mode = RobotMode::kSim;
   auto link = openRobotLink(c, nullptr);
   ASSERT_TRUE(link) << link.error().message;
   const std::string s = (*link)->statusLine();
@@ -644,7 +644,7 @@ TEST(Ipv6, RapidClientDrivesTheVirtualControllerOverIpv6Loopback) {
   ASSERT_TRUE(sim) << sim.error().message;
   // Through the factory, as `periscope run` with robot.mode = rapid, robot.address = "::1".
   RobotConfig c;
-  c.mode = "rapid";
+  c.mode = RobotMode::kRapid;
   c.address = "::1";
   c.rapid_port = (*sim)->rapidPort();
   auto link = openRobotLink(c, nullptr);

@@ -48,8 +48,8 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
   for (const auto& [key, value] :
        {std::pair<const char*, const std::string&>{"network.headset_address", c.headset_address},
         {"network.node_address", c.node_address}}) {
-    errors.require(detail::isNumericAddress(value), key,
-                   "'" + value + "': not a numeric IPv4 or IPv6 address");
+    errors.require(detail::isNumericAddress(value), std::string(key) + " = '" + value + "'",
+                   "not a numeric IPv4 or IPv6 address");
   }
   // Every fixed port each side binds, with the key that names it; 0 (a free port) never clashes.
   struct Bound {
@@ -67,12 +67,16 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
   add(c.node_address, c.node_video_port == 0 ? 0 : c.node_video_port + 1,
       "network.node_video_port + 1 (RTCP)");
   add(c.node_address, c.clock_port, "network.clock_port");
-  for (std::size_t i = 0; i < bound.size(); ++i)
-    for (std::size_t j = i + 1; j < bound.size(); ++j)
-      if (bound[i].address == bound[j].address && bound[i].port == bound[j].port)
-        errors.add(bound[j].what.substr(0, bound[j].what.find(' ')),
-                   std::to_string(bound[j].port) + " is also " + bound[i].what + " on " +
-                       bound[i].address);
+  // Each port's first clash only: one line per port that must change.
+  for (std::size_t j = 1; j < bound.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      if (bound[i].address != bound[j].address || bound[i].port != bound[j].port) continue;
+      errors.add(bound[j].what.substr(0, bound[j].what.find(' ')),
+                 std::to_string(bound[j].port) + " is also " + bound[i].what + " on " +
+                     bound[i].address);
+      break;
+    }
+  }
 }
 
 }  // namespace periscope::network
