@@ -42,7 +42,8 @@ TEST(ConfigErrors, ReportsEveryProblemUnderOneHeading) {
   e.require(true, "a.c", "never said");
   e.require(false, "a.d", "is wrong too");
   ASSERT_FALSE(e.status().ok());
-  EXPECT_EQ(e.status().error().message, "invalid configuration:\n  a.b: is wrong\n  a.d: is wrong too");
+  EXPECT_EQ(e.status().error().message,
+            "invalid configuration:\n  a.b: is wrong\n  a.d: is wrong too");
 }
 
 TEST(ConfigEnums, TableLooksUpBothWays) {
@@ -59,9 +60,7 @@ TEST(ConfigEnums, TableLooksUpBothWays) {
 TEST(ConfigEnums, EveryModeRoundTripsThroughTheExampleConfig) {
   const auto file = std::filesystem::temp_directory_path() /
                     ("periscope_test_example_" + std::to_string(::getpid()) + ".toml");
-  {
-    std::ofstream(file) << app::exampleConfigToml();
-  }
+  { std::ofstream(file) << app::exampleConfigToml(); }
   auto loaded = app::loadAppConfig(file, {});
   std::filesystem::remove(file);
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
@@ -149,9 +148,9 @@ TEST(ConfigValidate, RobotNamesEveryBadKey) {
   c.sim.start_joints_deg[4] = -130;  // J5 beyond -120
   const auto lines = problems(c);
   EXPECT_EQ(lines.size(), 6u) << joined(lines);
-  for (const char* key : {"robot.workspace_min_mm", "robot.reconnect_backoff_min_ms",
-                          "robot.sim.movel_min_ms", "robot.address", "robot.egm_robot_address",
-                          "robot.sim.start_joints_deg"})
+  for (const char* key :
+       {"robot.workspace_min_mm", "robot.reconnect_backoff_min_ms", "robot.sim.movel_min_ms",
+        "robot.address", "robot.egm_robot_address", "robot.sim.start_joints_deg"})
     EXPECT_TRUE(names(lines, key)) << key << " missing from\n" << joined(lines);
   EXPECT_NE(joined(lines).find("on y ("), std::string::npos) << joined(lines);
   EXPECT_TRUE(problems(robotlink::RobotConfig{}).empty());
@@ -278,9 +277,10 @@ TEST(ConfigCli, ThreeCrossFieldErrorsArePrintedAndNothingStarts) {
   std::filesystem::create_directories(dir);
   const auto file = dir / "bad.toml";
   {
-    std::ofstream(file) << "[pose]\nsource = \"log\"\n"
-                           "[robot]\nreconnect_backoff_min_ms = 900\nreconnect_backoff_max_ms = 90\n"
-                           "[safety]\nworkspace_min_mm = [150, 500, 250]\n";
+    std::ofstream(file)
+        << "[pose]\nsource = \"log\"\n"
+           "[robot]\nreconnect_backoff_min_ms = 900\nreconnect_backoff_max_ms = 90\n"
+           "[safety]\nworkspace_min_mm = [150, 500, 250]\n";
   }
   const auto r = test::runCommand("cd '" + dir.string() + "' && " + PERISCOPE_EXE +
                                   " --config bad.toml run --headless --no-audio --seconds 30");

@@ -92,8 +92,7 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   spdlog::info(
       "calibrating from {}: board {}x{} inner corners, {} mm squares, {} model; want {} views",
       (*source)->name(), board.inner_columns, board.inner_rows, board.square_mm,
-      core::enumName(kLensModelFlagNames, opt.model),
-      opt.views);
+      core::enumName(kLensModelFlagNames, opt.model), opt.views);
   std::vector<capture::BoardView> left, right;
   std::vector<int> view_numbers;  // the "view N" each accepted pair was announced as
   core::StereoFrame frame;

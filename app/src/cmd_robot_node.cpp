@@ -13,7 +13,6 @@
 
 #include "app/src/cli_choice.h"
 #include "app/src/commands.h"
-#include "simcell/virtual_camera_source.h"
 #include "capture/calibration_file.h"
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
@@ -22,9 +21,10 @@
 #include "core/stop_signal.h"
 #include "network/shared_clock.h"
 #include "network/video_sender.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/robotlink_config.h"
 #include "robotlink/virtual_controller.h"
+#include "simcell/virtual_camera_source.h"
+#include "tracking/head_mapping.h"
 
 namespace periscope::app {
 namespace {

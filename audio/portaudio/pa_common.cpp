@@ -85,7 +85,8 @@ core::Result<PaHostApiIndex> resolveHostApi(HostApi host_api) {
   const PaHostApiTypeId type = host_api == HostApi::kJack ? paJACK : paALSA;
   const PaHostApiIndex i = Pa_HostApiTypeIdToHostApiIndex(type);
   if (i < 0)
-    return core::Error{"audio.host_api = \"" + std::string(core::enumName(kHostApiNames, host_api)) +
+    return core::Error{"audio.host_api = \"" +
+                       std::string(core::enumName(kHostApiNames, host_api)) +
                        "\": that host API is not available (for JACK: is a server running, "
                        "and JACK_DEFAULT_SERVER set if it is not the default one?)"};
   return i;

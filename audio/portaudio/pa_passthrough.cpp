@@ -345,8 +345,7 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c)
   if (!in) return in.error();
   auto out = pa::resolveDevice(c.output_device, *api, false, kChannels, "audio.output_device");
   if (!out) return out.error();
-  const bool split =
-      c.mode == StreamMode::kSplit || (c.mode == StreamMode::kAuto && *in != *out);
+  const bool split = c.mode == StreamMode::kSplit || (c.mode == StreamMode::kAuto && *in != *out);
   if (!split && *in != *out)
     return core::Error{
         "audio.mode = \"duplex\" needs one device for input and output, but "

@@ -28,8 +28,7 @@ void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
             "Convert YUYV to RGB8 in the capture thread (false: deliver YUYV)");
   auto ctl =
       uvc.section("controls", "Camera controls; negative or \"leave\" keeps the device's own");
-  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, kControlSwitchNames,
-             "Auto exposure");
+  ctl.choice("auto_exposure", c.uvc.controls.auto_exposure, kControlSwitchNames, "Auto exposure");
   ctl.value("exposure", c.uvc.controls.exposure, {-1, 1e6}, "Exposure (driver units; UVC: 100 us)");
   ctl.value("brightness", c.uvc.controls.brightness, {-1, 1e6}, "Brightness (driver units)");
   ctl.value("gamma", c.uvc.controls.gamma, {-1, 1e6}, "Gamma (driver units)");

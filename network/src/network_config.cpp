@@ -71,9 +71,9 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
   for (std::size_t j = 1; j < bound.size(); ++j) {
     for (std::size_t i = 0; i < j; ++i) {
       if (bound[i].address != bound[j].address || bound[i].port != bound[j].port) continue;
-      errors.add(bound[j].what.substr(0, bound[j].what.find(' ')),
-                 std::to_string(bound[j].port) + " is also " + bound[i].what + " on " +
-                     bound[i].address);
+      errors.add(
+          bound[j].what.substr(0, bound[j].what.find(' ')),
+          std::to_string(bound[j].port) + " is also " + bound[i].what + " on " + bound[i].address);
       break;
     }
   }

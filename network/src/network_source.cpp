@@ -218,7 +218,8 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
   auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
   if (!clock) return clock.error();
   m.clock = std::move(*clock);
-  m.name = fmt::format("network ({} from {})", core::enumName(kVideoCodecNames, config.video_codec), config.node_address);
+  m.name = fmt::format("network ({} from {})", core::enumName(kVideoCodecNames, config.video_codec),
+                       config.node_address);
   return s;
 }
 
@@ -270,8 +271,8 @@ std::string NetworkSource::hudLine() const {
                         core::nsToMs(s.clock.uncertainty_ns))
           : std::string("clock not yet followed");
   return fmt::format("{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls",
-                     core::enumName(kVideoCodecNames, impl_->config.video_codec), clock, s.frames_received, s.packets_lost,
-                     s.foreign_dropped, s.stalls);
+                     core::enumName(kVideoCodecNames, impl_->config.video_codec), clock,
+                     s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls);
 }
 
 void NetworkSource::start(capture::FrameMailbox& out) {

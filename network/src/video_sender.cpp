@@ -81,7 +81,8 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
         "name=pay mtu={}",
         c.jpeg_quality, c.mtu_bytes);
   }
-  const std::string hw = c.h264_encoder == H264Encoder::kAuto ? hardwareH264Encoder() : std::string();
+  const std::string hw =
+      c.h264_encoder == H264Encoder::kAuto ? hardwareH264Encoder() : std::string();
   if (!hw.empty()) {
     encoder = hw;
     return fmt::format(
@@ -189,8 +190,8 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     return core::Error{"video sender did not start" + (why.empty() ? "" : ": " + why)};
   }
   spdlog::info("robot-node: video {} {}x{} to {}:{} from {}:{}{}",
-               core::enumName(kVideoCodecNames, c.video_codec), first.width_px,
-               first.height_px, c.headset_address, c.video_port, c.node_address, rtp_port_,
+               core::enumName(kVideoCodecNames, c.video_codec), first.width_px, first.height_px,
+               c.headset_address, c.video_port, c.node_address, rtp_port_,
                m.encoder.empty() ? "" : " (" + m.encoder + ")");
   return {};
 }

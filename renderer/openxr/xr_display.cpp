@@ -325,8 +325,8 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
   rci.referenceSpaceType = options.reference_space == OpenXrSpace::kStage
-                                 ? XR_REFERENCE_SPACE_TYPE_STAGE
-                                 : XR_REFERENCE_SPACE_TYPE_LOCAL;
+                               ? XR_REFERENCE_SPACE_TYPE_STAGE
+                               : XR_REFERENCE_SPACE_TYPE_LOCAL;
   if (XrResult r = xrCreateReferenceSpace(h.session, &rci, &h.reference); XR_FAILED(r))
     return core::Error{
         xrCallError(("xrCreateReferenceSpace(" +

@@ -46,8 +46,7 @@ core::Result<std::unique_ptr<PoseSource>> openPoseSource(
           "comes from the display's OpenXR session)"};
     return makeOpenXrPoseSource(std::move(openxr_head));
   }
-  return core::Error{"pose.source: unknown source " +
-                     std::to_string(static_cast<int>(c.source))};
+  return core::Error{"pose.source: unknown source " + std::to_string(static_cast<int>(c.source))};
 }
 
 }  // namespace periscope::tracking

@@ -53,8 +53,8 @@ core::Result<std::vector<ExperimentSetting>> experimentGrid(const GridChoice& c)
   for (int p : c.predictions_ms)
     if (p < 0 || p > 100)
       return core::Error{fmt::format("experiment grid: prediction {} ms: expected 0..100", p)};
-  const bool wants_rapid = std::find(robots.begin(), robots.end(), robotlink::SimProtocol::kRapid) !=
-                           robots.end();
+  const bool wants_rapid =
+      std::find(robots.begin(), robots.end(), robotlink::SimProtocol::kRapid) != robots.end();
   if (wants_rapid && c.zones.empty())
     return core::Error{"experiment grid: rapid needs at least one zone"};
 
@@ -140,10 +140,10 @@ std::string markdownTable(const std::vector<ExperimentRow>& rows) {
     s += fmt::format(
         "| {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {} "
         "|\n",
-        st.name(), st.robot == robotlink::SimProtocol::kEgm ? "EGM" : "MoveL", st.zone, st.prediction_ms,
-        st.reprojection ? "on" : "off", r.psi_total, r.psi_view, ms(r.tau_head_robot_ms),
-        ms(r.tau_head_view_ms), ms(r.tau_head_view_yaw_ms), r.mtp_p50_ms, r.mtp_p99_ms,
-        r.g2g_p50_ms, r.frames);
+        st.name(), st.robot == robotlink::SimProtocol::kEgm ? "EGM" : "MoveL", st.zone,
+        st.prediction_ms, st.reprojection ? "on" : "off", r.psi_total, r.psi_view,
+        ms(r.tau_head_robot_ms), ms(r.tau_head_view_ms), ms(r.tau_head_view_yaw_ms), r.mtp_p50_ms,
+        r.mtp_p99_ms, r.g2g_p50_ms, r.frames);
   }
   s += "\nΨ: area between head and robot curves summed over x, y, z (mm·s) and roll, pitch, yaw "
        "(deg·s); Ψ view: the same for the displayed view's roll, pitch, yaw. τ: cross-correlation "
@@ -164,8 +164,8 @@ std::string csvTable(const std::vector<ExperimentRow>& rows) {
     const auto& st = r.setting;
     s += fmt::format(
         "{},{},{},{},{},{:.3f},{},{:.3f},{:.3f},{},{},{},{:.3f},{:.3f},{:.3f},\"{}\"\n", st.name(),
-        protocolName(st.robot), st.zone, st.prediction_ms, st.reprojection ? 1 : 0, r.seconds, r.frames,
-        r.psi_total, r.psi_view, num(r.tau_head_robot_ms), num(r.tau_head_view_ms),
+        protocolName(st.robot), st.zone, st.prediction_ms, st.reprojection ? 1 : 0, r.seconds,
+        r.frames, r.psi_total, r.psi_view, num(r.tau_head_robot_ms), num(r.tau_head_view_ms),
         num(r.tau_head_view_yaw_ms), r.mtp_p50_ms, r.mtp_p99_ms, r.g2g_p50_ms, r.note);
   }
   return s;

@@ -90,7 +90,8 @@ core::Result<Surface> openSurface(const renderer::DisplayConfig& d) {
   auto w = renderer::Window::open(wo);
   if (!w) {
     return core::Error{w.error().message + " (display.mode = \"" +
-                       std::string(core::enumName(renderer::kDisplayModeNames, d.mode)) + "\"; without a display use --headless, or set DISPLAY)"};
+                       std::string(core::enumName(renderer::kDisplayModeNames, d.mode)) +
+                       "\"; without a display use --headless, or set DISPLAY)"};
   }
   s.window = std::move(*w);
   s.width_px = s.window->framebufferWidthPx();

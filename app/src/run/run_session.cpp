@@ -114,7 +114,8 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
 
   // The OpenXR display attaches its head to this slot once its session exists.
   std::shared_ptr<tracking::HeadLocatorSlot> openxr_head;
-  if (config.display.mode == renderer::DisplayMode::kOpenXr) openxr_head = std::make_shared<tracking::HeadLocatorSlot>();
+  if (config.display.mode == renderer::DisplayMode::kOpenXr)
+    openxr_head = std::make_shared<tracking::HeadLocatorSlot>();
   std::string pose_fallback;
   auto source = tracking::openPoseSource(config.pose, &pose_fallback, openxr_head);
   if (!source) return source.error();

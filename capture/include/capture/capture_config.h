@@ -24,9 +24,10 @@ enum class FilePacing {
   kFast,      // as fast as they decode, the newest wins
   kConsumer,  // every frame, each once the previous one was taken
 };
-inline constexpr core::EnumNames<FilePacing, 3> kFilePacingNames{{{"realtime", FilePacing::kRealtime},
-                                                                 {"fast", FilePacing::kFast},
-                                                                 {"consumer", FilePacing::kConsumer}}};
+inline constexpr core::EnumNames<FilePacing, 3> kFilePacingNames{
+    {{"realtime", FilePacing::kRealtime},
+     {"fast", FilePacing::kFast},
+     {"consumer", FilePacing::kConsumer}}};
 // Where frames come from (camera.source).
 enum class CameraSource { kUvc, kPair, kFile, kSynthetic, kNetwork };
 inline constexpr core::EnumNames<CameraSource, 5> kCameraSourceNames{

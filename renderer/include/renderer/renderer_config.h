@@ -36,11 +36,13 @@ inline constexpr core::EnumNames<OpenXrGraphics, 2> kOpenXrGraphicsNames{
 // Which lens profile [hmd] starts from.
 enum class HmdProfileKind { kDk2, kFlat, kOpenHmd };
 inline constexpr core::EnumNames<HmdProfileKind, 3> kHmdProfileNames{
-    {{"dk2", HmdProfileKind::kDk2}, {"flat", HmdProfileKind::kFlat}, {"openhmd", HmdProfileKind::kOpenHmd}}};
+    {{"dk2", HmdProfileKind::kDk2},
+     {"flat", HmdProfileKind::kFlat},
+     {"openhmd", HmdProfileKind::kOpenHmd}}};
 
 struct DisplayConfig {
   DisplayMode mode = DisplayMode::kFullscreen;
-  std::string monitor;  // fullscreen: monitor name or index; empty = primary
+  std::string monitor;              // fullscreen: monitor name or index; empty = primary
   int window_width_px = 1920;       // windowed size (fullscreen uses the monitor's mode)
   int window_height_px = 1080;
   bool vsync = true;
