@@ -304,12 +304,21 @@ TEST(Run, MissingAudioDeviceDoesNotStopTheRun) {
   EXPECT_NE(summary->audio_status.find("no sound"), std::string::npos) << summary->audio_status;
 }
 
+// Refused when the configuration loads, and again by runPeriscope for a hand-built one, before
+// any telemetry is written.
 TEST(Run, EngageAtStartIsRefusedForARealRobot) {
   const auto dir = freshDir("engage_real");
-  AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "robot.mode=egm"});
+  auto loaded = loadAppConfig(std::nullopt, {"run.engage_at_start=true", "robot.mode=egm"});
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_NE(loaded.error().message.find("run.engage_at_start"), std::string::npos)
+      << loaded.error().message;
+  AppConfig cfg = configFor(dir, {});
+  cfg.run.engage_at_start = true;
+  cfg.robot.mode = robotlink::RobotMode::kEgm;
   auto summary = runPeriscope(cfg);
   ASSERT_FALSE(summary.ok());
   EXPECT_NE(summary.error().message.find("run.engage_at_start"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "the run wrote telemetry";
 }
 
 }  // namespace
