@@ -332,11 +332,11 @@ TEST(LensModel, BadProfilesAndFramesAreNamed) {
 
 TEST(LensModel, HmdConfigResolvesProfilesAndOverrides) {
   HmdConfig c;
-  c.profile = "flat";
+  c.profile = HmdProfileKind::kFlat;
   auto p = resolveHmdProfile(c);
   ASSERT_TRUE(p.ok());
   EXPECT_EQ(p->distortion_k[3], 1.0);
-  c.profile = "dk2";
+  c.profile = HmdProfileKind::kDk2;
   c.lens_separation_m = 0.064;
   p = resolveHmdProfile(c);
   ASSERT_TRUE(p.ok());
@@ -551,7 +551,7 @@ TEST(DisplayClock, PredictsOneRefreshAheadThenFollowsTheMeasuredPace) {
 
 TEST(Surface, HeadlessPresentsBlackOnTheRefreshGridAndHasNoWindow) {
   DisplayConfig d;
-  d.mode = "headless";
+  d.mode = DisplayMode::kHeadless;
   d.window_width_px = 64;
   d.window_height_px = 32;
   d.refresh_hz = 50;  // 20 ms
@@ -587,7 +587,7 @@ TEST(Surface, HeadlessPresentsBlackOnTheRefreshGridAndHasNoWindow) {
 
 TEST(Surface, ModeThatIsNoSurfaceIsRefusedByName) {
   DisplayConfig d;
-  d.mode = "openxr";
+  d.mode = DisplayMode::kOpenXr;
   auto s = openSurface(d);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("display.mode = \"openxr\""), std::string::npos)

@@ -156,7 +156,7 @@ TEST(Window, UnknownMonitorNameListsThoseConnected) {
 
 TEST(WindowSurface, ReportsEveryPressInOrderAndEscapeAsClose) {
   DisplayConfig d;
-  d.mode = "windowed";
+  d.mode = DisplayMode::kWindowed;
   d.window_width_px = 160;
   d.window_height_px = 90;
   d.vsync = false;

@@ -341,14 +341,15 @@ core::Status createSession(XrInstance instance, XrSystemId system, const XrGlCon
 }
 
 // The reference space (local or stage) and the VIEW space (the head).
-core::Status createSpaces(XrSession session, const std::string& reference_space, XrSpace& reference,
+core::Status createSpaces(XrSession session, OpenXrSpace reference_space, XrSpace& reference,
                           XrSpace& view) {
   auto rci = xrStruct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
   rci.poseInReferenceSpace.orientation.w = 1;
-  rci.referenceSpaceType =
-      reference_space == "stage" ? XR_REFERENCE_SPACE_TYPE_STAGE : XR_REFERENCE_SPACE_TYPE_LOCAL;
+  rci.referenceSpaceType = reference_space == OpenXrSpace::kStage ? XR_REFERENCE_SPACE_TYPE_STAGE
+                                                                  : XR_REFERENCE_SPACE_TYPE_LOCAL;
+  const std::string name(core::enumName(kOpenXrSpaceNames, reference_space));
   if (XrResult r = xrCreateReferenceSpace(session, &rci, &reference); XR_FAILED(r))
-    return core::Error{xrCallError(("xrCreateReferenceSpace(" + reference_space + ")").c_str(), r)};
+    return core::Error{xrCallError(("xrCreateReferenceSpace(" + name + ")").c_str(), r)};
   rci.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
   if (XrResult r = xrCreateReferenceSpace(session, &rci, &view); XR_FAILED(r))
     return core::Error{xrCallError("xrCreateReferenceSpace(view)", r)};
@@ -431,9 +432,6 @@ core::Status makeSwapchain(XrSession session, std::int64_t format, int w, int hg
 core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOptions& options,
                                                            const XrGlContext& gl) {
   const bool egl = gl.api == XrGlContext::Api::kEgl;
-  if (options.reference_space != "local" && options.reference_space != "stage")
-    return core::Error{"openxr: reference space must be local or stage, not '" +
-                       options.reference_space + "'"};
   if (!(options.resolution_scale > 0.05 && options.resolution_scale <= 4.0))
     return core::Error{"openxr: resolution scale must be in (0.05, 4]"};
   auto wanted = requiredExtensions(egl);
@@ -471,13 +469,13 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
     d->hud_quad_ = options.hud_quad;
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  spdlog::info(
-      "openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}", d->description_,
-      egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_, h.images.size(),
-      *format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8", options.reference_space,
-      d->hud_w_px_ > 0
-          ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" + std::to_string(d->hud_h_px_)
-          : std::string());
+  spdlog::info("openxr: {}; OpenGL on {}, swapchain {}x{} ({} images, {}), {} space{}",
+               d->description_, egl ? "EGL" : "a GLX window", 2 * d->eye_w_px_, d->eye_h_px_,
+               h.images.size(), *format == GL_SRGB8_ALPHA8 ? "sRGB" : "RGBA8",
+               core::enumName(kOpenXrSpaceNames, options.reference_space),
+               d->hud_w_px_ > 0 ? ", HUD quad " + std::to_string(d->hud_w_px_) + "x" +
+                                      std::to_string(d->hud_h_px_)
+                                : std::string());
   return d;
 }
 

@@ -5,10 +5,10 @@
 
 namespace periscope::renderer {
 
-core::Result<std::unique_ptr<XrGraphics>> XrGraphics::open(const std::string& graphics,
+core::Result<std::unique_ptr<XrGraphics>> XrGraphics::open(OpenXrGraphics graphics,
                                                            int mirror_width_px) {
   std::unique_ptr<XrGraphics> g(new XrGraphics());  // private constructor
-  if (graphics == "glx") {
+  if (graphics == OpenXrGraphics::kGlx) {
     WindowOptions wo;
     wo.width_px = mirror_width_px;
     wo.height_px = mirror_width_px / 2;

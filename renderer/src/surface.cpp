@@ -7,10 +7,12 @@ namespace periscope::renderer {
 
 core::Result<std::unique_ptr<Surface>> openSurface(const DisplayConfig& display,
                                                    const std::string& title) {
-  if (display.mode == "headless") return openHeadlessSurface(display);
-  if (display.mode == "windowed" || display.mode == "fullscreen")
+  if (display.mode == renderer::DisplayMode::kHeadless) return openHeadlessSurface(display);
+  if (display.mode == renderer::DisplayMode::kWindowed ||
+      display.mode == renderer::DisplayMode::kFullscreen)
     return openWindowSurface(display, title);
-  return core::Error{"display.mode = \"" + display.mode +
+  return core::Error{"display.mode = \"" +
+                     std::string(core::enumName(kDisplayModeNames, display.mode)) +
                      "\" is not a surface (windowed, fullscreen or headless)"};
 }
 

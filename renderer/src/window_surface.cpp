@@ -96,7 +96,7 @@ class WindowSurface final : public Surface {
 core::Result<std::unique_ptr<Surface>> openWindowSurface(const DisplayConfig& d,
                                                          const std::string& title) {
   WindowOptions wo;
-  wo.fullscreen = d.mode == "fullscreen";
+  wo.fullscreen = d.mode == renderer::DisplayMode::kFullscreen;
   wo.monitor = d.monitor;
   wo.width_px = d.window_width_px;
   wo.height_px = d.window_height_px;
@@ -105,7 +105,8 @@ core::Result<std::unique_ptr<Surface>> openWindowSurface(const DisplayConfig& d,
   wo.title = title;
   auto w = Window::open(wo);
   if (!w) {
-    return core::Error{w.error().message + " (display.mode = \"" + d.mode +
+    return core::Error{w.error().message + " (display.mode = \"" +
+                       std::string(core::enumName(kDisplayModeNames, d.mode)) +
                        "\"; without a display use --headless, or set DISPLAY)"};
   }
   const std::string where =

@@ -137,7 +137,8 @@ void drawXrHud(renderer::XrDisplay& xr, renderer::HudPanel& hud, StatusText& tex
   const core::TimestampNs now_ns = core::Clock::nowNs();
   if (!xf.should_render || !text.due(now_ns)) return;
   const RobotLoopStatus& rs = control.status_;
-  const bool capture_pose_layer = p.config.display.openxr_layer == "capture_pose";
+  const bool capture_pose_layer =
+      p.config.display.openxr_layer == renderer::OpenXrLayer::kCapturePose;
   text.line(0) = robotLine(rs);
   text.line(1) = "ROBOT LINK: " + p.link.statusLine();
   text.line(2) = cameraLine(p.camera);
@@ -185,8 +186,8 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   }
   const XrHeadLocator locator(xr);
   const SlotAttachment attachment(p.openxr_head, locator);  // detached before xr is destroyed
-  const bool head_from_xr = cfg.pose.source == "openxr";
-  const bool capture_pose_layer = cfg.display.openxr_layer == "capture_pose";
+  const bool head_from_xr = cfg.pose.source == tracking::PoseSourceKind::kOpenXr;
+  const bool capture_pose_layer = cfg.display.openxr_layer == renderer::OpenXrLayer::kCapturePose;
   auto drawer = makeXrDrawer(cfg, p.calibration, xr);
   if (!drawer) return drawer.error();
   std::optional<std::array<renderer::XrEyeView, 2>> lens_views;  // the fov the lenses are for

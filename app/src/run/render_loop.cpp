@@ -148,7 +148,7 @@ RunSummary summarizeRun(const RunStatsCollector& stats, core::TimestampNs start_
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const RunConfig& rc = p.config.run;
-  if (p.config.display.mode == "openxr") {
+  if (p.config.display.mode == renderer::DisplayMode::kOpenXr) {
 #ifdef PERISCOPE_WITH_OPENXR
     return runOpenXrRenderLoop(p, hooks);
 #else

@@ -18,7 +18,7 @@ class XrGraphics {
  public:
   // "egl": a HeadlessContext; "glx": a window `mirror_width_px` wide (both eyes side by side,
   // square each), not vsync'd: the runtime paces the frames (xrWaitFrame), not the desktop.
-  static core::Result<std::unique_ptr<XrGraphics>> open(const std::string& graphics,
+  static core::Result<std::unique_ptr<XrGraphics>> open(OpenXrGraphics graphics,
                                                         int mirror_width_px);
   const XrGlContext& context() const { return context_; }
   // Between XrDisplay::beginFrame and endFrame: both eyes into the mirror window (if any).
