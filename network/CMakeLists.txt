@@ -11,6 +11,7 @@ add_library(periscope_network STATIC
   src/video_sender.cpp
   src/network_source.cpp
   src/udp_impairment_proxy.cpp
+  src/srt_transport.cpp
 )
 add_library(periscope::network ALIAS periscope_network)
 target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

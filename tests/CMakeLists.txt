@@ -250,6 +250,11 @@ endif()
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
   periscope::network_internals periscope::capture_internals
   LABELS integration)
+# RTP over SRT: retransmission through the two-way proxy, passphrase refusal, a vanishing node.
+pkg_check_modules(TEST_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
+periscope_test(test_network_srt SOURCES test_network_srt.cpp LIBS periscope::network
+  periscope::capture periscope::network_internals periscope::capture_internals
+  PkgConfig::TEST_GSTREAMER LABELS integration)
 periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
   LABELS integration PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")

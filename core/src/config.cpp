@@ -166,6 +166,18 @@ void ConfigBinder::value(std::string_view key, std::string& v, std::string_view 
   document(key, doc, "", toml::value<std::string>(v));
 }
 
+void ConfigBinder::secret(std::string_view key, std::string& v, std::string_view doc) {
+  if (const toml::node* n = lookup(key)) {
+    if (auto s = n->value_exact<std::string>()) {
+      v = *s;
+    } else {
+      fail(key, nullptr, "expected a string (the value is secret, not shown)");
+    }
+  }
+  output_->insert_or_assign(key, std::string());
+  document(key, doc, "secret: never printed", toml::value<std::string>(std::string()));
+}
+
 void ConfigBinder::choice(std::string_view key, std::string& v,
                           std::initializer_list<std::string_view> allowed, std::string_view doc) {
   choiceImpl(key, v, std::vector<std::string_view>(allowed), doc);

@@ -25,6 +25,15 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
   b.choice("video_codec", c.video_codec, {"raw", "jpeg", "h264"},
            "raw: RTP raw video (a LAN); jpeg: intra-only, robust; h264: x264 zerolatency or a "
            "hardware encoder, key frames on request (RTCP PLI)");
+  b.choice("transport", c.transport, {"rtp", "srt"},
+           "rtp: RTP over UDP; srt: RTP over SRT between the two RTP ports (retransmission, "
+           "AES encryption with srt_passphrase; docs/network.md)");
+  b.value("srt_latency_ms", c.srt_latency_ms, {20, 8000},
+          "SRT: how long a packet may wait for retransmission, ms (about 4 round trips; the same "
+          "on both sides)");
+  b.secret("srt_passphrase", c.srt_passphrase,
+           "SRT: AES passphrase, 10-79 characters, the same on both sides; the environment "
+           "variable PERISCOPE_SRT_PASSPHRASE takes its place when set");
   b.value("jpeg_quality", c.jpeg_quality, {1, 100}, "JPEG quality");
   b.value("h264_bitrate_kbps", c.h264_bitrate_kbps, {100, 200000}, "H.264 bit rate, kbit/s");
   b.value("h264_key_interval_frames", c.h264_key_interval_frames, {1, 10000},

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "network/src/gst_support.h"
+#include "network/src/srt_transport.h"
 #include "network/network_telemetry.h"
 
 namespace periscope::network {
@@ -28,7 +29,9 @@ struct NetworkSource::Impl {
   int raw_width_px = 0, raw_height_px = 0;
   core::TelemetryStream* telemetry = nullptr;
   std::string name;
-  detail::UdpPair sockets;
+  detail::UdpPair sockets;  // transport srt: RTCP only (SRT binds video_port itself)
+  int video_port = 0;
+  std::string srt_passphrase;  // transport srt only; never logged
   std::unique_ptr<NodeClockFollower> clock;
   GstPtr<GstElement> pipeline;
   std::thread thread;
@@ -38,6 +41,7 @@ struct NetworkSource::Impl {
   capture::SourceState state = capture::SourceState::kStopped;
   std::string reason;
   ClockEstimate clock_estimate;
+  std::string srt_problem;  // SRT's latest complaint (wrong passphrase, peer gone), "" if none
 
   std::atomic<std::uint64_t> frames{0};
   std::atomic<std::uint64_t> frames_before_clock{0};
@@ -139,16 +143,20 @@ GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
 core::Status NetworkSource::Impl::buildPipeline() {
   const NetworkConfig& c = config;
   const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
+  const bool srt = c.transport == "srt";
+  const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
   const std::string desc = fmt::format(
       "rtpbin name=rtpbin latency={} drop-on-latency=true do-lost=true rtp-profile=avpf "
-      "udpsrc name=rtpsrc close-socket=false caps=\"{}\" ! rtpbin.recv_rtp_sink_0 "
+      "{} ! rtpbin.recv_rtp_sink_0 "
       "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
       "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
       "close-socket=false "
       "rtpbin. ! {} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
-      latency_ms, detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px), c.node_address,
-      c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
+      latency_ms,
+      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
+          : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
+      c.node_address, c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(desc.c_str(), &err);
   if (!p || err) {
@@ -161,13 +169,20 @@ core::Status NetworkSource::Impl::buildPipeline() {
   const int node_port = c.check_node_port ? c.node_video_port : 0;
   GstElement* rtpsrc = detail::childByName(p, "rtpsrc");
   GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");
-  g_object_set(rtpsrc, "socket", sockets.rtp.get(), nullptr);
+  if (srt) {
+    // The SRT socket is connected to node_address:node_video_port; SRT itself drops anything
+    // else arriving on it, so there is no sender to filter here.
+    detail::configureSrtCaller(rtpsrc, c, video_port, srt_passphrase);
+    detail::quietSrtDebugLog();
+  } else {
+    g_object_set(rtpsrc, "socket", sockets.rtp.get(), nullptr);
+    GstPad* rtp_pad = gst_element_get_static_pad(rtpsrc, "src");
+    detail::filterSender(rtp_pad, c.node_address, node_port, &foreign_dropped);
+    gst_object_unref(rtp_pad);
+  }
   g_object_set(rtcpsrc, "socket", sockets.rtcp.get(), nullptr);
   g_object_set(detail::childByName(p, "rtcpsink"), "socket", sockets.rtcp.get(), nullptr);
-  GstPad* pad = gst_element_get_static_pad(rtpsrc, "src");
-  detail::filterSender(pad, c.node_address, node_port, &foreign_dropped);
-  gst_object_unref(pad);
-  pad = gst_element_get_static_pad(rtcpsrc, "src");
+  GstPad* pad = gst_element_get_static_pad(rtcpsrc, "src");
   detail::filterSender(pad, c.node_address, node_port > 0 ? node_port + 1 : 0, &foreign_dropped);
   gst_object_unref(pad);
   GstElement* depay = detail::childByName(p, "depay");
@@ -201,6 +216,13 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
                                          "avdec_h264"});
       !st)
     return st.error();
+  std::string srt_passphrase;
+  if (config.transport == "srt") {
+    if (auto st = detail::ensureGstreamer({"srtsrc"}); !st) return st.error();
+    auto passphrase = detail::srtPassphrase(config);
+    if (!passphrase) return passphrase.error();
+    srt_passphrase = std::move(*passphrase);
+  }
   if (!detail::isNumericAddress(config.node_address))
     return core::Error{"network.node_address = '" + config.node_address +
                        "': not a numeric IP address"};
@@ -214,11 +236,16 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
   auto pair = detail::bindUdpPair(config.headset_address, config.video_port,
                                   "network.headset_address/video_port");
   if (!pair) return pair.error();
+  m.video_port = detail::localPort(pair->rtp.get());
+  // SRT binds the video port itself (its own UDP socket); the pair only proved both were free.
+  if (config.transport == "srt") pair->rtp.reset();
   m.sockets = std::move(*pair);
+  m.srt_passphrase = std::move(srt_passphrase);
   auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
   if (!clock) return clock.error();
   m.clock = std::move(*clock);
-  m.name = fmt::format("network ({} from {})", config.video_codec, config.node_address);
+  m.name = fmt::format("network ({}{} from {})", config.video_codec,
+                       config.transport == "srt" ? " over SRT" : "", config.node_address);
   return s;
 }
 
@@ -231,7 +258,7 @@ const std::string& NetworkSource::name() const {
 }
 
 int NetworkSource::videoPort() const {
-  return detail::localPort(impl_->sockets.rtp.get());
+  return impl_->video_port;
 }
 
 capture::SourceStatus NetworkSource::status() const {
@@ -269,9 +296,16 @@ std::string NetworkSource::hudLine() const {
           ? fmt::format("clock offset {:+.3f} ms +- {:.3f} ms", core::nsToMs(s.clock.offset_ns),
                         core::nsToMs(s.clock.uncertainty_ns))
           : std::string("clock not yet followed");
-  return fmt::format("{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls",
-                     impl_->config.video_codec, clock, s.frames_received, s.packets_lost,
-                     s.foreign_dropped, s.stalls);
+  std::string srt_problem;
+  {
+    std::lock_guard lock(impl_->mutex);
+    srt_problem = impl_->srt_problem;
+  }
+  return fmt::format("{}{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls{}",
+                     impl_->config.video_codec,
+                     impl_->config.transport == "srt" ? " over SRT" : "", clock,
+                     s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls,
+                     srt_problem.empty() ? "" : "; " + srt_problem);
 }
 
 void NetworkSource::start(capture::FrameMailbox& out) {
@@ -307,6 +341,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
   core::TimestampNs next_report_ns = 0;
   bool stalled = false;
   bool running = false;
+  bool srt_refused = false;  // SRT said why there is no stream (shown until a frame comes)
   core::TimestampNs next_key_request_ns = core::Clock::nowNs() + 250 * core::kNsPerMs;
   while (!stop.load()) {
     GstSample* sample = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 20 * GST_MSECOND);
@@ -348,9 +383,14 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
           frames.fetch_add(1, std::memory_order_relaxed);
           last_frame_ns.store(capture_ns, std::memory_order_relaxed);
           last_arrival_ns.store(now, std::memory_order_relaxed);
-          if (stalled || !running) {
+          if (stalled || !running || srt_refused) {
             stalled = false;
             running = true;
+            srt_refused = false;
+            {
+              std::lock_guard lock(mutex);
+              srt_problem.clear();
+            }
             setState(capture::SourceState::kRunning, {});
           }
         }
@@ -371,6 +411,22 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
       stalls.fetch_add(1, std::memory_order_relaxed);
       setState(capture::SourceState::kNoSignal,
                fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
+    }
+    if (config.transport == "srt") {
+      // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes:
+      // say why on the HUD and in the log, once per distinct complaint; the last frame stays up.
+      if (std::string why = detail::takeSrtWarning(pipeline.get()); !why.empty()) {
+        bool changed = false;
+        {
+          std::lock_guard lock(mutex);
+          changed = why != srt_problem;
+          srt_problem = why;
+        }
+        if (changed) spdlog::error("network source: {}", why);
+        srt_refused = true;
+        setState(capture::SourceState::kNoSignal,
+                 last == 0 ? why : fmt::format("stream stalled: {}", why));
+      }
     }
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the pipeline on the same sockets.

@@ -23,6 +23,7 @@ namespace {
 struct Due {
   core::TimestampNs send_ns = 0;
   std::uint64_t order = 0;  // ties keep arrival order
+  bool reply = false;       // from the target back to the sender
   std::vector<std::uint8_t> bytes;
   bool operator>(const Due& o) const {
     return send_ns != o.send_ns ? send_ns > o.send_ns : order > o.order;
@@ -50,6 +51,8 @@ struct Fd {
 struct UdpImpairmentProxy::Impl {
   Fd in, out;
   sockaddr_in target{};
+  sockaddr_in client{};  // the latest sender on the listening port: where replies go
+  bool have_client = false;
   std::thread thread;
   std::atomic<bool> stop{false};
   std::atomic<bool> outage{false};
@@ -117,58 +120,85 @@ void UdpImpairmentProxy::run() {
   std::uint64_t order = 0;
   std::vector<std::uint8_t> buffer(65536);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  core::TimestampNs last_in_order_ns = 0;
+  core::TimestampNs last_in_order_ns[2] = {0, 0};  // per direction
+  // Decides one datagram's fate (under m.mutex) and queues its copies.
+  auto admit = [&](std::size_t n, bool reply, core::TimestampNs now) {
+    ++m.counters.received;
+    if (m.outage.load()) {
+      ++m.counters.outage_dropped;
+      return;
+    }
+    const Impairment& imp = m.impairment;
+    if (uniform(m.rng) * 100.0 < imp.loss_percent) {
+      ++m.counters.lost;
+      return;
+    }
+    const double delay_ms = imp.delay_ms + (2.0 * uniform(m.rng) - 1.0) * imp.jitter_ms;
+    // Jitter alone keeps the order (a queue on the path varies, it does not overtake);
+    // reordering is its own knob: a reordered datagram is held back past later ones.
+    core::TimestampNs send_ns = now + core::msToNs(std::max(0.0, delay_ms));
+    if (uniform(m.rng) * 100.0 < imp.reorder_percent) {
+      send_ns += core::msToNs(imp.reorder_ms);
+      ++m.counters.reordered;
+    } else {
+      send_ns = std::max(send_ns, last_in_order_ns[reply]);
+      last_in_order_ns[reply] = send_ns;
+    }
+    const int copies = uniform(m.rng) * 100.0 < imp.duplicate_percent ? 2 : 1;
+    if (copies == 2) ++m.counters.duplicated;
+    for (int i = 0; i < copies; ++i) {
+      Due d;
+      d.send_ns = send_ns;
+      d.order = order++;
+      d.reply = reply;
+      d.bytes.assign(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(n));
+      queue.push(std::move(d));
+    }
+  };
   while (!m.stop.load()) {
     core::TimestampNs now = core::Clock::nowNs();
     int timeout_ms = 20;
     if (!queue.empty())
       timeout_ms = static_cast<int>(
           std::clamp<core::DurationNs>((queue.top().send_ns - now) / core::kNsPerMs, 0, 20));
-    pollfd pfd{m.in.fd, POLLIN, 0};
-    if (::poll(&pfd, 1, timeout_ms) > 0 && (pfd.revents & POLLIN)) {
+    pollfd pfd[2] = {{m.in.fd, POLLIN, 0}, {m.out.fd, POLLIN, 0}};
+    if (::poll(pfd, 2, timeout_ms) > 0) {
       // Drain everything waiting, so a burst (one raw video frame) is not paced by poll().
-      for (;;) {
-        const ssize_t n = ::recv(m.in.fd, buffer.data(), buffer.size(), MSG_DONTWAIT);
-        if (n < 0) break;
-        now = core::Clock::nowNs();
-        std::lock_guard lock(m.mutex);
-        ++m.counters.received;
-        if (m.outage.load()) {
-          ++m.counters.outage_dropped;
-          continue;
+      if (pfd[0].revents & POLLIN) {
+        for (;;) {
+          sockaddr_in from{};
+          socklen_t from_len = sizeof(from);
+          const ssize_t n = ::recvfrom(m.in.fd, buffer.data(), buffer.size(), MSG_DONTWAIT,
+                                       reinterpret_cast<sockaddr*>(&from), &from_len);
+          if (n < 0) break;
+          now = core::Clock::nowNs();
+          std::lock_guard lock(m.mutex);
+          m.client = from;
+          m.have_client = true;
+          admit(static_cast<std::size_t>(n), false, now);
         }
-        const Impairment& imp = m.impairment;
-        if (uniform(m.rng) * 100.0 < imp.loss_percent) {
-          ++m.counters.lost;
-          continue;
-        }
-        const double delay_ms = imp.delay_ms + (2.0 * uniform(m.rng) - 1.0) * imp.jitter_ms;
-        // Jitter alone keeps the order (a queue on the path varies, it does not overtake);
-        // reordering is its own knob: a reordered datagram is held back past later ones.
-        core::TimestampNs send_ns = now + core::msToNs(std::max(0.0, delay_ms));
-        if (uniform(m.rng) * 100.0 < imp.reorder_percent) {
-          send_ns += core::msToNs(imp.reorder_ms);
-          ++m.counters.reordered;
-        } else {
-          send_ns = std::max(send_ns, last_in_order_ns);
-          last_in_order_ns = send_ns;
-        }
-        const int copies = uniform(m.rng) * 100.0 < imp.duplicate_percent ? 2 : 1;
-        if (copies == 2) ++m.counters.duplicated;
-        for (int i = 0; i < copies; ++i) {
-          Due d;
-          d.send_ns = send_ns;
-          d.order = order++;
-          d.bytes.assign(buffer.begin(), buffer.begin() + n);
-          queue.push(std::move(d));
+      }
+      // Replies from the target (SRT's acknowledgements and retransmission requests, a
+      // handshake) go back to the sender through the same impairment.
+      if (pfd[1].revents & POLLIN) {
+        for (;;) {
+          const ssize_t n = ::recv(m.out.fd, buffer.data(), buffer.size(), MSG_DONTWAIT);
+          if (n < 0) break;
+          now = core::Clock::nowNs();
+          std::lock_guard lock(m.mutex);
+          if (m.have_client) admit(static_cast<std::size_t>(n), true, now);
         }
       }
     }
     now = core::Clock::nowNs();
     while (!queue.empty() && queue.top().send_ns <= now) {
       const Due& d = queue.top();
-      ::sendto(m.out.fd, d.bytes.data(), d.bytes.size(), 0,
-               reinterpret_cast<const sockaddr*>(&m.target), sizeof(m.target));
+      if (d.reply)
+        ::sendto(m.in.fd, d.bytes.data(), d.bytes.size(), 0,
+                 reinterpret_cast<const sockaddr*>(&m.client), sizeof(m.client));
+      else
+        ::sendto(m.out.fd, d.bytes.data(), d.bytes.size(), 0,
+                 reinterpret_cast<const sockaddr*>(&m.target), sizeof(m.target));
       {
         std::lock_guard lock(m.mutex);
         ++m.counters.forwarded;

@@ -7,7 +7,8 @@
 // sent after delay_ms plus a uniform jitter in [-jitter_ms, +jitter_ms] (never before 0, and
 // never before the datagram ahead of it: jitter alone keeps the order, as a queue does), with
 // reorder_percent of them held an extra reorder_ms past later ones, and duplicate_percent sent
-// twice.
+// twice. Replies the target sends back to the proxy's socket are relayed, impaired the same
+// way, to the latest sender (a two-way protocol such as SRT works through it).
 // During an outage everything is dropped. Deterministic for a given seed.
 //
 // Threads: one relay thread; setImpairment(), setOutage() and counters from any thread.

@@ -12,6 +12,7 @@
 #include <mutex>
 
 #include "network/src/gst_support.h"
+#include "network/src/srt_transport.h"
 
 namespace periscope::network {
 
@@ -30,6 +31,8 @@ struct VideoSender::Impl {
   std::atomic<std::uint64_t> frames_refused{0};
   std::atomic<std::uint64_t> key_frame_requests{0};
   std::atomic<std::uint64_t> foreign_rtcp_dropped{0};
+  std::atomic<std::uint64_t> srt_callers_refused{0};
+  std::string srt_passphrase;  // transport srt only; never logged
   mutable std::mutex error_mutex;
   std::string error;
 
@@ -69,17 +72,18 @@ std::string hardwareH264Encoder() {
 }
 
 std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& encoder) {
+  const int mtu_bytes = detail::rtpMtuBytes(c);
   if (c.video_codec == "raw") {
     encoder.clear();
     return fmt::format("videoconvert ! video/x-raw,format=BGR ! rtpvrawpay name=pay mtu={}",
-                       c.mtu_bytes);
+                       mtu_bytes);
   }
   if (c.video_codec == "jpeg") {
     encoder = "jpegenc";
     return fmt::format(
         "videoconvert ! video/x-raw,format=I420 ! jpegenc name=enc quality={} ! rtpjpegpay "
         "name=pay mtu={}",
-        c.jpeg_quality, c.mtu_bytes);
+        c.jpeg_quality, mtu_bytes);
   }
   const std::string hw = c.h264_encoder == "auto" ? hardwareH264Encoder() : std::string();
   if (!hw.empty()) {
@@ -87,7 +91,7 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
     return fmt::format(
         "videoconvert ! {} name=enc ! h264parse ! rtph264pay name=pay config-interval=-1 "
         "aggregate-mode=zero-latency mtu={}",
-        hw, c.mtu_bytes);
+        hw, mtu_bytes);
   }
   encoder = "x264enc";
   (void)fps_hz;
@@ -96,7 +100,7 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
       "speed-preset=ultrafast bitrate={} key-int-max={} threads=1 sliced-threads=false ! "
       "video/x-h264,profile=constrained-baseline ! rtph264pay name=pay config-interval=-1 "
       "aggregate-mode=zero-latency mtu={}",
-      c.h264_bitrate_kbps, c.h264_key_interval_frames, c.mtu_bytes);
+      c.h264_bitrate_kbps, c.h264_key_interval_frames, mtu_bytes);
 }
 
 GstPadProbeReturn countKeyFrameRequest(GstPad*, GstPadProbeInfo* info, gpointer user) {
@@ -122,10 +126,18 @@ core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig
   if (!detail::isNumericAddress(config.headset_address))
     return core::Error{"network.headset_address = '" + config.headset_address +
                        "': not a numeric IP address"};
+  if (config.transport == "srt") {
+    if (auto st = detail::ensureGstreamer({"srtsink"}); !st) return st.error();
+    auto passphrase = detail::srtPassphrase(config);
+    if (!passphrase) return passphrase.error();
+    s->impl_->srt_passphrase = std::move(*passphrase);
+  }
   auto pair = detail::bindUdpPair(config.node_address, config.node_video_port,
                                   "network.node_address/node_video_port");
   if (!pair) return pair.error();
   s->rtp_port_ = detail::localPort(pair->rtp.get());
+  // SRT binds the RTP port itself (its own UDP socket); the pair only proved both were free.
+  if (config.transport == "srt") pair->rtp.reset();
   s->impl_->sockets = std::move(*pair);
   return s;
 }
@@ -141,14 +153,18 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
       "appsrc name=src is-live=true format=time do-timestamp=false block=false max-bytes={} "
       "caps=video/x-raw,format={},width={},height={},framerate={}/1 ! "
       "queue max-size-buffers=2 leaky=downstream ! {} ! rtpbin.send_rtp_sink_0 "
-      "rtpbin.send_rtp_src_0 ! udpsink name=rtpsink host={} port={} sync=false async=false "
-      "close-socket=false "
+      "rtpbin.send_rtp_src_0 ! {} "
       "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
       "close-socket=false "
       "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0",
       first.sizeBytes() * 3, gstFormat(first.format), first.width_px, first.height_px, fps,
-      encoderChain(c, m.fps_hz, m.encoder), c.headset_address, c.video_port, c.headset_address,
-      c.video_port + 1);
+      encoderChain(c, m.fps_hz, m.encoder),
+      c.transport == "srt"
+          ? std::string("srtsink name=rtpsink sync=false async=false")
+          : fmt::format("udpsink name=rtpsink host={} port={} sync=false async=false "
+                        "close-socket=false",
+                        c.headset_address, c.video_port),
+      c.headset_address, c.video_port + 1);
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(desc.c_str(), &err);
   if (!p || err) {
@@ -166,7 +182,13 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
   gst_pipeline_use_clock(GST_PIPELINE(p), clock.get());
   gst_element_set_start_time(p, GST_CLOCK_TIME_NONE);
   gst_element_set_base_time(p, 0);
-  g_object_set(detail::childByName(p, "rtpsink"), "socket", m.sockets.rtp.get(), nullptr);
+  if (c.transport == "srt") {
+    detail::configureSrtListener(detail::childByName(p, "rtpsink"), c, rtp_port_,
+                                 m.srt_passphrase, &m.srt_callers_refused);
+    detail::quietSrtDebugLog();
+  } else {
+    g_object_set(detail::childByName(p, "rtpsink"), "socket", m.sockets.rtp.get(), nullptr);
+  }
   g_object_set(detail::childByName(p, "rtcpsink"), "socket", m.sockets.rtcp.get(), nullptr);
   GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");
   g_object_set(rtcpsrc, "socket", m.sockets.rtcp.get(), nullptr);
@@ -188,8 +210,11 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     const std::string why = detail::takeBusError(p);
     return core::Error{"video sender did not start" + (why.empty() ? "" : ": " + why)};
   }
-  spdlog::info("robot-node: video {} {}x{} to {}:{} from {}:{}{}", c.video_codec, first.width_px,
-               first.height_px, c.headset_address, c.video_port, c.node_address, rtp_port_,
+  spdlog::info("robot-node: video {} {}x{} over {} to {}:{} from {}:{}{}", c.video_codec,
+               first.width_px, first.height_px,
+               c.transport == "srt" ? fmt::format("SRT (latency {} ms, AES-128)", c.srt_latency_ms)
+                                    : std::string("RTP/UDP"),
+               c.headset_address, c.video_port, c.node_address, rtp_port_,
                m.encoder.empty() ? "" : " (" + m.encoder + ")");
   return {};
 }
@@ -242,6 +267,7 @@ VideoSenderStats VideoSender::stats() const {
   s.frames_refused = impl_->frames_refused.load();
   s.key_frame_requests = impl_->key_frame_requests.load();
   s.foreign_rtcp_dropped = impl_->foreign_rtcp_dropped.load();
+  s.srt_callers_refused = impl_->srt_callers_refused.load();
   s.encoder = impl_->encoder;
   std::lock_guard lock(impl_->error_mutex);
   s.error = impl_->error;

@@ -46,6 +46,9 @@ class ConfigBinder {
   void value(std::string_view key, int& v, Range<int> range, std::string_view doc);
   void value(std::string_view key, bool& v, std::string_view doc);
   void value(std::string_view key, std::string& v, std::string_view doc);  // free text, paths
+  // A string never shown: effective() and errors hold "" in its place, so a passphrase read from
+  // the file is never printed, dumped into a run folder or echoed in an error.
+  void secret(std::string_view key, std::string& v, std::string_view doc);
   // A fixed-length list of numbers, each within `range`.
   template <std::size_t N>
   void value(std::string_view key, std::array<double, N>& v, Range<double> range,

@@ -7,6 +7,9 @@
 //   node_address:node_video_port    RTP video out       (node sends from it, never listens)
 //   node_address:node_video_port+1  RTCP video in/out   (node listens: receiver reports, PLI)
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
+// With transport = "srt" the RTP video rides one SRT connection between the same two RTP ports
+// instead: the node listens on node_video_port (accepting only headset_address), the headset
+// calls it from video_port. RTCP and the clock stay as above.
 #pragma once
 
 #include <string>
@@ -26,6 +29,12 @@ struct NetworkConfig {
   // accepts any port of node_address (a NAT or a relay in between rewrites ports).
   bool check_node_port = true;
   std::string video_codec = "h264";  // raw | jpeg | h264
+  // rtp: RTP over UDP; srt: RTP over SRT (retransmission within srt_latency_ms, AES encryption).
+  std::string transport = "rtp";
+  int srt_latency_ms = 120;  // how long SRT may spend retransmitting (~4 round trips)
+  // AES key passphrase (10-79 characters); the environment variable kSrtPassphraseEnv, when set,
+  // takes its place. Never printed: the config binder shows it as "".
+  std::string srt_passphrase;
   int jpeg_quality = 85;
   int h264_bitrate_kbps = 6000;
   int h264_key_interval_frames = 120;  // longest gap between key frames without a request
@@ -37,6 +46,8 @@ struct NetworkConfig {
   double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 };
+
+inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
 // Both addresses are numeric IPv4 or IPv6 literals (the media filter compares them as such);

@@ -6,6 +6,10 @@
 // encoder element when one is installed and h264_encoder = auto). A key frame request from the
 // headset (RTCP PLI) makes the encoder send an IDR frame at once.
 //
+// Transport (network.transport): rtp sends RTP over UDP; srt sends the same RTP packets (the
+// NTP-64 extension included) over one encrypted SRT connection the headset calls in on
+// (network/src/srt_transport.h). RTCP stays on UDP either way.
+//
 // Threads: send() from one thread at a time (the node's frame pump); stats() from any thread.
 // GStreamer's own threads encode and send. The pipeline starts on the first frame (its size
 // and format fix the caps); a frame of another geometry later is refused and counted.
@@ -27,14 +31,16 @@ struct VideoSenderStats {
   std::uint64_t frames_refused = 0;        // geometry changed mid-stream
   std::uint64_t key_frame_requests = 0;    // from the headset (RTCP PLI/FIR)
   std::uint64_t foreign_rtcp_dropped = 0;  // RTCP from anyone but the headset
+  std::uint64_t srt_callers_refused = 0;   // transport srt: callers other than the headset
   std::string encoder;                     // element that encodes ("x264enc", "jpegenc", "")
   std::string error;                       // the pipeline's first error, if it failed
 };
 
 class VideoSender {
  public:
-  // Binds node_address:node_video_port (RTP out) and the next port (RTCP); sends only to
-  // headset_address:video_port (+1). Errors name the key that is wrong.
+  // Binds node_address:node_video_port (RTP out; SRT listens there once the first frame
+  // comes) and the next port (RTCP); sends only to headset_address:video_port (+1). Errors
+  // name the key that is wrong; srt without a valid passphrase is an error.
   static core::Result<std::unique_ptr<VideoSender>> open(const NetworkConfig& config,
                                                          double fps_hz);
   ~VideoSender();
