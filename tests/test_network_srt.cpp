@@ -178,15 +178,6 @@ TEST(NetworkSrt, FramesArriveWithTheirCaptureTime) {
         if (std::llabs(found.code.capture_ns - frame.capture_ns) > core::kNsPerMs) ++mismatched;
       }
     }
-    if (std::getenv("SRT_DUMP")) {
-      std::ofstream f("/tmp/srtx/" + codec + ".ppm", std::ios::binary);
-      f << "P6\n" << frame.width_px << " " << frame.height_px << "\n255\n";
-      for (int y = 0; y < frame.height_px; ++y)
-        for (int x = 0; x < frame.width_px; ++x) {
-          const std::uint8_t* p = frame.row(y) + 3 * x;
-          f << p[2] << p[1] << p[0];
-        }
-    }
     EXPECT_GT(read_back, 10) << codec;
     EXPECT_EQ(mismatched, 0) << codec;
     EXPECT_EQ(link.source->stats().frames_without_time, 0u) << codec;
@@ -200,8 +191,7 @@ std::set<int> ownUdpPorts() {
   for (const auto& e : std::filesystem::directory_iterator("/proc/self/fd")) {
     std::error_code ec;
     const auto target = std::filesystem::read_symlink(e.path(), ec).string();
-    if (!ec && target.rfind("socket:[", 0) == 0)
-      inodes.insert(target.substr(8, target.size() - 9));
+    if (!ec && target.rfind("socket:[", 0) == 0) inodes.insert(target.substr(8, target.size() - 9));
   }
   std::set<int> ports;
   for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
@@ -295,9 +285,7 @@ TEST(NetworkSrt, WrongPassphraseIsRefusedWithAClearErrorNamingNeitherPassphrase)
   ASSERT_NO_FATAL_FAILURE(link.open("jpeg", kPassphrase, kOtherPassphrase));
   Pump pump(*link.sender);
   ASSERT_TRUE(eventually(
-      [&] {
-        return link.source->status().reason.find("wrong passphrase") != std::string::npos;
-      },
+      [&] { return link.source->status().reason.find("wrong passphrase") != std::string::npos; },
       8s))
       << link.source->status().reason;
   const auto st = link.source->status();
@@ -329,13 +317,36 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
   // The node comes back on the same port: SRT reconnects by itself.
   ASSERT_NO_FATAL_FAILURE(link.openSender());
   const core::TimestampNs back = core::Clock::nowNs();
-  Pump pump(*link.sender);
-  const core::TimestampNs shown = nextFrame(link.mailbox, frame, 10s);
-  ASSERT_NE(shown, 0) << "no picture after the node returned; " << link.source->hudLine() << "; "
-                      << link.source->status().reason;
-  EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame of the new node";
+  {
+    Pump pump(*link.sender);
+    const core::TimestampNs shown = nextFrame(link.mailbox, frame, 10s);
+    ASSERT_NE(shown, 0) << "no picture after the node returned; " << link.source->hudLine() << "; "
+                        << link.source->status().reason;
+    EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame of the new node";
+    EXPECT_TRUE(eventually(
+        [&] { return link.source->status().state == capture::SourceState::kRunning; }, 2s));
+  }
+
+  // It vanishes again and comes back with another passphrase: refused, said so, and the
+  // stream stays stalled (the display keeps the last frame) rather than showing anything.
+  link.sender.reset();
   EXPECT_TRUE(eventually(
-      [&] { return link.source->status().state == capture::SourceState::kRunning; }, 2s));
+      [&] { return link.source->status().state == capture::SourceState::kNoSignal; }, 3s));
+  while (link.mailbox.takeNewest(frame)) {
+  }
+  link.node_cfg.srt_passphrase = kOtherPassphrase;
+  ASSERT_NO_FATAL_FAILURE(link.openSender());
+  const auto frames_before = link.source->stats().frames_received;
+  Pump pump(*link.sender);
+  EXPECT_TRUE(eventually(
+      [&] { return link.source->status().reason.find("wrong passphrase") != std::string::npos; },
+      8s))
+      << link.source->status().reason;
+  const auto st = link.source->status();
+  EXPECT_EQ(st.state, capture::SourceState::kNoSignal);
+  EXPECT_NE(st.reason.find("stream stalled"), std::string::npos) << st.reason;
+  EXPECT_EQ(link.source->stats().frames_received, frames_before);
+  EXPECT_FALSE(link.mailbox.takeNewest(frame)) << "nothing new was shown";
 }
 
 TEST(NetworkSrt, PassphraseIsRequiredAndCheckedWithoutBeingEchoed) {
@@ -363,8 +374,8 @@ TEST(NetworkSrt, PassphraseIsRequiredAndCheckedWithoutBeingEchoed) {
 TEST(NetworkSrt, PassphraseIsInNoConfigDumpAndNoGStreamerLog) {
   // The config: effective() (what `periscope config` prints and run folders keep) and the
   // example never hold it; a badly typed value is not echoed either.
-  auto table = toml::parse("[network]\ntransport = \"srt\"\nsrt_passphrase = \"" + kPassphrase +
-                           "\"\n");
+  auto table =
+      toml::parse("[network]\ntransport = \"srt\"\nsrt_passphrase = \"" + kPassphrase + "\"\n");
   core::ConfigBinder b(&table);
   NetworkConfig c;
   auto section = b.section("network", "network");

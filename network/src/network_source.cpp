@@ -16,9 +16,9 @@
 #include <mutex>
 #include <thread>
 
+#include "network/network_telemetry.h"
 #include "network/src/gst_support.h"
 #include "network/src/srt_transport.h"
-#include "network/network_telemetry.h"
 
 namespace periscope::network {
 
@@ -130,6 +130,23 @@ bool readNtp64(GstBuffer* b, core::TimestampNs& capture_ns) {
   return found;
 }
 
+// rtpbin makes one source pad per sender SSRC. A node that restarts (or an SRT connection
+// that returns) is a new SSRC: its pad replaces the old one in front of the depayloader, so
+// the picture comes back instead of waiting on a sender that is gone.
+void linkNewSender(GstElement*, GstPad* pad, gpointer depay) {
+  gchar* name = gst_pad_get_name(pad);
+  const bool rtp = g_str_has_prefix(name, "recv_rtp_src_");
+  g_free(name);
+  if (!rtp) return;
+  GstPad* sink = gst_element_get_static_pad(static_cast<GstElement*>(depay), "sink");
+  if (GstPad* old = gst_pad_get_peer(sink)) {
+    gst_pad_unlink(old, sink);
+    gst_object_unref(old);
+  }
+  gst_pad_link(pad, sink);
+  gst_object_unref(sink);
+}
+
 GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
   GstEvent* ev = GST_PAD_PROBE_INFO_EVENT(info);
   if (ev && GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM &&
@@ -151,7 +168,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
       "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
       "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
       "close-socket=false "
-      "rtpbin. ! {} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
+      "{} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
       latency_ms,
       srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
@@ -186,6 +203,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
   detail::filterSender(pad, c.node_address, node_port > 0 ? node_port + 1 : 0, &foreign_dropped);
   gst_object_unref(pad);
   GstElement* depay = detail::childByName(p, "depay");
+  g_signal_connect(detail::childByName(p, "rtpbin"), "pad-added", G_CALLBACK(linkNewSender), depay);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, countLost, &packets_lost, nullptr);
@@ -233,13 +251,12 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
   m.raw_width_px = raw_width_px;
   m.raw_height_px = raw_height_px;
   m.telemetry = telemetry;
-  auto pair = detail::bindUdpPair(config.headset_address, config.video_port,
-                                  "network.headset_address/video_port");
+  auto pair =
+      detail::bindRtpAndRtcp(config.headset_address, config.video_port, config.transport == "srt",
+                             "network.headset_address/video_port");
   if (!pair) return pair.error();
-  m.video_port = detail::localPort(pair->rtp.get());
-  // SRT binds the video port itself (its own UDP socket); the pair only proved both were free.
-  if (config.transport == "srt") pair->rtp.reset();
-  m.sockets = std::move(*pair);
+  m.video_port = pair->rtp_port;
+  m.sockets = std::move(pair->sockets);
   m.srt_passphrase = std::move(srt_passphrase);
   auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
   if (!clock) return clock.error();
@@ -302,9 +319,8 @@ std::string NetworkSource::hudLine() const {
     srt_problem = impl_->srt_problem;
   }
   return fmt::format("{}{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls{}",
-                     impl_->config.video_codec,
-                     impl_->config.transport == "srt" ? " over SRT" : "", clock,
-                     s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls,
+                     impl_->config.video_codec, impl_->config.transport == "srt" ? " over SRT" : "",
+                     clock, s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls,
                      srt_problem.empty() ? "" : "; " + srt_problem);
 }
 

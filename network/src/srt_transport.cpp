@@ -13,8 +13,8 @@ namespace {
 
 std::string srtUri(const std::string& address, int port, const char* mode) {
   const bool v6 = address.find(':') != std::string::npos;
-  return std::string("srt://") + (v6 ? "[" + address + "]" : address) + ":" +
-         std::to_string(port) + "?mode=" + mode;
+  return std::string("srt://") + (v6 ? "[" + address + "]" : address) + ":" + std::to_string(port) +
+         "?mode=" + mode;
 }
 
 void setCommon(GstElement* e, const NetworkConfig& c, const std::string& passphrase) {
@@ -57,6 +57,24 @@ int rtpMtuBytes(const NetworkConfig& c) {
                               : c.mtu_bytes;
 }
 
+core::Result<RtpPorts> bindRtpAndRtcp(const std::string& address, int port, bool srt,
+                                      const char* what) {
+  RtpPorts out;
+  if (srt && port != 0) {
+    auto rtcp = bindUdpSocket(address, port + 1, what);
+    if (!rtcp) return rtcp.error();
+    out.sockets.rtcp = std::move(*rtcp);
+    out.rtp_port = port;
+    return out;
+  }
+  auto pair = bindUdpPair(address, port, what);
+  if (!pair) return pair.error();
+  out.rtp_port = localPort(pair->rtp.get());
+  out.sockets = std::move(*pair);
+  if (srt) out.sockets.rtp.reset();  // the pair only proved both ports were free
+  return out;
+}
+
 core::Result<std::string> srtPassphrase(const NetworkConfig& c) {
   const char* env = std::getenv(kSrtPassphraseEnv);
   const bool from_env = env && *env;
@@ -95,8 +113,8 @@ void configureSrtListener(GstElement* srtsink, const NetworkConfig& c, int port,
   check->address = g_inet_address_new_from_string(c.headset_address.c_str());
   check->port = c.check_node_port ? c.video_port : 0;
   check->refused = refused;
-  g_signal_connect_data(srtsink, "caller-connecting", G_CALLBACK(callerConnecting),
-                        check.release(), freeCallerCheck, GConnectFlags(0));
+  g_signal_connect_data(srtsink, "caller-connecting", G_CALLBACK(callerConnecting), check.release(),
+                        freeCallerCheck, GConnectFlags(0));
 }
 
 void configureSrtCaller(GstElement* srtsrc, const NetworkConfig& c, int local_port,

@@ -16,12 +16,23 @@
 
 #include "core/result.h"
 #include "network/network_config.h"
+#include "network/src/gst_support.h"
 
 namespace periscope::network::detail {
 
 // SRT's live-mode message size: one RTP packet per SRT message, so the payloader's MTU is capped.
 inline constexpr int kSrtPayloadBytes = 1316;
 int rtpMtuBytes(const NetworkConfig& c);
+
+// The RTP/RTCP port pair of one side. With SRT only RTCP is bound here (sockets.rtp stays
+// empty): SRT binds the RTP port itself, and a just-closed SRT socket may linger on it for a
+// moment, so a configured port is not test-bound first. Port 0: a free pair.
+struct RtpPorts {
+  UdpPair sockets;
+  int rtp_port = 0;
+};
+core::Result<RtpPorts> bindRtpAndRtcp(const std::string& address, int port, bool srt,
+                                      const char* what);
 
 // The passphrase: kSrtPassphraseEnv when set and not empty, else network.srt_passphrase. An
 // error (missing, wrong length) names both sources and never the value.

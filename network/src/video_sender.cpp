@@ -110,6 +110,15 @@ GstPadProbeReturn countKeyFrameRequest(GstPad*, GstPadProbeInfo* info, gpointer 
   return GST_PAD_PROBE_OK;
 }
 
+// A headset that (re)connects over SRT gets a key frame at once: frames sent before it joined
+// were dropped, and its RTCP request may take a round trip or, through a relay, not arrive.
+void keyFrameForNewCaller(GstElement*, gint, GSocketAddress*, gpointer encoder) {
+  GstPad* pad = gst_element_get_static_pad(static_cast<GstElement*>(encoder), "src");
+  gst_pad_send_event(pad,
+                     gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
+  gst_object_unref(pad);
+}
+
 }  // namespace
 
 core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig& config,
@@ -132,13 +141,12 @@ core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig
     if (!passphrase) return passphrase.error();
     s->impl_->srt_passphrase = std::move(*passphrase);
   }
-  auto pair = detail::bindUdpPair(config.node_address, config.node_video_port,
-                                  "network.node_address/node_video_port");
+  auto pair =
+      detail::bindRtpAndRtcp(config.node_address, config.node_video_port, config.transport == "srt",
+                             "network.node_address/node_video_port");
   if (!pair) return pair.error();
-  s->rtp_port_ = detail::localPort(pair->rtp.get());
-  // SRT binds the RTP port itself (its own UDP socket); the pair only proved both were free.
-  if (config.transport == "srt") pair->rtp.reset();
-  s->impl_->sockets = std::move(*pair);
+  s->rtp_port_ = pair->rtp_port;
+  s->impl_->sockets = std::move(pair->sockets);
   return s;
 }
 
@@ -183,9 +191,12 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
   gst_element_set_start_time(p, GST_CLOCK_TIME_NONE);
   gst_element_set_base_time(p, 0);
   if (c.transport == "srt") {
-    detail::configureSrtListener(detail::childByName(p, "rtpsink"), c, rtp_port_,
-                                 m.srt_passphrase, &m.srt_callers_refused);
+    detail::configureSrtListener(detail::childByName(p, "rtpsink"), c, rtp_port_, m.srt_passphrase,
+                                 &m.srt_callers_refused);
     detail::quietSrtDebugLog();
+    if (GstElement* enc = detail::childByName(p, "enc"))
+      g_signal_connect(detail::childByName(p, "rtpsink"), "caller-added",
+                       G_CALLBACK(keyFrameForNewCaller), enc);
   } else {
     g_object_set(detail::childByName(p, "rtpsink"), "socket", m.sockets.rtp.get(), nullptr);
   }
