@@ -40,7 +40,14 @@ double envSeconds(const char* name, double fallback) {
   return v ? std::atof(v) : fallback;
 }
 
-// Node and headset on loopback; with `imp`, an impairment proxy on the RTP path.
+// PERISCOPE_BENCH_TRANSPORT = srt: RTP over SRT (latency PERISCOPE_BENCH_SRT_LATENCY_MS, 120).
+bool benchOverSrt() {
+  const char* v = std::getenv("PERISCOPE_BENCH_TRANSPORT");
+  return v && std::string(v) == "srt";
+}
+
+// Node and headset on loopback; with `imp`, an impairment proxy on the RTP path (over SRT: on
+// the SRT connection, both ways, the headset calling the proxy).
 struct Loopback {
   capture::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
   std::unique_ptr<NodeClockServer> clock;
@@ -60,11 +67,26 @@ struct Loopback {
     c.clock_port = clock->port();
     c.jitter_buffer_ms = jitter_ms;
     c.check_node_port = imp == nullptr;  // a relay sends from its own port
-    auto src = NetworkSource::open(c, w, h, nullptr);
+    // Larger RTP packets (loopback's MTU is 64 kB; a LAN with jumbo frames takes 9000) mean
+    // fewer datagrams per raw frame.
+    c.mtu_bytes = static_cast<int>(envSeconds("PERISCOPE_BENCH_MTU_BYTES", c.mtu_bytes));
+    if (benchOverSrt()) {
+      c.transport = "srt";
+      c.srt_passphrase = "bench-network-srt-passphrase";
+      c.srt_latency_ms = static_cast<int>(envSeconds("PERISCOPE_BENCH_SRT_LATENCY_MS", 120));
+    }
+    NetworkConfig head = c;
+    if (imp && benchOverSrt()) {
+      auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", c.node_video_port, *imp, 11);
+      if (!p) return p.error().message;
+      proxy = std::move(*p);
+      head.node_video_port = proxy->listenPort();
+    }
+    auto src = NetworkSource::open(head, w, h, nullptr);
     if (!src) return src.error().message;
     source = std::move(*src);
     NetworkConfig n = c;
-    if (imp) {
+    if (imp && !benchOverSrt()) {
       auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", c.video_port, *imp, 11);
       if (!p) return p.error().message;
       proxy = std::move(*p);
@@ -138,7 +160,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
   state.counters["network_frames"] = static_cast<double>(net_ms.size());
   state.counters["local_frames"] = static_cast<double>(local_ms.size());
   state.counters["packets_lost"] = static_cast<double>(lost);
-  state.SetLabel(codec);
+  state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
@@ -191,7 +213,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   state.counters["frames"] = frames;
   state.counters["codes_checked"] = checked;
   state.counters["codes_mismatched"] = mismatched;
-  state.SetLabel(codec);
+  state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_FreezeUnderImpairment)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 

@@ -6,10 +6,15 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "app/src/app_config.h"
@@ -32,13 +37,32 @@ std::vector<std::string> networkKeys(int video_port, int node_port, int clock_po
           "camera.width_px=640", "camera.height_px=240"};
 }
 
-void expectSimulatedCellOverTheNetwork(const std::string& codec) {
+// transport "srt": the passphrase comes from the environment (inherited by the node) and
+// must appear in no output, log or file of the run.
+void expectSimulatedCellOverTheNetwork(const std::string& codec,
+                                       const std::string& transport = "rtp") {
+  const std::string passphrase = "e2e-srt-passphrase-5b1d";
+  std::ostringstream own_log;
+  auto own_sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(own_log);
+  if (transport == "srt") {
+    ::setenv("PERISCOPE_SRT_PASSPHRASE", passphrase.c_str(), 1);
+    spdlog::default_logger()->sinks().push_back(own_sink);
+  }
+  struct Cleanup {
+    std::shared_ptr<spdlog::sinks::sink> sink;
+    ~Cleanup() {
+      ::unsetenv("PERISCOPE_SRT_PASSPHRASE");
+      auto& sinks = spdlog::default_logger()->sinks();
+      sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+    }
+  } cleanup{own_sink};
   const int video = test::freeLoopbackPort(SOCK_DGRAM, true),
             node = test::freeLoopbackPort(SOCK_DGRAM, true),
             clock = test::freeLoopbackPort(SOCK_DGRAM), rapid = test::freeLoopbackPort(SOCK_STREAM);
   ASSERT_TRUE(video && node && clock && rapid);
-  const auto dir = test::freshTempDir("run_network_" + codec);
+  const auto dir = test::freshTempDir("run_network_" + codec + "_" + transport);
   auto keys = networkKeys(video, node, clock, codec);
+  keys.push_back("network.transport=\"" + transport + "\"");
   std::string node_args =
       "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
       " --set run.virtual_camera_fps_hz=30";
@@ -102,6 +126,29 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec) {
     EXPECT_LE(std::llabs(std::stoll(offset)), core::kNsPerMs) << line;
   }
   EXPECT_GT(synced_rows, 10);
+  if (transport != "srt") return;
+  EXPECT_NE(summary->camera_status.find("SRT"), std::string::npos) << summary->camera_status;
+  // The passphrase: in no output of either side, no log line, no file of the run folder, and
+  // not in `periscope config` (the effective configuration) with it in the environment.
+  EXPECT_EQ(node_run.out.find(passphrase), std::string::npos) << "the node printed it";
+  EXPECT_FALSE(own_log.str().empty()) << "the headset's log was not captured";
+  EXPECT_EQ(own_log.str().find(passphrase), std::string::npos) << "the headset logged it";
+  EXPECT_EQ(summary->camera_status.find(passphrase), std::string::npos);
+  int files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    ++files;
+    std::ifstream f(e.path(), std::ios::binary);
+    const std::string content((std::istreambuf_iterator<char>(f)), {});
+    EXPECT_EQ(content.find(passphrase), std::string::npos) << e.path() << " holds it";
+  }
+  EXPECT_GT(files, 2);
+  std::string config_args = "config --set 'network.srt_passphrase=\"" + passphrase + "\"'";
+  for (const auto& k : keys) config_args += " --set '" + k + "'";
+  const auto config = test::runPeriscope(config_args);
+  EXPECT_EQ(config.exit_code, 0) << config.out;
+  EXPECT_NE(config.out.find("srt_passphrase"), std::string::npos) << config.out;
+  EXPECT_EQ(config.out.find(passphrase), std::string::npos) << config.out;
 }
 
 TEST(RunNetwork, SimulatedCellOverTheNetworkJpeg) {
@@ -110,6 +157,10 @@ TEST(RunNetwork, SimulatedCellOverTheNetworkJpeg) {
 
 TEST(RunNetwork, SimulatedCellOverTheNetworkH264) {
   expectSimulatedCellOverTheNetwork("h264");
+}
+
+TEST(RunNetwork, SimulatedCellOverSrtKeepsThePassphraseSecret) {
+  expectSimulatedCellOverTheNetwork("h264", "srt");
 }
 
 }  // namespace

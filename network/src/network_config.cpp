@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "network/src/gst_support.h"
+#include "network/src/srt_transport.h"
 
 namespace periscope::network {
 
@@ -59,6 +60,8 @@ core::Status validateNetworkAddresses(const NetworkConfig& c) {
       return core::Error{std::string(key) + " = '" + value +
                          "': not a numeric IPv4 or IPv6 address"};
   }
+  if (c.transport == "srt")
+    if (auto passphrase = detail::srtPassphrase(c); !passphrase) return passphrase.error();
   return {};
 }
 

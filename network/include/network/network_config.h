@@ -51,7 +51,8 @@ inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
 // Both addresses are numeric IPv4 or IPv6 literals (the media filter compares them as such);
-// the error names the key and the value. Checked before anything starts.
+// the error names the key and the value. With transport = "srt", a passphrase of 10-79
+// characters must be set (the error never shows it). Checked before anything starts.
 core::Status validateNetworkAddresses(const NetworkConfig& c);
 
 }  // namespace periscope::network
