@@ -177,6 +177,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   imp.loss_percent = 1;
   double longest_ms = 0;
   int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
+  double packets_lost = 0, key_frame_requests = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
@@ -207,7 +208,11 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
       }
       core::Clock::sleepUntilNs(now + 500 * core::kNsPerUs);
     }
+    packets_lost = static_cast<double>(link.source->stats().packets_lost);
+    key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
   }
+  state.counters["packets_lost"] = packets_lost;  // RTP packets the headset never got
+  state.counters["key_frame_requests"] = key_frame_requests;  // as the node saw them
   state.counters["longest_freeze_ms"] = longest_ms;
   state.counters["freezes_over_200ms"] = freezes_over_200;
   state.counters["frames"] = frames;

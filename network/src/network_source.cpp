@@ -55,9 +55,9 @@ struct NetworkSource::Impl {
   std::atomic<core::TimestampNs> last_arrival_ns{0};  // when it was delivered
 
   // Capture time per RTP frame, read from each packet's NTP-64 extension as it enters the
-  // depayloader and keyed by its PTS (all packets of a frame share it, and the decoded frame
-  // keeps it). The depayloader's own meta is taken from whichever packet pushed the frame out,
-  // which after a lost or late marker packet is the next frame's.
+  // depayloader, which also sets the packet's PTS to it (all packets of a frame share it, and
+  // the decoded frame keeps it). The depayloader's own meta is taken from whichever packet pushed
+  // the frame out, which after a lost or late marker packet is the next frame's.
   struct StampedPts {
     GstClockTime pts = GST_CLOCK_TIME_NONE;
     core::TimestampNs capture_ns = 0;
@@ -163,7 +163,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
   const bool srt = c.transport == "srt";
   const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
   const std::string desc = fmt::format(
-      "rtpbin name=rtpbin latency={} drop-on-latency=true do-lost=true rtp-profile=avpf "
+      "rtpbin name=rtpbin latency={} {} do-lost=true rtp-profile=avpf "
       "{} ! rtpbin.recv_rtp_sink_0 "
       "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
       "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
@@ -171,6 +171,10 @@ core::Status NetworkSource::Impl::buildPipeline() {
       "{} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
       latency_ms,
+      // SRT has already reordered, resent and paced the packets (it delivers them on its own
+      // schedule, in bursts after a resend): the jitter buffer must not take a burst for late
+      // packets and drop them, which for h264 costs a key frame.
+      srt ? "drop-on-latency=false buffer-mode=none" : "drop-on-latency=true",
       srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
           : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
       c.node_address, c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
@@ -212,8 +216,15 @@ core::Status NetworkSource::Impl::buildPipeline() {
       +[](GstPad*, GstPadProbeInfo* info, gpointer user) -> GstPadProbeReturn {
         GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
         core::TimestampNs capture_ns = 0;
-        if (b && GST_BUFFER_PTS_IS_VALID(b) && readNtp64(b, capture_ns))
-          static_cast<Impl*>(user)->rememberStamp(GST_BUFFER_PTS(b), capture_ns);
+        if (!b || !readNtp64(b, capture_ns)) return GST_PAD_PROBE_OK;
+        // The frame's PTS becomes its capture time (node clock), which the decoder carries
+        // through: the jitter buffer's own PTS may repeat across frames (it never lets PTS go
+        // back, and SRT delivers in bursts), and a repeated key would give one frame another's
+        // capture time.
+        b = gst_buffer_make_writable(b);
+        GST_BUFFER_PTS(b) = static_cast<GstClockTime>(std::max<core::TimestampNs>(0, capture_ns));
+        GST_PAD_PROBE_INFO_DATA(info) = b;
+        static_cast<Impl*>(user)->rememberStamp(GST_BUFFER_PTS(b), capture_ns);
         return GST_PAD_PROBE_OK;
       },
       this, nullptr);
