@@ -54,6 +54,7 @@ struct Loopback {
   std::unique_ptr<NetworkSource> source;
   std::unique_ptr<VideoSender> sender;
   std::unique_ptr<UdpImpairmentProxy> proxy;
+  std::unique_ptr<UdpImpairmentProxy> rtcp_proxy;  // over SRT: the headset's RTCP to the node
 
   std::string open(const std::string& codec, int w, int h, double jitter_ms,
                    const Impairment* imp) {
@@ -77,10 +78,18 @@ struct Loopback {
     }
     NetworkConfig head = c;
     if (imp && benchOverSrt()) {
-      auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", c.node_video_port, *imp, 11);
+      // The headset calls the proxy, which relays both ways; a second proxy on the next port
+      // carries the headset's RTCP (key frame requests) to the node, impaired the same.
+      const int port = test::freeLoopbackPort(SOCK_DGRAM, true);
+      auto p =
+          UdpImpairmentProxy::start("127.0.0.1", port, "127.0.0.1", c.node_video_port, *imp, 11);
       if (!p) return p.error().message;
       proxy = std::move(*p);
-      head.node_video_port = proxy->listenPort();
+      auto r = UdpImpairmentProxy::start("127.0.0.1", port + 1, "127.0.0.1", c.node_video_port + 1,
+                                         *imp, 12);
+      if (!r) return r.error().message;
+      rtcp_proxy = std::move(*r);
+      head.node_video_port = port;
     }
     auto src = NetworkSource::open(head, w, h, nullptr);
     if (!src) return src.error().message;
@@ -211,7 +220,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     packets_lost = static_cast<double>(link.source->stats().packets_lost);
     key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
   }
-  state.counters["packets_lost"] = packets_lost;  // RTP packets the headset never got
+  state.counters["packets_lost"] = packets_lost;              // RTP packets the headset never got
   state.counters["key_frame_requests"] = key_frame_requests;  // as the node saw them
   state.counters["longest_freeze_ms"] = longest_ms;
   state.counters["freezes_over_200ms"] = freezes_over_200;
