@@ -4,7 +4,10 @@
 // converted from the node's clock to this process's core::Clock through the shared clock.
 //
 // Only packets from network.node_address (and its ports, check_node_port) are accepted; others
-// are dropped and counted. Nothing listens but the configured video port, the next one (RTCP)
+// are dropped and counted. With transport = "srt" the RTP packets come over an SRT connection
+// this side calls (to node_address:node_video_port from video_port); SRT's complaints (a wrong
+// passphrase, a node gone) are the state's reason and the HUD line's tail, and the caller keeps
+// retrying. Nothing listens but the configured video port, the next one (RTCP)
 // and GStreamer's client socket for the node's clock.
 //
 // States: kConnecting until the node's clock is followed and a first frame decodes; kRunning;
