@@ -40,13 +40,21 @@ double envSeconds(const char* name, double fallback) {
   return v ? std::atof(v) : fallback;
 }
 
-// Node and headset on loopback; with `imp`, an impairment proxy on the RTP path.
+// PERISCOPE_BENCH_TRANSPORT = srt: RTP over SRT (latency PERISCOPE_BENCH_SRT_LATENCY_MS, 120).
+bool benchOverSrt() {
+  const char* v = std::getenv("PERISCOPE_BENCH_TRANSPORT");
+  return v && std::string(v) == "srt";
+}
+
+// Node and headset on loopback; with `imp`, an impairment proxy on the RTP path (over SRT: on
+// the SRT connection, both ways, the headset calling the proxy).
 struct Loopback {
   capture::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
   std::unique_ptr<NodeClockServer> clock;
   std::unique_ptr<NetworkSource> source;
   std::unique_ptr<VideoSender> sender;
   std::unique_ptr<UdpImpairmentProxy> proxy;
+  std::unique_ptr<UdpImpairmentProxy> rtcp_proxy;  // over SRT: the headset's RTCP to the node
 
   std::string open(const std::string& codec, int w, int h, double jitter_ms,
                    const Impairment* imp) {
@@ -60,11 +68,34 @@ struct Loopback {
     c.clock_port = clock->port();
     c.jitter_buffer_ms = jitter_ms;
     c.check_node_port = imp == nullptr;  // a relay sends from its own port
-    auto src = NetworkSource::open(c, w, h, nullptr);
+    // Larger RTP packets (loopback's MTU is 64 kB; a LAN with jumbo frames takes 9000) mean
+    // fewer datagrams per raw frame.
+    c.mtu_bytes = static_cast<int>(envSeconds("PERISCOPE_BENCH_MTU_BYTES", c.mtu_bytes));
+    if (benchOverSrt()) {
+      c.transport = Transport::kSrt;
+      c.srt_passphrase = "bench-network-srt-passphrase";
+      c.srt_latency_ms = static_cast<int>(envSeconds("PERISCOPE_BENCH_SRT_LATENCY_MS", 120));
+    }
+    NetworkConfig head = c;
+    if (imp && benchOverSrt()) {
+      // The headset calls the proxy, which relays both ways; a second proxy on the next port
+      // carries the headset's RTCP (key frame requests) to the node, impaired the same.
+      const int port = test::freeLoopbackPort(SOCK_DGRAM, true);
+      auto p =
+          UdpImpairmentProxy::start("127.0.0.1", port, "127.0.0.1", c.node_video_port, *imp, 11);
+      if (!p) return p.error().message;
+      proxy = std::move(*p);
+      auto r = UdpImpairmentProxy::start("127.0.0.1", port + 1, "127.0.0.1", c.node_video_port + 1,
+                                         *imp, 12);
+      if (!r) return r.error().message;
+      rtcp_proxy = std::move(*r);
+      head.node_video_port = port;
+    }
+    auto src = NetworkSource::open(head, w, h, nullptr);
     if (!src) return src.error().message;
     source = std::move(*src);
     NetworkConfig n = c;
-    if (imp) {
+    if (imp && !benchOverSrt()) {
       auto p = UdpImpairmentProxy::start("127.0.0.1", 0, "127.0.0.1", c.video_port, *imp, 11);
       if (!p) return p.error().message;
       proxy = std::move(*p);
@@ -138,7 +169,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
   state.counters["network_frames"] = static_cast<double>(net_ms.size());
   state.counters["local_frames"] = static_cast<double>(local_ms.size());
   state.counters["packets_lost"] = static_cast<double>(lost);
-  state.SetLabel(codec);
+  state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
@@ -155,6 +186,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   imp.loss_percent = 1;
   double longest_ms = 0;
   int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
+  double packets_lost = 0, key_frame_requests = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
@@ -185,13 +217,17 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
       }
       core::Clock::sleepUntilNs(now + 500 * core::kNsPerUs);
     }
+    packets_lost = static_cast<double>(link.source->stats().packets_lost);
+    key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
   }
+  state.counters["packets_lost"] = packets_lost;              // RTP packets the headset never got
+  state.counters["key_frame_requests"] = key_frame_requests;  // as the node saw them
   state.counters["longest_freeze_ms"] = longest_ms;
   state.counters["freezes_over_200ms"] = freezes_over_200;
   state.counters["frames"] = frames;
   state.counters["codes_checked"] = checked;
   state.counters["codes_mismatched"] = mismatched;
-  state.SetLabel(codec);
+  state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_FreezeUnderImpairment)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 

@@ -16,8 +16,9 @@
 #include <mutex>
 #include <thread>
 
-#include "network/src/gst_support.h"
 #include "network/network_telemetry.h"
+#include "network/src/gst_support.h"
+#include "network/src/srt_transport.h"
 
 namespace periscope::network {
 
@@ -28,7 +29,9 @@ struct NetworkSource::Impl {
   int raw_width_px = 0, raw_height_px = 0;
   core::TelemetryStream* telemetry = nullptr;
   std::string name;
-  detail::UdpPair sockets;
+  detail::UdpPair sockets;  // transport srt: RTCP only (SRT binds video_port itself)
+  int video_port = 0;
+  std::string srt_passphrase;  // transport srt only; never logged
   std::unique_ptr<NodeClockFollower> clock;
   GstPtr<GstElement> pipeline;
   std::thread thread;
@@ -38,6 +41,7 @@ struct NetworkSource::Impl {
   capture::SourceState state = capture::SourceState::kStopped;
   std::string reason;
   ClockEstimate clock_estimate;
+  std::string srt_problem;  // SRT's latest complaint (wrong passphrase, peer gone), "" if none
 
   std::atomic<std::uint64_t> frames{0};
   std::atomic<std::uint64_t> frames_before_clock{0};
@@ -51,9 +55,9 @@ struct NetworkSource::Impl {
   std::atomic<core::TimestampNs> last_arrival_ns{0};  // when it was delivered
 
   // Capture time per RTP frame, read from each packet's NTP-64 extension as it enters the
-  // depayloader and keyed by its PTS (all packets of a frame share it, and the decoded frame
-  // keeps it). The depayloader's own meta is taken from whichever packet pushed the frame out,
-  // which after a lost or late marker packet is the next frame's.
+  // depayloader, which also sets the packet's PTS to it (all packets of a frame share it, and
+  // the decoded frame keeps it). The depayloader's own meta is taken from whichever packet pushed
+  // the frame out, which after a lost or late marker packet is the next frame's.
   struct StampedPts {
     GstClockTime pts = GST_CLOCK_TIME_NONE;
     core::TimestampNs capture_ns = 0;
@@ -126,6 +130,23 @@ bool readNtp64(GstBuffer* b, core::TimestampNs& capture_ns) {
   return found;
 }
 
+// rtpbin makes one source pad per sender SSRC. A node that restarts (or an SRT connection
+// that returns) is a new SSRC: its pad replaces the old one in front of the depayloader, so
+// the picture comes back instead of waiting on a sender that is gone.
+void linkNewSender(GstElement*, GstPad* pad, gpointer depay) {
+  gchar* name = gst_pad_get_name(pad);
+  const bool rtp = g_str_has_prefix(name, "recv_rtp_src_");
+  g_free(name);
+  if (!rtp) return;
+  GstPad* sink = gst_element_get_static_pad(static_cast<GstElement*>(depay), "sink");
+  if (GstPad* old = gst_pad_get_peer(sink)) {
+    gst_pad_unlink(old, sink);
+    gst_object_unref(old);
+  }
+  gst_pad_link(pad, sink);
+  gst_object_unref(sink);
+}
+
 GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
   GstEvent* ev = GST_PAD_PROBE_INFO_EVENT(info);
   if (ev && GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM &&
@@ -139,16 +160,24 @@ GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
 core::Status NetworkSource::Impl::buildPipeline() {
   const NetworkConfig& c = config;
   const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
+  const bool srt = c.transport == Transport::kSrt;
+  const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
   const std::string desc = fmt::format(
-      "rtpbin name=rtpbin latency={} drop-on-latency=true do-lost=true rtp-profile=avpf "
-      "udpsrc name=rtpsrc close-socket=false caps=\"{}\" ! rtpbin.recv_rtp_sink_0 "
+      "rtpbin name=rtpbin latency={} {} do-lost=true rtp-profile=avpf "
+      "{} ! rtpbin.recv_rtp_sink_0 "
       "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
       "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
       "close-socket=false "
-      "rtpbin. ! {} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
+      "{} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
-      latency_ms, detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px), c.node_address,
-      c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
+      latency_ms,
+      // SRT has already reordered, resent and paced the packets (it delivers them on its own
+      // schedule, in bursts after a resend): the jitter buffer must not take a burst for late
+      // packets and drop them, which for h264 costs a key frame.
+      srt ? "drop-on-latency=false buffer-mode=none" : "drop-on-latency=true",
+      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
+          : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
+      c.node_address, c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(desc.c_str(), &err);
   if (!p || err) {
@@ -161,16 +190,24 @@ core::Status NetworkSource::Impl::buildPipeline() {
   const int node_port = c.check_node_port ? c.node_video_port : 0;
   GstElement* rtpsrc = detail::childByName(p, "rtpsrc");
   GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");
-  g_object_set(rtpsrc, "socket", sockets.rtp.get(), nullptr);
+  if (srt) {
+    // The SRT socket is connected to node_address:node_video_port; SRT itself drops anything
+    // else arriving on it, so there is no sender to filter here.
+    detail::configureSrtCaller(rtpsrc, c, video_port, srt_passphrase);
+    detail::quietSrtDebugLog();
+  } else {
+    g_object_set(rtpsrc, "socket", sockets.rtp.get(), nullptr);
+    GstPad* rtp_pad = gst_element_get_static_pad(rtpsrc, "src");
+    detail::filterSender(rtp_pad, c.node_address, node_port, &foreign_dropped);
+    gst_object_unref(rtp_pad);
+  }
   g_object_set(rtcpsrc, "socket", sockets.rtcp.get(), nullptr);
   g_object_set(detail::childByName(p, "rtcpsink"), "socket", sockets.rtcp.get(), nullptr);
-  GstPad* pad = gst_element_get_static_pad(rtpsrc, "src");
-  detail::filterSender(pad, c.node_address, node_port, &foreign_dropped);
-  gst_object_unref(pad);
-  pad = gst_element_get_static_pad(rtcpsrc, "src");
+  GstPad* pad = gst_element_get_static_pad(rtcpsrc, "src");
   detail::filterSender(pad, c.node_address, node_port > 0 ? node_port + 1 : 0, &foreign_dropped);
   gst_object_unref(pad);
   GstElement* depay = detail::childByName(p, "depay");
+  g_signal_connect(detail::childByName(p, "rtpbin"), "pad-added", G_CALLBACK(linkNewSender), depay);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, countLost, &packets_lost, nullptr);
@@ -179,8 +216,15 @@ core::Status NetworkSource::Impl::buildPipeline() {
       +[](GstPad*, GstPadProbeInfo* info, gpointer user) -> GstPadProbeReturn {
         GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
         core::TimestampNs capture_ns = 0;
-        if (b && GST_BUFFER_PTS_IS_VALID(b) && readNtp64(b, capture_ns))
-          static_cast<Impl*>(user)->rememberStamp(GST_BUFFER_PTS(b), capture_ns);
+        if (!b || !readNtp64(b, capture_ns)) return GST_PAD_PROBE_OK;
+        // The frame's PTS becomes its capture time (node clock), which the decoder carries
+        // through: the jitter buffer's own PTS may repeat across frames (it never lets PTS go
+        // back, and SRT delivers in bursts), and a repeated key would give one frame another's
+        // capture time.
+        b = gst_buffer_make_writable(b);
+        GST_BUFFER_PTS(b) = static_cast<GstClockTime>(std::max<core::TimestampNs>(0, capture_ns));
+        GST_PAD_PROBE_INFO_DATA(info) = b;
+        static_cast<Impl*>(user)->rememberStamp(GST_BUFFER_PTS(b), capture_ns);
         return GST_PAD_PROBE_OK;
       },
       this, nullptr);
@@ -201,6 +245,13 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
                                          "avdec_h264"});
       !st)
     return st.error();
+  std::string srt_passphrase;
+  if (config.transport == Transport::kSrt) {
+    if (auto st = detail::ensureGstreamer({"srtsrc"}); !st) return st.error();
+    auto passphrase = detail::srtPassphrase(config);
+    if (!passphrase) return passphrase.error();
+    srt_passphrase = std::move(*passphrase);
+  }
   if (!detail::isNumericAddress(config.node_address))
     return core::Error{"network.node_address = '" + config.node_address +
                        "': not a numeric IP address"};
@@ -211,15 +262,19 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
   m.raw_width_px = raw_width_px;
   m.raw_height_px = raw_height_px;
   m.telemetry = telemetry;
-  auto pair = detail::bindUdpPair(config.headset_address, config.video_port,
-                                  "network.headset_address/video_port");
+  auto pair = detail::bindRtpAndRtcp(config.headset_address, config.video_port,
+                                     config.transport == Transport::kSrt,
+                                     "network.headset_address/video_port");
   if (!pair) return pair.error();
-  m.sockets = std::move(*pair);
+  m.video_port = pair->rtp_port;
+  m.sockets = std::move(pair->sockets);
+  m.srt_passphrase = std::move(srt_passphrase);
   auto clock = NodeClockFollower::start(config.node_address, config.clock_port);
   if (!clock) return clock.error();
   m.clock = std::move(*clock);
-  m.name = fmt::format("network ({} from {})", core::enumName(kVideoCodecNames, config.video_codec),
-                       config.node_address);
+  m.name =
+      fmt::format("network ({}{} from {})", core::enumName(kVideoCodecNames, config.video_codec),
+                  config.transport == Transport::kSrt ? " over SRT" : "", config.node_address);
   return s;
 }
 
@@ -232,7 +287,7 @@ const std::string& NetworkSource::name() const {
 }
 
 int NetworkSource::videoPort() const {
-  return detail::localPort(impl_->sockets.rtp.get());
+  return impl_->video_port;
 }
 
 capture::SourceStatus NetworkSource::status() const {
@@ -270,9 +325,16 @@ std::string NetworkSource::hudLine() const {
           ? fmt::format("clock offset {:+.3f} ms +- {:.3f} ms", core::nsToMs(s.clock.offset_ns),
                         core::nsToMs(s.clock.uncertainty_ns))
           : std::string("clock not yet followed");
-  return fmt::format("{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls",
-                     core::enumName(kVideoCodecNames, impl_->config.video_codec), clock,
-                     s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls);
+  std::string srt_problem;
+  {
+    std::lock_guard lock(impl_->mutex);
+    srt_problem = impl_->srt_problem;
+  }
+  return fmt::format("{}{}, {}, {} frames, {} lost, {} foreign dropped, {} stalls{}",
+                     core::enumName(kVideoCodecNames, impl_->config.video_codec),
+                     impl_->config.transport == Transport::kSrt ? " over SRT" : "", clock,
+                     s.frames_received, s.packets_lost, s.foreign_dropped, s.stalls,
+                     srt_problem.empty() ? "" : "; " + srt_problem);
 }
 
 void NetworkSource::start(capture::FrameMailbox& out) {
@@ -308,6 +370,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
   core::TimestampNs next_report_ns = 0;
   bool stalled = false;
   bool running = false;
+  bool srt_refused = false;  // SRT said why there is no stream (shown until a frame comes)
   core::TimestampNs next_key_request_ns = core::Clock::nowNs() + 250 * core::kNsPerMs;
   while (!stop.load()) {
     GstSample* sample = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 20 * GST_MSECOND);
@@ -349,9 +412,14 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
           frames.fetch_add(1, std::memory_order_relaxed);
           last_frame_ns.store(capture_ns, std::memory_order_relaxed);
           last_arrival_ns.store(now, std::memory_order_relaxed);
-          if (stalled || !running) {
+          if (stalled || !running || srt_refused) {
             stalled = false;
             running = true;
+            srt_refused = false;
+            {
+              std::lock_guard lock(mutex);
+              srt_problem.clear();
+            }
             setState(capture::SourceState::kRunning, {});
           }
         }
@@ -372,6 +440,22 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
       stalls.fetch_add(1, std::memory_order_relaxed);
       setState(capture::SourceState::kNoSignal,
                fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
+    }
+    if (config.transport == Transport::kSrt) {
+      // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes:
+      // say why on the HUD and in the log, once per distinct complaint; the last frame stays up.
+      if (std::string why = detail::takeSrtWarning(pipeline.get()); !why.empty()) {
+        bool changed = false;
+        {
+          std::lock_guard lock(mutex);
+          changed = why != srt_problem;
+          srt_problem = why;
+        }
+        if (changed) spdlog::error("network source: {}", why);
+        srt_refused = true;
+        setState(capture::SourceState::kNoSignal,
+                 last == 0 ? why : fmt::format("stream stalled: {}", why));
+      }
     }
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the pipeline on the same sockets.

@@ -7,6 +7,9 @@
 //   node_address:node_video_port    RTP video out       (node sends from it, never listens)
 //   node_address:node_video_port+1  RTCP video in/out   (node listens: receiver reports, PLI)
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
+// With transport = "srt" the RTP video rides one SRT connection between the same two RTP ports
+// instead: the node listens on node_video_port (accepting only headset_address), the headset
+// calls it from video_port. RTCP and the clock stay as above.
 #pragma once
 
 #include <string>
@@ -25,6 +28,11 @@ enum class H264Encoder { kAuto, kX264 };
 inline constexpr core::EnumNames<H264Encoder, 2> kH264EncoderNames{
     {{"auto", H264Encoder::kAuto}, {"x264", H264Encoder::kX264}}};
 
+// rtp: RTP over UDP; srt: RTP over SRT (retransmission within srt_latency_ms, AES encryption).
+enum class Transport { kRtp, kSrt };
+inline constexpr core::EnumNames<Transport, 2> kTransportNames{
+    {{"rtp", Transport::kRtp}, {"srt", Transport::kSrt}}};
+
 struct NetworkConfig {
   std::string headset_address = "127.0.0.1";
   int video_port = 5600;
@@ -35,6 +43,11 @@ struct NetworkConfig {
   // accepts any port of node_address (a NAT or a relay in between rewrites ports).
   bool check_node_port = true;
   VideoCodec video_codec = VideoCodec::kH264;
+  Transport transport = Transport::kRtp;
+  int srt_latency_ms = 120;  // how long SRT may spend retransmitting (~4 round trips)
+  // AES key passphrase (10-79 characters); the environment variable kSrtPassphraseEnv, when set,
+  // takes its place. Never printed: the config binder shows it as "".
+  std::string srt_passphrase;
   int jpeg_quality = 85;
   int h264_bitrate_kbps = 6000;
   int h264_key_interval_frames = 120;  // longest gap between key frames without a request
@@ -47,10 +60,13 @@ struct NetworkConfig {
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 };
 
+inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
+
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
 // Cross-field rules of [network], checked before anything starts: both addresses are numeric
-// IPv4 or IPv6 literals (the media filter compares them as such), and no two of the ports bound
-// on one address (RTP, RTCP = RTP + 1, the clock) are the same.
+// IPv4 or IPv6 literals (the media filter compares them as such), no two of the ports bound
+// on one address (RTP, RTCP = RTP + 1, the clock) are the same, and with transport = "srt" a
+// passphrase of 10-79 characters is set (the error never shows it).
 void validate(const NetworkConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::network
