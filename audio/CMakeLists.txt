@@ -14,11 +14,15 @@ add_library(periscope_audio STATIC
   src/drift_controller.cpp
   src/failure_reports.cpp
   src/latency_search.cpp
+  src/stream_input.cpp
   src/supervisor.cpp
   src/wav_process.cpp
   portaudio/pa_common.cpp
   portaudio/devices.cpp
   portaudio/pa_passthrough.cpp
+  portaudio/pa_stream.cpp
+  portaudio/pa_stream_passthrough.cpp
+  portaudio/pa_capture.cpp
   portaudio/round_trip.cpp
 )
 if(PERISCOPE_WITH_JACK)

@@ -3,6 +3,8 @@
 pkg_check_modules(GSTREAMER REQUIRED IMPORTED_TARGET
   gstreamer-1.0 gstreamer-app-1.0 gstreamer-video-1.0 gstreamer-rtp-1.0 gstreamer-net-1.0
   gio-2.0)
+# The network audio source is an audio::StreamInput (audio/stream_input.h), as the network
+# camera is a capture::StereoSource.
 
 add_library(periscope_network STATIC
   src/network_config.cpp
@@ -10,12 +12,15 @@ add_library(periscope_network STATIC
   src/shared_clock.cpp
   src/video_sender.cpp
   src/network_source.cpp
+  src/audio_sender.cpp
+  src/network_audio_source.cpp
+  src/microphone_streamer.cpp
   src/udp_impairment_proxy.cpp
 )
 add_library(periscope::network ALIAS periscope_network)
 target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 periscope_internal_headers(network periscope_network)
 target_link_libraries(periscope_network
-  PUBLIC periscope::core periscope::capture
+  PUBLIC periscope::core periscope::capture periscope::audio
   PRIVATE PkgConfig::GSTREAMER spdlog::spdlog Threads::Threads)
 periscope_warnings(periscope_network)

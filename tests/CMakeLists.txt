@@ -250,6 +250,12 @@ endif()
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
   periscope::network_internals periscope::capture_internals
   LABELS integration)
+# Network audio: robot-node microphone to headset ears on a private JACK dummy server.
+if(PERISCOPE_WITH_JACK)
+  periscope_test(test_network_audio SOURCES test_network_audio.cpp
+    LIBS periscope::network periscope::network_internals periscope::audio PkgConfig::JACK
+    LABELS integration)
+endif()
 periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
   LABELS integration PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")

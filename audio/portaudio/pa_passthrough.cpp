@@ -7,85 +7,21 @@
 #include <optional>
 #include <thread>
 
-#include "audio/src/latency_search.h"
 #include "audio/passthrough.h"
 #include "audio/portaudio/pa_common.h"
+#include "audio/portaudio/pa_stream.h"
+#include "audio/src/latency_search.h"
 
 namespace periscope::audio {
 
 namespace {
 
-constexpr std::size_t kMaxBlockFrames = 4096;  // callbacks larger than this are chunked
-
-// Counters every callback updates (relaxed atomics; read by status()).
-struct CallbackCounters {
-  std::atomic<std::uint64_t> callbacks{0};
-  std::atomic<core::TimestampNs> last_ns{0};
-  std::atomic<std::uint64_t> frames{0};
-  std::atomic<std::uint64_t> input_frames{0};
-  std::atomic<std::uint64_t> underruns{0};
-  std::atomic<std::uint64_t> overruns{0};
-
-  void note(unsigned long n, PaStreamCallbackFlags flags) {
-    if (flags & (paOutputUnderflow | paInputUnderflow))
-      underruns.fetch_add(1, std::memory_order_relaxed);
-    if (flags & (paInputOverflow | paOutputOverflow))
-      overruns.fetch_add(1, std::memory_order_relaxed);
-    frames.store(n, std::memory_order_relaxed);
-    last_ns.store(core::Clock::nowNs(), std::memory_order_relaxed);
-    callbacks.fetch_add(1, std::memory_order_relaxed);
-  }
-};
-
-struct StreamCloser {
-  void operator()(PaStream* s) const {
-    Pa_AbortStream(s);
-    Pa_CloseStream(s);
-  }
-};
-using StreamPtr = std::unique_ptr<PaStream, StreamCloser>;
-
-// suggested_ms > 0: that latency; else the device's default low latency.
-core::Result<PaStreamParameters> streamParameters(PaDeviceIndex d, bool input,
-                                                  double suggested_ms) {
-  const PaDeviceInfo* info = Pa_GetDeviceInfo(d);
-  PaStreamParameters p{};
-  p.device = d;
-  p.channelCount = kChannels;
-  p.sampleFormat = paFloat32;
-  p.suggestedLatency = suggested_ms > 0
-                           ? suggested_ms / 1e3
-                           : (input ? info->defaultLowInputLatency : info->defaultLowOutputLatency);
-  p.hostApiSpecificStreamInfo = nullptr;
-  return p;
-}
-
-core::Result<StreamPtr> openStream(const AudioConfig& c, const PaStreamParameters* in,
-                                   const PaStreamParameters* out, PaStreamCallback* cb,
-                                   void* user) {
-  const PaError supported = Pa_IsFormatSupported(in, out, c.sample_rate_hz);
-  if (supported != paFormatIsSupported) {
-    const PaDeviceIndex d = in ? in->device : out->device;
-    return core::Error{"audio.sample_rate_hz = " + std::to_string(c.sample_rate_hz) +
-                       ": stereo float32 is not supported by " + pa::describeDevice(d) + ": " +
-                       pa::paError(supported)};
-  }
-  PaStream* s = nullptr;
-  const unsigned long fpb = c.frames_per_buffer > 0
-                                ? static_cast<unsigned long>(c.frames_per_buffer)
-                                : paFramesPerBufferUnspecified;
-  const PaError e = Pa_OpenStream(&s, in, out, c.sample_rate_hz, fpb, paNoFlag, cb, user);
-  if (e != paNoError)
-    return core::Error{"cannot open audio stream on " +
-                       pa::describeDevice(in ? in->device : out->device) + ": " + pa::paError(e)};
-  return StreamPtr(s);
-}
-
-core::Status startStream(PaStream* s, const std::string& what) {
-  const PaError e = Pa_StartStream(s);
-  if (e != paNoError) return core::Error{"cannot start " + what + ": " + pa::paError(e)};
-  return {};
-}
+using pa::CallbackCounters;
+using pa::kMaxBlockFrames;
+using pa::openStream;
+using pa::startStream;
+using pa::streamParameters;
+using pa::StreamPtr;
 
 // What the probe needs beyond the public interface.
 class PaPassthrough : public Passthrough {
@@ -106,9 +42,9 @@ class DuplexPassthrough final : public PaPassthrough {
         description_(std::move(desc)) {}
 
   core::Status open(const AudioConfig& c, PaDeviceIndex d, double suggested_ms) {
-    auto in = streamParameters(d, true, suggested_ms);
-    auto out = streamParameters(d, false, suggested_ms);
-    auto s = openStream(c, &*in, &*out, &DuplexPassthrough::callback, this);
+    const auto in = streamParameters(d, true, suggested_ms);
+    const auto out = streamParameters(d, false, suggested_ms);
+    auto s = openStream(c, &in, &out, &DuplexPassthrough::callback, this);
     if (!s) return s.error();
     stream_ = std::move(*s);
     return startStream(stream_.get(), "duplex stream on " + pa::describeDevice(d));
@@ -167,11 +103,11 @@ class SplitPassthrough final : public PaPassthrough {
 
   core::Status open(const AudioConfig& c, PaDeviceIndex in_dev, PaDeviceIndex out_dev,
                     double suggested_ms) {
-    auto in = streamParameters(in_dev, true, suggested_ms);
-    auto out = streamParameters(out_dev, false, suggested_ms);
-    auto si = openStream(c, &*in, nullptr, &SplitPassthrough::inputCallback, this);
+    const auto in = streamParameters(in_dev, true, suggested_ms);
+    const auto out = streamParameters(out_dev, false, suggested_ms);
+    auto si = openStream(c, &in, nullptr, &SplitPassthrough::inputCallback, this);
     if (!si) return si.error();
-    auto so = openStream(c, nullptr, &*out, &SplitPassthrough::outputCallback, this);
+    auto so = openStream(c, nullptr, &out, &SplitPassthrough::outputCallback, this);
     if (!so) return so.error();
     input_ = std::move(*si);
     output_ = std::move(*so);
@@ -331,6 +267,130 @@ std::string formatMs(double ms) {
   return buf;
 }
 
+// One attempt at one suggested latency: a fresh, running passthrough on the resolved devices.
+struct PassthroughOpener {
+  const AudioConfig& c;
+  PaDeviceIndex in = paNoDevice, out = paNoDevice;
+  bool split = false;
+
+  core::Result<std::unique_ptr<PaPassthrough>> operator()(double suggested_ms) const {
+    auto s = pa::Session::open(c.jack_client_name);  // nested: PortAudio counts them
+    if (!s) return s.error();
+    if (!split) {
+      auto p = std::make_unique<DuplexPassthrough>(std::move(*s), c,
+                                                   "duplex stream on " + pa::describeDevice(in));
+      if (auto st = p->open(c, in, suggested_ms); !st) return st.error();
+      return std::unique_ptr<PaPassthrough>(std::move(p));
+    }
+    auto bridge = ClockBridge::create(c.bridgeSettings(c.sample_rate_hz, c.sample_rate_hz));
+    if (!bridge) return bridge.error();
+    auto p = std::make_unique<SplitPassthrough>(
+        std::move(*s), c, std::move(*bridge),
+        "split streams " + pa::describeDevice(in) + " -> " + pa::describeDevice(out));
+    if (auto st = p->open(c, in, out, suggested_ms); !st) return st.error();
+    return std::unique_ptr<PaPassthrough>(std::move(p));
+  }
+};
+
+bool isJack(PaDeviceIndex d) {
+  return Pa_GetHostApiInfo(Pa_GetDeviceInfo(d)->hostApi)->type == paJACK;
+}
+
+// Host APIs that size their buffers from the suggested latency: re-open per candidate, keep the
+// lowest that runs clean. Returns the running passthrough at the chosen latency.
+core::Result<std::unique_ptr<PaPassthrough>> probeDeviceLatency(const PassthroughOpener& openAt,
+                                                                core::TimestampNs probe_start,
+                                                                LatencyChoice& choice,
+                                                                std::string& summary) {
+  const AudioConfig& c = openAt.c;
+  const PaDeviceInfo* oi = Pa_GetDeviceInfo(openAt.out);
+  const PaDeviceInfo* ii = Pa_GetDeviceInfo(openAt.in);
+  const double low_ms = 1e3 * std::max(oi->defaultLowOutputLatency, ii->defaultLowInputLatency);
+  const double high_ms =
+      std::max(1e3 * std::max(oi->defaultHighOutputLatency, ii->defaultHighInputLatency), low_ms);
+  const std::vector<double> ladder = deviceLadderMs(low_ms, high_ms);
+  std::unique_ptr<PaPassthrough> p;
+  std::optional<core::Error> open_error;
+  const LatencySearchResult r =
+      searchLowestClean(ladder, trialsLeft(c, probe_start), [&](double ms) {
+        if (open_error) return LatencyTrial{};
+        p.reset();
+        auto q = openAt(ms);
+        if (!q) {
+          open_error = q.error();
+          return LatencyTrial{};
+        }
+        p = std::move(*q);
+        warmUp(*p);
+        return measureWindow(*p, c.probe_window_ms);
+      });
+  if (open_error) return *open_error;
+  if (r.chosen + 1 != r.tried) {  // nothing clean: the highest, which was not tried
+    p.reset();
+    auto q = openAt(ladder[r.chosen]);
+    if (!q) return q.error();
+    p = std::move(*q);
+    warmUp(*p);
+  }
+  choice.device_latency_ms = ladder[r.chosen];
+  choice.clean = r.clean;
+  summary = "device " + r.summary;
+  return p;
+}
+
+// The configured latency (or, on JACK, the server's period: nothing to probe).
+core::Result<std::unique_ptr<PaPassthrough>> openAtConfiguredLatency(
+    const PassthroughOpener& openAt, bool jack, LatencyChoice& choice, std::string& summary) {
+  const AudioConfig& c = openAt.c;
+  auto q = openAt(c.target_latency_ms);
+  if (!q) return q.error();
+  std::unique_ptr<PaPassthrough> p = std::move(*q);
+  warmUp(*p);
+  const PassthroughStatus st = p->status();
+  if (jack) {
+    choice.device_latency_ms = 1e3 * static_cast<double>(st.frames_per_callback) / c.sample_rate_hz;
+    summary = "JACK period " + std::to_string(st.frames_per_callback) + " frames (the server's)";
+  } else {
+    const PaDeviceInfo* oi = Pa_GetDeviceInfo(openAt.out);
+    choice.device_latency_ms =
+        c.target_latency_ms > 0 ? c.target_latency_ms : 1e3 * oi->defaultLowOutputLatency;
+    summary = "device " + formatMs(choice.device_latency_ms) + " (configured)";
+  }
+  return p;
+}
+
+// Split streams: the bridge target, probed on the running streams (auto) or the configured one
+// stepped up to its floor. Returns what was chosen, for the summary.
+std::string chooseBridgeTarget(const AudioConfig& c, PaPassthrough& p,
+                               core::TimestampNs probe_start, LatencyChoice& choice) {
+  const PassthroughStatus st = p.status();
+  // The floor, one input block plus one output block: when the two callbacks are not in step,
+  // a pull needs a whole output block while up to a whole input block is still being captured.
+  const double floor_frames =
+      static_cast<double>(st.input_frames_per_callback + st.frames_per_callback);
+  const double floor_ms = 1e3 * floor_frames / c.sample_rate_hz;
+  if (choice.bridge_auto) {
+    const std::vector<double> ladder =
+        bridgeLadderMs(floor_frames, c.sample_rate_hz, kAutoBridgeMaxMs);
+    const LatencySearchResult r = searchLowestClean(
+        ladder, trialsLeft(c, probe_start),
+        [&](double ms) { return bridgeTrial(p, ms, c.sample_rate_hz, c.probe_window_ms); });
+    p.bridge()->setTargetFillFrames(
+        static_cast<std::size_t>(std::lround(ladder[r.chosen] * 1e-3 * c.sample_rate_hz)));
+    choice.clean = choice.clean && r.clean;
+    return "bridge " + r.summary;
+  }
+  if (c.bridge_target_ms < floor_ms) {
+    p.bridge()->setTargetFillFrames(static_cast<std::size_t>(std::ceil(floor_frames)));
+    choice.stepped_up = true;
+    return "bridge audio.bridge_target_ms = " + formatMs(c.bridge_target_ms) +
+           " is below one input plus one output block (" +
+           std::to_string(st.input_frames_per_callback) + " + " +
+           std::to_string(st.frames_per_callback) + " frames); stepped up to " + formatMs(floor_ms);
+  }
+  return "bridge " + formatMs(c.bridge_target_ms) + " (configured)";
+}
+
 }  // namespace
 
 core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c) {
@@ -352,117 +412,19 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& c)
         "audio.input_device is " +
         pa::describeDevice(*in) + " and audio.output_device is " + pa::describeDevice(*out)};
 
-  // One attempt at one suggested latency: a fresh, running passthrough.
-  auto openAt = [&](double suggested_ms) -> core::Result<std::unique_ptr<PaPassthrough>> {
-    auto s = pa::Session::open(c.jack_client_name);  // nested: PortAudio counts them
-    if (!s) return s.error();
-    if (!split) {
-      auto p = std::make_unique<DuplexPassthrough>(std::move(*s), c,
-                                                   "duplex stream on " + pa::describeDevice(*in));
-      if (auto st = p->open(c, *in, suggested_ms); !st) return st.error();
-      return std::unique_ptr<PaPassthrough>(std::move(p));
-    }
-    auto bridge = ClockBridge::create(c.bridgeSettings(c.sample_rate_hz, c.sample_rate_hz));
-    if (!bridge) return bridge.error();
-    auto p = std::make_unique<SplitPassthrough>(
-        std::move(*s), c, std::move(*bridge),
-        "split streams " + pa::describeDevice(*in) + " -> " + pa::describeDevice(*out));
-    if (auto st = p->open(c, *in, *out, suggested_ms); !st) return st.error();
-    return std::unique_ptr<PaPassthrough>(std::move(p));
-  };
-
+  const PassthroughOpener openAt{c, *in, *out, split};
   const core::TimestampNs probe_start = core::Clock::nowNs();
-  const auto isJack = [](PaDeviceIndex d) {
-    return Pa_GetHostApiInfo(Pa_GetDeviceInfo(d)->hostApi)->type == paJACK;
-  };
   const bool jack = isJack(*in) || isJack(*out);
   LatencyChoice choice;
   choice.device_auto = c.target_latency_ms <= 0;
   choice.bridge_auto = split && c.bridge_target_ms <= 0;
-  std::unique_ptr<PaPassthrough> p;
   std::string device_summary, bridge_summary;
-
-  if (choice.device_auto && !jack) {
-    // Host APIs that size their buffers from the suggested latency: re-open per candidate.
-    const PaDeviceInfo* oi = Pa_GetDeviceInfo(*out);
-    const PaDeviceInfo* ii = Pa_GetDeviceInfo(*in);
-    const double low_ms = 1e3 * std::max(oi->defaultLowOutputLatency, ii->defaultLowInputLatency);
-    const double high_ms =
-        std::max(1e3 * std::max(oi->defaultHighOutputLatency, ii->defaultHighInputLatency), low_ms);
-    const std::vector<double> ladder = deviceLadderMs(low_ms, high_ms);
-    std::optional<core::Error> open_error;
-    const std::size_t max_trials = trialsLeft(c, probe_start);
-    const LatencySearchResult r = searchLowestClean(ladder, max_trials, [&](double ms) {
-      if (open_error) return LatencyTrial{};
-      p.reset();
-      auto q = openAt(ms);
-      if (!q) {
-        open_error = q.error();
-        return LatencyTrial{};
-      }
-      p = std::move(*q);
-      warmUp(*p);
-      return measureWindow(*p, c.probe_window_ms);
-    });
-    if (open_error) return *open_error;
-    if (r.chosen + 1 != r.tried) {  // nothing clean: the highest, which was not tried
-      p.reset();
-      auto q = openAt(ladder[r.chosen]);
-      if (!q) return q.error();
-      p = std::move(*q);
-      warmUp(*p);
-    }
-    choice.device_latency_ms = ladder[r.chosen];
-    choice.clean = r.clean;
-    device_summary = "device " + r.summary;
-  } else {
-    auto q = openAt(c.target_latency_ms);
-    if (!q) return q.error();
-    p = std::move(*q);
-    warmUp(*p);
-    const PassthroughStatus st = p->status();
-    if (jack) {
-      choice.device_latency_ms =
-          1e3 * static_cast<double>(st.frames_per_callback) / c.sample_rate_hz;
-      device_summary =
-          "JACK period " + std::to_string(st.frames_per_callback) + " frames (the server's)";
-    } else {
-      const PaDeviceInfo* oi = Pa_GetDeviceInfo(*out);
-      choice.device_latency_ms =
-          c.target_latency_ms > 0 ? c.target_latency_ms : 1e3 * oi->defaultLowOutputLatency;
-      device_summary = "device " + formatMs(choice.device_latency_ms) + " (configured)";
-    }
-  }
-
-  if (split) {
-    const PassthroughStatus st = p->status();
-    // The floor, one input block plus one output block: when the two callbacks are not in step,
-    // a pull needs a whole output block while up to a whole input block is still being captured.
-    const double floor_frames =
-        static_cast<double>(st.input_frames_per_callback + st.frames_per_callback);
-    const double floor_ms = 1e3 * floor_frames / c.sample_rate_hz;
-    if (choice.bridge_auto) {
-      const std::vector<double> ladder =
-          bridgeLadderMs(floor_frames, c.sample_rate_hz, kAutoBridgeMaxMs);
-      const LatencySearchResult r = searchLowestClean(
-          ladder, trialsLeft(c, probe_start),
-          [&](double ms) { return bridgeTrial(*p, ms, c.sample_rate_hz, c.probe_window_ms); });
-      p->bridge()->setTargetFillFrames(
-          static_cast<std::size_t>(std::lround(ladder[r.chosen] * 1e-3 * c.sample_rate_hz)));
-      choice.clean = choice.clean && r.clean;
-      bridge_summary = "bridge " + r.summary;
-    } else if (c.bridge_target_ms < floor_ms) {
-      p->bridge()->setTargetFillFrames(static_cast<std::size_t>(std::ceil(floor_frames)));
-      choice.stepped_up = true;
-      bridge_summary = "bridge audio.bridge_target_ms = " + formatMs(c.bridge_target_ms) +
-                       " is below one input plus one output block (" +
-                       std::to_string(st.input_frames_per_callback) + " + " +
-                       std::to_string(st.frames_per_callback) + " frames); stepped up to " +
-                       formatMs(floor_ms);
-    } else {
-      bridge_summary = "bridge " + formatMs(c.bridge_target_ms) + " (configured)";
-    }
-  }
+  auto opened = choice.device_auto && !jack
+                    ? probeDeviceLatency(openAt, probe_start, choice, device_summary)
+                    : openAtConfiguredLatency(openAt, jack, choice, device_summary);
+  if (!opened) return opened.error();
+  std::unique_ptr<PaPassthrough> p = std::move(*opened);
+  if (split) bridge_summary = chooseBridgeTarget(c, *p, probe_start, choice);
   choice.probe_ms = static_cast<double>(msSince(probe_start));
   choice.summary = device_summary + (bridge_summary.empty() ? "" : "; " + bridge_summary);
   if (!choice.clean) choice.summary += "; nothing ran clean, using the highest";

@@ -47,6 +47,9 @@ ClockBridgeSettings AudioConfig::bridgeSettings(double input_rate_hz, double out
 
 void bindAudioConfig(core::ConfigBinder& b, AudioConfig& c) {
   b.value("enabled", c.enabled, "Pass the robot's stereo microphone through to the headset");
+  b.choice("input", c.input, {"device", "network"},
+           "device: audio.input_device on this PC; network: the robot node's stream "
+           "(`periscope robot-node`, network.audio_codec) into the same drift-locked bridge");
   b.choice("host_api", c.host_api, {"default", "alsa", "jack"},
            "PortAudio host API (`periscope audio --list` shows the devices of each)");
   b.value("input_device", c.input_device,

@@ -133,8 +133,13 @@ void ClockBridge::pull(float* out, std::size_t frames, core::TimestampNs now_ns)
       return;
     }
   }
-  const double correction = controller_.update(error, dt_s);
-  fill_frames_.store(target + controller_.filteredErrorFrames(), std::memory_order_relaxed);
+  const double steering =
+      std::copysign(std::max(0.0, std::fabs(error) - s_.error_deadband_frames), error);
+  const double correction = controller_.update(steering, dt_s);
+  // The loop's filtered view; with a dead band that filters the steering, not the fill.
+  fill_frames_.store(
+      s_.error_deadband_frames > 0 ? fill : target + controller_.filteredErrorFrames(),
+      std::memory_order_relaxed);
   locked_.store(controller_.locked(), std::memory_order_relaxed);
   const double ratio = 1.0 + correction;  // input consumed per output, relative to nominal
   ratio_.store(ratio, std::memory_order_relaxed);

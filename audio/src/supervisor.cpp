@@ -15,6 +15,7 @@ namespace periscope::audio {
 
 struct AudioSupervisor::Impl {
   AudioConfig config;
+  StreamInputFactory input_factory;  // empty: audio.input_device
   std::atomic<core::TelemetryStream*> telemetry{nullptr};
   int stall_timeout_ms;
   std::atomic<double> measured_latency_ms{-1.0};
@@ -66,9 +67,22 @@ struct AudioSupervisor::Impl {
     const double measured = measured_latency_ms.load(std::memory_order_relaxed);
     r.configured_buffering_ms = st.buffering_latency_ms;
     if (measured >= 0) r.measured_latency_ms = measured;
+    if (st.stream) {
+      r.stream_playing = st.stream->state == StreamInputState::kPlaying;
+      r.stream_stalled = st.stream->state == StreamInputState::kStalled;
+      r.stream_lost_count = st.stream->packets_lost;
+      if (st.stream->network_delay_ms >= 0) r.stream_delay_ms = st.stream->network_delay_ms;
+    }
     r.peak_left_db = st.meters.peak_left_db;
     r.peak_right_db = st.meters.peak_right_db;
     out->pushRecord(r);
+  }
+
+  core::Result<std::unique_ptr<Passthrough>> open() {
+    if (!input_factory) return openPassthrough(config);
+    auto input = input_factory();
+    if (!input) return input.error();
+    return openStreamPassthrough(config, std::move(*input));
   }
 
   void runAndMarkFinished() {
@@ -85,7 +99,7 @@ struct AudioSupervisor::Impl {
         if (stop) return;
         ++state.open_attempts;
       }
-      auto opened = openPassthrough(config);
+      auto opened = open();
       if (!opened) {
         fail(opened.error().message);
         if (!waitMs(config.retry_period_ms)) return;
@@ -151,6 +165,17 @@ AudioSupervisor::~AudioSupervisor() {
     impl_->telemetry = nullptr;  // the stream may be gone when the thread next looks
     impl_->thread.detach();
   }
+}
+
+AudioSupervisor::AudioSupervisor(const AudioConfig& config, StreamInputFactory input_factory,
+                                 core::TelemetryStream* telemetry, int stall_timeout_ms)
+    : impl_(std::make_shared<Impl>()) {
+  impl_->config = config;
+  impl_->input_factory = std::move(input_factory);
+  impl_->report_clock = ReportClock(&core::Clock::nowNs);
+  impl_->telemetry = telemetry;
+  impl_->stall_timeout_ms = stall_timeout_ms;
+  impl_->thread = std::thread([impl = impl_] { impl->runAndMarkFinished(); });
 }
 
 SupervisorState AudioSupervisor::state() const {

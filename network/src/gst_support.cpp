@@ -119,6 +119,16 @@ std::string rtpCaps(const std::string& codec, int width_px, int height_px) {
   return caps + ",extmap-1=(string)urn:ietf:params:rtp-hdrext:ntp-64";
 }
 
+std::string rtpAudioCaps(const std::string& codec, int rate_hz) {
+  std::string caps = "application/x-rtp,media=audio,payload=96,";
+  if (codec == "opus")
+    caps += "clock-rate=48000,encoding-name=OPUS,encoding-params=(string)2,sprop-stereo=(string)1";
+  else
+    caps += "clock-rate=" + std::to_string(rate_hz) +
+            ",encoding-name=L16,encoding-params=(string)2,channels=2";
+  return caps + ",extmap-1=(string)urn:ietf:params:rtp-hdrext:ntp-64";
+}
+
 core::Status addNtp64Extension(GstElement* element) {
   GstRTPHeaderExtension* ext =
       gst_rtp_header_extension_create_from_uri("urn:ietf:params:rtp-hdrext:ntp-64");

@@ -46,6 +46,9 @@ core::Result<UdpPair> bindUdpPair(const std::string& address, int port, const ch
 // The pipeline description's payloader/depayloader caps for `codec` (raw | jpeg | h264).
 std::string rtpCaps(const std::string& codec, int width_px, int height_px);
 
+// The same for audio: codec opus (48 kHz) or l16 (at rate_hz), stereo.
+std::string rtpAudioCaps(const std::string& codec, int rate_hz);
+
 // The RFC 6051 64-bit NTP header extension, id 1, on every packet (a depayloader reads the
 // extension of the packet that completes a frame, so each packet carries it).
 core::Status addNtp64Extension(GstElement* payloader_or_depayloader);

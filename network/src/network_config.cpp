@@ -40,6 +40,22 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
   b.value("stall_ms", c.stall_ms, {20, 10000},
           "Headset: no frame for this long shows \"stream stalled\" (the last frame stays up)");
+  b.choice("audio_codec", c.audio_codec, {"off", "opus", "l16"},
+           "Robot node's microphone ([audio] input) to the headset: opus (lost packets concealed), "
+           "l16 (uncompressed 16-bit PCM, lost packets silent), or off");
+  b.value("audio_port", c.audio_port, {0, 65534},
+          "Headset UDP port for RTP audio (RTCP on the next port); 0 = any free port");
+  b.value("node_audio_port", c.node_audio_port, {0, 65534},
+          "Node UDP port RTP audio is sent from (RTCP from and to the next port)");
+  b.value("audio_packet_ms", c.audio_packet_ms, {5, 60},
+          "Audio per RTP packet, ms (opus: 5, 10, 20, 40 or 60)");
+  b.value("opus_bitrate_kbps", c.opus_bitrate_kbps, {6, 510}, "Opus bit rate, kbit/s");
+  b.value("audio_jitter_buffer_ms", c.audio_jitter_buffer_ms, {1, 2000},
+          "Headset audio jitter buffer: how long a packet may wait for late or reordered ones, "
+          "and the bridge fill held beyond one packet and one output block, ms");
+  b.value("audio_stall_ms", c.audio_stall_ms, {10, 10000},
+          "Headset: no audio for this long puts the stream in \"stalled\" (silence until it "
+          "returns)");
 }
 
 core::Status validateNetworkAddresses(const NetworkConfig& c) {

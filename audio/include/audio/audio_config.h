@@ -17,6 +17,9 @@ inline constexpr double kAutoBridgeMaxMs = 20.0;  // top of the auto bridge-targ
 
 struct AudioConfig {
   bool enabled = true;
+  // device: audio.input_device (a microphone on this PC); network: the robot node's stream
+  // (docs/network.md), into the same bridge, with audio.output_device's clock ruling.
+  std::string input = "device";
   std::string host_api = "default";  // default, alsa, jack
   std::string input_device;          // "" default device; a number: index; else name substring
   std::string output_device;

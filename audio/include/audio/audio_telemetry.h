@@ -25,15 +25,32 @@ struct AudioStatusRecord {
   // The round trip measured through a loopback (AudioSupervisor::setMeasuredLatencyMs); NaN
   // (written "nan") when nothing was measured.
   double measured_latency_ms = std::numeric_limits<double>::quiet_NaN();
+  // audio.input = "network" (else 0, 0, 0 and nan): the stream's state, the packets its jitter
+  // buffer gave up on, and capture (node clock, through the shared clock) -> delivery here.
+  bool stream_playing = false;
+  bool stream_stalled = false;
+  std::uint64_t stream_lost_count = 0;
+  double stream_delay_ms = std::numeric_limits<double>::quiet_NaN();
 
-  static constexpr std::array<std::string_view, 9> kColumns{
-      "time_ns",        "fill_frames",   "ratio",
-      "underrun_count", "overrun_count", "configured_buffering_ms",
-      "peak_left_db",   "peak_right_db", "measured_latency_ms"};
-  std::array<core::TelemetryValue, 9> row() const {
-    return {time_ns,        fill_frames,   ratio,
-            underrun_count, overrun_count, configured_buffering_ms,
-            peak_left_db,   peak_right_db, measured_latency_ms};
+  static constexpr std::array<std::string_view, 13> kColumns{"time_ns",
+                                                             "fill_frames",
+                                                             "ratio",
+                                                             "underrun_count",
+                                                             "overrun_count",
+                                                             "configured_buffering_ms",
+                                                             "peak_left_db",
+                                                             "peak_right_db",
+                                                             "measured_latency_ms",
+                                                             "stream_playing_flag",
+                                                             "stream_stalled_flag",
+                                                             "stream_lost_count",
+                                                             "stream_delay_ms"};
+  std::array<core::TelemetryValue, 13> row() const {
+    return {time_ns,        fill_frames,    ratio,
+            underrun_count, overrun_count,  configured_buffering_ms,
+            peak_left_db,   peak_right_db,  measured_latency_ms,
+            stream_playing, stream_stalled, stream_lost_count,
+            stream_delay_ms};
   }
 };
 

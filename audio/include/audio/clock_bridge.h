@@ -36,6 +36,9 @@ struct ClockBridgeSettings {
   double resync_error_frames = 960;     // 20 ms at 48 kHz
   ResamplerQuality quality = ResamplerQuality::kSincFastest;
   DriftControllerSettings controller{};
+  // Fill errors within +-this many frames steer nothing (0: every error steers). A network input
+  // arrives a packet at a time, so its fill swings by a packet with no clock error behind it.
+  double error_deadband_frames = 0;
 };
 
 struct ClockBridgeStatus {

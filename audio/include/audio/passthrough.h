@@ -20,11 +20,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "audio/audio_config.h"
 #include "audio/chain.h"
 #include "audio/clock_bridge.h"
+#include "audio/stream_input.h"
 #include "core/clock.h"
 #include "core/result.h"
 
@@ -56,7 +58,8 @@ struct PassthroughStatus {
   double buffering_latency_ms = 0.0;
   Meters meters;
   LatencyChoice latency;
-  std::string description;  // "duplex on 'system' (JACK ...)" etc.
+  std::string description;                  // "duplex on 'system' (JACK ...)" etc.
+  std::optional<StreamInputStatus> stream;  // audio.input = "network": the stream's side
 };
 
 class Passthrough {
@@ -69,5 +72,13 @@ class Passthrough {
 };
 
 core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& config);
+
+// audio.input = "network": `input` (started here, stopped and destroyed with the passthrough)
+// -> chain -> ClockBridge -> an output-only stream on audio.output_device, whose clock rules.
+// The bridge holds one input block plus one output block plus the input's jitter frames
+// (audio.bridge_target_ms, when set, is a floor); while the input is stalled the bridge plays
+// silence and refills once samples return.
+core::Result<std::unique_ptr<Passthrough>> openStreamPassthrough(
+    const AudioConfig& config, std::unique_ptr<StreamInput> input);
 
 }  // namespace periscope::audio

@@ -3,11 +3,11 @@
 // Owns one thread. A missing device, a failed open, a stream PortAudio reports stopped, or a
 // stream whose callbacks stall for stall_timeout_ms (a vanished USB device, a JACK server that
 // went away) is logged with the reason when it first happens, then at most once a minute while
-// it lasts (audio/src/failure_reports.h), and retried every audio.retry_period_ms by re-initialising
-// PortAudio once (which rescans the devices; ALSA's and JACK's own chatter goes to the debug log,
-// not the terminal). It never throws or aborts, so the rest of `periscope run` carries on without
-// sound. Every audio.status_period_ms it pushes an AudioStatusRecord to `telemetry` (if given;
-// it must outlive the supervisor).
+// it lasts (audio/src/failure_reports.h), and retried every audio.retry_period_ms by
+// re-initialising PortAudio once (which rescans the devices; ALSA's and JACK's own chatter goes to
+// the debug log, not the terminal). It never throws or aborts, so the rest of `periscope run`
+// carries on without sound. Every audio.status_period_ms it pushes an AudioStatusRecord to
+// `telemetry` (if given; it must outlive the supervisor).
 #pragma once
 
 #include <functional>
@@ -37,6 +37,10 @@ class AudioSupervisor {
   // Starts the thread at once; it returns immediately whether or not a device is there.
   AudioSupervisor(const AudioConfig& config, core::TelemetryStream* telemetry,
                   int stall_timeout_ms = 1000, ReportClock report_clock = {});
+  // audio.input = "network": each (re)open takes a fresh input from `input_factory` and runs
+  // it through openStreamPassthrough() instead of opening audio.input_device.
+  AudioSupervisor(const AudioConfig& config, StreamInputFactory input_factory,
+                  core::TelemetryStream* telemetry, int stall_timeout_ms = 1000);
   // Stops the thread and closes the streams; waits at most ~3 s (a close stuck in PortAudio
   // after a JACK server died is left to finish on its own).
   ~AudioSupervisor();

@@ -7,6 +7,8 @@
 //   node_address:node_video_port    RTP video out       (node sends from it, never listens)
 //   node_address:node_video_port+1  RTCP video in/out   (node listens: receiver reports, PLI)
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
+//   headset_address:audio_port      RTP audio in        (headset listens; RTCP on + 1)
+//   node_address:node_audio_port    RTP audio out       (node sends from it; RTCP on + 1)
 #pragma once
 
 #include <string>
@@ -36,6 +38,16 @@ struct NetworkConfig {
   int mtu_bytes = 1400;          // largest RTP packet
   double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
+
+  // Audio: the node's [audio] input (the microphone) in its own rtpbin session (RTCP both
+  // ways), capture times on the shared clock in the same NTP-64 extension as video.
+  std::string audio_codec = "opus";  // off | opus | l16
+  int audio_port = 5602;
+  int node_audio_port = 5612;
+  int audio_packet_ms = 10;  // audio per RTP packet (opus: 5, 10, 20, 40 or 60)
+  int opus_bitrate_kbps = 128;
+  double audio_jitter_buffer_ms = 10;  // headset: reorder wait, and bridge fill beyond one packet
+  double audio_stall_ms = 100;         // headset: no audio for this long -> "stalled" (silence)
 };
 
 void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
