@@ -1,8 +1,10 @@
-// app/src/cmd_robot_node.cpp — `periscope robot-node`: the robot-side PC's half of remote operation.
+// app/src/cmd_robot_node.cpp — `periscope robot-node`: the robot-side PC's half of remote
+// operation.
 //
 // Captures the camera next to the robot and streams it to network.headset_address (RTP through
-// rtpbin, network.video_codec), serving its own clock for the headset to follow so capture
-// times stay meaningful across machines. The camera is the [camera] source, or with
+// rtpbin, network.video_codec), with the [audio] input (the microphone, network.audio_codec),
+// serving its own clock for the headset to follow so capture times stay meaningful across
+// machines. The camera is the [camera] source, or with
 // run.camera = "virtual" the simulated cell's camera, driven by an embedded virtual controller
 // that the headset's `periscope run --robot rapid|egm` commands (the two-machine setup in
 // miniature; docs/network.md).
@@ -12,18 +14,19 @@
 #include <thread>
 
 #include "app/src/commands.h"
-#include "simcell/virtual_camera_source.h"
 #include "capture/calibration_file.h"
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/clock.h"
 #include "core/pose_history.h"
 #include "core/stop_signal.h"
+#include "network/microphone_streamer.h"
 #include "network/shared_clock.h"
 #include "network/video_sender.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/robotlink_config.h"
 #include "robotlink/virtual_controller.h"
+#include "simcell/virtual_camera_source.h"
+#include "tracking/head_mapping.h"
 
 namespace periscope::app {
 namespace {
@@ -96,8 +99,8 @@ int runNode(const AppConfig& config, double seconds) {
     else
       spdlog::info("robot-node: virtual controller, EGM to {}:{}", options.egm_sensor_address,
                    options.egm_sensor_port);
-    feedback = std::make_unique<ControllerFeedback>(
-        *sim, tracking::cameraToolFrame(config.mapping), camera_history);
+    feedback = std::make_unique<ControllerFeedback>(*sim, tracking::cameraToolFrame(config.mapping),
+                                                    camera_history);
     core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
     if (!config.camera.calibration_file.empty()) {
       auto cal = capture::loadAnyCalibration(config.camera.calibration_file,
@@ -139,6 +142,16 @@ int runNode(const AppConfig& config, double seconds) {
     spdlog::error("robot-node: {}", sender.error().message);
     return kExitRuntimeFailure;
   }
+  // The microphone streams on its own thread; a missing one is retried and never stops video.
+  std::unique_ptr<network::MicrophoneStreamer> microphone;
+  if (config.audio.enabled && net.audio_codec != "off") {
+    auto started = network::MicrophoneStreamer::start(config.audio, net);
+    if (!started) {
+      spdlog::error("robot-node: {}", started.error().message);
+      return kExitRuntimeFailure;
+    }
+    microphone = std::move(*started);
+  }
   capture::FrameMailbox mailbox;
   camera->start(mailbox);
   spdlog::info("robot-node: camera {}", camera->name());
@@ -172,9 +185,16 @@ int runNode(const AppConfig& config, double seconds) {
           "camera {}{}",
           s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
           capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+      if (microphone) {
+        const auto a = microphone->stats();
+        spdlog::info("robot-node: audio {} frames sent, {}{}", a.frames_sent,
+                     a.capturing ? "capturing" : "no microphone",
+                     a.last_error.empty() ? "" : " (" + a.last_error + ")");
+      }
     }
   }
   camera->stop();
+  microphone.reset();
   const auto s = (*sender)->stats();
   spdlog::info("robot-node: stopping after {} frames sent", s.frames_sent);
   return exit_code;
@@ -185,10 +205,11 @@ int runNode(const AppConfig& config, double seconds) {
 void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
   auto* cmd = app.add_subcommand(
       "robot-node",
-      "Robot-side PC: stream the camera to network.headset_address (RTP), serve the shared clock");
+      "Robot-side PC: stream the camera and microphone to network.headset_address (RTP), serve "
+      "the shared clock");
   struct Flags {
     double seconds = 0;
-    std::string camera, codec;
+    std::string camera, codec, audio_codec;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until Ctrl-C)")
@@ -199,6 +220,9 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
       ->check(CLI::IsMember({"virtual", "uvc", "pair", "file", "synthetic"}));
   cmd->add_option("--codec", f->codec, "Video codec: raw, jpeg, h264 (network.video_codec)")
       ->check(CLI::IsMember({"raw", "jpeg", "h264"}));
+  cmd->add_option("--audio-codec", f->audio_codec,
+                  "Microphone codec: opus, l16, off (network.audio_codec)")
+      ->check(CLI::IsMember({"opus", "l16", "off"}));
   cmd->callback([&ctx, f] {
     auto& o = ctx.overrides;
     if (f->camera == "virtual") o.push_back("run.camera=virtual");
@@ -207,6 +231,7 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
       o.push_back("camera.source=" + f->camera);
     }
     if (!f->codec.empty()) o.push_back("network.video_codec=" + f->codec);
+    if (!f->audio_codec.empty()) o.push_back("network.audio_codec=" + f->audio_codec);
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
     ctx.exit_code = runNode(loaded->config, f->seconds);

@@ -15,7 +15,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     bool headless = false, windowed = false, engage = false, no_audio = false;
     bool no_reprojection = false, no_prediction = false;
     double seconds = -1;
-    std::string robot, camera, pose, monitor, display;
+    std::string robot, camera, pose, monitor, display, audio;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_flag("--headless", f->headless, "Render off-screen (EGL), no window");
@@ -36,6 +36,10 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
       ->check(CLI::IsMember({"synthetic", "openhmd", "log", "openxr"}));
   cmd->add_flag("--engage", f->engage, "Engage the arm at start (robot sim only)");
   cmd->add_flag("--no-audio", f->no_audio, "Run without the audio passthrough");
+  cmd->add_option("--audio", f->audio,
+                  "Audio input: device (audio.input_device) or network (the robot node's "
+                  "microphone, [network])")
+      ->check(CLI::IsMember({"device", "network"}));
   cmd->add_flag("--no-reprojection", f->no_reprojection, "Start with reprojection off (key P)");
   cmd->add_flag("--no-prediction", f->no_prediction, "No head pose prediction");
   cmd->callback([&ctx, f] {
@@ -62,6 +66,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     if (f->pose == "openhmd") o.push_back("pose.openhmd_fallback=false");
     if (f->engage) o.push_back("run.engage_at_start=true");
     if (f->no_audio) o.push_back("audio.enabled=false");
+    if (!f->audio.empty()) o.push_back("audio.input=" + f->audio);
     if (f->no_reprojection) o.push_back("run.reprojection=false");
     if (f->no_prediction) o.push_back("run.prediction=false");
     auto loaded = ctx.loadConfig();

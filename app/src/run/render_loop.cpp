@@ -120,8 +120,16 @@ std::string audioLine(const audio::AudioSupervisor* a) {
     return "no sound (" + (s.last_error.empty() ? std::string("opening") : s.last_error) + ")";
   }
   const auto& m = s.status->meters;
-  return fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
-                     m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
+  std::string line =
+      fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
+                  m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
+  if (const auto& net = s.status->stream) {  // audio.input = "network"
+    line += fmt::format(", network {}", audio::streamInputStateName(net->state));
+    if (net->state == audio::StreamInputState::kStalled) line += " (silence)";
+    line += fmt::format(", {} lost", net->packets_lost);
+    if (net->network_delay_ms >= 0) line += fmt::format(", delay {:.1f} ms", net->network_delay_ms);
+  }
+  return line;
 }
 
 void takeHeadUpdates(RenderLoopParts& p, tracking::HeadToRobotMapping& mapping,

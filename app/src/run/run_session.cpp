@@ -12,7 +12,6 @@
 #include "app/src/run/feedback_loop.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_folder.h"
-#include "simcell/virtual_camera_source.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
 #include "capture/calibration_file.h"
@@ -20,12 +19,14 @@
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/stop_signal.h"
+#include "network/network_audio_source.h"
 #include "network/network_source.h"
 #include "network/network_telemetry.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/telemetry_records.h"
+#include "simcell/virtual_camera_source.h"
+#include "tracking/head_mapping.h"
 
 namespace periscope::app::run {
 namespace {
@@ -173,7 +174,19 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   camera->start(mailbox);
 
   std::unique_ptr<audio::AudioSupervisor> sound;
-  if (config.audio.enabled) {
+  if (config.audio.enabled && config.audio.input == "network") {
+    // The robot node's microphone: each (re)open binds the audio ports and follows its clock.
+    if (auto st = network::validateNetworkAddresses(config.network); !st) return st.error();
+    sound = std::make_unique<audio::AudioSupervisor>(
+        config.audio,
+        [net = config.network, rate_hz = config.audio.sample_rate_hz]()
+            -> core::Result<std::unique_ptr<audio::StreamInput>> {
+          auto s = network::NetworkAudioSource::open(net, rate_hz);
+          if (!s) return s.error();
+          return std::unique_ptr<audio::StreamInput>(std::move(*s));
+        },
+        streams->audio);
+  } else if (config.audio.enabled) {
     sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
   }
 
