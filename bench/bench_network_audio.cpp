@@ -45,8 +45,7 @@ double percentileOf(std::vector<double> v, double p) {
 
 bool waitUntil(const std::function<bool()>& ok, std::chrono::milliseconds limit) {
   const auto until = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < until && !ok())
-    std::this_thread::sleep_for(10ms);
+  while (std::chrono::steady_clock::now() < until && !ok()) std::this_thread::sleep_for(10ms);
   return ok();
 }
 

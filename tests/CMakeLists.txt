@@ -254,7 +254,10 @@ periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network per
 if(PERISCOPE_WITH_JACK)
   periscope_test(test_network_audio SOURCES test_network_audio.cpp
     LIBS periscope::network periscope::network_internals periscope::audio PkgConfig::JACK
+         spdlog::spdlog
     LABELS integration)
+  target_compile_definitions(test_network_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+  add_dependencies(test_network_audio periscope)
 endif()
 periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
   LABELS integration PROPERTIES RUN_SERIAL TRUE)

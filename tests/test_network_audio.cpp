@@ -3,6 +3,7 @@
 // headset's output with its frequency intact and a measured delay, through loss, jitter,
 // reordering and an outage, and nothing from a stranger is played.
 #include <arpa/inet.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -26,6 +27,7 @@
 #include "network/network_audio_source.h"
 #include "network/shared_clock.h"
 #include "network/src/udp_impairment_proxy.h"
+#include "test_support.h"
 
 namespace periscope::network {
 namespace {
@@ -142,14 +144,16 @@ struct AudioLink {
   }
 };
 
-// Wires `ext` into the node's input and the headset's output (PortAudio's ports in `client`).
-void patch(const std::string& client, testing::JackSignalClient& ext) {
-  auto pb = audio::JackPatchbay::open(client + "_patch");
+// Wires `ext` into the node's input (PortAudio's ports in `node_client`) and the headset's
+// output (in `head_client`; the same client when both run in this process).
+void patch(const std::string& node_client, const std::string& head_client,
+           testing::JackSignalClient& ext) {
+  auto pb = audio::JackPatchbay::open(head_client + "_patch");
   ASSERT_TRUE(pb) << pb.error().message;
   std::vector<std::string> ins, outs;
-  for (int i = 0; i < 200 && (ins.size() < 2 || outs.size() < 2); ++i) {
-    ins = (*pb)->ports("^" + client + "[^:]*:in_");
-    outs = (*pb)->ports("^" + client + "[^:]*:out_");
+  for (int i = 0; i < 1000 && (ins.size() < 2 || outs.size() < 2); ++i) {
+    ins = (*pb)->ports("^" + node_client + "[^:]*:in_");
+    outs = (*pb)->ports("^" + head_client + "[^:]*:out_");
     std::this_thread::sleep_for(20ms);  // the node opens its microphone on its own thread
   }
   ASSERT_EQ(ins.size(), 2u);
@@ -182,7 +186,7 @@ void expectToneArrives(const std::string& codec, const std::string& client) {
   const std::size_t max_lag = 9600;  // 200 ms
   testing::JackSignalClient ext("ext_" + client, sig.left, sig.right, sig.left.size() + max_lag);
   ASSERT_TRUE(ext.ok());
-  ASSERT_NO_FATAL_FAILURE(patch(client, ext));
+  ASSERT_NO_FATAL_FAILURE(patch(client, client, ext));
   // Silence streams first: the bridge fills and the drift loop starts before the signal.
   ASSERT_TRUE(
       waitFor([&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s))
@@ -239,7 +243,7 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
   const std::size_t total = sig.left.size() + 9600;
   testing::JackSignalClient ext("ext_" + client, sig.left, sig.right, total);
   ASSERT_TRUE(ext.ok());
-  ASSERT_NO_FATAL_FAILURE(patch(client, ext));
+  ASSERT_NO_FATAL_FAILURE(patch(client, client, ext));
   ASSERT_TRUE(waitFor(
       [&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s));
   ext.arm();
@@ -334,6 +338,53 @@ TEST(NetworkAudio, MediaFromAStrangerIsDroppedAndCounted) {
   EXPECT_GE(st.stream->foreign_dropped, static_cast<std::uint64_t>(kPackets));
   EXPECT_LT(loudest_db, -60.0f) << "the stranger's square wave reached the ears";
   EXPECT_EQ(st.stream->state, audio::StreamInputState::kPlaying);
+}
+
+// `periscope robot-node` itself, in a child process with its synthetic camera: the tone played
+// into its microphone (JACK) comes out of this process's headset passthrough, in tune.
+TEST(NetworkAudio, ToneThroughTheRobotNodeCommandArrives) {
+  testing::JackDummyServer server{64};  // the child finds it through JACK_DEFAULT_SERVER
+  ASSERT_TRUE(server.ready());
+  NetworkConfig c;
+  c.audio_codec = "opus";
+  c.clock_port = test::freeLoopbackPort(SOCK_DGRAM);
+  c.node_audio_port = test::freeLoopbackPort(SOCK_DGRAM, true);
+  c.audio_port = test::freeLoopbackPort(SOCK_DGRAM, true);
+  const int video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
+  const int node_video_port = test::freeLoopbackPort(SOCK_DGRAM, true);
+  auto src = NetworkAudioSource::open(c, kRate);
+  ASSERT_TRUE(src) << src.error().message;
+  auto head = audio::openStreamPassthrough(jackAudio("psheadcli"), std::move(*src));
+  ASSERT_TRUE(head) << head.error().message;
+  const std::string args = fmt::format(
+      "--set audio.host_api=jack --set audio.jack_client_name=psnodecli --set "
+      "network.audio_port={} "
+      "--set network.node_audio_port={} --set network.clock_port={} --set network.video_port={} "
+      "--set network.node_video_port={} --set camera.width_px=640 --set camera.height_px=240 --set "
+      "camera.fps_hz=15 "
+      "robot-node --camera synthetic --codec jpeg --audio-codec opus --seconds 12",
+      c.audio_port, c.node_audio_port, c.clock_port, video_port, node_video_port);
+  test::CliRun node_run;
+  std::thread node([&] { node_run = test::runPeriscope(args); });
+  const Signal sig = chirpThenSine(1.0);
+  testing::JackSignalClient ext("ext_cli", sig.left, sig.right, sig.left.size() + 9600);
+  ASSERT_TRUE(ext.ok());
+  EXPECT_NO_FATAL_FAILURE(patch("psnodecli", "psheadcli", ext));
+  EXPECT_TRUE(
+      waitFor([&] { return streamState(**head) == audio::StreamInputState::kPlaying; }, 20s))
+      << "no audio from robot-node";
+  ext.arm();
+  EXPECT_TRUE(waitFor([&] { return ext.done(); }, 30s));
+  node.join();
+  EXPECT_EQ(node_run.exit_code, 0) << node_run.out;
+  EXPECT_NE(node_run.out.find("robot-node: audio opus"), std::string::npos) << node_run.out;
+  const auto chirp = audio::testSignal(audio::TestSignalSettings{48000.0, 0.25, 0.3}, 0);
+  const audio::DelayEstimate d = audio::estimateDelay(chirp, ext.recordedLeft(), 9600, kRate);
+  ASSERT_TRUE(d.found) << "the chirp did not come back (peak " << d.peak << ")";
+  const auto from = sig.sine_start + static_cast<std::size_t>(d.delay_frames) + 2400;
+  EXPECT_NEAR(zeroCrossingHz(ext.recordedLeft(), from, from + 36000), sig.sine_hz,
+              sig.sine_hz * 0.002);
+  std::printf("robot-node: microphone -> ears %.2f ms\n", 1e3 * d.delay_frames / kRate);
 }
 
 // The headset's supervisor takes its input from the network: audio.csv's stream columns and the
