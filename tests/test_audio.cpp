@@ -748,6 +748,17 @@ TEST(AudioCommand, OfflineWavListAndMeasureLatencyOnJack) {
   EXPECT_NE(bad.out.find("audio.input_device = \"Yeti\""), std::string::npos) << bad.out;
 }
 
+// Field `index` (from 0) of a CSV row.
+std::string csvField(const std::string& row, int index) {
+  std::size_t begin = 0;
+  for (int i = 0; i < index && begin != std::string::npos; ++i) {
+    begin = row.find(',', begin);
+    if (begin != std::string::npos) ++begin;
+  }
+  if (begin == std::string::npos) return {};
+  return row.substr(begin, row.find(',', begin) - begin);
+}
+
 TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
   testing::JackDummyServer server;
   ASSERT_TRUE(server.ready());
@@ -767,11 +778,13 @@ TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
   std::getline(csv, header);
   EXPECT_EQ(header,
             "time_ns,fill_frames,ratio,underrun_count,overrun_count,configured_buffering_ms,"
-            "peak_left_db,peak_right_db,measured_latency_ms");
+            "peak_left_db,peak_right_db,measured_latency_ms,stream_playing_flag,"
+            "stream_stalled_flag,stream_lost_count,stream_delay_ms");
   int rows = 0;
   while (std::getline(csv, row)) {
     ++rows;
-    EXPECT_EQ(row.substr(row.rfind(',') + 1), "nan") << "nothing was measured: " << row;
+    EXPECT_EQ(csvField(row, 8), "nan") << "nothing was measured: " << row;
+    EXPECT_EQ(csvField(row, 12), "nan") << "no network stream: " << row;
   }
   EXPECT_GE(rows, 3) << r.out;  // ~15 at 100 ms once the stream is up
   std::filesystem::remove_all(dir);
@@ -796,7 +809,7 @@ TEST(AudioCommand, MeasuredLatencyIsRecordedInAudioCsv) {
   int rows = 0;
   while (std::getline(csv, row)) {
     ++rows;
-    EXPECT_EQ(row.substr(row.rfind(',') + 1).substr(0, 5), "1.333") << row;
+    EXPECT_EQ(csvField(row, 8).substr(0, 5), "1.333") << row;
   }
   EXPECT_GE(rows, 3) << r.out;
   std::filesystem::remove_all(dir);
