@@ -59,8 +59,7 @@ audio::AudioConfig jackAudio(const std::string& client) {
 
 // Plays `chirps` chirps through whatever connects `client`'s in_ ports to its out_ ports;
 // returns each chirp's delay in ms (those found).
-std::vector<double> measureChirps(const std::string& client, int chirps,
-                                  const audio::Passthrough& p, std::string& error) {
+std::vector<double> measureChirps(const std::string& client, int chirps, std::string& error) {
   audio::TestSignalSettings ts;
   ts.amplitude = 0.3;
   const std::vector<float> chirp_l = audio::testSignal(ts, 0), chirp_r = audio::testSignal(ts, 1);
@@ -93,7 +92,6 @@ std::vector<double> measureChirps(const std::string& client, int chirps,
     (void)(*pb)->connect(outs[ch], ext.portName(false, ch));
   }
   std::this_thread::sleep_for(1500ms);  // the bridge fills, the drift loop settles
-  (void)p;
   ext.arm();
   if (!waitUntil([&] { return ext.done(); }, std::chrono::milliseconds(60000 + chirps * 1000))) {
     error = "the recording did not finish";
@@ -132,7 +130,7 @@ void BM_AudioAddedLatency(benchmark::State& state) {
         state.SkipWithError(p.error().message.c_str());
         return;
       }
-      local_ms = measureChirps("pbloc", chirps, **p, error);
+      local_ms = measureChirps("pbloc", chirps, error);
     }
     if (which > 0 && error.empty()) {
       const std::string codec = which == 1 ? "opus" : "l16";
@@ -164,7 +162,7 @@ void BM_AudioAddedLatency(benchmark::State& state) {
         state.SkipWithError(node.error().message.c_str());
         return;
       }
-      net_ms = measureChirps(client, chirps, **p, error);
+      net_ms = measureChirps(client, chirps, error);
       const auto st = (*p)->status();
       state.counters["underruns"] = static_cast<double>(st.underrun_count);
       state.counters["bridge_target_ms"] = st.latency.bridge_target_ms;
