@@ -239,7 +239,9 @@ void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
                                   : have_expected ? expected_capture_ns
                                                   : -1.0;
         const ClockEstimate est = clock->estimate();
-        bool late = false;
+        // Concealment with no timeline to continue follows a stall: it covers the outage, which
+        // is over; playing it now would only add delay.
+        bool late = !meta && !have_expected;
         if (meta && est.synchronised) {
           const double delay_ns =
               static_cast<double>(now) - (capture_ns - static_cast<double>(est.offset_ns));
