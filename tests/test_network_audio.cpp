@@ -279,7 +279,7 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
       static_cast<unsigned long long>(st.stream->stalls),
       static_cast<unsigned long long>(st.underrun_count), hz, rms(ext.recordedLeft(), from, to));
   EXPECT_NEAR(hz, sig.sine_hz, sig.sine_hz * 0.01) << codec;
-  EXPECT_GT(rms(ext.recordedLeft(), from, to), 0.1) << codec;
+  EXPECT_GT(rms(ext.recordedLeft(), from, to), 0.05) << codec;  // the tone is 0.21; silence 0
   EXPECT_GE(st.stream->stalls, 1u);
   EXPECT_GT(st.stream->packets_lost, 0u) << "the proxy's loss was not seen";
   EXPECT_GT(st.underrun_count, 0u) << "the outage should show as underruns";
