@@ -201,8 +201,9 @@ void expectToneArrives(const std::string& codec, const std::string& client) {
   const auto to = from + 36000;  // 0.75 s of the sine
   const double hz_l = zeroCrossingHz(ext.recordedLeft(), from, to);
   const double hz_r = zeroCrossingHz(ext.recordedRight(), from, to);
-  EXPECT_NEAR(hz_l, sig.sine_hz, sig.sine_hz * 0.002) << codec;
-  EXPECT_NEAR(hz_r, sig.sine_hz, sig.sine_hz * 0.002) << codec;
+  // The bridge corrects by at most 0.2 % (audio/portaudio/pa_stream_passthrough.cpp).
+  EXPECT_NEAR(hz_l, sig.sine_hz, sig.sine_hz * 0.003) << codec;
+  EXPECT_NEAR(hz_r, sig.sine_hz, sig.sine_hz * 0.003) << codec;
   EXPECT_NEAR(rms(ext.recordedLeft(), from, to), 0.3 / std::sqrt(2.0), 0.05) << codec;
   const auto st = link.headset->status();
   ASSERT_TRUE(st.stream);
@@ -383,7 +384,7 @@ TEST(NetworkAudio, ToneThroughTheRobotNodeCommandArrives) {
   ASSERT_TRUE(d.found) << "the chirp did not come back (peak " << d.peak << ")";
   const auto from = sig.sine_start + static_cast<std::size_t>(d.delay_frames) + 2400;
   EXPECT_NEAR(zeroCrossingHz(ext.recordedLeft(), from, from + 36000), sig.sine_hz,
-              sig.sine_hz * 0.002);
+              sig.sine_hz * 0.003);
   std::printf("robot-node: microphone -> ears %.2f ms\n", 1e3 * d.delay_frames / kRate);
 }
 

@@ -13,7 +13,7 @@ namespace periscope::audio {
 
 namespace {
 
-constexpr double kMaxStreamCorrection = 0.005;  // +-0.5 %: 8.6 cents at most, transiently
+constexpr double kMaxStreamCorrection = 0.002;  // +-0.2 %: 3.5 cents at most; drift is ~0.01 %
 
 class StreamPassthrough final : public Passthrough, private StreamSink {
  public:

@@ -242,6 +242,10 @@ void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
         // Concealment with no timeline to continue follows a stall: it covers the outage, which
         // is over; playing it now would only add delay.
         bool late = !meta && !have_expected;
+        // Until the node's clock is followed no sample's age is known, and what waited in the
+        // socket since it was bound (the node may have been sending for a while) would fill the
+        // bridge with old audio: drop it, as the video source drops frames before the clock.
+        if (!est.synchronised) late = true;
         if (meta && est.synchronised) {
           const double delay_ns =
               static_cast<double>(now) - (capture_ns - static_cast<double>(est.offset_ns));

@@ -9,6 +9,7 @@
 // others are dropped and counted. Nothing listens but audio_port, the next one (RTCP) and
 // GStreamer's client socket for the node's clock.
 //
+// Samples that arrive before the node's clock is followed are dropped (their age is unknown).
 // States: kWaiting until the first samples; kPlaying; kStalled after network.audio_stall_ms
 // without samples (the bridge plays silence), kPlaying again with the next ones. Samples
 // older than the jitter buffer plus 200 ms when they arrive (concealment for a whole outage,
