@@ -67,6 +67,27 @@ class ControllerFeedback {
   std::thread thread_;
 };
 
+int failed(const std::string& why) {
+  spdlog::error("robot-node: {}", why);
+  return kExitRuntimeFailure;
+}
+
+// The once-a-second status lines.
+void reportOnce(const network::VideoSender& sender, const capture::StereoSource& camera,
+                const network::MicrophoneStreamer* microphone) {
+  const auto s = sender.stats();
+  const auto cs = camera.status();
+  spdlog::info(
+      "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; camera {}{}",
+      s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
+      capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+  if (!microphone) return;
+  const auto a = microphone->stats();
+  spdlog::info("robot-node: audio {} frames sent, {}{}", a.frames_sent,
+               a.capturing ? "capturing" : "no microphone",
+               a.last_error.empty() ? "" : " (" + a.last_error + ")");
+}
+
 int runNode(const AppConfig& config, double seconds) {
   const network::NetworkConfig& net = config.network;
   if (auto st = network::validateNetworkAddresses(net); !st) {
@@ -74,10 +95,7 @@ int runNode(const AppConfig& config, double seconds) {
     return kExitUsage;
   }
   auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
-  if (!clock) {
-    spdlog::error("robot-node: {}", clock.error().message);
-    return kExitRuntimeFailure;
-  }
+  if (!clock) return failed(clock.error().message);
   spdlog::info("robot-node: clock served on {}:{}", net.node_address, (*clock)->port());
 
   std::unique_ptr<robotlink::VirtualController> sim;
@@ -138,18 +156,12 @@ int runNode(const AppConfig& config, double seconds) {
   }
 
   auto sender = network::VideoSender::open(net, fps_hz);
-  if (!sender) {
-    spdlog::error("robot-node: {}", sender.error().message);
-    return kExitRuntimeFailure;
-  }
+  if (!sender) return failed(sender.error().message);
   // The microphone streams on its own thread; a missing one is retried and never stops video.
   std::unique_ptr<network::MicrophoneStreamer> microphone;
   if (config.audio.enabled && net.audio_codec != "off") {
     auto started = network::MicrophoneStreamer::start(config.audio, net);
-    if (!started) {
-      spdlog::error("robot-node: {}", started.error().message);
-      return kExitRuntimeFailure;
-    }
+    if (!started) return failed(started.error().message);
     microphone = std::move(*started);
   }
   capture::FrameMailbox mailbox;
@@ -178,19 +190,7 @@ int runNode(const AppConfig& config, double seconds) {
     }
     if (now >= next_report_ns) {
       next_report_ns += core::kNsPerS;
-      const auto s = (*sender)->stats();
-      const auto cs = camera->status();
-      spdlog::info(
-          "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; "
-          "camera {}{}",
-          s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
-          capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
-      if (microphone) {
-        const auto a = microphone->stats();
-        spdlog::info("robot-node: audio {} frames sent, {}{}", a.frames_sent,
-                     a.capturing ? "capturing" : "no microphone",
-                     a.last_error.empty() ? "" : " (" + a.last_error + ")");
-      }
+      reportOnce(**sender, *camera, microphone.get());
     }
   }
   camera->stop();

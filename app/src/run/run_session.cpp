@@ -83,6 +83,26 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool networ
   return s;
 }
 
+// The audio passthrough's supervisor (null with audio off): the local microphone, or with
+// audio.input = "network" the robot node's, each (re)open binding the audio ports and following
+// the node's clock.
+core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig& config,
+                                                                 core::TelemetryStream* telemetry) {
+  if (!config.audio.enabled) return std::unique_ptr<audio::AudioSupervisor>();
+  if (config.audio.input != "network")
+    return std::make_unique<audio::AudioSupervisor>(config.audio, telemetry);
+  if (auto st = network::validateNetworkAddresses(config.network); !st) return st.error();
+  return std::make_unique<audio::AudioSupervisor>(
+      config.audio,
+      [net = config.network, rate_hz = config.audio.sample_rate_hz]()
+          -> core::Result<std::unique_ptr<audio::StreamInput>> {
+        auto s = network::NetworkAudioSource::open(net, rate_hz);
+        if (!s) return s.error();
+        return std::unique_ptr<audio::StreamInput>(std::move(*s));
+      },
+      telemetry);
+}
+
 }  // namespace
 
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
@@ -173,25 +193,11 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   }
   camera->start(mailbox);
 
-  std::unique_ptr<audio::AudioSupervisor> sound;
-  if (config.audio.enabled && config.audio.input == "network") {
-    // The robot node's microphone: each (re)open binds the audio ports and follows its clock.
-    if (auto st = network::validateNetworkAddresses(config.network); !st) return st.error();
-    sound = std::make_unique<audio::AudioSupervisor>(
-        config.audio,
-        [net = config.network, rate_hz = config.audio.sample_rate_hz]()
-            -> core::Result<std::unique_ptr<audio::StreamInput>> {
-          auto s = network::NetworkAudioSource::open(net, rate_hz);
-          if (!s) return s.error();
-          return std::unique_ptr<audio::StreamInput>(std::move(*s));
-        },
-        streams->audio);
-  } else if (config.audio.enabled) {
-    sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
-  }
+  auto sound = startSound(config, streams->audio);
+  if (!sound) return sound.error();
 
   RenderLoopParts rp{config,          calibration,  **link,         **robot_loop,  *camera,
-                     mailbox,         head_history, camera_history, recentres,     sound.get(),
+                     mailbox,         head_history, camera_history, recentres,     sound->get(),
                      streams->frames, tuning_file,  openxr_head,    network_status};
   auto summary = runRenderLoop(rp, hooks);
 
@@ -210,7 +216,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     summary->mailbox_dropped = mailbox.droppedCount();
     summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";
   }
-  sound.reset();
+  sound->reset();
   return summary;
 }
 
