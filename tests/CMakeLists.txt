@@ -277,6 +277,15 @@ pkg_check_modules(TEST_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
 periscope_test(test_network_srt SOURCES test_network_srt.cpp LIBS periscope::network
   periscope::capture periscope::network_internals periscope::capture_internals
   PkgConfig::TEST_GSTREAMER LABELS integration)
+# Network audio: robot-node microphone to headset ears on a private JACK dummy server.
+if(PERISCOPE_WITH_JACK)
+  periscope_test(test_network_audio SOURCES test_network_audio.cpp
+    LIBS periscope::network periscope::network_internals periscope::audio PkgConfig::JACK
+         spdlog::spdlog
+    LABELS integration)
+  target_compile_definitions(test_network_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+  add_dependencies(test_network_audio periscope)
+endif()
 periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
   LABELS integration PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")

@@ -1,8 +1,10 @@
-// app/src/cmd_robot_node.cpp — `periscope robot-node`: the robot-side PC's half of remote operation.
+// app/src/cmd_robot_node.cpp — `periscope robot-node`: the robot-side PC's half of remote
+// operation.
 //
 // Captures the camera next to the robot and streams it to network.headset_address (RTP through
-// rtpbin, network.video_codec), serving its own clock for the headset to follow so capture
-// times stay meaningful across machines. The camera is the [camera] source, or with
+// rtpbin, network.video_codec), with the [audio] input (the microphone, network.audio_codec),
+// serving its own clock for the headset to follow so capture times stay meaningful across
+// machines. The camera is the [camera] source, or with
 // run.camera = "virtual" the simulated cell's camera, driven by an embedded virtual controller
 // that the headset's `periscope run --robot rapid|egm` commands (the two-machine setup in
 // miniature; docs/network.md).
@@ -19,6 +21,7 @@
 #include "core/clock.h"
 #include "core/pose_history.h"
 #include "core/stop_signal.h"
+#include "network/microphone_streamer.h"
 #include "network/shared_clock.h"
 #include "network/video_sender.h"
 #include "robotlink/robotlink_config.h"
@@ -65,13 +68,31 @@ class ControllerFeedback {
   std::thread thread_;
 };
 
+int failed(const std::string& why) {
+  spdlog::error("robot-node: {}", why);
+  return kExitRuntimeFailure;
+}
+
+// The once-a-second status lines.
+void reportOnce(const network::VideoSender& sender, const capture::StereoSource& camera,
+                const network::MicrophoneStreamer* microphone) {
+  const auto s = sender.stats();
+  const auto cs = camera.status();
+  spdlog::info(
+      "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; camera {}{}",
+      s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
+      capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+  if (!microphone) return;
+  const auto a = microphone->stats();
+  spdlog::info("robot-node: audio {} frames sent, {}{}", a.frames_sent,
+               a.capturing ? "capturing" : "no microphone",
+               a.last_error.empty() ? "" : " (" + a.last_error + ")");
+}
+
 int runNode(const AppConfig& config, double seconds) {
   const network::NetworkConfig& net = config.network;
   auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
-  if (!clock) {
-    spdlog::error("robot-node: {}", clock.error().message);
-    return kExitRuntimeFailure;
-  }
+  if (!clock) return failed(clock.error().message);
   spdlog::info("robot-node: clock served on {}:{}", net.node_address, (*clock)->port());
 
   std::unique_ptr<robotlink::VirtualController> sim;
@@ -93,8 +114,8 @@ int runNode(const AppConfig& config, double seconds) {
     else
       spdlog::info("robot-node: virtual controller, EGM to {}:{}", options.egm_sensor_address,
                    options.egm_sensor_port);
-    feedback = std::make_unique<ControllerFeedback>(
-        *sim, tracking::cameraToolFrame(config.mapping), camera_history);
+    feedback = std::make_unique<ControllerFeedback>(*sim, tracking::cameraToolFrame(config.mapping),
+                                                    camera_history);
     core::StereoCalibration calibration = core::approximateOvrvisionCalibration();
     if (!config.camera.calibration_file.empty()) {
       auto cal = capture::loadAnyCalibration(config.camera.calibration_file,
@@ -132,9 +153,13 @@ int runNode(const AppConfig& config, double seconds) {
   }
 
   auto sender = network::VideoSender::open(net, fps_hz);
-  if (!sender) {
-    spdlog::error("robot-node: {}", sender.error().message);
-    return kExitRuntimeFailure;
+  if (!sender) return failed(sender.error().message);
+  // The microphone streams on its own thread; a missing one is retried and never stops video.
+  std::unique_ptr<network::MicrophoneStreamer> microphone;
+  if (config.audio.enabled && net.audio_codec != network::AudioCodec::kOff) {
+    auto started = network::MicrophoneStreamer::start(config.audio, net);
+    if (!started) return failed(started.error().message);
+    microphone = std::move(*started);
   }
   capture::FrameMailbox mailbox;
   camera->start(mailbox);
@@ -162,16 +187,11 @@ int runNode(const AppConfig& config, double seconds) {
     }
     if (now >= next_report_ns) {
       next_report_ns += core::kNsPerS;
-      const auto s = (*sender)->stats();
-      const auto cs = camera->status();
-      spdlog::info(
-          "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; "
-          "camera {}{}",
-          s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
-          capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+      reportOnce(**sender, *camera, microphone.get());
     }
   }
   camera->stop();
+  microphone.reset();
   const auto s = (*sender)->stats();
   spdlog::info("robot-node: stopping after {} frames sent", s.frames_sent);
   return exit_code;
@@ -182,12 +202,14 @@ int runNode(const AppConfig& config, double seconds) {
 void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
   auto* cmd = app.add_subcommand(
       "robot-node",
-      "Robot-side PC: stream the camera to network.headset_address (RTP), serve the shared clock");
+      "Robot-side PC: stream the camera and microphone to network.headset_address (RTP), serve "
+      "the shared clock");
   struct Flags {
     double seconds = 0;
     bool camera_virtual = false;
     std::optional<capture::CameraSource> camera_source;
     std::optional<network::VideoCodec> codec;
+    std::optional<network::AudioCodec> audio_codec;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until Ctrl-C)")
@@ -198,11 +220,15 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
                   /*with_network=*/false);
   addChoiceOption(*cmd, "--codec", f->codec, network::kVideoCodecNames,
                   "Video codec: raw, jpeg, h264 (network.video_codec)");
+  addChoiceOption(*cmd, "--audio-codec", f->audio_codec, network::kAudioCodecNames,
+                  "Microphone codec: opus, l16, off (network.audio_codec)");
   cmd->callback([&ctx, f] {
     auto& o = ctx.overrides;
     cameraOverrides(f->camera_virtual, f->camera_source, o);
     if (f->codec)
       o.push_back(enumOverride("network.video_codec", network::kVideoCodecNames, *f->codec));
+    if (f->audio_codec)
+      o.push_back(enumOverride("network.audio_codec", network::kAudioCodecNames, *f->audio_codec));
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
     ctx.exit_code = runNode(loaded->config, f->seconds);

@@ -20,6 +20,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     std::optional<renderer::DisplayMode> display;
     std::optional<robotlink::RobotMode> robot;
     std::optional<tracking::PoseSourceKind> pose;
+    std::optional<audio::AudioInput> audio;
     // --camera: virtual (run.camera) or one of camera.source's values.
     bool camera_virtual = false;
     std::optional<capture::CameraSource> camera_source;
@@ -41,6 +42,9 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
                   "Head pose: synthetic, openhmd, log, openxr");
   cmd->add_flag("--engage", f->engage, "Engage the arm at start (robot sim only)");
   cmd->add_flag("--no-audio", f->no_audio, "Run without the audio passthrough");
+  addChoiceOption(*cmd, "--audio", f->audio, audio::kAudioInputNames,
+                  "Audio input: device (audio.input_device) or network (the robot node's "
+                  "microphone, [network])");
   cmd->add_flag("--no-reprojection", f->no_reprojection, "Start with reprojection off (key P)");
   cmd->add_flag("--no-prediction", f->no_prediction, "No head pose prediction");
   cmd->callback([&ctx, f] {
@@ -64,6 +68,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     if (f->pose == tracking::PoseSourceKind::kOpenHmd) o.push_back("pose.openhmd_fallback=false");
     if (f->engage) o.push_back("run.engage_at_start=true");
     if (f->no_audio) o.push_back("audio.enabled=false");
+    if (f->audio) o.push_back(enumOverride("audio.input", audio::kAudioInputNames, *f->audio));
     if (f->no_reprojection) o.push_back("run.reprojection=false");
     if (f->no_prediction) o.push_back("run.prediction=false");
     auto loaded = ctx.loadConfig();

@@ -53,8 +53,9 @@ int rtpMtuBytes(const NetworkConfig& c) {
   // padding), which is added after it splits the frame: an SRT message over 1316 bytes is not
   // sent at all.
   constexpr int kNtp64ExtensionBytes = 16;
-  return c.transport == Transport::kSrt ? std::min(c.mtu_bytes, kSrtPayloadBytes - kNtp64ExtensionBytes)
-                              : c.mtu_bytes;
+  return c.transport == Transport::kSrt
+             ? std::min(c.mtu_bytes, kSrtPayloadBytes - kNtp64ExtensionBytes)
+             : c.mtu_bytes;
 }
 
 core::Result<RtpPorts> bindRtpAndRtcp(const std::string& address, int port, bool srt,

@@ -17,6 +17,7 @@
 #include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/stop_signal.h"
+#include "network/network_audio_source.h"
 #include "network/network_source.h"
 #include "network/network_telemetry.h"
 #include "robotlink/robot_link.h"
@@ -78,6 +79,25 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool networ
     if (auto st = add(Tag<network::NetworkRecord>{}, "network", s.network); !st) return st.error();
   }
   return s;
+}
+
+// The audio passthrough's supervisor (null with audio off): the local microphone, or with
+// audio.input = "network" the robot node's, each (re)open binding the audio ports and following
+// the node's clock.
+core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig& config,
+                                                                 core::TelemetryStream* telemetry) {
+  if (!config.audio.enabled) return std::unique_ptr<audio::AudioSupervisor>();
+  if (config.audio.input != audio::AudioInput::kNetwork)
+    return std::make_unique<audio::AudioSupervisor>(config.audio, telemetry);
+  return std::make_unique<audio::AudioSupervisor>(
+      config.audio,
+      [net = config.network, rate_hz = config.audio.sample_rate_hz]()
+          -> core::Result<std::unique_ptr<audio::StreamInput>> {
+        auto s = network::NetworkAudioSource::open(net, rate_hz);
+        if (!s) return s.error();
+        return std::unique_ptr<audio::StreamInput>(std::move(*s));
+      },
+      telemetry);
 }
 
 }  // namespace
@@ -169,13 +189,11 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   }
   camera->start(mailbox);
 
-  std::unique_ptr<audio::AudioSupervisor> sound;
-  if (config.audio.enabled) {
-    sound = std::make_unique<audio::AudioSupervisor>(config.audio, streams->audio);
-  }
+  auto sound = startSound(config, streams->audio);
+  if (!sound) return sound.error();
 
   RenderLoopParts rp{config,          calibration,  **link,         **robot_loop,  *camera,
-                     mailbox,         head_history, camera_history, recentres,     sound.get(),
+                     mailbox,         head_history, camera_history, recentres,     sound->get(),
                      streams->frames, tuning_file,  openxr_head,    network_status};
   auto summary = runRenderLoop(rp, hooks);
 
@@ -194,7 +212,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
     summary->mailbox_dropped = mailbox.droppedCount();
     summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";
   }
-  sound.reset();
+  sound->reset();
   return summary;
 }
 

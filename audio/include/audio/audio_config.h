@@ -15,6 +15,10 @@ namespace periscope::audio {
 
 inline constexpr double kAutoBridgeMaxMs = 20.0;  // top of the auto bridge-target ladder
 
+// Where the microphone's samples come from (audio.input).
+enum class AudioInput { kDevice, kNetwork };
+inline constexpr core::EnumNames<AudioInput, 2> kAudioInputNames{
+    {{"device", AudioInput::kDevice}, {"network", AudioInput::kNetwork}}};
 // PortAudio host API (audio.host_api): default lists every host API.
 enum class HostApi { kDefault, kAlsa, kJack };
 inline constexpr core::EnumNames<HostApi, 3> kHostApiNames{
@@ -32,6 +36,9 @@ inline constexpr core::EnumNames<ResamplerQuality, 4> kResamplerNames{
 
 struct AudioConfig {
   bool enabled = true;
+  // device: audio.input_device (a microphone on this PC); network: the robot node's stream
+  // (docs/network.md), into the same bridge, with audio.output_device's clock ruling.
+  AudioInput input = AudioInput::kDevice;
   HostApi host_api = HostApi::kDefault;
   std::string input_device;  // "" default device; a number: index; else name substring
   std::string output_device;
@@ -47,7 +54,7 @@ struct AudioConfig {
   // Ring fill the drift loop holds. 0 (auto): the lowest that runs without underruns, probed at
   // open up to kAutoBridgeMaxMs. A value below one input plus one output block is stepped up.
   double bridge_target_ms = 0.0;
-  double bridge_resync_ms = 20.0;          // fill error beyond this: hard resync
+  double bridge_resync_ms = 20.0;  // fill error beyond this: hard resync
   ResamplerQuality resampler = ResamplerQuality::kSincFastest;
   double wide_bandwidth_hz = 1.0;     // drift loop while locking
   double narrow_bandwidth_hz = 0.05;  // drift loop once locked

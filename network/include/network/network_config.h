@@ -7,9 +7,11 @@
 //   node_address:node_video_port    RTP video out       (node sends from it, never listens)
 //   node_address:node_video_port+1  RTCP video in/out   (node listens: receiver reports, PLI)
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
+//   headset_address:audio_port      RTP audio in        (headset listens; RTCP on + 1)
+//   node_address:node_audio_port    RTP audio out       (node sends from it; RTCP on + 1)
 // With transport = "srt" the RTP video rides one SRT connection between the same two RTP ports
 // instead: the node listens on node_video_port (accepting only headset_address), the headset
-// calls it from video_port. RTCP and the clock stay as above.
+// calls it from video_port. RTCP, audio and the clock stay as above.
 #pragma once
 
 #include <string>
@@ -28,6 +30,10 @@ enum class H264Encoder { kAuto, kX264 };
 inline constexpr core::EnumNames<H264Encoder, 2> kH264EncoderNames{
     {{"auto", H264Encoder::kAuto}, {"x264", H264Encoder::kX264}}};
 
+// The microphone's RTP payload: off (video only), Opus (low-delay, 10 ms packets) or L16 (raw).
+enum class AudioCodec { kOff, kOpus, kL16 };
+inline constexpr core::EnumNames<AudioCodec, 3> kAudioCodecNames{
+    {{"off", AudioCodec::kOff}, {"opus", AudioCodec::kOpus}, {"l16", AudioCodec::kL16}}};
 // rtp: RTP over UDP; srt: RTP over SRT (retransmission within srt_latency_ms, AES encryption).
 enum class Transport { kRtp, kSrt };
 inline constexpr core::EnumNames<Transport, 2> kTransportNames{
@@ -58,6 +64,16 @@ struct NetworkConfig {
   int mtu_bytes = 1400;          // largest RTP packet
   double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
+
+  // Audio: the node's [audio] input (the microphone) in its own rtpbin session (RTCP both
+  // ways), capture times on the shared clock in the same NTP-64 extension as video.
+  AudioCodec audio_codec = AudioCodec::kOpus;
+  int audio_port = 5602;
+  int node_audio_port = 5612;
+  int audio_packet_ms = 10;  // audio per RTP packet (opus: 5, 10, 20, 40 or 60)
+  int opus_bitrate_kbps = 128;
+  double audio_jitter_buffer_ms = 10;  // headset: reorder wait, and bridge fill beyond one packet
+  double audio_stall_ms = 100;         // headset: no audio for this long -> "stalled" (silence)
 };
 
 inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
