@@ -99,6 +99,15 @@ struct NetworkSource::Impl {
     key_frame_requests.fetch_add(1, std::memory_order_relaxed);
   }
   void run(capture::FrameMailbox& out);
+  // One pulled sample into the mailbox, stamped in this process's clock; false when it carried
+  // no usable frame (unmappable, or the clock is not followed yet).
+  bool deliver(GstSample* sample, const ClockEstimate& est, core::TimestampNs now_ns,
+               GstCaps* ntp_caps, core::StereoFrame& frame, capture::FrameMailbox& out);
+  // SRT's complaint (refused handshake, node gone), if any, on the HUD and in the log once.
+  bool takeSrtComplaint(core::TimestampNs last_arrival_ns);
+  void writeTelemetry(core::TimestampNs now_ns, const ClockEstimate& est, bool stalled,
+                      core::TimestampNs last_arrival_ns);
+  std::int64_t next_sequence = 0;
 };
 
 namespace {
@@ -355,6 +364,76 @@ void NetworkSource::stop() noexcept {
   m.setState(capture::SourceState::kStopped, {});
 }
 
+bool NetworkSource::Impl::deliver(GstSample* sample, const ClockEstimate& est,
+                                  core::TimestampNs now_ns, GstCaps* ntp_caps,
+                                  core::StereoFrame& frame, capture::FrameMailbox& out) {
+  GstBuffer* buffer = gst_sample_get_buffer(sample);
+  GstVideoInfo info;
+  GstVideoFrame vf;
+  if (!buffer || !gst_video_info_from_caps(&info, gst_sample_get_caps(sample)) ||
+      !gst_video_frame_map(&vf, &info, buffer, GST_MAP_READ))
+    return false;
+  if (!est.synchronised) {
+    frames_before_clock.fetch_add(1, std::memory_order_relaxed);
+    gst_video_frame_unmap(&vf);
+    return false;
+  }
+  GstReferenceTimestampMeta* meta = gst_buffer_get_reference_timestamp_meta(buffer, ntp_caps);
+  frame.resize(GST_VIDEO_INFO_WIDTH(&info), GST_VIDEO_INFO_HEIGHT(&info), core::PixelFormat::kBgr8);
+  const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&vf, 0));
+  const auto src_stride = static_cast<std::size_t>(GST_VIDEO_FRAME_PLANE_STRIDE(&vf, 0));
+  for (int y = 0; y < frame.height_px; ++y)
+    std::memcpy(frame.row(y), src + static_cast<std::size_t>(y) * src_stride, frame.strideBytes());
+  gst_video_frame_unmap(&vf);
+  core::TimestampNs node_capture_ns = 0;
+  if (stampOf(GST_BUFFER_PTS(buffer), node_capture_ns)) {
+    frame.capture_ns = node_capture_ns - est.offset_ns;
+  } else if (meta) {
+    frame.capture_ns = static_cast<core::TimestampNs>(meta->timestamp) - est.offset_ns;
+  } else {
+    frames_without_time.fetch_add(1, std::memory_order_relaxed);
+    frame.capture_ns = now_ns;
+  }
+  frame.sequence = next_sequence++;
+  const core::TimestampNs capture_ns = frame.capture_ns;
+  out.publish(frame);
+  frames.fetch_add(1, std::memory_order_relaxed);
+  last_frame_ns.store(capture_ns, std::memory_order_relaxed);
+  last_arrival_ns.store(now_ns, std::memory_order_relaxed);
+  return true;
+}
+
+bool NetworkSource::Impl::takeSrtComplaint(core::TimestampNs last_arrival) {
+  std::string why = detail::takeSrtWarning(pipeline.get());
+  if (why.empty()) return false;
+  bool changed = false;
+  {
+    std::lock_guard lock(mutex);
+    changed = why != srt_problem;
+    srt_problem = why;
+  }
+  if (changed) spdlog::error("network source: {}", why);
+  setState(capture::SourceState::kNoSignal,
+           last_arrival == 0 ? why : fmt::format("stream stalled: {}", why));
+  return true;
+}
+
+void NetworkSource::Impl::writeTelemetry(core::TimestampNs now_ns, const ClockEstimate& est,
+                                         bool stalled, core::TimestampNs last_arrival) {
+  NetworkRecord r;
+  r.time_ns = now_ns;
+  r.clock_synced = est.synchronised;
+  r.clock_offset_ns = est.offset_ns;
+  r.clock_uncertainty_ns = est.uncertainty_ns;
+  r.clock_rtt_ns = est.rtt_ns;
+  r.frames_received = frames.load();
+  r.foreign_dropped = foreign_dropped.load();
+  r.packets_lost = packets_lost.load();
+  r.stalled = stalled;
+  r.last_frame_age_ms = last_arrival == 0 ? -1.0 : core::nsToMs(now_ns - last_arrival);
+  telemetry->pushRecord(r);
+}
+
 void NetworkSource::Impl::run(capture::FrameMailbox& out) {
   if (auto st = buildPipeline(); !st) {
     setState(capture::SourceState::kFailed, st.error().message);
@@ -365,7 +444,6 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
   static GstStaticCaps ntp_caps = GST_STATIC_CAPS("timestamp/x-ntp");
   GstCaps* ntp = gst_static_caps_get(&ntp_caps);
   core::StereoFrame frame;
-  std::int64_t sequence = 0;
   const core::DurationNs stall_ns = core::msToNs(config.stall_ms);
   core::TimestampNs next_report_ns = 0;
   bool stalled = false;
@@ -381,49 +459,15 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
       clock_estimate = est;
     }
     if (sample) {
-      GstBuffer* buffer = gst_sample_get_buffer(sample);
-      GstVideoInfo info;
-      GstVideoFrame vf;
-      if (buffer && gst_video_info_from_caps(&info, gst_sample_get_caps(sample)) &&
-          gst_video_frame_map(&vf, &info, buffer, GST_MAP_READ)) {
-        GstReferenceTimestampMeta* meta = gst_buffer_get_reference_timestamp_meta(buffer, ntp);
-        if (!est.synchronised) {
-          frames_before_clock.fetch_add(1, std::memory_order_relaxed);
-        } else {
-          frame.resize(GST_VIDEO_INFO_WIDTH(&info), GST_VIDEO_INFO_HEIGHT(&info),
-                       core::PixelFormat::kBgr8);
-          const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&vf, 0));
-          const auto src_stride = static_cast<std::size_t>(GST_VIDEO_FRAME_PLANE_STRIDE(&vf, 0));
-          for (int y = 0; y < frame.height_px; ++y)
-            std::memcpy(frame.row(y), src + static_cast<std::size_t>(y) * src_stride,
-                        frame.strideBytes());
-          core::TimestampNs node_capture_ns = 0;
-          if (stampOf(GST_BUFFER_PTS(buffer), node_capture_ns)) {
-            frame.capture_ns = node_capture_ns - est.offset_ns;
-          } else if (meta) {
-            frame.capture_ns = static_cast<core::TimestampNs>(meta->timestamp) - est.offset_ns;
-          } else {
-            frames_without_time.fetch_add(1, std::memory_order_relaxed);
-            frame.capture_ns = now;
-          }
-          frame.sequence = sequence++;
-          const core::TimestampNs capture_ns = frame.capture_ns;
-          out.publish(frame);
-          frames.fetch_add(1, std::memory_order_relaxed);
-          last_frame_ns.store(capture_ns, std::memory_order_relaxed);
-          last_arrival_ns.store(now, std::memory_order_relaxed);
-          if (stalled || !running || srt_refused) {
-            stalled = false;
-            running = true;
-            srt_refused = false;
-            {
-              std::lock_guard lock(mutex);
-              srt_problem.clear();
-            }
-            setState(capture::SourceState::kRunning, {});
-          }
+      if (deliver(sample, est, now, ntp, frame, out) && (stalled || !running || srt_refused)) {
+        stalled = false;
+        running = true;
+        srt_refused = false;
+        {
+          std::lock_guard lock(mutex);
+          srt_problem.clear();
         }
-        gst_video_frame_unmap(&vf);
+        setState(capture::SourceState::kRunning, {});
       }
       gst_sample_unref(sample);
     }
@@ -441,22 +485,9 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
       setState(capture::SourceState::kNoSignal,
                fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
     }
-    if (config.transport == Transport::kSrt) {
-      // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes:
-      // say why on the HUD and in the log, once per distinct complaint; the last frame stays up.
-      if (std::string why = detail::takeSrtWarning(pipeline.get()); !why.empty()) {
-        bool changed = false;
-        {
-          std::lock_guard lock(mutex);
-          changed = why != srt_problem;
-          srt_problem = why;
-        }
-        if (changed) spdlog::error("network source: {}", why);
-        srt_refused = true;
-        setState(capture::SourceState::kNoSignal,
-                 last == 0 ? why : fmt::format("stream stalled: {}", why));
-      }
-    }
+    // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes: the
+    // last frame stays up.
+    if (config.transport == Transport::kSrt && takeSrtComplaint(last)) srt_refused = true;
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the pipeline on the same sockets.
       spdlog::warn("network source: {}; restarting the receiver", why);
@@ -472,18 +503,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     }
     if (telemetry && now >= next_report_ns) {
       next_report_ns = now + 100 * core::kNsPerMs;
-      NetworkRecord r;
-      r.time_ns = now;
-      r.clock_synced = est.synchronised;
-      r.clock_offset_ns = est.offset_ns;
-      r.clock_uncertainty_ns = est.uncertainty_ns;
-      r.clock_rtt_ns = est.rtt_ns;
-      r.frames_received = frames.load();
-      r.foreign_dropped = foreign_dropped.load();
-      r.packets_lost = packets_lost.load();
-      r.stalled = stalled;
-      r.last_frame_age_ms = last == 0 ? -1.0 : core::nsToMs(now - last);
-      telemetry->pushRecord(r);
+      writeTelemetry(now, est, stalled, last);
     }
   }
   gst_caps_unref(ntp);
