@@ -260,7 +260,7 @@ TEST(ExampleConfig, CommittedFileMatchesTheCode) {
 }
 
 // record-pose from the synthetic source, then again from that log replayed in steps: the replay
-// reproduces the recorded rows (issue 6).
+// reproduces the recorded rows.
 TEST(RecordPose, WritesALogThatReplays) {
   const auto dir = std::filesystem::temp_directory_path();
   const auto rec = dir / ("periscope_test_record_" + std::to_string(::getpid()) + ".csv");
