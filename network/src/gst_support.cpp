@@ -5,6 +5,8 @@
 #include <gst/rtp/gstrtphdrext.h>
 #include <sys/socket.h>
 
+#include <atomic>
+#include <cstdint>
 #include <mutex>
 
 namespace periscope::network::detail {
@@ -127,6 +129,14 @@ std::string rtpAudioCaps(AudioCodec codec, int rate_hz) {
     caps += "clock-rate=" + std::to_string(rate_hz) +
             ",encoding-name=L16,encoding-params=(string)2,channels=2";
   return caps + ",extmap-1=(string)urn:ietf:params:rtp-hdrext:ntp-64";
+}
+
+GstPadProbeReturn countLostPackets(GstPad*, GstPadProbeInfo* info, gpointer counter) {
+  GstEvent* ev = GST_PAD_PROBE_INFO_EVENT(info);
+  if (ev && GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM &&
+      gst_event_has_name(ev, "GstRTPPacketLost"))
+    static_cast<std::atomic<std::uint64_t>*>(counter)->fetch_add(1, std::memory_order_relaxed);
+  return GST_PAD_PROBE_OK;
 }
 
 core::Status addNtp64Extension(GstElement* element) {

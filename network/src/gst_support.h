@@ -54,6 +54,10 @@ std::string rtpAudioCaps(AudioCodec codec, int rate_hz);
 // extension of the packet that completes a frame, so each packet carries it).
 core::Status addNtp64Extension(GstElement* payloader_or_depayloader);
 
+// A pad probe (GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) counting the jitter buffer's packet-lost
+// events into the std::atomic<std::uint64_t> passed as its user data.
+GstPadProbeReturn countLostPackets(GstPad* pad, GstPadProbeInfo* info, gpointer counter);
+
 // Drops every buffer on `pad` whose sender (GstNetAddressMeta, udpsrc's) is not `address`
 // (and, when `port` > 0, not from that port), counting them in `dropped`. The counter must
 // outlive the pad.

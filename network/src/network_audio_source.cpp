@@ -60,14 +60,6 @@ std::string decoderChain(AudioCodec codec) {
   return "rtpL16depay name=depay";
 }
 
-GstPadProbeReturn countLost(GstPad*, GstPadProbeInfo* info, gpointer user) {
-  GstEvent* ev = GST_PAD_PROBE_INFO_EVENT(info);
-  if (ev && GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM &&
-      gst_event_has_name(ev, "GstRTPPacketLost"))
-    static_cast<std::atomic<std::uint64_t>*>(user)->fetch_add(1, std::memory_order_relaxed);
-  return GST_PAD_PROBE_OK;
-}
-
 }  // namespace
 
 core::Status NetworkAudioSource::Impl::buildPipeline() {
@@ -110,7 +102,8 @@ core::Status NetworkAudioSource::Impl::buildPipeline() {
   GstElement* depay = detail::childByName(p, "depay");
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, countLost, &packets_lost, nullptr);
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, detail::countLostPackets,
+                    &packets_lost, nullptr);
   gst_pad_add_probe(
       pad, GST_PAD_PROBE_TYPE_BUFFER,
       +[](GstPad*, GstPadProbeInfo*, gpointer user) -> GstPadProbeReturn {
