@@ -20,22 +20,12 @@
 #include "network/shared_clock.h"
 #include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
+#include "network_test_support.h"
 
 namespace periscope::network {
 namespace {
 
 using namespace std::chrono_literals;
-
-constexpr int kWidth = 320;  // two 160x120 eyes: small, so encoding stays cheap
-constexpr int kHeight = 120;
-
-capture::SyntheticOptions smallPattern() {
-  capture::SyntheticOptions o;
-  o.width_px = kWidth;
-  o.height_px = kHeight;
-  o.code_layout.cell_px = 6;
-  return o;
-}
 
 // One node (clock server + video sender) and one headset (network source) on loopback, all on
 // free ports; frames are drawn and sent by the test itself at `fps_hz`.
@@ -94,26 +84,6 @@ struct Link {
   }
 };
 
-// Sends frames for `duration` at `fps_hz`, each with its frame code; returns how many were sent.
-int sendFrames(VideoSender& sender, std::chrono::milliseconds duration, double fps_hz = 30,
-               std::uint32_t first = 0) {
-  core::StereoFrame frame;
-  frame.resize(kWidth, kHeight, core::PixelFormat::kBgr8);
-  const auto opts = smallPattern();
-  const core::TimestampNs start = core::Clock::nowNs();
-  const core::DurationNs period = core::sToNs(1.0 / fps_hz);
-  int n = 0;
-  while (core::Clock::nowNs() - start < std::chrono::nanoseconds(duration).count()) {
-    const core::TimestampNs t = core::Clock::nowNs();
-    capture::drawSyntheticFrame(frame, opts, first + static_cast<std::uint32_t>(n), t);
-    frame.capture_ns = t;
-    EXPECT_TRUE(sender.send(frame));
-    ++n;
-    core::Clock::sleepUntilNs(start + n * period);
-  }
-  return n;
-}
-
 void expectFramesDecodeWithTheirCaptureTime(const std::string& codec) {
   Link link;
   ASSERT_NO_FATAL_FAILURE(link.open(codec));
@@ -166,33 +136,6 @@ TEST(NetworkVideo, JpegFramesArriveWithTheirCaptureTime) {
 }
 TEST(NetworkVideo, H264FramesArriveWithTheirCaptureTime) {
   expectFramesDecodeWithTheirCaptureTime("h264");
-}
-
-// Sends frames on a thread until stopped.
-struct Pump {
-  std::atomic<bool> stop{false};
-  std::thread thread;
-  explicit Pump(VideoSender& sender) {
-    thread = std::thread([this, &sender] {
-      std::uint32_t n = 0;
-      while (!stop.load()) n += static_cast<std::uint32_t>(sendFrames(sender, 100ms, 30, n));
-    });
-  }
-  ~Pump() {
-    stop.store(true);
-    thread.join();
-  }
-};
-
-// Waits for the next frame in the mailbox; its arrival time, or 0 after `limit`.
-core::TimestampNs nextFrame(capture::FrameMailbox& mailbox, core::StereoFrame& out,
-                            std::chrono::milliseconds limit) {
-  const core::TimestampNs deadline = core::Clock::nowNs() + std::chrono::nanoseconds(limit).count();
-  while (core::Clock::nowNs() < deadline) {
-    if (mailbox.takeNewest(out)) return core::Clock::nowNs();
-    std::this_thread::sleep_for(2ms);
-  }
-  return 0;
 }
 
 TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {

@@ -31,14 +31,13 @@
 #include "network/src/srt_transport.h"
 #include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
+#include "network_test_support.h"
 
 namespace periscope::network {
 namespace {
 
 using namespace std::chrono_literals;
 
-constexpr int kWidth = 320;  // two 160x120 eyes: small, so encoding stays cheap
-constexpr int kHeight = 120;
 const std::string kPassphrase = "periscope-srt-test-7f3a9c";  // searched for in every output
 const std::string kOtherPassphrase = "not-the-same-passphrase-1";
 
@@ -101,65 +100,6 @@ struct SrtLink {
     if (source) source->stop();
   }
 };
-
-int sendFrames(VideoSender& sender, std::chrono::milliseconds duration, double fps_hz = 30,
-               std::uint32_t first = 0) {
-  core::StereoFrame frame;
-  frame.resize(kWidth, kHeight, core::PixelFormat::kBgr8);
-  capture::SyntheticOptions opts;
-  opts.width_px = kWidth;
-  opts.height_px = kHeight;
-  opts.code_layout.cell_px = 6;
-  const core::TimestampNs start = core::Clock::nowNs();
-  const core::DurationNs period = core::sToNs(1.0 / fps_hz);
-  int n = 0;
-  while (core::Clock::nowNs() - start < std::chrono::nanoseconds(duration).count()) {
-    const core::TimestampNs t = core::Clock::nowNs();
-    capture::drawSyntheticFrame(frame, opts, first + static_cast<std::uint32_t>(n), t);
-    frame.capture_ns = t;
-    EXPECT_TRUE(sender.send(frame));
-    ++n;
-    core::Clock::sleepUntilNs(start + n * period);
-  }
-  return n;
-}
-
-// Sends frames on a thread until stopped.
-struct Pump {
-  std::atomic<bool> stop{false};
-  std::thread thread;
-  explicit Pump(VideoSender& sender) {
-    thread = std::thread([this, &sender] {
-      std::uint32_t n = 0;
-      while (!stop.load()) n += static_cast<std::uint32_t>(sendFrames(sender, 100ms, 30, n));
-    });
-  }
-  ~Pump() {
-    stop.store(true);
-    thread.join();
-  }
-};
-
-core::TimestampNs nextFrame(capture::FrameMailbox& mailbox, core::StereoFrame& out,
-                            std::chrono::milliseconds limit) {
-  const core::TimestampNs deadline = core::Clock::nowNs() + std::chrono::nanoseconds(limit).count();
-  while (core::Clock::nowNs() < deadline) {
-    if (mailbox.takeNewest(out)) return core::Clock::nowNs();
-    std::this_thread::sleep_for(2ms);
-  }
-  return 0;
-}
-
-// Waits until `pred` holds or `limit` passes.
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(20ms);
-  }
-  return pred();
-}
 
 TEST(NetworkSrt, FramesArriveWithTheirCaptureTime) {
   for (const std::string codec : {"jpeg", "h264"}) {

@@ -33,6 +33,9 @@ std::vector<std::string> networkKeys(int video_port, int node_port, int clock_po
           "network.node_video_port=" + std::to_string(node_port),
           "network.clock_port=" + std::to_string(clock_port),
           "network.video_codec=\"" + codec + "\"", "network.jitter_buffer_ms=20",
+          // Video only: the microphone's default ports are fixed, and two of these tests may
+          // run at once (ctest -j); the audio path has its own tests.
+          "network.audio_codec=\"off\"",
           // The virtual camera at its default scale: 640x240 frames.
           "camera.width_px=640", "camera.height_px=240"};
 }
