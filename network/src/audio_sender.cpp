@@ -108,15 +108,10 @@ core::Status AudioSender::Impl::startPipeline() {
       static_cast<std::size_t>(rate_hz) * 2 * sizeof(float), static_cast<int>(std::lround(rate_hz)),
       encoderChain(c, rate_hz), c.headset_address, c.audio_port, c.headset_address,
       c.audio_port + 1);
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(desc.c_str(), &err);
-  if (!p || err) {
-    std::string msg = std::string("audio sender pipeline: ") + (err ? err->message : "?");
-    if (err) g_error_free(err);
-    if (p) gst_object_unref(p);
-    return core::Error{msg};
-  }
-  pipeline.reset(p);
+  auto parsed = detail::parsePipeline(desc, "audio sender pipeline");
+  if (!parsed) return parsed.error();
+  pipeline = std::move(*parsed);
+  GstElement* p = pipeline.get();
   // As for video (network/video_sender.cpp): a monotonic pipeline clock with base time 0 makes
   // the running time rtpbin writes into the NTP-64 extension the buffer's core::Clock PTS.
   GstPtr<GstClock> clock(GST_CLOCK(

@@ -139,6 +139,19 @@ GstPadProbeReturn countLostPackets(GstPad*, GstPadProbeInfo* info, gpointer coun
   return GST_PAD_PROBE_OK;
 }
 
+core::Result<GstPtr<GstElement>> parsePipeline(const std::string& description,
+                                               std::string_view what) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(description.c_str(), &err);
+  if (!p || err) {
+    std::string msg = std::string(what) + ": " + (err ? err->message : "?");
+    if (err) g_error_free(err);
+    if (p) gst_object_unref(p);
+    return core::Error{msg};
+  }
+  return GstPtr<GstElement>(p);
+}
+
 core::Status addNtp64Extension(GstElement* element) {
   GstRTPHeaderExtension* ext =
       gst_rtp_header_extension_create_from_uri("urn:ietf:params:rtp-hdrext:ntp-64");

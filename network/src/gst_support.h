@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "core/result.h"
 #include "network/network_config.h"
@@ -53,6 +54,11 @@ std::string rtpAudioCaps(AudioCodec codec, int rate_hz);
 // The RFC 6051 64-bit NTP header extension, id 1, on every packet (a depayloader reads the
 // extension of the packet that completes a frame, so each packet carries it).
 core::Status addNtp64Extension(GstElement* payloader_or_depayloader);
+
+// gst_parse_launch of `description`; the error names `what` ("video sender pipeline") and
+// GStreamer's reason, and nothing is leaked when the description is refused.
+core::Result<GstPtr<GstElement>> parsePipeline(const std::string& description,
+                                               std::string_view what);
 
 // A pad probe (GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) counting the jitter buffer's packet-lost
 // events into the std::atomic<std::uint64_t> passed as its user data.

@@ -76,15 +76,10 @@ core::Status NetworkAudioSource::Impl::buildPipeline() {
       "appsink name=sink sync=false max-buffers=200 drop=true",
       latency_ms, detail::rtpAudioCaps(c.audio_codec, static_cast<int>(std::lround(rate_hz))),
       c.node_address, c.node_audio_port + 1, decoderChain(c.audio_codec));
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(desc.c_str(), &err);
-  if (!p || err) {
-    std::string msg = std::string("network audio pipeline: ") + (err ? err->message : "?");
-    if (err) g_error_free(err);
-    if (p) gst_object_unref(p);
-    return core::Error{msg};
-  }
-  pipeline.reset(p);
+  auto parsed = detail::parsePipeline(desc, "network audio pipeline");
+  if (!parsed) return parsed.error();
+  pipeline = std::move(*parsed);
+  GstElement* p = pipeline.get();
   const int node_port = c.check_node_port ? c.node_audio_port : 0;
   GstElement* rtpsrc = detail::childByName(p, "rtpsrc");
   GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");

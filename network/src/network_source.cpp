@@ -179,15 +179,10 @@ core::Status NetworkSource::Impl::buildPipeline() {
       srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
           : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
       c.node_address, c.node_video_port + 1, decoderChain(c.video_codec, c.h264_conceal_loss));
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(desc.c_str(), &err);
-  if (!p || err) {
-    std::string msg = std::string("network receiver pipeline: ") + (err ? err->message : "?");
-    if (err) g_error_free(err);
-    if (p) gst_object_unref(p);
-    return core::Error{msg};
-  }
-  pipeline.reset(p);
+  auto parsed = detail::parsePipeline(desc, "network receiver pipeline");
+  if (!parsed) return parsed.error();
+  pipeline = std::move(*parsed);
+  GstElement* p = pipeline.get();
   const int node_port = c.check_node_port ? c.node_video_port : 0;
   GstElement* rtpsrc = detail::childByName(p, "rtpsrc");
   GstElement* rtcpsrc = detail::childByName(p, "rtcpsrc");

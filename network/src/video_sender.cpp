@@ -174,15 +174,10 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
                         "close-socket=false",
                         c.headset_address, c.video_port),
       c.headset_address, c.video_port + 1);
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(desc.c_str(), &err);
-  if (!p || err) {
-    std::string msg = std::string("video sender pipeline: ") + (err ? err->message : "?");
-    if (err) g_error_free(err);
-    if (p) gst_object_unref(p);
-    return core::Error{msg};
-  }
-  m.pipeline.reset(p);
+  auto parsed = detail::parsePipeline(desc, "video sender pipeline");
+  if (!parsed) return parsed.error();
+  m.pipeline = std::move(*parsed);
+  GstElement* p = m.pipeline.get();
   // rtpbin writes the NTP-64 extension itself from the buffer's running time plus the base time
   // on the pipeline clock (ntp-time-source = clock-time). With a monotonic system clock and a
   // base time of 0, that sum is the frame's core::Clock capture time, which is the PTS.
