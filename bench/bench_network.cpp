@@ -28,6 +28,7 @@ namespace periscope::network {
 namespace {
 
 const char* const kCodecs[] = {"raw", "jpeg", "h264"};
+constexpr int kWanMtuBytes = 1400;  // the impaired (WAN) runs' packet size
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return -1;
@@ -68,9 +69,11 @@ struct Loopback {
     c.clock_port = clock->port();
     c.jitter_buffer_ms = jitter_ms;
     c.check_node_port = imp == nullptr;  // a relay sends from its own port
-    // Larger RTP packets (loopback's MTU is 64 kB; a LAN with jumbo frames takes 9000) mean
-    // fewer datagrams per raw frame.
-    c.mtu_bytes = static_cast<int>(envSeconds("PERISCOPE_BENCH_MTU_BYTES", c.mtu_bytes));
+    // Packet size: the latency runs take the default, auto (loopback's path: 64 kB datagrams,
+    // so few per raw frame); the impaired runs model a WAN and keep 1400-byte packets, as one
+    // lost 64 kB datagram through a lossy link is another experiment. 0 = auto.
+    c.mtu_bytes = static_cast<int>(
+        envSeconds("PERISCOPE_BENCH_MTU_BYTES", imp ? kWanMtuBytes : NetworkConfig{}.mtu_bytes));
     c.fec_percent = static_cast<int>(envSeconds("PERISCOPE_BENCH_FEC_PERCENT", c.fec_percent));
     if (const char* r = std::getenv("PERISCOPE_BENCH_H264_RECOVERY")) {
       auto recovery = core::enumValue(kH264RecoveryNames, r);
@@ -149,6 +152,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
   const double seconds = envSeconds("PERISCOPE_BENCH_NETWORK_S", 10);
   std::vector<double> local_ms, net_ms;
   std::uint64_t lost = 0;
+  int mtu_bytes = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, 10, nullptr); !e.empty()) {
@@ -170,6 +174,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
       }
     }
     lost = link.source->stats().packets_lost;
+    mtu_bytes = link.sender->mtuBytes();
   }
   state.counters["local_p50_ms"] = percentile(local_ms, 0.5);
   state.counters["network_p50_ms"] = percentile(net_ms, 0.5);
@@ -178,6 +183,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
   state.counters["network_frames"] = static_cast<double>(net_ms.size());
   state.counters["local_frames"] = static_cast<double>(local_ms.size());
   state.counters["packets_lost"] = static_cast<double>(lost);
+  state.counters["mtu_bytes"] = mtu_bytes;  // the largest RTP packet the node chose
   state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
@@ -196,6 +202,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   double longest_ms = 0;
   int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
   double packets_lost = 0, key_frame_requests = 0, recovered = 0, damaged_dropped = 0;
+  int mtu_bytes = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
@@ -230,6 +237,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     recovered = static_cast<double>(link.source->stats().packets_recovered);
     damaged_dropped = static_cast<double>(link.source->stats().frames_damaged_dropped);
     key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
+    mtu_bytes = link.sender->mtuBytes();
   }
   state.counters["packets_lost"] = packets_lost;               // RTP packets the headset never got
   state.counters["key_frame_requests"] = key_frame_requests;   // as the node saw them
@@ -240,6 +248,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   state.counters["frames"] = frames;
   state.counters["codes_checked"] = checked;
   state.counters["codes_mismatched"] = mismatched;
+  state.counters["mtu_bytes"] = mtu_bytes;  // 1400 unless PERISCOPE_BENCH_MTU_BYTES says
   state.SetLabel(benchOverSrt() ? codec + " over SRT" : codec);
 }
 BENCHMARK(BM_FreezeUnderImpairment)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);

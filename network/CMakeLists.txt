@@ -17,6 +17,7 @@ add_library(periscope_network STATIC
   src/microphone_streamer.cpp
   src/udp_impairment_proxy.cpp
   src/srt_transport.cpp
+  src/packet_size.cpp
 )
 add_library(periscope::network ALIAS periscope_network)
 target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -169,7 +169,10 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
   // The microphone streams on its own thread; a missing one is retried and never stops video.
   std::unique_ptr<network::MicrophoneStreamer> microphone;
   if (config.audio.enabled && net.audio_codec != network::AudioCodec::kOff) {
-    auto started = network::MicrophoneStreamer::start(config.audio, net);
+    // The packet size the video sender chose (the path asked once) holds for audio too.
+    network::NetworkConfig audio_net = net;
+    audio_net.mtu_bytes = (*sender)->mtuBytes();
+    auto started = network::MicrophoneStreamer::start(config.audio, audio_net);
     if (!started) return failed(started.error().message);
     microphone = std::move(*started);
   }

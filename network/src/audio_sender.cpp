@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "network/src/gst_support.h"
+#include "network/src/packet_size.h"
 
 namespace periscope::network {
 
@@ -46,12 +47,13 @@ std::string encoderChain(const NetworkConfig& c, double rate_hz) {
     return fmt::format(
         "audioconvert ! audioresample ! audio/x-raw,rate=48000,channels=2 ! opusenc name=enc "
         "audio-type=restricted-lowdelay frame-size={} bitrate={} ! rtpopuspay name=pay mtu={}",
-        c.audio_packet_ms, c.opus_bitrate_kbps * 1000, c.mtu_bytes);
+        c.audio_packet_ms, c.opus_bitrate_kbps * 1000, c.mtu_bytes - detail::kRtpGrowthBytes);
   const auto ptime_ns = static_cast<std::int64_t>(c.audio_packet_ms) * 1'000'000;
   return fmt::format(
       "audioconvert ! audio/x-raw,format=S16BE,channels=2,rate={} ! rtpL16pay name=pay mtu={} "
       "min-ptime={} max-ptime={}",
-      static_cast<int>(std::lround(rate_hz)), c.mtu_bytes, ptime_ns, ptime_ns);
+      static_cast<int>(std::lround(rate_hz)), c.mtu_bytes - detail::kRtpGrowthBytes, ptime_ns,
+      ptime_ns);
 }
 
 }  // namespace
@@ -76,6 +78,7 @@ core::Result<std::unique_ptr<AudioSender>> AudioSender::open(const NetworkConfig
   std::unique_ptr<AudioSender> s(new AudioSender());
   s->impl_ = std::make_unique<Impl>();
   s->impl_->config = config;
+  if (config.mtu_bytes == 0) s->impl_->config.mtu_bytes = detail::resolveMtuBytes(config, "audio");
   s->impl_->rate_hz = sample_rate_hz;
   auto pair = detail::bindUdpPair(config.node_address, config.node_audio_port,
                                   "network.node_address/node_audio_port");

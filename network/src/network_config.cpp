@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "network/src/gst_support.h"
+#include "network/src/packet_size.h"
 #include "network/src/srt_transport.h"
 
 namespace periscope::network {
@@ -56,7 +57,10 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
           "requested key frame, partly older frames' content under this frame's capture time) "
           "instead of keeping the last good frame up");
-  b.value("mtu_bytes", c.mtu_bytes, {400, 9000}, "Largest RTP packet, bytes");
+  b.value("mtu_bytes", c.mtu_bytes, {0, detail::kMaxUdpPayloadBytes},
+          "Node: largest RTP packet (UDP payload), bytes; 0 = auto: the path MTU towards "
+          "headset_address less the IP and UDP headers (loopback 65507, Ethernet 1472, jumbo "
+          "frames 8972), 1400 when the kernel cannot say; SRT caps it at 1316");
   b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
   b.value("stall_ms", c.stall_ms, {20, 10000},
@@ -125,6 +129,10 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
     errors.require(c.h264_encoder == H264Encoder::kX264, "network.h264_encoder",
                    "must be 'x264' with network.h264_recovery = 'intra-refresh' (hardware encoders "
                    "here have no periodic intra refresh)");
+  errors.require(c.mtu_bytes == 0 || c.mtu_bytes >= kMinMtuBytes, "network.mtu_bytes",
+                 "must be 0 (auto: the path MTU) or " + std::to_string(kMinMtuBytes) + "-" +
+                     std::to_string(detail::kMaxUdpPayloadBytes) + ", not " +
+                     std::to_string(c.mtu_bytes));
   if (c.transport == Transport::kSrt)
     if (auto passphrase = detail::srtPassphrase(c); !passphrase)
       errors.add("network.srt_passphrase", passphrase.error().message);

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <memory>
 
+#include "network/src/packet_size.h"
+
 namespace periscope::network::detail {
 namespace {
 
@@ -49,13 +51,12 @@ gboolean callerConnecting(GstElement*, GSocketAddress* peer, gchar*, gpointer us
 }  // namespace
 
 int rtpMtuBytes(const NetworkConfig& c) {
-  // The payloader's MTU leaves out the NTP-64 header extension (16 bytes with its header and
-  // padding), which is added after it splits the frame: an SRT message over 1316 bytes is not
-  // sent at all.
-  constexpr int kNtp64ExtensionBytes = 16;
+  // The payloader's MTU leaves out what is added after it splits the frame (the NTP-64 header
+  // extension; over UDP also a parity packet's headers): an SRT message over 1316 bytes is not
+  // sent at all, and a UDP datagram over the path MTU is fragmented.
   return c.transport == Transport::kSrt
-             ? std::min(c.mtu_bytes, kSrtPayloadBytes - kNtp64ExtensionBytes)
-             : c.mtu_bytes;
+             ? std::min(c.mtu_bytes, kSrtPayloadBytes) - kNtp64ExtensionBytes
+             : c.mtu_bytes - kRtpGrowthBytes;
 }
 
 core::Result<RtpPorts> bindRtpAndRtcp(const std::string& address, int port, bool srt,

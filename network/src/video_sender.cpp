@@ -12,6 +12,7 @@
 #include <mutex>
 
 #include "network/src/gst_support.h"
+#include "network/src/packet_size.h"
 #include "network/src/srt_transport.h"
 
 namespace periscope::network {
@@ -152,6 +153,7 @@ core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig
   if (!detail::isNumericAddress(config.headset_address))
     return core::Error{"network.headset_address = '" + config.headset_address +
                        "': not a numeric IP address"};
+  s->impl_->config.mtu_bytes = detail::resolveMtuBytes(config, "video");
   if (config.transport == Transport::kSrt) {
     if (auto st = detail::ensureGstreamer({"srtsink"}); !st) return st.error();
     auto passphrase = detail::srtPassphrase(config);
@@ -168,6 +170,10 @@ core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig
 }
 
 VideoSender::~VideoSender() = default;
+
+int VideoSender::mtuBytes() const {
+  return impl_->config.mtu_bytes;
+}
 
 core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
   Impl& m = *impl_;
@@ -244,13 +250,14 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     const std::string why = detail::takeBusError(p);
     return core::Error{"video sender did not start" + (why.empty() ? "" : ": " + why)};
   }
-  spdlog::info("robot-node: video {} {}x{} over {} to {}:{} from {}:{}{}",
+  spdlog::info("robot-node: video {} {}x{} over {} to {}:{} from {}:{}{}, packets of up to {} B",
                core::enumName(kVideoCodecNames, c.video_codec), first.width_px, first.height_px,
                c.transport == Transport::kSrt
                    ? fmt::format("SRT (latency {} ms, AES-128)", c.srt_latency_ms)
                    : std::string("RTP/UDP"),
                c.headset_address, c.video_port, c.node_address, rtp_port_,
-               m.encoder.empty() ? "" : " (" + m.encoder + ")");
+               m.encoder.empty() ? "" : " (" + m.encoder + ")",
+               c.transport == Transport::kSrt ? detail::kSrtPayloadBytes : c.mtu_bytes);
   return {};
 }
 

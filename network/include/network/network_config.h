@@ -76,7 +76,10 @@ struct NetworkConfig {
   // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
   // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
   bool h264_conceal_loss = false;
-  int mtu_bytes = 1400;          // largest RTP packet
+  // The largest RTP packet (UDP payload) the node sends. 0 = auto: the path MTU towards
+  // headset_address, asked of the kernel once at start (loopback: 65507, Ethernet: 1472, jumbo
+  // frames: 8972), or 1400 with a warning when it cannot be asked. SRT caps it at 1316.
+  int mtu_bytes = 0;
   double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 
@@ -91,6 +94,7 @@ struct NetworkConfig {
   double audio_stall_ms = 100;         // headset: no audio for this long -> "stalled" (silence)
 };
 
+inline constexpr int kMinMtuBytes = 400;     // network.mtu_bytes, when not 0 (auto)
 inline constexpr int kFecPayloadType = 122;  // ULPFEC packets on the video SSRC
 
 inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
@@ -99,7 +103,8 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
 // Cross-field rules of [network], checked before anything starts: both addresses are numeric
 // IPv4 or IPv6 literals (the media filter compares them as such), no two of the ports bound
 // on one address (RTP, RTCP = RTP + 1, the clock) are the same, and with transport = "srt" a
-// passphrase of 10-79 characters is set (the error never shows it).
+// passphrase of 10-79 characters is set (the error never shows it); mtu_bytes is 0 (auto) or
+// at least kMinMtuBytes.
 void validate(const NetworkConfig& c, core::ConfigErrors& errors);
 
 }  // namespace periscope::network

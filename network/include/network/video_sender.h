@@ -53,6 +53,9 @@ class VideoSender {
   VideoSenderStats stats() const;
   int rtpPort() const { return rtp_port_; }  // bound ports (useful when configured as 0)
   int rtcpPort() const { return rtp_port_ + 1; }
+  // The largest RTP packet (UDP payload) this sender sends: network.mtu_bytes, or with 0 (auto)
+  // the path's, asked of the kernel once in open() and logged (SRT caps it lower still).
+  int mtuBytes() const;
 
  private:
   VideoSender() = default;
