@@ -272,6 +272,10 @@ endif()
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
   periscope::network_internals periscope::capture_internals
   LABELS integration)
+# The node's packet size (path MTU, 64 kB datagrams on loopback) and raw frames arriving whole.
+periscope_test(test_network_mtu SOURCES test_network_mtu.cpp LIBS periscope::network
+  periscope::capture periscope::network_internals periscope::capture_internals
+  LABELS integration)
 # RTP over SRT: retransmission through the two-way proxy, passphrase refusal, a vanishing node.
 pkg_check_modules(TEST_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
 periscope_test(test_network_srt SOURCES test_network_srt.cpp LIBS periscope::network

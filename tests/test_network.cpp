@@ -44,6 +44,9 @@ struct Link {
             int fec_percent = NetworkConfig{}.fec_percent) {
     NetworkConfig c;
     c.fec_percent = fec_percent;
+    // Through the proxy the link is a WAN's: 1400-byte packets, as on one, not loopback's 64 kB
+    // (one lost datagram would cost a whole raw frame's worth of others).
+    if (with_proxy) c.mtu_bytes = 1400;
     c.video_codec = *core::enumValue(kVideoCodecNames, codec);
     c.video_port = 0;
     c.node_video_port = 0;

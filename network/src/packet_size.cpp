@@ -54,7 +54,8 @@ core::Result<int> pathUdpPayloadBytes(const std::string& address) {
   if (s.fd < 0) return core::Error{std::string("no UDP socket: ") + std::strerror(errno)};
   // A UDP connect() only picks the route (and its MTU); no packet leaves.
   if (::connect(s.fd, reinterpret_cast<const sockaddr*>(&to), to_len) != 0)
-    return core::Error{"no route to " + address + ": " + std::strerror(errno)};
+    return core::Error{"no usable route to " + address + " (connect: " + std::strerror(errno) +
+                       ")"};
   int mtu = 0;
   socklen_t len = sizeof(mtu);
   if (::getsockopt(s.fd, level, option, &mtu, &len) != 0)

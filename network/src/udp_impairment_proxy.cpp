@@ -13,6 +13,7 @@
 #include <cstring>
 #include <queue>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "core/clock.h"
@@ -79,6 +80,15 @@ core::Result<std::unique_ptr<UdpImpairmentProxy>> UdpImpairmentProxy::start(
   m.out.fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (m.in.fd < 0 || m.out.fd < 0)
     return core::Error{std::string("proxy: socket: ") + std::strerror(errno)};
+  // A raw frame is a burst of up to 64 kB datagrams: the default buffers hold three of them, and
+  // the proxy must lose only what it is told to.
+  for (const int fd : {m.in.fd, m.out.fd}) {
+    constexpr int kBufferBytes = 8 * 1024 * 1024;
+    for (const auto& [force, plain] :
+         {std::pair{SO_RCVBUFFORCE, SO_RCVBUF}, std::pair{SO_SNDBUFFORCE, SO_SNDBUF}})
+      if (::setsockopt(fd, SOL_SOCKET, force, &kBufferBytes, sizeof(kBufferBytes)) != 0)
+        ::setsockopt(fd, SOL_SOCKET, plain, &kBufferBytes, sizeof(kBufferBytes));
+  }
   if (::bind(m.in.fd, reinterpret_cast<const sockaddr*>(&*listen), sizeof(*listen)) != 0)
     return core::Error{"proxy: cannot bind " + listen_address + ":" + std::to_string(listen_port) +
                        ": " + std::strerror(errno)};
