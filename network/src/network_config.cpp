@@ -57,10 +57,11 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
           "requested key frame, partly older frames' content under this frame's capture time) "
           "instead of keeping the last good frame up");
-  b.value("mtu_bytes", c.mtu_bytes, {0, detail::kMaxUdpPayloadBytes},
-          "Node: largest RTP packet (UDP payload), bytes; 0 = auto: the path MTU towards "
-          "headset_address less the IP and UDP headers (loopback 65507, Ethernet 1472, jumbo "
-          "frames 8972), 1400 when the kernel cannot say; SRT caps it at 1316");
+  b.value(
+      "mtu_bytes", c.mtu_bytes, {0, detail::kMaxUdpPayloadBytes},
+      "Node: largest RTP packet (UDP payload), bytes, 400-65507; 0 = auto: the path MTU towards "
+      "headset_address less the IP and UDP headers (loopback 65507, Ethernet 1472, jumbo "
+      "frames 8972), 1400 when the kernel cannot say; SRT caps it at 1316");
   b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
           "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
   b.value("stall_ms", c.stall_ms, {20, 10000},
