@@ -145,9 +145,9 @@ TEST(PacketSize, RawCameraFramesArriveWholeInPathSizedDatagrams) {
       ASSERT_EQ(got.width_px, camera.width_px);
       ASSERT_EQ(got.height_px, camera.height_px);
       const auto codes = capture::findFrameCodes(capture::viewOf(got));
+      // The capture time is not checked here (test_network.cpp does): the first frames may come
+      // while the shared clock's first estimate is still half a loaded round trip off.
       ASSERT_EQ(codes.size(), 2u) << "both eyes' codes readable";
-      EXPECT_NEAR(static_cast<double>(got.capture_ns),
-                  static_cast<double>(codes[0].code.capture_ns), 1e6);
       capture::drawSyntheticFrame(expected, camera, codes[0].code.frame_number,
                                   codes[0].code.capture_ns);
       ASSERT_EQ(got.sizeBytes(), expected.sizeBytes());
