@@ -19,6 +19,7 @@
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
+#include "network/src/clock_estimate.h"
 #include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
@@ -304,6 +305,42 @@ TEST(SharedClock, FollowerAgreesWithTheTrueZeroOffsetOnLoopback) {
   // Both processes read CLOCK_MONOTONIC: the true offset is 0. Goal: error <= 1 ms.
   EXPECT_LE(std::abs(e.offset_ns), core::kNsPerMs) << "offset " << e.offset_ns << " ns";
   EXPECT_GT(e.uncertainty_ns, 0);
+}
+
+// A loaded machine's first reply: a 282 ms round trip, good only to +-141 ms. Frames stamped
+// with it were 141 ms off; the estimate waits for the burst and takes its best observation.
+TEST(SharedClock, ASlowFirstObservationDoesNotLockTheOffset) {
+  using namespace periscope::network::detail;
+  constexpr core::DurationNs kMs = core::kNsPerMs;
+  ClockObservations obs;
+  obs.add({1000 * kMs, 1000 * kMs + 141 * kMs, 282 * kMs});
+  EXPECT_FALSE(estimateFrom(obs, 0).synchronised);
+  obs.add({1020 * kMs, 1020 * kMs + 30 * kMs, 60 * kMs});
+  obs.add({1040 * kMs, 1040 * kMs + 2 * kMs, 4 * kMs});
+  EXPECT_FALSE(estimateFrom(obs, 0).synchronised) << "three slow replies are not yet the burst";
+  obs.add({1060 * kMs, 1060 * kMs + 10 * kMs, 20 * kMs});
+  const ClockEstimate e = estimateFrom(obs, 5 * kMs);
+  ASSERT_TRUE(e.synchronised);
+  EXPECT_EQ(e.offset_ns, 2 * kMs) << "the shortest round trip's offset";
+  EXPECT_EQ(e.uncertainty_ns, 2 * kMs);
+  EXPECT_EQ(e.rtt_ns, 5 * kMs);
+}
+
+TEST(SharedClock, OneGoodObservationLocksAtOnceAndOnlyTheNewestCount) {
+  using namespace periscope::network::detail;
+  ClockObservations obs;
+  obs.add({5'000'000, 5'030'000, 60'000});  // a LAN's 60 us round trip
+  ClockEstimate e = estimateFrom(obs, 0);
+  ASSERT_TRUE(e.synchronised);
+  EXPECT_EQ(e.offset_ns, 30'000);
+  // Eight newer, slower observations push it out of the ring: the estimate follows them.
+  for (int i = 1; i <= static_cast<int>(kClockObservations); ++i)
+    obs.add(
+        {5'000'000 + i * 1'000'000'000LL, 5'000'000 + i * 1'000'000'000LL + 700'000, 1'400'000});
+  e = estimateFrom(obs, 0);
+  EXPECT_TRUE(e.synchronised);
+  EXPECT_EQ(e.offset_ns, 700'000);
+  EXPECT_EQ(e.uncertainty_ns, 700'000);
 }
 
 TEST(SharedClock, FollowerOfNoServerStaysUnsynchronised) {

@@ -3,10 +3,9 @@
 
 #include <gst/net/net.h>
 
-#include <algorithm>
-#include <array>
 #include <mutex>
 
+#include "network/src/clock_estimate.h"
 #include "network/src/gst_support.h"
 
 namespace periscope::network {
@@ -39,28 +38,15 @@ core::Result<std::unique_ptr<NodeClockServer>> NodeClockServer::start(const std:
 
 NodeClockServer::~NodeClockServer() = default;
 
-// One time observation of the client clock: node time `remote_ns` seen at headset time
-// `local_ns` (the middle of the request's round trip), good to +- rtt_ns / 2.
-struct Observation {
-  core::TimestampNs local_ns = 0;
-  core::TimestampNs remote_ns = 0;
-  core::DurationNs rtt_ns = 0;
-};
-
 // The estimate uses GstNetClientClock's observations (posted on its bus) rather than the clock's
 // own rate regression: a regression over the first few samples of a loaded machine can be off
-// by a percent and drift tens of ms before it settles, while the offset of the observation with
-// the shortest round trip (the NTP clock-filter rule) is within half that round trip of the
-// truth from the first reply on. Both clocks tick at the same rate to tens of ppm, so the newest
-// few observations (one a second once locked) suffice.
-constexpr std::size_t kObservations = 8;
-
+// by a percent and drift tens of ms before it settles, while the best observation's offset is
+// within half its round trip of the truth (network/src/clock_estimate.h says when it is used).
 struct NodeClockFollower::Impl {
   GstPtr<GstClock> clock;
   GstPtr<GstBus> bus;
   std::mutex mutex;  // guards the observations (estimate() may be called from several threads)
-  std::array<Observation, kObservations> observations{};
-  std::size_t count = 0;  // observations so far (the ring holds the newest kObservations)
+  detail::ClockObservations observations;
   core::DurationNs rtt_average_ns = 0;
 };
 
@@ -85,7 +71,6 @@ core::Result<std::unique_ptr<NodeClockFollower>> NodeClockFollower::start(
 NodeClockFollower::~NodeClockFollower() = default;
 
 ClockEstimate NodeClockFollower::estimate() {
-  ClockEstimate e;
   std::lock_guard lock(impl_->mutex);
   Impl& m = *impl_;
   while (GstMessage* msg = gst_bus_pop_filtered(m.bus.get(), GST_MESSAGE_ELEMENT)) {
@@ -95,25 +80,15 @@ ClockEstimate NodeClockFollower::estimate() {
         gst_structure_get_clock_time(s, "local", &local) &&
         gst_structure_get_clock_time(s, "remote", &remote) &&
         gst_structure_get_clock_time(s, "rtt", &rtt)) {
-      m.observations[m.count % kObservations] = {static_cast<core::TimestampNs>(local),
-                                                 static_cast<core::TimestampNs>(remote),
-                                                 static_cast<core::DurationNs>(rtt)};
-      ++m.count;
+      m.observations.add({static_cast<core::TimestampNs>(local),
+                          static_cast<core::TimestampNs>(remote),
+                          static_cast<core::DurationNs>(rtt)});
       if (gst_structure_get_clock_time(s, "rtt-average", &rtt_average))
         m.rtt_average_ns = static_cast<core::DurationNs>(rtt_average);
     }
     gst_message_unref(msg);
   }
-  if (m.count == 0) return e;
-  const std::size_t n = std::min(m.count, kObservations);
-  const Observation* best = &m.observations[0];
-  for (std::size_t i = 1; i < n; ++i)
-    if (m.observations[i].rtt_ns < best->rtt_ns) best = &m.observations[i];
-  e.synchronised = true;
-  e.offset_ns = best->remote_ns - best->local_ns;
-  e.uncertainty_ns = best->rtt_ns / 2;
-  e.rtt_ns = m.rtt_average_ns;
-  return e;
+  return detail::estimateFrom(m.observations, m.rtt_average_ns);
 }
 
 }  // namespace periscope::network
