@@ -1148,5 +1148,47 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   EXPECT_EQ((*server)->stats().replied, st.replied + 1);
 }
 
+// Two kinds of bad datagram alternate while another thread reads stats(): every reason it
+// sees comes with that reason's own detail, never the other one's.
+TEST(EgmFaults, LastRejectReasonAndDetailAreNeverTorn) {
+  EgmServerOptions so;
+  so.port = 0;
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  auto robot = udp::Socket::bind("127.0.0.1", 0);
+  ASSERT_TRUE(robot);
+  auto to = net::SocketAddress::numeric("127.0.0.1", (*server)->port());
+  ASSERT_TRUE(to);
+  std::atomic<bool> done{false};
+  std::atomic<int> torn{0}, seen{0};
+  std::string torn_example;
+  std::thread reader([&] {
+    while (!done.load()) {
+      const auto st = (*server)->stats();
+      if (st.last_reject == EgmReject::kNone) continue;
+      seen.fetch_add(1);
+      const std::string detail = st.last_reject_detail;
+      const bool matches = st.last_reject == EgmReject::kEmpty
+                               ? detail == "empty datagram"
+                               : detail.find("EgmRobot") != std::string::npos;
+      if (!matches && torn.fetch_add(1) == 0)
+        torn_example = std::string(egmRejectText(st.last_reject)) + " with '" + detail + "'";
+    }
+  });
+  const std::array<std::uint8_t, 3> junk{0xff, 0xff, 0xff};
+  constexpr int kPairs = 20000;
+  for (int i = 0; i < kPairs; ++i) {
+    robot->send({}, *to);    // empty: kEmpty
+    robot->send(junk, *to);  // not a protobuf: kParse
+    if (i % 64 == 0) waitFor([&] { return (*server)->stats().received >= 2u * i; }, 1000);
+  }
+  waitFor([&] { return (*server)->stats().received >= 2u * kPairs; }, 10000);
+  done.store(true);
+  reader.join();
+  EXPECT_GT((*server)->stats().rejected, 0u);
+  EXPECT_GT(seen.load(), 0);
+  EXPECT_EQ(torn.load(), 0) << "first torn pair: " << torn_example;
+}
+
 }  // namespace
 }  // namespace periscope::robotlink

@@ -20,12 +20,18 @@
 namespace periscope::robotlink {
 namespace {
 
+// A rejection's reason and its detail, published as one value so that stats() never pairs one
+// datagram's reason with another's detail.
+struct RejectNote {
+  EgmReject reason = EgmReject::kNone;
+  const char* detail = "";  // a decoder's static sentence
+};
+
 struct Counters {
   std::atomic<std::uint64_t> received{0}, replied{0}, echoed{0}, missed{0}, reordered{0},
       superseded{0}, rejected{0}, sessions{0}, foreign{0}, holds{0};
   std::atomic<bool> realtime{false};
-  std::atomic<std::uint8_t> last_reject{0};
-  std::atomic<const char*> last_reject_detail{""};  // a decoder's static sentence
+  StateSnapshot<RejectNote> last_reject;  // reply thread -> stats()
   std::atomic<std::int64_t> max_reply_ns{0};
 };
 
@@ -144,8 +150,9 @@ EgmServerStats EgmSensorServer::stats() const {
   s.holds = c.holds.load();
   if (s.foreign > 0) s.foreign_last_address = impl_->foreign_last.read().host();
   s.realtime = c.realtime.load();
-  s.last_reject = static_cast<EgmReject>(c.last_reject.load());
-  s.last_reject_detail = c.last_reject_detail.load();
+  const RejectNote reject = c.last_reject.read();
+  s.last_reject = reject.reason;
+  s.last_reject_detail = reject.detail;
   s.max_reply_ns = c.max_reply_ns.load();
   return s;
 }
@@ -191,9 +198,9 @@ struct EgmSensorServer::Impl::ReplyLoop {
                                EgmReject::kTooLarge, "datagram larger than 1400 bytes")
                          : codec.decodeRobot({in.data(), static_cast<std::size_t>(n)});
       if (!decoded.ok()) {
+        // The note first: a reader that sees the count also sees its reason.
+        counters.last_reject.publish({decoded.error.reason, decoded.error.detail});
         bump(counters.rejected);
-        counters.last_reject.store(static_cast<std::uint8_t>(decoded.error.reason));
-        counters.last_reject_detail.store(decoded.error.detail);
         continue;
       }
       if (!inSequence(decoded.value.seqno, now)) continue;
