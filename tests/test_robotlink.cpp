@@ -9,14 +9,14 @@
 
 #include "core/clock.h"
 #include "core/pose.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/safety_limiter.h"
+#include "robotlink/telemetry_records.h"
+#include "tracking/head_mapping.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/pose_source.h"
-#include "robotlink/safety_limiter.h"
 #include "tracking/synthetic_head_motion.h"
-#include "robotlink/telemetry_records.h"
 
 namespace periscope::robotlink {
 using namespace periscope::tracking;  // the mapping and the head pose it is fed
@@ -227,6 +227,29 @@ TEST(Irb140Kinematics, UnreachablePosesHaveNoSolution) {
   EXPECT_GT(ik.count, 0);
   for (int i = 0; i < ik.count; ++i) EXPECT_FALSE(withinLimits(ik.solutions[i]));
   EXPECT_FALSE(irb140NearestSolution(below, deg(0, 0, 0, 0, 0, 0)).has_value());
+}
+
+// Every pose the arm takes, over joints drawn anywhere in their ranges, is within reach with no
+// slack; the stretched-out arm is at its edge; and a point a little beyond is not.
+TEST(Irb140Kinematics, ReachBoundHoldsEveryForwardPoseAndRefusesBeyondIt) {
+  std::mt19937 rng(23);
+  const JointLimits& lim = irb140Limits();
+  for (int i = 0; i < 20000; ++i) {
+    JointsRad q{};
+    for (std::size_t j = 0; j < 6; ++j)
+      q[j] = std::uniform_real_distribution<double>(lim.min_rad[j], lim.max_rad[j])(rng);
+    const Eigen::Vector3d p = irb140Forward(q).translation();
+    ASSERT_TRUE(irb140WithinReach(p, 1e-6)) << p.transpose();
+  }
+  // J2 = 0, J3 = -90 deg: the forearm straight up from the shoulder, the wrist straight on.
+  const Eigen::Vector3d up = irb140Forward(deg(0, 0, -90, 0, 0, 0)).translation();
+  EXPECT_NEAR(up.z() - Irb140Geometry::kD1_mm, kIrb140ShoulderToFlangeMax_mm, 1e-6)
+      << up.transpose();
+  EXPECT_TRUE(irb140WithinReach(up, 1e-6));
+  EXPECT_FALSE(irb140WithinReach(up + Eigen::Vector3d(0, 0, 2.0), 1.0));
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(1500, 0, 500), 1.0));
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(-1000, 0, 352), 1.0)) << "behind the base";
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(NAN, 0, 500), 1.0));
 }
 
 TEST(Irb140Kinematics, JacobianMatchesFiniteDifferences) {

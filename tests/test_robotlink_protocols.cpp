@@ -254,7 +254,8 @@ TEST(RapidCodec, RandomPoseAcksRoundTripWithinWirePrecision) {
   }
 }
 
-// Each hostile ack is refused with the reason that names what is wrong, never with a pose.
+// Each ack with damaged framing is refused with the reason that names what is wrong; one whose
+// framing is sound but whose pose is unusable is taken for its seq and state without the pose.
 TEST(RapidCodec, HostileAcksAreRejectedWithTheirReason) {
   const std::string pose = "515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,";
   const std::string good = framed("A,7,0," + pose);
@@ -271,16 +272,6 @@ TEST(RapidCodec, HostileAcksAreRejectedWithTheirReason) {
       {long_line, RapidReject::kTooLong, "longer than 80 characters"},
       {bad_sum, RapidReject::kBadChecksum, "checksum off by some"},
       {good.substr(0, good.size() - 1), RapidReject::kTruncated, "no terminator"},
-      {framed("A,7,0,nan,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,"), RapidReject::kNotFinite,
-       "NaN position"},
-      {framed("A,7,0,515.0,-12.5,712.0,inf,-0.50000,0.50000,-0.50000,"), RapidReject::kNotFinite,
-       "infinite quaternion"},
-      {framed("A,7,0,515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.51000,"),
-       RapidReject::kQuaternionNorm, "|q| 1.005"},
-      {framed("A,7,0,515.0,-12.5,712.0,0.00000,0.00000,0.00000,0.00000,"),
-       RapidReject::kQuaternionNorm, "zero quaternion"},
-      {framed("A,7,0,10000.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,"),
-       RapidReject::kOutOfRange, "position beyond the wire range"},
       {framed("A,7,100000," + pose), RapidReject::kOutOfRange, "six-digit state beside a pose"},
       {framed("A,7,0,515.0,x,712.0,0.50000,-0.50000,0.50000,-0.50000,"), RapidReject::kBadNumber,
        "position not a number"},
@@ -297,6 +288,30 @@ TEST(RapidCodec, HostileAcksAreRejectedWithTheirReason) {
     EXPECT_EQ(d.error.reason, c.reason) << c.note << ": " << d.error.detail;
     EXPECT_NE(std::string_view(d.error.detail), "") << c.note;
   }
+  const std::vector<Case> pose_drops = {
+      {framed("A,7,1,nan,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,"), RapidReject::kNotFinite,
+       "NaN position"},
+      {framed("A,7,1,515.0,-12.5,712.0,inf,-0.50000,0.50000,-0.50000,"), RapidReject::kNotFinite,
+       "infinite quaternion"},
+      {framed("A,7,1,515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.51000,"),
+       RapidReject::kQuaternionNorm, "|q| 1.005"},
+      {framed("A,7,1,515.0,-12.5,712.0,0.00000,0.00000,0.00000,0.00000,"),
+       RapidReject::kQuaternionNorm, "zero quaternion"},
+      {framed("A,7,1,10000.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,"),
+       RapidReject::kOutOfRange, "position beyond the wire range"},
+  };
+  for (const auto& c : pose_drops) {
+    const auto d = decodeReplyLine(c.line);
+    ASSERT_TRUE(d.ok()) << c.note << ": " << toError(d.error).message;
+    EXPECT_EQ(d.value.kind, RapidReply::Kind::kAck) << c.note;
+    EXPECT_EQ(d.value.seq, 7u) << c.note;
+    EXPECT_EQ(d.value.state_code, kRapidStateMoving) << c.note;
+    EXPECT_FALSE(d.value.has_pose) << c.note;
+    EXPECT_EQ(d.value.pose_error.reason, c.reason) << c.note << ": " << d.value.pose_error.detail;
+    EXPECT_NE(std::string_view(d.value.pose_error.detail), "") << c.note;
+    EXPECT_TRUE(d.value.position_mm.allFinite()) << c.note;
+  }
+  EXPECT_FALSE(decodeReplyLine(good).value.pose_error.rejected());
 }
 
 TEST(TcpLink, LineReaderSplitsJoinedAndOverlongLines) {
@@ -888,12 +903,14 @@ std::string poseAck(std::uint32_t seq, const std::string& pose_fields) {
   return framed("A," + std::to_string(seq) + ",1," + pose_fields);
 }
 
-// A malformed ack (NaN in the pose) is a protocol error like a missing one: no pose is taken
-// from it, the client drops the link when the reply is overdue and reconnects; meanwhile the
-// controller holds on its own watchdog.
-TEST(RapidFaults, MalformedPoseAckIsNeverTakenAndTheLinkIsDropped) {
+// An ack with a damaged line (its checksum off) is a protocol error like a missing one: the
+// client drops the link when the reply is overdue and reconnects; meanwhile the controller
+// holds on its own watchdog.
+TEST(RapidFaults, DamagedAckIsNeverTakenAndTheLinkIsDropped) {
   ScriptedRapidController fake([](const RapidCommand& c) {
-    return poseAck(c.seq, "nan,0.0,500.0,1.00000,0.00000,0.00000,0.00000,");
+    std::string line = poseAck(c.seq, "515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,");
+    line[line.size() - 2] = line[line.size() - 2] == '9' ? '0' : '9';
+    return line;
   });
   ASSERT_GT(fake.port(), 0);
   auto opts = clientFor(fake.port());
@@ -906,6 +923,57 @@ TEST(RapidFaults, MalformedPoseAckIsNeverTakenAndTheLinkIsDropped) {
   core::Pose pose;
   EXPECT_FALSE((*client)->takeFeedback(pose));
   EXPECT_EQ((*client)->stats().acked, 0u);
+}
+
+// An ack whose framing is sound but whose pose is unusable (NaN, or a place the IRB140 cannot
+// be) answers its command: the link stays up, nothing times out, and the pose is left out,
+// counted, with its reason on the status line, as EGM treats its advisory poses.
+TEST(RapidFaults, AckWithAnUnusablePoseIsTakenWithoutThePose) {
+  std::atomic<int> which{0};
+  ScriptedRapidController fake([&](const RapidCommand& c) {
+    switch (which.load()) {
+      case 0:
+        return poseAck(c.seq, "nan,0.0,500.0,1.00000,0.00000,0.00000,0.00000,");
+      case 1:
+        return poseAck(c.seq, "2000.0,0.0,500.0,1.00000,0.00000,0.00000,0.00000,");
+      default:
+        return poseAck(c.seq, "515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,");
+    }
+  });
+  ASSERT_GT(fake.port(), 0);
+  RobotConfig config;
+  config.mode = RobotMode::kRapid;
+  config.address = "127.0.0.1";
+  config.rapid_port = fake.port();
+  auto link = openRobotLink(config, nullptr);
+  ASSERT_TRUE(link) << link.error().message;
+  core::Pose pose;
+  std::array<double, 6> joints{};
+  ASSERT_TRUE((*link)->sendTarget(offsetPose(0, 1, 0)));
+  ASSERT_TRUE(waitFor([&] {
+    return (*link)->statusLine().find("(ack poses dropped 1, last: notfinite:") !=
+           std::string::npos;
+  })) << (*link)->statusLine();
+  EXPECT_EQ((*link)->statusLine().find("acks without pose"), std::string::npos)
+      << "a dropped pose is no older module: " << (*link)->statusLine();
+  which.store(1);
+  ASSERT_TRUE((*link)->sendTarget(offsetPose(0, 2, 0)));
+  ASSERT_TRUE(waitFor([&] {
+    return (*link)->statusLine().find(
+               "(ack poses dropped 2, last: range: measured pose beyond "
+               "the IRB140's reach)") != std::string::npos;
+  })) << (*link)->statusLine();
+  EXPECT_FALSE((*link)->pollFeedback(pose, joints));
+  which.store(2);
+  ASSERT_TRUE((*link)->sendTarget(offsetPose(0, 3, 0)));
+  ASSERT_TRUE(waitFor([&] { return (*link)->pollFeedback(pose, joints); }))
+      << (*link)->statusLine();
+  EXPECT_LT((pose.position_mm - Eigen::Vector3d(515.0, -12.5, 712.0)).norm(), 1e-9);
+  const std::string status = (*link)->statusLine();
+  EXPECT_NE(status.find("connected sent 3 acked 3 rejected 0 resent 0 timeouts 0 reconnects 0"),
+            std::string::npos)
+      << status;
+  EXPECT_EQ(fake.connections(), 1);
 }
 
 // A controller running the older TCPconnection.mod acks without a pose: the link works as

@@ -8,6 +8,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace periscope::robotlink;
   const auto d = decodeReply({reinterpret_cast<const char*>(data), size});
   if (!d.ok()) return 0;
+  // A pose left out for a reason is never also handed on; a dropped pose leaves finite zeros.
+  if (d.value.pose_error.rejected() &&
+      (d.value.has_pose || d.value.kind != RapidReply::Kind::kAck ||
+       !d.value.position_mm.allFinite() || !d.value.orientation.coeffs().allFinite()))
+    std::abort();
   RapidBuffer buf;
   const std::size_t n = encodeReply(d.value, buf);
   const auto again = decodeReply({buf.data(), n});

@@ -15,6 +15,7 @@
 
 #include "core/latest_value.h"
 #include "core/realtime_thread.h"
+#include "robotlink/irb140_kinematics.h"
 #include "robotlink/rapid/tcp_link.h"
 #include "robotlink/robot_telemetry.h"
 
@@ -150,7 +151,8 @@ struct RapidClient::Impl::Session {
   TargetSlot newest;                  // newest target seen by this thread
   std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
   core::TimestampNs last_send_ns = 0;
-  bool warned_no_pose = false;  // the first ack without a pose is a warning, the rest are not
+  bool warned_no_pose = false;       // the first ack without a pose is a warning, the rest are not
+  bool warned_pose_dropped = false;  // likewise the first unusable pose
 
   explicit Session(Impl& c) : client(c) {}
 
@@ -297,40 +299,73 @@ struct RapidClient::Impl::Session {
     record.reply_ns = core::Clock::nowNs();
     record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
     if (reply.value.kind == RapidReply::Kind::kAck) {
-      record.robot_state_code = reply.value.state_code;
-      if (reply.value.has_pose) {
-        client.feedback.publish(
-            core::Pose{reply.value.position_mm, reply.value.orientation, record.reply_ns});
-      } else if (!warned_no_pose) {
-        warned_no_pose = true;
-        spdlog::warn(
-            "robot link: the controller's acks carry no pose (an older TCPconnection.mod), so "
-            "there is no camera pose at capture for reprojection; load the current "
-            "rapid/TCPconnection.mod");
-      }
-      client.updateStats([&](RapidClientStats& s) {
-        ++s.acked;
-        if (reply.value.has_pose) ++s.acked_with_pose;
-        s.last_state_code = reply.value.state_code;
-        s.last_acked_seq = seq;
-      });
+      takeAck(reply.value, record);
     } else {
-      record.robot_state_code = -static_cast<int>(reply.value.reason);
-      spdlog::warn("robot link: controller rejected seq {}: {}", seq,
-                   rejectReasonToken(reply.value.reason));
-      client.updateStats([&](RapidClientStats& s) {
-        ++s.rejected;
-        s.last_reject = reply.value.reason;
-      });
-      // Damaged on the way (framing, checksum): send the newest target again at once rather
-      // than wait for a timeout. A target the controller refused on its merits is not resent.
-      if (damaged) {
-        sent_generation = 0;
-        client.updateStats([](RapidClientStats& s) { ++s.resent; });
-      }
+      takeReject(reply.value, damaged, record);
     }
     pushRecord(record);
     return true;
+  }
+
+  // The wire's checks passed; the arm must also be able to be there. A rounding's worth of
+  // slack: the wire keeps 0.1 mm.
+  static RapidDecodeError poseDropReason(const RapidReply& ack) {
+    if (ack.pose_error.rejected()) return ack.pose_error;
+    if (ack.has_pose && !irb140WithinReach(ack.position_mm, 1.0))
+      return {RapidReject::kOutOfRange, "measured pose beyond the IRB140's reach"};
+    return {};
+  }
+
+  // An ack answers the command in flight whatever its pose: seq and state are what safety
+  // needs, the pose only feeds reprojection, so an unusable one is left out and counted.
+  void takeAck(const RapidReply& ack, CommandRecord& record) {
+    record.robot_state_code = ack.state_code;
+    const RapidDecodeError drop = poseDropReason(ack);
+    const bool has_pose = ack.has_pose && !drop.rejected();
+    if (has_pose) {
+      client.feedback.publish(core::Pose{ack.position_mm, ack.orientation, record.reply_ns});
+    } else if (drop.rejected()) {
+      if (!warned_pose_dropped) {
+        warned_pose_dropped = true;
+        spdlog::warn(
+            "robot link: an ack's pose was left out ({}); the ack is taken, the pose "
+            "is not used for reprojection",
+            toError(drop).message);
+      }
+    } else if (!warned_no_pose) {
+      warned_no_pose = true;
+      spdlog::warn(
+          "robot link: the controller's acks carry no pose (an older TCPconnection.mod), so "
+          "there is no camera pose at capture for reprojection; load the current "
+          "rapid/TCPconnection.mod");
+    }
+    client.updateStats([&](RapidClientStats& s) {
+      ++s.acked;
+      if (has_pose) ++s.acked_with_pose;
+      if (drop.rejected()) {
+        ++s.ack_poses_dropped;
+        s.last_pose_drop = drop.reason;
+        s.last_pose_drop_detail = drop.detail;
+      }
+      s.last_state_code = ack.state_code;
+      s.last_acked_seq = seq;
+    });
+  }
+
+  void takeReject(const RapidReply& reject, bool damaged, CommandRecord& record) {
+    record.robot_state_code = -static_cast<int>(reject.reason);
+    spdlog::warn("robot link: controller rejected seq {}: {}", seq,
+                 rejectReasonToken(reject.reason));
+    client.updateStats([&](RapidClientStats& s) {
+      ++s.rejected;
+      s.last_reject = reject.reason;
+    });
+    // Damaged on the way (framing, checksum): send the newest target again at once rather
+    // than wait for a timeout. A target the controller refused on its merits is not resent.
+    if (damaged) {
+      sent_generation = 0;
+      client.updateStats([](RapidClientStats& s) { ++s.resent; });
+    }
   }
 
   // On stop: a last hold, so the controller does not finish the move it was given.

@@ -294,8 +294,20 @@ RapidDecoded<RapidReply> decodeReply(std::span<const char> bytes) {
       out.error = {RapidReject::kOutOfRange, "ack state above 99999 beside a pose"};
       return out;
     }
-    out.error = parsePose(fields, 3, out.value.position_mm, out.value.orientation);
-    out.value.has_pose = out.ok();
+    const RapidDecodeError pose_error =
+        parsePose(fields, 3, out.value.position_mm, out.value.orientation);
+    // A field that is no number is a malformed line; a number that is no usable pose only
+    // costs the pose.
+    if (pose_error.reason == RapidReject::kBadNumber) {
+      out.error = pose_error;
+      return out;
+    }
+    out.value.has_pose = !pose_error.rejected();
+    out.value.pose_error = pose_error;
+    if (!out.value.has_pose) {
+      out.value.position_mm = Eigen::Vector3d::Zero();
+      out.value.orientation = Eigen::Quaterniond::Identity();
+    }
     return out;
   }
   out.value.kind = RapidReply::Kind::kReject;

@@ -121,6 +121,15 @@ Eigen::Isometry3d irb140Forward(const JointsRad& q) {
   return T;
 }
 
+bool irb140WithinReach(const Eigen::Vector3d& flange_mm, double slack_mm) {
+  if (!flange_mm.allFinite()) return false;
+  // The shoulder circles the J1 axis at radius kA1, height kD1; the nearest one shares the
+  // flange's azimuth (or, for a point inside the circle, lies behind it).
+  const double radial_mm = std::hypot(flange_mm.x(), flange_mm.y()) - G::kA1_mm;
+  const double height_mm = flange_mm.z() - G::kD1_mm;
+  return std::hypot(radial_mm, height_mm) <= kIrb140ShoulderToFlangeMax_mm + slack_mm;
+}
+
 IkSolutions irb140Inverse(const Eigen::Isometry3d& T_base_flange) {
   IkSolutions out;
   const JointLimits& lim = irb140Limits();

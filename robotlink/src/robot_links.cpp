@@ -25,9 +25,12 @@ std::string rapidStatus(const RapidClientStats& s) {
       "{} sent {} acked {} rejected {} resent {} timeouts {} reconnects {}", state, s.sent, s.acked,
       s.rejected, s.resent, s.reply_timeouts, s.connects > 0 ? s.connects - 1 : 0);
   // Acks without the pose: the controller runs an older TCPconnection.mod (no reprojection).
-  if (s.acked > 0 && s.acked_with_pose < s.acked)
-    line += fmt::format(" (acks without pose {}: older controller module)",
-                        s.acked - s.acked_with_pose);
+  const std::uint64_t without_pose = s.acked - s.acked_with_pose - s.ack_poses_dropped;
+  if (s.acked > 0 && without_pose > 0)
+    line += fmt::format(" (acks without pose {}: older controller module)", without_pose);
+  if (s.ack_poses_dropped > 0)
+    line += fmt::format(" (ack poses dropped {}, last: {}: {})", s.ack_poses_dropped,
+                        rejectReasonToken(s.last_pose_drop), s.last_pose_drop_detail);
   return line;
 }
 

@@ -45,6 +45,14 @@ struct Irb140Geometry {
 // T_base_flange (tool0), translation in mm.
 Eigen::Isometry3d irb140Forward(const JointsRad& q);
 
+// The arm stretched out: the farthest the flange gets from the shoulder (J2 axis), mm.
+constexpr double kIrb140ShoulderToFlangeMax_mm =
+    Irb140Geometry::kA2_mm + Irb140Geometry::kD4_mm + Irb140Geometry::kD6_mm;
+// Whether a flange position could be reached at all: within kIrb140ShoulderToFlangeMax_mm +
+// `slack_mm` of the shoulder at the J1 angle that brings it nearest. A necessary condition
+// only: orientation and joint limits are not checked (irb140NearestSolution does that).
+bool irb140WithinReach(const Eigen::Vector3d& flange_mm, double slack_mm);
+
 // Every analytic branch: 2 shoulder (front/back) × 2 elbow (up/down) × 2 wrist (flip), fewer
 // when the wrist centre is out of reach. Each angle is brought into its joint range by ±2π if
 // some multiple fits (J4/J6 take the value nearest 0), otherwise left in (−π, π]; branches are

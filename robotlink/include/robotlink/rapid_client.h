@@ -13,7 +13,10 @@
 // Feedback: an ack that carries the controller's measured tool0 pose (rapid_message.h) is
 // handed to takeFeedback(), stamped with the core::Clock time the ack was read (as EGM stamps
 // its feedback: arrival, no latency correction), so one pose per acknowledged command. An ack
-// from an older controller module carries none, and takeFeedback() stays empty.
+// from an older controller module carries none, and takeFeedback() stays empty. An ack whose
+// pose is unusable (non-finite, not unit, beyond the wire range or the IRB140's reach) is still
+// taken for its seq and state, as EGM takes feedback; only the pose is left out, counted in
+// ack_poses_dropped with the reason in last_pose_drop.
 #pragma once
 
 #include <atomic>
@@ -44,7 +47,8 @@ struct RapidClientStats {
   std::uint64_t holds_sent = 0;  // 'H' messages on the wire
   std::uint64_t resent = 0;      // rejects of a damaged message answered by a resend
   std::uint64_t acked = 0;
-  std::uint64_t acked_with_pose = 0;  // acks that carried the measured pose
+  std::uint64_t acked_with_pose = 0;    // acks that carried the measured pose
+  std::uint64_t ack_poses_dropped = 0;  // acks taken whose pose was unusable (and left out)
   std::uint64_t rejected = 0;
   std::uint64_t reply_timeouts = 0;
   std::uint64_t connects = 0;  // successful connections (the first one included)
@@ -54,6 +58,8 @@ struct RapidClientStats {
   bool connected = false;
   int last_state_code = kRapidStateHolding;
   RapidReject last_reject = RapidReject::kNone;
+  RapidReject last_pose_drop = RapidReject::kNone;  // why the newest dropped ack pose was left out
+  const char* last_pose_drop_detail = "";           // ... naming the field; a static sentence
   std::uint32_t last_acked_seq = 0;
 };
 

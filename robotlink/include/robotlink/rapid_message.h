@@ -16,9 +16,11 @@
 //
 // Every function here is pure: no I/O, no allocation, thread-safe. Decoders check size,
 // separators, numbers, checksum, finiteness, ranges and the quaternion norm, and say why they
-// reject (core/decoded.h). The workspace box depends on configuration, so decodeCommand does not
-// check it: whoever holds the box calls insideWorkspace() (the client before it sends, the
-// virtual controller on receipt, answering kOutOfWorkspace).
+// reject (core/decoded.h). An ack's pose only feeds reprojection while its seq and state are
+// what safety needs, so a well-framed ack whose pose is non-finite, out of range or not unit is
+// accepted without the pose, the reason in RapidReply::pose_error. The workspace box depends on
+// configuration, so decodeCommand does not check it: whoever holds the box calls insideWorkspace()
+// (the client before it sends, the virtual controller on receipt, answering kOutOfWorkspace).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -86,6 +88,9 @@ struct RapidReply {
   bool has_pose = false;
   Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // normalised by decode
+  // Ack only, set by decode: why the pose fields the ack carried were dropped (has_pose false),
+  // kNone if there were none or they were usable. Never encoded.
+  core::DecodeError<RapidReject> pose_error{};
 };
 
 // Why a decoder rejected: the reason and a sentence naming the field.
