@@ -4,7 +4,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
+#include <string>
 #include <thread>
 
 #include "core/clock.h"
@@ -650,17 +652,40 @@ struct Rig {
       SafetyLimiter::create(safety_config, mapping.T_flange_camera(), mapping.homeJoints()).value();
 };
 
+// create() and validate(SafetyConfig) apply one set of rules in the same words.
+std::string validateText(const SafetyConfig& c) {
+  core::ConfigErrors errors;
+  validate(c, errors);
+  std::string why;
+  for (const std::string& line : errors.lines()) why += (why.empty() ? "" : "; ") + line;
+  return why;
+}
+
 TEST(SafetyLimiter, EachBadSetupHasItsOwnError) {
   const HeadToRobotMapping m = HeadToRobotMapping::create({}).value();
   SafetyConfig c;
   c.workspace_min_mm[1] = 500;
+  EXPECT_EQ(
+      SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
+      "safety.workspace_min_mm: must be below safety.workspace_max_mm on y ([150, 500, 250] vs "
+      "[700, 450, 1000])");
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
-            "safety.workspace_min_mm must be below safety.workspace_max_mm on y");
+            validateText(c));
+  c.workspace_min_mm[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints())) << "a NaN corner";
   c = {};
   c.singularity_slowdown_condition = 90;
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
-            "safety.singularity_slowdown_condition must be below "
-            "safety.singularity_hold_condition");
+            validateText(c));
+  EXPECT_NE(validateText(c).find("safety.singularity_slowdown_condition: 90 must be below "
+                                 "safety.singularity_hold_condition"),
+            std::string::npos)
+      << validateText(c);
+  c.workspace_max_mm[0] = -700;
+  EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
+            validateText(c))
+      << "both problems, in validate's order";
+  EXPECT_EQ(validateText(SafetyConfig{}), "") << "the defaults are valid";
   c = {};
   c.workspace_max_mm[2] = 700;
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,

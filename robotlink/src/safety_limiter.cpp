@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace periscope::robotlink {
 namespace {
@@ -39,16 +40,13 @@ std::string_view holdReasonName(HoldReason reason) {
 core::Result<SafetyLimiter> SafetyLimiter::create(const SafetyConfig& config,
                                                   const Eigen::Isometry3d& T_flange_camera,
                                                   const JointsRad& start_joints) {
-  for (int k = 0; k < 3; ++k) {
-    if (!(config.workspace_min_mm[static_cast<std::size_t>(k)] <
-          config.workspace_max_mm[static_cast<std::size_t>(k)])) {
-      return core::Error{"safety.workspace_min_mm must be below safety.workspace_max_mm on " +
-                         std::string(1, "xyz"[k])};
-    }
-  }
-  if (!(config.singularity_slowdown_condition < config.singularity_hold_condition)) {
-    return core::Error{
-        "safety.singularity_slowdown_condition must be below safety.singularity_hold_condition"};
+  // The configuration's own rules live in validate(); create adds what needs the arm.
+  core::ConfigErrors errors;
+  validate(config, errors);
+  if (!errors.empty()) {
+    std::string why;
+    for (const std::string& line : errors.lines()) why += (why.empty() ? "" : "; ") + line;
+    return core::Error{why};
   }
   if (!withinLimits(start_joints)) {
     return core::Error{"safety: start joints are outside the IRB140's joint limits"};

@@ -50,8 +50,9 @@ struct LimitedTarget {
 
 class SafetyLimiter {
  public:
-  // Validates the configuration (box corners ordered, slowdown < hold condition) and the start
-  // joints (within limits; the start camera pose inside the box); errors name the key.
+  // Validates the configuration with validate(SafetyConfig) (its texts, one per problem,
+  // joined by "; ") and the start joints (within limits; the start camera pose inside the box);
+  // errors name the key.
   static core::Result<SafetyLimiter> create(const SafetyConfig& config,
                                             const Eigen::Isometry3d& T_flange_camera,
                                             const JointsRad& start_joints);
