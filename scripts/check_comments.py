@@ -64,12 +64,13 @@ def _line_comments(text, mark):
 
 
 def read_allow_list(path):
-    """{(file, reference text lower-cased)}."""
+    """{(file, reference text lower-cased)}. A line whose first non-blank character is '#' is a
+    comment; any other '#' belongs to the entry, as references such as '#19' contain one."""
     entries = set()
     with open(path, encoding="utf-8") as f:
         for number, raw in enumerate(f, 1):
-            line = raw.split("#", 1)[0].strip() if not raw.lstrip().startswith("#") else ""
-            if not line:
+            line = raw.strip()
+            if not line or line.startswith("#"):
                 continue
             file_, _, ref = line.partition(" ")
             if not ref.strip():
@@ -91,7 +92,8 @@ def main():
     problems, seen = [], set()
     for rel in files(args.root, "", skip_top=("tests", "docs")):
         name = os.path.basename(rel)
-        if rel == SELF or ("." in name and not name.endswith(KNOWN)):
+        # The allow list quotes references by design.
+        if rel in (SELF, rel_allow) or ("." in name and not name.endswith(KNOWN)):
             continue
         text = read(args.root, rel)
         for number, comment in comment_lines(rel, text):

@@ -286,6 +286,16 @@ class CommentsTest(unittest.TestCase):
         self.assertEqual(rc, 1, out)
         self.assertIn("delete its line", out)
 
+    def test_allow_list_entries_may_contain_a_hash(self):
+        self.tree.write("core/src/clock.cpp", "// see (#19)\n")
+        allow = "# a comment line\n  # an indented one\ncore/src/clock.cpp #19\n"
+        rc, out = self.run_check(allow)
+        self.assertEqual(rc, 0, out)
+        self.tree.write("core/src/clock.cpp", "// a clock\n")
+        rc, out = self.run_check(allow)
+        self.assertEqual(rc, 1, out)
+        self.assertIn("no comment says '#19' any more", out)
+
 
 if __name__ == "__main__":
     unittest.main()
