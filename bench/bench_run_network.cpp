@@ -22,10 +22,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <map>
 #include <optional>
-#include <sstream>
 #include <thread>
 
 #include "analysis/log_readers.h"
@@ -79,23 +76,13 @@ std::optional<double> yawTauMs(const analysis::AnalysisResults& r, std::string_v
 // The fraction of displayed camera frames whose reprojection had the camera's pose at capture
 // (frames.csv robot_pose_ns set: the arm's history covered the capture time).
 void capturePoseFigures(const fs::path& frames_csv, RunFigures& out) {
-  std::ifstream in(frames_csv);
-  std::string line, cell;
-  std::map<std::string, std::size_t> col;
-  if (std::getline(in, line)) {
-    std::stringstream ss(line);
-    for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) col[cell] = i;
-  }
-  if (!col.count("camera_seq_index") || !col.count("capture_ns") || !col.count("robot_pose_ns"))
-    return;
+  const auto frames = analysis::readFramesCsv(frames_csv);
+  if (!frames || frames->camera_seq_index.empty() || frames->robot_pose_ns.empty()) return;
   std::size_t shown = 0, posed = 0;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    while (std::getline(ss, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
-    if (row.size() < col.size() || row[col["camera_seq_index"]] < 0) continue;
+  for (std::size_t i = 0; i < frames->camera_seq_index.size(); ++i) {
+    if (frames->camera_seq_index[i] < 0) continue;
     ++shown;
-    if (row[col["robot_pose_ns"]] != 0) ++posed;
+    if (frames->robot_pose_ns[i] != 0) ++posed;
   }
   out.frames_with_capture_pose = shown ? static_cast<double>(posed) / shown : 0;
 }

@@ -17,15 +17,16 @@
 #include <string>
 
 #include "analysis/alignment.h"
-#include "analysis/src/csv_table.h"
 #include "analysis/delay.h"
-#include "analysis/src/interpolation.h"
 #include "analysis/latency_stats.h"
 #include "analysis/log_readers.h"
 #include "analysis/report.h"
 #include "analysis/run_analysis.h"
+#include "analysis/src/csv_table.h"
+#include "analysis/src/interpolation.h"
 #include "analysis/tracking_analysis.h"
 #include "analysis/tracking_metrics.h"
+#include "core/frames_csv.h"
 #include "core/telemetry.h"
 #include "test_support.h"
 
@@ -498,6 +499,53 @@ TEST(Latency, FrameStatsGiveMotionToPhotonGlassToGlassLateAndSkipped) {
   EXPECT_EQ(s.stages[5].name, "glass-to-glass");
   EXPECT_DOUBLE_EQ(s.stages[5].p50, 45.0);
   EXPECT_NEAR(s.stages[3].max, 50.0, 1e-3);
+}
+
+// frames.csv as the run writes it today (every column) gives the camera, pose-at-capture,
+// correction and hold columns too; an older log without them reads as before, those empty.
+TEST(Csv, FramesReaderGivesTheNewerColumnsWhenTheFileHasThem) {
+  const auto dir = scratchDir("frames_columns");
+  std::string header;
+  for (const auto name : core::kFramesCsvColumns)
+    header += (header.empty() ? "" : ",") + std::string(name);
+  std::vector<std::string> rows(2);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    for (std::size_t c = 0; c < core::kFramesCsvColumns.size(); ++c) {
+      const auto column = static_cast<core::FramesColumn>(c);
+      std::string cell = std::to_string(10 * r + c + 1);
+      if (column == core::FramesColumn::kViewQw) cell = "1";
+      if (column == core::FramesColumn::kViewQx || column == core::FramesColumn::kViewQy ||
+          column == core::FramesColumn::kViewQz)
+        cell = "0";
+      if (column == core::FramesColumn::kCameraSeqIndex && r == 1) cell = "-1";
+      if (column == core::FramesColumn::kRobotPoseNs && r == 1) cell = "0";
+      if (column == core::FramesColumn::kCorrectionDeg) cell = r == 0 ? "2.5" : "0";
+      if (column == core::FramesColumn::kHoldFlag) cell = r == 0 ? "0" : "1";
+      rows[r] += (c ? "," : "") + cell;
+    }
+  }
+  const fs::path p = writeFile(dir, "frames.csv", header + "\n" + rows[0] + "\n" + rows[1] + "\n");
+  auto f = readFramesCsv(p);
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  const auto index = [](core::FramesColumn c) { return static_cast<std::int64_t>(c) + 1; };
+  EXPECT_EQ(f->camera_seq_index,
+            (std::vector<std::int64_t>{index(core::FramesColumn::kCameraSeqIndex), -1}));
+  EXPECT_EQ(f->robot_pose_ns,
+            (std::vector<std::int64_t>{index(core::FramesColumn::kRobotPoseNs), 0}));
+  EXPECT_EQ(f->correction_deg, (std::vector<double>{2.5, 0.0}));
+  EXPECT_EQ(f->hold, (std::vector<bool>{false, true}));
+  EXPECT_EQ(f->capture_ns.size(), 2u);
+
+  const fs::path old = writeFile(
+      dir, "old_frames.csv",
+      "display_index,pose_sample_ns,predicted_display_ns,capture_ns,view_qw,view_qx,view_qy,"
+      "view_qz,upload_ms,draw_ms,gpu_ms,swap_ns,missed_vsync_flag\n"
+      "0,1,2,4,1,0,0,0,1.5,2.5,3.5,6,0\n");
+  auto o = readFramesCsv(old);
+  ASSERT_TRUE(o.ok()) << o.error().message;
+  EXPECT_EQ(o->capture_ns.size(), 1u);
+  EXPECT_TRUE(o->camera_seq_index.empty() && o->robot_pose_ns.empty() &&
+              o->correction_deg.empty() && o->hold.empty());
 }
 
 // The first frames of a run have no head sample and no camera frame yet (0 in frames.csv):

@@ -16,7 +16,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <sstream>
 #include <thread>
 
@@ -194,29 +193,6 @@ TEST(RunNetwork, CameraPoseLogNeedsTheVirtualCamera) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-// frames.csv as numbers, each column by name.
-struct FramesTable {
-  std::map<std::string, std::size_t> col;
-  std::vector<std::vector<double>> rows;
-  double at(std::size_t row, const std::string& name) const { return rows[row][col.at(name)]; }
-};
-FramesTable readFramesTable(const std::filesystem::path& file) {
-  FramesTable t;
-  std::ifstream in(file);
-  std::string line, cell;
-  if (std::getline(in, line)) {
-    std::stringstream ss(line);
-    for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) t.col[cell] = i;
-  }
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    while (std::getline(ss, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
-    if (row.size() == t.col.size()) t.rows.push_back(std::move(row));
-  }
-  return t;
-}
-
 double angleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return core::radToDeg(a.angularDistance(b));
 }
@@ -315,8 +291,13 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   ASSERT_TRUE(arm.ok()) << arm.error().message;
   core::PoseHistory history(arm->poses.size() + 2);
   for (const auto& p : arm->poses) history.push(p);
-  const FramesTable f = readFramesTable(dir / "frames.csv");
-  ASSERT_FALSE(f.rows.empty());
+  const auto f = analysis::readFramesCsv(dir / "frames.csv");
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  const std::size_t rows = f->capture_ns.size();
+  ASSERT_GT(rows, 0u);
+  ASSERT_TRUE(f->camera_seq_index.size() == rows && f->hold.size() == rows &&
+              f->robot_pose_ns.size() == rows && f->correction_deg.size() == rows)
+      << "frames.csv lacks the camera, hold, pose-at-capture or correction column";
   // The truth: the pose each frame was rendered from, as the node logged it, by capture time
   // (the headset's capture_ns is the node's within the shared clock's error, <= 1 ms; frames
   // are 33 ms apart).
@@ -331,21 +312,18 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   };
   std::vector<double> error_deg, error_at_swap_deg;
   int shown = 0, posed = 0, corrected = 0, moving = 0, from_capture = 0, from_shown_time = 0;
-  for (std::size_t i = 0; i < f.rows.size(); ++i) {
-    if (f.at(i, "camera_seq_index") < 0 || f.at(i, "hold_flag") != 0) continue;
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (f->camera_seq_index[i] < 0 || f->hold[i]) continue;
     ++shown;
-    if (f.at(i, "robot_pose_ns") == 0) continue;
+    if (f->robot_pose_ns[i] == 0) continue;
     ++posed;
-    const Eigen::Quaterniond shown_view(f.at(i, "view_qw"), f.at(i, "view_qx"), f.at(i, "view_qy"),
-                                        f.at(i, "view_qz"));
-    const double correction = f.at(i, "correction_deg");
-    const auto at_capture =
-        history.at(static_cast<core::TimestampNs>(f.at(i, "capture_ns")), 200 * core::kNsPerMs);
-    const auto at_swap =
-        history.at(static_cast<core::TimestampNs>(f.at(i, "swap_ns")), 200 * core::kNsPerMs);
+    const Eigen::Quaterniond& shown_view = f->view[i];
+    const double correction = f->correction_deg[i];
+    const auto at_capture = history.at(f->capture_ns[i], 200 * core::kNsPerMs);
+    const auto at_swap = history.at(f->swap_ns[i], 200 * core::kNsPerMs);
     if (!at_capture || !at_swap) continue;
     if (correction > 0.5) ++corrected;
-    if (const core::Pose* t = rendered(static_cast<core::TimestampNs>(f.at(i, "capture_ns")))) {
+    if (const core::Pose* t = rendered(f->capture_ns[i])) {
       error_deg.push_back(angleDeg(t->orientation, at_capture->orientation));
       error_at_swap_deg.push_back(angleDeg(t->orientation, at_swap->orientation));
     }

@@ -132,10 +132,13 @@ core::Result<PoseLog> readThesisLog(const std::filesystem::path& file,
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
   using C = core::FramesColumn;
   constexpr auto name = core::framesColumn;
-  auto table = readTelemetryCsv(
-      file, {name(C::kPoseSampleNs), name(C::kCaptureNs), name(C::kUploadMs), name(C::kDrawMs),
-             name(C::kGpuMs), name(C::kSwapNs), name(C::kMissedVsyncFlag), name(C::kViewQw),
-             name(C::kViewQx), name(C::kViewQy), name(C::kViewQz)});
+  const std::array required{name(C::kPoseSampleNs),    name(C::kCaptureNs), name(C::kUploadMs),
+                            name(C::kDrawMs),          name(C::kGpuMs),     name(C::kSwapNs),
+                            name(C::kMissedVsyncFlag), name(C::kViewQw),    name(C::kViewQx),
+                            name(C::kViewQy),          name(C::kViewQz)};
+  const std::array optional{name(C::kCameraSeqIndex), name(C::kRobotPoseNs),
+                            name(C::kCorrectionDeg), name(C::kHoldFlag)};
+  auto table = readTelemetryCsv(file, required, optional);
   if (!table) return table.error();
   const Table& t = *table;
   const auto column = [&](C c) { return t.column(core::framesColumn(c)); };
@@ -155,6 +158,15 @@ core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file) {
     if (!q) return q.error();
     f.view.push_back(*q);
   }
+  const auto has = [&](C c) { return t.has(core::framesColumn(c)); };
+  if (has(C::kCameraSeqIndex)) f.camera_seq_index = asInt(column(C::kCameraSeqIndex));
+  if (has(C::kRobotPoseNs)) f.robot_pose_ns = asInt(column(C::kRobotPoseNs));
+  if (has(C::kCorrectionDeg)) {
+    const auto c = column(C::kCorrectionDeg);
+    f.correction_deg.assign(c.begin(), c.end());
+  }
+  if (has(C::kHoldFlag))
+    for (double h : column(C::kHoldFlag)) f.hold.push_back(h != 0.0);
   f.warnings = t.warnings;
   return f;
 }

@@ -44,6 +44,11 @@ struct FramesLog {
   std::vector<double> upload_ms, draw_ms, gpu_ms;
   std::vector<bool> missed_vsync;
   std::vector<Eigen::Quaterniond> view;  // view_q*: orientation shown, robot base frame (unit)
+  // Columns that older logs lack: one value per row when the file has them, else empty.
+  std::vector<std::int64_t> camera_seq_index;  // -1: no camera frame shown
+  std::vector<std::int64_t> robot_pose_ns;     // 0: no camera pose at capture (no reprojection)
+  std::vector<double> correction_deg;          // the reprojection's rotation, degrees
+  std::vector<bool> hold;                      // hold_flag: the arm was held
   std::vector<std::string> warnings;
 };
 core::Result<FramesLog> readFramesCsv(const std::filesystem::path& file);
