@@ -1,7 +1,7 @@
 // app/src/node_virtual_cell.cpp — the robot node's embedded controller and its feedback thread.
 #include "app/src/node_virtual_cell.h"
 
-#include "core/clock.h"
+#include <array>
 
 namespace periscope::app {
 
@@ -14,27 +14,25 @@ core::Result<std::unique_ptr<NodeVirtualCell>> NodeVirtualCell::start(
 
 NodeVirtualCell::NodeVirtualCell(std::unique_ptr<robotlink::VirtualController> controller,
                                  const Eigen::Isometry3d& T_flange_camera)
-    : controller_(std::move(controller)), T_flange_camera_(T_flange_camera) {
+    : controller_(std::move(controller)) {
+  // The controller's arm, read directly: each motion tick's tool0 pose once, with its joints.
+  const robotlink::VirtualController* arm = controller_.get();
+  auto poll = [arm, last_ns = core::TimestampNs{0}](core::Pose& flange,
+                                                    std::array<double, 6>& joints) mutable {
+    const robotlink::VirtualControllerState s = arm->state();
+    if (s.tcp.time_ns == last_ns) return false;
+    last_ns = s.tcp.time_ns;
+    flange = s.tcp;
+    joints = s.joints_rad;
+    return true;
+  };
   // Started last, once everything it touches exists.
-  feedback_thread_ = std::thread([this] { feedback(); });
+  feedback_ = std::make_unique<run::FeedbackLoop>(std::move(poll), T_flange_camera, camera_history_,
+                                                  nullptr);
 }
 
 NodeVirtualCell::~NodeVirtualCell() {
-  stop_.store(true);
-  feedback_thread_.join();
-}
-
-void NodeVirtualCell::feedback() {
-  core::TimestampNs last_ns = 0;
-  while (!stop_.load()) {
-    const robotlink::VirtualControllerState s = controller_->state();
-    if (s.tcp.time_ns != last_ns) {
-      last_ns = s.tcp.time_ns;
-      camera_history_.push(
-          core::Pose::fromTransform(s.tcp.transform() * T_flange_camera_, s.tcp.time_ns));
-    }
-    core::Clock::sleepUntilNs(core::Clock::nowNs() + 2 * core::kNsPerMs);
-  }
+  feedback_.reset();  // the thread joins while the history and the controller still exist
 }
 
 }  // namespace periscope::app

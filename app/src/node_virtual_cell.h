@@ -8,10 +8,9 @@
 #pragma once
 
 #include <Eigen/Geometry>
-#include <atomic>
 #include <memory>
-#include <thread>
 
+#include "app/src/run/feedback_loop.h"
 #include "core/pose_history.h"
 #include "core/result.h"
 #include "robotlink/virtual_controller.h"
@@ -21,7 +20,8 @@ namespace periscope::app {
 class NodeVirtualCell {
  public:
   // Starts the controller, then the thread that turns each of its tool0 poses into a camera
-  // pose (tool0 * T_flange_camera) in cameraHistory(), as FeedbackLoop does for `periscope run`.
+  // pose (tool0 * T_flange_camera) in cameraHistory(): the FeedbackLoop of `periscope run`,
+  // reading the controller's arm directly.
   static core::Result<std::unique_ptr<NodeVirtualCell>> start(
       const robotlink::VirtualControllerOptions& options, const Eigen::Isometry3d& T_flange_camera);
   // Takes over a started controller and starts the feedback thread.
@@ -35,14 +35,10 @@ class NodeVirtualCell {
   const core::PoseHistory& cameraHistory() const { return camera_history_; }
 
  private:
-  void feedback();  // the feedback thread's loop
-
-  // Members are destroyed bottom-up: the thread first, the controller last.
+  // Members are destroyed bottom-up: the feedback thread first, the controller last.
   std::unique_ptr<robotlink::VirtualController> controller_;
-  Eigen::Isometry3d T_flange_camera_;
   core::PoseHistory camera_history_{4096};
-  std::atomic<bool> stop_{false};
-  std::thread feedback_thread_;
+  std::unique_ptr<run::FeedbackLoop> feedback_;
 };
 
 }  // namespace periscope::app

@@ -1,6 +1,8 @@
 // app/src/run/feedback_loop.cpp — flange feedback -> camera pose history + robot_state.csv.
 #include "app/src/run/feedback_loop.h"
 
+#include <utility>
+
 #include "robotlink/robot_telemetry.h"
 
 namespace periscope::app::run {
@@ -8,7 +10,16 @@ namespace periscope::app::run {
 FeedbackLoop::FeedbackLoop(robotlink::RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
                            core::PoseHistory& camera_history,
                            core::TelemetryStream* robot_state_csv)
-    : link_(link),
+    : FeedbackLoop(
+          [&link](core::Pose& flange, std::array<double, 6>& joints) {
+            return link.pollFeedback(flange, joints);
+          },
+          T_flange_camera, camera_history, robot_state_csv) {}
+
+FeedbackLoop::FeedbackLoop(PollFeedback poll, const Eigen::Isometry3d& T_flange_camera,
+                           core::PoseHistory& camera_history,
+                           core::TelemetryStream* robot_state_csv)
+    : poll_(std::move(poll)),
       T_flange_camera_(T_flange_camera),
       camera_history_(camera_history),
       robot_state_csv_(robot_state_csv) {
@@ -24,7 +35,7 @@ void FeedbackLoop::run() {
   core::Pose flange;
   std::array<double, 6> joints{};
   while (!stop_.load(std::memory_order_relaxed)) {
-    while (link_.pollFeedback(flange, joints)) {
+    while (poll_(flange, joints)) {
       const core::Pose camera =
           core::Pose::fromTransform(flange.transform() * T_flange_camera_, flange.time_ns);
       camera_history_.push(camera);

@@ -1,11 +1,15 @@
 // app/src/run/feedback_loop.h — robot feedback thread: the arm's measured flange pose becomes the
 // camera pose history (for reprojection and the virtual camera) and robot_state.csv rows.
 //
-// Thread: its own, polling the link every millisecond (the link never blocks). Ownership: the
-// link, the history and the stream (nullable) must outlive the loop.
+// Thread: its own, polling its source every millisecond (a source never blocks). Ownership: the
+// source (a link, or whatever the poll function reads), the history and the stream (nullable)
+// must outlive the loop; the destructor joins the thread before any of them may go, so declare
+// the loop after what it touches.
 #pragma once
 
+#include <array>
 #include <atomic>
+#include <functional>
 #include <thread>
 
 #include "core/pose_history.h"
@@ -16,7 +20,13 @@ namespace periscope::app::run {
 
 class FeedbackLoop {
  public:
+  // The newest flange pose and joints since the last call; false when none is new. Called on
+  // the loop's thread only.
+  using PollFeedback = std::function<bool(core::Pose& flange, std::array<double, 6>& joints)>;
+
   FeedbackLoop(robotlink::RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
+               core::PoseHistory& camera_history, core::TelemetryStream* robot_state_csv);
+  FeedbackLoop(PollFeedback poll, const Eigen::Isometry3d& T_flange_camera,
                core::PoseHistory& camera_history, core::TelemetryStream* robot_state_csv);
   ~FeedbackLoop();
   FeedbackLoop(const FeedbackLoop&) = delete;
@@ -26,13 +36,13 @@ class FeedbackLoop {
 
  private:
   void run();
-  robotlink::RobotLink& link_;
+  PollFeedback poll_;
   Eigen::Isometry3d T_flange_camera_;
   core::PoseHistory& camera_history_;
   core::TelemetryStream* robot_state_csv_;
   std::atomic<std::uint64_t> samples_{0};
   std::atomic<bool> stop_{false};
-  std::thread thread_;
+  std::thread thread_;  // last: started once everything it touches exists
 };
 
 }  // namespace periscope::app::run
