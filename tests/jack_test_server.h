@@ -179,6 +179,8 @@ class JackSignalClient {
   }
   void arm() { armed_.store(true, std::memory_order_release); }
   bool done() const { return done_.load(std::memory_order_acquire); }
+  // Frames of the signal played since arm(), as of the last process callback.
+  std::size_t played() const { return played_frames_.load(std::memory_order_acquire); }
   const std::vector<float>& recordedLeft() const { return rec_left_; }
   const std::vector<float>& recordedRight() const { return rec_right_; }
 
@@ -201,6 +203,7 @@ class JackSignalClient {
         ++self->recorded_;
       }
     }
+    self->played_frames_.store(self->played_, std::memory_order_release);
     if (armed && self->recorded_ >= self->rec_left_.size())
       self->done_.store(true, std::memory_order_release);
     return 0;
@@ -212,6 +215,7 @@ class JackSignalClient {
   std::vector<float> left_, right_, rec_left_, rec_right_;
   std::size_t played_ = 0, recorded_ = 0;
   std::atomic<bool> armed_{false}, done_{false};
+  std::atomic<std::size_t> played_frames_{0};  // played_, for other threads
 };
 
 }  // namespace periscope::testing

@@ -248,7 +248,10 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
   ASSERT_TRUE(waitFor(
       [&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s));
   ext.arm();
-  std::this_thread::sleep_for(1500ms);  // the chirp and a second of sine through impairment
+  // The chirp and a second of sine through the impairment, by the signal's own clock.
+  ASSERT_TRUE(waitFor(
+      [&] { return ext.played() >= sig.sine_start + static_cast<std::size_t>(kRate); }, 20s))
+      << "the signal client played " << ext.played() << " frames";
   link.proxy->setOutage(true);
   EXPECT_TRUE(
       waitFor([&] { return streamState(*link.headset) == audio::StreamInputState::kStalled; }, 3s))

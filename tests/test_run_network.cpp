@@ -32,6 +32,10 @@
 namespace periscope::app::run {
 namespace {
 
+// What robot-node logs once its clock and controller are served and its camera has started:
+// from then on a headset can connect.
+constexpr std::string_view kNodeReady = "robot-node: camera ";
+
 std::vector<std::string> networkKeys(int video_port, int node_port, int clock_port,
                                      const std::string& codec) {
   return {"network.headset_address=\"127.0.0.1\"", "network.node_address=\"127.0.0.1\"",
@@ -73,12 +77,11 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   auto keys = networkKeys(video, node, clock, codec);
   keys.push_back("network.transport=\"" + transport + "\"");
   std::string node_args =
-      "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
+      "robot-node --seconds 30 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
       " --set run.virtual_camera_fps_hz=30";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
-  test::CliRun node_run;
   ports.release();  // the node binds them now
-  std::thread node_thread([&] { node_run = test::runPeriscope(node_args); });
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
 
   std::vector<std::string> o = {"display.mode=headless",
                                 "display.window_width_px=640",
@@ -92,8 +95,7 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
                                 "robot.address=\"127.0.0.1\"",
                                 "robot.rapid_port=" + std::to_string(rapid)};
   o.insert(o.end(), keys.begin(), keys.end());
-  // The node needs a moment to serve its controller and clock.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   RunHooks hooks;
@@ -111,7 +113,8 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
     }
   };
   auto summary = runPeriscope(loaded->config, hooks);
-  node_thread.join();
+  node_process.stop();  // the headset has what it needs; --seconds only bounds a stuck run
+  const test::CliRun node_run = node_process.wait();
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_EQ(node_run.exit_code, 0) << node_run.out;
   EXPECT_GT(summary->camera_frames_shown, 10u) << summary->camera_status << "\n" << node_run.out;
@@ -221,13 +224,13 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   else
     keys.push_back("robot.rapid_port=" + std::to_string(robot));
   out.truth_csv = out.dir / "node_camera_pose.csv";
-  std::string node_args = "robot-node --seconds " + std::to_string(run_seconds + 6) +
+  std::string node_args = "robot-node --seconds " + std::to_string(run_seconds + 30) +
                           " --camera virtual --set run.virtual_camera_fps_hz=30 "
                           "--camera-pose-log '" +
                           out.truth_csv.string() + "'";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
   ports.release();  // the node binds them now
-  std::thread node_thread([&] { out.node = test::runPeriscope(node_args); });
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
   std::vector<std::string> o = {"display.mode=headless",
                                 "display.window_width_px=640",
                                 "display.window_height_px=360",
@@ -241,7 +244,7 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
                                 "robot.mode=\"" + protocol + "\"",
                                 "robot.address=\"127.0.0.1\""};
   o.insert(o.end(), keys.begin(), keys.end());
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   RunHooks hooks;
   bool engaged = false;  // as the operator's E key: a real link refuses engage_at_start
@@ -251,7 +254,8 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   };
   core::Result<RunSummary> summary = core::Error{"not run"};
   if (loaded) summary = runPeriscope(loaded->config, hooks);
-  node_thread.join();
+  node_process.stop();
+  out.node = node_process.wait();
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   out.summary = *summary;
