@@ -4,19 +4,21 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
+#include <string>
 #include <thread>
 
 #include "core/clock.h"
 #include "core/pose.h"
-#include "tracking/head_mapping.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/safety_limiter.h"
+#include "robotlink/telemetry_records.h"
+#include "tracking/head_mapping.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/pose_source.h"
-#include "robotlink/safety_limiter.h"
 #include "tracking/synthetic_head_motion.h"
-#include "robotlink/telemetry_records.h"
 
 namespace periscope::robotlink {
 using namespace periscope::tracking;  // the mapping and the head pose it is fed
@@ -227,6 +229,29 @@ TEST(Irb140Kinematics, UnreachablePosesHaveNoSolution) {
   EXPECT_GT(ik.count, 0);
   for (int i = 0; i < ik.count; ++i) EXPECT_FALSE(withinLimits(ik.solutions[i]));
   EXPECT_FALSE(irb140NearestSolution(below, deg(0, 0, 0, 0, 0, 0)).has_value());
+}
+
+// Every pose the arm takes, over joints drawn anywhere in their ranges, is within reach with no
+// slack; the stretched-out arm is at its edge; and a point a little beyond is not.
+TEST(Irb140Kinematics, ReachBoundHoldsEveryForwardPoseAndRefusesBeyondIt) {
+  std::mt19937 rng(23);
+  const JointLimits& lim = irb140Limits();
+  for (int i = 0; i < 20000; ++i) {
+    JointsRad q{};
+    for (std::size_t j = 0; j < 6; ++j)
+      q[j] = std::uniform_real_distribution<double>(lim.min_rad[j], lim.max_rad[j])(rng);
+    const Eigen::Vector3d p = irb140Forward(q).translation();
+    ASSERT_TRUE(irb140WithinReach(p, 1e-6)) << p.transpose();
+  }
+  // J2 = 0, J3 = -90 deg: the forearm straight up from the shoulder, the wrist straight on.
+  const Eigen::Vector3d up = irb140Forward(deg(0, 0, -90, 0, 0, 0)).translation();
+  EXPECT_NEAR(up.z() - Irb140Geometry::kD1_mm, kIrb140ShoulderToFlangeMax_mm, 1e-6)
+      << up.transpose();
+  EXPECT_TRUE(irb140WithinReach(up, 1e-6));
+  EXPECT_FALSE(irb140WithinReach(up + Eigen::Vector3d(0, 0, 2.0), 1.0));
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(1500, 0, 500), 1.0));
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(-1000, 0, 352), 1.0)) << "behind the base";
+  EXPECT_FALSE(irb140WithinReach(Eigen::Vector3d(NAN, 0, 500), 1.0));
 }
 
 TEST(Irb140Kinematics, JacobianMatchesFiniteDifferences) {
@@ -627,17 +652,40 @@ struct Rig {
       SafetyLimiter::create(safety_config, mapping.T_flange_camera(), mapping.homeJoints()).value();
 };
 
+// create() and validate(SafetyConfig) apply one set of rules in the same words.
+std::string validateText(const SafetyConfig& c) {
+  core::ConfigErrors errors;
+  validate(c, errors);
+  std::string why;
+  for (const std::string& line : errors.lines()) why += (why.empty() ? "" : "; ") + line;
+  return why;
+}
+
 TEST(SafetyLimiter, EachBadSetupHasItsOwnError) {
   const HeadToRobotMapping m = HeadToRobotMapping::create({}).value();
   SafetyConfig c;
   c.workspace_min_mm[1] = 500;
+  EXPECT_EQ(
+      SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
+      "safety.workspace_min_mm: must be below safety.workspace_max_mm on y ([150, 500, 250] vs "
+      "[700, 450, 1000])");
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
-            "safety.workspace_min_mm must be below safety.workspace_max_mm on y");
+            validateText(c));
+  c.workspace_min_mm[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints())) << "a NaN corner";
   c = {};
   c.singularity_slowdown_condition = 90;
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
-            "safety.singularity_slowdown_condition must be below "
-            "safety.singularity_hold_condition");
+            validateText(c));
+  EXPECT_NE(validateText(c).find("safety.singularity_slowdown_condition: 90 must be below "
+                                 "safety.singularity_hold_condition"),
+            std::string::npos)
+      << validateText(c);
+  c.workspace_max_mm[0] = -700;
+  EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,
+            validateText(c))
+      << "both problems, in validate's order";
+  EXPECT_EQ(validateText(SafetyConfig{}), "") << "the defaults are valid";
   c = {};
   c.workspace_max_mm[2] = 700;
   EXPECT_EQ(SafetyLimiter::create(c, m.T_flange_camera(), m.homeJoints()).error().message,

@@ -16,7 +16,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <sstream>
 #include <thread>
 
@@ -32,6 +31,10 @@
 
 namespace periscope::app::run {
 namespace {
+
+// What robot-node logs once its clock and controller are served and its camera has started:
+// from then on a headset can connect.
+constexpr std::string_view kNodeReady = "robot-node: camera ";
 
 std::vector<std::string> networkKeys(int video_port, int node_port, int clock_port,
                                      const std::string& codec) {
@@ -74,12 +77,11 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   auto keys = networkKeys(video, node, clock, codec);
   keys.push_back("network.transport=\"" + transport + "\"");
   std::string node_args =
-      "robot-node --seconds 9 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
+      "robot-node --seconds 30 --camera virtual --set robot.rapid_port=" + std::to_string(rapid) +
       " --set run.virtual_camera_fps_hz=30";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
-  test::CliRun node_run;
   ports.release();  // the node binds them now
-  std::thread node_thread([&] { node_run = test::runPeriscope(node_args); });
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
 
   std::vector<std::string> o = {"display.mode=headless",
                                 "display.window_width_px=640",
@@ -93,8 +95,7 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
                                 "robot.address=\"127.0.0.1\"",
                                 "robot.rapid_port=" + std::to_string(rapid)};
   o.insert(o.end(), keys.begin(), keys.end());
-  // The node needs a moment to serve its controller and clock.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   RunHooks hooks;
@@ -112,7 +113,8 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
     }
   };
   auto summary = runPeriscope(loaded->config, hooks);
-  node_thread.join();
+  node_process.stop();  // the headset has what it needs; --seconds only bounds a stuck run
+  const test::CliRun node_run = node_process.wait();
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_EQ(node_run.exit_code, 0) << node_run.out;
   EXPECT_GT(summary->camera_frames_shown, 10u) << summary->camera_status << "\n" << node_run.out;
@@ -194,29 +196,6 @@ TEST(RunNetwork, CameraPoseLogNeedsTheVirtualCamera) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-// frames.csv as numbers, each column by name.
-struct FramesTable {
-  std::map<std::string, std::size_t> col;
-  std::vector<std::vector<double>> rows;
-  double at(std::size_t row, const std::string& name) const { return rows[row][col.at(name)]; }
-};
-FramesTable readFramesTable(const std::filesystem::path& file) {
-  FramesTable t;
-  std::ifstream in(file);
-  std::string line, cell;
-  if (std::getline(in, line)) {
-    std::stringstream ss(line);
-    for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) t.col[cell] = i;
-  }
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    while (std::getline(ss, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
-    if (row.size() == t.col.size()) t.rows.push_back(std::move(row));
-  }
-  return t;
-}
-
 double angleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return core::radToDeg(a.angularDistance(b));
 }
@@ -245,13 +224,13 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   else
     keys.push_back("robot.rapid_port=" + std::to_string(robot));
   out.truth_csv = out.dir / "node_camera_pose.csv";
-  std::string node_args = "robot-node --seconds " + std::to_string(run_seconds + 6) +
+  std::string node_args = "robot-node --seconds " + std::to_string(run_seconds + 30) +
                           " --camera virtual --set run.virtual_camera_fps_hz=30 "
                           "--camera-pose-log '" +
                           out.truth_csv.string() + "'";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
   ports.release();  // the node binds them now
-  std::thread node_thread([&] { out.node = test::runPeriscope(node_args); });
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
   std::vector<std::string> o = {"display.mode=headless",
                                 "display.window_width_px=640",
                                 "display.window_height_px=360",
@@ -265,7 +244,7 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
                                 "robot.mode=\"" + protocol + "\"",
                                 "robot.address=\"127.0.0.1\""};
   o.insert(o.end(), keys.begin(), keys.end());
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   RunHooks hooks;
   bool engaged = false;  // as the operator's E key: a real link refuses engage_at_start
@@ -275,7 +254,8 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   };
   core::Result<RunSummary> summary = core::Error{"not run"};
   if (loaded) summary = runPeriscope(loaded->config, hooks);
-  node_thread.join();
+  node_process.stop();
+  out.node = node_process.wait();
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   out.summary = *summary;
@@ -315,8 +295,13 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   ASSERT_TRUE(arm.ok()) << arm.error().message;
   core::PoseHistory history(arm->poses.size() + 2);
   for (const auto& p : arm->poses) history.push(p);
-  const FramesTable f = readFramesTable(dir / "frames.csv");
-  ASSERT_FALSE(f.rows.empty());
+  const auto f = analysis::readFramesCsv(dir / "frames.csv");
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  const std::size_t rows = f->capture_ns.size();
+  ASSERT_GT(rows, 0u);
+  ASSERT_TRUE(f->camera_seq_index.size() == rows && f->hold.size() == rows &&
+              f->robot_pose_ns.size() == rows && f->correction_deg.size() == rows)
+      << "frames.csv lacks the camera, hold, pose-at-capture or correction column";
   // The truth: the pose each frame was rendered from, as the node logged it, by capture time
   // (the headset's capture_ns is the node's within the shared clock's error, <= 1 ms; frames
   // are 33 ms apart).
@@ -331,21 +316,18 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   };
   std::vector<double> error_deg, error_at_swap_deg;
   int shown = 0, posed = 0, corrected = 0, moving = 0, from_capture = 0, from_shown_time = 0;
-  for (std::size_t i = 0; i < f.rows.size(); ++i) {
-    if (f.at(i, "camera_seq_index") < 0 || f.at(i, "hold_flag") != 0) continue;
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (f->camera_seq_index[i] < 0 || f->hold[i]) continue;
     ++shown;
-    if (f.at(i, "robot_pose_ns") == 0) continue;
+    if (f->robot_pose_ns[i] == 0) continue;
     ++posed;
-    const Eigen::Quaterniond shown_view(f.at(i, "view_qw"), f.at(i, "view_qx"), f.at(i, "view_qy"),
-                                        f.at(i, "view_qz"));
-    const double correction = f.at(i, "correction_deg");
-    const auto at_capture =
-        history.at(static_cast<core::TimestampNs>(f.at(i, "capture_ns")), 200 * core::kNsPerMs);
-    const auto at_swap =
-        history.at(static_cast<core::TimestampNs>(f.at(i, "swap_ns")), 200 * core::kNsPerMs);
+    const Eigen::Quaterniond& shown_view = f->view[i];
+    const double correction = f->correction_deg[i];
+    const auto at_capture = history.at(f->capture_ns[i], 200 * core::kNsPerMs);
+    const auto at_swap = history.at(f->swap_ns[i], 200 * core::kNsPerMs);
     if (!at_capture || !at_swap) continue;
     if (correction > 0.5) ++corrected;
-    if (const core::Pose* t = rendered(static_cast<core::TimestampNs>(f.at(i, "capture_ns")))) {
+    if (const core::Pose* t = rendered(f->capture_ns[i])) {
       error_deg.push_back(angleDeg(t->orientation, at_capture->orientation));
       error_at_swap_deg.push_back(angleDeg(t->orientation, at_swap->orientation));
     }
