@@ -8,6 +8,8 @@
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <string>
+#include <utility>
 
 namespace periscope::network::detail {
 namespace {
@@ -111,6 +113,15 @@ core::Result<UdpPair> bindUdpPair(const std::string& address, int port, const ch
 
 int rtpPayloadType(VideoCodec codec) {
   return codec == VideoCodec::kJpeg ? 26 : 96;
+}
+
+GstStructure* rtxPayloadTypeMap(VideoCodec codec) {
+  GstStructure* map = gst_structure_new_empty("application/x-rtp-pt-map");
+  for (auto [original, rtx] : {std::pair{rtpPayloadType(codec), kRtxPayloadType},
+                               std::pair{kFecPayloadType, kFecRtxPayloadType}})
+    gst_structure_set(map, std::to_string(original).c_str(), G_TYPE_UINT, static_cast<guint>(rtx),
+                      nullptr);
+  return map;
 }
 
 std::string rtpCaps(VideoCodec codec, int width_px, int height_px) {

@@ -48,6 +48,16 @@ core::Result<UdpPair> bindUdpPair(const std::string& address, int port, const ch
 // The RTP payload type of `codec`'s packets (26 for JPEG, RFC 3551; 96 dynamic otherwise).
 int rtpPayloadType(VideoCodec codec);
 
+// Whether `c`'s video stream resends lost packets (RTX): retransmission on, over RTP, jpeg or
+// h264 (raw video's datagram rate is its limit on a LAN, and SRT resends by itself).
+inline bool usesRetransmission(const NetworkConfig& c) {
+  return c.retransmission && c.transport == Transport::kRtp && c.video_codec != VideoCodec::kRaw;
+}
+
+// rtprtxsend's and rtprtxreceive's payload-type-map for `codec` (both take original -> RTX
+// payload type): media and ULPFEC parity. The caller frees it.
+GstStructure* rtxPayloadTypeMap(VideoCodec codec);
+
 // The pipeline description's payloader/depayloader caps for `codec` .
 std::string rtpCaps(VideoCodec codec, int width_px, int height_px);
 

@@ -76,9 +76,11 @@ struct NetworkSource::Impl {
   std::atomic<std::uint64_t> frames_damaged_dropped{0};
   DepayNumbering depay_numbering;  // the depayloader's streaming thread only
   // The FEC decoders rtpbin made, one per sender SSRC (its streaming thread adds them, run()
-  // sums their counts). A handful at most: a new one comes only with a new sender.
+  // sums their counts), and the RTX receivers, one per pipeline built. A handful at most: a
+  // new one comes only with a new sender or a rebuilt pipeline.
   std::mutex fec_mutex;
   std::vector<GstPtr<GstElement>> fec_decoders;
+  std::vector<GstPtr<GstElement>> rtx_receivers;
   void readFecRecovered() {
     std::lock_guard lock(fec_mutex);
     std::uint64_t sum = 0;
@@ -88,6 +90,16 @@ struct NetworkSource::Impl {
       sum += n;
     }
     packets_recovered.store(sum, std::memory_order_relaxed);
+  }
+  std::uint64_t readResent() {
+    std::lock_guard lock(fec_mutex);
+    std::uint64_t sum = 0;
+    for (const auto& rtx : rtx_receivers) {
+      guint n = 0;
+      g_object_get(rtx.get(), "num-rtx-assoc-packets", &n, nullptr);
+      sum += n;
+    }
+    return sum;
   }
   std::atomic<std::uint64_t> stalls{0};
   std::atomic<std::uint64_t> key_frame_requests{0};  // ours, not the depayloader's own
@@ -131,6 +143,7 @@ struct NetworkSource::Impl {
   core::Status buildPipeline();
   static void linkNewSender(GstElement* rtpbin, GstPad* pad, gpointer self);
   static GstElement* makeFecDecoder(GstElement* rtpbin, guint session, gpointer self);
+  static GstElement* makeRtxReceiver(GstElement* rtpbin, guint session, gpointer self);
   // Sends a force-key-unit event upstream from the depayloader: rtpbin turns it into RTCP PLI.
   void requestKeyFrame() {
     GstElement* depay = detail::childByName(pipeline.get(), "depay");
@@ -306,12 +319,18 @@ GstPadProbeReturn noteLossForDepay(GstPad*, GstPadProbeInfo* info, gpointer numb
   return GST_PAD_PROBE_OK;
 }
 
-// Parity packets pass the jitter buffer like media ones and need a clock rate there.
-GstCaps* fecPayloadMap(GstElement*, guint, guint pt, gpointer) {
-  if (pt != static_cast<guint>(kFecPayloadType)) return nullptr;
+// Parity packets pass the jitter buffer like media ones and need a clock rate there; resent
+// packets (RTX) need one in the session, which sees them before they are put back in place.
+GstCaps* auxPayloadMap(GstElement*, guint, guint pt, gpointer) {
+  const char* encoding = nullptr;
+  if (pt == static_cast<guint>(kFecPayloadType))
+    encoding = "ULPFEC";
+  else if (pt == static_cast<guint>(kRtxPayloadType) || pt == static_cast<guint>(kFecRtxPayloadType))
+    encoding = "RTX";
+  if (!encoding) return nullptr;
   return gst_caps_new_simple("application/x-rtp", "media", G_TYPE_STRING, "video", "clock-rate",
-                             G_TYPE_INT, 90000, "payload", G_TYPE_INT, kFecPayloadType,
-                             "encoding-name", G_TYPE_STRING, "ULPFEC", nullptr);
+                             G_TYPE_INT, 90000, "payload", G_TYPE_INT, static_cast<int>(pt),
+                             "encoding-name", G_TYPE_STRING, encoding, nullptr);
 }
 
 }  // namespace
@@ -331,12 +350,38 @@ GstElement* NetworkSource::Impl::makeFecDecoder(GstElement* rtpbin, guint sessio
   return dec;
 }
 
+// Resent packets (RTX) come on the node's RTX SSRC; rtprtxreceive, between the session and the
+// SSRC demuxer, puts each back under its original SSRC, payload type and sequence number, so
+// the jitter buffer sees the gap filled. It pairs the RTX SSRC with the media one through the
+// jitter buffer's requests passing it upstream, and drops resends nobody asked for.
+GstElement* NetworkSource::Impl::makeRtxReceiver(GstElement*, guint session, gpointer self) {
+  GstElement* rtx = gst_element_factory_make("rtprtxreceive", nullptr);
+  if (!rtx) return nullptr;
+  auto& m = *static_cast<Impl*>(self);
+  GstStructure* map = detail::rtxPayloadTypeMap(m.config.video_codec);
+  g_object_set(rtx, "payload-type-map", map, nullptr);
+  gst_structure_free(map);
+  // rtpbin wants a bin with pads sink_<session> and src_<session>.
+  GstElement* bin = gst_bin_new(nullptr);
+  gst_bin_add(GST_BIN(bin), rtx);
+  for (const char* dir : {"sink", "src"}) {
+    GstPad* pad = gst_element_get_static_pad(rtx, dir);
+    const std::string name = fmt::format("{}_{}", dir, session);
+    gst_element_add_pad(bin, gst_ghost_pad_new(name.c_str(), pad));
+    gst_object_unref(pad);
+  }
+  std::lock_guard lock(m.fec_mutex);
+  m.rtx_receivers.emplace_back(GST_ELEMENT(gst_object_ref(rtx)));
+  return bin;
+}
+
 // rtpbin makes one source pad per sender SSRC and payload type. A node that restarts (or an SRT
 // connection that returns) is a new SSRC: its pad replaces the old one in front of the
 // depayloader, so the picture comes back instead of waiting on a sender that is gone. Only the
 // media payload type's pad is linked: another type on the same SSRC must not take the
 // depayloader from it.
 void NetworkSource::Impl::linkNewSender(GstElement*, GstPad* pad, gpointer self) {
+  if (!GST_PAD_IS_SRC(pad)) return;  // rtpbin's request pads (the sinks linked below) too
   auto& m = *static_cast<Impl*>(self);
   gchar* name = gst_pad_get_name(pad);
   unsigned session = 0, ssrc = 0, pt = 0;
@@ -367,12 +412,14 @@ core::Status NetworkSource::Impl::buildPipeline() {
   const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
   const bool srt = c.transport == Transport::kSrt;
   const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
+  const bool rtx = detail::usesRetransmission(c);
+  // The sources and the RTCP sink are linked to rtpbin below, once the RTX receiver can be
+  // asked for (rtpbin asks when the RTP sink pad is requested, RTP first).
   const std::string desc = fmt::format(
-      "rtpbin name=rtpbin latency={} {} do-lost=true rtp-profile=avpf "
-      "{} ! rtpbin.recv_rtp_sink_0 "
-      "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
-      "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
-      "close-socket=false "
+      "rtpbin name=rtpbin latency={} {} do-lost=true do-retransmission={} rtp-profile=avpf "
+      "{} "
+      "udpsrc name=rtcpsrc close-socket=false "
+      "udpsink name=rtcpsink host={} port={} sync=false async=false close-socket=false "
       "{} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
       latency_ms,
@@ -380,7 +427,8 @@ core::Status NetworkSource::Impl::buildPipeline() {
       // schedule, in bursts after a resend): the jitter buffer must not take a burst for late
       // packets and drop them, which for h264 costs a key frame.
       srt ? "drop-on-latency=false buffer-mode=none" : "drop-on-latency=true",
-      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
+      rtx ? "true" : "false",
+      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter name=rtpin caps=\"{}\"", caps)
           : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
       c.node_address, c.node_video_port + 1, decoderChain(c));
   auto parsed = detail::parsePipeline(desc, "network receiver pipeline");
@@ -411,7 +459,14 @@ core::Status NetworkSource::Impl::buildPipeline() {
   g_signal_connect(rtpbin, "pad-added", G_CALLBACK(linkNewSender), this);
   g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
   g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
-  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(fecPayloadMap), nullptr);
+  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
+  if (rtx) g_signal_connect(rtpbin, "request-aux-receiver", G_CALLBACK(makeRtxReceiver), this);
+  if (!gst_element_link_pads(detail::childByName(p, srt ? "rtpin" : "rtpsrc"), "src", rtpbin,
+                             "recv_rtp_sink_0") ||
+      !gst_element_link_pads(rtcpsrc, "src", rtpbin, "recv_rtcp_sink_0") ||
+      !gst_element_link_pads(rtpbin, "send_rtcp_src_0", detail::childByName(p, "rtcpsink"),
+                             "sink"))
+    return core::Error{"network receiver: the RTP and RTCP elements do not link to rtpbin"};
   // RTCP's share of the link and its minimum interval set how often the headset may send
   // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
   // comes soon after another (early feedback: once per report interval) waits for the next
@@ -480,6 +535,8 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
                                          "avdec_h264", "rtpulpfecdec"});
       !st)
     return st.error();
+  if (detail::usesRetransmission(config))
+    if (auto st = detail::ensureGstreamer({"rtprtxreceive"}); !st) return st.error();
   std::string srt_passphrase;
   if (config.transport == Transport::kSrt) {
     if (auto st = detail::ensureGstreamer({"srtsrc"}); !st) return st.error();
@@ -547,6 +604,7 @@ NetworkSourceStats NetworkSource::stats() const {
   s.foreign_dropped = impl_->foreign_dropped.load();
   s.packets_lost = impl_->packets_lost.load();
   s.packets_recovered = impl_->packets_recovered.load();
+  s.packets_resent = impl_->readResent();
   s.frames_damaged_dropped = impl_->frames_damaged_dropped.load();
   s.stalls = impl_->stalls.load();
   s.key_frame_requests = impl_->key_frame_requests.load();

@@ -32,6 +32,9 @@ struct VideoSender::Impl {
   std::atomic<std::uint64_t> key_frame_requests{0};
   std::atomic<std::uint64_t> foreign_rtcp_dropped{0};
   std::atomic<std::uint64_t> srt_callers_refused{0};
+  // The resend history (retransmission only), borrowed from the pipeline; set by send()'s
+  // thread when the pipeline starts, read by stats() from any.
+  std::atomic<GstElement*> rtx{nullptr};
   std::string srt_passphrase;  // transport srt only; never logged
   mutable std::mutex error_mutex;
   std::string error;
@@ -82,19 +85,29 @@ std::string fecChain(const NetworkConfig& c) {
                      kFecPayloadType, c.fec_percent);
 }
 
+// The last element in front of rtpbin: the resend history. rtpbin's session turns the headset's
+// NACKs into retransmission requests sent upstream, which this element answers from what it
+// kept (parity included: a lost parity packet resent costs nothing). Behind the FEC encoder, so
+// a resent packet is byte for byte the one that went out, its NTP-64 capture time included.
+std::string rtxChain(const NetworkConfig& c) {
+  if (!detail::usesRetransmission(c)) return {};
+  return fmt::format(" ! rtprtxsend name=rtx max-size-packets=0 max-size-time={}",
+                     c.rtx_history_ms);
+}
+
 std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& encoder) {
   const int mtu_bytes = detail::rtpMtuBytes(c);
   if (c.video_codec == VideoCodec::kRaw) {
     encoder.clear();
     return fmt::format("videoconvert ! video/x-raw,format=BGR ! rtpvrawpay name=pay mtu={}{}",
-                       mtu_bytes, fecChain(c));
+                       mtu_bytes, fecChain(c) + rtxChain(c));
   }
   if (c.video_codec == VideoCodec::kJpeg) {
     encoder = "jpegenc";
     return fmt::format(
         "videoconvert ! video/x-raw,format=I420 ! jpegenc name=enc quality={} ! rtpjpegpay "
         "name=pay mtu={}{}",
-        c.jpeg_quality, mtu_bytes, fecChain(c));
+        c.jpeg_quality, mtu_bytes, fecChain(c) + rtxChain(c));
   }
   const std::string hw =
       c.h264_encoder == H264Encoder::kAuto ? hardwareH264Encoder() : std::string();
@@ -103,7 +116,7 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
     return fmt::format(
         "videoconvert ! {} name=enc ! h264parse ! rtph264pay name=pay config-interval=-1 "
         "aggregate-mode=zero-latency mtu={}{}",
-        hw, mtu_bytes, fecChain(c));
+        hw, mtu_bytes, fecChain(c) + rtxChain(c));
   }
   encoder = "x264enc";
   (void)fps_hz;
@@ -115,7 +128,7 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
       "sliced-threads=false ! video/x-h264,profile=constrained-baseline ! rtph264pay name=pay "
       "config-interval=-1 aggregate-mode=zero-latency mtu={}{}",
       c.h264_bitrate_kbps, c.h264_key_interval_frames,
-      c.h264_recovery == H264Recovery::kIntraRefresh ? "true" : "false", mtu_bytes, fecChain(c));
+      c.h264_recovery == H264Recovery::kIntraRefresh ? "true" : "false", mtu_bytes, fecChain(c) + rtxChain(c));
 }
 
 GstPadProbeReturn countKeyFrameRequest(GstPad*, GstPadProbeInfo* info, gpointer user) {
@@ -145,6 +158,8 @@ core::Result<std::unique_ptr<VideoSender>> VideoSender::open(const NetworkConfig
     return st.error();
   if (config.fec_percent > 0)
     if (auto st = detail::ensureGstreamer({"rtpulpfecenc"}); !st) return st.error();
+  if (detail::usesRetransmission(config))
+    if (auto st = detail::ensureGstreamer({"rtprtxsend"}); !st) return st.error();
   std::unique_ptr<VideoSender> s(new VideoSender());
   s->impl_ = std::make_unique<Impl>();
   s->impl_->config = config;
@@ -219,10 +234,17 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
   detail::filterSender(rtcp_pad, c.headset_address, 0, &m.foreign_rtcp_dropped);
   gst_object_unref(rtcp_pad);
   if (auto st = detail::addNtp64Extension(detail::childByName(p, "pay")); !st) return st;
-  // Parity is computed in front of rtpbin: the session must send the packets byte for byte as
-  // the FEC encoder saw them, or a packet rebuilt on the headset gets a wrong capture time. The
+  // Parity and resends are made in front of rtpbin: the session must send the packets byte for
+  // byte as the FEC encoder and the resend history saw them, or a packet rebuilt or resent on
+  // the headset gets a wrong capture time (a resend would carry the time it was resent). The
   // payloader has already written the extension from the frame's capture time.
-  if (c.fec_percent > 0 && c.video_codec != VideoCodec::kRaw) {
+  GstElement* rtx = detail::childByName(p, "rtx");
+  if (rtx) {
+    GstStructure* map = detail::rtxPayloadTypeMap(c.video_codec);
+    g_object_set(rtx, "payload-type-map", map, nullptr);
+    gst_structure_free(map);
+  }
+  if ((c.fec_percent > 0 && c.video_codec != VideoCodec::kRaw) || rtx) {
     GstElement* session = nullptr;
     g_signal_emit_by_name(detail::childByName(p, "rtpbin"), "get-session", 0u, &session);
     if (session) {
@@ -237,6 +259,7 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     gst_object_unref(pad);
   }
   m.appsrc = detail::childByName(p, "src");
+  m.rtx.store(rtx);
   m.width_px = first.width_px;
   m.height_px = first.height_px;
   m.format = first.format;
@@ -259,6 +282,7 @@ core::Status VideoSender::send(const core::StereoFrame& frame) {
   if (!m.pipeline) {
     if (auto st = startPipeline(frame); !st) {
       // Final: the node reports it and ends rather than retry a pipeline that cannot start.
+      m.rtx.store(nullptr);
       if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
       m.pipeline.reset();
       std::lock_guard lock(m.error_mutex);
@@ -303,6 +327,12 @@ VideoSenderStats VideoSender::stats() const {
   s.key_frame_requests = impl_->key_frame_requests.load();
   s.foreign_rtcp_dropped = impl_->foreign_rtcp_dropped.load();
   s.srt_callers_refused = impl_->srt_callers_refused.load();
+  if (GstElement* rtx = impl_->rtx.load()) {
+    guint requests = 0, resent = 0;
+    g_object_get(rtx, "num-rtx-requests", &requests, "num-rtx-packets", &resent, nullptr);
+    s.resend_requests = requests;
+    s.packets_resent = resent;
+  }
   s.encoder = impl_->encoder;
   std::lock_guard lock(impl_->error_mutex);
   s.error = impl_->error;

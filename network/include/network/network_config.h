@@ -76,8 +76,19 @@ struct NetworkConfig {
   // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
   // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
   bool h264_conceal_loss = false;
-  int mtu_bytes = 1400;          // largest RTP packet
-  double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
+  // RTX (RFC 4588), RTP transport, jpeg and h264: the headset asks for each packet still missing
+  // (RTCP NACK) and the node resends it from a history of its last rtx_history_ms, on its own
+  // SSRC and payload type (kRtxPayloadType). Both sides must agree. A resend costs about one
+  // round trip, not the key frame round trip an unrebuilt h264 loss costs; the jitter buffer
+  // then waits for it (jitter_buffer_ms bounds the wait), though only where a packet is missing:
+  // a packet that follows the one before it is passed on at once. Never over SRT (it resends).
+  bool retransmission = true;
+  int rtx_history_ms = 500;  // node: how long a sent packet can still be resent
+  int mtu_bytes = 1400;      // largest RTP packet
+  // Headset: how long a missing packet is waited for (reordering, or its resend) before it is
+  // called lost. With retransmission it must cover a round trip and a retry; 120 ms is about
+  // two round trips of the 30 +- 10 ms link the goals are measured on.
+  double jitter_buffer_ms = 120;
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 
   // Audio: the node's [audio] input (the microphone) in its own rtpbin session (RTCP both
@@ -92,6 +103,10 @@ struct NetworkConfig {
 };
 
 inline constexpr int kFecPayloadType = 122;  // ULPFEC packets on the video SSRC
+// Resent packets (RTX) ride the node's RTX SSRC with these payload types: media (jpeg or
+// h264) and parity.
+inline constexpr int kRtxPayloadType = 97;
+inline constexpr int kFecRtxPayloadType = 123;
 
 inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
 

@@ -32,6 +32,8 @@ struct VideoSenderStats {
   std::uint64_t key_frame_requests = 0;    // from the headset (RTCP PLI/FIR)
   std::uint64_t foreign_rtcp_dropped = 0;  // RTCP from anyone but the headset
   std::uint64_t srt_callers_refused = 0;   // transport srt: callers other than the headset
+  std::uint64_t resend_requests = 0;       // retransmission: packets the headset asked for
+  std::uint64_t packets_resent = 0;        // of those: still in the history, so resent
   std::string encoder;                     // element that encodes ("x264enc", "jpegenc", "")
   std::string error;                       // the pipeline's first error, if it failed
 };
