@@ -381,13 +381,14 @@ GstElement* NetworkSource::Impl::makeRtxReceiver(GstElement*, guint session, gpo
 // media payload type's pad is linked: another type on the same SSRC must not take the
 // depayloader from it.
 void NetworkSource::Impl::linkNewSender(GstElement*, GstPad* pad, gpointer self) {
-  if (!GST_PAD_IS_SRC(pad)) return;  // rtpbin's request pads (the sinks linked below) too
   auto& m = *static_cast<Impl*>(self);
   gchar* name = gst_pad_get_name(pad);
   unsigned session = 0, ssrc = 0, pt = 0;
-  const bool media = std::sscanf(name, "recv_rtp_src_%u_%u_%u", &session, &ssrc, &pt) == 3 &&
-                     static_cast<int>(pt) == detail::rtpPayloadType(m.config.video_codec);
+  const bool received = std::sscanf(name, "recv_rtp_src_%u_%u_%u", &session, &ssrc, &pt) == 3;
   g_free(name);
+  // rtpbin's request pads (the RTP and RTCP pads linked in buildPipeline) are none of ours.
+  if (!received) return;
+  const bool media = static_cast<int>(pt) == detail::rtpPayloadType(m.config.video_codec);
   if (!media) {
     // ULPFEC parity rides the media SSRC through the jitter buffer (so its sequence numbers
     // leave no gaps there) and the FEC decoder (which rebuilds from rtpbin's storage, not from
@@ -456,10 +457,6 @@ core::Status NetworkSource::Impl::buildPipeline() {
   gst_object_unref(pad);
   GstElement* depay = detail::childByName(p, "depay");
   GstElement* rtpbin = detail::childByName(p, "rtpbin");
-  g_signal_connect(rtpbin, "pad-added", G_CALLBACK(linkNewSender), this);
-  g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
-  g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
-  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
   if (rtx) g_signal_connect(rtpbin, "request-aux-receiver", G_CALLBACK(makeRtxReceiver), this);
   if (!gst_element_link_pads(detail::childByName(p, srt ? "rtpin" : "rtpsrc"), "src", rtpbin,
                              "recv_rtp_sink_0") ||
@@ -467,6 +464,10 @@ core::Status NetworkSource::Impl::buildPipeline() {
       !gst_element_link_pads(rtpbin, "send_rtcp_src_0", detail::childByName(p, "rtcpsink"),
                              "sink"))
     return core::Error{"network receiver: the RTP and RTCP elements do not link to rtpbin"};
+  g_signal_connect(rtpbin, "pad-added", G_CALLBACK(linkNewSender), this);
+  g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
+  g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
+  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
   // RTCP's share of the link and its minimum interval set how often the headset may send
   // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
   // comes soon after another (early feedback: once per report interval) waits for the next
