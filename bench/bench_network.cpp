@@ -75,6 +75,7 @@ struct Loopback {
     c.retransmission = envSeconds("PERISCOPE_BENCH_RETRANSMISSION", c.retransmission ? 1 : 0) != 0;
     c.rtx_history_ms =
         static_cast<int>(envSeconds("PERISCOPE_BENCH_RTX_HISTORY_MS", c.rtx_history_ms));
+    c.rtx_wait_ms = static_cast<int>(envSeconds("PERISCOPE_BENCH_RTX_WAIT_MS", c.rtx_wait_ms));
     if (const char* r = std::getenv("PERISCOPE_BENCH_H264_RECOVERY")) {
       auto recovery = core::enumValue(kH264RecoveryNames, r);
       if (!recovery) return std::string("PERISCOPE_BENCH_H264_RECOVERY: ") + r + "?";
@@ -150,7 +151,6 @@ struct Camera {
 void BM_AddedLatencyOverLocal(benchmark::State& state) {
   const std::string codec = kCodecs[state.range(0)];
   const double seconds = envSeconds("PERISCOPE_BENCH_NETWORK_S", 10);
-  // A jitter buffer passes packets in order at once: its size should not show here.
   const double jitter_buffer_ms =
       envSeconds("PERISCOPE_BENCH_JITTER_BUFFER_MS", NetworkConfig{}.jitter_buffer_ms);
   std::vector<double> local_ms, net_ms;
@@ -194,8 +194,7 @@ BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(bench
 void BM_FreezeUnderImpairment(benchmark::State& state) {
   const std::string codec = kCodecs[state.range(0)];
   const double seconds = envSeconds("PERISCOPE_BENCH_FREEZE_S", 60);
-  const double jitter_buffer_ms =
-      envSeconds("PERISCOPE_BENCH_JITTER_BUFFER_MS", NetworkConfig{}.jitter_buffer_ms);
+  const double jitter_buffer_ms = envSeconds("PERISCOPE_BENCH_JITTER_BUFFER_MS", 30);
   Impairment imp;
   imp.delay_ms = 30;
   imp.jitter_ms = 10;
@@ -203,7 +202,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   double longest_ms = 0;
   int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
   double packets_lost = 0, key_frame_requests = 0, recovered = 0, damaged_dropped = 0;
-  double resent = 0, resend_requests = 0, resent_by_node = 0;
+  double resent = 0, resend_requests = 0, resent_by_node = 0, silent = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
@@ -239,6 +238,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     damaged_dropped = static_cast<double>(link.source->stats().frames_damaged_dropped);
     key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
     resent = static_cast<double>(link.source->stats().packets_resent);
+    silent = static_cast<double>(link.source->stats().packets_lost_silently);
     resend_requests = static_cast<double>(link.sender->stats().resend_requests);
     resent_by_node = static_cast<double>(link.sender->stats().packets_resent);
   }
@@ -247,8 +247,9 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   state.counters["packets_recovered"] = recovered;             // rebuilt from FEC parity
   state.counters["frames_damaged_dropped"] = damaged_dropped;  // intra refresh: not shown
   state.counters["packets_resent"] = resent;                   // RTX: resends put in place
-  state.counters["resend_requests"] = resend_requests;         // RTX: as the node saw them
-  state.counters["resent_by_node"] = resent_by_node;           // RTX: of those, in its history
+  state.counters["packets_lost_silently"] = silent;     // missing, neither announced nor rebuilt
+  state.counters["resend_requests"] = resend_requests;  // RTX: as the node saw them
+  state.counters["resent_by_node"] = resent_by_node;    // RTX: of those, in its history
   state.counters["longest_freeze_ms"] = longest_ms;
   state.counters["freezes_over_200ms"] = freezes_over_200;
   state.counters["frames"] = frames;

@@ -60,16 +60,17 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "instead of keeping the last good frame up");
   b.value("retransmission", c.retransmission,
           "RTP transport, jpeg and h264, both sides: the headset asks (RTCP NACK) for packets "
-          "still missing and the node resends them (RTX, RFC 4588), within jitter_buffer_ms; "
-          "never over SRT, which resends itself");
+          "still missing and the node resends them (RTX, RFC 4588); never over SRT, which "
+          "resends by itself");
   b.value("rtx_history_ms", c.rtx_history_ms, {10, 10000},
           "Node, retransmission: how long a sent packet can still be resent, ms (at least "
-          "jitter_buffer_ms)");
+          "rtx_wait_ms)");
+  b.value("rtx_wait_ms", c.rtx_wait_ms, {10, 2000},
+          "Headset, retransmission: how long a missing packet is waited for (its resend) before "
+          "it counts as lost, ms; packets in order pass at once");
   b.value("mtu_bytes", c.mtu_bytes, {400, 9000}, "Largest RTP packet, bytes");
   b.value("jitter_buffer_ms", c.jitter_buffer_ms, {1, 2000},
-          "Headset jitter buffer: how long a missing packet is waited for (late, reordered, or "
-          "resent with retransmission) before it counts as lost, ms; packets in order pass at "
-          "once");
+          "Headset jitter buffer: how long a packet may wait for late or reordered ones, ms");
   b.value("stall_ms", c.stall_ms, {20, 10000},
           "Headset: no frame for this long shows \"stream stalled\" (the last frame stays up)");
   b.choice("audio_codec", c.audio_codec, kAudioCodecNames,
@@ -136,13 +137,13 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
     errors.require(c.h264_encoder == H264Encoder::kX264, "network.h264_encoder",
                    "must be 'x264' with network.h264_recovery = 'intra-refresh' (hardware encoders "
                    "here have no periodic intra refresh)");
-  // The headset asks for a missing packet until jitter_buffer_ms after it was due; the node
-  // must still have it by then.
-  if (detail::usesRetransmission(c) && c.rtx_history_ms < c.jitter_buffer_ms)
+  // The headset asks for a missing packet until rtx_wait_ms after it was due; the node must
+  // still have it by then.
+  if (detail::usesRetransmission(c) && c.rtx_history_ms < c.rtx_wait_ms)
     errors.add("network.rtx_history_ms",
-               fmt::format("{} is shorter than network.jitter_buffer_ms = {}: the headset would "
-                           "ask for packets the node no longer keeps",
-                           c.rtx_history_ms, c.jitter_buffer_ms));
+               fmt::format("{} is shorter than network.rtx_wait_ms = {}: the headset would ask "
+                           "for packets the node no longer keeps",
+                           c.rtx_history_ms, c.rtx_wait_ms));
   if (c.transport == Transport::kSrt)
     if (auto passphrase = detail::srtPassphrase(c); !passphrase)
       errors.add("network.srt_passphrase", passphrase.error().message);

@@ -325,7 +325,8 @@ GstCaps* auxPayloadMap(GstElement*, guint, guint pt, gpointer) {
   const char* encoding = nullptr;
   if (pt == static_cast<guint>(kFecPayloadType))
     encoding = "ULPFEC";
-  else if (pt == static_cast<guint>(kRtxPayloadType) || pt == static_cast<guint>(kFecRtxPayloadType))
+  else if (pt == static_cast<guint>(kRtxPayloadType) ||
+           pt == static_cast<guint>(kFecRtxPayloadType))
     encoding = "RTX";
   if (!encoding) return nullptr;
   return gst_caps_new_simple("application/x-rtp", "media", G_TYPE_STRING, "video", "clock-rate",
@@ -410,10 +411,12 @@ void NetworkSource::Impl::linkNewSender(GstElement*, GstPad* pad, gpointer self)
 
 core::Status NetworkSource::Impl::buildPipeline() {
   const NetworkConfig& c = config;
-  const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
   const bool srt = c.transport == Transport::kSrt;
   const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
   const bool rtx = detail::usesRetransmission(c);
+  const auto latency_ms = static_cast<unsigned>(std::max(
+      1.0,
+      std::round(rtx ? std::max<double>(c.jitter_buffer_ms, c.rtx_wait_ms) : c.jitter_buffer_ms)));
   // The sources and the RTCP sink are linked to rtpbin below, once the RTX receiver can be
   // asked for (rtpbin asks when the RTP sink pad is requested, RTP first).
   const std::string desc = fmt::format(
@@ -427,7 +430,11 @@ core::Status NetworkSource::Impl::buildPipeline() {
       // SRT has already reordered, resent and paced the packets (it delivers them on its own
       // schedule, in bursts after a resend): the jitter buffer must not take a burst for late
       // packets and drop them, which for h264 costs a key frame.
-      srt ? "drop-on-latency=false buffer-mode=none" : "drop-on-latency=true",
+      srt ? "drop-on-latency=false buffer-mode=none"
+      // With retransmission the jitter buffer must not drop the packets queued behind one it
+      // waits for (its lost timers bound the wait); that dropping cost 3-10 key frames in 20 s.
+      : rtx ? "drop-on-latency=false"
+            : "drop-on-latency=true",
       rtx ? "true" : "false",
       srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter name=rtpin caps=\"{}\"", caps)
           : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
@@ -461,8 +468,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
   if (!gst_element_link_pads(detail::childByName(p, srt ? "rtpin" : "rtpsrc"), "src", rtpbin,
                              "recv_rtp_sink_0") ||
       !gst_element_link_pads(rtcpsrc, "src", rtpbin, "recv_rtcp_sink_0") ||
-      !gst_element_link_pads(rtpbin, "send_rtcp_src_0", detail::childByName(p, "rtcpsink"),
-                             "sink"))
+      !gst_element_link_pads(rtpbin, "send_rtcp_src_0", detail::childByName(p, "rtcpsink"), "sink"))
     return core::Error{"network receiver: the RTP and RTCP elements do not link to rtpbin"};
   g_signal_connect(rtpbin, "pad-added", G_CALLBACK(linkNewSender), this);
   g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
@@ -471,12 +477,15 @@ core::Status NetworkSource::Impl::buildPipeline() {
   // RTCP's share of the link and its minimum interval set how often the headset may send
   // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
   // comes soon after another (early feedback: once per report interval) waits for the next
-  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms.
+  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms. A resend request (NACK)
+  // must go sooner: it expires when the jitter buffer would no longer wait for the packet (its
+  // latency less a round trip), and at 50 ms some did; with retransmission 20 kB/s (160
+  // kbit/s, about 2 % of an h264 stream) and 15 ms.
   GstElement* session = nullptr;
   g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
   if (session) {
-    g_object_set(session, "rtcp-fraction", 4000.0, "rtcp-min-interval",
-                 static_cast<guint64>(50 * GST_MSECOND), nullptr);
+    g_object_set(session, "rtcp-fraction", rtx ? 20000.0 : 4000.0, "rtcp-min-interval",
+                 static_cast<guint64>((rtx ? 15 : 50) * GST_MSECOND), nullptr);
     gst_object_unref(session);
   }
   // The storage must keep a packet for as long as the jitter buffer may still call it lost.
@@ -606,6 +615,7 @@ NetworkSourceStats NetworkSource::stats() const {
   s.packets_lost = impl_->packets_lost.load();
   s.packets_recovered = impl_->packets_recovered.load();
   s.packets_resent = impl_->readResent();
+  s.packets_lost_silently = impl_->packets_lost_silently.load();
   s.frames_damaged_dropped = impl_->frames_damaged_dropped.load();
   s.stalls = impl_->stalls.load();
   s.key_frame_requests = impl_->key_frame_requests.load();

@@ -128,7 +128,8 @@ std::string encoderChain(const NetworkConfig& c, double fps_hz, std::string& enc
       "sliced-threads=false ! video/x-h264,profile=constrained-baseline ! rtph264pay name=pay "
       "config-interval=-1 aggregate-mode=zero-latency mtu={}{}",
       c.h264_bitrate_kbps, c.h264_key_interval_frames,
-      c.h264_recovery == H264Recovery::kIntraRefresh ? "true" : "false", mtu_bytes, fecChain(c) + rtxChain(c));
+      c.h264_recovery == H264Recovery::kIntraRefresh ? "true" : "false", mtu_bytes,
+      fecChain(c) + rtxChain(c));
 }
 
 GstPadProbeReturn countKeyFrameRequest(GstPad*, GstPadProbeInfo* info, gpointer user) {

@@ -79,16 +79,18 @@ struct NetworkConfig {
   // RTX (RFC 4588), RTP transport, jpeg and h264: the headset asks for each packet still missing
   // (RTCP NACK) and the node resends it from a history of its last rtx_history_ms, on its own
   // SSRC and payload type (kRtxPayloadType). Both sides must agree. A resend costs about one
-  // round trip, not the key frame round trip an unrebuilt h264 loss costs; the jitter buffer
-  // then waits for it (jitter_buffer_ms bounds the wait), though only where a packet is missing:
-  // a packet that follows the one before it is passed on at once. Never over SRT (it resends).
+  // round trip, not the key frame round trip an unrebuilt h264 loss costs; the headset's jitter
+  // buffer then waits up to rtx_wait_ms for a missing packet, which costs nothing while none is
+  // missing: a packet that follows the one before it is passed on at once. Never over SRT (it
+  // resends by itself).
   bool retransmission = true;
   int rtx_history_ms = 500;  // node: how long a sent packet can still be resent
-  int mtu_bytes = 1400;      // largest RTP packet
-  // Headset: how long a missing packet is waited for (reordering, or its resend) before it is
-  // called lost. With retransmission it must cover a round trip and a retry; 120 ms is about
-  // two round trips of the 30 +- 10 ms link the goals are measured on.
-  double jitter_buffer_ms = 120;
+  // Headset: how long a missing packet is waited for when retransmission is on (the jitter
+  // buffer's wait is the larger of this and jitter_buffer_ms). 200 ms lets a request be
+  // repeated two or three times on the 30 +- 10 ms link the goals are measured on.
+  int rtx_wait_ms = 200;
+  int mtu_bytes = 1400;          // largest RTP packet
+  double jitter_buffer_ms = 10;  // headset: how long packets may wait for reordering
   double stall_ms = 200;         // headset: no frame for this long -> "stream stalled"
 
   // Audio: the node's [audio] input (the microphone) in its own rtpbin session (RTCP both

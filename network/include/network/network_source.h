@@ -40,6 +40,8 @@ struct NetworkSourceStats {
   std::uint64_t packets_lost = 0;         // never arrived and not rebuilt
   std::uint64_t packets_recovered = 0;    // lost, rebuilt from the node's FEC parity packets
   std::uint64_t packets_resent = 0;       // missing, resent by the node on request (RTX)
+  // Missing behind the jitter buffer, neither announced lost nor rebuilt (dropped as too late).
+  std::uint64_t packets_lost_silently = 0;
   // h264 intra refresh: decoded pictures not shown because a loss reached them through their
   // references (they would show parts of older frames under this frame's capture time).
   std::uint64_t frames_damaged_dropped = 0;
