@@ -268,6 +268,39 @@ TEST(ConfigValidate, FecPercentOutOfRangeIsRefusedNamingTheKey) {
   EXPECT_EQ(ok->config.network.fec_percent, 25);
 }
 
+TEST(ConfigValidate, RetransmissionKeysOutOfRangeAreRefusedNamingTheKey) {
+  for (const char* bad : {"network.rtx_history_ms=5", "network.rtx_history_ms=20000",
+                          "network.rtx_wait_ms=0", "network.rtx_wait_ms=5000",
+                          "network.retransmission=3"}) {
+    auto r = app::loadAppConfig(std::nullopt, {bad});
+    ASSERT_FALSE(r.ok()) << bad;
+    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+    EXPECT_NE(r.error().message.find(key), std::string::npos) << r.error().message;
+  }
+  auto ok = app::loadAppConfig(std::nullopt,
+                               {"network.retransmission=false", "network.rtx_wait_ms=150"});
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_FALSE(ok->config.network.retransmission);
+  EXPECT_EQ(ok->config.network.rtx_wait_ms, 150);
+}
+
+// The node must keep a packet as long as the headset may ask for it; only where RTX is used.
+TEST(ConfigValidate, RtxHistoryShorterThanTheHeadsetsWaitIsRefused) {
+  network::NetworkConfig c;
+  c.rtx_history_ms = 100;
+  c.rtx_wait_ms = 250;
+  auto lines = problems(c);
+  ASSERT_EQ(lines.size(), 1u) << joined(lines);
+  EXPECT_TRUE(names(lines, "network.rtx_history_ms")) << joined(lines);
+  EXPECT_NE(lines[0].find("100"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("network.rtx_wait_ms = 250"), std::string::npos) << lines[0];
+  c.retransmission = false;  // no resends: nothing to keep
+  EXPECT_TRUE(problems(c).empty()) << joined(problems(c));
+  c.retransmission = true;
+  c.video_codec = network::VideoCodec::kRaw;  // raw video is never resent
+  EXPECT_TRUE(problems(c).empty()) << joined(problems(c));
+}
+
 // The binders' problems and the cross-field ones of several parts, in one error.
 TEST(ConfigValidate, LoadReportsBinderAndCrossFieldProblemsTogether) {
   auto r = app::loadAppConfig(

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <thread>
 
 #include "capture/frame_code.h"
@@ -39,11 +40,14 @@ struct Link {
   std::unique_ptr<VideoSender> sender;
   std::unique_ptr<UdpImpairmentProxy> proxy;
 
-  // proxy: put an impairment proxy between the node's RTP and the headset.
+  // proxy: put an impairment proxy between the node's RTP and the headset. `tweak` changes the
+  // configuration both sides start from.
   void open(const std::string& codec, bool with_proxy = false,
-            int fec_percent = NetworkConfig{}.fec_percent) {
+            int fec_percent = NetworkConfig{}.fec_percent,
+            const std::function<void(NetworkConfig&)>& tweak = {}) {
     NetworkConfig c;
     c.fec_percent = fec_percent;
+    if (tweak) tweak(c);
     c.video_codec = *core::enumValue(kVideoCodecNames, codec);
     c.video_port = 0;
     c.node_video_port = 0;
@@ -204,7 +208,9 @@ TEST(NetworkFaults, H264SurvivesLossJitterReorderingAndDuplicates) {
 // loss costs one (the old behaviour: most of the proxy's losses unrebuilt, 0.7-1.2 s freezes).
 void expectH264KeepsDeliveringAtOnePercentLoss(int fec_percent) {
   Link link;
-  ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, fec_percent));
+  // Parity alone: with retransmission most losses would be resent before parity is needed.
+  ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, fec_percent,
+                                    [](NetworkConfig& c) { c.retransmission = false; }));
   Impairment imp;
   imp.delay_ms = 30;
   imp.jitter_ms = 10;
@@ -239,6 +245,76 @@ TEST(NetworkFaults, H264OverRtpRebuildsLossWithFecAndKeepsDelivering) {
 // The same link without parity, run by hand to see the test above fail the old way.
 TEST(NetworkFaults, DISABLED_H264OverRtpWithoutFec) {
   expectH264KeepsDeliveringAtOnePercentLoss(0);
+}
+
+// The same link with parity and retransmission (the defaults): what parity cannot rebuild the
+// headset asks for (RTCP NACK) and the node resends (RTX), so hardly any loss is left to cost a
+// key frame. With parity alone 12-24 % of the missing packets stayed unrebuilt (docs/network.md);
+// here at most a tenth may. `retransmission` false (the DISABLED_ twin) shows it failing.
+void expectH264ResendsWhatParityCannotRebuild(bool retransmission) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, NetworkConfig{}.fec_percent,
+                                    [&](NetworkConfig& c) { c.retransmission = retransmission; }));
+  Impairment imp;
+  imp.delay_ms = 30;
+  imp.jitter_ms = 10;
+  imp.loss_percent = 1;
+  link.proxy->setImpairment(imp);
+  Pump pump(*link.sender, 60, capture::SyntheticOptions{});
+  const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 1500ms, 60, "h264 with RTX");
+  const auto st = link.source->stats();
+  const auto sent = link.sender->stats();
+  const auto c = link.proxy->counters();
+  EXPECT_GT(c.lost, 20u) << "the proxy lost too little: the test proves nothing";
+  EXPECT_GT(st.packets_resent, 0u) << link.source->hudLine();
+  EXPECT_GT(sent.packets_resent, 0u) << sent.resend_requests << " requests";
+  // Left for the key frame: announced lost (neither rebuilt nor resent) or dropped silently.
+  const std::uint64_t left = st.packets_lost + st.packets_lost_silently;
+  EXPECT_LE(left * 10, c.lost) << left << " of " << c.lost << " lost packets neither rebuilt nor "
+                               << "resent; " << st.packets_recovered << " rebuilt, "
+                               << st.packets_resent << " resent";
+  EXPECT_EQ(st.frames_without_time, 0u);
+  std::printf("h264 with RTX: %llu resent, %llu rebuilt, %llu left of %llu lost, %llu key frame "
+              "requests, longest gap %.0f ms\n",
+              static_cast<unsigned long long>(st.packets_resent),
+              static_cast<unsigned long long>(st.packets_recovered),
+              static_cast<unsigned long long>(left), static_cast<unsigned long long>(c.lost),
+              static_cast<unsigned long long>(sent.key_frame_requests),
+              core::nsToMs(w.longest_gap_ns));
+}
+
+TEST(NetworkFaults, H264OverRtpResendsWhatParityCannotRebuild) {
+  expectH264ResendsWhatParityCannotRebuild(true);
+}
+
+TEST(NetworkFaults, DISABLED_H264OverRtpResendsWhatParityCannotRebuildWithoutRtx) {
+  expectH264ResendsWhatParityCannotRebuild(false);
+}
+
+// A node that forgets its packets before the headset's request can reach it (a 10 ms history
+// against a 30 ms one-way delay): requests find nothing to resend, so every loss parity cannot
+// rebuild falls back to a key frame, and no frame with a hole is shown under its capture time.
+TEST(NetworkFaults, H264WithTooShortAnRtxHistoryFallsBackToKeyFrames) {
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, NetworkConfig{}.fec_percent,
+                                    [](NetworkConfig& c) { c.rtx_history_ms = 10; }));
+  Impairment imp;
+  imp.delay_ms = 30;
+  imp.jitter_ms = 10;
+  imp.loss_percent = 1;
+  link.proxy->setImpairment(imp);
+  Pump pump(*link.sender, 60, capture::SyntheticOptions{});
+  // The key frame path: 0.3-0.9 s gaps on this machine; the stream must not stop.
+  expectStreamKeepsDelivering(link.mailbox, 8s, 2500ms, 40, "h264, short RTX history");
+  const auto st = link.source->stats();
+  const auto sent = link.sender->stats();
+  EXPECT_GT(link.proxy->counters().lost, 10u) << "the proxy lost too little";
+  EXPECT_GT(sent.resend_requests, 0u) << "the headset asked for nothing";
+  EXPECT_LE(sent.packets_resent * 4, sent.resend_requests)
+      << sent.packets_resent << " of " << sent.resend_requests << " requests resent";
+  EXPECT_GT(st.packets_lost + st.packets_lost_silently, 0u) << link.source->hudLine();
+  EXPECT_GT(sent.key_frame_requests, 0u) << "the losses were not recovered with key frames";
+  EXPECT_EQ(st.frames_without_time, 0u);
 }
 
 TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {

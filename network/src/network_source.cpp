@@ -303,6 +303,11 @@ GstPadProbeReturn markSequenceGaps(GstPad*, GstPadProbeInfo* info, gpointer watc
 void watchJitterBuffer(GstElement*, GstElement* jitterbuffer, guint, guint, gpointer missing) {
   GstPad* src = gst_element_get_static_pad(jitterbuffer, "src");
   if (!src) return;
+  // With retransmission, ask only for packets a gap shows missing. By default the jitter buffer
+  // also asks for the next packet when it is later than the last spacing predicts, which on a
+  // link with +-10 ms of jitter asked for 40 times as many packets as were lost (resent for
+  // nothing, 1 Mbit/s more for h264) and did not shorten a freeze.
+  g_object_set(jitterbuffer, "rtx-next-seqnum", FALSE, nullptr);
   auto watch = std::make_unique<SequenceWatch>();
   watch->missing = static_cast<std::atomic<std::uint64_t>*>(missing);
   gst_pad_add_probe(
