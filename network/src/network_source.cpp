@@ -305,8 +305,8 @@ void watchJitterBuffer(GstElement*, GstElement* jitterbuffer, guint, guint, gpoi
   if (!src) return;
   // With retransmission, ask only for packets a gap shows missing. By default the jitter buffer
   // also asks for the next packet when it is later than the last spacing predicts, which on a
-  // link with +-10 ms of jitter asked for 40 times as many packets as were lost (resent for
-  // nothing, 1 Mbit/s more for h264) and did not shorten a freeze.
+  // link with +-10 ms of jitter asked for 7 (jpeg) to 12 (h264) times as many packets as were
+  // lost (resent for nothing: about 1 Mbit/s more for h264) and did not shorten a freeze.
   g_object_set(jitterbuffer, "rtx-next-seqnum", FALSE, nullptr);
   auto watch = std::make_unique<SequenceWatch>();
   watch->missing = static_cast<std::atomic<std::uint64_t>*>(missing);
