@@ -1,4 +1,4 @@
-// network/network_source.cpp — udpsrc (sender filter) -> rtpbin (jitter buffer, RTCP) ->
+// network/network_source.cpp — udpsrc (sender filter) -> rtpbin (jitter buffer, RTX, RTCP) ->
 // depayloader (NTP-64) -> decoder -> appsink, and a thread moving decoded frames into the
 // mailbox with capture times in the headset's clock.
 #include "network/network_source.h"
@@ -341,6 +341,36 @@ GstCaps* auxPayloadMap(GstElement*, guint, guint pt, gpointer) {
 
 }  // namespace
 
+namespace {
+
+// The headset's rtpbin session (RTCP rate) and FEC storage (how long packets are kept).
+void tuneSessionAndStorage(GstElement* rtpbin, bool rtx, unsigned latency_ms) {
+  // RTCP's share of the link and its minimum interval set how often the headset may send
+  // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
+  // comes soon after another (early feedback: once per report interval) waits for the next
+  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms. A resend request (NACK)
+  // must go sooner: it expires when the jitter buffer would no longer wait for the packet (its
+  // latency less a round trip), and at 50 ms some did; with retransmission 20 kB/s (160
+  // kbit/s, about 2 % of an h264 stream) and 15 ms.
+  GstElement* session = nullptr;
+  g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
+  if (session) {
+    g_object_set(session, "rtcp-fraction", rtx ? 20000.0 : 4000.0, "rtcp-min-interval",
+                 static_cast<guint64>((rtx ? 15 : 50) * GST_MSECOND), nullptr);
+    gst_object_unref(session);
+  }
+  // The storage must keep a packet for as long as the jitter buffer may still call it lost.
+  GstElement* storage = nullptr;
+  g_signal_emit_by_name(rtpbin, "get-storage", 0u, &storage);
+  if (storage) {
+    g_object_set(storage, "size-time", static_cast<guint64>(latency_ms + 200) * GST_MSECOND,
+                 nullptr);
+    gst_object_unref(storage);
+  }
+}
+
+}  // namespace
+
 // ULPFEC rebuilds lost packets behind the jitter buffer (its packet-lost events say which) from
 // the packets rtpbin's storage kept.
 GstElement* NetworkSource::Impl::makeFecDecoder(GstElement* rtpbin, guint session, gpointer self) {
@@ -479,28 +509,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
   g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
   g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
   g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
-  // RTCP's share of the link and its minimum interval set how often the headset may send
-  // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
-  // comes soon after another (early feedback: once per report interval) waits for the next
-  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms. A resend request (NACK)
-  // must go sooner: it expires when the jitter buffer would no longer wait for the packet (its
-  // latency less a round trip), and at 50 ms some did; with retransmission 20 kB/s (160
-  // kbit/s, about 2 % of an h264 stream) and 15 ms.
-  GstElement* session = nullptr;
-  g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
-  if (session) {
-    g_object_set(session, "rtcp-fraction", rtx ? 20000.0 : 4000.0, "rtcp-min-interval",
-                 static_cast<guint64>((rtx ? 15 : 50) * GST_MSECOND), nullptr);
-    gst_object_unref(session);
-  }
-  // The storage must keep a packet for as long as the jitter buffer may still call it lost.
-  GstElement* storage = nullptr;
-  g_signal_emit_by_name(rtpbin, "get-storage", 0u, &storage);
-  if (storage) {
-    g_object_set(storage, "size-time", static_cast<guint64>(latency_ms + 200) * GST_MSECOND,
-                 nullptr);
-    gst_object_unref(storage);
-  }
+  tuneSessionAndStorage(rtpbin, rtx, latency_ms);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, detail::countLostPackets,

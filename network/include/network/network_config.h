@@ -9,6 +9,7 @@
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
 //   headset_address:audio_port      RTP audio in        (headset listens; RTCP on + 1)
 //   node_address:node_audio_port    RTP audio out       (node sends from it; RTCP on + 1)
+// Resent packets (RTX, retransmission) take the RTP video ports too, on another SSRC.
 // With transport = "srt" the RTP video rides one SRT connection between the same two RTP ports
 // instead: the node listens on node_video_port (accepting only headset_address), the headset
 // calls it from video_port. RTCP, audio and the clock stay as above.
