@@ -269,16 +269,16 @@ TEST(ConfigValidate, FecPercentOutOfRangeIsRefusedNamingTheKey) {
 }
 
 TEST(ConfigValidate, RetransmissionKeysOutOfRangeAreRefusedNamingTheKey) {
-  for (const char* bad : {"network.rtx_history_ms=5", "network.rtx_history_ms=20000",
-                          "network.rtx_wait_ms=0", "network.rtx_wait_ms=5000",
-                          "network.retransmission=3"}) {
+  for (const char* bad :
+       {"network.rtx_history_ms=5", "network.rtx_history_ms=20000", "network.rtx_wait_ms=0",
+        "network.rtx_wait_ms=5000", "network.retransmission=3"}) {
     auto r = app::loadAppConfig(std::nullopt, {bad});
     ASSERT_FALSE(r.ok()) << bad;
     const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
     EXPECT_NE(r.error().message.find(key), std::string::npos) << r.error().message;
   }
-  auto ok = app::loadAppConfig(std::nullopt,
-                               {"network.retransmission=false", "network.rtx_wait_ms=150"});
+  auto ok =
+      app::loadAppConfig(std::nullopt, {"network.retransmission=false", "network.rtx_wait_ms=150"});
   ASSERT_TRUE(ok.ok()) << ok.error().message;
   EXPECT_FALSE(ok->config.network.retransmission);
   EXPECT_EQ(ok->config.network.rtx_wait_ms, 150);

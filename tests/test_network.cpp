@@ -166,7 +166,11 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
   // Goal: picture within 1 s of the link returning (the key frame request does it; the
   // periodic key frame is 600 frames away in this test).
   EXPECT_LT(shown - back, core::kNsPerS) << core::nsToMs(shown - back) << " ms";
-  EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame captured after the outage";
+  // Not one from long before the outage ended: the node resends (RTX) only what it still keeps
+  // (rtx_history_ms) of what it sent into the dead link, so the first frame back may be one of
+  // those, under its own capture time.
+  EXPECT_GE(frame.capture_ns, back - core::msToNs(link.node_cfg.rtx_history_ms + 100.0))
+      << "a frame captured at the end of the outage";
   EXPECT_GT(link.proxy->counters().outage_dropped, 0u);
   std::this_thread::sleep_for(300ms);
   EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
@@ -274,13 +278,13 @@ void expectH264ResendsWhatParityCannotRebuild(bool retransmission) {
                                << "resent; " << st.packets_recovered << " rebuilt, "
                                << st.packets_resent << " resent";
   EXPECT_EQ(st.frames_without_time, 0u);
-  std::printf("h264 with RTX: %llu resent, %llu rebuilt, %llu left of %llu lost, %llu key frame "
-              "requests, longest gap %.0f ms\n",
-              static_cast<unsigned long long>(st.packets_resent),
-              static_cast<unsigned long long>(st.packets_recovered),
-              static_cast<unsigned long long>(left), static_cast<unsigned long long>(c.lost),
-              static_cast<unsigned long long>(sent.key_frame_requests),
-              core::nsToMs(w.longest_gap_ns));
+  std::printf(
+      "h264 with RTX: %llu resent, %llu rebuilt, %llu left of %llu lost, %llu key frame "
+      "requests, longest gap %.0f ms\n",
+      static_cast<unsigned long long>(st.packets_resent),
+      static_cast<unsigned long long>(st.packets_recovered), static_cast<unsigned long long>(left),
+      static_cast<unsigned long long>(c.lost),
+      static_cast<unsigned long long>(sent.key_frame_requests), core::nsToMs(w.longest_gap_ns));
 }
 
 TEST(NetworkFaults, H264OverRtpResendsWhatParityCannotRebuild) {
