@@ -298,6 +298,7 @@ TEST(NetworkFaults, DISABLED_H264OverRtpResendsWhatParityCannotRebuildWithoutRtx
 // A node that forgets its packets before the headset's request can reach it (a 10 ms history
 // against a 30 ms one-way delay): requests find nothing to resend, so every loss parity cannot
 // rebuild falls back to a key frame, and no frame with a hole is shown under its capture time.
+// (validate() refuses a history shorter than rtx_wait_ms; the parts here are opened directly.)
 TEST(NetworkFaults, H264WithTooShortAnRtxHistoryFallsBackToKeyFrames) {
   Link link;
   ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, NetworkConfig{}.fec_percent,
