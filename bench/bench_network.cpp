@@ -75,6 +75,10 @@ struct Loopback {
     c.mtu_bytes = static_cast<int>(
         envSeconds("PERISCOPE_BENCH_MTU_BYTES", imp ? kWanMtuBytes : NetworkConfig{}.mtu_bytes));
     c.fec_percent = static_cast<int>(envSeconds("PERISCOPE_BENCH_FEC_PERCENT", c.fec_percent));
+    c.retransmission = envSeconds("PERISCOPE_BENCH_RETRANSMISSION", c.retransmission ? 1 : 0) != 0;
+    c.rtx_history_ms =
+        static_cast<int>(envSeconds("PERISCOPE_BENCH_RTX_HISTORY_MS", c.rtx_history_ms));
+    c.rtx_wait_ms = static_cast<int>(envSeconds("PERISCOPE_BENCH_RTX_WAIT_MS", c.rtx_wait_ms));
     if (const char* r = std::getenv("PERISCOPE_BENCH_H264_RECOVERY")) {
       auto recovery = core::enumValue(kH264RecoveryNames, r);
       if (!recovery) return std::string("PERISCOPE_BENCH_H264_RECOVERY: ") + r + "?";
@@ -150,12 +154,14 @@ struct Camera {
 void BM_AddedLatencyOverLocal(benchmark::State& state) {
   const std::string codec = kCodecs[state.range(0)];
   const double seconds = envSeconds("PERISCOPE_BENCH_NETWORK_S", 10);
+  const double jitter_buffer_ms =
+      envSeconds("PERISCOPE_BENCH_JITTER_BUFFER_MS", NetworkConfig{}.jitter_buffer_ms);
   std::vector<double> local_ms, net_ms;
   std::uint64_t lost = 0;
   int mtu_bytes = 0;
   for (auto _ : state) {
     Loopback link;
-    if (auto e = link.open(codec, 1280, 480, 10, nullptr); !e.empty()) {
+    if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, nullptr); !e.empty()) {
       state.SkipWithError(e.c_str());
       return;
     }
@@ -203,6 +209,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
   int freezes_over_200 = 0, checked = 0, mismatched = 0, frames = 0;
   double packets_lost = 0, key_frame_requests = 0, recovered = 0, damaged_dropped = 0;
   int mtu_bytes = 0;
+  double resent = 0, resend_requests = 0, resent_by_node = 0, silent = 0;
   for (auto _ : state) {
     Loopback link;
     if (auto e = link.open(codec, 1280, 480, jitter_buffer_ms, &imp); !e.empty()) {
@@ -238,11 +245,19 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     damaged_dropped = static_cast<double>(link.source->stats().frames_damaged_dropped);
     key_frame_requests = static_cast<double>(link.sender->stats().key_frame_requests);
     mtu_bytes = link.sender->mtuBytes();
+    resent = static_cast<double>(link.source->stats().packets_resent);
+    silent = static_cast<double>(link.source->stats().packets_lost_silently);
+    resend_requests = static_cast<double>(link.sender->stats().resend_requests);
+    resent_by_node = static_cast<double>(link.sender->stats().packets_resent);
   }
   state.counters["packets_lost"] = packets_lost;               // RTP packets the headset never got
   state.counters["key_frame_requests"] = key_frame_requests;   // as the node saw them
   state.counters["packets_recovered"] = recovered;             // rebuilt from FEC parity
   state.counters["frames_damaged_dropped"] = damaged_dropped;  // intra refresh: not shown
+  state.counters["packets_resent"] = resent;                   // RTX: resends put in place
+  state.counters["packets_lost_silently"] = silent;     // missing, neither announced nor rebuilt
+  state.counters["resend_requests"] = resend_requests;  // RTX: as the node saw them
+  state.counters["resent_by_node"] = resent_by_node;    // RTX: of those, in its history
   state.counters["longest_freeze_ms"] = longest_ms;
   state.counters["freezes_over_200ms"] = freezes_over_200;
   state.counters["frames"] = frames;

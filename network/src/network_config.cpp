@@ -1,6 +1,8 @@
 // network/network_config.cpp — keys, ranges and docs of the [network] section.
 #include "network/network_config.h"
 
+#include <fmt/format.h>
+
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,6 +59,16 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Headset, h264: after a loss show the decoder's concealed pictures (artifacts until the "
           "requested key frame, partly older frames' content under this frame's capture time) "
           "instead of keeping the last good frame up");
+  b.value("retransmission", c.retransmission,
+          "RTP transport, jpeg and h264, both sides: the headset asks (RTCP NACK) for packets "
+          "still missing and the node resends them (RTX, RFC 4588); never over SRT, which "
+          "resends by itself");
+  b.value("rtx_history_ms", c.rtx_history_ms, {10, 10000},
+          "Node, retransmission: how long a sent packet can still be resent, ms (at least "
+          "rtx_wait_ms)");
+  b.value("rtx_wait_ms", c.rtx_wait_ms, {10, 2000},
+          "Headset, retransmission: how long a missing packet is waited for (its resend) before "
+          "it counts as lost, ms; packets in order pass at once");
   b.value(
       "mtu_bytes", c.mtu_bytes, {0, detail::kMaxUdpPayloadBytes},
       "Node: largest RTP packet (UDP payload), bytes, 400-65507; 0 = auto: the path MTU towards "
@@ -134,6 +146,13 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
                  "must be 0 (auto: the path MTU) or " + std::to_string(kMinMtuBytes) + "-" +
                      std::to_string(detail::kMaxUdpPayloadBytes) + ", not " +
                      std::to_string(c.mtu_bytes));
+  // The headset asks for a missing packet until rtx_wait_ms after it was due; the node must
+  // still have it by then.
+  if (detail::usesRetransmission(c) && c.rtx_history_ms < c.rtx_wait_ms)
+    errors.add("network.rtx_history_ms",
+               fmt::format("{} is shorter than network.rtx_wait_ms = {}: the headset would ask "
+                           "for packets the node no longer keeps",
+                           c.rtx_history_ms, c.rtx_wait_ms));
   if (c.transport == Transport::kSrt)
     if (auto passphrase = detail::srtPassphrase(c); !passphrase)
       errors.add("network.srt_passphrase", passphrase.error().message);

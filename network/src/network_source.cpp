@@ -1,4 +1,4 @@
-// network/network_source.cpp — udpsrc (sender filter) -> rtpbin (jitter buffer, RTCP) ->
+// network/network_source.cpp — udpsrc (sender filter) -> rtpbin (jitter buffer, RTX, RTCP) ->
 // depayloader (NTP-64) -> decoder -> appsink, and a thread moving decoded frames into the
 // mailbox with capture times in the headset's clock.
 #include "network/network_source.h"
@@ -76,9 +76,11 @@ struct NetworkSource::Impl {
   std::atomic<std::uint64_t> frames_damaged_dropped{0};
   DepayNumbering depay_numbering;  // the depayloader's streaming thread only
   // The FEC decoders rtpbin made, one per sender SSRC (its streaming thread adds them, run()
-  // sums their counts). A handful at most: a new one comes only with a new sender.
+  // sums their counts), and the RTX receivers, one per pipeline built. A handful at most: a
+  // new one comes only with a new sender or a rebuilt pipeline.
   std::mutex fec_mutex;
   std::vector<GstPtr<GstElement>> fec_decoders;
+  std::vector<GstPtr<GstElement>> rtx_receivers;
   void readFecRecovered() {
     std::lock_guard lock(fec_mutex);
     std::uint64_t sum = 0;
@@ -88,6 +90,16 @@ struct NetworkSource::Impl {
       sum += n;
     }
     packets_recovered.store(sum, std::memory_order_relaxed);
+  }
+  std::uint64_t readResent() {
+    std::lock_guard lock(fec_mutex);
+    std::uint64_t sum = 0;
+    for (const auto& rtx : rtx_receivers) {
+      guint n = 0;
+      g_object_get(rtx.get(), "num-rtx-assoc-packets", &n, nullptr);
+      sum += n;
+    }
+    return sum;
   }
   std::atomic<std::uint64_t> stalls{0};
   std::atomic<std::uint64_t> key_frame_requests{0};  // ours, not the depayloader's own
@@ -131,6 +143,7 @@ struct NetworkSource::Impl {
   core::Status buildPipeline();
   static void linkNewSender(GstElement* rtpbin, GstPad* pad, gpointer self);
   static GstElement* makeFecDecoder(GstElement* rtpbin, guint session, gpointer self);
+  static GstElement* makeRtxReceiver(GstElement* rtpbin, guint session, gpointer self);
   // Sends a force-key-unit event upstream from the depayloader: rtpbin turns it into RTCP PLI.
   void requestKeyFrame() {
     GstElement* depay = detail::childByName(pipeline.get(), "depay");
@@ -290,6 +303,11 @@ GstPadProbeReturn markSequenceGaps(GstPad*, GstPadProbeInfo* info, gpointer watc
 void watchJitterBuffer(GstElement*, GstElement* jitterbuffer, guint, guint, gpointer missing) {
   GstPad* src = gst_element_get_static_pad(jitterbuffer, "src");
   if (!src) return;
+  // With retransmission, ask only for packets a gap shows missing. By default the jitter buffer
+  // also asks for the next packet when it is later than the last spacing predicts, which on a
+  // link with +-10 ms of jitter asked for 7 (jpeg) to 12 (h264) times as many packets as were
+  // lost (resent for nothing: about 1 Mbit/s more for h264) and did not shorten a freeze.
+  g_object_set(jitterbuffer, "rtx-next-seqnum", FALSE, nullptr);
   auto watch = std::make_unique<SequenceWatch>();
   watch->missing = static_cast<std::atomic<std::uint64_t>*>(missing);
   gst_pad_add_probe(
@@ -306,12 +324,49 @@ GstPadProbeReturn noteLossForDepay(GstPad*, GstPadProbeInfo* info, gpointer numb
   return GST_PAD_PROBE_OK;
 }
 
-// Parity packets pass the jitter buffer like media ones and need a clock rate there.
-GstCaps* fecPayloadMap(GstElement*, guint, guint pt, gpointer) {
-  if (pt != static_cast<guint>(kFecPayloadType)) return nullptr;
+// Parity packets pass the jitter buffer like media ones and need a clock rate there; resent
+// packets (RTX) need one in the session, which sees them before they are put back in place.
+GstCaps* auxPayloadMap(GstElement*, guint, guint pt, gpointer) {
+  const char* encoding = nullptr;
+  if (pt == static_cast<guint>(kFecPayloadType))
+    encoding = "ULPFEC";
+  else if (pt == static_cast<guint>(kRtxPayloadType) ||
+           pt == static_cast<guint>(kFecRtxPayloadType))
+    encoding = "RTX";
+  if (!encoding) return nullptr;
   return gst_caps_new_simple("application/x-rtp", "media", G_TYPE_STRING, "video", "clock-rate",
-                             G_TYPE_INT, 90000, "payload", G_TYPE_INT, kFecPayloadType,
-                             "encoding-name", G_TYPE_STRING, "ULPFEC", nullptr);
+                             G_TYPE_INT, 90000, "payload", G_TYPE_INT, static_cast<int>(pt),
+                             "encoding-name", G_TYPE_STRING, encoding, nullptr);
+}
+
+}  // namespace
+
+namespace {
+
+// The headset's rtpbin session (RTCP rate) and FEC storage (how long packets are kept).
+void tuneSessionAndStorage(GstElement* rtpbin, bool rtx, unsigned latency_ms) {
+  // RTCP's share of the link and its minimum interval set how often the headset may send
+  // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
+  // comes soon after another (early feedback: once per report interval) waits for the next
+  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms. A resend request (NACK)
+  // must go sooner: it expires when the jitter buffer would no longer wait for the packet (its
+  // latency less a round trip), and at 50 ms some did; with retransmission 20 kB/s (160
+  // kbit/s, about 2 % of an h264 stream) and 15 ms.
+  GstElement* session = nullptr;
+  g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
+  if (session) {
+    g_object_set(session, "rtcp-fraction", rtx ? 20000.0 : 4000.0, "rtcp-min-interval",
+                 static_cast<guint64>((rtx ? 15 : 50) * GST_MSECOND), nullptr);
+    gst_object_unref(session);
+  }
+  // The storage must keep a packet for as long as the jitter buffer may still call it lost.
+  GstElement* storage = nullptr;
+  g_signal_emit_by_name(rtpbin, "get-storage", 0u, &storage);
+  if (storage) {
+    g_object_set(storage, "size-time", static_cast<guint64>(latency_ms + 200) * GST_MSECOND,
+                 nullptr);
+    gst_object_unref(storage);
+  }
 }
 
 }  // namespace
@@ -331,6 +386,31 @@ GstElement* NetworkSource::Impl::makeFecDecoder(GstElement* rtpbin, guint sessio
   return dec;
 }
 
+// Resent packets (RTX) come on the node's RTX SSRC; rtprtxreceive, between the session and the
+// SSRC demuxer, puts each back under its original SSRC, payload type and sequence number, so
+// the jitter buffer sees the gap filled. It pairs the RTX SSRC with the media one through the
+// jitter buffer's requests passing it upstream, and drops resends nobody asked for.
+GstElement* NetworkSource::Impl::makeRtxReceiver(GstElement*, guint session, gpointer self) {
+  GstElement* rtx = gst_element_factory_make("rtprtxreceive", nullptr);
+  if (!rtx) return nullptr;
+  auto& m = *static_cast<Impl*>(self);
+  GstStructure* map = detail::rtxPayloadTypeMap(m.config.video_codec);
+  g_object_set(rtx, "payload-type-map", map, nullptr);
+  gst_structure_free(map);
+  // rtpbin wants a bin with pads sink_<session> and src_<session>.
+  GstElement* bin = gst_bin_new(nullptr);
+  gst_bin_add(GST_BIN(bin), rtx);
+  for (const char* dir : {"sink", "src"}) {
+    GstPad* pad = gst_element_get_static_pad(rtx, dir);
+    const std::string name = fmt::format("{}_{}", dir, session);
+    gst_element_add_pad(bin, gst_ghost_pad_new(name.c_str(), pad));
+    gst_object_unref(pad);
+  }
+  std::lock_guard lock(m.fec_mutex);
+  m.rtx_receivers.emplace_back(GST_ELEMENT(gst_object_ref(rtx)));
+  return bin;
+}
+
 // rtpbin makes one source pad per sender SSRC and payload type. A node that restarts (or an SRT
 // connection that returns) is a new SSRC: its pad replaces the old one in front of the
 // depayloader, so the picture comes back instead of waiting on a sender that is gone. Only the
@@ -340,9 +420,11 @@ void NetworkSource::Impl::linkNewSender(GstElement*, GstPad* pad, gpointer self)
   auto& m = *static_cast<Impl*>(self);
   gchar* name = gst_pad_get_name(pad);
   unsigned session = 0, ssrc = 0, pt = 0;
-  const bool media = std::sscanf(name, "recv_rtp_src_%u_%u_%u", &session, &ssrc, &pt) == 3 &&
-                     static_cast<int>(pt) == detail::rtpPayloadType(m.config.video_codec);
+  const bool received = std::sscanf(name, "recv_rtp_src_%u_%u_%u", &session, &ssrc, &pt) == 3;
   g_free(name);
+  // rtpbin's request pads (the RTP and RTCP pads linked in buildPipeline) are none of ours.
+  if (!received) return;
+  const bool media = static_cast<int>(pt) == detail::rtpPayloadType(m.config.video_codec);
   if (!media) {
     // ULPFEC parity rides the media SSRC through the jitter buffer (so its sequence numbers
     // leave no gaps there) and the FEC decoder (which rebuilds from rtpbin's storage, not from
@@ -364,23 +446,32 @@ void NetworkSource::Impl::linkNewSender(GstElement*, GstPad* pad, gpointer self)
 
 core::Status NetworkSource::Impl::buildPipeline() {
   const NetworkConfig& c = config;
-  const auto latency_ms = static_cast<unsigned>(std::max(1.0, std::round(c.jitter_buffer_ms)));
   const bool srt = c.transport == Transport::kSrt;
   const std::string caps = detail::rtpCaps(c.video_codec, raw_width_px, raw_height_px);
+  const bool rtx = detail::usesRetransmission(c);
+  const auto latency_ms = static_cast<unsigned>(std::max(
+      1.0,
+      std::round(rtx ? std::max<double>(c.jitter_buffer_ms, c.rtx_wait_ms) : c.jitter_buffer_ms)));
+  // The sources and the RTCP sink are linked to rtpbin below, once the RTX receiver can be
+  // asked for (rtpbin asks when the RTP sink pad is requested, RTP first).
   const std::string desc = fmt::format(
-      "rtpbin name=rtpbin latency={} {} do-lost=true rtp-profile=avpf "
-      "{} ! rtpbin.recv_rtp_sink_0 "
-      "udpsrc name=rtcpsrc close-socket=false ! rtpbin.recv_rtcp_sink_0 "
-      "rtpbin.send_rtcp_src_0 ! udpsink name=rtcpsink host={} port={} sync=false async=false "
-      "close-socket=false "
+      "rtpbin name=rtpbin latency={} {} do-lost=true do-retransmission={} rtp-profile=avpf "
+      "{} "
+      "udpsrc name=rtcpsrc close-socket=false "
+      "udpsink name=rtcpsink host={} port={} sync=false async=false close-socket=false "
       "{} ! videoconvert ! video/x-raw,format=BGR ! appsink name=sink sync=false "
       "max-buffers=2 drop=true",
       latency_ms,
       // SRT has already reordered, resent and paced the packets (it delivers them on its own
       // schedule, in bursts after a resend): the jitter buffer must not take a burst for late
       // packets and drop them, which for h264 costs a key frame.
-      srt ? "drop-on-latency=false buffer-mode=none" : "drop-on-latency=true",
-      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter caps=\"{}\"", caps)
+      srt ? "drop-on-latency=false buffer-mode=none"
+      // With retransmission the jitter buffer must not drop the packets queued behind one it
+      // waits for (its lost timers bound the wait); that dropping cost 3-10 key frames in 20 s.
+      : rtx ? "drop-on-latency=false"
+            : "drop-on-latency=true",
+      rtx ? "true" : "false",
+      srt ? fmt::format("srtsrc name=rtpsrc ! capsfilter name=rtpin caps=\"{}\"", caps)
           : fmt::format("udpsrc name=rtpsrc close-socket=false caps=\"{}\"", caps),
       c.node_address, c.node_video_port + 1, decoderChain(c));
   auto parsed = detail::parsePipeline(desc, "network receiver pipeline");
@@ -408,29 +499,17 @@ core::Status NetworkSource::Impl::buildPipeline() {
   gst_object_unref(pad);
   GstElement* depay = detail::childByName(p, "depay");
   GstElement* rtpbin = detail::childByName(p, "rtpbin");
+  if (rtx) g_signal_connect(rtpbin, "request-aux-receiver", G_CALLBACK(makeRtxReceiver), this);
+  if (!gst_element_link_pads(detail::childByName(p, srt ? "rtpin" : "rtpsrc"), "src", rtpbin,
+                             "recv_rtp_sink_0") ||
+      !gst_element_link_pads(rtcpsrc, "src", rtpbin, "recv_rtcp_sink_0") ||
+      !gst_element_link_pads(rtpbin, "send_rtcp_src_0", detail::childByName(p, "rtcpsink"), "sink"))
+    return core::Error{"network receiver: the RTP and RTCP elements do not link to rtpbin"};
   g_signal_connect(rtpbin, "pad-added", G_CALLBACK(linkNewSender), this);
   g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
   g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
-  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(fecPayloadMap), nullptr);
-  // RTCP's share of the link and its minimum interval set how often the headset may send
-  // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
-  // comes soon after another (early feedback: once per report interval) waits for the next
-  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms.
-  GstElement* session = nullptr;
-  g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
-  if (session) {
-    g_object_set(session, "rtcp-fraction", 4000.0, "rtcp-min-interval",
-                 static_cast<guint64>(50 * GST_MSECOND), nullptr);
-    gst_object_unref(session);
-  }
-  // The storage must keep a packet for as long as the jitter buffer may still call it lost.
-  GstElement* storage = nullptr;
-  g_signal_emit_by_name(rtpbin, "get-storage", 0u, &storage);
-  if (storage) {
-    g_object_set(storage, "size-time", static_cast<guint64>(latency_ms + 200) * GST_MSECOND,
-                 nullptr);
-    gst_object_unref(storage);
-  }
+  g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
+  tuneSessionAndStorage(rtpbin, rtx, latency_ms);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, detail::countLostPackets,
@@ -480,6 +559,8 @@ core::Result<std::unique_ptr<NetworkSource>> NetworkSource::open(const NetworkCo
                                          "avdec_h264", "rtpulpfecdec"});
       !st)
     return st.error();
+  if (detail::usesRetransmission(config))
+    if (auto st = detail::ensureGstreamer({"rtprtxreceive"}); !st) return st.error();
   std::string srt_passphrase;
   if (config.transport == Transport::kSrt) {
     if (auto st = detail::ensureGstreamer({"srtsrc"}); !st) return st.error();
@@ -547,6 +628,8 @@ NetworkSourceStats NetworkSource::stats() const {
   s.foreign_dropped = impl_->foreign_dropped.load();
   s.packets_lost = impl_->packets_lost.load();
   s.packets_recovered = impl_->packets_recovered.load();
+  s.packets_resent = impl_->readResent();
+  s.packets_lost_silently = impl_->packets_lost_silently.load();
   s.frames_damaged_dropped = impl_->frames_damaged_dropped.load();
   s.stalls = impl_->stalls.load();
   s.key_frame_requests = impl_->key_frame_requests.load();

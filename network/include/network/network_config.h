@@ -9,6 +9,7 @@
 //   node_address:clock_port         the node's network clock (GstNetTimeProvider; node listens)
 //   headset_address:audio_port      RTP audio in        (headset listens; RTCP on + 1)
 //   node_address:node_audio_port    RTP audio out       (node sends from it; RTCP on + 1)
+// Resent packets (RTX, retransmission) take the RTP video ports too, on another SSRC.
 // With transport = "srt" the RTP video rides one SRT connection between the same two RTP ports
 // instead: the node listens on node_video_port (accepting only headset_address), the headset
 // calls it from video_port. RTCP, audio and the clock stay as above.
@@ -76,6 +77,19 @@ struct NetworkConfig {
   // Headset: show concealed pictures after a loss. Off by default: a concealed picture is
   // partly an older frame's, so its capture time (and the reprojection built on it) would lie.
   bool h264_conceal_loss = false;
+  // RTX (RFC 4588), RTP transport, jpeg and h264: the headset asks for each packet still missing
+  // (RTCP NACK) and the node resends it from a history of its last rtx_history_ms, on its own
+  // SSRC and payload type (kRtxPayloadType). Both sides must agree. A resend costs about one
+  // round trip, not the key frame round trip an unrebuilt h264 loss costs; the headset's jitter
+  // buffer then waits up to rtx_wait_ms for a missing packet, which costs nothing while none is
+  // missing: a packet that follows the one before it is passed on at once. Never over SRT (it
+  // resends by itself).
+  bool retransmission = true;
+  int rtx_history_ms = 500;  // node: how long a sent packet can still be resent
+  // Headset: how long a missing packet is waited for when retransmission is on (the jitter
+  // buffer's wait is the larger of this and jitter_buffer_ms). 200 ms lets a request be
+  // repeated two or three times on the 30 +- 10 ms link the goals are measured on.
+  int rtx_wait_ms = 200;
   // The largest RTP packet (UDP payload) the node sends. 0 = auto: the path MTU towards
   // headset_address, asked of the kernel once at start (loopback: 65507, Ethernet: 1472, jumbo
   // frames: 8972), or 1400 with a warning when it cannot be asked. SRT caps it at 1316.
@@ -96,6 +110,10 @@ struct NetworkConfig {
 
 inline constexpr int kMinMtuBytes = 400;     // network.mtu_bytes, when not 0 (auto)
 inline constexpr int kFecPayloadType = 122;  // ULPFEC packets on the video SSRC
+// Resent packets (RTX) ride the node's RTX SSRC with these payload types: media (jpeg or
+// h264) and parity.
+inline constexpr int kRtxPayloadType = 97;
+inline constexpr int kFecRtxPayloadType = 123;
 
 inline constexpr const char* kSrtPassphraseEnv = "PERISCOPE_SRT_PASSPHRASE";
 
