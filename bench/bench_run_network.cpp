@@ -209,20 +209,22 @@ std::string runNetworked(double seconds, const std::string& protocol, const std:
   auto keys = sharedKeys(dir, seconds, protocol);
   keys.insert(keys.end(), link.begin(), link.end());
   const fs::path truth_csv = dir.string() + "_node_camera_pose.csv";
+  // --seconds only caps a stuck run: the node is stopped once the headset's run is over.
   std::string node_args = "robot-node --camera virtual --camera-pose-log '" + truth_csv.string() +
-                          "' --seconds " + std::to_string(static_cast<int>(seconds) + 6);
+                          "' --seconds " + std::to_string(static_cast<int>(seconds) + 60);
   for (const auto& k : keys)
     if (k.rfind("telemetry.", 0) != 0 && k.rfind("display.", 0) != 0)
       node_args += " --set '" + k + "'";
-  test::CliRun node_run;
   ports.release();  // the node binds them now
-  std::thread node_thread([&] { node_run = test::runPeriscope(node_args); });
-  // The node needs a moment to serve its controller and clock.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
+  // Its ready line comes once it serves its controller and clock.
+  if (!node_process.waitForOutput("robot-node: camera "))
+    return "robot-node did not start: " + node_process.output();
   keys.insert(keys.end(), {"robot.mode=\"" + protocol + "\"", "robot.address=\"127.0.0.1\"",
                            "run.camera=\"source\"", "camera.source=\"network\""});
   std::string error = runHeadset(keys, dir, out);
-  node_thread.join();
+  node_process.stop();
+  const test::CliRun node_run = node_process.wait();
   if (error.empty() && node_run.exit_code != 0)
     error = "robot-node exited " + std::to_string(node_run.exit_code) + ": " + node_run.out;
   if (error.empty()) poseErrorFigures(dir, truth_csv, out);

@@ -369,10 +369,11 @@ TEST(NetworkAudio, ToneThroughTheRobotNodeCommandArrives) {
       "--set network.node_audio_port={} --set network.clock_port={} --set network.video_port={} "
       "--set network.node_video_port={} --set camera.width_px=640 --set camera.height_px=240 --set "
       "camera.fps_hz=15 "
-      "robot-node --camera synthetic --codec jpeg --audio-codec opus --seconds 12",
+      "robot-node --camera synthetic --codec jpeg --audio-codec opus --seconds 120",
       c.audio_port, c.node_audio_port, c.clock_port, video_port, node_video_port);
-  test::CliRun node_run;
-  std::thread node([&] { node_run = test::runPeriscope(args); });
+  // The node runs until the tone is through and is then stopped (--seconds only caps a stuck
+  // run): a fixed run length cut the sine short on a busy machine.
+  test::BackgroundCommand node(test::periscopeCommand(args));
   const Signal sig = chirpThenSine(1.0);
   testing::JackSignalClient ext("ext_cli", sig.left, sig.right, sig.left.size() + 9600);
   ASSERT_TRUE(ext.ok());
@@ -382,7 +383,8 @@ TEST(NetworkAudio, ToneThroughTheRobotNodeCommandArrives) {
       << "no audio from robot-node";
   ext.arm();
   EXPECT_TRUE(waitFor([&] { return ext.done(); }, 30s));
-  node.join();
+  node.stop();
+  const test::CliRun node_run = node.wait();
   EXPECT_EQ(node_run.exit_code, 0) << node_run.out;
   EXPECT_NE(node_run.out.find("robot-node: audio opus"), std::string::npos) << node_run.out;
   const auto chirp = audio::testSignal(audio::TestSignalSettings{48000.0, 0.25, 0.3}, 0);
