@@ -355,10 +355,28 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
   EXPECT_LT(c.lost, 140u);
   EXPECT_EQ(c.duplicated, 200u - c.lost);
   EXPECT_EQ(c.forwarded, 2 * (200u - c.lost));
+  EXPECT_EQ(c.replies_lost, 0u);
   int got = 0;
   std::uint8_t b;
-  while (::recv(rx, &b, 1, MSG_DONTWAIT) == 1) ++got;
+  sockaddr_in relay{};  // the proxy's forwarding socket: replies to it go back to tx
+  socklen_t relay_len = sizeof(relay);
+  while (::recvfrom(rx, &b, 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&relay), &relay_len) == 1)
+    ++got;
   EXPECT_EQ(static_cast<std::uint64_t>(got), c.forwarded);
+  // Replies are impaired too, and their losses are told apart from the forward ones.
+  for (int i = 0; i < 200; ++i) {
+    ::sendto(rx, &b, 1, 0, reinterpret_cast<sockaddr*>(&relay), relay_len);
+    std::this_thread::sleep_for(200us);
+  }
+  std::this_thread::sleep_for(200ms);
+  const auto r = (*proxy)->counters();
+  EXPECT_EQ(r.received, 400u);
+  EXPECT_GT(r.replies_lost, 60u);
+  EXPECT_LT(r.replies_lost, 140u);
+  EXPECT_EQ(r.lost - r.replies_lost, c.lost) << "forward losses unchanged by the replies";
+  int replies = 0;
+  while (::recv(tx, &b, 1, MSG_DONTWAIT) == 1) ++replies;
+  EXPECT_EQ(static_cast<std::uint64_t>(replies), 2 * (200u - r.replies_lost));
   (*proxy)->setOutage(true);
   ::sendto(tx, &b, 1, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
   std::this_thread::sleep_for(100ms);

@@ -194,7 +194,8 @@ TEST(NetworkSrt, OnePercentLossIsRetransmittedWithoutAFreeze) {
   // A freeze bound generous for a loaded machine, still well under RTP's key frame freezes.
   expectStreamKeepsDelivering(link.mailbox, 4s, 500ms, 60, "h264 over SRT");
   const auto c = link.proxy->counters();
-  EXPECT_GT(c.lost, 0u) << "the proxy lost nothing: the test proves nothing";
+  // Media lost on its way to the headset, not only SRT's acknowledgements on the way back.
+  EXPECT_GT(c.lost - c.replies_lost, 0u) << "the proxy lost no media: the test proves nothing";
   // SRT resent what the proxy lost: RTP saw no gap, so no key frame was needed. Over RTP/UDP
   // the same impairment freezes h264 for 0.6-1.7 s (docs/network.md).
   EXPECT_LE(link.source->stats().packets_lost, 2u) << link.source->hudLine();

@@ -141,6 +141,7 @@ void UdpImpairmentProxy::run() {
     const Impairment& imp = m.impairment;
     if (uniform(m.rng) * 100.0 < imp.loss_percent) {
       ++m.counters.lost;
+      if (reply) ++m.counters.replies_lost;
       return;
     }
     const double delay_ms = imp.delay_ms + (2.0 * uniform(m.rng) - 1.0) * imp.jitter_ms;

@@ -36,8 +36,9 @@ struct Impairment {
 
 struct ProxyCounters {
   std::uint64_t received = 0;
-  std::uint64_t forwarded = 0;  // datagrams sent (duplicates included)
-  std::uint64_t lost = 0;       // dropped by loss_percent
+  std::uint64_t forwarded = 0;     // datagrams sent (duplicates included)
+  std::uint64_t lost = 0;          // dropped by loss_percent, both ways
+  std::uint64_t replies_lost = 0;  // of those, replies (target back to sender)
   std::uint64_t outage_dropped = 0;
   std::uint64_t duplicated = 0;
   std::uint64_t reordered = 0;
