@@ -343,12 +343,16 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
   const int tx = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to = a;
   to.sin_port = htons(static_cast<std::uint16_t>((*proxy)->listenPort()));
-  for (int i = 0; i < 200; ++i) {
-    std::uint8_t b = static_cast<std::uint8_t>(i);
-    ::sendto(tx, &b, 1, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
-    std::this_thread::sleep_for(200us);
-  }
-  std::this_thread::sleep_for(200ms);
+  // 200 one-byte datagrams from `fd` to `dest`, then time for the proxy to pass them on.
+  const auto send200 = [](int fd, const sockaddr_in& dest) {
+    for (int i = 0; i < 200; ++i) {
+      const auto b = static_cast<std::uint8_t>(i);
+      ::sendto(fd, &b, 1, 0, reinterpret_cast<const sockaddr*>(&dest), sizeof(dest));
+      std::this_thread::sleep_for(200us);
+    }
+    std::this_thread::sleep_for(200ms);
+  };
+  send200(tx, to);
   const auto c = (*proxy)->counters();
   EXPECT_EQ(c.received, 200u);
   EXPECT_GT(c.lost, 60u);
@@ -364,11 +368,7 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
     ++got;
   EXPECT_EQ(static_cast<std::uint64_t>(got), c.forwarded);
   // Replies are impaired too, and their losses are told apart from the forward ones.
-  for (int i = 0; i < 200; ++i) {
-    ::sendto(rx, &b, 1, 0, reinterpret_cast<sockaddr*>(&relay), relay_len);
-    std::this_thread::sleep_for(200us);
-  }
-  std::this_thread::sleep_for(200ms);
+  send200(rx, relay);
   const auto r = (*proxy)->counters();
   EXPECT_EQ(r.received, 400u);
   EXPECT_GT(r.replies_lost, 60u);

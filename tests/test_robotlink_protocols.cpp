@@ -925,6 +925,15 @@ TEST(RapidFaults, DamagedAckIsNeverTakenAndTheLinkIsDropped) {
   EXPECT_EQ((*client)->stats().acked, 0u);
 }
 
+// The RAPID link's configuration for a scripted controller on loopback.
+RobotConfig rapidLinkTo(int port) {
+  RobotConfig config;
+  config.mode = RobotMode::kRapid;
+  config.address = "127.0.0.1";
+  config.rapid_port = port;
+  return config;
+}
+
 // An ack whose framing is sound but whose pose is unusable (NaN, or a place the IRB140 cannot
 // be) answers its command: the link stays up, nothing times out, and the pose is left out,
 // counted, with its reason on the status line, as EGM treats its advisory poses.
@@ -941,11 +950,7 @@ TEST(RapidFaults, AckWithAnUnusablePoseIsTakenWithoutThePose) {
     }
   });
   ASSERT_GT(fake.port(), 0);
-  RobotConfig config;
-  config.mode = RobotMode::kRapid;
-  config.address = "127.0.0.1";
-  config.rapid_port = fake.port();
-  auto link = openRobotLink(config, nullptr);
+  auto link = openRobotLink(rapidLinkTo(fake.port()), nullptr);
   ASSERT_TRUE(link) << link.error().message;
   core::Pose pose;
   std::array<double, 6> joints{};
@@ -986,11 +991,7 @@ TEST(RapidFaults, OldModuleAcksWithoutAPoseAndTheCurrentOneWithIt) {
     return poseAck(c.seq, "515.0,-12.5,712.0,0.50000,-0.50000,0.50000,-0.50000,");
   });
   ASSERT_GT(fake.port(), 0);
-  RobotConfig config;
-  config.mode = RobotMode::kRapid;
-  config.address = "127.0.0.1";
-  config.rapid_port = fake.port();
-  auto link = openRobotLink(config, nullptr);
+  auto link = openRobotLink(rapidLinkTo(fake.port()), nullptr);
   ASSERT_TRUE(link) << link.error().message;
   EXPECT_TRUE((*link)->hasFeedback()) << "before any ack the link expects the pose";
   core::Pose pose;
