@@ -67,6 +67,9 @@ endif()
 periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture
   periscope::network_internals periscope::capture_internals)
 target_include_directories(bench_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h
+# The freeze trace goes to GStreamer's debug log, next to the jitter buffer's own lines.
+pkg_check_modules(BENCH_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
+target_link_libraries(bench_network PRIVATE PkgConfig::BENCH_GSTREAMER)
 # Network audio (bench_network_audio.cpp): on a private JACK dummy server, so only with JACK.
 if(PERISCOPE_WITH_JACK)
   target_sources(bench_network PRIVATE bench_network_audio.cpp)

@@ -4,6 +4,7 @@
 // shared clock's offset error against the true zero offset (both ends read one CLOCK_MONOTONIC).
 #include <arpa/inet.h>
 #include <benchmark/benchmark.h>
+#include <gst/gst.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -28,6 +29,18 @@ namespace periscope::network {
 namespace {
 
 const char* const kCodecs[] = {"raw", "jpeg", "h264"};
+
+// Each freeze over 150 ms goes to GStreamer's debug log (category bench-freeze, level INFO) with
+// what the counters did during it, so GST_DEBUG=bench-freeze:4,rtpjitterbuffer:5,... puts it
+// next to the jitter buffer's and the RTX elements' own lines, on the same clock.
+GstDebugCategory* freezeCategory() {
+  static GstDebugCategory* cat = [] {
+    GstDebugCategory* c = nullptr;
+    GST_DEBUG_CATEGORY_INIT(c, "bench-freeze", 0, "bench_network freezes over 150 ms");
+    return c;
+  }();
+  return cat;
+}
 constexpr int kWanMtuBytes = 1400;  // the impaired (WAN) runs' packet size
 
 double percentile(std::vector<double> v, double p) {
@@ -194,6 +207,33 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
 }
 BENCHMARK(BM_AddedLatencyOverLocal)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
+// The counters a freeze is read from, taken at each delivered frame.
+struct Snapshot {
+  NetworkSourceStats source;
+  VideoSenderStats sender;
+  ProxyCounters proxy;
+  static Snapshot of(const Loopback& link) {
+    return {link.source->stats(), link.sender->stats(), link.proxy->counters()};
+  }
+};
+
+void traceFreeze(double gap_ms, const Snapshot& a, const Snapshot& b) {
+  const auto d = [](std::uint64_t x, std::uint64_t y) { return static_cast<long long>(y - x); };
+  GST_CAT_INFO(freezeCategory(),
+               "freeze %.1f ms: proxy got %lld sent %lld dropped %lld; headset lost %lld silent "
+               "%lld rebuilt %lld resent %lld; node resend requests %lld resent %lld key frame "
+               "requests %lld",
+               gap_ms, d(a.proxy.received, b.proxy.received),
+               d(a.proxy.forwarded, b.proxy.forwarded), d(a.proxy.lost, b.proxy.lost),
+               d(a.source.packets_lost, b.source.packets_lost),
+               d(a.source.packets_lost_silently, b.source.packets_lost_silently),
+               d(a.source.packets_recovered, b.source.packets_recovered),
+               d(a.source.packets_resent, b.source.packets_resent),
+               d(a.sender.resend_requests, b.sender.resend_requests),
+               d(a.sender.packets_resent, b.sender.packets_resent),
+               d(a.sender.key_frame_requests, b.sender.key_frame_requests));
+}
+
 // 30 ms delay, 10 ms jitter, 1 % loss: the longest gap between delivered frames (what the
 // display would freeze for) over PERISCOPE_BENCH_FREEZE_S seconds (60 by default), and every
 // 10th delivered frame's code checked against the capture time it arrived with.
@@ -221,14 +261,18 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     core::StereoFrame f;
     const core::TimestampNs end = core::Clock::nowNs() + core::sToNs(seconds);
     core::TimestampNs last = 0;
+    Snapshot before = Snapshot::of(link);
     while (core::Clock::nowNs() < end) {
       const core::TimestampNs now = core::Clock::nowNs();
       if (link.mailbox.takeNewest(f)) {
+        const Snapshot after = Snapshot::of(link);
         if (last != 0) {
           const double gap = core::nsToMs(now - last);
           longest_ms = std::max(longest_ms, gap);
           if (gap > 200) ++freezes_over_200;
+          if (gap > 150) traceFreeze(gap, before, after);
         }
+        before = after;
         last = now;
         if (++frames % 10 == 0) {
           auto codes = capture::findFrameCodes(capture::viewOf(f));

@@ -18,6 +18,7 @@ add_library(periscope_network STATIC
   src/udp_impairment_proxy.cpp
   src/srt_transport.cpp
   src/packet_size.cpp
+  src/rtcp_pacing.cpp
 )
 add_library(periscope::network ALIAS periscope_network)
 target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -20,6 +20,7 @@
 
 #include "network/network_telemetry.h"
 #include "network/src/gst_support.h"
+#include "network/src/rtcp_pacing.h"
 #include "network/src/srt_transport.h"
 
 namespace periscope::network {
@@ -345,18 +346,13 @@ namespace {
 
 // The headset's rtpbin session (RTCP rate) and FEC storage (how long packets are kept).
 void tuneSessionAndStorage(GstElement* rtpbin, bool rtx, unsigned latency_ms) {
-  // RTCP's share of the link and its minimum interval set how often the headset may send
-  // feedback: at the defaults reports go every ~0.5 s, and a key frame request for a loss that
-  // comes soon after another (early feedback: once per report interval) waits for the next
-  // one. 4 kB/s (32 kbit/s) and 50 ms let a request go within ~50 ms. A resend request (NACK)
-  // must go sooner: it expires when the jitter buffer would no longer wait for the packet (its
-  // latency less a round trip), and at 50 ms some did; with retransmission 20 kB/s (160
-  // kbit/s, about 2 % of an h264 stream) and 15 ms.
+  // How often the headset may send feedback (key frame requests, NACKs): headsetRtcpPacing.
+  const detail::RtcpPacing pacing = detail::headsetRtcpPacing(rtx);
   GstElement* session = nullptr;
   g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
   if (session) {
-    g_object_set(session, "rtcp-fraction", rtx ? 20000.0 : 4000.0, "rtcp-min-interval",
-                 static_cast<guint64>((rtx ? 15 : 50) * GST_MSECOND), nullptr);
+    g_object_set(session, "rtcp-fraction", pacing.bandwidth_bits_per_s, "rtcp-min-interval",
+                 static_cast<guint64>(pacing.min_interval_ms * GST_MSECOND), nullptr);
     gst_object_unref(session);
   }
   // The storage must keep a packet for as long as the jitter buffer may still call it lost.
