@@ -293,7 +293,13 @@ TEST(ConfigValidate, RtxHistoryShorterThanTheHeadsetsWaitIsRefused) {
   ASSERT_EQ(lines.size(), 1u) << joined(lines);
   EXPECT_TRUE(names(lines, "network.rtx_history_ms")) << joined(lines);
   EXPECT_NE(lines[0].find("100"), std::string::npos) << lines[0];
-  EXPECT_NE(lines[0].find("network.rtx_wait_ms = 250"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("(250 ms"), std::string::npos) << lines[0];
+  // A jitter buffer longer than the resend wait is the headset's wait then.
+  c.rtx_wait_ms = 50;
+  c.jitter_buffer_ms = 300;
+  lines = problems(c);
+  ASSERT_EQ(lines.size(), 1u) << joined(lines);
+  EXPECT_NE(lines[0].find("(300 ms"), std::string::npos) << lines[0];
   c.retransmission = false;  // no resends: nothing to keep
   EXPECT_TRUE(problems(c).empty()) << joined(problems(c));
   c.retransmission = true;

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -194,8 +195,12 @@ TEST(NetworkSrt, OnePercentLossIsRetransmittedWithoutAFreeze) {
   // A freeze bound generous for a loaded machine, still well under RTP's key frame freezes.
   expectStreamKeepsDelivering(link.mailbox, 4s, 500ms, 60, "h264 over SRT");
   const auto c = link.proxy->counters();
-  // Media lost on its way to the headset, not only SRT's acknowledgements on the way back.
-  EXPECT_GT(c.lost - c.replies_lost, 0u) << "the proxy lost no media: the test proves nothing";
+  // The headset calls through the proxy, so the node's media are the proxy's replies: media
+  // must have been lost, not only the headset's acknowledgements on their way to the node.
+  std::printf("SRT through the proxy: %llu datagrams, %llu lost (%llu of them media)\n",
+              static_cast<unsigned long long>(c.received), static_cast<unsigned long long>(c.lost),
+              static_cast<unsigned long long>(c.replies_lost));
+  EXPECT_GT(c.replies_lost, 0u) << "the proxy lost no media: the test proves nothing";
   // SRT resent what the proxy lost: RTP saw no gap, so no key frame was needed. Over RTP/UDP
   // the same impairment freezes h264 for 0.6-1.7 s (docs/network.md).
   EXPECT_LE(link.source->stats().packets_lost, 2u) << link.source->hudLine();

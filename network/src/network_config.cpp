@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
@@ -146,13 +147,15 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
                  "must be 0 (auto: the path MTU) or " + std::to_string(kMinMtuBytes) + "-" +
                      std::to_string(detail::kMaxUdpPayloadBytes) + ", not " +
                      std::to_string(c.mtu_bytes));
-  // The headset asks for a missing packet until rtx_wait_ms after it was due; the node must
-  // still have it by then.
-  if (detail::usesRetransmission(c) && c.rtx_history_ms < c.rtx_wait_ms)
+  // The headset asks for a missing packet as long as its jitter buffer waits for it (the larger
+  // of rtx_wait_ms and jitter_buffer_ms); the node must still have it by then.
+  if (detail::usesRetransmission(c) &&
+      c.rtx_history_ms < std::max<double>(c.rtx_wait_ms, c.jitter_buffer_ms))
     errors.add("network.rtx_history_ms",
-               fmt::format("{} is shorter than network.rtx_wait_ms = {}: the headset would ask "
-                           "for packets the node no longer keeps",
-                           c.rtx_history_ms, c.rtx_wait_ms));
+               fmt::format("{} is shorter than the headset's wait for a missing packet ({} ms: "
+                           "the larger of network.rtx_wait_ms and network.jitter_buffer_ms): "
+                           "the headset would ask for packets the node no longer keeps",
+                           c.rtx_history_ms, std::max<double>(c.rtx_wait_ms, c.jitter_buffer_ms)));
   if (c.transport == Transport::kSrt)
     if (auto passphrase = detail::srtPassphrase(c); !passphrase)
       errors.add("network.srt_passphrase", passphrase.error().message);

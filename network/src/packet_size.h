@@ -19,11 +19,17 @@ inline constexpr int kMaxUdpPayloadBytes = 65535 - kIpv4UdpHeaderBytes;  // 6550
 // The packet size when the path cannot be asked (a WAN-safe size below every common MTU).
 inline constexpr int kFallbackMtuBytes = 1400;
 // What a packet grows by after the payloader cut it to its MTU: the NTP-64 header extension
-// (16 bytes with its header and padding), and a ULPFEC parity packet's headers over the largest
-// packet it protects (FEC header 10 + long-mask level header 8). mtu_bytes bounds what goes on
-// the wire, so the payloaders get this much less.
+// (16 bytes with its header and padding), a ULPFEC parity packet's headers over the largest
+// packet it protects (FEC header 10 + long-mask level header 8), and a resend's original
+// sequence number in front of its payload (RTX, 2: a full-size parity packet resent would
+// otherwise be 2 bytes over, fragmented on a LAN and unsendable at 65507 on loopback).
+// mtu_bytes bounds what goes on the wire, so the payloaders get this much less, whether or
+// not parity or resends are on (one size for every configuration).
 inline constexpr int kNtp64ExtensionBytes = 16;
-inline constexpr int kRtpGrowthBytes = kNtp64ExtensionBytes + 18;
+inline constexpr int kFecHeaderBytes = 18;
+inline constexpr int kRtxOriginalSeqBytes = 2;
+inline constexpr int kRtpGrowthBytes =
+    kNtp64ExtensionBytes + kFecHeaderBytes + kRtxOriginalSeqBytes;
 
 // The largest UDP payload the kernel's route towards `address` (a numeric IPv4 or IPv6 literal)
 // carries unfragmented: its path MTU less the IP and UDP headers, capped at kMaxUdpPayloadBytes.

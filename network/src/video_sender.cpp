@@ -33,9 +33,10 @@ struct VideoSender::Impl {
   std::atomic<std::uint64_t> key_frame_requests{0};
   std::atomic<std::uint64_t> foreign_rtcp_dropped{0};
   std::atomic<std::uint64_t> srt_callers_refused{0};
-  // The resend history (retransmission only), borrowed from the pipeline; set by send()'s
-  // thread when the pipeline starts, read by stats() from any.
-  std::atomic<GstElement*> rtx{nullptr};
+  // The resend history (retransmission only), a reference of its own so that stats() on any
+  // thread never reads an element the pipeline's teardown freed; set by send()'s thread.
+  mutable std::mutex rtx_mutex;
+  GstPtr<GstElement> rtx;
   std::string srt_passphrase;  // transport srt only; never logged
   mutable std::mutex error_mutex;
   std::string error;
@@ -266,7 +267,10 @@ core::Status VideoSender::startPipeline(const core::StereoFrame& first) {
     gst_object_unref(pad);
   }
   m.appsrc = detail::childByName(p, "src");
-  m.rtx.store(rtx);
+  {
+    std::lock_guard lock(m.rtx_mutex);
+    m.rtx.reset(rtx ? GST_ELEMENT(gst_object_ref(rtx)) : nullptr);
+  }
   m.width_px = first.width_px;
   m.height_px = first.height_px;
   m.format = first.format;
@@ -290,7 +294,10 @@ core::Status VideoSender::send(const core::StereoFrame& frame) {
   if (!m.pipeline) {
     if (auto st = startPipeline(frame); !st) {
       // Final: the node reports it and ends rather than retry a pipeline that cannot start.
-      m.rtx.store(nullptr);
+      {
+        std::lock_guard lock(m.rtx_mutex);
+        m.rtx.reset();
+      }
       if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
       m.pipeline.reset();
       std::lock_guard lock(m.error_mutex);
@@ -335,7 +342,8 @@ VideoSenderStats VideoSender::stats() const {
   s.key_frame_requests = impl_->key_frame_requests.load();
   s.foreign_rtcp_dropped = impl_->foreign_rtcp_dropped.load();
   s.srt_callers_refused = impl_->srt_callers_refused.load();
-  if (GstElement* rtx = impl_->rtx.load()) {
+  if (std::lock_guard lock(impl_->rtx_mutex); impl_->rtx) {
+    GstElement* rtx = impl_->rtx.get();
     guint requests = 0, resent = 0;
     g_object_get(rtx, "num-rtx-requests", &requests, "num-rtx-packets", &resent, nullptr);
     s.resend_requests = requests;

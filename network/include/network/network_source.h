@@ -39,7 +39,7 @@ struct NetworkSourceStats {
   std::uint64_t foreign_dropped = 0;      // RTP and RTCP packets not from the node
   std::uint64_t packets_lost = 0;         // never arrived and not rebuilt
   std::uint64_t packets_recovered = 0;    // lost, rebuilt from the node's FEC parity packets
-  std::uint64_t packets_resent = 0;       // missing, resent by the node on request (RTX)
+  std::uint64_t packets_resent = 0;       // resends received for a request (RTX; a late one counts too)
   // Missing behind the jitter buffer, neither announced lost nor rebuilt (dropped as too late).
   std::uint64_t packets_lost_silently = 0;
   // h264 intra refresh: decoded pictures not shown because a loss reached them through their
