@@ -181,6 +181,15 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
   EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
 }
 
+// The goals' link: 30 ms one way, +-10 ms of jitter, 1 % loss.
+Impairment goalImpairment() {
+  Impairment imp;
+  imp.delay_ms = 30;
+  imp.jitter_ms = 10;
+  imp.loss_percent = 1;
+  return imp;
+}
+
 // Delay, jitter, loss, reordering and duplication together: frames keep coming, each with its
 // own capture time (read back from the picture), in order.
 void expectFramesSurviveImpairment(const std::string& codec) {
@@ -220,11 +229,7 @@ void expectH264KeepsDeliveringAtOnePercentLoss(int fec_percent) {
   // Parity alone: with retransmission most losses would be resent before parity is needed.
   ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, fec_percent,
                                     [](NetworkConfig& c) { c.retransmission = false; }));
-  Impairment imp;
-  imp.delay_ms = 30;
-  imp.jitter_ms = 10;
-  imp.loss_percent = 1;
-  link.proxy->setImpairment(imp);
+  link.proxy->setImpairment(goalImpairment());
   Pump pump(*link.sender, 60, capture::SyntheticOptions{});  // 1280x480, the camera's size
   // The gap bound only says the stream never stalls (on this loaded machine a loss FEC could
   // not rebuild still costs a key frame: 0.3-0.7 s measured); what parity changes is how many
@@ -264,11 +269,7 @@ void expectH264ResendsWhatParityCannotRebuild(bool retransmission) {
   Link link;
   ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, NetworkConfig{}.fec_percent,
                                     [&](NetworkConfig& c) { c.retransmission = retransmission; }));
-  Impairment imp;
-  imp.delay_ms = 30;
-  imp.jitter_ms = 10;
-  imp.loss_percent = 1;
-  link.proxy->setImpairment(imp);
+  link.proxy->setImpairment(goalImpairment());
   Pump pump(*link.sender, 60, capture::SyntheticOptions{});
   const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 1500ms, 60, "h264 with RTX");
   const auto st = link.source->stats();
@@ -325,11 +326,7 @@ TEST(NetworkFaults, H264WithTooShortAnRtxHistoryFallsBackToKeyFrames) {
   Link link;
   ASSERT_NO_FATAL_FAILURE(link.open("h264", /*with_proxy=*/true, NetworkConfig{}.fec_percent,
                                     [](NetworkConfig& c) { c.rtx_history_ms = 10; }));
-  Impairment imp;
-  imp.delay_ms = 30;
-  imp.jitter_ms = 10;
-  imp.loss_percent = 1;
-  link.proxy->setImpairment(imp);
+  link.proxy->setImpairment(goalImpairment());
   Pump pump(*link.sender, 60, capture::SyntheticOptions{});
   // The key frame path: 0.3-0.9 s gaps on this machine; the stream must not stop.
   expectStreamKeepsDelivering(link.mailbox, 8s, 2500ms, 40, "h264, short RTX history");

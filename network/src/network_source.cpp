@@ -84,20 +84,18 @@ struct NetworkSource::Impl {
   std::vector<GstPtr<GstElement>> rtx_receivers;
   void readFecRecovered() {
     std::lock_guard lock(fec_mutex);
-    std::uint64_t sum = 0;
-    for (const auto& dec : fec_decoders) {
-      guint n = 0;
-      g_object_get(dec.get(), "recovered", &n, nullptr);
-      sum += n;
-    }
-    packets_recovered.store(sum, std::memory_order_relaxed);
+    packets_recovered.store(sumOf(fec_decoders, "recovered"), std::memory_order_relaxed);
   }
   std::uint64_t readResent() {
     std::lock_guard lock(fec_mutex);
+    return sumOf(rtx_receivers, "num-rtx-assoc-packets");
+  }
+  // One unsigned counter property summed over `elements` (under fec_mutex).
+  static std::uint64_t sumOf(const std::vector<GstPtr<GstElement>>& elements, const char* name) {
     std::uint64_t sum = 0;
-    for (const auto& rtx : rtx_receivers) {
+    for (const auto& e : elements) {
       guint n = 0;
-      g_object_get(rtx.get(), "num-rtx-assoc-packets", &n, nullptr);
+      g_object_get(e.get(), name, &n, nullptr);
       sum += n;
     }
     return sum;
