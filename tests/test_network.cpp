@@ -301,21 +301,17 @@ TEST(NetworkFaults, DISABLED_H264OverRtpResendsWhatParityCannotRebuildWithoutRtx
   expectH264ResendsWhatParityCannotRebuild(false);
 }
 
-// rtpsession's rtcp-fraction is bits per second. With retransmission the headset's RTCP must
-// not be held back by its bandwidth share: RFC 3550's spacing for the session's three members
-// (node media and RTX SSRCs, the headset) and a 100-byte report with a NACK in it stays under
-// the minimum interval, so the minimum (15 ms) paces the NACKs. At 20000 bit/s this was 160 ms,
-// and the NACKs after a first one in an interval waited for its end.
+// rtpsession's rtcp-fraction is bits per second. The headset's RTCP must not be held back by
+// its bandwidth share: RFC 3550's spacing for the session's three members (node media and RTX
+// SSRCs, the headset) and a 100-byte report with a NACK in it stays under the minimum
+// interval, so the minimum (15 ms) paces the NACKs and key frame requests. At 20000 bit/s this
+// was 160 ms, and the requests after a first one in an interval waited for its end.
 TEST(NetworkRtcp, ResendRequestsArePacedByTheMinimumIntervalNotTheBandwidth) {
-  const detail::RtcpPacing rtx = detail::headsetRtcpPacing(true);
+  const detail::RtcpPacing rtx = detail::headsetRtcpPacing();
   const double receivers_bits_per_s = 0.75 * rtx.bandwidth_bits_per_s;
   const double spacing_ms = 8.0 * 100 * 3 / receivers_bits_per_s * 1000;
   EXPECT_LE(spacing_ms, rtx.min_interval_ms) << rtx.bandwidth_bits_per_s << " bit/s";
   EXPECT_LE(rtx.min_interval_ms, 20.0);
-  // Without retransmission only key frame requests ride RTCP: a smaller share, a longer minimum.
-  const detail::RtcpPacing plain = detail::headsetRtcpPacing(false);
-  EXPECT_LT(plain.bandwidth_bits_per_s, rtx.bandwidth_bits_per_s);
-  EXPECT_GE(plain.min_interval_ms, rtx.min_interval_ms);
 }
 
 // A node that forgets its packets before the headset's request can reach it (a 10 ms history

@@ -343,9 +343,9 @@ GstCaps* auxPayloadMap(GstElement*, guint, guint pt, gpointer) {
 namespace {
 
 // The headset's rtpbin session (RTCP rate) and FEC storage (how long packets are kept).
-void tuneSessionAndStorage(GstElement* rtpbin, bool rtx, unsigned latency_ms) {
+void tuneSessionAndStorage(GstElement* rtpbin, unsigned latency_ms) {
   // How often the headset may send feedback (key frame requests, NACKs): headsetRtcpPacing.
-  const detail::RtcpPacing pacing = detail::headsetRtcpPacing(rtx);
+  const detail::RtcpPacing pacing = detail::headsetRtcpPacing();
   GstElement* session = nullptr;
   g_signal_emit_by_name(rtpbin, "get-session", 0u, &session);
   if (session) {
@@ -503,7 +503,7 @@ core::Status NetworkSource::Impl::buildPipeline() {
   g_signal_connect(rtpbin, "request-fec-decoder", G_CALLBACK(makeFecDecoder), this);
   g_signal_connect(rtpbin, "new-jitterbuffer", G_CALLBACK(watchJitterBuffer), &packets_missing);
   g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
-  tuneSessionAndStorage(rtpbin, rtx, latency_ms);
+  tuneSessionAndStorage(rtpbin, latency_ms);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, detail::countLostPackets,

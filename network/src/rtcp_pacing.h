@@ -12,6 +12,6 @@ struct RtcpPacing {
   double bandwidth_bits_per_s = 0;
   double min_interval_ms = 0;
 };
-RtcpPacing headsetRtcpPacing(bool retransmission);
+RtcpPacing headsetRtcpPacing();
 
 }  // namespace periscope::network::detail
