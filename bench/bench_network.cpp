@@ -261,16 +261,19 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
     core::StereoFrame f;
     const core::TimestampNs end = core::Clock::nowNs() + core::sToNs(seconds);
     core::TimestampNs last = 0;
-    Snapshot before = Snapshot::of(link);
+    // The counters are read per frame only while the trace is on: each read takes the FEC
+    // lock the streaming thread's gap path takes too, and the measured run should not pay it.
+    const bool tracing = gst_debug_category_get_threshold(freezeCategory()) >= GST_LEVEL_INFO;
+    Snapshot before = tracing ? Snapshot::of(link) : Snapshot{};
     while (core::Clock::nowNs() < end) {
       const core::TimestampNs now = core::Clock::nowNs();
       if (link.mailbox.takeNewest(f)) {
-        const Snapshot after = Snapshot::of(link);
+        const Snapshot after = tracing ? Snapshot::of(link) : Snapshot{};
         if (last != 0) {
           const double gap = core::nsToMs(now - last);
           longest_ms = std::max(longest_ms, gap);
           if (gap > 200) ++freezes_over_200;
-          if (gap > 150) traceFreeze(gap, before, after);
+          if (tracing && gap > 150) traceFreeze(gap, before, after);
         }
         before = after;
         last = now;
