@@ -15,6 +15,9 @@ packages=(
   libopencv-dev libavformat-dev libavcodec-dev libavutil-dev
   # renderer (GLFW window, headless EGL on Mesa, Dear ImGui HUD)
   libglfw3-dev libglew-dev libgl-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri libimgui-dev
+  # glfw3native.h with GLFW_EXPOSE_NATIVE_X11 (the OpenXR GLX binding) includes Xrandr.h and
+  # Xrender.h: only Recommends of libglfw3-dev, which --no-install-recommends leaves out
+  libxrandr-dev libxrender-dev
   # OpenXR output (the loader; a runtime such as Monado is the headset's own)
   libopenxr-dev libopenxr-loader1
   # audio

@@ -6,8 +6,11 @@ include(GoogleTest)
 # program, its cases discovered by CTest. LABELS: unit (the default: fast, in-process),
 # integration (runs the binary, servers, displays), slow (a case takes seconds), fuzz. TIMEOUT is
 # per case: 30 s for unit tests, 120 s otherwise; PROPERTIES given here win over both.
+# NEEDS <gtest filter> NEEDS_NOTE <text>: the cases that need something this machine may lack; where
+# NEEDS_NOTE is not empty they carry it in their CTest names, so CTest's closing list of skipped
+# tests says why they skipped (it prints no skip message of its own).
 function(periscope_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT;NEEDS;NEEDS_NOTE" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
@@ -26,13 +29,21 @@ function(periscope_test name)
     PERISCOPE_BINARY_DIR="${PROJECT_BINARY_DIR}")
   periscope_feature_definitions(${name})
   periscope_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+  if(T_NEEDS AND T_NEEDS_NOTE)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${T_NEEDS}"
+      PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_NEEDS}"
+      TEST_SUFFIX " (${T_NEEDS_NOTE})" TEST_LIST ${name}_NEEDS_TESTS
+      PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+      PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+  endif()
   # Labels are set after discovery, from the list of cases it made: gtest_discover_tests flattens
   # PROPERTIES into key/value pairs, so a list value (two labels) would shift every pair after it.
   set(labels_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
   file(WRITE "${labels_file}"
-    "foreach(t IN LISTS ${name}_TESTS)\n"
+    "foreach(t IN LISTS ${name}_TESTS ${name}_NEEDS_TESTS)\n"
     "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\n"
     "endforeach()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_file}")
@@ -49,6 +60,19 @@ foreach(check layout boundaries function_length comments)
 endforeach()
 add_test(NAME check_scripts COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/test_checks.py)
 set_tests_properties(check_scripts PROPERTIES LABELS unit TIMEOUT 120)
+
+# Every system header and library the build uses comes with scripts/install-deps.sh's packages
+# (Depends closure, no Recommends): a package installed by hand cannot hide a missing install step.
+# The sample judges the build as if libxrandr-dev were not installed and must name its header.
+add_test(NAME check_system_deps
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_system_deps.py
+                 --root ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR})
+set_tests_properties(check_system_deps PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
+add_test(NAME check_system_deps_rejects_dropped_package
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_system_deps.py
+                 --root ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR} --drop libxrandr-dev)
+set_tests_properties(check_system_deps_rejects_dropped_package PROPERTIES LABELS unit TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "header [^\n]*/X11/extensions/Xrandr\\.h: package libxrandr-dev is outside")
 
 # A child process for the signal-stop telemetry test.
 add_executable(telemetry_signal_child telemetry_signal_child.cpp)
@@ -248,9 +272,15 @@ if(PERISCOPE_WITH_OPENXR)
     list(APPEND openxr_test_properties FIXTURES_REQUIRED renderer_xvfb
          ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
   endif()
+  # Without a runtime the cases that need one skip; their names say so (docs/openxr.md, "Tests").
+  set(openxr_needs_note "")
+  if(NOT PERISCOPE_TEST_XR_RUNTIME_JSON)
+    set(openxr_needs_note "skips: needs an OpenXR runtime, set XR_RUNTIME_JSON: docs/openxr.md")
+  endif()
   periscope_test(test_openxr SOURCES test_openxr.cpp
     LIBS periscope_app_lib periscope::renderer_openxr GLEW::GLEW OpenGL::GL
-    LABELS "integration;slow" PROPERTIES ${openxr_test_properties})
+    LABELS "integration;slow" PROPERTIES ${openxr_test_properties}
+    NEEDS "OpenXrDisplay.*:OpenXrRun.*:OpenXrLifecycle.*" NEEDS_NOTE "${openxr_needs_note}")
   # The life-cycle faults (sleep, session and instance loss) come from an API layer of ours
   # between the real loader and the runtime (openxr_fault_layer.cpp).
   add_library(periscope_xr_fault_layer MODULE openxr_fault_layer.cpp)

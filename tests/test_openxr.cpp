@@ -230,10 +230,11 @@ bool haveRuntime() {
   return json && std::filesystem::exists(json);
 }
 
-#define REQUIRE_RUNTIME()                                                                \
-  if (!haveRuntime())                                                                    \
-  GTEST_SKIP() << "no OpenXR runtime: set XR_RUNTIME_JSON (scripts in docs/openxr.md); " \
-                  "CI builds Monado's null compositor"
+#define REQUIRE_RUNTIME()                                                                      \
+  if (!haveRuntime())                                                                          \
+  GTEST_SKIP() << "no OpenXR runtime: this test needs one. Build Monado's null compositor "    \
+                  "(docs/openxr.md, \"Testing on Monado\") and run with XR_RUNTIME_JSON set to " \
+                  "its manifest, or configure the build with XR_RUNTIME_JSON set"
 
 TEST(OpenXrDisplay, SessionRunsFramesAndTheSwapchainHoldsWhatWasDrawn) {
   REQUIRE_RUNTIME();
