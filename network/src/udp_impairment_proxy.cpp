@@ -204,16 +204,18 @@ void UdpImpairmentProxy::run() {
     now = core::Clock::nowNs();
     while (!queue.empty() && queue.top().send_ns <= now) {
       const Due& d = queue.top();
+      {
+        // Counted before the send: a receiver woken by the datagram may read the counters before
+        // this thread runs again, and must find it counted.
+        std::lock_guard lock(m.mutex);
+        ++m.counters.forwarded;
+      }
       if (d.reply)
         ::sendto(m.in.fd, d.bytes.data(), d.bytes.size(), 0,
                  reinterpret_cast<const sockaddr*>(&m.client), sizeof(m.client));
       else
         ::sendto(m.out.fd, d.bytes.data(), d.bytes.size(), 0,
                  reinterpret_cast<const sockaddr*>(&m.target), sizeof(m.target));
-      {
-        std::lock_guard lock(m.mutex);
-        ++m.counters.forwarded;
-      }
       queue.pop();
     }
   }
