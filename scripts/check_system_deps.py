@@ -33,7 +33,8 @@ def run(cmd, **kw):
 
 def listed_packages(install_deps):
     """The packages=( ... ) array of install-deps.sh, comments dropped."""
-    text = open(install_deps, encoding="utf-8").read()
+    with open(install_deps, encoding="utf-8") as f:
+        text = f.read()
     m = re.search(r"^packages=\((.*?)^\)", text, re.S | re.M)
     if not m:
         sys.exit(f"check_system_deps: no packages=( ... ) list in {install_deps}")
@@ -79,23 +80,18 @@ def parse_depends(text):
 
 
 def closure(roots, graph):
-    """Packages apt installs for `roots`: an alternative already chosen wins, else the first real
-    package of the group (a virtual name stands for its providers)."""
-    chosen, todo = set(), list(roots)
+    """Packages apt installs for `roots`: every root is asked for first, then for each dependency
+    an alternative already chosen wins, else the first real package of the group (a virtual name
+    stands for its providers, which follow it in the group)."""
+    chosen, todo = set(roots), list(roots)
     while todo:
-        pkg = todo.pop()
-        if pkg in chosen:
-            continue
-        chosen.add(pkg)
-        for group in graph.get(pkg, []):
+        for group in graph.get(todo.pop(0), []):
             real = [a for a in group if not a.startswith("<")]
-            virtual = [a.strip("<>") for a in group if a.startswith("<")]
-            if any(a in chosen for a in real + virtual):
+            if any(a.strip("<>") in chosen for a in group) or not real:
                 continue
-            pick = real[0] if real else (virtual[0] if virtual else None)
-            if pick:
-                todo.append(pick)
-    return {p.strip("<>") for p in chosen}
+            chosen.add(real[0])
+            todo.append(real[0])
+    return chosen
 
 
 def system_headers(build, root):

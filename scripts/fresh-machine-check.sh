@@ -48,9 +48,24 @@ fi
 
 [[ -n $root ]] || root=$(mktemp -d /var/tmp/periscope-fresh.XXXXXX)
 mounted=()
+child=""
+# The long steps run in the background and the script waits for them, so a signal reaches the
+# traps at once instead of after the step.
+in_background() {
+  "$@" &
+  child=$!
+  local rc=0
+  wait "$child" || rc=$?
+  child=""
+  return "$rc"
+}
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
+  if [[ -n $child ]]; then  # mmdebstrap unmounts what it mounted itself when told to stop
+    kill -TERM "$child" 2>/dev/null || true
+    wait "$child" 2>/dev/null || true
+  fi
   # Whatever still runs inside the root (a test's Xvfb or jackd after SIGINT) holds its mounts.
   local pid
   for pid in /proc/[0-9]*; do
@@ -77,7 +92,7 @@ seconds() { printf '%d min %02d s' $(($1 / 60)) $(($1 % 60)); }
 
 start=$SECONDS
 echo "fresh-machine-check: a clean Debian 12 root in $root"
-mmdebstrap --variant=minbase --quiet bookworm "$root"
+in_background mmdebstrap --variant=minbase --quiet bookworm "$root"
 echo "fresh-machine-check: root made in $(seconds $((SECONDS - start)))"
 
 # A clean export of HEAD, as a fresh clone has it (committed files only).
@@ -95,6 +110,10 @@ mount_in /dev/pts -t devpts devpts
 mount_in /dev/shm -t tmpfs -o mode=1777 shm
 mount_in /tmp -t tmpfs -o mode=1777 tmp
 cp -L /etc/resolv.conf "$root/etc/resolv.conf"
+# mmdebstrap writes no /etc/hosts; Debian's installer writes this one on every machine it sets up.
+[[ -e $root/etc/hosts ]] || printf '%s\n' '127.0.0.1	localhost' "127.0.1.1	$(hostname)" \
+  '::1	localhost ip6-localhost ip6-loopback' 'ff02::1	ip6-allnodes' 'ff02::2	ip6-allrouters' \
+  >"$root/etc/hosts"
 
 log=$root/root/fresh-machine-check.log
 : >"$log"
@@ -104,12 +123,10 @@ for i in 0 1; do
   echo "fresh-machine-check: README command $((i + 1)) of 2:"
   echo "  ${commands[i]}"
   t0=$SECONDS
-  set +e
-  chroot "$root" /usr/bin/env -i HOME=/root USER=root LOGNAME=root SHELL=/bin/bash TERM=dumb \
-    LANG=C.UTF-8 PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    /bin/bash -c "cd /root/periscope && ${commands[i]}" 2>&1 | tee -a "$log"
-  rc=${PIPESTATUS[0]}
-  set -e
+  rc=0
+  in_background chroot "$root" /usr/bin/env -i HOME=/root USER=root LOGNAME=root SHELL=/bin/bash \
+    TERM=dumb LANG=C.UTF-8 PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+    /bin/bash -c "cd /root/periscope && ${commands[i]}" > >(tee -a "$log") 2>&1 || rc=$?
   echo "fresh-machine-check: README command $((i + 1)) exited $rc after $(seconds $((SECONDS - t0)))"
   walls[i]=$((SECONDS - t0))
   codes[i]=$rc

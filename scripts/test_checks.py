@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """scripts/test_checks.py — the tree checks (check_layout, check_boundaries,
-check_function_length, check_comments) fail on small trees that break their rule, and pass on
+check_function_length, check_comments; check_system_deps's closure logic) fail on small trees that break their rule, and pass on
 one that keeps it (the test suite runs them on the real tree as check_* tests).
 
 usage: scripts/test_checks.py [-v]
@@ -295,6 +295,55 @@ class CommentsTest(unittest.TestCase):
         rc, out = self.run_check(allow)
         self.assertEqual(rc, 1, out)
         self.assertIn("no comment says '#19' any more", out)
+
+
+class SystemDepsTest(unittest.TestCase):
+    """The closure logic of check_system_deps on apt-cache output it did not make itself."""
+    APT = textwrap.dedent("""\
+        libglfw3-dev
+         |Depends: libgl1-mesa-dev
+          Depends: libgl-dev
+         |Depends: libglfw3
+          Depends: libglfw3-wayland
+          Depends: <perl:any>
+            perl
+        libgl1-mesa-dev
+          Depends: libglvnd-dev
+        libgl-dev
+          Depends: libgl1
+        libglfw3
+          PreDepends: libc6:amd64
+        libglfw3-wayland
+          Depends: libwayland-client0
+        perl
+        libc6
+        """)
+
+    def closure(self, roots):
+        import check_system_deps as deps
+        return deps.closure(roots, deps.parse_depends(self.APT))
+
+    def test_first_alternative_and_virtual_providers(self):
+        got = self.closure(["libglfw3-dev"])
+        self.assertIn("libgl1-mesa-dev", got)  # the first of "A | B"
+        self.assertNotIn("libgl-dev", got)  # its alternative, not installed
+        self.assertIn("libglfw3", got)
+        self.assertNotIn("libglfw3-wayland", got)
+        self.assertIn("perl", got)  # <perl:any> stands for its provider
+        self.assertIn("libc6", got)  # PreDepends, architecture suffix dropped
+        self.assertNotIn("<perl>", got)
+
+    def test_an_alternative_already_chosen_wins(self):
+        got = self.closure(["libglfw3-wayland", "libglfw3-dev"])
+        self.assertIn("libglfw3-wayland", got)
+        self.assertNotIn("libglfw3", got)
+
+    def test_install_deps_list_is_read_without_comments(self):
+        import check_system_deps as deps
+        tree = Tree({"scripts/install-deps.sh": "packages=(\n  # a comment libnot\n  liba libb  # c\n"
+                     "  libc\n)\n"})
+        got = deps.listed_packages(os.path.join(tree.root, "scripts/install-deps.sh"))
+        self.assertEqual(got, ["liba", "libb", "libc"])
 
 
 if __name__ == "__main__":

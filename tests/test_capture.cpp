@@ -568,8 +568,14 @@ TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
   }));
   (*source)->stop();
   EXPECT_NE((*source)->status().detail.find("timestamps"), std::string::npos);
-  // Realtime pacing: frames are released no closer than their recorded 20 ms (minus slack).
-  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GE(stamps[i] - stamps[i - 1], 15'000'000);
+  // Realtime pacing: frame k is due 20 ms x k after the first (the schedule is absolute, and a
+  // loop starts one interval after the last frame), and never released before it is due. A frame
+  // released late by a busy machine shortens the gap to the next one, so single gaps prove
+  // nothing; the span does. It can come short only by the first frame's own lateness, allowed
+  // up to one interval here; unpaced, the nine frames take about a millisecond.
+  const core::DurationNs span_ns = stamps.back() - stamps.front();
+  EXPECT_GE(span_ns, static_cast<core::DurationNs>(stamps.size() - 2) * 20'000'000)
+      << "the frames came faster than their recorded 20 ms";
   EXPECT_NE(std::find(levels.begin() + 4, levels.end(), 0), levels.end())
       << "looped back to frame 0";
 }
