@@ -12,6 +12,7 @@
 #   --dir DIR  where the root goes (default: a new folder under /var/tmp; needs about 6 GB)
 # needs: root (mmdebstrap's root mode, chroot, mount), git; installs mmdebstrap if missing.
 set -euo pipefail
+{ # The whole script is read before it runs: an edit to this file mid-run cannot change the run.
 cd "$(dirname "$0")/.."
 repo=$PWD
 
@@ -161,3 +162,5 @@ if [[ $failed -ne 0 ]]; then
   exit 1
 fi
 echo "fresh-machine-check: both README commands passed on a fresh Debian 12 root"
+exit 0
+}
