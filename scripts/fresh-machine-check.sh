@@ -7,9 +7,12 @@
 # test with its reason; exits non-zero if either command fails. What it mounted is unmounted and
 # the root removed on every exit path (also SIGINT/SIGTERM).
 #
-# usage: scripts/fresh-machine-check.sh [--keep] [--dir DIR]
+# usage: scripts/fresh-machine-check.sh [--keep] [--dir DIR] [--on-disk]
 #   --keep     leave the root in place (its path is printed) for a look inside
-#   --dir DIR  where the root goes (default: a new folder under /var/tmp; needs about 6 GB)
+#   --dir DIR  where the root goes (default: a new folder under /var/tmp)
+#   --on-disk  build the root on DIR's file system instead of a 12 GB tmpfs mounted there (the
+#              root and its build take about 6 GB; freeing them on a disk with discard takes
+#              minutes, a tmpfs is gone at once)
 # needs: root (mmdebstrap's root mode, chroot, mount), git; installs mmdebstrap if missing.
 set -euo pipefail
 { # The whole script is read before it runs: an edit to this file mid-run cannot change the run.
@@ -17,12 +20,14 @@ cd "$(dirname "$0")/.."
 repo=$PWD
 
 keep=0
+on_disk=0
 root=""
 while [[ $# -gt 0 ]]; do
   case $1 in
     --keep) keep=1 ;;
     --dir) root=$2; shift ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --on-disk) on_disk=1 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "fresh-machine-check: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -48,6 +53,8 @@ if ! command -v mmdebstrap >/dev/null; then
 fi
 
 [[ -n $root ]] || root=$(mktemp -d /var/tmp/periscope-fresh.XXXXXX)
+mkdir -p "$root"
+root=$(realpath "$root")
 mounted=()
 child=""
 # The long steps run in the background and the script waits for them, so a signal reaches the
@@ -72,13 +79,15 @@ cleanup() {
   for pid in /proc/[0-9]*; do
     [[ $(readlink "$pid/root" 2>/dev/null) == "$root" ]] && kill -KILL "${pid#/proc/}" 2>/dev/null
   done
-  local i
-  for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do
+  # --keep on a tmpfs: the root's own mount (the first) stays; the ones inside it go.
+  local i first=0
+  [[ $keep -eq 1 && $on_disk -eq 0 ]] && first=1
+  for ((i = ${#mounted[@]} - 1; i >= first; i--)); do
     umount "${mounted[i]}" 2>/dev/null || umount -l "${mounted[i]}" || true
   done
   if [[ $keep -eq 1 ]]; then
-    echo "fresh-machine-check: root kept at $root"
-  elif findmnt -rn -o TARGET | grep -q "^$root"; then
+    echo "fresh-machine-check: root kept at $root (umount it, or rm -rf it with --on-disk)"
+  elif findmnt -rn -o TARGET | grep -qF "$root"; then
     echo "fresh-machine-check: something is still mounted under $root; not removing it" >&2
   else
     rm -rf --one-file-system "$root"
@@ -91,6 +100,10 @@ trap 'exit 143' TERM
 
 seconds() { printf '%d min %02d s' $(($1 / 60)) $(($1 % 60)); }
 
+if [[ $on_disk -eq 0 ]]; then
+  mount -t tmpfs -o size=12G,mode=0755 fresh-root "$root"
+  mounted+=("$root")
+fi
 start=$SECONDS
 echo "fresh-machine-check: a clean Debian 12 root in $root"
 in_background mmdebstrap --variant=minbase --quiet bookworm "$root"
