@@ -34,12 +34,14 @@ while [[ $# -gt 0 ]]; do
 done
 [[ $(id -u) -eq 0 ]] || { echo "fresh-machine-check: must run as root (chroot, mount)" >&2; exit 2; }
 
-# The two set-up commands: the ```sh blocks under "## Set-up" in HEAD's README.md.
+# The two set-up commands: the ```sh blocks under "## Set-up" in HEAD's README.md (one commit for
+# the commands and the export, whatever is committed meanwhile).
+head=$(git -C "$repo" rev-parse HEAD)
 mapfile -t commands < <(awk '
   /^## / { in_setup = ($0 ~ /^## Set-up/) }
   in_setup && /^```sh$/ { in_block = 1; next }
   in_block && /^```$/ { in_block = 0; next }
-  in_block { print }' <(git show HEAD:README.md))
+  in_block { print }' <(git -C "$repo" show "$head:README.md"))
 if [[ ${#commands[@]} -ne 2 ]]; then
   echo "fresh-machine-check: README.md's Set-up section must hold exactly two one-line sh" \
        "blocks; found ${#commands[@]} line(s)" >&2
@@ -111,8 +113,8 @@ echo "fresh-machine-check: root made in $(seconds $((SECONDS - start)))"
 
 # A clean export of HEAD, as a fresh clone has it (committed files only).
 mkdir -p "$root/root/periscope"
-git -C "$repo" archive --format=tar HEAD | tar -x -C "$root/root/periscope"
-echo "fresh-machine-check: HEAD $(git -C "$repo" rev-parse --short HEAD) exported to /root/periscope"
+git -C "$repo" archive --format=tar "$head" | tar -x -C "$root/root/periscope"
+echo "fresh-machine-check: HEAD ${head:0:7} exported to /root/periscope"
 
 mount_in() {  # mount_in TARGET MOUNT-ARGS...
   mount "${@:2}" "$root$1"
@@ -148,7 +150,7 @@ for i in 0 1; do
 done
 
 echo
-echo "fresh-machine-check: summary (Debian 12 minbase root, HEAD $(git -C "$repo" rev-parse --short HEAD), $(date -u +%F))"
+echo "fresh-machine-check: summary (Debian 12 minbase root, HEAD ${head:0:7}, $(date -u +%F))"
 for i in 0 1; do
   echo "  command $((i + 1)): exit ${codes[i]}, $(seconds "${walls[i]}")"
 done
