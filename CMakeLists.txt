@@ -48,7 +48,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
 # Parts in dependency order; a part folder exists only once it has code.
-foreach(part core capture renderer audio robotlink tracking simcell network analysis app)
+foreach(part core capture renderer audio robotlink tracking teleop simcell network analysis app)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt")
     add_subdirectory(${part})
   endif()

@@ -14,12 +14,10 @@ add_library(periscope_app_lib STATIC
   src/cmd_run.cpp
   src/cmd_estop.cpp
   src/run/run_config.cpp
-  src/run/robot_loop.cpp
-  src/run/feedback_loop.cpp
   src/run/render_loop.cpp
   src/run/view_solver.cpp
   src/run/status_text.cpp
-  src/run/operator_input.cpp
+  src/run/input_wiring.cpp
   $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:src/run/openxr_render_loop.cpp>
   src/run/run_session.cpp
   src/run/run_summary.cpp
@@ -39,11 +37,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/include)
 file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/include/app SYMBOLIC)
 target_include_directories(periscope_app_lib PUBLIC
   ${CMAKE_CURRENT_BINARY_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
-if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
-  target_link_libraries(periscope_app_lib PRIVATE PkgConfig::X11)
-endif()
-periscope_feature_definitions(periscope_app_lib)
-target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::tracking periscope::simcell periscope::capture periscope::renderer periscope::audio periscope::network periscope::analysis CLI11::CLI11 spdlog::spdlog
+target_link_libraries(periscope_app_lib PUBLIC periscope::core periscope::robotlink periscope::tracking periscope::teleop periscope::simcell periscope::capture periscope::renderer periscope::audio periscope::network periscope::analysis CLI11::CLI11 spdlog::spdlog
   PRIVATE opencv_core)
 if(PERISCOPE_WITH_OPENXR)
   target_link_libraries(periscope_app_lib PUBLIC periscope::renderer_openxr)

@@ -40,7 +40,7 @@ periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope::robotlink_internals)
 
 # `periscope run` goals: one headless run of the simulated cell per benchmark.
-periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::analysis)
+periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::teleop periscope::analysis)
 
 # Start-up: `periscope --version` against `ffmpeg -version`, pair by pair.
 periscope_bench(bench_startup SOURCES bench_startup.cpp)
@@ -77,7 +77,8 @@ if(PERISCOPE_WITH_JACK)
 endif()
 
 # Rotational motion-to-photon, local against networked (the node a child process).
-periscope_bench(bench_run_network SOURCES bench_run_network.cpp LIBS periscope_app_lib periscope::analysis)
+periscope_bench(bench_run_network SOURCES bench_run_network.cpp LIBS periscope_app_lib periscope::teleop
+  periscope::analysis)
 target_include_directories(bench_run_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h, test_support.h
 target_compile_definitions(bench_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(bench_run_network periscope)

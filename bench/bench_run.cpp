@@ -23,7 +23,7 @@
 #include "simcell/gl_virtual_camera.h"
 #include "simcell/virtual_camera.h"
 #include "simcell/virtual_camera_source.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace {
 

@@ -31,8 +31,8 @@
 #include "app/src/run/run_session.h"
 #include "core/pose_history.h"
 #include "loopback_ports.h"
+#include "teleop/head_mapping.h"
 #include "test_support.h"
-#include "tracking/head_mapping.h"
 
 namespace {
 

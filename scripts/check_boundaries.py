@@ -19,11 +19,17 @@ _INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*[<"]([^>"]+)[>"]', re.M)
 # The part that wires the others: it may use any part.
 WIRING_PART = "app"
 # Parts other than app that use more than one sibling, and why that is not wiring: each is a
-# backend of those siblings, not a place that connects them. The simulated cell's virtual camera
-# is a capture source (capture/stereo_source.h) drawn with renderer's GL helpers
-# (renderer/headless_context.h); the network part's received video is a capture source and its
-# received sound an audio input.
-SEVERAL_SIBLINGS_ALLOWED = {"simcell": {"capture", "renderer"}, "network": {"capture", "audio"}}
+# backend of those siblings, or the loop that runs between them, not a place that connects them.
+# The simulated cell's virtual camera is a capture source (capture/stereo_source.h) drawn with
+# renderer's GL helpers (renderer/headless_context.h); the network part's received video is a
+# capture source and its received sound an audio input; teleop's pose loop reads the head from a
+# tracking::PoseSource through tracking's predictor and sends targets to a robotlink::RobotLink
+# (its mapping solves robotlink's IRB140 kinematics), but app opens both and hands them in.
+SEVERAL_SIBLINGS_ALLOWED = {
+    "simcell": {"capture", "renderer"},
+    "network": {"capture", "audio"},
+    "teleop": {"tracking", "robotlink"},
+}
 
 
 def includes(text):

@@ -28,7 +28,7 @@ packages=(
   gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-tools
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
-  # e-stop: the stop-input thread's own X connection (app/src/run/operator_input.h)
+  # e-stop: the stop-input thread's own X connection (teleop/include/teleop/operator_input.h)
   libx11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth

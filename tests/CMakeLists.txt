@@ -92,7 +92,8 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
 
 periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell)
-periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
+periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking
+  periscope::teleop)
 periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
@@ -237,7 +238,7 @@ endif()
 
 # The stop inputs: control socket, joystick, other threads (headless), and Space taps in a
 # window whose render loop is slowed (Xvfb).
-periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib
+periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib periscope::teleop
   LABELS "integration;slow" PROPERTIES RUN_SERIAL TRUE)
 periscope_test(test_run_egm SOURCES test_run_egm.cpp
   LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow"
@@ -320,7 +321,7 @@ if(PERISCOPE_WITH_JACK)
   target_compile_definitions(test_network_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
   add_dependencies(test_network_audio periscope)
 endif()
-periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
+periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib periscope::teleop
   LABELS integration PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_run_network periscope)

@@ -14,7 +14,7 @@
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/safety_limiter.h"
 #include "robotlink/telemetry_records.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/pose_source.h"

@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "app/src/app_config.h"
-#include "app/src/run/operator_input.h"
 #include "app/src/run/run_session.h"
+#include "teleop/operator_input.h"
 
 namespace periscope::app::run {
 namespace {

@@ -26,8 +26,8 @@
 #include "capture/frame_code.h"
 #include "core/pose_history.h"
 #include "loopback_ports.h"
+#include "teleop/head_mapping.h"
 #include "test_support.h"
-#include "tracking/head_mapping.h"
 
 namespace periscope::app::run {
 namespace {

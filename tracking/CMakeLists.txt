@@ -1,10 +1,9 @@
-# tracking: head pose sources (synthetic/, log/, openhmd/, openxr/), the pose predictor, the
-# head-to-camera mapping, and the prediction evaluation on the head-motion corpus (eval/).
+# tracking: head pose sources (synthetic/, log/, openhmd/, openxr/), the pose predictor, and the
+# prediction evaluation on the head-motion corpus (eval/).
 add_library(periscope_tracking STATIC
   src/tracking_config.cpp
   src/pose_source.cpp
   src/pose_predictor.cpp
-  src/head_mapping.cpp
   eval/head_motion_corpus.cpp
   eval/prediction_eval.cpp
   log/pose_log.cpp
@@ -22,8 +21,5 @@ endif()
 add_library(periscope::tracking ALIAS periscope_tracking)
 target_include_directories(periscope_tracking PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 periscope_internal_headers(tracking periscope_tracking)
-# The mapping solves the arm's inverse kinematics (robotlink/irb140_kinematics.h) to know a head
-# pose is reachable.
-target_link_libraries(periscope_tracking
-  PUBLIC periscope::core periscope::robotlink Eigen3::Eigen)
+target_link_libraries(periscope_tracking PUBLIC periscope::core Eigen3::Eigen)
 periscope_warnings(periscope_tracking)

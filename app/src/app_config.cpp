@@ -2,7 +2,7 @@
 #include "app/src/app_config.h"
 
 #include "robotlink/safety_limiter.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace periscope::app {
 

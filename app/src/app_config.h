@@ -15,6 +15,7 @@
 #include "network/network_config.h"
 #include "renderer/renderer_config.h"
 #include "robotlink/robotlink_config.h"
+#include "teleop/mapping_config.h"
 #include "tracking/tracking_config.h"
 
 namespace periscope::app {

@@ -9,7 +9,7 @@
 #include "analysis/run_analysis.h"
 #include "app/src/cli_choice.h"
 #include "app/src/commands.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace periscope::app {
 namespace {

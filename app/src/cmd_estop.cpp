@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "app/src/commands.h"
-#include "app/src/run/operator_input.h"
+#include "teleop/operator_input.h"
 
 namespace periscope::app {
 

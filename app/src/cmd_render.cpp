@@ -16,7 +16,6 @@
 #include <sstream>
 
 #include "app/src/commands.h"
-#include "app/src/run/frame_record.h"
 #include "capture/calibration_file.h"
 #include "capture/media_input.h"
 #include "capture/media_io.h"
@@ -28,6 +27,7 @@
 #include "renderer/distortion_renderer.h"
 #include "renderer/headless_context.h"
 #include "renderer/renderer_config.h"
+#include "teleop/frame_record.h"
 
 namespace periscope::app {
 namespace {
@@ -348,7 +348,7 @@ class FrameOutput {
   std::unique_ptr<capture::VideoWriter> video_;
 };
 
-// --telemetry: frames.csv with the run loop's columns (app/src/run/frame_record.h).
+// --telemetry: frames.csv with the run loop's columns (teleop/frame_record.h).
 struct FramesTelemetry {
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* frames = nullptr;

@@ -28,7 +28,7 @@
 #include "network/video_sender.h"
 #include "robotlink/robotlink_config.h"
 #include "simcell/virtual_camera_source.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace periscope::app {
 namespace {

@@ -10,10 +10,10 @@
 #include <Eigen/Geometry>
 #include <memory>
 
-#include "app/src/run/feedback_loop.h"
 #include "core/pose_history.h"
 #include "core/result.h"
 #include "robotlink/virtual_controller.h"
+#include "teleop/feedback_loop.h"
 
 namespace periscope::app {
 

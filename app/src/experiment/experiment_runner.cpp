@@ -10,7 +10,7 @@
 
 #include "app/src/app_config.h"
 #include "app/src/run/run_session.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace periscope::app::experiment {
 namespace {

@@ -5,7 +5,7 @@
 // Every run uses the same configuration apart from its setting, so the synthetic head trace
 // (pose.synthetic_seed) is the same in all of them. Runs are sequential on the calling thread
 // (the render loop wants it). τ and Ψ come from analysis::analyzeInputs with the head mapping's
-// own R_base_hmd (tracking/head_mapping.h).
+// own R_base_hmd (teleop/head_mapping.h).
 #pragma once
 
 #include <filesystem>

@@ -7,7 +7,6 @@
 #include <array>
 #include <optional>
 
-#include "app/src/run/frame_record.h"
 #include "app/src/run/status_text.h"
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
@@ -17,6 +16,7 @@
 #include "renderer/xr_display.h"
 #include "renderer/xr_eye_mapping.h"
 #include "renderer/xr_graphics.h"
+#include "teleop/frame_record.h"
 
 namespace periscope::app::run {
 namespace {

@@ -9,9 +9,8 @@
 #include <optional>
 #include <string>
 
-#include "app/src/run/frame_record.h"
+#include "app/src/run/input_wiring.h"
 #include "app/src/run/openxr_render_loop.h"
-#include "app/src/run/operator_input.h"
 #include "app/src/run/status_text.h"
 #include "core/stop_signal.h"
 #include "renderer/display_clock.h"
@@ -22,6 +21,7 @@
 #include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/surface.h"
+#include "teleop/frame_record.h"
 
 namespace periscope::app::run {
 namespace {

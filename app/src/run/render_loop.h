@@ -15,7 +15,6 @@
 #include <string>
 
 #include "app/src/app_config.h"
-#include "app/src/run/robot_loop.h"
 #include "app/src/run/run_session.h"
 #include "app/src/run/view_solver.h"
 #include "capture/frame_mailbox.h"
@@ -24,8 +23,9 @@
 #include "core/pose_history.h"
 #include "renderer/frame_timing.h"
 #include "robotlink/robot_link.h"
+#include "teleop/head_mapping.h"
+#include "teleop/robot_loop.h"
 #include "tracking/head_locator.h"
-#include "tracking/head_mapping.h"
 #include "tracking/pose_predictor.h"
 
 namespace periscope::audio {

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <optional>
 
-#include "app/src/run/feedback_loop.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_folder.h"
 #include "audio/audio_telemetry.h"
@@ -24,7 +23,8 @@
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/telemetry_records.h"
 #include "simcell/virtual_camera_source.h"
-#include "tracking/head_mapping.h"
+#include "teleop/feedback_loop.h"
+#include "teleop/head_mapping.h"
 
 namespace periscope::app::run {
 namespace {

@@ -16,11 +16,11 @@
 #include <optional>
 
 #include "app/src/app_config.h"
-#include "app/src/run/frame_record.h"
-#include "app/src/run/operator_command.h"
-#include "app/src/run/robot_loop.h"
 #include "app/src/run/run_summary.h"
 #include "renderer/image.h"
+#include "teleop/frame_record.h"
+#include "teleop/operator_command.h"
+#include "teleop/robot_loop.h"
 
 namespace periscope::app::run {
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "analysis/latency_stats.h"
-#include "app/src/run/frame_record.h"
+#include "teleop/frame_record.h"
 
 namespace periscope::app::run {
 

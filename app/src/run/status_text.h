@@ -8,9 +8,9 @@
 #include <string>
 #include <string_view>
 
-#include "app/src/run/robot_loop.h"
 #include "capture/stereo_source.h"
 #include "core/clock.h"
+#include "teleop/robot_loop.h"
 
 namespace periscope::audio {
 class AudioSupervisor;

@@ -11,12 +11,12 @@
 #include <optional>
 #include <string>
 
-#include "app/src/run/frame_record.h"
 #include "core/pose.h"
 #include "core/result.h"
 #include "core/stereo_frame.h"
 #include "renderer/frame_drawer.h"
-#include "tracking/head_mapping.h"
+#include "teleop/frame_record.h"
+#include "teleop/head_mapping.h"
 #include "tracking/pose_predictor.h"
 
 namespace periscope::app::run {

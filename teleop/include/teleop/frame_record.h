@@ -1,4 +1,4 @@
-// app/src/run/frame_record.h — frames.csv: one row per displayed frame (docs/telemetry.md).
+// teleop/frame_record.h — frames.csv: one row per displayed frame (docs/telemetry.md).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// app/src/run/feedback_loop.h — robot feedback thread: the arm's measured flange pose becomes the
+// teleop/feedback_loop.h — robot feedback thread: the arm's measured flange pose becomes the
 // camera pose history (for reprojection and the virtual camera) and robot_state.csv rows.
 //
 // Thread: its own, polling its source every millisecond (a source never blocks). Ownership: the

@@ -1,4 +1,4 @@
-// app/src/run/operator_command.h — what the operator can ask of the loop (keys, or tests).
+// teleop/operator_command.h — what the operator can ask of the loop (keys, or tests).
 #pragma once
 
 #include <cstdint>

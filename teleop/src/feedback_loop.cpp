@@ -1,5 +1,5 @@
-// app/src/run/feedback_loop.cpp — flange feedback -> camera pose history + robot_state.csv.
-#include "app/src/run/feedback_loop.h"
+// teleop/src/feedback_loop.cpp — flange feedback -> camera pose history + robot_state.csv.
+#include "teleop/feedback_loop.h"
 
 #include <utility>
 

@@ -1,10 +1,5 @@
-// app/src/run/operator_input.h — all of the operator's input: the keys the render loop acts on,
-// and emergency-stop inputs that never wait for the render loop.
-//
-// Keys: the Surface (renderer/surface.h) queues every press, so a press and release inside one
-// frame still counts (polling the key state would miss it), whatever the frame rate; the
-// render loop hands each frame's presses to applyOperatorKeys(). The HUD reads its own keys
-// (H, lens tuning, S; renderer/hud.h); Escape closes the window (renderer/surface.h).
+// teleop/operator_input.h — the operator's emergency-stop inputs, which never wait for the render
+// loop. (The keys the render loop acts on become commands in app/src/run/input_wiring.h.)
 //
 // EstopInputs: one thread of its own that calls `on_stop` the moment any stop input arrives,
 // which commands the hold through the link directly (RobotLoop::emergencyStop):
@@ -17,30 +12,17 @@
 //     as Linux joystick events (linux/joystick.h): every press is an event on this thread, no
 //     window focus needed. (GLFW's own joystick API is polled from the main thread only, which
 //     is exactly the frame-rate dependence this avoids.)
-// Threads: applyOperatorKeys on the render thread only. EstopInputs owns its thread; on_stop is
-// called on it and must be safe from any thread.
+// Threads: EstopInputs owns its thread; on_stop is called on it and must be safe from any thread.
 #pragma once
 
 #include <functional>
 #include <memory>
-#include <span>
 #include <string>
 
 #include "core/clock.h"
 #include "core/result.h"
-#include "renderer/surface.h"
 
 namespace periscope::app::run {
-
-class LoopControl;
-class RobotLoop;
-struct RunConfig;
-
-// The render loop's keys, oldest first: Space emergency stop (only when `space_watched` is
-// false: the stop-input thread has already acted on it), E engage/disengage, X release the
-// stop, R recentre, Up/Down prediction horizon, P reprojection on/off, Q quit.
-void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
-                       bool space_watched);
 
 enum class EstopSource { kWindowKey, kControlSocket, kJoystick };
 const char* estopSourceName(EstopSource s);
@@ -72,13 +54,6 @@ class EstopInputs {
   explicit EstopInputs(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
-
-// The run's stop inputs from [run] (run.estop_*), calling RobotLoop::emergencyStop; with the
-// default socket path busy, a warning and the other inputs only. `x11_window`: the surface's
-// (0: none).
-core::Result<std::unique_ptr<EstopInputs>> startStopInputs(const RunConfig& run,
-                                                           unsigned long x11_window,
-                                                           RobotLoop& robot_loop);
 
 // The control socket path when run.estop_socket is empty: $XDG_RUNTIME_DIR/periscope-estop.sock,
 // else /tmp/periscope-estop-<uid>.sock.

@@ -1,6 +1,6 @@
-// app/src/run/operator_input.cpp — the operator's keys, and the stop-input thread (X11 key
-// watcher, control socket, joystick).
-#include "app/src/run/operator_input.h"
+// teleop/src/operator_input.cpp — the stop-input thread (X11 key watcher, control socket,
+// joystick).
+#include "teleop/operator_input.h"
 
 #include <fcntl.h>
 #include <linux/joystick.h>
@@ -19,9 +19,6 @@
 #include <cstring>
 #include <thread>
 
-#include "app/src/run/render_loop.h"
-#include "app/src/run/robot_loop.h"
-#include "app/src/run/run_config.h"
 #include "core/realtime_thread.h"
 
 #if PERISCOPE_WITH_X11
@@ -33,42 +30,6 @@
 #endif
 
 namespace periscope::app::run {
-
-void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
-                       bool space_watched) {
-  using renderer::Key;
-  for (const Key key : keys) {
-    switch (key) {
-      case Key::kSpace:
-        // Normally already done by the stop-input thread the moment X delivered the key.
-        if (!space_watched) control.command(OperatorCommand::kEmergencyStop);
-        break;
-      case Key::kE:
-        control.command(OperatorCommand::kToggleEngage);
-        break;
-      case Key::kX:
-        control.command(OperatorCommand::kReleaseStop);
-        break;
-      case Key::kR:
-        control.command(OperatorCommand::kRecentre);
-        break;
-      case Key::kUp:
-        control.command(OperatorCommand::kHorizonUp);
-        break;
-      case Key::kDown:
-        control.command(OperatorCommand::kHorizonDown);
-        break;
-      case Key::kP:
-        control.reprojection_ = !control.reprojection_;
-        break;
-      case Key::kQ:
-        control.quit_ = true;
-        break;
-      default:
-        break;
-    }
-  }
-}
 
 const char* estopSourceName(EstopSource s) {
   switch (s) {
@@ -275,32 +236,6 @@ void EstopInputs::Impl::run() {
       }
     }
   }
-}
-
-core::Result<std::unique_ptr<EstopInputs>> startStopInputs(const RunConfig& rc,
-                                                           unsigned long x11_window,
-                                                           RobotLoop& robot_loop) {
-  EstopInputOptions eo;
-  eo.x11_window = x11_window;
-  eo.joystick_device = rc.estop_joystick_device;
-  eo.joystick_button = rc.estop_joystick_button;
-  eo.realtime_priority = rc.estop_realtime_priority;
-  const bool default_socket = rc.estop_socket.empty();
-  if (rc.estop_socket != "off")
-    eo.socket_path = default_socket ? defaultEstopSocketPath() : rc.estop_socket;
-  const auto on_stop = [&robot_loop](core::TimestampNs event_ns, EstopSource) {
-    robot_loop.emergencyStop(event_ns);
-  };
-  auto inputs = EstopInputs::start(eo, on_stop);
-  if (!inputs && default_socket && !eo.socket_path.empty()) {
-    spdlog::warn("{}; `periscope estop` will not reach this run", inputs.error().message);
-    eo.socket_path.clear();
-    inputs = EstopInputs::start(eo, on_stop);
-  }
-  if (!inputs) return inputs.error();
-  if (!eo.socket_path.empty())
-    spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
-  return inputs;
 }
 
 std::string defaultEstopSocketPath() {

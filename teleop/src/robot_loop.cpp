@@ -1,5 +1,5 @@
-// app/src/run/robot_loop.cpp — the pose -> robot pipeline thread.
-#include "app/src/run/robot_loop.h"
+// teleop/src/robot_loop.cpp — the pose -> robot pipeline thread.
+#include "teleop/robot_loop.h"
 
 #include <spdlog/spdlog.h>
 

@@ -1,4 +1,4 @@
-// app/src/run/robot_loop.h — the pose thread: head pose -> predictor -> mapping -> safety limiter
+// teleop/robot_loop.h — the pose thread: head pose -> predictor -> mapping -> safety limiter
 // -> controller link, at the pose source's rate (500 Hz by default).
 //
 // Threads: the loop owns its thread, the pose source, the predictor, the mapping and the
@@ -22,16 +22,16 @@
 #include <string>
 #include <thread>
 
-#include "app/src/run/operator_command.h"
 #include "core/bounded_queue.h"
 #include "core/latest_value.h"
 #include "core/pose_history.h"
 #include "core/telemetry.h"
-#include "tracking/head_mapping.h"
-#include "tracking/pose_predictor.h"
-#include "tracking/pose_source.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/safety_limiter.h"
+#include "teleop/head_mapping.h"
+#include "teleop/operator_command.h"
+#include "tracking/pose_predictor.h"
+#include "tracking/pose_source.h"
 
 namespace periscope::app::run {
 

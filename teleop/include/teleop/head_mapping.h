@@ -1,4 +1,4 @@
-// tracking/head_mapping.h — the operator's head pose to the camera target in the robot base.
+// teleop/head_mapping.h — the operator's head pose to the camera target in the robot base.
 //
 // Frames (docs/frames.md has the table): HMD/tracker frame x right, y up, z back; robot base
 // x forward, y left, z up; camera frame like the HMD (x right, y up, looks along −z), its origin
@@ -18,7 +18,7 @@
 #include "core/pose.h"
 #include "core/result.h"
 #include "robotlink/irb140_kinematics.h"
-#include "tracking/tracking_config.h"
+#include "teleop/mapping_config.h"
 
 namespace periscope::tracking {
 

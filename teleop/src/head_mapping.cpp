@@ -1,5 +1,5 @@
-// tracking/src/head_mapping.cpp — HMD-to-base axes, camera tool frame, recentring.
-#include "tracking/head_mapping.h"
+// teleop/src/head_mapping.cpp — HMD-to-base axes, camera tool frame, recentring.
+#include "teleop/head_mapping.h"
 
 namespace periscope::tracking {
 
