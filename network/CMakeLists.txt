@@ -12,6 +12,7 @@ add_library(periscope_network STATIC
   src/shared_clock.cpp
   src/video_sender.cpp
   src/network_source.cpp
+  src/raw_frame_guard.cpp
   src/audio_sender.cpp
   src/network_audio_source.cpp
   src/microphone_streamer.cpp

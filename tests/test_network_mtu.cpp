@@ -22,6 +22,7 @@
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/src/packet_size.h"
+#include "network/src/raw_frame_guard.h"
 #include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
@@ -158,6 +159,61 @@ TEST(PacketSize, RawCameraFramesArriveWholeInPathSizedDatagrams) {
   (*source)->stop();
   EXPECT_GE(whole, 10) << received << " frames received; " << (*source)->hudLine();
   EXPECT_EQ(st.frames_without_time, 0u);
+}
+
+// One RFC 4175 payload: the extended sequence number, then a header per line, then the pixels.
+std::vector<std::uint8_t> rawPayload(const std::vector<std::uint16_t>& line_bytes) {
+  std::vector<std::uint8_t> p{0, 0};
+  for (std::size_t i = 0; i < line_bytes.size(); ++i) {
+    const bool more = i + 1 < line_bytes.size();
+    const std::uint8_t head[6] = {static_cast<std::uint8_t>(line_bytes[i] >> 8),
+                                  static_cast<std::uint8_t>(line_bytes[i]),
+                                  0,
+                                  static_cast<std::uint8_t>(i),
+                                  more ? std::uint8_t{0x80} : std::uint8_t{0},
+                                  0};
+    p.insert(p.end(), head, head + 6);
+  }
+  for (auto n : line_bytes) p.insert(p.end(), n, std::uint8_t{7});
+  return p;
+}
+
+TEST(RawFrameGuard, PayloadBytesAreTheLinesTheDepayloaderWrites) {
+  using detail::rawPayloadPixelBytes;
+  auto two = rawPayload({30, 60});
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size(), 3), 90u);
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size() - 10, 3), 80u)
+      << "cut short: what is there";
+  auto odd = rawPayload({31});
+  EXPECT_EQ(rawPayloadPixelBytes(odd.data(), odd.size(), 3), 0u) << "not whole pixels: refused";
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), 7, 3), 0u) << "no whole header";
+  std::vector<std::uint8_t> endless(64, 0x80);  // every header says another follows
+  EXPECT_EQ(rawPayloadPixelBytes(endless.data(), endless.size(), 3), 0u);
+  EXPECT_EQ(rawPayloadPixelBytes(nullptr, 0, 3), 0u);
+}
+
+// Frames of 120 bytes in packets of 60: whole frames pass, a frame missing a packet (marker or
+// not) is dropped and counted, and the next whole frame passes again.
+TEST(RawFrameGuard, OnlyWholeFramesPass) {
+  std::atomic<std::uint64_t> dropped{0};
+  detail::RawFrameGuard guard(120, &dropped);
+  const auto half = rawPayload({60});
+  auto packet = [&](std::uint32_t ts, bool marker) {
+    guard.notePacket(ts, marker, half.data(), half.size());
+  };
+  packet(1, false);
+  packet(1, true);  // whole: pushed at its marker
+  EXPECT_TRUE(guard.admitFrame());
+  packet(2, false);  // its marker lost: the depayloader pushes it when frame 3 starts
+  packet(3, false);
+  EXPECT_FALSE(guard.admitFrame());
+  packet(3, true);
+  EXPECT_TRUE(guard.admitFrame());
+  packet(4, true);  // its first packet lost
+  EXPECT_FALSE(guard.admitFrame());
+  EXPECT_EQ(dropped.load(), 2u);
+  guard.reset();
+  EXPECT_TRUE(guard.admitFrame()) << "after a flush nothing is pending";
 }
 
 // 64 kB datagrams through the impairment proxy (no impairment): each arrives whole, byte for

@@ -20,6 +20,7 @@
 
 #include "network/network_telemetry.h"
 #include "network/src/gst_support.h"
+#include "network/src/raw_frame_guard.h"
 #include "network/src/rtcp_pacing.h"
 #include "network/src/srt_transport.h"
 
@@ -505,6 +506,9 @@ core::Status NetworkSource::Impl::buildPipeline() {
   g_signal_connect(rtpbin, "request-pt-map", G_CALLBACK(auxPayloadMap), nullptr);
   tuneSessionAndStorage(rtpbin, latency_ms);
   if (auto st = detail::addNtp64Extension(depay); !st) return st;
+  if (c.video_codec == VideoCodec::kRaw)
+    detail::RawFrameGuard::attach(depay, std::size_t{3} * raw_width_px * raw_height_px,
+                                  &frames_damaged_dropped);
   pad = gst_element_get_static_pad(depay, "sink");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, detail::countLostPackets,
                     &packets_lost, nullptr);

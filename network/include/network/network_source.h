@@ -42,8 +42,9 @@ struct NetworkSourceStats {
   std::uint64_t packets_resent = 0;       // resends received for a request (RTX; a late one counts too)
   // Missing behind the jitter buffer, neither announced lost nor rebuilt (dropped as too late).
   std::uint64_t packets_lost_silently = 0;
-  // h264 intra refresh: decoded pictures not shown because a loss reached them through their
-  // references (they would show parts of older frames under this frame's capture time).
+  // Frames not shown because a loss reached them: h264 intra refresh, decoded pictures whose
+  // references lost a packet; raw video, frames a packet of which is missing (either would show
+  // parts of older frames under this frame's capture time).
   std::uint64_t frames_damaged_dropped = 0;
   std::uint64_t stalls = 0;              // times the stream went quiet for stall_ms
   std::uint64_t key_frame_requests = 0;  // sent while without picture (h264; every 250 ms)
