@@ -3,6 +3,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h 
 
 add_library(periscope_app_lib STATIC
   src/app_config.cpp
+  src/command_context.cpp
   src/cmd_config.cpp
   src/cmd_record_pose.cpp
   src/cmd_analyze.cpp

@@ -11,20 +11,6 @@
 
 namespace periscope::app {
 
-std::optional<LoadedConfig> CommandContext::loadConfig() {
-  std::optional<std::filesystem::path> file;
-  if (config_file) file = *config_file;
-  auto loaded = loadAppConfig(file, overrides);
-  if (!loaded) {
-    spdlog::error("{}", loaded.error().message);
-    exit_code = kExitUsage;
-    return std::nullopt;
-  }
-  const std::string& level = log_level.empty() ? loaded->config.log.level : log_level;
-  spdlog::set_level(spdlog::level::from_str(level));
-  return std::move(*loaded);
-}
-
 namespace {
 
 // The first word that is not a global option or its value: the subcommand the user typed (or
