@@ -14,8 +14,9 @@ add_library(periscope_app_lib STATIC
   src/cmd_sim_robot.cpp
   src/cmd_run.cpp
   src/cmd_estop.cpp
-  src/run/run_config.cpp
+  src/run_config.cpp
   src/run/render_loop.cpp
+  src/run/loop_summary.cpp
   src/run/view_solver.cpp
   src/run/status_text.cpp
   src/run/input_wiring.cpp

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "app/src/run/run_config.h"
+#include "app/src/run_config.h"
 #include "capture/capture_config.h"
 #include "core/config.h"
 

@@ -3,8 +3,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "app/src/run/render_loop.h"
-#include "app/src/run/run_config.h"
+#include "app/src/run/render_loop_parts.h"
+#include "app/src/run_config.h"
 #include "teleop/robot_loop.h"
 
 namespace periscope::app::run {

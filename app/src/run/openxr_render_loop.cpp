@@ -7,7 +7,9 @@
 #include <array>
 #include <optional>
 
+#include "app/src/run/loop_summary.h"
 #include "app/src/run/status_text.h"
+#include "app/src/run/view_solver.h"
 #include "core/stop_signal.h"
 #include "renderer/distortion_map.h"
 #include "renderer/frame_drawer.h"

@@ -8,7 +8,10 @@
 // caller's orderly shutdown holds the arm.
 #pragma once
 
-#include "app/src/run/render_loop.h"
+#include "app/src/run/render_loop_parts.h"
+#include "app/src/run/run_hooks.h"
+#include "app/src/run/run_summary.h"
+#include "core/result.h"
 
 namespace periscope::app::run {
 

@@ -10,8 +10,10 @@
 #include <string>
 
 #include "app/src/run/input_wiring.h"
+#include "app/src/run/loop_summary.h"
 #include "app/src/run/openxr_render_loop.h"
 #include "app/src/run/status_text.h"
+#include "app/src/run/view_solver.h"
 #include "core/stop_signal.h"
 #include "renderer/display_clock.h"
 #include "renderer/distortion_map.h"
@@ -133,33 +135,6 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
 }
 
 }  // namespace
-
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
-  rec.upload_ms = timing.upload_ms;
-  rec.draw_ms = timing.draw_ms;
-  rec.gpu_ms = timing.gpu_ms;
-}
-
-RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
-                        core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot) {
-  RunSummary summary;
-  summary.frames = stats.frames();
-  summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
-  summary.missed_vsyncs = stats.missedVsyncs();
-  summary.camera_frames_shown = solver.framesShown();
-  summary.targets_sent = robot.targets_sent;
-  summary.reprojected_frames = solver.reprojectedFrames();
-  summary.frames_without_capture_pose = solver.framesWithoutCapturePose();
-  summary.view_status = viewStatusLine(
-      summary.reprojected_frames, summary.frames_without_capture_pose, parts.link.hasFeedback());
-  summary.stages = stats.distributions();
-  summary.audio_status = audioLine(parts.audio);
-  summary.pose_status =
-      poseStatusLine(parts.robot_loop.poseSourceName(), robot.head_samples, summary.seconds,
-                     robot.head_samples > 0 ? core::Clock::nowNs() - robot.last_head_ns : -1);
-  return summary;
-}
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const RunConfig& rc = p.config.run;

@@ -5,7 +5,7 @@
 
 #include <utility>
 
-#include "app/src/run/render_loop.h"
+#include "app/src/run/render_loop_parts.h"
 
 namespace periscope::app::run {
 

@@ -1,4 +1,4 @@
-// app/src/run/run_config.h — the [run] section: how `periscope run` wires the parts together.
+// app/src/run_config.h — the [run] section: how `periscope run` wires the parts together.
 #pragma once
 
 #include <string>
@@ -18,10 +18,10 @@ inline constexpr core::EnumNames<VirtualCameraRenderer, 2> kVirtualCameraRendere
 
 struct RunConfig {
   RunCamera camera = RunCamera::kVirtual;
-  bool reprojection = true;        // rotate each frame's mapping for head motion since capture
-  bool prediction = true;          // predict the head pose (robot targets and display time)
-  bool engage_at_start = false;    // only with robot.mode = sim; a real arm starts held
-  double pose_loop_hz = 500;       // head pose sampling and robot target rate
+  bool reprojection = true;      // rotate each frame's mapping for head motion since capture
+  bool prediction = true;        // predict the head pose (robot targets and display time)
+  bool engage_at_start = false;  // only with robot.mode = sim; a real arm starts held
+  double pose_loop_hz = 500;     // head pose sampling and robot target rate
   double virtual_camera_fps_hz = 60;
   int virtual_camera_threads = 1;
   VirtualCameraRenderer virtual_camera_renderer = VirtualCameraRenderer::kGl;

@@ -1,5 +1,5 @@
-// app/src/run/run_config.cpp — binds [run].
-#include "app/src/run/run_config.h"
+// app/src/run_config.cpp — binds [run].
+#include "app/src/run_config.h"
 
 namespace periscope::app::run {
 

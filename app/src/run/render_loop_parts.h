@@ -1,0 +1,67 @@
+// app/src/run/render_loop_parts.h — what both display paths of `periscope run` (render_loop.h,
+// openxr_render_loop.h) draw from, and the RunControl they hand the hooks. Its own header so
+// that neither loop includes the other's and the view solver needs no loop.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "app/src/app_config.h"
+#include "app/src/run/run_hooks.h"
+#include "capture/frame_mailbox.h"
+#include "capture/stereo_source.h"
+#include "core/camera_model.h"
+#include "core/latest_value.h"
+#include "core/pose_history.h"
+#include "core/telemetry.h"
+#include "robotlink/robot_link.h"
+#include "teleop/robot_loop.h"
+#include "tracking/head_locator.h"
+
+namespace periscope::audio {
+class AudioSupervisor;
+}
+
+namespace periscope::app::run {
+
+// Non-owning: everything outlives the render loop.
+struct RenderLoopParts {
+  const AppConfig& config;
+  const core::StereoCalibration& calibration;
+  robotlink::RobotLink& link;
+  RobotLoop& robot_loop;
+  capture::StereoSource& camera;
+  capture::FrameMailbox& mailbox;
+  const core::PoseHistory& head_history;
+  const core::PoseHistory& camera_history;
+  core::LatestValue<core::Pose>& recentres;
+  audio::AudioSupervisor* audio;                     // nullable
+  core::TelemetryStream* frames_csv;                 // nullable
+  std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
+  // display.mode = "openxr": where the session's head locator goes for pose.source = "openxr".
+  std::shared_ptr<tracking::HeadLocatorSlot> openxr_head = nullptr;
+  // camera.source = "network": the HUD's NETWORK line (clock offset and its uncertainty, loss,
+  // dropped strangers); empty otherwise. Any thread.
+  std::function<std::string()> network_status = nullptr;
+};
+
+// The render thread's RunControl (both display paths): commands go to the robot loop, which
+// acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
+class LoopControl final : public RunControl {
+ public:
+  explicit LoopControl(RobotLoop& loop) : loop_(loop) {}
+  void command(OperatorCommand c) override { loop_.command(c); }
+  void quit() override { quit_ = true; }
+  void setReprojection(bool on) override { reprojection_ = on; }
+  const RobotLoopStatus& robotStatus() const override { return status_; }
+
+  RobotLoop& loop_;
+  RobotLoopStatus status_;
+  bool quit_ = false;
+  bool reprojection_ = true;
+};
+
+}  // namespace periscope::app::run
