@@ -54,6 +54,10 @@ foreach(part core capture renderer audio robotlink tracking teleop simcell netwo
   endif()
 endforeach()
 
+# Test tools shared by tests/ and bench/ (the UDP impairment proxy); never in a product library.
+if(PERISCOPE_BUILD_TESTS OR PERISCOPE_BUILD_BENCH)
+  add_subdirectory(tests/support)
+endif()
 if(PERISCOPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

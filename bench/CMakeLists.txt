@@ -65,7 +65,7 @@ endif()
 
 # Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
 periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture
-  periscope::network_internals periscope::capture_internals)
+  periscope::network_internals periscope::capture_internals periscope::test_support)
 target_include_directories(bench_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h
 # The freeze trace goes to GStreamer's debug log, next to the jitter buffer's own lines.
 pkg_check_modules(BENCH_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)

@@ -22,7 +22,7 @@
 #include "loopback_ports.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
-#include "network/src/udp_impairment_proxy.h"
+#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 
 namespace periscope::network {

@@ -1,5 +1,5 @@
 # network: the robot node's streaming (GStreamer RTP/rtpbin), the headset's network camera
-# source, the shared clock and the UDP impairment proxy. The only part linked to GStreamer.
+# source and the shared clock. The only part linked to GStreamer.
 pkg_check_modules(GSTREAMER REQUIRED IMPORTED_TARGET
   gstreamer-1.0 gstreamer-app-1.0 gstreamer-video-1.0 gstreamer-rtp-1.0 gstreamer-net-1.0
   gio-2.0)
@@ -15,7 +15,6 @@ add_library(periscope_network STATIC
   src/audio_sender.cpp
   src/network_audio_source.cpp
   src/microphone_streamer.cpp
-  src/udp_impairment_proxy.cpp
   src/srt_transport.cpp
   src/packet_size.cpp
   src/rtcp_pacing.cpp

@@ -301,22 +301,22 @@ endif()
 # The network part: robot-node video over RTP on loopback, the shared clock, the sender filter
 # and the impairment proxy's fault cases (small frames: encoding is CPU work on a shared box).
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
-  periscope::network_internals periscope::capture_internals
+  periscope::network_internals periscope::capture_internals periscope::test_support
   LABELS integration)
 # The node's packet size (path MTU, 64 kB datagrams on loopback) and raw frames arriving whole.
 periscope_test(test_network_mtu SOURCES test_network_mtu.cpp LIBS periscope::network
-  periscope::capture periscope::network_internals periscope::capture_internals
+  periscope::capture periscope::network_internals periscope::capture_internals periscope::test_support
   LABELS integration)
 # RTP over SRT: retransmission through the two-way proxy, passphrase refusal, a vanishing node.
 pkg_check_modules(TEST_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
 periscope_test(test_network_srt SOURCES test_network_srt.cpp LIBS periscope::network
-  periscope::capture periscope::network_internals periscope::capture_internals
+  periscope::capture periscope::network_internals periscope::capture_internals periscope::test_support
   PkgConfig::TEST_GSTREAMER LABELS integration)
 # Network audio: robot-node microphone to headset ears on a private JACK dummy server.
 if(PERISCOPE_WITH_JACK)
   periscope_test(test_network_audio SOURCES test_network_audio.cpp
-    LIBS periscope::network periscope::network_internals periscope::audio PkgConfig::JACK
-         spdlog::spdlog
+    LIBS periscope::network periscope::network_internals periscope::test_support periscope::audio
+         PkgConfig::JACK spdlog::spdlog
     LABELS integration)
   target_compile_definitions(test_network_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
   add_dependencies(test_network_audio periscope)

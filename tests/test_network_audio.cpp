@@ -26,7 +26,7 @@
 #include "network/microphone_streamer.h"
 #include "network/network_audio_source.h"
 #include "network/shared_clock.h"
-#include "network/src/udp_impairment_proxy.h"
+#include "support/udp_impairment_proxy.h"
 #include "test_support.h"
 
 namespace periscope::network {

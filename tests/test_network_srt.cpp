@@ -30,7 +30,7 @@
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/src/srt_transport.h"
-#include "network/src/udp_impairment_proxy.h"
+#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
 

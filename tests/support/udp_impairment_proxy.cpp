@@ -1,6 +1,6 @@
-// network/udp_impairment_proxy.cpp — poll() on the listening socket, a time-ordered queue of
-// datagrams due, a seeded generator deciding each one's fate.
-#include "network/src/udp_impairment_proxy.h"
+// tests/support/udp_impairment_proxy.cpp — poll() on the listening socket, a time-ordered queue
+// of datagrams due, a seeded generator deciding each one's fate.
+#include "support/udp_impairment_proxy.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>

@@ -1,6 +1,7 @@
-// network/src/udp_impairment_proxy.h — a UDP relay on loopback that impairs what it forwards: loss,
-// delay, jitter, reordering, duplication and outages (the kernel's netem is not available on
-// the test machines). Tests and benchmarks put it between the robot node and the headset.
+// tests/support/udp_impairment_proxy.h — a UDP relay on loopback that impairs what it forwards:
+// loss, delay, jitter, reordering, duplication and outages (the kernel's netem is not available
+// on the test machines). Tests and benchmarks put it between the robot node and the headset; it
+// lives in the test support library, never in the product's periscope::network.
 //
 // Datagrams arriving on the listening port are forwarded, from one socket of the proxy's own,
 // to `forward_port` on `forward_address`. Each datagram: dropped with loss_percent; otherwise
