@@ -29,7 +29,7 @@ struct RunConfig {
   double display_latency_ms = 0;      // swap -> photons (scan-out, panel); added to display time
   bool hud = true;
   double seconds = 0;  // stop after this long; 0 = until quit
-  // Stop inputs that need no window focus (operator_input.h).
+  // Stop inputs that need no window focus (teleop/operator_input.h).
   std::string estop_socket;  // "": defaultEstopSocketPath() (skipped with a warning if busy); "off"
   std::string estop_joystick_device;  // e.g. /dev/input/js0; "": none
   int estop_joystick_button = 0;

@@ -52,7 +52,7 @@ struct ExperimentRow {
 };
 
 // Reads the row's figures: Ψ and τ from the run's analysis, the latency distributions from
-// the run's own summary (`stages`, run_summary.h: it leaves out frames shown before the first
+// the run's own summary (`stages`, app/src/run/run_summary.h: it leaves out frames shown before the first
 // head sample or camera frame, and counts the display latency).
 ExperimentRow experimentRow(const ExperimentSetting& s, const analysis::AnalysisResults& r,
                             const std::vector<analysis::Distribution>& stages);

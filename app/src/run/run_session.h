@@ -2,12 +2,12 @@
 // motion-to-photon loop on the calling thread until quit, and returns the summary.
 //
 // Threads (each with one owner, talking through lock-free mailboxes):
-//   pose/robot loop (robot_loop.h)    head pose -> predictor -> mapping -> limiter -> link
-//   robot link (robotlink)            RAPID client or EGM server thread; the virtual controller
-//   feedback loop (feedback_loop.h)   measured flange pose -> camera PoseHistory, robot_state.csv
-//   camera (capture or virtual)       newest frame -> FrameMailbox
+//   pose/robot loop (teleop/robot_loop.h)  head pose -> predictor -> mapping -> limiter -> link
+//   robot link (robotlink)                 RAPID client or EGM server thread; virtual controller
+//   feedback loop (teleop/feedback_loop.h) flange pose -> camera PoseHistory, robot_state.csv
+//   camera (capture or virtual)            newest frame -> FrameMailbox
 //   audio (PortAudio callbacks)
-//   this thread                       render loop: newest frame, reprojection, draw, HUD, swap
+//   this thread                            render loop: newest frame, reprojection, draw, HUD, swap
 // Nothing on the render thread waits on the network, the camera or the disk.
 #pragma once
 

@@ -8,8 +8,9 @@
 // safety limiter's stale-input watchdog sees the age; nullopt only before the first sample.
 //
 // Backends (one factory each): openhmd (a headset through OpenHMD, tracking/openhmd/),
-// log (replay of a recorded pose log, src/log/), synthetic (seeded head motion, src/synthetic/),
-// openxr (the OpenXR display session's head, src/openxr/, through a HeadLocatorSlot).
+// log (replay of a recorded pose log, tracking/log/), synthetic (seeded head motion,
+// tracking/synthetic/), openxr (the OpenXR display session's head, tracking/openxr/, through a
+// HeadLocatorSlot).
 #pragma once
 
 #include <memory>
@@ -20,8 +21,8 @@
 #include "core/result.h"
 #include "tracking/head_locator.h"
 #include "tracking/pose_log.h"
-#include "tracking/tracking_config.h"
 #include "tracking/synthetic_head_motion.h"
+#include "tracking/tracking_config.h"
 
 namespace periscope::tracking {
 
