@@ -4,10 +4,21 @@ if(NOT OPENXR_FOUND)
                       "missing: install libopenxr-dev, or configure with -DPERISCOPE_WITH_OPENXR=OFF")
 endif()
 find_package(OpenGL REQUIRED COMPONENTS GLX)
-add_library(periscope_renderer_openxr xr_display.cpp xr_eye_mapping.cpp xr_hud_quad.cpp
+# The display's files, one responsibility each, are listed in xr_handles.h.
+add_library(periscope_renderer_openxr
+  xr_session.cpp
+  xr_instance.cpp
+  xr_swapchain.cpp
+  xr_frame_loop.cpp
+  xr_hud_layer.cpp
+  xr_gl_binding.cpp
+  xr_convert.cpp
+  xr_result.cpp
+  xr_eye_mapping.cpp
+  xr_hud_quad.cpp
   xr_graphics.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
-# Its public headers are renderer/include/renderer/xr_*.h; xr_result.h here is its own.
+# Its public headers are renderer/include/renderer/xr_*.h; the xr_*.h here are its own.
 periscope_internal_headers(renderer periscope_renderer_openxr)
 target_link_libraries(periscope_renderer_openxr
   PUBLIC periscope::renderer periscope::core
