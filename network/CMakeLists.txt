@@ -12,6 +12,10 @@ add_library(periscope_network STATIC
   src/shared_clock.cpp
   src/video_sender.cpp
   src/network_source.cpp
+  src/network_source_status.cpp
+  src/network_source_pipeline.cpp
+  src/network_source_delivery.cpp
+  src/loss_books.cpp
   src/audio_sender.cpp
   src/network_audio_source.cpp
   src/microphone_streamer.cpp
