@@ -11,6 +11,7 @@
 #include "app/src/app_config.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_session.h"
+#include "app/src/run/view_solver.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "robotlink/virtual_controller.h"
