@@ -236,6 +236,32 @@ TEST(Config, UnknownKeysAndSectionsAreErrors) {
   EXPECT_EQ(c.rate_hz, 30);
 }
 
+// A retired key is no unknown key: setting it names what replaced it; leaving it out is fine,
+// and it appears in neither the example nor the effective configuration.
+TEST(Config, RetiredKeysSayWhatReplacedThem) {
+  const auto bind = [](const std::string& text, std::string* example) {
+    toml::table t = toml::parse(text);
+    ConfigBinder b(&t);
+    SampleConfig c;
+    bindSample(b, c);
+    auto part = b.section("part", "A sample part");
+    part.retired("speed", "part.rate_hz took its place (in Hz, not rpm)");
+    std::ostringstream effective;
+    effective << b.effective();
+    if (example) *example = b.exampleToml() + "\n" + effective.str();
+    return b.finish();
+  };
+  std::string example;
+  ASSERT_TRUE(bind("[part]\nrate_hz = 90\n", &example).ok());
+  EXPECT_EQ(example.find("speed"), std::string::npos) << example;
+  auto st = bind("[part]\nspeed = 3000\n", nullptr);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("part.speed = 3000: removed: part.rate_hz took its place"),
+            std::string::npos)
+      << st.error().message;
+  EXPECT_EQ(st.error().message.find("unknown key"), std::string::npos) << st.error().message;
+}
+
 TEST(Config, OverridesParseTomlValuesOrBareStrings) {
   toml::table t;
   ASSERT_TRUE(applyConfigOverride(t, "part.rate_hz=120").ok());

@@ -178,6 +178,10 @@ void ConfigBinder::secret(std::string_view key, std::string& v, std::string_view
   document(key, doc, "secret: never printed", toml::value<std::string>(std::string()));
 }
 
+void ConfigBinder::retired(std::string_view key, std::string_view why) {
+  if (const toml::node* n = lookup(key)) fail(key, n, "removed: " + std::string(why));
+}
+
 void ConfigBinder::choice(std::string_view key, std::string& v,
                           std::initializer_list<std::string_view> allowed, std::string_view doc) {
   choiceImpl(key, v, std::vector<std::string_view>(allowed), doc);

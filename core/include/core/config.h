@@ -91,6 +91,11 @@ class ConfigBinder {
       if (n == current) v = e;
   }
 
+  // A key that is read no more: in no example, no effective configuration, but a file or an
+  // override that still sets it is an error saying what took its place (`why`), not a bare
+  // "unknown key", so an old configuration fails with the way to update it.
+  void retired(std::string_view key, std::string_view why);
+
   // Top-level binder only: every error collected while binding, then every unknown key, as one
   // error with one line per problem.
   Status finish() const;
