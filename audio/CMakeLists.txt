@@ -14,7 +14,6 @@ add_library(periscope_audio STATIC
   src/drift_controller.cpp
   src/failure_reports.cpp
   src/latency_search.cpp
-  src/stream_input.cpp
   src/supervisor.cpp
   src/wav_process.cpp
   portaudio/pa_common.cpp

@@ -9,9 +9,9 @@
 
 #include "capture/file_source.h"
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
-#include "capture/synthetic/synthetic_source.h"
 #include "capture/src/yuyv.h"
+#include "capture/synthetic/synthetic_source.h"
+#include "core/frame_mailbox.h"
 
 namespace periscope::capture {
 namespace {
@@ -51,7 +51,7 @@ void BM_FindFrameCodes(benchmark::State& state) {
 BENCHMARK(BM_FindFrameCodes)->Unit(benchmark::kMillisecond);
 
 void BM_MailboxPublishTake(benchmark::State& state) {
-  FrameMailbox box;
+  core::FrameMailbox box;
   core::StereoFrame producer, consumer;
   for (auto _ : state) {
     producer.resize(1280, 480, core::PixelFormat::kBgr8);
@@ -63,9 +63,9 @@ BENCHMARK(BM_MailboxPublishTake)->Unit(benchmark::kNanosecond);
 
 // Runs a source for 1 s with a consumer polling every 0.2 ms; reports frames/s published and
 // the mean capture->publish and publish->take delays.
-void runSource(benchmark::State& state, StereoSource& source) {
+void runSource(benchmark::State& state, core::StereoSource& source) {
   for (auto _ : state) {
-    FrameMailbox box;
+    core::FrameMailbox box;
     core::StereoFrame f;
     double capture_to_publish_us = 0, publish_to_take_us = 0;
     std::int64_t taken = 0;

@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "loopback_ports.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
@@ -63,7 +63,7 @@ bool benchOverSrt() {
 // Node and headset on loopback; with `imp`, an impairment proxy on the RTP path (over SRT: on
 // the SRT connection, both ways, the headset calling the proxy).
 struct Loopback {
-  capture::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
+  core::FrameMailbox mailbox;  // first: it must outlive the source publishing into it
   std::unique_ptr<NodeClockServer> clock;
   std::unique_ptr<NetworkSource> source;
   std::unique_ptr<VideoSender> sender;
@@ -143,7 +143,7 @@ struct Loopback {
 struct Camera {
   std::atomic<bool> stop{false};
   std::thread thread;
-  Camera(capture::FrameMailbox& local, VideoSender& sender) {
+  Camera(core::FrameMailbox& local, VideoSender& sender) {
     thread = std::thread([this, &local, &sender] {
       capture::SyntheticOptions o;
       core::StereoFrame frame;
@@ -178,7 +178,7 @@ void BM_AddedLatencyOverLocal(benchmark::State& state) {
       state.SkipWithError(e.c_str());
       return;
     }
-    capture::FrameMailbox local;
+    core::FrameMailbox local;
     {
       Camera camera(local, *link.sender);
       core::StereoFrame a, b;
@@ -256,7 +256,7 @@ void BM_FreezeUnderImpairment(benchmark::State& state) {
       state.SkipWithError(e.c_str());
       return;
     }
-    capture::FrameMailbox local;
+    core::FrameMailbox local;
     Camera camera(local, *link.sender);
     core::StereoFrame f;
     const core::TimestampNs end = core::Clock::nowNs() + core::sToNs(seconds);

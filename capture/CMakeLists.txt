@@ -13,7 +13,6 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 pkg_check_modules(CAPTURE_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
 
 add_library(periscope_capture_base STATIC
-  src/frame_mailbox.cpp
   src/threaded_source.cpp
   src/capture_config.cpp
   src/mat_frame.cpp

@@ -1,4 +1,6 @@
-# core: clock, pose types, telemetry, configuration, result type. Includes no other part.
+# core: clock, pose types, telemetry, configuration, result type, and the contracts the parts
+# that provide a camera or an audio input implement (StereoSource, FrameMailbox, StreamInput).
+# Includes no other part.
 add_library(periscope_core STATIC
   src/clock.cpp
   src/pose.cpp
@@ -11,6 +13,9 @@ add_library(periscope_core STATIC
   src/pose_history.cpp
   src/backend_library.cpp
   src/realtime_thread.cpp
+  src/stereo_source.cpp
+  src/frame_mailbox.cpp
+  src/stream_input.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

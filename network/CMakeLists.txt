@@ -3,8 +3,9 @@
 pkg_check_modules(GSTREAMER REQUIRED IMPORTED_TARGET
   gstreamer-1.0 gstreamer-app-1.0 gstreamer-video-1.0 gstreamer-rtp-1.0 gstreamer-net-1.0
   gio-2.0)
-# The network audio source is an audio::StreamInput (audio/stream_input.h), as the network
-# camera is a capture::StereoSource.
+# The network camera is a core::StereoSource and the network audio source a core::StreamInput
+# (core/stereo_source.h, core/stream_input.h): the contracts live in core, so network links
+# neither capture nor audio for them; it links audio for the microphone the node streams.
 
 add_library(periscope_network STATIC
   src/network_config.cpp
@@ -24,6 +25,6 @@ add_library(periscope::network ALIAS periscope_network)
 target_include_directories(periscope_network PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 periscope_internal_headers(network periscope_network)
 target_link_libraries(periscope_network
-  PUBLIC periscope::core periscope::capture periscope::audio
+  PUBLIC periscope::core periscope::audio
   PRIVATE PkgConfig::GSTREAMER spdlog::spdlog Threads::Threads)
 periscope_warnings(periscope_network)

@@ -20,10 +20,11 @@ _INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*[<"]([^>"]+)[>"]', re.M)
 WIRING_PART = "app"
 # Parts other than app that use more than one sibling, and why that is not wiring: each is a
 # backend of those siblings, not a place that connects them. The simulated cell's virtual camera
-# is a capture source (capture/stereo_source.h) drawn with renderer's GL helpers
-# (renderer/headless_context.h); the network part's received video is a capture source and its
-# received sound an audio input.
-SEVERAL_SIBLINGS_ALLOWED = {"simcell": {"capture", "renderer"}, "network": {"capture", "audio"}}
+# is drawn with renderer's GL helpers (renderer/headless_context.h) and stamps capture's frame code
+# (capture/frame_code.h) into each frame, as a real camera's frames carry it. The contracts a
+# camera or an audio input implements are core's (core/stereo_source.h, core/stream_input.h), so
+# providing one (network's received video and sound) needs no sibling.
+SEVERAL_SIBLINGS_ALLOWED = {"simcell": {"capture", "renderer"}}
 
 
 def includes(text):

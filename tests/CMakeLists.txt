@@ -91,7 +91,7 @@ add_dependencies(test_app periscope)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
 
-periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell)
+periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell periscope::capture)
 periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
 periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")

@@ -14,9 +14,9 @@
 #include <thread>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "core/stereo_frame.h"
 #include "network/video_sender.h"
 
@@ -76,7 +76,7 @@ struct Pump {
 };
 
 // Waits for the next frame in the mailbox; its arrival time, or 0 after `limit`.
-inline core::TimestampNs nextFrame(capture::FrameMailbox& mailbox, core::StereoFrame& out,
+inline core::TimestampNs nextFrame(core::FrameMailbox& mailbox, core::StereoFrame& out,
                                    std::chrono::milliseconds limit) {
   const core::TimestampNs deadline = core::Clock::nowNs() + std::chrono::nanoseconds(limit).count();
   while (core::Clock::nowNs() < deadline) {
@@ -113,7 +113,7 @@ struct StreamWatch {
 // any stream through loss must hold: it never stops, frames come in capture order, no shown frame
 // names another capture, the longest gap stays under `gap_bound`, at least `min_frames` arrive and
 // more than half of them have a readable code. `what` names the stream in failures.
-inline StreamWatch expectStreamKeepsDelivering(capture::FrameMailbox& mailbox,
+inline StreamWatch expectStreamKeepsDelivering(core::FrameMailbox& mailbox,
                                                std::chrono::milliseconds duration,
                                                std::chrono::milliseconds gap_bound, int min_frames,
                                                const std::string& what) {

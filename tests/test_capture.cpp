@@ -1,4 +1,4 @@
-// tests/test_capture.cpp — capture: mailbox, frame code, sources (synthetic, file, uvc, pair),
+// tests/test_capture.cpp — capture: frame code, sources (synthetic, file, uvc, pair),
 // YUYV conversion, recording and calibration files.
 #include <gtest/gtest.h>
 #include <sys/mount.h>
@@ -6,7 +6,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -16,20 +15,17 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <set>
 #include <thread>
 
-#include "capture/capture_telemetry.h"
 #include "capture/file_source.h"
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/media_input.h"
 #include "capture/open_source.h"
 #include "capture/pair/pair_source.h"
 #include "capture/recorder.h"
+#include "capture/src/yuyv.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "capture/uvc/uvc_source.h"
-#include "capture/src/yuyv.h"
 #include "test_support.h"
 
 namespace periscope::capture {
@@ -44,128 +40,6 @@ fs::path tempDir(const std::string& name) {
 template <class Pred>
 bool eventually(Pred pred) {
   return test::waitUntil(pred);
-}
-
-core::StereoFrame numberedFrame(std::int64_t seq) {
-  core::StereoFrame f;
-  f.resize(8, 2, core::PixelFormat::kGray8);
-  f.sequence = seq;
-  f.pixels[0] = static_cast<std::uint8_t>(seq);
-  return f;
-}
-
-TEST(FrameMailbox, EmptyMailboxGivesNothing) {
-  FrameMailbox box;
-  core::StereoFrame out;
-  EXPECT_FALSE(box.takeNewest(out));
-}
-
-TEST(FrameMailbox, ConsumerGetsNewestAndOlderOnesCountAsDropped) {
-  FrameMailbox box;
-  for (int i = 1; i <= 3; ++i) {
-    auto f = numberedFrame(i);
-    box.publish(f);
-  }
-  core::StereoFrame out;
-  ASSERT_TRUE(box.takeNewest(out));
-  EXPECT_EQ(out.sequence, 3);
-  EXPECT_EQ(out.pixels[0], 3);
-  EXPECT_GT(out.publish_ns, 0);
-  EXPECT_EQ(box.droppedCount(), 2u);
-  EXPECT_FALSE(box.takeNewest(out)) << "the same frame is never handed out twice";
-  auto f = numberedFrame(4);
-  box.publish(f);
-  ASSERT_TRUE(box.takeNewest(out));
-  EXPECT_EQ(out.sequence, 4);
-  EXPECT_EQ(box.publishedCount(), 4u);
-  EXPECT_EQ(box.takenCount(), 2u);
-  EXPECT_EQ(box.droppedCount(), 2u);
-}
-
-TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
-  FrameMailbox box;
-  core::StereoFrame producer, consumer;
-  std::set<const std::uint8_t*> warm, later;
-  for (int i = 0; i < 60; ++i) {
-    producer.resize(64, 8, core::PixelFormat::kBgr8);
-    producer.sequence = i;
-    auto& seen = i < 20 ? warm : later;
-    seen.insert(producer.pixels.data());
-    box.publish(producer);
-    if (i % 3 == 0) {
-      ASSERT_TRUE(box.takeNewest(consumer));
-    }
-    seen.insert(consumer.pixels.data());
-  }
-  // Five frames exist (producer, consumer, three slots); once each buffer has been sized, the
-  // same buffers keep circulating and no new one is ever allocated.
-  for (const auto* p : later) EXPECT_TRUE(warm.count(p)) << "a buffer was allocated after warm-up";
-  EXPECT_LE(later.size(), 5u);
-}
-
-TEST(FrameMailbox, WritesOneCaptureCsvRowPerPublishedFrame) {
-  const auto dir = tempDir("telemetry");
-  {
-    auto writer = core::TelemetryWriter::open(dir);
-    ASSERT_TRUE(writer.ok()) << writer.error().message;
-    auto stream = (*writer)->addStream<CaptureRecord>("capture");
-    ASSERT_TRUE(stream.ok()) << stream.error().message;
-    FrameMailbox box;
-    box.setTelemetry(*stream);
-    for (int i = 0; i < 3; ++i) {
-      auto f = numberedFrame(10 + i);
-      f.capture_ns = 1000 + i;
-      box.publish(f);
-    }
-  }
-  std::ifstream in(dir / "capture.csv");
-  std::string header, row;
-  std::getline(in, header);
-  EXPECT_EQ(header, "seq_index,capture_ns,publish_ns,dropped_count");
-  std::vector<std::string> rows;
-  while (std::getline(in, row)) rows.push_back(row);
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[0].rfind("10,1000,", 0), 0u) << rows[0];
-  EXPECT_EQ(rows[2].rfind("12,1002,", 0), 0u) << rows[2];
-  EXPECT_EQ(rows[0].substr(rows[0].rfind(',')), ",0");
-  EXPECT_EQ(rows[2].substr(rows[2].rfind(',')), ",2") << "two untaken frames replaced by then";
-}
-
-TEST(FrameMailbox, FastProducerSlowConsumerAlwaysSeesNewerFramesAndCountsDrops) {
-  FrameMailbox box;
-  constexpr int kFrames = 20000;
-  std::atomic<bool> done{false};
-  std::thread producer([&] {
-    core::StereoFrame f;
-    for (int i = 1; i <= kFrames; ++i) {
-      f.resize(16, 4, core::PixelFormat::kGray8);
-      f.sequence = i;
-      std::fill(f.pixels.begin(), f.pixels.end(), static_cast<std::uint8_t>(i));
-      box.publish(f);
-    }
-    done = true;
-  });
-  core::StereoFrame out;
-  std::int64_t last = 0;
-  std::uint64_t taken = 0;
-  bool consistent = true;
-  while (!done || last < kFrames) {
-    if (box.takeNewest(out)) {
-      if (out.sequence <= last) consistent = false;
-      for (auto p : out.pixels) {
-        if (p != static_cast<std::uint8_t>(out.sequence)) consistent = false;  // torn frame
-      }
-      last = out.sequence;
-      ++taken;
-      std::this_thread::sleep_for(std::chrono::microseconds(200));  // slow consumer
-    }
-  }
-  producer.join();
-  EXPECT_TRUE(consistent) << "frames must arrive newer each time and never torn";
-  EXPECT_EQ(last, kFrames) << "the last frame is always delivered";
-  EXPECT_EQ(box.takenCount(), taken);
-  EXPECT_EQ(box.droppedCount() + taken, static_cast<std::uint64_t>(kFrames));
-  EXPECT_GT(box.droppedCount(), 0u);
 }
 
 SyntheticOptions smallPattern() {
@@ -266,7 +140,7 @@ TEST(FrameCode, BlockTooBigForTheEyeIsAnError) {
 }
 
 TEST(SyntheticSource, PublishesDecodableFramesInOrder) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   auto source = makeSyntheticSource(smallPattern());
   ASSERT_TRUE(source.ok()) << source.error().message;
   (*source)->start(box);
@@ -284,9 +158,9 @@ TEST(SyntheticSource, PublishesDecodableFramesInOrder) {
     }
     return codes.size() >= 5;
   }));
-  EXPECT_EQ((*source)->status().state, SourceState::kRunning);
+  EXPECT_EQ((*source)->status().state, core::SourceState::kRunning);
   (*source)->stop();
-  EXPECT_EQ((*source)->status().state, SourceState::kStopped);
+  EXPECT_EQ((*source)->status().state, core::SourceState::kStopped);
   for (std::size_t i = 1; i < codes.size(); ++i) {
     EXPECT_GT(codes[i].frame_number, codes[i - 1].frame_number);
     EXPECT_GT(codes[i].capture_ns, codes[i - 1].capture_ns);
@@ -327,7 +201,8 @@ FileSourceOptions fastFile(const fs::path& path) {
 }
 
 // Takes frames until the source leaves kRunning/kConnecting for good or `max` frames arrived.
-std::vector<int> drainGreyLevels(StereoSource& source, FrameMailbox& box, SourceState until) {
+std::vector<int> drainGreyLevels(core::StereoSource& source, core::FrameMailbox& box,
+                                 core::SourceState until) {
   std::vector<int> levels;
   core::StereoFrame f;
   eventually([&] {
@@ -339,15 +214,15 @@ std::vector<int> drainGreyLevels(StereoSource& source, FrameMailbox& box, Source
 }
 
 TEST(FileSource, PlaysAVideoToTheEndThenReportsEnded) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("video");
   const auto file = writeTestVideo(dir, 12);
   auto source = makeFileSource(fastFile(file));
   ASSERT_TRUE(source.ok()) << source.error().message;
   (*source)->start(box);
-  const auto levels = drainGreyLevels(**source, box, SourceState::kEnded);
+  const auto levels = drainGreyLevels(**source, box, core::SourceState::kEnded);
   const auto st = (*source)->status();
-  EXPECT_EQ(st.state, SourceState::kEnded) << st.reason;
+  EXPECT_EQ(st.state, core::SourceState::kEnded) << st.reason;
   EXPECT_EQ(st.frames, 12);
   EXPECT_NE(st.reason.find("12 frames"), std::string::npos) << st.reason;
   ASSERT_FALSE(levels.empty());
@@ -364,17 +239,17 @@ fs::path cutInHalf(const fs::path& whole, const fs::path& cut) {
 }
 
 TEST(FileSource, TruncatedFileWithoutLoopFailsOnceNamingTheFrameAndNeverReplays) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("truncated");
   const auto cut = cutInHalf(writeTestVideo(dir, 40), dir / "cut.mkv");
   auto source = makeFileSource(fastFile(cut));
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  const auto levels = drainGreyLevels(**source, box, SourceState::kFailed);
+  const auto levels = drainGreyLevels(**source, box, core::SourceState::kFailed);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // time to (wrongly) reopen
-  const SourceStatus st = (*source)->status();
+  const core::SourceStatus st = (*source)->status();
   (*source)->stop();
-  EXPECT_EQ(st.state, SourceState::kFailed) << st.reason;
+  EXPECT_EQ(st.state, core::SourceState::kFailed) << st.reason;
   EXPECT_EQ(st.retries, 0) << "a one-shot replay is never reopened";
   EXPECT_GT(st.frames, 0) << "frames before the cut still play";
   EXPECT_LT(st.frames, 40);
@@ -387,7 +262,7 @@ TEST(FileSource, TruncatedFileWithoutLoopFailsOnceNamingTheFrameAndNeverReplays)
 }
 
 TEST(FileSource, TruncatedFileWithLoopIsNoSignalWithAReasonAndIsRetried) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("truncated_loop");
   const auto cut = cutInHalf(writeTestVideo(dir, 40), dir / "cut.mkv");
   auto o = fastFile(cut);
@@ -395,10 +270,10 @@ TEST(FileSource, TruncatedFileWithLoopIsNoSignalWithAReasonAndIsRetried) {
   auto source = makeFileSource(o);
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  SourceStatus st;
+  core::SourceStatus st;
   ASSERT_TRUE(eventually([&] {
     st = (*source)->status();
-    return st.retries >= 2 && st.state == SourceState::kNoSignal;
+    return st.retries >= 2 && st.state == core::SourceState::kNoSignal;
   })) << st.reason;
   (*source)->stop();
   EXPECT_GE(st.failures, 2);
@@ -412,12 +287,12 @@ TEST(FileSource, MissingOrNonVideoWithoutLoopFailsAtOnceWithTheReason) {
   for (const auto& [name, reason] : {std::pair{"absent.mkv", "does not exist"},
                                      std::pair{"notes.mkv", "is not a video FFmpeg can read"},
                                      std::pair{"empty.mkv", "is empty"}}) {
-    FrameMailbox box;
+    core::FrameMailbox box;
     auto source = makeFileSource(fastFile(dir / name));
     ASSERT_TRUE(source.ok());
     const auto t0 = std::chrono::steady_clock::now();
     (*source)->start(box);
-    ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }))
+    ASSERT_TRUE(eventually([&] { return (*source)->status().state == core::SourceState::kFailed; }))
         << name << ": " << (*source)->status().reason;
     EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5)) << name;
     const auto st = (*source)->status();
@@ -435,11 +310,11 @@ TEST(FileSource, OversizedImagesAreRefusedFromTheirHeaderBeforeDecoding) {
                                0,    0,   0x23, 0x28, 8,    2,    0,    0,    0};
   std::ofstream(dir / "f0.png", std::ios::binary)
       .write(reinterpret_cast<const char*>(png), sizeof png);
-  FrameMailbox box;
+  core::FrameMailbox box;
   auto source = makeFileSource(fastFile(dir));
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }));
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == core::SourceState::kFailed; }));
   EXPECT_NE((*source)->status().reason.find("9000x9000 is above the limit"), std::string::npos)
       << (*source)->status().reason;
 }
@@ -487,7 +362,7 @@ TEST(MediaInput, FramePatternsCountFromZeroOrOneAndRefuseOtherConversions) {
 }
 
 TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarning) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("stamps");
   const auto file = writeTestVideo(dir, 12);  // 100 fps container
   {
@@ -506,7 +381,7 @@ TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarn
   core::StereoFrame f;
   ASSERT_TRUE(eventually([&] {
     while (box.takeNewest(f)) stamps.push_back(f.capture_ns);
-    return (*source)->status().state == SourceState::kEnded &&
+    return (*source)->status().state == core::SourceState::kEnded &&
            box.publishedCount() == box.takenCount();
   }));
   const auto st = (*source)->status();
@@ -521,7 +396,7 @@ TEST(FileSource, ConsumerPacingStampsRecordedTimesAndPlaysPastAShortCsvWithAWarn
 }
 
 TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("missing");
   const auto file = dir / "later.mkv";
   auto o = fastFile(file);
@@ -529,7 +404,8 @@ TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
   auto source = makeFileSource(o);
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  ASSERT_TRUE(
+      eventually([&] { return (*source)->status().state == core::SourceState::kNoSignal; }));
   const auto st = (*source)->status();
   EXPECT_NE(st.reason.find("does not exist"), std::string::npos) << st.reason;
   EXPECT_NE(st.reason.find(file.string()), std::string::npos) << st.reason;
@@ -540,7 +416,7 @@ TEST(FileSource, MissingPathIsNoSignalAndRecoversWhenTheFileAppears) {
 }
 
 TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("folder");
   std::ofstream csv(dir / "timestamps.csv");
   csv << "frame_index,capture_ns\n";
@@ -575,7 +451,7 @@ TEST(FileSource, ImageFolderWithTimestampsIsPacedInRealTimeAndLoops) {
 }
 
 TEST(FileSource, ConsumerPacingDeliversEveryFrameToASlowConsumer) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("consumer");
   auto o = fastFile(writeTestVideo(dir, 10));
   o.wait_for_consumer = true;
@@ -589,7 +465,7 @@ TEST(FileSource, ConsumerPacingDeliversEveryFrameToASlowConsumer) {
       levels.push_back(f.pixels[0]);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));  // slow consumer
     }
-    return (*source)->status().state == SourceState::kEnded &&
+    return (*source)->status().state == core::SourceState::kEnded &&
            box.publishedCount() == box.takenCount();
   }));
   EXPECT_EQ(box.droppedCount(), 0u);
@@ -598,20 +474,20 @@ TEST(FileSource, ConsumerPacingDeliversEveryFrameToASlowConsumer) {
 }
 
 TEST(FileSource, BadTimestampsFileIsANamedError) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("badcsv");
   const auto file = writeTestVideo(dir, 3);
   std::ofstream(dir / "clip.mkv.timestamps.csv") << "frame_index,capture_ns\n0,12x\n";
   auto source = makeFileSource(fastFile(file));
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kFailed; }));
+  ASSERT_TRUE(eventually([&] { return (*source)->status().state == core::SourceState::kFailed; }));
   EXPECT_NE((*source)->status().reason.find("line 2"), std::string::npos)
       << (*source)->status().reason;
 }
 
 TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   UvcSourceOptions o;
   o.device = "/dev/video_periscope_absent";
   o.retry_initial_ms = 20;
@@ -621,16 +497,16 @@ TEST(UvcSource, MissingDeviceIsAClearNoSignalState) {
   (*source)->start(box);
   ASSERT_TRUE(eventually([&] { return (*source)->status().retries >= 2; }));
   const auto st = (*source)->status();
-  EXPECT_EQ(st.state, SourceState::kNoSignal);
+  EXPECT_EQ(st.state, core::SourceState::kNoSignal);
   EXPECT_NE(st.reason.find("/dev/video_periscope_absent does not exist"), std::string::npos)
       << st.reason;
   EXPECT_EQ(st.frames, 0);
   (*source)->stop();
-  EXPECT_EQ((*source)->status().state, SourceState::kStopped);
+  EXPECT_EQ((*source)->status().state, core::SourceState::kStopped);
 }
 
 TEST(UvcSource, PathThatIsNotACameraIsNoSignal) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   const auto dir = tempDir("notacamera");
   std::ofstream(dir / "video0") << "not a device";
   UvcSourceOptions o;
@@ -638,7 +514,8 @@ TEST(UvcSource, PathThatIsNotACameraIsNoSignal) {
   auto source = makeUvcSource(o);
   ASSERT_TRUE(source.ok());
   (*source)->start(box);
-  ASSERT_TRUE(eventually([&] { return (*source)->status().state == SourceState::kNoSignal; }));
+  ASSERT_TRUE(
+      eventually([&] { return (*source)->status().state == core::SourceState::kNoSignal; }));
   EXPECT_NE((*source)->status().reason.find("cannot open camera"), std::string::npos)
       << (*source)->status().reason;
 }
@@ -662,7 +539,7 @@ SyntheticOptions eyePattern(double fps_hz) {
 }
 
 TEST(PairSource, PairsTwoEyesByNearestTimeAndReportsSkew) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   auto left = makeSyntheticSource(eyePattern(100));
   auto right = makeSyntheticSource(eyePattern(100));
   ASSERT_TRUE(left.ok() && right.ok());
@@ -682,14 +559,14 @@ TEST(PairSource, PairsTwoEyesByNearestTimeAndReportsSkew) {
   const auto k = (*pair)->skewStats();
   const auto st = (*pair)->status();
   (*pair)->stop();
-  EXPECT_EQ(st.state, SourceState::kRunning) << st.reason;
+  EXPECT_EQ(st.state, core::SourceState::kRunning) << st.reason;
   EXPECT_GE(k.pairs, 10);
   EXPECT_LE(k.max_abs_skew_ns, core::msToNs(6.0)) << "no pair wider than the allowed skew";
   EXPECT_NE(st.detail.find("skew"), std::string::npos);
 }
 
 TEST(PairSource, AFailingEyeIsTheWholeSourcesStateNamingTheEye) {
-  FrameMailbox box;  // declared first: it must outlive the source
+  core::FrameMailbox box;  // declared first: it must outlive the source
   auto left = makeSyntheticSource(eyePattern(100));
   auto right = makeFileSource(fastFile(tempDir("pairmissing") / "absent.mkv"));
   ASSERT_TRUE(left.ok() && right.ok());
@@ -697,7 +574,7 @@ TEST(PairSource, AFailingEyeIsTheWholeSourcesStateNamingTheEye) {
   ASSERT_TRUE(pair.ok());
   (*pair)->start(box);
   // A one-shot replay of a missing file fails for good; the pair says so, naming the eye.
-  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == SourceState::kFailed; }));
+  ASSERT_TRUE(eventually([&] { return (*pair)->status().state == core::SourceState::kFailed; }));
   EXPECT_EQ((*pair)->status().reason.rfind("right: ", 0), 0u) << (*pair)->status().reason;
   EXPECT_EQ(box.publishedCount(), 0u);
   EXPECT_FALSE(makePairSource(nullptr, nullptr, 5).ok());
@@ -782,7 +659,7 @@ TEST(Recorder, FfvAndPngRecordingsPlayBackThroughTheFileSourceWithTheirTimestamp
       ASSERT_TRUE((*rec)->finish().ok());
       EXPECT_EQ((*rec)->framesWritten(), 6);
     }
-    FrameMailbox box;
+    core::FrameMailbox box;
     auto source = makeFileSource(fastFile(out));
     ASSERT_TRUE(source.ok());
     (*source)->start(box);
@@ -793,7 +670,7 @@ TEST(Recorder, FfvAndPngRecordingsPlayBackThroughTheFileSourceWithTheirTimestamp
         const auto found = findFrameCodes(viewOf(f));
         if (!found.empty()) codes.push_back(found[0].code);
       }
-      return (*source)->status().state == SourceState::kEnded;
+      return (*source)->status().state == core::SourceState::kEnded;
     });
     while (box.takeNewest(f)) {
       const auto found = findFrameCodes(viewOf(f));

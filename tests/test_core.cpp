@@ -1,4 +1,5 @@
-// tests/test_core.cpp — clock, pose conversions, config validation, telemetry, bounded queue.
+// tests/test_core.cpp — clock, pose conversions, config validation, telemetry, bounded queue,
+// latest value, pose history, back end loading, frame mailbox.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -680,6 +681,142 @@ TEST(BackendLibrary, SearchFolderFollowsTheProgramOrTheEnvironment) {
     ::setenv("PERISCOPE_BACKEND_DIR", restore.c_str(), 1);
   else
     ::unsetenv("PERISCOPE_BACKEND_DIR");
+}
+
+}  // namespace
+}  // namespace periscope::core
+
+// The frame mailbox (core/frame_mailbox.h): a camera's hand-off to the display.
+#include <atomic>
+#include <chrono>
+#include <set>
+
+#include "core/capture_telemetry.h"
+#include "core/frame_mailbox.h"
+
+namespace periscope::core {
+namespace {
+
+StereoFrame numberedFrame(std::int64_t seq) {
+  StereoFrame f;
+  f.resize(8, 2, PixelFormat::kGray8);
+  f.sequence = seq;
+  f.pixels[0] = static_cast<std::uint8_t>(seq);
+  return f;
+}
+
+TEST(FrameMailbox, EmptyMailboxGivesNothing) {
+  FrameMailbox box;
+  StereoFrame out;
+  EXPECT_FALSE(box.takeNewest(out));
+}
+
+TEST(FrameMailbox, ConsumerGetsNewestAndOlderOnesCountAsDropped) {
+  FrameMailbox box;
+  for (int i = 1; i <= 3; ++i) {
+    auto f = numberedFrame(i);
+    box.publish(f);
+  }
+  StereoFrame out;
+  ASSERT_TRUE(box.takeNewest(out));
+  EXPECT_EQ(out.sequence, 3);
+  EXPECT_EQ(out.pixels[0], 3);
+  EXPECT_GT(out.publish_ns, 0);
+  EXPECT_EQ(box.droppedCount(), 2u);
+  EXPECT_FALSE(box.takeNewest(out)) << "the same frame is never handed out twice";
+  auto f = numberedFrame(4);
+  box.publish(f);
+  ASSERT_TRUE(box.takeNewest(out));
+  EXPECT_EQ(out.sequence, 4);
+  EXPECT_EQ(box.publishedCount(), 4u);
+  EXPECT_EQ(box.takenCount(), 2u);
+  EXPECT_EQ(box.droppedCount(), 2u);
+}
+
+TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
+  FrameMailbox box;
+  StereoFrame producer, consumer;
+  std::set<const std::uint8_t*> warm, later;
+  for (int i = 0; i < 60; ++i) {
+    producer.resize(64, 8, PixelFormat::kBgr8);
+    producer.sequence = i;
+    auto& seen = i < 20 ? warm : later;
+    seen.insert(producer.pixels.data());
+    box.publish(producer);
+    if (i % 3 == 0) {
+      ASSERT_TRUE(box.takeNewest(consumer));
+    }
+    seen.insert(consumer.pixels.data());
+  }
+  // Five frames exist (producer, consumer, three slots); once each buffer has been sized, the
+  // same buffers keep circulating and no new one is ever allocated.
+  for (const auto* p : later) EXPECT_TRUE(warm.count(p)) << "a buffer was allocated after warm-up";
+  EXPECT_LE(later.size(), 5u);
+}
+
+TEST(FrameMailbox, WritesOneCaptureCsvRowPerPublishedFrame) {
+  const auto dir = test::freshTempDir("telemetry");
+  {
+    auto writer = TelemetryWriter::open(dir);
+    ASSERT_TRUE(writer.ok()) << writer.error().message;
+    auto stream = (*writer)->addStream<CaptureRecord>("capture");
+    ASSERT_TRUE(stream.ok()) << stream.error().message;
+    FrameMailbox box;
+    box.setTelemetry(*stream);
+    for (int i = 0; i < 3; ++i) {
+      auto f = numberedFrame(10 + i);
+      f.capture_ns = 1000 + i;
+      box.publish(f);
+    }
+  }
+  std::ifstream in(dir / "capture.csv");
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_EQ(header, "seq_index,capture_ns,publish_ns,dropped_count");
+  std::vector<std::string> rows;
+  while (std::getline(in, row)) rows.push_back(row);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].rfind("10,1000,", 0), 0u) << rows[0];
+  EXPECT_EQ(rows[2].rfind("12,1002,", 0), 0u) << rows[2];
+  EXPECT_EQ(rows[0].substr(rows[0].rfind(',')), ",0");
+  EXPECT_EQ(rows[2].substr(rows[2].rfind(',')), ",2") << "two untaken frames replaced by then";
+}
+
+TEST(FrameMailbox, FastProducerSlowConsumerAlwaysSeesNewerFramesAndCountsDrops) {
+  FrameMailbox box;
+  constexpr int kFrames = 20000;
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    StereoFrame f;
+    for (int i = 1; i <= kFrames; ++i) {
+      f.resize(16, 4, PixelFormat::kGray8);
+      f.sequence = i;
+      std::fill(f.pixels.begin(), f.pixels.end(), static_cast<std::uint8_t>(i));
+      box.publish(f);
+    }
+    done = true;
+  });
+  StereoFrame out;
+  std::int64_t last = 0;
+  std::uint64_t taken = 0;
+  bool consistent = true;
+  while (!done || last < kFrames) {
+    if (box.takeNewest(out)) {
+      if (out.sequence <= last) consistent = false;
+      for (auto p : out.pixels) {
+        if (p != static_cast<std::uint8_t>(out.sequence)) consistent = false;  // torn frame
+      }
+      last = out.sequence;
+      ++taken;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));  // slow consumer
+    }
+  }
+  producer.join();
+  EXPECT_TRUE(consistent) << "frames must arrive newer each time and never torn";
+  EXPECT_EQ(last, kFrames) << "the last frame is always delivered";
+  EXPECT_EQ(box.takenCount(), taken);
+  EXPECT_EQ(box.droppedCount() + taken, static_cast<std::uint64_t>(kFrames));
+  EXPECT_GT(box.droppedCount(), 0u);
 }
 
 }  // namespace

@@ -14,9 +14,9 @@
 #include <thread>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
@@ -34,7 +34,7 @@ using namespace std::chrono_literals;
 // One node (clock server + video sender) and one headset (network source) on loopback, all on
 // free ports; frames are drawn and sent by the test itself at `fps_hz`.
 struct Link {
-  capture::FrameMailbox mailbox;  // first: it outlives the source publishing into it
+  core::FrameMailbox mailbox;  // first: it outlives the source publishing into it
   NetworkConfig node_cfg;
   NetworkConfig head_cfg;
   std::unique_ptr<NodeClockServer> clock;
@@ -120,7 +120,7 @@ void expectFramesDecodeWithTheirCaptureTime(const std::string& codec) {
     EXPECT_GT(got.capture_ns, arrived - 2 * core::kNsPerS);
     ++checked;
   }
-  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+  EXPECT_EQ(link.source->status().state, core::SourceState::kRunning);
   pump.join();
   const auto st = link.source->stats();
   EXPECT_GE(checked, 10) << codec << ": frames whose code was read back; " << link.source->hudLine()
@@ -160,7 +160,7 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
   std::this_thread::sleep_for(1500ms);
   // The dead link shows as a stalled stream, not an end or a failure.
   const auto during = link.source->status();
-  EXPECT_EQ(during.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(during.state, core::SourceState::kNoSignal);
   EXPECT_NE(during.reason.find("stream stalled"), std::string::npos) << during.reason;
   while (link.mailbox.takeNewest(frame)) {
   }
@@ -178,7 +178,7 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
       << "a frame captured at the end of the outage";
   EXPECT_GT(link.proxy->counters().outage_dropped, 0u);
   std::this_thread::sleep_for(300ms);
-  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+  EXPECT_EQ(link.source->status().state, core::SourceState::kRunning);
 }
 
 // The goals' link: 30 ms one way, +-10 ms of jitter, 1 % loss.

@@ -174,9 +174,9 @@ bool waitFor(const std::function<bool()>& ok, std::chrono::milliseconds limit) {
   return ok();
 }
 
-audio::StreamInputState streamState(const audio::Passthrough& p) {
+core::StreamInputState streamState(const audio::Passthrough& p) {
   const auto st = p.status();
-  return st.stream ? st.stream->state : audio::StreamInputState::kWaiting;
+  return st.stream ? st.stream->state : core::StreamInputState::kWaiting;
 }
 
 void expectToneArrives(const std::string& codec, const std::string& client) {
@@ -189,7 +189,7 @@ void expectToneArrives(const std::string& codec, const std::string& client) {
   ASSERT_NO_FATAL_FAILURE(patch(client, client, ext));
   // Silence streams first: the bridge fills and the drift loop starts before the signal.
   ASSERT_TRUE(
-      waitFor([&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s))
+      waitFor([&] { return streamState(*link.headset) == core::StreamInputState::kPlaying; }, 10s))
       << "no audio arrived from the node";
   std::this_thread::sleep_for(500ms);
   ext.arm();
@@ -245,8 +245,8 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
   testing::JackSignalClient ext("ext_" + client, sig.left, sig.right, total);
   ASSERT_TRUE(ext.ok());
   ASSERT_NO_FATAL_FAILURE(patch(client, client, ext));
-  ASSERT_TRUE(waitFor(
-      [&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s));
+  ASSERT_TRUE(
+      waitFor([&] { return streamState(*link.headset) == core::StreamInputState::kPlaying; }, 10s));
   ext.arm();
   // The chirp and a second of sine through the impairment, by the signal's own clock.
   ASSERT_TRUE(waitFor(
@@ -254,7 +254,7 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
       << "the signal client played " << ext.played() << " frames";
   link.proxy->setOutage(true);
   EXPECT_TRUE(
-      waitFor([&] { return streamState(*link.headset) == audio::StreamInputState::kStalled; }, 3s))
+      waitFor([&] { return streamState(*link.headset) == core::StreamInputState::kStalled; }, 3s))
       << "a dead link did not stall the stream";
   const std::uint64_t callbacks = link.headset->status().callback_count;
   std::this_thread::sleep_for(700ms);
@@ -263,7 +263,7 @@ void expectImpairmentAndOutageSurvive(const std::string& codec, const std::strin
   link.proxy->setOutage(false);
   const auto back = std::chrono::steady_clock::now();
   EXPECT_TRUE(
-      waitFor([&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 2s))
+      waitFor([&] { return streamState(*link.headset) == core::StreamInputState::kPlaying; }, 2s))
       << "the stream did not resume";
   const auto resumed_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - back).count();
@@ -304,8 +304,8 @@ TEST(NetworkAudio, L16SurvivesLossJitterReorderingAndAnOutage) {
 TEST(NetworkAudio, MediaFromAStrangerIsDroppedAndCounted) {
   AudioLink link;
   ASSERT_NO_FATAL_FAILURE(link.open("l16", false, "psnaforeign"));
-  ASSERT_TRUE(waitFor(
-      [&] { return streamState(*link.headset) == audio::StreamInputState::kPlaying; }, 10s));
+  ASSERT_TRUE(
+      waitFor([&] { return streamState(*link.headset) == core::StreamInputState::kPlaying; }, 10s));
   const int stranger = socket(AF_INET, SOCK_DGRAM, 0);
   ASSERT_GE(stranger, 0);
   sockaddr_in to{};
@@ -341,7 +341,7 @@ TEST(NetworkAudio, MediaFromAStrangerIsDroppedAndCounted) {
   ASSERT_TRUE(st.stream);
   EXPECT_GE(st.stream->foreign_dropped, static_cast<std::uint64_t>(kPackets));
   EXPECT_LT(loudest_db, -60.0f) << "the stranger's square wave reached the ears";
-  EXPECT_EQ(st.stream->state, audio::StreamInputState::kPlaying);
+  EXPECT_EQ(st.stream->state, core::StreamInputState::kPlaying);
 }
 
 // `periscope robot-node` itself, in a child process with its synthetic camera: the tone played
@@ -378,8 +378,7 @@ TEST(NetworkAudio, ToneThroughTheRobotNodeCommandArrives) {
   testing::JackSignalClient ext("ext_cli", sig.left, sig.right, sig.left.size() + 9600);
   ASSERT_TRUE(ext.ok());
   EXPECT_NO_FATAL_FAILURE(patch("psnodecli", "psheadcli", ext));
-  EXPECT_TRUE(
-      waitFor([&] { return streamState(**head) == audio::StreamInputState::kPlaying; }, 20s))
+  EXPECT_TRUE(waitFor([&] { return streamState(**head) == core::StreamInputState::kPlaying; }, 20s))
       << "no audio from robot-node";
   ext.arm();
   EXPECT_TRUE(waitFor([&] { return ext.done(); }, 30s));
@@ -414,16 +413,16 @@ TEST(NetworkAudio, SupervisorReportsTheStreamState) {
   ac.status_period_ms = 50;
   audio::AudioSupervisor sup(
       ac,
-      [c]() -> core::Result<std::unique_ptr<audio::StreamInput>> {
+      [c]() -> core::Result<std::unique_ptr<core::StreamInput>> {
         auto s = NetworkAudioSource::open(c, 48000);
         if (!s) return s.error();
-        return std::unique_ptr<audio::StreamInput>(std::move(*s));
+        return std::unique_ptr<core::StreamInput>(std::move(*s));
       },
       nullptr);
   ASSERT_TRUE(waitFor([&] { return sup.state().running; }, 10s)) << sup.state().last_error;
   const auto st = sup.state();
   ASSERT_TRUE(st.status && st.status->stream);
-  EXPECT_EQ(st.status->stream->state, audio::StreamInputState::kWaiting);
+  EXPECT_EQ(st.status->stream->state, core::StreamInputState::kWaiting);
   EXPECT_NE(st.status->latency.summary.find("network input"), std::string::npos);
 }
 

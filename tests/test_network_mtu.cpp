@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/config.h"
+#include "core/frame_mailbox.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
@@ -112,7 +112,7 @@ TEST(PacketSize, BadMtuValuesAreRefusedNamingTheKey) {
 // frame is some 28 datagrams of 64 kB, and every byte arrives: the frame redrawn here from the
 // number and capture time its code names is the frame received.
 TEST(PacketSize, RawCameraFramesArriveWholeInPathSizedDatagrams) {
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   auto clock = NodeClockServer::start("127.0.0.1", 0);
   ASSERT_TRUE(clock) << clock.error().message;
   NetworkConfig c;

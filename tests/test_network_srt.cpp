@@ -22,10 +22,10 @@
 #include <thread>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
 #include "core/config.h"
+#include "core/frame_mailbox.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
@@ -45,7 +45,7 @@ const std::string kOtherPassphrase = "not-the-same-passphrase-1";
 // The node (clock server + SRT listener) and the headset (SRT caller) on free loopback ports;
 // with a proxy, the headset calls the proxy, which relays both ways to the node.
 struct SrtLink {
-  capture::FrameMailbox mailbox;  // first: it outlives the source publishing into it
+  core::FrameMailbox mailbox;  // first: it outlives the source publishing into it
   NetworkConfig node_cfg;
   NetworkConfig head_cfg;
   std::unique_ptr<NodeClockServer> clock;
@@ -174,7 +174,7 @@ TEST(NetworkSrt, NoPortBeyondTheConfiguredOnesAndStrangersAreRefused) {
   stranger.clock_port = link.clock->port();
   auto other = NetworkSource::open(stranger, kWidth, kHeight, nullptr);
   ASSERT_TRUE(other) << other.error().message;
-  capture::FrameMailbox other_mailbox;
+  core::FrameMailbox other_mailbox;
   (*other)->start(other_mailbox);
   EXPECT_TRUE(eventually([&] { return link.sender->stats().srt_callers_refused > 0; }, 5s));
   std::this_thread::sleep_for(500ms);
@@ -215,7 +215,7 @@ TEST(NetworkSrt, WrongPassphraseIsRefusedWithAClearErrorNamingNeitherPassphrase)
       8s))
       << link.source->status().reason;
   const auto st = link.source->status();
-  EXPECT_EQ(st.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(st.state, core::SourceState::kNoSignal);
   EXPECT_NE(st.reason.find(kSrtPassphraseEnv), std::string::npos) << "names where it comes from";
   for (const std::string& secret : {kPassphrase, kOtherPassphrase}) {
     EXPECT_EQ(st.reason.find(secret), std::string::npos);
@@ -233,8 +233,8 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
     ASSERT_NE(nextFrame(link.mailbox, frame, 5s), 0) << link.source->hudLine();
   }
   link.sender.reset();  // the node vanishes: its SRT socket closes
-  EXPECT_TRUE(eventually(
-      [&] { return link.source->status().state == capture::SourceState::kNoSignal; }, 3s))
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state == core::SourceState::kNoSignal; }, 3s))
       << link.source->status().reason;
   EXPECT_NE(link.source->status().reason.find("stream stalled"), std::string::npos)
       << link.source->status().reason;
@@ -249,15 +249,15 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
     ASSERT_NE(shown, 0) << "no picture after the node returned; " << link.source->hudLine() << "; "
                         << link.source->status().reason;
     EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame of the new node";
-    EXPECT_TRUE(eventually(
-        [&] { return link.source->status().state == capture::SourceState::kRunning; }, 2s));
+    EXPECT_TRUE(
+        eventually([&] { return link.source->status().state == core::SourceState::kRunning; }, 2s));
   }
 
   // It vanishes again and comes back with another passphrase: refused, said so, and the
   // stream stays stalled (the display keeps the last frame) rather than showing anything.
   link.sender.reset();
-  EXPECT_TRUE(eventually(
-      [&] { return link.source->status().state == capture::SourceState::kNoSignal; }, 3s));
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state == core::SourceState::kNoSignal; }, 3s));
   while (link.mailbox.takeNewest(frame)) {
   }
   link.node_cfg.srt_passphrase = kOtherPassphrase;
@@ -269,7 +269,7 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
       8s))
       << link.source->status().reason;
   const auto st = link.source->status();
-  EXPECT_EQ(st.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(st.state, core::SourceState::kNoSignal);
   EXPECT_NE(st.reason.find("stream stalled"), std::string::npos) << st.reason;
   EXPECT_EQ(link.source->stats().frames_received, frames_before);
   EXPECT_FALSE(link.mailbox.takeNewest(frame)) << "nothing new was shown";

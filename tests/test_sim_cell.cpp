@@ -8,13 +8,13 @@
 #include <fstream>
 #include <thread>
 
-#include "simcell/virtual_camera_source.h"
-#include "simcell/gl_virtual_camera.h"
-#include "simcell/virtual_camera.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "renderer/headless_context.h"
 #include "renderer/shader_library.h"
+#include "simcell/gl_virtual_camera.h"
+#include "simcell/virtual_camera.h"
+#include "simcell/virtual_camera_source.h"
 
 namespace periscope::simcell {
 namespace {
@@ -245,7 +245,7 @@ TEST(VirtualCameraSource, GlCellKeepsFrameCodeTimestampAndPose) {
     o.code_cell_px = 6;
     o.use_gl = use_gl;
     simcell::VirtualCameraSource source(cal, history, o);
-    capture::FrameMailbox mailbox;
+    core::FrameMailbox mailbox;
     source.start(mailbox);
     EXPECT_EQ(source.name().find("GL") != std::string::npos, use_gl) << source.name();
     core::StereoFrame f;

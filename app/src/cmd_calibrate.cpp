@@ -13,9 +13,9 @@
 #include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
 #include "capture/file_source.h"
-#include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 
 namespace periscope::app {
@@ -62,7 +62,7 @@ int importOvrvision(const LoadedConfig& loaded, const CalibrateOptions& opt) {
 
 int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   if (!opt.import_ovrvision.empty()) return importOvrvision(loaded, opt);
-  core::Result<std::unique_ptr<capture::StereoSource>> source = core::Error{""};
+  core::Result<std::unique_ptr<core::StereoSource>> source = core::Error{""};
   const bool live = opt.input.empty();
   if (live) {
     source = capture::openSource(loaded.config.camera);
@@ -87,7 +87,7 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   capture::ViewCheckLimits limits;
   limits.max_edge_rise_px = opt.max_edge_rise_px;
   const auto model = opt.model;
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   (*source)->start(mailbox);
   spdlog::info(
       "calibrating from {}: board {}x{} inner corners, {} mm squares, {} model; want {} views",
@@ -104,21 +104,21 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
     if (core::stopRequested() || static_cast<int>(left.size()) >= opt.views) break;
     if (!frame_pending && !mailbox.takeNewest(frame)) {
       const auto st = (*source)->status();
-      if (st.state == capture::SourceState::kEnded || st.state == capture::SourceState::kFailed) {
+      if (st.state == core::SourceState::kEnded || st.state == core::SourceState::kFailed) {
         // The last frame is published before the state changes.
         if (mailbox.takeNewest(frame)) {
           frame_pending = true;
           continue;
         }
-        if (st.state == capture::SourceState::kFailed) {
+        if (st.state == core::SourceState::kFailed) {
           (*source)->stop();
           spdlog::error("{}: {}", live ? (*source)->name() : "input " + opt.input, st.reason);
           return kExitInputFailed;
         }
         break;
       }
-      if (st.state == capture::SourceState::kNoSignal) {
-        const std::string line = capture::sourceStateName(st.state) + std::string(": ") + st.reason;
+      if (st.state == core::SourceState::kNoSignal) {
+        const std::string line = core::sourceStateName(st.state) + std::string(": ") + st.reason;
         if (line != shown_state) spdlog::warn("{}: {} (waiting)", (*source)->name(), line);
         shown_state = line;
       }

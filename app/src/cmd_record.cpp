@@ -9,10 +9,10 @@
 
 #include "app/src/commands.h"
 #include "capture/file_source.h"
-#include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "capture/recorder.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 
 namespace periscope::app {
@@ -56,7 +56,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
     spdlog::error("{}", recorder.error().message);
     return kExitWriteFailed;
   }
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   (*source)->start(mailbox);
   spdlog::info("recording {} to {} (Ctrl-C to finish)", (*source)->name(), opt.output);
   core::StereoFrame frame;
@@ -92,7 +92,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       std::fprintf(stderr, "\rrecord: %lld frames, %.1f fps, %llu dropped, source %s%s%s   ",
                    static_cast<long long>(frames), (frames - last_frames) / dt,
                    static_cast<unsigned long long>(mailbox.droppedCount()),
-                   capture::sourceStateName(shown.state), shown.reason.empty() ? "" : ": ",
+                   core::sourceStateName(shown.state), shown.reason.empty() ? "" : ": ",
                    shown.reason.c_str());
       last_print = now;
       last_frames = frames;
@@ -102,35 +102,34 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       if (!writeFrame()) break;
       continue;
     }
-    const capture::SourceStatus status = (*source)->status();
+    const core::SourceStatus status = (*source)->status();
     if (!status.warning.empty() && status.warning != warned) {
       spdlog::warn("{}: {}", (*source)->name(), status.warning);
       warned = status.warning;
     }
-    if (status.state == capture::SourceState::kEnded ||
-        status.state == capture::SourceState::kFailed) {
+    if (status.state == core::SourceState::kEnded || status.state == core::SourceState::kFailed) {
       // The source publishes its last frame before it changes state: take it first.
       if (mailbox.takeNewest(frame) && !writeFrame()) break;
-      if (status.state == capture::SourceState::kFailed) {
+      if (status.state == core::SourceState::kFailed) {
         failure = "source " + (*source)->name() + " failed: " + status.reason;
         rc = kExitSourceFailed;
       }
       break;
     }
-    if (status.state == capture::SourceState::kRunning) {
+    if (status.state == core::SourceState::kRunning) {
       signal_seen_ns = now;
     } else if (opt.no_signal_timeout_s > 0 &&
                core::nsToS(now - signal_seen_ns) >= opt.no_signal_timeout_s) {
       failure = fmt::format(
           "no signal from {} for {:.1f} s: {}", (*source)->name(), opt.no_signal_timeout_s,
-          status.reason.empty() ? capture::sourceStateName(status.state) : status.reason);
+          status.reason.empty() ? core::sourceStateName(status.state) : status.reason);
       rc = kExitSourceFailed;
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   // What the source last said, read before stop() resets it.
-  const capture::SourceStatus last = (*source)->status();
+  const core::SourceStatus last = (*source)->status();
   (*source)->stop();
   if (auto st = (*recorder)->finish(); !st) {
     spdlog::error("{}", st.error().message);
@@ -144,7 +143,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
                (*recorder)->failed() ? ", cut short by the failed write" : "");
   if (written == 0 && rc == 0) {
     spdlog::error("no frames recorded: source {} {}{}", (*source)->name(),
-                  capture::sourceStateName(last.state),
+                  core::sourceStateName(last.state),
                   last.reason.empty() ? "" : " (" + last.reason + ")");
     rc = kExitNoFrames;
   }

@@ -19,9 +19,9 @@
 #include "app/src/commands.h"
 #include "app/src/node_virtual_cell.h"
 #include "capture/calibration_file.h"
-#include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 #include "network/microphone_streamer.h"
 #include "network/shared_clock.h"
@@ -71,14 +71,14 @@ class CameraPoseLog {
 };
 
 // The once-a-second status lines.
-void reportOnce(const network::VideoSender& sender, const capture::StereoSource& camera,
+void reportOnce(const network::VideoSender& sender, const core::StereoSource& camera,
                 const network::MicrophoneStreamer* microphone) {
   const auto s = sender.stats();
   const auto cs = camera.status();
   spdlog::info(
       "robot-node: {} frames sent, {} key frame requests, {} foreign RTCP dropped; camera {}{}",
-      s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped,
-      capture::sourceStateName(cs.state), cs.reason.empty() ? "" : " (" + cs.reason + ")");
+      s.frames_sent, s.key_frame_requests, s.foreign_rtcp_dropped, core::sourceStateName(cs.state),
+      cs.reason.empty() ? "" : " (" + cs.reason + ")");
   if (!microphone) return;
   const auto a = microphone->stats();
   spdlog::info("robot-node: audio {} frames sent, {}{}", a.frames_sent,
@@ -88,7 +88,7 @@ void reportOnce(const network::VideoSender& sender, const capture::StereoSource&
 
 // The simulated cell's camera, rendering from `camera_history`; each frame's pose also goes to
 // `pose_log` (nullable).
-core::Result<std::unique_ptr<capture::StereoSource>> openVirtualCamera(
+core::Result<std::unique_ptr<core::StereoSource>> openVirtualCamera(
     const AppConfig& config, const core::PoseHistory& camera_history, CameraPoseLog* pose_log) {
   auto calibration = capture::cameraCalibration(config.camera);
   if (!calibration) return calibration.error();
@@ -103,7 +103,7 @@ core::Result<std::unique_ptr<capture::StereoSource>> openVirtualCamera(
   vo.use_gl = config.run.virtual_camera_renderer == run::VirtualCameraRenderer::kGl;
   vo.shader_dir = config.renderer.shader_dir;
   if (pose_log) vo.on_frame_pose = [pose_log](const core::Pose& p) { pose_log->add(p); };
-  return std::unique_ptr<capture::StereoSource>(
+  return std::unique_ptr<core::StereoSource>(
       std::make_unique<simcell::VirtualCameraSource>(*calibration, camera_history, vo));
 }
 
@@ -126,7 +126,7 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
   // The cell before the camera: the virtual camera reads the cell's pose history, so the camera
   // must be destroyed first (locals go in reverse order).
   std::unique_ptr<NodeVirtualCell> cell;
-  std::unique_ptr<capture::StereoSource> camera;
+  std::unique_ptr<core::StereoSource> camera;
   double fps_hz = config.camera.fps_hz;
   if (config.run.camera == run::RunCamera::kVirtual) {
     const auto options = robotlink::virtualControllerOptions(config.robot);
@@ -176,7 +176,7 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
     if (!started) return failed(started.error().message);
     microphone = std::move(*started);
   }
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   camera->start(mailbox);
   spdlog::info("robot-node: camera {}", camera->name());
 

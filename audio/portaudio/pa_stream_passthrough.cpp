@@ -15,10 +15,10 @@ namespace {
 
 constexpr double kMaxStreamCorrection = 0.002;  // +-0.2 %: 3.5 cents at most; drift is ~0.01 %
 
-class StreamPassthrough final : public Passthrough, private StreamSink {
+class StreamPassthrough final : public Passthrough, private core::StreamSink {
  public:
   StreamPassthrough(std::unique_ptr<pa::Session> session, const ChainSettings& chain,
-                    std::unique_ptr<ClockBridge> bridge, std::unique_ptr<StreamInput> input,
+                    std::unique_ptr<ClockBridge> bridge, std::unique_ptr<core::StreamInput> input,
                     double output_rate_hz, std::string desc)
       : session_(std::move(session)),
         chain_(chain),
@@ -102,7 +102,7 @@ class StreamPassthrough final : public Passthrough, private StreamSink {
   std::unique_ptr<pa::Session> session_;  // outlives the stream (declared first)
   ProcessingChain chain_;
   std::unique_ptr<ClockBridge> bridge_;
-  std::unique_ptr<StreamInput> input_;
+  std::unique_ptr<core::StreamInput> input_;
   double input_rate_hz_, output_rate_hz_;
   std::string description_;
   LatencyChoice latency_;
@@ -120,7 +120,7 @@ std::string formatMs(double ms) {
 }  // namespace
 
 core::Result<std::unique_ptr<Passthrough>> openStreamPassthrough(
-    const AudioConfig& c, std::unique_ptr<StreamInput> input) {
+    const AudioConfig& c, std::unique_ptr<core::StreamInput> input) {
   const double in_rate_hz = input->sampleRateHz();
   if (c.highpass_enabled && c.highpass_cutoff_hz >= in_rate_hz / 2)
     return core::Error{"audio.highpass_cutoff_hz = " + std::to_string(c.highpass_cutoff_hz) +

@@ -15,7 +15,7 @@ namespace periscope::audio {
 
 struct AudioSupervisor::Impl {
   AudioConfig config;
-  StreamInputFactory input_factory;  // empty: audio.input_device
+  core::StreamInputFactory input_factory;  // empty: audio.input_device
   std::atomic<core::TelemetryStream*> telemetry{nullptr};
   int stall_timeout_ms;
   std::atomic<double> measured_latency_ms{-1.0};
@@ -68,8 +68,8 @@ struct AudioSupervisor::Impl {
     r.configured_buffering_ms = st.buffering_latency_ms;
     if (measured >= 0) r.measured_latency_ms = measured;
     if (st.stream) {
-      r.stream_playing = st.stream->state == StreamInputState::kPlaying;
-      r.stream_stalled = st.stream->state == StreamInputState::kStalled;
+      r.stream_playing = st.stream->state == core::StreamInputState::kPlaying;
+      r.stream_stalled = st.stream->state == core::StreamInputState::kStalled;
       r.stream_lost_count = st.stream->packets_lost;
       if (st.stream->network_delay_ms >= 0) r.stream_delay_ms = st.stream->network_delay_ms;
     }
@@ -167,7 +167,7 @@ AudioSupervisor::~AudioSupervisor() {
   }
 }
 
-AudioSupervisor::AudioSupervisor(const AudioConfig& config, StreamInputFactory input_factory,
+AudioSupervisor::AudioSupervisor(const AudioConfig& config, core::StreamInputFactory input_factory,
                                  core::TelemetryStream* telemetry, int stall_timeout_ms)
     : impl_(std::make_shared<Impl>()) {
   impl_->config = config;

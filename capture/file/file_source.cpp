@@ -331,11 +331,11 @@ class FileBackend final : public detail::Backend {
 
 }  // namespace
 
-core::Result<std::unique_ptr<StereoSource>> detail::makeFileSourceInBackend(
+core::Result<std::unique_ptr<core::StereoSource>> detail::makeFileSourceInBackend(
     const FileSourceOptions& o) {
   if (o.path.empty()) return core::Error{"file source: no path given (camera.file.path)"};
   if (o.fps_hz <= 0) return core::Error{"file source: fps_hz must be positive"};
-  return std::unique_ptr<StereoSource>(std::make_unique<detail::ThreadedSource>(
+  return std::unique_ptr<core::StereoSource>(std::make_unique<detail::ThreadedSource>(
       "file " + o.path.string(), std::make_unique<FileBackend>(o),
       detail::RetryPolicy{o.retry_initial_ms, o.retry_max_ms}));
 }

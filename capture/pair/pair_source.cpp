@@ -35,8 +35,8 @@ struct EyeHistory {
 
 class PairSourceImpl final : public PairSource {
  public:
-  PairSourceImpl(std::unique_ptr<StereoSource> left, std::unique_ptr<StereoSource> right,
-                 core::DurationNs max_skew_ns)
+  PairSourceImpl(std::unique_ptr<core::StereoSource> left,
+                 std::unique_ptr<core::StereoSource> right, core::DurationNs max_skew_ns)
       : left_(std::move(left)),
         right_(std::move(right)),
         max_skew_ns_(max_skew_ns),
@@ -45,18 +45,18 @@ class PairSourceImpl final : public PairSource {
 
   const std::string& name() const override { return name_; }
 
-  SourceStatus status() const override {
-    SourceStatus s;
-    const SourceStatus l = left_->status(), r = right_->status();
+  core::SourceStatus status() const override {
+    core::SourceStatus s;
+    const core::SourceStatus l = left_->status(), r = right_->status();
     {
       std::lock_guard lock(mutex_);
       s.state = state_;
       s.reason = reason_;
     }
-    if (s.state != SourceState::kStopped) {
+    if (s.state != core::SourceState::kStopped) {
       for (const auto& [eye, st] : {std::pair{"left", &l}, std::pair{"right", &r}}) {
-        if (st->state == SourceState::kNoSignal || st->state == SourceState::kEnded ||
-            st->state == SourceState::kFailed) {
+        if (st->state == core::SourceState::kNoSignal || st->state == core::SourceState::kEnded ||
+            st->state == core::SourceState::kFailed) {
           s.state = st->state;
           s.reason = std::string(eye) + ": " + st->reason;
           break;
@@ -79,10 +79,10 @@ class PairSourceImpl final : public PairSource {
     return {pairs_.load(), unpaired_.load(), last_skew_ns_.load(), max_abs_skew_ns_.load()};
   }
 
-  void start(FrameMailbox& out) override {
+  void start(core::FrameMailbox& out) override {
     assert(!thread_.joinable() && "PairSource::start() called twice without stop()");
     stop_ = false;
-    setState(SourceState::kConnecting, {});
+    setState(core::SourceState::kConnecting, {});
     left_->start(left_box_);
     right_->start(right_box_);
     thread_ = std::thread([this, &out] { run(out); });
@@ -94,17 +94,17 @@ class PairSourceImpl final : public PairSource {
     thread_.join();
     left_->stop();
     right_->stop();
-    setState(SourceState::kStopped, {});
+    setState(core::SourceState::kStopped, {});
   }
 
  private:
-  void setState(SourceState s, std::string reason) {
+  void setState(core::SourceState s, std::string reason) {
     std::lock_guard lock(mutex_);
     state_ = s;
     reason_ = std::move(reason);
   }
 
-  void run(FrameMailbox& out) {
+  void run(core::FrameMailbox& out) {
     EyeHistory left, right;
     core::StereoFrame incoming, combined;
     std::int64_t sequence = 0, unpaired = 0;
@@ -140,7 +140,7 @@ class PairSourceImpl final : public PairSource {
             last_skew_ns_.store(skew);
             max_abs_skew_ns_.store(std::max(max_abs_skew_ns_.load(), std::abs(skew)));
             pairs_.fetch_add(1);
-            setStateIfChanged(SourceState::kRunning, {});
+            setStateIfChanged(core::SourceState::kRunning, {});
           }
           unpaired += best_l + best_r;  // older frames skipped on either side
           left.dropFront(best_l + 1);
@@ -160,7 +160,7 @@ class PairSourceImpl final : public PairSource {
 
   bool combine(const core::StereoFrame& l, const core::StereoFrame& r, core::StereoFrame& out) {
     if (l.height_px != r.height_px || l.format != r.format) {
-      setStateIfChanged(SourceState::kNoSignal,
+      setStateIfChanged(core::SourceState::kNoSignal,
                         "left and right eyes differ in height or pixel format (" +
                             std::to_string(l.width_px) + "x" + std::to_string(l.height_px) + " " +
                             core::pixelFormatName(l.format) + " vs " + std::to_string(r.width_px) +
@@ -177,21 +177,21 @@ class PairSourceImpl final : public PairSource {
     return true;
   }
 
-  void setStateIfChanged(SourceState s, std::string reason) {
+  void setStateIfChanged(core::SourceState s, std::string reason) {
     std::lock_guard lock(mutex_);
     if (state_ == s && reason_ == reason) return;
     state_ = s;
     reason_ = std::move(reason);
   }
 
-  std::unique_ptr<StereoSource> left_, right_;
+  std::unique_ptr<core::StereoSource> left_, right_;
   core::DurationNs max_skew_ns_;
   std::string name_;
-  FrameMailbox left_box_, right_box_;
+  core::FrameMailbox left_box_, right_box_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   mutable std::mutex mutex_;
-  SourceState state_ = SourceState::kStopped;
+  core::SourceState state_ = core::SourceState::kStopped;
   std::string reason_;
   std::atomic<std::int64_t> frames_{0}, pairs_{0}, unpaired_{0};
   std::atomic<core::TimestampNs> last_frame_ns_{0};
@@ -200,8 +200,8 @@ class PairSourceImpl final : public PairSource {
 
 }  // namespace
 
-core::Result<std::unique_ptr<PairSource>> makePairSource(std::unique_ptr<StereoSource> left,
-                                                         std::unique_ptr<StereoSource> right,
+core::Result<std::unique_ptr<PairSource>> makePairSource(std::unique_ptr<core::StereoSource> left,
+                                                         std::unique_ptr<core::StereoSource> right,
                                                          double max_skew_ms) {
   if (!left || !right) return core::Error{"pair source: both a left and a right source are needed"};
   if (!(max_skew_ms > 0)) return core::Error{"pair source: max_skew_ms must be positive"};

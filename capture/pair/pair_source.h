@@ -11,8 +11,8 @@
 
 #include <memory>
 
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
@@ -23,15 +23,15 @@ struct PairSkewStats {
   core::DurationNs max_abs_skew_ns = 0;
 };
 
-class PairSource : public StereoSource {
+class PairSource : public core::StereoSource {
  public:
   virtual PairSkewStats skewStats() const = 0;
 };
 
 // The eyes must deliver the same height and pixel format (checked per frame: a mismatch is
 // a no-signal state). Errors: a null source or a non-positive max skew.
-core::Result<std::unique_ptr<PairSource>> makePairSource(std::unique_ptr<StereoSource> left,
-                                                         std::unique_ptr<StereoSource> right,
+core::Result<std::unique_ptr<PairSource>> makePairSource(std::unique_ptr<core::StereoSource> left,
+                                                         std::unique_ptr<core::StereoSource> right,
                                                          double max_skew_ms);
 
 }  // namespace periscope::capture

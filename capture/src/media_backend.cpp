@@ -26,13 +26,13 @@ core::Result<const MediaBackendApi*> mediaBackend() {
 
 }  // namespace detail
 
-core::Result<std::unique_ptr<StereoSource>> makeFileSource(const FileSourceOptions& o) {
+core::Result<std::unique_ptr<core::StereoSource>> makeFileSource(const FileSourceOptions& o) {
   auto api = detail::mediaBackend();
   if (!api) return core::Error{"file source " + o.path.string() + ": " + api.error().message};
   return (*api)->make_file_source(o);
 }
 
-core::Result<std::unique_ptr<StereoSource>> makeUvcSource(const UvcSourceOptions& o) {
+core::Result<std::unique_ptr<core::StereoSource>> makeUvcSource(const UvcSourceOptions& o) {
   auto api = detail::mediaBackend();
   if (!api) return core::Error{"uvc source " + o.device + ": " + api.error().message};
   return (*api)->make_uvc_source(o);

@@ -15,9 +15,9 @@
 #include "capture/file_source.h"
 #include "capture/media_io.h"
 #include "capture/recorder.h"
-#include "capture/stereo_source.h"
 #include "capture/uvc/uvc_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture::detail {
 
@@ -42,8 +42,8 @@ struct MediaBackendApi {
   std::uint32_t table_size_bytes = sizeof(MediaBackendApi);
   const char* build_stamp = nullptr;  // mediaBackendBuildStamp() of the back end's build
 
-  core::Result<std::unique_ptr<StereoSource>> (*make_file_source)(const FileSourceOptions&);
-  core::Result<std::unique_ptr<StereoSource>> (*make_uvc_source)(const UvcSourceOptions&);
+  core::Result<std::unique_ptr<core::StereoSource>> (*make_file_source)(const FileSourceOptions&);
+  core::Result<std::unique_ptr<core::StereoSource>> (*make_uvc_source)(const UvcSourceOptions&);
   core::Result<std::unique_ptr<RecordingWriter>> (*open_recording)(const std::filesystem::path&,
                                                                    double fps_hz);
   core::Result<cv::Mat> (*read_image)(const std::filesystem::path&);
@@ -68,8 +68,9 @@ core::Result<const MediaBackendApi*> mediaBackend();
 
 // The back end's implementations (capture/file, capture/uvc, recorder.cpp, media_io_opencv.cpp),
 // linked only into libperiscope_media.
-core::Result<std::unique_ptr<StereoSource>> makeFileSourceInBackend(const FileSourceOptions& o);
-core::Result<std::unique_ptr<StereoSource>> makeUvcSourceInBackend(const UvcSourceOptions& o);
+core::Result<std::unique_ptr<core::StereoSource>> makeFileSourceInBackend(
+    const FileSourceOptions& o);
+core::Result<std::unique_ptr<core::StereoSource>> makeUvcSourceInBackend(const UvcSourceOptions& o);
 core::Result<std::unique_ptr<RecordingWriter>> openRecordingInBackend(
     const std::filesystem::path& path, double fps_hz);
 core::Result<cv::Mat> readImageInBackend(const std::filesystem::path& file);

@@ -25,7 +25,7 @@ UvcSourceOptions uvcOptions(const CaptureConfig& c, const std::string& device, i
 
 }  // namespace
 
-core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
+core::Result<std::unique_ptr<core::StereoSource>> openSource(const CaptureConfig& c) {
   // The app validates the whole configuration before anything starts; callers that build a
   // CaptureConfig themselves get the same rules here.
   core::ConfigErrors errors;
@@ -60,7 +60,7 @@ core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& c) {
     if (!right) return right.error();
     auto pair = makePairSource(std::move(*left), std::move(*right), c.pair.max_skew_ms);
     if (!pair) return pair.error();
-    return std::unique_ptr<StereoSource>(std::move(*pair));
+    return std::unique_ptr<core::StereoSource>(std::move(*pair));
   }
   if (c.source == CameraSource::kNetwork)
     return core::Error{

@@ -9,24 +9,6 @@
 
 namespace periscope::capture {
 
-const char* sourceStateName(SourceState s) {
-  switch (s) {
-    case SourceState::kStopped:
-      return "stopped";
-    case SourceState::kConnecting:
-      return "connecting";
-    case SourceState::kRunning:
-      return "running";
-    case SourceState::kNoSignal:
-      return "no signal";
-    case SourceState::kEnded:
-      return "ended";
-    case SourceState::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 namespace detail {
 
 bool Backend::sleepUntilOrStop(core::TimestampNs deadline_ns) const {
@@ -49,8 +31,8 @@ ThreadedSource::~ThreadedSource() {
   stop();
 }
 
-SourceStatus ThreadedSource::status() const {
-  SourceStatus s;
+core::SourceStatus ThreadedSource::status() const {
+  core::SourceStatus s;
   {
     std::lock_guard lock(mutex_);
     s.state = state_;
@@ -66,10 +48,10 @@ SourceStatus ThreadedSource::status() const {
   return s;
 }
 
-void ThreadedSource::start(FrameMailbox& out) {
+void ThreadedSource::start(core::FrameMailbox& out) {
   assert(!thread_.joinable() && "StereoSource::start() called twice without stop()");
   stop_.store(false);
-  setState(SourceState::kConnecting, {});
+  setState(core::SourceState::kConnecting, {});
   thread_ = std::thread([this, &out] { run(out); });
 }
 
@@ -81,10 +63,10 @@ void ThreadedSource::stop() noexcept {
   }
   wake_.notify_all();
   thread_.join();
-  setState(SourceState::kStopped, {});
+  setState(core::SourceState::kStopped, {});
 }
 
-void ThreadedSource::setState(SourceState s, std::string reason) {
+void ThreadedSource::setState(core::SourceState s, std::string reason) {
   std::lock_guard lock(mutex_);
   state_ = s;
   reason_ = std::move(reason);
@@ -95,14 +77,14 @@ bool ThreadedSource::waitOrStop(int ms) {
   return wake_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load(); });
 }
 
-void ThreadedSource::waitInFinalState(SourceState s, std::string reason) {
+void ThreadedSource::waitInFinalState(core::SourceState s, std::string reason) {
   std::unique_lock lock(mutex_);
   state_ = s;
   reason_ = std::move(reason);
   wake_.wait(lock, [this] { return stop_.load(); });
 }
 
-void ThreadedSource::run(FrameMailbox& out) {
+void ThreadedSource::run(core::FrameMailbox& out) {
   core::StereoFrame frame;
   std::int64_t sequence = 0;
   int backoff_ms = retry_.initial_ms;
@@ -111,7 +93,7 @@ void ThreadedSource::run(FrameMailbox& out) {
     // A retry stays kNoSignal with its reason until a frame arrives: flashing "connecting"
     // between attempts would hide why the picture is gone (HUD, status, tests reading it).
     if (first_open) {
-      setState(SourceState::kConnecting, {});
+      setState(core::SourceState::kConnecting, {});
     } else {
       retries_.fetch_add(1, std::memory_order_relaxed);
     }
@@ -120,10 +102,10 @@ void ThreadedSource::run(FrameMailbox& out) {
       backend_->close();
       failures_.fetch_add(1, std::memory_order_relaxed);
       if (!backend_->retriesFailures()) {
-        waitInFinalState(SourceState::kFailed, st.error().message);
+        waitInFinalState(core::SourceState::kFailed, st.error().message);
         break;
       }
-      setState(SourceState::kNoSignal, st.error().message);
+      setState(core::SourceState::kNoSignal, st.error().message);
       if (waitOrStop(backoff_ms)) break;
       backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);
       continue;
@@ -145,21 +127,21 @@ void ThreadedSource::run(FrameMailbox& out) {
       if (!running) {
         running = true;
         backoff_ms = retry_.initial_ms;  // a good frame resets the backoff
-        setState(SourceState::kRunning, {});
+        setState(core::SourceState::kRunning, {});
       }
     }
     backend_->close();
     if (stop_.load()) break;
     if (r.outcome == ReadOutcome::kEnd) {
-      waitInFinalState(SourceState::kEnded, r.reason);
+      waitInFinalState(core::SourceState::kEnded, r.reason);
       break;
     }
     failures_.fetch_add(1, std::memory_order_relaxed);
     if (!backend_->retriesFailures()) {
-      waitInFinalState(SourceState::kFailed, r.reason);
+      waitInFinalState(core::SourceState::kFailed, r.reason);
       break;
     }
-    setState(SourceState::kNoSignal, r.reason);
+    setState(core::SourceState::kNoSignal, r.reason);
     if (waitOrStop(backoff_ms)) break;
     backoff_ms = std::min(backoff_ms * 2, retry_.max_ms);
   }

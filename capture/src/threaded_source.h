@@ -9,7 +9,7 @@
 #include <string>
 #include <thread>
 
-#include "capture/stereo_source.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture::detail {
 
@@ -32,8 +32,8 @@ class Backend {
   // Fills pixels, geometry and capture_ns; the runner sets sequence and publishes.
   virtual ReadResult read(core::StereoFrame& frame) = 0;
   virtual void close() noexcept = 0;
-  virtual std::string detail() const { return {}; }   // any thread; for SourceStatus::detail
-  virtual std::string warning() const { return {}; }  // any thread; for SourceStatus::warning
+  virtual std::string detail() const { return {}; }   // any thread; for core::SourceStatus::detail
+  virtual std::string warning() const { return {}; }  // any thread; for core::SourceStatus::warning
   virtual double frameRateHz() const { return 0; }    // any thread; 0 while unknown
   // False: a failed open() or read is final (state kFailed, no reopen). A one-shot replay
   // answers false: reopening it would replay frames already delivered.
@@ -59,21 +59,21 @@ struct RetryPolicy {
   int max_ms = 4000;
 };
 
-class ThreadedSource final : public StereoSource {
+class ThreadedSource final : public core::StereoSource {
  public:
   ThreadedSource(std::string name, std::unique_ptr<Backend> backend, RetryPolicy retry);
   ~ThreadedSource() override;
   const std::string& name() const override { return name_; }
-  SourceStatus status() const override;
-  void start(FrameMailbox& out) override;
+  core::SourceStatus status() const override;
+  void start(core::FrameMailbox& out) override;
   void stop() noexcept override;
 
  private:
-  void run(FrameMailbox& out);
-  void setState(SourceState s, std::string reason);
+  void run(core::FrameMailbox& out);
+  void setState(core::SourceState s, std::string reason);
   bool waitOrStop(int ms);  // true if stop was asked during the wait
   // Enters kEnded or kFailed and parks the thread until stop().
-  void waitInFinalState(SourceState s, std::string reason);
+  void waitInFinalState(core::SourceState s, std::string reason);
 
   std::string name_;
   std::unique_ptr<Backend> backend_;
@@ -82,7 +82,7 @@ class ThreadedSource final : public StereoSource {
   std::atomic<bool> stop_{false};
   mutable std::mutex mutex_;  // guards state_ and reason_ (changed on transitions only)
   std::condition_variable wake_;
-  SourceState state_ = SourceState::kStopped;
+  core::SourceState state_ = core::SourceState::kStopped;
   std::string reason_;
   std::atomic<std::int64_t> frames_{0};
   std::atomic<std::int64_t> retries_{0};

@@ -101,7 +101,7 @@ void drawSyntheticFrame(core::StereoFrame& frame, const SyntheticOptions& o,
   if (o.frame_code) (void)drawFrameCode(frame, {capture_ns, frame_number}, o.code_layout);
 }
 
-core::Result<std::unique_ptr<StereoSource>> makeSyntheticSource(const SyntheticOptions& o) {
+core::Result<std::unique_ptr<core::StereoSource>> makeSyntheticSource(const SyntheticOptions& o) {
   if (o.width_px <= 0 || o.height_px <= 0 || o.width_px % 2 != 0)
     return core::Error{"synthetic source: size " + std::to_string(o.width_px) + "x" +
                        std::to_string(o.height_px) + " must be positive with an even width"};
@@ -111,7 +111,7 @@ core::Result<std::unique_ptr<StereoSource>> makeSyntheticSource(const SyntheticO
     if (auto st = drawFrameCode(probe, {}, o.code_layout); !st)
       return core::Error{"synthetic source: " + st.error().message};
   }
-  return std::unique_ptr<StereoSource>(std::make_unique<detail::ThreadedSource>(
+  return std::unique_ptr<core::StereoSource>(std::make_unique<detail::ThreadedSource>(
       "synthetic", std::make_unique<SyntheticBackend>(o), detail::RetryPolicy{}));
 }
 

@@ -1,5 +1,5 @@
-// capture/synthetic/synthetic_source.h — moving test pattern, no hardware: the null backend for tests,
-// benchmarks and end-to-end latency.
+// capture/synthetic/synthetic_source.h — moving test pattern, no hardware: the null backend for
+// tests, benchmarks and end-to-end latency.
 //
 // Implemented features:
 //  [x] colour bars drifting one bar per second, a 40 px grid, per-eye labels ("L", "R")
@@ -11,8 +11,8 @@
 #include <memory>
 
 #include "capture/frame_code.h"
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
@@ -31,6 +31,7 @@ void drawSyntheticFrame(core::StereoFrame& frame, const SyntheticOptions& option
                         std::uint32_t frame_number, core::TimestampNs capture_ns);
 
 // Errors: odd width, a frame code that does not fit, a non-positive size.
-core::Result<std::unique_ptr<StereoSource>> makeSyntheticSource(const SyntheticOptions& options);
+core::Result<std::unique_ptr<core::StereoSource>> makeSyntheticSource(
+    const SyntheticOptions& options);
 
 }  // namespace periscope::capture

@@ -9,10 +9,10 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
-#include "capture/src/yuyv.h"
 #include "capture/src/mat_frame.h"
 #include "capture/src/media_backend.h"
 #include "capture/src/threaded_source.h"
+#include "capture/src/yuyv.h"
 
 namespace periscope::capture {
 namespace {
@@ -132,7 +132,7 @@ class UvcBackend final : public detail::Backend {
 
 }  // namespace
 
-core::Result<std::unique_ptr<StereoSource>> detail::makeUvcSourceInBackend(
+core::Result<std::unique_ptr<core::StereoSource>> detail::makeUvcSourceInBackend(
     const UvcSourceOptions& o) {
   // OpenCV's V4L2 backend waits up to this many seconds (default 10) for a frame; 2 s lets an
   // unplugged camera turn into "no signal" sooner and keeps stop() prompt. A value the user set
@@ -141,7 +141,7 @@ core::Result<std::unique_ptr<StereoSource>> detail::makeUvcSourceInBackend(
   if (o.device.empty()) return core::Error{"uvc source: no device path given (camera.uvc.device)"};
   if (o.width_px <= 0 || o.height_px <= 0 || o.width_px % 2 != 0)
     return core::Error{"uvc source: size must be positive with an even width"};
-  return std::unique_ptr<StereoSource>(std::make_unique<detail::ThreadedSource>(
+  return std::unique_ptr<core::StereoSource>(std::make_unique<detail::ThreadedSource>(
       "uvc " + o.device, std::make_unique<UvcBackend>(o),
       detail::RetryPolicy{o.retry_initial_ms, o.retry_max_ms}));
 }

@@ -19,8 +19,8 @@
 #include <string>
 
 #include "capture/capture_config.h"
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
@@ -38,6 +38,6 @@ struct UvcSourceOptions {
 
 // Errors: an empty device path or a non-positive size. A device that does not exist is not an
 // error here: the source reports no signal and retries.
-core::Result<std::unique_ptr<StereoSource>> makeUvcSource(const UvcSourceOptions& options);
+core::Result<std::unique_ptr<core::StereoSource>> makeUvcSource(const UvcSourceOptions& options);
 
 }  // namespace periscope::capture

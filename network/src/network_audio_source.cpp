@@ -32,7 +32,7 @@ struct NetworkAudioSource::Impl {
   std::atomic<bool> stop{false};
 
   mutable std::mutex mutex;  // guards state
-  audio::StreamInputState state = audio::StreamInputState::kWaiting;
+  core::StreamInputState state = core::StreamInputState::kWaiting;
 
   std::atomic<std::uint64_t> packets{0};
   std::atomic<std::uint64_t> packets_lost{0};
@@ -42,7 +42,7 @@ struct NetworkAudioSource::Impl {
   std::atomic<std::uint64_t> stalls{0};
   std::atomic<double> network_delay_ms{-1};
 
-  void setState(audio::StreamInputState s) {
+  void setState(core::StreamInputState s) {
     std::lock_guard lock(mutex);
     state = s;
   }
@@ -50,7 +50,7 @@ struct NetworkAudioSource::Impl {
     return static_cast<std::size_t>(std::lround(ms * 1e-3 * rate_hz));
   }
   core::Status buildPipeline();
-  void run(audio::StreamSink& sink);
+  void run(core::StreamSink& sink);
 };
 
 namespace {
@@ -159,9 +159,9 @@ int NetworkAudioSource::audioPort() const {
   return detail::localPort(impl_->sockets.rtp.get());
 }
 
-audio::StreamInputStatus NetworkAudioSource::status() const {
+core::StreamInputStatus NetworkAudioSource::status() const {
   const Impl& m = *impl_;
-  audio::StreamInputStatus s;
+  core::StreamInputStatus s;
   {
     std::lock_guard lock(m.mutex);
     s.state = m.state;
@@ -179,12 +179,12 @@ audio::StreamInputStatus NetworkAudioSource::status() const {
   return s;
 }
 
-core::Status NetworkAudioSource::start(audio::StreamSink& sink) {
+core::Status NetworkAudioSource::start(core::StreamSink& sink) {
   Impl& m = *impl_;
   if (m.thread.joinable()) return {};
   if (auto st = m.buildPipeline(); !st) return st;
   m.stop.store(false);
-  m.setState(audio::StreamInputState::kWaiting);
+  m.setState(core::StreamInputState::kWaiting);
   m.thread = std::thread([&m, &sink] { m.run(sink); });
   return {};
 }
@@ -199,7 +199,7 @@ void NetworkAudioSource::stop() noexcept {
   m.pipeline.reset();
 }
 
-void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
+void NetworkAudioSource::Impl::run(core::StreamSink& sink) {
   GstElement* appsink = detail::childByName(pipeline.get(), "sink");
   static GstStaticCaps ntp_caps = GST_STATIC_CAPS("timestamp/x-ntp");
   GstCaps* ntp = gst_static_caps_get(&ntp_caps);
@@ -264,7 +264,7 @@ void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
           last_delivery_ns = now;
           if (!playing) {
             playing = true;
-            setState(audio::StreamInputState::kPlaying);
+            setState(core::StreamInputState::kPlaying);
           }
         }
         gst_buffer_unmap(buffer, &map);
@@ -275,7 +275,7 @@ void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
       playing = false;
       have_expected = false;
       stalls.fetch_add(1, std::memory_order_relaxed);
-      setState(audio::StreamInputState::kStalled);
+      setState(core::StreamInputState::kStalled);
     }
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the receiver on the same sockets.
@@ -284,7 +284,7 @@ void NetworkAudioSource::Impl::run(audio::StreamSink& sink) {
       pipeline.reset();
       if (auto st = buildPipeline(); !st) {
         spdlog::error("network audio: {}", st.error().message);
-        setState(audio::StreamInputState::kStalled);
+        setState(core::StreamInputState::kStalled);
         break;
       }
       appsink = detail::childByName(pipeline.get(), "sink");

@@ -61,7 +61,7 @@ struct NetworkSource::Impl {
   std::atomic<bool> stop{false};
 
   mutable std::mutex mutex;  // guards state, reason and clock_estimate
-  capture::SourceState state = capture::SourceState::kStopped;
+  core::SourceState state = core::SourceState::kStopped;
   std::string reason;
   ClockEstimate clock_estimate;
   std::string srt_problem;  // SRT's latest complaint (wrong passphrase, peer gone), "" if none
@@ -134,7 +134,7 @@ struct NetworkSource::Impl {
     return false;
   }
 
-  void setState(capture::SourceState s, std::string why) {
+  void setState(core::SourceState s, std::string why) {
     std::lock_guard lock(mutex);
     state = s;
     reason = std::move(why);
@@ -153,7 +153,7 @@ struct NetworkSource::Impl {
     gst_object_unref(pad);
     key_frame_requests.fetch_add(1, std::memory_order_relaxed);
   }
-  void run(capture::FrameMailbox& out);
+  void run(core::FrameMailbox& out);
   // h264 intra refresh: true for a decoded picture a lost packet may have reached through its
   // references, which is dropped (counted) rather than shown. The decoder drops the picture it
   // concealed; the ones after it reference that one until the refresh has swept the picture,
@@ -178,7 +178,7 @@ struct NetworkSource::Impl {
   // One pulled sample into the mailbox, stamped in this process's clock; false when it carried
   // no usable frame (unmappable, or the clock is not followed yet).
   bool deliver(GstSample* sample, const ClockEstimate& est, core::TimestampNs now_ns,
-               GstCaps* ntp_caps, core::StereoFrame& frame, capture::FrameMailbox& out);
+               GstCaps* ntp_caps, core::StereoFrame& frame, core::FrameMailbox& out);
   // SRT's complaint (refused handshake, node gone), if any, on the HUD and in the log once.
   bool takeSrtComplaint(core::TimestampNs last_arrival_ns);
   void writeTelemetry(core::TimestampNs now_ns, const ClockEstimate& est, bool stalled,
@@ -600,8 +600,8 @@ int NetworkSource::videoPort() const {
   return impl_->video_port;
 }
 
-capture::SourceStatus NetworkSource::status() const {
-  capture::SourceStatus s;
+core::SourceStatus NetworkSource::status() const {
+  core::SourceStatus s;
   {
     std::lock_guard lock(impl_->mutex);
     s.state = impl_->state;
@@ -651,11 +651,11 @@ std::string NetworkSource::hudLine() const {
                      srt_problem.empty() ? "" : "; " + srt_problem);
 }
 
-void NetworkSource::start(capture::FrameMailbox& out) {
+void NetworkSource::start(core::FrameMailbox& out) {
   Impl& m = *impl_;
   if (m.thread.joinable()) return;
   m.stop.store(false);
-  m.setState(capture::SourceState::kConnecting, "waiting for the node's clock and first frame");
+  m.setState(core::SourceState::kConnecting, "waiting for the node's clock and first frame");
   m.thread = std::thread([&m, &out] { m.run(out); });
 }
 
@@ -666,12 +666,12 @@ void NetworkSource::stop() noexcept {
   m.thread.join();
   if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
   m.pipeline.reset();
-  m.setState(capture::SourceState::kStopped, {});
+  m.setState(core::SourceState::kStopped, {});
 }
 
 bool NetworkSource::Impl::deliver(GstSample* sample, const ClockEstimate& est,
                                   core::TimestampNs now_ns, GstCaps* ntp_caps,
-                                  core::StereoFrame& frame, capture::FrameMailbox& out) {
+                                  core::StereoFrame& frame, core::FrameMailbox& out) {
   GstBuffer* buffer = gst_sample_get_buffer(sample);
   GstVideoInfo info;
   GstVideoFrame vf;
@@ -718,7 +718,7 @@ bool NetworkSource::Impl::takeSrtComplaint(core::TimestampNs last_arrival) {
     srt_problem = why;
   }
   if (changed) spdlog::error("network source: {}", why);
-  setState(capture::SourceState::kNoSignal,
+  setState(core::SourceState::kNoSignal,
            last_arrival == 0 ? why : fmt::format("stream stalled: {}", why));
   return true;
 }
@@ -739,9 +739,9 @@ void NetworkSource::Impl::writeTelemetry(core::TimestampNs now_ns, const ClockEs
   telemetry->pushRecord(r);
 }
 
-void NetworkSource::Impl::run(capture::FrameMailbox& out) {
+void NetworkSource::Impl::run(core::FrameMailbox& out) {
   if (auto st = buildPipeline(); !st) {
-    setState(capture::SourceState::kFailed, st.error().message);
+    setState(core::SourceState::kFailed, st.error().message);
     spdlog::error("network source: {}", st.error().message);
     return;
   }
@@ -772,7 +772,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
           std::lock_guard lock(mutex);
           srt_problem.clear();
         }
-        setState(capture::SourceState::kRunning, {});
+        setState(core::SourceState::kRunning, {});
       }
     }
     if (sample) gst_sample_unref(sample);
@@ -787,7 +787,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     if (!stalled && last != 0 && now - last > stall_ns) {
       stalled = true;
       stalls.fetch_add(1, std::memory_order_relaxed);
-      setState(capture::SourceState::kNoSignal,
+      setState(core::SourceState::kNoSignal,
                fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
     }
     // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes: the
@@ -796,12 +796,12 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the pipeline on the same sockets.
       spdlog::warn("network source: {}; restarting the receiver", why);
-      setState(capture::SourceState::kNoSignal, why);
+      setState(core::SourceState::kNoSignal, why);
       gst_element_set_state(pipeline.get(), GST_STATE_NULL);
       pipeline.reset();
       retries.fetch_add(1, std::memory_order_relaxed);
       if (auto st = buildPipeline(); !st) {
-        setState(capture::SourceState::kFailed, st.error().message);
+        setState(core::SourceState::kFailed, st.error().message);
         break;
       }
       sink = detail::childByName(pipeline.get(), "sink");

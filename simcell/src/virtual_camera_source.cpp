@@ -25,22 +25,22 @@ VirtualCameraSource::~VirtualCameraSource() {
   stop();
 }
 
-capture::SourceStatus VirtualCameraSource::status() const {
-  capture::SourceStatus s;
+core::SourceStatus VirtualCameraSource::status() const {
+  core::SourceStatus s;
   s.frames = frames_.load();
   s.last_frame_ns = last_frame_ns_.load();
   if (!thread_.joinable()) {
-    s.state = capture::SourceState::kStopped;
+    s.state = core::SourceState::kStopped;
   } else if (waiting_for_pose_.load()) {
-    s.state = capture::SourceState::kNoSignal;
+    s.state = core::SourceState::kNoSignal;
     s.reason = "no robot feedback pose yet (camera pose unknown)";
   } else {
-    s.state = capture::SourceState::kRunning;
+    s.state = core::SourceState::kRunning;
   }
   return s;
 }
 
-void VirtualCameraSource::start(capture::FrameMailbox& out) {
+void VirtualCameraSource::start(core::FrameMailbox& out) {
   stop();
   if (options_.use_gl) {
     auto ctx = renderer::HeadlessContext::create();
@@ -71,7 +71,7 @@ void VirtualCameraSource::stop() noexcept {
   if (thread_.joinable()) thread_.join();
 }
 
-void VirtualCameraSource::run(capture::FrameMailbox& out) {
+void VirtualCameraSource::run(core::FrameMailbox& out) {
   const core::DurationNs period_ns = static_cast<core::DurationNs>(1e9 / options_.fps_hz);
   core::StereoFrame frame;
   capture::FrameCodeLayout layout;

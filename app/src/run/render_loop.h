@@ -18,10 +18,10 @@
 #include "app/src/run/robot_loop.h"
 #include "app/src/run/run_session.h"
 #include "app/src/run/view_solver.h"
-#include "capture/frame_mailbox.h"
-#include "capture/stereo_source.h"
 #include "core/camera_model.h"
+#include "core/frame_mailbox.h"
 #include "core/pose_history.h"
+#include "core/stereo_source.h"
 #include "renderer/frame_timing.h"
 #include "robotlink/robot_link.h"
 #include "tracking/head_locator.h"
@@ -40,8 +40,8 @@ struct RenderLoopParts {
   const core::StereoCalibration& calibration;
   robotlink::RobotLink& link;
   RobotLoop& robot_loop;
-  capture::StereoSource& camera;
-  capture::FrameMailbox& mailbox;
+  core::StereoSource& camera;
+  core::FrameMailbox& mailbox;
   const core::PoseHistory& head_history;
   const core::PoseHistory& camera_history;
   core::LatestValue<core::Pose>& recentres;

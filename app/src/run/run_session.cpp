@@ -13,9 +13,9 @@
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
 #include "capture/calibration_file.h"
-#include "capture/capture_telemetry.h"
-#include "capture/frame_mailbox.h"
 #include "capture/open_source.h"
+#include "core/capture_telemetry.h"
+#include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 #include "network/network_audio_source.h"
 #include "network/network_source.h"
@@ -71,7 +71,7 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool networ
                   add(Tag<robotlink::RobotStateRecord>{}, "robot_state", s.robot_state),
                   add(Tag<robotlink::CommandRecord>{}, "commands", s.commands),
                   add(Tag<FrameRecord>{}, "frames", s.frames),
-                  add(Tag<capture::CaptureRecord>{}, "capture", s.capture),
+                  add(Tag<core::CaptureRecord>{}, "capture", s.capture),
                   add(Tag<audio::AudioStatusRecord>{}, "audio", s.audio)}) {
     if (!st) return st.error();
   }
@@ -92,10 +92,10 @@ core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig
   return std::make_unique<audio::AudioSupervisor>(
       config.audio,
       [net = config.network, rate_hz = config.audio.sample_rate_hz]()
-          -> core::Result<std::unique_ptr<audio::StreamInput>> {
+          -> core::Result<std::unique_ptr<core::StreamInput>> {
         auto s = network::NetworkAudioSource::open(net, rate_hz);
         if (!s) return s.error();
-        return std::unique_ptr<audio::StreamInput>(std::move(*s));
+        return std::unique_ptr<core::StreamInput>(std::move(*s));
       },
       telemetry);
 }
@@ -151,9 +151,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   if (rc.engage_at_start) (*robot_loop)->command(OperatorCommand::kEngage);
 
   // Camera: the simulated cell's virtual camera, or a capture source, into one mailbox.
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   mailbox.setTelemetry(streams->capture);
-  std::unique_ptr<capture::StereoSource> camera;
+  std::unique_ptr<core::StereoSource> camera;
   std::function<std::string()> network_status;
   if (network_camera) {
     // The robot node's stream: frames arrive stamped in this process's clock (shared clock).
@@ -198,7 +198,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.
-  const capture::SourceStatus camera_status = camera->status();
+  const core::SourceStatus camera_status = camera->status();
 
   // Orderly shutdown: camera first (it reads the feedback), then the pose loop (it tells the
   // link to hold), then the link; the telemetry writer flushes last.
@@ -207,7 +207,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   if (summary) {
     summary->robot_status = (*link)->statusLine();
     summary->camera_status =
-        camera->name() + ": " + capture::sourceStateName(camera_status.state) +
+        camera->name() + ": " + core::sourceStateName(camera_status.state) +
         (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
     summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";

@@ -39,17 +39,17 @@ std::string audioLine(const audio::AudioSupervisor* a) {
       fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
                   m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
   if (const auto& net = s.status->stream) {  // audio.input = "network"
-    line += fmt::format(", network {}", audio::streamInputStateName(net->state));
-    if (net->state == audio::StreamInputState::kStalled) line += " (silence)";
+    line += fmt::format(", network {}", core::streamInputStateName(net->state));
+    if (net->state == core::StreamInputState::kStalled) line += " (silence)";
     line += fmt::format(", {} lost", net->packets_lost);
     if (net->network_delay_ms >= 0) line += fmt::format(", delay {:.1f} ms", net->network_delay_ms);
   }
   return line;
 }
 
-std::string cameraLine(const capture::StereoSource& camera) {
-  const capture::SourceStatus cs = camera.status();
-  return fmt::format("CAMERA: {} {}{}", camera.name(), capture::sourceStateName(cs.state),
+std::string cameraLine(const core::StereoSource& camera) {
+  const core::SourceStatus cs = camera.status();
+  return fmt::format("CAMERA: {} {}{}", camera.name(), core::sourceStateName(cs.state),
                      cs.reason.empty() ? "" : " (" + cs.reason + ")");
 }
 

@@ -9,8 +9,8 @@
 #include <string_view>
 
 #include "app/src/run/robot_loop.h"
-#include "capture/stereo_source.h"
 #include "core/clock.h"
+#include "core/stereo_source.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -43,7 +43,7 @@ std::string robotLine(const RobotLoopStatus& s);
 // adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* audio);
 // "CAMERA: <name> <state> (<reason>)".
-std::string cameraLine(const capture::StereoSource& camera);
+std::string cameraLine(const core::StereoSource& camera);
 // "LATENCY: glass-to-glass 41.0 ms, motion-to-photon 12.3 ms" (n/a where unknown).
 std::string latencyLine(core::TimestampNs display_ns, std::optional<core::TimestampNs> capture_ns,
                         std::optional<core::TimestampNs> head_sample_ns);

@@ -26,9 +26,9 @@
 #include "audio/audio_config.h"
 #include "audio/chain.h"
 #include "audio/clock_bridge.h"
-#include "audio/stream_input.h"
 #include "core/clock.h"
 #include "core/result.h"
+#include "core/stream_input.h"
 
 namespace periscope::audio {
 
@@ -58,8 +58,8 @@ struct PassthroughStatus {
   double buffering_latency_ms = 0.0;
   Meters meters;
   LatencyChoice latency;
-  std::string description;                  // "duplex on 'system' (JACK ...)" etc.
-  std::optional<StreamInputStatus> stream;  // audio.input = "network": the stream's side
+  std::string description;                        // "duplex on 'system' (JACK ...)" etc.
+  std::optional<core::StreamInputStatus> stream;  // audio.input = "network": the stream's side
 };
 
 class Passthrough {
@@ -79,6 +79,6 @@ core::Result<std::unique_ptr<Passthrough>> openPassthrough(const AudioConfig& co
 // (audio.bridge_target_ms, when set, is a floor); while the input is stalled the bridge plays
 // silence and refills once samples return.
 core::Result<std::unique_ptr<Passthrough>> openStreamPassthrough(
-    const AudioConfig& config, std::unique_ptr<StreamInput> input);
+    const AudioConfig& config, std::unique_ptr<core::StreamInput> input);
 
 }  // namespace periscope::audio

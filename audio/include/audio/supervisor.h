@@ -39,7 +39,7 @@ class AudioSupervisor {
                   int stall_timeout_ms = 1000, ReportClock report_clock = {});
   // audio.input = "network": each (re)open takes a fresh input from `input_factory` and runs
   // it through openStreamPassthrough() instead of opening audio.input_device.
-  AudioSupervisor(const AudioConfig& config, StreamInputFactory input_factory,
+  AudioSupervisor(const AudioConfig& config, core::StreamInputFactory input_factory,
                   core::TelemetryStream* telemetry, int stall_timeout_ms = 1000);
   // Stops the thread and closes the streams; waits at most ~3 s (a close stuck in PortAudio
   // after a JACK server died is left to finish on its own).

@@ -28,8 +28,8 @@
 #include <memory>
 #include <string>
 
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
@@ -51,6 +51,6 @@ std::filesystem::path defaultTimestampsPath(const std::filesystem::path& recordi
 
 // Errors: an empty path or a non-positive rate. A path that does not exist is not an error
 // here: the source reports it (kFailed without loop, kNoSignal and retries with loop).
-core::Result<std::unique_ptr<StereoSource>> makeFileSource(const FileSourceOptions& options);
+core::Result<std::unique_ptr<core::StereoSource>> makeFileSource(const FileSourceOptions& options);
 
 }  // namespace periscope::capture

@@ -4,13 +4,13 @@
 #include <memory>
 
 #include "capture/capture_config.h"
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
 // Errors name the key that is wrong (camera.file.path empty, ...). Sources the app adds itself
 // (the simulated cell's virtual camera) are not built here.
-core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& config);
+core::Result<std::unique_ptr<core::StereoSource>> openSource(const CaptureConfig& config);
 
 }  // namespace periscope::capture

@@ -1,7 +1,7 @@
 // network/network_audio_source.h — audio.input = "network": the headset's receiving half of the
 // robot node's microphone. RTP from network.node_address through rtpbin's jitter buffer
 // (network.audio_jitter_buffer_ms), decoded (opus, with packet loss concealment, or l16) and
-// delivered into the passthrough's drift-locked bridge (audio::StreamInput), so the headset's
+// delivered into the passthrough's drift-locked bridge (core::StreamInput), so the headset's
 // output device clock rules. Each block's capture time (node clock, NTP-64 extension) is
 // converted through the shared clock to give the network delay.
 //
@@ -20,13 +20,13 @@
 
 #include <memory>
 
-#include "audio/stream_input.h"
 #include "core/result.h"
+#include "core/stream_input.h"
 #include "network/network_config.h"
 
 namespace periscope::network {
 
-class NetworkAudioSource final : public audio::StreamInput {
+class NetworkAudioSource final : public core::StreamInput {
  public:
   // Binds the audio ports and starts following the node's clock. `l16_rate_hz`: the rate an
   // l16 stream is sent at (audio.sample_rate_hz on both sides; opus is always 48 kHz).
@@ -37,9 +37,9 @@ class NetworkAudioSource final : public audio::StreamInput {
   double sampleRateHz() const override;
   std::size_t blockFrames() const override;
   std::size_t jitterFrames() const override;
-  core::Status start(audio::StreamSink& sink) override;
+  core::Status start(core::StreamSink& sink) override;
   void stop() noexcept override;
-  audio::StreamInputStatus status() const override;
+  core::StreamInputStatus status() const override;
   int audioPort() const;  // bound port (useful when configured as 0)
 
  private:

@@ -24,8 +24,8 @@
 #include <memory>
 #include <string>
 
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 #include "core/telemetry.h"
 #include "network/network_config.h"
 #include "network/shared_clock.h"
@@ -39,7 +39,7 @@ struct NetworkSourceStats {
   std::uint64_t foreign_dropped = 0;      // RTP and RTCP packets not from the node
   std::uint64_t packets_lost = 0;         // never arrived and not rebuilt
   std::uint64_t packets_recovered = 0;    // lost, rebuilt from the node's FEC parity packets
-  std::uint64_t packets_resent = 0;       // resends received for a request (RTX; a late one counts too)
+  std::uint64_t packets_resent = 0;  // resends received for a request (RTX; a late one counts too)
   // Missing behind the jitter buffer, neither announced lost nor rebuilt (dropped as too late).
   std::uint64_t packets_lost_silently = 0;
   // h264 intra refresh: decoded pictures not shown because a loss reached them through their
@@ -50,7 +50,7 @@ struct NetworkSourceStats {
   ClockEstimate clock;
 };
 
-class NetworkSource final : public capture::StereoSource {
+class NetworkSource final : public core::StereoSource {
  public:
   // Binds the video ports and starts following the node's clock. raw_width/height_px: the
   // frame size raw video is sent at (camera.width_px/height_px on both sides). `telemetry`:
@@ -61,8 +61,8 @@ class NetworkSource final : public capture::StereoSource {
   ~NetworkSource() override;
 
   const std::string& name() const override;
-  capture::SourceStatus status() const override;
-  void start(capture::FrameMailbox& out) override;
+  core::SourceStatus status() const override;
+  void start(core::FrameMailbox& out) override;
   void stop() noexcept override;
 
   NetworkSourceStats stats() const;

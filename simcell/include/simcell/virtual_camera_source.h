@@ -19,9 +19,9 @@
 #include <memory>
 #include <thread>
 
-#include "capture/frame_mailbox.h"
-#include "capture/stereo_source.h"
+#include "core/frame_mailbox.h"
 #include "core/pose_history.h"
+#include "core/stereo_source.h"
 #include "renderer/headless_context.h"
 #include "simcell/gl_virtual_camera.h"
 #include "simcell/virtual_camera.h"
@@ -40,19 +40,19 @@ struct VirtualCameraOptions {
   std::function<void(const core::Pose&)> on_frame_pose;
 };
 
-class VirtualCameraSource final : public capture::StereoSource {
+class VirtualCameraSource final : public core::StereoSource {
  public:
   VirtualCameraSource(const core::StereoCalibration& calibration,
                       const core::PoseHistory& camera_history, VirtualCameraOptions options);
   ~VirtualCameraSource() override;
 
   const std::string& name() const override { return name_; }
-  capture::SourceStatus status() const override;
-  void start(capture::FrameMailbox& out) override;
+  core::SourceStatus status() const override;
+  void start(core::FrameMailbox& out) override;
   void stop() noexcept override;
 
  private:
-  void run(capture::FrameMailbox& out);
+  void run(core::FrameMailbox& out);
 
   std::string name_ = "virtual (simulated cell)";
   VirtualCamera camera_;

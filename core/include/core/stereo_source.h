@@ -1,4 +1,7 @@
-// capture/stereo_source.h — newest-frame stereo capture: the interface every backend implements.
+// core/stereo_source.h — newest-frame stereo capture: the interface every camera implements
+// (capture's uvc, pair, file and synthetic sources, network's stream from the robot node, the
+// simulated cell's camera). It lives in core so that a part can provide a camera without linking
+// the parts that show, stream or record it; app/'s camera registry opens them all.
 //
 // A source runs its own capture thread between start() and stop() and publishes each frame into
 // a FrameMailbox; it never blocks on the consumer. A device or file that fails or disappears
@@ -19,10 +22,10 @@
 #include <cstdint>
 #include <string>
 
-#include "capture/frame_mailbox.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 
-namespace periscope::capture {
+namespace periscope::core {
 
 enum class SourceState : std::uint8_t {
   kStopped,     // not started, or stopped
@@ -36,14 +39,14 @@ const char* sourceStateName(SourceState s);
 
 struct SourceStatus {
   SourceState state = SourceState::kStopped;
-  std::string reason;         // why kNoSignal / kEnded / kFailed; empty otherwise
-  std::string detail;         // backend facts: controls accepted, pairing skew, file length
-  std::string warning;        // a problem the source works around (timestamps CSV too short)
-  double frame_rate_hz = 0;   // the source's own rate (a recording's, the device's); 0 unknown
-  std::int64_t frames = 0;    // published since start()
-  std::int64_t retries = 0;   // reopen attempts after a failure
-  std::int64_t failures = 0;  // open or read failures
-  core::TimestampNs last_frame_ns = 0;  // capture_ns of the last published frame
+  std::string reason;             // why kNoSignal / kEnded / kFailed; empty otherwise
+  std::string detail;             // backend facts: controls accepted, pairing skew, file length
+  std::string warning;            // a problem the source works around (timestamps CSV too short)
+  double frame_rate_hz = 0;       // the source's own rate (a recording's, the device's); 0 unknown
+  std::int64_t frames = 0;        // published since start()
+  std::int64_t retries = 0;       // reopen attempts after a failure
+  std::int64_t failures = 0;      // open or read failures
+  TimestampNs last_frame_ns = 0;  // capture_ns of the last published frame
 };
 
 class StereoSource {
@@ -57,4 +60,4 @@ class StereoSource {
   virtual void stop() noexcept = 0;
 };
 
-}  // namespace periscope::capture
+}  // namespace periscope::core

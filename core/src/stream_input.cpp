@@ -1,7 +1,7 @@
-// audio/src/stream_input.cpp — names of the stream input states (HUD, logs).
-#include "audio/stream_input.h"
+// core/stream_input.cpp — names of the stream input states (HUD, logs).
+#include "core/stream_input.h"
 
-namespace periscope::audio {
+namespace periscope::core {
 
 const char* streamInputStateName(StreamInputState s) {
   switch (s) {
@@ -15,4 +15,4 @@ const char* streamInputStateName(StreamInputState s) {
   return "waiting";
 }
 
-}  // namespace periscope::audio
+}  // namespace periscope::core

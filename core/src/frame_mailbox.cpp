@@ -1,14 +1,14 @@
-// capture/frame_mailbox.cpp — the triple-buffer swap behind FrameMailbox.
-#include "capture/frame_mailbox.h"
+// core/frame_mailbox.cpp — the triple-buffer swap behind FrameMailbox.
+#include "core/frame_mailbox.h"
 
 #include <utility>
 
-#include "capture/capture_telemetry.h"
+#include "core/capture_telemetry.h"
 
-namespace periscope::capture {
+namespace periscope::core {
 
-void FrameMailbox::publish(core::StereoFrame& frame) {
-  frame.publish_ns = core::Clock::nowNs();
+void FrameMailbox::publish(StereoFrame& frame) {
+  frame.publish_ns = Clock::nowNs();
   const CaptureRecord record{frame.sequence, frame.capture_ns, frame.publish_ns, 0};
   std::swap(frame, slots_[back_]);  // vectors swap pointers: no allocation, no copy
   // acq_rel: the consumer that takes this slot sees its pixels; we see the slot it gave back.
@@ -24,7 +24,7 @@ void FrameMailbox::publish(core::StereoFrame& frame) {
   }
 }
 
-bool FrameMailbox::takeNewest(core::StereoFrame& out) {
+bool FrameMailbox::takeNewest(StereoFrame& out) {
   // Only the producer changes middle_ besides us, and it only ever sets kFresh, so a fresh slot
   // seen here is still there (or a newer one) at the exchange.
   if ((middle_.load(std::memory_order_acquire) & kFresh) == 0) return false;
@@ -35,4 +35,4 @@ bool FrameMailbox::takeNewest(core::StereoFrame& out) {
   return true;
 }
 
-}  // namespace periscope::capture
+}  // namespace periscope::core

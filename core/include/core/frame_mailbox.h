@@ -1,4 +1,4 @@
-// capture/frame_mailbox.h — latest-frame handoff from a capture thread to the render thread.
+// core/frame_mailbox.h — latest-frame handoff from a capture thread to the render thread.
 //
 // A triple buffer: the producer fills a frame of its own, publish() swaps that buffer into the
 // mailbox; the consumer's takeNewest() swaps the newest published buffer out. Only buffer
@@ -18,7 +18,7 @@
 #include "core/stereo_frame.h"
 #include "core/telemetry.h"
 
-namespace periscope::capture {
+namespace periscope::core {
 
 class FrameMailbox {
  public:
@@ -28,15 +28,15 @@ class FrameMailbox {
 
   // Set-up only, before any producer starts: one `capture.csv` row per published frame
   // (CaptureRecord, capture_telemetry.h). nullptr turns it off.
-  void setTelemetry(core::TelemetryStream* stream) { telemetry_ = stream; }
+  void setTelemetry(TelemetryStream* stream) { telemetry_ = stream; }
 
   // Producer. Stamps frame.publish_ns, hands the frame to the mailbox and gives back in `frame`
   // a spare buffer with stale contents (call resize() before refilling it). Never blocks.
-  void publish(core::StereoFrame& frame);
+  void publish(StereoFrame& frame);
 
   // Consumer. If a frame newer than the last one taken is waiting, swaps it into `out` (whose
   // old buffer becomes the mailbox's spare) and returns true; otherwise leaves `out` alone.
-  bool takeNewest(core::StereoFrame& out);
+  bool takeNewest(StereoFrame& out);
 
   // Any thread; counters since construction.
   std::uint64_t publishedCount() const { return published_.load(std::memory_order_relaxed); }
@@ -47,14 +47,14 @@ class FrameMailbox {
   static constexpr std::uint32_t kFresh = 4;  // set in middle_ while it holds an untaken frame
   static constexpr std::uint32_t kIndexMask = 3;
 
-  std::array<core::StereoFrame, 3> slots_;
+  std::array<StereoFrame, 3> slots_;
   std::uint32_t back_ = 0;   // producer's slot
   std::uint32_t front_ = 1;  // consumer's slot
   alignas(64) std::atomic<std::uint32_t> middle_{2};
   alignas(64) std::atomic<std::uint64_t> published_{0};
   std::atomic<std::uint64_t> taken_{0};
   std::atomic<std::uint64_t> dropped_{0};
-  core::TelemetryStream* telemetry_ = nullptr;
+  TelemetryStream* telemetry_ = nullptr;
 };
 
-}  // namespace periscope::capture
+}  // namespace periscope::core

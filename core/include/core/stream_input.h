@@ -1,6 +1,8 @@
-// audio/stream_input.h — an input that is not a PortAudio device (audio.input = "network"): it
+// core/stream_input.h — an input that is not a PortAudio device (audio.input = "network"): it
 // delivers decoded samples from a thread of its own into the passthrough's drift-locked bridge,
-// so the output device's clock rules just as it does for a local microphone.
+// so the output device's clock rules just as it does for a local microphone. Network's received
+// sound implements it and audio's passthrough consumes it; core holds it so neither links the
+// other for it.
 //
 // Threads: start() and stop() from the owner's thread; between them the input calls
 // StreamSink::push() from its one delivery thread (the bridge's single producer); status() from
@@ -17,7 +19,7 @@
 #include "core/clock.h"
 #include "core/result.h"
 
-namespace periscope::audio {
+namespace periscope::core {
 
 enum class StreamInputState { kWaiting, kPlaying, kStalled };
 const char* streamInputStateName(StreamInputState s);  // "waiting", "playing", "stalled"
@@ -38,8 +40,8 @@ class StreamSink {
  public:
   virtual ~StreamSink() = default;
   // The input's delivery thread. `interleaved` is stereo; `frames` any size; `now_ns` the
-  // core::Clock time of the delivery. The sink may process the samples in place.
-  virtual void push(float* interleaved, std::size_t frames, core::TimestampNs now_ns) = 0;
+  // Clock time of the delivery. The sink may process the samples in place.
+  virtual void push(float* interleaved, std::size_t frames, TimestampNs now_ns) = 0;
 };
 
 class StreamInput {
@@ -49,12 +51,12 @@ class StreamInput {
   virtual std::size_t blockFrames() const = 0;  // frames per delivery (one packet), typically
   // The frames of arrival jitter the bridge should hold beyond one block (the jitter buffer).
   virtual std::size_t jitterFrames() const = 0;
-  virtual core::Status start(StreamSink& sink) = 0;
+  virtual Status start(StreamSink& sink) = 0;
   virtual void stop() noexcept = 0;
   virtual StreamInputStatus status() const = 0;
 };
 
 // Opens a fresh input each time the supervisor (re)opens the passthrough.
-using StreamInputFactory = std::function<core::Result<std::unique_ptr<StreamInput>>()>;
+using StreamInputFactory = std::function<Result<std::unique_ptr<StreamInput>>()>;
 
-}  // namespace periscope::audio
+}  // namespace periscope::core
