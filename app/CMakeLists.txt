@@ -28,6 +28,7 @@ add_library(periscope_app_lib STATIC
   src/cmd_predict.cpp
   src/cmd_robot_node.cpp
   src/node_virtual_cell.cpp
+  src/camera_registry.cpp
   src/experiment/experiment_grid.cpp
   src/experiment/experiment_runner.cpp
 )

@@ -184,7 +184,7 @@ std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir
 std::string runLocal(double seconds, const std::string& protocol, const fs::path& dir,
                      RunFigures& out) {
   auto keys = sharedKeys(dir, seconds, protocol);
-  keys.insert(keys.end(), {"robot.mode=\"sim\"", "run.camera=\"virtual\""});
+  keys.insert(keys.end(), {"robot.mode=\"sim\"", "camera.source=\"virtual\""});
   return runHeadset(keys, dir, out);
 }
 
@@ -221,7 +221,7 @@ std::string runNetworked(double seconds, const std::string& protocol, const std:
   if (!node_process.waitForOutput("robot-node: camera "))
     return "robot-node did not start: " + node_process.output();
   keys.insert(keys.end(), {"robot.mode=\"" + protocol + "\"", "robot.address=\"127.0.0.1\"",
-                           "run.camera=\"source\"", "camera.source=\"network\""});
+                           "camera.source=\"network\""});
   std::string error = runHeadset(keys, dir, out);
   node_process.stop();
   const test::CliRun node_run = node_process.wait();

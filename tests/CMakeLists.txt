@@ -325,6 +325,11 @@ periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_run_network periscope)
 
+# The camera registry: every camera.source opened for every command (sources on loopback and
+# in temporary files only; the network stream waits for a node that is not there).
+periscope_test(test_camera_registry SOURCES test_camera_registry.cpp
+  LIBS periscope_app_lib opencv_core opencv_imgcodecs LABELS integration)
+
 periscope_test(test_config SOURCES test_config.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_config PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_config periscope)

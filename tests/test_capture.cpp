@@ -612,6 +612,7 @@ TEST(Yuyv, KnownColoursAndFrameFormConvertInPlace) {
 
 TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
   CaptureConfig c;
+  c.source = CameraSource::kSynthetic;  // the default is the simulated cell's (not capture's)
   c.width_px = 640;
   c.height_px = 240;
   auto syn = openSource(c);
@@ -629,6 +630,22 @@ TEST(OpenSource, ConfigPicksTheBackendAndNamesBadKeys) {
   EXPECT_NE((*pair)->name().find("/dev/video1"), std::string::npos);
   c.retry_max_ms = 10;
   EXPECT_FALSE(openSource(c).ok());
+}
+
+// network and virtual belong to other parts: capture refuses them by name (the camera registry
+// in app/ opens them).
+TEST(OpenSource, SourcesOfOtherPartsAreRefusedByName) {
+  for (const auto& [name, source] : {std::pair{"network", CameraSource::kNetwork},
+                                     std::pair{"virtual", CameraSource::kVirtual}}) {
+    CaptureConfig c;
+    c.source = source;
+    auto r = openSource(c);
+    ASSERT_FALSE(r.ok()) << name;
+    EXPECT_NE(r.error().message.find("camera.source = \"" + std::string(name) +
+                                     "\" is not a source capture opens"),
+              std::string::npos)
+        << r.error().message;
+  }
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 
 #include "capture/calibration_file.h"
 #include "capture/file_source.h"
+#include "loopback_ports.h"
 #include "test_support.h"
 
 namespace periscope::capture {
@@ -47,9 +48,9 @@ pid_t startRecording(const fs::path& out, std::size_t lines) {
   if (pid < 0) return pid;
   if (pid == 0) {
     const std::string exe = PERISCOPE_EXE;
-    execl(exe.c_str(), exe.c_str(), "--log-level", "warn", "--set", "camera.width_px=480", "--set",
-          "camera.height_px=140", "--set", "camera.synthetic.code_cell_px=6", "record", out.c_str(),
-          static_cast<char*>(nullptr));
+    execl(exe.c_str(), exe.c_str(), "--log-level", "warn", "--set", "camera.source=synthetic",
+          "--set", "camera.width_px=480", "--set", "camera.height_px=140", "--set",
+          "camera.synthetic.code_cell_px=6", "record", out.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
   const auto csv = defaultTimestampsPath(out);
@@ -88,14 +89,15 @@ TEST(RecordCommand, CtrlCFinishesAPlayableRecording) {
 TEST(RecordCommand, FrameLimitAndBadOutput) {
   const auto dir = tempDir("limit");
   auto r = runPeriscope(
-      "--set camera.width_px=480 --set camera.height_px=140 --set camera.synthetic.code_cell_px=6 "
-      "record " +
+      "--set camera.source=synthetic --set camera.width_px=480 --set camera.height_px=140 --set "
+      "camera.synthetic.code_cell_px=6 record " +
       (dir / "frames").string() + " --frames 4");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("recorded 4 frames"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir / "frames" / "frame_000003.png"));
   EXPECT_EQ(lineCount(dir / "frames" / "timestamps.csv"), 5u);
-  auto bad = runPeriscope("record " + (dir / "x.avi").string() + " --frames 1");
+  auto bad = runPeriscope("--set camera.source=synthetic record " + (dir / "x.avi").string() +
+                          " --frames 1");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.out.find("use a .mkv file"), std::string::npos) << bad.out;
   auto nofile = runPeriscope("--set camera.source=file record " + (dir / "y.mkv").string());
@@ -137,7 +139,8 @@ TEST(CalibrateCommand, ImportsOvrvisionAndRejectsABoardlessRecording) {
 }
 
 const std::string kSmallSynthetic =
-    "--set camera.width_px=480 --set camera.height_px=140 --set camera.synthetic.code_cell_px=6 ";
+    "--set camera.source=synthetic --set camera.width_px=480 --set camera.height_px=140 --set "
+    "camera.synthetic.code_cell_px=6 ";
 
 // Capture times of a recording's CSV.
 std::vector<long long> captureTimes(const fs::path& rec) {
@@ -165,8 +168,9 @@ std::size_t decodable(const fs::path& rec) {
 // message naming the file and the reason, and no crash.
 TEST(RecordCommand, BadInputsEndWithTheFileAndTheReasonWithinFiveSeconds) {
   const auto dir = tempDir("bad_inputs");
-  ASSERT_EQ(runPeriscope("--set camera.width_px=160 --set camera.height_px=60 --set "
-                         "camera.synthetic.frame_code=false --set camera.fps_hz=100 record " +
+  ASSERT_EQ(runPeriscope("--set camera.source=synthetic --set camera.width_px=160 --set "
+                         "camera.height_px=60 --set camera.synthetic.frame_code=false --set "
+                         "camera.fps_hz=100 record " +
                          (dir / "whole.mkv").string() + " --frames 30")
                 .exit_code,
             0);
@@ -304,6 +308,50 @@ TEST(RecordCommand, AFailedWriteReportsExactlyTheFramesThatDecode) {
         << "the summary counts only frames written: " << r.out;
   }
   if (mounted) ::umount(mnt.c_str());
+}
+
+// record and calibrate open their camera through the same registry as run and robot-node:
+// every camera.source name reaches it, and one that makes no sense for the command is refused
+// with the reason, as a usage error, before any output exists.
+TEST(RecordCommand, EveryCameraSourceGoesThroughTheRegistry) {
+  const auto dir = tempDir("registry");
+  auto virt = runPeriscope("--set camera.source=virtual record " + (dir / "v.mkv").string() +
+                           " --frames 1");
+  EXPECT_EQ(virt.exit_code, 2) << virt.out;
+  EXPECT_NE(virt.out.find("`periscope record` drives no arm"), std::string::npos) << virt.out;
+  EXPECT_FALSE(fs::exists(dir / "v.mkv"));
+  auto board =
+      runPeriscope("--set camera.source=virtual calibrate -o " + (dir / "v.yaml").string());
+  EXPECT_EQ(board.exit_code, 2) << board.out;
+  EXPECT_NE(board.out.find("no chessboard"), std::string::npos) << board.out;
+  EXPECT_FALSE(fs::exists(dir / "v.yaml"));
+  // The default camera is the simulated cell's: record says what to choose instead.
+  auto by_default = runPeriscope("record " + (dir / "d.mkv").string() + " --frames 1");
+  EXPECT_EQ(by_default.exit_code, 2) << by_default.out;
+  EXPECT_NE(by_default.out.find("name another source (uvc, pair, file, synthetic, network)"),
+            std::string::npos)
+      << by_default.out;
+
+  // The robot node's stream, with no node there: record waits for it, then gives up.
+  test::LoopbackPortSet ports;
+  const int node_video = ports.take(SOCK_DGRAM, true), clock = ports.take(SOCK_DGRAM);
+  ASSERT_TRUE(node_video && clock) << "no free loopback port";
+  ports.release();
+  const std::string network =
+      "--set camera.source=network --set network.video_port=0 --set "
+      "network.node_video_port=" +
+      std::to_string(node_video) + " --set network.clock_port=" + std::to_string(clock) + " ";
+  auto stream =
+      runPeriscope(network + "record " + (dir / "n.mkv").string() + " --no-signal-timeout-s 1");
+  EXPECT_EQ(stream.exit_code, 4) << stream.out;
+  EXPECT_NE(stream.out.find("no signal from network"), std::string::npos) << stream.out;
+  EXPECT_NE(stream.out.find("waiting for the node's clock and first frame"), std::string::npos)
+      << stream.out;
+  // A bad network value is a configuration error naming its key, before anything binds.
+  auto bad = runPeriscope(network + "--set network.node_address=robot.local record " +
+                          (dir / "b.mkv").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("network.node_address"), std::string::npos) << bad.out;
 }
 
 }  // namespace

@@ -78,7 +78,6 @@ TEST(ConfigEnums, EveryModeRoundTripsThroughTheExampleConfig) {
   EXPECT_EQ(c.audio.mode, defaults.audio.mode);
   EXPECT_EQ(c.audio.resampler, defaults.audio.resampler);
   EXPECT_EQ(c.network.video_codec, defaults.network.video_codec);
-  EXPECT_EQ(c.run.camera, defaults.run.camera);
 
   // key, its spellings, and what a valid configuration with that value also needs.
   struct Mode {
@@ -106,7 +105,6 @@ TEST(ConfigEnums, EveryModeRoundTripsThroughTheExampleConfig) {
       {"network.video_codec", core::enumSpellings(network::kVideoCodecNames)},
       {"network.h264_encoder", core::enumSpellings(network::kH264EncoderNames)},
       {"network.h264_recovery", core::enumSpellings(network::kH264RecoveryNames)},
-      {"run.camera", core::enumSpellings(app::run::kRunCameraNames)},
       {"run.virtual_camera_renderer", core::enumSpellings(app::run::kVirtualCameraRendererNames)},
   };
   // What the other modes need to be valid (a log file, a recording, the OpenXR display).
@@ -356,6 +354,39 @@ TEST(ConfigCli, ThreeCrossFieldErrorsArePrintedAndNothingStarts) {
   EXPECT_EQ(r.out.find("display:"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("robot link"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
+}
+
+// run.camera is gone: camera.source alone names the camera. An old configuration that still
+// sets it, in a file or with --set, fails and says what to write instead.
+TEST(ConfigRetired, RunCameraIsRefusedNamingCameraSource) {
+  const auto file = test::tempFile("old_run_camera.toml");
+  { std::ofstream(file) << "[run]\ncamera = \"virtual\"\n"; }
+  auto loaded = app::loadAppConfig(file, {});
+  std::filesystem::remove(file);
+  ASSERT_FALSE(loaded.ok());
+  const std::string& m = loaded.error().message;
+  EXPECT_NE(m.find("run.camera = 'virtual': removed"), std::string::npos) << m;
+  EXPECT_NE(m.find("write camera.source = \"virtual\""), std::string::npos) << m;
+  EXPECT_NE(m.find(file.string()), std::string::npos) << "the file is named: " << m;
+  EXPECT_EQ(m.find("unknown key"), std::string::npos) << m;
+  auto source = app::loadAppConfig(
+      std::nullopt, {"run.camera=source", "camera.source=file", "camera.file.path=rec.mkv"});
+  ASSERT_FALSE(source.ok());
+  EXPECT_NE(source.error().message.find("run.camera = 'source': removed"), std::string::npos)
+      << source.error().message;
+  EXPECT_NE(source.error().message.find("drop the key (camera.source already names the source)"),
+            std::string::npos)
+      << source.error().message;
+  // The key is in neither the example nor the effective configuration.
+  EXPECT_EQ(app::exampleConfigToml().find("\ncamera = "), std::string::npos);
+  auto defaults = app::loadAppConfig(std::nullopt, {});
+  ASSERT_TRUE(defaults.ok()) << defaults.error().message;
+  EXPECT_EQ(defaults->effective.at_path("run.camera").node(), nullptr);
+  // From the command line: a usage error before anything starts.
+  auto cli = test::runPeriscope("--set run.camera=virtual run --headless --seconds 1");
+  EXPECT_EQ(cli.exit_code, 2) << cli.out;
+  EXPECT_NE(cli.out.find("camera.source"), std::string::npos) << cli.out;
+  EXPECT_EQ(cli.out.find("display:"), std::string::npos) << "nothing ran: " << cli.out;
 }
 
 // Command-line shorthands take the config's spellings and refuse others with the allowed list.

@@ -209,9 +209,9 @@ TEST(Run, DisplayKeepsRefreshingWhenTheCameraEnds) {
     ASSERT_TRUE(w.isOpened());
     for (int i = 0; i < 12; ++i) w.write(cv::Mat(480, 1280, CV_8UC3, cv::Scalar(20 * i, 100, 50)));
   }
-  AppConfig cfg = configFor(dir, {"run.camera=source", "camera.source=file",
-                                  "camera.file.path=\"" + video.string() + "\"",
-                                  "camera.file.loop=false", "run.seconds=3"});
+  AppConfig cfg =
+      configFor(dir, {"camera.source=file", "camera.file.path=\"" + video.string() + "\"",
+                      "camera.file.loop=false", "run.seconds=3"});
   auto summary = runPeriscope(cfg);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_LE(summary->camera_frames_shown, 12u);

@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "app/src/run/run_config.h"
 #include "capture/capture_config.h"
 #include "core/config.h"
 
@@ -40,35 +39,28 @@ std::string enumOverride(const std::string& key, const core::EnumNames<E, N>& na
   return key + "=" + std::string(core::enumName(names, v));
 }
 
-// `--camera`: "virtual" (run.camera = "virtual") or a camera.source value (run.camera =
-// "source"); with_network false leaves out "network" (the robot node cannot re-stream).
-inline CLI::Option* addCameraOption(CLI::App& cmd, bool& is_virtual,
-                                    std::optional<capture::CameraSource>& source,
+// `--camera NAME`: camera.source = NAME, one of its spellings; with_network false leaves out
+// "network" (the robot node cannot re-stream the stream).
+inline CLI::Option* addCameraOption(CLI::App& cmd, std::optional<capture::CameraSource>& source,
                                     const std::string& help, bool with_network = true) {
-  const std::string virtual_name(core::enumName(run::kRunCameraNames, run::RunCamera::kVirtual));
-  std::vector<std::string> allowed{virtual_name};
+  std::vector<std::string> allowed;
   for (const auto& [n, e] : capture::kCameraSourceNames)
     if (with_network || e != capture::CameraSource::kNetwork) allowed.emplace_back(n);
   return cmd
       .add_option_function<std::string>(
           "--camera",
-          [&is_virtual, &source, virtual_name](const std::string& s) {
-            is_virtual = s == virtual_name;
+          [&source](const std::string& s) {
             source = core::enumValue(capture::kCameraSourceNames, s);
           },
           help)
       ->check(CLI::IsMember(allowed));
 }
 
-// The overrides `--camera` stands for.
-inline void cameraOverrides(bool is_virtual, const std::optional<capture::CameraSource>& source,
+// The override `--camera` stands for.
+inline void cameraOverrides(const std::optional<capture::CameraSource>& source,
                             std::vector<std::string>& overrides) {
-  if (is_virtual)
-    overrides.push_back(enumOverride("run.camera", run::kRunCameraNames, run::RunCamera::kVirtual));
-  if (source) {
-    overrides.push_back(enumOverride("run.camera", run::kRunCameraNames, run::RunCamera::kSource));
+  if (source)
     overrides.push_back(enumOverride("camera.source", capture::kCameraSourceNames, *source));
-  }
 }
 
 }  // namespace periscope::app

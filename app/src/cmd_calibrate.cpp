@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <thread>
 
+#include "app/src/camera_registry.h"
 #include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
 #include "capture/file_source.h"
-#include "capture/open_source.h"
 #include "core/clock.h"
 #include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
@@ -60,25 +60,35 @@ int importOvrvision(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   return 0;
 }
 
+// Where the views come from: the camera camera.source names (the registry's, as for every
+// command), or --input played once, every recorded view in order.
+core::Result<std::unique_ptr<core::StereoSource>> openViewSource(const AppConfig& config,
+                                                                 const CalibrateOptions& opt) {
+  if (opt.input.empty()) {
+    CameraRequest request;
+    request.use = CameraUse::kCalibrate;
+    auto opened = openCamera(config, request);
+    if (!opened) return opened.error();
+    return std::move(opened->source);
+  }
+  capture::FileSourceOptions f;
+  f.path = opt.input;
+  f.realtime = false;
+  f.wait_for_consumer = true;  // every recorded view is checked
+  f.loop = false;
+  return capture::makeFileSource(f);
+}
+
 int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   if (!opt.import_ovrvision.empty()) return importOvrvision(loaded, opt);
-  core::Result<std::unique_ptr<core::StereoSource>> source = core::Error{""};
   const bool live = opt.input.empty();
-  if (live) {
-    source = capture::openSource(loaded.config.camera);
-  } else {
-    std::error_code ec;
-    if (!std::filesystem::exists(opt.input, ec) && opt.input.find('%') == std::string::npos) {
-      spdlog::error("input {} does not exist", opt.input);
-      return kExitInputFailed;
-    }
-    capture::FileSourceOptions f;
-    f.path = opt.input;
-    f.realtime = false;
-    f.wait_for_consumer = true;  // every recorded view is checked
-    f.loop = false;
-    source = capture::makeFileSource(f);
+  std::error_code ec;
+  if (!live && !std::filesystem::exists(opt.input, ec) &&
+      opt.input.find('%') == std::string::npos) {
+    spdlog::error("input {} does not exist", opt.input);
+    return kExitInputFailed;
   }
+  auto source = openViewSource(loaded.config, opt);
   if (!source) {
     spdlog::error("{}", source.error().message);
     return 2;

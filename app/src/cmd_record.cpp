@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <thread>
 
+#include "app/src/camera_registry.h"
 #include "app/src/commands.h"
 #include "capture/file_source.h"
-#include "capture/open_source.h"
 #include "capture/recorder.h"
 #include "core/clock.h"
 #include "core/frame_mailbox.h"
@@ -21,7 +21,7 @@ namespace {
 
 // Exit codes (docs/recording.md).
 constexpr int kExitWriteFailed = 1;   // the output could not be created or written
-constexpr int kExitBadSource = 2;     // the [camera] section names no source that can be built
+constexpr int kExitBadSource = 2;     // camera.source names no source that can be built here
 constexpr int kExitNoFrames = 3;      // stopped (Ctrl-C, limit) before any frame arrived
 constexpr int kExitSourceFailed = 4;  // the source failed, or stayed without signal too long
 
@@ -43,10 +43,20 @@ capture::FileSourceOptions copyOptions(const std::string& input) {
   return f;
 }
 
+// The camera camera.source names (the registry's, as for every command), or the --input copy.
+core::Result<std::unique_ptr<core::StereoSource>> openRecordSource(const AppConfig& config,
+                                                                   const RecordOptions& opt) {
+  if (!opt.input.empty()) return capture::makeFileSource(copyOptions(opt.input));
+  CameraRequest request;
+  request.use = CameraUse::kRecord;
+  auto opened = openCamera(config, request);
+  if (!opened) return opened.error();
+  return std::move(opened->source);
+}
+
 int record(const LoadedConfig& loaded, const RecordOptions& opt) {
   const auto& cam = loaded.config.camera;
-  auto source = opt.input.empty() ? capture::openSource(cam)
-                                  : capture::makeFileSource(copyOptions(opt.input));
+  auto source = openRecordSource(loaded.config, opt);
   if (!source) {
     spdlog::error("{}", source.error().message);
     return kExitBadSource;

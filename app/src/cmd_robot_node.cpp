@@ -4,22 +4,20 @@
 // Captures the camera next to the robot and streams it to network.headset_address (RTP through
 // rtpbin, network.video_codec), with the [audio] input (the microphone, network.audio_codec),
 // serving its own clock for the headset to follow so capture times stay meaningful across
-// machines. The camera is the [camera] source, or with
-// run.camera = "virtual" the simulated cell's camera, driven by an embedded virtual controller
-// that the headset's `periscope run --robot rapid|egm` commands (the two-machine setup in
-// miniature; docs/network.md).
+// machines. The camera is camera.source's (app/src/camera_registry.h); with camera.source =
+// "virtual" the simulated cell's camera, driven by an embedded virtual controller that the
+// headset's `periscope run --robot rapid|egm` commands (the two-machine setup in miniature;
+// docs/network.md).
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "app/src/camera_registry.h"
 #include "app/src/cli_choice.h"
 #include "app/src/commands.h"
 #include "app/src/node_virtual_cell.h"
-#include "capture/calibration_file.h"
-#include "capture/open_source.h"
 #include "core/clock.h"
 #include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
@@ -27,7 +25,6 @@
 #include "network/shared_clock.h"
 #include "network/video_sender.h"
 #include "robotlink/robotlink_config.h"
-#include "simcell/virtual_camera_source.h"
 #include "tracking/head_mapping.h"
 
 namespace periscope::app {
@@ -86,31 +83,10 @@ void reportOnce(const network::VideoSender& sender, const core::StereoSource& ca
                a.last_error.empty() ? "" : " (" + a.last_error + ")");
 }
 
-// The simulated cell's camera, rendering from `camera_history`; each frame's pose also goes to
-// `pose_log` (nullable).
-core::Result<std::unique_ptr<core::StereoSource>> openVirtualCamera(
-    const AppConfig& config, const core::PoseHistory& camera_history, CameraPoseLog* pose_log) {
-  auto calibration = capture::cameraCalibration(config.camera);
-  if (!calibration) return calibration.error();
-  const double scale = config.run.virtual_camera_scale;
-  *calibration = core::scaledCalibration(*calibration, scale);
-  simcell::VirtualCameraOptions vo;
-  vo.fps_hz = config.run.virtual_camera_fps_hz;
-  vo.render_threads = config.run.virtual_camera_threads;
-  vo.code_cell_px =
-      std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
-                                                   std::max(scale, 0.6))));
-  vo.use_gl = config.run.virtual_camera_renderer == run::VirtualCameraRenderer::kGl;
-  vo.shader_dir = config.renderer.shader_dir;
-  if (pose_log) vo.on_frame_pose = [pose_log](const core::Pose& p) { pose_log->add(p); };
-  return std::unique_ptr<core::StereoSource>(
-      std::make_unique<simcell::VirtualCameraSource>(*calibration, camera_history, vo));
-}
-
 int runNode(const AppConfig& config, double seconds, const std::string& pose_log_file) {
   std::unique_ptr<CameraPoseLog> pose_log;
   if (!pose_log_file.empty()) {
-    if (config.run.camera != run::RunCamera::kVirtual) {
+    if (config.camera.source != capture::CameraSource::kVirtual) {
       spdlog::error(
           "robot-node: --camera-pose-log needs --camera virtual (only the simulated cell's "
           "camera knows the pose of each frame)");
@@ -126,9 +102,7 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
   // The cell before the camera: the virtual camera reads the cell's pose history, so the camera
   // must be destroyed first (locals go in reverse order).
   std::unique_ptr<NodeVirtualCell> cell;
-  std::unique_ptr<core::StereoSource> camera;
-  double fps_hz = config.camera.fps_hz;
-  if (config.run.camera == run::RunCamera::kVirtual) {
+  if (config.camera.source == capture::CameraSource::kVirtual) {
     const auto options = robotlink::virtualControllerOptions(config.robot);
     auto started = NodeVirtualCell::start(options, tracking::cameraToolFrame(config.mapping));
     if (!started) {
@@ -142,27 +116,19 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
     else
       spdlog::info("robot-node: virtual controller, EGM to {}:{}", options.egm_sensor_address,
                    options.egm_sensor_port);
-    auto made = openVirtualCamera(config, cell->cameraHistory(), pose_log.get());
-    if (!made) {
-      spdlog::error("robot-node: {}", made.error().message);
-      return kExitUsage;
-    }
-    camera = std::move(*made);
-    fps_hz = config.run.virtual_camera_fps_hz;
-  } else {
-    if (config.camera.source == capture::CameraSource::kNetwork) {
-      spdlog::error(
-          "robot-node: camera.source = \"network\" would stream the stream; name the "
-          "robot's camera (uvc, pair, file, synthetic) or run.camera = \"virtual\"");
-      return kExitUsage;
-    }
-    auto opened = capture::openSource(config.camera);
-    if (!opened) {
-      spdlog::error("robot-node: {}", opened.error().message);
-      return kExitUsage;
-    }
-    camera = std::move(*opened);
   }
+  CameraRequest request;
+  request.use = CameraUse::kRobotNode;
+  if (cell) request.camera_poses = &cell->cameraHistory();
+  if (pose_log)
+    request.on_frame_pose = [log = pose_log.get()](const core::Pose& p) { log->add(p); };
+  auto opened = openCamera(config, request);
+  if (!opened) {
+    spdlog::error("robot-node: {}", opened.error().message);
+    return kExitUsage;
+  }
+  std::unique_ptr<core::StereoSource> camera = std::move(opened->source);
+  const double fps_hz = opened->fps_hz;
 
   auto sender = network::VideoSender::open(net, fps_hz);
   if (!sender) return failed(sender.error().message);
@@ -223,8 +189,7 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
       "the shared clock");
   struct Flags {
     double seconds = 0;
-    bool camera_virtual = false;
-    std::optional<capture::CameraSource> camera_source;
+    std::optional<capture::CameraSource> camera;  // --camera: camera.source
     std::optional<network::VideoCodec> codec;
     std::optional<network::AudioCodec> audio_codec;
     std::string camera_pose_log;
@@ -232,7 +197,7 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
   auto f = std::make_shared<Flags>();
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
-  addCameraOption(*cmd, f->camera_virtual, f->camera_source,
+  addCameraOption(*cmd, f->camera,
                   "Camera: virtual (simulated cell with its embedded virtual controller), uvc, "
                   "pair, file, synthetic",
                   /*with_network=*/false);
@@ -245,7 +210,7 @@ void addRobotNodeCommand(CLI::App& app, CommandContext& ctx) {
                   "time) to this file at exit, to check a headset's reprojection against");
   cmd->callback([&ctx, f] {
     auto& o = ctx.overrides;
-    cameraOverrides(f->camera_virtual, f->camera_source, o);
+    cameraOverrides(f->camera, o);
     if (f->codec)
       o.push_back(enumOverride("network.video_codec", network::kVideoCodecNames, *f->codec));
     if (f->audio_codec)

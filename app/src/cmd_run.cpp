@@ -21,9 +21,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     std::optional<robotlink::RobotMode> robot;
     std::optional<tracking::PoseSourceKind> pose;
     std::optional<audio::AudioInput> audio;
-    // --camera: virtual (run.camera) or one of camera.source's values.
-    bool camera_virtual = false;
-    std::optional<capture::CameraSource> camera_source;
+    std::optional<capture::CameraSource> camera;  // --camera: camera.source
   };
   auto f = std::make_shared<Flags>();
   cmd->add_flag("--headless", f->headless, "Render off-screen (EGL), no window");
@@ -35,7 +33,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--seconds", f->seconds, "Stop after this many seconds (0: until quit)");
   addChoiceOption(*cmd, "--robot", f->robot, robotlink::kRobotModeNames,
                   "Robot: sim (embedded virtual controller), rapid, egm");
-  addCameraOption(*cmd, f->camera_virtual, f->camera_source,
+  addCameraOption(*cmd, f->camera,
                   "Camera: virtual (simulated cell), uvc, pair, file, synthetic, network (the "
                   "robot node's stream, [network])");
   addChoiceOption(*cmd, "--pose", f->pose, tracking::kPoseSourceNames,
@@ -62,7 +60,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     if (f->display == renderer::DisplayMode::kOpenXr) o.push_back("pose.source=openxr");
     if (f->seconds >= 0) o.push_back("run.seconds=" + std::to_string(f->seconds));
     if (f->robot) o.push_back(enumOverride("robot.mode", robotlink::kRobotModeNames, *f->robot));
-    cameraOverrides(f->camera_virtual, f->camera_source, o);
+    cameraOverrides(f->camera, o);
     if (f->pose) o.push_back(enumOverride("pose.source", tracking::kPoseSourceNames, *f->pose));
     // Asked for by name: no headset is an error, not a quiet fall back to the synthetic head.
     if (f->pose == tracking::PoseSourceKind::kOpenHmd) o.push_back("pose.openhmd_fallback=false");

@@ -5,9 +5,11 @@ namespace periscope::capture {
 
 void bindCaptureConfig(core::ConfigBinder& b, CaptureConfig& c) {
   b.choice("source", c.source, kCameraSourceNames,
-           "Where frames come from: one UVC device (Ovrvision, side by side), a pair of cameras, "
-           "a recording, a moving test pattern with a machine-readable frame code, or the robot "
-           "node over the network ([network], `periscope robot-node`)");
+           "Where frames come from, for every command: the simulated cell's camera, filmed from "
+           "the arm's pose (run, robot-node; [run] virtual_camera_*), one UVC device (Ovrvision, "
+           "side by side), a pair of cameras, a recording, a moving test pattern with a "
+           "machine-readable frame code, or the robot node over the network ([network], "
+           "`periscope robot-node`)");
   b.value("width_px", c.width_px, {2, 8192}, "Width of the whole side-by-side frame (both eyes)");
   b.value("height_px", c.height_px, {1, 8192}, "Frame height");
   b.value("fps_hz", c.fps_hz, {1, 500},
@@ -87,6 +89,7 @@ void validate(const CaptureConfig& c, core::ConfigErrors& errors) {
       break;
     case CameraSource::kSynthetic:
     case CameraSource::kNetwork:
+    case CameraSource::kVirtual:
       break;
   }
 }

@@ -62,12 +62,10 @@ core::Result<std::unique_ptr<core::StereoSource>> openSource(const CaptureConfig
     if (!pair) return pair.error();
     return std::unique_ptr<core::StereoSource>(std::move(*pair));
   }
-  if (c.source == CameraSource::kNetwork)
-    return core::Error{
-        "camera.source = \"network\" is the robot node's stream: `periscope run` "
-        "opens it (the network part), capture alone cannot"};
-  return core::Error{"camera.source = " + std::to_string(static_cast<int>(c.source)) +
-                     ": not a source capture can open"};
+  // network and virtual belong to other parts; the camera registry in app/ opens them.
+  return core::Error{"camera.source = \"" +
+                     std::string(core::enumName(kCameraSourceNames, c.source)) +
+                     "\" is not a source capture opens (it opens uvc, pair, file, synthetic)"};
 }
 
 }  // namespace periscope::capture

@@ -4,8 +4,10 @@
 namespace periscope::app::run {
 
 void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
-  b.choice("camera", c.camera, kRunCameraNames,
-           "Camera: the simulated cell's virtual camera, or the [camera] section's source");
+  b.retired("camera",
+            "camera.source alone names the camera now: for run.camera = \"virtual\" write "
+            "camera.source = \"virtual\"; for run.camera = \"source\" drop the key (camera.source "
+            "already names the source)");
   b.value("reprojection", c.reprojection,
           "Rotate each displayed frame for the head motion since its capture (toggle: P)");
   b.value("prediction", c.prediction, "Predict the head pose for robot targets and display time");

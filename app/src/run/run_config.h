@@ -7,21 +7,18 @@
 
 namespace periscope::app::run {
 
-// Which camera `periscope run` shows: the simulated cell's, or the one [camera] names.
-enum class RunCamera { kVirtual, kSource };
-inline constexpr core::EnumNames<RunCamera, 2> kRunCameraNames{
-    {{"virtual", RunCamera::kVirtual}, {"source", RunCamera::kSource}}};
 // Who draws the simulated cell: OpenGL in its own headless context, or the CPU ray caster.
 enum class VirtualCameraRenderer { kGl, kCpu };
 inline constexpr core::EnumNames<VirtualCameraRenderer, 2> kVirtualCameraRendererNames{
     {{"gl", VirtualCameraRenderer::kGl}, {"cpu", VirtualCameraRenderer::kCpu}}};
 
+// The camera is camera.source's, for `run` as for every other command (app/src/camera_registry.h);
+// the virtual_camera_* keys shape the simulated cell's camera wherever it is opened.
 struct RunConfig {
-  RunCamera camera = RunCamera::kVirtual;
-  bool reprojection = true;        // rotate each frame's mapping for head motion since capture
-  bool prediction = true;          // predict the head pose (robot targets and display time)
-  bool engage_at_start = false;    // only with robot.mode = sim; a real arm starts held
-  double pose_loop_hz = 500;       // head pose sampling and robot target rate
+  bool reprojection = true;      // rotate each frame's mapping for head motion since capture
+  bool prediction = true;        // predict the head pose (robot targets and display time)
+  bool engage_at_start = false;  // only with robot.mode = sim; a real arm starts held
+  double pose_loop_hz = 500;     // head pose sampling and robot target rate
   double virtual_camera_fps_hz = 60;
   int virtual_camera_threads = 1;
   VirtualCameraRenderer virtual_camera_renderer = VirtualCameraRenderer::kGl;

@@ -4,26 +4,22 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <cmath>
 #include <optional>
 
+#include "app/src/camera_registry.h"
 #include "app/src/run/feedback_loop.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_folder.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
-#include "capture/calibration_file.h"
-#include "capture/open_source.h"
 #include "core/capture_telemetry.h"
 #include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 #include "network/network_audio_source.h"
-#include "network/network_source.h"
 #include "network/network_telemetry.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/robot_telemetry.h"
 #include "robotlink/telemetry_records.h"
-#include "simcell/virtual_camera_source.h"
 #include "tracking/head_mapping.h"
 
 namespace periscope::app::run {
@@ -108,20 +104,30 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   // loadAppConfig has validated already; a caller that built the AppConfig itself has not.
   if (auto st = validateAppConfig(config); !st) return st.error();
 
-  const bool network_camera =
-      rc.camera == RunCamera::kSource && config.camera.source == capture::CameraSource::kNetwork;
+  const bool network_camera = config.camera.source == capture::CameraSource::kNetwork;
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
 
-  auto loaded_calibration = capture::cameraCalibration(config.camera);
-  if (!loaded_calibration) return loaded_calibration.error();
-  core::StereoCalibration calibration = std::move(*loaded_calibration);
+  // The camera camera.source names, opened before anything runs (started below), so one that
+  // cannot be had ends the run here. Its model is that of the frames it delivers. The virtual
+  // camera films the cell from camera_history, which the feedback loop fills.
+  core::PoseHistory camera_history(4096);
+  core::FrameMailbox mailbox;  // outlives the camera
+  mailbox.setTelemetry(streams->capture);
+  CameraRequest request;
+  request.use = CameraUse::kRun;
+  request.camera_poses = &camera_history;
+  request.network_telemetry = streams->network;
+  auto opened_camera = openCamera(config, request);
+  if (!opened_camera) return opened_camera.error();
+  const core::StereoCalibration calibration = std::move(*opened_camera->model);
+  std::unique_ptr<core::StereoSource> camera = std::move(opened_camera->source);
+  const std::function<std::string()> network_status = opened_camera->hud_line;
 
   // Robot side: link, feedback, then the pose loop (which may command at once).
   auto link = robotlink::openRobotLink(config.robot, streams->commands);
   if (!link) return link.error();
   const Eigen::Isometry3d T_flange_camera = tracking::cameraToolFrame(config.mapping);
-  core::PoseHistory camera_history(4096);
   core::PoseHistory head_history(4096);
   core::LatestValue<core::Pose> recentres;
   FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
@@ -150,43 +156,6 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   if (!robot_loop) return robot_loop.error();
   if (rc.engage_at_start) (*robot_loop)->command(OperatorCommand::kEngage);
 
-  // Camera: the simulated cell's virtual camera, or a capture source, into one mailbox.
-  core::FrameMailbox mailbox;
-  mailbox.setTelemetry(streams->capture);
-  std::unique_ptr<core::StereoSource> camera;
-  std::function<std::string()> network_status;
-  if (network_camera) {
-    // The robot node's stream: frames arrive stamped in this process's clock (shared clock).
-    auto opened = network::NetworkSource::open(config.network, config.camera.width_px,
-                                               config.camera.height_px, streams->network);
-    if (!opened) return opened.error();
-    // The stream's size is camera.width_px x height_px (the node's frames); a model of another
-    // size (the full-size Ovrvision one, a virtual camera scaled down) is scaled to it.
-    const int eye_w = config.camera.width_px / 2;
-    if (calibration.left.intrinsics.width_px != eye_w)
-      calibration = core::scaledCalibration(
-          calibration, double(eye_w) / double(calibration.left.intrinsics.width_px));
-    const network::NetworkSource* net = opened->get();
-    network_status = [net] { return net->hudLine(); };
-    camera = std::move(*opened);
-  } else if (rc.camera == RunCamera::kVirtual) {
-    // The simulated camera renders (and the display then reads) a scaled copy of the model.
-    calibration = core::scaledCalibration(calibration, rc.virtual_camera_scale);
-    const int cell_px =
-        std::max(4, 2 * static_cast<int>(std::lround(0.5 * config.camera.synthetic.code_cell_px *
-                                                     std::max(rc.virtual_camera_scale, 0.6))));
-    simcell::VirtualCameraOptions vo;
-    vo.fps_hz = rc.virtual_camera_fps_hz;
-    vo.render_threads = rc.virtual_camera_threads;
-    vo.code_cell_px = cell_px;
-    vo.use_gl = rc.virtual_camera_renderer == VirtualCameraRenderer::kGl;
-    vo.shader_dir = config.renderer.shader_dir;
-    camera = std::make_unique<simcell::VirtualCameraSource>(calibration, camera_history, vo);
-  } else {
-    auto opened = capture::openSource(config.camera);
-    if (!opened) return opened.error();
-    camera = std::move(*opened);
-  }
   camera->start(mailbox);
 
   auto sound = startSound(config, streams->audio);

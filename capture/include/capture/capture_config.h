@@ -28,10 +28,14 @@ inline constexpr core::EnumNames<FilePacing, 3> kFilePacingNames{
     {{"realtime", FilePacing::kRealtime},
      {"fast", FilePacing::kFast},
      {"consumer", FilePacing::kConsumer}}};
-// Where frames come from (camera.source).
-enum class CameraSource { kUvc, kPair, kFile, kSynthetic, kNetwork };
-inline constexpr core::EnumNames<CameraSource, 5> kCameraSourceNames{
-    {{"uvc", CameraSource::kUvc},
+// Where frames come from (camera.source): every camera a command can open. Capture opens the
+// uvc, pair, file and synthetic sources itself (open_source.h); network (the robot node's
+// stream) and virtual (the simulated cell's camera) belong to the network and simcell parts,
+// and app/'s camera registry opens all six.
+enum class CameraSource { kVirtual, kUvc, kPair, kFile, kSynthetic, kNetwork };
+inline constexpr core::EnumNames<CameraSource, 6> kCameraSourceNames{
+    {{"virtual", CameraSource::kVirtual},
+     {"uvc", CameraSource::kUvc},
      {"pair", CameraSource::kPair},
      {"file", CameraSource::kFile},
      {"synthetic", CameraSource::kSynthetic},
@@ -75,7 +79,7 @@ struct SyntheticConfig {
 };
 
 struct CaptureConfig {
-  CameraSource source = CameraSource::kSynthetic;
+  CameraSource source = CameraSource::kVirtual;
   int width_px = 1280;  // whole side-by-side frame
   int height_px = 480;
   double fps_hz = 60;

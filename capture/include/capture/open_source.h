@@ -1,4 +1,5 @@
-// capture/open_source.h — the source the [camera] section names, built by its backend factory.
+// capture/open_source.h — capture's own sources the [camera] section names, built by their
+// backend factories.
 #pragma once
 
 #include <memory>
@@ -9,8 +10,9 @@
 
 namespace periscope::capture {
 
-// Errors name the key that is wrong (camera.file.path empty, ...). Sources the app adds itself
-// (the simulated cell's virtual camera) are not built here.
+// The uvc, pair, file and synthetic sources. Errors name the key that is wrong
+// (camera.file.path empty, ...); network and virtual are refused: they belong to other parts,
+// and app/'s camera registry (app/src/camera_registry.h) opens every source.
 core::Result<std::unique_ptr<core::StereoSource>> openSource(const CaptureConfig& config);
 
 }  // namespace periscope::capture
