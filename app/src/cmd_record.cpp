@@ -7,12 +7,12 @@
 #include <cstdio>
 #include <thread>
 
+#include "app/src/camera_registry.h"
 #include "app/src/commands.h"
 #include "capture/file_source.h"
-#include "capture/frame_mailbox.h"
-#include "capture/open_source.h"
 #include "capture/recorder.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "core/stop_signal.h"
 
 namespace periscope::app {
@@ -21,7 +21,7 @@ namespace {
 
 // Exit codes (docs/recording.md).
 constexpr int kExitWriteFailed = 1;   // the output could not be created or written
-constexpr int kExitBadSource = 2;     // the [camera] section names no source that can be built
+constexpr int kExitBadSource = 2;     // camera.source names no source that can be built here
 constexpr int kExitNoFrames = 3;      // stopped (Ctrl-C, limit) before any frame arrived
 constexpr int kExitSourceFailed = 4;  // the source failed, or stayed without signal too long
 
@@ -43,10 +43,20 @@ capture::FileSourceOptions copyOptions(const std::string& input) {
   return f;
 }
 
+// The camera camera.source names (the registry's, as for every command), or the --input copy.
+core::Result<std::unique_ptr<core::StereoSource>> openRecordSource(const AppConfig& config,
+                                                                   const RecordOptions& opt) {
+  if (!opt.input.empty()) return capture::makeFileSource(copyOptions(opt.input));
+  CameraRequest request;
+  request.use = CameraUse::kRecord;
+  auto opened = openCamera(config, request);
+  if (!opened) return opened.error();
+  return std::move(opened->source);
+}
+
 int record(const LoadedConfig& loaded, const RecordOptions& opt) {
   const auto& cam = loaded.config.camera;
-  auto source = opt.input.empty() ? capture::openSource(cam)
-                                  : capture::makeFileSource(copyOptions(opt.input));
+  auto source = openRecordSource(loaded.config, opt);
   if (!source) {
     spdlog::error("{}", source.error().message);
     return kExitBadSource;
@@ -56,7 +66,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
     spdlog::error("{}", recorder.error().message);
     return kExitWriteFailed;
   }
-  capture::FrameMailbox mailbox;
+  core::FrameMailbox mailbox;
   (*source)->start(mailbox);
   spdlog::info("recording {} to {} (Ctrl-C to finish)", (*source)->name(), opt.output);
   core::StereoFrame frame;
@@ -92,7 +102,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       std::fprintf(stderr, "\rrecord: %lld frames, %.1f fps, %llu dropped, source %s%s%s   ",
                    static_cast<long long>(frames), (frames - last_frames) / dt,
                    static_cast<unsigned long long>(mailbox.droppedCount()),
-                   capture::sourceStateName(shown.state), shown.reason.empty() ? "" : ": ",
+                   core::sourceStateName(shown.state), shown.reason.empty() ? "" : ": ",
                    shown.reason.c_str());
       last_print = now;
       last_frames = frames;
@@ -102,35 +112,34 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
       if (!writeFrame()) break;
       continue;
     }
-    const capture::SourceStatus status = (*source)->status();
+    const core::SourceStatus status = (*source)->status();
     if (!status.warning.empty() && status.warning != warned) {
       spdlog::warn("{}: {}", (*source)->name(), status.warning);
       warned = status.warning;
     }
-    if (status.state == capture::SourceState::kEnded ||
-        status.state == capture::SourceState::kFailed) {
+    if (status.state == core::SourceState::kEnded || status.state == core::SourceState::kFailed) {
       // The source publishes its last frame before it changes state: take it first.
       if (mailbox.takeNewest(frame) && !writeFrame()) break;
-      if (status.state == capture::SourceState::kFailed) {
+      if (status.state == core::SourceState::kFailed) {
         failure = "source " + (*source)->name() + " failed: " + status.reason;
         rc = kExitSourceFailed;
       }
       break;
     }
-    if (status.state == capture::SourceState::kRunning) {
+    if (status.state == core::SourceState::kRunning) {
       signal_seen_ns = now;
     } else if (opt.no_signal_timeout_s > 0 &&
                core::nsToS(now - signal_seen_ns) >= opt.no_signal_timeout_s) {
       failure = fmt::format(
           "no signal from {} for {:.1f} s: {}", (*source)->name(), opt.no_signal_timeout_s,
-          status.reason.empty() ? capture::sourceStateName(status.state) : status.reason);
+          status.reason.empty() ? core::sourceStateName(status.state) : status.reason);
       rc = kExitSourceFailed;
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   // What the source last said, read before stop() resets it.
-  const capture::SourceStatus last = (*source)->status();
+  const core::SourceStatus last = (*source)->status();
   (*source)->stop();
   if (auto st = (*recorder)->finish(); !st) {
     spdlog::error("{}", st.error().message);
@@ -144,7 +153,7 @@ int record(const LoadedConfig& loaded, const RecordOptions& opt) {
                (*recorder)->failed() ? ", cut short by the failed write" : "");
   if (written == 0 && rc == 0) {
     spdlog::error("no frames recorded: source {} {}{}", (*source)->name(),
-                  capture::sourceStateName(last.state),
+                  core::sourceStateName(last.state),
                   last.reason.empty() ? "" : " (" + last.reason + ")");
     rc = kExitNoFrames;
   }

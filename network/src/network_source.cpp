@@ -61,11 +61,11 @@ NetworkSource::~NetworkSource() {
   stop();
 }
 
-void NetworkSource::start(capture::FrameMailbox& out) {
+void NetworkSource::start(core::FrameMailbox& out) {
   Impl& m = *impl_;
   if (m.thread.joinable()) return;
   m.stop.store(false);
-  m.setState(capture::SourceState::kConnecting, "waiting for the node's clock and first frame");
+  m.setState(core::SourceState::kConnecting, "waiting for the node's clock and first frame");
   m.thread = std::thread([&m, &out] { m.run(out); });
 }
 
@@ -76,7 +76,7 @@ void NetworkSource::stop() noexcept {
   m.thread.join();
   if (m.pipeline) gst_element_set_state(m.pipeline.get(), GST_STATE_NULL);
   m.pipeline.reset();
-  m.setState(capture::SourceState::kStopped, {});
+  m.setState(core::SourceState::kStopped, {});
 }
 
 }  // namespace periscope::network

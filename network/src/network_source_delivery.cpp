@@ -16,7 +16,7 @@ namespace periscope::network {
 
 bool NetworkSource::Impl::deliver(GstSample* sample, const ClockEstimate& est,
                                   core::TimestampNs now_ns, GstCaps* ntp_caps,
-                                  core::StereoFrame& frame, capture::FrameMailbox& out) {
+                                  core::StereoFrame& frame, core::FrameMailbox& out) {
   GstBuffer* buffer = gst_sample_get_buffer(sample);
   GstVideoInfo info;
   GstVideoFrame vf;
@@ -63,7 +63,7 @@ bool NetworkSource::Impl::takeSrtComplaint(core::TimestampNs last_arrival) {
     srt_problem = why;
   }
   if (changed) spdlog::error("network source: {}", why);
-  setState(capture::SourceState::kNoSignal,
+  setState(core::SourceState::kNoSignal,
            last_arrival == 0 ? why : fmt::format("stream stalled: {}", why));
   return true;
 }
@@ -84,9 +84,9 @@ void NetworkSource::Impl::writeTelemetry(core::TimestampNs now_ns, const ClockEs
   telemetry->pushRecord(r);
 }
 
-void NetworkSource::Impl::run(capture::FrameMailbox& out) {
+void NetworkSource::Impl::run(core::FrameMailbox& out) {
   if (auto st = buildPipeline(); !st) {
-    setState(capture::SourceState::kFailed, st.error().message);
+    setState(core::SourceState::kFailed, st.error().message);
     spdlog::error("network source: {}", st.error().message);
     return;
   }
@@ -117,7 +117,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
           std::lock_guard lock(mutex);
           srt_problem.clear();
         }
-        setState(capture::SourceState::kRunning, {});
+        setState(core::SourceState::kRunning, {});
       }
     }
     if (sample) gst_sample_unref(sample);
@@ -132,7 +132,7 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     if (!stalled && last != 0 && now - last > stall_ns) {
       stalled = true;
       stalls.fetch_add(1, std::memory_order_relaxed);
-      setState(capture::SourceState::kNoSignal,
+      setState(core::SourceState::kNoSignal,
                fmt::format("stream stalled: no frame for {:.0f} ms", config.stall_ms));
     }
     // SRT warns (and keeps reconnecting) when the node refuses the handshake or vanishes: the
@@ -141,12 +141,12 @@ void NetworkSource::Impl::run(capture::FrameMailbox& out) {
     if (std::string why = detail::takeBusError(pipeline.get()); !why.empty()) {
       // A decoder or network error: report it, rebuild the pipeline on the same sockets.
       spdlog::warn("network source: {}; restarting the receiver", why);
-      setState(capture::SourceState::kNoSignal, why);
+      setState(core::SourceState::kNoSignal, why);
       gst_element_set_state(pipeline.get(), GST_STATE_NULL);
       pipeline.reset();
       retries.fetch_add(1, std::memory_order_relaxed);
       if (auto st = buildPipeline(); !st) {
-        setState(capture::SourceState::kFailed, st.error().message);
+        setState(core::SourceState::kFailed, st.error().message);
         break;
       }
       sink = detail::childByName(pipeline.get(), "sink");

@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "capture/frame_mailbox.h"
+#include "core/frame_mailbox.h"
 #include "core/stereo_frame.h"
 #include "core/telemetry.h"
 #include "network/network_config.h"
@@ -49,7 +49,7 @@ struct NetworkSource::Impl {
   std::atomic<bool> stop{false};
 
   mutable std::mutex mutex;  // guards state, reason and clock_estimate
-  capture::SourceState state = capture::SourceState::kStopped;
+  core::SourceState state = core::SourceState::kStopped;
   std::string reason;
   ClockEstimate clock_estimate;
   std::string srt_problem;  // SRT's latest complaint (wrong passphrase, peer gone), "" if none
@@ -122,7 +122,7 @@ struct NetworkSource::Impl {
     return false;
   }
 
-  void setState(capture::SourceState s, std::string why) {
+  void setState(core::SourceState s, std::string why) {
     std::lock_guard lock(mutex);
     state = s;
     reason = std::move(why);
@@ -141,7 +141,7 @@ struct NetworkSource::Impl {
     gst_object_unref(pad);
     key_frame_requests.fetch_add(1, std::memory_order_relaxed);
   }
-  void run(capture::FrameMailbox& out);
+  void run(core::FrameMailbox& out);
   // h264 intra refresh: true for a decoded picture a lost packet may have reached through its
   // references, which is dropped (counted) rather than shown. The decoder drops the picture it
   // concealed; the ones after it reference that one until the refresh has swept the picture,
@@ -166,7 +166,7 @@ struct NetworkSource::Impl {
   // One pulled sample into the mailbox, stamped in this process's clock; false when it carried
   // no usable frame (unmappable, or the clock is not followed yet).
   bool deliver(GstSample* sample, const ClockEstimate& est, core::TimestampNs now_ns,
-               GstCaps* ntp_caps, core::StereoFrame& frame, capture::FrameMailbox& out);
+               GstCaps* ntp_caps, core::StereoFrame& frame, core::FrameMailbox& out);
   // SRT's complaint (refused handshake, node gone), if any, on the HUD and in the log once.
   bool takeSrtComplaint(core::TimestampNs last_arrival_ns);
   void writeTelemetry(core::TimestampNs now_ns, const ClockEstimate& est, bool stalled,

@@ -15,8 +15,8 @@ int NetworkSource::videoPort() const {
   return impl_->video_port;
 }
 
-capture::SourceStatus NetworkSource::status() const {
-  capture::SourceStatus s;
+core::SourceStatus NetworkSource::status() const {
+  core::SourceStatus s;
   {
     std::lock_guard lock(impl_->mutex);
     s.state = impl_->state;

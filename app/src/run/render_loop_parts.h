@@ -11,8 +11,8 @@
 
 #include "app/src/app_config.h"
 #include "app/src/run/run_hooks.h"
-#include "capture/frame_mailbox.h"
-#include "capture/stereo_source.h"
+#include "core/frame_mailbox.h"
+#include "core/stereo_source.h"
 #include "core/camera_model.h"
 #include "core/latest_value.h"
 #include "core/pose_history.h"
@@ -33,8 +33,8 @@ struct RenderLoopParts {
   const core::StereoCalibration& calibration;
   robotlink::RobotLink& link;
   RobotLoop& robot_loop;
-  capture::StereoSource& camera;
-  capture::FrameMailbox& mailbox;
+  core::StereoSource& camera;
+  core::FrameMailbox& mailbox;
   const core::PoseHistory& head_history;
   const core::PoseHistory& camera_history;
   core::LatestValue<core::Pose>& recentres;

@@ -1,16 +1,18 @@
-// capture/open_source.h — the source the [camera] section names, built by its backend factory.
+// capture/open_source.h — capture's own sources the [camera] section names, built by their
+// backend factories.
 #pragma once
 
 #include <memory>
 
 #include "capture/capture_config.h"
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 
 namespace periscope::capture {
 
-// Errors name the key that is wrong (camera.file.path empty, ...). Sources the app adds itself
-// (the simulated cell's virtual camera) are not built here.
-core::Result<std::unique_ptr<StereoSource>> openSource(const CaptureConfig& config);
+// The uvc, pair, file and synthetic sources. Errors name the key that is wrong
+// (camera.file.path empty, ...); network and virtual are refused: they belong to other parts,
+// and app/'s camera registry (app/src/camera_registry.h) opens every source.
+core::Result<std::unique_ptr<core::StereoSource>> openSource(const CaptureConfig& config);
 
 }  // namespace periscope::capture
