@@ -70,7 +70,7 @@ std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name
     return std::nullopt;
   }
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
   const std::array<fs::path, 1> inputs{r.dir};
   auto results = analysis::analyzeInputs(inputs, a);
   if (!results) {

@@ -150,15 +150,15 @@ std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir
   if (!loaded) return loaded.error().message;
   bool engaged = false;
   app::run::RunHooks hooks;
-  hooks.on_frame = [&](const app::run::FrameRecord&, app::run::RunControl& control) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, app::run::RunControl& control) {
     if (engaged) return;
-    control.command(app::run::OperatorCommand::kEngage);
+    control.command(teleop::OperatorCommand::kEngage);
     engaged = true;
   };
   auto summary = app::run::runPeriscope(loaded->config, hooks);
   if (!summary) return summary.error().message;
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
   const std::array<fs::path, 1> inputs{dir};
   auto r = analysis::analyzeInputs(inputs, a);
   if (!r) return r.error().message;

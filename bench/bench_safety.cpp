@@ -96,7 +96,7 @@ void BM_KeyToHoldOnTheWire(benchmark::State& state) {
   core::TimestampNs last_frame_ns = 0;
   int frames_after = 0;
   app::run::RunHooks hooks;
-  hooks.on_frame = [&](const app::run::FrameRecord&, app::run::RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, app::run::RunControl& c) {
     const auto& st = c.robotStatus();
     stops = st.estop_count;
     if (st.targets_sent >= 20) streaming = true;
@@ -196,12 +196,12 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
   core::TimestampNs emulation_start_ns = 0, emulation_end_ns = 0;
   std::uint64_t frames_at_start = 0, frames_at_end = 0;
   app::run::RunHooks hooks;
-  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl& c) {
     if (rec.display_index > 3) rendering = true;
     // Engaged once the robot's feedback is in (a real arm starts held), as an operator's E: the
     // replies then carry head-driven targets, not only the hold.
     if (!engaged && sent_atomic > 50) {
-      c.command(app::run::OperatorCommand::kEngage);
+      c.command(teleop::OperatorCommand::kEngage);
       engaged = true;
     }
     ++frames;

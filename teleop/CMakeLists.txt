@@ -4,6 +4,7 @@
 add_library(periscope_teleop STATIC
   src/mapping_config.cpp
   src/head_mapping.cpp
+  src/head_tracker.cpp
   src/robot_loop.cpp
   src/feedback_loop.cpp
   src/operator_input.cpp

@@ -95,6 +95,8 @@ periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell)
 periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking
   periscope::teleop)
 periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
+# The teleoperation part alone: the head tracker across two threads, the pose loop's phases.
+periscope_test(test_teleop SOURCES test_teleop.cpp LIBS periscope::teleop)
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
 

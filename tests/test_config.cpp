@@ -173,12 +173,12 @@ TEST(ConfigValidate, TrackingNamesEveryBadKey) {
   pose.source = tracking::PoseSourceKind::kLog;
   tracking::PredictionConfig prediction;
   prediction.blend_horizons_ms = {90, 30};
-  tracking::MappingConfig mapping;
+  teleop::MappingConfig mapping;
   mapping.home_joints_deg[1] = 150;  // J2 beyond 110
   core::ConfigErrors errors;
   tracking::validate(pose, errors);
   tracking::validate(prediction, errors);
-  tracking::validate(mapping, errors);
+  teleop::validate(mapping, errors);
   const auto& lines = errors.lines();
   ASSERT_EQ(lines.size(), 3u) << joined(lines);
   EXPECT_TRUE(names(lines, "pose.log_file"));

@@ -25,8 +25,8 @@
 #include "renderer/xr_display.h"
 #include "renderer/xr_eye_mapping.h"
 #include "renderer/xr_hud_quad.h"
-#include "tracking/pose_source.h"
 #include "test_support.h"
+#include "tracking/pose_source.h"
 
 namespace periscope {
 namespace {
@@ -230,9 +230,9 @@ bool haveRuntime() {
   return json && std::filesystem::exists(json);
 }
 
-#define REQUIRE_RUNTIME()                                                                      \
-  if (!haveRuntime())                                                                          \
-  GTEST_SKIP() << "no OpenXR runtime: this test needs one. Build Monado's null compositor "    \
+#define REQUIRE_RUNTIME()                                                                        \
+  if (!haveRuntime())                                                                            \
+  GTEST_SKIP() << "no OpenXR runtime: this test needs one. Build Monado's null compositor "      \
                   "(docs/openxr.md, \"Testing on Monado\") and run with XR_RUNTIME_JSON set to " \
                   "its manifest, or configure the build with XR_RUNTIME_JSON set"
 
@@ -376,7 +376,7 @@ app::AppConfig openXrConfig(const std::filesystem::path& dir, std::vector<std::s
 
 // The whole loop on the runtime, head from the runtime, arm engaged: frames submitted, the
 // swapchain shows the capture telemetry names. (The hold at exit is the run's common shutdown,
-// RobotLoop's destructor, which test_run checks.)
+// teleop::RobotLoop's destructor, which test_run checks.)
 TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   REQUIRE_RUNTIME();
   const auto dir = freshDir("e2e");
@@ -386,7 +386,7 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
   hooks.readback_every = 3;
   int readbacks = 0, decoded = 0, mismatches = 0;
   std::int64_t frames = 0, failed = 0, with_pose = 0;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
     if (++readbacks == 3) writePpm(dir / "left_eye.ppm", img);
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
@@ -396,7 +396,7 @@ TEST(OpenXrRun, EngagedRunSubmitsFramesShowingTheNamedCapture) {
       if (found.code.capture_ns != rec.capture_ns) ++mismatches;
     }
   };
-  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl&) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl&) {
     ++frames;
     if (rec.missed_vsync) ++failed;
     if (rec.pose_sample_ns != 0) ++with_pose;
@@ -485,7 +485,7 @@ YawRun runWithInjectedYaw(const std::string& name, const std::string& layer_mode
             "run.prediction=false", "display.openxr_layer=" + layer_mode});
   app::run::RunHooks hooks;
   hooks.readback_every = 4;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
                             static_cast<std::size_t>(img.width_px) * 3, 3};
     for (const auto& found : capture::findFrameCodes(view)) {
@@ -617,10 +617,10 @@ TEST(OpenXrRun, HudPanelIsInItsSwapchainAndSubmittedAsAQuadLayer) {
   std::vector<bool> engaged_at;
   bool engage_sent = false;
   core::TimestampNs first_frame_ns = 0;
-  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl& c) {
     if (first_frame_ns == 0) first_frame_ns = rec.swap_ns;
     if (!engage_sent && rec.swap_ns - first_frame_ns > core::msToNs(1500)) {
-      c.command(app::run::OperatorCommand::kEngage);
+      c.command(teleop::OperatorCommand::kEngage);
       engage_sent = true;
     }
   };
@@ -686,7 +686,7 @@ TEST(OpenXrRun, GlxWindowBindingRunsTheSameLoop) {
   hooks.readback_every = 3;
   int decoded = 0, mismatches = 0, readbacks = 0;
   std::int64_t frames = 0, failed = 0;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const app::run::FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
     if (++readbacks == 3) writePpm(dir / "left_eye.ppm", img);
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
@@ -696,7 +696,7 @@ TEST(OpenXrRun, GlxWindowBindingRunsTheSameLoop) {
       if (found.code.capture_ns != rec.capture_ns) ++mismatches;
     }
   };
-  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl&) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl&) {
     ++frames;
     if (rec.missed_vsync) ++failed;
   };
@@ -754,7 +754,7 @@ TEST(OpenXrLifecycle, HeadsetSleepDisengagesTheArmAndTheViewComesBack) {
   };
   std::vector<Seen> seen;
   app::run::RunHooks hooks;
-  hooks.on_frame = [&](const app::run::FrameRecord& rec, app::run::RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl& c) {
     seen.push_back({rec.swap_ns, c.robotStatus().targets_sent, c.robotStatus().engaged});
   };
   auto summary = app::run::runPeriscope(cfg, hooks);

@@ -21,7 +21,8 @@
 #include "tracking/synthetic_head_motion.h"
 
 namespace periscope::robotlink {
-using namespace periscope::tracking;  // the mapping and the head pose it is fed
+using namespace periscope::teleop;    // the mapping
+using namespace periscope::tracking;  // the head pose it is fed
 namespace {
 
 using core::degToRad;

@@ -14,6 +14,7 @@
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "robotlink/virtual_controller.h"
+#include "teleop/head_tracker.h"
 #include "test_support.h"
 
 namespace periscope::app::run {
@@ -103,7 +104,7 @@ TEST(Run, DisplayedImageShowsTheCaptureTheTelemetryNames) {
   RunHooks hooks;
   hooks.readback_every = 3;
   int decoded = 0, readbacks = 0, mismatches = 0;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
     ++readbacks;
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
@@ -156,10 +157,10 @@ TEST(Run, EmergencyStopHoldsTheArmWithinAFewFrames) {
   core::TimestampNs stop_cmd_ns = 0, stop_seen_ns = 0;
   std::uint64_t targets_at_stop = 0, targets_after = 0;
   std::int64_t stop_frame = -1;
-  hooks.on_frame = [&](const FrameRecord& rec, RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, RunControl& c) {
     const auto& st = c.robotStatus();
     if (stop_frame < 0 && st.targets_sent > 50) {
-      c.command(OperatorCommand::kEmergencyStop);
+      c.command(teleop::OperatorCommand::kEmergencyStop);
       stop_cmd_ns = core::Clock::nowNs();
       stop_frame = rec.display_index;
     } else if (stop_frame >= 0 && st.emergency_stop && stop_seen_ns == 0) {
@@ -167,7 +168,7 @@ TEST(Run, EmergencyStopHoldsTheArmWithinAFewFrames) {
       targets_at_stop = st.targets_sent;
       EXPECT_LE(rec.display_index, stop_frame + 10)
           << "the stop showed up more than 10 frames late";
-      c.command(OperatorCommand::kEngage);  // refused while latched
+      c.command(teleop::OperatorCommand::kEngage);  // refused while latched
     } else if (stop_seen_ns != 0) {
       targets_after = st.targets_sent;
       EXPECT_FALSE(st.engaged) << "engage must be refused while the stop is latched";
@@ -229,10 +230,10 @@ TEST(Run, StalledPoseSourceHoldsTheArm) {
   }
   AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "pose.source=log",
                                   "pose.log_file=\"" + log.string() + "\"", "run.seconds=2.5"});
-  RobotLoopStatus last;
+  teleop::RobotLoopStatus last;
   std::int64_t frames_after_stall = 0;
   auto summary = runPeriscope(
-      cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
+      cfg, RunHooks{[&](const teleop::FrameRecord&, RunControl& c) {
                       last = c.robotStatus();
                       if (last.hold && last.hold_reason == robotlink::HoldReason::kStaleInput)
                         ++frames_after_stall;
@@ -260,10 +261,10 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   std::optional<std::unique_ptr<robotlink::VirtualController>> holder(std::move(*controller));
   int phase = 0;
   auto summary =
-      runPeriscope(cfg, RunHooks{[&](const FrameRecord&, RunControl& c) {
+      runPeriscope(cfg, RunHooks{[&](const teleop::FrameRecord&, RunControl& c) {
                                    const auto& st = c.robotStatus();
                                    if (phase == 0 && st.targets_sent == 0)
-                                     c.command(OperatorCommand::kEngage);
+                                     c.command(teleop::OperatorCommand::kEngage);
                                    if (phase == 0 && st.targets_sent > 30) {
                                      sent_before_kill = st.targets_sent;
                                      holder.reset();  // the controller dies
@@ -343,6 +344,17 @@ TEST(Run, SimulatedCellOverEgm) {
   std::vector<std::string> h;
   auto state = readCsvNumbers(dir / "robot_state.csv", &h);
   EXPECT_GT(state.size(), 100u) << "EGM feedback at 250 Hz for 3 s";
+}
+
+// The pose loop and the display share the run's one head tracker: one predictor per run.
+TEST(Run, OnePredictorServesThePoseLoopAndTheDisplay) {
+  const auto dir = freshDir("one_predictor");
+  AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "run.seconds=1"});
+  const std::uint64_t before = teleop::HeadTracker::predictorsMade();
+  auto summary = runPeriscope(cfg);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  EXPECT_GT(summary->targets_sent, 10u);
+  EXPECT_EQ(teleop::HeadTracker::predictorsMade() - before, 1u);
 }
 
 }  // namespace

@@ -31,7 +31,7 @@ TEST(RunEgm, RealEgmModeAnswersEveryMessageOfAnIndependentRobotWhileRendering) {
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   std::atomic<bool> rendering{false}, done{false};
   RunHooks hooks;
-  hooks.on_frame = [&](const FrameRecord& rec, RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, RunControl& c) {
     if (rec.display_index > 3) rendering = true;
     if (done) c.quit();
   };

@@ -46,7 +46,7 @@ AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> e
 // is called once from the test's own thread (not the render thread). Returns the status of
 // the last frame and the time from the stop to the status showing it latched.
 struct StopRun {
-  RobotLoopStatus last;
+  teleop::RobotLoopStatus last;
   core::TimestampNs stop_ns = 0;        // when the test thread began the stop
   std::uint64_t targets_when_seen = 0;  // at the first frame showing the stop
 };
@@ -57,7 +57,7 @@ StopRun runAndStop(const AppConfig& cfg, int frame_sleep_ms, const std::function
   std::atomic<core::TimestampNs> stop_ns{0};
   int frames_after = 0;
   RunHooks hooks;
-  hooks.on_frame = [&](const FrameRecord&, RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& c) {
     out.last = c.robotStatus();
     if (out.last.targets_sent > 20) streaming = true;
     if (out.last.emergency_stop && frames_after++ == 0)
@@ -84,7 +84,7 @@ TEST(RunEstop, ControlSocketStopHoldsTheArmWithoutAWindow) {
   const AppConfig cfg = configFor(dir, {});
   const auto r = runAndStop(cfg, 200, [&] {
     // A slow frame is in progress: the socket's thread must act without it.
-    ASSERT_TRUE(sendEstop((dir / "estop.sock").string()).ok());
+    ASSERT_TRUE(teleop::sendEstop((dir / "estop.sock").string()).ok());
   });
   EXPECT_TRUE(r.last.emergency_stop);
   EXPECT_FALSE(r.last.engaged);
@@ -95,7 +95,7 @@ TEST(RunEstop, ControlSocketStopHoldsTheArmWithoutAWindow) {
   EXPECT_EQ(r.last.targets_sent, r.targets_when_seen) << "targets kept flowing after the stop";
   EXPECT_FALSE(std::filesystem::exists(dir / "estop.sock")) << "the socket file outlived the run";
   // Nobody listening any more: `periscope estop` says so.
-  const auto late = sendEstop((dir / "estop.sock").string());
+  const auto late = teleop::sendEstop((dir / "estop.sock").string());
   ASSERT_FALSE(late.ok());
   EXPECT_NE(late.error().message.find("estop.sock"), std::string::npos);
 }
@@ -136,17 +136,17 @@ TEST(RunEstop, StopInputsFromOtherThreadsAllAct) {
   const AppConfig cfg = configFor(dir, {"run.estop_socket=off"});
   std::atomic<int> sent{0};
   RunHooks hooks;
-  RobotLoopStatus last;
+  teleop::RobotLoopStatus last;
   bool fired = false;
   std::vector<std::thread> threads;
-  hooks.on_frame = [&](const FrameRecord&, RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& c) {
     last = c.robotStatus();
     if (!fired && last.targets_sent > 20) {
       fired = true;
       for (int t = 0; t < 4; ++t)
         threads.emplace_back([&c, &sent] {
           for (int i = 0; i < 25; ++i) {
-            c.command(OperatorCommand::kEmergencyStop);
+            c.command(teleop::OperatorCommand::kEmergencyStop);
             ++sent;
           }
         });
@@ -165,19 +165,19 @@ TEST(RunEstop, StopInputsFromOtherThreadsAllAct) {
 TEST(RunEstop, ABusySocketPathIsAnErrorWhenNamedAndOtherwiseAWarning) {
   const auto dir = freshDir("busy");
   const auto path = (dir / "estop.sock").string();
-  EstopInputOptions o;
+  teleop::EstopInputOptions o;
   o.socket_path = path;
-  auto first = EstopInputs::start(o, [](core::TimestampNs, EstopSource) {});
+  auto first = teleop::EstopInputs::start(o, [](core::TimestampNs, teleop::EstopSource) {});
   ASSERT_TRUE(first) << first.error().message;
-  auto second = EstopInputs::start(o, [](core::TimestampNs, EstopSource) {});
+  auto second = teleop::EstopInputs::start(o, [](core::TimestampNs, teleop::EstopSource) {});
   ASSERT_FALSE(second);
   EXPECT_NE(second.error().message.find("in use"), std::string::npos) << second.error().message;
   o.socket_path = (dir / std::string(120, 'x')).string();
-  auto too_long = EstopInputs::start(o, [](core::TimestampNs, EstopSource) {});
+  auto too_long = teleop::EstopInputs::start(o, [](core::TimestampNs, teleop::EstopSource) {});
   ASSERT_FALSE(too_long);
   o.socket_path.clear();
   o.joystick_device = (dir / "no-such-js").string();
-  auto no_js = EstopInputs::start(o, [](core::TimestampNs, EstopSource) {});
+  auto no_js = teleop::EstopInputs::start(o, [](core::TimestampNs, teleop::EstopSource) {});
   ASSERT_FALSE(no_js);
   EXPECT_NE(no_js.error().message.find("no-such-js"), std::string::npos);
 }

@@ -35,11 +35,11 @@ TEST(RunEstopWindow, HundredSameFrameTapsUnderASlowRenderLoopAllStopTheArm) {
   ASSERT_TRUE(kb.ok()) << "no X connection";
   constexpr int kTaps = 100, kTapsPerFrame = 5;
   std::vector<core::TimestampNs> tap_ns;
-  RobotLoopStatus last;
+  teleop::RobotLoopStatus last;
   std::uint64_t count_before_frame = 0;
   int frames_with_taps = 0, late_frames = 0;
   RunHooks hooks;
-  hooks.on_frame = [&](const FrameRecord&, RunControl& c) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& c) {
     last = c.robotStatus();
     if (tap_ns.empty() && (last.targets_sent < 20 || !kb.find())) return;
     if (static_cast<int>(tap_ns.size()) < kTaps) {

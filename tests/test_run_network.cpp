@@ -101,7 +101,7 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   RunHooks hooks;
   hooks.readback_every = 3;
   int decoded = 0, mismatches = 0;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,
                             static_cast<std::size_t>(img.width_px) * 3, 3};
@@ -248,8 +248,8 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   auto loaded = loadAppConfig(std::nullopt, o);
   RunHooks hooks;
   bool engaged = false;  // as the operator's E key: a real link refuses engage_at_start
-  hooks.on_frame = [&](const FrameRecord&, RunControl& control) {
-    if (!engaged) control.command(OperatorCommand::kEngage);
+  hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& control) {
+    if (!engaged) control.command(teleop::OperatorCommand::kEngage);
     engaged = true;
   };
   core::Result<RunSummary> summary = core::Error{"not run"};
@@ -273,7 +273,7 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   const auto& truth_csv = r.truth_csv;
   const auto& node_run = r.node;
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
   const std::array<std::filesystem::path, 1> inputs{dir};
   auto results = analysis::analyzeInputs(inputs, a);
   ASSERT_TRUE(results.ok()) << results.error().message;

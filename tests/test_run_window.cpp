@@ -25,7 +25,7 @@ TEST(RunWindow, WindowedRunWithHudShowsTheNamedCapture) {
   RunHooks hooks;
   hooks.readback_every = 4;
   int shots = 0, decoded = 0, mismatches = 0;
-  hooks.on_readback = [&](const renderer::RgbImage& img, const FrameRecord& rec) {
+  hooks.on_readback = [&](const renderer::RgbImage& img, const teleop::FrameRecord& rec) {
     if (rec.camera_seq_index < 0) return;
     ++shots;
     capture::ImageView view{img.rgb.data(), img.width_px, img.height_px,

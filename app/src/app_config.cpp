@@ -21,7 +21,7 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   tracking::bindPredictionConfig(prediction, c.prediction);
   auto mapping =
       b.section("mapping", "Head pose to camera target in the robot base (docs/frames.md)");
-  tracking::bindMappingConfig(mapping, c.mapping);
+  teleop::bindMappingConfig(mapping, c.mapping);
   auto safety = b.section("safety", "Limits every robot target passes through");
   robotlink::bindSafetyConfig(safety, c.safety);
   auto camera = b.section("camera", "Stereo camera source (capture part)");
@@ -47,7 +47,7 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
 void validate(const AppConfig& c, core::ConfigErrors& errors) {
   tracking::validate(c.pose, errors);
   tracking::validate(c.prediction, errors);
-  tracking::validate(c.mapping, errors);
+  teleop::validate(c.mapping, errors);
   robotlink::validate(c.safety, errors);
   capture::validate(c.camera, errors);
   audio::validate(c.audio, errors);
@@ -67,9 +67,9 @@ void validate(const AppConfig& c, core::ConfigErrors& errors) {
   // The home camera pose inside the safety box: only meaningful once both are valid alone.
   core::ConfigErrors alone;
   robotlink::validate(c.safety, alone);
-  tracking::validate(c.mapping, alone);
+  teleop::validate(c.mapping, alone);
   if (alone.empty()) {
-    auto mapping = tracking::HeadToRobotMapping::create(c.mapping);
+    auto mapping = teleop::HeadToRobotMapping::create(c.mapping);
     if (mapping) {
       auto limiter = robotlink::SafetyLimiter::create(c.safety, mapping->T_flange_camera(),
                                                       mapping->homeJoints());

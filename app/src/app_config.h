@@ -30,7 +30,7 @@ struct AppConfig {
   core::TelemetryConfig telemetry;
   tracking::PoseConfig pose;
   tracking::PredictionConfig prediction;
-  tracking::MappingConfig mapping;
+  teleop::MappingConfig mapping;
   robotlink::SafetyConfig safety;
   capture::CaptureConfig camera;
   renderer::DisplayConfig display;

@@ -22,7 +22,7 @@ struct AnalyzeArgs {
   double min_correlation = 0.5;
   double min_psr = 2.0;
   double delay_rate_hz = 250.0;
-  std::vector<double> hmd_to_base;  // qw qx qy qz; empty: tracking::R_base_hmd()
+  std::vector<double> hmd_to_base;  // qw qx qy qz; empty: teleop::R_base_hmd()
   double thesis_time_unit_s = 1.0;
   std::string thesis_head_euler = "rpy";
   std::string thesis_robot_euler = "rpy";
@@ -110,7 +110,7 @@ void addAnalyzeCommand(CLI::App& app, CommandContext& ctx) {
     options.tracking.delay.min_peak_to_sidelobe = args->min_psr;
     options.tracking.delay_sample_hz = args->delay_rate_hz;
     // The same HMD-to-base axes the robot link maps the head with (docs/frames.md).
-    options.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+    options.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
     if (!args->hmd_to_base.empty()) {
       const auto& q = args->hmd_to_base;
       auto n = core::normalizedQuaternion(Eigen::Quaterniond(q[0], q[1], q[2], q[3]));

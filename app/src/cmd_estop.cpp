@@ -15,7 +15,7 @@ void addEstopCommand(CLI::App& app, CommandContext& ctx) {
   auto socket = std::make_shared<std::string>();
   cmd->add_option("--socket", *socket,
                   "The run's control socket (default: run.estop_socket, else " +
-                      run::defaultEstopSocketPath() + ")");
+                      teleop::defaultEstopSocketPath() + ")");
   cmd->callback([&ctx, socket] {
     std::string path = *socket;
     if (path.empty()) {
@@ -27,9 +27,9 @@ void addEstopCommand(CLI::App& app, CommandContext& ctx) {
         ctx.exit_code = 2;
         return;
       }
-      if (path.empty()) path = run::defaultEstopSocketPath();
+      if (path.empty()) path = teleop::defaultEstopSocketPath();
     }
-    if (auto st = run::sendEstop(path); !st) {
+    if (auto st = teleop::sendEstop(path); !st) {
       std::cerr << "periscope estop: " << st.error().message << "\n";
       ctx.exit_code = 1;
       return;

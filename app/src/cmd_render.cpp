@@ -359,7 +359,7 @@ struct FramesTelemetry {
     auto w = core::TelemetryWriter::open(dir);
     if (!w) return w.error();
     t.writer = std::move(*w);
-    auto s = t.writer->addStream<run::FrameRecord>("frames");
+    auto s = t.writer->addStream<teleop::FrameRecord>("frames");
     if (!s) return s.error();
     t.frames = *s;
     return t;
@@ -379,8 +379,8 @@ struct RenderTally {
 
 // The frames.csv row of an offline frame: no head pose, robot, capture clock or swap, so those
 // columns are 0 and the arm is not holding; view_q* is the left eye's --rotation.
-run::FrameRecord offlineRecord(int index, const RenderPlan& plan) {
-  run::FrameRecord rec;
+teleop::FrameRecord offlineRecord(int index, const RenderPlan& plan) {
+  teleop::FrameRecord rec;
   rec.display_index = index;
   rec.camera_seq_index = index;
   rec.view = Eigen::Quaterniond(plan.view.delta_R[0]);
@@ -393,7 +393,7 @@ run::FrameRecord offlineRecord(int index, const RenderPlan& plan) {
 // Draws one frame into `out` through the GPU (if `gpu`) or the CPU reference; fills the
 // record's timing.
 core::Status drawFrame(const core::StereoFrame& frame, const RenderPlan& plan, GpuPath* gpu,
-                       renderer::RgbImage& out, run::FrameRecord& rec) {
+                       renderer::RgbImage& out, teleop::FrameRecord& rec) {
   if (!gpu) {
     const core::TimestampNs t0 = core::Clock::nowNs();
     if (auto st = renderer::renderReference(plan.setup, frame, out); !st) return st;
@@ -464,7 +464,7 @@ core::Result<RenderTally> renderFrames(const RenderOptions& o, const AppConfig& 
     if (!next) return next.error();
     if (!next->has_value()) break;
     copyInto(**next, tally.count, frame);
-    run::FrameRecord rec = offlineRecord(tally.count, plan);
+    teleop::FrameRecord rec = offlineRecord(tally.count, plan);
     if (auto st = drawFrame(frame, plan, gpu ? &*gpu : nullptr, out, rec); !st)
       return core::Error{reader->describe(tally.count) + ": " + st.error().message};
     if (telemetry->frames) telemetry->frames->pushRecord(rec);

@@ -130,7 +130,7 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
   double fps_hz = config.camera.fps_hz;
   if (config.run.camera == run::RunCamera::kVirtual) {
     const auto options = robotlink::virtualControllerOptions(config.robot);
-    auto started = NodeVirtualCell::start(options, tracking::cameraToolFrame(config.mapping));
+    auto started = NodeVirtualCell::start(options, teleop::cameraToolFrame(config.mapping));
     if (!started) {
       spdlog::error("robot-node: virtual controller: {}", started.error().message);
       return kExitRuntimeFailure;

@@ -27,8 +27,8 @@ NodeVirtualCell::NodeVirtualCell(std::unique_ptr<robotlink::VirtualController> c
     return true;
   };
   // Started last, once everything it touches exists.
-  feedback_ = std::make_unique<run::FeedbackLoop>(std::move(poll), T_flange_camera, camera_history_,
-                                                  nullptr);
+  feedback_ = std::make_unique<teleop::FeedbackLoop>(std::move(poll), T_flange_camera,
+                                                     camera_history_, nullptr);
 }
 
 NodeVirtualCell::~NodeVirtualCell() {

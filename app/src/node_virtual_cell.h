@@ -20,7 +20,7 @@ namespace periscope::app {
 class NodeVirtualCell {
  public:
   // Starts the controller, then the thread that turns each of its tool0 poses into a camera
-  // pose (tool0 * T_flange_camera) in cameraHistory(): the FeedbackLoop of `periscope run`,
+  // pose (tool0 * T_flange_camera) in cameraHistory(): the teleop::FeedbackLoop of `periscope run`,
   // reading the controller's arm directly.
   static core::Result<std::unique_ptr<NodeVirtualCell>> start(
       const robotlink::VirtualControllerOptions& options, const Eigen::Isometry3d& T_flange_camera);
@@ -38,7 +38,7 @@ class NodeVirtualCell {
   // Members are destroyed bottom-up: the feedback thread first, the controller last.
   std::unique_ptr<robotlink::VirtualController> controller_;
   core::PoseHistory camera_history_{4096};
-  std::unique_ptr<run::FeedbackLoop> feedback_;
+  std::unique_ptr<teleop::FeedbackLoop> feedback_;
 };
 
 }  // namespace periscope::app

@@ -5,7 +5,7 @@
 
 #include "robotlink/robot_telemetry.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 FeedbackLoop::FeedbackLoop(robotlink::RobotLink& link, const Eigen::Isometry3d& T_flange_camera,
                            core::PoseHistory& camera_history,
@@ -54,4 +54,4 @@ void FeedbackLoop::run() {
   }
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

@@ -1,7 +1,7 @@
 // teleop/src/head_mapping.cpp — HMD-to-base axes, camera tool frame, recentring.
 #include "teleop/head_mapping.h"
 
-namespace periscope::tracking {
+namespace periscope::teleop {
 
 const Eigen::Matrix3d& R_base_hmd() {
   // Columns: HMD x (right) = base −y, HMD y (up) = base +z, HMD z (back) = base −x.
@@ -44,6 +44,11 @@ void HeadToRobotMapping::recentre(const core::Pose& head) {
 
 core::Pose HeadToRobotMapping::map(const core::Pose& head) {
   if (!ref_) recentre(head);
+  return *mapCentred(head);
+}
+
+std::optional<core::Pose> HeadToRobotMapping::mapCentred(const core::Pose& head) const {
+  if (!ref_) return std::nullopt;
   const Eigen::Matrix3d& M = R_base_hmd();
   core::Pose out;
   out.time_ns = head.time_ns;
@@ -61,4 +66,4 @@ core::Pose HeadToRobotMapping::map(const core::Pose& head) {
   return out;
 }
 
-}  // namespace periscope::tracking
+}  // namespace periscope::teleop

@@ -4,7 +4,7 @@
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/robotlink_config.h"
 
-namespace periscope::tracking {
+namespace periscope::teleop {
 
 void validate(const MappingConfig& c, core::ConfigErrors& errors) {
   errors.require(robotlink::withinLimits(robotlink::jointsRad(c.home_joints_deg)),
@@ -24,4 +24,4 @@ void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c) {
           "Camera axes in tool0 as Z-Y-X Euler [yaw, pitch, roll], degrees (docs/frames.md)");
 }
 
-}  // namespace periscope::tracking
+}  // namespace periscope::teleop

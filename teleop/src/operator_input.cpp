@@ -29,7 +29,7 @@
 #undef Bool
 #endif
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 const char* estopSourceName(EstopSource s) {
   switch (s) {
@@ -256,4 +256,4 @@ core::Status sendEstop(const std::string& socket_path) {
   return {};
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

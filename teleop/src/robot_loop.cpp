@@ -5,48 +5,48 @@
 
 #include "robotlink/telemetry_records.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
+
+core::Result<std::unique_ptr<RobotLoop>> RobotLoop::create(
+    RobotLoopParts parts, robotlink::RobotLink& link, HeadTracker& head,
+    core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv) {
+  if (!parts.source) return core::Error{"robot loop: no pose source"};
+  auto limiter =
+      robotlink::SafetyLimiter::create(parts.safety, head.T_flange_camera(), head.homeJoints());
+  if (!limiter) return limiter.error();
+  return std::unique_ptr<RobotLoop>(new RobotLoop(std::move(parts), std::move(*limiter), link, head,
+                                                  head_pose_csv, robot_target_csv));
+}
 
 core::Result<std::unique_ptr<RobotLoop>> RobotLoop::start(RobotLoopParts parts,
                                                           robotlink::RobotLink& link,
-                                                          core::PoseHistory& head_history,
-                                                          core::LatestValue<core::Pose>& recentres,
+                                                          HeadTracker& head,
                                                           core::TelemetryStream* head_pose_csv,
                                                           core::TelemetryStream* robot_target_csv) {
-  if (!parts.source) return core::Error{"robot loop: no pose source"};
-  auto mapping = tracking::HeadToRobotMapping::create(parts.mapping);
-  if (!mapping) return mapping.error();
-  auto limiter = robotlink::SafetyLimiter::create(parts.safety, mapping->T_flange_camera(),
-                                                  mapping->homeJoints());
-  if (!limiter) return limiter.error();
-  return std::unique_ptr<RobotLoop>(new RobotLoop(std::move(parts), std::move(*mapping),
-                                                  std::move(*limiter), link, head_history,
-                                                  recentres, head_pose_csv, robot_target_csv));
+  auto loop = create(std::move(parts), link, head, head_pose_csv, robot_target_csv);
+  if (!loop) return loop;
+  RobotLoop* l = loop->get();
+  l->thread_ = std::thread([l] { l->run(); });
+  return loop;
 }
 
-RobotLoop::RobotLoop(RobotLoopParts parts, tracking::HeadToRobotMapping mapping,
-                     robotlink::SafetyLimiter limiter, robotlink::RobotLink& link,
-                     core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
+RobotLoop::RobotLoop(RobotLoopParts parts, robotlink::SafetyLimiter limiter,
+                     robotlink::RobotLink& link, HeadTracker& head,
                      core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv)
     : parts_(std::move(parts)),
       pose_source_name_(parts_.source->describe()),
-      mapping_(mapping),
-      initial_mapping_(mapping),
       limiter_(std::move(limiter)),
-      predictor_(parts_.prediction),
       link_(link),
-      head_history_(head_history),
-      recentres_(recentres),
+      head_(head),
       head_pose_csv_(head_pose_csv),
       robot_target_csv_(robot_target_csv) {
-  st_.horizon_ms = parts_.prediction_enabled ? parts_.prediction.horizon_ms : 0.0;
-  st_.camera_target = core::Pose::fromTransform(mapping_.T_base_camera_home());
-  thread_ = std::thread([this] { run(); });
+  st_.horizon_ms = parts_.prediction_enabled ? parts_.horizon_ms : 0.0;
+  st_.camera_target = core::Pose::fromTransform(head_.T_base_camera_home());
 }
 
 RobotLoop::~RobotLoop() {
   stop_.store(true);
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
   std::lock_guard lock(link_mutex_);
   link_.hold();
   spdlog::info("robot loop stopped: robot commanded to hold");
@@ -134,87 +134,88 @@ void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
   }
 }
 
+void RobotLoop::read(core::TimestampNs now_ns) {
+  OperatorCommand c;
+  while (commands_.tryPop(c)) handle(c, now_ns);
+  if (estop_latched_.load() && !st_.emergency_stop) handle(OperatorCommand::kEmergencyStop, now_ns);
+  st_.estop_count = estop_count_.load();
+  st_.estop_ns = estop_ns_.load();
+
+  fresh_head_ = false;
+  if (auto head = parts_.source->latest(); head && head_.addSample(*head)) {
+    fresh_head_ = true;
+    ++st_.head_samples;
+    st_.last_head_ns = head->time_ns;
+  }
+}
+
+void RobotLoop::update(core::TimestampNs now_ns) {
+  if (recentre_pending_ && head_.recentre()) recentre_pending_ = false;
+  step_.reset();
+  if (!st_.engaged || st_.emergency_stop) {
+    st_.hold = true;
+    st_.hold_reason = robotlink::HoldReason::kNone;
+    return;
+  }
+  // The target for the head a horizon past its newest sample (the sample itself at 0).
+  const std::optional<core::Pose>& newest = head_.newest();
+  std::optional<core::Pose> desired;
+  if (newest) desired = head_.cameraTargetAt(newest->time_ns + core::msToNs(st_.horizon_ms));
+  step_ = limiter_.step(desired, newest ? newest->time_ns : 0, now_ns);
+  st_.hold = step_->hold;
+  st_.hold_reason = step_->reason;
+  st_.condition_number = step_->condition_number;
+  st_.camera_target = step_->camera;
+}
+
+void RobotLoop::write() {
+  if (fresh_head_ && head_pose_csv_)
+    head_pose_csv_->pushRecord(robotlink::HeadPoseRecord{*head_.newest()});
+  if (step_) {
+    if (robot_target_csv_)
+      robot_target_csv_->pushRecord(robotlink::RobotTargetRecord{seq_, *step_});
+    ++seq_;
+    if (!step_->hold) sendTarget(*step_);
+  } else {
+    holdOnce();
+  }
+  status_.publish(st_);
+}
+
+void RobotLoop::sendTarget(const robotlink::LimitedTarget& t) {
+  const Eigen::Isometry3d T_base_flange = t.camera.transform() * head_.T_flange_camera().inverse();
+  const core::Pose flange = core::Pose::fromTransform(T_base_flange, t.camera.time_ns);
+  std::lock_guard lock(link_mutex_);
+  if (estop_latched_.load()) {
+    // Stopped between update() and now, from another thread: send nothing.
+  } else if (link_.sendTarget(flange).ok()) {
+    ++st_.targets_sent;
+    hold_sent_ = false;
+  } else {
+    ++st_.targets_refused;
+  }
+}
+
+void RobotLoop::holdOnce() {
+  if (hold_sent_) return;
+  std::lock_guard lock(link_mutex_);
+  link_.hold();
+  hold_sent_ = true;
+}
+
 void RobotLoop::run() {
   const core::DurationNs period_ns =
       static_cast<core::DurationNs>(1e9 / std::max(1.0, parts_.loop_rate_hz));
   core::TimestampNs next_ns = core::Clock::nowNs();
   while (!stop_.load(std::memory_order_relaxed)) {
     const core::TimestampNs now_ns = core::Clock::nowNs();
-    OperatorCommand c;
-    while (commands_.tryPop(c)) handle(c, now_ns);
-    if (estop_latched_.load() && !st_.emergency_stop)
-      handle(OperatorCommand::kEmergencyStop, now_ns);
-    st_.estop_count = estop_count_.load();
-    st_.estop_ns = estop_ns_.load();
-
-    if (auto head = parts_.source->latest()) {
-      const bool fresh = !last_head_ || head->time_ns > last_head_->time_ns;
-      if (fresh) {
-        last_head_ = *head;
-        ++st_.head_samples;
-        st_.last_head_ns = head->time_ns;
-        head_history_.push(*head);
-        predictor_.addSample(*head);
-        if (head_pose_csv_) head_pose_csv_->pushRecord(robotlink::HeadPoseRecord{*head});
-      }
-    }
-    if (recentre_pending_ && last_head_) {
-      mapping_.recentre(*last_head_);
-      recentres_.publish(*last_head_);
-      predictor_.reset();
-      predictor_.addSample(*last_head_);
-      recentre_pending_ = false;
-    }
-
-    if (st_.engaged && !st_.emergency_stop) {
-      std::optional<core::Pose> desired;
-      if (last_head_) {
-        core::Pose head = *last_head_;
-        if (st_.horizon_ms > 0) {
-          if (auto p = predictor_.predictAt(head.time_ns + core::msToNs(st_.horizon_ms))) {
-            head.position_mm = p->position_mm;
-            head.orientation = p->orientation;
-          }
-        }
-        desired = mapping_.map(head);
-      }
-      const robotlink::LimitedTarget t =
-          limiter_.step(desired, last_head_ ? last_head_->time_ns : 0, now_ns);
-      st_.hold = t.hold;
-      st_.hold_reason = t.reason;
-      st_.condition_number = t.condition_number;
-      st_.camera_target = t.camera;
-      if (robot_target_csv_) robot_target_csv_->pushRecord(robotlink::RobotTargetRecord{seq_, t});
-      ++seq_;
-      if (!t.hold) {
-        const Eigen::Isometry3d T_base_flange =
-            t.camera.transform() * mapping_.T_flange_camera().inverse();
-        core::Pose flange = core::Pose::fromTransform(T_base_flange, t.camera.time_ns);
-        std::lock_guard lock(link_mutex_);
-        if (estop_latched_.load()) {
-          // Stopped between the check above and now, from another thread: send nothing.
-        } else if (link_.sendTarget(flange).ok()) {
-          ++st_.targets_sent;
-          hold_sent_ = false;
-        } else {
-          ++st_.targets_refused;
-        }
-      }
-    } else {
-      st_.hold = true;
-      st_.hold_reason = robotlink::HoldReason::kNone;
-      if (!hold_sent_) {
-        std::lock_guard lock(link_mutex_);
-        link_.hold();
-        hold_sent_ = true;
-      }
-    }
-    status_.publish(st_);
-
+    read(now_ns);
+    update(now_ns);
+    write();
     next_ns += period_ns;
     if (next_ns < now_ns - 10 * period_ns) next_ns = now_ns;  // fell far behind: don't burst
     core::Clock::sleepUntilNs(next_ns);
   }
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

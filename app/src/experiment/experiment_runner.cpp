@@ -47,7 +47,7 @@ core::Result<ExperimentOutput> runExperiment(const std::vector<ExperimentSetting
   if (ec) return core::Error{out_dir.string() + ": cannot create: " + ec.message()};
 
   analysis::AnalyzeOptions analyze;
-  analyze.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  analyze.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
 
   ExperimentOutput out;
   for (std::size_t index = 0; index < grid.size(); ++index) {
@@ -76,7 +76,7 @@ core::Result<ExperimentOutput> runExperiment(const std::vector<ExperimentSetting
     if (options.on_progress) {
       // Reported from the frames' own swap times, so a slow start-up is not counted as run time.
       hooks.on_frame = [&, first_ns = core::TimestampNs{0}, next_s = 0.0](
-                           const run::FrameRecord& f, run::RunControl&) mutable {
+                           const teleop::FrameRecord& f, run::RunControl&) mutable {
         if (f.swap_ns <= 0) return;
         if (first_ns == 0) first_ns = f.swap_ns;
         const double elapsed_s = core::nsToS(f.swap_ns - first_ns);

@@ -1,6 +1,6 @@
 // app/src/run/input_wiring.h — the run's operator inputs wired to its loops: the keys the render
 // loop acts on become commands of the robot loop (through LoopControl), and [run]'s stop inputs
-// (run.estop_*) start teleop's EstopInputs (teleop/operator_input.h) on the robot loop.
+// (run.estop_*) start teleop's teleop::EstopInputs (teleop/operator_input.h) on the robot loop.
 //
 // Keys: the Surface (renderer/surface.h) queues every press, so a press and release inside one
 // frame still counts (polling the key state would miss it), whatever the frame rate; the
@@ -16,10 +16,13 @@
 #include "renderer/surface.h"
 #include "teleop/operator_input.h"
 
+namespace periscope::teleop {
+class RobotLoop;
+}
+
 namespace periscope::app::run {
 
 class LoopControl;
-class RobotLoop;
 struct RunConfig;
 
 // The render loop's keys, oldest first: Space emergency stop (only when `space_watched` is
@@ -28,11 +31,11 @@ struct RunConfig;
 void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
                        bool space_watched);
 
-// The run's stop inputs from [run] (run.estop_*), calling RobotLoop::emergencyStop; with the
-// default socket path busy, a warning and the other inputs only. `x11_window`: the surface's
+// The run's stop inputs from [run] (run.estop_*), calling teleop::RobotLoop::emergencyStop; with
+// the default socket path busy, a warning and the other inputs only. `x11_window`: the surface's
 // (0: none).
-core::Result<std::unique_ptr<EstopInputs>> startStopInputs(const RunConfig& run,
-                                                           unsigned long x11_window,
-                                                           RobotLoop& robot_loop);
+core::Result<std::unique_ptr<teleop::EstopInputs>> startStopInputs(const RunConfig& run,
+                                                                   unsigned long x11_window,
+                                                                   teleop::RobotLoop& robot_loop);
 
 }  // namespace periscope::app::run

@@ -69,7 +69,7 @@ XrStep pollSession(renderer::XrDisplay& xr, LoopControl& control, bool& was_visi
   const auto st = xr.pollEvents();
   const bool visible = st && visiblePhase(xr.phase());
   if (was_visible && !visible) {
-    control.command(OperatorCommand::kDisengage);
+    control.command(teleop::OperatorCommand::kDisengage);
     spdlog::warn("openxr: the headset no longer shows the view ({}): arm disengaged, robot holds",
                  st ? renderer::xrPhaseName(xr.phase()) : st.error().message);
   }
@@ -132,11 +132,11 @@ core::Status updateLensViews(renderer::FrameDrawer& drawer, const renderer::XrFr
 // redrawn at 5 Hz (the quad shows the newest panel).
 void drawXrHud(renderer::XrDisplay& xr, renderer::HudPanel& hud, StatusText& text,
                const RenderLoopParts& p, const LoopControl& control, const ViewSolver& solver,
-               const renderer::XrFrame& xf, const FrameRecord& rec, const RunHooks& hooks,
+               const renderer::XrFrame& xf, const teleop::FrameRecord& rec, const RunHooks& hooks,
                renderer::RgbImage& hud_readback) {
   const core::TimestampNs now_ns = core::Clock::nowNs();
   if (!xf.should_render || !text.due(now_ns)) return;
-  const RobotLoopStatus& rs = control.status_;
+  const teleop::RobotLoopStatus& rs = control.status_;
   const bool capture_pose_layer =
       p.config.display.openxr_layer == renderer::OpenXrLayer::kCapturePose;
   text.line(0) = robotLine(rs);
@@ -221,13 +221,13 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
     solver.takeHeadUpdates();
     renderer::XrFrame xf;
     if (auto bst = xr.beginFrame(xf); !bst) {
-      control.command(OperatorCommand::kDisengage);
+      control.command(teleop::OperatorCommand::kDisengage);
       spdlog::warn("openxr: no more frames: arm disengaged, robot holds");
       failure = bst.error();
       break;
     }
     const core::TimestampNs located_ns = core::Clock::nowNs();
-    FrameRecord rec;
+    teleop::FrameRecord rec;
     rec.display_index = index;
     rec.hold = control.status_.hold;
     rec.reprojection = control.reprojection_;

@@ -101,10 +101,10 @@ void takeHudRequests(MonitorView& v, const RenderLoopParts& p) {
 
 // The monitor HUD's lines; the last (NETWORK) only with a network camera.
 void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopControl& control,
-                      const ViewSolver& solver, const FrameRecord& rec, core::TimestampNs now_ns,
-                      std::uint64_t& head_samples_then) {
+                      const ViewSolver& solver, const teleop::FrameRecord& rec,
+                      core::TimestampNs now_ns, std::uint64_t& head_samples_then) {
   if (!text.due(now_ns)) return;
-  const RobotLoopStatus& rs = control.status_;
+  const teleop::RobotLoopStatus& rs = control.status_;
   std::optional<double> rate_hz;
   if (text.previousNs() != 0)
     rate_hz = double(rs.head_samples - head_samples_then) / core::nsToS(now_ns - text.previousNs());
@@ -134,7 +134,7 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
 
 }  // namespace
 
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
+void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing) {
   rec.upload_ms = timing.upload_ms;
   rec.draw_ms = timing.draw_ms;
   rec.gpu_ms = timing.gpu_ms;
@@ -142,7 +142,7 @@ void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
 
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
                         core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot) {
+                        const teleop::RobotLoopStatus& robot) {
   RunSummary summary;
   summary.frames = stats.frames();
   summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
@@ -207,7 +207,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     solver.takeHeadUpdates();
     if (auto st = solver.takeFrame(drawer); !st) return st.error();
 
-    FrameRecord rec;
+    teleop::FrameRecord rec;
     rec.display_index = index;
     rec.hold = control.status_.hold;
     rec.reprojection = control.reprojection_;

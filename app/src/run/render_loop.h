@@ -23,10 +23,9 @@
 #include "core/pose_history.h"
 #include "renderer/frame_timing.h"
 #include "robotlink/robot_link.h"
-#include "teleop/head_mapping.h"
+#include "teleop/head_tracker.h"
 #include "teleop/robot_loop.h"
 #include "tracking/head_locator.h"
-#include "tracking/pose_predictor.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -39,12 +38,11 @@ struct RenderLoopParts {
   const AppConfig& config;
   const core::StereoCalibration& calibration;
   robotlink::RobotLink& link;
-  RobotLoop& robot_loop;
+  teleop::RobotLoop& robot_loop;
   capture::StereoSource& camera;
   capture::FrameMailbox& mailbox;
-  const core::PoseHistory& head_history;
+  teleop::HeadTracker& head;  // the loop is its display reader (teleop/head_tracker.h)
   const core::PoseHistory& camera_history;
-  core::LatestValue<core::Pose>& recentres;
   audio::AudioSupervisor* audio;                     // nullable
   core::TelemetryStream* frames_csv;                 // nullable
   std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
@@ -59,14 +57,14 @@ struct RenderLoopParts {
 // acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
 class LoopControl final : public RunControl {
  public:
-  explicit LoopControl(RobotLoop& loop) : loop_(loop) {}
-  void command(OperatorCommand c) override { loop_.command(c); }
+  explicit LoopControl(teleop::RobotLoop& loop) : loop_(loop) {}
+  void command(teleop::OperatorCommand c) override { loop_.command(c); }
   void quit() override { quit_ = true; }
   void setReprojection(bool on) override { reprojection_ = on; }
-  const RobotLoopStatus& robotStatus() const override { return status_; }
+  const teleop::RobotLoopStatus& robotStatus() const override { return status_; }
 
-  RobotLoop& loop_;
-  RobotLoopStatus status_;
+  teleop::RobotLoop& loop_;
+  teleop::RobotLoopStatus status_;
   bool quit_ = false;
   bool reprojection_ = true;
 };
@@ -74,10 +72,10 @@ class LoopControl final : public RunControl {
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& parts, const RunHooks& hooks);
 
 // The frame's CPU and GPU stage times (upload_ms, draw_ms, gpu_ms) into its record.
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing);
+void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing);
 // The summary of a render loop's frames (both display paths).
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
                         core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot);
+                        const teleop::RobotLoopStatus& robot);
 
 }  // namespace periscope::app::run

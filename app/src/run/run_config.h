@@ -18,10 +18,10 @@ inline constexpr core::EnumNames<VirtualCameraRenderer, 2> kVirtualCameraRendere
 
 struct RunConfig {
   RunCamera camera = RunCamera::kVirtual;
-  bool reprojection = true;        // rotate each frame's mapping for head motion since capture
-  bool prediction = true;          // predict the head pose (robot targets and display time)
-  bool engage_at_start = false;    // only with robot.mode = sim; a real arm starts held
-  double pose_loop_hz = 500;       // head pose sampling and robot target rate
+  bool reprojection = true;      // rotate each frame's mapping for head motion since capture
+  bool prediction = true;        // predict the head pose (robot targets and display time)
+  bool engage_at_start = false;  // only with robot.mode = sim; a real arm starts held
+  double pose_loop_hz = 500;     // head pose sampling and robot target rate
   double virtual_camera_fps_hz = 60;
   int virtual_camera_threads = 1;
   VirtualCameraRenderer virtual_camera_renderer = VirtualCameraRenderer::kGl;
@@ -30,7 +30,8 @@ struct RunConfig {
   bool hud = true;
   double seconds = 0;  // stop after this long; 0 = until quit
   // Stop inputs that need no window focus (operator_input.h).
-  std::string estop_socket;  // "": defaultEstopSocketPath() (skipped with a warning if busy); "off"
+  std::string
+      estop_socket;  // "": teleop::defaultEstopSocketPath() (skipped with a warning if busy); "off"
   std::string estop_joystick_device;  // e.g. /dev/input/js0; "": none
   int estop_joystick_button = 0;
   int estop_realtime_priority = 30;  // SCHED_FIFO of the stop-input thread; 0: normal

@@ -70,7 +70,7 @@ core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool networ
                   add(Tag<robotlink::RobotTargetRecord>{}, "robot_target", s.robot_target),
                   add(Tag<robotlink::RobotStateRecord>{}, "robot_state", s.robot_state),
                   add(Tag<robotlink::CommandRecord>{}, "commands", s.commands),
-                  add(Tag<FrameRecord>{}, "frames", s.frames),
+                  add(Tag<teleop::FrameRecord>{}, "frames", s.frames),
                   add(Tag<capture::CaptureRecord>{}, "capture", s.capture),
                   add(Tag<audio::AudioStatusRecord>{}, "audio", s.audio)}) {
     if (!st) return st.error();
@@ -120,11 +120,12 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   // Robot side: link, feedback, then the pose loop (which may command at once).
   auto link = robotlink::openRobotLink(config.robot, streams->commands);
   if (!link) return link.error();
-  const Eigen::Isometry3d T_flange_camera = tracking::cameraToolFrame(config.mapping);
+  const Eigen::Isometry3d T_flange_camera = teleop::cameraToolFrame(config.mapping);
   core::PoseHistory camera_history(4096);
-  core::PoseHistory head_history(4096);
-  core::LatestValue<core::Pose> recentres;
-  FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
+  // The run's one head tracker: the pose loop writes it, the render loop reads it.
+  auto head = teleop::HeadTracker::create(config.prediction, config.mapping);
+  if (!head) return head.error();
+  teleop::FeedbackLoop feedback(**link, T_flange_camera, camera_history, streams->robot_state);
   if (rc.reprojection && !(*link)->hasFeedback())
     spdlog::warn(
         "reprojection: the robot link reports no arm pose, so no frame has a camera pose at "
@@ -138,17 +139,16 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto source = tracking::openPoseSource(config.pose, &pose_fallback, openxr_head);
   if (!source) return source.error();
   if (!pose_fallback.empty()) spdlog::warn("pose: {}", pose_fallback);
-  RobotLoopParts parts;
+  teleop::RobotLoopParts parts;
   parts.source = std::move(*source);
-  parts.prediction = config.prediction;
-  parts.mapping = config.mapping;
   parts.safety = config.safety;
   parts.prediction_enabled = rc.prediction;
+  parts.horizon_ms = config.prediction.horizon_ms;
   parts.loop_rate_hz = rc.pose_loop_hz;
-  auto robot_loop = RobotLoop::start(std::move(parts), **link, head_history, recentres,
-                                     streams->head_pose, streams->robot_target);
+  auto robot_loop = teleop::RobotLoop::start(std::move(parts), **link, **head, streams->head_pose,
+                                             streams->robot_target);
   if (!robot_loop) return robot_loop.error();
-  if (rc.engage_at_start) (*robot_loop)->command(OperatorCommand::kEngage);
+  if (rc.engage_at_start) (*robot_loop)->command(teleop::OperatorCommand::kEngage);
 
   // Camera: the simulated cell's virtual camera, or a capture source, into one mailbox.
   capture::FrameMailbox mailbox;
@@ -192,9 +192,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto sound = startSound(config, streams->audio);
   if (!sound) return sound.error();
 
-  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop,  *camera,
-                     mailbox,         head_history, camera_history, recentres,     sound->get(),
-                     streams->frames, tuning_file,  openxr_head,    network_status};
+  RenderLoopParts rp{config,      calibration, **link,         **robot_loop, *camera,
+                     mailbox,     **head,      camera_history, sound->get(), streams->frames,
+                     tuning_file, openxr_head, network_status};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.

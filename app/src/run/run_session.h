@@ -28,18 +28,18 @@ namespace periscope::app::run {
 class RunControl {
  public:
   virtual ~RunControl() = default;
-  virtual void command(OperatorCommand c) = 0;
+  virtual void command(teleop::OperatorCommand c) = 0;
   virtual void quit() = 0;
   virtual void setReprojection(bool on) = 0;
-  virtual const RobotLoopStatus& robotStatus() const = 0;  // as of this frame
+  virtual const teleop::RobotLoopStatus& robotStatus() const = 0;  // as of this frame
 };
 
 struct RunHooks {
   // After every frame's present, on the render thread.
-  std::function<void(const FrameRecord&, RunControl&)> on_frame;
+  std::function<void(const teleop::FrameRecord&, RunControl&)> on_frame;
   // Every `readback_every` frames (0: never), the displayed image as read back from GL.
   int readback_every = 0;
-  std::function<void(const renderer::RgbImage&, const FrameRecord&)> on_readback;
+  std::function<void(const renderer::RgbImage&, const teleop::FrameRecord&)> on_readback;
   // display.mode = "openxr": the HUD panel as read back from its swapchain image each time it
   // is redrawn (5 Hz), before the runtime gets it for the quad layer.
   std::function<void(const renderer::RgbImage&)> on_hud_readback = nullptr;

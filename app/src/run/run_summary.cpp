@@ -10,7 +10,7 @@ RunStatsCollector::RunStatsCollector(std::size_t reserve_frames) {
     v->reserve(reserve_frames);
 }
 
-void RunStatsCollector::add(const FrameRecord& r, core::DurationNs display_latency_ns) {
+void RunStatsCollector::add(const teleop::FrameRecord& r, core::DurationNs display_latency_ns) {
   ++frames_;
   if (r.missed_vsync) ++missed_;
   // Past the reserve the samples stop (no allocation on the render thread); counts go on.

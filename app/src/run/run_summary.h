@@ -19,7 +19,7 @@ namespace periscope::app::run {
 class RunStatsCollector {
  public:
   explicit RunStatsCollector(std::size_t reserve_frames = 1 << 16);
-  void add(const FrameRecord& r, core::DurationNs display_latency_ns);
+  void add(const teleop::FrameRecord& r, core::DurationNs display_latency_ns);
   std::size_t frames() const { return frames_; }
 
   std::vector<analysis::Distribution> distributions() const;

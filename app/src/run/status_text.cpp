@@ -19,7 +19,7 @@ void StatusText::publish(std::size_t n) {
   for (std::size_t i = 0; i < shown_; ++i) views_[i] = lines_[i];
 }
 
-std::string robotLine(const RobotLoopStatus& s) {
+std::string robotLine(const teleop::RobotLoopStatus& s) {
   if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
   if (!s.engaged) return "ARM: disengaged, holding (E engages)";
   if (s.hold) {
@@ -62,8 +62,8 @@ std::string latencyLine(core::TimestampNs display_ns, std::optional<core::Timest
                      ms(head_sample_ns));
 }
 
-std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
-                     std::optional<double> rate_hz) {
+std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
+                     core::TimestampNs now_ns, std::optional<double> rate_hz) {
   if (s.head_samples == 0) return "POSE: " + source + ", no samples yet";
   const std::string rate = rate_hz ? fmt::format("{:.0f} Hz, ", *rate_hz) : std::string();
   return fmt::format("POSE: {}, {}last sample {:.0f} ms ago", source, rate,

@@ -38,7 +38,7 @@ class StatusText {
 };
 
 // "ARM: engaged, tracking (cond 3)".
-std::string robotLine(const RobotLoopStatus& s);
+std::string robotLine(const teleop::RobotLoopStatus& s);
 // The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
 // adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* audio);
@@ -48,7 +48,7 @@ std::string cameraLine(const capture::StereoSource& camera);
 std::string latencyLine(core::TimestampNs display_ns, std::optional<core::TimestampNs> capture_ns,
                         std::optional<core::TimestampNs> head_sample_ns);
 // "POSE: <source>, [<rate> Hz, ]last sample 3 ms ago" or "..., no samples yet".
-std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
-                     std::optional<double> rate_hz);
+std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
+                     core::TimestampNs now_ns, std::optional<double> rate_hz);
 
 }  // namespace periscope::app::run

@@ -20,22 +20,10 @@ Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_des
   return R_base_opt_captured.transpose() * R_base_opt_desired;
 }
 
-ViewSolver::ViewSolver(RenderLoopParts& parts)
-    : parts_(parts),
-      predictor_(parts.config.prediction),
-      mapping_(parts.robot_loop.initialMapping()) {}
+ViewSolver::ViewSolver(RenderLoopParts& parts) : parts_(parts), head_(parts.head.display()) {}
 
 void ViewSolver::takeHeadUpdates() {
-  core::Pose recentre_head;
-  if (parts_.recentres.take(recentre_head)) {
-    mapping_.recentre(recentre_head);
-    predictor_.reset();
-  }
-  if (auto h = parts_.head_history.newest();
-      h && (!newest_head_ || h->time_ns > newest_head_->time_ns)) {
-    newest_head_ = *h;
-    predictor_.addSample(*h);
-  }
+  head_.refresh();
 }
 
 core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_upload) {
@@ -61,25 +49,17 @@ core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_uploa
 }
 
 std::optional<core::Pose> ViewSolver::predictedHead(core::TimestampNs display_ns) const {
-  if (!newest_head_) return std::nullopt;
-  core::Pose head = *newest_head_;
-  if (parts_.config.run.prediction) {
-    if (auto pred = predictor_.predictAt(display_ns)) {
-      head.position_mm = pred->position_mm;
-      head.orientation = pred->orientation;
-    }
-  }
-  return head;
+  return parts_.config.run.prediction ? head_.poseAt(display_ns) : head_.newest();
 }
 
-Eigen::Matrix3d ViewSolver::monitorView(FrameRecord& rec, core::TimestampNs display_ns,
+Eigen::Matrix3d ViewSolver::monitorView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
                                         bool reprojection) {
   if (!have_frame_) return Eigen::Matrix3d::Identity();
-  if (newest_head_) rec.pose_sample_ns = newest_head_->time_ns;
+  if (head_.newest()) rec.pose_sample_ns = head_.newest()->time_ns;
   return reproject(rec, predictedHead(display_ns), reprojection);
 }
 
-Eigen::Matrix3d ViewSolver::xrView(FrameRecord& rec, core::TimestampNs display_ns,
+Eigen::Matrix3d ViewSolver::xrView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
                                    const std::optional<core::Pose>& xr_head,
                                    core::TimestampNs located_ns, bool reprojection) {
   // The runtime predicts to its own display; Periscope's predictor is for the other sources.
@@ -87,27 +67,26 @@ Eigen::Matrix3d ViewSolver::xrView(FrameRecord& rec, core::TimestampNs display_n
   if (xr_head) {
     head = xr_head;
     rec.pose_sample_ns = located_ns;  // when the runtime's tracking was last read
-  } else if (newest_head_) {
+  } else if (head_.newest()) {
     head = predictedHead(display_ns);
-    rec.pose_sample_ns = newest_head_->time_ns;
+    rec.pose_sample_ns = head_.newest()->time_ns;
   }
   if (!have_frame_) return Eigen::Matrix3d::Identity();
   return reproject(rec, head, reprojection);
 }
 
-Eigen::Matrix3d ViewSolver::reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
-                                      bool reprojection) {
-  const auto captured = recordShownFrame(rec, frame_, parts_.camera_history);
+Eigen::Matrix3d ViewSolver::reproject(teleop::FrameRecord& rec,
+                                      const std::optional<core::Pose>& head, bool reprojection) {
+  const auto captured = teleop::recordShownFrame(rec, frame_, parts_.camera_history);
   if (reprojection) {
     ++reprojected_frames_;
     capture_pose_missing_ = !captured;
     if (!captured) ++frames_without_capture_pose_;
   }
-  if (!reprojection || !captured || !head || !mapping_.centred())
-    return Eigen::Matrix3d::Identity();
-  const core::Pose desired = mapping_.map(*head);
-  const Eigen::Matrix3d delta_R = reprojectionRotation(desired.orientation, captured->orientation);
-  rec.view = desired.orientation;
+  const std::optional<core::Pose> desired = head ? head_.mapHead(*head) : std::nullopt;
+  if (!reprojection || !captured || !desired) return Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d delta_R = reprojectionRotation(desired->orientation, captured->orientation);
+  rec.view = desired->orientation;
   rec.correction_deg = core::radToDeg(Eigen::AngleAxisd(delta_R).angle());
   return delta_R;
 }

@@ -2,8 +2,9 @@
 // frame, which head pose, and the reprojection rotation ΔR between the camera's pose at capture
 // and the pose the head asks for at display time.
 //
-// The render thread's own predictor and mapping, fed from the pose loop's history and recentre
-// events, so both threads map the head identically. Render thread only.
+// The head and the camera target it asks for come from the run's one head tracker (its display
+// reader, teleop/head_tracker.h), so both threads predict and map the head identically.
+// Render thread only.
 #pragma once
 
 #include <Eigen/Core>
@@ -16,8 +17,7 @@
 #include "core/stereo_frame.h"
 #include "renderer/frame_drawer.h"
 #include "teleop/frame_record.h"
-#include "teleop/head_mapping.h"
-#include "tracking/pose_predictor.h"
+#include "teleop/head_tracker.h"
 
 namespace periscope::app::run {
 
@@ -27,8 +27,7 @@ class ViewSolver {
  public:
   explicit ViewSolver(RenderLoopParts& parts);  // `parts` outlives the solver
 
-  // Once per frame: a pending recentre (which restarts the predictor) and the newest head
-  // sample, if it is new.
+  // Once per frame: the head tracker's newest state (head sample, predictor, recentre).
   void takeHeadUpdates();
   // The newest camera frame from the mailbox; uploaded to `drawer` when `can_upload` (OpenXR:
   // once the eye views are known), also again after the drawer's GPU pass was remade. Errors
@@ -36,17 +35,18 @@ class ViewSolver {
   core::Status takeFrame(renderer::FrameDrawer& drawer, bool can_upload = true);
 
   // Window or headless: the newest head sample predicted to `display_ns` (run.prediction).
-  Eigen::Matrix3d monitorView(FrameRecord& rec, core::TimestampNs display_ns, bool reprojection);
+  Eigen::Matrix3d monitorView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
+                              bool reprojection);
   // OpenXR: the runtime's head when it is the pose source (`xr_head`, located at `located_ns`),
   // else as monitorView.
-  Eigen::Matrix3d xrView(FrameRecord& rec, core::TimestampNs display_ns,
+  Eigen::Matrix3d xrView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
                          const std::optional<core::Pose>& xr_head, core::TimestampNs located_ns,
                          bool reprojection);
 
   bool haveFrame() const { return have_frame_; }             // a frame is on the GPU
   const core::StereoFrame& frame() const { return frame_; }  // the one on the GPU
   std::uint64_t framesShown() const { return frames_shown_; }
-  const std::optional<core::Pose>& newestHead() const { return newest_head_; }
+  const std::optional<core::Pose>& newestHead() const { return head_.newest(); }
   // Displayed camera frames with reprojection on, and those among them with no camera pose at
   // capture (no arm feedback near the capture time): those are shown as the camera saw them.
   std::uint64_t reprojectedFrames() const { return reprojected_frames_; }
@@ -57,13 +57,11 @@ class ViewSolver {
   std::optional<core::Pose> predictedHead(core::TimestampNs display_ns) const;
   // Fills the shown frame's fields of `rec`; identity without a head, a centred mapping or the
   // camera's pose at capture.
-  Eigen::Matrix3d reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
+  Eigen::Matrix3d reproject(teleop::FrameRecord& rec, const std::optional<core::Pose>& head,
                             bool reprojection);
 
   RenderLoopParts& parts_;
-  tracking::PosePredictor predictor_;
-  tracking::HeadToRobotMapping mapping_;
-  std::optional<core::Pose> newest_head_;
+  teleop::HeadTracker::Display& head_;
   core::StereoFrame frame_;     // on the GPU
   core::StereoFrame incoming_;  // taken from the mailbox, not yet uploaded
   bool have_frame_ = false;

@@ -16,7 +16,7 @@
 #include "core/telemetry.h"
 #include "robotlink/robot_link.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 class FeedbackLoop {
  public:
@@ -45,4 +45,4 @@ class FeedbackLoop {
   std::thread thread_;  // last: started once everything it touches exists
 };
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

@@ -11,7 +11,7 @@
 #include "core/stereo_frame.h"
 #include "core/telemetry.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 struct FrameRecord {
   static constexpr auto kColumns = core::kFramesCsvColumns;  // the row() order below
@@ -69,4 +69,4 @@ inline std::optional<core::Pose> recordShownFrame(FrameRecord& rec, const core::
   return captured;
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

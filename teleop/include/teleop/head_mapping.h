@@ -10,7 +10,7 @@
 //   p_camera = p_home + scale · R_base_hmd · (p_head − p_head_ref)
 //   R_camera = (R_base_hmd · R_head · R_head_refᵀ · R_base_hmdᵀ) · R_home
 // i.e. the head's rotation since recentring, expressed in the base frame, turns the camera about
-// its own optical centre. One thread; value type.
+// its own optical centre. One thread (mapCentred() is const); value type.
 #pragma once
 
 #include <optional>
@@ -20,7 +20,7 @@
 #include "robotlink/irb140_kinematics.h"
 #include "teleop/mapping_config.h"
 
-namespace periscope::tracking {
+namespace periscope::teleop {
 
 const Eigen::Matrix3d& R_base_hmd();
 Eigen::Isometry3d cameraToolFrame(const MappingConfig& config);  // T_flange_camera
@@ -35,6 +35,9 @@ class HeadToRobotMapping {
   // Camera optical centre in the base frame; time_ns copied from `head`. Recentres on the first
   // call if recentre() was never called.
   core::Pose map(const core::Pose& head);
+  // The same without recentring: nullopt until recentre() was called. Any number of readers
+  // of one (unchanging) mapping.
+  std::optional<core::Pose> mapCentred(const core::Pose& head) const;
 
   const Eigen::Isometry3d& T_flange_camera() const { return T_flange_camera_; }
   const Eigen::Isometry3d& T_base_camera_home() const { return T_base_camera_home_; }
@@ -49,4 +52,4 @@ class HeadToRobotMapping {
   std::optional<core::Pose> ref_;
 };
 
-}  // namespace periscope::tracking
+}  // namespace periscope::teleop

@@ -8,7 +8,7 @@
 
 #include "core/config.h"
 
-namespace periscope::tracking {
+namespace periscope::teleop {
 
 struct MappingConfig {
   double translation_scale = 1.0;  // robot mm per head mm
@@ -26,4 +26,4 @@ void bindMappingConfig(core::ConfigBinder& b, MappingConfig& c);
 // Cross-field rules of [mapping]: the home joints within the IRB140's limits.
 void validate(const MappingConfig& c, core::ConfigErrors& errors);
 
-}  // namespace periscope::tracking
+}  // namespace periscope::teleop

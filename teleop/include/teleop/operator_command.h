@@ -3,7 +3,7 @@
 
 #include <cstdint>
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 enum class OperatorCommand : std::uint8_t {
   kToggleEngage,
@@ -16,4 +16,4 @@ enum class OperatorCommand : std::uint8_t {
   kHorizonDown,
 };
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

@@ -22,7 +22,7 @@
 #include "core/clock.h"
 #include "core/result.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 enum class EstopSource { kWindowKey, kControlSocket, kJoystick };
 const char* estopSourceName(EstopSource s);
@@ -61,4 +61,4 @@ std::string defaultEstopSocketPath();
 // `periscope estop`: one datagram to a running `periscope run`. Errors name the path and why.
 core::Status sendEstop(const std::string& socket_path);
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

@@ -1,11 +1,19 @@
-// teleop/robot_loop.h — the pose thread: head pose -> predictor -> mapping -> safety limiter
-// -> controller link, at the pose source's rate (500 Hz by default).
+// teleop/robot_loop.h — the pose thread: head pose -> head tracker (predictor, mapping) ->
+// safety limiter -> controller link, at the loop's rate (500 Hz by default).
 //
-// Threads: the loop owns its thread, the pose source, the predictor, the mapping and the
-// limiter. command() and emergencyStop() may be called from any thread; takeStatus() from one
-// consumer thread (the render loop's HUD). The loop writes every head sample into
-// `head_history` (read by the render thread for reprojection) and publishes every recentre as
-// the head pose that now maps to home, so the render thread's own mapping stays identical.
+// Lifecycle: create() builds a loop that does not run; start() builds one and starts its thread,
+// which ticks until the destructor, which joins it and tells the link to hold. Each tick is three
+// phases, in order (in the manner of a ros2_control read(); update(); write()):
+//   read(now)   operator commands, the stop latch, the newest head sample into the tracker;
+//   update(now) recentre, predict, map, limit: the step to write (or none: the arm holds);
+//   write()     the target or the hold to the link, the head and target telemetry, the status.
+// The phases are public so a test can drive a loop made by create() one phase at a time; on a
+// started loop only its own thread calls them.
+//
+// Threads: the loop's thread owns the pose source and the limiter, and is the head tracker's
+// one writer (teleop/head_tracker.h: every head sample and every recentre go through it, and the
+// display reads the same tracker). command() and emergencyStop() may be called from any thread;
+// takeStatus() from one consumer thread (the render loop's HUD).
 //
 // Safety: the loop starts disengaged: the robot holds until kEngage. emergencyStop() commands
 // the hold through the link on the caller's own thread, before it returns (it waits for
@@ -24,16 +32,14 @@
 
 #include "core/bounded_queue.h"
 #include "core/latest_value.h"
-#include "core/pose_history.h"
 #include "core/telemetry.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/safety_limiter.h"
-#include "teleop/head_mapping.h"
+#include "teleop/head_tracker.h"
 #include "teleop/operator_command.h"
-#include "tracking/pose_predictor.h"
 #include "tracking/pose_source.h"
 
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 struct RobotLoopStatus {
   bool engaged = false;
@@ -53,21 +59,24 @@ struct RobotLoopStatus {
 
 struct RobotLoopParts {
   std::unique_ptr<tracking::PoseSource> source;
-  tracking::PredictionConfig prediction;
-  tracking::MappingConfig mapping;
   robotlink::SafetyConfig safety;
-  bool prediction_enabled = true;
+  bool prediction_enabled = true;  // off: the horizon starts at 0 (the operator may raise it)
+  double horizon_ms = 0;           // how far ahead the target is predicted
   double loop_rate_hz = 500;
 };
 
 class RobotLoop {
  public:
-  // `link`, `head_history`, `recentres` and the telemetry streams (nullable) must outlive the
-  // loop. Errors: invalid mapping or safety configuration.
+  // `link`, `head` and the telemetry streams (nullable) must outlive the loop. Errors: invalid
+  // safety configuration. create(): not running (a test ticks it); start(): running.
+  static core::Result<std::unique_ptr<RobotLoop>> create(RobotLoopParts parts,
+                                                         robotlink::RobotLink& link,
+                                                         HeadTracker& head,
+                                                         core::TelemetryStream* head_pose_csv,
+                                                         core::TelemetryStream* robot_target_csv);
   static core::Result<std::unique_ptr<RobotLoop>> start(RobotLoopParts parts,
                                                         robotlink::RobotLink& link,
-                                                        core::PoseHistory& head_history,
-                                                        core::LatestValue<core::Pose>& recentres,
+                                                        HeadTracker& head,
                                                         core::TelemetryStream* head_pose_csv,
                                                         core::TelemetryStream* robot_target_csv);
   ~RobotLoop();
@@ -79,27 +88,31 @@ class RobotLoop {
   // when the input arrived (kept for the status). Never waits on I/O.
   void emergencyStop(core::TimestampNs event_ns);
   bool takeStatus(RobotLoopStatus& out);  // one consumer thread
-  const tracking::HeadToRobotMapping& initialMapping() const { return initial_mapping_; }
   // The pose source's description ("openhmd: Rift (DK2)"); fixed at start, any thread.
   const std::string& poseSourceName() const { return pose_source_name_; }
 
+  // The phases of one tick (see the top of this file); the loop's thread only.
+  void read(core::TimestampNs now_ns);
+  void update(core::TimestampNs now_ns);
+  void write();
+  // What update() decided, for write(): the limited step, or none (disengaged: hold).
+  const std::optional<robotlink::LimitedTarget>& step() const { return step_; }
+  const RobotLoopStatus& status() const { return st_; }  // the loop's thread only
+
  private:
-  RobotLoop(RobotLoopParts parts, tracking::HeadToRobotMapping mapping,
-            robotlink::SafetyLimiter limiter, robotlink::RobotLink& link,
-            core::PoseHistory& head_history, core::LatestValue<core::Pose>& recentres,
-            core::TelemetryStream* head_pose_csv, core::TelemetryStream* robot_target_csv);
+  RobotLoop(RobotLoopParts parts, robotlink::SafetyLimiter limiter, robotlink::RobotLink& link,
+            HeadTracker& head, core::TelemetryStream* head_pose_csv,
+            core::TelemetryStream* robot_target_csv);
   void run();
   void handle(OperatorCommand c, core::TimestampNs now_ns);
+  void sendTarget(const robotlink::LimitedTarget& t);
+  void holdOnce();
 
   RobotLoopParts parts_;
   std::string pose_source_name_;
-  tracking::HeadToRobotMapping mapping_;
-  tracking::HeadToRobotMapping initial_mapping_;
   robotlink::SafetyLimiter limiter_;
-  tracking::PosePredictor predictor_;
   robotlink::RobotLink& link_;
-  core::PoseHistory& head_history_;
-  core::LatestValue<core::Pose>& recentres_;
+  HeadTracker& head_;
   core::TelemetryStream* head_pose_csv_;
   core::TelemetryStream* robot_target_csv_;
   core::BoundedQueue<OperatorCommand> commands_{64};
@@ -109,7 +122,8 @@ class RobotLoop {
   RobotLoopStatus st_;
   bool recentre_pending_ = true;
   bool hold_sent_ = false;
-  std::optional<core::Pose> last_head_;
+  bool fresh_head_ = false;  // read() took a new head sample
+  std::optional<robotlink::LimitedTarget> step_;
   std::int64_t seq_ = 0;
 
   std::mutex link_mutex_;  // orders sendTarget() against emergencyStop()'s hold()
@@ -120,4 +134,4 @@ class RobotLoop {
   std::thread thread_;
 };
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop
