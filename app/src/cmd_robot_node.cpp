@@ -104,7 +104,7 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
   std::unique_ptr<NodeVirtualCell> cell;
   if (config.camera.source == capture::CameraSource::kVirtual) {
     const auto options = robotlink::virtualControllerOptions(config.robot);
-    auto started = NodeVirtualCell::start(options, tracking::cameraToolFrame(config.mapping));
+    auto started = NodeVirtualCell::start(options, teleop::cameraToolFrame(config.mapping));
     if (!started) {
       spdlog::error("robot-node: virtual controller: {}", started.error().message);
       return kExitRuntimeFailure;

@@ -8,7 +8,7 @@
 
 namespace periscope::app::run {
 
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
+void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing) {
   rec.upload_ms = timing.upload_ms;
   rec.draw_ms = timing.draw_ms;
   rec.gpu_ms = timing.gpu_ms;
@@ -16,7 +16,7 @@ void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
 
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
                         core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot) {
+                        const teleop::RobotLoopStatus& robot) {
   RunSummary summary;
   summary.frames = stats.frames();
   summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);

@@ -14,10 +14,10 @@ namespace periscope::app::run {
 class ViewSolver;
 
 // The frame's CPU and GPU stage times (upload_ms, draw_ms, gpu_ms) into its record.
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing);
+void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing);
 // The summary of a render loop's frames (both display paths).
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
                         core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot);
+                        const teleop::RobotLoopStatus& robot);
 
 }  // namespace periscope::app::run

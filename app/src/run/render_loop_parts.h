@@ -14,10 +14,10 @@
 #include "core/frame_mailbox.h"
 #include "core/stereo_source.h"
 #include "core/camera_model.h"
-#include "core/latest_value.h"
 #include "core/pose_history.h"
 #include "core/telemetry.h"
 #include "robotlink/robot_link.h"
+#include "teleop/head_tracker.h"
 #include "teleop/robot_loop.h"
 #include "tracking/head_locator.h"
 
@@ -32,12 +32,11 @@ struct RenderLoopParts {
   const AppConfig& config;
   const core::StereoCalibration& calibration;
   robotlink::RobotLink& link;
-  RobotLoop& robot_loop;
+  teleop::RobotLoop& robot_loop;
   core::StereoSource& camera;
   core::FrameMailbox& mailbox;
-  const core::PoseHistory& head_history;
+  teleop::HeadTracker& head;  // the loop is its display reader (teleop/head_tracker.h)
   const core::PoseHistory& camera_history;
-  core::LatestValue<core::Pose>& recentres;
   audio::AudioSupervisor* audio;                     // nullable
   core::TelemetryStream* frames_csv;                 // nullable
   std::optional<std::filesystem::path> tuning_file;  // where S saves the lens tuning
@@ -52,14 +51,14 @@ struct RenderLoopParts {
 // acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
 class LoopControl final : public RunControl {
  public:
-  explicit LoopControl(RobotLoop& loop) : loop_(loop) {}
-  void command(OperatorCommand c) override { loop_.command(c); }
+  explicit LoopControl(teleop::RobotLoop& loop) : loop_(loop) {}
+  void command(teleop::OperatorCommand c) override { loop_.command(c); }
   void quit() override { quit_ = true; }
   void setReprojection(bool on) override { reprojection_ = on; }
-  const RobotLoopStatus& robotStatus() const override { return status_; }
+  const teleop::RobotLoopStatus& robotStatus() const override { return status_; }
 
-  RobotLoop& loop_;
-  RobotLoopStatus status_;
+  teleop::RobotLoop& loop_;
+  teleop::RobotLoopStatus status_;
   bool quit_ = false;
   bool reprojection_ = true;
 };
