@@ -23,9 +23,9 @@
 #include "network/shared_clock.h"
 #include "network/src/packet_size.h"
 #include "network/src/raw_frame_guard.h"
-#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {

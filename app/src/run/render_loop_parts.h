@@ -11,10 +11,10 @@
 
 #include "app/src/app_config.h"
 #include "app/src/run/run_hooks.h"
-#include "core/frame_mailbox.h"
-#include "core/stereo_source.h"
 #include "core/camera_model.h"
+#include "core/frame_mailbox.h"
 #include "core/pose_history.h"
+#include "core/stereo_source.h"
 #include "core/telemetry.h"
 #include "robotlink/robot_link.h"
 #include "teleop/head_tracker.h"
