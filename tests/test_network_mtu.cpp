@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -181,15 +182,16 @@ std::vector<std::uint8_t> rawPayload(const std::vector<std::uint16_t>& line_byte
 TEST(RawFrameGuard, PayloadBytesAreTheLinesTheDepayloaderWrites) {
   using detail::rawPayloadPixelBytes;
   auto two = rawPayload({30, 60});
-  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size(), 3), 90u);
-  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size() - 10, 3), 80u)
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size(), 3), std::optional<std::size_t>(90));
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), two.size() - 10, 3), std::optional<std::size_t>(80))
       << "cut short: what is there";
   auto odd = rawPayload({31});
-  EXPECT_EQ(rawPayloadPixelBytes(odd.data(), odd.size(), 3), 0u) << "not whole pixels: refused";
-  EXPECT_EQ(rawPayloadPixelBytes(two.data(), 7, 3), 0u) << "no whole header";
+  EXPECT_EQ(rawPayloadPixelBytes(odd.data(), odd.size(), 3), std::nullopt)
+      << "not whole pixels: refused";
+  EXPECT_EQ(rawPayloadPixelBytes(two.data(), 7, 3), std::nullopt) << "no whole header";
   std::vector<std::uint8_t> endless(64, 0x80);  // every header says another follows
-  EXPECT_EQ(rawPayloadPixelBytes(endless.data(), endless.size(), 3), 0u);
-  EXPECT_EQ(rawPayloadPixelBytes(nullptr, 0, 3), 0u);
+  EXPECT_EQ(rawPayloadPixelBytes(endless.data(), endless.size(), 3), std::nullopt);
+  EXPECT_EQ(rawPayloadPixelBytes(nullptr, 0, 3), std::nullopt);
 }
 
 // Frames of 120 bytes in packets of 60: whole frames pass, a frame missing a packet (marker or
@@ -214,6 +216,26 @@ TEST(RawFrameGuard, OnlyWholeFramesPass) {
   EXPECT_EQ(dropped.load(), 2u);
   guard.reset();
   EXPECT_TRUE(guard.admitFrame()) << "after a flush nothing is pending";
+}
+
+// A payload the depayloader refuses leaves its marker unacted on, there and here: the frame goes
+// on and is judged when it really ends. Verdicts no frame came out for are forgotten, oldest
+// first, instead of piling up (a node sending only markers the depayloader refuses).
+TEST(RawFrameGuard, RefusedPayloadsEndNoFrameAndTheBooksStayBounded) {
+  std::atomic<std::uint64_t> dropped{0};
+  detail::RawFrameGuard guard(120, &dropped);
+  const auto half = rawPayload({60});
+  const auto refused = rawPayload({31});
+  guard.notePacket(1, false, half.data(), half.size());
+  guard.notePacket(1, true, refused.data(), refused.size());  // no output from the depayloader
+  guard.notePacket(1, true, half.data(), half.size());        // the frame's real end: whole
+  EXPECT_TRUE(guard.admitFrame());
+  for (std::uint32_t ts = 10; ts < 10'000; ++ts)
+    guard.notePacket(ts, true, half.data(), half.size());
+  int judged = 0;
+  while (!guard.admitFrame()) ++judged;  // the short frames still on the books, then none
+  EXPECT_LE(judged, 4) << "the books hold a few frames, not every one never pushed";
+  EXPECT_GE(judged, 1);
 }
 
 // 64 kB datagrams through the impairment proxy (no impairment): each arrives whole, byte for

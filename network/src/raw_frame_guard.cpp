@@ -65,45 +65,53 @@ void RawFrameGuard::notePacket(std::uint32_t rtp_timestamp, bool marker,
     rtp_timestamp_ = rtp_timestamp;
     bytes_ = 0;
   }
-  bytes_ += rawPayloadPixelBytes(payload, payload_bytes, kPgroupBytes);
+  const auto bytes = rawPayloadPixelBytes(payload, payload_bytes, kPgroupBytes);
+  if (!bytes) return;  // refused: its marker ends nothing
+  bytes_ += *bytes;
   if (marker) endFrame();
 }
 
 void RawFrameGuard::endFrame() {
-  verdicts_.push_back(bytes_ >= frame_bytes_);
+  if (verdicts_count_ == verdicts_.size()) {  // the oldest was never pushed: forget it
+    verdicts_begin_ = (verdicts_begin_ + 1) % verdicts_.size();
+    --verdicts_count_;
+  }
+  verdicts_[(verdicts_begin_ + verdicts_count_++) % verdicts_.size()] = bytes_ >= frame_bytes_;
   assembling_ = false;
 }
 
 bool RawFrameGuard::admitFrame() {
-  if (verdicts_.empty()) return true;  // a frame the books did not see begin: not judged
-  const bool whole = verdicts_.front();
-  verdicts_.pop_front();
+  if (verdicts_count_ == 0) return true;  // a frame the books did not see begin: not judged
+  const bool whole = verdicts_[verdicts_begin_];
+  verdicts_begin_ = (verdicts_begin_ + 1) % verdicts_.size();
+  --verdicts_count_;
   if (!whole) dropped_->fetch_add(1, std::memory_order_relaxed);
   return whole;
 }
 
 void RawFrameGuard::reset() {
   assembling_ = false;
-  verdicts_.clear();
+  verdicts_count_ = 0;
 }
 
-std::size_t rawPayloadPixelBytes(const std::uint8_t* payload, std::size_t payload_bytes,
-                                 std::size_t pgroup_bytes) {
+std::optional<std::size_t> rawPayloadPixelBytes(const std::uint8_t* payload,
+                                                std::size_t payload_bytes,
+                                                std::size_t pgroup_bytes) {
   // Extended sequence number (2 bytes), then 6-byte line headers (length, F|line, C|offset)
   // while C is set, then the lines' pixels.
-  if (!payload || payload_bytes < 2 + 6) return 0;
+  if (!payload || payload_bytes < 2 + 6) return std::nullopt;
   const std::uint8_t* header = payload + 2;
   std::size_t left = payload_bytes - 2;
   std::size_t headers = 0;
   for (bool more = true; more; ++headers) {
-    if (left < 6) return 0;
+    if (left < 6) return std::nullopt;
     more = (header[headers * 6 + 4] & 0x80) != 0;
     left -= 6;
   }
   std::size_t bytes = 0;
   for (std::size_t i = 0; i < headers && left > 0; ++i) {
     const std::size_t length = (std::size_t{header[i * 6]} << 8) | header[i * 6 + 1];
-    if (length % pgroup_bytes != 0) return bytes;  // the depayloader stops at such a line
+    if (length % pgroup_bytes != 0) return std::nullopt;  // the depayloader gives up on it
     const std::size_t used = std::min(length, left);
     bytes += used;
     left -= used;

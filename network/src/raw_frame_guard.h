@@ -10,11 +10,12 @@
 // dropped counter is read from anywhere.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <memory>
+#include <optional>
 
 // GStreamer's element, declared as gst/gst.h does (users of this header need no GStreamer flags).
 struct _GstElement;
@@ -49,12 +50,19 @@ class RawFrameGuard {
   bool assembling_ = false;
   std::uint32_t rtp_timestamp_ = 0;
   std::size_t bytes_ = 0;
-  std::deque<bool> verdicts_;  // whole or not, for the frames the depayloader is about to push
+  // Whole or not, for the frames the depayloader is about to push: one packet ends at most two
+  // (the one it flushes, and itself at its marker), and both come out in that packet's chain
+  // call, so a few slots always suffice; should the books ever run ahead of the frames anyway,
+  // the oldest verdicts are forgotten, not the memory grown.
+  std::array<bool, 4> verdicts_{};
+  std::size_t verdicts_begin_ = 0, verdicts_count_ = 0;
 };
 
 // The pixel bytes one RFC 4175 payload carries (its line headers' lengths), as the depayloader
-// reads them: 0 for a payload it would refuse.
-std::size_t rawPayloadPixelBytes(const std::uint8_t* payload, std::size_t payload_bytes,
-                                 std::size_t pgroup_bytes);
+// reads them; nullopt for a payload it refuses (too short for its headers, a line that is not
+// whole pixels), which it leaves without acting on its marker.
+std::optional<std::size_t> rawPayloadPixelBytes(const std::uint8_t* payload,
+                                                std::size_t payload_bytes,
+                                                std::size_t pgroup_bytes);
 
 }  // namespace periscope::network::detail
