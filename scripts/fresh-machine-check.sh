@@ -9,7 +9,8 @@
 #
 # usage: scripts/fresh-machine-check.sh [--keep] [--dir DIR] [--on-disk]
 #   --keep     leave the root in place (its path is printed) for a look inside
-#   --dir DIR  where the root goes (default: a new folder under /var/tmp)
+#   --dir DIR  where the root goes: a new or empty folder, removed at the end (default: a new
+#              folder under /var/tmp)
 #   --on-disk  build the root on DIR's file system instead of a 12 GB tmpfs mounted there (the
 #              root and its build take about 6 GB; freeing them on a disk with discard takes
 #              minutes, a tmpfs is gone at once)
@@ -27,7 +28,7 @@ while [[ $# -gt 0 ]]; do
     --keep) keep=1 ;;
     --dir) root=$2; shift ;;
     --on-disk) on_disk=1 ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "fresh-machine-check: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -54,6 +55,11 @@ if ! command -v mmdebstrap >/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mmdebstrap >/dev/null
 fi
 
+# The root is removed at the end, whatever is in it: never a folder that holds something already.
+if [[ -n $root && -e $root && -n $(ls -A "$root" 2>/dev/null) ]]; then
+  echo "fresh-machine-check: --dir $root is not empty; name a new or empty folder" >&2
+  exit 2
+fi
 [[ -n $root ]] || root=$(mktemp -d /var/tmp/periscope-fresh.XXXXXX)
 mkdir -p "$root"
 root=$(realpath "$root")
