@@ -97,6 +97,11 @@ periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotli
 periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
 # The teleoperation part alone: the head tracker across two threads, the pose loop's phases.
 periscope_test(test_teleop SOURCES test_teleop.cpp LIBS periscope::teleop)
+# The head tracker allocates nothing once warm (this binary replaces malloc, so not under a
+# sanitizer, which has its own).
+if(PERISCOPE_SANITIZE STREQUAL "")
+  periscope_test(test_teleop_alloc SOURCES test_teleop_alloc.cpp LIBS periscope::teleop)
+endif()
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
 

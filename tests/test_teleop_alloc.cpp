@@ -1,0 +1,137 @@
+// tests/test_teleop_alloc.cpp — the head tracker allocates nothing per sample or per frame once
+// warm, on either side (teleop/head_tracker.h says so; the render loop and the 500 Hz pose loop
+// rest on it): this binary replaces malloc and friends with a hook that counts the allocations
+// of a thread while that thread has counting switched on.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <thread>
+
+#include "core/clock.h"
+#include "teleop/head_tracker.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+
+thread_local bool t_counting = false;
+std::atomic<std::uint64_t> g_allocations{0};
+
+void countAllocation() {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t n) {
+  countAllocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  countAllocation();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  countAllocation();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t align, std::size_t n) {
+  countAllocation();
+  return __libc_memalign(align, n);
+}
+void* aligned_alloc(std::size_t align, std::size_t n) {
+  countAllocation();
+  return __libc_memalign(align, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) {
+  countAllocation();
+  void* p = __libc_memalign(align, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) {
+  __libc_free(p);
+}
+}
+
+namespace periscope::teleop {
+namespace {
+
+core::Pose headSample(int i) {
+  core::Pose p;
+  p.time_ns = 1'000'000'000 + core::msToNs(2.0 * i);
+  const double t_s = 0.002 * i;
+  p.position_mm = Eigen::Vector3d(10.0 * t_s, 5.0 * std::sin(t_s), 0);
+  p.orientation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(std::sin(3 * t_s), Eigen::Vector3d::UnitY()));
+  return p;
+}
+
+// The writer (samples, recentres, its own queries) on one thread and the display (refresh and
+// queries every few samples) on another, as in a run; each thread counts only once warm.
+TEST(HeadTrackerAllocations, NoneOnEitherSideOnceWarm) {
+  auto made = HeadTracker::create(tracking::PredictionConfig{}, MappingConfig{});
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  HeadTracker& tracker = **made;
+  constexpr int kWarm = 600, kSamples = 20'000;
+  std::atomic<int> written{0};
+  std::atomic<std::uint64_t> display_checks{0};
+  std::thread display([&] {
+    std::uint64_t checks = 0;
+    bool warm = false;
+    while (written.load() < kSamples) {
+      if (!warm && written.load() > kWarm) warm = t_counting = true;
+      tracker.display().refresh();
+      const auto& newest = tracker.display().newest();
+      if (newest) {
+        const core::TimestampNs t = newest->time_ns + core::msToNs(40);
+        checks += tracker.display().poseAt(t).has_value();
+        checks += tracker.display().cameraTargetAt(t).has_value();
+        checks += tracker.display().poseAt(newest->time_ns - core::msToNs(50)).has_value();
+      }
+      std::this_thread::yield();
+    }
+    t_counting = false;
+    display_checks = checks;
+  });
+  for (int i = 0; i < kSamples; ++i) {
+    if (i == kWarm) t_counting = true;
+    ASSERT_TRUE(tracker.addSample(headSample(i)));
+    if (i % 997 == 0) {
+      ASSERT_TRUE(tracker.recentre());
+    }
+    const core::TimestampNs t = headSample(i).time_ns + core::msToNs(30);
+    ASSERT_TRUE(tracker.poseAt(t));
+    ASSERT_TRUE(tracker.cameraTargetAt(t));
+    written.store(i + 1);
+  }
+  t_counting = false;
+  display.join();
+  EXPECT_GT(display_checks.load(), 0u) << "the display side asked something";
+  EXPECT_EQ(g_allocations.load(), 0u)
+      << "allocations on the writer or the display thread after warm-up";
+}
+
+// The hook counts: an allocation on a counting thread is seen (else the test above proves
+// nothing).
+TEST(HeadTrackerAllocations, TheHookSeesAnAllocation) {
+  const auto before = g_allocations.load();
+  t_counting = true;
+  void* p = std::malloc(64);
+  t_counting = false;
+  std::free(p);
+  EXPECT_EQ(g_allocations.load(), before + 1);
+}
+
+}  // namespace
+}  // namespace periscope::teleop
