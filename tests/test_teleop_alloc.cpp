@@ -1,6 +1,6 @@
-// tests/test_teleop_alloc.cpp — the head tracker allocates nothing per sample or per frame once
-// warm, on either side (teleop/head_tracker.h says so; the render loop and the 500 Hz pose loop
-// rest on it): this binary replaces malloc and friends with a hook that counts the allocations
+// tests/test_teleop_alloc.cpp — the head tracker allocates nothing per sample or per frame after
+// its creation, on either side (teleop/head_tracker.h says so; the render loop and the 500 Hz pose
+// loop rest on it): this binary replaces malloc and friends with a hook that counts the allocations
 // of a thread while that thread has counting switched on.
 #include <gtest/gtest.h>
 
@@ -78,19 +78,19 @@ core::Pose headSample(int i) {
 }
 
 // The writer (samples, recentres, its own queries) on one thread and the display (refresh and
-// queries every few samples) on another, as in a run; each thread counts only once warm.
-TEST(HeadTrackerAllocations, NoneOnEitherSideOnceWarm) {
+// queries every few samples) on another, as in a run, each counted from its first call on:
+// however the two threads interleave, no slot of the mailbox is ever filled for the first time.
+TEST(HeadTrackerAllocations, NoneOnEitherSideAfterCreation) {
   auto made = HeadTracker::create(tracking::PredictionConfig{}, MappingConfig{});
   ASSERT_TRUE(made.ok()) << made.error().message;
   HeadTracker& tracker = **made;
-  constexpr int kWarm = 600, kSamples = 20'000;
+  constexpr int kSamples = 20'000;
   std::atomic<int> written{0};
   std::atomic<std::uint64_t> display_checks{0};
   std::thread display([&] {
     std::uint64_t checks = 0;
-    bool warm = false;
+    t_counting = true;
     while (written.load() < kSamples) {
-      if (!warm && written.load() > kWarm) warm = t_counting = true;
       tracker.display().refresh();
       const auto& newest = tracker.display().newest();
       if (newest) {
@@ -104,8 +104,8 @@ TEST(HeadTrackerAllocations, NoneOnEitherSideOnceWarm) {
     t_counting = false;
     display_checks = checks;
   });
+  t_counting = true;
   for (int i = 0; i < kSamples; ++i) {
-    if (i == kWarm) t_counting = true;
     ASSERT_TRUE(tracker.addSample(headSample(i)));
     if (i % 997 == 0) {
       ASSERT_TRUE(tracker.recentre());
@@ -119,7 +119,7 @@ TEST(HeadTrackerAllocations, NoneOnEitherSideOnceWarm) {
   display.join();
   EXPECT_GT(display_checks.load(), 0u) << "the display side asked something";
   EXPECT_EQ(g_allocations.load(), 0u)
-      << "allocations on the writer or the display thread after warm-up";
+      << "allocations on the writer or the display thread after creation";
 }
 
 // The hook counts: an allocation on a counting thread is seen (else the test above proves

@@ -35,11 +35,20 @@ core::Result<std::unique_ptr<HeadTracker>> HeadTracker::create(
   return std::unique_ptr<HeadTracker>(new HeadTracker(prediction, *m, history_capacity));
 }
 
+namespace {
+
+HeadState initialState(const tracking::PredictionConfig& prediction, HeadToRobotMapping mapping) {
+  HeadState s;
+  s.predictor.emplace(prediction);
+  s.mapping.emplace(std::move(mapping));
+  return s;
+}
+
+}  // namespace
+
 HeadTracker::HeadTracker(const tracking::PredictionConfig& prediction, HeadToRobotMapping mapping,
                          std::size_t history_capacity)
-    : frames_(mapping), history_(history_capacity) {
-  state_.predictor.emplace(prediction);
-  state_.mapping.emplace(std::move(mapping));
+    : frames_(mapping), history_(history_capacity), state_(initialState(prediction, mapping)) {
   predictors_made_.fetch_add(1);
   publish();
 }

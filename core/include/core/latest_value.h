@@ -3,6 +3,9 @@
 // A triple buffer: publish() and take() never block, lock or allocate, and the consumer always
 // gets the newest value published before its take(); older ones are overwritten (latest-only,
 // never a backlog). Exactly one producer thread and one consumer thread. T must be copyable.
+// A T that owns memory (a vector inside) copies without allocating only into a slot that already
+// holds one of its size: construct with `initial` so all three slots do from the start, instead
+// of each slot's first fill allocating whenever the consumer happens to free it.
 #pragma once
 
 #include <array>
@@ -14,6 +17,10 @@ namespace periscope::core {
 template <class T>
 class LatestValue {
  public:
+  LatestValue() = default;
+  // Every slot starts as `initial` (nothing is published yet: take() returns false).
+  explicit LatestValue(const T& initial) : buffers_{initial, initial, initial} {}
+
   // Producer thread only.
   void publish(const T& value) {
     buffers_[back_] = value;

@@ -16,7 +16,8 @@
 //    two threads.
 //  - history() (core::PoseHistory, seqlock slots) and the fixed frames are readable from any
 //    thread.
-// Neither side blocks or locks; after the first three publishes nothing allocates.
+// Neither side blocks or locks, and nothing allocates after creation: the mailbox's three slots
+// and the display's copy start as the initial state, so every later copy fits what is there.
 #pragma once
 
 #include <atomic>
@@ -61,7 +62,7 @@ class HeadTracker {
 
    private:
     friend class HeadTracker;
-    explicit Display(HeadTracker& tracker) : tracker_(tracker) {}
+    Display(HeadTracker& tracker, const HeadState& initial) : tracker_(tracker), state_(initial) {}
     HeadTracker& tracker_;
     HeadState state_;
   };
@@ -98,8 +99,8 @@ class HeadTracker {
   const HeadToRobotMapping frames_;  // the mapping as created: its fixed frames, never recentred
   core::PoseHistory history_;
   HeadState state_;  // the writer's, live
-  core::LatestValue<HeadState> published_;
-  Display display_{*this};
+  core::LatestValue<HeadState> published_{state_};
+  Display display_{*this, state_};
   static std::atomic<std::uint64_t> predictors_made_;
 };
 
