@@ -15,6 +15,7 @@
 
 #include "app/src/app_config.h"
 #include "app/src/camera_registry.h"
+#include "camera_pose_test_support.h"
 #include "core/clock.h"
 #include "core/frame_mailbox.h"
 #include "loopback_ports.h"
@@ -56,13 +57,7 @@ bool firstFrame(core::StereoSource& source, core::StereoFrame& frame) {
 
 // A camera pose history that holds for a minute: the tool looking along base +x at the cell.
 void fillCameraPoses(core::PoseHistory& history) {
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d(0, -1, 0);
-  R.col(1) = Eigen::Vector3d(0, 0, 1);
-  R.col(2) = Eigen::Vector3d(-1, 0, 0);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = R;
-  T.translation() = Eigen::Vector3d(300, 0, 700);
+  const Eigen::Isometry3d T = test::toolLookingAlongBaseX();
   const core::TimestampNs t0 = core::Clock::nowNs();
   history.push(core::Pose::fromTransform(T, t0));
   history.push(core::Pose::fromTransform(T, t0 + core::sToNs(60)));

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <thread>
 
+#include "camera_pose_test_support.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "renderer/headless_context.h"
@@ -228,14 +229,7 @@ TEST(VirtualCameraSource, GlCellKeepsFrameCodeTimestampAndPose) {
   // The capture thread draws with its own context; this thread has none.
   const auto cal = core::scaledCalibration(core::approximateOvrvisionCalibration(), 0.5);
   core::PoseHistory history;
-  // Camera tool frame looking along base +x (docs/frames.md: the tool looks along its -z).
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d(0, -1, 0);
-  R.col(1) = Eigen::Vector3d(0, 0, 1);
-  R.col(2) = Eigen::Vector3d(-1, 0, 0);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = R;
-  T.translation() = Eigen::Vector3d(300, 0, 700);
+  const Eigen::Isometry3d T = test::toolLookingAlongBaseX();
   const core::TimestampNs t0 = core::Clock::nowNs();
   history.push(core::Pose::fromTransform(T, t0));
   history.push(core::Pose::fromTransform(T, t0 + core::sToNs(60)));
