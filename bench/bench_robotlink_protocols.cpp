@@ -3,20 +3,25 @@
 //
 // The 250 Hz run lasts PERISCOPE_EGM_BENCH_S seconds (default 10; the goal is judged on 60):
 //   PERISCOPE_EGM_BENCH_S=60 ./build/bench/bench_robotlink_protocols --benchmark_filter=Egm250Hz
+// with the robot stand-in at normal priority (stand_in_fifo:0) and at SCHED_FIFO 30 (:1).
 #include <benchmark/benchmark.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #include "core/clock.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/src/socket_address.h"
-#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/rapid_message.h"
+#include "robotlink/src/socket_address.h"
 
 namespace periscope::robotlink {
 namespace {
@@ -99,11 +104,32 @@ void BM_EgmEncodeSensor(benchmark::State& state) {
 }
 BENCHMARK(BM_EgmEncodeSensor);
 
+// The calling thread at SCHED_FIFO `priority` (0: normal scheduling); false, with a note on
+// stderr, where the process may not.
+bool scheduleThisThread(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  const int err =
+      pthread_setschedparam(pthread_self(), priority > 0 ? SCHED_FIFO : SCHED_OTHER, &sp);
+  if (err != 0)
+    std::fprintf(stderr,
+                 "note: the robot stand-in may not run SCHED_FIFO %d (%s); it runs at normal "
+                 "priority, and its own waits for a CPU count in its figures\n",
+                 priority, std::strerror(err));
+  return err == 0;
+}
+
 // A robot stand-in sends EgmRobot every 4 ms; each reply's time from send to receipt is one
 // sample (it bounds the server's reply time from above). A reply that takes longer than 100 ms
 // is unanswered; one that comes after the next 4 ms tick is late. A stand-in that fell a whole
 // cycle behind (starved of CPU itself) starts its schedule afresh instead of sending a burst.
+// range(0) = 1 runs the stand-in at SCHED_FIFO 30, above the reply thread's 20, as a real
+// IRC5 is a real-time machine of its own; 0 at normal priority. stand_in_wake_max_us is how
+// late the stand-in itself woke for its tick at worst: a late reply with a small reply time was
+// the stand-in's lateness, not the server's.
 void BM_Egm250HzReplyTime(benchmark::State& state) {
+  const bool stand_in_fifo = state.range(0) != 0;
+  const bool fifo_granted = stand_in_fifo && scheduleThisThread(30);
   const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
   const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
   EgmServerOptions so;
@@ -121,6 +147,7 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   std::array<std::uint8_t, kEgmMaxMessageBytes> out{}, in{};
   std::vector<double> reply_us;
   std::uint64_t unanswered = 0, late = 0, behind = 0;
+  double wake_max_us = 0, late_reply_max_us = 0;
   for (auto _ : state) {
     const auto period = 4 * core::kNsPerMs;
     const auto cycles = static_cast<int>(seconds * 250.0);
@@ -143,6 +170,7 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
       m.feedback_orientation = target.orientation;
       const std::size_t n = codec.encodeRobot(m, out);
       const auto t0 = Clock::nowNs();
+      wake_max_us = std::max(wake_max_us, core::nsToUs(t0 - tick));
       robot->send({out.data(), n}, *to);
       bool got = false;
       while (!got && Clock::nowNs() < t0 + 100 * core::kNsPerMs) {
@@ -156,7 +184,10 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
       const auto t1 = Clock::nowNs();
       if (got) {
         reply_us.push_back(core::nsToUs(t1 - t0));
-        if (t1 > tick + period) ++late;
+        if (t1 > tick + period) {
+          ++late;
+          late_reply_max_us = std::max(late_reply_max_us, core::nsToUs(t1 - t0));
+        }
       } else {
         ++unanswered;
       }
@@ -174,6 +205,9 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   state.counters["max_us"] = reply_us.empty() ? 0.0 : reply_us.back();
   state.counters["unanswered"] = static_cast<double>(unanswered);
   state.counters["late_replies"] = static_cast<double>(late);
+  state.counters["late_reply_max_us"] = late_reply_max_us;  // send -> receipt of the late ones
+  state.counters["stand_in_wake_max_us"] = wake_max_us;
+  state.counters["stand_in_fifo"] = fifo_granted ? 1.0 : 0.0;
   state.counters["stand_in_fell_behind"] = static_cast<double>(behind);
   state.counters["messages"] = static_cast<double>(reply_us.size() + unanswered);
   state.counters["server_max_reply_us"] = core::nsToUs((*server)->stats().max_reply_ns);
@@ -183,8 +217,15 @@ void BM_Egm250HzReplyTime(benchmark::State& state) {
   state.counters["server_received"] = static_cast<double>(st.received);
   state.counters["server_replied"] = static_cast<double>(st.replied);
   state.counters["server_superseded"] = static_cast<double>(st.superseded);
+  if (fifo_granted) scheduleThisThread(0);  // the next benchmark in this process runs as usual
 }
-BENCHMARK(BM_Egm250HzReplyTime)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Egm250HzReplyTime)
+    ->ArgName("stand_in_fifo")
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace periscope::robotlink

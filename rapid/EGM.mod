@@ -14,6 +14,10 @@ MODULE EGM
   CONST num lp_filter_hz := 20;         ! \LpFilter on the corrections
   CONST num max_speed_dev_deg_s := 100; ! \MaxSpeedDeviation, degrees per second per axis
   CONST num cond_time_s := 600;         ! run this long before EGMRunPose returns
+  ! \CommTimeout of EGMSetupUC, seconds: no EgmSensor reply this long raises ERR_UDPUC_COMM
+  ! and the arm holds (below). Set here rather than left to the controller's default: 0.5 s
+  ! is 125 missed 4 ms replies, as the RAPID socket's 500 ms stale-command watchdog.
+  CONST num comm_timeout_s := 0.5;
   ! Correction limits around the start pose: x, y, z (mm), rx, ry, rz (degrees).
   CONST egm_minmax lim_x := [-300, 300];
   CONST egm_minmax lim_y := [-300, 300];
@@ -37,7 +41,7 @@ MODULE EGM
     EGMGetId egm_id;
     egm_state := EGMGetState(egm_id);
     IF egm_state <= EGM_STATE_CONNECTED THEN
-      EGMSetupUC ROB_1, egm_id, "default", "UCdevice" \Pose;
+      EGMSetupUC ROB_1, egm_id, "default", "UCdevice" \Pose \CommTimeout:=comm_timeout_s;
     ENDIF
     EGMActPose egm_id \Tool:=tCamera \WObj:=wobj0, corr_frame, EGM_FRAME_BASE, sens_frame,
       EGM_FRAME_BASE \x:=lim_x \y:=lim_y \z:=lim_z \rx:=lim_rot \ry:=lim_rot \rz:=lim_rot

@@ -6,6 +6,8 @@ MODULE RobotMotion
   ! it with MoveL, zone fine and vmax by default (the thesis's best setting, §6.6), stops when
   ! shared_hold is set (watchdog, 'H', link lost), and logs the actual TCP with timestamps:
   ! "time_s x y z q1 q2 q3 q4" per line, the format `periscope analyze` reads.
+  ! A second watchdog of its own, on a timer interrupt: when TCPconnection counts no valid
+  ! command (shared_valid_count) for stale_ms, it holds, even if that task hangs or dies.
 
   ! --- configuration
   PERS speeddata move_speed := [7000, 500, 5000, 1000];  ! vmax; e.g. v1000 for a gentler robot
@@ -13,18 +15,24 @@ MODULE RobotMotion
   CONST bool log_enabled := TRUE;
   CONST string log_file := "periscope_tcp.log";
   CONST jointtarget home := [[0, 0, 0, 0, -80, -180], [9E9, 9E9, 9E9, 9E9, 9E9, 9E9]];  ! thesis Setup
+  CONST num stale_ms := 500;        ! as TCPconnection.mod's stale_ms
+  CONST num watchdog_period_s := 0.05;
 
   ! --- shared with TCPconnection (same declarations there)
   PERS robtarget shared_target := [[0,0,0],[1,0,0,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
   PERS num shared_target_id := 0;
   PERS bool shared_hold := TRUE;
   PERS num shared_state := 0;  ! 0 holding, 1 moving, >= 100 error
+  PERS num shared_valid_count := 0;
 
   VAR num done_id := 0;
   VAR robtarget goal;
   VAR iodev log;
   VAR clock run_clock;
   VAR intnum hold_int;
+  VAR intnum watchdog_int;
+  VAR num seen_valid_count := 0;
+  VAR clock since_valid;
 
   PROC main()
     Setup;
@@ -62,7 +70,24 @@ MODULE RobotMotion
     IDelete hold_int;
     CONNECT hold_int WITH HoldTrap;
     IPers shared_hold, hold_int;
+    ! Its own watchdog: valid commands counted by TCPconnection, checked every 50 ms.
+    seen_valid_count := shared_valid_count;
+    ClkReset since_valid;
+    ClkStart since_valid;
+    IDelete watchdog_int;
+    CONNECT watchdog_int WITH WatchdogTrap;
+    ITimer watchdog_period_s, watchdog_int;
   ENDPROC
+
+  TRAP WatchdogTrap
+    IF shared_valid_count <> seen_valid_count THEN
+      seen_valid_count := shared_valid_count;
+      ClkReset since_valid;
+      ClkStart since_valid;
+    ELSEIF ClkRead(since_valid) * 1000 > stale_ms AND NOT shared_hold THEN
+      shared_hold := TRUE;  ! HoldTrap stops the move
+    ENDIF
+  ENDTRAP
 
   TRAP HoldTrap
     IF shared_hold THEN

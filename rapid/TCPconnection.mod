@@ -10,12 +10,23 @@ MODULE TCPconnection
   ! camera pose at capture, for reprojection); at most 77 characters with the newline.
   ! A bad message is rejected, never fatal. The newest accepted pose
   ! goes to RobotMotion through the shared PERS variables (queue-latest). A watchdog asks
-  ! RobotMotion to stop when no valid command came for stale_ms, or the client disconnected.
+  ! RobotMotion to stop when no valid command came for stale_ms, or the client disconnected;
+  ! it is checked on every loop iteration, and only a valid command resets it (a connect,
+  ! garbage or a rejected line never does).
+  !
+  ! Sessions (docs/protocol.md "Sessions"): one client at a time, and only allowed_client.
+  ! Another connection gets one line, R,0,busy or R,0,client, and is closed, counted and
+  ! logged with its address. A newcomer replaces the session only once the session sent no
+  ! valid command for stale_ms (the watchdog has held the arm). Within a session seq must
+  ! increase: an older or repeated seq is answered R,<seq>,duplicate and never applied.
 
   ! --- configuration
   CONST string bind_ip := "192.168.125.1";  ! the controller's service port; "127.0.0.1" in RobotStudio
   CONST num bind_port := 1025;
+  CONST string allowed_client := "192.168.125.2";  ! the Periscope PC; "127.0.0.1" in RobotStudio
   CONST num stale_ms := 500;                 ! no valid command this long: stop motion
+  CONST num rx_timeout_s := 0.05;            ! each receive waits at most this: the loop's period
+  CONST num accept_poll_s := 0.01;           ! how long each loop looks for a second client
   CONST num max_abs_mm := 9999.9;
   CONST num quat_tol := 0.001;
   ! Workspace box for tool0 in wobj0, mm (as robot.workspace_min_mm / _max_mm).
@@ -27,15 +38,26 @@ MODULE TCPconnection
   PERS num shared_target_id := 0;   ! incremented per accepted pose
   PERS bool shared_hold := TRUE;    ! TRUE: RobotMotion stops and waits
   PERS num shared_state := 0;       ! 0 holding, 1 moving, >= 100 error (set by RobotMotion)
+  PERS num shared_valid_count := 0; ! incremented per valid command (RobotMotion's watchdog)
 
   VAR socketdev server_socket;
-  VAR socketdev client_socket;
+  ! Two client sockets: the session's and a newcomer's. A socketdev cannot be assigned, so
+  ! `current` names which one holds the session, and a newcomer that replaces it swaps them.
+  VAR socketdev client_a;
+  VAR socketdev client_b;
+  VAR num current := 1;
+  VAR bool handed_over := FALSE;  ! the newcomer socket is already accepted: serve it
+  VAR string client_ip;
+  VAR string newcomer_ip;
   VAR string rx;
   VAR string reason;
   VAR num seq;
+  VAR num last_seq := 0;
+  VAR bool has_seq := FALSE;
   VAR num values{7};
   VAR clock since_command;
   VAR bool connected := FALSE;
+  VAR num refused := 0;  ! connections refused (busy or client) since the task started
 
   PROC main()
     SocketCreate server_socket;
@@ -43,49 +65,134 @@ MODULE TCPconnection
     SocketListen server_socket;
     shared_hold := TRUE;
     WHILE TRUE DO
-      SocketAccept server_socket, client_socket \Time:=WAIT_MAX;
-      connected := TRUE;
-      ClkReset since_command;
-      ClkStart since_command;
-      WHILE connected DO
-        ServeOne;
-      ENDWHILE
-      shared_hold := TRUE;  ! link gone: hold
-      SocketClose client_socket;
+      IF current = 1 THEN
+        Session client_a, client_b;
+      ELSE
+        Session client_b, client_a;
+      ENDIF
     ENDWHILE
+  ENDPROC
+
+  ! One session on `sock` (accepted here, or handed over already accepted), serving until the
+  ! client goes or a newcomer replaces it; `spare` takes the newcomers meanwhile.
+  PROC Session(VAR socketdev sock, VAR socketdev spare)
+    IF NOT handed_over THEN
+      AcceptAllowed sock;
+    ENDIF
+    handed_over := FALSE;
+    connected := TRUE;
+    has_seq := FALSE;
+    ClkReset since_command;
+    ClkStart since_command;
+    TPWrite "TCPconnection: session from " + client_ip;
+    WHILE connected DO
+      ServeOne sock;
+      Watchdog;
+      IF connected CheckNewcomer sock, spare;
+    ENDWHILE
+    shared_hold := TRUE;  ! link gone: hold
+    SocketClose sock;
   ERROR
     IF ERRNO = ERR_SOCK_CLOSED THEN
-      connected := FALSE;
       shared_hold := TRUE;
-      RETRY;
+      SocketClose sock;
+      handed_over := FALSE;
+      RETURN;
     ENDIF
   ENDPROC
 
-  ! Receives one message (with a short timeout so the watchdog runs) and answers it.
-  PROC ServeOne()
+  ! Waits for a connection from allowed_client; any other address is refused and closed.
+  PROC AcceptAllowed(VAR socketdev sock)
+    WHILE TRUE DO
+      SocketAccept server_socket, sock \ClientAddress:=client_ip \Time:=WAIT_MAX;
+      IF client_ip = allowed_client RETURN;
+      Refuse sock, client_ip, "client";
+    ENDWHILE
+  ENDPROC
+
+  ! A second client while the session runs: refused while the session commands the arm; once
+  ! the watchdog has held it (no valid command for stale_ms), the newcomer replaces it.
+  PROC CheckNewcomer(VAR socketdev sock, VAR socketdev spare)
+    SocketAccept server_socket, spare \ClientAddress:=newcomer_ip \Time:=accept_poll_s;
+    IF newcomer_ip <> allowed_client THEN
+      Refuse spare, newcomer_ip, "client";
+    ELSEIF ClkRead(since_command) * 1000 <= stale_ms THEN
+      Refuse spare, newcomer_ip, "busy";
+    ELSE
+      TPWrite "TCPconnection: session from " + client_ip + " replaced by " + newcomer_ip;
+      shared_hold := TRUE;
+      SocketClose sock;
+      client_ip := newcomer_ip;
+      current := 3 - current;  ! the spare socket now holds the session
+      handed_over := TRUE;
+      connected := FALSE;
+    ENDIF
+  ERROR
+    IF ERRNO = ERR_SOCK_TIMEOUT THEN
+      RETURN;  ! nobody waiting
+    ELSEIF ERRNO = ERR_SOCK_CLOSED THEN
+      SocketClose spare;
+      RETURN;
+    ENDIF
+  ENDPROC
+
+  ! One line, R,0,<why>, then closed; counted, and logged with the address (the first ten,
+  ! then every hundredth, so a connect flood does not flood the event log).
+  PROC Refuse(VAR socketdev sock, string ip, string why)
+    VAR string body;
+    body := "R,0," + why + ",";
+    refused := refused + 1;
+    IF refused <= 10 OR refused MOD 100 = 0 THEN
+      TPWrite "TCPconnection: refused " + ip + " (" + why + "), " + NumToStr(refused, 0) + " so far";
+    ENDIF
+    SocketSend sock \Str:=body + Checksum(body) + "\0A";
+    SocketClose sock;
+  ERROR
+    IF ERRNO = ERR_SOCK_CLOSED THEN
+      SocketClose sock;
+      RETURN;
+    ENDIF
+  ENDPROC
+
+  ! The stale-command watchdog, on every loop iteration whatever arrived: only a valid
+  ! command (ServeOne) restarts since_command.
+  PROC Watchdog()
+    IF ClkRead(since_command) * 1000 > stale_ms AND NOT shared_hold THEN
+      shared_hold := TRUE;
+    ENDIF
+  ENDPROC
+
+  ! Receives one message (with a short timeout so the loop keeps running) and answers it.
+  PROC ServeOne(VAR socketdev sock)
     VAR bool ok;
     rx := "";
-    SocketReceive client_socket \Str:=rx \Time:=0.1;
+    SocketReceive sock \Str:=rx \Time:=rx_timeout_s;
     ok := Validate(rx);
     IF ok THEN
       ClkReset since_command;
       ClkStart since_command;
-      Reply "A," + NumToStr(seq, 0) + "," + NumToStr(shared_state, 0) + "," + PoseFields();
+      last_seq := seq;
+      has_seq := TRUE;
+      Reply sock, "A," + NumToStr(seq, 0) + "," + NumToStr(shared_state, 0) + "," + PoseFields();
     ELSE
-      Reply "R," + NumToStr(seq, 0) + "," + reason + ",";
+      Reply sock, "R," + NumToStr(seq, 0) + "," + reason + ",";
     ENDIF
   ERROR
     IF ERRNO = ERR_SOCK_TIMEOUT THEN
-      ! No message: the stale-command watchdog.
-      IF ClkRead(since_command) * 1000 > stale_ms THEN
-        shared_hold := TRUE;
-      ENDIF
-      RETURN;
+      RETURN;  ! no message: the caller's Watchdog runs next
     ELSEIF ERRNO = ERR_SOCK_CLOSED THEN
       connected := FALSE;
       RETURN;
     ENDIF
   ENDPROC
+
+  ! Within a session seq must increase, modulo 1000000 (the wire's range): ahead by less than
+  ! half the range is newer, so 999999 -> 0 is the next one.
+  FUNC bool SeqIsNewer(num s, num last)
+    VAR num ahead;
+    ahead := (s - last + 1000000) MOD 1000000;
+    RETURN ahead > 0 AND ahead < 500000;
+  ENDFUNC
 
   ! The arm's pose now, as the ack's seven fields (x,y,z mm to 0.1; q1..q4 to 1e-5), each
   ! followed by ','. CRobT in this non-motion task names the motion task whose robot it reads.
@@ -98,8 +205,8 @@ MODULE TCPconnection
       + NumToStr(measured.rot.q4, 5) + ",";
   ENDFUNC
 
-  PROC Reply(string body)
-    SocketSend client_socket \Str:=body + Checksum(body) + "\0A";
+  PROC Reply(VAR socketdev sock, string body)
+    SocketSend sock \Str:=body + Checksum(body) + "\0A";
   ENDPROC
 
   ! Sum of character codes modulo 256, three digits.
@@ -193,11 +300,17 @@ MODULE TCPconnection
       ENDIF
       start := comma + 1;
     ENDWHILE
+    ! Never applied twice: checked before the hold or the pose below takes effect.
+    IF has_seq AND NOT SeqIsNewer(seq, last_seq) THEN
+      reason := "duplicate";
+      RETURN FALSE;
+    ENDIF
     IF StrPart(body, 1, 1) = "H" THEN
       IF nfields <> 1 THEN
         reason := "fields";
         RETURN FALSE;
       ENDIF
+      shared_valid_count := shared_valid_count + 1;
       shared_hold := TRUE;
       RETURN TRUE;
     ENDIF
@@ -234,6 +347,9 @@ MODULE TCPconnection
     ENDIF
     shared_target := t;
     shared_target_id := shared_target_id + 1;
+    ! The count before the hold is lifted, so RobotMotion's watchdog never sees a fresh
+    ! command with an old count.
+    shared_valid_count := shared_valid_count + 1;
     shared_hold := FALSE;
     RETURN TRUE;
   ENDFUNC

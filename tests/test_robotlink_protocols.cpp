@@ -163,7 +163,7 @@ TEST(RapidCodec, RepliesRoundTripAndRejectBadOnes) {
   EXPECT_EQ(d.value.kind, RapidReply::Kind::kAck);
   EXPECT_EQ(d.value.seq, 12u);
   EXPECT_EQ(d.value.state_code, kRapidStateMoving);
-  for (int r = 1; r <= static_cast<int>(RapidReject::kUnreachable); ++r) {
+  for (int r = 1; r <= static_cast<int>(RapidReject::kLast); ++r) {
     RapidReply rej{RapidReply::Kind::kReject, 3, 0, static_cast<RapidReject>(r)};
     const std::size_t n = encodeReply(rej, buf);
     auto dr = decodeReply({buf.data(), n});
@@ -187,6 +187,23 @@ std::string framed(const std::string& body) {
 
 RapidDecoded<RapidReply> decodeReplyLine(const std::string& line) {
   return decodeReply({line.data(), line.size()});
+}
+
+TEST(RapidCodec, SeqIsNewerModuloTheWireRangeAndSessionRejectsAreNamed) {
+  EXPECT_TRUE(rapidSeqIsNewer(2, 1));
+  EXPECT_FALSE(rapidSeqIsNewer(1, 1));
+  EXPECT_FALSE(rapidSeqIsNewer(1, 2));
+  EXPECT_TRUE(rapidSeqIsNewer(0, 999'999));  // the wrap is the next one
+  EXPECT_TRUE(rapidSeqIsNewer(3, 999'998));
+  EXPECT_FALSE(rapidSeqIsNewer(999'998, 3));  // behind across the wrap
+  EXPECT_FALSE(rapidSeqIsNewer(500'001, 1));  // more than half the range ahead: behind
+  EXPECT_EQ(rejectReasonToken(RapidReject::kDuplicate), "duplicate");
+  EXPECT_EQ(rejectReasonToken(RapidReject::kBusy), "busy");
+  EXPECT_EQ(rejectReasonToken(RapidReject::kNotAllowed), "client");
+  EXPECT_TRUE(rapidRejectEndsSession(RapidReject::kBusy));
+  EXPECT_TRUE(rapidRejectEndsSession(RapidReject::kNotAllowed));
+  EXPECT_FALSE(rapidRejectEndsSession(RapidReject::kDuplicate));
+  EXPECT_FALSE(rapidRejectMeansDamaged(RapidReject::kDuplicate));
 }
 
 TEST(RapidCodec, AckCarriesTheMeasuredPoseAndTheOldAckStillDecodes) {
@@ -347,8 +364,13 @@ TEST(EgmSequence, ClassifiesNextGapStaleAndSessions) {
   EXPECT_EQ(t.observe(13, t0 + 9, missed), EgmSeqVerdict::kStale);       // reordered
   EXPECT_EQ(t.observe(14, t0 + 9, missed), EgmSeqVerdict::kStale);       // duplicate
   EXPECT_EQ(t.observe(0, t0 + 10, missed), EgmSeqVerdict::kNewSession);  // EGM restarted at 0
-  EXPECT_EQ(t.observe(5000, t0 + 11, missed), EgmSeqVerdict::kGap);
-  EXPECT_EQ(t.observe(1, t0 + 12, missed), EgmSeqVerdict::kNewSession);  // robot restarted EGM
+  EXPECT_EQ(t.observe(8, t0 + 11, missed), EgmSeqVerdict::kGap);         // kMaxGap ahead: 7 lost
+  EXPECT_EQ(missed, 7u);
+  // More than a few cycles ahead or behind: a new session, never "the rest is stale".
+  EXPECT_EQ(t.observe(5000, t0 + 11, missed), EgmSeqVerdict::kNewSession);
+  EXPECT_EQ(t.observe(4991, t0 + 11, missed), EgmSeqVerdict::kNewSession);  // 9 behind
+  EXPECT_EQ(t.observe(4984, t0 + 11, missed), EgmSeqVerdict::kStale);       // 7 behind
+  EXPECT_EQ(t.observe(1, t0 + 12, missed), EgmSeqVerdict::kNewSession);     // robot restarted EGM
   EXPECT_EQ(t.observe(2, t0 + 2 * core::kNsPerS, missed), EgmSeqVerdict::kNewSession);  // silence
   EgmSeqTracker w;
   EXPECT_EQ(w.observe(0xFFFFFFFFu, t0, missed), EgmSeqVerdict::kNewSession);
@@ -1196,10 +1218,10 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   sendSeq(1);  // the robot restarted EGM
   st = (*server)->stats();
   EXPECT_EQ(st.sessions, 1u) << "1 is within the reorder window after 7: stale, not a session";
-  sendSeq(100000);
-  sendSeq(3);  // far behind 100000: a new session
+  sendSeq(100000);  // far ahead: a new session
+  sendSeq(3);       // far behind 100000: a new session
   st = (*server)->stats();
-  EXPECT_EQ(st.sessions, 2u);
+  EXPECT_EQ(st.sessions, 3u);
   EXPECT_EQ(st.replied, st.received - st.reordered);
   ASSERT_TRUE(waitFor([&] {
     net::SocketAddress from;

@@ -1,6 +1,7 @@
 // tests/test_robotlink_safety.cpp — the safety path under hostile and concurrent conditions:
-// RAPID server sessions under garbage bursts and many clients, rejects that name their seq and
-// the client's resend, EGM session restart at seqno 0, foreign-address drops, one thread-safe
+// one controlling RAPID session (others refused, seq never applied twice, the allowed client
+// only), a watchdog only valid commands feed, rejects that name their seq and the client's
+// resend, EGM session restart at seqno 0, foreign-address drops, one thread-safe
 // owner of the EGM target (no torn pose), robot.address validation and visible link state.
 #include <gtest/gtest.h>
 #include <linux/capability.h>
@@ -24,15 +25,15 @@
 
 #include "core/clock.h"
 #include "robotlink/egm/udp_link.h"
-#include "robotlink/src/socket_address.h"
-#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/egm_codec.h"
 #include "robotlink/egm_sensor_server.h"
-#include "robotlink/src/egm_sequence.h"
 #include "robotlink/irb140_kinematics.h"
+#include "robotlink/rapid/tcp_link.h"
 #include "robotlink/rapid_client.h"
 #include "robotlink/rapid_message.h"
 #include "robotlink/robot_link.h"
+#include "robotlink/src/egm_sequence.h"
+#include "robotlink/src/socket_address.h"
 #include "robotlink/virtual_controller.h"
 #include "test_support.h"
 
@@ -75,23 +76,58 @@ std::optional<RapidReply> roundTrip(const tcp::Socket& s, tcp::LineReader& r,
   return d.value;
 }
 
-std::unique_ptr<VirtualController> startRapidSim() {
+// stale_command_ms: long where a test's point is not the watchdog, so a slow connect burst on a
+// loaded machine never lets a newcomer replace the session.
+std::unique_ptr<VirtualController> startRapidSim(int stale_command_ms = 500) {
   VirtualControllerOptions o;
   o.rapid_port = 0;
+  o.stale_command_ms = stale_command_ms;
   auto sim = VirtualController::start(o);
   EXPECT_TRUE(sim) << (sim ? "" : sim.error().message);
   return sim ? std::move(*sim) : nullptr;
 }
 
-TEST(RapidServer, FreshSessionIsAckedPromptlyDespiteGarbageBurstAndOpenSessions) {
-  auto sim = startRapidSim();
+std::string poseLine(std::uint32_t seq, const Eigen::Vector3d& p_mm) {
+  RapidCommand c;
+  c.seq = seq;
+  c.position_mm = p_mm;
+  c.orientation = startPose().orientation;
+  RapidBuffer b;
+  return std::string(b.data(), encodeCommand(c, b));
+}
+
+// Reads one reply line within timeout_ms; nullopt if none came or it did not decode.
+std::optional<RapidReply> readReply(const tcp::Socket& s, tcp::LineReader& r, int timeout_ms) {
+  if (r.next(s, timeout_ms) != tcp::LineReader::Event::kLine) return std::nullopt;
+  auto d = decodeReply(r.line());
+  if (!d.ok()) return std::nullopt;
+  return d.value;
+}
+
+// True once the peer has closed `s` (the lines before the close are skipped).
+bool closedWithin(const tcp::Socket& s, tcp::LineReader& r, int timeout_ms) {
+  const auto until = Clock::nowNs() + timeout_ms * core::kNsPerMs;
+  while (Clock::nowNs() < until) {
+    const auto ev = r.next(s, 20);
+    if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) return true;
+  }
+  return false;
+}
+
+// A reachable target 60 mm from where the sim starts.
+Eigen::Vector3d nearbyTarget() {
+  return startPose().position_mm + Eigen::Vector3d(0, 0, -60);
+}
+
+TEST(RapidServer, SessionIsServedPromptlyDespiteGarbageBurstsAndHalfOpenConnections) {
+  auto sim = startRapidSim(60000);
   ASSERT_TRUE(sim);
   const int port = sim->rapidPort();
-  // One valid session stays open (idle), one half-open (a partial line, never finished).
-  auto idle = tcp::connect("127.0.0.1", port, 1000);
-  ASSERT_TRUE(idle);
-  tcp::LineReader idle_reader;
-  ASSERT_TRUE(roundTrip(*idle, idle_reader, holdLine(1), 1000));
+  auto session = tcp::connect("127.0.0.1", port, 1000);
+  ASSERT_TRUE(session);
+  tcp::LineReader reader;
+  ASSERT_TRUE(roundTrip(*session, reader, holdLine(1), 1000));
+  // A half-open connection (a partial line, never finished) is refused like any other.
   auto half = tcp::connect("127.0.0.1", port, 1000);
   ASSERT_TRUE(half);
   ASSERT_TRUE(tcp::sendAll(*half, "P,2,300.0,0"));
@@ -106,50 +142,212 @@ TEST(RapidServer, FreshSessionIsAckedPromptlyDespiteGarbageBurstAndOpenSessions)
       if (i % 2 == 0) garbage.push_back(std::move(*g));
     }
     const auto t0 = Clock::nowNs();
-    auto fresh = tcp::connect("127.0.0.1", port, 1000);
-    ASSERT_TRUE(fresh) << fresh.error().message;
-    tcp::LineReader reader;
-    const auto reply = roundTrip(*fresh, reader, holdLine(1000 + run), 1000);
-    ASSERT_TRUE(reply) << "run " << run << ": the fresh session was not answered within 1 s";
+    const auto reply = roundTrip(*session, reader, holdLine(1000 + run), 1000);
+    ASSERT_TRUE(reply) << "run " << run << ": the session was not answered within 1 s";
     EXPECT_EQ(reply->kind, RapidReply::Kind::kAck);
     EXPECT_EQ(reply->seq, 1000u + run);
     worst_ms = std::max(worst_ms, core::nsToMs(Clock::nowNs() - t0));
   }
-  // The idle session is still served.
-  EXPECT_TRUE(roundTrip(*idle, idle_reader, holdLine(7), 1000));
-  std::printf("fresh session acked within %.1f ms worst of 20 runs (goal 100 ms)\n", worst_ms);
+  tcp::LineReader half_reader;
+  const auto refused = readReply(*half, half_reader, 1000);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->reason, RapidReject::kBusy);
+  EXPECT_TRUE(closedWithin(*half, half_reader, 2000));
+  EXPECT_TRUE(waitFor([&] { return sim->state().clients_refused == 1001; }))
+      << sim->state().clients_refused << " of 1001 connections refused";
+  EXPECT_EQ(sim->state().clients_accepted, 1u);
+  std::printf("session acked within %.1f ms worst of 20 garbage bursts (goal 100 ms)\n", worst_ms);
 }
 
-TEST(RapidServer, TwoHundredConcurrentClientsAreAllAcked) {
-  auto sim = startRapidSim();
+// Was TwoHundredConcurrentClientsAreAllAcked: any connection could move the arm. Now 200 more
+// clients, each sending a valid move, are all refused `busy` and closed; the arm never moves.
+TEST(RapidServer, SecondSessionsAreRefusedBusyAndCannotMoveTheArm) {
+  auto sim = startRapidSim(60000);
   ASSERT_TRUE(sim);
+  auto a = tcp::connect("127.0.0.1", sim->rapidPort(), 3000);
+  ASSERT_TRUE(a);
+  tcp::LineReader a_reader;
+  const auto held = roundTrip(*a, a_reader, holdLine(1), 1000);
+  ASSERT_TRUE(held && held->kind == RapidReply::Kind::kAck);
+  const Eigen::Vector3d start_mm = sim->state().tcp.position_mm;
   constexpr int kClients = 200;
   std::vector<tcp::Socket> clients;
+  std::uint32_t a_seq = 1;
   for (int i = 0; i < kClients; ++i) {
+    // A keeps commanding (a hold every 10 connections), as a live session does.
+    if (i % 10 == 0) {
+      ASSERT_TRUE(roundTrip(*a, a_reader, holdLine(++a_seq), 1000));
+    }
     auto c = tcp::connect("127.0.0.1", sim->rapidPort(), 3000);
     ASSERT_TRUE(c) << "client " << i << ": " << c.error().message;
+    (void)tcp::sendAll(*c, poseLine(static_cast<std::uint32_t>(i + 2), nearbyTarget()));
     clients.push_back(std::move(*c));
   }
-  for (int i = 0; i < kClients; ++i)
-    ASSERT_TRUE(tcp::sendAll(clients[static_cast<std::size_t>(i)], holdLine(i + 1)));
   std::vector<tcp::LineReader> readers(kClients);
-  int acked = 0;
-  const auto until = Clock::nowNs() + 10 * core::kNsPerS;
-  std::vector<bool> done(kClients, false);
-  while (acked < kClients && Clock::nowNs() < until) {
-    for (int i = 0; i < kClients; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      if (done[k]) continue;
-      if (readers[k].next(clients[k], 0) != tcp::LineReader::Event::kLine) continue;
-      const auto d = decodeReply(readers[k].line());
-      done[k] = true;
-      if (d.ok() && d.value.kind == RapidReply::Kind::kAck &&
-          d.value.seq == static_cast<std::uint32_t>(i + 1))
-        ++acked;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  int busy = 0, closed = 0;
+  for (int i = 0; i < kClients; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const auto r = readReply(clients[k], readers[k], 5000);
+    if (r && r->kind == RapidReply::Kind::kReject && r->reason == RapidReject::kBusy && r->seq == 0)
+      ++busy;
+    if (closedWithin(clients[k], readers[k], 5000)) ++closed;
   }
-  EXPECT_EQ(acked, kClients);
+  EXPECT_EQ(busy, kClients);
+  EXPECT_EQ(closed, kClients);
+  const auto st = sim->state();
+  EXPECT_EQ(st.commands_accepted, a_seq) << "only session A's holds were applied";
+  EXPECT_EQ(st.clients_accepted, 1u);
+  EXPECT_EQ(st.clients_refused, static_cast<std::uint64_t>(kClients));
+  EXPECT_EQ(sim->lastRefusedClient().rfind("127.0.0.1:", 0), 0u) << sim->lastRefusedClient();
+  EXPECT_LT((st.tcp.position_mm - start_mm).norm(), 1e-6) << "a refused client moved the arm";
+  EXPECT_TRUE(roundTrip(*a, a_reader, holdLine(++a_seq), 1000)) << "session A is still served";
+}
+
+TEST(RapidServer, RepeatedOrOlderSeqIsAnsweredDuplicateAndNeverAppliedTwice) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  auto s = tcp::connect("127.0.0.1", sim->rapidPort(), 1000);
+  ASSERT_TRUE(s);
+  tcp::LineReader r;
+  const Eigen::Vector3d first = nearbyTarget();
+  const Eigen::Vector3d other = first + Eigen::Vector3d(30, 0, 0);
+  const auto ok = roundTrip(*s, r, poseLine(5, first), 1000);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->kind, RapidReply::Kind::kAck);
+  for (const std::uint32_t seq : {5u, 4u, 0u}) {
+    const auto dup = roundTrip(*s, r, poseLine(seq, other), 1000);
+    ASSERT_TRUE(dup) << seq;
+    EXPECT_EQ(dup->kind, RapidReply::Kind::kReject) << seq;
+    EXPECT_EQ(dup->reason, RapidReject::kDuplicate) << seq;
+    EXPECT_EQ(dup->seq, seq);
+  }
+  const auto dup_hold = roundTrip(*s, r, holdLine(5), 1000);
+  ASSERT_TRUE(dup_hold);
+  EXPECT_EQ(dup_hold->reason, RapidReject::kDuplicate);
+  auto st = sim->state();
+  EXPECT_EQ(st.commands_accepted, 1u);
+  EXPECT_EQ(st.commands_duplicate, 4u);
+  EXPECT_EQ(st.moves_replaced, 0u) << "a duplicate replaced the waiting target";
+  // The arm goes to the first target, never the duplicate's.
+  ASSERT_TRUE(waitFor([&] { return sim->state().moves_completed >= 1; }));
+  EXPECT_LT((sim->state().tcp.position_mm - first).norm(), 0.5);
+  EXPECT_EQ(roundTrip(*s, r, poseLine(6, first), 1000)->kind, RapidReply::Kind::kAck);
+  // A new session starts its own count: seq 1 is new there.
+  s->close();
+  auto again = tcp::connect("127.0.0.1", sim->rapidPort(), 1000);
+  ASSERT_TRUE(again);
+  tcp::LineReader r2;
+  ASSERT_TRUE(waitFor([&] { return sim->state().clients_accepted == 2; }));
+  const auto fresh = roundTrip(*again, r2, holdLine(1), 1000);
+  ASSERT_TRUE(fresh);
+  EXPECT_EQ(fresh->kind, RapidReply::Kind::kAck);
+}
+
+TEST(RapidServer, OnlyTheAllowedClientAddressIsServed) {
+  VirtualControllerOptions o;
+  o.rapid_port = 0;
+  o.allowed_client = "127.0.0.2";  // the configured PC; the test speaks from 127.0.0.1
+  auto sim = VirtualController::start(o);
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto s = tcp::connect("127.0.0.1", (*sim)->rapidPort(), 1000);
+  ASSERT_TRUE(s);
+  tcp::LineReader r;
+  (void)tcp::sendAll(*s, poseLine(1, nearbyTarget()));
+  const auto refused = readReply(*s, r, 1000);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->reason, RapidReject::kNotAllowed);
+  EXPECT_TRUE(closedWithin(*s, r, 2000));
+  const auto st = (*sim)->state();
+  EXPECT_EQ(st.commands_accepted, 0u);
+  EXPECT_EQ(st.clients_accepted, 0u);
+  EXPECT_EQ(st.clients_refused, 1u);
+  o.allowed_client = "not-an-address";
+  auto bad = VirtualController::start(o);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("robot.sim.allowed_client 'not-an-address'"),
+            std::string::npos)
+      << bad.error().message;
+}
+
+// A newcomer is refused while the session commands the arm, and takes over only once the
+// session has sent no valid command for stale_command_ms (its watchdog has held the arm); the
+// old session is then closed.
+TEST(RapidServer, NewSessionReplacesTheOldOnlyAfterItsWatchdogHeld) {
+  VirtualControllerOptions o;
+  o.rapid_port = 0;
+  o.stale_command_ms = 200;
+  auto sim = VirtualController::start(o);
+  ASSERT_TRUE(sim) << sim.error().message;
+  const int port = (*sim)->rapidPort();
+  auto a = tcp::connect("127.0.0.1", port, 1000);
+  ASSERT_TRUE(a);
+  tcp::LineReader ar;
+  const auto last_valid_sent = Clock::nowNs();
+  ASSERT_TRUE(roundTrip(*a, ar, poseLine(1, nearbyTarget()), 1000));
+  int refusals = 0;
+  core::TimestampNs admitted_ns = 0;
+  for (int attempt = 0; attempt < 500 && admitted_ns == 0; ++attempt) {
+    auto b = tcp::connect("127.0.0.1", port, 1000);
+    ASSERT_TRUE(b);
+    tcp::LineReader br;
+    const auto reply = roundTrip(*b, br, holdLine(1), 2000);
+    ASSERT_TRUE(reply);
+    if (reply->kind == RapidReply::Kind::kAck) {
+      admitted_ns = Clock::nowNs();
+      break;
+    }
+    EXPECT_EQ(reply->reason, RapidReject::kBusy);
+    ++refusals;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(admitted_ns, 0) << "the newcomer never got in";
+  EXPECT_GE(refusals, 1);
+  EXPECT_GE(core::nsToMs(admitted_ns - last_valid_sent), 200.0)
+      << "replaced before the old session's watchdog could hold";
+  EXPECT_TRUE(closedWithin(*a, ar, 2000)) << "the replaced session was left open";
+  EXPECT_EQ((*sim)->state().sessions_replaced, 1u);
+}
+
+// One 1.5 s MoveL, then no valid command: whatever else arrives (a connect every 150 ms that
+// sends nothing, or garbage at 50 Hz on the session and from fresh connections), the watchdog
+// holds the arm within stale_command_ms + 100 ms of the last valid command.
+void expectWatchdogHoldsDespite(const std::function<void(int port, const tcp::Socket& s)>& noise) {
+  VirtualControllerOptions o;
+  o.rapid_port = 0;
+  o.stale_command_ms = 500;
+  o.movel.min_ms = o.movel.max_ms = 1500;  // every MoveL takes 1.5 s
+  auto sim = VirtualController::start(o);
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto s = tcp::connect("127.0.0.1", (*sim)->rapidPort(), 1000);
+  ASSERT_TRUE(s);
+  tcp::LineReader r;
+  const auto moved = roundTrip(*s, r, poseLine(1, nearbyTarget()), 1000);
+  ASSERT_TRUE(moved && moved->kind == RapidReply::Kind::kAck);
+  const auto until = Clock::nowNs() + 2 * core::kNsPerS;
+  while (Clock::nowNs() < until && (*sim)->state().watchdog_stops == 0)
+    noise((*sim)->rapidPort(), *s);
+  ASSERT_TRUE(waitFor([&] { return (*sim)->state().watchdog_stops == 1; }))
+      << "the noise kept the watchdog from holding the arm";
+  const auto st = (*sim)->state();
+  EXPECT_EQ(st.moves_completed, 0u) << "the move ran to its end";
+  EXPECT_LE(st.watchdog_held_after_ms, 500.0 + 100.0);
+  std::printf("watchdog held %.1f ms after the last valid command (limit 600 ms)\n",
+              st.watchdog_held_after_ms);
+}
+
+TEST(RapidWatchdog, AConnectEvery150msDoesNotKeepTheArmMoving) {
+  expectWatchdogHoldsDespite([](int port, const tcp::Socket&) {
+    (void)tcp::connect("127.0.0.1", port, 1000);  // connected, nothing sent, closed
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  });
+}
+
+TEST(RapidWatchdog, GarbageAt50HzDoesNotKeepTheArmMoving) {
+  expectWatchdogHoldsDespite([](int port, const tcp::Socket& session) {
+    (void)tcp::sendAll(session, "garbage,,,\n");
+    if (auto g = tcp::connect("127.0.0.1", port, 1000)) (void)tcp::sendAll(*g, "P,9,garbage\n");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  });
 }
 
 TEST(RapidServer, RejectsNameTheSeqWheneverItCanBeRead) {
@@ -240,6 +438,82 @@ TEST(RapidSession, ClientResendsAtOnceOnARejectThatNamesTheSeq) {
 
 TEST(RapidSession, ClientResendsAtOnceOnARejectWithoutAReadableSeq) {
   rejectThenAck(false);
+}
+
+// While another session controls the arm the client is refused: it says why, counts it, and
+// retries with its back-off; once that session is gone it gets in and its target is applied.
+TEST(RapidSession, ClientNamesARefusedSessionAndGetsInOnceTheOtherIsGone) {
+  auto sim = startRapidSim();
+  ASSERT_TRUE(sim);
+  auto other = tcp::connect("127.0.0.1", sim->rapidPort(), 1000);
+  ASSERT_TRUE(other);
+  tcp::LineReader other_reader;
+  ASSERT_TRUE(roundTrip(*other, other_reader, holdLine(1), 1000));
+  RapidClientOptions o;
+  o.port = sim->rapidPort();
+  o.backoff_min_ms = 10;
+  o.backoff_max_ms = 40;
+  auto client = RapidClient::start(o, nullptr);
+  ASSERT_TRUE(client);
+  core::Pose p = startPose();
+  p.position_mm = nearbyTarget();
+  ASSERT_TRUE((*client)->setTarget(p).ok());
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().refused >= 2; }));
+  auto st = (*client)->stats();
+  EXPECT_FALSE(st.connected);
+  EXPECT_EQ(st.acked, 0u);
+  EXPECT_NE(st.last_error.find("another client controls the arm (busy)"), std::string::npos)
+      << st.last_error;
+  EXPECT_EQ(sim->state().commands_accepted, 1u) << "the refused client's target was applied";
+  other->close();
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked >= 1; }))
+      << (*client)->stats().last_error;
+  EXPECT_TRUE((*client)->stats().connected);
+  EXPECT_GE(sim->state().commands_accepted, 2u);
+}
+
+// A controller that answers the first command `duplicate`, then acks: the client says so, counts
+// it and sends the newest target again under the next seq (never waits for a timeout).
+TEST(RapidSession, ClientResendsUnderTheNextSeqAfterADuplicate) {
+  auto listener = tcp::listen("127.0.0.1", 0);
+  ASSERT_TRUE(listener);
+  std::atomic<bool> stop{false};
+  std::vector<std::uint32_t> seqs;
+  std::thread controller([&] {
+    tcp::Socket c;
+    while (!stop && !c.valid()) {
+      auto a = tcp::accept(*listener, 20);
+      if (a && a->valid()) c = std::move(*a);
+    }
+    tcp::LineReader r;
+    while (!stop) {
+      if (r.next(c, 20) != tcp::LineReader::Event::kLine) continue;
+      const auto cmd = decodeCommand(r.line());
+      RapidReply reply;
+      reply.seq = cmd.value.seq;
+      if (seqs.empty()) {
+        reply.kind = RapidReply::Kind::kReject;
+        reply.reason = RapidReject::kDuplicate;
+      }
+      seqs.push_back(cmd.value.seq);
+      RapidBuffer b;
+      (void)tcp::sendAll(c, std::string_view(b.data(), encodeReply(reply, b)));
+    }
+  });
+  RapidClientOptions o;
+  o.port = tcp::localPort(*listener);
+  auto client = RapidClient::start(o, nullptr);
+  ASSERT_TRUE(client);
+  ASSERT_TRUE((*client)->setTarget(startPose()).ok());
+  EXPECT_TRUE(waitFor([&] { return (*client)->stats().acked >= 1; }));
+  const auto st = (*client)->stats();
+  EXPECT_EQ(st.duplicates, 1u);
+  EXPECT_EQ(st.reply_timeouts, 0u);
+  client->reset();
+  stop = true;
+  controller.join();
+  ASSERT_GE(seqs.size(), 2u);
+  EXPECT_GT(seqs[1], seqs[0]) << "the resend reused the duplicate's seq";
 }
 
 TEST(EgmSequence, SeqnoZeroAfterAHigherOneIsANewSession) {
@@ -338,6 +612,111 @@ TEST(EgmServer, DatagramsFromAForeignAddressAreDroppedAndCounted) {
   auto refused = EgmSensorServer::start(bad, nullptr);
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("999.1.1.1"), std::string::npos);
+}
+
+// Another sender on the robot's own host, from another port: its seqno 0 (a "new session"), a
+// far-ahead seqno and a hold-time pose are all dropped and counted; the robot's stream is still
+// answered, in order, and only to the robot's port.
+TEST(EgmServer, SpoofedDatagramsFromTheRobotsHostOnAnotherPortChangeNothing) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator robot((*server)->port());
+  RobotEmulator spoofer((*server)->port());  // same host, its own port
+  const core::Pose p = startPose();
+  core::Pose elsewhere = p;
+  elsewhere.position_mm += Eigen::Vector3d(100, 50, -100);  // inside the workspace
+  std::uint32_t seq = 0;
+  for (; seq < 10; ++seq) {
+    ASSERT_TRUE(robot.send(seq, p));
+    ASSERT_TRUE(robot.reply(1000)) << seq;
+  }
+  (*server)->requestHold();
+  for (const std::uint32_t spoofed : {0u, seq + 40, seq + 3}) {
+    ASSERT_TRUE(spoofer.send(spoofed, elsewhere));
+    EXPECT_FALSE(spoofer.reply(50)) << "the spoofer was answered (seqno " << spoofed << ")";
+  }
+  ASSERT_TRUE(waitFor([&] { return (*server)->stats().wrong_port == 3; }));
+  for (; seq < 30; ++seq) {
+    ASSERT_TRUE(robot.send(seq, p));
+    const auto r = robot.reply(1000);
+    ASSERT_TRUE(r) << "the robot's seqno " << seq << " went unanswered";
+    EXPECT_LT((r->position_mm - p.position_mm).norm(), 1e-3) << "the hold took the spoofer's pose";
+  }
+  const auto st = (*server)->stats();
+  EXPECT_EQ(st.sessions, 1u);
+  EXPECT_EQ(st.reordered, 0u);
+  EXPECT_EQ(st.replied, 30u);
+  EXPECT_EQ(st.wrong_port, 3u);
+  EXPECT_EQ(st.wrong_port_last.rfind("127.0.0.1:", 0), 0u) << st.wrong_port_last;
+}
+
+// A seqno far ahead from the pinned peer (a spoof with its source forged, or a glitch) starts a
+// new session; it must not make the robot's own next messages "stale" and unanswered.
+TEST(EgmServer, ASeqnoJumpFromThePinnedPeerIsANewSessionNotEverythingElseStale) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator robot((*server)->port());
+  const core::Pose p = startPose();
+  for (std::uint32_t s = 1; s <= 10; ++s) {
+    ASSERT_TRUE(robot.send(s, p));
+    ASSERT_TRUE(robot.reply(1000));
+  }
+  ASSERT_TRUE(robot.send(10 + 60, p));  // 60 ahead: within the old 64-message window
+  ASSERT_TRUE(robot.reply(1000));
+  int unanswered = 0;
+  for (std::uint32_t s = 11; s <= 30; ++s) {
+    ASSERT_TRUE(robot.send(s, p));
+    if (!robot.reply(1000)) ++unanswered;
+  }
+  EXPECT_EQ(unanswered, 0) << "the jump made the robot's own messages stale";
+  EXPECT_EQ((*server)->stats().reordered, 0u);
+}
+
+// A hold answers the robot's own pose, but never one outside the workspace: then it keeps the
+// last valid pose it answered. A stale-target echo of such a pose is not sent at all.
+TEST(EgmServer, AHoldNeverCarriesAPoseOutsideTheWorkspace) {
+  EgmServerOptions so;
+  so.port = 0;
+  so.robot_address = "127.0.0.1";
+  so.target_timeout_ms = 60000;  // the target stays fresh until the hold
+  auto server = EgmSensorServer::start(so, nullptr);
+  ASSERT_TRUE(server) << server.error().message;
+  RobotEmulator robot((*server)->port());
+  core::Pose target = startPose();
+  target.position_mm.z() -= 20;
+  target.time_ns = Clock::nowNs();
+  ASSERT_TRUE((*server)->setTarget(target).ok());
+  core::Pose outside = startPose();
+  outside.position_mm = Eigen::Vector3d(5000, 0, 500);  // beyond the default box (810 mm)
+  ASSERT_TRUE(robot.send(1, startPose()));
+  const auto first = robot.reply(1000);
+  ASSERT_TRUE(first);
+  EXPECT_LT((first->position_mm - target.position_mm).norm(), 1e-3);
+  (*server)->requestHold();
+  for (std::uint32_t s = 2; s <= 6; ++s) {
+    ASSERT_TRUE(robot.send(s, outside));
+    const auto r = robot.reply(1000);
+    ASSERT_TRUE(r) << s;
+    EXPECT_LT((r->position_mm - target.position_mm).norm(), 1e-3)
+        << "the hold latched " << r->position_mm.transpose();
+  }
+  EXPECT_GE((*server)->stats().outside_feedback, 1u);
+  // No target and no hold: the robot's own pose is echoed only when it is inside.
+  EgmServerOptions echo = so;
+  echo.target_timeout_ms = 1;
+  auto echoing = EgmSensorServer::start(echo, nullptr);
+  ASSERT_TRUE(echoing) << echoing.error().message;
+  RobotEmulator robot2((*echoing)->port());
+  ASSERT_TRUE(robot2.send(1, outside));
+  EXPECT_FALSE(robot2.reply(100)) << "a pose outside the workspace was echoed";
+  ASSERT_TRUE(robot2.send(2, startPose()));
+  EXPECT_TRUE(robot2.reply(1000));
 }
 
 // Targets from one thread, holds from three more, all at once: every reply is a whole pose
@@ -639,6 +1018,7 @@ TEST(Ipv6, SocketAddressesParseCompareAndPrint) {
 TEST(Ipv6, RapidClientDrivesTheVirtualControllerOverIpv6Loopback) {
   VirtualControllerOptions vo;
   vo.bind_address = "::1";
+  vo.allowed_client = "::1";
   vo.rapid_port = 0;
   auto sim = VirtualController::start(vo);
   ASSERT_TRUE(sim) << sim.error().message;

@@ -29,7 +29,8 @@ struct RejectNote {
 
 struct Counters {
   std::atomic<std::uint64_t> received{0}, replied{0}, echoed{0}, missed{0}, reordered{0},
-      superseded{0}, rejected{0}, sessions{0}, foreign{0}, holds{0};
+      superseded{0}, rejected{0}, sessions{0}, foreign{0}, wrong_port{0}, holds{0},
+      outside_feedback{0};
   std::atomic<bool> realtime{false};
   StateSnapshot<RejectNote> last_reject;  // reply thread -> stats()
   std::atomic<std::int64_t> max_reply_ns{0};
@@ -54,8 +55,9 @@ struct EgmSensorServer::Impl {
   std::mutex target_mutex;
   TargetSlot target;
   bool have_robot_address = false;
-  net::SocketAddress robot_address;  // port unused: the robot's own port is whatever it sends from
-  StateSnapshot<net::SocketAddress> foreign_last;  // reply thread -> stats()
+  net::SocketAddress robot_address;  // port unused: the session pins the port (ReplyLoop::peer)
+  StateSnapshot<net::SocketAddress> foreign_last;     // reply thread -> stats()
+  StateSnapshot<net::SocketAddress> wrong_port_last;  // reply thread -> stats()
   core::LatestValue<EgmFeedback> feedback;
   Counters counters;
   std::atomic<bool> stop{false};
@@ -147,8 +149,11 @@ EgmServerStats EgmSensorServer::stats() const {
   s.rejected = c.rejected.load();
   s.sessions = c.sessions.load();
   s.foreign = c.foreign.load();
+  s.wrong_port = c.wrong_port.load();
+  s.outside_feedback = c.outside_feedback.load();
   s.holds = c.holds.load();
   if (s.foreign > 0) s.foreign_last_address = impl_->foreign_last.read().host();
+  if (s.wrong_port > 0) s.wrong_port_last = impl_->wrong_port_last.read().text();
   s.realtime = c.realtime.load();
   const RejectNote reject = c.last_reject.read();
   s.last_reject = reject.reason;
@@ -177,8 +182,16 @@ struct EgmSensorServer::Impl::ReplyLoop {
   TargetSlot newest;  // this thread's copy of the slot
   bool hold_latched = false;
   core::Pose hold_pose;
+  bool have_last_valid = false;
+  core::Pose last_valid;  // the newest pose answered that lies inside the workspace
   std::uint32_t reply_seqno = 0;
   bool foreign_warned = false;
+  bool wrong_port_warned = false;
+  // The session's peer: the robot's address and port, pinned by the message that started the
+  // session and kept while it speaks (EgmSeqTracker::kSessionGapNs).
+  bool pinned = false;
+  net::SocketAddress peer;
+  core::TimestampNs peer_last_ns = 0;
 
   explicit ReplyLoop(Impl& s) : server(s) {}
 
@@ -192,7 +205,7 @@ struct EgmSensorServer::Impl::ReplyLoop {
       if (n < 0) return have_msg;
       const core::TimestampNs now = core::Clock::nowNs();
       bump(counters.received);
-      if (isForeign(src)) continue;
+      if (isForeign(src) || isOtherPort(src, now)) continue;
       auto decoded = n > static_cast<long>(in.size())
                          ? EgmDecoded<EgmRobotMessage>::rejectedFor(
                                EgmReject::kTooLarge, "datagram larger than 1400 bytes")
@@ -204,6 +217,9 @@ struct EgmSensorServer::Impl::ReplyLoop {
         continue;
       }
       if (!inSequence(decoded.value.seqno, now)) continue;
+      pinned = true;
+      peer = src;
+      peer_last_ns = now;
       if (have_msg) bump(counters.superseded);
       r.msg = decoded.value;
       r.from = src;
@@ -222,6 +238,22 @@ struct EgmSensorServer::Impl::ReplyLoop {
       foreign_warned = true;
       spdlog::warn("EGM: dropping datagrams from {} (only robot address {} is answered)",
                    src.host(), server.options.robot_address);
+    }
+    return true;
+  }
+
+  // While a session speaks, a datagram from its host on another port (a second sender on the
+  // controller's machine, or a spoofed source) is counted and dropped: it changes nothing.
+  bool isOtherPort(const net::SocketAddress& src, core::TimestampNs now) {
+    if (!pinned || now - peer_last_ns > EgmSeqTracker::kSessionGapNs) return false;
+    if (src.sameHost(peer) && src.port() == peer.port()) return false;
+    server.wrong_port_last.publish(src);
+    bump(counters.wrong_port);
+    if (!wrong_port_warned) {
+      // Once, as for foreign addresses.
+      wrong_port_warned = true;
+      spdlog::warn("EGM: dropping datagrams from {}: the session of {} is pinned to its port",
+                   src.text(), peer.text());
     }
     return true;
   }
@@ -248,30 +280,50 @@ struct EgmSensorServer::Impl::ReplyLoop {
     }
   }
 
+  bool inside(const Eigen::Vector3d& p_mm) const {
+    return insideWorkspace(p_mm, server.options.workspace);
+  }
+
+  // What a hold answers: the robot's own pose of the first message after requestHold(), or,
+  // if that one lies outside the workspace (or has no pose), the last valid pose answered.
+  bool latchHold(const EgmRobotMessage& msg) {
+    if (!hold_latched && msg.has_pose && inside(msg.feedback_position_mm)) {
+      hold_pose.position_mm = msg.feedback_position_mm;
+      hold_pose.orientation = msg.feedback_orientation;
+      hold_latched = true;
+    } else if (!hold_latched && have_last_valid) {
+      if (msg.has_pose) bump(counters.outside_feedback);
+      hold_pose = last_valid;
+      hold_latched = true;
+    }
+    return hold_latched;  // false: joints only, or outside, and nothing valid answered yet
+  }
+
   // Fills the reply's pose; false when nothing is safe to say, and the robot, unanswered,
-  // times out and holds.
+  // times out and holds. Every pose answered lies inside the workspace.
   bool choosePose(const Received& r, EgmSensorMessage& reply) {
     const EgmRobotMessage& msg = r.msg;
+    core::Pose answer;
     if (newest.hold) {
-      if (!hold_latched && msg.has_pose) {
-        hold_pose.position_mm = msg.feedback_position_mm;
-        hold_pose.orientation = msg.feedback_orientation;
-        hold_latched = true;
+      if (!latchHold(msg)) return false;
+      answer = hold_pose;
+    } else if (r.receive_ns - newest.pose.time_ns <=
+               server.options.target_timeout_ms * core::kNsPerMs) {
+      answer = newest.pose;  // setTarget() checked the workspace
+    } else {
+      if (!msg.has_pose) return false;  // joints only and no target
+      if (!inside(msg.feedback_position_mm)) {
+        bump(counters.outside_feedback);
+        return false;  // never echo a pose outside the workspace: unanswered, the robot holds
       }
-      if (!hold_latched) return false;  // joints only, nothing latched
-      reply.position_mm = hold_pose.position_mm;
-      reply.orientation = hold_pose.orientation;
-      return true;
+      answer.position_mm = msg.feedback_position_mm;  // stale target: hold where the robot is
+      answer.orientation = msg.feedback_orientation;
+      bump(counters.echoed);
     }
-    if (r.receive_ns - newest.pose.time_ns <= server.options.target_timeout_ms * core::kNsPerMs) {
-      reply.position_mm = newest.pose.position_mm;
-      reply.orientation = newest.pose.orientation;
-      return true;
-    }
-    if (!msg.has_pose) return false;               // joints only and no target
-    reply.position_mm = msg.feedback_position_mm;  // stale target: hold where the robot is
-    reply.orientation = msg.feedback_orientation;
-    bump(counters.echoed);
+    reply.position_mm = answer.position_mm;
+    reply.orientation = answer.orientation;
+    last_valid = answer;
+    have_last_valid = true;
     return true;
   }
 

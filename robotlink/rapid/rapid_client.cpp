@@ -147,12 +147,14 @@ struct RapidClient::Impl::Session {
   tcp::Socket sock;
   tcp::LineReader reader;
   int backoff_ms = options.backoff_min_ms;
+  int refused_backoff_ms = options.backoff_min_ms;  // after a refusal; reset by an ack
   std::uint32_t seq = 0;
   TargetSlot newest;                  // newest target seen by this thread
   std::uint64_t sent_generation = 0;  // generation of the last target sent on this connection
   core::TimestampNs last_send_ns = 0;
   bool warned_no_pose = false;       // the first ack without a pose is a warning, the rest are not
   bool warned_pose_dropped = false;  // likewise the first unusable pose
+  bool warned_duplicate = false;     // likewise the first duplicate
 
   explicit Session(Impl& c) : client(c) {}
 
@@ -223,6 +225,14 @@ struct RapidClient::Impl::Session {
             ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)
             : 20;
     const auto ev = reader.next(sock, wait_ms, client.wake_fd);
+    if (ev == tcp::LineReader::Event::kLine) {
+      // Nothing is in flight: only a refusal of the session means anything here.
+      const auto reply = decodeReply(reader.line());
+      if (reply.ok() && reply.value.kind == RapidReply::Kind::kReject &&
+          rapidRejectEndsSession(reply.value.reason))
+        takeRefusal(reply.value.reason);
+      return false;
+    }
     if (ev == tcp::LineReader::Event::kClosed || ev == tcp::LineReader::Event::kError) {
       spdlog::warn("robot link: controller closed the connection");
       sock.close();
@@ -295,16 +305,51 @@ struct RapidClient::Impl::Session {
     // flight it can only be about that one.
     const bool damaged = reply.value.kind == RapidReply::Kind::kReject &&
                          rapidRejectMeansDamaged(reply.value.reason);
-    if (reply.value.seq != seq && !damaged) return false;  // an answer to an older command
+    const bool refused =
+        reply.value.kind == RapidReply::Kind::kReject && rapidRejectEndsSession(reply.value.reason);
+    // A refusal names seq 0: it answers the connection, whatever was in flight.
+    if (reply.value.seq != seq && !damaged && !refused) return false;  // an older command's
     record.reply_ns = core::Clock::nowNs();
     record.round_trip_ms = core::nsToMs(record.reply_ns - record.send_ns);
     if (reply.value.kind == RapidReply::Kind::kAck) {
       takeAck(reply.value, record);
+    } else if (refused) {
+      record.robot_state_code = -static_cast<int>(reply.value.reason);
+      pushRecord(record);
+      takeRefusal(reply.value.reason);
+      return true;
     } else {
       takeReject(reply.value, damaged, record);
     }
     pushRecord(record);
     return true;
+  }
+
+  // The controller refused this connection (another session controls the arm, or this address
+  // is not the one it serves) and closes it: say so, then try again after a back-off that grows
+  // until a connection is acked, so a busy controller is not hammered.
+  void takeRefusal(RapidReject why) {
+    const std::string message =
+        why == RapidReject::kBusy
+            ? "controller refused the session: another client controls the arm (busy)"
+            : "controller refused the session: this address is not its allowed client";
+    bool first_of_kind = false;
+    client.updateStats([&](RapidClientStats& s) {
+      ++s.refused;
+      ++s.retries;
+      first_of_kind = s.last_error != message;
+      s.last_error = message;
+    });
+    if (first_of_kind) {
+      spdlog::error("robot link: {}; retrying every {}..{} ms", message, options.backoff_min_ms,
+                    options.backoff_max_ms);
+    } else {
+      spdlog::debug("robot link: {}; retry in {} ms", message, refused_backoff_ms);
+    }
+    sock.close();
+    client.updateStats([](RapidClientStats& s) { s.connected = false; });
+    client.sleepInterruptible(refused_backoff_ms);
+    refused_backoff_ms = std::min(refused_backoff_ms * 2, options.backoff_max_ms);
   }
 
   // The wire's checks passed; the arm must also be able to be there. A rounding's worth of
@@ -320,6 +365,7 @@ struct RapidClient::Impl::Session {
   // needs, the pose only feeds reprojection, so an unusable one is left out and counted.
   void takeAck(const RapidReply& ack, CommandRecord& record) {
     record.robot_state_code = ack.state_code;
+    refused_backoff_ms = options.backoff_min_ms;
     const RapidDecodeError drop = poseDropReason(ack);
     const bool has_pose = ack.has_pose && !drop.rejected();
     if (has_pose) {
@@ -362,7 +408,18 @@ struct RapidClient::Impl::Session {
     });
     // Damaged on the way (framing, checksum): send the newest target again at once rather
     // than wait for a timeout. A target the controller refused on its merits is not resent.
-    if (damaged) {
+    // A duplicate was not applied: the newest target goes again, under the next seq.
+    const bool duplicate = reject.reason == RapidReject::kDuplicate;
+    if (duplicate) {
+      client.updateStats([](RapidClientStats& s) { ++s.duplicates; });
+      if (!warned_duplicate)
+        spdlog::error(
+            "robot link: the controller answered seq {} as a duplicate (it applied a newer "
+            "seq in this session) and did not apply it; sending the newest target again",
+            seq);
+      warned_duplicate = true;
+    }
+    if (damaged || duplicate) {
       sent_generation = 0;
       client.updateStats([](RapidClientStats& s) { ++s.resent; });
     }

@@ -162,6 +162,12 @@ std::string_view rejectReasonToken(RapidReject r) {
       return "quatnorm";
     case RapidReject::kOutOfWorkspace:
       return "workspace";
+    case RapidReject::kDuplicate:
+      return "duplicate";
+    case RapidReject::kBusy:
+      return "busy";
+    case RapidReject::kNotAllowed:
+      return "client";
     case RapidReject::kUnreachable:
       return "unreachable";
   }
@@ -183,8 +189,17 @@ bool rapidRejectMeansDamaged(RapidReject r) {
   }
 }
 
+bool rapidRejectEndsSession(RapidReject r) {
+  return r == RapidReject::kBusy || r == RapidReject::kNotAllowed;
+}
+
+bool rapidSeqIsNewer(std::uint32_t seq, std::uint32_t last) {
+  const std::uint32_t ahead = (seq + kRapidSeqModulo - last % kRapidSeqModulo) % kRapidSeqModulo;
+  return ahead != 0 && ahead < kRapidSeqModulo / 2;
+}
+
 RapidReject rejectReasonFromToken(std::string_view token) {
-  for (int i = 1; i <= static_cast<int>(RapidReject::kUnreachable); ++i) {
+  for (int i = 1; i <= static_cast<int>(RapidReject::kLast); ++i) {
     const auto r = static_cast<RapidReject>(i);
     if (rejectReasonToken(r) == token) return r;
   }

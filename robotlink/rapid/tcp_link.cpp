@@ -85,18 +85,22 @@ int localPort(const Socket& s) {
   return sa.port();
 }
 
-core::Result<Socket> accept(const Socket& listener, int timeout_ms) {
+core::Result<Socket> accept(const Socket& listener, int timeout_ms, net::SocketAddress* peer) {
   pollfd p{listener.fd(), POLLIN, 0};
   const int n = ::poll(&p, 1, timeout_ms);
   if (n < 0 && errno != EINTR) return osError("poll on listening socket");
   if (n <= 0) return Socket();
-  Socket c(::accept4(listener.fd(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+  net::SocketAddress from;
+  socklen_t from_len = net::SocketAddress::capacity();
+  Socket c(::accept4(listener.fd(), from.get_mut(), &from_len, SOCK_NONBLOCK | SOCK_CLOEXEC));
   if (!c.valid()) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == ECONNABORTED) return Socket();
     return osError("accept");
   }
   const int one = 1;
   ::setsockopt(c.fd(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+  from.setLength(from_len);
+  if (peer) *peer = from;
   return c;
 }
 

@@ -9,6 +9,7 @@
 
 #include "core/result.h"
 #include "robotlink/rapid_message.h"
+#include "robotlink/src/socket_address.h"
 
 namespace periscope::robotlink::tcp {
 
@@ -39,8 +40,10 @@ constexpr int kListenBacklog = 64;  // bursts of connections wait here, never re
 // localPort().
 core::Result<Socket> listen(const std::string& address, int port);
 int localPort(const Socket& s);
-// Waits up to timeout_ms for a connection; an invalid Socket on timeout.
-core::Result<Socket> accept(const Socket& listener, int timeout_ms);
+// Waits up to timeout_ms for a connection; an invalid Socket on timeout. `peer` (nullable) gets
+// the client's address.
+core::Result<Socket> accept(const Socket& listener, int timeout_ms,
+                            net::SocketAddress* peer = nullptr);
 
 // Sends every byte (MSG_NOSIGNAL). An error if the peer has gone.
 core::Status sendAll(const Socket& s, std::string_view bytes);

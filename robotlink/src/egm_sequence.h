@@ -11,16 +11,19 @@
 namespace periscope::robotlink {
 
 enum class EgmSeqVerdict : std::uint8_t {
-  kNewSession,  // first message, seqno 0 (the robot restarted EGM), a large jump back, or
-                // after a silence: accept, start over
+  kNewSession,  // first message, seqno 0 (the robot restarted EGM), a jump of more than a few
+                // cycles either way, or after a silence: accept, start over
   kNext,        // exactly one after the last accepted
-  kGap,         // ahead by more than one: accept, `missed` messages were lost
+  kGap,         // ahead by 2..kMaxGap: accept, `missed` messages were lost
   kStale,       // equal to or a little behind the last accepted: reordered or duplicated, drop
 };
 
 class EgmSeqTracker {
  public:
-  static constexpr std::int32_t kReorderWindow = 64;                // further back: a new session
+  // A few 4 ms cycles: further back, or further ahead, is a new session, so one datagram with a
+  // seqno far from the stream's can never make the real robot's next messages look stale.
+  static constexpr std::int32_t kReorderWindow = 8;                 // further back: a new session
+  static constexpr std::int32_t kMaxGap = 8;                        // further ahead: a new session
   static constexpr core::DurationNs kSessionGapNs = core::kNsPerS;  // silence: a new session
 
   EgmSeqVerdict observe(std::uint32_t seqno, core::TimestampNs now_ns, std::uint32_t& missed) {
@@ -31,7 +34,7 @@ class EgmSeqTracker {
     // instead of dropping the new session's first messages as reordered.
     if (seqno == 0 && d != 1) return accept(seqno, now_ns, true);
     if (d <= 0 && d > -kReorderWindow) return EgmSeqVerdict::kStale;
-    if (d <= 0) return accept(seqno, now_ns, true);
+    if (d <= 0 || d > kMaxGap) return accept(seqno, now_ns, true);
     missed = static_cast<std::uint32_t>(d - 1);
     accept(seqno, now_ns, false);
     return d == 1 ? EgmSeqVerdict::kNext : EgmSeqVerdict::kGap;

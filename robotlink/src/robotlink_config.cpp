@@ -77,6 +77,9 @@ void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
            "What the virtual controller speaks: RAPID-socket server or EGM robot side");
   s.value("bind_address", c.sim.bind_address,
           "Interface the virtual controller's RAPID server binds (loopback unless told)");
+  s.value("allowed_client", c.sim.allowed_client,
+          "The only client address (numeric IPv4 or IPv6) the RAPID server serves; any other "
+          "is answered R,0,client and closed");
   s.value("tick_ms", c.sim.tick_ms, {1, 100}, "Motion update and EGM send period, milliseconds");
   s.value("stale_command_ms", c.sim.stale_command_ms, {10, 60000},
           "rapid: no valid command this long stops the motion (watchdog), milliseconds");
@@ -198,6 +201,7 @@ VirtualControllerOptions virtualControllerOptions(const RobotConfig& c) {
   VirtualControllerOptions o;
   o.protocol = c.sim.protocol;
   o.bind_address = c.sim.bind_address;
+  o.allowed_client = c.sim.allowed_client;
   o.rapid_port = c.rapid_port;
   o.egm_sensor_address = c.mode == RobotMode::kEgm ? c.address : "127.0.0.1";
   o.egm_sensor_port = c.egm_port;

@@ -4,6 +4,7 @@
 
 #include <poll.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <atomic>
@@ -19,6 +20,7 @@
 #include "robotlink/rapid/tcp_link.h"
 #include "robotlink/robotlink_config.h"
 #include "robotlink/src/egm_sequence.h"
+#include "robotlink/src/socket_address.h"
 #include "robotlink/src/state_snapshot.h"
 
 namespace periscope::robotlink {
@@ -32,11 +34,15 @@ core::Pose toPose(const Eigen::Isometry3d& T, core::TimestampNs t) {
 
 }  // namespace
 
-// One RAPID client connection of the server thread.
+// The controlling RAPID session of the server thread: one at a time (docs/protocol.md
+// "Sessions").
 struct RapidSession {
   tcp::Socket socket;
   tcp::LineReader reader;
-  core::TimestampNs last_active_ns = 0;
+  net::SocketAddress peer;
+  core::TimestampNs last_valid_ns = 0;  // the newest valid command; the accept until the first
+  bool has_seq = false;
+  std::uint32_t last_seq = 0;  // the newest seq applied in this session
 };
 
 struct VirtualController::Impl {
@@ -52,8 +58,11 @@ struct VirtualController::Impl {
   std::ofstream log;  // motion thread
 
   // Server thread -> state(): counters only, as atomics.
-  std::atomic<std::uint64_t> commands_accepted{0}, commands_rejected{0}, clients_accepted{0};
+  std::atomic<std::uint64_t> commands_accepted{0}, commands_rejected{0}, commands_duplicate{0},
+      clients_accepted{0}, clients_refused{0}, sessions_replaced{0};
   std::atomic<std::uint8_t> last_reject{0};
+  StateSnapshot<net::SocketAddress> last_refused;  // server thread -> state()
+  net::SocketAddress allowed_client;               // port unused
 
   // The command hand-off between the server thread and the motion thread. Held only for
   // computation (IK, the MoveL model), never across a socket call or a disk write.
@@ -88,8 +97,15 @@ struct VirtualController::Impl {
   StateSnapshot<VirtualControllerState> snapshot;
 
   void serve();
+  void serveSession(RapidSession& session);
+  void acceptAll(RapidSession& session);
+  RapidReject admission(RapidSession& session, const net::SocketAddress& peer,
+                        core::TimestampNs now);
+  void refuse(tcp::Socket& c, const net::SocketAddress& peer, RapidReject why,
+              const RapidSession& session);
   void motion();
-  RapidReply handle(std::span<const char> line);
+  RapidReply handle(std::span<const char> line, RapidSession& session);
+  bool applyPose(const RapidCommand& cmd, core::TimestampNs now, RapidReply& reply);
   void rapidStep(core::TimestampNs now);  // under m
   void egmStep(core::TimestampNs now);
 };
@@ -107,6 +123,11 @@ core::Result<std::unique_ptr<VirtualController>> VirtualController::start(
   impl->s.tcp = toPose(irb140Forward(impl->q), core::Clock::nowNs());
   impl->snapshot.publish(impl->s);
   if (options.protocol == VirtualControllerOptions::Protocol::kRapid) {
+    auto allowed = net::SocketAddress::numeric(options.allowed_client, 0);
+    if (!allowed)
+      return core::Error{"robot.sim.allowed_client '" + options.allowed_client +
+                         "' is not a numeric IPv4 or IPv6 address"};
+    impl->allowed_client = *allowed;
     auto l = tcp::listen(options.bind_address, options.rapid_port);
     if (!l) return core::Error{"sim RAPID server: " + l.error().message};
     impl->listener = std::move(*l);
@@ -149,11 +170,18 @@ VirtualControllerState VirtualController::state() const {
   st.commands_accepted = impl_->commands_accepted.load();
   st.commands_rejected = impl_->commands_rejected.load();
   st.last_reject = static_cast<RapidReject>(impl_->last_reject.load());
+  st.commands_duplicate = impl_->commands_duplicate.load();
   st.clients_accepted = impl_->clients_accepted.load();
+  st.clients_refused = impl_->clients_refused.load();
+  st.sessions_replaced = impl_->sessions_replaced.load();
   return st;
 }
 
-RapidReply VirtualController::Impl::handle(std::span<const char> line) {
+std::string VirtualController::lastRefusedClient() const {
+  return impl_->clients_refused.load() > 0 ? impl_->last_refused.read().text() : std::string();
+}
+
+RapidReply VirtualController::Impl::handle(std::span<const char> line, RapidSession& session) {
   const auto decoded = decodeCommand(line);
   RapidReply reply;
   // A reject names the message's seq whenever it can be read, so the client resends at once.
@@ -163,30 +191,44 @@ RapidReply VirtualController::Impl::handle(std::span<const char> line) {
     reply.reason = why;
     reply.has_pose = false;
     commands_rejected.fetch_add(1);
+    if (why == RapidReject::kDuplicate) commands_duplicate.fetch_add(1);
     last_reject.store(static_cast<std::uint8_t>(why));
     return reply;
   };
   if (!decoded.ok()) return reject(decoded.error.reason);
+  const RapidCommand& cmd = decoded.value;
+  // Within a session seq must increase: a repeat or an older line is never applied again.
+  if (session.has_seq && !rapidSeqIsNewer(cmd.seq, session.last_seq))
+    return reject(RapidReject::kDuplicate);
   // An ack carries the arm's measured flange pose as of now, as TCPconnection.mod's CRobT.
   const core::Pose measured = snapshot.read().tcp;
   reply.has_pose = true;
   reply.position_mm = measured.position_mm;
   reply.orientation = measured.orientation;
-  const RapidCommand& cmd = decoded.value;
   const core::TimestampNs now = core::Clock::nowNs();
   if (cmd.kind == RapidCommand::Kind::kHold) {
-    {
-      std::lock_guard lock(m);
-      hold_requested = true;
-      has_pending = false;
-      last_command_ns = now;
-    }
-    commands_accepted.fetch_add(1);
+    std::lock_guard lock(m);
+    hold_requested = true;
+    has_pending = false;
+    last_command_ns = now;
     reply.state_code = kRapidStateHolding;
-    return reply;
+  } else {
+    if (!insideWorkspace(cmd.position_mm, options.workspace))
+      return reject(RapidReject::kOutOfWorkspace);
+    if (!applyPose(cmd, now, reply)) return reject(RapidReject::kUnreachable);
   }
-  if (!insideWorkspace(cmd.position_mm, options.workspace))
-    return reject(RapidReject::kOutOfWorkspace);
+  // Only a valid, applied command feeds the watchdog and the session's seq.
+  session.has_seq = true;
+  session.last_seq = cmd.seq;
+  session.last_valid_ns = now;
+  commands_accepted.fetch_add(1);
+  return reply;
+}
+
+// A pose inside the workspace: queued for the motion thread if the arm can reach it
+// (IsReachable: CalcJointT from the current configuration); false if it cannot.
+bool VirtualController::Impl::applyPose(const RapidCommand& cmd, core::TimestampNs now,
+                                        RapidReply& reply) {
   core::Pose target;
   target.position_mm = cmd.position_mm;
   target.orientation = cmd.orientation;
@@ -196,83 +238,118 @@ RapidReply VirtualController::Impl::handle(std::span<const char> line) {
     std::lock_guard lock(m);
     q_now = q_shared;
   }
-  // IsReachable: CalcJointT from the current configuration.
-  if (!irb140NearestSolution(target.transform(), q_now)) return reject(RapidReject::kUnreachable);
-  {
-    std::lock_guard lock(m);
-    if (has_pending) ++moves_replaced;
-    pending = target;
-    has_pending = true;
-    hold_requested = false;
-    clear_error = true;
-    last_command_ns = now;
-    reply.state_code = moving || has_pending ? kRapidStateMoving : kRapidStateHolding;
-  }
-  commands_accepted.fetch_add(1);
-  return reply;
+  if (!irb140NearestSolution(target.transform(), q_now)) return false;
+  std::lock_guard lock(m);
+  if (has_pending) ++moves_replaced;
+  pending = target;
+  has_pending = true;
+  hold_requested = false;
+  clear_error = true;
+  last_command_ns = now;
+  reply.state_code = moving || has_pending ? kRapidStateMoving : kRapidStateHolding;
+  return true;
 }
 
 void VirtualController::Impl::serve() {
-  // Several sessions are served at once, each command applied in arrival order (queue-latest,
-  // whichever session sent it); a session that is idle, half-open or sends garbage never
-  // delays another. When kMaxSessions are open, the least recently active one is closed to
-  // make room, so a fresh client is always let in.
-  constexpr std::size_t kMaxSessions = 256;
-  std::vector<RapidSession> sessions;
-  std::vector<pollfd> fds;
-  sessions.reserve(kMaxSessions + 1);
+  // One controlling session at a time; every other connection is refused with a reject line
+  // and closed at once, so a stranger, an idle socket or a garbage sender never reaches the arm
+  // and never delays the session. Only the session's valid commands feed the watchdog.
+  RapidSession session;
   while (!stop.load()) {
-    fds.clear();
-    fds.push_back({listener.fd(), POLLIN, 0});
-    for (const auto& ss : sessions) fds.push_back({ss.socket.fd(), POLLIN, 0});
-    const int n = ::poll(fds.data(), fds.size(), 20);
-    if (n <= 0) continue;
-    const core::TimestampNs now = core::Clock::nowNs();
-    for (std::size_t i = 0; i < sessions.size(); ++i) {
-      if (fds[i + 1].revents == 0) continue;
-      RapidSession& ss = sessions[i];
-      bool alive = true;
-      for (auto ev = ss.reader.next(ss.socket, 0); alive; ev = ss.reader.next(ss.socket, 0)) {
-        if (ev == tcp::LineReader::Event::kTimeout) break;  // nothing more buffered
-        if (ev != tcp::LineReader::Event::kLine) {
-          alive = false;
-          break;
-        }
-        ss.last_active_ns = now;
-        const RapidReply reply = handle(ss.reader.line());
-        RapidBuffer buf;
-        const std::size_t len = encodeReply(reply, buf);
-        alive = tcp::sendNow(ss.socket, std::string_view(buf.data(), len)).ok();
-      }
-      if (!alive) ss.socket.close();
-    }
-    std::erase_if(sessions, [](const RapidSession& ss) { return !ss.socket.valid(); });
-    if (fds[0].revents == 0) continue;
-    for (;;) {  // every connection waiting in the backlog
-      auto c = tcp::accept(listener, 0);
-      if (!c) {
-        spdlog::warn("sim: {}", c.error().message);
-        break;
-      }
-      if (!c->valid()) break;
-      if (sessions.size() >= kMaxSessions) {
-        auto oldest = std::min_element(
-            sessions.begin(), sessions.end(),
-            [](const auto& a, const auto& b) { return a.last_active_ns < b.last_active_ns; });
-        sessions.erase(oldest);
-      }
-      RapidSession ss;
-      ss.socket = std::move(*c);
-      ss.last_active_ns = core::Clock::nowNs();
-      sessions.push_back(std::move(ss));
-      clients_accepted.fetch_add(1);
-      std::lock_guard lock(m);
-      last_command_ns = core::Clock::nowNs();
-    }
+    std::array<pollfd, 2> fds{{{listener.fd(), POLLIN, 0},
+                               {session.socket.valid() ? session.socket.fd() : -1, POLLIN, 0}}};
+    if (::poll(fds.data(), fds.size(), 20) <= 0) continue;
+    // The session first: a client that closed and reconnects at once is let in again.
+    if (fds[1].revents != 0) serveSession(session);
+    if (fds[0].revents != 0) acceptAll(session);
   }
   // Listener first: a client reconnecting now is refused instead of landing in the backlog.
   listener.close();
-  sessions.clear();
+  session.socket.close();
+}
+
+// Answers every line the session has buffered; closes it when the peer went or stopped reading.
+void VirtualController::Impl::serveSession(RapidSession& session) {
+  for (;;) {
+    const auto ev = session.reader.next(session.socket, 0);
+    if (ev == tcp::LineReader::Event::kTimeout) return;  // nothing more buffered
+    if (ev != tcp::LineReader::Event::kLine) break;
+    const RapidReply reply = handle(session.reader.line(), session);
+    RapidBuffer buf;
+    const std::size_t len = encodeReply(reply, buf);
+    if (!tcp::sendNow(session.socket, std::string_view(buf.data(), len))) break;
+  }
+  spdlog::info("sim: RAPID session from {} ended", session.peer.text());
+  session.socket.close();
+}
+
+void VirtualController::Impl::acceptAll(RapidSession& session) {
+  for (;;) {  // every connection waiting in the backlog
+    net::SocketAddress peer;
+    auto c = tcp::accept(listener, 0, &peer);
+    if (!c) {
+      spdlog::warn("sim: {}", c.error().message);
+      return;
+    }
+    if (!c->valid()) return;
+    const core::TimestampNs now = core::Clock::nowNs();
+    if (const RapidReject why = admission(session, peer, now); why != RapidReject::kNone) {
+      refuse(*c, peer, why, session);
+      continue;
+    }
+    if (session.socket.valid()) {
+      sessions_replaced.fetch_add(1);
+      spdlog::warn("sim: RAPID session from {} replaced by {}: no valid command for {} ms",
+                   session.peer.text(), peer.text(), core::nsToMs(now - session.last_valid_ns));
+    }
+    session = RapidSession{};
+    session.socket = std::move(*c);
+    session.peer = peer;
+    session.last_valid_ns = now;
+    clients_accepted.fetch_add(1);
+    spdlog::info("sim: RAPID session from {}", peer.text());
+  }
+}
+
+// Who may start a session now: the configured client, and only once the current session is
+// closed or its watchdog has held the arm (no valid command for stale_command_ms).
+RapidReject VirtualController::Impl::admission(RapidSession& session,
+                                               const net::SocketAddress& peer,
+                                               core::TimestampNs now) {
+  if (!peer.sameHost(allowed_client)) return RapidReject::kNotAllowed;
+  if (!session.socket.valid()) return RapidReject::kNone;
+  // Its close may be waiting unread behind this connect.
+  pollfd p{session.socket.fd(), POLLIN, 0};
+  if (::poll(&p, 1, 0) > 0) serveSession(session);
+  if (!session.socket.valid()) return RapidReject::kNone;
+  const bool held = now - session.last_valid_ns > options.stale_command_ms * core::kNsPerMs;
+  return held ? RapidReject::kNone : RapidReject::kBusy;
+}
+
+// One reject line (seq 0: the refused client sent nothing that counts), then closed. Logged
+// with the address at the 1st, 2nd, 4th, 8th... refusal, so a connect flood never floods the log.
+void VirtualController::Impl::refuse(tcp::Socket& c, const net::SocketAddress& peer,
+                                     RapidReject why, const RapidSession& session) {
+  RapidReply reply;
+  reply.kind = RapidReply::Kind::kReject;
+  reply.reason = why;
+  RapidBuffer buf;
+  (void)tcp::sendNow(c, std::string_view(buf.data(), encodeReply(reply, buf)));
+  ::shutdown(c.fd(), SHUT_WR);
+  c.close();
+  last_refused.publish(peer);
+  const std::uint64_t n = clients_refused.fetch_add(1) + 1;
+  if ((n & (n - 1)) != 0) return;
+  if (why == RapidReject::kBusy)
+    spdlog::warn(
+        "sim: refused RAPID connection from {}: the session from {} controls the arm "
+        "({} refused so far)",
+        peer.text(), session.peer.text(), n);
+  else
+    spdlog::warn(
+        "sim: refused RAPID connection from {}: only {} is accepted "
+        "(robot.sim.allowed_client; {} refused so far)",
+        peer.text(), options.allowed_client, n);
 }
 
 void VirtualController::Impl::rapidStep(core::TimestampNs now) {
@@ -290,6 +367,7 @@ void VirtualController::Impl::rapidStep(core::TimestampNs now) {
     active = false;
     has_pending = false;
     ++s.watchdog_stops;
+    s.watchdog_held_after_ms = core::nsToMs(now - last_command_ns);
   }
   if (active) {
     const double t = core::nsToMs(now - move_start_ns) / move_duration_ms;

@@ -17,6 +17,12 @@
 // pose is unusable (non-finite, not unit, beyond the wire range or the IRB140's reach) is still
 // taken for its seq and state, as EGM takes feedback; only the pose is left out, counted in
 // ack_poses_dropped with the reason in last_pose_drop.
+//
+// Sessions (docs/protocol.md): a controller that already serves another session answers a new
+// connection `R,0,busy` (or `R,0,client` to an address it does not serve) and closes it; the
+// client says so in last_error and the log, counts it in `refused`, and tries again with its
+// back-off, growing until an ack. A `duplicate` reject (the controller applied a newer seq in
+// this session) is counted and the newest target goes out again under the next seq.
 #pragma once
 
 #include <atomic>
@@ -50,6 +56,8 @@ struct RapidClientStats {
   std::uint64_t acked_with_pose = 0;    // acks that carried the measured pose
   std::uint64_t ack_poses_dropped = 0;  // acks taken whose pose was unusable (and left out)
   std::uint64_t rejected = 0;
+  std::uint64_t duplicates = 0;  // of the rejected: the controller had a newer seq; resent
+  std::uint64_t refused = 0;     // connections the controller refused (busy, client) and closed
   std::uint64_t reply_timeouts = 0;
   std::uint64_t connects = 0;  // successful connections (the first one included)
   std::uint64_t connect_failures = 0;

@@ -12,6 +12,7 @@
 //            tool0 pose (base frame, wobj0) read when it acked, same formats as the command
 //   old ack  A,<seq>,<state>,<sum>\n      a controller running the older module: no pose
 //   reject   R,<seq>,<reason>,<sum>\n     reason: a token from rejectReasonToken()
+//            busy / client: sent once, seq 0, right after accept; the controller then closes
 // clang-format on
 //
 // Every function here is pure: no I/O, no allocation, thread-safe. Decoders check size,
@@ -56,6 +57,11 @@ enum class RapidReject : std::uint8_t {
   kQuaternionNorm,  // |q| differs from 1 by more than kRapidQuaternionNormTolerance
   kOutOfWorkspace,  // position outside the configured box (insideWorkspace)
   kUnreachable,     // no joint solution (controller side: CalcJointT failed)
+  // Session rules (docs/protocol.md "Sessions"): not about the bytes or the target.
+  kDuplicate,   // seq not newer than the last one applied in this session: not applied again
+  kBusy,        // another session controls the arm: this connection is closed after the line
+  kNotAllowed,  // the client's address is not the configured one: closed after the line
+  kLast = kNotAllowed,
 };
 std::string_view rejectReasonToken(RapidReject r);          // "checksum", "workspace", ...
 RapidReject rejectReasonFromToken(std::string_view token);  // kNone if unknown
@@ -66,6 +72,11 @@ inline std::string_view reasonName(RapidReject r) {
 // True for the reasons that say the bytes were damaged (framing, fields, numbers, checksum),
 // as opposed to a well-formed target the controller refused (range, workspace, reachability).
 bool rapidRejectMeansDamaged(RapidReject r);
+// True for kBusy and kNotAllowed: the controller refused the connection itself and closes it.
+bool rapidRejectEndsSession(RapidReject r);
+// Within one session seq must increase: true if `seq` comes after `last` modulo kRapidSeqModulo
+// (ahead by less than half the modulus, so a wrap from 999999 to 0 is newer).
+bool rapidSeqIsNewer(std::uint32_t seq, std::uint32_t last);
 
 struct RapidCommand {
   enum class Kind : std::uint8_t { kPose, kHold } kind = Kind::kPose;

@@ -48,7 +48,8 @@ void validate(const SafetyConfig& c, core::ConfigErrors& errors);
 
 struct RobotSimConfig {
   SimProtocol protocol = SimProtocol::kRapid;  // RAPID-socket server, or EGM robot side
-  std::string bind_address = "127.0.0.1";  // the RAPID server's interface
+  std::string bind_address = "127.0.0.1";      // the RAPID server's interface
+  std::string allowed_client = "127.0.0.1";    // the only host the RAPID server lets in
   int tick_ms = 4;
   int stale_command_ms = 500;
   int egm_timeout_ms = 100;

@@ -4,14 +4,17 @@
 //  - [x] RAPID-socket server with TCPconnection.mod's semantics: same codec and validation
 //        (length, fields, checksum, finite, unit quaternion, workspace, reachability via IK),
 //        reject-without-dying (a reject names the message's seq whenever it can be read).
-//        Listen backlog 64; up to 256 sessions served at once from one poll() loop, so an
-//        idle, half-open or garbage-sending session never delays another; each valid command,
-//        from whichever session, is applied in arrival order. One more connection closes the
-//        least recently active session to make room.
+//        One controlling session at a time, from `allowed_client` only: any other connection
+//        gets one reject line (`R,0,busy` or `R,0,client`) and is closed, counted and logged
+//        with its address. A new session replaces the old one only once that one is closed or
+//        has sent no valid command for stale_command_ms (its watchdog has held the arm).
+//        Within a session seq must increase: an older or repeated seq is answered `duplicate`
+//        and never applied twice (docs/protocol.md "Sessions").
 //  - [x] RobotMotion.mod's semantics: MoveL per pose with the thesis's timing and zone fine or
 //        fly-by (movel_model.h), queue-latest (a command arriving during a move replaces any
 //        waiting one), 'H' holds, a stale-command watchdog that stops motion when commands stop
-//        coming.
+//        coming: only a valid command of the session feeds it (never a connect, garbage or a
+//        rejected line), checked every motion tick.
 //  - [x] EGM robot side: an EgmRobot every egm_period_ms to the sensor; replies (newest by
 //        seqno) are applied through IK, a first-order filter and the joint speed limits;
 //        no reply within egm_timeout_ms holds (EGM_STOP_HOLD).
@@ -38,7 +41,8 @@ namespace periscope::robotlink {
 struct VirtualControllerOptions {
   enum class Protocol { kRapid, kEgm } protocol = Protocol::kRapid;
   std::string bind_address = "127.0.0.1";
-  int rapid_port = 1025;  // 0: a free port (tests); see rapidPort()
+  int rapid_port = 1025;                     // 0: a free port (tests); see rapidPort()
+  std::string allowed_client = "127.0.0.1";  // RAPID: the only client host served (numeric)
   std::string egm_sensor_address = "127.0.0.1";
   int egm_sensor_port = 6511;
   int tick_ms = 4;              // motion update period (and EGM send period)
@@ -63,7 +67,11 @@ struct VirtualControllerState {
   std::uint64_t moves_blended = 0;   // fly-by: moves left inside their zone for the next one
   double move_min_ms = 0, move_max_ms = 0, move_mean_ms = 0;  // model durations of started moves
   std::uint64_t watchdog_stops = 0;
-  std::uint64_t clients_accepted = 0;
+  double watchdog_held_after_ms = 0;     // newest watchdog stop: ms after the last valid command
+  std::uint64_t commands_duplicate = 0;  // of the rejected: seq not newer, not applied again
+  std::uint64_t clients_accepted = 0;    // sessions started
+  std::uint64_t clients_refused = 0;     // connections answered busy / client and closed
+  std::uint64_t sessions_replaced = 0;   // sessions closed for a newcomer after their watchdog
   std::uint64_t egm_sent = 0, egm_replies = 0, egm_rejected = 0, egm_holds = 0;
 };
 
@@ -77,6 +85,8 @@ class VirtualController {
 
   int rapidPort() const;
   VirtualControllerState state() const;
+  // "host:port" of the newest refused RAPID connection; empty if none was refused.
+  std::string lastRefusedClient() const;
 
  private:
   struct Impl;
