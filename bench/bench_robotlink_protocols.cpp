@@ -1,7 +1,8 @@
 // bench/bench_robotlink_protocols.cpp — RAPID/EGM codec cost, pose -> bytes on the wire, and the
 // EGM reply time per robot message at 250 Hz (goal: p99 <= 1 ms on loopback, no missed cycle).
 //
-// The 250 Hz run lasts PERISCOPE_EGM_BENCH_S seconds (default 10; the goal is judged on 60):
+// BM_FifoWakeLateness250Hz is the machine's own floor: a SCHED_FIFO thread's wake lateness at
+// 250 Hz with no EGM at all. The 250 Hz runs last PERISCOPE_EGM_BENCH_S seconds (default 10):
 //   PERISCOPE_EGM_BENCH_S=60 ./build/bench/bench_robotlink_protocols --benchmark_filter=Egm250Hz
 // with the robot stand-in at normal priority (stand_in_fifo:0) and at SCHED_FIFO 30 (:1).
 #include <benchmark/benchmark.h>
@@ -226,6 +227,44 @@ BENCHMARK(BM_Egm250HzReplyTime)
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
+
+// The platform's own floor for the 250 Hz goal: the stand-in's schedule alone, no EGM. A
+// SCHED_FIFO 30 thread sleeps to each 4 ms tick for PERISCOPE_EGM_BENCH_S seconds and records
+// how late it woke. A wake more than a cycle late would make an EGM reply "late" however fast
+// the server answers; on a virtual machine it is the host's scheduling of the vCPU, which no
+// priority inside the guest changes.
+void BM_FifoWakeLateness250Hz(benchmark::State& state) {
+  const char* env = std::getenv("PERISCOPE_EGM_BENCH_S");
+  const double seconds = env ? std::max(1.0, std::atof(env)) : 10.0;
+  const bool fifo_granted = scheduleThisThread(30);
+  std::vector<double> late_us;
+  for (auto _ : state) {
+    const auto period = 4 * core::kNsPerMs;
+    const auto cycles = static_cast<int>(seconds * 250.0);
+    late_us.reserve(static_cast<std::size_t>(cycles));
+    auto tick = Clock::nowNs();
+    for (int i = 0; i < cycles; ++i) {
+      tick += period;
+      Clock::sleepUntilNs(tick);
+      const auto woke = Clock::nowNs();
+      late_us.push_back(core::nsToUs(woke - tick));
+      if (woke > tick + period) tick = woke;  // start afresh, as the stand-in does
+    }
+    state.SetIterationTime(seconds);
+  }
+  std::sort(late_us.begin(), late_us.end());
+  const auto over = [&](double us) {
+    return static_cast<double>(late_us.end() -
+                               std::upper_bound(late_us.begin(), late_us.end(), us));
+  };
+  state.counters["p99_us"] = late_us[late_us.size() * 99 / 100];
+  state.counters["max_us"] = late_us.back();
+  state.counters["wakes_over_1ms"] = over(1000.0);
+  state.counters["wakes_over_4ms"] = over(4000.0);
+  state.counters["fifo"] = fifo_granted ? 1.0 : 0.0;
+  if (fifo_granted) scheduleThisThread(0);
+}
+BENCHMARK(BM_FifoWakeLateness250Hz)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace periscope::robotlink
