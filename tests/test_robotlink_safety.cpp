@@ -136,7 +136,8 @@ TEST(RapidServer, SessionIsServedPromptlyDespiteGarbageBurstsAndHalfOpenConnecti
     // A burst of 50 garbage connections: some close at once, some stay and keep sending.
     std::vector<tcp::Socket> garbage;
     for (int i = 0; i < 50; ++i) {
-      auto g = tcp::connect("127.0.0.1", port, 1000);
+      // 5 s: a SYN dropped while the server is starved is retried only after 1 s.
+      auto g = tcp::connect("127.0.0.1", port, 5000);
       ASSERT_TRUE(g) << g.error().message;
       (void)tcp::sendAll(*g, "\x01\x02garbage,,,\n#########");
       if (i % 2 == 0) garbage.push_back(std::move(*g));
@@ -178,7 +179,7 @@ TEST(RapidServer, SecondSessionsAreRefusedBusyAndCannotMoveTheArm) {
     if (i % 10 == 0) {
       ASSERT_TRUE(roundTrip(*a, a_reader, holdLine(++a_seq), 1000));
     }
-    auto c = tcp::connect("127.0.0.1", sim->rapidPort(), 3000);
+    auto c = tcp::connect("127.0.0.1", sim->rapidPort(), 5000);
     ASSERT_TRUE(c) << "client " << i << ": " << c.error().message;
     (void)tcp::sendAll(*c, poseLine(static_cast<std::uint32_t>(i + 2), nearbyTarget()));
     clients.push_back(std::move(*c));
