@@ -330,6 +330,9 @@ RapidReject VirtualController::Impl::admission(RapidSession& session,
 // with the address at the 1st, 2nd, 4th, 8th... refusal, so a connect flood never floods the log.
 void VirtualController::Impl::refuse(tcp::Socket& c, const net::SocketAddress& peer,
                                      RapidReject why, const RapidSession& session) {
+  // Counted first: whoever sees the reject line or the close also sees the count.
+  last_refused.publish(peer);
+  const std::uint64_t n = clients_refused.fetch_add(1) + 1;
   RapidReply reply;
   reply.kind = RapidReply::Kind::kReject;
   reply.reason = why;
@@ -337,8 +340,6 @@ void VirtualController::Impl::refuse(tcp::Socket& c, const net::SocketAddress& p
   (void)tcp::sendNow(c, std::string_view(buf.data(), encodeReply(reply, buf)));
   ::shutdown(c.fd(), SHUT_WR);
   c.close();
-  last_refused.publish(peer);
-  const std::uint64_t n = clients_refused.fetch_add(1) + 1;
   if ((n & (n - 1)) != 0) return;
   if (why == RapidReject::kBusy)
     spdlog::warn(
