@@ -22,8 +22,8 @@
 #include "loopback_ports.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
-#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {
@@ -72,7 +72,7 @@ struct Loopback {
 
   std::string open(const std::string& codec, int w, int h, double jitter_ms,
                    const Impairment* imp) {
-    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     if (!clk) return clk.error().message;
     clock = std::move(*clk);
     NetworkConfig c;
@@ -319,7 +319,7 @@ BENCHMARK(BM_FreezeUnderImpairment)->DenseRange(0, 2)->Iterations(1)->Unit(bench
 void BM_ClockOffsetError(benchmark::State& state) {
   std::vector<double> err_ms, unc_ms;
   for (auto _ : state) {
-    auto server = NodeClockServer::start("127.0.0.1", 0);
+    auto server = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     auto follower = NodeClockFollower::start("127.0.0.1", (*server)->port());
     if (!server || !follower) {
       state.SkipWithError("clock did not start");

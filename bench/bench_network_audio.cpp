@@ -135,7 +135,7 @@ void BM_AudioAddedLatency(benchmark::State& state) {
     if (which > 0 && error.empty()) {
       const std::string codec = which == 1 ? "opus" : "l16";
       const std::string client = "pbnet" + codec;
-      auto clk = NodeClockServer::start("127.0.0.1", 0);
+      auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
       if (!clk) {
         state.SkipWithError(clk.error().message.c_str());
         return;

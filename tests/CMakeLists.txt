@@ -21,7 +21,8 @@ function(periscope_test name)
       set(T_TIMEOUT 120)
     endif()
   endif()
-  add_executable(${name} ${T_SOURCES})
+  # private_runtime_dir.cpp: each test process its own XDG_RUNTIME_DIR (the default e-stop socket).
+  add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/private_runtime_dir.cpp)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # test_support.h
   target_compile_definitions(${name} PRIVATE
@@ -247,6 +248,8 @@ endif()
 # window whose render loop is slowed (Xvfb).
 periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib periscope::teleop
   LABELS "integration;slow" PROPERTIES RUN_SERIAL TRUE)
+target_compile_definitions(test_run_estop PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_run_estop periscope)
 periscope_test(test_run_egm SOURCES test_run_egm.cpp
   LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow"
   PROPERTIES RUN_SERIAL TRUE)

@@ -1,6 +1,7 @@
 // tests/test_config.cpp — config enums and every part's cross-field validate(): all problems at
 // once, each naming its key, before anything starts.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -404,6 +405,104 @@ TEST(ConfigCli, ModeFlagsRejectBadValuesWithTheAllowedList) {
   auto node = test::runPeriscope("robot-node --camera webcam");
   EXPECT_EQ(node.exit_code, 2) << node.out;
   EXPECT_NE(node.out.find("virtual,uvc,pair,file,synthetic}"), std::string::npos) << node.out;
+}
+
+}  // namespace
+}  // namespace periscope
+
+namespace periscope {
+namespace {
+
+// issue #30, item 7: limits beyond the arm are refused at start, naming the key, the value and
+// the limit, unless safety.allow_unsafe_limits (then warned, not refused).
+TEST(ConfigLimits, LimitsBeyondTheArmAreRefusedUnlessUnlocked) {
+  const std::vector<std::string> wide = {"safety.workspace_min_mm=[-2000,-2000,-2000]",
+                                         "safety.workspace_max_mm=[2000,2000,2000]",
+                                         "safety.max_speed_mm_s=3000", "safety.stale_input_ms=800"};
+  auto refused = app::loadAppConfig(std::nullopt, wide);
+  ASSERT_FALSE(refused.ok());
+  const std::string& why = refused.error().message;
+  for (const char* part :
+       {"safety.workspace_max_mm = [2000, 2000, 2000]", "x = 2000 mm", "limit ±925 mm",
+        "safety.workspace_min_mm = [-2000, -2000, -2000]", "safety.max_speed_mm_s = 3000",
+        "limit 2500 mm/s", "safety.stale_input_ms = 800", "limit 500 ms",
+        "safety.allow_unsafe_limits = true"})
+    EXPECT_NE(why.find(part), std::string::npos) << part << " not in\n" << why;
+  // The defaults are within; so is the edge of each limit.
+  EXPECT_TRUE(app::loadAppConfig(std::nullopt, {}).ok());
+  EXPECT_TRUE(
+      app::loadAppConfig(std::nullopt, {"safety.max_speed_mm_s=2500", "safety.stale_input_ms=500"})
+          .ok());
+  auto unlocked = wide;
+  unlocked.push_back("safety.allow_unsafe_limits=true");
+  auto allowed = app::loadAppConfig(std::nullopt, unlocked);
+  ASSERT_TRUE(allowed.ok()) << allowed.error().message;
+  const auto warned = app::unlockedLimits(allowed->config);
+  EXPECT_EQ(warned.size(), 8u);  // x, y, z of both corners, speed, stale input
+  EXPECT_TRUE(app::unlockedLimits(app::AppConfig{}).empty());
+}
+
+TEST(ConfigLimits, PeriscopeConfigRefusesTheIssuesExample) {
+  const auto r = test::runCommand(std::string(PERISCOPE_EXE) +
+                                  " --set 'safety.workspace_min_mm=[-2000,-2000,-2000]'"
+                                  " --set 'safety.workspace_max_mm=[2000,2000,2000]'"
+                                  " --set safety.max_speed_mm_s=2500 config");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("safety.workspace_max_mm = [2000, 2000, 2000]"), std::string::npos) << r.out;
+}
+
+// issue #30, item 8: plain RTP off loopback only when asked for; SRT carries only the video,
+// so the microphone's RTP counts too.
+TEST(ConfigNetwork, PlainRtpToALanAddressIsRefusedUnlessAllowed) {
+  network::NetworkConfig c;
+  c.headset_address = "192.168.10.2";
+  c.node_address = "192.168.10.3";
+  auto lines = problems(c);
+  ASSERT_EQ(lines.size(), 2u) << joined(lines);
+  EXPECT_TRUE(names(lines, "network.headset_address = '192.168.10.2'")) << joined(lines);
+  EXPECT_NE(lines[0].find("the video and the audio"), std::string::npos) << joined(lines);
+  EXPECT_NE(lines[0].find("network.allow_plaintext = true"), std::string::npos);
+  c.allow_plaintext = true;
+  EXPECT_TRUE(problems(c).empty()) << joined(problems(c));
+  EXPECT_NE(network::plaintextWarning(c).find("plain RTP"), std::string::npos);
+  c.allow_plaintext = false;
+  c.transport = network::Transport::kSrt;
+  c.srt_passphrase = "correct horse battery";
+  lines = problems(c);
+  ASSERT_EQ(lines.size(), 2u) << joined(lines);
+  EXPECT_NE(lines[0].find("the audio"), std::string::npos) << joined(lines);
+  c.audio_codec = network::AudioCodec::kOff;
+  EXPECT_TRUE(problems(c).empty()) << joined(problems(c));
+  // Loopback either way is not the network.
+  network::NetworkConfig local;
+  local.node_address = "::1";
+  local.headset_address = "127.0.0.2";
+  EXPECT_TRUE(problems(local).empty()) << joined(problems(local));
+  EXPECT_TRUE(network::plaintextWarning(local).empty());
+}
+
+TEST(ConfigNetwork, APassphraseInAFileOthersCanReadIsRefused) {
+  const auto file = test::tempFile("srt_secret.toml");
+  {
+    std::ofstream(file) << "[network]\ntransport = \"srt\"\nsrt_passphrase = \"0123456789abc\"\n"
+                           "audio_codec = \"off\"\n";
+  }
+  ASSERT_EQ(::chmod(file.c_str(), 0644), 0);
+  auto open = app::loadAppConfig(file, {});
+  ASSERT_FALSE(open.ok());
+  EXPECT_NE(open.error().message.find(file.string()), std::string::npos) << open.error().message;
+  EXPECT_NE(open.error().message.find("0644"), std::string::npos) << open.error().message;
+  EXPECT_EQ(open.error().message.find("0123456789abc"), std::string::npos) << "key printed";
+  ASSERT_EQ(::chmod(file.c_str(), 0640), 0);
+  EXPECT_FALSE(app::loadAppConfig(file, {}).ok());
+  ASSERT_EQ(::chmod(file.c_str(), 0600), 0);
+  auto closed = app::loadAppConfig(file, {});
+  EXPECT_TRUE(closed.ok()) << closed.error().message;
+  // No passphrase in it: its mode is not this check's business.
+  { std::ofstream(file) << "[network]\nvideo_port = 5600\n"; }
+  ASSERT_EQ(::chmod(file.c_str(), 0644), 0);
+  EXPECT_TRUE(app::loadAppConfig(file, {}).ok());
+  std::filesystem::remove(file);
 }
 
 }  // namespace

@@ -4,9 +4,11 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -22,9 +24,9 @@
 #include "network/shared_clock.h"
 #include "network/src/clock_estimate.h"
 #include "network/src/rtcp_pacing.h"
-#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {
@@ -58,7 +60,7 @@ struct Link {
     c.node_video_port = 0;
     c.clock_port = 0;
     c.h264_key_interval_frames = 600;  // recovery must come from the key frame request
-    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     ASSERT_TRUE(clk) << clk.error().message;
     clock = std::move(*clk);
     c.clock_port = clock->port();
@@ -397,7 +399,7 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
 }
 
 TEST(SharedClock, FollowerAgreesWithTheTrueZeroOffsetOnLoopback) {
-  auto server = NodeClockServer::start("127.0.0.1", 0);
+  auto server = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
   ASSERT_TRUE(server) << server.error().message;
   ASSERT_GT((*server)->port(), 0);
   auto follower = NodeClockFollower::start("127.0.0.1", (*server)->port());
@@ -455,7 +457,7 @@ TEST(SharedClock, OneGoodObservationLocksAtOnceAndOnlyTheNewestCount) {
 
 TEST(SharedClock, FollowerOfNoServerStaysUnsynchronised) {
   // A free port nobody serves: the follower must say so, not invent an offset.
-  auto server = NodeClockServer::start("127.0.0.1", 0);
+  auto server = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
   ASSERT_TRUE(server);
   const int port = (*server)->port();
   server->reset();
@@ -463,6 +465,48 @@ TEST(SharedClock, FollowerOfNoServerStaysUnsynchronised) {
   ASSERT_TRUE(follower);
   std::this_thread::sleep_for(300ms);
   EXPECT_FALSE((*follower)->estimate().synchronised);
+}
+
+// A UDP socket bound to `host` (any port) that has sent one net-time request to the clock.
+int clockRequester(const char* host, int clock_port) {
+  const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in self{};
+  self.sin_family = AF_INET;
+  ::inet_pton(AF_INET, host, &self.sin_addr);
+  if (::bind(s, reinterpret_cast<sockaddr*>(&self), sizeof(self)) != 0) return -1;
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(clock_port));
+  ::inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+  const std::array<std::uint8_t, 16> request{1, 2, 3, 4, 5, 6, 7, 8};  // local time, then 0
+  ::sendto(s, request.data(), request.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  return s;
+}
+
+// issue #30, item 8: the node's clock answers the configured headset only. Both requests go
+// to one socket in order, so once the headset's answer is back the stranger's has been dealt
+// with: nothing for it means it was dropped, not late.
+TEST(SharedClock, OnlyTheHeadsetAddressIsAnswered) {
+  auto server = NodeClockServer::start("127.0.0.1", 0, "127.0.0.2");
+  ASSERT_TRUE(server) << server.error().message;
+  const int stranger = clockRequester("127.0.0.1", (*server)->port());
+  const int headset = clockRequester("127.0.0.2", (*server)->port());
+  ASSERT_GE(stranger, 0);
+  ASSERT_GE(headset, 0);
+  pollfd p{headset, POLLIN, 0};
+  ASSERT_EQ(::poll(&p, 1, 10000), 1) << "the headset got no answer";
+  std::array<std::uint8_t, 64> reply{};
+  ASSERT_EQ(::recv(headset, reply.data(), reply.size(), 0), 16);
+  EXPECT_EQ(reply[0], 1) << "the request's own time comes back in the first 8 bytes";
+  std::uint64_t server_ns = 0;
+  for (int i = 8; i < 16; ++i) server_ns = server_ns << 8 | reply[static_cast<std::size_t>(i)];
+  EXPECT_GT(server_ns, 0u);
+  EXPECT_LE(static_cast<core::TimestampNs>(server_ns), core::Clock::nowNs());
+  EXPECT_EQ(::recv(stranger, reply.data(), reply.size(), MSG_DONTWAIT), -1) << "answered";
+  EXPECT_EQ((*server)->strangersDropped(), 1u);
+  EXPECT_EQ((*server)->answered(), 1u);
+  ::close(stranger);
+  ::close(headset);
 }
 
 TEST(NetworkSecurity, PacketsFromAnotherSenderAreDroppedAndCounted) {

@@ -109,7 +109,7 @@ struct AudioLink {
 
   void open(const std::string& codec, bool with_proxy, const std::string& client) {
     ASSERT_TRUE(server.ready()) << server.error();
-    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     ASSERT_TRUE(clk) << clk.error().message;
     clock = std::move(*clk);
     NetworkConfig c;
@@ -405,7 +405,7 @@ TEST(NetworkAudio, SupervisorReportsTheStreamState) {
   c.audio_port = 0;
   c.node_audio_port = 0;
   c.clock_port = 0;
-  auto clk = NodeClockServer::start("127.0.0.1", 0);
+  auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
   ASSERT_TRUE(clk) << clk.error().message;
   c.clock_port = (*clk)->port();
   audio::AudioConfig ac = jackAudio("psnasup");

@@ -115,7 +115,7 @@ TEST(PacketSize, BadMtuValuesAreRefusedNamingTheKey) {
 // number and capture time its code names is the frame received.
 TEST(PacketSize, RawCameraFramesArriveWholeInPathSizedDatagrams) {
   core::FrameMailbox mailbox;
-  auto clock = NodeClockServer::start("127.0.0.1", 0);
+  auto clock = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
   ASSERT_TRUE(clock) << clock.error().message;
   NetworkConfig c;
   c.video_codec = VideoCodec::kRaw;

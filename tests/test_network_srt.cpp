@@ -30,9 +30,9 @@
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/src/srt_transport.h"
-#include "support/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {
@@ -62,7 +62,7 @@ struct SrtLink {
     c.node_video_port = 0;
     c.srt_latency_ms = 200;
     c.h264_key_interval_frames = 600;
-    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     ASSERT_TRUE(clk) << clk.error().message;
     clock = std::move(*clk);
     c.clock_port = clock->port();

@@ -1,6 +1,11 @@
 // app/src/app_config.cpp — binds each part's config section into one AppConfig.
 #include "app/src/app_config.h"
 
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+
 #include "robotlink/safety_limiter.h"
 #include "teleop/head_mapping.h"
 
@@ -44,11 +49,22 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   network::bindNetworkConfig(network, c.network);
 }
 
+double cameraOffsetMm(const AppConfig& c) {
+  const auto& o = c.mapping.camera_offset_mm;
+  return std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+}
+
+std::vector<std::string> unlockedLimits(const AppConfig& c) {
+  if (!c.safety.allow_unsafe_limits) return {};
+  return robotlink::unsafeLimitProblems(c.safety, cameraOffsetMm(c));
+}
+
 void validate(const AppConfig& c, core::ConfigErrors& errors) {
   tracking::validate(c.pose, errors);
   tracking::validate(c.prediction, errors);
   teleop::validate(c.mapping, errors);
   robotlink::validate(c.safety, errors);
+  robotlink::validateLimits(c.safety, cameraOffsetMm(c), errors);
   capture::validate(c.camera, errors);
   audio::validate(c.audio, errors);
   robotlink::validate(c.robot, errors);
@@ -78,6 +94,22 @@ void validate(const AppConfig& c, core::ConfigErrors& errors) {
   }
 }
 
+core::Status requirePrivateIfSecret(const std::filesystem::path& file, const toml::table& input) {
+  const auto passphrase = input["network"]["srt_passphrase"].value<std::string>();
+  if (!passphrase || passphrase->empty()) return {};
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0) return {};  // loadConfigFile has just read it
+  if ((st.st_mode & 077) == 0) return {};
+  char mode[8];
+  std::snprintf(mode, sizeof(mode), "%04o", static_cast<unsigned>(st.st_mode & 07777));
+  return core::Error{"config file " + file.string() +
+                     " holds network.srt_passphrase and has mode " + mode +
+                     ": other users can read the key (as ssh refuses such a private key, so "
+                     "does periscope). chmod 600 it, or give the passphrase in the environment "
+                     "variable " +
+                     network::kSrtPassphraseEnv};
+}
+
 core::Status validateAppConfig(const AppConfig& c) {
   core::ConfigErrors errors;
   validate(c, errors);
@@ -91,6 +123,7 @@ core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::pa
     auto loaded = core::loadConfigFile(*file);
     if (!loaded) return loaded.error();
     input = std::move(*loaded);
+    if (auto st = requirePrivateIfSecret(*file, input); !st) return st.error();
   }
   for (const auto& o : overrides) {
     if (auto st = core::applyConfigOverride(input, o); !st) return st.error();

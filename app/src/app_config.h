@@ -48,11 +48,20 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
 void validate(const AppConfig& c, core::ConfigErrors& errors);
 // The same as one status: "invalid configuration:" and one line per problem.
 core::Status validateAppConfig(const AppConfig& c);
+// The camera's optical centre's distance from the flange (mapping.camera_offset_mm), mm.
+double cameraOffsetMm(const AppConfig& c);
+// With safety.allow_unsafe_limits: each limit beyond the arm (robotlink::unsafeLimitProblems),
+// warned at start and shown in red on the HUD; empty otherwise.
+std::vector<std::string> unlockedLimits(const AppConfig& c);
 
 struct LoadedConfig {
   AppConfig config;
   toml::table effective;  // every key with the value in force
 };
+
+// A config file holding network.srt_passphrase must be readable by its owner only (mode 0600 or
+// stricter); an error names the file and its mode.
+core::Status requirePrivateIfSecret(const std::filesystem::path& file, const toml::table& input);
 
 // Defaults, then `file` (if given), then each `key=value` override, then validation: the
 // binders' problems and validate()'s, all in one error. Nothing has started yet.

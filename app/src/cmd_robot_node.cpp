@@ -95,9 +95,13 @@ int runNode(const AppConfig& config, double seconds, const std::string& pose_log
     pose_log = std::make_unique<CameraPoseLog>(pose_log_file);
   }
   const network::NetworkConfig& net = config.network;
-  auto clock = network::NodeClockServer::start(net.node_address, net.clock_port);
+  if (const auto plain = network::plaintextWarning(net); !plain.empty())
+    spdlog::warn("robot-node: {}", plain);
+  auto clock =
+      network::NodeClockServer::start(net.node_address, net.clock_port, net.headset_address);
   if (!clock) return failed(clock.error().message);
-  spdlog::info("robot-node: clock served on {}:{}", net.node_address, (*clock)->port());
+  spdlog::info("robot-node: clock served on {}:{} to {} only", net.node_address, (*clock)->port(),
+               net.headset_address);
 
   // The cell before the camera: the virtual camera reads the cell's pose history, so the camera
   // must be destroyed first (locals go in reverse order).

@@ -14,7 +14,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
       "run", "Run the teleoperation loop: head pose -> robot -> camera -> display, plus audio");
   struct Flags {
     bool headless = false, windowed = false, engage = false, no_audio = false;
-    bool no_reprojection = false, no_prediction = false;
+    bool no_reprojection = false, no_prediction = false, no_estop_socket = false;
     double seconds = -1;
     std::string monitor;
     std::optional<renderer::DisplayMode> display;
@@ -45,6 +45,9 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
                   "microphone, [network])");
   cmd->add_flag("--no-reprojection", f->no_reprojection, "Start with reprojection off (key P)");
   cmd->add_flag("--no-prediction", f->no_prediction, "No head pose prediction");
+  cmd->add_flag("--no-estop-socket", f->no_estop_socket,
+                "Run without the control socket `periscope estop` sends to (run.estop_socket = "
+                "off); without it a socket that cannot be had ends the run at start");
   cmd->callback([&ctx, f] {
     // Flags are shorthands for config keys; they apply after the file and --set.
     auto& o = ctx.overrides;
@@ -69,6 +72,7 @@ void addRunCommand(CLI::App& app, CommandContext& ctx) {
     if (f->audio) o.push_back(enumOverride("audio.input", audio::kAudioInputNames, *f->audio));
     if (f->no_reprojection) o.push_back("run.reprojection=false");
     if (f->no_prediction) o.push_back("run.prediction=false");
+    if (f->no_estop_socket) o.push_back("run.estop_socket=\"off\"");
     auto loaded = ctx.loadConfig();
     if (!loaded) return;
     std::optional<std::filesystem::path> tuning_file;

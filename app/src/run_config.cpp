@@ -29,8 +29,9 @@ void bindRunConfig(core::ConfigBinder& b, RunConfig& c) {
   b.value("seconds", c.seconds, {0, 1e6}, "Stop after this many seconds; 0 = until quit");
   b.value("estop_socket", c.estop_socket,
           "Unix socket `periscope estop` stops the arm through, no window focus needed; empty: "
-          "$XDG_RUNTIME_DIR/periscope-estop.sock (skipped with a warning if another run has "
-          "it); off: none");
+          "$XDG_RUNTIME_DIR/periscope-estop.sock, else /tmp/periscope-estop-<uid>/estop.sock "
+          "(a path another user owns, or another run answers on, refuses the start); off: none "
+          "(the same as `periscope run --no-estop-socket`; warned at start)");
   b.value("estop_joystick_device", c.estop_joystick_device,
           "Joystick whose button stops the arm (e.g. /dev/input/js0), no window focus needed; "
           "empty: none");

@@ -26,9 +26,9 @@ struct RunConfig {
   double display_latency_ms = 0;      // swap -> photons (scan-out, panel); added to display time
   bool hud = true;
   double seconds = 0;  // stop after this long; 0 = until quit
-  // Stop inputs that need no window focus (teleop/operator_input.h).
-  std::string
-      estop_socket;  // "": teleop::defaultEstopSocketPath() (skipped with a warning if busy); "off"
+  // Stop inputs that need no window focus (teleop/estop_socket.h, teleop/operator_input.h).
+  // "": teleop::defaultEstopSocketPath(); "off": none. Unusable: the run does not start.
+  std::string estop_socket;
   std::string estop_joystick_device;  // e.g. /dev/input/js0; "": none
   int estop_joystick_button = 0;
   int estop_realtime_priority = 30;  // SCHED_FIFO of the stop-input thread; 0: normal

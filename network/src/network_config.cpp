@@ -26,6 +26,9 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
           "Node UDP port RTP video is sent from (RTCP from and to the next port)");
   b.value("clock_port", c.clock_port, {0, 65535},
           "Node UDP port of its network clock (GStreamer net time provider) the headset follows");
+  b.value("allow_plaintext", c.allow_plaintext,
+          "Accept plain RTP (video with transport = rtp, and audio) to or from a non-loopback "
+          "address: anyone on the path can watch, listen and inject; warned at start");
   b.value("check_node_port", c.check_node_port,
           "Accept media only from the node's own ports (false: any port of node_address, for a "
           "NAT or relay in between)");
@@ -159,6 +162,45 @@ void validate(const NetworkConfig& c, core::ConfigErrors& errors) {
   if (c.transport == Transport::kSrt)
     if (auto passphrase = detail::srtPassphrase(c); !passphrase)
       errors.add("network.srt_passphrase", passphrase.error().message);
+  if (!c.allow_plaintext) {
+    const std::string what = plaintextStreams(c);
+    for (const auto& [key, value] :
+         {std::pair<const char*, const std::string&>{"network.headset_address", c.headset_address},
+          {"network.node_address", c.node_address}}) {
+      // A malformed address has its own error above.
+      if (what.empty() || !detail::isNumericAddress(value) || isLoopbackAddress(value)) continue;
+      errors.add(
+          std::string(key) + " = '" + value + "'",
+          "not loopback, and " + what +
+              " would cross the network as plain RTP (unencrypted, "
+              "unauthenticated): use network.transport = \"srt\" with "
+              "network.srt_passphrase" +
+              (c.audio_codec != AudioCodec::kOff ? " and network.audio_codec = \"off\"" : "") +
+              ", or set network.allow_plaintext = true");
+    }
+  }
+}
+
+bool isLoopbackAddress(const std::string& address) {
+  if (address.rfind("127.", 0) == 0 || address.rfind("::ffff:127.", 0) == 0) return true;
+  return address == "::1";
+}
+
+std::string plaintextStreams(const NetworkConfig& c) {
+  std::string out;
+  if (c.transport == Transport::kRtp) out = "the video";
+  if (c.audio_codec != AudioCodec::kOff) out += out.empty() ? "the audio" : " and the audio";
+  return out;
+}
+
+std::string plaintextWarning(const NetworkConfig& c) {
+  const std::string what = plaintextStreams(c);
+  if (!c.allow_plaintext || what.empty() ||
+      (isLoopbackAddress(c.headset_address) && isLoopbackAddress(c.node_address)))
+    return "";
+  return "network.allow_plaintext = true: " + what + " between " + c.node_address + " and " +
+         c.headset_address +
+         " cross the network as plain RTP: anyone on the path can watch, listen and inject";
 }
 
 }  // namespace periscope::network

@@ -130,8 +130,13 @@ void Hud::draw(const FrameTiming& timing, std::span<const std::string_view> stat
       ImGui::Text("upload %.2f  draw %.2f ms  gpu n/a  missed vsync %lld", timing.upload_ms,
                   timing.draw_ms, static_cast<long long>(missed_vsync_count_));
     }
-    for (std::string_view line : status_lines)
+    for (std::string_view line : status_lines) {
+      // An alert (a safety limit unlocked) stays red for as long as it is shown.
+      const bool alert = line.starts_with("!! ");
+      if (alert) ImGui::PushStyleColor(ImGuiCol_Text, IM_COL32(255, 64, 64, 255));
       ImGui::TextWrapped("%.*s", static_cast<int>(line.size()), line.data());
+      if (alert) ImGui::PopStyleColor();
+    }
     ImGui::Text("lens sep %.1f mm  warp %.1f mm  align L %.1f R %.1f deg",
                 tuning_.lens_separation_m * 1e3, tuning_.warp_scale_m * 1e3,
                 tuning_.alignment_deg[0], tuning_.alignment_deg[1]);

@@ -59,8 +59,13 @@ void HudPanel::draw(std::span<const std::string_view> lines) {
                ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
                    ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing);
   ImGui::PushTextWrapPos(0.0f);  // wrap at the panel's edge
-  for (std::string_view line : lines)
+  for (std::string_view line : lines) {
+    // An alert (a safety limit unlocked) stays red for as long as it is shown.
+    const bool alert = line.starts_with("!! ");
+    if (alert) ImGui::PushStyleColor(ImGuiCol_Text, IM_COL32(255, 64, 64, 255));
     ImGui::TextWrapped("%.*s", static_cast<int>(line.size()), line.data());
+    if (alert) ImGui::PopStyleColor();
+  }
   ImGui::PopTextWrapPos();
   ImGui::End();
   ImGui::Render();

@@ -3,7 +3,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/pose.h"
 #include "robotlink/irb140_kinematics.h"
@@ -21,8 +23,9 @@ void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
           "Largest camera translation between two targets, millimetres");
   b.value("max_step_rotation_deg", c.max_step_rotation_deg, {0.01, 90.0},
           "Largest camera rotation between two targets, degrees");
-  b.value("max_speed_mm_s", c.max_speed_mm_s, {1.0, 2500.0},
-          "Largest camera speed, millimetres per second");
+  b.value("max_speed_mm_s", c.max_speed_mm_s, {1.0, 10000.0},
+          "Largest camera speed, millimetres per second (above the IRB140's rated 2500: "
+          "refused unless allow_unsafe_limits)");
   b.value("max_rotation_speed_deg_s", c.max_rotation_speed_deg_s, {1.0, 1000.0},
           "Largest camera angular speed, degrees per second");
   b.value("joint_speed_fraction", c.joint_speed_fraction, {0.01, 1.0},
@@ -34,7 +37,11 @@ void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c) {
   b.value("wrist_margin_deg", c.wrist_margin_deg, {0.0, 45.0},
           "Hold when |J5| falls below this (wrist singularity) unless moving away, degrees");
   b.value("stale_input_ms", c.stale_input_ms, {1.0, 5000.0},
-          "Hold when the newest head pose is older than this, milliseconds");
+          "Hold when the newest head pose is older than this, milliseconds (above 500: refused "
+          "unless allow_unsafe_limits)");
+  b.value("allow_unsafe_limits", c.allow_unsafe_limits,
+          "Accept a workspace beyond the IRB140's reach, max_speed_mm_s above its rated TCP "
+          "speed or stale_input_ms above 500; warned at start and shown in red on the HUD");
 }
 
 void bindRobotConfig(core::ConfigBinder& b, RobotConfig& c) {
@@ -138,6 +145,51 @@ void validate(const SafetyConfig& c, core::ConfigErrors& errors) {
                  "safety.singularity_slowdown_condition",
                  fmt::format("{} must be below safety.singularity_hold_condition ({})",
                              c.singularity_slowdown_condition, c.singularity_hold_condition));
+}
+
+std::vector<std::string> unsafeLimitProblems(const SafetyConfig& c, double camera_offset_mm) {
+  std::vector<std::string> out;
+  // The farthest the optical centre gets: the wrist centre's reach plus flange and camera.
+  const double tool_mm = Irb140Geometry::kD6_mm + camera_offset_mm;
+  const double horizontal_mm = kIrb140WristReach_mm + tool_mm;
+  const double arm_mm = Irb140Geometry::kA2_mm + Irb140Geometry::kD4_mm + tool_mm;
+  const double z_max_mm = Irb140Geometry::kD1_mm + arm_mm,
+               z_min_mm = Irb140Geometry::kD1_mm - arm_mm;
+  const std::string reach =
+      fmt::format("{} mm to the wrist centre + {} mm flange + {:.0f} mm camera offset",
+                  kIrb140WristReach_mm, Irb140Geometry::kD6_mm, camera_offset_mm);
+  for (const auto& [key, box] : {std::pair{"safety.workspace_min_mm", c.workspace_min_mm},
+                                 std::pair{"safety.workspace_max_mm", c.workspace_max_mm}}) {
+    for (std::size_t k = 0; k < 2; ++k)
+      if (std::abs(box[k]) > horizontal_mm)
+        out.push_back(fmt::format(
+            "{} = {}: {} = {} mm is beyond the IRB140's reach from the J1 axis (limit ±{:.0f} mm: "
+            "{})",
+            key, listText(box), "xy"[k], box[k], horizontal_mm, reach));
+    if (box[2] > z_max_mm || box[2] < z_min_mm)
+      out.push_back(fmt::format(
+          "{} = {}: z = {} mm is beyond the IRB140's reach (limit {:.0f} to {:.0f} mm: the "
+          "shoulder at {} mm ± {:.0f} mm of arm, flange and camera)",
+          key, listText(box), box[2], z_min_mm, z_max_mm, Irb140Geometry::kD1_mm, arm_mm));
+  }
+  if (c.max_speed_mm_s > kIrb140RatedTcpSpeed_mm_s)
+    out.push_back(fmt::format(
+        "safety.max_speed_mm_s = {}: above the IRB140's rated TCP speed (limit {} mm/s)",
+        c.max_speed_mm_s, kIrb140RatedTcpSpeed_mm_s));
+  if (c.stale_input_ms > kMaxSafeStaleInput_ms)
+    out.push_back(fmt::format(
+        "safety.stale_input_ms = {}: the arm would follow a head pose this old (limit {} ms)",
+        c.stale_input_ms, kMaxSafeStaleInput_ms));
+  return out;
+}
+
+void validateLimits(const SafetyConfig& c, double camera_offset_mm, core::ConfigErrors& errors) {
+  if (c.allow_unsafe_limits) return;
+  for (const auto& line : unsafeLimitProblems(c, camera_offset_mm)) {
+    const auto colon = line.find(": ");
+    errors.add(line.substr(0, colon),
+               line.substr(colon + 2) + "; set safety.allow_unsafe_limits = true to run anyway");
+  }
 }
 
 void validate(const RobotConfig& c, core::ConfigErrors& errors) {

@@ -1,5 +1,5 @@
-// teleop/src/operator_input.cpp — the stop-input thread (X11 key watcher, control socket,
-// joystick).
+// teleop/src/operator_input.cpp — the stop-input thread (X11 key watcher, joystick). The control
+// socket is teleop/src/estop_socket.cpp.
 #include "teleop/operator_input.h"
 
 #include <fcntl.h>
@@ -8,8 +8,6 @@
 #include <pthread.h>
 #include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <array>
@@ -35,8 +33,6 @@ const char* estopSourceName(EstopSource s) {
   switch (s) {
     case EstopSource::kWindowKey:
       return "window key";
-    case EstopSource::kControlSocket:
-      return "control socket";
     case EstopSource::kJoystick:
       return "joystick";
   }
@@ -47,16 +43,6 @@ namespace {
 
 core::Error osError(const std::string& what) {
   return core::Error{what + ": " + std::strerror(errno)};
-}
-
-core::Result<sockaddr_un> unixAddress(const std::string& path) {
-  sockaddr_un sa{};
-  sa.sun_family = AF_UNIX;
-  if (path.empty() || path.size() >= sizeof(sa.sun_path))
-    return core::Error{"e-stop socket path '" + path + "' is empty or longer than " +
-                       std::to_string(sizeof(sa.sun_path) - 1) + " characters"};
-  std::memcpy(sa.sun_path, path.c_str(), path.size() + 1);
-  return sa;
 }
 
 class Fd {
@@ -77,8 +63,6 @@ class Fd {
   int fd_ = -1;
 };
 
-constexpr char kEstopMessage[] = "estop\n";
-
 }  // namespace
 
 struct EstopInputs::Impl {
@@ -90,9 +74,7 @@ struct EstopInputs::Impl {
   void* display = nullptr;  // a build without X11 has no connection of its own
 #endif
   Fd wake;  // eventfd: the destructor wakes the thread
-  Fd sock;
   Fd joystick;
-  std::string bound_path;  // unlinked on exit
   std::atomic<bool> stop{false};
   std::thread thread;
 
@@ -100,7 +82,6 @@ struct EstopInputs::Impl {
 #if PERISCOPE_WITH_X11
     if (display) XCloseDisplay(display);
 #endif
-    if (!bound_path.empty()) ::unlink(bound_path.c_str());
   }
   void run();
 };
@@ -115,23 +96,6 @@ core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOp
   impl->wake = Fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
   if (impl->wake.get() < 0) return osError("e-stop inputs: eventfd");
 
-  if (!options.socket_path.empty()) {
-    auto sa = unixAddress(options.socket_path);
-    if (!sa) return sa.error();
-    Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
-    if (s.get() < 0) return osError("e-stop socket");
-    // A socket file left by a run that was killed: remove it only if nobody answers on it.
-    if (::connect(s.get(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa)) == 0) {
-      return core::Error{"e-stop socket " + options.socket_path +
-                         " is in use by another periscope run (set run.estop_socket)"};
-    }
-    ::unlink(options.socket_path.c_str());
-    Fd bound(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
-    if (::bind(bound.get(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa)) != 0)
-      return osError("e-stop socket: bind " + options.socket_path);
-    impl->sock = std::move(bound);
-    impl->bound_path = options.socket_path;
-  }
   if (!options.joystick_device.empty()) {
     Fd js(::open(options.joystick_device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC));
     if (js.get() < 0) return osError("e-stop joystick " + options.joystick_device);
@@ -177,15 +141,13 @@ void EstopInputs::Impl::run() {
         "run.estop_realtime_priority = 0)",
         why);
   }
-  std::array<pollfd, 4> fds{};
+  std::array<pollfd, 3> fds{};
   while (!stop.load()) {
     std::size_t n = 0;
     fds[n++] = {wake.get(), POLLIN, 0};
 #if PERISCOPE_WITH_X11
     if (display) fds[n++] = {ConnectionNumber(display), POLLIN, 0};
 #endif
-    const int sock_index = sock.get() >= 0 ? static_cast<int>(n) : -1;
-    if (sock.get() >= 0) fds[n++] = {sock.get(), POLLIN, 0};
     const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
     if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
       // Xlib may already hold events it read while flushing: look before sleeping.
@@ -209,15 +171,6 @@ void EstopInputs::Impl::run() {
       }
     }
 #endif
-    if (sock_index >= 0 && (fds[static_cast<std::size_t>(sock_index)].revents & POLLIN)) {
-      std::array<char, 64> buf{};
-      ssize_t got;
-      while ((got = ::recv(sock.get(), buf.data(), buf.size(), 0)) >= 0) {
-        const core::TimestampNs now = core::Clock::nowNs();
-        // Any datagram stops: a stop request needs no parsing to be acted on.
-        on_stop(now, EstopSource::kControlSocket);
-      }
-    }
     if (js_index >= 0) {
       const short re = fds[static_cast<std::size_t>(js_index)].revents;
       if (re & POLLIN) {
@@ -236,24 +189,6 @@ void EstopInputs::Impl::run() {
       }
     }
   }
-}
-
-std::string defaultEstopSocketPath() {
-  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir)
-    return std::string(dir) + "/periscope-estop.sock";
-  return "/tmp/periscope-estop-" + std::to_string(::getuid()) + ".sock";
-}
-
-core::Status sendEstop(const std::string& socket_path) {
-  auto sa = unixAddress(socket_path);
-  if (!sa) return sa.error();
-  Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
-  if (s.get() < 0) return osError("e-stop socket");
-  const ssize_t n = ::sendto(s.get(), kEstopMessage, sizeof(kEstopMessage) - 1, 0,
-                             reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa));
-  if (n != static_cast<ssize_t>(sizeof(kEstopMessage) - 1))
-    return osError("e-stop: no periscope run listening on " + socket_path);
-  return {};
 }
 
 }  // namespace periscope::teleop

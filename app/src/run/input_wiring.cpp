@@ -3,6 +3,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
+
 #include "app/src/run/render_loop_parts.h"
 #include "app/src/run_config.h"
 #include "teleop/robot_loop.h"
@@ -47,28 +49,35 @@ void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control
 
 core::Result<std::unique_ptr<teleop::EstopInputs>> startStopInputs(const RunConfig& rc,
                                                                    unsigned long x11_window,
-                                                                   teleop::RobotLoop& robot_loop) {
+                                                                   StopRelay& stops) {
   teleop::EstopInputOptions eo;
   eo.x11_window = x11_window;
   eo.joystick_device = rc.estop_joystick_device;
   eo.joystick_button = rc.estop_joystick_button;
   eo.realtime_priority = rc.estop_realtime_priority;
-  const bool default_socket = rc.estop_socket.empty();
-  if (rc.estop_socket != "off")
-    eo.socket_path = default_socket ? teleop::defaultEstopSocketPath() : rc.estop_socket;
-  const auto on_stop = [&robot_loop](core::TimestampNs event_ns, teleop::EstopSource) {
-    robot_loop.emergencyStop(event_ns);
-  };
-  auto inputs = teleop::EstopInputs::start(eo, on_stop);
-  if (!inputs && default_socket && !eo.socket_path.empty()) {
-    spdlog::warn("{}; `periscope estop` will not reach this run", inputs.error().message);
-    eo.socket_path.clear();
-    inputs = teleop::EstopInputs::start(eo, on_stop);
+  return teleop::EstopInputs::start(
+      eo, [&stops](core::TimestampNs event_ns, teleop::EstopSource) { stops.stop(event_ns); });
+}
+
+core::Result<std::unique_ptr<teleop::EstopSocket>> startEstopSocket(const RunConfig& rc,
+                                                                    StopRelay& stops) {
+  if (rc.estop_socket == "off") {
+    spdlog::warn(
+        "e-stop: no control socket (run.estop_socket = \"off\" / --no-estop-socket): "
+        "`periscope estop` cannot reach this run; only the window key and the joystick stop it");
+    return std::unique_ptr<teleop::EstopSocket>();
   }
-  if (!inputs) return inputs.error();
-  if (!eo.socket_path.empty())
-    spdlog::info("e-stop: `periscope estop` sends to {}", eo.socket_path);
-  return inputs;
+  // Outside $XDG_RUNTIME_DIR the default path's directory is made and checked here.
+  const bool default_path = rc.estop_socket.empty();
+  const char* xdg = std::getenv("XDG_RUNTIME_DIR");
+  const bool own_directory = default_path && !(xdg && *xdg);
+  const std::string path = default_path ? teleop::defaultEstopSocketPath() : rc.estop_socket;
+  auto socket =
+      teleop::EstopSocket::start(path, own_directory, rc.estop_realtime_priority,
+                                 [&stops](core::TimestampNs event_ns) { stops.stop(event_ns); });
+  if (!socket) return socket.error();
+  spdlog::info("e-stop: `periscope estop` sends to {}", path);
+  return socket;
 }
 
 }  // namespace periscope::app::run

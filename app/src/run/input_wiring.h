@@ -1,6 +1,7 @@
 // app/src/run/input_wiring.h — the run's operator inputs wired to its loops: the keys the render
 // loop acts on become commands of the robot loop (through LoopControl), and [run]'s stop inputs
-// (run.estop_*) start teleop's teleop::EstopInputs (teleop/operator_input.h) on the robot loop.
+// (run.estop_*) start teleop's teleop::EstopInputs (teleop/operator_input.h) and the control
+// socket (teleop/estop_socket.h), each stopping through the run's StopRelay (stop_relay.h).
 //
 // Keys: the Surface (renderer/surface.h) queues every press, so a press and release inside one
 // frame still counts (polling the key state would miss it), whatever the frame rate; the
@@ -12,8 +13,10 @@
 #include <memory>
 #include <span>
 
+#include "app/src/run/stop_relay.h"
 #include "core/result.h"
 #include "renderer/surface.h"
+#include "teleop/estop_socket.h"
 #include "teleop/operator_input.h"
 
 namespace periscope::teleop {
@@ -31,11 +34,15 @@ struct RunConfig;
 void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
                        bool space_watched);
 
-// The run's stop inputs from [run] (run.estop_*), calling teleop::RobotLoop::emergencyStop; with
-// the default socket path busy, a warning and the other inputs only. `x11_window`: the surface's
-// (0: none).
+// The run's window key and joystick stop inputs from [run] (run.estop_joystick_*), stopping
+// through `stops`. `x11_window`: the surface's (0: none).
 core::Result<std::unique_ptr<teleop::EstopInputs>> startStopInputs(const RunConfig& run,
                                                                    unsigned long x11_window,
-                                                                   teleop::RobotLoop& robot_loop);
+                                                                   StopRelay& stops);
+// The control socket `periscope estop` sends to (run.estop_socket; "off": none, with a warning,
+// and a null pointer). Errors: the path cannot be had (teleop/estop_socket.h): the run must not
+// start without it.
+core::Result<std::unique_ptr<teleop::EstopSocket>> startEstopSocket(const RunConfig& run,
+                                                                    StopRelay& stops);
 
 }  // namespace periscope::app::run

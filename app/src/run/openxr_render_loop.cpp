@@ -159,7 +159,9 @@ void drawXrHud(renderer::XrDisplay& xr, renderer::HudPanel& hud, StatusText& tex
                              core::nsToMs(xf.predicted_period_ns), xr.counts().frames_submitted);
   text.line(6) = poseLine(p.robot_loop.poseSourceName(), rs, now_ns, std::nullopt);
   text.line(7) = "AUDIO: " + audioLine(p.audio);
-  text.publish(8);
+  const std::string unsafe = unsafeLimitsLine(unlockedLimits(p.config));
+  if (!unsafe.empty()) text.line(8) = unsafe;
+  text.publish(unsafe.empty() ? 8 : 9);
   if (auto hst = xr.beginHud(); hst) {
     hud.draw(text.shown());
     if (hooks.on_hud_readback) {

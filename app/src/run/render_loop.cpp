@@ -130,8 +130,11 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
                   head ? std::optional(head->time_ns) : std::nullopt);
   text.line(5) = poseLine(p.robot_loop.poseSourceName(), rs, now_ns, rate_hz);
   text.line(6) = "AUDIO: " + audioLine(p.audio);
-  if (p.network_status) text.line(7) = "NETWORK: " + p.network_status();
-  text.publish(p.network_status ? 8 : 7);
+  std::size_t n = 7;
+  if (p.network_status) text.line(n++) = "NETWORK: " + p.network_status();
+  if (auto unsafe = unsafeLimitsLine(unlockedLimits(p.config)); !unsafe.empty())
+    text.line(n++) = std::move(unsafe);
+  text.publish(n);
 }
 
 }  // namespace
@@ -158,7 +161,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   LoopControl control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
   // Every press is an event; the stop inputs act on their own thread, never through a frame.
-  auto stop_inputs = startStopInputs(rc, surface.x11WindowId(), p.robot_loop);
+  auto stop_inputs = startStopInputs(rc, surface.x11WindowId(), *p.stops);
   if (!stop_inputs) return stop_inputs.error();
   const bool space_watched = (*stop_inputs)->watchesWindowKeys();
   ViewSolver solver(p);

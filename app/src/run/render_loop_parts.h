@@ -27,6 +27,8 @@ class AudioSupervisor;
 
 namespace periscope::app::run {
 
+class StopRelay;
+
 // Non-owning: everything outlives the render loop.
 struct RenderLoopParts {
   const AppConfig& config;
@@ -45,6 +47,8 @@ struct RenderLoopParts {
   // camera.source = "network": the HUD's NETWORK line (clock offset and its uncertainty, loss,
   // dropped strangers); empty otherwise. Any thread.
   std::function<std::string()> network_status = nullptr;
+  // Where the window key and joystick stop inputs send a stop (run_session.cpp sets it).
+  StopRelay* stops = nullptr;
 };
 
 // The render thread's RunControl (both display paths): commands go to the robot loop, which

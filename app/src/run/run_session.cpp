@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "app/src/camera_registry.h"
+#include "app/src/run/input_wiring.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_folder.h"
 #include "audio/audio_telemetry.h"
@@ -103,8 +104,19 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   const RunConfig& rc = config.run;
   // loadAppConfig has validated already; a caller that built the AppConfig itself has not.
   if (auto st = validateAppConfig(config); !st) return st.error();
+  for (const auto& limit : unlockedLimits(config))
+    spdlog::warn("UNSAFE LIMITS (safety.allow_unsafe_limits = true): {}", limit);
+
+  // The stop inputs come first and go last: a run that cannot have its control socket does not
+  // start, and a stop during shutdown still holds the arm (StopRelay).
+  StopRelay stops;
+  auto estop_socket = startEstopSocket(rc, stops);
+  if (!estop_socket) return estop_socket.error();
 
   const bool network_camera = config.camera.source == capture::CameraSource::kNetwork;
+  if (network_camera || (config.audio.enabled && config.audio.input == audio::AudioInput::kNetwork))
+    if (const auto plain = network::plaintextWarning(config.network); !plain.empty())
+      spdlog::warn("{}", plain);
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
 
@@ -127,6 +139,16 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   // Robot side: link, feedback, then the pose loop (which may command at once).
   auto link = robotlink::openRobotLink(config.robot, streams->commands);
   if (!link) return link.error();
+  stops.attachLink(**link);
+  // Every return from here on: the socket's stops must not reach a link that is gone.
+  struct DetachLink {
+    StopRelay& stops;
+    std::unique_ptr<teleop::EstopSocket>& socket;
+    ~DetachLink() {
+      socket.reset();
+      stops.detachLink();
+    }
+  } detach_link{stops, *estop_socket};
   const Eigen::Isometry3d T_flange_camera = teleop::cameraToolFrame(config.mapping);
   // The run's one head tracker: the pose loop writes it, the render loop reads it.
   auto head = teleop::HeadTracker::create(config.prediction, config.mapping);
@@ -154,6 +176,13 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto robot_loop = teleop::RobotLoop::start(std::move(parts), **link, **head, streams->head_pose,
                                              streams->robot_target);
   if (!robot_loop) return robot_loop.error();
+  stops.attachLoop(**robot_loop);
+  // On an early return the loop must leave the relay before it is destroyed.
+  struct RetireLoop {
+    StopRelay& stops;
+    std::unique_ptr<teleop::RobotLoop>& loop;
+    ~RetireLoop() { stops.retireLoop(loop); }
+  } retire_loop{stops, *robot_loop};
   if (rc.engage_at_start) (*robot_loop)->command(teleop::OperatorCommand::kEngage);
 
   camera->start(mailbox);
@@ -164,15 +193,17 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   RenderLoopParts rp{config,      calibration, **link,         **robot_loop, *camera,
                      mailbox,     **head,      camera_history, sound->get(), streams->frames,
                      tuning_file, openxr_head, network_status};
+  rp.stops = &stops;
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.
   const core::SourceStatus camera_status = camera->status();
 
   // Orderly shutdown: camera first (it reads the feedback), then the pose loop (it tells the
-  // link to hold), then the link; the telemetry writer flushes last.
+  // link to hold; stops from then on hold the link directly), then the control socket, then the
+  // link; the telemetry writer flushes last.
   camera->stop();
-  robot_loop->reset();
+  stops.retireLoop(*robot_loop);
   if (summary) {
     summary->robot_status = (*link)->statusLine();
     summary->camera_status =

@@ -19,6 +19,13 @@ void StatusText::publish(std::size_t n) {
   for (std::size_t i = 0; i < shown_; ++i) views_[i] = lines_[i];
 }
 
+std::string unsafeLimitsLine(const std::vector<std::string>& unlocked_limits) {
+  if (unlocked_limits.empty()) return "";
+  std::string out = std::string(kAlertPrefix) + "UNSAFE LIMITS (safety.allow_unsafe_limits):";
+  for (const auto& l : unlocked_limits) out += " " + l.substr(0, l.find(": ")) + ";";
+  return out;
+}
+
 std::string robotLine(const teleop::RobotLoopStatus& s) {
   if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
   if (!s.engaged) return "ARM: disengaged, holding (E engages)";

@@ -7,6 +7,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/clock.h"
 #include "core/stereo_source.h"
@@ -20,7 +21,7 @@ namespace periscope::app::run {
 
 class StatusText {
  public:
-  static constexpr std::size_t kMaxLines = 8;
+  static constexpr std::size_t kMaxLines = 9;
   // True when the lines are due again (200 ms since the last time); stamps `now_ns` then.
   bool due(core::TimestampNs now_ns);
   // Sets line `i` (< kMaxLines); publish(n) makes lines 0..n-1 the ones shown.
@@ -37,6 +38,11 @@ class StatusText {
   core::TimestampNs last_ns_ = 0, previous_ns_ = 0;
 };
 
+// Lines the HUD draws in red start with this.
+inline constexpr std::string_view kAlertPrefix = "!! ";
+// With safety.allow_unsafe_limits and limits beyond the arm: "!! UNSAFE LIMITS: ..." for the
+// whole run; "" otherwise.
+std::string unsafeLimitsLine(const std::vector<std::string>& unlocked_limits);
 // "ARM: engaged, tracking (cond 3)".
 std::string robotLine(const teleop::RobotLoopStatus& s);
 // The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD

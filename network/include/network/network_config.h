@@ -58,6 +58,8 @@ struct NetworkConfig {
   // Media is accepted only from node_address, and (true) only from the node's own ports; false
   // accepts any port of node_address (a NAT or a relay in between rewrites ports).
   bool check_node_port = true;
+  // Plain RTP (transport rtp, or any audio) with a non-loopback address is refused unless true.
+  bool allow_plaintext = false;
   VideoCodec video_codec = VideoCodec::kH264;
   Transport transport = Transport::kRtp;
   int srt_latency_ms = 120;  // how long SRT may spend retransmitting (~4 round trips)
@@ -122,7 +124,15 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c);
 // IPv4 or IPv6 literals (the media filter compares them as such), no two of the ports bound
 // on one address (RTP, RTCP = RTP + 1, the clock) are the same, and with transport = "srt" a
 // passphrase of 10-79 characters is set (the error never shows it); mtu_bytes is 0 (auto) or
-// at least kMinMtuBytes.
+// at least kMinMtuBytes; plain RTP (plaintextStreams) only on loopback unless allow_plaintext.
 void validate(const NetworkConfig& c, core::ConfigErrors& errors);
+
+// 127.0.0.0/8, ::1 or ::ffff:127.x.y.z (a numeric address; validate() checked the form).
+bool isLoopbackAddress(const std::string& address);
+// What rides plain RTP: "the video" (transport rtp), "the audio" (audio_codec not off, on
+// either transport: SRT carries only the video), both, or "".
+std::string plaintextStreams(const NetworkConfig& c);
+// The start-time warning when allow_plaintext lets plain RTP off loopback; "" otherwise.
+std::string plaintextWarning(const NetworkConfig& c);
 
 }  // namespace periscope::network

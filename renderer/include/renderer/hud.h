@@ -3,7 +3,7 @@
 // Implemented features:
 //  [x] toggled by H (starts hidden unless `visible`)
 //  [x] frame-time graph (last 240 frames) and stage times (upload, draw, GPU, missed vsyncs)
-//  [x] status lines supplied by the caller (robot, audio, ...)
+//  [x] status lines supplied by the caller (robot, audio, ...); one starting with "!! " is red
 //  [x] lens-centre crosshairs, one per eye
 //  [x] live tuning keys (lens_tuning.h) and S to ask for the tuning to be saved
 // Threads: the window's thread, between the distortion pass and Window::swap(). draw() does

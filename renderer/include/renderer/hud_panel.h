@@ -23,7 +23,8 @@ class HudPanel {
   HudPanel& operator=(const HudPanel&) = delete;
 
   // Clears the bound framebuffer's (0, 0, width, height) to transparent and draws a translucent
-  // dark panel over all of it with `lines`, one per row, white. Lines longer than the panel wrap.
+  // dark panel over all of it with `lines`, one per row, white (one starting with "!! " red). Lines
+  // longer than the panel wrap.
   void draw(std::span<const std::string_view> lines);
 
   int widthPx() const { return width_px_; }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "core/config.h"
 #include "robotlink/egm_sensor_server.h"
@@ -40,15 +41,32 @@ struct SafetyConfig {
   double singularity_hold_condition = 80.0;      // hold (unless moving away)
   double wrist_margin_deg = 5.0;                 // |J5| below this: hold (unless moving away)
   double stale_input_ms = 100.0;                 // no fresh head pose this long: hold
+  // Limits beyond the arm (unsafeLimitProblems) are refused unless this is true; then they are
+  // warned at start and shown in red on the HUD for the whole run.
+  bool allow_unsafe_limits = false;
 };
 void bindSafetyConfig(core::ConfigBinder& b, SafetyConfig& c);
 // What the binder cannot check one key at a time: each workspace axis min below max, the
 // singularity slowdown below the hold.
 void validate(const SafetyConfig& c, core::ConfigErrors& errors);
 
+// What the limits may not exceed without safety.allow_unsafe_limits.
+// The IRB140 reaches 810 mm to the wrist centre (axis 5) from the J1 axis: a1 + a2 + d4 of
+// irb140_kinematics.h (70 + 360 + 380), the thesis's "total reach of 810mm" (§3.1.1); the
+// camera's optical centre adds the wrist-to-flange length d6 and the camera offset.
+inline constexpr double kIrb140WristReach_mm = 810.0;
+// ABB's product specification for the IRB 140 gives a maximum TCP velocity of 2.5 m/s.
+inline constexpr double kIrb140RatedTcpSpeed_mm_s = 2500.0;
+inline constexpr double kMaxSafeStaleInput_ms = 500.0;
+// Each limit beyond those, as "<key> = <value>: <why> (limit <limit>)", none when all are
+// within. `camera_offset_mm`: the optical centre's distance from the flange (mapping).
+std::vector<std::string> unsafeLimitProblems(const SafetyConfig& c, double camera_offset_mm);
+// Adds each of unsafeLimitProblems as an error unless c.allow_unsafe_limits.
+void validateLimits(const SafetyConfig& c, double camera_offset_mm, core::ConfigErrors& errors);
+
 struct RobotSimConfig {
   SimProtocol protocol = SimProtocol::kRapid;  // RAPID-socket server, or EGM robot side
-  std::string bind_address = "127.0.0.1";  // the RAPID server's interface
+  std::string bind_address = "127.0.0.1";      // the RAPID server's interface
   int tick_ms = 4;
   int stale_command_ms = 500;
   int egm_timeout_ms = 100;
