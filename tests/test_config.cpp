@@ -413,7 +413,7 @@ TEST(ConfigCli, ModeFlagsRejectBadValuesWithTheAllowedList) {
 namespace periscope {
 namespace {
 
-// issue #30, item 7: limits beyond the arm are refused at start, naming the key, the value and
+// Limits beyond the arm are refused at start, naming the key, the value and
 // the limit, unless safety.allow_unsafe_limits (then warned, not refused).
 TEST(ConfigLimits, LimitsBeyondTheArmAreRefusedUnlessUnlocked) {
   const std::vector<std::string> wide = {"safety.workspace_min_mm=[-2000,-2000,-2000]",
@@ -451,7 +451,7 @@ TEST(ConfigLimits, PeriscopeConfigRefusesTheIssuesExample) {
   EXPECT_NE(r.out.find("safety.workspace_max_mm = [2000, 2000, 2000]"), std::string::npos) << r.out;
 }
 
-// issue #30, item 8: plain RTP off loopback only when asked for; SRT carries only the video,
+// Plain RTP off loopback only when asked for; SRT carries only the video,
 // so the microphone's RTP counts too.
 TEST(ConfigNetwork, PlainRtpToALanAddressIsRefusedUnlessAllowed) {
   network::NetworkConfig c;

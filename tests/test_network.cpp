@@ -483,7 +483,7 @@ int clockRequester(const char* host, int clock_port) {
   return s;
 }
 
-// issue #30, item 8: the node's clock answers the configured headset only. Both requests go
+// The node's clock answers the configured headset only. Both requests go
 // to one socket in order, so once the headset's answer is back the stranger's has been dealt
 // with: nothing for it means it was dropped, not late.
 TEST(SharedClock, OnlyTheHeadsetAddressIsAnswered) {

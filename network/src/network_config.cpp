@@ -25,7 +25,8 @@ void bindNetworkConfig(core::ConfigBinder& b, NetworkConfig& c) {
   b.value("node_video_port", c.node_video_port, {0, 65534},
           "Node UDP port RTP video is sent from (RTCP from and to the next port)");
   b.value("clock_port", c.clock_port, {0, 65535},
-          "Node UDP port of its network clock (GStreamer net time provider) the headset follows");
+          "Node UDP port of its network clock (GStreamer's net time protocol) the headset "
+          "follows; it answers network.headset_address only");
   b.value("allow_plaintext", c.allow_plaintext,
           "Accept plain RTP (video with transport = rtp, and audio) to or from a non-loopback "
           "address: anyone on the path can watch, listen and inject; warned at start");
