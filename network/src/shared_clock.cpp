@@ -113,9 +113,10 @@ void NodeClockServer::Impl::answerOne() {
   }
   if (got != static_cast<ssize_t>(kTimePacketBytes)) return;
   putBigEndian64(buf.data() + 8, static_cast<std::uint64_t>(core::Clock::nowNs()));
-  if (::sendto(sock, buf.data(), kTimePacketBytes, MSG_DONTWAIT,
-               reinterpret_cast<const sockaddr*>(&from), from_len) >= 0)
-    answered.fetch_add(1);
+  // Counted before it is sent: whoever reads the answer also sees it counted.
+  answered.fetch_add(1);
+  (void)::sendto(sock, buf.data(), kTimePacketBytes, MSG_DONTWAIT,
+                 reinterpret_cast<const sockaddr*>(&from), from_len);
 }
 
 core::Result<std::unique_ptr<NodeClockServer>> NodeClockServer::start(
