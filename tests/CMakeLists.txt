@@ -261,6 +261,8 @@ endif()
 # window whose render loop is slowed (Xvfb).
 periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib periscope::teleop
   LABELS "integration;slow;safety")
+target_compile_definitions(test_run_estop PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_run_estop periscope)
 periscope_test(test_run_egm SOURCES test_run_egm.cpp
   LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow;safety")
 target_link_libraries(test_run_egm PRIVATE periscope::robotlink_internals)

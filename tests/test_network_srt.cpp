@@ -62,7 +62,7 @@ struct SrtLink {
     c.node_video_port = 0;
     c.srt_latency_ms = 200;
     c.h264_key_interval_frames = 600;
-    auto clk = NodeClockServer::start("127.0.0.1", 0);
+    auto clk = NodeClockServer::start("127.0.0.1", 0, "127.0.0.1");
     ASSERT_TRUE(clk) << clk.error().message;
     clock = std::move(*clk);
     c.clock_port = clock->port();
