@@ -20,6 +20,7 @@ add_library(periscope_app_lib STATIC
   src/run/view_solver.cpp
   src/run/status_text.cpp
   src/run/input_wiring.cpp
+  src/run/enable_wiring.cpp
   $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:src/run/openxr_render_loop.cpp>
   src/run/run_session.cpp
   src/run/run_summary.cpp

@@ -143,8 +143,9 @@ std::vector<std::string> sharedKeys(const fs::path& dir, double seconds,
           "telemetry.directory=\"" + dir.string() + "\""};
 }
 
-// One headless run with `keys`, engaged on its first frame (as the operator's E key: a real
-// link refuses run.engage_at_start), analysed into `out`. An error message, or empty.
+// One headless run with `keys`, engaged on its first frame (as the operator's E key, or with a
+// real link's hold-to-run by holding the enable: a real link refuses run.engage_at_start),
+// analysed into `out`. An error message, or empty.
 std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir, RunFigures& out) {
   auto loaded = app::loadAppConfig(std::nullopt, keys);
   if (!loaded) return loaded.error().message;
@@ -152,7 +153,9 @@ std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir
   app::run::RunHooks hooks;
   hooks.on_frame = [&](const teleop::FrameRecord&, app::run::RunControl& control) {
     if (engaged) return;
-    control.command(teleop::OperatorCommand::kEngage);
+    control.command(loaded->config.robot.mode == robotlink::RobotMode::kSim
+                        ? teleop::OperatorCommand::kEngage
+                        : teleop::OperatorCommand::kEnableHold);
     engaged = true;
   };
   auto summary = app::run::runPeriscope(loaded->config, hooks);

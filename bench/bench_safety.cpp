@@ -3,6 +3,8 @@
 //  - key event -> hold command on the wire (RAPID 'H' in commands.csv), with the render loop
 //    slowed to a given frame time: p99 <= 5 ms whatever the frame time (needs an X display:
 //    Xvfb; the figure is printed next to the measured frame time);
+//  - hold-to-run: the enable key's release -> hold on the wire, measured the same way, with
+//    the same frame times: p99 <= 5 ms, and every release disengages the arm;
 //  - EGM at 250 Hz for 10 s against an independent robot-side emulator written from ABB's
 //    egm.proto, while the run renders: 0 unanswered, reply p99 <= 1 ms. Run it under
 //    /work/shared/tools/with-load (two busy CPU loops) for the goal's conditions.
@@ -83,7 +85,9 @@ void BM_KeyToHoldOnTheWire(benchmark::State& state) {
       std::nullopt,
       {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
        "audio.enabled=false", "run.hud=false", "run.engage_at_start=true", "run.seconds=60",
-       "run.estop_socket=off", "telemetry.directory=\"" + dir.string() + "\""});
+       // Frames slowed to 200 ms on purpose: not a video stall here.
+       "safety.hold_on_video_stall_ms=2000", "run.estop_socket=off",
+       "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());
     return;
@@ -163,6 +167,113 @@ BENCHMARK(BM_KeyToHoldOnTheWire)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
 
+// Hold-to-run (safety.enable = "hold-to-run"): the E key held for 15-45 ms, then released, 200
+// times at random moments independent of the frames, while every frame is slowed by `frame_ms`.
+// Each release's latency is the time to the first RAPID command on the wire after it (its 'H'),
+// as BM_KeyToHoldOnTheWire measures the stop. Every release must disengage the arm.
+void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
+  const int frame_ms = static_cast<int>(state.range(0));
+  constexpr int kReleases = 200;
+  if (!std::getenv("DISPLAY")) {
+    state.SkipWithError("needs an X display (e.g. Xvfb :57 & DISPLAY=:57)");
+    return;
+  }
+  FakeKeyboard kb;
+  if (!kb.ok()) {
+    state.SkipWithError("cannot open the X display");
+    return;
+  }
+  const fs::path dir =
+      fs::temp_directory_path() / ("periscope_bench_enable_to_wire_" + std::to_string(::getpid()) +
+                                   "_" + std::to_string(frame_ms));
+  fs::remove_all(dir);
+  auto loaded = app::loadAppConfig(
+      std::nullopt,
+      {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
+       "audio.enabled=false", "run.hud=false", "safety.enable=\"hold-to-run\"",
+       // Frames slowed to 200 ms on purpose: not a video stall here.
+       "safety.hold_on_video_stall_ms=2000", "run.seconds=90", "run.estop_socket=off",
+       "telemetry.directory=\"" + dir.string() + "\""});
+  if (!loaded) {
+    state.SkipWithError(loaded.error().message.c_str());
+    return;
+  }
+  const double load = loadAverage1Min();
+  std::atomic<bool> shown{false}, done{false};
+  std::atomic<std::uint64_t> releases_disengaged{0};
+  std::vector<core::TimestampNs> release_ns;
+  std::vector<double> frame_interval_ms;
+  core::TimestampNs last_frame_ns = 0;
+  int frames_after = 0;
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl& c) {
+    releases_disengaged = c.robotStatus().enable_releases;
+    if (rec.display_index > 3) shown = true;
+    const core::TimestampNs now = Clock::nowNs();
+    if (shown && !done && last_frame_ns != 0)
+      frame_interval_ms.push_back(core::nsToMs(now - last_frame_ns));
+    last_frame_ns = now;
+    if (done && ++frames_after > 3) c.quit();
+    if (frame_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(frame_ms));
+  };
+  std::thread holder([&] {
+    const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
+    while ((!shown || !kb.find()) && Clock::nowNs() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::mt19937 rng(static_cast<unsigned>(frame_ms) + 11);
+    std::uniform_int_distribution<int> gap_ms(15, 45);
+    for (int i = 0; i < kReleases && Clock::nowNs() < give_up + 60 * core::kNsPerS; ++i) {
+      kb.press(XK_e, Clock::nowNs());
+      std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
+      release_ns.push_back(Clock::nowNs());
+      kb.release(XK_e, release_ns.back());
+      std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last hold's row
+    done = true;
+  });
+  std::optional<core::Result<app::run::RunSummary>> summary;
+  for (auto _ : state) summary = app::run::runPeriscope(loaded->config, hooks);
+  done = true;
+  holder.join();
+  if (!*summary) {
+    state.SkipWithError(summary->error().message.c_str());
+    return;
+  }
+  const auto sends = commandSendTimes(dir / "commands.csv");
+  std::vector<double> latency_ms;
+  for (const auto t : release_ns) {
+    const auto it = std::lower_bound(sends.begin(), sends.end(), t);
+    if (it != sends.end()) latency_ms.push_back(core::nsToMs(*it - t));
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  std::sort(frame_interval_ms.begin(), frame_interval_ms.end());
+  state.counters["frame_ms_p50"] = percentile(frame_interval_ms, 0.5);
+  state.counters["release_to_wire_p50_ms"] = percentile(latency_ms, 0.5);
+  state.counters["release_to_wire_p99_ms"] = percentile(latency_ms, 0.99);
+  state.counters["release_to_wire_max_ms"] = latency_ms.empty() ? 0.0 : latency_ms.back();
+  state.counters["goal_release_to_wire_p99_ms"] = 5.0;
+  state.counters["releases"] = static_cast<double>(release_ns.size());
+  state.counters["releases_disengaged"] = static_cast<double>(releases_disengaged.load());
+  state.counters["holds_on_wire"] = static_cast<double>(latency_ms.size());
+  state.counters["load_avg_1min"] = load;
+  std::printf(
+      "frame %.1f ms (slowed by %d ms): enable release -> hold on the wire p50 %.2f ms, p99 "
+      "%.2f ms, max %.2f ms; %zu releases, %llu disengaged; load average %.1f\n",
+      percentile(frame_interval_ms, 0.5), frame_ms, percentile(latency_ms, 0.5),
+      percentile(latency_ms, 0.99), latency_ms.empty() ? 0.0 : latency_ms.back(), release_ns.size(),
+      static_cast<unsigned long long>(releases_disengaged.load()), load);
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_EnableReleaseToHoldOnTheWire)
+    ->ArgName("frame_slowed_ms")
+    ->Arg(0)
+    ->Arg(50)
+    ->Arg(200)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
 #endif  // PERISCOPE_WITH_X11
 
 // `periscope run` in robot.mode = egm, rendering headless, answers an independent robot-side
@@ -198,10 +309,10 @@ void BM_EgmRunReply250Hz(benchmark::State& state) {
   app::run::RunHooks hooks;
   hooks.on_frame = [&](const teleop::FrameRecord& rec, app::run::RunControl& c) {
     if (rec.display_index > 3) rendering = true;
-    // Engaged once the robot's feedback is in (a real arm starts held), as an operator's E: the
-    // replies then carry head-driven targets, not only the hold.
+    // Engaged once the robot's feedback is in (a real arm starts held), as an operator holding
+    // the enable (hold-to-run): the replies then carry head-driven targets, not only the hold.
     if (!engaged && sent_atomic > 50) {
-      c.command(teleop::OperatorCommand::kEngage);
+      c.command(teleop::OperatorCommand::kEnableHold);
       engaged = true;
     }
     ++frames;

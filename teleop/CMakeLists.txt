@@ -8,6 +8,8 @@ add_library(periscope_teleop STATIC
   src/robot_loop.cpp
   src/feedback_loop.cpp
   src/operator_input.cpp
+  src/enable_config.cpp
+  src/enable_input.cpp
 )
 add_library(periscope::teleop ALIAS periscope_teleop)
 target_include_directories(periscope_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

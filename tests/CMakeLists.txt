@@ -233,6 +233,11 @@ set_tests_properties(app_has_no_gl_includes_rejects_sample PROPERTIES WILL_FAIL 
 
 # `periscope run` end to end, headless through EGL, in-process.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
+# safety.enable and safety.hold_on_video_stall_ms as the run reads them; the HUD's arm line.
+periscope_test(test_run_enable SOURCES test_run_enable.cpp LIBS periscope_app_lib)
+target_compile_definitions(test_run_enable PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_run_enable periscope)
+
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
   LABELS integration PROPERTIES RUN_SERIAL TRUE)

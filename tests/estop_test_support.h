@@ -43,8 +43,19 @@ class FakeKeyboard {
     return window_ != 0;
   }
   void tap(KeySym sym, core::TimestampNs now_ns) {
+    press(sym, now_ns);
+    release(sym, now_ns);
+  }
+  // One key event each, as a held key gives (a press, later its release).
+  void press(KeySym sym, core::TimestampNs now_ns) { send(KeyPress, KeyPressMask, sym, now_ns); }
+  void release(KeySym sym, core::TimestampNs now_ns) {
+    send(KeyRelease, KeyReleaseMask, sym, now_ns);
+  }
+
+ private:
+  void send(int type, long mask, KeySym sym, core::TimestampNs now_ns) {
     XEvent e{};
-    e.xkey.type = KeyPress;
+    e.xkey.type = type;
     e.xkey.display = d_;
     e.xkey.window = window_;
     e.xkey.root = DefaultRootWindow(d_);
@@ -52,13 +63,10 @@ class FakeKeyboard {
     e.xkey.x = e.xkey.y = 10;
     e.xkey.same_screen = 1;
     e.xkey.keycode = XKeysymToKeycode(d_, sym);
-    XSendEvent(d_, window_, 1, KeyPressMask, &e);
-    e.xkey.type = KeyRelease;
-    XSendEvent(d_, window_, 1, KeyReleaseMask, &e);
+    XSendEvent(d_, window_, 1, mask, &e);
     XFlush(d_);
   }
 
- private:
   Display* d_;
   ::Window window_ = 0;
 };

@@ -264,8 +264,9 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   auto summary =
       runPeriscope(cfg, RunHooks{[&](const teleop::FrameRecord&, RunControl& c) {
                                    const auto& st = c.robotStatus();
+                                   // Hold-to-run (a real link's default): hold the enable.
                                    if (phase == 0 && st.targets_sent == 0)
-                                     c.command(teleop::OperatorCommand::kEngage);
+                                     c.command(teleop::OperatorCommand::kEnableHold);
                                    if (phase == 0 && st.targets_sent > 30) {
                                      sent_before_kill = st.targets_sent;
                                      holder.reset();  // the controller dies

@@ -34,6 +34,9 @@ AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> e
       "telemetry.enabled=false",
       "run.engage_at_start=true",
       "run.seconds=20",
+      // These runs slow the render loop to 200 ms a frame on purpose: at the default 250 ms
+      // that alone would count as a video stall and disengage the arm.
+      "safety.hold_on_video_stall_ms=2000",
       "run.estop_socket=\"" + (dir / "estop.sock").string() + "\"",
   };
   o.insert(o.end(), extra.begin(), extra.end());

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -245,9 +246,9 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   RunHooks hooks;
-  bool engaged = false;  // as the operator's E key: a real link refuses engage_at_start
+  bool engaged = false;  // as the operator's enable: a real link refuses engage_at_start
   hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& control) {
-    if (!engaged) control.command(teleop::OperatorCommand::kEngage);
+    if (!engaged) control.command(teleop::OperatorCommand::kEnableHold);  // hold-to-run
     engaged = true;
   };
   core::Result<RunSummary> summary = core::Error{"not run"};
@@ -387,6 +388,95 @@ TEST(RunNetwork, ReprojectionOverRapidUsesThePoseInEachAck) {
   EXPECT_EQ(run.summary.robot_status.find("acks without pose"), std::string::npos)
       << run.summary.robot_status;
   expectViewFromTheArmPoseAtCapture(run, 0.3, 2.0);
+}
+
+// robot_target.csv's rows as (time_ns, hold_flag, hold_reason_code).
+struct TargetRow {
+  core::TimestampNs time_ns = 0;
+  int hold = 0, reason = 0;
+};
+std::vector<TargetRow> readTargetRows(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // time_ns,seq_index,x_mm,...,hold_flag,hold_reason_code
+  std::vector<TargetRow> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() != 11) continue;
+    rows.push_back({std::stoll(cells[0]), std::stoi(cells[9]), std::stoi(cells[10])});
+  }
+  return rows;
+}
+
+// The operator goes blind: the robot node (camera and controller) is killed while the arm is
+// engaged and following. The pose loop holds the arm (hold_flag 1, reason 9 "video stalled")
+// within safety.hold_on_video_stall_ms (250) + 100 ms of the kill, and no target follows it:
+// the arm is disengaged until the operator engages again (this run never does).
+TEST(RunNetwork, KillingTheRobotNodeHoldsTheArmWithinTheVideoStallLimit) {
+  test::LoopbackPortSet ports;
+  const int video = ports.take(SOCK_DGRAM, true), node = ports.take(SOCK_DGRAM, true),
+            clock = ports.take(SOCK_DGRAM), rapid = ports.take(SOCK_STREAM);
+  ASSERT_TRUE(video && node && clock && rapid);
+  const auto dir = test::freshTempDir("run_network_video_stall");
+  auto keys = networkKeys(video, node, clock, "jpeg");
+  keys.push_back("robot.rapid_port=" + std::to_string(rapid));
+  std::string node_args = "robot-node --seconds 60 --camera virtual";
+  for (const auto& k : keys) node_args += " --set '" + k + "'";
+  ports.release();  // the node binds them now
+  test::BackgroundCommand node_process(test::periscopeCommand(node_args));
+  std::vector<std::string> o = {"display.mode=headless",
+                                "display.window_width_px=640",
+                                "display.window_height_px=360",
+                                "audio.enabled=false",
+                                "telemetry.directory=\"" + dir.string() + "\"",
+                                "run.seconds=40",
+                                "run.estop_socket=off",
+                                "camera.source=\"network\"",
+                                "robot.mode=\"rapid\"",
+                                "robot.address=\"127.0.0.1\""};
+  o.insert(o.end(), keys.begin(), keys.end());
+  ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
+  auto loaded = loadAppConfig(std::nullopt, o);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_EQ(loaded->config.enable.hold_on_video_stall_ms, 250.0) << "the default";
+  core::TimestampNs kill_ns = 0;
+  bool enabled = false;
+  RunHooks hooks;
+  hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& control) {
+    const auto& st = control.robotStatus();
+    // Hold the enable, and never let go after the kill. A stall before the kill (a starved
+    // machine) is the operator's to undo: release and hold again, as a person would.
+    if (!enabled || (kill_ns == 0 && !st.engaged && st.video_stalls > 0)) {
+      control.command(teleop::OperatorCommand::kEnableRelease);
+      control.command(teleop::OperatorCommand::kEnableHold);
+    }
+    enabled = true;
+    if (kill_ns == 0 && st.engaged && !st.hold && st.targets_sent >= 200) {
+      kill_ns = core::Clock::nowNs();
+      node_process.signal(SIGKILL);
+    }
+    if (kill_ns != 0 && core::Clock::nowNs() > kill_ns + 2 * core::kNsPerS) control.quit();
+  };
+  auto summary = runPeriscope(loaded->config, hooks);
+  node_process.wait();
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  ASSERT_NE(kill_ns, 0) << "never engaged and following: " << summary->text();
+  EXPECT_GE(summary->video_stalls, 1u) << summary->text();
+  EXPECT_NE(summary->arm_status.find("disengaged by: video stalled"), std::string::npos)
+      << summary->arm_status;
+
+  const auto rows = readTargetRows(dir / "robot_target.csv");
+  const auto after = std::find_if(rows.begin(), rows.end(),
+                                  [&](const TargetRow& r) { return r.time_ns > kill_ns; });
+  // Hold reason code 9: video stalled (a limiter hold, say at a joint limit, may come first).
+  const auto held = std::find_if(after, rows.end(),
+                                 [](const TargetRow& r) { return r.hold == 1 && r.reason == 9; });
+  ASSERT_NE(held, rows.end()) << "no video-stall hold in robot_target.csv after the kill";
+  EXPECT_LE(core::nsToMs(held->time_ns - kill_ns), 250.0 + 100.0);
+  EXPECT_TRUE(std::none_of(held, rows.end(), [](const TargetRow& r) { return r.hold == 0; }))
+      << "a target after the stall: the arm moved without a re-engage";
 }
 
 }  // namespace

@@ -145,6 +145,11 @@ class BackgroundCommand {
     std::lock_guard lock(mutex_);
     if (!ended_ && pid_ > 0) ::kill(pid_, SIGINT);
   }
+  // Sends `sig` (SIGKILL: the program dies at once, as a crash or a pulled cable would).
+  void signal(int sig) {
+    std::lock_guard lock(mutex_);
+    if (!ended_ && pid_ > 0) ::kill(pid_, sig);
+  }
   // Waits for the program to end: its exit code and all its output.
   CliRun wait() {
     if (thread_.joinable()) thread_.join();

@@ -1,13 +1,23 @@
 // tests/test_teleop.cpp — the head tracker (one predictor, one mapping, two threads) and the
 // pose loop's phases driven one at a time, without its thread.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <linux/joystick.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <deque>
+#include <filesystem>
+#include <functional>
+#include <mutex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "core/clock.h"
 #include "robotlink/robot_link.h"
+#include "teleop/enable_input.h"
 #include "teleop/head_tracker.h"
 #include "teleop/robot_loop.h"
 #include "tracking/pose_predictor.h"
@@ -175,13 +185,16 @@ class CountingLink final : public robotlink::RobotLink {
 };
 
 struct SteppedLoop {
-  SteppedLoop() {
+  explicit SteppedLoop(EnableMode enable = EnableMode::kToggle, double video_stall_ms = 0,
+                       core::TelemetryStream* robot_target_csv = nullptr) {
     auto s = std::make_unique<QueuedPoses>();
     source = s.get();
     RobotLoopParts parts;
     parts.source = std::move(s);
     parts.horizon_ms = 30;
-    auto made = RobotLoop::create(std::move(parts), link, *tracker, nullptr, nullptr);
+    parts.enable = enable;
+    parts.hold_on_video_stall_ms = video_stall_ms;
+    auto made = RobotLoop::create(std::move(parts), link, *tracker, nullptr, robot_target_csv);
     EXPECT_TRUE(made.ok()) << (made.ok() ? "" : made.error().message);
     if (made.ok()) loop = std::move(*made);
   }
@@ -240,6 +253,246 @@ TEST(RobotLoopPhases, WriteSendsTheStepOrHoldsOnce) {
   s.loop->write();
   EXPECT_EQ(s.link.targets, 1);
   EXPECT_EQ(s.loop->status().targets_sent, 1u);
+}
+
+// One tick of a stepped loop at head sample `i` (its time is the tick's).
+void tick(SteppedLoop& s, int i) {
+  s.source->queue = {headSample(i)};
+  s.loop->read(headSample(i).time_ns);
+  s.loop->update(headSample(i).time_ns);
+  s.loop->write();
+}
+
+TEST(RobotLoopVideo, AStaleDisplayedFrameHoldsAndDisengagesUntilTheOperatorReEngages) {
+  SteppedLoop s(EnableMode::kToggle, 250);
+  s.loop->videoFrameShown(headSample(0).time_ns);
+  s.loop->command(OperatorCommand::kEngage);
+  for (int i = 0; i <= 100; ++i) tick(s, i);  // 200 ms: the frame is 200 ms old, not stale
+  EXPECT_TRUE(s.loop->status().engaged);
+  const int targets = s.link.targets, holds = s.link.holds;
+  EXPECT_GT(targets, 50);
+  for (int i = 101; i <= 130; ++i) tick(s, i);  // past 250 ms: stalled at tick 126
+  EXPECT_FALSE(s.loop->status().engaged);
+  EXPECT_EQ(s.loop->status().disengaged_by, robotlink::HoldReason::kVideoStall);
+  EXPECT_EQ(s.loop->status().video_stalls, 1u);
+  EXPECT_EQ(s.link.holds, holds + 1) << "the stall commands one hold";
+  EXPECT_EQ(s.link.targets, targets + 25) << "targets up to 250 ms (ticks 101-125), none after";
+
+  // Video comes back: the arm stays held until the operator engages again.
+  s.loop->videoFrameShown(headSample(131).time_ns);
+  for (int i = 131; i <= 160; ++i) tick(s, i);
+  EXPECT_FALSE(s.loop->status().engaged);
+  EXPECT_EQ(s.link.targets, targets + 25) << "no motion before the operator re-engages";
+  s.loop->command(OperatorCommand::kEngage);
+  for (int i = 161; i <= 170; ++i) tick(s, i);
+  EXPECT_TRUE(s.loop->status().engaged);
+  EXPECT_GT(s.link.targets, targets + 25);
+}
+
+TEST(RobotLoopVideo, AnEngageBeforeTheFirstFrameHoldsUntilTheDisplayShowsOne) {
+  SteppedLoop s(EnableMode::kToggle, 250);
+  s.loop->command(OperatorCommand::kEngage);
+  for (int i = 0; i <= 200; ++i) tick(s, i);  // 400 ms with no frame on the display
+  EXPECT_TRUE(s.loop->status().engaged) << "an engage at start waits for the first frame";
+  EXPECT_EQ(s.loop->status().hold_reason, robotlink::HoldReason::kVideoStall);
+  EXPECT_EQ(s.link.targets, 0);
+  EXPECT_EQ(s.link.holds, 1);
+  s.loop->videoFrameShown(headSample(200).time_ns);
+  for (int i = 201; i <= 210; ++i) tick(s, i);
+  EXPECT_EQ(s.link.targets, 10);
+  EXPECT_EQ(s.loop->status().video_stalls, 0u);
+}
+
+TEST(RobotLoopEnable, HoldToRunFollowsOnlyWhileTheEnableIsHeld) {
+  SteppedLoop s(EnableMode::kHoldToRun);
+  s.loop->command(OperatorCommand::kEngage);  // the toggle's command: refused
+  for (int i = 0; i < 10; ++i) tick(s, i);
+  EXPECT_FALSE(s.loop->status().engaged);
+  EXPECT_EQ(s.link.targets, 0);
+
+  s.loop->setEnable(EnableSource::kWindowKey, true, 0);
+  for (int i = 10; i < 20; ++i) tick(s, i);
+  EXPECT_TRUE(s.loop->status().engaged);
+  EXPECT_TRUE(s.loop->status().enable_held);
+  EXPECT_EQ(s.link.targets, 10);
+
+  // The release holds on the releasing thread, before any tick, and a step computed before
+  // it is not sent.
+  s.source->queue = {headSample(20)};
+  s.loop->read(headSample(20).time_ns);
+  s.loop->update(headSample(20).time_ns);
+  const int holds = s.link.holds;
+  s.loop->setEnable(EnableSource::kWindowKey, false, 0);
+  EXPECT_EQ(s.link.holds, holds + 1) << "the release is on the wire when setEnable returns";
+  s.loop->write();
+  EXPECT_EQ(s.link.targets, 10) << "a step computed before the release is not sent";
+  for (int i = 21; i < 30; ++i) tick(s, i);
+  EXPECT_FALSE(s.loop->status().engaged);
+  EXPECT_EQ(s.loop->status().disengaged_by, robotlink::HoldReason::kEnableReleased);
+  EXPECT_EQ(s.loop->status().enable_releases, 1u);
+  EXPECT_EQ(s.link.targets, 10);
+}
+
+TEST(RobotLoopEnable, TheEnableIsHeldWhileAnyInputIsAndAStallNeedsANewPress) {
+  SteppedLoop s(EnableMode::kHoldToRun, 250);
+  s.loop->videoFrameShown(headSample(0).time_ns);
+  s.loop->setEnable(EnableSource::kWindowKey, true, 0);
+  s.loop->setEnable(EnableSource::kJoystick, true, 0);
+  for (int i = 0; i < 10; ++i) tick(s, i);
+  const int holds = s.link.holds;
+  s.loop->setEnable(EnableSource::kWindowKey, false, 0);  // the joystick still holds it
+  for (int i = 10; i < 20; ++i) tick(s, i);
+  EXPECT_TRUE(s.loop->status().engaged);
+  EXPECT_EQ(s.link.holds, holds);
+  EXPECT_EQ(s.link.targets, 20);
+
+  for (int i = 20; i < 200; ++i) tick(s, i);  // the frame at 0 goes stale at 250 ms
+  EXPECT_FALSE(s.loop->status().engaged);
+  EXPECT_EQ(s.loop->status().disengaged_by, robotlink::HoldReason::kVideoStall);
+  s.loop->videoFrameShown(headSample(200).time_ns);
+  for (int i = 200; i < 210; ++i) tick(s, i);
+  EXPECT_FALSE(s.loop->status().engaged) << "still held down: no new press, no engage";
+  s.loop->setEnable(EnableSource::kJoystick, false, 0);
+  s.loop->setEnable(EnableSource::kJoystick, true, 0);
+  for (int i = 210; i < 220; ++i) tick(s, i);
+  EXPECT_TRUE(s.loop->status().engaged) << "released and pressed again: engaged";
+}
+
+TEST(RobotLoopEnable, ToggleModeIgnoresTheEnableInputs) {
+  SteppedLoop s(EnableMode::kToggle);
+  s.loop->command(OperatorCommand::kEngage);
+  for (int i = 0; i < 10; ++i) tick(s, i);
+  const int holds = s.link.holds;
+  s.loop->setEnable(EnableSource::kWindowKey, true, 0);
+  s.loop->setEnable(EnableSource::kWindowKey, false, 0);
+  for (int i = 10; i < 20; ++i) tick(s, i);
+  EXPECT_TRUE(s.loop->status().engaged);
+  EXPECT_EQ(s.link.holds, holds);
+  EXPECT_EQ(s.link.targets, 20);
+}
+
+// A link that counts from any thread (the loop's, and the releasing one).
+class AtomicCountingLink final : public robotlink::RobotLink {
+ public:
+  core::Status sendTarget(const core::Pose&) override {
+    ++targets;
+    return {};
+  }
+  void hold() override { ++holds; }
+  bool pollFeedback(core::Pose&, std::array<double, 6>&) override { return false; }
+  bool hasFeedback() const override { return false; }
+  std::string statusLine() const override { return "counting"; }
+  std::atomic<int> targets{0}, holds{0};
+};
+
+// A still head, sampled now at every read.
+class StillHead final : public tracking::PoseSource {
+ public:
+  std::optional<core::Pose> latest() override {
+    core::Pose p;
+    p.time_ns = core::Clock::nowNs();
+    return p;
+  }
+  std::string describe() const override { return "still"; }
+};
+
+bool waitFor(const std::function<bool()>& done) {
+  const auto give_up = core::Clock::nowNs() + 20 * core::kNsPerS;
+  while (!done()) {
+    if (core::Clock::nowNs() > give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// The release from another thread while the loop's own thread streams: once setEnable()
+// returns, not one more target reaches the link, 50 times over.
+TEST(RobotLoopEnable, AReleaseFromAnotherThreadStopsTheTargetsBeforeItReturns) {
+  AtomicCountingLink link;
+  auto tracker = makeTracker();
+  RobotLoopParts parts;
+  parts.source = std::make_unique<StillHead>();
+  parts.enable = EnableMode::kHoldToRun;
+  parts.loop_rate_hz = 1000;
+  auto loop = RobotLoop::start(std::move(parts), link, *tracker, nullptr, nullptr);
+  ASSERT_TRUE(loop.ok()) << loop.error().message;
+  for (int round = 0; round < 50; ++round) {
+    const int before = link.targets.load();
+    (*loop)->command(OperatorCommand::kEnableHold);
+    ASSERT_TRUE(waitFor([&] { return link.targets.load() >= before + 3; })) << round;
+    const int holds = link.holds.load();
+    (*loop)->command(OperatorCommand::kEnableRelease);
+    const int at_release = link.targets.load();
+    EXPECT_EQ(link.holds.load(), holds + 1) << round;
+    RobotLoopStatus st;
+    ASSERT_TRUE(waitFor([&] {
+      (*loop)->takeStatus(st);
+      return !st.engaged && st.enable_releases == static_cast<std::uint64_t>(round + 1);
+    })) << round;
+    EXPECT_EQ(link.targets.load(), at_release) << "a target after the release, round " << round;
+  }
+}
+
+// The joystick enable as the enable-input thread reads it (a FIFO carrying js_events stands in
+// for /dev/input/jsN): press holds, release lets go, the initial-state event and other buttons
+// and axes change nothing, and the device going away releases.
+TEST(EnableInputs, AJoystickButtonHoldsWhilePressedAndItsInitialStateEngagesNothing) {
+  const auto js = std::filesystem::temp_directory_path() /
+                  ("periscope_test_enable_js_" + std::to_string(::getpid()));
+  std::filesystem::remove(js);
+  ASSERT_EQ(::mkfifo(js.c_str(), 0600), 0);
+  std::mutex m;
+  std::vector<std::pair<EnableSource, bool>> seen;
+  EnableInputOptions o;
+  o.joystick_device = js.string();
+  o.joystick_button = 3;
+  auto inputs = EnableInputs::start(o, [&](EnableSource src, bool held, core::TimestampNs) {
+    std::lock_guard lock(m);
+    seen.emplace_back(src, held);
+  });
+  ASSERT_TRUE(inputs.ok()) << inputs.error().message;
+  EXPECT_FALSE((*inputs)->watchesWindowKey());
+  const int w = ::open(js.c_str(), O_WRONLY | O_NONBLOCK);
+  ASSERT_GE(w, 0);
+  const auto send = [&](std::uint8_t type, std::uint8_t number, std::int16_t value) {
+    js_event e{};
+    e.type = type;
+    e.number = number;
+    e.value = value;
+    ASSERT_EQ(::write(w, &e, sizeof(e)), static_cast<ssize_t>(sizeof(e)));
+  };
+  const auto count = [&] {
+    std::lock_guard lock(m);
+    return seen.size();
+  };
+  send(JS_EVENT_BUTTON | JS_EVENT_INIT, 3, 1);  // held at start: not a press
+  send(JS_EVENT_BUTTON, 1, 1);                  // another button
+  send(JS_EVENT_AXIS, 3, 1);                    // an axis with the same number
+  send(JS_EVENT_BUTTON, 3, 1);                  // the enable: press...
+  ASSERT_TRUE(waitFor([&] { return count() >= 1; }));
+  send(JS_EVENT_BUTTON, 3, 0);  // ...release...
+  ASSERT_TRUE(waitFor([&] { return count() >= 2; }));
+  send(JS_EVENT_BUTTON, 3, 1);  // ...and press again, then the device goes away
+  ASSERT_TRUE(waitFor([&] { return count() >= 3; }));
+  ::close(w);
+  ASSERT_TRUE(waitFor([&] { return count() >= 4; }));
+  inputs->reset();
+  std::filesystem::remove(js);
+  const std::vector<std::pair<EnableSource, bool>> expected{{EnableSource::kJoystick, true},
+                                                            {EnableSource::kJoystick, false},
+                                                            {EnableSource::kJoystick, true},
+                                                            {EnableSource::kJoystick, false}};
+  EXPECT_EQ(seen, expected);
+}
+
+TEST(EnableInputs, AMissingJoystickIsAnErrorNamingTheKeyAndTheDevice) {
+  EnableInputOptions o;
+  o.joystick_device = "/nonexistent/js9";
+  auto inputs = EnableInputs::start(o, [](EnableSource, bool, core::TimestampNs) {});
+  ASSERT_FALSE(inputs.ok());
+  EXPECT_NE(inputs.error().message.find("safety.enable_joystick_device /nonexistent/js9"),
+            std::string::npos)
+      << inputs.error().message;
 }
 
 }  // namespace

@@ -24,6 +24,7 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   teleop::bindMappingConfig(mapping, c.mapping);
   auto safety = b.section("safety", "Limits every robot target passes through");
   robotlink::bindSafetyConfig(safety, c.safety);
+  teleop::bindEnableConfig(safety, c.enable);
   auto camera = b.section("camera", "Stereo camera source (capture part)");
   capture::bindCaptureConfig(camera, c.camera);
   auto display =
@@ -59,6 +60,10 @@ void validate(const AppConfig& c, core::ConfigErrors& errors) {
                  "true is refused with robot.mode = \"" +
                      std::string(core::enumName(robotlink::kRobotModeNames, c.robot.mode)) +
                      "\": a real arm starts held; engage it with the E key once you are ready");
+  const std::string enable_problem = teleop::enableChoiceProblem(
+      c.enable.enable, c.robot.mode == robotlink::RobotMode::kSim,
+      std::string(core::enumName(robotlink::kRobotModeNames, c.robot.mode)));
+  errors.require(enable_problem.empty(), "safety.enable", enable_problem);
   errors.require(c.pose.source != tracking::PoseSourceKind::kOpenXr ||
                      c.display.mode == renderer::DisplayMode::kOpenXr,
                  "pose.source",

@@ -15,6 +15,7 @@
 #include "network/network_config.h"
 #include "renderer/renderer_config.h"
 #include "robotlink/robotlink_config.h"
+#include "teleop/enable_config.h"
 #include "teleop/mapping_config.h"
 #include "tracking/tracking_config.h"
 
@@ -32,6 +33,7 @@ struct AppConfig {
   tracking::PredictionConfig prediction;
   teleop::MappingConfig mapping;
   robotlink::SafetyConfig safety;
+  teleop::EnableConfig enable;  // [safety]'s enable and video-stall keys
   capture::CaptureConfig camera;
   renderer::DisplayConfig display;
   renderer::HmdConfig hmd;
@@ -42,7 +44,8 @@ struct AppConfig {
 };
 
 void bindAppConfig(core::ConfigBinder& b, AppConfig& c);
-// Every part's validate() and the rules between parts (engage at start only with the sim, an
+// Every part's validate() and the rules between parts (engage at start and safety.enable =
+// "toggle" only with the sim, an
 // OpenXR head only with the OpenXR display, the home pose inside the safety box, ...): every
 // problem found, each naming its keys.
 void validate(const AppConfig& c, core::ConfigErrors& errors);

@@ -33,6 +33,10 @@ std::string_view holdReasonName(HoldReason reason) {
       return "joint speed";
     case HoldReason::kSingularity:
       return "near a singularity";
+    case HoldReason::kVideoStall:
+      return "video stalled";
+    case HoldReason::kEnableReleased:
+      return "enable released";
   }
   return "unknown";
 }

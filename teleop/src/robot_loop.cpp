@@ -66,43 +66,94 @@ void RobotLoop::emergencyStop(core::TimestampNs event_ns) {
 }
 
 void RobotLoop::command(OperatorCommand c) {
-  if (c == OperatorCommand::kEmergencyStop) {
-    emergencyStop(core::Clock::nowNs());
-    return;
+  switch (c) {
+    case OperatorCommand::kEmergencyStop:
+      emergencyStop(core::Clock::nowNs());
+      return;
+    case OperatorCommand::kEnableHold:
+    case OperatorCommand::kEnableRelease:
+      setEnable(EnableSource::kCommand, c == OperatorCommand::kEnableHold, core::Clock::nowNs());
+      return;
+    default:
+      break;
   }
   if (!commands_.tryPush(c)) spdlog::warn("robot loop: operator command queue full, command lost");
+}
+
+void RobotLoop::setEnable(EnableSource source, bool held, core::TimestampNs /*event_ns*/) {
+  const unsigned bit = static_cast<unsigned>(source);
+  std::lock_guard lock(link_mutex_);
+  if (held) {
+    if (enable_held_.fetch_or(bit) == 0) enable_presses_.fetch_add(1);
+    return;
+  }
+  const unsigned before = enable_held_.fetch_and(~bit);
+  // The last held input let go: hold now, on this thread, as emergencyStop() does; sendTarget()
+  // sends nothing more until an input is held again (the loop then disengages, see readEnable).
+  if (before == bit && parts_.enable == EnableMode::kHoldToRun) link_.hold();
 }
 
 bool RobotLoop::takeStatus(RobotLoopStatus& out) {
   return status_.take(out);
 }
 
+void RobotLoop::engage() {
+  if (st_.emergency_stop || estop_latched_.load()) {
+    spdlog::warn("engage refused: emergency stop is latched (release it first)");
+    return;
+  }
+  if (st_.engaged) return;
+  st_.engaged = true;
+  st_.disengaged_by = robotlink::HoldReason::kNone;
+  recentre_pending_ = true;  // the head's pose now maps to the home camera pose
+  spdlog::info("arm engaged");
+}
+
+void RobotLoop::disengage(robotlink::HoldReason by) {
+  if (!st_.engaged) return;
+  st_.engaged = false;
+  st_.disengaged_by = by;
+  hold_row_ = by;
+  {
+    std::lock_guard lock(link_mutex_);
+    link_.hold();
+  }
+  hold_sent_ = true;
+  if (by == robotlink::HoldReason::kVideoStall) {
+    ++st_.video_stalls;
+    spdlog::error(
+        "VIDEO STALLED: no camera frame on the display for {:.0f} ms "
+        "(safety.hold_on_video_stall_ms = {:.0f}): arm held and disengaged; re-engage once you "
+        "can see",
+        st_.video_age_ms, parts_.hold_on_video_stall_ms);
+  } else if (by == robotlink::HoldReason::kEnableReleased) {
+    ++st_.enable_releases;
+    spdlog::info("enable released: robot holds");
+  } else {
+    spdlog::info("arm disengaged: robot holds");
+  }
+}
+
 void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
+  const bool hold_to_run = parts_.enable == EnableMode::kHoldToRun;
   switch (c) {
     case OperatorCommand::kToggleEngage:
-      handle(st_.engaged ? OperatorCommand::kDisengage : OperatorCommand::kEngage, now_ns);
+      // Hold-to-run: E presses reach the loop from the render loop too; the enable watcher
+      // acts on the key, so this one is ignored.
+      if (!hold_to_run)
+        handle(st_.engaged ? OperatorCommand::kDisengage : OperatorCommand::kEngage, now_ns);
       return;
     case OperatorCommand::kEngage:
-      if (st_.emergency_stop || estop_latched_.load()) {
-        spdlog::warn("engage refused: emergency stop is latched (release it first)");
+      if (hold_to_run) {
+        spdlog::warn(
+            "engage refused: safety.enable = hold-to-run: hold the enable (E, the "
+            "enable button or the controller trigger) to move the arm");
         return;
       }
-      if (!st_.engaged) {
-        st_.engaged = true;
-        recentre_pending_ = true;  // the head's pose now maps to the home camera pose
-        spdlog::info("arm engaged");
-      }
+      engage();
       return;
     case OperatorCommand::kDisengage:
-      if (st_.engaged) {
-        st_.engaged = false;
-        {
-          std::lock_guard lock(link_mutex_);
-          link_.hold();
-        }
-        hold_sent_ = true;
-        spdlog::info("arm disengaged: robot holds");
-      }
+      disengage(robotlink::HoldReason::kNone);
       return;
     case OperatorCommand::kEmergencyStop:
       // Bookkeeping only: emergencyStop() has commanded the hold already.
@@ -131,7 +182,25 @@ void RobotLoop::handle(OperatorCommand c, core::TimestampNs now_ns) {
     case OperatorCommand::kHorizonDown:
       st_.horizon_ms = std::max(0.0, st_.horizon_ms - 10.0);
       return;
+    case OperatorCommand::kEnableHold:
+    case OperatorCommand::kEnableRelease:
+      return;  // command() acts on these at once; they are never queued
   }
+}
+
+// Hold-to-run: a new press engages; with nothing held an engaged arm disengages (its hold is
+// on the wire already: setEnable() sent it). A release and a press between two ticks is a
+// new engage, which recentres.
+void RobotLoop::readEnable() {
+  st_.enable_mode = parts_.enable;
+  if (parts_.enable != EnableMode::kHoldToRun) return;
+  const bool held = enable_held_.load() != 0;
+  st_.enable_held = held;
+  const std::uint64_t presses = enable_presses_.load();
+  const bool pressed = presses != enable_presses_seen_;
+  enable_presses_seen_ = presses;
+  if (st_.engaged && (!held || pressed)) disengage(robotlink::HoldReason::kEnableReleased);
+  if (pressed && held) engage();
 }
 
 void RobotLoop::read(core::TimestampNs now_ns) {
@@ -140,6 +209,7 @@ void RobotLoop::read(core::TimestampNs now_ns) {
   if (estop_latched_.load() && !st_.emergency_stop) handle(OperatorCommand::kEmergencyStop, now_ns);
   st_.estop_count = estop_count_.load();
   st_.estop_ns = estop_ns_.load();
+  readEnable();
 
   fresh_head_ = false;
   if (auto head = parts_.source->latest(); head && head_.addSample(*head)) {
@@ -149,12 +219,42 @@ void RobotLoop::read(core::TimestampNs now_ns) {
   }
 }
 
+// Engaged and the display's newest frame too old: disengage (true). Before any frame was
+// shown the arm holds engaged instead (update() writes that hold).
+bool RobotLoop::videoLost(core::TimestampNs now_ns) {
+  if (parts_.hold_on_video_stall_ms <= 0) return false;
+  const core::TimestampNs shown_ns = video_capture_ns_.load(std::memory_order_acquire);
+  st_.video_age_ms = shown_ns == 0 ? -1.0 : core::nsToMs(now_ns - shown_ns);
+  if (!st_.engaged || st_.emergency_stop || shown_ns == 0) return false;
+  if (st_.video_age_ms <= parts_.hold_on_video_stall_ms) return false;
+  disengage(robotlink::HoldReason::kVideoStall);
+  return true;
+}
+
+robotlink::LimitedTarget RobotLoop::loopHold(robotlink::HoldReason reason,
+                                             core::TimestampNs now_ns) const {
+  robotlink::LimitedTarget t = limiter_.last();
+  t.hold = true;
+  t.reason = reason;
+  t.camera.time_ns = now_ns;
+  return t;
+}
+
 void RobotLoop::update(core::TimestampNs now_ns) {
   if (recentre_pending_ && head_.recentre()) recentre_pending_ = false;
   step_.reset();
-  if (!st_.engaged || st_.emergency_stop) {
+  const bool lost = videoLost(now_ns);
+  const bool no_video_yet = parts_.hold_on_video_stall_ms > 0 && st_.video_age_ms < 0;
+  if (lost || hold_row_ != robotlink::HoldReason::kNone) {
+    // The disengage's one row, so robot_target.csv says why the arm stopped.
+    step_ = loopHold(hold_row_, now_ns);
+    hold_row_ = robotlink::HoldReason::kNone;
+  } else if (st_.engaged && !st_.emergency_stop && no_video_yet) {
+    step_ = loopHold(robotlink::HoldReason::kVideoStall, now_ns);
+  }
+  if (step_ || !st_.engaged || st_.emergency_stop) {
     st_.hold = true;
-    st_.hold_reason = robotlink::HoldReason::kNone;
+    st_.hold_reason = step_ ? step_->reason : robotlink::HoldReason::kNone;
     return;
   }
   // The target for the head a horizon past its newest sample (the sample itself at 0).
@@ -175,8 +275,12 @@ void RobotLoop::write() {
     if (robot_target_csv_)
       robot_target_csv_->pushRecord(robotlink::RobotTargetRecord{seq_, *step_});
     ++seq_;
-    if (!step_->hold) sendTarget(*step_);
-  } else {
+  }
+  const bool loop_hold = step_ && (step_->reason == robotlink::HoldReason::kVideoStall ||
+                                   step_->reason == robotlink::HoldReason::kEnableReleased);
+  if (step_ && !step_->hold) {
+    sendTarget(*step_);
+  } else if (!step_ || loop_hold) {
     holdOnce();
   }
   status_.publish(st_);
@@ -186,8 +290,9 @@ void RobotLoop::sendTarget(const robotlink::LimitedTarget& t) {
   const Eigen::Isometry3d T_base_flange = t.camera.transform() * head_.T_flange_camera().inverse();
   const core::Pose flange = core::Pose::fromTransform(T_base_flange, t.camera.time_ns);
   std::lock_guard lock(link_mutex_);
-  if (estop_latched_.load()) {
-    // Stopped between update() and now, from another thread: send nothing.
+  const bool released = parts_.enable == EnableMode::kHoldToRun && enable_held_.load() == 0;
+  if (estop_latched_.load() || released) {
+    // Stopped or let go between update() and now, from another thread: send nothing.
   } else if (link_.sendTarget(flange).ok()) {
     ++st_.targets_sent;
     hold_sent_ = false;

@@ -23,6 +23,8 @@ RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& s
   summary.missed_vsyncs = stats.missedVsyncs();
   summary.camera_frames_shown = solver.framesShown();
   summary.targets_sent = robot.targets_sent;
+  summary.arm_status = armSummaryLine(robot);
+  summary.video_stalls = robot.video_stalls;
   summary.reprojected_frames = solver.reprojectedFrames();
   summary.frames_without_capture_pose = solver.framesWithoutCapturePose();
   summary.view_status = viewStatusLine(

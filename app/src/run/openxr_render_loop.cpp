@@ -7,6 +7,7 @@
 #include <array>
 #include <optional>
 
+#include "app/src/run/enable_wiring.h"
 #include "app/src/run/loop_summary.h"
 #include "app/src/run/status_text.h"
 #include "app/src/run/view_solver.h"
@@ -199,6 +200,10 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   ViewSolver solver(p);
   LoopControl control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
+  // Hold-to-run: the joystick enable (the headset has no X window for the E key).
+  auto enable_inputs =
+      startEnableInputs(p.robot_loop.enableMode(), cfg.enable, rc, 0, p.robot_loop);
+  if (!enable_inputs) return enable_inputs.error();
   StatusText status_text;
   RunStatsCollector stats;
   renderer::RgbImage readback, hud_readback;

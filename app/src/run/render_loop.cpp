@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "app/src/run/enable_wiring.h"
 #include "app/src/run/input_wiring.h"
 #include "app/src/run/loop_summary.h"
 #include "app/src/run/openxr_render_loop.h"
@@ -161,6 +162,9 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   auto stop_inputs = startStopInputs(rc, surface.x11WindowId(), p.robot_loop);
   if (!stop_inputs) return stop_inputs.error();
   const bool space_watched = (*stop_inputs)->watchesWindowKeys();
+  auto enable_inputs = startEnableInputs(p.robot_loop.enableMode(), p.config.enable, rc,
+                                         surface.x11WindowId(), p.robot_loop);
+  if (!enable_inputs) return enable_inputs.error();
   ViewSolver solver(p);
   renderer::DisplayClock clock(surface.refreshHz(), core::msToNs(rc.display_latency_ms));
   StatusText status_text;

@@ -151,10 +151,19 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   parts.prediction_enabled = rc.prediction;
   parts.horizon_ms = config.prediction.horizon_ms;
   parts.loop_rate_hz = rc.pose_loop_hz;
+  parts.enable = teleop::resolveEnableMode(config.enable.enable,
+                                           config.robot.mode == robotlink::RobotMode::kSim);
+  parts.hold_on_video_stall_ms = config.enable.hold_on_video_stall_ms;
+  const bool hold_to_run = parts.enable == teleop::EnableMode::kHoldToRun;
   auto robot_loop = teleop::RobotLoop::start(std::move(parts), **link, **head, streams->head_pose,
                                              streams->robot_target);
   if (!robot_loop) return robot_loop.error();
-  if (rc.engage_at_start) (*robot_loop)->command(teleop::OperatorCommand::kEngage);
+  // Only with the virtual controller (validate()); with hold-to-run it holds the enable for the
+  // run, as a program would.
+  if (rc.engage_at_start)
+    (*robot_loop)
+        ->command(hold_to_run ? teleop::OperatorCommand::kEnableHold
+                              : teleop::OperatorCommand::kEngage);
 
   camera->start(mailbox);
 

@@ -85,6 +85,7 @@ std::string RunSummary::text() const {
     if (!text.empty()) s += fmt::format("  {:<8}{}\n", prefix, text);
   };
   line("robot:", robot_status);
+  line("arm:", arm_status);
   line("camera:", camera_status);
   line("view:", view_status);
   line("pose:", pose_status);

@@ -44,7 +44,9 @@ struct RunSummary {
   std::vector<analysis::Distribution> stages;
   // One line each, without a prefix (text() adds "robot:", "camera:", ...). Empty: not shown.
   std::string robot_status, camera_status, view_status, pose_status, audio_status, output_status;
-  std::string text() const;  // the table printed at exit; "-" where a stage has no samples
+  std::string arm_status;          // enable mode, releases, video stalls (armSummaryLine)
+  std::uint64_t video_stalls = 0;  // times a video stall held and disengaged the arm
+  std::string text() const;        // the table printed at exit; "-" where a stage has no samples
 };
 
 // "reprojection on, 12 of 300 frames had no camera pose at capture ..." (the summary's view

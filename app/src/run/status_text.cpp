@@ -20,12 +20,30 @@ void StatusText::publish(std::size_t n) {
 }
 
 std::string robotLine(const teleop::RobotLoopStatus& s) {
-  if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
-  if (!s.engaged) return "ARM: disengaged, holding (E engages)";
+  const bool hold_to_run = s.enable_mode == teleop::EnableMode::kHoldToRun;
+  const char* engage = hold_to_run ? "hold the enable" : "E engages";
+  if (s.emergency_stop)
+    return fmt::format("ARM: EMERGENCY STOP (X releases, then {})",
+                       hold_to_run ? "hold the enable" : "E engages");
+  if (!s.engaged && s.disengaged_by == robotlink::HoldReason::kVideoStall)
+    return fmt::format(
+        "ARM: HELD: VIDEO STALLED (newest frame {:.0f} ms old); re-engage ({}) once you can see",
+        s.video_age_ms, hold_to_run ? "release and hold the enable" : "E");
+  if (!s.engaged) return fmt::format("ARM: disengaged, holding ({})", engage);
   if (s.hold) {
     return fmt::format("ARM: engaged, HOLD: {}", robotlink::holdReasonName(s.hold_reason));
   }
   return fmt::format("ARM: engaged, tracking (cond {:.0f})", s.condition_number);
+}
+
+std::string armSummaryLine(const teleop::RobotLoopStatus& s) {
+  std::string line = s.enable_mode == teleop::EnableMode::kHoldToRun
+                         ? fmt::format("hold-to-run, {} enable releases", s.enable_releases)
+                         : std::string("toggle (E)");
+  if (s.video_stalls > 0) line += fmt::format(", {} video stalls (disengaged)", s.video_stalls);
+  if (!s.engaged && s.disengaged_by != robotlink::HoldReason::kNone)
+    line += fmt::format(", disengaged by: {}", robotlink::holdReasonName(s.disengaged_by));
+  return line;
 }
 
 std::string audioLine(const audio::AudioSupervisor* a) {

@@ -37,8 +37,11 @@ class StatusText {
   core::TimestampNs last_ns_ = 0, previous_ns_ = 0;
 };
 
-// "ARM: engaged, tracking (cond 3)".
+// "ARM: engaged, tracking (cond 3)"; after a video stall "ARM: HELD: VIDEO STALLED ...".
 std::string robotLine(const teleop::RobotLoopStatus& s);
+// The summary's arm line without its prefix: "toggle (E)" or "hold-to-run, 3 enable releases",
+// and ", 1 video stall (disengaged)" when any, ", disengaged by: video stalled" at exit.
+std::string armSummaryLine(const teleop::RobotLoopStatus& s);
 // The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
 // adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* audio);

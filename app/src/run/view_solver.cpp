@@ -42,6 +42,9 @@ core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_uploa
   if (frame_pending_) {
     std::swap(frame_, incoming_);
     ++frames_shown_;
+    // The pose loop's video-stall check reads this; a render thread that stops getting here
+    // (frozen, or no frames) ages it.
+    parts_.robot_loop.videoFrameShown(frame_.capture_ns);
   }
   have_frame_ = true;
   frame_pending_ = false;

@@ -36,6 +36,10 @@ enum class HoldReason : std::uint8_t {
   kJointLimits = 6,
   kJointSpeed = 7,
   kSingularity = 8,
+  // Set by the robot loop (teleop/robot_loop.h), not the limiter: the operator could not see
+  // (video stall) or let go of the hold-to-run enable. The arm is commanded to hold.
+  kVideoStall = 9,
+  kEnableReleased = 10,
 };
 std::string_view holdReasonName(HoldReason reason);  // "stale input", for logs and the HUD
 

@@ -14,6 +14,10 @@ enum class OperatorCommand : std::uint8_t {
   kRecentre,   // the current head pose maps to the home camera pose
   kHorizonUp,  // prediction horizon +10 ms
   kHorizonDown,
+  // Hold-to-run (safety.enable): hold / let go of the enable as a program would (tests, a
+  // run started with run.engage_at_start). Acted on at once, like kEmergencyStop.
+  kEnableHold,
+  kEnableRelease,
 };
 
 }  // namespace periscope::teleop

@@ -22,6 +22,18 @@
 // released (the mutex is never held across I/O: the link calls only hand over a slot). While
 // engaged every target passes the safety limiter; a hold keeps the last target. On exit
 // (destructor) the link is told to hold.
+//
+// Enable (RobotLoopParts::enable, teleop/enable_config.h): with kToggle, kEngage/kToggleEngage
+// engage as above. With kHoldToRun the arm follows only while an enable input is held
+// (setEnable(), any thread): a press engages, and the release of the last held input commands
+// the hold through the link on the releasing thread before setEnable() returns, under the same
+// mutex as emergencyStop(), so no target reaches the link after it; kEngage is refused.
+// Video (RobotLoopParts::hold_on_video_stall_ms > 0): the display reports the capture time of
+// each camera frame it shows (videoFrameShown(), one atomic store). While engaged, a newest
+// shown frame older than the limit holds the arm and disengages it (hold reason video stall);
+// it does not re-engage by itself. Before the display has shown any frame, an engaged arm holds
+// (video stall) without disengaging, so an engage at start waits for the first frame. A frozen
+// render thread stops reporting, so it counts as a stall too.
 #pragma once
 
 #include <atomic>
@@ -35,6 +47,8 @@
 #include "core/telemetry.h"
 #include "robotlink/robot_link.h"
 #include "robotlink/safety_limiter.h"
+#include "teleop/enable_config.h"
+#include "teleop/enable_input.h"
 #include "teleop/head_tracker.h"
 #include "teleop/operator_command.h"
 #include "tracking/pose_source.h"
@@ -55,6 +69,14 @@ struct RobotLoopStatus {
   std::uint64_t targets_sent = 0;
   std::uint64_t targets_refused = 0;  // by the link's own validation
   core::Pose camera_target;           // base frame, optical centre
+  EnableMode enable_mode = EnableMode::kToggle;
+  bool enable_held = false;  // hold-to-run: an enable input is held now
+  // Why the loop itself last disengaged the arm (kVideoStall, kEnableReleased); kNone once
+  // engaged again, or when the operator disengaged.
+  robotlink::HoldReason disengaged_by = robotlink::HoldReason::kNone;
+  double video_age_ms = -1;           // newest shown camera frame's age; -1: none yet, or no check
+  std::uint64_t video_stalls = 0;     // times a video stall disengaged the arm
+  std::uint64_t enable_releases = 0;  // hold-to-run: releases that disengaged the arm
 };
 
 struct RobotLoopParts {
@@ -63,6 +85,8 @@ struct RobotLoopParts {
   bool prediction_enabled = true;  // off: the horizon starts at 0 (the operator may raise it)
   double horizon_ms = 0;           // how far ahead the target is predicted
   double loop_rate_hz = 500;
+  EnableMode enable = EnableMode::kToggle;
+  double hold_on_video_stall_ms = 0;  // 0: no video check (a loop with no display)
 };
 
 class RobotLoop {
@@ -87,9 +111,18 @@ class RobotLoop {
   // Any thread. Latches the stop and commands the hold through the link now; `event_ns` is
   // when the input arrived (kept for the status). Never waits on I/O.
   void emergencyStop(core::TimestampNs event_ns);
+  // Any thread. An enable input pressed or released (hold-to-run; ignored with toggle). The
+  // release of the last held input commands the hold through the link before it returns.
+  void setEnable(EnableSource source, bool held, core::TimestampNs event_ns);
+  // Any thread (the render loop): the capture time, on core::Clock, of the camera frame the
+  // display now shows. Lock-free: one atomic store.
+  void videoFrameShown(core::TimestampNs capture_ns) {
+    video_capture_ns_.store(capture_ns, std::memory_order_release);
+  }
   bool takeStatus(RobotLoopStatus& out);  // one consumer thread
   // The pose source's description ("openhmd: Rift (DK2)"); fixed at start, any thread.
   const std::string& poseSourceName() const { return pose_source_name_; }
+  EnableMode enableMode() const { return parts_.enable; }  // fixed at start, any thread
 
   // The phases of one tick (see the top of this file); the loop's thread only.
   void read(core::TimestampNs now_ns);
@@ -105,6 +138,11 @@ class RobotLoop {
             core::TelemetryStream* robot_target_csv);
   void run();
   void handle(OperatorCommand c, core::TimestampNs now_ns);
+  void engage();
+  void disengage(robotlink::HoldReason by);  // the hold to the link, once
+  void readEnable();
+  bool videoLost(core::TimestampNs now_ns);  // engaged only: a stall disengages
+  robotlink::LimitedTarget loopHold(robotlink::HoldReason reason, core::TimestampNs now_ns) const;
   void sendTarget(const robotlink::LimitedTarget& t);
   void holdOnce();
 
@@ -125,11 +163,17 @@ class RobotLoop {
   bool fresh_head_ = false;  // read() took a new head sample
   std::optional<robotlink::LimitedTarget> step_;
   std::int64_t seq_ = 0;
+  std::uint64_t enable_presses_seen_ = 0;
+  // A disengage by the loop writes one hold row (its reason) on the next update().
+  robotlink::HoldReason hold_row_ = robotlink::HoldReason::kNone;
 
   std::mutex link_mutex_;  // orders sendTarget() against emergencyStop()'s hold()
   std::atomic<bool> estop_latched_{false};
   std::atomic<std::uint64_t> estop_count_{0};
   std::atomic<core::TimestampNs> estop_ns_{0};
+  std::atomic<unsigned> enable_held_{0};  // one bit per EnableSource; written under link_mutex_
+  std::atomic<std::uint64_t> enable_presses_{0};  // none held -> one held
+  std::atomic<core::TimestampNs> video_capture_ns_{0};
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
