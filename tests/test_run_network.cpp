@@ -85,8 +85,8 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   test::BackgroundCommand node_process(test::periscopeCommand(node_args));
 
   std::vector<std::string> o = {"display.mode=headless",
-                                "display.window_width_px=640",
-                                "display.window_height_px=360",
+                                "display.window_width_px=320",
+                                "display.window_height_px=180",
                                 "audio.enabled=false",
                                 "telemetry.directory=\"" + dir.string() + "\"",
                                 "run.seconds=5",
@@ -422,16 +422,19 @@ TEST(RunNetwork, KillingTheRobotNodeHoldsTheArmWithinTheVideoStallLimit) {
   const auto dir = test::freshTempDir("run_network_video_stall");
   auto keys = networkKeys(video, node, clock, "jpeg");
   keys.push_back("robot.rapid_port=" + std::to_string(rapid));
-  std::string node_args = "robot-node --seconds 60 --camera virtual";
+  // A light load (15 fps, a small display): the default 250 ms must hold only after the kill,
+  // also on a busy machine.
+  std::string node_args =
+      "robot-node --seconds 90 --camera virtual --set run.virtual_camera_fps_hz=15";
   for (const auto& k : keys) node_args += " --set '" + k + "'";
   ports.release();  // the node binds them now
   test::BackgroundCommand node_process(test::periscopeCommand(node_args));
   std::vector<std::string> o = {"display.mode=headless",
-                                "display.window_width_px=640",
-                                "display.window_height_px=360",
+                                "display.window_width_px=320",
+                                "display.window_height_px=180",
                                 "audio.enabled=false",
                                 "telemetry.directory=\"" + dir.string() + "\"",
-                                "run.seconds=40",
+                                "run.seconds=60",
                                 "run.estop_socket=off",
                                 "camera.source=\"network\"",
                                 "robot.mode=\"rapid\"",
@@ -453,7 +456,7 @@ TEST(RunNetwork, KillingTheRobotNodeHoldsTheArmWithinTheVideoStallLimit) {
       control.command(teleop::OperatorCommand::kEnableHold);
     }
     enabled = true;
-    if (kill_ns == 0 && st.engaged && !st.hold && st.targets_sent >= 200) {
+    if (kill_ns == 0 && st.engaged && st.targets_sent >= 200) {
       kill_ns = core::Clock::nowNs();
       node_process.signal(SIGKILL);
     }

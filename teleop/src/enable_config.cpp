@@ -4,13 +4,13 @@
 namespace periscope::teleop {
 
 void bindEnableConfig(core::ConfigBinder& b, EnableConfig& c) {
-  b.choice("enable", c.enable, kEnableChoiceNames,
-           "How the arm is engaged: hold-to-run (it follows only while an enable input is held: "
-           "the E key, a joystick button (safety.enable_joystick_*) or a controller trigger or "
-           "squeeze with display.mode = openxr; release holds at once), toggle (E "
-           "engages and disengages; only with robot.mode = sim), or auto (hold-to-run with rapid "
-           "and egm, toggle with sim). A second layer: the cell's enabling device, FlexPendant "
-           "and safety controller remain the safety functions (docs/safety.md)");
+  b.choice(
+      "enable", c.enable, kEnableChoiceNames,
+      "How the arm is engaged: hold-to-run (it follows only while an enable input is held: "
+      "the E key or a joystick button, safety.enable_joystick_*; release holds at once), toggle (E "
+      "engages and disengages; only with robot.mode = sim), or auto (hold-to-run with rapid "
+      "and egm, toggle with sim). A second layer: the cell's enabling device, FlexPendant "
+      "and safety controller remain the safety functions (docs/safety.md)");
   b.value("hold_on_video_stall_ms", c.hold_on_video_stall_ms, {50.0, 10000.0},
           "Hold and disengage the arm when the newest camera frame on the display is older than "
           "this (stalled stream, camera gone, file ended, headset not showing the view); the "

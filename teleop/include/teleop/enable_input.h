@@ -11,8 +11,8 @@
 //     read as Linux joystick events: press holds, release (or the device going away) releases;
 //     the button's initial-state event is ignored, so a button stuck down at start engages
 //     nothing.
-// The OpenXR controller action is read on the render thread (renderer/openxr), which owns the
-// session; it calls RobotLoop::setEnable() itself.
+// (An OpenXR controller action as an enable input is not read yet: EnableSource::kController is
+// reserved for it. With display.mode = openxr the joystick button is the enable input.)
 // Threads: EnableInputs owns its thread; on_change is called on it and must be safe from any
 // thread. The destructor joins the thread without calling on_change.
 #pragma once
