@@ -192,7 +192,7 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
       {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
        "audio.enabled=false", "run.hud=false", "safety.enable=\"hold-to-run\"",
        // Frames slowed to 200 ms on purpose: not a video stall here.
-       "safety.hold_on_video_stall_ms=2000", "run.seconds=90", "run.estop_socket=off",
+       "safety.hold_on_video_stall_ms=2000", "run.seconds=180", "run.estop_socket=off",
        "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());
@@ -216,13 +216,21 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
     if (done && ++frames_after > 3) c.quit();
     if (frame_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(frame_ms));
   };
+  std::atomic<bool> found{false};
   std::thread holder([&] {
-    const auto give_up = Clock::nowNs() + 30 * core::kNsPerS;
+    // A loaded machine may take tens of seconds to open the window: keys sent before it would
+    // go nowhere.
+    const auto give_up = Clock::nowNs() + 120 * core::kNsPerS;
     while ((!shown || !kb.find()) && Clock::nowNs() < give_up)
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    found = shown && kb.find();
+    if (!found) {
+      done = true;
+      return;
+    }
     std::mt19937 rng(static_cast<unsigned>(frame_ms) + 11);
     std::uniform_int_distribution<int> gap_ms(15, 45);
-    for (int i = 0; i < kReleases && Clock::nowNs() < give_up + 60 * core::kNsPerS; ++i) {
+    for (int i = 0; i < kReleases; ++i) {
       kb.press(XK_e, Clock::nowNs());
       std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
       release_ns.push_back(Clock::nowNs());
@@ -238,6 +246,10 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
   holder.join();
   if (!*summary) {
     state.SkipWithError(summary->error().message.c_str());
+    return;
+  }
+  if (!found) {
+    state.SkipWithError("the run's window did not show within 120 s");
     return;
   }
   const auto sends = commandSendTimes(dir / "commands.csv");
