@@ -9,6 +9,8 @@ add_library(periscope_teleop STATIC
   src/feedback_loop.cpp
   src/operator_input.cpp
   src/estop_socket.cpp
+  src/enable_config.cpp
+  src/enable_input.cpp
 )
 add_library(periscope::teleop ALIAS periscope_teleop)
 target_include_directories(periscope_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

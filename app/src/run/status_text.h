@@ -43,8 +43,11 @@ inline constexpr std::string_view kAlertPrefix = "!! ";
 // With safety.allow_unsafe_limits and limits beyond the arm: "!! UNSAFE LIMITS: ..." for the
 // whole run; "" otherwise.
 std::string unsafeLimitsLine(const std::vector<std::string>& unlocked_limits);
-// "ARM: engaged, tracking (cond 3)".
+// "ARM: engaged, tracking (cond 3)"; after a video stall "ARM: HELD: VIDEO STALLED ...".
 std::string robotLine(const teleop::RobotLoopStatus& s);
+// The summary's arm line without its prefix: "toggle (E)" or "hold-to-run, 3 enable releases",
+// and ", 1 video stall (disengaged)" when any, ", disengaged by: video stalled" at exit.
+std::string armSummaryLine(const teleop::RobotLoopStatus& s);
 // The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
 // adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* audio);
