@@ -872,6 +872,30 @@ TEST(RapidSession, HoldRightAfterATargetIsNotRateLimited) {
   ASSERT_TRUE(waitFor([&] { return (*sim)->state().state_code == kRapidStateHolding; }));
 }
 
+// Feedback comes only in acks: a held arm must still report its pose, so the client repeats
+// the hold every hold_refresh_ms and each ack's pose is taken. (With hold_refresh_ms = 0, as
+// before the refresh, one hold goes out and the feedback stops.)
+TEST(RapidSession, AHeldArmKeepsReportingItsPose) {
+  auto sim = VirtualController::start(rapidSimOptions());
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto opts = clientFor((*sim)->rapidPort());
+  opts.hold_refresh_ms = 50;
+  auto client = RapidClient::start(opts, nullptr);
+  ASSERT_TRUE(client) << client.error().message;
+  (*client)->requestHold();
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().acked_with_pose >= 1; }));
+  core::Pose pose;
+  while ((*client)->takeFeedback(pose)) {
+  }
+  // Five more holds and five more poses, without any new request from the caller.
+  const auto holds = (*client)->stats().holds_sent;
+  ASSERT_TRUE(waitFor([&] { return (*client)->stats().holds_sent >= holds + 5; }))
+      << (*client)->stats().holds_sent;
+  EXPECT_TRUE((*client)->takeFeedback(pose)) << "no new pose while held";
+  EXPECT_EQ((*sim)->state().state_code, kRapidStateHolding);
+  EXPECT_EQ((*client)->stats().sent, (*client)->stats().holds_sent) << "only holds went out";
+}
+
 // A controller on loopback that answers each command with what `answer` makes of it (a whole
 // line, checksum and '\n' included), on whichever connection the client opens. Its thread
 // serves until the fake is destroyed.

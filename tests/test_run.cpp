@@ -247,7 +247,10 @@ TEST(Run, StalledPoseSourceHoldsTheArm) {
 }
 
 // A real-controller run (robot.mode = rapid) against a virtual controller that is killed and
-// restarted on the same port mid-run: the client reconnects and targets flow again.
+// restarted on the same port mid-run. The simulated cell films from the arm's reported pose, so
+// the picture stops with the controller: the video-stall hold disengages the arm. The client
+// reconnects, the refreshed hold's acks bring the pose back and with it the picture, and targets
+// flow again only once the operator presses the enable anew.
 TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   const auto dir = freshDir("controller_restart");
   robotlink::VirtualControllerOptions vo;
@@ -257,7 +260,7 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   const int port = (*controller)->rapidPort();
   AppConfig cfg = configFor(
       dir, {"robot.mode=rapid", "robot.rapid_port=" + std::to_string(port), "run.seconds=4"});
-  std::uint64_t sent_before_kill = 0, sent_at_restart = 0, sent_end = 0;
+  std::uint64_t sent_before_kill = 0, sent_at_restart = 0, sent_at_reengage = 0, sent_end = 0;
   core::TimestampNs killed_ns = 0;
   std::optional<std::unique_ptr<robotlink::VirtualController>> holder(std::move(*controller));
   int phase = 0;
@@ -281,15 +284,25 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
                                      holder = std::move(*restarted);
                                      sent_at_restart = st.targets_sent;
                                      phase = 2;
-                                   } else if (phase == 2) {
+                                   } else if (phase == 2 && !st.engaged && st.video_age_ms >= 0 &&
+                                              st.video_age_ms < 100) {
+                                     // The stall held and disengaged the arm; the picture is
+                                     // back (held, the arm still reports its pose): the
+                                     // operator lets go of the enable and presses it again.
+                                     sent_at_reengage = st.targets_sent;
+                                     c.command(teleop::OperatorCommand::kEnableRelease);
+                                     c.command(teleop::OperatorCommand::kEnableHold);
+                                     phase = 3;
+                                   } else if (phase == 3) {
                                      sent_end = st.targets_sent;
                                    }
                                  },
                                  0, nullptr});
   ASSERT_TRUE(summary.ok()) << summary.error().message;
-  ASSERT_EQ(phase, 2);
-  EXPECT_GT(sent_end, sent_at_restart) << "no targets after the controller came back";
-  EXPECT_GT(sent_at_restart, sent_before_kill);
+  ASSERT_EQ(phase, 3) << "the picture did not come back after the restart";
+  // No motion between the stall's hold and the operator's new press; motion after it.
+  EXPECT_EQ(sent_at_reengage, sent_at_restart) << "targets went out before the re-engage";
+  EXPECT_GT(sent_end, sent_at_reengage) << "no targets after the operator re-engaged";
   EXPECT_NE(summary->robot_status.find("connected"), std::string::npos) << summary->robot_status;
   EXPECT_EQ(summary->robot_status.find("reconnects 0"), std::string::npos) << summary->robot_status;
   // Each ack carries the arm's pose, so the virtual camera renders from it, before and after

@@ -85,8 +85,8 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   test::BackgroundCommand node_process(test::periscopeCommand(node_args));
 
   std::vector<std::string> o = {"display.mode=headless",
-                                "display.window_width_px=320",
-                                "display.window_height_px=180",
+                                "display.window_width_px=640",
+                                "display.window_height_px=360",
                                 "audio.enabled=false",
                                 "telemetry.directory=\"" + dir.string() + "\"",
                                 "run.seconds=5",

@@ -217,9 +217,12 @@ struct RapidClient::Impl::Session {
     const core::TimestampNs next_send_ns =
         last_send_ns + options.min_send_period_ms * core::kNsPerMs;
     const core::TimestampNs now_ns = core::Clock::nowNs();
-    const bool rate_limited =
-        newest.command.kind != RapidCommand::Kind::kHold && now_ns < next_send_ns;
+    const bool is_hold = newest.command.kind == RapidCommand::Kind::kHold;
+    const bool rate_limited = !is_hold && now_ns < next_send_ns;
     if (have_new && !rate_limited) return true;
+    if (is_hold && newest.generation != 0 && options.hold_refresh_ms > 0 &&
+        now_ns - last_send_ns >= options.hold_refresh_ms * core::kNsPerMs)
+      return true;  // the hold again, for its ack's pose
     const int wait_ms =
         rate_limited
             ? static_cast<int>((next_send_ns - now_ns + core::kNsPerMs - 1) / core::kNsPerMs)

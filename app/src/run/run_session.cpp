@@ -97,6 +97,21 @@ core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig
       telemetry);
 }
 
+// The pose loop's parts as the config says; it reads the head from `source`.
+teleop::RobotLoopParts robotLoopParts(const AppConfig& config,
+                                      std::unique_ptr<tracking::PoseSource> source) {
+  teleop::RobotLoopParts parts;
+  parts.source = std::move(source);
+  parts.safety = config.safety;
+  parts.prediction_enabled = config.run.prediction;
+  parts.horizon_ms = config.prediction.horizon_ms;
+  parts.loop_rate_hz = config.run.pose_loop_hz;
+  parts.enable = teleop::resolveEnableMode(config.enable.enable,
+                                           config.robot.mode == robotlink::RobotMode::kSim);
+  parts.hold_on_video_stall_ms = config.enable.hold_on_video_stall_ms;
+  return parts;
+}
+
 }  // namespace
 
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
@@ -167,15 +182,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto source = tracking::openPoseSource(config.pose, &pose_fallback, openxr_head);
   if (!source) return source.error();
   if (!pose_fallback.empty()) spdlog::warn("pose: {}", pose_fallback);
-  teleop::RobotLoopParts parts;
-  parts.source = std::move(*source);
-  parts.safety = config.safety;
-  parts.prediction_enabled = rc.prediction;
-  parts.horizon_ms = config.prediction.horizon_ms;
-  parts.loop_rate_hz = rc.pose_loop_hz;
-  parts.enable = teleop::resolveEnableMode(config.enable.enable,
-                                           config.robot.mode == robotlink::RobotMode::kSim);
-  parts.hold_on_video_stall_ms = config.enable.hold_on_video_stall_ms;
+  teleop::RobotLoopParts parts = robotLoopParts(config, std::move(*source));
   const bool hold_to_run = parts.enable == teleop::EnableMode::kHoldToRun;
   auto robot_loop = teleop::RobotLoop::start(std::move(parts), **link, **head, streams->head_pose,
                                              streams->robot_target);

@@ -7,7 +7,8 @@
 // sends the newest target when the previous one was answered (latest-pose-only: never a backlog),
 // waits reply_timeout_ms for the ack and otherwise drops the link and reconnects. While
 // disconnected nothing moves: the controller's stale-command watchdog holds the robot. After a
-// reconnect the newest target is sent again so motion resumes. Every send and its reply is a
+// reconnect the newest target is sent again so motion resumes; a hold is repeated every
+// hold_refresh_ms so its acks keep the measured pose current. Every send and its reply is a
 // CommandRecord (commands.csv).
 //
 // Feedback: an ack that carries the controller's measured tool0 pose (rapid_message.h) is
@@ -44,8 +45,12 @@ struct RapidClientOptions {
   int backoff_min_ms = 20;     // first reconnect delay, doubled per failure
   int backoff_max_ms = 320;    // keeps a restarted controller reachable within ~1 s
   int min_send_period_ms = 4;  // at most one command per period (targets; a hold goes at once)
-  int realtime_priority = 0;   // SCHED_FIFO of the client thread, 1..99; 0: normal scheduling
-  WorkspaceBox workspace;      // targets outside are refused by setTarget()
+  // While the newest command is a hold, it goes again this often: feedback comes only in acks,
+  // so a held arm would otherwise report no pose at all (the simulated cell's camera, which
+  // films from that pose, and the HUD would go dark while the operator is disengaged).
+  int hold_refresh_ms = 100;  // 0: a hold goes once
+  int realtime_priority = 0;  // SCHED_FIFO of the client thread, 1..99; 0: normal scheduling
+  WorkspaceBox workspace;     // targets outside are refused by setTarget()
 };
 
 struct RapidClientStats {
