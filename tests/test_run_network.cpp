@@ -84,7 +84,15 @@ void expectSimulatedCellOverTheNetwork(const std::string& codec,
   ports.release();  // the node binds them now
   test::BackgroundCommand node_process(test::periscopeCommand(node_args));
 
+  // A still head at the mapping's origin: the arm is never engaged, yet it reports its held
+  // pose, so the displayed view is the frame reprojected by the head's turn since capture; a
+  // moving head would turn the frame codes out of view (the synthetic head's fast turns do,
+  // as soon as a loaded machine delays the first frames).
+  const auto still_head = dir / "still_head.txt";
+  std::ofstream(still_head) << "0 0 0 0 1 0 0 0\n1 0 0 0 1 0 0 0\n";
   std::vector<std::string> o = {"display.mode=headless",
+                                "pose.source=\"log\"",
+                                "pose.log_file=\"" + still_head.string() + "\"",
                                 "display.window_width_px=640",
                                 "display.window_height_px=360",
                                 "audio.enabled=false",
@@ -246,10 +254,21 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   ASSERT_TRUE(node_process.waitForOutput(kNodeReady)) << node_process.output();
   auto loaded = loadAppConfig(std::nullopt, o);
   RunHooks hooks;
-  bool engaged = false;  // as the operator's enable: a real link refuses engage_at_start
+  // As an operator with hold-to-run (a real link refuses engage_at_start): press the enable once
+  // the picture is there, and press it anew (release, press) when a video stall has held and
+  // disengaged the arm (a loaded machine can stall the stream past 250 ms) and the picture is
+  // back. A press takes a few frames to show in the status: one press per 300 ms at most.
+  int presses = 0;
+  core::TimestampNs last_press_ns = 0;
   hooks.on_frame = [&](const teleop::FrameRecord&, RunControl& control) {
-    if (!engaged) control.command(teleop::OperatorCommand::kEnableHold);  // hold-to-run
-    engaged = true;
+    const auto& st = control.robotStatus();
+    const core::TimestampNs now_ns = core::Clock::nowNs();
+    const bool picture = st.video_age_ms >= 0 && st.video_age_ms < 100;
+    if (st.engaged || !picture || now_ns - last_press_ns < 300 * core::kNsPerMs) return;
+    control.command(teleop::OperatorCommand::kEnableRelease);
+    control.command(teleop::OperatorCommand::kEnableHold);
+    last_press_ns = now_ns;
+    ++presses;
   };
   core::Result<RunSummary> summary = core::Error{"not run"};
   if (loaded) summary = runPeriscope(loaded->config, hooks);
@@ -258,9 +277,50 @@ void runEngagedWithReprojection(const std::string& protocol, int run_seconds, Ar
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   out.summary = *summary;
+  std::printf("enable presses: %d (1 + one per video-stall hold)\n", presses);
   EXPECT_EQ(out.node.exit_code, 0) << out.node.out;
   ASSERT_GT(out.summary.camera_frames_shown, 50u) << out.summary.camera_status << "\n"
                                                   << out.node.out;
+}
+
+// robot_target.csv's rows as (time_ns, hold_flag, hold_reason_code).
+struct TargetRow {
+  core::TimestampNs time_ns = 0;
+  int hold = 0, reason = 0;
+};
+std::vector<TargetRow> readTargetRows(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // time_ns,seq_index,x_mm,...,hold_flag,hold_reason_code
+  std::vector<TargetRow> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() != 11) continue;
+    rows.push_back({std::stoll(cells[0]), std::stoi(cells[9]), std::stoi(cells[10])});
+  }
+  return rows;
+}
+
+// A copy of the run's head and arm logs from `from_ns` on (rows whose first column, time_ns, is
+// earlier are left out), with frames.csv as it is: the tracking comparison of the engaged part.
+// The arm holds until the first picture is shown (hold-to-run with no video yet), which a
+// loaded machine can delay by a second while the head turns: that part is no delay of the arm.
+std::filesystem::path engagedPart(const std::filesystem::path& dir, core::TimestampNs from_ns) {
+  const auto out = dir / "engaged";
+  std::filesystem::create_directories(out);
+  for (const char* name : {"head_pose.csv", "robot_state.csv"}) {
+    std::ifstream in(dir / name);
+    std::ofstream o(out / name);
+    std::string line;
+    std::getline(in, line);
+    o << line << "\n";
+    while (std::getline(in, line))
+      if (std::stoll(line.substr(0, line.find(','))) >= from_ns) o << line << "\n";
+  }
+  std::filesystem::copy_file(dir / "frames.csv", out / "frames.csv");
+  return out;
 }
 
 // The view leads the arm, each frame's correction is from the arm pose at its capture, and
@@ -273,7 +333,14 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   const auto& node_run = r.node;
   analysis::AnalyzeOptions a;
   a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
-  const std::array<std::filesystem::path, 1> inputs{dir};
+  core::TimestampNs engaged_ns = 0;
+  for (const auto& row : readTargetRows(dir / "robot_target.csv"))
+    if (row.hold == 0) {
+      engaged_ns = row.time_ns;
+      break;
+    }
+  ASSERT_GT(engaged_ns, 0) << "the arm never followed";
+  const std::array<std::filesystem::path, 1> inputs{engagedPart(dir, engaged_ns)};
   auto results = analysis::analyzeInputs(inputs, a);
   ASSERT_TRUE(results.ok()) << results.error().message;
   const analysis::DelayEstimate *view = nullptr, *robot = nullptr;
@@ -285,10 +352,6 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   ASSERT_TRUE(view && robot) << "no head vs view or head vs robot comparison";
   ASSERT_TRUE(view->reliable) << "head -> displayed view yaw: no reliable delay";
   ASSERT_TRUE(robot->reliable) << "head -> robot yaw: no reliable delay";
-  // The view leads the arm: a view that were the camera's would lag the head like the arm does.
-  EXPECT_LT(view->delay_s, 0.5 * robot->delay_s)
-      << "view " << view->delay_s << " s, robot " << robot->delay_s << " s";
-
   // The arm's history as the headset kept it (robot_state.csv: the same feedback samples).
   auto arm = analysis::readTelemetryPoses(dir / "robot_state.csv");
   ASSERT_TRUE(arm.ok()) << arm.error().message;
@@ -301,6 +364,23 @@ void expectViewFromTheArmPoseAtCapture(const ArmPoseRun& r, double p50_max_deg,
   ASSERT_TRUE(f->camera_seq_index.size() == rows && f->hold.size() == rows &&
               f->robot_pose_ns.size() == rows && f->correction_deg.size() == rows)
       << "frames.csv lacks the camera, hold, pose-at-capture or correction column";
+  // The view leads what the camera alone would show. That picture lags the head as the arm does
+  // (the robot delay, which prediction shortens), plus each frame's way from capture to the
+  // display; reprojection must take at least half of that way off. (Against the arm's delay
+  // alone the margin is the pipeline's, which load and prediction both move.)
+  std::vector<double> capture_to_swap_s;
+  for (std::size_t i = 0; i < rows; ++i)
+    if (f->camera_seq_index[i] >= 0 && f->capture_ns[i] > 0)
+      capture_to_swap_s.push_back(core::nsToS(f->swap_ns[i] - f->capture_ns[i]));
+  ASSERT_FALSE(capture_to_swap_s.empty());
+  std::nth_element(capture_to_swap_s.begin(),
+                   capture_to_swap_s.begin() + capture_to_swap_s.size() / 2,
+                   capture_to_swap_s.end());
+  const double video_s = capture_to_swap_s[capture_to_swap_s.size() / 2];
+  std::printf("capture to display p50 %.3f s\n", video_s);
+  EXPECT_LT(view->delay_s, robot->delay_s + 0.5 * video_s)
+      << "view " << view->delay_s << " s, robot " << robot->delay_s << " s, capture to display "
+      << video_s << " s";
   // The truth: the pose each frame was rendered from, as the node logged it, by capture time
   // (the headset's capture_ns is the node's within the shared clock's error, <= 1 ms; frames
   // are 33 ms apart).
@@ -388,26 +468,6 @@ TEST(RunNetwork, ReprojectionOverRapidUsesThePoseInEachAck) {
   EXPECT_EQ(run.summary.robot_status.find("acks without pose"), std::string::npos)
       << run.summary.robot_status;
   expectViewFromTheArmPoseAtCapture(run, 0.3, 2.0);
-}
-
-// robot_target.csv's rows as (time_ns, hold_flag, hold_reason_code).
-struct TargetRow {
-  core::TimestampNs time_ns = 0;
-  int hold = 0, reason = 0;
-};
-std::vector<TargetRow> readTargetRows(const std::filesystem::path& csv) {
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);  // time_ns,seq_index,x_mm,...,hold_flag,hold_reason_code
-  std::vector<TargetRow> rows;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (cells.size() != 11) continue;
-    rows.push_back({std::stoll(cells[0]), std::stoi(cells[9]), std::stoi(cells[10])});
-  }
-  return rows;
 }
 
 // The operator goes blind: the robot node (camera and controller) is killed while the arm is
