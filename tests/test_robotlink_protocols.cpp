@@ -622,6 +622,10 @@ VirtualControllerOptions rapidSimOptions() {
 RapidClientOptions clientFor(int port) {
   RapidClientOptions c;
   c.port = port;
+  // Not these tests' subject (the RapidFaults tests set their own): under ThreadSanitizer the
+  // first reply of a fresh virtual controller can take over the default 300 ms, and the
+  // reconnect that follows breaks a test that counts connections.
+  c.reply_timeout_ms = 2000;
   return c;
 }
 
@@ -1118,6 +1122,7 @@ TEST(RapidFaults, ControllerVanishingWhileTheClientWaitsForATargetIsSeenWithinTh
   ASSERT_TRUE(sim) << sim.error().message;
   auto opts = clientFor((*sim)->rapidPort());
   opts.reply_timeout_ms = kReplyTimeoutMs;
+  opts.hold_refresh_ms = 0;  // truly idle: no repeated hold goes out while the arm holds
   auto client = RapidClient::start(opts, nullptr);
   ASSERT_TRUE(client) << client.error().message;
   ASSERT_TRUE((*client)->setTarget(offsetPose(0, 10, 0)));

@@ -34,6 +34,10 @@ AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> e
       "audio.enabled=false",
       "telemetry.directory=\"" + dir.string() + "\"",
       "run.seconds=4",
+      // Not these tests' subject (test_run_network.cpp and test_teleop.cpp hold on a stall):
+      // under ThreadSanitizer a 960x540 frame can take over 250 ms, and the stall hold would
+      // disengage the arm these tests engage.
+      "safety.hold_on_video_stall_ms=2000",
   };
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = loadAppConfig(std::nullopt, o);
@@ -259,7 +263,8 @@ TEST(Run, ControllerKilledAndRestartedIsReconnected) {
   ASSERT_TRUE(controller.ok()) << controller.error().message;
   const int port = (*controller)->rapidPort();
   AppConfig cfg = configFor(
-      dir, {"robot.mode=rapid", "robot.rapid_port=" + std::to_string(port), "run.seconds=4"});
+      dir, {"robot.mode=rapid", "robot.rapid_port=" + std::to_string(port), "run.seconds=4",
+            "safety.hold_on_video_stall_ms=250"});  // the default: the stall is part of this
   std::uint64_t sent_before_kill = 0, sent_at_restart = 0, sent_at_reengage = 0, sent_end = 0;
   core::TimestampNs killed_ns = 0;
   std::optional<std::unique_ptr<robotlink::VirtualController>> holder(std::move(*controller));
