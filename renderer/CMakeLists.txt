@@ -73,7 +73,10 @@ target_include_directories(periscope_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 periscope_internal_headers(renderer periscope_renderer)
 target_link_libraries(periscope_renderer
   PUBLIC periscope::core
-  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 periscope_imgui_backends)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL GLEW::GLEW PkgConfig::GLFW3 periscope_imgui_backends
+          # Its logging goes through the program's spdlog: without this, spdlog's headers compile
+          # header-only here, with a registry (pattern, level, sinks) of the renderer's own.
+          spdlog::spdlog)
 if(PERISCOPE_WITH_OPENHMD)
   target_sources(periscope_renderer PRIVATE openhmd/openhmd_profile.cpp)
   target_link_libraries(periscope_renderer PRIVATE PkgConfig::OPENHMD)

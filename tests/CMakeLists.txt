@@ -189,7 +189,7 @@ periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
   LIBS periscope::capture opencv_core opencv_videoio LABELS integration)
 target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_capture_cli periscope)
-periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer)
+periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer spdlog::spdlog)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
   LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio

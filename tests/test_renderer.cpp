@@ -1,7 +1,10 @@
 // tests/test_renderer.cpp — lens model and mapping invariants (pure C++), and the GPU path on
 // real GL (EGL headless, Mesa llvmpipe here) against the CPU reference.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -583,6 +586,28 @@ TEST(Surface, HeadlessPresentsBlackOnTheRefreshGridAndHasNoWindow) {
   ASSERT_EQ(image.height_px, 32);
   for (int y = 0; y < 32; y += 7)
     for (int x = 0; x < 64; x += 9) EXPECT_EQ(image.at(x, y)[0] + image.at(x, y)[1], 0);
+}
+
+// The renderer logs through the program's spdlog (the shared library, as the app and this test
+// link it): its lines take the app's pattern, level and sinks. Compiled without spdlog's
+// compiled-library define, the renderer had a header-only registry of its own, and its
+// "display: ..." line bypassed all three (it printed with spdlog's default pattern).
+TEST(Surface, TheRendererLogsThroughTheProgramsLogger) {
+  std::ostringstream captured;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(captured);
+  auto& sinks = spdlog::default_logger()->sinks();
+  sinks.push_back(sink);
+  DisplayConfig d;
+  d.mode = DisplayMode::kHeadless;
+  d.window_width_px = 16;
+  d.window_height_px = 16;
+  auto s = openSurface(d);
+  sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+  if (!s.ok() && s.error().message.find("EGL") != std::string::npos)
+    GTEST_SKIP() << s.error().message;
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_NE(captured.str().find("display: headless 16x16"), std::string::npos)
+      << "the renderer's log line did not reach the default logger: \"" << captured.str() << "\"";
 }
 
 TEST(Surface, ModeThatIsNoSurfaceIsRefusedByName) {
