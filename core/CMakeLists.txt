@@ -11,13 +11,33 @@ add_library(periscope_core STATIC
   src/pose_history.cpp
   src/backend_library.cpp
   src/realtime_thread.cpp
+  src/csv_sink.cpp
+  src/mcap/crc32.cpp
+  src/mcap/mcap_records.cpp
+  src/mcap/chunk_builder.cpp
+  src/mcap/output_file.cpp
+  src/mcap/mcap_writer.cpp
+  src/mcap/mcap_reader.cpp
+  src/mcap/telemetry_messages.cpp
+  src/mcap/mcap_sink.cpp
+  src/mcap/mcap_repair.cpp
+  src/telemetry_log.cpp
 )
 add_library(periscope::core ALIAS periscope_core)
 target_include_directories(periscope_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+periscope_internal_headers(core periscope_core)
 target_link_libraries(periscope_core
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
   PRIVATE Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_core)
+
+# Telemetry message types (core/proto/), and the libraries that compress and check MCAP chunks.
+add_subdirectory(proto)
+find_package(ZLIB REQUIRED)  # CRC32
+find_package(zstd REQUIRED)  # chunk compression
+target_link_libraries(periscope_core PRIVATE periscope_telemetry_proto ZLIB::ZLIB zstd::libzstd_shared)
+# The generated headers must exist before core's sources that include them compile.
+add_dependencies(periscope_core periscope_telemetry_proto)
 
 # Position-independent, so back-end modules (capture's media back end) can link it too.
 set_target_properties(periscope_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -28,6 +28,8 @@ packages=(
   gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-tools
   # robot link
   libprotobuf-dev protobuf-compiler libopenhmd-dev
+  # telemetry (run.mcap: zstd chunks, zlib's CRC32)
+  libzstd-dev zlib1g-dev
   # e-stop: the stop-input thread's own X connection (app/src/run/operator_input.h)
   libx11-dev
   # tests and benchmarks

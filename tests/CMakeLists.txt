@@ -80,6 +80,10 @@ target_link_libraries(telemetry_signal_child PRIVATE periscope::core)
 periscope_warnings(telemetry_signal_child)
 
 periscope_test(test_core SOURCES test_core.cpp LIBS periscope::core)
+# The MCAP container and the telemetry written into it (core/src/mcap/).
+find_package(zstd REQUIRED)
+periscope_test(test_mcap SOURCES test_mcap.cpp
+  LIBS periscope::core periscope::core_internals zstd::libzstd_shared)
 target_compile_definitions(test_core PRIVATE
   TELEMETRY_SIGNAL_CHILD="$<TARGET_FILE:telemetry_signal_child>")
 add_dependencies(test_core telemetry_signal_child)

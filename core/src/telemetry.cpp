@@ -1,24 +1,26 @@
-// core/telemetry.cpp — the writer thread that drains telemetry queues to CSV files.
+// core/telemetry.cpp — the writer thread that drains telemetry queues into a sink (MCAP or CSV).
 #include "core/telemetry.h"
+
+#include <spdlog/spdlog.h>
 
 #include <cassert>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
-#include <cstdio>
-#include <cstring>
 #include <mutex>
 #include <thread>
 
 #include "core/bounded_queue.h"
+#include "core/clock.h"
+#include "core/src/csv_sink.h"
+#include "core/src/mcap/mcap_sink.h"
+#include "core/src/telemetry_sink.h"
 
 namespace periscope::core {
 
 struct TelemetryStream::Queue {
   explicit Queue(std::size_t capacity) : rows(capacity) {}
   BoundedQueue<TelemetryRow> rows;
-  std::FILE* file = nullptr;  // writer thread only (and set-up before it sees the stream)
-  std::uint64_t written = 0;  // writer thread only
 };
 
 TelemetryStream::TelemetryStream(std::string name, std::vector<std::string> columns,
@@ -50,43 +52,33 @@ bool TelemetryStream::push(std::span<const TelemetryValue> values) {
   return true;
 }
 
-namespace {
-
-void writeRow(std::FILE* f, const TelemetryRow& row) {
-  char buf[64];
-  for (std::size_t i = 0; i < row.count; ++i) {
-    const TelemetryValue& v = row.values[i];
-    int n;
-    if (v.kind == TelemetryValue::Kind::kInt) {
-      n = std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(v.i));
-    } else {
-      n = std::snprintf(buf, sizeof buf, "%.9g", v.r);
-    }
-    if (i > 0) std::fputc(',', f);
-    std::fwrite(buf, 1, static_cast<std::size_t>(n), f);
-  }
-  std::fputc('\n', f);
-}
-
-}  // namespace
-
 struct TelemetryWriter::Impl {
   TelemetryOptions options;
-  mutable std::mutex mutex;  // guards `streams` (set-up) and the drain itself
+  std::unique_ptr<TelemetrySink> sink;
+  mutable std::mutex mutex;  // guards `streams` (set-up), the sink and the drain itself
   std::vector<std::unique_ptr<TelemetryStream>> streams;
   std::condition_variable wake;
   bool stopping = false;
   std::thread thread;
+  std::atomic<bool> failed{false};
+  std::string failure;  // set once, before `failed`
 
   // Caller holds `mutex`.
   void drainLocked() {
     TelemetryRow row;
-    for (auto& s : streams) {
-      while (s->queue_->rows.tryPop(row)) {
-        writeRow(s->queue_->file, row);
-        ++s->queue_->written;
-      }
+    for (std::size_t i = 0; i < streams.size(); ++i) {
+      while (streams[i]->queue_->rows.tryPop(row)) sink->write(i, row);
     }
+    sink->afterDrain(Clock::nowNs());
+    noteFailureLocked();
+  }
+
+  // The first failure is said once, on the terminal; the HUD reads recordingFailure().
+  void noteFailureLocked() {
+    if (failed.load(std::memory_order_relaxed) || sink->failure().empty()) return;
+    failure = "telemetry recording stopped: " + sink->failure() + " (the run goes on)";
+    failed.store(true, std::memory_order_release);
+    spdlog::error("{}", failure);
   }
 
   void run() {
@@ -97,12 +89,20 @@ struct TelemetryWriter::Impl {
     }
     drainLocked();
   }
+
+  std::vector<TelemetryStreamStats> statsLocked() const {
+    std::vector<TelemetryStreamStats> out;
+    for (std::size_t i = 0; i < streams.size(); ++i) {
+      const auto& s = streams[i];
+      out.push_back({s->name(), s->accepted(), s->dropped(), sink->written(i)});
+    }
+    return out;
+  }
 };
 
 TelemetryWriter::TelemetryWriter(std::filesystem::path directory, TelemetryOptions options)
     : directory_(std::move(directory)), impl_(std::make_unique<Impl>()) {
   impl_->options = options;
-  impl_->thread = std::thread([this] { impl_->run(); });
 }
 
 Result<std::unique_ptr<TelemetryWriter>> TelemetryWriter::open(
@@ -112,32 +112,37 @@ Result<std::unique_ptr<TelemetryWriter>> TelemetryWriter::open(
   if (ec) {
     return Error{"cannot create telemetry directory '" + directory.string() + "': " + ec.message()};
   }
-  if (options.queue_capacity_records < 2 || options.drain_period_ms < 1) {
-    return Error{"telemetry options out of range (queue capacity >= 2, drain period >= 1 ms)"};
+  if (options.queue_capacity_records < 2 || options.drain_period_ms < 1 ||
+      options.chunk_period_ms < 1 || options.zstd_level < 0 || options.zstd_level > 19) {
+    return Error{
+        "telemetry options out of range (queue capacity >= 2, drain period >= 1 ms, "
+        "chunk period >= 1 ms, zstd level 0..19)"};
   }
-  return std::unique_ptr<TelemetryWriter>(new TelemetryWriter(directory, options));
+  auto w = std::unique_ptr<TelemetryWriter>(new TelemetryWriter(directory, options));
+  if (options.format == TelemetryFormat::kCsv) {
+    w->impl_->sink = makeCsvSink(directory);
+  } else {
+    mcap::McapSinkOptions m;
+    m.chunk_period_ns = static_cast<TimestampNs>(options.chunk_period_ms) * 1'000'000;
+    m.zstd_level = options.zstd_level;
+    auto sink = mcap::makeMcapSink(directory / kTelemetryMcapFile, m);
+    if (!sink) return sink.error();
+    w->impl_->sink = std::move(*sink);
+  }
+  w->impl_->thread = std::thread([impl = w->impl_.get()] { impl->run(); });
+  return w;
 }
 
 TelemetryWriter::~TelemetryWriter() {
+  if (!impl_->thread.joinable()) return;  // open() failed before the writer started
   {
     std::lock_guard lock(impl_->mutex);
     impl_->stopping = true;
   }
   impl_->wake.notify_all();
   impl_->thread.join();
-  const auto summary_path = directory_ / "telemetry_summary.csv";
-  std::FILE* summary = std::fopen(summary_path.c_str(), "w");
-  if (summary) std::fputs("stream,accepted_count,dropped_count,written_count\n", summary);
-  for (auto& s : impl_->streams) {
-    std::fclose(s->queue_->file);
-    if (summary) {
-      std::fprintf(summary, "%s,%llu,%llu,%llu\n", s->name().c_str(),
-                   static_cast<unsigned long long>(s->accepted()),
-                   static_cast<unsigned long long>(s->dropped()),
-                   static_cast<unsigned long long>(s->queue_->written));
-    }
-  }
-  if (summary) std::fclose(summary);
+  impl_->sink->close(impl_->statsLocked());
+  impl_->noteFailureLocked();
 }
 
 Result<TelemetryStream*> TelemetryWriter::addStream(std::string_view name,
@@ -155,19 +160,11 @@ Result<TelemetryStream*> TelemetryWriter::addStream(std::string_view name,
                    "' is already registered with other columns"};
     }
   }
-  const auto path = directory_ / (std::string(name) + ".csv");
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) {
-    return Error{"cannot create telemetry file '" + path.string() + "': " + std::strerror(errno)};
+  if (auto st = impl_->sink->addStream(impl_->streams.size(), std::string(name), cols); !st) {
+    return st.error();
   }
-  for (std::size_t i = 0; i < cols.size(); ++i) {
-    if (i > 0) std::fputc(',', f);
-    std::fputs(cols[i].c_str(), f);
-  }
-  std::fputc('\n', f);
   auto stream = std::unique_ptr<TelemetryStream>(new TelemetryStream(
       std::string(name), std::move(cols), impl_->options.queue_capacity_records));
-  stream->queue_->file = f;
   impl_->streams.push_back(std::move(stream));
   return impl_->streams.back().get();
 }
@@ -175,16 +172,34 @@ Result<TelemetryStream*> TelemetryWriter::addStream(std::string_view name,
 void TelemetryWriter::flush() {
   std::lock_guard lock(impl_->mutex);
   impl_->drainLocked();
-  for (auto& s : impl_->streams) std::fflush(s->queue_->file);
+  impl_->sink->flush();
+  impl_->noteFailureLocked();
+}
+
+void TelemetryWriter::writeRunConfig(const std::string& toml) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->sink->writeRunConfig(toml);
+}
+
+void TelemetryWriter::writeMetadata(const std::string& name,
+                                    const std::map<std::string, std::string>& values) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->sink->writeMetadata(name, values);
 }
 
 std::vector<TelemetryStreamStats> TelemetryWriter::stats() const {
   std::lock_guard lock(impl_->mutex);
-  std::vector<TelemetryStreamStats> out;
-  for (auto& s : impl_->streams) {
-    out.push_back({s->name(), s->accepted(), s->dropped(), s->queue_->written});
-  }
-  return out;
+  return impl_->statsLocked();
+}
+
+std::uint64_t TelemetryWriter::bytesWritten() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->sink->bytesWritten();
+}
+
+std::string TelemetryWriter::recordingFailure() const {
+  if (!impl_->failed.load(std::memory_order_acquire)) return {};
+  return impl_->failure;
 }
 
 }  // namespace periscope::core
@@ -194,9 +209,13 @@ std::vector<TelemetryStreamStats> TelemetryWriter::stats() const {
 namespace periscope::core {
 
 void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c) {
-  b.value("enabled", c.enabled, "Write per-stream CSV telemetry (frames.csv, robot.csv, ...)");
+  b.value("enabled", c.enabled, "Record the run's telemetry (run.mcap; docs/telemetry.md)");
+  b.choice("format", c.format, {"mcap", "csv"},
+           "mcap: one run.mcap (protobuf messages, zstd chunks; opens in Foxglove and "
+           "PlotJuggler). csv: one CSV file per stream (deprecated, removed after this release; "
+           "`periscope export RUN --csv` makes the same files from a run.mcap)");
   b.value("directory", c.directory,
-          "Directory for the CSV files of a run; created if missing. <date-time> becomes the "
+          "Directory for the files of a run; created if missing. <date-time> becomes the "
           "run's start time (2026-12-16_06-01-02), so each run has its own folder");
   b.value("latest_link", c.latest_link,
           "Symlink pointed at the newest run's folder when the directory has <date-time>; empty: "

@@ -1,10 +1,15 @@
-// core/telemetry.h — non-blocking typed telemetry records, one CSV file per stream.
+// core/telemetry.h — non-blocking typed telemetry records, written to one MCAP file per run
+// (`<dir>/run.mcap`, docs/telemetry.md) or, deprecated, one CSV file per stream.
 //
 // Threads: any thread may push to a stream; push never blocks, locks or allocates (a bounded
 // lock-free queue; a full queue drops the record and counts it). One writer thread owned by
-// TelemetryWriter drains every stream to `<dir>/<stream>.csv`. Destroying the writer (normal
-// exit, or the cooperative exit after SIGINT/SIGTERM, see stop_signal.h) writes every accepted
-// record, then `<dir>/telemetry_summary.csv` with accepted/dropped/written counts per stream.
+// TelemetryWriter drains every stream into the file. Destroying the writer (normal exit, or the
+// cooperative exit after SIGINT/SIGTERM, see stop_signal.h) writes every accepted record, then
+// the accepted/dropped/written counts per stream (MCAP metadata `telemetry_summary`, or
+// `telemetry_summary.csv`).
+//
+// A write that fails (disk full, file size limit) stops the recording, not the run: the writer
+// logs one error and recordingFailure() says why, for the HUD.
 //
 // Ownership: TelemetryWriter owns its streams; a TelemetryStream& stays valid until the writer
 // is destroyed. Register streams during set-up, before producers start.
@@ -18,6 +23,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <initializer_list>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -96,10 +102,18 @@ class TelemetryStream {
   std::atomic<std::uint64_t> dropped_{0};
 };
 
+enum class TelemetryFormat : std::uint8_t { kMcap, kCsv };
+
 struct TelemetryOptions {
   std::size_t queue_capacity_records = 8192;  // per stream
   int drain_period_ms = 5;                    // how often the writer thread wakes
+  TelemetryFormat format = TelemetryFormat::kMcap;
+  int chunk_period_ms = 1000;  // MCAP: a chunk per period; a killed run loses at most one
+  int zstd_level = 6;          // MCAP chunk compression
 };
+
+// The MCAP file of a run, in its telemetry directory.
+inline constexpr std::string_view kTelemetryMcapFile = "run.mcap";
 
 class TelemetryWriter {
  public:
@@ -128,7 +142,17 @@ class TelemetryWriter {
   // Blocks until every record accepted before the call is written and flushed to the OS.
   void flush();
 
+  // The effective configuration (TOML), once, on /run/config; and named key-value metadata
+  // (MCAP only; the CSV format ignores both).
+  void writeRunConfig(const std::string& toml);
+  void writeMetadata(const std::string& name, const std::map<std::string, std::string>& values);
+
   std::vector<TelemetryStreamStats> stats() const;
+  // Bytes that reached the file(s) so far.
+  std::uint64_t bytesWritten() const;
+  // Any thread: empty while recording; after a write failure, the sentence that says why
+  // (which file, and "the disk is full (ENOSPC)" or the like). Nothing is recorded after it.
+  std::string recordingFailure() const;
   const std::filesystem::path& directory() const { return directory_; }
 
  private:

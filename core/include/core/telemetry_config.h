@@ -16,9 +16,14 @@ struct TelemetryConfig {
   std::string latest_link = "runs/latest";     // empty: no link
   std::int64_t queue_capacity_records = 8192;  // per stream; a full queue drops and counts
   int drain_period_ms = 5;
+  std::string format = "mcap";  // "mcap" | "csv" (deprecated)
 
   TelemetryOptions options() const {
-    return {static_cast<std::size_t>(queue_capacity_records), drain_period_ms};
+    TelemetryOptions o;
+    o.queue_capacity_records = static_cast<std::size_t>(queue_capacity_records);
+    o.drain_period_ms = drain_period_ms;
+    o.format = format == "csv" ? TelemetryFormat::kCsv : TelemetryFormat::kMcap;
+    return o;
   }
 };
 

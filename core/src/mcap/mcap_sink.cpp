@@ -1,0 +1,212 @@
+// core/src/mcap/mcap_sink.cpp — rows to MCAP messages on the writer thread.
+#include "core/src/mcap/mcap_sink.h"
+
+#include <algorithm>
+
+#include "core/src/mcap/mcap_writer.h"
+#include "core/src/mcap/telemetry_messages.h"
+#include "foxglove/FrameTransform.pb.h"
+#include "periscope/telemetry.pb.h"
+
+namespace periscope::core::mcap {
+namespace {
+
+// The /tf frames drawn from a pose stream: parent frame, child frame.
+struct TransformSource {
+  std::string_view stream, parent, child;
+};
+constexpr TransformSource kTransforms[] = {{"head_pose", "hmd", "head"},
+                                           {"robot_state", "base", "camera"}};
+
+class McapSink final : public TelemetrySink {
+ public:
+  McapSink(std::unique_ptr<McapWriter> writer, McapSinkOptions options)
+      : writer_(std::move(writer)), options_(options) {}
+
+  Status addStream(std::size_t index, const std::string& name,
+                   const std::vector<std::string>& columns) override;
+  void write(std::size_t index, const TelemetryRow& row) override;
+  void afterDrain(TimestampNs now_ns) override {
+    if (!writer_->chunkEmpty() && now_ns - chunk_opened_ns_ >= options_.chunk_period_ns) {
+      check(writer_->closeChunk());
+    }
+  }
+  void flush() override { check(writer_->closeChunk()); }
+  void writeRunConfig(const std::string& toml) override;
+  void writeMetadata(const std::string& name,
+                     const std::map<std::string, std::string>& values) override {
+    check(writer_->addMetadata(name, StringMap(values.begin(), values.end())));
+  }
+  void close(const std::vector<TelemetryStreamStats>& stats) override;
+
+  std::uint64_t written(std::size_t index) const override {
+    return index < streams_.size() ? writer_->writtenCount(streams_[index].channel) : 0;
+  }
+  std::uint64_t bytesWritten() const override { return writer_->bytesWritten(); }
+  const std::string& failure() const override { return failure_; }
+
+ private:
+  struct Stream {
+    std::unique_ptr<StreamMessages> messages;
+    std::uint16_t channel = 0;
+    const TransformSource* transform = nullptr;
+    TimestampNs last_transform_ns = 0;
+  };
+
+  void check(const Status& st) {
+    if (!st && failure_.empty()) failure_ = st.error().message;
+  }
+  // Schema and channel ids: one each per channel, in order (ids start at 1).
+  Status addChannel(const Schema& schema, const std::string& topic, StringMap metadata,
+                    std::uint16_t& id);
+  void message(std::uint16_t channel, std::uint64_t time, const std::string& bytes) {
+    if (writer_->chunkEmpty()) chunk_opened_ns_ = Clock::nowNs();
+    check(writer_->addMessage(
+        channel, time, time,
+        std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                      bytes.size())));
+  }
+  void writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t time);
+  Schema generatedSchema(const google::protobuf::Descriptor* d, std::uint16_t id);
+
+  std::unique_ptr<McapWriter> writer_;
+  McapSinkOptions options_;
+  std::vector<Stream> streams_;
+  std::uint16_t next_id_ = 1;
+  std::uint16_t tf_channel_ = 0;
+  TimestampNs chunk_opened_ns_ = 0;
+  std::string bytes_;
+  std::string failure_;
+};
+
+Status McapSink::addChannel(const Schema& schema, const std::string& topic, StringMap metadata,
+                            std::uint16_t& id) {
+  if (next_id_ == 0xFFFF) return Error{"too many telemetry channels"};
+  id = next_id_++;
+  Schema s = schema;
+  s.id = id;
+  if (auto st = writer_->addSchema(std::move(s)); !st) return st;
+  Channel c;
+  c.id = id;
+  c.schema_id = id;
+  c.topic = topic;
+  c.message_encoding = "protobuf";
+  c.metadata = std::move(metadata);
+  return writer_->addChannel(std::move(c));
+}
+
+Schema McapSink::generatedSchema(const google::protobuf::Descriptor* d, std::uint16_t id) {
+  Schema s;
+  s.id = id;
+  s.name = d->full_name();
+  s.encoding = "protobuf";
+  s.data = fileDescriptorSet(d);
+  return s;
+}
+
+Status McapSink::addStream(std::size_t index, const std::string& name,
+                           const std::vector<std::string>& columns) {
+  if (!failure_.empty()) return Error{failure_};
+  auto messages = StreamMessages::forStream(name, columns);
+  if (!messages) return messages.error();
+  Stream s;
+  s.messages = std::move(*messages);
+  if (auto st = addChannel(s.messages->schema(0), s.messages->topic(),
+                           s.messages->channelMetadata(), s.channel);
+      !st) {
+    return st;
+  }
+  static const std::vector<std::string> kPoseColumns{"time_ns", "x_mm", "y_mm", "z_mm",
+                                                     "qw",      "qx",   "qy",   "qz"};
+  const bool has_pose = columns.size() >= kPoseColumns.size() &&
+                        std::equal(kPoseColumns.begin(), kPoseColumns.end(), columns.begin());
+  for (const auto& t : kTransforms) {
+    if (t.stream == name && has_pose) s.transform = &t;
+  }
+  if (s.transform && tf_channel_ == 0) {
+    auto st = addChannel(generatedSchema(foxglove::FrameTransform::descriptor(), 0), "/tf", {},
+                         tf_channel_);
+    if (!st) return st;
+  }
+  if (streams_.size() <= index) streams_.resize(index + 1);
+  streams_[index] = std::move(s);
+  return {};
+}
+
+void McapSink::write(std::size_t index, const TelemetryRow& row) {
+  if (!failure_.empty()) return;
+  Stream& s = streams_[index];
+  const std::uint64_t time = s.messages->encode(row, bytes_);
+  message(s.channel, time, bytes_);
+  if (s.transform) writeTransform(s, row, time);
+}
+
+// The row's pose (time_ns, x_mm..z_mm, qw..qz in its first 8 columns, as head_pose and
+// robot_state have them) as a FrameTransform, at most once per transform period.
+void McapSink::writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t time) {
+  const auto t = static_cast<TimestampNs>(time);
+  if (row.count < 8 ||
+      (s.last_transform_ns != 0 && t - s.last_transform_ns < options_.transform_period_ns)) {
+    return;
+  }
+  s.last_transform_ns = t;
+  auto real = [&](int i) {
+    const auto& v = row.values[static_cast<std::size_t>(i)];
+    return v.kind == TelemetryValue::Kind::kInt ? static_cast<double>(v.i) : v.r;
+  };
+  foxglove::FrameTransform tf;
+  tf.mutable_timestamp()->set_seconds(t / 1'000'000'000);
+  tf.mutable_timestamp()->set_nanos(static_cast<int>(t % 1'000'000'000));
+  tf.set_parent_frame_id(std::string(s.transform->parent));
+  tf.set_child_frame_id(std::string(s.transform->child));
+  tf.mutable_translation()->set_x(real(1) / 1000.0);
+  tf.mutable_translation()->set_y(real(2) / 1000.0);
+  tf.mutable_translation()->set_z(real(3) / 1000.0);
+  tf.mutable_rotation()->set_w(real(4));
+  tf.mutable_rotation()->set_x(real(5));
+  tf.mutable_rotation()->set_y(real(6));
+  tf.mutable_rotation()->set_z(real(7));
+  tf.SerializeToString(&bytes_);
+  message(tf_channel_, time, bytes_);
+}
+
+void McapSink::writeRunConfig(const std::string& toml) {
+  if (!failure_.empty()) return;
+  std::uint16_t channel = 0;
+  check(addChannel(generatedSchema(telemetry::RunConfig::descriptor(), 0), "/run/config", {},
+                   channel));
+  if (!failure_.empty()) return;
+  const TimestampNs now = Clock::nowNs();
+  telemetry::RunConfig msg;
+  msg.mutable_timestamp()->set_seconds(now / 1'000'000'000);
+  msg.mutable_timestamp()->set_nanos(static_cast<int>(now % 1'000'000'000));
+  msg.set_toml(toml);
+  msg.SerializeToString(&bytes_);
+  message(channel, static_cast<std::uint64_t>(now), bytes_);
+}
+
+void McapSink::close(const std::vector<TelemetryStreamStats>& stats) {
+  // The summary counts written rows, so the last chunk goes first.
+  check(writer_->closeChunk());
+  StringMap summary;
+  for (std::size_t i = 0; i < stats.size(); ++i) {
+    summary[stats[i].name + ".accepted_count"] = std::to_string(stats[i].accepted);
+    summary[stats[i].name + ".dropped_count"] = std::to_string(stats[i].dropped);
+    summary[stats[i].name + ".written_count"] = std::to_string(written(i));
+  }
+  check(writer_->addMetadata("telemetry_summary", summary));
+  check(writer_->finish());
+}
+
+}  // namespace
+
+Result<std::unique_ptr<TelemetrySink>> makeMcapSink(const std::filesystem::path& file,
+                                                    McapSinkOptions options) {
+  McapWriterOptions w;
+  w.zstd_level = options.zstd_level;
+  auto writer = McapWriter::create(file, w);
+  if (!writer) return writer.error();
+  return std::unique_ptr<TelemetrySink>(new McapSink(std::move(*writer), options));
+}
+
+}  // namespace periscope::core::mcap

@@ -1,0 +1,407 @@
+// tests/test_mcap.cpp — the MCAP container Periscope writes (core/src/mcap/): record bytes,
+// CRCs, index offsets read back from the summary, a run's streams round-tripped through the
+// reader, files cut at random points (a killed run), hostile bytes, repair, ENOSPC and EFBIG.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zstd.h>
+
+#include <fstream>
+#include <random>
+
+#include "core/src/csv_sink.h"
+#include "core/src/mcap/byte_cursor.h"
+#include "core/src/mcap/crc32.h"
+#include "core/src/mcap/mcap_reader.h"
+#include "core/src/mcap/mcap_records.h"
+#include "core/src/mcap/mcap_writer.h"
+#include "core/telemetry.h"
+#include "core/telemetry_config.h"
+#include "core/telemetry_log.h"
+#include "test_support.h"
+
+namespace periscope::core::mcap {
+namespace {
+
+std::vector<std::uint8_t> readAll(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void writeAll(const std::filesystem::path& p, std::span<const std::uint8_t> bytes) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
+}
+
+std::uint64_t le64(std::span<const std::uint8_t> b, std::size_t at) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i)
+    v |= static_cast<std::uint64_t>(b[at + static_cast<std::size_t>(i)]) << (8 * i);
+  return v;
+}
+
+TEST(McapRecords, HeaderBytesAreAsSpecified) {
+  Bytes out;
+  appendHeader(out, "", "ab");
+  const Bytes expected{0x01, 10, 0, 0, 0,   0,  0, 0, 0,  // opcode, content length 4 + 0 + 4 + 2
+                       0,    0,  0, 0,                    // profile ""
+                       2,    0,  0, 0, 'a', 'b'};
+  EXPECT_EQ(out, expected);
+}
+
+TEST(McapRecords, Crc32IsTheIsoHdlcCheckValue) {
+  const std::string s = "123456789";
+  EXPECT_EQ(crc32(0, std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())),
+            0xCBF43926u);
+  // Incremental equals whole.
+  const auto* b = reinterpret_cast<const std::uint8_t*>(s.data());
+  EXPECT_EQ(crc32(crc32(0, std::span(b, 4)), std::span(b + 4, 5)), 0xCBF43926u);
+}
+
+// A file of `chunks` chunks of `per_chunk` messages each on two channels.
+std::filesystem::path writeSample(const std::string& name, int chunks, int per_chunk) {
+  const auto path = test::tempFile(name + ".mcap");
+  auto w = McapWriter::create(path);
+  EXPECT_TRUE(w.ok());
+  EXPECT_TRUE((*w)->addSchema({1, "s", "", {}}).ok());
+  EXPECT_TRUE((*w)->addChannel({1, 1, "/a", "raw", {}}).ok());
+  EXPECT_TRUE((*w)->addChannel({2, 1, "/b", "raw", {{"k", "v"}}}).ok());
+  std::uint64_t t = 1000;
+  for (int c = 0; c < chunks; ++c) {
+    for (int i = 0; i < per_chunk; ++i, t += 10) {
+      const std::uint8_t data[3] = {static_cast<std::uint8_t>(c), static_cast<std::uint8_t>(i), 7};
+      EXPECT_TRUE((*w)->addMessage(static_cast<std::uint16_t>(1 + i % 2), t, t, data).ok());
+    }
+    EXPECT_TRUE((*w)->closeChunk().ok());
+  }
+  EXPECT_TRUE((*w)->addMetadata("m", {{"x", "1"}}).ok());
+  EXPECT_TRUE((*w)->finish().ok());
+  return path;
+}
+
+// Follows the footer to the summary and checks every chunk index, message index and CRC in it
+// against the bytes they point at.
+TEST(McapWriter, SummaryOffsetsAndCrcsPointAtTheirRecords) {
+  const auto path = writeSample("summary", 3, 10);
+  const auto f = readAll(path);
+  ASSERT_GT(f.size(), 8u + 9 + 20 + 8);
+  ASSERT_TRUE(std::equal(kMagic, kMagic + 8, f.end() - 8));
+  const std::size_t footer = f.size() - 8 - kRecordPrefixBytes - kFooterContentBytes;
+  ASSERT_EQ(f[footer], static_cast<std::uint8_t>(Opcode::kFooter));
+  const std::uint64_t summary_start = le64(f, footer + 9), offsets_start = le64(f, footer + 17);
+  std::uint32_t summary_crc = 0;
+  ByteCursor(std::span(f).subspan(footer + 25, 4)).u32(summary_crc);
+  EXPECT_EQ(crc32(0, std::span(f).subspan(summary_start, footer + 25 - summary_start)),
+            summary_crc);
+  // Data End holds the CRC of everything before it.
+  const std::size_t data_end = summary_start - kRecordPrefixBytes - 4;
+  ASSERT_EQ(f[data_end], static_cast<std::uint8_t>(Opcode::kDataEnd));
+  std::uint32_t data_crc = 0;
+  ByteCursor(std::span(f).subspan(data_end + 9, 4)).u32(data_crc);
+  EXPECT_EQ(crc32(0, std::span(f).subspan(0, data_end)), data_crc);
+
+  int chunk_indexes = 0, offsets = 0;
+  for (std::size_t at = summary_start; at < offsets_start;) {
+    const std::uint64_t len = le64(f, at + 1);
+    ByteCursor c{std::span(f).subspan(at + 9, len)};
+    if (f[at] == static_cast<std::uint8_t>(Opcode::kChunkIndex)) {
+      ++chunk_indexes;
+      std::uint64_t start, end, chunk_at, chunk_len;
+      std::span<const std::uint8_t> map;
+      ASSERT_TRUE(c.u64(start) && c.u64(end) && c.u64(chunk_at) && c.u64(chunk_len) &&
+                  c.prefixed(map));
+      EXPECT_EQ(f[chunk_at], static_cast<std::uint8_t>(Opcode::kChunk));
+      EXPECT_EQ(le64(f, chunk_at + 1) + 9, chunk_len);
+      ByteCursor m(map);
+      std::uint16_t channel;
+      std::uint64_t index_at;
+      while (m.left() > 0) {
+        ASSERT_TRUE(m.u16(channel) && m.u64(index_at));
+        EXPECT_EQ(f[index_at], static_cast<std::uint8_t>(Opcode::kMessageIndex));
+        std::uint16_t indexed_channel = 0;
+        ByteCursor(std::span(f).subspan(index_at + 9, 2)).u16(indexed_channel);
+        EXPECT_EQ(indexed_channel, channel);
+      }
+    }
+    at += 9 + len;
+  }
+  EXPECT_EQ(chunk_indexes, 3);
+  for (std::size_t at = offsets_start; at < footer; at += 9 + le64(f, at + 1)) {
+    ASSERT_EQ(f[at], static_cast<std::uint8_t>(Opcode::kSummaryOffset));
+    const std::uint64_t group_start = le64(f, at + 10);
+    EXPECT_EQ(f[group_start], f[at + 9]) << "a summary offset points at its group's first record";
+    ++offsets;
+  }
+  EXPECT_GE(offsets, 4);  // schemas, channels, statistics, chunk indexes, metadata indexes
+}
+
+TEST(McapWriter, MessageIndexOffsetsPointAtMessagesInTheChunk) {
+  const auto path = writeSample("msgindex", 1, 6);
+  const auto f = readAll(path);
+  auto scan = scanMcap(path, nullptr);
+  ASSERT_TRUE(scan.ok());
+  ASSERT_EQ(scan->chunk_indexes.size(), 1u);
+  const auto& ci = scan->chunk_indexes[0];
+  // Decompress the chunk and follow each index entry to a message record with that log time.
+  ByteCursor c{std::span(f).subspan(ci.chunk_start_offset + 9)};
+  std::uint64_t s, e, usize, rsize;
+  std::uint32_t crc;
+  std::string comp;
+  ASSERT_TRUE(c.u64(s) && c.u64(e) && c.u64(usize) && c.u32(crc) && c.string(comp) && c.u64(rsize));
+  EXPECT_EQ(comp, "zstd");
+  std::vector<std::uint8_t> plain(usize);
+  ASSERT_EQ(ZSTD_decompress(plain.data(), usize, c.rest().data(), rsize), usize);
+  EXPECT_EQ(crc32(0, plain), crc);
+  ASSERT_EQ(ci.message_index_offsets.size(), 2u);
+  int entries = 0;
+  for (const auto& [channel, at] : ci.message_index_offsets) {
+    ByteCursor m{std::span(f).subspan(at + 9, le64(f, at + 1))};
+    std::uint16_t ch;
+    std::span<const std::uint8_t> arr;
+    ASSERT_TRUE(m.u16(ch) && m.prefixed(arr));
+    ByteCursor a(arr);
+    std::uint64_t t, off;
+    while (a.left() > 0 && a.u64(t) && a.u64(off)) {
+      ASSERT_LT(off, plain.size());
+      EXPECT_EQ(plain[off], static_cast<std::uint8_t>(Opcode::kMessage));
+      EXPECT_EQ(le64(plain, off + 9 + 2 + 4), t);
+      ++entries;
+    }
+  }
+  EXPECT_EQ(entries, 6);
+}
+
+// A killed run: the file cut anywhere gives exactly the messages of the chunks before the cut.
+TEST(McapReader, AFileCutAnywhereReadsUpToItsLastWholeChunk) {
+  const int kChunks = 12, kPer = 20;
+  const auto path = writeSample("cut", kChunks, kPer);
+  const auto f = readAll(path);
+  auto full = scanMcap(path, nullptr);
+  ASSERT_TRUE(full.ok());
+  ASSERT_TRUE(full->complete);
+  ASSERT_EQ(full->message_count, static_cast<std::uint64_t>(kChunks * kPer));
+  std::mt19937 rng(31);
+  const auto cut_path = test::tempFile("cut_prefix.mcap");
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::size_t cut = 8 + rng() % (f.size() - 8);
+    writeAll(cut_path, std::span(f).subspan(0, cut));
+    std::uint64_t expected = 0;
+    for (const auto& ci : full->chunk_indexes) {
+      if (ci.chunk_start_offset + ci.chunk_length <= cut) expected += kPer;
+    }
+    auto r = scanMcap(cut_path, nullptr);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->message_count, expected) << "cut at " << cut;
+    if (cut < f.size()) {
+      EXPECT_FALSE(r->problems.empty());
+    }
+  }
+}
+
+// Hostile files: flipped bytes and absurd lengths never crash the reader or make it allocate
+// what the file claims.
+TEST(McapReader, HostileBytesGiveProblemsNotCrashes) {
+  const auto path = writeSample("hostile", 4, 15);
+  const auto f = readAll(path);
+  const auto bad = test::tempFile("hostile_mut.mcap");
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 300; ++trial) {
+    auto g = f;
+    const int flips = 1 + static_cast<int>(rng() % 8);
+    for (int i = 0; i < flips; ++i)
+      g[8 + rng() % (g.size() - 8)] = static_cast<std::uint8_t>(rng());
+    writeAll(bad, g);
+    auto r = scanMcap(bad, [](const Schema*, const Channel&, const ScannedMessage& m) {
+      ASSERT_LE(m.data.size(), 1u << 20);
+    });
+    ASSERT_TRUE(r.ok());
+    EXPECT_LE(r->message_count, 60u);
+  }
+  // A chunk that claims a terabyte uncompressed is skipped, not allocated.
+  Bytes evil(std::begin(kMagic), std::end(kMagic));
+  const std::uint8_t payload[4] = {1, 2, 3, 4};
+  appendChunk(evil, 0, 0, 1ull << 40, 0, "zstd", payload);
+  writeAll(bad, evil);
+  auto r = scanMcap(bad, nullptr);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->message_count, 0u);
+  ASSERT_FALSE(r->problems.empty());
+  EXPECT_NE(r->problems[0].find("over the reader's limit"), std::string::npos) << r->problems[0];
+  // A record length of 2^64-1 is past the end of any file.
+  Bytes huge(std::begin(kMagic), std::end(kMagic));
+  huge.push_back(0x05);
+  for (int i = 0; i < 8; ++i) huge.push_back(0xFF);
+  writeAll(bad, huge);
+  auto h = scanMcap(bad, nullptr);
+  ASSERT_TRUE(h.ok());
+  EXPECT_EQ(h->message_count, 0u);
+  // Not MCAP at all.
+  writeAll(bad, std::vector<std::uint8_t>{'t', 'i', 'm', 'e', '_', 'n', 's', '\n'});
+  EXPECT_FALSE(scanMcap(bad, nullptr).ok());
+}
+
+// TelemetryWriter in its default format: the rows come back as pushed, per stream and in order.
+TEST(McapTelemetry, StreamsRoundTripThroughRunMcap) {
+  const auto dir = test::freshTempDir("mcap_roundtrip");
+  {
+    auto w = TelemetryWriter::open(dir);
+    ASSERT_TRUE(w.ok());
+    auto head =
+        (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+    auto generic = (*w)->addStream("burst", {"i_count", "value_ms"});
+    auto empty = (*w)->addStream("audio", {"time_ns", "fill_frames"});
+    ASSERT_TRUE(head.ok() && generic.ok() && empty.ok());
+    for (int i = 0; i < 500; ++i) {
+      ASSERT_TRUE((*head)->push({std::int64_t{1'000'000'000} + i * 2'000'000, 1.5 + i, -2.25, 1e-31,
+                                 0.96705855, -0.00911132193, 0.248369194, -0.0550226063}));
+      ASSERT_TRUE((*generic)->push({i, i * 0.5}));
+    }
+    (*w)->writeRunConfig("[run]\nseconds = 3\n");
+  }
+  ASSERT_TRUE(std::filesystem::exists(dir / "run.mcap"));
+  auto log = readTelemetryMcap(dir / "run.mcap");
+  ASSERT_TRUE(log.ok()) << log.error().message;
+  EXPECT_TRUE(log->complete);
+  EXPECT_TRUE(log->problems.empty()) << log->problems[0];
+  EXPECT_EQ(log->run_config_toml, "[run]\nseconds = 3\n");
+  ASSERT_EQ(log->tables.size(), 3u);
+  const auto* head = log->table("head_pose");
+  ASSERT_NE(head, nullptr);
+  EXPECT_EQ(head->topic, "/head/pose");
+  ASSERT_EQ(head->rows.size(), 500u);
+  for (std::size_t i = 0; i < 500; ++i) {
+    const auto& r = head->rows[i];
+    EXPECT_EQ(r[0].i, 1'000'000'000 + static_cast<std::int64_t>(i) * 2'000'000);
+    // Exactly what the CSV writer prints, though stored in metres.
+    EXPECT_EQ(formatCsvRow(r), formatCsvRow(std::vector<TelemetryValue>{
+                                   r[0].i, 1.5 + static_cast<double>(i), -2.25, 1e-31, 0.96705855,
+                                   -0.00911132193, 0.248369194, -0.0550226063}));
+  }
+  const auto* burst = log->table("burst");
+  ASSERT_NE(burst, nullptr);
+  ASSERT_EQ(burst->rows.size(), 500u);
+  EXPECT_EQ(burst->rows[499][0].kind, TelemetryValue::Kind::kInt);
+  EXPECT_EQ(burst->rows[499][0].i, 499);
+  EXPECT_EQ(burst->rows[499][1].r, 249.5);
+  ASSERT_NE(log->table("audio"), nullptr);
+  EXPECT_TRUE(log->table("audio")->rows.empty());
+  const auto& summary = log->metadata.at("telemetry_summary");
+  EXPECT_EQ(summary.at("head_pose.written_count"), "500");
+  EXPECT_EQ(summary.at("burst.accepted_count"), "500");
+}
+
+TEST(McapTelemetry, ExportWritesTheCsvFilesTheCsvFormatWrites) {
+  const auto mdir = test::freshTempDir("mcap_export_m"), cdir = test::freshTempDir("mcap_export_c");
+  for (const auto& [dir, format] :
+       {std::pair{mdir, TelemetryFormat::kMcap}, {cdir, TelemetryFormat::kCsv}}) {
+    TelemetryOptions o;
+    o.format = format;
+    auto w = TelemetryWriter::open(dir, o);
+    ASSERT_TRUE(w.ok());
+    auto s = (*w)->addStream("robot_state",
+                             {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz", "j1_deg",
+                              "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"});
+    auto c = (*w)->addStream(
+        "commands", {"seq_index", "send_ns", "reply_ns", "round_trip_ms", "robot_state_code"});
+    ASSERT_TRUE(s.ok() && c.ok());
+    for (int i = 0; i < 300; ++i) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      ASSERT_TRUE((*s)->push({std::int64_t{2413548560113} + i * 4'000'000, 469.96954 - i * 0.01,
+                              3.08148791e-31, 825.252892, 0.54167522, 0.454519478, -0.454519478,
+                              -0.54167522, nan, 0.0, 1.0 / 3.0, 0.0, -80.0, -180.0}));
+      ASSERT_TRUE((*c)->push({i, std::int64_t{2413556246694} + i, std::int64_t{0}, -1.0, -100}));
+    }
+  }
+  auto log = readTelemetryMcap(mdir / "run.mcap");
+  ASSERT_TRUE(log.ok());
+  const auto out = test::freshTempDir("mcap_export_out");
+  ASSERT_TRUE(exportTelemetryCsv(*log, out).ok());
+  for (const char* f : {"robot_state.csv", "commands.csv", "telemetry_summary.csv"}) {
+    EXPECT_EQ(readAll(out / f), readAll(cdir / f)) << f;
+  }
+}
+
+TEST(McapTelemetry, RepairGivesAKilledRunItsSummary) {
+  const auto path = writeSample("repair", 5, 10);
+  auto f = readAll(path);
+  auto full = scanMcap(path, nullptr);
+  ASSERT_TRUE(full.ok());
+  // Cut in the middle of the fourth chunk: three chunks survive.
+  const auto& c3 = full->chunk_indexes[3];
+  f.resize(c3.chunk_start_offset + c3.chunk_length / 2);
+  const auto cut = test::tempFile("repair_cut.mcap");
+  writeAll(cut, f);
+  auto r = repairTelemetryMcap(cut);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->was_complete);
+  EXPECT_EQ(r->messages, 30u);
+  auto after = scanMcap(cut, nullptr);
+  ASSERT_TRUE(after.ok());
+  EXPECT_TRUE(after->complete);
+  EXPECT_EQ(after->message_count, 30u);
+  EXPECT_TRUE(after->problems.empty());
+  auto again = repairTelemetryMcap(cut);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->was_complete);
+}
+
+// A disk that is full (/dev/full answers every write with ENOSPC) when the run starts: the
+// writer refuses to open, naming the file and the cause (mid-run failures: the EFBIG test).
+TEST(McapTelemetry, DiskFullAtTheStartIsRefusedWithItsCause) {
+  const auto dir = test::freshTempDir("mcap_enospc");
+  std::filesystem::create_symlink("/dev/full", dir / "run.mcap");
+  auto w = TelemetryWriter::open(dir);
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().message.find("the disk is full (ENOSPC)"), std::string::npos)
+      << w.error().message;
+  EXPECT_NE(w.error().message.find("run.mcap"), std::string::npos) << w.error().message;
+}
+
+// RLIMIT_FSIZE in a child process: EFBIG (not SIGXFSZ) stops the recording, and what reached
+// the file reads back up to the stop.
+TEST(McapTelemetry, FileSizeLimitStopsTheRecordingAndTheFileReadsUpToIt) {
+  const auto dir = test::freshTempDir("mcap_efbig");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    rlimit lim{200'000, 200'000};
+    ::setrlimit(RLIMIT_FSIZE, &lim);
+    TelemetryOptions o;
+    o.zstd_level = 0;  // uncompressed, so the limit is reached quickly
+    auto w = TelemetryWriter::open(dir, o);
+    if (!w) ::_exit(2);
+    auto s = (*w)->addStream("burst", {"i_count", "value_ms"});
+    if (!s) ::_exit(3);
+    for (int i = 0; i < 40000; ++i) {
+      (*s)->push({i, i * 0.25});
+      if (i % 1000 == 999) (*w)->flush();
+    }
+    const std::string why = (*w)->recordingFailure();
+    ::_exit(why.find("EFBIG") != std::string::npos ? 0 : 4);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "the child was killed (SIGXFSZ?)";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  auto log = readTelemetryMcap(dir / "run.mcap");
+  ASSERT_TRUE(log.ok());
+  ASSERT_NE(log->table("burst"), nullptr);
+  const auto& rows = log->table("burst")->rows;
+  EXPECT_GT(rows.size(), 1000u);
+  EXPECT_LT(rows.size(), 40000u);
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    ASSERT_EQ(rows[i][0].i, static_cast<std::int64_t>(i));
+}
+
+TEST(McapTelemetry, FormatKeyIsValidated) {
+  TelemetryConfig c;
+  EXPECT_EQ(c.format, "mcap");
+  EXPECT_EQ(c.options().format, TelemetryFormat::kMcap);
+  c.format = "csv";
+  EXPECT_EQ(c.options().format, TelemetryFormat::kCsv);
+}
+
+}  // namespace
+}  // namespace periscope::core::mcap
