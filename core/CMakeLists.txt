@@ -18,6 +18,7 @@ add_library(periscope_core STATIC
   src/mcap/output_file.cpp
   src/mcap/mcap_writer.cpp
   src/mcap/mcap_reader.cpp
+  src/mcap/telemetry_schemas.cpp
   src/mcap/telemetry_messages.cpp
   src/mcap/mcap_sink.cpp
   src/mcap/mcap_repair.cpp
@@ -31,13 +32,14 @@ target_link_libraries(periscope_core
   PRIVATE Threads::Threads spdlog::spdlog)
 periscope_warnings(periscope_core)
 
-# Telemetry message types (core/proto/), and the libraries that compress and check MCAP chunks.
-add_subdirectory(proto)
+# Telemetry message types (core/proto/, embedded as a FileDescriptorSet), protobuf's dynamic
+# messages, and the libraries that compress and check MCAP chunks.
+include(proto/telemetry_schemas.cmake)
+target_sources(periscope_core PRIVATE ${PERISCOPE_TELEMETRY_SCHEMAS_CPP})
+find_package(Protobuf REQUIRED)  # dynamic messages from the embedded schemas
 find_package(ZLIB REQUIRED)  # CRC32
 find_package(zstd REQUIRED)  # chunk compression
-target_link_libraries(periscope_core PRIVATE periscope_telemetry_proto ZLIB::ZLIB zstd::libzstd_shared)
-# The generated headers must exist before core's sources that include them compile.
-add_dependencies(periscope_core periscope_telemetry_proto)
+target_link_libraries(periscope_core PRIVATE protobuf::libprotobuf ZLIB::ZLIB zstd::libzstd_shared)
 
 # Position-independent, so back-end modules (capture's media back end) can link it too.
 set_target_properties(periscope_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -7,7 +7,6 @@
 #include "core/src/csv_sink.h"
 #include "core/src/mcap/mcap_reader.h"
 #include "core/src/mcap/telemetry_messages.h"
-#include "periscope/telemetry.pb.h"
 
 namespace periscope::core {
 
@@ -50,7 +49,7 @@ struct Decoders {
   }
 
   void message(const mcap::Schema* schema, const mcap::Channel& c, const mcap::ScannedMessage& m) {
-    if (c.topic == "/run/config") return runConfig(m);
+    if (c.topic == "/run/config") return runConfig(schema, c, m);
     Entry* e = entry(schema, c);
     if (!e) return;
     if (!e->messages->decode(m.data, row)) {
@@ -60,12 +59,14 @@ struct Decoders {
     log.tables[e->table].rows.push_back(row);
   }
 
-  void runConfig(const mcap::ScannedMessage& m) {
-    telemetry::RunConfig rc;
-    if (m.data.size() < (1u << 30) &&
-        rc.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) {
-      log.run_config_toml = rc.toml();
-    }
+  // /run/config through the same reflection as the streams: its one string column.
+  void runConfig(const mcap::Schema* schema, const mcap::Channel& c,
+                 const mcap::ScannedMessage& m) {
+    if (!schema) return;
+    mcap::Channel as_stream = c;
+    as_stream.metadata = {{"stream", "run_config"}, {"columns", "time_ns"}};
+    auto d = mcap::StreamMessages::fromChannel(*schema, as_stream);
+    if (d) log.run_config_toml = (*d)->decodeString(m.data, "toml");
   }
 
   // Streams with no message still get their (empty) table; tables in channel order, which is

@@ -1,15 +1,54 @@
 // core/src/mcap/mcap_sink.cpp — rows to MCAP messages on the writer thread.
 #include "core/src/mcap/mcap_sink.h"
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/dynamic_message.h>
+
 #include <algorithm>
 
 #include "core/src/mcap/mcap_writer.h"
 #include "core/src/mcap/telemetry_messages.h"
-#include "foxglove/FrameTransform.pb.h"
-#include "periscope/telemetry.pb.h"
+#include "core/src/mcap/telemetry_schemas.h"
 
 namespace periscope::core::mcap {
 namespace {
+namespace pb = google::protobuf;
+
+// One message of a core/proto type, filled by field name: for the few messages the sink makes
+// itself (/tf, /run/config).
+class Fields {
+ public:
+  explicit Fields(pb::Message* m) : m_(m) {}
+  Fields sub(const char* name) {
+    return Fields(m_->GetReflection()->MutableMessage(m_, field(name)));
+  }
+  void setDouble(const char* name, double v) { m_->GetReflection()->SetDouble(m_, field(name), v); }
+  void setString(const char* name, const std::string& v) {
+    m_->GetReflection()->SetString(m_, field(name), v);
+  }
+  void setTime(const char* name, TimestampNs t) {
+    Fields ts = sub(name);
+    ts.m_->GetReflection()->SetInt64(ts.m_, ts.field("seconds"), t / 1'000'000'000);
+    ts.m_->GetReflection()->SetInt32(ts.m_, ts.field("nanos"),
+                                     static_cast<std::int32_t>(t % 1'000'000'000));
+  }
+
+ private:
+  const pb::FieldDescriptor* field(const char* name) const {
+    return m_->GetDescriptor()->FindFieldByName(name);
+  }
+  pb::Message* m_;
+};
+
+// A reusable message of a core/proto type.
+struct OwnMessage {
+  explicit OwnMessage(std::string_view type) : descriptor(telemetryType(type)) {
+    if (descriptor) message.reset(factory.GetPrototype(descriptor)->New());
+  }
+  const pb::Descriptor* descriptor;
+  pb::DynamicMessageFactory factory;
+  std::unique_ptr<pb::Message> message;
+};
 
 // The /tf frames drawn from a pose stream: parent frame, child frame.
 struct TransformSource {
@@ -67,7 +106,7 @@ class McapSink final : public TelemetrySink {
                                       bytes.size())));
   }
   void writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t time);
-  Schema generatedSchema(const google::protobuf::Descriptor* d, std::uint16_t id);
+  Schema ownSchema(const OwnMessage& m);
 
   std::unique_ptr<McapWriter> writer_;
   McapSinkOptions options_;
@@ -77,6 +116,8 @@ class McapSink final : public TelemetrySink {
   TimestampNs chunk_opened_ns_ = 0;
   std::string bytes_;
   std::string failure_;
+  OwnMessage transform_{"foxglove.FrameTransform"};
+  OwnMessage run_config_{"periscope.telemetry.RunConfig"};
 };
 
 Status McapSink::addChannel(const Schema& schema, const std::string& topic, StringMap metadata,
@@ -95,12 +136,11 @@ Status McapSink::addChannel(const Schema& schema, const std::string& topic, Stri
   return writer_->addChannel(std::move(c));
 }
 
-Schema McapSink::generatedSchema(const google::protobuf::Descriptor* d, std::uint16_t id) {
+Schema McapSink::ownSchema(const OwnMessage& m) {
   Schema s;
-  s.id = id;
-  s.name = d->full_name();
+  s.name = m.descriptor->full_name();
   s.encoding = "protobuf";
-  s.data = fileDescriptorSet(d);
+  s.data = fileDescriptorSet(m.descriptor);
   return s;
 }
 
@@ -123,10 +163,9 @@ Status McapSink::addStream(std::size_t index, const std::string& name,
   for (const auto& t : kTransforms) {
     if (t.stream == name && has_pose) s.transform = &t;
   }
+  if (s.transform && !transform_.message) s.transform = nullptr;  // a build without the type
   if (s.transform && tf_channel_ == 0) {
-    auto st = addChannel(generatedSchema(foxglove::FrameTransform::descriptor(), 0), "/tf", {},
-                         tf_channel_);
-    if (!st) return st;
+    if (auto st = addChannel(ownSchema(transform_), "/tf", {}, tf_channel_); !st) return st;
   }
   if (streams_.size() <= index) streams_.resize(index + 1);
   streams_[index] = std::move(s);
@@ -154,34 +193,34 @@ void McapSink::writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t 
     const auto& v = row.values[static_cast<std::size_t>(i)];
     return v.kind == TelemetryValue::Kind::kInt ? static_cast<double>(v.i) : v.r;
   };
-  foxglove::FrameTransform tf;
-  tf.mutable_timestamp()->set_seconds(t / 1'000'000'000);
-  tf.mutable_timestamp()->set_nanos(static_cast<int>(t % 1'000'000'000));
-  tf.set_parent_frame_id(std::string(s.transform->parent));
-  tf.set_child_frame_id(std::string(s.transform->child));
-  tf.mutable_translation()->set_x(real(1) / 1000.0);
-  tf.mutable_translation()->set_y(real(2) / 1000.0);
-  tf.mutable_translation()->set_z(real(3) / 1000.0);
-  tf.mutable_rotation()->set_w(real(4));
-  tf.mutable_rotation()->set_x(real(5));
-  tf.mutable_rotation()->set_y(real(6));
-  tf.mutable_rotation()->set_z(real(7));
-  tf.SerializeToString(&bytes_);
+  transform_.message->Clear();
+  Fields tf(transform_.message.get());
+  tf.setTime("timestamp", t);
+  tf.setString("parent_frame_id", std::string(s.transform->parent));
+  tf.setString("child_frame_id", std::string(s.transform->child));
+  Fields translation = tf.sub("translation"), rotation = tf.sub("rotation");
+  translation.setDouble("x", real(1) / 1000.0);
+  translation.setDouble("y", real(2) / 1000.0);
+  translation.setDouble("z", real(3) / 1000.0);
+  rotation.setDouble("w", real(4));
+  rotation.setDouble("x", real(5));
+  rotation.setDouble("y", real(6));
+  rotation.setDouble("z", real(7));
+  transform_.message->SerializeToString(&bytes_);
   message(tf_channel_, time, bytes_);
 }
 
 void McapSink::writeRunConfig(const std::string& toml) {
-  if (!failure_.empty()) return;
+  if (!failure_.empty() || !run_config_.message) return;
   std::uint16_t channel = 0;
-  check(addChannel(generatedSchema(telemetry::RunConfig::descriptor(), 0), "/run/config", {},
-                   channel));
+  check(addChannel(ownSchema(run_config_), "/run/config", {}, channel));
   if (!failure_.empty()) return;
   const TimestampNs now = Clock::nowNs();
-  telemetry::RunConfig msg;
-  msg.mutable_timestamp()->set_seconds(now / 1'000'000'000);
-  msg.mutable_timestamp()->set_nanos(static_cast<int>(now % 1'000'000'000));
-  msg.set_toml(toml);
-  msg.SerializeToString(&bytes_);
+  run_config_.message->Clear();
+  Fields msg(run_config_.message.get());
+  msg.setTime("timestamp", now);
+  msg.setString("toml", toml);
+  run_config_.message->SerializeToString(&bytes_);
   message(channel, static_cast<std::uint64_t>(now), bytes_);
 }
 

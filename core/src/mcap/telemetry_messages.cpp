@@ -11,8 +11,7 @@
 #include <set>
 
 #include "core/clock.h"
-#include "foxglove/PoseInFrame.pb.h"
-#include "periscope/telemetry.pb.h"
+#include "core/src/mcap/telemetry_schemas.h"
 
 namespace periscope::core::mcap {
 namespace pb = google::protobuf;
@@ -20,21 +19,20 @@ namespace {
 
 struct KnownStream {
   std::string_view stream, topic;
-  const pb::Descriptor* (*descriptor)();
+  std::string_view message;      // its type in core/proto/
   std::string_view frame_id;     // the frame_id field's value, where the message has one
   std::string_view time_column;  // the message's log time
 };
 
-// Naming a generated type here also links its code in (a static library drops unused objects).
 const KnownStream kKnownStreams[] = {
-    {"head_pose", "/head/pose", &foxglove::PoseInFrame::descriptor, "hmd", "time_ns"},
-    {"robot_target", "/robot/target", &telemetry::RobotTarget::descriptor, "", "time_ns"},
-    {"robot_state", "/robot/state", &telemetry::RobotState::descriptor, "", "time_ns"},
-    {"commands", "/robot/command", &telemetry::RobotCommand::descriptor, "", "send_ns"},
-    {"frames", "/display/frame", &telemetry::DisplayFrame::descriptor, "", "swap_ns"},
-    {"capture", "/camera/capture", &telemetry::CameraCapture::descriptor, "", "capture_ns"},
-    {"audio", "/audio/status", &telemetry::AudioStatus::descriptor, "", "time_ns"},
-    {"network", "/network/status", &telemetry::NetworkStatus::descriptor, "", "time_ns"},
+    {"head_pose", "/head/pose", "foxglove.PoseInFrame", "hmd", "time_ns"},
+    {"robot_target", "/robot/target", "periscope.telemetry.RobotTarget", "", "time_ns"},
+    {"robot_state", "/robot/state", "periscope.telemetry.RobotState", "", "time_ns"},
+    {"commands", "/robot/command", "periscope.telemetry.RobotCommand", "", "send_ns"},
+    {"frames", "/display/frame", "periscope.telemetry.DisplayFrame", "", "swap_ns"},
+    {"capture", "/camera/capture", "periscope.telemetry.CameraCapture", "", "capture_ns"},
+    {"audio", "/audio/status", "periscope.telemetry.AudioStatus", "", "time_ns"},
+    {"network", "/network/status", "periscope.telemetry.NetworkStatus", "", "time_ns"},
 };
 
 const KnownStream* knownStream(std::string_view stream) {
@@ -157,19 +155,10 @@ double asReal(const TelemetryValue& v) {
   return v.kind == TelemetryValue::Kind::kInt ? static_cast<double>(v.i) : v.r;
 }
 
-class SilentErrors : public pb::DescriptorPool::ErrorCollector {
- public:
-  void AddError(const std::string&, const std::string&, const pb::Message*, ErrorLocation,
-                const std::string& message) override {
-    if (first.empty()) first = message;
-  }
-  std::string first;
-};
-
 }  // namespace
 
 struct StreamMessages::Impl {
-  std::unique_ptr<pb::DescriptorPool> pool;  // null for the generated types
+  std::unique_ptr<pb::DescriptorPool> pool;  // null for core/proto's types (telemetry_schemas.h)
   std::unique_ptr<pb::DynamicMessageFactory> factory;
   const pb::Descriptor* descriptor = nullptr;
   std::unique_ptr<pb::Message> message;
@@ -187,10 +176,8 @@ struct StreamMessages::Impl {
   }
 
   void makeMessage() {
-    const pb::Message* prototype =
-        factory ? factory->GetPrototype(descriptor)
-                : pb::MessageFactory::generated_factory()->GetPrototype(descriptor);
-    message.reset(prototype->New());
+    if (!factory) factory = std::make_unique<pb::DynamicMessageFactory>();
+    message.reset(factory->GetPrototype(descriptor)->New());
   }
 
   void set(const Binding& b, const TelemetryValue& v);
@@ -288,7 +275,7 @@ Result<std::unique_ptr<StreamMessages>> StreamMessages::forStream(
     std::string_view stream, std::span<const std::string> columns) {
   auto impl = std::make_unique<Impl>();
   const KnownStream* known = knownStream(stream);
-  if (known) impl->descriptor = known->descriptor();
+  if (known) impl->descriptor = telemetryType(known->message);
   if (!impl->descriptor || !impl->bindAll(columns)) {
     impl->pool = std::make_unique<pb::DescriptorPool>();
     const auto* file = impl->pool->BuildFile(genericFile(stream, columns));
@@ -359,6 +346,18 @@ std::uint64_t StreamMessages::encode(const TelemetryRow& row, std::string& out) 
   return t > 0 ? static_cast<std::uint64_t>(t) : 0;
 }
 
+std::string StreamMessages::decodeString(std::span<const std::uint8_t> bytes,
+                                         const std::string& field) {
+  impl_->message->Clear();
+  const auto* f = impl_->descriptor->FindFieldByName(field);
+  if (!f || f->is_repeated() || f->cpp_type() != pb::FieldDescriptor::CPPTYPE_STRING ||
+      bytes.size() > static_cast<std::size_t>(INT32_MAX) ||
+      !impl_->message->ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    return {};
+  }
+  return impl_->message->GetReflection()->GetString(*impl_->message, f);
+}
+
 bool StreamMessages::decode(std::span<const std::uint8_t> bytes, std::vector<TelemetryValue>& row) {
   impl_->message->Clear();
   if (bytes.size() > static_cast<std::size_t>(INT32_MAX) ||
@@ -371,30 +370,6 @@ bool StreamMessages::decode(std::span<const std::uint8_t> bytes, std::vector<Tel
 }
 
 namespace {
-
-// Builds every file of a FileDescriptorSet into `pool`, imports first whatever their order.
-bool buildSchemaFiles(const pb::FileDescriptorSet& set, pb::DescriptorPool& pool,
-                      std::string& why) {
-  std::vector<bool> built(static_cast<std::size_t>(set.file_size()), false);
-  for (int pass = 0; pass <= set.file_size(); ++pass) {
-    bool progress = false;
-    for (int i = 0; i < set.file_size(); ++i) {
-      const auto& f = set.file(i);
-      if (built[static_cast<std::size_t>(i)]) continue;
-      bool ready = true;
-      for (const auto& dep : f.dependency()) ready = ready && pool.FindFileByName(dep) != nullptr;
-      if (!ready) continue;
-      SilentErrors errors;
-      if (!pool.BuildFileCollectingErrors(f, &errors)) {
-        why = "schema file '" + f.name() + "': " + errors.first;
-        return false;
-      }
-      built[static_cast<std::size_t>(i)] = progress = true;
-    }
-    if (!progress) break;
-  }
-  return true;
-}
 
 std::vector<std::string> splitColumns(const std::string& s) {
   std::vector<std::string> out;

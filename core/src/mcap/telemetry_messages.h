@@ -50,6 +50,8 @@ class StreamMessages {
   std::uint64_t encode(const TelemetryRow& row, std::string& out);
   // Fills one value per column; false if the bytes do not parse as the message.
   bool decode(std::span<const std::uint8_t> bytes, std::vector<TelemetryValue>& row);
+  // The string field `field` of the message in `bytes` (empty if none or unreadable).
+  std::string decodeString(std::span<const std::uint8_t> bytes, const std::string& field);
 
  private:
   struct Impl;
