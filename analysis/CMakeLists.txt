@@ -11,6 +11,7 @@ add_library(periscope_analysis STATIC
   src/document.cpp
   src/gnuplot.cpp
   src/tracking_analysis.cpp
+  src/mcap_input.cpp
   src/run_analysis.cpp
   src/report.cpp
 )

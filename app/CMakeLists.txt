@@ -13,6 +13,7 @@ add_library(periscope_app_lib STATIC
   src/cmd_sim_robot.cpp
   src/cmd_run.cpp
   src/cmd_estop.cpp
+  src/cmd_export.cpp
   src/run/run_config.cpp
   src/run/robot_loop.cpp
   src/run/feedback_loop.cpp

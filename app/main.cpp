@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
   app::addEstopCommand(cli, ctx);
   app::addPredictCommand(cli, ctx);
   app::addRobotNodeCommand(cli, ctx);
+  app::addExportCommand(cli, ctx);
+  app::addTelemetryCommand(cli, ctx);
 
   // Exit codes (README, "Exit codes"): 0 ok, 1 runtime failure, 2 invalid configuration or
   // usage, 3 a check that was asked for did not pass.

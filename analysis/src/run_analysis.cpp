@@ -5,6 +5,8 @@
 #include <fstream>
 #include <map>
 
+#include "analysis/src/mcap_input.h"
+
 namespace periscope::analysis {
 namespace {
 
@@ -284,15 +286,8 @@ core::Error nothingToAnalyse(std::span<const fs::path> inputs, std::size_t ignor
   return core::Error{why};
 }
 
-}  // namespace
-
-core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
-                                            const AnalyzeOptions& options) {
-  auto sorted = sortInputs(inputs);
-  if (!sorted) return sorted.error();
-  SortedInputs& in = *sorted;
-  AnalysisResults out;
-  noteSkippedInputs(in, out);
+core::Result<AnalysisResults> analyzeSorted(SortedInputs& in, std::span<const fs::path> inputs,
+                                            const AnalyzeOptions& options, AnalysisResults& out) {
   auto poses = readPoseStreams(in, out);
   if (!poses) return poses.error();
   if (auto st = comparePoseStreams(*poses, options, out); !st) return st.error();
@@ -301,7 +296,28 @@ core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
   if (auto st = analyzeCaptureAndCommands(in, out); !st) return st.error();
   if (auto st = analyzeAudio(in, out); !st) return st.error();
   if (nothingAnalysed(out)) return nothingToAnalyse(inputs, in.ignored.size());
-  return out;
+  return std::move(out);
+}
+
+}  // namespace
+
+core::Result<AnalysisResults> analyzeInputs(std::span<const fs::path> inputs,
+                                            const AnalyzeOptions& options) {
+  // A run.mcap goes through the CSV readers by way of its export, so both formats give the
+  // same figures from one code path.
+  auto mcap = McapInputs::exportAll(inputs);
+  if (!mcap) return mcap.error();
+  auto sorted = sortInputs(mcap->inputs());
+  if (!sorted) return sorted.error();
+  AnalysisResults out;
+  take(out.warnings, mcap->warnings());
+  noteSkippedInputs(*sorted, out);
+  auto result = analyzeSorted(*sorted, inputs, options, out);
+  if (!result) return result;
+  for (auto& s : result->sources) s = mcap->sourceName(s);
+  for (auto& n : result->notes) n = mcap->rewritePaths(n);
+  for (auto& w : result->warnings) w = mcap->rewritePaths(w);
+  return result;
 }
 
 }  // namespace periscope::analysis

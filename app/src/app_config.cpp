@@ -13,7 +13,7 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto run =
       b.section("run", "How `periscope run` wires the parts (see also [robot], [camera], [pose])");
   run::bindRunConfig(run, c.run);
-  auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
+  auto telemetry = b.section("telemetry", "Telemetry of a run: run.mcap (docs/telemetry.md)");
   core::bindTelemetryConfig(telemetry, c.telemetry);
   auto pose = b.section("pose", "Where the operator's head pose comes from");
   tracking::bindPoseConfig(pose, c.pose);
@@ -118,6 +118,13 @@ std::string exampleConfigToml() {
          "# `periscope config --example`; a test keeps this file and the code in step.\n"
          "# Units are in the key names (_ms, _mm, _deg, _px, _hz).\n\n" +
          binder.exampleToml();
+}
+
+std::string effectiveConfigToml(const AppConfig& config) {
+  AppConfig copy = config;  // the binder takes references it could write through
+  core::ConfigBinder binder(nullptr);
+  bindAppConfig(binder, copy);
+  return binder.exampleToml();
 }
 
 }  // namespace periscope::app

@@ -60,5 +60,7 @@ core::Result<LoadedConfig> loadAppConfig(const std::optional<std::filesystem::pa
 
 // The documented example configuration (what periscope.toml in the repository holds).
 std::string exampleConfigToml();
+// `config` as TOML, every key with its value (what a run records on /run/config).
+std::string effectiveConfigToml(const AppConfig& config);
 
 }  // namespace periscope::app

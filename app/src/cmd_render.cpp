@@ -356,7 +356,10 @@ struct FramesTelemetry {
   static core::Result<FramesTelemetry> open(const std::string& dir) {
     FramesTelemetry t;
     if (dir.empty()) return t;
-    auto w = core::TelemetryWriter::open(dir);
+    // frames.csv, the file this option has always written (docs/telemetry.md).
+    core::TelemetryOptions options;
+    options.format = core::TelemetryFormat::kCsv;
+    auto w = core::TelemetryWriter::open(dir, options);
     if (!w) return w.error();
     t.writer = std::move(*w);
     auto s = t.writer->addStream<run::FrameRecord>("frames");

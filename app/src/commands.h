@@ -41,5 +41,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx);
 void addEstopCommand(CLI::App& app, CommandContext& ctx);
 void addPredictCommand(CLI::App& app, CommandContext& ctx);
 void addRobotNodeCommand(CLI::App& app, CommandContext& ctx);
+void addExportCommand(CLI::App& app, CommandContext& ctx);
+void addTelemetryCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

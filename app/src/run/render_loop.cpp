@@ -128,8 +128,12 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
                   head ? std::optional(head->time_ns) : std::nullopt);
   text.line(5) = poseLine(p.robot_loop.poseSourceName(), rs, now_ns, rate_hz);
   text.line(6) = "AUDIO: " + audioLine(p.audio);
-  if (p.network_status) text.line(7) = "NETWORK: " + p.network_status();
-  text.publish(p.network_status ? 8 : 7);
+  std::size_t lines = 7;
+  if (p.network_status) text.line(lines++) = "NETWORK: " + p.network_status();
+  if (const std::string t = p.telemetry_status ? p.telemetry_status() : ""; !t.empty()) {
+    text.line(lines++) = "TELEMETRY: " + t;
+  }
+  text.publish(lines);
 }
 
 }  // namespace

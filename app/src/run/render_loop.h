@@ -53,6 +53,9 @@ struct RenderLoopParts {
   // camera.source = "network": the HUD's NETWORK line (clock offset and its uncertainty, loss,
   // dropped strangers); empty otherwise. Any thread.
   std::function<std::string()> network_status = nullptr;
+  // The HUD's TELEMETRY line: why the recording stopped (disk full, file too big); empty while
+  // it records. Any thread.
+  std::function<std::string()> telemetry_status = nullptr;
 };
 
 // The render thread's RunControl (both display paths): commands go to the robot loop, which

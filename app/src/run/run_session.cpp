@@ -100,6 +100,12 @@ core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig
       telemetry);
 }
 
+// The HUD's telemetry line: empty while recording, the reason once it stopped.
+std::function<std::string()> telemetryStatus(const core::TelemetryWriter* writer) {
+  if (!writer) return nullptr;
+  return [writer] { return writer->recordingFailure(); };
+}
+
 }  // namespace
 
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
@@ -112,6 +118,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
       rc.camera == RunCamera::kSource && config.camera.source == capture::CameraSource::kNetwork;
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
+  if (streams->writer) streams->writer->writeRunConfig(effectiveConfigToml(config));
 
   auto loaded_calibration = capture::cameraCalibration(config.camera);
   if (!loaded_calibration) return loaded_calibration.error();
@@ -192,9 +199,11 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto sound = startSound(config, streams->audio);
   if (!sound) return sound.error();
 
-  RenderLoopParts rp{config,          calibration,  **link,         **robot_loop,  *camera,
-                     mailbox,         head_history, camera_history, recentres,     sound->get(),
-                     streams->frames, tuning_file,  openxr_head,    network_status};
+  RenderLoopParts rp{config,       calibration,     **link,
+                     **robot_loop, *camera,         mailbox,
+                     head_history, camera_history,  recentres,
+                     sound->get(), streams->frames, tuning_file,
+                     openxr_head,  network_status,  telemetryStatus(streams->writer.get())};
   auto summary = runRenderLoop(rp, hooks);
 
   // What the camera last said, before it is stopped.
@@ -211,6 +220,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
         (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
     summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";
+    if (streams->writer && !streams->writer->recordingFailure().empty()) {
+      summary->output_status += " — " + streams->writer->recordingFailure();
+    }
   }
   sound->reset();
   return summary;
