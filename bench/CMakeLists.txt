@@ -20,6 +20,9 @@ function(periscope_bench name)
 endfunction()
 
 periscope_bench(bench_core SOURCES bench_core.cpp LIBS periscope::core)
+periscope_bench(bench_telemetry_sink SOURCES bench_telemetry_sink.cpp
+  LIBS periscope::core periscope::core_internals)
+target_include_directories(bench_telemetry_sink PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # test_support.h
 periscope_bench(bench_robotlink SOURCES bench_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
 periscope_bench(bench_prediction SOURCES bench_prediction.cpp LIBS periscope::tracking)
 periscope_bench(bench_analysis SOURCES bench_analysis.cpp LIBS periscope::analysis periscope::analysis_internals)

@@ -56,6 +56,7 @@ std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name
                                 "run.engage_at_start=true",
                                 "robot.mode=sim",
                                 "run.seconds=" + std::to_string(seconds),
+                                "telemetry.format=\"csv\"",
                                 "telemetry.directory=\"" + r.dir.string() + "\""};
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = app::loadAppConfig(std::nullopt, o);

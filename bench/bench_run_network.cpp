@@ -140,6 +140,7 @@ std::vector<std::string> sharedKeys(const fs::path& dir, double seconds,
           "camera.height_px=240",
           "robot.sim.protocol=\"" + protocol + "\"",
           "run.seconds=" + std::to_string(seconds),
+          "telemetry.format=\"csv\"",
           "telemetry.directory=\"" + dir.string() + "\""};
 }
 

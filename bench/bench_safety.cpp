@@ -80,10 +80,10 @@ void BM_KeyToHoldOnTheWire(benchmark::State& state) {
                                    "_" + std::to_string(frame_ms));
   fs::remove_all(dir);
   auto loaded = app::loadAppConfig(
-      std::nullopt,
-      {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
-       "audio.enabled=false", "run.hud=false", "run.engage_at_start=true", "run.seconds=60",
-       "run.estop_socket=off", "telemetry.directory=\"" + dir.string() + "\""});
+      std::nullopt, {"display.mode=windowed", "display.window_width_px=320",
+                     "display.window_height_px=180", "audio.enabled=false", "run.hud=false",
+                     "run.engage_at_start=true", "run.seconds=60", "run.estop_socket=off",
+                     "telemetry.format=\"csv\"", "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());
     return;

@@ -84,6 +84,13 @@ periscope_test(test_core SOURCES test_core.cpp LIBS periscope::core)
 find_package(zstd REQUIRED)
 periscope_test(test_mcap SOURCES test_mcap.cpp
   LIBS periscope::core periscope::core_internals zstd::libzstd_shared)
+# A headless run's run.mcap read by the MCAP project's own TypeScript reader (@mcap/core, from
+# npm into the build tree at first use); skips, saying why, without npm or the registry.
+add_test(NAME mcap_reference_reader
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_reference/run_reference_reader.sh
+          $<TARGET_FILE:periscope> ${CMAKE_BINARY_DIR}/npm-mcap-reader)
+set_tests_properties(mcap_reference_reader PROPERTIES LABELS integration TIMEOUT 300
+  SKIP_RETURN_CODE 77)
 target_compile_definitions(test_core PRIVATE
   TELEMETRY_SIGNAL_CHILD="$<TARGET_FILE:telemetry_signal_child>")
 add_dependencies(test_core telemetry_signal_child)

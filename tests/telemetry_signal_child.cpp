@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   using namespace periscope::core;
   if (argc != 2) return 2;
   installStopSignalHandlers();
-  auto writer = TelemetryWriter::open(argv[1], {.queue_capacity_records = 1 << 16});
+  auto writer = TelemetryWriter::open(
+      argv[1], {.queue_capacity_records = 1 << 16, .format = TelemetryFormat::kCsv});
   if (!writer) return 3;
   auto stream = (*writer)->addStream("frames", {"seq_index", "time_ns", "latency_ms"});
   if (!stream) return 4;

@@ -576,8 +576,8 @@ using test::runPeriscope;
 
 // A 20 s run: the head moves; the robot follows in its base frame 80 ms late; the target leads
 // the actual pose by 50 ms; 60 Hz frames with 20 ms motion-to-photon and 45 ms glass-to-glass.
-void writeRun(const fs::path& dir) {
-  auto w = core::TelemetryWriter::open(dir, {.queue_capacity_records = 1 << 15});
+void writeRun(const fs::path& dir, core::TelemetryFormat format = core::TelemetryFormat::kCsv) {
+  auto w = core::TelemetryWriter::open(dir, {.queue_capacity_records = 1 << 15, .format = format});
   ASSERT_TRUE(w.ok()) << w.error().message;
   auto head =
       (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
@@ -689,6 +689,31 @@ TEST(AnalyzeCommand, RunDirectoryGivesReportWithSvgPlotsAndTheRightDelays) {
   EXPECT_EQ(svgs, 8u);
   EXPECT_TRUE(fs::exists(report / "plots" / "frame_time_histogram.svg"));
   EXPECT_TRUE(fs::exists(report / "plots" / "latency_cdf.svg"));
+}
+
+// The same run recorded as run.mcap: `periscope analyze` on it prints the same tables, digit for
+// digit, as on the CSV files `periscope export --csv` makes of it.
+TEST(AnalyzeCommand, McapRunGivesTheSameTablesAsItsCsvExport) {
+  const auto dir = scratchDir("run_mcap");
+  writeRun(dir, core::TelemetryFormat::kMcap);
+  ASSERT_TRUE(fs::exists(dir / "run.mcap"));
+  ASSERT_FALSE(fs::exists(dir / "frames.csv"));
+  const auto on_mcap = runPeriscope("analyze " + dir.string());
+  ASSERT_EQ(on_mcap.exit_code, 0) << on_mcap.out;
+  const auto exported = scratchDir("run_mcap_export");
+  const auto e = runPeriscope("export " + dir.string() + " --csv --out " + exported.string());
+  ASSERT_EQ(e.exit_code, 0) << e.out;
+  ASSERT_TRUE(fs::exists(exported / "frames.csv"));
+  const auto on_csv = runPeriscope("analyze " + exported.string());
+  ASSERT_EQ(on_csv.exit_code, 0) << on_csv.out;
+  auto tables = [](std::string out, const fs::path& folder) {
+    for (std::size_t at; (at = out.find(folder.string())) != std::string::npos;) {
+      out.replace(at, folder.string().size(), "RUN");
+    }
+    return out;
+  };
+  EXPECT_EQ(tables(on_mcap.out, dir), tables(on_csv.out, exported));
+  EXPECT_NE(on_mcap.out.find("motion-to-photon: p50 20.00 ms"), std::string::npos) << on_mcap.out;
 }
 
 // The thesis's logs as it recorded them: the Oculus log in the HMD frame, the RAPID log (30 mm

@@ -15,6 +15,7 @@
 #include "app/src/run/run_folder.h"
 #include "app/src/run/run_summary.h"
 #include "core/frames_csv.h"
+#include "core/telemetry_log.h"
 #include "test_support.h"
 
 namespace periscope::app {
@@ -143,15 +144,17 @@ TEST(Cli, MainJobIsQuietWithoutASoundCard) {
   // The run said where its output went, and the folder and link are there.
   EXPECT_NE(r.out.find("runs/latest points here"), std::string::npos) << r.out;
   EXPECT_TRUE(std::filesystem::is_symlink(dir / "runs" / "latest"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "runs" / "latest" / "frames.csv"));
+  ASSERT_TRUE(std::filesystem::exists(dir / "runs" / "latest" / "run.mcap"));
   {
-    // The run loop's frames.csv has the schema `periscope render --telemetry` writes too.
-    std::ifstream csv(dir / "runs" / "latest" / "frames.csv");
-    std::string header, expected;
-    std::getline(csv, header);
-    for (const std::string_view c : core::kFramesCsvColumns)
-      expected += (expected.empty() ? "" : ",") + std::string(c);
-    EXPECT_EQ(header, expected);
+    // The run loop's frames have the columns `periscope render --telemetry` writes too.
+    auto log = core::readTelemetryMcap(dir / "runs" / "latest" / "run.mcap");
+    ASSERT_TRUE(log.ok()) << log.error().message;
+    EXPECT_TRUE(log->complete);
+    ASSERT_NE(log->table("frames"), nullptr);
+    std::vector<std::string> expected(core::kFramesCsvColumns.begin(),
+                                      core::kFramesCsvColumns.end());
+    EXPECT_EQ(log->table("frames")->columns, expected);
+    EXPECT_FALSE(log->run_config_toml.empty()) << "no /run/config";
   }
   // And the summary explains itself: no 0.00 for what was never measured, one prefix each.
   const std::string summary = r.out.substr(summary_at);

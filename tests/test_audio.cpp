@@ -788,7 +788,7 @@ TEST(AudioCommand, LivePassthroughWritesAudioCsvWithTheDocumentedColumns) {
   auto r = runPeriscope(
       "--set audio.host_api=jack --set audio.jack_client_name=pslive "
       "--set audio.mode=split --set audio.status_period_ms=100 "
-      "--set telemetry.directory=" +
+      "--set telemetry.format=csv --set telemetry.directory=" +
       dir.string() + " audio --seconds 4");  // the auto probe takes its share first
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("latency: device 1.33 ms (auto), bridge target"), std::string::npos)
@@ -820,7 +820,7 @@ TEST(AudioCommand, MeasuredLatencyIsRecordedInAudioCsv) {
       std::filesystem::temp_directory_path() / ("periscope_measured_" + std::to_string(getpid()));
   auto r = runPeriscope(
       "--set audio.host_api=jack --set audio.jack_client_name=psmeas "
-      "--set audio.status_period_ms=100 --set telemetry.directory=" +
+      "--set audio.status_period_ms=100 --set telemetry.format=csv --set telemetry.directory=" +
       dir.string() + " audio --measure-latency --jack-loopback --seconds 3");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("round trip: 1.333 ms"), std::string::npos) << r.out;

@@ -27,9 +27,9 @@
 #include "capture/open_source.h"
 #include "capture/pair/pair_source.h"
 #include "capture/recorder.h"
+#include "capture/src/yuyv.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "capture/uvc/uvc_source.h"
-#include "capture/src/yuyv.h"
 #include "test_support.h"
 
 namespace periscope::capture {
@@ -106,7 +106,7 @@ TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
 TEST(FrameMailbox, WritesOneCaptureCsvRowPerPublishedFrame) {
   const auto dir = tempDir("telemetry");
   {
-    auto writer = core::TelemetryWriter::open(dir);
+    auto writer = core::TelemetryWriter::open(dir, {.format = core::TelemetryFormat::kCsv});
     ASSERT_TRUE(writer.ok()) << writer.error().message;
     auto stream = (*writer)->addStream<CaptureRecord>("capture");
     ASSERT_TRUE(stream.ok()) << stream.error().message;

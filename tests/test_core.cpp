@@ -337,10 +337,11 @@ struct SampleRecord {
   std::array<TelemetryValue, 3> row() const { return {frame, capture_ns, latency_ms}; }
 };
 
+// The deprecated CSV format (test_mcap.cpp has the MCAP one).
 TEST(Telemetry, WritesHeaderRowsAndSummary) {
   const auto dir = freshDir("telemetry");
   {
-    auto w = TelemetryWriter::open(dir);
+    auto w = TelemetryWriter::open(dir, {.format = TelemetryFormat::kCsv});
     ASSERT_TRUE(w.ok()) << w.error().message;
     auto s = (*w)->addStream<SampleRecord>("frames");
     ASSERT_TRUE(s.ok());

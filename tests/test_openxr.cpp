@@ -25,8 +25,8 @@
 #include "renderer/xr_display.h"
 #include "renderer/xr_eye_mapping.h"
 #include "renderer/xr_hud_quad.h"
-#include "tracking/pose_source.h"
 #include "test_support.h"
+#include "tracking/pose_source.h"
 
 namespace periscope {
 namespace {
@@ -230,9 +230,9 @@ bool haveRuntime() {
   return json && std::filesystem::exists(json);
 }
 
-#define REQUIRE_RUNTIME()                                                                      \
-  if (!haveRuntime())                                                                          \
-  GTEST_SKIP() << "no OpenXR runtime: this test needs one. Build Monado's null compositor "    \
+#define REQUIRE_RUNTIME()                                                                        \
+  if (!haveRuntime())                                                                            \
+  GTEST_SKIP() << "no OpenXR runtime: this test needs one. Build Monado's null compositor "      \
                   "(docs/openxr.md, \"Testing on Monado\") and run with XR_RUNTIME_JSON set to " \
                   "its manifest, or configure the build with XR_RUNTIME_JSON set"
 
@@ -365,9 +365,12 @@ void writePpm(const std::filesystem::path& file, const renderer::RgbImage& img) 
 }
 
 app::AppConfig openXrConfig(const std::filesystem::path& dir, std::vector<std::string> extra) {
-  std::vector<std::string> o = {"display.mode=openxr", "display.openxr_resolution_scale=4",
+  std::vector<std::string> o = {"display.mode=openxr",
+                                "display.openxr_resolution_scale=4",
                                 "audio.enabled=false",
-                                "telemetry.directory=\"" + dir.string() + "\"", "run.seconds=4"};
+                                "telemetry.format=\"csv\"",
+                                "telemetry.directory=\"" + dir.string() + "\"",
+                                "run.seconds=4"};
   o.insert(o.end(), extra.begin(), extra.end());
   auto loaded = app::loadAppConfig(std::nullopt, o);
   EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
@@ -813,10 +816,11 @@ TEST(OpenXrLifecycle, SessionOrInstanceLossEndsTheRunWithTheReasonAndTheArmHeld)
     SCOPED_TRACE(c.fault);
     const auto dir = freshDir(std::string("loss_") + c.fault);
     const FaultLayer layer(c.fault, dir / "fault.log", 30);
-    const auto r = test::runCommand(
-        std::string(PERISCOPE_EXE) + " --set telemetry.directory=\"" + dir.string() +
-        "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
-        "run --display openxr --pose synthetic --headless --seconds 20 --engage");
+    const auto r =
+        test::runCommand(std::string(PERISCOPE_EXE) +
+                         " --set telemetry.format=csv --set telemetry.directory=\"" + dir.string() +
+                         "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
+                         "run --display openxr --pose synthetic --headless --seconds 20 --engage");
     EXPECT_EQ(r.exit_code, 1) << r.out;
     // One error line with the reason, and the run's orderly shutdown after it.
     std::size_t errors = 0;
@@ -864,7 +868,7 @@ TEST(OpenXrLifecycle, SigtermMidSessionEndsTheSessionTidily) {
       // --foreground: one SIGTERM, to periscope only (without it timeout signals its whole
       // process group as well, and a second SIGTERM is periscope's "kill me now").
       "timeout --foreground --preserve-status -s TERM 5 " + std::string(PERISCOPE_EXE) +
-      " --set telemetry.directory=\"" + dir.string() +
+      " --set telemetry.format=csv --set telemetry.directory=\"" + dir.string() +
       "\" --set audio.enabled=false --set display.openxr_resolution_scale=0.5 "
       "run --display openxr --headless --seconds 60 --engage");
   EXPECT_EQ(r.exit_code, 0) << r.out;

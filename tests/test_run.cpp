@@ -30,6 +30,7 @@ AppConfig configFor(const std::filesystem::path& dir, std::vector<std::string> e
       "display.window_width_px=960",
       "display.window_height_px=540",
       "audio.enabled=false",
+      "telemetry.format=\"csv\"",
       "telemetry.directory=\"" + dir.string() + "\"",
       "run.seconds=4",
   };

@@ -26,10 +26,10 @@ TEST(RunEstopWindow, HundredSameFrameTapsUnderASlowRenderLoopAllStopTheArm) {
                    ("periscope_test_run_estop_window_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   auto loaded = loadAppConfig(
-      std::nullopt,
-      {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
-       "audio.enabled=false", "run.hud=false", "run.engage_at_start=true", "run.seconds=40",
-       "run.estop_socket=off", "telemetry.directory=\"" + dir.string() + "\""});
+      std::nullopt, {"display.mode=windowed", "display.window_width_px=320",
+                     "display.window_height_px=180", "audio.enabled=false", "run.hud=false",
+                     "run.engage_at_start=true", "run.seconds=40", "run.estop_socket=off",
+                     "telemetry.format=\"csv\"", "telemetry.directory=\"" + dir.string() + "\""});
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
   FakeKeyboard kb;
   ASSERT_TRUE(kb.ok()) << "no X connection";
