@@ -2,6 +2,7 @@
 // CRCs, index offsets read back from the summary, a run's streams round-tripped through the
 // reader, files cut at random points (a killed run), hostile bytes, repair, ENOSPC and EFBIG.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <random>
 
+#include "core/clock.h"
 #include "core/src/csv_sink.h"
 #include "core/src/mcap/byte_cursor.h"
 #include "core/src/mcap/crc32.h"
@@ -342,6 +344,9 @@ TEST(McapTelemetry, RepairGivesAKilledRunItsSummary) {
   EXPECT_TRUE(after->complete);
   EXPECT_EQ(after->message_count, 30u);
   EXPECT_TRUE(after->problems.empty());
+  auto log = readTelemetryMcap(cut);
+  ASSERT_TRUE(log.ok());
+  EXPECT_EQ(log->metadata.at("telemetry_summary").at("recovered_by_repair"), "true");
   auto again = repairTelemetryMcap(cut);
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->was_complete);
@@ -393,6 +398,39 @@ TEST(McapTelemetry, FileSizeLimitStopsTheRecordingAndTheFileReadsUpToIt) {
   EXPECT_LT(rows.size(), 40000u);
   for (std::size_t i = 0; i < rows.size(); ++i)
     ASSERT_EQ(rows[i][0].i, static_cast<std::int64_t>(i));
+}
+
+// SIGKILL mid-run: the poses recorded up to at most 1.5 s before the kill read back (a chunk
+// closes every second), without repair.
+TEST(McapTelemetry, SigkillLosesAtMostTheOpenChunk) {
+  const auto dir = test::freshTempDir("mcap_sigkill");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto w = TelemetryWriter::open(dir);
+    if (!w) ::_exit(2);
+    auto s =
+        (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+    if (!s) ::_exit(3);
+    for (int i = 0; i < 30000; ++i) {
+      (*s)->push({Clock::nowNs(), 1.0 * i, 2.0, 3.0, 1.0, 0.0, 0.0, 0.0});
+      Clock::sleepUntilNs(Clock::nowNs() + 2'000'000);
+    }
+    ::_exit(0);
+  }
+  ::usleep(3'500'000);
+  const TimestampNs kill_ns = Clock::nowNs();
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  auto log = readTelemetryMcap(dir / "run.mcap");
+  ASSERT_TRUE(log.ok()) << log.error().message;
+  EXPECT_FALSE(log->complete);
+  const auto* head = log->table("head_pose");
+  ASSERT_NE(head, nullptr);
+  ASSERT_FALSE(head->rows.empty());
+  const TimestampNs last = head->rows.back()[0].i;
+  EXPECT_GE(last, kill_ns - 1'500'000'000) << "lost " << (kill_ns - last) / 1e6 << " ms";
 }
 
 TEST(McapTelemetry, FormatKeyIsValidated) {

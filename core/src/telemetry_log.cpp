@@ -136,7 +136,7 @@ Status exportTelemetryCsv(const TelemetryLog& log, const std::filesystem::path& 
   for (const auto& t : log.tables) {
     auto get = [&](const char* what) {
       const auto it = summary->second.find(t.stream + "." + what);
-      return it == summary->second.end() ? std::string("0") : it->second;
+      return it == summary->second.end() ? std::string() : it->second;  // not known
     };
     text += t.stream + "," + get("accepted_count") + "," + get("dropped_count") + "," +
             get("written_count") + "\n";

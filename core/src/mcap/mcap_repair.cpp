@@ -28,6 +28,20 @@ struct Copier {
   }
 };
 
+// A killed run never wrote its summary: the rows that reached the file are counted from it;
+// how many were accepted or dropped is not known, so those keys are absent.
+mcap::StringMap recoveredSummary(const mcap::ScanReport& scan) {
+  mcap::StringMap m{{"recovered_by_repair", "true"}};
+  for (const auto& [id, c] : scan.channels) {
+    const auto stream = c.metadata.find("stream");
+    if (stream == c.metadata.end()) continue;
+    const auto n = scan.statistics.channel_message_counts.find(id);
+    m[stream->second + ".written_count"] =
+        std::to_string(n == scan.statistics.channel_message_counts.end() ? 0 : n->second);
+  }
+  return m;
+}
+
 }  // namespace
 
 Result<TelemetryRepair> repairTelemetryMcap(const std::filesystem::path& file) {
@@ -47,9 +61,12 @@ Result<TelemetryRepair> repairTelemetryMcap(const std::filesystem::path& file) {
                                        const mcap::ScannedMessage& m) { copy.message(s, c, m); });
   Status st = copy.status;
   if (scan && st) {
+    bool has_summary = false;
     for (const auto& [name, values] : scan->metadata) {
+      has_summary = has_summary || name == "telemetry_summary";
       if (st) st = (*w)->addMetadata(name, values);
     }
+    if (st && !has_summary) st = (*w)->addMetadata("telemetry_summary", recoveredSummary(*scan));
   }
   if (st) st = (*w)->finish();
   if (!scan || !st) {
