@@ -640,7 +640,7 @@ TEST(RapidSession, StreamsToTheVirtualControllerWhichMoves) {
   ASSERT_TRUE(sim) << sim.error().message;
   const auto dir = test::tempFile("rl2");
   std::filesystem::remove_all(dir);
-  auto writer = core::TelemetryWriter::open(dir);
+  auto writer = core::TelemetryWriter::open(dir, {.format = core::TelemetryFormat::kCsv});
   ASSERT_TRUE(writer);
   auto stream = (*writer)->addStream<CommandRecord>("commands");
   ASSERT_TRUE(stream);
