@@ -48,12 +48,16 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
 # Parts in dependency order; a part folder exists only once it has code.
-foreach(part core capture renderer audio robotlink tracking simcell network analysis app)
+foreach(part core capture renderer audio robotlink tracking teleop simcell network analysis app)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt")
     add_subdirectory(${part})
   endif()
 endforeach()
 
+# Test tools shared by tests/ and bench/ (the UDP impairment proxy); never in a product library.
+if(PERISCOPE_BUILD_TESTS OR PERISCOPE_BUILD_BENCH)
+  add_subdirectory(tests/support)
+endif()
 if(PERISCOPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -43,7 +43,7 @@ periscope_bench(bench_robotlink_protocols SOURCES bench_robotlink_protocols.cpp
   LIBS periscope::robotlink periscope::robotlink_internals)
 
 # `periscope run` goals: one headless run of the simulated cell per benchmark.
-periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::analysis)
+periscope_bench(bench_run SOURCES bench_run.cpp LIBS periscope_app_lib periscope::teleop periscope::analysis)
 
 # Start-up: `periscope --version` against `ffmpeg -version`, pair by pair.
 periscope_bench(bench_startup SOURCES bench_startup.cpp)
@@ -68,7 +68,7 @@ endif()
 
 # Remote operation on loopback: added latency per codec, freeze under impairment, clock error.
 periscope_bench(bench_network SOURCES bench_network.cpp LIBS periscope::network periscope::capture
-  periscope::network_internals periscope::capture_internals)
+  periscope::network_internals periscope::capture_internals periscope::test_support)
 target_include_directories(bench_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h
 # The freeze trace goes to GStreamer's debug log, next to the jitter buffer's own lines.
 pkg_check_modules(BENCH_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
@@ -80,7 +80,8 @@ if(PERISCOPE_WITH_JACK)
 endif()
 
 # Rotational motion-to-photon, local against networked (the node a child process).
-periscope_bench(bench_run_network SOURCES bench_run_network.cpp LIBS periscope_app_lib periscope::analysis)
+periscope_bench(bench_run_network SOURCES bench_run_network.cpp LIBS periscope_app_lib periscope::teleop
+  periscope::analysis)
 target_include_directories(bench_run_network PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # loopback_ports.h, test_support.h
 target_compile_definitions(bench_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(bench_run_network periscope)

@@ -23,7 +23,7 @@
 #include "simcell/gl_virtual_camera.h"
 #include "simcell/virtual_camera.h"
 #include "simcell/virtual_camera_source.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 
 namespace {
 
@@ -71,7 +71,7 @@ std::optional<BenchRun> runCell(benchmark::State& state, const std::string& name
     return std::nullopt;
   }
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
   const std::array<fs::path, 1> inputs{r.dir};
   auto results = analysis::analyzeInputs(inputs, a);
   if (!results) {

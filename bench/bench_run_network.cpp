@@ -31,8 +31,8 @@
 #include "app/src/run/run_session.h"
 #include "core/pose_history.h"
 #include "loopback_ports.h"
+#include "teleop/head_mapping.h"
 #include "test_support.h"
-#include "tracking/head_mapping.h"
 
 namespace {
 
@@ -151,15 +151,15 @@ std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir
   if (!loaded) return loaded.error().message;
   bool engaged = false;
   app::run::RunHooks hooks;
-  hooks.on_frame = [&](const app::run::FrameRecord&, app::run::RunControl& control) {
+  hooks.on_frame = [&](const teleop::FrameRecord&, app::run::RunControl& control) {
     if (engaged) return;
-    control.command(app::run::OperatorCommand::kEngage);
+    control.command(teleop::OperatorCommand::kEngage);
     engaged = true;
   };
   auto summary = app::run::runPeriscope(loaded->config, hooks);
   if (!summary) return summary.error().message;
   analysis::AnalyzeOptions a;
-  a.R_base_hmd = Eigen::Quaterniond(tracking::R_base_hmd());
+  a.R_base_hmd = Eigen::Quaterniond(teleop::R_base_hmd());
   const std::array<fs::path, 1> inputs{dir};
   auto r = analysis::analyzeInputs(inputs, a);
   if (!r) return r.error().message;
@@ -185,7 +185,7 @@ std::string runHeadset(const std::vector<std::string>& keys, const fs::path& dir
 std::string runLocal(double seconds, const std::string& protocol, const fs::path& dir,
                      RunFigures& out) {
   auto keys = sharedKeys(dir, seconds, protocol);
-  keys.insert(keys.end(), {"robot.mode=\"sim\"", "run.camera=\"virtual\""});
+  keys.insert(keys.end(), {"robot.mode=\"sim\"", "camera.source=\"virtual\""});
   return runHeadset(keys, dir, out);
 }
 
@@ -222,7 +222,7 @@ std::string runNetworked(double seconds, const std::string& protocol, const std:
   if (!node_process.waitForOutput("robot-node: camera "))
     return "robot-node did not start: " + node_process.output();
   keys.insert(keys.end(), {"robot.mode=\"" + protocol + "\"", "robot.address=\"127.0.0.1\"",
-                           "run.camera=\"source\"", "camera.source=\"network\""});
+                           "camera.source=\"network\""});
   std::string error = runHeadset(keys, dir, out);
   node_process.stop();
   const test::CliRun node_run = node_process.wait();

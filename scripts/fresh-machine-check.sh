@@ -7,33 +7,42 @@
 # test with its reason; exits non-zero if either command fails. What it mounted is unmounted and
 # the root removed on every exit path (also SIGINT/SIGTERM).
 #
-# usage: scripts/fresh-machine-check.sh [--keep] [--dir DIR]
+# usage: scripts/fresh-machine-check.sh [--keep] [--dir DIR] [--on-disk]
 #   --keep     leave the root in place (its path is printed) for a look inside
-#   --dir DIR  where the root goes (default: a new folder under /var/tmp; needs about 6 GB)
+#   --dir DIR  where the root goes: a new or empty folder, removed at the end (default: a new
+#              folder under /var/tmp)
+#   --on-disk  build the root on DIR's file system instead of a 12 GB tmpfs mounted there (the
+#              root and its build take about 6 GB; freeing them on a disk with discard takes
+#              minutes, a tmpfs is gone at once)
 # needs: root (mmdebstrap's root mode, chroot, mount), git; installs mmdebstrap if missing.
 set -euo pipefail
+{ # The whole script is read before it runs: an edit to this file mid-run cannot change the run.
 cd "$(dirname "$0")/.."
 repo=$PWD
 
 keep=0
+on_disk=0
 root=""
 while [[ $# -gt 0 ]]; do
   case $1 in
     --keep) keep=1 ;;
     --dir) root=$2; shift ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --on-disk) on_disk=1 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "fresh-machine-check: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
 done
 [[ $(id -u) -eq 0 ]] || { echo "fresh-machine-check: must run as root (chroot, mount)" >&2; exit 2; }
 
-# The two set-up commands: the ```sh blocks under "## Set-up" in HEAD's README.md.
+# The two set-up commands: the ```sh blocks under "## Set-up" in HEAD's README.md (one commit for
+# the commands and the export, whatever is committed meanwhile).
+head=$(git -C "$repo" rev-parse HEAD)
 mapfile -t commands < <(awk '
   /^## / { in_setup = ($0 ~ /^## Set-up/) }
   in_setup && /^```sh$/ { in_block = 1; next }
   in_block && /^```$/ { in_block = 0; next }
-  in_block { print }' <(git show HEAD:README.md))
+  in_block { print }' <(git -C "$repo" show "$head:README.md"))
 if [[ ${#commands[@]} -ne 2 ]]; then
   echo "fresh-machine-check: README.md's Set-up section must hold exactly two one-line sh" \
        "blocks; found ${#commands[@]} line(s)" >&2
@@ -46,7 +55,14 @@ if ! command -v mmdebstrap >/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mmdebstrap >/dev/null
 fi
 
+# The root is removed at the end, whatever is in it: never a folder that holds something already.
+if [[ -n $root && -e $root && -n $(ls -A "$root" 2>/dev/null) ]]; then
+  echo "fresh-machine-check: --dir $root is not empty; name a new or empty folder" >&2
+  exit 2
+fi
 [[ -n $root ]] || root=$(mktemp -d /var/tmp/periscope-fresh.XXXXXX)
+mkdir -p "$root"
+root=$(realpath "$root")
 mounted=()
 child=""
 # The long steps run in the background and the script waits for them, so a signal reaches the
@@ -71,13 +87,15 @@ cleanup() {
   for pid in /proc/[0-9]*; do
     [[ $(readlink "$pid/root" 2>/dev/null) == "$root" ]] && kill -KILL "${pid#/proc/}" 2>/dev/null
   done
-  local i
-  for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do
+  # --keep on a tmpfs: the root's own mount (the first) stays; the ones inside it go.
+  local i first=0
+  [[ $keep -eq 1 && $on_disk -eq 0 ]] && first=1
+  for ((i = ${#mounted[@]} - 1; i >= first; i--)); do
     umount "${mounted[i]}" 2>/dev/null || umount -l "${mounted[i]}" || true
   done
   if [[ $keep -eq 1 ]]; then
-    echo "fresh-machine-check: root kept at $root"
-  elif findmnt -rn -o TARGET | grep -q "^$root"; then
+    echo "fresh-machine-check: root kept at $root (umount it, or rm -rf it with --on-disk)"
+  elif findmnt -rn -o TARGET | grep -qF "$root"; then
     echo "fresh-machine-check: something is still mounted under $root; not removing it" >&2
   else
     rm -rf --one-file-system "$root"
@@ -90,6 +108,10 @@ trap 'exit 143' TERM
 
 seconds() { printf '%d min %02d s' $(($1 / 60)) $(($1 % 60)); }
 
+if [[ $on_disk -eq 0 ]]; then
+  mount -t tmpfs -o size=12G,mode=0755 fresh-root "$root"
+  mounted+=("$root")
+fi
 start=$SECONDS
 echo "fresh-machine-check: a clean Debian 12 root in $root"
 in_background mmdebstrap --variant=minbase --quiet bookworm "$root"
@@ -97,8 +119,8 @@ echo "fresh-machine-check: root made in $(seconds $((SECONDS - start)))"
 
 # A clean export of HEAD, as a fresh clone has it (committed files only).
 mkdir -p "$root/root/periscope"
-git -C "$repo" archive --format=tar HEAD | tar -x -C "$root/root/periscope"
-echo "fresh-machine-check: HEAD $(git -C "$repo" rev-parse --short HEAD) exported to /root/periscope"
+git -C "$repo" archive --format=tar "$head" | tar -x -C "$root/root/periscope"
+echo "fresh-machine-check: HEAD ${head:0:7} exported to /root/periscope"
 
 mount_in() {  # mount_in TARGET MOUNT-ARGS...
   mount "${@:2}" "$root$1"
@@ -134,7 +156,7 @@ for i in 0 1; do
 done
 
 echo
-echo "fresh-machine-check: summary (Debian 12 minbase root, HEAD $(git -C "$repo" rev-parse --short HEAD), $(date -u +%F))"
+echo "fresh-machine-check: summary (Debian 12 minbase root, HEAD ${head:0:7}, $(date -u +%F))"
 for i in 0 1; do
   echo "  command $((i + 1)): exit ${codes[i]}, $(seconds "${walls[i]}")"
 done
@@ -161,3 +183,5 @@ if [[ $failed -ne 0 ]]; then
   exit 1
 fi
 echo "fresh-machine-check: both README commands passed on a fresh Debian 12 root"
+exit 0
+}

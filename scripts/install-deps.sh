@@ -30,7 +30,7 @@ packages=(
   libprotobuf-dev protobuf-compiler libopenhmd-dev
   # telemetry (run.mcap: zstd chunks, zlib's CRC32)
   libzstd-dev zlib1g-dev
-  # e-stop: the stop-input thread's own X connection (app/src/run/operator_input.h)
+  # e-stop: the stop-input thread's own X connection (teleop/include/teleop/operator_input.h)
   libx11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth

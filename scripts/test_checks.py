@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """scripts/test_checks.py — the tree checks (check_layout, check_boundaries,
-check_function_length, check_comments; check_system_deps's closure logic) fail on small trees that break their rule, and pass on
+check_function_length, check_comments, check_docs; check_system_deps's closure logic) fail on small trees that break their rule, and pass on
 one that keeps it (the test suite runs them on the real tree as check_* tests).
 
 usage: scripts/test_checks.py [-v]
 """
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -344,6 +345,108 @@ class SystemDepsTest(unittest.TestCase):
                      "  libc\n)\n"})
         got = deps.listed_packages(os.path.join(tree.root, "scripts/install-deps.sh"))
         self.assertEqual(got, ["liba", "libb", "libc"])
+
+
+class StressCtestTest(unittest.TestCase):
+    """scripts/stress-ctest.sh on a test tree of its own: a test that always fails, one that
+    fails every other run and one that always passes; the report counts each as it happened."""
+
+    def tree(self):
+        root = tempfile.mkdtemp(prefix="stress_ctest_")
+        self.addCleanup(shutil.rmtree, root, True)
+        counter = os.path.join(root, "runs_seen")
+        with open(os.path.join(root, "CTestTestfile.cmake"), "w") as f:
+            f.write('add_test(always_passes "/bin/true")\n')
+            f.write('add_test(always_fails "/bin/false")\n')
+            # Fails on the first, third, ... run: the count of earlier runs is even.
+            f.write('add_test(fails_every_other_run "/bin/sh" "-c" '
+                    '"n=$(cat %s 2>/dev/null || echo 0); echo $((n + 1)) > %s; [ $((n %% 2)) -eq 1 ]")\n'
+                    % (counter, counter))
+        return root
+
+    def stress(self, root, *args):
+        return subprocess.run(["bash", os.path.join(HERE, "stress-ctest.sh"), "-b", root,
+                               "-t", "60", *args], capture_output=True, text=True, timeout=120)
+
+    def test_each_failing_test_is_counted_over_the_runs(self):
+        proc = self.stress(self.tree(), "-n", "3", "-j", "2", "--no-load")
+        self.assertEqual(proc.returncode, 1, proc.stdout + proc.stderr)
+        self.assertIn("stress: 0 of 3 run(s) passed", proc.stdout)
+        self.assertRegex(proc.stdout, r"\n  3/3  always_fails  \S+/run-1\.log")
+        self.assertRegex(proc.stdout, r"\n  2/3  fails_every_other_run  \S+/run-1\.log")
+        self.assertNotIn("always_passes  ", proc.stdout)
+
+    def test_a_clean_selection_passes_and_the_busy_loops_end(self):
+        proc = self.stress(self.tree(), "-n", "2", "--", "-R", "always_passes")
+        self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
+        self.assertEqual(proc.stderr, "")  # bash 5.2 called an empty table unbound here once
+        self.assertIn("stress: 2 of 2 run(s) passed", proc.stdout)
+        pids = proc.stdout.split("(PIDs ", 1)[1].split(")", 1)[0].split()
+        self.assertEqual(len(pids), 2, proc.stdout)
+        for pid in pids:
+            self.assertFalse(os.path.exists("/proc/" + pid + "/status")
+                             and "while" in open("/proc/%s/cmdline" % pid).read(),
+                             "busy loop %s outlived the stress run" % pid)
+
+    def test_bad_options_are_named(self):
+        proc = self.stress(self.tree(), "-n", "zero")
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("-n wants a whole number above 0, not 'zero'", proc.stderr)
+
+class DocsTest(unittest.TestCase):
+    DOCS = {
+        "README.md": ("# Project\n\nSee [the commands](docs/commands.md#periscope-run-the-whole-loop)"
+                      " and [an image](docs/shot.png).\n"),
+        "docs/README.md": "# Index\n\n- [commands.md](commands.md)\n- [design.md](design.md)\n",
+        "docs/commands.md": ("# The `periscope` command\n\n## `periscope run`: the whole loop\n\n"
+                             "## Exit codes\n\n## Exit codes\n\n[back](../README.md)\n"),
+        "docs/design.md": ("# Design\n\n```sh\n[not a link](nowhere.md)\n```\n\n"
+                           "`[code, not a link](nowhere.md)` and [out](https://example.org/x.md)"
+                           " and [codes](commands.md#exit-codes-1).\n"),
+        "docs/shot.png": "",
+    }
+
+    def run_docs(self, extra=None, remove=()):
+        content = dict(self.DOCS)
+        content.update(extra or {})
+        return Tree({k: v for k, v in content.items() if k not in remove}).run("check_docs.py")
+
+    def test_clean_tree_passes(self):
+        rc, out = self.run_docs()
+        self.assertEqual(rc, 0, out)
+
+    def test_a_link_to_a_missing_file_fails(self):
+        rc, out = self.run_docs({"docs/design.md": "# Design\n\nSee [gone](moved.md).\n"})
+        self.assertEqual(rc, 1)
+        self.assertIn("docs/design.md:3: (moved.md): no file docs/moved.md", out)
+
+    def test_a_link_to_a_missing_heading_fails(self):
+        rc, out = self.run_docs({"README.md": "# P\n\n[x](docs/commands.md#periscope-config)\n"})
+        self.assertEqual(rc, 1)
+        self.assertIn("docs/commands.md has no heading with the anchor #periscope-config", out)
+
+    def test_a_link_within_the_same_document_is_checked(self):
+        rc, out = self.run_docs({"docs/design.md": "# Design\n\n## Why\n\n[w](#why) [n](#how)\n"})
+        self.assertEqual(rc, 1)
+        self.assertIn("docs/design.md has no heading with the anchor #how", out)
+        self.assertNotIn("#why", out)
+
+    def test_a_document_missing_from_the_index_fails(self):
+        rc, out = self.run_docs({"docs/hardware.md": "# Hardware\n"})
+        self.assertEqual(rc, 1)
+        self.assertIn("docs/README.md: does not list docs/hardware.md", out)
+
+    def test_no_index_fails(self):
+        rc, out = self.run_docs(remove=("docs/README.md",))
+        self.assertEqual(rc, 1)
+        self.assertIn("docs/README.md: missing", out)
+
+    def test_github_anchors(self):
+        import check_docs
+        self.assertEqual(check_docs.slug("Start-up: `periscope --version` against `ffmpeg -version`"),
+                         "start-up-periscope---version-against-ffmpeg--version")
+        self.assertEqual(check_docs.slug("Configuration (`core/config.h`)"), "configuration-coreconfigh")
+        self.assertEqual(check_docs.slug("Floors: what may include what"), "floors-what-may-include-what")
 
 
 if __name__ == "__main__":

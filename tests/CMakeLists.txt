@@ -2,10 +2,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Every test program's main: gtest's, after giving the process a private XDG_RUNTIME_DIR
+# (tests/test_main.cpp), so the runs a test starts never share the default e-stop socket with
+# another test program run beside it.
+add_library(periscope_test_main STATIC test_main.cpp)
+target_include_directories(periscope_test_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(periscope_test_main PUBLIC GTest::gtest)
+periscope_warnings(periscope_test_main)
+
 # periscope_test(<name> SOURCES ... LIBS ... [PROPERTIES ...] [LABELS ...] [TIMEOUT s]): one test
 # program, its cases discovered by CTest. LABELS: unit (the default: fast, in-process),
-# integration (runs the binary, servers, displays), slow (a case takes seconds), fuzz. TIMEOUT is
-# per case: 30 s for unit tests, 120 s otherwise; PROPERTIES given here win over both.
+# integration (runs the binary, servers, displays), slow (a case takes seconds), fuzz; and by
+# subject, for repeated runs of one area (scripts/stress-ctest.sh, .ci/run): network (the remote
+# node's streams over sockets), safety (the limiter, stop paths, the controller links' guards).
+# TIMEOUT is per case: 30 s for unit tests, 120 s otherwise; PROPERTIES given here win over both.
 # NEEDS <gtest filter> NEEDS_NOTE <text>: the cases that need something this machine may lack; where
 # NEEDS_NOTE is not empty they carry it in their CTest names, so CTest's closing list of skipped
 # tests says why they skipped (it prints no skip message of its own).
@@ -15,14 +25,14 @@ function(periscope_test name)
     set(T_LABELS unit)
   endif()
   if(NOT T_TIMEOUT)
-    if(T_LABELS STREQUAL "unit")
+    if("unit" IN_LIST T_LABELS)
       set(T_TIMEOUT 30)
     else()
       set(T_TIMEOUT 120)
     endif()
   endif()
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest periscope_test_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # test_support.h
   target_compile_definitions(${name} PRIVATE
     PERISCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -50,9 +60,9 @@ function(periscope_test name)
 endfunction()
 
 # The tree checks (scripts/check_*.py; docs/architecture.md, "Checks"): layout, part boundaries,
-# function length and comments, on the source tree, and the checks' own tests.
+# function length, comments and the documents' links, on the source tree, and the checks' own tests.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-foreach(check layout boundaries function_length comments)
+foreach(check layout boundaries function_length comments docs)
   add_test(NAME check_${check}
            COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_${check}.py
                    --root ${PROJECT_SOURCE_DIR})
@@ -102,9 +112,17 @@ add_dependencies(test_app periscope)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 periscope_test(test_core_camera SOURCES test_core_camera.cpp LIBS periscope::core opencv_core opencv_calib3d)
 
-periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell)
-periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking)
+periscope_test(test_sim_cell SOURCES test_sim_cell.cpp LIBS periscope::simcell periscope::capture)
+periscope_test(test_robotlink SOURCES test_robotlink.cpp LIBS periscope::robotlink periscope::tracking
+  periscope::teleop LABELS "unit;safety")
 periscope_test(test_prediction SOURCES test_prediction.cpp LIBS periscope::tracking)
+# The teleoperation part alone: the head tracker across two threads, the pose loop's phases.
+periscope_test(test_teleop SOURCES test_teleop.cpp LIBS periscope::teleop)
+# The head tracker allocates nothing once warm (this binary replaces malloc, so not under a
+# sanitizer, which has its own).
+if(PERISCOPE_SANITIZE STREQUAL "")
+  periscope_test(test_teleop_alloc SOURCES test_teleop_alloc.cpp LIBS periscope::teleop)
+endif()
 target_compile_definitions(test_prediction PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_prediction periscope)
 
@@ -114,7 +132,7 @@ periscope_test(test_robotlink_protocols SOURCES test_robotlink_protocols.cpp
 target_link_libraries(test_robotlink_protocols PRIVATE periscope::robotlink_internals)
 # The safety path: RAPID server sessions, rejects and resends, EGM restart/foreign/target owner.
 periscope_test(test_robotlink_safety SOURCES test_robotlink_safety.cpp
-  LIBS periscope::robotlink periscope_robotlink_egm_proto spdlog::spdlog LABELS integration)
+  LIBS periscope::robotlink periscope_robotlink_egm_proto spdlog::spdlog LABELS "integration;safety")
 target_link_libraries(test_robotlink_safety PRIVATE periscope::robotlink_internals)
 # The EGM reply path allocates nothing per message (this binary replaces malloc, so not under a
 # sanitizer, which has its own).
@@ -192,7 +210,10 @@ add_dependencies(test_renderer_cli periscope)
 
 # Window tests run against a private Xvfb (a CTest fixture) on a display number picked once at
 # configure time; the fixture fails clearly if that number is taken. They check what the X server
-# shows (screenshots), so only in a build with X11.
+# shows (screenshots), so only in a build with X11. The display is one screen for all of them: a
+# window of one test over another's spoils its screenshot (XGetImage reads the screen), and the
+# fake keyboard types into the newest window named "Periscope"; so every test on it takes the
+# xvfb_display lock and `ctest -j` runs them one at a time.
 if(PERISCOPE_WITH_X11)
 if(NOT PERISCOPE_TEST_XVFB_DISPLAY)
   string(RANDOM LENGTH 3 ALPHABET 123456789 xvfb_number)
@@ -209,7 +230,8 @@ set_tests_properties(renderer_xvfb_stop PROPERTIES FIXTURES_CLEANUP renderer_xvf
   LABELS integration TIMEOUT 30)
 periscope_test(test_renderer_window SOURCES test_renderer_window.cpp LIBS periscope::renderer
   LABELS integration
-  PROPERTIES FIXTURES_REQUIRED renderer_xvfb ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
+  PROPERTIES FIXTURES_REQUIRED renderer_xvfb RESOURCE_LOCK xvfb_display
+             ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
 target_link_libraries(test_renderer_window PRIVATE PkgConfig::X11)  # its fake keyboard
 endif()
 # Audio: real PortAudio streams on private `jackd -d dummy` servers (tests/jack_test_server.h),
@@ -238,33 +260,32 @@ set_tests_properties(app_has_no_gl_includes_rejects_sample PROPERTIES WILL_FAIL 
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc videoio)
 periscope_test(test_run SOURCES test_run.cpp
   LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio
-  LABELS integration PROPERTIES RUN_SERIAL TRUE)
+  LABELS integration)
 if(PERISCOPE_WITH_X11)
   periscope_test(test_run_window SOURCES test_run_window.cpp
     LIBS periscope_app_lib opencv_core opencv_imgcodecs opencv_imgproc
-    LABELS integration PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
+    LABELS integration PROPERTIES FIXTURES_REQUIRED renderer_xvfb RESOURCE_LOCK xvfb_display
     ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
 endif()
 
 # The stop inputs: control socket, joystick, other threads (headless), and Space taps in a
 # window whose render loop is slowed (Xvfb).
-periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib
-  LABELS "integration;slow" PROPERTIES RUN_SERIAL TRUE)
+periscope_test(test_run_estop SOURCES test_run_estop.cpp LIBS periscope_app_lib periscope::teleop
+  LABELS "integration;slow;safety")
 periscope_test(test_run_egm SOURCES test_run_egm.cpp
-  LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow"
-  PROPERTIES RUN_SERIAL TRUE)
+  LIBS periscope_app_lib periscope_robotlink_egm_proto LABELS "integration;slow;safety")
 target_link_libraries(test_run_egm PRIVATE periscope::robotlink_internals)
 if(PERISCOPE_WITH_X11)
   pkg_check_modules(TEST_X11 REQUIRED IMPORTED_TARGET x11)
   periscope_test(test_run_estop_window SOURCES test_run_estop_window.cpp
-    LIBS periscope_app_lib PkgConfig::TEST_X11 LABELS "integration;slow"
-    PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED renderer_xvfb
+    LIBS periscope_app_lib PkgConfig::TEST_X11 LABELS "integration;slow;safety"
+    PROPERTIES FIXTURES_REQUIRED renderer_xvfb RESOURCE_LOCK xvfb_display
                ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
 endif()
 
 # `periscope experiment`: the grid, and two short headless runs analysed into a table.
 periscope_test(test_experiment SOURCES test_experiment.cpp LIBS periscope_app_lib
-  LABELS integration slow PROPERTIES RUN_SERIAL TRUE)
+  LABELS "integration;slow")
 
 # The optional parts say so when a build leaves them out (cmake/optional_parts.cmake).
 periscope_test(test_build_features SOURCES test_build_features.cpp
@@ -280,7 +301,7 @@ if(PERISCOPE_WITH_OPENXR)
   set(openxr_test_properties RUN_SERIAL TRUE)
   if(PERISCOPE_WITH_X11)
     # The GLX binding's test needs an X server (the others run without one).
-    list(APPEND openxr_test_properties FIXTURES_REQUIRED renderer_xvfb
+    list(APPEND openxr_test_properties FIXTURES_REQUIRED renderer_xvfb RESOURCE_LOCK xvfb_display
          ENVIRONMENT DISPLAY=${PERISCOPE_TEST_XVFB_DISPLAY})
   endif()
   # Without a runtime the cases that need one skip; their names say so (docs/openxr.md, "Tests").
@@ -311,36 +332,41 @@ endif()
 # The network part: robot-node video over RTP on loopback, the shared clock, the sender filter
 # and the impairment proxy's fault cases (small frames: encoding is CPU work on a shared box).
 periscope_test(test_network SOURCES test_network.cpp LIBS periscope::network periscope::capture
-  periscope::network_internals periscope::capture_internals
-  LABELS integration)
+  periscope::network_internals periscope::capture_internals periscope::test_support
+  LABELS "integration;network")
 # The node's packet size (path MTU, 64 kB datagrams on loopback) and raw frames arriving whole.
 periscope_test(test_network_mtu SOURCES test_network_mtu.cpp LIBS periscope::network
-  periscope::capture periscope::network_internals periscope::capture_internals
-  LABELS integration)
+  periscope::capture periscope::network_internals periscope::capture_internals periscope::test_support
+  LABELS "integration;network")
 # RTP over SRT: retransmission through the two-way proxy, passphrase refusal, a vanishing node.
 pkg_check_modules(TEST_GSTREAMER REQUIRED IMPORTED_TARGET gstreamer-1.0)
 periscope_test(test_network_srt SOURCES test_network_srt.cpp LIBS periscope::network
-  periscope::capture periscope::network_internals periscope::capture_internals
-  PkgConfig::TEST_GSTREAMER LABELS integration)
+  periscope::capture periscope::network_internals periscope::capture_internals periscope::test_support
+  PkgConfig::TEST_GSTREAMER LABELS "integration;network")
 # Network audio: robot-node microphone to headset ears on a private JACK dummy server.
 if(PERISCOPE_WITH_JACK)
   periscope_test(test_network_audio SOURCES test_network_audio.cpp
-    LIBS periscope::network periscope::network_internals periscope::audio PkgConfig::JACK
-         spdlog::spdlog
-    LABELS integration)
+    LIBS periscope::network periscope::network_internals periscope::test_support periscope::audio
+         PkgConfig::JACK spdlog::spdlog
+    LABELS "integration;network")
   target_compile_definitions(test_network_audio PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
   add_dependencies(test_network_audio periscope)
 endif()
-periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib
-  LABELS integration PROPERTIES RUN_SERIAL TRUE)
+periscope_test(test_run_network SOURCES test_run_network.cpp LIBS periscope_app_lib periscope::teleop
+  LABELS "integration;network")
 target_compile_definitions(test_run_network PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_run_network periscope)
+
+# The camera registry: every camera.source opened for every command (sources on loopback and
+# in temporary files only; the network stream waits for a node that is not there).
+periscope_test(test_camera_registry SOURCES test_camera_registry.cpp
+  LIBS periscope_app_lib opencv_core opencv_imgcodecs LABELS integration)
 
 periscope_test(test_config SOURCES test_config.cpp LIBS periscope_app_lib)
 target_compile_definitions(test_config PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_config periscope)
 # The robot node's start and stop: its embedded cell's teardown, and the process's exit code.
 periscope_test(test_robot_node SOURCES test_robot_node.cpp LIBS periscope_app_lib
-  LABELS integration)
+  LABELS "integration;network")
 target_compile_definitions(test_robot_node PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_robot_node periscope)

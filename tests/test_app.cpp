@@ -92,7 +92,7 @@ TEST(Cli, BadConfigExitsNonZeroNamingTheKey) {
   EXPECT_EQ(nosub.exit_code, 2);
 }
 
-// One exit-code table (README, "Exit codes"): every way to get the command line wrong is 2.
+// One exit-code table (docs/commands.md, "Exit codes"): every way to get the command line wrong is 2.
 TEST(Cli, UsageErrorsExitTwoAndSayWhatWasWrong) {
   auto missing = runPeriscope("--config /nonexistent/periscope.toml config --print");
   EXPECT_EQ(missing.exit_code, 2) << missing.out;
@@ -259,7 +259,7 @@ TEST(RunFolder, EachRunItsOwnFolderAndLatestFollows) {
 }
 
 TEST(Cli, ConfigFileIsRead) {
-  const auto file = std::filesystem::temp_directory_path() / "periscope_test_app.toml";
+  const auto file = test::tempFile("config_file_is_read.toml");
   std::ofstream(file) << "[telemetry]\nqueue_capacity_records = 4096\n";
   auto r = runPeriscope("--config " + file.string() + " config --print");
   ASSERT_EQ(r.exit_code, 0) << r.out;

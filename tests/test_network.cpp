@@ -14,17 +14,17 @@
 #include <thread>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
+#include "core/frame_mailbox.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/src/clock_estimate.h"
 #include "network/src/rtcp_pacing.h"
-#include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {
@@ -34,7 +34,7 @@ using namespace std::chrono_literals;
 // One node (clock server + video sender) and one headset (network source) on loopback, all on
 // free ports; frames are drawn and sent by the test itself at `fps_hz`.
 struct Link {
-  capture::FrameMailbox mailbox;  // first: it outlives the source publishing into it
+  core::FrameMailbox mailbox;  // first: it outlives the source publishing into it
   NetworkConfig node_cfg;
   NetworkConfig head_cfg;
   std::unique_ptr<NodeClockServer> clock;
@@ -120,7 +120,7 @@ void expectFramesDecodeWithTheirCaptureTime(const std::string& codec) {
     EXPECT_GT(got.capture_ns, arrived - 2 * core::kNsPerS);
     ++checked;
   }
-  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+  EXPECT_EQ(link.source->status().state, core::SourceState::kRunning);
   pump.join();
   const auto st = link.source->stats();
   EXPECT_GE(checked, 10) << codec << ": frames whose code was read back; " << link.source->hudLine()
@@ -157,10 +157,11 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
   core::StereoFrame frame;
   ASSERT_NE(nextFrame(link.mailbox, frame, 3s), 0) << link.source->hudLine();
   link.proxy->setOutage(true);
-  std::this_thread::sleep_for(1500ms);
   // The dead link shows as a stalled stream, not an end or a failure.
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state != core::SourceState::kRunning; }, 20s));
   const auto during = link.source->status();
-  EXPECT_EQ(during.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(during.state, core::SourceState::kNoSignal);
   EXPECT_NE(during.reason.find("stream stalled"), std::string::npos) << during.reason;
   while (link.mailbox.takeNewest(frame)) {
   }
@@ -177,8 +178,9 @@ TEST(NetworkFaults, H264PictureReturnsWithinOneSecondAfterAnOutage) {
   EXPECT_GE(frame.capture_ns, back - core::msToNs(link.node_cfg.rtx_history_ms + 100.0))
       << "a frame captured at the end of the outage";
   EXPECT_GT(link.proxy->counters().outage_dropped, 0u);
-  std::this_thread::sleep_for(300ms);
-  EXPECT_EQ(link.source->status().state, capture::SourceState::kRunning);
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state == core::SourceState::kRunning; }, 20s))
+      << link.source->status().reason;
 }
 
 // The goals' link: 30 ms one way, +-10 ms of jitter, 1 % loss.
@@ -207,7 +209,8 @@ void expectFramesSurviveImpairment(const std::string& codec) {
   // wider: a lost packet costs a key-frame request and a large key frame, which may itself lose
   // a packet (0.6-1.7 s freezes measured, docs/network.md); the stream must still not stop.
   const auto bound = codec == "h264" ? 1500ms : 1000ms;
-  expectStreamKeepsDelivering(link.mailbox, 3s, bound, 30, codec + " " + link.source->hudLine());
+  expectStreamKeepsDelivering(link.mailbox, 3s, bound, 30, codec + " " + link.source->hudLine(),
+                              clockUncertainty(*link.source));
   const auto c = link.proxy->counters();
   EXPECT_GT(c.lost + c.duplicated + c.reordered, 0u);
 }
@@ -236,7 +239,8 @@ void expectH264KeepsDeliveringAtOnePercentLoss(int fec_percent) {
   // losses cost one.
   // 60 frames in 10 s, not 600: with two busy loops beside it this 2-core machine encodes and
   // decodes 1280x480 h264 at 12-19 fps, and the test is about loss, not speed.
-  const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 2000ms, 60, "h264 over RTP");
+  const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 2000ms, 60, "h264 over RTP",
+                                             clockUncertainty(*link.source));
   const auto st = link.source->stats();
   const auto c = link.proxy->counters();
   EXPECT_GT(c.lost, 20u) << "the proxy lost too little: the test proves nothing";
@@ -271,7 +275,8 @@ void expectH264ResendsWhatParityCannotRebuild(bool retransmission) {
                                     [&](NetworkConfig& c) { c.retransmission = retransmission; }));
   link.proxy->setImpairment(goalImpairment());
   Pump pump(*link.sender, 60, capture::SyntheticOptions{});
-  const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 1500ms, 60, "h264 with RTX");
+  const auto w = expectStreamKeepsDelivering(link.mailbox, 10s, 1500ms, 60, "h264 with RTX",
+                                             clockUncertainty(*link.source));
   const auto st = link.source->stats();
   const auto sent = link.sender->stats();
   const auto c = link.proxy->counters();
@@ -325,7 +330,8 @@ TEST(NetworkFaults, H264WithTooShortAnRtxHistoryFallsBackToKeyFrames) {
   link.proxy->setImpairment(goalImpairment());
   Pump pump(*link.sender, 60, capture::SyntheticOptions{});
   // The key frame path: 0.3-0.9 s gaps on this machine; the stream must not stop.
-  expectStreamKeepsDelivering(link.mailbox, 8s, 2500ms, 40, "h264, short RTX history");
+  expectStreamKeepsDelivering(link.mailbox, 8s, 2500ms, 40, "h264, short RTX history",
+                              clockUncertainty(*link.source));
   const auto st = link.source->stats();
   const auto sent = link.sender->stats();
   EXPECT_GT(link.proxy->counters().lost, 10u) << "the proxy lost too little";
@@ -354,16 +360,36 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
   const int tx = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to = a;
   to.sin_port = htons(static_cast<std::uint16_t>((*proxy)->listenPort()));
-  // 200 one-byte datagrams from `fd` to `dest`, then time for the proxy to pass them on.
+  // 200 one-byte datagrams from `fd` to `dest`.
   const auto send200 = [](int fd, const sockaddr_in& dest) {
     for (int i = 0; i < 200; ++i) {
       const auto b = static_cast<std::uint8_t>(i);
       ::sendto(fd, &b, 1, 0, reinterpret_cast<const sockaddr*>(&dest), sizeof(dest));
       std::this_thread::sleep_for(200us);
     }
-    std::this_thread::sleep_for(200ms);
   };
+  // What reaches `fd` so far, added to `count`; `from` gets the last sender's address.
+  const auto drain = [](int fd, int& count, sockaddr_in* from) {
+    std::uint8_t b;
+    socklen_t from_len = sizeof(sockaddr_in);
+    while (::recvfrom(fd, &b, 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(from),
+                      from ? &from_len : nullptr) == 1)
+      ++count;
+  };
+  // Waits for the proxy to have passed on all it will (not a fixed time: its thread may be
+  // descheduled on a loaded machine); it counts a datagram before it sends it, so the wait is
+  // for what arrived, too.
   send200(tx, to);
+  int got = 0;
+  sockaddr_in relay{};  // the proxy's forwarding socket: replies to it go back to tx
+  eventually(
+      [&] {
+        drain(rx, got, &relay);
+        const auto now = (*proxy)->counters();
+        return now.received == 200u && now.forwarded == 2 * (200u - now.lost) &&
+               static_cast<std::uint64_t>(got) == now.forwarded;
+      },
+      20s);
   const auto c = (*proxy)->counters();
   EXPECT_EQ(c.received, 200u);
   EXPECT_GT(c.lost, 60u);
@@ -371,26 +397,28 @@ TEST(ImpairmentProxy, ForwardsDropsAndDuplicatesAsConfigured) {
   EXPECT_EQ(c.duplicated, 200u - c.lost);
   EXPECT_EQ(c.forwarded, 2 * (200u - c.lost));
   EXPECT_EQ(c.replies_lost, 0u);
-  int got = 0;
-  std::uint8_t b;
-  sockaddr_in relay{};  // the proxy's forwarding socket: replies to it go back to tx
-  socklen_t relay_len = sizeof(relay);
-  while (::recvfrom(rx, &b, 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&relay), &relay_len) == 1)
-    ++got;
   EXPECT_EQ(static_cast<std::uint64_t>(got), c.forwarded);
   // Replies are impaired too, and their losses are told apart from the forward ones.
   send200(rx, relay);
+  int replies = 0;
+  eventually(
+      [&] {
+        drain(tx, replies, nullptr);
+        const auto now = (*proxy)->counters();
+        return now.received == 400u &&
+               static_cast<std::uint64_t>(replies) == 2 * (200u - now.replies_lost);
+      },
+      20s);
   const auto r = (*proxy)->counters();
   EXPECT_EQ(r.received, 400u);
   EXPECT_GT(r.replies_lost, 60u);
   EXPECT_LT(r.replies_lost, 140u);
   EXPECT_EQ(r.lost - r.replies_lost, c.lost) << "forward losses unchanged by the replies";
-  int replies = 0;
-  while (::recv(tx, &b, 1, MSG_DONTWAIT) == 1) ++replies;
   EXPECT_EQ(static_cast<std::uint64_t>(replies), 2 * (200u - r.replies_lost));
   (*proxy)->setOutage(true);
-  ::sendto(tx, &b, 1, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
-  std::this_thread::sleep_for(100ms);
+  const std::uint8_t b = 0;
+  ::sendto(tx, &b, 1, 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to));
+  eventually([&] { return (*proxy)->counters().outage_dropped >= 1u; }, 20s);
   EXPECT_EQ((*proxy)->counters().outage_dropped, 1u);
   ::close(tx);
   ::close(rx);
@@ -402,19 +430,23 @@ TEST(SharedClock, FollowerAgreesWithTheTrueZeroOffsetOnLoopback) {
   ASSERT_GT((*server)->port(), 0);
   auto follower = NodeClockFollower::start("127.0.0.1", (*server)->port());
   ASSERT_TRUE(follower) << follower.error().message;
+  // Waits for an estimate that claims 1 ms (a round trip under 2 ms), not for a fixed time: on
+  // a loaded machine every reply of the first burst can be slow (one failed at load 9 after a
+  // fixed 500 ms), and the follower keeps asking once a second until one is fast.
   ClockEstimate e;
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
   while (std::chrono::steady_clock::now() < deadline) {
     e = (*follower)->estimate();
-    if (e.synchronised && e.rtt_ns > 0) break;
+    if (e.synchronised && e.rtt_ns > 0 && e.uncertainty_ns <= core::kNsPerMs) break;
     std::this_thread::sleep_for(20ms);
   }
   ASSERT_TRUE(e.synchronised);
-  std::this_thread::sleep_for(500ms);  // let the filter settle
-  e = (*follower)->estimate();
-  // Both processes read CLOCK_MONOTONIC: the true offset is 0. Goal: error <= 1 ms.
-  EXPECT_LE(std::abs(e.offset_ns), core::kNsPerMs) << "offset " << e.offset_ns << " ns";
+  ASSERT_LE(e.uncertainty_ns, core::kNsPerMs) << "no round trip under 2 ms in 30 s";
   EXPECT_GT(e.uncertainty_ns, 0);
+  // Both ends read CLOCK_MONOTONIC: the true offset is 0, so it lies within the stated
+  // uncertainty and the goal (error <= 1 ms) holds.
+  EXPECT_LE(std::abs(e.offset_ns), e.uncertainty_ns) << "offset " << e.offset_ns << " ns";
+  EXPECT_LE(std::abs(e.offset_ns), core::kNsPerMs) << "offset " << e.offset_ns << " ns";
 }
 
 // A loaded machine's first reply: a 282 ms round trip, good only to +-141 ms. Frames stamped
@@ -480,7 +512,7 @@ TEST(NetworkSecurity, PacketsFromAnotherSenderAreDroppedAndCounted) {
     ::sendto(fd, junk, sizeof(junk), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
   ::close(fd);
   sendFrames(*link.sender, 1000ms);
-  std::this_thread::sleep_for(200ms);
+  eventually([&] { return link.source->stats().foreign_dropped >= 50u; }, 20s);
   const auto st = link.source->stats();
   EXPECT_GE(st.foreign_dropped, 50u);
   EXPECT_GT(st.frames_received, 5u) << "the node's own frames still arrive";

@@ -22,17 +22,17 @@
 #include <thread>
 
 #include "capture/frame_code.h"
-#include "capture/frame_mailbox.h"
 #include "capture/synthetic/synthetic_source.h"
 #include "core/clock.h"
 #include "core/config.h"
+#include "core/frame_mailbox.h"
 #include "network/network_config.h"
 #include "network/network_source.h"
 #include "network/shared_clock.h"
 #include "network/src/srt_transport.h"
-#include "network/src/udp_impairment_proxy.h"
 #include "network/video_sender.h"
 #include "network_test_support.h"
+#include "support/udp_impairment_proxy.h"
 
 namespace periscope::network {
 namespace {
@@ -45,7 +45,7 @@ const std::string kOtherPassphrase = "not-the-same-passphrase-1";
 // The node (clock server + SRT listener) and the headset (SRT caller) on free loopback ports;
 // with a proxy, the headset calls the proxy, which relays both ways to the node.
 struct SrtLink {
-  capture::FrameMailbox mailbox;  // first: it outlives the source publishing into it
+  core::FrameMailbox mailbox;  // first: it outlives the source publishing into it
   NetworkConfig node_cfg;
   NetworkConfig head_cfg;
   std::unique_ptr<NodeClockServer> clock;
@@ -174,7 +174,7 @@ TEST(NetworkSrt, NoPortBeyondTheConfiguredOnesAndStrangersAreRefused) {
   stranger.clock_port = link.clock->port();
   auto other = NetworkSource::open(stranger, kWidth, kHeight, nullptr);
   ASSERT_TRUE(other) << other.error().message;
-  capture::FrameMailbox other_mailbox;
+  core::FrameMailbox other_mailbox;
   (*other)->start(other_mailbox);
   EXPECT_TRUE(eventually([&] { return link.sender->stats().srt_callers_refused > 0; }, 5s));
   std::this_thread::sleep_for(500ms);
@@ -193,7 +193,20 @@ TEST(NetworkSrt, OnePercentLossIsRetransmittedWithoutAFreeze) {
   link.proxy->setImpairment(imp);
   Pump pump(*link.sender);
   // A freeze bound generous for a loaded machine, still well under RTP's key frame freezes.
-  expectStreamKeepsDelivering(link.mailbox, 4s, 500ms, 60, "h264 over SRT");
+  expectStreamKeepsDelivering(link.mailbox, 4s, 500ms, 60, "h264 over SRT",
+                              clockUncertainty(*link.source));
+  const auto st = link.source->stats();
+  std::printf(
+      "headset: %llu frames received, %llu lost, %llu lost silently, %llu damaged dropped, "
+      "%llu stalls, %llu key frame requests; node: %llu key frame requests; %s\n",
+      static_cast<unsigned long long>(st.frames_received),
+      static_cast<unsigned long long>(st.packets_lost),
+      static_cast<unsigned long long>(st.packets_lost_silently),
+      static_cast<unsigned long long>(st.frames_damaged_dropped),
+      static_cast<unsigned long long>(st.stalls),
+      static_cast<unsigned long long>(st.key_frame_requests),
+      static_cast<unsigned long long>(link.sender->stats().key_frame_requests),
+      link.source->hudLine().c_str());
   const auto c = link.proxy->counters();
   // The headset calls through the proxy, so the node's media are the proxy's replies: media
   // must have been lost, not only the headset's acknowledgements on their way to the node.
@@ -215,7 +228,7 @@ TEST(NetworkSrt, WrongPassphraseIsRefusedWithAClearErrorNamingNeitherPassphrase)
       8s))
       << link.source->status().reason;
   const auto st = link.source->status();
-  EXPECT_EQ(st.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(st.state, core::SourceState::kNoSignal);
   EXPECT_NE(st.reason.find(kSrtPassphraseEnv), std::string::npos) << "names where it comes from";
   for (const std::string& secret : {kPassphrase, kOtherPassphrase}) {
     EXPECT_EQ(st.reason.find(secret), std::string::npos);
@@ -233,8 +246,8 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
     ASSERT_NE(nextFrame(link.mailbox, frame, 5s), 0) << link.source->hudLine();
   }
   link.sender.reset();  // the node vanishes: its SRT socket closes
-  EXPECT_TRUE(eventually(
-      [&] { return link.source->status().state == capture::SourceState::kNoSignal; }, 3s))
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state == core::SourceState::kNoSignal; }, 3s))
       << link.source->status().reason;
   EXPECT_NE(link.source->status().reason.find("stream stalled"), std::string::npos)
       << link.source->status().reason;
@@ -249,15 +262,15 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
     ASSERT_NE(shown, 0) << "no picture after the node returned; " << link.source->hudLine() << "; "
                         << link.source->status().reason;
     EXPECT_GE(frame.capture_ns, back - 50 * core::kNsPerMs) << "a frame of the new node";
-    EXPECT_TRUE(eventually(
-        [&] { return link.source->status().state == capture::SourceState::kRunning; }, 2s));
+    EXPECT_TRUE(
+        eventually([&] { return link.source->status().state == core::SourceState::kRunning; }, 2s));
   }
 
   // It vanishes again and comes back with another passphrase: refused, said so, and the
   // stream stays stalled (the display keeps the last frame) rather than showing anything.
   link.sender.reset();
-  EXPECT_TRUE(eventually(
-      [&] { return link.source->status().state == capture::SourceState::kNoSignal; }, 3s));
+  EXPECT_TRUE(
+      eventually([&] { return link.source->status().state == core::SourceState::kNoSignal; }, 3s));
   while (link.mailbox.takeNewest(frame)) {
   }
   link.node_cfg.srt_passphrase = kOtherPassphrase;
@@ -269,7 +282,7 @@ TEST(NetworkSrt, VanishedNodeStallsTheStreamAndItsReturnRestoresThePicture) {
       8s))
       << link.source->status().reason;
   const auto st = link.source->status();
-  EXPECT_EQ(st.state, capture::SourceState::kNoSignal);
+  EXPECT_EQ(st.state, core::SourceState::kNoSignal);
   EXPECT_NE(st.reason.find("stream stalled"), std::string::npos) << st.reason;
   EXPECT_EQ(link.source->stats().frames_received, frames_before);
   EXPECT_FALSE(link.mailbox.takeNewest(frame)) << "nothing new was shown";

@@ -14,14 +14,15 @@
 #include "robotlink/irb140_kinematics.h"
 #include "robotlink/safety_limiter.h"
 #include "robotlink/telemetry_records.h"
-#include "tracking/head_mapping.h"
+#include "teleop/head_mapping.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/pose_source.h"
 #include "tracking/synthetic_head_motion.h"
 
 namespace periscope::robotlink {
-using namespace periscope::tracking;  // the mapping and the head pose it is fed
+using namespace periscope::teleop;    // the mapping
+using namespace periscope::tracking;  // the head pose it is fed
 namespace {
 
 using core::degToRad;

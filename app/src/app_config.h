@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "app/src/run/run_config.h"
+#include "app/src/run_config.h"
 #include "audio/audio_config.h"
 #include "capture/capture_config.h"
 #include "core/config.h"
@@ -15,6 +15,7 @@
 #include "network/network_config.h"
 #include "renderer/renderer_config.h"
 #include "robotlink/robotlink_config.h"
+#include "teleop/mapping_config.h"
 #include "tracking/tracking_config.h"
 
 namespace periscope::app {
@@ -29,7 +30,7 @@ struct AppConfig {
   core::TelemetryConfig telemetry;
   tracking::PoseConfig pose;
   tracking::PredictionConfig prediction;
-  tracking::MappingConfig mapping;
+  teleop::MappingConfig mapping;
   robotlink::SafetyConfig safety;
   capture::CaptureConfig camera;
   renderer::DisplayConfig display;

@@ -9,10 +9,11 @@
 #include <optional>
 #include <string>
 
-#include "app/src/run/frame_record.h"
+#include "app/src/run/input_wiring.h"
+#include "app/src/run/loop_summary.h"
 #include "app/src/run/openxr_render_loop.h"
-#include "app/src/run/operator_input.h"
 #include "app/src/run/status_text.h"
+#include "app/src/run/view_solver.h"
 #include "core/stop_signal.h"
 #include "renderer/display_clock.h"
 #include "renderer/distortion_map.h"
@@ -22,6 +23,7 @@
 #include "renderer/lens_tuning.h"
 #include "renderer/renderer_config.h"
 #include "renderer/surface.h"
+#include "teleop/frame_record.h"
 
 namespace periscope::app::run {
 namespace {
@@ -101,10 +103,10 @@ void takeHudRequests(MonitorView& v, const RenderLoopParts& p) {
 
 // The monitor HUD's lines; the last (NETWORK) only with a network camera.
 void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopControl& control,
-                      const ViewSolver& solver, const FrameRecord& rec, core::TimestampNs now_ns,
-                      std::uint64_t& head_samples_then) {
+                      const ViewSolver& solver, const teleop::FrameRecord& rec,
+                      core::TimestampNs now_ns, std::uint64_t& head_samples_then) {
   if (!text.due(now_ns)) return;
-  const RobotLoopStatus& rs = control.status_;
+  const teleop::RobotLoopStatus& rs = control.status_;
   std::optional<double> rate_hz;
   if (text.previousNs() != 0)
     rate_hz = double(rs.head_samples - head_samples_then) / core::nsToS(now_ns - text.previousNs());
@@ -137,33 +139,6 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
 }
 
 }  // namespace
-
-void recordStageTimes(FrameRecord& rec, const renderer::FrameTiming& timing) {
-  rec.upload_ms = timing.upload_ms;
-  rec.draw_ms = timing.draw_ms;
-  rec.gpu_ms = timing.gpu_ms;
-}
-
-RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
-                        core::TimestampNs start_ns, const ViewSolver& solver,
-                        const RobotLoopStatus& robot) {
-  RunSummary summary;
-  summary.frames = stats.frames();
-  summary.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
-  summary.missed_vsyncs = stats.missedVsyncs();
-  summary.camera_frames_shown = solver.framesShown();
-  summary.targets_sent = robot.targets_sent;
-  summary.reprojected_frames = solver.reprojectedFrames();
-  summary.frames_without_capture_pose = solver.framesWithoutCapturePose();
-  summary.view_status = viewStatusLine(
-      summary.reprojected_frames, summary.frames_without_capture_pose, parts.link.hasFeedback());
-  summary.stages = stats.distributions();
-  summary.audio_status = audioLine(parts.audio);
-  summary.pose_status =
-      poseStatusLine(parts.robot_loop.poseSourceName(), robot.head_samples, summary.seconds,
-                     robot.head_samples > 0 ? core::Clock::nowNs() - robot.last_head_ns : -1);
-  return summary;
-}
 
 core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks) {
   const RunConfig& rc = p.config.run;
@@ -211,7 +186,7 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
     solver.takeHeadUpdates();
     if (auto st = solver.takeFrame(drawer); !st) return st.error();
 
-    FrameRecord rec;
+    teleop::FrameRecord rec;
     rec.display_index = index;
     rec.hold = control.status_.hold;
     rec.reprojection = control.reprojection_;

@@ -19,7 +19,7 @@ void StatusText::publish(std::size_t n) {
   for (std::size_t i = 0; i < shown_; ++i) views_[i] = lines_[i];
 }
 
-std::string robotLine(const RobotLoopStatus& s) {
+std::string robotLine(const teleop::RobotLoopStatus& s) {
   if (s.emergency_stop) return "ARM: EMERGENCY STOP (X releases, then E engages)";
   if (!s.engaged) return "ARM: disengaged, holding (E engages)";
   if (s.hold) {
@@ -39,17 +39,17 @@ std::string audioLine(const audio::AudioSupervisor* a) {
       fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
                   m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
   if (const auto& net = s.status->stream) {  // audio.input = "network"
-    line += fmt::format(", network {}", audio::streamInputStateName(net->state));
-    if (net->state == audio::StreamInputState::kStalled) line += " (silence)";
+    line += fmt::format(", network {}", core::streamInputStateName(net->state));
+    if (net->state == core::StreamInputState::kStalled) line += " (silence)";
     line += fmt::format(", {} lost", net->packets_lost);
     if (net->network_delay_ms >= 0) line += fmt::format(", delay {:.1f} ms", net->network_delay_ms);
   }
   return line;
 }
 
-std::string cameraLine(const capture::StereoSource& camera) {
-  const capture::SourceStatus cs = camera.status();
-  return fmt::format("CAMERA: {} {}{}", camera.name(), capture::sourceStateName(cs.state),
+std::string cameraLine(const core::StereoSource& camera) {
+  const core::SourceStatus cs = camera.status();
+  return fmt::format("CAMERA: {} {}{}", camera.name(), core::sourceStateName(cs.state),
                      cs.reason.empty() ? "" : " (" + cs.reason + ")");
 }
 
@@ -62,8 +62,8 @@ std::string latencyLine(core::TimestampNs display_ns, std::optional<core::Timest
                      ms(head_sample_ns));
 }
 
-std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
-                     std::optional<double> rate_hz) {
+std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
+                     core::TimestampNs now_ns, std::optional<double> rate_hz) {
   if (s.head_samples == 0) return "POSE: " + source + ", no samples yet";
   const std::string rate = rate_hz ? fmt::format("{:.0f} Hz, ", *rate_hz) : std::string();
   return fmt::format("POSE: {}, {}last sample {:.0f} ms ago", source, rate,

@@ -8,9 +8,9 @@
 #include <string>
 #include <string_view>
 
-#include "app/src/run/robot_loop.h"
-#include "capture/stereo_source.h"
 #include "core/clock.h"
+#include "core/stereo_source.h"
+#include "teleop/robot_loop.h"
 
 namespace periscope::audio {
 class AudioSupervisor;
@@ -38,17 +38,17 @@ class StatusText {
 };
 
 // "ARM: engaged, tracking (cond 3)".
-std::string robotLine(const RobotLoopStatus& s);
+std::string robotLine(const teleop::RobotLoopStatus& s);
 // The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
 // adds "AUDIO: ", the summary "audio:".
 std::string audioLine(const audio::AudioSupervisor* audio);
 // "CAMERA: <name> <state> (<reason>)".
-std::string cameraLine(const capture::StereoSource& camera);
+std::string cameraLine(const core::StereoSource& camera);
 // "LATENCY: glass-to-glass 41.0 ms, motion-to-photon 12.3 ms" (n/a where unknown).
 std::string latencyLine(core::TimestampNs display_ns, std::optional<core::TimestampNs> capture_ns,
                         std::optional<core::TimestampNs> head_sample_ns);
 // "POSE: <source>, [<rate> Hz, ]last sample 3 ms ago" or "..., no samples yet".
-std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
-                     std::optional<double> rate_hz);
+std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
+                     core::TimestampNs now_ns, std::optional<double> rate_hz);
 
 }  // namespace periscope::app::run

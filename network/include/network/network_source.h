@@ -24,8 +24,8 @@
 #include <memory>
 #include <string>
 
-#include "capture/stereo_source.h"
 #include "core/result.h"
+#include "core/stereo_source.h"
 #include "core/telemetry.h"
 #include "network/network_config.h"
 #include "network/shared_clock.h"
@@ -39,18 +39,19 @@ struct NetworkSourceStats {
   std::uint64_t foreign_dropped = 0;      // RTP and RTCP packets not from the node
   std::uint64_t packets_lost = 0;         // never arrived and not rebuilt
   std::uint64_t packets_recovered = 0;    // lost, rebuilt from the node's FEC parity packets
-  std::uint64_t packets_resent = 0;       // resends received for a request (RTX; a late one counts too)
+  std::uint64_t packets_resent = 0;  // resends received for a request (RTX; a late one counts too)
   // Missing behind the jitter buffer, neither announced lost nor rebuilt (dropped as too late).
   std::uint64_t packets_lost_silently = 0;
-  // h264 intra refresh: decoded pictures not shown because a loss reached them through their
-  // references (they would show parts of older frames under this frame's capture time).
+  // Frames not shown because a loss reached them: h264 intra refresh, decoded pictures whose
+  // references lost a packet; raw video, frames a packet of which is missing (either would show
+  // parts of older frames under this frame's capture time).
   std::uint64_t frames_damaged_dropped = 0;
   std::uint64_t stalls = 0;              // times the stream went quiet for stall_ms
   std::uint64_t key_frame_requests = 0;  // sent while without picture (h264; every 250 ms)
   ClockEstimate clock;
 };
 
-class NetworkSource final : public capture::StereoSource {
+class NetworkSource final : public core::StereoSource {
  public:
   // Binds the video ports and starts following the node's clock. raw_width/height_px: the
   // frame size raw video is sent at (camera.width_px/height_px on both sides). `telemetry`:
@@ -61,8 +62,8 @@ class NetworkSource final : public capture::StereoSource {
   ~NetworkSource() override;
 
   const std::string& name() const override;
-  capture::SourceStatus status() const override;
-  void start(capture::FrameMailbox& out) override;
+  core::SourceStatus status() const override;
+  void start(core::FrameMailbox& out) override;
   void stop() noexcept override;
 
   NetworkSourceStats stats() const;
