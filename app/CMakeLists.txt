@@ -15,6 +15,8 @@ add_library(periscope_app_lib STATIC
   src/cmd_run.cpp
   src/cmd_estop.cpp
   src/cmd_export.cpp
+  src/cmd_runs.cpp
+  src/runs_folder.cpp
   src/run_config.cpp
   src/run/render_loop.cpp
   src/run/loop_summary.cpp

@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   app::addRobotNodeCommand(cli, ctx);
   app::addExportCommand(cli, ctx);
   app::addTelemetryCommand(cli, ctx);
+  app::addRunsCommand(cli, ctx);
 
   // Exit codes (docs/commands.md, "Exit codes"): 0 ok, 1 runtime failure, 2 invalid configuration or
   // usage, 3 a check that was asked for did not pass.

@@ -62,7 +62,7 @@ void BM_TelemetrySinkCsv(benchmark::State& state) {
 }
 void BM_TelemetrySinkMcap(benchmark::State& state) {
   runSink(state, [](const std::filesystem::path& d) {
-    auto sink = mcap::makeMcapSink(d / "run.mcap");
+    auto sink = mcap::makeMcapSink(d);
     return std::move(sink).value();
   });
 }

@@ -24,6 +24,8 @@ add_library(periscope_core STATIC
   src/mcap/telemetry_messages.cpp
   src/mcap/mcap_sink.cpp
   src/mcap/mcap_repair.cpp
+  src/mcap/mcap_sizes.cpp
+  src/mcap/mcap_parts.cpp
   src/telemetry_log.cpp
   src/stereo_source.cpp
   src/frame_mailbox.cpp

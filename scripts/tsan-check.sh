@@ -13,4 +13,4 @@ cmake --build "$build" --target test_robotlink_protocols test_robotlink_safety t
 # Suppressions name third-party libraries only (scripts/tsan.supp says why).
 export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/scripts/tsan.supp ${TSAN_OPTIONS:-}"
 ctest --test-dir "$build" --output-on-failure --timeout 600 -R \
-  '^(RapidSession|RapidFaults\.(ControllerRestarted|NoReply|DamagedAck|AckWithAnUnusablePose|OldModule)|RapidServer|EgmSession|EgmFaults|EgmServer|LinkState|Ipv6|Run\.(EmergencyStop|SimulatedCellOverEgm|OnePredictor)|RunEstop\.|RunEgm\.|HeadTracker\.|RobotLoopPhases\.)'
+  '^(RapidSession|RapidFaults\.(ControllerRestarted|NoReply|DamagedAck|AckWithAnUnusablePose|OldModule)|RapidServer|EgmSession|EgmFaults|EgmServer|LinkState|Ipv6|Run\.(EmergencyStop|SimulatedCellOverEgm|OnePredictor)|RunEstop\.|RunEgm\.|HeadTracker\.|RobotLoopPhases\.|McapTelemetry\.(StreamsRoundTrip|Rotation|ARunFolderIsLocked))'

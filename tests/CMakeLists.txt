@@ -100,12 +100,20 @@ add_test(NAME mcap_reference_reader
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_reference/run_reference_reader.sh
           $<TARGET_FILE:periscope> ${CMAKE_BINARY_DIR}/npm-mcap-reader)
 set_tests_properties(mcap_reference_reader PROPERTIES LABELS integration TIMEOUT 300
-  SKIP_RETURN_CODE 77)
+  SKIP_RETURN_CODE 77 FIXTURES_SETUP npm_mcap_reader)
+# Every MCAP file test_mcap writes (rotated, repaired, stopped by a full disk) through the same
+# reader, with the npm cache the test above fills.
+add_test(NAME mcap_reference_reader_test_files
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_reference/read_test_files.sh
+          $<TARGET_FILE:test_mcap> ${CMAKE_BINARY_DIR}/npm-mcap-reader)
+set_tests_properties(mcap_reference_reader_test_files PROPERTIES LABELS integration TIMEOUT 300
+  SKIP_RETURN_CODE 77 FIXTURES_REQUIRED npm_mcap_reader)
 target_compile_definitions(test_core PRIVATE
   TELEMETRY_SIGNAL_CHILD="$<TARGET_FILE:telemetry_signal_child>")
 add_dependencies(test_core telemetry_signal_child)
 
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib LABELS integration)
+periscope_test(test_runs SOURCES test_runs.cpp LIBS periscope_app_lib periscope::core)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
 

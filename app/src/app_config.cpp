@@ -53,6 +53,7 @@ void validate(const AppConfig& c, core::ConfigErrors& errors) {
   audio::validate(c.audio, errors);
   robotlink::validate(c.robot, errors);
   network::validate(c.network, errors);
+  core::validate(c.telemetry, errors);
 
   errors.require(!c.run.engage_at_start || c.robot.mode == robotlink::RobotMode::kSim,
                  "run.engage_at_start",

@@ -22,5 +22,6 @@ void addPredictCommand(CLI::App& app, CommandContext& ctx);
 void addRobotNodeCommand(CLI::App& app, CommandContext& ctx);
 void addExportCommand(CLI::App& app, CommandContext& ctx);
 void addTelemetryCommand(CLI::App& app, CommandContext& ctx);
+void addRunsCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

@@ -1,12 +1,16 @@
 // core/telemetry.cpp — the writer thread that drains telemetry queues into a sink (MCAP or CSV).
 #include "core/telemetry.h"
 
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cassert>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
+#include <cstring>
 #include <mutex>
 #include <thread>
 
@@ -52,8 +56,38 @@ bool TelemetryStream::push(std::span<const TelemetryValue> values) {
   return true;
 }
 
+// The run folder's flock, held while its writer lives: `periscope runs prune` leaves a folder
+// alone while someone holds it (released by the kernel however the process ends).
+struct FolderLock {
+  int fd = -1;
+  ~FolderLock() {
+    if (fd >= 0) ::close(fd);
+  }
+  Status acquire(const std::filesystem::path& directory) {
+    fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) {
+      return Error{"cannot open telemetry directory '" + directory.string() +
+                   "': " + std::strerror(errno)};
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      return Error{"telemetry directory '" + directory.string() +
+                   "' is being written by another run"};
+    }
+    return {};
+  }
+};
+
+bool telemetryFolderInUse(const std::filesystem::path& directory) {
+  FolderLock probe;  // taken and given back at once
+  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return false;
+  probe.fd = fd;
+  return ::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+}
+
 struct TelemetryWriter::Impl {
   TelemetryOptions options;
+  FolderLock lock;
   std::unique_ptr<TelemetrySink> sink;
   mutable std::mutex mutex;  // guards `streams` (set-up), the sink and the drain itself
   std::vector<std::unique_ptr<TelemetryStream>> streams;
@@ -113,19 +147,27 @@ Result<std::unique_ptr<TelemetryWriter>> TelemetryWriter::open(
     return Error{"cannot create telemetry directory '" + directory.string() + "': " + ec.message()};
   }
   if (options.queue_capacity_records < 2 || options.drain_period_ms < 1 ||
-      options.chunk_period_ms < 1 || options.zstd_level < 0 || options.zstd_level > 19) {
+      options.chunk_period_ms < 1 || options.zstd_level < 0 || options.zstd_level > 19 ||
+      options.foxglove_rate_hz < 0 ||
+      (options.max_run_bytes > 0 && options.max_run_bytes < kMinRunBytes)) {
     return Error{
         "telemetry options out of range (queue capacity >= 2, drain period >= 1 ms, "
-        "chunk period >= 1 ms, zstd level 0..19)"};
+        "chunk period >= 1 ms, zstd level 0..19, Foxglove rate >= 0 Hz, a file size limit of 0 "
+        "or at least 1 MB)"};
   }
   auto w = std::unique_ptr<TelemetryWriter>(new TelemetryWriter(directory, options));
+  if (auto st = w->impl_->lock.acquire(directory); !st) return st.error();
   if (options.format == TelemetryFormat::kCsv) {
     w->impl_->sink = makeCsvSink(directory);
   } else {
     mcap::McapSinkOptions m;
     m.chunk_period_ns = static_cast<TimestampNs>(options.chunk_period_ms) * 1'000'000;
     m.zstd_level = options.zstd_level;
-    auto sink = mcap::makeMcapSink(directory / kTelemetryMcapFile, m);
+    m.transform_period_ns =
+        options.foxglove_rate_hz > 0 ? 1'000'000'000 / options.foxglove_rate_hz : 0;
+    m.max_file_bytes = options.max_run_bytes;
+    m.min_free_bytes = options.min_free_bytes;
+    auto sink = mcap::makeMcapSink(directory, m);
     if (!sink) return sink.error();
     w->impl_->sink = std::move(*sink);
   }
@@ -208,6 +250,13 @@ std::string TelemetryWriter::recordingFailure() const {
 
 namespace periscope::core {
 
+void validate(const TelemetryConfig& c, ConfigErrors& errors) {
+  errors.require(c.max_run_bytes == 0 || c.max_run_bytes >= static_cast<std::int64_t>(kMinRunBytes),
+                 "telemetry.max_run_bytes",
+                 std::to_string(c.max_run_bytes) + " is too small: 0 (no limit) or at least " +
+                     std::to_string(kMinRunBytes) + " (a file holds its schemas and a chunk)");
+}
+
 void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c) {
   b.value("enabled", c.enabled, "Record the run's telemetry (run.mcap; docs/telemetry.md)");
   b.choice("format", c.format, {"mcap", "csv"},
@@ -224,6 +273,17 @@ void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c) {
           "Records buffered per stream before new ones are dropped (and counted)");
   b.value("drain_period_ms", c.drain_period_ms, {1, 1000},
           "How often the writer thread moves records to disk, milliseconds");
+  b.value("max_run_bytes", c.max_run_bytes, {0, std::int64_t{1} << 50},
+          "run.mcap: the largest a file may grow, bytes; past it the run goes on in "
+          "run-0001.mcap, run-0002.mcap ..., each complete and indexed (0: no limit; else at "
+          "least 1 MB)");
+  b.value("min_free_bytes", c.min_free_bytes, {0, std::int64_t{1} << 50},
+          "run.mcap: recording stops (the file finished, complete) when the file system has "
+          "less free space than this, bytes, and a run does not start recording below it (0: no "
+          "guard)");
+  b.value("foxglove_rate_hz", c.foxglove_rate_hz, {0, 1000},
+          "run.mcap: the head and camera poses as Foxglove's /tf and /3d/* topics (for its 3D "
+          "panel) at this rate; every sample stays on /head/pose and /robot/state. 0: none");
 }
 
 }  // namespace periscope::core

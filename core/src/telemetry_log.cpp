@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "core/src/csv_sink.h"
+#include "core/src/mcap/mcap_parts.h"
 #include "core/src/mcap/mcap_reader.h"
 #include "core/src/mcap/telemetry_messages.h"
 
@@ -52,7 +53,7 @@ struct Decoders {
     if (c.topic == "/run/config") return runConfig(schema, c, m);
     Entry* e = entry(schema, c);
     if (!e) return;
-    if (!e->messages->decode(m.data, row)) {
+    if (!e->messages->decode(m.data, m.log_time, row)) {
       ++undecodable[c.id];
       return;
     }
@@ -87,22 +88,43 @@ struct Decoders {
 
 }  // namespace
 
-Result<TelemetryLog> readTelemetryMcap(const std::filesystem::path& file) {
+std::vector<std::filesystem::path> telemetryMcapParts(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool folder = fs::is_directory(path, ec);
+  if (!folder && path.filename() != kTelemetryMcapFile) return {path};
+  const fs::path dir = folder ? path : path.parent_path();
+  std::vector<fs::path> parts{dir / kTelemetryMcapFile};
+  for (std::size_t i = 1;; ++i) {
+    const fs::path next = dir / mcap::mcapPartName(i);
+    if (!fs::exists(next, ec)) break;
+    parts.push_back(next);
+  }
+  return parts;
+}
+
+Result<TelemetryLog> readTelemetryMcap(const std::filesystem::path& path) {
   TelemetryLog log;
+  log.complete = true;
   Decoders d{log, {}, {}, {}, {}};
-  auto scanned =
-      mcap::scanMcap(file, [&](const mcap::Schema* schema, const mcap::Channel& c,
-                               const mcap::ScannedMessage& m) { d.message(schema, c, m); });
-  if (!scanned) return scanned.error();
-  d.finish(*scanned);
-  log.complete = scanned->complete;
-  for (auto& p : scanned->problems) log.problems.push_back(std::move(p));
+  const auto parts = telemetryMcapParts(path);
+  for (const auto& file : parts) {
+    auto scanned =
+        mcap::scanMcap(file, [&](const mcap::Schema* schema, const mcap::Channel& c,
+                                 const mcap::ScannedMessage& m) { d.message(schema, c, m); });
+    if (!scanned) return scanned.error();
+    d.finish(*scanned);
+    log.complete = log.complete && scanned->complete;
+    const std::string where = parts.size() > 1 ? file.filename().string() + ": " : "";
+    for (auto& p : scanned->problems) log.problems.push_back(where + p);
+    // Later parts' metadata wins: the last file holds the run's final telemetry_summary.
+    for (auto& [name, values] : scanned->metadata) {
+      log.metadata[name] = std::map<std::string, std::string>(values.begin(), values.end());
+    }
+  }
   for (const auto& [channel, n] : d.undecodable) {
     log.problems.push_back(std::to_string(n) + " messages on channel " + std::to_string(channel) +
                            " did not decode: skipped");
-  }
-  for (auto& [name, values] : scanned->metadata) {
-    log.metadata[name] = std::map<std::string, std::string>(values.begin(), values.end());
   }
   return log;
 }

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/telemetry_log.h"
+
 namespace periscope::tracking {
 namespace {
 
@@ -118,12 +120,51 @@ core::Result<PoseLog> parsePoseLog(std::string_view text, std::string_view what,
   return log;
 }
 
+namespace {
+
+// MCAP files open with their magic, 0x89 "MCAP".
+bool isMcap(std::string_view head) {
+  return head.substr(0, 5) == "\x89MCAP";
+}
+
+// A run's /head/pose (run.mcap, or its folder), given to the same parser as the CSV it exports
+// to, so both are held to the same checks.
+core::Result<PoseLog> poseLogFromMcap(const std::filesystem::path& file, double max_norm_error) {
+  auto log = core::readTelemetryMcap(file);
+  if (!log) return log.error();
+  const core::TelemetryTable* head = log->table("head_pose");
+  const std::string what = file.string() + " (/head/pose)";
+  if (!head) return core::Error{file.string() + ": no head poses (/head/pose) in it"};
+  std::string text;
+  for (std::size_t i = 0; i < head->columns.size(); ++i) text += (i ? "," : "") + head->columns[i];
+  text += '\n';
+  char buf[40];
+  for (const auto& row : head->rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      if (row[i].kind == core::TelemetryValue::Kind::kInt) {
+        std::snprintf(buf, sizeof buf, "%s%lld", i ? "," : "", static_cast<long long>(row[i].i));
+      } else {
+        std::snprintf(buf, sizeof buf, "%s%.17g", i ? "," : "", row[i].r);
+      }
+      text += buf;
+    }
+    text += '\n';
+  }
+  return parsePoseLog(text, what, max_norm_error);
+}
+
+}  // namespace
+
 core::Result<PoseLog> readPoseLog(const std::filesystem::path& file, double max_norm_error) {
   std::ifstream in(file, std::ios::binary);
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) return poseLogFromMcap(file, max_norm_error);
   if (!in) return core::Error{"cannot open pose log " + file.string()};
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parsePoseLog(ss.str(), file.string(), max_norm_error);
+  const std::string text = ss.str();
+  if (isMcap(text)) return poseLogFromMcap(file, max_norm_error);
+  return parsePoseLog(text, file.string(), max_norm_error);
 }
 
 core::Pose samplePoseLog(const PoseLog& log, core::TimestampNs time_ns) {

@@ -110,14 +110,29 @@ struct TelemetryOptions {
   TelemetryFormat format = TelemetryFormat::kMcap;
   int chunk_period_ms = 1000;  // MCAP: a chunk per period; a killed run loses at most one
   int zstd_level = 6;          // MCAP chunk compression
+  // MCAP: /tf and the /3d poses (Foxglove's 3D panel) at this rate; 0: not written.
+  int foxglove_rate_hz = 30;
+  // MCAP: no file over this size; past it the run goes on in run-0001.mcap, ... 0: no limit.
+  std::uint64_t max_run_bytes = 0;
+  // MCAP: below this much free space on the file system the recording stops (the file is
+  // finished first, complete); 0: no guard.
+  std::uint64_t min_free_bytes = 0;
 };
+
+// True while a TelemetryWriter holds `directory` (its flock), in this process or another.
+bool telemetryFolderInUse(const std::filesystem::path& directory);
+
+// The smallest max_run_bytes: a file holds every schema and at least one chunk.
+inline constexpr std::uint64_t kMinRunBytes = 1'000'000;
 
 // The MCAP file of a run, in its telemetry directory.
 inline constexpr std::string_view kTelemetryMcapFile = "run.mcap";
 
 class TelemetryWriter {
  public:
-  // Creates `directory` (and parents). Errors name the directory and the OS reason.
+  // Creates `directory` (and parents) and holds a lock on it (flock) while the writer lives,
+  // so `periscope runs prune` can tell a run being written. Errors name the directory and the
+  // OS reason; a directory another writer holds is refused.
   static Result<std::unique_ptr<TelemetryWriter>> open(const std::filesystem::path& directory,
                                                        TelemetryOptions options = {});
   ~TelemetryWriter();  // drains every accepted record, writes the summary, closes the files

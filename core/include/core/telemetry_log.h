@@ -35,11 +35,36 @@ struct TelemetryLog {
   const TelemetryTable* table(std::string_view stream) const;
 };
 
-Result<TelemetryLog> readTelemetryMcap(const std::filesystem::path& file);
+// A run's MCAP files in order: a run folder, or its run.mcap, gives run.mcap and the files it
+// rotated into (run-0001.mcap, run-0002.mcap ... while they exist); any other file itself.
+std::vector<std::filesystem::path> telemetryMcapParts(const std::filesystem::path& path);
+
+// Every part telemetryMcapParts names, read in order into one log (complete: every part is).
+Result<TelemetryLog> readTelemetryMcap(const std::filesystem::path& path);
 
 // `<directory>/<stream>.csv` for every table (integers in full, reals to 9 significant digits,
 // as the CSV writer has them) and telemetry_summary.csv when the log has its summary.
 Status exportTelemetryCsv(const TelemetryLog& log, const std::filesystem::path& directory);
+
+// Where a run.mcap's bytes go, per topic: what `periscope telemetry sizes` prints.
+struct TelemetryTopicSize {
+  std::string topic;
+  std::uint64_t messages = 0;
+  std::uint64_t record_bytes = 0;  // Message records, uncompressed
+  // The topic's records alone, zstd-compressed in one-second windows of log time at the file's
+  // level (an estimate of its share of the chunks: the chunks compress all topics together).
+  std::uint64_t compressed_bytes = 0;
+  std::uint64_t index_bytes = 0;  // its Message Index records (16 bytes a message, uncompressed)
+};
+
+struct TelemetrySizes {
+  std::uint64_t file_bytes = 0;
+  std::uint64_t chunk_bytes = 0;           // Chunk records, as on the file
+  std::uint64_t message_index_bytes = 0;   // Message Index records
+  std::vector<TelemetryTopicSize> topics;  // in channel order
+};
+
+Result<TelemetrySizes> measureTelemetryMcap(const std::filesystem::path& file, int zstd_level = 6);
 
 struct TelemetryRepair {
   bool was_complete = false;        // nothing to do

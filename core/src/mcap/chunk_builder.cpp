@@ -31,12 +31,28 @@ void ChunkBuilder::addMessage(std::uint16_t channel_id, std::uint32_t sequence,
     start_time_ = std::min(start_time_, log_time);
     end_time_ = std::max(end_time_, log_time);
   }
-  indexes_[channel_id].push_back({log_time, records_.size()});
-  appendMessage(records_, channel_id, sequence, log_time, publish_time, data);
+  ChannelRecords& c = channels_[channel_id];
+  const std::size_t before = c.records.size();
+  c.index.push_back({log_time, before});
+  appendMessage(c.records, channel_id, sequence, log_time, publish_time, data);
+  record_bytes_ += c.records.size() - before;
   ++message_count_;
 }
 
+std::map<std::uint16_t, std::uint64_t> ChunkBuilder::messageCounts() const {
+  std::map<std::uint16_t, std::uint64_t> out;
+  for (const auto& [channel, c] : channels_) {
+    if (!c.index.empty()) out[channel] = c.index.size();
+  }
+  return out;
+}
+
 Status ChunkBuilder::finish(Bytes& out, std::uint64_t file_offset, ChunkIndex& index) {
+  records_.clear();
+  for (auto& [channel, c] : channels_) {
+    for (auto& e : c.index) e.offset += records_.size();
+    records_.insert(records_.end(), c.records.begin(), c.records.end());
+  }
   std::span<const std::uint8_t> payload = records_;
   std::string compression;
   if (compressor_->ctx) {
@@ -60,14 +76,16 @@ Status ChunkBuilder::finish(Bytes& out, std::uint64_t file_offset, ChunkIndex& i
   index.compressed_size = payload.size();
   index.uncompressed_size = records_.size();
   const std::size_t indexes_at = out.size();
-  for (const auto& [channel, entries] : indexes_) {
+  for (auto& [channel, c] : channels_) {
+    if (c.index.empty()) continue;
     index.message_index_offsets.emplace_back(channel, file_offset + (out.size() - chunk_at));
-    appendMessageIndex(out, channel, entries);
+    appendMessageIndex(out, channel, c.index);
+    c.index.clear();
+    c.records.clear();
   }
   index.message_index_length = out.size() - indexes_at;
   records_.clear();
-  for (auto& [channel, entries] : indexes_) entries.clear();
-  indexes_.clear();
+  record_bytes_ = 0;
   message_count_ = 0;
   return {};
 }

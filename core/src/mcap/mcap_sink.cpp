@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-#include "core/src/mcap/mcap_writer.h"
+#include "core/src/mcap/mcap_parts.h"
 #include "core/src/mcap/telemetry_messages.h"
 #include "core/src/mcap/telemetry_schemas.h"
 
@@ -50,16 +50,17 @@ struct OwnMessage {
   std::unique_ptr<pb::Message> message;
 };
 
-// The /tf frames drawn from a pose stream: parent frame, child frame.
+// The Foxglove views of a pose stream, at the reduced rate: a /tf frame (parent -> child) and
+// a foxglove.PoseInFrame topic in the parent frame.
 struct TransformSource {
-  std::string_view stream, parent, child;
+  std::string_view stream, parent, child, pose_topic;
 };
-constexpr TransformSource kTransforms[] = {{"head_pose", "hmd", "head"},
-                                           {"robot_state", "base", "camera"}};
+constexpr TransformSource kTransforms[] = {{"head_pose", "hmd", "head", "/3d/head"},
+                                           {"robot_state", "base", "camera", "/3d/camera"}};
 
 class McapSink final : public TelemetrySink {
  public:
-  McapSink(std::unique_ptr<McapWriter> writer, McapSinkOptions options)
+  McapSink(std::unique_ptr<McapParts> writer, McapSinkOptions options)
       : writer_(std::move(writer)), options_(options) {}
 
   Status addStream(std::size_t index, const std::string& name,
@@ -89,6 +90,7 @@ class McapSink final : public TelemetrySink {
     std::unique_ptr<StreamMessages> messages;
     std::uint16_t channel = 0;
     const TransformSource* transform = nullptr;
+    std::uint16_t pose_channel = 0;  // its foxglove.PoseInFrame topic
     TimestampNs last_transform_ns = 0;
   };
 
@@ -101,14 +103,15 @@ class McapSink final : public TelemetrySink {
   void message(std::uint16_t channel, std::uint64_t time, const std::string& bytes) {
     if (writer_->chunkEmpty()) chunk_opened_ns_ = Clock::nowNs();
     check(writer_->addMessage(
-        channel, time, time,
+        channel, time,
         std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
                                       bytes.size())));
   }
   void writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t time);
+  Status addFoxgloveViews(Stream& s);
   Schema ownSchema(const OwnMessage& m);
 
-  std::unique_ptr<McapWriter> writer_;
+  std::unique_ptr<McapParts> writer_;
   McapSinkOptions options_;
   std::vector<Stream> streams_;
   std::uint16_t next_id_ = 1;
@@ -117,6 +120,7 @@ class McapSink final : public TelemetrySink {
   std::string bytes_;
   std::string failure_;
   OwnMessage transform_{"foxglove.FrameTransform"};
+  OwnMessage pose_in_frame_{"foxglove.PoseInFrame"};
   OwnMessage run_config_{"periscope.telemetry.RunConfig"};
 };
 
@@ -126,14 +130,13 @@ Status McapSink::addChannel(const Schema& schema, const std::string& topic, Stri
   id = next_id_++;
   Schema s = schema;
   s.id = id;
-  if (auto st = writer_->addSchema(std::move(s)); !st) return st;
   Channel c;
   c.id = id;
   c.schema_id = id;
   c.topic = topic;
   c.message_encoding = "protobuf";
   c.metadata = std::move(metadata);
-  return writer_->addChannel(std::move(c));
+  return writer_->addChannel(std::move(s), std::move(c));
 }
 
 Schema McapSink::ownSchema(const OwnMessage& m) {
@@ -161,12 +164,9 @@ Status McapSink::addStream(std::size_t index, const std::string& name,
   const bool has_pose = columns.size() >= kPoseColumns.size() &&
                         std::equal(kPoseColumns.begin(), kPoseColumns.end(), columns.begin());
   for (const auto& t : kTransforms) {
-    if (t.stream == name && has_pose) s.transform = &t;
+    if (t.stream == name && has_pose && options_.transform_period_ns > 0) s.transform = &t;
   }
-  if (s.transform && !transform_.message) s.transform = nullptr;  // a build without the type
-  if (s.transform && tf_channel_ == 0) {
-    if (auto st = addChannel(ownSchema(transform_), "/tf", {}, tf_channel_); !st) return st;
-  }
+  if (auto st = addFoxgloveViews(s); !st) return st;
   if (streams_.size() <= index) streams_.resize(index + 1);
   streams_[index] = std::move(s);
   return {};
@@ -180,8 +180,21 @@ void McapSink::write(std::size_t index, const TelemetryRow& row) {
   if (s.transform) writeTransform(s, row, time);
 }
 
+Status McapSink::addFoxgloveViews(Stream& s) {
+  if (s.transform && (!transform_.message || !pose_in_frame_.message)) {
+    s.transform = nullptr;  // a build without the types
+  }
+  if (!s.transform) return {};
+  if (tf_channel_ == 0) {
+    if (auto st = addChannel(ownSchema(transform_), "/tf", {}, tf_channel_); !st) return st;
+  }
+  return addChannel(ownSchema(pose_in_frame_), std::string(s.transform->pose_topic), {},
+                    s.pose_channel);
+}
+
 // The row's pose (time_ns, x_mm..z_mm, qw..qz in its first 8 columns, as head_pose and
-// robot_state have them) as a FrameTransform, at most once per transform period.
+// robot_state have them) as a FrameTransform and a PoseInFrame, at most once per transform
+// period: what Foxglove's 3D panel draws. The full-rate samples are on the stream's own topic.
 void McapSink::writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t time) {
   const auto t = static_cast<TimestampNs>(time);
   if (row.count < 8 ||
@@ -208,6 +221,22 @@ void McapSink::writeTransform(Stream& s, const TelemetryRow& row, std::uint64_t 
   rotation.setDouble("z", real(7));
   transform_.message->SerializeToString(&bytes_);
   message(tf_channel_, time, bytes_);
+
+  pose_in_frame_.message->Clear();
+  Fields pif(pose_in_frame_.message.get());
+  pif.setTime("timestamp", t);
+  pif.setString("frame_id", std::string(s.transform->parent));
+  Fields pose = pif.sub("pose");
+  Fields position = pose.sub("position"), orientation = pose.sub("orientation");
+  position.setDouble("x", real(1) / 1000.0);
+  position.setDouble("y", real(2) / 1000.0);
+  position.setDouble("z", real(3) / 1000.0);
+  orientation.setDouble("w", real(4));
+  orientation.setDouble("x", real(5));
+  orientation.setDouble("y", real(6));
+  orientation.setDouble("z", real(7));
+  pose_in_frame_.message->SerializeToString(&bytes_);
+  message(s.pose_channel, time, bytes_);
 }
 
 void McapSink::writeRunConfig(const std::string& toml) {
@@ -221,7 +250,11 @@ void McapSink::writeRunConfig(const std::string& toml) {
   msg.setTime("timestamp", now);
   msg.setString("toml", toml);
   run_config_.message->SerializeToString(&bytes_);
-  message(channel, static_cast<std::uint64_t>(now), bytes_);
+  if (writer_->chunkEmpty()) chunk_opened_ns_ = now;
+  check(writer_->addRepeatedMessage(
+      channel, static_cast<std::uint64_t>(now),
+      std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes_.data()),
+                                    bytes_.size())));
 }
 
 void McapSink::close(const std::vector<TelemetryStreamStats>& stats) {
@@ -239,11 +272,13 @@ void McapSink::close(const std::vector<TelemetryStreamStats>& stats) {
 
 }  // namespace
 
-Result<std::unique_ptr<TelemetrySink>> makeMcapSink(const std::filesystem::path& file,
+Result<std::unique_ptr<TelemetrySink>> makeMcapSink(const std::filesystem::path& directory,
                                                     McapSinkOptions options) {
-  McapWriterOptions w;
+  McapPartsOptions w;
   w.zstd_level = options.zstd_level;
-  auto writer = McapWriter::create(file, w);
+  w.max_file_bytes = options.max_file_bytes;
+  w.min_free_bytes = options.min_free_bytes;
+  auto writer = McapParts::create(directory, w);
   if (!writer) return writer.error();
   return std::unique_ptr<TelemetrySink>(new McapSink(std::move(*writer), options));
 }

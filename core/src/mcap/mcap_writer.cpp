@@ -34,6 +34,7 @@ Status McapWriter::addSchema(Schema schema) {
   scratch_.clear();
   appendSchema(scratch_, schema);
   if (auto st = put(scratch_); !st) return st;
+  summary_bytes_ += scratch_.size();
   schemas_.push_back(std::move(schema));
   return {};
 }
@@ -42,6 +43,7 @@ Status McapWriter::addChannel(Channel channel) {
   scratch_.clear();
   appendChannel(scratch_, channel);
   if (auto st = put(scratch_); !st) return st;
+  summary_bytes_ += scratch_.size();
   channels_.push_back(std::move(channel));
   return {};
 }
@@ -49,15 +51,17 @@ Status McapWriter::addChannel(Channel channel) {
 Status McapWriter::addMessage(std::uint16_t channel_id, std::uint64_t log_time,
                               std::uint64_t publish_time, std::span<const std::uint8_t> data) {
   if (file_->failureErrno() != 0) return file_->write({});
-  chunk_.addMessage(channel_id, sequences_[channel_id]++, log_time, publish_time, data);
+  // Sequence 0 ("not relevant", as the specification allows): this writer never leaves a gap
+  // in what it was given (drops happen before it and are counted in the telemetry summary),
+  // and a counter would cost about 3 compressed bytes a message.
+  chunk_.addMessage(channel_id, 0, log_time, publish_time, data);
   if (chunk_.uncompressedBytes() >= options_.chunk_bytes_max) return closeChunk();
   return {};
 }
 
 Status McapWriter::closeChunk() {
   if (chunk_.empty()) return file_->failureErrno() ? file_->write({}) : Status();
-  std::map<std::uint16_t, std::uint64_t> counts;
-  for (const auto& [channel, entries] : chunk_.indexes()) counts[channel] = entries.size();
+  const std::map<std::uint16_t, std::uint64_t> counts = chunk_.messageCounts();
   const std::uint64_t messages = chunk_.messageCount();
   scratch_.clear();
   ChunkIndex index;
@@ -76,6 +80,9 @@ Status McapWriter::closeChunk() {
     stats_.message_end_time = std::max(stats_.message_end_time, index.message_end_time);
   }
   stats_.message_count += messages;
+  Bytes entry;
+  appendChunkIndex(entry, index);
+  summary_bytes_ += entry.size();
   chunk_indexes_.push_back(std::move(index));
   return {};
 }
@@ -89,7 +96,28 @@ Status McapWriter::addMetadata(const std::string& name, const StringMap& metadat
   const std::uint64_t offset = file_->bytesWritten();
   if (auto st = put(scratch_); !st) return st;
   metadata_indexes_.push_back({offset, scratch_.size(), name});
+  Bytes entry;
+  appendMetadataIndex(entry, offset, scratch_.size(), name);
+  summary_bytes_ += entry.size();
   return {};
+}
+
+std::uint64_t McapWriter::projectedFinishedBytes(std::size_t data_bytes,
+                                                 std::size_t metadata_bytes) const {
+  const std::size_t record = kRecordPrefixBytes + 2 + 4 + 8 + 8 + data_bytes;
+  const std::size_t chunk_records = chunk_.uncompressedBytes() + record;
+  const std::uint64_t messages = chunk_.messageCount() + 1;
+  const std::uint64_t channels = channels_.size();
+  // Chunk record (its fields, the compression name) and zstd's worst case.
+  const std::uint64_t chunk =
+      kRecordPrefixBytes + 8 * 4 + 4 + 4 + 4 + chunk_records + chunk_records / 128 + 512;
+  const std::uint64_t indexes = messages * 16 + channels * (kRecordPrefixBytes + 2 + 4);
+  const std::uint64_t chunk_index = 128 + channels * 10;
+  // Data End, statistics (with a count per channel), summary offsets, footer, magic.
+  const std::uint64_t closing = 13 + 64 + channels * 10 + 6 * 26 + 29 + 8;
+  const std::uint64_t metadata = metadata_bytes ? metadata_bytes + 64 : 0;
+  return file_->bytesWritten() + chunk + indexes + summary_bytes_ + chunk_index + closing +
+         metadata;
 }
 
 std::uint64_t McapWriter::writtenCount(std::uint16_t channel_id) const {

@@ -39,7 +39,7 @@ class McapWriter {
   // Written at once into the data section (outside any chunk) and kept for the summary.
   Status addSchema(Schema schema);
   Status addChannel(Channel channel);
-  // Into the open chunk. sequence is per channel, counted here.
+  // Into the open chunk (its sequence field 0).
   Status addMessage(std::uint16_t channel_id, std::uint64_t log_time, std::uint64_t publish_time,
                     std::span<const std::uint8_t> data);
   // Writes the open chunk and its message indexes (nothing if empty).
@@ -50,6 +50,11 @@ class McapWriter {
   Status finish();
 
   std::uint64_t bytesWritten() const { return file_->bytesWritten(); }
+  // At most how big the file is once a message of `data_bytes` more is added and the file is
+  // finished (open chunk stored as compressed at worst, its indexes, Data End, the summary,
+  // `metadata_bytes` more of metadata): what rotation at a size limit checks before each message.
+  std::uint64_t projectedFinishedBytes(std::size_t data_bytes, std::size_t metadata_bytes) const;
+  bool hasChunks() const { return !chunk_indexes_.empty(); }
   bool chunkEmpty() const { return chunk_.empty(); }
   std::size_t chunkBytes() const { return chunk_.uncompressedBytes(); }
   // Messages of `channel_id` that reached the file (their chunk was written).
@@ -74,7 +79,7 @@ class McapWriter {
     std::string name;
   };
   std::vector<MetadataIndex> metadata_indexes_;
-  std::map<std::uint16_t, std::uint32_t> sequences_;
+  std::uint64_t summary_bytes_ = 0;  // the summary's records so far, but statistics and footer
   std::map<std::uint16_t, std::uint64_t> written_counts_;
   Statistics stats_;
   bool finished_ = false;

@@ -8,6 +8,7 @@
 #include <google/protobuf/message.h>
 
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "core/clock.h"
@@ -25,7 +26,7 @@ struct KnownStream {
 };
 
 const KnownStream kKnownStreams[] = {
-    {"head_pose", "/head/pose", "foxglove.PoseInFrame", "hmd", "time_ns"},
+    {"head_pose", "/head/pose", "periscope.telemetry.HeadPose", "", "time_ns"},
     {"robot_target", "/robot/target", "periscope.telemetry.RobotTarget", "", "time_ns"},
     {"robot_state", "/robot/state", "periscope.telemetry.RobotState", "", "time_ns"},
     {"commands", "/robot/command", "periscope.telemetry.RobotCommand", "", "send_ns"},
@@ -47,7 +48,38 @@ struct Binding {
   std::vector<const pb::FieldDescriptor*> path;
   bool timestamp = false;
   double divisor = 1.0;  // stored = value / divisor (millimetres into metres)
+  // Fixed point (an integer field for a real or time column): stored = round(value * scale)
+  // - (relative ? log time : 0).
+  bool fixed = false;
+  double scale = 1.0;
+  bool relative = false;
 };
+
+// The fixed-point field names of a column (core/proto/periscope/telemetry.proto): the field's
+// name and the column's value times what it holds.
+struct FixedName {
+  std::string field;
+  double scale;
+  bool relative;
+};
+
+bool endsWith(std::string_view s, std::string_view suffix) {
+  return s.size() > suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+FixedName fixedName(std::string_view column) {
+  const auto base = [&](std::size_t n) { return std::string(column.substr(0, column.size() - n)); };
+  if (endsWith(column, "_ns")) return {base(3) + "_rel_ns", 1.0, true};
+  if (endsWith(column, "_mm")) return {base(3) + "_um", 1e3, false};
+  if (endsWith(column, "_deg")) return {base(4) + "_udeg", 1e6, false};
+  if (endsWith(column, "_ms")) return {base(3) + "_ns", 1e6, false};
+  return {std::string(column) + "_e6", 1e6, false};
+}
+
+bool isInteger(const pb::FieldDescriptor* f) {
+  const auto t = f->cpp_type();
+  return t == pb::FieldDescriptor::CPPTYPE_INT64 || t == pb::FieldDescriptor::CPPTYPE_INT32;
+}
 
 const pb::FieldDescriptor* messageField(const pb::Descriptor* d, const char* name,
                                         std::string_view type) {
@@ -103,9 +135,17 @@ bool bindColumn(const pb::Descriptor* d, std::string_view column, Binding& b) {
     }
   }
   if (bindPose(d, column, b)) return true;
-  const auto* f = d->FindFieldByName(identifier(column));
-  if (!isScalar(f)) return false;
+  if (const auto* f = d->FindFieldByName(identifier(column)); isScalar(f)) {
+    b.path = {f};
+    return true;
+  }
+  const FixedName fixed = fixedName(column);
+  const auto* f = d->FindFieldByName(fixed.field);
+  if (!isScalar(f) || !isInteger(f)) return false;
   b.path = {f};
+  b.fixed = true;
+  b.scale = fixed.scale;
+  b.relative = fixed.relative;
   return true;
 }
 
@@ -180,17 +220,74 @@ struct StreamMessages::Impl {
     message.reset(factory->GetPrototype(descriptor)->New());
   }
 
-  void set(const Binding& b, const TelemetryValue& v);
-  TelemetryValue get(const Binding& b) const;
+  void set(const Binding& b, const TelemetryValue& v, std::uint64_t log_time);
+  TelemetryValue get(const Binding& b, std::uint64_t log_time) const;
 };
 
-void StreamMessages::Impl::set(const Binding& b, const TelemetryValue& v) {
+constexpr std::int64_t kPlusInfinity = std::numeric_limits<std::int64_t>::max();
+constexpr std::int64_t kMinusInfinity = std::numeric_limits<std::int64_t>::min();
+
+// A fixed-point value; false for NaN (the field is left absent). Infinities and values beyond
+// the integer's range are kept as the integer's extremes.
+bool toFixed(const Binding& b, const TelemetryValue& v, std::uint64_t log_time, std::int64_t& out) {
+  if (b.relative) {
+    out = static_cast<std::int64_t>(static_cast<std::uint64_t>(asInt(v)) - log_time);
+    return true;
+  }
+  const double x = asReal(v) * b.scale;
+  if (std::isnan(x)) return false;
+  if (x >= 9.2e18) {
+    out = kPlusInfinity;
+  } else if (x <= -9.2e18) {
+    out = kMinusInfinity;
+  } else {
+    out = std::llround(x);
+  }
+  return true;
+}
+
+TelemetryValue fromFixed(const Binding& b, std::int64_t stored, std::uint64_t log_time) {
+  if (b.relative) {
+    return TelemetryValue(static_cast<std::int64_t>(static_cast<std::uint64_t>(stored) + log_time));
+  }
+  if (stored == kPlusInfinity) return TelemetryValue(std::numeric_limits<double>::infinity());
+  if (stored == kMinusInfinity) return TelemetryValue(-std::numeric_limits<double>::infinity());
+  return TelemetryValue(static_cast<double>(stored) / b.scale);
+}
+
+void setFixed(pb::Message* m, const pb::FieldDescriptor* f, const Binding& b,
+              const TelemetryValue& v, std::uint64_t log_time) {
+  std::int64_t stored = 0;
+  if (!toFixed(b, v, log_time, stored)) {
+    if (!f->has_presence()) m->GetReflection()->SetInt64(m, f, 0);  // no way to say NaN
+    return;
+  }
+  if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_INT32) {
+    m->GetReflection()->SetInt32(m, f, static_cast<std::int32_t>(stored));
+  } else {
+    m->GetReflection()->SetInt64(m, f, stored);
+  }
+}
+
+TelemetryValue getFixed(const pb::Message& m, const pb::FieldDescriptor* f, const Binding& b,
+                        std::uint64_t log_time) {
+  const auto* r = m.GetReflection();
+  if (f->has_presence() && !r->HasField(m, f)) {
+    return TelemetryValue(std::numeric_limits<double>::quiet_NaN());
+  }
+  const std::int64_t stored =
+      f->cpp_type() == pb::FieldDescriptor::CPPTYPE_INT32 ? r->GetInt32(m, f) : r->GetInt64(m, f);
+  return fromFixed(b, stored, log_time);
+}
+
+void StreamMessages::Impl::set(const Binding& b, const TelemetryValue& v, std::uint64_t log_time) {
   pb::Message* m = message.get();
   for (std::size_t i = 0; i + 1 < b.path.size(); ++i) {
     m = m->GetReflection()->MutableMessage(m, b.path[i]);
   }
   const auto* f = b.path.back();
   const auto* r = m->GetReflection();
+  if (b.fixed) return setFixed(m, f, b, v, log_time);
   if (b.timestamp) {
     pb::Message* ts = r->MutableMessage(m, f);
     const std::int64_t ns = asInt(v);
@@ -228,13 +325,14 @@ void StreamMessages::Impl::set(const Binding& b, const TelemetryValue& v) {
   }
 }
 
-TelemetryValue StreamMessages::Impl::get(const Binding& b) const {
+TelemetryValue StreamMessages::Impl::get(const Binding& b, std::uint64_t log_time) const {
   const pb::Message* m = message.get();
   for (std::size_t i = 0; i + 1 < b.path.size(); ++i) {
     m = &m->GetReflection()->GetMessage(*m, b.path[i]);
   }
   const auto* f = b.path.back();
   const auto* r = m->GetReflection();
+  if (b.fixed) return getFixed(*m, f, b, log_time);
   if (b.timestamp) {
     const pb::Message& ts = r->GetMessage(*m, f);
     const auto* tr = ts.GetReflection();
@@ -333,17 +431,18 @@ StringMap StreamMessages::channelMetadata() const {
 std::uint64_t StreamMessages::encode(const TelemetryRow& row, std::string& out) {
   impl_->message->Clear();
   const std::size_t n = std::min<std::size_t>(row.count, impl_->bindings.size());
-  for (std::size_t i = 0; i < n; ++i) impl_->set(impl_->bindings[i], row.values[i]);
+  const std::int64_t t = impl_->time_column >= 0 && static_cast<std::size_t>(impl_->time_column) < n
+                             ? asInt(row.values[static_cast<std::size_t>(impl_->time_column)])
+                             : Clock::nowNs();
+  const std::uint64_t log_time = t > 0 ? static_cast<std::uint64_t>(t) : 0;
+  for (std::size_t i = 0; i < n; ++i) impl_->set(impl_->bindings[i], row.values[i], log_time);
   if (impl_->frame_id) {
     impl_->message->GetReflection()->SetString(impl_->message.get(), impl_->frame_id,
                                                impl_->frame_id_value);
   }
   out.clear();
   impl_->message->SerializeToString(&out);
-  const std::int64_t t = impl_->time_column >= 0 && static_cast<std::size_t>(impl_->time_column) < n
-                             ? asInt(row.values[static_cast<std::size_t>(impl_->time_column)])
-                             : Clock::nowNs();
-  return t > 0 ? static_cast<std::uint64_t>(t) : 0;
+  return log_time;
 }
 
 std::string StreamMessages::decodeString(std::span<const std::uint8_t> bytes,
@@ -358,14 +457,15 @@ std::string StreamMessages::decodeString(std::span<const std::uint8_t> bytes,
   return impl_->message->GetReflection()->GetString(*impl_->message, f);
 }
 
-bool StreamMessages::decode(std::span<const std::uint8_t> bytes, std::vector<TelemetryValue>& row) {
+bool StreamMessages::decode(std::span<const std::uint8_t> bytes, std::uint64_t log_time,
+                            std::vector<TelemetryValue>& row) {
   impl_->message->Clear();
   if (bytes.size() > static_cast<std::size_t>(INT32_MAX) ||
       !impl_->message->ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
     return false;
   }
   row.resize(impl_->bindings.size());
-  for (std::size_t i = 0; i < row.size(); ++i) row[i] = impl_->get(impl_->bindings[i]);
+  for (std::size_t i = 0; i < row.size(); ++i) row[i] = impl_->get(impl_->bindings[i], log_time);
   return true;
 }
 

@@ -2,10 +2,13 @@
 // on an MCAP channel, and back: the stream's topic, its message type (core/proto/), and which
 // field carries each column.
 //
-// A column goes into the field of the same name, with two conventions: `time_ns` into a
-// `timestamp` field (google.protobuf.Timestamp), and x_mm..z_mm, qw..qz into a `pose` field
-// (foxglove.Pose: metres, so divided by 1000). A stream this table does not know, or whose
-// columns do not fit its message, gets a message type built from its column names.
+// A column goes into the field of the same name or, where the message has none, into its
+// fixed-point field (x_mm into x_um, qw into qw_e6, *_deg into *_udeg, *_ms into *_ns, a time
+// *_ns into *_rel_ns relative to the log time: core/proto/periscope/telemetry.proto). Two older
+// conventions are still read: `time_ns` into a `timestamp` field (google.protobuf.Timestamp),
+// and x_mm..z_mm, qw..qz into a `pose` field (foxglove.Pose: metres). A stream this table does
+// not know, or whose columns do not fit its message, gets a message type built from its column
+// names.
 //
 // Threads: one owner; encode and decode reuse one message.
 #pragma once
@@ -48,8 +51,10 @@ class StreamMessages {
 
   // Serializes `row` into `out`; returns the row's time (its time column, clamped at 0).
   std::uint64_t encode(const TelemetryRow& row, std::string& out);
-  // Fills one value per column; false if the bytes do not parse as the message.
-  bool decode(std::span<const std::uint8_t> bytes, std::vector<TelemetryValue>& row);
+  // Fills one value per column (`log_time`: the message's, which fixed-point times are
+  // relative to); false if the bytes do not parse as the message.
+  bool decode(std::span<const std::uint8_t> bytes, std::uint64_t log_time,
+              std::vector<TelemetryValue>& row);
   // The string field `field` of the message in `bytes` (empty if none or unreadable).
   std::string decodeString(std::span<const std::uint8_t> bytes, const std::string& field);
 

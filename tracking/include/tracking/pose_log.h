@@ -6,6 +6,8 @@
 //    columns ignored), then one row per sample.
 //  - The thesis's log: no header, one sample per line, `t x y z q1 q2 q3 q4` separated by
 //    spaces and/or `_`, time in seconds, millimetres, q1 = w (RAPID's quaternion order).
+//  - A run's run.mcap (or its folder): its /head/pose topic, the same samples head_pose.csv
+//    holds (`periscope predict --log runs/latest`, `pose.log_file = "runs/.../run.mcap"`).
 // Samples must be in strictly increasing time; quaternions are normalised (a zero one is an
 // error naming the line).
 #pragma once
