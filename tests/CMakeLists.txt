@@ -93,7 +93,7 @@ periscope_test(test_core SOURCES test_core.cpp LIBS periscope::core)
 # The MCAP container and the telemetry written into it (core/src/mcap/).
 find_package(zstd REQUIRED)
 periscope_test(test_mcap SOURCES test_mcap.cpp
-  LIBS periscope::core periscope::core_internals zstd::libzstd_shared)
+  LIBS periscope::core periscope::core_internals periscope::tracking zstd::libzstd_shared)
 # A headless run's run.mcap read by the MCAP project's own TypeScript reader (@mcap/core, from
 # npm into the build tree at first use); skips, saying why, without npm or the registry.
 add_test(NAME mcap_reference_reader
@@ -113,7 +113,10 @@ target_compile_definitions(test_core PRIVATE
 add_dependencies(test_core telemetry_signal_child)
 
 periscope_test(test_app SOURCES test_app.cpp LIBS periscope_app_lib LABELS integration)
-periscope_test(test_runs SOURCES test_runs.cpp LIBS periscope_app_lib periscope::core)
+periscope_test(test_runs SOURCES test_runs.cpp LIBS periscope_app_lib periscope::core
+  LABELS integration)
+target_compile_definitions(test_runs PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
+add_dependencies(test_runs periscope)
 target_compile_definitions(test_app PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_app periscope)
 

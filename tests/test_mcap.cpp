@@ -28,6 +28,7 @@
 #include "core/telemetry_config.h"
 #include "core/telemetry_log.h"
 #include "test_support.h"
+#include "tracking/pose_log.h"
 
 namespace periscope::core::mcap {
 namespace {
@@ -783,6 +784,41 @@ TEST(McapTelemetry, DiskFullDuringRotationKeepsTheFinishedFileComplete) {
   auto log = readTelemetryMcap(out);
   ASSERT_TRUE(log.ok());
   expectCountingRows(*log);
+}
+
+// `periscope predict --log` and pose.log_file = a run: its /head/pose, from the folder or its
+// run.mcap, held to the pose log's own checks; a file without head poses says so.
+TEST(McapTelemetry, APoseLogIsReadFromARunsHeadPoses) {
+  const auto dir = test::freshTempDir("mcap_pose_log");
+  const auto rows = trackerPoses(300);
+  {
+    auto w = TelemetryWriter::open(dir);
+    ASSERT_TRUE(w.ok());
+    auto head =
+        (*w)->addStream("head_pose", {"time_ns", "x_mm", "y_mm", "z_mm", "qw", "qx", "qy", "qz"});
+    ASSERT_TRUE(head.ok());
+    for (const auto& r : rows) ASSERT_TRUE((*head)->push(r));
+  }
+  for (const auto& path : {dir, dir / "run.mcap"}) {
+    auto log = tracking::readPoseLog(path, 1e-3);
+    ASSERT_TRUE(log.ok()) << path << ": " << log.error().message;
+    ASSERT_EQ(log->samples.size(), rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      EXPECT_EQ(log->samples[i].time_ns, rows[i][0].i);
+      EXPECT_NEAR(log->samples[i].position_mm.x(), rows[i][1].r, 0.5e-3 + 1e-12);
+      EXPECT_NEAR(log->samples[i].orientation.w(), rows[i][4].r, 2e-6);
+    }
+  }
+  const auto other = test::freshTempDir("mcap_pose_log_none");
+  {
+    auto w = TelemetryWriter::open(other);
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE((*w)->addStream("burst", {"i_count"}).ok());
+  }
+  auto none = tracking::readPoseLog(other / "run.mcap");
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("no head poses (/head/pose)"), std::string::npos)
+      << none.error().message;
 }
 
 TEST(McapTelemetry, FormatKeyIsValidated) {

@@ -1,12 +1,14 @@
 // tests/test_runs.cpp — the runs folder (`periscope runs list | prune`, app/src/runs_folder.h):
 // which folders are runs, oldest first, pruning by count and by age, and a run that is being
-// written refused however it is asked for.
+// written refused however it is asked for; and a whole `periscope run` whose telemetry disk
+// fills (a small tmpfs) or whose file size is limited (ulimit -f): the run goes on.
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "app/src/runs_folder.h"
 #include "core/telemetry.h"
+#include "core/telemetry_log.h"
 #include "test_support.h"
 
 namespace periscope::app {
@@ -122,6 +124,59 @@ TEST(Runs, AgesAreANumberAndAUnit) {
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_NE(r.error().message.find("is not an age"), std::string::npos);
   }
+}
+
+// A 4 s headless `periscope run` with its telemetry in `$1/run`, under the limits `setup` (a
+// bash line) puts on it; the run folder is copied to `out` afterwards. Exit 77: the setup could
+// not be had here.
+test::CliRun runUnderLimit(const std::string& name, const std::string& setup, const fs::path& out) {
+  const auto dir = test::freshTempDir(name);
+  const auto script = dir / "run.sh";
+  std::ofstream(script) << setup << "\n"
+                        << "\"$2\" run --headless --seconds 4 --engage --set audio.enabled=false "
+                           "--set \"telemetry.directory=\\\"$1/run\\\"\"\n"
+                           "rc=$?\ncp -r \"$1/run\" \"$3\"\nexit $rc\n";
+  fs::create_directories(dir / "disk");
+  return test::runCommand("bash " + script.string() + " " + (dir / "disk").string() + " " +
+                          PERISCOPE_EXE + " " + out.string());
+}
+
+// Said once (the log line, and the summary's output line repeats it), naming the cause; the
+// run went on to its summary, and the file reads back up to the stop.
+void expectRecordingStoppedOnce(const test::CliRun& r, const fs::path& out, const char* cause) {
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::size_t said = 0;
+  for (std::size_t at = 0;
+       (at = r.out.find("telemetry recording stopped", at)) != std::string::npos; ++at)
+    ++said;
+  EXPECT_EQ(said, 2u) << r.out;
+  EXPECT_NE(r.out.find(cause), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("periscope run: "), std::string::npos) << r.out;
+  auto log = core::readTelemetryMcap(out / "run.mcap");
+  ASSERT_TRUE(log.ok()) << log.error().message;
+  ASSERT_NE(log->table("head_pose"), nullptr);
+  EXPECT_GT(log->table("head_pose")->rows.size(), 10u);
+}
+
+// The disk (a 256 KiB tmpfs, in a mount namespace of its own) fills mid-run.
+TEST(RunTelemetry, ADiskThatFillsMidRunStopsTheRecordingNotTheRun) {
+  const auto out = test::freshTempDir("run_enospc") / "run";
+  const auto r = runUnderLimit("run_enospc_disk",
+                               "if [ -z \"$IN_NS\" ]; then unshare -rm true || exit 77; IN_NS=1 "
+                               "exec unshare -rm bash \"$0\" "
+                               "\"$@\"; fi\n"
+                               "mount -t tmpfs -o size=256k tmpfs \"$1\" || exit 77",
+                               out);
+  if (r.exit_code == 77) GTEST_SKIP() << "no tmpfs can be mounted here (unshare -rm): " << r.out;
+  expectRecordingStoppedOnce(r, out, "the disk is full (ENOSPC)");
+}
+
+// The process may write no file over 256 KiB (ulimit -f): EFBIG, not SIGXFSZ, ends the
+// recording.
+TEST(RunTelemetry, AFileSizeLimitStopsTheRecordingNotTheRun) {
+  const auto out = test::freshTempDir("run_efbig") / "run";
+  const auto r = runUnderLimit("run_efbig_disk", "ulimit -f 256", out);
+  expectRecordingStoppedOnce(r, out, "(EFBIG)");
 }
 
 }  // namespace

@@ -29,6 +29,8 @@ bool isCsvRunFile(const fs::path& f) {
 std::optional<RunFolder> inspect(const fs::path& dir) {
   RunFolder r;
   r.path = dir;
+  // Not file_time_type{}: libstdc++'s file clock counts from 2174, so its zero is in the future.
+  r.last_written = fs::file_time_type::min();
   std::error_code ec;
   bool csv_run = false;
   for (const auto& e : fs::recursive_directory_iterator(dir, ec)) {

@@ -20,7 +20,7 @@ struct RunFolder {
   std::size_t mcap_files = 0;  // run.mcap and the files it rotated into
   std::size_t csv_files = 0;   // the deprecated format's
   // Its newest file's modification time: when the run last wrote.
-  std::filesystem::file_time_type last_written{};
+  std::filesystem::file_time_type last_written = std::filesystem::file_time_type::min();
   bool in_use = false;    // a writer holds it now
   bool complete = false;  // every MCAP file ends in its footer (CSV runs: always)
 };

@@ -31,6 +31,6 @@ while IFS= read -r -d '' f; do
   fi
   echo "${f#$scratch/}: $(node "$cache/read_run_mcap.mjs" "$f" '{}' --any)"
   read_ok=$((read_ok + 1))
-done < <(find "$scratch" -name '*.mcap' -print0 | sort -z)
+done < <(find "$scratch" -type f -name '*.mcap' -print0 | sort -z)  # not /dev/full's link
 echo "read $read_ok complete files with @mcap/core; $not_complete cut off"
 [ "$read_ok" -ge 5 ] || { echo "too few files read"; exit 1; }

@@ -405,10 +405,49 @@ Result<std::unique_ptr<StreamMessages>> StreamMessages::forStream(
   return out;
 }
 
+namespace {
+
+// The type's own file cut down to that one message and the imports its fields use, after
+// those imports: each channel's schema record carries what its type needs, not every stream's
+// message of periscope/telemetry.proto (a dozen schemas, each twice in the file). A type that
+// uses another message of its own file keeps the whole file.
+void addTypeFile(const pb::Descriptor* type, std::set<std::string>& seen,
+                 pb::FileDescriptorSet& set) {
+  std::set<const pb::FileDescriptor*> used;
+  for (int i = 0; i < type->field_count(); ++i) {
+    const auto* f = type->field(i);
+    const pb::FileDescriptor* from = f->message_type() ? f->message_type()->file()
+                                     : f->enum_type()  ? f->enum_type()->file()
+                                                       : nullptr;
+    if (from == type->file()) return addFileAndDeps(type->file(), seen, set);
+    if (from) used.insert(from);
+  }
+  for (const auto* f : used) addFileAndDeps(f, seen, set);
+  pb::FileDescriptorProto file;
+  type->file()->CopyTo(&file);
+  file.clear_message_type();
+  file.clear_enum_type();
+  file.clear_service();
+  file.clear_extension();
+  file.clear_dependency();
+  file.clear_public_dependency();
+  file.clear_weak_dependency();
+  type->CopyTo(file.add_message_type());
+  for (const auto* f : used) file.add_dependency(f->name());
+  seen.insert(file.name());
+  *set.add_file() = std::move(file);
+}
+
+}  // namespace
+
 Bytes fileDescriptorSet(const pb::Descriptor* type) {
   pb::FileDescriptorSet set;
   std::set<std::string> seen;
-  addFileAndDeps(type->file(), seen, set);
+  if (type->containing_type()) {
+    addFileAndDeps(type->file(), seen, set);  // a nested type: its file whole
+  } else {
+    addTypeFile(type, seen, set);
+  }
   const std::string bytes = set.SerializeAsString();
   return Bytes(bytes.begin(), bytes.end());
 }
