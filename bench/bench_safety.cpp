@@ -86,7 +86,7 @@ void BM_KeyToHoldOnTheWire(benchmark::State& state) {
       {"display.mode=windowed", "display.window_width_px=320", "display.window_height_px=180",
        "audio.enabled=false", "run.hud=false", "run.engage_at_start=true", "run.seconds=60",
        // Frames slowed to 200 ms on purpose: not a video stall here.
-       "safety.hold_on_video_stall_ms=2000", "run.estop_socket=off",
+       "safety.hold_on_video_stall_ms=2000", "run.estop_socket=off", "telemetry.format=\"csv\"",
        "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());

@@ -365,10 +365,11 @@ struct SampleRecord {
   std::array<TelemetryValue, 3> row() const { return {frame, capture_ns, latency_ms}; }
 };
 
+// The deprecated CSV format (test_mcap.cpp has the MCAP one).
 TEST(Telemetry, WritesHeaderRowsAndSummary) {
   const auto dir = freshDir("telemetry");
   {
-    auto w = TelemetryWriter::open(dir);
+    auto w = TelemetryWriter::open(dir, {.format = TelemetryFormat::kCsv});
     ASSERT_TRUE(w.ok()) << w.error().message;
     auto s = (*w)->addStream<SampleRecord>("frames");
     ASSERT_TRUE(s.ok());
@@ -758,7 +759,7 @@ TEST(FrameMailbox, BuffersAreRecycledWithoutAllocationOnceWarm) {
 TEST(FrameMailbox, WritesOneCaptureCsvRowPerPublishedFrame) {
   const auto dir = test::freshTempDir("telemetry");
   {
-    auto writer = TelemetryWriter::open(dir);
+    auto writer = TelemetryWriter::open(dir, {.format = TelemetryFormat::kCsv});
     ASSERT_TRUE(writer.ok()) << writer.error().message;
     auto stream = (*writer)->addStream<CaptureRecord>("capture");
     ASSERT_TRUE(stream.ok()) << stream.error().message;

@@ -18,7 +18,7 @@ void bindAppConfig(core::ConfigBinder& b, AppConfig& c) {
   auto run =
       b.section("run", "How `periscope run` wires the parts (see also [robot], [camera], [pose])");
   run::bindRunConfig(run, c.run);
-  auto telemetry = b.section("telemetry", "Per-stream CSV telemetry of a run");
+  auto telemetry = b.section("telemetry", "Telemetry of a run: run.mcap (docs/telemetry.md)");
   core::bindTelemetryConfig(telemetry, c.telemetry);
   auto pose = b.section("pose", "Where the operator's head pose comes from");
   tracking::bindPoseConfig(pose, c.pose);
@@ -70,6 +70,7 @@ void validate(const AppConfig& c, core::ConfigErrors& errors) {
   audio::validate(c.audio, errors);
   robotlink::validate(c.robot, errors);
   network::validate(c.network, errors);
+  core::validate(c.telemetry, errors);
 
   errors.require(!c.run.engage_at_start || c.robot.mode == robotlink::RobotMode::kSim,
                  "run.engage_at_start",
@@ -156,6 +157,13 @@ std::string exampleConfigToml() {
          "# `periscope config --example`; a test keeps this file and the code in step.\n"
          "# Units are in the key names (_ms, _mm, _deg, _px, _hz).\n\n" +
          binder.exampleToml();
+}
+
+std::string effectiveConfigToml(const AppConfig& config) {
+  AppConfig copy = config;  // the binder takes references it could write through
+  core::ConfigBinder binder(nullptr);
+  bindAppConfig(binder, copy);
+  return binder.exampleToml();
 }
 
 }  // namespace periscope::app

@@ -20,5 +20,8 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx);
 void addEstopCommand(CLI::App& app, CommandContext& ctx);
 void addPredictCommand(CLI::App& app, CommandContext& ctx);
 void addRobotNodeCommand(CLI::App& app, CommandContext& ctx);
+void addExportCommand(CLI::App& app, CommandContext& ctx);
+void addTelemetryCommand(CLI::App& app, CommandContext& ctx);
+void addRunsCommand(CLI::App& app, CommandContext& ctx);
 
 }  // namespace periscope::app

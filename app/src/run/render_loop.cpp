@@ -135,6 +135,8 @@ void updateStatusText(StatusText& text, const RenderLoopParts& p, const LoopCont
   if (p.network_status) text.line(n++) = "NETWORK: " + p.network_status();
   if (auto unsafe = unsafeLimitsLine(unlockedLimits(p.config)); !unsafe.empty())
     text.line(n++) = std::move(unsafe);
+  if (const std::string t = p.telemetry_status ? p.telemetry_status() : ""; !t.empty())
+    text.line(n++) = "TELEMETRY: " + t;
   text.publish(n);
 }
 

@@ -47,6 +47,9 @@ struct RenderLoopParts {
   // camera.source = "network": the HUD's NETWORK line (clock offset and its uncertainty, loss,
   // dropped strangers); empty otherwise. Any thread.
   std::function<std::string()> network_status = nullptr;
+  // The HUD's TELEMETRY line: why the recording stopped (disk full, file too big); empty while
+  // it records. Any thread.
+  std::function<std::string()> telemetry_status = nullptr;
   // Where the window key and joystick stop inputs send a stop (run_session.cpp sets it).
   StopRelay* stops = nullptr;
 };

@@ -112,6 +112,12 @@ teleop::RobotLoopParts robotLoopParts(const AppConfig& config,
   return parts;
 }
 
+// The HUD's telemetry line: empty while recording, the reason once it stopped.
+std::function<std::string()> telemetryStatus(const core::TelemetryWriter* writer) {
+  if (!writer) return nullptr;
+  return [writer] { return writer->recordingFailure(); };
+}
+
 }  // namespace
 
 core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& hooks,
@@ -134,6 +140,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
       spdlog::warn("{}", plain);
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
+  if (streams->writer) streams->writer->writeRunConfig(effectiveConfigToml(config));
 
   // The camera camera.source names, opened before anything runs (started below), so one that
   // cannot be had ends the run here. Its model is that of the frames it delivers. The virtual
@@ -206,9 +213,13 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   auto sound = startSound(config, streams->audio);
   if (!sound) return sound.error();
 
-  RenderLoopParts rp{config,      calibration, **link,         **robot_loop, *camera,
-                     mailbox,     **head,      camera_history, sound->get(), streams->frames,
-                     tuning_file, openxr_head, network_status};
+  RenderLoopParts rp{config,         calibration,
+                     **link,         **robot_loop,
+                     *camera,        mailbox,
+                     **head,         camera_history,
+                     sound->get(),   streams->frames,
+                     tuning_file,    openxr_head,
+                     network_status, telemetryStatus(streams->writer.get())};
   rp.stops = &stops;
   auto summary = runRenderLoop(rp, hooks);
 
@@ -227,6 +238,9 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
         (camera_status.reason.empty() ? "" : " (" + camera_status.reason + ")");
     summary->mailbox_dropped = mailbox.droppedCount();
     summary->output_status = streams->folder ? streams->folder->describe() : "telemetry off";
+    if (streams->writer && !streams->writer->recordingFailure().empty()) {
+      summary->output_status += " — " + streams->writer->recordingFailure();
+    }
   }
   sound->reset();
   return summary;
