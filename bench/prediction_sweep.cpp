@@ -9,6 +9,10 @@
 //   prediction_sweep [--seeds 1-20] [--rates 500,1000] [--noise 0.005,0.01,0.02]
 //                    [--duration-s 20] [--classes natural,fast,turns,tremor] [--stdin] [--table]
 //                    [key=value ...]
+//   prediction_sweep --logs a.csv,b.csv [--rate-hz 1000] [--stdin] [key=value ...]
+// With --logs, each recorded pose log (scripts/head-motion-corpus.py writes real ones) is scored
+// against itself, at its own rate or resampled by slerp to --rate-hz, per log and horizon; the
+// rule is the same (RMS ≤ naive RMS, max ≤ 1.2 × naive max).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +23,7 @@
 
 #include "core/config.h"
 #include "tracking/head_motion_corpus.h"
+#include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/prediction_eval.h"
 
@@ -181,6 +186,46 @@ void report(const std::string& name, const PredictionConfig& config,
   std::fflush(stdout);
 }
 
+// A recorded log, scored against itself (interpolated), as `periscope predict` does.
+struct LogTrace {
+  std::string name;
+  PoseLog log;
+  std::vector<core::Pose> samples;  // the log's, or resampled
+};
+
+std::vector<core::Pose> resampled(const PoseLog& log, double rate_hz) {
+  std::vector<core::Pose> out;
+  const auto n = static_cast<std::size_t>(core::nsToS(log.endNs() - log.startNs()) * rate_hz) + 1;
+  for (std::size_t i = 0; i < n; ++i)
+    out.push_back(
+        samplePoseLog(log, log.startNs() + core::sToNs(static_cast<double>(i) / rate_hz)));
+  return out;
+}
+
+void reportLogs(const std::string& name, const PredictionConfig& config,
+                const std::vector<LogTrace>& logs) {
+  double overall = 0;
+  std::printf("candidate: %s\n", name.empty() ? "(defaults)" : name.c_str());
+  for (const auto& t : logs) {
+    const auto truth = [&t](core::TimestampNs at) -> std::optional<core::Pose> {
+      if (at > t.log.endNs()) return std::nullopt;
+      return samplePoseLog(t.log, at);
+    };
+    const auto e = evaluatePrediction(config, t.samples, nullptr, truth, kHorizonsMs);
+    std::printf("  %-28s", t.name.c_str());
+    for (const auto& h : e) {
+      const double r = h.predictor.rms_deg / h.naive.rms_deg;
+      const double m = h.predictor.max_deg / h.naive.max_deg;
+      std::printf("  %2.0f ms rms %.3f max %.3f worse %4.1f%%", h.horizon_ms, r, m,
+                  100.0 * h.worse_than_naive_share);
+      overall = std::max({overall, r, m / 1.2});
+    }
+    std::printf("  glitches %zu repeats %zu\n", e.front().glitches, e.front().repeats);
+  }
+  std::printf("  WORST %.4f  %s\n", overall, name.c_str());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -189,6 +234,8 @@ int main(int argc, char** argv) {
   bool from_stdin = false, table = false;
   std::vector<std::string> overrides;
   std::vector<MotionClass> classes(kMotionClasses.begin(), kMotionClasses.end());
+  std::vector<LogTrace> logs;
+  double log_rate_hz = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -210,6 +257,18 @@ int main(int argc, char** argv) {
       for (std::string item; std::getline(ss, item, ',');)
         for (MotionClass m : kMotionClasses)
           if (motionClassName(m) == item) classes.push_back(m);
+    } else if (a == "--logs") {
+      std::stringstream ss(next());
+      for (std::string file; std::getline(ss, file, ',');) {
+        auto log = readPoseLog(file, 1e-3);
+        if (!log) {
+          std::fprintf(stderr, "%s\n", log.error().message.c_str());
+          return 1;
+        }
+        logs.push_back({file.substr(file.find_last_of('/') + 1), std::move(*log), {}});
+      }
+    } else if (a == "--rate-hz") {
+      log_rate_hz = std::stod(next());
     } else if (a == "--stdin") {
       from_stdin = true;
     } else if (a == "--table") {
@@ -221,19 +280,25 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  for (auto& t : logs)
+    t.samples = log_rate_hz > 0.0 ? resampled(t.log, log_rate_hz) : t.log.samples;
   std::vector<ScoredTrace> traces;
-  for (auto seed = static_cast<std::uint64_t>(seeds_range[0]);
-       seed <= static_cast<std::uint64_t>(seeds_range[1]); ++seed)
-    for (double rate : rates)
-      for (double noise : noises)
-        for (MotionClass m : classes) traces.push_back(prepare(m, seed, rate, noise, duration_s));
+  if (logs.empty())
+    for (auto seed = static_cast<std::uint64_t>(seeds_range[0]);
+         seed <= static_cast<std::uint64_t>(seeds_range[1]); ++seed)
+      for (double rate : rates)
+        for (double noise : noises)
+          for (MotionClass m : classes) traces.push_back(prepare(m, seed, rate, noise, duration_s));
 
   auto run = [&](const std::vector<std::string>& o) {
     PredictionConfig config;
     if (!parseConfig(o, config)) return false;
     std::string name;
     for (const auto& s : o) name += (name.empty() ? "" : " ") + s;
-    report(name, config, traces, table);
+    if (logs.empty())
+      report(name, config, traces, table);
+    else
+      reportLogs(name, config, logs);
     return true;
   };
   if (!from_stdin) return run(overrides) ? 0 : 1;

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "test_support.h"
 #include "tracking/head_motion_corpus.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_predictor.h"
 #include "tracking/prediction_eval.h"
-#include "test_support.h"
 
 namespace periscope::tracking {
 namespace {
@@ -236,6 +236,153 @@ TEST(PosePredictor, BlendKeepsScoringAtFiveKilohertz) {
   }
 }
 
+// ---------------------------------------------------------------- real pose streams
+
+// A head turning at `speed_deg_s` about a tilted axis, sampled like an application log: about
+// 60 Hz with 13–21 ms between samples (seeded), as the MMSys'18 traces are.
+struct RealLikeStream {
+  double speed_deg_s = 200.0;
+  Eigen::Vector3d axis = Eigen::Vector3d(0.2, 1.0, 0.1).normalized();
+  Eigen::Quaterniond at(core::TimestampNs t) const {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(
+        degToRad(speed_deg_s) * core::nsToS(t) + 0.3 * std::sin(3.0 * core::nsToS(t)), axis));
+  }
+  std::vector<core::Pose> samples(int n, std::uint32_t seed = 7) const {
+    std::vector<core::Pose> out;
+    std::uint32_t state = seed;
+    core::TimestampNs t = 0;
+    for (int i = 0; i < n; ++i) {
+      state = state * 1664525u + 1013904223u;
+      t += 13'000'000 + static_cast<core::TimestampNs>(state >> 8) % 8'000'000;
+      core::Pose p;
+      p.time_ns = t;
+      p.orientation = at(t);
+      out.push_back(p);
+    }
+    return out;
+  }
+};
+
+double predictionGapDeg(const PosePredictor& a, const PosePredictor& b, core::TimestampNs t) {
+  return radToDeg(
+      core::angularDistanceRad(a.predictAt(t)->orientation, b.predictAt(t)->orientation));
+}
+
+TEST(PosePredictor, TakesQAndMinusQAsTheSameOrientation) {
+  for (const PredictionModel model :
+       {PredictionModel::kKalman, PredictionModel::kConstantVelocity}) {
+    PosePredictor plain({.model = model}), flipped({.model = model});
+    double worst_deg = 0.0;
+    const auto samples = RealLikeStream{}.samples(300);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      core::Pose p = samples[i];
+      plain.addSample(p);
+      if (i % 3 != 0) p.orientation.coeffs() = -p.orientation.coeffs();  // as logs hand them
+      flipped.addSample(p);
+      worst_deg = std::max(worst_deg, predictionGapDeg(plain, flipped, p.time_ns + 40'000'000));
+    }
+    EXPECT_LT(worst_deg, 1e-6) << core::enumName(kPredictionModelNames, model);
+  }
+}
+
+TEST(PosePredictor, IgnoresStaleRepeatsOfThePreviousPose) {
+  // Every fifth frame resends the previous pose with a new time (1160 of 16053 samples in one
+  // real trace did): no news, so the prediction must be what it is without those frames.
+  PosePredictor clean({}), stale({});
+  const auto samples = RealLikeStream{}.samples(400);
+  double worst_deg = 0.0;
+  std::size_t repeats = 0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    if (i % 5 == 0) {
+      core::Pose repeat = samples[i - 1];
+      repeat.time_ns = samples[i].time_ns;
+      stale.addSample(repeat);
+      ++repeats;
+      worst_deg = std::max(worst_deg, predictionGapDeg(clean, stale, repeat.time_ns + 40'000'000));
+      continue;
+    }
+    clean.addSample(samples[i]);
+    stale.addSample(samples[i]);
+    worst_deg =
+        std::max(worst_deg, predictionGapDeg(clean, stale, samples[i].time_ns + 40'000'000));
+  }
+  EXPECT_LT(worst_deg, 1e-6);
+  EXPECT_EQ(stale.repeatCount(), repeats);
+  // A pose that stays put for longer than a tracker goes without news is a head at rest.
+  core::Pose still = samples.back();
+  for (int k = 1; k <= 20; ++k) {
+    still.time_ns += 16'000'000;
+    stale.addSample(still);
+  }
+  EXPECT_LT(radToDeg(core::angularDistanceRad(stale.predict()->orientation, still.orientation)),
+            2.0);
+}
+
+TEST(PosePredictor, FollowsIrregularTimingRateChangesAndBunchedSamples) {
+  // 1 kHz, then an application log's ~60 Hz, then pairs of samples 1 ms apart (a compositor
+  // that located twice in one frame): the prediction follows the measured times throughout.
+  const RealLikeStream stream;
+  PosePredictor pred({});
+  core::TimestampNs t = 0;
+  double worst_deg = 0.0;
+  const auto feed = [&](core::DurationNs step_ns, int n, bool score) {
+    for (int i = 0; i < n; ++i) {
+      t += step_ns + (i % 2 == 0 ? 0 : step_ns / 3);
+      core::Pose p;
+      p.time_ns = t;
+      p.orientation = stream.at(t);
+      pred.addSample(p);
+      if (score)
+        worst_deg =
+            std::max(worst_deg,
+                     radToDeg(core::angularDistanceRad(pred.predictAt(t + 40'000'000)->orientation,
+                                                       stream.at(t + 40'000'000))));
+    }
+  };
+  feed(1'000'000, 1000, false);
+  feed(1'000'000, 200, true);
+  for (int k = 0; k < 60; ++k) {
+    feed(16'000'000, 1, true);
+    feed(1'000'000, 1, true);
+  }
+  feed(17'000'000, 120, true);
+  EXPECT_LT(worst_deg, 0.5);
+}
+
+TEST(PosePredictor, DropsAndCountsTrackingGlitches) {
+  const RealLikeStream stream;
+  const auto samples = stream.samples(400);
+  PosePredictor pred({});
+  double worst_deg = 0.0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    core::Pose p = samples[i];
+    // One sample 60° off (a real trace had a step of 6312 °/s): no head turns that fast.
+    if (i == 200)
+      p.orientation = Eigen::AngleAxisd(degToRad(60), Eigen::Vector3d::UnitX()) * p.orientation;
+    pred.addSample(p);
+    if (i >= 200 && i < 220)
+      worst_deg = std::max(worst_deg, radToDeg(core::angularDistanceRad(
+                                          pred.predictAt(p.time_ns + 40'000'000)->orientation,
+                                          stream.at(p.time_ns + 40'000'000))));
+  }
+  EXPECT_EQ(pred.glitchCount(), 1u);
+  EXPECT_LT(worst_deg, 1.0);
+  // A jump that stays (the tracker re-localised) is followed after glitch_restart_ms.
+  core::Pose p = samples.back();
+  const Eigen::Quaterniond moved(Eigen::AngleAxisd(degToRad(90), Eigen::Vector3d::UnitZ()));
+  for (int k = 0; k < 30; ++k) {
+    p.time_ns += 16'000'000;
+    p.orientation = moved;
+    pred.addSample(p);
+  }
+  EXPECT_GT(pred.glitchCount(), 1u);
+  EXPECT_LT(radToDeg(core::angularDistanceRad(pred.predict()->orientation, moved)), 1.0);
+  // Off, every step is taken.
+  PosePredictor taking_all({.max_head_speed_deg_s = 0.0});
+  for (const auto& s : samples) taking_all.addSample(s);
+  EXPECT_EQ(taking_all.glitchCount(), 0u);
+}
+
 TEST(PoseLog, StrictParsingRejectsANonUnitQuaternionNamingTheLine) {
   const std::string text = poseLogHeader() + "0,0,0,0,1,0,0,0\n" + "1000000,0,0,0,0.9,0,0,0\n";
   EXPECT_TRUE(parsePoseLog(text, "f.csv").ok());  // replay renormalises
@@ -312,6 +459,49 @@ TEST_F(PredictCli, BadInputNamesTheFileAndLineAndFails) {
   const std::string good_log = write("good.csv", good);
   expectFailure("predict --log " + good_log + " --horizon-ms 20,x", "horizon-ms");
   expectFailure("--set prediction.model=magic predict --log " + good_log, "prediction.model");
+}
+
+TEST_F(PredictCli, ResamplesToRateHzAndPrintsTheShareWorseThanNaive) {
+  const std::string log = write("natural.csv", goodLog());
+  auto native = test::runPeriscope("predict --log " + log);
+  ASSERT_EQ(native.exit_code, 0) << native.out;
+  EXPECT_NE(native.out.find("default_worse"), std::string::npos) << native.out;
+  EXPECT_EQ(native.out.find("resampled"), std::string::npos) << native.out;
+  // 3 s at 60 Hz: 181 samples, slerped between the 500 Hz keys.
+  auto slow = test::runPeriscope("predict --log " + log + " --rate-hz 60");
+  ASSERT_EQ(slow.exit_code, 0) << slow.out;
+  EXPECT_NE(slow.out.find("181 samples over 3.0 s (60 Hz mean, resampled by slerp)"),
+            std::string::npos)
+      << slow.out;
+  // Each horizon's row ends in the share, a percentage.
+  std::size_t shares = 0;
+  for (std::size_t at = slow.out.find("%\n"); at != std::string::npos;
+       at = slow.out.find("%\n", at + 1))
+    ++shares;
+  EXPECT_EQ(shares, 3u) << slow.out;
+  EXPECT_NE(slow.out.find("samples treated as glitches: default 0, configured 0"),
+            std::string::npos)
+      << slow.out;
+  auto bad = test::runPeriscope("predict --log " + log + " --rate-hz 0");
+  EXPECT_NE(bad.exit_code, 0) << bad.out;
+  EXPECT_NE(bad.out.find("rate-hz"), std::string::npos) << bad.out;
+}
+
+TEST_F(PredictCli, CountsTheSamplesTreatedAsGlitches) {
+  // The natural trace with one sample thrown 90° off (a tracking glitch).
+  const HeadMotionTrace trace({.motion = MotionClass::kNatural, .seed = 4, .duration_s = 3});
+  std::string text = poseLogHeader();
+  for (std::size_t i = 0; i < trace.samples().size(); ++i) {
+    core::Pose p = trace.samples()[i].measured;
+    if (i == 900)
+      p.orientation = Eigen::AngleAxisd(degToRad(90), Eigen::Vector3d::UnitY()) * p.orientation;
+    text += poseLogRow(p);
+  }
+  const std::string log = write("glitch.csv", text);
+  auto r = test::runPeriscope("--set prediction.max_head_speed_deg_s=0 predict --log " + log);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("samples treated as glitches: default 1, configured 0"), std::string::npos)
+      << r.out;
 }
 
 }  // namespace

@@ -33,6 +33,7 @@ std::vector<HorizonErrors> evaluatePrediction(const PredictionConfig& config,
   PosePredictor predictor(config);
   NaivePredictor naive;
   std::vector<Accumulator> acc_pred(horizons_ms.size()), acc_naive(horizons_ms.size());
+  std::vector<std::size_t> worse(horizons_ms.size(), 0);
   std::vector<core::DurationNs> horizons_ns;
   for (double h : horizons_ms) horizons_ns.push_back(core::msToNs(h));
   const core::TimestampNs scored_from =
@@ -49,16 +50,23 @@ std::vector<HorizonErrors> evaluatePrediction(const PredictionConfig& config,
       const core::TimestampNs target = s.time_ns + horizons_ns[k];
       const auto want = truth(target);
       if (!want) continue;
-      const auto got = predictor.predictAt(target);
-      acc_pred[k].add(
-          core::radToDeg(core::angularDistanceRad(got->orientation, want->orientation)));
-      acc_naive[k].add(core::radToDeg(
-          core::angularDistanceRad(naive.predictAt(target).orientation, want->orientation)));
+      const double err_deg = core::radToDeg(
+          core::angularDistanceRad(predictor.predictAt(target)->orientation, want->orientation));
+      const double naive_deg = core::radToDeg(
+          core::angularDistanceRad(naive.predictAt(target).orientation, want->orientation));
+      acc_pred[k].add(err_deg);
+      acc_naive[k].add(naive_deg);
+      // A tie (both exact, or the blend all on the finite difference) is not worse.
+      if (err_deg > naive_deg + 1e-9) ++worse[k];
     }
   }
   std::vector<HorizonErrors> out;
-  for (std::size_t k = 0; k < horizons_ms.size(); ++k)
-    out.push_back({horizons_ms[k], acc_pred[k].stats(), acc_naive[k].stats()});
+  for (std::size_t k = 0; k < horizons_ms.size(); ++k) {
+    const double n = static_cast<double>(std::max<std::size_t>(acc_pred[k].n, 1));
+    out.push_back({horizons_ms[k], acc_pred[k].stats(), acc_naive[k].stats(),
+                   static_cast<double>(worse[k]) / n, predictor.glitchCount(),
+                   predictor.repeatCount()});
+  }
   return out;
 }
 

@@ -20,6 +20,18 @@ constexpr double kRestartGapS = 0.25;
 // quantised or resampled log can look noise-free, which would make the filter trust it blindly).
 constexpr double kNoiseWindowS = 1.0;
 constexpr double kMinNoiseDeg = 0.001;
+// A bit-identical pose within this long of the previous one is a stale frame, not news.
+constexpr double kStaleHoldS = 0.1;
+// A log's timestamps may be when a frame was written, not when the pose was sampled: two
+// samples 1 ms apart can be a frame's worth of motion apart. The speed limit allows for that.
+constexpr double kTimingSlackS = 0.010;
+// Between these measured sample intervals the Kalman tracks go from the tuning for 500–1000 Hz
+// sensors (innovation-adaptive jerk) to the one for ~60 Hz application logs, where a large
+// innovation is mostly timestamp error and inter-frame jerk, not a change of motion: there the
+// adaptation only chases noise (MMSys'18 traces, tuning users: innovation_gain 2 → 0 took the
+// worst RMS ratio to naive from 1.13 to 1.04; docs/prediction.md).
+constexpr double kFastSourceIntervalS = 0.004, kSlowSourceIntervalS = 0.012;
+constexpr double kSlowSourceJerkScale = 1.0 / 3.0;
 
 // What the acceleration adds over `h` when it fades with time constant tau:
 // ∫₀ʰ∫₀ˢ α·e^(−u/τ) du ds = α·τ²·(h/τ − 1 + e^(−h/τ)); ½·α·h² for small h.
@@ -59,6 +71,7 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
 
 void PosePredictor::reset() {
   last_.reset();
+  glitch_since_ns_.reset();
   samples_ = 0;
   track_ = {};
   const double deg2 = core::degToRad(1.0) * core::degToRad(1.0);
@@ -95,19 +108,64 @@ bool PosePredictor::addSample(const core::Pose& sample, const Eigen::Vector3d& g
   return add(sample, config_.use_gyro && gyro_rad_s.allFinite() ? &gyro_rad_s : nullptr);
 }
 
-bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s) {
-  if (last_ && sample.time_ns <= last_->time_ns) return false;
+bool PosePredictor::add(const core::Pose& in, const Eigen::Vector3d* gyro_rad_s) {
+  if (last_ && in.time_ns <= last_->time_ns) return false;
+  core::Pose sample = in;
+  // q and -q are one orientation; a source may hand either (sign flips between samples are
+  // common in application logs). Every difference below then takes the short way.
+  if (last_ && sample.orientation.dot(last_->orientation) < 0.0)
+    sample.orientation.coeffs() = -sample.orientation.coeffs();
+  if (last_ && !admit(sample)) return false;
   const double dt = last_ ? core::nsToS(sample.time_ns - last_->time_ns) : 0.0;
   if (last_ && kalman_ && dt > kRestartGapS) {
     reset();
     return add(sample, gyro_rad_s);
   }
+  addAccepted(sample, gyro_rad_s);
+  return true;
+}
+
+bool PosePredictor::admit(const core::Pose& sample) {
+  const double dt = core::nsToS(sample.time_ns - last_->time_ns);
+  // A frame that repeats the pose bit for bit carries no new measurement (the tracker had none
+  // and the application resent the old one); fed in, it reads as a stop and then a double step.
+  // A pose that stays put longer than a tracker ever goes without news is taken as it is.
+  if (config_.ignore_repeated_poses && dt < kStaleHoldS &&
+      sample.orientation.coeffs() == last_->orientation.coeffs() &&
+      sample.position_mm == last_->position_mm) {
+    ++repeats_;
+    return false;
+  }
+  if (config_.max_head_speed_deg_s <= 0.0) return true;
+  const double step_rad = last_->orientation.angularDistance(sample.orientation);
+  const double allowed_rad =
+      core::degToRad(config_.max_head_speed_deg_s) * (dt + kTimingSlackS) + 6.0 * noise_rad_;
+  if (step_rad <= allowed_rad) {
+    glitch_since_ns_.reset();
+    return true;
+  }
+  ++glitches_;
+  if (!glitch_since_ns_) glitch_since_ns_ = sample.time_ns;
+  if (core::nsToS(sample.time_ns - *glitch_since_ns_) * 1000.0 < config_.glitch_restart_ms)
+    return false;
+  // Still "impossible" after this long: the tracker re-localised; follow it from here.
+  glitch_since_ns_.reset();
+  reset();
+  return true;
+}
+
+void PosePredictor::addAccepted(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s) {
+  const double dt = last_ ? core::nsToS(sample.time_ns - last_->time_ns) : 0.0;
   if (last_) {
     const Eigen::Vector3d v_raw = (sample.position_mm - last_->position_mm) / dt;
     // A first-order low-pass, exact for any dt; the first difference initialises it.
     const double a = samples_ == 1 || tau_s_ <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / tau_s_);
     velocity_mm_s_ += a * (v_raw - velocity_mm_s_);
     if (kalman_) {
+      // The source's sample interval, over ~20 samples; a gap counts as 3 intervals at most.
+      interval_s_ = interval_s_ > 0.0
+                        ? interval_s_ + 0.05 * (std::min(dt, 3.0 * interval_s_) - interval_s_)
+                        : dt;
       updateNoiseEstimate(sample);
       for (std::size_t i = 0; i < tracks_; ++i) kalmanStep(track_[i], sample, dt, gyro_rad_s);
     } else {
@@ -130,22 +188,23 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
     for (HorizonScore& score : scores_) scoreModels(score, sample);
   last_ = sample;
   ++samples_;
-  if (blend_) {
-    // What each model predicts now for the scoring horizons, scored when that time has come.
-    for (HorizonScore& score : scores_) {
-      if (score.end != score.begin &&
-          sample.time_ns - score.last_target_ns + score.horizon_ns < score.min_spacing_ns)
-        continue;
-      if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
-      PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
-      score.last_target_ns = sample.time_ns + score.horizon_ns;
-      p.target_ns = sample.time_ns + score.horizon_ns;
-      const double h = core::nsToS(score.horizon_ns);
-      for (std::size_t m = 0; m < kModels; ++m)
-        if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
-    }
+  if (blend_) storePredictions(sample);
+}
+
+void PosePredictor::storePredictions(const core::Pose& sample) {
+  // What each model predicts now for the scoring horizons, scored when that time has come.
+  for (HorizonScore& score : scores_) {
+    if (score.end != score.begin &&
+        sample.time_ns - score.last_target_ns + score.horizon_ns < score.min_spacing_ns)
+      continue;
+    if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
+    PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
+    score.last_target_ns = sample.time_ns + score.horizon_ns;
+    p.target_ns = sample.time_ns + score.horizon_ns;
+    const double h = core::nsToS(score.horizon_ns);
+    for (std::size_t m = 0; m < kModels; ++m)
+      if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
   }
-  return true;
 }
 
 void PosePredictor::startTrack(KalmanTrack& k, const core::Pose& sample,
@@ -277,9 +336,14 @@ void PosePredictor::kalmanStep(KalmanTrack& k, const core::Pose& sample, double 
           ? core::radToDeg(k.omega_rad_s.norm()) / config_.jerk_speed_scale_deg_s
           : 0.0;
   const double surprise = std::max(1.0, k.innovation_ratio);
-  const double q = k.jerk_density_rad2_s5 * (1.0 + speed_ratio * speed_ratio) *
-                   (config_.innovation_gain == 2.0 ? surprise * surprise
-                                                   : std::pow(surprise, config_.innovation_gain));
+  const double slow = std::clamp(
+      (interval_s_ - kFastSourceIntervalS) / (kSlowSourceIntervalS - kFastSourceIntervalS), 0.0,
+      1.0);
+  const double innovation_gain = config_.innovation_gain * (1.0 - slow);
+  const double q =
+      k.jerk_density_rad2_s5 * (1.0 - slow * (1.0 - kSlowSourceJerkScale)) *
+      (1.0 + speed_ratio * speed_ratio) *
+      (innovation_gain == 2.0 ? surprise * surprise : std::pow(surprise, innovation_gain));
   const double dt2 = dt * dt, dt3 = dt2 * dt;
   Eigen::Matrix3d Q;
   Q << dt3 * dt2 / 20.0, dt2 * dt2 / 8.0, dt3 / 6.0,  //

@@ -84,6 +84,13 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
           "kalman: fuse the pose source's angular velocity when it reports one");
   b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},
           "kalman: that angular velocity's noise per axis, 1 sigma, degrees per second");
+  b.value("max_head_speed_deg_s", c.max_head_speed_deg_s, {0.0, 100000.0},
+          "A sample step faster than this (deg/s, over its interval + 10 ms) is a tracking "
+          "glitch: dropped and counted; 0: every step is taken");
+  b.value("glitch_restart_ms", c.glitch_restart_ms, {1.0, 10000.0},
+          "Glitches persisting this long (ms) mean the pose really jumped: the filters restart");
+  b.value("ignore_repeated_poses", c.ignore_repeated_poses,
+          "A sample repeating the previous pose exactly is a stale frame: not fed to the filters");
 }
 
 void validate(const PoseConfig& c, core::ConfigErrors& errors) {

@@ -13,8 +13,14 @@
 //  - constant_velocity: constant angular velocity (optionally acceleration) from a first-order
 //    low-pass of sample differences with time constant `smoothing_ms`.
 // Both apply rotations in the world frame: q(t+h) = exp(θ(h)) · q(t). Position: constant
-// velocity, low-passed with `smoothing_ms`. Irregular sample spacing is handled. One thread;
-// value type; allocates only when constructed.
+// velocity, low-passed with `smoothing_ms`. One thread; value type; allocates only when
+// constructed.
+// Real pose streams (docs/prediction.md, "What real streams look like") are taken as they come:
+// irregular spacing and gaps are measured, not assumed; q and -q are one orientation (each
+// sample is put in the previous one's hemisphere); a sample that repeats the previous pose
+// exactly (a stale frame) is not news; a step faster than `max_head_speed_deg_s` no head makes
+// is a tracking glitch, dropped and counted (a pose that stays there is taken after
+// `glitch_restart_ms`: the tracker re-localised).
 #pragma once
 
 #include <array>
@@ -30,7 +36,8 @@ class PosePredictor {
  public:
   explicit PosePredictor(const PredictionConfig& config);
 
-  // Samples must come in increasing time; a repeat or an older one is ignored (returns false).
+  // Samples must come in increasing time; a repeated time or an older one, a stale repeat of
+  // the previous pose and a glitch are ignored (returns false).
   bool addSample(const core::Pose& sample);
   // The same with a measured world-frame angular velocity (a gyro), rad/s.
   bool addSample(const core::Pose& sample, const Eigen::Vector3d& gyro_rad_s);
@@ -43,6 +50,10 @@ class PosePredictor {
 
   Eigen::Vector3d angularVelocityRadS() const;  // world frame
   core::DurationNs horizonNs() const { return horizon_ns_; }
+  // Since construction (reset() keeps them): samples dropped as physically impossible steps,
+  // and samples ignored as stale repeats of the previous pose.
+  std::size_t glitchCount() const { return glitches_; }
+  std::size_t repeatCount() const { return repeats_; }
 
  private:
   // One Kalman filter on (orientation, ω, α) per axis; the three axes share one covariance
@@ -79,6 +90,11 @@ class PosePredictor {
   };
 
   bool add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
+  // Whether to take `sample` (already in the newest one's hemisphere): false for a stale
+  // repeat or a glitch (counted); a glitch that persists restarts the filters.
+  bool admit(const core::Pose& sample);
+  void addAccepted(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
+  void storePredictions(const core::Pose& sample);
   void startTrack(KalmanTrack& k, const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
   void kalmanStep(KalmanTrack& k, const core::Pose& sample, double dt_s,
                   const Eigen::Vector3d* gyro_rad_s) const;
@@ -111,6 +127,9 @@ class PosePredictor {
   std::size_t history_count_ = 0;
   double noise_rad_, noise_var_sum_;  // sensor noise per axis (estimated unless configured)
   Eigen::Vector3d velocity_mm_s_ = Eigen::Vector3d::Zero();
+  std::size_t glitches_ = 0, repeats_ = 0;
+  double interval_s_ = 0.0;  // the source's measured sample interval (kept over restarts)
+  std::optional<core::TimestampNs> glitch_since_ns_;  // the first of the glitches now running
 };
 
 }  // namespace periscope::tracking

@@ -25,6 +25,11 @@ struct HorizonErrors {
   double horizon_ms = 0.0;
   AngularErrorStats predictor;  // the configured PosePredictor
   AngularErrorStats naive;      // NaivePredictor (10 ms finite difference)
+  // Of the scored samples, the share where the predictor's error exceeds the naive one's.
+  double worse_than_naive_share = 0.0;
+  // Over the whole trace (the same in every horizon): samples the predictor dropped as
+  // glitches and ignored as stale repeats (PosePredictor::glitchCount, repeatCount).
+  std::size_t glitches = 0, repeats = 0;
 };
 
 // nullopt where the truth is unknown (past the end of a log): that prediction is not scored.

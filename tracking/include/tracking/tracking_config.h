@@ -81,6 +81,11 @@ struct PredictionConfig {
   std::array<double, 2> blend_horizons_ms{20.0, 80.0};
   bool use_gyro = true;           // fuse a source's angular velocity when it gives one
   double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
+  // both models: a step faster than this (over its interval + 10 ms of timing slack) is a
+  // tracking glitch, not head motion (peak voluntary yaw ~780 deg/s); 0: every step is taken
+  double max_head_speed_deg_s = 1500.0;
+  double glitch_restart_ms = 150.0;   // glitches for this long: the pose jumped; start again
+  bool ignore_repeated_poses = true;  // an exact repeat of the previous pose is a stale frame
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
 // Cross-field rules of [prediction]: the blend horizons [short, long] in that order.
