@@ -141,6 +141,9 @@ bool PosePredictor::admit(const core::Pose& sample) {
   const double allowed_rad =
       core::degToRad(config_.max_head_speed_deg_s) * (dt + kTimingSlackS) + 6.0 * noise_rad_;
   if (step_rad <= allowed_rad) {
+    // After glitches, a pose that is reachable only because time has passed (faster than half
+    // the limit) is where the tracker re-localised, not motion: start again from it.
+    if (glitch_since_ns_ && step_rad > 0.5 * allowed_rad) reset();
     glitch_since_ns_.reset();
     return true;
   }
