@@ -287,8 +287,10 @@ TEST(PosePredictor, TakesQAndMinusQAsTheSameOrientation) {
 
 TEST(PosePredictor, IgnoresStaleRepeatsOfThePreviousPose) {
   // Every fifth frame resends the previous pose with a new time (1160 of 16053 samples in one
-  // real trace did): no news, so the prediction must be what it is without those frames.
-  PosePredictor clean({}), stale({});
+  // real trace did): with ignore_repeated_poses on, no news, so the prediction must be what it
+  // is without those frames. (Off, the default, a repeat is taken as the stream's word.)
+  PosePredictor clean({.ignore_repeated_poses = true}), stale({.ignore_repeated_poses = true});
+  PosePredictor by_default({});
   const auto samples = RealLikeStream{}.samples(400);
   double worst_deg = 0.0;
   std::size_t repeats = 0;
@@ -297,17 +299,20 @@ TEST(PosePredictor, IgnoresStaleRepeatsOfThePreviousPose) {
       core::Pose repeat = samples[i - 1];
       repeat.time_ns = samples[i].time_ns;
       stale.addSample(repeat);
+      EXPECT_TRUE(by_default.addSample(repeat));
       ++repeats;
       worst_deg = std::max(worst_deg, predictionGapDeg(clean, stale, repeat.time_ns + 40'000'000));
       continue;
     }
     clean.addSample(samples[i]);
     stale.addSample(samples[i]);
+    by_default.addSample(samples[i]);
     worst_deg =
         std::max(worst_deg, predictionGapDeg(clean, stale, samples[i].time_ns + 40'000'000));
   }
   EXPECT_LT(worst_deg, 1e-6);
   EXPECT_EQ(stale.repeatCount(), repeats);
+  EXPECT_EQ(by_default.repeatCount(), 0u);
   // A pose that stays put for longer than a tracker goes without news (0.1 s) is taken: of 20
   // frames 16 ms apart, the ones at 112 and 224 ms.
   core::Pose still = samples.back();
@@ -382,6 +387,55 @@ TEST(PosePredictor, DropsAndCountsTrackingGlitches) {
   PosePredictor taking_all({.max_head_speed_deg_s = 0.0});
   for (const auto& s : samples) taking_all.addSample(s);
   EXPECT_EQ(taking_all.glitchCount(), 0u);
+}
+
+// A stream on which the plain finite difference is the best forecast there is: ~59 Hz, and
+// between samples the head turns at a constant rate that then jumps at random (a random walk
+// of the angular velocity, 120 deg/s per step, pulled back toward rest). The last interval's
+// rate is the best guess of the next one's, which is exactly what naive extrapolates; any
+// smoothing lags. Scored against the log itself, as `periscope predict` scores.
+std::vector<HorizonErrors> scoreRateJumps(const PredictionConfig& config, std::uint32_t seed) {
+  PoseLog log;
+  std::uint32_t state = seed;
+  const auto uniform = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 24) - 0.5;
+  };
+  Eigen::Vector3d omega_deg_s = Eigen::Vector3d::Zero();
+  core::Pose p;
+  for (int i = 0; i < 59 * 60; ++i) {
+    const double dt_s = 0.0169 + 0.006 * uniform();
+    omega_deg_s = 0.9 * omega_deg_s + 240.0 * Eigen::Vector3d(uniform(), uniform(), uniform());
+    p.time_ns += core::sToNs(dt_s);
+    p.orientation = core::fromRotationVector(core::degToRad(dt_s) * omega_deg_s) * p.orientation;
+    log.samples.push_back(p);
+  }
+  const auto truth = [&log](core::TimestampNs t) -> std::optional<core::Pose> {
+    if (t > log.endNs()) return std::nullopt;
+    return samplePoseLog(log, t);
+  };
+  return evaluatePrediction(config, log.samples, nullptr, truth, {20.0, 40.0, 95.0});
+}
+
+TEST(PosePredictor, ShrinksTowardNaiveWhereTheBlendPredictsWorse) {
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    PredictionConfig unshrunk;  // the blend as it was before it scored itself
+    unshrunk.shrink_window_ms = 0.0;
+    const auto before = scoreRateJumps(unshrunk, seed);
+    const auto after = scoreRateJumps({}, seed);
+    for (std::size_t k = 0; k < after.size(); ++k) {
+      const auto& naive = after[k].naive;
+      SCOPED_TRACE(::testing::Message()
+                   << "seed " << seed << ", " << after[k].horizon_ms << " ms: naive RMS "
+                   << naive.rms_deg << ", blend " << before[k].predictor.rms_deg << ", shrunk "
+                   << after[k].predictor.rms_deg);
+      // The stream does what it is for: the blend alone loses to naive (1.05–1.06×).
+      EXPECT_GT(before[k].predictor.rms_deg, 1.03 * naive.rms_deg);
+      // Scoring itself, the predictor falls back to naive (measured ≤ 1.0005×).
+      EXPECT_LE(after[k].predictor.rms_deg, 1.002 * naive.rms_deg);
+      EXPECT_LE(after[k].predictor.max_deg, 1.2 * naive.max_deg);
+    }
+  }
 }
 
 TEST(PoseLog, StrictParsingRejectsANonUnitQuaternionNamingTheLine) {

@@ -50,6 +50,7 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
       kalman_(config.model == PredictionModel::kKalman),
       tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
       blend_(false),
+      shrink_(false),
       tau_s_(config.smoothing_ms / 1000.0),
       // Estimated noise starts at the middle of what trackers show (0.005–0.02°).
       noise_rad_(
@@ -66,6 +67,7 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
   }
   blend_ =
       kalman_ && (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
+  shrink_ = blend_ && model_used_[kFiniteDifference] && config.shrink_window_ms > 0.0;
   reset();
 }
 
@@ -93,7 +95,7 @@ void PosePredictor::reset() {
 
 Eigen::Vector3d PosePredictor::angularVelocityRadS() const {
   if (!kalman_) return omega_rad_s_;
-  const auto& weight = scores_[0].weight;
+  const auto weight = weightsAt(core::nsToS(scores_[0].horizon_ns));
   Eigen::Vector3d w = weight[kFiniteDifference] * omega_fd_rad_s_ +
                       (weight[0] + weight[kSmoothVelocity]) * track_[0].omega_rad_s;
   for (std::size_t i = 1; i < tracks_; ++i) w += weight[i] * track_[i].omega_rad_s;
@@ -207,6 +209,13 @@ void PosePredictor::storePredictions(const core::Pose& sample) {
     const double h = core::nsToS(score.horizon_ns);
     for (std::size_t m = 0; m < kModels; ++m)
       if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
+    if (!shrink_) continue;
+    // The blend as this horizon's own weights make it, before any shrinking: that is the
+    // forecast whose combination with the finite difference is being fitted.
+    p.from = sample.orientation.conjugate();
+    p.naive_rad = omega_fd_rad_s_ * h;
+    p.blend_minus_naive_rad =
+        blendRotation(score.weight, p.orientation, p.from, p.naive_rad) - p.naive_rad;
   }
 }
 
@@ -245,8 +254,10 @@ void PosePredictor::updateFiniteDifference(const core::Pose& sample) {
 
 void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   if (!last_) return;
-  const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) /
-                                     (config_.blend_window_ms / 1000.0));
+  const double dt = core::nsToS(sample.time_ns - last_->time_ns);
+  const double beta = 1.0 - std::exp(-dt / (config_.blend_window_ms / 1000.0));
+  const double beta_shrink =
+      shrink_ ? 1.0 - std::exp(-dt / (config_.shrink_window_ms / 1000.0)) : 0.0;
   bool scored = false;
   while (score.begin != score.end) {
     const PendingPrediction& p = score.pending[score.begin % score.pending.size()];
@@ -261,10 +272,13 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
       double& avg = score.error_sq[m];
       avg = avg > 0.0 ? avg + beta * (e * e - avg) : e * e;  // the first score sets it
     }
+    if (shrink_) scoreBlend(score, p, at, beta_shrink);
     scored = true;
     ++score.begin;
   }
   if (!scored) return;
+  if (shrink_ && score.shrink_dd > 0.0)
+    score.shrink = std::clamp(score.shrink_rd / score.shrink_dd, 0.0, 1.0);
   // Weights ∝ (error² + floor)^-p; the floor (a sliver of the sensor noise) keeps them finite.
   const double floor = 1e-3 * noise_rad_ * noise_rad_;
   double total = 0.0;
@@ -279,15 +293,46 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   for (double& w : score.weight) w /= total;
 }
 
+void PosePredictor::scoreBlend(HorizonScore& score, const PendingPrediction& p,
+                               const Eigen::Quaterniond& at, double beta) const {
+  // Bates and Granger's combination of two forecasts ("The Combination of Forecasts", Oper. Res.
+  // Q. 20:451–468, 1969), as a regression through naive: truth − naive ≈ λ·(blend − naive),
+  // λ = ⟨r·d⟩ / ⟨|d|²⟩ over the recent window. λ = 1 is the blend, 0 naive; where the blend is
+  // the worse forecast (a slow, jittery source), λ falls and the prediction with it.
+  const Eigen::Vector3d r = logMap(at * p.from) - p.naive_rad;
+  const Eigen::Vector3d& d = p.blend_minus_naive_rad;
+  score.shrink_rd += beta * (r.dot(d) - score.shrink_rd);
+  score.shrink_dd += beta * (d.squaredNorm() - score.shrink_dd);
+}
+
+Eigen::Vector3d PosePredictor::blendRotation(
+    const std::array<double, PosePredictor::kModels>& weight,
+    const std::array<Eigen::Quaterniond, kModels>& orientation, const Eigen::Quaterniond& from,
+    const Eigen::Vector3d& naive_rad) const {
+  // The weighted mean of the models' rotations away from the newest sample.
+  Eigen::Vector3d rot = Eigen::Vector3d::Zero();
+  for (std::size_t m = 0; m < kModels; ++m) {
+    if (weight[m] <= 0.0) continue;
+    rot += weight[m] * (m == kFiniteDifference ? naive_rad : logMap(orientation[m] * from));
+  }
+  return rot;
+}
+
 std::array<double, PosePredictor::kModels> PosePredictor::weightsAt(double h) const {
   const HorizonScore& lo = scores_[0];
   const HorizonScore& hi = scores_[1];
   const double h_lo = core::nsToS(lo.horizon_ns), h_hi = core::nsToS(hi.horizon_ns);
-  if (h <= h_lo || h_hi <= h_lo) return lo.weight;
-  if (h >= h_hi) return hi.weight;
-  const double u = std::log(h / h_lo) / std::log(h_hi / h_lo);  // in log horizon
+  // In log horizon between the two scored ones, held beyond them.
+  const double u = h <= h_lo || h_hi <= h_lo ? 0.0
+                   : h >= h_hi               ? 1.0
+                                             : std::log(h / h_lo) / std::log(h_hi / h_lo);
   std::array<double, kModels> w{};
   for (std::size_t m = 0; m < kModels; ++m) w[m] = lo.weight[m] + u * (hi.weight[m] - lo.weight[m]);
+  if (!shrink_) return w;
+  // Shrinking toward naive is mixing the weights toward the finite difference alone.
+  const double lambda = lo.shrink + u * (hi.shrink - lo.shrink);
+  for (double& x : w) x *= lambda;
+  w[kFiniteDifference] += 1.0 - lambda;
   return w;
 }
 
@@ -415,15 +460,12 @@ std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) 
   if (kalman_ && !blend_) {
     out.orientation = modelOrientation(0, h).normalized();
   } else if (kalman_) {
-    // The weighted mean of the models' rotations away from the newest sample.
-    Eigen::Vector3d rot = Eigen::Vector3d::Zero();
-    const Eigen::Quaterniond from = last_->orientation.conjugate();
     const auto weight = weightsAt(h);
-    for (std::size_t m = 0; m < kModels; ++m) {
-      if (weight[m] <= 0.0) continue;
-      rot += weight[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
-                                                 : logMap(modelOrientation(m, h) * from));
-    }
+    std::array<Eigen::Quaterniond, kModels> orientation;
+    for (std::size_t m = 0; m < kModels; ++m)
+      if (weight[m] > 0.0 && m != kFiniteDifference) orientation[m] = modelOrientation(m, h);
+    const Eigen::Vector3d rot = blendRotation(weight, orientation, last_->orientation.conjugate(),
+                                              Eigen::Vector3d(omega_fd_rad_s_ * h));
     out.orientation = (expMap(rot) * last_->orientation).normalized();
   } else {
     Eigen::Vector3d rot = omega_rad_s_ * h;

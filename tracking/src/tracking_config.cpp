@@ -80,6 +80,10 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
   b.value("blend_horizons_ms", c.blend_horizons_ms, {1.0, 200.0},
           "kalman: [short, long] horizons the blended models are scored at, ms; a prediction "
           "between them takes weights interpolated in log horizon");
+  b.value("shrink_window_ms", c.shrink_window_ms, {0.0, 100000.0},
+          "kalman: averaging time over which the blend's own prediction is scored against the "
+          "finite difference's; the prediction moves toward the finite difference by the "
+          "least-squares weight of the two, ms; 0: not");
   b.value("use_gyro", c.use_gyro,
           "kalman: fuse the pose source's angular velocity when it reports one");
   b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},

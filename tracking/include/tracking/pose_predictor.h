@@ -77,6 +77,10 @@ class PosePredictor {
   struct PendingPrediction {
     core::TimestampNs target_ns = 0;
     std::array<Eigen::Quaterniond, kModels> orientation;
+    // For the blend's own score, rotation vectors away from the sample it was made at (`from`
+    // is that sample's inverse): the finite difference's, and the blend's minus that.
+    Eigen::Quaterniond from = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d naive_rad = Eigen::Vector3d::Zero(), blend_minus_naive_rad;
   };
   // Each model's recent mean squared error at one horizon, and the weights that follow.
   struct HorizonScore {
@@ -87,6 +91,10 @@ class PosePredictor {
     core::TimestampNs last_target_ns = 0;  // of the newest one
     std::array<double, kModels> error_sq{};
     std::array<double, kModels> weight{};
+    // The blend scored against the finite difference: with d = blend − naive and r = truth −
+    // naive, the recent means of r·d and |d|² (kept over restarts: they describe the source);
+    // their ratio, in [0, 1], is how far the prediction goes from naive toward the blend.
+    double shrink_rd = 0.0, shrink_dd = 0.0, shrink = 1.0;
   };
 
   bool add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s);
@@ -103,6 +111,12 @@ class PosePredictor {
   void updateNoiseEstimate(const core::Pose& sample);
   void updateFiniteDifference(const core::Pose& sample);
   void scoreModels(HorizonScore& score, const core::Pose& sample);
+  void scoreBlend(HorizonScore& score, const PendingPrediction& p, const Eigen::Quaterniond& at,
+                  double beta) const;
+  Eigen::Vector3d blendRotation(const std::array<double, kModels>& weight,
+                                const std::array<Eigen::Quaterniond, kModels>& orientation,
+                                const Eigen::Quaterniond& from,
+                                const Eigen::Vector3d& naive_rad) const;
   std::array<double, kModels> weightsAt(double horizon_s) const;
 
   PredictionConfig config_;
@@ -110,6 +124,7 @@ class PosePredictor {
   bool kalman_;
   std::size_t tracks_;  // Kalman tracks in use (1 without a fast track)
   bool blend_;          // more than one model, weighted by recent error
+  bool shrink_;         // the blend scores itself against the finite difference
   std::array<bool, kModels> model_used_{};
   double tau_s_;
   std::optional<core::Pose> last_;

@@ -79,13 +79,17 @@ struct PredictionConfig {
   double blend_sharpness = 1.5;              // weight ∝ (mean squared error)^-this
   // where errors are measured: a short and a long horizon, weights interpolated in between
   std::array<double, 2> blend_horizons_ms{20.0, 80.0};
+  // the blend scores itself against the finite difference over this long and moves its
+  // prediction toward that one as far as the least-squares weight says (Bates & Granger 1969);
+  // 0: the blend as it is
+  double shrink_window_ms = 3000.0;
   bool use_gyro = true;           // fuse a source's angular velocity when it gives one
   double gyro_noise_deg_s = 0.3;  // its noise per axis, 1 sigma
   // both models: a step faster than this (over its interval + 10 ms of timing slack) is a
   // tracking glitch, not head motion (peak voluntary yaw ~780 deg/s); 0: every step is taken
   double max_head_speed_deg_s = 1500.0;
-  double glitch_restart_ms = 150.0;   // glitches for this long: the pose jumped; start again
-  bool ignore_repeated_poses = true;  // an exact repeat of the previous pose is a stale frame
+  double glitch_restart_ms = 150.0;    // glitches for this long: the pose jumped; start again
+  bool ignore_repeated_poses = false;  // true: an exact repeat of the previous pose is skipped
 };
 void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c);
 // Cross-field rules of [prediction]: the blend horizons [short, long] in that order.
