@@ -21,9 +21,15 @@ The frame is Unity's (left-handed); angular errors do not depend on it.
 usage: scripts/head-motion-corpus.py SOURCE OUT_DIR        (writes OUT_DIR/{tuning,heldout}/*.csv)
        scripts/head-motion-corpus.py --download OUT_DIR
        scripts/head-motion-corpus.py --stats SOURCE        (the stream properties, per user)
+       scripts/head-motion-corpus.py --inject-glitch IN.csv OUT.csv T_S
+           (a copy of a pose log with a tracking glitch shaped like user 4's at T_S seconds: for
+           0.3 s every sample is turned 43-126 deg about a random axis, the turn redrawn on about
+           half the frames; seeded, so the same file every time. For tuning a glitch rule on the
+           tuning users without looking at the held-out ones.)
 """
 import math
 import os
+import random
 import subprocess
 import sys
 import urllib.request
@@ -121,7 +127,37 @@ def write_log(path, samples):
             f.write(f"{round((t - t0) * 1e9)},0,0,0,{w:.9f},{x:.9f},{y:.9f},{z:.9f}\n")
 
 
+def quaternion_product(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+
+
+def inject_glitch(src, dst, t0_s, span_s=0.3):
+    rng = random.Random(7)
+    with open(src) as f:
+        lines = f.read().splitlines()
+    out, turn = [lines[0]], None
+    for line in lines[1:]:
+        fields = line.split(",")
+        if t0_s <= int(fields[0]) / 1e9 < t0_s + span_s:
+            if turn is None or rng.random() < 0.5:
+                axis = [rng.gauss(0, 1) for _ in range(3)]
+                norm = math.sqrt(sum(a * a for a in axis))
+                half = math.radians(rng.uniform(43, 126)) / 2
+                turn = (math.cos(half),) + tuple(math.sin(half) * a / norm for a in axis)
+            q = quaternion_product(turn, tuple(float(v) for v in fields[4:8]))
+            fields[4:8] = [f"{v:.9f}" for v in q]
+        out.append(",".join(fields))
+    with open(dst, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
 def main(argv):
+    if len(argv) == 5 and argv[1] == "--inject-glitch":
+        inject_glitch(argv[2], argv[3], float(argv[4]))
+        return
     if len(argv) == 3 and argv[1] == "--stats":
         for user in TUNING_USERS + HELDOUT_USERS:
             stats(user, *increasing(parse(read_source(argv[2], user), f"user{user}")))
