@@ -20,6 +20,18 @@ constexpr double kRestartGapS = 0.25;
 // quantised or resampled log can look noise-free, which would make the filter trust it blindly).
 constexpr double kNoiseWindowS = 1.0;
 constexpr double kMinNoiseDeg = 0.001;
+// A bit-identical pose within this long of the previous one is a stale frame, not news.
+constexpr double kStaleHoldS = 0.1;
+// A log's timestamps may be when a frame was written, not when the pose was sampled: two
+// samples 1 ms apart can be a frame's worth of motion apart. The speed limit allows for that.
+constexpr double kTimingSlackS = 0.010;
+// Between these measured sample intervals the Kalman tracks go from the tuning for 500–1000 Hz
+// sensors (innovation-adaptive jerk) to the one for ~60 Hz application logs, where a large
+// innovation is mostly timestamp error and inter-frame jerk, not a change of motion: there the
+// adaptation only chases noise (MMSys'18 traces, tuning users: innovation_gain 2 → 0 took the
+// worst RMS ratio to naive from 1.13 to 1.04; docs/prediction.md).
+constexpr double kFastSourceIntervalS = 0.004, kSlowSourceIntervalS = 0.012;
+constexpr double kSlowSourceJerkScale = 1.0 / 3.0;
 
 // What the acceleration adds over `h` when it fades with time constant tau:
 // ∫₀ʰ∫₀ˢ α·e^(−u/τ) du ds = α·τ²·(h/τ − 1 + e^(−h/τ)); ½·α·h² for small h.
@@ -38,6 +50,7 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
       kalman_(config.model == PredictionModel::kKalman),
       tracks_(config.fast_jerk_density_deg2_s5 > 0.0 ? 2 : 1),
       blend_(false),
+      shrink_(false),
       tau_s_(config.smoothing_ms / 1000.0),
       // Estimated noise starts at the middle of what trackers show (0.005–0.02°).
       noise_rad_(
@@ -54,11 +67,13 @@ PosePredictor::PosePredictor(const PredictionConfig& config)
   }
   blend_ =
       kalman_ && (model_used_[1] || model_used_[kFiniteDifference] || model_used_[kSmoothVelocity]);
+  shrink_ = blend_ && model_used_[kFiniteDifference] && config.shrink_window_ms > 0.0;
   reset();
 }
 
 void PosePredictor::reset() {
   last_.reset();
+  glitch_since_ns_.reset();
   samples_ = 0;
   track_ = {};
   const double deg2 = core::degToRad(1.0) * core::degToRad(1.0);
@@ -80,7 +95,7 @@ void PosePredictor::reset() {
 
 Eigen::Vector3d PosePredictor::angularVelocityRadS() const {
   if (!kalman_) return omega_rad_s_;
-  const auto& weight = scores_[0].weight;
+  const auto weight = weightsAt(core::nsToS(scores_[0].horizon_ns));
   Eigen::Vector3d w = weight[kFiniteDifference] * omega_fd_rad_s_ +
                       (weight[0] + weight[kSmoothVelocity]) * track_[0].omega_rad_s;
   for (std::size_t i = 1; i < tracks_; ++i) w += weight[i] * track_[i].omega_rad_s;
@@ -95,19 +110,67 @@ bool PosePredictor::addSample(const core::Pose& sample, const Eigen::Vector3d& g
   return add(sample, config_.use_gyro && gyro_rad_s.allFinite() ? &gyro_rad_s : nullptr);
 }
 
-bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s) {
-  if (last_ && sample.time_ns <= last_->time_ns) return false;
+bool PosePredictor::add(const core::Pose& in, const Eigen::Vector3d* gyro_rad_s) {
+  if (last_ && in.time_ns <= last_->time_ns) return false;
+  core::Pose sample = in;
+  // q and -q are one orientation; a source may hand either (sign flips between samples are
+  // common in application logs). Every difference below then takes the short way.
+  if (last_ && sample.orientation.dot(last_->orientation) < 0.0)
+    sample.orientation.coeffs() = -sample.orientation.coeffs();
+  if (last_ && !admit(sample)) return false;
   const double dt = last_ ? core::nsToS(sample.time_ns - last_->time_ns) : 0.0;
   if (last_ && kalman_ && dt > kRestartGapS) {
     reset();
     return add(sample, gyro_rad_s);
   }
+  addAccepted(sample, gyro_rad_s);
+  return true;
+}
+
+bool PosePredictor::admit(const core::Pose& sample) {
+  const double dt = core::nsToS(sample.time_ns - last_->time_ns);
+  // A frame that repeats the pose bit for bit carries no new measurement (the tracker had none
+  // and the application resent the old one); fed in, it reads as a stop and then a double step.
+  // A pose that stays put longer than a tracker ever goes without news is taken as it is.
+  if (config_.ignore_repeated_poses && dt < kStaleHoldS &&
+      sample.orientation.coeffs() == last_->orientation.coeffs() &&
+      sample.position_mm == last_->position_mm) {
+    ++repeats_;
+    return false;
+  }
+  if (config_.max_head_speed_deg_s <= 0.0) return true;
+  const double step_rad = last_->orientation.angularDistance(sample.orientation);
+  const double allowed_rad =
+      core::degToRad(config_.max_head_speed_deg_s) * (dt + kTimingSlackS) + 6.0 * noise_rad_;
+  if (step_rad <= allowed_rad) {
+    // After glitches, a pose that is reachable only because time has passed (faster than half
+    // the limit) is where the tracker re-localised, not motion: start again from it.
+    if (glitch_since_ns_ && step_rad > 0.5 * allowed_rad) reset();
+    glitch_since_ns_.reset();
+    return true;
+  }
+  ++glitches_;
+  if (!glitch_since_ns_) glitch_since_ns_ = sample.time_ns;
+  if (core::nsToS(sample.time_ns - *glitch_since_ns_) * 1000.0 < config_.glitch_restart_ms)
+    return false;
+  // Still "impossible" after this long: the tracker re-localised; follow it from here.
+  glitch_since_ns_.reset();
+  reset();
+  return true;
+}
+
+void PosePredictor::addAccepted(const core::Pose& sample, const Eigen::Vector3d* gyro_rad_s) {
+  const double dt = last_ ? core::nsToS(sample.time_ns - last_->time_ns) : 0.0;
   if (last_) {
     const Eigen::Vector3d v_raw = (sample.position_mm - last_->position_mm) / dt;
     // A first-order low-pass, exact for any dt; the first difference initialises it.
     const double a = samples_ == 1 || tau_s_ <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / tau_s_);
     velocity_mm_s_ += a * (v_raw - velocity_mm_s_);
     if (kalman_) {
+      // The source's sample interval, over ~20 samples; a gap counts as 3 intervals at most.
+      interval_s_ = interval_s_ > 0.0
+                        ? interval_s_ + 0.05 * (std::min(dt, 3.0 * interval_s_) - interval_s_)
+                        : dt;
       updateNoiseEstimate(sample);
       for (std::size_t i = 0; i < tracks_; ++i) kalmanStep(track_[i], sample, dt, gyro_rad_s);
     } else {
@@ -130,22 +193,30 @@ bool PosePredictor::add(const core::Pose& sample, const Eigen::Vector3d* gyro_ra
     for (HorizonScore& score : scores_) scoreModels(score, sample);
   last_ = sample;
   ++samples_;
-  if (blend_) {
-    // What each model predicts now for the scoring horizons, scored when that time has come.
-    for (HorizonScore& score : scores_) {
-      if (score.end != score.begin &&
-          sample.time_ns - score.last_target_ns + score.horizon_ns < score.min_spacing_ns)
-        continue;
-      if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
-      PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
-      score.last_target_ns = sample.time_ns + score.horizon_ns;
-      p.target_ns = sample.time_ns + score.horizon_ns;
-      const double h = core::nsToS(score.horizon_ns);
-      for (std::size_t m = 0; m < kModels; ++m)
-        if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
-    }
+  if (blend_) storePredictions(sample);
+}
+
+void PosePredictor::storePredictions(const core::Pose& sample) {
+  // What each model predicts now for the scoring horizons, scored when that time has come.
+  for (HorizonScore& score : scores_) {
+    if (score.end != score.begin &&
+        sample.time_ns - score.last_target_ns + score.horizon_ns < score.min_spacing_ns)
+      continue;
+    if (score.end - score.begin == score.pending.size()) ++score.begin;  // oldest dropped
+    PendingPrediction& p = score.pending[score.end++ % score.pending.size()];
+    score.last_target_ns = sample.time_ns + score.horizon_ns;
+    p.target_ns = sample.time_ns + score.horizon_ns;
+    const double h = core::nsToS(score.horizon_ns);
+    for (std::size_t m = 0; m < kModels; ++m)
+      if (model_used_[m]) p.orientation[m] = modelOrientation(m, h);
+    if (!shrink_) continue;
+    // The blend as this horizon's own weights make it, before any shrinking: that is the
+    // forecast whose combination with the finite difference is being fitted.
+    p.from = sample.orientation.conjugate();
+    p.naive_rad = omega_fd_rad_s_ * h;
+    p.blend_minus_naive_rad =
+        blendRotation(score.weight, p.orientation, p.from, p.naive_rad) - p.naive_rad;
   }
-  return true;
 }
 
 void PosePredictor::startTrack(KalmanTrack& k, const core::Pose& sample,
@@ -183,8 +254,10 @@ void PosePredictor::updateFiniteDifference(const core::Pose& sample) {
 
 void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   if (!last_) return;
-  const double beta = 1.0 - std::exp(-core::nsToS(sample.time_ns - last_->time_ns) /
-                                     (config_.blend_window_ms / 1000.0));
+  const double dt = core::nsToS(sample.time_ns - last_->time_ns);
+  const double beta = 1.0 - std::exp(-dt / (config_.blend_window_ms / 1000.0));
+  const double beta_shrink =
+      shrink_ ? 1.0 - std::exp(-dt / (config_.shrink_window_ms / 1000.0)) : 0.0;
   bool scored = false;
   while (score.begin != score.end) {
     const PendingPrediction& p = score.pending[score.begin % score.pending.size()];
@@ -199,10 +272,13 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
       double& avg = score.error_sq[m];
       avg = avg > 0.0 ? avg + beta * (e * e - avg) : e * e;  // the first score sets it
     }
+    if (shrink_) scoreBlend(score, p, at, beta_shrink);
     scored = true;
     ++score.begin;
   }
   if (!scored) return;
+  if (shrink_ && score.shrink_dd > 0.0)
+    score.shrink = std::clamp(score.shrink_rd / score.shrink_dd, 0.0, 1.0);
   // Weights ∝ (error² + floor)^-p; the floor (a sliver of the sensor noise) keeps them finite.
   const double floor = 1e-3 * noise_rad_ * noise_rad_;
   double total = 0.0;
@@ -217,15 +293,46 @@ void PosePredictor::scoreModels(HorizonScore& score, const core::Pose& sample) {
   for (double& w : score.weight) w /= total;
 }
 
+void PosePredictor::scoreBlend(HorizonScore& score, const PendingPrediction& p,
+                               const Eigen::Quaterniond& at, double beta) const {
+  // Bates and Granger's combination of two forecasts ("The Combination of Forecasts", Oper. Res.
+  // Q. 20:451–468, 1969), as a regression through naive: truth − naive ≈ λ·(blend − naive),
+  // λ = ⟨r·d⟩ / ⟨|d|²⟩ over the recent window. λ = 1 is the blend, 0 naive; where the blend is
+  // the worse forecast (a slow, jittery source), λ falls and the prediction with it.
+  const Eigen::Vector3d r = logMap(at * p.from) - p.naive_rad;
+  const Eigen::Vector3d& d = p.blend_minus_naive_rad;
+  score.shrink_rd += beta * (r.dot(d) - score.shrink_rd);
+  score.shrink_dd += beta * (d.squaredNorm() - score.shrink_dd);
+}
+
+Eigen::Vector3d PosePredictor::blendRotation(
+    const std::array<double, PosePredictor::kModels>& weight,
+    const std::array<Eigen::Quaterniond, kModels>& orientation, const Eigen::Quaterniond& from,
+    const Eigen::Vector3d& naive_rad) const {
+  // The weighted mean of the models' rotations away from the newest sample.
+  Eigen::Vector3d rot = Eigen::Vector3d::Zero();
+  for (std::size_t m = 0; m < kModels; ++m) {
+    if (weight[m] <= 0.0) continue;
+    rot += weight[m] * (m == kFiniteDifference ? naive_rad : logMap(orientation[m] * from));
+  }
+  return rot;
+}
+
 std::array<double, PosePredictor::kModels> PosePredictor::weightsAt(double h) const {
   const HorizonScore& lo = scores_[0];
   const HorizonScore& hi = scores_[1];
   const double h_lo = core::nsToS(lo.horizon_ns), h_hi = core::nsToS(hi.horizon_ns);
-  if (h <= h_lo || h_hi <= h_lo) return lo.weight;
-  if (h >= h_hi) return hi.weight;
-  const double u = std::log(h / h_lo) / std::log(h_hi / h_lo);  // in log horizon
+  // In log horizon between the two scored ones, held beyond them.
+  const double u = h <= h_lo || h_hi <= h_lo ? 0.0
+                   : h >= h_hi               ? 1.0
+                                             : std::log(h / h_lo) / std::log(h_hi / h_lo);
   std::array<double, kModels> w{};
   for (std::size_t m = 0; m < kModels; ++m) w[m] = lo.weight[m] + u * (hi.weight[m] - lo.weight[m]);
+  if (!shrink_) return w;
+  // Shrinking toward naive is mixing the weights toward the finite difference alone.
+  const double lambda = lo.shrink + u * (hi.shrink - lo.shrink);
+  for (double& x : w) x *= lambda;
+  w[kFiniteDifference] += 1.0 - lambda;
   return w;
 }
 
@@ -277,9 +384,14 @@ void PosePredictor::kalmanStep(KalmanTrack& k, const core::Pose& sample, double 
           ? core::radToDeg(k.omega_rad_s.norm()) / config_.jerk_speed_scale_deg_s
           : 0.0;
   const double surprise = std::max(1.0, k.innovation_ratio);
-  const double q = k.jerk_density_rad2_s5 * (1.0 + speed_ratio * speed_ratio) *
-                   (config_.innovation_gain == 2.0 ? surprise * surprise
-                                                   : std::pow(surprise, config_.innovation_gain));
+  const double slow = std::clamp(
+      (interval_s_ - kFastSourceIntervalS) / (kSlowSourceIntervalS - kFastSourceIntervalS), 0.0,
+      1.0);
+  const double innovation_gain = config_.innovation_gain * (1.0 - slow);
+  const double q =
+      k.jerk_density_rad2_s5 * (1.0 - slow * (1.0 - kSlowSourceJerkScale)) *
+      (1.0 + speed_ratio * speed_ratio) *
+      (innovation_gain == 2.0 ? surprise * surprise : std::pow(surprise, innovation_gain));
   const double dt2 = dt * dt, dt3 = dt2 * dt;
   Eigen::Matrix3d Q;
   Q << dt3 * dt2 / 20.0, dt2 * dt2 / 8.0, dt3 / 6.0,  //
@@ -348,15 +460,12 @@ std::optional<core::Pose> PosePredictor::predictAt(core::TimestampNs target_ns) 
   if (kalman_ && !blend_) {
     out.orientation = modelOrientation(0, h).normalized();
   } else if (kalman_) {
-    // The weighted mean of the models' rotations away from the newest sample.
-    Eigen::Vector3d rot = Eigen::Vector3d::Zero();
-    const Eigen::Quaterniond from = last_->orientation.conjugate();
     const auto weight = weightsAt(h);
-    for (std::size_t m = 0; m < kModels; ++m) {
-      if (weight[m] <= 0.0) continue;
-      rot += weight[m] * (m == kFiniteDifference ? Eigen::Vector3d(omega_fd_rad_s_ * h)
-                                                 : logMap(modelOrientation(m, h) * from));
-    }
+    std::array<Eigen::Quaterniond, kModels> orientation;
+    for (std::size_t m = 0; m < kModels; ++m)
+      if (weight[m] > 0.0 && m != kFiniteDifference) orientation[m] = modelOrientation(m, h);
+    const Eigen::Vector3d rot = blendRotation(weight, orientation, last_->orientation.conjugate(),
+                                              Eigen::Vector3d(omega_fd_rad_s_ * h));
     out.orientation = (expMap(rot) * last_->orientation).normalized();
   } else {
     Eigen::Vector3d rot = omega_rad_s_ * h;

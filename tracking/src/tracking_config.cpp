@@ -80,10 +80,21 @@ void bindPredictionConfig(core::ConfigBinder& b, PredictionConfig& c) {
   b.value("blend_horizons_ms", c.blend_horizons_ms, {1.0, 200.0},
           "kalman: [short, long] horizons the blended models are scored at, ms; a prediction "
           "between them takes weights interpolated in log horizon");
+  b.value("shrink_window_ms", c.shrink_window_ms, {0.0, 100000.0},
+          "kalman: averaging time over which the blend's own prediction is scored against the "
+          "finite difference's; the prediction moves toward the finite difference by the "
+          "least-squares weight of the two, ms; 0: not");
   b.value("use_gyro", c.use_gyro,
           "kalman: fuse the pose source's angular velocity when it reports one");
   b.value("gyro_noise_deg_s", c.gyro_noise_deg_s, {0.001, 100.0},
           "kalman: that angular velocity's noise per axis, 1 sigma, degrees per second");
+  b.value("max_head_speed_deg_s", c.max_head_speed_deg_s, {0.0, 100000.0},
+          "A sample step faster than this (deg/s, over its interval + 10 ms) is a tracking "
+          "glitch: dropped and counted; 0: every step is taken");
+  b.value("glitch_restart_ms", c.glitch_restart_ms, {1.0, 10000.0},
+          "Glitches persisting this long (ms) mean the pose really jumped: the filters restart");
+  b.value("ignore_repeated_poses", c.ignore_repeated_poses,
+          "A sample repeating the previous pose exactly is a stale frame: not fed to the filters");
 }
 
 void validate(const PoseConfig& c, core::ConfigErrors& errors) {
