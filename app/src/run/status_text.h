@@ -21,7 +21,7 @@ namespace periscope::app::run {
 
 class StatusText {
  public:
-  static constexpr std::size_t kMaxLines = 9;
+  static constexpr std::size_t kMaxLines = 10;  // 7 always, NETWORK, UNSAFE LIMITS, TELEMETRY
   // True when the lines are due again (200 ms since the last time); stamps `now_ns` then.
   bool due(core::TimestampNs now_ns);
   // Sets line `i` (< kMaxLines); publish(n) makes lines 0..n-1 the ones shown.
