@@ -492,6 +492,7 @@ TEST(RunNetwork, KillingTheRobotNodeHoldsTheArmWithinTheVideoStallLimit) {
   ports.release();  // the node binds them now
   test::BackgroundCommand node_process(test::periscopeCommand(node_args));
   std::vector<std::string> o = {"display.mode=headless",
+                                "telemetry.format=\"csv\"",  // robot_target.csv is read
                                 "display.window_width_px=320",
                                 "display.window_height_px=180",
                                 "audio.enabled=false",

@@ -97,6 +97,19 @@ core::Result<std::unique_ptr<audio::AudioSupervisor>> startSound(const AppConfig
       telemetry);
 }
 
+// What the operator must know before the arm can move: limits unlocked past the IRB 140's,
+// plain RTP off loopback (allowed by network.allow_plaintext).
+void warnAtStart(const AppConfig& config) {
+  for (const auto& limit : unlockedLimits(config))
+    spdlog::warn("UNSAFE LIMITS (safety.allow_unsafe_limits = true): {}", limit);
+  const bool network_in =
+      config.camera.source == capture::CameraSource::kNetwork ||
+      (config.audio.enabled && config.audio.input == audio::AudioInput::kNetwork);
+  if (network_in)
+    if (const auto plain = network::plaintextWarning(config.network); !plain.empty())
+      spdlog::warn("{}", plain);
+}
+
 // The pose loop's parts as the config says; it reads the head from `source`.
 teleop::RobotLoopParts robotLoopParts(const AppConfig& config,
                                       std::unique_ptr<tracking::PoseSource> source) {
@@ -125,8 +138,7 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   const RunConfig& rc = config.run;
   // loadAppConfig has validated already; a caller that built the AppConfig itself has not.
   if (auto st = validateAppConfig(config); !st) return st.error();
-  for (const auto& limit : unlockedLimits(config))
-    spdlog::warn("UNSAFE LIMITS (safety.allow_unsafe_limits = true): {}", limit);
+  warnAtStart(config);
 
   // The stop inputs come first and go last: a run that cannot have its control socket does not
   // start, and a stop during shutdown still holds the arm (StopRelay).
@@ -135,9 +147,6 @@ core::Result<RunSummary> runPeriscope(const AppConfig& config, const RunHooks& h
   if (!estop_socket) return estop_socket.error();
 
   const bool network_camera = config.camera.source == capture::CameraSource::kNetwork;
-  if (network_camera || (config.audio.enabled && config.audio.input == audio::AudioInput::kNetwork))
-    if (const auto plain = network::plaintextWarning(config.network); !plain.empty())
-      spdlog::warn("{}", plain);
   auto streams = openStreams(config.telemetry, network_camera);
   if (!streams) return streams.error();
   if (streams->writer) streams->writer->writeRunConfig(effectiveConfigToml(config));
