@@ -5,6 +5,8 @@
 //    Xvfb; the figure is printed next to the measured frame time);
 //  - hold-to-run: the enable key's release -> hold on the wire, measured the same way, with
 //    the same frame times: p99 <= 5 ms, and every release disengages the arm;
+//  - hold-to-run with display.mode = openxr: an OpenXR controller's trigger (Monado's remote
+//    driver, XR_RUNTIME_JSON) released -> hold on the wire, the same way and frame times;
 //  - EGM at 250 Hz for 10 s against an independent robot-side emulator written from ABB's
 //    egm.proto, while the run renders: 0 unanswered, reply p99 <= 1 ms. Run it under
 //    /work/shared/tools/with-load (two busy CPU loops) for the goal's conditions.
@@ -32,6 +34,7 @@
 #include "core/clock.h"
 #include "egm_robot_emulator.h"
 #include "loopback_ports.h"
+#include "monado_remote.h"
 
 #if PERISCOPE_WITH_X11
 // Last: it includes Xlib, whose macros (Status, Bool) would rename the project's types.
@@ -61,6 +64,43 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 using test::commandSendTimes;
 using test::FakeKeyboard;
+
+// The right trigger pressed for 15-45 ms and released, `n` times at random gaps, once a first
+// press has engaged the arm (a press counts only after the runtime reported the hand released
+// with the session focused). Each release's time goes to `release_ns`. Empty, or why not.
+std::string pressAndRelease(test::MonadoRemote& remote, int n, int seed,
+                            const std::atomic<bool>& engaged,
+                            std::vector<core::TimestampNs>& release_ns) {
+  if (auto why = remote.connect(Clock::nowNs() + 120 * core::kNsPerS); !why.empty()) return why;
+  const auto trigger = [&](bool down, core::TimestampNs* sent_ns = nullptr) {
+    return remote.set(
+        [down](test::RemoteData& d) {
+          d.right.trigger_click = down;
+          d.right.trigger_value = down ? 1.0f : 0.0f;
+        },
+        sent_ns);
+  };
+  const auto give_up = Clock::nowNs() + 120 * core::kNsPerS;
+  while (!engaged && Clock::nowNs() < give_up) {
+    trigger(false);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    trigger(true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  }
+  if (!engaged) return "the controller's trigger never engaged the arm within 120 s";
+  std::mt19937 rng(static_cast<unsigned>(seed) + 13);
+  std::uniform_int_distribution<int> gap_ms(15, 45);
+  for (int i = 0; i < n; ++i) {
+    if (i > 0 && !trigger(true)) return "the remote driver's socket closed";
+    std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
+    core::TimestampNs t = 0;
+    if (!trigger(false, &t)) return "the remote driver's socket closed";
+    release_ns.push_back(t);
+    std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms(rng)));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last hold's row
+  return {};
+}
 
 // Space taps (press and release back to back) at random moments, independent of the frames,
 // while every frame is slowed by `frame_ms` (0: the loop's own pace). Each tap's latency is
@@ -278,6 +318,109 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
   fs::remove_all(dir);
 }
 BENCHMARK(BM_EnableReleaseToHoldOnTheWire)
+    ->ArgName("frame_slowed_ms")
+    ->Arg(0)
+    ->Arg(50)
+    ->Arg(200)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+// Hold-to-run on an OpenXR controller: Monado (XR_RUNTIME_JSON, its null compositor) on its
+// remote driver; the right Index controller's trigger pressed for 15-45 ms, then released, 200
+// times at random moments independent of the frames, every frame slowed by `frame_ms`. A
+// release's time is when its state's write to the driver's socket returned; its latency runs to
+// the first RAPID command on the wire after it (its 'H'), as BM_EnableReleaseToHoldOnTheWire
+// measures the key. The path: the driver's socket thread, the enable-input thread's 1 kHz
+// xrSyncActions, RobotLoop::setEnable's hold on that thread. (A target the pose loop sent between
+// the release and its hold would be taken for the hold: the figure could only read lower.)
+void BM_ControllerReleaseToHoldOnTheWire(benchmark::State& state) {
+  const int frame_ms = static_cast<int>(state.range(0));
+  constexpr int kReleases = 200;
+  const char* runtime = std::getenv("XR_RUNTIME_JSON");
+  if (!runtime || !fs::exists(runtime)) {
+    state.SkipWithError("needs an OpenXR runtime: XR_RUNTIME_JSON=<Monado's manifest>");
+    return;
+  }
+  ::setenv("XRT_COMPOSITOR_NULL", "1", 0);
+  const fs::path dir =
+      fs::temp_directory_path() / ("periscope_bench_controller_to_wire_" +
+                                   std::to_string(::getpid()) + "_" + std::to_string(frame_ms));
+  fs::remove_all(dir);
+  test::MonadoRemote remote(dir / "config");
+  auto loaded = app::loadAppConfig(
+      std::nullopt,
+      {"display.mode=openxr", "display.openxr_resolution_scale=0.5", "audio.enabled=false",
+       "run.hud=false", "safety.enable=\"hold-to-run\"", "pose.source=synthetic",
+       // Frames slowed to 200 ms on purpose: not a video stall here.
+       "safety.hold_on_video_stall_ms=2000", "run.seconds=300", "run.estop_socket=off",
+       "telemetry.directory=\"" + dir.string() + "\""});
+  if (!loaded) {
+    state.SkipWithError(loaded.error().message.c_str());
+    return;
+  }
+  const double load = loadAverage1Min();
+  std::atomic<bool> engaged{false}, done{false};
+  std::atomic<std::uint64_t> releases_disengaged{0}, frames{0};
+  std::vector<core::TimestampNs> release_ns;
+  std::vector<double> frame_interval_ms;
+  core::TimestampNs last_frame_ns = 0;
+  int frames_after = 0;
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&](const teleop::FrameRecord&, app::run::RunControl& c) {
+    releases_disengaged = c.robotStatus().enable_releases;
+    engaged = c.robotStatus().engaged;
+    ++frames;
+    const core::TimestampNs now = Clock::nowNs();
+    if (engaged && !done && last_frame_ns != 0)
+      frame_interval_ms.push_back(core::nsToMs(now - last_frame_ns));
+    last_frame_ns = now;
+    if (done && ++frames_after > 3) c.quit();
+    if (frame_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(frame_ms));
+  };
+  std::string why_not;
+  std::thread holder([&] {
+    why_not = pressAndRelease(remote, kReleases, frame_ms, engaged, release_ns);
+    done = true;
+  });
+  std::optional<core::Result<app::run::RunSummary>> summary;
+  for (auto _ : state) summary = app::run::runPeriscope(loaded->config, hooks);
+  done = true;
+  holder.join();
+  if (!*summary) {
+    state.SkipWithError(summary->error().message.c_str());
+    return;
+  }
+  if (!why_not.empty()) {
+    state.SkipWithError(why_not.c_str());
+    return;
+  }
+  const auto sends = commandSendTimes(dir / "commands.csv");
+  std::vector<double> latency_ms;
+  for (const auto t : release_ns) {
+    const auto it = std::lower_bound(sends.begin(), sends.end(), t);
+    if (it != sends.end()) latency_ms.push_back(core::nsToMs(*it - t));
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  std::sort(frame_interval_ms.begin(), frame_interval_ms.end());
+  state.counters["frame_ms_p50"] = percentile(frame_interval_ms, 0.5);
+  state.counters["release_to_wire_p50_ms"] = percentile(latency_ms, 0.5);
+  state.counters["release_to_wire_p99_ms"] = percentile(latency_ms, 0.99);
+  state.counters["release_to_wire_max_ms"] = latency_ms.empty() ? 0.0 : latency_ms.back();
+  state.counters["goal_release_to_wire_p99_ms"] = 5.0;
+  state.counters["releases"] = static_cast<double>(release_ns.size());
+  state.counters["releases_disengaged"] = static_cast<double>(releases_disengaged.load());
+  state.counters["holds_on_wire"] = static_cast<double>(latency_ms.size());
+  state.counters["load_avg_1min"] = load;
+  std::printf(
+      "frame %.1f ms (slowed by %d ms): controller release -> hold on the wire p50 %.2f ms, p99 "
+      "%.2f ms, max %.2f ms; %zu releases, %llu disengaged; load average %.1f\n",
+      percentile(frame_interval_ms, 0.5), frame_ms, percentile(latency_ms, 0.5),
+      percentile(latency_ms, 0.99), latency_ms.empty() ? 0.0 : latency_ms.back(), release_ns.size(),
+      static_cast<unsigned long long>(releases_disengaged.load()), load);
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_ControllerReleaseToHoldOnTheWire)
     ->ArgName("frame_slowed_ms")
     ->Arg(0)
     ->Arg(50)

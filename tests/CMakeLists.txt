@@ -305,10 +305,14 @@ if(PERISCOPE_WITH_OPENXR)
   if(NOT PERISCOPE_TEST_XR_RUNTIME_JSON)
     set(openxr_needs_note "skips: needs an OpenXR runtime, set XR_RUNTIME_JSON: docs/openxr.md")
   endif()
+  # The controller enable's reading (renderer/openxr/xr_actions.h) is checked without a runtime;
+  # on one, OpenXrControllerEnable drives Monado's remote driver (docs/openxr.md).
   periscope_test(test_openxr SOURCES test_openxr.cpp
-    LIBS periscope_app_lib periscope::renderer_openxr GLEW::GLEW OpenGL::GL
+    LIBS periscope_app_lib periscope::renderer_openxr periscope::renderer_internals GLEW::GLEW
+         OpenGL::GL
     LABELS "integration;slow" PROPERTIES ${openxr_test_properties}
-    NEEDS "OpenXrDisplay.*:OpenXrRun.*:OpenXrLifecycle.*" NEEDS_NOTE "${openxr_needs_note}")
+    NEEDS "OpenXrDisplay.*:OpenXrRun.*:OpenXrLifecycle.*:OpenXrControllerEnable.*"
+    NEEDS_NOTE "${openxr_needs_note}")
   # The life-cycle faults (sleep, session and instance loss) come from an API layer of ours
   # between the real loader and the runtime (openxr_fault_layer.cpp).
   add_library(periscope_xr_fault_layer MODULE openxr_fault_layer.cpp)

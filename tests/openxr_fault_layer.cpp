@@ -11,6 +11,7 @@
 //   PERISCOPE_XR_FAULT_LOG          a file it appends "<CLOCK_MONOTONIC ns> <what>" lines to
 //   PERISCOPE_XR_FRAME_LOG          a file it writes one line per xrEndFrame to: what the runtime
 //                                   was handed (below)
+//   PERISCOPE_XR_FOCUS_FILE         while this file exists the session is not focused (below)
 // The frame log, per submitted frame: "<ns> <layers> <quads> <turn_deg> <yaw_deg>", where layers
 // is the layer count, quads how many of them are quad layers, and turn_deg / yaw_deg the angle
 // (and its signed part about the view's up axis) from the left eye's pose xrLocateViews gave for
@@ -24,7 +25,13 @@
 // (the spec's order). session_lost: XR_ERROR_SESSION_LOST from xrWaitFrame with no warning (a
 // runtime that crashed). instance_lost: XrEventDataInstanceLossPending, then
 // XR_ERROR_INSTANCE_LOST.
+// Focus (PERISCOPE_XR_FOCUS_FILE, with any fault or none): when the file appears the session
+// goes FOCUSED -> VISIBLE (another application took the input, as a runtime's system menu does)
+// and xrSyncActions returns XR_SESSION_NOT_FOCUSED; the action states are left as the runtime
+// gives them (still active and pressed: harsher than the spec, which makes them inactive, so an
+// application that trusts the states over the result is caught); when it goes, FOCUSED again.
 #include <openxr/openxr.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
@@ -119,6 +126,9 @@ struct State {
   PFN_xrEndSession end_session = nullptr;
   PFN_xrRequestExitSession request_exit = nullptr;
   PFN_xrCreateSession create_session = nullptr;
+  PFN_xrSyncActions sync_actions = nullptr;
+  std::string focus_file;
+  bool unfocused = false;
   Fault fault = Fault::kNone;
   long after_frames = 30;
   long sleep_ms = 1500;
@@ -150,6 +160,15 @@ struct State {
     e->state = s;
     e->time = last_display_time;
     events.push_back(b);
+  }
+  // The focus file appeared or went: the state change it stands for.
+  void checkFocusFile() {
+    if (focus_file.empty() || stage != Stage::kNormal) return;
+    const bool lost = ::access(focus_file.c_str(), F_OK) == 0;
+    if (lost == unfocused) return;
+    unfocused = lost;
+    queueState(lost ? XR_SESSION_STATE_VISIBLE : XR_SESSION_STATE_FOCUSED);
+    log(lost ? "unfocused" : "focused");
   }
   // What a session call returns instead of going down, or XR_SUCCESS to forward it.
   XrResult sessionFault() const {
@@ -239,6 +258,7 @@ void logFrame(State& s, const XrFrameEndInfo& info) {
 XRAPI_ATTR XrResult XRAPI_CALL faultPollEvent(XrInstance instance, XrEventDataBuffer* out) {
   State& s = state();
   std::unique_lock lock(s.mutex);
+  s.checkFocusFile();
   if (!s.events.empty()) {
     const void* next = out->next;
     *out = s.events.front();
@@ -329,6 +349,17 @@ XRAPI_ATTR XrResult XRAPI_CALL faultLocateSpace(XrSpace space, XrSpace base, XrT
   return s.locate_space(space, base, time, out);
 }
 
+XRAPI_ATTR XrResult XRAPI_CALL faultSyncActions(XrSession session, const XrActionsSyncInfo* info) {
+  State& s = state();
+  {
+    std::lock_guard lock(s.mutex);
+    if (XrResult r = s.sessionFault(); r != XR_SUCCESS) return r;
+  }
+  const XrResult r = s.sync_actions(session, info);
+  std::lock_guard lock(s.mutex);
+  return r == XR_SUCCESS && s.unfocused ? XR_SESSION_NOT_FOCUSED : r;
+}
+
 XRAPI_ATTR XrResult XRAPI_CALL faultBeginSession(XrSession session,
                                                  const XrSessionBeginInfo* info) {
   State& s = state();
@@ -404,6 +435,7 @@ XRAPI_ATTR XrResult XRAPI_CALL faultGetInstanceProcAddr(XrInstance instance, con
       {"xrEndSession", reinterpret_cast<PFN_xrVoidFunction>(faultEndSession)},
       {"xrRequestExitSession", reinterpret_cast<PFN_xrVoidFunction>(faultRequestExitSession)},
       {"xrCreateSession", reinterpret_cast<PFN_xrVoidFunction>(faultCreateSession)},
+      {"xrSyncActions", reinterpret_cast<PFN_xrVoidFunction>(faultSyncActions)},
       {"xrGetInstanceProcAddr", reinterpret_cast<PFN_xrVoidFunction>(faultGetInstanceProcAddr)},
   };
   for (const Hook& h : hooks) {
@@ -440,6 +472,7 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
     s.woke_session_begun = false;
     s.events.clear();
     s.instance_event_delivered = false;
+    s.unfocused = false;
   }
   s.next_gipa = layer_info->nextInfo->nextGetInstanceProcAddr;
   XrApiLayerCreateInfo down = *layer_info;
@@ -456,6 +489,9 @@ XRAPI_ATTR XrResult XRAPI_CALL faultCreateApiLayerInstance(const XrInstanceCreat
   resolve(*instance, "xrEndSession", s.end_session);
   resolve(*instance, "xrRequestExitSession", s.request_exit);
   resolve(*instance, "xrCreateSession", s.create_session);
+  resolve(*instance, "xrSyncActions", s.sync_actions);
+  const char* focus = std::getenv("PERISCOPE_XR_FOCUS_FILE");
+  s.focus_file = focus ? focus : "";
   const std::string fault =
       std::getenv("PERISCOPE_XR_FAULT") ? std::getenv("PERISCOPE_XR_FAULT") : "";
   s.fault = fault == "sleep"           ? Fault::kSleep

@@ -4,13 +4,16 @@
 // `periscope run --display openxr` end to end.
 #include <GL/glew.h>
 #include <gtest/gtest.h>
+#include <openxr/openxr.h>
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <sstream>
@@ -19,9 +22,12 @@
 #include "app/src/app_config.h"
 #include "app/src/run/run_session.h"
 #include "capture/frame_code.h"
+#include "monado_remote.h"
 #include "renderer/headless_context.h"
 #include "renderer/hud_panel.h"
 #include "renderer/lens_model.h"
+#include "renderer/openxr/xr_actions.h"
+#include "renderer/openxr/xr_result.h"
 #include "renderer/xr_display.h"
 #include "renderer/xr_eye_mapping.h"
 #include "renderer/xr_hud_quad.h"
@@ -877,6 +883,219 @@ TEST(OpenXrLifecycle, SigtermMidSessionEndsTheSessionTidily) {
   EXPECT_NE(r.out.find("periscope run: "), std::string::npos) << "no summary";
   EXPECT_NE(r.out.find("robot loop stopped: robot commanded to hold"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("[error]"), std::string::npos) << r.out;
+}
+
+// ---- Hold-to-run's controller enable ----
+
+// One reading of the enable action: pressed or released only after xrSyncActions said XR_SUCCESS
+// (its success codes for a session that is not focused or about to be lost read as nobody
+// holding it) and only from a hand whose own read succeeded with an active input.
+TEST(OpenXrEnableReading, OnlyAFocusedActiveInputCountsAsPressedOrReleased) {
+  using renderer::XrHandEnable;
+  const auto boolean = [](bool active, bool pressed) {
+    XrActionStateBoolean s{};
+    s.type = XR_TYPE_ACTION_STATE_BOOLEAN;
+    s.isActive = active ? XR_TRUE : XR_FALSE;
+    s.currentState = pressed ? XR_TRUE : XR_FALSE;
+    return s;
+  };
+  const std::array<XrResult, 2> ok{XR_SUCCESS, XR_SUCCESS};
+  const std::array<XrActionStateBoolean, 2> left_pressed{boolean(true, true), boolean(true, false)};
+  using Hands = std::array<XrHandEnable, 2>;
+  EXPECT_EQ(renderer::enableReadingOf(XR_SUCCESS, ok, left_pressed).hands,
+            (Hands{XrHandEnable::kPressed, XrHandEnable::kReleased}));
+  const Hands none{XrHandEnable::kUnavailable, XrHandEnable::kUnavailable};
+  for (XrResult sync : {XR_SESSION_NOT_FOCUSED, XR_SESSION_LOSS_PENDING, XR_ERROR_SESSION_LOST,
+                        XR_ERROR_RUNTIME_FAILURE, XR_ERROR_ACTIONSET_NOT_ATTACHED}) {
+    EXPECT_EQ(renderer::enableReadingOf(sync, ok, left_pressed).hands, none)
+        << "xrSyncActions " << renderer::xrResultName(sync) << " read as a held enable";
+  }
+  EXPECT_EQ(renderer::enableReadingOf(XR_SUCCESS, {XR_ERROR_SESSION_LOST, XR_SUCCESS}, left_pressed)
+                .hands,
+            (Hands{XrHandEnable::kUnavailable, XrHandEnable::kReleased}))
+      << "a failed read of the left hand";
+  EXPECT_EQ(renderer::enableReadingOf(XR_SUCCESS, ok, {boolean(false, true), boolean(false, false)})
+                .hands,
+            none)
+      << "an inactive input (no controller) read as pressed or released";
+}
+
+// What the render thread saw of the arm, for the script on its own thread.
+struct ArmSeen {
+  std::atomic<bool> engaged{false}, quit{false};
+  std::atomic<std::uint64_t> targets{0}, releases{0}, frames{0};
+};
+
+// Waits (generously: a loaded machine) for `done`; false if it never came.
+bool waitUntil(const std::function<bool()>& done, double seconds = 30) {
+  const core::TimestampNs give_up_ns = core::Clock::nowNs() + core::sToNs(seconds);
+  while (!done()) {
+    if (core::Clock::nowNs() > give_up_ns) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return true;
+}
+
+// `frames` more frames shown: time for the enable thread (1 kHz) to have acted many times over.
+void waitFrames(const ArmSeen& arm, std::uint64_t frames) {
+  const std::uint64_t until = arm.frames + frames;
+  EXPECT_TRUE(waitUntil([&] { return arm.frames >= until; })) << "the frames stopped";
+}
+
+// Presses `button` until the arm engages: a press counts only after the runtime reported the
+// hand released with the session focused, which happens some frames into the run.
+bool pressUntilEngaged(test::MonadoRemote& remote, const ArmSeen& arm,
+                       const std::function<void(test::RemoteData&, bool)>& button) {
+  const core::TimestampNs give_up_ns = core::Clock::nowNs() + 60 * core::kNsPerS;
+  while (!arm.engaged && core::Clock::nowNs() < give_up_ns) {
+    EXPECT_TRUE(remote.set([&](test::RemoteData& d) { button(d, false); }));
+    waitFrames(arm, 5);
+    EXPECT_TRUE(remote.set([&](test::RemoteData& d) { button(d, true); }));
+    waitUntil([&] { return arm.engaged.load(); }, 2);
+  }
+  return arm.engaged;
+}
+
+void rightTrigger(test::RemoteData& d, bool down) {
+  d.right.trigger_click = down;
+  d.right.trigger_value = down ? 1.0f : 0.0f;
+}
+void leftSqueeze(test::RemoteData& d, bool down) {
+  d.left.squeeze_value = down ? 1.0f : 0.0f;
+}
+
+app::AppConfig holdToRunConfig(const std::filesystem::path& dir) {
+  // Frames on a loaded machine can be slow; this is not the video-stall test.
+  return openXrConfig(dir, {"safety.enable=\"hold-to-run\"", "pose.source=synthetic",
+                            "safety.hold_on_video_stall_ms=2000", "run.seconds=120",
+                            "display.openxr_resolution_scale=0.5", "run.estop_socket=off"});
+}
+
+app::run::RunHooks armHooks(ArmSeen& arm) {
+  app::run::RunHooks hooks;
+  hooks.on_frame = [&arm](const teleop::FrameRecord&, app::run::RunControl& c) {
+    const auto& st = c.robotStatus();
+    arm.engaged = st.engaged;
+    arm.targets = st.targets_sent;
+    arm.releases = st.enable_releases;
+    ++arm.frames;
+    if (arm.quit) c.quit();
+  };
+  return hooks;
+}
+
+// Hold-to-run on Monado's remote Index controllers, the whole run in this process: the trigger
+// pressed engages and targets go out, released holds (one enable release, no more targets);
+// the controller going inactive with the trigger still down holds, and coming back with it down
+// engages nothing; the other hand's squeeze engages; no controller at all holds.
+TEST(OpenXrControllerEnable, TriggerHoldsTheEnableAndAnInactiveControllerReleasesIt) {
+  REQUIRE_RUNTIME();
+  const auto dir = freshDir("controller_enable");
+  test::MonadoRemote remote(dir / "config");
+  LogCapture log;
+  ArmSeen arm;
+  std::string script_error;
+  std::thread script([&] {
+    if (script_error = remote.connect(core::Clock::nowNs() + 60 * core::kNsPerS);
+        !script_error.empty()) {
+      arm.quit = true;
+      return;
+    }
+    const auto released = [&](std::uint64_t n) {
+      return waitUntil([&] { return !arm.engaged && arm.releases == n; });
+    };
+    EXPECT_TRUE(pressUntilEngaged(remote, arm, rightTrigger)) << "the trigger never engaged";
+    const std::uint64_t at_engage = arm.targets;
+    EXPECT_TRUE(waitUntil([&] { return arm.targets > at_engage + 20; })) << "no targets";
+    EXPECT_TRUE(remote.set([](test::RemoteData& d) { rightTrigger(d, false); }));
+    EXPECT_TRUE(released(1)) << "the trigger's release did not hold the arm";
+    const std::uint64_t at_release = arm.targets;
+    waitFrames(arm, 30);
+    EXPECT_EQ(arm.targets, at_release) << "targets after the release";
+
+    EXPECT_TRUE(pressUntilEngaged(remote, arm, rightTrigger));
+    EXPECT_TRUE(
+        remote.set([](test::RemoteData& d) { d.right.active = false; }));  // trigger still down
+    EXPECT_TRUE(released(2)) << "an inactive controller still held the enable";
+    EXPECT_TRUE(remote.set([](test::RemoteData& d) { d.right.active = true; }));
+    waitFrames(arm, 60);
+    EXPECT_FALSE(arm.engaged) << "the controller came back with the trigger down and engaged";
+    EXPECT_EQ(arm.releases, 2u);
+
+    EXPECT_TRUE(remote.set([](test::RemoteData& d) { rightTrigger(d, false); }));
+    EXPECT_TRUE(pressUntilEngaged(remote, arm, leftSqueeze)) << "the left squeeze never engaged";
+    EXPECT_TRUE(remote.set([](test::RemoteData& d) { d.left.active = d.right.active = false; }));
+    EXPECT_TRUE(released(3)) << "no controller at all, and the enable still held";
+    arm.quit = true;
+  });
+  auto summary = app::run::runPeriscope(holdToRunConfig(dir), armHooks(arm));
+  arm.quit = true;
+  script.join();
+  ASSERT_TRUE(script_error.empty()) << script_error;
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  const std::string text = log.text();
+  EXPECT_NE(text.find("controller enable: bound to left valve/index_controller, right "
+                      "valve/index_controller"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("the arm follows only while an OpenXR controller's trigger or squeeze is "
+                      "held"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(summary->arm_status.find("enable inputs: an OpenXR controller's trigger or squeeze"),
+            std::string::npos)
+      << summary->arm_status;
+  // robot_target.csv: each release wrote its hold row, reason 10 (enable released).
+  std::vector<std::string> h;
+  const auto rows = readCsv(dir / "robot_target.csv", h);
+  int release_rows = 0;
+  for (const auto& row : rows)
+    release_rows += row[col(h, "hold_flag")] == 1 && row[col(h, "hold_reason_code")] == 10;
+  EXPECT_EQ(release_rows, 3);
+}
+
+// The session loses the input focus (the recording layer: FOCUSED -> VISIBLE, and xrSyncActions
+// says XR_SESSION_NOT_FOCUSED while the runtime's states still read pressed) with the trigger
+// held: the enable is released and the arm holds; focus back with the trigger still down engages
+// nothing; a new press does.
+TEST(OpenXrControllerEnable, LosingTheFocusReleasesTheEnable) {
+  if (ranAloneInAChildProcess()) return;
+  REQUIRE_RUNTIME();
+  const auto dir = freshDir("controller_focus");
+  test::MonadoRemote remote(dir / "config");
+  const auto focus_file = dir / "unfocused";
+  const FaultLayer layer("none", dir / "fault.log");
+  const ScopedEnv focus("PERISCOPE_XR_FOCUS_FILE", focus_file.string());
+  ArmSeen arm;
+  std::string script_error;
+  std::thread script([&] {
+    if (script_error = remote.connect(core::Clock::nowNs() + 60 * core::kNsPerS);
+        !script_error.empty()) {
+      arm.quit = true;
+      return;
+    }
+    EXPECT_TRUE(pressUntilEngaged(remote, arm, rightTrigger)) << "the trigger never engaged";
+    std::ofstream(focus_file) << "\n";
+    EXPECT_TRUE(waitUntil([&] { return !arm.engaged && arm.releases == 1; }))
+        << "the session lost the focus and the enable stayed held";
+    const std::uint64_t at_release = arm.targets;
+    std::filesystem::remove(focus_file);
+    EXPECT_TRUE(waitUntil([&] { return faultSteps(dir / "fault.log").count("focused") > 0; }))
+        << "the layer never gave the focus back";
+    waitFrames(arm, 60);
+    EXPECT_FALSE(arm.engaged) << "the focus came back with the trigger down and engaged";
+    EXPECT_EQ(arm.targets, at_release) << "targets while the trigger was held through it";
+    EXPECT_TRUE(pressUntilEngaged(remote, arm, rightTrigger)) << "a new press did not engage";
+    arm.quit = true;
+  });
+  auto summary = app::run::runPeriscope(holdToRunConfig(dir), armHooks(arm));
+  arm.quit = true;
+  script.join();
+  ASSERT_TRUE(script_error.empty()) << script_error;
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  const auto steps = faultSteps(dir / "fault.log");
+  ASSERT_TRUE(steps.count("layer none")) << kLayerNotLoaded;
+  EXPECT_TRUE(steps.count("unfocused"));
 }
 
 }  // namespace

@@ -485,6 +485,64 @@ TEST(EnableInputs, AJoystickButtonHoldsWhilePressedAndItsInitialStateEngagesNoth
   EXPECT_EQ(seen, expected);
 }
 
+// The controller enable as the enable-input thread polls it (a scripted reading stands in for
+// the OpenXR display's): held while a hand's input is pressed, and each hand's press counts only
+// once that hand was seen released, so a trigger already down at start, or held through a focus
+// loss or the controller going away, engages nothing; unavailable releases at once.
+TEST(EnableInputs, AControllerHoldsOnlyAfterItsHandWasSeenReleased) {
+  using E = ControllerEnable;
+  std::mutex m;
+  ControllerReading reading{E::kPressed, E::kUnavailable};  // down at start
+  std::uint64_t reads = 0;
+  std::vector<bool> seen;
+  EnableInputOptions o;
+  o.read_controller = [&] {
+    std::lock_guard lock(m);
+    ++reads;
+    return reading;
+  };
+  auto inputs = EnableInputs::start(o, [&](EnableSource src, bool held, core::TimestampNs) {
+    EXPECT_EQ(src, EnableSource::kController);
+    std::lock_guard lock(m);
+    seen.push_back(held);
+  });
+  ASSERT_TRUE(inputs.ok()) << inputs.error().message;
+  EXPECT_TRUE((*inputs)->readsController());
+  // Each reading stays until the thread has read it twice more: what it did with it is settled.
+  const auto settle = [&](ControllerReading r) {
+    std::uint64_t at = 0;
+    {
+      std::lock_guard lock(m);
+      reading = r;
+      at = reads;
+    }
+    ASSERT_TRUE(waitFor([&] {
+      std::lock_guard lock(m);
+      return reads >= at + 2;
+    }));
+  };
+  const auto now_seen = [&] {
+    std::lock_guard lock(m);
+    return seen;
+  };
+  settle({E::kPressed, E::kUnavailable});
+  EXPECT_TRUE(now_seen().empty()) << "a trigger down at start engaged";
+  settle({E::kReleased, E::kUnavailable});
+  settle({E::kPressed, E::kUnavailable});  // left: a press
+  EXPECT_EQ(now_seen(), std::vector<bool>{true});
+  settle({E::kPressed, E::kPressed});      // right appears pressed: not a press of its own
+  settle({E::kUnavailable, E::kPressed});  // left's controller gone: released
+  EXPECT_EQ(now_seen(), (std::vector<bool>{true, false})) << "right held without a press";
+  settle({E::kReleased, E::kPressed});
+  EXPECT_EQ(now_seen(), (std::vector<bool>{true, false}));
+  settle({E::kReleased, E::kReleased});
+  settle({E::kReleased, E::kPressed});         // right: a press
+  settle({E::kUnavailable, E::kUnavailable});  // not focused: released
+  settle({E::kPressed, E::kPressed});          // focused again, both still down: nothing
+  inputs->reset();
+  EXPECT_EQ(seen, (std::vector<bool>{true, false, true, false}));
+}
+
 TEST(EnableInputs, AMissingJoystickIsAnErrorNamingTheKeyAndTheDevice) {
   EnableInputOptions o;
   o.joystick_device = "/nonexistent/js9";

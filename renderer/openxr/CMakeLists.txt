@@ -11,6 +11,7 @@ add_library(periscope_renderer_openxr
   xr_swapchain.cpp
   xr_frame_loop.cpp
   xr_hud_layer.cpp
+  xr_actions.cpp
   xr_gl_binding.cpp
   xr_convert.cpp
   xr_result.cpp

@@ -8,6 +8,7 @@
 //   xr_swapchain.cpp   swapchain format, swapchains with their framebuffers, read-back
 //   xr_frame_loop.cpp  wait/begin, views, end with the layers, mirror, head pose at a time
 //   xr_hud_layer.cpp   the HUD panel's swapchain image: acquire, read back, release
+//   xr_actions.cpp     hold-to-run's controller enable: action set, bindings, attach, reading
 //   xr_gl_binding.cpp  the GL context a session binds to (EGL or a GLX window)
 //   xr_convert.cpp     session states and poses between OpenXR and Periscope
 //   xr_result.cpp      OpenXR results as one-line reasons
@@ -16,11 +17,15 @@
 #include <atomic>
 #include <cstdint>
 #include <ctime>
+#include <mutex>
+#include <string>
 #include <vector>
 
 #include "core/clock.h"
 #include "core/pose.h"
 #include "renderer/openxr/xr_platform.h"
+// After the platform header: it defines what openxr.h's platform parts need.
+#include "renderer/openxr/xr_actions.h"
 #include "renderer/xr_display.h"
 
 namespace periscope::renderer {
@@ -60,6 +65,9 @@ struct XrDisplay::Handles {
   PFN_xrConvertTimespecTimeToTimeKHR to_xr_time = nullptr;
   PFN_xrConvertTimeToTimespecTimeKHR from_xr_time = nullptr;
   std::atomic<XrPhase> phase{XrPhase::kIdle};  // for locateHead on other threads
+  XrEnableActions enable;                      // fixed after create (set null: none)
+  std::mutex enable_mutex;                     // readEnable's sync-and-read, and enable_binding
+  std::string enable_binding;  // enableBinding(): the profiles, or why there are none
 
   XrTime toXr(core::TimestampNs t_ns) const {
     timespec ts{};

@@ -35,6 +35,7 @@ core::Result<std::unique_ptr<XrDisplay>> XrDisplay::create(const XrDisplayOption
   if (auto st = createSession(h.instance, h.system, gl, h.session); !st) return st.error();
   if (auto st = createSpaces(h.session, options.reference_space, h.reference, h.view); !st)
     return st.error();
+  d->makeEnableActions();
   if (auto st =
           eyeImageSize(h.instance, h.system, options.resolution_scale, d->eye_w_px_, d->eye_h_px_);
       !st)
@@ -88,6 +89,7 @@ XrDisplay::~XrDisplay() {
     glDeleteFramebuffers(static_cast<GLsizei>(h.hud_fbos.size()), h.hud_fbos.data());
   if (h.hud_swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.hud_swapchain);
   if (h.swapchain != XR_NULL_HANDLE) xrDestroySwapchain(h.swapchain);
+  destroyEnableActions(h.enable);
   if (h.view != XR_NULL_HANDLE) xrDestroySpace(h.view);
   if (h.reference != XR_NULL_HANDLE) xrDestroySpace(h.reference);
   if (h.session != XR_NULL_HANDLE) xrDestroySession(h.session);
@@ -138,13 +140,16 @@ core::Status XrDisplay::pollEvents() {
         if (auto st = handleStateChange(e.state); !st) return st;
         break;
       }
+      case XR_TYPE_EVENT_DATA_INTERACTION_PROFILE_CHANGED:
+        updateEnableBinding();
+        break;
       case XR_TYPE_EVENT_DATA_INSTANCE_LOSS_PENDING:
         running_ = false;
         h.phase = XrPhase::kLossPending;
         phase_ = XrPhase::kLossPending;
         return core::Error{"OpenXR instance loss pending: the runtime is going away"};
       default:
-        break;  // events lost, space changes, interaction profiles: nothing to do
+        break;  // events lost, space changes: nothing to do
     }
   }
 }

@@ -1,4 +1,5 @@
-// teleop/src/enable_input.cpp — the enable-input thread (X11 enable key, joystick button).
+// teleop/src/enable_input.cpp — the enable-input thread (X11 enable key, joystick button, the
+// OpenXR controller's enable polled at 1 kHz).
 #include "teleop/enable_input.h"
 
 #include <fcntl.h>
@@ -9,6 +10,7 @@
 #include <sys/eventfd.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cerrno>
@@ -75,8 +77,11 @@ struct EnableInputs::Impl {
 #endif
   OwnedFd wake;  // eventfd: the destructor wakes the thread
   OwnedFd joystick;
-  bool key_held = false;       // this thread only
-  bool joystick_held = false;  // this thread only
+  bool key_held = false;                   // this thread only
+  bool joystick_held = false;              // this thread only
+  bool controller_held = false;            // this thread only
+  std::array<bool, 2> controller_armed{};  // per hand: seen released since unavailable
+  core::TimestampNs next_controller_ns = 0;
   std::atomic<bool> stop{false};
   std::thread thread;
 
@@ -90,6 +95,9 @@ struct EnableInputs::Impl {
   void readJoystick(short revents);
   void setKey(bool held);
   void setJoystick(bool held);
+  void readController();
+  bool pollOnce();  // false: poll failed, the thread ends
+  timespec pollTimeout() const;
   bool connectX();
 };
 
@@ -151,6 +159,10 @@ bool EnableInputs::watchesWindowKey() const {
   return impl_->display != nullptr;
 }
 
+bool EnableInputs::readsController() const {
+  return static_cast<bool>(impl_->options.read_controller);
+}
+
 void EnableInputs::Impl::setKey(bool held) {
   if (held == key_held) return;
   key_held = held;
@@ -161,6 +173,37 @@ void EnableInputs::Impl::setJoystick(bool held) {
   if (held == joystick_held) return;
   joystick_held = held;
   on_change(EnableSource::kJoystick, held, core::Clock::nowNs());
+}
+
+// Due every controller_period_ms. A hand's press holds only once that hand was seen released: a
+// trigger held through a focus loss (or down when the controller appears) engages nothing.
+void EnableInputs::Impl::readController() {
+  const core::TimestampNs now_ns = core::Clock::nowNs();
+  if (now_ns < next_controller_ns) return;
+  const auto period_ns = static_cast<core::DurationNs>(options.controller_period_ms * 1e6);
+  next_controller_ns += period_ns;
+  if (next_controller_ns <= now_ns) next_controller_ns = now_ns + period_ns;  // never a burst
+  const ControllerReading reading = options.read_controller();
+  bool held = false;
+  for (std::size_t i = 0; i < reading.size(); ++i) {
+    if (reading[i] == ControllerEnable::kUnavailable) controller_armed[i] = false;
+    if (reading[i] == ControllerEnable::kReleased) controller_armed[i] = true;
+    held = held || (reading[i] == ControllerEnable::kPressed && controller_armed[i]);
+  }
+  if (held == controller_held) return;
+  controller_held = held;
+  on_change(EnableSource::kController, held, core::Clock::nowNs());
+}
+
+// Until the next controller reading (200 ms without a controller: only the wake-up matters).
+timespec EnableInputs::Impl::pollTimeout() const {
+  core::DurationNs wait_ns = 200 * core::kNsPerMs;
+  if (options.read_controller)
+    wait_ns = std::clamp<core::DurationNs>(next_controller_ns - core::Clock::nowNs(), 0, wait_ns);
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(wait_ns / core::kNsPerS);
+  ts.tv_nsec = static_cast<long>(wait_ns % core::kNsPerS);
+  return ts;
 }
 
 void EnableInputs::Impl::readKeys() {
@@ -197,27 +240,34 @@ void EnableInputs::Impl::run() {
   // A release on a busy machine must not wait behind whole scheduler slices.
   if (const auto why = core::requestRealtimePriority(options.realtime_priority); !why.empty())
     spdlog::warn("enable: no real-time priority for the enable-input thread ({}); normal", why);
-  std::array<pollfd, 3> fds{};
   while (!stop.load()) {
-    std::size_t n = 0;
-    fds[n++] = {wake.get(), POLLIN, 0};
-#if PERISCOPE_WITH_X11
-    if (display) fds[n++] = {ConnectionNumber(display), POLLIN, 0};
-    const bool pending = display && XPending(display) > 0;
-#else
-    const bool pending = false;
-#endif
-    const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
-    if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
-    // Xlib may already hold events it read while flushing: look before sleeping.
-    const int ready = pending ? 1 : ::poll(fds.data(), n, 200);
-    if (ready < 0 && errno != EINTR) {
-      spdlog::error("enable inputs: poll: {}", std::strerror(errno));
-      return;
-    }
-    readKeys();
-    if (js_index >= 0) readJoystick(fds[static_cast<std::size_t>(js_index)].revents);
+    if (!pollOnce()) return;
   }
+}
+
+bool EnableInputs::Impl::pollOnce() {
+  std::array<pollfd, 3> fds{};
+  std::size_t n = 0;
+  fds[n++] = {wake.get(), POLLIN, 0};
+#if PERISCOPE_WITH_X11
+  if (display) fds[n++] = {ConnectionNumber(display), POLLIN, 0};
+  const bool pending = display && XPending(display) > 0;
+#else
+  const bool pending = false;
+#endif
+  const int js_index = joystick.get() >= 0 ? static_cast<int>(n) : -1;
+  if (joystick.get() >= 0) fds[n++] = {joystick.get(), POLLIN, 0};
+  // Xlib may already hold events it read while flushing: look before sleeping.
+  const timespec timeout = pollTimeout();
+  const int ready = pending ? 1 : ::ppoll(fds.data(), n, &timeout, nullptr);
+  if (ready < 0 && errno != EINTR) {
+    spdlog::error("enable inputs: poll: {}", std::strerror(errno));
+    return false;
+  }
+  readKeys();
+  if (js_index >= 0) readJoystick(fds[static_cast<std::size_t>(js_index)].revents);
+  if (options.read_controller) readController();
+  return true;
 }
 
 }  // namespace periscope::teleop

@@ -5,7 +5,9 @@
 #include <spdlog/spdlog.h>
 
 #include <array>
+#include <functional>
 #include <optional>
+#include <string>
 
 #include "app/src/run/enable_wiring.h"
 #include "app/src/run/loop_summary.h"
@@ -53,6 +55,14 @@ class SlotAttachment {
   std::shared_ptr<tracking::HeadLocatorSlot> slot_;
 };
 
+// "controller enable: bound to left valve/index_controller, ..." (or why it is not).
+std::string controllerEnableText(const renderer::XrDisplay& xr) {
+  const std::string binding = xr.enableBinding();
+  if (!xr.hasEnableAction()) return "controller enable " + binding;
+  return binding.empty() ? "controller enable: no controller bound"
+                         : "controller enable: bound to " + binding;
+}
+
 bool visiblePhase(renderer::XrPhase p) {
   return p == renderer::XrPhase::kVisible || p == renderer::XrPhase::kFocused;
 }
@@ -63,6 +73,34 @@ bool sameFov(const renderer::XrEyeView& a, const renderer::XrEyeView& b) {
 }
 
 enum class XrStep { kFrame, kWait, kEnd };
+
+// The display's controller enable as the enable-input thread reads it; none without an action
+// set (the display warned why).
+std::function<teleop::ControllerReading()> controllerEnableReader(const renderer::XrDisplay& xr) {
+  if (!xr.hasEnableAction()) return {};
+  return [&xr] {
+    const renderer::XrEnableReading r = xr.readEnable();
+    teleop::ControllerReading out{};
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out[i] = r.hands[i] == renderer::XrHandEnable::kPressed ? teleop::ControllerEnable::kPressed
+               : r.hands[i] == renderer::XrHandEnable::kReleased
+                   ? teleop::ControllerEnable::kReleased
+                   : teleop::ControllerEnable::kUnavailable;
+    }
+    return out;
+  };
+}
+
+// The HUD's OpenXR line; in hold-to-run it says what the controller enable is bound to.
+std::string openXrLine(const renderer::XrDisplay& xr, const renderer::XrFrame& xf,
+                       const teleop::RobotLoopStatus& rs) {
+  std::string line =
+      fmt::format("OPENXR: {}, display period {:.1f} ms, {} frames submitted",
+                  renderer::xrPhaseName(xr.phase()), core::nsToMs(xf.predicted_period_ns),
+                  xr.counts().frames_submitted);
+  if (rs.enable_mode == teleop::EnableMode::kHoldToRun) line += "; " + controllerEnableText(xr);
+  return line;
+}
 
 // The session's events, once per iteration. The operator no longer sees the camera (headset
 // asleep or taken off, session stopping or lost): the arm disengages and holds whatever the head
@@ -155,9 +193,7 @@ void drawXrHud(renderer::XrDisplay& xr, renderer::HudPanel& hud, StatusText& tex
       latencyLine(xf.predicted_display_ns,
                   solver.haveFrame() ? std::optional(solver.frame().capture_ns) : std::nullopt,
                   rec.pose_sample_ns != 0 ? std::optional(rec.pose_sample_ns) : std::nullopt);
-  text.line(5) = fmt::format("OPENXR: {}, display period {:.1f} ms, {} frames submitted",
-                             renderer::xrPhaseName(xr.phase()),
-                             core::nsToMs(xf.predicted_period_ns), xr.counts().frames_submitted);
+  text.line(5) = openXrLine(xr, xf, rs);
   text.line(6) = poseLine(p.robot_loop.poseSourceName(), rs, now_ns, std::nullopt);
   text.line(7) = "AUDIO: " + audioLine(p.audio);
   const std::string unsafe = unsafeLimitsLine(unlockedLimits(p.config));
@@ -202,9 +238,11 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
   ViewSolver solver(p);
   LoopControl control(p.robot_loop);
   control.reprojection_ = rc.reprojection;
-  // Hold-to-run: the joystick enable (the headset has no X window for the E key).
-  auto enable_inputs =
-      startEnableInputs(p.robot_loop.enableMode(), cfg.enable, rc, 0, p.robot_loop);
+  // Hold-to-run: the controller's enable action, polled at 1 kHz on the enable-input thread, and
+  // the joystick (the headset has no X window for the E key). Declared after xr: destroyed, and
+  // its polling stopped, before the display.
+  auto enable_inputs = startEnableInputs(p.robot_loop.enableMode(), cfg.enable, rc, 0, p.robot_loop,
+                                         controllerEnableReader(xr));
   if (!enable_inputs) return enable_inputs.error();
   StatusText status_text;
   RunStatsCollector stats;
@@ -286,7 +324,13 @@ core::Result<RunSummary> runOpenXrRenderLoop(RenderLoopParts& p, const RunHooks&
       renderer::xrPhaseName(xr.furthestPhase()), n.frames_begun, n.frames_submitted,
       n.frames_rendered, n.hud_layers, submit_failures, n.views_located);
   if (failure) return *failure;
-  return summarizeRun(p, stats, start_ns, solver, control.status_);
+  RunSummary summary = summarizeRun(p, stats, start_ns, solver, control.status_);
+  if (*enable_inputs) {
+    const std::string inputs = enableInputsText(**enable_inputs, cfg.enable);
+    summary.arm_status += "; enable inputs: " + (inputs.empty() ? "none" : inputs);
+    if ((*enable_inputs)->readsController()) summary.arm_status += "; " + controllerEnableText(xr);
+  }
+  return summary;
 }
 
 }  // namespace periscope::app::run

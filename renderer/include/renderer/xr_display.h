@@ -6,9 +6,12 @@
 // each eye undistorted into its half of the swapchain and submits a projection layer.
 //
 // Threads: create, pollEvents, beginFrame, endFrame, readBackEye and the destructor on the
-// thread whose GL context (the HeadlessContext passed to create) is current. locateHead() may be
-// called from any thread while the XrDisplay lives (the pose loop calls it; whoever shares it
-// must stop those calls before destroying the display).
+// thread whose GL context (the HeadlessContext passed to create) is current. locateHead(),
+// readEnable() and enableBinding() may be called from any thread while the XrDisplay lives (the
+// pose loop and the enable-input thread call them; whoever shares the display must stop those
+// calls before destroying it). The OpenXR spec marks no parameter of xrLocateSpace,
+// xrSyncActions or xrGetActionStateBoolean as externally synchronized, so these may run beside
+// the frame calls; the display serializes its own action reads.
 //
 // Times: every core::TimestampNs here is core::Clock (CLOCK_MONOTONIC); XrTime values are
 // converted with XR_KHR_convert_timespec_time. Poses use the HMD frame of docs/frames.md
@@ -70,6 +73,16 @@ enum class XrPhase {
   kExiting,
 };
 const char* xrPhaseName(XrPhase phase);
+
+// Hold-to-run's controller enable (the "enable" action: trigger or squeeze), one hand as one
+// reading saw it. kUnavailable is every state in which nobody can be said to hold it: the
+// session not FOCUSED (xrSyncActions returned XR_SESSION_NOT_FOCUSED, or the display is not in
+// kFocused), no action set, the hand's input inactive (no controller, or it went away), any
+// error. kReleased: the hand's input active, not pressed. kPressed: active and pressed.
+enum class XrHandEnable { kUnavailable, kReleased, kPressed };
+struct XrEnableReading {
+  std::array<XrHandEnable, 2> hands{XrHandEnable::kUnavailable, XrHandEnable::kUnavailable};
+};  // left, right
 
 // One eye's view at the predicted display time, from xrLocateViews.
 struct XrEyeView {
@@ -164,10 +177,25 @@ class XrDisplay {
   // interpolates); nullopt while untracked or without a running session. Thread-safe.
   std::optional<core::Pose> locateHead(core::TimestampNs t_ns) const;
 
+  // The controller enable now: xrSyncActions on the enable action set, then the action's state
+  // on each hand (renderer/openxr/xr_actions.cpp). Thread-safe (calls are serialized); tens of
+  // microseconds on Monado, so a 1 kHz poll is affordable. Not FOCUSED, no action set, any
+  // error: both hands kUnavailable; a hand with no active input: kUnavailable (never held).
+  XrEnableReading readEnable() const;
+  // What the enable action is bound to, from xrGetCurrentInteractionProfile once the runtime
+  // reports it ("left valve/index_controller, right valve/index_controller"); "" while no hand
+  // has a profile; "unavailable: <why>" if the action set could not be made. Thread-safe.
+  std::string enableBinding() const;
+  bool hasEnableAction() const;  // the action set is attached (fixed after create)
+
  private:
   struct Handles;
   XrDisplay();
   core::Status handleStateChange(int state);
+  // The controller enable's action set, attached once; without one (a runtime with none of its
+  // profiles) the display still runs and readEnable() is kUnavailable, with a warning.
+  void makeEnableActions();
+  void updateEnableBinding();  // render thread: after attach and on a profile change
   std::unique_ptr<Handles> xr_;
   XrPhase phase_ = XrPhase::kIdle;
   XrPhase furthest_ = XrPhase::kIdle;

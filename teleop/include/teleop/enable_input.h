@@ -10,13 +10,19 @@
 //   - a joystick/gamepad button (safety.enable_joystick_device, safety.enable_joystick_button)
 //     read as Linux joystick events: press holds, release (or the device going away) releases;
 //     the button's initial-state event is ignored, so a button stuck down at start engages
-//     nothing.
-// (An OpenXR controller action as an enable input is not read yet: EnableSource::kController is
-// reserved for it. With display.mode = openxr the joystick button is the enable input.)
+//     nothing;
+//   - an OpenXR controller's enable action (trigger or squeeze, renderer/xr_display.h), sampled
+//     every `controller_period_ms` (1 ms) through `read_controller` on this thread, so a release
+//     reaches the link within about a millisecond at any frame rate. Held while either hand's
+//     is pressed; each hand's press counts only after that hand was seen released: after a
+//     reading of kUnavailable (session not focused, controller inactive or gone, any error),
+//     which releases that hand at once, a trigger still down engages nothing until it is let go
+//     and pressed again (as the joystick's initial state).
 // Threads: EnableInputs owns its thread; on_change is called on it and must be safe from any
 // thread. The destructor joins the thread without calling on_change.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -30,11 +36,20 @@ namespace periscope::teleop {
 enum class EnableSource : unsigned { kWindowKey = 1, kJoystick = 2, kController = 4, kCommand = 8 };
 const char* enableSourceName(EnableSource s);
 
+// One reading of a controller's enable, per hand (the display's, mapped; kUnavailable: nobody
+// can be said to hold it).
+enum class ControllerEnable { kUnavailable, kReleased, kPressed };
+using ControllerReading = std::array<ControllerEnable, 2>;  // left, right
+
 struct EnableInputOptions {
   unsigned long x11_window = 0;  // the Surface's X11 window id; 0: no enable key watcher
   std::string joystick_device;   // "" : no joystick enable
   int joystick_button = 0;
   int realtime_priority = 0;  // SCHED_FIFO of the input thread, 1..99; 0: normal scheduling
+  // The controller enable, read on this thread every controller_period_ms; empty: none. It must
+  // stay callable until the EnableInputs is destroyed.
+  std::function<ControllerReading()> read_controller;
+  double controller_period_ms = 1.0;
 };
 
 class EnableInputs {
@@ -49,6 +64,7 @@ class EnableInputs {
   EnableInputs& operator=(const EnableInputs&) = delete;
 
   bool watchesWindowKey() const;
+  bool readsController() const;  // options.read_controller was given
 
  private:
   struct Impl;
