@@ -112,7 +112,8 @@ class MonadoRemote {
     change(data_);
     const auto* p = reinterpret_cast<const char*>(&data_);
     for (std::size_t sent = 0; sent < sizeof(data_);) {
-      const ssize_t n = ::write(fd_, p + sent, sizeof(data_) - sent);
+      // MSG_NOSIGNAL: a runtime that went away is an error here, not a SIGPIPE.
+      const ssize_t n = ::send(fd_, p + sent, sizeof(data_) - sent, MSG_NOSIGNAL);
       if (n <= 0) return false;
       sent += static_cast<std::size_t>(n);
     }

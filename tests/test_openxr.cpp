@@ -939,7 +939,8 @@ bool waitUntil(const std::function<bool()>& done, double seconds = 30) {
 // `frames` more frames shown: time for the enable thread (1 kHz) to have acted many times over.
 void waitFrames(const ArmSeen& arm, std::uint64_t frames) {
   const std::uint64_t until = arm.frames + frames;
-  EXPECT_TRUE(waitUntil([&] { return arm.frames >= until; })) << "the frames stopped";
+  EXPECT_TRUE(waitUntil([&] { return arm.frames >= until || arm.quit; }) && !arm.quit)
+      << "the frames stopped";
 }
 
 // Presses `button` until the arm engages: a press counts only after the runtime reported the
@@ -947,7 +948,7 @@ void waitFrames(const ArmSeen& arm, std::uint64_t frames) {
 bool pressUntilEngaged(test::MonadoRemote& remote, const ArmSeen& arm,
                        const std::function<void(test::RemoteData&, bool)>& button) {
   const core::TimestampNs give_up_ns = core::Clock::nowNs() + 60 * core::kNsPerS;
-  while (!arm.engaged && core::Clock::nowNs() < give_up_ns) {
+  while (!arm.engaged && !arm.quit && core::Clock::nowNs() < give_up_ns) {
     EXPECT_TRUE(remote.set([&](test::RemoteData& d) { button(d, false); }));
     waitFrames(arm, 5);
     EXPECT_TRUE(remote.set([&](test::RemoteData& d) { button(d, true); }));
@@ -967,7 +968,7 @@ void leftSqueeze(test::RemoteData& d, bool down) {
 app::AppConfig holdToRunConfig(const std::filesystem::path& dir) {
   // Frames on a loaded machine can be slow; this is not the video-stall test.
   return openXrConfig(dir, {"safety.enable=\"hold-to-run\"", "pose.source=synthetic",
-                            "safety.hold_on_video_stall_ms=2000", "run.seconds=120",
+                            "safety.hold_on_video_stall_ms=2000", "run.seconds=90",
                             "display.openxr_resolution_scale=0.5", "run.estop_socket=off"});
 }
 
