@@ -178,9 +178,10 @@ class XrDisplay {
   std::optional<core::Pose> locateHead(core::TimestampNs t_ns) const;
 
   // The controller enable now: xrSyncActions on the enable action set, then the action's state
-  // on each hand (renderer/openxr/xr_actions.cpp). Thread-safe (calls are serialized); tens of
-  // microseconds on Monado, so a 1 kHz poll is affordable. Not FOCUSED, no action set, any
-  // error: both hands kUnavailable; a hand with no active input: kUnavailable (never held).
+  // on each hand (renderer/openxr/xr_actions.cpp). Thread-safe (calls are serialized). On Monado
+  // a 1 kHz poll of it cost the polling thread 0.27 s of CPU in 7 s (about 40 us a reading with
+  // the wake-up, 4 % of a core; the loaded 2-core machine, 2026-12-25). Not FOCUSED, no action set,
+  // any error: both hands kUnavailable; a hand with no active input: kUnavailable (never held).
   XrEnableReading readEnable() const;
   // What the enable action is bound to, from xrGetCurrentInteractionProfile once the runtime
   // reports it ("left valve/index_controller, right valve/index_controller"); "" while no hand
