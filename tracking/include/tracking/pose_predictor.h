@@ -8,7 +8,9 @@
 //        driven by white jerk (innovation-adaptive), extrapolated as an oscillation at the
 //        motion's recent frequency;
 //      * the same filter with a much larger jerk density, which tracks tremor and turn onsets;
-//      * constant velocity from a plain 10 ms finite difference (the naive baseline).
+//      * constant velocity from a plain 10 ms finite difference (the naive baseline);
+//    and then the blend scores itself against that finite difference over `shrink_window_ms`
+//    and moves toward it by the least-squares weight of the two (Bates & Granger 1969).
 //    A gyro's angular velocity, when the source gives one, is fused into both filters.
 //  - constant_velocity: constant angular velocity (optionally acceleration) from a first-order
 //    low-pass of sample differences with time constant `smoothing_ms`.
@@ -17,10 +19,10 @@
 // constructed.
 // Real pose streams (docs/prediction.md, "What real streams look like") are taken as they come:
 // irregular spacing and gaps are measured, not assumed; q and -q are one orientation (each
-// sample is put in the previous one's hemisphere); a sample that repeats the previous pose
-// exactly (a stale frame) is not news; a step faster than `max_head_speed_deg_s` no head makes
-// is a tracking glitch, dropped and counted (a pose that stays there is taken after
-// `glitch_restart_ms`: the tracker re-localised).
+// sample is put in the previous one's hemisphere); with `ignore_repeated_poses`, a sample that
+// repeats the previous pose exactly (a stale frame) is not news; a step faster than
+// `max_head_speed_deg_s` no head makes is a tracking glitch, dropped and counted (a pose that
+// stays there is taken after `glitch_restart_ms`: the tracker re-localised).
 #pragma once
 
 #include <array>
