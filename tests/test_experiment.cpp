@@ -127,7 +127,7 @@ TEST(Experiment, TinyGridWritesOneRowPerSetting) {
 
   for (const auto& r : out->rows) {
     SCOPED_TRACE(r.setting.name());
-    EXPECT_TRUE(std::filesystem::exists(dir / r.setting.name() / "frames.csv"));
+    EXPECT_TRUE(std::filesystem::exists(dir / r.setting.name() / "run.mcap"));  // its telemetry
     EXPECT_TRUE(r.note.empty()) << r.note;
     EXPECT_GT(r.frames, 5u) << "the display kept refreshing (slowly on a loaded machine)";
     EXPECT_GT(r.psi_total, 0.0) << "the arm cannot follow a moving head exactly";
