@@ -279,7 +279,7 @@ void bindTelemetryConfig(ConfigBinder& b, TelemetryConfig& c) {
           "least 1 MB)");
   b.value("min_free_bytes", c.min_free_bytes, {0, std::int64_t{1} << 50},
           "run.mcap: recording stops (the file finished, complete) when the file system has "
-          "less free space than this, bytes, and a run does not start recording below it (0: no "
+          "less free space than this, bytes; a run that would start below it is refused (0: no "
           "guard)");
   b.value("foxglove_rate_hz", c.foxglove_rate_hz, {0, 1000},
           "run.mcap: the head and camera poses as Foxglove's /tf and /3d/* topics (for its 3D "

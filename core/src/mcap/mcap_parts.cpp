@@ -1,6 +1,7 @@
 // core/src/mcap/mcap_parts.cpp — rotation of a run's MCAP files and the free-space guard.
 #include "core/src/mcap/mcap_parts.h"
 
+#include <spdlog/spdlog.h>
 #include <sys/statvfs.h>
 
 #include <cerrno>
@@ -82,6 +83,9 @@ Status McapParts::rotate() {
   }
   bytes_before_ += writer_->bytesWritten();
   ++part_index_;
+  // Once per file of max_file_bytes: the writer thread may log.
+  spdlog::info("telemetry: {} reached telemetry.max_run_bytes; the run goes on in {}",
+               mcapPartName(part_index_ - 1), mcapPartName(part_index_));
   Status st = checkFreeSpace();
   if (st) st = openPart();
   if (!st) finished_ = true;  // the old part is complete; the new one has nothing to add
