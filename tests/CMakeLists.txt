@@ -106,7 +106,8 @@ set_tests_properties(mcap_reference_reader PROPERTIES LABELS integration TIMEOUT
 add_test(NAME mcap_reference_reader_test_files
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_reference/read_test_files.sh
           $<TARGET_FILE:test_mcap> ${CMAKE_BINARY_DIR}/npm-mcap-reader)
-set_tests_properties(mcap_reference_reader_test_files PROPERTIES LABELS integration TIMEOUT 300
+# 36 s on the idle machine, 292 s once under the suite's -j2 with other builds running.
+set_tests_properties(mcap_reference_reader_test_files PROPERTIES LABELS integration TIMEOUT 900
   SKIP_RETURN_CODE 77 FIXTURES_REQUIRED npm_mcap_reader)
 target_compile_definitions(test_core PRIVATE
   TELEMETRY_SIGNAL_CHILD="$<TARGET_FILE:telemetry_signal_child>")
