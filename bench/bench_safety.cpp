@@ -174,6 +174,10 @@ void BM_KeyToHoldOnTheWire(benchmark::State& state) {
     return;
   }
   const auto sends = commandSendTimes(dir / "commands.csv");
+  if (sends.empty()) {
+    state.SkipWithError("no command in commands.csv: nothing to time (telemetry.format?)");
+    return;
+  }
   std::vector<double> latency_ms;
   for (const auto t : tap_ns) {
     const auto it = std::lower_bound(sends.begin(), sends.end(), t);
@@ -233,6 +237,7 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
        "audio.enabled=false", "run.hud=false", "safety.enable=\"hold-to-run\"",
        // Frames slowed to 200 ms on purpose: not a video stall here.
        "safety.hold_on_video_stall_ms=2000", "run.seconds=180", "run.estop_socket=off",
+       "telemetry.format=\"csv\"",  // the holds are read from commands.csv
        "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());
@@ -293,6 +298,10 @@ void BM_EnableReleaseToHoldOnTheWire(benchmark::State& state) {
     return;
   }
   const auto sends = commandSendTimes(dir / "commands.csv");
+  if (sends.empty()) {
+    state.SkipWithError("no command in commands.csv: nothing to time (telemetry.format?)");
+    return;
+  }
   std::vector<double> latency_ms;
   for (const auto t : release_ns) {
     const auto it = std::lower_bound(sends.begin(), sends.end(), t);
@@ -354,6 +363,7 @@ void BM_ControllerReleaseToHoldOnTheWire(benchmark::State& state) {
        "run.hud=false", "safety.enable=\"hold-to-run\"", "pose.source=synthetic",
        // Frames slowed to 200 ms on purpose: not a video stall here.
        "safety.hold_on_video_stall_ms=2000", "run.seconds=300", "run.estop_socket=off",
+       "telemetry.format=\"csv\"",  // the holds are read from commands.csv
        "telemetry.directory=\"" + dir.string() + "\""});
   if (!loaded) {
     state.SkipWithError(loaded.error().message.c_str());
@@ -396,6 +406,10 @@ void BM_ControllerReleaseToHoldOnTheWire(benchmark::State& state) {
     return;
   }
   const auto sends = commandSendTimes(dir / "commands.csv");
+  if (sends.empty()) {
+    state.SkipWithError("no command in commands.csv: nothing to time (telemetry.format?)");
+    return;
+  }
   std::vector<double> latency_ms;
   for (const auto t : release_ns) {
     const auto it = std::lower_bound(sends.begin(), sends.end(), t);
