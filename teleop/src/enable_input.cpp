@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "core/realtime_thread.h"
+#include "teleop/src/owned_fd.h"
 
 #if PERISCOPE_WITH_X11
 // Xlib last: it defines macros (Status, Bool) that would rename core::Status.
@@ -43,29 +44,6 @@ const char* enableSourceName(EnableSource s) {
   }
   return "?";
 }
-
-namespace {
-
-// One owned file descriptor (-1: none).
-class OwnedFd {
- public:
-  OwnedFd() = default;
-  explicit OwnedFd(int fd) : fd_(fd) {}
-  ~OwnedFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  OwnedFd(OwnedFd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
-  OwnedFd& operator=(OwnedFd&& o) noexcept {
-    std::swap(fd_, o.fd_);
-    return *this;
-  }
-  int get() const { return fd_; }
-
- private:
-  int fd_ = -1;
-};
-
-}  // namespace
 
 struct EnableInputs::Impl {
   EnableInputOptions options;

@@ -23,31 +23,10 @@
 #include <thread>
 
 #include "core/realtime_thread.h"
+#include "teleop/src/owned_fd.h"
 
 namespace periscope::teleop {
 namespace {
-
-core::Error osError(const std::string& what) {
-  return core::Error{what + ": " + std::strerror(errno)};
-}
-
-class Fd {
- public:
-  Fd() = default;
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(Fd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
-  Fd& operator=(Fd&& o) noexcept {
-    std::swap(fd_, o.fd_);
-    return *this;
-  }
-  int get() const { return fd_; }
-
- private:
-  int fd_ = -1;
-};
 
 core::Result<sockaddr_un> unixAddress(const std::string& path) {
   sockaddr_un sa{};
@@ -114,7 +93,7 @@ core::Status clearStalePath(const std::string& path, const sockaddr_un& sa) {
   if (auto ok = requireOwnedByMe("e-stop socket", path, st); !ok) return ok;
   if (!S_ISSOCK(st.st_mode))
     return core::Error{"e-stop socket path " + path + " exists and is not a socket"};
-  Fd probe(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  OwnedFd probe(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
   if (::connect(probe.get(), reinterpret_cast<const sockaddr*>(&sa), sizeof(sa)) == 0)
     return core::Error{"e-stop socket " + path +
                        " is in use by another periscope run (give this run its own "
@@ -123,12 +102,12 @@ core::Status clearStalePath(const std::string& path, const sockaddr_un& sa) {
   return {};
 }
 
-core::Result<Fd> bindSocket(const std::string& path) {
+core::Result<OwnedFd> bindSocket(const std::string& path) {
   auto sa = unixAddress(path);
   if (!sa) return sa.error();
   if (auto st = checkParentDirectory(path); !st) return st.error();
   if (auto st = clearStalePath(path, *sa); !st) return st.error();
-  Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+  OwnedFd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
   if (s.get() < 0) return osError("e-stop socket");
   // bind() fails (EADDRINUSE) if someone created the path since the check: never shared.
   if (::bind(s.get(), reinterpret_cast<const sockaddr*>(&*sa), sizeof(*sa)) != 0)
@@ -175,8 +154,8 @@ struct EstopSocket::Impl {
   std::string path;
   int realtime_priority = 0;
   StopFn on_stop;
-  Fd sock;
-  Fd wake;  // eventfd: the destructor wakes the thread
+  OwnedFd sock;
+  OwnedFd wake;  // eventfd: the destructor wakes the thread
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> acknowledged{0};
   std::thread thread;
@@ -203,7 +182,7 @@ core::Result<std::unique_ptr<EstopSocket>> EstopSocket::start(const std::string&
   impl->sock = std::move(*bound);
   impl->realtime_priority = realtime_priority;
   impl->on_stop = std::move(on_stop);
-  impl->wake = Fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  impl->wake = OwnedFd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
   if (impl->wake.get() < 0) return osError("e-stop socket: eventfd");
   Impl* raw = impl.get();
   impl->thread = std::thread([raw] { raw->run(); });
@@ -287,7 +266,7 @@ bool parseAck(const char* text, EstopAck& out) {
 core::Result<EstopAck> sendEstop(const std::string& path, int timeout_ms) {
   auto sa = unixAddress(path);
   if (!sa) return sa.error();
-  Fd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  OwnedFd s(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0));
   if (s.get() < 0) return osError("e-stop socket");
   // An autobound (abstract) address of our own, so the run can answer; connect() then admits
   // answers from the run's socket only.

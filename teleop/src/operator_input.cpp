@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "core/realtime_thread.h"
+#include "teleop/src/owned_fd.h"
 
 #if PERISCOPE_WITH_X11
 // Xlib last: it defines macros (Status, Bool) that would rename core::Status.
@@ -39,32 +40,6 @@ const char* estopSourceName(EstopSource s) {
   return "?";
 }
 
-namespace {
-
-core::Error osError(const std::string& what) {
-  return core::Error{what + ": " + std::strerror(errno)};
-}
-
-class Fd {
- public:
-  Fd() = default;
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(Fd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
-  Fd& operator=(Fd&& o) noexcept {
-    std::swap(fd_, o.fd_);
-    return *this;
-  }
-  int get() const { return fd_; }
-
- private:
-  int fd_ = -1;
-};
-
-}  // namespace
-
 struct EstopInputs::Impl {
   EstopInputOptions options;
   StopFn on_stop;
@@ -73,8 +48,8 @@ struct EstopInputs::Impl {
 #else
   void* display = nullptr;  // a build without X11 has no connection of its own
 #endif
-  Fd wake;  // eventfd: the destructor wakes the thread
-  Fd joystick;
+  OwnedFd wake;  // eventfd: the destructor wakes the thread
+  OwnedFd joystick;
   std::atomic<bool> stop{false};
   std::thread thread;
 
@@ -93,11 +68,11 @@ core::Result<std::unique_ptr<EstopInputs>> EstopInputs::start(const EstopInputOp
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   impl->on_stop = std::move(on_stop);
-  impl->wake = Fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  impl->wake = OwnedFd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
   if (impl->wake.get() < 0) return osError("e-stop inputs: eventfd");
 
   if (!options.joystick_device.empty()) {
-    Fd js(::open(options.joystick_device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC));
+    OwnedFd js(::open(options.joystick_device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC));
     if (js.get() < 0) return osError("e-stop joystick " + options.joystick_device);
     impl->joystick = std::move(js);
   }
@@ -185,7 +160,7 @@ void EstopInputs::Impl::run() {
       } else if (re & (POLLHUP | POLLERR)) {
         spdlog::error("e-stop joystick {} went away: only the key and `periscope estop` stop now",
                       options.joystick_device);
-        joystick = Fd();
+        joystick = OwnedFd();
       }
     }
   }
