@@ -1251,7 +1251,12 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   sendSeq(3);       // far behind 100000: a new session
   st = (*server)->stats();
   EXPECT_EQ(st.sessions, 3u);
-  EXPECT_EQ(st.replied, st.received - st.reordered);
+  // Every message in order is answered; the last answer may still be on its way out.
+  ASSERT_TRUE(waitFor([&] {
+    st = (*server)->stats();
+    return st.replied == st.received - st.reordered;
+  })) << "replied "
+      << st.replied << " received " << st.received << " reordered " << st.reordered;
   ASSERT_TRUE(waitFor([&] {
     net::SocketAddress from;
     while (robot->receive(buf, from) >= 0) ++replies;
@@ -1265,7 +1270,8 @@ TEST(EgmFaults, LostAndReorderedRobotMessagesAreHandledBySeqno) {
   EXPECT_NE(std::string((*server)->stats().last_reject_detail).find("EgmRobot"), std::string::npos)
       << (*server)->stats().last_reject_detail;
   sendSeq(4);
-  EXPECT_EQ((*server)->stats().replied, st.replied + 1);
+  EXPECT_TRUE(waitFor([&] { return (*server)->stats().replied == st.replied + 1; }))
+      << "replied " << (*server)->stats().replied << ", was " << st.replied;
 }
 
 // Two kinds of bad datagram alternate while another thread reads stats(): every reason it

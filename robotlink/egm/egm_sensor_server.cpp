@@ -333,9 +333,14 @@ struct EgmSensorServer::Impl::ReplyLoop {
     reply.tm_ms = static_cast<std::uint32_t>((r.receive_ns - server.start_ns) / core::kNsPerMs);
     if (!choosePose(r, reply)) return;
     const std::size_t len = codec.encodeSensor(reply, out);
-    if (len > 0 && server.socket.send({out.data(), len}, r.from)) {
-      bump(counters.replied);
-      if (newest.hold) bump(counters.holds);
+    if (len == 0) return;
+    // Counted before the send, taken back if it fails: a robot holding reply N then always reads
+    // replied >= N from stats(); counting after the send let it read N - 1.
+    counters.replied.fetch_add(1, std::memory_order_release);
+    if (newest.hold) counters.holds.fetch_add(1, std::memory_order_release);
+    if (!server.socket.send({out.data(), len}, r.from)) {
+      counters.replied.fetch_sub(1, std::memory_order_relaxed);
+      if (newest.hold) counters.holds.fetch_sub(1, std::memory_order_relaxed);
     }
     const core::DurationNs took = core::Clock::nowNs() - r.receive_ns;
     if (took > counters.max_reply_ns.load(std::memory_order_relaxed))
