@@ -19,12 +19,12 @@ add_library(periscope_app_lib STATIC
   src/runs_folder.cpp
   src/run_config.cpp
   src/run/render_loop.cpp
+  src/run/target_wiring.cpp
   src/run/loop_summary.cpp
   src/run/view_solver.cpp
   src/run/status_text.cpp
   src/run/input_wiring.cpp
   src/run/enable_wiring.cpp
-  $<$<BOOL:${PERISCOPE_WITH_OPENXR}>:src/run/openxr_render_loop.cpp>
   src/run/run_session.cpp
   src/run/run_summary.cpp
   src/run/run_folder.cpp

@@ -62,6 +62,7 @@ add_library(periscope_renderer STATIC
   src/window_surface.cpp
   src/headless_surface.cpp
   src/display_clock.cpp
+  src/surface_target.cpp
   src/frame_drawer.cpp
   src/hud.cpp
   src/hud_panel.cpp

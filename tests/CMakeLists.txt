@@ -349,6 +349,13 @@ if(PERISCOPE_WITH_OPENXR)
     PERISCOPE_TEST_XR_RUNTIME_JSON="${PERISCOPE_TEST_XR_RUNTIME_JSON}"
     PERISCOPE_TEST_XR_FAULT_LAYER_DIR="${xr_fault_layer_dir}")
   add_dependencies(test_openxr periscope periscope_xr_fault_layer)
+  if(PERISCOPE_WITH_X11)
+    # Space in the GLX mirror window: the stop inputs on the OpenXR path.
+    periscope_test(test_openxr_stops SOURCES test_openxr_stops.cpp
+      LIBS periscope_app_lib PkgConfig::TEST_X11 LABELS "integration;slow;safety"
+      PROPERTIES ${openxr_test_properties}
+      NEEDS "OpenXrStops.*" NEEDS_NOTE "${openxr_needs_note}")
+  endif()
 
 endif()
 

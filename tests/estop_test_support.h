@@ -26,8 +26,8 @@ class FakeKeyboard {
     if (d_) XCloseDisplay(d_);
   }
   bool ok() const { return d_ != nullptr; }
-  // The newest top-level window named "Periscope".
-  bool find() {
+  // The newest top-level window named `title` (the run's window, or its OpenXR mirror).
+  bool find(const std::string& title = "Periscope") {
     ::Window root_ret, parent;
     ::Window* kids = nullptr;
     unsigned n = 0;
@@ -35,7 +35,7 @@ class FakeKeyboard {
     for (unsigned i = 0; i < n; ++i) {
       char* name = nullptr;
       if (XFetchName(d_, kids[i], &name) && name) {
-        if (std::string(name) == "Periscope") window_ = kids[i];
+        if (std::string(name) == title) window_ = kids[i];
         XFree(name);
       }
     }

@@ -17,7 +17,8 @@ add_library(periscope_renderer_openxr
   xr_result.cpp
   xr_eye_mapping.cpp
   xr_hud_quad.cpp
-  xr_graphics.cpp)
+  xr_graphics.cpp
+  xr_target.cpp)
 add_library(periscope::renderer_openxr ALIAS periscope_renderer_openxr)
 # Its public headers are renderer/include/renderer/xr_*.h; the xr_*.h here are its own.
 periscope_internal_headers(renderer periscope_renderer_openxr)

@@ -2,6 +2,7 @@
 #include "renderer/xr_graphics.h"
 
 #include "renderer/frame_timing.h"
+#include "renderer/x11/x11_screenshot.h"
 
 namespace periscope::renderer {
 
@@ -40,6 +41,10 @@ bool XrGraphics::presentMirror() {
   FrameTiming mirror_timing;  // the desktop's copy: not vsync'd, never holds up the runtime
   mirror_->swap(mirror_timing);
   return mirror_->pollClose();
+}
+
+unsigned long XrGraphics::mirrorX11WindowId() const {
+  return mirror_ ? x11WindowIdOf(mirror_->glfwHandle()) : 0;
 }
 
 }  // namespace periscope::renderer

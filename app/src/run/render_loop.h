@@ -1,14 +1,16 @@
-// app/src/run/render_loop.h — the render thread of `periscope run`: newest camera frame, head
-// orientation predicted for the frame's display time, reprojection against the camera's pose at
-// capture, single-pass distortion, HUD, present, frames.csv.
+// app/src/run/render_loop.h — the render thread of `periscope run`, the run's one display loop:
+// newest camera frame, head orientation predicted for the frame's display time, reprojection
+// against the camera's pose at capture, single-pass distortion, HUD, present, frames.csv.
 //
-// Composed of a display clock (renderer/display_clock.h), a view solver (view_solver.h: which
-// frame, which head, which reprojection) and the draw on a renderer::Surface (window or
-// headless; renderer/surface.h) or the OpenXR display (openxr_render_loop.h).
-// Runs on the calling thread (GLFW wants the main thread) until quit, the window closes,
-// SIGINT/SIGTERM or run.seconds. Never blocks on the robot, the camera or the disk: it only
-// reads mailboxes and pose histories. Without a new camera frame it redraws the last one (or
-// black with the HUD's "no signal") so the display keeps refreshing.
+// It draws to one display target (renderer/display_target.h: a window, headless, or an OpenXR
+// session; target_wiring.h opens the one display.mode names), which paces the frames and gives
+// each its predicted display time; a view solver (view_solver.h) says which frame, which head
+// and which reprojection. Runs on the calling thread (GLFW wants the main thread) until quit, the
+// target ends (window closed, session exited), SIGINT/SIGTERM or run.seconds. Never blocks on
+// the robot, the camera or the disk: it only reads mailboxes and pose histories. Without a new
+// camera frame it redraws the last one (or black with the HUD's "no signal") so the display
+// keeps refreshing. When the operator stops seeing the view (an OpenXR session no longer
+// visible), the arm disengages until the operator engages again.
 #pragma once
 
 #include "app/src/run/render_loop_parts.h"

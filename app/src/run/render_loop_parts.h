@@ -1,6 +1,6 @@
-// app/src/run/render_loop_parts.h — what both display paths of `periscope run` (render_loop.h,
-// openxr_render_loop.h) draw from, and the RunControl they hand the hooks. Its own header so
-// that neither loop includes the other's and the view solver needs no loop.
+// app/src/run/render_loop_parts.h — what the display loop of `periscope run` (render_loop.h)
+// draws from, and the RunControl it hands the hooks. Its own header so that the view solver, the
+// target wiring and the summary need no loop.
 #pragma once
 
 #include <filesystem>
@@ -54,7 +54,7 @@ struct RenderLoopParts {
   StopRelay* stops = nullptr;
 };
 
-// The render thread's RunControl (both display paths): commands go to the robot loop, which
+// The render thread's RunControl: commands go to the robot loop, which
 // acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
 class LoopControl final : public RunControl {
  public:

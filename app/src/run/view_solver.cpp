@@ -55,21 +55,13 @@ std::optional<core::Pose> ViewSolver::predictedHead(core::TimestampNs display_ns
   return parts_.config.run.prediction ? head_.poseAt(display_ns) : head_.newest();
 }
 
-Eigen::Matrix3d ViewSolver::monitorView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
-                                        bool reprojection) {
-  if (!have_frame_) return Eigen::Matrix3d::Identity();
-  if (head_.newest()) rec.pose_sample_ns = head_.newest()->time_ns;
-  return reproject(rec, predictedHead(display_ns), reprojection);
-}
-
-Eigen::Matrix3d ViewSolver::xrView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
-                                   const std::optional<core::Pose>& xr_head,
-                                   core::TimestampNs located_ns, bool reprojection) {
-  // The runtime predicts to its own display; Periscope's predictor is for the other sources.
+Eigen::Matrix3d ViewSolver::view(teleop::FrameRecord& rec, core::TimestampNs display_ns,
+                                 const std::optional<core::Pose>& target_head,
+                                 core::TimestampNs located_ns, bool reprojection) {
   std::optional<core::Pose> head;
-  if (xr_head) {
-    head = xr_head;
-    rec.pose_sample_ns = located_ns;  // when the runtime's tracking was last read
+  if (target_head) {
+    head = target_head;
+    rec.pose_sample_ns = located_ns;  // when the target's tracking was last read
   } else if (head_.newest()) {
     head = predictedHead(display_ns);
     rec.pose_sample_ns = head_.newest()->time_ns;

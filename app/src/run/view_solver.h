@@ -34,14 +34,12 @@ class ViewSolver {
   // making the GPU pass end the loop; a failed upload is logged once and the frame not shown.
   core::Status takeFrame(renderer::FrameDrawer& drawer, bool can_upload = true);
 
-  // Window or headless: the newest head sample predicted to `display_ns` (run.prediction).
-  Eigen::Matrix3d monitorView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
-                              bool reprojection);
-  // OpenXR: the runtime's head when it is the pose source (`xr_head`, located at `located_ns`),
-  // else as monitorView.
-  Eigen::Matrix3d xrView(teleop::FrameRecord& rec, core::TimestampNs display_ns,
-                         const std::optional<core::Pose>& xr_head, core::TimestampNs located_ns,
-                         bool reprojection);
+  // The reprojection for a frame shown at `display_ns`: the head the target tracks itself when
+  // it is the pose source (`target_head`, OpenXR, located at `located_ns`; the runtime predicts
+  // to its own display), else the newest head sample predicted to `display_ns` (run.prediction).
+  Eigen::Matrix3d view(teleop::FrameRecord& rec, core::TimestampNs display_ns,
+                       const std::optional<core::Pose>& target_head, core::TimestampNs located_ns,
+                       bool reprojection);
 
   bool haveFrame() const { return have_frame_; }             // a frame is on the GPU
   const core::StereoFrame& frame() const { return frame_; }  // the one on the GPU

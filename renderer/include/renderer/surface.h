@@ -5,8 +5,8 @@
 // cleared black), draw, present (records when the frame left and whether a refresh was
 // missed), then waitForNextRefresh. A window paces by vsync in present(); a headless surface
 // emulates a display of display.refresh_hz on a fixed grid in waitForNextRefresh().
-// The OpenXR display (xr_display.h) is not a Surface: its runtime paces and locates every frame
-// (xrWaitFrame), so its loop has its own shape; it shares the draw and the view solving.
+// The display loop does not draw to a Surface directly but to a DisplayTarget
+// (display_target.h), which a Surface and an OpenXR session (xr_target.h) both provide.
 //
 // Threads: create, use and destroy on one thread (GLFW wants the main thread); the surface's GL
 // context is current on it from open() on.

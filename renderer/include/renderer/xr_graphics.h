@@ -25,6 +25,8 @@ class XrGraphics {
   void copyToMirror(XrDisplay& display);
   // After endFrame: shows the mirror's copy; true once its window was closed or Escape pressed.
   bool presentMirror();
+  // The mirror window's X11 id, for the stop and enable key watchers; 0 headless.
+  unsigned long mirrorX11WindowId() const;
 
  private:
   XrGraphics() = default;
