@@ -26,10 +26,11 @@ WIRING_PART = "app"
 # are core's (core/stereo_source.h, core/stream_input.h), so providing one (network's received
 # video and sound) needs no sibling. teleop's pose loop reads the head from a tracking::PoseSource
 # through tracking's predictor and sends targets to a robotlink::RobotLink (its mapping solves
-# robotlink's IRB140 kinematics), but app opens both and hands them in.
+# robotlink's IRB140 kinematics), and its view solver uploads each camera frame to the display
+# target's renderer::FrameDrawer; app opens the source, the link and the target and hands them in.
 SEVERAL_SIBLINGS_ALLOWED = {
     "simcell": {"capture", "renderer"},
-    "teleop": {"tracking", "robotlink"},
+    "teleop": {"tracking", "robotlink", "renderer"},
 }
 
 

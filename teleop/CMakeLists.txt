@@ -6,6 +6,7 @@ add_library(periscope_teleop STATIC
   src/head_mapping.cpp
   src/head_tracker.cpp
   src/robot_loop.cpp
+  src/view_solver.cpp
   src/feedback_loop.cpp
   src/operator_input.cpp
   src/estop_socket.cpp
@@ -16,9 +17,10 @@ add_library(periscope::teleop ALIAS periscope_teleop)
 target_include_directories(periscope_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 periscope_internal_headers(teleop periscope_teleop)
 # The mapping solves the arm's inverse kinematics (robotlink/irb140_kinematics.h) to know a head
-# pose is reachable; the pose loop reads a tracking::PoseSource and drives a robotlink::RobotLink.
+# pose is reachable; the pose loop reads a tracking::PoseSource and drives a robotlink::RobotLink;
+# the view solver uploads each camera frame to the display's renderer::FrameDrawer.
 target_link_libraries(periscope_teleop
-  PUBLIC periscope::core periscope::tracking periscope::robotlink Eigen3::Eigen
+  PUBLIC periscope::core periscope::tracking periscope::robotlink periscope::renderer Eigen3::Eigen
   PRIVATE spdlog::spdlog Threads::Threads)
 if(PERISCOPE_WITH_X11)  # the e-stop key watcher's own X connection
   target_link_libraries(periscope_teleop PRIVATE PkgConfig::X11)

@@ -11,11 +11,11 @@
 #include "app/src/app_config.h"
 #include "app/src/run/render_loop.h"
 #include "app/src/run/run_session.h"
-#include "app/src/run/view_solver.h"
 #include "capture/frame_code.h"
 #include "core/pose.h"
 #include "robotlink/virtual_controller.h"
 #include "teleop/head_tracker.h"
+#include "teleop/view_solver.h"
 #include "test_support.h"
 
 namespace periscope::app::run {
@@ -83,7 +83,7 @@ int column(const std::vector<std::string>& header, const std::string& name) {
 
 TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
   const Eigen::Quaterniond q = core::fromEulerZyx(core::EulerZyxDeg{5, -10, 30});
-  EXPECT_LT((reprojectionRotation(q, q) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_LT((teleop::reprojectionRotation(q, q) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   // The head has turned 10 deg left (about base z) since capture: the desired view's forward
   // ray must land 10 deg to the left in the captured camera image (negative x, optical frame).
   // A camera looking along base +x: tool -z = base +x, tool y = base z, tool x = base -y.
@@ -95,7 +95,7 @@ TEST(Run, ReprojectionRotationIsIdentityWhenTheCameraIsWhereTheHeadWants) {
   const Eigen::Quaterniond des =
       Eigen::Quaterniond(Eigen::AngleAxisd(core::degToRad(10), Eigen::Vector3d::UnitZ())) * cap;
   const Eigen::Vector3d forward_in_captured =
-      reprojectionRotation(des, cap) * Eigen::Vector3d::UnitZ();
+      teleop::reprojectionRotation(des, cap) * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(std::atan2(forward_in_captured.x(), forward_in_captured.z()), core::degToRad(-10),
               1e-9);
 }

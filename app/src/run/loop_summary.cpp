@@ -3,8 +3,8 @@
 #include "app/src/run/loop_summary.h"
 
 #include "app/src/run/status_text.h"
-#include "app/src/run/view_solver.h"
 #include "core/clock.h"
+#include "teleop/view_solver.h"
 
 namespace periscope::app::run {
 
@@ -15,7 +15,7 @@ void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& tim
 }
 
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
-                        core::TimestampNs start_ns, const ViewSolver& solver,
+                        core::TimestampNs start_ns, const teleop::ViewSolver& solver,
                         const teleop::RobotLoopStatus& robot) {
   RunSummary summary;
   summary.frames = stats.frames();

@@ -8,16 +8,15 @@
 #include "renderer/frame_timing.h"
 #include "teleop/frame_record.h"
 #include "teleop/robot_loop.h"
+#include "teleop/view_solver.h"
 
 namespace periscope::app::run {
-
-class ViewSolver;
 
 // The frame's CPU and GPU stage times (upload_ms, draw_ms, gpu_ms) into its record.
 void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing);
 // The summary of a render loop's frames (both display paths).
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
-                        core::TimestampNs start_ns, const ViewSolver& solver,
+                        core::TimestampNs start_ns, const teleop::ViewSolver& solver,
                         const teleop::RobotLoopStatus& robot);
 
 }  // namespace periscope::app::run

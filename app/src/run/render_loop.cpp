@@ -13,18 +13,20 @@
 #include "app/src/run/loop_summary.h"
 #include "app/src/run/status_text.h"
 #include "app/src/run/target_wiring.h"
-#include "app/src/run/view_solver.h"
 #include "core/stop_signal.h"
 #include "renderer/display_target.h"
 #include "teleop/frame_record.h"
+#include "teleop/view_solver.h"
 
 namespace periscope::app::run {
 namespace {
 
 // What the loop keeps from frame to frame besides the target.
 struct LoopState {
-  explicit LoopState(RenderLoopParts& p) : solver(p), control(p.robot_loop) {}
-  ViewSolver solver;
+  explicit LoopState(RenderLoopParts& p)
+      : solver(p.head, p.mailbox, p.robot_loop, p.camera_history, p.config.run.prediction),
+        control(p.robot_loop) {}
+  teleop::ViewSolver solver;
   LoopControl control;
   StatusText status_text;
   std::uint64_t status_head_samples = 0;

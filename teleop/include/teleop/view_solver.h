@@ -1,10 +1,10 @@
-// app/src/run/view_solver.h — what a displayed frame shows (both display paths): which camera
+// teleop/view_solver.h — what a displayed frame shows (the display loop's view): which camera
 // frame, which head pose, and the reprojection rotation ΔR between the camera's pose at capture
 // and the pose the head asks for at display time.
 //
 // The head and the camera target it asks for come from the run's one head tracker (its display
 // reader, teleop/head_tracker.h), so both threads predict and map the head identically.
-// Render thread only.
+// Render thread only (the GL thread: it uploads to the display target's FrameDrawer).
 #pragma once
 
 #include <Eigen/Core>
@@ -12,20 +12,24 @@
 #include <optional>
 #include <string>
 
+#include "core/frame_mailbox.h"
 #include "core/pose.h"
+#include "core/pose_history.h"
 #include "core/result.h"
 #include "core/stereo_frame.h"
 #include "renderer/frame_drawer.h"
 #include "teleop/frame_record.h"
 #include "teleop/head_tracker.h"
+#include "teleop/robot_loop.h"
 
-namespace periscope::app::run {
-
-struct RenderLoopParts;
+namespace periscope::teleop {
 
 class ViewSolver {
  public:
-  explicit ViewSolver(RenderLoopParts& parts);  // `parts` outlives the solver
+  // Everything outlives the solver. `prediction` (run.prediction): predict the head to each
+  // frame's display time, else show the newest sample as it is.
+  ViewSolver(HeadTracker& head, core::FrameMailbox& mailbox, RobotLoop& robot_loop,
+             const core::PoseHistory& camera_history, bool prediction);
 
   // Once per frame: the head tracker's newest state (head sample, predictor, recentre).
   void takeHeadUpdates();
@@ -37,7 +41,7 @@ class ViewSolver {
   // The reprojection for a frame shown at `display_ns`: the head the target tracks itself when
   // it is the pose source (`target_head`, OpenXR, located at `located_ns`; the runtime predicts
   // to its own display), else the newest head sample predicted to `display_ns` (run.prediction).
-  Eigen::Matrix3d view(teleop::FrameRecord& rec, core::TimestampNs display_ns,
+  Eigen::Matrix3d view(FrameRecord& rec, core::TimestampNs display_ns,
                        const std::optional<core::Pose>& target_head, core::TimestampNs located_ns,
                        bool reprojection);
 
@@ -55,11 +59,14 @@ class ViewSolver {
   std::optional<core::Pose> predictedHead(core::TimestampNs display_ns) const;
   // Fills the shown frame's fields of `rec`; identity without a head, a centred mapping or the
   // camera's pose at capture.
-  Eigen::Matrix3d reproject(teleop::FrameRecord& rec, const std::optional<core::Pose>& head,
+  Eigen::Matrix3d reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
                             bool reprojection);
 
-  RenderLoopParts& parts_;
-  teleop::HeadTracker::Display& head_;
+  HeadTracker::Display& head_;
+  core::FrameMailbox& mailbox_;
+  RobotLoop& robot_loop_;
+  const core::PoseHistory& camera_history_;
+  bool prediction_;
   core::StereoFrame frame_;     // on the GPU
   core::StereoFrame incoming_;  // taken from the mailbox, not yet uploaded
   bool have_frame_ = false;
@@ -77,4 +84,4 @@ class ViewSolver {
 Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
                                      const Eigen::Quaterniond& R_base_camera_captured);
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

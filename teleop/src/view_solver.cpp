@@ -1,13 +1,11 @@
-// app/src/run/view_solver.cpp — frame, head and reprojection for each displayed frame.
-#include "app/src/run/view_solver.h"
+// teleop/src/view_solver.cpp — frame, head and reprojection for each displayed frame.
+#include "teleop/view_solver.h"
 
 #include <spdlog/spdlog.h>
 
 #include <utility>
 
-#include "app/src/run/render_loop_parts.h"
-
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_desired,
                                      const Eigen::Quaterniond& R_base_camera_captured) {
@@ -20,7 +18,13 @@ Eigen::Matrix3d reprojectionRotation(const Eigen::Quaterniond& R_base_camera_des
   return R_base_opt_captured.transpose() * R_base_opt_desired;
 }
 
-ViewSolver::ViewSolver(RenderLoopParts& parts) : parts_(parts), head_(parts.head.display()) {}
+ViewSolver::ViewSolver(HeadTracker& head, core::FrameMailbox& mailbox, RobotLoop& robot_loop,
+                       const core::PoseHistory& camera_history, bool prediction)
+    : head_(head.display()),
+      mailbox_(mailbox),
+      robot_loop_(robot_loop),
+      camera_history_(camera_history),
+      prediction_(prediction) {}
 
 void ViewSolver::takeHeadUpdates() {
   head_.refresh();
@@ -29,7 +33,7 @@ void ViewSolver::takeHeadUpdates() {
 core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_upload) {
   // A new frame waits in incoming_ until it is on the GPU: frame_ stays the one shown (its
   // capture time and pose are what telemetry and reprojection use) if the upload fails.
-  if (parts_.mailbox.takeNewest(incoming_)) frame_pending_ = true;
+  if (mailbox_.takeNewest(incoming_)) frame_pending_ = true;
   if (!can_upload || !(frame_pending_ || (have_frame_ && !drawer.ready()))) return {};
   core::StereoFrame& next = frame_pending_ ? incoming_ : frame_;
   if (auto st = drawer.prepare(next); !st) return st;
@@ -44,7 +48,7 @@ core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_uploa
     ++frames_shown_;
     // The pose loop's video-stall check reads this; a render thread that stops getting here
     // (frozen, or no frames) ages it.
-    parts_.robot_loop.videoFrameShown(frame_.capture_ns);
+    robot_loop_.videoFrameShown(frame_.capture_ns);
   }
   have_frame_ = true;
   frame_pending_ = false;
@@ -52,10 +56,10 @@ core::Status ViewSolver::takeFrame(renderer::FrameDrawer& drawer, bool can_uploa
 }
 
 std::optional<core::Pose> ViewSolver::predictedHead(core::TimestampNs display_ns) const {
-  return parts_.config.run.prediction ? head_.poseAt(display_ns) : head_.newest();
+  return prediction_ ? head_.poseAt(display_ns) : head_.newest();
 }
 
-Eigen::Matrix3d ViewSolver::view(teleop::FrameRecord& rec, core::TimestampNs display_ns,
+Eigen::Matrix3d ViewSolver::view(FrameRecord& rec, core::TimestampNs display_ns,
                                  const std::optional<core::Pose>& target_head,
                                  core::TimestampNs located_ns, bool reprojection) {
   std::optional<core::Pose> head;
@@ -70,9 +74,9 @@ Eigen::Matrix3d ViewSolver::view(teleop::FrameRecord& rec, core::TimestampNs dis
   return reproject(rec, head, reprojection);
 }
 
-Eigen::Matrix3d ViewSolver::reproject(teleop::FrameRecord& rec,
-                                      const std::optional<core::Pose>& head, bool reprojection) {
-  const auto captured = teleop::recordShownFrame(rec, frame_, parts_.camera_history);
+Eigen::Matrix3d ViewSolver::reproject(FrameRecord& rec, const std::optional<core::Pose>& head,
+                                      bool reprojection) {
+  const auto captured = recordShownFrame(rec, frame_, camera_history_);
   if (reprojection) {
     ++reprojected_frames_;
     capture_pose_missing_ = !captured;
@@ -86,4 +90,4 @@ Eigen::Matrix3d ViewSolver::reproject(teleop::FrameRecord& rec,
   return delta_R;
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop
