@@ -21,7 +21,6 @@ add_library(periscope_app_lib STATIC
   src/run/render_loop.cpp
   src/run/target_wiring.cpp
   src/run/loop_summary.cpp
-  src/run/status_text.cpp
   src/run/input_wiring.cpp
   src/run/enable_wiring.cpp
   src/run/run_session.cpp

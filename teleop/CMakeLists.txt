@@ -7,6 +7,8 @@ add_library(periscope_teleop STATIC
   src/head_tracker.cpp
   src/robot_loop.cpp
   src/view_solver.cpp
+  src/status_text.cpp
+  src/display_loop.cpp
   src/feedback_loop.cpp
   src/operator_input.cpp
   src/estop_socket.cpp

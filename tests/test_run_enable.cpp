@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "app/src/app_config.h"
-#include "app/src/run/status_text.h"
+#include "teleop/status_text.h"
 #include "test_support.h"
 
 namespace periscope::app::run {
@@ -54,21 +54,21 @@ TEST(RunEnable, TheHudAndTheSummarySayWhyTheArmHolds) {
   s.video_age_ms = 412;
   s.video_stalls = 1;
   s.enable_releases = 3;
-  EXPECT_EQ(robotLine(s),
+  EXPECT_EQ(teleop::robotLine(s),
             "ARM: HELD: VIDEO STALLED (newest frame 412 ms old); re-engage (release and hold the "
             "enable) once you can see");
-  EXPECT_EQ(armSummaryLine(s),
+  EXPECT_EQ(teleop::armSummaryLine(s),
             "hold-to-run, 3 enable releases, 1 video stalls (disengaged), disengaged by: video "
             "stalled");
   s.disengaged_by = robotlink::HoldReason::kEnableReleased;
-  EXPECT_EQ(robotLine(s), "ARM: disengaged, holding (hold the enable)");
+  EXPECT_EQ(teleop::robotLine(s), "ARM: disengaged, holding (hold the enable)");
   s.enable_mode = teleop::EnableMode::kToggle;
   s.disengaged_by = robotlink::HoldReason::kNone;
-  EXPECT_EQ(robotLine(s), "ARM: disengaged, holding (E engages)");
+  EXPECT_EQ(teleop::robotLine(s), "ARM: disengaged, holding (E engages)");
   s.engaged = true;
   s.hold = true;
   s.hold_reason = robotlink::HoldReason::kVideoStall;
-  EXPECT_EQ(robotLine(s), "ARM: engaged, HOLD: video stalled");
+  EXPECT_EQ(teleop::robotLine(s), "ARM: engaged, HOLD: video stalled");
 }
 
 }  // namespace

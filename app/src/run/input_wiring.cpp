@@ -1,51 +1,14 @@
-// app/src/run/input_wiring.cpp — the operator's keys to robot loop commands; [run]'s stop inputs.
+// app/src/run/input_wiring.cpp — [run]'s stop inputs.
 #include "app/src/run/input_wiring.h"
 
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
 
-#include "app/src/run/render_loop_parts.h"
 #include "app/src/run_config.h"
 #include "teleop/robot_loop.h"
 
 namespace periscope::app::run {
-
-void applyOperatorKeys(std::span<const renderer::Key> keys, LoopControl& control,
-                       bool space_watched) {
-  using renderer::Key;
-  for (const Key key : keys) {
-    switch (key) {
-      case Key::kSpace:
-        // Normally already done by the stop-input thread the moment X delivered the key.
-        if (!space_watched) control.command(teleop::OperatorCommand::kEmergencyStop);
-        break;
-      case Key::kE:
-        control.command(teleop::OperatorCommand::kToggleEngage);
-        break;
-      case Key::kX:
-        control.command(teleop::OperatorCommand::kReleaseStop);
-        break;
-      case Key::kR:
-        control.command(teleop::OperatorCommand::kRecentre);
-        break;
-      case Key::kUp:
-        control.command(teleop::OperatorCommand::kHorizonUp);
-        break;
-      case Key::kDown:
-        control.command(teleop::OperatorCommand::kHorizonDown);
-        break;
-      case Key::kP:
-        control.reprojection_ = !control.reprojection_;
-        break;
-      case Key::kQ:
-        control.quit_ = true;
-        break;
-      default:
-        break;
-    }
-  }
-}
 
 core::Result<std::unique_ptr<teleop::EstopInputs>> startStopInputs(const RunConfig& rc,
                                                                    unsigned long x11_window,

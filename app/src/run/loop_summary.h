@@ -1,22 +1,20 @@
-// app/src/run/loop_summary.h — what both display paths record the same way: each frame's stage
-// times, and the run's summary once the loop ends.
+// app/src/run/loop_summary.h — the run's summary once the display loop ends, and the sound's
+// status line the HUD and the summary both show.
 #pragma once
+
+#include <string>
 
 #include "app/src/run/render_loop_parts.h"
 #include "app/src/run/run_summary.h"
-#include "core/clock.h"
-#include "renderer/frame_timing.h"
-#include "teleop/frame_record.h"
-#include "teleop/robot_loop.h"
-#include "teleop/view_solver.h"
+#include "teleop/display_loop.h"
 
 namespace periscope::app::run {
 
-// The frame's CPU and GPU stage times (upload_ms, draw_ms, gpu_ms) into its record.
-void recordStageTimes(teleop::FrameRecord& rec, const renderer::FrameTiming& timing);
-// The summary of a render loop's frames (both display paths).
+// The summary of the display loop's frames: `stats` collected from its records.
 RunSummary summarizeRun(const RenderLoopParts& parts, const RunStatsCollector& stats,
-                        core::TimestampNs start_ns, const teleop::ViewSolver& solver,
-                        const teleop::RobotLoopStatus& robot);
+                        const teleop::DisplayLoopResult& loop);
+// The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
+// adds "AUDIO: ", the summary "audio:".
+std::string audioLine(const audio::AudioSupervisor* audio);
 
 }  // namespace periscope::app::run

@@ -1,16 +1,10 @@
-// app/src/run/render_loop.h — the render thread of `periscope run`, the run's one display loop:
-// newest camera frame, head orientation predicted for the frame's display time, reprojection
-// against the camera's pose at capture, single-pass distortion, HUD, present, frames.csv.
-//
-// It draws to one display target (renderer/display_target.h: a window, headless, or an OpenXR
-// session; target_wiring.h opens the one display.mode names), which paces the frames and gives
-// each its predicted display time; a view solver (view_solver.h) says which frame, which head
-// and which reprojection. Runs on the calling thread (GLFW wants the main thread) until quit, the
-// target ends (window closed, session exited), SIGINT/SIGTERM or run.seconds. Never blocks on
-// the robot, the camera or the disk: it only reads mailboxes and pose histories. Without a new
-// camera frame it redraws the last one (or black with the HUD's "no signal") so the display
-// keeps refreshing. When the operator stops seeing the view (an OpenXR session no longer
-// visible), the arm disengages until the operator engages again.
+// app/src/run/render_loop.h — the display side of `periscope run`: the display target
+// display.mode names (target_wiring.h: a window, headless, or an OpenXR session), the stop and
+// enable inputs started on its window, and the run's one display loop over them
+// (teleop/display_loop.h: newest camera frame, the head predicted to the frame's display time,
+// reprojection against the camera's pose at capture, distortion, HUD, present, frames.csv).
+// Runs on the calling thread (GLFW wants the main thread) until quit, the target ends (window
+// closed, session exited), SIGINT/SIGTERM or run.seconds; then the summary of its frames.
 #pragma once
 
 #include "app/src/run/render_loop_parts.h"

@@ -1,6 +1,6 @@
-// app/src/run/render_loop_parts.h — what the display loop of `periscope run` (render_loop.h)
-// draws from, and the RunControl it hands the hooks. Its own header so that the view solver, the
-// target wiring and the summary need no loop.
+// app/src/run/render_loop_parts.h — what `periscope run`'s display side (render_loop.h) is
+// handed by the session: the parts the display loop (teleop/display_loop.h) draws from, and what
+// the target wiring and the summary read. Its own header so that neither needs the loop.
 #pragma once
 
 #include <filesystem>
@@ -52,22 +52,6 @@ struct RenderLoopParts {
   std::function<std::string()> telemetry_status = nullptr;
   // Where the window key and joystick stop inputs send a stop (run_session.cpp sets it).
   StopRelay* stops = nullptr;
-};
-
-// The render thread's RunControl: commands go to the robot loop, which
-// acts on an emergency stop at once; quit and reprojection are read by the loop every frame.
-class LoopControl final : public RunControl {
- public:
-  explicit LoopControl(teleop::RobotLoop& loop) : loop_(loop) {}
-  void command(teleop::OperatorCommand c) override { loop_.command(c); }
-  void quit() override { quit_ = true; }
-  void setReprojection(bool on) override { reprojection_ = on; }
-  const teleop::RobotLoopStatus& robotStatus() const override { return status_; }
-
-  teleop::RobotLoop& loop_;
-  teleop::RobotLoopStatus status_;
-  bool quit_ = false;
-  bool reprojection_ = true;
 };
 
 }  // namespace periscope::app::run

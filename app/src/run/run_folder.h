@@ -1,5 +1,5 @@
-// app/src/run/run_folder.h — where a run's telemetry goes: a fresh runs/<date-time>/ folder per run,
-// and the runs/latest link moved to it.
+// app/src/run/run_folder.h — where a run's telemetry goes: a fresh runs/<date-time>/ folder per
+// run, and the runs/latest link moved to it.
 //
 // telemetry.directory with "<date-time>" in it becomes the start time (local,
 // 2026-12-16_06-01-02; "-2", "-3", ... appended if that folder exists already), so no run

@@ -1,4 +1,4 @@
-// app/src/run/status_text.h — the HUD's status lines (both display paths), rebuilt at 5 Hz, not
+// teleop/status_text.h — the HUD's status lines (the display loop's), rebuilt at 5 Hz, not
 // per frame: formatting allocates, and the operator cannot read faster anyway.
 #pragma once
 
@@ -13,11 +13,7 @@
 #include "core/stereo_source.h"
 #include "teleop/robot_loop.h"
 
-namespace periscope::audio {
-class AudioSupervisor;
-}
-
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 class StatusText {
  public:
@@ -44,20 +40,17 @@ inline constexpr std::string_view kAlertPrefix = "!! ";
 // whole run; "" otherwise.
 std::string unsafeLimitsLine(const std::vector<std::string>& unlocked_limits);
 // "ARM: engaged, tracking (cond 3)"; after a video stall "ARM: HELD: VIDEO STALLED ...".
-std::string robotLine(const teleop::RobotLoopStatus& s);
+std::string robotLine(const RobotLoopStatus& s);
 // The summary's arm line without its prefix: "toggle (E)" or "hold-to-run, 3 enable releases",
 // and ", 1 video stall (disengaged)" when any, ", disengaged by: video stalled" at exit.
-std::string armSummaryLine(const teleop::RobotLoopStatus& s);
-// The sound without its prefix ("off", "L -12.0 dB R -11.5 dB, 5.3 ms, 0 underruns"): the HUD
-// adds "AUDIO: ", the summary "audio:".
-std::string audioLine(const audio::AudioSupervisor* audio);
+std::string armSummaryLine(const RobotLoopStatus& s);
 // "CAMERA: <name> <state> (<reason>)".
 std::string cameraLine(const core::StereoSource& camera);
 // "LATENCY: glass-to-glass 41.0 ms, motion-to-photon 12.3 ms" (n/a where unknown).
 std::string latencyLine(core::TimestampNs display_ns, std::optional<core::TimestampNs> capture_ns,
                         std::optional<core::TimestampNs> head_sample_ns);
 // "POSE: <source>, [<rate> Hz, ]last sample 3 ms ago" or "..., no samples yet".
-std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
-                     core::TimestampNs now_ns, std::optional<double> rate_hz);
+std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
+                     std::optional<double> rate_hz);
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop

@@ -1,11 +1,9 @@
-// app/src/run/status_text.cpp — the HUD's status lines.
-#include "app/src/run/status_text.h"
+// teleop/src/status_text.cpp — the HUD's status lines.
+#include "teleop/status_text.h"
 
 #include <fmt/format.h>
 
-#include "audio/supervisor.h"
-
-namespace periscope::app::run {
+namespace periscope::teleop {
 
 bool StatusText::due(core::TimestampNs now_ns) {
   if (last_ns_ != 0 && now_ns - last_ns_ < 200 * core::kNsPerMs) return false;
@@ -26,8 +24,8 @@ std::string unsafeLimitsLine(const std::vector<std::string>& unlocked_limits) {
   return out;
 }
 
-std::string robotLine(const teleop::RobotLoopStatus& s) {
-  const bool hold_to_run = s.enable_mode == teleop::EnableMode::kHoldToRun;
+std::string robotLine(const RobotLoopStatus& s) {
+  const bool hold_to_run = s.enable_mode == EnableMode::kHoldToRun;
   const char* engage = hold_to_run ? "hold the enable" : "E engages";
   if (s.emergency_stop)
     return fmt::format("ARM: EMERGENCY STOP (X releases, then {})",
@@ -43,32 +41,13 @@ std::string robotLine(const teleop::RobotLoopStatus& s) {
   return fmt::format("ARM: engaged, tracking (cond {:.0f})", s.condition_number);
 }
 
-std::string armSummaryLine(const teleop::RobotLoopStatus& s) {
-  std::string line = s.enable_mode == teleop::EnableMode::kHoldToRun
+std::string armSummaryLine(const RobotLoopStatus& s) {
+  std::string line = s.enable_mode == EnableMode::kHoldToRun
                          ? fmt::format("hold-to-run, {} enable releases", s.enable_releases)
                          : std::string("toggle (E)");
   if (s.video_stalls > 0) line += fmt::format(", {} video stalls (disengaged)", s.video_stalls);
   if (!s.engaged && s.disengaged_by != robotlink::HoldReason::kNone)
     line += fmt::format(", disengaged by: {}", robotlink::holdReasonName(s.disengaged_by));
-  return line;
-}
-
-std::string audioLine(const audio::AudioSupervisor* a) {
-  if (!a) return "off";
-  const audio::SupervisorState s = a->state();
-  if (!s.running || !s.status) {
-    return "no sound (" + (s.last_error.empty() ? std::string("opening") : s.last_error) + ")";
-  }
-  const auto& m = s.status->meters;
-  std::string line =
-      fmt::format("L {:5.1f} dB R {:5.1f} dB, {:.1f} ms, {} underruns", m.peak_left_db,
-                  m.peak_right_db, s.status->buffering_latency_ms, s.status->underrun_count);
-  if (const auto& net = s.status->stream) {  // audio.input = "network"
-    line += fmt::format(", network {}", core::streamInputStateName(net->state));
-    if (net->state == core::StreamInputState::kStalled) line += " (silence)";
-    line += fmt::format(", {} lost", net->packets_lost);
-    if (net->network_delay_ms >= 0) line += fmt::format(", delay {:.1f} ms", net->network_delay_ms);
-  }
   return line;
 }
 
@@ -87,12 +66,12 @@ std::string latencyLine(core::TimestampNs display_ns, std::optional<core::Timest
                      ms(head_sample_ns));
 }
 
-std::string poseLine(const std::string& source, const teleop::RobotLoopStatus& s,
-                     core::TimestampNs now_ns, std::optional<double> rate_hz) {
+std::string poseLine(const std::string& source, const RobotLoopStatus& s, core::TimestampNs now_ns,
+                     std::optional<double> rate_hz) {
   if (s.head_samples == 0) return "POSE: " + source + ", no samples yet";
   const std::string rate = rate_hz ? fmt::format("{:.0f} Hz, ", *rate_hz) : std::string();
   return fmt::format("POSE: {}, {}last sample {:.0f} ms ago", source, rate,
                      core::nsToMs(now_ns - s.last_head_ns));
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::teleop
