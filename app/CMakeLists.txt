@@ -16,7 +16,6 @@ add_library(periscope_app_lib STATIC
   src/cmd_estop.cpp
   src/cmd_export.cpp
   src/cmd_runs.cpp
-  src/runs_folder.cpp
   src/run_config.cpp
   src/run/render_loop.cpp
   src/run/target_wiring.cpp
@@ -25,7 +24,6 @@ add_library(periscope_app_lib STATIC
   src/run/enable_wiring.cpp
   src/run/run_session.cpp
   src/run/run_summary.cpp
-  src/run/run_folder.cpp
   src/cmd_experiment.cpp
   src/cmd_predict.cpp
   src/cmd_robot_node.cpp

@@ -27,6 +27,8 @@ add_library(periscope_core STATIC
   src/mcap/mcap_sizes.cpp
   src/mcap/mcap_parts.cpp
   src/telemetry_log.cpp
+  src/run_folder.cpp
+  src/runs_folder.cpp
   src/stereo_source.cpp
   src/frame_mailbox.cpp
   src/stream_input.cpp

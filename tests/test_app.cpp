@@ -12,9 +12,9 @@
 
 #include "analysis/latency_stats.h"
 #include "app/src/app_config.h"
-#include "app/src/run/run_folder.h"
 #include "app/src/run/run_summary.h"
 #include "core/frames_csv.h"
+#include "core/run_folder.h"
 #include "core/telemetry_log.h"
 #include "test_support.h"
 
@@ -92,7 +92,8 @@ TEST(Cli, BadConfigExitsNonZeroNamingTheKey) {
   EXPECT_EQ(nosub.exit_code, 2);
 }
 
-// One exit-code table (docs/commands.md, "Exit codes"): every way to get the command line wrong is 2.
+// One exit-code table (docs/commands.md, "Exit codes"): every way to get the command line wrong
+// is 2.
 TEST(Cli, UsageErrorsExitTwoAndSayWhatWasWrong) {
   auto missing = runPeriscope("--config /nonexistent/periscope.toml config --print");
   EXPECT_EQ(missing.exit_code, 2) << missing.out;
@@ -224,9 +225,9 @@ TEST(RunFolder, EachRunItsOwnFolderAndLatestFollows) {
   c.directory = (base / "<date-time>").string();
   c.latest_link = (base / "latest").string();
   const auto t = std::chrono::system_clock::now();
-  auto a = run::prepareRunFolder(c, t);
+  auto a = core::prepareRunFolder(c, t);
   ASSERT_TRUE(a.ok()) << a.error().message;
-  auto b = run::prepareRunFolder(c, t);  // the same second
+  auto b = core::prepareRunFolder(c, t);  // the same second
   ASSERT_TRUE(b.ok()) << b.error().message;
   EXPECT_NE(a->directory, b->directory);
   EXPECT_EQ(b->directory.string(), a->directory.string() + "-2");
@@ -238,7 +239,7 @@ TEST(RunFolder, EachRunItsOwnFolderAndLatestFollows) {
   std::filesystem::remove(base / "latest");
   std::filesystem::create_directories(base / "latest");
   std::ofstream(base / "latest" / "frames.csv") << "old\n";
-  auto d = run::prepareRunFolder(c, t + std::chrono::seconds(5));
+  auto d = core::prepareRunFolder(c, t + std::chrono::seconds(5));
   ASSERT_TRUE(d.ok()) << d.error().message;
   EXPECT_NE(d->warning.find("not a symlink"), std::string::npos) << d->warning;
   EXPECT_TRUE(d->link.empty());
@@ -246,13 +247,13 @@ TEST(RunFolder, EachRunItsOwnFolderAndLatestFollows) {
 
   // No token: exactly the folder asked for, and the link untouched.
   c.directory = (base / "fixed").string();
-  auto f = run::prepareRunFolder(c, t);
+  auto f = core::prepareRunFolder(c, t);
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->directory, base / "fixed");
   EXPECT_TRUE(f->link.empty());
   // A folder that cannot be made is an error naming it.
   c.directory = "/proc/periscope/<date-time>";
-  auto bad = run::prepareRunFolder(c, t);
+  auto bad = core::prepareRunFolder(c, t);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("/proc/periscope"), std::string::npos);
   std::filesystem::remove_all(base);

@@ -6,7 +6,7 @@
 
 #include <fstream>
 
-#include "app/src/runs_folder.h"
+#include "core/runs_folder.h"
 #include "core/telemetry.h"
 #include "core/telemetry_log.h"
 #include "test_support.h"
@@ -42,7 +42,7 @@ TEST(Runs, ListsRunFoldersOldestFirstAndLeavesOtherThingsOut) {
   fs::create_directories(runs / "csv-run");
   std::ofstream(runs / "csv-run" / "head_pose.csv") << "time_ns\n";
   fs::last_write_time(runs / "csv-run" / "head_pose.csv", fs::file_time_type::clock::now() - 72h);
-  auto list = listRunFolders(runs);
+  auto list = core::listRunFolders(runs);
   ASSERT_TRUE(list.ok()) << list.error().message;
   ASSERT_EQ(list->size(), 3u);
   EXPECT_EQ((*list)[0].path.filename(), "csv-run");
@@ -52,23 +52,23 @@ TEST(Runs, ListsRunFoldersOldestFirstAndLeavesOtherThingsOut) {
   EXPECT_EQ((*list)[1].mcap_files, 1u);
   EXPECT_GT((*list)[1].bytes, 100u);
   EXPECT_FALSE((*list)[1].in_use);
-  EXPECT_FALSE(listRunFolders(runs / "missing").ok());
+  EXPECT_FALSE(core::listRunFolders(runs / "missing").ok());
 }
 
 TEST(Runs, PruneKeepsTheNewestNAndRemovesTheLinkToARemovedRun) {
   const auto runs = test::freshTempDir("runs_keep");
   const auto a = makeRun(runs, "a", 30h), b = makeRun(runs, "b", 20h), c = makeRun(runs, "c", 10h);
   fs::create_directory_symlink("a", runs / "latest");
-  auto list = listRunFolders(runs);
+  auto list = core::listRunFolders(runs);
   ASSERT_TRUE(list.ok());
-  PruneRequest q;
+  core::PruneRequest q;
   q.keep = 1;
   q.dry_run = true;
-  auto dry = pruneRunFolders(runs, *list, q);
+  auto dry = core::pruneRunFolders(runs, *list, q);
   EXPECT_EQ(dry.removed, (std::vector<fs::path>{a, b}));
   EXPECT_TRUE(fs::exists(a)) << "a dry run removes nothing";
   q.dry_run = false;
-  auto r = pruneRunFolders(runs, *list, q);
+  auto r = core::pruneRunFolders(runs, *list, q);
   EXPECT_EQ(r.removed, (std::vector<fs::path>{a, b}));
   EXPECT_TRUE(r.refused.empty());
   EXPECT_GT(r.freed_bytes, 0u);
@@ -81,11 +81,11 @@ TEST(Runs, PruneKeepsTheNewestNAndRemovesTheLinkToARemovedRun) {
 TEST(Runs, PruneOlderThanRemovesByAge) {
   const auto runs = test::freshTempDir("runs_age");
   const auto old_run = makeRun(runs, "old", 50h), new_run = makeRun(runs, "new", 1h);
-  auto list = listRunFolders(runs);
+  auto list = core::listRunFolders(runs);
   ASSERT_TRUE(list.ok());
-  PruneRequest q;
+  core::PruneRequest q;
   q.older_than = std::chrono::hours(24);
-  auto r = pruneRunFolders(runs, *list, q);
+  auto r = core::pruneRunFolders(runs, *list, q);
   EXPECT_EQ(r.removed, (std::vector<fs::path>{old_run}));
   EXPECT_TRUE(fs::exists(new_run));
 }
@@ -97,30 +97,30 @@ TEST(Runs, PruneRefusesARunThatIsBeingWritten) {
   const auto done = makeRun(runs, "done", 2h);
   auto writer = core::TelemetryWriter::open(runs / "busy");
   ASSERT_TRUE(writer.ok());
-  auto list = listRunFolders(runs);
+  auto list = core::listRunFolders(runs);
   ASSERT_TRUE(list.ok());
   ASSERT_EQ(list->size(), 2u);
   EXPECT_TRUE(list->back().in_use);
-  PruneRequest q;
+  core::PruneRequest q;
   q.keep = 0;
-  auto r = pruneRunFolders(runs, *list, q);
+  auto r = core::pruneRunFolders(runs, *list, q);
   EXPECT_EQ(r.removed, (std::vector<fs::path>{done}));
   ASSERT_EQ(r.refused.size(), 1u);
   EXPECT_NE(r.refused[0].find("busy: being written"), std::string::npos) << r.refused[0];
   EXPECT_TRUE(fs::exists(runs / "busy" / "run.mcap"));
   writer->reset();
-  auto again = listRunFolders(runs);
+  auto again = core::listRunFolders(runs);
   ASSERT_TRUE(again.ok());
-  EXPECT_EQ(pruneRunFolders(runs, *again, q).removed.size(), 1u);
+  EXPECT_EQ(core::pruneRunFolders(runs, *again, q).removed.size(), 1u);
 }
 
 TEST(Runs, AgesAreANumberAndAUnit) {
-  EXPECT_EQ(*parseAge("30d"), std::chrono::seconds(30 * 86400));
-  EXPECT_EQ(*parseAge("12h"), std::chrono::seconds(12 * 3600));
-  EXPECT_EQ(*parseAge("90m"), std::chrono::seconds(90 * 60));
-  EXPECT_EQ(*parseAge("5s"), std::chrono::seconds(5));
+  EXPECT_EQ(*core::parseAge("30d"), std::chrono::seconds(30 * 86400));
+  EXPECT_EQ(*core::parseAge("12h"), std::chrono::seconds(12 * 3600));
+  EXPECT_EQ(*core::parseAge("90m"), std::chrono::seconds(90 * 60));
+  EXPECT_EQ(*core::parseAge("5s"), std::chrono::seconds(5));
   for (const char* bad : {"", "d", "30", "3.5d", "-1d", "30w", "10000000000d"}) {
-    auto r = parseAge(bad);
+    auto r = core::parseAge(bad);
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_NE(r.error().message.find("is not an age"), std::string::npos);
   }

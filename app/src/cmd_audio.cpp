@@ -8,13 +8,13 @@
 #include <optional>
 
 #include "app/src/commands.h"
-#include "app/src/run/run_folder.h"
 #include "audio/audio_telemetry.h"
 #include "audio/devices.h"
 #include "audio/jack_patch.h"
 #include "audio/round_trip.h"
 #include "audio/supervisor.h"
 #include "audio/wav_process.h"
+#include "core/run_folder.h"
 #include "core/stop_signal.h"
 #include "core/telemetry.h"
 
@@ -91,7 +91,7 @@ int live(const LoadedConfig& cfg, const AudioOptions& o, std::optional<double> m
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* stream = nullptr;
   if (cfg.config.telemetry.enabled) {
-    auto folder = run::prepareRunFolder(cfg.config.telemetry);
+    auto folder = core::prepareRunFolder(cfg.config.telemetry);
     if (!folder) {
       spdlog::error("{}", folder.error().message);
       return 1;

@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "app/src/commands.h"
-#include "app/src/runs_folder.h"
+#include "core/runs_folder.h"
 
 namespace periscope::app {
 namespace {
@@ -31,7 +31,7 @@ std::string ageText(fs::file_time_type last, fs::file_time_type now) {
   return buf;
 }
 
-void printRuns(const std::vector<RunFolder>& runs) {
+void printRuns(const std::vector<core::StoredRun>& runs) {
   const auto now = fs::file_time_type::clock::now();
   std::uint64_t total = 0;
   std::printf("%-32s %12s %6s %10s  %s\n", "run", "bytes", "files", "age", "state");
@@ -54,11 +54,11 @@ struct PruneOptions {
 
 void prune(CommandContext& ctx, const PruneOptions& o, bool keep_given) {
   const fs::path dir = o.dir.empty() ? defaultRunsFolder(ctx) : fs::path(o.dir);
-  PruneRequest q;
+  core::PruneRequest q;
   q.dry_run = o.dry_run;
   if (keep_given) q.keep = o.keep;
   if (!o.older_than.empty()) {
-    auto age = parseAge(o.older_than);
+    auto age = core::parseAge(o.older_than);
     if (!age) {
       std::cerr << "periscope runs prune: --older-than: " << age.error().message << "\n";
       ctx.exit_code = kExitUsage;
@@ -66,13 +66,13 @@ void prune(CommandContext& ctx, const PruneOptions& o, bool keep_given) {
     }
     q.older_than = *age;
   }
-  auto runs = listRunFolders(dir);
+  auto runs = core::listRunFolders(dir);
   if (!runs) {
     std::cerr << "periscope runs prune: " << runs.error().message << "\n";
     ctx.exit_code = kExitRuntimeFailure;
     return;
   }
-  const PruneResult r = pruneRunFolders(dir, *runs, q);
+  const core::PruneResult r = core::pruneRunFolders(dir, *runs, q);
   for (const auto& p : r.removed)
     std::cout << (o.dry_run ? "would remove " : "removed ") << p.string() << "\n";
   for (const auto& why : r.refused) std::cerr << "periscope runs prune: " << why << "\n";
@@ -91,7 +91,7 @@ void addRunsCommand(CLI::App& app, CommandContext& ctx) {
   list->add_option("dir", o->dir, "Runs folder (default: telemetry.directory's parent, runs/)");
   list->callback([&ctx, o] {
     const fs::path dir = o->dir.empty() ? defaultRunsFolder(ctx) : fs::path(o->dir);
-    auto runs = listRunFolders(dir);
+    auto runs = core::listRunFolders(dir);
     if (!runs) {
       std::cerr << "periscope runs list: " << runs.error().message << "\n";
       ctx.exit_code = kExitRuntimeFailure;

@@ -9,11 +9,11 @@
 #include "app/src/camera_registry.h"
 #include "app/src/run/input_wiring.h"
 #include "app/src/run/render_loop.h"
-#include "app/src/run/run_folder.h"
 #include "audio/audio_telemetry.h"
 #include "audio/supervisor.h"
 #include "core/capture_telemetry.h"
 #include "core/frame_mailbox.h"
+#include "core/run_folder.h"
 #include "core/stop_signal.h"
 #include "network/network_audio_source.h"
 #include "network/network_telemetry.h"
@@ -28,7 +28,7 @@ namespace {
 
 // Streams of one run; every pointer is null when telemetry is off.
 struct RunStreams {
-  std::optional<RunFolder> folder;
+  std::optional<core::RunFolder> folder;
   std::unique_ptr<core::TelemetryWriter> writer;
   core::TelemetryStream* head_pose = nullptr;
   core::TelemetryStream* robot_target = nullptr;
@@ -48,7 +48,7 @@ struct Tag {
 core::Result<RunStreams> openStreams(const core::TelemetryConfig& c, bool network_camera) {
   RunStreams s;
   if (!c.enabled) return s;
-  auto folder = prepareRunFolder(c);
+  auto folder = core::prepareRunFolder(c);
   if (!folder) return folder.error();
   if (!folder->warning.empty()) spdlog::warn("telemetry: {}", folder->warning);
   spdlog::info("telemetry: writing to {}", folder->describe());

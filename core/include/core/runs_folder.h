@@ -1,4 +1,4 @@
-// app/src/runs_folder.h — the runs folder (`periscope runs list | prune`): which of its
+// core/runs_folder.h — the runs folder (`periscope runs list | prune`): which of its
 // folders are runs, how big and how old each is, and removing old ones — never one that a
 // running `periscope run` is writing (it holds the folder's lock: core/telemetry.h).
 #pragma once
@@ -12,9 +12,9 @@
 
 #include "core/result.h"
 
-namespace periscope::app {
+namespace periscope::core {
 
-struct RunFolder {
+struct StoredRun {
   std::filesystem::path path;
   std::uint64_t bytes = 0;
   std::size_t mcap_files = 0;  // run.mcap and the files it rotated into
@@ -27,7 +27,7 @@ struct RunFolder {
 
 // The runs in `runs_dir`, oldest first: its folders (not links) that hold run.mcap or a run's
 // CSV files. An error if `runs_dir` cannot be read.
-core::Result<std::vector<RunFolder>> listRunFolders(const std::filesystem::path& runs_dir);
+Result<std::vector<StoredRun>> listRunFolders(const std::filesystem::path& runs_dir);
 
 struct PruneRequest {
   std::optional<std::size_t> keep;                 // keep the newest N
@@ -43,9 +43,9 @@ struct PruneResult {
 };
 
 PruneResult pruneRunFolders(const std::filesystem::path& runs_dir,
-                            const std::vector<RunFolder>& runs, const PruneRequest& request);
+                            const std::vector<StoredRun>& runs, const PruneRequest& request);
 
 // "30d", "12h", "90m", "45s" (a whole number and a unit); an error naming the text otherwise.
-core::Result<std::chrono::seconds> parseAge(const std::string& text);
+Result<std::chrono::seconds> parseAge(const std::string& text);
 
-}  // namespace periscope::app
+}  // namespace periscope::core

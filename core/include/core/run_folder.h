@@ -1,4 +1,4 @@
-// app/src/run/run_folder.h — where a run's telemetry goes: a fresh runs/<date-time>/ folder per
+// core/run_folder.h — where a run's telemetry goes: a fresh runs/<date-time>/ folder per
 // run, and the runs/latest link moved to it.
 //
 // telemetry.directory with "<date-time>" in it becomes the start time (local,
@@ -16,7 +16,7 @@
 #include "core/result.h"
 #include "core/telemetry_config.h"
 
-namespace periscope::app::run {
+namespace periscope::core {
 
 struct RunFolder {
   std::filesystem::path directory;  // created
@@ -28,8 +28,8 @@ struct RunFolder {
 inline constexpr std::string_view kDateTimeToken = "<date-time>";
 
 // Creates the folder and moves the link. Errors name the folder and the OS reason.
-core::Result<RunFolder> prepareRunFolder(
-    const core::TelemetryConfig& c,
+Result<RunFolder> prepareRunFolder(
+    const TelemetryConfig& c,
     std::chrono::system_clock::time_point start = std::chrono::system_clock::now());
 
-}  // namespace periscope::app::run
+}  // namespace periscope::core

@@ -1,5 +1,5 @@
-// app/src/run/run_folder.cpp — one folder per run, and the latest link.
-#include "app/src/run/run_folder.h"
+// core/src/run_folder.cpp — one folder per run, and the latest link.
+#include "core/run_folder.h"
 
 #include <unistd.h>
 
@@ -7,7 +7,7 @@
 #include <cstring>
 #include <ctime>
 
-namespace periscope::app::run {
+namespace periscope::core {
 namespace {
 
 std::string dateTime(std::chrono::system_clock::time_point t) {
@@ -97,4 +97,4 @@ core::Result<RunFolder> prepareRunFolder(const core::TelemetryConfig& c,
   return f;
 }
 
-}  // namespace periscope::app::run
+}  // namespace periscope::core

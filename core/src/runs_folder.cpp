@@ -1,5 +1,5 @@
-// app/src/runs_folder.cpp — listing and pruning run folders.
-#include "app/src/runs_folder.h"
+// core/src/runs_folder.cpp — listing and pruning run folders.
+#include "core/runs_folder.h"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +8,7 @@
 #include "core/telemetry.h"
 #include "core/telemetry_log.h"
 
-namespace periscope::app {
+namespace periscope::core {
 namespace fs = std::filesystem;
 namespace {
 
@@ -26,8 +26,8 @@ bool isCsvRunFile(const fs::path& f) {
   return name == "telemetry_summary.csv" || name == "head_pose.csv" || name == "frames.csv";
 }
 
-std::optional<RunFolder> inspect(const fs::path& dir) {
-  RunFolder r;
+std::optional<StoredRun> inspect(const fs::path& dir) {
+  StoredRun r;
   r.path = dir;
   // Not file_time_type{}: libstdc++'s file clock counts from 2174, so its zero is in the future.
   r.last_written = fs::file_time_type::min();
@@ -59,17 +59,17 @@ std::optional<RunFolder> inspect(const fs::path& dir) {
 
 }  // namespace
 
-core::Result<std::vector<RunFolder>> listRunFolders(const fs::path& runs_dir) {
+core::Result<std::vector<StoredRun>> listRunFolders(const fs::path& runs_dir) {
   std::error_code ec;
   fs::directory_iterator it(runs_dir, ec);
   if (ec)
     return core::Error{"cannot read runs folder '" + runs_dir.string() + "': " + ec.message()};
-  std::vector<RunFolder> runs;
+  std::vector<StoredRun> runs;
   for (const auto& e : it) {
     if (e.is_symlink(ec) || !e.is_directory(ec)) continue;  // runs/latest is a link
     if (auto r = inspect(e.path())) runs.push_back(std::move(*r));
   }
-  std::sort(runs.begin(), runs.end(), [](const RunFolder& a, const RunFolder& b) {
+  std::sort(runs.begin(), runs.end(), [](const StoredRun& a, const StoredRun& b) {
     return a.last_written != b.last_written ? a.last_written < b.last_written : a.path < b.path;
   });
   return runs;
@@ -77,7 +77,7 @@ core::Result<std::vector<RunFolder>> listRunFolders(const fs::path& runs_dir) {
 
 namespace {
 
-bool selected(const PruneRequest& q, const std::vector<RunFolder>& runs, std::size_t i) {
+bool selected(const PruneRequest& q, const std::vector<StoredRun>& runs, std::size_t i) {
   if (q.keep) return i + *q.keep < runs.size();  // oldest first: all but the newest N
   if (q.older_than) return runs[i].last_written < q.now - *q.older_than;
   return false;
@@ -93,12 +93,12 @@ void removeDanglingLinks(const fs::path& runs_dir) {
 
 }  // namespace
 
-PruneResult pruneRunFolders(const fs::path& runs_dir, const std::vector<RunFolder>& runs,
+PruneResult pruneRunFolders(const fs::path& runs_dir, const std::vector<StoredRun>& runs,
                             const PruneRequest& request) {
   PruneResult out;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     if (!selected(request, runs, i)) continue;
-    const RunFolder& r = runs[i];
+    const StoredRun& r = runs[i];
     if (r.in_use || core::telemetryFolderInUse(r.path)) {
       out.refused.push_back(r.path.string() + ": being written by a running periscope; kept");
       continue;
@@ -139,4 +139,4 @@ core::Result<std::chrono::seconds> parseAge(const std::string& text) {
   }
 }
 
-}  // namespace periscope::app
+}  // namespace periscope::core
