@@ -14,9 +14,13 @@ add_library(periscope_analysis STATIC
   src/mcap_input.cpp
   src/run_analysis.cpp
   src/report.cpp
+  src/experiment_grid.cpp
 )
 add_library(periscope::analysis ALIAS periscope_analysis)
 target_include_directories(periscope_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 periscope_internal_headers(analysis periscope_analysis)
-target_link_libraries(periscope_analysis PUBLIC periscope::core)
+# The experiment grid's settings name the virtual controller's protocol and MoveL zones
+# (robotlink/robotlink_config.h, robotlink/movel_model.h).
+target_link_libraries(periscope_analysis PUBLIC periscope::core periscope::robotlink
+  PRIVATE spdlog::spdlog)
 periscope_warnings(periscope_analysis)

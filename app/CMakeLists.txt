@@ -29,7 +29,6 @@ add_library(periscope_app_lib STATIC
   src/cmd_robot_node.cpp
   src/node_virtual_cell.cpp
   src/camera_registry.cpp
-  src/experiment/experiment_grid.cpp
   src/experiment/experiment_runner.cpp
 )
 # Only OpenCV core: image and video files go through capture/media_io.h (the media back end).

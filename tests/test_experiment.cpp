@@ -7,7 +7,7 @@
 #include <set>
 #include <sstream>
 
-#include "app/src/experiment/experiment_grid.h"
+#include "analysis/experiment_grid.h"
 #include "app/src/experiment/experiment_runner.h"
 #include "test_support.h"
 

@@ -17,7 +17,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
       "Run the simulated cell headlessly over a grid of settings (MoveL/EGM, zone, prediction, "
       "reprojection) and tabulate Psi, tau and motion-to-photon");
   struct Args {
-    experiment::GridChoice grid;
+    analysis::GridChoice grid;
     std::vector<std::string> reprojection{"on", "off"};
     double seconds = 20.0;  // the thesis compared settings over [0, 20] s
     std::string out = "experiment";
@@ -48,7 +48,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
   cmd->callback([&ctx, a] {
     a->grid.reprojections.clear();
     for (const auto& r : a->reprojection) a->grid.reprojections.push_back(r == "on");
-    auto grid = experiment::experimentGrid(a->grid);
+    auto grid = analysis::experimentGrid(a->grid);
     if (!grid) {
       spdlog::error("{}", grid.error().message);
       ctx.exit_code = 2;
@@ -69,7 +69,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
     bool progress_shown = false;
     long last_printed_s = -1;
     std::size_t last_index = total;
-    o.on_progress = [&](const experiment::ExperimentSetting& s, std::size_t index, double elapsed_s,
+    o.on_progress = [&](const analysis::ExperimentSetting& s, std::size_t index, double elapsed_s,
                         double total_s) {
       const auto whole = static_cast<long>(elapsed_s);
       if (index != last_index) last_printed_s = -1;
@@ -81,7 +81,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
                 << std::flush;
       progress_shown = tty;
     };
-    o.on_row = [&](const experiment::ExperimentRow& r) {
+    o.on_row = [&](const analysis::ExperimentRow& r) {
       if (progress_shown) std::cout << "\r\033[K";  // clear the progress line
       progress_shown = false;
       auto tau = [](const std::optional<double>& v) {
@@ -104,7 +104,7 @@ void addExperimentCommand(CLI::App& app, CommandContext& ctx) {
       return;
     }
     std::cout << "\n"
-              << experiment::markdownTable(out->rows) << "\ntable: " << out->markdown.string()
+              << analysis::markdownTable(out->rows) << "\ntable: " << out->markdown.string()
               << " and " << out->csv.string() << "\n";
   });
 }

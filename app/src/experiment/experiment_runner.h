@@ -12,9 +12,18 @@
 #include <functional>
 #include <optional>
 
-#include "app/src/experiment/experiment_grid.h"
+#include "analysis/experiment_grid.h"
 
 namespace periscope::app::experiment {
+
+// The grid, its rows and tables are analysis's (analysis/experiment_grid.h); running it is app's.
+using analysis::csvTable;
+using analysis::experimentGrid;
+using analysis::ExperimentRow;
+using analysis::experimentRow;
+using analysis::ExperimentSetting;
+using analysis::GridChoice;
+using analysis::markdownTable;
 
 struct ExperimentOptions {
   std::optional<std::filesystem::path> config_file;

@@ -1,4 +1,4 @@
-// app/src/experiment/experiment_grid.h — `periscope experiment`'s grid of settings and its table
+// analysis/experiment_grid.h — `periscope experiment`'s grid of settings and its table
 // (thesis ch. 6: one row of Ψ, τ and latency per setting). Pure: no runs, no files.
 #pragma once
 
@@ -10,7 +10,7 @@
 #include "core/result.h"
 #include "robotlink/robotlink_config.h"
 
-namespace periscope::app::experiment {
+namespace periscope::analysis {
 
 struct ExperimentSetting {
   // The virtual controller's protocol: rapid (MoveL) or egm.
@@ -52,12 +52,12 @@ struct ExperimentRow {
 };
 
 // Reads the row's figures: Ψ and τ from the run's analysis, the latency distributions from
-// the run's own summary (`stages`, app/src/run/run_summary.h: it leaves out frames shown before the first
-// head sample or camera frame, and counts the display latency).
-ExperimentRow experimentRow(const ExperimentSetting& s, const analysis::AnalysisResults& r,
-                            const std::vector<analysis::Distribution>& stages);
+// the run's own summary (`stages`, `periscope run`'s summary: it leaves out frames shown before the
+// first head sample or camera frame, and counts the display latency).
+ExperimentRow experimentRow(const ExperimentSetting& s, const AnalysisResults& r,
+                            const std::vector<Distribution>& stages);
 
 std::string markdownTable(const std::vector<ExperimentRow>& rows);
 std::string csvTable(const std::vector<ExperimentRow>& rows);  // header + one line per row
 
-}  // namespace periscope::app::experiment
+}  // namespace periscope::analysis

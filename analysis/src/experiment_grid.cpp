@@ -1,5 +1,5 @@
-// app/src/experiment/experiment_grid.cpp — the experiment grid, one row per run, and its tables.
-#include "app/src/experiment/experiment_grid.h"
+// analysis/src/experiment_grid.cpp — the experiment grid, one row per run, and its tables.
+#include "analysis/experiment_grid.h"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,7 @@
 
 #include "robotlink/movel_model.h"
 
-namespace periscope::app::experiment {
+namespace periscope::analysis {
 
 namespace {
 
@@ -171,4 +171,4 @@ std::string csvTable(const std::vector<ExperimentRow>& rows) {
   return s;
 }
 
-}  // namespace periscope::app::experiment
+}  // namespace periscope::analysis
