@@ -370,9 +370,15 @@ TEST(Run, SimulatedCellOverEgm) {
 // The pose loop and the display share the run's one head tracker: one predictor per run.
 TEST(Run, OnePredictorServesThePoseLoopAndTheDisplay) {
   const auto dir = freshDir("one_predictor");
-  AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "run.seconds=1"});
+  // Until the arm has followed for a while (a slow first frame, as under ThreadSanitizer, holds
+  // it until the picture is up); run.seconds only bounds it.
+  AppConfig cfg = configFor(dir, {"run.engage_at_start=true", "run.seconds=30"});
   const std::uint64_t before = teleop::HeadTracker::predictorsMade();
-  auto summary = runPeriscope(cfg);
+  RunHooks hooks;
+  hooks.on_frame = [](const teleop::FrameRecord&, RunControl& c) {
+    if (c.robotStatus().targets_sent > 20) c.quit();
+  };
+  auto summary = runPeriscope(cfg, hooks);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_GT(summary->targets_sent, 10u);
   EXPECT_EQ(teleop::HeadTracker::predictorsMade() - before, 1u);

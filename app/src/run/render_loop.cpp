@@ -3,8 +3,6 @@
 // (teleop/display_loop.h) over them, and the summary of its frames.
 #include "app/src/run/render_loop.h"
 
-#include <spdlog/spdlog.h>
-
 #include <string>
 
 #include "app/src/run/enable_wiring.h"
@@ -39,7 +37,6 @@ core::Result<RunSummary> runRenderLoop(RenderLoopParts& p, const RunHooks& hooks
   const RunConfig& rc = p.config.run;
   auto wired = openDisplayTarget(p, hooks);
   if (!wired) return wired.error();
-  spdlog::info("display: {}", wired->target->description());
   // Every press is an event; the stop inputs act on their own thread, never through a frame.
   // Declared after the target: stopped before it goes (an OpenXR controller read included).
   const unsigned long window = wired->target->x11WindowId();
