@@ -7,6 +7,7 @@ pkg_check_modules(ALSA REQUIRED IMPORTED_TARGET alsa)
 
 add_library(periscope_audio STATIC
   src/audio_config.cpp
+  src/audio_reports.cpp
   src/biquad.cpp
   src/chain.cpp
   src/clock_bridge.cpp

@@ -62,6 +62,9 @@ add_library(periscope_capture STATIC
   src/calibration_file.cpp
   src/frame_code.cpp
   src/board_calibration.cpp
+  src/frame_files.cpp
+  src/calibration_session.cpp
+  src/record_session.cpp
   src/media_backend.cpp
   pair/pair_source.cpp
   synthetic/synthetic_source.cpp

@@ -64,6 +64,7 @@ add_library(periscope_renderer STATIC
   src/display_clock.cpp
   src/surface_target.cpp
   src/frame_drawer.cpp
+  src/offline_render.cpp
   src/hud.cpp
   src/hud_panel.cpp
   src/lens_tuning.cpp

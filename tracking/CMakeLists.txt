@@ -7,6 +7,7 @@ add_library(periscope_tracking STATIC
   eval/head_motion_corpus.cpp
   eval/prediction_eval.cpp
   log/pose_log.cpp
+  log/pose_recording.cpp
   log/log_pose_source.cpp
   synthetic/synthetic_head_motion.cpp
   synthetic/synthetic_pose_source.cpp

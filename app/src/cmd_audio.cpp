@@ -2,20 +2,15 @@
 // passthrough.
 #include <spdlog/spdlog.h>
 
-#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
 
 #include "app/src/commands.h"
+#include "audio/audio_reports.h"
 #include "audio/audio_telemetry.h"
 #include "audio/devices.h"
-#include "audio/jack_patch.h"
-#include "audio/round_trip.h"
-#include "audio/supervisor.h"
-#include "audio/wav_process.h"
 #include "core/run_folder.h"
-#include "core/stop_signal.h"
 #include "core/telemetry.h"
 
 namespace periscope::app {
@@ -42,31 +37,12 @@ int listDevices(const audio::AudioConfig& c) {
 
 // Prints the round trip; returns it (ms), or nothing after logging the error.
 std::optional<double> measureLatency(const audio::AudioConfig& c, bool jack_loopback) {
-  audio::RoundTripOptions opt;
-  std::unique_ptr<audio::JackPatchbay> patch;
-  if (jack_loopback) {
-    auto p = audio::JackPatchbay::open(c.jack_client_name + "_patch");
-    if (!p) {
-      spdlog::error("{}", p.error().message);
-      return std::nullopt;
-    }
-    patch = std::move(*p);
-    opt.after_start = [&] { return patch->loopPortAudioClient(c.jack_client_name); };
-  }
-  auto r = audio::measureRoundTrip(c, opt);
+  auto r = audio::measureRoundTripLooped(c, jack_loopback);
   if (!r) {
     spdlog::error("{}", r.error().message);
     return std::nullopt;
   }
-  std::printf("round trip: %.3f ms (%.2f frames at %.0f Hz, %d frames per callback)\n",
-              r->delayMs(), r->left.delay_frames, r->sample_rate_hz, r->frames_per_callback);
-  std::printf("left:  %.2f frames, peak %.3f, peak/sidelobe %.1f\n", r->left.delay_frames,
-              r->left.peak, r->left.peak_to_sidelobe);
-  std::printf("right: %.2f frames, peak %.3f, peak/sidelobe %.1f\n", r->right.delay_frames,
-              r->right.peak, r->right.peak_to_sidelobe);
-  std::printf("channels: %s\n", r->channelsMapped() ? "left on left, right on right"
-                                                    : "NOT mapped left->left (swapped or mixed)");
-  std::fflush(stdout);
+  std::cout << audio::formatRoundTrip(*r) << std::flush;
   return r->delayMs();
 }
 
@@ -76,9 +52,7 @@ int offline(const audio::AudioConfig& c, const AudioOptions& o) {
     spdlog::error("{}", r.error().message);
     return 1;
   }
-  std::printf("%zu frames at %.0f Hz -> %s (last block peak %.1f / %.1f dBFS)\n", r->frames,
-              r->sample_rate_hz, o.out_wav.c_str(), r->final_meters.peak_left_db,
-              r->final_meters.peak_right_db);
+  std::cout << audio::formatWavProcess(*r, o.out_wav) << "\n";
   return 0;
 }
 
@@ -113,33 +87,8 @@ int live(const LoadedConfig& cfg, const AudioOptions& o, std::optional<double> m
   }
   audio::AudioSupervisor supervisor(cfg.config.audio, stream);
   if (measured_ms) supervisor.setMeasuredLatencyMs(*measured_ms);
-  const core::TimestampNs end_ns =
-      o.seconds > 0 ? core::Clock::nowNs() + core::sToNs(o.seconds) : INT64_MAX;
-  core::TimestampNs next_print = core::Clock::nowNs() + core::kNsPerS;
-  bool printed_latency = false;  // the chosen latency, once, when the passthrough first runs
-  while (!core::stopRequested() && core::Clock::nowNs() < end_ns) {
-    core::Clock::sleepUntilNs(std::min(next_print, end_ns));
-    if (core::Clock::nowNs() < next_print) continue;
-    next_print += core::kNsPerS;
-    const auto st = supervisor.state();
-    if (st.status && !printed_latency) {
-      const audio::LatencyChoice& l = st.status->latency;
-      std::printf("latency: device %.2f ms%s", l.device_latency_ms, l.device_auto ? " (auto)" : "");
-      if (st.status->split)
-        std::printf(", bridge target %.2f ms%s%s", l.bridge_target_ms,
-                    l.bridge_auto ? " (auto)" : "", l.stepped_up ? " (stepped up)" : "");
-      std::printf("; %s\n", l.summary.c_str());
-      std::fflush(stdout);
-      printed_latency = true;
-    }
-    if (st.status)
-      spdlog::info(
-          "audio: peak {:.1f}/{:.1f} dBFS, fill {:.0f}, ratio {:.6f}, underruns {}, "
-          "overruns {}, configured buffering {:.2f} ms",
-          st.status->meters.peak_left_db, st.status->meters.peak_right_db, st.status->fill_frames,
-          st.status->ratio, st.status->underrun_count, st.status->overrun_count,
-          st.status->buffering_latency_ms);
-  }
+  audio::watchPassthrough(supervisor, o.seconds, std::cout,
+                          [](const std::string& line) { spdlog::info("{}", line); });
   return 0;
 }
 

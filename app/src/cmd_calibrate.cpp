@@ -1,22 +1,18 @@
 // app/src/cmd_calibrate.cpp — `periscope calibrate`: stereo calibration from chessboard views in a
 // recording or the live [camera] source, written as the YAML the renderer reads; or an import
-// of the Ovrvision Pro SDK's ovrvisionpro_conf.xml.
+// of the Ovrvision Pro SDK's ovrvisionpro_conf.xml. The views are collected and calibrated by
+// capture's session (capture/calibration_session.h); this file opens the source and reports.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <thread>
 
 #include "app/src/camera_registry.h"
 #include "app/src/cli_choice.h"
 #include "app/src/commands.h"
-#include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
+#include "capture/calibration_session.h"
 #include "capture/file_source.h"
-#include "core/clock.h"
-#include "core/frame_mailbox.h"
-#include "core/stop_signal.h"
 
 namespace periscope::app {
 
@@ -79,11 +75,31 @@ core::Result<std::unique_ptr<core::StereoSource>> openViewSource(const AppConfig
   return capture::makeFileSource(f);
 }
 
+// Where the session's notes go: each view tried a line on stderr, warnings to the log.
+void printNote(capture::NoteLevel level, const std::string& line) {
+  if (level == capture::NoteLevel::kWarning)
+    spdlog::warn("{}", line);
+  else
+    std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+capture::CalibrationSessionOptions sessionOptions(const CalibrateOptions& opt,
+                                                  const core::StereoSource& source) {
+  capture::CalibrationSessionOptions s;
+  s.board = capture::BoardSpec{opt.inner_columns, opt.inner_rows, opt.square_mm};
+  s.limits.max_edge_rise_px = opt.max_edge_rise_px;
+  s.model = opt.model;
+  s.views = opt.views;
+  s.live = opt.input.empty();
+  s.every_ms = opt.every_ms;
+  s.source_label = s.live ? source.name() : opt.input;
+  return s;
+}
+
 int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
   if (!opt.import_ovrvision.empty()) return importOvrvision(loaded, opt);
-  const bool live = opt.input.empty();
   std::error_code ec;
-  if (!live && !std::filesystem::exists(opt.input, ec) &&
+  if (!opt.input.empty() && !std::filesystem::exists(opt.input, ec) &&
       opt.input.find('%') == std::string::npos) {
     spdlog::error("input {} does not exist", opt.input);
     return kExitInputFailed;
@@ -93,95 +109,22 @@ int calibrate(const LoadedConfig& loaded, const CalibrateOptions& opt) {
     spdlog::error("{}", source.error().message);
     return 2;
   }
-  const capture::BoardSpec board{opt.inner_columns, opt.inner_rows, opt.square_mm};
-  capture::ViewCheckLimits limits;
-  limits.max_edge_rise_px = opt.max_edge_rise_px;
-  const auto model = opt.model;
-  core::FrameMailbox mailbox;
-  (*source)->start(mailbox);
+  const capture::CalibrationSessionOptions session_options = sessionOptions(opt, **source);
   spdlog::info(
       "calibrating from {}: board {}x{} inner corners, {} mm squares, {} model; want {} views",
-      (*source)->name(), board.inner_columns, board.inner_rows, board.square_mm,
+      (*source)->name(), opt.inner_columns, opt.inner_rows, opt.square_mm,
       core::enumName(kLensModelFlagNames, opt.model), opt.views);
-  std::vector<capture::BoardView> left, right;
-  std::vector<int> view_numbers;  // the "view N" each accepted pair was announced as
-  core::StereoFrame frame;
-  int tried = 0;
-  core::TimestampNs next_try = core::Clock::nowNs();
-  std::string shown_state;  // live: the last no-signal state printed, so it is said once
-  bool frame_pending = false;
-  for (;;) {
-    if (core::stopRequested() || static_cast<int>(left.size()) >= opt.views) break;
-    if (!frame_pending && !mailbox.takeNewest(frame)) {
-      const auto st = (*source)->status();
-      if (st.state == core::SourceState::kEnded || st.state == core::SourceState::kFailed) {
-        // The last frame is published before the state changes.
-        if (mailbox.takeNewest(frame)) {
-          frame_pending = true;
-          continue;
-        }
-        if (st.state == core::SourceState::kFailed) {
-          (*source)->stop();
-          spdlog::error("{}: {}", live ? (*source)->name() : "input " + opt.input, st.reason);
-          return kExitInputFailed;
-        }
-        break;
-      }
-      if (st.state == core::SourceState::kNoSignal) {
-        const std::string line = core::sourceStateName(st.state) + std::string(": ") + st.reason;
-        if (line != shown_state) spdlog::warn("{}: {} (waiting)", (*source)->name(), line);
-        shown_state = line;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      continue;
-    }
-    frame_pending = false;
-    if (live && core::Clock::nowNs() < next_try) continue;
-    next_try = core::Clock::nowNs() + opt.every_ms * core::kNsPerMs;
-    ++tried;
-    auto l = capture::detectBoardInEye(frame, 0, board, limits);
-    auto r = capture::detectBoardInEye(frame, 1, board, limits);
-    if (l && r) {
-      left.push_back(*l);
-      right.push_back(*r);
-      view_numbers.push_back(tried);
-      std::fprintf(stderr, "view %d accepted (%zu/%d), edge rise %.2f / %.2f px\n", tried,
-                   left.size(), opt.views, l->edge_rise_px, r->edge_rise_px);
-    } else {
-      std::fprintf(stderr, "view %d rejected: %s\n", tried,
-                   (!l ? "left: " + l.error().message : "right: " + r.error().message).c_str());
-    }
+  const auto session = capture::calibrateFromSource(**source, session_options, printNote);
+  if (session.outcome != capture::CalibrationOutcome::kCalibrated) {
+    spdlog::error("{}", session.error);
+    return session.outcome == capture::CalibrationOutcome::kSourceFailed ? kExitInputFailed : 3;
   }
-  (*source)->stop();
-  if (left.size() < 4) {
-    spdlog::error("only {} usable views of {} tried; need at least 4 (25 recommended)", left.size(),
-                  tried);
-    return 3;
-  }
-  auto result =
-      capture::calibrateStereo(left, right, board, frame.eyeWidthPx(), frame.height_px, model);
-  if (!result) {
-    spdlog::error("{}", result.error().message);
-    return 3;
-  }
-  for (const auto& d : result->dropped)
-    spdlog::warn("view {} dropped: {}", view_numbers[d.index], d.reason);
-  core::StereoCalibration* c = &result->calibration;
-  const std::size_t used = left.size() - result->dropped.size();
-  c->origin = "periscope calibrate, " + std::to_string(used) + " views of " +
-              (live ? (*source)->name() : opt.input);
-  if (auto st = capture::saveStereoCalibration(*c, opt.output); !st) {
+  if (auto st = capture::saveStereoCalibration(session.calibration, opt.output); !st) {
     spdlog::error("{}", st.error().message);
     return 1;
   }
-  spdlog::info(
-      "stereo RMS {:.3f} px over {} views (left eye {:.3f} px, right eye {:.3f} px){}; left fx "
-      "{:.1f} cx {:.1f}, right fx {:.1f} cx {:.1f}, baseline {:.1f} mm; wrote {}",
-      c->rms_px, used, c->left_rms_px, c->right_rms_px,
-      result->dropped.empty() ? "" : fmt::format(", {} dropped", result->dropped.size()),
-      c->left.intrinsics.fx_px, c->left.intrinsics.cx_px, c->right.intrinsics.fx_px,
-      c->right.intrinsics.cx_px, c->right_from_left_mm.norm(), opt.output);
-  if (c->rms_px > 0.5)
+  spdlog::info("{}; wrote {}", capture::calibrationSummary(session), opt.output);
+  if (session.calibration.rms_px > 0.5)
     spdlog::warn("RMS above 0.5 px: check focus, board flatness and the square size");
   return 0;
 }

@@ -1,19 +1,15 @@
 // app/src/cmd_record.cpp — `periscope record`: the configured camera source (or a recording, with
 // --input) to a lossless file (FFV1/Matroska or PNG sequence) plus a timestamps CSV, until
-// Ctrl-C, a limit, the source's end, or a failure that is reported with what was kept.
+// Ctrl-C, a limit, the source's end, or a failure that is reported with what was kept. The loop
+// is capture's (capture/record_session.h); this file opens the source and the recorder and reports.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
-#include <thread>
 
 #include "app/src/camera_registry.h"
 #include "app/src/commands.h"
 #include "capture/file_source.h"
-#include "capture/recorder.h"
-#include "core/clock.h"
-#include "core/frame_mailbox.h"
-#include "core/stop_signal.h"
+#include "capture/record_session.h"
 
 namespace periscope::app {
 
@@ -54,110 +50,52 @@ core::Result<std::unique_ptr<core::StereoSource>> openRecordSource(const AppConf
   return std::move(opened->source);
 }
 
+// Where the session's notes go: the status line rewritten in place on stderr, warnings to the log.
+void printNote(capture::NoteLevel level, const std::string& line) {
+  if (level == capture::NoteLevel::kWarning)
+    spdlog::warn("{}", line);
+  else
+    std::fprintf(stderr, "\r%s   ", line.c_str());
+}
+
+int exitCode(capture::RecordOutcome outcome) {
+  switch (outcome) {
+    case capture::RecordOutcome::kRecorded:
+      return 0;
+    case capture::RecordOutcome::kWriteFailed:
+      return kExitWriteFailed;
+    case capture::RecordOutcome::kNoFrames:
+      return kExitNoFrames;
+    case capture::RecordOutcome::kSourceFailed:
+      return kExitSourceFailed;
+  }
+  return kExitWriteFailed;
+}
+
 int record(const LoadedConfig& loaded, const RecordOptions& opt) {
-  const auto& cam = loaded.config.camera;
   auto source = openRecordSource(loaded.config, opt);
   if (!source) {
     spdlog::error("{}", source.error().message);
     return kExitBadSource;
   }
-  auto recorder = capture::Recorder::open(opt.output, cam.fps_hz);
+  auto recorder = capture::Recorder::open(opt.output, loaded.config.camera.fps_hz);
   if (!recorder) {
     spdlog::error("{}", recorder.error().message);
     return kExitWriteFailed;
   }
-  core::FrameMailbox mailbox;
-  (*source)->start(mailbox);
   spdlog::info("recording {} to {} (Ctrl-C to finish)", (*source)->name(), opt.output);
-  core::StereoFrame frame;
-  const core::TimestampNs start = core::Clock::nowNs();
-  auto last_print = start;
-  core::TimestampNs signal_seen_ns = start;  // last moment the source was running (or started)
-  std::int64_t last_frames = 0;
-  std::string warned;
-  int rc = 0;
-  std::string failure;  // why the source let us down, for the summary
-  const auto writeFrame = [&]() -> bool {
-    if ((*recorder)->framesWritten() == 0) {
-      // The container declares the source's own rate (a recording's, not camera.fps_hz).
-      const double rate_hz = (*source)->status().frame_rate_hz;
-      if (rate_hz >= 1 && rate_hz <= 1000) (void)(*recorder)->setFrameRate(rate_hz);
-    }
-    if (auto st = (*recorder)->write(frame); !st) {
-      spdlog::error("{}", st.error().message);
-      rc = kExitWriteFailed;
-      return false;
-    }
-    return true;
-  };
-  while (!core::stopRequested()) {
-    const core::TimestampNs now = core::Clock::nowNs();
-    const double elapsed_s = core::nsToS(now - start);
-    if (opt.duration_s > 0 && elapsed_s >= opt.duration_s) break;
-    if (opt.max_frames > 0 && (*recorder)->framesWritten() >= opt.max_frames) break;
-    if (now - last_print >= 500 * core::kNsPerMs) {
-      const auto shown = (*source)->status();
-      const std::int64_t frames = (*recorder)->framesWritten();
-      const double dt = core::nsToS(now - last_print);
-      std::fprintf(stderr, "\rrecord: %lld frames, %.1f fps, %llu dropped, source %s%s%s   ",
-                   static_cast<long long>(frames), (frames - last_frames) / dt,
-                   static_cast<unsigned long long>(mailbox.droppedCount()),
-                   core::sourceStateName(shown.state), shown.reason.empty() ? "" : ": ",
-                   shown.reason.c_str());
-      last_print = now;
-      last_frames = frames;
-    }
-    if (mailbox.takeNewest(frame)) {
-      signal_seen_ns = now;
-      if (!writeFrame()) break;
-      continue;
-    }
-    const core::SourceStatus status = (*source)->status();
-    if (!status.warning.empty() && status.warning != warned) {
-      spdlog::warn("{}: {}", (*source)->name(), status.warning);
-      warned = status.warning;
-    }
-    if (status.state == core::SourceState::kEnded || status.state == core::SourceState::kFailed) {
-      // The source publishes its last frame before it changes state: take it first.
-      if (mailbox.takeNewest(frame) && !writeFrame()) break;
-      if (status.state == core::SourceState::kFailed) {
-        failure = "source " + (*source)->name() + " failed: " + status.reason;
-        rc = kExitSourceFailed;
-      }
-      break;
-    }
-    if (status.state == core::SourceState::kRunning) {
-      signal_seen_ns = now;
-    } else if (opt.no_signal_timeout_s > 0 &&
-               core::nsToS(now - signal_seen_ns) >= opt.no_signal_timeout_s) {
-      failure = fmt::format(
-          "no signal from {} for {:.1f} s: {}", (*source)->name(), opt.no_signal_timeout_s,
-          status.reason.empty() ? core::sourceStateName(status.state) : status.reason);
-      rc = kExitSourceFailed;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  // What the source last said, read before stop() resets it.
-  const core::SourceStatus last = (*source)->status();
-  (*source)->stop();
-  if (auto st = (*recorder)->finish(); !st) {
-    spdlog::error("{}", st.error().message);
-    rc = kExitWriteFailed;
-  }
+  const capture::RecordLimits limits{opt.max_frames, opt.duration_s, opt.no_signal_timeout_s};
+  const auto session = capture::recordFromSource(**source, **recorder, limits, printNote);
   std::fprintf(stderr, "\n");
-  const std::int64_t written = (*recorder)->framesWritten();
-  if (!failure.empty()) spdlog::error("{}", failure);
-  spdlog::info("recorded {} frames to {} ({} dropped by the mailbox){}", written, opt.output,
-               mailbox.droppedCount(),
-               (*recorder)->failed() ? ", cut short by the failed write" : "");
-  if (written == 0 && rc == 0) {
+  for (const std::string& e : session.errors) spdlog::error("{}", e);
+  spdlog::info("recorded {} frames to {} ({} dropped by the mailbox){}", session.written,
+               opt.output, session.dropped,
+               session.cut_short ? ", cut short by the failed write" : "");
+  if (session.outcome == capture::RecordOutcome::kNoFrames)
     spdlog::error("no frames recorded: source {} {}{}", (*source)->name(),
-                  core::sourceStateName(last.state),
-                  last.reason.empty() ? "" : " (" + last.reason + ")");
-    rc = kExitNoFrames;
-  }
-  return rc;
+                  core::sourceStateName(session.last.state),
+                  session.last.reason.empty() ? "" : " (" + session.last.reason + ")");
+  return exitCode(session.outcome);
 }
 
 }  // namespace

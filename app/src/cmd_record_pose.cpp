@@ -1,8 +1,8 @@
 // app/src/cmd_record_pose.cpp — `periscope record-pose`: write head poses from any source to a log.
 //
 // The log is the Periscope pose CSV (tracking/pose_log.h; the same columns as head_pose.csv),
-// which `pose.source = "log"` replays. Only fresh samples are written (a repeated time_ns means
-// the source had nothing newer). Stops after --duration-s or on SIGINT/SIGTERM.
+// which `pose.source = "log"` replays, written by tracking's loop (tracking/pose_recording.h):
+// only fresh samples. Stops after --duration-s or on SIGINT/SIGTERM.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -10,10 +10,7 @@
 #include <iostream>
 
 #include "app/src/commands.h"
-#include "core/clock.h"
-#include "core/stop_signal.h"
-#include "tracking/pose_log.h"
-#include "tracking/pose_source.h"
+#include "tracking/pose_recording.h"
 
 namespace periscope::app {
 
@@ -54,21 +51,7 @@ void addRecordPoseCommand(CLI::App& app, CommandContext& ctx) {
     std::ostream& out = o->out == "-" ? std::cout : file;
     spdlog::info("record-pose: {} for {} s at {} Hz to {}", (*source)->describe(), o->duration_s,
                  o->poll_hz, o->out);
-    out << tracking::poseLogHeader();
-    const core::DurationNs period_ns = core::sToNs(1.0 / o->poll_hz);
-    const core::TimestampNs start = core::Clock::nowNs();
-    const core::TimestampNs end = start + core::sToNs(o->duration_s);
-    std::int64_t written = 0;
-    std::optional<core::TimestampNs> last_time;
-    for (core::TimestampNs tick = start; tick < end && !core::stopRequested(); tick += period_ns) {
-      core::Clock::sleepUntilNs(tick);
-      const auto pose = (*source)->latest();
-      if (!pose || (last_time && pose->time_ns <= *last_time)) continue;
-      last_time = pose->time_ns;
-      out << tracking::poseLogRow(*pose);
-      ++written;
-    }
-    out.flush();
+    const std::int64_t written = tracking::recordPoseLog(**source, out, o->duration_s, o->poll_hz);
     if (!out) {
       spdlog::error("record-pose: writing {} failed", o->out);
       ctx.exit_code = 1;
