@@ -212,7 +212,11 @@ periscope_test(test_capture_cli SOURCES test_capture_cli.cpp
   LIBS periscope::capture opencv_core opencv_videoio LABELS integration)
 target_compile_definitions(test_capture_cli PRIVATE PERISCOPE_EXE="$<TARGET_FILE:periscope>")
 add_dependencies(test_capture_cli periscope)
+periscope_test(test_capture_sessions SOURCES test_capture_sessions.cpp LIBS periscope::capture)
 periscope_test(test_renderer SOURCES test_renderer.cpp LIBS periscope::renderer spdlog::spdlog)
+periscope_test(test_offline_render SOURCES test_offline_render.cpp LIBS periscope::renderer)
+periscope_test(test_audio_reports SOURCES test_audio_reports.cpp LIBS periscope::audio)
+periscope_test(test_pose_recording SOURCES test_pose_recording.cpp LIBS periscope::tracking)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 periscope_test(test_renderer_cli SOURCES test_renderer_cli.cpp
   LIBS periscope::capture opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio

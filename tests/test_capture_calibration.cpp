@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -19,6 +20,8 @@
 
 #include "capture/board_calibration.h"
 #include "capture/calibration_file.h"
+#include "capture/calibration_session.h"
+#include "step_source.h"
 #include "test_support.h"
 
 namespace periscope::capture {
@@ -449,6 +452,49 @@ TEST(CalibrateCommand, StereoRecordingToYaml) {
   EXPECT_NEAR(c->left.intrinsics.fx_px, trueFisheye().fx_px, 0.01 * trueFisheye().fx_px);
   EXPECT_NEAR(c->right_from_left_mm.x(), -60, 1.0);
   EXPECT_EQ(c->left.intrinsics.width_px, kW);
+}
+
+// capture's calibration session on a recording's frames (no binary): every frame is tried, a
+// boardless one is rejected by its number, the rest calibrate, and the origin names the views.
+TEST(CalibrationSession, CalibratesARecordingAndNamesEachView) {
+  const auto rays = rayMap(trueFisheye());
+  const auto poses = viewPoses(testBoard());
+  std::vector<core::StereoFrame> frames;
+  for (std::size_t i = 0; i < 9; ++i) {
+    Pose right = poses[i];
+    right.t += Eigen::Vector3d(-60, 0, 0);
+    cv::Mat gray;
+    cv::hconcat(renderBoard(rays, testBoard(), poses[i]), renderBoard(rays, testBoard(), right),
+                gray);
+    if (i == 4) gray.setTo(128);  // view 5: no board
+    core::StereoFrame f;
+    f.resize(gray.cols, gray.rows, core::PixelFormat::kGray8);
+    for (int y = 0; y < gray.rows; ++y) std::memcpy(f.row(y), gray.ptr(y), f.strideBytes());
+    frames.push_back(std::move(f));
+  }
+  test::StepSource source(std::move(frames), core::SourceState::kEnded);
+  CalibrationSessionOptions o;
+  o.board = testBoard();
+  o.views = 25;
+  o.live = false;
+  o.source_label = "views.mkv";
+  std::vector<std::string> lines;
+  const CalibrationSession s = calibrateFromSource(
+      source, o, [&](NoteLevel, const std::string& line) { lines.push_back(line); });
+  ASSERT_EQ(s.outcome, CalibrationOutcome::kCalibrated) << s.error;
+  EXPECT_EQ(s.tried, 9);
+  EXPECT_EQ(s.used, 8u);
+  ASSERT_GE(lines.size(), 9u);
+  EXPECT_EQ(lines[0].rfind("view 1 accepted (1/25), edge rise ", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[4].rfind("view 5 rejected: left: ", 0), 0u) << lines[4];
+  EXPECT_EQ(s.calibration.origin, "periscope calibrate, 8 views of views.mkv");
+  EXPECT_LT(s.calibration.rms_px, 0.5);
+  EXPECT_NEAR(s.calibration.right_from_left_mm.x(), -60, 1.0);
+  const std::string summary = calibrationSummary(s);
+  EXPECT_EQ(summary.rfind("stereo RMS ", 0), 0u) << summary;
+  EXPECT_NE(summary.find(" over 8 views (left eye "), std::string::npos) << summary;
+  EXPECT_NE(summary.find(", baseline "), std::string::npos) << summary;
+  EXPECT_EQ(summary.substr(summary.size() - 3), " mm") << summary;
 }
 
 // A missing input fails at once, naming the file, and writes nothing.

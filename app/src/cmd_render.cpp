@@ -117,12 +117,13 @@ core::Result<renderer::OfflinePlan> planRender(RenderOptions& o, const AppConfig
   o.engine.renderer = cfg.renderer;
   capture::CaptureConfig camera = cfg.camera;
   if (!o.camera.empty()) camera.calibration_file = o.camera;
-  auto calibration = capture::cameraCalibration(camera);
-  // The loader's message names the file; say which setting gave it.
-  if (!calibration)
-    return core::Error{std::string(o.camera.empty() ? "camera.calibration_file" : "--camera") +
-                       ": " + calibration.error().message};
-  return renderer::planOfflineRender(o.engine, *calibration);
+  const std::string setting = o.camera.empty() ? "camera.calibration_file" : "--camera";
+  return renderer::planOfflineRender(o.engine, [&]() -> core::Result<core::StereoCalibration> {
+    auto calibration = capture::cameraCalibration(camera);
+    // The loader's message names the file; say which setting gave it.
+    if (!calibration) return core::Error{setting + ": " + calibration.error().message};
+    return calibration;
+  });
 }
 
 core::Result<renderer::OfflineTally> renderFrames(const RenderOptions& o,

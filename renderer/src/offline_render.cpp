@@ -44,7 +44,7 @@ core::Result<std::pair<int, int>> parseDisplaySize(const std::string& text) {
 }
 
 core::Result<OfflinePlan> planOfflineRender(const OfflineRenderOptions& o,
-                                            const core::StereoCalibration& calibration) {
+                                            const CameraModelLoader& camera_model) {
   auto profile = resolveHmdProfile(o.hmd);
   if (!profile) return profile.error();
   OfflinePlan plan;
@@ -56,11 +56,13 @@ core::Result<OfflinePlan> planOfflineRender(const OfflineRenderOptions& o,
   }
   auto rotation = parseViewRotationDeg(o.rotation);
   if (!rotation) return rotation.error();
+  auto calibration = camera_model();
+  if (!calibration) return calibration.error();
   plan.view.delta_R[0] = plan.view.delta_R[1] =
       viewRotationFromYawPitchRollDeg((*rotation)[0], (*rotation)[1], (*rotation)[2]);
   plan.view.alignment_deg = o.renderer.alignment_deg;
   plan.view.edge_fade_px = o.renderer.edge_fade_px;
-  auto setup = makeDistortionSetup(plan.profile, calibration, plan.view);
+  auto setup = makeDistortionSetup(plan.profile, *calibration, plan.view);
   if (!setup) return setup.error();
   plan.setup = std::move(*setup);
   return plan;

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <functional>
 #include <iosfwd>
 #include <limits>
 #include <string>
@@ -47,8 +48,11 @@ struct OfflinePlan {
   ViewOptions view;
   DistortionSetup setup;  // frame_w_px x frame_h_px is the input size the camera model needs
 };
+// The camera model is asked for once the options have passed their own checks (profile, display
+// size, rotation), so a bad option is reported before a calibration file is read.
+using CameraModelLoader = std::function<core::Result<core::StereoCalibration>()>;
 core::Result<OfflinePlan> planOfflineRender(const OfflineRenderOptions& options,
-                                            const core::StereoCalibration& calibration);
+                                            const CameraModelLoader& camera_model);
 
 // Where the frames come from.
 class OfflineFrames {
