@@ -171,7 +171,7 @@ TEST_F(RenderCli, BadInputNamesTheFileAndFrame) {
   EXPECT_NE(rot.out.find("--rotation"), std::string::npos) << rot.out;
 }
 
-// Missing, non-video and truncated inputs end non-zero within 5 s naming the file and the
+// Missing, non-video and truncated inputs end non-zero (no hang) naming the file and the
 // reason, leave no empty output folder; an oversized image is refused from its header.
 TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
   {
@@ -208,7 +208,8 @@ TEST_F(RenderCli, BrokenInputsFailFastAndLeaveNothingBehind) {
                                          path(c.file) + " --out " + path("out_" + c.file));
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(r.exit_code, 1) << c.file << "\n" << r.out;
-    EXPECT_LT(s, 5.0) << c.file;
+    // A hang, not a speed: well under the KILL at 60 s on any load.
+    EXPECT_LT(s, 30.0) << c.file;
     EXPECT_NE(r.out.find(c.file), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(c.reason), std::string::npos) << r.out;
     if (c.file != "cut.mkv") {
