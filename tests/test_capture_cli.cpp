@@ -167,7 +167,7 @@ std::size_t decodable(const fs::path& rec) {
 // Missing, non-video and truncated inputs: record and calibrate exit non-zero on the error
 // itself (before the 10 s no-signal give-up) with a message naming the file and the reason, and
 // no crash.
-TEST(RecordCommand, BadInputsEndWithTheFileAndTheReasonWithinFiveSeconds) {
+TEST(RecordCommand, BadInputsEndOnTheErrorNamingTheFileAndTheReason) {
   const auto dir = tempDir("bad_inputs");
   ASSERT_EQ(runPeriscope("--set camera.source=synthetic --set camera.width_px=160 --set "
                          "camera.height_px=60 --set camera.synthetic.frame_code=false --set "
