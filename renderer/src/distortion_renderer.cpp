@@ -12,6 +12,16 @@
 #include "renderer/gl_program.h"
 
 namespace periscope::renderer {
+
+GpuRendererOptions gpuRendererOptions(const RendererConfig& r) {
+  GpuRendererOptions ro;
+  ro.shader_dir = r.shader_dir;
+  ro.pbo_count = r.pbo_count;
+  ro.lens_table = r.lens_table;
+  ro.mesh_cell_px = r.mesh_cell_px;
+  return ro;
+}
+
 namespace {
 
 struct UploadFormat {

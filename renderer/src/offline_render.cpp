@@ -86,12 +86,7 @@ struct GpuPath {
     if (!ctx) return ctx.error();
     g.context = std::move(*ctx);
     spdlog::info("GL: {}", g.context->description());
-    GpuRendererOptions gopt;
-    gopt.shader_dir = cfg.shader_dir;
-    gopt.pbo_count = cfg.pbo_count;
-    gopt.lens_table = cfg.lens_table;
-    gopt.mesh_cell_px = cfg.mesh_cell_px;
-    auto r = DistortionRenderer::create(setup, core::PixelFormat::kBgr8, gopt);
+    auto r = DistortionRenderer::create(setup, core::PixelFormat::kBgr8, gpuRendererOptions(cfg));
     if (!r) return r.error();
     g.renderer = std::move(*r);
     auto t = OffscreenTarget::create(setup.display_w_px, setup.display_h_px);

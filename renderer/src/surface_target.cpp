@@ -16,15 +16,6 @@
 
 namespace periscope::renderer {
 
-GpuRendererOptions gpuRendererOptions(const RendererConfig& r) {
-  GpuRendererOptions ro;
-  ro.shader_dir = r.shader_dir;
-  ro.pbo_count = r.pbo_count;
-  ro.lens_table = r.lens_table;
-  ro.mesh_cell_px = r.mesh_cell_px;
-  return ro;
-}
-
 namespace {
 
 class SurfaceTarget final : public DisplayTarget {

@@ -242,7 +242,6 @@ core::Result<DisplayLoopResult> runDisplayLoop(
   }
   if (s.failure) return *s.failure;
   DisplayLoopResult r;
-  r.frames = index;
   r.seconds = core::nsToS(core::Clock::nowNs() - start_ns);
   r.camera_frames_shown = s.solver.framesShown();
   r.reprojected_frames = s.solver.reprojectedFrames();

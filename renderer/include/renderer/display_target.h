@@ -119,9 +119,6 @@ struct SurfaceTargetOptions {
   std::string title = "Periscope";
 };
 
-// The GPU distortion pass's options from [renderer] (both targets, and `periscope render`).
-GpuRendererOptions gpuRendererOptions(const RendererConfig& renderer);
-
 // The surface of display.mode "windowed", "fullscreen" or "headless" as a target. Errors as
 // openSurface, an unknown headset profile, or a distortion that cannot be set up.
 core::Result<std::unique_ptr<DisplayTarget>> openSurfaceTarget(

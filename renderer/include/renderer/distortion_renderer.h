@@ -18,6 +18,7 @@
 #include "renderer/distortion_map.h"
 #include "renderer/frame_timing.h"
 #include "renderer/image.h"
+#include "renderer/renderer_config.h"
 
 namespace periscope::renderer {
 
@@ -36,6 +37,9 @@ struct GpuRendererOptions {
   // many camera pixels from the exact mapping (lensMeshCellPx()).
   double mesh_tolerance_px = 0.06;
 };
+
+// The GPU pass's options from [renderer] (every display target, and `periscope render`).
+GpuRendererOptions gpuRendererOptions(const RendererConfig& renderer);
 
 class DistortionRenderer {
  public:

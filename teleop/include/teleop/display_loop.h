@@ -82,7 +82,6 @@ struct DisplayLoopParts {
 
 // What the loop saw, for the run's summary.
 struct DisplayLoopResult {
-  std::int64_t frames = 0;
   double seconds = 0;
   std::uint64_t camera_frames_shown = 0;
   std::uint64_t reprojected_frames = 0;
